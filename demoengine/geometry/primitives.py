@@ -1,0 +1,106 @@
+"""Procedural meshes: boxes, spheres, planes, as NumPy arrays.
+
+Texture coordinates follow glTF: (0, 0) is the image's top-left, v grows
+downwards. Triangles wind counter-clockwise seen from outside.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ConfigError
+
+
+@dataclass(frozen=True)
+class MeshData:
+    """An indexed triangle mesh: float32 positions, normals (N, 3) and
+    texcoords (N, 2); uint32 triangle indices (M, 3)."""
+
+    positions: np.ndarray
+    normals: np.ndarray
+    texcoords: np.ndarray
+    indices: np.ndarray
+
+    @property
+    def vertex_count(self) -> int:
+        """Vertices in the mesh."""
+        return len(self.positions)
+
+    @property
+    def triangle_count(self) -> int:
+        """Triangles in the mesh."""
+        return len(self.indices)
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """(min, max) corners of the axis-aligned bounding box."""
+        return self.positions.min(axis=0), self.positions.max(axis=0)
+
+
+def _mesh(positions, normals, texcoords, indices) -> MeshData:
+    return MeshData(np.ascontiguousarray(positions, dtype=np.float32),
+                    np.ascontiguousarray(normals, dtype=np.float32),
+                    np.ascontiguousarray(texcoords, dtype=np.float32),
+                    np.ascontiguousarray(indices, dtype=np.uint32).reshape(-1, 3))
+
+
+def _grid(u_segments: int, v_segments: int) -> tuple[np.ndarray, np.ndarray]:
+    """(u, v) in [0, 1] of a (v_segments+1) x (u_segments+1) vertex grid, and its
+    triangles wound counter-clockwise when u runs right and v runs down."""
+    u, v = np.meshgrid(np.linspace(0, 1, u_segments + 1), np.linspace(0, 1, v_segments + 1))
+    row = u_segments + 1
+    i, j = np.meshgrid(np.arange(v_segments), np.arange(u_segments), indexing="ij")
+    a = (i * row + j).ravel()
+    b, c, d = a + 1, a + row, a + row + 1
+    tris = np.stack([np.stack([a, c, b], -1), np.stack([b, c, d], -1)], 1).reshape(-1, 3)
+    return np.stack([u.ravel(), v.ravel()], -1), tris
+
+
+def plane(size=(1.0, 1.0), segments: int = 1) -> MeshData:
+    """A plane in XZ at y = 0 facing +Y, centred on the origin; ``size`` is
+    (x extent, z extent). The texture's top edge lies at -Z."""
+    if segments < 1:
+        raise ConfigError(f"plane segments {segments} must be at least 1")
+    uv, tris = _grid(segments, segments)
+    positions = np.stack([(uv[:, 0] - 0.5) * size[0], np.zeros(len(uv)), (uv[:, 1] - 0.5) * size[1]], -1)
+    normals = np.tile([0.0, 1.0, 0.0], (len(uv), 1))
+    return _mesh(positions, normals, uv, tris)
+
+
+def box(size=(1.0, 1.0, 1.0)) -> MeshData:
+    """An axis-aligned box centred on the origin, 24 vertices so that each
+    face has its own normal and a full [0, 1] texture square."""
+    half = np.asarray(size, dtype=np.float64) / 2
+    # Each face: outward normal, the face's "right" and "down" directions seen from outside.
+    faces = [((1, 0, 0), (0, 0, -1), (0, -1, 0)), ((-1, 0, 0), (0, 0, 1), (0, -1, 0)),
+             ((0, 1, 0), (1, 0, 0), (0, 0, 1)), ((0, -1, 0), (1, 0, 0), (0, 0, -1)),
+             ((0, 0, 1), (1, 0, 0), (0, -1, 0)), ((0, 0, -1), (-1, 0, 0), (0, -1, 0))]
+    uv, tris = _grid(1, 1)
+    positions, normals, texcoords, indices = [], [], [], []
+    for k, (n, right, down) in enumerate(faces):
+        n, right, down = (np.asarray(x, dtype=np.float64) for x in (n, right, down))
+        corners = n + np.outer(uv[:, 0] * 2 - 1, right) + np.outer(uv[:, 1] * 2 - 1, down)
+        positions.append(corners * half)
+        normals.append(np.tile(n, (4, 1)))
+        texcoords.append(uv)
+        indices.append(tris + 4 * k)
+    return _mesh(np.concatenate(positions), np.concatenate(normals), np.concatenate(texcoords),
+                 np.concatenate(indices))
+
+
+def uv_sphere(radius: float = 0.5, segments: int = 32, rings: int = 16) -> MeshData:
+    """A sphere of latitude rings and longitude segments. v runs from the north
+    pole (0) to the south pole (1); u runs once around from the seam at -Z,
+    rightwards as seen from outside (towards -X first)."""
+    if segments < 3 or rings < 2:
+        raise ConfigError(f"uv_sphere needs segments >= 3 and rings >= 2, got {segments}, {rings}")
+    uv, tris = _grid(segments, rings)
+    theta = uv[:, 1] * np.pi
+    phi = uv[:, 0] * 2 * np.pi
+    normals = np.stack([-np.sin(theta) * np.sin(phi), np.cos(theta), -np.sin(theta) * np.cos(phi)], -1)
+    positions = normals * radius
+    # Drop the triangles that collapse to a line at the poles.
+    i0, i1, i2 = tris[:, 0], tris[:, 1], tris[:, 2]
+    area = np.linalg.norm(np.cross(positions[i1] - positions[i0], positions[i2] - positions[i0]), axis=1)
+    return _mesh(positions, normals, uv, tris[area > 1e-12 * radius * radius])

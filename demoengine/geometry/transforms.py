@@ -1,0 +1,104 @@
+"""4x4 transforms in the engine's convention: float32, used with column
+vectors (``p_world = M @ p``), right-handed, +Y up, cameras looking down -Z,
+and OpenGL's clip space (NDC depth from -1 at near to +1 at far)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import ConfigError
+
+
+def translation(offset) -> np.ndarray:
+    """The matrix that moves points by ``offset`` (x, y, z)."""
+    m = np.eye(4, dtype=np.float32)
+    m[:3, 3] = offset
+    return m
+
+
+def scaling(factors) -> np.ndarray:
+    """The matrix that scales by ``factors`` (a number or x, y, z)."""
+    m = np.eye(4, dtype=np.float32)
+    m[0, 0], m[1, 1], m[2, 2] = np.broadcast_to(np.asarray(factors, dtype=np.float32), (3,))
+    return m
+
+
+def rotation(axis, angle: float) -> np.ndarray:
+    """Rotation by ``angle`` radians about ``axis``, counter-clockwise looking
+    down the axis towards the origin (right-hand rule)."""
+    a = np.asarray(axis, dtype=np.float64)
+    length = np.linalg.norm(a)
+    if length == 0:
+        raise ConfigError("rotation axis has zero length")
+    x, y, z = a / length
+    c, s = np.cos(angle), np.sin(angle)
+    t = 1 - c
+    m = np.eye(4, dtype=np.float32)
+    m[:3, :3] = [[t * x * x + c, t * x * y - s * z, t * x * z + s * y],
+                 [t * x * y + s * z, t * y * y + c, t * y * z - s * x],
+                 [t * x * z - s * y, t * y * z + s * x, t * z * z + c]]
+    return m
+
+
+def look_at(eye, target, up=(0.0, 1.0, 0.0)) -> np.ndarray:
+    """The view matrix (world to camera) of a camera at ``eye`` looking at
+    ``target``: the camera's -Z points at the target, +Y is as close to ``up``
+    as it can be."""
+    eye = np.asarray(eye, dtype=np.float64)
+    forward = np.asarray(target, dtype=np.float64) - eye
+    if np.linalg.norm(forward) == 0:
+        raise ConfigError("look_at: eye and target are the same point")
+    forward /= np.linalg.norm(forward)
+    side = np.cross(forward, np.asarray(up, dtype=np.float64))
+    if np.linalg.norm(side) < 1e-12:
+        raise ConfigError("look_at: the up vector is parallel to the view direction",
+                          hint="pick another up vector")
+    side /= np.linalg.norm(side)
+    true_up = np.cross(side, forward)
+    m = np.eye(4, dtype=np.float64)
+    m[0, :3], m[1, :3], m[2, :3] = side, true_up, -forward
+    m[:3, 3] = -m[:3, :3] @ eye
+    return m.astype(np.float32)
+
+
+def perspective(fov_y: float, aspect: float, near: float, far: float) -> np.ndarray:
+    """OpenGL perspective projection: vertical field of view ``fov_y`` in
+    radians, ``aspect`` = width / height, positive ``near`` < ``far`` in metres."""
+    if not (0 < fov_y < np.pi) or aspect <= 0 or not (0 < near < far):
+        raise ConfigError(f"perspective(fov_y={fov_y}, aspect={aspect}, near={near}, far={far}) is degenerate",
+                          hint="need 0 < fov_y < pi, aspect > 0 and 0 < near < far")
+    f = 1.0 / np.tan(fov_y / 2.0)
+    m = np.zeros((4, 4), dtype=np.float32)
+    m[0, 0] = f / aspect
+    m[1, 1] = f
+    m[2, 2] = (far + near) / (near - far)
+    m[2, 3] = 2.0 * far * near / (near - far)
+    m[3, 2] = -1.0
+    return m
+
+
+def orthographic(left: float, right: float, bottom: float, top: float, near: float, far: float) -> np.ndarray:
+    """OpenGL orthographic projection of the box [left, right] x [bottom, top]
+    x [-near, -far] in camera space."""
+    if left == right or bottom == top or near == far:
+        raise ConfigError("orthographic box has zero extent")
+    m = np.eye(4, dtype=np.float32)
+    m[0, 0] = 2.0 / (right - left)
+    m[1, 1] = 2.0 / (top - bottom)
+    m[2, 2] = -2.0 / (far - near)
+    m[0, 3] = -(right + left) / (right - left)
+    m[1, 3] = -(top + bottom) / (top - bottom)
+    m[2, 3] = -(far + near) / (far - near)
+    return m
+
+
+def normal_matrix(model: np.ndarray) -> np.ndarray:
+    """The 3x3 matrix that transforms normals under ``model`` (inverse transpose)."""
+    return np.linalg.inv(np.asarray(model, dtype=np.float64)[:3, :3]).T.astype(np.float32)
+
+
+def transform_points(matrix: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Apply a 4x4 matrix to (N, 3) points with the perspective divide."""
+    p = np.asarray(points, dtype=np.float64)
+    h = np.concatenate([p, np.ones((*p.shape[:-1], 1))], axis=-1) @ np.asarray(matrix, dtype=np.float64).T
+    return h[..., :3] / h[..., 3:4]

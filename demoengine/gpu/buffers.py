@@ -1,0 +1,164 @@
+"""GPU buffers, and vertex arrays that bind them to a program's attributes by name."""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import moderngl
+import numpy as np
+
+from ..errors import ConfigError
+from .device import Device
+
+_MODES = {
+    "points": moderngl.POINTS, "lines": moderngl.LINES, "line_strip": moderngl.LINE_STRIP,
+    "line_loop": moderngl.LINE_LOOP, "triangles": moderngl.TRIANGLES,
+    "triangle_strip": moderngl.TRIANGLE_STRIP, "triangle_fan": moderngl.TRIANGLE_FAN,
+    "patches": moderngl.PATCHES,
+}
+
+# moderngl attribute formats: count, type (f float, u/i integer), size in bytes.
+_ATTRIBUTE_FORMAT = re.compile(r"^(\d+)([fiu])(\d)?$")
+_SCALAR_BYTES = {"f": 4, "i": 4, "u": 4}
+
+
+def _as_bytes(data) -> bytes:
+    if isinstance(data, (bytes, bytearray, memoryview)):
+        return bytes(data)
+    return np.ascontiguousarray(data).tobytes()
+
+
+class Buffer:
+    """A block of GPU memory: vertices, indices, instance data or uniform blocks."""
+
+    def __init__(self, device: Device, data=None, *, size: int | None = None,
+                 dynamic: bool = False, label: str | None = None):
+        if data is None and not size:
+            raise ConfigError("a buffer needs data or a size in bytes")
+        payload = _as_bytes(data) if data is not None else None
+        if payload is not None and len(payload) == 0:
+            raise ConfigError("a buffer cannot be empty", hint="give at least one element")
+        self.device = device
+        self._buffer = device._ctx.buffer(payload, reserve=0 if payload else int(size), dynamic=dynamic)
+        if label:
+            self._buffer.label = label
+
+    @property
+    def size(self) -> int:
+        """Size in bytes."""
+        return self._buffer.size
+
+    def write(self, data, offset: int = 0) -> None:
+        """Write an array or bytes at ``offset`` bytes; it must fit."""
+        payload = _as_bytes(data)
+        if offset < 0 or offset + len(payload) > self.size:
+            raise ConfigError(f"writing {len(payload)} bytes at offset {offset} overruns a buffer "
+                              f"of {self.size} bytes", hint="orphan() it to a larger size first")
+        self._buffer.write(payload, offset=offset)
+
+    def orphan(self, size: int | None = None) -> None:
+        """Give the buffer fresh storage (of ``size`` bytes), so that rewriting it
+        every frame does not wait for draws still reading the old contents."""
+        self._buffer.orphan(size if size is not None else -1)
+
+    def read(self) -> bytes:
+        """The whole buffer's bytes."""
+        return self._buffer.read()
+
+    def read_array(self, dtype, shape: Sequence[int] | None = None) -> np.ndarray:
+        """The buffer's contents viewed as a NumPy array."""
+        array = np.frombuffer(self.read(), dtype=dtype)
+        return array.reshape(shape) if shape is not None else array
+
+    def bind_to_uniform_block(self, binding: int) -> None:
+        """Bind to a uniform-block binding point."""
+        self._buffer.bind_to_uniform_block(binding)
+
+    def release(self) -> None:
+        """Free the GPU memory."""
+        self._buffer.release()
+
+
+@dataclass(frozen=True)
+class VertexBinding:
+    """A buffer and the attributes interleaved in it, in order, each as
+    (attribute name, moderngl format such as ``"3f"`` or ``"4u1"``)."""
+
+    buffer: Buffer
+    attributes: tuple[tuple[str, str], ...]
+    per_instance: bool = False
+
+    def __init__(self, buffer: Buffer, attributes: Sequence[tuple[str, str]], per_instance: bool = False):
+        object.__setattr__(self, "buffer", buffer)
+        object.__setattr__(self, "attributes", tuple((str(n), str(f)) for n, f in attributes))
+        object.__setattr__(self, "per_instance", per_instance)
+        for name, fmt in self.attributes:
+            if not _ATTRIBUTE_FORMAT.match(fmt):
+                raise ConfigError(f"vertex attribute {name!r} has format {fmt!r}",
+                                  hint='use a moderngl format such as "3f", "4f1", "4u2"')
+
+
+def _padding(fmt: str) -> str:
+    count, kind, size = _ATTRIBUTE_FORMAT.match(fmt).groups()
+    return f"{count}x{size or _SCALAR_BYTES[kind]}"
+
+
+@dataclass
+class VertexArray:
+    """Vertex buffers (and an optional index buffer) bound to one program.
+
+    Attributes that a buffer holds but the program does not use (optimized
+    away, or another pass's data) are skipped, so one set of mesh buffers
+    serves every program that draws the mesh. An attribute the program reads
+    that no buffer holds is an error.
+    """
+
+    device: Device
+    program: "Program"
+    bindings: Sequence[VertexBinding]
+    index_buffer: Buffer | None = None
+    index_size: int = 4
+    _vao: object = field(init=False, repr=False)
+
+    def __post_init__(self):
+        active = self.program.attributes
+        provided = {name for b in self.bindings for name, _ in b.attributes}
+        missing = sorted(set(active) - provided - {n for n in active if n.startswith("gl_")})
+        if missing:
+            raise ConfigError(f"program {self.program.label!r} reads attributes {missing} that no "
+                              "vertex buffer provides",
+                              hint="add them to a VertexBinding, or remove them from the shader")
+        content = []
+        for binding in self.bindings:
+            formats, names = [], []
+            for name, fmt in binding.attributes:
+                if name in active:
+                    formats.append(fmt)
+                    names.append(name)
+                else:
+                    formats.append(_padding(fmt))
+            if not names:
+                continue
+            layout = " ".join(formats) + ("/i" if binding.per_instance else "")
+            content.append((binding.buffer._buffer, layout, *names))
+        index = self.index_buffer._buffer if self.index_buffer is not None else None
+        self._vao = self.device._ctx.vertex_array(self.program._program, content, index,
+                                                  index_element_size=self.index_size)
+
+    def draw(self, mode: str = "triangles", *, count: int = -1, first: int = 0,
+             instances: int = 1, patch_vertices: int | None = None) -> None:
+        """Draw ``count`` vertices (or indices; -1: all) ``instances`` times."""
+        gl_mode = _MODES.get(mode)
+        if gl_mode is None:
+            raise ConfigError(f"draw mode {mode!r} is not one of {sorted(_MODES)}")
+        if mode == "patches":
+            if not patch_vertices:
+                raise ConfigError("drawing patches needs patch_vertices")
+            self.device._ctx.patch_vertices = int(patch_vertices)
+        self._vao.render(gl_mode, vertices=count, first=first, instances=instances)
+
+    def release(self) -> None:
+        """Free the vertex array object (the buffers stay)."""
+        self._vao.release()

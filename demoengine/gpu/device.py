@@ -1,0 +1,218 @@
+"""The OpenGL device: a context (headless through EGL, or one a window made),
+what it can do, and the caches that belong to it.
+
+Only the gpu layer touches moderngl; everything above holds a :class:`Device`.
+"""
+
+from __future__ import annotations
+
+import ctypes
+from dataclasses import dataclass
+from typing import Any
+
+import moderngl
+
+from ..errors import DeviceError
+
+#: The oldest OpenGL the engine runs on: 4.1 core is what macOS offers, and it
+#: has everything the demos need but tessellation (4.0) is already there.
+MIN_GL_VERSION = (4, 1)
+
+_DEFAULT_EGL = "libEGL.so.1"
+_DEFAULT_GL = "libGL.so.1"
+
+_INSTALL_HINT = ("on Debian or Ubuntu: apt install libegl1 libgl1-mesa-dri "
+                 "(Mesa's EGL and drivers, llvmpipe included); with an NVIDIA GPU, the "
+                 "NVIDIA driver provides libEGL_nvidia")
+
+
+@dataclass(frozen=True)
+class Capabilities:
+    """What the context offers, read once when the device is made."""
+
+    gl_version: tuple[int, int]
+    vendor: str
+    renderer: str
+    glsl_version: str
+    max_texture_size: int
+    max_cube_map_size: int
+    max_array_layers: int
+    max_samples: int
+    max_texture_units: int
+    max_color_attachments: int
+    max_anisotropy: float
+    tessellation: bool
+    compute: bool
+    timer_query: bool
+
+    @property
+    def is_software(self) -> bool:
+        """Whether this is a CPU rasterizer (llvmpipe, softpipe, swrast)."""
+        name = self.renderer.lower()
+        return any(word in name for word in ("llvmpipe", "softpipe", "swrast", "software"))
+
+    def as_dict(self) -> dict[str, Any]:
+        """The capabilities as plain data, for printing or JSON."""
+        return {
+            "gl_version": f"{self.gl_version[0]}.{self.gl_version[1]}",
+            "vendor": self.vendor,
+            "renderer": self.renderer,
+            "glsl_version": self.glsl_version,
+            "max_texture_size": self.max_texture_size,
+            "max_cube_map_size": self.max_cube_map_size,
+            "max_array_layers": self.max_array_layers,
+            "max_samples": self.max_samples,
+            "max_texture_units": self.max_texture_units,
+            "max_color_attachments": self.max_color_attachments,
+            "max_anisotropy": self.max_anisotropy,
+            "tessellation": self.tessellation,
+            "compute": self.compute,
+            "timer_query": self.timer_query,
+            "software": self.is_software,
+        }
+
+
+def _read_capabilities(ctx: moderngl.Context) -> Capabilities:
+    info = ctx.info
+    code = ctx.version_code
+    major, minor = code // 100, (code % 100) // 10
+    extensions = ctx.extensions
+    return Capabilities(
+        gl_version=(major, minor),
+        vendor=str(info.get("GL_VENDOR", "")),
+        renderer=str(info.get("GL_RENDERER", "")),
+        glsl_version=str(info.get("GL_SHADING_LANGUAGE_VERSION", "")),
+        max_texture_size=int(info.get("GL_MAX_TEXTURE_SIZE", 0)),
+        max_cube_map_size=int(info.get("GL_MAX_CUBE_MAP_TEXTURE_SIZE", 0)),
+        max_array_layers=int(info.get("GL_MAX_ARRAY_TEXTURE_LAYERS", 0)),
+        max_samples=int(ctx.max_samples),
+        max_texture_units=int(ctx.max_texture_units),
+        max_color_attachments=int(info.get("GL_MAX_COLOR_ATTACHMENTS", 0)),
+        max_anisotropy=float(ctx.max_anisotropy),
+        tessellation=code >= 400 or "GL_ARB_tessellation_shader" in extensions,
+        compute=code >= 430 or "GL_ARB_compute_shader" in extensions,
+        timer_query=code >= 330 or "GL_ARB_timer_query" in extensions,
+    )
+
+
+def _check_library(name: str, what: str) -> None:
+    """Load a shared library by name, or say which package provides it."""
+    try:
+        ctypes.CDLL(name)
+    except OSError as exc:
+        raise DeviceError(f"cannot load {what} library {name!r} ({exc})",
+                          hint=_INSTALL_HINT) from None
+
+
+def _explain_failed_context(exc: Exception, min_version: tuple[int, int],
+                             settings: dict[str, Any]) -> DeviceError:
+    """Tell a driver that is too old from one that makes no context at all,
+    by asking for the oldest core context EGL will give."""
+    wanted = "%d.%d" % tuple(min_version)
+    try:
+        probe = moderngl.create_context(standalone=True, backend="egl", require=330, **settings)
+    except Exception:
+        return DeviceError(f"EGL could not make an OpenGL context ({exc})", hint=_INSTALL_HINT)
+    found = probe.version_code
+    renderer = probe.info.get("GL_RENDERER", "")
+    probe.release()
+    return DeviceError(
+        f"{renderer!r} offers OpenGL {found // 100}.{(found % 100) // 10}, older than the "
+        f"{wanted} core profile asked for ({exc})",
+        hint="update the graphics driver, or use Mesa's llvmpipe (libgl1-mesa-dri)")
+
+
+class Device:
+    """An OpenGL context and the state that belongs to it.
+
+    Make one with :meth:`headless` (EGL, no window) or :meth:`wrap` (a context
+    that a window library already made). The device owns the one
+    :class:`~demoengine.gpu.state.StateCache` of its context and the
+    :class:`~demoengine.gpu.program.ProgramCache` its programs come from.
+    """
+
+    def __init__(self, ctx: moderngl.Context, *, owns_context: bool,
+                 min_version: tuple[int, int] = MIN_GL_VERSION):
+        self._ctx = ctx
+        self._owns_context = owns_context
+        self.capabilities = _read_capabilities(ctx)
+        if self.capabilities.gl_version < tuple(min_version):
+            found = "%d.%d" % self.capabilities.gl_version
+            if owns_context:
+                ctx.release()
+            raise DeviceError(
+                f"OpenGL {found} from {self.capabilities.renderer!r} is older than the "
+                f"{min_version[0]}.{min_version[1]} core profile the engine needs",
+                hint="update the graphics driver, or use Mesa's llvmpipe (libgl1-mesa-dri)")
+        # The ordering is deliberate: the caches import this module.
+        from .program import ProgramCache
+        from .shader_source import ShaderLibrary
+        from .state import StateCache
+        self.state = StateCache(self)
+        self.shaders = ShaderLibrary()
+        self.programs = ProgramCache(self, self.shaders)
+        self._released = False
+        self._timer_warmed = False
+
+    @classmethod
+    def headless(cls, *, min_version: tuple[int, int] = MIN_GL_VERSION,
+                 egl_library: str | None = None, gl_library: str | None = None,
+                 device_index: int | None = None) -> "Device":
+        """Make an offscreen context through EGL (no display needed).
+
+        ``egl_library`` and ``gl_library`` name the shared libraries to load
+        (defaults ``libEGL.so.1`` and ``libGL.so.1``); ``device_index`` picks a
+        GPU on a machine with several (EGL device enumeration).
+        """
+        egl = egl_library or _DEFAULT_EGL
+        gl = gl_library or _DEFAULT_GL
+        _check_library(egl, "the EGL")
+        _check_library(gl, "the OpenGL")
+        settings: dict[str, Any] = {"libegl": egl, "libgl": gl}
+        if device_index is not None:
+            settings["device_index"] = int(device_index)
+        require = min_version[0] * 100 + min_version[1] * 10
+        try:
+            ctx = moderngl.create_context(standalone=True, backend="egl", require=require, **settings)
+        except Exception as exc:  # glcontext raises bare Exception for every failure
+            raise _explain_failed_context(exc, min_version, settings) from None
+        return cls(ctx, owns_context=True, min_version=min_version)
+
+    @classmethod
+    def wrap(cls, context: Any, *, min_version: tuple[int, int] = MIN_GL_VERSION) -> "Device":
+        """Use a moderngl context that a window library (moderngl-window) made.
+
+        The window keeps owning the context: releasing the device leaves it alive.
+        """
+        if not isinstance(context, moderngl.Context):
+            raise DeviceError(f"Device.wrap needs a moderngl.Context, got {type(context).__name__}")
+        return cls(context, owns_context=False, min_version=min_version)
+
+    def gl_error(self) -> str | None:
+        """The GL error flag's name (clearing it), or None when there is none;
+        a debugging aid: the engine checks it after every test."""
+        error = self._ctx.error
+        return None if error == "GL_NO_ERROR" else error
+
+    def finish(self) -> None:
+        """Wait until the GPU has done all submitted work (for timing)."""
+        self._ctx.finish()
+
+    def clear_samplers(self, first: int = 0, last: int = -1) -> None:
+        """Unbind sampler objects from texture units, so textures use their own filtering."""
+        self._ctx.clear_samplers(first, last)
+
+    def release(self) -> None:
+        """Free the programs and, when the device made it, the context."""
+        if self._released:
+            return
+        self._released = True
+        self.programs.clear()
+        if self._owns_context:
+            self._ctx.release()
+
+    def __enter__(self) -> "Device":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.release()

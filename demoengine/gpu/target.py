@@ -1,0 +1,136 @@
+"""Render targets: several colour attachments, a depth attachment, optional
+multisampling with resolve, resize, and readback to NumPy."""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from ..errors import ConfigError
+from .device import Device
+from .textures import Texture2D
+
+
+class RenderTarget:
+    """An offscreen framebuffer.
+
+    ``color`` lists one format per colour attachment (``layout(location = i)``
+    in the fragment shader writes attachment ``i``); ``depth`` is a depth
+    format or None. With ``samples > 0`` drawing goes to multisampled
+    attachments and :meth:`resolve` (done by every read) averages them into
+    the single-sample textures in ``color_textures`` and ``depth_texture``,
+    which later passes sample.
+    """
+
+    def __init__(self, device: Device, size: tuple[int, int], color: Sequence[str] = ("rgba8",),
+                 depth: str | None = "depth24", *, samples: int = 0, label: str | None = None):
+        if not color and depth is None:
+            raise ConfigError("a render target needs a colour or a depth attachment")
+        if len(color) > max(1, device.capabilities.max_color_attachments):
+            raise ConfigError(f"{len(color)} colour attachments asked for, the device offers "
+                              f"{device.capabilities.max_color_attachments}")
+        self.device = device
+        self.color_formats = tuple(color)
+        self.depth_format = depth
+        self.samples = int(samples)
+        self.label = label or ""
+        self._build(size)
+
+    def _build(self, size: tuple[int, int]) -> None:
+        device = self.device
+        self.size = (int(size[0]), int(size[1]))
+        name = self.label or "target"
+        self.color_textures = [Texture2D(device, self.size, fmt, label=f"{name}.color{i}", flip_on_read=True)
+                               for i, fmt in enumerate(self.color_formats)]
+        self.depth_texture = (Texture2D(device, self.size, self.depth_format, label=f"{name}.depth",
+                                        flip_on_read=True) if self.depth_format else None)
+        self._resolve_framebuffer = None
+        if self.samples:
+            self._draw_attachments = [Texture2D(device, self.size, fmt, samples=self.samples)
+                                      for fmt in self.color_formats]
+            self._draw_depth = (Texture2D(device, self.size, self.depth_format, samples=self.samples)
+                                if self.depth_format else None)
+            self._resolve_framebuffer = self._framebuffer_of(self.color_textures, self.depth_texture)
+        else:
+            self._draw_attachments = self.color_textures
+            self._draw_depth = self.depth_texture
+        self._framebuffer = self._framebuffer_of(self._draw_attachments, self._draw_depth)
+
+    def _framebuffer_of(self, colors, depth):
+        return self.device._ctx.framebuffer([t._tex for t in colors], depth._tex if depth else None)
+
+    @property
+    def width(self) -> int:
+        """Width in pixels."""
+        return self.size[0]
+
+    @property
+    def height(self) -> int:
+        """Height in pixels."""
+        return self.size[1]
+
+    def use(self) -> None:
+        """Make this the target of the following draws (through the state cache)."""
+        self.device.state.use_target(self)
+
+    def set_viewport(self, viewport: tuple[int, int, int, int] | None = None) -> None:
+        """Draw into (x, y, width, height) with y up from the bottom; None: the whole target."""
+        self._framebuffer.viewport = viewport if viewport is not None else (0, 0, *self.size)
+
+    def clear(self, color: Sequence[float] = (0.0, 0.0, 0.0, 0.0), depth: float = 1.0) -> None:
+        """Clear every colour attachment to ``color`` and the depth to ``depth``,
+        whatever the current write masks are."""
+        self.use()
+        fb = self._framebuffer
+        masks = fb.depth_mask, fb.color_mask
+        fb.depth_mask = True
+        if len(self.color_formats) == 1:
+            fb.color_mask = (True,) * 4
+        elif self.color_formats:
+            fb.color_mask = ((True,) * 4,) * len(self.color_formats)
+        fb.clear(*color, depth=depth)
+        fb.depth_mask, fb.color_mask = masks
+        fb.use()  # moderngl's clear left GL's masks open; use() puts the state's back
+
+    def resolve(self) -> None:
+        """Average the multisampled attachments into ``color_textures`` and
+        ``depth_texture`` (no-op without multisampling)."""
+        if self.samples:
+            self.device._ctx.copy_framebuffer(self._resolve_framebuffer, self._framebuffer)
+            self.device.state.reset_target()
+
+    def read(self, attachment: int = 0) -> np.ndarray:
+        """A colour attachment as (rows, columns, channels), top row first, in
+        the attachment's format (uint8 for 8-bit, float16 or float32)."""
+        if not 0 <= attachment < len(self.color_textures):
+            raise ConfigError(f"attachment {attachment} is outside 0..{len(self.color_textures) - 1}")
+        self.resolve()
+        return self.color_textures[attachment].read()
+
+    def read_depth(self) -> np.ndarray:
+        """The depth buffer as float32 (rows, columns) in [0, 1], top row first."""
+        if self.depth_texture is None:
+            raise ConfigError("this render target has no depth attachment")
+        self.resolve()
+        return self.depth_texture.read()
+
+    def resize(self, size: tuple[int, int]) -> None:
+        """Reallocate every attachment at a new size (contents are lost)."""
+        if tuple(size) == self.size:
+            return
+        bound = self.device.state.target is self
+        self.release()
+        self._build(size)
+        if bound:
+            self.use()
+
+    def release(self) -> None:
+        """Free the attachments and framebuffers."""
+        framebuffers = [fb for fb in (self._framebuffer, self._resolve_framebuffer) if fb is not None]
+        self.device.state.release_target(self, framebuffers)
+        for fb in framebuffers:
+            fb.release()
+        attachments = [*self.color_textures, *self._draw_attachments, self.depth_texture, self._draw_depth]
+        for texture in {id(t): t for t in attachments if t is not None}.values():
+            texture.release()

@@ -1,0 +1,66 @@
+"""Writing results atomically: into a temporary file beside the destination,
+then renamed over it, so that a crash or a full disk never leaves a
+half-written image where a good one was."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from contextlib import contextmanager
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ConfigError, OutputError
+
+_IMAGE_SUFFIXES = {".png": "PNG", ".jpg": "JPEG", ".jpeg": "JPEG", ".tif": "TIFF", ".tiff": "TIFF",
+                   ".bmp": "BMP", ".webp": "WEBP"}
+
+
+@contextmanager
+def atomic_path(path: str | Path):
+    """Yield a temporary path in the destination's folder; when the block
+    finishes without an error, rename it to ``path``, otherwise delete it."""
+    destination = Path(path)
+    folder = destination.parent if str(destination.parent) else Path(".")
+    if not folder.is_dir():
+        raise OutputError(f"folder {folder} does not exist", where=str(destination),
+                          hint="create the folder first or write somewhere else")
+    try:
+        handle, temporary = tempfile.mkstemp(prefix=f".{destination.name}.", suffix=".part", dir=folder)
+    except OSError as exc:
+        raise OutputError(f"cannot write in {folder} ({exc.strerror})", where=str(destination),
+                          hint="check the folder's permissions and free space") from None
+    os.close(handle)
+    try:
+        yield Path(temporary)
+        os.replace(temporary, destination)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
+
+
+def write_image(path: str | Path, image: np.ndarray) -> Path:
+    """Write an (rows, columns[, 3 or 4]) uint8 image, top row first, atomically.
+    The suffix picks the format (PNG, JPEG, TIFF, BMP, WebP)."""
+    from PIL import Image
+
+    destination = Path(path)
+    fmt = _IMAGE_SUFFIXES.get(destination.suffix.lower())
+    if fmt is None:
+        raise ConfigError(f"cannot tell an image format from the suffix {destination.suffix!r}",
+                          where=str(destination), hint="use one of " + ", ".join(sorted(_IMAGE_SUFFIXES)))
+    image = np.asarray(image)
+    if image.dtype != np.uint8 or image.ndim not in (2, 3):
+        raise ConfigError(f"an image to write must be uint8 (rows, columns[, channels]), got "
+                          f"{image.dtype} {image.shape}")
+    picture = Image.fromarray(image)
+    if fmt == "JPEG" and picture.mode == "RGBA":
+        picture = picture.convert("RGB")
+    with atomic_path(destination) as temporary:
+        try:
+            picture.save(temporary, format=fmt)
+        except OSError as exc:
+            raise OutputError(f"could not write the image ({exc})", where=str(destination),
+                              hint="check free space and permissions") from None
+    return destination

@@ -1,0 +1,60 @@
+"""Shared fixtures: one headless device for the whole run (on llvmpipe in CI),
+and a folder for images written when a comparison fails."""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from demoengine.gpu import Device, FullscreenPass, RenderTarget
+
+ARTIFACTS = Path(__file__).resolve().parent.parent / "test-output"
+
+
+@pytest.fixture(scope="session")
+def device():
+    """A headless OpenGL device. Creation failing is a test failure, not a skip:
+    the suite exists to check rendering."""
+    dev = Device.headless()
+    yield dev
+    dev.release()
+
+
+@pytest.fixture(autouse=True)
+def no_gl_errors(request):
+    """Fail any test that leaves an OpenGL error behind."""
+    yield
+    if "device" in request.fixturenames:
+        dev = request.getfixturevalue("device")
+        assert dev.gl_error() is None, "the test left a GL error set"
+
+
+@pytest.fixture
+def artifacts(request) -> Path:
+    """A folder for this test's failure images."""
+    folder = ARTIFACTS / request.node.name
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder
+
+
+def fragment_pass(device: Device, body: str, defines=None) -> FullscreenPass:
+    """A full-screen pass from fragment source text, registered under a name
+    derived from the text so that tests never collide."""
+    name = "test/" + hashlib.sha1(body.encode()).hexdigest()[:12] + ".frag.glsl"
+    device.shaders.add_source(name, body)
+    return FullscreenPass(device, name, defines=defines)
+
+
+def run_fragment(device: Device, body: str, size=(1, 1), *, textures=None, params=None, defines=None,
+                 fmt: str = "rgba32f") -> np.ndarray:
+    """Run a fragment program over a float target and read it back (top row first)."""
+    target = RenderTarget(device, size, color=(fmt,), depth=None)
+    try:
+        target.clear()
+        fragment_pass(device, body, defines).draw(target, textures=textures, params=params)
+        return target.read()
+    finally:
+        target.release()

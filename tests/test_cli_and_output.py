@@ -1,0 +1,79 @@
+"""The command line and atomic output."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from demoengine.cli import main, parse_size
+from demoengine.errors import ConfigError, OutputError
+from demoengine.output import atomic_path, write_image
+
+
+def test_render_check_writes_a_png_of_the_asked_size(tmp_path, capsys):
+    out = tmp_path / "check.png"
+    assert main(["render", "check", "-o", str(out), "--size", "96x64"]) == 0
+    with Image.open(out) as image:
+        assert image.size == (96, 64) and image.format == "PNG"
+    assert [p.name for p in tmp_path.iterdir()] == ["check.png"]  # no temporary left behind
+    assert "wrote" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("size,message", [("0x5", "positive"), ("ten", "WIDTHxHEIGHT"),
+                                          ("100000x10", "outside")])
+def test_bad_sizes_are_reported_not_raised(tmp_path, capsys, size, message):
+    assert main(["render", "check", "-o", str(tmp_path / "x.png"), "--size", size]) == 2
+    assert message in capsys.readouterr().err
+    assert not any(tmp_path.iterdir())
+
+
+def test_a_missing_output_folder_is_reported(tmp_path, capsys):
+    assert main(["render", "check", "-o", str(tmp_path / "no" / "x.png"), "--size", "8x8"]) == 2
+    assert "does not exist" in capsys.readouterr().err
+
+
+def test_info_prints_capabilities_as_json(capsys):
+    assert main(["info", "--json"]) == 0
+    info = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert info["gl_version"] >= "4.1" and info["renderer"]
+
+
+def test_the_module_runs_as_a_command():
+    result = subprocess.run([sys.executable, "-m", "demoengine", "info"], capture_output=True, text=True,
+                            timeout=120)
+    assert result.returncode == 0 and "renderer" in result.stdout
+
+
+def test_parse_size():
+    assert parse_size("640x360") == (640, 360)
+    assert parse_size(" 8 X 9 ") == (8, 9)
+    with pytest.raises(ConfigError):
+        parse_size("-1x4")
+
+
+def test_a_failed_write_keeps_the_old_file(tmp_path):
+    path = tmp_path / "image.png"
+    first = np.full((4, 4, 3), 200, np.uint8)
+    write_image(path, first)
+    with pytest.raises(RuntimeError):
+        with atomic_path(path) as temporary:
+            temporary.write_bytes(b"half an ima")
+            raise RuntimeError("the renderer crashed")
+    np.testing.assert_array_equal(np.asarray(Image.open(path)), first)
+    assert [p.name for p in tmp_path.iterdir()] == ["image.png"]
+
+
+def test_write_image_checks_its_input(tmp_path):
+    with pytest.raises(ConfigError, match="suffix"):
+        write_image(tmp_path / "x.exr", np.zeros((2, 2, 3), np.uint8))
+    with pytest.raises(ConfigError, match="uint8"):
+        write_image(tmp_path / "x.png", np.zeros((2, 2, 3)))
+    with pytest.raises(OutputError, match="does not exist"):
+        write_image(tmp_path / "missing" / "x.png", np.zeros((2, 2, 3), np.uint8))
+    jpeg = write_image(tmp_path / "x.jpg", np.zeros((2, 2, 4), np.uint8))
+    assert Image.open(jpeg).format == "JPEG"

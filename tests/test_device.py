@@ -1,0 +1,56 @@
+"""Device creation, capabilities, and clear errors when no context can be made."""
+
+from __future__ import annotations
+
+import moderngl
+import pytest
+
+from demoengine.errors import DeviceError
+from demoengine.gpu import Device
+
+
+def test_capabilities_describe_the_context(device):
+    caps = device.capabilities
+    assert caps.gl_version >= (4, 1)
+    assert caps.renderer
+    assert caps.max_texture_size >= 4096
+    assert caps.max_samples >= 1
+    assert caps.tessellation == (caps.gl_version >= (4, 0))
+    info = caps.as_dict()
+    assert info["gl_version"] == "%d.%d" % caps.gl_version
+    assert set(info) >= {"renderer", "max_texture_size", "max_samples", "tessellation", "software"}
+
+
+def test_missing_egl_library_names_the_package_to_install():
+    with pytest.raises(DeviceError) as info:
+        Device.headless(egl_library="libEGL-not-installed.so.1")
+    message = str(info.value)
+    assert "libEGL-not-installed.so.1" in message and "libegl1" in message
+
+
+def test_missing_gl_library_is_a_device_error():
+    with pytest.raises(DeviceError, match="libgl1-mesa-dri"):
+        Device.headless(gl_library="libGL-not-installed.so.1")
+
+
+def test_a_version_the_driver_lacks_is_a_device_error():
+    with pytest.raises(DeviceError) as info:
+        Device.headless(min_version=(9, 9))
+    assert "9.9" in str(info.value) and "offers OpenGL" in str(info.value)
+
+
+def test_wrap_uses_a_context_made_elsewhere_and_leaves_it_alive():
+    ctx = moderngl.create_context(standalone=True, backend="egl", require=410)
+    device = Device.wrap(ctx)
+    assert device.capabilities.gl_version >= (4, 1)
+    device.release()
+    assert ctx.version_code >= 410  # still usable: the device did not own it
+    ctx.release()
+    with pytest.raises(DeviceError, match="moderngl.Context"):
+        Device.wrap(object())
+
+
+def test_headless_device_as_a_context_manager_releases():
+    with Device.headless() as device:
+        assert device.programs is not None
+    device.release()  # a second release is harmless

@@ -1,0 +1,108 @@
+"""Transforms against analytic values, and procedural meshes' invariants."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from demoengine.errors import ConfigError
+from demoengine.geometry import primitives, transforms
+from demoengine.geometry.textures import checkerboard
+
+
+def test_perspective_maps_the_near_and_far_planes_to_ndc_depth_minus_one_and_one():
+    proj = transforms.perspective(np.radians(60), 1.5, 0.5, 20.0)
+    near_far = transforms.transform_points(proj, [[0, 0, -0.5], [0, 0, -20.0]])
+    np.testing.assert_allclose(near_far[:, 2], [-1, 1], atol=1e-6)
+    # The top edge of the frustum at distance d is at d * tan(fov / 2).
+    d = 3.0
+    top = transforms.transform_points(proj, [[0, d * np.tan(np.radians(30)), -d]])
+    np.testing.assert_allclose(top[0, 1], 1.0, atol=1e-6)
+    right = transforms.transform_points(proj, [[1.5 * d * np.tan(np.radians(30)), 0, -d]])
+    np.testing.assert_allclose(right[0, 0], 1.0, atol=1e-6)
+
+
+def test_orthographic_maps_its_box_to_the_ndc_cube():
+    proj = transforms.orthographic(-2, 4, -1, 3, 1, 11)
+    corners = transforms.transform_points(proj, [[-2, -1, -1], [4, 3, -11]])
+    np.testing.assert_allclose(corners, [[-1, -1, -1], [1, 1, 1]], atol=1e-6)
+
+
+def test_look_at_puts_the_eye_at_the_origin_and_the_target_down_minus_z():
+    eye, target = np.array([3.0, 2.0, 5.0]), np.array([-1.0, 0.5, 0.0])
+    view = transforms.look_at(eye, target)
+    p = transforms.transform_points(view, [eye, target])
+    np.testing.assert_allclose(p[0], 0, atol=1e-5)
+    np.testing.assert_allclose(p[1], [0, 0, -np.linalg.norm(target - eye)], atol=1e-5)
+    np.testing.assert_allclose(view[:3, :3] @ view[:3, :3].T, np.eye(3), atol=1e-6)
+    up = transforms.transform_points(view, [eye + [0, 1, 0]])[0]
+    assert up[1] > 0  # world up stays up on screen
+    with pytest.raises(ConfigError):
+        transforms.look_at(eye, eye)
+    with pytest.raises(ConfigError):
+        transforms.look_at((0, 0, 0), (0, 5, 0))
+
+
+def test_rotation_follows_the_right_hand_rule():
+    r = transforms.rotation((0, 0, 1), np.pi / 2)
+    np.testing.assert_allclose(r[:3, :3] @ [1, 0, 0], [0, 1, 0], atol=1e-6)
+    r = transforms.rotation((0, 1, 0), np.pi / 2)
+    np.testing.assert_allclose(r[:3, :3] @ [0, 0, 1], [1, 0, 0], atol=1e-6)
+    with pytest.raises(ConfigError):
+        transforms.rotation((0, 0, 0), 1.0)
+
+
+def test_normal_matrix_keeps_normals_perpendicular_under_non_uniform_scale():
+    model = transforms.scaling((3.0, 1.0, 0.5)) @ transforms.rotation((1, 1, 0), 0.7)
+    tangent = np.array([1.0, -1.0, 0.3])
+    normal = np.cross(tangent, [0.2, 0.4, 1.0])
+    t2 = model[:3, :3] @ tangent
+    n2 = transforms.normal_matrix(model) @ normal
+    assert abs(np.dot(t2, n2)) < 1e-5
+
+
+def test_translation_and_scaling():
+    m = transforms.translation((1, 2, 3)) @ transforms.scaling(2)
+    np.testing.assert_allclose(transforms.transform_points(m, [[1, 1, 1]]), [[3, 4, 5]])
+
+
+@pytest.mark.parametrize("mesh", [primitives.box((1.0, 2.0, 3.0)), primitives.uv_sphere(0.7, 24, 12),
+                                  primitives.plane((2.0, 4.0), segments=3)], ids=["box", "sphere", "plane"])
+def test_meshes_wind_counter_clockwise_seen_from_outside(mesh):
+    p = mesh.positions.astype(np.float64)
+    a, b, c = p[mesh.indices[:, 0]], p[mesh.indices[:, 1]], p[mesh.indices[:, 2]]
+    face_normals = np.cross(b - a, c - a)
+    vertex_normals = mesh.normals[mesh.indices].mean(axis=1)
+    assert np.all(np.sum(face_normals * vertex_normals, axis=1) > 0)
+    np.testing.assert_allclose(np.linalg.norm(mesh.normals, axis=1), 1.0, atol=1e-6)
+    assert mesh.texcoords.min() >= 0.0 and mesh.texcoords.max() <= 1.0
+    assert mesh.indices.max() < mesh.vertex_count
+
+
+def test_box_sphere_and_plane_shapes():
+    box = primitives.box((1.0, 2.0, 3.0))
+    assert (box.vertex_count, box.triangle_count) == (24, 12)
+    lo, hi = box.bounds()
+    np.testing.assert_allclose(hi - lo, [1, 2, 3])
+    sphere = primitives.uv_sphere(0.7, 24, 12)
+    np.testing.assert_allclose(np.linalg.norm(sphere.positions, axis=1), 0.7, atol=1e-6)
+    assert sphere.triangle_count == 24 * 12 * 2 - 2 * 24  # the poles' degenerate halves dropped
+    plane = primitives.plane((2.0, 4.0), segments=3)
+    assert plane.triangle_count == 18
+    np.testing.assert_allclose(plane.positions[:, 1], 0.0)
+    # The texture's top edge (v = 0) lies at -Z.
+    assert plane.positions[plane.texcoords[:, 1] == 0.0, 2].max() == -2.0
+    with pytest.raises(ConfigError):
+        primitives.uv_sphere(1.0, 2, 2)
+    with pytest.raises(ConfigError):
+        primitives.plane(segments=0)
+
+
+def test_checkerboard():
+    board = checkerboard(8, 4, (255, 0, 0, 255), (0, 0, 255, 255))
+    assert board.shape == (8, 8, 4) and board.dtype == np.uint8
+    assert board[0, 0].tolist() == [255, 0, 0, 255]
+    assert board[0, 2].tolist() == [0, 0, 255, 255]
+    assert board[2, 2].tolist() == [255, 0, 0, 255]
+    with pytest.raises(ConfigError):
+        checkerboard(10, 4)

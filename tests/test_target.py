@@ -1,0 +1,120 @@
+"""Render targets: MRT, depth, multisampling and resolve, resize, clear."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from demoengine.errors import ConfigError
+from demoengine.gpu import PipelineState, RenderTarget
+
+from conftest import fragment_pass
+
+MRT = """
+layout(location = 0) out vec4 a;
+layout(location = 1) out vec4 b;
+layout(location = 2) out vec4 c;
+void main() {
+    a = vec4(1.0, 0.0, 0.0, 1.0);
+    b = vec4(0.0, 0.5, 0.0, 0.25);
+    c = vec4(gl_FragCoord.xy, 7.0, 8.0);
+}
+"""
+
+
+def test_each_attachment_reads_back_its_own_colour(device):
+    target = RenderTarget(device, (3, 2), color=("rgba8", "rgba16f", "rgba32f"), depth=None)
+    target.clear()
+    fragment_pass(device, MRT).draw(target)
+    np.testing.assert_array_equal(target.read(0), np.broadcast_to([255, 0, 0, 255], (2, 3, 4)))
+    np.testing.assert_array_equal(target.read(1), np.broadcast_to(np.float16([0, 0.5, 0, 0.25]), (2, 3, 4)))
+    coords = target.read(2)
+    assert coords.dtype == np.float32
+    # Top row first: the first row read holds the pixels with the largest y.
+    np.testing.assert_array_equal(coords[0, :, 1], 1.5)
+    np.testing.assert_array_equal(coords[1, :, 1], 0.5)
+    np.testing.assert_array_equal(coords[0, :, 0], [0.5, 1.5, 2.5])
+    with pytest.raises(ConfigError):
+        target.read(3)
+    target.release()
+
+
+EDGE = """
+layout(location = 0) out vec4 c;
+void main() { c = vec4(1.0); }
+"""
+
+
+def draw_diagonal(device, target):
+    """A triangle through the target's diagonal, drawn with a depth of 0.5."""
+    from demoengine.gpu import Buffer, VertexArray, VertexBinding
+    device.shaders.add_source("test/diag.vert.glsl",
+                              "in vec2 in_position; void main() { gl_Position = vec4(in_position, 0.0, 1.0); }")
+    device.shaders.add_source("test/diag.frag.glsl", EDGE)
+    program = device.programs.get(vertex="test/diag.vert.glsl", fragment="test/diag.frag.glsl")
+    buffer = Buffer(device, np.array([[-1, -1], [1, -1], [1, 1]], np.float32))
+    vao = VertexArray(device, program, [VertexBinding(buffer, [("in_position", "2f")])])
+    target.use()
+    device.state.apply(PipelineState(cull="none"))
+    vao.draw()
+    vao.release()
+    buffer.release()
+
+
+def test_multisampling_resolves_edges_to_partial_coverage(device):
+    single = RenderTarget(device, (16, 16), color=("rgba32f",), depth="depth24")
+    multi = RenderTarget(device, (16, 16), color=("rgba32f",), depth="depth24", samples=4)
+    for target in (single, multi):
+        target.clear()
+        draw_diagonal(device, target)
+    hard = single.read()[..., 0]
+    soft = multi.read()[..., 0]
+    assert set(np.unique(hard)) <= {0.0, 1.0}
+    assert np.any((soft > 0.0) & (soft < 1.0))  # edge pixels partly covered
+    interior = (hard == 1.0) & (np.roll(hard, 1, 1) == 1.0) & (np.roll(hard, -1, 0) == 1.0)
+    np.testing.assert_array_equal(soft[interior], 1.0)
+    # The resolved depth is the triangle's depth where it is fully covered.
+    np.testing.assert_allclose(multi.read_depth()[interior], 0.5, atol=1e-6)
+    # Coverage is conserved: the mean is the triangle's half of the image.
+    assert abs(soft.mean() - 0.5) < 0.02
+    single.release()
+    multi.release()
+
+
+def test_resize_reallocates_and_still_renders(device):
+    target = RenderTarget(device, (4, 4), color=("rgba8",), depth="depth24", samples=2)
+    target.resize((10, 6))
+    assert target.size == (10, 6)
+    target.clear(color=(0.0, 1.0, 0.0, 1.0))
+    image = target.read()
+    assert image.shape == (6, 10, 4)
+    np.testing.assert_array_equal(image[..., 1], 255)
+    assert target.read_depth().shape == (6, 10)
+    target.release()
+
+
+def test_clear_ignores_the_current_write_masks(device):
+    target = RenderTarget(device, (2, 2), color=("rgba8",), depth="depth24")
+    target.use()
+    device.state.apply(PipelineState(depth_write=False, color_mask=(False, False, False, False)))
+    target.clear(color=(1.0, 1.0, 1.0, 1.0), depth=0.25)
+    np.testing.assert_array_equal(target.read(), 255)
+    np.testing.assert_allclose(target.read_depth(), 0.25, atol=1e-6)
+    # The masks still hold for draws after the clear.
+    black = fragment_pass(device, "layout(location = 0) out vec4 c; void main() { c = vec4(0.0); }")
+    black.state = device.state.current.replace(depth_test=False, cull="none")
+    black.draw(target)
+    np.testing.assert_array_equal(target.read(), 255)
+    device.state.apply(PipelineState())
+    target.release()
+
+
+def test_target_errors(device):
+    with pytest.raises(ConfigError):
+        RenderTarget(device, (4, 4), color=(), depth=None)
+    with pytest.raises(ConfigError, match="samples"):
+        RenderTarget(device, (4, 4), samples=device.capabilities.max_samples * 2)
+    no_depth = RenderTarget(device, (4, 4), depth=None)
+    with pytest.raises(ConfigError, match="no depth"):
+        no_depth.read_depth()
+    no_depth.release()
