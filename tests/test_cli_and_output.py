@@ -68,6 +68,16 @@ def test_a_failed_write_keeps_the_old_file(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["image.png"]
 
 
+def test_written_files_get_the_usual_permissions(tmp_path):
+    import os
+    mask = os.umask(0o022)
+    try:
+        path = write_image(tmp_path / "image.png", np.zeros((2, 2, 3), np.uint8))
+    finally:
+        os.umask(mask)
+    assert path.stat().st_mode & 0o777 == 0o644
+
+
 def test_write_image_checks_its_input(tmp_path):
     with pytest.raises(ConfigError, match="suffix"):
         write_image(tmp_path / "x.exr", np.zeros((2, 2, 3), np.uint8))

@@ -33,7 +33,6 @@ class Capabilities:
     gl_version: tuple[int, int]
     vendor: str
     renderer: str
-    glsl_version: str
     max_texture_size: int
     max_cube_map_size: int
     max_array_layers: int
@@ -57,7 +56,6 @@ class Capabilities:
             "gl_version": f"{self.gl_version[0]}.{self.gl_version[1]}",
             "vendor": self.vendor,
             "renderer": self.renderer,
-            "glsl_version": self.glsl_version,
             "max_texture_size": self.max_texture_size,
             "max_cube_map_size": self.max_cube_map_size,
             "max_array_layers": self.max_array_layers,
@@ -81,7 +79,6 @@ def _read_capabilities(ctx: moderngl.Context) -> Capabilities:
         gl_version=(major, minor),
         vendor=str(info.get("GL_VENDOR", "")),
         renderer=str(info.get("GL_RENDERER", "")),
-        glsl_version=str(info.get("GL_SHADING_LANGUAGE_VERSION", "")),
         max_texture_size=int(info.get("GL_MAX_TEXTURE_SIZE", 0)),
         max_cube_map_size=int(info.get("GL_MAX_CUBE_MAP_TEXTURE_SIZE", 0)),
         max_array_layers=int(info.get("GL_MAX_ARRAY_TEXTURE_LAYERS", 0)),
