@@ -42,15 +42,20 @@ def _command_info(args) -> int:
 
 
 def _command_render(args) -> int:
-    from .demos.check import CheckScene
+    from .demos.check import render_check
     from .gpu import Device
     from .output import write_image
+    from .render import Renderer
 
     size = parse_size(args.size)
     with Device.headless() as device:
-        scene = CheckScene(device)
-        image = scene.render(size)
-        scene.release()
+        limit = device.capabilities.max_texture_size
+        if not (size[0] <= limit and size[1] <= limit):
+            raise ConfigError(f"image size {size[0]}x{size[1]} is outside 1..{limit}",
+                              hint="the device's largest texture size bounds the image")
+        renderer = Renderer(device)
+        image = render_check(renderer, size)
+        renderer.release()
     path = write_image(Path(args.output), image)
     print(f"wrote {path} ({size[0]}x{size[1]}, {device.capabilities.renderer})")
     return 0

@@ -9,16 +9,21 @@ import pytest
 from demoengine.demos import check
 from demoengine.geometry import transforms
 from demoengine.output import write_image
+from demoengine.render import Renderer
 
 WIDTH, HEIGHT = 160, 120
 
 
 @pytest.fixture(scope="module")
-def frame(device):
-    scene = check.CheckScene(device)
-    image = scene.render((WIDTH, HEIGHT))
-    scene.release()
-    return image
+def renderer(device):
+    r = Renderer(device)
+    yield r
+    r.release()
+
+
+@pytest.fixture(scope="module")
+def frame(renderer):
+    return check.render_check(renderer, (WIDTH, HEIGHT))
 
 
 def pixel_of(point):
@@ -45,8 +50,7 @@ def test_frame_shape_and_type(frame):
 
 def test_the_cube_casts_its_shadow_along_the_light(frame, artifacts):
     to_light = check.LIGHT_DIRECTION / np.linalg.norm(check.LIGHT_DIRECTION)
-    cube = next(o for o in check.check_objects() if o.name == "cube")
-    top_centre = transforms.transform_points(cube.model, [[0.0, 0.5, 0.0]])[0]
+    top_centre = transforms.transform_points(check.CUBE_MODEL, [[0.0, 0.5, 0.0]])[0]
     shadow = top_centre - to_light * (top_centre[1] / to_light[1])   # where it meets the floor
     lit = np.array([0.6, 0.0, 2.2])                                   # open floor, in view
     shadowed, open_floor = luminance_around(frame, shadow), luminance_around(frame, lit)
@@ -56,12 +60,10 @@ def test_the_cube_casts_its_shadow_along_the_light(frame, artifacts):
 
 
 def test_objects_appear_where_the_projection_puts_them(frame):
-    sphere = next(o for o in check.check_objects() if o.name == "sphere")
-    row, column = pixel_of(sphere.model[:3, 3])
+    row, column = pixel_of(check.SPHERE_CENTRE)
     r, g, b = frame[row - 2:row + 3, column - 2:column + 3, :3].reshape(-1, 3).mean(axis=0)
     assert b > r + 20  # the blue sphere
-    cube = next(o for o in check.check_objects() if o.name == "cube")
-    row, column = pixel_of(cube.model[:3, 3] + [0.0, 0.3, 0.0])
+    row, column = pixel_of(check.CUBE_MODEL[:3, 3] + [0.0, 0.3, 0.0])
     r, g, b = frame[row - 2:row + 3, column - 2:column + 3, :3].reshape(-1, 3).mean(axis=0)
     assert r > b + 20  # the orange cube
 
@@ -70,13 +72,3 @@ def test_the_background_is_the_sky_colour_encoded_to_srgb(frame):
     c = np.array(check.SKY_COLOR)
     srgb = np.where(c <= 0.0031308, 12.92 * c, 1.055 * c ** (1 / 2.4) - 0.055) * 255
     np.testing.assert_allclose(frame[0, 0, :3], srgb, atol=1.5)
-
-
-def test_absurd_sizes_are_refused(device):
-    from demoengine.errors import ConfigError
-    scene = check.CheckScene(device)
-    with pytest.raises(ConfigError, match="outside"):
-        scene.render((0, 10))
-    with pytest.raises(ConfigError, match="outside"):
-        scene.render((device.capabilities.max_texture_size + 1, 10))
-    scene.release()

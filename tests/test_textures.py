@@ -186,3 +186,19 @@ def test_bad_texture_input_is_a_config_error(device):
     with pytest.raises(ConfigError):
         texture.set_sampling(wrap="border")
     texture.release()
+
+
+def test_wrap_can_differ_along_t(device):
+    data = np.array([[[0.25] * 4, [0.75] * 4], [[0.5] * 4, [1.0] * 4]], dtype=np.float32)  # 2x2
+    texture = Texture2D.from_array(device, data)
+    outside = """
+    uniform sampler2D u_tex; layout(location = 0) out vec4 c;
+    void main() { c = texture(u_tex, vec2(1.25, 1.25)); }
+    """
+    mixed = Sampler(device, filter="nearest", mipmap=None, wrap="repeat", wrap_t="clamp")
+    # s repeats to 0.25 (column 0); t clamps to the last row.
+    assert run_fragment(device, outside, textures={"u_tex": (texture, mixed)})[0, 0, 0] == 0.5
+    texture.set_sampling(filter="nearest", mipmap=None, wrap="clamp", wrap_t="repeat")
+    assert run_fragment(device, outside, textures={"u_tex": texture})[0, 0, 0] == 0.75
+    with pytest.raises(ConfigError):
+        SamplerState(wrap="border", wrap_t="clamp")

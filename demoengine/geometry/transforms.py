@@ -102,3 +102,73 @@ def transform_points(matrix: np.ndarray, points: np.ndarray) -> np.ndarray:
     p = np.asarray(points, dtype=np.float64)
     h = np.concatenate([p, np.ones((*p.shape[:-1], 1))], axis=-1) @ np.asarray(matrix, dtype=np.float64).T
     return h[..., :3] / h[..., 3:4]
+
+
+# -- quaternions (x, y, z, w), glTF's order; batches have shape (..., 4) ----------
+
+def quaternion_to_matrix(q: np.ndarray) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) of unit quaternions (..., 4) in (x, y, z, w) order."""
+    q = np.asarray(q, dtype=np.float64)
+    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    xx, yy, zz = x * x, y * y, z * z
+    xy, xz, yz, wx, wy, wz = x * y, x * z, y * z, w * x, w * y, w * z
+    m = np.empty(q.shape[:-1] + (3, 3))
+    m[..., 0, 0] = 1 - 2 * (yy + zz)
+    m[..., 0, 1] = 2 * (xy - wz)
+    m[..., 0, 2] = 2 * (xz + wy)
+    m[..., 1, 0] = 2 * (xy + wz)
+    m[..., 1, 1] = 1 - 2 * (xx + zz)
+    m[..., 1, 2] = 2 * (yz - wx)
+    m[..., 2, 0] = 2 * (xz - wy)
+    m[..., 2, 1] = 2 * (yz + wx)
+    m[..., 2, 2] = 1 - 2 * (xx + yy)
+    return m
+
+
+def quaternion_from_axis_angle(axis, angle: float) -> np.ndarray:
+    """The unit quaternion (x, y, z, w) of a rotation by ``angle`` radians about ``axis``."""
+    a = np.asarray(axis, dtype=np.float64)
+    length = np.linalg.norm(a)
+    if length == 0:
+        raise ConfigError("rotation axis has zero length")
+    return np.concatenate([a / length * np.sin(angle / 2), [np.cos(angle / 2)]])
+
+
+def quaternion_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product ``a * b`` (rotate by b, then by a) of (..., 4) quaternions."""
+    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    ax, ay, az, aw = np.moveaxis(a, -1, 0)
+    bx, by, bz, bw = np.moveaxis(b, -1, 0)
+    return np.stack([aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx,
+                     aw * bz + ax * by - ay * bx + az * bw,
+                     aw * bw - ax * bx - ay * by - az * bz], axis=-1)
+
+
+def slerp(a: np.ndarray, b: np.ndarray, t) -> np.ndarray:
+    """Spherical linear interpolation of unit quaternions along the shorter
+    arc (``b`` is negated when ``a . b < 0``), batched over leading axes."""
+    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    t = np.asarray(t, dtype=np.float64)[..., None]
+    dot = np.sum(a * b, axis=-1, keepdims=True)
+    b = np.where(dot < 0, -b, b)
+    dot = np.abs(dot)
+    close = dot > 0.9995  # nearly parallel: lerp and normalize avoids dividing by sin(0)
+    theta = np.arccos(np.clip(dot, -1.0, 1.0))
+    sin_theta = np.where(close, 1.0, np.sin(theta))
+    wa = np.where(close, 1 - t, np.sin((1 - t) * theta) / sin_theta)
+    wb = np.where(close, t, np.sin(t * theta) / sin_theta)
+    q = wa * a + wb * b
+    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+
+
+def compose_trs(translation: np.ndarray, rotation: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """Local matrices T * R * S (glTF's order) for batches: translations (N, 3),
+    quaternions (N, 4), scales (N, 3) give (N, 4, 4) float64."""
+    translation = np.asarray(translation, dtype=np.float64)
+    m = np.zeros(translation.shape[:-1] + (4, 4))
+    m[..., :3, :3] = quaternion_to_matrix(rotation) * np.asarray(scale, dtype=np.float64)[..., None, :]
+    m[..., :3, 3] = translation
+    m[..., 3, 3] = 1.0
+    return m
+

@@ -72,9 +72,10 @@ class Buffer:
         array = np.frombuffer(self.read(), dtype=dtype)
         return array.reshape(shape) if shape is not None else array
 
-    def bind_to_uniform_block(self, binding: int) -> None:
-        """Bind to a uniform-block binding point."""
-        self._buffer.bind_to_uniform_block(binding)
+    def bind_to_uniform_block(self, binding: int, offset: int = 0, size: int = -1) -> None:
+        """Bind the buffer (or ``size`` bytes from ``offset``, a multiple of the
+        device's uniform_buffer_offset_alignment) to a uniform-block binding point."""
+        self._buffer.bind_to_uniform_block(binding, offset=offset, size=size)
 
     def release(self) -> None:
         """Free the GPU memory."""

@@ -40,6 +40,8 @@ class Capabilities:
     max_texture_units: int
     max_color_attachments: int
     max_anisotropy: float
+    max_uniform_block_size: int
+    uniform_buffer_offset_alignment: int
     tessellation: bool
     compute: bool
     timer_query: bool
@@ -63,6 +65,8 @@ class Capabilities:
             "max_texture_units": self.max_texture_units,
             "max_color_attachments": self.max_color_attachments,
             "max_anisotropy": self.max_anisotropy,
+            "max_uniform_block_size": self.max_uniform_block_size,
+            "uniform_buffer_offset_alignment": self.uniform_buffer_offset_alignment,
             "tessellation": self.tessellation,
             "compute": self.compute,
             "timer_query": self.timer_query,
@@ -86,6 +90,8 @@ def _read_capabilities(ctx: moderngl.Context) -> Capabilities:
         max_texture_units=int(ctx.max_texture_units),
         max_color_attachments=int(info.get("GL_MAX_COLOR_ATTACHMENTS", 0)),
         max_anisotropy=float(ctx.max_anisotropy),
+        max_uniform_block_size=int(info.get("GL_MAX_UNIFORM_BLOCK_SIZE", 16384)),
+        uniform_buffer_offset_alignment=int(info.get("GL_UNIFORM_BUFFER_OFFSET_ALIGNMENT", 256)),
         tessellation=code >= 400 or "GL_ARB_tessellation_shader" in extensions,
         compute=code >= 430 or "GL_ARB_compute_shader" in extensions,
         timer_query=code >= 330 or "GL_ARB_timer_query" in extensions,

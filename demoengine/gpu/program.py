@@ -234,12 +234,18 @@ class Program:
             elif not skip_missing:
                 raise self._unknown(name)
 
-    def bind_texture(self, name: str, texture, sampler=None) -> None:
-        """Bind ``texture`` (and optionally a :class:`Sampler`) for sampler uniform ``name``."""
+    def bind_texture(self, name: str, texture, sampler=None, *, index: int = 0) -> None:
+        """Bind ``texture`` (and optionally a :class:`Sampler`) for sampler uniform
+        ``name``, or for element ``index`` of a sampler array."""
         unit = self._texture_units.get(name)
         if unit is None:
             raise self._unknown(name, samplers=True)
-        self.device.state.bind_texture(unit, texture, sampler)
+        if index:
+            length = self.uniforms[name].array_length
+            if not 0 <= index < length:
+                raise ParameterError(f"sampler array {name!r} has {length} active elements, not {index + 1}",
+                                     where=f"program {self.label!r}")
+        self.device.state.bind_texture(unit + index, texture, sampler)
 
     def texture_unit(self, name: str) -> int:
         """The texture unit the program reads sampler uniform ``name`` from."""

@@ -29,7 +29,8 @@ class SamplerState:
 
     ``filter`` applies within a level, ``mipmap`` between levels (None: level 0
     only); ``wrap`` is ``"repeat"``, ``"clamp"`` (to edge) or ``"border"``
-    (``border_color`` outside [0, 1]); ``anisotropy`` from 1 (off) to the
+    (``border_color`` outside [0, 1]), and ``wrap_t``, when given, overrides
+    it along t (repeat or clamp); ``anisotropy`` from 1 (off) to the
     device's maximum; ``compare`` turns a depth texture into a shadow sampler
     (``texture(sampler2DShadow, vec3(uv, ref))`` returns ``ref <compare> depth``).
     """
@@ -37,6 +38,7 @@ class SamplerState:
     filter: str = "linear"
     mipmap: str | None = "linear"
     wrap: str = "repeat"
+    wrap_t: str | None = None
     anisotropy: float = 1.0
     compare: str | None = None
     border_color: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
@@ -48,8 +50,14 @@ class SamplerState:
                                       ("compare", self.compare, _COMPARE)):
             if value not in allowed:
                 raise ConfigError(f"sampler {field} {value!r} is not one of {allowed}")
+        if self.wrap_t not in (None, "repeat", "clamp") or (self.wrap_t and self.wrap == "border"):
+            raise ConfigError(f"sampler wrap_t {self.wrap_t!r} must be repeat or clamp, with wrap repeat or clamp")
         if not 1.0 <= self.anisotropy <= 16.0:
             raise ConfigError(f"sampler anisotropy {self.anisotropy} is outside 1..16")
+
+    def repeats(self) -> tuple[bool, bool]:
+        """Whether s and t repeat (otherwise they clamp)."""
+        return self.wrap == "repeat", (self.wrap_t or self.wrap) == "repeat"
 
     def gl_filter(self) -> tuple[int, int]:
         """(minification, magnification) GL filter enums."""
@@ -69,9 +77,9 @@ class Sampler:
     def __init__(self, device: Device, state: SamplerState | None = None, **fields):
         self.state = state if state is not None else SamplerState(**fields)
         s = self.state
-        repeat = s.wrap == "repeat"
+        repeat_s, repeat_t = s.repeats()
         self._sampler = device._ctx.sampler(
-            repeat_x=repeat, repeat_y=repeat, repeat_z=repeat, filter=s.gl_filter(),
+            repeat_x=repeat_s, repeat_y=repeat_t, repeat_z=repeat_s, filter=s.gl_filter(),
             anisotropy=min(s.anisotropy, device.capabilities.max_anisotropy or 1.0),
             compare_func=s.compare or "",
             border_color=s.border_color if s.wrap == "border" else None)
@@ -116,7 +124,7 @@ class Texture:
         tex = self._tex
         tex.filter = state.gl_filter()
         if hasattr(tex, "repeat_x"):
-            tex.repeat_x = tex.repeat_y = state.wrap == "repeat"
+            tex.repeat_x, tex.repeat_y = state.repeats()
         tex.anisotropy = min(state.anisotropy, self.device.capabilities.max_anisotropy or 1.0)
         if state.compare is not None or self.format.depth:
             tex.compare_func = state.compare or ""

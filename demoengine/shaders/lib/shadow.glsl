@@ -3,11 +3,7 @@
 // Percentage-closer filtering of a depth map with compare sampling: each tap
 // returns the fraction of a 2x2 footprint that is lit, and the taps form a
 // Poisson disc rotated by a per-pixel angle, so that a few taps give a smooth
-// penumbra instead of banding. SHADOW_SAMPLES taps (at most 16).
-
-#ifndef SHADOW_SAMPLES
-#define SHADOW_SAMPLES 8
-#endif
+// penumbra instead of banding. Up to 16 taps.
 
 const vec2 POISSON_DISC[16] = vec2[](
     vec2(-0.94201624, -0.39906216), vec2(0.94558609, -0.76890725),
@@ -20,8 +16,9 @@ const vec2 POISSON_DISC[16] = vec2[](
     vec2(0.19984126, 0.78641367), vec2(0.14383161, -0.14100790));
 
 // light_ndc: the point in the light's clip space after the divide, in [-1, 1].
-// radius: the filter radius in shadow-map texels. Returns 1 lit, 0 shadowed.
-float shadow_pcf(sampler2DShadow shadow_map, vec3 light_ndc, float radius, vec2 pixel) {
+// radius: the filter radius in shadow-map texels; samples: taps, 1 to 16.
+// Returns 1 lit, 0 shadowed.
+float shadow_pcf(sampler2DShadow shadow_map, vec3 light_ndc, float radius, vec2 pixel, int samples) {
     vec3 p = light_ndc * 0.5 + 0.5;
     if (p.z >= 1.0) {
         return 1.0;  // beyond the light's far plane: nothing can shadow it
@@ -30,9 +27,13 @@ float shadow_pcf(sampler2DShadow shadow_map, vec3 light_ndc, float radius, vec2 
     float angle = 6.28318530718 * interleaved_gradient_noise(pixel);
     mat2 spin = mat2(cos(angle), sin(angle), -sin(angle), cos(angle));
     float lit = 0.0;
-    for (int i = 0; i < SHADOW_SAMPLES; ++i) {
+    int taps = clamp(samples, 1, 16);
+    for (int i = 0; i < 16; ++i) {
+        if (i >= taps) {
+            break;
+        }
         vec2 offset = spin * POISSON_DISC[i] * radius * texel;
         lit += texture(shadow_map, vec3(p.xy + offset, p.z));
     }
-    return lit / float(SHADOW_SAMPLES);
+    return lit / float(taps);
 }

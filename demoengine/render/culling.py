@@ -1,0 +1,28 @@
+"""Frustum culling of many boxes in one vectorized test."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def frustum_planes(view_projection: np.ndarray) -> np.ndarray:
+    """The six planes (left, right, bottom, top, near, far) of a GL clip
+    space, as (6, 4) rows (a, b, c, d) with unit normals pointing inwards:
+    a point p is inside a plane when a*x + b*y + c*z + d >= 0
+    (Gribb and Hartmann's extraction from the matrix rows)."""
+    m = np.asarray(view_projection, dtype=np.float64)
+    rows = [m[3] + m[0], m[3] - m[0], m[3] + m[1], m[3] - m[1], m[3] + m[2], m[3] - m[2]]
+    planes = np.stack(rows)
+    length = np.linalg.norm(planes[:, :3], axis=1, keepdims=True)
+    return planes / np.where(length > 0, length, 1.0)
+
+
+def boxes_in_frustum(planes: np.ndarray, lows: np.ndarray, highs: np.ndarray) -> np.ndarray:
+    """Which axis-aligned boxes (lows, highs: (N, 3)) may be visible: False
+    only for boxes wholly outside some plane, so no visible box is culled
+    (a box near a frustum corner can be kept though outside)."""
+    centre = (np.asarray(lows, dtype=np.float64) + highs) * 0.5
+    extent = (np.asarray(highs, dtype=np.float64) - lows) * 0.5
+    distance = centre @ planes[:, :3].T + planes[:, 3]          # (N, 6)
+    reach = extent @ np.abs(planes[:, :3]).T                     # (N, 6)
+    return np.all(distance + reach >= 0.0, axis=1)

@@ -1,0 +1,402 @@
+"""The renderer: the only part of the engine that issues draws.
+
+One frame: update world transforms; cull every drawable's world box against
+the view frustum in one vectorized test; sort the visible draws (opaque by
+pass, program, material and primitive, then front to back; blended back to
+front); group runs of the same (primitive, material) into instanced
+batches; draw a shadow map per shadow-casting light; draw the scene in
+linear HDR, multisampled; resolve and encode to sRGB into the target.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+import weakref
+from contextlib import nullcontext
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..geometry.bounds import transform_boxes
+from ..gpu import Buffer, Device, FullscreenPass, GpuTimers, PipelineState, RenderTarget
+from ..scene import Material, Scene
+from .culling import boxes_in_frustum, frustum_planes
+from .effects import RenderWarning, get_effect
+from .queue import PASS_BLEND, DrawGroup, DrawList, build_draw_list, runs, sort_draws
+from .resources import GpuResources
+from .shadow_fit import directional_shadow_matrix, spot_shadow_matrix, view_slice_corners
+from .uniforms import MAX_LIGHTS, MAX_SHADOWS, pack_frame, pack_lights
+from .view import View
+
+_MAT4_BYTES = 64
+_SHADOW_STATE = PipelineState(cull="none", polygon_offset=(2.0, 4.0), color_mask=(False,) * 4)
+
+
+@dataclass
+class FrameStats:
+    """What one frame did. Counts cover every pass (shadow maps included)
+    unless named otherwise; ``cpu_ms`` has the stages transforms, culling,
+    sorting, shadows (their culling and batching) and submission; ``gpu_ms``
+    has the passes shadows, scene and post, when the renderer times them."""
+
+    objects: int = 0
+    visible: int = 0
+    culled: int = 0
+    draws: int = 0
+    instances: int = 0
+    triangles: int = 0
+    shadow_maps: int = 0
+    state_changes: int = 0
+    program_binds: int = 0
+    texture_binds: int = 0
+    cpu_ms: dict = field(default_factory=dict)
+    gpu_ms: dict = field(default_factory=dict)
+
+
+@dataclass
+class _Batch:
+    """Instances of one group drawn with one call, from ``slot`` of the instance buffer."""
+
+    group: DrawGroup
+    slot: int
+    count: int
+    draws: np.ndarray
+
+
+@dataclass
+class _ShadowJob:
+    light: object
+    matrix: np.ndarray
+    normal_offset: float
+    perspective: bool
+    draws: np.ndarray
+    batches: list = field(default_factory=list)
+
+
+class Renderer:
+    """Draws views of scenes on one device.
+
+    ``timing=True`` measures each pass's GPU time (waiting for the GPU at the
+    end of the frame to read it), reported in :attr:`FrameStats.gpu_ms`.
+    """
+
+    def __init__(self, device: Device, *, timing: bool = False):
+        self.device = device
+        self.timing = timing
+        self.resources = GpuResources(device)
+        caps = device.capabilities
+        self.instance_capacity = max(1, min(1024, caps.max_uniform_block_size // _MAT4_BYTES))
+        self._slot_alignment = max(1, caps.uniform_buffer_offset_alignment // _MAT4_BYTES)
+        self.default_material = Material("pbr", {"metallic": 0.0, "roughness": 0.6}, name="default")
+        self._draw_lists: dict[int, tuple] = {}
+        self._program_ids: dict[int, int] = {}
+        self._frame_block = Buffer(device, size=256, dynamic=True, label="frame-block")
+        self._lights_block = Buffer(device, size=4096, dynamic=True, label="lights-block")
+        self._instances = Buffer(device, size=_MAT4_BYTES * self.instance_capacity * 2, dynamic=True,
+                                 label="instances")
+        self._bindings = {name: device.state.block_binding(name) for name in ("Frame", "Lights", "Instances")}
+        self._depth_program = device.programs.get(vertex="render/depth.vert.glsl",
+                                                  defines={"INSTANCE_CAPACITY": self.instance_capacity})
+        self._encode = FullscreenPass(device, "post/encode_srgb.frag.glsl")
+        self._hdr: RenderTarget | None = None
+        self._shadow_targets: dict[tuple[int, int], RenderTarget] = {}
+        self._timers = GpuTimers(device) if timing else None
+
+    # -- public -------------------------------------------------------------------
+    def render(self, view: View, target: RenderTarget) -> FrameStats:
+        """Draw ``view`` into ``target`` (8-bit colour: the frame encoded to sRGB)."""
+        stats = FrameStats()
+        state = self.device.state
+        changes0, textures0 = state.changes, state.texture_binds
+        clock = time.perf_counter()
+        self.resources.collect()
+        scene = view.scene
+
+        scene.update()
+        world = scene.world
+        draw_list, light_nodes = self._draw_list(scene)
+        clock = self._lap(stats, "transforms", clock)
+
+        viewport = view.viewport or (0, 0, target.width, target.height)
+        width, height = int(viewport[2]), int(viewport[3])
+        if width < 1 or height < 1:
+            raise ConfigError(f"viewport {viewport} has no area")
+        camera_world = np.asarray(view.camera.world_matrix, dtype=np.float64)
+        view_matrix = np.linalg.inv(camera_world)
+        projection = view.camera.camera.projection_matrix(width / height).astype(np.float64)
+        models = world[draw_list.node_index]
+        lows, highs = transform_boxes(models, draw_list.lows, draw_list.highs)
+        node_index = draw_list.node_index
+        alive = scene.visible[node_index] & ((scene.layers[node_index] & view.layers) != 0)
+        in_view = alive & boxes_in_frustum(frustum_planes(projection @ view_matrix), lows, highs)
+        stats.objects = draw_list.count
+        stats.visible = int(in_view.sum())
+        stats.culled = int(alive.sum()) - stats.visible
+        clock = self._lap(stats, "culling", clock)
+
+        self._resolve_groups(draw_list)
+        visible = np.flatnonzero(in_view)
+        groups = draw_list.group_index[visible]
+        keys = self._group_keys(draw_list)
+        centres = (lows[visible] + highs[visible]) * 0.5
+        depth = -(centres @ view_matrix[2, :3] + view_matrix[2, 3])
+        order = visible[sort_draws(keys[0][groups], keys[1][groups], keys[2][groups], keys[3][groups], depth)]
+        clock = self._lap(stats, "sorting", clock)
+
+        lights, jobs = self._lights(view, scene, light_nodes, draw_list, lows, highs, alive,
+                                    view_matrix, projection)
+        slot_count = 0
+        for job in jobs:
+            job.batches, slot_count = self._batches(draw_list, job.draws, slot_count)
+        main_batches, slot_count = self._batches(draw_list, order, slot_count)
+        self._write_instances(models, draw_list, jobs, main_batches, order, slot_count)
+        clock = self._lap(stats, "shadows", clock)
+
+        shadow_maps = self._draw_shadows(jobs, stats)
+        self._draw_scene(view, camera_world, view_matrix, projection, lights, jobs, shadow_maps,
+                         main_batches, (width, height), stats)
+        self._encode_into(target, viewport, view.exposure)
+        stats.shadow_maps = len(jobs)
+        stats.state_changes = state.changes - changes0
+        stats.texture_binds = state.texture_binds - textures0
+        self._lap(stats, "submission", clock)
+        if self._timers is not None:
+            stats.gpu_ms = self._timers.milliseconds()
+        return stats
+
+    def render_image(self, view: View, size: tuple[int, int]) -> np.ndarray:
+        """Draw ``view`` at ``size`` (width, height) and return (rows, columns, 4) uint8 sRGB."""
+        target = RenderTarget(self.device, size, color=("rgba8",), depth=None, label="image")
+        try:
+            self.render(view, target)
+            return target.read()
+        finally:
+            target.release()
+
+    @property
+    def hdr_target(self) -> RenderTarget | None:
+        """The linear HDR colour and depth of the last frame (resolved)."""
+        return self._hdr
+
+    def release(self) -> None:
+        """Free the renderer's GPU objects (programs stay in the device's cache)."""
+        for resource in (self._frame_block, self._lights_block, self._instances, self._encode, self.resources):
+            resource.release()
+        for target in [self._hdr, *self._shadow_targets.values()]:
+            if target is not None:
+                target.release()
+
+    # -- frame stages ---------------------------------------------------------------
+    @staticmethod
+    def _lap(stats: FrameStats, stage: str, since: float) -> float:
+        now = time.perf_counter()
+        stats.cpu_ms[stage] = (now - since) * 1e3
+        return now
+
+    def _draw_list(self, scene: Scene) -> tuple[DrawList, list]:
+        versions = (scene.structure_version, scene.content_version)
+        cached = self._draw_lists.get(id(scene))
+        if cached is not None and cached[0]() is scene and cached[1] == versions:
+            return cached[2], cached[3]
+        draw_list = build_draw_list(scene, self.default_material)
+        light_nodes = [n for n in scene.nodes if n.light is not None]
+        self._draw_lists = {id(scene): (weakref.ref(scene), versions, draw_list, light_nodes)}
+        return draw_list, light_nodes
+
+    def _resolve_groups(self, draw_list: DrawList) -> None:
+        """Pick each group's program and state from its effect's declaration,
+        again whenever its material or primitive changed."""
+        for group in draw_list.groups:
+            version = (group.material.version, group.primitive.version)
+            if group.resolved_version == version:
+                continue
+            material, primitive = group.material, group.primitive
+            effect = get_effect(material.effect)
+            effect.check_material(material)
+            defines = effect.defines(material, primitive.attributes)
+            defines["INSTANCE_CAPACITY"] = self.instance_capacity
+            group.program = self.device.programs.get(vertex=effect.vertex, fragment=effect.fragment,
+                                                     defines=defines)
+            group.program_id = self._program_ids.setdefault(id(group.program), len(self._program_ids))
+            blended = group.pass_index == PASS_BLEND
+            group.state = PipelineState(cull="none" if material.double_sided else "back",
+                                        blend="alpha" if blended else "opaque", depth_write=not blended)
+            group.effect = effect
+            group.textures = [(slot.uniform, slot.name) for slot in effect.textures if defines.get(slot.define)]
+            group.resolved_version = version
+            draw_list.keys = None
+
+    @staticmethod
+    def _group_keys(draw_list: DrawList) -> tuple[np.ndarray, ...]:
+        """Per-group sort keys (pass, program, material, primitive), rebuilt after groups resolve."""
+        if draw_list.keys is None:
+            g = draw_list.groups
+            draw_list.keys = (np.array([x.pass_index for x in g], dtype=np.int64),
+                              np.array([x.program_id for x in g], dtype=np.int64),
+                              np.array([x.material_id for x in g], dtype=np.int64),
+                              np.array([x.primitive_id for x in g], dtype=np.int64))
+        return draw_list.keys
+
+    def _lights(self, view, scene, light_nodes, draw_list, lows, highs, alive, view_matrix, projection):
+        """The frame's lights and a shadow job for each that casts shadows."""
+        visible = scene.visible
+        active = [n for n in light_nodes if visible[n._index]]
+        if len(active) > MAX_LIGHTS:
+            warnings.warn(f"the scene has {len(active)} lights; the first {MAX_LIGHTS} are used",
+                          RenderWarning, stacklevel=3)
+            active = active[:MAX_LIGHTS]
+        lights, jobs = [], []
+        casters = alive & draw_list.casts_shadows
+        caster_box = (lows[casters].min(axis=0), highs[casters].max(axis=0)) if casters.any() else None
+        for node in active:
+            light = node.light
+            light.validate()
+            matrix = node.world_matrix.astype(np.float64)
+            position = matrix[:3, 3]
+            direction = -matrix[:3, 2] / np.linalg.norm(matrix[:3, 2])
+            slot = -1
+            if light.cast_shadows and view.shadows.enabled and caster_box is not None:
+                if len(jobs) == MAX_SHADOWS:
+                    warnings.warn(f"more than {MAX_SHADOWS} lights cast shadows; light {node.name!r} "
+                                  "lights without them", RenderWarning, stacklevel=3)
+                else:
+                    job = self._shadow_job(light, position, direction, view, view_matrix, projection,
+                                           caster_box, casters, lows, highs)
+                    slot = len(jobs)
+                    jobs.append(job)
+            lights.append((light, position, direction, slot))
+        return lights, jobs
+
+    def _shadow_job(self, light, position, direction, view, view_matrix, projection, caster_box, casters,
+                    lows, highs) -> _ShadowJob:
+        size = light.shadow.map_size
+        if light.kind == "directional":
+            receivers = view_slice_corners(view_matrix, projection, view.shadows.distance)
+            matrix, texel = directional_shadow_matrix(direction, receivers, caster_box, size, view.shadows.stable)
+            perspective = False
+        else:
+            corners = caster_box[0] + (caster_box[1] - caster_box[0]) * np.array(
+                [[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)])
+            farthest = float(np.max(np.linalg.norm(corners - position, axis=1)))
+            far = min(light.range, farthest) if light.range else farthest
+            matrix, texel = spot_shadow_matrix(position, direction, light.outer_cone_angle,
+                                               max(far * 1e-3, 0.01), far, size)
+            perspective = True
+        in_light = casters & boxes_in_frustum(frustum_planes(matrix), lows, highs)
+        draws = np.flatnonzero(in_light)
+        return _ShadowJob(light, matrix, light.shadow.normal_bias * texel, perspective, draws)
+
+    def _batches(self, draw_list: DrawList, draws: np.ndarray, slot: int) -> tuple[list[_Batch], int]:
+        """Cut sorted draws into runs of one group, each at most the instance
+        capacity long, and give each an aligned slot in the instance buffer."""
+        batches = []
+        groups = draw_list.group_index[draws]
+        capacity, align = self.instance_capacity, self._slot_alignment
+        for start, length in runs(groups):
+            group = draw_list.groups[int(groups[start])]
+            for offset in range(0, length, capacity):
+                slot = -(-slot // align) * align
+                count = min(capacity, length - offset)
+                batches.append(_Batch(group, slot, count, draws[start + offset:start + offset + count]))
+                slot += count
+        return batches, slot
+
+    def _write_instances(self, models, draw_list, jobs, main_batches, order, slot_count) -> None:
+        data = np.zeros((slot_count + self.instance_capacity, 4, 4), dtype=np.float32)
+        for batch in [b for job in jobs for b in job.batches] + main_batches:
+            data[batch.slot:batch.slot + batch.count] = models[batch.draws].transpose(0, 2, 1)
+        payload = data.tobytes()
+        if len(payload) > self._instances.size:
+            self._instances.orphan(int(len(payload) * 1.5))
+        else:
+            self._instances.orphan()
+        self._instances.write(payload)
+
+    def _draw_batch(self, program, batch: _Batch, stats: FrameStats) -> None:
+        primitive = batch.group.primitive
+        self._instances.bind_to_uniform_block(self._bindings["Instances"], batch.slot * _MAT4_BYTES,
+                                              self.instance_capacity * _MAT4_BYTES)
+        self.resources.vertex_array(program, primitive).draw(primitive.mode, instances=batch.count)
+        stats.draws += 1
+        stats.instances += batch.count
+        stats.triangles += primitive.triangle_count * batch.count
+
+    def _draw_shadows(self, jobs, stats: FrameStats) -> list:
+        maps = []
+        state = self.device.state
+        with self._measure("shadows"):
+            for slot, job in enumerate(jobs):
+                size = job.light.shadow.map_size
+                target = self._shadow_targets.get((slot, size))
+                if target is None:
+                    target = RenderTarget(self.device, (size, size), color=(), depth="depth24",
+                                          label=f"shadow{slot}")
+                    target.depth_texture.set_sampling(compare="<=", mipmap=None, wrap="clamp")
+                    self._shadow_targets[(slot, size)] = target
+                target.clear(depth=1.0)
+                state.apply(_SHADOW_STATE)
+                self._depth_program.set("u_light_view_projection", job.matrix)
+                stats.program_binds += 1
+                for batch in job.batches:
+                    self._draw_batch(self._depth_program, batch, stats)
+                maps.append(target.depth_texture)
+        return maps
+
+    def _draw_scene(self, view, camera_world, view_matrix, projection, lights, jobs, shadow_maps, batches,
+                    size, stats: FrameStats) -> None:
+        hdr = self._hdr_target(size, min(view.msaa, self.device.capabilities.max_samples))
+        ambient = view.ambient
+        self._frame_block.write(pack_frame(view_matrix, projection, camera_world[:3, 3], view.exposure,
+                                           ambient.sky_color, ambient.ground_color, view.time, size))
+        self._lights_block.write(pack_lights(lights, [(j.matrix, j.light, j.normal_offset, j.perspective)
+                                                      for j in jobs]))
+        self._frame_block.bind_to_uniform_block(self._bindings["Frame"])
+        self._lights_block.bind_to_uniform_block(self._bindings["Lights"])
+        state = self.device.state
+        resources = self.resources
+        with self._measure("scene"):
+            hdr.clear(color=(*view.background, 1.0))
+            program = material = None
+            for batch in batches:
+                group = batch.group
+                if group.program is not program:
+                    program = group.program
+                    material = None
+                    stats.program_binds += 1
+                    if group.effect.lit:
+                        for slot in range(MAX_SHADOWS):
+                            shadow = shadow_maps[slot] if slot < len(shadow_maps) else resources.unused_shadow_map
+                            program.bind_texture("u_shadow_maps", shadow, index=slot)
+                if group.material is not material:
+                    material = group.material
+                    state.apply(group.state)
+                    program.update(group.effect.uniform_values(material), skip_missing=True)
+                    refs = material.textures
+                    for uniform, slot_name in group.textures:
+                        ref = refs[slot_name]
+                        program.bind_texture(uniform, resources.texture(ref.texture), resources.sampler(ref.sampler))
+                self._draw_batch(program, batch, stats)
+        hdr.resolve()
+
+    def _hdr_target(self, size: tuple[int, int], samples: int) -> RenderTarget:
+        hdr = self._hdr
+        if hdr is None or hdr.samples != samples:
+            if hdr is not None:
+                hdr.release()
+            hdr = self._hdr = RenderTarget(self.device, size, color=("rgba16f",), depth="depth24",
+                                           samples=samples, label="hdr")
+        else:
+            hdr.resize(size)
+        return hdr
+
+    def _encode_into(self, target: RenderTarget, viewport, exposure: float) -> None:
+        with self._measure("post"):
+            target.set_viewport(tuple(int(v) for v in viewport))
+            self._encode.draw(target, textures={"u_color": self._hdr.color_textures[0]},
+                              params={"u_exposure": float(exposure)})
+            target.set_viewport(None)
+
+    def _measure(self, name: str):
+        return nullcontext() if self._timers is None else self._timers.measure(name)

@@ -1,0 +1,67 @@
+"""The per-frame uniform blocks, packed in std140 layout with NumPy. The
+GLSL side is ``shaders/render/frame.glsl`` and ``shaders/render/lights.glsl``;
+the two must change together."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: Lights one frame can hold, and shadow maps among them; kept in step with the GLSL defines.
+MAX_LIGHTS = 8
+MAX_SHADOWS = 4
+
+_KIND_CODE = {"directional": 0.0, "point": 1.0, "spot": 2.0}
+
+
+def _column_major(matrix: np.ndarray) -> np.ndarray:
+    return np.asarray(matrix, dtype=np.float32).T.reshape(-1)
+
+
+def pack_frame(view: np.ndarray, projection: np.ndarray, camera_position, exposure: float,
+               sky_color, ground_color, time: float, viewport_size) -> bytes:
+    """The ``Frame`` block: view, projection and their product; camera position
+    and exposure; the ambient hemisphere; time and viewport size."""
+    data = np.zeros(3 * 16 + 4 * 4, dtype=np.float32)
+    data[0:16] = _column_major(view)
+    data[16:32] = _column_major(projection)
+    data[32:48] = _column_major(np.asarray(projection, np.float64) @ np.asarray(view, np.float64))
+    data[48:51], data[51] = camera_position, exposure
+    data[52:55] = sky_color
+    data[56:59] = ground_color
+    data[60], data[61], data[62] = time, viewport_size[0], viewport_size[1]
+    return data.tobytes()
+
+
+def spot_scale_offset(inner: float, outer: float) -> tuple[float, float]:
+    """KHR_lights_punctual's angular attenuation as a scale and offset on the
+    cosine: attenuation = clamp(cos * scale + offset, 0, 1)^2."""
+    scale = 1.0 / max(1e-3, math.cos(inner) - math.cos(outer))
+    return scale, -math.cos(outer) * scale
+
+
+def pack_lights(lights, shadows) -> bytes:
+    """The ``Lights`` block. ``lights``: (Light, world position, direction the
+    light travels, shadow slot or -1) for up to MAX_LIGHTS lights;
+    ``shadows``: (world-to-shadow-clip matrix, Light, normal offset, perspective)
+    for up to MAX_SHADOWS shadow maps."""
+    data = np.zeros(4 + 16 * MAX_LIGHTS + 16 * MAX_SHADOWS + 4 * MAX_SHADOWS, dtype=np.float32)
+    data[0] = len(lights)
+    for i, (light, position, direction, slot) in enumerate(lights):
+        base = 4 + 16 * i
+        data[base:base + 3] = position
+        data[base + 3] = light.range or 0.0
+        data[base + 4:base + 7] = direction
+        data[base + 7] = _KIND_CODE[light.kind]
+        data[base + 8:base + 11] = np.asarray(light.color, dtype=np.float32) * light.intensity
+        if light.kind == "spot":
+            data[base + 12:base + 14] = spot_scale_offset(light.inner_cone_angle, light.outer_cone_angle)
+        data[base + 14] = slot
+    matrices = 4 + 16 * MAX_LIGHTS
+    params = matrices + 16 * MAX_SHADOWS
+    for i, (matrix, light, normal_offset, perspective) in enumerate(shadows):
+        data[matrices + 16 * i:matrices + 16 * (i + 1)] = _column_major(matrix)
+        s = light.shadow
+        data[params + 4 * i:params + 4 * (i + 1)] = (s.samples, s.radius, normal_offset, float(perspective))
+    return data.tobytes()

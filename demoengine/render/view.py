@@ -1,0 +1,37 @@
+"""A view: what to draw (a scene), from where (a camera node), into which
+part of the target (a viewport), and how (the effect options)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from ..errors import ConfigError
+from ..scene import Node, Scene
+from .options import AmbientOptions, ShadowOptions, option, validate_options
+
+
+@dataclass
+class View:
+    """Scene + camera + viewport + options, as Filament splits them.
+
+    ``camera`` is a node carrying a :class:`~demoengine.scene.camera.Camera`;
+    ``viewport`` is (x, y, width, height) in pixels from the bottom-left, or
+    None for the whole target; ``layers`` selects nodes by their layer mask.
+    """
+
+    scene: Scene
+    camera: Node
+    viewport: tuple[int, int, int, int] | None = None
+    layers: int = 0xFFFFFFFF
+    shadows: ShadowOptions = field(default_factory=ShadowOptions)
+    ambient: AmbientOptions = field(default_factory=AmbientOptions)
+    background: tuple[float, float, float] = option((0.0, 0.0, 0.0), range=(0.0, 1e6),
+                                                    doc="linear RGB behind everything")
+    exposure: float = option(1.0, range=(0.0, 1e6), doc="scale from scene radiance to display values")
+    msaa: int = option(4, range=(0, 16), doc="samples per pixel of the scene pass (capped by the device)")
+    time: float = option(0.0, unit="s", doc="the frame's time, for effects that animate with it")
+
+    def __post_init__(self):
+        if self.camera.camera is None:
+            raise ConfigError(f"view camera node {self.camera.name!r} carries no Camera")
+        validate_options(self)

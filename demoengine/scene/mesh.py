@@ -1,0 +1,168 @@
+"""Meshes: primitives with vertex attributes as NumPy arrays (glTF's names),
+indices, a draw mode and a material; room for morph targets and a skin."""
+
+from __future__ import annotations
+
+import re
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from ..errors import ConfigError
+from .versioned import Versioned
+
+#: Draw modes, as glTF numbers them 0..6.
+MODES = ("points", "lines", "line_loop", "line_strip", "triangles", "triangle_strip", "triangle_fan")
+
+_ATTRIBUTE = re.compile(r"^(POSITION|NORMAL|TANGENT|(TEXCOORD|COLOR|JOINTS|WEIGHTS)_\d+|_[A-Z0-9_]+)$")
+_COMPONENTS = {"POSITION": (3,), "NORMAL": (3,), "TANGENT": (4,), "TEXCOORD": (2,), "COLOR": (3, 4),
+               "JOINTS": (4,), "WEIGHTS": (4,)}
+_TARGET_ATTRIBUTES = ("POSITION", "NORMAL", "TANGENT")
+
+
+def _check_attribute(name: str, array: np.ndarray, count: int | None, where: str) -> np.ndarray:
+    if not _ATTRIBUTE.match(name):
+        raise ConfigError(f"vertex attribute name {name!r} is not a glTF name", where=where,
+                          hint="use POSITION, NORMAL, TANGENT, TEXCOORD_n, COLOR_n, JOINTS_n, WEIGHTS_n "
+                               "or _CUSTOM")
+    array = np.asarray(array)
+    if array.ndim == 1:
+        array = array[:, None]
+    base = name.split("_")[0] if not name.startswith("_") else None
+    expected = _COMPONENTS.get(base)
+    if array.ndim != 2 or (expected and array.shape[1] not in expected):
+        raise ConfigError(f"attribute {name} has shape {array.shape}, expected (count, {expected})", where=where)
+    if count is not None and len(array) != count:
+        raise ConfigError(f"attribute {name} has {len(array)} elements, POSITION has {count}", where=where)
+    if array.dtype.kind not in "fiu":
+        raise ConfigError(f"attribute {name} has non-numeric type {array.dtype}", where=where)
+    return np.ascontiguousarray(array)
+
+
+class Primitive(Versioned):
+    """One draw's worth of geometry: attributes (name -> (count, components)
+    array), optional indices, a mode from :data:`MODES`, a material, and morph
+    targets (each a dict of POSITION / NORMAL / TANGENT displacements)."""
+
+    def __init__(self, attributes: Mapping[str, np.ndarray], indices: np.ndarray | None = None, *,
+                 mode: str = "triangles", material=None, targets: Sequence[Mapping[str, np.ndarray]] = (),
+                 name: str = "", extras: dict | None = None):
+        if "POSITION" not in attributes:
+            raise ConfigError("a primitive needs a POSITION attribute", where=f"primitive {name!r}")
+        if mode not in MODES:
+            raise ConfigError(f"primitive mode {mode!r} is not one of {MODES}", where=f"primitive {name!r}")
+        self.name = name
+        self.mode = mode
+        self.material = material
+        self.extras = dict(extras or {})
+        self._attributes: dict[str, np.ndarray] = {}
+        self.set_attribute("POSITION", attributes["POSITION"])
+        for key, value in attributes.items():
+            if key != "POSITION":
+                self.set_attribute(key, value)
+        self.indices = indices
+        self.targets = [self._check_target(t, i) for i, t in enumerate(targets)]
+
+    @property
+    def attributes(self) -> dict[str, np.ndarray]:
+        """The vertex attributes (a copy of the mapping; the arrays are shared)."""
+        return dict(self._attributes)
+
+    def set_attribute(self, name: str, array: np.ndarray) -> None:
+        """Add or replace a vertex attribute."""
+        count = None if name == "POSITION" else self.vertex_count
+        self._attributes[name] = _check_attribute(name, array, count, f"primitive {self.name!r}")
+        self._bounds = None
+        self.touch()
+
+    @property
+    def indices(self) -> np.ndarray | None:
+        """Vertex indices (uint32 or uint16), or None to draw vertices in order."""
+        return self._indices
+
+    @indices.setter
+    def indices(self, value) -> None:
+        if value is None:
+            self._indices = None
+        else:
+            index = np.asarray(value).reshape(-1)
+            if index.dtype.kind not in "iu" or (len(index) and (index.min() < 0 or index.max() >= self.vertex_count)):
+                raise ConfigError(f"indices must be integers in 0..{self.vertex_count - 1}",
+                                  where=f"primitive {self.name!r}")
+            self._indices = np.ascontiguousarray(index, dtype=np.uint16 if index.dtype.itemsize <= 2 else np.uint32)
+        self.touch()
+
+    def _check_target(self, target: Mapping[str, np.ndarray], number: int) -> dict[str, np.ndarray]:
+        where = f"primitive {self.name!r} morph target {number}"
+        checked = {}
+        for key, value in target.items():
+            if key not in _TARGET_ATTRIBUTES:
+                raise ConfigError(f"morph targets displace {_TARGET_ATTRIBUTES}, not {key}", where=where)
+            array = np.asarray(value, dtype=np.float32)
+            if array.shape != (self.vertex_count, 3):
+                raise ConfigError(f"target {key} has shape {array.shape}, expected ({self.vertex_count}, 3)",
+                                  where=where)
+            checked[key] = array
+        return checked
+
+    @property
+    def vertex_count(self) -> int:
+        """Vertices in the primitive."""
+        return len(self._attributes["POSITION"])
+
+    @property
+    def element_count(self) -> int:
+        """Vertices the draw reads: the index count, or the vertex count."""
+        return len(self._indices) if self._indices is not None else self.vertex_count
+
+    @property
+    def triangle_count(self) -> int:
+        """Triangles one draw makes (0 for points and lines)."""
+        n = self.element_count
+        if self.mode == "triangles":
+            return n // 3
+        if self.mode in ("triangle_strip", "triangle_fan"):
+            return max(0, n - 2)
+        return 0
+
+    @property
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Object-space (min, max) of POSITION (morph targets at rest)."""
+        if self._bounds is None:
+            p = self._attributes["POSITION"]
+            self._bounds = (p.min(axis=0).astype(np.float64), p.max(axis=0).astype(np.float64))
+        return self._bounds
+
+
+class Mesh:
+    """Primitives drawn together at a node, with default morph weights."""
+
+    def __init__(self, primitives: Sequence[Primitive], *, name: str = "", weights=None,
+                 target_names: Sequence[str] = (), extras: dict | None = None):
+        self.primitives = list(primitives)
+        self.name = name
+        self.weights = None if weights is None else np.asarray(weights, dtype=np.float32)
+        self.target_names = list(target_names)
+        self.extras = dict(extras or {})
+
+    @property
+    def target_count(self) -> int:
+        """Morph targets of the primitive that has the most."""
+        return max((len(p.targets) for p in self.primitives), default=0)
+
+
+class Skin:
+    """Joints (nodes) and their inverse bind matrices (J, 4, 4); the skinned
+    vertex is sum_i w_i * world(joint_i) * inverse_bind_i * p."""
+
+    def __init__(self, joints: Sequence, inverse_bind_matrices=None, *, skeleton=None, name: str = ""):
+        self.joints = list(joints)
+        if inverse_bind_matrices is None:
+            inverse_bind_matrices = np.tile(np.eye(4, dtype=np.float32), (len(self.joints), 1, 1))
+        ibm = np.asarray(inverse_bind_matrices, dtype=np.float32)
+        if ibm.shape != (len(self.joints), 4, 4):
+            raise ConfigError(f"skin {name!r} has {len(self.joints)} joints but inverse bind matrices of "
+                              f"shape {ibm.shape}")
+        self.inverse_bind_matrices = ibm
+        self.skeleton = skeleton
+        self.name = name

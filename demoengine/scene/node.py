@@ -1,0 +1,231 @@
+"""Scene-graph nodes: a name, a local transform, children, and what the node
+carries (a mesh, a camera, a light). Nodes never draw themselves; the
+renderer reads them. World matrices live in the owning :class:`Scene`'s
+arrays, so that a whole hierarchy updates in a few vectorized steps."""
+
+from __future__ import annotations
+
+from typing import Iterator
+
+import numpy as np
+
+from ..errors import ConfigError
+
+_IDENTITY_ROTATION = (0.0, 0.0, 0.0, 1.0)
+
+
+def _vector(value, size: int, what: str) -> np.ndarray:
+    array = np.asarray(value, dtype=np.float64).reshape(-1)
+    if array.shape != (size,) or not np.all(np.isfinite(array)):
+        raise ConfigError(f"node {what} must be {size} finite numbers, got {value!r}")
+    return array
+
+
+class Node:
+    """A node of the scene graph.
+
+    The local transform is either translation, rotation (a unit quaternion
+    (x, y, z, w)) and scale, composed as T * R * S like glTF, or an explicit
+    ``matrix``; setting either form replaces the other. ``visible`` hides the
+    node and its subtree; ``layers`` is a bit mask a view can filter on;
+    ``cast_shadows`` puts the node's mesh in shadow passes; ``weights``
+    overrides its mesh's default morph-target weights.
+    """
+
+    def __init__(self, name: str = "", *, translation=(0.0, 0.0, 0.0), rotation=_IDENTITY_ROTATION,
+                 scale=(1.0, 1.0, 1.0), matrix=None, mesh=None, camera=None, light=None, skin=None,
+                 children=(), visible: bool = True, layers: int = 1, cast_shadows: bool = True,
+                 weights=None, extras: dict | None = None):
+        self.name = name
+        self._translation = _vector(translation, 3, "translation")
+        self._rotation = _vector(rotation, 4, "rotation")
+        self._scale = _vector(scale, 3, "scale")
+        self._matrix = None
+        self._mesh, self._camera, self._light, self._skin = mesh, camera, light, skin
+        self._visible = bool(visible)
+        self._layers = int(layers)
+        self._cast_shadows = bool(cast_shadows)
+        self.weights = None if weights is None else np.asarray(weights, dtype=np.float32)
+        self.extras = dict(extras or {})
+        self._parent: Node | None = None
+        self._children: list[Node] = []
+        self._scene = None
+        self._index = -1
+        if matrix is not None:
+            self.matrix = matrix
+        for child in children:
+            self.add(child)
+
+    # -- transform ------------------------------------------------------------
+    @property
+    def translation(self) -> np.ndarray:
+        """Local translation (x, y, z) in metres."""
+        return self._translation.copy()
+
+    @translation.setter
+    def translation(self, value) -> None:
+        self._translation = _vector(value, 3, "translation")
+        self._matrix = None
+        self._moved()
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """Local rotation as a unit quaternion (x, y, z, w)."""
+        return self._rotation.copy()
+
+    @rotation.setter
+    def rotation(self, value) -> None:
+        q = _vector(value, 4, "rotation")
+        length = np.linalg.norm(q)
+        if length == 0:
+            raise ConfigError("node rotation quaternion has zero length")
+        self._rotation = q / length
+        self._matrix = None
+        self._moved()
+
+    @property
+    def scale(self) -> np.ndarray:
+        """Local scale factors (x, y, z)."""
+        return self._scale.copy()
+
+    @scale.setter
+    def scale(self, value) -> None:
+        self._scale = _vector(value, 3, "scale")
+        self._matrix = None
+        self._moved()
+
+    @property
+    def matrix(self) -> np.ndarray | None:
+        """The explicit local matrix, or None when the node uses TRS."""
+        return None if self._matrix is None else self._matrix.copy()
+
+    @matrix.setter
+    def matrix(self, value) -> None:
+        m = np.asarray(value, dtype=np.float64)
+        if m.shape != (4, 4) or not np.all(np.isfinite(m)):
+            raise ConfigError(f"node matrix must be a finite 4x4 array, got shape {m.shape}")
+        self._matrix = m
+        self._moved()
+
+    def local_matrix(self) -> np.ndarray:
+        """The local transform as a 4x4 float64 matrix."""
+        from ..geometry.transforms import compose_trs
+        if self._matrix is not None:
+            return self._matrix.copy()
+        return compose_trs(self._translation, self._rotation, self._scale)
+
+    @property
+    def world_matrix(self) -> np.ndarray:
+        """The node's world matrix (float32). In a scene it comes from the
+        scene's arrays, updated first if anything moved."""
+        if self._scene is not None:
+            return self._scene.world_matrix(self)
+        m = self.local_matrix()
+        node = self._parent
+        while node is not None:
+            m = node.local_matrix() @ m
+            node = node._parent
+        return m.astype(np.float32)
+
+    # -- what the node carries ------------------------------------------------
+    def _content_property(name: str, doc: str):
+        attribute = "_" + name
+
+        def get(self):
+            return getattr(self, attribute)
+
+        def set_(self, value):
+            setattr(self, attribute, value)
+            if self._scene is not None:
+                self._scene._content_changed()
+        return property(get, set_, doc=doc)
+
+    mesh = _content_property("mesh", "The :class:`~demoengine.scene.mesh.Mesh` drawn at this node, or None.")
+    camera = _content_property("camera", "The :class:`~demoengine.scene.camera.Camera` at this node, or None.")
+    light = _content_property("light", "The :class:`~demoengine.scene.light.Light` at this node, or None.")
+    skin = _content_property("skin", "The :class:`~demoengine.scene.mesh.Skin` deforming this node's mesh.")
+    cast_shadows = _content_property("cast_shadows", "Whether the node's mesh is drawn into shadow maps.")
+    del _content_property
+
+    @property
+    def visible(self) -> bool:
+        """Whether the node and its subtree are drawn."""
+        return self._visible
+
+    @visible.setter
+    def visible(self, value: bool) -> None:
+        self._visible = bool(value)
+        if self._scene is not None:
+            self._scene._visibility_changed()
+
+    @property
+    def layers(self) -> int:
+        """Bit mask of the layers the node belongs to (a view draws ``view.layers & layers``)."""
+        return self._layers
+
+    @layers.setter
+    def layers(self, value: int) -> None:
+        self._layers = int(value)
+        if self._scene is not None:
+            self._scene._visibility_changed()
+
+    # -- hierarchy --------------------------------------------------------------
+    @property
+    def parent(self) -> "Node | None":
+        """The parent node, or None for a root."""
+        return self._parent
+
+    @property
+    def children(self) -> tuple["Node", ...]:
+        """The child nodes, in order."""
+        return tuple(self._children)
+
+    @property
+    def scene(self):
+        """The :class:`Scene` this node is in, or None."""
+        return self._scene
+
+    def add(self, child: "Node") -> "Node":
+        """Make ``child`` the last child of this node (moving it from its old parent)."""
+        if child is self or any(a is child for a in self.ancestors()):
+            raise ConfigError(f"adding node {child.name!r} under {self.name!r} would make a cycle")
+        if child._parent is not None:
+            child._parent.remove(child)
+        elif child._scene is not None:
+            child._scene.remove(child)
+        child._parent = self
+        self._children.append(child)
+        if self._scene is not None:
+            self._scene._structure_changed()
+        return child
+
+    def remove(self, child: "Node") -> None:
+        """Detach a child (and its subtree)."""
+        if child._parent is not self:
+            raise ConfigError(f"node {child.name!r} is not a child of {self.name!r}")
+        self._children.remove(child)
+        child._parent = None
+        if self._scene is not None:
+            self._scene._structure_changed()
+
+    def ancestors(self) -> Iterator["Node"]:
+        """The parent, its parent, and so on up to the root."""
+        node = self._parent
+        while node is not None:
+            yield node
+            node = node._parent
+
+    def traverse(self) -> Iterator["Node"]:
+        """This node and its descendants, parents before children (depth first)."""
+        stack = [self]
+        while stack:
+            node = stack.pop()
+            yield node
+            stack.extend(reversed(node._children))
+
+    def _moved(self) -> None:
+        if self._scene is not None:
+            self._scene._mark_moved(self)
+
+    def __repr__(self) -> str:
+        return f"Node({self.name!r})"

@@ -1,0 +1,223 @@
+"""The scene: root nodes, and every node's world matrix in one (N, 4, 4)
+array, updated in one vectorized step per depth level, parents before
+children, recomputing only the nodes that moved and their descendants."""
+
+from __future__ import annotations
+
+from typing import Iterable, Iterator
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..geometry.transforms import compose_trs
+from .node import Node
+
+
+class Scene:
+    """Root nodes, world transforms and effective visibility.
+
+    ``update()`` brings ``world`` (float32, one matrix per node in
+    ``nodes`` order) up to date and returns how many matrices it recomputed.
+    ``structure_version`` changes when nodes are added or removed,
+    ``content_version`` when what a node carries changes; the renderer
+    rebuilds its draw list only when either does.
+    """
+
+    def __init__(self, roots: Iterable[Node] = (), name: str = ""):
+        self.name = name
+        self.animations: list = []
+        self.extras: dict = {}
+        self._roots: list[Node] = []
+        self._nodes: list[Node] = []
+        self._parents = np.zeros(0, dtype=np.int64)
+        self._levels: list[np.ndarray] = []
+        self._local = np.zeros((0, 4, 4))
+        self._world64 = np.zeros((0, 4, 4))  # kept in double so deep hierarchies do not drift
+        self._world = np.zeros((0, 4, 4), dtype=np.float32)
+        self._visible = np.zeros(0, dtype=bool)
+        self._layers = np.zeros(0, dtype=np.int64)
+        self._moved: dict[int, Node] = {}
+        self._structure_dirty = True
+        self._visibility_dirty = True
+        self.structure_version = 0
+        self.content_version = 0
+        self.last_update_count = 0
+        for root in roots:
+            self.add(root)
+
+    # -- structure ----------------------------------------------------------------
+    @property
+    def roots(self) -> tuple[Node, ...]:
+        """The root nodes, in order."""
+        return tuple(self._roots)
+
+    def add(self, node: Node) -> Node:
+        """Add ``node`` (and its subtree) as a new root."""
+        if node._parent is not None:
+            node._parent.remove(node)
+        if node._scene is not None:
+            node._scene.remove(node)
+        self._roots.append(node)
+        self._structure_changed()
+        return node
+
+    def remove(self, node: Node) -> None:
+        """Take a node and its subtree out of the scene."""
+        if node._scene is not self:
+            raise ConfigError(f"node {node.name!r} is not in scene {self.name!r}")
+        if node._parent is not None:
+            node._parent.remove(node)
+        else:
+            self._roots.remove(node)
+            self._structure_changed()
+        for n in node.traverse():
+            n._scene, n._index = None, -1
+
+    @property
+    def nodes(self) -> list[Node]:
+        """Every node, parents before children; ``node`` is ``nodes[index_of(node)]``."""
+        self._rebuild_if_needed()
+        return list(self._nodes)
+
+    def index_of(self, node: Node) -> int:
+        """The node's row in ``world``."""
+        self._rebuild_if_needed()
+        if node._scene is not self:
+            raise ConfigError(f"node {node.name!r} is not in scene {self.name!r}")
+        return node._index
+
+    def traverse(self) -> Iterator[Node]:
+        """Every node, parents before children."""
+        return iter(self.nodes)
+
+    def find(self, name: str) -> Node | None:
+        """The first node called ``name``, or None."""
+        return next((n for n in self.nodes if n.name == name), None)
+
+    def _structure_changed(self) -> None:
+        self._structure_dirty = True
+        self.structure_version += 1
+
+    def _content_changed(self) -> None:
+        self.content_version += 1
+
+    def _visibility_changed(self) -> None:
+        self._visibility_dirty = True
+
+    def _mark_moved(self, node: Node) -> None:
+        self._moved[id(node)] = node
+
+    def _rebuild_if_needed(self) -> None:
+        if not self._structure_dirty:
+            return
+        nodes, parents, depths = [], [], []
+        stack = [(root, -1, 0) for root in reversed(self._roots)]
+        while stack:
+            node, parent, depth = stack.pop()
+            node._scene, node._index = self, len(nodes)
+            nodes.append(node)
+            parents.append(parent)
+            depths.append(depth)
+            stack.extend((child, node._index, depth + 1) for child in reversed(node._children))
+        self._nodes = nodes
+        self._parents = np.asarray(parents, dtype=np.int64)
+        depth_array = np.asarray(depths, dtype=np.int64)
+        self._levels = [np.flatnonzero(depth_array == d) for d in range(int(depth_array.max(initial=-1)) + 1)]
+        count = len(nodes)
+        self._local = np.zeros((count, 4, 4))
+        self._world64 = np.zeros((count, 4, 4))
+        self._world = np.zeros((count, 4, 4), dtype=np.float32)
+        self._moved = {id(n): n for n in nodes}
+        self._structure_dirty = False
+        self._visibility_dirty = True
+
+    # -- update -----------------------------------------------------------------------
+    def update(self) -> int:
+        """Recompute the world matrices of moved nodes and their descendants,
+        and effective visibility; return the number of matrices recomputed."""
+        self._rebuild_if_needed()
+        if self._visibility_dirty:
+            self._update_visibility()
+        if not self._moved:
+            self.last_update_count = 0
+            return 0
+        moved = [n for n in self._moved.values() if n._scene is self]
+        self._moved = {}
+        self._update_locals(moved)
+        dirty = np.zeros(len(self._nodes), dtype=bool)
+        dirty[[n._index for n in moved]] = True
+        parents = self._parents
+        for depth, level in enumerate(self._levels):
+            if depth:
+                dirty[level] |= dirty[parents[level]]
+            selected = level[dirty[level]]
+            if not len(selected):
+                continue
+            if depth:
+                self._world64[selected] = np.matmul(self._world64[parents[selected]], self._local[selected])
+            else:
+                self._world64[selected] = self._local[selected]
+            self._world[selected] = self._world64[selected]
+        self.last_update_count = int(dirty.sum())
+        return self.last_update_count
+
+    def _update_locals(self, moved: list[Node]) -> None:
+        trs = [n for n in moved if n._matrix is None]
+        if trs:
+            index = np.fromiter((n._index for n in trs), dtype=np.int64, count=len(trs))
+            self._local[index] = compose_trs(np.array([n._translation for n in trs]),
+                                             np.array([n._rotation for n in trs]),
+                                             np.array([n._scale for n in trs]))
+        for n in moved:
+            if n._matrix is not None:
+                self._local[n._index] = n._matrix
+
+    def _update_visibility(self) -> None:
+        nodes = self._nodes
+        visible = np.fromiter((n._visible for n in nodes), dtype=bool, count=len(nodes))
+        for depth, level in enumerate(self._levels):
+            if depth:
+                visible[level] &= visible[self._parents[level]]
+        self._visible = visible
+        self._layers = np.fromiter((n._layers for n in nodes), dtype=np.int64, count=len(nodes))
+        self._visibility_dirty = False
+
+    @property
+    def world(self) -> np.ndarray:
+        """World matrices (N, 4, 4) float32 in ``nodes`` order, up to date."""
+        self.update()
+        return self._world
+
+    @property
+    def visible(self) -> np.ndarray:
+        """Effective visibility per node (hidden when any ancestor is hidden)."""
+        self.update()
+        return self._visible
+
+    @property
+    def layers(self) -> np.ndarray:
+        """Layer masks per node."""
+        self.update()
+        return self._layers
+
+    def world_matrix(self, node: Node) -> np.ndarray:
+        """One node's world matrix (a copy)."""
+        return self.world[self.index_of(node)].copy()
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """World-space (min, max) of every visible mesh, at the current pose;
+        None when the scene has no visible mesh."""
+        from ..geometry.bounds import transform_boxes
+        world, visible = self.world, self.visible
+        lows, highs = [], []
+        for node in self._nodes:
+            if node._mesh is None or not visible[node._index]:
+                continue
+            for primitive in node._mesh.primitives:
+                lo, hi = primitive.bounds
+                box_lo, box_hi = transform_boxes(world[node._index][None], lo[None], hi[None])
+                lows.append(box_lo[0])
+                highs.append(box_hi[0])
+        if not lows:
+            return None
+        return np.min(lows, axis=0), np.max(highs, axis=0)

@@ -1,0 +1,53 @@
+#version 410 core
+// Lambert diffuse plus an energy-normalized Blinn-Phong lobe,
+// (n + 8) / (8 pi) * specular * (N.H)^n, for every light, with shadows and
+// the ambient hemisphere; tangent-space normal mapping.
+#include "render/frame.glsl"
+#include "render/surface.glsl"
+#include "render/lights.glsl"
+#include "lib/brdf.glsl"
+
+uniform vec3 u_diffuse;
+uniform vec3 u_specular;
+uniform float u_shininess;
+uniform float u_opacity;
+uniform float u_normal_scale;
+#ifdef HAS_DIFFUSE_MAP
+uniform sampler2D u_diffuse_map;
+uniform mat3 u_diffuse_map_transform;
+#endif
+#ifdef HAS_NORMAL_MAP
+uniform sampler2D u_normal_map;
+uniform mat3 u_normal_map_transform;
+#endif
+
+layout(location = 0) out vec4 frag_color;
+
+void main() {
+    vec3 n_geometric = geometric_normal();
+    vec4 albedo = vec4(u_diffuse, u_opacity) * v_color;
+#ifdef HAS_DIFFUSE_MAP
+    albedo *= texture(u_diffuse_map, slot_uv(DIFFUSE_MAP_UV, u_diffuse_map_transform));
+#endif
+    alpha_test(albedo.a);
+    vec3 n = n_geometric;
+#ifdef HAS_NORMAL_MAP
+    vec2 normal_uv = slot_uv(NORMAL_MAP_UV, u_normal_map_transform);
+    n = perturb_normal(n_geometric, texture(u_normal_map, normal_uv).xyz * 2.0 - 1.0, normal_uv, u_normal_scale);
+#endif
+    vec3 v = normalize(u_camera.xyz - v_world);
+    float normalization = (u_shininess + 8.0) / (8.0 * PI);
+    vec3 color = albedo.rgb * ambient_radiance(n);
+    for (int i = 0; i < light_count(); ++i) {
+        vec3 l;
+        vec3 illuminance = light_illuminance(i, v_world, l);
+        float n_dot_l = dot(n, l);
+        if (n_dot_l <= 0.0) {
+            continue;
+        }
+        vec3 h = normalize(l + v);
+        vec3 brdf = albedo.rgb / PI + u_specular * normalization * pow(max(dot(n, h), 0.0), u_shininess);
+        color += brdf * illuminance * n_dot_l * light_shadow(i, v_world, n_geometric);
+    }
+    frag_color = vec4(color, albedo.a);
+}

@@ -1,0 +1,97 @@
+#version 410 core
+// glTF 2.0 metallic-roughness. Direct light: (1 - F) * diffuse / pi + F * D * V
+// per light, with shadows. Ambient: the hemisphere, diffuse by the normal and
+// specular by the reflection vector through the analytic split-sum BRDF,
+// darkened by the occlusion map. Emission on top.
+#include "render/frame.glsl"
+#include "render/surface.glsl"
+#include "render/lights.glsl"
+#include "lib/brdf.glsl"
+
+uniform vec4 u_base_color;
+uniform float u_metallic;
+uniform float u_roughness;
+uniform vec3 u_emissive;
+uniform float u_emissive_strength;
+uniform float u_normal_scale;
+uniform float u_occlusion_strength;
+#ifdef HAS_BASE_COLOR_MAP
+uniform sampler2D u_base_color_map;
+uniform mat3 u_base_color_map_transform;
+#endif
+#ifdef HAS_METALLIC_ROUGHNESS_MAP
+uniform sampler2D u_metallic_roughness_map;
+uniform mat3 u_metallic_roughness_map_transform;
+#endif
+#ifdef HAS_NORMAL_MAP
+uniform sampler2D u_normal_map;
+uniform mat3 u_normal_map_transform;
+#endif
+#ifdef HAS_OCCLUSION_MAP
+uniform sampler2D u_occlusion_map;
+uniform mat3 u_occlusion_map_transform;
+#endif
+#ifdef HAS_EMISSIVE_MAP
+uniform sampler2D u_emissive_map;
+uniform mat3 u_emissive_map_transform;
+#endif
+
+layout(location = 0) out vec4 frag_color;
+
+void main() {
+    vec4 base = u_base_color * v_color;
+#ifdef HAS_BASE_COLOR_MAP
+    base *= texture(u_base_color_map, slot_uv(BASE_COLOR_MAP_UV, u_base_color_map_transform));
+#endif
+    alpha_test(base.a);
+    float metallic = u_metallic;
+    float roughness = u_roughness;
+#ifdef HAS_METALLIC_ROUGHNESS_MAP
+    vec4 mr = texture(u_metallic_roughness_map, slot_uv(METALLIC_ROUGHNESS_MAP_UV, u_metallic_roughness_map_transform));
+    roughness *= mr.g;
+    metallic *= mr.b;
+#endif
+    roughness = clamp(roughness, 0.045, 1.0);
+    float alpha = roughness * roughness;
+
+    vec3 n_geometric = geometric_normal();
+    vec3 n = n_geometric;
+#ifdef HAS_NORMAL_MAP
+    vec2 normal_uv = slot_uv(NORMAL_MAP_UV, u_normal_map_transform);
+    n = perturb_normal(n_geometric, texture(u_normal_map, normal_uv).xyz * 2.0 - 1.0, normal_uv, u_normal_scale);
+#endif
+    vec3 v = normalize(u_camera.xyz - v_world);
+    float n_dot_v = max(dot(n, v), 1e-4);
+    vec3 diffuse_color = base.rgb * (1.0 - metallic);
+    vec3 f0 = mix(vec3(0.04), base.rgb, metallic);
+
+    vec3 color = vec3(0.0);
+    for (int i = 0; i < light_count(); ++i) {
+        vec3 l;
+        vec3 illuminance = light_illuminance(i, v_world, l);
+        float n_dot_l = dot(n, l);
+        if (n_dot_l <= 0.0) {
+            continue;
+        }
+        vec3 h = normalize(l + v);
+        vec3 fresnel = f_schlick(f0, clamp(dot(l, h), 0.0, 1.0));
+        float specular = d_ggx(clamp(dot(n, h), 0.0, 1.0), alpha) * v_smith_ggx_correlated(n_dot_v, n_dot_l, alpha);
+        vec3 brdf = (1.0 - fresnel) * diffuse_color / PI + fresnel * specular;
+        color += brdf * illuminance * n_dot_l * light_shadow(i, v_world, n_geometric);
+    }
+
+    vec2 env = env_brdf_approx(n_dot_v, roughness);
+    vec3 ambient = diffuse_color * ambient_radiance(n) + (f0 * env.x + env.y) * ambient_radiance(reflect(-v, n));
+    float occlusion = 1.0;
+#ifdef HAS_OCCLUSION_MAP
+    occlusion = 1.0 + u_occlusion_strength *
+        (texture(u_occlusion_map, slot_uv(OCCLUSION_MAP_UV, u_occlusion_map_transform)).r - 1.0);
+#endif
+    color += ambient * occlusion;
+
+    vec3 emission = u_emissive * u_emissive_strength;
+#ifdef HAS_EMISSIVE_MAP
+    emission *= texture(u_emissive_map, slot_uv(EMISSIVE_MAP_UV, u_emissive_map_transform)).rgb;
+#endif
+    frag_color = vec4(color + emission, base.a);
+}

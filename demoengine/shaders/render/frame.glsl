@@ -1,0 +1,15 @@
+#pragma once
+// Per-frame data, bound once for every program (packed by render/uniforms.py).
+layout(std140) uniform Frame {
+    mat4 u_view;
+    mat4 u_projection;
+    mat4 u_view_projection;
+    vec4 u_camera;          // xyz: camera position (world); w: exposure
+    vec4 u_sky_color;       // rgb: ambient radiance from above
+    vec4 u_ground_color;    // rgb: ambient radiance from below
+    vec4 u_frame;           // x: time (s); y, z: viewport size (pixels)
+};
+
+vec3 ambient_radiance(vec3 n) {
+    return mix(u_ground_color.rgb, u_sky_color.rgb, n.y * 0.5 + 0.5);
+}

@@ -1,0 +1,61 @@
+#pragma once
+// What the mesh vertex stage hands every effect, and the shared surface
+// helpers: texture coordinates per slot, the shading normal (flat from
+// derivatives without vertex normals, flipped on back faces of double-sided
+// materials), and tangent-space normal mapping (with vertex tangents, or a
+// cotangent frame from derivatives when the mesh has none).
+in vec3 v_world;
+in vec3 v_normal;
+in vec4 v_tangent;
+in vec2 v_texcoord_0;
+in vec2 v_texcoord_1;
+in vec4 v_color;
+
+uniform float u_alpha_cutoff;
+
+vec2 slot_uv(int set, mat3 transform) {
+    vec2 uv = set == 1 ? v_texcoord_1 : v_texcoord_0;
+    return (transform * vec3(uv, 1.0)).xy;
+}
+
+vec3 geometric_normal() {
+#ifdef HAS_NORMAL
+    vec3 n = normalize(v_normal);
+#else
+    vec3 n = normalize(cross(dFdx(v_world), dFdy(v_world)));
+#endif
+#ifdef DOUBLE_SIDED
+    if (!gl_FrontFacing) {
+        n = -n;
+    }
+#endif
+    return n;
+}
+
+// Tangent-space normal t_normal (components in [-1, 1]) to world space.
+vec3 perturb_normal(vec3 n, vec3 t_normal, vec2 uv, float scale) {
+    t_normal.xy *= scale;
+    vec3 t, b;
+#ifdef HAS_TANGENT
+    t = normalize(v_tangent.xyz - n * dot(n, v_tangent.xyz));
+    b = cross(n, t) * (v_tangent.w < 0.0 ? -1.0 : 1.0);
+#else
+    vec3 dp1 = dFdx(v_world), dp2 = dFdy(v_world);
+    vec2 duv1 = dFdx(uv), duv2 = dFdy(uv);
+    vec3 dp2perp = cross(dp2, n), dp1perp = cross(n, dp1);
+    t = dp2perp * duv1.x + dp1perp * duv2.x;
+    b = dp2perp * duv1.y + dp1perp * duv2.y;
+    float inv = inversesqrt(max(max(dot(t, t), dot(b, b)), 1e-20));
+    t *= inv;
+    b *= -inv;   // glTF's v runs down the image; the bitangent follows +v upwards
+#endif
+    return normalize(mat3(t, b, n) * t_normal);
+}
+
+void alpha_test(float alpha) {
+#ifdef ALPHA_MASK
+    if (alpha < u_alpha_cutoff) {
+        discard;
+    }
+#endif
+}
