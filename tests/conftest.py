@@ -25,7 +25,11 @@ def device():
 
 @pytest.fixture(autouse=True)
 def no_gl_errors(request):
-    """Fail any test that leaves an OpenGL error behind."""
+    """Fail any test that leaves an OpenGL error behind. Tests that make
+    devices of their own leave another context current, so each test using
+    the shared device makes it current first."""
+    if "device" in request.fixturenames:
+        request.getfixturevalue("device").make_current()
     yield
     if "device" in request.fixturenames:
         dev = request.getfixturevalue("device")

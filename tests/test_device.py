@@ -54,3 +54,20 @@ def test_headless_device_as_a_context_manager_releases():
     with Device.headless() as device:
         assert device.programs is not None
     device.release()  # a second release is harmless
+
+
+def test_two_devices_on_one_thread_switch_with_make_current(device):
+    from demoengine.gpu import RenderTarget
+    other = Device.headless()
+    target = RenderTarget(other, (2, 2), depth=None)
+    target.clear(color=(0.0, 1.0, 0.0, 1.0))
+    device.make_current()
+    own = RenderTarget(device, (2, 2), depth=None)
+    own.clear(color=(1.0, 0.0, 0.0, 1.0))
+    assert own.read()[0, 0].tolist() == [255, 0, 0, 255]
+    own.release()
+    other.make_current()
+    assert target.read()[0, 0].tolist() == [0, 255, 0, 255]
+    target.release()
+    other.release()
+    device.make_current()

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, field
-from typing import Sequence
+from functools import partial
+from typing import Callable, Sequence
 
 import moderngl
 import numpy as np
@@ -41,9 +42,8 @@ class Buffer:
         if payload is not None and len(payload) == 0:
             raise ConfigError("a buffer cannot be empty", hint="give at least one element")
         self.device = device
+        self.label = label or ""
         self._buffer = device._ctx.buffer(payload, reserve=0 if payload else int(size), dynamic=dynamic)
-        if label:
-            self._buffer.label = label
 
     @property
     def size(self) -> int:
@@ -75,7 +75,12 @@ class Buffer:
     def bind_to_uniform_block(self, binding: int, offset: int = 0, size: int = -1) -> None:
         """Bind the buffer (or ``size`` bytes from ``offset``, a multiple of the
         device's uniform_buffer_offset_alignment) to a uniform-block binding point."""
-        self._buffer.bind_to_uniform_block(binding, offset=offset, size=size)
+        self._buffer.mglo.bind_to_uniform_block(binding, offset, size)
+
+    def uniform_block_binder(self) -> Callable[[int, int, int], None]:
+        """``bind_to_uniform_block`` as a bare function of (binding, offset,
+        size), for loops that rebind a range of this buffer once per draw."""
+        return self._buffer.mglo.bind_to_uniform_block
 
     def release(self) -> None:
         """Free the GPU memory."""
@@ -122,6 +127,7 @@ class VertexArray:
     index_buffer: Buffer | None = None
     index_size: int = 4
     _vao: object = field(init=False, repr=False)
+    _render: object = field(init=False, repr=False)
 
     def __post_init__(self):
         active = self.program.attributes
@@ -147,18 +153,29 @@ class VertexArray:
         index = self.index_buffer._buffer if self.index_buffer is not None else None
         self._vao = self.device._ctx.vertex_array(self.program._program, content, index,
                                                   index_element_size=self.index_size)
+        # Straight to moderngl's C object: draws are the hot path of every frame.
+        self._render = self._vao.mglo.render
 
     def draw(self, mode: str = "triangles", *, count: int = -1, first: int = 0,
              instances: int = 1, patch_vertices: int | None = None) -> None:
         """Draw ``count`` vertices (or indices; -1: all) ``instances`` times."""
-        gl_mode = _MODES.get(mode)
-        if gl_mode is None:
-            raise ConfigError(f"draw mode {mode!r} is not one of {sorted(_MODES)}")
-        if mode == "patches":
+        try:
+            gl_mode = _MODES[mode]
+        except KeyError:
+            raise ConfigError(f"draw mode {mode!r} is not one of {sorted(_MODES)}") from None
+        if gl_mode == moderngl.PATCHES:
             if not patch_vertices:
                 raise ConfigError("drawing patches needs patch_vertices")
             self.device._ctx.patch_vertices = int(patch_vertices)
-        self._vao.render(gl_mode, vertices=count, first=first, instances=instances)
+        self._render(gl_mode, count, first, instances)
+
+    def prepare(self, mode: str = "triangles", *, count: int = -1, first: int = 0) -> Callable[[int], None]:
+        """A function of the instance count that draws with this mode, checked
+        once here rather than at every draw (not for patches)."""
+        gl_mode = _MODES.get(mode)
+        if gl_mode is None or gl_mode == moderngl.PATCHES:
+            raise ConfigError(f"cannot prepare draws of mode {mode!r}", hint="use draw() for patches")
+        return partial(self._render, gl_mode, count, first)
 
     def release(self) -> None:
         """Free the vertex array object (the buffers stay)."""

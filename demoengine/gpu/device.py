@@ -129,7 +129,8 @@ class Device:
     """An OpenGL context and the state that belongs to it.
 
     Make one with :meth:`headless` (EGL, no window) or :meth:`wrap` (a context
-    that a window library already made). The device owns the one
+    that a window library already made). GL calls go to the thread's current
+    context: see :meth:`make_current` when one thread holds several devices. The device owns the one
     :class:`~demoengine.gpu.state.StateCache` of its context and the
     :class:`~demoengine.gpu.program.ProgramCache` its programs come from.
     """
@@ -190,6 +191,12 @@ class Device:
         if not isinstance(context, moderngl.Context):
             raise DeviceError(f"Device.wrap needs a moderngl.Context, got {type(context).__name__}")
         return cls(context, owns_context=False, min_version=min_version)
+
+    def make_current(self) -> None:
+        """Make this device's context the current one on this thread. Making a
+        device makes it current; with several devices on one thread, call this
+        before using one after another was made or released."""
+        self._ctx.__enter__()
 
     def gl_error(self) -> str | None:
         """The GL error flag's name (clearing it), or None when there is none;

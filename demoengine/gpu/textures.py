@@ -101,7 +101,11 @@ def _check_size(device: Device, size: tuple[int, ...], limit: int, what: str) ->
 
 class Texture:
     """What every texture kind shares: a format, a size, a label, sampling
-    parameters of its own, binding and release."""
+    parameters of its own, binding and release.
+
+    The label names the texture in errors and reprs; it is not given to GL
+    (moderngl's label setter reports any earlier pending GL error as its own).
+    """
 
     _tex = None
     _extent: tuple[int, ...] = (1,)  # the axes a mip chain halves
@@ -174,8 +178,6 @@ class Texture2D(Texture):
         else:
             self._tex = ctx.texture(self.size, fmt.components, payload, samples=self.samples,
                                     dtype=fmt.dtype, internal_format=fmt.internal_format)
-        if label:
-            self._tex.label = label
         if not self.samples:
             self.set_sampling(sampling or SamplerState(mipmap=None))
 

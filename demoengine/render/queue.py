@@ -31,6 +31,9 @@ class DrawGroup:
     effect: object = None
     program: object = None
     program_id: int = -1
+    scene_draw: object = None
+    shadow_draw: object = None
+    triangles: int = 0
     state: object = None
     textures: list = field(default_factory=list)
     resolved_version: tuple = ()
@@ -48,6 +51,8 @@ class DrawList:
     casts_shadows: np.ndarray
     groups: list[DrawGroup]
     keys: tuple | None = None  # per-group sort keys, filled by the renderer
+    world_boxes: tuple | None = None  # (transform version, lows, highs), cached by the renderer
+    resolved_at: int = -1  # the change count when the renderer last resolved the groups
 
     @property
     def count(self) -> int:
@@ -101,10 +106,37 @@ def sort_draws(pass_index: np.ndarray, program_id: np.ndarray, material_id: np.n
     return np.concatenate([solid, transparent])
 
 
-def runs(keys: np.ndarray) -> list[tuple[int, int]]:
-    """(start, length) of each run of equal consecutive keys."""
-    if len(keys) == 0:
-        return []
-    starts = np.flatnonzero(np.r_[True, keys[1:] != keys[:-1]])
-    lengths = np.diff(np.r_[starts, len(keys)])
-    return list(zip(starts.tolist(), lengths.tolist()))
+@dataclass
+class BatchPlan:
+    """Instanced batches over a sorted list of draws, as parallel arrays:
+    batch ``i`` draws ``count[i]`` instances of group ``group[i]``, the sorted
+    draws ``first[i]`` onwards, whose matrices sit from ``slot[i]`` in the
+    instance buffer; ``draw_slots`` gives every draw's slot."""
+
+    group: np.ndarray
+    first: np.ndarray
+    count: np.ndarray
+    slot: np.ndarray
+    draw_slots: np.ndarray
+    end_slot: int
+
+
+def plan_batches(groups: np.ndarray, capacity: int, align: int, first_slot: int = 0) -> BatchPlan:
+    """Cut a sorted list of draws (their group ids) into runs of one group, no
+    run longer than ``capacity`` instances, each starting at a slot that is a
+    multiple of ``align``, from ``first_slot`` on."""
+    n = len(groups)
+    if n == 0:
+        empty = np.zeros(0, dtype=np.int64)
+        return BatchPlan(empty, empty, empty, empty, empty, first_slot)
+    starts = np.flatnonzero(np.r_[True, groups[1:] != groups[:-1]])
+    lengths = np.diff(np.r_[starts, n])
+    chunks = -(-lengths // capacity)
+    chunk_index = np.arange(chunks.sum()) - np.repeat(np.cumsum(chunks) - chunks, chunks)
+    first = np.repeat(starts, chunks) + capacity * chunk_index
+    count = np.minimum(capacity, np.repeat(starts + lengths, chunks) - first)
+    first_slot = -(-first_slot // align) * align
+    padded = -(-count // align) * align
+    slot = first_slot + np.cumsum(padded) - padded
+    draw_slots = np.repeat(slot - first, count) + np.arange(n)
+    return BatchPlan(groups[first], first, count, slot, draw_slots, int(slot[-1] + padded[-1]))

@@ -22,9 +22,10 @@ from ..errors import ConfigError
 from ..geometry.bounds import transform_boxes
 from ..gpu import Buffer, Device, FullscreenPass, GpuTimers, PipelineState, RenderTarget
 from ..scene import Material, Scene
+from ..scene.versioned import last_change
 from .culling import boxes_in_frustum, frustum_planes
 from .effects import RenderWarning, get_effect
-from .queue import PASS_BLEND, DrawGroup, DrawList, build_draw_list, runs, sort_draws
+from .queue import PASS_BLEND, BatchPlan, DrawList, build_draw_list, plan_batches, sort_draws
 from .resources import GpuResources
 from .shadow_fit import directional_shadow_matrix, spot_shadow_matrix, view_slice_corners
 from .uniforms import MAX_LIGHTS, MAX_SHADOWS, pack_frame, pack_lights
@@ -56,23 +57,13 @@ class FrameStats:
 
 
 @dataclass
-class _Batch:
-    """Instances of one group drawn with one call, from ``slot`` of the instance buffer."""
-
-    group: DrawGroup
-    slot: int
-    count: int
-    draws: np.ndarray
-
-
-@dataclass
 class _ShadowJob:
     light: object
     matrix: np.ndarray
     normal_offset: float
     perspective: bool
     draws: np.ndarray
-    batches: list = field(default_factory=list)
+    plan: BatchPlan | None = None
 
 
 class Renderer:
@@ -111,12 +102,12 @@ class Renderer:
         state = self.device.state
         changes0, textures0 = state.changes, state.texture_binds
         clock = time.perf_counter()
-        self.resources.collect()
         scene = view.scene
 
         scene.update()
         world = scene.world
         draw_list, light_nodes = self._draw_list(scene)
+        self.resources.collect()  # after the draw list, which may have held the last references
         clock = self._lap(stats, "transforms", clock)
 
         viewport = view.viewport or (0, 0, target.width, target.height)
@@ -127,7 +118,7 @@ class Renderer:
         view_matrix = np.linalg.inv(camera_world)
         projection = view.camera.camera.projection_matrix(width / height).astype(np.float64)
         models = world[draw_list.node_index]
-        lows, highs = transform_boxes(models, draw_list.lows, draw_list.highs)
+        lows, highs = self._world_boxes(draw_list, models, scene.transform_version)
         node_index = draw_list.node_index
         alive = scene.visible[node_index] & ((scene.layers[node_index] & view.layers) != 0)
         in_view = alive & boxes_in_frustum(frustum_planes(projection @ view_matrix), lows, highs)
@@ -147,16 +138,18 @@ class Renderer:
 
         lights, jobs = self._lights(view, scene, light_nodes, draw_list, lows, highs, alive,
                                     view_matrix, projection)
-        slot_count = 0
+        slot = 0
         for job in jobs:
-            job.batches, slot_count = self._batches(draw_list, job.draws, slot_count)
-        main_batches, slot_count = self._batches(draw_list, order, slot_count)
-        self._write_instances(models, draw_list, jobs, main_batches, order, slot_count)
+            job.plan = self._plan(draw_list, job.draws, slot)
+            slot = job.plan.end_slot
+        main_plan = self._plan(draw_list, order, slot)
+        self._write_instances(models, [(job.draws, job.plan) for job in jobs] + [(order, main_plan)],
+                              main_plan.end_slot)
         clock = self._lap(stats, "shadows", clock)
 
-        shadow_maps = self._draw_shadows(jobs, stats)
-        self._draw_scene(view, camera_world, view_matrix, projection, lights, jobs, shadow_maps,
-                         main_batches, (width, height), stats)
+        shadow_maps = self._draw_shadows(draw_list, jobs, stats)
+        self._draw_scene(view, draw_list, camera_world, view_matrix, projection, lights, jobs, shadow_maps,
+                         main_plan, (width, height), stats)
         self._encode_into(target, viewport, view.exposure)
         stats.shadow_maps = len(jobs)
         stats.state_changes = state.changes - changes0
@@ -205,9 +198,21 @@ class Renderer:
         self._draw_lists = {id(scene): (weakref.ref(scene), versions, draw_list, light_nodes)}
         return draw_list, light_nodes
 
+    @staticmethod
+    def _world_boxes(draw_list: DrawList, models: np.ndarray, transform_version: int):
+        """World boxes of every drawable, recomputed only when something moved."""
+        cached = draw_list.world_boxes
+        if cached is None or cached[0] != transform_version:
+            cached = draw_list.world_boxes = (transform_version,
+                                              *transform_boxes(models, draw_list.lows, draw_list.highs))
+        return cached[1], cached[2]
+
     def _resolve_groups(self, draw_list: DrawList) -> None:
         """Pick each group's program and state from its effect's declaration,
         again whenever its material or primitive changed."""
+        if draw_list.resolved_at == last_change():
+            return
+        draw_list.resolved_at = last_change()
         for group in draw_list.groups:
             version = (group.material.version, group.primitive.version)
             if group.resolved_version == version:
@@ -225,6 +230,8 @@ class Renderer:
                                         blend="alpha" if blended else "opaque", depth_write=not blended)
             group.effect = effect
             group.textures = [(slot.uniform, slot.name) for slot in effect.textures if defines.get(slot.define)]
+            group.scene_draw = group.shadow_draw = None  # made when first drawn
+            group.triangles = primitive.triangle_count
             group.resolved_version = version
             draw_list.keys = None
 
@@ -248,8 +255,11 @@ class Renderer:
                           RenderWarning, stacklevel=3)
             active = active[:MAX_LIGHTS]
         lights, jobs = [], []
-        casters = alive & draw_list.casts_shadows
-        caster_box = (lows[casters].min(axis=0), highs[casters].max(axis=0)) if casters.any() else None
+        casters = caster_box = None
+        if view.shadows.enabled and any(n.light.cast_shadows for n in active):
+            casters = alive & draw_list.casts_shadows
+            if casters.any():
+                caster_box = (lows[casters].min(axis=0), highs[casters].max(axis=0))
         for node in active:
             light = node.light
             light.validate()
@@ -288,42 +298,53 @@ class Renderer:
         draws = np.flatnonzero(in_light)
         return _ShadowJob(light, matrix, light.shadow.normal_bias * texel, perspective, draws)
 
-    def _batches(self, draw_list: DrawList, draws: np.ndarray, slot: int) -> tuple[list[_Batch], int]:
-        """Cut sorted draws into runs of one group, each at most the instance
-        capacity long, and give each an aligned slot in the instance buffer."""
-        batches = []
-        groups = draw_list.group_index[draws]
-        capacity, align = self.instance_capacity, self._slot_alignment
-        for start, length in runs(groups):
-            group = draw_list.groups[int(groups[start])]
-            for offset in range(0, length, capacity):
-                slot = -(-slot // align) * align
-                count = min(capacity, length - offset)
-                batches.append(_Batch(group, slot, count, draws[start + offset:start + offset + count]))
-                slot += count
-        return batches, slot
+    def _plan(self, draw_list: DrawList, draws: np.ndarray, first_slot: int) -> BatchPlan:
+        return plan_batches(draw_list.group_index[draws], self.instance_capacity, self._slot_alignment, first_slot)
 
-    def _write_instances(self, models, draw_list, jobs, main_batches, order, slot_count) -> None:
+    def _write_instances(self, models: np.ndarray, passes, slot_count: int) -> None:
+        """One upload of every pass's model matrices (column-major), each at its
+        batch's slot; the padding after the last slot keeps a whole block bindable."""
         data = np.zeros((slot_count + self.instance_capacity, 4, 4), dtype=np.float32)
-        for batch in [b for job in jobs for b in job.batches] + main_batches:
-            data[batch.slot:batch.slot + batch.count] = models[batch.draws].transpose(0, 2, 1)
+        for draws, plan in passes:
+            data[plan.draw_slots] = models[draws].transpose(0, 2, 1)
         payload = data.tobytes()
-        if len(payload) > self._instances.size:
-            self._instances.orphan(int(len(payload) * 1.5))
-        else:
-            self._instances.orphan()
+        self._instances.orphan(max(len(payload), self._instances.size))
         self._instances.write(payload)
 
-    def _draw_batch(self, program, batch: _Batch, stats: FrameStats) -> None:
-        primitive = batch.group.primitive
-        self._instances.bind_to_uniform_block(self._bindings["Instances"], batch.slot * _MAT4_BYTES,
-                                              self.instance_capacity * _MAT4_BYTES)
-        self.resources.vertex_array(program, primitive).draw(primitive.mode, instances=batch.count)
-        stats.draws += 1
-        stats.instances += batch.count
-        stats.triangles += primitive.triangle_count * batch.count
+    def _submit(self, draw_list: DrawList, plan: BatchPlan, shadow: bool, stats: FrameStats, use_group=None):
+        """Issue a plan's batches; ``use_group`` binds a group's program and
+        material when either differs from the last group's."""
+        groups = draw_list.groups
+        bind = self._instances.uniform_block_binder()
+        binding = self._bindings["Instances"]
+        block = self.instance_capacity * _MAT4_BYTES
+        previous = program = material = draw = None
+        for g, slot, count in zip(plan.group.tolist(), plan.slot.tolist(), plan.count.tolist()):
+            group = groups[g]
+            if group is not previous:
+                previous = group
+                if use_group is not None and (group.program is not program or group.material is not material):
+                    program, material = group.program, group.material
+                    use_group(group)
+                draw = (group.shadow_draw if shadow else group.scene_draw) or self._prepare_draw(group, shadow)
+            bind(binding, slot * _MAT4_BYTES, block)
+            draw(count)
+        triangles = np.array([g.triangles for g in groups], dtype=np.int64)
+        stats.draws += len(plan.count)
+        stats.instances += int(plan.count.sum())
+        stats.triangles += int((triangles[plan.group] * plan.count).sum())
 
-    def _draw_shadows(self, jobs, stats: FrameStats) -> list:
+    def _prepare_draw(self, group, shadow: bool):
+        """The group's draw function for the scene or the shadow pass, made when first drawn."""
+        program = self._depth_program if shadow else group.program
+        draw = self.resources.vertex_array(program, group.primitive).prepare(group.primitive.mode)
+        if shadow:
+            group.shadow_draw = draw
+        else:
+            group.scene_draw = draw
+        return draw
+
+    def _draw_shadows(self, draw_list: DrawList, jobs, stats: FrameStats) -> list:
         maps = []
         state = self.device.state
         with self._measure("shadows"):
@@ -339,13 +360,12 @@ class Renderer:
                 state.apply(_SHADOW_STATE)
                 self._depth_program.set("u_light_view_projection", job.matrix)
                 stats.program_binds += 1
-                for batch in job.batches:
-                    self._draw_batch(self._depth_program, batch, stats)
+                self._submit(draw_list, job.plan, True, stats)
                 maps.append(target.depth_texture)
         return maps
 
-    def _draw_scene(self, view, camera_world, view_matrix, projection, lights, jobs, shadow_maps, batches,
-                    size, stats: FrameStats) -> None:
+    def _draw_scene(self, view, draw_list, camera_world, view_matrix, projection, lights, jobs, shadow_maps,
+                    plan, size, stats: FrameStats) -> None:
         hdr = self._hdr_target(size, min(view.msaa, self.device.capabilities.max_samples))
         ambient = view.ambient
         self._frame_block.write(pack_frame(view_matrix, projection, camera_world[:3, 3], view.exposure,
@@ -356,28 +376,31 @@ class Renderer:
         self._lights_block.bind_to_uniform_block(self._bindings["Lights"])
         state = self.device.state
         resources = self.resources
+        shadows = [shadow_maps[s] if s < len(shadow_maps) else resources.unused_shadow_map
+                   for s in range(MAX_SHADOWS)]
+        programs = set()
+        current = [None]
+
+        def use_group(group):
+            program, material = group.program, group.material
+            if program is not current[0]:
+                current[0] = program
+                stats.program_binds += 1
+            if program not in programs:  # first use this frame: the frame's shadow maps
+                programs.add(program)
+                if group.effect.lit:
+                    for slot, shadow in enumerate(shadows):
+                        program.bind_texture("u_shadow_maps", shadow, index=slot)
+            state.apply(group.state)
+            program.update(group.effect.uniform_values(material), skip_missing=True)
+            refs = material.textures
+            for uniform, slot_name in group.textures:
+                ref = refs[slot_name]
+                program.bind_texture(uniform, resources.texture(ref.texture), resources.sampler(ref.sampler))
+
         with self._measure("scene"):
             hdr.clear(color=(*view.background, 1.0))
-            program = material = None
-            for batch in batches:
-                group = batch.group
-                if group.program is not program:
-                    program = group.program
-                    material = None
-                    stats.program_binds += 1
-                    if group.effect.lit:
-                        for slot in range(MAX_SHADOWS):
-                            shadow = shadow_maps[slot] if slot < len(shadow_maps) else resources.unused_shadow_map
-                            program.bind_texture("u_shadow_maps", shadow, index=slot)
-                if group.material is not material:
-                    material = group.material
-                    state.apply(group.state)
-                    program.update(group.effect.uniform_values(material), skip_missing=True)
-                    refs = material.textures
-                    for uniform, slot_name in group.textures:
-                        ref = refs[slot_name]
-                        program.bind_texture(uniform, resources.texture(ref.texture), resources.sampler(ref.sampler))
-                self._draw_batch(program, batch, stats)
+            self._submit(draw_list, plan, False, stats, use_group)
         hdr.resolve()
 
     def _hdr_target(self, size: tuple[int, int], samples: int) -> RenderTarget:

@@ -99,7 +99,10 @@ class GpuResources:
         self._dead: list[int] = []
         self._watched: dict[int, weakref.ref] = {}
         self._warned_mirror = False
-        self.anisotropy = min(8.0, device.capabilities.max_anisotropy or 1.0)
+        # Mesa's llvmpipe (22.3) blurs magnified textures when anisotropic
+        # filtering is on, which real GPUs never do; use it on hardware only.
+        caps = device.capabilities
+        self.anisotropy = 1.0 if caps.is_software else min(8.0, caps.max_anisotropy or 1.0)
         self.unused_shadow_map = Texture2D(device, (1, 1), "depth24", data=np.ones((1, 1), np.float32),
                                            label="unused-shadow-map")
         self.unused_shadow_map.set_sampling(compare="<=", mipmap=None, wrap="clamp")
@@ -173,8 +176,10 @@ class GpuResources:
                         self._warned_mirror = True
                     wrap = "repeat"
                 wraps.append(wrap)
+            # Anisotropy only where it belongs, with trilinear filtering.
+            trilinear = settings.mipmaps and settings.filter == "linear"
             state = SamplerState(filter=settings.filter, mipmap="linear" if settings.mipmaps else None,
-                                 wrap=wraps[0], wrap_t=wraps[1], anisotropy=self.anisotropy)
+                                 wrap=wraps[0], wrap_t=wraps[1], anisotropy=self.anisotropy if trilinear else 1.0)
             sampler = self._samplers[settings] = Sampler(self.device, state)
         return sampler
 

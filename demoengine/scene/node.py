@@ -196,7 +196,7 @@ class Node:
         child._parent = self
         self._children.append(child)
         if self._scene is not None:
-            self._scene._structure_changed()
+            self._scene._attach(child)
         return child
 
     def remove(self, child: "Node") -> None:
@@ -206,7 +206,7 @@ class Node:
         self._children.remove(child)
         child._parent = None
         if self._scene is not None:
-            self._scene._structure_changed()
+            self._scene._detach(child)
 
     def ancestors(self) -> Iterator["Node"]:
         """The parent, its parent, and so on up to the root."""

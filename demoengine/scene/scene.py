@@ -19,8 +19,9 @@ class Scene:
     ``update()`` brings ``world`` (float32, one matrix per node in
     ``nodes`` order) up to date and returns how many matrices it recomputed.
     ``structure_version`` changes when nodes are added or removed,
-    ``content_version`` when what a node carries changes; the renderer
-    rebuilds its draw list only when either does.
+    ``content_version`` when what a node carries changes, and
+    ``transform_version`` whenever a world matrix does; the renderer rebuilds
+    what depends on each only when it changes.
     """
 
     def __init__(self, roots: Iterable[Node] = (), name: str = ""):
@@ -41,6 +42,7 @@ class Scene:
         self._visibility_dirty = True
         self.structure_version = 0
         self.content_version = 0
+        self.transform_version = 0
         self.last_update_count = 0
         for root in roots:
             self.add(root)
@@ -58,7 +60,7 @@ class Scene:
         if node._scene is not None:
             node._scene.remove(node)
         self._roots.append(node)
-        self._structure_changed()
+        self._attach(node)
         return node
 
     def remove(self, node: Node) -> None:
@@ -69,9 +71,7 @@ class Scene:
             node._parent.remove(node)
         else:
             self._roots.remove(node)
-            self._structure_changed()
-        for n in node.traverse():
-            n._scene, n._index = None, -1
+            self._detach(node)
 
     @property
     def nodes(self) -> list[Node]:
@@ -94,6 +94,18 @@ class Scene:
         """The first node called ``name``, or None."""
         return next((n for n in self.nodes if n.name == name), None)
 
+    def _attach(self, node: Node) -> None:
+        """A subtree joined the scene."""
+        for n in node.traverse():
+            n._scene = self
+        self._structure_changed()
+
+    def _detach(self, node: Node) -> None:
+        """A subtree left the scene."""
+        for n in node.traverse():
+            n._scene, n._index = None, -1
+        self._structure_changed()
+
     def _structure_changed(self) -> None:
         self._structure_dirty = True
         self.structure_version += 1
@@ -114,7 +126,7 @@ class Scene:
         stack = [(root, -1, 0) for root in reversed(self._roots)]
         while stack:
             node, parent, depth = stack.pop()
-            node._scene, node._index = self, len(nodes)
+            node._index = len(nodes)
             nodes.append(node)
             parents.append(parent)
             depths.append(depth)
@@ -159,6 +171,7 @@ class Scene:
                 self._world64[selected] = self._local[selected]
             self._world[selected] = self._world64[selected]
         self.last_update_count = int(dirty.sum())
+        self.transform_version += 1
         return self.last_update_count
 
     def _update_locals(self, moved: list[Node]) -> None:

@@ -1,0 +1,87 @@
+"""Animation samplers against values computed by hand from glTF 2.0's
+definitions, and channels driving nodes and material parameters."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from demoengine.errors import ConfigError
+from demoengine.scene import Animation, AnimationSampler, Channel, Material, Node
+
+
+def test_step_holds_each_key_until_the_next():
+    s = AnimationSampler([0.0, 1.0, 3.0], [[1.0], [5.0], [-2.0]], "STEP")
+    assert [s.evaluate(t)[0] for t in (-1.0, 0.0, 0.99, 1.0, 2.5, 3.0, 9.0)] == [1, 1, 1, 5, 5, -2, -2]
+
+
+def test_linear_interpolates_and_clamps():
+    s = AnimationSampler([1.0, 3.0], [[0.0, 10.0], [4.0, 20.0]], "LINEAR")
+    np.testing.assert_allclose(s.evaluate(1.5), [1.0, 12.5])
+    np.testing.assert_allclose(s.evaluate(0.0), [0.0, 10.0])
+    np.testing.assert_allclose(s.evaluate(5.0), [4.0, 20.0])
+    assert s.duration == 3.0
+
+
+def test_linear_rotation_is_slerp():
+    half = math.sqrt(0.5)
+    s = AnimationSampler([0.0, 1.0], [[0, 0, 0, 1], [0, 0, half, half]], "LINEAR")  # 0 to 90 degrees about z
+    q = s.evaluate(0.5, rotation=True)
+    np.testing.assert_allclose(q, [0, 0, math.sin(math.pi / 8), math.cos(math.pi / 8)], atol=1e-9)
+    q = s.evaluate(0.25, rotation=True)
+    np.testing.assert_allclose(q, [0, 0, math.sin(math.pi / 16), math.cos(math.pi / 16)], atol=1e-9)
+    # The shorter arc: a negated end quaternion is the same rotation.
+    s2 = AnimationSampler([0.0, 1.0], [[0, 0, 0, 1], [0, 0, -half, -half]], "LINEAR")
+    np.testing.assert_allclose(np.abs(s2.evaluate(0.5, rotation=True)), np.abs(q * 0 + s.evaluate(0.5, rotation=True)))
+
+
+def test_cubic_spline_follows_the_hermite_form():
+    # keys at t = 0 and 2; per key (in-tangent, value, out-tangent)
+    outputs = [[9.0], [1.0], [0.5], [-3.0], [4.0], [7.0]]
+    s = AnimationSampler([0.0, 2.0], outputs, "CUBICSPLINE")
+    t, td = 0.5, 2.0
+    u = t / td
+    expected = ((2 * u**3 - 3 * u**2 + 1) * 1.0 + td * (u**3 - 2 * u**2 + u) * 0.5
+                + (-2 * u**3 + 3 * u**2) * 4.0 + td * (u**3 - u**2) * -3.0)
+    assert s.evaluate(t)[0] == pytest.approx(expected)
+    assert s.evaluate(0.0)[0] == 1.0 and s.evaluate(2.0)[0] == 4.0 and s.evaluate(5.0)[0] == 4.0
+
+
+def test_cubic_spline_rotations_are_normalized():
+    outputs = np.array([[0, 0, 0, 0], [0, 0, 0, 1], [0, 0, 1, 0], [0, 0, 1, 0], [0, 0, 0.7071, 0.7071], [0, 0, 0, 0]])
+    q = AnimationSampler([0.0, 1.0], outputs, "CUBICSPLINE").evaluate(0.5, rotation=True)
+    assert np.linalg.norm(q) == pytest.approx(1.0)
+
+
+def test_sampler_input_checks():
+    with pytest.raises(ConfigError):
+        AnimationSampler([0.0, 1.0], [[1.0]], "LINEAR")
+    with pytest.raises(ConfigError):
+        AnimationSampler([0.0, 0.0], [[1.0], [2.0]], "LINEAR")
+    with pytest.raises(ConfigError):
+        AnimationSampler([0.0], [[1.0], [2.0], [3.0]], "SMOOTH")
+    with pytest.raises(ConfigError):
+        AnimationSampler([0.0, 1.0], [[1.0], [2.0]], "CUBICSPLINE")
+
+
+def test_channels_drive_nodes_and_material_parameters():
+    node = Node("n")
+    material = Material("pbr", {"roughness": 0.2})
+    animation = Animation([
+        Channel(AnimationSampler([0.0, 2.0], [[0, 0, 0], [2, 4, 6]]), node, "translation"),
+        Channel(AnimationSampler([0.0, 4.0], [[0.0], [1.0]]), material, "params/roughness"),
+        Channel(AnimationSampler([0.0, 1.0], [[0.0, 1.0], [1.0, 0.0]]), node, "weights"),
+    ], name="a")
+    assert animation.duration == 4.0
+    animation.apply(1.0)
+    np.testing.assert_allclose(node.translation, [1, 2, 3])
+    assert material.params["roughness"] == pytest.approx(0.25)
+    np.testing.assert_allclose(node.weights, [1.0, 0.0])
+    animation.apply(5.0, loop=True)
+    np.testing.assert_allclose(node.translation, [1, 2, 3])
+    with pytest.raises(ConfigError):
+        Channel(AnimationSampler([0.0], [[1.0]]), node, "colour")
+    with pytest.raises(ConfigError):
+        Channel(AnimationSampler([0.0], [[1.0]]), material, "not_there").apply(0.0)
