@@ -39,8 +39,9 @@ _SHADOW_STATE = PipelineState(cull="none", polygon_offset=(2.0, 4.0), color_mask
 class FrameStats:
     """What one frame did. Counts cover every pass (shadow maps included)
     unless named otherwise; ``cpu_ms`` has the stages transforms, culling,
-    sorting, shadows (their culling and batching) and submission; ``gpu_ms``
-    has the passes shadows, scene and post, when the renderer times them."""
+    sorting, batching (shadow-map fitting and culling, batch plans, the
+    instance upload) and submission; ``gpu_ms`` has the passes shadows,
+    scene and post, when the renderer times them."""
 
     objects: int = 0
     visible: int = 0
@@ -81,7 +82,7 @@ class Renderer:
         self.instance_capacity = max(1, min(1024, caps.max_uniform_block_size // _MAT4_BYTES))
         self._slot_alignment = max(1, caps.uniform_buffer_offset_alignment // _MAT4_BYTES)
         self.default_material = Material("pbr", {"metallic": 0.0, "roughness": 0.6}, name="default")
-        self._draw_lists: dict[int, tuple] = {}
+        self._draw_lists: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
         self._program_ids: dict[int, int] = {}
         self._frame_block = Buffer(device, size=256, dynamic=True, label="frame-block")
         self._lights_block = Buffer(device, size=4096, dynamic=True, label="lights-block")
@@ -145,7 +146,7 @@ class Renderer:
         main_plan = self._plan(draw_list, order, slot)
         self._write_instances(models, [(job.draws, job.plan) for job in jobs] + [(order, main_plan)],
                               main_plan.end_slot)
-        clock = self._lap(stats, "shadows", clock)
+        clock = self._lap(stats, "batching", clock)
 
         shadow_maps = self._draw_shadows(draw_list, jobs, stats)
         self._draw_scene(view, draw_list, camera_world, view_matrix, projection, lights, jobs, shadow_maps,
@@ -189,13 +190,14 @@ class Renderer:
         return now
 
     def _draw_list(self, scene: Scene) -> tuple[DrawList, list]:
+        """The scene's drawables and light nodes, rebuilt when its structure or content changed."""
         versions = (scene.structure_version, scene.content_version)
-        cached = self._draw_lists.get(id(scene))
-        if cached is not None and cached[0]() is scene and cached[1] == versions:
-            return cached[2], cached[3]
+        cached = self._draw_lists.get(scene)
+        if cached is not None and cached[0] == versions:
+            return cached[1], cached[2]
         draw_list = build_draw_list(scene, self.default_material)
         light_nodes = [n for n in scene.nodes if n.light is not None]
-        self._draw_lists = {id(scene): (weakref.ref(scene), versions, draw_list, light_nodes)}
+        self._draw_lists[scene] = (versions, draw_list, light_nodes)
         return draw_list, light_nodes
 
     @staticmethod
