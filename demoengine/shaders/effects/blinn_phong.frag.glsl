@@ -4,7 +4,7 @@
 // the ambient hemisphere; tangent-space normal mapping.
 #include "render/frame.glsl"
 #include "render/surface.glsl"
-#include "render/lights.glsl"
+#include "render/direct_light.glsl"
 #include "lib/brdf.glsl"
 
 uniform vec3 u_diffuse;
@@ -23,6 +23,13 @@ uniform mat3 u_normal_map_transform;
 
 layout(location = 0) out vec4 frag_color;
 
+vec3 g_albedo;
+
+vec3 surface_brdf(vec3 n, vec3 l, vec3 v, vec3 h) {
+    float normalization = (u_shininess + 8.0) / (8.0 * PI);
+    return g_albedo / PI + u_specular * normalization * pow(max(dot(n, h), 0.0), u_shininess);
+}
+
 void main() {
     vec3 n_geometric = geometric_normal();
     vec4 albedo = vec4(u_diffuse, u_opacity) * v_color;
@@ -36,18 +43,7 @@ void main() {
     n = perturb_normal(n_geometric, texture(u_normal_map, normal_uv).xyz * 2.0 - 1.0, normal_uv, u_normal_scale);
 #endif
     vec3 v = normalize(u_camera.xyz - v_world);
-    float normalization = (u_shininess + 8.0) / (8.0 * PI);
-    vec3 color = albedo.rgb * ambient_radiance(n);
-    for (int i = 0; i < light_count(); ++i) {
-        vec3 l;
-        vec3 illuminance = light_illuminance(i, v_world, l);
-        float n_dot_l = dot(n, l);
-        if (n_dot_l <= 0.0) {
-            continue;
-        }
-        vec3 h = normalize(l + v);
-        vec3 brdf = albedo.rgb / PI + u_specular * normalization * pow(max(dot(n, h), 0.0), u_shininess);
-        color += brdf * illuminance * n_dot_l * light_shadow(i, v_world, n_geometric);
-    }
+    g_albedo = albedo.rgb;
+    vec3 color = albedo.rgb * ambient_radiance(n) + direct_light(v_world, n, n_geometric, v);
     frag_color = vec4(color, albedo.a);
 }

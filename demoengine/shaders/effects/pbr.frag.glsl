@@ -5,7 +5,7 @@
 // darkened by the occlusion map. Emission on top.
 #include "render/frame.glsl"
 #include "render/surface.glsl"
-#include "render/lights.glsl"
+#include "render/direct_light.glsl"
 #include "lib/brdf.glsl"
 
 uniform vec4 u_base_color;
@@ -38,6 +38,18 @@ uniform mat3 u_emissive_map_transform;
 
 layout(location = 0) out vec4 frag_color;
 
+vec3 g_diffuse_color;
+vec3 g_f0;
+float g_alpha;
+
+vec3 surface_brdf(vec3 n, vec3 l, vec3 v, vec3 h) {
+    vec3 fresnel = f_schlick(g_f0, clamp(dot(l, h), 0.0, 1.0));
+    float n_dot_v = max(dot(n, v), 1e-4);
+    float specular = d_ggx(clamp(dot(n, h), 0.0, 1.0), g_alpha) *
+                     v_smith_ggx_correlated(n_dot_v, clamp(dot(n, l), 0.0, 1.0), g_alpha);
+    return (1.0 - fresnel) * g_diffuse_color / PI + fresnel * specular;
+}
+
 void main() {
     vec4 base = u_base_color * v_color;
 #ifdef HAS_BASE_COLOR_MAP
@@ -64,21 +76,10 @@ void main() {
     float n_dot_v = max(dot(n, v), 1e-4);
     vec3 diffuse_color = base.rgb * (1.0 - metallic);
     vec3 f0 = mix(vec3(0.04), base.rgb, metallic);
-
-    vec3 color = vec3(0.0);
-    for (int i = 0; i < light_count(); ++i) {
-        vec3 l;
-        vec3 illuminance = light_illuminance(i, v_world, l);
-        float n_dot_l = dot(n, l);
-        if (n_dot_l <= 0.0) {
-            continue;
-        }
-        vec3 h = normalize(l + v);
-        vec3 fresnel = f_schlick(f0, clamp(dot(l, h), 0.0, 1.0));
-        float specular = d_ggx(clamp(dot(n, h), 0.0, 1.0), alpha) * v_smith_ggx_correlated(n_dot_v, n_dot_l, alpha);
-        vec3 brdf = (1.0 - fresnel) * diffuse_color / PI + fresnel * specular;
-        color += brdf * illuminance * n_dot_l * light_shadow(i, v_world, n_geometric);
-    }
+    g_diffuse_color = diffuse_color;
+    g_f0 = f0;
+    g_alpha = alpha;
+    vec3 color = direct_light(v_world, n, n_geometric, v);
 
     vec2 env = env_brdf_approx(n_dot_v, roughness);
     vec3 ambient = diffuse_color * ambient_radiance(n) + (f0 * env.x + env.y) * ambient_radiance(reflect(-v, n));
