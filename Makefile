@@ -15,8 +15,13 @@ $(VENV)/.installed-core: pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e .
 	touch $@
 
+# The tests also check written glTF files with the Khronos validator (npm).
+VALIDATOR := gltf-validator@2.0.0-dev.3.10
+
 $(VENV)/.installed-test: pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e ".[test]"
+	$(BIN)/python -m pip install --quiet -e ".[test,convert]"
+	mkdir -p $(VENV)/gltf-validator
+	cd $(VENV)/gltf-validator && npm install --silent --no-audit --no-fund $(VALIDATOR)
 	touch $@ $(VENV)/.installed-core
 
 demo: $(VENV)/.installed-core
@@ -27,8 +32,10 @@ demo: $(VENV)/.installed-core
 test: $(VENV)/.installed-test
 	$(BIN)/python -m pytest -q
 
-bench: $(VENV)/.installed-core
+bench: $(VENV)/.installed-test
 	$(BIN)/python bench/gpu_layer.py
+	$(BIN)/python bench/scene_overhead.py
+	$(BIN)/python bench/gltf_load.py
 
 clean:
 	rm -rf $(VENV) $(OUT)

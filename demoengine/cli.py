@@ -1,7 +1,8 @@
 """The ``demoengine`` command line: a thin shell over the library.
 
-    demoengine info                    the device's capabilities
-    demoengine render check -o x.png   the built-in check scene
+    demoengine info [FILE] [--json]            the device, or what a scene file holds
+    demoengine render check|FILE -o x.png      the built-in check scene, or any scene file
+    demoengine convert IN OUT                  another format (or glTF) to .gltf / .glb
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from pathlib import Path
 from .errors import ConfigError, DemoEngineError
 
 _SIZE = re.compile(r"^\s*(\d+)\s*[xX]\s*(\d+)\s*$")
-#: Scenes ``render`` knows by name.
+#: Scenes ``render`` knows by name; anything else is a file.
 SCENES = ("check",)
 
 
@@ -27,22 +28,57 @@ def parse_size(text: str) -> tuple[int, int]:
     return int(match[1]), int(match[2])
 
 
-def _command_info(args) -> int:
-    from .gpu import Device
+def _print_table(rows: dict) -> None:
+    width = max(map(len, rows))
+    for key, value in rows.items():
+        print(f"{key:<{width}}  {value}")
 
-    with Device.headless() as device:
-        caps = device.capabilities.as_dict()
+
+def _command_info(args) -> int:
+    if args.file is None:
+        from .gpu import Device
+        with Device.headless() as device:
+            caps = device.capabilities.as_dict()
+        if args.json:
+            print(json.dumps(caps))
+        else:
+            _print_table(caps)
+        return 0
+    from .io import read_asset
+    from .io.summary import node_tree, summarize
+    asset = read_asset(args.file)
+    summary = summarize(asset)
     if args.json:
-        print(json.dumps(caps))
-    else:
-        width = max(map(len, caps))
-        for key, value in caps.items():
-            print(f"{key:<{width}}  {value}")
+        print(json.dumps(summary))
+        return 0
+    print(f"{args.file}: glTF 2.0 from {asset.generator or 'an unknown tool'}")
+    for line in node_tree(asset):
+        print("  " + line)
+    rows = {k: v for k, v in summary.items() if k not in ("animations", "bounds")}
+    rows["animations"] = ", ".join(f"{a['name'] or '(unnamed)'} {a['duration']:.2f} s ({a['channels']} channels)"
+                                   for a in summary["animations"]) or "none"
+    bounds = summary["bounds"]
+    rows["bounds"] = "none" if bounds is None else \
+        f"min {[round(v, 4) for v in bounds['min']]} max {[round(v, 4) for v in bounds['max']]}"
+    _print_table(rows)
     return 0
 
 
-def _command_render(args) -> int:
+def _render_image(renderer, scene_name: str, size: tuple[int, int]):
     from .demos.check import render_check
+    from .io import load
+    from .render import View
+    from .render.framing import camera_node_of, default_sun, framing_camera
+    if scene_name in SCENES:
+        return render_check(renderer, size)
+    scene = load(scene_name)
+    camera = camera_node_of(scene) or framing_camera(scene)
+    if not any(n.light is not None for n in scene.nodes):
+        scene.add(default_sun())
+    return renderer.render_image(View(scene, camera), size)
+
+
+def _command_render(args) -> int:
     from .gpu import Device
     from .output import write_image
     from .render import Renderer
@@ -54,10 +90,18 @@ def _command_render(args) -> int:
             raise ConfigError(f"image size {size[0]}x{size[1]} is outside 1..{limit}",
                               hint="the device's largest texture size bounds the image")
         renderer = Renderer(device)
-        image = render_check(renderer, size)
+        image = _render_image(renderer, args.scene, size)
         renderer.release()
+        renderer_name = device.capabilities.renderer
     path = write_image(Path(args.output), image)
-    print(f"wrote {path} ({size[0]}x{size[1]}, {device.capabilities.renderer})")
+    print(f"wrote {path} ({size[0]}x{size[1]}, {renderer_name})")
+    return 0
+
+
+def _command_convert(args) -> int:
+    from .io.convert import convert
+    path = convert(args.input, args.output)
+    print(f"wrote {path}")
     return 0
 
 
@@ -67,15 +111,21 @@ def build_parser() -> argparse.ArgumentParser:
                                      "GeForce FX demo suite.")
     commands = parser.add_subparsers(dest="command", required=True)
 
-    info = commands.add_parser("info", help="print the OpenGL device's capabilities")
+    info = commands.add_parser("info", help="print the OpenGL device's capabilities, or what a scene file holds")
+    info.add_argument("file", nargs="?", help="a .gltf or .glb file")
     info.add_argument("--json", action="store_true", help="print one JSON object")
     info.set_defaults(run=_command_info)
 
     render = commands.add_parser("render", help="render a scene to an image")
-    render.add_argument("scene", choices=SCENES, help="the scene to render")
+    render.add_argument("scene", help=f"one of {', '.join(SCENES)}, or a .gltf / .glb file")
     render.add_argument("-o", "--output", required=True, help="image file to write (.png, .jpg, ...)")
     render.add_argument("--size", default="512x512", help="WIDTHxHEIGHT in pixels (default 512x512)")
     render.set_defaults(run=_command_render)
+
+    convert = commands.add_parser("convert", help="convert a model (OBJ, PLY, STL, OFF, DAE, FBX, 3DS, glTF) to glTF")
+    convert.add_argument("input", help="the file to read")
+    convert.add_argument("output", help="the .gltf or .glb file to write")
+    convert.set_defaults(run=_command_convert)
     return parser
 
 

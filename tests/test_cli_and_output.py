@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -87,3 +88,39 @@ def test_write_image_checks_its_input(tmp_path):
         write_image(tmp_path / "missing" / "x.png", np.zeros((2, 2, 3), np.uint8))
     jpeg = write_image(tmp_path / "x.jpg", np.zeros((2, 2, 4), np.uint8))
     assert Image.open(jpeg).format == "JPEG"
+
+
+def test_info_of_a_scene_file_as_json(tmp_path, capsys):
+    import sys
+    sys.path.insert(0, str(Path(__file__).parent))
+    from gltf_fixtures import skinned_strip, textured_box
+    box = textured_box("binary", tmp_path)
+    assert main(["info", str(box), "--json"]) == 0
+    info = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    required = {"nodes", "meshes", "primitives", "vertices", "indices", "materials", "textures", "images", "cameras",
+                "lights", "skins", "joints", "morph_targets", "animations", "extensions_used", "bounds"}
+    assert required <= set(info)
+    assert (info["nodes"], info["meshes"], info["primitives"], info["vertices"], info["indices"]) == (3, 1, 1, 8, 36)
+    assert (info["materials"], info["textures"], info["images"], info["cameras"], info["lights"]) == (1, 1, 1, 1, 1)
+    assert info["bounds"] == {"min": [-0.5, 0.0, -0.5], "max": [0.5, 1.0, 0.5]}
+    assert "KHR_texture_transform" in info["extensions_used"]
+    strip = skinned_strip(tmp_path)
+    assert main(["info", str(strip), "--json"]) == 0
+    info = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert info["skins"] == 1 and info["joints"] == [2]
+    assert info["animations"] == [{"name": "bend", "duration": 2.0, "channels": 1}]
+    assert main(["info", str(strip)]) == 0
+    text = capsys.readouterr().out
+    assert "root" in text and "tip" in text and "bend 2.00 s" in text
+
+
+def test_convert_and_render_a_scene_file(tmp_path, capsys):
+    obj = tmp_path / "tri.obj"
+    obj.write_text("o Tri\nv -1 -1 0\nv 1 -1 0\nv 0 1 0\nf 1 2 3\n")
+    assert main(["convert", str(obj), str(tmp_path / "tri.glb")]) == 0
+    assert main(["render", str(tmp_path / "tri.glb"), "-o", str(tmp_path / "tri.png"), "--size", "48x32"]) == 0
+    image = np.asarray(Image.open(tmp_path / "tri.png"))
+    assert image.shape == (32, 48, 4)
+    assert image[16, 24, :3].max() > 40  # the framing camera and default sun show the triangle
+    assert main(["render", str(tmp_path / "missing.glb"), "-o", str(tmp_path / "x.png")]) == 2
+    assert "cannot read the file" in capsys.readouterr().err

@@ -209,5 +209,5 @@ def test_texture_from_a_missing_file_is_an_asset_error(tmp_path):
     with pytest.raises(AssetError, match="does not exist"):
         Texture(path=tmp_path / "missing.png").image
     (tmp_path / "bad.png").write_bytes(b"not a png")
-    with pytest.raises(AssetError, match="not a readable image"):
+    with pytest.raises(AssetError, match="not readable"):
         Texture(path=tmp_path / "bad.png").image

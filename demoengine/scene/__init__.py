@@ -12,8 +12,9 @@ from .material import Material, Texture, TextureRef, TextureSampler
 from .mesh import MODES, Mesh, Primitive, Skin
 from .node import Node
 from .scene import Scene
+from .subdivision import SubdivisionSurface
 from .versioned import Versioned
 
 __all__ = ["Animation", "AnimationSampler", "Camera", "Channel", "Light", "MODES", "Material", "Mesh", "Node",
-           "Primitive", "Scene", "ShadowSettings", "Skin", "Texture", "TextureRef", "TextureSampler",
+           "Primitive", "Scene", "ShadowSettings", "Skin", "SubdivisionSurface", "Texture", "TextureRef", "TextureSampler",
            "Versioned"]

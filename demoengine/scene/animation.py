@@ -119,9 +119,10 @@ class Channel:
 class Animation:
     """Channels played together; ``apply(t)`` poses everything at time ``t``."""
 
-    def __init__(self, channels: Sequence[Channel] = (), *, name: str = ""):
+    def __init__(self, channels: Sequence[Channel] = (), *, name: str = "", extras: dict | None = None):
         self.channels = list(channels)
         self.name = name
+        self.extras = dict(extras or {})
 
     @property
     def duration(self) -> float:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -35,6 +35,8 @@ class Camera:
     f_number: float = 2.8
     focus_distance: float = 10.0
     name: str = ""
+    extras: dict = field(default_factory=dict)
+    extensions: dict = field(default_factory=dict)
 
     def __post_init__(self):
         self.validate()
@@ -45,8 +47,10 @@ class Camera:
             raise ConfigError(f"camera projection {self.projection!r} is not perspective or orthographic")
         if not 0 < self.fov_y < math.pi:
             raise ConfigError(f"camera fov_y {self.fov_y} rad is outside (0, pi)")
-        if self.near <= 0 or (self.far is not None and self.far <= self.near):
-            raise ConfigError(f"camera near {self.near} and far {self.far} need 0 < near < far")
+        near_ok = self.near >= 0 if self.projection == "orthographic" else self.near > 0
+        if not near_ok or (self.far is not None and self.far <= self.near):
+            raise ConfigError(f"camera near {self.near} and far {self.far} need 0 < near < far "
+                              "(0 <= near for orthographic cameras)")
         if self.aspect is not None and self.aspect <= 0:
             raise ConfigError(f"camera aspect {self.aspect} must be positive")
         if self.f_number <= 0 or self.focus_distance <= 0 or self.sensor_height <= 0:

@@ -58,6 +58,8 @@ class Light:
     cast_shadows: bool = False
     shadow: ShadowSettings = field(default_factory=ShadowSettings)
     name: str = ""
+    extras: dict = field(default_factory=dict)
+    extensions: dict = field(default_factory=dict)
 
     def __post_init__(self):
         self.validate()

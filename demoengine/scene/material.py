@@ -22,45 +22,56 @@ COLOR_SPACES = ("srgb", "linear")
 WRAP_MODES = ("repeat", "clamp", "mirror")
 
 
+def decode_image(source, where: str) -> np.ndarray:
+    """Decode an encoded image (a path or bytes) to (rows, columns[, channels]) uint8."""
+    import io
+    from PIL import Image, UnidentifiedImageError
+    try:
+        with Image.open(io.BytesIO(source) if isinstance(source, (bytes, bytearray)) else source) as picture:
+            if picture.mode not in ("L", "LA", "RGB", "RGBA"):
+                picture = picture.convert("RGBA")
+            return np.asarray(picture)
+    except FileNotFoundError:
+        raise AssetError(f"texture file {source} does not exist", where=where,
+                         hint="check the path, relative to the scene file") from None
+    except (UnidentifiedImageError, OSError, ValueError, Image.DecompressionBombError) as exc:
+        raise AssetError(f"the image is not readable ({exc})", where=where) from None
+
+
 class Texture(Versioned):
     """An image for a material: a NumPy array (rows, columns[, channels]),
-    top row first, or a file read when first needed. ``colorspace`` is
-    ``"srgb"`` for colour (base colour, emissive) and ``"linear"`` for data
-    (normals, roughness, occlusion)."""
+    top row first; a file; or encoded PNG or JPEG bytes (kept, so that saving
+    writes them unchanged). Files and bytes are decoded when first needed.
+    ``colorspace`` is ``"srgb"`` for colour (base colour, emissive) and
+    ``"linear"`` for data (normals, roughness, occlusion)."""
 
     def __init__(self, image: np.ndarray | None = None, *, path: str | Path | None = None,
-                 colorspace: str = "srgb", name: str = ""):
-        if (image is None) == (path is None):
-            raise ConfigError("a texture needs exactly one of an image array or a file path")
+                 encoded: bytes | None = None, mime_type: str | None = None, colorspace: str = "srgb",
+                 name: str = "", extras: dict | None = None):
+        if sum(x is not None for x in (image, path, encoded)) != 1:
+            raise ConfigError("a texture needs exactly one of an image array, a file path or encoded bytes")
         if colorspace not in COLOR_SPACES:
             raise ConfigError(f"texture colour space {colorspace!r} is not one of {COLOR_SPACES}")
         self.name = name
         self.colorspace = colorspace
+        self.extras = dict(extras or {})
         self.path = Path(path) if path is not None else None
+        self.encoded = bytes(encoded) if encoded is not None else None
+        self.mime_type = mime_type
         self._image = None if image is None else np.asarray(image)
 
     @property
     def image(self) -> np.ndarray:
-        """The pixels, reading the file on first use."""
+        """The pixels, decoding the file or bytes on first use."""
         if self._image is None:
-            from PIL import Image, UnidentifiedImageError
-            try:
-                with Image.open(self.path) as picture:
-                    if picture.mode not in ("L", "LA", "RGB", "RGBA"):
-                        picture = picture.convert("RGBA")
-                    self._image = np.asarray(picture)
-            except FileNotFoundError:
-                raise AssetError(f"texture file {self.path} does not exist", where=f"texture {self.name!r}",
-                                 hint="check the path, relative to the scene file") from None
-            except (UnidentifiedImageError, OSError) as exc:
-                raise AssetError(f"texture file {self.path} is not a readable image ({exc})",
-                                 where=f"texture {self.name!r}") from None
+            source = self.encoded if self.encoded is not None else self.path
+            self._image = decode_image(source, f"texture {self.name!r}")
         return self._image
 
     @image.setter
     def image(self, value: np.ndarray) -> None:
         self._image = np.asarray(value)
-        self.path = None
+        self.path = self.encoded = self.mime_type = None
         self.touch()
 
 
@@ -112,10 +123,11 @@ class Material(Versioned):
 
     def __init__(self, effect: str = "pbr", params: dict | None = None, textures: dict | None = None, *,
                  alpha_mode: str = "opaque", alpha_cutoff: float = 0.5, double_sided: bool = False,
-                 name: str = "", extras: dict | None = None):
+                 name: str = "", extras: dict | None = None, extensions: dict | None = None):
         self.name = name
         self.params = dict(params or {})
         self.extras = dict(extras or {})
+        self.extensions = dict(extensions or {})  # ones the engine does not know, kept for saving
         self._textures: dict[str, TextureRef] = {}
         self._effect = effect
         self.alpha_cutoff = float(alpha_cutoff)

@@ -46,7 +46,8 @@ class Primitive(Versioned):
 
     def __init__(self, attributes: Mapping[str, np.ndarray], indices: np.ndarray | None = None, *,
                  mode: str = "triangles", material=None, targets: Sequence[Mapping[str, np.ndarray]] = (),
-                 name: str = "", extras: dict | None = None):
+                 name: str = "", extras: dict | None = None, extensions: dict | None = None,
+                 subdivision=None, baked_occlusion: dict | None = None):
         if "POSITION" not in attributes:
             raise ConfigError("a primitive needs a POSITION attribute", where=f"primitive {name!r}")
         if mode not in MODES:
@@ -55,6 +56,10 @@ class Primitive(Versioned):
         self.mode = mode
         self.material = material
         self.extras = dict(extras or {})
+        self.extensions = dict(extensions or {})  # ones the engine does not know, kept for saving
+        self.subdivision = subdivision  # a SubdivisionSurface over these vertices, or None
+        # How the _OCCLUSION attribute was baked (rays, distance), when it was.
+        self.baked_occlusion = dict(baked_occlusion) if baked_occlusion is not None else None
         self._attributes: dict[str, np.ndarray] = {}
         self.set_attribute("POSITION", attributes["POSITION"])
         for key, value in attributes.items():
@@ -138,12 +143,13 @@ class Mesh:
     """Primitives drawn together at a node, with default morph weights."""
 
     def __init__(self, primitives: Sequence[Primitive], *, name: str = "", weights=None,
-                 target_names: Sequence[str] = (), extras: dict | None = None):
+                 target_names: Sequence[str] = (), extras: dict | None = None, extensions: dict | None = None):
         self.primitives = list(primitives)
         self.name = name
         self.weights = None if weights is None else np.asarray(weights, dtype=np.float32)
         self.target_names = list(target_names)
         self.extras = dict(extras or {})
+        self.extensions = dict(extensions or {})
 
     @property
     def target_count(self) -> int:
@@ -155,7 +161,8 @@ class Skin:
     """Joints (nodes) and their inverse bind matrices (J, 4, 4); the skinned
     vertex is sum_i w_i * world(joint_i) * inverse_bind_i * p."""
 
-    def __init__(self, joints: Sequence, inverse_bind_matrices=None, *, skeleton=None, name: str = ""):
+    def __init__(self, joints: Sequence, inverse_bind_matrices=None, *, skeleton=None, name: str = "",
+                 extras: dict | None = None):
         self.joints = list(joints)
         if inverse_bind_matrices is None:
             inverse_bind_matrices = np.tile(np.eye(4, dtype=np.float32), (len(self.joints), 1, 1))
@@ -166,3 +173,4 @@ class Skin:
         self.inverse_bind_matrices = ibm
         self.skeleton = skeleton
         self.name = name
+        self.extras = dict(extras or {})

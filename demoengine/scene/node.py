@@ -35,7 +35,7 @@ class Node:
     def __init__(self, name: str = "", *, translation=(0.0, 0.0, 0.0), rotation=_IDENTITY_ROTATION,
                  scale=(1.0, 1.0, 1.0), matrix=None, mesh=None, camera=None, light=None, skin=None,
                  children=(), visible: bool = True, layers: int = 1, cast_shadows: bool = True,
-                 weights=None, extras: dict | None = None):
+                 weights=None, extras: dict | None = None, extensions: dict | None = None):
         self.name = name
         self._translation = _vector(translation, 3, "translation")
         self._rotation = _vector(rotation, 4, "rotation")
@@ -47,6 +47,7 @@ class Node:
         self._cast_shadows = bool(cast_shadows)
         self.weights = None if weights is None else np.asarray(weights, dtype=np.float32)
         self.extras = dict(extras or {})
+        self.extensions = dict(extensions or {})  # ones the engine does not know, kept for saving
         self._parent: Node | None = None
         self._children: list[Node] = []
         self._scene = None

@@ -28,6 +28,7 @@ class Scene:
         self.name = name
         self.animations: list = []
         self.extras: dict = {}
+        self.extensions: dict = {}
         self._roots: list[Node] = []
         self._nodes: list[Node] = []
         self._parents = np.zeros(0, dtype=np.int64)

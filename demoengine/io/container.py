@@ -1,0 +1,70 @@
+"""Reading a glTF container: the GLB header and chunks, or a .gltf's JSON,
+checked before anything is allocated, with errors that say what is wrong
+and where (byte offsets in the GLB, line and column in the JSON)."""
+
+from __future__ import annotations
+
+import json
+import struct
+
+from ..errors import AssetError
+
+GLB_MAGIC = 0x46546C67  # b"glTF"
+CHUNK_JSON = 0x4E4F534A
+CHUNK_BIN = 0x004E4942
+
+
+def parse_json(text: bytes | str, where: str) -> dict:
+    """The document's JSON object; syntax errors name the line and column."""
+    try:
+        if isinstance(text, bytes):
+            text = text.decode("utf-8")
+        document = json.loads(text)
+    except UnicodeDecodeError as exc:
+        raise AssetError(f"the JSON is not UTF-8 (byte {exc.start})", where=where) from None
+    except json.JSONDecodeError as exc:
+        raise AssetError(f"invalid JSON: {exc.msg} at line {exc.lineno}, column {exc.colno}", where=where,
+                         hint="the file is damaged or not glTF") from None
+    except RecursionError:
+        raise AssetError("the JSON nests too deeply", where=where) from None
+    if not isinstance(document, dict):
+        raise AssetError("the JSON document is not an object", where=f"{where} /")
+    return document
+
+
+def split_glb(data: bytes, where: str) -> tuple[dict, bytes | None]:
+    """Validate a GLB and return its JSON object and BIN chunk (None if absent)."""
+    if len(data) < 12:
+        raise AssetError(f"a GLB needs a 12-byte header, the file has {len(data)} bytes", where=where)
+    magic, version, length = struct.unpack_from("<III", data, 0)
+    if magic != GLB_MAGIC:
+        raise AssetError(f"wrong GLB magic {data[:4]!r} (expected b'glTF')", where=where,
+                         hint="is this a .gltf JSON file with a .glb name?")
+    if version != 2:
+        raise AssetError(f"GLB version {version} is not supported (only 2)", where=where)
+    if length != len(data):
+        raise AssetError(f"the GLB header says {length} bytes but the file has {len(data)}", where=where,
+                         hint="the file is truncated or has trailing data")
+    offset, chunks = 12, []
+    while offset < length:
+        if offset + 8 > length:
+            raise AssetError(f"truncated chunk header at byte {offset}", where=where)
+        size, kind = struct.unpack_from("<II", data, offset)
+        if size % 4:
+            raise AssetError(f"chunk at byte {offset} is {size} bytes, not a multiple of 4", where=where)
+        if offset + 8 + size > length:
+            raise AssetError(f"chunk at byte {offset} claims {size} bytes, past the end of the file", where=where)
+        chunks.append((kind, data[offset + 8:offset + 8 + size], offset))
+        offset += 8 + size
+    if not chunks or chunks[0][0] != CHUNK_JSON:
+        raise AssetError("the first GLB chunk must be JSON", where=where)
+    document = parse_json(chunks[0][1].rstrip(b" \x00"), f"{where} (JSON chunk)")
+    binary = None
+    for kind, payload, at in chunks[1:]:
+        if kind == CHUNK_BIN:
+            if binary is not None:
+                raise AssetError(f"a second BIN chunk at byte {at}", where=where)
+            binary = payload
+        elif kind == CHUNK_JSON:
+            raise AssetError(f"a second JSON chunk at byte {at}", where=where)
+    return document, binary

@@ -1,0 +1,87 @@
+"""The glTF extensions the engine reads and writes, and the property map
+behind KHR_animation_pointer: which JSON pointer stands for which property
+of which scene object, in both directions."""
+
+from __future__ import annotations
+
+import re
+import warnings
+
+#: Extensions the engine understands. A file may require any of these.
+SUPPORTED = frozenset({
+    "KHR_lights_punctual", "KHR_texture_transform", "KHR_materials_emissive_strength", "KHR_animation_pointer",
+    "KHR_node_visibility",
+    "DEMOENGINE_effect", "DEMOENGINE_physical_camera", "DEMOENGINE_subdivision", "DEMOENGINE_baked_occlusion",
+    "DEMOENGINE_light_shadows",
+})
+
+#: The engine's own extensions; documented, with JSON schemas, in docs/scene-format.md.
+ENGINE_PREFIX = "DEMOENGINE_"
+
+
+class AssetWarning(UserWarning):
+    """Something in a file the engine keeps without understanding, or cannot keep."""
+
+
+def warn(message: str) -> None:
+    """Report something kept or dropped while reading or writing a file."""
+    warnings.warn(message, AssetWarning, stacklevel=4)
+
+
+# JSON pointer templates for animatable properties: (kind, pointer pattern, scene path).
+# {i} is the object's index; for effect parameters {name} is the parameter.
+_MATERIAL_PATHS = {
+    "pbrMetallicRoughness/baseColorFactor": "params/base_color",
+    "pbrMetallicRoughness/metallicFactor": "params/metallic",
+    "pbrMetallicRoughness/roughnessFactor": "params/roughness",
+    "emissiveFactor": "params/emissive",
+    "alphaCutoff": "alpha_cutoff",
+    "normalTexture/scale": "params/normal_scale",
+    "occlusionTexture/strength": "params/occlusion_strength",
+    "extensions/KHR_materials_emissive_strength/emissiveStrength": "params/emissive_strength",
+}
+_CAMERA_PATHS = {
+    "perspective/yfov": "fov_y", "perspective/znear": "near", "perspective/zfar": "far",
+    "perspective/aspectRatio": "aspect", "orthographic/xmag": "xmag", "orthographic/ymag": "ymag",
+    "orthographic/znear": "near", "orthographic/zfar": "far",
+    "extensions/DEMOENGINE_physical_camera/focusDistance": "focus_distance",
+    "extensions/DEMOENGINE_physical_camera/fNumber": "f_number",
+    "extensions/DEMOENGINE_physical_camera/focalLength": "focal_length",
+}
+_LIGHT_PATHS = {"color": "color", "intensity": "intensity", "range": "range",
+                "spot/innerConeAngle": "inner_cone_angle", "spot/outerConeAngle": "outer_cone_angle"}
+_NODE_PATHS = {"translation": "translation", "rotation": "rotation", "scale": "scale", "weights": "weights"}
+_POINTER = re.compile(r"^/(nodes|materials|cameras|extensions/KHR_lights_punctual/lights)/(\d+)/(.+)$")
+_EFFECT_PARAMETER = "extensions/DEMOENGINE_effect/parameters/"
+
+
+def pointer_target(pointer: str) -> tuple[str, int, str] | None:
+    """(collection, index, scene path) for a KHR_animation_pointer pointer the
+    engine can animate, or None."""
+    match = _POINTER.match(pointer)
+    if not match:
+        return None
+    collection, index, rest = match.group(1), int(match.group(2)), match.group(3)
+    collection = "lights" if collection.startswith("extensions") else collection
+    if collection == "materials" and rest.startswith(_EFFECT_PARAMETER):
+        return collection, index, "params/" + rest[len(_EFFECT_PARAMETER):]
+    table = {"nodes": _NODE_PATHS, "materials": _MATERIAL_PATHS, "cameras": _CAMERA_PATHS,
+             "lights": _LIGHT_PATHS}[collection]
+    path = table.get(rest)
+    return (collection, index, path) if path else None
+
+
+def target_pointer(collection: str, index: int, path: str, *, pbr: bool = True, camera_kind: str = "perspective"
+                   ) -> str | None:
+    """The JSON pointer for a scene object's animated property, or None when glTF
+    cannot name it. ``pbr`` says whether a material uses the glTF model (its
+    parameters have glTF names) or an engine effect (DEMOENGINE_effect names)."""
+    if collection == "materials" and path.startswith("params/") and not pbr:
+        return f"/materials/{index}/{_EFFECT_PARAMETER}{path[len('params/'):]}"
+    table = {"nodes": _NODE_PATHS, "materials": _MATERIAL_PATHS, "cameras": _CAMERA_PATHS,
+             "lights": _LIGHT_PATHS}[collection]
+    for pointer, scene_path in table.items():
+        if scene_path == path and (collection != "cameras" or pointer.split("/")[0] in (camera_kind, "extensions")):
+            prefix = "/extensions/KHR_lights_punctual/lights" if collection == "lights" else f"/{collection}"
+            return f"{prefix}/{index}/{pointer}"
+    return None

@@ -1,0 +1,453 @@
+"""Writing the scene graph as glTF 2.0: ``.glb`` (one binary file) or
+``.gltf`` (JSON with the buffer in a ``.bin`` beside it, or embedded as a
+data URI). pygltflib assembles the container; outputs are written
+atomically. What glTF lacks goes into the DEMOENGINE_ extensions, always
+optional, so other viewers still open the file."""
+
+from __future__ import annotations
+
+import base64
+import io
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ConfigError, OutputError
+from ..output import atomic_path
+from ..scene import MODES, Camera, Light, Material, Mesh, Node, Primitive, Scene, ShadowSettings, TextureRef
+from .accessors import BufferWriter
+from .extensions import target_pointer, warn
+from .gltf_read import PBR_TEXTURES, Asset
+
+_ARRAY_BUFFER, _ELEMENT_ARRAY_BUFFER = 34962, 34963
+_WRAP = {"clamp": 33071, "mirror": 33648, "repeat": 10497}
+_MIN = {("nearest", False): 9728, ("linear", False): 9729, ("nearest", True): 9986, ("linear", True): 9987}
+_NORMALIZED_PREFIXES = ("COLOR_", "TEXCOORD_", "WEIGHTS_")
+#: pbr parameters glTF itself can hold; others need DEMOENGINE_effect.
+_GLTF_PBR_PARAMETERS = {"base_color", "metallic", "roughness", "emissive", "emissive_strength", "normal_scale",
+                        "occlusion_strength"}
+_SLOT_OF = {slot: key for key, slot in PBR_TEXTURES.items()}
+
+
+def save(content: Scene | Asset, path: str | Path, *, embed: bool = False) -> Path:
+    """Write a scene (or every scene of an asset) to ``path``: the suffix picks
+    ``.glb`` or ``.gltf``; a ``.gltf`` gets its buffer in ``<name>.bin`` beside
+    it, or inside the JSON as a data URI with ``embed=True``."""
+    destination = Path(path)
+    suffix = destination.suffix.lower()
+    if suffix not in (".glb", ".gltf"):
+        raise ConfigError(f"cannot tell glTF from the suffix {destination.suffix!r}", where=str(destination),
+                          hint="use .glb or .gltf")
+    asset = content if isinstance(content, Asset) else Asset([content], 0)
+    writer = _Writer()
+    document = writer.document(asset)
+    blob = writer.buffers.blob()
+    if blob:
+        document["buffers"] = [{"byteLength": len(blob)}]
+        document["bufferViews"] = writer.buffers.views
+        document["accessors"] = writer.buffers.accessors
+    if suffix == ".glb":
+        gltf = _container(document)
+        if blob:
+            gltf.set_binary_blob(blob)
+        _write_bytes(destination, b"".join(gltf.save_to_bytes()))
+        return destination
+    if blob:
+        if embed:
+            document["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64.b64encode(blob).decode()
+        else:
+            binary = destination.with_suffix(".bin")
+            document["buffers"][0]["uri"] = binary.name
+            _write_bytes(binary, blob)
+    _write_bytes(destination, _container(document).gltf_to_json().encode("utf-8"))
+    return destination
+
+
+def _container(document: dict):
+    """pygltflib's model of the document, which lays out the JSON and GLB chunks."""
+    import warnings
+
+    import pygltflib
+    with warnings.catch_warnings():
+        # dataclasses_json warns about optional glTF fields left out (an image's uri).
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return pygltflib.GLTF2.from_dict(document)
+
+
+def _write_bytes(path: Path, payload: bytes) -> None:
+    with atomic_path(path) as temporary:
+        try:
+            temporary.write_bytes(payload)
+        except OSError as exc:
+            raise OutputError(f"could not write ({exc.strerror or exc})", where=str(path)) from None
+
+
+def _number_list(values) -> list[float]:
+    return [float(v) for v in np.asarray(values, dtype=np.float64).reshape(-1)]
+
+
+def _json_value(value):
+    """A parameter value as JSON: a number or a list of numbers."""
+    array = np.asarray(value, dtype=np.float64)
+    return float(array) if array.ndim == 0 else _number_list(array)
+
+
+class _Writer:
+    def __init__(self):
+        self.buffers = BufferWriter()
+        self.used: set[str] = set()
+        self.lists: dict[str, list] = {k: [] for k in ("nodes", "meshes", "materials", "textures", "images",
+                                                       "samplers", "cameras", "skins", "animations", "scenes")}
+        self.lights: list[dict] = []
+        self._index: dict[tuple[str, object], int] = {}
+
+    def _add(self, collection: str, key, build) -> int:
+        """The index of ``key`` in ``collection``, building its JSON on first sight."""
+        token = (collection, key)
+        if token not in self._index:
+            self._index[token] = len(self.lists[collection])
+            self.lists[collection].append(None)
+            self.lists[collection][self._index[token]] = build()
+        return self._index[token]
+
+    def document(self, asset: Asset) -> dict:
+        for scene in asset.scenes:
+            roots = [self.node(root) for root in scene.roots]
+            entry = {"nodes": roots} if roots else {}
+            if scene.name:
+                entry["name"] = scene.name
+            self._extras(entry, scene)
+            self.lists["scenes"].append(entry)
+        for scene in asset.scenes:
+            for node in scene.nodes:
+                if node.skin is not None:
+                    self.lists["nodes"][self._index[("nodes", id(node))]]["skin"] = self.skin(node.skin)
+            for animation in scene.animations:
+                self.animation(animation)
+        document = {"asset": {"version": "2.0", "generator": "demoengine"}}
+        if asset.copyright:
+            document["asset"]["copyright"] = asset.copyright
+        for name, items in self.lists.items():
+            if items:
+                document[name] = items
+        if asset.default_scene is not None and self.lists["scenes"]:
+            document["scene"] = int(asset.default_scene)
+        extensions = dict(asset.extensions)
+        if self.lights:
+            extensions["KHR_lights_punctual"] = {"lights": self.lights}
+            self.used.add("KHR_lights_punctual")
+        if extensions:
+            document["extensions"] = extensions
+        self.used.update(extensions)
+        if self.used:
+            document["extensionsUsed"] = sorted(self.used)
+        if asset.extras:
+            document["extras"] = asset.extras
+        return document
+
+    def _extras(self, entry: dict, obj) -> None:
+        extras = getattr(obj, "extras", None)
+        if extras:
+            entry["extras"] = dict(extras)  # a copy: the writer adds to it (targetNames)
+        extensions = getattr(obj, "extensions", None)
+        if extensions:
+            entry.setdefault("extensions", {}).update(extensions)
+            self.used.update(extensions)
+
+    # -- nodes --------------------------------------------------------------------
+    def node(self, node: Node) -> int:
+        def build():
+            entry: dict = {}
+            if node.name:
+                entry["name"] = node.name
+            if node.matrix is not None:
+                entry["matrix"] = _number_list(node.matrix.T)
+            else:
+                if np.any(node.translation != 0):
+                    entry["translation"] = _number_list(node.translation)
+                if np.any(node.rotation != (0, 0, 0, 1)):
+                    entry["rotation"] = _number_list(node.rotation)
+                if np.any(node.scale != 1):
+                    entry["scale"] = _number_list(node.scale)
+            if node.mesh is not None:
+                entry["mesh"] = self.mesh(node.mesh)
+            if node.camera is not None:
+                entry["camera"] = self.camera(node.camera)
+            if node.weights is not None:
+                entry["weights"] = _number_list(node.weights)
+            extensions = {}
+            if node.light is not None:
+                extensions["KHR_lights_punctual"] = {"light": self.light(node.light)}
+            if not node.visible:
+                extensions["KHR_node_visibility"] = {"visible": False}
+                self.used.add("KHR_node_visibility")
+            if extensions:
+                entry["extensions"] = extensions
+            self._extras(entry, node)
+            return entry
+        index = self._add("nodes", id(node), build)
+        entry = self.lists["nodes"][index]
+        if node.children and "children" not in entry:
+            entry["children"] = [self.node(child) for child in node.children]
+        return index
+
+    def skin(self, skin) -> int:
+        def build():
+            entry = {"joints": [self._index[("nodes", id(j))] for j in skin.joints],
+                     "inverseBindMatrices": self.buffers.add(skin.inverse_bind_matrices, matrices=True)}
+            if skin.skeleton is not None:
+                entry["skeleton"] = self._index[("nodes", id(skin.skeleton))]
+            if skin.name:
+                entry["name"] = skin.name
+            self._extras(entry, skin)
+            return entry
+        return self._add("skins", id(skin), build)
+
+    # -- meshes --------------------------------------------------------------------
+    def mesh(self, mesh: Mesh) -> int:
+        def build():
+            entry = {"primitives": [self.primitive(p) for p in mesh.primitives]}
+            if mesh.name:
+                entry["name"] = mesh.name
+            if mesh.weights is not None:
+                entry["weights"] = _number_list(mesh.weights)
+            self._extras(entry, mesh)
+            if mesh.target_names:
+                entry.setdefault("extras", {})["targetNames"] = list(mesh.target_names)
+            return entry
+        return self._add("meshes", id(mesh), build)
+
+    def primitive(self, primitive: Primitive) -> dict:
+        add = self.buffers.add
+        attributes = {}
+        for name, array in primitive.attributes.items():
+            normalized = name.startswith(_NORMALIZED_PREFIXES) and array.dtype in (np.uint8, np.uint16)
+            attributes[name] = add(array, target=_ARRAY_BUFFER, bounds=name == "POSITION", normalized=normalized)
+        entry: dict = {"attributes": attributes}
+        if primitive.indices is not None:
+            entry["indices"] = add(primitive.indices, target=_ELEMENT_ARRAY_BUFFER)
+        if primitive.mode != "triangles":
+            entry["mode"] = MODES.index(primitive.mode)
+        if primitive.material is not None:
+            entry["material"] = self.material(primitive.material)
+        if primitive.targets:
+            entry["targets"] = [{k: add(v, target=_ARRAY_BUFFER, bounds=k == "POSITION") for k, v in t.items()}
+                                for t in primitive.targets]
+        extensions = {}
+        surface = primitive.subdivision
+        if surface is not None:
+            ext = {"faceCounts": add(surface.face_counts), "faceIndices": add(surface.face_indices),
+                   "scheme": surface.scheme, "boundary": surface.boundary, "level": int(surface.level),
+                   "adaptive": bool(surface.adaptive)}
+            if len(surface.edge_creases):
+                ext["edgeCreases"], ext["edgeSharpness"] = add(surface.edge_creases), add(surface.edge_sharpness)
+            if len(surface.vertex_creases):
+                ext["vertexCreases"] = add(surface.vertex_creases)
+                ext["vertexSharpness"] = add(surface.vertex_sharpness)
+            extensions["DEMOENGINE_subdivision"] = ext
+        if primitive.baked_occlusion is not None:
+            extensions["DEMOENGINE_baked_occlusion"] = dict(primitive.baked_occlusion)
+        if extensions:
+            entry["extensions"] = extensions
+            self.used.update(extensions)
+        self._extras(entry, primitive)
+        return entry
+
+    # -- materials and textures ------------------------------------------------------
+    def material(self, material: Material) -> int:
+        def build():
+            entry: dict = {}
+            if material.name:
+                entry["name"] = material.name
+            if material.alpha_mode != "opaque":
+                entry["alphaMode"] = material.alpha_mode.upper()
+            if material.alpha_mode == "mask":
+                entry["alphaCutoff"] = float(material.alpha_cutoff)
+            if material.double_sided:
+                entry["doubleSided"] = True
+            params, textures = material.params, material.textures
+            standard = material.effect == "pbr" and set(params) <= _GLTF_PBR_PARAMETERS and \
+                set(textures) <= set(_SLOT_OF)
+            if standard:
+                self._pbr_fields(entry, params, textures)
+            else:
+                entry["extensions"] = {"DEMOENGINE_effect": {
+                    "effect": material.effect,
+                    "parameters": {k: _json_value(v) for k, v in params.items()},
+                    "textures": {slot: self.texture_info(ref) for slot, ref in textures.items()}}}
+                self.used.add("DEMOENGINE_effect")
+                self._fallback_fields(entry, params, textures)
+            self._extras(entry, material)
+            return entry
+        return self._add("materials", id(material), build)
+
+    def _pbr_fields(self, entry: dict, params: dict, textures: dict) -> None:
+        pbr = {}
+        if "base_color" in params:
+            pbr["baseColorFactor"] = _number_list(params["base_color"])
+        if "metallic" in params:
+            pbr["metallicFactor"] = float(params["metallic"])
+        if "roughness" in params:
+            pbr["roughnessFactor"] = float(params["roughness"])
+        for slot, ref in textures.items():
+            key = _SLOT_OF[slot]
+            info = self.texture_info(ref)
+            if key == "normalTexture" and "normal_scale" in params:
+                info["scale"] = float(params["normal_scale"])
+            if key == "occlusionTexture" and "occlusion_strength" in params:
+                info["strength"] = float(params["occlusion_strength"])
+            (pbr if key in ("baseColorTexture", "metallicRoughnessTexture") else entry)[key] = info
+        entry["pbrMetallicRoughness"] = pbr
+        if "emissive" in params:
+            entry["emissiveFactor"] = _number_list(params["emissive"])
+        if "emissive_strength" in params and float(params["emissive_strength"]) != 1.0:
+            entry.setdefault("extensions", {})["KHR_materials_emissive_strength"] = {
+                "emissiveStrength": float(params["emissive_strength"])}
+            self.used.add("KHR_materials_emissive_strength")
+
+    def _fallback_fields(self, entry: dict, params: dict, textures: dict) -> None:
+        """What a viewer without DEMOENGINE_effect shows: the effect's colour and colour texture."""
+        pbr = {"metallicFactor": 0.0, "roughnessFactor": 0.8}
+        colour = params.get("color", params.get("diffuse", params.get("base_color")))
+        if colour is not None and np.size(colour) in (3, 4):
+            rgba = list(np.asarray(colour, dtype=np.float64).reshape(-1)) + [1.0]
+            pbr["baseColorFactor"] = [min(max(float(c), 0.0), 1.0) for c in rgba[:4]]
+        for slot in ("color_map", "diffuse_map", "base_color_map"):
+            if slot in textures:
+                pbr["baseColorTexture"] = self.texture_info(textures[slot])
+                break
+        entry["pbrMetallicRoughness"] = pbr
+
+    def texture_info(self, ref: TextureRef) -> dict:
+        info: dict = {"index": self._add("textures", (id(ref.texture), ref.sampler), lambda: {
+            "source": self.image(ref.texture), "sampler": self.sampler(ref.sampler)})}
+        if ref.texcoord:
+            info["texCoord"] = int(ref.texcoord)
+        if ref.offset != (0.0, 0.0) or ref.rotation != 0.0 or ref.scale != (1.0, 1.0):
+            info["extensions"] = {"KHR_texture_transform": {"offset": _number_list(ref.offset),
+                                                            "rotation": float(ref.rotation),
+                                                            "scale": _number_list(ref.scale)}}
+            self.used.add("KHR_texture_transform")
+        return info
+
+    def image(self, texture) -> int:
+        def build():
+            if texture.encoded is not None and texture.mime_type in ("image/png", "image/jpeg"):
+                payload, mime = texture.encoded, texture.mime_type
+            else:
+                payload, mime = _png(texture), "image/png"
+            entry = {"bufferView": self.buffers.add_bytes(payload), "mimeType": mime}
+            if texture.name:
+                entry["name"] = texture.name
+            self._extras(entry, texture)
+            return entry
+        return self._add("images", id(texture), build)
+
+    def sampler(self, sampler) -> int:
+        return self._add("samplers", sampler, lambda: {
+            "magFilter": 9728 if sampler.filter == "nearest" else 9729,
+            "minFilter": _MIN[(sampler.filter, sampler.mipmaps)],
+            "wrapS": _WRAP[sampler.wrap_s], "wrapT": _WRAP[sampler.wrap_t]})
+
+    # -- cameras and lights ----------------------------------------------------------
+    def camera(self, camera: Camera) -> int:
+        def build():
+            entry: dict = {"type": camera.projection}
+            if camera.projection == "orthographic":
+                entry["orthographic"] = {"xmag": float(camera.xmag), "ymag": float(camera.ymag),
+                                         "znear": float(camera.near), "zfar": float(camera.far or 1000.0)}
+            else:
+                perspective = {"yfov": float(camera.fov_y), "znear": float(camera.near)}
+                if camera.far is not None:
+                    perspective["zfar"] = float(camera.far)
+                if camera.aspect is not None:
+                    perspective["aspectRatio"] = float(camera.aspect)
+                entry["perspective"] = perspective
+                entry["extensions"] = {"DEMOENGINE_physical_camera": {
+                    "focalLength": float(camera.focal_length), "sensorHeight": float(camera.sensor_height),
+                    "fNumber": float(camera.f_number), "focusDistance": float(camera.focus_distance)}}
+                self.used.add("DEMOENGINE_physical_camera")
+            if camera.name:
+                entry["name"] = camera.name
+            self._extras(entry, camera)
+            return entry
+        return self._add("cameras", id(camera), build)
+
+    def light(self, light: Light) -> int:
+        token = ("lights", id(light))
+        if token not in self._index:
+            entry: dict = {"type": light.kind, "color": _number_list(light.color), "intensity": float(light.intensity)}
+            if light.range is not None:
+                entry["range"] = float(light.range)
+            if light.kind == "spot":
+                entry["spot"] = {"innerConeAngle": float(light.inner_cone_angle),
+                                 "outerConeAngle": float(light.outer_cone_angle)}
+            if light.cast_shadows or light.shadow != ShadowSettings():
+                s = light.shadow
+                entry["extensions"] = {"DEMOENGINE_light_shadows": {
+                    "castShadows": bool(light.cast_shadows), "mapSize": int(s.map_size), "samples": int(s.samples),
+                    "radius": float(s.radius), "normalBias": float(s.normal_bias)}}
+                self.used.add("DEMOENGINE_light_shadows")
+            if light.name:
+                entry["name"] = light.name
+            self._extras(entry, light)
+            self._index[token] = len(self.lights)
+            self.lights.append(entry)
+        return self._index[token]
+
+    # -- animations ------------------------------------------------------------------
+    def animation(self, animation) -> None:
+        samplers, channels = [], []
+        for channel in animation.channels:
+            target = self._channel_target(channel)
+            if target is None:
+                warn(f"animation {animation.name!r}: a channel driving {type(channel.target).__name__}."
+                     f"{channel.path} has no glTF name and is not saved")
+                continue
+            sampler = channel.sampler
+            values = sampler.values.astype(np.float32)
+            output = values.reshape(-1) if channel.path == "weights" or values.shape[1] == 1 else values
+            samplers.append({"input": self.buffers.add(sampler.times.astype(np.float32), bounds=True),
+                             "output": self.buffers.add(output), "interpolation": sampler.interpolation})
+            channels.append({"sampler": len(samplers) - 1, "target": target})
+        if channels:
+            entry = {"channels": channels, "samplers": samplers}
+            if animation.name:
+                entry["name"] = animation.name
+            self._extras(entry, animation)
+            self.lists["animations"].append(entry)
+
+    def _channel_target(self, channel) -> dict | None:
+        target, path = channel.target, channel.path
+        if isinstance(target, Node):
+            index = self._index.get(("nodes", id(target)))
+            if index is None:
+                return None
+            if path in ("translation", "rotation", "scale", "weights"):
+                return {"node": index, "path": path}
+            return None
+        for collection, kind in (("materials", Material), ("cameras", Camera), ("lights", Light)):
+            if isinstance(target, kind):
+                index = self._index.get((collection, id(target)))
+                if index is None:
+                    return None
+                pbr = not (collection == "materials" and "DEMOENGINE_effect" in
+                           self.lists["materials"][index].get("extensions", {}))
+                camera_kind = target.projection if collection == "cameras" else "perspective"
+                pointer = target_pointer(collection, index, path, pbr=pbr, camera_kind=camera_kind)
+                if pointer is None:
+                    return None
+                self.used.add("KHR_animation_pointer")
+                return {"path": "pointer", "extensions": {"KHR_animation_pointer": {"pointer": pointer}}}
+        return None
+
+
+def _png(texture) -> bytes:
+    from PIL import Image
+    pixels = np.asarray(texture.image)
+    if pixels.dtype != np.uint8:
+        raise OutputError(f"texture {texture.name!r} holds {pixels.dtype} pixels, which a PNG cannot hold",
+                          hint="convert it to uint8, or keep its encoded bytes")
+    out = io.BytesIO()
+    Image.fromarray(pixels).save(out, format="PNG")
+    return out.getvalue()

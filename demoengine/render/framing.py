@@ -1,0 +1,39 @@
+"""Views of scenes that bring no camera or light of their own: a camera that
+frames the scene's bounds, and a sun so that lit effects show something."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..geometry import transforms
+from ..scene import Camera, Light, Node, Scene
+
+
+def camera_node_of(scene: Scene) -> Node | None:
+    """The first node (in scene order) that carries a camera."""
+    return next((n for n in scene.nodes if n.camera is not None), None)
+
+
+def framing_camera(scene: Scene, fov_y: float = math.radians(40.0)) -> Node:
+    """A camera node (not added to the scene) that looks at the scene's
+    bounding sphere from the front, above and to the right, filling the view."""
+    bounds = scene.bounds()
+    lo, hi = (np.array([-1.0, -1.0, -1.0]), np.array([1.0, 1.0, 1.0])) if bounds is None else bounds
+    centre = (lo + hi) / 2
+    radius = max(float(np.linalg.norm(hi - lo)) / 2, 1e-3)
+    distance = radius / math.sin(fov_y / 2) * 1.1
+    direction = np.array([0.55, 0.45, 1.0])
+    eye = centre + direction / np.linalg.norm(direction) * distance
+    camera = Camera(fov_y=fov_y, near=max(distance - radius * 1.5, distance * 1e-3), far=distance + radius * 1.5)
+    return Node("framing camera", camera=camera, matrix=np.linalg.inv(transforms.look_at(eye, centre)))
+
+
+def default_sun(direction=(-0.4, -1.0, -0.6), illuminance: float = 3.0) -> Node:
+    """A directional light node (not added to a scene) shining along ``direction``."""
+    d = np.asarray(direction, dtype=np.float64)
+    d /= np.linalg.norm(d)
+    up = (0.0, 0.0, -1.0) if abs(d[1]) > 0.99 else (0.0, 1.0, 0.0)
+    return Node("default sun", light=Light("directional", intensity=illuminance),
+                matrix=np.linalg.inv(transforms.look_at(-d, (0.0, 0.0, 0.0), up)))

@@ -1,0 +1,65 @@
+"""A subdivision surface's control mesh as scene data: polygons (any number
+of sides) over a primitive's vertices, with crease sharpness. The
+Catmull-Clark core in ``demoengine.geometry.subdivision`` refines it; the
+primitive's own indices stay a triangulated fallback of the same polygons."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import ConfigError
+
+SCHEMES = ("catmull_clark",)
+BOUNDARIES = ("edge_only", "edge_and_corner")
+
+
+@dataclass
+class SubdivisionSurface:
+    """Face vertex counts (F,) and the faces' vertex indices (sum of counts,),
+    in order; creased edges as vertex pairs (E, 2) with sharpness (E,),
+    creased vertices (V,) with sharpness (V,); the scheme, the boundary
+    interpolation rule, and either a uniform ``level`` or ``adaptive``
+    refinement (to ``level`` as the isolation level)."""
+
+    face_counts: np.ndarray
+    face_indices: np.ndarray
+    edge_creases: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), np.uint32))
+    edge_sharpness: np.ndarray = field(default_factory=lambda: np.zeros(0, np.float32))
+    vertex_creases: np.ndarray = field(default_factory=lambda: np.zeros(0, np.uint32))
+    vertex_sharpness: np.ndarray = field(default_factory=lambda: np.zeros(0, np.float32))
+    scheme: str = "catmull_clark"
+    boundary: str = "edge_only"
+    level: int = 2
+    adaptive: bool = False
+
+    def __post_init__(self):
+        self.face_counts = np.ascontiguousarray(self.face_counts, dtype=np.uint32).reshape(-1)
+        self.face_indices = np.ascontiguousarray(self.face_indices, dtype=np.uint32).reshape(-1)
+        self.edge_creases = np.ascontiguousarray(self.edge_creases, dtype=np.uint32).reshape(-1, 2)
+        self.edge_sharpness = np.ascontiguousarray(self.edge_sharpness, dtype=np.float32).reshape(-1)
+        self.vertex_creases = np.ascontiguousarray(self.vertex_creases, dtype=np.uint32).reshape(-1)
+        self.vertex_sharpness = np.ascontiguousarray(self.vertex_sharpness, dtype=np.float32).reshape(-1)
+        if self.scheme not in SCHEMES or self.boundary not in BOUNDARIES:
+            raise ConfigError(f"subdivision scheme {self.scheme!r} / boundary {self.boundary!r} is not one of "
+                              f"{SCHEMES} / {BOUNDARIES}")
+        if np.any(self.face_counts < 3) or int(self.face_counts.sum()) != len(self.face_indices):
+            raise ConfigError("subdivision faces need 3 or more vertices each, and face_indices as many "
+                              "entries as the counts add up to")
+        if len(self.edge_creases) != len(self.edge_sharpness) or \
+                len(self.vertex_creases) != len(self.vertex_sharpness):
+            raise ConfigError("every creased edge and vertex needs one sharpness value")
+        if not 0 <= int(self.level) <= 8:
+            raise ConfigError(f"subdivision level {self.level} is outside 0..8")
+
+    def triangulate(self) -> np.ndarray:
+        """A fan triangulation of the polygons (T, 3): the fallback mesh."""
+        counts = self.face_counts.astype(np.int64)
+        starts = np.cumsum(counts) - counts
+        per_face = counts - 2
+        face = np.repeat(np.arange(len(counts)), per_face)
+        k = np.arange(per_face.sum()) - np.repeat(np.cumsum(per_face) - per_face, per_face)
+        first = self.face_indices[starts[face]]
+        return np.stack([first, self.face_indices[starts[face] + k + 1],
+                         self.face_indices[starts[face] + k + 2]], -1).astype(np.uint32)

@@ -1,0 +1,122 @@
+"""Converters from content tools' formats: names, UVs, normals and material
+names survive, and an all-quad OBJ or PLY becomes a subdivision control mesh
+rather than triangles. Fixtures are written here (OBJ, PLY, STL, OFF,
+3DS) or kept as small hand-written text files in tests/data (DAE, FBX)."""
+
+from __future__ import annotations
+
+import struct
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from demoengine import io
+from demoengine.errors import AssetError
+from demoengine.io.convert import convert, import_scene
+
+DATA = Path(__file__).with_name("data")
+
+QUAD_OBJ = """# two quads
+mtllib quads.mtl
+o Grid
+v 0 0 0
+v 1 0 0
+v 2 0 0
+v 0 1 0
+v 1 1 0
+v 2 1 0
+vt 0 0
+vt 0.5 0
+vt 1 0
+vt 0 1
+vt 0.5 1
+vt 1 1
+vn 0 0 1
+usemtl Red
+f 1/1/1 2/2/1 5/5/1 4/4/1
+f 2/2/1 3/3/1 6/6/1 5/5/1
+"""
+
+
+def write(folder: Path, name: str, text: str | bytes) -> Path:
+    path = folder / name
+    path.write_bytes(text if isinstance(text, bytes) else text.encode())
+    return path
+
+
+def test_an_obj_of_quads_becomes_a_subdivision_control_mesh(tmp_path):
+    write(tmp_path, "quads.mtl", "newmtl Red\nKd 0.8 0.1 0.1\n")
+    scene = import_scene(write(tmp_path, "quads.obj", QUAD_OBJ))
+    (node,) = scene.nodes
+    assert node.name == "Grid"
+    primitive = node.mesh.primitives[0]
+    surface = primitive.subdivision
+    assert surface.face_counts.tolist() == [4, 4]
+    faces = primitive.attributes["POSITION"][surface.face_indices.reshape(2, 4)]
+    np.testing.assert_array_equal(faces[0], [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]])
+    assert primitive.triangle_count == 4  # the fallback
+    uv, position = primitive.attributes["TEXCOORD_0"], primitive.attributes["POSITION"]
+    np.testing.assert_allclose(uv[:, 0], position[:, 0] / 2)
+    np.testing.assert_allclose(uv[:, 1], 1 - position[:, 1])  # glTF's v runs down
+    np.testing.assert_allclose(primitive.attributes["NORMAL"], [[0, 0, 1]] * len(position))
+    material = primitive.material
+    assert material.name == "Red"
+    np.testing.assert_allclose(material.params["base_color"][:3], [0.8, 0.1, 0.1], atol=0.01)
+
+
+def test_a_triangle_obj_stays_triangles_and_converts_to_gltf(tmp_path):
+    obj = write(tmp_path, "tri.obj", "o Tri\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    out = convert(obj, tmp_path / "tri.glb")
+    primitive = io.load(out).find("Tri").mesh.primitives[0]
+    assert primitive.subdivision is None and primitive.triangle_count == 1
+
+
+def test_ply_quads_survive_off_and_stl_arrive_as_triangles(tmp_path):
+    ply = write(tmp_path, "q.ply", "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+                "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                "0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n")
+    off = write(tmp_path, "q.off", "OFF\n4 1 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n")
+    primitive = import_scene(ply).nodes[0].mesh.primitives[0]
+    assert primitive.subdivision.face_counts.tolist() == [4]
+    assert primitive.triangle_count == 2
+    primitive = import_scene(off).nodes[0].mesh.primitives[0]  # trimesh's OFF reader triangulates
+    assert primitive.subdivision is None and primitive.triangle_count == 2
+    stl = write(tmp_path, "t.stl", "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n"
+                "vertex 0 1 0\nendloop\nendfacet\nendsolid t\n")
+    primitive = import_scene(stl).nodes[0].mesh.primitives[0]
+    assert primitive.triangle_count == 1 and primitive.subdivision is None
+
+
+def test_3ds_dae_and_fbx_through_assimp(tmp_path):
+    def chunk(kind, payload):
+        return struct.pack("<HI", kind, 6 + len(payload)) + payload
+    vertices = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], np.float32)
+    faces = b"".join(struct.pack("<HHHH", *f, 0) for f in ((0, 1, 2), (0, 2, 3)))
+    mesh = chunk(0x4100, chunk(0x4110, struct.pack("<H", 4) + vertices.tobytes()) +
+                 chunk(0x4120, struct.pack("<H", 2) + faces))
+    square = write(tmp_path, "square.3ds", chunk(0x4D4D, chunk(0x0002, struct.pack("<I", 3)) +
+                                                 chunk(0x3D3D, chunk(0x4000, b"Square\0" + mesh))))
+    meshes = [n for n in import_scene(square).nodes if n.mesh is not None]
+    assert sum(p.triangle_count for n in meshes for p in n.mesh.primitives) == 2
+
+    dae = import_scene(DATA / "triangle.dae")
+    (tri,) = [n for n in dae.nodes if n.mesh is not None]
+    np.testing.assert_allclose(tri.world_matrix[:3, 3], [0, 0, -2])
+    assert tri.mesh.primitives[0].material.name == "Blue"
+    np.testing.assert_allclose(tri.mesh.primitives[0].material.params["base_color"], [0.1, 0.2, 0.9, 1.0], atol=1e-6)
+
+    fbx = import_scene(DATA / "quad.fbx")
+    (quad,) = [n for n in fbx.nodes if n.mesh is not None]
+    assert quad.name == "Quad" and quad.mesh.primitives[0].triangle_count == 2
+    out = convert(DATA / "quad.fbx", tmp_path / "quad.gltf")
+    assert io.load(out).find("Quad") is not None
+
+
+def test_unknown_and_damaged_inputs_are_asset_errors(tmp_path):
+    with pytest.raises(AssetError, match="cannot convert .xyz"):
+        import_scene(write(tmp_path, "model.xyz", "1 2 3"))
+    with pytest.raises(AssetError, match="does not exist"):
+        import_scene(tmp_path / "missing.obj")
+    with pytest.raises(AssetError, match="assimp could not read"):
+        import_scene(write(tmp_path, "broken.fbx", b"\x00\x01garbage"))

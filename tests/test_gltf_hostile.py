@@ -1,0 +1,239 @@
+"""Hostile and damaged glTF files: each gives an AssetError naming the
+problem and its JSON pointer; random corruption of valid GLB bytes never
+gives anything else."""
+
+from __future__ import annotations
+
+import json
+import struct
+
+import pytest
+from hypothesis import HealthCheck, given, settings, strategies as st
+
+from demoengine import io
+from demoengine.errors import AssetError
+
+from gltf_fixtures import glb, morph_and_sparse, textured_box
+
+
+@pytest.fixture
+def box_document(tmp_path):
+    """The embedded box fixture as a JSON dict, and a function that writes a
+    mutated copy and loads it."""
+    document = json.loads(textured_box("embedded", tmp_path).read_text())
+
+    def load(mutated: dict, **options):
+        path = tmp_path / "mutated.gltf"
+        path.write_text(json.dumps(mutated))
+        return io.load(path, io.LoadOptions(**options))
+    return document, load
+
+
+def mutate(document: dict, change) -> dict:
+    copy = json.loads(json.dumps(document))
+    change(copy)
+    return copy
+
+
+def setter(path: str, value):
+    """A change that sets (or, with value DELETE, removes) a JSON pointer's target."""
+    def change(document):
+        *parents, leaf = path.strip("/").split("/")
+        node = document
+        for part in parents:
+            node = node[int(part)] if isinstance(node, list) else node[part]
+        key = int(leaf) if isinstance(node, list) else leaf
+        if value is DELETE:
+            del node[key]
+        else:
+            node[key] = value
+    return change
+
+
+DELETE = object()
+
+CASES = [
+    # (pointer changed, new value, pointer the error must name, words in the message)
+    ("/accessors/0/count", DELETE, "/accessors/0/count", "required"),
+    ("/accessors/0/count", 100000, "/accessors/0", "past its buffer view"),
+    ("/accessors/0/count", 10 ** 12, "/accessors/0/count", "limit"),
+    ("/accessors/0/count", -1, "/accessors/0/count", "out of range"),
+    ("/accessors/0/componentType", 5124, "/accessors/0/componentType", "component type"),
+    ("/accessors/0/type", "VEC7", "/accessors/0/type", "VEC7"),
+    ("/accessors/0/byteOffset", 1, "/accessors/0/byteOffset", "multiple"),
+    ("/bufferViews/0/byteStride", 3, "/bufferViews/0/byteStride", "out of range"),
+    ("/bufferViews/0/byteStride", 6, "/bufferViews/0/byteStride", "multiple of 4"),
+    ("/bufferViews/0/byteStride", 8, "/bufferViews/0/byteStride", "less than"),
+    ("/bufferViews/0/byteLength", DELETE, "/bufferViews/0/byteLength", "required"),
+    ("/bufferViews/0/byteOffset", 10 ** 6, "/bufferViews/0", "run past buffer"),
+    ("/bufferViews/0/buffer", 3, "/bufferViews/0/buffer", "out of range"),
+    ("/buffers/0/byteLength", 10 ** 6, "/buffers/0/byteLength", "data has"),
+    ("/buffers/0/byteLength", 2 ** 40, "/buffers/0/byteLength", "limit"),
+    ("/buffers/0/uri", "../secret.bin", "/buffers/0/uri", "leaves the asset's folder"),
+    ("/buffers/0/uri", "/etc/passwd", "/buffers/0/uri", "leaves the asset's folder"),
+    ("/buffers/0/uri", "file:///etc/passwd", "/buffers/0/uri", "leaves the asset's folder"),
+    ("/buffers/0/uri", "https://example.com/x.bin", "/buffers/0/uri", "scheme"),
+    ("/buffers/0/uri", "data:application/octet-stream;base64,@@@@", "/buffers/0/uri", "base64"),
+    ("/buffers/0/uri", "missing.bin", "/buffers/0/uri", "cannot read"),
+    ("/meshes/0/primitives", DELETE, "/meshes/0/primitives", "required"),
+    ("/meshes/0/primitives/0/attributes/POSITION", 99, "/meshes/0/primitives/0/attributes/POSITION", "out of range"),
+    ("/meshes/0/primitives/0/attributes/POSITION", "zero", "/meshes/0/primitives/0/attributes/POSITION", "index"),
+    ("/meshes/0/primitives/0/attributes/TEXCOORD_0", 2, "/meshes/0/primitives/0", "TEXCOORD_0"),
+    ("/meshes/0/primitives/0/mode", 9, "/meshes/0/primitives/0/mode", "out of range"),
+    ("/meshes/0/primitives/0/indices", 1, "/meshes/0/primitives/0/indices", "unsigned"),
+    ("/nodes/0/mesh", 5, "/nodes/0/mesh", "out of range"),
+    ("/nodes/0/children", [0], "/nodes/0/children/0", "own child"),
+    ("/nodes/0/children", [1], "/scenes/0/nodes/1", "not a root"),
+    ("/nodes/1/children", [0], "/scenes/0/nodes/0", "not a root"),
+    ("/nodes/0/rotation", [0, 0, 0, 0], "/nodes/0/rotation", "zero length"),
+    ("/nodes/0/translation", [1, 2], "/nodes/0/translation", "3 numbers"),
+    ("/nodes/2/extensions/KHR_lights_punctual/light", 4, "/nodes/2/extensions/KHR_lights_punctual/light",
+     "out of range"),
+    ("/scene", 7, "/scene", "out of range"),
+    ("/materials/0/alphaMode", "GLOW", "/materials/0/alphaMode", "GLOW"),
+    ("/materials/0/pbrMetallicRoughness/baseColorFactor", [1, 2], "/materials/0/pbrMetallicRoughness/baseColorFactor",
+     "4 numbers"),
+    ("/textures/0/source", 3, "/textures/0/source", "out of range"),
+    ("/samplers/0/wrapS", 1, "/samplers/0/wrapS", "wrap mode"),
+    ("/images/0/uri", "data:image/png;base64,AAAA", "/images/0", "readable"),
+    ("/cameras/0/perspective/znear", DELETE, "/cameras/0/perspective/znear", "required"),
+    ("/cameras/0/perspective/zfar", 0.01, "/cameras/0", "near"),
+    ("/extensions/KHR_lights_punctual/lights/0/type", "area", "/extensions/KHR_lights_punctual/lights/0", "area"),
+    ("/asset/version", "1.0", "/asset/version", "not supported"),
+    ("/asset", DELETE, "/asset", "required"),
+    ("/extensionsRequired", ["KHR_draco_mesh_compression"], "/extensionsRequired/0", "KHR_draco_mesh_compression"),
+    ("/accessors", "many", "/accessors", "must be an array"),
+    ("/nodes/0", 5, "/nodes/0", "must be an object"),
+]
+
+
+@pytest.mark.parametrize("path,value,pointer,words", CASES, ids=[f"{c[0]}={str(c[1])[:20]}" for c in CASES])
+def test_each_hostile_change_names_its_pointer(box_document, path, value, pointer, words):
+    document, load = box_document
+    with pytest.raises(AssetError) as info:
+        load(mutate(document, setter(path, value)))
+    message = str(info.value)
+    assert f" {pointer}:" in message, message
+    assert words in message, message
+
+
+def test_outside_uris_are_read_when_the_caller_allows(box_document, tmp_path):
+    import base64
+    import numpy as np
+    from gltf_fixtures import BOX_POSITIONS
+    document, load = box_document
+    payload = base64.b64decode(document["buffers"][0]["uri"].split(",", 1)[1])
+    (tmp_path.parent / f"{tmp_path.name}-outside.bin").write_bytes(payload)
+    outside = mutate(document, setter("/buffers/0/uri", f"../{tmp_path.name}-outside.bin"))
+    with pytest.raises(AssetError, match="leaves"):
+        load(outside)
+    scene = load(outside, allow_outside=True)
+    np.testing.assert_array_equal(scene.find("box").mesh.primitives[0].attributes["POSITION"], BOX_POSITIONS)
+
+
+def test_invalid_json_reports_line_and_column(tmp_path):
+    path = tmp_path / "bad.gltf"
+    path.write_text('{\n  "asset": {"version": "2.0"},\n  "nodes": [,]\n}')
+    with pytest.raises(AssetError, match=r"line 3, column 13"):
+        io.load(path)
+
+
+@pytest.mark.parametrize("damage,words", [
+    (lambda b: b"glTX" + b[4:], "magic"),
+    (lambda b: b[:4] + struct.pack("<I", 1) + b[8:], "version 1"),
+    (lambda b: b[:8] + struct.pack("<I", len(b) + 4) + b[12:], "header says"),
+    (lambda b: b[:-4], "header says"),
+    (lambda b: b[:8] + struct.pack("<I", 14) + b[12:14], "truncated chunk header"),
+    (lambda b: b[:12] + struct.pack("<I", struct.unpack_from("<I", b, 12)[0] + 2) + b[16:], "multiple of 4"),
+    (lambda b: b[:12] + struct.pack("<I", 2 ** 30) + b[16:], "past the end"),
+    (lambda b: b[:16] + struct.pack("<I", 0x004E4942) + b[20:], "first GLB chunk must be JSON"),
+    (lambda b: b[:8], "12-byte header"),
+])
+def test_damaged_glb_containers(tmp_path, damage, words):
+    data = (textured_box("binary", tmp_path)).read_bytes()
+    path = tmp_path / "damaged.glb"
+    path.write_bytes(damage(data))
+    with pytest.raises(AssetError, match=words):
+        io.load(path)
+
+
+def test_a_buffer_without_uri_needs_the_bin_chunk(tmp_path):
+    document = {"asset": {"version": "2.0"}, "buffers": [{"byteLength": 4}], "bufferViews": [{"buffer": 0, "byteLength": 4}],
+                "accessors": [{"bufferView": 0, "componentType": 5126, "count": 1, "type": "SCALAR"}],
+                "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}], "nodes": [{"mesh": 0}]}
+    path = tmp_path / "nobin.glb"
+    path.write_bytes(glb(document, b"")[:-8])  # no BIN chunk at all
+    fixed = bytearray(path.read_bytes())
+    struct.pack_into("<I", fixed, 8, len(fixed))
+    path.write_bytes(bytes(fixed))
+    with pytest.raises(AssetError, match="BIN chunk"):
+        io.load(path)
+
+
+SEEDS = {}
+
+
+def valid_glbs(tmp_path_factory):
+    if not SEEDS:
+        folder = tmp_path_factory.mktemp("seeds")
+        SEEDS["box"] = textured_box("binary", folder).read_bytes()
+        SEEDS["morph"] = morph_and_sparse(folder).read_bytes()
+    return SEEDS
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.sampled_from(["box", "morph"]), st.lists(st.tuples(st.integers(0, 10 ** 6), st.integers(0, 255)),
+                                                  min_size=1, max_size=8),
+       st.sampled_from(["flip", "truncate", "insert"]))
+def test_random_corruption_gives_only_asset_errors(tmp_path_factory, seed, edits, how):
+    data = bytearray(valid_glbs(tmp_path_factory)[seed])
+    for position, value in edits:
+        position %= len(data)
+        if how == "flip":
+            data[position] = value
+        elif how == "truncate":
+            del data[position:]
+            if not data:
+                data = bytearray(b"g")
+        else:
+            data[position:position] = bytes([value])
+    try:
+        io.read_asset(bytes(data), io.LoadOptions(max_bytes=64 * 1024 ** 2))
+    except AssetError:
+        pass
+
+
+JSON_VALUES = st.one_of(st.integers(-2, 2 ** 33), st.floats(allow_nan=False, allow_infinity=False), st.text(max_size=4),
+                        st.booleans(), st.none(), st.lists(st.integers(-1, 40), max_size=4),
+                        st.dictionaries(st.text(max_size=3), st.integers(0, 9), max_size=2),
+                        st.sampled_from(["VEC3", "SCALAR", "MAT4", 5126, 5121, 34962, "../x", "data:,x"]))
+
+
+def json_paths(node, prefix=()):
+    yield prefix
+    if isinstance(node, dict):
+        for key, value in node.items():
+            yield from json_paths(value, prefix + (key,))
+    elif isinstance(node, list):
+        for i, value in enumerate(node):
+            yield from json_paths(value, prefix + (i,))
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.sampled_from(["box", "morph"]), st.lists(st.tuples(st.integers(0, 10 ** 6), JSON_VALUES), min_size=1,
+                                                  max_size=3))
+def test_random_json_values_give_only_asset_errors(tmp_path_factory, seed, edits):
+    from demoengine.io.container import split_glb
+    document, binary = split_glb(valid_glbs(tmp_path_factory)[seed], "seed")
+    paths = list(json_paths(document))[1:]
+    for position, value in edits:
+        path = paths[position % len(paths)]
+        holder = document
+        for key in path[:-1]:
+            holder = holder[key]
+        holder[path[-1]] = value
+        paths = list(json_paths(document))[1:] or [("asset",)]
+    try:
+        io.read_asset(glb(document, binary or b""), io.LoadOptions(max_bytes=64 * 1024 ** 2))
+    except AssetError:
+        pass
