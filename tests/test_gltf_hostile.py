@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import struct
+import warnings
 
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
@@ -197,10 +198,12 @@ def test_random_corruption_gives_only_asset_errors(tmp_path_factory, seed, edits
                 data = bytearray(b"g")
         else:
             data[position:position] = bytes([value])
-    try:
-        io.read_asset(bytes(data), io.LoadOptions(max_bytes=64 * 1024 ** 2))
-    except AssetError:
-        pass
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", io.AssetWarning)  # corrupted extension names are reported, not errors
+        try:
+            io.read_asset(bytes(data), io.LoadOptions(max_bytes=64 * 1024 ** 2))
+        except AssetError:
+            pass
 
 
 JSON_VALUES = st.one_of(st.integers(-2, 2 ** 33), st.floats(allow_nan=False, allow_infinity=False), st.text(max_size=4),
@@ -233,7 +236,9 @@ def test_random_json_values_give_only_asset_errors(tmp_path_factory, seed, edits
             holder = holder[key]
         holder[path[-1]] = value
         paths = list(json_paths(document))[1:] or [("asset",)]
-    try:
-        io.read_asset(glb(document, binary or b""), io.LoadOptions(max_bytes=64 * 1024 ** 2))
-    except AssetError:
-        pass
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", io.AssetWarning)
+        try:
+            io.read_asset(glb(document, binary or b""), io.LoadOptions(max_bytes=64 * 1024 ** 2))
+        except AssetError:
+            pass
