@@ -36,6 +36,7 @@ bench: $(VENV)/.installed-test
 	$(BIN)/python bench/gpu_layer.py
 	$(BIN)/python bench/scene_overhead.py
 	$(BIN)/python bench/gltf_load.py
+	$(BIN)/python bench/subdivision.py
 
 clean:
 	rm -rf $(VENV) $(OUT)

@@ -1,0 +1,242 @@
+"""Limit positions and limit tangents of a level's vertices: where each
+vertex goes when refinement continues forever, and the surface's two
+tangents there, as stencils over the control vertices.
+
+The masks are OpenSubdiv's for Catmull-Clark: smooth vertices of any
+valence (Halstead et al.), infinitely sharp creases and boundaries (the
+cubic B-spline's 1/6, 2/3, 1/6 along the crease; Biermann et al. across
+it), corners. They are exact where only smooth, infinitely sharp and corner
+features remain, so a level with semi-sharp features is refined further
+first (until every finite sharpness has decayed) and the masks are applied
+to the vertices' descendants there.
+
+Darts (a vertex where one infinitely sharp edge ends) are the exception:
+OpenSubdiv gives them the smooth masks, which the refinement does not
+converge to. Here their masks are the dominant and subdominant left
+eigenvectors of the dart's local subdivision matrix, which are exact.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import sparse
+
+from .mesh import ControlMesh, _check_level
+from .refine import CORNER, CREASE, SMOOTH, descendant_vertices, vertex_rules
+from .topology import INFINITE, Level, Rings
+
+
+@dataclass(frozen=True)
+class LimitStencils:
+    """Stencils (level vertices, control vertices) for the limit position and
+    the two limit tangents; the normal is ``cross(tangent_u, tangent_v)``."""
+
+    position: sparse.csr_matrix
+    tangent_u: sparse.csr_matrix
+    tangent_v: sparse.csr_matrix
+
+    def evaluate(self, values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(positions, tangent u, tangent v, unit normals) for control-vertex positions (V, 3)."""
+        p = self.position @ values
+        tu = self.tangent_u @ values
+        tv = self.tangent_v @ values
+        n = np.cross(tu, tv)
+        return p, tu, tv, n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30)
+
+
+def _levels_to_exactness(level: Level) -> int:
+    """Refinements until no finite sharpness is left (and every face is a quad)."""
+    finite = np.concatenate([level.edge_sharpness, level.vertex_sharpness])
+    finite = finite[(finite > 0) & (finite < INFINITE)]
+    needed = int(math.ceil(finite.max())) if len(finite) else 0
+    if np.any(level.face_counts != 4):
+        needed = max(needed, 1)
+    return needed
+
+
+def _crease_ends(level: Level, rings: Rings, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Ring positions (first < second) of the two sharp edges at crease vertices."""
+    edge = rings.edge[rows]
+    sharp = (edge >= 0) & (level.edge_sharpness[np.maximum(edge, 0)] > 0)
+    width = sharp.shape[1]
+    first = np.argmax(sharp, axis=1)
+    second = width - 1 - np.argmax(sharp[:, ::-1], axis=1)
+    return first, second
+
+
+def _assemble(level: Level, rings: Rings, rows: np.ndarray, vertex: np.ndarray, edge: np.ndarray,
+              face: np.ndarray) -> sparse.csr_matrix:
+    """A (len(rows), V) mask matrix from per-row weights on the vertex, its
+    ring's edge ends and its ring's quad diagonals."""
+    V = level.vertex_count
+    local = np.arange(len(rows))
+    parts_r, parts_c, parts_v = [local], [rows], [vertex]
+    for weights, columns in ((edge, rings.other[rows]), (face, rings.diagonal[rows])):
+        keep = (weights != 0) & (columns >= 0)
+        parts_r.append(np.broadcast_to(local[:, None], weights.shape)[keep])
+        parts_c.append(columns[keep])
+        parts_v.append(weights[keep])
+    return sparse.coo_matrix((np.concatenate(parts_v), (np.concatenate(parts_r), np.concatenate(parts_c))),
+                             shape=(len(rows), V)).tocsr()
+
+
+def limit_masks(level: Level, rows: np.ndarray) -> tuple[sparse.csr_matrix, sparse.csr_matrix, sparse.csr_matrix]:
+    """Position, tangent-u and tangent-v masks of vertices ``rows`` of a level
+    whose faces are quads and whose sharpness is zero or infinite."""
+    rings = level.rings()
+    rule = vertex_rules(level, level.edge_sharpness, level.vertex_sharpness)[rows]
+    n = rings.face_count[rows].astype(np.float64)
+    width = rings.edge.shape[1]
+    i = np.arange(width)[None, :].astype(np.float64)
+    count = len(rows)
+    pos = [np.zeros(count), np.zeros((count, width)), np.zeros((count, width))]
+    tu = [np.zeros(count), np.zeros((count, width)), np.zeros((count, width))]
+    tv = [np.zeros(count), np.zeros((count, width)), np.zeros((count, width))]
+
+    smooth = (rule == SMOOTH) & (n > 2)
+    s = np.flatnonzero(smooth)
+    ns = n[s][:, None]
+    inside = i < ns
+    f = 1.0 / (ns * (ns + 5.0))
+    pos[0][s] = 1.0 - ns[:, 0] * 5.0 * f[:, 0]
+    pos[1][s] = np.where(inside, 4.0 * f, 0.0)
+    pos[2][s] = np.where(inside, f, 0.0)
+    theta = 2.0 * np.pi / ns
+    lam = 5.0 / 16.0 + (np.cos(theta) + np.cos(theta / 2) * np.sqrt(2.0 * (9.0 + np.cos(theta)))) / 16.0
+    scale = 1.0 / (4.0 * lam - 1.0)
+    tu[1][s] = np.where(inside, 4.0 * np.cos(i * theta), 0.0)
+    tu[2][s] = np.where(inside, scale * (np.cos(i * theta) + np.cos((i + 1) * theta)), 0.0)
+    tv[1][s] = np.where(inside, 4.0 * np.cos((i - 1) * theta), 0.0)
+    tv[2][s] = np.where(inside, scale * (np.cos((i - 1) * theta) + np.cos(i * theta)), 0.0)
+
+    c = np.flatnonzero(rule == CREASE)
+    if len(c):
+        first, second = _crease_ends(level, rings, rows[c])
+        pos[0][c] = 2.0 / 3.0
+        pos[1][c, first] = 1.0 / 6.0
+        pos[1][c, second] = 1.0 / 6.0
+        tu[1][c, first] = 0.5
+        tu[1][c, second] = -0.5
+        _crease_cross_tangent(tv, c, first, second, width)
+
+    darts = np.flatnonzero(smooth & (level.sharp_edge_count()[rows] == 1))
+    if len(darts):
+        _dart_masks(level, rings, rows, darts, (pos, tu, tv))
+
+    corner = np.flatnonzero((rule == CORNER) | ((rule == SMOOTH) & (n <= 2)))
+    pos[0][corner] = 1.0
+    tu[0][corner] = tv[0][corner] = -1.0
+    tu[1][corner, 0] = 1.0
+    tv[1][corner, 1] = 1.0
+    return tuple(_assemble(level, rings, rows, *mask) for mask in (pos, tu, tv))
+
+
+def _crease_cross_tangent(tv, c, first, second, width) -> None:
+    """The tangent across a crease, into the counter-clockwise span of faces
+    between its two crease edges (Biermann et al.'s weights)."""
+    interior = second - first - 1
+    one = c[interior == 1]
+    f1 = first[interior == 1]
+    tv[0][one] = -4.0 / 6.0
+    tv[1][one, f1] = -1.0 / 6.0
+    tv[1][one, f1 + 1] = 4.0 / 6.0
+    tv[1][one, f1 + 2] = -1.0 / 6.0
+    tv[2][one, f1] = 1.0 / 6.0
+    tv[2][one, f1 + 1] = 1.0 / 6.0
+    none = c[interior == 0]
+    f0 = first[interior == 0]
+    tv[0][none] = -6.0
+    tv[1][none, f0] = 3.0
+    tv[1][none, f0 + 1] = 3.0
+    many = np.flatnonzero(interior > 1)
+    for row, a, b in zip(c[many], first[many], second[many]):
+        k = float(b - a)
+        theta = np.pi / k
+        denominator = 1.0 / (k * (3.0 + np.cos(theta)))
+        r = (np.cos(theta) + 1.0) / np.sin(theta)
+        tv[0][row] = 4.0 * r * (np.cos(theta) - 1.0) * denominator
+        tv[1][row, a] = tv[1][row, b] = -r * (1.0 + 2.0 * np.cos(theta)) * denominator
+        tv[2][row, a] = np.sin(theta) * denominator
+        for j in range(1, int(k)):
+            tv[1][row, a + j] = 4.0 * np.sin(j * theta) * denominator
+            tv[2][row, a + j] = (np.sin(j * theta) + np.sin((j + 1) * theta)) * denominator
+
+
+def dart_subdivision_matrix(valence: int) -> np.ndarray:
+    """The local Catmull-Clark matrix of a dart among quads: points ordered
+    centre, edge ends e_0..e_{n-1} (e_0 across the sharp edge), quad diagonals
+    f_0..f_{n-1} (f_i between e_i and e_{i+1}); row = child point."""
+    n = valence
+    size = 2 * n + 1
+    centre, edge, diagonal = 0, np.arange(1, n + 1), np.arange(n + 1, 2 * n + 1)
+    face_points = np.zeros((n, size))
+    for i in range(n):
+        face_points[i, [centre, edge[i], diagonal[i], edge[(i + 1) % n]]] = 0.25
+    matrix = np.zeros((size, size))
+    matrix[centre, centre] = (n - 2) / n
+    matrix[centre, edge] += 1.0 / n ** 2
+    matrix[centre] += face_points.sum(axis=0) / n ** 2
+    for i in range(n):
+        if i == 0:  # the sharp edge: its midpoint
+            matrix[edge[i], [centre, edge[i]]] = 0.5
+        else:
+            matrix[edge[i], [centre, edge[i]]] = 0.25
+            matrix[edge[i]] += 0.25 * (face_points[i - 1] + face_points[i])
+    matrix[diagonal] = face_points
+    return matrix
+
+
+def dart_masks(valence: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(position, tangent 1, tangent 2) masks of a dart over (centre, edge
+    ends, diagonals): the left eigenvectors of eigenvalue 1 and of the two
+    next largest, the tangents turned so that their cross product points
+    out of a counter-clockwise ring."""
+    values, vectors = np.linalg.eig(dart_subdivision_matrix(valence).T)
+    order = np.argsort(-np.abs(values))
+    values, vectors = values[order].real, vectors[:, order].real
+    position = vectors[:, 0] / vectors[:, 0].sum()
+    t1, t2 = vectors[:, 1], vectors[:, 2]
+    # Orient on a flat counter-clockwise ring: t1 x t2 along +z.
+    angles = 2 * np.pi * np.arange(valence) / valence
+    ring = np.concatenate([[[0.0, 0.0]], np.stack([np.cos(angles), np.sin(angles)], 1),
+                           np.stack([np.cos(angles) + np.cos(angles + 2 * np.pi / valence),
+                                     np.sin(angles) + np.sin(angles + 2 * np.pi / valence)], 1)])
+    a, b = t1 @ ring, t2 @ ring
+    if a[0] * b[1] - a[1] * b[0] < 0:
+        t2 = -t2
+    return position, t1, t2
+
+
+def _dart_masks(level: Level, rings: Rings, rows: np.ndarray, darts: np.ndarray, masks) -> None:
+    """Replace the smooth masks of dart vertices by their exact ones."""
+    edges = rings.edge[rows[darts]]
+    sharp = (edges >= 0) & (level.edge_sharpness[np.maximum(edges, 0)] > 0)
+    start = np.argmax(sharp, axis=1)
+    valences = rings.face_count[rows[darts]]
+    for valence in np.unique(valences):
+        exact = dart_masks(int(valence))
+        picked = np.flatnonzero(valences == valence)
+        local = (np.arange(valence)[None, :] - start[picked][:, None]) % valence  # ring slot -> mask slot
+        for mask, weights in zip(masks, exact):
+            rows_here = darts[picked]
+            mask[0][rows_here] = weights[0]
+            mask[1][rows_here] = 0.0
+            mask[2][rows_here] = 0.0
+            mask[1][rows_here[:, None], np.arange(valence)[None, :]] = weights[1:valence + 1][local]
+            mask[2][rows_here[:, None], np.arange(valence)[None, :]] = weights[valence + 1:][local]
+
+
+def limit_stencils(mesh: ControlMesh, level: int) -> LimitStencils:
+    """The limit position and tangents of every vertex of ``level``, as stencils
+    over the control vertices."""
+    start = _check_level(level)
+    rows = np.arange(mesh.level(start).vertex_count)
+    end = start + _levels_to_exactness(mesh.level(start))
+    for k in range(start, end):
+        rows = descendant_vertices(mesh.level(k), rows)
+    masks = limit_masks(mesh.level(end), rows)
+    stencils = mesh.stencils(end)
+    return LimitStencils(*((m @ stencils).tocsr() for m in masks))

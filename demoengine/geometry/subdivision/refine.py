@@ -1,0 +1,181 @@
+"""Catmull-Clark refinement of one level, as OpenSubdiv's default rules give
+it: face points, edge points and vertex points, with infinitely sharp
+boundaries, semi-sharp edge and vertex creases blended by their fractional
+sharpness, and sharpness decaying per level (uniformly, or by Chaikin's rule
+as in DeRose, Kass and Truong 1998).
+
+A level's refinement is a sparse matrix from its vertices to the child
+level's vertices, ordered face points, then edge points, then vertex points.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import sparse
+
+from .topology import INFINITE, Level
+
+SMOOTH, CREASE, CORNER = 0, 1, 2
+CREASE_METHODS = ("uniform", "chaikin")
+
+
+def decrement(sharpness: np.ndarray) -> np.ndarray:
+    """Sharpness one level down: one less, never below zero, infinite stays infinite."""
+    return np.where(sharpness >= INFINITE, INFINITE, np.maximum(sharpness - 1.0, 0.0))
+
+
+def vertex_rules(level: Level, edge_sharpness: np.ndarray, vertex_sharpness: np.ndarray) -> np.ndarray:
+    """Each vertex's rule: corner when the vertex is sharp or three or more of its
+    edges are, crease with exactly two, smooth otherwise (a dart is smooth)."""
+    count = level.sharp_edge_count(edge_sharpness)
+    return np.where((vertex_sharpness > 0) | (count > 2), CORNER, np.where(count == 2, CREASE, SMOOTH))
+
+
+def child_edge_sharpness(level: Level, method: str) -> tuple[np.ndarray, np.ndarray]:
+    """Sharpness of the two children of every edge: the one at the edge's first
+    vertex and the one at its second. Uniform: one less. Chaikin: at each end,
+    three quarters of the edge's own sharpness and one quarter of the mean of
+    the other semi-sharp edges there, less one."""
+    s = level.edge_sharpness
+    if method == "uniform":
+        child = decrement(s)
+        return child, child.copy()
+    semi = (s > 0) & (s < INFINITE)
+    ends = level.edges
+    total = np.zeros(level.vertex_count)
+    count = np.zeros(level.vertex_count)
+    for side in (0, 1):
+        np.add.at(total, ends[semi, side], s[semi])
+        np.add.at(count, ends[semi, side], 1.0)
+    result = []
+    for side in (0, 1):
+        v = ends[:, side]
+        others = count[v] - semi
+        mean = np.where(others > 0, (total[v] - np.where(semi, s, 0.0)) / np.maximum(others, 1), 0.0)
+        blended = np.where(others > 0, 0.75 * s + 0.25 * mean, s)
+        child = np.where(s >= INFINITE, INFINITE, np.where(s > 0, np.maximum(blended - 1.0, 0.0), 0.0))
+        result.append(child)
+    return result[0], result[1]
+
+
+def _incidence(level: Level) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(vertex, edge, other end) for both ends of every edge."""
+    e = np.arange(level.edge_count)
+    vertex = np.concatenate([level.edges[:, 0], level.edges[:, 1]])
+    other = np.concatenate([level.edges[:, 1], level.edges[:, 0]])
+    return vertex, np.concatenate([e, e]), other
+
+
+def fractional_weights(level: Level, parent_edge, child_at_end, parent_vertex, child_vertex) -> np.ndarray:
+    """OpenSubdiv's transition weight per vertex: the mean parent sharpness of
+    the features (the vertex, its incident edges) that are sharp now and smooth
+    in the child, clamped to 1; 0 where nothing makes that transition."""
+    vertex, edge, _ = _incidence(level)
+    transition = (parent_edge[edge] > 0) & (child_at_end <= 0)
+    total = np.bincount(vertex[transition], weights=parent_edge[edge][transition],
+                        minlength=level.vertex_count).astype(np.float64)
+    count = np.bincount(vertex[transition], minlength=level.vertex_count).astype(np.float64)
+    corner = (parent_vertex > 0) & (child_vertex <= 0)
+    total += np.where(corner, parent_vertex, 0.0)
+    count += corner
+    return np.where(count > 0, np.minimum(total / np.maximum(count, 1.0), 1.0), 0.0)
+
+
+def _vertex_masks(level: Level, rule_sharpness: np.ndarray, face_points: sparse.csr_matrix, rule: np.ndarray,
+                  weight: np.ndarray) -> sparse.csr_matrix:
+    """``weight[v]`` times the mask of ``rule[v]`` for every vertex, over the
+    level's vertices (face points expanded through ``face_points``). Crease
+    masks use the edges sharp in ``rule_sharpness`` (one value per incidence)."""
+    V = level.vertex_count
+    rows, cols, vals = [], [], []
+    vertex, edge, other = _incidence(level)
+    valence = level.vertex_edge_count.astype(np.float64)
+    # Smooth: (n - 2)/n v + 1/n^2 (sum of edge ends + sum of face points).
+    smooth = rule == SMOOTH
+    vs = np.flatnonzero(smooth & (weight != 0) & level.vertex_used)
+    n = valence[vs]
+    rows += [vs]
+    cols += [vs]
+    vals += [weight[vs] * (n - 2) / n]
+    pick = smooth[vertex] & (weight[vertex] != 0)
+    rows += [vertex[pick]]
+    cols += [other[pick]]
+    vals += [weight[vertex[pick]] / valence[vertex[pick]] ** 2]
+    corner_pick = smooth[level.corner_vertex] & (weight[level.corner_vertex] != 0)
+    face_rows = level.corner_vertex[corner_pick]
+    face_part = sparse.coo_matrix((weight[face_rows] / valence[face_rows] ** 2,
+                                   (face_rows, level.corner_face[corner_pick])), shape=(V, level.face_count))
+    # Crease: 3/4 v + 1/8 each of the two crease ends.
+    crease = (rule == CREASE) & (weight != 0)
+    vc = np.flatnonzero(crease)
+    rows += [vc]
+    cols += [vc]
+    vals += [0.75 * weight[vc]]
+    pick = crease[vertex] & (rule_sharpness > 0)
+    rows += [vertex[pick]]
+    cols += [other[pick]]
+    vals += [0.125 * weight[vertex[pick]]]
+    # Corner: the vertex itself.
+    corner = np.flatnonzero((rule == CORNER) & (weight != 0))
+    rows += [corner]
+    cols += [corner]
+    vals += [weight[corner]]
+    direct = sparse.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(V, V))
+    return (direct.tocsr() + face_part.tocsr() @ face_points).tocsr()
+
+
+def refine_level(level: Level, method: str = "uniform") -> tuple[sparse.csr_matrix, Level]:
+    """One Catmull-Clark step: the (F + E + V, V) refinement matrix and the child level."""
+    V, E, F = level.vertex_count, level.edge_count, level.face_count
+    # Face points: the average of the face's vertices.
+    face_points = sparse.coo_matrix((1.0 / level.face_counts[level.corner_face],
+                                     (level.corner_face, level.corner_vertex)), shape=(F, V)).tocsr()
+    # Edge points: smooth (1/4 each end, 1/4 each face point), crease (the midpoint),
+    # blended by the sharpness when it is below 1.
+    w = np.minimum(level.edge_sharpness, 1.0)
+    e = np.arange(E)
+    ends = sparse.coo_matrix((np.repeat(0.25 * (1 - w) + 0.5 * w, 2), (np.repeat(e, 2), level.edges.ravel())),
+                             shape=(E, V))
+    two = level.edge_face_count == 2
+    faces = level.edge_faces[two]
+    across = sparse.coo_matrix((np.repeat(0.25 * (1 - w[two]), 2), (np.repeat(e[two], 2), faces.ravel())),
+                               shape=(E, F))
+    edge_points = (ends.tocsr() + across.tocsr() @ face_points).tocsr()
+    # Vertex points: the parent rule, blended towards the child's where sharpness runs out.
+    child_first, child_second = child_edge_sharpness(level, method)
+    child_at_end = np.concatenate([child_first, child_second])
+    parent_at_end = np.concatenate([level.edge_sharpness, level.edge_sharpness])
+    child_vertex = decrement(level.vertex_sharpness)
+    parent_rule = vertex_rules(level, level.edge_sharpness, level.vertex_sharpness)
+    vertex, _, _ = _incidence(level)
+    child_count = np.bincount(vertex[child_at_end > 0], minlength=V)
+    child_rule = np.where((child_vertex > 0) | (child_count > 2), CORNER, np.where(child_count == 2, CREASE, SMOOTH))
+    blend = (parent_rule != child_rule) & level.vertex_used
+    fraction = np.where(blend, fractional_weights(level, level.edge_sharpness, child_at_end,
+                                                  level.vertex_sharpness, child_vertex), 1.0)
+    vertex_points = (_vertex_masks(level, parent_at_end, face_points, parent_rule, fraction)
+                     + _vertex_masks(level, child_at_end, face_points, child_rule, np.where(blend, 1 - fraction, 0.0)))
+    matrix = sparse.vstack([face_points, edge_points, vertex_points], format="csr")
+    return matrix, _child_level(level, child_first, child_second, child_vertex)
+
+
+def _child_level(level: Level, child_first: np.ndarray, child_second: np.ndarray, child_vertex: np.ndarray) -> Level:
+    """The quads the refinement makes, with the children's sharpness."""
+    V, E, F = level.vertex_count, level.edge_count, level.face_count
+    c = np.arange(len(level.corner_vertex))
+    vertex_point = F + E + level.corner_vertex
+    quads = np.stack([vertex_point, F + level.corner_edge[c], level.corner_face,
+                      F + level.corner_edge[level.corner_prev]], axis=1)
+    sharp_first, sharp_second = child_first > 0, child_second > 0
+    edge_index = np.arange(E)
+    crease_edges = np.concatenate([np.stack([F + edge_index[sharp_first], F + E + level.edges[sharp_first, 0]], 1),
+                                   np.stack([F + edge_index[sharp_second], F + E + level.edges[sharp_second, 1]], 1)])
+    crease_sharpness = np.concatenate([child_first[sharp_first], child_second[sharp_second]])
+    vertex_sharpness = np.concatenate([np.zeros(F + E), child_vertex])
+    return Level(np.full(len(quads), 4), quads.ravel(), F + E + V, boundary=level.boundary,
+                 crease_edges=crease_edges, crease_sharpness=crease_sharpness, vertex_sharpness=vertex_sharpness)
+
+
+def descendant_vertices(level: Level, vertices: np.ndarray) -> np.ndarray:
+    """The child-level index of the vertex point each vertex becomes."""
+    return level.face_count + level.edge_count + np.asarray(vertices)

@@ -1,0 +1,242 @@
+"""The topology of one subdivision level (OpenSubdiv's Vtr): faces as
+corner lists, unique edges, which faces each edge joins, sharpness of edges
+and vertices, and the counter-clockwise ring of edges and faces around each
+vertex. Everything is arrays; nothing loops over vertices in Python.
+
+Faces wind counter-clockwise seen from outside. A corner is one face's use
+of one vertex; ``corner_edge[c]`` is the edge from that vertex to the next
+corner's. Around a vertex, counter-clockwise, edge ``i`` and edge ``i + 1``
+bound face ``i`` (OpenSubdiv's convention); a boundary vertex's ring starts
+at its leading boundary edge.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from ...errors import DemoEngineError
+
+#: Sharpness that never decays: boundary edges, corners (OpenSubdiv's SHARPNESS_INFINITE).
+INFINITE = 10.0
+BOUNDARY_RULES = ("edge_only", "edge_and_corner")
+
+
+class TopologyError(DemoEngineError):
+    """A control mesh the scheme cannot subdivide: non-manifold, badly wound, degenerate."""
+
+
+class Level:
+    """One level's topology and sharpness."""
+
+    def __init__(self, face_counts: np.ndarray, face_vertices: np.ndarray, vertex_count: int, *,
+                 boundary: str = "edge_only", crease_edges: np.ndarray | None = None,
+                 crease_sharpness: np.ndarray | None = None, vertex_sharpness: np.ndarray | None = None):
+        if boundary not in BOUNDARY_RULES:
+            raise TopologyError(f"boundary interpolation {boundary!r} is not one of {BOUNDARY_RULES}")
+        self.boundary = boundary
+        counts = np.asarray(face_counts, dtype=np.int64).reshape(-1)
+        verts = np.asarray(face_vertices, dtype=np.int64).reshape(-1)
+        if len(counts) == 0 or np.any(counts < 3):
+            raise TopologyError("every face needs 3 or more vertices")
+        if counts.sum() != len(verts):
+            raise TopologyError(f"face counts add up to {counts.sum()} but there are {len(verts)} face indices")
+        if len(verts) and (verts.min() < 0 or verts.max() >= vertex_count):
+            raise TopologyError(f"face indices must lie in 0..{vertex_count - 1}")
+        self.vertex_count = int(vertex_count)
+        self.face_counts = counts
+        self.face_offsets = np.cumsum(counts) - counts
+        self.corner_vertex = verts
+        self.corner_face = np.repeat(np.arange(len(counts)), counts)
+        position = np.arange(len(verts)) - self.face_offsets[self.corner_face]
+        self.corner_next = self.face_offsets[self.corner_face] + (position + 1) % counts[self.corner_face]
+        self.corner_prev = self.face_offsets[self.corner_face] + (position - 1) % counts[self.corner_face]
+        self._build_edges()
+        self._check_manifold()
+        self._build_sharpness(crease_edges, crease_sharpness, vertex_sharpness)
+        self._rings = None
+
+    @property
+    def face_count(self) -> int:
+        """Faces in the level."""
+        return len(self.face_counts)
+
+    @property
+    def edge_count(self) -> int:
+        """Unique edges in the level."""
+        return len(self.edges)
+
+    # -- edges ------------------------------------------------------------------------
+    def _build_edges(self) -> None:
+        a = self.corner_vertex
+        b = self.corner_vertex[self.corner_next]
+        if np.any(a == b):
+            face = int(self.corner_face[np.flatnonzero(a == b)[0]])
+            raise TopologyError(f"face {face} uses a vertex twice in a row (a degenerate edge)")
+        lo, hi = np.minimum(a, b), np.maximum(a, b)
+        keys = lo * self.vertex_count + hi
+        unique, first, inverse, uses = np.unique(keys, return_index=True, return_inverse=True, return_counts=True)
+        self.edges = np.stack([lo[first], hi[first]], axis=1)
+        self.corner_edge = inverse
+        self.edge_face_count = uses
+        self.edge_keys = unique
+        # The corners that own each edge (the edge leaves their vertex): one or two.
+        order = np.argsort(inverse, kind="stable")
+        starts = np.cumsum(uses) - uses
+        self.edge_owner = np.full((len(unique), 2), -1, dtype=np.int64)
+        self.edge_owner[:, 0] = order[starts]
+        second = uses > 1
+        self.edge_owner[second, 1] = order[starts[second] + 1]
+        self.edge_faces = np.where(self.edge_owner >= 0, self.corner_face[np.maximum(self.edge_owner, 0)], -1)
+        self.is_boundary_edge = uses == 1
+
+    def _check_manifold(self) -> None:
+        many = np.flatnonzero(self.edge_face_count > 2)
+        if len(many):
+            a, b = self.edges[many[0]]
+            raise TopologyError(f"edge ({a}, {b}) is shared by {self.edge_face_count[many[0]]} faces; a "
+                                "subdivision surface needs every edge on one or two faces",
+                                hint="split the mesh there, or remove the extra faces")
+        two = np.flatnonzero(self.edge_face_count == 2)
+        first, second = self.edge_owner[two, 0], self.edge_owner[two, 1]
+        same = self.corner_vertex[first] == self.corner_vertex[second]
+        if np.any(same):
+            a, b = self.edges[two[np.flatnonzero(same)[0]]]
+            raise TopologyError(f"the two faces at edge ({a}, {b}) wind the same way round it",
+                                hint="flip one of them so that every face winds counter-clockwise from outside")
+        # A vertex whose faces form more than one fan (a bow-tie): count the fans
+        # by joining the corners at each vertex that share an edge there.
+        owner0, owner1 = self.edge_owner[two, 0], self.edge_owner[two, 1]
+        # At an edge's start vertex, its owner corner meets the other face's corner at that vertex,
+        # which is the next corner after the other owner.
+        join_a = np.concatenate([owner0, owner1])
+        join_b = np.concatenate([self.corner_next[owner1], self.corner_next[owner0]])
+        corners = len(self.corner_vertex)
+        graph = coo_matrix((np.ones(len(join_a)), (join_a, join_b)), shape=(corners, corners))
+        _, label = connected_components(graph, directed=False)
+        fans = np.zeros(self.vertex_count, dtype=np.int64)
+        pairs = np.unique(np.stack([self.corner_vertex, label], axis=1), axis=0)
+        np.add.at(fans, pairs[:, 0], 1)
+        bowtie = np.flatnonzero(fans > 1)
+        if len(bowtie):
+            raise TopologyError(f"vertex {bowtie[0]} joins {fans[bowtie[0]]} separate fans of faces (a bow-tie)",
+                                hint="give each fan its own copy of the vertex")
+        used = np.zeros(self.vertex_count, dtype=bool)
+        used[self.corner_vertex] = True
+        self.vertex_used = used
+
+    # -- sharpness --------------------------------------------------------------------
+    def _build_sharpness(self, crease_edges, crease_sharpness, vertex_sharpness) -> None:
+        sharp = np.zeros(len(self.edges))
+        if crease_edges is not None and len(crease_edges):
+            pairs = np.asarray(crease_edges, dtype=np.int64).reshape(-1, 2)
+            values = np.asarray(crease_sharpness, dtype=np.float64).reshape(-1)
+            if len(values) != len(pairs):
+                raise TopologyError("every creased edge needs one sharpness value")
+            index = self.find_edges(pairs)
+            missing = np.flatnonzero(index < 0)
+            if len(missing):
+                a, b = pairs[missing[0]]
+                raise TopologyError(f"creased edge ({a}, {b}) is not an edge of the mesh")
+            np.maximum.at(sharp, index, np.clip(values, 0.0, INFINITE))
+        sharp[self.is_boundary_edge] = INFINITE
+        self.edge_sharpness = sharp
+        vsharp = np.zeros(self.vertex_count)
+        if vertex_sharpness is not None:
+            values = np.asarray(vertex_sharpness, dtype=np.float64).reshape(-1)
+            if len(values) != self.vertex_count:
+                raise TopologyError("vertex sharpness needs one value per vertex")
+            vsharp = np.clip(values, 0.0, INFINITE)
+        self.vertex_edge_count = np.bincount(self.edges.ravel(), minlength=self.vertex_count)
+        self.vertex_face_count = np.bincount(self.corner_vertex, minlength=self.vertex_count)
+        if self.boundary == "edge_and_corner":
+            corners = (self.vertex_face_count == 1) & (self.vertex_edge_count == 2)
+            vsharp = np.where(corners, INFINITE, vsharp)
+        self.vertex_sharpness = vsharp
+        self.is_boundary_vertex = np.zeros(self.vertex_count, dtype=bool)
+        self.is_boundary_vertex[self.edges[self.is_boundary_edge].ravel()] = True
+
+    def find_edges(self, pairs: np.ndarray) -> np.ndarray:
+        """Edge indices of vertex pairs (-1 where there is no such edge)."""
+        pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+        keys = np.minimum(pairs[:, 0], pairs[:, 1]) * self.vertex_count + np.maximum(pairs[:, 0], pairs[:, 1])
+        found = np.searchsorted(self.edge_keys, keys)
+        found = np.minimum(found, len(self.edge_keys) - 1)
+        return np.where(self.edge_keys[found] == keys, found, -1)
+
+    def sharp_edge_count(self, sharpness: np.ndarray | None = None) -> np.ndarray:
+        """Per vertex, how many incident edges are sharp (sharpness > 0)."""
+        sharpness = self.edge_sharpness if sharpness is None else sharpness
+        sharp_ends = self.edges[sharpness > 0].ravel()
+        return np.bincount(sharp_ends, minlength=self.vertex_count)
+
+    # -- rings ------------------------------------------------------------------------
+    def rings(self) -> "Rings":
+        """The ordered edge and face ring around every vertex (made once)."""
+        if self._rings is None:
+            self._rings = Rings(self)
+        return self._rings
+
+    def ccw_next_corner(self) -> np.ndarray:
+        """For each corner, the corner of the next face counter-clockwise
+        around its vertex (-1 at a boundary)."""
+        edge = self.corner_edge[self.corner_prev]  # the edge from the previous corner to this vertex
+        owners = self.edge_owner[edge]              # (C, 2): the corners that own that edge
+        vertex = self.corner_vertex
+        first = np.where(owners[:, 0] >= 0, self.corner_vertex[np.maximum(owners[:, 0], 0)], -1)
+        second = np.where(owners[:, 1] >= 0, self.corner_vertex[np.maximum(owners[:, 1], 0)], -1)
+        return np.where(first == vertex, owners[:, 0], np.where(second == vertex, owners[:, 1], -1))
+
+
+class Rings:
+    """For every vertex, its corners, edges and faces in counter-clockwise
+    order as (V, width) arrays padded with -1: ``corner[v, i]`` is face ``i``'s
+    corner at ``v``, ``edge[v, i]`` edge ``i``, ``other[v, i]`` the far end of
+    edge ``i``, ``diagonal[v, i]`` the vertex of face ``i`` opposite ``v`` (for
+    quads). Interior vertices have as many edges as faces; boundary ones one
+    edge more."""
+
+    def __init__(self, level: Level):
+        following = level.ccw_next_corner()
+        preceding = np.full_like(following, -1)
+        has_next = following >= 0
+        preceding[following[has_next]] = np.flatnonzero(has_next)
+        vertex = level.corner_vertex
+        # Start each ring at a corner with nothing before it (boundary), else anywhere.
+        start = np.full(level.vertex_count, -1, dtype=np.int64)
+        start[vertex] = np.arange(len(vertex))               # some corner of each vertex
+        boundary_starts = np.flatnonzero(preceding < 0)
+        start[vertex[boundary_starts]] = boundary_starts
+        width = int(level.vertex_face_count.max(initial=0)) + 1
+        corner = np.full((level.vertex_count, width), -1, dtype=np.int64)
+        current = start.copy()
+        current[~level.vertex_used] = -1
+        for i in range(width - 1):
+            corner[:, i] = current
+            alive = current >= 0
+            step = np.full_like(current, -1)
+            step[alive] = following[current[alive]]
+            step[step == start] = -1          # back at the start: the ring closed
+            current = step
+        self.corner = corner
+        self.face_count = np.sum(corner >= 0, axis=1)
+        self.is_boundary = level.is_boundary_vertex
+        edge = np.full((level.vertex_count, width), -1, dtype=np.int64)
+        valid = corner >= 0
+        edge[valid] = level.corner_edge[corner[valid]]
+        # A boundary ring ends with the trailing edge: the one into its last corner.
+        last = np.where(self.face_count > 0, self.face_count - 1, 0)
+        rows = np.flatnonzero(self.is_boundary & (self.face_count > 0))
+        edge[rows, self.face_count[rows]] = level.corner_edge[level.corner_prev[corner[rows, last[rows]]]]
+        self.edge = edge
+        self.edge_count = np.sum(edge >= 0, axis=1)
+        ends = level.edges[np.maximum(edge, 0)]
+        self.other = np.where(edge >= 0, np.where(ends[..., 0] == np.arange(level.vertex_count)[:, None],
+                                                  ends[..., 1], ends[..., 0]), -1)
+        quad = np.zeros(corner.shape, dtype=bool)
+        quad[valid] = level.face_counts[level.corner_face[corner[valid]]] == 4
+        diagonal = np.full(corner.shape, -1, dtype=np.int64)
+        diagonal[valid] = level.corner_vertex[level.corner_next[level.corner_next[corner[valid]]]]
+        self.diagonal = np.where(quad, diagonal, -1)
+        self.all_quads = np.all(quad | ~valid, axis=1)

@@ -1,0 +1,307 @@
+"""Catmull-Clark subdivision against independent references: the uniform
+bicubic B-spline on regular regions, cubic B-spline curves along sharp
+creases, values computed by hand from the rules, and topological invariants."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from demoengine.geometry.subdivision import (INFINITE, ControlMesh, TopologyError, build_patch_table,
+                                             limit_stencils, refine_uniform, stencil_table)
+from demoengine.geometry.subdivision.refine import descendant_vertices
+
+CUBE = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
+CUBE_FACES = np.array([[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1], [2, 3, 7, 6], [0, 2, 6, 4], [1, 5, 7, 3]])
+
+
+def cube(**options) -> ControlMesh:
+    return ControlMesh(np.full(6, 4), CUBE_FACES.ravel(), CUBE, **options)
+
+
+def grid(n: int, heights=None, **options) -> tuple[ControlMesh, np.ndarray]:
+    """An open n x n grid of vertices (x = column, y = row, z = height) and the
+    (column, row) of every vertex."""
+    j, i = np.meshgrid(np.arange(n), np.arange(n))
+    params = np.stack([j.ravel(), i.ravel()], 1).astype(float)
+    z = np.zeros(n * n) if heights is None else heights.ravel()
+    positions = np.column_stack([params, z])
+    a = (i[:-1, :-1] * n + j[:-1, :-1]).ravel()
+    quads = np.stack([a, a + 1, a + n + 1, a + n], 1)
+    return ControlMesh(np.full(len(quads), 4), quads.ravel(), positions, **options), params
+
+
+def bspline(t):
+    """Uniform cubic B-spline weights at t in [0, 1]."""
+    return np.array([(1 - t) ** 3, 3 * t ** 3 - 6 * t ** 2 + 4, -3 * t ** 3 + 3 * t ** 2 + 3 * t + 1, t ** 3]) / 6
+
+
+def span(value: float, count: int) -> tuple[int, float]:
+    """The first of the four control points a uniform cubic B-spline over
+    ``count`` points uses at ``value`` (1 <= value <= count - 2), and the
+    local parameter."""
+    start = min(int(np.floor(value)), count - 3)
+    return start - 1, value - start
+
+
+def bspline_surface(heights: np.ndarray, s: float, t: float) -> float:
+    """The bicubic B-spline surface of a height grid at parameter (s, t):
+    control point (row r, column c) sits at parameter (c, r)."""
+    c0, u = span(s, heights.shape[1])
+    r0, v = span(t, heights.shape[0])
+    return float(bspline(v) @ heights[r0:r0 + 4, c0:c0 + 4] @ bspline(u))
+
+
+def test_a_cubes_first_refinement_matches_the_rules_by_hand():
+    refined = refine_uniform(cube(), 1)
+    positions = refined.positions
+    np.testing.assert_allclose(positions[:6], [[-1, 0, 0], [1, 0, 0], [0, -1, 0], [0, 1, 0], [0, 0, -1], [0, 0, 1]],
+                               atol=1e-7)
+    # Edge (1,1,-1)-(1,1,1): (v0 + v1 + f0 + f1) / 4 with face points (1,0,0) and (0,1,0).
+    mesh = cube()
+    e = mesh.base.find_edges([[6, 7]])[0]
+    np.testing.assert_allclose(positions[6 + e], [0.75, 0.75, 0.0], atol=1e-7)
+    # Corners: (n-2)/n v + (sum of edge ends + sum of face points)/n^2 = 5/9 of the corner.
+    np.testing.assert_allclose(positions[6 + 12:], CUBE * 5 / 9, atol=1e-7)
+    assert refined.face_counts.tolist() == [4] * 24 and len(positions) == 6 + 12 + 8
+
+
+def test_limit_surface_of_a_regular_region_is_the_bicubic_bspline():
+    rng = np.random.default_rng(0)
+    heights = rng.normal(size=(9, 9))
+    mesh, params = grid(9, heights)
+    values = np.column_stack([mesh.positions, params])  # the parameter rides along as two more values
+    for level in (0, 1, 2):
+        limit = limit_stencils(mesh, level).position @ values
+        s, t = limit[:, 3], limit[:, 4]
+        inside = (s >= 1) & (s <= 7) & (t >= 1) & (t <= 7)
+        assert inside.sum() > 20
+        expected = [bspline_surface(heights, a, b) for a, b in zip(s[inside], t[inside])]
+        np.testing.assert_allclose(limit[inside, 2], expected, atol=1e-12)
+        np.testing.assert_allclose(limit[inside, :2], limit[inside, 3:5], atol=1e-12)  # x, y follow the parameter
+
+
+def test_regular_patches_are_the_bicubic_bspline_of_their_control_points():
+    rng = np.random.default_rng(1)
+    heights = rng.normal(size=(8, 8))
+    mesh, _ = grid(8, heights)
+    table = build_patch_table(mesh, isolation=2)
+    level0 = np.flatnonzero(table.regular_levels == 0)
+    assert len(level0) == 45  # of 7 x 7 faces: 5 x 5 inside and 4 x 5 boundary patches; corners are isolated
+    faces = table.regular_faces[level0]
+    column, row = faces % 7, faces // 7
+    interior = level0[(column > 0) & (column < 6) & (row > 0) & (row < 6)]
+    assert len(interior) == 25
+    u, v = rng.random(len(interior)), rng.random(len(interior))
+    position, _, _ = table.evaluate(mesh.positions, "regular", interior, u, v)
+    for k, patch in enumerate(interior):
+        face = table.regular_faces[patch]
+        s, t = face % 7 + u[k], face // 7 + v[k]
+        assert position[k, 2] == pytest.approx(bspline_surface(heights, s, t), abs=1e-5)
+
+
+def test_every_stencil_row_sums_to_one():
+    meshes = [cube(), cube(edge_creases=([[0, 1], [1, 3]], [2.5, 0.7]), vertex_creases=([5], [1.5])),
+              grid(5)[0], grid(5, boundary="edge_and_corner")[0], triangle_and_pentagon()]
+    for mesh in meshes:
+        for level in (1, 2, 3):
+            table = stencil_table(mesh, level)
+            np.testing.assert_allclose(np.asarray(table.sum(axis=1)).ravel(), 1.0, atol=1e-5)
+        limits = limit_stencils(mesh, 2)
+        np.testing.assert_allclose(np.asarray(limits.position.sum(axis=1)).ravel(), 1.0, atol=1e-6)
+        np.testing.assert_allclose(np.asarray(limits.tangent_u.sum(axis=1)).ravel(), 0.0, atol=1e-6)
+
+
+def triangle_and_pentagon() -> ControlMesh:
+    positions = np.array([[0, 0, 0], [1, 0, 0], [1.5, 0.8, 0.2], [0.5, 1.4, 0], [-0.5, 0.8, 0.1], [0.4, -1, 0.3]])
+    return ControlMesh([5, 3], [0, 1, 2, 3, 4, 0, 5, 1], positions)
+
+
+def torus(rings: int = 6, sides: int = 5) -> ControlMesh:
+    u, v = np.meshgrid(np.arange(rings), np.arange(sides), indexing="ij")
+    a, b = 2 * np.pi * u / rings, 2 * np.pi * v / sides
+    positions = np.stack([(2 + np.cos(b)) * np.cos(a), (2 + np.cos(b)) * np.sin(a), np.sin(b)], -1).reshape(-1, 3)
+    idx = lambda i, j: (i % rings) * sides + (j % sides)
+    quads = [[idx(i, j), idx(i + 1, j), idx(i + 1, j + 1), idx(i, j + 1)] for i in range(rings) for j in range(sides)]
+    return ControlMesh(np.full(len(quads), 4), np.array(quads).ravel(), positions)
+
+
+@pytest.mark.parametrize("mesh,euler", [(cube(), 2), (torus(), 0)], ids=["cube", "torus"])
+def test_refining_a_closed_mesh_keeps_it_closed_and_its_euler_characteristic(mesh, euler):
+    for level in range(4):
+        topology = mesh.level(level)
+        assert np.all(topology.edge_face_count == 2)
+        assert topology.vertex_count - topology.edge_count + topology.face_count == euler
+
+
+@pytest.mark.parametrize("options", [{}, {"edge_creases": ([[0, 1]], [INFINITE])},
+                                     {"edge_creases": ([[0, 1], [1, 3], [3, 2]], [INFINITE, 2.5, 0.5])}],
+                         ids=["smooth", "dart-ended crease", "semi-sharp crease"])
+def test_limit_positions_are_the_limit_of_refinement(options):
+    mesh = cube(**options)
+    limit = limit_stencils(mesh, 1).position @ CUBE
+    rows = np.arange(mesh.level(1).vertex_count)
+    distances = []
+    for level in range(1, 7):
+        refined = stencil_table(mesh, level) @ CUBE
+        distances.append(np.abs(refined[rows] - limit).max())
+        rows = descendant_vertices(mesh.level(level), rows)
+    assert all(b < a for a, b in zip(distances, distances[1:]))
+    # Refinement closes in on the limit; at a dart only by its subdominant eigenvalue (about 0.46) a level.
+    assert distances[-1] < distances[0] * 0.025
+
+
+def test_infinitely_sharp_creases_follow_cubic_bspline_curves():
+    rng = np.random.default_rng(2)
+    heights = rng.normal(size=(7, 9))
+    n_rows, n_cols = heights.shape
+    j, i = np.meshgrid(np.arange(n_cols), np.arange(n_rows))
+    positions = np.column_stack([j.ravel(), i.ravel(), heights.ravel()]).astype(float)
+    a = (i[:-1, :-1] * n_cols + j[:-1, :-1]).ravel()
+    quads = np.stack([a, a + 1, a + n_cols + 1, a + n_cols], 1)
+    row = 3
+    crease = [[row * n_cols + c, row * n_cols + c + 1] for c in range(n_cols - 1)]
+    mesh = ControlMesh(np.full(len(quads), 4), quads.ravel(), positions,
+                       edge_creases=(crease, np.full(len(crease), INFINITE)))
+    curve = heights[row]
+    limit = limit_stencils(mesh, 3).position @ positions
+    on_crease = np.abs(limit[:, 1] - row) < 1e-9
+    s = limit[on_crease, 0]
+    inside = (s >= 1) & (s <= n_cols - 2)
+    expected = []
+    for value in s[inside]:
+        c0, u = span(value, n_cols)
+        expected.append(bspline(u) @ curve[c0:c0 + 4])
+    assert inside.sum() > 30
+    np.testing.assert_allclose(limit[on_crease][inside, 2], expected, atol=1e-12)
+
+
+def test_semi_sharp_edges_blend_by_their_sharpness():
+    mesh = cube(edge_creases=([[6, 7]], [0.5]))
+    refined = refine_uniform(mesh, 1).positions
+    e = mesh.base.find_edges([[6, 7]])[0]
+    smooth, midpoint = np.array([0.75, 0.75, 0.0]), np.array([1.0, 1.0, 0.0])
+    np.testing.assert_allclose(refined[6 + e], 0.5 * smooth + 0.5 * midpoint, atol=1e-6)
+    # Sharpness 2: creased at levels 0 and 1, smooth from level 2 on (the uniform decay).
+    sharp = cube(edge_creases=([[6, 7]], [2.0]))
+    sharpness = [sharp.level(k).edge_sharpness.max() for k in range(3)]
+    assert sharpness == [2.0, 1.0, 0.0]
+
+
+def test_chaikin_decay_averages_along_the_crease():
+    mesh, _ = grid(5, edge_creases=([[10, 11], [11, 12]], [1.0, 3.0]), crease_method="chaikin")
+    child = mesh.level(1)
+    base = mesh.base
+    e_left, e_right = base.find_edges([[10, 11], [11, 12]])
+    vertex_point = base.face_count + base.edge_count + 11
+    left_child = child.find_edges([[base.face_count + e_left, vertex_point]])[0]
+    right_child = child.find_edges([[base.face_count + e_right, vertex_point]])[0]
+    assert child.edge_sharpness[left_child] == pytest.approx(0.75 * 1.0 + 0.25 * 3.0 - 1.0)
+    assert child.edge_sharpness[right_child] == pytest.approx(0.75 * 3.0 + 0.25 * 1.0 - 1.0)
+    uniform, _ = grid(5, edge_creases=([[10, 11], [11, 12]], [1.0, 3.0]))
+    assert sorted(set(uniform.level(1).edge_sharpness[uniform.level(1).edge_sharpness < INFINITE])) == [0.0, 2.0]
+
+
+def test_vertex_sharpness_makes_a_corner_and_fractions_blend():
+    corner = refine_uniform(cube(vertex_creases=([7], [INFINITE])), 1).positions
+    np.testing.assert_allclose(corner[-1], CUBE[7])
+    half = refine_uniform(cube(vertex_creases=([7], [0.5])), 1).positions
+    np.testing.assert_allclose(half[-1], 0.5 * CUBE[7] + 0.5 * CUBE[7] * 5 / 9, atol=1e-6)
+
+
+def test_boundary_rules_at_a_single_quad():
+    quad = np.array([[0, 0, 0], [2, 0, 0], [2, 2, 0], [0, 2, 0]], float)
+    edge_only = refine_uniform(ControlMesh([4], [0, 1, 2, 3], quad), 1).positions
+    corner = refine_uniform(ControlMesh([4], [0, 1, 2, 3], quad, boundary="edge_and_corner"), 1).positions
+    # edge_only: the crease rule, (1, 6, 1) / 8 of the corner and its two boundary neighbours.
+    np.testing.assert_allclose(edge_only[-4], (quad[1] + 6 * quad[0] + quad[3]) / 8, atol=1e-6)
+    np.testing.assert_allclose(corner[-4:], quad, atol=1e-6)  # edge_and_corner: corners stay put
+
+
+def test_primvars_interpolate_through_the_same_stencils():
+    mesh = triangle_and_pentagon()
+    rng = np.random.default_rng(3)
+    colour = rng.random((mesh.vertex_count, 3))
+    table = stencil_table(mesh, 2)
+    as_positions = refine_uniform(ControlMesh([5, 3], [0, 1, 2, 3, 4, 0, 5, 1], colour), 2).positions
+    np.testing.assert_allclose(table @ colour, as_positions, atol=1e-6)
+    np.testing.assert_allclose(table @ (2 * colour + 1), 2 * (table @ colour) + 1, atol=1e-5)
+
+
+def check_patches_meet_the_limit(mesh: ControlMesh, isolation: int):
+    table = build_patch_table(mesh, isolation)
+    corners_u = np.array([0.0, 1.0, 1.0, 0.0])
+    corners_v = np.array([0.0, 0.0, 1.0, 1.0])
+    for depth in np.unique(table.regular_levels):
+        patches = np.flatnonzero(table.regular_levels == depth)
+        limits = limit_stencils(mesh, depth)
+        p, _, _, normals = limits.evaluate(mesh.positions)
+        for corner in range(4):
+            count = len(patches)
+            position, du, dv = table.evaluate(mesh.positions, "regular", patches, np.full(count, corners_u[corner]),
+                                              np.full(count, corners_v[corner]))
+            nearest = np.argmin(np.linalg.norm(position[:, None] - p[None], axis=2), axis=1)
+            np.testing.assert_allclose(position, p[nearest], atol=1e-5)
+            normal = np.cross(du, dv)
+            normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+            assert np.all(np.sum(normal * normals[nearest], axis=1) > 0.999)
+    return table
+
+
+def test_patch_corners_are_the_limit_positions():
+    cube_table = check_patches_meet_the_limit(cube(), 3)
+    assert cube_table.patch_counts == (144, 24)
+    check_patches_meet_the_limit(grid(6)[0], 2)
+    check_patches_meet_the_limit(grid(6, boundary="edge_and_corner")[0], 2)
+    check_patches_meet_the_limit(cube(edge_creases=([[0, 1]], [1.5])), 3)
+    check_patches_meet_the_limit(cube(edge_creases=([[0, 1], [1, 3]], [INFINITE, INFINITE])), 3)
+    check_patches_meet_the_limit(triangle_and_pentagon(), 2)
+
+
+def test_patches_cover_every_control_face_once():
+    for mesh in (cube(), grid(5)[0], triangle_and_pentagon(), torus()):
+        table = build_patch_table(mesh, 2)
+        faces = np.concatenate([table.regular_faces, table.irregular_faces])
+        subfaces = np.concatenate([table.regular_subfaces, table.irregular_subfaces])
+        domains = np.concatenate([table.regular_domains, table.irregular_domains])
+        area = np.abs(np.linalg.det(domains[:, :, :2]))
+        for face, count in enumerate(mesh.base.face_counts):
+            pieces = subfaces[faces == face]
+            covered = area[faces == face]
+            if count == 4:
+                assert covered.sum() == pytest.approx(1.0)
+            else:  # one unit square per sub-face
+                for k in range(count):
+                    assert covered[pieces == k].sum() == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("options", [{}, {"edge_creases": ([[0, 1]], [INFINITE])}], ids=["smooth", "darts"])
+def test_limit_normals_point_outwards_and_match_the_refined_surface(options):
+    mesh = cube(**options)
+    positions, _, _, normals = limit_stencils(mesh, 2).evaluate(CUBE)
+    assert np.all(np.sum(normals * positions, axis=1) > 0)
+    # Far down, a vertex's limit normal is perpendicular to the chords to its neighbours.
+    deep = limit_stencils(mesh, 5)
+    p, _, _, n = deep.evaluate(CUBE)
+    edges = mesh.level(5).edges
+    chords = p[edges[:, 1]] - p[edges[:, 0]]
+    chords /= np.linalg.norm(chords, axis=1, keepdims=True)
+    assert np.abs(np.sum(chords * n[edges[:, 0]], axis=1)).max() < 0.08
+
+
+def test_non_manifold_and_bad_input_is_refused():
+    positions = np.zeros((6, 3))
+    with pytest.raises(TopologyError, match=r"edge \(0, 1\) is shared by 3 faces"):
+        ControlMesh([3, 3, 3], [0, 1, 2, 1, 0, 3, 0, 1, 4], positions)
+    with pytest.raises(TopologyError, match="vertex 0 joins 2 separate fans"):
+        ControlMesh([3, 3], [0, 1, 2, 0, 3, 4], positions)
+    with pytest.raises(TopologyError, match="wind the same way"):
+        ControlMesh([3, 3], [0, 1, 2, 0, 1, 3], positions)
+    with pytest.raises(TopologyError, match="3 or more"):
+        ControlMesh([2], [0, 1], positions)
+    with pytest.raises(TopologyError, match="not an edge"):
+        ControlMesh([3], [0, 1, 2], positions, edge_creases=([[0, 5]], [1.0]))
+    with pytest.raises(TopologyError, match="boundary interpolation"):
+        ControlMesh([3], [0, 1, 2], positions, boundary="none")
+    with pytest.raises(TopologyError, match="level"):
+        stencil_table(cube(), 9)
