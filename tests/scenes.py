@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from demoengine.geometry import primitives, transforms
-from demoengine.scene import Camera, Mesh, Node, Primitive
+from demoengine.scene import Camera, Material, Mesh, Node, Primitive, TextureRef
 
 
 def primitive(mesh: primitives.MeshData, material, *, tangents: bool = False) -> Primitive:
@@ -36,3 +38,29 @@ def top_down_pixel(x: float, z: float, size: int, half_extent: float = 3.0) -> t
     column = (x / half_extent + 1) / 2 * size
     row = (1 + z / half_extent) / 2 * size
     return int(row), int(column)
+
+
+LENS_FOV_Y = math.radians(40.0)
+
+
+def lens_camera(*, focus: float = 0.5, f_number: float = 1.4, near: float = 0.05, far: float = 20.0) -> Node:
+    """A camera at the origin looking down -Z with a fast lens focused at
+    ``focus`` metres (toy scale, so the circles of confusion are large)."""
+    return Node("lens", camera=Camera(fov_y=LENS_FOV_Y, near=near, far=far, f_number=f_number,
+                                      focus_distance=focus))
+
+
+def facing_quad(name: str, distance: float, size, *, centre=(0.0, 0.0), color=(1.0, 1.0, 1.0, 1.0),
+                texture=None) -> Node:
+    """An unlit quad facing the lens camera, ``distance`` metres away, ``size``
+    (width, height) metres, centred at ``centre`` (x, y)."""
+    mesh = primitives.plane((size[0], size[1]))
+    textures = {"color_map": TextureRef(texture)} if texture is not None else {}
+    material = Material("unlit", {"color": color}, textures)
+    matrix = transforms.translation((centre[0], centre[1], -distance)) @ transforms.rotation((1, 0, 0), math.pi / 2)
+    return mesh_node(name, mesh, material, matrix=matrix)
+
+
+def visible_half_height(distance: float) -> float:
+    """Half the height the lens camera sees at ``distance`` metres."""
+    return distance * math.tan(LENS_FOV_Y / 2.0)

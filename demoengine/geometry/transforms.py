@@ -77,6 +77,22 @@ def perspective(fov_y: float, aspect: float, near: float, far: float) -> np.ndar
     return m
 
 
+def frustum(left: float, right: float, bottom: float, top: float, near: float, far: float) -> np.ndarray:
+    """OpenGL's off-axis perspective (glFrustum): the window [left, right] x
+    [bottom, top] on the near plane, looking down -Z."""
+    if left == right or bottom == top or not (0 < near < far):
+        raise ConfigError("frustum window has zero extent or near/far are not 0 < near < far")
+    m = np.zeros((4, 4), dtype=np.float32)
+    m[0, 0] = 2 * near / (right - left)
+    m[1, 1] = 2 * near / (top - bottom)
+    m[0, 2] = (right + left) / (right - left)
+    m[1, 2] = (top + bottom) / (top - bottom)
+    m[2, 2] = -(far + near) / (far - near)
+    m[2, 3] = -2 * far * near / (far - near)
+    m[3, 2] = -1.0
+    return m
+
+
 def orthographic(left: float, right: float, bottom: float, top: float, near: float, far: float) -> np.ndarray:
     """OpenGL orthographic projection of the box [left, right] x [bottom, top]
     x [-near, -far] in camera space."""

@@ -33,15 +33,18 @@ class FullscreenPass:
         self._vertex_array = VertexArray(device, self.program, [])
 
     def draw(self, target, *, textures: Mapping[str, object] | None = None,
-             params: Mapping[str, object] | None = None) -> None:
+             params: Mapping[str, object] | None = None, skip_missing: bool = False) -> None:
         """Draw into ``target`` (a RenderTarget). ``textures`` maps sampler names
         to a texture or a (texture, sampler) pair; ``params`` maps uniform names
-        to values."""
+        to values; with ``skip_missing`` names that this permutation compiled
+        out are ignored instead of raising."""
         target.use()
         self.device.state.apply(self.state)
         if params:
-            self.program.update(params)
+            self.program.update(params, skip_missing=skip_missing)
         for name, texture in (textures or {}).items():
+            if skip_missing and not self.program.has(name):
+                continue
             if isinstance(texture, tuple):
                 self.program.bind_texture(name, *texture)
             else:

@@ -125,8 +125,8 @@ class Effect:
                 continue
             defines[slot.define] = True
             defines[slot.name.upper() + "_UV"] = int(ref.texcoord)
-        if material.alpha_mode == "mask":
-            defines["ALPHA_MASK"] = True
+        if material.alpha_mode in ("mask", "blend"):
+            defines["ALPHA_" + material.alpha_mode.upper()] = True
         if material.double_sided:
             defines["DOUBLE_SIDED"] = True
         return defines

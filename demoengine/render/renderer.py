@@ -20,11 +20,12 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..geometry.bounds import transform_boxes
-from ..gpu import Buffer, Device, FullscreenPass, GpuTimers, PipelineState, RenderTarget
+from ..gpu import Buffer, Device, GpuTimers, PipelineState, RenderTarget
 from ..scene import Material, Scene
 from ..scene.versioned import last_change
 from .culling import boxes_in_frustum, frustum_planes
 from .effects import RenderWarning, get_effect
+from .post import PostChain
 from .queue import PASS_BLEND, BatchPlan, DrawList, build_draw_list, plan_batches, sort_draws
 from .resources import GpuResources
 from .shadow_fit import directional_shadow_matrix, spot_shadow_matrix, view_slice_corners
@@ -91,14 +92,36 @@ class Renderer:
         self._bindings = {name: device.state.block_binding(name) for name in ("Frame", "Lights", "Instances")}
         self._depth_program = device.programs.get(vertex="render/depth.vert.glsl",
                                                   defines={"INSTANCE_CAPACITY": self.instance_capacity})
-        self._encode = FullscreenPass(device, "post/encode_srgb.frag.glsl")
+        self.post = PostChain(device)
         self._hdr: RenderTarget | None = None
         self._shadow_targets: dict[tuple[int, int], RenderTarget] = {}
         self._timers = GpuTimers(device) if timing else None
 
     # -- public -------------------------------------------------------------------
     def render(self, view: View, target: RenderTarget) -> FrameStats:
-        """Draw ``view`` into ``target`` (8-bit colour: the frame encoded to sRGB)."""
+        """Draw ``view`` into ``target`` (8-bit colour): the scene in linear HDR,
+        the view's post-processing passes, the sRGB encoding."""
+        viewport = view.viewport or (0, 0, target.width, target.height)
+        width, height = int(viewport[2]), int(viewport[3])
+        if width < 1 or height < 1:
+            raise ConfigError(f"viewport {viewport} has no area")
+        stats = self.render_hdr(view, (width, height))
+        clock = time.perf_counter()
+        with self._measure("post"):
+            self.post.run(self, view, self._hdr, target, tuple(int(v) for v in viewport))
+        stats.cpu_ms["post"] = (time.perf_counter() - clock) * 1e3
+        if self._timers is not None:
+            stats.gpu_ms = self._timers.milliseconds()
+        return stats
+
+    def render_hdr(self, view: View, size: tuple[int, int], *, target: RenderTarget | None = None,
+                   view_matrix: np.ndarray | None = None, projection: np.ndarray | None = None,
+                   clear: tuple[float, float, float, float] | None = None) -> FrameStats:
+        """Draw the scene in linear HDR into ``target`` (rgba16f colour and a
+        depth texture, multisampled or not; the renderer's own when None),
+        resolved. ``view_matrix`` and ``projection`` replace the camera's (for
+        lens sampling, depth layers); ``clear`` is the colour and alpha where
+        no surface is drawn (None: the view's background, alpha 1)."""
         stats = FrameStats()
         state = self.device.state
         changes0, textures0 = state.changes, state.texture_binds
@@ -106,23 +129,21 @@ class Renderer:
         scene = view.scene
 
         scene.update()
-        world = scene.world
         draw_list, light_nodes = self._draw_list(scene)
         self.resources.collect()  # after the draw list, which may have held the last references
         clock = self._lap(stats, "transforms", clock)
 
-        viewport = view.viewport or (0, 0, target.width, target.height)
-        width, height = int(viewport[2]), int(viewport[3])
-        if width < 1 or height < 1:
-            raise ConfigError(f"viewport {viewport} has no area")
+        width, height = int(size[0]), int(size[1])
         camera_world = np.asarray(view.camera.world_matrix, dtype=np.float64)
-        view_matrix = np.linalg.inv(camera_world)
-        projection = view.camera.camera.projection_matrix(width / height).astype(np.float64)
-        models = world[draw_list.node_index]
-        lows, highs = self._world_boxes(draw_list, models, scene.transform_version)
-        node_index = draw_list.node_index
-        alive = scene.visible[node_index] & ((scene.layers[node_index] & view.layers) != 0)
-        in_view = alive & boxes_in_frustum(frustum_planes(projection @ view_matrix), lows, highs)
+        if view_matrix is None:
+            view_matrix = np.linalg.inv(camera_world)
+        else:
+            view_matrix = np.asarray(view_matrix, dtype=np.float64)
+            camera_world = np.linalg.inv(view_matrix)
+        if projection is None:
+            projection = view.camera.camera.projection_matrix(width / height)
+        projection = np.asarray(projection, dtype=np.float64)
+        models, lows, highs, alive, in_view = self._visible(view, draw_list, projection @ view_matrix)
         stats.objects = draw_list.count
         stats.visible = int(in_view.sum())
         stats.culled = int(alive.sum()) - stats.visible
@@ -149,16 +170,36 @@ class Renderer:
         clock = self._lap(stats, "batching", clock)
 
         shadow_maps = self._draw_shadows(draw_list, jobs, stats)
+        hdr = target if target is not None else \
+            self._hdr_target((width, height), min(view.msaa, self.device.capabilities.max_samples))
         self._draw_scene(view, draw_list, camera_world, view_matrix, projection, lights, jobs, shadow_maps,
-                         main_plan, (width, height), stats)
-        self._encode_into(target, viewport, view.exposure)
+                         main_plan, hdr, clear or (*view.background, 1.0), stats)
         stats.shadow_maps = len(jobs)
         stats.state_changes = state.changes - changes0
         stats.texture_binds = state.texture_binds - textures0
         self._lap(stats, "submission", clock)
-        if self._timers is not None:
-            stats.gpu_ms = self._timers.milliseconds()
         return stats
+
+    def depth_range(self, view: View, aspect: float) -> tuple[float, float] | None:
+        """The nearest and farthest distance in front of the camera (metres
+        along its view axis) that the bounding boxes of the drawables in view
+        reach, clamped to the camera's near and far; None when nothing is in
+        view. Depth layers and lens effects use it to bound their work."""
+        scene = view.scene
+        scene.update()
+        draw_list, _ = self._draw_list(scene)
+        camera = view.camera.camera
+        view_matrix = np.linalg.inv(np.asarray(view.camera.world_matrix, dtype=np.float64))
+        projection = np.asarray(camera.projection_matrix(aspect), dtype=np.float64)
+        _, lows, highs, _, in_view = self._visible(view, draw_list, projection @ view_matrix)
+        if not in_view.any():
+            return None
+        lows, highs = lows[in_view], highs[in_view]
+        corners = np.stack([np.where(np.array(bits, bool), highs, lows)
+                            for bits in np.ndindex(2, 2, 2)], axis=1)  # (boxes, 8, 3)
+        depths = -(corners @ view_matrix[2, :3] + view_matrix[2, 3])
+        far = camera.far if camera.far is not None else np.inf
+        return (float(np.clip(depths.min(), camera.near, far)), float(np.clip(depths.max(), camera.near, far)))
 
     def render_image(self, view: View, size: tuple[int, int]) -> np.ndarray:
         """Draw ``view`` at ``size`` (width, height) and return (rows, columns, 4) uint8 sRGB."""
@@ -174,9 +215,14 @@ class Renderer:
         """The linear HDR colour and depth of the last frame (resolved)."""
         return self._hdr
 
+    def hdr_target_like(self, size: tuple[int, int], samples: int = 0) -> RenderTarget:
+        """A new HDR target (rgba16f colour, depth texture) like the renderer's own."""
+        return RenderTarget(self.device, size, color=("rgba16f",), depth="depth24",
+                            samples=min(samples, self.device.capabilities.max_samples), label="hdr")
+
     def release(self) -> None:
         """Free the renderer's GPU objects (programs stay in the device's cache)."""
-        for resource in (self._frame_block, self._lights_block, self._instances, self._encode, self.resources):
+        for resource in (self._frame_block, self._lights_block, self._instances, self.post, self.resources):
             resource.release()
         for target in [self._hdr, *self._shadow_targets.values()]:
             if target is not None:
@@ -199,6 +245,17 @@ class Renderer:
         light_nodes = [n for n in scene.nodes if n.light is not None]
         self._draw_lists[scene] = (versions, draw_list, light_nodes)
         return draw_list, light_nodes
+
+    def _visible(self, view: View, draw_list: DrawList, view_projection: np.ndarray):
+        """World matrices and boxes of the drawables, which are alive (visible,
+        on the view's layers) and which of those the frustum keeps."""
+        scene = view.scene
+        models = scene.world[draw_list.node_index]
+        lows, highs = self._world_boxes(draw_list, models, scene.transform_version)
+        node_index = draw_list.node_index
+        alive = scene.visible[node_index] & ((scene.layers[node_index] & view.layers) != 0)
+        in_view = alive & boxes_in_frustum(frustum_planes(view_projection), lows, highs)
+        return models, lows, highs, alive, in_view
 
     @staticmethod
     def _world_boxes(draw_list: DrawList, models: np.ndarray, transform_version: int):
@@ -367,11 +424,10 @@ class Renderer:
         return maps
 
     def _draw_scene(self, view, draw_list, camera_world, view_matrix, projection, lights, jobs, shadow_maps,
-                    plan, size, stats: FrameStats) -> None:
-        hdr = self._hdr_target(size, min(view.msaa, self.device.capabilities.max_samples))
+                    plan, hdr: RenderTarget, clear, stats: FrameStats) -> None:
         ambient = view.ambient
         self._frame_block.write(pack_frame(view_matrix, projection, camera_world[:3, 3], view.exposure,
-                                           ambient.sky_color, ambient.ground_color, view.time, size))
+                                           ambient.sky_color, ambient.ground_color, view.time, hdr.size))
         self._lights_block.write(pack_lights(lights, [(j.matrix, j.light, j.normal_offset, j.perspective)
                                                       for j in jobs]))
         self._frame_block.bind_to_uniform_block(self._bindings["Frame"])
@@ -401,7 +457,7 @@ class Renderer:
                 program.bind_texture(uniform, resources.texture(ref.texture), resources.sampler(ref.sampler))
 
         with self._measure("scene"):
-            hdr.clear(color=(*view.background, 1.0))
+            hdr.clear(color=clear)
             self._submit(draw_list, plan, False, stats, use_group)
         hdr.resolve()
 
@@ -410,18 +466,10 @@ class Renderer:
         if hdr is None or hdr.samples != samples:
             if hdr is not None:
                 hdr.release()
-            hdr = self._hdr = RenderTarget(self.device, size, color=("rgba16f",), depth="depth24",
-                                           samples=samples, label="hdr")
+            hdr = self._hdr = self.hdr_target_like(size, samples)
         else:
             hdr.resize(size)
         return hdr
-
-    def _encode_into(self, target: RenderTarget, viewport, exposure: float) -> None:
-        with self._measure("post"):
-            target.set_viewport(tuple(int(v) for v in viewport))
-            self._encode.draw(target, textures={"u_color": self._hdr.color_textures[0]},
-                              params={"u_exposure": float(exposure)})
-            target.set_viewport(None)
 
     def _measure(self, name: str):
         return nullcontext() if self._timers is None else self._timers.measure(name)

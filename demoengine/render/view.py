@@ -16,7 +16,9 @@ class View:
 
     ``camera`` is a node carrying a :class:`~demoengine.scene.camera.Camera`;
     ``viewport`` is (x, y, width, height) in pixels from the bottom-left, or
-    None for the whole target; ``layers`` selects nodes by their layer mask.
+    None for the whole target; ``layers`` selects nodes by their layer mask;
+    ``post`` lists the post-processing passes (depth of field, colour
+    matrices) in the order they run.
     """
 
     scene: Scene
@@ -30,6 +32,7 @@ class View:
     exposure: float = option(1.0, range=(0.0, 1e6), doc="scale from scene radiance to display values")
     msaa: int = option(4, range=(0, 16), doc="samples per pixel of the scene pass (capped by the device)")
     time: float = option(0.0, unit="s", doc="the frame's time, for effects that animate with it")
+    post: list = field(default_factory=list)  # PostPass objects, run in order after the scene pass
 
     def __post_init__(self):
         if self.camera.camera is None:

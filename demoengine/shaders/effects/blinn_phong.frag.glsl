@@ -36,7 +36,7 @@ void main() {
 #ifdef HAS_DIFFUSE_MAP
     albedo *= texture(u_diffuse_map, slot_uv(DIFFUSE_MAP_UV, u_diffuse_map_transform));
 #endif
-    alpha_test(albedo.a);
+    float coverage = surface_alpha(albedo.a);
     vec3 n = n_geometric;
 #ifdef HAS_NORMAL_MAP
     vec2 normal_uv = slot_uv(NORMAL_MAP_UV, u_normal_map_transform);
@@ -45,5 +45,5 @@ void main() {
     vec3 v = normalize(u_camera.xyz - v_world);
     g_albedo = albedo.rgb;
     vec3 color = albedo.rgb * ambient_radiance(n) + direct_light(v_world, n, n_geometric, v);
-    frag_color = vec4(color, albedo.a);
+    frag_color = vec4(color, coverage);
 }

@@ -55,7 +55,7 @@ void main() {
 #ifdef HAS_BASE_COLOR_MAP
     base *= texture(u_base_color_map, slot_uv(BASE_COLOR_MAP_UV, u_base_color_map_transform));
 #endif
-    alpha_test(base.a);
+    float coverage = surface_alpha(base.a);
     float metallic = u_metallic;
     float roughness = u_roughness;
 #ifdef HAS_METALLIC_ROUGHNESS_MAP
@@ -94,5 +94,5 @@ void main() {
 #ifdef HAS_EMISSIVE_MAP
     emission *= texture(u_emissive_map, slot_uv(EMISSIVE_MAP_UV, u_emissive_map_transform)).rgb;
 #endif
-    frag_color = vec4(color + emission, base.a);
+    frag_color = vec4(color + emission, coverage);
 }

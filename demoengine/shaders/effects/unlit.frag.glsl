@@ -15,6 +15,5 @@ void main() {
 #ifdef HAS_COLOR_MAP
     color *= texture(u_color_map, slot_uv(COLOR_MAP_UV, u_color_map_transform));
 #endif
-    alpha_test(color.a);
-    frag_color = color;
+    frag_color = vec4(color.rgb, surface_alpha(color.a));
 }

@@ -1,19 +1,10 @@
 #pragma once
 #include "noise.glsl"
+#include "poisson.glsl"
 // Percentage-closer filtering of a depth map with compare sampling: each tap
 // returns the fraction of a 2x2 footprint that is lit, and the taps form a
 // Poisson disc rotated by a per-pixel angle, so that a few taps give a smooth
 // penumbra instead of banding. Up to 16 taps.
-
-const vec2 POISSON_DISC[16] = vec2[](
-    vec2(-0.94201624, -0.39906216), vec2(0.94558609, -0.76890725),
-    vec2(-0.09418410, -0.92938870), vec2(0.34495938, 0.29387760),
-    vec2(-0.91588581, 0.45771432), vec2(-0.81544232, -0.87912464),
-    vec2(-0.38277543, 0.27676845), vec2(0.97484398, 0.75648379),
-    vec2(0.44323325, -0.97511554), vec2(0.53742981, -0.47373420),
-    vec2(-0.26496911, -0.41893023), vec2(0.79197514, 0.19090188),
-    vec2(-0.24188840, 0.99706507), vec2(-0.81409955, 0.91437590),
-    vec2(0.19984126, 0.78641367), vec2(0.14383161, -0.14100790));
 
 // light_ndc: the point in the light's clip space after the divide, in [-1, 1].
 // radius: the filter radius in shadow-map texels; samples: taps, 1 to 16.

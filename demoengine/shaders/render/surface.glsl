@@ -52,10 +52,17 @@ vec3 perturb_normal(vec3 n, vec3 t_normal, vec2 uv, float scale) {
     return normalize(mat3(t, b, n) * t_normal);
 }
 
-void alpha_test(float alpha) {
+// glTF's alpha modes: MASK discards below the cutoff, BLEND keeps the alpha
+// as coverage, OPAQUE ignores it (a surface covers its pixel: alpha 1).
+float surface_alpha(float alpha) {
 #ifdef ALPHA_MASK
     if (alpha < u_alpha_cutoff) {
         discard;
     }
+#endif
+#ifdef ALPHA_BLEND
+    return alpha;
+#else
+    return 1.0;
 #endif
 }

@@ -1,0 +1,8 @@
+"""The demos' techniques as reusable effects: post-processing passes (depth
+of field, colour matrices) and, as the demos land, surface effects."""
+
+from .color import ColorMatrix, ColorMatrixOptions, color_matrix
+from .dof import TECHNIQUES, DepthOfField, DepthOfFieldOptions, coc_scale_bias, thin_lens_coc
+
+__all__ = ["ColorMatrix", "ColorMatrixOptions", "DepthOfField", "DepthOfFieldOptions", "TECHNIQUES",
+           "coc_scale_bias", "color_matrix", "thin_lens_coc"]
