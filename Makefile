@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 OUT    ?= out
 
-.PHONY: demo test bench clean
+.PHONY: demo video test bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -19,7 +19,7 @@ $(VENV)/.installed-core: pyproject.toml | $(BIN)/python
 VALIDATOR := gltf-validator@2.0.0-dev.3.10
 
 $(VENV)/.installed-test: pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e ".[test,convert]"
+	$(BIN)/python -m pip install --quiet -e ".[test,convert,video]"
 	mkdir -p $(VENV)/gltf-validator
 	cd $(VENV)/gltf-validator && npm install --silent --no-audit --no-fund $(VALIDATOR)
 	touch $@ $(VENV)/.installed-core
@@ -28,6 +28,18 @@ demo: $(VENV)/.installed-core
 	mkdir -p $(OUT)
 	$(BIN)/demoengine info
 	$(BIN)/demoengine render check -o $(OUT)/check.png --size 512x512
+	for t in 1.25 3.75 6.25 8.75; do \
+		$(BIN)/demoengine render toys --time $$t -o $(OUT)/toys-$$t.png --size 960x540 || exit 1; \
+	done
+
+$(VENV)/.installed-video: pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install --quiet -e ".[video]"
+	touch $@ $(VENV)/.installed-core
+
+# The Toys demo as a 10-second 720p video (the video extra; about 3 minutes on llvmpipe).
+video: $(VENV)/.installed-video
+	mkdir -p $(OUT)
+	$(BIN)/demoengine video toys -o $(OUT)/toys.mp4 --seconds 10 --fps 30 --size 1280x720
 
 test: $(VENV)/.installed-test
 	$(BIN)/python -m pytest -q
@@ -37,6 +49,7 @@ bench: $(VENV)/.installed-test
 	$(BIN)/python bench/scene_overhead.py
 	$(BIN)/python bench/gltf_load.py
 	$(BIN)/python bench/subdivision.py
+	$(BIN)/python bench/dof_quality.py
 
 clean:
 	rm -rf $(VENV) $(OUT)

@@ -1,8 +1,9 @@
 """The ``demoengine`` command line: a thin shell over the library.
 
-    demoengine info [FILE] [--json]            the device, or what a scene file holds
-    demoengine render check|FILE -o x.png      the built-in check scene, or any scene file
-    demoengine convert IN OUT                  another format (or glTF) to .gltf / .glb
+    demoengine info [FILE] [--json]              the device, or what a scene file holds
+    demoengine render DEMO|FILE -o x.png [--time T]   a built-in demo at a time, or any scene file
+    demoengine video DEMO -o x.mp4 [--seconds S --fps F --size WxH]   a demo as a video (resumable)
+    demoengine convert IN OUT                    another format (or glTF) to .gltf / .glb
 """
 
 from __future__ import annotations
@@ -16,8 +17,8 @@ from pathlib import Path
 from .errors import ConfigError, DemoEngineError
 
 _SIZE = re.compile(r"^\s*(\d+)\s*[xX]\s*(\d+)\s*$")
-#: Scenes ``render`` knows by name; anything else is a file.
-SCENES = ("check",)
+#: Demos ``render`` and ``video`` know by name; anything else is a file.
+SCENES = ("check", "toys")
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -64,18 +65,33 @@ def _command_info(args) -> int:
     return 0
 
 
-def _render_image(renderer, scene_name: str, size: tuple[int, int]):
-    from .demos.check import render_check
+def _render_image(renderer, scene_name: str, size: tuple[int, int], time: float):
+    from .demos import get_demo
     from .io import load
     from .render import View
     from .render.framing import camera_node_of, default_sun, framing_camera
     if scene_name in SCENES:
-        return render_check(renderer, size)
+        demo = get_demo(scene_name, renderer.device)
+        try:
+            return demo.render(renderer, time, size)
+        finally:
+            demo.release()
     scene = load(scene_name)
     camera = camera_node_of(scene) or framing_camera(scene)
     if not any(n.light is not None for n in scene.nodes):
         scene.add(default_sun())
-    return renderer.render_image(View(scene, camera), size)
+    for animation in scene.animations:
+        animation.apply(time)
+    return renderer.render_image(View(scene, camera, time=time), size)
+
+
+def _checked_size(device, text: str) -> tuple[int, int]:
+    size = parse_size(text)
+    limit = device.capabilities.max_texture_size
+    if not (size[0] <= limit and size[1] <= limit):
+        raise ConfigError(f"image size {size[0]}x{size[1]} is outside 1..{limit}",
+                          hint="the device's largest texture size bounds the image")
+    return size
 
 
 def _command_render(args) -> int:
@@ -83,18 +99,43 @@ def _command_render(args) -> int:
     from .output import write_image
     from .render import Renderer
 
-    size = parse_size(args.size)
+    parse_size(args.size)  # a malformed size is reported before a device is made
     with Device.headless() as device:
-        limit = device.capabilities.max_texture_size
-        if not (size[0] <= limit and size[1] <= limit):
-            raise ConfigError(f"image size {size[0]}x{size[1]} is outside 1..{limit}",
-                              hint="the device's largest texture size bounds the image")
+        size = _checked_size(device, args.size)
         renderer = Renderer(device)
-        image = _render_image(renderer, args.scene, size)
-        renderer.release()
+        try:
+            image = _render_image(renderer, args.scene, size, args.time)
+        finally:
+            renderer.release()
         renderer_name = device.capabilities.renderer
     path = write_image(Path(args.output), image)
-    print(f"wrote {path} ({size[0]}x{size[1]}, {renderer_name})")
+    print(f"wrote {path} ({size[0]}x{size[1]}, t = {args.time:g} s, {renderer_name})")
+    return 0
+
+
+def _command_video(args) -> int:
+    from .demos import get_demo
+    from .gpu import Device
+    from .render import Renderer
+    from .video import VideoSettings, container_of, progress_bar, render_video
+
+    size = parse_size(args.size)
+    container_of(args.output)
+    if args.seconds is not None and not args.seconds > 0:
+        raise ConfigError(f"--seconds {args.seconds} must be positive")
+    with Device.headless() as device:
+        _checked_size(device, args.size)
+        renderer = Renderer(device)
+        demo = get_demo(args.demo, device)
+        try:
+            seconds = args.seconds if args.seconds is not None else demo.duration
+            settings = VideoSettings(args.demo, size, args.fps, max(1, round(seconds * args.fps)))
+            path = render_video(demo, renderer, args.output, settings, keep_frames=args.keep_frames,
+                                progress=None if args.quiet else progress_bar(sys.stderr))
+        finally:
+            demo.release()
+            renderer.release()
+    print(f"wrote {path} ({settings.frames} frames, {size[0]}x{size[1]} at {args.fps:g} fps)")
     return 0
 
 
@@ -117,10 +158,21 @@ def build_parser() -> argparse.ArgumentParser:
     info.set_defaults(run=_command_info)
 
     render = commands.add_parser("render", help="render a scene to an image")
-    render.add_argument("scene", help=f"one of {', '.join(SCENES)}, or a .gltf / .glb file")
+    render.add_argument("scene", help=f"a demo ({', '.join(SCENES)}) or a .gltf / .glb file")
     render.add_argument("-o", "--output", required=True, help="image file to write (.png, .jpg, ...)")
     render.add_argument("--size", default="512x512", help="WIDTHxHEIGHT in pixels (default 512x512)")
+    render.add_argument("--time", type=float, default=0.0, help="seconds into the demo or animation (default 0)")
     render.set_defaults(run=_command_render)
+
+    video = commands.add_parser("video", help="render a demo to a video (the video extra); resumes if interrupted")
+    video.add_argument("demo", choices=SCENES, help="which demo")
+    video.add_argument("-o", "--output", required=True, help="video file to write (.mp4, .mkv, .mov)")
+    video.add_argument("--seconds", type=float, default=None, help="length (default: the demo's timeline)")
+    video.add_argument("--fps", type=float, default=30.0, help="frames per second (default 30)")
+    video.add_argument("--size", default="1280x720", help="WIDTHxHEIGHT, even numbers (default 1280x720)")
+    video.add_argument("--keep-frames", action="store_true", help="keep the PNG frames folder after encoding")
+    video.add_argument("--quiet", action="store_true", help="no progress bar")
+    video.set_defaults(run=_command_video)
 
     convert = commands.add_parser("convert", help="convert a model (OBJ, PLY, STL, OFF, DAE, FBX, 3DS, glTF) to glTF")
     convert.add_argument("input", help="the file to read")

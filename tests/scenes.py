@@ -7,7 +7,9 @@ import math
 import numpy as np
 
 from demoengine.geometry import primitives, transforms
-from demoengine.scene import Camera, Material, Mesh, Node, Primitive, TextureRef
+from demoengine.demos.content import looking_at as placed
+from demoengine.demos.content import mesh_node
+from demoengine.scene import Camera, Material, Node, Primitive, TextureRef
 
 
 def primitive(mesh: primitives.MeshData, material, *, tangents: bool = False) -> Primitive:
@@ -15,15 +17,6 @@ def primitive(mesh: primitives.MeshData, material, *, tangents: bool = False) ->
     if tangents:
         attributes["TANGENT"] = np.tile(np.float32([1, 0, 0, 1]), (mesh.vertex_count, 1))
     return Primitive(attributes, mesh.indices, material=material)
-
-
-def mesh_node(name: str, mesh: primitives.MeshData, material, **node) -> Node:
-    return Node(name, mesh=Mesh([primitive(mesh, material)]), **node)
-
-
-def placed(name: str, eye, target, up=(0.0, 1.0, 0.0), **node) -> Node:
-    """A node at ``eye`` whose -Z looks at ``target``."""
-    return Node(name, matrix=np.linalg.inv(transforms.look_at(eye, target, up)), **node)
 
 
 def top_down_camera(half_extent: float = 3.0, height: float = 5.0) -> Node:

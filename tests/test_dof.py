@@ -297,3 +297,18 @@ def test_the_colour_source_needs_no_mipmaps_of_its_own(device, renderer):
     finally:
         for resource in (dof, out, source):
             resource.release()
+
+
+def test_timing_counts_a_redrawn_scene_towards_the_post_pass(device):
+    timed = Renderer(device, timing=True)
+    scene, camera = Scene(), lens_camera()
+    scene.add(camera)
+    scene.add(facing_quad("q", 1.0, (1.0, 1.0)))
+    dof = DepthOfField(device, DepthOfFieldOptions(technique="layered"))
+    target = RenderTarget(device, (32, 32), depth=None)
+    try:
+        stats = timed.render(View(scene, camera, post=[dof]), target)
+        assert stats.gpu_ms["post"] is not None and stats.gpu_ms["post"] > 0
+    finally:
+        for resource in (dof, target, timed):
+            resource.release()

@@ -7,7 +7,7 @@ import pytest
 
 from demoengine.errors import ConfigError
 from demoengine.geometry import primitives, transforms
-from demoengine.geometry.textures import checkerboard
+from demoengine.geometry.textures import checkerboard, letter_tile, stripes, wood_planks
 
 
 def test_perspective_maps_the_near_and_far_planes_to_ndc_depth_minus_one_and_one():
@@ -67,7 +67,9 @@ def test_translation_and_scaling():
 
 
 @pytest.mark.parametrize("mesh", [primitives.box((1.0, 2.0, 3.0)), primitives.uv_sphere(0.7, 24, 12),
-                                  primitives.plane((2.0, 4.0), segments=3)], ids=["box", "sphere", "plane"])
+                                  primitives.plane((2.0, 4.0), segments=3), primitives.cylinder(0.3, 1.2, 12),
+                                  primitives.lathe([(0, 0), (0.5, 0.2), (0.2, 1.0), (0, 1.1)], 16)],
+                         ids=["box", "sphere", "plane", "cylinder", "lathe"])
 def test_meshes_wind_counter_clockwise_seen_from_outside(mesh):
     p = mesh.positions.astype(np.float64)
     a, b, c = p[mesh.indices[:, 0]], p[mesh.indices[:, 1]], p[mesh.indices[:, 2]]
@@ -106,3 +108,51 @@ def test_checkerboard():
     assert board[2, 2].tolist() == [255, 0, 0, 255]
     with pytest.raises(ConfigError):
         checkerboard(10, 4)
+
+
+def test_a_lathed_surface_lies_on_its_profile_with_normals_across_it():
+    profile = np.array([(0.0, 0.0), (0.5, 0.2), (0.2, 1.0), (0.0, 1.1)])
+    mesh = primitives.lathe(profile, 16)
+    p = mesh.positions.astype(np.float64)
+    radius, height = np.hypot(p[:, 0], p[:, 2]), p[:, 1]
+    # every vertex is a profile point swept round the axis
+    distance = np.min(np.hypot(radius[:, None] - profile[None, :, 0], height[:, None] - profile[None, :, 1]), axis=1)
+    np.testing.assert_allclose(distance, 0.0, atol=1e-6)
+    # at the middle point the normal is perpendicular to the profile's chord through it
+    at = np.isclose(height, 0.2) & np.isclose(radius, 0.5)
+    chord = np.array([0.2 - 0.0, 1.0 - 0.0])  # from the first point to the third, in (radius, height)
+    n = mesh.normals[at].astype(np.float64)
+    radial = np.hypot(n[:, 0], n[:, 2])
+    across = np.stack([radial, n[:, 1]], -1) @ (np.array([chord[1], -chord[0]]) / np.linalg.norm(chord))
+    assert across.min() > 0.9
+
+
+def test_a_cylinder_has_flat_caps_and_straight_sides():
+    mesh = primitives.cylinder(0.3, 1.2, 12)
+    lo, hi = mesh.bounds()
+    np.testing.assert_allclose(hi[1] - lo[1], 1.2, atol=1e-6)
+    np.testing.assert_allclose(hi[[0, 2]], 0.3, atol=1e-6)
+    n = mesh.normals
+    caps = np.abs(mesh.positions[:, 1]) > 0.599
+    sides = np.abs(n[:, 1]) < 1e-6
+    assert set(np.round(n[caps & ~sides, 1], 6)) == {-1.0, 1.0}
+    np.testing.assert_allclose(np.hypot(n[sides, 0], n[sides, 2]), 1.0, atol=1e-6)
+    with pytest.raises(ConfigError):
+        primitives.cylinder(0.0, 1.0)
+    with pytest.raises(ConfigError):
+        primitives.lathe([(0.0, 0.0), (0.0, 0.0)])
+
+
+def test_procedural_textures():
+    wood = wood_planks(64, 4, seed=2)
+    assert wood.shape == (64, 64, 4) and wood.dtype == np.uint8 and (wood[..., 3] == 255).all()
+    assert not np.array_equal(wood, wood_planks(64, 4, seed=3))
+    np.testing.assert_array_equal(wood, wood_planks(64, 4, seed=2))  # fixed parameters, fixed texture
+    assert wood[16, :, 0].mean() < wood[8, :, 0].mean()  # the seam between the first two planks is dark
+    tile = letter_tile("A", size=64, background=(200, 0, 0), ink=(255, 255, 255), border=4)
+    assert tile[1, 1].tolist() == [255, 255, 255, 255] and tile[8, 8].tolist() == [200, 0, 0, 255]
+    assert (tile[20:44, 20:44, 1] > 128).any()  # some ink of the letter at the centre
+    band = stripes(8, ((255, 0, 0), (0, 0, 255)))
+    assert band[3, 0].tolist() == [255, 0, 0, 255] and band[3, 7].tolist() == [0, 0, 255, 255]
+    with pytest.raises(ConfigError):
+        wood_planks(60, 7)

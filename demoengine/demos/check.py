@@ -14,7 +14,9 @@ import numpy as np
 from ..geometry import primitives, transforms
 from ..geometry.textures import checkerboard
 from ..render import AmbientOptions, Renderer, View
-from ..scene import Camera, Light, Material, Mesh, Node, Primitive, Scene, ShadowSettings, Texture, TextureRef
+from ..scene import Camera, Light, Material, Node, Scene, ShadowSettings, Texture, TextureRef
+from .base import Demo
+from .content import looking_at, mesh_node
 
 #: Direction towards the light (normalized when used).
 LIGHT_DIRECTION = np.array([-0.55, 1.0, -0.45])
@@ -28,17 +30,6 @@ SKY_COLOR = (0.32, 0.36, 0.45)
 GROUND_COLOR = (0.12, 0.11, 0.10)
 CUBE_MODEL = transforms.translation((-0.75, 0.5, 0.1)) @ transforms.rotation((0, 1, 0), np.radians(30))
 SPHERE_CENTRE = np.array([1.0, 0.6, 0.35])
-
-
-def _primitive(mesh: primitives.MeshData, material: Material) -> Primitive:
-    return Primitive({"POSITION": mesh.positions, "NORMAL": mesh.normals, "TEXCOORD_0": mesh.texcoords},
-                     mesh.indices, material=material)
-
-
-def _placed(name: str, matrix: np.ndarray, **content) -> Node:
-    node = Node(name, **content)
-    node.matrix = matrix
-    return node
 
 
 def check_scene(*, shadow_radius: float = 2.0, shadow_samples: int = 8) -> tuple[Scene, Node]:
@@ -57,13 +48,11 @@ def check_scene(*, shadow_radius: float = 2.0, shadow_samples: int = 8) -> tuple
                 shadow=ShadowSettings(map_size=1024, samples=shadow_samples, radius=shadow_radius))
     camera = Camera(fov_y=CAMERA_FOV_Y, near=NEAR, far=FAR)
     scene = Scene(name="check")
-    scene.add(Node("floor", mesh=Mesh([_primitive(primitives.plane((8.0, 8.0)), floor)])))
-    scene.add(_placed("cube", CUBE_MODEL, mesh=Mesh([_primitive(primitives.box(), cube)])))
-    scene.add(Node("sphere", translation=SPHERE_CENTRE,
-                   mesh=Mesh([_primitive(primitives.uv_sphere(0.6, 48, 24), sphere)])))
-    scene.add(_placed("sun", np.linalg.inv(transforms.look_at(to_light * 10.0, (0, 0, 0))), light=sun))
-    camera_node = scene.add(_placed("camera", np.linalg.inv(transforms.look_at(CAMERA_EYE, CAMERA_TARGET)),
-                                    camera=camera))
+    scene.add(mesh_node("floor", primitives.plane((8.0, 8.0)), floor))
+    scene.add(mesh_node("cube", primitives.box(), cube, matrix=CUBE_MODEL))
+    scene.add(mesh_node("sphere", primitives.uv_sphere(0.6, 48, 24), sphere, translation=SPHERE_CENTRE))
+    scene.add(looking_at("sun", to_light * 10.0, (0, 0, 0), light=sun))
+    camera_node = scene.add(looking_at("camera", CAMERA_EYE, CAMERA_TARGET, camera=camera))
     return scene, camera_node
 
 
@@ -82,3 +71,19 @@ def render_check(renderer: Renderer, size: tuple[int, int] = (256, 256), **scene
     """Draw the check scene; (rows, columns, 4) uint8 sRGB, top row first."""
     scene, camera = check_scene(**scene_options)
     return renderer.render_image(check_view(scene, camera), size)
+
+
+class CheckDemo(Demo):
+    """The check scene as a demo: nothing moves, so every time gives the same frame."""
+
+    name = "check"
+    duration = 1.0
+
+    def __init__(self, device=None):
+        self.scene, self.camera = check_scene()
+        self.view = check_view(self.scene, self.camera)
+
+    def view_at(self, time: float) -> View:
+        """The check view (the same at every time)."""
+        self.view.time = float(time)
+        return self.view

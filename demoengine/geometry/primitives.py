@@ -104,3 +104,48 @@ def uv_sphere(radius: float = 0.5, segments: int = 32, rings: int = 16) -> MeshD
     i0, i1, i2 = tris[:, 0], tris[:, 1], tris[:, 2]
     area = np.linalg.norm(np.cross(positions[i1] - positions[i0], positions[i2] - positions[i0]), axis=1)
     return _mesh(positions, normals, uv, tris[area > 1e-12 * radius * radius])
+
+
+def lathe(profile, segments: int = 32) -> MeshData:
+    """A surface of revolution about +Y: ``profile`` is (radius, height) points
+    from bottom to top, the solid on the axis side. A point repeated makes a
+    crease there (each copy takes the normal of its own side only). u runs
+    once around from +Z towards +X, v along the profile from bottom (1) to
+    top (0)."""
+    profile = np.asarray(profile, dtype=np.float64)
+    if profile.ndim != 2 or profile.shape[1] != 2 or len(profile) < 2 or (profile[:, 0] < 0).any():
+        raise ConfigError("lathe profile must be two or more (radius >= 0, height) points")
+    if segments < 3:
+        raise ConfigError(f"lathe needs segments >= 3, got {segments}")
+    step = np.diff(profile, axis=0)
+    length = np.linalg.norm(step, axis=1)
+    if not length.any():
+        raise ConfigError("lathe profile has no extent")
+    # Outward normal of each profile segment in the (radius, height) plane;
+    # zero for a repeated point, so each copy gets only its own side's normal.
+    segment_normal = np.stack([step[:, 1], -step[:, 0]], -1) / np.maximum(length, 1e-300)[:, None]
+    point_normal = np.zeros_like(profile)
+    point_normal[:-1] += segment_normal
+    point_normal[1:] += segment_normal
+    point_normal /= np.maximum(np.linalg.norm(point_normal, axis=1, keepdims=True), 1e-300)
+
+    uv, tris = _grid(segments, len(profile) - 1)
+    row = len(profile) - 1 - np.round(uv[:, 1] * (len(profile) - 1)).astype(int)  # v = 0 is the top
+    angle = uv[:, 0] * 2 * np.pi
+    around = np.stack([np.sin(angle), np.zeros_like(angle), np.cos(angle)], -1)
+    positions = around * profile[row, 0:1] + np.outer(profile[row, 1], [0.0, 1.0, 0.0])
+    normals = around * point_normal[row, 0:1] + np.outer(point_normal[row, 1], [0.0, 1.0, 0.0])
+    texcoords = np.stack([uv[:, 0], 1.0 - (len(profile) - 1 - row) / (len(profile) - 1)], -1)
+    # Drop the triangles that collapse on the axis or across a repeated point.
+    i0, i1, i2 = tris[:, 0], tris[:, 1], tris[:, 2]
+    area = np.linalg.norm(np.cross(positions[i1] - positions[i0], positions[i2] - positions[i0]), axis=1)
+    scale = max(float(np.abs(profile).max()), 1e-300)
+    return _mesh(positions, normals, texcoords, tris[area > 1e-12 * scale * scale])
+
+
+def cylinder(radius: float = 0.5, height: float = 1.0, segments: int = 32) -> MeshData:
+    """A closed cylinder about +Y centred on the origin, with hard edges at the caps."""
+    if radius <= 0 or height <= 0:
+        raise ConfigError(f"cylinder radius {radius} and height {height} must be positive")
+    h = height / 2
+    return lathe([(0, -h), (radius, -h), (radius, -h), (radius, h), (radius, h), (0, h)], segments)

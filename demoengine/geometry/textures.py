@@ -18,3 +18,64 @@ def checkerboard(size: int = 256, squares: int = 8, color_a=(230, 230, 230, 255)
     index = (np.arange(size) // cell)
     parity = (index[:, None] + index[None, :]) % 2
     return np.where(parity[..., None] == 0, np.asarray(color_a, np.uint8), np.asarray(color_b, np.uint8))
+
+
+def _smooth_noise(shape: tuple[int, int], cells: tuple[int, int], rng: np.random.Generator) -> np.ndarray:
+    """Value noise in [0, 1]: random values on a coarse grid, bicubically
+    resampled to ``shape`` (rows, columns), wrapping at the edges."""
+    from scipy.ndimage import zoom
+    grid = rng.uniform(0, 1, cells)
+    tiled = np.pad(grid, 2, mode="wrap")
+    factor = (shape[0] / cells[0], shape[1] / cells[1])
+    big = zoom(tiled, factor, order=3, mode="grid-wrap", grid_mode=True)
+    r0, c0 = int(round(2 * factor[0])), int(round(2 * factor[1]))
+    return np.clip(big[r0:r0 + shape[0], c0:c0 + shape[1]], 0, 1)
+
+
+def wood_planks(size: int = 512, planks: int = 4, seed: int = 1) -> np.ndarray:
+    """A (size, size, 4) uint8 sRGB texture of floor planks running along u:
+    growth rings stretched along the grain and bent by noise, each plank its
+    own shade and offset, dark seams between planks. Tiles in both directions."""
+    if size < 16 or planks < 1 or size % planks:
+        raise ConfigError(f"wood_planks of {size} texels cannot hold {planks} equal planks",
+                          hint="make size a multiple of planks, at least 16")
+    rng = np.random.default_rng(seed)
+    rows, columns = np.mgrid[0:size, 0:size] / size
+    plank = np.minimum((rows * planks).astype(int), planks - 1)
+    across = rows * planks - plank  # 0..1 across each plank
+    bend = _smooth_noise((size, size), (4 * planks, 6), rng)
+    offset = rng.uniform(0, 10, planks)[plank]
+    rings = 0.5 + 0.5 * np.sin(2 * np.pi * (6.0 * across + 3.0 * bend + offset + 0.4 * np.sin(2 * np.pi * columns)))
+    fibre = _smooth_noise((size, size), (8 * planks, 64), rng)
+    shade = rng.uniform(0.85, 1.1, planks)[plank]
+    light, dark = np.array([0.80, 0.58, 0.36]), np.array([0.55, 0.35, 0.18])
+    color = (dark + (light - dark) * (0.65 * rings + 0.35 * fibre)[..., None]) * shade[..., None]
+    seam = np.minimum(across, 1 - across) * size / planks < 1.0
+    color[seam] *= 0.45
+    return np.dstack([np.clip(color * 255, 0, 255), np.full((size, size), 255)]).astype(np.uint8)
+
+
+def letter_tile(letter: str, *, size: int = 128, background=(200, 40, 40), ink=(250, 240, 220),
+                border: int = 8) -> np.ndarray:
+    """A (size, size, 4) uint8 sRGB face of a letter block: ``letter`` centred
+    in ``ink`` on ``background``, inside a border of the ink colour."""
+    from PIL import Image, ImageDraw, ImageFont
+    if size < 16 or not 0 <= border < size // 4:
+        raise ConfigError(f"letter_tile size {size} and border {border} do not fit")
+    picture = Image.new("RGBA", (size, size), (*ink, 255))
+    draw = ImageDraw.Draw(picture)
+    draw.rectangle((border, border, size - 1 - border, size - 1 - border), fill=(*background, 255))
+    font = ImageFont.load_default(size=int(size * 0.7))
+    draw.text((size / 2, size / 2), letter, font=font, fill=(*ink, 255), anchor="mm")
+    return np.asarray(picture, dtype=np.uint8).copy()
+
+
+def stripes(size: int = 256, colors=((220, 40, 40), (250, 250, 245), (40, 90, 220), (250, 210, 40))) -> np.ndarray:
+    """A (size, size, 4) uint8 sRGB texture of equal vertical stripes, one
+    per colour in order: on a uv sphere, the segments of a beach ball."""
+    if not colors or size < len(colors):
+        raise ConfigError(f"stripes needs at least one colour and size >= {len(colors)}")
+    index = (np.arange(size) * len(colors) // size)
+    row = np.asarray(colors, np.uint8)[index]
+    image = np.repeat(row[None], size, axis=0)
+    return np.dstack([image, np.full((size, size), 255, np.uint8)])

@@ -49,6 +49,11 @@ class GpuTimers:
         finally:
             self._active = None
 
+    @property
+    def active(self) -> str | None:
+        """The name being measured now, or None."""
+        return self._active
+
     def milliseconds(self) -> dict[str, float | None]:
         """Each measured pass's GPU time in milliseconds (waits for the GPU)."""
         result = {}

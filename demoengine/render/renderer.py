@@ -472,4 +472,8 @@ class Renderer:
         return hdr
 
     def _measure(self, name: str):
-        return nullcontext() if self._timers is None else self._timers.measure(name)
+        # A scene drawn again inside a post pass (depth layers, lens samples)
+        # counts towards that pass: timer queries cannot nest.
+        if self._timers is None or self._timers.active is not None:
+            return nullcontext()
+        return self._timers.measure(name)

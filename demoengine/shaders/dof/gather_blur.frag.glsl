@@ -8,18 +8,19 @@
 // the rest, so blurry foreground spreads over sharp background.
 #include "lib/noise.glsl"
 
-uniform sampler2D u_prepared;   // rgb colour, signed radius in pixels (nearest filtering)
+uniform sampler2D u_prepared;   // rgb colour, signed radius in pixels (same size as the target)
 uniform sampler2D u_tiles;      // largest radius near each tile
 uniform int u_samples;
 
-in vec2 v_uv;
+in vec2 v_uv;   // for the tile lookup
 layout(location = 0) out vec4 frag_color;
 
 const float GOLDEN_ANGLE = 2.39996323;
 
 void main() {
-    vec2 texel = 1.0 / vec2(textureSize(u_prepared, 0));
-    vec4 centre = texture(u_prepared, v_uv);
+    ivec2 size = textureSize(u_prepared, 0);
+    ivec2 pixel = ivec2(gl_FragCoord.xy);
+    vec4 centre = texelFetch(u_prepared, pixel, 0);
     float centre_radius = abs(centre.a);
     float reach = texture(u_tiles, v_uv).r;
     float weight = 1.0 / max(centre_radius * centre_radius, 1.0);
@@ -36,9 +37,12 @@ void main() {
             if (i >= taps) {
                 break;
             }
-            float distance = reach * sqrt((float(i) + 0.5) / float(taps));
+            // the tap is the texel nearest the spiral point, and its distance is that texel's
+            float along = reach * sqrt((float(i) + 0.5) / float(taps));
             float angle = float(i) * GOLDEN_ANGLE + spin;
-            vec4 tap = texture(u_prepared, v_uv + vec2(cos(angle), sin(angle)) * distance * texel);
+            ivec2 offset = ivec2(round(vec2(cos(angle), sin(angle)) * along));
+            float distance = length(vec2(offset));
+            vec4 tap = texelFetch(u_prepared, clamp(pixel + offset, ivec2(0), size - 1), 0);
             float radius = abs(tap.a);
             bool nearer = tap.a < centre.a - 0.5;
             float spread = nearer ? radius : min(radius, centre_radius);

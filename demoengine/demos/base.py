@@ -1,0 +1,34 @@
+"""What a demo is to the command line and the tests: a scene built once and
+posed as a pure function of time."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import numpy as np
+
+from ..render import Renderer, View
+
+
+class Demo(ABC):
+    """A demo: ``view_at(t)`` poses everything that moves (nodes, lens,
+    grade) from ``t`` alone, so any frame can be rendered in any order (a
+    video resumes mid-way; a test renders frame 3 after frame 7)."""
+
+    #: Name on the command line.
+    name = ""
+    #: Seconds of the timeline (a video's default length).
+    duration = 0.0
+
+    @abstractmethod
+    def view_at(self, time: float) -> View:
+        """The view of the frame at ``time`` seconds."""
+
+    def render(self, renderer: Renderer, time: float, size: tuple[int, int]) -> np.ndarray:
+        """The frame at ``time`` as (rows, columns, 4) uint8 sRGB, top row first."""
+        return renderer.render_image(self.view_at(time), size)
+
+    def release(self) -> None:
+        """Free the demo's post passes (the scene's GPU data belongs to the renderer)."""
+        for p in getattr(self, "post", ()):
+            p.release()

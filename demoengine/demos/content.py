@@ -1,0 +1,24 @@
+"""Helpers the demos share to turn procedural meshes into scene content."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..geometry import primitives, transforms
+from ..scene import Material, Mesh, Node, Primitive
+
+
+def primitive_of(mesh: primitives.MeshData, material: Material) -> Primitive:
+    """A renderable primitive from a procedural mesh (positions, normals, uv)."""
+    return Primitive({"POSITION": mesh.positions, "NORMAL": mesh.normals, "TEXCOORD_0": mesh.texcoords},
+                     mesh.indices, material=material)
+
+
+def mesh_node(name: str, mesh: primitives.MeshData, material: Material, **node) -> Node:
+    """A node carrying one procedural mesh."""
+    return Node(name, mesh=Mesh([primitive_of(mesh, material)]), **node)
+
+
+def looking_at(name: str, eye, target, up=(0.0, 1.0, 0.0), **node) -> Node:
+    """A node at ``eye`` whose -Z looks at ``target`` (cameras, lights)."""
+    return Node(name, matrix=np.linalg.inv(transforms.look_at(eye, target, up)), **node)

@@ -1,0 +1,82 @@
+"""The post-processing chain: HDR passes before the sRGB encoding, display
+passes after it, ping-pong targets, the view's viewport on the last pass."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from demoengine.effects import ColorMatrix, ColorMatrixOptions
+from demoengine.errors import ConfigError
+from demoengine.gpu import FullscreenPass, RenderTarget
+from demoengine.render import Renderer, View
+from demoengine.render.post import PostPass
+from demoengine.scene import Scene
+
+from scenes import lens_camera
+
+
+def srgb(linear):
+    linear = np.asarray(linear, dtype=np.float64)
+    return np.where(linear <= 0.0031308, 12.92 * linear, 1.055 * linear ** (1 / 2.4) - 0.055)
+
+
+class Scale(PostPass):
+    """An HDR pass multiplying the frame by a weight."""
+
+    def __init__(self, device, weight: float):
+        self.weight = weight
+        self._pass = FullscreenPass(device, "post/scale.frag.glsl")
+
+    def apply(self, context, source, destination) -> None:
+        self._pass.draw(destination, textures={"u_color": source}, params={"u_weight": self.weight})
+
+    def release(self) -> None:
+        self._pass.release()
+
+
+@pytest.fixture
+def renderer(device):
+    r = Renderer(device)
+    yield r
+    r.release()
+
+
+def empty_view(post, **fields) -> View:
+    scene = Scene()
+    camera = scene.add(lens_camera())
+    return View(scene, camera, background=(0.1, 0.1, 0.1), post=post, **fields)
+
+
+def test_hdr_passes_run_before_the_encoding_and_display_passes_after(device, renderer):
+    post = [ColorMatrix(device, ColorMatrixOptions(brightness=0.5)), Scale(device, 2.0), Scale(device, 1.5)]
+    image = renderer.render_image(empty_view(post), (8, 8))
+    expected = 0.5 * srgb(0.1 * 2.0 * 1.5)  # both HDR scales (ping-pong), the encode, then the grade
+    assert np.abs(image[..., :3] / 255.0 - expected).max() <= 1 / 255
+    for p in post:
+        p.release()
+
+
+def test_the_last_pass_writes_only_the_views_viewport(device, renderer):
+    post = [Scale(device, 3.0), ColorMatrix(device, ColorMatrixOptions(saturation=0.0))]
+    target = RenderTarget(device, (32, 32), color=("rgba8",), depth=None)
+    try:
+        target.clear(color=(1.0, 0.0, 0.0, 1.0))
+        renderer.render(empty_view(post, viewport=(8, 4, 16, 20)), target)
+        image = target.read()
+    finally:
+        target.release()
+        for p in post:
+            p.release()
+    inside = np.zeros((32, 32), bool)
+    inside[32 - 24:32 - 4, 8:24] = True  # rows count from the top; the viewport's y from the bottom
+    assert np.abs(image[inside][:, :3] / 255.0 - srgb(0.3)).max() <= 1 / 255
+    assert (image[~inside][:, :3] == [255, 0, 0]).all()
+
+
+def test_a_pass_with_an_unknown_stage_is_refused(device, renderer):
+    bad = Scale(device, 1.0)
+    bad.stage = "linear"
+    with pytest.raises(ConfigError, match="stage"):
+        renderer.render_image(empty_view([bad]), (8, 8))
+    bad.release()
