@@ -22,6 +22,9 @@ from demoengine.scene import Camera, Scene, Texture
 from scenes import facing_quad, lens_camera, visible_half_height
 
 SIZE = (128, 128)
+#: Every technique with its default options, and the multisample technique's other pattern.
+CONFIGURATIONS = [{"technique": t} for t in TECHNIQUES] + [{"technique": "multisample", "pattern": "rotated_grid",
+                                                             "samples": 5}]
 
 
 @pytest.fixture
@@ -38,10 +41,11 @@ def window_depth(camera: Camera, z, aspect: float = 1.0) -> np.ndarray:
     return 0.5 * clip[2] / clip[3] + 0.5
 
 
-def render(renderer, scene, camera, technique=None, size=SIZE, **options) -> np.ndarray:
-    """The frame as float sRGB values in [0, 1], with depth of field or without."""
-    post = [] if technique is None else [DepthOfField(renderer.device,
-                                                      DepthOfFieldOptions(technique=technique, **options))]
+def render(renderer, scene, camera, configuration: dict | None = None, size=SIZE, **options) -> np.ndarray:
+    """The frame as float sRGB values in [0, 1], without depth of field or
+    with ``configuration`` (DepthOfFieldOptions fields) updated by ``options``."""
+    post = [] if configuration is None else [DepthOfField(renderer.device,
+                                                          DepthOfFieldOptions(**{**configuration, **options}))]
     try:
         return renderer.render_image(View(scene, camera, msaa=0, post=post), size).astype(np.float64) / 255.0
     finally:
@@ -140,7 +144,7 @@ def test_the_ground_truth_blurs_a_small_light_into_a_disc_of_the_thin_lens_coc(r
     z = 2.0
     light_size = 2 * visible_half_height(z) * 2 / SIZE[1]  # two pixels across
     scene.add(facing_quad("light", z, (light_size, light_size), color=(1.0, 1.0, 1.0, 1.0)))
-    image = render(renderer, scene, camera, "ground_truth", lens_samples=256)[..., 0]
+    image = render(renderer, scene, camera, {"technique": "ground_truth"}, lens_samples=256)[..., 0]
     lit_columns = np.flatnonzero(image.max(axis=0) > 0.02)
     measured = lit_columns.max() - lit_columns.min() + 1 - 2  # less the light's own width
     expected = thin_lens_coc(camera.camera, z) / camera.camera.sensor_height * SIZE[1]
@@ -157,8 +161,8 @@ def test_a_constant_colour_image_is_unchanged_by_every_technique(renderer):
     plain = View(scene, camera, msaa=0, background=color[:3])
     expected = renderer.render_image(plain, SIZE).astype(np.float64) / 255.0
     assert np.ptp(expected[..., :3].reshape(-1, 3), axis=0).max() == 0.0
-    for technique in TECHNIQUES:
-        post = [DepthOfField(renderer.device, DepthOfFieldOptions(technique=technique))]
+    for technique in CONFIGURATIONS:
+        post = [DepthOfField(renderer.device, DepthOfFieldOptions(**technique))]
         got = renderer.render_image(View(scene, camera, msaa=0, background=color[:3], post=post), SIZE) / 255.0
         post[0].release()
         assert np.abs(got - expected).max() <= 1 / 255 + 1e-9, technique
@@ -179,11 +183,11 @@ def test_pixels_on_the_focus_plane_are_unchanged_by_every_technique(renderer, ar
     scene.add(facing_quad("behind", 3.0, (6.0, 6.0), texture=texture))
     sharp = render(renderer, scene, camera)
     inner = (slice(40, 88), slice(40, 88))  # the focus quad spans 32..96; keep clear of its edge
-    for technique in TECHNIQUES:
+    for technique in CONFIGURATIONS:
         got = render(renderer, scene, camera, technique)
         difference = np.abs(got - sharp)[inner].max()
         if difference > 1 / 255 + 1e-9:
-            write_image(artifacts / f"{technique}.png", (got * 255).astype(np.uint8))
+            write_image(artifacts / f"{'-'.join(map(str, technique.values()))}.png", (got * 255).astype(np.uint8))
         assert difference <= 1 / 255 + 1e-9, (technique, difference)
 
 
@@ -203,11 +207,11 @@ def test_blur_grows_with_distance_from_the_focus_plane(renderer, artifacts):
                               texture=texture))
     strips = [(slice(12, 52), slice(48 * i + 10, 48 * i + 38)) for i in range(len(distances))]
     sharp = render(renderer, scene, camera, size=size)
-    for technique in TECHNIQUES:
+    for technique in CONFIGURATIONS:
         got = render(renderer, scene, camera, technique, size=size, max_coc=0.2)
         contrast = [got[s][..., :3].std() / sharp[s][..., :3].std() for s in strips]
         if not np.all(np.diff(contrast) < 0):
-            write_image(artifacts / f"{technique}.png", (got * 255).astype(np.uint8))
+            write_image(artifacts / f"{'-'.join(map(str, technique.values()))}.png", (got * 255).astype(np.uint8))
         assert contrast[0] > 0.97, (technique, contrast)
         assert np.all(np.diff(contrast) < -0.02), (technique, contrast)
 
@@ -237,7 +241,7 @@ def test_layered_dof_has_less_halo_than_simple_around_a_sharp_object(renderer, a
     ring = (distance >= 2) & (distance <= 8)
     halos = {}
     for technique in ("simple", "layered", "ground_truth"):
-        got = render(renderer, scene, camera, technique)
+        got = render(renderer, scene, camera, {"technique": technique})
         halos[technique] = halo(got, ring, wall)
         write_image(artifacts / f"{technique}.png", (got * 255).astype(np.uint8))
     assert halos["simple"] > 0.01, halos  # the artifact exists: about 4/255 on average
