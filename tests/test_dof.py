@@ -316,3 +316,17 @@ def test_timing_counts_a_redrawn_scene_towards_the_post_pass(device):
     finally:
         for resource in (dof, target, timed):
             resource.release()
+
+
+def test_layers_stay_inside_the_cameras_range(device, renderer):
+    """A focus zone reaching past the far plane leaves no layer beyond it:
+    a wall behind the far plane stays invisible, as without depth of field."""
+    scene, camera = Scene(), lens_camera(far=0.8, f_number=16.0)
+    scene.add(camera)
+    scene.add(facing_quad("q", 0.5, (0.2, 0.2), texture=noise_texture()))
+    scene.add(facing_quad("beyond far", 1.2, (4.0, 4.0), color=(1.0, 1.0, 1.0, 1.0)))
+    sharp = render(renderer, scene, camera)
+    assert sharp[2, 2, :3].max() == 0.0  # the wall is clipped away
+    got = render(renderer, scene, camera, {"technique": "layered"}, layer_coc=0.05)
+    assert np.abs(got - sharp)[48:80, 48:80].max() <= 1 / 255 + 1e-9
+    assert got[:8, :8, :3].max() == 0.0

@@ -196,11 +196,11 @@ class DepthOfField(PostPass):
 
     def _layered(self, context: PostContext, source: Texture2D, destination: RenderTarget) -> None:
         camera = context.view.camera.camera
-        near, far = camera.near, camera.far
+        near, far = camera.near, camera.far if camera.far is not None else math.inf
         front, back = focus_zone(camera, self.options.layer_coc)
-        front = min(max(front, near), far if far is not None else math.inf)
-        back = max(back, front)
-        cuts = [near, front, back, far if far is not None else math.inf]
+        front = min(max(front, near), far)
+        back = min(max(back, front), far)
+        cuts = [near, front, back, far]
         layers = [(a, b) for a, b in zip(cuts, cuts[1:]) if b > a]
         seen = context.renderer.depth_range(context.view, context.aspect)
         for index, (a, b) in enumerate(reversed(layers)):
