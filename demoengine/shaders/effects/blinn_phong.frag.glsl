@@ -3,7 +3,7 @@
 // (n + 8) / (8 pi) * specular * (N.H)^n, for every light, with shadows and
 // the ambient hemisphere; tangent-space normal mapping.
 #include "render/frame.glsl"
-#include "render/surface.glsl"
+#include "render/normal_map.glsl"
 #include "render/direct_light.glsl"
 #include "lib/brdf.glsl"
 
@@ -11,14 +11,9 @@ uniform vec3 u_diffuse;
 uniform vec3 u_specular;
 uniform float u_shininess;
 uniform float u_opacity;
-uniform float u_normal_scale;
 #ifdef HAS_DIFFUSE_MAP
 uniform sampler2D u_diffuse_map;
 uniform mat3 u_diffuse_map_transform;
-#endif
-#ifdef HAS_NORMAL_MAP
-uniform sampler2D u_normal_map;
-uniform mat3 u_normal_map_transform;
 #endif
 
 layout(location = 0) out vec4 frag_color;
@@ -37,11 +32,7 @@ void main() {
     albedo *= texture(u_diffuse_map, slot_uv(DIFFUSE_MAP_UV, u_diffuse_map_transform));
 #endif
     float coverage = surface_alpha(albedo.a);
-    vec3 n = n_geometric;
-#ifdef HAS_NORMAL_MAP
-    vec2 normal_uv = slot_uv(NORMAL_MAP_UV, u_normal_map_transform);
-    n = perturb_normal(n_geometric, texture(u_normal_map, normal_uv).xyz * 2.0 - 1.0, normal_uv, u_normal_scale);
-#endif
+    vec3 n = shading_normal(n_geometric);
     vec3 v = normalize(u_camera.xyz - v_world);
     g_albedo = albedo.rgb;
     vec3 color = albedo.rgb * ambient_radiance(n) + direct_light(v_world, n, n_geometric, v);

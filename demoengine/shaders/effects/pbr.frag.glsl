@@ -4,7 +4,7 @@
 // specular by the reflection vector through the analytic split-sum BRDF,
 // darkened by the occlusion map. Emission on top.
 #include "render/frame.glsl"
-#include "render/surface.glsl"
+#include "render/normal_map.glsl"
 #include "render/direct_light.glsl"
 #include "lib/brdf.glsl"
 
@@ -13,7 +13,6 @@ uniform float u_metallic;
 uniform float u_roughness;
 uniform vec3 u_emissive;
 uniform float u_emissive_strength;
-uniform float u_normal_scale;
 uniform float u_occlusion_strength;
 #ifdef HAS_BASE_COLOR_MAP
 uniform sampler2D u_base_color_map;
@@ -22,10 +21,6 @@ uniform mat3 u_base_color_map_transform;
 #ifdef HAS_METALLIC_ROUGHNESS_MAP
 uniform sampler2D u_metallic_roughness_map;
 uniform mat3 u_metallic_roughness_map_transform;
-#endif
-#ifdef HAS_NORMAL_MAP
-uniform sampler2D u_normal_map;
-uniform mat3 u_normal_map_transform;
 #endif
 #ifdef HAS_OCCLUSION_MAP
 uniform sampler2D u_occlusion_map;
@@ -67,11 +62,7 @@ void main() {
     float alpha = roughness * roughness;
 
     vec3 n_geometric = geometric_normal();
-    vec3 n = n_geometric;
-#ifdef HAS_NORMAL_MAP
-    vec2 normal_uv = slot_uv(NORMAL_MAP_UV, u_normal_map_transform);
-    n = perturb_normal(n_geometric, texture(u_normal_map, normal_uv).xyz * 2.0 - 1.0, normal_uv, u_normal_scale);
-#endif
+    vec3 n = shading_normal(n_geometric);
     vec3 v = normalize(u_camera.xyz - v_world);
     float n_dot_v = max(dot(n, v), 1e-4);
     vec3 diffuse_color = base.rgb * (1.0 - metallic);
