@@ -196,7 +196,7 @@ class DepthOfField(PostPass):
 
     def _layered(self, context: PostContext, source: Texture2D, destination: RenderTarget) -> None:
         camera = context.view.camera.camera
-        near, far = camera.near, camera.far if camera.far is not None else math.inf
+        near, far = context.near, context.far
         front, back = focus_zone(camera, self.options.layer_coc)
         front = min(max(front, near), far)
         back = min(max(back, front), far)
@@ -278,12 +278,6 @@ class DepthOfField(PostPass):
 
     def _scene_target(self, key: str, context: PostContext) -> RenderTarget:
         """A scene-pass target (HDR colour, depth, the view's MSAA) kept under ``key``."""
-        samples = min(context.view.msaa, self.device.capabilities.max_samples)
-        target = self._targets.get(key)
-        if target is not None and target.samples != samples:
-            target.release()
-            target = None
-        if target is None:
-            target = self._targets[key] = context.renderer.hdr_target_like(context.size, samples)
-        target.resize(context.size)
+        target = self._targets[key] = context.renderer.hdr_target_like(context.size, context.view.msaa,
+                                                                        reuse=self._targets.get(key))
         return target

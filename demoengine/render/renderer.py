@@ -170,10 +170,10 @@ class Renderer:
         clock = self._lap(stats, "batching", clock)
 
         shadow_maps = self._draw_shadows(draw_list, jobs, stats)
-        hdr = target if target is not None else \
-            self._hdr_target((width, height), min(view.msaa, self.device.capabilities.max_samples))
+        if target is None:
+            target = self._hdr = self.hdr_target_like((width, height), view.msaa, reuse=self._hdr)
         self._draw_scene(view, draw_list, camera_world, view_matrix, projection, lights, jobs, shadow_maps,
-                         main_plan, hdr, clear or (*view.background, 1.0), stats)
+                         main_plan, target, clear or (*view.background, 1.0), stats)
         stats.shadow_maps = len(jobs)
         stats.state_changes = state.changes - changes0
         stats.texture_binds = state.texture_binds - textures0
@@ -215,10 +215,18 @@ class Renderer:
         """The linear HDR colour and depth of the last frame (resolved)."""
         return self._hdr
 
-    def hdr_target_like(self, size: tuple[int, int], samples: int = 0) -> RenderTarget:
-        """A new HDR target (rgba16f colour, depth texture) like the renderer's own."""
-        return RenderTarget(self.device, size, color=("rgba16f",), depth="depth24",
-                            samples=min(samples, self.device.capabilities.max_samples), label="hdr")
+    def hdr_target_like(self, size: tuple[int, int], samples: int = 0, *,
+                        reuse: RenderTarget | None = None) -> RenderTarget:
+        """An HDR target (rgba16f colour, depth texture) like the renderer's
+        own, with ``samples`` capped by the device: ``reuse`` resized when its
+        sample count matches, else a new one (``reuse`` is released)."""
+        samples = min(samples, self.device.capabilities.max_samples)
+        if reuse is not None and reuse.samples == samples:
+            reuse.resize(size)
+            return reuse
+        if reuse is not None:
+            reuse.release()
+        return RenderTarget(self.device, size, color=("rgba16f",), depth="depth24", samples=samples, label="hdr")
 
     def release(self) -> None:
         """Free the renderer's GPU objects (programs stay in the device's cache)."""
@@ -460,16 +468,6 @@ class Renderer:
             hdr.clear(color=clear)
             self._submit(draw_list, plan, False, stats, use_group)
         hdr.resolve()
-
-    def _hdr_target(self, size: tuple[int, int], samples: int) -> RenderTarget:
-        hdr = self._hdr
-        if hdr is None or hdr.samples != samples:
-            if hdr is not None:
-                hdr.release()
-            hdr = self._hdr = self.hdr_target_like(size, samples)
-        else:
-            hdr.resize(size)
-        return hdr
 
     def _measure(self, name: str):
         # A scene drawn again inside a post pass (depth layers, lens samples)
