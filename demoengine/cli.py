@@ -85,13 +85,11 @@ def _render_image(renderer, scene_name: str, size: tuple[int, int], time: float)
     return renderer.render_image(View(scene, camera, time=time), size)
 
 
-def _checked_size(device, text: str) -> tuple[int, int]:
-    size = parse_size(text)
+def _check_size_fits(device, size: tuple[int, int]) -> None:
     limit = device.capabilities.max_texture_size
     if not (size[0] <= limit and size[1] <= limit):
         raise ConfigError(f"image size {size[0]}x{size[1]} is outside 1..{limit}",
                           hint="the device's largest texture size bounds the image")
-    return size
 
 
 def _command_render(args) -> int:
@@ -99,9 +97,9 @@ def _command_render(args) -> int:
     from .output import write_image
     from .render import Renderer
 
-    parse_size(args.size)  # a malformed size is reported before a device is made
+    size = parse_size(args.size)  # a malformed size is reported before a device is made
     with Device.headless() as device:
-        size = _checked_size(device, args.size)
+        _check_size_fits(device, size)
         renderer = Renderer(device)
         try:
             image = _render_image(renderer, args.scene, size, args.time)
@@ -124,7 +122,7 @@ def _command_video(args) -> int:
     if args.seconds is not None and not args.seconds > 0:
         raise ConfigError(f"--seconds {args.seconds} must be positive")
     with Device.headless() as device:
-        _checked_size(device, args.size)
+        _check_size_fits(device, size)
         renderer = Renderer(device)
         demo = get_demo(args.demo, device)
         try:

@@ -99,6 +99,15 @@ BLOCKS = (
 )
 
 
+#: Beach balls: radius, resting position, stripe colours (sRGB). The second rolls to and fro.
+BALLS = ((0.045, (-0.36, 0.045, -1.0), ((220, 40, 40), (250, 250, 245), (40, 90, 220), (250, 210, 40))),
+         (0.07, (0.45, 0.07, -1.5), ((40, 160, 80), (250, 250, 245), (230, 120, 30), (250, 250, 245))))
+#: Spinning tops: where each spins (x, z), its phase, its two stripe colours (sRGB).
+TOPS = (((-0.24, -0.62), 0.0, ((220, 40, 40), (250, 210, 40))),
+        ((0.30, -0.50), 1.7, ((40, 90, 220), (250, 250, 245))),
+        ((-0.48, -1.15), 3.1, ((120, 50, 160), (250, 210, 40))))
+
+
 def _top_mesh() -> primitives.MeshData:
     """A spinning top: a point, a wide crown, a stem (5 cm across)."""
     return primitives.lathe([(0.0, 0.0), (0.004, 0.002), (0.018, 0.014), (0.026, 0.026), (0.026, 0.026),
@@ -139,8 +148,10 @@ class ToysDemo(Demo):
         time = float(time)
         self._pose_tops(time)
         self._pose_train(time)
-        self.balls[1].translation = (0.45 - 0.03 * math.sin(0.6 * time), 0.07, -1.5)
-        self.balls[1].rotation = transforms.quaternion_from_axis_angle((0, 0, 1), 0.03 * math.sin(0.6 * time) / 0.07)
+        radius, (x, y, z), _ = BALLS[1]
+        roll = 0.03 * math.sin(0.6 * time)  # metres to the left; rolling, it turns by roll / radius
+        self.balls[1].translation = (x - roll, y, z)
+        self.balls[1].rotation = transforms.quaternion_from_axis_angle((0, 0, 1), roll / radius)
         rack = smoothstep(*RACK, time)
         eye = np.array([-0.02 + 0.05 * smoothstep(0, DURATION, time), 0.095 + 0.015 * math.sin(0.3 * time), 0.03])
         target = np.array([0.02 - 0.03 * rack, 0.025, -1.0])
@@ -160,12 +171,10 @@ class ToysDemo(Demo):
         return float(np.dot(face - eye, forward))
 
     def _pose_tops(self, time: float) -> None:
-        for i, top in enumerate(self.tops):
-            x, z, phase = ((-0.24, -0.62, 0.0), (0.30, -0.50, 1.7), (-0.48, -1.15, 3.1))[i]
-            wobble = 0.12 * math.sin(2.1 * time + phase)
+        for top, ((x, z), phase, _) in zip(self.tops, TOPS):
             spin = transforms.quaternion_from_axis_angle((0, 1, 0), TOP_SPIN * time + phase)
             tilt = transforms.quaternion_from_axis_angle((math.cos(0.9 * time + phase), 0, math.sin(0.9 * time)),
-                                                         0.08 + 0.5 * abs(wobble) * 0.2)
+                                                         0.08 + 0.012 * abs(math.sin(2.1 * time + phase)))
             top.translation = (x + 0.01 * math.sin(0.9 * time + phase), 0.0, z + 0.01 * math.cos(0.9 * time))
             top.rotation = transforms.quaternion_multiply(tilt, spin)
 
@@ -209,9 +218,7 @@ class ToysDemo(Demo):
 
     def _build_balls(self) -> None:
         self.balls = []
-        for i, (radius, position, colors) in enumerate((
-                (0.045, (-0.36, 0.045, -1.0), ((220, 40, 40), (250, 250, 245), (40, 90, 220), (250, 210, 40))),
-                (0.07, (0.45, 0.07, -1.5), ((40, 160, 80), (250, 250, 245), (230, 120, 30), (250, 250, 245))))):
+        for i, (radius, position, colors) in enumerate(BALLS):
             material = Material("pbr", {"base_color": (1.0, 1.0, 1.0, 1.0), "metallic": 0.0, "roughness": 0.35},
                                 {"base_color_map": TextureRef(Texture(stripes(256, colors), colorspace="srgb",
                                                                       name=f"ball {i}"))}, name=f"ball {i}")
@@ -221,8 +228,7 @@ class ToysDemo(Demo):
     def _build_tops(self) -> None:
         mesh = _top_mesh()
         self.tops = []
-        for i, colors in enumerate((((220, 40, 40), (250, 210, 40)), ((40, 90, 220), (250, 250, 245)),
-                                    ((120, 50, 160), (250, 210, 40)))):
+        for i, (_, _, colors) in enumerate(TOPS):
             material = Material("pbr", {"base_color": (1.0, 1.0, 1.0, 1.0), "metallic": 0.0, "roughness": 0.25},
                                 {"base_color_map": TextureRef(Texture(stripes(64, colors * 4), colorspace="srgb",
                                                                       name=f"top {i}"))}, name=f"top {i}")
