@@ -23,7 +23,7 @@ import time
 
 import numpy as np
 
-from demoengine.gpu import Buffer, Device, PipelineState, RenderTarget, VertexArray, VertexBinding
+from demoengine.gpu import Buffer, Device, PipelineState, RenderTarget, VertexArray, VertexBinding, VertexFormat
 
 VERTEX = """
 in vec2 in_position;
@@ -44,7 +44,7 @@ def run(draws: int, repeats: int) -> dict:
     program = device.programs.get(vertex="bench/quad.vert.glsl", fragment="bench/quad.frag.glsl")
     quad = np.array([[-1, -1], [1, -1], [-1, 1], [1, 1]], np.float32)
     buffer = Buffer(device, quad)
-    vertex_array = VertexArray(device, program, [VertexBinding(buffer, [("in_position", "2f")])])
+    vertex_array = VertexArray(device, program, [VertexBinding(buffer, [("in_position", VertexFormat(2))])])
     target = RenderTarget(device, (256, 256), color=("rgba8",), depth="depth24")
 
     rng = np.random.default_rng(0)
@@ -53,7 +53,7 @@ def run(draws: int, repeats: int) -> dict:
     state = PipelineState(depth_test=False, cull="none")
 
     # The bare loop uses the same context and objects, through moderngl alone.
-    ctx = device._ctx
+    ctx = device.gl
     bare_program = program._program
     bare_vao = vertex_array._vao
     offset_uniform, color_uniform = bare_program["u_offset"], bare_program["u_color"]

@@ -1,199 +1,330 @@
-"""The renderer against a bare moderngl loop, in one run, on one 256x256 target.
+"""The renderer against bare moderngl loops, in one run, on the same context,
+at the sizes users render (1280x720) and at a test size (256x256).
 
-Scenes of N cubes, each its own node, eight materials, half of them behind
-the camera (outside the frustum). Three ways to draw them:
+Three scenes, each frame the camera orbiting a little and the pixels read
+back into NumPy (what ``render_image`` returns):
 
-* renderer, shared mesh: every cube uses one mesh, so culling leaves N/2
-  draws that instancing turns into a handful of batches;
-* renderer, distinct meshes: every cube has a mesh of its own, so nothing can
-  be instanced and each visible cube is its own draw (the worst case);
-* bare: moderngl alone, every cube drawn with one uniform update (its model
-  matrix), no culling, the eight colours set when they change; with one
-  vertex array for all the cubes when the renderer's scene shares a mesh,
-  and one per cube when it does not, so both sides bind the same.
+* ``sphere``: one UV sphere of about 1M triangles, one draw;
+* ``cubes N`` (2,000 and 10,000): cubes of 0.5 m with random rotations and
+  a colour each (one Material per cube, the way users write it), scattered
+  through a 60 x 16 x 60 m room that the camera stands in, so part of them
+  are outside the view.
 
-All use the same unlit shading and no multisampling. "cpu" is the time of the
-call (the renderer's render(), the bare loop); "frame" adds glFinish.
+Everything is lit by one directional light with Blinn-Phong shading and a
+sky-and-ground ambient, back faces culled, 45 degree vertical field of
+view, written to an sRGB target. The bare loops compute the same lighting
+in a shader written for just this (no loops, no permutations) and draw:
 
-    python bench/scene_overhead.py [--counts 2000 10000] [--repeats 9] [--json]
+* ``bare``: the sphere in one draw; the cubes one draw each, two uniform
+  writes per cube (model matrix and colour), no culling;
+* ``bare instanced`` (cubes): one instanced draw, model matrices and colours
+  as per-instance vertex attributes uploaded every frame.
+
+The renderer is measured at 1x (no MSAA: the bars) and with the View's
+default settings. Rounds alternate between the loops; each figure is the
+median frame time including the readback.
+
+    python bench/scene_overhead.py [--sizes 1280x720 256x256] [--counts 2000 10000] [--repeats 7] [--json]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import statistics
 import time
 
+import moderngl
 import numpy as np
 
 from demoengine.geometry import primitives, transforms
-from demoengine.gpu import Buffer, Device, PipelineState, RenderTarget, VertexArray, VertexBinding
-from demoengine.render import Renderer, View
-from demoengine.scene import Camera, Material, Mesh, Node, Primitive, Scene
+from demoengine.gpu import Device
+from demoengine.render import AmbientOptions, Renderer, View
+from demoengine.scene import Camera, Light, Material, Mesh, Node, Primitive, Scene
 
-SIZE = (256, 256)
-MATERIALS = 8
-BARE_VERTEX = """
+FOV_Y = math.radians(45.0)
+NEAR, FAR = 0.1, 200.0
+CUBE = 0.5
+ROOM = np.array([60.0, 16.0, 60.0])
+SUN_TOWARDS = np.array([0.35, 0.85, 0.4]) / np.linalg.norm([0.35, 0.85, 0.4])
+SUN_LUX = 3.0
+SKY, GROUND = (0.30, 0.34, 0.42), (0.10, 0.09, 0.08)
+SPECULAR, SHININESS = (0.04, 0.04, 0.04), 32.0
+ORBIT_STEP = math.radians(0.5)  # per frame
+BARS = {"cubes 10000": 0.8, "cubes 2000": 1.0, "sphere": 1.3}
+
+# The same lighting as the blinn_phong surface with one directional light:
+# Lambert plus the normalized Blinn-Phong lobe, and the ambient hemisphere.
+BARE_VERTEX = """#version 410 core
 in vec3 in_position;
+in vec3 in_normal;
+#ifdef INSTANCED
+in mat4 in_model;
+in vec4 in_color;
+#else
 uniform mat4 u_model;
-uniform mat4 u_view_projection;
-void main() { gl_Position = u_view_projection * u_model * vec4(in_position, 1.0); }
-"""
-BARE_FRAGMENT = """
 uniform vec4 u_color;
-layout(location = 0) out vec4 frag_color;
-void main() { frag_color = u_color; }
+#endif
+uniform mat4 u_view_projection;
+out vec3 v_world;
+out vec3 v_normal;
+flat out vec4 v_color;
+void main() {
+#ifdef INSTANCED
+    mat4 model = in_model;
+    v_color = in_color;
+#else
+    mat4 model = u_model;
+    v_color = u_color;
+#endif
+    vec4 world = model * vec4(in_position, 1.0);
+    v_world = world.xyz;
+    v_normal = mat3(model) * in_normal;  // rotations only
+    gl_Position = u_view_projection * world;
+}
 """
+BARE_FRAGMENT = """#version 410 core
+in vec3 v_world;
+in vec3 v_normal;
+flat in vec4 v_color;
+uniform vec3 u_eye;
+uniform vec3 u_to_light;
+uniform vec3 u_illuminance;
+uniform vec3 u_sky;
+uniform vec3 u_ground;
+uniform vec3 u_specular;
+uniform float u_shininess;
+layout(location = 0) out vec4 frag_color;
+const float PI = 3.14159265358979;
+void main() {
+    vec3 n = normalize(v_normal);
+    vec3 v = normalize(u_eye - v_world);
+    vec3 albedo = v_color.rgb;
+    vec3 color = albedo * mix(u_ground, u_sky, n.y * 0.5 + 0.5);
+    float n_dot_l = dot(n, u_to_light);
+    if (n_dot_l > 0.0) {
+        vec3 h = normalize(u_to_light + v);
+        vec3 brdf = albedo / PI + u_specular * (u_shininess + 8.0) / (8.0 * PI) * pow(max(dot(n, h), 0.0), u_shininess);
+        color += brdf * u_illuminance * n_dot_l;
+    }
+    frag_color = vec4(color, 1.0);
+}
+"""
+_GL_FRAMEBUFFER_SRGB = 0x8DB9
+_GL_SRGB8_ALPHA8 = 0x8C43
 
 
-def colours() -> list[tuple[float, float, float, float]]:
-    return [(0.2 + 0.1 * i, 0.9 - 0.1 * i, 0.5, 1.0) for i in range(MATERIALS)]
+# -- the scenes -----------------------------------------------------------------------
+class SphereScene:
+    """One ~1M-triangle sphere the camera circles."""
+
+    name = "sphere"
+
+    def __init__(self):
+        self.mesh = primitives.uv_sphere(1.0, 1000, 500)
+        self.colors = np.array([[0.8, 0.45, 0.25, 1.0]], np.float32)
+        self.models = np.eye(4, dtype=np.float32)[None]
+
+    def eye(self, frame: int) -> np.ndarray:
+        angle = frame * ORBIT_STEP
+        return np.array([3.2 * math.sin(angle), 0.8, 3.2 * math.cos(angle)])
+
+    target = np.zeros(3)
 
 
-def cube_positions(count: int) -> np.ndarray:
-    """Half the cubes on a grid in front of the camera, half behind it."""
-    rng = np.random.default_rng(0)
-    side = int(np.ceil(np.sqrt(count / 2)))
-    i = np.arange(count)
-    front = i < count // 2
-    grid = i % (count // 2)
-    x = (grid % side - side / 2) * 0.5 + rng.uniform(-0.1, 0.1, count)
-    y = (grid // side - side / 2) * 0.5 + rng.uniform(-0.1, 0.1, count)
-    z = np.where(front, -side * 0.6, side * 0.6)
-    return np.stack([x, y, z], -1)
+class CubesScene:
+    """``count`` cubes with random rotations and colours, through a room the camera stands in."""
+
+    def __init__(self, count: int):
+        self.name = f"cubes {count}"
+        rng = np.random.default_rng(count)
+        self.mesh = primitives.box((CUBE, CUBE, CUBE))
+        positions = (rng.random((count, 3)) - 0.5) * ROOM
+        axes = rng.normal(size=(count, 3))
+        angles = rng.uniform(0, 2 * math.pi, count)
+        self.models = np.stack([transforms.translation(p) @ transforms.rotation(a, t)
+                                for p, a, t in zip(positions, axes, angles)]).astype(np.float32)
+        self.colors = np.concatenate([rng.uniform(0.15, 0.95, (count, 3)), np.ones((count, 1))], 1).astype(np.float32)
+
+    def eye(self, frame: int) -> np.ndarray:
+        angle = frame * ORBIT_STEP
+        return np.array([12.0 * math.sin(angle), 3.0, 12.0 * math.cos(angle)])
+
+    target = np.zeros(3)
 
 
-def build_scene(count: int, shared: bool) -> tuple[Scene, Node]:
-    box = primitives.box((0.3, 0.3, 0.3))
-    materials = [Material("unlit", {"color": c}) for c in colours()]
-    shared_primitives = [Primitive({"POSITION": box.positions}, box.indices, material=m) for m in materials]
-    scene = Scene()
-    for i, position in enumerate(cube_positions(count)):
-        material = i * MATERIALS // count
-        # Distinct meshes get arrays of their own: nothing could tell them alike.
-        prim = shared_primitives[material] if shared else Primitive({"POSITION": box.positions.copy()},
-                                                                    box.indices.copy(), material=materials[material])
-        scene.add(Node(f"cube{i}", translation=position, mesh=Mesh([prim])))
-    camera = scene.add(Node("camera", camera=Camera(near=0.1, far=500.0)))
-    return scene, camera
+def view_projection(scene, frame: int, size) -> np.ndarray:
+    view = transforms.look_at(scene.eye(frame), scene.target)
+    return transforms.perspective(FOV_Y, size[0] / size[1], NEAR, FAR) @ view
 
 
-def time_renderer(device, renderer, count, shared, repeats):
-    scene, camera = build_scene(count, shared)
-    view = View(scene, camera, msaa=0)
-    target = RenderTarget(device, SIZE, depth=None)
-    renderer.render(view, target)  # uploads and compiles
-    device.finish()
-    cpu, frame = [], []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        stats = renderer.render(view, target)
-        cpu.append(time.perf_counter() - start)
-        device.finish()
-        frame.append(time.perf_counter() - start)
-    target.release()
-    return statistics.median(cpu) * 1e3, statistics.median(frame) * 1e3, stats
+# -- the renderer -----------------------------------------------------------------------
+class EngineLoop:
+    """The scene as scene-graph nodes, drawn by ``Renderer.render_image``."""
+
+    def __init__(self, device, scene, msaa):
+        self.renderer = Renderer(device)
+        self.scene = scene
+        graph = Scene()
+        attributes = {"POSITION": scene.mesh.positions, "NORMAL": scene.mesh.normals}
+        for i, (model, color) in enumerate(zip(scene.models, scene.colors)):
+            material = Material("blinn_phong", {"diffuse": tuple(map(float, color[:3])), "specular": SPECULAR,
+                                                "shininess": SHININESS})
+            graph.add(Node(f"object {i}", matrix=model, mesh=Mesh([Primitive(attributes, scene.mesh.indices,
+                                                                             material=material)])))
+        sun = transforms.look_at(SUN_TOWARDS * 10, (0, 0, 0), (0, 0, 1) if abs(SUN_TOWARDS[1]) > 0.99 else (0, 1, 0))
+        graph.add(Node("sun", matrix=np.linalg.inv(sun), light=Light("directional", intensity=SUN_LUX)))
+        self.camera = graph.add(Node("camera", camera=Camera(fov_y=FOV_Y, near=NEAR, far=FAR)))
+        options = {} if msaa is None else {"msaa": msaa}
+        self.view = View(graph, self.camera, ambient=AmbientOptions(SKY, GROUND), **options)
+        self.stats = None
+
+    def frame(self, frame: int, size) -> np.ndarray:
+        self.camera.matrix = np.linalg.inv(transforms.look_at(self.scene.eye(frame), self.scene.target))
+        image = self.renderer.render_image(self.view, size)
+        self.stats = self.renderer.last_stats if hasattr(self.renderer, "last_stats") else None
+        return image
+
+    def release(self):
+        self.renderer.release()
 
 
-def time_bare(device, count, shared, repeats):
-    ctx = device._ctx  # the bare loop is moderngl itself, on the same context
-    program = ctx.program(vertex_shader="#version 410 core\n" + BARE_VERTEX,
-                          fragment_shader="#version 410 core\n" + BARE_FRAGMENT)
-    box = primitives.box((0.3, 0.3, 0.3))
-    buffers, vertex_arrays = [], []
-    for _ in range(1 if shared else count):
-        vbo, ibo = ctx.buffer(box.positions.tobytes()), ctx.buffer(box.indices.tobytes())
-        buffers += [vbo, ibo]
-        vertex_arrays.append(ctx.vertex_array(program, [(vbo, "3f", "in_position")], ibo, index_element_size=4))
-    vaos = vertex_arrays * count if shared else vertex_arrays
-    models = [np.ascontiguousarray(transforms.translation(p).T).tobytes() for p in cube_positions(count)]
-    colour_of = [i * MATERIALS // count for i in range(count)]
-    colour_bytes = [np.float32(c).tobytes() for c in colours()]
-    projection = transforms.perspective(np.radians(45), SIZE[0] / SIZE[1], 0.1, 500.0)
-    fbo = ctx.framebuffer([ctx.texture(SIZE, 4)])
-    u_model, u_colour = program["u_model"], program["u_color"]
-    program["u_view_projection"].write(np.ascontiguousarray(projection.T).tobytes())
+# -- the bare loops ------------------------------------------------------------------------
+class BareLoop:
+    """moderngl alone on the same context: per-object uniforms, or one instanced draw."""
 
-    def frame_once():
-        fbo.use()
-        fbo.clear()
-        ctx.enable_only(0x0B71 | 0x0B44)  # DEPTH_TEST | CULL_FACE
-        current = -1
-        for model, colour, vao in zip(models, colour_of, vaos):
-            if colour != current:
-                u_colour.write(colour_bytes[colour])
-                current = colour
-            u_model.write(model)
-            vao.render()
+    def __init__(self, device, scene, size, instanced: bool):
+        ctx = self.ctx = device.gl
+        self.device, self.scene, self.size, self.instanced = device, scene, size, instanced
+        defines = "#define INSTANCED\n" if instanced else ""
+        self.program = ctx.program(vertex_shader=BARE_VERTEX.replace("#version 410 core\n", "#version 410 core\n" + defines),
+                                   fragment_shader=BARE_FRAGMENT)
+        p = self.program
+        p["u_to_light"].value = tuple(map(float, SUN_TOWARDS))
+        p["u_illuminance"].value = (SUN_LUX,) * 3
+        p["u_sky"].value, p["u_ground"].value = SKY, GROUND
+        p["u_specular"].value, p["u_shininess"].value = SPECULAR, SHININESS
+        mesh = scene.mesh
+        self.buffers = [ctx.buffer(mesh.positions.tobytes()), ctx.buffer(mesh.normals.tobytes()),
+                        ctx.buffer(mesh.indices.tobytes())]
+        content = [(self.buffers[0], "3f", "in_position"), (self.buffers[1], "3f", "in_normal")]
+        if instanced:
+            self.instances = ctx.buffer(reserve=len(scene.models) * 80, dynamic=True)
+            content.append((self.instances, "16f 4f/i", "in_model", "in_color"))
+            self.buffers.append(self.instances)
+        self.vao = ctx.vertex_array(p, content, self.buffers[2], index_element_size=4)
+        self.color = ctx.texture(size, 4, internal_format=_GL_SRGB8_ALPHA8)
+        self.depth = ctx.depth_renderbuffer(size)
+        self.fbo = ctx.framebuffer([self.color], self.depth)
+        self.models = [np.ascontiguousarray(m.T).tobytes() for m in scene.models]
+        self.colors = [c.tobytes() for c in scene.colors]
 
-    frame_once()
-    device.finish()
-    cpu, frame = [], []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        frame_once()
-        cpu.append(time.perf_counter() - start)
-        device.finish()
-        frame.append(time.perf_counter() - start)
-    ctx.detect_framebuffer(0).use()  # never delete the bound framebuffer (moderngl would rebind it)
-    for obj in (*vertex_arrays, *buffers, fbo, program):
-        obj.release()
-    device.state.reset()  # the bare loop changed GL state behind the cache
-    return statistics.median(cpu) * 1e3, statistics.median(frame) * 1e3
+    def frame(self, frame: int, size) -> np.ndarray:
+        ctx, p = self.ctx, self.program
+        self.fbo.use()
+        ctx.enable_only(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+        ctx.enable_direct(_GL_FRAMEBUFFER_SRGB)
+        self.fbo.clear(0.0, 0.0, 0.0, 1.0)
+        p["u_view_projection"].write(np.ascontiguousarray(view_projection(self.scene, frame, size).T, np.float32))
+        p["u_eye"].value = tuple(map(float, self.scene.eye(frame)))
+        if self.instanced:
+            data = np.concatenate([self.scene.models.transpose(0, 2, 1).reshape(-1, 16), self.scene.colors], 1)
+            self.instances.write(np.ascontiguousarray(data, np.float32))
+            self.vao.render(instances=len(self.scene.models))
+        else:
+            u_model, u_color, render = p["u_model"], p["u_color"], self.vao.render
+            for model, color in zip(self.models, self.colors):
+                u_model.write(model)
+                u_color.write(color)
+                render()
+        pixels = np.frombuffer(self.fbo.read(components=4), np.uint8).reshape(size[1], size[0], 4)
+        ctx.disable_direct(_GL_FRAMEBUFFER_SRGB)
+        return pixels[::-1]
+
+    def release(self):
+        self.ctx.detect_framebuffer(0).use()  # never delete the bound framebuffer
+        for obj in (self.vao, *self.buffers, self.fbo, self.color, self.depth, self.program):
+            obj.release()
+        self.device.state.reset()  # the loop changed GL state behind the cache
 
 
-def run(counts, repeats) -> dict:
+# -- measuring ------------------------------------------------------------------------------
+def measure(device, scene, size, repeats: int) -> dict:
+    loops = {"engine 1x": EngineLoop(device, scene, 0), "engine default": EngineLoop(device, scene, None),
+             "bare": BareLoop(device, scene, size, instanced=False)}
+    if len(scene.models) > 1:
+        loops["bare instanced"] = BareLoop(device, scene, size, instanced=True)
+    times = {name: [] for name in loops}
+    images = {}
+    for name, loop in loops.items():  # warm up: uploads, compiles
+        images[name] = loop.frame(0, size)
+        if isinstance(loop, BareLoop):
+            device.state.reset()
+    for round_ in range(repeats):
+        for name, loop in loops.items():
+            device.finish()
+            start = time.perf_counter()
+            loop.frame(round_ + 1, size)
+            times[name].append(time.perf_counter() - start)
+            if isinstance(loop, BareLoop):
+                device.state.reset()
+    row = {"scene": scene.name, "size": f"{size[0]}x{size[1]}"}
+    for name, samples in times.items():
+        row[name.replace(" ", "_") + "_ms"] = statistics.median(samples) * 1e3
+    for name in loops:
+        if name != "bare":
+            row[name.replace(" ", "_") + "_ratio"] = row[name.replace(" ", "_") + "_ms"] / row["bare_ms"]
+    # The same work on both sides: the images agree but for a few edge pixels.
+    difference = np.abs(images["engine 1x"].astype(int) - images["bare"].astype(int)).max(axis=2)
+    row["pixels_differing_by_over_2"] = float(np.mean(difference > 2))
+    stats = loops["engine 1x"].stats
+    if stats is not None:
+        row.update(draws=stats.draws, instances=stats.instances, culled=stats.culled, objects=stats.objects)
+    for loop in loops.values():
+        loop.release()
+    return row
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    width, height = text.lower().split("x")
+    return int(width), int(height)
+
+
+def run(sizes, counts, repeats) -> dict:
     device = Device.headless()
-    renderer = Renderer(device)
     rows = []
-    for count in counts:
-        for shared in (True, False):
-            bare_cpu, bare_frame = time_bare(device, count, shared, repeats)
-            cpu, frame, stats = time_renderer(device, renderer, count, shared, repeats)
-            rows.append({
-                "objects": count, "mesh": "shared" if shared else "distinct",
-                "renderer_cpu_ms": cpu, "renderer_frame_ms": frame,
-                "bare_cpu_ms": bare_cpu, "bare_frame_ms": bare_frame,
-                "cpu_ratio": cpu / bare_cpu, "frame_ratio": frame / bare_frame,
-                "draws": stats.draws, "instances": stats.instances, "culled": stats.culled,
-                "triangles": stats.triangles, "state_changes": stats.state_changes,
-                "program_binds": stats.program_binds,
-                "stages_ms": {k: round(v, 3) for k, v in stats.cpu_ms.items()},
-            })
-    renderer.release()
-    renderer_name = device.capabilities.renderer
+    for size in sizes:
+        for scene in [SphereScene()] + [CubesScene(n) for n in counts]:
+            rows.append(measure(device, scene, size, repeats))
+    name = device.capabilities.renderer
     device.release()
-    return {"renderer": renderer_name, "size": list(SIZE), "repeats": repeats, "rows": rows}
+    return {"renderer": name, "repeats": repeats, "rows": rows}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--sizes", nargs="+", default=["1280x720", "256x256"])
     parser.add_argument("--counts", type=int, nargs="+", default=[2000, 10000])
-    parser.add_argument("--repeats", type=int, default=9)
+    parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--json", action="store_true", help="end with the figures as one JSON object")
     args = parser.parse_args()
-    result = run(args.counts, args.repeats)
-    print(f"scene overhead, {result['size'][0]}x{result['size'][1]}, median of {result['repeats']}, "
-          f"{result['renderer']}")
-    print(f"{'objects':>8} {'mesh':>9} {'cpu ms':>8} {'bare':>8} {'ratio':>6} {'frame ms':>9} {'bare':>8} "
-          f"{'ratio':>6} {'draws':>6} {'inst':>6} {'culled':>6}")
+    result = run([parse_size(s) for s in args.sizes], args.counts, args.repeats)
+    print(f"scene overhead: frame ms including readback, median of {result['repeats']}, {result['renderer']}")
+    print(f"{'scene':>12} {'size':>9} {'engine 1x':>10} {'default':>9} {'bare':>8} {'instanced':>10} "
+          f"{'ratio 1x':>9} {'default':>8} {'inst.':>6} {'draws':>6} {'culled':>7} {'diff':>6}")
     for r in result["rows"]:
-        print(f"{r['objects']:>8} {r['mesh']:>9} {r['renderer_cpu_ms']:8.2f} {r['bare_cpu_ms']:8.2f} "
-              f"{r['cpu_ratio']:6.2f} {r['renderer_frame_ms']:9.2f} {r['bare_frame_ms']:8.2f} "
-              f"{r['frame_ratio']:6.2f} {r['draws']:>6} {r['instances']:>6} {r['culled']:>6}")
+        instanced = r.get("bare_instanced_ms")
+        print(f"{r['scene']:>12} {r['size']:>9} {r['engine_1x_ms']:10.1f} {r['engine_default_ms']:9.1f} "
+              f"{r['bare_ms']:8.1f} {instanced if instanced is not None else float('nan'):10.1f} "
+              f"{r['engine_1x_ratio']:9.2f} {r['engine_default_ratio']:8.2f} "
+              f"{r.get('bare_instanced_ratio', float('nan')):6.2f} {r.get('draws', -1):>6} "
+              f"{r.get('culled', -1):>7} {r['pixels_differing_by_over_2']:6.3f}")
     for r in result["rows"]:
-        print(f"  {r['objects']} {r['mesh']}: stages {r['stages_ms']}, state changes {r['state_changes']}, "
-              f"program binds {r['program_binds']}")
-    by_key = {(r["objects"], r["mesh"]): r for r in result["rows"]}
-    if (10000, "shared") in by_key:
-        r = by_key[(10000, "shared")]
-        print(f"bar: renderer frame faster than bare at 10,000 objects -> "
-              f"{'met' if r['frame_ratio'] < 1.0 else 'NOT met'} ({r['frame_ratio']:.2f})")
-    if (2000, "distinct") in by_key:
-        r = by_key[(2000, "distinct")]
-        print(f"bar: renderer cpu under 1.3x bare at 2,000 distinct objects -> "
-              f"{'met' if r['cpu_ratio'] < 1.3 else 'NOT met'} ({r['cpu_ratio']:.2f})")
+        bar = BARS.get(r["scene"])
+        if bar is not None and r["size"] == "1280x720":
+            verdict = "met" if r["engine_1x_ratio"] <= bar else "NOT met"
+            print(f"bar: {r['scene']} at 1280x720, 1x, at most {bar}x bare -> {verdict} ({r['engine_1x_ratio']:.2f})")
     if args.json:
         print(json.dumps(result))
 

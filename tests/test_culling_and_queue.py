@@ -8,7 +8,8 @@ import numpy as np
 from demoengine.geometry import transforms
 from demoengine.geometry.bounds import transform_boxes
 from demoengine.render.culling import boxes_in_frustum, frustum_planes
-from demoengine.render.queue import PASS_BLEND, PASS_MASK, PASS_OPAQUE, build_draw_list, plan_batches, sort_draws
+from demoengine.render.draws import PASS_BLEND, PASS_MASK, PASS_OPAQUE, DrawList, normal_matrices
+from demoengine.render.queue import plan_batches, sort_draws
 from demoengine.scene import Material, Mesh, Node, Primitive, Scene
 
 CORNERS = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], dtype=np.float64)
@@ -76,38 +77,68 @@ def test_sort_orders_opaque_by_state_then_front_to_back_and_blended_back_to_fron
     #                 0  1  2  3  4  5  6  7
     pass_index = np.array([PASS_BLEND, PASS_OPAQUE, PASS_OPAQUE, PASS_MASK, PASS_OPAQUE, PASS_BLEND, PASS_OPAQUE, PASS_OPAQUE])
     program = np.array([0, 1, 0, 0, 0, 1, 0, 0])
-    material = np.array([0, 0, 1, 0, 0, 0, 0, 1])
-    primitive = np.array([0, 0, 0, 0, 0, 0, 0, 0])
+    group = np.array([0, 0, 1, 0, 0, 0, 0, 1])
     depth = np.array([5.0, 1.0, 2.0, 0.5, 9.0, 8.0, 3.0, 1.0])
-    order = sort_draws(pass_index, program, material, primitive, depth).tolist()
-    # opaque: program 0 (material 0: 6 at 3, 4 at 9; material 1: 7 at 1, 2 at 2), then program 1 (1);
+    order = sort_draws(pass_index, program, group, depth).tolist()
+    # opaque: program 0 (group 0: 6 at 3, 4 at 9; group 1: 7 at 1, 2 at 2), then program 1 (1);
     # then masked (3); then blended back to front (5 at 8, 0 at 5).
     assert order == [6, 4, 7, 2, 1, 3, 5, 0]
 
 
-def test_batches_are_runs_of_one_group_within_capacity_at_aligned_slots():
+def test_batches_are_runs_of_one_group_within_capacity_at_aligned_offsets():
     groups = np.array([3, 3, 1, 1, 1, 1, 1, 3])
-    plan = plan_batches(groups, capacity=2, align=4, first_slot=5)
+    strides = np.array([0, 48, 0, 16])     # bytes per instance, per group
+    capacities = np.array([0, 2, 0, 2])
+    plan = plan_batches(groups, strides, capacities, align=64, start=5)
     assert plan.group.tolist() == [3, 1, 1, 1, 3]
     assert plan.first.tolist() == [0, 2, 4, 6, 7]
     assert plan.count.tolist() == [2, 2, 2, 1, 1]
-    assert plan.slot.tolist() == [8, 12, 16, 20, 24]
-    assert plan.draw_slots.tolist() == [8, 9, 12, 13, 16, 17, 20, 24]
-    assert plan.end_slot == 28
-    assert plan_batches(np.array([], dtype=int), 4, 1, 3).end_slot == 3
-    simple = plan_batches(np.array([0, 0, 0, 2]), capacity=1024, align=1)
-    assert (simple.count.tolist(), simple.draw_slots.tolist(), simple.end_slot) == ([3, 1], [0, 1, 2, 3], 4)
+    # each batch at a multiple of 64 bytes, after the last one's instances
+    assert plan.offset.tolist() == [64, 128, 256, 384, 448]
+    assert plan.draw_offsets.tolist() == [64, 80, 128, 176, 256, 304, 384, 448]
+    assert plan.end == 512
+    assert plan_batches(np.array([], dtype=int), strides, capacities, 16, 3).end == 16
+    simple = plan_batches(np.array([0, 0, 0, 2]), np.array([16, 0, 16]), np.array([1024, 0, 1024]), align=16)
+    assert (simple.count.tolist(), simple.draw_offsets.tolist(), simple.end) == ([3, 1], [0, 16, 32, 48], 64)
 
 
-def test_draw_list_groups_identical_primitive_material_pairs():
+def test_draw_list_groups_draws_that_one_instanced_draw_can_take():
     positions = np.zeros((3, 3), np.float32)
     shared = Primitive({"POSITION": positions}, material=Material("unlit"))
     other = Primitive({"POSITION": positions + 1}, material=shared.material)
     mesh = Mesh([shared])
-    scene = Scene([Node(f"n{i}", mesh=mesh) for i in range(5)] + [Node("o", mesh=Mesh([other]), cast_shadows=False)])
-    draw_list = build_draw_list(scene, Material("pbr"))
-    assert draw_list.count == 6
-    assert len(draw_list.groups) == 2
-    assert draw_list.group_index.tolist() == [0, 0, 0, 0, 0, 1]
-    assert draw_list.casts_shadows.tolist() == [True] * 5 + [False]
+    # own materials that differ only in a per-instance parameter batch with the shared one
+    coloured = [Primitive({"POSITION": positions}, material=Material("unlit", {"color": (i / 4, 0, 0, 1)}))
+                for i in range(2)]
+    textured = Primitive({"POSITION": positions}, material=Material("unlit", alpha_mode="blend"))
+    nodes = [Node(f"n{i}", mesh=mesh) for i in range(5)] + [Node("o", mesh=Mesh([other]), cast_shadows=False)]
+    nodes += [Node("mirror", mesh=mesh, scale=(-1, 1, 1)), Node("blend", mesh=Mesh([textured]))]
+    scene = Scene(nodes)
+    scene.update()
+    draw_list = DrawList(scene, Material("pbr"))
+    assert draw_list.count == 8
+    groups = draw_list.group_of.tolist()
+    assert len(set(groups[:5])) == 1 and len(set(groups)) == 4     # shared; other; mirrored; blended
+    assert draw_list.groups[groups[6]].mirrored and not draw_list.groups[groups[0]].mirrored
+    assert draw_list.casts.tolist() == [True] * 5 + [False, True, False]  # a blended surface casts none
     np.testing.assert_array_equal(draw_list.highs[5], [1, 1, 1])
+    same_class = Scene([Node(f"c{i}", mesh=Mesh([p])) for i, p in enumerate(coloured)])
+    same_class.update()
+    coloured_list = DrawList(same_class, Material("pbr"))
+    assert len(coloured_list.groups) == 1
+    np.testing.assert_allclose(coloured_list.instance_values[:, 0], [0.0, 0.25])
+
+
+def test_normal_matrices_are_the_inverse_transpose_up_to_scale():
+    rng = np.random.default_rng(3)
+    q = rng.normal(size=(40, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    scales = rng.uniform(0.2, 3, size=(40, 3)) * rng.choice([-1.0, 1.0], size=(40, 3))
+    m = transforms.compose_trs(rng.normal(size=(40, 3)), q, scales)
+    normals, mirrored = normal_matrices(m)
+    expected = np.linalg.inv(m[:, :3, :3]).transpose(0, 2, 1)
+    for got, want in zip(normals, expected):
+        ratio = got / want
+        np.testing.assert_allclose(ratio, ratio.flat[0], rtol=1e-6)
+        assert ratio.flat[0] > 0  # the same direction, mirrored or not
+    np.testing.assert_array_equal(mirrored, np.prod(np.sign(scales), axis=1) < 0)

@@ -34,6 +34,14 @@ def renderer(device):
     r.release()
 
 
+def hdr_context(renderer, view, size) -> PostContext:
+    """The view's frame prepared and drawn into the renderer's HDR target, as a post pass sees it."""
+    frame = renderer.prepare(view, size)
+    hdr = renderer.hdr_target_like(size, 0)
+    renderer.draw_scene(frame, hdr)
+    return PostContext(frame, renderer, hdr, renderer.post)
+
+
 def window_depth(camera: Camera, z, aspect: float = 1.0) -> np.ndarray:
     """The depth-buffer value in [0, 1] of points z metres in front of the camera."""
     clip = camera.projection_matrix(aspect).astype(np.float64) @ np.stack(
@@ -80,13 +88,12 @@ def test_the_gpu_pass_computes_the_thin_lens_coc_from_the_depth_buffer(device, r
         width = 2 * half * aspect / len(distances)
         scene.add(facing_quad(f"strip{i}", z, (width, 2.2 * half), centre=(-half * aspect + width * (i + 0.5), 0.0)))
     view = View(scene, camera, msaa=0)
-    renderer.render_hdr(view, size)
+    context = hdr_context(renderer, view, size)
     dof = DepthOfField(device, DepthOfFieldOptions(show_coc=True, max_coc=0.25))
     readback = RenderTarget(device, size, color=("rgba32f",), depth=None)
     try:
         cam = camera.camera
-        context = PostContext(renderer, view, renderer.hdr_target, size, cam.near, cam.far, renderer.post)
-        dof.apply(context, renderer.hdr_target.color_textures[0], readback)
+        dof.apply(context, context.hdr.color_textures[0], readback)
         shown = readback.read()[16]
     finally:
         dof.release()
@@ -287,15 +294,13 @@ def test_the_colour_source_needs_no_mipmaps_of_its_own(device, renderer):
     scene.add(camera)
     scene.add(facing_quad("q", 2.0, (4.0, 4.0), texture=noise_texture()))
     view = View(scene, camera, msaa=0)
-    renderer.render_hdr(view, SIZE)
+    context = hdr_context(renderer, view, SIZE)
     source = Texture2D(device, SIZE, "rgba16f")
-    source.write(renderer.hdr_target.read())
+    source.write(context.hdr.read())
     out = RenderTarget(device, SIZE, color=("rgba16f",), depth=None)
     dof = DepthOfField(device)
     try:
-        cam = camera.camera
-        dof.apply(PostContext(renderer, view, renderer.hdr_target, SIZE, cam.near, cam.far, renderer.post),
-                  source, out)
+        dof.apply(context, source, out)
         assert source.levels == 8
         assert np.isfinite(out.read()).all() and out.read()[..., :3].max() > 0.1
     finally:

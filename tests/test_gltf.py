@@ -41,7 +41,7 @@ def test_a_textured_box_loads_with_its_values(tmp_path, variant):
     np.testing.assert_array_equal(attributes["TEXCOORD_0"], BOX_UV)
     np.testing.assert_array_equal(primitive.indices, BOX_INDICES)
     material = primitive.material
-    assert (material.effect, material.name, material.alpha_mode, material.alpha_cutoff, material.double_sided) == \
+    assert (material.surface, material.name, material.alpha_mode, material.alpha_cutoff, material.double_sided) == \
         ("pbr", "painted", "mask", 0.3, True)
     assert material.params == {"base_color": (1, 0.5, 0.25, 1), "metallic": 0.0, "roughness": 0.7,
                                "emissive": (0.1, 0.2, 0.3), "emissive_strength": 4.0}
@@ -110,8 +110,8 @@ def describe(scene: Scene) -> dict:
         if m is None:
             return None
         # glTF's PBR defaults, which a file holds whether or not they were given
-        params = {**(GLTF_PBR_DEFAULTS if m.effect == "pbr" else {}), **m.params}
-        return (m.effect, m.name, sorted((k, np.asarray(v).tolist()) for k, v in params.items()), m.alpha_mode,
+        params = {**(GLTF_PBR_DEFAULTS if m.surface == "pbr" else {}), **m.params}
+        return (m.surface, m.name, sorted((k, np.asarray(v).tolist()) for k, v in params.items()), m.alpha_mode,
                 m.alpha_cutoff, m.double_sided, sorted((k, texture(r)) for k, r in m.textures.items()), m.extras,
                 m.extensions)
 
@@ -211,7 +211,7 @@ def test_read_write_read_is_exact(tmp_path, loaded_fixtures, suffix, embed):
 def test_the_engine_extensions_keep_a_fallback_for_other_viewers(tmp_path):
     path = io.save(engine_scene(), tmp_path / "engine.gltf", embed=True)
     document = json.loads(path.read_text())
-    assert set(document["extensionsUsed"]) >= {"DEMOENGINE_effect", "DEMOENGINE_subdivision",
+    assert set(document["extensionsUsed"]) >= {"DEMOENGINE_surface", "DEMOENGINE_subdivision",
                                                "DEMOENGINE_baked_occlusion", "DEMOENGINE_physical_camera",
                                                "KHR_animation_pointer", "KHR_node_visibility"}
     assert "extensionsRequired" not in document  # every engine extension is optional
@@ -224,7 +224,7 @@ def test_the_engine_extensions_keep_a_fallback_for_other_viewers(tmp_path):
     pointers = [c["target"].get("extensions", {}).get("KHR_animation_pointer", {}).get("pointer")
                 for c in document["animations"][0]["channels"]]
     assert "/materials/1/pbrMetallicRoughness/roughnessFactor" in pointers
-    assert "/materials/0/extensions/DEMOENGINE_effect/parameters/shininess" in pointers
+    assert "/materials/0/extensions/DEMOENGINE_surface/parameters/shininess" in pointers
     assert any(p and p.endswith("DEMOENGINE_physical_camera/focusDistance") for p in pointers)
     assert "/extensions/KHR_lights_punctual/lights/0/intensity" in pointers
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from demoengine.errors import ConfigError
-from demoengine.gpu import Buffer, GpuTimers, PipelineState, RenderTarget, VertexArray, VertexBinding
+from demoengine.gpu import Buffer, GpuTimers, PipelineState, RenderTarget, VertexArray, VertexBinding, VertexFormat
 
 from conftest import fragment_pass
 
@@ -27,7 +27,7 @@ def test_a_rasterized_triangle_covers_its_analytic_area(device, vertices):
     size = 256
     ndc = np.array(vertices, np.float32)
     buffer = Buffer(device, ndc)
-    vao = VertexArray(device, triangle_program(device), [VertexBinding(buffer, [("in_position", "2f")])])
+    vao = VertexArray(device, triangle_program(device), [VertexBinding(buffer, [("in_position", VertexFormat(2))])])
     target = RenderTarget(device, (size, size), color=("r8",), depth=None)
     target.clear()
     target.use()
@@ -45,7 +45,7 @@ def test_a_rasterized_triangle_covers_its_analytic_area(device, vertices):
 def test_vertex_array_skips_attributes_the_program_does_not_read(device):
     interleaved = np.array([[-1, -1, 9, 9, 9], [3, -1, 9, 9, 9], [-1, 3, 9, 9, 9]], np.float32)
     buffer = Buffer(device, interleaved)
-    layout = [("in_position", "2f"), ("in_unused", "3f")]
+    layout = [("in_position", VertexFormat(2)), ("in_unused", VertexFormat(3))]
     vao = VertexArray(device, triangle_program(device), [VertexBinding(buffer, layout)])
     target = RenderTarget(device, (4, 4), color=("r8",), depth=None)
     target.clear()
@@ -54,9 +54,11 @@ def test_vertex_array_skips_attributes_the_program_does_not_read(device):
     vao.draw()
     np.testing.assert_array_equal(target.read(), 255)
     with pytest.raises(ConfigError, match="in_position"):
-        VertexArray(device, triangle_program(device), [VertexBinding(buffer, [("in_other", "2f")])])
-    with pytest.raises(ConfigError, match="format"):
-        VertexBinding(buffer, [("in_position", "2q")])
+        VertexArray(device, triangle_program(device), [VertexBinding(buffer, [("in_other", VertexFormat(2))])])
+    with pytest.raises(ConfigError, match="VertexFormat"):
+        VertexBinding(buffer, [("in_position", "2f")])
+    with pytest.raises(ConfigError, match="1 to 4"):
+        VertexFormat(2, "float64")
     for resource in (vao, buffer, target):
         resource.release()
 

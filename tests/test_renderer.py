@@ -32,9 +32,13 @@ def renderer(device):
 
 
 def hdr(renderer, view, size):
-    """Render and return the linear HDR frame (float32, top row first)."""
-    renderer.render_image(view, size)
-    return renderer.hdr_target.read().astype(np.float32)
+    """The view's linear (pre-exposed) HDR frame, float32, top row first."""
+    target = renderer.hdr_target_like(size, renderer.samples_of(view))
+    try:
+        renderer.draw_scene(renderer.prepare(view, size), target)
+        return target.read().astype(np.float32)
+    finally:
+        target.release()
 
 
 def test_a_cube_lands_on_the_pixels_the_projection_predicts(renderer):
@@ -172,16 +176,23 @@ def test_the_penumbra_widens_with_the_filter_radius(renderer, artifacts):
     assert widths[1] > widths[0] >= 0, widths
 
 
+def own_copy(mesh: primitives.MeshData) -> primitives.MeshData:
+    """The same mesh in arrays of its own (another geometry to the renderer)."""
+    return primitives.MeshData(mesh.positions.copy(), mesh.normals.copy(), mesh.texcoords.copy(), mesh.indices.copy())
+
+
 def cubes_scene(count: int, *, shared: bool = True, materials: int = 1):
-    """count cubes in a row in front of the camera, another count behind it."""
+    """count cubes in a row in front of the camera, another count behind it;
+    ``shared``: one primitive for all, else each a geometry of its own."""
     box = primitives.box((0.3, 0.3, 0.3))
-    palette = [Material("unlit", {"color": (0.2 + 0.1 * i, 0.5, 0.8, 1.0)}) for i in range(materials)]
+    palette = [Material("unlit", {"color": (0.2 + 0.1 * i, 0.5, 0.8, 1.0)}, double_sided=i % 2 == 1)
+               for i in range(materials)]
     shared_primitives = [primitive(box, m) for m in palette]
     nodes = []
     for i in range(2 * count):
         z = -5.0 if i < count else 5.0
         material = i % materials
-        prim = shared_primitives[material] if shared else primitive(box, palette[material])
+        prim = shared_primitives[material] if shared else primitive(own_copy(box), palette[material])
         nodes.append(Node(f"c{i}", translation=((i % count) * 0.4 - count * 0.2, 0.0, z), mesh=Mesh([prim])))
     camera = Node("camera", camera=Camera(fov_y=math.radians(90), near=0.1, far=50))
     return Scene(nodes + [camera]), camera
@@ -193,17 +204,19 @@ def test_stats_count_culling_instances_and_triangles(renderer, device):
     stats = renderer.render(View(scene, camera, msaa=0), target)
     assert (stats.objects, stats.visible, stats.culled) == (40, 20, 20)
     assert (stats.draws, stats.instances, stats.triangles) == (1, 20, 20 * 12)
-    assert stats.program_binds == 1 and stats.shadow_maps == 0
-    assert set(stats.cpu_ms) >= {"transforms", "culling", "sorting", "submission"}
+    assert stats.program_binds == 1 and stats.shadow_maps == 0 and stats.passes == 1
+    assert set(stats.cpu_ms) >= {"transforms", "culling", "lights", "scene"}
     # State changes do not grow with the objects drawn: the same as for one cube.
     single, single_camera = cubes_scene(1)
     renderer.render(View(single, single_camera, msaa=0), target)
     one = renderer.render(View(single, single_camera, msaa=0), target).state_changes
     renderer.render(View(scene, camera, msaa=0), target)
     assert renderer.render(View(scene, camera, msaa=0), target).state_changes == one
+    # materials 0 and 2 differ only in their colour, which rides with each instance: one batch;
+    # material 1 is double-sided: another pipeline state, another batch
     scene3, camera3 = cubes_scene(20, materials=3)
     stats3 = renderer.render(View(scene3, camera3, msaa=0), target)
-    assert (stats3.draws, stats3.instances) == (3, 20)
+    assert (stats3.draws, stats3.instances) == (2, 20)
     target.release()
 
 
@@ -217,11 +230,12 @@ def test_instancing_changes_nothing_in_the_image(renderer):
 
 
 def test_more_instances_than_one_batch_holds(renderer, device):
-    scene, camera = cubes_scene(renderer.instance_capacity + 10)
+    capacity = renderer.variants.capacity(1)  # the unlit colour rides with each instance
+    scene, camera = cubes_scene(capacity + 10)
     target = RenderTarget(device, (64, 64), depth=None)
     stats = renderer.render(View(scene, camera, msaa=0), target)
     visible = stats.visible
-    assert stats.draws == math.ceil(visible / renderer.instance_capacity) and stats.instances == visible
+    assert stats.draws == math.ceil(visible / capacity) and stats.instances == visible
     target.release()
 
 
@@ -242,13 +256,30 @@ def test_blended_surfaces_are_drawn_back_to_front(renderer):
 def test_resources_are_released_when_scene_objects_go(renderer):
     scene, camera = cubes_scene(5, shared=False)
     renderer.render_image(View(scene, camera), (32, 32))
-    assert renderer.resources.counts()["meshes"] == 5  # made lazily: only the 5 in view
+    # made lazily: only the 5 in view, 4 buffers each (position, normal, uv, indices)
+    assert renderer.resources.counts()["buffers"] == 5 * 4
     for node in [n for n in scene.nodes if n.mesh is not None][:4]:
         scene.remove(node)
     del node
     gc.collect()
     renderer.render_image(View(scene, camera), (32, 32))
-    assert renderer.resources.counts()["meshes"] == 1
+    assert renderer.resources.counts()["buffers"] == 4
+
+
+def test_primitives_sharing_arrays_share_buffers_and_batch(renderer, device):
+    box = primitives.box((0.3, 0.3, 0.3))
+    nodes = [Node(f"c{i}", translation=(i * 0.4 - 1.0, 0.0, -2.0),
+                  mesh=Mesh([primitive(box, Material("unlit", {"color": (i / 5, 0.5, 1.0, 1.0)}))]))
+             for i in range(6)]
+    camera = Node("camera", camera=Camera(fov_y=math.radians(90), near=0.1, far=50))
+    target = RenderTarget(device, (64, 64), color=("srgba8",))
+    stats = renderer.render(View(Scene(nodes + [camera]), camera, msaa=0), target)
+    image = target.read()
+    target.release()
+    assert renderer.resources.counts()["buffers"] == 4 and (stats.draws, stats.instances) == (1, 6)
+    # each cube its own colour: red rises with i along the row
+    reds = [int(image[32, int(((i * 0.4 - 1.0) / 2.0 + 1) * 32), 0]) for i in range(6)]
+    assert reds == sorted(reds) and reds[-1] - reds[0] > 150
 
 
 def test_changed_geometry_is_uploaded_again(renderer):
@@ -352,10 +383,8 @@ def test_gpu_timing_and_unknown_parameters(device):
     stats = r.render(View(scene, camera), target)
     assert set(stats.gpu_ms) == {"shadows", "scene", "post"}
     assert all(v is not None and v >= 0 for v in stats.gpu_ms.values())
-    scene.find("c0").mesh.primitives[0].material.params["colour"] = 1.0
-    scene.find("c0").mesh.primitives[0].material.touch()
     with pytest.raises(ConfigError, match="colour"):
-        r.render(View(scene, camera), target)
+        scene.find("c0").mesh.primitives[0].material.params["colour"] = 1.0
     target.release()
     r.release()
 

@@ -172,13 +172,13 @@ def test_polygon_offset_pushes_depth_back(device):
 
 
 def draw_diagonal_keep_state(device, target):
-    from demoengine.gpu import Buffer, VertexArray, VertexBinding
+    from demoengine.gpu import Buffer, VertexArray, VertexBinding, VertexFormat
     device.shaders.add_source("test/flat.vert.glsl",
                               "in vec2 in_position; void main() { gl_Position = vec4(in_position, 0.0, 1.0); }")
     device.shaders.add_source("test/flat.frag.glsl", "out vec4 c; void main() { c = vec4(1.0); }")
     program = device.programs.get(vertex="test/flat.vert.glsl", fragment="test/flat.frag.glsl")
     buffer = Buffer(device, np.array([[-1, -1], [1, -1], [1, 1]], np.float32))
-    vao = VertexArray(device, program, [VertexBinding(buffer, [("in_position", "2f")])])
+    vao = VertexArray(device, program, [VertexBinding(buffer, [("in_position", VertexFormat(2))])])
     target.use()
     vao.draw()
     vao.release()

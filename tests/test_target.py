@@ -47,13 +47,13 @@ void main() { c = vec4(1.0); }
 
 def draw_diagonal(device, target):
     """A triangle through the target's diagonal, drawn with a depth of 0.5."""
-    from demoengine.gpu import Buffer, VertexArray, VertexBinding
+    from demoengine.gpu import Buffer, VertexArray, VertexBinding, VertexFormat
     device.shaders.add_source("test/diag.vert.glsl",
                               "in vec2 in_position; void main() { gl_Position = vec4(in_position, 0.0, 1.0); }")
     device.shaders.add_source("test/diag.frag.glsl", EDGE)
     program = device.programs.get(vertex="test/diag.vert.glsl", fragment="test/diag.frag.glsl")
     buffer = Buffer(device, np.array([[-1, -1], [1, -1], [1, 1]], np.float32))
-    vao = VertexArray(device, program, [VertexBinding(buffer, [("in_position", "2f")])])
+    vao = VertexArray(device, program, [VertexBinding(buffer, [("in_position", VertexFormat(2))])])
     target.use()
     device.state.apply(PipelineState(cull="none"))
     vao.draw()

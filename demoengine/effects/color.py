@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..gpu import FullscreenPass, RenderTarget, Texture2D
-from ..render.options import option, validate_options
+from ..params import check_fields, param_field
 from ..render.post import PostContext, PostPass
 
 #: Haeberli's luminance weights for linear RGB.
@@ -52,13 +52,13 @@ def contrast(amount: float) -> np.ndarray:
 class ColorMatrixOptions:
     """A colour grade; every field is animatable (``grade.options.saturation``)."""
 
-    hue: float = option(0.0, unit="rad", range=(-np.pi * 4, np.pi * 4), doc="rotation about the grey axis")
-    saturation: float = option(1.0, range=(0.0, 4.0), doc="0 grey, 1 unchanged")
-    brightness: float = option(1.0, range=(0.0, 4.0), doc="scale about black")
-    contrast: float = option(1.0, range=(0.0, 4.0), doc="scale about mid-grey")
+    hue: float = param_field("float", 0.0, unit="rad", range=(-np.pi * 4, np.pi * 4), doc="rotation about the grey axis")
+    saturation: float = param_field("float", 1.0, range=(0.0, 4.0), doc="0 grey, 1 unchanged")
+    brightness: float = param_field("float", 1.0, range=(0.0, 4.0), doc="scale about black")
+    contrast: float = param_field("float", 1.0, range=(0.0, 4.0), doc="scale about mid-grey")
 
     def __post_init__(self):
-        validate_options(self)
+        check_fields(self)
 
 
 def color_matrix(options: ColorMatrixOptions) -> np.ndarray:
@@ -79,7 +79,7 @@ class ColorMatrix(PostPass):
 
     def apply(self, context: PostContext, source: Texture2D, destination: RenderTarget) -> None:
         """Grade ``source`` into ``destination``."""
-        validate_options(self.options)
+        check_fields(self.options)
         rows = color_matrix(self.options)[:3].astype(np.float32)
         self._pass.draw(destination, textures={"u_color": source}, params={"u_rows": rows})
 

@@ -36,7 +36,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..geometry import transforms
 from ..gpu import FULLSCREEN_STATE, FullscreenPass, RenderTarget, Sampler, Texture2D
-from ..render.options import option, validate_options
+from ..params import check_fields, param_field
 from ..render.post import PostContext, PostPass
 
 TECHNIQUES = ("simple", "multisample", "layered", "ground_truth", "gather")
@@ -51,26 +51,24 @@ class DepthOfFieldOptions:
     (``focal_length``, ``f_number``, ``focus_distance``), so a rack focus
     animates the camera."""
 
-    technique: str = option("simple", doc="one of TECHNIQUES")
-    max_coc: float = option(0.05, range=(0.0, 0.25), doc="largest CoC diameter, a fraction of the image height")
-    samples: int = option(8, range=(1, 16), doc="multisample: taps per pixel (4 or 5 for the rotated grid)")
-    pattern: str = option("jittered", doc="multisample: 'rotated_grid' or 'jittered'")
-    layer_coc: float = option(0.004, range=(1e-5, 0.25),
-                              doc="layered: the CoC (fraction of the image height) where the focus layer ends")
-    lens_samples: int = option(64, range=(1, 4096), doc="ground truth: points on the aperture")
-    gather_samples: int = option(64, range=(1, 128), doc="gather: taps per pixel")
-    show_coc: bool = option(False, doc="write the CoC (r: |coc|, g: signed, b: depth value) instead of the image")
+    technique: str = param_field("enum", "simple", choices=TECHNIQUES, animatable=False)
+    max_coc: float = param_field("float", 0.05, range=(0.0, 0.25),
+                                 doc="largest CoC diameter, a fraction of the image height")
+    samples: int = param_field("int", 8, range=(1, 16), doc="multisample: taps per pixel (4 or 5 for the rotated grid)")
+    pattern: str = param_field("enum", "jittered", choices=PATTERNS, animatable=False, doc="multisample: tap pattern")
+    layer_coc: float = param_field("float", 0.004, range=(1e-5, 0.25),
+                                   doc="layered: the CoC (fraction of the image height) where the focus layer ends")
+    lens_samples: int = param_field("int", 64, range=(1, 4096), doc="ground truth: points on the aperture")
+    gather_samples: int = param_field("int", 64, range=(1, 128), doc="gather: taps per pixel")
+    show_coc: bool = param_field("bool", False,
+                                 doc="write the CoC (r: |coc|, g: signed, b: depth value) instead of the image")
 
     def __post_init__(self):
         self.validate()
 
     def validate(self) -> None:
-        """Raise ConfigError when a field is out of range or not a known choice."""
-        validate_options(self)
-        if self.technique not in TECHNIQUES:
-            raise ConfigError(f"depth of field technique {self.technique!r} is not one of {TECHNIQUES}")
-        if self.pattern not in PATTERNS:
-            raise ConfigError(f"depth of field pattern {self.pattern!r} is not one of {PATTERNS}")
+        """Raise ConfigError when a field is outside its declaration."""
+        check_fields(self)
 
 
 def thin_lens_coc(camera, z):
@@ -202,14 +200,13 @@ class DepthOfField(PostPass):
         back = min(max(back, front), far)
         cuts = [near, front, back, far]
         layers = [(a, b) for a, b in zip(cuts, cuts[1:]) if b > a]
-        seen = context.renderer.depth_range(context.view, context.aspect)
+        seen = context.frame.depth_range()
         for index, (a, b) in enumerate(reversed(layers)):
             farthest = index == 0
             target = self._scene_target(f"layer{index}", context)
             layer_camera = replace(camera, near=a, far=None if math.isinf(b) else b)
-            context.renderer.render_hdr(context.view, context.size, target=target,
-                                        projection=layer_camera.projection_matrix(context.aspect),
-                                        clear=None if farthest else (0.0, 0.0, 0.0, 0.0))
+            context.draw_scene(target, projection=layer_camera.projection_matrix(context.aspect),
+                               clear=None if farthest else (0.0, 0.0, 0.0, 0.0))
             color = target.color_textures[0]
             color.build_mipmaps()
             params = self._coc_params(context, a, layer_camera.far)
@@ -229,12 +226,10 @@ class DepthOfField(PostPass):
         total = context.chain.target(context.size, "dof-accumulation", "rgba32f")
         total.clear(color=(0.0, 0.0, 0.0, 0.0))
         add = self._pass("post/scale.frag.glsl", blend="additive")
-        base = np.linalg.inv(np.asarray(context.view.camera.world_matrix, dtype=np.float64))
+        base = context.frame.view_matrix
         for offset in lens_offsets(camera, count):
-            context.renderer.render_hdr(
-                context.view, context.size, target=eye,
-                view_matrix=transforms.translation((-offset[0], -offset[1], 0.0)) @ base,
-                projection=sheared_projection(camera, context.aspect, offset))
+            context.draw_scene(eye, view_matrix=transforms.translation((-offset[0], -offset[1], 0.0)) @ base,
+                               projection=sheared_projection(camera, context.aspect, offset))
             add.draw(total, textures={"u_color": eye.color_textures[0]}, params={"u_weight": 1.0 / count})
         self._pass("post/scale.frag.glsl").draw(destination, textures={"u_color": total.color_textures[0]},
                                                  params={"u_weight": 1.0})
@@ -278,6 +273,7 @@ class DepthOfField(PostPass):
 
     def _scene_target(self, key: str, context: PostContext) -> RenderTarget:
         """A scene-pass target (HDR colour, depth, the view's MSAA) kept under ``key``."""
-        target = self._targets[key] = context.renderer.hdr_target_like(context.size, context.view.msaa,
+        samples = context.renderer.samples_of(context.view)
+        target = self._targets[key] = context.renderer.hdr_target_like(context.size, samples,
                                                                         reuse=self._targets.get(key))
         return target

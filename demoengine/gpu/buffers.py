@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass, field
 from functools import partial
 from typing import Callable, Sequence
@@ -19,10 +18,69 @@ _MODES = {
     "triangle_strip": moderngl.TRIANGLE_STRIP, "triangle_fan": moderngl.TRIANGLE_FAN,
     "patches": moderngl.PATCHES,
 }
+#: Primitive topologies by name (glTF's modes, and tessellation patches).
+TOPOLOGIES = tuple(_MODES)
 
-# moderngl attribute formats: count, type (f float, u/i integer), size in bytes.
-_ATTRIBUTE_FORMAT = re.compile(r"^(\d+)([fiu])(\d)?$")
-_SCALAR_BYTES = {"f": 4, "i": 4, "u": 4}
+#: Scalar types of vertex data, their NumPy dtypes and moderngl's codes (read as integers).
+_SCALARS = {"float32": (np.float32, "f"), "float16": (np.float16, "f2"), "int8": (np.int8, "i1"),
+            "uint8": (np.uint8, "u1"), "int16": (np.int16, "i2"), "uint16": (np.uint16, "u2"),
+            "int32": (np.int32, "i4"), "uint32": (np.uint32, "u4")}
+# What GL can read as normalized floats through moderngl: only unsigned bytes.
+_NORMALIZED = {"uint8": "f1"}
+
+
+@dataclass(frozen=True)
+class VertexFormat:
+    """How one vertex attribute is stored: ``components`` (1 to 4) of
+    ``scalar`` (``float32``, ``float16``, ``int8``, ``uint8``, ``int16``,
+    ``uint16``, ``int32``, ``uint32``). Integers are read as integers
+    (``ivec``/``uvec`` inputs) unless ``normalized``, which reads unsigned
+    bytes as floats in [0, 1]; :func:`vertex_data` converts what the GPU
+    cannot read directly."""
+
+    components: int
+    scalar: str = "float32"
+    normalized: bool = False
+
+    def __post_init__(self):
+        if not 1 <= int(self.components) <= 4 or self.scalar not in _SCALARS:
+            raise ConfigError(f"vertex format of {self.components} x {self.scalar!r} is not 1 to 4 of "
+                              f"{tuple(_SCALARS)}")
+        if self.normalized and self.scalar not in _NORMALIZED:
+            raise ConfigError(f"normalized {self.scalar} vertex data cannot be read by this backend",
+                              hint="convert it with vertex_data(), which gives float32")
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes of one vertex's value."""
+        return self.components * np.dtype(_SCALARS[self.scalar][0]).itemsize
+
+    def _code(self) -> str:
+        code = _NORMALIZED[self.scalar] if self.normalized else _SCALARS[self.scalar][1]
+        return f"{self.components}{code}"
+
+
+def vertex_data(array: np.ndarray, *, normalized: bool = False) -> tuple[np.ndarray, VertexFormat]:
+    """The data to upload for an attribute array (vertices, components) and
+    its format: float64 becomes float32; integer data is kept as integers, or,
+    with ``normalized``, read as floats (unsigned bytes by the GPU, other
+    integers divided here: unsigned to [0, 1], signed to [-1, 1] as glTF
+    and GL define it)."""
+    array = np.asarray(array)
+    components = 1 if array.ndim == 1 else array.shape[1]
+    kind = array.dtype.kind
+    if kind == "f":
+        scalar = "float16" if array.dtype == np.float16 else "float32"
+        return np.ascontiguousarray(array, dtype=_SCALARS[scalar][0]), VertexFormat(components, scalar)
+    if kind not in "iu" or array.dtype.itemsize > 4:
+        raise ConfigError(f"vertex data of type {array.dtype} is not a float or an integer of up to 32 bits")
+    scalar = f"{'u' if kind == 'u' else ''}int{8 * array.dtype.itemsize}"
+    if not normalized:
+        return np.ascontiguousarray(array), VertexFormat(components, scalar)
+    if scalar in _NORMALIZED:
+        return np.ascontiguousarray(array), VertexFormat(components, scalar, normalized=True)
+    peak = np.iinfo(array.dtype).max
+    return np.maximum(array / peak, -1.0).astype(np.float32), VertexFormat(components)
 
 
 def _as_bytes(data) -> bytes:
@@ -43,7 +101,7 @@ class Buffer:
             raise ConfigError("a buffer cannot be empty", hint="give at least one element")
         self.device = device
         self.label = label or ""
-        self._buffer = device._ctx.buffer(payload, reserve=0 if payload else int(size), dynamic=dynamic)
+        self._buffer = device.gl.buffer(payload, reserve=0 if payload else int(size), dynamic=dynamic)
 
     @property
     def size(self) -> int:
@@ -90,25 +148,21 @@ class Buffer:
 @dataclass(frozen=True)
 class VertexBinding:
     """A buffer and the attributes interleaved in it, in order, each as
-    (attribute name, moderngl format such as ``"3f"`` or ``"4u1"``)."""
+    (attribute name, :class:`VertexFormat`); ``per_instance`` advances once
+    per instance instead of once per vertex."""
 
     buffer: Buffer
-    attributes: tuple[tuple[str, str], ...]
+    attributes: tuple[tuple[str, VertexFormat], ...]
     per_instance: bool = False
 
-    def __init__(self, buffer: Buffer, attributes: Sequence[tuple[str, str]], per_instance: bool = False):
+    def __init__(self, buffer: Buffer, attributes: Sequence[tuple[str, VertexFormat]], per_instance: bool = False):
+        for name, fmt in attributes:
+            if not isinstance(fmt, VertexFormat):
+                raise ConfigError(f"vertex attribute {name!r} has format {fmt!r}, not a VertexFormat",
+                                  hint="e.g. VertexFormat(3) for three floats, VertexFormat(4, 'uint8', True)")
         object.__setattr__(self, "buffer", buffer)
-        object.__setattr__(self, "attributes", tuple((str(n), str(f)) for n, f in attributes))
+        object.__setattr__(self, "attributes", tuple((str(n), f) for n, f in attributes))
         object.__setattr__(self, "per_instance", per_instance)
-        for name, fmt in self.attributes:
-            if not _ATTRIBUTE_FORMAT.match(fmt):
-                raise ConfigError(f"vertex attribute {name!r} has format {fmt!r}",
-                                  hint='use a moderngl format such as "3f", "4f1", "4u2"')
-
-
-def _padding(fmt: str) -> str:
-    count, kind, size = _ATTRIBUTE_FORMAT.match(fmt).groups()
-    return f"{count}x{size or _SCALAR_BYTES[kind]}"
 
 
 @dataclass
@@ -142,16 +196,16 @@ class VertexArray:
             formats, names = [], []
             for name, fmt in binding.attributes:
                 if name in active:
-                    formats.append(fmt)
+                    formats.append(fmt._code())
                     names.append(name)
                 else:
-                    formats.append(_padding(fmt))
+                    formats.append(f"{fmt.nbytes}x")
             if not names:
                 continue
             layout = " ".join(formats) + ("/i" if binding.per_instance else "")
             content.append((binding.buffer._buffer, layout, *names))
         index = self.index_buffer._buffer if self.index_buffer is not None else None
-        self._vao = self.device._ctx.vertex_array(self.program._program, content, index,
+        self._vao = self.device.gl.vertex_array(self.program._program, content, index,
                                                   index_element_size=self.index_size)
         # Straight to moderngl's C object: draws are the hot path of every frame.
         self._render = self._vao.mglo.render
@@ -166,7 +220,7 @@ class VertexArray:
         if gl_mode == moderngl.PATCHES:
             if not patch_vertices:
                 raise ConfigError("drawing patches needs patch_vertices")
-            self.device._ctx.patch_vertices = int(patch_vertices)
+            self.device.state.set_patch_vertices(int(patch_vertices))
         self._render(gl_mode, count, first, instances)
 
     def prepare(self, mode: str = "triangles", *, count: int = -1, first: int = 0) -> Callable[[int], None]:

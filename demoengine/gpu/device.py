@@ -34,6 +34,7 @@ class Capabilities:
     vendor: str
     renderer: str
     max_texture_size: int
+    max_3d_texture_size: int
     max_cube_map_size: int
     max_array_layers: int
     max_samples: int
@@ -59,6 +60,7 @@ class Capabilities:
             "vendor": self.vendor,
             "renderer": self.renderer,
             "max_texture_size": self.max_texture_size,
+            "max_3d_texture_size": self.max_3d_texture_size,
             "max_cube_map_size": self.max_cube_map_size,
             "max_array_layers": self.max_array_layers,
             "max_samples": self.max_samples,
@@ -84,6 +86,7 @@ def _read_capabilities(ctx: moderngl.Context) -> Capabilities:
         vendor=str(info.get("GL_VENDOR", "")),
         renderer=str(info.get("GL_RENDERER", "")),
         max_texture_size=int(info.get("GL_MAX_TEXTURE_SIZE", 0)),
+        max_3d_texture_size=int(info.get("GL_MAX_3D_TEXTURE_SIZE", 0)),
         max_cube_map_size=int(info.get("GL_MAX_CUBE_MAP_TEXTURE_SIZE", 0)),
         max_array_layers=int(info.get("GL_MAX_ARRAY_TEXTURE_LAYERS", 0)),
         max_samples=int(ctx.max_samples),
@@ -157,6 +160,25 @@ class Device:
         self.programs = ProgramCache(self, self.shaders)
         self._released = False
         self._timer_warmed = False
+
+    @property
+    def gl(self) -> moderngl.Context:
+        """The moderngl context itself: for the gpu layer's modules, and for
+        bare moderngl code run beside the engine (benchmarks). Code that
+        changes GL state through it must call ``state.reset()`` after."""
+        return self._ctx
+
+    def timer_query(self):
+        """A GL_TIME_ELAPSED query object. Mesa's llvmpipe answers a context's
+        very first timer query with a saturated value, so the first call
+        spends one query first."""
+        if not self._timer_warmed:
+            warm = self._ctx.query(time=True)
+            with warm:
+                pass
+            _ = warm.elapsed
+            self._timer_warmed = True
+        return self._ctx.query(time=True)
 
     @classmethod
     def headless(cls, *, min_version: tuple[int, int] = MIN_GL_VERSION,

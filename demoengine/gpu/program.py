@@ -176,7 +176,7 @@ class Program:
         self.label = label
         self.sources = dict(sources)
         try:
-            self._program = device._ctx.program(
+            self._program = device.gl.program(
                 **{_MODERNGL_STAGE[stage]: src.text for stage, src in sources.items()})
         except moderngl.Error as exc:
             raise _describe_failure(str(exc), self.sources, label) from None

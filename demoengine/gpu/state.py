@@ -8,6 +8,7 @@ renderer, a bare moderngl draw) must call :meth:`StateCache.reset` after.
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from dataclasses import dataclass, fields
 
 import moderngl
@@ -18,14 +19,18 @@ _DEPTH_FUNCS = ("<", "<=", ">", ">=", "==", "!=", "0", "1")
 _CULL = ("none", "back", "front")
 _FRONT = ("ccw", "cw")
 
-#: Blend modes: (source RGB, destination RGB, source alpha, destination alpha) factors.
-BLEND_MODES: dict[str, tuple[int, int, int, int] | None] = {
+# Blend modes: (source RGB, destination RGB, source alpha, destination alpha) factors.
+_BLEND_FACTORS: dict[str, tuple[int, int, int, int] | None] = {
     "opaque": None,
     "alpha": (moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA, moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA),
     "premultiplied": (moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA, moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA),
     "additive": (moderngl.ONE, moderngl.ONE, moderngl.ONE, moderngl.ONE),
     "multiply": (moderngl.DST_COLOR, moderngl.ZERO, moderngl.DST_ALPHA, moderngl.ZERO),
 }
+#: Blend modes by name: ``opaque`` (no blending), ``alpha`` (over, straight
+#: alpha), ``premultiplied`` (over, premultiplied alpha), ``additive``, ``multiply``.
+BLEND_MODES = tuple(_BLEND_FACTORS)
+_GL_FRAMEBUFFER_SRGB = 0x8DB9
 
 
 @dataclass(frozen=True)
@@ -36,7 +41,9 @@ class PipelineState:
     is a key of :data:`BLEND_MODES`; ``cull`` removes ``"back"``, ``"front"`` or
     ``"none"`` of the faces; ``polygon_offset`` is (factor, units) as for
     ``glPolygonOffset`` (shadow passes use it against acne); ``color_mask``
-    enables writing R, G, B, A.
+    enables writing R, G, B, A; ``srgb_write`` encodes the linear colour a
+    shader writes into an sRGB target (GL_FRAMEBUFFER_SRGB; other targets
+    store what is written either way).
     """
 
     depth_test: bool = True
@@ -47,10 +54,11 @@ class PipelineState:
     front_face: str = "ccw"
     polygon_offset: tuple[float, float] = (0.0, 0.0)
     color_mask: tuple[bool, bool, bool, bool] = (True, True, True, True)
+    srgb_write: bool = False
 
     def __post_init__(self):
         for name, value, allowed in (("depth_func", self.depth_func, _DEPTH_FUNCS),
-                                     ("blend", self.blend, tuple(BLEND_MODES)),
+                                     ("blend", self.blend, BLEND_MODES),
                                      ("cull", self.cull, _CULL), ("front_face", self.front_face, _FRONT)):
             if value not in allowed:
                 raise ConfigError(f"pipeline state {name} {value!r} is not one of {allowed}")
@@ -58,6 +66,7 @@ class PipelineState:
             raise ConfigError("polygon_offset is (factor, units) and color_mask has four booleans")
         object.__setattr__(self, "polygon_offset", tuple(float(v) for v in self.polygon_offset))
         object.__setattr__(self, "color_mask", tuple(bool(v) for v in self.color_mask))
+        object.__setattr__(self, "srgb_write", bool(self.srgb_write))
 
     def replace(self, **changes) -> "PipelineState":
         """A copy with some fields changed."""
@@ -92,7 +101,7 @@ class ModernglStateBackend:
         self._ctx.depth_func = func
 
     def blend(self, mode: str) -> None:
-        factors = BLEND_MODES[mode]
+        factors = _BLEND_FACTORS[mode]
         if factors is None:
             self._ctx.disable(moderngl.BLEND)
         else:
@@ -112,6 +121,12 @@ class ModernglStateBackend:
 
     def polygon_offset(self, offset: tuple[float, float]) -> None:
         self._ctx.polygon_offset = offset
+
+    def srgb_write(self, on: bool) -> None:
+        (self._ctx.enable_direct if on else self._ctx.disable_direct)(_GL_FRAMEBUFFER_SRGB)
+
+    def patch_vertices(self, count: int) -> None:
+        self._ctx.patch_vertices = count
 
     def color_mask(self, mask: tuple[bool, bool, bool, bool]) -> None:
         if self.target is not None:
@@ -153,13 +168,14 @@ class StateCache:
     """
 
     def __init__(self, device, backend=None):
-        self._gl = backend if backend is not None else ModernglStateBackend(device._ctx)
+        self._gl = backend if backend is not None else ModernglStateBackend(device.gl)
         self.current: PipelineState | None = None
         self.changes = 0
         self.texture_binds = 0
         self.target_binds = 0
         self._units: dict[int, tuple[object, object]] = {}
         self._target = None
+        self._patch_vertices: int | None = None
         self._block_bindings: dict[str, int] = {}
 
     def apply(self, state: PipelineState) -> int:
@@ -177,6 +193,26 @@ class StateCache:
         self.current = state
         self.changes += changed
         return changed
+
+    @contextmanager
+    def srgb_write_off(self):
+        """GL_FRAMEBUFFER_SRGB off for the block, whatever the current state says
+        (clears store exactly the colour given; see RenderTarget.clear)."""
+        on = self.current is None or self.current.srgb_write
+        if on:
+            self._gl.srgb_write(False)
+        try:
+            yield
+        finally:
+            if self.current is not None and self.current.srgb_write:
+                self._gl.srgb_write(True)
+
+    def set_patch_vertices(self, count: int) -> None:
+        """Vertices per patch of the following patch draws (tessellation)."""
+        if count != self._patch_vertices:
+            self._gl.patch_vertices(int(count))
+            self._patch_vertices = count
+            self.changes += 1
 
     def use_target(self, target) -> None:
         """Bind a render target (anything with a moderngl ``_framebuffer``)."""
@@ -233,3 +269,4 @@ class StateCache:
         self.current = None
         self._units.clear()
         self._target = None
+        self._patch_vertices = None

@@ -3,12 +3,14 @@ multisampling with resolve, resize, and readback to NumPy."""
 
 from __future__ import annotations
 
+import weakref
 from typing import Sequence
 
 import numpy as np
 
 from ..errors import ConfigError
 from .device import Device
+from .formats import texture_format
 from .textures import Texture2D
 
 
@@ -58,7 +60,7 @@ class RenderTarget:
         self._framebuffer = self._framebuffer_of(self._draw_attachments, self._draw_depth)
 
     def _framebuffer_of(self, colors, depth):
-        return self.device._ctx.framebuffer([t._tex for t in colors], depth._tex if depth else None)
+        return self.device.gl.framebuffer([t._tex for t in colors], depth._tex if depth else None)
 
     @property
     def width(self) -> int:
@@ -78,9 +80,18 @@ class RenderTarget:
         """Draw into (x, y, width, height) with y up from the bottom; None: the whole target."""
         self._framebuffer.viewport = viewport if viewport is not None else (0, 0, *self.size)
 
-    def clear(self, color: Sequence[float] = (0.0, 0.0, 0.0, 0.0), depth: float = 1.0) -> None:
-        """Clear every colour attachment to ``color`` and the depth to ``depth``,
-        whatever the current write masks are."""
+    @property
+    def is_srgb(self) -> bool:
+        """Whether the colour attachments store sRGB-encoded values (``srgba8``)."""
+        return bool(self.color_formats) and all(texture_format(f).srgb for f in self.color_formats)
+
+    def clear(self, color: Sequence[float] = (0.0, 0.0, 0.0, 0.0), depth: float = 1.0, *,
+              viewport: tuple[int, int, int, int] | None = None) -> None:
+        """Clear every colour attachment to ``color`` and the depth to ``depth``
+        (within ``viewport`` only, when given), whatever the current write
+        masks are. An sRGB target's ``color`` is linear, stored encoded."""
+        if self.is_srgb:
+            color = _encoded_as_drawn(self.device, tuple(float(c) for c in color))
         self.use()
         fb = self._framebuffer
         masks = fb.depth_mask, fb.color_mask
@@ -89,7 +100,8 @@ class RenderTarget:
             fb.color_mask = (True,) * 4
         elif self.color_formats:
             fb.color_mask = ((True,) * 4,) * len(self.color_formats)
-        fb.clear(*color, depth=depth)
+        with self.device.state.srgb_write_off():  # drivers differ on whether clears encode
+            fb.clear(*(float(c) for c in color), depth=depth, viewport=viewport)
         fb.depth_mask, fb.color_mask = masks
         fb.use()  # moderngl's clear left GL's masks open; use() puts the state's back
 
@@ -97,7 +109,7 @@ class RenderTarget:
         """Average the multisampled attachments into ``color_textures`` and
         ``depth_texture`` (no-op without multisampling)."""
         if self.samples:
-            self.device._ctx.copy_framebuffer(self._resolve_framebuffer, self._framebuffer)
+            self.device.gl.copy_framebuffer(self._resolve_framebuffer, self._framebuffer)
             self.device.state.reset_target()
 
     def read(self, attachment: int = 0) -> np.ndarray:
@@ -134,3 +146,29 @@ class RenderTarget:
         attachments = [*self.color_textures, *self._draw_attachments, self.depth_texture, self._draw_depth]
         for texture in {id(t): t for t in attachments if t is not None}.values():
             texture.release()
+
+
+_ENCODED: "weakref.WeakKeyDictionary[Device, dict[tuple, tuple]]" = weakref.WeakKeyDictionary()
+
+
+def _encoded_as_drawn(device: Device, color: tuple) -> tuple:
+    """The stored values of a linear colour drawn into an sRGB target on this
+    device, so that a clear and a draw of one colour store the same bytes
+    (drivers encode draws with approximations of the sRGB curve: Mesa's
+    llvmpipe is off by one level for some values). Measured once per colour
+    with a 1x1 draw."""
+    cache = _ENCODED.setdefault(device, {})
+    stored = cache.get(color)
+    if stored is None:
+        from .fullscreen import FullscreenPass
+        from .state import PipelineState
+        probe = RenderTarget(device, (1, 1), color=("srgba8",), depth=None, label="srgb-probe")
+        draw = FullscreenPass(device, "constant.frag.glsl",
+                              state=PipelineState(depth_test=False, depth_write=False, cull="none", srgb_write=True))
+        try:
+            draw.draw(probe, params={"u_color": tuple(min(max(c, 0.0), 1.0) for c in color)})
+            stored = cache[color] = tuple(float(v) / 255.0 for v in probe.read()[0, 0])
+        finally:
+            draw.release()
+            probe.release()
+    return stored

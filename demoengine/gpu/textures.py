@@ -78,7 +78,7 @@ class Sampler:
         self.state = state if state is not None else SamplerState(**fields)
         s = self.state
         repeat_s, repeat_t = s.repeats()
-        self._sampler = device._ctx.sampler(
+        self._sampler = device.gl.sampler(
             repeat_x=repeat_s, repeat_y=repeat_t, repeat_z=repeat_s, filter=s.gl_filter(),
             anisotropy=min(s.anisotropy, device.capabilities.max_anisotropy or 1.0),
             compare_func=s.compare or "",
@@ -172,7 +172,7 @@ class Texture2D(Texture):
         payload = None
         if data is not None:
             payload = self._checked(data, 0).tobytes()
-        ctx = device._ctx
+        ctx = device.gl
         if fmt.depth:
             self._tex = ctx.depth_texture(self.size, payload, samples=self.samples)
         else:
@@ -260,7 +260,7 @@ class TextureArray(Texture):
         self.size = self._extent = (width, height)
         self.layers = int(layers)
         payload = self._checked(data).tobytes() if data is not None else None
-        self._tex = device._ctx.texture_array((width, height, self.layers), fmt.components, payload,
+        self._tex = device.gl.texture_array((width, height, self.layers), fmt.components, payload,
                                               dtype=fmt.dtype)
         self.set_sampling(SamplerState(mipmap=None))
 
@@ -296,6 +296,49 @@ class TextureArray(Texture):
         return convert_for_format(array, self.format, 3)
 
 
+class Texture3D(Texture):
+    """A volume texture (width, height, depth), sampled with ``sampler3D`` at
+    (u, v, w): lookup tables of three variables live in these."""
+
+    def __init__(self, device: Device, size: tuple[int, int, int], format: str = "rgba8", *,
+                 data: np.ndarray | None = None, label: str | None = None):
+        fmt = texture_format(format)
+        if fmt.depth or fmt.srgb:
+            raise ConfigError(f"format {fmt.name} is not available for 3D textures through moderngl",
+                              hint="use a linear 8-bit or float format (decode sRGB data before upload)")
+        super().__init__(device, fmt, label)
+        width, height, depth = (int(n) for n in size)
+        _check_size(device, (width, height, depth), device.capabilities.max_3d_texture_size, "3D texture")
+        self.size = self._extent = (width, height, depth)
+        payload = self._checked(data).tobytes() if data is not None else None
+        self._tex = device.gl.texture3d(self.size, fmt.components, payload, dtype=fmt.dtype)
+        self.set_sampling(SamplerState(mipmap=None, wrap="clamp"))
+
+    @classmethod
+    def from_array(cls, device: Device, array: np.ndarray, *, format: str | None = None,
+                   label: str | None = None) -> "Texture3D":
+        """Upload (depth, rows, columns[, channels]) data, each slice top row first."""
+        array = np.asarray(array)
+        fmt = texture_format(format) if format else format_for_array(array, 3)
+        (depth, height, width), _ = split_channels(array, 3)
+        return cls(device, (width, height, depth), fmt.name, data=array, label=label)
+
+    def read(self) -> np.ndarray:
+        """All slices: (depth, rows, columns[, channels])."""
+        raw = np.frombuffer(self._tex.read(), dtype=self.format.numpy)
+        width, height, depth = self.size
+        data = raw.reshape(depth, height, width, self.format.components)
+        return np.ascontiguousarray(data[..., 0] if self.format.components == 1 else data)
+
+    def _checked(self, array: np.ndarray) -> np.ndarray:
+        array = np.asarray(array)
+        (depth, height, width), _ = split_channels(array, 3)
+        if (width, height, depth) != self.size:
+            raise ConfigError(f"array of {width}x{height}x{depth} texels for a 3D texture of "
+                              f"{self.size[0]}x{self.size[1]}x{self.size[2]}")
+        return convert_for_format(array, self.format, 3)
+
+
 #: Cube faces in GL's order (GL_TEXTURE_CUBE_MAP_POSITIVE_X + i).
 CUBE_FACES = ("+x", "-x", "+y", "-y", "+z", "-z")
 
@@ -315,7 +358,7 @@ class TextureCube(Texture):
         self.size = size
         self._extent = (size,)
         payload = self._checked(faces).tobytes() if faces is not None else None
-        self._tex = device._ctx.texture_cube((size, size), fmt.components, payload,
+        self._tex = device.gl.texture_cube((size, size), fmt.components, payload,
                                              dtype=fmt.dtype, internal_format=fmt.internal_format)
         self.set_sampling(SamplerState(mipmap=None, wrap="clamp"))
 

@@ -24,14 +24,6 @@ class GpuTimers:
         self.device = device
         self._queries: dict[str, object] = {}
         self._active: str | None = None
-        if not device._timer_warmed:
-            # Mesa's llvmpipe answers a context's very first timer query with a
-            # saturated value; spend it here so that no pass reports it.
-            warm = device._ctx.query(time=True)
-            with warm:
-                pass
-            _ = warm.elapsed
-            device._timer_warmed = True
 
     @contextmanager
     def measure(self, name: str):
@@ -41,7 +33,7 @@ class GpuTimers:
                               hint="GL timer queries cannot nest; measure passes one after another")
         query = self._queries.get(name)
         if query is None:
-            query = self._queries[name] = self.device._ctx.query(time=True)
+            query = self._queries[name] = self.device.timer_query()
         self._active = name
         try:
             with query:

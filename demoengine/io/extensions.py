@@ -7,12 +7,14 @@ from __future__ import annotations
 import re
 import warnings
 
+from ..surfaces import PBR
+
 #: Extensions the engine understands. A file may require any of these.
 SUPPORTED = frozenset({
     "KHR_lights_punctual", "KHR_texture_transform", "KHR_materials_emissive_strength", "KHR_animation_pointer",
     "KHR_node_visibility",
-    "DEMOENGINE_effect", "DEMOENGINE_physical_camera", "DEMOENGINE_subdivision", "DEMOENGINE_baked_occlusion",
-    "DEMOENGINE_light_shadows",
+    "DEMOENGINE_surface", "DEMOENGINE_physical_camera", "DEMOENGINE_subdivision", "DEMOENGINE_baked_occlusion",
+    "DEMOENGINE_light_shadows", "DEMOENGINE_material_shadows", "DEMOENGINE_texture",
 })
 
 #: The engine's own extensions; documented, with JSON schemas, in docs/scene-format.md.
@@ -28,18 +30,10 @@ def warn(message: str) -> None:
     warnings.warn(message, AssetWarning, stacklevel=4)
 
 
-# JSON pointer templates for animatable properties: (kind, pointer pattern, scene path).
-# {i} is the object's index; for effect parameters {name} is the parameter.
-_MATERIAL_PATHS = {
-    "pbrMetallicRoughness/baseColorFactor": "params/base_color",
-    "pbrMetallicRoughness/metallicFactor": "params/metallic",
-    "pbrMetallicRoughness/roughnessFactor": "params/roughness",
-    "emissiveFactor": "params/emissive",
-    "alphaCutoff": "alpha_cutoff",
-    "normalTexture/scale": "params/normal_scale",
-    "occlusionTexture/strength": "params/occlusion_strength",
-    "extensions/KHR_materials_emissive_strength/emissiveStrength": "params/emissive_strength",
-}
+# Animatable properties: the pointer below the object's index -> the scene
+# path a channel binds. The pbr surface's parameters are where its
+# declaration says glTF keeps them; other surfaces' are in DEMOENGINE_surface.
+_MATERIAL_PATHS = {**{p.gltf: f"params/{p.name}" for p in PBR.params if p.gltf}, "alphaCutoff": "alpha_cutoff"}
 _CAMERA_PATHS = {
     "perspective/yfov": "fov_y", "perspective/znear": "near", "perspective/zfar": "far",
     "perspective/aspectRatio": "aspect", "orthographic/xmag": "xmag", "orthographic/ymag": "ymag",
@@ -52,7 +46,7 @@ _LIGHT_PATHS = {"color": "color", "intensity": "intensity", "range": "range",
                 "spot/innerConeAngle": "inner_cone_angle", "spot/outerConeAngle": "outer_cone_angle"}
 _NODE_PATHS = {"translation": "translation", "rotation": "rotation", "scale": "scale", "weights": "weights"}
 _POINTER = re.compile(r"^/(nodes|materials|cameras|extensions/KHR_lights_punctual/lights)/(\d+)/(.+)$")
-_EFFECT_PARAMETER = "extensions/DEMOENGINE_effect/parameters/"
+_SURFACE_PARAMETER = "extensions/DEMOENGINE_surface/parameters/"
 
 
 def pointer_target(pointer: str) -> tuple[str, int, str] | None:
@@ -63,8 +57,8 @@ def pointer_target(pointer: str) -> tuple[str, int, str] | None:
         return None
     collection, index, rest = match.group(1), int(match.group(2)), match.group(3)
     collection = "lights" if collection.startswith("extensions") else collection
-    if collection == "materials" and rest.startswith(_EFFECT_PARAMETER):
-        return collection, index, "params/" + rest[len(_EFFECT_PARAMETER):]
+    if collection == "materials" and rest.startswith(_SURFACE_PARAMETER):
+        return collection, index, "params/" + rest[len(_SURFACE_PARAMETER):]
     table = {"nodes": _NODE_PATHS, "materials": _MATERIAL_PATHS, "cameras": _CAMERA_PATHS,
              "lights": _LIGHT_PATHS}[collection]
     path = table.get(rest)
@@ -75,9 +69,9 @@ def target_pointer(collection: str, index: int, path: str, *, pbr: bool = True, 
                    ) -> str | None:
     """The JSON pointer for a scene object's animated property, or None when glTF
     cannot name it. ``pbr`` says whether a material uses the glTF model (its
-    parameters have glTF names) or an engine effect (DEMOENGINE_effect names)."""
+    parameters have glTF names) or another surface (DEMOENGINE_surface names)."""
     if collection == "materials" and path.startswith("params/") and not pbr:
-        return f"/materials/{index}/{_EFFECT_PARAMETER}{path[len('params/'):]}"
+        return f"/materials/{index}/{_SURFACE_PARAMETER}{path[len('params/'):]}"
     table = {"nodes": _NODE_PATHS, "materials": _MATERIAL_PATHS, "cameras": _CAMERA_PATHS,
              "lights": _LIGHT_PATHS}[collection]
     for pointer, scene_path in table.items():

@@ -9,6 +9,7 @@ justify (see :class:`~demoengine.io.options.LoadOptions`).
 from __future__ import annotations
 
 import io
+import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,6 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import AssetError, ConfigError
+from ..params import TEXTURE_KINDS, Param
+from ..surfaces import PBR, find_surface
 from ..scene import (MODES, Animation, AnimationSampler, Camera, Channel, Light, Material, Mesh, Node, Primitive,
                      Scene, ShadowSettings, Skin, SubdivisionSurface, Texture, TextureRef, TextureSampler)
 from ..scene.material import decode_image
@@ -31,11 +34,6 @@ _MIN_FILTERS = {9728: ("nearest", False), 9729: ("linear", False), 9984: ("neare
 _ALPHA = {"OPAQUE": "opaque", "MASK": "mask", "BLEND": "blend"}
 _INTERPOLATIONS = ("LINEAR", "STEP", "CUBICSPLINE")
 _IMAGE_TYPES = ("image/png", "image/jpeg")
-#: Where each of the glTF PBR material's textures goes among the pbr effect's slots.
-PBR_TEXTURES = {"baseColorTexture": "base_color_map", "metallicRoughnessTexture": "metallic_roughness_map",
-                "normalTexture": "normal_map", "occlusionTexture": "occlusion_map",
-                "emissiveTexture": "emissive_map"}
-LINEAR_SLOTS = {"metallic_roughness_map", "normal_map", "occlusion_map"}
 
 
 @dataclass
@@ -192,25 +190,35 @@ class _Reader:
             wraps.append(_WRAP[wrap])
         return TextureSampler("nearest" if mag == 9728 else "linear", _MIN_FILTERS[minify][1], *wraps)
 
-    def _texture_ref(self, info: dict, pointer: str, slot: str) -> TextureRef:
+    def _texture_ref(self, info: dict, pointer: str, colorspace: str) -> TextureRef:
         doc = self.doc
         if not isinstance(info, dict):
             raise doc.error(pointer, "must be an object")
         index = doc.index(info, "index", pointer, "textures")
         texture = doc.array("textures")[index]
-        source = doc.index(texture, "source", f"/textures/{index}", "images", None)
+        tp = f"/textures/{index}"
+        source = doc.index(texture, "source", tp, "images", None)
         if source is None:
-            raise doc.error(f"/textures/{index}", "a texture without a source image (or with only an extension's "
-                            "image) cannot be used")
-        colorspace = "linear" if slot in LINEAR_SLOTS else "srgb"
-        key = (source, colorspace)
+            raise doc.error(tp, "a texture without a source image (or with only an extension's image) cannot be used")
+        kind, layers = "2d", None
+        layered = doc.extensions(texture, tp).get("DEMOENGINE_texture")
+        if layered is not None:
+            ep = f"{tp}/extensions/DEMOENGINE_texture"
+            kind = doc.get(layered, "kind", ep, str)
+            if kind not in TEXTURE_KINDS:
+                raise doc.error(f"{ep}/kind", f"{kind!r} is not one of {tuple(TEXTURE_KINDS)}")
+            layers = doc.integer(layered, "layers", ep, 6 if kind == "cube" else 1, minimum=1,
+                                 maximum=self.options.max_bytes)
+        key = (source, colorspace, kind, layers)
         if key not in self._textures:
             encoded, mime, pixels = self._image(source)
             image = doc.array("images")[source]
-            scene_texture = Texture(encoded=encoded, mime_type=mime, colorspace=colorspace,
-                                    name=str(image.get("name", "")), extras=doc.extras(image, f"/images/{source}"))
-            scene_texture._image = pixels  # already decoded to check it
-            self._textures[key] = scene_texture
+            if kind != "2d" and len(pixels) % layers:
+                raise doc.error(f"/images/{source}", f"an image of {len(pixels)} rows does not stack {layers} "
+                                f"layers of a {kind} texture")
+            self._textures[key] = self._wrap(tp, lambda: Texture(
+                encoded=encoded, mime_type=mime, colorspace=colorspace, kind=kind, layers=layers, decoded=pixels,
+                name=str(image.get("name", "")), extras=doc.extras(image, f"/images/{source}")))
         texcoord = doc.integer(info, "texCoord", pointer, 0, maximum=7)
         offset, rotation, scale = (0.0, 0.0), 0.0, (1.0, 1.0)
         transform = doc.extensions(info, pointer).get("KHR_texture_transform")
@@ -234,43 +242,61 @@ class _Reader:
                       double_sided=doc.get(material, "doubleSided", pointer, bool, False),
                       name=str(material.get("name", "")), extras=doc.extras(material, pointer),
                       extensions=self._unknown_extensions(material, pointer))
-        effect = extensions.get("DEMOENGINE_effect")
-        if effect is not None:
-            ep = f"{pointer}/extensions/DEMOENGINE_effect"
+        shadows = extensions.get("DEMOENGINE_material_shadows")
+        if shadows is not None:
+            common["cast_shadows"] = doc.get(shadows, "castShadows", f"{pointer}/extensions/DEMOENGINE_material_shadows",
+                                             bool)
+        declared = extensions.get("DEMOENGINE_surface")
+        if declared is not None:
+            ep = f"{pointer}/extensions/DEMOENGINE_surface"
+            name = doc.get(declared, "surface", ep, str)
+            surface = find_surface(name)
+            if surface is None:
+                warn(f"{doc.where} {ep}: surface {name!r} is not registered; its parameters are kept as read")
             params = {}
-            for name, value in doc.get(effect, "parameters", ep, dict, {}).items():
-                params[name] = self._parameter_value(value, f"{ep}/parameters/{name}")
-            textures = {slot: self._texture_ref(info, f"{ep}/textures/{slot}", slot)
-                        for slot, info in doc.get(effect, "textures", ep, dict, {}).items()}
-            return self._wrap(pointer, lambda: Material(doc.get(effect, "effect", ep, str), params, textures, **common))
-        pbr = doc.get(material, "pbrMetallicRoughness", pointer, dict, {})
-        pp = f"{pointer}/pbrMetallicRoughness"
-        params = {"base_color": tuple(doc.numbers(pbr, "baseColorFactor", pp, 4, [1.0, 1.0, 1.0, 1.0])),
-                  "metallic": doc.number(pbr, "metallicFactor", pp, 1.0),
-                  "roughness": doc.number(pbr, "roughnessFactor", pp, 1.0),
-                  "emissive": tuple(doc.numbers(material, "emissiveFactor", pointer, 3, [0.0, 0.0, 0.0]))}
-        textures = {}
-        for key, slot in PBR_TEXTURES.items():
-            holder, hp = (pbr, pp) if key in ("baseColorTexture", "metallicRoughnessTexture") else (material, pointer)
-            if key in holder:
-                info = doc.get(holder, key, hp, dict)
-                textures[slot] = self._texture_ref(info, f"{hp}/{key}", slot)
-                if key == "normalTexture":
-                    params["normal_scale"] = doc.number(info, "scale", f"{hp}/{key}", 1.0)
-                if key == "occlusionTexture":
-                    params["occlusion_strength"] = doc.number(info, "strength", f"{hp}/{key}", 1.0)
-        strength = extensions.get("KHR_materials_emissive_strength")
-        if strength is not None:
-            params["emissive_strength"] = doc.number(strength, "emissiveStrength",
-                                                     f"{pointer}/extensions/KHR_materials_emissive_strength", 1.0)
+            for key, value in doc.get(declared, "parameters", ep, dict, {}).items():
+                where = f"{ep}/parameters/{key}"
+                param = None if surface is None else self._wrap(where, lambda: surface.param(key))
+                params[key] = self._parameter_value(value, where, param)
+            textures = {}
+            for slot, info in doc.get(declared, "textures", ep, dict, {}).items():
+                where = f"{ep}/textures/{slot}"
+                space = "srgb" if surface is None else self._wrap(where, lambda: surface.slot(slot)).colorspace
+                textures[slot] = self._texture_ref(info, where, space)
+            return self._wrap(pointer, lambda: Material(name, params, textures, **common))
+        doc.get(material, "pbrMetallicRoughness", pointer, dict, {})
+        params, textures = {}, {}
+        for slot in PBR.textures:
+            holder, key = _parent(material, slot.gltf)
+            if holder is not None and key in holder:
+                info_pointer = f"{pointer}/{slot.gltf}"
+                textures[slot.name] = self._texture_ref(doc.get(holder, key, info_pointer.rsplit("/", 1)[0], dict),
+                                                        info_pointer, slot.colorspace)
+        for param in PBR.params:
+            holder, key = _parent(material, param.gltf)
+            if holder is not None and key in holder:
+                params[param.name] = self._parameter_value(holder[key], f"{pointer}/{param.gltf}", param)
         return self._wrap(pointer, lambda: Material("pbr", params, textures, **common))
 
-    def _parameter_value(self, value, pointer: str):
-        if isinstance(value, bool) or not isinstance(value, (int, float, list)):
-            raise self.doc.error(pointer, "an effect parameter is a number or an array of numbers")
-        if isinstance(value, list):
-            return tuple(self.doc.numbers({"v": value}, "v", pointer.rsplit("/", 1)[0], None))
-        return float(value)
+    def _parameter_value(self, value, pointer: str, param: Param | None):
+        """A parameter's JSON value in its declared type (JSON's own type when undeclared)."""
+        kind = param.kind if param is not None else None
+        numbers = isinstance(value, list) and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                  for v in value)
+        number = isinstance(value, (int, float)) and not isinstance(value, bool)
+        valid = {"bool": isinstance(value, bool), "enum": isinstance(value, str),
+                 "int": isinstance(value, int) and not isinstance(value, bool), "float": number,
+                 None: number or numbers or isinstance(value, (bool, str))}.get(kind, numbers)
+        if not valid:
+            what = param.describe() if param is not None else "a number, an array of numbers, a boolean or a string"
+            raise self.doc.error(pointer, f"must be {what}, not {json.dumps(value)[:40]}")
+        if param is None:
+            return tuple(float(v) for v in value) if isinstance(value, list) else \
+                (float(value) if number else value)
+        try:
+            return param.check(value)
+        except ConfigError as exc:
+            raise self.doc.error(pointer, exc.what) from None
 
     # -- meshes --------------------------------------------------------------------
     def _mesh(self, index: int, mesh: dict) -> Mesh:
@@ -605,6 +631,15 @@ class _Reader:
                                 f"{max(width, 1)} morph targets")
             values = values.reshape(per_key, width)
         return self._wrap(pointer, lambda: AnimationSampler(times, values.astype(np.float64), interpolation))
+
+
+def _parent(obj: dict, path: str) -> tuple[dict | None, str]:
+    """The object holding the last key of a JSON pointer below ``obj`` (None
+    when a step is missing or not an object), and that key."""
+    *steps, key = path.split("/")
+    for step in steps:
+        obj = obj.get(step) if isinstance(obj, dict) else None
+    return (obj if isinstance(obj, dict) else None), key
 
 
 def _or(value, default):

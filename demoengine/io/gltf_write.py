@@ -17,16 +17,13 @@ from ..output import atomic_path
 from ..scene import MODES, Camera, Light, Material, Mesh, Node, Primitive, Scene, ShadowSettings, TextureRef
 from .accessors import BufferWriter
 from .extensions import target_pointer, warn
-from .gltf_read import PBR_TEXTURES, Asset
+from ..surfaces import PBR, find_surface
+from .gltf_read import Asset
 
 _ARRAY_BUFFER, _ELEMENT_ARRAY_BUFFER = 34962, 34963
 _WRAP = {"clamp": 33071, "mirror": 33648, "repeat": 10497}
 _MIN = {("nearest", False): 9728, ("linear", False): 9729, ("nearest", True): 9986, ("linear", True): 9987}
 _NORMALIZED_PREFIXES = ("COLOR_", "TEXCOORD_", "WEIGHTS_")
-#: pbr parameters glTF itself can hold; others need DEMOENGINE_effect.
-_GLTF_PBR_PARAMETERS = {"base_color", "metallic", "roughness", "emissive", "emissive_strength", "normal_scale",
-                        "occlusion_strength"}
-_SLOT_OF = {slot: key for key, slot in PBR_TEXTURES.items()}
 
 
 def save(content: Scene | Asset, path: str | Path, *, embed: bool = False) -> Path:
@@ -86,8 +83,12 @@ def _number_list(values) -> list[float]:
     return [float(v) for v in np.asarray(values, dtype=np.float64).reshape(-1)]
 
 
-def _json_value(value):
-    """A parameter value as JSON: a number or a list of numbers."""
+def _json_value(value, param=None):
+    """A parameter value as JSON, in its declared type: a number, an integer,
+    a boolean, a string or a list of numbers."""
+    kind = param.kind if param is not None else None
+    if kind in ("int", "bool", "enum") or isinstance(value, (bool, str)) or (kind is None and isinstance(value, int)):
+        return value
     array = np.asarray(value, dtype=np.float64)
     return float(array) if array.ndim == 0 else _number_list(array)
 
@@ -266,61 +267,61 @@ class _Writer:
             if material.double_sided:
                 entry["doubleSided"] = True
             params, textures = material.params, material.textures
-            standard = material.effect == "pbr" and set(params) <= _GLTF_PBR_PARAMETERS and \
-                set(textures) <= set(_SLOT_OF)
-            if standard:
+            if material.cast_shadows is not None:
+                entry.setdefault("extensions", {})["DEMOENGINE_material_shadows"] = {
+                    "castShadows": material.cast_shadows}
+                self.used.add("DEMOENGINE_material_shadows")
+            if material.surface == "pbr" and _gltf_can_hold(params, textures):
                 self._pbr_fields(entry, params, textures)
             else:
-                entry["extensions"] = {"DEMOENGINE_effect": {
-                    "effect": material.effect,
-                    "parameters": {k: _json_value(v) for k, v in params.items()},
-                    "textures": {slot: self.texture_info(ref) for slot, ref in textures.items()}}}
-                self.used.add("DEMOENGINE_effect")
-                self._fallback_fields(entry, params, textures)
+                surface = find_surface(material.surface)
+                declared = {p.name: p for p in surface.params} if surface is not None else {}
+                entry.setdefault("extensions", {})["DEMOENGINE_surface"] = {
+                    "surface": material.surface,
+                    "parameters": {k: _json_value(v, declared.get(k)) for k, v in params.items()},
+                    "textures": {slot: self.texture_info(ref) for slot, ref in textures.items()}}
+                self.used.add("DEMOENGINE_surface")
+                self._fallback_fields(entry, surface, params, textures)
             self._extras(entry, material)
             return entry
         return self._add("materials", id(material), build)
 
-    def _pbr_fields(self, entry: dict, params: dict, textures: dict) -> None:
-        pbr = {}
-        if "base_color" in params:
-            pbr["baseColorFactor"] = _number_list(params["base_color"])
-        if "metallic" in params:
-            pbr["metallicFactor"] = float(params["metallic"])
-        if "roughness" in params:
-            pbr["roughnessFactor"] = float(params["roughness"])
-        for slot, ref in textures.items():
-            key = _SLOT_OF[slot]
-            info = self.texture_info(ref)
-            if key == "normalTexture" and "normal_scale" in params:
-                info["scale"] = float(params["normal_scale"])
-            if key == "occlusionTexture" and "occlusion_strength" in params:
-                info["strength"] = float(params["occlusion_strength"])
-            (pbr if key in ("baseColorTexture", "metallicRoughnessTexture") else entry)[key] = info
-        entry["pbrMetallicRoughness"] = pbr
-        if "emissive" in params:
-            entry["emissiveFactor"] = _number_list(params["emissive"])
-        if "emissive_strength" in params and float(params["emissive_strength"]) != 1.0:
-            entry.setdefault("extensions", {})["KHR_materials_emissive_strength"] = {
-                "emissiveStrength": float(params["emissive_strength"])}
-            self.used.add("KHR_materials_emissive_strength")
+    def _pbr_fields(self, entry: dict, params, textures) -> None:
+        """The pbr surface as glTF's own material, each value where the declaration says."""
+        entry["pbrMetallicRoughness"] = {}
+        for slot in PBR.textures:
+            if slot.name in textures:
+                _place(entry, slot.gltf, self.texture_info(textures[slot.name]))
+        for param in PBR.params:
+            if param.name not in params:
+                continue
+            if param.name == "emissive_strength" and params[param.name] == 1.0:
+                continue  # the extension's default: leave it out
+            _place(entry, param.gltf, _json_value(params[param.name], param))
+            if param.gltf.startswith("extensions/"):
+                self.used.add(param.gltf.split("/")[1])
 
-    def _fallback_fields(self, entry: dict, params: dict, textures: dict) -> None:
-        """What a viewer without DEMOENGINE_effect shows: the effect's colour and colour texture."""
+    def _fallback_fields(self, entry: dict, surface, params, textures) -> None:
+        """What a viewer without DEMOENGINE_surface shows: the surface's base colour and its map."""
         pbr = {"metallicFactor": 0.0, "roughnessFactor": 0.8}
-        colour = params.get("color", params.get("diffuse", params.get("base_color")))
-        if colour is not None and np.size(colour) in (3, 4):
+        if surface is not None and surface.base_color:
+            colour = surface.value(params, surface.base_color)
             rgba = list(np.asarray(colour, dtype=np.float64).reshape(-1)) + [1.0]
             pbr["baseColorFactor"] = [min(max(float(c), 0.0), 1.0) for c in rgba[:4]]
-        for slot in ("color_map", "diffuse_map", "base_color_map"):
-            if slot in textures:
-                pbr["baseColorTexture"] = self.texture_info(textures[slot])
-                break
+        if surface is not None and surface.base_color_map in textures:
+            pbr["baseColorTexture"] = self.texture_info(textures[surface.base_color_map])
         entry["pbrMetallicRoughness"] = pbr
 
     def texture_info(self, ref: TextureRef) -> dict:
-        info: dict = {"index": self._add("textures", (id(ref.texture), ref.sampler), lambda: {
-            "source": self.image(ref.texture), "sampler": self.sampler(ref.sampler)})}
+        texture = ref.texture
+
+        def build():
+            entry = {"source": self.image(texture), "sampler": self.sampler(ref.sampler)}
+            if texture.kind != "2d":
+                entry["extensions"] = {"DEMOENGINE_texture": {"kind": texture.kind, "layers": texture.layers}}
+                self.used.add("DEMOENGINE_texture")
+            return entry
+        info: dict = {"index": self._add("textures", (id(texture), ref.sampler), build)}
         if ref.texcoord:
             info["texCoord"] = int(ref.texcoord)
         if ref.offset != (0.0, 0.0) or ref.rotation != 0.0 or ref.scale != (1.0, 1.0):
@@ -431,7 +432,7 @@ class _Writer:
                 index = self._index.get((collection, id(target)))
                 if index is None:
                     return None
-                pbr = not (collection == "materials" and "DEMOENGINE_effect" in
+                pbr = not (collection == "materials" and "DEMOENGINE_surface" in
                            self.lists["materials"][index].get("extensions", {}))
                 camera_kind = target.projection if collection == "cameras" else "perspective"
                 pointer = target_pointer(collection, index, path, pbr=pbr, camera_kind=camera_kind)
@@ -442,9 +443,33 @@ class _Writer:
         return None
 
 
+def _gltf_can_hold(params, textures) -> bool:
+    """Whether glTF's own material holds every pbr value set: each has a
+    place in glTF, and values that live in a texture's info have the texture."""
+    slots = {slot.gltf.split("/")[-1]: slot.name for slot in PBR.textures}
+    if not set(textures) <= {slot.name for slot in PBR.textures}:
+        return False
+    for name in params:
+        param = next((p for p in PBR.params if p.name == name), None)
+        if param is None or not param.gltf:
+            return False
+        holder = param.gltf.split("/")[0]
+        if holder in slots and slots[holder] not in textures:
+            return False
+    return True
+
+
+def _place(entry: dict, path: str, value) -> None:
+    """Set ``value`` at a JSON pointer below ``entry``, making the objects on the way."""
+    *steps, key = path.split("/")
+    for step in steps:
+        entry = entry.setdefault(step, {})
+    entry[key] = value
+
+
 def _png(texture) -> bytes:
     from PIL import Image
-    pixels = np.asarray(texture.image)
+    pixels = np.asarray(texture.stacked())
     if pixels.dtype != np.uint8:
         raise OutputError(f"texture {texture.name!r} holds {pixels.dtype} pixels, which a PNG cannot hold",
                           hint="convert it to uint8, or keep its encoded bytes")

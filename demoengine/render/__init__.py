@@ -1,12 +1,14 @@
-"""The renderer: views of scenes turned into draws through the gpu layer,
-with culling, sorting, instancing, shadows and frame statistics."""
+"""The renderer: views of scenes turned into draws through the gpu layer.
+A frame is prepared once (culling, lights, shadow maps) and passes run
+over it; program variants per pass and per vertex feature; instanced
+batches with per-instance parameters; the post-processing chain."""
 
-from .effects import (BLINN_PHONG, PBR, UNLIT, Effect, EffectParameter, EffectTexture, RenderWarning,
-                      effect_names, get_effect, register_effect)
+from .frame import Frame, FrameStats, ScenePass
 from .options import AmbientOptions, ShadowOptions
-from .renderer import FrameStats, Renderer
+from .post import PostContext, PostPass
+from .renderer import Renderer
+from .resources import RenderWarning
 from .view import View
 
-__all__ = ["AmbientOptions", "BLINN_PHONG", "Effect", "EffectParameter", "EffectTexture", "FrameStats", "PBR",
-           "RenderWarning", "Renderer", "ShadowOptions", "UNLIT", "View", "effect_names", "get_effect",
-           "register_effect"]
+__all__ = ["AmbientOptions", "Frame", "FrameStats", "PostContext", "PostPass", "RenderWarning", "Renderer",
+           "ScenePass", "ShadowOptions", "View"]

@@ -1,44 +1,78 @@
 """The post-processing chain: passes over ping-pong render targets after the
 scene pass, sharing one full-screen triangle.
 
-A pass runs in the ``"hdr"`` stage (linear HDR colour, before the sRGB
-encoding; depth of field) or the ``"display"`` stage (display values in
-[0, 1], after it; colour grading). The chain encodes between the stages and
-the last pass writes the view's viewport of the target.
+A pass runs in the ``"hdr"`` stage (linear, pre-exposed colour, before the
+sRGB encoding; depth of field) or the ``"display"`` stage (display values
+in [0, 1], after it; colour grading). The chain encodes between the stages
+and the last pass writes the view's viewport of the target. A pass that
+needs the scene drawn again (depth layers, lens samples) asks its context:
+:meth:`PostContext.draw_scene` redraws the prepared frame, reusing its
+shadow maps.
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import ConfigError
-from ..gpu import Device, FullscreenPass, RenderTarget, Texture2D
+from ..gpu import FULLSCREEN_STATE, Device, FullscreenPass, RenderTarget, Texture2D
+from .frame import Frame, ScenePass
+
+if TYPE_CHECKING:
+    from .renderer import Renderer
 
 STAGES = ("hdr", "display")
 
 
 @dataclass
 class PostContext:
-    """What a pass may read besides its source: the frame's HDR target (with
-    its depth texture), the renderer (to draw the scene again), the view, the
-    camera's near and far planes (far inf when unbounded) and the chain (for
-    scratch targets)."""
+    """What a pass may use besides its source: the prepared frame (its view,
+    size, lights, shadows, what is in view), the frame's HDR target with its
+    depth texture, the renderer that draws the scene again for it, and the
+    chain (for scratch targets)."""
 
-    renderer: object
-    view: object
+    frame: Frame
+    renderer: "Renderer"
     hdr: RenderTarget
-    size: tuple[int, int]
-    near: float
-    far: float
     chain: "PostChain"
+
+    @property
+    def view(self):
+        """The view being drawn."""
+        return self.frame.view
+
+    @property
+    def size(self) -> tuple[int, int]:
+        """The frame's size in pixels."""
+        return self.frame.size
 
     @property
     def aspect(self) -> float:
         """Width over height of the frame."""
-        return self.size[0] / self.size[1]
+        return self.frame.aspect
+
+    @property
+    def near(self) -> float:
+        """The camera's near plane (metres)."""
+        return self.frame.view.camera.camera.near
+
+    @property
+    def far(self) -> float:
+        """The camera's far plane (metres; inf when unbounded)."""
+        far = self.frame.view.camera.camera.far
+        return far if far is not None else np.inf
+
+    def draw_scene(self, target: RenderTarget, *, view_matrix: np.ndarray | None = None,
+                   projection: np.ndarray | None = None,
+                   clear: tuple[float, float, float, float] | None = None) -> None:
+        """Draw the frame's scene again into ``target`` (an HDR target from
+        :meth:`Renderer.hdr_target_like`), resolved, with another view matrix,
+        projection or clear colour (see :class:`ScenePass`)."""
+        self.renderer.draw_scene(self.frame, target, ScenePass(view_matrix, projection, clear))
 
 
 class PostPass(ABC):
@@ -61,6 +95,9 @@ class PostChain:
     def __init__(self, device: Device):
         self.device = device
         self._encode = FullscreenPass(device, "post/encode_srgb.frag.glsl")
+        # Into an sRGB target the encode pass writes linear colour and the target encodes it.
+        self._encode_by_target = FullscreenPass(device, "post/encode_srgb.frag.glsl", defines={"TARGET_ENCODES": True},
+                                                state=FULLSCREEN_STATE.replace(srgb_write=True))
         self._targets: dict[tuple, RenderTarget] = {}
 
     def target(self, size: tuple[int, int], key, format: str = "rgba16f") -> RenderTarget:
@@ -72,26 +109,24 @@ class PostChain:
         existing.resize(size)
         return existing
 
-    def run(self, renderer, view, hdr: RenderTarget, target: RenderTarget, viewport) -> None:
-        """Apply ``view.post`` to the HDR frame and write the result into ``target``."""
-        passes = list(getattr(view, "post", ()))
+    def run(self, context: PostContext, target: RenderTarget, viewport) -> None:
+        """Apply the view's post passes to the HDR frame and write the result into ``target``."""
+        passes = list(context.view.post)
         for p in passes:
             if p.stage not in STAGES:
                 raise ConfigError(f"post pass {type(p).__name__} has stage {p.stage!r}, not one of {STAGES}")
-        camera = view.camera.camera
-        size = hdr.size
-        context = PostContext(renderer, view, hdr, size, camera.near, camera.far if camera.far else np.inf, self)
-        source = hdr.color_textures[0]
+        size = context.size
+        source = context.hdr.color_textures[0]
         for index, p in enumerate(q for q in passes if q.stage == "hdr"):
             destination = self.target(size, ("hdr", index % 2))
             p.apply(context, source, destination)
             source = destination.color_textures[0]
         display = [q for q in passes if q.stage == "display"]
         if not display:
-            self._draw_encoded(source, target, viewport, view.exposure)
+            self._draw_encoded(source, target, viewport)
             return
         encoded = self.target(size, ("display", 0))
-        self._draw_encoded(source, encoded, None, view.exposure)
+        self._draw_encoded(source, encoded, None)
         source = encoded.color_textures[0]
         for index, p in enumerate(display):
             last = index == len(display) - 1
@@ -102,14 +137,16 @@ class PostChain:
             source = destination.color_textures[0]
         target.set_viewport(None)
 
-    def _draw_encoded(self, source: Texture2D, destination: RenderTarget, viewport, exposure: float) -> None:
+    def _draw_encoded(self, source: Texture2D, destination: RenderTarget, viewport) -> None:
         destination.set_viewport(viewport)
-        self._encode.draw(destination, textures={"u_color": source}, params={"u_exposure": float(exposure)})
+        encode = self._encode_by_target if destination.is_srgb else self._encode
+        encode.draw(destination, textures={"u_color": source})
         destination.set_viewport(None)
 
     def release(self) -> None:
-        """Free the targets and the encode pass's vertex array."""
+        """Free the targets and the encode passes' vertex arrays."""
         for t in self._targets.values():
             t.release()
         self._targets.clear()
         self._encode.release()
+        self._encode_by_target.release()

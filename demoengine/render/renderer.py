@@ -1,11 +1,15 @@
 """The renderer: the only part of the engine that issues draws.
 
-One frame: update world transforms; cull every drawable's world box against
-the view frustum in one vectorized test; sort the visible draws (opaque by
-pass, program, material and primitive, then front to back; blended back to
-front); group runs of the same (primitive, material) into instanced
-batches; draw a shadow map per shadow-casting light; draw the scene in
-linear HDR, multisampled; resolve and encode to sRGB into the target.
+A frame is prepared once (Filament's split): world rows of moved nodes,
+what the camera sees (one vectorized frustum test), the lights, and every
+shadow map, drawn once. Then passes run over it: the main colour pass, and
+any scene redraws a post effect asks for (another projection, a lens
+offset), which reuse the frame's shadows. A pass sorts its visible draws
+(opaque by pass, program and group, front to back; blended back to front),
+cuts runs of one group into instanced batches, uploads their instance
+data once, and submits. A plain view (no post effects, an sRGB target) is
+drawn straight into the target, pre-exposed and encoded by the target;
+otherwise into a linear HDR target that the post chain reads.
 """
 
 from __future__ import annotations
@@ -14,205 +18,175 @@ import time
 import warnings
 import weakref
 from contextlib import nullcontext
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..errors import ConfigError
-from ..geometry.bounds import transform_boxes
 from ..gpu import Buffer, Device, GpuTimers, PipelineState, RenderTarget
 from ..scene import Material, Scene
-from ..scene.versioned import last_change
 from .culling import boxes_in_frustum, frustum_planes
-from .effects import RenderWarning, get_effect
-from .post import PostChain
-from .queue import PASS_BLEND, BatchPlan, DrawList, build_draw_list, plan_batches, sort_draws
-from .resources import GpuResources
+from .draws import BASE_FLOATS, DrawList
+from .frame import Frame, FrameStats, ScenePass, ShadowJob
+from .layout import INSTANCE_BASE_BYTES
+from .post import PostChain, PostContext
+from .queue import plan_batches, sort_draws
+from .resources import GpuResources, RenderWarning
 from .shadow_fit import directional_shadow_matrix, spot_shadow_matrix, view_slice_corners
 from .uniforms import MAX_LIGHTS, MAX_SHADOWS, pack_frame, pack_lights
+from .variants import ATTRIBUTE_DEFINES, ProgramVariants, Variant
 from .view import View
 
-_MAT4_BYTES = 64
-_SHADOW_STATE = PipelineState(cull="none", polygon_offset=(2.0, 4.0), color_mask=(False,) * 4)
+_CUBE = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=np.float64)
+#: Slope-scaled and constant depth offset of shadow-map draws, against acne.
+SHADOW_POLYGON_OFFSET = (2.0, 4.0)
 
 
-@dataclass
-class FrameStats:
-    """What one frame did. Counts cover every pass (shadow maps included)
-    unless named otherwise; ``cpu_ms`` has the stages transforms, culling,
-    sorting, batching (shadow-map fitting and culling, batch plans, the
-    instance upload) and submission; ``gpu_ms`` has the passes shadows,
-    scene and post, when the renderer times them."""
+class _GroupState:
+    """What the renderer keeps for one draw group in one kind of pass, beside
+    the scene data (three.js's WebGLProperties): the program, the vertex
+    array's draw call, the pipeline state, the textures to bind."""
 
-    objects: int = 0
-    visible: int = 0
-    culled: int = 0
-    draws: int = 0
-    instances: int = 0
-    triangles: int = 0
-    shadow_maps: int = 0
-    state_changes: int = 0
-    program_binds: int = 0
-    texture_binds: int = 0
-    cpu_ms: dict = field(default_factory=dict)
-    gpu_ms: dict = field(default_factory=dict)
+    __slots__ = ("program", "program_id", "state", "textures", "draw", "draw_key", "frame_textures")
+
+    def __init__(self, program, program_id, state, textures, frame_textures):
+        self.program = program
+        self.program_id = program_id
+        self.state = state
+        self.textures = textures  # (sampler uniform, texture slot) the program reads
+        self.frame_textures = frame_textures  # whether it reads the frame's shadow maps
+        self.draw = None
+        self.draw_key = None
 
 
-@dataclass
-class _ShadowJob:
-    light: object
-    matrix: np.ndarray
-    normal_offset: float
-    perspective: bool
-    draws: np.ndarray
-    plan: BatchPlan | None = None
+class _PassTables:
+    """The group states of one kind of pass over one grouping of a draw list,
+    with the per-group arrays the sort and the batching read."""
+
+    def __init__(self, states, draw_list):
+        self.states = states
+        groups = draw_list.groups
+        self.pass_index = np.array([g.pass_index for g in groups], dtype=np.int64)
+        self.program_id = np.array([s.program_id for s in states], dtype=np.int64)
+        self.slots = np.array([g.layout.slot_count for g in groups], dtype=np.int64)
+        self.triangles = np.array([g.primitive.triangle_count for g in groups], dtype=np.int64)
 
 
 class Renderer:
     """Draws views of scenes on one device.
 
     ``timing=True`` measures each pass's GPU time (waiting for the GPU at the
-    end of the frame to read it), reported in :attr:`FrameStats.gpu_ms`.
+    end of the frame to read it), reported in :attr:`FrameStats.gpu_ms`;
+    :attr:`last_stats` keeps the statistics of the last frame.
     """
 
     def __init__(self, device: Device, *, timing: bool = False):
         self.device = device
         self.timing = timing
         self.resources = GpuResources(device)
+        self.variants = ProgramVariants(device)
         caps = device.capabilities
-        self.instance_capacity = max(1, min(1024, caps.max_uniform_block_size // _MAT4_BYTES))
-        self._slot_alignment = max(1, caps.uniform_buffer_offset_alignment // _MAT4_BYTES)
+        self._align = max(16, caps.uniform_buffer_offset_alignment)
+        self._max_block = caps.max_uniform_block_size
         self.default_material = Material("pbr", {"metallic": 0.0, "roughness": 0.6}, name="default")
-        self._draw_lists: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-        self._program_ids: dict[int, int] = {}
+        self._scenes: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
         self._frame_block = Buffer(device, size=256, dynamic=True, label="frame-block")
-        self._lights_block = Buffer(device, size=4096, dynamic=True, label="lights-block")
-        self._instances = Buffer(device, size=_MAT4_BYTES * self.instance_capacity * 2, dynamic=True,
-                                 label="instances")
-        self._bindings = {name: device.state.block_binding(name) for name in ("Frame", "Lights", "Instances")}
-        self._depth_program = device.programs.get(vertex="render/depth.vert.glsl",
-                                                  defines={"INSTANCE_CAPACITY": self.instance_capacity})
+        self._lights_block = Buffer(device, size=len(pack_lights([], [])), dynamic=True, label="lights-block")
+        self._instances = Buffer(device, size=self._max_block * 2, dynamic=True, label="instances")
+        self._params = Buffer(device, size=self._max_block, dynamic=True, label="surface-params")
+        self._bindings = {name: device.state.block_binding(name)
+                          for name in ("Frame", "Lights", "Instances", "SurfaceParams")}
+        self._tables: dict[tuple, _PassTables] = {}
+        self._tables_for: tuple | None = None
+        self._params_for: tuple | None = None
+        self._params_offsets = np.zeros(0, dtype=np.int64)
+        self._program_ids: dict[int, int] = {}
+        self._pipeline_states: dict[tuple, PipelineState] = {}
+        self._warned_deformers: set[int] = set()
         self.post = PostChain(device)
         self._hdr: RenderTarget | None = None
+        self._image_target: RenderTarget | None = None
         self._shadow_targets: dict[tuple[int, int], RenderTarget] = {}
         self._timers = GpuTimers(device) if timing else None
+        self.last_stats: FrameStats | None = None
 
-    # -- public -------------------------------------------------------------------
+    # -- public -----------------------------------------------------------------------------
+    @property
+    def default_msaa(self) -> int:
+        """Samples per pixel of views that leave ``msaa`` None: 4 on a GPU; 0 on
+        a software rasterizer, where 4x multisampling costs 2 to 3 times the
+        frame (README, "What the defaults cost")."""
+        return 0 if self.device.capabilities.is_software else min(4, self.device.capabilities.max_samples)
+
+    def samples_of(self, view: View) -> int:
+        """Samples per pixel a view is drawn with (capped by the device)."""
+        samples = self.default_msaa if view.msaa is None else view.msaa
+        return min(samples, self.device.capabilities.max_samples)
+
     def render(self, view: View, target: RenderTarget) -> FrameStats:
-        """Draw ``view`` into ``target`` (8-bit colour): the scene in linear HDR,
-        the view's post-processing passes, the sRGB encoding."""
-        viewport = view.viewport or (0, 0, target.width, target.height)
-        width, height = int(viewport[2]), int(viewport[3])
-        if width < 1 or height < 1:
+        """Draw ``view`` into ``target``: into the view's viewport of it, or all
+        of it. An sRGB target with depth and the view's sample count, for a
+        view without post effects, is drawn into directly; anything else goes
+        through a linear HDR target and the post chain."""
+        viewport = tuple(int(v) for v in (view.viewport or (0, 0, target.width, target.height)))
+        size = (viewport[2], viewport[3])
+        if size[0] < 1 or size[1] < 1:
             raise ConfigError(f"viewport {viewport} has no area")
-        stats = self.render_hdr(view, (width, height))
+        state = self.device.state
+        changes, textures = state.changes, state.texture_binds
+        frame = self.prepare(view, size)
+        samples = self.samples_of(view)
         clock = time.perf_counter()
-        with self._measure("post"):
-            self.post.run(self, view, self._hdr, target, tuple(int(v) for v in viewport))
-        stats.cpu_ms["post"] = (time.perf_counter() - clock) * 1e3
+        if not view.post and target.is_srgb and target.depth_format is not None and target.samples == samples:
+            target.set_viewport(viewport)
+            with self._measure("scene"):
+                self._draw_scene(frame, target, ScenePass(), srgb=True, viewport=viewport)
+            target.set_viewport(None)
+            frame.stats.cpu_ms["scene"] = (time.perf_counter() - clock) * 1e3
+        else:
+            hdr = self._hdr = self.hdr_target_like(size, samples, reuse=self._hdr)
+            with self._measure("scene"):
+                self._draw_scene(frame, hdr, ScenePass(), srgb=False)
+            hdr.resolve()
+            frame.stats.cpu_ms["scene"] = (time.perf_counter() - clock) * 1e3
+            clock = time.perf_counter()
+            with self._measure("post"):
+                self.post.run(PostContext(frame, self, hdr, self.post), target, viewport)
+            frame.stats.cpu_ms["post"] = (time.perf_counter() - clock) * 1e3
+        stats = frame.stats
+        stats.state_changes = state.changes - changes
+        stats.texture_binds = state.texture_binds - textures
         if self._timers is not None:
             stats.gpu_ms = self._timers.milliseconds()
+        self.last_stats = stats
         return stats
-
-    def render_hdr(self, view: View, size: tuple[int, int], *, target: RenderTarget | None = None,
-                   view_matrix: np.ndarray | None = None, projection: np.ndarray | None = None,
-                   clear: tuple[float, float, float, float] | None = None) -> FrameStats:
-        """Draw the scene in linear HDR into ``target`` (rgba16f colour and a
-        depth texture, multisampled or not; the renderer's own when None),
-        resolved. ``view_matrix`` and ``projection`` replace the camera's (for
-        lens sampling, depth layers); ``clear`` is the colour and alpha where
-        no surface is drawn (None: the view's background, alpha 1)."""
-        stats = FrameStats()
-        state = self.device.state
-        changes0, textures0 = state.changes, state.texture_binds
-        clock = time.perf_counter()
-        scene = view.scene
-
-        scene.update()
-        draw_list, light_nodes = self._draw_list(scene)
-        self.resources.collect()  # after the draw list, which may have held the last references
-        clock = self._lap(stats, "transforms", clock)
-
-        width, height = int(size[0]), int(size[1])
-        camera_world = np.asarray(view.camera.world_matrix, dtype=np.float64)
-        if view_matrix is None:
-            view_matrix = np.linalg.inv(camera_world)
-        else:
-            view_matrix = np.asarray(view_matrix, dtype=np.float64)
-            camera_world = np.linalg.inv(view_matrix)
-        if projection is None:
-            projection = view.camera.camera.projection_matrix(width / height)
-        projection = np.asarray(projection, dtype=np.float64)
-        models, lows, highs, alive, in_view = self._visible(view, draw_list, projection @ view_matrix)
-        stats.objects = draw_list.count
-        stats.visible = int(in_view.sum())
-        stats.culled = int(alive.sum()) - stats.visible
-        clock = self._lap(stats, "culling", clock)
-
-        self._resolve_groups(draw_list)
-        visible = np.flatnonzero(in_view)
-        groups = draw_list.group_index[visible]
-        keys = self._group_keys(draw_list)
-        centres = (lows[visible] + highs[visible]) * 0.5
-        depth = -(centres @ view_matrix[2, :3] + view_matrix[2, 3])
-        order = visible[sort_draws(keys[0][groups], keys[1][groups], keys[2][groups], keys[3][groups], depth)]
-        clock = self._lap(stats, "sorting", clock)
-
-        lights, jobs = self._lights(view, scene, light_nodes, draw_list, lows, highs, alive,
-                                    view_matrix, projection)
-        slot = 0
-        for job in jobs:
-            job.plan = self._plan(draw_list, job.draws, slot)
-            slot = job.plan.end_slot
-        main_plan = self._plan(draw_list, order, slot)
-        self._write_instances(models, [(job.draws, job.plan) for job in jobs] + [(order, main_plan)],
-                              main_plan.end_slot)
-        clock = self._lap(stats, "batching", clock)
-
-        shadow_maps = self._draw_shadows(draw_list, jobs, stats)
-        if target is None:
-            target = self._hdr = self.hdr_target_like((width, height), view.msaa, reuse=self._hdr)
-        self._draw_scene(view, draw_list, camera_world, view_matrix, projection, lights, jobs, shadow_maps,
-                         main_plan, target, clear or (*view.background, 1.0), stats)
-        stats.shadow_maps = len(jobs)
-        stats.state_changes = state.changes - changes0
-        stats.texture_binds = state.texture_binds - textures0
-        self._lap(stats, "submission", clock)
-        return stats
-
-    def depth_range(self, view: View, aspect: float) -> tuple[float, float] | None:
-        """The nearest and farthest distance in front of the camera (metres
-        along its view axis) that the bounding boxes of the drawables in view
-        reach, clamped to the camera's near and far; None when nothing is in
-        view. Depth layers and lens effects use it to bound their work."""
-        scene = view.scene
-        scene.update()
-        draw_list, _ = self._draw_list(scene)
-        camera = view.camera.camera
-        view_matrix = np.linalg.inv(np.asarray(view.camera.world_matrix, dtype=np.float64))
-        projection = np.asarray(camera.projection_matrix(aspect), dtype=np.float64)
-        _, lows, highs, _, in_view = self._visible(view, draw_list, projection @ view_matrix)
-        if not in_view.any():
-            return None
-        lows, highs = lows[in_view], highs[in_view]
-        corners = np.stack([np.where(np.array(bits, bool), highs, lows)
-                            for bits in np.ndindex(2, 2, 2)], axis=1)  # (boxes, 8, 3)
-        depths = -(corners @ view_matrix[2, :3] + view_matrix[2, 3])
-        far = camera.far if camera.far is not None else np.inf
-        return (float(np.clip(depths.min(), camera.near, far)), float(np.clip(depths.max(), camera.near, far)))
 
     def render_image(self, view: View, size: tuple[int, int]) -> np.ndarray:
-        """Draw ``view`` at ``size`` (width, height) and return (rows, columns, 4) uint8 sRGB."""
-        target = RenderTarget(self.device, size, color=("rgba8",), depth=None, label="image")
-        try:
-            self.render(view, target)
-            return target.read()
-        finally:
-            target.release()
+        """Draw ``view`` at ``size`` (width, height) and return (rows, columns, 4)
+        uint8 sRGB, top row first. The target is kept for the next call."""
+        samples = self.samples_of(view)
+        target = self._image_target
+        if target is None or target.samples != samples:
+            if target is not None:
+                target.release()
+            target = self._image_target = RenderTarget(self.device, size, color=("srgba8",), depth="depth24",
+                                                       samples=samples, label="image")
+        target.resize(size)
+        self.render(view, target)
+        return target.read()
+
+    def draw_scene(self, frame: Frame, target: RenderTarget, scene_pass: ScenePass = ScenePass()) -> None:
+        """Draw a prepared frame's scene again into an HDR target (see
+        :meth:`hdr_target_like`), resolved: the typed scene-pass API post
+        effects use (through :meth:`PostContext.draw_scene`). The frame's
+        lights and shadow maps are reused; the cull is redone only as far as
+        the pass's frustum differs from the camera's."""
+        frame.stats.redraws += 1
+        self._draw_scene(frame, target, scene_pass, srgb=False)
+        target.resolve()
 
     @property
     def hdr_target(self) -> RenderTarget | None:
-        """The linear HDR colour and depth of the last frame (resolved)."""
+        """The linear HDR colour and depth of the last frame drawn through the post chain (resolved)."""
         return self._hdr
 
     def hdr_target_like(self, size: tuple[int, int], samples: int = 0, *,
@@ -230,248 +204,333 @@ class Renderer:
 
     def release(self) -> None:
         """Free the renderer's GPU objects (programs stay in the device's cache)."""
-        for resource in (self._frame_block, self._lights_block, self._instances, self.post, self.resources):
+        for resource in (self._frame_block, self._lights_block, self._instances, self._params, self.post,
+                         self.resources):
             resource.release()
-        for target in [self._hdr, *self._shadow_targets.values()]:
+        for target in [self._hdr, self._image_target, *self._shadow_targets.values()]:
             if target is not None:
                 target.release()
 
-    # -- frame stages ---------------------------------------------------------------
+    # -- preparing a frame --------------------------------------------------------------------
+    def prepare(self, view: View, size: tuple[int, int]) -> Frame:
+        """Prepare the frame of ``view`` at ``size``: world rows of moved nodes,
+        the camera's cull, the lights, and every shadow map, drawn. ``render``
+        does this first; :meth:`draw_scene` then draws the frame into any HDR
+        target, as often as needed."""
+        stats = FrameStats()
+        clock = time.perf_counter()
+        scene = view.scene
+        scene.update()
+        draw_list, light_nodes = self._scene_data(scene)
+        draw_list.refresh(scene)
+        self.resources.collect()  # after the refresh, which may have let go of the last references
+        clock = self._lap(stats, "transforms", clock)
+
+        camera_world = np.asarray(view.camera.world_matrix, dtype=np.float64)
+        view_matrix = np.linalg.inv(camera_world)
+        projection = np.asarray(view.camera.camera.projection_matrix(size[0] / size[1]), dtype=np.float64)
+        node_index = draw_list.node_index
+        alive = scene.visible[node_index] & ((scene.layers[node_index] & view.layers) != 0)
+        visible = alive & boxes_in_frustum(frustum_planes(projection @ view_matrix), draw_list.world_lows,
+                                           draw_list.world_highs)
+        stats.objects = draw_list.count
+        stats.visible = int(visible.sum())
+        stats.culled = int(alive.sum()) - stats.visible
+        clock = self._lap(stats, "culling", clock)
+
+        lights, shadows = self._lights(view, scene, light_nodes, draw_list, alive, view_matrix, projection)
+        frame = Frame(view, size, draw_list, camera_world, view_matrix, projection, alive, visible, lights, [], stats)
+        with self._measure("shadows"):
+            frame.shadows = [self._draw_shadow(frame, job, slot) for slot, job in enumerate(shadows)]
+        self._lights_block.orphan()
+        self._lights_block.write(pack_lights(lights, [(j.matrix, j.light, j.normal_offset, j.perspective)
+                                                      for j in frame.shadows]))
+        self._lap(stats, "lights", clock)
+        return frame
+
     @staticmethod
     def _lap(stats: FrameStats, stage: str, since: float) -> float:
         now = time.perf_counter()
         stats.cpu_ms[stage] = (now - since) * 1e3
         return now
 
-    def _draw_list(self, scene: Scene) -> tuple[DrawList, list]:
-        """The scene's drawables and light nodes, rebuilt when its structure or content changed."""
+    def _scene_data(self, scene: Scene) -> tuple[DrawList, list]:
+        """The scene's draw list and light nodes, rebuilt when its structure or content changed."""
         versions = (scene.structure_version, scene.content_version)
-        cached = self._draw_lists.get(scene)
-        if cached is not None and cached[0] == versions:
-            return cached[1], cached[2]
-        draw_list = build_draw_list(scene, self.default_material)
-        light_nodes = [n for n in scene.nodes if n.light is not None]
-        self._draw_lists[scene] = (versions, draw_list, light_nodes)
-        return draw_list, light_nodes
+        cached = self._scenes.get(scene)
+        if cached is not None and cached[0].versions == versions:
+            return cached
+        draw_list = DrawList(scene, self.default_material)
+        cached = self._scenes[scene] = (draw_list, [n for n in scene.nodes if n.light is not None])
+        return cached
 
-    def _visible(self, view: View, draw_list: DrawList, view_projection: np.ndarray):
-        """World matrices and boxes of the drawables, which are alive (visible,
-        on the view's layers) and which of those the frustum keeps."""
-        scene = view.scene
-        models = scene.world[draw_list.node_index]
-        lows, highs = self._world_boxes(draw_list, models, scene.transform_version)
-        node_index = draw_list.node_index
-        alive = scene.visible[node_index] & ((scene.layers[node_index] & view.layers) != 0)
-        in_view = alive & boxes_in_frustum(frustum_planes(view_projection), lows, highs)
-        return models, lows, highs, alive, in_view
-
-    @staticmethod
-    def _world_boxes(draw_list: DrawList, models: np.ndarray, transform_version: int):
-        """World boxes of every drawable, recomputed only when something moved."""
-        cached = draw_list.world_boxes
-        if cached is None or cached[0] != transform_version:
-            cached = draw_list.world_boxes = (transform_version,
-                                              *transform_boxes(models, draw_list.lows, draw_list.highs))
-        return cached[1], cached[2]
-
-    def _resolve_groups(self, draw_list: DrawList) -> None:
-        """Pick each group's program and state from its effect's declaration,
-        again whenever its material or primitive changed."""
-        if draw_list.resolved_at == last_change():
-            return
-        draw_list.resolved_at = last_change()
-        for group in draw_list.groups:
-            version = (group.material.version, group.primitive.version)
-            if group.resolved_version == version:
-                continue
-            material, primitive = group.material, group.primitive
-            effect = get_effect(material.effect)
-            effect.check_material(material)
-            defines = effect.defines(material, primitive.attributes)
-            defines["INSTANCE_CAPACITY"] = self.instance_capacity
-            group.program = self.device.programs.get(vertex=effect.vertex, fragment=effect.fragment,
-                                                     defines=defines)
-            group.program_id = self._program_ids.setdefault(id(group.program), len(self._program_ids))
-            blended = group.pass_index == PASS_BLEND
-            group.state = PipelineState(cull="none" if material.double_sided else "back",
-                                        blend="alpha" if blended else "opaque", depth_write=not blended)
-            group.effect = effect
-            group.textures = [(slot.uniform, slot.name) for slot in effect.textures if defines.get(slot.define)]
-            group.scene_draw = group.shadow_draw = None  # made when first drawn
-            group.triangles = primitive.triangle_count
-            group.resolved_version = version
-            draw_list.keys = None
-
-    @staticmethod
-    def _group_keys(draw_list: DrawList) -> tuple[np.ndarray, ...]:
-        """Per-group sort keys (pass, program, material, primitive), rebuilt after groups resolve."""
-        if draw_list.keys is None:
-            g = draw_list.groups
-            draw_list.keys = (np.array([x.pass_index for x in g], dtype=np.int64),
-                              np.array([x.program_id for x in g], dtype=np.int64),
-                              np.array([x.material_id for x in g], dtype=np.int64),
-                              np.array([x.primitive_id for x in g], dtype=np.int64))
-        return draw_list.keys
-
-    def _lights(self, view, scene, light_nodes, draw_list, lows, highs, alive, view_matrix, projection):
-        """The frame's lights and a shadow job for each that casts shadows."""
-        visible = scene.visible
-        active = [n for n in light_nodes if visible[n._index]]
+    def _lights(self, view, scene, light_nodes, draw_list, alive, view_matrix, projection):
+        """The frame's lights (those with shadow maps first) and a shadow job for each that casts shadows."""
+        shown = scene.visible[scene.indices_of(light_nodes)] if light_nodes else np.zeros(0, dtype=bool)
+        active = [n for n, on in zip(light_nodes, shown.tolist()) if on]
         if len(active) > MAX_LIGHTS:
             warnings.warn(f"the scene has {len(active)} lights; the first {MAX_LIGHTS} are used",
-                          RenderWarning, stacklevel=3)
+                          RenderWarning, stacklevel=4)
             active = active[:MAX_LIGHTS]
-        lights, jobs = [], []
-        casters = caster_box = None
-        if view.shadows.enabled and any(n.light.cast_shadows for n in active):
-            casters = alive & draw_list.casts_shadows
-            if casters.any():
-                caster_box = (lows[casters].min(axis=0), highs[casters].max(axis=0))
+        casters = alive & draw_list.casts
+        caster_box = (draw_list.world_lows[casters].min(axis=0), draw_list.world_highs[casters].max(axis=0)) \
+            if casters.any() else None
+        shadowed, plain, jobs = [], [], []
         for node in active:
             light = node.light
             light.validate()
             matrix = node.world_matrix.astype(np.float64)
-            position = matrix[:3, 3]
-            direction = -matrix[:3, 2] / np.linalg.norm(matrix[:3, 2])
-            slot = -1
+            entry = (light, matrix[:3, 3], -matrix[:3, 2] / np.linalg.norm(matrix[:3, 2]))
             if light.cast_shadows and view.shadows.enabled and caster_box is not None:
                 if len(jobs) == MAX_SHADOWS:
                     warnings.warn(f"more than {MAX_SHADOWS} lights cast shadows; light {node.name!r} "
-                                  "lights without them", RenderWarning, stacklevel=3)
+                                  "lights without them", RenderWarning, stacklevel=4)
                 else:
-                    job = self._shadow_job(light, position, direction, view, view_matrix, projection,
-                                           caster_box, casters, lows, highs)
-                    slot = len(jobs)
-                    jobs.append(job)
-            lights.append((light, position, direction, slot))
-        return lights, jobs
+                    jobs.append(self._shadow_job(light, entry[1], entry[2], view, view_matrix, projection,
+                                                 caster_box))
+                    shadowed.append(entry)
+                    continue
+            plain.append(entry)
+        return shadowed + plain, jobs
 
-    def _shadow_job(self, light, position, direction, view, view_matrix, projection, caster_box, casters,
-                    lows, highs) -> _ShadowJob:
+    @staticmethod
+    def _shadow_job(light, position, direction, view, view_matrix, projection, caster_box) -> ShadowJob:
         size = light.shadow.map_size
         if light.kind == "directional":
             receivers = view_slice_corners(view_matrix, projection, view.shadows.distance)
             matrix, texel = directional_shadow_matrix(direction, receivers, caster_box, size, view.shadows.stable)
-            perspective = False
-        else:
-            corners = caster_box[0] + (caster_box[1] - caster_box[0]) * np.array(
-                [[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)])
-            farthest = float(np.max(np.linalg.norm(corners - position, axis=1)))
-            far = min(light.range, farthest) if light.range else farthest
-            matrix, texel = spot_shadow_matrix(position, direction, light.outer_cone_angle,
-                                               max(far * 1e-3, 0.01), far, size)
-            perspective = True
-        in_light = casters & boxes_in_frustum(frustum_planes(matrix), lows, highs)
-        draws = np.flatnonzero(in_light)
-        return _ShadowJob(light, matrix, light.shadow.normal_bias * texel, perspective, draws)
+            return ShadowJob(light, matrix, light.shadow.normal_bias * texel, False)
+        corners = caster_box[0] + (caster_box[1] - caster_box[0]) * (_CUBE * 0.5 + 0.5)
+        farthest = float(np.max(np.linalg.norm(corners - position, axis=1)))
+        far = min(light.range, farthest) if light.range else farthest
+        matrix, texel = spot_shadow_matrix(position, direction, light.outer_cone_angle, max(far * 1e-3, 0.01), far,
+                                           size)
+        return ShadowJob(light, matrix, light.shadow.normal_bias * texel, True)
 
-    def _plan(self, draw_list: DrawList, draws: np.ndarray, first_slot: int) -> BatchPlan:
-        return plan_batches(draw_list.group_index[draws], self.instance_capacity, self._slot_alignment, first_slot)
+    def _draw_shadow(self, frame: Frame, job: ShadowJob, slot: int) -> ShadowJob:
+        """Draw one shadow map: the casters in the light's frustum, depth only."""
+        size = job.light.shadow.map_size
+        target = self._shadow_targets.get((slot, size))
+        if target is None:
+            target = RenderTarget(self.device, (size, size), color=(), depth="depth24", label=f"shadow{slot}")
+            target.depth_texture.set_sampling(compare="<=", mipmap=None, wrap="clamp")
+            self._shadow_targets[(slot, size)] = target
+        target.clear(depth=1.0)
+        draw_list = frame.draw_list
+        casters = frame.alive & draw_list.casts
+        draws = np.flatnonzero(casters & boxes_in_frustum(frustum_planes(job.matrix), draw_list.world_lows,
+                                                          draw_list.world_highs))
+        centres = (draw_list.world_lows[draws] + draw_list.world_highs[draws]) * 0.5
+        depth = centres @ job.matrix[2, :3]  # along the light, for early depth rejection
+        camera = frame.camera_world[:3, 3]
+        block = pack_frame(np.eye(4), job.matrix, camera, frame.view.exposure, (0, 0, 0), (0, 0, 0), frame.view.time,
+                           (size, size))
+        self._execute(frame, "depth", draws, depth, block, srgb=False, shadow_maps=())
+        frame.stats.shadow_maps += 1
+        return ShadowJob(job.light, job.matrix, job.normal_offset, job.perspective, target.depth_texture)
 
-    def _write_instances(self, models: np.ndarray, passes, slot_count: int) -> None:
-        """One upload of every pass's model matrices (column-major), each at its
-        batch's slot; the padding after the last slot keeps a whole block bindable."""
-        data = np.zeros((slot_count + self.instance_capacity, 4, 4), dtype=np.float32)
-        for draws, plan in passes:
-            data[plan.draw_slots] = models[draws].transpose(0, 2, 1)
-        payload = data.tobytes()
-        self._instances.orphan(max(len(payload), self._instances.size))
-        self._instances.write(payload)
-
-    def _submit(self, draw_list: DrawList, plan: BatchPlan, shadow: bool, stats: FrameStats, use_group=None):
-        """Issue a plan's batches; ``use_group`` binds a group's program and
-        material when either differs from the last group's."""
-        groups = draw_list.groups
-        bind = self._instances.uniform_block_binder()
-        binding = self._bindings["Instances"]
-        block = self.instance_capacity * _MAT4_BYTES
-        previous = program = material = draw = None
-        for g, slot, count in zip(plan.group.tolist(), plan.slot.tolist(), plan.count.tolist()):
-            group = groups[g]
-            if group is not previous:
-                previous = group
-                if use_group is not None and (group.program is not program or group.material is not material):
-                    program, material = group.program, group.material
-                    use_group(group)
-                draw = (group.shadow_draw if shadow else group.scene_draw) or self._prepare_draw(group, shadow)
-            bind(binding, slot * _MAT4_BYTES, block)
-            draw(count)
-        triangles = np.array([g.triangles for g in groups], dtype=np.int64)
-        stats.draws += len(plan.count)
-        stats.instances += int(plan.count.sum())
-        stats.triangles += int((triangles[plan.group] * plan.count).sum())
-
-    def _prepare_draw(self, group, shadow: bool):
-        """The group's draw function for the scene or the shadow pass, made when first drawn."""
-        program = self._depth_program if shadow else group.program
-        draw = self.resources.vertex_array(program, group.primitive).prepare(group.primitive.mode)
-        if shadow:
-            group.shadow_draw = draw
-        else:
-            group.scene_draw = draw
-        return draw
-
-    def _draw_shadows(self, draw_list: DrawList, jobs, stats: FrameStats) -> list:
-        maps = []
-        state = self.device.state
-        with self._measure("shadows"):
-            for slot, job in enumerate(jobs):
-                size = job.light.shadow.map_size
-                target = self._shadow_targets.get((slot, size))
-                if target is None:
-                    target = RenderTarget(self.device, (size, size), color=(), depth="depth24",
-                                          label=f"shadow{slot}")
-                    target.depth_texture.set_sampling(compare="<=", mipmap=None, wrap="clamp")
-                    self._shadow_targets[(slot, size)] = target
-                target.clear(depth=1.0)
-                state.apply(_SHADOW_STATE)
-                self._depth_program.set("u_light_view_projection", job.matrix)
-                stats.program_binds += 1
-                self._submit(draw_list, job.plan, True, stats)
-                maps.append(target.depth_texture)
-        return maps
-
-    def _draw_scene(self, view, draw_list, camera_world, view_matrix, projection, lights, jobs, shadow_maps,
-                    plan, hdr: RenderTarget, clear, stats: FrameStats) -> None:
+    # -- passes -------------------------------------------------------------------------------
+    def _draw_scene(self, frame: Frame, target: RenderTarget, scene_pass: ScenePass, *, srgb: bool,
+                    viewport=None) -> None:
+        """One colour pass over the frame into ``target`` (pre-exposed linear;
+        encoded by the target when ``srgb``)."""
+        view = frame.view
+        view_matrix = frame.view_matrix if scene_pass.view_matrix is None else \
+            np.asarray(scene_pass.view_matrix, dtype=np.float64)
+        projection = frame.projection if scene_pass.projection is None else \
+            np.asarray(scene_pass.projection, dtype=np.float64)
+        draw_list = frame.draw_list
+        visible = frame.visible
+        if scene_pass.view_matrix is not None or scene_pass.projection is not None:
+            view_projection = projection @ view_matrix
+            candidates = frame.visible if _inside(view_projection, frame.projection @ frame.view_matrix) else frame.alive
+            visible = candidates & boxes_in_frustum(frustum_planes(view_projection), draw_list.world_lows,
+                                                    draw_list.world_highs)
+        draws = np.flatnonzero(visible)
+        centres = (draw_list.world_lows[draws] + draw_list.world_highs[draws]) * 0.5
+        depth = -(centres @ view_matrix[2, :3] + view_matrix[2, 3])
+        camera_world = np.linalg.inv(view_matrix)
+        background = np.asarray(view.background, dtype=np.float64) * view.exposure
+        clear = scene_pass.clear if scene_pass.clear is not None else (*background, 1.0)
+        target.clear(color=clear, viewport=viewport)
         ambient = view.ambient
-        self._frame_block.write(pack_frame(view_matrix, projection, camera_world[:3, 3], view.exposure,
-                                           ambient.sky_color, ambient.ground_color, view.time, hdr.size))
-        self._lights_block.write(pack_lights(lights, [(j.matrix, j.light, j.normal_offset, j.perspective)
-                                                      for j in jobs]))
-        self._frame_block.bind_to_uniform_block(self._bindings["Frame"])
+        block = pack_frame(view_matrix, projection, camera_world[:3, 3], view.exposure, ambient.sky_color,
+                           ambient.ground_color, view.time, frame.size)
         self._lights_block.bind_to_uniform_block(self._bindings["Lights"])
+        self._execute(frame, "color", draws, depth, block, srgb=srgb,
+                      shadow_maps=[job.map for job in frame.shadows])
+
+    def _execute(self, frame: Frame, kind: str, draws: np.ndarray, depth: np.ndarray, frame_block: bytes, *,
+                 srgb: bool, shadow_maps) -> None:
+        """Sort, batch, upload and submit one pass's draws (the bound target is drawn into)."""
+        stats = frame.stats
+        stats.passes += 1
+        draw_list = frame.draw_list
+        lights = len(frame.lights) if kind == "color" else 0
+        tables = self._pass_tables(draw_list, kind, lights, len(shadow_maps), srgb)
+        groups = draw_list.group_of[draws]
+        order = draws[sort_draws(tables.pass_index[groups], tables.program_id[groups], groups, depth)]
+        strides = INSTANCE_BASE_BYTES + 16 * tables.slots
+        capacities = self._max_block // strides
+        plan = plan_batches(draw_list.group_of[order], strides, np.minimum(capacities, 1024), self._align)
+        if not len(plan.group):
+            return
+        self._upload_instances(draw_list, order, plan, tables.slots)
+        self._frame_block.orphan()
+        self._frame_block.write(frame_block)
+        self._frame_block.bind_to_uniform_block(self._bindings["Frame"])
+        self._bind_params(draw_list)
+
         state = self.device.state
         resources = self.resources
-        shadows = [shadow_maps[s] if s < len(shadow_maps) else resources.unused_shadow_map
-                   for s in range(MAX_SHADOWS)]
-        programs = set()
-        current = [None]
+        bind = self._instances.uniform_block_binder()
+        bind_params = self._params.uniform_block_binder()
+        instances_binding, params_binding = self._bindings["Instances"], self._bindings["SurfaceParams"]
+        states, groups_list = tables.states, draw_list.groups
+        offsets = self._params_offsets
+        block_bytes = np.minimum(capacities, 1024) * strides
+        previous = program = None
+        draw = None
+        shadows_bound: set[int] = set()
+        for g, offset, count in zip(plan.group.tolist(), plan.offset.tolist(), plan.count.tolist()):
+            if g != previous:
+                previous = g
+                group, st = groups_list[g], states[g]
+                if st.program is not program:
+                    program = st.program
+                    stats.program_binds += 1
+                    if st.frame_textures and id(program) not in shadows_bound:
+                        shadows_bound.add(id(program))
+                        for index, shadow_map in enumerate(shadow_maps):
+                            program.bind_texture("u_shadow_maps", shadow_map, index=index)
+                state.apply(st.state)
+                layout = group.layout
+                bind_params(params_binding, int(offsets[g]), layout.block_size)
+                refs = group.material.textures
+                for uniform, slot in st.textures:
+                    ref = refs[slot]
+                    program.bind_texture(uniform, resources.texture(ref.texture), resources.sampler(ref.sampler))
+                key = (group.primitive.data_version, resources.generation)
+                if st.draw_key != key:
+                    st.draw = resources.vertex_array(program, group.primitive).prepare(group.primitive.mode)
+                    st.draw_key = key
+                draw = st.draw
+                size = int(block_bytes[g])
+            bind(instances_binding, offset, size)
+            draw(count)
+        stats.draws += len(plan.count)
+        stats.instances += int(plan.count.sum())
+        stats.triangles += int((tables.triangles[plan.group] * plan.count).sum())
 
-        def use_group(group):
-            program, material = group.program, group.material
-            if program is not current[0]:
-                current[0] = program
-                stats.program_binds += 1
-            if program not in programs:  # first use this frame: the frame's shadow maps
-                programs.add(program)
-                if group.effect.lit:
-                    for slot, shadow in enumerate(shadows):
-                        program.bind_texture("u_shadow_maps", shadow, index=slot)
-            state.apply(group.state)
-            program.update(group.effect.uniform_values(material), skip_missing=True)
-            refs = material.textures
-            for uniform, slot_name in group.textures:
-                ref = refs[slot_name]
-                program.bind_texture(uniform, resources.texture(ref.texture), resources.sampler(ref.sampler))
+    def _upload_instances(self, draw_list: DrawList, order: np.ndarray, plan, slots: np.ndarray) -> None:
+        """One upload of a pass's instance data: every draw's model and normal
+        matrices and per-instance parameters at its batch's offset. The
+        padding after the last batch keeps a whole block bindable there."""
+        data = np.zeros((plan.end + self._max_block) // 4, dtype=np.float32)
+        per_draw = slots[draw_list.group_of[order]]
+        for count in np.unique(per_draw).tolist():
+            chosen = np.flatnonzero(per_draw == count)
+            rows = order[chosen]
+            values = draw_list.base[rows]
+            if count:
+                values = np.concatenate([values, draw_list.instance_values[rows, :4 * count]], axis=1)
+            positions = (plan.draw_offsets[chosen] // 4)[:, None] + np.arange(BASE_FLOATS + 4 * count)
+            data[positions] = values
+        self._instances.orphan(max(data.nbytes, self._instances.size))
+        self._instances.write(data)
 
-        with self._measure("scene"):
-            hdr.clear(color=clear)
-            self._submit(draw_list, plan, False, stats, use_group)
-        hdr.resolve()
+    def _bind_params(self, draw_list: DrawList) -> None:
+        """Pack every group's SurfaceParams block, when the groups or their materials' values changed."""
+        key = (id(draw_list), draw_list.grouping, draw_list.values_version)
+        if self._params_for == key:
+            return
+        self._params_for = key
+        offsets, chunks, position = [], [], 0
+        for group in draw_list.groups:
+            offsets.append(position)
+            block = group.layout.pack_block(group.material)
+            chunks.append(block + bytes(-len(block) % self._align))
+            position += len(chunks[-1])
+        payload = b"".join(chunks) + bytes(self._align)
+        self._params_offsets = np.asarray(offsets, dtype=np.int64)
+        self._params.orphan(max(len(payload), self._params.size))
+        self._params.write(payload)
+
+    # -- the renderer's tables per group ------------------------------------------------------
+    def _pass_tables(self, draw_list: DrawList, kind: str, lights: int, shadows: int, srgb: bool) -> _PassTables:
+        """The group states for one kind of pass (made again when the groups are)."""
+        owner = (id(draw_list), draw_list.grouping)
+        if self._tables_for != owner:
+            self._tables_for = owner
+            self._tables.clear()
+        key = (kind, lights, shadows, srgb)
+        tables = self._tables.get(key)
+        if tables is None:
+            states = [self._group_state(g, kind, lights, shadows, srgb) for g in draw_list.groups]
+            tables = self._tables[key] = _PassTables(states, draw_list)
+        return tables
+
+    def _group_state(self, group, kind: str, lights: int, shadows: int, srgb: bool) -> _GroupState:
+        material, primitive, surface, layout = group.material, group.primitive, group.surface, group.layout
+        if group.deformer is not None and id(group.deformer) not in self._warned_deformers:
+            self._warned_deformers.add(id(group.deformer))
+            warnings.warn(f"primitive {primitive.name!r} is skinned or has morph targets; this renderer does not "
+                          "deform meshes yet, so it is drawn in its rest pose", RenderWarning, stacklevel=5)
+        attributes = frozenset(a for a in primitive.attributes if a in ATTRIBUTE_DEFINES)
+        textures = []
+        for slot in surface.textures:
+            ref = material.textures.get(slot.name)
+            if ref is None:
+                continue
+            if slot.kind == "2d" and f"TEXCOORD_{ref.texcoord}" not in primitive.attributes:
+                warnings.warn(f"material {material.name!r} samples {slot.name} with TEXCOORD_{ref.texcoord}, "
+                              "which the primitive lacks; the slot is drawn empty", RenderWarning, stacklevel=5)
+                continue
+            textures.append((slot.name, int(ref.texcoord)))
+        if kind == "depth":
+            masked = material.alpha_mode != "opaque"  # blended casters cast where alpha reaches the cutoff
+            variant = Variant("depth", surface.name if masked else None, attributes if masked else frozenset(),
+                              layout.slot_count, tuple(textures) if masked else (), "mask" if masked else "opaque")
+            state = self._pipeline(cull="none", polygon_offset=SHADOW_POLYGON_OFFSET, color_mask=(False,) * 4)
+            program = self.variants.program(variant, surface if masked else None, layout if masked else None)
+        else:
+            blended = material.alpha_mode == "blend"
+            variant = Variant("color", surface.name, attributes, layout.slot_count, tuple(textures),
+                              material.alpha_mode, material.double_sided, lights if surface.lit else 0,
+                              shadows if surface.lit else 0)
+            state = self._pipeline(cull="none" if material.double_sided else surface.cull,
+                                   blend=surface.blend if blended else "opaque",
+                                   depth_write=surface.depth_write and not blended, depth_test=surface.depth_test,
+                                   polygon_offset=surface.polygon_offset, front_face="cw" if group.mirrored else "ccw",
+                                   srgb_write=srgb)
+            program = self.variants.program(variant, surface, layout)
+        bound = [(f"u_{name}", name) for name, _ in variant.textures if program.has(f"u_{name}")]
+        program_id = self._program_ids.setdefault(id(program), len(self._program_ids))
+        return _GroupState(program, program_id, state, bound, program.has("u_shadow_maps"))
+
+    def _pipeline(self, **fields) -> PipelineState:
+        """One pipeline state object per distinct state, so the state cache compares by identity."""
+        key = tuple(sorted(fields.items()))
+        state = self._pipeline_states.get(key)
+        if state is None:
+            state = self._pipeline_states[key] = PipelineState(**fields)
+        return state
 
     def _measure(self, name: str):
-        # A scene drawn again inside a post pass (depth layers, lens samples)
-        # counts towards that pass: timer queries cannot nest.
+        # Timer queries cannot nest: scene redraws inside a post pass count towards it.
         if self._timers is None or self._timers.active is not None:
             return nullcontext()
         return self._timers.measure(name)
+
+
+def _inside(view_projection: np.ndarray, outer: np.ndarray) -> bool:
+    """Whether the frustum of ``view_projection`` lies inside that of
+    ``outer`` (so culling against it may start from what ``outer`` kept)."""
+    corners = np.c_[_CUBE, np.ones(8)] @ np.linalg.inv(view_projection).T
+    if np.any(corners[:, 3] <= 1e-12):
+        return False  # a corner at infinity
+    points = corners[:, :3] / corners[:, 3:4]
+    planes = frustum_planes(outer)
+    distance = points @ planes[:, :3].T + planes[:, 3]
+    scale = max(1.0, float(np.abs(points).max()))
+    return bool(np.all(distance >= -1e-6 * scale))

@@ -1,9 +1,13 @@
-"""The GPU mirror of scene data: vertex and index buffers per primitive,
-vertex arrays per (program, primitive), textures and samplers.
+"""The GPU mirror of scene data, kept by the renderer beside the scene (as
+three.js's WebGLProperties): vertex and index buffers keyed by the arrays
+they hold, vertex arrays per (program, buffer set), textures of every slot
+kind, samplers by value.
 
-Everything is made on first use, cached by the scene object's identity and
-checked against its ``version``, and released once the scene object has
-been garbage collected (a weakref finalizer queues it; :meth:`collect`
+Buffers are keyed by the memory of their array, so primitives that share
+arrays share one buffer (10,000 cubes of one box upload it once). A
+primitive's new values of the same layout are written into its buffers in
+place; a buffer and the vertex arrays using it are released once nothing
+holds its array any more (a weakref finalizer queues it; :meth:`collect`
 frees it on the GL thread at the start of the next frame).
 """
 
@@ -11,80 +15,51 @@ from __future__ import annotations
 
 import warnings
 import weakref
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..gpu import Buffer, Device, Sampler, SamplerState, Texture2D, VertexArray, VertexBinding
+from ..colorspace import srgb_decode
+from ..gpu import (Buffer, Device, Sampler, SamplerState, Texture2D, Texture3D, TextureArray, TextureCube,
+                   VertexArray, VertexBinding, vertex_data)
 from ..scene import Primitive, Texture, TextureSampler
-from .effects import RenderWarning
+from .draws import array_memory
 
+
+class RenderWarning(UserWarning):
+    """Something in the scene cannot be drawn as asked; the warning says what is drawn instead."""
+
+
+#: glTF attributes whose integer data is normalized to [0, 1] or [-1, 1].
 _NORMALIZED_WHEN_INTEGER = ("COLOR_", "TEXCOORD_", "WEIGHTS_")
 
 
-def attribute_format(name: str, array: np.ndarray) -> tuple[np.ndarray, str]:
-    """The data to upload for a vertex attribute and its moderngl format.
-    glTF's integer colours, texture coordinates and weights are normalized
-    (unsigned ones read as [0, 1] by the GPU, signed ones divided here);
-    joints and custom integers stay integers; everything else is float32."""
-    components = array.shape[1]
-    normalized = name.startswith(_NORMALIZED_WHEN_INTEGER)
-    if array.dtype in (np.uint8, np.uint16):
-        code = "f" if normalized else "u"
-        return np.ascontiguousarray(array), f"{components}{code}{array.dtype.itemsize}"
-    if array.dtype.kind == "i" and normalized:
-        return (np.maximum(array / np.iinfo(array.dtype).max, -1.0)).astype(np.float32), f"{components}f"
-    if array.dtype.kind in "iu":
-        return np.ascontiguousarray(array), f"{components}{array.dtype.kind}{array.dtype.itemsize}"
-    return np.ascontiguousarray(array, dtype=np.float32), f"{components}f"
-
-
-@dataclass
-class MeshBuffers:
-    """A primitive's vertex buffers (one per attribute) and index buffer."""
-
-    bindings: list[VertexBinding]
-    index_buffer: Buffer | None
-    index_size: int
-
-    def release(self) -> None:
-        """Free the buffers."""
-        for binding in self.bindings:
-            binding.buffer.release()
-        if self.index_buffer is not None:
-            self.index_buffer.release()
-
-
-def _shader_attribute(name: str) -> str:
+def shader_attribute(name: str) -> str:
+    """The vertex shader input that reads a glTF attribute (``TEXCOORD_0`` -> ``in_texcoord_0``)."""
     return "in_" + name.lower().lstrip("_")
 
 
-class _Entry:
-    __slots__ = ("ref", "version", "value")
+@dataclass(eq=False)
+class _BufferEntry:
+    """One GPU buffer holding one array's data, and the primitives using it."""
 
-    def __init__(self, obj, version, value):
-        self.ref = weakref.ref(obj)
-        self.version = version
-        self.value = value
+    key: tuple
+    buffer: Buffer
+    owner: weakref.ref
+    nbytes: int
+    users: int = 0
 
 
-def _texture_pixels(texture: Texture) -> tuple[np.ndarray, bool]:
-    """Pixels ready for upload and whether the GPU should decode sRGB: grey
-    images widen to RGB(A), since sRGB formats have three or four channels."""
-    image = np.asarray(texture.image)
-    if image.ndim == 2:
-        image = image[..., None]
-    channels = image.shape[2]
-    if channels == 1:
-        image = np.repeat(image, 3, axis=2)
-    elif channels == 2:
-        image = np.concatenate([np.repeat(image[..., :1], 3, axis=2), image[..., 1:]], axis=2)
-    srgb = texture.colorspace == "srgb"
-    if srgb and image.dtype != np.uint8:
-        warnings.warn(f"texture {texture.name!r} holds {image.dtype} data marked sRGB; only 8-bit images "
-                      "are decoded from sRGB, so it is used as linear", RenderWarning, stacklevel=4)
-        srgb = False
-    return np.ascontiguousarray(image), srgb
+@dataclass(eq=False)
+class _PrimitiveState:
+    """What the renderer uploaded for a primitive: its entries per attribute
+    (with the attribute versions seen) and its index entry."""
+
+    ref: weakref.ref
+    layout_version: int
+    data_version: int
+    attributes: dict = field(default_factory=dict)  # name -> (entry, VertexFormat, attribute version)
+    index: tuple | None = None  # (entry, index version)
 
 
 class GpuResources:
@@ -92,76 +67,142 @@ class GpuResources:
 
     def __init__(self, device: Device):
         self.device = device
-        self._meshes: dict[int, _Entry] = {}
-        self._textures: dict[int, _Entry] = {}
-        self._vertex_arrays: dict[tuple[int, int], VertexArray] = {}
+        self._buffers: dict[tuple, _BufferEntry] = {}
+        self._primitives: dict[int, _PrimitiveState] = {}
+        self._vertex_arrays: dict[tuple, VertexArray] = {}
+        self._textures: dict[int, tuple] = {}  # id -> (weakref, version, gpu texture)
         self._samplers: dict[TextureSampler, Sampler] = {}
-        self._dead: list[int] = []
-        self._watched: dict[int, weakref.ref] = {}
+        self._dead_owners: list[tuple] = []
+        self._dead_primitives: list[int] = []
+        self._dead_textures: list[int] = []
         self._warned_mirror = False
+        #: Counts the releases of buffers (and the vertex arrays that bound them).
+        self.generation = 0
         # Mesa's llvmpipe (22.3) blurs magnified textures when anisotropic
         # filtering is on, which real GPUs never do; use it on hardware only.
         caps = device.capabilities
         self.anisotropy = 1.0 if caps.is_software else min(8.0, caps.max_anisotropy or 1.0)
-        self.unused_shadow_map = Texture2D(device, (1, 1), "depth24", data=np.ones((1, 1), np.float32),
-                                           label="unused-shadow-map")
-        self.unused_shadow_map.set_sampling(compare="<=", mipmap=None, wrap="clamp")
 
-    # -- lookup -------------------------------------------------------------------
-    def _current(self, table: dict, key: int, obj, drop) -> _Entry | None:
-        """The entry for ``obj`` if it is up to date; a stale one is dropped."""
-        entry = table.get(key)
-        if entry is None:
-            return None
-        if entry.ref() is obj and entry.version == obj.version:
-            return entry
-        drop(key)
-        return None
-
-    def _store(self, table: dict, obj, value) -> None:
-        key = id(obj)
-        table[key] = _Entry(obj, obj.version, value)
-        watched = self._watched.get(key)
-        if watched is None or watched() is not obj:  # one finalizer per object, however often it changes
-            self._watched[key] = weakref.ref(obj)
-            weakref.finalize(obj, self._dead.append, key)
-
-    def mesh(self, primitive: Primitive) -> MeshBuffers:
-        """The primitive's buffers, uploaded on first use or after it changed."""
-        entry = self._current(self._meshes, id(primitive), primitive, self._drop_mesh)
-        if entry is not None:
-            return entry.value
-        bindings = []
-        for name, array in primitive.attributes.items():
-            data, fmt = attribute_format(name, array)
-            bindings.append(VertexBinding(Buffer(self.device, data, label=f"{primitive.name}.{name}"),
-                                          [(_shader_attribute(name), fmt)]))
-        index = primitive.indices
-        index_buffer = Buffer(self.device, index) if index is not None and len(index) else None
-        buffers = MeshBuffers(bindings, index_buffer, index.dtype.itemsize if index is not None else 4)
-        self._store(self._meshes, primitive, buffers)
-        return buffers
-
+    # -- geometry -------------------------------------------------------------------------
     def vertex_array(self, program, primitive: Primitive) -> VertexArray:
         """A vertex array binding the primitive's (current) buffers to ``program``."""
-        buffers = self.mesh(primitive)  # drops vertex arrays of stale buffers first
-        key = (id(program), id(primitive))
+        state = self._primitive_state(primitive)
+        bindings = [VertexBinding(entry.buffer, [(shader_attribute(name), fmt)])
+                    for name, (entry, fmt, _) in sorted(state.attributes.items())]
+        index = state.index[0] if state.index is not None else None
+        key = (id(program), tuple(id(b.buffer) for b in bindings), id(index.buffer) if index else None)
         vertex_array = self._vertex_arrays.get(key)
         if vertex_array is None:
-            vertex_array = VertexArray(self.device, program, buffers.bindings, buffers.index_buffer,
-                                       buffers.index_size)
+            size = primitive.indices.dtype.itemsize if index is not None else 4
+            vertex_array = VertexArray(self.device, program, bindings, index.buffer if index else None, size)
             self._vertex_arrays[key] = vertex_array
         return vertex_array
 
-    def texture(self, texture: Texture) -> Texture2D:
-        """The texture on the GPU with its full mip chain."""
-        entry = self._current(self._textures, id(texture), texture, self._drop_texture)
-        if entry is not None:
-            return entry.value
-        pixels, srgb = _texture_pixels(texture)
-        gpu = Texture2D.from_array(self.device, pixels, srgb=srgb, mipmaps=True, label=texture.name)
-        self._store(self._textures, texture, gpu)
+    def _primitive_state(self, primitive: Primitive) -> _PrimitiveState:
+        """The primitive's uploaded buffers, brought up to date: a new layout
+        binds new entries; new values of the same layout are written in place."""
+        state = self._primitives.get(id(primitive))
+        if state is not None and state.ref() is not primitive:
+            self._drop_primitive(id(primitive))
+            state = None
+        if state is not None and state.layout_version != primitive.version:
+            self._drop_primitive(id(primitive))
+            state = None
+        if state is None:
+            state = _PrimitiveState(weakref.ref(primitive), primitive.version, primitive.data_version)
+            for name, array in primitive.attributes.items():
+                data, fmt = vertex_data(array, normalized=name.startswith(_NORMALIZED_WHEN_INTEGER))
+                state.attributes[name] = (self._acquire(array, data), fmt, primitive.attribute_version(name))
+            if primitive.indices is not None and len(primitive.indices):
+                state.index = (self._acquire(primitive.indices, primitive.indices), primitive.index_version)
+            self._primitives[id(primitive)] = state
+            weakref.finalize(primitive, self._dead_primitives.append, id(primitive))
+        elif state.data_version != primitive.data_version:
+            state.data_version = primitive.data_version
+            for name, array in primitive.attributes.items():
+                entry, fmt, seen = state.attributes[name]
+                if seen != primitive.attribute_version(name):
+                    data, fmt = vertex_data(array, normalized=name.startswith(_NORMALIZED_WHEN_INTEGER))
+                    state.attributes[name] = (self._update(entry, array, data), fmt, primitive.attribute_version(name))
+            if state.index is not None and state.index[1] != primitive.index_version:
+                state.index = (self._update(state.index[0], primitive.indices, primitive.indices),
+                               primitive.index_version)
+        return state
+
+    def _acquire(self, array: np.ndarray, data: np.ndarray) -> _BufferEntry:
+        """The entry for an array's memory, uploading ``data`` (its GPU form) on first use."""
+        owner, key = array_memory(array)
+        entry = self._buffers.get(key)
+        if entry is None or entry.owner() is not owner:
+            if entry is not None:  # the memory of a dead array, reused by a new one
+                self._buffers.pop(key)
+                if not entry.users:
+                    self._release_entry(entry)
+            entry = _BufferEntry(key, Buffer(self.device, data), weakref.ref(owner), data.nbytes)
+            self._buffers[key] = entry
+            weakref.finalize(owner, self._dead_owners.append, key)
+        entry.users += 1
+        return entry
+
+    def _update(self, entry: _BufferEntry, array: np.ndarray, data: np.ndarray) -> _BufferEntry:
+        """New values for a primitive's attribute: the same array edited in
+        place, or a new array of the same layout. A buffer no other primitive
+        uses is written in place; a shared one is left to its other users."""
+        owner, key = array_memory(array)
+        if key == entry.key and entry.owner() is owner:
+            entry.buffer.write(data)  # edited in place: every user sees the same array
+            return entry
+        if key not in self._buffers and entry.users == 1 and entry.nbytes == data.nbytes:
+            if self._buffers.get(entry.key) is entry:
+                del self._buffers[entry.key]
+            entry.key, entry.owner = key, weakref.ref(owner)
+            self._buffers[key] = entry
+            weakref.finalize(owner, self._dead_owners.append, key)
+            entry.buffer.write(data)
+            return entry
+        self._unuse(entry)
+        return self._acquire(array, data)
+
+    def _unuse(self, entry: _BufferEntry) -> None:
+        """A primitive let go of an entry: free it when nothing holds its array any more."""
+        entry.users -= 1
+        if entry.users == 0 and entry.owner() is None:
+            self._release_entry(entry)
+
+    # -- textures and samplers ------------------------------------------------------------------
+    def texture(self, texture: Texture):
+        """The texture on the GPU in its slot kind (2D, cube, array, 3D), with mip chains
+        for 2D and cube images."""
+        cached = self._textures.get(id(texture))
+        if cached is not None and cached[0]() is texture and cached[1] == texture.version:
+            return cached[2]
+        if cached is not None:
+            self._drop_texture(id(texture))
+        gpu = self._upload(texture)
+        self._textures[id(texture)] = (weakref.ref(texture), texture.version, gpu)
+        weakref.finalize(texture, self._dead_textures.append, id(texture))
         return gpu
+
+    def _upload(self, texture: Texture):
+        pixels = np.asarray(texture.image)
+        srgb = texture.colorspace == "srgb"
+        if srgb and pixels.dtype != np.uint8:
+            warnings.warn(f"texture {texture.name!r} holds {pixels.dtype} data marked sRGB; only 8-bit images "
+                          "are decoded from sRGB, so it is used as linear", RenderWarning, stacklevel=4)
+            srgb = False
+        if texture.kind in ("2d", "cube"):
+            pixels = _widen_for_srgb(pixels, 2 if texture.kind == "2d" else 3)
+            if texture.kind == "2d":
+                return Texture2D.from_array(self.device, pixels, srgb=srgb, mipmaps=True, label=texture.name)
+            return TextureCube.from_faces(self.device, pixels, srgb=srgb, mipmaps=True, label=texture.name)
+        if srgb:  # arrays and volumes have no sRGB formats here: decode on the CPU
+            linear = srgb_decode(pixels / 255.0)
+            if linear.ndim == 4 and linear.shape[-1] in (2, 4):
+                linear[..., -1] = pixels[..., -1] / 255.0  # alpha is linear
+            pixels = linear.astype(np.float16)
+        if texture.kind == "array":
+            return TextureArray.from_array(self.device, pixels, label=texture.name)
+        return Texture3D.from_array(self.device, pixels, label=texture.name)
 
     def sampler(self, settings: TextureSampler) -> Sampler:
         """A sampler object for glTF-style sampler settings (shared by value)."""
@@ -183,46 +224,81 @@ class GpuResources:
             sampler = self._samplers[settings] = Sampler(self.device, state)
         return sampler
 
-    # -- lifetime -----------------------------------------------------------------
+    # -- lifetime -------------------------------------------------------------------------------
     def counts(self) -> dict[str, int]:
-        """How many meshes, vertex arrays, textures and samplers are on the GPU."""
-        return {"meshes": len(self._meshes), "vertex_arrays": len(self._vertex_arrays),
+        """How many buffers, vertex arrays, textures and samplers are on the GPU."""
+        return {"buffers": len(self._buffers), "vertex_arrays": len(self._vertex_arrays),
                 "textures": len(self._textures), "samplers": len(self._samplers)}
 
     def collect(self) -> int:
-        """Release what belonged to scene objects that no longer exist; return how many."""
-        dead, self._dead = self._dead, []
+        """Release what belonged to scene data that no longer exists; return how many."""
         released = 0
-        for key in dead:
-            # An id can be reused by a new object before this runs: check the weakref.
-            if key in self._watched and self._watched[key]() is None:
-                del self._watched[key]
-            if key in self._meshes and self._meshes[key].ref() is None:
-                self._drop_mesh(key)
+        primitives, self._dead_primitives = self._dead_primitives, []
+        for key in primitives:
+            state = self._primitives.get(key)
+            if state is not None and state.ref() is None:
+                self._drop_primitive(key)
+        owners, self._dead_owners = self._dead_owners, []
+        for key in owners:
+            entry = self._buffers.get(key)
+            # An entry still in use belongs to a primitive that moved to new values; its next
+            # upload reuses the buffer, or lets go of it.
+            if entry is not None and entry.owner() is None and entry.users == 0:
+                self._release_entry(entry)
                 released += 1
-            if key in self._textures and self._textures[key].ref() is None:
+        textures, self._dead_textures = self._dead_textures, []
+        for key in textures:
+            cached = self._textures.get(key)
+            if cached is not None and cached[0]() is None:
                 self._drop_texture(key)
                 released += 1
         return released
 
-    def _drop_mesh(self, key: int) -> None:
-        for vertex_array_key in [k for k in self._vertex_arrays if k[1] == key]:
-            self._vertex_arrays.pop(vertex_array_key).release()
-        self._meshes.pop(key).value.release()
+    def _drop_primitive(self, key: int) -> None:
+        state = self._primitives.pop(key)
+        entries = [entry for entry, _, _ in state.attributes.values()]
+        if state.index is not None:
+            entries.append(state.index[0])
+        for entry in entries:
+            self._unuse(entry)
+
+    def _release_entry(self, entry: _BufferEntry) -> None:
+        """Free a buffer and every vertex array that binds it."""
+        if self._buffers.get(entry.key) is entry:
+            del self._buffers[entry.key]
+        self.generation += 1
+        buffer_id = id(entry.buffer)
+        for key in [k for k in self._vertex_arrays if buffer_id in k[1] or k[2] == buffer_id]:
+            self._vertex_arrays.pop(key).release()
+        entry.buffer.release()
 
     def _drop_texture(self, key: int) -> None:
-        self._textures.pop(key).value.release()
+        self._textures.pop(key)[2].release()
 
     def release(self) -> None:
         """Free everything."""
         for vertex_array in self._vertex_arrays.values():
             vertex_array.release()
         self._vertex_arrays.clear()
-        for table in (self._meshes, self._textures):
-            for entry in table.values():
-                entry.value.release()
-            table.clear()
+        for entry in self._buffers.values():
+            entry.buffer.release()
+        self._buffers.clear()
+        self._primitives.clear()
+        for _, _, texture in self._textures.values():
+            texture.release()
+        self._textures.clear()
         for sampler in self._samplers.values():
             sampler.release()
         self._samplers.clear()
-        self.unused_shadow_map.release()
+
+
+def _widen_for_srgb(image: np.ndarray, image_dims: int) -> np.ndarray:
+    """Grey images widened to RGB(A), since sRGB formats have three or four channels."""
+    if image.ndim == image_dims:
+        image = image[..., None]
+    channels = image.shape[-1]
+    if channels == 1:
+        image = np.repeat(image, 3, axis=-1)
+    elif channels == 2:
+        image = np.concatenate([np.repeat(image[..., :1], 3, axis=-1), image[..., 1:]], axis=-1)
+    return np.ascontiguousarray(image)

@@ -1,6 +1,7 @@
-"""The per-frame uniform blocks, packed in std140 layout with NumPy. The
-GLSL side is ``shaders/render/frame.glsl`` and ``shaders/render/lights.glsl``;
-the two must change together."""
+"""The per-pass and per-frame uniform blocks, packed in std140 layout with
+NumPy. The GLSL side is ``shaders/render/frame.glsl`` and
+``shaders/render/lights.glsl``; the two must change together (a test packs
+known values and reads them back through a shader)."""
 
 from __future__ import annotations
 
@@ -43,13 +44,12 @@ def spot_scale_offset(inner: float, outer: float) -> tuple[float, float]:
 
 def pack_lights(lights, shadows) -> bytes:
     """The ``Lights`` block. ``lights``: (Light, world position, direction the
-    light travels, shadow slot or -1) for up to MAX_LIGHTS lights;
-    ``shadows``: (world-to-shadow-clip matrix, Light, normal offset, perspective)
-    for up to MAX_SHADOWS shadow maps."""
-    data = np.zeros(4 + 16 * MAX_LIGHTS + 16 * MAX_SHADOWS + 4 * MAX_SHADOWS, dtype=np.float32)
-    data[0] = len(lights)
-    for i, (light, position, direction, slot) in enumerate(lights):
-        base = 4 + 16 * i
+    light travels) for up to MAX_LIGHTS lights, those with shadow maps first;
+    ``shadows``: (world-to-shadow-clip matrix, Light, normal offset,
+    perspective) of each shadowed light, in the same order, up to MAX_SHADOWS."""
+    data = np.zeros(16 * MAX_LIGHTS + 16 * MAX_SHADOWS + 4 * MAX_SHADOWS, dtype=np.float32)
+    for i, (light, position, direction) in enumerate(lights):
+        base = 16 * i
         data[base:base + 3] = position
         data[base + 3] = light.range or 0.0
         data[base + 4:base + 7] = direction
@@ -57,8 +57,7 @@ def pack_lights(lights, shadows) -> bytes:
         data[base + 8:base + 11] = np.asarray(light.color, dtype=np.float32) * light.intensity
         if light.kind == "spot":
             data[base + 12:base + 14] = spot_scale_offset(light.inner_cone_angle, light.outer_cone_angle)
-        data[base + 14] = slot
-    matrices = 4 + 16 * MAX_LIGHTS
+    matrices = 16 * MAX_LIGHTS
     params = matrices + 16 * MAX_SHADOWS
     for i, (matrix, light, normal_offset, perspective) in enumerate(shadows):
         data[matrices + 16 * i:matrices + 16 * (i + 1)] = _column_major(matrix)

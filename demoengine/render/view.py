@@ -7,7 +7,8 @@ from dataclasses import dataclass, field
 
 from ..errors import ConfigError
 from ..scene import Node, Scene
-from .options import AmbientOptions, ShadowOptions, option, validate_options
+from ..params import check_fields, param_field
+from .options import AmbientOptions, ShadowOptions
 
 
 @dataclass
@@ -27,14 +28,15 @@ class View:
     layers: int = 0xFFFFFFFF
     shadows: ShadowOptions = field(default_factory=ShadowOptions)
     ambient: AmbientOptions = field(default_factory=AmbientOptions)
-    background: tuple[float, float, float] = option((0.0, 0.0, 0.0), range=(0.0, 1e6),
-                                                    doc="linear RGB behind everything")
-    exposure: float = option(1.0, range=(0.0, 1e6), doc="scale from scene radiance to display values")
-    msaa: int = option(4, range=(0, 16), doc="samples per pixel of the scene pass (capped by the device)")
-    time: float = option(0.0, unit="s", doc="the frame's time, for effects that animate with it")
+    background: tuple[float, float, float] = param_field("color3", (0.0, 0.0, 0.0), range=(0.0, 1e6),
+                                                         doc="linear RGB behind everything")
+    exposure: float = param_field("float", 1.0, range=(0.0, 1e6), doc="scale from scene radiance to display values")
+    msaa: int | None = param_field("int", None, range=(0, 16), optional=True, animatable=False,
+                                   doc="samples per pixel of the scene pass (None: the renderer's default)")
+    time: float = param_field("float", 0.0, unit="s", doc="the frame's time, for effects that animate with it")
     post: list = field(default_factory=list)  # PostPass objects, run in order after the scene pass
 
     def __post_init__(self):
         if self.camera.camera is None:
             raise ConfigError(f"view camera node {self.camera.name!r} carries no Camera")
-        validate_options(self)
+        check_fields(self)

@@ -13,7 +13,6 @@ from ..errors import ConfigError
 from ..geometry.transforms import slerp
 
 INTERPOLATIONS = ("STEP", "LINEAR", "CUBICSPLINE")
-NODE_PATHS = ("translation", "rotation", "scale", "weights")
 
 
 class AnimationSampler:
@@ -74,46 +73,24 @@ class AnimationSampler:
         return value / np.linalg.norm(value) if rotation else value
 
 
-def _set_path(target, path: str, value: np.ndarray) -> None:
-    """Set ``target.a.b`` (attributes) or ``target.a["b"]`` (mappings) for a path ``"a/b"``."""
-    parts = path.split("/")
-    holder = target
-    for part in parts[:-1]:
-        holder = holder[part] if isinstance(holder, dict) else getattr(holder, part)
-    leaf = parts[-1]
-    scalar = value.item() if value.size == 1 else tuple(value.tolist())
-    if isinstance(holder, dict):
-        holder[leaf] = scalar
-    else:
-        if not hasattr(holder, leaf):
-            raise ConfigError(f"animation path {path!r} does not exist on {type(target).__name__}")
-        setattr(holder, leaf, scalar)
-
-
 class Channel:
     """A sampler driving one property: a node's ``translation``, ``rotation``,
-    ``scale`` or ``weights``, or, on any object, a path such as
-    ``"params/age"`` (a material parameter) or ``"focus_distance"``."""
+    ``scale`` or ``weights``, or, on any object, a declared property by its
+    path, such as ``"params/age"`` (a material parameter) or
+    ``"focus_distance"``. The path is resolved and the keyframes checked
+    against the property's declaration here, once."""
 
     def __init__(self, sampler: AnimationSampler, target, path: str):
-        from .node import Node
-        if isinstance(target, Node) and path not in NODE_PATHS and "/" not in path:
-            raise ConfigError(f"node channels drive {NODE_PATHS}, not {path!r}")
+        from .binding import bind_property
         self.sampler = sampler
         self.target = target
         self.path = path
-        self._node_property = isinstance(target, Node) and path in NODE_PATHS
+        self.binding = bind_property(target, path)
+        self.binding.check_sampler(sampler)
 
     def apply(self, t: float) -> None:
         """Set the target property to the sampler's value at ``t``."""
-        value = self.sampler.evaluate(t, rotation=self.path == "rotation")
-        if self._node_property:
-            if self.path == "weights":
-                self.target.weights = value.astype(np.float32)
-            else:
-                setattr(self.target, self.path, value)
-        else:
-            _set_path(self.target, self.path, value)
+        self.binding.set(self.sampler.evaluate(t, rotation=self.path == "rotation"))
 
 
 class Animation:

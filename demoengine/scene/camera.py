@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
 from ..errors import ConfigError
 from ..geometry import transforms
+from ..params import Param, check_fields, param_field
 
 
 @dataclass
@@ -24,37 +26,35 @@ class Camera:
     in focus, in metres.
     """
 
-    projection: str = "perspective"
-    fov_y: float = math.radians(45.0)
-    aspect: float | None = None
-    near: float = 0.1
-    far: float | None = 1000.0
-    xmag: float = 1.0
-    ymag: float = 1.0
-    sensor_height: float = 0.024
-    f_number: float = 2.8
-    focus_distance: float = 10.0
+    projection: str = param_field("enum", "perspective", choices=("perspective", "orthographic"), animatable=False)
+    fov_y: float = param_field("float", math.radians(45.0), unit="rad", range=(1e-6, math.pi - 1e-6),
+                               doc="vertical field of view")
+    aspect: float | None = param_field("float", None, range=(1e-6, 1e6), optional=True,
+                                       doc="width / height (None: the viewport's)")
+    near: float = param_field("float", 0.1, unit="m", range=(0.0, 1e12), doc="near plane")
+    far: float | None = param_field("float", 1000.0, unit="m", range=(0.0, 1e12), optional=True,
+                                    doc="far plane (None: infinitely far)")
+    xmag: float = param_field("float", 1.0, unit="m", range=(1e-9, 1e12), doc="orthographic half width")
+    ymag: float = param_field("float", 1.0, unit="m", range=(1e-9, 1e12), doc="orthographic half height")
+    sensor_height: float = param_field("float", 0.024, unit="m", range=(1e-6, 10.0))
+    f_number: float = param_field("float", 2.8, range=(1e-3, 1e6), doc="the aperture's f-stop")
+    focus_distance: float = param_field("float", 10.0, unit="m", range=(1e-6, 1e12), doc="distance in focus")
     name: str = ""
     extras: dict = field(default_factory=dict)
     extensions: dict = field(default_factory=dict)
+
+    DERIVED_PARAMS: ClassVar[dict] = {"focal_length": Param(
+        "focal_length", "float", 0.05, unit="m", range=(1e-6, 1e3), doc="sets fov_y through sensor_height")}
 
     def __post_init__(self):
         self.validate()
 
     def validate(self) -> None:
-        """Raise ConfigError when a field is out of range."""
-        if self.projection not in ("perspective", "orthographic"):
-            raise ConfigError(f"camera projection {self.projection!r} is not perspective or orthographic")
-        if not 0 < self.fov_y < math.pi:
-            raise ConfigError(f"camera fov_y {self.fov_y} rad is outside (0, pi)")
-        near_ok = self.near >= 0 if self.projection == "orthographic" else self.near > 0
-        if not near_ok or (self.far is not None and self.far <= self.near):
+        """Raise ConfigError when a field is outside its declaration or the planes disagree."""
+        check_fields(self, f"camera {self.name!r}")
+        if (self.projection == "perspective" and self.near <= 0) or (self.far is not None and self.far <= self.near):
             raise ConfigError(f"camera near {self.near} and far {self.far} need 0 < near < far "
-                              "(0 <= near for orthographic cameras)")
-        if self.aspect is not None and self.aspect <= 0:
-            raise ConfigError(f"camera aspect {self.aspect} must be positive")
-        if self.f_number <= 0 or self.focus_distance <= 0 or self.sensor_height <= 0:
-            raise ConfigError("camera f_number, focus_distance and sensor_height must be positive")
+                              "(0 <= near for orthographic cameras)", where=f"camera {self.name!r}")
 
     @property
     def focal_length(self) -> float:
@@ -63,8 +63,8 @@ class Camera:
 
     @focal_length.setter
     def focal_length(self, value: float) -> None:
-        if value <= 0:
-            raise ConfigError(f"focal length {value} must be positive")
+        if not value > 0:
+            raise ConfigError(f"focal length {value} must be positive", where=f"camera {self.name!r}")
         self.fov_y = 2.0 * math.atan(self.sensor_height / (2.0 * value))
 
     @property

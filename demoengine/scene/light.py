@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass, field
 
 from ..errors import ConfigError
+from ..params import check_fields, param_field
 
 LIGHT_KINDS = ("directional", "point", "spot")
 MAX_SHADOW_MAP_SIZE = 4096
@@ -23,18 +24,14 @@ class ShadowSettings:
     before the lookup, against acne.
     """
 
-    map_size: int = 2048
-    samples: int = 8
-    radius: float = 1.5
-    normal_bias: float = 1.0
+    map_size: int = param_field("int", 2048, unit="texels", range=(16, MAX_SHADOW_MAP_SIZE), animatable=False)
+    samples: int = param_field("int", 8, range=(1, MAX_SHADOW_SAMPLES), doc="filter taps")
+    radius: float = param_field("float", 1.5, unit="texels", range=(0.0, 1e3), doc="filter radius")
+    normal_bias: float = param_field("float", 1.0, unit="texels", range=(0.0, 1e3),
+                                     doc="how far a receiver moves along its normal before the lookup")
 
     def __post_init__(self):
-        if not 16 <= int(self.map_size) <= MAX_SHADOW_MAP_SIZE:
-            raise ConfigError(f"shadow map size {self.map_size} is outside 16..{MAX_SHADOW_MAP_SIZE}")
-        if not 1 <= int(self.samples) <= MAX_SHADOW_SAMPLES:
-            raise ConfigError(f"shadow samples {self.samples} is outside 1..{MAX_SHADOW_SAMPLES}")
-        if self.radius < 0 or self.normal_bias < 0:
-            raise ConfigError("shadow radius and normal_bias must not be negative")
+        check_fields(self, "shadow settings")
 
 
 @dataclass
@@ -49,13 +46,14 @@ class Light:
     cast shadows.
     """
 
-    kind: str = "directional"
-    color: tuple[float, float, float] = (1.0, 1.0, 1.0)
-    intensity: float = 1.0
-    range: float | None = None
-    inner_cone_angle: float = 0.0
-    outer_cone_angle: float = math.pi / 4.0
-    cast_shadows: bool = False
+    kind: str = param_field("enum", "directional", choices=LIGHT_KINDS, animatable=False)
+    color: tuple[float, float, float] = param_field("color3", (1.0, 1.0, 1.0), range=(0.0, 1e6), doc="linear RGB")
+    intensity: float = param_field("float", 1.0, unit="lx or cd", range=(0.0, 1e12))
+    range: float | None = param_field("float", None, unit="m", range=(1e-9, 1e12), optional=True,
+                                      doc="where a point or spot light's influence ends (None: infinite)")
+    inner_cone_angle: float = param_field("float", 0.0, unit="rad", range=(0.0, math.pi / 2))
+    outer_cone_angle: float = param_field("float", math.pi / 4.0, unit="rad", range=(0.0, math.pi / 2))
+    cast_shadows: bool = param_field("bool", False, animatable=False)
     shadow: ShadowSettings = field(default_factory=ShadowSettings)
     name: str = ""
     extras: dict = field(default_factory=dict)
@@ -65,14 +63,12 @@ class Light:
         self.validate()
 
     def validate(self) -> None:
-        """Raise ConfigError when a field is out of range."""
-        if self.kind not in LIGHT_KINDS:
-            raise ConfigError(f"light kind {self.kind!r} is not one of {LIGHT_KINDS}")
-        if self.intensity < 0 or (self.range is not None and self.range <= 0):
-            raise ConfigError("light intensity must not be negative and range must be positive")
-        if not 0 <= self.inner_cone_angle < self.outer_cone_angle <= math.pi / 2:
+        """Raise ConfigError when a field is outside its declaration or the cone is empty."""
+        where = f"light {self.name!r}"
+        check_fields(self, where)
+        if not self.inner_cone_angle < self.outer_cone_angle:
             raise ConfigError(f"spot cone angles inner {self.inner_cone_angle} and outer "
-                              f"{self.outer_cone_angle} need 0 <= inner < outer <= pi/2")
+                              f"{self.outer_cone_angle} need 0 <= inner < outer <= pi/2", where=where)
         if self.cast_shadows and self.kind == "point":
-            raise ConfigError("point lights cannot cast shadows yet (they need cube shadow maps)",
+            raise ConfigError("point lights cannot cast shadows yet (they need cube shadow maps)", where=where,
                               hint="use a spot light, or set cast_shadows=False")

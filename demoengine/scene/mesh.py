@@ -4,6 +4,7 @@ indices, a draw mode and a material; room for morph targets and a skin."""
 from __future__ import annotations
 
 import re
+from types import MappingProxyType
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -61,6 +62,9 @@ class Primitive(Versioned):
         # How the _OCCLUSION attribute was baked (rays, distance), when it was.
         self.baked_occlusion = dict(baked_occlusion) if baked_occlusion is not None else None
         self._attributes: dict[str, np.ndarray] = {}
+        self._attribute_versions: dict[str, int] = {}
+        self._indices: np.ndarray | None = None
+        self._index_version = 0
         self.set_attribute("POSITION", attributes["POSITION"])
         for key, value in attributes.items():
             if key != "POSITION":
@@ -69,16 +73,40 @@ class Primitive(Versioned):
         self.targets = [self._check_target(t, i) for i, t in enumerate(targets)]
 
     @property
-    def attributes(self) -> dict[str, np.ndarray]:
-        """The vertex attributes (a copy of the mapping; the arrays are shared)."""
-        return dict(self._attributes)
+    def attributes(self) -> Mapping[str, np.ndarray]:
+        """The vertex attributes (read-only; change them with :meth:`set_attribute`)."""
+        return MappingProxyType(self._attributes)
+
+    def attribute_version(self, name: str) -> int:
+        """How many times attribute ``name`` was set (the renderer uploads only what changed)."""
+        return self._attribute_versions[name]
+
+    @property
+    def material(self):
+        """The :class:`~demoengine.scene.material.Material` it is drawn with (None: the renderer's default)."""
+        return self._material
+
+    @material.setter
+    def material(self, material) -> None:
+        self._material = material
+        self.touch()
 
     def set_attribute(self, name: str, array: np.ndarray) -> None:
-        """Add or replace a vertex attribute."""
+        """Add or replace a vertex attribute. New values of the same shape and
+        type (the same array edited in place, or another one) are a change of
+        values, which the renderer writes into the existing GPU buffer; a new
+        attribute, shape or type is a change of layout."""
         count = None if name == "POSITION" else self.vertex_count
-        self._attributes[name] = _check_attribute(name, array, count, f"primitive {self.name!r}")
-        self._bounds = None
-        self.touch()
+        checked = _check_attribute(name, array, count, f"primitive {self.name!r}")
+        previous = self._attributes.get(name)
+        self._attributes[name] = checked
+        self._attribute_versions[name] = self._attribute_versions.get(name, 0) + 1
+        if name == "POSITION":
+            self._bounds = None
+        if previous is not None and previous.shape == checked.shape and previous.dtype == checked.dtype:
+            self.touch_data()
+        else:
+            self.touch()
 
     @property
     def indices(self) -> np.ndarray | None:
@@ -87,6 +115,8 @@ class Primitive(Versioned):
 
     @indices.setter
     def indices(self, value) -> None:
+        previous = self._indices
+        self._index_version += 1
         if value is None:
             self._indices = None
         else:
@@ -95,7 +125,16 @@ class Primitive(Versioned):
                 raise ConfigError(f"indices must be integers in 0..{self.vertex_count - 1}",
                                   where=f"primitive {self.name!r}")
             self._indices = np.ascontiguousarray(index, dtype=np.uint16 if index.dtype.itemsize <= 2 else np.uint32)
-        self.touch()
+        if previous is not None and self._indices is not None and previous.shape == self._indices.shape \
+                and previous.dtype == self._indices.dtype:
+            self.touch_data()
+        else:
+            self.touch()
+
+    @property
+    def index_version(self) -> int:
+        """How many times the indices were set (the renderer uploads only what changed)."""
+        return self._index_version
 
     def _check_target(self, target: Mapping[str, np.ndarray], number: int) -> dict[str, np.ndarray]:
         where = f"primitive {self.name!r} morph target {number}"

@@ -10,8 +10,17 @@ from typing import Iterator
 import numpy as np
 
 from ..errors import ConfigError
+from .versioned import TrackedValues
 
 _IDENTITY_ROTATION = (0.0, 0.0, 0.0, 1.0)
+
+
+def _instance_value(node, name: str, value):
+    """A per-instance value as a float or a tuple of floats (its surface checks the rest when drawn)."""
+    array = np.asarray(value, dtype=np.float64) if not isinstance(value, str) else None
+    if array is None or array.ndim > 1 or array.size not in (1, 2, 3, 4) or not np.all(np.isfinite(array)):
+        raise ConfigError(f"per-instance value {name} = {value!r} is not 1 to 4 finite numbers")
+    return float(array) if array.ndim == 0 else tuple(float(v) for v in array)
 
 
 def _vector(value, size: int, what: str) -> np.ndarray:
@@ -29,13 +38,16 @@ class Node:
     ``matrix``; setting either form replaces the other. ``visible`` hides the
     node and its subtree; ``layers`` is a bit mask a view can filter on;
     ``cast_shadows`` puts the node's mesh in shadow passes; ``weights``
-    overrides its mesh's default morph-target weights.
+    overrides its mesh's default morph-target weights; ``instance_params``
+    overrides, for this node alone, the per-instance parameters of its
+    materials' surfaces (a colour per node, still drawn in one batch).
     """
 
     def __init__(self, name: str = "", *, translation=(0.0, 0.0, 0.0), rotation=_IDENTITY_ROTATION,
                  scale=(1.0, 1.0, 1.0), matrix=None, mesh=None, camera=None, light=None, skin=None,
                  children=(), visible: bool = True, layers: int = 1, cast_shadows: bool = True,
-                 weights=None, extras: dict | None = None, extensions: dict | None = None):
+                 weights=None, instance_params: dict | None = None, extras: dict | None = None,
+                 extensions: dict | None = None):
         self.name = name
         self._translation = _vector(translation, 3, "translation")
         self._rotation = _vector(rotation, 4, "rotation")
@@ -46,6 +58,7 @@ class Node:
         self._layers = int(layers)
         self._cast_shadows = bool(cast_shadows)
         self.weights = None if weights is None else np.asarray(weights, dtype=np.float32)
+        self._instance_params = TrackedValues(instance_params, self, _instance_value, Node._instance_params_changed)
         self.extras = dict(extras or {})
         self.extensions = dict(extensions or {})  # ones the engine does not know, kept for saving
         self._parent: Node | None = None
@@ -147,6 +160,20 @@ class Node:
     skin = _content_property("skin", "The :class:`~demoengine.scene.mesh.Skin` deforming this node's mesh.")
     cast_shadows = _content_property("cast_shadows", "Whether the node's mesh is drawn into shadow maps.")
     del _content_property
+
+    @property
+    def instance_params(self) -> TrackedValues:
+        """Per-instance parameter values for this node's draws, by parameter name."""
+        return self._instance_params
+
+    @instance_params.setter
+    def instance_params(self, values: dict) -> None:
+        self._instance_params = TrackedValues(values, self, _instance_value, Node._instance_params_changed)
+        self._instance_params_changed()
+
+    def _instance_params_changed(self) -> None:
+        if self._scene is not None:
+            self._scene._instance_params_changed(self)
 
     @property
     def visible(self) -> bool:

@@ -20,8 +20,10 @@ class Scene:
     ``nodes`` order) up to date and returns how many matrices it recomputed.
     ``structure_version`` changes when nodes are added or removed,
     ``content_version`` when what a node carries changes, and
-    ``transform_version`` whenever a world matrix does; the renderer rebuilds
-    what depends on each only when it changes.
+    ``transform_version`` whenever a world matrix does (``world_versions``
+    says which), ``instance_version`` when a node's per-instance values do
+    (``instance_versions`` says which); the renderer rebuilds what depends
+    on each only when it changes.
     """
 
     def __init__(self, roots: Iterable[Node] = (), name: str = ""):
@@ -38,6 +40,9 @@ class Scene:
         self._world = np.zeros((0, 4, 4), dtype=np.float32)
         self._visible = np.zeros(0, dtype=bool)
         self._layers = np.zeros(0, dtype=np.int64)
+        self._world_versions = np.zeros(0, dtype=np.int64)
+        self._instance_versions = np.zeros(0, dtype=np.int64)
+        self.instance_version = 0
         self._moved: dict[int, Node] = {}
         self._structure_dirty = True
         self._visibility_dirty = True
@@ -87,6 +92,15 @@ class Scene:
             raise ConfigError(f"node {node.name!r} is not in scene {self.name!r}")
         return node._index
 
+    def indices_of(self, nodes) -> np.ndarray:
+        """The rows in ``world`` of several nodes, as an int64 array."""
+        self._rebuild_if_needed()
+        nodes = list(nodes)
+        stranger = next((n for n in nodes if n._scene is not self), None)
+        if stranger is not None:
+            raise ConfigError(f"node {stranger.name!r} is not in scene {self.name!r}")
+        return np.fromiter((n._index for n in nodes), dtype=np.int64, count=len(nodes))
+
     def traverse(self) -> Iterator[Node]:
         """Every node, parents before children."""
         return iter(self.nodes)
@@ -120,6 +134,11 @@ class Scene:
     def _mark_moved(self, node: Node) -> None:
         self._moved[id(node)] = node
 
+    def _instance_params_changed(self, node: Node) -> None:
+        self.instance_version += 1
+        if not self._structure_dirty:
+            self._instance_versions[node._index] = self.instance_version
+
     def _rebuild_if_needed(self) -> None:
         if not self._structure_dirty:
             return
@@ -140,6 +159,9 @@ class Scene:
         self._local = np.zeros((count, 4, 4))
         self._world64 = np.zeros((count, 4, 4))
         self._world = np.zeros((count, 4, 4), dtype=np.float32)
+        self._world_versions = np.zeros(count, dtype=np.int64)
+        self.instance_version += 1
+        self._instance_versions = np.full(count, self.instance_version, dtype=np.int64)
         self._moved = {id(n): n for n in nodes}
         self._structure_dirty = False
         self._visibility_dirty = True
@@ -173,6 +195,7 @@ class Scene:
             self._world[selected] = self._world64[selected]
         self.last_update_count = int(dirty.sum())
         self.transform_version += 1
+        self._world_versions[dirty] = self.transform_version
         return self.last_update_count
 
     def _update_locals(self, moved: list[Node]) -> None:
@@ -201,6 +224,18 @@ class Scene:
         """World matrices (N, 4, 4) float32 in ``nodes`` order, up to date."""
         self.update()
         return self._world
+
+    @property
+    def world_versions(self) -> np.ndarray:
+        """Per node, the ``transform_version`` at which its world matrix last changed."""
+        self.update()
+        return self._world_versions
+
+    @property
+    def instance_versions(self) -> np.ndarray:
+        """Per node, the ``instance_version`` at which its ``instance_params`` last changed."""
+        self._rebuild_if_needed()
+        return self._instance_versions
 
     @property
     def visible(self) -> np.ndarray:

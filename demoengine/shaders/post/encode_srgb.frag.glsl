@@ -1,15 +1,19 @@
 #version 410 core
-// The last pass: linear HDR colour, scaled by the exposure, clamped and
-// encoded to sRGB for an 8-bit target.
+// The last HDR step: the (pre-exposed) linear colour clamped and encoded to
+// sRGB for an 8-bit target; into an sRGB target (TARGET_ENCODES) the linear
+// value is written and the target's own encoding is used.
 #include "lib/color.glsl"
 
 uniform sampler2D u_color;
-uniform float u_exposure;
 
 in vec2 v_uv;
 layout(location = 0) out vec4 frag_color;
 
 void main() {
     vec4 hdr = texture(u_color, v_uv);
-    frag_color = vec4(linear_to_srgb(hdr.rgb * u_exposure), clamp(hdr.a, 0.0, 1.0));
+#ifdef TARGET_ENCODES
+    frag_color = clamp(hdr, 0.0, 1.0);
+#else
+    frag_color = vec4(linear_to_srgb(hdr.rgb), clamp(hdr.a, 0.0, 1.0));
+#endif
 }

@@ -1,8 +1,8 @@
 #pragma once
-// The loop over the frame's lights that every lit effect shares. The effect
-// defines surface_brdf (reading whatever per-pixel values it set up, such
-// as its albedo) before calling direct_light: shading inputs are chosen
-// first, then lit once (Time Machine's "deferred" layering).
+// The loop over the frame's lights that every lit surface shares. The
+// surface defines surface_brdf (reading whatever per-pixel values it set
+// up, such as its albedo) before calling direct_light: shading inputs are
+// chosen first, then lit once (Time Machine's "deferred" layering).
 #include "render/lights.glsl"
 
 // Reflected radiance per unit illuminance for light arriving along l
@@ -13,15 +13,22 @@ vec3 surface_brdf(vec3 n, vec3 l, vec3 v, vec3 h);
 // n_geometric (the unperturbed normal) offsets the shadow lookups.
 vec3 direct_light(vec3 p, vec3 n, vec3 n_geometric, vec3 v) {
     vec3 color = vec3(0.0);
-    for (int i = 0; i < light_count(); ++i) {
+#if LIGHT_COUNT > 0
+    for (int i = 0; i < LIGHT_COUNT; ++i) {
         vec3 l;
         vec3 illuminance = light_illuminance(i, p, l);
         float n_dot_l = dot(n, l);
         if (n_dot_l <= 0.0) {
             continue;
         }
-        vec3 h = normalize(l + v);
-        color += surface_brdf(n, l, v, h) * illuminance * n_dot_l * light_shadow(i, p, n_geometric);
+        float shadow = 1.0;
+#if SHADOW_COUNT > 0
+        if (i < SHADOW_COUNT) {
+            shadow = light_shadow(i, p, n_geometric);
+        }
+#endif
+        color += surface_brdf(n, l, v, normalize(l + v)) * illuminance * n_dot_l * shadow;
     }
+#endif
     return color;
 }

@@ -1,5 +1,6 @@
 #pragma once
-// Per-frame data, bound once for every program (packed by render/uniforms.py).
+// Per-pass data, packed by render/uniforms.py: the camera's, or in a shadow
+// pass the light's (its view-projection), bound once for every program of the pass.
 layout(std140) uniform Frame {
     mat4 u_view;
     mat4 u_projection;

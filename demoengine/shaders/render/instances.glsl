@@ -1,14 +1,24 @@
 #pragma once
-// Model matrices of the instances of one draw, a range of the frame's
-// instance buffer. INSTANCE_CAPACITY comes from the renderer (the device's
-// largest uniform block / 64 bytes, at most 1024).
+// The instances of one draw: a range of the pass's instance buffer, indexed
+// by gl_InstanceID. Each carries its model matrix, its normal matrix (made
+// on the CPU, once per moved node) and INSTANCE_SLOTS vec4s of per-instance
+// surface parameters (render/layout.py packs them). INSTANCE_CAPACITY is
+// how many fit the device's largest uniform block, at most 1024.
 #ifndef INSTANCE_CAPACITY
 #define INSTANCE_CAPACITY 256
 #endif
-layout(std140) uniform Instances {
-    mat4 u_models[INSTANCE_CAPACITY];
+#ifndef INSTANCE_SLOTS
+#define INSTANCE_SLOTS 0
+#endif
+
+struct Instance {
+    mat4 model;
+    mat3 normal_matrix;
+#if INSTANCE_SLOTS > 0
+    vec4 params[INSTANCE_SLOTS];
+#endif
 };
 
-mat4 instance_model() {
-    return u_models[gl_InstanceID];
-}
+layout(std140) uniform Instances {
+    Instance u_instances[INSTANCE_CAPACITY];
+};

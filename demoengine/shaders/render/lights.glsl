@@ -1,30 +1,36 @@
 #pragma once
 // The frame's punctual lights (KHR_lights_punctual units) and shadow maps,
-// packed by render/uniforms.py.
+// packed by render/uniforms.py. LIGHT_COUNT and SHADOW_COUNT are the
+// program variant's: lights that cast shadows come first, so light i has
+// shadow map i when i < SHADOW_COUNT, and with no shadows the filtering
+// code is not compiled at all.
 #include "lib/shadow.glsl"
 
 #define MAX_LIGHTS 8
 #define MAX_SHADOWS 4
+#ifndef LIGHT_COUNT
+#define LIGHT_COUNT 0
+#endif
+#ifndef SHADOW_COUNT
+#define SHADOW_COUNT 0
+#endif
 
 struct Light {
     vec4 position_range;   // xyz: world position; w: range (0: infinite)
     vec4 direction_kind;   // xyz: direction the light travels; w: 0 directional, 1 point, 2 spot
     vec4 color;            // rgb: colour * intensity (lux or candela)
-    vec4 spot_shadow;      // x, y: cone scale and offset; z: shadow slot or -1
+    vec4 spot;             // x, y: cone scale and offset
 };
 
 layout(std140) uniform Lights {
-    vec4 u_light_count;                      // x: lights in use
     Light u_lights[MAX_LIGHTS];
     mat4 u_shadow_matrices[MAX_SHADOWS];     // world to shadow clip space
     vec4 u_shadow_params[MAX_SHADOWS];       // x: samples; y: radius (texels); z: normal offset; w: 1 perspective
 };
 
-uniform sampler2DShadow u_shadow_maps[MAX_SHADOWS];
-
-int light_count() {
-    return int(u_light_count.x);
-}
+#if SHADOW_COUNT > 0
+uniform sampler2DShadow u_shadow_maps[SHADOW_COUNT];
+#endif
 
 // Illuminance (lux, times colour) at p from light i arriving perpendicular
 // to direction l (towards the light).
@@ -46,23 +52,22 @@ vec3 light_illuminance(int i, vec3 p, out vec3 l) {
     }
     if (kind == 2) {
         float cd = dot(light.direction_kind.xyz, -l);
-        float spot = clamp(cd * light.spot_shadow.x + light.spot_shadow.y, 0.0, 1.0);
+        float spot = clamp(cd * light.spot.x + light.spot.y, 0.0, 1.0);
         attenuation *= spot * spot;
     }
     return light.color.rgb * attenuation;
 }
 
-// 1 where light i reaches p, 0 in its shadow, between in the penumbra.
+#if SHADOW_COUNT > 0
+// 1 where shadowed light i (< SHADOW_COUNT) reaches p, 0 in its shadow,
+// between in the penumbra; n offsets the lookup against acne.
 float light_shadow(int i, vec3 p, vec3 n) {
-    int slot = int(u_lights[i].spot_shadow.z);
-    if (slot < 0) {
-        return 1.0;
-    }
-    vec4 params = u_shadow_params[slot];
+    vec4 params = u_shadow_params[i];
     float offset = params.z;
     if (params.w > 0.5) {
         offset *= length(u_lights[i].position_range.xyz - p);  // a texel grows with distance
     }
-    vec4 clip = u_shadow_matrices[slot] * vec4(p + n * offset, 1.0);
-    return shadow_pcf(u_shadow_maps[slot], clip.xyz / clip.w, params.y, gl_FragCoord.xy, int(params.x));
+    vec4 clip = u_shadow_matrices[i] * vec4(p + n * offset, 1.0);
+    return shadow_pcf(u_shadow_maps[i], clip.xyz / clip.w, params.y, gl_FragCoord.xy, int(params.x));
 }
+#endif

@@ -1,8 +1,10 @@
 #version 410 core
-// The vertex stage every mesh effect shares: world position, normal,
-// tangent, texture coordinates and colour for the surface, per instance.
+// The vertex stage of every surface in every pass (colour, depth): the
+// deformation hook, then the instance's transform into the pass's clip
+// space (the Frame block: the camera's, or a light's for a shadow map).
 #include "render/frame.glsl"
 #include "render/instances.glsl"
+#include "render/deform.glsl"
 
 in vec3 in_position;
 #ifdef HAS_NORMAL
@@ -27,22 +29,28 @@ out vec4 v_tangent;
 out vec2 v_texcoord_0;
 out vec2 v_texcoord_1;
 out vec4 v_color;
+#if INSTANCE_SLOTS > 0
+flat out vec4 v_instance[INSTANCE_SLOTS];
+#endif
 
 void main() {
-    mat4 model = instance_model();
-    vec4 world = model * vec4(in_position, 1.0);
-    mat3 linear = mat3(model);
-    v_world = world.xyz;
+    vec3 position = in_position;
 #ifdef HAS_NORMAL
-    v_normal = transpose(inverse(linear)) * in_normal;
+    vec3 normal = in_normal;
 #else
-    v_normal = vec3(0.0);
+    vec3 normal = vec3(0.0);
 #endif
 #ifdef HAS_TANGENT
-    v_tangent = vec4(linear * in_tangent.xyz, in_tangent.w);
+    vec4 tangent = in_tangent;
 #else
-    v_tangent = vec4(0.0);
+    vec4 tangent = vec4(0.0);
 #endif
+    deform_vertex(position, normal, tangent);
+    mat4 model = u_instances[gl_InstanceID].model;
+    vec4 world = model * vec4(position, 1.0);
+    v_world = world.xyz;
+    v_normal = u_instances[gl_InstanceID].normal_matrix * normal;
+    v_tangent = vec4(mat3(model) * tangent.xyz, tangent.w);
 #ifdef HAS_TEXCOORD_0
     v_texcoord_0 = in_texcoord_0;
 #else
@@ -57,6 +65,11 @@ void main() {
     v_color = in_color_0;
 #else
     v_color = vec4(1.0);
+#endif
+#if INSTANCE_SLOTS > 0
+    for (int i = 0; i < INSTANCE_SLOTS; ++i) {
+        v_instance[i] = u_instances[gl_InstanceID].params[i];
+    }
 #endif
     gl_Position = u_view_projection * world;
 }

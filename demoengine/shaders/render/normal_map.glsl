@@ -1,13 +1,7 @@
 #pragma once
-// The shading normal of an effect with a normal_map slot and a normal_scale
+// The shading normal of a surface with a normal_map slot and a normal_scale
 // parameter: the geometric normal, perturbed by the map when there is one.
 #include "render/surface.glsl"
-
-uniform float u_normal_scale;
-#ifdef HAS_NORMAL_MAP
-uniform sampler2D u_normal_map;
-uniform mat3 u_normal_map_transform;
-#endif
 
 vec3 shading_normal(vec3 n_geometric) {
 #ifdef HAS_NORMAL_MAP

@@ -1,5 +1,5 @@
 #pragma once
-// What the mesh vertex stage hands every effect, and the shared surface
+// What the mesh vertex stage hands every surface, and the shared surface
 // helpers: texture coordinates per slot, the shading normal (flat from
 // derivatives without vertex normals, flipped on back faces of double-sided
 // materials), and tangent-space normal mapping (with vertex tangents, or a
@@ -10,8 +10,6 @@ in vec4 v_tangent;
 in vec2 v_texcoord_0;
 in vec2 v_texcoord_1;
 in vec4 v_color;
-
-uniform float u_alpha_cutoff;
 
 vec2 slot_uv(int set, mat3 transform) {
     vec2 uv = set == 1 ? v_texcoord_1 : v_texcoord_0;
@@ -52,8 +50,9 @@ vec3 perturb_normal(vec3 n, vec3 t_normal, vec2 uv, float scale) {
     return normalize(mat3(t, b, n) * t_normal);
 }
 
-// glTF's alpha modes: MASK discards below the cutoff, BLEND keeps the alpha
-// as coverage, OPAQUE ignores it (a surface covers its pixel: alpha 1).
+// glTF's alpha modes: MASK discards below the cutoff (u_alpha_cutoff, in the
+// surface's generated parameter block), BLEND keeps the alpha as coverage,
+// OPAQUE ignores it (a surface covers its pixel: alpha 1).
 float surface_alpha(float alpha) {
 #ifdef ALPHA_MASK
     if (alpha < u_alpha_cutoff) {

@@ -1,4 +1,4 @@
-#version 410 core
+#pragma once
 // glTF 2.0 metallic-roughness. Direct light: (1 - F) * diffuse / pi + F * D * V
 // per light, with shadows. Ambient: the hemisphere, diffuse by the normal and
 // specular by the reflection vector through the analytic split-sum BRDF,
@@ -8,31 +8,7 @@
 #include "render/direct_light.glsl"
 #include "lib/brdf.glsl"
 
-uniform vec4 u_base_color;
-uniform float u_metallic;
-uniform float u_roughness;
-uniform vec3 u_emissive;
-uniform float u_emissive_strength;
-uniform float u_occlusion_strength;
-#ifdef HAS_BASE_COLOR_MAP
-uniform sampler2D u_base_color_map;
-uniform mat3 u_base_color_map_transform;
-#endif
-#ifdef HAS_METALLIC_ROUGHNESS_MAP
-uniform sampler2D u_metallic_roughness_map;
-uniform mat3 u_metallic_roughness_map_transform;
-#endif
-#ifdef HAS_OCCLUSION_MAP
-uniform sampler2D u_occlusion_map;
-uniform mat3 u_occlusion_map_transform;
-#endif
-#ifdef HAS_EMISSIVE_MAP
-uniform sampler2D u_emissive_map;
-uniform mat3 u_emissive_map_transform;
-#endif
-
-layout(location = 0) out vec4 frag_color;
-
+vec4 g_base;
 vec3 g_diffuse_color;
 vec3 g_f0;
 float g_alpha;
@@ -45,12 +21,15 @@ vec3 surface_brdf(vec3 n, vec3 l, vec3 v, vec3 h) {
     return (1.0 - fresnel) * g_diffuse_color / PI + fresnel * specular;
 }
 
-void main() {
-    vec4 base = u_base_color * v_color;
+float surface_prepare() {
+    g_base = u_base_color * v_color;
 #ifdef HAS_BASE_COLOR_MAP
-    base *= texture(u_base_color_map, slot_uv(BASE_COLOR_MAP_UV, u_base_color_map_transform));
+    g_base *= texture(u_base_color_map, slot_uv(BASE_COLOR_MAP_UV, u_base_color_map_transform));
 #endif
-    float coverage = surface_alpha(base.a);
+    return g_base.a;
+}
+
+vec3 surface_shade() {
     float metallic = u_metallic;
     float roughness = u_roughness;
 #ifdef HAS_METALLIC_ROUGHNESS_MAP
@@ -59,31 +38,26 @@ void main() {
     metallic *= mr.b;
 #endif
     roughness = clamp(roughness, 0.045, 1.0);
-    float alpha = roughness * roughness;
+    g_alpha = roughness * roughness;
 
     vec3 n_geometric = geometric_normal();
     vec3 n = shading_normal(n_geometric);
     vec3 v = normalize(u_camera.xyz - v_world);
     float n_dot_v = max(dot(n, v), 1e-4);
-    vec3 diffuse_color = base.rgb * (1.0 - metallic);
-    vec3 f0 = mix(vec3(0.04), base.rgb, metallic);
-    g_diffuse_color = diffuse_color;
-    g_f0 = f0;
-    g_alpha = alpha;
+    g_diffuse_color = g_base.rgb * (1.0 - metallic);
+    g_f0 = mix(vec3(0.04), g_base.rgb, metallic);
     vec3 color = direct_light(v_world, n, n_geometric, v);
 
     vec2 env = env_brdf_approx(n_dot_v, roughness);
-    vec3 ambient = diffuse_color * ambient_radiance(n) + (f0 * env.x + env.y) * ambient_radiance(reflect(-v, n));
+    vec3 ambient = g_diffuse_color * ambient_radiance(n) + (g_f0 * env.x + env.y) * ambient_radiance(reflect(-v, n));
     float occlusion = 1.0;
 #ifdef HAS_OCCLUSION_MAP
     occlusion = 1.0 + u_occlusion_strength *
         (texture(u_occlusion_map, slot_uv(OCCLUSION_MAP_UV, u_occlusion_map_transform)).r - 1.0);
 #endif
-    color += ambient * occlusion;
-
     vec3 emission = u_emissive * u_emissive_strength;
 #ifdef HAS_EMISSIVE_MAP
     emission *= texture(u_emissive_map, slot_uv(EMISSIVE_MAP_UV, u_emissive_map_transform)).rgb;
 #endif
-    frag_color = vec4(color + emission, coverage);
+    return color + ambient * occlusion + emission;
 }

@@ -1,0 +1,320 @@
+"""The scene's drawables as arrays, and the groups that can share one
+instanced draw. Plain data (NumPy): the GPU state the renderer keeps for a
+group lives in the renderer's own tables, keyed by the group.
+
+A drawable is one (node, primitive). Drawables share a group when they have
+the same geometry (primitives holding the same arrays, as 10,000 cubes of
+one box do, are the same geometry), a material of the same *batch class* (the same surface,
+alpha mode, sidedness, textures and shared parameter values: they may
+differ in per-instance parameters, so one Material per cube, each with its
+colour, still batches), the same deformer and the same winding. Each
+drawable carries the rows its instance needs: model and normal matrices,
+updated only for nodes that moved, and its per-instance parameter values.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..geometry.bounds import transform_boxes
+from ..scene.versioned import last_change
+from ..surfaces import ALPHA_MODES, Surface, get_surface
+from .layout import SurfaceLayout, surface_layout
+
+#: Passes in drawing order: opaque, alpha-tested, then blended.
+PASS_OPAQUE, PASS_MASK, PASS_BLEND = 0, 1, 2
+#: Floats of an instance before its parameters: model (16) and normal matrix (3 x vec4).
+BASE_FLOATS = 28
+
+
+@dataclass(eq=False)
+class DrawGroup:
+    """What one instanced batch draws: a primitive with the first material of
+    a batch class (whose shared values and textures every member has), its
+    surface, the deformer (None: rigid) and whether the winding is mirrored."""
+
+    index: int
+    primitive: object
+    material: object
+    surface: Surface
+    layout: SurfaceLayout
+    deformer: object
+    mirrored: bool
+
+    @property
+    def pass_index(self) -> int:
+        """The pass it draws in, from its alpha mode."""
+        return ALPHA_MODES.index(self.material.alpha_mode)
+
+    @property
+    def casts_shadows(self) -> bool:
+        """Whether its material casts shadows."""
+        return self.material.casts_shadows
+
+
+def array_memory(array: np.ndarray) -> tuple[np.ndarray, tuple]:
+    """The array that owns an array's memory, and a key for the memory itself
+    (views of one array's memory, such as reshapes, share the key while the
+    owner lives)."""
+    owner = array
+    while isinstance(owner.base, np.ndarray):
+        owner = owner.base
+    interface = array.__array_interface__
+    return owner, (id(owner), interface["data"][0], array.nbytes, array.dtype.str, array.shape, interface["strides"])
+
+
+def geometry_key(primitive) -> tuple:
+    """What primitives must share to be one geometry on the GPU: the memory of
+    every attribute and of the indices, and the draw mode."""
+    attributes = tuple(sorted((name, array_memory(array)[1]) for name, array in primitive.attributes.items()))
+    indices = array_memory(primitive.indices)[1] if primitive.indices is not None else None
+    return (primitive.mode, attributes, indices)
+
+
+def batch_key(material, surface: Surface) -> tuple:
+    """What materials must share to be drawn in one batch: everything but
+    their per-instance parameters."""
+    textures = tuple(sorted((slot, id(ref.texture), ref.sampler, ref.texcoord, ref.offset, ref.rotation, ref.scale)
+                            for slot, ref in material.textures.items()))
+    shared = tuple(surface.value(material.params, p.name) for p in surface.uniform_params)
+    return (material.surface, material.alpha_mode, material.double_sided, material.casts_shadows,
+            material.alpha_cutoff, textures, shared)
+
+
+def _first_index_of(keys: list) -> np.ndarray:
+    """For each key, the index of the first equal key (the class it belongs to, named by its first member)."""
+    first: dict = {}
+    return np.array([first.setdefault(key, index) for index, key in enumerate(keys)], dtype=np.int64)
+
+
+def normal_matrices(models: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Normal matrices (N, 3, 3) of model matrices (N, 4, 4), and which are
+    mirrored (negative determinant). The cofactor matrix is the inverse
+    transpose times the determinant: made with three cross products, sign
+    corrected, scaled to unit size (the shader normalizes), and defined for
+    singular matrices too."""
+    m = np.asarray(models, dtype=np.float64)[:, :3, :3]
+    c0, c1, c2 = m[:, :, 0], m[:, :, 1], m[:, :, 2]
+    cofactor = np.stack([np.cross(c1, c2), np.cross(c2, c0), np.cross(c0, c1)], axis=2)
+    det = np.einsum("ij,ij->i", c0, cofactor[:, :, 0])
+    mirrored = det < 0
+    size = np.abs(cofactor).max(axis=(1, 2))
+    scale = np.where(mirrored, -1.0, 1.0) / np.where(size > 0, size, 1.0)
+    return cofactor * scale[:, None, None], mirrored
+
+
+class DrawList:
+    """Every drawable of a scene, and its groups.
+
+    Built when the scene's structure or content changes; :meth:`refresh`
+    brings it up to date each frame, redoing only what changed: rows of
+    moved nodes, primitives with new data, materials with new values, nodes
+    with new per-instance values.
+    """
+
+    def __init__(self, scene, default_material):
+        self.versions = (scene.structure_version, scene.content_version)
+        nodes, primitives, materials = [], [], []
+        primitive_ids: dict[int, int] = {}
+        material_ids: dict[int, int] = {}
+        primitive_of, material_of, deformers = [], [], []
+        deformer_ids: dict[int, int] = {}
+        self._deformers: dict[int, object] = {}
+        for node in scene.nodes:
+            if node.mesh is None:
+                continue
+            for primitive in node.mesh.primitives:
+                material = primitive.material if primitive.material is not None else default_material
+                primitive_of.append(primitive_ids.setdefault(id(primitive), len(primitive_ids)))
+                if len(primitives) < len(primitive_ids):
+                    primitives.append(primitive)
+                material_of.append(material_ids.setdefault(id(material), len(material_ids)))
+                if len(materials) < len(material_ids):
+                    materials.append(material)
+                deformer = node.skin if node.skin is not None else (node if primitive.targets else None)
+                if deformer is None:
+                    deformers.append(0)
+                else:
+                    index = deformer_ids.setdefault(id(deformer), len(deformer_ids) + 1)
+                    self._deformers[index] = deformer
+                    deformers.append(index)
+                nodes.append(node)
+        self.nodes = nodes
+        self.node_index = scene.indices_of(nodes)
+        self.primitives, self.materials = primitives, materials
+        self.primitive_of = np.asarray(primitive_of, dtype=np.int64)
+        self.material_of = np.asarray(material_of, dtype=np.int64)
+        self.deformer_of = np.asarray(deformers, dtype=np.int64)
+        count = len(nodes)
+        self.node_casts = np.fromiter((n.cast_shadows for n in nodes), dtype=bool, count=count)
+        self.lows = np.zeros((count, 3))
+        self.highs = np.zeros((count, 3))
+        self.world_lows = np.zeros((count, 3))
+        self.world_highs = np.zeros((count, 3))
+        self.mirrored = np.zeros(count, dtype=bool)
+        self.base = np.zeros((count, BASE_FLOATS), dtype=np.float32)
+        self._primitive_versions = [None] * len(primitives)
+        self._geometry_keys: list[tuple | None] = [None] * len(primitives)
+        self._material_versions = [None] * len(materials)
+        self._surfaces: list[Surface | None] = [None] * len(materials)
+        self._class_keys: list[tuple | None] = [None] * len(materials)
+        self._world_stamp = -1
+        self._instance_stamp = -1
+        self._change_stamp = -1
+        self.instance_width = 0
+        self.instance_values = np.zeros((count, 0), dtype=np.float32)
+        self._material_rows = np.zeros((len(materials), 0), dtype=np.float32)
+        self._materials_changed: list[int] = []
+        self.groups: list[DrawGroup] = []
+        self.group_of = np.zeros(count, dtype=np.int64)
+        self.casts = np.zeros(count, dtype=bool)
+        #: Count up whenever the groups are made again, and whenever a material's
+        #: values change (the renderer's tables and parameter blocks follow them).
+        self.grouping = 0
+        self.values_version = 0
+        self.refresh(scene)
+
+    @property
+    def count(self) -> int:
+        """Drawables in the scene."""
+        return len(self.nodes)
+
+    # -- keeping up with the scene -----------------------------------------------------------
+    def refresh(self, scene) -> None:
+        """Bring every row up to date with the scene (call after ``scene.update()``)."""
+        regroup = False
+        if self._change_stamp != last_change():
+            self._change_stamp = last_change()
+            regroup = self._refresh_primitives() | self._refresh_materials()
+        moved = np.flatnonzero(scene.world_versions[self.node_index] > self._world_stamp)
+        self._world_stamp = scene.transform_version
+        if len(moved):
+            regroup |= self._refresh_transforms(scene.world[self.node_index[moved]], moved)
+        if regroup or not self.groups:
+            self._group()
+        changed = np.flatnonzero(scene.instance_versions[self.node_index] > self._instance_stamp)
+        self._refresh_instance_values(changed)
+        self._instance_stamp = scene.instance_version
+
+    def _refresh_primitives(self) -> bool:
+        """New object boxes for primitives with new data; True when a primitive's
+        layout or geometry (the arrays it holds) changed."""
+        regroup = False
+        for index, primitive in enumerate(self.primitives):
+            versions = (primitive.version, primitive.data_version)
+            seen = self._primitive_versions[index]
+            if seen == versions:
+                continue
+            self._primitive_versions[index] = versions
+            key = geometry_key(primitive)
+            regroup |= (seen is not None and seen[0] != versions[0]) or key != self._geometry_keys[index]
+            self._geometry_keys[index] = key
+            rows = np.flatnonzero(self.primitive_of == index)
+            self.lows[rows], self.highs[rows] = primitive.bounds
+            self._world_stamp = -1  # their world boxes follow
+        return regroup
+
+    def _refresh_materials(self) -> bool:
+        """Check changed materials against their surfaces; True when a batch class changed."""
+        regroup = False
+        for index, material in enumerate(self.materials):
+            versions = (material.version, material.data_version)
+            if self._material_versions[index] == versions:
+                continue
+            self._material_versions[index] = versions
+            surface = get_surface(material.surface)
+            surface.check_material(material)
+            key = batch_key(material, surface)
+            regroup |= self._class_keys[index] != key
+            self._surfaces[index] = surface
+            self._class_keys[index] = key
+            self._materials_changed.append(index)
+            self.values_version += 1
+        return regroup
+
+    def _refresh_transforms(self, models: np.ndarray, rows: np.ndarray) -> bool:
+        """Instance matrices and world boxes of moved rows; True when a winding flipped."""
+        normals, mirrored = normal_matrices(models)
+        base = self.base
+        base[rows, :16] = models.transpose(0, 2, 1).reshape(len(rows), 16)
+        padded = np.zeros((len(rows), 3, 4), dtype=np.float32)
+        padded[:, :, :3] = normals.transpose(0, 2, 1)  # std140 mat3: three vec4 columns
+        base[rows, 16:] = padded.reshape(len(rows), 12)
+        self.world_lows[rows], self.world_highs[rows] = transform_boxes(models, self.lows[rows], self.highs[rows])
+        flipped = bool(np.any(self.mirrored[rows] != mirrored))
+        self.mirrored[rows] = mirrored
+        return flipped
+
+    def _group(self) -> None:
+        """Make the groups from the batch classes, primitives, deformers and windings."""
+        class_of = _first_index_of(self._class_keys)
+        geometry_of = _first_index_of(self._geometry_keys)
+        keys = np.stack([geometry_of[self.primitive_of], class_of[self.material_of], self.deformer_of,
+                         self.mirrored.astype(np.int64)], axis=1) if self.count else np.zeros((0, 4), np.int64)
+        unique, self.group_of = np.unique(keys, axis=0, return_inverse=True)
+        self.group_of = self.group_of.reshape(-1)
+        groups = []
+        for index, (primitive, material, deformer, mirrored) in enumerate(unique.tolist()):
+            surface = self._surfaces[material]
+            groups.append(DrawGroup(index, self.primitives[primitive], self.materials[material], surface,
+                                    surface_layout(surface), self._deformers.get(deformer), bool(mirrored)))
+        self.groups = groups
+        self.casts = self.node_casts & np.array([g.casts_shadows for g in groups], dtype=bool)[self.group_of] \
+            if groups else np.zeros(0, dtype=bool)
+        self.grouping += 1
+        width = 4 * max((g.layout.slot_count for g in groups), default=0)
+        if width != self.instance_width:
+            self.instance_width = width
+            self.instance_values = np.zeros((self.count, width), dtype=np.float32)
+            self._material_rows = np.zeros((len(self.materials), width), dtype=np.float32)
+            self._materials_changed = list(range(len(self.materials)))
+            self._instance_stamp = -1
+        self._overridden = np.fromiter((bool(n.instance_params) for n in self.nodes), dtype=bool, count=self.count)
+        names: dict[int, set] = {}
+        for row, node in enumerate(self.nodes):
+            names.setdefault(id(node), set()).update(p.name for p in self._surfaces[self.material_of[row]].instance_params)
+        self._instance_names = names
+
+    def _refresh_instance_values(self, rows: np.ndarray) -> None:
+        """The per-instance parameters of rows whose node or material changed:
+        the node's value, else the material's, else the declared default."""
+        if not self.instance_width:
+            self._materials_changed = []
+            return
+        if self._materials_changed:
+            for index in self._materials_changed:
+                surface, material = self._surfaces[index], self.materials[index]
+                layout = surface_layout(surface)
+                row = layout.pack_instance({p.name: surface.value(material.params, p.name)
+                                            for p in surface.instance_params})
+                self._material_rows[index] = 0.0
+                self._material_rows[index, :len(row)] = row
+            self._materials_changed = []
+            rows = np.arange(self.count)
+        if self._instance_stamp < 0:
+            rows = np.arange(self.count)
+        if not len(rows):
+            return
+        self.instance_values[rows] = self._material_rows[self.material_of[rows]]
+        for row in rows[self._overridden[rows]].tolist():
+            self._override(row)
+
+    def _override(self, row: int) -> None:
+        """Pack a row whose node sets per-instance values of its own."""
+        node = self.nodes[row]
+        unknown = sorted(set(node.instance_params) - self._instance_names[id(node)])
+        if unknown:
+            raise ConfigError(f"{unknown} are not per-instance parameters of the node's surfaces",
+                              where=f"node {node.name!r} instance_params",
+                              hint="per-instance: " + (", ".join(sorted(self._instance_names[id(node)])) or "none"))
+        surface, material = self._surfaces[self.material_of[row]], self.materials[self.material_of[row]]
+        layout = surface_layout(surface)
+        values = {}
+        for param in surface.instance_params:
+            value = node.instance_params.get(param.name)
+            values[param.name] = (param.check(value, f"node {node.name!r} instance_params") if value is not None
+                                  else surface.value(material.params, param.name))
+        self.instance_values[row, :4 * layout.slot_count] = layout.pack_instance(values)

@@ -1,0 +1,109 @@
+"""Program variants (Filament's Variant): a draw's program is chosen by one
+frozen value whose every field is an axis, so the program cache key is
+derived from it and cannot forget a flag.
+
+The axes: the surface (its generated parameter include and shading code),
+the pass kind (``color``; ``depth`` for shadow maps and depth prepasses),
+the vertex features (attributes present, per-instance parameter slots, and
+the deformers: morph targets and skinning influences), the texture slots
+filled and their texture coordinate sets, the alpha mode, sidedness, and,
+for lit surfaces in the colour pass, the light and shadow counts as
+compile-time constants. The vertex stage is the same file for every pass,
+so every pass runs the same deformation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..surfaces import Surface
+from .layout import INSTANCE_BASE_BYTES, SurfaceLayout
+
+PASS_KINDS = ("color", "depth")
+MESH_VERTEX = "render/mesh.vert.glsl"
+#: Vertex attributes a mesh shader can read, each with the define saying it is there.
+ATTRIBUTE_DEFINES = {"NORMAL": "HAS_NORMAL", "TANGENT": "HAS_TANGENT", "TEXCOORD_0": "HAS_TEXCOORD_0",
+                     "TEXCOORD_1": "HAS_TEXCOORD_1", "COLOR_0": "HAS_COLOR_0"}
+
+
+@dataclass(frozen=True)
+class Variant:
+    """Everything that selects a program. ``surface`` is None for the depth
+    pass of opaque draws, which needs no fragment stage at all."""
+
+    pass_kind: str
+    surface: str | None
+    attributes: frozenset = frozenset()
+    instance_slots: int = 0
+    textures: tuple = ()  # (slot name, texture coordinate set) of the filled slots
+    alpha_mode: str = "opaque"
+    double_sided: bool = False
+    lights: int = 0
+    shadows: int = 0
+    morph_targets: int = 0
+    skin_influences: int = 0
+
+    def defines(self, instance_capacity: int) -> dict[str, object]:
+        """The permutation defines of this variant."""
+        defines: dict[str, object] = {ATTRIBUTE_DEFINES[a]: True for a in self.attributes}
+        defines["INSTANCE_SLOTS"] = self.instance_slots
+        defines["INSTANCE_CAPACITY"] = instance_capacity
+        for slot, texcoord in self.textures:
+            defines[f"HAS_{slot.upper()}"] = True
+            defines[f"{slot.upper()}_UV"] = texcoord
+        if self.alpha_mode != "opaque":
+            defines[f"ALPHA_{self.alpha_mode.upper()}"] = True
+        defines["DOUBLE_SIDED"] = self.double_sided
+        defines["PASS_DEPTH"] = self.pass_kind == "depth"
+        defines["LIGHT_COUNT"] = self.lights or None
+        defines["SHADOW_COUNT"] = self.shadows or None
+        defines["MORPH_TARGETS"] = self.morph_targets or None
+        defines["SKIN_INFLUENCES"] = self.skin_influences or None
+        return defines
+
+
+def instance_capacity(layout_bytes: int, max_block_size: int) -> int:
+    """Instances of ``layout_bytes`` each that one uniform block holds (at most 1024)."""
+    return max(1, min(1024, max_block_size // layout_bytes))
+
+
+def fragment_source(surface: Surface, layout: SurfaceLayout) -> tuple[str, str]:
+    """(virtual file name, text) of a surface's fragment stage: the shared
+    inputs, the generated parameter declarations, the surface's shading
+    code, and the pass's main()."""
+    text = "\n".join(["#version 410 core", f"// The fragment stage of surface {surface.name!r}, composed by the renderer.",
+                      f'#include "{layout.include}"', '#include "render/surface.glsl"',
+                      f'#include "{surface.shader}"', '#include "render/surface_main.glsl"', ""])
+    return layout.include.replace(".params.glsl", ".frag.glsl"), text
+
+
+class ProgramVariants:
+    """The programs of variants on one device: the generated sources are
+    registered with the device's shader library, the programs come from its
+    cache (so every renderer on the device shares them)."""
+
+    def __init__(self, device):
+        self.device = device
+        self._programs: dict[tuple, object] = {}
+        self._max_block = device.capabilities.max_uniform_block_size
+
+    def capacity(self, instance_slots: int) -> int:
+        """Instances per draw when each carries ``instance_slots`` vec4s of parameters."""
+        return instance_capacity(INSTANCE_BASE_BYTES + 16 * instance_slots, self._max_block)
+
+    def program(self, variant: Variant, surface: Surface | None, layout: SurfaceLayout | None):
+        """The compiled program of ``variant``."""
+        key = (variant, layout.include if layout else None)
+        program = self._programs.get(key)
+        if program is None:
+            defines = variant.defines(self.capacity(variant.instance_slots))
+            if surface is None:
+                program = self.device.programs.get(vertex=MESH_VERTEX, defines=defines)
+            else:
+                library = self.device.shaders
+                library.add_source(layout.include, layout.glsl)
+                name, text = fragment_source(surface, layout)
+                library.add_source(name, text)
+                program = self.device.programs.get(vertex=MESH_VERTEX, fragment=name, defines=defines)
+            self._programs[key] = program
+        return program

@@ -1,0 +1,12 @@
+"""Surface shaders as declarations, with no GL context: each surface names
+its GLSL shading code and declares its parameters, texture slots and
+pipeline state once (:class:`Surface`); materials name a surface, and the
+renderer, scene files, animation and the viewer all read its declaration.
+"""
+
+from .builtin import BLINN_PHONG, PBR, UNLIT
+from .registry import find_surface, get_surface, register_surface, surface_names
+from .surface import ALPHA_MODES, BLEND_MODES, CULL_MODES, Surface
+
+__all__ = ["ALPHA_MODES", "BLEND_MODES", "BLINN_PHONG", "CULL_MODES", "PBR", "Surface", "UNLIT", "find_surface",
+           "get_surface", "register_surface", "surface_names"]

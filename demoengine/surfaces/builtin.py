@@ -1,0 +1,59 @@
+"""The surfaces the engine ships: unlit, Blinn-Phong and glTF's
+metallic-roughness model. Their shading code is in ``shaders/surfaces/``."""
+
+from __future__ import annotations
+
+from ..params import Param, TextureSlot
+from .registry import register_surface
+from .surface import Surface
+
+UNLIT = register_surface(Surface(
+    "unlit", "surfaces/unlit.glsl", lit=False, doc="A colour, optionally textured, not lit.",
+    params=(Param("color", "color4", (1.0, 1.0, 1.0, 1.0), range=(0.0, 1e6), per_instance=True,
+                  doc="linear RGBA; RGB may exceed 1 for emissive looks"),),
+    textures=(TextureSlot("color_map", "2d", "srgb", doc="multiplies the colour"),),
+    base_color="color", base_color_map="color_map",
+))
+
+BLINN_PHONG = register_surface(Surface(
+    "blinn_phong", "surfaces/blinn_phong.glsl",
+    doc="Lambert diffuse plus an energy-normalized Blinn-Phong highlight, with a tangent-space normal map.",
+    params=(
+        Param("diffuse", "color3", (0.8, 0.8, 0.8), range=(0.0, 1.0), per_instance=True,
+              doc="diffuse albedo, linear RGB"),
+        Param("specular", "color3", (0.04, 0.04, 0.04), range=(0.0, 1.0), doc="specular reflectance"),
+        Param("shininess", "float", 32.0, range=(1.0, 4096.0), doc="Blinn-Phong exponent"),
+        Param("opacity", "float", 1.0, range=(0.0, 1.0)),
+        Param("normal_scale", "float", 1.0, range=(0.0, 10.0), doc="strength of the normal map"),
+    ),
+    textures=(TextureSlot("diffuse_map", "2d", "srgb", doc="multiplies diffuse and opacity"),
+              TextureSlot("normal_map", "2d", "linear", doc="tangent-space normals")),
+    base_color="diffuse", base_color_map="diffuse_map",
+))
+
+PBR = register_surface(Surface(
+    "pbr", "surfaces/pbr.glsl",
+    doc="glTF 2.0 metallic-roughness: GGX specular, Smith height-correlated visibility, Schlick Fresnel, "
+        "Lambert diffuse.",
+    params=(
+        Param("base_color", "color4", (1.0, 1.0, 1.0, 1.0), range=(0.0, 1.0), per_instance=True,
+              gltf="pbrMetallicRoughness/baseColorFactor", doc="linear RGBA"),
+        Param("metallic", "float", 1.0, range=(0.0, 1.0), gltf="pbrMetallicRoughness/metallicFactor"),
+        Param("roughness", "float", 1.0, range=(0.0, 1.0), gltf="pbrMetallicRoughness/roughnessFactor",
+              doc="perceptual roughness"),
+        Param("emissive", "color3", (0.0, 0.0, 0.0), range=(0.0, 1.0), gltf="emissiveFactor",
+              doc="emitted colour, linear RGB"),
+        Param("emissive_strength", "float", 1.0, range=(0.0, 1e6),
+              gltf="extensions/KHR_materials_emissive_strength/emissiveStrength",
+              doc="KHR_materials_emissive_strength multiplier"),
+        Param("normal_scale", "float", 1.0, range=(0.0, 10.0), gltf="normalTexture/scale"),
+        Param("occlusion_strength", "float", 1.0, range=(0.0, 1.0), gltf="occlusionTexture/strength"),
+    ),
+    textures=(TextureSlot("base_color_map", "2d", "srgb", gltf="pbrMetallicRoughness/baseColorTexture"),
+              TextureSlot("metallic_roughness_map", "2d", "linear", gltf="pbrMetallicRoughness/metallicRoughnessTexture",
+                          doc="G: roughness, B: metallic"),
+              TextureSlot("normal_map", "2d", "linear", gltf="normalTexture"),
+              TextureSlot("occlusion_map", "2d", "linear", gltf="occlusionTexture", doc="R: occlusion"),
+              TextureSlot("emissive_map", "2d", "srgb", gltf="emissiveTexture")),
+    base_color="base_color", base_color_map="base_color_map",
+))
