@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from demoengine.errors import ConfigError
-from demoengine.scene import Animation, AnimationSampler, Channel, Material, Node
+from demoengine.scene import Animation, AnimationSampler, Camera, Channel, Light, Material, Node
 
 
 def test_step_holds_each_key_until_the_next():
@@ -84,4 +84,35 @@ def test_channels_drive_nodes_and_material_parameters():
     with pytest.raises(ConfigError):
         Channel(AnimationSampler([0.0], [[1.0]]), node, "colour")
     with pytest.raises(ConfigError):
-        Channel(AnimationSampler([0.0], [[1.0]]), material, "not_there").apply(0.0)
+        Channel(AnimationSampler([0.0], [[1.0]]), material, "not_there")
+
+
+@pytest.mark.parametrize("target,path,sampler,message", [
+    (Material("pbr"), "params/roughness", AnimationSampler([0.0, 1.0], [[0.5], [1.5]]), "roughness = 1.5"),
+    (Material("pbr"), "params/roughness", AnimationSampler([0.0, 1.0], [[0, 0, 0], [1, 1, 1]]), "3 values per key"),
+    (Material("pbr"), "params/shine", AnimationSampler([0.0], [[1.0]]), "no parameter 'shine'"),
+    (Camera(), "focus_distance", AnimationSampler([0.0, 1.0], [[2.0], [-1.0]]), "focus_distance = -1.0"),
+    (Camera(), "projection", AnimationSampler([0.0], [[1.0]]), "not animatable"),
+    (Camera(), "zoom", AnimationSampler([0.0], [[1.0]]), "declares no animatable 'zoom'"),
+    (Light(), "shadow/samples", AnimationSampler([0.0, 1.0], [[2.0], [8.0]]), "STEP sampler"),
+    (Light(), "shadow/samples", AnimationSampler([0.0, 1.0], [[2.0], [8.5]], "STEP"), "samples = 8.5"),
+])
+def test_a_channel_is_refused_when_bound_naming_its_path(target, path, sampler, message):
+    with pytest.raises(ConfigError, match=message) as refused:
+        Channel(sampler, target, path)
+    assert path in str(refused.value)
+
+
+def test_bound_channels_set_declared_values_and_splines_stay_in_range():
+    light = Light()
+    Channel(AnimationSampler([0.0, 1.0], [[2.0], [8.0]], "STEP"), light, "shadow/samples").apply(1.0)
+    assert light.shadow.samples == 8 and type(light.shadow.samples) is int
+    camera = Camera()
+    Channel(AnimationSampler([0.0, 1.0], [[0.05], [0.1]]), camera, "focal_length").apply(1.0)
+    assert camera.focal_length == pytest.approx(0.1)
+    # a spline through 0 and 1 with steep tangents overshoots between the keys: pulled back into 0..1
+    material = Material("pbr")
+    spline = AnimationSampler([0.0, 1.0], [[0.0], [0.0], [8.0], [0.0], [1.0], [0.0]], "CUBICSPLINE")
+    assert spline.evaluate(0.6)[0] > 1.0
+    Channel(spline, material, "params/roughness").apply(0.6)
+    assert material.params["roughness"] == 1.0

@@ -17,9 +17,9 @@ from demoengine.gpu import RenderTarget, Texture2D
 from demoengine.output import write_image
 from demoengine.render import Renderer, View
 from demoengine.render.post import PostContext
-from demoengine.scene import Camera, Scene, Texture
+from demoengine.scene import Camera, Light, Scene, ShadowSettings, Texture
 
-from scenes import facing_quad, lens_camera, visible_half_height
+from scenes import facing_quad, lens_camera, placed, visible_half_height
 
 SIZE = (128, 128)
 #: Every technique with its default options, and the multisample technique's other pattern.
@@ -335,3 +335,29 @@ def test_layers_stay_inside_the_cameras_range(device, renderer):
     got = render(renderer, scene, camera, {"technique": "layered"}, layer_coc=0.05)
     assert np.abs(got - sharp)[48:80, 48:80].max() <= 1 / 255 + 1e-9
     assert got[:8, :8, :3].max() == 0.0
+
+
+def shadowed_lens_scene():
+    """Quads before and behind the focus, a floor, and a sun casting shadows."""
+    scene, camera = Scene(), lens_camera(focus=0.5)
+    scene.add(camera)
+    scene.add(facing_quad("near", 0.3, (0.1, 0.1), centre=(-0.05, 0.0), texture=noise_texture()))
+    scene.add(facing_quad("far", 2.0, (1.5, 1.5), texture=noise_texture(3)))
+    sun = placed("sun", (1.0, 3.0, 2.0), (0.0, 0.0, -1.0),
+                 light=Light("directional", intensity=3.0, cast_shadows=True, shadow=ShadowSettings(map_size=256)))
+    scene.add(sun)
+    return scene, camera
+
+
+@pytest.mark.parametrize("technique,redraws", [("ground_truth", 64), ("layered", 3)])
+def test_scene_redraws_reuse_the_frames_one_shadow_map(device, renderer, technique, redraws):
+    scene, camera = shadowed_lens_scene()
+    dof = DepthOfField(device, DepthOfFieldOptions(technique=technique, lens_samples=64))
+    target = RenderTarget(device, (48, 32), depth=None)
+    try:
+        stats = renderer.render(View(scene, camera, msaa=0, post=[dof]), target)
+    finally:
+        dof.release()
+        target.release()
+    assert stats.shadow_maps == 1 and stats.redraws == redraws
+    assert stats.passes == 1 + 1 + redraws  # the shadow map, the main pass, the redraws

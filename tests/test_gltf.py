@@ -14,6 +14,9 @@ import numpy as np
 import pytest
 
 from demoengine import io
+from demoengine.errors import AssetError
+from demoengine.params import Param, TextureSlot
+from demoengine.surfaces import Surface, register_surface
 from demoengine.demos.check import check_scene
 from demoengine.geometry import primitives
 from demoengine.scene import (Animation, AnimationSampler, Camera, Channel, Light, Material, Mesh, Node, Primitive,
@@ -287,7 +290,7 @@ def test_the_khronos_validator_accepts_what_the_writer_writes(tmp_path, loaded_f
     assert (VALIDATOR / "node_modules" / "gltf-validator").exists(), \
         "make test installs the validator into .venv/gltf-validator"
     files = []
-    for name, scene in loaded_fixtures.items():
+    for name, scene in {**loaded_fixtures, "kinds": kinds_scene()}.items():
         files.append(io.save(scene, tmp_path / f"{name}.glb"))
         files.append(io.save(scene, tmp_path / f"{name}.gltf"))
     script = Path(__file__).with_name("validate_gltf.js")
@@ -297,3 +300,57 @@ def test_the_khronos_validator_accepts_what_the_writer_writes(tmp_path, loaded_f
     reports = json.loads(result.stdout)
     for report in reports:
         assert report["errors"] == 0 and report["warnings"] == 0, report
+
+
+KINDS_SURFACE = register_surface(Surface(
+    "every_kind", "surfaces/unlit.glsl", lit=False,
+    params=(Param("f", "float", 0.5, range=(0.0, 10.0)), Param("i", "int", 2, range=(0, 100)),
+            Param("b", "bool", False), Param("v2", "vec2", (0.0, 0.0)), Param("v3", "vec3", (0.0, 0.0, 0.0)),
+            Param("v4", "vec4", (0.0, 0.0, 0.0, 0.0)), Param("c3", "color3", (1.0, 1.0, 1.0), range=(0.0, 1.0)),
+            Param("c4", "color4", (1.0, 1.0, 1.0, 1.0), range=(0.0, 1.0), per_instance=True),
+            Param("e", "enum", "one", choices=("one", "two", "three"))),
+    textures=(TextureSlot("flat", "2d"), TextureSlot("cube", "cube", "linear"), TextureSlot("layers", "array"),
+              TextureSlot("volume", "3d", "linear"))))
+KINDS_VALUES = {"f": 2.25, "i": 7, "b": True, "v2": (1.5, -2.0), "v3": (0.125, 3.0, -4.5), "v4": (1.0, 2.0, 3.0, 4.0),
+                "c3": (0.25, 0.5, 0.75), "c4": (0.1, 0.2, 0.3, 0.4), "e": "three"}
+
+
+def kinds_scene() -> Scene:
+    """A material of a surface declaring every parameter type and texture kind, none at its default."""
+    rng = np.random.default_rng(5)
+    shapes = {"flat": ((4, 8, 4), "srgb"), "cube": ((6, 4, 4, 3), "linear"), "layers": ((3, 4, 2, 4), "srgb"),
+              "volume": ((2, 4, 4), "linear")}
+    textures = {slot.name: Texture(rng.integers(0, 256, shapes[slot.name][0]).astype(np.uint8), kind=slot.kind,
+                                   colorspace=shapes[slot.name][1], name=slot.name) for slot in KINDS_SURFACE.textures}
+    box = primitives.box()
+    material = Material("every_kind", KINDS_VALUES, textures, name="kinds")
+    return Scene([Node("thing", mesh=Mesh([Primitive({"POSITION": box.positions, "TEXCOORD_0": box.texcoords},
+                                                     box.indices, material=material)]))])
+
+
+@pytest.mark.parametrize("suffix", [".gltf", ".glb"])
+def test_every_declared_parameter_type_and_texture_kind_round_trips_exactly(tmp_path, suffix):
+    scene = kinds_scene()
+    original = scene.find("thing").mesh.primitives[0].material
+    loaded = io.load(io.save(scene, tmp_path / f"kinds{suffix}")).find("thing").mesh.primitives[0].material
+    assert loaded.surface == "every_kind"
+    assert {k: (type(v), v) for k, v in loaded.params.items()} == \
+        {k: (type(v), v) for k, v in KINDS_VALUES.items()}
+    for slot in KINDS_SURFACE.textures:
+        texture, before = loaded.textures[slot.name].texture, original.textures[slot.name].texture
+        assert (texture.kind, texture.layers, texture.colorspace) == (slot.kind, before.layers, before.colorspace)
+        np.testing.assert_array_equal(texture.image, before.image)
+
+
+def test_a_parameter_of_the_wrong_json_type_is_refused_with_its_pointer(tmp_path):
+    box = primitives.box()
+    scene = Scene([Node("thing", mesh=Mesh([Primitive({"POSITION": box.positions}, box.indices,
+                                                       material=Material("every_kind", {"i": 3}))]))])
+    path = io.save(scene, tmp_path / "kinds.gltf", embed=True)
+    document = json.loads(path.read_text())
+    assert document["materials"][0]["extensions"]["DEMOENGINE_surface"]["parameters"]["i"] == 3  # an integer
+    for wrong in (3.5, True, "3", [3]):
+        document["materials"][0]["extensions"]["DEMOENGINE_surface"]["parameters"]["i"] = wrong
+        path.write_text(json.dumps(document))
+        with pytest.raises(AssetError, match="/materials/0/extensions/DEMOENGINE_surface/parameters/i"):
+            io.load(path)

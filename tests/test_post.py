@@ -80,3 +80,32 @@ def test_a_pass_with_an_unknown_stage_is_refused(device, renderer):
     with pytest.raises(ConfigError, match="stage"):
         renderer.render_image(empty_view([bad]), (8, 8))
     bad.release()
+
+
+class Recorder(PostPass):
+    """An HDR pass that copies its source and remembers what it read and wrote."""
+
+    def __init__(self, device, seen: list):
+        self.seen = seen
+        self._pass = FullscreenPass(device, "post/scale.frag.glsl")
+
+    def apply(self, context, source, destination) -> None:
+        self.seen.append((source, destination.color_textures[0]))
+        self._pass.draw(destination, textures={"u_color": source}, params={"u_weight": 1.0})
+
+    def release(self) -> None:
+        self._pass.release()
+
+
+def test_each_pass_reads_the_last_ones_target_and_writes_another(device, renderer):
+    seen: list = []
+    post = [Recorder(device, seen) for _ in range(3)]
+    try:
+        renderer.render_image(empty_view(post), (8, 8))
+    finally:
+        for p in post:
+            p.release()
+    assert seen[0][0] is renderer.hdr_target.color_textures[0]
+    for (source, written), (next_source, next_written) in zip(seen, seen[1:]):
+        assert next_source is written and next_written is not written  # ping-pong: never read what is drawn
+    assert all(source is not written for source, written in seen)

@@ -66,8 +66,18 @@ def bind_property(target, path: str) -> PropertyBinding:
     """Resolve ``path`` on ``target``: a node's ``translation``, ``rotation``,
     ``scale`` or ``weights``; a material's ``params/<name>`` or
     ``alpha_cutoff``; a declared field of a camera, light or options object,
-    through attributes (``shadow/radius``)."""
+    through attributes (``shadow/radius``). A path that names nothing
+    animatable raises ConfigError naming the path."""
     where = f"animation path {path!r} on {type(target).__name__}"
+    try:
+        return _resolve(target, path, where)
+    except ConfigError as exc:
+        if exc.where is not None:
+            raise
+        raise ConfigError(exc.what, where=where, hint=exc.hint) from None
+
+
+def _resolve(target, path: str, where: str) -> PropertyBinding:
     parts = path.split("/")
     if isinstance(target, Node):
         if path == "weights":
