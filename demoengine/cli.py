@@ -14,11 +14,10 @@ import re
 import sys
 from pathlib import Path
 
+from .demos import DEMOS
 from .errors import ConfigError, DemoEngineError
 
 _SIZE = re.compile(r"^\s*(\d+)\s*[xX]\s*(\d+)\s*$")
-#: Demos ``render`` and ``video`` know by name; anything else is a file.
-SCENES = ("check", "toys")
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -70,7 +69,7 @@ def _render_image(renderer, scene_name: str, size: tuple[int, int], time: float)
     from .io import load
     from .render import View
     from .render.framing import camera_node_of, default_sun, framing_camera
-    if scene_name in SCENES:
+    if scene_name in DEMOS:
         demo = get_demo(scene_name, renderer.device)
         try:
             return demo.render(renderer, time, size)
@@ -156,14 +155,14 @@ def build_parser() -> argparse.ArgumentParser:
     info.set_defaults(run=_command_info)
 
     render = commands.add_parser("render", help="render a scene to an image")
-    render.add_argument("scene", help=f"a demo ({', '.join(SCENES)}) or a .gltf / .glb file")
+    render.add_argument("scene", help=f"a demo ({', '.join(DEMOS)}) or a .gltf / .glb file")
     render.add_argument("-o", "--output", required=True, help="image file to write (.png, .jpg, ...)")
     render.add_argument("--size", default="512x512", help="WIDTHxHEIGHT in pixels (default 512x512)")
     render.add_argument("--time", type=float, default=0.0, help="seconds into the demo or animation (default 0)")
     render.set_defaults(run=_command_render)
 
     video = commands.add_parser("video", help="render a demo to a video (the video extra); resumes if interrupted")
-    video.add_argument("demo", choices=SCENES, help="which demo")
+    video.add_argument("demo", choices=tuple(DEMOS), help="which demo")
     video.add_argument("-o", "--output", required=True, help="video file to write (.mp4, .mkv, .mov)")
     video.add_argument("--seconds", type=float, default=None, help="length (default: the demo's timeline)")
     video.add_argument("--fps", type=float, default=30.0, help="frames per second (default 30)")

@@ -52,8 +52,11 @@ def test_wrap_uses_a_context_made_elsewhere_and_leaves_it_alive():
 
 def test_headless_device_as_a_context_manager_releases():
     with Device.headless() as device:
-        assert device.programs is not None
+        device.programs.get(vertex="fullscreen.vert.glsl", fragment="constant.frag.glsl")
+        assert len(device.programs) == 1 and not device.released
+    assert device.released and len(device.programs) == 0  # its programs went with it
     device.release()  # a second release is harmless
+    assert device.released
 
 
 def test_two_devices_on_one_thread_switch_with_make_current(device):

@@ -354,3 +354,10 @@ def test_a_parameter_of_the_wrong_json_type_is_refused_with_its_pointer(tmp_path
         path.write_text(json.dumps(document))
         with pytest.raises(AssetError, match="/materials/0/extensions/DEMOENGINE_surface/parameters/i"):
             io.load(path)
+
+
+def test_matrices_of_small_integers_are_refused_when_written():
+    from demoengine.errors import ConfigError
+    from demoengine.io.accessors import BufferWriter
+    with pytest.raises(ConfigError, match="8- and 16-bit"):
+        BufferWriter().add(np.zeros((2, 4, 4), np.uint8), matrices=True)

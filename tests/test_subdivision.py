@@ -305,3 +305,9 @@ def test_non_manifold_and_bad_input_is_refused():
         ControlMesh([3], [0, 1, 2], positions, boundary="none")
     with pytest.raises(TopologyError, match="level"):
         stencil_table(cube(), 9)
+
+
+def test_an_isolation_level_out_of_range_is_a_config_error():
+    from demoengine.errors import ConfigError
+    with pytest.raises(ConfigError, match="isolation level 7"):
+        build_patch_table(cube(), 7)

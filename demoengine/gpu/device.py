@@ -234,6 +234,11 @@ class Device:
         """Unbind sampler objects from texture units, so textures use their own filtering."""
         self._ctx.clear_samplers(first, last)
 
+    @property
+    def released(self) -> bool:
+        """Whether :meth:`release` has been called."""
+        return self._released
+
     def release(self) -> None:
         """Free the programs and, when the device made it, the context."""
         if self._released:

@@ -14,6 +14,7 @@ from urllib.parse import unquote, urlparse
 
 import numpy as np
 
+from ..errors import ConfigError
 from .document import Document
 from .options import LoadOptions
 
@@ -271,7 +272,8 @@ class BufferWriter:
         component = data.dtype.newbyteorder("=")
         packed = np.ascontiguousarray(data, dtype=component.newbyteorder("<"))
         if len(shape) == 2 and component.itemsize < 4:
-            raise ValueError("matrices of 8- and 16-bit components are not written")
+            raise ConfigError("matrices of 8- and 16-bit components are not written",
+                              hint="give float32 matrices (glTF would need each column padded to 4 bytes)")
         element = int(np.prod(shape)) * component.itemsize
         stride = None
         if target == 34962 and element % 4:

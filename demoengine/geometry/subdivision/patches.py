@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import sparse
 
+from ...errors import ConfigError
 from .limit import limit_stencils
 from .mesh import ControlMesh
 from .topology import INFINITE, Level
@@ -201,7 +202,8 @@ def build_patch_table(mesh: ControlMesh, isolation: int = 3) -> PatchTable:
     """The feature-adaptive patch table of ``mesh``, isolating irregular
     features down to level ``isolation``."""
     if not 0 <= int(isolation) <= 6:
-        raise ValueError(f"isolation level {isolation} is outside 0..6")
+        raise ConfigError(f"isolation level {isolation} is outside 0..6",
+                          hint="deeper isolation multiplies the patches by four per level; 3 is usual")
     base = mesh.base
     identity = np.tile(np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]), (base.face_count, 1, 1))
     active = np.arange(base.face_count)
