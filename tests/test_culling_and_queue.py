@@ -5,10 +5,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from demoengine.geometry import transforms
+from demoengine.geometry import primitives, transforms
 from demoengine.geometry.bounds import transform_boxes
 from demoengine.render.culling import boxes_in_frustum, frustum_planes
-from demoengine.render.draws import PASS_BLEND, PASS_MASK, PASS_OPAQUE, DrawList, normal_matrices
+from demoengine.render.draws import (PASS_BLEND, PASS_MASK, PASS_OPAQUE, DrawList, array_memory, geometry_key,
+                                     normal_matrices)
 from demoengine.render.queue import plan_batches, sort_draws
 from demoengine.scene import Material, Mesh, Node, Primitive, Scene
 
@@ -142,3 +143,39 @@ def test_normal_matrices_are_the_inverse_transpose_up_to_scale():
         np.testing.assert_allclose(ratio, ratio.flat[0], rtol=1e-6)
         assert ratio.flat[0] > 0  # the same direction, mirrored or not
     np.testing.assert_array_equal(mirrored, np.prod(np.sign(scales), axis=1) < 0)
+
+
+def test_refresh_regroups_only_when_a_batch_class_changes():
+    box = primitives.box()
+    arrays = {"POSITION": box.positions}
+    materials = [Material("pbr", {"base_color": (0.5, 0.5, 0.5, 1.0), "roughness": 0.5}) for _ in range(3)]
+    scene = Scene([Node(f"n{i}", mesh=Mesh([Primitive(arrays, box.indices, material=m)]))
+                   for i, m in enumerate(materials)])
+    scene.update()
+    draws = DrawList(scene, Material("pbr"))
+    assert len(draws.groups) == 1
+    grouping = draws.grouping
+    materials[1].params["base_color"] = (1.0, 0.0, 0.0, 1.0)  # per instance: the same batch
+    draws.refresh(scene)
+    assert draws.grouping == grouping and draws.instance_values[1, :4].tolist() == [1.0, 0.0, 0.0, 1.0]
+    materials[2].params["roughness"] = 0.9  # shared by a batch: material 2 leaves it
+    draws.refresh(scene)
+    assert len(draws.groups) == 2 and draws.group_of.tolist() == [0, 0, 1]
+    materials[2].params["roughness"] = 0.5
+    draws.refresh(scene)
+    assert len(draws.groups) == 1
+    scene.find("n0").translation = (3.0, 0.0, 0.0)  # moved rows only: new matrices and boxes
+    scene.update()
+    draws.refresh(scene)
+    np.testing.assert_allclose(draws.world_lows[0], [2.5, -0.5, -0.5])
+    np.testing.assert_allclose(draws.base[0, 12:15], [3.0, 0.0, 0.0])  # the model's last column
+
+
+def test_geometry_keys_see_shared_memory_through_views():
+    positions = np.zeros((8, 3), np.float32)
+    a = Primitive({"POSITION": positions})
+    b = Primitive({"POSITION": positions.reshape(8, 3)})
+    c = Primitive({"POSITION": positions.copy()})
+    assert geometry_key(a) == geometry_key(b) != geometry_key(c)
+    owner, _ = array_memory(positions[2:])
+    assert owner is positions

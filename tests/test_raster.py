@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from demoengine.errors import ConfigError
-from demoengine.gpu import Buffer, GpuTimers, PipelineState, RenderTarget, VertexArray, VertexBinding, VertexFormat
+from demoengine.gpu import (TOPOLOGIES, Buffer, GpuTimers, PipelineState, RenderTarget, VertexArray, VertexBinding,
+                            VertexFormat, vertex_data)
 
 from conftest import fragment_pass
 
@@ -98,3 +99,28 @@ def test_gpu_timers_report_each_pass(device):
             with timers.measure("inner"):
                 pass
     target.release()
+
+
+@pytest.mark.parametrize("array,normalized,scalar,expected", [
+    (np.zeros((3, 2), np.float64), False, "float32", np.zeros((3, 2), np.float32)),
+    (np.full((3, 4), 255, np.uint8), True, "uint8", np.full((3, 4), 255, np.uint8)),   # the GPU divides
+    (np.full((3, 2), 65535, np.uint16), True, "float32", np.ones((3, 2), np.float32)),  # divided here
+    (np.full((3, 2), -32767, np.int16), True, "float32", -np.ones((3, 2), np.float32)),
+    (np.full((3, 4), 7, np.uint16), False, "uint16", np.full((3, 4), 7, np.uint16)),    # joints stay integers
+])
+def test_vertex_data_converts_what_the_gpu_cannot_read(array, normalized, scalar, expected):
+    data, fmt = vertex_data(array, normalized=normalized)
+    assert fmt.scalar == scalar and fmt.components == array.shape[1]
+    assert fmt.normalized == (scalar == "uint8" and normalized) and fmt.nbytes == data.itemsize * data.shape[1]
+    np.testing.assert_array_equal(data, expected)
+    assert data.dtype == expected.dtype
+
+
+def test_vertex_formats_refuse_what_no_backend_reads():
+    with pytest.raises(ConfigError, match="normalized int16"):
+        VertexFormat(2, "int16", normalized=True)
+    with pytest.raises(ConfigError, match="1 to 4"):
+        VertexFormat(5)
+    with pytest.raises(ConfigError, match="float or an integer"):
+        vertex_data(np.zeros((2, 2), np.int64))
+    assert "patches" in TOPOLOGIES and "triangles" in TOPOLOGIES

@@ -282,13 +282,43 @@ def test_primitives_sharing_arrays_share_buffers_and_batch(renderer, device):
     assert reds == sorted(reds) and reds[-1] - reds[0] > 150
 
 
-def test_changed_geometry_is_uploaded_again(renderer):
-    scene, camera = cubes_scene(1)
+def test_new_values_of_a_primitive_are_written_into_its_buffers(renderer):
+    scene, camera = cubes_scene(1, shared=False)
+    scene.find("c0").translation = (0.0, 0.0, -1.5)
     cube = scene.find("c0").mesh.primitives[0]
     first = renderer.render_image(View(scene, camera, msaa=0), (32, 32))
-    cube.set_attribute("POSITION", cube.attributes["POSITION"] * 2.0)
+    buffers = renderer.resources.counts()
+    cube.set_attribute("POSITION", cube.attributes["POSITION"] * 2.0)  # another array, the same layout
     second = renderer.render_image(View(scene, camera, msaa=0), (32, 32))
     assert np.count_nonzero(second[..., 2]) > 2 * np.count_nonzero(first[..., 2])
+    assert renderer.resources.counts() == buffers  # written in place: no buffer or vertex array more
+    positions = cube.attributes["POSITION"]
+    positions *= 0.25  # edited in place, then said so
+    cube.set_attribute("POSITION", positions)
+    third = renderer.render_image(View(scene, camera, msaa=0), (32, 32))
+    assert np.count_nonzero(third[..., 2]) < np.count_nonzero(first[..., 2])
+
+
+def test_render_image_keeps_its_target_and_the_views_samples(renderer, device):
+    scene, camera = cubes_scene(1)
+    renderer.render_image(View(scene, camera), (32, 16))
+    target = renderer.image_target
+    renderer.render_image(View(scene, camera), (40, 20))
+    assert renderer.image_target is target and target.size == (40, 20) and target.is_srgb
+    assert renderer.samples_of(View(scene, camera)) == renderer.default_msaa
+    assert renderer.default_msaa == (0 if device.capabilities.is_software else min(4, device.capabilities.max_samples))
+    assert renderer.samples_of(View(scene, camera, msaa=16)) == device.capabilities.max_samples
+    renderer.render_image(View(scene, camera, msaa=2), (40, 20))
+    assert renderer.image_target.samples == 2
+
+
+def test_a_frame_knows_how_deep_what_is_in_view_reaches(renderer):
+    scene, camera = cubes_scene(3)  # cubes 0.3 m wide at z = -5 in view, and behind the camera
+    frame = renderer.prepare(View(scene, camera), (32, 32))
+    assert frame.depth_range() == pytest.approx((5.0 - 0.15, 5.0 + 0.15))
+    camera.translation = (0.0, 0.0, 20.0)  # everything behind it now... in front; turn it away
+    camera.rotation = transforms.quaternion_from_axis_angle((0, 1, 0), math.pi)
+    assert renderer.prepare(View(scene, camera), (32, 32)).depth_range() is None
 
 
 def test_viewport_layers_and_visibility(renderer, device):

@@ -181,17 +181,88 @@ def test_primitive_checks_and_counts():
     assert mesh.target_count == 2
 
 
-def test_material_changes_bump_the_version():
+def test_material_changes_count_as_layout_or_values():
     material = Material("pbr", {"roughness": 0.5})
-    version = material.version
-    material.params["roughness"] = 0.7  # parameters are read every draw: no version change needed
-    assert material.version == version
+    version, data = material.version, material.data_version
+    material.params["roughness"] = 0.7  # a value: the same program, a new parameter block
+    material.alpha_cutoff = 0.25
+    assert material.version == version and material.data_version == data + 2
     material.set_texture("base_color_map", Texture(np.zeros((2, 2, 4), np.uint8)))
     assert material.version == version + 1
     material.alpha_mode = "mask"
     assert material.version == version + 2
+    del material.params["roughness"]
+    material.params = {"metallic": 0.0}
+    assert material.data_version == data + 4 and dict(material.params) == {"metallic": 0.0}
     with pytest.raises(ConfigError):
         material.alpha_mode = "additive"
+    with pytest.raises(ConfigError, match="base_color"):
+        material.params["base_color"] = (1.0, 1.0)
+    with pytest.raises(TypeError):
+        material.textures["normal_map"] = None  # read-only: set_texture() records the change
+
+
+def test_blended_materials_cast_no_shadow_unless_asked():
+    assert Material().casts_shadows and not Material(alpha_mode="blend").casts_shadows
+    assert Material(alpha_mode="blend", cast_shadows=True).casts_shadows
+    assert not Material(cast_shadows=False).casts_shadows
+
+
+def test_primitive_changes_count_as_layout_or_values():
+    positions = np.zeros((4, 3), np.float32)
+    p = Primitive({"POSITION": positions}, np.array([0, 1, 2]))
+    version, data = p.version, p.data_version
+    p.set_attribute("POSITION", positions + 1)  # the same shape and type: new values
+    p.indices = np.array([2, 1, 0])
+    assert (p.version, p.data_version) == (version, data + 2)
+    assert p.attribute_version("POSITION") == 2 and p.index_version == 2
+    np.testing.assert_array_equal(p.bounds[0], [1, 1, 1])  # bounds follow the new positions
+    p.set_attribute("NORMAL", np.zeros((4, 3), np.float32))  # a new attribute: a new layout
+    p.indices = np.array([0, 1, 2, 3, 0, 1])
+    p.material = Material()
+    assert p.version == version + 3
+    with pytest.raises(TypeError):
+        p.attributes["COLOR_0"] = positions  # read-only: set_attribute() records the change
+
+
+def test_per_instance_values_of_nodes_are_tracked_by_the_scene():
+    a, b = Node("a"), Node("b", instance_params={"base_color": (1, 0, 0, 1)})
+    scene = Scene([a, b])
+    np.testing.assert_array_equal(scene.indices_of([b, a]), [1, 0])
+    stamp = scene.instance_version
+    b.instance_params["base_color"] = [0, 1, 0, 1]
+    assert b.instance_params["base_color"] == (0.0, 1.0, 0.0, 1.0)
+    assert scene.instance_version == stamp + 1 and scene.instance_versions.tolist() == [stamp, stamp + 1]
+    with pytest.raises(ConfigError, match="finite"):
+        a.instance_params["roughness"] = math.nan
+    with pytest.raises(ConfigError, match="not in scene"):
+        scene.indices_of([Node("stranger")])
+
+
+def test_world_versions_say_which_nodes_moved():
+    a, b = Node("a"), Node("b")
+    scene = Scene([a, b])
+    scene.update()
+    first = scene.transform_version
+    b.translation = (1.0, 0.0, 0.0)
+    scene.update()
+    assert scene.world_versions.tolist() == [first, first + 1]
+
+
+def test_textures_of_every_kind_check_their_shapes():
+    cube = Texture(np.zeros((6, 4, 4, 3), np.uint8), kind="cube")
+    assert cube.layers == 6 and cube.stacked().shape == (24, 4, 3)
+    volume = Texture(np.zeros((3, 2, 2), np.float32), kind="3d", colorspace="linear")
+    assert volume.layers == 3 and Texture(np.zeros((2, 2), np.uint8)).layers == 1
+    encoded = Texture(encoded=b"unused", kind="array", layers=2, decoded=np.arange(32, dtype=np.uint8).reshape(8, 4))
+    assert encoded.image.shape == (2, 4, 4)  # a stacked file, unstacked
+    for image, kind, message in ((np.zeros((5, 4, 4, 3), np.uint8), "cube", "6 square faces"),
+                                 (np.zeros((4, 4, 5), np.uint8), "2d", "shape"),
+                                 (np.zeros((2, 2), np.int16), "2d", "int16")):
+        with pytest.raises(ConfigError, match=message):
+            Texture(image, kind=kind)
+    with pytest.raises(ConfigError, match="layer count"):
+        Texture(encoded=b"x", kind="array")
 
 
 def test_texture_transform_follows_khr_texture_transform():

@@ -193,3 +193,26 @@ def test_invalid_state_is_a_config_error():
     state = PipelineState(polygon_offset=(1, 2))
     assert state.polygon_offset == (1.0, 2.0)
     assert hash(state) == hash(PipelineState(polygon_offset=(1.0, 2.0)))
+
+
+def test_srgb_write_encodes_what_a_shader_writes_into_an_srgb_target(device):
+    target = RenderTarget(device, (1, 1), color=("srgba8",), depth=None)
+    program_pass = fragment_pass(device, WRITE)
+    stored = {}
+    for encode in (False, True):
+        draw(device, target, program_pass, PipelineState(depth_test=False, cull="none", srgb_write=encode),
+             (0.5, 0.5, 0.5, 1.0))
+        stored[encode] = int(target.read()[0, 0, 0])
+    target.release()
+    assert stored[False] == 128  # stored as written
+    assert abs(stored[True] - 188) <= 1  # sRGB(0.5) = 0.7354 * 255; drivers may approximate by one level
+
+
+def test_patch_vertices_go_through_the_cache(recording_cache):
+    cache, _ = recording_cache
+    changes = cache.changes
+    cache.set_patch_vertices(16)
+    cache.set_patch_vertices(16)
+    assert cache.changes == changes + 1
+    cache.set_patch_vertices(4)
+    assert cache.changes == changes + 2

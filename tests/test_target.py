@@ -118,3 +118,24 @@ def test_target_errors(device):
     with pytest.raises(ConfigError, match="no depth"):
         no_depth.read_depth()
     no_depth.release()
+
+
+def test_an_srgb_target_is_cleared_to_what_a_draw_of_the_colour_stores(device):
+    from demoengine.gpu import PipelineState
+    target = RenderTarget(device, (4, 4), color=("srgba8",), depth=None)
+    linear = RenderTarget(device, (1, 1), depth=None)
+    assert target.is_srgb and not linear.is_srgb
+    linear.release()
+    drawn = fragment_pass(device, "uniform vec4 u_c; layout(location = 0) out vec4 c; void main() { c = u_c; }")
+    drawn.state = PipelineState(depth_test=False, cull="none", srgb_write=True)
+    for value in (0.5, 0.2, 0.0031, 0.9):
+        colour = (value, value / 2, 1.0 - value, 1.0)
+        target.clear(color=colour)
+        cleared = target.read()[0, 0]
+        drawn.draw(target, params={"u_c": colour})
+        np.testing.assert_array_equal(target.read()[0, 0], cleared)
+    target.clear(color=(0.0, 0.0, 0.0, 1.0))
+    target.clear(color=(1.0, 1.0, 1.0, 1.0), viewport=(0, 0, 2, 2))  # the bottom-left quarter only
+    image = target.read()[..., 0]
+    assert image[2:, :2].min() == 255 and image[:2].max() == 0 and image[:, 2:].max() == 0
+    target.release()

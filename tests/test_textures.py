@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from demoengine.errors import ConfigError
-from demoengine.gpu import RenderTarget, Sampler, SamplerState, Texture2D, TextureArray
+from demoengine.gpu import RenderTarget, Sampler, SamplerState, Texture2D, Texture3D, TextureArray
 
 from conftest import run_fragment
 
@@ -202,3 +202,22 @@ def test_wrap_can_differ_along_t(device):
     assert run_fragment(device, outside, textures={"u_tex": texture})[0, 0, 0] == 0.75
     with pytest.raises(ConfigError):
         SamplerState(wrap="border", wrap_t="clamp")
+
+
+VOLUME_LOOKUP = """
+uniform sampler3D u_volume;
+layout(location = 0) out vec4 c;
+void main() { c = texture(u_volume, vec3(0.5, 0.5, (floor(gl_FragCoord.x) + 0.5) / 3.0)); }
+"""
+
+
+def test_a_3d_texture_holds_each_slice_and_is_sampled_by_depth(device):
+    data = RNG.normal(size=(3, 1, 1, 4)).astype(np.float32)
+    volume = Texture3D.from_array(device, data)
+    assert volume.size == (1, 1, 3)
+    np.testing.assert_array_equal(volume.read(), data)
+    out = run_fragment(device, VOLUME_LOOKUP, size=(3, 1), textures={"u_volume": volume})
+    np.testing.assert_allclose(out[0], data[:, 0, 0], atol=1e-6)
+    volume.release()
+    with pytest.raises(ConfigError, match="3D textures"):
+        Texture3D(device, (2, 2, 2), "srgba8")

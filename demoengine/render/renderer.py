@@ -185,6 +185,11 @@ class Renderer:
         target.resolve()
 
     @property
+    def image_target(self) -> RenderTarget | None:
+        """The sRGB target :meth:`render_image` draws into (with its depth), kept between calls."""
+        return self._image_target
+
+    @property
     def hdr_target(self) -> RenderTarget | None:
         """The linear HDR colour and depth of the last frame drawn through the post chain (resolved)."""
         return self._hdr

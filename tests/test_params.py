@@ -1,0 +1,109 @@
+"""The one parameter declaration: each kind's canonical values and refusals,
+ranges, clamping, texture slots, and declared dataclass fields."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+from demoengine.errors import ConfigError
+from demoengine.params import Param, TextureSlot, check_fields, declared, param_field
+from demoengine.scene import Camera
+
+
+@pytest.mark.parametrize("kind,value,canonical", [
+    ("float", 2, 2.0), ("float", np.float32(0.5), 0.5), ("float", np.array(1.5), 1.5),
+    ("int", 3, 3), ("int", 3.0, 3), ("int", np.int64(4), 4),
+    ("bool", True, True), ("bool", 0, False), ("bool", np.bool_(True), True),
+    ("vec2", [1, 2], (1.0, 2.0)), ("vec3", np.array([1, 2, 3]), (1.0, 2.0, 3.0)),
+    ("color4", (0.1, 0.2, 0.3, 1), (0.1, 0.2, 0.3, 1.0)), ("enum", "b", "b"),
+])
+def test_values_take_their_kinds_canonical_form(kind, value, canonical):
+    param = Param("p", kind, canonical, choices=("a", "b") if kind == "enum" else ())
+    checked = param.check(value)
+    assert checked == canonical and type(checked) is type(canonical)
+
+
+@pytest.mark.parametrize("kind,value", [
+    ("float", math.nan), ("float", math.inf), ("float", True), ("float", "1"), ("float", (1.0,)),
+    ("int", 2.5), ("int", False), ("bool", 2), ("bool", "yes"), ("vec3", (1, 2)), ("vec3", (1, 2, math.nan)),
+    ("vec2", 1.0), ("color3", (1, True, 0)), ("enum", "z"), ("enum", 0),
+])
+def test_values_of_the_wrong_kind_are_refused_saying_what_is_allowed(kind, value):
+    default = {"float": 0.0, "int": 0, "bool": False, "vec2": (0, 0), "vec3": (0, 0, 0), "color3": (0, 0, 0),
+               "enum": "a"}[kind]
+    param = Param("p", kind, default, choices=("a", "b") if kind == "enum" else ())
+    with pytest.raises(ConfigError, match=r"p = .* is not") as refused:
+        param.check(value, "here")
+    assert "here" in str(refused.value)
+
+
+def test_ranges_bound_every_component_and_clamp_pulls_values_in():
+    param = Param("colour", "color3", (0.5, 0.5, 0.5), range=(0.0, 1.0), unit="")
+    assert param.check((0.0, 1.0, 0.5)) == (0.0, 1.0, 0.5)
+    with pytest.raises(ConfigError, match=r"in 0\.\.1"):
+        param.check((0.0, 1.5, 0.5))
+    assert param.clamp((-1.0, 2.0, 0.5)) == (0.0, 1.0, 0.5)
+    count = Param("count", "int", 4, range=(1, 8), unit="taps")
+    assert count.clamp(12) == 8 and type(count.clamp(12)) is int
+    assert count.describe() == "an integer in 1..8 taps"
+    assert Param("far", "float", None, optional=True).check(None) is None
+    with pytest.raises(ConfigError):
+        Param("near", "float", 1.0).check(None)
+
+
+def test_kinds_give_components_and_glsl_types():
+    assert [(Param("p", k, d, choices=c).components, Param("p", k, d, choices=c).glsl_type) for k, d, c in (
+        ("float", 0.0, ()), ("int", 0, ()), ("bool", False, ()), ("enum", "a", ("a",)), ("vec2", (0, 0), ()),
+        ("color3", (0, 0, 0), ()), ("color4", (0, 0, 0, 0), ()))] == [
+        (1, "float"), (1, "int"), (1, "bool"), (1, "int"), (2, "vec2"), (3, "vec3"), (4, "vec4")]
+    assert Param("p", "vec3", (0, 0, 0)).is_vector and not Param("p", "float", 0.0).is_vector
+
+
+@pytest.mark.parametrize("declaration,message", [
+    (dict(kind="matrix", default=0.0), "kind 'matrix'"),
+    (dict(kind="enum", default="a"), "choices"),
+    (dict(kind="float", default=0.0, choices=("a",)), "choices"),
+    (dict(kind="int", default=0, per_instance=True), "cannot vary per instance"),
+    (dict(kind="float", default=0.0, range=(1.0, 0.0)), "empty range"),
+    (dict(kind="float", default=5.0, range=(0.0, 1.0)), "its default"),
+])
+def test_a_bad_declaration_is_refused(declaration, message):
+    with pytest.raises(ConfigError, match=message):
+        Param("p", **declaration)
+
+
+def test_texture_slots_know_their_sampler_types():
+    assert [TextureSlot("t", k).glsl_type for k in ("2d", "cube", "array", "3d")] == [
+        "sampler2D", "samplerCube", "sampler2DArray", "sampler3D"]
+    with pytest.raises(ConfigError, match="kind"):
+        TextureSlot("t", "1d")
+    with pytest.raises(ConfigError, match="colour space"):
+        TextureSlot("t", "2d", "gamma")
+
+
+@dataclass
+class Lens:
+    f_number: float = param_field("float", 2.8, range=(0.5, 64.0), doc="aperture")
+    blades: int = param_field("int", 6, range=(3, 16), animatable=False)
+    tint: tuple = param_field("color3", (1.0, 1.0, 1.0))
+    label: str = "plain field"
+
+    def __post_init__(self):
+        check_fields(self)
+
+
+def test_dataclass_fields_are_declared_once_and_checked():
+    params = declared(Lens)
+    assert list(params) == ["f_number", "blades", "tint"] and params["blades"].animatable is False
+    assert declared(Lens()) is params and params["f_number"].doc == "aperture"
+    lens = Lens(f_number=4, tint=[0.5, 0.5, 0.5])
+    assert lens.f_number == 4.0 and type(lens.f_number) is float and lens.tint == (0.5, 0.5, 0.5)
+    with pytest.raises(ConfigError, match="blades = 2"):
+        Lens(blades=2)
+    with pytest.raises(ConfigError, match="immutable"):
+        param_field("vec2", [0.0, 0.0])
+    assert "focal_length" in declared(Camera)  # a property it declares beside its fields
