@@ -20,9 +20,10 @@ in a shader written for just this (no loops, no permutations) and draw:
 * ``bare instanced`` (cubes): one instanced draw, model matrices and colours
   as per-instance vertex attributes uploaded every frame.
 
-The renderer is measured at 1x (no MSAA: the bars) and with the View's
-default settings. Rounds alternate between the loops; each figure is the
-median frame time including the readback.
+The renderer is measured at 1x (no MSAA: the bars), with 4x MSAA, and
+with the View's default settings (the renderer's default MSAA: none on a
+software rasterizer, 4x on a GPU). Rounds alternate between the loops;
+each figure is the median frame time including the readback.
 
     python bench/scene_overhead.py [--sizes 1280x720 256x256] [--counts 2000 10000] [--repeats 7] [--json]
 """
@@ -183,7 +184,7 @@ class EngineLoop:
     def frame(self, frame: int, size) -> np.ndarray:
         self.camera.matrix = np.linalg.inv(transforms.look_at(self.scene.eye(frame), self.scene.target))
         image = self.renderer.render_image(self.view, size)
-        self.stats = self.renderer.last_stats if hasattr(self.renderer, "last_stats") else None
+        self.stats = self.renderer.last_stats
         return image
 
     def release(self):
@@ -251,8 +252,8 @@ class BareLoop:
 
 # -- measuring ------------------------------------------------------------------------------
 def measure(device, scene, size, repeats: int) -> dict:
-    loops = {"engine 1x": EngineLoop(device, scene, 0), "engine default": EngineLoop(device, scene, None),
-             "bare": BareLoop(device, scene, size, instanced=False)}
+    loops = {"engine 1x": EngineLoop(device, scene, 0), "engine 4x": EngineLoop(device, scene, 4),
+             "engine default": EngineLoop(device, scene, None), "bare": BareLoop(device, scene, size, instanced=False)}
     if len(scene.models) > 1:
         loops["bare instanced"] = BareLoop(device, scene, size, instanced=True)
     times = {name: [] for name in loops}
@@ -311,14 +312,15 @@ def main() -> None:
     args = parser.parse_args()
     result = run([parse_size(s) for s in args.sizes], args.counts, args.repeats)
     print(f"scene overhead: frame ms including readback, median of {result['repeats']}, {result['renderer']}")
-    print(f"{'scene':>12} {'size':>9} {'engine 1x':>10} {'default':>9} {'bare':>8} {'instanced':>10} "
-          f"{'ratio 1x':>9} {'default':>8} {'inst.':>6} {'draws':>6} {'culled':>7} {'diff':>6}")
+    print(f"{'':22} {'--------------- ms ---------------':>45} {'--------- / bare ---------':>28}")
+    print(f"{'scene':>12} {'size':>9} {'engine 1x':>10} {'4x':>7} {'default':>8} {'bare':>7} {'instanced':>10} "
+          f"{'1x':>6} {'4x':>6} {'default':>8} {'inst.':>6} {'draws':>6} {'culled':>7} {'diff':>6}")
+    nan = float("nan")
     for r in result["rows"]:
-        instanced = r.get("bare_instanced_ms")
-        print(f"{r['scene']:>12} {r['size']:>9} {r['engine_1x_ms']:10.1f} {r['engine_default_ms']:9.1f} "
-              f"{r['bare_ms']:8.1f} {instanced if instanced is not None else float('nan'):10.1f} "
-              f"{r['engine_1x_ratio']:9.2f} {r['engine_default_ratio']:8.2f} "
-              f"{r.get('bare_instanced_ratio', float('nan')):6.2f} {r.get('draws', -1):>6} "
+        print(f"{r['scene']:>12} {r['size']:>9} {r['engine_1x_ms']:10.1f} {r['engine_4x_ms']:7.1f} "
+              f"{r['engine_default_ms']:8.1f} {r['bare_ms']:7.1f} {r.get('bare_instanced_ms', nan):10.1f} "
+              f"{r['engine_1x_ratio']:6.2f} {r['engine_4x_ratio']:6.2f} {r['engine_default_ratio']:8.2f} "
+              f"{r.get('bare_instanced_ratio', nan):6.2f} {r.get('draws', -1):>6} "
               f"{r.get('culled', -1):>7} {r['pixels_differing_by_over_2']:6.3f}")
     for r in result["rows"]:
         bar = BARS.get(r["scene"])

@@ -168,25 +168,25 @@ def test_a_changed_declaration_gets_a_generated_file_of_its_own():
 
 def test_variant_defines_name_every_axis():
     variant = Variant("depth", "pbr", frozenset({"NORMAL", "TEXCOORD_0"}), 1, (("base_color_map", 0),), "mask",
-                      True, 0, 0, morph_targets=4, skin_influences=8)
+                      True, (), 0, morph_targets=4, skin_influences=8)
     defines = variant.defines(512)
     assert {k: v for k, v in defines.items() if v is not None and v is not False} == {
         "HAS_NORMAL": True, "HAS_TEXCOORD_0": True, "INSTANCE_SLOTS": 1, "INSTANCE_CAPACITY": 512,
         "HAS_BASE_COLOR_MAP": True, "BASE_COLOR_MAP_UV": 0, "ALPHA_MASK": True, "DOUBLE_SIDED": True,
         "PASS_DEPTH": True, "MORPH_TARGETS": 4, "SKIN_INFLUENCES": 8}
-    lit = Variant("color", "pbr", lights=3, shadows=1).defines(64)
-    assert (lit["LIGHT_COUNT"], lit["SHADOW_COUNT"], lit["PASS_DEPTH"]) == (3, 1, False)
+    lit = Variant("color", "pbr", lights=(2, 0, 1), shadows=1).defines(64)
+    assert (lit["LIGHT_COUNT"], lit["LIGHT_KINDS"], lit["SHADOW_COUNT"], lit["PASS_DEPTH"]) == (3, "2,0,1", 1, False)
     assert instance_capacity(128, 65536) == 512 and instance_capacity(64, 1 << 20) == 1024
 
 
 def test_variants_share_programs_and_opaque_depth_needs_no_fragment_stage(device):
     variants = ProgramVariants(device)
-    colour = variants.program(Variant("color", "pbr", frozenset({"NORMAL"}), 1, lights=1), PBR, surface_layout(PBR))
-    assert colour is variants.program(Variant("color", "pbr", frozenset({"NORMAL"}), 1, lights=1), PBR,
+    colour = variants.program(Variant("color", "pbr", frozenset({"NORMAL"}), 1, lights=(0,)), PBR, surface_layout(PBR))
+    assert colour is variants.program(Variant("color", "pbr", frozenset({"NORMAL"}), 1, lights=(0,)), PBR,
                                       surface_layout(PBR))
     depth = variants.program(Variant("depth", None, instance_slots=1), None, None)
     assert "fragment" not in depth.sources and "u_shadow_maps" not in colour.uniforms
-    shadowed = variants.program(Variant("color", "pbr", frozenset({"NORMAL"}), 1, lights=2, shadows=1), PBR,
+    shadowed = variants.program(Variant("color", "pbr", frozenset({"NORMAL"}), 1, lights=(2, 0), shadows=1), PBR,
                                 surface_layout(PBR))
     assert shadowed.uniforms["u_shadow_maps"].array_length == 1
     assert variants.capacity(1) == instance_capacity(INSTANCE_BASE_BYTES + 16, device.capabilities.max_uniform_block_size)

@@ -83,10 +83,11 @@ def vertex_data(array: np.ndarray, *, normalized: bool = False) -> tuple[np.ndar
     return np.maximum(array / peak, -1.0).astype(np.float32), VertexFormat(components)
 
 
-def _as_bytes(data) -> bytes:
+def _as_bytes(data) -> memoryview:
+    """The bytes of an array or bytes-like object, without copying contiguous data."""
     if isinstance(data, (bytes, bytearray, memoryview)):
-        return bytes(data)
-    return np.ascontiguousarray(data).tobytes()
+        return memoryview(data).cast("B")
+    return memoryview(np.ascontiguousarray(data)).cast("B")
 
 
 class Buffer:

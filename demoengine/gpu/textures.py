@@ -219,19 +219,20 @@ class Texture2D(Texture):
         self._tex.write(self._checked(array, 0).tobytes())
 
     def read(self, level: int = 0) -> np.ndarray:
-        """Level ``level`` as an array, top row first: shape (rows, columns)
-        for one channel, (rows, columns, channels) otherwise."""
+        """Level ``level`` as a writable array, top row first: shape (rows,
+        columns) for one channel, (rows, columns, channels) otherwise. A
+        rendered texture's rows come back as a reversed view, not a copy."""
         if self.samples:
             raise ConfigError("a multisampled texture cannot be read", hint="resolve it first")
         if not 0 <= level < self.levels:
             raise ConfigError(f"mip level {level} is outside 0..{self.levels - 1}")
         width, height = self.level_size(level)
-        raw = np.frombuffer(self._tex.read(level=level), dtype=self.format.numpy)
-        image = raw.reshape(height, width, self.format.components)
+        raw = np.empty((height, width, self.format.components), dtype=self.format.numpy)
+        self._tex.read_into(raw, level=level)
+        image = raw
         if self._flip_on_read:
-            image = image[::-1]
-        image = image[..., 0] if self.format.components == 1 else image
-        return np.ascontiguousarray(image)
+            image = image[::-1]  # a view: the rows reversed without copying them
+        return image[..., 0] if self.format.components == 1 else image
 
     def _checked(self, array: np.ndarray, level: int) -> np.ndarray:
         array = np.asarray(array)

@@ -54,12 +54,11 @@ class ScenePass:
 class ShadowJob:
     """A light's shadow map in this frame: where it looks (world to the
     map's clip space), how far receivers move along their normal against
-    acne (metres, per metre of distance when ``perspective``), and the map."""
+    acne (metres; for a spot light, per metre of distance), and the map."""
 
     light: object
     matrix: np.ndarray
     normal_offset: float
-    perspective: bool
     map: object = None
 
 

@@ -18,6 +18,7 @@ import time
 import warnings
 import weakref
 from contextlib import nullcontext
+from dataclasses import replace
 
 import numpy as np
 
@@ -32,7 +33,7 @@ from .post import PostChain, PostContext
 from .queue import plan_batches, sort_draws
 from .resources import GpuResources, RenderWarning
 from .shadow_fit import directional_shadow_matrix, spot_shadow_matrix, view_slice_corners
-from .uniforms import MAX_LIGHTS, MAX_SHADOWS, pack_frame, pack_lights
+from .uniforms import LIGHT_KIND_CODES, MAX_LIGHTS, MAX_SHADOWS, pack_frame, pack_lights
 from .variants import ATTRIBUTE_DEFINES, ProgramVariants, Variant
 from .view import View
 
@@ -43,12 +44,17 @@ SHADOW_POLYGON_OFFSET = (2.0, 4.0)
 
 class _GroupState:
     """What the renderer keeps for one draw group in one kind of pass, beside
-    the scene data (three.js's WebGLProperties): the program, the vertex
-    array's draw call, the pipeline state, the textures to bind."""
+    the scene data (three.js's WebGLProperties): the program variant and its
+    program, the vertex array's draw call, the pipeline state, the textures
+    to bind; and the same for batches of one instance (``single``), whose
+    program reads its instance without indexing by gl_InstanceID (a
+    per-vertex gather on a software rasterizer)."""
 
-    __slots__ = ("program", "program_id", "state", "textures", "draw", "draw_key", "frame_textures")
+    __slots__ = ("variant", "surface", "layout", "program", "program_id", "state", "textures", "draw", "draw_key",
+                 "frame_textures", "single")
 
-    def __init__(self, program, program_id, state, textures, frame_textures):
+    def __init__(self, variant, surface, layout, program, program_id, state, textures, frame_textures):
+        self.variant, self.surface, self.layout = variant, surface, layout
         self.program = program
         self.program_id = program_id
         self.state = state
@@ -56,6 +62,7 @@ class _GroupState:
         self.frame_textures = frame_textures  # whether it reads the frame's shadow maps
         self.draw = None
         self.draw_key = None
+        self.single: _GroupState | None = None
 
 
 class _PassTables:
@@ -248,8 +255,7 @@ class Renderer:
         with self._measure("shadows"):
             frame.shadows = [self._draw_shadow(frame, job, slot) for slot, job in enumerate(shadows)]
         self._lights_block.orphan()
-        self._lights_block.write(pack_lights(lights, [(j.matrix, j.light, j.normal_offset, j.perspective)
-                                                      for j in frame.shadows]))
+        self._lights_block.write(pack_lights(lights, [(j.matrix, j.light, j.normal_offset) for j in frame.shadows]))
         self._lap(stats, "lights", clock)
         return frame
 
@@ -304,13 +310,13 @@ class Renderer:
         if light.kind == "directional":
             receivers = view_slice_corners(view_matrix, projection, view.shadows.distance)
             matrix, texel = directional_shadow_matrix(direction, receivers, caster_box, size, view.shadows.stable)
-            return ShadowJob(light, matrix, light.shadow.normal_bias * texel, False)
+            return ShadowJob(light, matrix, light.shadow.normal_bias * texel)
         corners = caster_box[0] + (caster_box[1] - caster_box[0]) * (_CUBE * 0.5 + 0.5)
         farthest = float(np.max(np.linalg.norm(corners - position, axis=1)))
         far = min(light.range, farthest) if light.range else farthest
         matrix, texel = spot_shadow_matrix(position, direction, light.outer_cone_angle, max(far * 1e-3, 0.01), far,
                                            size)
-        return ShadowJob(light, matrix, light.shadow.normal_bias * texel, True)
+        return ShadowJob(light, matrix, light.shadow.normal_bias * texel)
 
     def _draw_shadow(self, frame: Frame, job: ShadowJob, slot: int) -> ShadowJob:
         """Draw one shadow map: the casters in the light's frustum, depth only."""
@@ -332,7 +338,7 @@ class Renderer:
                            (size, size))
         self._execute(frame, "depth", draws, depth, block, srgb=False, shadow_maps=())
         frame.stats.shadow_maps += 1
-        return ShadowJob(job.light, job.matrix, job.normal_offset, job.perspective, target.depth_texture)
+        return ShadowJob(job.light, job.matrix, job.normal_offset, target.depth_texture)
 
     # -- passes -------------------------------------------------------------------------------
     def _draw_scene(self, frame: Frame, target: RenderTarget, scene_pass: ScenePass, *, srgb: bool,
@@ -371,7 +377,7 @@ class Renderer:
         stats = frame.stats
         stats.passes += 1
         draw_list = frame.draw_list
-        lights = len(frame.lights) if kind == "color" else 0
+        lights = tuple(LIGHT_KIND_CODES[light.kind] for light, _, _ in frame.lights) if kind == "color" else ()
         tables = self._pass_tables(draw_list, kind, lights, len(shadow_maps), srgb)
         groups = draw_list.group_of[draws]
         order = draws[sort_draws(tables.pass_index[groups], tables.program_id[groups], groups, depth)]
@@ -398,9 +404,12 @@ class Renderer:
         draw = None
         shadows_bound: set[int] = set()
         for g, offset, count in zip(plan.group.tolist(), plan.offset.tolist(), plan.count.tolist()):
-            if g != previous:
-                previous = g
+            form = g if count > 1 else -1 - g
+            if form != previous:
+                previous = form
                 group, st = groups_list[g], states[g]
+                if count == 1:
+                    st = st.single or self._single_form(st)
                 if st.program is not program:
                     program = st.program
                     stats.program_binds += 1
@@ -409,8 +418,7 @@ class Renderer:
                         for index, shadow_map in enumerate(shadow_maps):
                             program.bind_texture("u_shadow_maps", shadow_map, index=index)
                 state.apply(st.state)
-                layout = group.layout
-                bind_params(params_binding, int(offsets[g]), layout.block_size)
+                bind_params(params_binding, int(offsets[g]), group.layout.block_size)
                 refs = group.material.textures
                 for uniform, slot in st.textures:
                     ref = refs[slot]
@@ -420,7 +428,7 @@ class Renderer:
                     st.draw = resources.vertex_array(program, group.primitive).prepare(group.primitive.mode)
                     st.draw_key = key
                 draw = st.draw
-                size = int(block_bytes[g])
+                size = int(block_bytes[g]) if count > 1 else int(strides[g])
             bind(instances_binding, offset, size)
             draw(count)
         stats.draws += len(plan.count)
@@ -462,7 +470,7 @@ class Renderer:
         self._params.write(payload)
 
     # -- the renderer's tables per group ------------------------------------------------------
-    def _pass_tables(self, draw_list: DrawList, kind: str, lights: int, shadows: int, srgb: bool) -> _PassTables:
+    def _pass_tables(self, draw_list: DrawList, kind: str, lights: tuple, shadows: int, srgb: bool) -> _PassTables:
         """The group states for one kind of pass (made again when the groups are)."""
         owner = (id(draw_list), draw_list.grouping)
         if self._tables_for != owner:
@@ -475,7 +483,7 @@ class Renderer:
             tables = self._tables[key] = _PassTables(states, draw_list)
         return tables
 
-    def _group_state(self, group, kind: str, lights: int, shadows: int, srgb: bool) -> _GroupState:
+    def _group_state(self, group, kind: str, lights: tuple, shadows: int, srgb: bool) -> _GroupState:
         material, primitive, surface, layout = group.material, group.primitive, group.surface, group.layout
         if group.deformer is not None and id(group.deformer) not in self._warned_deformers:
             self._warned_deformers.add(id(group.deformer))
@@ -497,11 +505,11 @@ class Renderer:
             variant = Variant("depth", surface.name if masked else None, attributes if masked else frozenset(),
                               layout.slot_count, tuple(textures) if masked else (), "mask" if masked else "opaque")
             state = self._pipeline(cull="none", polygon_offset=SHADOW_POLYGON_OFFSET, color_mask=(False,) * 4)
-            program = self.variants.program(variant, surface if masked else None, layout if masked else None)
+            program = self.variants.program(variant, surface if masked else None, layout)
         else:
             blended = material.alpha_mode == "blend"
             variant = Variant("color", surface.name, attributes, layout.slot_count, tuple(textures),
-                              material.alpha_mode, material.double_sided, lights if surface.lit else 0,
+                              material.alpha_mode, material.double_sided, lights if surface.lit else (),
                               shadows if surface.lit else 0)
             state = self._pipeline(cull="none" if material.double_sided else surface.cull,
                                    blend=surface.blend if blended else "opaque",
@@ -511,7 +519,17 @@ class Renderer:
             program = self.variants.program(variant, surface, layout)
         bound = [(f"u_{name}", name) for name, _ in variant.textures if program.has(f"u_{name}")]
         program_id = self._program_ids.setdefault(id(program), len(self._program_ids))
-        return _GroupState(program, program_id, state, bound, program.has("u_shadow_maps"))
+        return _GroupState(variant, surface if variant.surface else None, layout if variant.surface else None, program,
+                           program_id, state, bound, program.has("u_shadow_maps"))
+
+    def _single_form(self, st: _GroupState) -> _GroupState:
+        """The group state for batches of one instance, made when first needed."""
+        variant = replace(st.variant, instanced=False)
+        program = self.variants.program(variant, st.surface, st.layout)
+        st.single = _GroupState(variant, st.surface, st.layout, program,
+                                self._program_ids.setdefault(id(program), len(self._program_ids)), st.state,
+                                st.textures, st.frame_textures)
+        return st.single
 
     def _pipeline(self, **fields) -> PipelineState:
         """One pipeline state object per distinct state, so the state cache compares by identity."""

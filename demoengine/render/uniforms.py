@@ -13,7 +13,8 @@ import numpy as np
 MAX_LIGHTS = 8
 MAX_SHADOWS = 4
 
-_KIND_CODE = {"directional": 0.0, "point": 1.0, "spot": 2.0}
+#: Each light kind's number in the LIGHT_KINDS define of a program variant.
+LIGHT_KIND_CODES = {"directional": 0, "point": 1, "spot": 2}
 
 
 def _column_major(matrix: np.ndarray) -> np.ndarray:
@@ -45,22 +46,22 @@ def spot_scale_offset(inner: float, outer: float) -> tuple[float, float]:
 def pack_lights(lights, shadows) -> bytes:
     """The ``Lights`` block. ``lights``: (Light, world position, direction the
     light travels) for up to MAX_LIGHTS lights, those with shadow maps first;
-    ``shadows``: (world-to-shadow-clip matrix, Light, normal offset,
-    perspective) of each shadowed light, in the same order, up to MAX_SHADOWS."""
+    ``shadows``: (world-to-shadow-clip matrix, Light, normal offset) of each
+    shadowed light, in the same order, up to MAX_SHADOWS. The lights' kinds
+    are compiled into the program (LIGHT_KIND_CODES)."""
     data = np.zeros(16 * MAX_LIGHTS + 16 * MAX_SHADOWS + 4 * MAX_SHADOWS, dtype=np.float32)
     for i, (light, position, direction) in enumerate(lights):
         base = 16 * i
         data[base:base + 3] = position
         data[base + 3] = light.range or 0.0
         data[base + 4:base + 7] = direction
-        data[base + 7] = _KIND_CODE[light.kind]
         data[base + 8:base + 11] = np.asarray(light.color, dtype=np.float32) * light.intensity
         if light.kind == "spot":
             data[base + 12:base + 14] = spot_scale_offset(light.inner_cone_angle, light.outer_cone_angle)
     matrices = 16 * MAX_LIGHTS
     params = matrices + 16 * MAX_SHADOWS
-    for i, (matrix, light, normal_offset, perspective) in enumerate(shadows):
+    for i, (matrix, light, normal_offset) in enumerate(shadows):
         data[matrices + 16 * i:matrices + 16 * (i + 1)] = _column_major(matrix)
         s = light.shadow
-        data[params + 4 * i:params + 4 * (i + 1)] = (s.samples, s.radius, normal_offset, float(perspective))
+        data[params + 4 * i:params + 4 * (i + 1)] = (s.samples, s.radius, normal_offset, 0.0)
     return data.tobytes()

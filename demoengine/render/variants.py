@@ -4,11 +4,12 @@ derived from it and cannot forget a flag.
 
 The axes: the surface (its generated parameter include and shading code),
 the pass kind (``color``; ``depth`` for shadow maps and depth prepasses),
-the vertex features (attributes present, per-instance parameter slots, and
-the deformers: morph targets and skinning influences), the texture slots
+the vertex features (attributes present, per-instance parameter slots,
+instanced or a single instance, and the deformers: morph targets and
+skinning influences), the texture slots
 filled and their texture coordinate sets, the alpha mode, sidedness, and,
-for lit surfaces in the colour pass, the light and shadow counts as
-compile-time constants. The vertex stage is the same file for every pass,
+for lit surfaces in the colour pass, the lights' kinds and the shadow
+count as compile-time constants. The vertex stage is the same file for every pass,
 so every pass runs the same deformation.
 """
 
@@ -38,16 +39,19 @@ class Variant:
     textures: tuple = ()  # (slot name, texture coordinate set) of the filled slots
     alpha_mode: str = "opaque"
     double_sided: bool = False
-    lights: int = 0
+    lights: tuple = ()  # each light's kind code (render/uniforms.LIGHT_KIND_CODES), shadowed ones first
     shadows: int = 0
     morph_targets: int = 0
     skin_influences: int = 0
+    instanced: bool = True
 
     def defines(self, instance_capacity: int) -> dict[str, object]:
-        """The permutation defines of this variant."""
+        """The permutation defines of this variant (``instance_capacity``
+        instances per draw; one for a variant that is not instanced)."""
         defines: dict[str, object] = {ATTRIBUTE_DEFINES[a]: True for a in self.attributes}
         defines["INSTANCE_SLOTS"] = self.instance_slots
-        defines["INSTANCE_CAPACITY"] = instance_capacity
+        defines["INSTANCE_CAPACITY"] = instance_capacity if self.instanced else 1
+        defines["SINGLE_INSTANCE"] = not self.instanced
         for slot, texcoord in self.textures:
             defines[f"HAS_{slot.upper()}"] = True
             defines[f"{slot.upper()}_UV"] = texcoord
@@ -55,7 +59,8 @@ class Variant:
             defines[f"ALPHA_{self.alpha_mode.upper()}"] = True
         defines["DOUBLE_SIDED"] = self.double_sided
         defines["PASS_DEPTH"] = self.pass_kind == "depth"
-        defines["LIGHT_COUNT"] = self.lights or None
+        defines["LIGHT_COUNT"] = len(self.lights) or None
+        defines["LIGHT_KINDS"] = ",".join(map(str, self.lights)) or None
         defines["SHADOW_COUNT"] = self.shadows or None
         defines["MORPH_TARGETS"] = self.morph_targets or None
         defines["SKIN_INFLUENCES"] = self.skin_influences or None
@@ -92,8 +97,8 @@ class ProgramVariants:
         return instance_capacity(INSTANCE_BASE_BYTES + 16 * instance_slots, self._max_block)
 
     def program(self, variant: Variant, surface: Surface | None, layout: SurfaceLayout | None):
-        """The compiled program of ``variant``."""
-        key = (variant, layout.include if layout else None)
+        """The compiled program of ``variant`` (``surface`` None: no fragment stage)."""
+        key = (variant, layout.include if surface is not None else None)
         program = self._programs.get(key)
         if program is None:
             defines = variant.defines(self.capacity(variant.instance_slots))

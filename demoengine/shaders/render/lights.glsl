@@ -1,9 +1,11 @@
 #pragma once
 // The frame's punctual lights (KHR_lights_punctual units) and shadow maps,
-// packed by render/uniforms.py. LIGHT_COUNT and SHADOW_COUNT are the
-// program variant's: lights that cast shadows come first, so light i has
-// shadow map i when i < SHADOW_COUNT, and with no shadows the filtering
-// code is not compiled at all.
+// packed by render/uniforms.py. LIGHT_COUNT, LIGHT_KINDS (each light's
+// kind: 0 directional, 1 point, 2 spot) and SHADOW_COUNT are the program
+// variant's, so each light's code is only its kind's (a software
+// rasterizer runs both sides of a branch) and with no shadows the
+// filtering code is not compiled at all. Lights that cast shadows come
+// first: light i has shadow map i when i < SHADOW_COUNT.
 #include "lib/shadow.glsl"
 
 #define MAX_LIGHTS 8
@@ -14,10 +16,13 @@
 #ifndef SHADOW_COUNT
 #define SHADOW_COUNT 0
 #endif
+#if LIGHT_COUNT > 0
+const int LIGHT_KIND[LIGHT_COUNT] = int[LIGHT_COUNT](LIGHT_KINDS);
+#endif
 
 struct Light {
     vec4 position_range;   // xyz: world position; w: range (0: infinite)
-    vec4 direction_kind;   // xyz: direction the light travels; w: 0 directional, 1 point, 2 spot
+    vec4 direction;        // xyz: direction the light travels
     vec4 color;            // rgb: colour * intensity (lux or candela)
     vec4 spot;             // x, y: cone scale and offset
 };
@@ -25,20 +30,21 @@ struct Light {
 layout(std140) uniform Lights {
     Light u_lights[MAX_LIGHTS];
     mat4 u_shadow_matrices[MAX_SHADOWS];     // world to shadow clip space
-    vec4 u_shadow_params[MAX_SHADOWS];       // x: samples; y: radius (texels); z: normal offset; w: 1 perspective
+    vec4 u_shadow_params[MAX_SHADOWS];       // x: samples; y: radius (texels); z: normal offset
 };
 
 #if SHADOW_COUNT > 0
 uniform sampler2DShadow u_shadow_maps[SHADOW_COUNT];
 #endif
 
+#if LIGHT_COUNT > 0
 // Illuminance (lux, times colour) at p from light i arriving perpendicular
 // to direction l (towards the light).
 vec3 light_illuminance(int i, vec3 p, out vec3 l) {
     Light light = u_lights[i];
-    int kind = int(light.direction_kind.w);
+    int kind = LIGHT_KIND[i];
     if (kind == 0) {
-        l = -light.direction_kind.xyz;
+        l = -light.direction.xyz;
         return light.color.rgb;
     }
     vec3 to_light = light.position_range.xyz - p;
@@ -51,12 +57,13 @@ vec3 light_illuminance(int i, vec3 p, out vec3 l) {
         attenuation *= clamp(1.0 - ratio * ratio, 0.0, 1.0);
     }
     if (kind == 2) {
-        float cd = dot(light.direction_kind.xyz, -l);
+        float cd = dot(light.direction.xyz, -l);
         float spot = clamp(cd * light.spot.x + light.spot.y, 0.0, 1.0);
         attenuation *= spot * spot;
     }
     return light.color.rgb * attenuation;
 }
+#endif
 
 #if SHADOW_COUNT > 0
 // 1 where shadowed light i (< SHADOW_COUNT) reaches p, 0 in its shadow,
@@ -64,8 +71,8 @@ vec3 light_illuminance(int i, vec3 p, out vec3 l) {
 float light_shadow(int i, vec3 p, vec3 n) {
     vec4 params = u_shadow_params[i];
     float offset = params.z;
-    if (params.w > 0.5) {
-        offset *= length(u_lights[i].position_range.xyz - p);  // a texel grows with distance
+    if (LIGHT_KIND[i] == 2) {
+        offset *= length(u_lights[i].position_range.xyz - p);  // a spot's texel grows with distance
     }
     vec4 clip = u_shadow_matrices[i] * vec4(p + n * offset, 1.0);
     return shadow_pcf(u_shadow_maps[i], clip.xyz / clip.w, params.y, gl_FragCoord.xy, int(params.x));

@@ -24,11 +24,23 @@ in vec4 in_color_0;
 #endif
 
 out vec3 v_world;
+// Only what the mesh has is passed on (surface.glsl stands in constants for
+// the rest), so a plain mesh costs no more interpolation than a bare shader.
+#ifdef HAS_NORMAL
 out vec3 v_normal;
+#endif
+#ifdef HAS_TANGENT
 out vec4 v_tangent;
+#endif
+#ifdef HAS_TEXCOORD_0
 out vec2 v_texcoord_0;
+#endif
+#ifdef HAS_TEXCOORD_1
 out vec2 v_texcoord_1;
+#endif
+#ifdef HAS_COLOR_0
 out vec4 v_color;
+#endif
 #if INSTANCE_SLOTS > 0
 flat out vec4 v_instance[INSTANCE_SLOTS];
 #endif
@@ -46,29 +58,27 @@ void main() {
     vec4 tangent = vec4(0.0);
 #endif
     deform_vertex(position, normal, tangent);
-    mat4 model = u_instances[gl_InstanceID].model;
+    mat4 model = INSTANCE.model;
     vec4 world = model * vec4(position, 1.0);
     v_world = world.xyz;
-    v_normal = u_instances[gl_InstanceID].normal_matrix * normal;
+#ifdef HAS_NORMAL
+    v_normal = INSTANCE.normal_matrix * normal;
+#endif
+#ifdef HAS_TANGENT
     v_tangent = vec4(mat3(model) * tangent.xyz, tangent.w);
+#endif
 #ifdef HAS_TEXCOORD_0
     v_texcoord_0 = in_texcoord_0;
-#else
-    v_texcoord_0 = vec2(0.0);
 #endif
 #ifdef HAS_TEXCOORD_1
     v_texcoord_1 = in_texcoord_1;
-#else
-    v_texcoord_1 = vec2(0.0);
 #endif
 #ifdef HAS_COLOR_0
     v_color = in_color_0;
-#else
-    v_color = vec4(1.0);
 #endif
 #if INSTANCE_SLOTS > 0
     for (int i = 0; i < INSTANCE_SLOTS; ++i) {
-        v_instance[i] = u_instances[gl_InstanceID].params[i];
+        v_instance[i] = INSTANCE.params[i];
     }
 #endif
     gl_Position = u_view_projection * world;
