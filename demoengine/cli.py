@@ -64,7 +64,7 @@ def _command_info(args) -> int:
     return 0
 
 
-def _render_image(renderer, scene_name: str, size: tuple[int, int], time: float):
+def _render_image(renderer, scene_name: str, size: tuple[int, int], time: float, msaa: int):
     from .demos import get_demo
     from .io import load
     from .render import View
@@ -72,7 +72,7 @@ def _render_image(renderer, scene_name: str, size: tuple[int, int], time: float)
     if scene_name in DEMOS:
         demo = get_demo(scene_name, renderer.device)
         try:
-            return demo.render(renderer, time, size)
+            return demo.render(renderer, time, size, msaa=msaa)
         finally:
             demo.release()
     scene = load(scene_name)
@@ -81,7 +81,7 @@ def _render_image(renderer, scene_name: str, size: tuple[int, int], time: float)
         scene.add(default_sun())
     for animation in scene.animations:
         animation.apply(time)
-    return renderer.render_image(View(scene, camera, time=time), size)
+    return renderer.render_image(View(scene, camera, time=time, msaa=msaa), size)
 
 
 def _check_size_fits(device, size: tuple[int, int]) -> None:
@@ -101,7 +101,7 @@ def _command_render(args) -> int:
         _check_size_fits(device, size)
         renderer = Renderer(device)
         try:
-            image = _render_image(renderer, args.scene, size, args.time)
+            image = _render_image(renderer, args.scene, size, args.time, args.msaa)
         finally:
             renderer.release()
         renderer_name = device.capabilities.renderer
@@ -126,7 +126,7 @@ def _command_video(args) -> int:
         demo = get_demo(args.demo, device)
         try:
             seconds = args.seconds if args.seconds is not None else demo.duration
-            settings = VideoSettings(args.demo, size, args.fps, max(1, round(seconds * args.fps)))
+            settings = VideoSettings(args.demo, size, args.fps, max(1, round(seconds * args.fps)), args.msaa)
             path = render_video(demo, renderer, args.output, settings, keep_frames=args.keep_frames,
                                 progress=None if args.quiet else progress_bar(sys.stderr))
         finally:
@@ -141,6 +141,23 @@ def _command_convert(args) -> int:
     path = convert(args.input, args.output)
     print(f"wrote {path}")
     return 0
+
+
+def _msaa_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--msaa", type=_samples, default=4, metavar="N",
+                        help="samples per pixel, 0 to 16, capped by the device (default 4: files are for keeping; "
+                             "the library's real-time default is none on a software rasterizer)")
+
+
+def _samples(text: str) -> int:
+    """Parse a sample count 0..16."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if not 0 <= value <= 16:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a sample count 0..16")
+    return value
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -159,6 +176,7 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("-o", "--output", required=True, help="image file to write (.png, .jpg, ...)")
     render.add_argument("--size", default="512x512", help="WIDTHxHEIGHT in pixels (default 512x512)")
     render.add_argument("--time", type=float, default=0.0, help="seconds into the demo or animation (default 0)")
+    _msaa_option(render)
     render.set_defaults(run=_command_render)
 
     video = commands.add_parser("video", help="render a demo to a video (the video extra); resumes if interrupted")
@@ -169,6 +187,7 @@ def build_parser() -> argparse.ArgumentParser:
     video.add_argument("--size", default="1280x720", help="WIDTHxHEIGHT, even numbers (default 1280x720)")
     video.add_argument("--keep-frames", action="store_true", help="keep the PNG frames folder after encoding")
     video.add_argument("--quiet", action="store_true", help="no progress bar")
+    _msaa_option(video)
     video.set_defaults(run=_command_video)
 
     convert = commands.add_parser("convert", help="convert a model (OBJ, PLY, STL, OFF, DAE, FBX, 3DS, glTF) to glTF")

@@ -34,6 +34,7 @@ class VideoSettings:
     size: tuple[int, int]
     fps: float
     frames: int
+    msaa: int | None = None  # samples per pixel (None: the renderer's default)
 
     def __post_init__(self):
         width, height = self.size
@@ -129,7 +130,7 @@ def render_frames(demo, renderer, path: str | Path, settings: VideoSettings,
     for frame in range(settings.frames):
         target = folder / f"{frame:06d}.png"
         if not target.is_file():
-            write_image(target, demo.render(renderer, settings.time_of(frame), settings.size))
+            write_image(target, demo.render(renderer, settings.time_of(frame), settings.size, msaa=settings.msaa))
             rendered += 1
         if progress is not None:
             progress(Progress(frame + 1, settings.frames, rendered, time.perf_counter() - start))

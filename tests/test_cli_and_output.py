@@ -124,3 +124,24 @@ def test_convert_and_render_a_scene_file(tmp_path, capsys):
     assert image[16, 24, :3].max() > 40  # the framing camera and default sun show the triangle
     assert main(["render", str(tmp_path / "missing.glb"), "-o", str(tmp_path / "x.png")]) == 2
     assert "cannot read the file" in capsys.readouterr().err
+
+
+def test_msaa_gives_a_rendered_files_edges_partial_coverage(tmp_path):
+    from demoengine import io
+    from demoengine.geometry import primitives
+    from demoengine.scene import Camera, Material, Mesh, Node, Primitive, Scene
+    box = primitives.box()
+    white = Primitive({"POSITION": box.positions}, box.indices, material=Material("unlit"))
+    scene = Scene([Node("box", mesh=Mesh([white]), translation=(0.0, 0.0, -3.0), rotation=(0.0, 0.3, 0.1, 0.95)),
+                   Node("camera", camera=Camera())])
+    path = io.save(scene, tmp_path / "box.glb")
+    between = {}
+    for samples in ("0", "4"):
+        out = tmp_path / f"box-{samples}.png"
+        assert main(["render", str(path), "-o", str(out), "--size", "64x64", "--msaa", samples]) == 0
+        with Image.open(out) as image:
+            grey = np.asarray(image.convert("L"))
+        between[samples] = int(np.count_nonzero((grey > 0) & (grey < 255)))  # white on black: only edges
+    assert between["0"] == 0 and between["4"] > 20
+    with pytest.raises(SystemExit):
+        main(["render", "check", "-o", str(tmp_path / "x.png"), "--msaa", "32"])

@@ -4,6 +4,7 @@ posed as a pure function of time."""
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from dataclasses import replace
 
 import numpy as np
 
@@ -24,9 +25,11 @@ class Demo(ABC):
     def view_at(self, time: float) -> View:
         """The view of the frame at ``time`` seconds."""
 
-    def render(self, renderer: Renderer, time: float, size: tuple[int, int]) -> np.ndarray:
-        """The frame at ``time`` as (rows, columns, 4) uint8 sRGB, top row first."""
-        return renderer.render_image(self.view_at(time), size)
+    def render(self, renderer: Renderer, time: float, size: tuple[int, int], *, msaa: int | None = None) -> np.ndarray:
+        """The frame at ``time`` as (rows, columns, 4) uint8 sRGB, top row first,
+        with ``msaa`` samples per pixel (None: the renderer's default)."""
+        view = self.view_at(time)
+        return renderer.render_image(view if msaa is None else replace(view, msaa=msaa), size)
 
     def release(self) -> None:
         """Free the demo's post passes (the scene's GPU data belongs to the renderer)."""
