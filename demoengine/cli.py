@@ -150,14 +150,14 @@ def _msaa_option(parser: argparse.ArgumentParser) -> None:
 
 
 def _samples(text: str) -> int:
-    """Parse a sample count 0..16."""
+    """Parse a sample count, checked against the View's declaration of msaa."""
+    from .params import declared
+    from .render import View
+    param = declared(View)["msaa"]
     try:
-        value = int(text)
-    except ValueError:
-        value = -1
-    if not 0 <= value <= 16:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a sample count 0..16")
-    return value
+        return param.check(int(text))
+    except (ValueError, ConfigError):
+        raise argparse.ArgumentTypeError(f"{text!r} is not {param.describe().removesuffix(', or None')}") from None
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -66,13 +66,17 @@ class Copy(PostPass):
 
 def test_exposure_scales_what_both_paths_write(renderer, device):
     unlit = Material("unlit", {"color": (0.1, 0.2, 0.05, 1.0)})
+    camera = top_down_camera(1.0)
+    small = mesh_node("floor", primitives.plane((1.0, 1.0)), unlit)  # half the view: the rest is background
     copy = Copy(device)
     try:
         for post in ([], [copy]):  # the direct sRGB path, and the HDR path with its encode pass
-            images = [srgb_decode(renderer.render_image(floor_view(unlit, exposure=e, post=post), (8, 8))[4, 4, :3]
-                                  / 255.0) for e in (1.0, 2.5)]
-            np.testing.assert_allclose(images[0], [0.1, 0.2, 0.05], rtol=0.03)
-            np.testing.assert_allclose(images[1], [0.25, 0.5, 0.125], rtol=0.03)
+            for exposure in (1.0, 2.5):
+                view = View(Scene([small, camera]), camera, msaa=0, ambient=DARK, background=(0.2, 0.1, 0.3),
+                            exposure=exposure, post=post)
+                image = srgb_decode(renderer.render_image(view, (8, 8)) / 255.0)
+                np.testing.assert_allclose(image[4, 4, :3], np.array([0.1, 0.2, 0.05]) * exposure, rtol=0.03)
+                np.testing.assert_allclose(image[0, 0, :3], np.array([0.2, 0.1, 0.3]) * exposure, rtol=0.03)
     finally:
         copy.release()
 
@@ -194,11 +198,12 @@ def test_per_instance_values_of_nodes_batch_into_one_draw(renderer, device):
 
 def test_mirrored_nodes_keep_their_front_faces(renderer):
     """A negative scale flips the winding; glTF draws such nodes' front faces still."""
-    camera = Node("camera", camera=Camera(fov_y=math.radians(60), near=0.1, far=10.0))
-    for scale in ((1.0, 1.0, 1.0), (-1.0, 1.0, 1.0)):
-        cube = mesh_node("cube", primitives.box(), Material("unlit"), translation=(0.0, 0.0, -3.0), scale=scale)
-        frame = hdr(renderer, View(Scene([cube, camera]), camera, msaa=0), (16, 16))
-        assert frame[8, 8, 0] == pytest.approx(1.0), scale
+    for scale in ((1.0, 1.0, 1.0), (-1.0, 1.0, 1.0), (-1.0, -1.0, -1.0)):
+        # a single-sided floor seen from above: mirrored in x it still faces up, and must still be drawn
+        camera = top_down_camera(1.0)
+        floor = mesh_node("floor", primitives.plane((2.0, 2.0)), Material("unlit"), scale=scale)
+        frame = hdr(renderer, View(Scene([floor, camera]), camera, msaa=0), (16, 16))
+        assert frame[8, 8, 0] == pytest.approx(1.0 if scale[1] > 0 else 0.0), scale
 
 
 def test_a_node_given_another_mesh_is_drawn_with_it(renderer):

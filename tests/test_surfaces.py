@@ -215,3 +215,55 @@ def test_declarations_check_materials_and_fill_defaults():
         Surface("odd", "x.glsl", base_color="colour")
     unregistered = Material("later", {"anything": 1.0})  # checked when drawn, once registered
     assert unregistered.params["anything"] == 1.0
+
+
+def quads_view(front_material, back_material, *, gap: float = 0.5):
+    """Two 2 x 2 m quads facing the camera, the second ``gap`` metres behind the first."""
+    from demoengine.geometry import transforms
+    from demoengine.scene import Camera, Node
+    upright = transforms.rotation((1, 0, 0), np.pi / 2)
+    front = mesh_node("front", primitives.plane((2.0, 2.0)), front_material,
+                      matrix=transforms.translation((0.0, 0.0, -2.0)) @ upright)
+    back = mesh_node("back", primitives.plane((2.0, 2.0)), back_material,
+                     matrix=transforms.translation((0.0, 0.0, -2.0 - gap)) @ upright)
+    camera = Node("camera", camera=Camera(fov_y=np.radians(40), near=0.1, far=10.0))
+    return View(Scene([front, back, camera]), camera, msaa=0)
+
+
+def centre(renderer, view) -> np.ndarray:
+    target = renderer.hdr_target_like((8, 8), 0)
+    try:
+        renderer.draw_scene(renderer.prepare(view, (8, 8)), target)
+        return target.read()[4, 4].astype(np.float64)
+    finally:
+        target.release()
+
+
+def test_a_surfaces_declared_pipeline_state_is_drawn_with(renderer):
+    from dataclasses import replace
+    red, blue = (1.0, 0.0, 0.0, 0.5), (0.0, 0.0, 1.0, 1.0)
+    register_surface(replace(UNLIT, name="unlit_additive", blend="additive"))
+    added = centre(renderer, quads_view(Material("unlit_additive", {"color": red}, alpha_mode="blend"),
+                                        Material("unlit", {"color": blue})))
+    np.testing.assert_allclose(added[:3], [1.0, 0.0, 1.0], atol=1e-3)  # red added over blue, not blended
+    register_surface(replace(UNLIT, name="unlit_front", cull="front"))
+    culled = centre(renderer, quads_view(Material("unlit_front", {"color": red}), Material("unlit", {"color": blue})))
+    np.testing.assert_allclose(culled[:3], [0.0, 0.0, 1.0], atol=1e-3)  # its front faces culled: blue shows
+    register_surface(replace(UNLIT, name="unlit_on_top", depth_test=False))
+    # in the mask pass, after the nearer opaque quad, and not depth tested: it covers it
+    on_top = centre(renderer, quads_view(Material("unlit", {"color": red}),
+                                         Material("unlit_on_top", {"color": blue}, alpha_mode="mask")))
+    np.testing.assert_allclose(on_top[:3], [0.0, 0.0, 1.0], atol=1e-3)
+    register_surface(replace(UNLIT, name="unlit_decal", polygon_offset=(-1.0, -64.0)))
+    decal = centre(renderer, quads_view(Material("unlit", {"color": red}),
+                                        Material("unlit_decal", {"color": blue}, alpha_mode="mask"),
+                                        gap=0.0))  # coplanar and drawn after it: only the offset decides
+    np.testing.assert_allclose(decal[:3], [0.0, 0.0, 1.0], atol=1e-3)
+    register_surface(replace(UNLIT, name="unlit_no_depth_write", depth_write=False))
+    # the nearer quad leaves no depth, so the farther one, drawn after it (the mask pass), passes the test
+    behind = centre(renderer, quads_view(Material("unlit_no_depth_write", {"color": red}),
+                                         Material("unlit", {"color": blue}, alpha_mode="mask")))
+    np.testing.assert_allclose(behind[:3], [0.0, 0.0, 1.0], atol=1e-3)
+    written = centre(renderer, quads_view(Material("unlit", {"color": red}),
+                                          Material("unlit", {"color": blue}, alpha_mode="mask")))
+    np.testing.assert_allclose(written[:3], [1.0, 0.0, 0.0], atol=1e-3)
