@@ -57,3 +57,14 @@ def facing_quad(name: str, distance: float, size, *, centre=(0.0, 0.0), color=(1
 def visible_half_height(distance: float) -> float:
     """Half the height the lens camera sees at ``distance`` metres."""
     return distance * math.tan(LENS_FOV_Y / 2.0)
+
+
+def hdr_frame(renderer, view, size) -> np.ndarray:
+    """The view's linear, pre-exposed frame as the post chain sees it
+    (float32, top row first), drawn at the view's samples per pixel."""
+    target = renderer.hdr_target_like(size, renderer.samples_of(view))
+    try:
+        renderer.draw_scene(renderer.prepare(view, size), target)
+        return target.read().astype(np.float32)
+    finally:
+        target.release()

@@ -20,7 +20,7 @@ from demoengine.render import AmbientOptions, PostPass, Renderer, View
 from demoengine.render.framing import framing_camera
 from demoengine.scene import Camera, Light, Material, Mesh, Node, Primitive, Scene, Texture, TextureRef, TextureSampler
 
-from scenes import mesh_node, placed, primitive, top_down_camera
+from scenes import hdr_frame, mesh_node, placed, primitive, top_down_camera
 
 DARK = AmbientOptions((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
 NEAREST = TextureSampler(filter="nearest", mipmaps=False)
@@ -35,12 +35,7 @@ def renderer(device):
 
 def hdr(renderer, view, size=(32, 32)):
     """The view's linear, pre-exposed frame (float32, top row first)."""
-    target = renderer.hdr_target_like(size, 0)
-    try:
-        renderer.draw_scene(renderer.prepare(view, size), target)
-        return target.read().astype(np.float32)
-    finally:
-        target.release()
+    return hdr_frame(renderer, view, size)
 
 
 def floor_view(material, *, ambient=DARK, lights=(), **view):

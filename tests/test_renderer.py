@@ -19,6 +19,7 @@ from demoengine.render import AmbientOptions, Renderer, View
 from demoengine.scene import (Animation, AnimationSampler, Camera, Channel, Light, Material, Mesh, Node,
                               Primitive, Scene, ShadowSettings, Texture, TextureRef, TextureSampler)
 
+from scenes import hdr_frame as hdr
 from scenes import mesh_node, placed, primitive, top_down_camera, top_down_pixel
 
 DARK = AmbientOptions((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
@@ -29,16 +30,6 @@ def renderer(device):
     r = Renderer(device)
     yield r
     r.release()
-
-
-def hdr(renderer, view, size):
-    """The view's linear (pre-exposed) HDR frame, float32, top row first."""
-    target = renderer.hdr_target_like(size, renderer.samples_of(view))
-    try:
-        renderer.draw_scene(renderer.prepare(view, size), target)
-        return target.read().astype(np.float32)
-    finally:
-        target.release()
 
 
 def test_a_cube_lands_on_the_pixels_the_projection_predicts(renderer):

@@ -14,7 +14,7 @@ from demoengine.geometry import primitives, transforms
 from demoengine.render import AmbientOptions, Renderer, ShadowOptions, View
 from demoengine.scene import Light, Material, Scene, ShadowSettings, Texture, TextureRef, TextureSampler
 
-from scenes import mesh_node, placed, top_down_camera, top_down_pixel
+from scenes import hdr_frame, mesh_node, placed, top_down_camera, top_down_pixel
 
 DARK = AmbientOptions((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
 SIZE = 64
@@ -37,12 +37,7 @@ def renderer(device):
 
 def hdr(renderer, view, size=(SIZE, SIZE)):
     """The view's linear frame (float32, top row first)."""
-    target = renderer.hdr_target_like(size, 0)
-    try:
-        renderer.draw_scene(renderer.prepare(view, size), target)
-        return target.read().astype(np.float32)
-    finally:
-        target.release()
+    return hdr_frame(renderer, view, size)
 
 
 def card_scene(alpha_mode: str, cast_shadows=None):

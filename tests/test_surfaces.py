@@ -17,7 +17,7 @@ from demoengine.render.variants import ProgramVariants, Variant, fragment_source
 from demoengine.scene import Material, Scene, Texture, TextureRef, TextureSampler
 from demoengine.surfaces import PBR, UNLIT, Surface, find_surface, get_surface, register_surface, surface_names
 
-from scenes import mesh_node, top_down_camera
+from scenes import hdr_frame, mesh_node, top_down_camera
 
 PROBE_GLSL = """#pragma once
 // Writes one declared input per pixel column, so a test reads them all back.
@@ -78,12 +78,7 @@ def probe_values(renderer, material) -> np.ndarray:
     camera.camera.xmag, camera.camera.ymag = 1.0, 0.1
     floor = mesh_node("floor", primitives.plane((2.0, 2.0)), material)
     view = View(Scene([floor, camera]), camera, msaa=0)
-    target = renderer.hdr_target_like((10, 1), 0)
-    try:
-        renderer.draw_scene(renderer.prepare(view, (10, 1)), target)
-        return target.read()[0].astype(np.float64)
-    finally:
-        target.release()
+    return hdr_frame(renderer, view, (10, 1))[0].astype(np.float64)
 
 
 def test_every_parameter_kind_reaches_the_shader_where_the_layout_put_it(renderer):
@@ -231,12 +226,7 @@ def quads_view(front_material, back_material, *, gap: float = 0.5):
 
 
 def centre(renderer, view) -> np.ndarray:
-    target = renderer.hdr_target_like((8, 8), 0)
-    try:
-        renderer.draw_scene(renderer.prepare(view, (8, 8)), target)
-        return target.read()[4, 4].astype(np.float64)
-    finally:
-        target.release()
+    return hdr_frame(renderer, view, (8, 8))[4, 4].astype(np.float64)
 
 
 def test_a_surfaces_declared_pipeline_state_is_drawn_with(renderer):
