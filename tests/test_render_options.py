@@ -222,3 +222,14 @@ def test_the_framing_camera_fills_the_view_with_the_scenes_bounds():
     assert 0.8 * fov / 2 < half_angle < fov / 2  # the bounding sphere fits, with a margin of at most a fifth
     forward = -node.matrix[:3, 2]
     assert np.dot(forward, (centre - eye) / np.linalg.norm(centre - eye)) == pytest.approx(1.0)
+
+
+def test_a_primitive_given_another_material_is_drawn_with_it(renderer):
+    camera = top_down_camera(1.0)
+    floor = mesh_node("floor", primitives.plane((2.0, 2.0)), Material("unlit", {"color": (1.0, 0.0, 0.0, 1.0)}))
+    view = View(Scene([floor, camera]), camera, msaa=0)
+    np.testing.assert_allclose(hdr(renderer, view)[16, 16, :3], [1.0, 0.0, 0.0])
+    floor.mesh.primitives[0].material = Material("unlit", {"color": (0.0, 0.0, 1.0, 1.0)})
+    np.testing.assert_allclose(hdr(renderer, view)[16, 16, :3], [0.0, 0.0, 1.0])
+    floor.mesh.primitives[0].material = None  # the renderer's default pbr material, lit by the ambient
+    assert hdr(renderer, view)[16, 16, :3].min() > 0.05

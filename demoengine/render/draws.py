@@ -20,7 +20,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..geometry.bounds import transform_boxes
-from ..scene.versioned import last_change
+from ..scene.versioned import changed_since, last_change
 from ..surfaces import ALPHA_MODES, Surface, get_surface
 from .layout import SurfaceLayout, surface_layout
 
@@ -117,6 +117,9 @@ class DrawList:
 
     def __init__(self, scene, default_material):
         self.versions = (scene.structure_version, scene.content_version)
+        self._default_material = default_material
+        #: Set when a primitive was given another material: the list must be built again.
+        self.stale = False
         nodes, primitives, materials = [], [], []
         primitive_ids: dict[int, int] = {}
         material_ids: dict[int, int] = {}
@@ -145,6 +148,9 @@ class DrawList:
         self.nodes = nodes
         self.node_index = scene.indices_of(nodes)
         self.primitives, self.materials = primitives, materials
+        # Which row of those lists an object is (its id, while the list holds it).
+        self._primitive_index = {id(p): i for i, p in enumerate(primitives)}
+        self._material_index = {id(m): i for i, m in enumerate(materials)}
         self.primitive_of = np.asarray(primitive_of, dtype=np.int64)
         self.material_of = np.asarray(material_of, dtype=np.int64)
         self.deformer_of = np.asarray(deformers, dtype=np.int64)
@@ -184,11 +190,20 @@ class DrawList:
 
     # -- keeping up with the scene -----------------------------------------------------------
     def refresh(self, scene) -> None:
-        """Bring every row up to date with the scene (call after ``scene.update()``)."""
+        """Bring every row up to date with the scene (call after ``scene.update()``);
+        when a primitive was given another material, set ``stale`` instead."""
         regroup = False
         if self._change_stamp != last_change():
+            changed = changed_since(self._change_stamp) if self._change_stamp >= 0 else None
             self._change_stamp = last_change()
-            regroup = self._refresh_primitives() | self._refresh_materials()
+            if changed is None:
+                primitives, materials = range(len(self.primitives)), range(len(self.materials))
+            else:  # only the primitives and materials that changed
+                primitives = [i for i in (self._primitive_index.get(id(obj)) for obj in changed) if i is not None]
+                materials = [i for i in (self._material_index.get(id(obj)) for obj in changed) if i is not None]
+            regroup = self._refresh_primitives(primitives) | self._refresh_materials(materials)
+            if self.stale:
+                return
         moved = np.flatnonzero(scene.world_versions[self.node_index] > self._world_stamp)
         self._world_stamp = scene.transform_version
         if len(moved):
@@ -199,28 +214,34 @@ class DrawList:
         self._refresh_instance_values(changed)
         self._instance_stamp = scene.instance_version
 
-    def _refresh_primitives(self) -> bool:
+    def _refresh_primitives(self, indices) -> bool:
         """New object boxes for primitives with new data; True when a primitive's
         layout or geometry (the arrays it holds) changed."""
         regroup = False
-        for index, primitive in enumerate(self.primitives):
+        for index in indices:
+            primitive = self.primitives[index]
             versions = (primitive.version, primitive.data_version)
             seen = self._primitive_versions[index]
             if seen == versions:
                 continue
             self._primitive_versions[index] = versions
+            rows = np.flatnonzero(self.primitive_of == index)
+            material = primitive.material if primitive.material is not None else self._default_material
+            if material is not self.materials[self.material_of[rows[0]]]:
+                self.stale = True
+                return True
             key = geometry_key(primitive)
             regroup |= (seen is not None and seen[0] != versions[0]) or key != self._geometry_keys[index]
             self._geometry_keys[index] = key
-            rows = np.flatnonzero(self.primitive_of == index)
             self.lows[rows], self.highs[rows] = primitive.bounds
             self._world_stamp = -1  # their world boxes follow
         return regroup
 
-    def _refresh_materials(self) -> bool:
+    def _refresh_materials(self, indices) -> bool:
         """Check changed materials against their surfaces; True when a batch class changed."""
         regroup = False
-        for index, material in enumerate(self.materials):
+        for index in indices:
+            material = self.materials[index]
             versions = (material.version, material.data_version)
             if self._material_versions[index] == versions:
                 continue

@@ -67,14 +67,18 @@ class _GroupState:
 
 class _PassTables:
     """The group states of one kind of pass over one grouping of a draw list,
-    with the per-group arrays the sort and the batching read."""
+    with the per-group arrays the sort and the batching read: pass, program,
+    instance parameter slots, bytes per instance, instances per draw (as
+    the programs were compiled for), triangles."""
 
-    def __init__(self, states, draw_list):
+    def __init__(self, states, draw_list, variants: ProgramVariants):
         self.states = states
         groups = draw_list.groups
         self.pass_index = np.array([g.pass_index for g in groups], dtype=np.int64)
         self.program_id = np.array([s.program_id for s in states], dtype=np.int64)
         self.slots = np.array([g.layout.slot_count for g in groups], dtype=np.int64)
+        self.strides = INSTANCE_BASE_BYTES + 16 * self.slots
+        self.capacities = np.array([variants.capacity(k) for k in self.slots.tolist()], dtype=np.int64)
         self.triangles = np.array([g.primitive.triangle_count for g in groups], dtype=np.int64)
 
 
@@ -102,8 +106,8 @@ class Renderer:
         self._params = Buffer(device, size=self._max_block, dynamic=True, label="surface-params")
         self._bindings = {name: device.state.block_binding(name)
                           for name in ("Frame", "Lights", "Instances", "SurfaceParams")}
-        self._tables: dict[tuple, _PassTables] = {}
-        self._tables_for: tuple | None = None
+        # Per draw list: (its grouping, {(pass kind, light kinds, shadows, sRGB): _PassTables}).
+        self._tables: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
         self._params_for: tuple | None = None
         self._params_offsets = np.zeros(0, dtype=np.int64)
         self._program_ids: dict[int, int] = {}
@@ -228,13 +232,16 @@ class Renderer:
         """Prepare the frame of ``view`` at ``size``: world rows of moved nodes,
         the camera's cull, the lights, and every shadow map, drawn. ``render``
         does this first; :meth:`draw_scene` then draws the frame into any HDR
-        target, as often as needed."""
+        target, as often as needed, until this renderer prepares another
+        frame (whose shadow maps take the place of these)."""
         stats = FrameStats()
         clock = time.perf_counter()
         scene = view.scene
         scene.update()
         draw_list, light_nodes = self._scene_data(scene)
         draw_list.refresh(scene)
+        if draw_list.stale:
+            draw_list, light_nodes = self._scene_data(scene)
         self.resources.collect()  # after the refresh, which may have let go of the last references
         clock = self._lap(stats, "transforms", clock)
 
@@ -254,8 +261,6 @@ class Renderer:
         frame = Frame(view, size, draw_list, camera_world, view_matrix, projection, alive, visible, lights, [], stats)
         with self._measure("shadows"):
             frame.shadows = [self._draw_shadow(frame, job, slot) for slot, job in enumerate(shadows)]
-        self._lights_block.orphan()
-        self._lights_block.write(pack_lights(lights, [(j.matrix, j.light, j.normal_offset) for j in frame.shadows]))
         self._lap(stats, "lights", clock)
         return frame
 
@@ -266,10 +271,11 @@ class Renderer:
         return now
 
     def _scene_data(self, scene: Scene) -> tuple[DrawList, list]:
-        """The scene's draw list and light nodes, rebuilt when its structure or content changed."""
+        """The scene's draw list and light nodes, rebuilt when its structure or
+        content changed, or a primitive was given another material."""
         versions = (scene.structure_version, scene.content_version)
         cached = self._scenes.get(scene)
-        if cached is not None and cached[0].versions == versions:
+        if cached is not None and cached[0].versions == versions and not cached[0].stale:
             return cached
         draw_list = DrawList(scene, self.default_material)
         cached = self._scenes[scene] = (draw_list, [n for n in scene.nodes if n.light is not None])
@@ -367,6 +373,9 @@ class Renderer:
         ambient = view.ambient
         block = pack_frame(view_matrix, projection, camera_world[:3, 3], view.exposure, ambient.sky_color,
                            ambient.ground_color, view.time, frame.size)
+        self._lights_block.orphan()
+        self._lights_block.write(pack_lights(frame.lights, [(j.matrix, j.light, j.normal_offset)
+                                                            for j in frame.shadows]))
         self._lights_block.bind_to_uniform_block(self._bindings["Lights"])
         self._execute(frame, "color", draws, depth, block, srgb=srgb,
                       shadow_maps=[job.map for job in frame.shadows])
@@ -381,9 +390,8 @@ class Renderer:
         tables = self._pass_tables(draw_list, kind, lights, len(shadow_maps), srgb)
         groups = draw_list.group_of[draws]
         order = draws[sort_draws(tables.pass_index[groups], tables.program_id[groups], groups, depth)]
-        strides = INSTANCE_BASE_BYTES + 16 * tables.slots
-        capacities = self._max_block // strides
-        plan = plan_batches(draw_list.group_of[order], strides, np.minimum(capacities, 1024), self._align)
+        strides = tables.strides
+        plan = plan_batches(draw_list.group_of[order], strides, tables.capacities, self._align)
         if not len(plan.group):
             return
         self._upload_instances(draw_list, order, plan, tables.slots)
@@ -399,7 +407,7 @@ class Renderer:
         instances_binding, params_binding = self._bindings["Instances"], self._bindings["SurfaceParams"]
         states, groups_list = tables.states, draw_list.groups
         offsets = self._params_offsets
-        block_bytes = np.minimum(capacities, 1024) * strides
+        block_bytes = tables.capacities * strides
         previous = program = None
         draw = None
         shadows_bound: set[int] = set()
@@ -454,10 +462,10 @@ class Renderer:
 
     def _bind_params(self, draw_list: DrawList) -> None:
         """Pack every group's SurfaceParams block, when the groups or their materials' values changed."""
-        key = (id(draw_list), draw_list.grouping, draw_list.values_version)
-        if self._params_for == key:
+        held = self._params_for
+        if held is not None and held[0]() is draw_list and held[1:] == (draw_list.grouping, draw_list.values_version):
             return
-        self._params_for = key
+        self._params_for = (weakref.ref(draw_list), draw_list.grouping, draw_list.values_version)
         offsets, chunks, position = [], [], 0
         for group in draw_list.groups:
             offsets.append(position)
@@ -471,16 +479,15 @@ class Renderer:
 
     # -- the renderer's tables per group ------------------------------------------------------
     def _pass_tables(self, draw_list: DrawList, kind: str, lights: tuple, shadows: int, srgb: bool) -> _PassTables:
-        """The group states for one kind of pass (made again when the groups are)."""
-        owner = (id(draw_list), draw_list.grouping)
-        if self._tables_for != owner:
-            self._tables_for = owner
-            self._tables.clear()
+        """The group states of a draw list for one kind of pass (made again when its groups are)."""
+        held = self._tables.get(draw_list)
+        if held is None or held[0] != draw_list.grouping:
+            held = self._tables[draw_list] = (draw_list.grouping, {})
         key = (kind, lights, shadows, srgb)
-        tables = self._tables.get(key)
+        tables = held[1].get(key)
         if tables is None:
             states = [self._group_state(g, kind, lights, shadows, srgb) for g in draw_list.groups]
-            tables = self._tables[key] = _PassTables(states, draw_list)
+            tables = held[1][key] = _PassTables(states, draw_list, self.variants)
         return tables
 
     def _group_state(self, group, kind: str, lights: tuple, shadows: int, srgb: bool) -> _GroupState:

@@ -4,16 +4,26 @@ from __future__ import annotations
 
 import itertools
 import weakref
+from collections import OrderedDict
 from collections.abc import MutableMapping
 from typing import Callable, Iterator
 
 _changes = itertools.count(1)
 _last_change = 0
+#: The objects changed most recently, oldest first: id -> (weakref, change count).
+_log: OrderedDict[int, tuple] = OrderedDict()
+LOG_SIZE = 4096
+_forgotten = 0  # the latest change count that fell out of the log
 
 
-def _record() -> None:
-    global _last_change
+def _record(obj) -> None:
+    global _last_change, _forgotten
     _last_change = next(_changes)
+    key = id(obj)
+    _log[key] = (weakref.ref(obj), _last_change)
+    _log.move_to_end(key)
+    if len(_log) > LOG_SIZE:
+        _forgotten = _log.popitem(last=False)[1][1]
 
 
 class Versioned:
@@ -32,17 +42,33 @@ class Versioned:
     def touch(self) -> None:
         """Record a change of layout."""
         self.version += 1
-        _record()
+        _record(self)
 
     def touch_data(self) -> None:
         """Record a change of values (code that edits arrays in place calls it)."""
         self.data_version += 1
-        _record()
+        _record(self)
 
 
 def last_change() -> int:
     """A number that grows whenever any versioned object changes."""
     return _last_change
+
+
+def changed_since(stamp: int) -> list | None:
+    """The objects (still alive) that changed after ``last_change()`` was
+    ``stamp``, newest first; None when more changed than the log keeps
+    (LOG_SIZE objects), so that a caller must look at everything."""
+    if _forgotten > stamp:
+        return None
+    changed = []
+    for ref, when in reversed(_log.values()):
+        if when <= stamp:
+            break
+        obj = ref()
+        if obj is not None:
+            changed.append(obj)
+    return changed
 
 
 class TrackedValues(MutableMapping):
