@@ -282,3 +282,16 @@ def test_texture_from_a_missing_file_is_an_asset_error(tmp_path):
     (tmp_path / "bad.png").write_bytes(b"not a png")
     with pytest.raises(AssetError, match="not readable"):
         Texture(path=tmp_path / "bad.png").image
+
+
+def test_the_changelog_names_what_changed_since_a_moment():
+    from demoengine.scene import versioned
+    a, b, c = Material(), Material(), Material()
+    stamp = versioned.last_change()
+    b.params["roughness"] = 0.5
+    a.alpha_mode = "mask"
+    b.params["metallic"] = 0.25
+    assert versioned.changed_since(stamp) == [b, a]  # newest first, each once
+    assert versioned.changed_since(versioned.last_change()) == []
+    many = [Material() for _ in range(versioned.LOG_SIZE + 1)]  # made after the stamp: the log overflows
+    assert versioned.changed_since(stamp) is None and c is not None and many
