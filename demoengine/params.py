@@ -86,11 +86,6 @@ class Param:
         """The GLSL type of its uniform."""
         return _GLSL[self.kind]
 
-    @property
-    def is_vector(self) -> bool:
-        """Whether values are tuples of floats."""
-        return self.kind in ("vec2", "vec3", "vec4", "color3", "color4")
-
     def describe(self) -> str:
         """The allowed values in words, for error messages and help texts."""
         if self.kind == "enum":

@@ -60,7 +60,6 @@ def test_kinds_give_components_and_glsl_types():
         ("float", 0.0, ()), ("int", 0, ()), ("bool", False, ()), ("enum", "a", ("a",)), ("vec2", (0, 0), ()),
         ("color3", (0, 0, 0), ()), ("color4", (0, 0, 0, 0), ()))] == [
         (1, "float"), (1, "int"), (1, "bool"), (1, "int"), (2, "vec2"), (3, "vec3"), (4, "vec4")]
-    assert Param("p", "vec3", (0, 0, 0)).is_vector and not Param("p", "float", 0.0).is_vector
 
 
 @pytest.mark.parametrize("declaration,message", [

@@ -172,6 +172,8 @@ def test_variant_defines_name_every_axis():
     lit = Variant("color", "pbr", lights=(2, 0, 1), shadows=1).defines(64)
     assert (lit["LIGHT_COUNT"], lit["LIGHT_KINDS"], lit["SHADOW_COUNT"], lit["PASS_DEPTH"]) == (3, "2,0,1", 1, False)
     assert instance_capacity(128, 65536) == 512 and instance_capacity(64, 1 << 20) == 1024
+    with pytest.raises(ConfigError, match="pass kind"):
+        Variant("velocity", "pbr")
 
 
 def test_variants_share_programs_and_opaque_depth_needs_no_fragment_stage(device):

@@ -15,9 +15,9 @@ import numpy as np
 from ..errors import ConfigError, OutputError
 from ..output import atomic_path
 from ..scene import MODES, Camera, Light, Material, Mesh, Node, Primitive, Scene, ShadowSettings, TextureRef
+from ..surfaces import PBR, find_surface
 from .accessors import BufferWriter
 from .extensions import target_pointer, warn
-from ..surfaces import PBR, find_surface
 from .gltf_read import Asset
 
 _ARRAY_BUFFER, _ELEMENT_ARRAY_BUFFER = 34962, 34963

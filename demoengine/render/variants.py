@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ..errors import ConfigError
 from ..surfaces import Surface
 from .layout import INSTANCE_BASE_BYTES, SurfaceLayout
 
@@ -44,6 +45,10 @@ class Variant:
     morph_targets: int = 0
     skin_influences: int = 0
     instanced: bool = True
+
+    def __post_init__(self):
+        if self.pass_kind not in PASS_KINDS:
+            raise ConfigError(f"pass kind {self.pass_kind!r} is not one of {PASS_KINDS}")
 
     def defines(self, instance_capacity: int) -> dict[str, object]:
         """The permutation defines of this variant (``instance_capacity``
