@@ -361,3 +361,17 @@ def test_matrices_of_small_integers_are_refused_when_written():
     from demoengine.io.accessors import BufferWriter
     with pytest.raises(ConfigError, match="8- and 16-bit"):
         BufferWriter().add(np.zeros((2, 4, 4), np.uint8), matrices=True)
+
+
+def test_a_channel_whose_keys_its_target_cannot_take_is_refused_naming_it(tmp_path):
+    path = io.save(engine_scene(), tmp_path / "engine.gltf", embed=True)
+    document = json.loads(path.read_text())
+    channels = document["animations"][0]["channels"]
+    focus = next(i for i, c in enumerate(channels) if c["target"].get("extensions", {}).get(
+        "KHR_animation_pointer", {}).get("pointer", "").endswith("focusDistance"))
+    # the focus distance's keys (1, 4, 2 metres) driving a roughness, which stays in 0..1
+    channels[focus]["target"]["extensions"]["KHR_animation_pointer"]["pointer"] = \
+        "/materials/1/pbrMetallicRoughness/roughnessFactor"
+    path.write_text(json.dumps(document))
+    with pytest.raises(AssetError, match=f"/animations/0/channels/{focus}.*roughness = 4.0"):
+        io.load(path)
