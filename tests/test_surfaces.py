@@ -163,12 +163,13 @@ def test_a_changed_declaration_gets_a_generated_file_of_its_own():
 
 def test_variant_defines_name_every_axis():
     variant = Variant("depth", "pbr", frozenset({"NORMAL", "TEXCOORD_0"}), 1, (("base_color_map", 0),), "mask",
-                      True, (), 0, morph_targets=4, skin_influences=8)
+                      True, (), 0, morph_targets=4, morph_attributes=("POSITION", "NORMAL"), skin_influences=8)
     defines = variant.defines(512)
     assert {k: v for k, v in defines.items() if v is not None and v is not False} == {
         "HAS_NORMAL": True, "HAS_TEXCOORD_0": True, "INSTANCE_SLOTS": 1, "INSTANCE_CAPACITY": 512,
         "HAS_BASE_COLOR_MAP": True, "BASE_COLOR_MAP_UV": 0, "ALPHA_MASK": True, "DOUBLE_SIDED": True,
-        "PASS_DEPTH": True, "MORPH_TARGETS": 4, "SKIN_INFLUENCES": 8}
+        "PASS_DEPTH": True, "MORPH_TARGETS": 4, "MORPH_LAYERS": 2, "MORPH_POSITION": 0, "MORPH_NORMAL": 1,
+        "SKIN_INFLUENCES": 8, "JOINT_TEXELS_PER_ROW": 3072}
     lit = Variant("color", "pbr", lights=(2, 0, 1), shadows=1).defines(64)
     assert (lit["LIGHT_COUNT"], lit["LIGHT_KINDS"], lit["SHADOW_COUNT"], lit["PASS_DEPTH"]) == (3, "2,0,1", 1, False)
     assert instance_capacity(128, 65536) == 512 and instance_capacity(64, 1 << 20) == 1024

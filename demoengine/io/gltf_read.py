@@ -22,6 +22,7 @@ from ..surfaces import PBR, find_surface
 from ..scene import (MODES, Animation, AnimationSampler, Camera, Channel, Light, Material, Mesh, Node, Primitive,
                      Scene, ShadowSettings, Skin, SubdivisionSurface, Texture, TextureRef, TextureSampler)
 from ..scene.material import decode_image
+from ..scene.pose import weight_fractions
 from .accessors import Buffers, resolve_uri
 from .container import GLB_MAGIC, parse_json, split_glb
 from .document import Document
@@ -314,6 +315,25 @@ class _Reader:
                                                 target_names=names, extras=extras,
                                                 extensions=self._unknown_extensions(mesh, pointer)))
 
+    def _normalize_weights(self, attributes: dict, pointer: str) -> None:
+        """Skin weights whose sum per vertex is not 1 are scaled to it (as float32), with a warning."""
+        sets = sorted(int(name[8:]) for name in attributes if name.startswith("WEIGHTS_") and name[8:].isdigit())
+        if not sets:
+            return
+        fractions = [weight_fractions(attributes[f"WEIGHTS_{i}"]) for i in sets]
+        total = sum(f.sum(axis=1) for f in fractions)
+        tolerance = 2e-3 if any(attributes[f"WEIGHTS_{i}"].dtype.kind in "iu" for i in sets) else 1e-5
+        off = np.abs(total - 1.0) > tolerance
+        if not off.any():
+            return
+        if np.any(total[off] <= 0):
+            raise self.doc.error(f"{pointer}/WEIGHTS_{sets[0]}", f"{int(np.sum(total <= 0))} vertices have skin "
+                                 "weights that sum to zero or less", hint="every vertex needs a positive weight")
+        warn(f"{self.doc.where} {pointer}: skin weights of {int(off.sum())} vertices do not sum to 1 "
+             f"(up to {float(np.abs(total - 1).max()):.3g} off); they are normalized")
+        for i, f in zip(sets, fractions):
+            attributes[f"WEIGHTS_{i}"] = (f / total[:, None]).astype(np.float32)
+
     def _primitive(self, primitive, pointer: str) -> Primitive:
         doc = self.doc
         if not isinstance(primitive, dict):
@@ -324,6 +344,7 @@ class _Reader:
             attributes[name] = self.buffers.accessor(index)
         if "POSITION" not in attributes:
             raise doc.error(f"{pointer}/attributes", "a primitive needs a POSITION attribute")
+        self._normalize_weights(attributes, f"{pointer}/attributes")
         indices = None
         if "indices" in primitive:
             index = doc.index(primitive, "indices", pointer, "accessors")

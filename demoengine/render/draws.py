@@ -20,6 +20,8 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..geometry.bounds import transform_boxes
+from ..geometry.deform import cofactor
+from ..scene.pose import influences, morph_weights
 from ..scene.versioned import changed_since, last_change
 from ..surfaces import ALPHA_MODES, Surface, get_surface
 from .layout import SurfaceLayout, surface_layout
@@ -34,7 +36,8 @@ BASE_FLOATS = 28
 class DrawGroup:
     """What one instanced batch draws: a primitive with the first material of
     a batch class (whose shared values and textures every member has), its
-    surface, the deformer (None: rigid) and whether the winding is mirrored."""
+    surface, the deformer (the node whose skin or morph weights deform it;
+    None: rigid) and whether the winding is mirrored."""
 
     index: int
     primitive: object
@@ -92,18 +95,14 @@ def _first_index_of(keys: list) -> np.ndarray:
 
 def normal_matrices(models: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Normal matrices (N, 3, 3) of model matrices (N, 4, 4), and which are
-    mirrored (negative determinant). The cofactor matrix is the inverse
-    transpose times the determinant: made with three cross products, sign
-    corrected, scaled to unit size (the shader normalizes), and defined for
-    singular matrices too."""
-    m = np.asarray(models, dtype=np.float64)[:, :3, :3]
-    c0, c1, c2 = m[:, :, 0], m[:, :, 1], m[:, :, 2]
-    cofactor = np.stack([np.cross(c1, c2), np.cross(c2, c0), np.cross(c0, c1)], axis=2)
-    det = np.einsum("ij,ij->i", c0, cofactor[:, :, 0])
-    mirrored = det < 0
-    size = np.abs(cofactor).max(axis=(1, 2))
-    scale = np.where(mirrored, -1.0, 1.0) / np.where(size > 0, size, 1.0)
-    return cofactor * scale[:, None, None], mirrored
+    mirrored (negative determinant): the sign-corrected cofactor matrices
+    (the inverse transpose up to a positive scale, defined for singular
+    matrices too), scaled to unit size (the shader normalizes)."""
+    linear = np.asarray(models, dtype=np.float64)[:, :3, :3]
+    normals = cofactor(linear)
+    mirrored = np.linalg.det(linear) < 0
+    size = np.abs(normals).max(axis=(1, 2))
+    return normals / np.where(size > 0, size, 1.0)[:, None, None], mirrored
 
 
 class DrawList:
@@ -137,12 +136,11 @@ class DrawList:
                 material_of.append(material_ids.setdefault(id(material), len(material_ids)))
                 if len(materials) < len(material_ids):
                     materials.append(material)
-                deformer = node.skin if node.skin is not None else (node if primitive.targets else None)
-                if deformer is None:
+                if node.skin is None and not primitive.targets:
                     deformers.append(0)
-                else:
-                    index = deformer_ids.setdefault(id(deformer), len(deformer_ids) + 1)
-                    self._deformers[index] = deformer
+                else:  # deformed at this node: its own weights or pose, drawn alone
+                    index = deformer_ids.setdefault(id(node), len(deformer_ids) + 1)
+                    self._deformers[index] = node
                     deformers.append(index)
                 nodes.append(node)
         self.nodes = nodes
@@ -154,6 +152,8 @@ class DrawList:
         self.primitive_of = np.asarray(primitive_of, dtype=np.int64)
         self.material_of = np.asarray(material_of, dtype=np.int64)
         self.deformer_of = np.asarray(deformers, dtype=np.int64)
+        self.deformed_rows = np.flatnonzero(self.deformer_of > 0)
+        self._deform_bounds: dict[int, tuple] = {}  # id(primitive) -> (version, morph envelopes, joint boxes)
         count = len(nodes)
         self.node_casts = np.fromiter((n.cast_shadows for n in nodes), dtype=bool, count=count)
         self.lows = np.zeros((count, 3))
@@ -210,9 +210,62 @@ class DrawList:
             regroup |= self._refresh_transforms(scene.world[self.node_index[moved]], moved)
         if regroup or not self.groups:
             self._group()
+        if len(self.deformed_rows):
+            self._refresh_deformed_bounds(scene)
         changed = np.flatnonzero(scene.instance_versions[self.node_index] > self._instance_stamp)
         self._refresh_instance_values(changed)
         self._instance_stamp = scene.instance_version
+
+    def _refresh_deformed_bounds(self, scene) -> None:
+        """World boxes that hold each deformed row's current shape: the rest box
+        widened by its morph deltas at the current weights, and for a skinned
+        row, the box of every joint's bind-pose vertices moved by that joint."""
+        for row in self.deformed_rows.tolist():
+            node, primitive = self.nodes[row], self.primitives[self.primitive_of[row]]
+            envelopes, joint_boxes = self._deform_bounds_of(primitive)
+            lo, hi = self.lows[row], self.highs[row]
+            if envelopes is not None:
+                weights = morph_weights(node, primitive)[:, None].astype(np.float64)
+                low, high = weights * envelopes[0], weights * envelopes[1]
+                lo, hi = lo + np.minimum(low, high).sum(axis=0), hi + np.maximum(low, high).sum(axis=0)
+            if node.skin is not None and joint_boxes is not None:
+                present, joint_lo, joint_hi = joint_boxes
+                if present[-1] >= len(node.skin.joints):
+                    raise ConfigError(f"primitive {primitive.name!r} names joint {int(present[-1])} of a skin of "
+                                      f"{len(node.skin.joints)} joints", where=f"node {node.name!r}")
+                worlds = scene.world[scene.indices_of([node.skin.joints[j] for j in present.tolist()])]
+                matrices = worlds.astype(np.float64) @ node.skin.inverse_bind_matrices[present]
+                widen_lo, widen_hi = lo - self.lows[row], hi - self.highs[row]
+                box_lo, box_hi = transform_boxes(matrices, joint_lo + widen_lo, joint_hi + widen_hi)
+                self.world_lows[row], self.world_highs[row] = box_lo.min(axis=0), box_hi.max(axis=0)
+            else:
+                model = scene.world[self.node_index[row]][None]
+                self.world_lows[row], self.world_highs[row] = (b[0] for b in transform_boxes(model, lo[None], hi[None]))
+
+    def _deform_bounds_of(self, primitive) -> tuple:
+        """Per target, the smallest and largest POSITION delta (2, T, 3); per
+        joint that moves any vertex, the box of those vertices at rest."""
+        cached = self._deform_bounds.get(id(primitive))
+        if cached is not None and cached[0] == (primitive.version, primitive.data_version):
+            return cached[1], cached[2]
+        envelopes = None
+        if primitive.targets:
+            zero = np.zeros((primitive.vertex_count, 3))
+            deltas = [t.get("POSITION", zero) for t in primitive.targets]
+            envelopes = np.stack([np.array([d.min(axis=0) for d in deltas]), np.array([d.max(axis=0) for d in deltas])])
+        joint_boxes = None
+        if "JOINTS_0" in primitive.attributes and "WEIGHTS_0" in primitive.attributes:
+            joints, weights = influences(primitive)
+            positions = np.repeat(np.asarray(primitive.attributes["POSITION"], np.float64), joints.shape[1], axis=0)
+            joints, used = joints.reshape(-1), weights.reshape(-1) > 0
+            count = int(joints.max(initial=-1)) + 1
+            lo, hi = np.full((count, 3), np.inf), np.full((count, 3), -np.inf)
+            np.minimum.at(lo, joints[used], positions[used])
+            np.maximum.at(hi, joints[used], positions[used])
+            present = np.flatnonzero(np.isfinite(lo[:, 0]))
+            joint_boxes = (present, lo[present], hi[present])
+        self._deform_bounds[id(primitive)] = ((primitive.version, primitive.data_version), envelopes, joint_boxes)
+        return envelopes, joint_boxes
 
     def _refresh_primitives(self, indices) -> bool:
         """New object boxes for primitives with new data; True when a primitive's

@@ -63,6 +63,16 @@ class ShadowJob:
 
 
 @dataclass
+class Deformation:
+    """The frame's deformation on the GPU: each deformed group's Deform block
+    (byte offset and size in the renderer's deform buffer, by group index)
+    and the texture of every skin's joint matrices (None without skins)."""
+
+    blocks: dict
+    joints: object = None
+
+
+@dataclass
 class Frame:
     """A view's frame at one size: everything the passes share.
 
@@ -83,6 +93,7 @@ class Frame:
     lights: list
     shadows: list
     stats: FrameStats
+    deformation: Deformation | None = None
 
     @property
     def aspect(self) -> float:

@@ -23,23 +23,26 @@ from dataclasses import replace
 import numpy as np
 
 from ..errors import ConfigError
-from ..gpu import Buffer, Device, GpuTimers, PipelineState, RenderTarget
+from ..gpu import Buffer, Device, GpuTimers, PipelineState, RenderTarget, Texture2D
 from ..scene import Material, Scene
+from ..scene.pose import joint_matrices, morph_weights
 from .culling import boxes_in_frustum, frustum_planes
 from .draws import BASE_FLOATS, DrawList
-from .frame import Frame, FrameStats, ScenePass, ShadowJob
+from .frame import Deformation, Frame, FrameStats, ScenePass, ShadowJob
 from .layout import INSTANCE_BASE_BYTES
 from .post import PostChain, PostContext
 from .queue import plan_batches, sort_draws
-from .resources import GpuResources, RenderWarning
+from .resources import GpuResources, RenderWarning, morph_attributes
 from .shadow_fit import directional_shadow_matrix, spot_shadow_matrix, view_slice_corners
 from .uniforms import LIGHT_KIND_CODES, MAX_LIGHTS, MAX_SHADOWS, pack_frame, pack_lights
-from .variants import ATTRIBUTE_DEFINES, ProgramVariants, Variant
+from .variants import ATTRIBUTE_DEFINES, JOINT_TEXELS_PER_ROW, ProgramVariants, Variant
 from .view import View
 
 _CUBE = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=np.float64)
 #: Slope-scaled and constant depth offset of shadow-map draws, against acne.
 SHADOW_POLYGON_OFFSET = (2.0, 4.0)
+#: Morph weights this small are left out of a draw's active targets.
+MORPH_WEIGHT_EPSILON = 1e-6
 
 
 class _GroupState:
@@ -51,9 +54,9 @@ class _GroupState:
     per-vertex gather on a software rasterizer)."""
 
     __slots__ = ("variant", "surface", "layout", "program", "program_id", "state", "textures", "draw", "draw_key",
-                 "frame_textures", "single")
+                 "frame_textures", "single", "mode")
 
-    def __init__(self, variant, surface, layout, program, program_id, state, textures, frame_textures):
+    def __init__(self, variant, surface, layout, program, program_id, state, textures, frame_textures, mode=None):
         self.variant, self.surface, self.layout = variant, surface, layout
         self.program = program
         self.program_id = program_id
@@ -63,6 +66,7 @@ class _GroupState:
         self.draw = None
         self.draw_key = None
         self.single: _GroupState | None = None
+        self.mode = mode  # a topology to draw every vertex with, in order (None: the primitive's, indexed)
 
 
 class _PassTables:
@@ -104,15 +108,16 @@ class Renderer:
         self._lights_block = Buffer(device, size=len(pack_lights([], [])), dynamic=True, label="lights-block")
         self._instances = Buffer(device, size=self._max_block * 2, dynamic=True, label="instances")
         self._params = Buffer(device, size=self._max_block, dynamic=True, label="surface-params")
+        self._deform = Buffer(device, size=4096, dynamic=True, label="deform")
+        self._joints: Texture2D | None = None
         self._bindings = {name: device.state.block_binding(name)
-                          for name in ("Frame", "Lights", "Instances", "SurfaceParams")}
+                          for name in ("Frame", "Lights", "Instances", "SurfaceParams", "Deform")}
         # Per draw list: (its grouping, {(pass kind, light kinds, shadows, sRGB): _PassTables}).
         self._tables: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
         self._params_for: tuple | None = None
         self._params_offsets = np.zeros(0, dtype=np.int64)
         self._program_ids: dict[int, int] = {}
         self._pipeline_states: dict[tuple, PipelineState] = {}
-        self._warned_deformers: set[int] = set()
         self.post = PostChain(device)
         self._hdr: RenderTarget | None = None
         self._image_target: RenderTarget | None = None
@@ -185,6 +190,37 @@ class Renderer:
         self.render(view, target)
         return target.read()
 
+    def deformed_vertices(self, node, primitive: int = 0) -> dict[str, np.ndarray]:
+        """A node's primitive (by index in its mesh) as the vertex stage of
+        every pass computes it, read back from the GPU: world-space POSITION,
+        NORMAL and TANGENT (those the primitive has; directions normalized),
+        morphed and skinned at the scene's current pose. For tests against
+        the NumPy reference, and for baking a pose."""
+        scene = node.scene
+        if scene is None or node.mesh is None or not 0 <= primitive < len(node.mesh.primitives):
+            raise ConfigError(f"node {node.name!r} has no primitive {primitive} in a scene")
+        scene.update()
+        draw_list, _ = self._scene_data(scene)
+        draw_list.refresh(scene)
+        row = int(np.flatnonzero(draw_list.node_index == scene.index_of(node))[primitive])
+        count = node.mesh.primitives[primitive].vertex_count
+        width = min(count, 1024)
+        size = (width, -(-count // width))
+        target = RenderTarget(self.device, size, color=("rgba32f",) * 3, depth=None, label="capture")
+        try:
+            target.clear()
+            none = np.zeros(draw_list.count, dtype=bool)
+            frame = Frame(None, size, draw_list, np.eye(4), np.eye(4), np.eye(4), none, none, [], [], FrameStats(),
+                          self._deformation(draw_list))
+            block = pack_frame(np.eye(4), np.eye(4), np.zeros(3), 1.0, (0, 0, 0), (0, 0, 0), 0.0, size)
+            self._execute(frame, "capture", np.array([row]), np.zeros(1), block, srgb=False, shadow_maps=())
+            attachments = [target.read(i).reshape(-1, 4)[:count] for i in range(3)]
+        finally:
+            target.release()
+        names = [n for n in ("POSITION", "NORMAL", "TANGENT") if n in node.mesh.primitives[primitive].attributes]
+        values = {"POSITION": attachments[0][:, :3], "NORMAL": attachments[1][:, :3], "TANGENT": attachments[2]}
+        return {name: values[name].astype(np.float64) for name in names}
+
     def draw_scene(self, frame: Frame, target: RenderTarget, scene_pass: ScenePass = ScenePass()) -> None:
         """Draw a prepared frame's scene again into an HDR target (see
         :meth:`hdr_target_like`), resolved: the typed scene-pass API post
@@ -220,10 +256,10 @@ class Renderer:
 
     def release(self) -> None:
         """Free the renderer's GPU objects (programs stay in the device's cache)."""
-        for resource in (self._frame_block, self._lights_block, self._instances, self._params, self.post,
-                         self.resources):
+        for resource in (self._frame_block, self._lights_block, self._instances, self._params, self._deform,
+                         self.post, self.resources):
             resource.release()
-        for target in [self._hdr, self._image_target, *self._shadow_targets.values()]:
+        for target in [self._hdr, self._image_target, self._joints, *self._shadow_targets.values()]:
             if target is not None:
                 target.release()
 
@@ -259,6 +295,7 @@ class Renderer:
 
         lights, shadows = self._lights(view, scene, light_nodes, draw_list, alive, view_matrix, projection)
         frame = Frame(view, size, draw_list, camera_world, view_matrix, projection, alive, visible, lights, [], stats)
+        frame.deformation = self._deformation(draw_list)
         with self._measure("shadows"):
             frame.shadows = [self._draw_shadow(frame, job, slot) for slot, job in enumerate(shadows)]
         self._lap(stats, "lights", clock)
@@ -309,6 +346,54 @@ class Renderer:
                     continue
             plain.append(entry)
         return shadowed + plain, jobs
+
+    def _deformation(self, draw_list: DrawList) -> Deformation | None:
+        """This frame's joint matrices (every skinned node's, in one texture)
+        and each deformed group's Deform block: its active morph targets as
+        (target, weight) pairs and where its skin's joints start."""
+        groups = [g for g in draw_list.groups if g.deformer is not None]
+        if not groups:
+            return None
+        skinned = list({id(g.deformer): g.deformer for g in groups if g.deformer.skin is not None}.values())
+        first_joint, matrices, start = {}, [], 0
+        for node in skinned:
+            first_joint[id(node)] = start
+            matrices.append(joint_matrices(node))
+            start += len(matrices[-1])
+        joints = self._joint_texture(np.concatenate(matrices)) if matrices else None
+        blocks, chunks, position = {}, [], 0
+        for group in groups:
+            node, primitive = group.deformer, group.primitive
+            pairs = np.zeros((0, 2), dtype=np.float32)
+            if primitive.targets:
+                weights = morph_weights(node, primitive)
+                active = np.flatnonzero(np.abs(weights) > MORPH_WEIGHT_EPSILON)
+                pairs = np.stack([active, weights[active]], axis=1).astype(np.float32)
+            header = np.array([len(pairs), first_joint.get(id(node), 0), 0, 0], dtype=np.int32)
+            body = np.zeros(2 * _even(len(primitive.targets)), dtype=np.float32)
+            body[:pairs.size] = pairs.reshape(-1)
+            block = header.tobytes() + body.tobytes()
+            blocks[group.index] = (position, len(block))
+            chunks.append(block + bytes(-len(block) % self._align))
+            position += len(chunks[-1])
+        payload = b"".join(chunks)
+        self._deform.orphan(max(len(payload), self._deform.size))
+        self._deform.write(payload)
+        return Deformation(blocks, joints)
+
+    def _joint_texture(self, matrices: np.ndarray):
+        """Joint matrices (J, 4, 4) as their top three rows, three RGBA32F texels
+        a joint, JOINT_TEXELS_PER_ROW texels a row (the layout render/deform.glsl reads)."""
+        rows = np.asarray(matrices, dtype=np.float32)[:, :3, :].reshape(-1, 4)
+        height = -(-len(rows) // JOINT_TEXELS_PER_ROW)
+        data = np.zeros((height * JOINT_TEXELS_PER_ROW, 4), dtype=np.float32)
+        data[:len(rows)] = rows
+        if self._joints is None or self._joints.size != (JOINT_TEXELS_PER_ROW, height):
+            if self._joints is not None:
+                self._joints.release()
+            self._joints = Texture2D(self.device, (JOINT_TEXELS_PER_ROW, height), "rgba32f", label="joints")
+        self._joints.write(data.reshape(height, JOINT_TEXELS_PER_ROW, 4))
+        return self._joints
 
     @staticmethod
     def _shadow_job(light, position, direction, view, view_matrix, projection, caster_box) -> ShadowJob:
@@ -427,13 +512,16 @@ class Renderer:
                             program.bind_texture("u_shadow_maps", shadow_map, index=index)
                 state.apply(st.state)
                 bind_params(params_binding, int(offsets[g]), group.layout.block_size)
+                if group.deformer is not None:
+                    self._bind_deformation(frame.deformation, group, program)
                 refs = group.material.textures
                 for uniform, slot in st.textures:
                     ref = refs[slot]
                     program.bind_texture(uniform, resources.texture(ref.texture), resources.sampler(ref.sampler))
                 key = (group.primitive.data_version, resources.generation)
                 if st.draw_key != key:
-                    st.draw = resources.vertex_array(program, group.primitive).prepare(group.primitive.mode)
+                    vertices = resources.vertex_array(program, group.primitive, indexed=st.mode is None)
+                    st.draw = vertices.prepare(st.mode or group.primitive.mode)
                     st.draw_key = key
                 draw = st.draw
                 size = int(block_bytes[g]) if count > 1 else int(strides[g])
@@ -442,6 +530,15 @@ class Renderer:
         stats.draws += len(plan.count)
         stats.instances += int(plan.count.sum())
         stats.triangles += int((tables.triangles[plan.group] * plan.count).sum())
+
+    def _bind_deformation(self, deformation: Deformation, group, program) -> None:
+        """A deformed group's Deform block, morph target texture and the frame's joints."""
+        offset, size = deformation.blocks[group.index]
+        self._deform.bind_to_uniform_block(self._bindings["Deform"], offset, size)
+        if group.primitive.targets and program.has("u_morph_targets"):
+            program.bind_texture("u_morph_targets", self.resources.morph_targets(group.primitive))
+        if deformation.joints is not None and program.has("u_joints"):
+            program.bind_texture("u_joints", deformation.joints)
 
     def _upload_instances(self, draw_list: DrawList, order: np.ndarray, plan, slots: np.ndarray) -> None:
         """One upload of a pass's instance data: every draw's model and normal
@@ -492,10 +589,7 @@ class Renderer:
 
     def _group_state(self, group, kind: str, lights: tuple, shadows: int, srgb: bool) -> _GroupState:
         material, primitive, surface, layout = group.material, group.primitive, group.surface, group.layout
-        if group.deformer is not None and id(group.deformer) not in self._warned_deformers:
-            self._warned_deformers.add(id(group.deformer))
-            warnings.warn(f"primitive {primitive.name!r} is skinned or has morph targets; this renderer does not "
-                          "deform meshes yet, so it is drawn in its rest pose", RenderWarning, stacklevel=5)
+        deform = _deform_axes(group)
         attributes = frozenset(a for a in primitive.attributes if a in ATTRIBUTE_DEFINES)
         textures = []
         for slot in surface.textures:
@@ -507,17 +601,24 @@ class Renderer:
                               "which the primitive lacks; the slot is drawn empty", RenderWarning, stacklevel=5)
                 continue
             textures.append((slot.name, int(ref.texcoord)))
+        if kind == "capture":  # every vertex a point, as the other passes deform and place it
+            variant = Variant("capture", None, attributes, layout.slot_count, (), **deform)
+            program = self.variants.program(variant, None, None)
+            state = self._pipeline(depth_test=False, depth_write=False, cull="none")
+            program_id = self._program_ids.setdefault(id(program), len(self._program_ids))
+            return _GroupState(variant, None, None, program, program_id, state, [], False, mode="points")
         if kind == "depth":
             masked = material.alpha_mode != "opaque"  # blended casters cast where alpha reaches the cutoff
             variant = Variant("depth", surface.name if masked else None, attributes if masked else frozenset(),
-                              layout.slot_count, tuple(textures) if masked else (), "mask" if masked else "opaque")
+                              layout.slot_count, tuple(textures) if masked else (), "mask" if masked else "opaque",
+                              **deform)
             state = self._pipeline(cull="none", polygon_offset=SHADOW_POLYGON_OFFSET, color_mask=(False,) * 4)
             program = self.variants.program(variant, surface if masked else None, layout)
         else:
             blended = material.alpha_mode == "blend"
             variant = Variant("color", surface.name, attributes, layout.slot_count, tuple(textures),
                               material.alpha_mode, material.double_sided, lights if surface.lit else (),
-                              shadows if surface.lit else 0)
+                              shadows if surface.lit else 0, **deform)
             state = self._pipeline(cull="none" if material.double_sided else surface.cull,
                                    blend=surface.blend if blended else "opaque",
                                    depth_write=surface.depth_write and not blended, depth_test=surface.depth_test,
@@ -535,7 +636,7 @@ class Renderer:
         program = self.variants.program(variant, st.surface, st.layout)
         st.single = _GroupState(variant, st.surface, st.layout, program,
                                 self._program_ids.setdefault(id(program), len(self._program_ids)), st.state,
-                                st.textures, st.frame_textures)
+                                st.textures, st.frame_textures, st.mode)
         return st.single
 
     def _pipeline(self, **fields) -> PipelineState:
@@ -551,6 +652,29 @@ class Renderer:
         if self._timers is None or self._timers.active is not None:
             return nullcontext()
         return self._timers.measure(name)
+
+
+def _even(count: int) -> int:
+    return count + count % 2
+
+
+def _deform_axes(group) -> dict:
+    """The vertex-feature axes of a group's variants: its morph targets (held
+    in an even count of Deform block slots) and what they move, and its
+    skin's influences per vertex."""
+    node, primitive = group.deformer, group.primitive
+    if node is None:
+        return {}
+    axes = {}
+    if primitive.targets:
+        axes.update(morph_targets=_even(len(primitive.targets)), morph_attributes=morph_attributes(primitive))
+    if node.skin is not None:
+        names = primitive.attributes
+        if "JOINTS_0" not in names or "WEIGHTS_0" not in names:
+            raise ConfigError(f"node {node.name!r} has a skin, but primitive {primitive.name!r} has no JOINTS_0 "
+                              "and WEIGHTS_0", hint="give the primitive its joints and weights, or the node no skin")
+        axes["skin_influences"] = 8 if "JOINTS_1" in names and "WEIGHTS_1" in names else 4
+    return axes
 
 
 def _inside(view_projection: np.ndarray, outer: np.ndarray) -> bool:

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..colorspace import srgb_decode
+from ..errors import ConfigError
 from ..gpu import (Buffer, Device, Sampler, SamplerState, Texture2D, Texture3D, TextureArray, TextureCube,
                    VertexArray, VertexBinding, vertex_data)
 from ..scene import Primitive, Texture, TextureSampler
@@ -32,6 +33,13 @@ class RenderWarning(UserWarning):
 
 #: glTF attributes whose integer data is normalized to [0, 1] or [-1, 1].
 _NORMALIZED_WHEN_INTEGER = ("COLOR_", "TEXCOORD_", "WEIGHTS_")
+#: Vertices a row of the morph target texture holds.
+MORPH_ROW = 4096
+
+
+def morph_attributes(primitive: Primitive) -> tuple[str, ...]:
+    """What a primitive's morph targets move, in the texture's layer order."""
+    return tuple(name for name in ("POSITION", "NORMAL", "TANGENT") if any(name in t for t in primitive.targets))
 
 
 def shader_attribute(name: str) -> str:
@@ -75,6 +83,8 @@ class GpuResources:
         self._dead_owners: list[tuple] = []
         self._dead_primitives: list[int] = []
         self._dead_textures: list[int] = []
+        self._morphs: dict[int, tuple] = {}  # id -> (weakref, version, texture array)
+        self._dead_morphs: list[int] = []
         self._warned_mirror = False
         #: Counts the releases of buffers (and the vertex arrays that bound them).
         self.generation = 0
@@ -84,12 +94,14 @@ class GpuResources:
         self.anisotropy = 1.0 if caps.is_software else min(8.0, caps.max_anisotropy or 1.0)
 
     # -- geometry -------------------------------------------------------------------------
-    def vertex_array(self, program, primitive: Primitive) -> VertexArray:
-        """A vertex array binding the primitive's (current) buffers to ``program``."""
+    def vertex_array(self, program, primitive: Primitive, *, indexed: bool = True) -> VertexArray:
+        """A vertex array binding the primitive's (current) buffers to
+        ``program``; ``indexed=False`` leaves out the indices, to draw every
+        vertex once in order."""
         state = self._primitive_state(primitive)
         bindings = [VertexBinding(entry.buffer, [(shader_attribute(name), fmt)])
                     for name, (entry, fmt, _) in sorted(state.attributes.items())]
-        index = state.index[0] if state.index is not None else None
+        index = state.index[0] if state.index is not None and indexed else None
         key = (id(program), tuple(id(b.buffer) for b in bindings), id(index.buffer) if index else None)
         vertex_array = self._vertex_arrays.get(key)
         if vertex_array is None:
@@ -169,6 +181,39 @@ class GpuResources:
         if entry.users == 0 and entry.owner() is None:
             self._release_entry(entry)
 
+    # -- deformation ----------------------------------------------------------------------------
+    def morph_targets(self, primitive: Primitive):
+        """The primitive's morph target deltas as one float texture array:
+        layer ``target * L + attribute`` holds one attribute's deltas
+        (``morph_attributes``, L of them), a texel a vertex in rows of up to
+        MORPH_ROW vertices. Refused, naming the primitive, beyond what the
+        device holds."""
+        cached = self._morphs.get(id(primitive))
+        if cached is not None and cached[0]() is primitive and cached[1] == primitive.version:
+            return cached[2]
+        if cached is not None:
+            self._morphs.pop(id(primitive))[2].release()
+        attributes = morph_attributes(primitive)
+        count, layers = primitive.vertex_count, len(primitive.targets) * len(attributes)
+        width = min(count, MORPH_ROW)
+        height = -(-count // width)
+        caps = self.device.capabilities
+        if layers > caps.max_array_layers or height > caps.max_texture_size:
+            raise ConfigError(f"{len(primitive.targets)} morph targets of {count} vertices need {layers} layers "
+                              f"of {width}x{height} texels; the device holds {caps.max_array_layers} layers of "
+                              f"{caps.max_texture_size} rows", where=f"primitive {primitive.name!r}",
+                              hint=f"at most {caps.max_array_layers // max(1, len(attributes))} targets here")
+        data = np.zeros((layers, height * width, 3), dtype=np.float32)
+        for t, target in enumerate(primitive.targets):
+            for a, name in enumerate(attributes):
+                if name in target:
+                    data[t * len(attributes) + a, :count] = target[name]
+        texture = TextureArray.from_array(self.device, data.reshape(layers, height, width, 3),
+                                          label=f"{primitive.name}.targets")
+        self._morphs[id(primitive)] = (weakref.ref(primitive), primitive.version, texture)
+        weakref.finalize(primitive, self._dead_morphs.append, id(primitive))
+        return texture
+
     # -- textures and samplers ------------------------------------------------------------------
     def texture(self, texture: Texture):
         """The texture on the GPU in its slot kind (2D, cube, array, 3D), with mip chains
@@ -228,7 +273,7 @@ class GpuResources:
     def counts(self) -> dict[str, int]:
         """How many buffers, vertex arrays, textures and samplers are on the GPU."""
         return {"buffers": len(self._buffers), "vertex_arrays": len(self._vertex_arrays),
-                "textures": len(self._textures), "samplers": len(self._samplers)}
+                "textures": len(self._textures), "morph_targets": len(self._morphs), "samplers": len(self._samplers)}
 
     def collect(self) -> int:
         """Release what belonged to scene data that no longer exists; return how many."""
@@ -251,6 +296,12 @@ class GpuResources:
             cached = self._textures.get(key)
             if cached is not None and cached[0]() is None:
                 self._drop_texture(key)
+                released += 1
+        morphs, self._dead_morphs = self._dead_morphs, []
+        for key in morphs:
+            cached = self._morphs.get(key)
+            if cached is not None and cached[0]() is None:
+                self._morphs.pop(key)[2].release()
                 released += 1
         return released
 
@@ -284,9 +335,10 @@ class GpuResources:
             entry.buffer.release()
         self._buffers.clear()
         self._primitives.clear()
-        for _, _, texture in self._textures.values():
-            texture.release()
-        self._textures.clear()
+        for table in (self._textures, self._morphs):
+            for _, _, texture in table.values():
+                texture.release()
+            table.clear()
         for sampler in self._samplers.values():
             sampler.release()
         self._samplers.clear()

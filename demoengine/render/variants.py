@@ -21,8 +21,12 @@ from ..errors import ConfigError
 from ..surfaces import Surface
 from .layout import INSTANCE_BASE_BYTES, SurfaceLayout
 
-PASS_KINDS = ("color", "depth")
+#: ``capture`` writes each deformed vertex into a float target (the readback tests and baking use it).
+PASS_KINDS = ("color", "depth", "capture")
 MESH_VERTEX = "render/mesh.vert.glsl"
+CAPTURE_FRAGMENT = "render/capture.frag.glsl"
+#: Texels a row of the joint texture holds, three a joint (render/deform.glsl reads it as a define).
+JOINT_TEXELS_PER_ROW = 3072
 #: Vertex attributes a mesh shader can read, each with the define saying it is there.
 ATTRIBUTE_DEFINES = {"NORMAL": "HAS_NORMAL", "TANGENT": "HAS_TANGENT", "TEXCOORD_0": "HAS_TEXCOORD_0",
                      "TEXCOORD_1": "HAS_TEXCOORD_1", "COLOR_0": "HAS_COLOR_0"}
@@ -42,8 +46,9 @@ class Variant:
     double_sided: bool = False
     lights: tuple = ()  # each light's kind code (render/uniforms.LIGHT_KIND_CODES), shadowed ones first
     shadows: int = 0
-    morph_targets: int = 0
-    skin_influences: int = 0
+    morph_targets: int = 0  # targets the Deform block holds (0: no morphing)
+    morph_attributes: tuple = ()  # what the targets move, in layer order: POSITION, NORMAL, TANGENT
+    skin_influences: int = 0  # joints per vertex: 0, 4 or 8
     instanced: bool = True
 
     def __post_init__(self):
@@ -68,7 +73,14 @@ class Variant:
         defines["LIGHT_KINDS"] = ",".join(map(str, self.lights)) or None
         defines["SHADOW_COUNT"] = self.shadows or None
         defines["MORPH_TARGETS"] = self.morph_targets or None
+        if self.morph_targets:
+            defines["MORPH_LAYERS"] = len(self.morph_attributes)
+            for layer, name in enumerate(self.morph_attributes):
+                defines[f"MORPH_{name}"] = layer
         defines["SKIN_INFLUENCES"] = self.skin_influences or None
+        if self.skin_influences:
+            defines["JOINT_TEXELS_PER_ROW"] = JOINT_TEXELS_PER_ROW
+        defines["PASS_CAPTURE"] = self.pass_kind == "capture"
         return defines
 
 
@@ -107,7 +119,9 @@ class ProgramVariants:
         program = self._programs.get(key)
         if program is None:
             defines = variant.defines(self.capacity(variant.instance_slots))
-            if surface is None:
+            if variant.pass_kind == "capture":
+                program = self.device.programs.get(vertex=MESH_VERTEX, fragment=CAPTURE_FRAGMENT, defines=defines)
+            elif surface is None:
                 program = self.device.programs.get(vertex=MESH_VERTEX, defines=defines)
             else:
                 library = self.device.shaders

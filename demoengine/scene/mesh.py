@@ -37,6 +37,12 @@ def _check_attribute(name: str, array: np.ndarray, count: int | None, where: str
         raise ConfigError(f"attribute {name} has {len(array)} elements, POSITION has {count}", where=where)
     if array.dtype.kind not in "fiu":
         raise ConfigError(f"attribute {name} has non-numeric type {array.dtype}", where=where)
+    if base == "JOINTS" and array.dtype not in (np.uint8, np.uint16):
+        if array.dtype.kind not in "iu" and not np.array_equal(array, np.round(array)) or \
+                (len(array) and (array.min() < 0 or array.max() > 65535)):
+            raise ConfigError(f"attribute {name} holds {array.dtype} values that are not joint indices 0..65535",
+                              where=where, hint="glTF's JOINTS_n are unsigned bytes or shorts")
+        array = array.astype(np.uint16)  # glTF's joint indices are unsigned bytes or shorts
     return np.ascontiguousarray(array)
 
 

@@ -1,6 +1,6 @@
 #version 410 core
-// The vertex stage of every surface in every pass (colour, depth): the
-// deformation hook, then the instance's transform into the pass's clip
+// The vertex stage of every surface in every pass (colour, depth, capture):
+// the deformation hook, then the instance's transform into the pass's clip
 // space (the Frame block: the camera's, or a light's for a shadow map).
 #include "render/frame.glsl"
 #include "render/instances.glsl"
@@ -81,5 +81,11 @@ void main() {
         v_instance[i] = INSTANCE.params[i];
     }
 #endif
+#ifdef PASS_CAPTURE
+    // Each vertex on its own pixel of the capture target (the Frame's viewport size).
+    vec2 pixel = vec2(gl_VertexID % int(u_frame.y), gl_VertexID / int(u_frame.y)) + 0.5;
+    gl_Position = vec4(pixel / u_frame.yz * 2.0 - 1.0, 0.0, 1.0);
+#else
     gl_Position = u_view_projection * world;
+#endif
 }

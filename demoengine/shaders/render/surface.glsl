@@ -4,28 +4,7 @@
 // derivatives without vertex normals, flipped on back faces of double-sided
 // materials), and tangent-space normal mapping (with vertex tangents, or a
 // cotangent frame from derivatives when the mesh has none).
-in vec3 v_world;
-#ifdef HAS_NORMAL
-in vec3 v_normal;
-#endif
-#ifdef HAS_TANGENT
-in vec4 v_tangent;
-#endif
-#ifdef HAS_TEXCOORD_0
-in vec2 v_texcoord_0;
-#else
-const vec2 v_texcoord_0 = vec2(0.0);
-#endif
-#ifdef HAS_TEXCOORD_1
-in vec2 v_texcoord_1;
-#else
-const vec2 v_texcoord_1 = vec2(0.0);
-#endif
-#ifdef HAS_COLOR_0
-in vec4 v_color;
-#else
-const vec4 v_color = vec4(1.0);  // glTF: no COLOR_0 is white
-#endif
+#include "render/varyings.glsl"
 
 vec2 slot_uv(int set, mat3 transform) {
     vec2 uv = set == 1 ? v_texcoord_1 : v_texcoord_0;

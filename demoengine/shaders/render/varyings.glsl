@@ -1,0 +1,24 @@
+#pragma once
+// What the mesh vertex stage hands the fragment stage of every pass.
+in vec3 v_world;
+#ifdef HAS_NORMAL
+in vec3 v_normal;
+#endif
+#ifdef HAS_TANGENT
+in vec4 v_tangent;
+#endif
+#ifdef HAS_TEXCOORD_0
+in vec2 v_texcoord_0;
+#else
+const vec2 v_texcoord_0 = vec2(0.0);
+#endif
+#ifdef HAS_TEXCOORD_1
+in vec2 v_texcoord_1;
+#else
+const vec2 v_texcoord_1 = vec2(0.0);
+#endif
+#ifdef HAS_COLOR_0
+in vec4 v_color;
+#else
+const vec4 v_color = vec4(1.0);  // glTF: no COLOR_0 is white
+#endif

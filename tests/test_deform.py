@@ -1,0 +1,249 @@
+"""Morph targets and skinning: the NumPy reference against the formulas,
+the GPU's deformed vertices against the reference on random rigs, bounds
+that follow the pose, limits, and deformed meshes in pictures and shadows."""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+from demoengine import io
+from demoengine.errors import ConfigError
+from demoengine.geometry import primitives, transforms
+from demoengine.geometry.deform import cofactor, morph, skin, skin_matrices
+from demoengine.io.extensions import AssetWarning
+from demoengine.render import AmbientOptions, Renderer, View
+from demoengine.scene import Camera, Light, Material, Mesh, Node, Primitive, Scene, ShadowSettings, Skin
+from demoengine.scene.pose import joint_matrices, morph_weights, pose
+
+from scenes import hdr_frame, mesh_node, placed, top_down_camera, top_down_pixel
+
+
+@pytest.fixture
+def renderer(device):
+    r = Renderer(device)
+    yield r
+    r.release()
+
+
+def random_rotation(rng) -> tuple:
+    q = rng.normal(size=4)
+    return tuple(q / np.linalg.norm(q))
+
+
+# -- the CPU reference ---------------------------------------------------------------------------
+def test_skinning_blends_the_joints_transforms_by_weight():
+    rng = np.random.default_rng(0)
+    matrices = np.stack([transforms.compose_trs(rng.normal(size=3), np.asarray(random_rotation(rng)),
+                                                rng.uniform(0.5, 2.0, 3)) for _ in range(5)])
+    points, normals = rng.normal(size=(40, 3)), rng.normal(size=(40, 3))
+    joints = rng.integers(0, 5, size=(40, 3))
+    weights = rng.random((40, 3))
+    weights /= weights.sum(axis=1, keepdims=True)
+    skinned, skinned_normals, _ = skin(points, joints, weights, matrices, normals=normals)
+    homogeneous = np.c_[points, np.ones(40)]
+    blended = sum(weights[:, k, None] * np.einsum("nij,nj->ni", matrices[joints[:, k]], homogeneous)[:, :3]
+                  for k in range(3))
+    np.testing.assert_allclose(skinned, blended, atol=1e-12)  # a position blends linearly: both forms agree
+    summed = np.einsum("nk,nkij->nij", weights, matrices[joints])[:, :3, :3]
+    expected = np.einsum("nji,nj->ni", np.linalg.inv(summed), normals)  # the inverse transpose
+    expected /= np.linalg.norm(expected, axis=1, keepdims=True)
+    np.testing.assert_allclose(skinned_normals, expected, atol=1e-10)
+
+
+def test_morphing_adds_weighted_deltas_and_skin_matrices_cancel_the_node():
+    base = np.zeros((3, 3))
+    deltas = [np.ones((3, 3)), None, np.full((3, 3), 2.0)]
+    np.testing.assert_allclose(morph(base, deltas, [0.5, 9.0, -0.25]), np.zeros((3, 3)))
+    with pytest.raises(ConfigError, match="2 morph weights for 3"):
+        morph(base, deltas, [1.0, 2.0])
+    node = transforms.translation((1.0, 2.0, 3.0))
+    joint = transforms.rotation((0, 1, 0), 0.4)
+    np.testing.assert_allclose(node @ skin_matrices(joint[None], np.eye(4)[None], node)[0], joint, atol=1e-12)
+    flip = np.diag([-1.0, 1.0, 1.0])
+    np.testing.assert_allclose(cofactor(flip) @ [1.0, 0.0, 0.0], [-1.0, 0.0, 0.0])  # normals mirror too
+
+
+def test_pose_uses_the_nodes_weights_over_the_meshs():
+    positions = np.zeros((2, 3), np.float32)
+    target = {"POSITION": np.ones((2, 3), np.float32)}
+    prim = Primitive({"POSITION": positions}, targets=[target])
+    node = Node("n", mesh=Mesh([prim], weights=[0.25]))
+    assert pose(node, prim)["POSITION"][0].tolist() == [0.25] * 3
+    node.weights = [0.5]
+    assert morph_weights(node, prim).tolist() == [0.5] and pose(node, prim)["POSITION"][0].tolist() == [0.5] * 3
+    node.weights = [0.5, 0.5]
+    with pytest.raises(ConfigError, match="2 morph weights for 1 targets"):
+        morph_weights(node, prim)
+
+
+# -- the GPU against the reference ------------------------------------------------------------------
+def rig(rng, influences: int, targets: int):
+    """A sphere skinned to a random six-joint hierarchy with non-uniform scale
+    (``influences`` joints a vertex), with ``targets`` morph targets of which
+    a random subset is active."""
+    sphere = primitives.uv_sphere(1.0, 24, 12)
+    n = sphere.vertex_count
+    joints = [Node(f"j{i}", translation=rng.normal(size=3) * 0.3, rotation=random_rotation(rng),
+                   scale=rng.uniform(0.6, 1.6, 3)) for i in range(6)]
+    root = Node("root", children=joints[:3], scale=(1.0, 1.5, 0.8))
+    joints[0].add(joints[3])
+    joints[1].add(joints[4])
+    joints[4].add(joints[5])
+    binds = np.linalg.inv(np.stack([transforms.compose_trs(rng.normal(size=3) * 0.2, np.asarray(random_rotation(rng)),
+                                                          np.ones(3)) for _ in range(6)])).astype(np.float32)
+    tangents = np.c_[np.cross(sphere.normals, [0.0, 1.0, 0.0]) + [1e-3, 0.0, 0.0], np.ones(n)].astype(np.float32)
+    attributes = {"POSITION": sphere.positions, "NORMAL": sphere.normals, "TANGENT": tangents}
+    if influences:
+        chosen = rng.integers(0, 6, size=(n, influences))
+        weights = rng.random((n, influences))
+        weights /= weights.sum(axis=1, keepdims=True)
+        padded_joints = np.zeros((n, 8), np.uint16)
+        padded_weights = np.zeros((n, 8), np.float32)
+        padded_joints[:, :influences], padded_weights[:, :influences] = chosen, weights
+        attributes.update(JOINTS_0=padded_joints[:, :4], WEIGHTS_0=padded_weights[:, :4])
+        if influences > 4:
+            attributes.update(JOINTS_1=padded_joints[:, 4:], WEIGHTS_1=padded_weights[:, 4:])
+    morphs = [{"POSITION": rng.normal(size=(n, 3)).astype(np.float32) * 0.05,
+               "NORMAL": rng.normal(size=(n, 3)).astype(np.float32) * 0.05,
+               "TANGENT": rng.normal(size=(n, 3)).astype(np.float32) * 0.05} for _ in range(targets)]
+    weights = np.where(rng.random(targets) < 0.3, rng.uniform(-1.0, 1.0, targets), 0.0).astype(np.float32)
+    primitive = Primitive(attributes, sphere.indices, targets=morphs, material=Material())
+    node = Node("body", mesh=Mesh([primitive]), weights=weights if targets else None,
+                skin=Skin(joints, binds) if influences else None, translation=(0.3, -0.2, 0.1), scale=(1.0, 1.3, 0.9))
+    Scene([root, node])
+    return node, primitive
+
+
+@pytest.mark.parametrize("influences,targets", [(1, 0), (3, 0), (4, 1), (5, 7), (8, 0), (0, 256), (8, 256)])
+def test_the_gpu_deforms_as_the_numpy_reference_does(renderer, influences, targets):
+    rng = np.random.default_rng(10 * influences + targets)
+    node, primitive = rig(rng, influences, targets)
+    got = renderer.deformed_vertices(node)
+    expected = pose(node, primitive)
+    world = node.scene.world_matrix(node).astype(np.float64)
+    positions = expected["POSITION"] @ world[:3, :3].T + world[:3, 3]
+    size = np.ptp(positions, axis=0).max()
+    np.testing.assert_allclose(got["POSITION"], positions, atol=1e-5 * size)
+    normals = expected["NORMAL"] @ cofactor(world[:3, :3]).T
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    np.testing.assert_allclose(got["NORMAL"], normals, atol=1e-5)
+    tangents = expected["TANGENT"][:, :3] @ world[:3, :3].T
+    tangents /= np.linalg.norm(tangents, axis=1, keepdims=True)
+    np.testing.assert_allclose(got["TANGENT"][:, :3], tangents, atol=1e-5)
+    np.testing.assert_array_equal(got["TANGENT"][:, 3], 1.0)
+
+
+def test_more_morph_targets_than_the_device_holds_are_refused_by_name(renderer, device):
+    layers = device.capabilities.max_array_layers
+    triangle = np.eye(3, dtype=np.float32)
+    delta = {"POSITION": np.zeros((3, 3), np.float32)}
+    primitive = Primitive({"POSITION": triangle}, targets=[delta] * (layers + 1), name="face")
+    node = Node("head", mesh=Mesh([primitive]))
+    Scene([node])
+    with pytest.raises(ConfigError, match=f"primitive 'face'.*{layers} layers"):
+        renderer.deformed_vertices(node)
+
+
+# -- bounds, pictures, shadows ------------------------------------------------------------------------
+def arm_scene(angle: float):
+    """A 2 m flat arm along +x, 0.5 m over a dark floor, skinned to a
+    shoulder at x = -1 and an elbow at x = 0 that turns the forearm by
+    ``angle`` about +y (towards -z); a sun from +z at 45 degrees casts its
+    shadow 0.5 m towards -z; the camera looks straight down."""
+    strip = primitives.plane((2.0, 0.2), segments=16)  # vertices along x to bend
+    positions = strip.positions + np.float32([0.0, 0.5, 0.0])
+    elbow_weight = np.clip(positions[:, 0] + 0.5, 0.0, 1.0)  # shoulder before x = -0.5, elbow after x = 0.5
+    joints0 = np.zeros((len(positions), 4), np.uint16)
+    joints0[:, 1] = 1
+    weights0 = np.zeros((len(positions), 4), np.float32)
+    weights0[:, 0], weights0[:, 1] = 1 - elbow_weight, elbow_weight
+    white = Material("blinn_phong", {"diffuse": (1.0, 1.0, 1.0), "specular": (0.0, 0.0, 0.0)}, double_sided=True)
+    arm = Primitive({"POSITION": positions, "NORMAL": strip.normals, "JOINTS_0": joints0, "WEIGHTS_0": weights0},
+                    strip.indices, material=white, name="arm")
+    shoulder = Node("shoulder", translation=(-1.0, 0.5, 0.0))
+    elbow = shoulder.add(Node("elbow", translation=(1.0, 0.0, 0.0),
+                              rotation=transforms.quaternion_from_axis_angle((0, 1, 0), angle)))
+    binds = np.linalg.inv(np.stack([transforms.translation((-1.0, 0.5, 0.0)),
+                                    transforms.translation((0.0, 0.5, 0.0))])).astype(np.float32)
+    body = Node("body", mesh=Mesh([arm]), skin=Skin([shoulder, elbow], binds))
+    dark = Material("blinn_phong", {"diffuse": (0.2, 0.2, 0.2), "specular": (0.0, 0.0, 0.0)})
+    floor = mesh_node("floor", primitives.plane((6.0, 6.0)), dark)
+    sun = placed("sun", (0.0, 10.0, 10.0), (0.0, 0.0, 0.0), light=Light(
+        "directional", intensity=3.0, cast_shadows=True, shadow=ShadowSettings(map_size=1024, samples=1, radius=0.0)))
+    camera = top_down_camera(2.0)
+    return View(Scene([shoulder, body, floor, sun, camera]), camera, msaa=0,
+                ambient=AmbientOptions((0.02, 0.02, 0.02), (0.02, 0.02, 0.02)))
+
+
+def test_a_skinned_arm_is_drawn_bent_and_its_shadow_follows_it(renderer):
+    size = 96
+    straight = hdr_frame(renderer, arm_scene(0.0), (size, size))
+    bent = hdr_frame(renderer, arm_scene(math.pi / 2), (size, size))  # the forearm turns to point along -z
+
+    def at(x, z, frame):
+        return frame[top_down_pixel(x, z, size, 2.0)][0]
+    assert at(0.6, 0.0, straight) > 0.5 and at(0.6, 0.0, bent) < 0.2      # the forearm, drawn where the pose put it
+    assert at(0.0, -0.6, bent) > 0.5 and at(0.0, -0.6, straight) < 0.2
+    assert at(-0.6, 0.0, bent) == pytest.approx(at(-0.6, 0.0, straight), abs=1e-3)  # the upper arm did not move
+    floor = at(-1.6, 1.6, straight)  # open floor, lit
+    assert floor > 0.1
+    # the forearm's shadow, 0.5 m towards -z of it: beside the straight forearm, beyond the bent one's tip
+    assert at(0.6, -0.5, straight) < 0.3 * floor and at(0.6, -0.5, bent) == pytest.approx(floor, rel=0.02)
+    assert at(0.0, -1.3, bent) < 0.3 * floor and at(0.0, -1.3, straight) == pytest.approx(floor, rel=0.02)
+
+
+def test_a_mesh_moved_far_by_its_skin_is_not_culled(renderer):
+    view = arm_scene(0.0)
+    shoulder = view.scene.find("shoulder")
+    shoulder.translation = (-1.0, 0.5, 40.0)  # the whole arm now far outside its rest box, out of view
+    frame = renderer.prepare(view, (32, 32))
+    row = frame.draw_list.nodes.index(view.scene.find("body"))
+    assert not frame.visible[row]
+    assert frame.draw_list.world_lows[row][2] > 39.0  # its box went with it
+    shoulder.translation = (-1.0, 0.5, 0.0)
+    assert renderer.prepare(view, (32, 32)).visible[row]
+
+
+def test_a_morphed_mesh_is_drawn_where_its_targets_move_it(renderer):
+    plane = primitives.plane((0.4, 0.4))
+    lift = {"POSITION": np.tile(np.float32([1.2, 0.0, 0.0]), (plane.vertex_count, 1))}
+    quad = Primitive({"POSITION": plane.positions, "NORMAL": plane.normals}, plane.indices, targets=[lift],
+                     material=Material("unlit"))
+    node = Node("q", mesh=Mesh([quad], weights=[0.0]))
+    camera = top_down_camera(2.0)
+    view = View(Scene([node, camera]), camera, msaa=0)
+    rest = hdr_frame(renderer, view, (64, 64))
+    node.weights = [1.0]  # moved 1.2 m along +x
+    moved = hdr_frame(renderer, view, (64, 64))
+    here, there = top_down_pixel(0.0, 0.0, 64, 2.0), top_down_pixel(1.2, 0.0, 64, 2.0)
+    assert rest[here][0] == 1.0 and rest[there][0] == 0.0
+    assert moved[here][0] == 0.0 and moved[there][0] == 1.0
+
+
+def test_skin_weights_that_do_not_sum_to_one_are_normalized_when_read(tmp_path):
+    view = arm_scene(0.3)
+    body = view.scene.find("body").mesh.primitives[0]
+    body.set_attribute("WEIGHTS_0", body.attributes["WEIGHTS_0"] * 2.0)
+    path = io.save(view.scene, tmp_path / "arm.glb")
+    with pytest.warns(AssetWarning, match="do not sum to 1"):
+        loaded = io.load(path)
+    weights = loaded.find("body").mesh.primitives[0].attributes["WEIGHTS_0"]
+    np.testing.assert_allclose(weights.sum(axis=1), 1.0, atol=1e-6)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", AssetWarning)
+        io.load(io.save(loaded, tmp_path / "again.glb"))  # normalized once: quiet after
+
+
+def test_joint_matrices_come_from_the_scenes_world_matrices():
+    view = arm_scene(math.pi / 2)
+    body = view.scene.find("body")
+    matrices = joint_matrices(body)
+    elbow = view.scene.world_matrix(view.scene.find("elbow")).astype(np.float64)
+    np.testing.assert_allclose(matrices[1], elbow @ np.linalg.inv(transforms.translation((0.0, 0.5, 0.0))),
+                               atol=1e-6)
+    with pytest.raises(ConfigError, match="no skin"):
+        joint_matrices(view.scene.find("floor"))
