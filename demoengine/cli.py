@@ -1,7 +1,7 @@
 """The ``demoengine`` command line: a thin shell over the library.
 
     demoengine info [FILE] [--json]              the device, or what a scene file holds
-    demoengine render DEMO|FILE -o x.png [--time T]   a built-in demo at a time, or any scene file
+    demoengine render DEMO|FILE -o x.png [--time T] [--animation A]   a built-in demo at a time, or any scene file
     demoengine video DEMO -o x.mp4 [--seconds S --fps F --size WxH]   a demo as a video (resumable)
     demoengine convert IN OUT                    another format (or glTF) to .gltf / .glb
 """
@@ -64,24 +64,48 @@ def _command_info(args) -> int:
     return 0
 
 
-def _render_image(renderer, scene_name: str, size: tuple[int, int], time: float, msaa: int):
+def _render_image(renderer, scene_name: str, size: tuple[int, int], time: float, msaa: int,
+                  animation: str | None = None):
     from .demos import get_demo
     from .io import load
     from .render import View
     from .render.framing import camera_node_of, default_sun, framing_camera
     if scene_name in DEMOS:
+        if animation is not None:
+            raise ConfigError(f"--animation is for scene files; the {scene_name} demo plays its own timeline")
         demo = get_demo(scene_name, renderer.device)
         try:
             return demo.render(renderer, time, size, msaa=msaa)
         finally:
             demo.release()
     scene = load(scene_name)
-    camera = camera_node_of(scene) or framing_camera(scene)
+    for playing in chosen_animations(scene.animations, animation, where=scene_name):
+        playing.apply(time)
+    scene.update()
+    camera = camera_node_of(scene) or framing_camera(scene)  # frames the posed model
     if not any(n.light is not None for n in scene.nodes):
         scene.add(default_sun())
-    for animation in scene.animations:
-        animation.apply(time)
     return renderer.render_image(View(scene, camera, time=time, msaa=msaa), size)
+
+
+def chosen_animations(animations, choice: str | None, *, where: str = "the scene") -> list:
+    """The animations ``--animation`` names: None plays the first (if any),
+    ``all`` plays every one, a number picks by index, anything else by name."""
+    if choice is None:
+        return list(animations[:1])
+    names = ", ".join(f"{i}: {a.name or '(unnamed)'}" for i, a in enumerate(animations)) or "none"
+    if not animations:
+        raise ConfigError(f"--animation {choice!r}: {where} has no animations")
+    if choice == "all":
+        return list(animations)
+    if choice.isdigit():
+        if int(choice) < len(animations):
+            return [animations[int(choice)]]
+        raise ConfigError(f"--animation {choice}: {where} has {len(animations)} animations", hint=names)
+    named = [a for a in animations if a.name == choice]
+    if not named:
+        raise ConfigError(f"--animation {choice!r}: {where} has no animation of that name", hint=names)
+    return named[:1]
 
 
 def _check_size_fits(device, size: tuple[int, int]) -> None:
@@ -101,7 +125,7 @@ def _command_render(args) -> int:
         _check_size_fits(device, size)
         renderer = Renderer(device)
         try:
-            image = _render_image(renderer, args.scene, size, args.time, args.msaa)
+            image = _render_image(renderer, args.scene, size, args.time, args.msaa, args.animation)
         finally:
             renderer.release()
         renderer_name = device.capabilities.renderer
@@ -176,6 +200,8 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("-o", "--output", required=True, help="image file to write (.png, .jpg, ...)")
     render.add_argument("--size", default="512x512", help="WIDTHxHEIGHT in pixels (default 512x512)")
     render.add_argument("--time", type=float, default=0.0, help="seconds into the demo or animation (default 0)")
+    render.add_argument("--animation", default=None, metavar="NAME|INDEX|all",
+                        help="which of a file's animations plays (default the first)")
     _msaa_option(render)
     render.set_defaults(run=_command_render)
 

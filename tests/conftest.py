@@ -23,6 +23,15 @@ def device():
     dev.release()
 
 
+@pytest.fixture(scope="module", autouse=True)
+def shared_device_current(request):
+    """Make the shared device current before a module's own fixtures run
+    (they are set up before any test's): a test that made a device of its
+    own (the command line does) leaves that context current."""
+    if "device" in request.fixturenames:
+        request.getfixturevalue("device").make_current()
+
+
 @pytest.fixture(autouse=True)
 def no_gl_errors(request):
     """Fail any test that leaves an OpenGL error behind. Tests that make

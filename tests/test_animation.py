@@ -9,7 +9,9 @@ import numpy as np
 import pytest
 
 from demoengine.errors import ConfigError
-from demoengine.scene import Animation, AnimationSampler, Camera, Channel, Light, Material, Node
+from demoengine.scene import Animation, AnimationSampler, Camera, Channel, Light, Material, Node, Scene
+from demoengine.scene.animation import KeyTable
+from demoengine.scene.node import assign_transforms
 
 
 def test_step_holds_each_key_until_the_next():
@@ -116,3 +118,64 @@ def test_bound_channels_set_declared_values_and_splines_stay_in_range():
     assert spline.evaluate(0.6)[0] > 1.0
     Channel(spline, material, "params/roughness").apply(0.6)
     assert material.params["roughness"] == 1.0
+
+
+def test_a_key_table_evaluates_samplers_of_different_lengths_as_each_alone():
+    rng = np.random.default_rng(3)
+    samplers = [AnimationSampler(np.cumsum(rng.uniform(0.1, 1.0, k)), rng.normal(size=(k, 2)), "LINEAR")
+                for k in (1, 2, 5, 17)]
+    table = KeyTable(samplers)
+    for t in np.r_[-1.0, rng.uniform(0.0, 9.0, 40), 20.0, [s.times[-1] for s in samplers]]:
+        expected = [[np.interp(t, s.times, s.values[:, c]) for c in range(2)] for s in samplers]
+        np.testing.assert_allclose(table.evaluate(t), expected, atol=1e-12)
+    steps = [AnimationSampler(s.times, s.values, "STEP") for s in samplers]
+    for t in rng.uniform(-1.0, 9.0, 40):
+        held = [s.values[max(np.searchsorted(s.times, t, side="right") - 1, 0)] for s in steps]
+        np.testing.assert_array_equal(KeyTable(steps).evaluate(t), held)
+    with pytest.raises(ConfigError, match="one interpolation and width"):
+        KeyTable(samplers + steps)
+
+
+def test_an_animation_sets_every_node_as_its_channels_do_one_by_one():
+    rng = np.random.default_rng(4)
+    nodes = [Node(f"j{i}") for i in range(12)]
+    channels = []
+    for i, node in enumerate(nodes):
+        keys = 3 + i % 4
+        times = np.cumsum(rng.uniform(0.1, 0.5, keys))
+        rotations = rng.normal(size=(keys, 4))
+        cubic = rng.normal(size=(3 * keys, 3))
+        channels += [Channel(AnimationSampler(times, rotations / np.linalg.norm(rotations, axis=1, keepdims=True)),
+                             node, "rotation"),
+                     Channel(AnimationSampler(times, cubic, "CUBICSPLINE"), node, "translation"),
+                     Channel(AnimationSampler(times, rng.uniform(0.5, 2.0, (keys, 3)), "STEP"), node, "scale")]
+    animation = Animation(channels)
+    twins = [Node(n.name) for n in nodes]
+    for t in (0.0, 0.3, 0.77, 1.4, 5.0):
+        animation.apply(t)
+        for channel in channels:
+            twin = twins[nodes.index(channel.target)]
+            Channel(channel.sampler, twin, channel.path).apply(t)
+        for node, twin in zip(nodes, twins):
+            np.testing.assert_allclose(node.local_matrix(), twin.local_matrix(), atol=1e-12)
+    animation.channels = channels[:1]  # the batches follow the list
+    nodes[5].translation = (9.0, 9.0, 9.0)
+    animation.apply(0.3)
+    assert nodes[5].translation.tolist() == [9.0, 9.0, 9.0]
+
+
+def test_transforms_assigned_in_a_batch_are_checked_and_move_the_nodes():
+    parent, child = Node("p"), Node("c")
+    parent.add(child)
+    scene = Scene([parent])
+    scene.update()
+    assign_transforms([parent, child], "rotation", [[0.0, 0.0, 2.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
+    np.testing.assert_allclose(parent.rotation, [0.0, 0.0, 1.0, 0.0])
+    assert scene.update() == 2
+    np.testing.assert_allclose(scene.world_matrix(child)[:3, :3], np.diag([-1.0, -1.0, 1.0]), atol=1e-6)
+    with pytest.raises(ConfigError, match="'c' rotation quaternion has zero length"):
+        assign_transforms([parent, child], "rotation", [[0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.0, 0.0]])
+    with pytest.raises(ConfigError, match="2 rows of 3 finite numbers"):
+        assign_transforms([parent, child], "scale", [[1.0, 1.0, np.nan], [1.0, 1.0, 1.0]])
+    with pytest.raises(ConfigError, match="not a transform component"):
+        assign_transforms([parent], "weights", [[1.0]])

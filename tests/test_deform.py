@@ -141,11 +141,11 @@ def test_more_morph_targets_than_the_device_holds_are_refused_by_name(renderer, 
     layers = device.capabilities.max_array_layers
     triangle = np.eye(3, dtype=np.float32)
     delta = {"POSITION": np.zeros((3, 3), np.float32)}
-    primitive = Primitive({"POSITION": triangle}, targets=[delta] * (layers + 1), name="face")
-    node = Node("head", mesh=Mesh([primitive]))
+    primitive = Primitive({"POSITION": triangle}, targets=[delta] * (layers + 1))
+    node = Node("head", mesh=Mesh([Primitive({"POSITION": triangle}), primitive], name="face"))
     Scene([node])
-    with pytest.raises(ConfigError, match=f"primitive 'face'.*{layers} layers"):
-        renderer.deformed_vertices(node)
+    with pytest.raises(ConfigError, match=f"node 'head', mesh 'face' primitive 1.*{layers} layers"):
+        renderer.deformed_vertices(node, 1)
 
 
 # -- bounds, pictures, shadows ------------------------------------------------------------------------

@@ -21,7 +21,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..geometry.bounds import transform_boxes
 from ..geometry.deform import cofactor
-from ..scene.pose import influences, morph_weights
+from ..scene.pose import deform_extents, posed_box
 from ..scene.versioned import changed_since, last_change
 from ..surfaces import ALPHA_MODES, Surface, get_surface
 from .layout import SurfaceLayout, surface_layout
@@ -71,10 +71,12 @@ def array_memory(array: np.ndarray) -> tuple[np.ndarray, tuple]:
 
 def geometry_key(primitive) -> tuple:
     """What primitives must share to be one geometry on the GPU: the memory of
-    every attribute and of the indices, and the draw mode."""
-    attributes = tuple(sorted((name, array_memory(array)[1]) for name, array in primitive.attributes.items()))
+    every attribute, of the indices and of the morph targets' deltas, and
+    the draw mode."""
+    def memory(arrays: dict) -> tuple:
+        return tuple(sorted((name, array_memory(array)[1]) for name, array in arrays.items()))
     indices = array_memory(primitive.indices)[1] if primitive.indices is not None else None
-    return (primitive.mode, attributes, indices)
+    return (primitive.mode, memory(primitive.attributes), indices, tuple(memory(t) for t in primitive.targets))
 
 
 def batch_key(material, surface: Surface) -> tuple:
@@ -153,7 +155,7 @@ class DrawList:
         self.material_of = np.asarray(material_of, dtype=np.int64)
         self.deformer_of = np.asarray(deformers, dtype=np.int64)
         self.deformed_rows = np.flatnonzero(self.deformer_of > 0)
-        self._deform_bounds: dict[int, tuple] = {}  # id(primitive) -> (version, morph envelopes, joint boxes)
+        self._deform_extents: dict[int, tuple] = {}  # id(primitive) -> (versions, DeformExtents)
         count = len(nodes)
         self.node_casts = np.fromiter((n.cast_shadows for n in nodes), dtype=bool, count=count)
         self.lows = np.zeros((count, 3))
@@ -211,61 +213,20 @@ class DrawList:
         if regroup or not self.groups:
             self._group()
         if len(self.deformed_rows):
-            self._refresh_deformed_bounds(scene)
+            self._refresh_deformed_bounds()
         changed = np.flatnonzero(scene.instance_versions[self.node_index] > self._instance_stamp)
         self._refresh_instance_values(changed)
         self._instance_stamp = scene.instance_version
 
-    def _refresh_deformed_bounds(self, scene) -> None:
-        """World boxes that hold each deformed row's current shape: the rest box
-        widened by its morph deltas at the current weights, and for a skinned
-        row, the box of every joint's bind-pose vertices moved by that joint."""
+    def _refresh_deformed_bounds(self) -> None:
+        """World boxes that hold each deformed row's current shape (see :func:`posed_box`)."""
         for row in self.deformed_rows.tolist():
             node, primitive = self.nodes[row], self.primitives[self.primitive_of[row]]
-            envelopes, joint_boxes = self._deform_bounds_of(primitive)
-            lo, hi = self.lows[row], self.highs[row]
-            if envelopes is not None:
-                weights = morph_weights(node, primitive)[:, None].astype(np.float64)
-                low, high = weights * envelopes[0], weights * envelopes[1]
-                lo, hi = lo + np.minimum(low, high).sum(axis=0), hi + np.maximum(low, high).sum(axis=0)
-            if node.skin is not None and joint_boxes is not None:
-                present, joint_lo, joint_hi = joint_boxes
-                if present[-1] >= len(node.skin.joints):
-                    raise ConfigError(f"primitive {primitive.name!r} names joint {int(present[-1])} of a skin of "
-                                      f"{len(node.skin.joints)} joints", where=f"node {node.name!r}")
-                worlds = scene.world[scene.indices_of([node.skin.joints[j] for j in present.tolist()])]
-                matrices = worlds.astype(np.float64) @ node.skin.inverse_bind_matrices[present]
-                widen_lo, widen_hi = lo - self.lows[row], hi - self.highs[row]
-                box_lo, box_hi = transform_boxes(matrices, joint_lo + widen_lo, joint_hi + widen_hi)
-                self.world_lows[row], self.world_highs[row] = box_lo.min(axis=0), box_hi.max(axis=0)
-            else:
-                model = scene.world[self.node_index[row]][None]
-                self.world_lows[row], self.world_highs[row] = (b[0] for b in transform_boxes(model, lo[None], hi[None]))
-
-    def _deform_bounds_of(self, primitive) -> tuple:
-        """Per target, the smallest and largest POSITION delta (2, T, 3); per
-        joint that moves any vertex, the box of those vertices at rest."""
-        cached = self._deform_bounds.get(id(primitive))
-        if cached is not None and cached[0] == (primitive.version, primitive.data_version):
-            return cached[1], cached[2]
-        envelopes = None
-        if primitive.targets:
-            zero = np.zeros((primitive.vertex_count, 3))
-            deltas = [t.get("POSITION", zero) for t in primitive.targets]
-            envelopes = np.stack([np.array([d.min(axis=0) for d in deltas]), np.array([d.max(axis=0) for d in deltas])])
-        joint_boxes = None
-        if "JOINTS_0" in primitive.attributes and "WEIGHTS_0" in primitive.attributes:
-            joints, weights = influences(primitive)
-            positions = np.repeat(np.asarray(primitive.attributes["POSITION"], np.float64), joints.shape[1], axis=0)
-            joints, used = joints.reshape(-1), weights.reshape(-1) > 0
-            count = int(joints.max(initial=-1)) + 1
-            lo, hi = np.full((count, 3), np.inf), np.full((count, 3), -np.inf)
-            np.minimum.at(lo, joints[used], positions[used])
-            np.maximum.at(hi, joints[used], positions[used])
-            present = np.flatnonzero(np.isfinite(lo[:, 0]))
-            joint_boxes = (present, lo[present], hi[present])
-        self._deform_bounds[id(primitive)] = ((primitive.version, primitive.data_version), envelopes, joint_boxes)
-        return envelopes, joint_boxes
+            versions = (primitive.version, primitive.data_version)
+            cached = self._deform_extents.get(id(primitive))
+            if cached is None or cached[0] != versions:
+                cached = self._deform_extents[id(primitive)] = (versions, deform_extents(primitive))
+            self.world_lows[row], self.world_highs[row] = posed_box(node, primitive, cached[1])
 
     def _refresh_primitives(self, indices) -> bool:
         """New object boxes for primitives with new data; True when a primitive's

@@ -365,7 +365,9 @@ class Renderer:
         for group in groups:
             node, primitive = group.deformer, group.primitive
             pairs = np.zeros((0, 2), dtype=np.float32)
-            if primitive.targets:
+            if primitive.targets:  # the targets' texture now, so a file beyond the device is refused first
+                self.resources.morph_targets(primitive, where=f"node {node.name!r}, mesh {node.mesh.name!r} "
+                                                              f"primitive {node.mesh.primitives.index(primitive)}")
                 weights = morph_weights(node, primitive)
                 active = np.flatnonzero(np.abs(weights) > MORPH_WEIGHT_EPSILON)
                 pairs = np.stack([active, weights[active]], axis=1).astype(np.float32)

@@ -182,12 +182,12 @@ class GpuResources:
             self._release_entry(entry)
 
     # -- deformation ----------------------------------------------------------------------------
-    def morph_targets(self, primitive: Primitive):
+    def morph_targets(self, primitive: Primitive, where: str | None = None):
         """The primitive's morph target deltas as one float texture array:
         layer ``target * L + attribute`` holds one attribute's deltas
         (``morph_attributes``, L of them), a texel a vertex in rows of up to
-        MORPH_ROW vertices. Refused, naming the primitive, beyond what the
-        device holds."""
+        MORPH_ROW vertices. Refused beyond what the device holds, naming
+        ``where`` (the primitive by default)."""
         cached = self._morphs.get(id(primitive))
         if cached is not None and cached[0]() is primitive and cached[1] == primitive.version:
             return cached[2]
@@ -201,7 +201,7 @@ class GpuResources:
         if layers > caps.max_array_layers or height > caps.max_texture_size:
             raise ConfigError(f"{len(primitive.targets)} morph targets of {count} vertices need {layers} layers "
                               f"of {width}x{height} texels; the device holds {caps.max_array_layers} layers of "
-                              f"{caps.max_texture_size} rows", where=f"primitive {primitive.name!r}",
+                              f"{caps.max_texture_size} rows", where=where or f"primitive {primitive.name!r}",
                               hint=f"at most {caps.max_array_layers // max(1, len(attributes))} targets here")
         data = np.zeros((layers, height * width, 3), dtype=np.float32)
         for t, target in enumerate(primitive.targets):

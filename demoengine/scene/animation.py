@@ -11,6 +11,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..geometry.transforms import slerp
+from .node import TRANSFORM_PATHS, Node, assign_transforms
 
 INTERPOLATIONS = ("STEP", "LINEAR", "CUBICSPLINE")
 
@@ -21,13 +22,15 @@ class AnimationSampler:
     Outputs are (K, C) for STEP and LINEAR, and (3K, C) for CUBICSPLINE: for
     each key an in-tangent, a value and an out-tangent, as glTF stores them.
     Before the first key the first value holds, after the last the last.
+    The arrays are read-only: samplers are shared between channels and
+    their padded copies (:class:`KeyTable`) are made once.
     """
 
     def __init__(self, times, values, interpolation: str = "LINEAR"):
         if interpolation not in INTERPOLATIONS:
             raise ConfigError(f"interpolation {interpolation!r} is not one of {INTERPOLATIONS}")
-        times = np.asarray(times, dtype=np.float64).reshape(-1)
-        values = np.asarray(values, dtype=np.float64)
+        times = np.array(times, dtype=np.float64).reshape(-1)
+        values = np.array(values, dtype=np.float64)
         if values.ndim == 1:
             values = values[:, None]
         values = values.reshape(len(values), -1)
@@ -37,40 +40,90 @@ class AnimationSampler:
                               f"outputs, got {len(values)}")
         if np.any(np.diff(times) <= 0) or not np.all(np.isfinite(times)):
             raise ConfigError("keyframe times must be finite and strictly increasing")
+        times.setflags(write=False)
+        values.setflags(write=False)
         self.times = times
         self.values = values
         self.interpolation = interpolation
+        self._table = None
 
     @property
     def duration(self) -> float:
         """The last key's time in seconds."""
         return float(self.times[-1])
 
+    @property
+    def width(self) -> int:
+        """Components per output value."""
+        return self.values.shape[1]
+
     def evaluate(self, t: float, *, rotation: bool = False) -> np.ndarray:
         """The output at time ``t``; ``rotation`` treats outputs as unit quaternions
         (slerp for LINEAR, normalized results for CUBICSPLINE)."""
-        times = self.times
-        cubic = self.interpolation == "CUBICSPLINE"
-        key_values = self.values[1::3] if cubic else self.values
-        if t <= times[0] or len(times) == 1:
-            return key_values[0].copy()
-        if t >= times[-1]:
-            return key_values[-1].copy()
-        k = int(np.searchsorted(times, t, side="right")) - 1
+        if self._table is None:
+            self._table = KeyTable([self])
+        return self._table.evaluate(t, rotation=rotation)[0]
+
+
+class KeyTable:
+    """Samplers of one interpolation and width, padded into shared arrays so
+    that all of them are evaluated at a time in a few NumPy steps: a binary
+    search over every row at once, then one lerp, slerp or Hermite blend."""
+
+    def __init__(self, samplers: Sequence[AnimationSampler]):
+        kinds = {(s.interpolation, s.width) for s in samplers}
+        if len(kinds) != 1:
+            raise ConfigError(f"a key table holds samplers of one interpolation and width, got {sorted(kinds)}")
+        (self.interpolation, width), = kinds
+        counts = np.array([len(s.times) for s in samplers])
+        rows, keys = len(samplers), int(counts.max())
+        per_key = 3 if self.interpolation == "CUBICSPLINE" else 1
+        self.times = np.full((rows, keys), np.inf)
+        self.values = np.zeros((rows, keys, per_key, width))
+        for row, sampler in enumerate(samplers):
+            self.times[row, :counts[row]] = sampler.times
+            self.values[row, :counts[row]] = sampler.values.reshape(-1, per_key, width)
+        self.counts = counts
+        self._rows = np.arange(rows)
+        self._steps = max(1, int(keys).bit_length())
+
+    def _keys_up_to(self, t: float) -> np.ndarray:
+        """For every row, how many of its keys lie at or before ``t``."""
+        lo, hi = np.zeros_like(self.counts), self.counts.copy()
+        last = self.times.shape[1] - 1
+        for _ in range(self._steps):
+            mid = (lo + hi) // 2
+            at_or_before = self.times[self._rows, np.minimum(mid, last)] <= t
+            searching = lo < hi
+            lo = np.where(searching & at_or_before, mid + 1, lo)
+            hi = np.where(searching & ~at_or_before, mid, hi)
+        return lo
+
+    def evaluate(self, t: float, *, rotation: bool = False) -> np.ndarray:
+        """Every sampler's output at ``t``, (rows, width) float64."""
+        rows, last = self._rows, self.counts - 1
+        found = self._keys_up_to(t) - 1
         if self.interpolation == "STEP":
-            return key_values[k].copy()
-        span = times[k + 1] - times[k]
-        s = (t - times[k]) / span
-        if not cubic:
+            return self.values[rows, np.clip(found, 0, last), 0]
+        k0 = np.clip(found, 0, np.maximum(last - 1, 0))
+        k1 = np.minimum(k0 + 1, last)
+        t0 = self.times[rows, k0]
+        span = self.times[rows, k1] - t0
+        s = np.where(span > 0, np.clip((t - t0) / np.where(span > 0, span, 1.0), 0.0, 1.0), 0.0)
+        if self.interpolation == "LINEAR":
+            a, b = self.values[rows, k0, 0], self.values[rows, k1, 0]
             if rotation:
-                return slerp(key_values[k], key_values[k + 1], s)
-            return key_values[k] * (1 - s) + key_values[k + 1] * s
-        v0, out0 = self.values[3 * k + 1], self.values[3 * k + 2]
-        in1, v1 = self.values[3 * (k + 1)], self.values[3 * (k + 1) + 1]
+                return slerp(a, b, s)
+            return a * (1 - s)[:, None] + b * s[:, None]
+        v0, out0 = self.values[rows, k0, 1], self.values[rows, k0, 2]
+        in1, v1 = self.values[rows, k1, 0], self.values[rows, k1, 1]
         s2, s3 = s * s, s * s * s
-        value = ((2 * s3 - 3 * s2 + 1) * v0 + span * (s3 - 2 * s2 + s) * out0
-                 + (-2 * s3 + 3 * s2) * v1 + span * (s3 - s2) * in1)
-        return value / np.linalg.norm(value) if rotation else value
+        weights = (2 * s3 - 3 * s2 + 1, span * (s3 - 2 * s2 + s), -2 * s3 + 3 * s2, span * (s3 - s2))
+        value = sum(w[:, None] * v for w, v in zip(weights, (v0, out0, v1, in1)))
+        if rotation:
+            with np.errstate(invalid="ignore"):  # a zero-length result is refused where it is set
+                value = value / np.linalg.norm(value, axis=1, keepdims=True)
+        return value
 
 
 class Channel:
@@ -94,21 +147,47 @@ class Channel:
 
 
 class Animation:
-    """Channels played together; ``apply(t)`` poses everything at time ``t``."""
+    """Channels played together; ``apply(t)`` poses everything at time ``t``.
+
+    Channels are evaluated in batches (one :class:`KeyTable` for each
+    interpolation, width and target kind) and node transforms are set in
+    one step per path, so a character's hundreds of channels cost a few
+    NumPy calls rather than one Python call each. The batches are rebuilt
+    when the list of channels changes.
+    """
 
     def __init__(self, channels: Sequence[Channel] = (), *, name: str = "", extras: dict | None = None):
         self.channels = list(channels)
         self.name = name
         self.extras = dict(extras or {})
+        self._plan: tuple[tuple, list] = ((), [])
 
     @property
     def duration(self) -> float:
         """The latest key of any channel, in seconds."""
         return max((c.sampler.duration for c in self.channels), default=0.0)
 
+    def _batches(self) -> list:
+        key = tuple(map(id, self.channels))
+        if self._plan[0] != key:
+            groups: dict[tuple, list[Channel]] = {}
+            for channel in self.channels:
+                transform = channel.path if isinstance(channel.target, Node) and channel.path in TRANSFORM_PATHS \
+                    else None
+                kind = (channel.sampler.interpolation, channel.sampler.width, transform)
+                groups.setdefault(kind, []).append(channel)
+            batches = [(KeyTable([c.sampler for c in chans]), kind[2], chans) for kind, chans in groups.items()]
+            self._plan = (key, batches)
+        return self._plan[1]
+
     def apply(self, t: float, *, loop: bool = False) -> None:
         """Pose every target at ``t`` seconds (wrapped into the duration with ``loop``)."""
         if loop and self.duration > 0:
             t = t % self.duration
-        for channel in self.channels:
-            channel.apply(t)
+        for table, transform, channels in self._batches():
+            values = table.evaluate(t, rotation=transform == "rotation")
+            if transform is not None:
+                assign_transforms([c.target for c in channels], transform, values)
+            else:
+                for channel, row in zip(channels, values):
+                    channel.binding.set(row)

@@ -13,6 +13,8 @@ from ..errors import ConfigError
 from .versioned import TrackedValues
 
 _IDENTITY_ROTATION = (0.0, 0.0, 0.0, 1.0)
+#: The local-transform components, by the attribute that holds each.
+TRANSFORM_PATHS = {"translation": "_translation", "rotation": "_rotation", "scale": "_scale"}
 
 
 def _instance_value(node, name: str, value):
@@ -257,3 +259,29 @@ class Node:
 
     def __repr__(self) -> str:
         return f"Node({self.name!r})"
+
+
+def assign_transforms(nodes, path: str, values) -> None:
+    """Set one local-transform component (``path`` in TRANSFORM_PATHS) of many
+    nodes at once, node i to row i of ``values`` (N, 3, or N, 4 for
+    rotations, which are normalized): what the property setters do, checked
+    for the whole batch in one step, for animation."""
+    if path not in TRANSFORM_PATHS:
+        raise ConfigError(f"{path!r} is not a transform component", hint="one of " + ", ".join(TRANSFORM_PATHS))
+    values = np.array(values, dtype=np.float64)
+    width = 4 if path == "rotation" else 3
+    if values.shape != (len(nodes), width) or not np.all(np.isfinite(values)):
+        raise ConfigError(f"node {path}s must be {len(nodes)} rows of {width} finite numbers, "
+                          f"got shape {values.shape}")
+    if path == "rotation":
+        lengths = np.linalg.norm(values, axis=1, keepdims=True)
+        if np.any(lengths == 0):
+            bad = nodes[int(np.flatnonzero(lengths[:, 0] == 0)[0])]
+            raise ConfigError(f"node {bad.name!r} rotation quaternion has zero length")
+        values /= lengths
+    attribute = TRANSFORM_PATHS[path]
+    for node, row in zip(nodes, values):
+        setattr(node, attribute, row)
+        node._matrix = None
+        if node._scene is not None:
+            node._scene._moved[id(node)] = node

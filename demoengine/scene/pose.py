@@ -1,13 +1,17 @@
 """A node's deformation from scene data, on the CPU: its morph weights (the
 node's, else its mesh's, else zero, as glTF defines them), its skin's joint
 matrices from the scene's world matrices in one vectorized step, and a
-primitive's posed attributes (morph first, then skin)."""
+primitive's posed attributes (morph first, then skin), and boxes that hold
+a deformed primitive at any pose, for culling and framing."""
 
 from __future__ import annotations
 
 import numpy as np
 
+from dataclasses import dataclass
+
 from ..errors import ConfigError
+from ..geometry.bounds import transform_boxes
 from ..geometry.deform import morph, skin, skin_matrices
 
 #: The attributes morph targets and skinning move.
@@ -80,3 +84,62 @@ def weight_fractions(weights: np.ndarray) -> np.ndarray:
     if weights.dtype.kind in "iu":
         return weights.astype(np.float64) / np.iinfo(weights.dtype).max
     return weights.astype(np.float64)
+
+
+@dataclass(frozen=True)
+class DeformExtents:
+    """What bounds a primitive's deformed shape, from its rest data alone:
+    per morph target the smallest and largest POSITION delta (2, T, 3), and
+    per joint that moves any vertex (``joints``, ascending) the rest box of
+    those vertices (``joint_lows``, ``joint_highs``, (J, 3))."""
+
+    target_deltas: np.ndarray | None
+    joints: np.ndarray | None
+    joint_lows: np.ndarray | None
+    joint_highs: np.ndarray | None
+
+
+def deform_extents(primitive) -> DeformExtents:
+    """The :class:`DeformExtents` of ``primitive`` (compute once per data version)."""
+    deltas = None
+    if primitive.targets:
+        zero = np.zeros((primitive.vertex_count, 3))
+        moved = [np.asarray(t.get("POSITION", zero), np.float64) for t in primitive.targets]
+        deltas = np.stack([np.array([d.min(axis=0) for d in moved]), np.array([d.max(axis=0) for d in moved])])
+    if "JOINTS_0" not in primitive.attributes or "WEIGHTS_0" not in primitive.attributes:
+        return DeformExtents(deltas, None, None, None)
+    joints, weights = influences(primitive)
+    positions = np.repeat(np.asarray(primitive.attributes["POSITION"], np.float64), joints.shape[1], axis=0)
+    joints, used = joints.reshape(-1), weights.reshape(-1) > 0
+    count = int(joints.max(initial=-1)) + 1
+    lo, hi = np.full((count, 3), np.inf), np.full((count, 3), -np.inf)
+    np.minimum.at(lo, joints[used], positions[used])
+    np.maximum.at(hi, joints[used], positions[used])
+    present = np.flatnonzero(np.isfinite(lo[:, 0]))
+    return DeformExtents(deltas, present, lo[present], hi[present])
+
+
+def posed_box(node, primitive, extents: DeformExtents | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """A world-space (min, max) that holds ``primitive`` as ``node`` deforms it
+    now: the rest box widened by the morph deltas at the current weights,
+    then for a skinned node the union of every joint's widened rest box moved
+    by that joint (conservative: a blend of joints stays inside their boxes)."""
+    extents = deform_extents(primitive) if extents is None else extents
+    lo, hi = (np.asarray(b, np.float64) for b in primitive.bounds)
+    if extents.target_deltas is not None:
+        weights = morph_weights(node, primitive)[:, None].astype(np.float64)
+        low, high = weights * extents.target_deltas[0], weights * extents.target_deltas[1]
+        lo, hi = lo + np.minimum(low, high).sum(axis=0), hi + np.maximum(low, high).sum(axis=0)
+    scene = node.scene
+    if node.skin is None or extents.joints is None:
+        box_lo, box_hi = transform_boxes(scene.world_matrix(node)[None].astype(np.float64), lo[None], hi[None])
+        return box_lo[0], box_hi[0]
+    present = extents.joints
+    if len(present) and present[-1] >= len(node.skin.joints):
+        raise ConfigError(f"primitive {primitive.name!r} names joint {int(present[-1])} of a skin of "
+                          f"{len(node.skin.joints)} joints", where=f"node {node.name!r}")
+    worlds = scene.world[scene.indices_of([node.skin.joints[j] for j in present.tolist()])]
+    matrices = worlds.astype(np.float64) @ node.skin.inverse_bind_matrices[present]
+    rest_lo, rest_hi = primitive.bounds
+    box_lo, box_hi = transform_boxes(matrices, extents.joint_lows + (lo - rest_lo), extents.joint_highs + (hi - rest_hi))
+    return box_lo.min(axis=0), box_hi.max(axis=0)

@@ -254,19 +254,24 @@ class Scene:
         return self.world[self.index_of(node)].copy()
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray] | None:
-        """World-space (min, max) of every visible mesh, at the current pose;
-        None when the scene has no visible mesh."""
+        """World-space (min, max) of every visible mesh, at the current pose
+        (skinned and morphed meshes as they are deformed now); None when the
+        scene has no visible mesh."""
         from ..geometry.bounds import transform_boxes
+        from .pose import posed_box
         world, visible = self.world, self.visible
         lows, highs = [], []
         for node in self._nodes:
             if node._mesh is None or not visible[node._index]:
                 continue
             for primitive in node._mesh.primitives:
-                lo, hi = primitive.bounds
-                box_lo, box_hi = transform_boxes(world[node._index][None], lo[None], hi[None])
-                lows.append(box_lo[0])
-                highs.append(box_hi[0])
+                if node._skin is not None or primitive.targets:
+                    box_lo, box_hi = posed_box(node, primitive)
+                else:
+                    lo, hi = primitive.bounds
+                    (box_lo,), (box_hi,) = transform_boxes(world[node._index][None], lo[None], hi[None])
+                lows.append(box_lo)
+                highs.append(box_hi)
         if not lows:
             return None
         return np.min(lows, axis=0), np.max(highs, axis=0)
