@@ -196,7 +196,7 @@ def test_stats_count_culling_instances_and_triangles(renderer, device):
     assert (stats.objects, stats.visible, stats.culled) == (40, 20, 20)
     assert (stats.draws, stats.instances, stats.triangles) == (1, 20, 20 * 12)
     assert stats.program_binds == 1 and stats.shadow_maps == 0 and stats.passes == 1
-    assert set(stats.cpu_ms) >= {"transforms", "culling", "lights", "scene"}
+    assert set(stats.cpu_ms) >= {"transforms", "culling", "deform", "lights", "scene"}
     # State changes do not grow with the objects drawn: the same as for one cube.
     single, single_camera = cubes_scene(1)
     renderer.render(View(single, single_camera, msaa=0), target)

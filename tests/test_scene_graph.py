@@ -62,6 +62,33 @@ def test_moving_one_node_recomputes_only_its_subtree():
             np.testing.assert_allclose(scene.world[scene.index_of(node)], explicit_world(node), rtol=1e-5, atol=1e-4)
 
 
+def test_deep_chains_and_random_moves_update_to_the_explicit_products():
+    rng = np.random.default_rng(2)
+    chain = [Node("c0")]
+    for i in range(1, 70):  # a 70-deep chain (a tentacle's joints) with side branches
+        q = rng.normal(size=4)
+        chain.append(chain[-1].add(Node(f"c{i}", translation=rng.normal(size=3) * 0.1, rotation=q / np.linalg.norm(q),
+                                        scale=rng.uniform(0.9, 1.1, 3))))
+        if i % 7 == 0:
+            chain[-1].add(Node(f"leaf{i}", translation=(0.0, 0.2, 0.0)))
+    scene = Scene([chain[0], Node("alone")])
+    nodes = list(scene.nodes)
+    scene.update()
+    for _ in range(6):
+        moved = [nodes[i] for i in rng.choice(len(nodes), size=rng.integers(1, 8), replace=False)]
+        before = scene.world.copy()
+        for node in moved:
+            node.translation = node.translation + rng.normal(size=3) * 0.05
+        below = {id(n) for m in moved for n in m.traverse()}
+        assert scene.update() == len(below)
+        for node in nodes:
+            if id(node) in below:
+                np.testing.assert_allclose(scene.world[scene.index_of(node)], explicit_world(node), rtol=1e-5,
+                                           atol=1e-5)
+            else:
+                np.testing.assert_array_equal(scene.world[scene.index_of(node)], before[scene.index_of(node)])
+
+
 def test_hierarchy_edits_are_seen():
     a, b, c = Node("a", translation=(1, 0, 0)), Node("b", translation=(0, 1, 0)), Node("c", translation=(0, 0, 1))
     scene = Scene([a, c])

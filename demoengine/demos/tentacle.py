@@ -38,9 +38,9 @@ def tentacle(*, rings: int = 64, segments: int = 32, joints: int = 12, influence
         raise ConfigError(f"tentacle(rings={rings}, segments={segments}, joints={joints}, "
                           f"influences={influences}, targets={targets}) is not a shape",
                           hint="rings >= 2, segments >= 3, joints >= 1, 1 <= influences <= 8, targets >= 0")
-    if not 0 < active <= max(targets, 1) or seconds <= 0 or keys_per_second <= 0:
+    if (targets and not 0 < active <= targets) or seconds <= 0 or keys_per_second <= 0:
         raise ConfigError(f"active={active}, seconds={seconds}, keys_per_second={keys_per_second} must be "
-                          f"positive, with active at most targets")
+                          f"positive, with active at most targets ({targets})")
     mesh = _body(rings, segments)
     chain = _chain(joints)
     attributes = {"POSITION": mesh.positions, "NORMAL": mesh.normals, "TEXCOORD_0": mesh.texcoords}

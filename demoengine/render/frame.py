@@ -17,9 +17,10 @@ class FrameStats:
     redraws included) unless named otherwise: ``passes`` drawn, of which
     ``shadow_maps`` were shadow maps and ``redraws`` scene passes that post
     effects asked for. ``cpu_ms`` has the stages transforms, culling,
-    lights (fitting and drawing the shadow maps), scene (the main pass:
-    sorting, batching, submission) and post; ``gpu_ms`` has the passes
-    shadows, scene and post, when the renderer times them."""
+    deform (morph weights and joint matrices gathered and uploaded), lights
+    (fitting and drawing the shadow maps), scene (the main pass: sorting,
+    batching, submission) and post; ``gpu_ms`` has the passes shadows,
+    scene and post, when the renderer times them."""
 
     objects: int = 0
     visible: int = 0

@@ -292,10 +292,12 @@ class Renderer:
         stats.visible = int(visible.sum())
         stats.culled = int(alive.sum()) - stats.visible
         clock = self._lap(stats, "culling", clock)
+        deformation = self._deformation(draw_list)
+        clock = self._lap(stats, "deform", clock)
 
         lights, shadows = self._lights(view, scene, light_nodes, draw_list, alive, view_matrix, projection)
-        frame = Frame(view, size, draw_list, camera_world, view_matrix, projection, alive, visible, lights, [], stats)
-        frame.deformation = self._deformation(draw_list)
+        frame = Frame(view, size, draw_list, camera_world, view_matrix, projection, alive, visible, lights, [], stats,
+                      deformation)
         with self._measure("shadows"):
             frame.shadows = [self._draw_shadow(frame, job, slot) for slot, job in enumerate(shadows)]
         self._lap(stats, "lights", clock)

@@ -182,8 +182,9 @@ class Animation:
 
     def apply(self, t: float, *, loop: bool = False) -> None:
         """Pose every target at ``t`` seconds (wrapped into the duration with ``loop``)."""
-        if loop and self.duration > 0:
-            t = t % self.duration
+        duration = self.duration if loop else 0.0
+        if duration > 0:
+            t = t % duration
         for table, transform, channels in self._batches():
             values = table.evaluate(t, rotation=transform == "rotation")
             if transform is not None:

@@ -155,6 +155,11 @@ class Scene:
         self._parents = np.asarray(parents, dtype=np.int64)
         depth_array = np.asarray(depths, dtype=np.int64)
         self._levels = [np.flatnonzero(depth_array == d) for d in range(int(depth_array.max(initial=-1)) + 1)]
+        # Nodes are numbered depth first, so a subtree is the range [i, self._subtree_end[i]).
+        sizes = np.ones(len(nodes), dtype=np.int64)
+        for level in reversed(self._levels[1:]):
+            np.add.at(sizes, self._parents[level], sizes[level])
+        self._subtree_end = np.arange(len(nodes), dtype=np.int64) + sizes
         count = len(nodes)
         self._local = np.zeros((count, 4, 4))
         self._world64 = np.zeros((count, 4, 4))
@@ -179,24 +184,43 @@ class Scene:
         moved = [n for n in self._moved.values() if n._scene is self]
         self._moved = {}
         self._update_locals(moved)
-        dirty = np.zeros(len(self._nodes), dtype=bool)
-        dirty[[n._index for n in moved]] = True
-        parents = self._parents
-        for depth, level in enumerate(self._levels):
-            if depth:
-                dirty[level] |= dirty[parents[level]]
-            selected = level[dirty[level]]
-            if not len(selected):
-                continue
-            if depth:
-                self._world64[selected] = np.matmul(self._world64[parents[selected]], self._local[selected])
-            else:
-                self._world64[selected] = self._local[selected]
-            self._world[selected] = self._world64[selected]
+        dirty = self._below(np.fromiter((n._index for n in moved), dtype=np.int64, count=len(moved)))
+        self._update_worlds(np.flatnonzero(dirty))
         self.last_update_count = int(dirty.sum())
         self.transform_version += 1
         self._world_versions[dirty] = self.transform_version
         return self.last_update_count
+
+    def _below(self, roots: np.ndarray) -> np.ndarray:
+        """Which nodes are ``roots`` or below one of them (a mask)."""
+        marks = np.zeros(len(self._nodes) + 1, dtype=np.int64)
+        np.add.at(marks, roots, 1)
+        np.subtract.at(marks, self._subtree_end[roots], 1)
+        return np.cumsum(marks[:-1]) > 0
+
+    def _update_worlds(self, dirty: np.ndarray) -> None:
+        """World matrices of the ``dirty`` nodes (every descendant of a dirty
+        node is dirty) by pointer jumping: each node holds the product of the
+        local matrices from just below an ancestor down to itself, and each
+        round composes it with that ancestor's product, halving the rest of
+        the chain, until the ancestor is clean (its world is current) or
+        none. A chain of depth d takes log2(d) batched steps, not d."""
+        count = len(self._nodes)
+        product = self._local[dirty]
+        ancestor = self._parents[dirty]
+        slot = np.full(count, -1, dtype=np.int64)
+        slot[dirty] = np.arange(len(dirty))
+        while True:
+            pending = np.flatnonzero((ancestor >= 0) & (slot[np.maximum(ancestor, 0)] >= 0))
+            if not len(pending):
+                break
+            via = slot[ancestor[pending]]
+            product[pending] = np.matmul(product[via], product[pending])  # the right side is read first
+            ancestor[pending] = ancestor[via]
+        rooted = ancestor >= 0
+        product[rooted] = np.matmul(self._world64[ancestor[rooted]], product[rooted])
+        self._world64[dirty] = product
+        self._world[dirty] = product
 
     def _update_locals(self, moved: list[Node]) -> None:
         trs = [n for n in moved if n._matrix is None]
