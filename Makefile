@@ -31,6 +31,10 @@ demo: $(VENV)/.installed-core
 	for t in 1.25 3.75 6.25 8.75; do \
 		$(BIN)/demoengine render toys --time $$t -o $(OUT)/toys-$$t.png --size 960x540 || exit 1; \
 	done
+	$(BIN)/python -m demoengine.demos.tentacle $(OUT)/tentacle.glb
+	for t in 0.6 2.2; do \
+		$(BIN)/demoengine render $(OUT)/tentacle.glb --time $$t -o $(OUT)/tentacle-$$t.png --size 480x480 || exit 1; \
+	done
 
 $(VENV)/.installed-video: pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e ".[video]"
@@ -50,6 +54,8 @@ bench: $(VENV)/.installed-test
 	$(BIN)/python bench/gltf_load.py
 	$(BIN)/python bench/subdivision.py
 	$(BIN)/python bench/dof_quality.py
+	$(BIN)/python bench/skinning.py
+	$(BIN)/python bench/deform.py
 
 clean:
 	rm -rf $(VENV) $(OUT)

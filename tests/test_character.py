@@ -14,7 +14,7 @@ from demoengine.cli import chosen_animations, main
 from demoengine.demos.tentacle import tentacle
 from demoengine.errors import ConfigError
 from demoengine.scene import Animation, AnimationSampler, Channel, Mesh, Node, Primitive, Scene
-from demoengine.scene.pose import influences, pose, posed_box
+from demoengine.scene.pose import influences, pose, posed_box, posed_points_box
 
 from test_deform import rig
 
@@ -86,6 +86,10 @@ def test_a_posed_box_holds_every_deformed_vertex(influences, targets):
     assert np.all(points >= lo - slack) and np.all(points <= hi + slack)
     scene_lo, scene_hi = node.scene.bounds()
     assert np.all(scene_lo <= lo + 1e-9) and np.all(scene_hi >= hi - 1e-9)
+    exact_lo, exact_hi = node.scene.bounds(exact=True)
+    np.testing.assert_allclose(posed_points_box(node, primitive)[0], exact_lo)
+    np.testing.assert_allclose(exact_lo, points.min(axis=0), atol=1e-9)
+    np.testing.assert_allclose(exact_hi, points.max(axis=0), atol=1e-9)
 
 
 def test_chosen_animations_by_default_name_index_and_all():
@@ -145,3 +149,14 @@ def test_render_file_says_when_its_targets_are_beyond_the_device(tmp_path, capsy
     error = capsys.readouterr().err
     assert "node 'head', mesh 'face' primitive 0" in error and f"{layers} layers" in error
     assert not (tmp_path / "x.png").exists()
+
+
+def test_the_tentacle_module_writes_a_file_that_loads_skinned_and_animated(tmp_path, capsys):
+    from demoengine.demos.tentacle import main as write_tentacle
+    path = tmp_path / "tentacle.glb"
+    assert write_tentacle([str(path)]) == 0
+    scene = io.load(path)
+    body = scene.find("tentacle")
+    assert len(body.skin.joints) == 12 and len(body.mesh.primitives[0].targets) == 8
+    assert [a.name for a in scene.animations] == ["swim"] and len(scene.animations[0].channels) == 13
+    assert write_tentacle([]) == 2 and "usage" in capsys.readouterr().err

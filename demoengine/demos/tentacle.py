@@ -145,12 +145,14 @@ def _swim(chain: list[Node], body: Node, targets: int, active: int, seconds: flo
     keys = max(2, round(seconds * keys_per_second) + 1)
     times = np.linspace(0.0, seconds, keys)
     phase = 2 * math.pi * times / seconds
-    bend = 3.0 / len(chain)  # the whole chain curls about the same, whatever its joint count
+    share = 12 / len(chain)  # the same curl along the height, whatever the joint count
+    bend = 0.25 * share
     channels = []
     for j, joint in enumerate(chain):
+        along = j * share  # the twelfth of the height this joint is at
         rotations = [transforms.quaternion_multiply(
-            transforms.quaternion_from_axis_angle((0, 0, 1), bend * math.sin(p - 0.5 * j)),
-            transforms.quaternion_from_axis_angle((1, 0, 0), 0.6 * bend * math.cos(2 * p - 0.3 * j)))
+            transforms.quaternion_from_axis_angle((0, 0, 1), bend * math.sin(p - 0.5 * along)),
+            transforms.quaternion_from_axis_angle((1, 0, 0), 0.6 * bend * math.cos(2 * p - 0.3 * along)))
             for p in phase]
         channels.append(Channel(AnimationSampler(times, np.array(rotations)), joint, "rotation"))
     if targets:

@@ -18,8 +18,9 @@ def camera_node_of(scene: Scene) -> Node | None:
 
 def framing_camera(scene: Scene, fov_y: float = math.radians(40.0)) -> Node:
     """A camera node (not added to the scene) that looks at the scene's
-    bounding sphere from the front, above and to the right, filling the view."""
-    bounds = scene.bounds()
+    bounding sphere from the front, above and to the right, filling the view
+    (the exact box of deformed meshes as they are posed now)."""
+    bounds = scene.bounds(exact=True)
     lo, hi = (np.array([-1.0, -1.0, -1.0]), np.array([1.0, 1.0, 1.0])) if bounds is None else bounds
     centre = (lo + hi) / 2
     radius = max(float(np.linalg.norm(hi - lo)) / 2, 1e-3)

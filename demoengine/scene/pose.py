@@ -143,3 +143,11 @@ def posed_box(node, primitive, extents: DeformExtents | None = None) -> tuple[np
     rest_lo, rest_hi = primitive.bounds
     box_lo, box_hi = transform_boxes(matrices, extents.joint_lows + (lo - rest_lo), extents.joint_highs + (hi - rest_hi))
     return box_lo.min(axis=0), box_hi.max(axis=0)
+
+
+def posed_points_box(node, primitive) -> tuple[np.ndarray, np.ndarray]:
+    """The world-space (min, max) of ``primitive``'s vertices posed by
+    :func:`pose` at ``node``: exact, at the cost of deforming every vertex."""
+    world = node.scene.world_matrix(node).astype(np.float64)
+    points = pose(node, primitive)["POSITION"] @ world[:3, :3].T + world[:3, 3]
+    return points.min(axis=0), points.max(axis=0)

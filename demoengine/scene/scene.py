@@ -277,12 +277,14 @@ class Scene:
         """One node's world matrix (a copy)."""
         return self.world[self.index_of(node)].copy()
 
-    def bounds(self) -> tuple[np.ndarray, np.ndarray] | None:
+    def bounds(self, *, exact: bool = False) -> tuple[np.ndarray, np.ndarray] | None:
         """World-space (min, max) of every visible mesh, at the current pose
         (skinned and morphed meshes as they are deformed now); None when the
-        scene has no visible mesh."""
+        scene has no visible mesh. Deformed meshes get the conservative box
+        culling uses (:func:`~demoengine.scene.pose.posed_box`), or with
+        ``exact`` the box of their vertices posed on the CPU (for framing)."""
         from ..geometry.bounds import transform_boxes
-        from .pose import posed_box
+        from .pose import posed_box, posed_points_box
         world, visible = self.world, self.visible
         lows, highs = [], []
         for node in self._nodes:
@@ -290,7 +292,7 @@ class Scene:
                 continue
             for primitive in node._mesh.primitives:
                 if node._skin is not None or primitive.targets:
-                    box_lo, box_hi = posed_box(node, primitive)
+                    box_lo, box_hi = (posed_points_box if exact else posed_box)(node, primitive)
                 else:
                     lo, hi = primitive.bounds
                     (box_lo,), (box_hi,) = transform_boxes(world[node._index][None], lo[None], hi[None])
