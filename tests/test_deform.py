@@ -15,7 +15,9 @@ from demoengine.errors import ConfigError
 from demoengine.geometry import primitives, transforms
 from demoengine.geometry.deform import cofactor, morph, skin, skin_matrices
 from demoengine.io.extensions import AssetWarning
+from demoengine.gpu import FullscreenPass
 from demoengine.render import AmbientOptions, Renderer, View
+from demoengine.render.post import PostPass
 from demoengine.scene import Camera, Light, Material, Mesh, Node, Primitive, Scene, ShadowSettings, Skin
 from demoengine.scene.pose import joint_matrices, morph_weights, pose
 
@@ -222,6 +224,43 @@ def test_a_morphed_mesh_is_drawn_where_its_targets_move_it(renderer):
     here, there = top_down_pixel(0.0, 0.0, 64, 2.0), top_down_pixel(1.2, 0.0, 64, 2.0)
     assert rest[here][0] == 1.0 and rest[there][0] == 0.0
     assert moved[here][0] == 0.0 and moved[there][0] == 1.0
+
+
+class Redraw(PostPass):
+    """An HDR pass that draws the frame's scene again (as depth of field's
+    layers do), keeps what it drew, and passes its source on."""
+
+    def __init__(self, device):
+        self.drawn = None
+        self._copy = FullscreenPass(device, "post/scale.frag.glsl")
+
+    def apply(self, context, source, destination) -> None:
+        target = context.renderer.hdr_target_like(context.size)
+        try:
+            context.draw_scene(target)
+            self.drawn = target.read().astype(np.float32)
+        finally:
+            target.release()
+        self._copy.draw(destination, textures={"u_color": source}, params={"u_weight": 1.0})
+
+    def release(self) -> None:
+        self._copy.release()
+
+
+def test_effect_redraws_deform_as_the_colour_pass_does(renderer, device):
+    plane = primitives.plane((0.4, 0.4))
+    lift = {"POSITION": np.tile(np.float32([1.2, 0.0, 0.0]), (plane.vertex_count, 1))}
+    quad = Primitive({"POSITION": plane.positions, "NORMAL": plane.normals}, plane.indices, targets=[lift],
+                     material=Material("unlit"))
+    camera = top_down_camera(2.0)
+    redraw = Redraw(device)
+    try:
+        view = View(Scene([Node("q", mesh=Mesh([quad], weights=[1.0])), camera]), camera, msaa=0, post=[redraw])
+        renderer.render_image(view, (64, 64))
+    finally:
+        redraw.release()
+    here, there = top_down_pixel(0.0, 0.0, 64, 2.0), top_down_pixel(1.2, 0.0, 64, 2.0)
+    assert redraw.drawn[here][0] == 0.0 and redraw.drawn[there][0] == 1.0
 
 
 def test_skin_weights_that_do_not_sum_to_one_are_normalized_when_read(tmp_path):
