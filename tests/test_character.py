@@ -160,3 +160,30 @@ def test_the_tentacle_module_writes_a_file_that_loads_skinned_and_animated(tmp_p
     assert len(body.skin.joints) == 12 and len(body.mesh.primitives[0].targets) == 8
     assert [a.name for a in scene.animations] == ["swim"] and len(scene.animations[0].channels) == 13
     assert write_tentacle([]) == 2 and "usage" in capsys.readouterr().err
+
+
+def test_scenes_a_renderer_has_drawn_are_freed_with_their_gpu_data(tmp_path, device):
+    import gc
+    import weakref
+
+    from demoengine.gpu import RenderTarget
+    from demoengine.render import Renderer, View
+    from demoengine.render.framing import framing_camera
+    path = io.save(tentacle(rings=10, segments=8, joints=4, targets=3, active=1), tmp_path / "t.glb")
+    renderer = Renderer(device)
+    target = RenderTarget(device, (32, 32), color=("srgba8",), depth="depth24")
+    alive, counts = [], []
+    try:
+        for i in range(50):  # the same file loaded and drawn again and again, as a long-running viewer does
+            scene = io.load(path)
+            scene.animations[0].apply(0.1 * i)
+            renderer.render(View(scene, framing_camera(scene), msaa=0), target)
+            alive.append(weakref.ref(scene))
+            del scene
+            gc.collect()
+            counts.append(renderer.resources.counts())
+        assert sum(ref() is not None for ref in alive) <= 1  # the one drawn last may stay until the next frame
+        assert counts[-1] == counts[5]  # GPU copies of dead scenes are released, not piled up
+    finally:
+        target.release()
+        renderer.release()

@@ -103,7 +103,6 @@ class Renderer:
         self._align = max(16, caps.uniform_buffer_offset_alignment)
         self._max_block = caps.max_uniform_block_size
         self.default_material = Material("pbr", {"metallic": 0.0, "roughness": 0.6}, name="default")
-        self._scenes: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
         self._frame_block = Buffer(device, size=256, dynamic=True, label="frame-block")
         self._lights_block = Buffer(device, size=len(pack_lights([], [])), dynamic=True, label="lights-block")
         self._instances = Buffer(device, size=self._max_block * 2, dynamic=True, label="instances")
@@ -313,11 +312,11 @@ class Renderer:
         """The scene's draw list and light nodes, rebuilt when its structure or
         content changed, or a primitive was given another material."""
         versions = (scene.structure_version, scene.content_version)
-        cached = self._scenes.get(scene)
+        cached = scene.mirrors.get(self)  # held by the scene: the draw list's nodes point back at it
         if cached is not None and cached[0].versions == versions and not cached[0].stale:
             return cached
         draw_list = DrawList(scene, self.default_material)
-        cached = self._scenes[scene] = (draw_list, [n for n in scene.nodes if n.light is not None])
+        cached = scene.mirrors[self] = (draw_list, [n for n in scene.nodes if n.light is not None])
         return cached
 
     def _lights(self, view, scene, light_nodes, draw_list, alive, view_matrix, projection):

@@ -4,6 +4,8 @@ children, recomputing only the nodes that moved and their descendants."""
 
 from __future__ import annotations
 
+import weakref
+
 from typing import Iterable, Iterator
 
 import numpy as np
@@ -29,6 +31,9 @@ class Scene:
     def __init__(self, roots: Iterable[Node] = (), name: str = ""):
         self.name = name
         self.animations: list = []
+        #: What each renderer that drew the scene keeps for it (its draw list),
+        #: keyed weakly by renderer, so that it lives exactly as long as the scene.
+        self.mirrors: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
         self.extras: dict = {}
         self.extensions: dict = {}
         self._roots: list[Node] = []
