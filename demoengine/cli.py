@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import re
 import sys
 from pathlib import Path
@@ -109,18 +110,45 @@ def chosen_animations(animations, choice: str | None, *, where: str = "the scene
 
 
 def _check_size_fits(device, size: tuple[int, int]) -> None:
-    limit = device.capabilities.max_texture_size
-    if not (size[0] <= limit and size[1] <= limit):
-        raise ConfigError(f"image size {size[0]}x{size[1]} is outside 1..{limit}",
-                          hint="the device's largest texture size bounds the image")
+    width, height = device.capabilities.max_image_size
+    if not (size[0] <= width and size[1] <= height):
+        raise ConfigError(f"image size {size[0]}x{size[1]} is larger than this device draws ({width}x{height})",
+                          hint="its texture, renderbuffer and viewport limits bound the image")
+
+
+def seconds(text: str) -> float:
+    """Parse a time in seconds: a finite number, zero or more."""
+    value = _finite(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} is before the start (times are 0 or more seconds)")
+    return value
+
+
+def positive(text: str) -> float:
+    """Parse a finite number above zero (a length, a frame rate)."""
+    value = _finite(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"{text!r} is not above zero")
+    return value
+
+
+def _finite(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return value
 
 
 def _command_render(args) -> int:
     from .gpu import Device
-    from .output import write_image
+    from .output import check_destination, write_image
     from .render import Renderer
 
-    size = parse_size(args.size)  # a malformed size is reported before a device is made
+    size = parse_size(args.size)  # a malformed size or destination is reported before a device is made
+    check_destination(args.output)
     with Device.headless() as device:
         _check_size_fits(device, size)
         renderer = Renderer(device)
@@ -140,10 +168,10 @@ def _command_video(args) -> int:
     from .render import Renderer
     from .video import VideoSettings, container_of, progress_bar, render_video
 
+    from .output import check_destination
     size = parse_size(args.size)
     container_of(args.output)
-    if args.seconds is not None and not args.seconds > 0:
-        raise ConfigError(f"--seconds {args.seconds} must be positive")
+    check_destination(args.output)
     with Device.headless() as device:
         _check_size_fits(device, size)
         renderer = Renderer(device)
@@ -199,7 +227,7 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("scene", help=f"a demo ({', '.join(DEMOS)}) or a .gltf / .glb file")
     render.add_argument("-o", "--output", required=True, help="image file to write (.png, .jpg, ...)")
     render.add_argument("--size", default="512x512", help="WIDTHxHEIGHT in pixels (default 512x512)")
-    render.add_argument("--time", type=float, default=0.0, help="seconds into the demo or animation (default 0)")
+    render.add_argument("--time", type=seconds, default=0.0, help="seconds into the demo or animation (default 0)")
     render.add_argument("--animation", default=None, metavar="NAME|INDEX|all",
                         help="which of a file's animations plays (default the first)")
     _msaa_option(render)
@@ -208,8 +236,8 @@ def build_parser() -> argparse.ArgumentParser:
     video = commands.add_parser("video", help="render a demo to a video (the video extra); resumes if interrupted")
     video.add_argument("demo", choices=tuple(DEMOS), help="which demo")
     video.add_argument("-o", "--output", required=True, help="video file to write (.mp4, .mkv, .mov)")
-    video.add_argument("--seconds", type=float, default=None, help="length (default: the demo's timeline)")
-    video.add_argument("--fps", type=float, default=30.0, help="frames per second (default 30)")
+    video.add_argument("--seconds", type=positive, default=None, help="length (default: the demo's timeline)")
+    video.add_argument("--fps", type=positive, default=30.0, help="frames per second (default 30)")
     video.add_argument("--size", default="1280x720", help="WIDTHxHEIGHT, even numbers (default 1280x720)")
     video.add_argument("--keep-frames", action="store_true", help="keep the PNG frames folder after encoding")
     video.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -231,6 +259,9 @@ def main(argv: list[str] | None = None) -> int:
     except DemoEngineError as exc:
         print(f"demoengine: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # what was written is whole (atomic files; a video resumes)
+        print("demoengine: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -28,10 +28,7 @@ def atomic_path(path: str | Path):
     """Yield a temporary path in the destination's folder; when the block
     finishes without an error, rename it to ``path``, otherwise delete it."""
     destination = Path(path)
-    folder = destination.parent if str(destination.parent) else Path(".")
-    if not folder.is_dir():
-        raise OutputError(f"folder {folder} does not exist", where=str(destination),
-                          hint="create the folder first or write somewhere else")
+    folder = check_destination(destination)
     try:
         handle, temporary = tempfile.mkstemp(prefix=f".{destination.name}.", suffix=".part", dir=folder)
     except OSError as exc:
@@ -45,6 +42,21 @@ def atomic_path(path: str | Path):
     except BaseException:
         Path(temporary).unlink(missing_ok=True)
         raise
+
+
+def check_destination(path: str | Path) -> Path:
+    """Refuse, before any work, a destination that cannot be written as a
+    file: one that is a folder, or whose folder does not exist. Returns the
+    folder."""
+    destination = Path(path)
+    folder = destination.parent if str(destination.parent) else Path(".")
+    if not folder.is_dir():
+        raise OutputError(f"folder {folder} does not exist", where=str(destination),
+                          hint="create the folder first or write somewhere else")
+    if destination.is_dir():
+        raise OutputError("the destination is a folder", where=str(destination),
+                          hint="name a file to write, such as " + str(destination / "out.png"))
+    return folder
 
 
 def write_image(path: str | Path, image: np.ndarray) -> Path:

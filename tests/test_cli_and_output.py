@@ -26,7 +26,7 @@ def test_render_check_writes_a_png_of_the_asked_size(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("size,message", [("0x5", "positive"), ("ten", "WIDTHxHEIGHT"),
-                                          ("100000x10", "outside")])
+                                          ("100000x10", "larger than this device draws")])
 def test_bad_sizes_are_reported_not_raised(tmp_path, capsys, size, message):
     assert main(["render", "check", "-o", str(tmp_path / "x.png"), "--size", size]) == 2
     assert message in capsys.readouterr().err
@@ -36,6 +36,58 @@ def test_bad_sizes_are_reported_not_raised(tmp_path, capsys, size, message):
 def test_a_missing_output_folder_is_reported(tmp_path, capsys):
     assert main(["render", "check", "-o", str(tmp_path / "no" / "x.png"), "--size", "8x8"]) == 2
     assert "does not exist" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("command", [["render", "check"], ["video", "check"]])
+def test_a_folder_as_the_output_is_refused_before_any_work(tmp_path, capsys, monkeypatch, command):
+    from demoengine.gpu import Device
+
+    def no_device(*args, **kwargs):
+        raise AssertionError("a device was made before the destination was checked")
+    monkeypatch.setattr(Device, "headless", no_device)
+    folder = tmp_path / "frames.mp4"
+    folder.mkdir()
+    assert main([*command, "-o", str(folder), "--size", "8x8"]) == 2
+    error = capsys.readouterr().err
+    assert "the destination is a folder" in error and str(folder) in error
+    assert list(folder.iterdir()) == []
+
+
+@pytest.mark.parametrize("arguments,message", [
+    (["render", "check", "--time", "nan"], "'nan' is not a finite number"),
+    (["render", "check", "--time", "inf"], "'inf' is not a finite number"),
+    (["render", "check", "--time", "-1"], "'-1' is before the start"),
+    (["render", "check", "--time", "soon"], "'soon' is not a number"),
+    (["video", "check", "--fps", "nan"], "'nan' is not a finite number"),
+    (["video", "check", "--fps", "0"], "'0' is not above zero"),
+    (["video", "check", "--seconds", "inf"], "'inf' is not a finite number"),
+])
+def test_times_and_rates_must_be_finite_and_in_range(tmp_path, capsys, arguments, message):
+    with pytest.raises(SystemExit) as stopped:
+        main([*arguments, "-o", str(tmp_path / "x.mp4")])
+    assert stopped.value.code == 2
+    assert message in capsys.readouterr().err
+    assert not any(tmp_path.iterdir())
+
+
+def test_an_interrupt_is_one_line_and_status_130(tmp_path, capsys, monkeypatch):
+    from demoengine import cli
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(cli, "_render_image", interrupted)
+    assert main(["render", "check", "-o", str(tmp_path / "x.png"), "--size", "8x8"]) == 130
+    assert capsys.readouterr().err == "demoengine: interrupted\n"
+    assert not any(tmp_path.iterdir())
+
+
+def test_the_largest_image_is_bounded_by_every_limit(device):
+    from dataclasses import replace
+    caps = device.capabilities
+    assert caps.max_image_size == (min(caps.max_texture_size, caps.max_renderbuffer_size, caps.max_viewport_dims[0]),
+                                   min(caps.max_texture_size, caps.max_renderbuffer_size, caps.max_viewport_dims[1]))
+    narrow = replace(caps, max_viewport_dims=(caps.max_texture_size, 1000), max_renderbuffer_size=2000)
+    assert narrow.max_image_size == (2000, 1000)
 
 
 def test_info_prints_capabilities_as_json(capsys):

@@ -194,12 +194,17 @@ def test_video_writes_every_frame_and_resumes_after_an_interruption(tmp_path, de
 
 
 @pytest.mark.parametrize("args,message", [(["--size", "33x18"], "odd side"), (["-o", "x.gif"], "suffix"),
-                                          (["--fps", "0"], "fps"), (["--seconds", "-1"], "positive")])
+                                          (["--fps", "0"], "argument --fps: '0' is not above zero"),
+                                          (["--seconds", "-1"], "argument --seconds: '-1' is not above zero")])
 def test_video_arguments_are_checked(tmp_path, capsys, args, message):
     base = {"-o": str(tmp_path / "v.mp4"), "--size": "32x18", "--seconds": "0.5", "--fps": "4"}
     for flag, value in zip(args[::2], args[1::2]):
         base[flag] = value if flag != "-o" else str(tmp_path / value)
     argv = ["video", "toys"] + [x for pair in base.items() for x in pair]
-    assert main(argv) == 2
+    try:
+        status = main(argv)
+    except SystemExit as stopped:  # the argument parser's own refusal
+        status = stopped.code
+    assert status == 2
     assert message in capsys.readouterr().err
     assert not any(tmp_path.iterdir())

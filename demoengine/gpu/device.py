@@ -34,6 +34,8 @@ class Capabilities:
     vendor: str
     renderer: str
     max_texture_size: int
+    max_renderbuffer_size: int
+    max_viewport_dims: tuple[int, int]
     max_3d_texture_size: int
     max_cube_map_size: int
     max_array_layers: int
@@ -53,6 +55,13 @@ class Capabilities:
         name = self.renderer.lower()
         return any(word in name for word in ("llvmpipe", "softpipe", "swrast", "software"))
 
+    @property
+    def max_image_size(self) -> tuple[int, int]:
+        """The largest (width, height) a frame can have here: the smallest of
+        the texture, renderbuffer and viewport limits."""
+        side = min(self.max_texture_size, self.max_renderbuffer_size)
+        return min(side, self.max_viewport_dims[0]), min(side, self.max_viewport_dims[1])
+
     def as_dict(self) -> dict[str, Any]:
         """The capabilities as plain data, for printing or JSON."""
         return {
@@ -60,6 +69,8 @@ class Capabilities:
             "vendor": self.vendor,
             "renderer": self.renderer,
             "max_texture_size": self.max_texture_size,
+            "max_renderbuffer_size": self.max_renderbuffer_size,
+            "max_viewport_dims": list(self.max_viewport_dims),
             "max_3d_texture_size": self.max_3d_texture_size,
             "max_cube_map_size": self.max_cube_map_size,
             "max_array_layers": self.max_array_layers,
@@ -86,6 +97,8 @@ def _read_capabilities(ctx: moderngl.Context) -> Capabilities:
         vendor=str(info.get("GL_VENDOR", "")),
         renderer=str(info.get("GL_RENDERER", "")),
         max_texture_size=int(info.get("GL_MAX_TEXTURE_SIZE", 0)),
+        max_renderbuffer_size=int(info.get("GL_MAX_RENDERBUFFER_SIZE", 0)),
+        max_viewport_dims=tuple(int(v) for v in info.get("GL_MAX_VIEWPORT_DIMS", (0, 0))),
         max_3d_texture_size=int(info.get("GL_MAX_3D_TEXTURE_SIZE", 0)),
         max_cube_map_size=int(info.get("GL_MAX_CUBE_MAP_TEXTURE_SIZE", 0)),
         max_array_layers=int(info.get("GL_MAX_ARRAY_TEXTURE_LAYERS", 0)),
