@@ -6,7 +6,11 @@ indices written by demoengine's writer (and accepted by the Khronos
 validator, see the tests). Both loaders decode every accessor; the engine's
 also checks every size and index against the file before allocating.
 
-    python bench/gltf_load.py [--triangles 1000000] [--repeats 5] [--json]
+Node trees: files of ``--nodes`` nodes, side by side under one root and as
+one chain that deep, loaded against parsing the same file's JSON alone
+(trimesh is no peer here: it skips nodes without meshes).
+
+    python bench/gltf_load.py [--triangles 1000000] [--nodes 100000] [--repeats 5] [--json]
 """
 
 from __future__ import annotations
@@ -36,6 +40,30 @@ def write_grid(path: Path, triangles: int) -> int:
     return grid.triangle_count
 
 
+def write_node_tree(path: Path, count: int, chain: bool) -> None:
+    """A .gltf of ``count`` named nodes: one chain, or children of one root."""
+    nodes = [{"name": f"n{i}"} for i in range(count)]
+    if chain:
+        for i in range(count - 1):
+            nodes[i]["children"] = [i + 1]
+    else:
+        nodes[0]["children"] = list(range(1, count))
+    path.write_text(json.dumps({"asset": {"version": "2.0"}, "nodes": nodes, "scenes": [{"nodes": [0]}], "scene": 0}))
+
+
+def node_tree_figures(folder: Path, count: int, repeats: int) -> dict:
+    """Load ms of each node tree, and its ratio to parsing the JSON alone."""
+    out = {}
+    for shape in ("wide", "chain"):
+        path = folder / f"{shape}.gltf"
+        write_node_tree(path, count, shape == "chain")
+        assert len(io.load(path).nodes) == count
+        ours = median_seconds(io.load, path, max(1, repeats // 2))
+        parse = median_seconds(lambda p: json.loads(p.read_text()), path, repeats)
+        out[shape] = {"load_ms": ours * 1e3, "json_ms": parse * 1e3, "ratio": ours / parse}
+    return out
+
+
 def median_seconds(load, path: Path, repeats: int) -> float:
     load(path)  # warm the file cache and imports
     times = []
@@ -60,6 +88,7 @@ def load_demoengine(path: Path):
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--triangles", type=int, default=1_000_000)
+    parser.add_argument("--nodes", type=int, default=100_000)
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--json", action="store_true", help="end with the figures as one JSON object")
     args = parser.parse_args()
@@ -72,13 +101,18 @@ def main() -> None:
             ours = median_seconds(load_demoengine, path, args.repeats)
             theirs = median_seconds(load_trimesh, path, args.repeats)
         size = path.stat().st_size
+        trees = node_tree_figures(Path(folder), args.nodes, args.repeats)
     import trimesh
     figures = {"triangles": triangles, "file_bytes": size, "demoengine_ms": ours * 1e3,
-               "trimesh_ms": theirs * 1e3, "ratio": ours / theirs, "trimesh_version": trimesh.__version__}
+               "trimesh_ms": theirs * 1e3, "ratio": ours / theirs, "trimesh_version": trimesh.__version__,
+               "node_trees": {"nodes": args.nodes, **trees}}
     print(f"loading a {triangles:,}-triangle .glb ({size / 1e6:.1f} MB), median of {args.repeats}")
     print(f"  demoengine.io.load  {figures['demoengine_ms']:8.1f} ms")
     print(f"  trimesh.load        {figures['trimesh_ms']:8.1f} ms  (trimesh {trimesh.__version__})")
     print(f"  ratio (ours / trimesh) {figures['ratio']:.2f}: {'not slower' if figures['ratio'] <= 1.0 else 'SLOWER'}")
+    print(f"loading {args.nodes:,} nodes (.gltf), against parsing its JSON alone")
+    for shape, tree in trees.items():
+        print(f"  {shape:<6} {tree['load_ms']:8.1f} ms  (JSON {tree['json_ms']:6.1f} ms: {tree['ratio']:.1f}x)")
     if args.json:
         print(json.dumps(figures))
 

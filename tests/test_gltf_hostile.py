@@ -242,3 +242,27 @@ def test_random_json_values_give_only_asset_errors(tmp_path_factory, seed, edits
             io.read_asset(glb(document, binary or b""), io.LoadOptions(max_bytes=64 * 1024 ** 2))
         except AssetError:
             pass
+
+
+def minimal(nodes: list, roots: list) -> dict:
+    return {"asset": {"version": "2.0"}, "nodes": nodes, "scenes": [{"nodes": roots}], "scene": 0}
+
+
+def test_a_cycle_that_no_root_reaches_is_named(tmp_path):
+    path = tmp_path / "cycle.gltf"
+    path.write_text(json.dumps(minimal([{}, {"children": [2]}, {"children": [1]}], [0])))
+    with pytest.raises(AssetError, match=r" /nodes/1: the node hierarchy has a cycle"):
+        io.read_asset(path)
+
+
+def test_deep_and_wide_node_trees_load_without_recursion(tmp_path):
+    depth = 5000  # far past Python's recursion limit
+    chain = [{"name": f"n{i}", "children": [i + 1]} for i in range(depth - 1)] + [{"name": f"n{depth - 1}"}]
+    path = tmp_path / "chain.gltf"
+    path.write_text(json.dumps(minimal(chain + [{"name": "side"}], [0, depth])))
+    scene = io.load(path)
+    assert len(scene.nodes) == depth + 1
+    deepest = scene.find(f"n{depth - 1}")
+    assert sum(1 for _ in deepest.ancestors()) == depth - 1
+    scene.find("n10").visible = False
+    assert not scene.visible[scene.index_of(deepest)] and scene.visible[scene.index_of(scene.find("side"))]

@@ -17,6 +17,7 @@ class Document:
     def __init__(self, json: dict, where: str):
         self.json = json
         self.where = where
+        self._arrays: dict[str, list] = {}  # top-level arrays, each checked once
 
     def error(self, pointer: str, what: str, hint: str | None = None) -> AssetError:
         """An AssetError at ``pointer``."""
@@ -75,10 +76,13 @@ class Document:
 
     def array(self, name: str) -> list:
         """A top-level array (empty when absent), every item an object."""
-        items = self.get(self.json, name, "", list, [])
-        for i, item in enumerate(items):
-            if not isinstance(item, dict):
-                raise self.error(f"/{name}/{i}", "must be an object")
+        items = self._arrays.get(name)
+        if items is None:
+            items = self.get(self.json, name, "", list, [])
+            for i, item in enumerate(items):
+                if not isinstance(item, dict):
+                    raise self.error(f"/{name}/{i}", "must be an object")
+            self._arrays[name] = items
         return items
 
     def index(self, obj: dict, key: str, pointer: str, array: str, default=_MISSING) -> int:

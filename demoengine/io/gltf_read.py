@@ -474,13 +474,15 @@ class _Reader:
                                     "own child")
                 parent[child] = i
             self.children.append(children)
-        for i in range(len(nodes)):  # walk up: a cycle never reaches a root
-            seen, node = set(), i
-            while parent[node] != -1:
-                if node in seen:
-                    raise doc.error(f"/nodes/{i}", "the node hierarchy has a cycle")
-                seen.add(node)
-                node = parent[node]
+        # With one parent each, a node is on or below a cycle exactly when no root reaches it.
+        reached = [False] * len(nodes)
+        stack = [i for i, p in enumerate(parent) if p == -1]
+        while stack:
+            node = stack.pop()
+            reached[node] = True
+            stack.extend(self.children[node])
+        if not all(reached):
+            raise doc.error(f"/nodes/{reached.index(False)}", "the node hierarchy has a cycle")
         self.parent = parent
 
     def run(self) -> Asset:
@@ -503,7 +505,7 @@ class _Reader:
             if self.parent[root] != -1:
                 raise doc.error(f"{pointer}/nodes/{r}", f"node {root} is a child of node {self.parent[root]}, "
                                 "not a root")
-            roots.append(self._node(root, made))
+            roots.append(self._subtree(root, made))
         scene = Scene(roots, name=str(scene_json.get("name", "")))
         scene.extras = doc.extras(scene_json, pointer)
         scene.extensions = self._unknown_extensions(scene_json, pointer)
@@ -543,9 +545,19 @@ class _Reader:
             weights=doc.numbers(node, "weights", pointer, None, None), extras=doc.extras(node, pointer),
             extensions=self._unknown_extensions(node, pointer), **transform))
         made[index] = built
-        for child in self.children[index]:
-            built.add(self._node(child, made))
         return built
+
+    def _subtree(self, root: int, made: dict) -> Node:
+        """Node ``root`` with everything below it, made without recursion
+        (files may nest nodes thousands deep)."""
+        top = self._node(root, made)
+        stack = [root]
+        while stack:
+            index = stack.pop()
+            for child in self.children[index]:
+                made[index].add(self._node(child, made))
+                stack.append(child)
+        return top
 
     def _light_index(self, ext: dict, pointer: str) -> int:
         lp = f"{pointer}/extensions/KHR_lights_punctual"

@@ -217,7 +217,8 @@ class Node:
 
     def add(self, child: "Node") -> "Node":
         """Make ``child`` the last child of this node (moving it from its old parent)."""
-        if child is self or any(a is child for a in self.ancestors()):
+        # Only a node with children can be an ancestor: a leaf is added without walking up.
+        if child is self or (child._children and any(a is child for a in self.ancestors())):
             raise ConfigError(f"adding node {child.name!r} under {self.name!r} would make a cycle")
         if child._parent is not None:
             child._parent.remove(child)

@@ -39,7 +39,6 @@ class Scene:
         self._roots: list[Node] = []
         self._nodes: list[Node] = []
         self._parents = np.zeros(0, dtype=np.int64)
-        self._levels: list[np.ndarray] = []
         self._local = np.zeros((0, 4, 4))
         self._world64 = np.zeros((0, 4, 4))  # kept in double so deep hierarchies do not drift
         self._world = np.zeros((0, 4, 4), dtype=np.float32)
@@ -147,24 +146,26 @@ class Scene:
     def _rebuild_if_needed(self) -> None:
         if not self._structure_dirty:
             return
-        nodes, parents, depths = [], [], []
-        stack = [(root, -1, 0) for root in reversed(self._roots)]
+        # Nodes are numbered depth first, so a subtree is the range [i, ends[i]): an
+        # entry None on the stack closes the subtree of the node pushed before it.
+        nodes, parents, ends, opened = [], [], [], []
+        stack: list = [(root, -1) for root in reversed(self._roots)]
         while stack:
-            node, parent, depth = stack.pop()
+            entry = stack.pop()
+            if entry is None:
+                ends[opened.pop()] = len(nodes)
+                continue
+            node, parent = entry
             node._index = len(nodes)
             nodes.append(node)
             parents.append(parent)
-            depths.append(depth)
-            stack.extend((child, node._index, depth + 1) for child in reversed(node._children))
+            ends.append(0)
+            opened.append(node._index)
+            stack.append(None)
+            stack.extend((child, node._index) for child in reversed(node._children))
         self._nodes = nodes
         self._parents = np.asarray(parents, dtype=np.int64)
-        depth_array = np.asarray(depths, dtype=np.int64)
-        self._levels = [np.flatnonzero(depth_array == d) for d in range(int(depth_array.max(initial=-1)) + 1)]
-        # Nodes are numbered depth first, so a subtree is the range [i, self._subtree_end[i]).
-        sizes = np.ones(len(nodes), dtype=np.int64)
-        for level in reversed(self._levels[1:]):
-            np.add.at(sizes, self._parents[level], sizes[level])
-        self._subtree_end = np.arange(len(nodes), dtype=np.int64) + sizes
+        self._subtree_end = np.asarray(ends, dtype=np.int64)
         count = len(nodes)
         self._local = np.zeros((count, 4, 4))
         self._world64 = np.zeros((count, 4, 4))
@@ -240,11 +241,8 @@ class Scene:
 
     def _update_visibility(self) -> None:
         nodes = self._nodes
-        visible = np.fromiter((n._visible for n in nodes), dtype=bool, count=len(nodes))
-        for depth, level in enumerate(self._levels):
-            if depth:
-                visible[level] &= visible[self._parents[level]]
-        self._visible = visible
+        hidden = np.flatnonzero(~np.fromiter((n._visible for n in nodes), dtype=bool, count=len(nodes)))
+        self._visible = ~self._below(hidden)  # a hidden node hides its subtree
         self._layers = np.fromiter((n._layers for n in nodes), dtype=np.int64, count=len(nodes))
         self._visibility_dirty = False
 
