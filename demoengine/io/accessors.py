@@ -25,6 +25,8 @@ TYPE_SHAPES = {"SCALAR": (1,), "VEC2": (2,), "VEC3": (3,), "VEC4": (4,), "MAT2":
                "MAT4": (4, 4)}
 SHAPE_TYPES = {(1,): "SCALAR", (2,): "VEC2", (3,): "VEC3", (4,): "VEC4", (2, 2): "MAT2", (3, 3): "MAT3",
                (4, 4): "MAT4"}
+#: The MIME types glTF allows for a buffer's data URI.
+BUFFER_TYPES = ("application/octet-stream", "application/gltf-buffer")
 _DATA_URI = re.compile(r"^data:([^;,]*)(;base64)?,(.*)$", re.S)
 _SCHEME = re.compile(r"^[A-Za-z][A-Za-z0-9+.-]*:")
 _WINDOWS_DRIVE = re.compile(r"^[A-Za-z]:[\\/]")
@@ -58,6 +60,8 @@ def resolve_uri(doc: Document, uri: str, pointer: str, base: Path | None, option
         except (binascii.Error, ValueError, UnicodeEncodeError):
             raise doc.error(pointer, "the data URI is not valid base64") from None
         return data, mime or None
+    if uri[:5].lower() == "data:":
+        raise doc.error(pointer, "the data URI is malformed", hint="write it as data:<MIME type>;base64,<data>")
     if base is None:
         raise doc.error(pointer, "an external URI in an asset read from memory",
                         hint="embed the data, or load the asset from its file")
@@ -115,7 +119,10 @@ class Buffers:
                 raise doc.error(pointer, "a buffer without a URI needs the GLB's BIN chunk (only buffer 0)")
             data = self.binary
         else:
-            data, _ = resolve_uri(doc, uri, f"{pointer}/uri", self.base, self.options, self.options.max_bytes)
+            data, mime = resolve_uri(doc, uri, f"{pointer}/uri", self.base, self.options, self.options.max_bytes)
+            if mime is not None and mime not in BUFFER_TYPES:
+                raise doc.error(f"{pointer}/uri", f"a buffer's data URI has the MIME type {mime!r}",
+                                hint="use " + " or ".join(BUFFER_TYPES))
         if len(data) < length:
             raise doc.error(f"{pointer}/byteLength", f"says {length} bytes but the data has {len(data)}")
         self._buffers[index] = data[:length]

@@ -160,7 +160,10 @@ class _Reader:
         try:
             with Image.open(io.BytesIO(encoded)) as header:
                 width, height = header.size
-        except (UnidentifiedImageError, OSError, ValueError, Image.DecompressionBombError) as exc:
+        except UnidentifiedImageError:
+            raise self.doc.error(pointer, f"the image is not a readable PNG or JPEG (its bytes begin "
+                                 f"{encoded[:8]!r})") from None
+        except (OSError, ValueError, Image.DecompressionBombError) as exc:
             raise self.doc.error(pointer, f"the image is not a readable PNG or JPEG ({exc})") from None
         if width * height * 4 > self.options.max_bytes:
             raise self.doc.error(pointer, f"a {width}x{height} image exceeds the limit of {self.options.max_bytes} "
