@@ -269,3 +269,27 @@ def test_deep_and_wide_node_trees_load_without_recursion(tmp_path):
     assert sum(1 for _ in deepest.ancestors()) == depth - 1
     scene.find("n10").visible = False
     assert not scene.visible[scene.index_of(deepest)] and scene.visible[scene.index_of(scene.find("side"))]
+
+
+def test_links_out_of_the_folder_devices_and_pipes_are_refused(box_document, tmp_path):
+    import base64
+    import os
+    document, load = box_document
+    payload = base64.b64decode(document["buffers"][0]["uri"].split(",", 1)[1])
+    secret = tmp_path.parent / f"{tmp_path.name}-secret.bin"
+    secret.write_bytes(payload)
+    (tmp_path / "link.bin").symlink_to(secret)
+    (tmp_path / "zero.bin").symlink_to("/dev/zero")
+    os.mkfifo(tmp_path / "pipe.bin")
+    (tmp_path / "inside.bin").write_bytes(payload)
+    (tmp_path / "near.bin").symlink_to(tmp_path / "inside.bin")
+    cases = {"link.bin": "leaves the asset's folder through a link", "zero.bin": "leaves the asset's folder",
+             "pipe.bin": "is not a regular file"}
+    for name, words in cases.items():
+        with pytest.raises(AssetError) as refused:
+            load(mutate(document, setter("/buffers/0/uri", name)))
+        assert " /buffers/0/uri:" in str(refused.value) and words in str(refused.value)
+    with pytest.raises(AssetError, match="is not a regular file"):  # trusted, yet never read a device
+        load(mutate(document, setter("/buffers/0/uri", "zero.bin")), allow_outside=True)
+    load(mutate(document, setter("/buffers/0/uri", "link.bin")), allow_outside=True)
+    load(mutate(document, setter("/buffers/0/uri", "near.bin")))  # a link that stays inside is fine

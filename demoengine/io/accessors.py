@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import base64
 import binascii
+import os
 import re
+import stat
 from pathlib import Path
 from urllib.parse import unquote, urlparse
 
@@ -75,18 +77,28 @@ def resolve_uri(doc: Document, uri: str, pointer: str, base: Path | None, option
     else:
         path = Path(text)
         outside = path.is_absolute() or bool(drive) or ".." in re.split(r"[\\/]", text)
-    if outside and not options.allow_outside:
-        raise doc.error(pointer, f"URI {uri!r} leaves the asset's folder",
-                        hint="pass LoadOptions(allow_outside=True) if you trust this file")
     path = path if path.is_absolute() else base / path
+    if not options.allow_outside and (outside or not _inside(path, base)):
+        through = "" if outside else " through a link"
+        raise doc.error(pointer, f"URI {uri!r} leaves the asset's folder{through}",
+                        hint="pass LoadOptions(allow_outside=True) if you trust this file")
     try:
-        size = path.stat().st_size
-        if size > size_limit:
-            raise doc.error(pointer, f"{path} has {size} bytes, more than the limit of {size_limit}")
+        status = path.stat()  # follows links: what would be read
+        if not stat.S_ISREG(status.st_mode):
+            raise doc.error(pointer, f"{path} is not a regular file (a device, pipe, socket or folder)",
+                            hint="the file should be the data itself, beside the asset")
+        if status.st_size > size_limit:
+            raise doc.error(pointer, f"{path} has {status.st_size} bytes, more than the limit of {size_limit}")
         return path.read_bytes(), None
     except OSError as exc:
         raise doc.error(pointer, f"cannot read {path} ({exc.strerror or exc})",
                         hint="the file should sit beside the asset") from None
+
+
+def _inside(path: Path, folder: Path) -> bool:
+    """Whether ``path``, its links followed, lies within ``folder`` (links followed too)."""
+    real, root = os.path.realpath(path), os.path.realpath(folder)
+    return os.path.commonpath([real, root]) == root
 
 
 class Buffers:
