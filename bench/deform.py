@@ -53,6 +53,7 @@ from demoengine.render import AmbientOptions, Renderer, View
 from demoengine.render.framing import framing_camera
 from demoengine.render.options import ShadowOptions
 from demoengine.scene import Light, Mesh, Node, Primitive, ShadowSettings
+from timing import median_ms
 
 SHAPE = {"rings": 494, "segments": 99, "joints": 100, "influences": 4, "targets": 50, "active": 8}
 FRAME_STEP = 1 / 30  # seconds of animation a frame
@@ -180,7 +181,7 @@ def pygfx_figures(device, size, frames: int) -> dict:
 def _peer_on(device, gfx, canvas_type, path, size, frames: int) -> dict:
     try:
         peer = _pygfx_loop(gfx, canvas_type, path, size)
-        peer_ms = _median_ms(peer, 2, frames)
+        peer_ms = median_ms(peer, frames, warm=2)
     except Exception as exc:  # the peer's own failure is the figure: report it, do not guess
         return {"measured": False, "why": f"pygfx could not draw the file here: {type(exc).__name__}: "
                                           f"{str(exc).strip().splitlines()[-1][:300]}"}
@@ -189,7 +190,7 @@ def _peer_on(device, gfx, canvas_type, path, size, frames: int) -> dict:
     device.make_current()
     loop = EngineLoop(device, scene, size, shadows=False)
     try:
-        ours = _median_ms(lambda: loop.step(read=True), 3, frames)  # (its figures aside: wall time, as pygfx's)
+        ours = median_ms(lambda: loop.step(read=True), frames, warm=3)  # (its figures aside: wall time, as pygfx's)
     finally:
         loop.release()
     return {"measured": True, "pygfx_ms": peer_ms, "demoengine_ms": ours, "ratio": ours / peer_ms}
@@ -244,17 +245,6 @@ class _LogLines(logging.Handler):
 def _adapter_features() -> set:
     import wgpu
     return set(wgpu.gpu.request_adapter_sync(power_preference="high-performance").features)
-
-
-def _median_ms(function, warm: int, frames: int) -> float:
-    for _ in range(warm):
-        function()
-    times = []
-    for _ in range(frames):
-        start = time.perf_counter()
-        function()
-        times.append((time.perf_counter() - start) * 1e3)
-    return statistics.median(times)
 
 
 def main() -> None:

@@ -18,9 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import statistics
 import tempfile
-import time
 import warnings
 from pathlib import Path
 
@@ -29,6 +27,7 @@ import numpy as np
 from demoengine import io
 from demoengine.geometry import primitives
 from demoengine.scene import Material, Mesh, Node, Primitive, Scene
+from timing import median_ms
 
 
 def write_grid(path: Path, triangles: int) -> int:
@@ -65,13 +64,8 @@ def node_tree_figures(folder: Path, count: int, repeats: int) -> dict:
 
 
 def median_seconds(load, path: Path, repeats: int) -> float:
-    load(path)  # warm the file cache and imports
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        load(path)
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
+    """The median seconds of ``load(path)``, after one load that warms the file cache and imports."""
+    return median_ms(lambda: load(path), repeats) / 1e3
 
 
 def load_trimesh(path: Path):

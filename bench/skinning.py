@@ -32,6 +32,7 @@ import moderngl
 import numpy as np
 
 from demoengine.gpu import Device
+from timing import median_ms
 
 BONES = range(1, 9)
 QUANTITIES = (1, 2, 3)
@@ -217,16 +218,6 @@ def numpy_per_bone(rig: dict, weights: np.ndarray, bones: int, quantities: int) 
     return out
 
 
-def timed(function, repeats: int) -> float:
-    """Median wall time of ``function()`` in milliseconds."""
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        function()
-        times.append((time.perf_counter() - start) * 1e3)
-    return statistics.median(times)
-
-
 # -- the run ------------------------------------------------------------------------------------
 def measure(args) -> dict:
     rig = random_rig(args.vertices)
@@ -256,8 +247,9 @@ def measure(args) -> dict:
     for bones in BONES:
         weights = weights_for(small, bones)
         for quantities in QUANTITIES:
-            accumulated = timed(lambda: numpy_accumulated(small, weights, bones, quantities), args.repeats)
-            per_bone = timed(lambda: numpy_per_bone(small, weights, bones, quantities), args.repeats)
+            accumulated = median_ms(lambda: numpy_accumulated(small, weights, bones, quantities), args.repeats,
+                                    warm=0)
+            per_bone = median_ms(lambda: numpy_per_bone(small, weights, bones, quantities), args.repeats, warm=0)
             figures["numpy"][(bones, quantities)] = (accumulated, per_bone)
     return {"renderer": renderer, "clock": clock, **figures}
 

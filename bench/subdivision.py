@@ -29,7 +29,6 @@ from __future__ import annotations
 import argparse
 import ctypes
 import json
-import statistics
 import time
 
 import numpy as np
@@ -37,6 +36,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from demoengine.geometry.subdivision import ControlMesh, build_patch_table, limit_stencils, stencil_table
+from timing import median_ms
 
 def cube_sphere(divisions: int = 26) -> ControlMesh:
     """A cube of divisions x divisions quads a face, its vertices on the unit sphere."""
@@ -70,16 +70,6 @@ def cube_sphere_arrays(divisions: int = 26) -> tuple[np.ndarray, np.ndarray, np.
     quads[inward] = quads[inward][:, ::-1]  # every quad counter-clockwise seen from outside
     sphere = unique / np.linalg.norm(unique, axis=1, keepdims=True)
     return np.full(len(quads), 4), quads.ravel(), sphere
-
-
-def median_ms(work, repeats: int) -> float:
-    work()
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        work()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times) * 1e3
 
 
 class OpenSubdiv:
