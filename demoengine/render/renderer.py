@@ -178,14 +178,8 @@ class Renderer:
     def render_image(self, view: View, size: tuple[int, int]) -> np.ndarray:
         """Draw ``view`` at ``size`` (width, height) and return (rows, columns, 4)
         uint8 sRGB, top row first. The target is kept for the next call."""
-        samples = self.samples_of(view)
-        target = self._image_target
-        if target is None or target.samples != samples:
-            if target is not None:
-                target.release()
-            target = self._image_target = RenderTarget(self.device, size, color=("srgba8",), depth="depth24",
-                                                       samples=samples, label="image")
-        target.resize(size)
+        target = self._image_target = self._target_like(size, self.samples_of(view), "srgba8", "image",
+                                                        self._image_target)
         self.render(view, target)
         return target.read()
 
@@ -245,13 +239,19 @@ class Renderer:
         """An HDR target (rgba16f colour, depth texture) like the renderer's
         own, with ``samples`` capped by the device: ``reuse`` resized when its
         sample count matches, else a new one (``reuse`` is released)."""
+        return self._target_like(size, samples, "rgba16f", "hdr", reuse)
+
+    def _target_like(self, size, samples: int, color: str, label: str, reuse: RenderTarget | None) -> RenderTarget:
+        """A target of one ``color`` format with depth: ``reuse`` resized when
+        its sample count (capped by the device) matches, else a new one
+        (``reuse`` is released)."""
         samples = min(samples, self.device.capabilities.max_samples)
         if reuse is not None and reuse.samples == samples:
             reuse.resize(size)
             return reuse
         if reuse is not None:
             reuse.release()
-        return RenderTarget(self.device, size, color=("rgba16f",), depth="depth24", samples=samples, label="hdr")
+        return RenderTarget(self.device, size, color=(color,), depth="depth24", samples=samples, label=label)
 
     def release(self) -> None:
         """Free the renderer's GPU objects (programs stay in the device's cache)."""
@@ -367,8 +367,7 @@ class Renderer:
             node, primitive = group.deformer, group.primitive
             pairs = np.zeros((0, 2), dtype=np.float32)
             if primitive.targets:  # the targets' texture now, so a file beyond the device is refused first
-                self.resources.morph_targets(primitive, where=f"node {node.name!r}, mesh {node.mesh.name!r} "
-                                                              f"primitive {node.mesh.primitives.index(primitive)}")
+                self.resources.morph_targets(primitive, node)
                 weights = morph_weights(node, primitive)
                 active = np.flatnonzero(np.abs(weights) > MORPH_WEIGHT_EPSILON)
                 pairs = np.stack([active, weights[active]], axis=1).astype(np.float32)

@@ -182,12 +182,12 @@ class GpuResources:
             self._release_entry(entry)
 
     # -- deformation ----------------------------------------------------------------------------
-    def morph_targets(self, primitive: Primitive, where: str | None = None):
+    def morph_targets(self, primitive: Primitive, node=None):
         """The primitive's morph target deltas as one float texture array:
         layer ``target * L + attribute`` holds one attribute's deltas
         (``morph_attributes``, L of them), a texel a vertex in rows of up to
-        MORPH_ROW vertices. Refused beyond what the device holds, naming
-        ``where`` (the primitive by default)."""
+        MORPH_ROW vertices. Refused beyond what the device holds, naming the
+        ``node`` and mesh that draw it (or the primitive alone)."""
         cached = self._morphs.get(id(primitive))
         if cached is not None and cached[0]() is primitive and cached[1] == primitive.version:
             return cached[2]
@@ -201,7 +201,7 @@ class GpuResources:
         if layers > caps.max_array_layers or height > caps.max_texture_size:
             raise ConfigError(f"{len(primitive.targets)} morph targets of {count} vertices need {layers} layers "
                               f"of {width}x{height} texels; the device holds {caps.max_array_layers} layers of "
-                              f"{caps.max_texture_size} rows", where=where or f"primitive {primitive.name!r}",
+                              f"{caps.max_texture_size} rows", where=_drawn_at(primitive, node),
                               hint=f"at most {caps.max_array_layers // max(1, len(attributes))} targets here")
         data = np.zeros((layers, height * width, 3), dtype=np.float32)
         for t, target in enumerate(primitive.targets):
@@ -354,3 +354,10 @@ def _widen_for_srgb(image: np.ndarray, image_dims: int) -> np.ndarray:
     elif channels == 2:
         image = np.concatenate([np.repeat(image[..., :1], 3, axis=-1), image[..., 1:]], axis=-1)
     return np.ascontiguousarray(image)
+
+
+def _drawn_at(primitive: Primitive, node) -> str:
+    """Where a primitive is drawn, for a message: its node, mesh and index there, or its name."""
+    if node is None or node.mesh is None or primitive not in node.mesh.primitives:
+        return f"primitive {primitive.name!r}"
+    return f"node {node.name!r}, mesh {node.mesh.name!r} primitive {node.mesh.primitives.index(primitive)}"
