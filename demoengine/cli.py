@@ -82,7 +82,6 @@ def _render_image(renderer, scene_name: str, size: tuple[int, int], time: float,
     scene = load(scene_name)
     for playing in chosen_animations(scene.animations, animation, where=scene_name):
         playing.apply(time)
-    scene.update()
     camera = camera_node_of(scene) or framing_camera(scene)  # frames the posed model
     if not any(n.light is not None for n in scene.nodes):
         scene.add(default_sun())

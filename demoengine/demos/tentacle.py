@@ -109,7 +109,10 @@ def _bulges(mesh: primitives.MeshData, count: int) -> list[dict]:
     radius = _radius(v)
     on_tube = (y > 0.0) & (y < HEIGHT) & (np.hypot(x, z) > 1e-6)
     width = 0.08 * HEIGHT
-    rest = _tube_normal(theta, radius, np.zeros_like(theta), np.zeros_like(theta), np.zeros_like(theta))
+    around = np.stack([np.sin(theta), np.zeros_like(theta), np.cos(theta)], -1)
+    tangent_around = np.stack([np.cos(theta), np.zeros_like(theta), -np.sin(theta)], -1)
+    flat = np.zeros_like(theta)
+    rest = _tube_normal(around, tangent_around, radius, flat, flat, flat)
     out = []
     for i in range(count):
         centre = HEIGHT * (0.15 + 0.7 * ((i * 0.618034) % 1.0))
@@ -120,17 +123,15 @@ def _bulges(mesh: primitives.MeshData, count: int) -> list[dict]:
         d = amplitude * fall * wave
         d_theta = -amplitude * fall * lobes * np.sin(lobes * theta + phase)
         d_y = amplitude * fall * wave * (-2.0 * (y - centre) / width ** 2)
-        around = np.stack([np.sin(theta), np.zeros_like(theta), np.cos(theta)], -1)
-        normal = _tube_normal(theta, radius, d, d_theta, d_y)
+        normal = _tube_normal(around, tangent_around, radius, d, d_theta, d_y)
         out.append({"POSITION": (around * d[:, None]).astype(np.float32),
                     "NORMAL": np.where(on_tube[:, None], normal - rest, 0.0).astype(np.float32)})
     return out
 
 
-def _tube_normal(theta, radius, d, d_theta, d_y) -> np.ndarray:
-    """The unit normal of p(theta, y) = (radius(y) + d) * around(theta) + y * up."""
-    around = np.stack([np.sin(theta), np.zeros_like(theta), np.cos(theta)], -1)
-    tangent_around = np.stack([np.cos(theta), np.zeros_like(theta), -np.sin(theta)], -1)
+def _tube_normal(around, tangent_around, radius, d, d_theta, d_y) -> np.ndarray:
+    """The unit normal of p(theta, y) = (radius(y) + d) * around(theta) + y * up,
+    given around(theta) and its derivative."""
     slope = -0.8 * RADIUS / HEIGHT
     p_theta = (radius + d)[:, None] * tangent_around + d_theta[:, None] * around
     p_y = (slope + d_y)[:, None] * around + np.array([0.0, 1.0, 0.0])

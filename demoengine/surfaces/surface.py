@@ -69,19 +69,18 @@ class Surface:
 
     def param(self, name: str) -> Param:
         """The declaration of parameter ``name``."""
-        try:
-            return self._params[name]
-        except KeyError:
-            raise ConfigError(f"surface {self.name!r} has no parameter {name!r}",
-                              hint="parameters: " + (", ".join(self._params) or "none")) from None
+        return self._declared(self._params, name, "parameter", "parameters")
 
     def slot(self, name: str) -> TextureSlot:
         """The declaration of texture slot ``name``."""
+        return self._declared(self._slots, name, "texture slot", "slots")
+
+    def _declared(self, table: dict, name: str, what: str, listed: str):
         try:
-            return self._slots[name]
+            return table[name]
         except KeyError:
-            raise ConfigError(f"surface {self.name!r} has no texture slot {name!r}",
-                              hint="slots: " + (", ".join(self._slots) or "none")) from None
+            raise ConfigError(f"surface {self.name!r} has no {what} {name!r}",
+                              hint=f"{listed}: " + (", ".join(table) or "none")) from None
 
     @property
     def instance_params(self) -> tuple[Param, ...]:
