@@ -156,3 +156,11 @@ def test_procedural_textures():
     assert band[3, 0].tolist() == [255, 0, 0, 255] and band[3, 7].tolist() == [0, 0, 255, 255]
     with pytest.raises(ConfigError):
         wood_planks(60, 7)
+
+
+def test_normalized_integers_become_the_fractions_gltf_defines():
+    from demoengine.normalized import to_fractions
+    np.testing.assert_array_equal(to_fractions(np.array([0, 51, 255], np.uint8)), np.float32([0.0, 0.2, 1.0]))
+    np.testing.assert_array_equal(to_fractions(np.array([-128, -127, 0, 127], np.int8)),
+                                  np.float32([-1.0, -1.0, 0.0, 1.0]))  # -128 clamps to -1
+    assert to_fractions(np.array([65535], np.uint16), np.float64).dtype == np.float64

@@ -10,6 +10,7 @@ import moderngl
 import numpy as np
 
 from ..errors import ConfigError
+from ..normalized import to_fractions
 from .device import Device
 
 _MODES = {
@@ -79,8 +80,7 @@ def vertex_data(array: np.ndarray, *, normalized: bool = False) -> tuple[np.ndar
         return np.ascontiguousarray(array), VertexFormat(components, scalar)
     if scalar in _NORMALIZED:
         return np.ascontiguousarray(array), VertexFormat(components, scalar, normalized=True)
-    peak = np.iinfo(array.dtype).max
-    return np.maximum(array / peak, -1.0).astype(np.float32), VertexFormat(components)
+    return to_fractions(array, np.float64).astype(np.float32), VertexFormat(components)
 
 
 def _as_bytes(data) -> memoryview:

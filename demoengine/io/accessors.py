@@ -17,6 +17,7 @@ from urllib.parse import unquote, urlparse
 import numpy as np
 
 from ..errors import ConfigError
+from ..normalized import to_fractions
 from .document import Document
 from .options import LoadOptions
 
@@ -198,7 +199,7 @@ class Buffers:
         if "sparse" in accessor:
             self._apply_sparse(accessor["sparse"], f"{pointer}/sparse", flat, count, component, shape)
         if normalize and normalized:
-            flat = _normalized_to_float(flat)
+            flat = to_fractions(flat)
         if len(shape) == 2:
             flat = np.ascontiguousarray(flat.transpose(0, 2, 1))  # glTF stores matrices by column
         return flat[:, 0] if shape == (1,) else flat
@@ -252,12 +253,6 @@ class Buffers:
             raise doc.error(pointer, f"needs {offset + size} bytes but buffer view {view_index} has {len(data)}")
         array = np.frombuffer(data, dtype=dtype, count=count * int(np.prod(shape)), offset=offset)
         return array.astype(dtype.newbyteorder("=")).reshape((count,) + shape)
-
-
-def _normalized_to_float(array: np.ndarray) -> np.ndarray:
-    info = np.iinfo(array.dtype)
-    scaled = array.astype(np.float32) / info.max
-    return np.maximum(scaled, -1.0) if info.min < 0 else scaled
 
 
 class BufferWriter:

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from ..errors import ConfigError
 from ..geometry.bounds import transform_boxes
 from ..geometry.deform import morph, skin, skin_matrices
+from ..normalized import to_fractions
 
 #: The attributes morph targets and skinning move.
 DEFORMED = ("POSITION", "NORMAL", "TANGENT")
@@ -82,7 +83,7 @@ def influences(primitive) -> tuple[np.ndarray, np.ndarray]:
 def weight_fractions(weights: np.ndarray) -> np.ndarray:
     """Skin weights as the fractions they stand for (normalized integers divided out), float64."""
     if weights.dtype.kind in "iu":
-        return weights.astype(np.float64) / np.iinfo(weights.dtype).max
+        return to_fractions(weights, np.float64)
     return weights.astype(np.float64)
 
 
