@@ -63,7 +63,16 @@ class ParameterError(ShaderError):
 
 
 class AssetError(DemoEngineError):
-    """A scene file, image or other asset is missing or malformed."""
+    """A scene file, image or other asset is missing or malformed.
+
+    ``pointer`` is the JSON pointer of the problem inside a glTF document
+    (``/accessors/3/count``), when there is one; ``where`` then holds the file
+    and the pointer."""
+
+    def __init__(self, what: str, *, where: str | None = None, hint: str | None = None,
+                 pointer: str | None = None):
+        self.pointer = pointer
+        super().__init__(what, where=where, hint=hint)
 
 
 class ConfigError(DemoEngineError):

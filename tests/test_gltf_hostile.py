@@ -81,7 +81,8 @@ CASES = [
     ("/meshes/0/primitives/0/attributes/POSITION", "zero", "/meshes/0/primitives/0/attributes/POSITION", "index"),
     ("/meshes/0/primitives/0/attributes/TEXCOORD_0", 2, "/meshes/0/primitives/0", "TEXCOORD_0"),
     ("/meshes/0/primitives/0/mode", 9, "/meshes/0/primitives/0/mode", "out of range"),
-    ("/meshes/0/primitives/0/indices", 1, "/meshes/0/primitives/0/indices", "unsigned"),
+    ("/meshes/0/primitives/0/indices", 1, "/meshes/0/primitives/0/indices", "used for indices, but buffer view 0 "
+     "has target 34962"),
     ("/nodes/0/mesh", 5, "/nodes/0/mesh", "out of range"),
     ("/nodes/0/children", [0], "/nodes/0/children/0", "own child"),
     ("/nodes/0/children", [1], "/scenes/0/nodes/1", "not a root"),

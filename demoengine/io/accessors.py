@@ -18,6 +18,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..normalized import to_fractions
+from .budget import Budget
 from .document import Document
 from .options import LoadOptions
 
@@ -28,6 +29,8 @@ TYPE_SHAPES = {"SCALAR": (1,), "VEC2": (2,), "VEC3": (3,), "VEC4": (4,), "MAT2":
                "MAT4": (4, 4)}
 SHAPE_TYPES = {(1,): "SCALAR", (2,): "VEC2", (3,): "VEC3", (4,): "VEC4", (2, 2): "MAT2", (3, 3): "MAT3",
                (4, 4): "MAT4"}
+ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER = 34962, 34963
+VIEW_TARGETS = (ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER)
 #: The MIME types glTF allows for a buffer's data URI.
 BUFFER_TYPES = ("application/octet-stream", "application/gltf-buffer")
 _DATA_URI = re.compile(r"^data:([^;,]*)(;base64)?,(.*)$", re.S)
@@ -105,22 +108,18 @@ def _inside(path: Path, folder: Path) -> bool:
 class Buffers:
     """The asset's buffers and views, read on first use, and its accessors."""
 
-    def __init__(self, doc: Document, base: Path | None, binary: bytes | None, options: LoadOptions):
+    def __init__(self, doc: Document, base: Path | None, binary: memoryview | None, options: LoadOptions,
+                 budget: Budget):
         self.doc = doc
         self.base = base
         self.binary = binary
         self.options = options
-        self._buffers: dict[int, bytes] = {}
+        self.budget = budget
+        self._buffers: dict[int, memoryview] = {}
         self._accessors: dict[tuple[int, bool], np.ndarray] = {}
-        total = 0
-        for i, buffer in enumerate(doc.array("buffers")):
-            total += doc.integer(buffer, "byteLength", f"/buffers/{i}", minimum=1)
-            if total > options.max_bytes:
-                raise doc.error(f"/buffers/{i}/byteLength", f"the buffers add up to more than the limit of "
-                                f"{options.max_bytes} bytes", hint="raise LoadOptions.max_bytes if it is genuine")
 
-    def buffer(self, index: int) -> bytes:
-        """A buffer's bytes, exactly byteLength long."""
+    def buffer(self, index: int) -> memoryview:
+        """A buffer's bytes, exactly byteLength long, charged to the budget when first read."""
         if index in self._buffers:
             return self._buffers[index]
         doc, pointer = self.doc, f"/buffers/{index}"
@@ -130,15 +129,17 @@ class Buffers:
         if uri is None:
             if index != 0 or self.binary is None:
                 raise doc.error(pointer, "a buffer without a URI needs the GLB's BIN chunk (only buffer 0)")
-            data = self.binary
+            data = self.binary  # part of the file, already charged
         else:
-            data, mime = resolve_uri(doc, uri, f"{pointer}/uri", self.base, self.options, self.options.max_bytes)
+            self.budget.charge(length, f"{pointer}/byteLength", f"buffer {index}")
+            data, mime = resolve_uri(doc, uri, f"{pointer}/uri", self.base, self.options, self.budget.left + length)
+            self.budget.charge(max(0, len(data) - length), f"{pointer}/uri", f"the rest of buffer {index}'s data")
             if mime is not None and mime not in BUFFER_TYPES:
                 raise doc.error(f"{pointer}/uri", f"a buffer's data URI has the MIME type {mime!r}",
                                 hint="use " + " or ".join(BUFFER_TYPES))
         if len(data) < length:
             raise doc.error(f"{pointer}/byteLength", f"says {length} bytes but the data has {len(data)}")
-        self._buffers[index] = data[:length]
+        self._buffers[index] = memoryview(data)[:length]
         return self._buffers[index]
 
     def view(self, index: int) -> tuple[memoryview, int | None]:
@@ -149,20 +150,36 @@ class Buffers:
         offset = doc.integer(view, "byteOffset", pointer, 0)
         length = doc.integer(view, "byteLength", pointer, minimum=1)
         stride = doc.integer(view, "byteStride", pointer, None, minimum=4, maximum=252)
-        if stride is not None and stride % 4:
-            raise doc.error(f"{pointer}/byteStride", f"{stride} is not a multiple of 4")
-        buffer_length = doc.array("buffers")[buffer]["byteLength"]
-        if offset + length > buffer_length:
+        target = doc.get(view, "target", pointer, int, None)
+        if target is not None and target not in VIEW_TARGETS:
+            raise doc.error(f"{pointer}/target", f"{target} is not ARRAY_BUFFER (34962) or ELEMENT_ARRAY_BUFFER "
+                            "(34963)")
+        if stride is not None:
+            if stride % 4:
+                raise doc.error(f"{pointer}/byteStride", f"{stride} is not a multiple of 4")
+            if stride > length:
+                raise doc.error(f"{pointer}/byteStride", f"a stride of {stride} is longer than the view's "
+                                f"{length} bytes")
+            if target == ELEMENT_ARRAY_BUFFER:
+                raise doc.error(f"{pointer}/byteStride", "a view of indices (target 34963) has no byte stride")
+        data = self.buffer(buffer)
+        if offset + length > len(data):
             raise doc.error(pointer, f"bytes {offset}..{offset + length} run past buffer {buffer} "
-                            f"({buffer_length} bytes)")
-        data = memoryview(self.buffer(buffer))[offset:offset + length]
-        return data, stride
+                            f"({len(data)} bytes)")
+        return data[offset:offset + length], stride
+
+    def view_target(self, index: int) -> int | None:
+        """What a buffer view says it holds: ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER or None."""
+        view = self.doc.array("bufferViews")[index]
+        target = view.get("target")
+        return target if target in VIEW_TARGETS else None
 
     def accessor(self, index: int, *, normalize: bool = False) -> np.ndarray:
         """Accessor ``index`` as an array: (count,) for SCALAR, (count, n) for
         vectors, (count, n, n) matrices in the engine's row-major use (glTF
         stores columns). ``normalize`` turns normalized integers into floats."""
-        key = (index, normalize)
+        normalize = normalize and self.doc.array("accessors")[index].get("normalized") is True
+        key = (index, normalize)  # float and plain integer accessors are decoded once for both uses
         if key not in self._accessors:
             self._accessors[key] = self._decode(index, normalize)
         return self._accessors[key]
@@ -183,9 +200,10 @@ class Buffers:
         if normalized and component_type in (5125, 5126):
             raise doc.error(f"{pointer}/normalized", "only 8- and 16-bit integers can be normalized")
         element, column = element_layout(component, shape)
-        if count * element > self.options.max_bytes:
-            raise doc.error(f"{pointer}/count", f"{count} elements of {element} bytes exceed the limit of "
-                            f"{self.options.max_bytes} bytes")
+        decoded = count * int(np.prod(shape)) * component.itemsize
+        fractions = decoded * 4 // component.itemsize if normalize and normalized else 0  # a float32 copy
+        transposed = (fractions or decoded) if len(shape) == 2 else 0  # matrices turned row-major: a copy
+        self.budget.charge(decoded + fractions + transposed, f"{pointer}/count", f"accessor {index} ({count} x {kind})")
         offset = doc.integer(accessor, "byteOffset", pointer, 0)
         if offset % component.itemsize:
             raise doc.error(f"{pointer}/byteOffset", f"{offset} is not a multiple of the component size")
@@ -198,6 +216,12 @@ class Buffers:
             flat = self._strided(view_index, offset, count, component, shape, element, column, pointer)
         if "sparse" in accessor:
             self._apply_sparse(accessor["sparse"], f"{pointer}/sparse", flat, count, component, shape)
+        if component.kind == "f":
+            finite = np.isfinite(flat.reshape(count, -1)).all(axis=1)
+            if not finite.all():
+                bad = int(np.argmin(finite))
+                raise doc.error(pointer, f"element {bad} (and {int(count - finite.sum()) - 1} more) is NaN or "
+                                "infinite", hint="the exporter wrote invalid numbers; fix or re-export the model")
         if normalize and normalized:
             flat = to_fractions(flat)
         if len(shape) == 2:
@@ -251,6 +275,7 @@ class Buffers:
         size = count * int(np.prod(shape)) * dtype.itemsize
         if offset + size > len(data):
             raise doc.error(pointer, f"needs {offset + size} bytes but buffer view {view_index} has {len(data)}")
+        self.budget.charge(size * (1 + 8 // dtype.itemsize), pointer, "a sparse accessor's indices or values")
         array = np.frombuffer(data, dtype=dtype, count=count * int(np.prod(shape)), offset=offset)
         return array.astype(dtype.newbyteorder("=")).reshape((count,) + shape)
 

@@ -8,20 +8,32 @@ import json
 import struct
 
 from ..errors import AssetError
+from .extensions import warn
 
 GLB_MAGIC = 0x46546C67  # b"glTF"
 CHUNK_JSON = 0x4E4F534A
 CHUNK_BIN = 0x004E4942
 
 
+class _NotJSON(ValueError):
+    """NaN or Infinity, which Python's parser accepts and JSON does not."""
+
+
+def _refuse_constant(name: str):
+    raise _NotJSON(name)
+
+
 def parse_json(text: bytes | str, where: str) -> dict:
     """The document's JSON object; syntax errors name the line and column."""
     try:
-        if isinstance(text, bytes):
-            text = text.decode("utf-8")
-        document = json.loads(text)
+        if isinstance(text, (bytes, memoryview)):
+            text = bytes(text).decode("utf-8")
+        document = json.loads(text, parse_constant=_refuse_constant)
     except UnicodeDecodeError as exc:
         raise AssetError(f"the JSON is not UTF-8 (byte {exc.start})", where=where) from None
+    except _NotJSON as exc:
+        raise AssetError(f"the JSON holds {exc}, which is not a JSON number", where=where,
+                         hint="the exporter wrote invalid numbers") from None
     except json.JSONDecodeError as exc:
         raise AssetError(f"invalid JSON: {exc.msg} at line {exc.lineno}, column {exc.colno}", where=where,
                          hint="the file is damaged or not glTF") from None
@@ -32,20 +44,24 @@ def parse_json(text: bytes | str, where: str) -> dict:
     return document
 
 
-def split_glb(data: bytes, where: str) -> tuple[dict, bytes | None]:
-    """Validate a GLB and return its JSON object and BIN chunk (None if absent)."""
+def split_glb(data: bytes, where: str) -> tuple[dict, memoryview | None]:
+    """Validate a GLB and return its JSON object and BIN chunk (None if absent;
+    a view into ``data``, not a copy). Bytes after the length the header
+    gives (padding some tools add) are ignored with a warning."""
     if len(data) < 12:
         raise AssetError(f"a GLB needs a 12-byte header, the file has {len(data)} bytes", where=where)
     magic, version, length = struct.unpack_from("<III", data, 0)
     if magic != GLB_MAGIC:
-        raise AssetError(f"wrong GLB magic {data[:4]!r} (expected b'glTF')", where=where,
+        raise AssetError(f"wrong GLB magic {bytes(data[:4])!r} (expected b'glTF')", where=where,
                          hint="is this a .gltf JSON file with a .glb name?")
     if version != 2:
         raise AssetError(f"GLB version {version} is not supported (only 2)", where=where)
-    if length != len(data):
+    if length > len(data):
         raise AssetError(f"the GLB header says {length} bytes but the file has {len(data)}", where=where,
-                         hint="the file is truncated or has trailing data")
-    offset, chunks = 12, []
+                         hint="the file is truncated")
+    if length < len(data):
+        warn(f"{where}: {len(data) - length} bytes after the GLB's declared length of {length} are ignored")
+    offset, chunks, view = 12, [], memoryview(data)
     while offset < length:
         if offset + 8 > length:
             raise AssetError(f"truncated chunk header at byte {offset}", where=where)
@@ -54,16 +70,17 @@ def split_glb(data: bytes, where: str) -> tuple[dict, bytes | None]:
             raise AssetError(f"chunk at byte {offset} is {size} bytes, not a multiple of 4", where=where)
         if offset + 8 + size > length:
             raise AssetError(f"chunk at byte {offset} claims {size} bytes, past the end of the file", where=where)
-        chunks.append((kind, data[offset + 8:offset + 8 + size], offset))
+        chunks.append((kind, view[offset + 8:offset + 8 + size], offset))
         offset += 8 + size
     if not chunks or chunks[0][0] != CHUNK_JSON:
         raise AssetError("the first GLB chunk must be JSON", where=where)
-    document = parse_json(chunks[0][1].rstrip(b" \x00"), f"{where} (JSON chunk)")
+    document = parse_json(bytes(chunks[0][1]).rstrip(b" \x00"), f"{where} (JSON chunk)")
     binary = None
-    for kind, payload, at in chunks[1:]:
+    for number, (kind, payload, at) in enumerate(chunks[1:], start=1):
         if kind == CHUNK_BIN:
-            if binary is not None:
-                raise AssetError(f"a second BIN chunk at byte {at}", where=where)
+            if number != 1:
+                raise AssetError(f"the BIN chunk at byte {at} is chunk {number}; it must follow the JSON chunk",
+                                 where=where)
             binary = payload
         elif kind == CHUNK_JSON:
             raise AssetError(f"a second JSON chunk at byte {at}", where=where)

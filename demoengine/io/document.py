@@ -1,12 +1,17 @@
 """Typed, pointer-aware reads of a glTF JSON document: every value taken
 from the file is checked for presence, type and range, and an error names
-its JSON pointer (``/accessors/3/count``)."""
+its JSON pointer (``/accessors/3/count``). Every index read is recorded,
+so that what nothing refers to can be reported."""
 
 from __future__ import annotations
+
+import math
 
 from ..errors import AssetError
 
 _MISSING = object()
+#: The largest magnitude a JSON number may have: everything ends up in float32 on the GPU.
+FLOAT32_MAX = 3.4028234663852886e38
 _TYPE_NAMES = {dict: "an object", list: "an array", str: "a string", bool: "a boolean",
                int: "an integer", float: "a number"}
 
@@ -18,10 +23,11 @@ class Document:
         self.json = json
         self.where = where
         self._arrays: dict[str, list] = {}  # top-level arrays, each checked once
+        self.used: dict[str, set[int]] = {}  # array name -> the indices something refers to
 
     def error(self, pointer: str, what: str, hint: str | None = None) -> AssetError:
         """An AssetError at ``pointer``."""
-        return AssetError(what, where=f"{self.where} {pointer}", hint=hint)
+        return AssetError(what, where=f"{self.where} {pointer}", hint=hint, pointer=pointer)
 
     def get(self, obj: dict, key: str, pointer: str, kind, default=_MISSING):
         """``obj[key]`` checked to be of ``kind`` (a type or tuple); ``default``
@@ -56,9 +62,15 @@ class Document:
         value = self.get(obj, key, pointer, float, default)
         if value is default and default is not _MISSING:
             return value
+        return self.finite(value, f"{pointer}/{key}")
+
+    def finite(self, value, pointer: str) -> float:
+        """``value`` as a float, refused when it is not finite or beyond float32's range."""
+        if isinstance(value, int) and abs(value) > FLOAT32_MAX:  # float() of a huge int overflows
+            value = math.copysign(math.inf, value)
         value = float(value)
-        if value != value or value in (float("inf"), float("-inf")):
-            raise self.error(f"{pointer}/{key}", "must be a finite number")
+        if not math.isfinite(value) or abs(value) > FLOAT32_MAX:
+            raise self.error(pointer, f"{value!r} is not a finite number within float32's range (±3.4e38)")
         return value
 
     def numbers(self, obj: dict, key: str, pointer: str, length: int | None, default=_MISSING) -> list[float]:
@@ -69,10 +81,9 @@ class Document:
         if length is not None and len(value) != length:
             raise self.error(f"{pointer}/{key}", f"must hold {length} numbers, not {len(value)}")
         for i, item in enumerate(value):
-            if isinstance(item, bool) or not isinstance(item, (int, float)) or item != item \
-                    or item in (float("inf"), float("-inf")):
-                raise self.error(f"{pointer}/{key}/{i}", "must be a finite number")
-        return [float(v) for v in value]
+            if isinstance(item, bool) or not isinstance(item, (int, float)):
+                raise self.error(f"{pointer}/{key}/{i}", "must be a number")
+        return [self.finite(v, f"{pointer}/{key}/{i}") for v in value]
 
     def array(self, name: str) -> list:
         """A top-level array (empty when absent), every item an object."""
@@ -90,9 +101,16 @@ class Document:
         value = self.get(obj, key, pointer, int, default)
         if value is default and default is not _MISSING:
             return value
+        return self.reference(value, f"{pointer}/{key}", array)
+
+    def reference(self, value, pointer: str, array: str) -> int:
+        """``value`` checked to be an index into the top-level ``array``, and recorded as used."""
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.error(pointer, "must be an index (an integer)")
         count = len(self.array(array))
         if not 0 <= value < count:
-            raise self.error(f"{pointer}/{key}", f"index {value} is out of range: there are {count} {array}")
+            raise self.error(pointer, f"index {value} is out of range: there are {count} {array}")
+        self.used.setdefault(array, set()).add(value)
         return value
 
     def extensions(self, obj: dict, pointer: str) -> dict:

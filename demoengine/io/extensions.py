@@ -22,12 +22,18 @@ ENGINE_PREFIX = "DEMOENGINE_"
 
 
 class AssetWarning(UserWarning):
-    """Something in a file the engine keeps without understanding, or cannot keep."""
+    """Something in a file the engine keeps without understanding, cannot keep,
+    or reads although it is not as the specification asks. ``pointer`` is the
+    JSON pointer it concerns, when there is one."""
+
+    def __init__(self, message: str, pointer: str | None = None):
+        super().__init__(message)
+        self.pointer = pointer
 
 
-def warn(message: str) -> None:
+def warn(message: str, pointer: str | None = None) -> None:
     """Report something kept or dropped while reading or writing a file."""
-    warnings.warn(message, AssetWarning, stacklevel=4)
+    warnings.warn(AssetWarning(message, pointer), stacklevel=4)
 
 
 # Animatable properties: the pointer below the object's index -> the scene

@@ -11,6 +11,7 @@ from __future__ import annotations
 import io
 import json
 import math
+import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -23,8 +24,9 @@ from ..scene import (MODES, Animation, AnimationSampler, Camera, Channel, Light,
                      Scene, ShadowSettings, Skin, SubdivisionSurface, Texture, TextureRef, TextureSampler)
 from ..scene.material import decode_image
 from ..scene.pose import weight_fractions
-from .accessors import Buffers, resolve_uri
+from .accessors import ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER, SHAPE_TYPES, Buffers, resolve_uri
 from .container import GLB_MAGIC, parse_json, split_glb
+from .budget import Budget
 from .document import Document
 from .extensions import SUPPORTED, pointer_target, warn
 from .options import LoadOptions
@@ -40,8 +42,9 @@ _IMAGE_TYPES = ("image/png", "image/jpeg")
 @dataclass
 class Asset:
     """Everything a glTF file holds, as scene objects: its scenes (each with
-    its own nodes), the default scene's index, and what the file says about
-    itself."""
+    its own nodes), the default scene's index, every mesh, material, camera
+    and light of the file (whether a scene uses it or not: a file may be a
+    library without scenes), and what the file says about itself."""
 
     scenes: list[Scene]
     default_scene: int | None = None
@@ -50,27 +53,73 @@ class Asset:
     extensions_used: list[str] = field(default_factory=list)
     extensions: dict = field(default_factory=dict)
     extras: dict = field(default_factory=dict)
+    meshes: list[Mesh] = field(default_factory=list)
+    materials: list[Material] = field(default_factory=list)
+    cameras: list[Camera] = field(default_factory=list)
+    lights: list[Light] = field(default_factory=list)
+    where: str = ""
 
     @property
     def scene(self) -> Scene:
         """The default scene, or the first."""
         if not self.scenes:
-            raise AssetError("the file holds no scene")
+            raise AssetError(f"the file holds no scene, only a library of {len(self.meshes)} meshes and "
+                             f"{len(self.materials)} materials", where=self.where or None,
+                             hint="use asset.meshes and asset.materials, or asset.library_scene() for a scene "
+                                  "that shows every mesh")
         return self.scenes[self.default_scene or 0]
 
+    def library_scene(self, gap: float = 0.25) -> Scene:
+        """A scene showing every mesh of the file on a node of its own, side by
+        side along +x with ``gap`` times the largest mesh's size between them
+        (the meshes of a library are not meant to overlap)."""
+        boxes = [_mesh_bounds(mesh) for mesh in self.meshes]
+        sizes = [float(np.max(high - low)) for low, high in boxes if low is not None]
+        step = max(sizes, default=1.0) * gap
+        nodes, x = [], 0.0
+        for mesh, (low, high) in zip(self.meshes, boxes):
+            if low is None:
+                nodes.append(Node(mesh.name, mesh=mesh))
+                continue
+            nodes.append(Node(mesh.name, mesh=mesh, translation=(x - float(low[0]), 0.0, 0.0)))
+            x += float(high[0] - low[0]) + step
+        return Scene(nodes, name="library")
 
-def read_asset(source: str | Path | bytes, options: LoadOptions = LoadOptions()) -> Asset:
-    """Read a .gltf or .glb file (a path, or the bytes of one)."""
+
+def _mesh_bounds(mesh: Mesh) -> tuple[np.ndarray | None, np.ndarray | None]:
+    if not mesh.primitives:
+        return None, None
+    lows, highs = zip(*(p.bounds for p in mesh.primitives))
+    return np.min(lows, axis=0), np.max(highs, axis=0)
+
+
+@dataclass
+class Opened:
+    """A file's container taken apart: its document, the folder its URIs are
+    relative to, the GLB's BIN chunk, and the byte budget already charged
+    for the file itself."""
+
+    doc: Document
+    base: Path | None
+    binary: memoryview | None
+    budget: Budget
+
+
+def open_container(source: str | Path | bytes, options: LoadOptions) -> Opened:
+    """Read a .gltf or .glb file (a path, or the bytes of one) as far as its JSON."""
     if isinstance(source, (bytes, bytearray)):
         data, where, base = bytes(source), "<bytes>", None
     else:
         path = Path(source)
         where, base = str(path), path.parent
         try:
-            size = path.stat().st_size
+            status = path.stat()
+            if not stat.S_ISREG(status.st_mode):
+                raise AssetError("cannot read the file (it is a folder, device, pipe or socket)", where=where)
+            size = status.st_size
             if size > options.max_bytes:
                 raise AssetError(f"the file has {size} bytes, more than the limit of {options.max_bytes}",
-                                 where=where)
+                                 where=where, hint="raise LoadOptions.max_bytes if the file is genuine")
             data = path.read_bytes()
         except OSError as exc:
             raise AssetError(f"cannot read the file ({exc.strerror or exc})", where=where) from None
@@ -79,23 +128,79 @@ def read_asset(source: str | Path | bytes, options: LoadOptions = LoadOptions())
         document, binary = split_glb(data, where)
     else:
         document, binary = parse_json(data, where), None
-    return _Reader(Document(document, where), base, binary, options).run()
+    doc = Document(document, where)
+    budget = Budget(doc, options.max_bytes)
+    budget.charge(len(data), "", "the file")
+    return Opened(doc, base, binary, budget)
 
 
-class _Reader:
-    def __init__(self, doc: Document, base: Path | None, binary: bytes | None, options: LoadOptions):
-        self.doc = doc
+def read_asset(source: str | Path | bytes, options: LoadOptions = LoadOptions()) -> Asset:
+    """Read a .gltf or .glb file (a path, or the bytes of one): the whole
+    document is checked (see :mod:`demoengine.io.validation`), then built."""
+    return Reader(open_container(source, options), options).asset()
+
+
+class _Failed(AssetError):
+    """Something depends on an object whose own error is already reported."""
+
+
+class Reader:
+    """The validation pass and the build: every object of every top-level
+    array is checked in :data:`PASS` order, whether a scene uses it or not,
+    then the scenes are built from what was checked. With a ``report`` the
+    pass goes on after an error (each object that fails is recorded there
+    and left out); without one the first error is raised."""
+
+    def __init__(self, opened: Opened, options: LoadOptions, report=None):
+        self.doc = doc = opened.doc
         self.options = options
-        self.base = base
-        self._check_asset()
-        self.buffers = Buffers(doc, base, binary, options)
-        self._images: dict[int, tuple[bytes | None, str | None, np.ndarray]] = {}
-        self._textures: dict[tuple[int, str], Texture] = {}
-        self.materials = [self._material(i, m) for i, m in enumerate(doc.array("materials"))]
-        self.meshes = [self._mesh(i, m) for i, m in enumerate(doc.array("meshes"))]
-        self.cameras = [self._camera(i, c) for i, c in enumerate(doc.array("cameras"))]
-        self.lights = self._lights()
-        self._check_node_tree()
+        self.base = opened.base
+        self.report = report
+        self.budget = opened.budget
+        self.buffers = Buffers(doc, opened.base, opened.binary, options, opened.budget)
+        self._images: dict[int, tuple[bytes, str | None, np.ndarray]] = {}
+        self._decoded: dict[tuple, tuple[bytes, str | None, np.ndarray]] = {}  # by source: one decode each
+        self._textures: dict[tuple, Texture] = {}
+        self._samplers: dict[tuple[int, int], AnimationSampler] = {}
+        self._sampler_arrays: dict[tuple[int, int], tuple[np.ndarray, np.ndarray, str]] = {}
+        self.checked: dict[str, list] = {name: [] for name, _ in PASS if not name.startswith("/")}
+        self.checked["lights"] = []
+        self.extensions_used: list[str] = []
+        self.default: int | None = None
+        self.parent: list[int] | None = None  # set by the hierarchy's check
+        self.children: list[list[int]] = []
+        for name, check in PASS:
+            if name.startswith("/"):
+                self._guard(lambda: check(self))
+            else:
+                self.checked[name] = self._each(name, check)
+
+    # -- running the pass -----------------------------------------------------------
+    def _guard(self, work):
+        """``work()``, or None with its error recorded when collecting."""
+        try:
+            return work()
+        except AssetError as exc:
+            if self.report is None:
+                raise
+            if not isinstance(exc, _Failed):
+                self.report.error(exc)
+            return None
+
+    def _each(self, name: str, check) -> list:
+        """``check(self, index, item)`` for every item of top-level array ``name``."""
+        items = self._guard(lambda: self.doc.array(name)) or []
+        return [self._guard(lambda: check(self, i, item)) for i, item in enumerate(items)]
+
+    def _get(self, name: str, index: int):
+        """The checked object ``index`` of array ``name``; _Failed when its check failed."""
+        value = self.checked[name][index]
+        if value is None:
+            raise _Failed(f"/{name}/{index} is invalid", pointer=f"/{name}/{index}")
+        return value
+
+    def _warn(self, pointer: str, what: str) -> None:
+        warn(f"{self.doc.where} {pointer}: {what}", pointer)
 
     # -- the document ---------------------------------------------------------------
     def _check_asset(self) -> None:
@@ -116,10 +221,10 @@ class _Reader:
                 raise doc.error(f"/extensionsRequired/{i}", f"the file requires extension {name!r}, which the "
                                 "engine does not support", hint="supported: " + ", ".join(sorted(SUPPORTED)))
         self.extensions_used = list(doc.get(doc.json, "extensionsUsed", "", list, []))
-        for name in self.extensions_used:
+        for i, name in enumerate(self.extensions_used):
             if name not in SUPPORTED:
-                warn(f"{doc.where}: extension {name!r} is not understood; where it sits on a node, mesh, "
-                     "material, camera, light or scene it is kept for saving, elsewhere it is dropped")
+                self._warn(f"/extensionsUsed/{i}", f"extension {name!r} is not understood; where it sits on a node, "
+                           "mesh, material, camera, light or scene it is kept for saving, elsewhere it is dropped")
 
     def _unknown_extensions(self, obj: dict, pointer: str) -> dict:
         return {k: v for k, v in self.doc.extensions(obj, pointer).items() if k not in SUPPORTED}
@@ -131,31 +236,50 @@ class _Reader:
         except ConfigError as exc:
             raise self.doc.error(pointer, exc.what, exc.hint) from None
 
-    # -- images, samplers, textures ----------------------------------------------------
-    def _image(self, index: int) -> tuple[bytes | None, str | None, np.ndarray]:
-        if index in self._images:
-            return self._images[index]
+    # -- buffers, images, samplers, textures ------------------------------------------
+    def _check_buffer(self, index: int, _) -> memoryview:
+        return self.buffers.buffer(index)
+
+    def _check_view(self, index: int, _) -> tuple[memoryview, int | None]:
+        return self.buffers.view(index)
+
+    def _check_accessor(self, index: int, _) -> np.ndarray:
+        return self.buffers.accessor(index)
+
+    def _image(self, index: int, image: dict) -> tuple[bytes, str | None, np.ndarray]:
+        """An image's encoded bytes, MIME type and pixels. Images with the same
+        source (one URI, one buffer view) are decoded once and charged once."""
         doc, pointer = self.doc, f"/images/{index}"
-        image = doc.array("images")[index]
         mime = doc.get(image, "mimeType", pointer, str, None)
         if "uri" in image and "bufferView" in image:
             raise doc.error(pointer, "an image has a uri or a bufferView, not both")
         if "uri" in image:
-            encoded, data_mime = resolve_uri(doc, doc.get(image, "uri", pointer, str), f"{pointer}/uri", self.base,
-                                             self.options, self.options.max_bytes)
-            mime = mime or data_mime
+            uri = doc.get(image, "uri", pointer, str)
+            source = ("uri", uri)
         else:
             view = doc.index(image, "bufferView", pointer, "bufferViews")
             if mime is None:
                 raise doc.error(f"{pointer}/mimeType", "an image in a buffer view needs its mimeType")
-            encoded = bytes(self.buffers.view(view)[0])
+            source = ("view", view)
         if mime is not None and mime not in _IMAGE_TYPES:
             raise doc.error(f"{pointer}/mimeType", f"{mime!r} is not one of {_IMAGE_TYPES}")
-        pixels = self._decode(encoded, pointer)
-        self._images[index] = (encoded, mime, pixels)
-        return self._images[index]
+        if source not in self._decoded:
+            if source[0] == "uri":
+                encoded, data_mime = resolve_uri(doc, source[1], f"{pointer}/uri", self.base, self.options,
+                                                 self.budget.left)
+                self.budget.charge(len(encoded), f"{pointer}/uri", f"image {index}'s file")
+                if mime is None and data_mime is not None and data_mime not in _IMAGE_TYPES:
+                    raise doc.error(f"{pointer}/uri", f"an image's data URI has the MIME type {data_mime!r}",
+                                    hint="use " + " or ".join(_IMAGE_TYPES) + ", or give the image a mimeType")
+                mime = mime or data_mime
+            else:
+                view_bytes = self.buffers.view(source[1])[0]
+                self.budget.charge(len(view_bytes), pointer, f"image {index}'s bytes")
+                encoded = bytes(view_bytes)
+            self._decoded[source] = (encoded, mime, self._decode(encoded, pointer, index))
+        return self._decoded[source]
 
-    def _decode(self, encoded: bytes, pointer: str) -> np.ndarray:
+    def _decode(self, encoded: bytes, pointer: str, index: int) -> np.ndarray:
         from PIL import Image, UnidentifiedImageError
         try:
             with Image.open(io.BytesIO(encoded)) as header:
@@ -165,9 +289,7 @@ class _Reader:
                                  f"{encoded[:8]!r})") from None
         except (OSError, ValueError, Image.DecompressionBombError) as exc:
             raise self.doc.error(pointer, f"the image is not a readable PNG or JPEG ({exc})") from None
-        if width * height * 4 > self.options.max_bytes:
-            raise self.doc.error(pointer, f"a {width}x{height} image exceeds the limit of {self.options.max_bytes} "
-                                 "bytes")
+        self.budget.charge(width * height * 4, pointer, f"image {index} ({width}x{height} pixels)")
         try:
             return decode_image(encoded, f"{self.doc.where} {pointer}")
         except AssetError:
@@ -175,11 +297,8 @@ class _Reader:
         except Exception as exc:  # Pillow raises what its decoders raise on damaged data
             raise self.doc.error(pointer, f"the image could not be decoded ({type(exc).__name__}: {exc})") from None
 
-    def _sampler(self, index: int | None) -> TextureSampler:
-        if index is None:
-            return TextureSampler()
+    def _sampler(self, index: int, sampler: dict) -> TextureSampler:
         doc, pointer = self.doc, f"/samplers/{index}"
-        sampler = doc.array("samplers")[index]
         mag = doc.get(sampler, "magFilter", pointer, int, 9729)
         minify = doc.get(sampler, "minFilter", pointer, int, 9987)
         if mag not in (9728, 9729):
@@ -194,33 +313,40 @@ class _Reader:
             wraps.append(_WRAP[wrap])
         return TextureSampler("nearest" if mag == 9728 else "linear", _MIN_FILTERS[minify][1], *wraps)
 
-    def _texture_ref(self, info: dict, pointer: str, colorspace: str) -> TextureRef:
-        doc = self.doc
-        if not isinstance(info, dict):
-            raise doc.error(pointer, "must be an object")
-        index = doc.index(info, "index", pointer, "textures")
-        texture = doc.array("textures")[index]
-        tp = f"/textures/{index}"
-        source = doc.index(texture, "source", tp, "images", None)
+    def _texture(self, index: int, texture: dict) -> tuple[int, str, int | None, TextureSampler]:
+        """A texture's image, kind ("2d", "cube", ...), layer count and sampler."""
+        doc, pointer = self.doc, f"/textures/{index}"
+        source = doc.index(texture, "source", pointer, "images", None)
         if source is None:
-            raise doc.error(tp, "a texture without a source image (or with only an extension's image) cannot be used")
+            raise doc.error(pointer, "a texture without a source image (or with only an extension's image) "
+                            "cannot be used")
         kind, layers = "2d", None
-        layered = doc.extensions(texture, tp).get("DEMOENGINE_texture")
+        layered = doc.extensions(texture, pointer).get("DEMOENGINE_texture")
         if layered is not None:
-            ep = f"{tp}/extensions/DEMOENGINE_texture"
+            ep = f"{pointer}/extensions/DEMOENGINE_texture"
             kind = doc.get(layered, "kind", ep, str)
             if kind not in TEXTURE_KINDS:
                 raise doc.error(f"{ep}/kind", f"{kind!r} is not one of {tuple(TEXTURE_KINDS)}")
             layers = doc.integer(layered, "layers", ep, 6 if kind == "cube" else 1, minimum=1,
                                  maximum=self.options.max_bytes)
-        key = (source, colorspace, kind, layers)
+        rows = len(self._get("images", source)[2])
+        if kind != "2d" and rows % layers:
+            raise doc.error(f"/images/{source}", f"an image of {rows} rows does not stack {layers} layers of a "
+                            f"{kind} texture")
+        sampler = doc.index(texture, "sampler", pointer, "samplers", None)
+        return source, kind, layers, TextureSampler() if sampler is None else self._get("samplers", sampler)
+
+    def _texture_ref(self, info: dict, pointer: str, colorspace: str) -> TextureRef:
+        doc = self.doc
+        if not isinstance(info, dict):
+            raise doc.error(pointer, "must be an object")
+        index = doc.index(info, "index", pointer, "textures")
+        source, kind, layers, sampler = self._get("textures", index)
+        encoded, mime, pixels = self._get("images", source)
+        key = (id(pixels), colorspace, kind, layers)  # images of one source share their pixels
         if key not in self._textures:
-            encoded, mime, pixels = self._image(source)
             image = doc.array("images")[source]
-            if kind != "2d" and len(pixels) % layers:
-                raise doc.error(f"/images/{source}", f"an image of {len(pixels)} rows does not stack {layers} "
-                                f"layers of a {kind} texture")
-            self._textures[key] = self._wrap(tp, lambda: Texture(
+            self._textures[key] = self._wrap(f"/textures/{index}", lambda: Texture(
                 encoded=encoded, mime_type=mime, colorspace=colorspace, kind=kind, layers=layers, decoded=pixels,
                 name=str(image.get("name", "")), extras=doc.extras(image, f"/images/{source}")))
         texcoord = doc.integer(info, "texCoord", pointer, 0, maximum=7)
@@ -232,7 +358,6 @@ class _Reader:
             rotation = doc.number(transform, "rotation", tp, 0.0)
             scale = tuple(doc.numbers(transform, "scale", tp, 2, [1.0, 1.0]))
             texcoord = doc.integer(transform, "texCoord", tp, texcoord, maximum=7)
-        sampler = self._sampler(doc.index(texture, "sampler", f"/textures/{index}", "samplers", None))
         return TextureRef(self._textures[key], sampler, texcoord, offset, rotation, scale)
 
     # -- materials ---------------------------------------------------------------------
@@ -294,9 +419,12 @@ class _Reader:
         if not valid:
             what = param.describe() if param is not None else "a number, an array of numbers, a boolean or a string"
             raise self.doc.error(pointer, f"must be {what}, not {json.dumps(value)[:40]}")
+        if numbers:
+            value = [self.doc.finite(v, f"{pointer}/{i}") for i, v in enumerate(value)]
+        elif number:
+            self.doc.finite(value, pointer)
         if param is None:
-            return tuple(float(v) for v in value) if isinstance(value, list) else \
-                (float(value) if number else value)
+            return tuple(value) if isinstance(value, list) else (float(value) if number else value)
         try:
             return param.check(value)
         except ConfigError as exc:
@@ -309,13 +437,20 @@ class _Reader:
         if not primitives:
             raise doc.error(f"{pointer}/primitives", "a mesh needs at least one primitive")
         built = [self._primitive(p, f"{pointer}/primitives/{i}") for i, p in enumerate(primitives)]
+        counts = [len(p.get("targets", [])) if isinstance(p, dict) else 0 for p in primitives]
+        if len(set(counts)) > 1:
+            raise doc.error(f"{pointer}/primitives", f"the primitives have different numbers of morph targets "
+                            f"({', '.join(map(str, counts))})", hint="glTF gives every primitive of a mesh the "
+                            "same targets, in the same order")
         extras = doc.extras(mesh, pointer)
         names = extras.pop("targetNames", [])
         if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
             raise doc.error(f"{pointer}/extras/targetNames", "must be an array of strings")
         weights = doc.numbers(mesh, "weights", pointer, None, None)
-        return self._wrap(pointer, lambda: Mesh(built, name=str(mesh.get("name", "")), weights=weights,
-                                                target_names=names, extras=extras,
+        if weights is not None and len(weights) != counts[0]:
+            raise doc.error(f"{pointer}/weights", f"{len(weights)} weights for {counts[0]} morph targets")
+        return self._wrap(pointer, lambda: Mesh([p for p in built if p is not None], name=str(mesh.get("name", "")),
+                                                weights=weights, target_names=names, extras=extras,
                                                 extensions=self._unknown_extensions(mesh, pointer)))
 
     def _normalize_weights(self, attributes: dict, pointer: str) -> None:
@@ -337,53 +472,67 @@ class _Reader:
         for i, f in zip(sets, fractions):
             attributes[f"WEIGHTS_{i}"] = (f / total[:, None]).astype(np.float32)
 
-    def _primitive(self, primitive, pointer: str) -> Primitive:
+    def _primitive(self, primitive, pointer: str) -> Primitive | None:
+        """The primitive, or None (with a warning) when it has no POSITION, as glTF allows."""
         doc = self.doc
         if not isinstance(primitive, dict):
             raise doc.error(pointer, "must be an object")
         attributes = {}
         for name, accessor in doc.get(primitive, "attributes", pointer, dict).items():
-            index = self._checked_index(accessor, f"{pointer}/attributes/{name}", "accessors")
+            index = doc.reference(accessor, f"{pointer}/attributes/{name}", "accessors")
+            self._check_use(index, f"{pointer}/attributes/{name}", ARRAY_BUFFER)
             attributes[name] = self.buffers.accessor(index)
-        if "POSITION" not in attributes:
-            raise doc.error(f"{pointer}/attributes", "a primitive needs a POSITION attribute")
-        self._normalize_weights(attributes, f"{pointer}/attributes")
+        for kind, other in (("JOINTS_", "WEIGHTS_"), ("WEIGHTS_", "JOINTS_")):
+            for name in attributes:
+                if name.startswith(kind) and other + name[len(kind):] not in attributes:
+                    raise doc.error(f"{pointer}/attributes/{name}", f"{name} needs {other}{name[len(kind):]} beside it")
+        mode = doc.integer(primitive, "mode", pointer, 4, maximum=6)
+        material = doc.index(primitive, "material", pointer, "materials", None)
         indices = None
         if "indices" in primitive:
             index = doc.index(primitive, "indices", pointer, "accessors")
+            self._check_use(index, f"{pointer}/indices", ELEMENT_ARRAY_BUFFER)
             indices = self.buffers.accessor(index)
             if indices.ndim != 1 or indices.dtype.kind != "u":
                 raise doc.error(f"{pointer}/indices", "indices must be a SCALAR of unsigned integers")
-        mode = doc.integer(primitive, "mode", pointer, 4, maximum=6)
-        material = doc.index(primitive, "material", pointer, "materials", None)
         targets = []
         for t, target in enumerate(doc.get(primitive, "targets", pointer, list, [])):
             if not isinstance(target, dict):
                 raise doc.error(f"{pointer}/targets/{t}", "must be an object")
-            targets.append({name: self.buffers.accessor(self._checked_index(a, f"{pointer}/targets/{t}/{name}",
-                                                                            "accessors"),
-                                                        normalize=True).astype(np.float32)
+            # Targets that share an accessor share its decoded array (no copy per target).
+            targets.append({name: self.buffers.accessor(doc.reference(a, f"{pointer}/targets/{t}/{name}", "accessors"),
+                                                        normalize=True).astype(np.float32, copy=False)
                             for name, a in target.items()})
         extensions = doc.extensions(primitive, pointer)
         subdivision = self._subdivision(extensions.get("DEMOENGINE_subdivision"),
                                         f"{pointer}/extensions/DEMOENGINE_subdivision")
         occlusion = extensions.get("DEMOENGINE_baked_occlusion")
+        if "POSITION" not in attributes:
+            self._warn(f"{pointer}/attributes", "the primitive has no POSITION attribute; it is not drawn")
+            return None
         if occlusion is not None and "_OCCLUSION" not in attributes:
             raise doc.error(f"{pointer}/extensions/DEMOENGINE_baked_occlusion",
                             "baked occlusion needs the primitive's _OCCLUSION attribute")
+        self._normalize_weights(attributes, f"{pointer}/attributes")
         return self._wrap(pointer, lambda: Primitive(
-            attributes, indices, mode=MODES[mode], material=self.materials[material] if material is not None else None,
+            attributes, indices, mode=MODES[mode], material=None if material is None else self._get("materials", material),
             targets=targets, extras=doc.extras(primitive, pointer),
             extensions=self._unknown_extensions(primitive, pointer), subdivision=subdivision,
             baked_occlusion=occlusion))
 
-    def _checked_index(self, value, pointer: str, array: str) -> int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise self.doc.error(pointer, "must be an index (an integer)")
-        count = len(self.doc.array(array))
-        if not 0 <= value < count:
-            raise self.doc.error(pointer, f"index {value} is out of range: there are {count} {array}")
-        return value
+    def _check_use(self, accessor: int, pointer: str, target: int) -> None:
+        """An accessor read as vertex data (ARRAY_BUFFER) or as indices sits in a view meant for that."""
+        view = self.doc.array("accessors")[accessor].get("bufferView")
+        if not isinstance(view, int) or isinstance(view, bool) or not 0 <= view < len(self.doc.array("bufferViews")):
+            return  # no view (zeros or sparse), or one the accessor's own check refuses
+        said = self.buffers.view_target(view)
+        if said is not None and said != target:
+            use = "vertex attributes" if target == ARRAY_BUFFER else "indices"
+            raise self.doc.error(pointer, f"accessor {accessor} is used for {use}, but buffer view {view} has "
+                                 f"target {said}")
+        if target == ELEMENT_ARRAY_BUFFER and "byteStride" in self.doc.array("bufferViews")[view]:
+            raise self.doc.error(pointer, f"accessor {accessor} is used for indices, but buffer view {view} has a "
+                                 "byte stride")
 
     def _subdivision(self, ext, pointer: str) -> SubdivisionSurface | None:
         if ext is None:
@@ -395,7 +544,7 @@ class _Reader:
                 if required:
                     raise doc.error(f"{pointer}/{key}", "a required property is missing")
                 return None
-            return self.buffers.accessor(self._checked_index(ext[key], f"{pointer}/{key}", "accessors"))
+            return self.buffers.accessor(doc.reference(ext[key], f"{pointer}/{key}", "accessors"))
         empty = np.zeros(0)
         return self._wrap(pointer, lambda: SubdivisionSurface(
             accessor("faceCounts"), accessor("faceIndices"),
@@ -435,119 +584,291 @@ class _Reader:
             f_number=doc.number(lens, "fNumber", lp, 2.8), focus_distance=doc.number(lens, "focusDistance", lp, 10.0),
             **common))
 
-    def _lights(self) -> list[Light]:
+    def _check_lights(self) -> None:
         doc = self.doc
         root = doc.extensions(doc.json, "").get("KHR_lights_punctual")
-        if root is None:
-            return []
-        lights = []
-        for i, light in enumerate(doc.get(root, "lights", "/extensions/KHR_lights_punctual", list)):
-            pointer = f"/extensions/KHR_lights_punctual/lights/{i}"
-            if not isinstance(light, dict):
-                raise doc.error(pointer, "must be an object")
-            kind = doc.get(light, "type", pointer, str)
-            spot = doc.get(light, "spot", pointer, dict, {}) if kind == "spot" else {}
-            shadows = doc.extensions(light, pointer).get("DEMOENGINE_light_shadows", {})
-            sp = f"{pointer}/extensions/DEMOENGINE_light_shadows"
-            lights.append(self._wrap(pointer, lambda: Light(
-                kind, color=tuple(doc.numbers(light, "color", pointer, 3, [1.0, 1.0, 1.0])),
-                intensity=doc.number(light, "intensity", pointer, 1.0), range=doc.number(light, "range", pointer, None),
-                inner_cone_angle=doc.number(spot, "innerConeAngle", f"{pointer}/spot", 0.0),
-                outer_cone_angle=doc.number(spot, "outerConeAngle", f"{pointer}/spot", math.pi / 4),
-                cast_shadows=doc.get(shadows, "castShadows", sp, bool, False),
-                shadow=ShadowSettings(doc.integer(shadows, "mapSize", sp, 2048), doc.integer(shadows, "samples", sp, 8),
-                                      doc.number(shadows, "radius", sp, 1.5), doc.number(shadows, "normalBias", sp, 1.0)),
-                name=str(light.get("name", "")), extras=doc.extras(light, pointer),
-                extensions=self._unknown_extensions(light, pointer))))
-        return lights
+        lights = [] if root is None else doc.get(root, "lights", "/extensions/KHR_lights_punctual", list)
+        self.checked["lights"] = [self._guard(lambda: self._light(i, light)) for i, light in enumerate(lights)]
 
-    # -- nodes, scenes, animations ---------------------------------------------------
+    def _light(self, index: int, light) -> Light:
+        doc, pointer = self.doc, f"/extensions/KHR_lights_punctual/lights/{index}"
+        if not isinstance(light, dict):
+            raise doc.error(pointer, "must be an object")
+        kind = doc.get(light, "type", pointer, str)
+        spot = doc.get(light, "spot", pointer, dict, {}) if kind == "spot" else {}
+        shadows = doc.extensions(light, pointer).get("DEMOENGINE_light_shadows", {})
+        sp = f"{pointer}/extensions/DEMOENGINE_light_shadows"
+        return self._wrap(pointer, lambda: Light(
+            kind, color=tuple(doc.numbers(light, "color", pointer, 3, [1.0, 1.0, 1.0])),
+            intensity=doc.number(light, "intensity", pointer, 1.0), range=doc.number(light, "range", pointer, None),
+            inner_cone_angle=doc.number(spot, "innerConeAngle", f"{pointer}/spot", 0.0),
+            outer_cone_angle=doc.number(spot, "outerConeAngle", f"{pointer}/spot", math.pi / 4),
+            cast_shadows=doc.get(shadows, "castShadows", sp, bool, False),
+            shadow=ShadowSettings(doc.integer(shadows, "mapSize", sp, 2048), doc.integer(shadows, "samples", sp, 8),
+                                  doc.number(shadows, "radius", sp, 1.5), doc.number(shadows, "normalBias", sp, 1.0)),
+            name=str(light.get("name", "")), extras=doc.extras(light, pointer),
+            extensions=self._unknown_extensions(light, pointer)))
+
+    # -- nodes and the node tree -------------------------------------------------------
+    def _node_fields(self, index: int, node: dict) -> dict:
+        """What a Node is made of (its mesh, camera and light as indices), checked once for every scene."""
+        doc, pointer = self.doc, f"/nodes/{index}"
+        extensions = doc.extensions(node, pointer)
+        mesh = doc.index(node, "mesh", pointer, "meshes", None)
+        skin = doc.index(node, "skin", pointer, "skins", None)
+        if skin is not None and mesh is None:
+            raise doc.error(f"{pointer}/skin", "a node with a skin needs a mesh")
+        light = None
+        if "KHR_lights_punctual" in extensions:
+            light = self._light_index(extensions["KHR_lights_punctual"], pointer)
+        fields = dict(name=str(node.get("name", "")), mesh=mesh, camera=doc.index(node, "camera", pointer, "cameras", None),
+                      light=light, skin=skin, extras=doc.extras(node, pointer),
+                      visible=doc.get(extensions.get("KHR_node_visibility", {}), "visible",
+                                      f"{pointer}/extensions/KHR_node_visibility", bool, True),
+                      weights=doc.numbers(node, "weights", pointer, None, None),
+                      extensions=self._unknown_extensions(node, pointer))
+        if "matrix" in node:
+            if any(k in node for k in ("translation", "rotation", "scale")):
+                raise doc.error(pointer, "a node has a matrix or translation/rotation/scale, not both")
+            fields["matrix"] = np.asarray(doc.numbers(node, "matrix", pointer, 16)).reshape(4, 4).T
+        else:
+            fields.update(translation=doc.numbers(node, "translation", pointer, 3, [0.0, 0.0, 0.0]),
+                          rotation=doc.numbers(node, "rotation", pointer, 4, [0.0, 0.0, 0.0, 1.0]),
+                          scale=doc.numbers(node, "scale", pointer, 3, [1.0, 1.0, 1.0]))
+            if math.fsum(v * v for v in fields["rotation"]) == 0.0:
+                raise doc.error(f"{pointer}/rotation", "the quaternion has zero length")
+        targets = self._target_count(index)
+        if fields["weights"] is not None and len(fields["weights"]) != targets:
+            raise doc.error(f"{pointer}/weights", f"{len(fields['weights'])} weights for {targets} morph targets "
+                            "of its mesh")
+        return fields
+
+    def _light_index(self, ext: dict, pointer: str) -> int:
+        lp = f"{pointer}/extensions/KHR_lights_punctual"
+        value = self.doc.get(ext, "light", lp, int)
+        count = len(self.checked["lights"])
+        if not 0 <= value < count:
+            raise self.doc.error(f"{lp}/light", f"index {value} is out of range: there are {count} lights")
+        self.doc.used.setdefault("lights", set()).add(value)
+        return value
+
+    def _target_count(self, node: int) -> int:
+        """Morph targets of the node's mesh (0 without a mesh); _Failed when the mesh is invalid."""
+        mesh = self.doc.array("nodes")[node].get("mesh")
+        if not isinstance(mesh, int) or isinstance(mesh, bool) or not 0 <= mesh < len(self.checked["meshes"]):
+            return 0
+        return self._get("meshes", mesh).target_count
+
     def _check_node_tree(self) -> None:
         """Children in range, one parent each, no cycles."""
         doc = self.doc
         nodes = doc.array("nodes")
         parent = [-1] * len(nodes)
-        self.children = []
+        children = []
         for i, node in enumerate(nodes):
-            children = doc.get(node, "children", f"/nodes/{i}", list, [])
-            for c, child in enumerate(children):
-                self._checked_index(child, f"/nodes/{i}/children/{c}", "nodes")
+            listed = doc.get(node, "children", f"/nodes/{i}", list, [])
+            for c, child in enumerate(listed):
+                doc.reference(child, f"/nodes/{i}/children/{c}", "nodes")
                 if child == i or parent[child] != -1:
                     raise doc.error(f"/nodes/{i}/children/{c}", f"node {child} has more than one parent or is its "
                                     "own child")
                 parent[child] = i
-            self.children.append(children)
+            children.append(listed)
         # With one parent each, a node is on or below a cycle exactly when no root reaches it.
         reached = [False] * len(nodes)
         stack = [i for i, p in enumerate(parent) if p == -1]
         while stack:
             node = stack.pop()
             reached[node] = True
-            stack.extend(self.children[node])
+            stack.extend(children[node])
         if not all(reached):
             raise doc.error(f"/nodes/{reached.index(False)}", "the node hierarchy has a cycle")
-        self.parent = parent
+        self.parent, self.children = parent, children
 
-    def run(self) -> Asset:
+    # -- skins and animations, checked apart from any scene ------------------------------
+    def _skin_fields(self, index: int, skin: dict) -> tuple[list[int], np.ndarray | None, int | None]:
+        """A skin's joint nodes, inverse bind matrices and skeleton root."""
+        doc, pointer = self.doc, f"/skins/{index}"
+        joints = doc.get(skin, "joints", pointer, list)
+        if not joints:
+            raise doc.error(f"{pointer}/joints", "a skin needs at least one joint")
+        for j, joint in enumerate(joints):
+            doc.reference(joint, f"{pointer}/joints/{j}", "nodes")
+        if len(set(joints)) != len(joints):
+            raise doc.error(f"{pointer}/joints", "a node is listed twice among the joints")
+        matrices = None
+        if "inverseBindMatrices" in skin:
+            matrices = self.buffers.accessor(doc.index(skin, "inverseBindMatrices", pointer, "accessors"))
+            if matrices.shape != (len(joints), 4, 4) or matrices.dtype != np.float32:
+                raise doc.error(f"{pointer}/inverseBindMatrices", f"must be {len(joints)} float MAT4s (one per "
+                                f"joint), not {len(matrices)} of {SHAPE_TYPES.get(matrices.shape[1:], 'SCALAR')} "
+                                f"{matrices.dtype}")
+        return joints, matrices, doc.index(skin, "skeleton", pointer, "nodes", None)
+
+    def _animation_fields(self, index: int, animation: dict) -> list[tuple[AnimationSampler, tuple]]:
+        """An animation's channels as (sampler, target): the target is
+        ("nodes", node, path) or (collection, index, scene path) for a
+        KHR_animation_pointer one. Channels the engine cannot play are
+        dropped with a warning."""
+        doc, pointer = self.doc, f"/animations/{index}"
+        samplers = doc.get(animation, "samplers", pointer, list)
+        for s, sampler in enumerate(samplers):  # every sampler, whether a channel uses it or not
+            self._keyframes(index, s, sampler)
+        channels = []
+        for c, channel in enumerate(doc.get(animation, "channels", pointer, list)):
+            cp = f"{pointer}/channels/{c}"
+            if not isinstance(channel, dict):
+                raise doc.error(cp, "must be an object")
+            sampler_index = doc.get(channel, "sampler", cp, int)
+            if not 0 <= sampler_index < len(samplers):
+                raise doc.error(f"{cp}/sampler", f"index {sampler_index} is out of range: the animation has "
+                                f"{len(samplers)} samplers")
+            target = self._channel_target(doc.get(channel, "target", cp, dict), f"{cp}/target")
+            if target is None:
+                continue
+            width = self._target_count(target[1]) if target[0] == "nodes" and target[2] == "weights" else 0
+            if target[0] == "nodes" and target[2] == "weights" and not width:
+                raise doc.error(f"{cp}/target", f"the channel drives morph weights of node {target[1]}, whose "
+                                "mesh has no morph targets")
+            sampler = self._animation_sampler(index, sampler_index, samplers[sampler_index], width)
+            expected = _NODE_WIDTHS.get(target[2]) if target[0] == "nodes" else None
+            if expected is not None and sampler.width != expected:
+                raise doc.error(f"{pointer}/samplers/{sampler_index}/output", f"{target[2]} needs {expected} "
+                                f"components per key, the output has {sampler.width}")
+            channels.append((sampler, target, cp))
+        return channels
+
+    def _channel_target(self, target: dict, pointer: str) -> tuple | None:
         doc = self.doc
-        scenes_json = doc.array("scenes")
-        default = doc.index(doc.json, "scene", "", "scenes", None)
-        if not scenes_json and doc.array("nodes"):
-            scenes_json = [{"nodes": [i for i, p in enumerate(self.parent) if p == -1]}]
-        scenes = [self._scene(i, s) for i, s in enumerate(scenes_json)]
-        root = doc.get(doc.json, "asset", "", dict)
-        return Asset(scenes, default, str(root.get("generator", "")), root.get("copyright"),
-                     self.extensions_used, self._unknown_extensions(doc.json, ""), doc.extras(doc.json, ""))
+        path = doc.get(target, "path", pointer, str)
+        if path == "pointer":
+            ext = doc.extensions(target, pointer).get("KHR_animation_pointer")
+            if ext is None:
+                raise doc.error(f"{pointer}/extensions", "a pointer target needs KHR_animation_pointer")
+            ep = f"{pointer}/extensions/KHR_animation_pointer"
+            json_pointer = doc.get(ext, "pointer", ep, str)
+            resolved = pointer_target(json_pointer)
+            if resolved is None:
+                self._warn(pointer, f"animation pointer {json_pointer!r} is not a property the engine animates; the "
+                           "channel is dropped")
+                return None
+            collection, index, scene_path = resolved
+            count = len(doc.array(collection) if collection != "lights" else self.checked["lights"])
+            if not 0 <= index < count:
+                raise doc.error(f"{ep}/pointer", f"{json_pointer!r} names {collection} {index}, which does not exist")
+            return resolved
+        if path not in ("translation", "rotation", "scale", "weights"):
+            raise doc.error(f"{pointer}/path", f"{path!r} is not translation, rotation, scale, weights or pointer")
+        node = doc.index(target, "node", pointer, "nodes", None)
+        return None if node is None else ("nodes", node, path)
 
-    def _scene(self, index: int, scene_json: dict) -> Scene:
+    def _keyframes(self, animation: int, index: int, sampler) -> tuple[np.ndarray, np.ndarray, str]:
+        """Sampler ``index`` of an animation as (times, outputs, interpolation), checked as far as it can
+        be without knowing what it drives."""
+        key = (animation, index)
+        if key in self._sampler_arrays:
+            return self._sampler_arrays[key]
+        doc, pointer = self.doc, f"/animations/{animation}/samplers/{index}"
+        if not isinstance(sampler, dict):
+            raise doc.error(pointer, "must be an object")
+        times = self.buffers.accessor(doc.index(sampler, "input", pointer, "accessors"))
+        if times.ndim != 1 or times.dtype != np.float32:
+            raise doc.error(f"{pointer}/input", "keyframe times must be a SCALAR of floats")
+        values = self.buffers.accessor(doc.index(sampler, "output", pointer, "accessors"), normalize=True)
+        interpolation = doc.get(sampler, "interpolation", pointer, str, "LINEAR")
+        if interpolation not in _INTERPOLATIONS:
+            raise doc.error(f"{pointer}/interpolation", f"{interpolation!r} is not one of {_INTERPOLATIONS}")
+        if interpolation == "CUBICSPLINE" and len(times) < 2:
+            raise doc.error(f"{pointer}/input", "a CUBICSPLINE sampler needs at least 2 keyframes")
+        per_key = (3 if interpolation == "CUBICSPLINE" else 1) * len(times)
+        if len(values) % per_key:
+            raise doc.error(f"{pointer}/output", f"{len(values)} outputs do not divide among {len(times)} "
+                            f"{interpolation} keys")
+        self._sampler_arrays[key] = times, values, interpolation
+        return self._sampler_arrays[key]
+
+    def _animation_sampler(self, animation: int, index: int, sampler, width: int) -> AnimationSampler:
+        """Sampler ``index`` of an animation, made once for each morph-target
+        ``width`` it drives (0 for anything but morph weights)."""
+        key = (animation, index, width)
+        if key not in self._samplers:
+            times, values, interpolation = self._keyframes(animation, index, sampler)
+            pointer = f"/animations/{animation}/samplers/{index}"
+            per_key = (3 if interpolation == "CUBICSPLINE" else 1) * len(times)
+            if width:
+                if values.size != per_key * width:
+                    raise self.doc.error(f"{pointer}/output", f"{values.size} weights do not fit {len(times)} keys "
+                                         f"of {width} morph targets")
+                values = values.reshape(per_key, width)
+            elif len(values) != per_key:
+                raise self.doc.error(f"{pointer}/output", f"{interpolation} with {len(times)} keys needs {per_key} "
+                                     f"outputs, not {len(values)}")
+            self.budget.charge(values.size * 8, f"{pointer}/output", "the keyframes in double precision")
+            self._samplers[key] = self._wrap(pointer, lambda: AnimationSampler(times, values.astype(np.float64),
+                                                                               interpolation))
+        return self._samplers[key]
+
+    def _scene_roots(self, index: int, scene: dict) -> list[int]:
         doc, pointer = self.doc, f"/scenes/{index}"
-        made: dict[int, Node] = {}
-        roots = []
-        for r, root in enumerate(doc.get(scene_json, "nodes", pointer, list, [])):
-            self._checked_index(root, f"{pointer}/nodes/{r}", "nodes")
+        roots = doc.get(scene, "nodes", pointer, list, [])
+        if self.parent is None:
+            raise _Failed("the node hierarchy is invalid", pointer="/nodes")
+        for r, root in enumerate(roots):
+            doc.reference(root, f"{pointer}/nodes/{r}", "nodes")
             if self.parent[root] != -1:
                 raise doc.error(f"{pointer}/nodes/{r}", f"node {root} is a child of node {self.parent[root]}, "
                                 "not a root")
-            roots.append(self._subtree(root, made))
-        scene = Scene(roots, name=str(scene_json.get("name", "")))
+        return roots
+
+    def _check_root(self) -> None:
+        self.default = self.doc.index(self.doc.json, "scene", "", "scenes", None)
+
+    # -- building ------------------------------------------------------------------------
+    def asset(self) -> Asset:
+        """The Asset: its scenes built from the checked objects (a file with
+        nodes but no scenes gets one scene of its root nodes)."""
+        doc = self.doc
+        roots = self.checked["scenes"]
+        scenes_json = doc.array("scenes")
+        if not scenes_json and doc.array("nodes"):
+            scenes_json, roots = [{}], [[i for i, p in enumerate(self.parent) if p == -1]]
+        scenes = [self._guard(lambda: self._scene(i, s, roots[i])) for i, s in enumerate(scenes_json)]
+        root = doc.get(doc.json, "asset", "", dict)
+        return Asset(scenes, self.default, str(root.get("generator", "")), root.get("copyright"),
+                     self.extensions_used, self._unknown_extensions(doc.json, ""), doc.extras(doc.json, ""),
+                     meshes=_present(self.checked["meshes"]), materials=_present(self.checked["materials"]),
+                     cameras=_present(self.checked["cameras"]), lights=_present(self.checked["lights"]),
+                     where=doc.where)
+
+    def _scene(self, index: int, scene_json: dict, roots: list[int] | None) -> Scene:
+        doc, pointer = self.doc, f"/scenes/{index}"
+        if roots is None:
+            raise _Failed(f"{pointer} is invalid", pointer=pointer)
+        made: dict[int, Node] = {}
+        scene = Scene([self._subtree(root, made) for root in roots], name=str(scene_json.get("name", "")))
         scene.extras = doc.extras(scene_json, pointer)
         scene.extensions = self._unknown_extensions(scene_json, pointer)
         for node_index, node in made.items():
-            skin = doc.index(doc.array("nodes")[node_index], "skin", f"/nodes/{node_index}", "skins", None)
+            skin = self.checked["nodes"][node_index]["skin"]
             if skin is not None:
                 node.skin = self._skin(skin, made)
-        scene.animations = [self._animation(i, a, made) for i, a in enumerate(doc.array("animations"))]
+        scene.animations = [self._animation(i, made) for i in range(len(self.checked["animations"]))]
+        world = scene.world
+        finite = np.isfinite(world).all(axis=(1, 2))
+        if not finite.all():
+            node = scene.nodes[int(np.argmin(finite))]
+            json_index = next(i for i, n in made.items() if n is node)
+            raise doc.error(f"/nodes/{json_index}", "its world transform overflows float32 (its transforms or its "
+                            "ancestors' multiply to infinity)")
         return scene
 
     def _node(self, index: int, made: dict) -> Node:
-        doc, pointer = self.doc, f"/nodes/{index}"
-        node = doc.array("nodes")[index]
-        extensions = doc.extensions(node, pointer)
-        mesh = doc.index(node, "mesh", pointer, "meshes", None)
-        camera = doc.index(node, "camera", pointer, "cameras", None)
-        light = None
-        if "KHR_lights_punctual" in extensions:
-            light = self._light_index(extensions["KHR_lights_punctual"], pointer)
-        visible = doc.get(extensions.get("KHR_node_visibility", {}), "visible",
-                          f"{pointer}/extensions/KHR_node_visibility", bool, True)
-        transform = {}
-        if "matrix" in node:
-            if any(k in node for k in ("translation", "rotation", "scale")):
-                raise doc.error(pointer, "a node has a matrix or translation/rotation/scale, not both")
-            transform["matrix"] = np.asarray(doc.numbers(node, "matrix", pointer, 16)).reshape(4, 4).T
-        else:
-            transform = {"translation": doc.numbers(node, "translation", pointer, 3, [0.0, 0.0, 0.0]),
-                         "rotation": doc.numbers(node, "rotation", pointer, 4, [0.0, 0.0, 0.0, 1.0]),
-                         "scale": doc.numbers(node, "scale", pointer, 3, [1.0, 1.0, 1.0])}
-            if math.fsum(v * v for v in transform["rotation"]) == 0.0:
-                raise doc.error(f"{pointer}/rotation", "the quaternion has zero length")
-        built = self._wrap(pointer, lambda: Node(
-            str(node.get("name", "")), mesh=self.meshes[mesh] if mesh is not None else None,
-            camera=self.cameras[camera] if camera is not None else None,
-            light=self.lights[light] if light is not None else None, visible=visible,
-            weights=doc.numbers(node, "weights", pointer, None, None), extras=doc.extras(node, pointer),
-            extensions=self._unknown_extensions(node, pointer), **transform))
-        made[index] = built
+        fields = dict(self._get("nodes", index))
+        for key, array in (("mesh", "meshes"), ("camera", "cameras"), ("light", "lights")):
+            if fields[key] is not None:
+                fields[key] = self._get(array, fields[key])
+        del fields["skin"]  # bound once the scene's nodes exist
+        made[index] = built = self._wrap(f"/nodes/{index}", lambda: Node(**fields))
         return built
 
     def _subtree(self, root: int, made: dict) -> Node:
@@ -562,111 +883,55 @@ class _Reader:
                 stack.append(child)
         return top
 
-    def _light_index(self, ext: dict, pointer: str) -> int:
-        lp = f"{pointer}/extensions/KHR_lights_punctual"
-        value = self.doc.get(ext, "light", lp, int)
-        if not 0 <= value < len(self.lights):
-            raise self.doc.error(f"{lp}/light", f"index {value} is out of range: there are {len(self.lights)} lights")
-        return value
-
     def _skin(self, index: int, made: dict) -> Skin:
-        doc, pointer = self.doc, f"/skins/{index}"
-        skin = doc.array("skins")[index]
-        joints = doc.get(skin, "joints", pointer, list)
-        if not joints:
-            raise doc.error(f"{pointer}/joints", "a skin needs at least one joint")
-        nodes = []
-        for j, joint in enumerate(joints):
-            self._checked_index(joint, f"{pointer}/joints/{j}", "nodes")
-            if joint not in made:
-                raise doc.error(f"{pointer}/joints/{j}", f"joint node {joint} is not in the scene that uses the skin")
-            nodes.append(made[joint])
-        matrices = None
-        if "inverseBindMatrices" in skin:
-            matrices = self.buffers.accessor(doc.index(skin, "inverseBindMatrices", pointer, "accessors"))
-            if matrices.shape != (len(joints), 4, 4) or matrices.dtype != np.float32:
-                raise doc.error(f"{pointer}/inverseBindMatrices", f"must be {len(joints)} float MAT4s")
-        skeleton = doc.index(skin, "skeleton", pointer, "nodes", None)
-        return Skin(nodes, matrices, skeleton=made.get(skeleton), name=str(skin.get("name", "")),
-                    extras=doc.extras(skin, pointer))
+        joints, matrices, skeleton = self._get("skins", index)
+        missing = [j for j in joints if j not in made]
+        if missing:
+            raise self.doc.error(f"/skins/{index}/joints/{joints.index(missing[0])}",
+                                 f"joint node {missing[0]} is not in the scene that uses the skin")
+        skin = self.doc.array("skins")[index]
+        return Skin([made[j] for j in joints], matrices, skeleton=made.get(skeleton), name=str(skin.get("name", "")),
+                    extras=self.doc.extras(skin, f"/skins/{index}"))
 
-    def _animation(self, index: int, animation: dict, made: dict) -> Animation:
-        doc, pointer = self.doc, f"/animations/{index}"
-        samplers_json = doc.get(animation, "samplers", pointer, list)
+    def _animation(self, index: int, made: dict) -> Animation:
+        """Animation ``index`` bound to this scene's nodes (channels on nodes of other scenes are left out)."""
+        objects = {"materials": self.checked["materials"], "cameras": self.checked["cameras"],
+                   "lights": self.checked["lights"]}
         channels = []
-        for c, channel in enumerate(doc.get(animation, "channels", pointer, list)):
-            cp = f"{pointer}/channels/{c}"
-            if not isinstance(channel, dict):
-                raise doc.error(cp, "must be an object")
-            sampler_index = doc.get(channel, "sampler", cp, int)
-            if not 0 <= sampler_index < len(samplers_json):
-                raise doc.error(f"{cp}/sampler", f"index {sampler_index} is out of range: the animation has "
-                                f"{len(samplers_json)} samplers")
-            target = doc.get(channel, "target", cp, dict)
-            bound = self._channel_target(target, f"{cp}/target", made)
-            if bound is None:
-                continue
-            obj, path, width = bound
-            sampler = self._animation_sampler(samplers_json[sampler_index], f"{pointer}/samplers/{sampler_index}",
-                                              path == "weights", width)
-            channels.append(self._wrap(cp, lambda: Channel(sampler, obj, path)))
-        return Animation(channels, name=str(animation.get("name", "")), extras=doc.extras(animation, pointer))
+        for sampler, (collection, target, path), pointer in self._get("animations", index):
+            if collection == "nodes":
+                if target not in made:
+                    continue  # a node of another scene
+                obj = made[target]
+            else:
+                obj = objects[collection][target]
+                if obj is None:
+                    raise _Failed(f"/{collection}/{target} is invalid", pointer=pointer)
+            channels.append(self._wrap(pointer, lambda: Channel(sampler, obj, path)))
+        animation = self.doc.array("animations")[index]
+        return Animation(channels, name=str(animation.get("name", "")),
+                         extras=self.doc.extras(animation, f"/animations/{index}"))
 
-    def _channel_target(self, target: dict, pointer: str, made: dict):
-        """(object, path, morph target count) a channel drives, or None when it
-        cannot be bound in this scene."""
-        doc = self.doc
-        path = doc.get(target, "path", pointer, str)
-        if path == "pointer":
-            ext = doc.extensions(target, pointer).get("KHR_animation_pointer")
-            if ext is None:
-                raise doc.error(f"{pointer}/extensions", "a pointer target needs KHR_animation_pointer")
-            json_pointer = doc.get(ext, "pointer", f"{pointer}/extensions/KHR_animation_pointer", str)
-            resolved = pointer_target(json_pointer)
-            if resolved is None:
-                warn(f"{doc.where} {pointer}: animation pointer {json_pointer!r} is not a property the engine "
-                     "animates; the channel is dropped")
-                return None
-            collection, index, scene_path = resolved
-            objects = {"nodes": None, "materials": self.materials, "cameras": self.cameras,
-                       "lights": self.lights}[collection]
-            if objects is None:
-                if index not in made:
-                    return None
-                return made[index], scene_path, self._target_count(index)
-            if not 0 <= index < len(objects):
-                raise doc.error(f"{pointer}/extensions/KHR_animation_pointer/pointer",
-                                f"{json_pointer!r} names {collection} {index}, which does not exist")
-            return objects[index], scene_path, 0
-        if path not in ("translation", "rotation", "scale", "weights"):
-            raise doc.error(f"{pointer}/path", f"{path!r} is not translation, rotation, scale, weights or pointer")
-        node = doc.index(target, "node", pointer, "nodes", None)
-        if node is None or node not in made:
-            return None  # no node, or a node of another scene
-        return made[node], path, self._target_count(node)
 
-    def _target_count(self, node: int) -> int:
-        mesh = self.doc.array("nodes")[node].get("mesh")
-        return self.meshes[mesh].target_count if isinstance(mesh, int) and 0 <= mesh < len(self.meshes) else 0
+#: The validation pass: every top-level array of glTF 2.0 (and the lights of
+#: KHR_lights_punctual), in an order where each check finds what it refers
+#: to already checked. Entries starting with "/" check one part of the root.
+PASS = (
+    ("/asset", Reader._check_asset),
+    ("buffers", Reader._check_buffer), ("bufferViews", Reader._check_view), ("accessors", Reader._check_accessor),
+    ("images", Reader._image), ("samplers", Reader._sampler), ("textures", Reader._texture),
+    ("materials", Reader._material), ("meshes", Reader._mesh), ("cameras", Reader._camera),
+    ("/extensions/KHR_lights_punctual", Reader._check_lights),
+    ("nodes", Reader._node_fields), ("/nodes (the hierarchy)", Reader._check_node_tree),
+    ("skins", Reader._skin_fields), ("animations", Reader._animation_fields),
+    ("scenes", Reader._scene_roots), ("/scene", Reader._check_root),
+)
 
-    def _animation_sampler(self, sampler, pointer: str, weights: bool, width: int) -> AnimationSampler:
-        doc = self.doc
-        if not isinstance(sampler, dict):
-            raise doc.error(pointer, "must be an object")
-        times = self.buffers.accessor(doc.index(sampler, "input", pointer, "accessors"))
-        if times.ndim != 1 or times.dtype != np.float32:
-            raise doc.error(f"{pointer}/input", "keyframe times must be a SCALAR of floats")
-        values = self.buffers.accessor(doc.index(sampler, "output", pointer, "accessors"), normalize=True)
-        interpolation = doc.get(sampler, "interpolation", pointer, str, "LINEAR")
-        if interpolation not in _INTERPOLATIONS:
-            raise doc.error(f"{pointer}/interpolation", f"{interpolation!r} is not one of {_INTERPOLATIONS}")
-        if weights:
-            per_key = (3 if interpolation == "CUBICSPLINE" else 1) * len(times)
-            if width < 1 or values.size != per_key * width:
-                raise doc.error(f"{pointer}/output", f"{values.size} weights do not fit {len(times)} keys of "
-                                f"{max(width, 1)} morph targets")
-            values = values.reshape(per_key, width)
-        return self._wrap(pointer, lambda: AnimationSampler(times, values.astype(np.float64), interpolation))
+_NODE_WIDTHS = {"translation": 3, "rotation": 4, "scale": 3}
+
+
+def _present(items: list) -> list:
+    return [item for item in items if item is not None]
 
 
 def _parent(obj: dict, path: str) -> tuple[dict | None, str]:
