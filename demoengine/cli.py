@@ -1,6 +1,7 @@
 """The ``demoengine`` command line: a thin shell over the library.
 
     demoengine info [FILE] [--json]              the device, or what a scene file holds
+    demoengine validate FILE [--json]            every problem in a scene file (exit 2 if it has errors)
     demoengine render DEMO|FILE -o x.png [--time T] [--animation A]   a built-in demo at a time, or any scene file
     demoengine video DEMO -o x.mp4 [--seconds S --fps F --size WxH]   a demo as a video (resumable)
     demoengine convert IN OUT                    another format (or glTF) to .gltf / .glb
@@ -36,6 +37,8 @@ def _print_table(rows: dict) -> None:
 
 
 def _command_info(args) -> int:
+    if args.validate and args.file is None:
+        raise ConfigError("info --validate checks a scene file: give its path", hint="demoengine info FILE --validate")
     if args.file is None:
         from .gpu import Device
         with Device.headless() as device:
@@ -45,6 +48,8 @@ def _command_info(args) -> int:
         else:
             _print_table(caps)
         return 0
+    if args.validate:
+        return _command_validate(args)
     from .io import read_asset
     from .io.summary import node_tree, summarize
     asset = read_asset(args.file)
@@ -65,27 +70,65 @@ def _command_info(args) -> int:
     return 0
 
 
-def _render_image(renderer, scene_name: str, size: tuple[int, int], time: float, msaa: int,
-                  animation: str | None = None):
+def _command_validate(args) -> int:
+    from .io.validation import validate
+    report = validate(args.file)
+    if args.json:
+        print(json.dumps(report.as_dict()))
+    else:
+        print("\n".join(report.lines()))
+    return 0 if report.valid else 2
+
+
+#: Options of ``render`` that only a scene file takes (a demo sets its own), with their defaults.
+FILE_OPTIONS = {"animation": None, "camera": None, "background": None, "exposure": None}
+
+
+def _render_image(renderer, scene_name: str, size: tuple[int, int], time: float, msaa: int, **file_options):
     from .demos import get_demo
-    from .io import load
+    from .io import read_asset
     from .render import View
-    from .render.framing import camera_node_of, default_sun, framing_camera
+    from .render.framing import default_sun, fitted_camera, framing_camera
+    options = {**FILE_OPTIONS, **file_options}
     if scene_name in DEMOS:
-        if animation is not None:
-            raise ConfigError(f"--animation is for scene files; the {scene_name} demo plays its own timeline")
+        given = [name for name, value in options.items() if value is not None]
+        if given:
+            raise ConfigError(f"--{given[0]} is for scene files; the {scene_name} demo sets its own")
         demo = get_demo(scene_name, renderer.device)
         try:
             return demo.render(renderer, time, size, msaa=msaa)
         finally:
             demo.release()
-    scene = load(scene_name)
-    for playing in chosen_animations(scene.animations, animation, where=scene_name):
+    asset = read_asset(scene_name)
+    scene = asset.scene if asset.scenes else asset.library_scene()  # a library of meshes shows them all
+    for playing in chosen_animations(scene.animations, options["animation"], where=scene_name):
         playing.apply(time)
-    camera = camera_node_of(scene) or framing_camera(scene)  # frames the posed model
+    chosen = chosen_camera(scene, options["camera"], where=scene_name)
+    camera = fitted_camera(scene, chosen, size[0] / size[1]) if chosen else framing_camera(scene)  # the posed model
     if not any(n.light is not None for n in scene.nodes):
         scene.add(default_sun())
-    return renderer.render_image(View(scene, camera, time=time, msaa=msaa), size)
+    looks = {name: options[name] for name in ("background", "exposure") if options[name] is not None}
+    return renderer.render_image(View(scene, camera, time=time, msaa=msaa, **looks), size)
+
+
+def chosen_camera(scene, choice: str | None, *, where: str = "the scene"):
+    """The camera node ``--camera`` names: None takes the first in scene
+    order (or None when there is none), a number picks by index among the
+    camera nodes, anything else by node or camera name."""
+    cameras = [n for n in scene.nodes if n.camera is not None]
+    if choice is None:
+        return cameras[0] if cameras else None
+    names = ", ".join(f"{i}: {n.name or n.camera.name or '(unnamed)'}" for i, n in enumerate(cameras)) or "none"
+    if not cameras:
+        raise ConfigError(f"--camera {choice!r}: {where} has no cameras", hint="leave --camera out to frame the model")
+    if choice.isdigit():
+        if int(choice) < len(cameras):
+            return cameras[int(choice)]
+        raise ConfigError(f"--camera {choice}: {where} has {len(cameras)} cameras", hint=names)
+    named = [n for n in cameras if choice in (n.name, n.camera.name)]
+    if not named:
+        raise ConfigError(f"--camera {choice!r}: {where} has no camera of that name", hint=names)
+    return named[0]
 
 
 def chosen_animations(animations, choice: str | None, *, where: str = "the scene") -> list:
@@ -141,6 +184,30 @@ def _finite(text: str) -> float:
     return value
 
 
+def color(text: str) -> tuple[float, float, float]:
+    """A colour argument: three linear numbers ``R,G,B`` (>= 0), or an sRGB ``#RRGGBB``."""
+    from .colorspace import srgb_decode
+    text = text.strip()
+    if re.fullmatch(r"#[0-9A-Fa-f]{6}", text):
+        encoded = [int(text[i:i + 2], 16) / 255.0 for i in (1, 3, 5)]
+        return tuple(float(v) for v in srgb_decode(encoded))
+    parts = text.split(",")
+    if len(parts) != 3:
+        raise argparse.ArgumentTypeError(f"{text!r} is not R,G,B or #RRGGBB")
+    values = tuple(_finite(part) for part in parts)
+    if min(values) < 0:
+        raise argparse.ArgumentTypeError(f"{text!r}: colour components cannot be negative")
+    return values
+
+
+def exposure(text: str) -> float:
+    """An exposure argument: a finite number >= 0."""
+    value = _finite(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text!r}: exposure cannot be negative")
+    return value
+
+
 def _command_render(args) -> int:
     from .gpu import Device
     from .output import check_destination, write_image
@@ -152,7 +219,8 @@ def _command_render(args) -> int:
         _check_size_fits(device, size)
         renderer = Renderer(device)
         try:
-            image = _render_image(renderer, args.scene, size, args.time, args.msaa, args.animation)
+            image = _render_image(renderer, args.scene, size, args.time, args.msaa,
+                                  **{name: getattr(args, name) for name in FILE_OPTIONS})
         finally:
             renderer.release()
         renderer_name = device.capabilities.renderer
@@ -220,7 +288,15 @@ def build_parser() -> argparse.ArgumentParser:
     info = commands.add_parser("info", help="print the OpenGL device's capabilities, or what a scene file holds")
     info.add_argument("file", nargs="?", help="a .gltf or .glb file")
     info.add_argument("--json", action="store_true", help="print one JSON object")
+    info.add_argument("--validate", action="store_true", help="check the whole file and list every problem "
+                      "(as the validate command)")
     info.set_defaults(run=_command_info)
+
+    check = commands.add_parser("validate", help="check a scene file completely and list every problem "
+                                "(exit status 2 when it has errors)")
+    check.add_argument("file", help="a .gltf or .glb file")
+    check.add_argument("--json", action="store_true", help="print one JSON object")
+    check.set_defaults(run=_command_validate)
 
     render = commands.add_parser("render", help="render a scene to an image")
     render.add_argument("scene", help=f"a demo ({', '.join(DEMOS)}) or a .gltf / .glb file")
@@ -229,6 +305,13 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--time", type=seconds, default=0.0, help="seconds into the demo or animation (default 0)")
     render.add_argument("--animation", default=None, metavar="NAME|INDEX|all",
                         help="which of a file's animations plays (default the first)")
+    render.add_argument("--camera", default=None, metavar="NAME|INDEX",
+                        help="which of a file's cameras looks (default the first; none: one that frames the model). "
+                             "The camera's view is fitted to --size by widening the field of view, never stretched")
+    render.add_argument("--background", type=color, default=None, metavar="R,G,B|#RRGGBB",
+                        help="a file's background: linear RGB numbers, or an sRGB hex colour (default black)")
+    render.add_argument("--exposure", type=exposure, default=None, metavar="E",
+                        help="scale from a file's radiance to display values (default 1)")
     _msaa_option(render)
     render.set_defaults(run=_command_render)
 

@@ -67,7 +67,7 @@ class Document:
     def finite(self, value, pointer: str) -> float:
         """``value`` as a float, refused when it is not finite or beyond float32's range."""
         if isinstance(value, int) and abs(value) > FLOAT32_MAX:  # float() of a huge int overflows
-            value = math.copysign(math.inf, value)
+            value = math.inf if value > 0 else -math.inf
         value = float(value)
         if not math.isfinite(value) or abs(value) > FLOAT32_MAX:
             raise self.error(pointer, f"{value!r} is not a finite number within float32's range (±3.4e38)")
@@ -83,7 +83,7 @@ class Document:
         for i, item in enumerate(value):
             if isinstance(item, bool) or not isinstance(item, (int, float)):
                 raise self.error(f"{pointer}/{key}/{i}", "must be a number")
-        return [self.finite(v, f"{pointer}/{key}/{i}") for v in value]
+        return [self.finite(v, f"{pointer}/{key}/{i}") for i, v in enumerate(value)]
 
     def array(self, name: str) -> list:
         """A top-level array (empty when absent), every item an object."""

@@ -853,8 +853,8 @@ class Reader:
             if skin is not None:
                 node.skin = self._skin(skin, made)
         scene.animations = [self._animation(i, made) for i in range(len(self.checked["animations"]))]
-        world = scene.world
-        finite = np.isfinite(world).all(axis=(1, 2))
+        with np.errstate(over="ignore"):  # an overflow is what is being looked for
+            finite = np.isfinite(scene.world).all(axis=(1, 2))
         if not finite.all():
             node = scene.nodes[int(np.argmin(finite))]
             json_index = next(i for i, n in made.items() if n is node)

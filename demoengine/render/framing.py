@@ -3,6 +3,7 @@ frames the scene's bounds, and a sun so that lit effects show something."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -14,6 +15,26 @@ from ..scene import Camera, Light, Node, Scene
 def camera_node_of(scene: Scene) -> Node | None:
     """The first node (in scene order) that carries a camera."""
     return next((n for n in scene.nodes if n.camera is not None), None)
+
+
+def fitted_camera(scene: Scene, node: Node, aspect: float) -> Node:
+    """A camera node (not added to the scene) at ``node``'s world transform
+    that shows all that ``node``'s camera frames, at the output's ``aspect``
+    (width / height), without stretching: the camera's vertical field is kept
+    where the output is wider than the camera (more shows at the sides), and
+    widened where it is narrower, so the camera's whole width stays in view.
+    Orthographic cameras widen xmag or ymag the same way."""
+    camera = node.camera
+    own = camera.aspect if camera.projection == "perspective" else camera.xmag / camera.ymag
+    if camera.projection == "orthographic":
+        fitted = dataclasses.replace(camera, xmag=max(camera.xmag, camera.ymag * aspect),
+                                     ymag=max(camera.ymag, camera.xmag / aspect))
+    elif own is None or aspect >= own:
+        fitted = dataclasses.replace(camera, aspect=None)
+    else:
+        fov_y = 2.0 * math.atan(math.tan(camera.fov_y / 2.0) * own / aspect)
+        fitted = dataclasses.replace(camera, aspect=None, fov_y=min(fov_y, math.pi - 1e-6))
+    return Node(f"{node.name} (fitted)", camera=fitted, matrix=scene.world_matrix(node).astype(np.float64))
 
 
 def framing_camera(scene: Scene, fov_y: float = math.radians(40.0)) -> Node:
