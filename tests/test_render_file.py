@@ -1,0 +1,118 @@
+"""``demoengine render FILE``: which camera looks, how its view fits the
+output size (never stretched), and the background and exposure options."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from demoengine import io
+from demoengine.cli import main
+from demoengine.colorspace import srgb_encode
+from demoengine.geometry import primitives
+from demoengine.render.framing import fitted_camera
+from demoengine.scene import Camera, Material, Node, Scene
+
+from scenes import mesh_node, placed
+
+GREY = 0.25  # linear value of the unlit quads
+
+
+def quad(name: str, color, x: float, size=(2.0, 2.0)) -> Node:
+    """An unlit quad in the z = 0 plane facing +z, centred at (x, 0, 0)."""
+    import demoengine.geometry.transforms as transforms
+    matrix = transforms.translation((x, 0.0, 0.0)) @ transforms.rotation((1, 0, 0), math.pi / 2)
+    return mesh_node(name, primitives.plane(size), Material("unlit", {"color": color}), matrix=matrix)
+
+
+def two_quads_two_cameras(folder):
+    """A red quad at x = -10 seen by camera "left", a green one at x = +10 seen by "right" (aspect 1)."""
+    lens = dict(fov_y=math.radians(30.0), aspect=1.0, near=0.1, far=100.0)
+    scene = Scene([quad("red", (1.0, 0.0, 0.0, 1.0), -10.0), quad("green", (0.0, 1.0, 0.0, 1.0), 10.0),
+                   placed("left", (-10.0, 0.0, 8.0), (-10.0, 0.0, 0.0), camera=Camera(**lens)),
+                   placed("right", (10.0, 0.0, 8.0), (10.0, 0.0, 0.0), camera=Camera(**lens))])
+    return io.save(scene, folder / "two.glb")
+
+
+def render(path, out, *args, size="64x64") -> np.ndarray:
+    assert main(["render", str(path), "-o", str(out), "--size", size, "--msaa", "0", *args]) == 0
+    return np.asarray(Image.open(out))[..., :3].astype(int)
+
+
+def test_fitting_widens_the_field_where_the_output_is_narrower_and_keeps_it_where_wider():
+    camera_node = placed("cam", (0.0, 0.0, 5.0), (0.0, 0.0, 0.0),
+                         camera=Camera(fov_y=0.8, aspect=2.0, near=0.1, far=50.0))
+    scene = Scene([camera_node])
+    narrow = fitted_camera(scene, camera_node, 1.0)
+    np.testing.assert_allclose(narrow.matrix, scene.world_matrix(camera_node), atol=1e-6)
+    assert narrow.camera.aspect is None
+    # The camera's horizontal edge (x = d tan(fov/2) aspect at depth d) lands on the narrow output's edge.
+    edge = 3.0 * math.tan(0.4) * 2.0
+    clip = narrow.camera.projection_matrix(1.0) @ np.array([edge, 0.0, -3.0, 1.0])
+    assert clip[0] / clip[3] == pytest.approx(1.0)
+    wide = fitted_camera(scene, camera_node, 3.0)
+    assert wide.camera.fov_y == pytest.approx(0.8) and wide.camera.aspect is None
+    ortho = Node("o", camera=Camera("orthographic", xmag=2.0, ymag=1.0, near=0.0, far=10.0))
+    scene = Scene([ortho])
+    square = fitted_camera(scene, ortho, 1.0).camera
+    assert (square.xmag, square.ymag) == (2.0, 2.0)
+    wider = fitted_camera(scene, ortho, 4.0).camera
+    assert (wider.xmag, wider.ymag) == (4.0, 1.0)
+
+
+def test_the_camera_is_chosen_by_name_or_index(tmp_path, capsys):
+    path = two_quads_two_cameras(tmp_path)
+    shots = {name: render(path, tmp_path / f"{name}.png", *args)
+             for name, args in {"default": [], "name": ["--camera", "right"], "index": ["--camera", "1"],
+                                "first": ["--camera", "0"]}.items()}
+    centre = (32, 32)
+    assert tuple(shots["default"][centre]) == (255, 0, 0) and tuple(shots["first"][centre]) == (255, 0, 0)
+    assert tuple(shots["name"][centre]) == (0, 255, 0) and tuple(shots["index"][centre]) == (0, 255, 0)
+    assert main(["render", str(path), "-o", str(tmp_path / "x.png"), "--camera", "5"]) == 2
+    assert "has 2 cameras" in (error := capsys.readouterr().err) and "0: left, 1: right" in error
+    assert main(["render", str(path), "-o", str(tmp_path / "x.png"), "--camera", "top"]) == 2
+    assert "no camera of that name" in capsys.readouterr().err
+    assert main(["render", "check", "-o", str(tmp_path / "x.png"), "--camera", "0"]) == 2
+    assert "--camera is for scene files" in capsys.readouterr().err
+    lonely = io.save(Scene([quad("red", (1.0, 0.0, 0.0, 1.0), 0.0)]), tmp_path / "lonely.glb")
+    assert main(["render", str(lonely), "-o", str(tmp_path / "x.png"), "--camera", "0"]) == 2
+    assert "has no cameras" in capsys.readouterr().err
+
+
+def test_a_square_stays_square_whatever_the_output_size(tmp_path):
+    path = two_quads_two_cameras(tmp_path)
+    for size in ("96x48", "48x96"):
+        image = render(path, tmp_path / f"{size}.png", size=size)
+        red = (image[..., 0] > 128) & (image[..., 1] < 64)
+        rows, columns = np.flatnonzero(red.any(axis=1)), np.flatnonzero(red.any(axis=0))
+        height, width = rows[-1] - rows[0] + 1, columns[-1] - columns[0] + 1
+        assert abs(height - width) <= 2, (size, width, height)
+        assert min(height, width) > 10
+
+
+def test_background_and_exposure_change_the_picture(tmp_path, capsys):
+    scene = Scene([quad("grey", (GREY, GREY, GREY, 1.0), 0.0),
+                   placed("cam", (0.0, 0.0, 8.0), (0.0, 0.0, 0.0), camera=Camera(fov_y=math.radians(30.0)))])
+    path = io.save(scene, tmp_path / "grey.glb")
+    plain = render(path, tmp_path / "plain.png")
+    hex_red = render(path, tmp_path / "red.png", "--background", "#ff0000")
+    linear = render(path, tmp_path / "green.png", "--background", "0,0.5,0")
+    brighter = render(path, tmp_path / "bright.png", "--exposure", "2")
+    corner, centre = (1, 1), (32, 32)
+    assert tuple(plain[corner]) == (0, 0, 0)
+    assert tuple(hex_red[corner]) == (255, 0, 0)
+    expected = round(float(srgb_encode(np.array([0.5]))[0]) * 255)
+    assert abs(linear[corner][1] - expected) <= 1 and linear[corner][0] == 0
+    assert abs(plain[centre][0] - round(float(srgb_encode(np.array([GREY]))[0]) * 255)) <= 1
+    assert abs(brighter[centre][0] - round(float(srgb_encode(np.array([2 * GREY]))[0]) * 255)) <= 1
+    for bad, words in ((["--exposure", "-1"], "exposure cannot be negative"),
+                       (["--exposure", "nan"], "not a finite number"), (["--background", "1,2"], "is not R,G,B"),
+                       (["--background", "0,-1,0"], "cannot be negative"), (["--background", "#ff00"], "is not R,G,B")):
+        with pytest.raises(SystemExit) as stopped:
+            main(["render", str(path), "-o", str(tmp_path / "x.png"), *bad])
+        assert stopped.value.code == 2 and words in capsys.readouterr().err
+    assert main(["render", str(path), "-o", str(tmp_path / "x.png"), "--exposure", "1e9"]) == 2
+    assert "exposure" in capsys.readouterr().err
