@@ -329,6 +329,9 @@ def test_a_file_without_scenes_is_a_library(tmp_path):
     assert [n.mesh for n in shown.nodes] == asset.meshes
     boxes = [shown.world_matrix(n)[:3, 3][0] + np.array(n.mesh.primitives[0].bounds)[:, 0] for n in shown.nodes]
     assert boxes[0][1] < boxes[1][0]  # side by side, not overlapping
+    from demoengine.io.summary import summarize
+    counts = summarize(asset)
+    assert (counts["scenes"], counts["meshes"], counts["triangles"], counts["materials"]) == (0, 2, 2, 1)
     np.testing.assert_allclose(boxes[1][0] - boxes[0][1], 0.25 * 2.0)  # the gap: a quarter of the largest mesh
 
 

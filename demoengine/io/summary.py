@@ -7,19 +7,20 @@ from .gltf_read import Asset
 
 
 def summarize(asset: Asset) -> dict:
-    """Counts over every scene of the asset, animations of the default scene,
-    the default scene's world bounds at rest, and the extensions used."""
-    scenes = asset.scenes
+    """Counts over every scene of the asset (a library without scenes: over
+    its meshes laid side by side), animations of the default scene, the
+    default scene's world bounds at rest, and the extensions used."""
+    scenes = asset.scenes or [asset.library_scene()]
     nodes = [n for s in scenes for n in s.nodes]
     meshes = {id(n.mesh): n.mesh for n in nodes if n.mesh is not None}
     primitives = [p for m in meshes.values() for p in m.primitives]
     materials = {id(p.material): p.material for p in primitives if p.material is not None}
     refs = [r for m in materials.values() for r in m.textures.values()]
     skins = {id(n.skin): n.skin for n in nodes if n.skin is not None}
-    default = asset.scene if scenes else None
-    bounds = default.bounds() if default is not None else None
+    default = asset.scene if asset.scenes else scenes[0]
+    bounds = default.bounds()
     return {
-        "scenes": len(scenes),
+        "scenes": len(asset.scenes),
         "nodes": len(nodes),
         "meshes": len(meshes),
         "primitives": len(primitives),
@@ -36,7 +37,7 @@ def summarize(asset: Asset) -> dict:
         "morph_targets": max((len(p.targets) for p in primitives), default=0),
         "subdivision_surfaces": sum(p.subdivision is not None for p in primitives),
         "animations": [{"name": a.name, "duration": a.duration, "channels": len(a.channels)}
-                       for a in (default.animations if default is not None else [])],
+                       for a in default.animations],
         "extensions_used": sorted(asset.extensions_used),
         "bounds": None if bounds is None else {"min": [float(v) for v in bounds[0]],
                                                "max": [float(v) for v in bounds[1]]},
