@@ -4,6 +4,7 @@ half-written image where a good one was."""
 
 from __future__ import annotations
 
+import glob
 import os
 import tempfile
 from contextlib import contextmanager
@@ -35,6 +36,7 @@ def atomic_path(path: str | Path):
         raise OutputError(f"cannot write in {folder} ({exc.strerror})", where=str(destination),
                           hint="check the folder's permissions and free space") from None
     os.close(handle)
+    started = os.stat(temporary).st_mtime
     try:
         yield Path(temporary)
         os.chmod(temporary, 0o666 & ~_umask())  # mkstemp makes it private; give it a normal file's mode
@@ -42,6 +44,25 @@ def atomic_path(path: str | Path):
     except BaseException:
         Path(temporary).unlink(missing_ok=True)
         raise
+    remove_stale_parts(destination, before=started)
+
+
+def remove_stale_parts(destination: str | Path, *, before: float) -> list[Path]:
+    """Delete the temporary files of earlier writes of ``destination`` that
+    never finished (a killed process leaves its ``.NAME.*.part``): those
+    last changed before ``before`` (a time from ``os.stat``), so a write
+    still in progress, which keeps its file changing, is left alone.
+    Returns what was removed."""
+    destination = Path(destination)
+    removed = []
+    for part in destination.parent.glob(f".{glob.escape(destination.name)}.*.part"):
+        try:
+            if part.is_file() and part.stat().st_mtime < before:
+                part.unlink()
+                removed.append(part)
+        except OSError:
+            pass  # gone already, or not ours to remove: it is only litter
+    return removed
 
 
 def check_destination(path: str | Path) -> Path:

@@ -129,12 +129,27 @@ def render_frames(demo, renderer, path: str | Path, settings: VideoSettings,
     start, rendered = time.perf_counter(), 0
     for frame in range(settings.frames):
         target = folder / f"{frame:06d}.png"
-        if not target.is_file():
+        if not frame_is_whole(target, settings.size):
             write_image(target, demo.render(renderer, settings.time_of(frame), settings.size, msaa=settings.msaa))
             rendered += 1
         if progress is not None:
             progress(Progress(frame + 1, settings.frames, rendered, time.perf_counter() - start))
     return folder
+
+
+def frame_is_whole(path: Path, size: tuple[int, int]) -> bool:
+    """Whether a rendered frame is there, of ``size``, and undamaged (every
+    PNG chunk's checksum holds), so that resuming re-renders a frame that a
+    crash or a full disk left empty or cut short."""
+    from PIL import Image
+    try:
+        with Image.open(path) as picture:
+            if picture.size != tuple(size) or picture.format != "PNG":
+                return False
+            picture.verify()
+        return True
+    except (OSError, SyntaxError, ValueError):  # Pillow's verify() reports damage as any of these
+        return False
 
 
 def encode(folder: Path, path: str | Path, settings: VideoSettings) -> Path:
@@ -151,11 +166,24 @@ def encode(folder: Path, path: str | Path, settings: VideoSettings) -> Path:
         writer.send(None)
         try:
             for frame in range(settings.frames):
-                with Image.open(folder / f"{frame:06d}.png") as picture:
-                    writer.send(np.ascontiguousarray(np.asarray(picture.convert("RGB"))).tobytes())
+                writer.send(_frame_bytes(folder / f"{frame:06d}.png", settings.size))
         finally:
             writer.close()
     return path
+
+
+def _frame_bytes(path: Path, size: tuple[int, int]) -> bytes:
+    from PIL import Image
+    try:
+        with Image.open(path) as picture:
+            pixels = np.asarray(picture.convert("RGB"))
+    except (OSError, SyntaxError, ValueError) as exc:
+        raise OutputError(f"frame {path.name} cannot be read ({exc})", where=str(path.parent),
+                          hint="run the command again: damaged frames are rendered again") from None
+    if pixels.shape[:2] != (size[1], size[0]):
+        raise OutputError(f"frame {path.name} is {pixels.shape[1]}x{pixels.shape[0]}, not {size[0]}x{size[1]}",
+                          where=str(path.parent), hint="run the command again: wrong frames are rendered again")
+    return np.ascontiguousarray(pixels).tobytes()
 
 
 def render_video(demo, renderer, path: str | Path, settings: VideoSettings, *,

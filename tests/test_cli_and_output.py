@@ -197,3 +197,21 @@ def test_msaa_gives_a_rendered_files_edges_partial_coverage(tmp_path):
     assert between["0"] == 0 and between["4"] > 20
     with pytest.raises(SystemExit):
         main(["render", "check", "-o", str(tmp_path / "x.png"), "--msaa", "32"])
+
+
+def test_parts_left_by_killed_writes_are_removed_by_the_next_success(tmp_path):
+    import os
+    import time
+    from demoengine.output import write_image
+    target = tmp_path / "shot [1].png"  # glob's special characters are taken literally
+    stale = tmp_path / ".shot [1].png.k1ll3d.part"
+    stale.write_bytes(b"half a png")
+    os.utime(stale, (time.time() - 60, time.time() - 60))
+    writing = tmp_path / ".shot [1].png.busy.part"  # another write still going: changed after ours began
+    writing.write_bytes(b"still coming")
+    os.utime(writing, (time.time() + 60, time.time() + 60))
+    other = tmp_path / ".other.png.k1ll3d.part"
+    other.write_bytes(b"not ours")
+    os.utime(other, (time.time() - 60, time.time() - 60))
+    write_image(target, np.zeros((2, 2, 3), np.uint8))
+    assert target.is_file() and not stale.exists() and writing.exists() and other.exists()

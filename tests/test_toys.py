@@ -174,6 +174,19 @@ def test_video_writes_every_frame_and_resumes_after_an_interruption(tmp_path, de
         assert [p.rendered for p in seen] == [0, 0, 0, 1, 2, 3]  # only the missing frames were drawn
         frame4 = np.asarray(Image.open(folder / "000004.png"))
         np.testing.assert_array_equal(frame4, demo.render(renderer, 1.0, (64, 36)))  # frame 4 is t = 4 / 4 s
+        # damaged frames (empty, cut short, another size) are rendered again on resume, and only they
+        whole = {i: (folder / f"{i:06d}.png").read_bytes() for i in range(6)}
+        (folder / "000001.png").write_bytes(b"")
+        (folder / "000002.png").write_bytes(whole[2][: len(whole[2]) // 2])
+        write_image(folder / "000005.png", np.zeros((8, 8, 3), np.uint8))
+        from demoengine.errors import OutputError
+        from demoengine.video import encode
+        with pytest.raises(OutputError, match="frame 000001.png cannot be read"):
+            encode(folder, out, settings)
+        seen = []
+        render_video(demo, renderer, out, settings, progress=seen.append, keep_frames=True)
+        assert [p.rendered for p in seen] == [0, 1, 2, 2, 2, 3]
+        assert all((folder / f"{i:06d}.png").read_bytes() == whole[i] for i in range(6))
         # a different setting refuses the folder instead of mixing frames
         with pytest.raises(ConfigError, match="another render"):
             render_frames(demo, renderer, out, VideoSettings("toys", (64, 36), 8.0, 6))
