@@ -120,3 +120,47 @@ def test_unknown_and_damaged_inputs_are_asset_errors(tmp_path):
         import_scene(tmp_path / "missing.obj")
     with pytest.raises(AssetError, match="assimp could not read"):
         import_scene(write(tmp_path, "broken.fbx", b"\x00\x01garbage"))
+
+
+COLOR_PLY = """ply
+format ascii 1.0
+element vertex 3
+property float x
+property float y
+property float z
+property uchar red
+property uchar green
+property uchar blue
+element face 1
+property list uchar int vertex_indices
+end_header
+0 0 0 255 0 0
+1 0 0 0 255 0
+0 1 0 0 0 51
+3 0 1 2
+"""
+
+
+@pytest.mark.parametrize("name,text", [
+    ("colors.ply", COLOR_PLY),
+    ("colors.obj", "v 0 0 0 1 0 0\nv 1 0 0 0 1 0\nv 0 1 0 0 0 0.2\nf 1 2 3\n"),
+])
+def test_vertex_colours_survive_the_conversion(tmp_path, name, text):
+    out = convert(write(tmp_path, name, text), tmp_path / "colors.glb")
+    (node,) = [n for n in io.load(out).nodes if n.mesh is not None]
+    primitive = node.mesh.primitives[0]
+    order = np.argsort(primitive.attributes["POSITION"] @ np.array([1.0, 2.0, 0.0]))  # (0,0), (1,0), (0,1)
+    np.testing.assert_allclose(primitive.attributes["COLOR_0"][order][:, :3], [[1, 0, 0], [0, 1, 0], [0, 0, 0.2]],
+                               atol=1 / 255)
+
+
+def test_uvs_without_a_material_get_no_placeholder_material(tmp_path):
+    obj = write(tmp_path, "uv.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n")
+    (node,) = import_scene(obj).nodes
+    primitive = node.mesh.primitives[0]
+    assert "TEXCOORD_0" in primitive.attributes and primitive.material is None
+    write(tmp_path, "grey.mtl", "newmtl grey\nKd 0.4 0.4 0.4\n")
+    named = write(tmp_path, "named.obj", "mtllib grey.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n"
+                                       "usemtl grey\nf 1/1 2/2 3/3\n")
+    (node,) = import_scene(named).nodes
+    assert node.mesh.primitives[0].material.name == "grey"  # a material the file has is kept

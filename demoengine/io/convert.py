@@ -1,7 +1,8 @@
 """Converters from content tools' formats into the scene graph, behind the
 ``convert`` extra: OBJ, PLY, STL and OFF through trimesh; FBX, 3DS and DAE
-through assimp (assimp-py). Names, texture coordinates, normals, material
-names and colours are kept.
+through assimp (assimp-py). Names, texture coordinates, normals, vertex
+colours, material names and colours are kept; a material is made only
+where the file has one.
 
 Polygons survive where the library hands them over: trimesh's OBJ and PLY
 loaders give a mesh's faces untriangulated when every face has the same
@@ -18,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import AssetError
+from ..normalized import to_fractions
 from ..scene import Material, Mesh, Node, Primitive, Scene, SubdivisionSurface, Texture, TextureRef
 
 TRIMESH_FORMATS = (".obj", ".ply", ".stl", ".off")
@@ -81,8 +83,12 @@ def _primitive(name: str, vertices, faces, normals, texcoords, colors, material)
 
 
 def _trimesh_material(visual, cache: dict) -> Material | None:
+    """The file's material for a trimesh geometry; None when the file gave
+    none (trimesh then makes a grey placeholder, which is not copied: it
+    would draw models with UVs but no texture nearly black)."""
+    from trimesh.visual.material import empty_material
     material = getattr(visual, "material", None)
-    if material is None:
+    if material is None or hash(material) == hash(empty_material()):
         return None
     if id(material) in cache:
         return cache[id(material)]
@@ -99,6 +105,18 @@ def _trimesh_material(visual, cache: dict) -> Material | None:
     converted = Material("pbr", params, textures, name=str(getattr(material, "name", "") or ""))
     cache[id(material)] = converted
     return converted
+
+
+def _vertex_colors(geometry: dict, visual) -> np.ndarray | None:
+    """Per-vertex colours as float fractions: trimesh's loaders put a PLY's and
+    an OBJ's (``v x y z r g b``) beside the vertices, other paths in the visual."""
+    colors = geometry.get("vertex_colors")
+    if colors is None and getattr(visual, "kind", None) == "vertex":
+        colors = visual.vertex_colors
+    if colors is None:
+        return None
+    colors = np.asarray(colors)
+    return to_fractions(colors) if colors.dtype.kind in "iu" else colors.astype(np.float32)
 
 
 def _trimesh_scene(path: Path) -> Scene:
@@ -119,7 +137,7 @@ def _trimesh_scene(path: Path) -> Scene:
         visual = geometry.get("visual")
         uv = getattr(visual, "uv", None)
         texcoords = None if uv is None else np.column_stack([uv[:, 0], 1.0 - uv[:, 1]])  # OBJ's v runs up
-        colors = getattr(visual, "vertex_colors", None) if getattr(visual, "kind", None) == "vertex" else None
+        colors = _vertex_colors(geometry, visual)
         primitive = _primitive(str(name), geometry["vertices"], geometry["faces"], geometry.get("vertex_normals"),
                                texcoords, colors, _trimesh_material(visual, materials))
         scene.add(Node(str(name), mesh=Mesh([primitive], name=str(name))))
