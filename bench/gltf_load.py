@@ -10,6 +10,10 @@ Node trees: files of ``--nodes`` nodes, side by side under one root and as
 one chain that deep, loaded against parsing the same file's JSON alone
 (trimesh is no peer here: it skips nodes without meshes).
 
+The validation pass: for the grid and the wide tree, the time of the pass
+alone (every object checked, nothing built) as a share of the whole load,
+and ``validate`` (the pass collecting every problem, plus unused data).
+
     python bench/gltf_load.py [--triangles 1000000] [--nodes 100000] [--repeats 5] [--json]
 """
 
@@ -25,6 +29,8 @@ from pathlib import Path
 import numpy as np
 
 from demoengine import io
+from demoengine.io.gltf_read import Reader, open_container
+from demoengine.io.validation import validate
 from demoengine.geometry import primitives
 from demoengine.scene import Material, Mesh, Node, Primitive, Scene
 from timing import median_ms
@@ -63,6 +69,16 @@ def node_tree_figures(folder: Path, count: int, repeats: int) -> dict:
     return out
 
 
+def validation_figures(path: Path, repeats: int) -> dict:
+    """ms of the validation pass alone, of the whole load, and of ``validate``."""
+    options = io.LoadOptions()
+    checked = median_seconds(lambda p: Reader(open_container(p, options), options), path, repeats)
+    loaded = median_seconds(io.load, path, repeats)
+    reported = median_seconds(validate, path, repeats)
+    return {"pass_ms": checked * 1e3, "load_ms": loaded * 1e3, "pass_share": checked / loaded,
+            "validate_ms": reported * 1e3}
+
+
 def median_seconds(load, path: Path, repeats: int) -> float:
     """The median seconds of ``load(path)``, after one load that warms the file cache and imports."""
     return median_ms(lambda: load(path), repeats) / 1e3
@@ -96,10 +112,12 @@ def main() -> None:
             theirs = median_seconds(load_trimesh, path, args.repeats)
         size = path.stat().st_size
         trees = node_tree_figures(Path(folder), args.nodes, args.repeats)
+        checks = {"grid": validation_figures(path, args.repeats),
+                  "wide": validation_figures(Path(folder) / "wide.gltf", max(1, args.repeats // 2))}
     import trimesh
     figures = {"triangles": triangles, "file_bytes": size, "demoengine_ms": ours * 1e3,
                "trimesh_ms": theirs * 1e3, "ratio": ours / theirs, "trimesh_version": trimesh.__version__,
-               "node_trees": {"nodes": args.nodes, **trees}}
+               "node_trees": {"nodes": args.nodes, **trees}, "validation": checks}
     print(f"loading a {triangles:,}-triangle .glb ({size / 1e6:.1f} MB), median of {args.repeats}")
     print(f"  demoengine.io.load  {figures['demoengine_ms']:8.1f} ms")
     print(f"  trimesh.load        {figures['trimesh_ms']:8.1f} ms  (trimesh {trimesh.__version__})")
@@ -107,6 +125,10 @@ def main() -> None:
     print(f"loading {args.nodes:,} nodes (.gltf), against parsing its JSON alone")
     for shape, tree in trees.items():
         print(f"  {shape:<6} {tree['load_ms']:8.1f} ms  (JSON {tree['json_ms']:6.1f} ms: {tree['ratio']:.1f}x)")
+    print("the validation pass (every object checked, nothing built), as a share of the load")
+    for name, check in checks.items():
+        print(f"  {name:<6} pass {check['pass_ms']:8.1f} ms of {check['load_ms']:8.1f} ms "
+              f"({check['pass_share']:.0%}); validate {check['validate_ms']:8.1f} ms")
     if args.json:
         print(json.dumps(figures))
 
