@@ -222,6 +222,9 @@ def test_the_framing_camera_fills_the_view_with_the_scenes_bounds():
     assert 0.8 * fov / 2 < half_angle < fov / 2  # the bounding sphere fits, with a margin of at most a fifth
     forward = -node.matrix[:3, 2]
     assert np.dot(forward, (centre - eye) / np.linalg.norm(centre - eye)) == pytest.approx(1.0)
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    depths = (corners - eye) @ forward
+    assert node.camera.near < depths.min() and depths.max() < node.camera.far  # neither plane cuts the model
 
 
 def test_a_primitive_given_another_material_is_drawn_with_it(renderer):
