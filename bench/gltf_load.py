@@ -29,7 +29,8 @@ from pathlib import Path
 import numpy as np
 
 from demoengine import io
-from demoengine.io.gltf_read import Reader, open_container
+from demoengine.io.container import open_container
+from demoengine.io.gltf_read import Reader
 from demoengine.io.validation import validate
 from demoengine.geometry import primitives
 from demoengine.scene import Material, Mesh, Node, Primitive, Scene

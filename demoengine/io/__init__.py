@@ -12,7 +12,8 @@ from pathlib import Path
 
 from ..scene import Scene
 from .extensions import SUPPORTED, AssetWarning
-from .gltf_read import Asset, read_asset
+from .asset import Asset
+from .gltf_read import read_asset
 from .gltf_write import save
 from .options import DEFAULT_MAX_BYTES, LoadOptions
 

@@ -5,10 +5,16 @@ and where (byte offsets in the GLB, line and column in the JSON)."""
 from __future__ import annotations
 
 import json
+import stat
 import struct
+from dataclasses import dataclass
+from pathlib import Path
 
 from ..errors import AssetError
+from .budget import Budget
+from .document import Document
 from .extensions import warn
+from .options import LoadOptions
 
 GLB_MAGIC = 0x46546C67  # b"glTF"
 CHUNK_JSON = 0x4E4F534A
@@ -85,3 +91,44 @@ def split_glb(data: bytes, where: str) -> tuple[dict, memoryview | None]:
         elif kind == CHUNK_JSON:
             raise AssetError(f"a second JSON chunk at byte {at}", where=where)
     return document, binary
+
+
+@dataclass
+class Opened:
+    """A file's container taken apart: its document, the folder its URIs are
+    relative to, the GLB's BIN chunk, and the byte budget already charged
+    for the file itself."""
+
+    doc: Document
+    base: Path | None
+    binary: memoryview | None
+    budget: Budget
+
+
+def open_container(source: str | Path | bytes, options: LoadOptions) -> Opened:
+    """Read a .gltf or .glb file (a path, or the bytes of one) as far as its JSON."""
+    if isinstance(source, (bytes, bytearray)):
+        data, where, base = bytes(source), "<bytes>", None
+    else:
+        path = Path(source)
+        where, base = str(path), path.parent
+        try:
+            status = path.stat()
+            if not stat.S_ISREG(status.st_mode):
+                raise AssetError("cannot read the file (it is a folder, device, pipe or socket)", where=where)
+            size = status.st_size
+            if size > options.max_bytes:
+                raise AssetError(f"the file has {size} bytes, more than the limit of {options.max_bytes}",
+                                 where=where, hint="raise LoadOptions.max_bytes if the file is genuine")
+            data = path.read_bytes()
+        except OSError as exc:
+            raise AssetError(f"cannot read the file ({exc.strerror or exc})", where=where) from None
+    if data[:4] == GLB_MAGIC.to_bytes(4, "little") or (not isinstance(source, (bytes, bytearray))
+                                                        and str(source).lower().endswith(".glb")):
+        document, binary = split_glb(data, where)
+    else:
+        document, binary = parse_json(data, where), None
+    doc = Document(document, where)
+    budget = Budget(doc, options.max_bytes)
+    budget.charge(len(data), "", "the file")
+    return Opened(doc, base, binary, budget)

@@ -11,8 +11,6 @@ from __future__ import annotations
 import io
 import json
 import math
-import stat
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -25,9 +23,8 @@ from ..scene import (MODES, Animation, AnimationSampler, Camera, Channel, Light,
 from ..scene.material import decode_image
 from ..scene.pose import weight_fractions
 from .accessors import ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER, SHAPE_TYPES, Buffers, resolve_uri
-from .container import GLB_MAGIC, parse_json, split_glb
-from .budget import Budget
-from .document import Document
+from .asset import Asset
+from .container import Opened, open_container
 from .extensions import SUPPORTED, pointer_target, warn
 from .options import LoadOptions
 
@@ -37,101 +34,6 @@ _MIN_FILTERS = {9728: ("nearest", False), 9729: ("linear", False), 9984: ("neare
 _ALPHA = {"OPAQUE": "opaque", "MASK": "mask", "BLEND": "blend"}
 _INTERPOLATIONS = ("LINEAR", "STEP", "CUBICSPLINE")
 _IMAGE_TYPES = ("image/png", "image/jpeg")
-
-
-@dataclass
-class Asset:
-    """Everything a glTF file holds, as scene objects: its scenes (each with
-    its own nodes), the default scene's index, every mesh, material, camera
-    and light of the file (whether a scene uses it or not: a file may be a
-    library without scenes), and what the file says about itself."""
-
-    scenes: list[Scene]
-    default_scene: int | None = None
-    generator: str = ""
-    copyright: str | None = None
-    extensions_used: list[str] = field(default_factory=list)
-    extensions: dict = field(default_factory=dict)
-    extras: dict = field(default_factory=dict)
-    meshes: list[Mesh] = field(default_factory=list)
-    materials: list[Material] = field(default_factory=list)
-    cameras: list[Camera] = field(default_factory=list)
-    lights: list[Light] = field(default_factory=list)
-    where: str = ""
-
-    @property
-    def scene(self) -> Scene:
-        """The default scene, or the first."""
-        if not self.scenes:
-            raise AssetError(f"the file holds no scene, only a library of {len(self.meshes)} meshes and "
-                             f"{len(self.materials)} materials", where=self.where or None,
-                             hint="use asset.meshes and asset.materials, or asset.library_scene() for a scene "
-                                  "that shows every mesh")
-        return self.scenes[self.default_scene or 0]
-
-    def library_scene(self, gap: float = 0.25) -> Scene:
-        """A scene showing every mesh of the file on a node of its own, side by
-        side along +x with ``gap`` times the largest mesh's size between them
-        (the meshes of a library are not meant to overlap)."""
-        boxes = [_mesh_bounds(mesh) for mesh in self.meshes]
-        sizes = [float(np.max(high - low)) for low, high in boxes if low is not None]
-        step = max(sizes, default=1.0) * gap
-        nodes, x = [], 0.0
-        for mesh, (low, high) in zip(self.meshes, boxes):
-            if low is None:
-                nodes.append(Node(mesh.name, mesh=mesh))
-                continue
-            nodes.append(Node(mesh.name, mesh=mesh, translation=(x - float(low[0]), 0.0, 0.0)))
-            x += float(high[0] - low[0]) + step
-        return Scene(nodes, name="library")
-
-
-def _mesh_bounds(mesh: Mesh) -> tuple[np.ndarray | None, np.ndarray | None]:
-    if not mesh.primitives:
-        return None, None
-    lows, highs = zip(*(p.bounds for p in mesh.primitives))
-    return np.min(lows, axis=0), np.max(highs, axis=0)
-
-
-@dataclass
-class Opened:
-    """A file's container taken apart: its document, the folder its URIs are
-    relative to, the GLB's BIN chunk, and the byte budget already charged
-    for the file itself."""
-
-    doc: Document
-    base: Path | None
-    binary: memoryview | None
-    budget: Budget
-
-
-def open_container(source: str | Path | bytes, options: LoadOptions) -> Opened:
-    """Read a .gltf or .glb file (a path, or the bytes of one) as far as its JSON."""
-    if isinstance(source, (bytes, bytearray)):
-        data, where, base = bytes(source), "<bytes>", None
-    else:
-        path = Path(source)
-        where, base = str(path), path.parent
-        try:
-            status = path.stat()
-            if not stat.S_ISREG(status.st_mode):
-                raise AssetError("cannot read the file (it is a folder, device, pipe or socket)", where=where)
-            size = status.st_size
-            if size > options.max_bytes:
-                raise AssetError(f"the file has {size} bytes, more than the limit of {options.max_bytes}",
-                                 where=where, hint="raise LoadOptions.max_bytes if the file is genuine")
-            data = path.read_bytes()
-        except OSError as exc:
-            raise AssetError(f"cannot read the file ({exc.strerror or exc})", where=where) from None
-    if data[:4] == GLB_MAGIC.to_bytes(4, "little") or (not isinstance(source, (bytes, bytearray))
-                                                        and str(source).lower().endswith(".glb")):
-        document, binary = split_glb(data, where)
-    else:
-        document, binary = parse_json(data, where), None
-    doc = Document(document, where)
-    budget = Budget(doc, options.max_bytes)
-    budget.charge(len(data), "", "the file")
-    return Opened(doc, base, binary, budget)
 
 
 def read_asset(source: str | Path | bytes, options: LoadOptions = LoadOptions()) -> Asset:

@@ -18,7 +18,7 @@ from ..scene import MODES, Camera, Light, Material, Mesh, Node, Primitive, Scene
 from ..surfaces import PBR, find_surface
 from .accessors import BufferWriter
 from .extensions import target_pointer, warn
-from .gltf_read import Asset
+from .asset import Asset
 
 _ARRAY_BUFFER, _ELEMENT_ARRAY_BUFFER = 34962, 34963
 _WRAP = {"clamp": 33071, "mirror": 33648, "repeat": 10497}

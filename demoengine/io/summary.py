@@ -3,7 +3,7 @@ prints (and, with --json, the keys scripts rely on)."""
 
 from __future__ import annotations
 
-from .gltf_read import Asset
+from .asset import Asset
 
 
 def summarize(asset: Asset) -> dict:

@@ -17,7 +17,8 @@ from pathlib import Path
 
 from ..errors import AssetError
 from .extensions import AssetWarning
-from .gltf_read import Reader, open_container
+from .container import open_container
+from .gltf_read import Reader
 from .options import LoadOptions
 
 #: Arrays whose unreferenced items are reported (scenes are chosen, not referenced).
