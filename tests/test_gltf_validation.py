@@ -396,7 +396,7 @@ def test_a_small_file_cannot_claim_more_than_the_budget():
     finally:
         tracemalloc.stop()
     assert info.value.pointer == "/accessors/2/count" and "limit of 268435456 bytes" in str(info.value)
-    assert peak < budget + 16 * 1024 ** 2, f"the loader reached {peak / 2 ** 20:.0f} MiB"
+    assert peak < budget, f"the loader reached {peak / 2 ** 20:.0f} MiB"  # what it holds is what it charged
 
 
 def test_targets_sharing_an_accessor_share_its_array():

@@ -216,12 +216,12 @@ class Buffers:
             flat = self._strided(view_index, offset, count, component, shape, element, column, pointer)
         if "sparse" in accessor:
             self._apply_sparse(accessor["sparse"], f"{pointer}/sparse", flat, count, component, shape)
-        if component.kind == "f":
+        # A float64 sum of float32 values is finite exactly when every value is (it cannot overflow), and
+        # needs no temporary array: only a file with bad values pays for finding them.
+        if component.kind == "f" and not np.isfinite(flat.sum(dtype=np.float64)):
             finite = np.isfinite(flat.reshape(count, -1)).all(axis=1)
-            if not finite.all():
-                bad = int(np.argmin(finite))
-                raise doc.error(pointer, f"element {bad} (and {int(count - finite.sum()) - 1} more) is NaN or "
-                                "infinite", hint="the exporter wrote invalid numbers; fix or re-export the model")
+            raise doc.error(pointer, f"element {int(np.argmin(finite))} (and {int(count - finite.sum()) - 1} more) is "
+                            "NaN or infinite", hint="the exporter wrote invalid numbers; fix or re-export the model")
         if normalize and normalized:
             flat = to_fractions(flat)
         if len(shape) == 2:
