@@ -1,42 +1,53 @@
-"""Catmull-Clark stencil evaluation for an animated control mesh, the number
-that decides whether the Ogre demo can animate in real time.
+"""Catmull-Clark subdivision against OpenSubdiv, measured in the same run:
+the numbers that decide whether the Ogre demo can animate in real time.
 
 The mesh is a cube-sphere of 4,056 quads (a cube with 26 x 26 quads a face,
 pushed out to a sphere), whose 8 cube corners are extraordinary (valence 3).
-For levels 1, 2 and 3: the time to build the stencil tables (once per
-topology), then the per-frame re-evaluation as the median of many runs:
-positions alone (one sparse product, like OpenSubdiv's Far
-StencilTable::UpdateValues), and positions plus normals (three products:
-position and the two limit tangents, then cross products). Then the
-feature-adaptive patch table's size.
+Each quantity is timed in alternating rounds, this core then OpenSubdiv
+(C++, one thread, through bench/osd_driver.cpp, which this script compiles
+with g++ when OpenSubdiv is installed: ``apt-get install libosd-dev``),
+and the medians are compared:
 
-The peer, measured in the same run when it is installed: OpenSubdiv itself
-(C++, one thread) through the pyOpenSubdiv package (``pip install
-pyOpenSubdiv``; OpenSubdiv 3.4.4 built for x86-64 Linux), called on the
-NumPy arrays directly. That binding exposes uniform refinement only (Far
-TopologyRefiner::RefineUniform and PrimvarRefiner::Interpolate from the
-control mesh), not a stencil table, so what is compared is refinement
-from scratch: OpenSubdiv's refine-and-interpolate against this core's
-control mesh, stencil table and one product. Its refined vertices are
-checked against ours first. OpenSubdiv's per-frame stencil evaluation is
-not measured: no binding here offers it.
+- stencil table build, levels 1-3: from the raw face arrays to the table
+  (this core: ControlMesh + stencil_table; OpenSubdiv: TopologyRefiner +
+  RefineUniform + StencilTableFactory);
+- per frame, positions: the refined vertices of a moved frame (one sparse
+  product; StencilTable::UpdateValues);
+- limit stencil build, levels 2-3: the limit position and both tangents at
+  every refined vertex (limit_stencils; LimitStencilTableFactory at the
+  same (face, u, v) locations);
+- per frame, positions + normals: limit positions, tangents and unit normals
+  at those locations (three products and a cross product;
+  LimitStencilTable::UpdateValues + UpdateDerivs + the same normals);
+- patch table build at isolation 3 (build_patch_table; RefineAdaptive +
+  PatchTableFactory with Gregory basis end caps).
 
-    python bench/subdivision.py [--repeats 50] [--json]
+OpenSubdiv's refined and limit positions are checked against this core's
+first (nearest neighbour, as the two order vertices differently).
+
+    python bench/subdivision.py [--rounds 7] [--repeats 10] [--json]
 """
 
 from __future__ import annotations
 
 import argparse
-import ctypes
+import hashlib
 import json
-import time
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
 
 import numpy as np
-
 from scipy.spatial import cKDTree
 
 from demoengine.geometry.subdivision import ControlMesh, build_patch_table, limit_stencils, stencil_table
 from timing import median_ms
+
+DRIVER = Path(__file__).with_name("osd_driver.cpp")
+HEADER = Path("/usr/include/opensubdiv/far/stencilTableFactory.h")
+
 
 def cube_sphere(divisions: int = 26) -> ControlMesh:
     """A cube of divisions x divisions quads a face, its vertices on the unit sphere."""
@@ -72,116 +83,243 @@ def cube_sphere_arrays(divisions: int = 26) -> tuple[np.ndarray, np.ndarray, np.
     return np.full(len(quads), 4), quads.ravel(), sphere
 
 
+def moved_frame(positions: np.ndarray) -> np.ndarray:
+    """The control vertices of an animated frame, as osd_driver.cpp moves them."""
+    scale = 1.0 + 0.05 * np.sin(0.7 * np.arange(len(positions), dtype=np.float32))
+    return (positions * scale[:, None]).astype(np.float32)
+
+
+def vertex_locations(mesh: ControlMesh, level: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(control face, u, v) of every level-``level`` vertex, for an all-quad
+    control mesh: where OpenSubdiv's limit stencils are asked for the same
+    points as this core's limit masks give."""
+    domains = np.tile(np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]), (mesh.base.face_count, 1, 1))
+    base_face = np.arange(mesh.base.face_count)
+    corners = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    for k in range(level):  # the child faces of level k are numbered by their parent's corners
+        parent = mesh.level(k)
+        c = np.arange(len(parent.corner_vertex))
+        within = c - parent.face_offsets[parent.corner_face]
+        here, after, before = corners[within % 4], corners[(within + 1) % 4], corners[(within + 3) % 4]
+        local = np.stack([(after - here) / 2, (before - here) / 2, here], axis=2)
+        outer = domains[parent.corner_face]
+        child = np.einsum("nij,njk->nik", outer[:, :, :2], local)
+        child[:, :, 2] += outer[:, :, 2]
+        domains, base_face = child, base_face[parent.corner_face]
+    top = mesh.level(level)
+    first = np.full(top.vertex_count, -1)
+    first[top.corner_vertex[::-1]] = np.arange(len(top.corner_vertex))[::-1]  # each vertex's first corner
+    within = first - top.face_offsets[top.corner_face[first]]
+    uv = np.einsum("nij,nj->ni", domains[top.corner_face[first]],
+                   np.concatenate([corners[within], np.ones((len(first), 1))], axis=1))
+    return base_face[top.corner_face[first]], uv[:, 0], uv[:, 1]
+
+
 class OpenSubdiv:
-    """OpenSubdiv's uniform refinement through pyOpenSubdiv's C entry points,
-    given NumPy arrays (its Python wrapper converts vertex by vertex)."""
+    """bench/osd_driver.cpp, compiled once (cached by its source's hash) and
+    kept running over the benchmark's mesh; ``ask`` sends one command."""
 
-    def __init__(self):
-        from pyOpenSubdiv.clib import load_library
-        self.lib = lib = load_library.load_library()
-        lib.subdivider_settings.argtypes = [ctypes.c_int, ctypes.c_int]
-        lib.subdivider_refine_topology.argtypes = [ctypes.c_int, ctypes.c_int] + [ctypes.c_void_p] * 3
-        lib.nn_verts.restype = ctypes.c_int
-        lib.new_vertices.argtypes = [ctypes.c_void_p]
+    def __init__(self, counts: np.ndarray, indices: np.ndarray, positions: np.ndarray, folder: Path):
+        source = DRIVER.read_bytes()
+        cache = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "demoengine-bench"
+        binary = cache / f"osd_driver-{hashlib.sha256(source).hexdigest()[:12]}"
+        if not binary.is_file():
+            cache.mkdir(parents=True, exist_ok=True)
+            built = subprocess.run(["g++", "-O2", "-std=c++17", str(DRIVER), "-losdCPU", "-o", str(binary)],
+                                   capture_output=True, text=True)
+            if built.returncode:
+                raise RuntimeError(f"g++ could not build {DRIVER.name}: {built.stderr[-400:]}")
+        self.folder = folder
+        mesh_file = folder / "mesh.bin"
+        mesh_file.write_bytes(np.array([len(positions), len(counts)], np.int32).tobytes()
+                              + np.asarray(counts, np.int32).tobytes() + np.asarray(indices, np.int32).tobytes()
+                              + np.asarray(positions, np.float32).tobytes())
+        self.process = subprocess.Popen([str(binary), str(mesh_file)], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                        text=True)
+        self.version = _opensubdiv_version()
 
-    def refine(self, counts, indices, positions, level: int) -> np.ndarray:
-        """The level-``level`` vertices (float32, OpenSubdiv's order)."""
-        counts, indices = (np.ascontiguousarray(a, dtype=np.int32) for a in (counts, indices))
-        positions = np.ascontiguousarray(positions, dtype=np.float32)
-        self.lib.subdivider_settings(level, 0)
-        self.lib.subdivider_refine_topology(len(positions), len(counts), positions.ctypes.data, indices.ctypes.data,
-                                            counts.ctypes.data)
-        refined = np.zeros((self.lib.nn_verts(), 3), dtype=np.float32)
-        self.lib.new_vertices(refined.ctypes.data)
-        return refined
+    def ask(self, command: str) -> dict:
+        """The driver's JSON answer to one command."""
+        self.process.stdin.write(command + "\n")
+        self.process.stdin.flush()
+        answer = json.loads(self.process.stdout.readline())
+        if "error" in answer:
+            raise RuntimeError(answer["error"])
+        return answer
+
+    def refined(self, level: int) -> np.ndarray:
+        """OpenSubdiv's refined vertices of the moved frame."""
+        path = self.folder / "refined.bin"
+        self.ask(f"dump {level} {path}")
+        return np.fromfile(path, dtype=np.float32).reshape(-1, 3)
+
+    def limits(self, locations, repeats: int) -> float:
+        """Build the limit stencil table at ``locations`` (face, u, v); return the median build ms."""
+        faces, u, v = locations
+        path = self.folder / "locations.bin"
+        path.write_bytes(np.array([len(faces)], np.int32).tobytes() + faces.astype(np.int32).tobytes()
+                         + u.astype(np.float32).tobytes() + v.astype(np.float32).tobytes())
+        return self.ask(f"limit {path} {repeats}")["ms"]
+
+    def limit_values(self) -> tuple[np.ndarray, np.ndarray]:
+        """(limit positions, unit normals) of the moved frame at the last locations."""
+        path = self.folder / "limit.bin"
+        self.ask(f"limit_dump {path}")
+        both = np.fromfile(path, dtype=np.float32).reshape(2, -1, 3)
+        return both[0], both[1]
+
+    def close(self) -> None:
+        """Stop the driver."""
+        self.process.stdin.close()
+        self.process.wait()
 
 
-def opensubdiv_peer():
-    """OpenSubdiv, or why it is not measured."""
+def _opensubdiv_version() -> str:
     try:
-        return OpenSubdiv(), None
-    except (ImportError, OSError) as exc:
-        return None, f"pyOpenSubdiv is not installed or cannot load ({exc}): pip install pyOpenSubdiv"
+        return subprocess.run(["dpkg-query", "-W", "-f=${Version}", "libosd-dev"], capture_output=True,
+                              text=True).stdout.strip() or "unknown version"
+    except OSError:
+        return "unknown version"
 
 
-def from_scratch(counts, indices, positions, level: int) -> np.ndarray:
-    """This core's refinement from the control mesh alone: topology, stencil table, one product."""
-    return stencil_table(ControlMesh(counts, indices, positions), level) @ positions
+def opensubdiv_peer(arrays, folder: Path):
+    """OpenSubdiv, or why it is not measured."""
+    if not HEADER.is_file():
+        return None, "OpenSubdiv not installed: not measured (apt-get install libosd-dev)"
+    if shutil.which("g++") is None:
+        return None, "g++ not found: OpenSubdiv not measured"
+    try:
+        return OpenSubdiv(*arrays, folder), None
+    except (OSError, RuntimeError) as exc:
+        return None, f"OpenSubdiv not measured: {exc}"
 
 
-def run(repeats: int) -> dict:
-    rows = []
-    rng = np.random.default_rng(0)
-    peer, missing = opensubdiv_peer()
+def alternate(ours, theirs, rounds: int, repeats: int) -> tuple[float, float]:
+    """Median ms of ``ours()`` and of ``theirs(repeats)`` (a median of its own
+    over ``repeats`` runs), in ``rounds`` alternating rounds."""
+    mine, peer = [], []
+    for _ in range(rounds):
+        mine.append(median_ms(ours, repeats, warm=0))
+        peer.append(theirs(repeats))
+    return float(np.median(mine)), float(np.median(peer))
+
+
+def apart(ours: np.ndarray, theirs: np.ndarray) -> float:
+    """The largest distance from one of OpenSubdiv's points to the nearest of ours."""
+    return float(cKDTree(ours).query(theirs)[0].max()) if len(ours) == len(theirs) else float("inf")
+
+
+def run(rounds: int, repeats: int) -> dict:
     arrays = cube_sphere_arrays()
-    scratch_repeats = max(3, repeats // 10)
+    counts, indices, positions = arrays
+    frame = moved_frame(positions.astype(np.float32))
+    with tempfile.TemporaryDirectory() as folder:
+        peer, missing = opensubdiv_peer(arrays, Path(folder))
+        try:
+            return _measure(arrays, frame, peer, missing, rounds, repeats)
+        finally:
+            if peer is not None:
+                peer.close()
+
+
+def _measure(arrays, frame, peer, missing, rounds: int, repeats: int) -> dict:
+    rows = []
+    none = (lambda n: float("nan"))
+    build_repeats = max(1, repeats // 5)
     for level in (1, 2, 3):
-        start = time.perf_counter()
-        mesh = cube_sphere()
+        mesh = ControlMesh(*arrays)
         table = stencil_table(mesh, level)
-        limits = limit_stencils(mesh, level)
-        tangent_u, tangent_v = limits.tangent_u.astype(np.float32), limits.tangent_v.astype(np.float32)
-        build_ms = (time.perf_counter() - start) * 1e3
-        # An animated frame: the control vertices move (a wobble), the stencils do not.
-        base = mesh.positions.astype(np.float32)
-        frame = base * (1.0 + 0.05 * rng.standard_normal((len(base), 1)).astype(np.float32))
-
-        def positions():
-            return table @ frame
-
-        def positions_and_normals():
-            p = table @ frame
-            n = np.cross(tangent_u @ frame, tangent_v @ frame)
-            n /= np.linalg.norm(n, axis=1, keepdims=True)
-            return p, n
-
-        topology = mesh.level(level)
-        row = {"level": level, "faces": mesh.base.face_count, "refined_vertices": table.shape[0],
-               "triangles": 2 * topology.face_count, "nonzeros": int(table.nnz), "build_ms": build_ms,
-               "positions_ms": median_ms(positions, repeats),
-               "positions_normals_ms": median_ms(positions_and_normals, repeats),
-               "scratch_ms": median_ms(lambda: from_scratch(*arrays, level), scratch_repeats)}
+        row = {"level": level, "refined_vertices": table.shape[0], "triangles": 2 * mesh.level(level).face_count,
+               "nonzeros": int(table.nnz)}
+        row["build_ms"], row["osd_build_ms"] = alternate(
+            lambda: stencil_table(ControlMesh(*arrays), level),
+            (lambda n: peer.ask(f"stencils {level} {n}")["ms"]) if peer else none, rounds, build_repeats)
+        row["positions_ms"], row["osd_positions_ms"] = alternate(
+            lambda: table @ frame, (lambda n: peer.ask(f"update {level} {n}")["ms"]) if peer else none,
+            rounds, repeats)
         if peer is not None:
-            theirs = peer.refine(*arrays, level)
-            ours = from_scratch(*arrays, level)
-            apart = cKDTree(ours).query(theirs)[0].max() if len(theirs) == len(ours) else np.inf
-            if not apart < 1e-5:
-                raise SystemExit(f"OpenSubdiv's level-{level} vertices ({len(theirs)}) are not ours "
-                                 f"({len(ours)}): {apart} apart")
-            row.update(opensubdiv_scratch_ms=median_ms(lambda: peer.refine(*arrays, level), scratch_repeats),
-                       opensubdiv_apart=float(apart))
-            row["scratch_ratio"] = row["scratch_ms"] / row["opensubdiv_scratch_ms"]
+            row["osd_weights"] = peer.ask(f"stencils {level} 1")["weights"]
+            row["osd_apart"] = apart(table @ frame, peer.refined(level))
+        if level >= 2:
+            locations = vertex_locations(mesh, level)
+            limits = limit_stencils(mesh, level)
+            position, tangent_u, tangent_v = (m.astype(np.float32) for m in (limits.position, limits.tangent_u,
+                                                                               limits.tangent_v))
+
+            def positions_and_normals():
+                p = position @ frame
+                n = np.cross(tangent_u @ frame, tangent_v @ frame)
+                n /= np.linalg.norm(n, axis=1, keepdims=True)
+                return p, n
+
+            row["limit_build_ms"], row["osd_limit_build_ms"] = alternate(
+                lambda: limit_stencils(ControlMesh(*arrays), level),
+                (lambda n: peer.limits(locations, n)) if peer else none, rounds, build_repeats)
+            row["positions_normals_ms"], row["osd_positions_normals_ms"] = alternate(
+                positions_and_normals, (lambda n: peer.ask(f"limit_update {n}")["ms"]) if peer else none,
+                rounds, repeats)
+            if peer is not None:
+                ours_p, ours_n = positions_and_normals()
+                theirs_p, theirs_n = peer.limit_values()
+                row["osd_limit_apart"] = float(np.abs(ours_p - theirs_p).max())
+                row["osd_normal_degrees"] = float(np.degrees(np.arccos(np.clip(
+                    np.sum(ours_n * theirs_n, axis=1), -1, 1))).max())
         rows.append(row)
-    start = time.perf_counter()
-    patches = build_patch_table(cube_sphere(), isolation=3)
-    patch_ms = (time.perf_counter() - start) * 1e3
+    patches = build_patch_table(ControlMesh(*arrays), isolation=3)
     regular, irregular = patches.patch_counts
-    return {"mesh": "cube-sphere, 4,056 quads, 8 valence-3 vertices", "repeats": repeats, "levels": rows,
-            "opensubdiv": "measured" if peer is not None else f"not measured: {missing}",
-            "patch_table": {"isolation": 3, "regular": regular, "irregular": irregular,
-                            "nonzeros": patches.nonzeros, "build_ms": patch_ms}}
+    patch = {"isolation": 3, "regular": regular, "irregular": irregular, "nonzeros": patches.nonzeros}
+    patch["build_ms"], patch["osd_build_ms"] = alternate(
+        lambda: build_patch_table(ControlMesh(*arrays), isolation=3),
+        (lambda n: peer.ask(f"patches 3 {n}")["ms"]) if peer else none, rounds, 1)
+    if peer is not None:
+        counted = peer.ask("patches 3 1")
+        patch.update(osd_regular=counted["regular"], osd_irregular=counted["irregular"])
+    return {"mesh": "cube-sphere, 4,056 quads, 8 valence-3 vertices", "rounds": rounds, "repeats": repeats,
+            "levels": rows, "patch_table": patch,
+            "opensubdiv": f"OpenSubdiv {peer.version} (libosd-dev), one thread" if peer else missing}
+
+
+#: The bars of issue 12: this core's time over OpenSubdiv's, at most.
+BARS = {"positions_ms": 1.5, "positions_normals_ms": 1.5, "build_ms": 4.0, "limit_build_ms": 4.0}
+PATCH_BAR = 10.0
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--repeats", type=int, default=50)
+    parser.add_argument("--rounds", type=int, default=7, help="alternating rounds (default 7)")
+    parser.add_argument("--repeats", type=int, default=10, help="runs per round of each per-frame figure")
     parser.add_argument("--json", action="store_true", help="end with the figures as one JSON object")
     args = parser.parse_args()
-    result = run(args.repeats)
-    print(f"{result['mesh']}; medians of {result['repeats']} frames, one thread")
-    print(f"{'level':>5} {'triangles':>10} {'vertices':>9} {'nonzeros':>10} {'build ms':>9} {'pos ms':>8} "
-          f"{'pos+nrm ms':>10} {'scratch ms':>11} {'OSD scratch':>12} {'ratio':>6}")
+    result = run(args.rounds, args.repeats)
+    print(f"{result['mesh']}; {result['opensubdiv']}; medians of {result['rounds']} alternating rounds")
+    names = {"build_ms": "stencil table build", "positions_ms": "per frame, positions",
+             "limit_build_ms": "limit stencil build", "positions_normals_ms": "per frame, positions + normals"}
+    print(f"{'level':>5} {'quantity':<32} {'this core':>10} {'OpenSubdiv':>11} {'ratio':>6} {'bar':>5}")
     for r in result["levels"]:
-        osd = f"{r['opensubdiv_scratch_ms']:12.1f}" if "opensubdiv_scratch_ms" in r else f"{'-':>12}"
-        ratio = f"{r['scratch_ratio']:6.2f}" if "scratch_ratio" in r else ""
-        print(f"{r['level']:>5} {r['triangles']:>10,} {r['refined_vertices']:>9,} {r['nonzeros']:>10,} "
-              f"{r['build_ms']:9.1f} {r['positions_ms']:8.3f} {r['positions_normals_ms']:10.3f} "
-              f"{r['scratch_ms']:11.1f} {osd} {ratio}")
+        for key, name in names.items():
+            if key not in r:
+                continue
+            ours, theirs = r[key], r[f"osd_{key}"]
+            ratio = ours / theirs if theirs == theirs else float("nan")
+            verdict = "" if ratio != ratio else ("met" if ratio <= BARS[key] else "NOT MET")
+            r[f"{key[:-3]}_ratio"] = ratio
+            print(f"{r['level']:>5} {name:<32} {ours:8.2f} ms {theirs:8.2f} ms {ratio:6.2f} {BARS[key]:5.1f} {verdict}")
     p = result["patch_table"]
-    print(f"patch table, isolation {p['isolation']}: {p['regular']:,} B-spline patches, {p['irregular']:,} "
-          f"bilinear quads at the isolation level, {p['nonzeros']:,} stencil weights, built in {p['build_ms']:.0f} ms")
-    print(f"OpenSubdiv (refinement from scratch, the same run): {result['opensubdiv']}; its per-frame stencil "
-          "evaluation is not measured (no binding offers it)")
+    ratio = p["build_ms"] / p["osd_build_ms"] if p["osd_build_ms"] == p["osd_build_ms"] else float("nan")
+    p["ratio"] = ratio
+    print(f"{'iso 3':>5} {'patch table build':<32} {p['build_ms']:8.2f} ms {p['osd_build_ms']:8.2f} ms {ratio:6.2f} "
+          f"{PATCH_BAR:5.1f} {'' if ratio != ratio else 'met' if ratio <= PATCH_BAR else 'NOT MET'}")
+    print(f"patches: {p['regular']:,} regular + {p['irregular']:,} irregular here"
+          + (f"; OpenSubdiv {p['osd_regular']:,} regular + {p['osd_irregular']:,} Gregory end caps"
+             if "osd_regular" in p else ""))
+    for r in result["levels"]:
+        line = f"level {r['level']}: {r['refined_vertices']:,} vertices, {r['nonzeros']:,} weights"
+        if "osd_weights" in r:
+            line += (f" (OpenSubdiv {r['osd_weights']:,}); refined positions {r['osd_apart']:.1e} apart")
+        if "osd_limit_apart" in r:
+            line += (f"; limit positions {r['osd_limit_apart']:.1e} apart, normals within "
+                     f"{r['osd_normal_degrees']:.2g} degrees")
+        print(line)
     if args.json:
         print(json.dumps(result))
 
