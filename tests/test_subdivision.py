@@ -311,3 +311,40 @@ def test_an_isolation_level_out_of_range_is_a_config_error():
     from demoengine.errors import ConfigError
     with pytest.raises(ConfigError, match="isolation level 7"):
         build_patch_table(cube(), 7)
+
+
+@pytest.mark.parametrize("make", [lambda: cube(edge_creases=([[0, 1], [1, 3]], [2.5, INFINITE]), vertex_creases=([5], [1.5])),
+                                  lambda: triangle_and_pentagon(), lambda: grid(4, boundary="edge_and_corner")[0],
+                                  lambda: torus()], ids=["creased cube", "polygons with a boundary", "grid", "torus"])
+def test_a_refined_level_is_what_the_general_constructor_makes_of_its_quads(make):
+    """Level.refined builds the child from the parent's arrays without sorting;
+    the checked constructor, given the same quads and creases, must agree on
+    every edge, owner face, sharpness and vertex count (edges may be numbered
+    differently)."""
+    from demoengine.geometry.subdivision.topology import Level
+    mesh = make()
+    for depth in range(2):
+        child = mesh.level(depth + 1)
+        sharp = np.flatnonzero((child.edge_sharpness > 0) & ~child.is_boundary_edge)
+        checked = Level(child.face_counts, child.corner_vertex, child.vertex_count, boundary=child.boundary,
+                        crease_edges=child.edges[sharp], crease_sharpness=child.edge_sharpness[sharp],
+                        vertex_sharpness=child.vertex_sharpness)
+        for level in (child, checked):
+            assert np.all(level.edges[:, 0] < level.edges[:, 1])
+
+        def described(level):
+            keys = level.edges[:, 0] * level.vertex_count + level.edges[:, 1]
+            faces = np.sort(level.edge_faces, axis=1)
+            order = np.argsort(keys)
+            return keys[order], level.edge_face_count[order], level.edge_sharpness[order], faces[order]
+        for ours, theirs in zip(described(child), described(checked)):
+            np.testing.assert_array_equal(ours, theirs)
+        corner_keys = [level.edges[level.corner_edge] @ [level.vertex_count, 1] for level in (child, checked)]
+        np.testing.assert_array_equal(*corner_keys)
+        owners = [np.sort(level.edge_owner, axis=1) for level in (child, checked)]
+        owner_keys = [level.edges @ [level.vertex_count, 1] for level in (child, checked)]
+        np.testing.assert_array_equal(owners[0][np.argsort(owner_keys[0])], owners[1][np.argsort(owner_keys[1])])
+        for name in ("vertex_used", "vertex_sharpness", "vertex_edge_count", "vertex_face_count",
+                     "is_boundary_vertex", "corner_next", "corner_prev", "corner_face"):
+            np.testing.assert_array_equal(getattr(child, name), getattr(checked, name), err_msg=name)
+        np.testing.assert_array_equal(child.find_edges(child.edges), np.arange(child.edge_count))

@@ -156,24 +156,7 @@ def refine_level(level: Level, method: str = "uniform") -> tuple[sparse.csr_matr
     vertex_points = (_vertex_masks(level, parent_at_end, face_points, parent_rule, fraction)
                      + _vertex_masks(level, child_at_end, face_points, child_rule, np.where(blend, 1 - fraction, 0.0)))
     matrix = sparse.vstack([face_points, edge_points, vertex_points], format="csr")
-    return matrix, _child_level(level, child_first, child_second, child_vertex)
-
-
-def _child_level(level: Level, child_first: np.ndarray, child_second: np.ndarray, child_vertex: np.ndarray) -> Level:
-    """The quads the refinement makes, with the children's sharpness."""
-    V, E, F = level.vertex_count, level.edge_count, level.face_count
-    c = np.arange(len(level.corner_vertex))
-    vertex_point = F + E + level.corner_vertex
-    quads = np.stack([vertex_point, F + level.corner_edge[c], level.corner_face,
-                      F + level.corner_edge[level.corner_prev]], axis=1)
-    sharp_first, sharp_second = child_first > 0, child_second > 0
-    edge_index = np.arange(E)
-    crease_edges = np.concatenate([np.stack([F + edge_index[sharp_first], F + E + level.edges[sharp_first, 0]], 1),
-                                   np.stack([F + edge_index[sharp_second], F + E + level.edges[sharp_second, 1]], 1)])
-    crease_sharpness = np.concatenate([child_first[sharp_first], child_second[sharp_second]])
-    vertex_sharpness = np.concatenate([np.zeros(F + E), child_vertex])
-    return Level(np.full(len(quads), 4), quads.ravel(), F + E + V, boundary=level.boundary,
-                 crease_edges=crease_edges, crease_sharpness=crease_sharpness, vertex_sharpness=vertex_sharpness)
+    return matrix, Level.refined(level, np.concatenate([child_first, child_second]), child_vertex)
 
 
 def descendant_vertices(level: Level, vertices: np.ndarray) -> np.ndarray:

@@ -57,6 +57,72 @@ class Level:
         self._build_sharpness(crease_edges, crease_sharpness, vertex_sharpness)
         self._rings = None
 
+    @classmethod
+    def refined(cls, parent: "Level", half_sharpness: np.ndarray, vertex_sharpness: np.ndarray) -> "Level":
+        """The child of one Catmull-Clark step of ``parent``, built from the
+        parent's arrays with no sorting and no checks (a refinement of a
+        checked level is manifold and consistently wound by construction).
+
+        Child vertices are the parent's face points, edge points, then vertex
+        points; child face ``c`` is the quad at parent corner ``c`` (its vertex
+        point, the point of the corner's edge, the face point, the point of
+        the previous corner's edge). Child edge ``e`` is parent edge ``e``'s
+        half at its first end, ``E + e`` the half at its second, ``2E + c`` the
+        one from corner ``c``'s face point to its edge's point.
+        ``half_sharpness`` (2E,) gives the halves' sharpness in that order,
+        ``vertex_sharpness`` (V,) the vertex points'."""
+        F, E, V = parent.face_count, parent.edge_count, parent.vertex_count
+        corners = len(parent.corner_vertex)
+        level = cls.__new__(cls)
+        level.boundary = parent.boundary
+        level.vertex_count = F + E + V
+        c = np.arange(corners)
+        edge, previous = parent.corner_edge, parent.corner_edge[parent.corner_prev]
+        quads = np.stack([F + E + parent.corner_vertex, F + edge, parent.corner_face, F + previous], axis=1)
+        level.face_counts = np.full(corners, 4)
+        level.face_offsets = 4 * c
+        level.corner_vertex = quads.ravel()
+        level.corner_face = np.repeat(c, 4)
+        k = np.tile(np.arange(4), corners)
+        level.corner_next = level.corner_face * 4 + (k + 1) % 4
+        level.corner_prev = level.corner_face * 4 + (k + 3) % 4
+        # Edges: the two halves of every parent edge, then one inside each parent face per corner.
+        first_end = parent.edges[:, 0]
+        half_at = lambda e, v: np.where(first_end[e] == v, e, E + e)  # noqa: E731 - the half of e at v
+        level.edges = np.concatenate([np.stack([F + np.arange(E), F + E + parent.edges[:, 0]], 1),
+                                      np.stack([F + np.arange(E), F + E + parent.edges[:, 1]], 1),
+                                      np.stack([parent.corner_face, F + edge], 1)])
+        level.corner_edge = np.stack([half_at(edge, parent.corner_vertex), 2 * E + c, 2 * E + parent.corner_prev,
+                                      half_at(previous, parent.corner_vertex)], axis=1).ravel()
+        level.edge_keys = level.edges[:, 0] * level.vertex_count + level.edges[:, 1]
+        level._key_order = None
+        level.edge_face_count = np.concatenate([parent.edge_face_count, parent.edge_face_count, np.full(corners, 2)])
+        # Owners (corners an edge leaves from), smaller corner index first: parent owner o gives the half at its
+        # vertex child corner 4o (k = 0) and the half at the far end child corner 4 next(o) + 3 (k = 3); the
+        # edge inside a face at corner c is left by 4c + 1 and 4 next(c) + 2.
+        owner = np.full((len(level.edges), 2), -1, dtype=np.int64)
+        for side in (0, 1):
+            o = parent.edge_owner[:, side]
+            has = o >= 0
+            here = half_at(np.flatnonzero(has), parent.corner_vertex[o[has]])
+            far = np.where(here < E, here + E, here - E)
+            owner[here, side] = 4 * o[has]
+            owner[far, side] = 4 * parent.corner_next[o[has]] + 3
+        owner[2 * E:, 0] = 4 * c + 1
+        owner[2 * E:, 1] = 4 * parent.corner_next + 2
+        swap = (owner[:, 1] >= 0) & (owner[:, 1] < owner[:, 0])
+        owner[swap] = owner[swap][:, ::-1]
+        level.edge_owner = owner
+        level.edge_faces = np.where(owner >= 0, level.corner_face[np.maximum(owner, 0)], -1)
+        level.is_boundary_edge = level.edge_face_count == 1
+        level.vertex_used = np.concatenate([np.ones(F + E, dtype=bool), parent.vertex_used])
+        sharp = np.concatenate([half_sharpness, np.zeros(corners)])
+        sharp[level.is_boundary_edge] = INFINITE
+        level.edge_sharpness = sharp
+        level._count_and_mark(np.concatenate([np.zeros(F + E), vertex_sharpness]))
+        level._rings = None
+        return level
+
     @property
     def face_count(self) -> int:
         """Faces in the level."""
@@ -81,6 +147,7 @@ class Level:
         self.corner_edge = inverse
         self.edge_face_count = uses
         self.edge_keys = unique
+        self._key_order = np.arange(len(unique))  # the keys are sorted
         # The corners that own each edge (the edge leaves their vertex): one or two.
         order = np.argsort(inverse, kind="stable")
         starts = np.cumsum(uses) - uses
@@ -115,9 +182,8 @@ class Level:
         corners = len(self.corner_vertex)
         graph = coo_matrix((np.ones(len(join_a)), (join_a, join_b)), shape=(corners, corners))
         _, label = connected_components(graph, directed=False)
-        fans = np.zeros(self.vertex_count, dtype=np.int64)
-        pairs = np.unique(np.stack([self.corner_vertex, label], axis=1), axis=0)
-        np.add.at(fans, pairs[:, 0], 1)
+        pairs = np.unique(self.corner_vertex * corners + label)  # one key per (vertex, fan)
+        fans = np.bincount(pairs // corners, minlength=self.vertex_count)
         bowtie = np.flatnonzero(fans > 1)
         if len(bowtie):
             raise TopologyError(f"vertex {bowtie[0]} joins {fans[bowtie[0]]} separate fans of faces (a bow-tie)",
@@ -148,6 +214,10 @@ class Level:
             if len(values) != self.vertex_count:
                 raise TopologyError("vertex sharpness needs one value per vertex")
             vsharp = np.clip(values, 0.0, INFINITE)
+        self._count_and_mark(vsharp)
+
+    def _count_and_mark(self, vsharp: np.ndarray) -> None:
+        """Edges and faces per vertex, the boundary rule's corners, boundary vertices."""
         self.vertex_edge_count = np.bincount(self.edges.ravel(), minlength=self.vertex_count)
         self.vertex_face_count = np.bincount(self.corner_vertex, minlength=self.vertex_count)
         if self.boundary == "edge_and_corner":
@@ -161,9 +231,11 @@ class Level:
         """Edge indices of vertex pairs (-1 where there is no such edge)."""
         pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
         keys = np.minimum(pairs[:, 0], pairs[:, 1]) * self.vertex_count + np.maximum(pairs[:, 0], pairs[:, 1])
-        found = np.searchsorted(self.edge_keys, keys)
-        found = np.minimum(found, len(self.edge_keys) - 1)
-        return np.where(self.edge_keys[found] == keys, found, -1)
+        if self._key_order is None:
+            self._key_order = np.argsort(self.edge_keys)
+        ordered = self.edge_keys[self._key_order]
+        found = np.minimum(np.searchsorted(ordered, keys), len(ordered) - 1)
+        return np.where(ordered[found] == keys, self._key_order[found], -1)
 
     def sharp_edge_count(self, sharpness: np.ndarray | None = None) -> np.ndarray:
         """Per vertex, how many incident edges are sharp (sharpness > 0)."""
