@@ -47,7 +47,7 @@ class LimitStencils:
         return p, tu, tv, n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30)
 
 
-def _levels_to_exactness(level: Level) -> int:
+def levels_to_exactness(level: Level) -> int:
     """Refinements until no finite sharpness is left (and every face is a quad)."""
     finite = np.concatenate([level.edge_sharpness, level.vertex_sharpness])
     finite = finite[(finite > 0) & (finite < INFINITE)]
@@ -234,7 +234,7 @@ def limit_stencils(mesh: ControlMesh, level: int) -> LimitStencils:
     over the control vertices."""
     start = _check_level(level)
     rows = np.arange(mesh.level(start).vertex_count)
-    end = start + _levels_to_exactness(mesh.level(start))
+    end = start + levels_to_exactness(mesh.level(start))
     for k in range(start, end):
         rows = descendant_vertices(mesh.level(k), rows)
     masks = limit_masks(mesh.level(end), rows)

@@ -21,13 +21,13 @@ only near the features; the selected patches are the same).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import sparse
 
 from ...errors import ConfigError
-from .limit import limit_stencils
+from .adaptive import Region, base_region, limit_stencils_at, refine_region
 from .mesh import ControlMesh
 from .topology import INFINITE, Level
 
@@ -63,6 +63,9 @@ class PatchTable:
     irregular_levels: np.ndarray
     irregular_domains: np.ndarray
     isolation: int
+    regular_boundary: np.ndarray = field(default_factory=lambda: np.zeros(0, np.uint8))
+    regular_transition: np.ndarray = field(default_factory=lambda: np.zeros(0, np.uint8))
+    irregular_boundary: np.ndarray = field(default_factory=lambda: np.zeros(0, np.uint8))
 
     @property
     def patch_counts(self) -> tuple[int, int]:
@@ -136,15 +139,16 @@ def regular_vertices(level: Level) -> np.ndarray:
 
 
 def gather_regular(level: Level, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(grid, combination, found) for candidate quad faces: the (P, 16) grid
-    vertices (-1 where missing), each control point as a (P, 16, 16)
-    combination of the grid's points (missing ones extrapolated), and which
-    faces are regular (their missing points lie exactly across boundary edges)."""
+    """(grid, found, boundary) for candidate quad faces: the (P, 16) grid
+    vertices (-1 where missing), which faces are regular (their missing
+    points lie exactly across boundary edges), and each face's boundary mask
+    (bit j: edge j, from corner j to corner j + 1, is a boundary)."""
     rings = level.rings()
     count = len(faces)
     grid = np.full((count, 16), -1, dtype=np.int64)
     offsets = level.face_offsets[faces]
-    boundary_edge = np.zeros((count, 4), dtype=bool)
+    boundary = np.zeros(count, dtype=np.uint8)
+    expected = np.zeros((count, 16), dtype=bool)
     for k in range(4):
         corner = offsets + k
         vertex = level.corner_vertex[corner]
@@ -157,119 +161,146 @@ def gather_regular(level: Level, faces: np.ndarray) -> tuple[np.ndarray, np.ndar
             index = (position + offset) % 4
             present = index < limit
             grid[present, slot] = table[vertex[present], index[present]]
-        boundary_edge[:, k] = level.is_boundary_edge[level.corner_edge[corner]]
-    expected = np.zeros((count, 16), dtype=bool)
-    for k in range(4):
-        expected[np.ix_(boundary_edge[:, k], _EDGE_SLOTS[k])] = True
+        on_boundary = level.is_boundary_edge[level.corner_edge[corner]]
+        boundary |= on_boundary.astype(np.uint8) << k
+        expected[np.ix_(on_boundary, _EDGE_SLOTS[k])] = True
     found = np.all((grid < 0) == expected, axis=1)
-    combination = np.zeros((count, 16, 16))
-    combination[:, np.arange(16), np.arange(16)] = (grid >= 0)
-    # Extrapolate across boundaries: columns of the middle rows, then whole rows.
+    return grid, found, boundary
+
+
+def _extrapolation(mask: int) -> np.ndarray:
+    """The (16, 16) combination of a patch's grid points that makes its 16
+    control points when the edges in ``mask`` are boundaries: the points
+    across them are extrapolated linearly (columns of the middle rows, then
+    whole rows, then the end columns of rows only a column crosses)."""
+    across = [bool(mask >> k & 1) for k in range(4)]
+    missing = np.zeros(16, dtype=bool)
+    for k in range(4):
+        if across[k]:
+            missing[list(_EDGE_SLOTS[k])] = True
+    combination = np.diag((~missing).astype(np.float64))
     for edge, (outer, inner, far) in ((3, (4, 5, 6)), (3, (8, 9, 10)), (1, (7, 6, 5)), (1, (11, 10, 9))):
-        rows = boundary_edge[:, edge]
-        combination[rows, outer] = 2 * combination[rows, inner] - combination[rows, far]
+        if across[edge]:
+            combination[outer] = 2 * combination[inner] - combination[far]
     for edge, triples in ((0, [(j, j + 4, j + 8) for j in range(4)]), (2, [(j + 12, j + 8, j + 4) for j in range(4)])):
-        rows = boundary_edge[:, edge]
-        for outer, inner, far in triples:
-            combination[rows, outer] = 2 * combination[rows, inner] - combination[rows, far]
-    # The end columns of the outer rows, where only the column lies across a boundary.
+        if across[edge]:
+            for outer, inner, far in triples:
+                combination[outer] = 2 * combination[inner] - combination[far]
     for column_edge, row_edge, (outer, inner, far) in ((3, 0, (0, 1, 2)), (3, 2, (12, 13, 14)),
                                                        (1, 0, (3, 2, 1)), (1, 2, (15, 14, 13))):
-        rows = boundary_edge[:, column_edge] & ~boundary_edge[:, row_edge]
-        combination[rows, outer] = 2 * combination[rows, inner] - combination[rows, far]
-    return grid, combination, found
+        if across[column_edge] and not across[row_edge]:
+            combination[outer] = 2 * combination[inner] - combination[far]
+    return combination
 
 
-def _child_domains(level: Level, faces: np.ndarray, domains: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The child faces of ``faces`` (one per corner) and their domains: the
-    child at corner k spans corner k, the midpoints of edges k and k - 1, and
-    the centre, in the parent's parameters (for quads)."""
-    counts = level.face_counts[faces]
-    within = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
-    children = np.repeat(level.face_offsets[faces], counts) + within  # child faces are numbered by parent corner
-    parent = np.repeat(np.arange(len(faces)), counts)
-    k = children - level.face_offsets[faces[parent]]
-    corners = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
-    here, after, before = corners[k % 4], corners[(k + 1) % 4], corners[(k + 3) % 4]
-    local = np.stack([(after - here) / 2, (before - here) / 2, here], axis=2)  # (N, 2, 3): u axis, v axis, origin
-    outer = domains[parent]
-    composed = np.einsum("nij,njk->nik", outer[:, :, :2], local)
-    composed[:, :, 2] += outer[:, :, 2]
-    return children, composed
+#: The extrapolation of every boundary mask.
+EXTRAPOLATION = np.stack([_extrapolation(mask) for mask in range(16)])
+
+
+def _edge_masks(level: Level, faces: np.ndarray, flags: np.ndarray) -> np.ndarray:
+    """Per quad face, a 4-bit mask: bit j set where ``flags`` holds for the
+    face across edge j (from corner j to corner j + 1); -1 across a boundary."""
+    mask = np.zeros(len(faces), dtype=np.uint8)
+    for j in range(4):
+        edge = level.corner_edge[level.face_offsets[faces] + j]
+        pair = level.edge_faces[edge]
+        across = np.where(pair[:, 0] == faces, pair[:, 1], pair[:, 0])
+        hit = flags[np.maximum(across, 0)] & (across >= 0)
+        mask |= (hit.astype(np.uint8) << j)
+    return mask
+
+
+def _boundary_masks(level: Level, faces: np.ndarray) -> np.ndarray:
+    """Per quad face, bit j set where edge j lies on the mesh's boundary."""
+    mask = np.zeros(len(faces), dtype=np.uint8)
+    for j in range(4):
+        mask |= level.is_boundary_edge[level.corner_edge[level.face_offsets[faces] + j]].astype(np.uint8) << j
+    return mask
 
 
 def build_patch_table(mesh: ControlMesh, isolation: int = 3) -> PatchTable:
     """The feature-adaptive patch table of ``mesh``, isolating irregular
-    features down to level ``isolation``."""
+    features down to level ``isolation``: faces that are regular become
+    B-spline patches where they are, the others are refined (with only the
+    ring of faces their children need) and tried again."""
     if not 0 <= int(isolation) <= 6:
         raise ConfigError(f"isolation level {isolation} is outside 0..6",
                           hint="deeper isolation multiplies the patches by four per level; 3 is usual")
-    base = mesh.base
-    identity = np.tile(np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]), (base.face_count, 1, 1))
-    active = np.arange(base.face_count)
-    base_face, subface, domains = active.copy(), np.full(base.face_count, -1), identity
-    regular_parts, irregular = [], None
-    for depth in range(int(isolation) + 1):
-        level = mesh.level(depth)
+    region = base_region(mesh.base)
+    parts = []
+    while True:
+        level = region.level
         regular_vertex = regular_vertices(level)
-        quad = level.face_counts[active] == 4
-        corners_regular = np.zeros(len(active), dtype=bool)
-        quads = active[quad]
+        quad = level.face_counts[region.faces] == 4
+        corners_regular = np.zeros(len(region.faces), dtype=bool)
+        quads = region.faces[quad]
         if len(quads):
             corner_vertices = level.corner_vertex[level.face_offsets[quads][:, None] + np.arange(4)]
             corners_regular[quad] = np.all(regular_vertex[corner_vertices], axis=1)
         candidates = np.flatnonzero(corners_regular)
-        grid, combination, found = gather_regular(level, active[candidates])
+        grid, found, boundary = gather_regular(level, region.faces[candidates])
         chosen = candidates[found]
-        if len(chosen):
-            regular_parts.append((depth, active[chosen], grid[found], combination[found], base_face[chosen],
-                                  subface[chosen], domains[chosen]))
-        rest = np.ones(len(active), dtype=bool)
+        rest = np.ones(len(region.faces), dtype=bool)
         rest[chosen] = False
-        if depth == int(isolation):
-            irregular = (depth, active[rest], base_face[rest], subface[rest], domains[rest])
+        refined = np.zeros(level.face_count, dtype=bool)
+        refined[region.faces[rest]] = True
+        faces = region.faces[chosen]
+        parts.append(_regular_part(region, chosen, grid[found], boundary[found], _edge_masks(level, faces, refined)))
+        if region.depth == int(isolation) or not rest.any():
             break
-        children, child_domains = _child_domains(level, active[rest], domains[rest])
-        parent = np.repeat(np.flatnonzero(rest), level.face_counts[active[rest]])
-        child_base, child_sub = base_face[parent], subface[parent]
-        if depth == 0:  # the children of a control face that is not a quad are its sub-faces
-            not_quad = base.face_counts[child_base] != 4
-            child_sub = np.where(not_quad, children - base.face_offsets[child_base], child_sub)
-            child_domains[not_quad] = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
-        active, base_face, subface, domains = children, child_base, child_sub, child_domains
-    return _assemble(mesh, regular_parts, irregular, int(isolation))
+        region = refine_region(region, np.flatnonzero(rest), mesh.crease_method)
+    return _assemble(mesh, parts, region, np.flatnonzero(rest), int(isolation))
 
 
-def _assemble(mesh: ControlMesh, regular_parts, irregular, isolation: int) -> PatchTable:
-    V = mesh.vertex_count
-    blocks, faces, subs, levels, domains = [], [], [], [], []
-    for depth, _, grid, combination, base_face, subface, domain in regular_parts:
-        count = len(grid)
+def _regular_part(region: Region, chosen: np.ndarray, grid: np.ndarray, boundary: np.ndarray,
+                  transition: np.ndarray) -> dict:
+    """The B-spline patches of one depth: control point stencils over the control vertices, and their records."""
+    count = len(chosen)
+    # Patches away from boundaries take their 16 grid points as they are; only the others extrapolate.
+    plain = boundary == 0
+    rows, columns, weights = [], [], []
+    if plain.any():
+        index = np.flatnonzero(plain)
+        rows.append((index[:, None] * 16 + np.arange(16)).ravel())
+        columns.append(grid[index].ravel())
+        weights.append(np.ones(16 * len(index)))
+    if not plain.all():
+        index = np.flatnonzero(~plain)
+        combination = EXTRAPOLATION[boundary[index]]
         patch, slot, source = np.nonzero(combination)
-        rows = patch * 16 + slot
-        cols = grid[patch, source]
-        local = sparse.coo_matrix((combination[patch, slot, source], (rows, cols)),
-                                  shape=(16 * count, mesh.level(depth).vertex_count)).tocsr()
-        blocks.append(local @ mesh.stencils(depth))
-        faces.append(base_face)
-        subs.append(subface)
-        levels.append(np.full(count, depth))
-        domains.append(domain)
-    regular = sparse.vstack(blocks, format="csr") if blocks else sparse.csr_matrix((0, V))
-    depth, irregular_faces, base_face, subface, domain = irregular
-    level = mesh.level(depth)
-    corners = level.corner_vertex[level.face_offsets[irregular_faces][:, None] + np.arange(4)] \
-        if len(irregular_faces) else np.zeros((0, 4), dtype=np.int64)
-    if len(irregular_faces):
-        limits = limit_stencils(mesh, depth).position
-        irregular_stencils = limits[corners.ravel()]
-    else:
-        irregular_stencils = sparse.csr_matrix((0, V))
+        rows.append(index[patch] * 16 + slot)
+        columns.append(grid[index[patch], source])
+        weights.append(combination[patch, slot, source])
+    local = sparse.csr_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(columns))),
+                              shape=(16 * count, region.level.vertex_count)) if rows else \
+        sparse.csr_matrix((0, region.level.vertex_count))
+    stencils = local if region.depth == 0 else local @ region.stencils  # depth 0's stencils are the identity
+    return {"stencils": stencils, "faces": region.base_face[chosen],
+            "subfaces": region.subface[chosen], "levels": np.full(count, region.depth),
+            "domains": region.domains[chosen], "boundary": boundary, "transition": transition}
 
-    def join(parts, empty):
-        return np.concatenate(parts) if parts else empty
+
+def _assemble(mesh: ControlMesh, parts: list[dict], end: Region, rest: np.ndarray, isolation: int) -> PatchTable:
+    V = mesh.vertex_count
+    level = end.level
+    faces = end.faces[rest]
+    if len(faces) and np.any(level.face_counts[faces] != 4):  # isolation 0 keeps polygons: none of them a patch
+        raise ConfigError("an isolation level of 0 leaves faces that are not quads without patches",
+                          hint="use isolation 1 or more for meshes with triangles or polygons")
+    corners = level.corner_vertex[level.face_offsets[faces][:, None] + np.arange(4)]
+    if len(faces):
+        position, _, _ = limit_stencils_at(level, end.stencils, corners.ravel(), mesh.crease_method)
+    else:
+        position = sparse.csr_matrix((0, V))
+
+    def join(key, empty):
+        return np.concatenate([p[key] for p in parts]) if parts else empty
+    regular = sparse.vstack([p["stencils"] for p in parts], format="csr") if parts else sparse.csr_matrix((0, V))
     return PatchTable(
-        regular.astype(np.float32), join(faces, np.zeros(0, np.int64)), join(subs, np.zeros(0, np.int64)),
-        join(levels, np.zeros(0, np.int64)), join(domains, np.zeros((0, 2, 3))),
-        irregular_stencils.astype(np.float32).tocsr(), base_face, subface, np.full(len(irregular_faces), depth),
-        domain, isolation)
+        regular.astype(np.float32), join("faces", np.zeros(0, np.int64)), join("subfaces", np.zeros(0, np.int64)),
+        join("levels", np.zeros(0, np.int64)), join("domains", np.zeros((0, 2, 3))),
+        position.astype(np.float32).tocsr(), end.base_face[rest], end.subface[rest],
+        np.full(len(faces), end.depth), end.domains[rest], isolation,
+        regular_boundary=join("boundary", np.zeros(0, np.uint8)),
+        regular_transition=join("transition", np.zeros(0, np.uint8)),
+        irregular_boundary=_boundary_masks(level, faces))

@@ -28,11 +28,13 @@ class TopologyError(DemoEngineError):
 
 
 class Level:
-    """One level's topology and sharpness."""
+    """One level's topology and sharpness. ``checked=False`` skips the
+    manifold and bow-tie checks, for pieces cut from a checked level."""
 
     def __init__(self, face_counts: np.ndarray, face_vertices: np.ndarray, vertex_count: int, *,
                  boundary: str = "edge_only", crease_edges: np.ndarray | None = None,
-                 crease_sharpness: np.ndarray | None = None, vertex_sharpness: np.ndarray | None = None):
+                 crease_sharpness: np.ndarray | None = None, vertex_sharpness: np.ndarray | None = None,
+                 checked: bool = True):
         if boundary not in BOUNDARY_RULES:
             raise TopologyError(f"boundary interpolation {boundary!r} is not one of {BOUNDARY_RULES}")
         self.boundary = boundary
@@ -53,7 +55,10 @@ class Level:
         self.corner_next = self.face_offsets[self.corner_face] + (position + 1) % counts[self.corner_face]
         self.corner_prev = self.face_offsets[self.corner_face] + (position - 1) % counts[self.corner_face]
         self._build_edges()
-        self._check_manifold()
+        if checked:
+            self._check_manifold()
+        else:  # a piece cut from a checked level (feature-adaptive refinement): bow-ties at the cut are fine
+            self.vertex_used = np.bincount(verts, minlength=self.vertex_count) > 0
         self._build_sharpness(crease_edges, crease_sharpness, vertex_sharpness)
         self._rings = None
 
