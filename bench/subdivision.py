@@ -11,19 +11,22 @@ and the medians are compared:
 - stencil table build, levels 1-3: from the raw face arrays to the table
   (this core: ControlMesh + stencil_table; OpenSubdiv: TopologyRefiner +
   RefineUniform + StencilTableFactory);
-- per frame, positions: the refined vertices of a moved frame (one sparse
-  product; StencilTable::UpdateValues);
+- per frame, positions: the refined vertices of a moved frame
+  (StencilEvaluator.apply; StencilTable::UpdateValues);
 - limit stencil build, levels 2-3: the limit position and both tangents at
-  every refined vertex (limit_stencils; LimitStencilTableFactory at the
-  same (face, u, v) locations);
+  every refined vertex, fused for evaluation (limit_stencils and its
+  LimitTable; LimitStencilTableFactory at the same (face, u, v) locations);
 - per frame, positions + normals: limit positions, tangents and unit normals
-  at those locations (three products and a cross product;
+  at those locations (LimitTable.evaluate, one pass over the fused table;
   LimitStencilTable::UpdateValues + UpdateDerivs + the same normals);
 - patch table build at isolation 3 (build_patch_table; RefineAdaptive +
   PatchTableFactory with Gregory basis end caps).
 
 OpenSubdiv's refined and limit positions are checked against this core's
-first (nearest neighbour, as the two order vertices differently).
+(refined ones by nearest neighbour, as the two order vertices differently).
+This core's per-frame kernel is numba's on both cores when the ``fast``
+extra is installed, SciPy's otherwise; the header says which. The bars
+(issue 12) apply at levels 2 and 3.
 
     python bench/subdivision.py [--rounds 7] [--repeats 10] [--json]
 """
@@ -42,7 +45,9 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial import cKDTree
 
-from demoengine.geometry.subdivision import ControlMesh, build_patch_table, limit_stencils, stencil_table
+from demoengine.geometry.subdivision import (ControlMesh, StencilEvaluator, build_patch_table, limit_stencils,
+                                             stencil_table)
+from demoengine.geometry.subdivision.evaluate import kernel_name
 from timing import median_ms
 
 DRIVER = Path(__file__).with_name("osd_driver.cpp")
@@ -234,26 +239,23 @@ def _measure(arrays, frame, peer, missing, rounds: int, repeats: int) -> dict:
         row["build_ms"], row["osd_build_ms"] = alternate(
             lambda: stencil_table(ControlMesh(*arrays), level),
             (lambda n: peer.ask(f"stencils {level} {n}")["ms"]) if peer else none, rounds, build_repeats)
+        evaluator = StencilEvaluator(table)
         row["positions_ms"], row["osd_positions_ms"] = alternate(
-            lambda: table @ frame, (lambda n: peer.ask(f"update {level} {n}")["ms"]) if peer else none,
+            lambda: evaluator.apply(frame), (lambda n: peer.ask(f"update {level} {n}")["ms"]) if peer else none,
             rounds, repeats)
         if peer is not None:
             row["osd_weights"] = peer.ask(f"stencils {level} 1")["weights"]
-            row["osd_apart"] = apart(table @ frame, peer.refined(level))
+            row["osd_apart"] = apart(evaluator.apply(frame), peer.refined(level))
         if level >= 2:
             locations = vertex_locations(mesh, level)
             limits = limit_stencils(mesh, level)
-            position, tangent_u, tangent_v = (m.astype(np.float32) for m in (limits.position, limits.tangent_u,
-                                                                               limits.tangent_v))
 
             def positions_and_normals():
-                p = position @ frame
-                n = np.cross(tangent_u @ frame, tangent_v @ frame)
-                n /= np.linalg.norm(n, axis=1, keepdims=True)
+                p, _, _, n = limits.evaluate(frame)
                 return p, n
 
             row["limit_build_ms"], row["osd_limit_build_ms"] = alternate(
-                lambda: limit_stencils(ControlMesh(*arrays), level),
+                lambda: limit_stencils(ControlMesh(*arrays), level).table,
                 (lambda n: peer.limits(locations, n)) if peer else none, rounds, build_repeats)
             row["positions_normals_ms"], row["osd_positions_normals_ms"] = alternate(
                 positions_and_normals, (lambda n: peer.ask(f"limit_update {n}")["ms"]) if peer else none,
@@ -275,7 +277,7 @@ def _measure(arrays, frame, peer, missing, rounds: int, repeats: int) -> dict:
         counted = peer.ask("patches 3 1")
         patch.update(osd_regular=counted["regular"], osd_irregular=counted["irregular"])
     return {"mesh": "cube-sphere, 4,056 quads, 8 valence-3 vertices", "rounds": rounds, "repeats": repeats,
-            "levels": rows, "patch_table": patch,
+            "levels": rows, "patch_table": patch, "kernel": kernel_name(),
             "opensubdiv": f"OpenSubdiv {peer.version} (libosd-dev), one thread" if peer else missing}
 
 
@@ -291,7 +293,9 @@ def main() -> None:
     parser.add_argument("--json", action="store_true", help="end with the figures as one JSON object")
     args = parser.parse_args()
     result = run(args.rounds, args.repeats)
-    print(f"{result['mesh']}; {result['opensubdiv']}; medians of {result['rounds']} alternating rounds")
+    kernel = "numba, both cores" if result["kernel"] == "numba" else "SciPy (no numba: the fast extra)"
+    print(f"{result['mesh']}; {result['opensubdiv']}; this core's per-frame kernel: {kernel}; "
+          f"medians of {result['rounds']} alternating rounds")
     names = {"build_ms": "stencil table build", "positions_ms": "per frame, positions",
              "limit_build_ms": "limit stencil build", "positions_normals_ms": "per frame, positions + normals"}
     print(f"{'level':>5} {'quantity':<32} {'this core':>10} {'OpenSubdiv':>11} {'ratio':>6} {'bar':>5}")
@@ -301,9 +305,11 @@ def main() -> None:
                 continue
             ours, theirs = r[key], r[f"osd_{key}"]
             ratio = ours / theirs if theirs == theirs else float("nan")
-            verdict = "" if ratio != ratio else ("met" if ratio <= BARS[key] else "NOT MET")
+            barred = r["level"] >= 2
+            verdict = "" if ratio != ratio or not barred else ("met" if ratio <= BARS[key] else "NOT MET")
             r[f"{key[:-3]}_ratio"] = ratio
-            print(f"{r['level']:>5} {name:<32} {ours:8.2f} ms {theirs:8.2f} ms {ratio:6.2f} {BARS[key]:5.1f} {verdict}")
+            bar = f"{BARS[key]:5.1f}" if barred else f"{'-':>5}"
+            print(f"{r['level']:>5} {name:<32} {ours:8.2f} ms {theirs:8.2f} ms {ratio:6.2f} {bar} {verdict}")
     p = result["patch_table"]
     ratio = p["build_ms"] / p["osd_build_ms"] if p["osd_build_ms"] == p["osd_build_ms"] else float("nan")
     p["ratio"] = ratio

@@ -348,3 +348,46 @@ def test_a_refined_level_is_what_the_general_constructor_makes_of_its_quads(make
                      "is_boundary_vertex", "corner_next", "corner_prev", "corner_face"):
             np.testing.assert_array_equal(getattr(child, name), getattr(checked, name), err_msg=name)
         np.testing.assert_array_equal(child.find_edges(child.edges), np.arange(child.edge_count))
+
+
+KERNELS = ["scipy"] + (["numba"] if __import__("importlib").util.find_spec("numba") else [])
+
+
+@pytest.mark.parametrize("kernel", KERNELS)
+def test_stencil_evaluators_give_the_dense_product(kernel):
+    from demoengine.geometry.subdivision import LimitTable, StencilEvaluator
+    mesh = cube(edge_creases=([[0, 1]], [1.5]))
+    rng = np.random.default_rng(7)
+    table = stencil_table(mesh, 2)
+    for components in (1, 3, 4):
+        values = rng.normal(size=(mesh.vertex_count, components)).astype(np.float32)
+        refined = StencilEvaluator(table).apply(values, kernel)
+        assert refined.dtype == np.float32
+        np.testing.assert_allclose(refined, table.toarray().astype(np.float64) @ values, atol=1e-5)
+    limits = limit_stencils(mesh, 2)
+    moved = (mesh.positions * rng.uniform(0.9, 1.1, size=(mesh.vertex_count, 1))).astype(np.float32)
+    p, tu, tv, n = LimitTable(limits.position, limits.tangent_u, limits.tangent_v).evaluate(moved, kernel)
+    dense = [m.toarray() @ moved.astype(np.float64) for m in (limits.position, limits.tangent_u, limits.tangent_v)]
+    for ours, reference in zip((p, tu, tv), dense):
+        np.testing.assert_allclose(ours, reference, atol=1e-5)
+    expected = np.cross(dense[1], dense[2])
+    np.testing.assert_allclose(n, expected / np.linalg.norm(expected, axis=1, keepdims=True), atol=1e-5)
+    np.testing.assert_allclose(limits.evaluate(moved, kernel)[3], n, atol=1e-6)
+
+
+def test_stencil_evaluators_refuse_what_does_not_fit(monkeypatch):
+    from demoengine.errors import ConfigError
+    from demoengine.geometry.subdivision import StencilEvaluator, evaluate
+    mesh = cube()
+    evaluator = StencilEvaluator(stencil_table(mesh, 1))
+    with pytest.raises(ConfigError, match="do not fit a table over 8 vertices"):
+        evaluator.apply(np.zeros((7, 3)))
+    with pytest.raises(ConfigError, match="do not fit a limit table over 8 vertices"):
+        limit_stencils(mesh, 1).evaluate(np.zeros((8, 2)))
+    with pytest.raises(ConfigError, match="is not one of"):
+        evaluator.apply(mesh.positions, "cuda")
+    monkeypatch.setattr(evaluate, "numba", None)
+    with pytest.raises(ConfigError, match="needs numba"):
+        evaluator.apply(mesh.positions, "numba")
+    assert evaluate.kernel_name("auto") == "scipy"
+    np.testing.assert_allclose(evaluator.apply(mesh.positions), stencil_table(mesh, 1) @ mesh.positions, atol=1e-6)

@@ -20,10 +20,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from scipy import sparse
 
+from .evaluate import LimitTable
 from .mesh import ControlMesh, _check_level
 from .refine import CORNER, CREASE, SMOOTH, descendant_vertices, vertex_rules
 from .topology import INFINITE, Level, Rings
@@ -38,13 +40,15 @@ class LimitStencils:
     tangent_u: sparse.csr_matrix
     tangent_v: sparse.csr_matrix
 
-    def evaluate(self, values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(positions, tangent u, tangent v, unit normals) for control-vertex positions (V, 3)."""
-        p = self.position @ values
-        tu = self.tangent_u @ values
-        tv = self.tangent_v @ values
-        n = np.cross(tu, tv)
-        return p, tu, tv, n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30)
+    @cached_property
+    def table(self) -> LimitTable:
+        """The three stencils fused for per-frame evaluation (made on first use)."""
+        return LimitTable(self.position, self.tangent_u, self.tangent_v)
+
+    def evaluate(self, values: np.ndarray, kernel: str = "auto") -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                                          np.ndarray]:
+        """(positions, tangent u, tangent v, unit normals), float32, for control-vertex positions (V, 3)."""
+        return self.table.evaluate(values, kernel)
 
 
 def levels_to_exactness(level: Level) -> int:

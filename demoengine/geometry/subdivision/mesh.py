@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import sparse
 
+from .evaluate import StencilEvaluator
 from .refine import CREASE_METHODS, refine_level
 from .topology import BOUNDARY_RULES, Level, TopologyError
 
@@ -109,5 +110,5 @@ def refine_uniform(mesh: ControlMesh, level: int) -> RefinedMesh:
     """The mesh refined ``level`` times: every face split into quads each time."""
     n = _check_level(level)
     topology = mesh.level(n)
-    positions = stencil_table(mesh, n) @ mesh.positions.astype(np.float32)
+    positions = StencilEvaluator(stencil_table(mesh, n)).apply(mesh.positions)
     return RefinedMesh(topology.face_counts.copy(), topology.corner_vertex.copy(), positions)

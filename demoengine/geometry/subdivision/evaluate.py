@@ -1,0 +1,161 @@
+"""Evaluating stencil tables every frame: refined values (``table @
+values``) and limit positions with tangents and unit normals, with the
+fastest kernel available.
+
+With numba (the ``fast`` extra) the products are compiled loops over the
+sparse rows, on every core, and the limit evaluation reads the sparse
+structure once for the position and both tangents (as OpenSubdiv's limit
+stencil tables do), then makes the normal in the same pass. Without it,
+SciPy's sparse products in double precision (faster than SciPy's single
+precision ones) do the same work in three passes. ``kernel`` chooses:
+``"auto"`` (numba when installed), ``"numba"`` or ``"scipy"``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import sparse
+
+from ...errors import ConfigError
+
+try:
+    import numba
+except ImportError:  # the fast extra is not installed: SciPy does the products
+    numba = None
+
+KERNELS = ("auto", "numba", "scipy")
+
+
+def kernel_name(kernel: str = "auto") -> str:
+    """The kernel ``kernel`` resolves to: "numba" or "scipy"."""
+    if kernel not in KERNELS:
+        raise ConfigError(f"stencil kernel {kernel!r} is not one of {KERNELS}")
+    if kernel == "numba" and numba is None:
+        raise ConfigError("the numba stencil kernel needs numba", hint='pip install "demoengine[fast]"')
+    return "numba" if kernel == "numba" or (kernel == "auto" and numba is not None) else "scipy"
+
+
+class StencilEvaluator:
+    """A (rows, V) stencil table made ready to apply every frame:
+    ``evaluator.apply(values)`` is ``table @ values`` in float32 for
+    per-vertex data (V, C)."""
+
+    def __init__(self, table: sparse.csr_matrix):
+        table = sparse.csr_matrix(table)
+        table.sum_duplicates()
+        self.shape = table.shape
+        self.indptr = table.indptr.astype(np.int32)
+        self.indices = table.indices.astype(np.int32)
+        self.weights = table.data.astype(np.float32)
+        self._double = None  # SciPy's path, made on first use
+
+    def apply(self, values: np.ndarray, kernel: str = "auto") -> np.ndarray:
+        """The table's rows applied to ``values`` (V, C)."""
+        values = np.asarray(values)
+        if values.ndim != 2 or values.shape[0] != self.shape[1]:
+            raise ConfigError(f"values of shape {values.shape} do not fit a table over {self.shape[1]} vertices")
+        if kernel_name(kernel) == "scipy":
+            if self._double is None:
+                self._double = sparse.csr_matrix((self.weights.astype(np.float64), self.indices, self.indptr),
+                                                 shape=self.shape)
+            return (self._double @ values.astype(np.float64, copy=False)).astype(np.float32)
+        source = np.ascontiguousarray(values, dtype=np.float32)
+        out = np.empty((self.shape[0], source.shape[1]), dtype=np.float32)
+        (_rows3 if source.shape[1] == 3 else _rows)(self.indptr, self.indices, self.weights, source, out)
+        return out
+
+
+def _keys(matrix: sparse.csr_matrix) -> np.ndarray:
+    """Row-major keys (row * columns + column) of a canonical CSR matrix's nonzeros, ascending."""
+    rows = np.repeat(np.arange(matrix.shape[0], dtype=np.int64), np.diff(matrix.indptr))
+    return rows * matrix.shape[1] + matrix.indices
+
+
+class LimitTable:
+    """Limit position and tangent stencils fused on one sparse structure
+    (their union): per nonzero, three weights. ``evaluate`` gives positions,
+    both tangents and unit normals (``cross(tangent_u, tangent_v)``)."""
+
+    def __init__(self, position: sparse.csr_matrix, tangent_u: sparse.csr_matrix, tangent_v: sparse.csr_matrix):
+        parts = [sparse.csr_matrix(m, dtype=np.float64) for m in (position, tangent_u, tangent_v)]
+        for m in parts:
+            m.sum_duplicates()  # canonical: sorted, no duplicates
+        union = abs(parts[0]) + abs(parts[1]) + abs(parts[2])
+        union.sum_duplicates()
+        keys = _keys(union)
+        self.weights = np.zeros((union.nnz, 3), dtype=np.float32)
+        for k, m in enumerate(parts):
+            self.weights[np.searchsorted(keys, _keys(m)), k] = m.data
+        self.indptr = union.indptr.astype(np.int32)
+        self.indices = union.indices.astype(np.int32)
+        self.shape = union.shape
+        self._scipy = parts
+
+    def evaluate(self, values: np.ndarray, kernel: str = "auto") -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                                          np.ndarray]:
+        """(positions, tangent u, tangent v, unit normals), float32, for control positions (V, 3)."""
+        values = np.asarray(values)
+        if values.shape != (self.shape[1], 3):
+            raise ConfigError(f"positions of shape {values.shape} do not fit a limit table over {self.shape[1]} "
+                              "vertices")
+        if kernel_name(kernel) == "scipy":
+            x = values.astype(np.float64, copy=False)
+            p, tu, tv = (m @ x for m in self._scipy)
+            n = np.cross(tu, tv)
+            n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30)
+            return tuple(a.astype(np.float32) for a in (p, tu, tv, n))
+        source = np.ascontiguousarray(values, dtype=np.float32)
+        out = [np.empty((self.shape[0], 3), dtype=np.float32) for _ in range(4)]
+        _limit_rows(self.indptr, self.indices, self.weights, source, *out)
+        return tuple(out)
+
+
+if numba is not None:
+    @numba.njit(parallel=True, fastmath=True, cache=True)
+    def _rows3(indptr, indices, weights, source, out):  # pragma: no cover - compiled
+        for row in numba.prange(len(indptr) - 1):
+            x = y = z = np.float32(0.0)
+            for k in range(indptr[row], indptr[row + 1]):
+                w = weights[k]
+                j = indices[k]
+                x += w * source[j, 0]
+                y += w * source[j, 1]
+                z += w * source[j, 2]
+            out[row, 0], out[row, 1], out[row, 2] = x, y, z
+
+    @numba.njit(parallel=True, fastmath=True, cache=True)
+    def _rows(indptr, indices, weights, source, out):  # pragma: no cover - compiled
+        components = source.shape[1]
+        for row in numba.prange(len(indptr) - 1):
+            for c in range(components):
+                out[row, c] = 0.0
+            for k in range(indptr[row], indptr[row + 1]):
+                w = weights[k]
+                j = indices[k]
+                for c in range(components):
+                    out[row, c] += w * source[j, c]
+
+    @numba.njit(parallel=True, fastmath=True, cache=True)
+    def _limit_rows(indptr, indices, weights, source, position, tangent_u, tangent_v, normal):  # pragma: no cover
+        for row in numba.prange(len(indptr) - 1):
+            px = py = pz = ux = uy = uz = vx = vy = vz = np.float32(0.0)
+            for k in range(indptr[row], indptr[row + 1]):
+                j = indices[k]
+                x, y, z = source[j, 0], source[j, 1], source[j, 2]
+                a, b, c = weights[k, 0], weights[k, 1], weights[k, 2]
+                px += a * x
+                py += a * y
+                pz += a * z
+                ux += b * x
+                uy += b * y
+                uz += b * z
+                vx += c * x
+                vy += c * y
+                vz += c * z
+            nx, ny, nz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
+            length = np.sqrt(nx * nx + ny * ny + nz * nz)
+            scale = np.float32(1.0) / length if length > 0 else np.float32(0.0)
+            position[row, 0], position[row, 1], position[row, 2] = px, py, pz
+            tangent_u[row, 0], tangent_u[row, 1], tangent_u[row, 2] = ux, uy, uz
+            tangent_v[row, 0], tangent_v[row, 1], tangent_v[row, 2] = vx, vy, vz
+            normal[row, 0], normal[row, 1], normal[row, 2] = nx * scale, ny * scale, nz * scale
