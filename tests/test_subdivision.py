@@ -228,14 +228,30 @@ def test_primvars_interpolate_through_the_same_stencils():
     np.testing.assert_allclose(table @ (2 * colour + 1), 2 * (table @ colour) + 1, atol=1e-5)
 
 
+def mask_limits(mesh: ControlMesh, level: int):
+    """The reference limit stencils (position, tangent u, tangent v) of every
+    vertex of ``level``: the uniform mesh refined until no finite sharpness is
+    left, the exact limit masks applied to the vertices' descendants there and
+    composed with that level's stencil table (independent of the patch table
+    ``limit_stencils`` evaluates)."""
+    from demoengine.geometry.subdivision.limit import levels_to_exactness, limit_masks
+    rows = np.arange(mesh.level(level).vertex_count)
+    end = level + levels_to_exactness(mesh.level(level))
+    for k in range(level, end):
+        rows = descendant_vertices(mesh.level(k), rows)
+    return [(m @ mesh.stencils(end)).tocsr() for m in limit_masks(mesh.level(end), rows)]
+
+
 def check_patches_meet_the_limit(mesh: ControlMesh, isolation: int):
     table = build_patch_table(mesh, isolation)
     corners_u = np.array([0.0, 1.0, 1.0, 0.0])
     corners_v = np.array([0.0, 0.0, 1.0, 1.0])
     for depth in np.unique(table.regular_levels):
         patches = np.flatnonzero(table.regular_levels == depth)
-        limits = limit_stencils(mesh, depth)
-        p, _, _, normals = limits.evaluate(mesh.positions)
+        position, tangent_u, tangent_v = mask_limits(mesh, depth)
+        p = position @ mesh.positions
+        normals = np.cross(tangent_u @ mesh.positions, tangent_v @ mesh.positions)
+        normals /= np.linalg.norm(normals, axis=1, keepdims=True)
         for corner in range(4):
             count = len(patches)
             position, du, dv = table.evaluate(mesh.positions, "regular", patches, np.full(count, corners_u[corner]),
@@ -355,7 +371,7 @@ KERNELS = ["scipy"] + (["numba"] if __import__("importlib").util.find_spec("numb
 
 @pytest.mark.parametrize("kernel", KERNELS)
 def test_stencil_evaluators_give_the_dense_product(kernel):
-    from demoengine.geometry.subdivision import LimitTable, StencilEvaluator
+    from demoengine.geometry.subdivision import StencilEvaluator
     mesh = cube(edge_creases=([[0, 1]], [1.5]))
     rng = np.random.default_rng(7)
     table = stencil_table(mesh, 2)
@@ -366,7 +382,7 @@ def test_stencil_evaluators_give_the_dense_product(kernel):
         np.testing.assert_allclose(refined, table.toarray().astype(np.float64) @ values, atol=1e-5)
     limits = limit_stencils(mesh, 2)
     moved = (mesh.positions * rng.uniform(0.9, 1.1, size=(mesh.vertex_count, 1))).astype(np.float32)
-    p, tu, tv, n = LimitTable(limits.position, limits.tangent_u, limits.tangent_v).evaluate(moved, kernel)
+    p, tu, tv, n = limits.table.evaluate(moved, kernel)
     dense = [m.toarray() @ moved.astype(np.float64) for m in (limits.position, limits.tangent_u, limits.tangent_v)]
     for ours, reference in zip((p, tu, tv), dense):
         np.testing.assert_allclose(ours, reference, atol=1e-5)
@@ -391,3 +407,31 @@ def test_stencil_evaluators_refuse_what_does_not_fit(monkeypatch):
         evaluator.apply(mesh.positions, "numba")
     assert evaluate.kernel_name("auto") == "scipy"
     np.testing.assert_allclose(evaluator.apply(mesh.positions), stencil_table(mesh, 1) @ mesh.positions, atol=1e-6)
+
+
+LIMIT_MESHES = {
+    "cube": lambda: cube(), "creased cube": lambda: cube(edge_creases=([[0, 1], [1, 3]], [2.5, INFINITE])),
+    "dart": lambda: cube(edge_creases=([[0, 1]], [INFINITE])), "corner": lambda: cube(vertex_creases=([5], [1.5])),
+    "chaikin": lambda: cube(edge_creases=([[0, 1], [1, 3], [3, 2]], [2.0, 1.3, 0.6]), crease_method="chaikin"),
+    "grid": lambda: grid(5)[0], "grid with corners": lambda: grid(5, boundary="edge_and_corner")[0],
+    "polygons": lambda: triangle_and_pentagon(), "torus": lambda: torus(),
+}
+
+
+@pytest.mark.parametrize("name", sorted(LIMIT_MESHES))
+def test_limit_stencils_from_the_patch_table_equal_the_exact_masks(name):
+    """The limit at every vertex of levels 0 to 3, evaluated on the B-spline patch
+    that holds it (or the masks at end-cap corners), equals the masks applied to
+    the uniformly refined mesh: positions to 1e-6, normals to 1e-4 degrees."""
+    mesh = LIMIT_MESHES[name]()
+    rng = np.random.default_rng(5)
+    values = mesh.positions + 0.1 * rng.normal(size=mesh.positions.shape)
+    for level in range(4):
+        limits = limit_stencils(mesh, level)
+        reference = [m @ values for m in mask_limits(mesh, level)]
+        np.testing.assert_allclose(limits.position @ values, reference[0], atol=1e-6)
+        ours = np.cross(limits.tangent_u @ values, limits.tangent_v @ values)
+        theirs = np.cross(reference[1], reference[2])
+        cosine = np.sum(ours * theirs, axis=1) / np.linalg.norm(ours, axis=1) / np.linalg.norm(theirs, axis=1)
+        assert np.degrees(np.arccos(np.clip(cosine.min(), -1, 1))) < 1e-4, (name, level)
+        np.testing.assert_allclose(limits.evaluate(values)[0], reference[0], atol=2e-5)

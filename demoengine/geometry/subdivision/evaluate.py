@@ -65,31 +65,32 @@ class StencilEvaluator:
         return out
 
 
-def _keys(matrix: sparse.csr_matrix) -> np.ndarray:
-    """Row-major keys (row * columns + column) of a canonical CSR matrix's nonzeros, ascending."""
-    rows = np.repeat(np.arange(matrix.shape[0], dtype=np.int64), np.diff(matrix.indptr))
-    return rows * matrix.shape[1] + matrix.indices
-
-
 class LimitTable:
-    """Limit position and tangent stencils fused on one sparse structure
-    (their union): per nonzero, three weights. ``evaluate`` gives positions,
-    both tangents and unit normals (``cross(tangent_u, tangent_v)``)."""
+    """Limit position and tangent stencils on one sparse structure: per
+    nonzero, three weights (position, tangent u, tangent v), float64. Table
+    row ``i`` gives output row ``order[i]``, so that a table can be built in
+    whatever order is cheapest. ``evaluate`` gives positions, both tangents
+    and unit normals (``cross(tangent_u, tangent_v)``) in output order."""
 
-    def __init__(self, position: sparse.csr_matrix, tangent_u: sparse.csr_matrix, tangent_v: sparse.csr_matrix):
-        parts = [sparse.csr_matrix(m, dtype=np.float64) for m in (position, tangent_u, tangent_v)]
-        for m in parts:
-            m.sum_duplicates()  # canonical: sorted, no duplicates
-        union = abs(parts[0]) + abs(parts[1]) + abs(parts[2])
-        union.sum_duplicates()
-        keys = _keys(union)
-        self.weights = np.zeros((union.nnz, 3), dtype=np.float32)
-        for k, m in enumerate(parts):
-            self.weights[np.searchsorted(keys, _keys(m)), k] = m.data
-        self.indptr = union.indptr.astype(np.int32)
-        self.indices = union.indices.astype(np.int32)
-        self.shape = union.shape
-        self._scipy = parts
+    def __init__(self, indptr: np.ndarray, indices: np.ndarray, weights: np.ndarray, order: np.ndarray,
+                 columns: int):
+        self.indptr = np.asarray(indptr, dtype=np.int64)
+        self.indices = np.asarray(indices, dtype=np.int32)
+        self.weights = np.ascontiguousarray(weights, dtype=np.float64)
+        self.order = np.asarray(order, dtype=np.int64)
+        rows = len(self.indptr) - 1
+        if self.weights.shape != (len(self.indices), 3) or self.indptr[-1] != len(self.indices) or \
+                len(self.order) != rows:
+            raise ConfigError("a limit table needs one row order entry per row and three weights per nonzero")
+        self.shape = (rows, int(columns))
+        self._scipy = None
+
+    def matrix(self, which: int) -> sparse.csr_matrix:
+        """Position (0), tangent u (1) or tangent v (2) stencils as a CSR matrix in output row order."""
+        inverse = np.empty_like(self.order)
+        inverse[self.order] = np.arange(len(self.order))
+        table = sparse.csr_matrix((self.weights[:, which], self.indices, self.indptr), shape=self.shape)
+        return table[inverse]
 
     def evaluate(self, values: np.ndarray, kernel: str = "auto") -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                                           np.ndarray]:
@@ -99,14 +100,20 @@ class LimitTable:
             raise ConfigError(f"positions of shape {values.shape} do not fit a limit table over {self.shape[1]} "
                               "vertices")
         if kernel_name(kernel) == "scipy":
+            if self._scipy is None:
+                self._scipy = [sparse.csr_matrix((self.weights[:, k], self.indices, self.indptr), shape=self.shape)
+                               for k in range(3)]
             x = values.astype(np.float64, copy=False)
             p, tu, tv = (m @ x for m in self._scipy)
             n = np.cross(tu, tv)
             n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30)
-            return tuple(a.astype(np.float32) for a in (p, tu, tv, n))
+            out = [np.empty((self.shape[0], 3), dtype=np.float32) for _ in range(4)]
+            for target, result in zip(out, (p, tu, tv, n)):
+                target[self.order] = result
+            return tuple(out)
         source = np.ascontiguousarray(values, dtype=np.float32)
         out = [np.empty((self.shape[0], 3), dtype=np.float32) for _ in range(4)]
-        _limit_rows(self.indptr, self.indices, self.weights, source, *out)
+        _limit_rows(self.indptr, self.indices, self.weights, self.order, source, *out)
         return tuple(out)
 
 
@@ -136,10 +143,11 @@ if numba is not None:
                     out[row, c] += w * source[j, c]
 
     @numba.njit(parallel=True, fastmath=True, cache=True)
-    def _limit_rows(indptr, indices, weights, source, position, tangent_u, tangent_v, normal):  # pragma: no cover
-        for row in numba.prange(len(indptr) - 1):
+    def _limit_rows(indptr, indices, weights, order, source, position, tangent_u, tangent_v, normal):  # pragma: no cover
+        for i in numba.prange(len(indptr) - 1):
+            row = order[i]
             px = py = pz = ux = uy = uz = vx = vy = vz = np.float32(0.0)
-            for k in range(indptr[row], indptr[row + 1]):
+            for k in range(indptr[i], indptr[i + 1]):
                 j = indices[k]
                 x, y, z = source[j, 0], source[j, 1], source[j, 2]
                 a, b, c = weights[k, 0], weights[k, 1], weights[k, 2]

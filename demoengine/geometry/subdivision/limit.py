@@ -26,24 +26,34 @@ import numpy as np
 from scipy import sparse
 
 from .evaluate import LimitTable
-from .mesh import ControlMesh, _check_level
-from .refine import CORNER, CREASE, SMOOTH, descendant_vertices, vertex_rules
+from .refine import CORNER, CREASE, SMOOTH, vertex_rules
 from .topology import INFINITE, Level, Rings
 
 
 @dataclass(frozen=True)
 class LimitStencils:
     """Stencils (level vertices, control vertices) for the limit position and
-    the two limit tangents; the normal is ``cross(tangent_u, tangent_v)``."""
+    the two limit tangents; the normal is ``cross(tangent_u, tangent_v)``.
+    They live in one :class:`~demoengine.geometry.subdivision.evaluate.LimitTable`
+    (``evaluate`` runs it every frame); the three CSR matrices are made from
+    it when first asked for."""
 
-    position: sparse.csr_matrix
-    tangent_u: sparse.csr_matrix
-    tangent_v: sparse.csr_matrix
+    table: LimitTable
 
     @cached_property
-    def table(self) -> LimitTable:
-        """The three stencils fused for per-frame evaluation (made on first use)."""
-        return LimitTable(self.position, self.tangent_u, self.tangent_v)
+    def position(self) -> sparse.csr_matrix:
+        """Limit position stencils."""
+        return self.table.matrix(0)
+
+    @cached_property
+    def tangent_u(self) -> sparse.csr_matrix:
+        """First limit tangent stencils."""
+        return self.table.matrix(1)
+
+    @cached_property
+    def tangent_v(self) -> sparse.csr_matrix:
+        """Second limit tangent stencils."""
+        return self.table.matrix(2)
 
     def evaluate(self, values: np.ndarray, kernel: str = "auto") -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                                           np.ndarray]:
@@ -231,16 +241,3 @@ def _dart_masks(level: Level, rings: Rings, rows: np.ndarray, darts: np.ndarray,
             mask[2][rows_here] = 0.0
             mask[1][rows_here[:, None], np.arange(valence)[None, :]] = weights[1:valence + 1][local]
             mask[2][rows_here[:, None], np.arange(valence)[None, :]] = weights[valence + 1:][local]
-
-
-def limit_stencils(mesh: ControlMesh, level: int) -> LimitStencils:
-    """The limit position and tangents of every vertex of ``level``, as stencils
-    over the control vertices."""
-    start = _check_level(level)
-    rows = np.arange(mesh.level(start).vertex_count)
-    end = start + levels_to_exactness(mesh.level(start))
-    for k in range(start, end):
-        rows = descendant_vertices(mesh.level(k), rows)
-    masks = limit_masks(mesh.level(end), rows)
-    stencils = mesh.stencils(end)
-    return LimitStencils(*((m @ stencils).tocsr() for m in masks))

@@ -9,7 +9,7 @@ import numpy as np
 from scipy import sparse
 
 from .evaluate import StencilEvaluator
-from .refine import CREASE_METHODS, refine_level
+from .refine import CREASE_METHODS, child_level, refinement_matrix
 from .topology import BOUNDARY_RULES, Level, TopologyError
 
 
@@ -60,14 +60,13 @@ class ControlMesh:
     def level(self, n: int) -> Level:
         """The topology after ``n`` refinements (refined once, then kept)."""
         while len(self._levels) <= n:
-            step, child = refine_level(self._levels[-1], self.crease_method)
-            self._steps.append(step)
-            self._levels.append(child)
+            self._levels.append(child_level(self._levels[-1], self.crease_method))
         return self._levels[n]
 
     def step(self, n: int) -> sparse.csr_matrix:
-        """The refinement matrix from level ``n`` to level ``n + 1``."""
-        self.level(n + 1)
+        """The refinement matrix from level ``n`` to level ``n + 1`` (made once, then kept)."""
+        while len(self._steps) <= n:
+            self._steps.append(refinement_matrix(self.level(len(self._steps)), self.crease_method))
         return self._steps[n]
 
     def stencils(self, n: int) -> sparse.csr_matrix:

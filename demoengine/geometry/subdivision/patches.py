@@ -43,7 +43,7 @@ _EDGE_SLOTS = ((0, 1, 2, 3), (3, 7, 11, 15), (12, 13, 14, 15), (0, 4, 8, 12))
 class PatchTable:
     """Patches over a control mesh.
 
-    ``regular``: (16 P, V) stencils, the 4x4 control points of each B-spline
+    ``regular``: (16 P, V) stencils (float64; the GPU takes them as float32), the 4x4 control points of each B-spline
     patch row by row (u along a row, v down the columns; the patch's face
     corners are points 5, 6, 10, 9). ``irregular``: (4 P, V) stencils, the
     limit positions of the corners of each bilinear quad. For either kind,
@@ -66,6 +66,8 @@ class PatchTable:
     regular_boundary: np.ndarray = field(default_factory=lambda: np.zeros(0, np.uint8))
     regular_transition: np.ndarray = field(default_factory=lambda: np.zeros(0, np.uint8))
     irregular_boundary: np.ndarray = field(default_factory=lambda: np.zeros(0, np.uint8))
+    irregular_tangent_u: sparse.csr_matrix | None = None
+    irregular_tangent_v: sparse.csr_matrix | None = None
 
     @property
     def patch_counts(self) -> tuple[int, int]:
@@ -93,6 +95,56 @@ class PatchTable:
         if kind == "regular":
             return evaluate_bspline(regular[patches], u, v)
         return evaluate_bilinear(irregular[patches], u, v)
+
+
+def cell_keys(faces: np.ndarray, subfaces: np.ndarray, resolution: np.ndarray, i: np.ndarray,
+              j: np.ndarray) -> np.ndarray:
+    """One integer per dyadic cell: (control face, sub-face, resolution k, column i, row j) of a
+    cell 2^-k wide in the face's (or sub-face's) parameters."""
+    return (((np.asarray(faces, np.int64) * 64 + np.asarray(subfaces) + 1) * 16 + resolution) << 16) | (i << 8) | j
+
+
+def locate_regular(table: "PatchTable", faces, subfaces, u, v) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For points (control face, sub-face, u, v), a regular patch holding
+    each (-1 where none does) and the point's parameters in that patch. A
+    point on the edge of cells is looked for in each cell it touches."""
+    domains = table.regular_domains
+    size = np.linalg.norm(domains[:, :, 0], axis=1)
+    resolution = np.rint(-np.log2(size)).astype(np.int64)
+    centre = domains[:, :, 2] + 0.5 * (domains[:, :, 0] + domains[:, :, 1])
+    cells = 2 ** resolution
+    keys = cell_keys(table.regular_faces, table.regular_subfaces, resolution,
+                     np.floor(centre[:, 0] * cells).astype(np.int64), np.floor(centre[:, 1] * cells).astype(np.int64))
+    order = np.argsort(keys)
+    keys = keys[order]
+    found = np.full(len(u), -1, dtype=np.int64)
+    looking = np.arange(len(u))
+    for k in range(int(resolution.max(initial=0)) + 1):
+        n = 2 ** k
+        for di in (0, 1):
+            for dj in (0, 1):
+                if not len(looking) or not len(keys):
+                    break
+                su, sv = u[looking] * n, v[looking] * n
+                i = np.floor(su).astype(np.int64) - di
+                j = np.floor(sv).astype(np.int64) - dj
+                touches = (i >= 0) & (i < n) & (j >= 0) & (j < n)
+                touches &= (di == 0) | (su == i + 1)  # the cell to the left only holds points on its edge
+                touches &= (dj == 0) | (sv == j + 1)
+                rows = looking[touches]
+                wanted = cell_keys(faces[rows], subfaces[rows], k, i[touches], j[touches])
+                at = np.minimum(np.searchsorted(keys, wanted), len(keys) - 1)
+                hit = keys[at] == wanted
+                found[rows[hit]] = order[at[hit]]
+                looking = looking[found[looking] < 0]
+    local_u, local_v = np.zeros(len(u)), np.zeros(len(u))
+    inside = found >= 0
+    domain = domains[found[inside]]
+    offset = np.stack([u[inside], v[inside]], axis=1) - domain[:, :, 2]
+    # A patch's map is a scaled rotation (quarter turns): its inverse is its transpose over the scale squared.
+    local = np.einsum("nji,nj->ni", domain[:, :, :2], offset) / (size[found[inside]] ** 2)[:, None]
+    local_u[inside], local_v[inside] = np.clip(local[:, 0], 0.0, 1.0), np.clip(local[:, 1], 0.0, 1.0)
+    return found, local_u, local_v
 
 
 def bspline_basis(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -289,18 +341,19 @@ def _assemble(mesh: ControlMesh, parts: list[dict], end: Region, rest: np.ndarra
                           hint="use isolation 1 or more for meshes with triangles or polygons")
     corners = level.corner_vertex[level.face_offsets[faces][:, None] + np.arange(4)]
     if len(faces):
-        position, _, _ = limit_stencils_at(level, end.stencils, corners.ravel(), mesh.crease_method)
+        position, tangent_u, tangent_v = limit_stencils_at(level, end.stencils, corners.ravel(), mesh.crease_method)
     else:
-        position = sparse.csr_matrix((0, V))
+        position = tangent_u = tangent_v = sparse.csr_matrix((0, V))
 
     def join(key, empty):
         return np.concatenate([p[key] for p in parts]) if parts else empty
     regular = sparse.vstack([p["stencils"] for p in parts], format="csr") if parts else sparse.csr_matrix((0, V))
     return PatchTable(
-        regular.astype(np.float32), join("faces", np.zeros(0, np.int64)), join("subfaces", np.zeros(0, np.int64)),
+        regular.tocsr(), join("faces", np.zeros(0, np.int64)), join("subfaces", np.zeros(0, np.int64)),
         join("levels", np.zeros(0, np.int64)), join("domains", np.zeros((0, 2, 3))),
-        position.astype(np.float32).tocsr(), end.base_face[rest], end.subface[rest],
+        position.tocsr(), end.base_face[rest], end.subface[rest],
         np.full(len(faces), end.depth), end.domains[rest], isolation,
         regular_boundary=join("boundary", np.zeros(0, np.uint8)),
         regular_transition=join("transition", np.zeros(0, np.uint8)),
-        irregular_boundary=_boundary_masks(level, faces))
+        irregular_boundary=_boundary_masks(level, faces), irregular_tangent_u=tangent_u.tocsr(),
+        irregular_tangent_v=tangent_v.tocsr())

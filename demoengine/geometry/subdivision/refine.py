@@ -126,6 +126,18 @@ def _vertex_masks(level: Level, rule_sharpness: np.ndarray, face_points: sparse.
 
 def refine_level(level: Level, method: str = "uniform") -> tuple[sparse.csr_matrix, Level]:
     """One Catmull-Clark step: the (F + E + V, V) refinement matrix and the child level."""
+    return refinement_matrix(level, method), child_level(level, method)
+
+
+def child_level(level: Level, method: str = "uniform") -> Level:
+    """The topology one Catmull-Clark step makes, with its decayed sharpness (no matrix)."""
+    child_first, child_second = child_edge_sharpness(level, method)
+    return Level.refined(level, np.concatenate([child_first, child_second]), decrement(level.vertex_sharpness))
+
+
+def refinement_matrix(level: Level, method: str = "uniform") -> sparse.csr_matrix:
+    """The (F + E + V, V) matrix of one Catmull-Clark step: the child level's
+    face points, edge points and vertex points from the level's vertices."""
     V, E, F = level.vertex_count, level.edge_count, level.face_count
     # Face points: the average of the face's vertices.
     face_points = sparse.coo_matrix((1.0 / level.face_counts[level.corner_face],
@@ -155,8 +167,7 @@ def refine_level(level: Level, method: str = "uniform") -> tuple[sparse.csr_matr
                                                   level.vertex_sharpness, child_vertex), 1.0)
     vertex_points = (_vertex_masks(level, parent_at_end, face_points, parent_rule, fraction)
                      + _vertex_masks(level, child_at_end, face_points, child_rule, np.where(blend, 1 - fraction, 0.0)))
-    matrix = sparse.vstack([face_points, edge_points, vertex_points], format="csr")
-    return matrix, Level.refined(level, np.concatenate([child_first, child_second]), child_vertex)
+    return sparse.vstack([face_points, edge_points, vertex_points], format="csr")
 
 
 def descendant_vertices(level: Level, vertices: np.ndarray) -> np.ndarray:

@@ -1,0 +1,180 @@
+"""The limit position and tangents at every vertex of a uniform level, as
+OpenSubdiv's limit stencil tables make them: each vertex is found in the
+feature-adaptive patch table and the B-spline patch that holds it is
+evaluated there (16 weights over its control points, themselves stencils
+over the control mesh), which is exact, since regular patches are the
+limit surface. The vertices no regular patch holds (extraordinary
+vertices, features that have not decayed by the level) take the exact
+masks of :mod:`~demoengine.geometry.subdivision.limit` at the corners of
+the end-cap faces they are.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import sparse
+
+from .evaluate import LimitTable
+from .limit import LimitStencils
+from .mesh import ControlMesh, _check_level
+from .patches import PatchTable, bspline_basis, build_patch_table, locate_regular
+from .topology import TopologyError
+
+_CORNERS = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+_UNIT = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+
+
+def vertex_locations(mesh: ControlMesh, level: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(control face, sub-face, u, v) of every vertex of uniform level ``level``:
+    where on the control mesh it lies. A quad's parameters run from its first
+    corner (u towards the second); a face that is not a quad is split into
+    sub-faces, one per corner, each from its corner (u towards the edge's
+    midpoint, the face point at (1, 1)); sub-face -1 means a quad."""
+    base = mesh.base
+    first = _first_corners(base)
+    face = base.corner_face[first]
+    within = first - base.face_offsets[face]
+    quad = base.face_counts[face] == 4
+    faces, subs = face, np.where(quad, -1, within)
+    uv = np.where(quad[:, None], _CORNERS[within % 4], 0.0)
+    # Faces of the current level: the control face, sub-face and affine map of each.
+    domains = np.tile(_UNIT, (base.face_count, 1, 1))
+    face_of, sub_of = np.arange(base.face_count), np.full(base.face_count, -1)
+    for k in range(level):
+        parent = mesh.level(k)
+        polygon = parent.face_counts != 4
+        # Face points, edge points, vertex points, in the child level's order.
+        centre = _in_face(domains, np.full((parent.face_count, 2), 0.5))
+        centre[polygon] = 1.0  # the face point is corner (1, 1) of every sub-face
+        owner = parent.edge_owner[:, 0]
+        edge_face = parent.corner_face[owner]
+        j = owner - parent.face_offsets[edge_face]
+        midpoint = _in_face(domains[edge_face], (_CORNERS[j % 4] + _CORNERS[(j + 1) % 4]) / 2)
+        polygon_edge = polygon[edge_face]
+        midpoint[polygon_edge] = (1.0, 0.0)  # corner 1 of sub-face j
+        faces = np.concatenate([face_of, face_of[edge_face], faces])
+        subs = np.concatenate([np.where(polygon, 0, sub_of), np.where(polygon_edge, j, sub_of[edge_face]), subs])
+        uv = np.concatenate([centre, midpoint, uv])
+        # The child faces, one per parent corner.
+        c = np.arange(len(parent.corner_vertex))
+        owner_face = parent.corner_face
+        within = c - parent.face_offsets[owner_face]
+        here, after, before = _CORNERS[within % 4], _CORNERS[(within + 1) % 4], _CORNERS[(within + 3) % 4]
+        inner = np.stack([(after - here) / 2, (before - here) / 2, here], axis=2)
+        child = np.einsum("nij,njk->nik", domains[owner_face][:, :, :2], inner)
+        child[:, :, 2] += domains[owner_face][:, :, 2]
+        child[polygon[owner_face]] = _UNIT
+        sub_of = np.where(polygon[owner_face], within, sub_of[owner_face])
+        face_of, domains = face_of[owner_face], child
+    return faces, subs, uv[:, 0], uv[:, 1]
+
+
+def _first_corners(level) -> np.ndarray:
+    first = np.zeros(level.vertex_count, dtype=np.int64)
+    first[level.corner_vertex[::-1]] = np.arange(len(level.corner_vertex))[::-1]
+    return first
+
+
+def _in_face(domains: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    """Points (u, v) of faces with affine maps ``domains`` in their control face's parameters."""
+    return np.einsum("nij,nj->ni", domains[:, :, :2], uv) + domains[:, :, 2]
+
+
+def limit_stencils(mesh: ControlMesh, level: int) -> LimitStencils:
+    """The limit position and tangents of every vertex of ``level``, as
+    stencils over the control vertices (normal: ``cross(tangent_u,
+    tangent_v)``), fused for per-frame evaluation."""
+    n = _check_level(level)
+    table = build_patch_table(mesh, isolation=min(max(n, 1), 6))
+    faces, subs, u, v = vertex_locations(mesh, n)
+    patch, local_u, local_v = locate_regular(table, faces, subs, u, v)
+    covered = np.flatnonzero(patch >= 0)
+    rest = np.flatnonzero(patch < 0)
+    points = patch[covered][:, None] * 16 + np.arange(16)
+    lengths = np.diff(table.regular.indptr)
+    simple = np.all(lengths[points] == 1, axis=1)  # every control point one control vertex (most patches)
+    plain, plain_points = covered[simple], points[simple]
+    # The general rows (patches whose points are combinations, end-cap corners): entries, made canonical.
+    basis = _basis(local_u[covered[~simple]], local_v[covered[~simple]])
+    rows, columns, weights = _patch_entries(table, np.arange(len(basis)), points[~simple], basis)
+    if len(rest):
+        corner = _end_cap_corners(table, faces[rest], subs[rest], u[rest], v[rest])
+        extra = _mask_entries(table, len(basis) + np.arange(len(rest)), corner)
+        rows, columns = np.concatenate([rows, extra[0]]), np.concatenate([columns, extra[1]])
+        weights = np.concatenate([weights, extra[2]])
+    shape = (len(basis) + len(rest), mesh.vertex_count)
+    # Three conversions of the same (row, column) entries give one structure (duplicates summed, zeros kept).
+    general = [sparse.coo_matrix((weights[:, k], (rows, columns)), shape=shape).tocsr() for k in range(3)]
+    # The table: the plain rows first (16 entries each, straight from the basis), then the general ones.
+    head = 16 * len(plain)
+    table_weights = np.empty((head + general[0].nnz, 3))
+    first = table.regular.indptr[plain_points]
+    _basis(local_u[plain], local_v[plain], out=table_weights[:head].reshape(len(plain), 16, 3))
+    table_weights[:head] *= table.regular.data[first].reshape(-1, 1)
+    for k in range(3):
+        table_weights[head:, k] = general[k].data
+    indices = np.concatenate([table.regular.indices[first].ravel(), general[0].indices])
+    indptr = np.concatenate([np.arange(0, head, 16), head + general[0].indptr])
+    order = np.concatenate([plain, covered[~simple], rest])
+    return LimitStencils(LimitTable(indptr, indices, table_weights, order, mesh.vertex_count))
+
+
+def _basis(u: np.ndarray, v: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """(n, 16, 3) bicubic B-spline weights of the 16 control points (row by row)
+    and of their u and v derivatives, at (u, v) (into ``out`` when given)."""
+    bu, du = bspline_basis(u)
+    bv, dv = bspline_basis(v)
+    basis = (np.empty((len(u), 16, 3)) if out is None else out).reshape(len(u), 4, 4, 3)
+    np.multiply(bv[:, :, None], bu[:, None, :], out=basis[..., 0])
+    np.multiply(bv[:, :, None], du[:, None, :], out=basis[..., 1])
+    np.multiply(dv[:, :, None], bu[:, None, :], out=basis[..., 2])
+    return basis.reshape(len(u), 16, 3)
+
+
+def _patch_entries(table: PatchTable, rows: np.ndarray, points: np.ndarray,
+                   basis: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(row, control vertex, (position, d/du, d/dv) weight) entries of patches
+    evaluated with ``basis``: each basis weight times its control point's stencil."""
+    regular = table.regular
+    point = points.ravel()
+    lengths = np.diff(regular.indptr)[point]
+    total = int(lengths.sum())
+    source = np.repeat(regular.indptr[point] - np.cumsum(lengths) + lengths, lengths) + np.arange(total)
+    entry_rows = np.repeat(np.repeat(rows, 16), lengths)
+    entry_weights = np.repeat(basis.reshape(-1, 3), lengths, axis=0) * regular.data[source][:, None]
+    return entry_rows, regular.indices[source].astype(np.int64), entry_weights
+
+
+def _end_cap_corners(table: PatchTable, faces, subs, u, v) -> np.ndarray:
+    """For points no regular patch holds, the end-cap corner (4 patch + k) at each."""
+    domains = table.irregular_domains
+    count = len(table.irregular_faces)
+    points = np.einsum("nij,kj->nki", domains[:, :, :2], _CORNERS) + domains[:, None, :, 2]  # (P, 4, 2)
+    scale = 2.0 ** (table.isolation + 1)
+    keys = _point_keys(np.repeat(table.irregular_faces, 4), np.repeat(table.irregular_subfaces, 4),
+                       np.rint(points.reshape(-1, 2) * scale).astype(np.int64))
+    order = np.argsort(keys, kind="stable")
+    wanted = _point_keys(faces, subs, np.rint(np.stack([u, v], axis=1) * scale).astype(np.int64))
+    at = np.minimum(np.searchsorted(keys[order], wanted), max(4 * count - 1, 0))
+    if count == 0 or np.any(keys[order][at] != wanted):
+        raise TopologyError("a vertex lies in no patch of the table (an internal error: please report it)")
+    return order[at]
+
+
+def _point_keys(faces, subs, points: np.ndarray) -> np.ndarray:
+    return ((np.asarray(faces, np.int64) * 64 + np.asarray(subs) + 1) << 40) | (points[:, 0] << 20) | points[:, 1]
+
+
+def _mask_entries(table: PatchTable, rows: np.ndarray, corners: np.ndarray):
+    """Entries of the exact limit masks the patch table keeps at end-cap corners,
+    on the union of the three stencils' vertices (absent weights as zeros)."""
+    parts = [m[corners].tocoo() for m in (table.irregular, table.irregular_tangent_u, table.irregular_tangent_v)]
+    width = table.irregular.shape[1]
+    keys = np.concatenate([p.row.astype(np.int64) * width + p.col for p in parts])
+    union, slot = np.unique(keys, return_inverse=True)
+    weights = np.zeros((len(union), 3))
+    start = 0
+    for k, p in enumerate(parts):
+        np.add.at(weights[:, k], slot[start:start + p.nnz], p.data)
+        start += p.nnz
+    return rows[union // width], union % width, weights
