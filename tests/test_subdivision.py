@@ -77,8 +77,9 @@ def test_limit_surface_of_a_regular_region_is_the_bicubic_bspline():
         inside = (s >= 1) & (s <= 7) & (t >= 1) & (t <= 7)
         assert inside.sum() > 20
         expected = [bspline_surface(heights, a, b) for a, b in zip(s[inside], t[inside])]
-        np.testing.assert_allclose(limit[inside, 2], expected, atol=1e-12)
-        np.testing.assert_allclose(limit[inside, :2], limit[inside, 3:5], atol=1e-12)  # x, y follow the parameter
+        # To float32 precision: limit stencils keep float32 weights, as OpenSubdiv's do.
+        np.testing.assert_allclose(limit[inside, 2], expected, atol=1e-5)
+        np.testing.assert_allclose(limit[inside, :2], limit[inside, 3:5], atol=1e-5)  # x, y follow the parameter
 
 
 def test_regular_patches_are_the_bicubic_bspline_of_their_control_points():
@@ -165,7 +166,7 @@ def test_infinitely_sharp_creases_follow_cubic_bspline_curves():
                        edge_creases=(crease, np.full(len(crease), INFINITE)))
     curve = heights[row]
     limit = limit_stencils(mesh, 3).position @ positions
-    on_crease = np.abs(limit[:, 1] - row) < 1e-9
+    on_crease = np.abs(limit[:, 1] - row) < 1e-5  # float32 weights
     s = limit[on_crease, 0]
     inside = (s >= 1) & (s <= n_cols - 2)
     expected = []
@@ -173,7 +174,7 @@ def test_infinitely_sharp_creases_follow_cubic_bspline_curves():
         c0, u = span(value, n_cols)
         expected.append(bspline(u) @ curve[c0:c0 + 4])
     assert inside.sum() > 30
-    np.testing.assert_allclose(limit[on_crease][inside, 2], expected, atol=1e-12)
+    np.testing.assert_allclose(limit[on_crease][inside, 2], expected, atol=1e-5)
 
 
 def test_semi_sharp_edges_blend_by_their_sharpness():
@@ -435,3 +436,18 @@ def test_limit_stencils_from_the_patch_table_equal_the_exact_masks(name):
         cosine = np.sum(ours * theirs, axis=1) / np.linalg.norm(ours, axis=1) / np.linalg.norm(theirs, axis=1)
         assert np.degrees(np.arccos(np.clip(cosine.min(), -1, 1))) < 1e-4, (name, level)
         np.testing.assert_allclose(limits.evaluate(values)[0], reference[0], atol=2e-5)
+
+
+@pytest.mark.parametrize("name", ["creased cube", "chaikin", "polygons", "grid with corners"])
+def test_both_ways_of_assembling_a_refinement_matrix_agree(name, monkeypatch):
+    """Face points spelled out over their vertices (small levels) or multiplied
+    in as a sparse product (large ones): the same matrix."""
+    from demoengine.geometry.subdivision import refine
+    mesh = LIMIT_MESHES[name]()
+    for depth in range(2):
+        level = mesh.level(depth)
+        monkeypatch.setattr(refine, "_SPELL_OUT", 0)
+        product = refine.refinement_matrix(level, mesh.crease_method)
+        monkeypatch.setattr(refine, "_SPELL_OUT", 10 ** 9)
+        spelled = refine.refinement_matrix(level, mesh.crease_method)
+        assert abs(product - spelled).max() < 1e-15

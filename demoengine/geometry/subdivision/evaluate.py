@@ -67,7 +67,7 @@ class StencilEvaluator:
 
 class LimitTable:
     """Limit position and tangent stencils on one sparse structure: per
-    nonzero, three weights (position, tangent u, tangent v), float64. Table
+    nonzero, three weights (position, tangent u, tangent v), float32. Table
     row ``i`` gives output row ``order[i]``, so that a table can be built in
     whatever order is cheapest. ``evaluate`` gives positions, both tangents
     and unit normals (``cross(tangent_u, tangent_v)``) in output order."""
@@ -76,7 +76,7 @@ class LimitTable:
                  columns: int):
         self.indptr = np.asarray(indptr, dtype=np.int64)
         self.indices = np.asarray(indices, dtype=np.int32)
-        self.weights = np.ascontiguousarray(weights, dtype=np.float64)
+        self.weights = np.ascontiguousarray(weights, dtype=np.float32)
         self.order = np.asarray(order, dtype=np.int64)
         rows = len(self.indptr) - 1
         if self.weights.shape != (len(self.indices), 3) or self.indptr[-1] != len(self.indices) or \

@@ -81,12 +81,19 @@ def fractional_weights(level: Level, parent_edge, child_at_end, parent_vertex, c
     return np.where(count > 0, np.minimum(total / np.maximum(count, 1.0), 1.0), 0.0)
 
 
-def _vertex_masks(level: Level, rule_sharpness: np.ndarray, face_points: sparse.csr_matrix, rule: np.ndarray,
-                  weight: np.ndarray) -> sparse.csr_matrix:
-    """``weight[v]`` times the mask of ``rule[v]`` for every vertex, over the
-    level's vertices (face points expanded through ``face_points``). Crease
-    masks use the edges sharp in ``rule_sharpness`` (one value per incidence)."""
-    V = level.vertex_count
+def _face_entries(level: Level, rows: np.ndarray, faces: np.ndarray, weights: np.ndarray):
+    """Entries of ``weights`` times the face points of ``faces`` (on rows
+    ``rows``), spelled out over the faces' vertices: (rows, columns, values)."""
+    counts = level.face_counts[faces]
+    corner = np.repeat(level.face_offsets[faces] - np.cumsum(counts) + counts, counts) + np.arange(counts.sum())
+    return np.repeat(rows, counts), level.corner_vertex[corner], np.repeat(weights / counts, counts)
+
+
+def _vertex_masks(level: Level, rule_sharpness: np.ndarray, rule: np.ndarray, weight: np.ndarray):
+    """``weight[v]`` times the mask of ``rule[v]`` for every vertex: entries
+    (rows, columns, values) over the level's vertices, and entries (rows,
+    faces, values) over its face points. Crease masks use the edges sharp in
+    ``rule_sharpness`` (one value per incidence)."""
     rows, cols, vals = [], [], []
     vertex, edge, other = _incidence(level)
     valence = level.vertex_edge_count.astype(np.float64)
@@ -101,10 +108,9 @@ def _vertex_masks(level: Level, rule_sharpness: np.ndarray, face_points: sparse.
     rows += [vertex[pick]]
     cols += [other[pick]]
     vals += [weight[vertex[pick]] / valence[vertex[pick]] ** 2]
-    corner_pick = smooth[level.corner_vertex] & (weight[level.corner_vertex] != 0)
+    corner_pick = np.flatnonzero(smooth[level.corner_vertex] & (weight[level.corner_vertex] != 0))
     face_rows = level.corner_vertex[corner_pick]
-    face_part = sparse.coo_matrix((weight[face_rows] / valence[face_rows] ** 2,
-                                   (face_rows, level.corner_face[corner_pick])), shape=(V, level.face_count))
+    through = (face_rows, level.corner_face[corner_pick], weight[face_rows] / valence[face_rows] ** 2)
     # Crease: 3/4 v + 1/8 each of the two crease ends.
     crease = (rule == CREASE) & (weight != 0)
     vc = np.flatnonzero(crease)
@@ -120,8 +126,7 @@ def _vertex_masks(level: Level, rule_sharpness: np.ndarray, face_points: sparse.
     rows += [corner]
     cols += [corner]
     vals += [weight[corner]]
-    direct = sparse.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(V, V))
-    return (direct.tocsr() + face_part.tocsr() @ face_points).tocsr()
+    return (np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)), through
 
 
 def refine_level(level: Level, method: str = "uniform") -> tuple[sparse.csr_matrix, Level]:
@@ -135,24 +140,27 @@ def child_level(level: Level, method: str = "uniform") -> Level:
     return Level.refined(level, np.concatenate([child_first, child_second]), decrement(level.vertex_sharpness))
 
 
+#: Above this many entries spelled out over the faces' vertices, face points go through a sparse product.
+_SPELL_OUT = 200_000
+
+
 def refinement_matrix(level: Level, method: str = "uniform") -> sparse.csr_matrix:
     """The (F + E + V, V) matrix of one Catmull-Clark step: the child level's
-    face points, edge points and vertex points from the level's vertices."""
+    face points, edge points and vertex points from the level's vertices.
+    The rules give entries on vertices and entries on face points; a small
+    level spells the face points out over their vertices and converts once
+    (sparse products cost more in overhead than in work there), a large one
+    multiplies by the face-point matrix (less memory)."""
     V, E, F = level.vertex_count, level.edge_count, level.face_count
-    # Face points: the average of the face's vertices.
-    face_points = sparse.coo_matrix((1.0 / level.face_counts[level.corner_face],
-                                     (level.corner_face, level.corner_vertex)), shape=(F, V)).tocsr()
+    faces = np.arange(F)
+    direct, through = [], [(faces, faces, np.ones(F))]  # face points: the average of the face's vertices
     # Edge points: smooth (1/4 each end, 1/4 each face point), crease (the midpoint),
     # blended by the sharpness when it is below 1.
     w = np.minimum(level.edge_sharpness, 1.0)
     e = np.arange(E)
-    ends = sparse.coo_matrix((np.repeat(0.25 * (1 - w) + 0.5 * w, 2), (np.repeat(e, 2), level.edges.ravel())),
-                             shape=(E, V))
-    two = level.edge_face_count == 2
-    faces = level.edge_faces[two]
-    across = sparse.coo_matrix((np.repeat(0.25 * (1 - w[two]), 2), (np.repeat(e[two], 2), faces.ravel())),
-                               shape=(E, F))
-    edge_points = (ends.tocsr() + across.tocsr() @ face_points).tocsr()
+    direct.append((F + np.repeat(e, 2), level.edges.ravel(), np.repeat(0.25 * (1 - w) + 0.5 * w, 2)))
+    two = np.flatnonzero(level.edge_face_count == 2)
+    through.append((F + np.repeat(two, 2), level.edge_faces[two].ravel(), np.repeat(0.25 * (1 - w[two]), 2)))
     # Vertex points: the parent rule, blended towards the child's where sharpness runs out.
     child_first, child_second = child_edge_sharpness(level, method)
     child_at_end = np.concatenate([child_first, child_second])
@@ -165,9 +173,22 @@ def refinement_matrix(level: Level, method: str = "uniform") -> sparse.csr_matri
     blend = (parent_rule != child_rule) & level.vertex_used
     fraction = np.where(blend, fractional_weights(level, level.edge_sharpness, child_at_end,
                                                   level.vertex_sharpness, child_vertex), 1.0)
-    vertex_points = (_vertex_masks(level, parent_at_end, face_points, parent_rule, fraction)
-                     + _vertex_masks(level, child_at_end, face_points, child_rule, np.where(blend, 1 - fraction, 0.0)))
-    return sparse.vstack([face_points, edge_points, vertex_points], format="csr")
+    for rule_sharpness, rule, weight in ((parent_at_end, parent_rule, fraction),
+                                         (child_at_end, child_rule, np.where(blend, 1 - fraction, 0.0))):
+        (rows, cols, vals), (face_rows, face_cols, face_vals) = _vertex_masks(level, rule_sharpness, rule, weight)
+        direct.append((F + E + rows, cols, vals))
+        through.append((F + E + face_rows, face_cols, face_vals))
+    shape = (F + E + V, V)
+    rows, cols, vals = (np.concatenate(part) for part in zip(*through))
+    if level.face_counts[cols].sum() <= _SPELL_OUT:
+        direct.append(_face_entries(level, rows, cols, vals))
+        rows, cols, vals = (np.concatenate(part) for part in zip(*direct))
+        return sparse.coo_matrix((vals, (rows, cols)), shape=shape).tocsr()
+    face_points = sparse.csr_matrix((1.0 / level.face_counts[level.corner_face], level.corner_vertex,
+                                     np.concatenate([level.face_offsets, [len(level.corner_vertex)]])), shape=(F, V))
+    via_faces = sparse.coo_matrix((vals, (rows, cols)), shape=(shape[0], F)).tocsr() @ face_points
+    rows, cols, vals = (np.concatenate(part) for part in zip(*direct))
+    return (sparse.coo_matrix((vals, (rows, cols)), shape=shape).tocsr() + via_faces).tocsr()
 
 
 def descendant_vertices(level: Level, vertices: np.ndarray) -> np.ndarray:

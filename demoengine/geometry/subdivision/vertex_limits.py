@@ -107,7 +107,7 @@ def limit_stencils(mesh: ControlMesh, level: int) -> LimitStencils:
     general = [sparse.coo_matrix((weights[:, k], (rows, columns)), shape=shape).tocsr() for k in range(3)]
     # The table: the plain rows first (16 entries each, straight from the basis), then the general ones.
     head = 16 * len(plain)
-    table_weights = np.empty((head + general[0].nnz, 3))
+    table_weights = np.empty((head + general[0].nnz, 3), dtype=np.float32)
     first = table.regular.indptr[plain_points]
     _basis(local_u[plain], local_v[plain], out=table_weights[:head].reshape(len(plain), 16, 3))
     table_weights[:head] *= table.regular.data[first].reshape(-1, 1)
@@ -125,6 +125,7 @@ def _basis(u: np.ndarray, v: np.ndarray, out: np.ndarray | None = None) -> np.nd
     bu, du = bspline_basis(u)
     bv, dv = bspline_basis(v)
     basis = (np.empty((len(u), 16, 3)) if out is None else out).reshape(len(u), 4, 4, 3)
+    bu, du, bv, dv = (a.astype(basis.dtype, copy=False) for a in (bu, du, bv, dv))
     np.multiply(bv[:, :, None], bu[:, None, :], out=basis[..., 0])
     np.multiply(bv[:, :, None], du[:, None, :], out=basis[..., 1])
     np.multiply(dv[:, :, None], bu[:, None, :], out=basis[..., 2])
