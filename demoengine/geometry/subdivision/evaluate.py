@@ -67,7 +67,8 @@ class StencilEvaluator:
 
 class LimitTable:
     """Limit position and tangent stencils on one sparse structure: per
-    nonzero, three weights (position, tangent u, tangent v), float32. Table
+    nonzero, three weights (position, tangent u, tangent v), float32, kept
+    as three arrays (``weights[k]``). Table
     row ``i`` gives output row ``order[i]``, so that a table can be built in
     whatever order is cheapest. ``evaluate`` gives positions, both tangents
     and unit normals (``cross(tangent_u, tangent_v)``) in output order."""
@@ -76,10 +77,10 @@ class LimitTable:
                  columns: int):
         self.indptr = np.asarray(indptr, dtype=np.int64)
         self.indices = np.asarray(indices, dtype=np.int32)
-        self.weights = np.ascontiguousarray(weights, dtype=np.float32)
+        self.weights = np.ascontiguousarray(weights, dtype=np.float32)  # (3, nonzeros)
         self.order = np.asarray(order, dtype=np.int64)
         rows = len(self.indptr) - 1
-        if self.weights.shape != (len(self.indices), 3) or self.indptr[-1] != len(self.indices) or \
+        if self.weights.shape != (3, len(self.indices)) or self.indptr[-1] != len(self.indices) or \
                 len(self.order) != rows:
             raise ConfigError("a limit table needs one row order entry per row and three weights per nonzero")
         self.shape = (rows, int(columns))
@@ -89,7 +90,7 @@ class LimitTable:
         """Position (0), tangent u (1) or tangent v (2) stencils as a CSR matrix in output row order."""
         inverse = np.empty_like(self.order)
         inverse[self.order] = np.arange(len(self.order))
-        table = sparse.csr_matrix((self.weights[:, which], self.indices, self.indptr), shape=self.shape)
+        table = sparse.csr_matrix((self.weights[which], self.indices, self.indptr), shape=self.shape)
         return table[inverse]
 
     def evaluate(self, values: np.ndarray, kernel: str = "auto") -> tuple[np.ndarray, np.ndarray, np.ndarray,
@@ -101,7 +102,7 @@ class LimitTable:
                               "vertices")
         if kernel_name(kernel) == "scipy":
             if self._scipy is None:
-                self._scipy = [sparse.csr_matrix((self.weights[:, k], self.indices, self.indptr), shape=self.shape)
+                self._scipy = [sparse.csr_matrix((self.weights[k], self.indices, self.indptr), shape=self.shape)
                                for k in range(3)]
             x = values.astype(np.float64, copy=False)
             p, tu, tv = (m @ x for m in self._scipy)
@@ -150,7 +151,7 @@ if numba is not None:
             for k in range(indptr[i], indptr[i + 1]):
                 j = indices[k]
                 x, y, z = source[j, 0], source[j, 1], source[j, 2]
-                a, b, c = weights[k, 0], weights[k, 1], weights[k, 2]
+                a, b, c = weights[0, k], weights[1, k], weights[2, k]
                 px += a * x
                 py += a * y
                 pz += a * z

@@ -306,26 +306,22 @@ def build_patch_table(mesh: ControlMesh, isolation: int = 3) -> PatchTable:
 
 def _regular_part(region: Region, chosen: np.ndarray, grid: np.ndarray, boundary: np.ndarray,
                   transition: np.ndarray) -> dict:
-    """The B-spline patches of one depth: control point stencils over the control vertices, and their records."""
-    count = len(chosen)
-    # Patches away from boundaries take their 16 grid points as they are; only the others extrapolate.
-    plain = boundary == 0
-    rows, columns, weights = [], [], []
-    if plain.any():
-        index = np.flatnonzero(plain)
-        rows.append((index[:, None] * 16 + np.arange(16)).ravel())
-        columns.append(grid[index].ravel())
-        weights.append(np.ones(16 * len(index)))
-    if not plain.all():
-        index = np.flatnonzero(~plain)
-        combination = EXTRAPOLATION[boundary[index]]
-        patch, slot, source = np.nonzero(combination)
-        rows.append(index[patch] * 16 + slot)
-        columns.append(grid[index[patch], source])
-        weights.append(combination[patch, slot, source])
-    local = sparse.csr_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(columns))),
-                              shape=(16 * count, region.level.vertex_count)) if rows else \
-        sparse.csr_matrix((0, region.level.vertex_count))
+    """The B-spline patches of one depth: control point stencils over the
+    control vertices, and their records. Patches away from boundaries come
+    first (their 16 points are grid vertices, one entry a row, written
+    straight into CSR form); the others extrapolate across their boundary."""
+    order = np.argsort(boundary != 0, kind="stable")
+    chosen, grid, boundary, transition = chosen[order], grid[order], boundary[order], transition[order]
+    count, plain = len(chosen), int(np.sum(boundary == 0))
+    index = np.arange(plain, count)
+    combination = EXTRAPOLATION[boundary[index]]
+    patch, slot, source = np.nonzero(combination)
+    edged = sparse.csr_matrix((combination[patch, slot, source], (patch * 16 + slot, grid[index[patch], source])),
+                              shape=(16 * (count - plain), region.level.vertex_count))
+    local = sparse.csr_matrix((np.concatenate([np.ones(16 * plain), edged.data]),
+                               np.concatenate([grid[:plain].ravel(), edged.indices]),
+                               np.concatenate([np.arange(16 * plain), 16 * plain + edged.indptr])),
+                              shape=(16 * count, region.level.vertex_count))
     stencils = local if region.depth == 0 else local @ region.stencils  # depth 0's stencils are the identity
     return {"stencils": stencils, "faces": region.base_face[chosen],
             "subfaces": region.subface[chosen], "levels": np.full(count, region.depth),

@@ -61,8 +61,9 @@ def vertex_locations(mesh: ControlMesh, level: int) -> tuple[np.ndarray, np.ndar
         within = c - parent.face_offsets[owner_face]
         here, after, before = _CORNERS[within % 4], _CORNERS[(within + 1) % 4], _CORNERS[(within + 3) % 4]
         inner = np.stack([(after - here) / 2, (before - here) / 2, here], axis=2)
-        child = np.einsum("nij,njk->nik", domains[owner_face][:, :, :2], inner)
-        child[:, :, 2] += domains[owner_face][:, :, 2]
+        outer = domains[owner_face]
+        child = np.matmul(outer[:, :, :2], inner)
+        child[:, :, 2] += outer[:, :, 2]
         child[polygon[owner_face]] = _UNIT
         sub_of = np.where(polygon[owner_face], within, sub_of[owner_face])
         face_of, domains = face_of[owner_face], child
@@ -77,7 +78,7 @@ def _first_corners(level) -> np.ndarray:
 
 def _in_face(domains: np.ndarray, uv: np.ndarray) -> np.ndarray:
     """Points (u, v) of faces with affine maps ``domains`` in their control face's parameters."""
-    return np.einsum("nij,nj->ni", domains[:, :, :2], uv) + domains[:, :, 2]
+    return np.matmul(domains[:, :, :2], uv[:, :, None])[:, :, 0] + domains[:, :, 2]
 
 
 def limit_stencils(mesh: ControlMesh, level: int) -> LimitStencils:
@@ -95,24 +96,25 @@ def limit_stencils(mesh: ControlMesh, level: int) -> LimitStencils:
     simple = np.all(lengths[points] == 1, axis=1)  # every control point one control vertex (most patches)
     plain, plain_points = covered[simple], points[simple]
     # The general rows (patches whose points are combinations, end-cap corners): entries, made canonical.
+    count = int((~simple).sum())
     basis = _basis(local_u[covered[~simple]], local_v[covered[~simple]])
-    rows, columns, weights = _patch_entries(table, np.arange(len(basis)), points[~simple], basis)
+    rows, columns, weights = _patch_entries(table, np.arange(count), points[~simple], basis)
     if len(rest):
         corner = _end_cap_corners(table, faces[rest], subs[rest], u[rest], v[rest])
-        extra = _mask_entries(table, len(basis) + np.arange(len(rest)), corner)
+        extra = _mask_entries(table, count + np.arange(len(rest)), corner)
         rows, columns = np.concatenate([rows, extra[0]]), np.concatenate([columns, extra[1]])
         weights = np.concatenate([weights, extra[2]])
-    shape = (len(basis) + len(rest), mesh.vertex_count)
+    shape = (count + len(rest), mesh.vertex_count)
     # Three conversions of the same (row, column) entries give one structure (duplicates summed, zeros kept).
     general = [sparse.coo_matrix((weights[:, k], (rows, columns)), shape=shape).tocsr() for k in range(3)]
-    # The table: the plain rows first (16 entries each, straight from the basis), then the general ones.
+    # The table: the plain rows first (16 entries each, straight from the basis: their control points are
+    # control vertices with weight 1, as rows summing to 1 with one entry must be), then the general ones.
     head = 16 * len(plain)
-    table_weights = np.empty((head + general[0].nnz, 3), dtype=np.float32)
+    table_weights = np.empty((3, head + general[0].nnz), dtype=np.float32)
     first = table.regular.indptr[plain_points]
-    _basis(local_u[plain], local_v[plain], out=table_weights[:head].reshape(len(plain), 16, 3))
-    table_weights[:head] *= table.regular.data[first].reshape(-1, 1)
+    _basis(local_u[plain], local_v[plain], out=table_weights[:, :head].reshape(3, len(plain), 16))
     for k in range(3):
-        table_weights[head:, k] = general[k].data
+        table_weights[k, head:] = general[k].data
     indices = np.concatenate([table.regular.indices[first].ravel(), general[0].indices])
     indptr = np.concatenate([np.arange(0, head, 16), head + general[0].indptr])
     order = np.concatenate([plain, covered[~simple], rest])
@@ -120,16 +122,16 @@ def limit_stencils(mesh: ControlMesh, level: int) -> LimitStencils:
 
 
 def _basis(u: np.ndarray, v: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-    """(n, 16, 3) bicubic B-spline weights of the 16 control points (row by row)
-    and of their u and v derivatives, at (u, v) (into ``out`` when given)."""
+    """(3, n, 16) bicubic B-spline weights of the 16 control points (row by
+    row), and of their u and v derivatives, at (u, v) (into ``out`` when given)."""
     bu, du = bspline_basis(u)
     bv, dv = bspline_basis(v)
-    basis = (np.empty((len(u), 16, 3)) if out is None else out).reshape(len(u), 4, 4, 3)
+    basis = (np.empty((3, len(u), 16)) if out is None else out).reshape(3, len(u), 4, 4)
     bu, du, bv, dv = (a.astype(basis.dtype, copy=False) for a in (bu, du, bv, dv))
-    np.multiply(bv[:, :, None], bu[:, None, :], out=basis[..., 0])
-    np.multiply(bv[:, :, None], du[:, None, :], out=basis[..., 1])
-    np.multiply(dv[:, :, None], bu[:, None, :], out=basis[..., 2])
-    return basis.reshape(len(u), 16, 3)
+    np.multiply(bv[:, :, None], bu[:, None, :], out=basis[0])
+    np.multiply(bv[:, :, None], du[:, None, :], out=basis[1])
+    np.multiply(dv[:, :, None], bu[:, None, :], out=basis[2])
+    return basis.reshape(3, len(u), 16)
 
 
 def _patch_entries(table: PatchTable, rows: np.ndarray, points: np.ndarray,
@@ -142,7 +144,7 @@ def _patch_entries(table: PatchTable, rows: np.ndarray, points: np.ndarray,
     total = int(lengths.sum())
     source = np.repeat(regular.indptr[point] - np.cumsum(lengths) + lengths, lengths) + np.arange(total)
     entry_rows = np.repeat(np.repeat(rows, 16), lengths)
-    entry_weights = np.repeat(basis.reshape(-1, 3), lengths, axis=0) * regular.data[source][:, None]
+    entry_weights = np.repeat(basis.reshape(3, -1).T, lengths, axis=0) * regular.data[source][:, None]
     return entry_rows, regular.indices[source].astype(np.int64), entry_weights
 
 
