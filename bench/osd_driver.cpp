@@ -9,7 +9,10 @@
 // Usage: osd_driver MESH_FILE, then one command per line on stdin; each
 // answers one JSON line on stdout. The mesh file is little-endian: int32
 // vertex count, int32 face count, int32 face counts, int32 face vertex
-// indices, float32 positions (x, y, z per vertex).
+// indices, float32 positions (x, y, z per vertex); then, optionally, int32
+// crease count, int32 vertex pairs, float32 sharpness; int32 corner count,
+// int32 vertices, float32 sharpness; int32 boundary rule (0 edge only,
+// 1 edge and corner); int32 crease method (0 uniform, 1 Chaikin).
 //
 //   stencils LEVEL REPEATS        uniform refinement + StencilTableFactory::Create
 //   update LEVEL REPEATS          StencilTable::UpdateValues of a moved frame
@@ -20,10 +23,12 @@
 //   limit_update REPEATS          the last limit table's UpdateValues + UpdateDerivs + normals
 //   limit_dump PATH               the last limit table's positions and normals, float32, to PATH
 //   patches ISOLATION REPEATS     RefineAdaptive + PatchTableFactory::Create, Gregory basis end caps
+//   refine LEVEL PATH             uniform refinement of the control positions (PrimvarRefiner), float32, to PATH
 //
 // Each timing is the median of REPEATS runs, in milliseconds.
 
 #include <opensubdiv/far/patchTableFactory.h>
+#include <opensubdiv/far/primvarRefiner.h>
 #include <opensubdiv/far/stencilTableFactory.h>
 #include <opensubdiv/far/topologyDescriptor.h>
 
@@ -53,9 +58,18 @@ struct Vertex {
 };
 
 struct Mesh {
-    std::vector<int> counts, indices;
+    std::vector<int> counts, indices, crease_pairs, corners;
+    std::vector<float> crease_sharpness, corner_sharpness;
+    int boundary = 0, chaikin = 0;
     std::vector<Vertex> positions, moved;
 };
+
+template <class T>
+static std::vector<T> read_array(std::ifstream &in, int count) {
+    std::vector<T> values(count);
+    in.read(reinterpret_cast<char *>(values.data()), sizeof(T) * count);
+    return values;
+}
 
 static Mesh read_mesh(const char *path) {
     std::ifstream in(path, std::ios::binary);
@@ -71,6 +85,16 @@ static Mesh read_mesh(const char *path) {
     in.read(reinterpret_cast<char *>(mesh.indices.data()), 4 * corners);
     mesh.positions.resize(vertices);
     in.read(reinterpret_cast<char *>(mesh.positions.data()), 12 * vertices);
+    int32_t creases = 0, corner_count = 0;
+    if (in.read(reinterpret_cast<char *>(&creases), 4)) {
+        mesh.crease_pairs = read_array<int>(in, 2 * creases);
+        mesh.crease_sharpness = read_array<float>(in, creases);
+        in.read(reinterpret_cast<char *>(&corner_count), 4);
+        mesh.corners = read_array<int>(in, corner_count);
+        mesh.corner_sharpness = read_array<float>(in, corner_count);
+        in.read(reinterpret_cast<char *>(&mesh.boundary), 4);
+        in.read(reinterpret_cast<char *>(&mesh.chaikin), 4);
+    }
     // The frame every update evaluates: the control vertices moved, the topology not.
     mesh.moved = mesh.positions;
     for (int i = 0; i < vertices; ++i) {
@@ -82,12 +106,20 @@ static Mesh read_mesh(const char *path) {
 
 static Far::TopologyRefiner *make_refiner(Mesh const &mesh) {
     Sdc::Options options;
-    options.SetVtxBoundaryInterpolation(Sdc::Options::VTX_BOUNDARY_EDGE_ONLY);
+    options.SetVtxBoundaryInterpolation(mesh.boundary ? Sdc::Options::VTX_BOUNDARY_EDGE_AND_CORNER
+                                                      : Sdc::Options::VTX_BOUNDARY_EDGE_ONLY);
+    options.SetCreasingMethod(mesh.chaikin ? Sdc::Options::CREASE_CHAIKIN : Sdc::Options::CREASE_UNIFORM);
     Descriptor desc;
     desc.numVertices = static_cast<int>(mesh.positions.size());
     desc.numFaces = static_cast<int>(mesh.counts.size());
     desc.numVertsPerFace = mesh.counts.data();
     desc.vertIndicesPerFace = mesh.indices.data();
+    desc.numCreases = static_cast<int>(mesh.crease_sharpness.size());
+    desc.creaseVertexIndexPairs = mesh.crease_pairs.data();
+    desc.creaseWeights = mesh.crease_sharpness.data();
+    desc.numCorners = static_cast<int>(mesh.corner_sharpness.size());
+    desc.cornerVertexIndices = mesh.corners.data();
+    desc.cornerWeights = mesh.corner_sharpness.data();
     return Far::TopologyRefinerFactory<Descriptor>::Create(
         desc, Far::TopologyRefinerFactory<Descriptor>::Options(Sdc::SCHEME_CATMARK, options));
 }
@@ -236,6 +268,24 @@ int main(int argc, char **argv) {
                 if (type == Far::PatchDescriptor::REGULAR) regular += count; else irregular += count;
             }
             out << "{\"ms\": " << ms << ", \"regular\": " << regular << ", \"irregular\": " << irregular << "}";
+        } else if (command == "refine") {
+            int level = 0;
+            std::string path;
+            words >> level >> path;
+            std::unique_ptr<Far::TopologyRefiner> refiner(make_refiner(mesh));
+            refiner->RefineUniform(Far::TopologyRefiner::UniformOptions(level));
+            std::vector<Vertex> all(refiner->GetNumVerticesTotal());
+            std::copy(mesh.positions.begin(), mesh.positions.end(), all.begin());
+            Vertex *source = all.data();
+            for (int k = 1; k <= level; ++k) {
+                Vertex *destination = source + refiner->GetLevel(k - 1).GetNumVertices();
+                Far::PrimvarRefiner(*refiner).Interpolate(k, source, destination);
+                source = destination;
+            }
+            int count = refiner->GetLevel(level).GetNumVertices();
+            std::ofstream file(path, std::ios::binary);
+            file.write(reinterpret_cast<char const *>(source), 12 * count);
+            out << "{\"vertices\": " << count << "}";
         } else {
             out << "{\"error\": \"unknown command " << command << "\"}";
         }

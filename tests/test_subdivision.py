@@ -9,7 +9,7 @@ import pytest
 
 from demoengine.geometry.subdivision import (INFINITE, ControlMesh, TopologyError, build_patch_table,
                                              limit_stencils, refine_uniform, stencil_table)
-from demoengine.geometry.subdivision.refine import descendant_vertices
+from demoengine.geometry.subdivision.refine import CREASE, descendant_vertices, vertex_rules
 
 CUBE = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
 CUBE_FACES = np.array([[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1], [2, 3, 7, 6], [0, 2, 6, 4], [1, 5, 7, 3]])
@@ -240,11 +240,17 @@ def mask_limits(mesh: ControlMesh, level: int):
     end = level + levels_to_exactness(mesh.level(level))
     for k in range(level, end):
         rows = descendant_vertices(mesh.level(k), rows)
-    return [(m @ mesh.stencils(end)).tocsr() for m in limit_masks(mesh.level(end), rows)]
+    # A crease vertex takes the tangent plane of the side of its first corner's face; a vertex point's first
+    # corner is the child at its parent's first corner, which lies in the same face.
+    top = mesh.level(end)
+    first = np.zeros(top.vertex_count, dtype=np.int64)
+    first[top.corner_vertex[::-1]] = np.arange(len(top.corner_vertex))[::-1]
+    return [(m @ mesh.stencils(end)).tocsr() for m in limit_masks(top, rows, top.corner_face[first[rows]])]
 
 
 def check_patches_meet_the_limit(mesh: ControlMesh, isolation: int):
-    table = build_patch_table(mesh, isolation)
+    """Patches of an exact table (no OpenSubdiv approximations at the isolation level) meet the limit."""
+    table = build_patch_table(mesh, isolation, exact=True)
     corners_u = np.array([0.0, 1.0, 1.0, 0.0])
     corners_v = np.array([0.0, 0.0, 1.0, 1.0])
     for depth in np.unique(table.regular_levels):
@@ -253,6 +259,13 @@ def check_patches_meet_the_limit(mesh: ControlMesh, isolation: int):
         p = position @ mesh.positions
         normals = np.cross(tangent_u @ mesh.positions, tangent_v @ mesh.positions)
         normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+        # On an infinitely sharp crease inside the mesh each side has its own tangent plane, and a patch shows
+        # its side; the masks above take the side of the vertex's first face (the sides are held to the
+        # convention by test_limit_stencils_from_the_patch_table_equal_the_exact_masks).
+        level = mesh.level(depth)
+        two_sided = (vertex_rules(level, level.edge_sharpness, level.vertex_sharpness) == CREASE) & \
+            ~level.is_boundary_vertex & (level.sharp_edge_count(np.where(level.edge_sharpness >= INFINITE, 1.0, 0.0))
+                                         == 2)
         for corner in range(4):
             count = len(patches)
             position, du, dv = table.evaluate(mesh.positions, "regular", patches, np.full(count, corners_u[corner]),
@@ -261,7 +274,8 @@ def check_patches_meet_the_limit(mesh: ControlMesh, isolation: int):
             np.testing.assert_allclose(position, p[nearest], atol=1e-5)
             normal = np.cross(du, dv)
             normal /= np.linalg.norm(normal, axis=1, keepdims=True)
-            assert np.all(np.sum(normal * normals[nearest], axis=1) > 0.999)
+            one_sided = ~two_sided[nearest]
+            assert np.all(np.sum(normal * normals[nearest], axis=1)[one_sided] > 0.999)
     return table
 
 
@@ -451,3 +465,57 @@ def test_both_ways_of_assembling_a_refinement_matrix_agree(name, monkeypatch):
         monkeypatch.setattr(refine, "_SPELL_OUT", 10 ** 9)
         spelled = refine.refinement_matrix(level, mesh.crease_method)
         assert abs(product - spelled).max() < 1e-15
+
+
+def reference_shapes():
+    """OpenSubdiv 3.5's answers for small creased and boundary shapes (made by
+    ``python bench/osd_reference.py``; the shapes' arrays are stored with them)."""
+    import json
+    from pathlib import Path
+    data = json.loads((Path(__file__).with_name("data") / "opensubdiv_reference.json").read_text())
+    for name, shape in data["shapes"].items():
+        mesh = ControlMesh(shape["counts"], shape["indices"], np.array(shape["positions"], dtype=np.float64),
+                           edge_creases=(shape["creases"], shape["sharpness"]) if shape["creases"] else None,
+                           boundary="edge_and_corner" if shape.get("boundary") else "edge_only",
+                           crease_method="chaikin" if shape.get("chaikin") else "uniform")
+        yield name, mesh, shape
+
+
+@pytest.mark.parametrize("name", [name for name, _, _ in reference_shapes()])
+def test_patch_counts_and_refined_positions_equal_opensubdivs(name):
+    from scipy.spatial import cKDTree
+    _, mesh, shape = next(s for s in reference_shapes() if s[0] == name)
+    for isolation in (2, 3):
+        assert build_patch_table(mesh, isolation).patch_counts == tuple(shape["patches"][str(isolation)]), isolation
+    refined = stencil_table(mesh, 2) @ mesh.positions
+    theirs = np.array(shape["refined_level_2"])
+    assert len(refined) == len(theirs)
+    assert cKDTree(refined).query(theirs)[0].max() < 2e-6  # OpenSubdiv numbers its vertices otherwise
+
+
+def test_sharp_crease_patches_follow_the_crease_curve():
+    """At the isolation level a face along an infinitely sharp crease is a
+    patch that reads the crease as a boundary: its edge on the crease is the
+    cubic B-spline of the crease's vertices, and the patch is the limit."""
+    _, mesh, _ = next(s for s in reference_shapes() if s[0] == "grid with one sharp line")
+    table = build_patch_table(mesh, 2)
+    deep = np.flatnonzero((table.regular_levels == 2) & (table.regular_boundary != 0))
+    assert len(deep) > 20
+    positions = mesh.positions
+    n, row = 8, 4
+    curve = positions[row * n:(row + 1) * n]
+    checked = 0
+    for patch in deep:
+        for t in np.linspace(0.0, 1.0, 5):
+            for bit, (u, v) in enumerate([(t, 0.0), (1.0, t), (1 - t, 1.0), (0.0, 1 - t)]):
+                if not table.regular_boundary[patch] >> bit & 1:
+                    continue
+                point, _, _ = table.evaluate(positions, "regular", [patch], [u], [v])
+                x = point[0, 0]
+                if abs(point[0, 1] - row) > 1e-9 or not 1 <= x <= n - 2:
+                    continue
+                c0, s = span(x, n)
+                expected = bspline(s) @ curve[c0:c0 + 4]
+                np.testing.assert_allclose(point[0], expected, atol=1e-12)
+                checked += 1
+    assert checked > 40

@@ -114,15 +114,26 @@ def refine_region(region: Region, refine: np.ndarray, method: str) -> Region:
     return Region(region.depth + 1, child, stencils, children, base_face, subface, domains)
 
 
-def limit_stencils_at(level: Level, stencils: sparse.csr_matrix, rows: np.ndarray, method: str):
+def limit_stencils_at(level: Level, stencils: sparse.csr_matrix, rows: np.ndarray, method: str,
+                      faces: np.ndarray | None = None):
     """Limit position and tangent stencils (over the control vertices) of
     vertices ``rows`` of a piece: the piece around them is refined locally
     until every finite sharpness has decayed (and every face is a quad), and
-    the exact masks are applied to their descendants there."""
+    the exact masks are applied to their descendants there. ``faces`` (a face
+    at each row's vertex) say which side of an infinitely sharp crease the
+    tangents belong to; the descendant keeps the side (the child of a face at
+    the vertex's corner lies in that face)."""
     for _ in range(levels_to_exactness(level)):
         marked = np.zeros(level.vertex_count, dtype=bool)
         marked[rows] = True
-        faces = np.unique(level.corner_face[marked[level.corner_vertex]])
-        _, sub, vertices, level, stencils = refine_piece(level, stencils, faces, method)
+        around = np.unique(level.corner_face[marked[level.corner_vertex]])
+        kept, sub, vertices, level, stencils = refine_piece(level, stencils, around, method)
+        if faces is not None:  # the child at the vertex's corner of its face
+            local_faces = np.searchsorted(kept, faces)
+            local_rows = np.searchsorted(vertices, rows)
+            corners = sub.face_offsets[local_faces][:, None] + np.arange(sub.face_counts.max())
+            corners = np.minimum(corners, len(sub.corner_vertex) - 1)
+            hit = sub.corner_vertex[corners] == local_rows[:, None]
+            faces = corners[np.arange(len(rows)), np.argmax(hit, axis=1)]
         rows = sub.face_count + sub.edge_count + np.searchsorted(vertices, rows)  # their vertex points
-    return tuple((mask @ stencils).tocsr() for mask in limit_masks(level, rows))
+    return tuple((mask @ stencils).tocsr() for mask in limit_masks(level, rows, faces))

@@ -97,9 +97,14 @@ def _assemble(level: Level, rings: Rings, rows: np.ndarray, vertex: np.ndarray, 
                              shape=(len(rows), V)).tocsr()
 
 
-def limit_masks(level: Level, rows: np.ndarray) -> tuple[sparse.csr_matrix, sparse.csr_matrix, sparse.csr_matrix]:
+def limit_masks(level: Level, rows: np.ndarray, faces: np.ndarray | None = None
+                ) -> tuple[sparse.csr_matrix, sparse.csr_matrix, sparse.csr_matrix]:
     """Position, tangent-u and tangent-v masks of vertices ``rows`` of a level
-    whose faces are quads and whose sharpness is zero or infinite."""
+    whose faces are quads and whose sharpness is zero or infinite. On an
+    infinitely sharp crease the surface has a tangent plane on each side:
+    the tangents are those of the side of ``faces`` (a face at each row's
+    vertex), or of the side counter-clockwise after the crease's first edge
+    in the vertex's ring when no faces are given."""
     rings = level.rings()
     rule = vertex_rules(level, level.edge_sharpness, level.vertex_sharpness)[rows]
     n = rings.face_count[rows].astype(np.float64)
@@ -129,12 +134,17 @@ def limit_masks(level: Level, rows: np.ndarray) -> tuple[sparse.csr_matrix, spar
     c = np.flatnonzero(rule == CREASE)
     if len(c):
         first, second = _crease_ends(level, rings, rows[c])
+        valence = rings.edge_count[rows[c]]
+        if faces is not None:  # the span of faces holding the given face, going round past the ring's end if need be
+            at = _ring_position(level, rings, rows[c], np.asarray(faces)[c])
+            other = (~level.is_boundary_vertex[rows[c]]) & ((at < first) | (at >= second))
+            first, second = np.where(other, second, first), np.where(other, first + valence, second)
         pos[0][c] = 2.0 / 3.0
-        pos[1][c, first] = 1.0 / 6.0
-        pos[1][c, second] = 1.0 / 6.0
-        tu[1][c, first] = 0.5
-        tu[1][c, second] = -0.5
-        _crease_cross_tangent(tv, c, first, second, width)
+        pos[1][c, first % valence] = 1.0 / 6.0
+        pos[1][c, second % valence] = 1.0 / 6.0
+        tu[1][c, first % valence] = 0.5
+        tu[1][c, second % valence] = -0.5
+        _crease_cross_tangent(tv, c, first, second, valence)
 
     darts = np.flatnonzero(smooth & (level.sharp_edge_count()[rows] == 1))
     if len(darts):
@@ -148,35 +158,43 @@ def limit_masks(level: Level, rows: np.ndarray) -> tuple[sparse.csr_matrix, spar
     return tuple(_assemble(level, rings, rows, *mask) for mask in (pos, tu, tv))
 
 
-def _crease_cross_tangent(tv, c, first, second, width) -> None:
+def _ring_position(level: Level, rings: Rings, vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """The position in each vertex's ring of a face at that vertex (quads)."""
+    corners = level.face_offsets[faces][:, None] + np.arange(4)
+    corner = corners[np.arange(len(faces)), np.argmax(level.corner_vertex[corners] == vertices[:, None], axis=1)]
+    return np.argmax(rings.corner[vertices] == corner[:, None], axis=1)
+
+
+def _crease_cross_tangent(tv, c, first, second, valence) -> None:
     """The tangent across a crease, into the counter-clockwise span of faces
-    between its two crease edges (Biermann et al.'s weights)."""
+    from ring edge ``first`` to ``second`` (positions taken round the ring,
+    modulo ``valence``; Biermann et al.'s weights)."""
     interior = second - first - 1
-    one = c[interior == 1]
-    f1 = first[interior == 1]
+    at = interior == 1
+    one, f1, n1 = c[at], first[at], valence[at]
     tv[0][one] = -4.0 / 6.0
-    tv[1][one, f1] = -1.0 / 6.0
-    tv[1][one, f1 + 1] = 4.0 / 6.0
-    tv[1][one, f1 + 2] = -1.0 / 6.0
-    tv[2][one, f1] = 1.0 / 6.0
-    tv[2][one, f1 + 1] = 1.0 / 6.0
-    none = c[interior == 0]
-    f0 = first[interior == 0]
+    tv[1][one, f1 % n1] = -1.0 / 6.0
+    tv[1][one, (f1 + 1) % n1] = 4.0 / 6.0
+    tv[1][one, (f1 + 2) % n1] = -1.0 / 6.0
+    tv[2][one, f1 % n1] = 1.0 / 6.0
+    tv[2][one, (f1 + 1) % n1] = 1.0 / 6.0
+    at = interior == 0
+    none, f0, n0 = c[at], first[at], valence[at]
     tv[0][none] = -6.0
-    tv[1][none, f0] = 3.0
-    tv[1][none, f0 + 1] = 3.0
+    tv[1][none, f0 % n0] = 3.0
+    tv[1][none, (f0 + 1) % n0] = 3.0
     many = np.flatnonzero(interior > 1)
-    for row, a, b in zip(c[many], first[many], second[many]):
+    for row, a, b, n in zip(c[many], first[many], second[many], valence[many]):
         k = float(b - a)
         theta = np.pi / k
         denominator = 1.0 / (k * (3.0 + np.cos(theta)))
         r = (np.cos(theta) + 1.0) / np.sin(theta)
         tv[0][row] = 4.0 * r * (np.cos(theta) - 1.0) * denominator
-        tv[1][row, a] = tv[1][row, b] = -r * (1.0 + 2.0 * np.cos(theta)) * denominator
-        tv[2][row, a] = np.sin(theta) * denominator
+        tv[1][row, a % n] = tv[1][row, b % n] = -r * (1.0 + 2.0 * np.cos(theta)) * denominator
+        tv[2][row, a % n] = np.sin(theta) * denominator
         for j in range(1, int(k)):
-            tv[1][row, a + j] = 4.0 * np.sin(j * theta) * denominator
-            tv[2][row, a + j] = (np.sin(j * theta) + np.sin((j + 1) * theta)) * denominator
+            tv[1][row, (a + j) % n] = 4.0 * np.sin(j * theta) * denominator
+            tv[2][row, (a + j) % n] = (np.sin(j * theta) + np.sin((j + 1) * theta)) * denominator
 
 
 def dart_subdivision_matrix(valence: int) -> np.ndarray:

@@ -104,47 +104,57 @@ def cell_keys(faces: np.ndarray, subfaces: np.ndarray, resolution: np.ndarray, i
     return (((np.asarray(faces, np.int64) * 64 + np.asarray(subfaces) + 1) * 16 + resolution) << 16) | (i << 8) | j
 
 
-def locate_regular(table: "PatchTable", faces, subfaces, u, v) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """For points (control face, sub-face, u, v), a regular patch holding
-    each (-1 where none does) and the point's parameters in that patch. A
-    point on the edge of cells is looked for in each cell it touches."""
-    domains = table.regular_domains
+def _cell_index(domains: np.ndarray, faces: np.ndarray, subfaces: np.ndarray):
+    """Sorted cell keys of patches with maps ``domains`` (their squares' centres), their order, their
+    sizes and their resolutions."""
     size = np.linalg.norm(domains[:, :, 0], axis=1)
     resolution = np.rint(-np.log2(size)).astype(np.int64)
     centre = domains[:, :, 2] + 0.5 * (domains[:, :, 0] + domains[:, :, 1])
     cells = 2 ** resolution
-    keys = cell_keys(table.regular_faces, table.regular_subfaces, resolution,
-                     np.floor(centre[:, 0] * cells).astype(np.int64), np.floor(centre[:, 1] * cells).astype(np.int64))
+    keys = cell_keys(faces, subfaces, resolution, np.floor(centre[:, 0] * cells).astype(np.int64),
+                     np.floor(centre[:, 1] * cells).astype(np.int64))
     order = np.argsort(keys)
-    keys = keys[order]
-    found = np.full(len(u), -1, dtype=np.int64)
-    looking = np.arange(len(u))
-    for k in range(int(resolution.max(initial=0)) + 1):
-        n = 2 ** k
-        for di in (0, 1):
-            for dj in (0, 1):
-                if not len(looking) or not len(keys):
-                    break
-                su, sv = u[looking] * n, v[looking] * n
-                i = np.floor(su).astype(np.int64) - di
-                j = np.floor(sv).astype(np.int64) - dj
-                touches = (i >= 0) & (i < n) & (j >= 0) & (j < n)
-                touches &= (di == 0) | (su == i + 1)  # the cell to the left only holds points on its edge
-                touches &= (dj == 0) | (sv == j + 1)
-                rows = looking[touches]
-                wanted = cell_keys(faces[rows], subfaces[rows], k, i[touches], j[touches])
-                at = np.minimum(np.searchsorted(keys, wanted), len(keys) - 1)
-                hit = keys[at] == wanted
-                found[rows[hit]] = order[at[hit]]
-                looking = looking[found[looking] < 0]
-    local_u, local_v = np.zeros(len(u)), np.zeros(len(u))
-    inside = found >= 0
-    domain = domains[found[inside]]
-    offset = np.stack([u[inside], v[inside]], axis=1) - domain[:, :, 2]
-    # A patch's map is a scaled rotation (quarter turns): its inverse is its transpose over the scale squared.
-    local = np.einsum("nji,nj->ni", domain[:, :, :2], offset) / (size[found[inside]] ** 2)[:, None]
-    local_u[inside], local_v[inside] = np.clip(local[:, 0], 0.0, 1.0), np.clip(local[:, 1], 0.0, 1.0)
-    return found, local_u, local_v
+    return keys[order], order, size, resolution
+
+
+def find_cells(domains, faces_of, subfaces_of, faces, subfaces, inside: np.ndarray) -> np.ndarray:
+    """For points ``inside`` (N, 2) strictly within a cell of (control face,
+    sub-face), the patch (of those with ``domains``) whose square holds each,
+    or -1."""
+    keys, order, _, resolution = _cell_index(domains, faces_of, subfaces_of)
+    found = np.full(len(inside), -1, dtype=np.int64)
+    looking = np.arange(len(inside))
+    for k in np.unique(resolution):
+        if not len(looking):
+            break
+        n = 2 ** int(k)
+        cell = np.floor(inside[looking] * n).astype(np.int64)
+        wanted = cell_keys(faces[looking], subfaces[looking], k, cell[:, 0], cell[:, 1])
+        at = np.minimum(np.searchsorted(keys, wanted), len(keys) - 1)
+        hit = keys[at] == wanted
+        found[looking[hit]] = order[at[hit]]
+        looking = looking[~hit]
+    return found
+
+
+def local_parameters(domains: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Points (N, 2) of control-face parameters in the (u, v) of patches with
+    maps ``domains`` (N, 2, 3): a patch's map is a scaled rotation (quarter
+    turns), so its inverse is its transpose over the scale squared."""
+    size = np.linalg.norm(domains[:, :, 0], axis=1)
+    local = np.einsum("nji,nj->ni", domains[:, :, :2], points - domains[:, :, 2]) / (size ** 2)[:, None]
+    return np.clip(local, 0.0, 1.0)
+
+
+def locate_regular(table: "PatchTable", faces, subfaces, inside, points) -> tuple[np.ndarray, np.ndarray]:
+    """For points of control faces, each given with a point ``inside`` the
+    face it is taken on (the side that counts at a crease), the regular patch
+    holding that face (-1 where none does) and the point's (u, v) in it."""
+    found = find_cells(table.regular_domains, table.regular_faces, table.regular_subfaces, faces, subfaces, inside)
+    local = np.zeros((len(found), 2))
+    hit = found >= 0
+    local[hit] = local_parameters(table.regular_domains[found[hit]], points[hit])
+    return found, local
 
 
 def bspline_basis(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -175,26 +185,60 @@ def evaluate_bilinear(points: np.ndarray, u: np.ndarray, v: np.ndarray) -> tuple
     return position, (1 - v) * (c1 - c0) + v * (c2 - c3), (1 - u) * (c3 - c0) + u * (c2 - c1)
 
 
-def regular_vertices(level: Level) -> np.ndarray:
+def level_sharpness(level: Level, smooth_semi_sharp: bool) -> tuple[np.ndarray, np.ndarray]:
+    """(edge, vertex) sharpness as the patches read it: as it is, or with what
+    semi-sharpness is left read as smooth (OpenSubdiv's reading at the
+    isolation level, an approximation there)."""
+    if not smooth_semi_sharp:
+        return level.edge_sharpness, level.vertex_sharpness
+    return (np.where(level.edge_sharpness >= INFINITE, INFINITE, 0.0),
+            np.where(level.vertex_sharpness >= INFINITE, INFINITE, 0.0))
+
+
+def regular_vertices(level: Level, *, sharp_patches: bool = False, approximate: bool = False) -> np.ndarray:
     """Vertices around which the scheme is the uniform B-spline's: valence 4
     and smooth inside, valence 3 on a boundary with only the boundary sharp,
-    or a one-face corner that the boundary rule keeps sharp."""
+    or a one-face corner that the boundary rule keeps sharp. With
+    ``sharp_patches`` (OpenSubdiv does it at the isolation level) also those
+    on infinitely sharp creases whose faces meet the crease as faces meet a
+    boundary: valence 4 inside with two opposite sharp edges, or every edge
+    infinitely sharp (each face a corner patch) where the corner rule keeps
+    the vertex in place. ``approximate`` makes OpenSubdiv's approximations
+    there: what semi-sharpness is left is read as smooth (see
+    :func:`level_sharpness`), and a one-face corner whose boundary rule is the
+    crease rule is taken as a corner patch."""
     rings = level.rings()
-    sharp = level.sharp_edge_count()
+    edge_sharpness, vertex_sharpness = level_sharpness(level, approximate)
+    sharp = level.sharp_edge_count(edge_sharpness)
     quads = rings.all_quads & level.vertex_used
-    smooth_vertex = level.vertex_sharpness == 0
+    smooth_vertex = vertex_sharpness == 0
     interior = ~level.is_boundary_vertex & (rings.face_count == 4) & (sharp == 0) & smooth_vertex
     boundary = level.is_boundary_vertex & (rings.face_count == 2) & (rings.edge_count == 3) & (sharp == 2) & smooth_vertex
     corner = level.is_boundary_vertex & (rings.face_count == 1) & (rings.edge_count == 2) & (sharp == 2) & \
-        (level.vertex_sharpness >= INFINITE)
-    return quads & (interior | boundary | corner)
+        (vertex_sharpness >= INFINITE)
+    regular = interior | boundary | corner
+    if sharp_patches:
+        ring_sharp = (rings.edge >= 0) & (edge_sharpness[np.maximum(rings.edge, 0)] >= INFINITE)
+        infinite = ring_sharp.sum(axis=1)
+        opposite = (ring_sharp[:, 0] & ring_sharp[:, 2]) | (ring_sharp[:, 1] & ring_sharp[:, 3]) \
+            if ring_sharp.shape[1] >= 4 else np.zeros(level.vertex_count, dtype=bool)
+        crease = ~level.is_boundary_vertex & (rings.face_count == 4) & (sharp == 2) & (infinite == 2) & opposite & \
+            smooth_vertex
+        fixed = (infinite >= 3) | (vertex_sharpness >= INFINITE) | approximate  # the corner rule holds it
+        every = (infinite == rings.edge_count) & (sharp == infinite) & fixed & \
+            ((vertex_sharpness == 0) | (vertex_sharpness >= INFINITE))
+        regular |= crease | every
+    return quads & regular
 
 
-def gather_regular(level: Level, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def gather_regular(level: Level, faces: np.ndarray, sharp: np.ndarray | None = None
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(grid, found, boundary) for candidate quad faces: the (P, 16) grid
     vertices (-1 where missing), which faces are regular (their missing
     points lie exactly across boundary edges), and each face's boundary mask
-    (bit j: edge j, from corner j to corner j + 1, is a boundary)."""
+    (bit j: edge j, from corner j to corner j + 1, is a boundary, or one of
+    the edges ``sharp`` marks: the points across those are there, and are
+    replaced by extrapolation as across a boundary)."""
     rings = level.rings()
     count = len(faces)
     grid = np.full((count, 16), -1, dtype=np.int64)
@@ -213,8 +257,10 @@ def gather_regular(level: Level, faces: np.ndarray) -> tuple[np.ndarray, np.ndar
             index = (position + offset) % 4
             present = index < limit
             grid[present, slot] = table[vertex[present], index[present]]
-        on_boundary = level.is_boundary_edge[level.corner_edge[corner]]
-        boundary |= on_boundary.astype(np.uint8) << k
+        edge = level.corner_edge[corner]
+        on_boundary = level.is_boundary_edge[edge]
+        across = on_boundary | (sharp[edge] if sharp is not None else False)
+        boundary |= across.astype(np.uint8) << k
         expected[np.ix_(on_boundary, _EDGE_SLOTS[k])] = True
     found = np.all((grid < 0) == expected, axis=1)
     return grid, found, boundary
@@ -270,11 +316,16 @@ def _boundary_masks(level: Level, faces: np.ndarray) -> np.ndarray:
     return mask
 
 
-def build_patch_table(mesh: ControlMesh, isolation: int = 3) -> PatchTable:
+def build_patch_table(mesh: ControlMesh, isolation: int = 3, *, exact: bool = False) -> PatchTable:
     """The feature-adaptive patch table of ``mesh``, isolating irregular
     features down to level ``isolation``: faces that are regular become
     B-spline patches where they are, the others are refined (with only the
-    ring of faces their children need) and tried again."""
+    ring of faces their children need) and tried again. At the isolation
+    level, as OpenSubdiv does, faces along infinitely sharp creases become
+    patches too (the crease read as a boundary, which is exact), and two
+    approximations are made: what semi-sharpness is left is read as smooth,
+    and one-face corners that follow the crease rule are corner patches
+    (``exact`` keeps such faces as end caps instead)."""
     if not 0 <= int(isolation) <= 6:
         raise ConfigError(f"isolation level {isolation} is outside 0..6",
                           hint="deeper isolation multiplies the patches by four per level; 3 is usual")
@@ -282,7 +333,8 @@ def build_patch_table(mesh: ControlMesh, isolation: int = 3) -> PatchTable:
     parts = []
     while True:
         level = region.level
-        regular_vertex = regular_vertices(level)
+        last = region.depth == int(isolation)
+        regular_vertex = regular_vertices(level, sharp_patches=last, approximate=last and not exact)
         quad = level.face_counts[region.faces] == 4
         corners_regular = np.zeros(len(region.faces), dtype=bool)
         quads = region.faces[quad]
@@ -290,7 +342,9 @@ def build_patch_table(mesh: ControlMesh, isolation: int = 3) -> PatchTable:
             corner_vertices = level.corner_vertex[level.face_offsets[quads][:, None] + np.arange(4)]
             corners_regular[quad] = np.all(regular_vertex[corner_vertices], axis=1)
         candidates = np.flatnonzero(corners_regular)
-        grid, found, boundary = gather_regular(level, region.faces[candidates])
+        edge_sharpness, _ = level_sharpness(level, last and not exact)
+        sharp = (edge_sharpness >= INFINITE) & ~level.is_boundary_edge if last else None
+        grid, found, boundary = gather_regular(level, region.faces[candidates], sharp)
         chosen = candidates[found]
         rest = np.ones(len(region.faces), dtype=bool)
         rest[chosen] = False
@@ -337,7 +391,8 @@ def _assemble(mesh: ControlMesh, parts: list[dict], end: Region, rest: np.ndarra
                           hint="use isolation 1 or more for meshes with triangles or polygons")
     corners = level.corner_vertex[level.face_offsets[faces][:, None] + np.arange(4)]
     if len(faces):
-        position, tangent_u, tangent_v = limit_stencils_at(level, end.stencils, corners.ravel(), mesh.crease_method)
+        position, tangent_u, tangent_v = limit_stencils_at(level, end.stencils, corners.ravel(), mesh.crease_method,
+                                                           np.repeat(faces, 4))  # each corner on its end cap's side
     else:
         position = tangent_u = tangent_v = sparse.csr_matrix((0, V))
 

@@ -17,7 +17,7 @@ from scipy import sparse
 from .evaluate import LimitTable
 from .limit import LimitStencils
 from .mesh import ControlMesh, _check_level
-from .patches import PatchTable, bspline_basis, build_patch_table, locate_regular
+from .patches import PatchTable, bspline_basis, build_patch_table, find_cells, local_parameters, locate_regular
 from .topology import TopologyError
 
 _CORNERS = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
@@ -30,47 +30,64 @@ def vertex_locations(mesh: ControlMesh, level: int) -> tuple[np.ndarray, np.ndar
     corner (u towards the second); a face that is not a quad is split into
     sub-faces, one per corner, each from its corner (u towards the edge's
     midpoint, the face point at (1, 1)); sub-face -1 means a quad."""
-    base = mesh.base
-    first = _first_corners(base)
-    face = base.corner_face[first]
-    within = first - base.face_offsets[face]
-    quad = base.face_counts[face] == 4
-    faces, subs = face, np.where(quad, -1, within)
-    uv = np.where(quad[:, None], _CORNERS[within % 4], 0.0)
-    # Faces of the current level: the control face, sub-face and affine map of each.
-    domains = np.tile(_UNIT, (base.face_count, 1, 1))
-    face_of, sub_of = np.arange(base.face_count), np.full(base.face_count, -1)
-    for k in range(level):
-        parent = mesh.level(k)
-        polygon = parent.face_counts != 4
-        # Face points, edge points, vertex points, in the child level's order.
-        centre = _in_face(domains, np.full((parent.face_count, 2), 0.5))
-        centre[polygon] = 1.0  # the face point is corner (1, 1) of every sub-face
-        owner = parent.edge_owner[:, 0]
-        edge_face = parent.corner_face[owner]
-        j = owner - parent.face_offsets[edge_face]
-        midpoint = _in_face(domains[edge_face], (_CORNERS[j % 4] + _CORNERS[(j + 1) % 4]) / 2)
-        polygon_edge = polygon[edge_face]
-        midpoint[polygon_edge] = (1.0, 0.0)  # corner 1 of sub-face j
-        faces = np.concatenate([face_of, face_of[edge_face], faces])
-        subs = np.concatenate([np.where(polygon, 0, sub_of), np.where(polygon_edge, j, sub_of[edge_face]), subs])
-        uv = np.concatenate([centre, midpoint, uv])
-        # The child faces, one per parent corner.
-        c = np.arange(len(parent.corner_vertex))
-        owner_face = parent.corner_face
-        within = c - parent.face_offsets[owner_face]
-        here, after, before = _CORNERS[within % 4], _CORNERS[(within + 1) % 4], _CORNERS[(within + 3) % 4]
-        inner = np.stack([(after - here) / 2, (before - here) / 2, here], axis=2)
-        outer = domains[owner_face]
-        child = np.matmul(outer[:, :, :2], inner)
-        child[:, :, 2] += outer[:, :, 2]
-        child[polygon[owner_face]] = _UNIT
-        sub_of = np.where(polygon[owner_face], within, sub_of[owner_face])
-        face_of, domains = face_of[owner_face], child
+    faces, subs, uv, _ = _corner_locations(mesh, level)
     return faces, subs, uv[:, 0], uv[:, 1]
 
 
+def _corner_locations(mesh: ControlMesh, level: int):
+    """Each vertex of ``level`` as a corner of one face of that level (its
+    "side", which decides which tangent plane a crease vertex takes): the
+    control face and sub-face, the vertex's (u, v) there, and the centre of
+    that face. A face point is corner 2 of the child at its face's first
+    corner, an edge point corner 1 of the child at the corner its edge leaves,
+    a vertex point corner 0 of the child at the vertex's corner; the child
+    faces of a level are numbered by their parent's corners."""
+    base = mesh.base
+    first = _first_corners(base)
+    depth = max(level, 1)  # a polygon has no parameters of its own: level 0 vertices are read as level 1's
+    face = position = None
+    for k in range(depth):
+        parent = mesh.level(k)
+        if k == 0:
+            corner = first
+        else:
+            corner = parent.face_offsets[face] + position
+        face = np.concatenate([parent.face_offsets, parent.edge_owner[:, 0], corner])
+        position = np.concatenate([np.full(parent.face_count, 2), np.ones(parent.edge_count, np.int64),
+                                   np.zeros(parent.vertex_count, np.int64)])
+    if level == 0:  # the base vertices are the vertex points of level 1
+        face, position = face[-base.vertex_count:], position[-base.vertex_count:]
+    domains, face_of, sub_of = _face_domains(mesh, depth)
+    chosen = domains[face]
+    uv = _in_face(chosen, _CORNERS[position])
+    centre = _in_face(chosen, np.full((len(face), 2), 0.5))
+    return face_of[face], sub_of[face], uv, centre
+
+
+def _face_domains(mesh: ControlMesh, depth: int):
+    """For every face of level ``depth`` (>= 1): its (2, 3) map into its control
+    face's (or sub-face's) parameters, the control face, and the sub-face."""
+    base = mesh.base
+    domains = np.tile(_UNIT, (base.face_count, 1, 1))
+    face_of, sub_of = np.arange(base.face_count), np.full(base.face_count, -1)
+    for k in range(depth):
+        parent = mesh.level(k)
+        polygon = parent.face_counts != 4
+        owner = parent.corner_face
+        within = np.arange(len(parent.corner_vertex)) - parent.face_offsets[owner]
+        here, after, before = _CORNERS[within % 4], _CORNERS[(within + 1) % 4], _CORNERS[(within + 3) % 4]
+        inner = np.stack([(after - here) / 2, (before - here) / 2, here], axis=2)
+        outer = domains[owner]
+        child = np.matmul(outer[:, :, :2], inner)
+        child[:, :, 2] += outer[:, :, 2]
+        child[polygon[owner]] = _UNIT
+        sub_of = np.where(polygon[owner], within, sub_of[owner])
+        face_of, domains = face_of[owner], child
+    return domains, face_of, sub_of
+
+
 def _first_corners(level) -> np.ndarray:
+    """Each vertex's first corner (the lowest corner index at it)."""
     first = np.zeros(level.vertex_count, dtype=np.int64)
     first[level.corner_vertex[::-1]] = np.arange(len(level.corner_vertex))[::-1]
     return first
@@ -86,9 +103,10 @@ def limit_stencils(mesh: ControlMesh, level: int) -> LimitStencils:
     stencils over the control vertices (normal: ``cross(tangent_u,
     tangent_v)``), fused for per-frame evaluation."""
     n = _check_level(level)
-    table = build_patch_table(mesh, isolation=min(max(n, 1), 6))
-    faces, subs, u, v = vertex_locations(mesh, n)
-    patch, local_u, local_v = locate_regular(table, faces, subs, u, v)
+    table = build_patch_table(mesh, isolation=min(max(n, 1), 6), exact=True)
+    faces, subs, uv, centre = _corner_locations(mesh, n)
+    patch, local = locate_regular(table, faces, subs, centre, uv)
+    local_u, local_v = local[:, 0], local[:, 1]
     covered = np.flatnonzero(patch >= 0)
     rest = np.flatnonzero(patch < 0)
     points = patch[covered][:, None] * 16 + np.arange(16)
@@ -100,7 +118,7 @@ def limit_stencils(mesh: ControlMesh, level: int) -> LimitStencils:
     basis = _basis(local_u[covered[~simple]], local_v[covered[~simple]])
     rows, columns, weights = _patch_entries(table, np.arange(count), points[~simple], basis)
     if len(rest):
-        corner = _end_cap_corners(table, faces[rest], subs[rest], u[rest], v[rest])
+        corner = _end_cap_corners(table, faces[rest], subs[rest], centre[rest], uv[rest])
         extra = _mask_entries(table, count + np.arange(len(rest)), corner)
         rows, columns = np.concatenate([rows, extra[0]]), np.concatenate([columns, extra[1]])
         weights = np.concatenate([weights, extra[2]])
@@ -148,24 +166,15 @@ def _patch_entries(table: PatchTable, rows: np.ndarray, points: np.ndarray,
     return entry_rows, regular.indices[source].astype(np.int64), entry_weights
 
 
-def _end_cap_corners(table: PatchTable, faces, subs, u, v) -> np.ndarray:
-    """For points no regular patch holds, the end-cap corner (4 patch + k) at each."""
-    domains = table.irregular_domains
-    count = len(table.irregular_faces)
-    points = np.einsum("nij,kj->nki", domains[:, :, :2], _CORNERS) + domains[:, None, :, 2]  # (P, 4, 2)
-    scale = 2.0 ** (table.isolation + 1)
-    keys = _point_keys(np.repeat(table.irregular_faces, 4), np.repeat(table.irregular_subfaces, 4),
-                       np.rint(points.reshape(-1, 2) * scale).astype(np.int64))
-    order = np.argsort(keys, kind="stable")
-    wanted = _point_keys(faces, subs, np.rint(np.stack([u, v], axis=1) * scale).astype(np.int64))
-    at = np.minimum(np.searchsorted(keys[order], wanted), max(4 * count - 1, 0))
-    if count == 0 or np.any(keys[order][at] != wanted):
+def _end_cap_corners(table: PatchTable, faces, subs, inside: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """For points no regular patch holds, the end-cap corner (4 patch + k) each is, taken on the end cap
+    that holds the point ``inside`` its face (so a crease vertex keeps its side)."""
+    found = find_cells(table.irregular_domains, table.irregular_faces, table.irregular_subfaces, faces, subs, inside)
+    if np.any(found < 0):
         raise TopologyError("a vertex lies in no patch of the table (an internal error: please report it)")
-    return order[at]
-
-
-def _point_keys(faces, subs, points: np.ndarray) -> np.ndarray:
-    return ((np.asarray(faces, np.int64) * 64 + np.asarray(subs) + 1) << 40) | (points[:, 0] << 20) | points[:, 1]
+    local = np.rint(local_parameters(table.irregular_domains[found], points)).astype(np.int64)
+    corner = np.array([[0, 3], [1, 2]])[local[:, 0], local[:, 1]]  # (u, v) = (0,0) (1,0) (1,1) (0,1)
+    return 4 * found + corner
 
 
 def _mask_entries(table: PatchTable, rows: np.ndarray, corners: np.ndarray):

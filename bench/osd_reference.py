@@ -1,0 +1,104 @@
+"""Make tests/data/opensubdiv_reference.json: OpenSubdiv 3.5's answers for
+small creased and boundary shapes (the patch counts of its feature-adaptive
+table with Gregory end caps, and its refined vertex positions), which the
+tests compare this core with. The shapes' arrays are stored beside the
+answers, so the tests build exactly what OpenSubdiv was given.
+
+Needs OpenSubdiv (apt-get install libosd-dev) and g++, through
+bench/osd_driver.cpp. Run from the repository root:
+
+    .venv/bin/python bench/osd_reference.py
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from subdivision import DRIVER, HEADER
+
+INFINITE = 10.0
+OUTPUT = Path(__file__).resolve().parent.parent / "tests" / "data" / "opensubdiv_reference.json"
+
+
+def cube() -> tuple[list, list, list]:
+    positions = [[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]
+    faces = [[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1], [2, 3, 7, 6], [0, 2, 6, 4], [1, 5, 7, 3]]
+    return [4] * 6, sum(faces, []), positions
+
+
+def grid(n: int) -> tuple[list, list, list]:
+    """An open n x n grid of vertices with a gentle bump (x = column, y = row)."""
+    positions = [[j, i, 0.1 * np.sin(j) * np.cos(i)] for i in range(n) for j in range(n)]
+    faces = [[i * n + j, i * n + j + 1, (i + 1) * n + j + 1, (i + 1) * n + j] for i in range(n - 1) for j in range(n - 1)]
+    return [4] * len(faces), sum(faces, []), positions
+
+
+def shapes() -> dict:
+    counts, indices, positions = cube()
+    ring = [[1, 3], [3, 7], [7, 5], [5, 1]]  # the edges around face 5 (x = 1)
+    n = 8
+    g_counts, g_indices, g_positions = grid(n)
+    middle = n // 2
+    across = [[middle * n + j, middle * n + j + 1] for j in range(n - 1)]
+    down = [[i * n + middle, (i + 1) * n + middle] for i in range(n - 1)]
+    return {
+        "cube with a sharp ring around a face": dict(counts=counts, indices=indices, positions=positions,
+                                                     creases=ring, sharpness=[INFINITE] * 4),
+        "grid with crossing sharp lines": dict(counts=g_counts, indices=g_indices, positions=g_positions,
+                                               creases=across + down, sharpness=[INFINITE] * (len(across) + len(down))),
+        "grid with one sharp line": dict(counts=g_counts, indices=g_indices, positions=g_positions,
+                                         creases=across, sharpness=[INFINITE] * len(across)),
+        "grid with corners": dict(counts=g_counts, indices=g_indices, positions=g_positions, creases=[], sharpness=[],
+                                  boundary=1),
+        "cube with semi-sharp edges": dict(counts=counts, indices=indices, positions=positions,
+                                           creases=[[0, 1], [1, 3]], sharpness=[2.5, 1.5]),
+        "cube with a Chaikin crease ending in darts": dict(counts=counts, indices=indices, positions=positions,
+                                                           creases=[[0, 1], [1, 3], [3, 2]],
+                                                           sharpness=[2.0, 1.3, 0.6], chaikin=1),
+    }
+
+
+def mesh_file(shape: dict) -> bytes:
+    creases = np.asarray(shape["creases"], np.int32).reshape(-1, 2)
+    parts = [np.array([len(shape["positions"]), len(shape["counts"])], np.int32),
+             np.asarray(shape["counts"], np.int32), np.asarray(shape["indices"], np.int32),
+             np.asarray(shape["positions"], np.float32), np.array([len(creases)], np.int32), creases,
+             np.asarray(shape["sharpness"], np.float32), np.array([0], np.int32),
+             np.array([shape.get("boundary", 0), shape.get("chaikin", 0)], np.int32)]
+    return b"".join(p.tobytes() for p in parts)
+
+
+def main() -> None:
+    if not HEADER.is_file():
+        raise SystemExit("OpenSubdiv is not installed (apt-get install libosd-dev)")
+    with tempfile.TemporaryDirectory() as folder:
+        binary = Path(folder) / "osd_driver"
+        subprocess.run(["g++", "-O2", "-std=c++17", str(DRIVER), "-losdCPU", "-o", str(binary)], check=True)
+        version = subprocess.run(["dpkg-query", "-W", "-f=${Version}", "libosd-dev"], capture_output=True,
+                                 text=True).stdout.strip()
+        result = {"opensubdiv": version, "command": "python bench/osd_reference.py", "shapes": {}}
+        for name, shape in shapes().items():
+            path = Path(folder) / "mesh.bin"
+            path.write_bytes(mesh_file(shape))
+            refined = Path(folder) / "refined.bin"
+            commands = "patches 3 1\npatches 2 1\nrefine 2 " + str(refined) + "\n"
+            answers = subprocess.run([str(binary), str(path)], input=commands, capture_output=True, text=True,
+                                     check=True).stdout.splitlines()
+            iso3, iso2 = json.loads(answers[0]), json.loads(answers[1])
+            positions = np.fromfile(refined, dtype=np.float32).reshape(-1, 3)
+            result["shapes"][name] = {**shape, "patches": {"3": [iso3["regular"], iso3["irregular"]],
+                                                           "2": [iso2["regular"], iso2["irregular"]]},
+                                      "refined_level_2": positions.round(6).tolist()}
+    OUTPUT.write_text(json.dumps(result, indent=1) + "\n")
+    print(f"wrote {OUTPUT}")
+    for name, shape in result["shapes"].items():
+        print(f"  {name}: patches at isolation 3 {shape['patches']['3']}, 2 {shape['patches']['2']}")
+
+
+if __name__ == "__main__":
+    main()
