@@ -60,6 +60,9 @@ def shapes() -> dict:
         "cube with a Chaikin crease ending in darts": dict(counts=counts, indices=indices, positions=positions,
                                                            creases=[[0, 1], [1, 3], [3, 2]],
                                                            sharpness=[2.0, 1.3, 0.6], chaikin=1),
+        "cube with a Chaikin edge point that becomes a dart": dict(counts=counts, indices=indices,
+                                                                   positions=positions, creases=[[0, 2], [2, 3]],
+                                                                   sharpness=[2.72, 0.47], chaikin=1),
     }
 
 

@@ -519,3 +519,19 @@ def test_sharp_crease_patches_follow_the_crease_curve():
                 np.testing.assert_allclose(point[0], expected, atol=1e-12)
                 checked += 1
     assert checked > 40
+
+
+def test_chaikin_matches_opensubdiv_where_an_edge_point_becomes_a_dart_and_clamped_stays_in_the_hull():
+    """An edge of sharpness 1.16 whose children decay unevenly under Chaikin
+    (one half sharp, one smooth: its point is a dart) blends by 1.16, as
+    OpenSubdiv does (a negative weight); "chaikin_clamped" blends by 1."""
+    from demoengine.geometry.subdivision.refine import refinement_matrix
+    _, mesh, _ = next(s for s in reference_shapes() if s[0] == "cube with a Chaikin edge point that becomes a dart")
+    opensubdiv = refinement_matrix(mesh.level(1), "chaikin")
+    clamped = ControlMesh(mesh.base.face_counts, mesh.base.corner_vertex, mesh.positions,
+                          edge_creases=(mesh.base.edges[mesh.base.edge_sharpness > 0],
+                                        mesh.base.edge_sharpness[mesh.base.edge_sharpness > 0]),
+                          crease_method="chaikin_clamped")
+    assert opensubdiv.min() < -0.005
+    assert refinement_matrix(clamped.level(1), "chaikin_clamped").min() >= 0
+    assert np.abs(stencil_table(clamped, 2) @ mesh.positions - stencil_table(mesh, 2) @ mesh.positions).max() > 1e-3

@@ -22,7 +22,10 @@ class ControlMesh:
     sharp. ``boundary`` is ``"edge_only"`` (boundary edges infinitely sharp,
     corners follow the crease rule) or ``"edge_and_corner"`` (corners of one
     face stay put). ``crease_method`` is ``"uniform"`` (OpenSubdiv's default:
-    sharpness drops by one per level) or ``"chaikin"``. Non-manifold input
+    sharpness drops by one per level), ``"chaikin"`` (as OpenSubdiv's
+    CREASE_CHAIKIN, whose edge points may blend by more than 1 where a child
+    is a dart) or ``"chaikin_clamped"`` (the same decay, edge blends clamped
+    to 1, so no refined point leaves its stencil's convex hull). Non-manifold input
     raises :class:`~demoengine.geometry.subdivision.topology.TopologyError`
     naming the edge or vertex.
     """

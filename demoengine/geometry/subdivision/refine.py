@@ -16,7 +16,9 @@ from scipy import sparse
 from .topology import INFINITE, Level
 
 SMOOTH, CREASE, CORNER = 0, 1, 2
-CREASE_METHODS = ("uniform", "chaikin")
+#: Sharpness decay: "uniform" (OpenSubdiv's CREASE_UNIFORM), "chaikin" (CREASE_CHAIKIN, OpenSubdiv's results
+#: exactly), "chaikin_clamped" (Chaikin's decay, but an edge point never blends by more than its crease mask).
+CREASE_METHODS = ("uniform", "chaikin", "chaikin_clamped")
 
 
 def decrement(sharpness: np.ndarray) -> np.ndarray:
@@ -154,15 +156,21 @@ def refinement_matrix(level: Level, method: str = "uniform") -> sparse.csr_matri
     V, E, F = level.vertex_count, level.edge_count, level.face_count
     faces = np.arange(F)
     direct, through = [], [(faces, faces, np.ones(F))]  # face points: the average of the face's vertices
-    # Edge points: smooth (1/4 each end, 1/4 each face point), crease (the midpoint),
-    # blended by the sharpness when it is below 1.
-    w = np.minimum(level.edge_sharpness, 1.0)
+    # Edge points: smooth (1/4 each end, 1/4 each face point), crease (the midpoint) where both of the
+    # edge's children stay sharp; otherwise a sharp edge blends the two by its sharpness, as OpenSubdiv
+    # does (Sdc's edge-vertex mask given Vtr's child rule). Under uniform decay that is a sharpness of at
+    # most 1; under Chaikin's an edge whose child point is a dart (one half still sharp) may blend by more
+    # than 1, unclamped ("chaikin_clamped" keeps it at 1).
+    child_first, child_second = child_edge_sharpness(level, method)
+    both = (child_first > 0) & (child_second > 0)
+    w = np.where(both, 1.0, level.edge_sharpness)
+    if method == "chaikin_clamped":  # no weight above 1: edge points stay within their stencil's hull
+        w = np.minimum(w, 1.0)
     e = np.arange(E)
     direct.append((F + np.repeat(e, 2), level.edges.ravel(), np.repeat(0.25 * (1 - w) + 0.5 * w, 2)))
     two = np.flatnonzero(level.edge_face_count == 2)
     through.append((F + np.repeat(two, 2), level.edge_faces[two].ravel(), np.repeat(0.25 * (1 - w[two]), 2)))
     # Vertex points: the parent rule, blended towards the child's where sharpness runs out.
-    child_first, child_second = child_edge_sharpness(level, method)
     child_at_end = np.concatenate([child_first, child_second])
     parent_at_end = np.concatenate([level.edge_sharpness, level.edge_sharpness])
     child_vertex = decrement(level.vertex_sharpness)
