@@ -535,3 +535,43 @@ def test_chaikin_matches_opensubdiv_where_an_edge_point_becomes_a_dart_and_clamp
     assert opensubdiv.min() < -0.005
     assert refinement_matrix(clamped.level(1), "chaikin_clamped").min() >= 0
     assert np.abs(stencil_table(clamped, 2) @ mesh.positions - stencil_table(mesh, 2) @ mesh.positions).max() > 1e-3
+
+
+def boundary_fan(k: int, seed: int = 0) -> ControlMesh:
+    """k quads around boundary vertex 0 (edge ends 1..k+1, diagonals after), gently bent."""
+    rng = np.random.default_rng(seed)
+    angles = np.pi * np.arange(k + 1) / k
+    ring = np.stack([np.cos(angles), np.sin(angles), 0.2 * np.cos(2 * angles)], 1)
+    mid = (angles[:-1] + angles[1:]) / 2
+    diagonals = np.stack([1.6 * np.cos(mid), 1.6 * np.sin(mid), 0.3 * np.sin(mid)], 1)
+    positions = np.concatenate([[[0, 0, 0.1]], ring, diagonals]) + 0.05 * rng.normal(size=(2 * k + 2, 3))
+    quads = [[0, 1 + i, k + 2 + i, 2 + i] for i in range(k)]
+    return ControlMesh(np.full(k, 4), np.array(quads).ravel(), positions)
+
+
+def degrees_between(a, b):
+    return float(np.degrees(np.arctan2(np.linalg.norm(np.cross(a, b)), np.dot(a, b))))
+
+
+@pytest.mark.parametrize("faces", [3, 4, 5, 6])
+def test_boundary_vertex_normals_are_exact_at_every_level(faces):
+    """The limit normal at a boundary vertex of 3 to 6 faces is the same
+    whatever level the masks are applied at (the eigenvector of the side's own
+    subdivision matrix; Biermann et al.'s weights drift by up to 0.6 degrees
+    here), and the plane of nearby limit points closes in on it."""
+    mesh = boundary_fan(faces)
+    normals, estimates = [], []
+    for level in range(1, 7):
+        position, tangent_u, tangent_v = mask_limits(mesh, level)
+        row = 0
+        for k in range(level):
+            row = descendant_vertices(mesh.level(k), row)
+        normals.append(np.cross(tangent_u @ mesh.positions, tangent_v @ mesh.positions)[row])
+        limits = position @ mesh.positions
+        ring = mesh.level(level).rings()
+        ends = limits[ring.other[row][ring.other[row] >= 0]] - limits[row]
+        across = ends[len(ends) // 2] if len(ends) % 2 else (ends[len(ends) // 2 - 1] + ends[len(ends) // 2]) / 2
+        estimates.append(np.cross(ends[0] - ends[-1], across))
+    assert max(degrees_between(normals[0], n) for n in normals[1:]) < 1e-9
+    errors = [degrees_between(normals[0], e) for e in estimates]
+    assert errors[-1] < errors[0] and errors[-1] < 0.6, errors  # slowly: the surface is only C1 there

@@ -145,6 +145,7 @@ def limit_masks(level: Level, rows: np.ndarray, faces: np.ndarray | None = None
         tu[1][c, first % valence] = 0.5
         tu[1][c, second % valence] = -0.5
         _crease_cross_tangent(tv, c, first, second, valence)
+        _exact_crease_cross_tangent(tv, c, first, second, valence, rings.all_quads[rows[c]])
 
     darts = np.flatnonzero(smooth & (level.sharp_edge_count()[rows] == 1))
     if len(darts):
@@ -195,6 +196,77 @@ def _crease_cross_tangent(tv, c, first, second, valence) -> None:
         for j in range(1, int(k)):
             tv[1][row, (a + j) % n] = 4.0 * np.sin(j * theta) * denominator
             tv[2][row, (a + j) % n] = (np.sin(j * theta) + np.sin((j + 1) * theta)) * denominator
+
+
+def crease_subdivision_matrix(faces: int) -> np.ndarray:
+    """The local Catmull-Clark matrix of a crease vertex (or a boundary one)
+    on the side of ``faces`` quads between its two sharp edges: points ordered
+    centre, edge ends e_0..e_k (e_0 and e_k along the crease), quad diagonals
+    f_0..f_{k-1} (f_i between e_i and e_{i+1}); row = child point. The side
+    refines on its own, so the matrix is closed."""
+    k = faces
+    size = 2 * k + 2
+    centre, edge, diagonal = 0, np.arange(1, k + 2), np.arange(k + 2, 2 * k + 2)
+    face_points = np.zeros((k, size))
+    for i in range(k):
+        face_points[i, [centre, edge[i], diagonal[i], edge[i + 1]]] = 0.25
+    matrix = np.zeros((size, size))
+    matrix[centre, [centre, edge[0], edge[k]]] = [0.75, 0.125, 0.125]
+    for i in range(k + 1):
+        if i in (0, k):  # the crease's edges: midpoints
+            matrix[edge[i], [centre, edge[i]]] = 0.5
+        else:
+            matrix[edge[i], [centre, edge[i]]] = 0.25
+            matrix[edge[i]] += 0.25 * (face_points[i - 1] + face_points[i])
+    matrix[diagonal] = face_points
+    return matrix
+
+
+def crease_cross_tangent(faces: int) -> np.ndarray:
+    """The exact limit tangent across a crease into a side of ``faces`` quads,
+    over (centre, e_0..e_k, f_0..f_{k-1}): the left eigenvector of the side's
+    subdivision matrix that is symmetric about the span's middle with the
+    largest eigenvalue below 1 (the tangent along, (e_0 - e_k) / 2, is
+    antisymmetric), turned to point into the side."""
+    k = faces
+    size = 2 * k + 2
+    mirror = np.concatenate([[0], np.arange(k + 1, 0, -1), np.arange(2 * k + 1, k + 1, -1)])
+    # The matrix commutes with the mirror, so its symmetric vectors form an invariant subspace: solve there
+    # (a degenerate eigenvalue, as the regular side's 1/2 along and across, would mix the two otherwise).
+    orbits = sorted({tuple(sorted((i, int(mirror[i])))) for i in range(size)})
+    basis = np.zeros((size, len(orbits)))
+    for column, orbit in enumerate(orbits):
+        basis[list(orbit), column] = 1.0
+    reduced = np.linalg.pinv(basis) @ crease_subdivision_matrix(k).T @ basis
+    values, vectors = np.linalg.eig(reduced)
+    values, vectors = values.real, vectors.real
+    candidates = np.flatnonzero(values < 1.0 - 1e-9)
+    tangent = basis @ vectors[:, candidates[np.argmax(values[candidates])]]
+    angles = (np.pi if k > 1 else np.pi / 2) * np.arange(k + 1) / k  # a flat fan on the side of +y
+    ring = np.concatenate([[[0.0, 0.0]], np.stack([np.cos(angles), np.sin(angles)], 1),
+                           np.stack([np.cos(angles[:-1]) + np.cos(angles[1:]), np.sin(angles[:-1]) + np.sin(angles[1:])],
+                                    1)])
+    if (tangent @ ring)[1] < 0:
+        tangent = -tangent
+    return tangent / np.abs(tangent).max()
+
+
+def _exact_crease_cross_tangent(tv, c, first, second, valence, all_quads) -> None:
+    """Replace the cross tangent of crease vertices whose side is not two
+    quads by the exact one (Biermann et al.'s weights are exact only for the
+    modified rules of their paper, which OpenSubdiv does not use)."""
+    span = second - first
+    for k in np.unique(span[(span != 2) & all_quads]):
+        exact = crease_cross_tangent(int(k))
+        picked = np.flatnonzero((span == k) & all_quads)
+        rows = c[picked]
+        tv[0][rows] = exact[0]
+        tv[1][rows] = 0.0
+        tv[2][rows] = 0.0
+        for j in range(int(k) + 1):
+            tv[1][rows, (first[picked] + j) % valence[picked]] = exact[1 + j]
+        for j in range(int(k)):
+            tv[2][rows, (first[picked] + j) % valence[picked]] = exact[k + 2 + j]
 
 
 def dart_subdivision_matrix(valence: int) -> np.ndarray:
