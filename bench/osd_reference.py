@@ -1,7 +1,9 @@
 """Make tests/data/opensubdiv_reference.json: OpenSubdiv 3.5's answers for
 small creased and boundary shapes (the patch counts of its feature-adaptive
-table with Gregory end caps, and its refined vertex positions), which the
-tests compare this core with. The shapes' arrays are stored beside the
+table with Gregory end caps, and its refined vertex positions), and its
+surface inside the Gregory end caps of a cube (limit positions and normals
+at points near the extraordinary corners, isolation 3), which the tests
+compare this core with. The shapes' arrays are stored beside the
 answers, so the tests build exactly what OpenSubdiv was given.
 
 Needs OpenSubdiv (apt-get install libosd-dev) and g++, through
@@ -19,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from subdivision import DRIVER, HEADER
+from subdivision import DRIVER, HEADER, moved_frame
 
 INFINITE = 10.0
 OUTPUT = Path(__file__).resolve().parent.parent / "tests" / "data" / "opensubdiv_reference.json"
@@ -76,6 +78,31 @@ def mesh_file(shape: dict) -> bytes:
     return b"".join(p.tobytes() for p in parts)
 
 
+def gregory_reference(binary: Path, folder: Path) -> dict:
+    """OpenSubdiv's limit surface (its patches, Gregory end caps at isolation
+    3) at points of the cube's faces near their corners, all extraordinary,
+    for the control vertices the driver moves (stored too)."""
+    counts, indices, positions = cube()
+    shape = dict(counts=counts, indices=indices, positions=positions, creases=[], sharpness=[])
+    (folder / "cube.bin").write_bytes(mesh_file(shape))
+    rng = np.random.default_rng(12)
+    faces = np.repeat(np.arange(6), 16)
+    corner = np.tile(np.repeat(np.array([[0, 0], [1, 0], [1, 1], [0, 1]]), 4, axis=0), (6, 1))
+    offset = rng.uniform(0.005, 0.12, size=(len(faces), 2))  # inside the corner cell of 1/8
+    uv = np.abs(corner - offset)
+    locations = folder / "locations.bin"
+    locations.write_bytes(np.array([len(faces)], np.int32).tobytes() + faces.astype(np.int32).tobytes()
+                          + uv[:, 0].astype(np.float32).tobytes() + uv[:, 1].astype(np.float32).tobytes())
+    dump = folder / "limit.bin"
+    subprocess.run([str(binary), str(folder / "cube.bin")], input=f"limit {locations} 1\nlimit_dump {dump}\n",
+                   capture_output=True, text=True, check=True)
+    values = np.fromfile(dump, dtype=np.float32).reshape(2, -1, 3)
+    frame = moved_frame(np.asarray(positions, np.float32))
+    return {"shape": "cube", "isolation": 3, "positions": frame.tolist(), "faces": faces.tolist(),
+            "uv": uv.astype(np.float32).astype(float).tolist(), "limit": values[0].round(7).tolist(),
+            "normals": values[1].round(7).tolist()}
+
+
 def main() -> None:
     if not HEADER.is_file():
         raise SystemExit("OpenSubdiv is not installed (apt-get install libosd-dev)")
@@ -97,6 +124,7 @@ def main() -> None:
             result["shapes"][name] = {**shape, "patches": {"3": [iso3["regular"], iso3["irregular"]],
                                                            "2": [iso2["regular"], iso2["irregular"]]},
                                       "refined_level_2": positions.round(6).tolist()}
+        result["gregory"] = gregory_reference(binary, Path(folder))
     OUTPUT.write_text(json.dumps(result, indent=1) + "\n")
     print(f"wrote {OUTPUT}")
     for name, shape in result["shapes"].items():

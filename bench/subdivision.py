@@ -315,7 +315,7 @@ def main() -> None:
     p["ratio"] = ratio
     print(f"{'iso 3':>5} {'patch table build':<32} {p['build_ms']:8.2f} ms {p['osd_build_ms']:8.2f} ms {ratio:6.2f} "
           f"{PATCH_BAR:5.1f} {'' if ratio != ratio else 'met' if ratio <= PATCH_BAR else 'NOT MET'}")
-    print(f"patches: {p['regular']:,} regular + {p['irregular']:,} irregular here"
+    print(f"patches: {p['regular']:,} regular + {p['irregular']:,} Gregory end caps here"
           + (f"; OpenSubdiv {p['osd_regular']:,} regular + {p['osd_irregular']:,} Gregory end caps"
              if "osd_regular" in p else ""))
     for r in result["levels"]:

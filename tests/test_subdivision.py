@@ -342,6 +342,8 @@ def test_an_isolation_level_out_of_range_is_a_config_error():
     from demoengine.errors import ConfigError
     with pytest.raises(ConfigError, match="isolation level 7"):
         build_patch_table(cube(), 7)
+    with pytest.raises(ConfigError, match="end caps 'nurbs' are not one of"):
+        build_patch_table(cube(), 2, end_caps="nurbs")
 
 
 @pytest.mark.parametrize("make", [lambda: cube(edge_creases=([[0, 1], [1, 3]], [2.5, INFINITE]), vertex_creases=([5], [1.5])),
@@ -575,3 +577,87 @@ def test_boundary_vertex_normals_are_exact_at_every_level(faces):
     assert max(degrees_between(normals[0], n) for n in normals[1:]) < 1e-9
     errors = [degrees_between(normals[0], e) for e in estimates]
     assert errors[-1] < errors[0] and errors[-1] < 0.6, errors  # slowly: the surface is only C1 there
+
+
+@pytest.mark.parametrize("make", [torus, lambda: grid(6)[0], lambda: grid(6, boundary="edge_and_corner")[0]],
+                         ids=["inside", "with boundaries", "with corners"])
+def test_gregory_points_of_a_regular_face_are_its_bspline_patch(make):
+    """OpenSubdiv's Gregory construction reproduces a regular face's bicubic
+    B-spline exactly (inside, along boundaries, at corners)."""
+    from demoengine.geometry.subdivision.gregory import evaluate_gregory, gregory_points
+    from demoengine.geometry.subdivision.patches import evaluate_bspline
+    mesh = make()
+    table = build_patch_table(mesh, 2, exact=True)
+    chosen = np.flatnonzero(table.regular_levels == 0)
+    points = (gregory_points(mesh.level(0), table.regular_faces[chosen]) @ mesh.positions).reshape(-1, 20, 3)
+    grid_points = (table.regular @ mesh.positions).reshape(-1, 16, 3)[chosen]
+    rng = np.random.default_rng(4)
+    u, v = rng.random(len(chosen)), rng.random(len(chosen))
+    domains = table.regular_domains[chosen]
+    face_u = domains[:, 0, 0] * u + domains[:, 0, 1] * v + domains[:, 0, 2]
+    face_v = domains[:, 1, 0] * u + domains[:, 1, 1] * v + domains[:, 1, 2]
+    np.testing.assert_allclose(evaluate_gregory(points, face_u, face_v)[0], evaluate_bspline(grid_points, u, v)[0],
+                               atol=1e-12)
+    # OpenSubdiv's B-spline end caps, made from the Gregory points, give back the face's own control points.
+    from demoengine.geometry.subdivision.gregory import bspline_end_caps
+    refitted = (bspline_end_caps(gregory_points(mesh.level(0), table.regular_faces[chosen])) @ mesh.positions)
+    plain = table.regular_boundary[chosen] == 0  # (extrapolated points across a boundary are not refitted)
+    np.testing.assert_allclose(refitted.reshape(-1, 16, 3)[plain], grid_points[plain], atol=1e-12)
+
+
+def test_gregory_end_caps_are_opensubdivs():
+    """The cube's Gregory end caps at isolation 3, evaluated inside, equal
+    OpenSubdiv's surface there (stored by bench/osd_reference.py)."""
+    import json
+    from pathlib import Path
+    from demoengine.geometry.subdivision.patches import find_cells, local_parameters
+    data = json.loads((Path(__file__).with_name("data") / "opensubdiv_reference.json").read_text())["gregory"]
+    mesh = cube()
+    table = build_patch_table(mesh, data["isolation"])
+    faces, uv = np.array(data["faces"]), np.array(data["uv"])
+    subs = np.full(len(faces), -1)
+    found = find_cells(table.irregular_domains, table.irregular_faces, table.irregular_subfaces, faces, subs, uv)
+    assert np.all(found >= 0)
+    local = local_parameters(table.irregular_domains[found], uv)
+    position, du, dv = table.evaluate(np.array(data["positions"]), "irregular", found, local[:, 0], local[:, 1])
+    np.testing.assert_allclose(position, data["limit"], atol=2e-6)
+    normal = np.cross(du, dv)
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    np.testing.assert_allclose(normal, data["normals"], atol=2e-5)
+
+
+def end_cap_errors(mesh: ControlMesh, isolation: int, end_caps: str) -> tuple[float, float]:
+    """The largest distance (over the model's size) and normal angle (degrees)
+    between a table's end caps and the exact limit, at the level-(isolation + 3)
+    vertices inside them."""
+    from demoengine.geometry.subdivision.patches import find_cells, local_parameters
+    from demoengine.geometry.subdivision.vertex_limits import _corner_locations
+    table = build_patch_table(mesh, isolation, end_caps=end_caps)
+    level = isolation + 3
+    position, tangent_u, tangent_v = mask_limits(mesh, level)
+    exact = position @ mesh.positions
+    exact_normal = np.cross(tangent_u @ mesh.positions, tangent_v @ mesh.positions)
+    faces, subs, uv, centre = _corner_locations(mesh, level)
+    found = find_cells(table.irregular_domains, table.irregular_faces, table.irregular_subfaces, faces, subs, centre)
+    inside = np.flatnonzero(found >= 0)
+    local = local_parameters(table.irregular_domains[found[inside]], uv[inside])
+    points, du, dv = table.evaluate(mesh.positions, "irregular", found[inside], local[:, 0], local[:, 1])
+    size = np.ptp(mesh.positions, axis=0).max()
+    distance = np.linalg.norm(points - exact[inside], axis=1).max() / size
+    normal = np.cross(du, dv)
+    angle = max(degrees_between(a, b) for a, b in zip(normal, exact_normal[inside]))
+    return distance, angle
+
+
+@pytest.mark.parametrize("make", [cube, triangle_and_pentagon], ids=["valence 3", "valences 3 and 5"])
+def test_gregory_end_caps_follow_the_limit_surface_near_extraordinary_vertices(make):
+    """Near extraordinary vertices at isolation 3 Gregory end caps stay within
+    0.5% of the model's size of the exact limit (OpenSubdiv's construction,
+    which they equal, gives no more) with normals within half a degree;
+    bilinear end caps miss the normals by degrees."""
+    gregory = end_cap_errors(make(), 3, "gregory")
+    bspline = end_cap_errors(make(), 3, "bspline")
+    bilinear = end_cap_errors(make(), 3, "bilinear")
+    assert gregory[0] < 5e-3 and gregory[1] < 0.5, gregory
+    assert bspline[0] < 5e-3 and bspline[1] < 1.0, bspline
+    assert bilinear[1] > 1.0 and gregory[1] < bilinear[1] / 4, (gregory, bilinear)

@@ -1,22 +1,24 @@
 """A feature-adaptive patch table (OpenSubdiv's scheme): faces whose
 neighbourhood is regular become bicubic B-spline patches of 16 control
 points; the rest are refined, and their children tried again, down to an
-isolation level; what is still irregular there is drawn as bilinear quads
-through the limit positions of its corners.
+isolation level; what is still irregular there becomes an end cap: a
+Gregory patch (as OpenSubdiv's), the B-spline patch fitted to it, or a
+bilinear quad through its corners' limit positions.
 
 Regular faces are quads whose four vertices are regular: valence 4 inside
 with no sharp edges, valence 3 on a boundary (boundary patches), or a
-one-face corner with the edge-and-corner rule (corner patches). Boundary
-and corner patches get their missing control points by linear
-extrapolation across the boundary, which reproduces the boundary's
-infinitely sharp crease, so the GPU evaluates every regular patch with the
-same B-spline basis. Every control point is a stencil over the control
-mesh's vertices, so animating the mesh re-evaluates a patch table with one
-sparse product.
+one-face corner with the edge-and-corner rule (corner patches); at the
+isolation level also vertices on infinitely sharp creases (see
+:func:`regular_vertices`). Boundary, corner and crease patches get their
+missing control points by linear extrapolation across the boundary, which
+reproduces the boundary's infinitely sharp crease, so the GPU evaluates
+every regular patch with the same B-spline basis. Every control point is a
+stencil over the control mesh's vertices, so animating the mesh
+re-evaluates a patch table with one sparse product.
 
-The table is built from uniform refinement of the whole mesh, of which only
-the faces the feature-adaptive walk selects are kept (OpenSubdiv refines
-only near the features; the selected patches are the same).
+Only the faces that are not yet patches are refined, with the ring of faces
+their children need (:mod:`~demoengine.geometry.subdivision.adaptive`); the
+patches are those a uniform refinement would select.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ from scipy import sparse
 
 from ...errors import ConfigError
 from .adaptive import Region, base_region, limit_stencils_at, refine_region
+from .gregory import bspline_end_caps, evaluate_gregory, gregory_points
 from .mesh import ControlMesh
 from .topology import INFINITE, Level
 
@@ -45,8 +48,13 @@ class PatchTable:
 
     ``regular``: (16 P, V) stencils (float64; the GPU takes them as float32), the 4x4 control points of each B-spline
     patch row by row (u along a row, v down the columns; the patch's face
-    corners are points 5, 6, 10, 9). ``irregular``: (4 P, V) stencils, the
-    limit positions of the corners of each bilinear quad. For either kind,
+    corners are points 5, 6, 10, 9). ``irregular``: the end caps' points,
+    as ``end_caps`` says: 20 a patch for "gregory" (OpenSubdiv's Gregory
+    basis order, see :mod:`~demoengine.geometry.subdivision.gregory`), 16 for
+    "bspline" (ordered as the regular patches'), 4 for "bilinear" (the
+    corners' limit positions). ``corner_position`` and
+    ``corner_tangent_u`` / ``_v`` are the exact limit stencils at the 4
+    corners of each end cap. For either kind,
     ``*_faces`` is the control face it lies in, ``*_levels`` the refinement
     level it was made at, and ``*_domains`` the (2, 3) affine map from the
     patch's (u, v, 1) to the control face's parameters (for a control face
@@ -66,8 +74,10 @@ class PatchTable:
     regular_boundary: np.ndarray = field(default_factory=lambda: np.zeros(0, np.uint8))
     regular_transition: np.ndarray = field(default_factory=lambda: np.zeros(0, np.uint8))
     irregular_boundary: np.ndarray = field(default_factory=lambda: np.zeros(0, np.uint8))
-    irregular_tangent_u: sparse.csr_matrix | None = None
-    irregular_tangent_v: sparse.csr_matrix | None = None
+    end_caps: str = "gregory"
+    corner_position: sparse.csr_matrix | None = None
+    corner_tangent_u: sparse.csr_matrix | None = None
+    corner_tangent_v: sparse.csr_matrix | None = None
 
     @property
     def patch_counts(self) -> tuple[int, int]:
@@ -80,9 +90,9 @@ class PatchTable:
         return int(self.regular.nnz + self.irregular.nnz)
 
     def control_points(self, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(regular (P, 16, C), irregular (P, 4, C)) patch points for control-vertex values (V, C)."""
+        """(regular (P, 16, C), end caps (P, 20 or 4, C)) patch points for control-vertex values (V, C)."""
         regular = (self.regular @ values).reshape(-1, 16, values.shape[1])
-        irregular = (self.irregular @ values).reshape(-1, 4, values.shape[1])
+        irregular = (self.irregular @ values).reshape(-1, END_CAP_POINTS[self.end_caps], values.shape[1])
         return regular, irregular
 
     def evaluate(self, values: np.ndarray, kind: str, patches, u, v) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -94,6 +104,10 @@ class PatchTable:
         regular, irregular = self.control_points(values)
         if kind == "regular":
             return evaluate_bspline(regular[patches], u, v)
+        if self.end_caps == "gregory":
+            return evaluate_gregory(irregular[patches], u, v)
+        if self.end_caps == "bspline":
+            return evaluate_bspline(irregular[patches], u, v)
         return evaluate_bilinear(irregular[patches], u, v)
 
 
@@ -316,7 +330,12 @@ def _boundary_masks(level: Level, faces: np.ndarray) -> np.ndarray:
     return mask
 
 
-def build_patch_table(mesh: ControlMesh, isolation: int = 3, *, exact: bool = False) -> PatchTable:
+#: End caps the table can make, and the points each has.
+END_CAP_POINTS = {"gregory": 20, "bspline": 16, "bilinear": 4}
+
+
+def build_patch_table(mesh: ControlMesh, isolation: int = 3, *, exact: bool = False,
+                      end_caps: str = "gregory") -> PatchTable:
     """The feature-adaptive patch table of ``mesh``, isolating irregular
     features down to level ``isolation``: faces that are regular become
     B-spline patches where they are, the others are refined (with only the
@@ -325,7 +344,14 @@ def build_patch_table(mesh: ControlMesh, isolation: int = 3, *, exact: bool = Fa
     patches too (the crease read as a boundary, which is exact), and two
     approximations are made: what semi-sharpness is left is read as smooth,
     and one-face corners that follow the crease rule are corner patches
-    (``exact`` keeps such faces as end caps instead)."""
+    (``exact`` keeps such faces as end caps instead). What is irregular there
+    becomes an end cap: a Gregory patch (``end_caps="gregory"``, as
+    OpenSubdiv's default), the B-spline patch OpenSubdiv fits to it
+    (``"bspline"``: 16 points, the regular patches' basis, so the GPU needs
+    one evaluator) or a bilinear quad through its corners' limit positions
+    (``"bilinear"``)."""
+    if end_caps not in END_CAP_POINTS:
+        raise ConfigError(f"end caps {end_caps!r} are not one of {tuple(END_CAP_POINTS)}")
     if not 0 <= int(isolation) <= 6:
         raise ConfigError(f"isolation level {isolation} is outside 0..6",
                           hint="deeper isolation multiplies the patches by four per level; 3 is usual")
@@ -355,7 +381,7 @@ def build_patch_table(mesh: ControlMesh, isolation: int = 3, *, exact: bool = Fa
         if region.depth == int(isolation) or not rest.any():
             break
         region = refine_region(region, np.flatnonzero(rest), mesh.crease_method)
-    return _assemble(mesh, parts, region, np.flatnonzero(rest), int(isolation))
+    return _assemble(mesh, parts, region, np.flatnonzero(rest), int(isolation), end_caps)
 
 
 def _regular_part(region: Region, chosen: np.ndarray, grid: np.ndarray, boundary: np.ndarray,
@@ -382,7 +408,8 @@ def _regular_part(region: Region, chosen: np.ndarray, grid: np.ndarray, boundary
             "domains": region.domains[chosen], "boundary": boundary, "transition": transition}
 
 
-def _assemble(mesh: ControlMesh, parts: list[dict], end: Region, rest: np.ndarray, isolation: int) -> PatchTable:
+def _assemble(mesh: ControlMesh, parts: list[dict], end: Region, rest: np.ndarray, isolation: int,
+              end_caps: str) -> PatchTable:
     V = mesh.vertex_count
     level = end.level
     faces = end.faces[rest]
@@ -395,6 +422,12 @@ def _assemble(mesh: ControlMesh, parts: list[dict], end: Region, rest: np.ndarra
                                                            np.repeat(faces, 4))  # each corner on its end cap's side
     else:
         position = tangent_u = tangent_v = sparse.csr_matrix((0, V))
+    if end_caps == "bilinear":
+        caps = position.tocsr()
+    else:
+        caps = (gregory_points(level, faces) @ end.stencils).tocsr() if len(faces) else sparse.csr_matrix((0, V))
+        if end_caps == "bspline":
+            caps = bspline_end_caps(caps)
 
     def join(key, empty):
         return np.concatenate([p[key] for p in parts]) if parts else empty
@@ -402,9 +435,9 @@ def _assemble(mesh: ControlMesh, parts: list[dict], end: Region, rest: np.ndarra
     return PatchTable(
         regular.tocsr(), join("faces", np.zeros(0, np.int64)), join("subfaces", np.zeros(0, np.int64)),
         join("levels", np.zeros(0, np.int64)), join("domains", np.zeros((0, 2, 3))),
-        position.tocsr(), end.base_face[rest], end.subface[rest],
+        caps, end.base_face[rest], end.subface[rest],
         np.full(len(faces), end.depth), end.domains[rest], isolation,
         regular_boundary=join("boundary", np.zeros(0, np.uint8)),
         regular_transition=join("transition", np.zeros(0, np.uint8)),
-        irregular_boundary=_boundary_masks(level, faces), irregular_tangent_u=tangent_u.tocsr(),
-        irregular_tangent_v=tangent_v.tocsr())
+        irregular_boundary=_boundary_masks(level, faces), end_caps=end_caps, corner_position=position.tocsr(),
+        corner_tangent_u=tangent_u.tocsr(), corner_tangent_v=tangent_v.tocsr())
