@@ -661,3 +661,58 @@ def test_gregory_end_caps_follow_the_limit_surface_near_extraordinary_vertices(m
     assert gregory[0] < 5e-3 and gregory[1] < 0.5, gregory
     assert bspline[0] < 5e-3 and bspline[1] < 1.0, bspline
     assert bilinear[1] > 1.0 and gregory[1] < bilinear[1] / 4, (gregory, bilinear)
+
+
+def test_locate_finds_the_patch_holding_every_point():
+    """OpenSubdiv's PatchMap: every point of every control face is in one
+    patch (regular or end cap), at local parameters that map back to it."""
+    for mesh in (cube(), triangle_and_pentagon(), grid(5)[0]):
+        table = build_patch_table(mesh, 3)
+        rng = np.random.default_rng(8)
+        counts = mesh.base.face_counts
+        faces = rng.integers(0, len(counts), 400)
+        subfaces = np.where(counts[faces] == 4, -1, rng.integers(0, 5, 400) % counts[faces])
+        u, v = rng.random(400), rng.random(400)
+        u[:20], v[:20] = 1.0, 0.0  # on edges and corners too
+        kind, patch, local = table.locate(faces, u, v, subfaces)
+        assert np.all(kind >= 0)
+        for which, domains in ((0, table.regular_domains), (1, table.irregular_domains)):
+            rows = np.flatnonzero(kind == which)
+            back = np.einsum("nij,nj->ni", domains[patch[rows], :, :2], local[rows]) + domains[patch[rows], :, 2]
+            np.testing.assert_allclose(back, np.stack([u[rows], v[rows]], 1), atol=1e-12)
+            faces_of = table.regular_faces if which == 0 else table.irregular_faces
+            assert np.all(faces_of[patch[rows]] == faces[rows])
+
+
+def test_face_varying_data_goes_through_the_same_table():
+    """Texture coordinates per face corner reach each patch's corners by
+    linear interpolation over their face: a face's own parameters come back
+    as the patches' domains, and a polygon's sub-faces meet at its centre."""
+    from demoengine.errors import ConfigError
+    mesh = triangle_and_pentagon()
+    table = build_patch_table(mesh, 2)
+    rng = np.random.default_rng(2)
+    values = rng.random((mesh.base.face_counts.sum(), 2))
+    regular, caps = table.face_varying(values)
+    corners = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    for data, faces, subs, domains in ((regular, table.regular_faces, table.regular_subfaces, table.regular_domains),
+                                       (caps, table.irregular_faces, table.irregular_subfaces,
+                                        table.irregular_domains)):
+        at = np.einsum("nij,kj->nki", domains[:, :, :2], corners) + domains[:, None, :, 2]
+        for patch in range(len(faces)):
+            face, k = faces[patch], subs[patch]
+            n, start = mesh.base.face_counts[face], mesh.base.face_offsets[face]
+            mine = values[start:start + n]
+            centre = mine.mean(axis=0)
+            for corner in range(4):
+                s, t = at[patch, corner]
+                expected = ((1 - s) * (1 - t) * mine[k] + s * (1 - t) * (mine[k] + mine[(k + 1) % n]) / 2
+                            + s * t * centre + (1 - s) * t * (mine[k] + mine[(k - 1) % n]) / 2)
+                np.testing.assert_allclose(data[patch, corner], expected, atol=1e-12)
+    quads = build_patch_table(cube(), 2)
+    own = np.tile(corners, (6, 1))  # each face's corners at its own parameters
+    regular, caps = quads.face_varying(own)
+    np.testing.assert_allclose(regular, np.einsum("nij,kj->nki", quads.regular_domains[:, :, :2], corners)
+                               + quads.regular_domains[:, None, :, 2], atol=1e-12)
+    with pytest.raises(ConfigError, match="23 corner values for a control mesh of 24 face corners"):
+        quads.face_varying(own[:23])

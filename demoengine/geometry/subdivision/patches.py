@@ -78,6 +78,8 @@ class PatchTable:
     corner_position: sparse.csr_matrix | None = None
     corner_tangent_u: sparse.csr_matrix | None = None
     corner_tangent_v: sparse.csr_matrix | None = None
+    face_counts: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    face_offsets: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
 
     @property
     def patch_counts(self) -> tuple[int, int]:
@@ -109,6 +111,73 @@ class PatchTable:
         if self.end_caps == "bspline":
             return evaluate_bspline(irregular[patches], u, v)
         return evaluate_bilinear(irregular[patches], u, v)
+
+
+    def locate(self, faces, u, v, subfaces=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """OpenSubdiv's PatchMap: for points (control face, u, v) (and, on
+        faces that are not quads, sub-face), the patch holding each and the
+        point's (u, v) in it. Returns (kind: 0 regular, 1 end cap, -1 none;
+        patch index in its kind; local (u, v) (N, 2)). A point on an edge
+        between patches is given to one of them."""
+        faces = np.asarray(faces, dtype=np.int64)
+        subfaces = np.full(len(faces), -1) if subfaces is None else np.asarray(subfaces, dtype=np.int64)
+        points = np.stack([np.asarray(u, dtype=np.float64), np.asarray(v, dtype=np.float64)], axis=1)
+        inside = np.clip(points, 0.0, np.nextafter(1.0, 0.0))  # a point on the far edge looks in the last cell
+        kind = np.full(len(faces), -1)
+        patch = np.full(len(faces), -1)
+        local = np.zeros((len(faces), 2))
+        for which, domains, of_face, of_sub in ((0, self.regular_domains, self.regular_faces, self.regular_subfaces),
+                                                (1, self.irregular_domains, self.irregular_faces,
+                                                 self.irregular_subfaces)):
+            looking = np.flatnonzero(kind < 0)
+            if not len(looking) or not len(domains):
+                continue
+            found = find_cells(domains, of_face, of_sub, faces[looking], subfaces[looking], inside[looking])
+            hit = looking[found >= 0]
+            kind[hit], patch[hit] = which, found[found >= 0]
+            local[hit] = local_parameters(domains[patch[hit]], points[hit])
+        return kind, patch, local
+
+    def face_varying(self, corner_values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per-corner data of the control mesh (texture coordinates: one row
+        per face corner, in face order) at the four corners of every patch,
+        (regular (P, 4, C), end caps (P, 4, C)), corners counter-clockwise from
+        the patch's (0, 0): interpolated linearly over each control face (each
+        sub-face of a polygon: its corner, its edges' midpoints and the face's
+        centre), which is OpenSubdiv's linear face-varying interpolation.
+        Inside a patch the data is bilinear in the patch's (u, v)."""
+        return (self._corner_data(corner_values, self.regular_faces, self.regular_subfaces, self.regular_domains),
+                self._corner_data(corner_values, self.irregular_faces, self.irregular_subfaces,
+                                  self.irregular_domains))
+
+    def _corner_data(self, corner_values, faces, subfaces, domains) -> np.ndarray:
+        values = np.asarray(corner_values, dtype=np.float64)
+        if values.ndim == 1:
+            values = values[:, None]
+        counts, offsets = self.face_counts, self.face_offsets
+        if len(values) != counts.sum():
+            raise ConfigError(f"{len(values)} corner values for a control mesh of {counts.sum()} face corners")
+        corners = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+        points = np.einsum("nij,kj->nki", domains[:, :, :2], corners) + domains[:, None, :, 2]  # (P, 4, 2)
+        s, t = points[..., 0:1], points[..., 1:2]
+        n = counts[faces]
+        start = offsets[faces]
+        quad = subfaces < 0
+        k = np.where(quad, 0, subfaces)
+        # The (sub-)face's own corners: a quad's four, or a sub-face's corner, next midpoint, centre, previous midpoint.
+        first = values[start + k]
+        following = values[start + (k + 1) % n]
+        previous = values[start + (k + n - 1) % n]
+        centre = np.zeros_like(first)
+        for f in np.unique(faces[~quad]):  # polygons are few: their centres one by one
+            rows = np.flatnonzero((faces == f) & ~quad)
+            centre[rows] = values[offsets[f]:offsets[f] + counts[f]].mean(axis=0)
+        c0 = first
+        c1 = np.where(quad[:, None], following, (first + following) / 2)
+        c2 = np.where(quad[:, None], values[start + (k + 2) % n], centre)
+        c3 = np.where(quad[:, None], previous, (first + previous) / 2)
+        c0, c1, c2, c3 = (a[:, None, :] for a in (c0, c1, c2, c3))
+        return (1 - s) * (1 - t) * c0 + s * (1 - t) * c1 + s * t * c2 + (1 - s) * t * c3
 
 
 def cell_keys(faces: np.ndarray, subfaces: np.ndarray, resolution: np.ndarray, i: np.ndarray,
@@ -440,4 +509,5 @@ def _assemble(mesh: ControlMesh, parts: list[dict], end: Region, rest: np.ndarra
         regular_boundary=join("boundary", np.zeros(0, np.uint8)),
         regular_transition=join("transition", np.zeros(0, np.uint8)),
         irregular_boundary=_boundary_masks(level, faces), end_caps=end_caps, corner_position=position.tocsr(),
-        corner_tangent_u=tangent_u.tocsr(), corner_tangent_v=tangent_v.tocsr())
+        corner_tangent_u=tangent_u.tocsr(), corner_tangent_v=tangent_v.tocsr(),
+        face_counts=mesh.base.face_counts, face_offsets=mesh.base.face_offsets)
