@@ -22,7 +22,8 @@
 //                                 float32 s values, float32 t values)
 //   limit_update REPEATS          the last limit table's UpdateValues + UpdateDerivs + normals
 //   limit_dump PATH               the last limit table's positions and normals, float32, to PATH
-//   patches ISOLATION REPEATS     RefineAdaptive + PatchTableFactory::Create, Gregory basis end caps
+//   patches ISOLATION REPEATS     RefineAdaptive + PatchTableFactory::Create, Gregory basis end caps (with
+//                                 how many patches have transition and boundary masks)
 //   refine LEVEL PATH             uniform refinement of the control positions (PrimvarRefiner), float32, to PATH
 //
 // Each timing is the median of REPEATS runs, in milliseconds.
@@ -261,13 +262,19 @@ int main(int argc, char **argv) {
             };
             double ms = median_ms(repeats, [&] { delete build(); });
             std::unique_ptr<Far::PatchTable> patches(build());
-            int regular = 0, irregular = 0;
+            int regular = 0, irregular = 0, transition = 0, boundary = 0;
             for (int a = 0; a < patches->GetNumPatchArrays(); ++a) {
                 auto type = patches->GetPatchArrayDescriptor(a).GetType();
                 int count = patches->GetNumPatches(a);
                 if (type == Far::PatchDescriptor::REGULAR) regular += count; else irregular += count;
+                for (int i = 0; i < count; ++i) {
+                    Far::PatchParam param = patches->GetPatchParam(a, i);
+                    transition += param.GetTransition() != 0;
+                    boundary += param.GetBoundary() != 0;
+                }
             }
-            out << "{\"ms\": " << ms << ", \"regular\": " << regular << ", \"irregular\": " << irregular << "}";
+            out << "{\"ms\": " << ms << ", \"regular\": " << regular << ", \"irregular\": " << irregular
+                << ", \"with_transitions\": " << transition << ", \"with_boundaries\": " << boundary << "}";
         } else if (command == "refine") {
             int level = 0;
             std::string path;

@@ -1,6 +1,7 @@
 """Make tests/data/opensubdiv_reference.json: OpenSubdiv 3.5's answers for
 small creased and boundary shapes (the patch counts of its feature-adaptive
-table with Gregory end caps, and its refined vertex positions), and its
+table with Gregory end caps, how many patches have transition masks, and
+its refined vertex positions), and its
 surface inside the Gregory end caps of a cube (limit positions and normals
 at points near the extraordinary corners, isolation 3), which the tests
 compare this core with. The shapes' arrays are stored beside the
@@ -123,6 +124,8 @@ def main() -> None:
             positions = np.fromfile(refined, dtype=np.float32).reshape(-1, 3)
             result["shapes"][name] = {**shape, "patches": {"3": [iso3["regular"], iso3["irregular"]],
                                                            "2": [iso2["regular"], iso2["irregular"]]},
+                                      "with_transitions": {"3": iso3["with_transitions"],
+                                                           "2": iso2["with_transitions"]},
                                       "refined_level_2": positions.round(6).tolist()}
         result["gregory"] = gregory_reference(binary, Path(folder))
     OUTPUT.write_text(json.dumps(result, indent=1) + "\n")

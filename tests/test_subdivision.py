@@ -488,7 +488,9 @@ def test_patch_counts_and_refined_positions_equal_opensubdivs(name):
     from scipy.spatial import cKDTree
     _, mesh, shape = next(s for s in reference_shapes() if s[0] == name)
     for isolation in (2, 3):
-        assert build_patch_table(mesh, isolation).patch_counts == tuple(shape["patches"][str(isolation)]), isolation
+        table = build_patch_table(mesh, isolation)
+        assert table.patch_counts == tuple(shape["patches"][str(isolation)]), isolation
+        assert int(np.sum(table.regular_transition != 0)) == shape["with_transitions"][str(isolation)], isolation
     refined = stencil_table(mesh, 2) @ mesh.positions
     theirs = np.array(shape["refined_level_2"])
     assert len(refined) == len(theirs)

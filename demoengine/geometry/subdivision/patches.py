@@ -443,8 +443,9 @@ def build_patch_table(mesh: ControlMesh, isolation: int = 3, *, exact: bool = Fa
         chosen = candidates[found]
         rest = np.ones(len(region.faces), dtype=bool)
         rest[chosen] = False
-        refined = np.zeros(level.face_count, dtype=bool)
-        refined[region.faces[rest]] = True
+        refined = np.zeros(level.face_count, dtype=bool)  # the faces refined further: end caps are not
+        if not last:
+            refined[region.faces[rest]] = True
         faces = region.faces[chosen]
         parts.append(_regular_part(region, chosen, grid[found], boundary[found], _edge_masks(level, faces, refined)))
         if region.depth == int(isolation) or not rest.any():
