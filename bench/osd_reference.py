@@ -79,6 +79,22 @@ def mesh_file(shape: dict) -> bytes:
     return b"".join(p.tobytes() for p in parts)
 
 
+def fan_reference(binary: Path, folder: Path) -> dict:
+    """Three quads on one edge (OpenSubdiv's "fan"): its refined positions at levels 1 to 3."""
+    positions = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [1, -0.5, 0.9], [0, -0.5, 0.9], [1, -0.5, -0.9],
+                 [0, -0.5, -0.9]]
+    faces = [[0, 1, 2, 3], [1, 0, 5, 4], [0, 1, 6, 7]]
+    shape = dict(counts=[4, 4, 4], indices=sum(faces, []), positions=positions, creases=[], sharpness=[])
+    (folder / "fan.bin").write_bytes(mesh_file(shape))
+    refined = {}
+    for level in (1, 2, 3):
+        out = folder / f"fan-{level}.bin"
+        subprocess.run([str(binary), str(folder / "fan.bin")], input=f"refine {level} {out}\n", capture_output=True,
+                       text=True, check=True)
+        refined[str(level)] = np.fromfile(out, dtype=np.float32).reshape(-1, 3).round(6).tolist()
+    return {**shape, "refined": refined}
+
+
 def gregory_reference(binary: Path, folder: Path) -> dict:
     """OpenSubdiv's limit surface (its patches, Gregory end caps at isolation
     3) at points of the cube's faces near their corners, all extraordinary,
@@ -128,6 +144,7 @@ def main() -> None:
                                                            "2": iso2["with_transitions"]},
                                       "refined_level_2": positions.round(6).tolist()}
         result["gregory"] = gregory_reference(binary, Path(folder))
+        result["non_manifold"] = fan_reference(binary, Path(folder))
     OUTPUT.write_text(json.dumps(result, indent=1) + "\n")
     print(f"wrote {OUTPUT}")
     for name, shape in result["shapes"].items():

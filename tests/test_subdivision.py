@@ -320,10 +320,8 @@ def test_limit_normals_point_outwards_and_match_the_refined_surface(options):
     assert np.abs(np.sum(chords * n[edges[:, 0]], axis=1)).max() < 0.08
 
 
-def test_non_manifold_and_bad_input_is_refused():
+def test_bow_ties_and_bad_input_are_refused():
     positions = np.zeros((6, 3))
-    with pytest.raises(TopologyError, match=r"edge \(0, 1\) is shared by 3 faces"):
-        ControlMesh([3, 3, 3], [0, 1, 2, 1, 0, 3, 0, 1, 4], positions)
     with pytest.raises(TopologyError, match="vertex 0 joins 2 separate fans"):
         ControlMesh([3, 3], [0, 1, 2, 0, 3, 4], positions)
     with pytest.raises(TopologyError, match="wind the same way"):
@@ -718,3 +716,26 @@ def test_face_varying_data_goes_through_the_same_table():
                                + quads.regular_domains[:, None, :, 2], atol=1e-12)
     with pytest.raises(ConfigError, match="23 corner values for a control mesh of 24 face corners"):
         quads.face_varying(own[:23])
+
+
+def test_a_non_manifold_fan_subdivides_as_opensubdiv_does():
+    """Three quads on one edge: the edge is subdivided as an infinitely sharp
+    crease (with a warning), and the refined positions equal OpenSubdiv's at
+    levels 1 to 3 (stored by bench/osd_reference.py); patches and limits build
+    (faces at the vertices where the sheets meet become end caps here, where
+    OpenSubdiv makes them corner patches)."""
+    import json
+    from pathlib import Path
+    from scipy.spatial import cKDTree
+    from demoengine.geometry.subdivision.topology import TopologyWarning
+    fan = json.loads((Path(__file__).with_name("data") / "opensubdiv_reference.json").read_text())["non_manifold"]
+    with pytest.warns(TopologyWarning, match=r"1 edges are shared by three or more faces \(the first, \(0, 1\), by 3\)"):
+        mesh = ControlMesh(fan["counts"], fan["indices"], np.array(fan["positions"], dtype=np.float64))
+    assert mesh.base.edge_sharpness[mesh.base.find_edges([[0, 1]])[0]] == INFINITE
+    for level, theirs in fan["refined"].items():
+        ours = stencil_table(mesh, int(level)) @ mesh.positions
+        assert len(ours) == len(theirs)
+        assert cKDTree(ours).query(np.array(theirs))[0].max() < 1e-6
+    table = build_patch_table(mesh, 2)
+    assert sum(table.patch_counts) == 48
+    assert np.isfinite(limit_stencils(mesh, 2).evaluate(mesh.positions)[3]).all()

@@ -55,7 +55,13 @@ class _Corner:
         v = int(level.corner_vertex[corner])
         self.vertex = v
         ring_faces = int(rings.face_count[v])
-        at = rings.corner[v].tolist().index(corner)
+        ring_corners = rings.corner[v].tolist()
+        self.apart = corner not in ring_corners
+        if self.apart:  # where sheets of a non-manifold edge meet: a sharp corner with plain face points
+            self.sharp, self.boundary, self.faces, self.at, self.ring, self.valence = True, False, 0, 0, [], 0
+            self.regular, self.cos = False, 1.0
+            return
+        at = ring_corners.index(corner)
         edges, ends, diagonals = rings.edge[v].tolist(), rings.other[v].tolist(), rings.diagonal[v].tolist()
         count = int(rings.edge_count[v])
         sharp = [i for i, s in enumerate(level.edge_sharpness[edges[:count]].tolist()) if s >= INFINITE]
@@ -220,6 +226,8 @@ def _face_points(corners: list[_Corner], points, quad: list[int], k: int):
             regular_plus = regular_minus = True
     regular_point = _point([quad[k], quad[previous], quad[following], quad[(k + 2) % 4]],
                            [4.0 / 9.0, 2.0 / 9.0, 2.0 / 9.0, 1.0 / 9.0])
+    if c.apart:
+        return regular_point, regular_point
     plus = minus = None
     if regular_plus:
         plus = regular_point

@@ -25,9 +25,12 @@ class ControlMesh:
     sharpness drops by one per level), ``"chaikin"`` (as OpenSubdiv's
     CREASE_CHAIKIN, whose edge points may blend by more than 1 where a child
     is a dart) or ``"chaikin_clamped"`` (the same decay, edge blends clamped
-    to 1, so no refined point leaves its stencil's convex hull). Non-manifold input
-    raises :class:`~demoengine.geometry.subdivision.topology.TopologyError`
-    naming the edge or vertex.
+    to 1, so no refined point leaves its stencil's convex hull). Edges of
+    three or more faces are subdivided as infinitely sharp creases, with a
+    :class:`~demoengine.geometry.subdivision.topology.TopologyWarning`;
+    bow-ties and bad winding raise a
+    :class:`~demoengine.geometry.subdivision.topology.TopologyError` naming
+    the edge or vertex.
     """
 
     def __init__(self, face_counts, face_indices, positions, *, boundary: str = "edge_only",

@@ -300,6 +300,7 @@ def regular_vertices(level: Level, *, sharp_patches: bool = False, approximate: 
     corner = level.is_boundary_vertex & (rings.face_count == 1) & (rings.edge_count == 2) & (sharp == 2) & \
         (vertex_sharpness >= INFINITE)
     regular = interior | boundary | corner
+    regular &= rings.face_count == level.vertex_face_count  # one fan: not where the sheets of a non-manifold edge meet
     if sharp_patches:
         ring_sharp = (rings.edge >= 0) & (edge_sharpness[np.maximum(rings.edge, 0)] >= INFINITE)
         infinite = ring_sharp.sum(axis=1)

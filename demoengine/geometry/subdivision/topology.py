@@ -12,6 +12,8 @@ at its leading boundary edge.
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
@@ -24,7 +26,11 @@ BOUNDARY_RULES = ("edge_only", "edge_and_corner")
 
 
 class TopologyError(DemoEngineError):
-    """A control mesh the scheme cannot subdivide: non-manifold, badly wound, degenerate."""
+    """A control mesh the scheme cannot subdivide: a bow-tie, badly wound, degenerate."""
+
+
+class TopologyWarning(UserWarning):
+    """A control mesh that subdivides, but not as a manifold surface would (edges of three or more faces)."""
 
 
 class Level:
@@ -119,7 +125,7 @@ class Level:
         owner[swap] = owner[swap][:, ::-1]
         level.edge_owner = owner
         level.edge_faces = np.where(owner >= 0, level.corner_face[np.maximum(owner, 0)], -1)
-        level.is_boundary_edge = level.edge_face_count == 1
+        level.is_boundary_edge = level.edge_face_count != 2
         level.vertex_used = np.concatenate([np.ones(F + E, dtype=bool), parent.vertex_used])
         sharp = np.concatenate([half_sharpness, np.zeros(corners)])
         sharp[level.is_boundary_edge] = INFINITE
@@ -153,23 +159,25 @@ class Level:
         self.edge_face_count = uses
         self.edge_keys = unique
         self._key_order = np.arange(len(unique))  # the keys are sorted
-        # The corners that own each edge (the edge leaves their vertex): one or two.
+        # The corners that own each edge (the edge leaves their vertex): one or two. A non-manifold edge (three
+        # or more faces, as OpenSubdiv allows) keeps one: like a boundary, it has no face across.
         order = np.argsort(inverse, kind="stable")
         starts = np.cumsum(uses) - uses
         self.edge_owner = np.full((len(unique), 2), -1, dtype=np.int64)
         self.edge_owner[:, 0] = order[starts]
-        second = uses > 1
+        second = uses == 2
         self.edge_owner[second, 1] = order[starts[second] + 1]
         self.edge_faces = np.where(self.edge_owner >= 0, self.corner_face[np.maximum(self.edge_owner, 0)], -1)
-        self.is_boundary_edge = uses == 1
+        self.is_boundary_edge = uses != 2  # nothing across: a boundary, or a non-manifold edge
 
     def _check_manifold(self) -> None:
         many = np.flatnonzero(self.edge_face_count > 2)
         if len(many):
             a, b = self.edges[many[0]]
-            raise TopologyError(f"edge ({a}, {b}) is shared by {self.edge_face_count[many[0]]} faces; a "
-                                "subdivision surface needs every edge on one or two faces",
-                                hint="split the mesh there, or remove the extra faces")
+            warnings.warn(TopologyWarning(
+                f"{len(many)} edges are shared by three or more faces (the first, ({a}, {b}), by "
+                f"{self.edge_face_count[many[0]]}); they are subdivided as infinitely sharp creases, as "
+                "OpenSubdiv does"), stacklevel=4)
         two = np.flatnonzero(self.edge_face_count == 2)
         first, second = self.edge_owner[two, 0], self.edge_owner[two, 1]
         same = self.corner_vertex[first] == self.corner_vertex[second]
@@ -189,7 +197,9 @@ class Level:
         _, label = connected_components(graph, directed=False)
         pairs = np.unique(self.corner_vertex * corners + label)  # one key per (vertex, fan)
         fans = np.bincount(pairs // corners, minlength=self.vertex_count)
-        bowtie = np.flatnonzero(fans > 1)
+        on_many = np.zeros(self.vertex_count, dtype=bool)
+        on_many[self.edges[many].ravel()] = True  # the sheets of a non-manifold edge meet in its vertices
+        bowtie = np.flatnonzero((fans > 1) & ~on_many)
         if len(bowtie):
             raise TopologyError(f"vertex {bowtie[0]} joins {fans[bowtie[0]]} separate fans of faces (a bow-tie)",
                                 hint="give each fan its own copy of the vertex")
@@ -259,7 +269,8 @@ class Level:
         """For each corner, the corner of the next face counter-clockwise
         around its vertex (-1 at a boundary)."""
         edge = self.corner_edge[self.corner_prev]  # the edge from the previous corner to this vertex
-        owners = self.edge_owner[edge]              # (C, 2): the corners that own that edge
+        owners = self.edge_owner[edge].copy()       # (C, 2): the corners that own that edge
+        owners[self.edge_face_count[edge] != 2] = -1  # nothing across a boundary or non-manifold edge
         vertex = self.corner_vertex
         first = np.where(owners[:, 0] >= 0, self.corner_vertex[np.maximum(owners[:, 0], 0)], -1)
         second = np.where(owners[:, 1] >= 0, self.corner_vertex[np.maximum(owners[:, 1], 0)], -1)
