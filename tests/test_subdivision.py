@@ -626,10 +626,23 @@ def test_gregory_end_caps_are_opensubdivs():
     np.testing.assert_allclose(normal, data["normals"], atol=2e-5)
 
 
-def end_cap_errors(mesh: ControlMesh, isolation: int, end_caps: str) -> tuple[float, float]:
-    """The largest distance (over the model's size) and normal angle (degrees)
-    between a table's end caps and the exact limit, at the level-(isolation + 3)
-    vertices inside them."""
+def prism(n: int) -> ControlMesh:
+    """A closed n-sided prism: two n-gon caps, whose centres become vertices of valence n."""
+    angles = 2 * np.pi * np.arange(n) / n
+    top = np.stack([np.cos(angles), np.sin(angles), np.ones(n)], 1)
+    faces = [list(range(n))[::-1], list(range(n, 2 * n))] + [[i, (i + 1) % n, n + (i + 1) % n, n + i]
+                                                               for i in range(n)]
+    return ControlMesh([len(f) for f in faces], np.concatenate(faces), np.concatenate([top, top * [1, 1, -1]]))
+
+
+def end_cap_errors(mesh: ControlMesh, isolation: int, end_caps: str) -> dict:
+    """How far a table's end caps are from the exact limit, over the model's
+    size, at the level-(isolation + 3) vertices inside them: ``same_uv``,
+    the largest distance between the cap and the limit at the same (u, v);
+    ``surface``, the largest distance from those limit points to the cap's
+    surface (the closest point, by Gauss-Newton in the cap's (u, v)), and
+    ``degrees``, the largest angle between the limit normal and the cap's
+    normal there."""
     from demoengine.geometry.subdivision.patches import find_cells, local_parameters
     from demoengine.geometry.subdivision.vertex_limits import _corner_locations
     table = build_patch_table(mesh, isolation, end_caps=end_caps)
@@ -640,27 +653,44 @@ def end_cap_errors(mesh: ControlMesh, isolation: int, end_caps: str) -> tuple[fl
     faces, subs, uv, centre = _corner_locations(mesh, level)
     found = find_cells(table.irregular_domains, table.irregular_faces, table.irregular_subfaces, faces, subs, centre)
     inside = np.flatnonzero(found >= 0)
-    local = local_parameters(table.irregular_domains[found[inside]], uv[inside])
-    points, du, dv = table.evaluate(mesh.positions, "irregular", found[inside], local[:, 0], local[:, 1])
+    patches, target = found[inside], exact[inside]
+    local = local_parameters(table.irregular_domains[patches], uv[inside])
     size = np.ptp(mesh.positions, axis=0).max()
-    distance = np.linalg.norm(points - exact[inside], axis=1).max() / size
+    point, _, _ = table.evaluate(mesh.positions, "irregular", patches, local[:, 0], local[:, 1])
+    same_uv = np.linalg.norm(point - target, axis=1).max() / size
+    u, v = local[:, 0].copy(), local[:, 1].copy()
+    for _ in range(12):
+        point, du, dv = table.evaluate(mesh.positions, "irregular", patches, u, v)
+        r = target - point
+        a, b, c = (du * du).sum(1), (du * dv).sum(1), (dv * dv).sum(1)
+        ru, rv = (du * r).sum(1), (dv * r).sum(1)
+        determinant = a * c - b * b
+        u = np.clip(u + (c * ru - b * rv) / determinant, 0, 1)
+        v = np.clip(v + (a * rv - b * ru) / determinant, 0, 1)
+    point, du, dv = table.evaluate(mesh.positions, "irregular", patches, u, v)
+    surface = np.linalg.norm(point - target, axis=1).max() / size  # clipped at a cap's edge: an upper bound
     normal = np.cross(du, dv)
-    angle = max(degrees_between(a, b) for a, b in zip(normal, exact_normal[inside]))
-    return distance, angle
+    degrees = max(degrees_between(a, b) for a, b in zip(normal, exact_normal[inside]))
+    return {"same_uv": same_uv, "surface": surface, "degrees": degrees}
 
 
-@pytest.mark.parametrize("make", [cube, triangle_and_pentagon], ids=["valence 3", "valences 3 and 5"])
-def test_gregory_end_caps_follow_the_limit_surface_near_extraordinary_vertices(make):
-    """Near extraordinary vertices at isolation 3 Gregory end caps stay within
-    0.5% of the model's size of the exact limit (OpenSubdiv's construction,
-    which they equal, gives no more) with normals within half a degree;
-    bilinear end caps miss the normals by degrees."""
-    gregory = end_cap_errors(make(), 3, "gregory")
-    bspline = end_cap_errors(make(), 3, "bspline")
-    bilinear = end_cap_errors(make(), 3, "bilinear")
-    assert gregory[0] < 5e-3 and gregory[1] < 0.5, gregory
-    assert bspline[0] < 5e-3 and bspline[1] < 1.0, bspline
-    assert bilinear[1] > 1.0 and gregory[1] < bilinear[1] / 4, (gregory, bilinear)
+@pytest.mark.parametrize("make,isolation", [(cube, 3), (triangle_and_pentagon, 3), (lambda: prism(6), 4)],
+                         ids=["valence 3", "valences 3 and 5", "valence 6"])
+def test_gregory_end_caps_follow_the_limit_surface_near_extraordinary_vertices(make, isolation):
+    """Gregory end caps lie within 1e-4 of the model's size of the exact limit
+    surface, normals within a degree (at isolation 3 around these valence-3
+    and -5 vertices, at isolation 4 around valence 6; docs/subdivision.md
+    has the table by valence and level). Their parameterization
+    is not the limit's: at the same (u, v) they are up to 0.6% apart, as
+    OpenSubdiv's construction, which they equal, is. OpenSubdiv's B-spline
+    fit is as close; bilinear end caps miss by 1e-3 and by degrees."""
+    gregory = end_cap_errors(make(), isolation, "gregory")
+    bspline = end_cap_errors(make(), isolation, "bspline")
+    bilinear = end_cap_errors(make(), isolation, "bilinear")
+    assert gregory["surface"] < 1e-4 and gregory["degrees"] < 1.0, gregory
+    assert bspline["surface"] < 1e-4 and bspline["degrees"] < 1.0, bspline
+    assert gregory["same_uv"] < 6e-3, gregory
+    assert bilinear["surface"] > 1e-3 and bilinear["degrees"] > 1.0, bilinear
 
 
 def test_locate_finds_the_patch_holding_every_point():

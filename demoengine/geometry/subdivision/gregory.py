@@ -118,8 +118,8 @@ def _interior_weights(n: int, at: int):
     def along(edge):  # the tangent turned so that its largest weight is on ring edge ``edge``
         rotated = np.zeros(width)
         rotated[1:] = np.roll(tangent[1:], 2 * edge)
-        return p + rotated
-    return p, along(at), along((at + 1) % n)
+        return (p + rotated).tolist()
+    return p.tolist(), along(at), along((at + 1) % n)
 
 
 @lru_cache(maxsize=None)
@@ -145,19 +145,19 @@ def _boundary_weights(valence: int, at: int):
         if edge in (0, faces):  # along the boundary: two weights
             point = np.zeros(width)
             point[0], point[1 if edge == 0 else last] = 2.0 / 3.0, 1.0 / 3.0
-            return point
+            return point.tolist()
         angle = theta * edge
         point = tangent * math.sin(angle) + p
         point[1] += math.cos(angle) / 6.0
         point[last] -= math.cos(angle) / 6.0
-        return point
-    return p, towards(at), towards(at + 1)
+        return point.tolist()
+    return p.tolist(), towards(at), towards(at + 1)
 
 
 def gregory_points(level: Level, faces: np.ndarray) -> sparse.csr_matrix:
     """(20 F, level vertices) Gregory points of quad ``faces``, OpenSubdiv's order."""
     rules = vertex_rules(level, level.edge_sharpness, level.vertex_sharpness)
-    sizes, cols, vals = [], [], []
+    sizes, cols, vals = [], [], []  # per point: its size; all points' vertices and weights, flat
     for number, face in enumerate(np.asarray(faces)):
         corners = [_Corner(level, rules, int(face), k) for k in range(4)]
         quad = [c.vertex for c in corners]
@@ -170,24 +170,29 @@ def gregory_points(level: Level, faces: np.ndarray) -> sparse.csr_matrix:
             for j in range(5):
                 vertices, weights = points[k][j]
                 sizes.append(len(vertices))
-                cols.append(vertices)
-                vals.append(weights)
+                cols += vertices
+                vals += weights
     if not sizes:
         return sparse.csr_matrix((0, level.vertex_count))
     # Repeated vertices within a point (combinations of combinations) are summed by the conversion.
     rows = np.repeat(np.arange(len(sizes)), sizes)  # points in order: 20 a face, 5 a corner
-    return sparse.coo_matrix((np.concatenate(vals), (rows, np.concatenate(cols))),
+    return sparse.coo_matrix((np.array(vals), (rows, np.array(cols, dtype=np.int64))),
                              shape=(20 * len(faces), level.vertex_count)).tocsr()
 
 
-def _point(vertices, weights) -> tuple[np.ndarray, np.ndarray]:
-    return np.asarray(vertices, dtype=np.int64), np.asarray(weights, dtype=np.float64)
+def _point(vertices, weights) -> tuple[list, list]:
+    """A point as (vertices, weights), plain lists: the points are small, and
+    NumPy's per-call cost would dominate building them."""
+    return list(vertices), list(weights)
 
 
-def _sum(*terms) -> tuple[np.ndarray, np.ndarray]:
+def _sum(*terms) -> tuple[list, list]:
     """A combination of points given as (coefficient, (vertices, weights))."""
-    return (np.concatenate([point[0] for _, point in terms]),
-            np.concatenate([coefficient * point[1] for coefficient, point in terms]))
+    vertices, weights = [], []
+    for coefficient, (v, w) in terms:
+        vertices += v
+        weights += [coefficient * x for x in w]
+    return vertices, weights
 
 
 def _edge_points(c: _Corner, quad: list[int], k: int):
@@ -204,7 +209,7 @@ def _edge_points(c: _Corner, quad: list[int], k: int):
         return (_point([c.vertex, following, previous], [4.0 / 6.0, 1.0 / 6.0, 1.0 / 6.0]),
                 _point([c.vertex, following], [2.0 / 3.0, 1.0 / 3.0]),
                 _point([c.vertex, previous], [2.0 / 3.0, 1.0 / 3.0]))
-    vertices = np.asarray([c.vertex] + c.ring, dtype=np.int64)
+    vertices = [c.vertex] + c.ring
     return tuple((vertices, w) for w in weights)
 
 

@@ -24,6 +24,7 @@ patches are those a uniform refinement would select.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 from scipy import sparse
@@ -52,9 +53,8 @@ class PatchTable:
     as ``end_caps`` says: 20 a patch for "gregory" (OpenSubdiv's Gregory
     basis order, see :mod:`~demoengine.geometry.subdivision.gregory`), 16 for
     "bspline" (ordered as the regular patches'), 4 for "bilinear" (the
-    corners' limit positions). ``corner_position`` and
-    ``corner_tangent_u`` / ``_v`` are the exact limit stencils at the 4
-    corners of each end cap. For either kind,
+    corners' limit positions). :attr:`corner_limits` gives the exact limit
+    stencils at the 4 corners of each end cap. For either kind,
     ``*_faces`` is the control face it lies in, ``*_levels`` the refinement
     level it was made at, and ``*_domains`` the (2, 3) affine map from the
     patch's (u, v, 1) to the control face's parameters (for a control face
@@ -75,11 +75,19 @@ class PatchTable:
     regular_transition: np.ndarray = field(default_factory=lambda: np.zeros(0, np.uint8))
     irregular_boundary: np.ndarray = field(default_factory=lambda: np.zeros(0, np.uint8))
     end_caps: str = "gregory"
-    corner_position: sparse.csr_matrix | None = None
-    corner_tangent_u: sparse.csr_matrix | None = None
-    corner_tangent_v: sparse.csr_matrix | None = None
+    end_cap_source: tuple | None = field(default=None, repr=False, compare=False)
     face_counts: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     face_offsets: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+
+    @cached_property
+    def corner_limits(self) -> tuple[sparse.csr_matrix, sparse.csr_matrix, sparse.csr_matrix]:
+        """(position, d/du, d/dv) exact limit stencils (4 F, control vertices)
+        at the corners of the end caps, each taken on its end cap's side of a
+        crease. Made when first asked for (only exact limit stencils and
+        bilinear end caps need them), from the isolation level's piece kept
+        in ``end_cap_source``."""
+        level, stencils, faces, method = self.end_cap_source
+        return _corner_limits(level, stencils, faces, method)
 
     @property
     def patch_counts(self) -> tuple[int, int]:
@@ -487,14 +495,8 @@ def _assemble(mesh: ControlMesh, parts: list[dict], end: Region, rest: np.ndarra
     if len(faces) and np.any(level.face_counts[faces] != 4):  # isolation 0 keeps polygons: none of them a patch
         raise ConfigError("an isolation level of 0 leaves faces that are not quads without patches",
                           hint="use isolation 1 or more for meshes with triangles or polygons")
-    corners = level.corner_vertex[level.face_offsets[faces][:, None] + np.arange(4)]
-    if len(faces):
-        position, tangent_u, tangent_v = limit_stencils_at(level, end.stencils, corners.ravel(), mesh.crease_method,
-                                                           np.repeat(faces, 4))  # each corner on its end cap's side
-    else:
-        position = tangent_u = tangent_v = sparse.csr_matrix((0, V))
     if end_caps == "bilinear":
-        caps = position.tocsr()
+        caps = _corner_limits(level, end.stencils, faces, mesh.crease_method)[0]
     else:
         caps = (gregory_points(level, faces) @ end.stencils).tocsr() if len(faces) else sparse.csr_matrix((0, V))
         if end_caps == "bspline":
@@ -510,6 +512,14 @@ def _assemble(mesh: ControlMesh, parts: list[dict], end: Region, rest: np.ndarra
         np.full(len(faces), end.depth), end.domains[rest], isolation,
         regular_boundary=join("boundary", np.zeros(0, np.uint8)),
         regular_transition=join("transition", np.zeros(0, np.uint8)),
-        irregular_boundary=_boundary_masks(level, faces), end_caps=end_caps, corner_position=position.tocsr(),
-        corner_tangent_u=tangent_u.tocsr(), corner_tangent_v=tangent_v.tocsr(),
-        face_counts=mesh.base.face_counts, face_offsets=mesh.base.face_offsets)
+        irregular_boundary=_boundary_masks(level, faces), end_caps=end_caps,
+        end_cap_source=(level, end.stencils, faces, mesh.crease_method), face_counts=mesh.base.face_counts, face_offsets=mesh.base.face_offsets)
+
+
+def _corner_limits(level: Level, stencils: sparse.csr_matrix, faces: np.ndarray, method: str):
+    """Exact limit stencils at the 4 corners of quad ``faces`` of a piece, each on its face's side."""
+    if not len(faces):
+        empty = sparse.csr_matrix((0, stencils.shape[1]))
+        return empty, empty, empty
+    corners = level.corner_vertex[level.face_offsets[faces][:, None] + np.arange(4)]
+    return limit_stencils_at(level, stencils, corners.ravel(), method, np.repeat(faces, 4))

@@ -61,12 +61,14 @@ class Level:
         self.corner_next = self.face_offsets[self.corner_face] + (position + 1) % counts[self.corner_face]
         self.corner_prev = self.face_offsets[self.corner_face] + (position - 1) % counts[self.corner_face]
         self._build_edges()
+        self._rings = None
         if checked:
             self._check_manifold()
         else:  # a piece cut from a checked level (feature-adaptive refinement): bow-ties at the cut are fine
             self.vertex_used = np.bincount(verts, minlength=self.vertex_count) > 0
         self._build_sharpness(crease_edges, crease_sharpness, vertex_sharpness)
-        self._rings = None
+        if checked:
+            self._check_fans()
 
     @classmethod
     def refined(cls, parent: "Level", half_sharpness: np.ndarray, vertex_sharpness: np.ndarray) -> "Level":
@@ -185,8 +187,24 @@ class Level:
             a, b = self.edges[two[np.flatnonzero(same)[0]]]
             raise TopologyError(f"the two faces at edge ({a}, {b}) wind the same way round it",
                                 hint="flip one of them so that every face winds counter-clockwise from outside")
-        # A vertex whose faces form more than one fan (a bow-tie): count the fans
-        # by joining the corners at each vertex that share an edge there.
+        used = np.zeros(self.vertex_count, dtype=bool)
+        used[self.corner_vertex] = True
+        self.vertex_used = used
+
+    def _check_fans(self) -> None:
+        """Refuse a vertex whose faces form more than one fan (a bow-tie): its ring, walked from one corner
+        across the edges its faces share, misses some of its faces. Where the sheets of a non-manifold edge
+        meet that is allowed."""
+        on_many = np.zeros(self.vertex_count, dtype=bool)
+        on_many[self.edges[self.edge_face_count > 2].ravel()] = True
+        bowtie = np.flatnonzero((self.rings().face_count < self.vertex_face_count) & ~on_many)
+        if len(bowtie):
+            raise TopologyError(f"vertex {bowtie[0]} joins {self._fan_count(bowtie[0])} separate fans of faces "
+                                "(a bow-tie)", hint="give each fan its own copy of the vertex")
+
+    def _fan_count(self, vertex: int) -> int:
+        """How many fans of faces meet at ``vertex``: its corners joined where two of its faces share an edge."""
+        two = np.flatnonzero(self.edge_face_count == 2)
         owner0, owner1 = self.edge_owner[two, 0], self.edge_owner[two, 1]
         # At an edge's start vertex, its owner corner meets the other face's corner at that vertex,
         # which is the next corner after the other owner.
@@ -195,17 +213,7 @@ class Level:
         corners = len(self.corner_vertex)
         graph = coo_matrix((np.ones(len(join_a)), (join_a, join_b)), shape=(corners, corners))
         _, label = connected_components(graph, directed=False)
-        pairs = np.unique(self.corner_vertex * corners + label)  # one key per (vertex, fan)
-        fans = np.bincount(pairs // corners, minlength=self.vertex_count)
-        on_many = np.zeros(self.vertex_count, dtype=bool)
-        on_many[self.edges[many].ravel()] = True  # the sheets of a non-manifold edge meet in its vertices
-        bowtie = np.flatnonzero((fans > 1) & ~on_many)
-        if len(bowtie):
-            raise TopologyError(f"vertex {bowtie[0]} joins {fans[bowtie[0]]} separate fans of faces (a bow-tie)",
-                                hint="give each fan its own copy of the vertex")
-        used = np.zeros(self.vertex_count, dtype=bool)
-        used[self.corner_vertex] = True
-        self.vertex_used = used
+        return len(np.unique(label[self.corner_vertex == vertex]))
 
     # -- sharpness --------------------------------------------------------------------
     def _build_sharpness(self, crease_edges, crease_sharpness, vertex_sharpness) -> None:

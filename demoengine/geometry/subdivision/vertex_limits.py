@@ -180,8 +180,8 @@ def _end_cap_corners(table: PatchTable, faces, subs, inside: np.ndarray, points:
 def _mask_entries(table: PatchTable, rows: np.ndarray, corners: np.ndarray):
     """Entries of the exact limit masks the patch table keeps at end-cap corners,
     on the union of the three stencils' vertices (absent weights as zeros)."""
-    parts = [m[corners].tocoo() for m in (table.corner_position, table.corner_tangent_u, table.corner_tangent_v)]
-    width = table.corner_position.shape[1]
+    parts = [m[corners].tocoo() for m in table.corner_limits]
+    width = parts[0].shape[1]
     keys = np.concatenate([p.row.astype(np.int64) * width + p.col for p in parts])
     union, slot = np.unique(keys, return_inverse=True)
     weights = np.zeros((len(union), 3))
