@@ -20,7 +20,7 @@ from .shader_source import Diagnostic, ExpandedSource, ShaderLibrary, normalize_
 
 #: Stage names in pipeline order, and moderngl's keyword for each.
 STAGES = ("vertex", "tess_control", "tess_evaluation", "geometry", "fragment")
-_MODERNGL_STAGE = {s: f"{s}_shader" for s in STAGES}
+_MODERNGL_STAGE = {s: f"{s}_shader" for s in (*STAGES, "compute")}
 
 
 @dataclass(frozen=True)
@@ -324,6 +324,18 @@ class ProgramCache:
         sources = {stage: self.library.expand(name, defines_map) for stage, name in key.stages}
         program = Program(self.device, sources, label=key.label)
         self._programs[key] = program
+        return program
+
+    def compute(self, file: str | Path, defines: Mapping[str, object] | None = None):
+        """The :class:`~demoengine.gpu.compute.ComputeProgram` for a compute file and defines, compiled once."""
+        from .compute import ComputeProgram
+        key = ProgramKey((("compute", str(file)),), normalize_defines(defines))
+        program = self._programs.get(key)
+        if program is not None:
+            self.hits += 1
+            return program
+        self.misses += 1
+        program = self._programs[key] = ComputeProgram(self.device, str(file), dict(key.defines))
         return program
 
     def __len__(self) -> int:

@@ -133,11 +133,24 @@ class Texture:
         if state.compare is not None or self.format.depth:
             tex.compare_func = state.compare or ""
 
-    def build_mipmaps(self) -> None:
-        """Make the full mip chain from level 0 (each level a 2x2 box filter of
-        the one above, in linear space for sRGB formats)."""
-        self._tex.build_mipmaps()
-        self.levels = 1 + int(np.log2(max(self._extent)))
+    def build_mipmaps(self, levels: int | None = None) -> None:
+        """Make the mip chain from level 0 (each level a 2x2 box filter of the
+        one above, in linear space for sRGB formats): all of it, or its first
+        ``levels`` levels (which a compute stage may then overwrite, as the
+        prefiltered environment's roughness levels are)."""
+        full = 1 + int(np.log2(max(self._extent)))
+        count = full if levels is None else int(levels)
+        if not 1 <= count <= full:
+            raise ConfigError(f"{count} mip levels for a texture of {max(self._extent)} texels a side",
+                              hint=f"give 1 to {full}")
+        self._tex.build_mipmaps(0, count - 1)
+        self.levels = count
+
+    def bind_image(self, unit: int, level: int = 0, *, read: bool = False, write: bool = True) -> None:
+        """Bind mip ``level`` (every face or layer of it) to image unit ``unit`` for a compute stage."""
+        if not 0 <= level < self.levels:
+            raise ConfigError(f"texture {self.label!r} has {self.levels} mip levels, not {level + 1}")
+        self._tex.bind_to_image(unit, read=read, write=write, level=level)
 
     def use(self, unit: int) -> None:
         """Bind to a texture unit."""
@@ -398,9 +411,14 @@ class TextureCube(Texture):
             faces = np.clip(np.rint(faces), 0, 255).astype(np.uint8)
         return cls.from_faces(device, faces, format=format, mipmaps=mipmaps, label=label)
 
-    def read(self, face: int | str) -> np.ndarray:
-        """One face, top row first; ``face`` is an index or ``"+x"``..."""
+    def read(self, face: int | str, level: int = 0) -> np.ndarray:
+        """One face of mip ``level``, top row first; ``face`` is an index or
+        ``"+x"``... Levels below the first come back as float32 RGBA, through
+        a compute stage (:func:`~demoengine.gpu.compute.read_cube_level`)."""
         index = CUBE_FACES.index(face) if isinstance(face, str) else int(face)
+        if level:
+            from .compute import read_cube_level
+            return read_cube_level(self, index, level)
         raw = np.frombuffer(self._tex.read(index), dtype=self.format.numpy)
         data = raw.reshape(self.size, self.size, self.format.components)
         return np.ascontiguousarray(data[..., 0] if self.format.components == 1 else data)

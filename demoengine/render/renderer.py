@@ -34,6 +34,7 @@ from .post import PostChain, PostContext
 from .queue import plan_batches, sort_draws
 from .resources import GpuResources, RenderWarning, morph_attributes
 from .shadow_fit import directional_shadow_matrix, spot_shadow_matrix, view_slice_corners
+from .environment import EnvironmentCache, pack_environment
 from .uniforms import LIGHT_KIND_CODES, MAX_LIGHTS, MAX_SHADOWS, pack_frame, pack_lights
 from .variants import ATTRIBUTE_DEFINES, JOINT_TEXELS_PER_ROW, ProgramVariants, Variant
 from .view import View
@@ -41,6 +42,9 @@ from .view import View
 _CUBE = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=np.float64)
 #: Slope-scaled and constant depth offset of shadow-map draws, against acne.
 SHADOW_POLYGON_OFFSET = (2.0, 4.0)
+#: The frame's sampler uniforms a colour program may read: shadow maps and the environment's maps.
+FRAME_TEXTURES = ("u_shadow_maps", "u_env_specular", "u_env_irradiance", "u_env_hilight", "u_env_brdf",
+                  "u_env_normalization")
 #: Morph weights this small are left out of a draw's active targets.
 MORPH_WEIGHT_EPSILON = 1e-6
 
@@ -62,7 +66,7 @@ class _GroupState:
         self.program_id = program_id
         self.state = state
         self.textures = textures  # (sampler uniform, texture slot) the program reads
-        self.frame_textures = frame_textures  # whether it reads the frame's shadow maps
+        self.frame_textures = frame_textures  # the frame's sampler uniforms it reads (FRAME_TEXTURES)
         self.draw = None
         self.draw_key = None
         self.single: _GroupState | None = None
@@ -111,7 +115,8 @@ class Renderer:
         self._joints: Texture2D | None = None
         self._bindings = {name: device.state.block_binding(name)
                           for name in ("Frame", "Lights", "Instances", "SurfaceParams", "Deform")}
-        # Per draw list: (its grouping, {(pass kind, light kinds, shadows, sRGB): _PassTables}).
+        self.environments = EnvironmentCache(device)
+        # Per draw list: (its grouping, {(pass kind, light kinds, shadows, sRGB, environment): _PassTables}).
         self._tables: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
         self._params_for: tuple | None = None
         self._params_offsets = np.zeros(0, dtype=np.int64)
@@ -206,7 +211,7 @@ class Renderer:
             frame = Frame(None, size, draw_list, np.eye(4), np.eye(4), np.eye(4), none, none, [], [], FrameStats(),
                           self._deformation(draw_list))
             block = pack_frame(np.eye(4), np.eye(4), np.zeros(3), 1.0, (0, 0, 0), (0, 0, 0), 0.0, size)
-            self._execute(frame, "capture", np.array([row]), np.zeros(1), block, srgb=False, shadow_maps=())
+            self._execute(frame, "capture", np.array([row]), np.zeros(1), block, srgb=False)
             attachments = [target.read(i).reshape(-1, 4)[:count] for i in range(3)]
         finally:
             target.release()
@@ -256,7 +261,7 @@ class Renderer:
     def release(self) -> None:
         """Free the renderer's GPU objects (programs stay in the device's cache)."""
         for resource in (self._frame_block, self._lights_block, self._instances, self._params, self._deform,
-                         self.post, self.resources):
+                         self.post, self.resources, self.environments):
             resource.release()
         for target in [self._hdr, self._image_target, self._joints, *self._shadow_targets.values()]:
             if target is not None:
@@ -429,7 +434,7 @@ class Renderer:
         camera = frame.camera_world[:3, 3]
         block = pack_frame(np.eye(4), job.matrix, camera, frame.view.exposure, (0, 0, 0), (0, 0, 0), frame.view.time,
                            (size, size))
-        self._execute(frame, "depth", draws, depth, block, srgb=False, shadow_maps=())
+        self._execute(frame, "depth", draws, depth, block, srgb=False)
         frame.stats.shadow_maps += 1
         return ShadowJob(job.light, job.matrix, job.normal_offset, target.depth_texture)
 
@@ -460,21 +465,29 @@ class Renderer:
         ambient = view.ambient
         block = pack_frame(view_matrix, projection, camera_world[:3, 3], view.exposure, ambient.sky_color,
                            ambient.ground_color, view.time, frame.size)
+        environment = view.environment
+        textures = {"u_shadow_maps": [job.map for job in frame.shadows]}
+        if environment is not None:
+            textures.update(self.environments.frame_textures(environment))
         self._lights_block.orphan()
-        self._lights_block.write(pack_lights(frame.lights, [(j.matrix, j.light, j.normal_offset)
-                                                            for j in frame.shadows]))
+        self._lights_block.write(pack_lights(
+            frame.lights, [(j.matrix, j.light, j.normal_offset) for j in frame.shadows],
+            pack_environment(environment, self.environments.maps(environment) if environment else None)))
         self._lights_block.bind_to_uniform_block(self._bindings["Lights"])
-        self._execute(frame, "color", draws, depth, block, srgb=srgb,
-                      shadow_maps=[job.map for job in frame.shadows])
+        self._execute(frame, "color", draws, depth, block, srgb=srgb, frame_textures=textures)
 
     def _execute(self, frame: Frame, kind: str, draws: np.ndarray, depth: np.ndarray, frame_block: bytes, *,
-                 srgb: bool, shadow_maps) -> None:
-        """Sort, batch, upload and submit one pass's draws (the bound target is drawn into)."""
+                 srgb: bool, frame_textures: dict | None = None) -> None:
+        """Sort, batch, upload and submit one pass's draws (the bound target is drawn into).
+        ``frame_textures``: the frame's textures by sampler uniform (shadow maps, the environment's maps)."""
         stats = frame.stats
         stats.passes += 1
         draw_list = frame.draw_list
+        frame_textures = frame_textures or {}
         lights = tuple(LIGHT_KIND_CODES[light.kind] for light, _, _ in frame.lights) if kind == "color" else ()
-        tables = self._pass_tables(draw_list, kind, lights, len(shadow_maps), srgb)
+        environment = kind == "color" and "u_env_specular" in frame_textures
+        tables = self._pass_tables(draw_list, kind, lights, len(frame_textures.get("u_shadow_maps", ())), srgb,
+                                   environment)
         groups = draw_list.group_of[draws]
         order = draws[sort_draws(tables.pass_index[groups], tables.program_id[groups], groups, depth)]
         strides = tables.strides
@@ -497,7 +510,7 @@ class Renderer:
         block_bytes = tables.capacities * strides
         previous = program = None
         draw = None
-        shadows_bound: set[int] = set()
+        frame_bound: set[int] = set()
         for g, offset, count in zip(plan.group.tolist(), plan.offset.tolist(), plan.count.tolist()):
             form = g if count > 1 else -1 - g
             if form != previous:
@@ -508,10 +521,11 @@ class Renderer:
                 if st.program is not program:
                     program = st.program
                     stats.program_binds += 1
-                    if st.frame_textures and id(program) not in shadows_bound:
-                        shadows_bound.add(id(program))
-                        for index, shadow_map in enumerate(shadow_maps):
-                            program.bind_texture("u_shadow_maps", shadow_map, index=index)
+                    if st.frame_textures and id(program) not in frame_bound:
+                        frame_bound.add(id(program))
+                        for uniform in st.frame_textures:
+                            for index, texture in enumerate(frame_textures.get(uniform, ())):
+                                program.bind_texture(uniform, texture, index=index)
                 state.apply(st.state)
                 bind_params(params_binding, int(offsets[g]), group.layout.block_size)
                 if group.deformer is not None:
@@ -577,19 +591,21 @@ class Renderer:
         self._params.write(payload)
 
     # -- the renderer's tables per group ------------------------------------------------------
-    def _pass_tables(self, draw_list: DrawList, kind: str, lights: tuple, shadows: int, srgb: bool) -> _PassTables:
+    def _pass_tables(self, draw_list: DrawList, kind: str, lights: tuple, shadows: int, srgb: bool,
+                     environment: bool = False) -> _PassTables:
         """The group states of a draw list for one kind of pass (made again when its groups are)."""
         held = self._tables.get(draw_list)
         if held is None or held[0] != draw_list.grouping:
             held = self._tables[draw_list] = (draw_list.grouping, {})
-        key = (kind, lights, shadows, srgb)
+        key = (kind, lights, shadows, srgb, environment)
         tables = held[1].get(key)
         if tables is None:
-            states = [self._group_state(g, kind, lights, shadows, srgb) for g in draw_list.groups]
+            states = [self._group_state(g, kind, lights, shadows, srgb, environment) for g in draw_list.groups]
             tables = held[1][key] = _PassTables(states, draw_list, self.variants)
         return tables
 
-    def _group_state(self, group, kind: str, lights: tuple, shadows: int, srgb: bool) -> _GroupState:
+    def _group_state(self, group, kind: str, lights: tuple, shadows: int, srgb: bool,
+                     environment: bool = False) -> _GroupState:
         material, primitive, surface, layout = group.material, group.primitive, group.surface, group.layout
         deform = _deform_axes(group)
         attributes = frozenset(a for a in primitive.attributes if a in ATTRIBUTE_DEFINES)
@@ -608,7 +624,7 @@ class Renderer:
             program = self.variants.program(variant, None, None)
             state = self._pipeline(depth_test=False, depth_write=False, cull="none")
             program_id = self._program_ids.setdefault(id(program), len(self._program_ids))
-            return _GroupState(variant, None, None, program, program_id, state, [], False, mode="points")
+            return _GroupState(variant, None, None, program, program_id, state, [], (), mode="points")
         if kind == "depth":
             masked = material.alpha_mode != "opaque"  # blended casters cast where alpha reaches the cutoff
             variant = Variant("depth", surface.name if masked else None, attributes if masked else frozenset(),
@@ -620,7 +636,7 @@ class Renderer:
             blended = material.alpha_mode == "blend"
             variant = Variant("color", surface.name, attributes, layout.slot_count, tuple(textures),
                               material.alpha_mode, material.double_sided, lights if surface.lit else (),
-                              shadows if surface.lit else 0, **deform)
+                              shadows if surface.lit else 0, environment=environment and surface.lit, **deform)
             state = self._pipeline(cull="none" if material.double_sided else surface.cull,
                                    blend=surface.blend if blended else "opaque",
                                    depth_write=surface.depth_write and not blended, depth_test=surface.depth_test,
@@ -629,8 +645,9 @@ class Renderer:
             program = self.variants.program(variant, surface, layout)
         bound = [(f"u_{name}", name) for name, _ in variant.textures if program.has(f"u_{name}")]
         program_id = self._program_ids.setdefault(id(program), len(self._program_ids))
+        frame_textures = tuple(name for name in FRAME_TEXTURES if program.has(name))
         return _GroupState(variant, surface if variant.surface else None, layout if variant.surface else None, program,
-                           program_id, state, bound, program.has("u_shadow_maps"))
+                           program_id, state, bound, frame_textures)
 
     def _single_form(self, st: _GroupState) -> _GroupState:
         """The group state for batches of one instance, made when first needed."""

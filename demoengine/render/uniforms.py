@@ -43,13 +43,18 @@ def spot_scale_offset(inner: float, outer: float) -> tuple[float, float]:
     return scale, -math.cos(outer) * scale
 
 
-def pack_lights(lights, shadows) -> bytes:
+def pack_lights(lights, shadows, environment: np.ndarray | None = None) -> bytes:
     """The ``Lights`` block. ``lights``: (Light, world position, direction the
     light travels) for up to MAX_LIGHTS lights, those with shadow maps first;
     ``shadows``: (world-to-shadow-clip matrix, Light, normal offset) of each
-    shadowed light, in the same order, up to MAX_SHADOWS. The lights' kinds
-    are compiled into the program (LIGHT_KIND_CODES)."""
-    data = np.zeros(16 * MAX_LIGHTS + 16 * MAX_SHADOWS + 4 * MAX_SHADOWS, dtype=np.float32)
+    shadowed light, in the same order, up to MAX_SHADOWS; ``environment``:
+    the 40 floats of :func:`~demoengine.render.environment.pack_environment`
+    (zeros without one). The lights' kinds are compiled into the program
+    (LIGHT_KIND_CODES)."""
+    environment_start = 16 * MAX_LIGHTS + 16 * MAX_SHADOWS + 4 * MAX_SHADOWS
+    data = np.zeros(environment_start + 40, dtype=np.float32)
+    if environment is not None:
+        data[environment_start:] = environment
     for i, (light, position, direction) in enumerate(lights):
         base = 16 * i
         data[base:base + 3] = position

@@ -8,8 +8,8 @@ the vertex features (attributes present, per-instance parameter slots,
 instanced or a single instance, and the deformers: morph targets and
 skinning influences), the texture slots
 filled and their texture coordinate sets, the alpha mode, sidedness, and,
-for lit surfaces in the colour pass, the lights' kinds and the shadow
-count as compile-time constants. The vertex stage is the same file for every pass,
+for lit surfaces in the colour pass, the lights' kinds, the shadow
+count and whether an environment lights them, as compile-time constants. The vertex stage is the same file for every pass,
 so every pass runs the same deformation.
 """
 
@@ -50,6 +50,7 @@ class Variant:
     morph_attributes: tuple = ()  # what the targets move, in layer order: POSITION, NORMAL, TANGENT
     skin_influences: int = 0  # joints per vertex: 0, 4 or 8
     instanced: bool = True
+    environment: bool = False  # lit by the view's environment (image-based lighting)
 
     def __post_init__(self):
         if self.pass_kind not in PASS_KINDS:
@@ -81,6 +82,7 @@ class Variant:
         if self.skin_influences:
             defines["JOINT_TEXELS_PER_ROW"] = JOINT_TEXELS_PER_ROW
         defines["PASS_CAPTURE"] = self.pass_kind == "capture"
+        defines["HAS_ENVIRONMENT"] = self.environment
         return defines
 
 

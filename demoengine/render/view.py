@@ -6,7 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from ..errors import ConfigError
-from ..scene import Node, Scene
+from ..scene import Environment, Node, Scene
 from ..params import check_fields, param_field
 from .options import AmbientOptions, ShadowOptions
 
@@ -18,7 +18,8 @@ class View:
     ``camera`` is a node carrying a :class:`~demoengine.scene.camera.Camera`;
     ``viewport`` is (x, y, width, height) in pixels from the bottom-left, or
     None for the whole target; ``layers`` selects nodes by their layer mask;
-    ``post`` lists the post-processing passes (depth of field, colour
+    ``environment`` lights lit surfaces from every direction (image-based
+    lighting) in place of ``ambient``; ``post`` lists the post-processing passes (depth of field, colour
     matrices) in the order they run.
     """
 
@@ -28,6 +29,7 @@ class View:
     layers: int = 0xFFFFFFFF
     shadows: ShadowOptions = field(default_factory=ShadowOptions)
     ambient: AmbientOptions = field(default_factory=AmbientOptions)
+    environment: Environment | None = None  # image-based lighting in place of the ambient hemisphere
     background: tuple[float, float, float] = param_field("color3", (0.0, 0.0, 0.0), range=(0.0, 1e6),
                                                          doc="linear RGB behind everything")
     exposure: float = param_field("float", 1.0, range=(0.0, 1e6), doc="scale from scene radiance to display values")

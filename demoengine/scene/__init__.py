@@ -7,6 +7,7 @@ cameras, lights and animations are data the renderer reads.
 
 from .animation import Animation, AnimationSampler, Channel
 from .camera import Camera
+from .environment import Environment
 from .light import Light, ShadowSettings
 from .material import Material, Texture, TextureRef, TextureSampler
 from .mesh import MODES, Mesh, Primitive, Skin
@@ -15,6 +16,6 @@ from .scene import Scene
 from .subdivision import SubdivisionSurface
 from .versioned import Versioned
 
-__all__ = ["Animation", "AnimationSampler", "Camera", "Channel", "Light", "MODES", "Material", "Mesh", "Node",
+__all__ = ["Animation", "AnimationSampler", "Camera", "Channel", "Environment", "Light", "MODES", "Material", "Mesh", "Node",
            "Primitive", "Scene", "ShadowSettings", "Skin", "SubdivisionSurface", "Texture", "TextureRef", "TextureSampler",
            "Versioned"]

@@ -31,6 +31,8 @@ layout(std140) uniform Lights {
     Light u_lights[MAX_LIGHTS];
     mat4 u_shadow_matrices[MAX_SHADOWS];     // world to shadow clip space
     vec4 u_shadow_params[MAX_SHADOWS];       // x: samples; y: radius (texels); z: normal offset
+    vec4 u_env_sh[9];                        // the environment's diffuse polynomial (render/environment.glsl)
+    vec4 u_env_params;                       // x: intensity; y: last specular level; z, w: cos, sin of the turn
 };
 
 #if SHADOW_COUNT > 0

@@ -1,11 +1,14 @@
 #pragma once
 // Lambert diffuse plus an energy-normalized Blinn-Phong lobe,
 // (n + 8) / (8 pi) * specular * (N.H)^n, for every light, with shadows and
-// the ambient hemisphere; tangent-space normal mapping.
+// the ambient hemisphere or the view's environment (whose prefiltered cube
+// also gives the highlight's reflection, at the GGX roughness of the same
+// width, sqrt(2 / (n + 2))); tangent-space normal mapping.
 #include "render/frame.glsl"
 #include "render/normal_map.glsl"
 #include "render/direct_light.glsl"
 #include "lib/brdf.glsl"
+#include "render/environment.glsl"
 
 vec4 g_albedo;
 
@@ -26,5 +29,9 @@ vec3 surface_shade() {
     vec3 n_geometric = geometric_normal();
     vec3 n = shading_normal(n_geometric);
     vec3 v = normalize(u_camera.xyz - v_world);
-    return g_albedo.rgb * ambient_radiance(n) + direct_light(v_world, n, n_geometric, v);
+    vec3 ambient = g_albedo.rgb * ambient_diffuse(n);
+#ifdef HAS_ENVIRONMENT
+    ambient += u_specular * environment_specular(reflect(-v, n), sqrt(sqrt(2.0 / (u_shininess + 2.0))));
+#endif
+    return ambient + direct_light(v_world, n, n_geometric, v);
 }

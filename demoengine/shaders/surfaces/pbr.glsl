@@ -1,12 +1,14 @@
 #pragma once
 // glTF 2.0 metallic-roughness. Direct light: (1 - F) * diffuse / pi + F * D * V
-// per light, with shadows. Ambient: the hemisphere, diffuse by the normal and
-// specular by the reflection vector through the analytic split-sum BRDF,
-// darkened by the occlusion map. Emission on top.
+// per light, with shadows. Ambient: the view's environment (SH diffuse, the
+// prefiltered specular cube and the split-sum table) or else the hemisphere
+// (through the analytic split-sum fit), darkened by the occlusion map.
+// Emission on top.
 #include "render/frame.glsl"
 #include "render/normal_map.glsl"
 #include "render/direct_light.glsl"
 #include "lib/brdf.glsl"
+#include "render/environment.glsl"
 
 vec4 g_base;
 vec3 g_diffuse_color;
@@ -48,8 +50,9 @@ vec3 surface_shade() {
     g_f0 = mix(vec3(0.04), g_base.rgb, metallic);
     vec3 color = direct_light(v_world, n, n_geometric, v);
 
-    vec2 env = env_brdf_approx(n_dot_v, roughness);
-    vec3 ambient = g_diffuse_color * ambient_radiance(n) + (g_f0 * env.x + env.y) * ambient_radiance(reflect(-v, n));
+    vec2 env = ambient_brdf(n_dot_v, roughness);
+    vec3 ambient = g_diffuse_color * ambient_diffuse(n) + (g_f0 * env.x + env.y) * ambient_specular(reflect(-v, n),
+                                                                                                   roughness);
     float occlusion = 1.0;
 #ifdef HAS_OCCLUSION_MAP
     occlusion = 1.0 + u_occlusion_strength *

@@ -1,0 +1,62 @@
+"""Procedural environments as radiance (linear RGB, W sr^-1 m^-2 in the
+engine's relative units) over unit directions, for image-based lighting
+without a file: a photographic studio (soft boxes over a dark cyclorama)
+and a clear sky (a gradient from horizon to zenith, a sun with its glow,
+and a ground below)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def _smooth_box(directions: np.ndarray, centre, right, up, half_width: float, half_height: float,
+                softness: float = 0.15) -> np.ndarray:
+    """1 inside a rectangle of angular half sizes (radians) around ``centre``,
+    falling to 0 over ``softness`` of its size; 0 behind it."""
+    centre = np.asarray(centre, float) / np.linalg.norm(centre)
+    right = np.asarray(right, float) / np.linalg.norm(right)
+    up = np.asarray(up, float) / np.linalg.norm(up)
+    forward = directions @ centre
+    x = np.arctan2(directions @ right, forward)
+    y = np.arctan2(directions @ up, forward)
+
+    def edge(value, half):
+        return np.clip((half - np.abs(value)) / (softness * half) + 0.5, 0.0, 1.0)
+    return np.where(forward > 0, edge(x, half_width) * edge(y, half_height), 0.0)
+
+
+def studio_radiance(directions: np.ndarray) -> np.ndarray:
+    """A studio: a key soft box above front left, a fill strip at the right,
+    a rim box behind, a faint top light, over a cyclorama dark grey above and
+    lighter grey below (radiance (..., 3))."""
+    d = np.asarray(directions, dtype=np.float64)
+    y = d[..., 1]
+    floor = np.where(y < 0, 0.10, 0.035 + 0.02 * y)[..., None] * np.array([1.0, 0.98, 0.95])
+    key = _smooth_box(d, (-0.6, 0.55, 0.6), (0.7, 0, 0.7), (0.35, 0.9, -0.35), 0.35, 0.25)
+    fill = _smooth_box(d, (1.0, 0.1, 0.35), (-0.33, 0, 0.94), (0, 1, 0), 0.08, 0.5)
+    rim = _smooth_box(d, (0.2, 0.35, -1.0), (1, 0, 0.2), (0, 1, 0.3), 0.3, 0.15)
+    top = _smooth_box(d, (0.0, 1.0, 0.0), (1, 0, 0), (0, 0, -1), 0.4, 0.4, softness=0.6)
+    return (floor + key[..., None] * np.array([9.0, 8.6, 8.0]) + fill[..., None] * np.array([2.6, 2.8, 3.0])
+            + rim[..., None] * np.array([6.0, 6.0, 6.0]) + top[..., None] * np.array([0.6, 0.6, 0.6]))
+
+
+def sky_radiance(directions: np.ndarray, sun_elevation: float = 35.0, sun_azimuth: float = 30.0) -> np.ndarray:
+    """A clear sky (radiance (..., 3)): blue at the zenith brightening to the
+    horizon, a sun of 2 degrees with a glow around it at ``sun_elevation``
+    above the horizon and ``sun_azimuth`` degrees from -Z towards +X, and a
+    ground of albedo 0.2 lit by them below the horizon."""
+    d = np.asarray(directions, dtype=np.float64)
+    elevation, azimuth = np.radians(sun_elevation), np.radians(sun_azimuth)
+    sun = np.array([np.cos(elevation) * np.sin(azimuth), np.sin(elevation), -np.cos(elevation) * np.cos(azimuth)])
+    y = d[..., 1]
+    up = np.clip(y, 0.0, 1.0)[..., None]
+    zenith, horizon = np.array([0.18, 0.32, 0.75]), np.array([0.75, 0.85, 1.0])
+    sky = horizon + (zenith - horizon) * np.sqrt(up)
+    cosine = np.clip(d @ sun, -1.0, 1.0)
+    angle = np.arccos(cosine)
+    glow = 0.6 * np.exp(-angle / 0.12)[..., None] * np.array([1.0, 0.9, 0.7])
+    disc = np.clip((np.radians(1.0) - angle) / np.radians(0.25) + 0.5, 0.0, 1.0)[..., None]
+    sky = sky + glow + disc * np.array([4000.0, 3700.0, 3300.0])
+    ground = np.array([0.2, 0.18, 0.15]) * (0.4 + 0.6 * max(np.sin(elevation), 0.0))
+    blend = np.clip(y / 0.02 + 0.5, 0.0, 1.0)[..., None]  # a soft horizon, one degree wide
+    return ground * (1 - blend) + sky * blend

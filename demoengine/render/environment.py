@@ -1,0 +1,192 @@
+"""Image-based lighting: what an :class:`~demoengine.scene.Environment` is
+baked into, once per environment and device, and how the frame's uniform
+block carries it.
+
+- ``source``: the environment's faces with their full mip chain, which the
+  filters read;
+- ``specular``: the split-sum prefiltered cube, one mip level per
+  roughness (level k is GGX at perceptual roughness k / (levels - 1)),
+  importance sampled on the GPU;
+- ``sh``: the nine spherical-harmonic coefficients of the radiance
+  (NumPy, exact over the texels), and ``irradiance``, a small cube made
+  from them: the radiance a white Lambertian surface facing each direction
+  reflects (irradiance / pi);
+- ``hilight``: the seed's pass-through light, the environment averaged over
+  a cosine-power lobe about each direction (indexed by the eye direction);
+- shared by every environment: the split-sum BRDF table and the seed's
+  normalization cube (each texel its direction, encoded as 0.5 d + 0.5).
+
+The bakes are compute stages (OpenGL 4.3).
+"""
+
+from __future__ import annotations
+
+import weakref
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..geometry.spherical_harmonics import irradiance_sh9, irradiance_weights, project_sh9
+from ..gpu import Device, SamplerState, Texture2D, TextureCube
+from ..gpu.compute import require_compute
+from ..gpu.cubemap import face_directions
+from ..scene import Environment
+
+#: Roughness levels of the specular cube (its mip levels, from its face size down).
+SPECULAR_LEVELS = 6
+SPECULAR_SIZE = 128
+IRRADIANCE_SIZE = 32
+HILIGHT_SIZE = 32
+#: The cosine power of the hilight lobe.
+HILIGHT_POWER = 4.0
+BRDF_LUT_SIZE = 64
+NORMALIZATION_SIZE = 32
+#: Importance samples per texel: the prefilter (per level) and the BRDF table.
+PREFILTER_SAMPLES = 64
+BRDF_SAMPLES = 8192
+
+
+@dataclass
+class EnvironmentMaps:
+    """The baked maps of one environment (see the module docstring)."""
+
+    source: TextureCube
+    specular: TextureCube
+    irradiance: TextureCube
+    hilight: TextureCube
+    sh: np.ndarray  # (9, 3) radiance coefficients
+
+    def release(self) -> None:
+        """Free the cube maps."""
+        for texture in (self.source, self.specular, self.irradiance, self.hilight):
+            texture.release()
+
+
+def _run_filter(device: Device, source: TextureCube, target: TextureCube, level: int, defines: dict,
+                **uniforms) -> None:
+    program = device.programs.compute("ibl/prefilter.comp.glsl", defines)
+    size = max(1, target.size >> level)
+    program.bind_texture("u_source", source)
+    program.bind_image(0, target, level)
+    program.set("u_size", size)
+    program.set("u_source_size", source.size)
+    program.set("u_samples", PREFILTER_SAMPLES)
+    for name, value in uniforms.items():
+        program.set(name, value)
+    groups = (size + 7) // 8
+    program.run(groups, groups, 6)
+
+
+def bake_environment(device: Device, environment: Environment) -> EnvironmentMaps:
+    """Bake ``environment`` on ``device``: the source cube and its mips, the
+    prefiltered specular levels, the SH coefficients and irradiance cube,
+    the hilight cube."""
+    require_compute(device, "baking an environment for image-based lighting")
+    faces = environment.faces
+    rgba = np.concatenate([faces, np.ones(faces.shape[:3] + (1,), np.float32)], axis=-1)
+    source = TextureCube.from_faces(device, rgba, format="rgba16f", label=f"{environment.name}-source")
+    source.build_mipmaps()
+    source.set_sampling(SamplerState(wrap="clamp"))
+    specular_size = min(SPECULAR_SIZE, environment.size)
+    levels = min(SPECULAR_LEVELS, 1 + int(np.log2(specular_size)))
+    specular = TextureCube(device, specular_size, "rgba16f", label=f"{environment.name}-specular")
+    specular.build_mipmaps(levels)
+    specular.set_sampling(SamplerState(wrap="clamp"))
+    for level in range(levels):
+        _run_filter(device, source, specular, level, {"LOBE_GGX": True},
+                    u_roughness=level / max(levels - 1, 1))
+    hilight = TextureCube(device, HILIGHT_SIZE, "rgba16f", label=f"{environment.name}-hilight")
+    _run_filter(device, source, hilight, 0, {"LOBE_COSINE_POWER": True}, u_power=HILIGHT_POWER)
+    hilight.set_sampling(SamplerState(mipmap=None, wrap="clamp"))
+    sh = project_sh9(faces)
+    diffuse = irradiance_sh9(sh, face_directions(IRRADIANCE_SIZE)) / np.pi
+    diffuse = np.concatenate([np.maximum(diffuse, 0.0), np.ones(diffuse.shape[:3] + (1,))], axis=-1)
+    irradiance = TextureCube.from_faces(device, diffuse.astype(np.float32), format="rgba16f",
+                                        label=f"{environment.name}-irradiance")
+    return EnvironmentMaps(source, specular, irradiance, hilight, sh)
+
+
+def brdf_lut(device: Device) -> Texture2D:
+    """The split-sum BRDF table (BRDF_LUT_SIZE square, rg16f): (A, B) by (n.v, roughness)."""
+    require_compute(device, "the split-sum BRDF table")
+    table = Texture2D(device, (BRDF_LUT_SIZE, BRDF_LUT_SIZE), "rg16f", label="brdf-lut")
+    table.set_sampling(SamplerState(mipmap=None, wrap="clamp"))
+    program = device.programs.compute("ibl/brdf_lut.comp.glsl")
+    program.bind_image(0, table, 0)
+    program.set("u_size", BRDF_LUT_SIZE)
+    program.set("u_samples", BRDF_SAMPLES)
+    groups = (BRDF_LUT_SIZE + 7) // 8
+    program.run(groups, groups)
+    return table
+
+
+def normalization_cube(device: Device) -> TextureCube:
+    """The seed's normalization cube: every texel its unit direction as 0.5 d + 0.5 (rgba8)."""
+    encoded = np.rint((face_directions(NORMALIZATION_SIZE) * 0.5 + 0.5) * 255.0)
+    faces = np.concatenate([encoded, np.full(encoded.shape[:3] + (1,), 255.0)], axis=-1).astype(np.uint8)
+    cube = TextureCube.from_faces(device, faces, format="rgba8", label="normalization-cube")
+    cube.set_sampling(SamplerState(mipmap=None, wrap="clamp"))
+    return cube
+
+
+class EnvironmentCache:
+    """A renderer's baked environments (one bake each, released with the
+    environment) and the tables every environment shares."""
+
+    def __init__(self, device: Device):
+        self.device = device
+        self._maps: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+        self._shared: tuple[Texture2D, TextureCube] | None = None
+        self.bakes = 0
+
+    def maps(self, environment: Environment) -> EnvironmentMaps:
+        """The baked maps of ``environment``, baked on first use."""
+        maps = self._maps.get(environment)
+        if maps is None:
+            maps = self._maps[environment] = bake_environment(self.device, environment)
+            self.bakes += 1
+            weakref.finalize(environment, _release_on, self.device, maps)
+        return maps
+
+    def shared(self) -> tuple[Texture2D, TextureCube]:
+        """(BRDF table, normalization cube)."""
+        if self._shared is None:
+            self._shared = (brdf_lut(self.device), normalization_cube(self.device))
+        return self._shared
+
+    def frame_textures(self, environment: Environment) -> dict[str, list]:
+        """The sampler uniforms of render/environment.glsl and their textures."""
+        maps = self.maps(environment)
+        lut, normalization = self.shared()
+        return {"u_env_specular": [maps.specular], "u_env_irradiance": [maps.irradiance],
+                "u_env_hilight": [maps.hilight], "u_env_brdf": [lut], "u_env_normalization": [normalization]}
+
+    def release(self) -> None:
+        """Free every bake and the shared tables."""
+        for environment, maps in list(self._maps.items()):
+            maps.release()
+            del self._maps[environment]
+        if self._shared is not None:
+            for texture in self._shared:
+                texture.release()
+            self._shared = None
+
+
+def _release_on(device: Device, maps: EnvironmentMaps) -> None:
+    """Free a dead environment's bake, unless its device went first."""
+    if not device.released:
+        maps.release()
+
+
+def pack_environment(environment: Environment | None, maps: EnvironmentMaps | None) -> np.ndarray:
+    """The environment's part of the ``Lights`` block, 10 vec4s: the diffuse
+    polynomial's nine coefficients (render/environment.glsl; irradiance / pi,
+    times the intensity), then (intensity, the specular cube's last level,
+    cos and sin of the rotation)."""
+    data = np.zeros((10, 4), dtype=np.float32)
+    if environment is None or maps is None:
+        return data.reshape(-1)
+    data[:9, :3] = irradiance_weights(maps.sh) / np.pi * environment.intensity
+    angle = np.radians(environment.rotation)
+    data[9] = (environment.intensity, maps.specular.levels - 1, np.cos(angle), np.sin(angle))
+    return data.reshape(-1)

@@ -1,0 +1,83 @@
+#pragma once
+// Image-based lighting from the frame's environment (render/environment.py):
+// the diffuse polynomial of its nine SH coefficients (in the Lights block),
+// the prefiltered specular cube, the split-sum BRDF table, and the cubes the
+// seed's skin shader indexes (irradiance by normal, hilight by eye
+// direction, normalization by any vector). Every lookup turns a world
+// direction into the environment's frame first.
+#include "render/frame.glsl"
+#include "lib/brdf.glsl"
+#ifdef HAS_ENVIRONMENT
+#include "render/lights.glsl"
+uniform samplerCube u_env_specular;
+uniform samplerCube u_env_irradiance;
+uniform samplerCube u_env_hilight;
+uniform samplerCube u_env_normalization;
+uniform sampler2D u_env_brdf;
+
+// World direction to the environment's (it is turned by the rotation about +Y).
+vec3 environment_direction(vec3 d) {
+    float c = u_env_params.z, s = u_env_params.w;
+    return vec3(c * d.x - s * d.z, d.y, s * d.x + c * d.z);
+}
+
+// The radiance a white Lambertian surface of normal n reflects (irradiance / pi), from the SH.
+vec3 environment_diffuse(vec3 n) {
+    vec3 d = environment_direction(n);
+    return max(u_env_sh[0].rgb + u_env_sh[1].rgb * d.y + u_env_sh[2].rgb * d.z + u_env_sh[3].rgb * d.x
+               + u_env_sh[4].rgb * (d.x * d.y) + u_env_sh[5].rgb * (d.y * d.z)
+               + u_env_sh[6].rgb * (3.0 * d.z * d.z - 1.0) + u_env_sh[7].rgb * (d.x * d.z)
+               + u_env_sh[8].rgb * (d.x * d.x - d.y * d.y), vec3(0.0));
+}
+
+// The environment prefiltered by GGX at perceptual roughness, along r.
+vec3 environment_specular(vec3 r, float roughness) {
+    return textureLod(u_env_specular, environment_direction(r), roughness * u_env_params.y).rgb * u_env_params.x;
+}
+
+// The split-sum scale and bias on f0.
+vec2 environment_brdf(float n_dot_v, float roughness) {
+    return texture(u_env_brdf, vec2(n_dot_v, roughness)).rg;
+}
+
+// The seed's cubes: diffuse light by normal, pass-through light by eye direction.
+vec3 environment_irradiance_cube(vec3 n) {
+    return texture(u_env_irradiance, environment_direction(n)).rgb * u_env_params.x;
+}
+
+vec3 environment_hilight(vec3 eye_direction) {
+    return texture(u_env_hilight, environment_direction(eye_direction)).rgb * u_env_params.x;
+}
+
+// The seed's normalization cube: any vector to unit length by one lookup.
+vec3 normalize_by_cube(vec3 v) {
+    return texture(u_env_normalization, v).rgb * 2.0 - 1.0;
+}
+#endif
+
+// What a surface receives from its surroundings: the environment where the
+// view has one, else the ambient hemisphere (render/frame.glsl) with the
+// analytic split-sum fit (lib/brdf.glsl).
+vec3 ambient_diffuse(vec3 n) {
+#ifdef HAS_ENVIRONMENT
+    return environment_diffuse(n);
+#else
+    return ambient_radiance(n);
+#endif
+}
+
+vec3 ambient_specular(vec3 r, float roughness) {
+#ifdef HAS_ENVIRONMENT
+    return environment_specular(r, roughness);
+#else
+    return ambient_radiance(r);
+#endif
+}
+
+vec2 ambient_brdf(float n_dot_v, float roughness) {
+#ifdef HAS_ENVIRONMENT
+    return environment_brdf(n_dot_v, roughness);
+#else
+    return env_brdf_approx(n_dot_v, roughness);
+#endif
+}

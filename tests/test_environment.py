@@ -1,0 +1,287 @@
+"""Image-based lighting against independent references: spherical harmonics
+against the analytic clamped-cosine convolution, the bakes of constant
+environments, the split-sum table against a NumPy Monte-Carlo integration,
+and lit spheres against what those predict."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from demoengine.colorspace import srgb_decode
+from demoengine.errors import ConfigError, DeviceError
+from demoengine.geometry import primitives
+from demoengine.geometry.spherical_harmonics import (irradiance_sh9, project_sh9, sh9_basis,
+                                                     texel_solid_angles)
+from demoengine.gpu import TextureCube
+from demoengine.gpu.compute import require_compute
+from demoengine.gpu.cubemap import face_directions
+from demoengine.render import Renderer, View
+from demoengine.render.environment import (BRDF_LUT_SIZE, bake_environment, brdf_lut, normalization_cube,
+                                           pack_environment)
+from demoengine.demos.content import looking_at, mesh_node
+from demoengine.scene import Camera, Environment, Material, Scene
+
+
+def constant_environment(value=(0.4, 0.4, 0.4), size: int = 16) -> Environment:
+    return Environment(np.broadcast_to(np.float32(value), (6, size, size, 3)), "constant")
+
+
+def test_texel_solid_angles_cover_the_sphere_and_shrink_towards_the_corners():
+    angles = texel_solid_angles(16)
+    assert np.isclose(6 * angles.sum(), 4 * np.pi, rtol=1e-12)
+    assert angles[8, 8] > angles[0, 0] * 2.5  # a corner texel sees the sphere at a slant
+
+
+def test_sh9_irradiance_of_a_constant_environment_is_pi_times_it():
+    coefficients = project_sh9(constant_environment((0.2, 0.5, 1.0)).faces)
+    normals = face_directions(5).reshape(-1, 3)
+    np.testing.assert_allclose(irradiance_sh9(coefficients, normals), np.pi * np.array([[0.2, 0.5, 1.0]]).repeat(
+        len(normals), 0), rtol=1e-6)
+    np.testing.assert_allclose(coefficients[1:], 0.0, atol=1e-6)  # nothing but the constant band
+
+
+def test_sh9_irradiance_of_one_direction_is_the_band_limited_clamped_cosine():
+    """Radiance in one texel is light from one direction d of solid angle w:
+    the exact irradiance is w L max(n.d, 0); nine coefficients give its
+    first three Legendre bands, w L (1/4 + t/2 + 5/16 P2(t)), which is within
+    the truncation bound max |max(t, 0) - that| of the exact value."""
+    size = 16
+    faces = np.zeros((6, size, size, 3))
+    faces[4, 5, 9] = 2.0  # a texel of +Z
+    d = face_directions(size)[4, 5, 9]
+    w = texel_solid_angles(size)[5, 9]
+    normals = face_directions(9).reshape(-1, 3)
+    t = normals @ d
+    band_limited = w * 2.0 * (0.25 + 0.5 * t + 5.0 / 16.0 * (3 * t * t - 1) / 2)
+    irradiance = irradiance_sh9(project_sh9(faces), normals)[:, 0]
+    np.testing.assert_allclose(irradiance, band_limited, rtol=1e-9, atol=1e-12)
+    grid = np.linspace(-1, 1, 20001)
+    bound = np.abs(np.maximum(grid, 0) - (0.25 + 0.5 * grid + 5 / 16 * (3 * grid ** 2 - 1) / 2)).max()
+    error = np.abs(irradiance - w * 2.0 * np.maximum(t, 0))
+    assert error.max() <= w * 2.0 * bound * (1 + 1e-9)
+    assert error.max() > 0.5 * w * 2.0 * bound  # the bound is what truncation costs, not slack
+
+
+def test_the_basis_is_orthonormal_over_the_cube():
+    size = 64
+    weights = np.broadcast_to(texel_solid_angles(size), (6, size, size))[..., None]
+    basis = sh9_basis(face_directions(size))
+    gram = np.einsum("fijk,fijl->kl", basis * weights, basis)
+    np.testing.assert_allclose(gram, np.eye(9), atol=2e-3)
+
+
+def test_environments_refuse_what_is_not_radiance():
+    with pytest.raises(ConfigError, match="not \\(6, n, n, 3\\)"):
+        Environment(np.zeros((5, 8, 8, 3)))
+    with pytest.raises(ConfigError, match="finite and not negative"):
+        Environment(np.full((6, 8, 8, 3), -1.0))
+    with pytest.raises(ConfigError, match="no procedural environment 'moon'"):
+        Environment.procedural("moon")
+    environment = constant_environment()
+    with pytest.raises(ValueError):
+        environment.faces[0, 0, 0, 0] = 1.0  # frozen: a baked environment cannot go stale
+
+
+def test_a_panorama_becomes_faces_of_the_same_radiance():
+    rows, columns = np.mgrid[0:32, 0:64]
+    panorama = np.stack([np.full((32, 64), 0.5), rows / 32.0, columns / 64.0], -1)
+    environment = Environment.from_panorama(panorama)
+    assert environment.size == 16
+    np.testing.assert_allclose(environment.faces[..., 0], 0.5, atol=1e-6)
+    up = environment.faces[2]  # +Y looks at the panorama's top rows
+    assert up[..., 1].mean() < 0.2 < environment.faces[3][..., 1].mean()
+
+
+def test_the_specular_cube_of_a_constant_environment_is_constant_at_every_level(device):
+    maps = bake_environment(device, constant_environment((0.25, 0.5, 0.75)))
+    try:
+        assert maps.specular.levels == 5  # a 16-texel environment: levels 16 to 1
+        for level in range(maps.specular.levels):
+            for face in (0, 3, 5):
+                texels = maps.specular.read(face, level)[..., :3]
+                np.testing.assert_allclose(texels, np.broadcast_to([0.25, 0.5, 0.75], texels.shape), rtol=2e-3)
+        hilight = maps.hilight.read(1, 0)[..., :3].astype(np.float64)
+        np.testing.assert_allclose(hilight, np.broadcast_to([0.25, 0.5, 0.75], hilight.shape), rtol=2e-3)
+        irradiance = maps.irradiance.read(4).astype(np.float64)[..., :3]  # irradiance / pi of radiance L is L
+        np.testing.assert_allclose(irradiance, np.broadcast_to([0.25, 0.5, 0.75], irradiance.shape), rtol=2e-3)
+    finally:
+        maps.release()
+
+
+def test_the_specular_levels_blur_with_roughness(device):
+    """A bright cap around +X: level 0 keeps its edge sharp, each rougher
+    level spreads it wider (the light's mean angular distance from +X,
+    1 - d.x weighted by radiance and solid angle, grows)."""
+    directions = face_directions(32)
+    faces = np.where((directions[..., 0] > 0.95)[..., None], 10.0, 0.0) * np.ones(3)
+    maps = bake_environment(device, Environment(faces, "cap"))
+    try:
+        spread = []
+        for level in range(maps.specular.levels):
+            size = 32 >> level
+            texels = np.stack([maps.specular.read(f, level)[..., 0] for f in range(6)]) * texel_solid_angles(size)
+            spread.append(np.sum(texels * (1 - face_directions(size)[..., 0])) / np.sum(texels))
+        assert all(b > a for a, b in zip(spread, spread[1:])), spread
+        level0 = np.concatenate([maps.specular.read(f, 0)[..., 0].ravel() for f in range(6)])
+        np.testing.assert_allclose(level0, faces[..., 0].ravel(), atol=0.01)  # roughness 0 is the source
+    finally:
+        maps.release()
+
+
+def ggx_split_sum(n_dot_v: float, roughness: float, samples: int = 200_000, seed: int = 0) -> np.ndarray:
+    """(A, B) of the split-sum BRDF by Monte Carlo in NumPy: half vectors drawn
+    by GGX's density, the specular integrand with the height-correlated Smith
+    visibility, over that density."""
+    rng = np.random.default_rng(seed)
+    alpha = roughness ** 2
+    u1, u2 = rng.random(samples), rng.random(samples)
+    cos_h = np.sqrt((1 - u2) / (1 + (alpha ** 2 - 1) * u2))
+    sin_h = np.sqrt(1 - cos_h ** 2)
+    phi = 2 * np.pi * u1
+    h = np.stack([sin_h * np.cos(phi), sin_h * np.sin(phi), cos_h], 1)
+    v = np.array([np.sqrt(1 - n_dot_v ** 2), 0.0, n_dot_v])
+    v_dot_h = h @ v
+    l = 2 * v_dot_h[:, None] * h - v
+    n_dot_l = l[:, 2]
+    keep = (n_dot_l > 0) & (v_dot_h > 0)
+    a2 = alpha ** 2
+    n_dot_l_k, v_dot_h_k, n_dot_h_k = n_dot_l[keep], v_dot_h[keep], h[keep, 2]
+    lambda_v = n_dot_l_k * np.sqrt(n_dot_v ** 2 * (1 - a2) + a2)
+    lambda_l = n_dot_v * np.sqrt(n_dot_l_k ** 2 * (1 - a2) + a2)
+    visibility = 0.5 / (lambda_v + lambda_l)
+    g = 4 * visibility * v_dot_h_k * n_dot_l_k / n_dot_h_k
+    fc = (1 - v_dot_h_k) ** 5
+    return np.array([np.sum(g * (1 - fc)), np.sum(g * fc)]) / samples
+
+
+def test_the_split_sum_table_matches_a_monte_carlo_integration(device):
+    table = brdf_lut(device)
+    try:
+        values = table.read().astype(np.float64)  # rows: roughness, columns: n.v
+        for row in (3, 16, 32, 50, 63):
+            for column in (2, 20, 40, 63):
+                n_dot_v, roughness = (column + 0.5) / BRDF_LUT_SIZE, (row + 0.5) / BRDF_LUT_SIZE
+                expected = ggx_split_sum(n_dot_v, roughness, samples=1_000_000)
+                got = values[row, column, :2]
+                assert np.all(np.abs(got - expected) <= 0.01 * max(expected.sum(), 0.1)), \
+                    (n_dot_v, roughness, got, expected)
+    finally:
+        table.release()
+
+
+def test_the_normalization_cube_gives_unit_vectors(device):
+    cube = normalization_cube(device)
+    try:
+        for face in range(6):
+            decoded = cube.read(face)[..., :3] / 255.0 * 2 - 1
+            np.testing.assert_allclose(decoded, face_directions(cube.size)[face], atol=1.0 / 255 + 1e-6)
+    finally:
+        cube.release()
+
+
+def sphere_scene(material: Material, **view_options) -> View:
+    sphere = mesh_node("sphere", primitives.uv_sphere(1.0, 64, 32), material)
+    camera = looking_at("camera", (0.0, 0.0, 6.0), (0.0, 0.0, 0.0), camera=Camera(fov_y=0.4, near=1.0, far=20.0))
+    return View(Scene([sphere, camera]), camera, **view_options)
+
+
+def linear(image: np.ndarray) -> np.ndarray:
+    return srgb_decode(image[..., :3].astype(np.float64) / 255.0)
+
+
+def test_a_constant_environment_lights_a_lambertian_sphere_evenly(device):
+    """Diffuse albedo a under radiance L everywhere reflects a L at every point
+    (SH irradiance pi L over pi); the hemisphere ambient it replaces would not."""
+    renderer = Renderer(device)
+    try:
+        material = Material("blinn_phong", {"diffuse": (0.5, 0.5, 0.5), "specular": (0.0, 0.0, 0.0)})
+        view = sphere_scene(material, environment=constant_environment((0.4, 0.4, 0.4)))
+        image = linear(renderer.render_image(view, (64, 64)))
+        disc = image[16:48, 16:48].reshape(-1, 3)
+        np.testing.assert_allclose(disc, 0.2, atol=0.006)
+        without = linear(renderer.render_image(sphere_scene(material), (64, 64)))
+        assert np.abs(without[20, 32] - without[44, 32]).max() > 0.02  # the hemisphere: lighter on top
+    finally:
+        renderer.release()
+
+
+def test_the_environment_turns_and_scales_as_declared(device):
+    """Light from +X only: the sphere's right side is lit; turned by 90
+    degrees (+X comes to -Z, away from the camera at +Z) its front is dark;
+    turned by -90 (+X comes to +Z) its front is lit; intensity scales it."""
+    directions = face_directions(16)
+    faces = np.where((directions[..., 0] > 0)[..., None], 1.0, 0.0) * np.ones(3)
+    material = Material("blinn_phong", {"diffuse": (0.8, 0.8, 0.8), "specular": (0.0, 0.0, 0.0)})
+    renderer = Renderer(device)
+    try:
+        def centre_left_right(**options):
+            image = linear(renderer.render_image(sphere_scene(material, environment=Environment(faces, **options)),
+                                                 (64, 64)))
+            return image[32, 32, 0], image[32, 22, 0], image[32, 42, 0]
+        centre, left, right = centre_left_right()
+        assert right > left + 0.1
+        away = centre_left_right(rotation=90.0)[0]
+        towards = centre_left_right(rotation=-90.0)[0]
+        assert towards > centre > away + 0.05
+        dimmer = centre_left_right(intensity=0.5)[2]
+        assert np.isclose(dimmer, 0.5 * right, rtol=0.05)
+    finally:
+        renderer.release()
+
+
+def test_pbr_under_a_constant_environment_is_diffuse_plus_the_split_sum(device):
+    """At the centre of a sphere (n.v = 1) a dielectric of base colour c and
+    roughness r under radiance L reflects c L + (0.04 A + B) L, with (A, B)
+    from the NumPy integration; a metal of colour c reflects (c A + B) L."""
+    environment = constant_environment((0.5, 0.5, 0.5))
+    renderer = Renderer(device)
+    try:
+        for metallic, roughness in ((0.0, 0.5), (1.0, 0.3), (1.0, 0.8)):
+            colour = np.array([0.6, 0.4, 0.2])
+            material = Material("pbr", {"base_color": (*colour, 1.0), "metallic": metallic,
+                                        "roughness": roughness})
+            image = linear(renderer.render_image(sphere_scene(material, environment=environment), (64, 64)))
+            a, b = ggx_split_sum(0.999, roughness)
+            f0 = colour if metallic else np.full(3, 0.04)
+            expected = ((1 - metallic) * colour + f0 * a + b) * 0.5
+            np.testing.assert_allclose(image[32, 32], expected, rtol=0.03, atol=0.004)
+    finally:
+        renderer.release()
+
+
+def test_an_environment_is_baked_once_and_its_block_packs_the_declared_knobs(device):
+    renderer = Renderer(device)
+    try:
+        environment = constant_environment((0.3, 0.3, 0.3))
+        environment.rotation, environment.intensity = 30.0, 2.0
+        view = sphere_scene(Material("pbr"), environment=environment)
+        renderer.render_image(view, (32, 32))
+        renderer.render_image(view, (32, 32))
+        assert renderer.environments.bakes == 1
+        maps = renderer.environments.maps(environment)
+        block = pack_environment(environment, maps).reshape(10, 4)
+        np.testing.assert_allclose(block[0, :3], 0.3 * 2.0 * np.sqrt(4 * np.pi) * 0.282094791773878, rtol=1e-5)
+        np.testing.assert_allclose(block[9], (2.0, maps.specular.levels - 1, np.cos(np.radians(30)),
+                                              np.sin(np.radians(30))), rtol=1e-6)
+    finally:
+        renderer.release()
+
+
+def test_a_device_without_compute_shaders_is_told_what_needs_them(device, monkeypatch):
+    monkeypatch.setattr(device, "capabilities", dataclasses.replace(device.capabilities, compute=False))
+    with pytest.raises(DeviceError, match="image-based lighting needs compute shaders \\(OpenGL 4.3\\)"):
+        require_compute(device, "image-based lighting")
+
+
+def test_cube_levels_out_of_range_are_refused(device):
+    cube = TextureCube(device, 8, "rgba16f")
+    try:
+        with pytest.raises(ConfigError, match="has 1 levels, not 2"):
+            cube.read(0, 1)
+        with pytest.raises(ConfigError, match="mip levels for a texture of 8"):
+            cube.build_mipmaps(5)
+    finally:
+        cube.release()
