@@ -81,7 +81,7 @@ def _command_validate(args) -> int:
 
 
 #: Options of ``render`` that only a scene file takes (a demo sets its own), with their defaults.
-FILE_OPTIONS = {"animation": None, "camera": None, "background": None, "exposure": None}
+FILE_OPTIONS = {"animation": None, "camera": None, "background": None, "exposure": None, "environment": None}
 
 
 def _render_image(renderer, scene_name: str, size: tuple[int, int], time: float, msaa: int, **file_options):
@@ -105,9 +105,12 @@ def _render_image(renderer, scene_name: str, size: tuple[int, int], time: float,
         playing.apply(time)
     chosen = chosen_camera(scene, options["camera"], where=scene_name)
     camera = fitted_camera(scene, chosen, size[0] / size[1]) if chosen else framing_camera(scene)  # the posed model
-    if not any(n.light is not None for n in scene.nodes):
-        scene.add(default_sun())
     looks = {name: options[name] for name in ("background", "exposure") if options[name] is not None}
+    if options["environment"] is not None:
+        from .io import load_environment
+        looks["environment"] = load_environment(options["environment"])
+    elif not any(n.light is not None for n in scene.nodes):  # an environment is light enough by itself
+        scene.add(default_sun())
     return renderer.render_image(View(scene, camera, time=time, msaa=msaa, **looks), size)
 
 
@@ -312,6 +315,10 @@ def build_parser() -> argparse.ArgumentParser:
                         help="a file's background: linear RGB numbers, or an sRGB hex colour (default black)")
     render.add_argument("--exposure", type=exposure, default=None, metavar="E",
                         help="scale from a file's radiance to display values (default 1)")
+    render.add_argument("--environment", default=None, metavar="studio|sky|PATH",
+                        help="light a file by an environment: a built-in one, or a .hdr / .exr panorama "
+                             "(the hdr extra), in place of the ambient hemisphere (and of the sun a file "
+                             "without lights gets)")
     _msaa_option(render)
     render.set_defaults(run=_command_render)
 

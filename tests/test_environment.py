@@ -285,3 +285,63 @@ def test_cube_levels_out_of_range_are_refused(device):
             cube.build_mipmaps(5)
     finally:
         cube.release()
+
+
+def write_hdr(path, image: np.ndarray) -> None:
+    import imagecodecs
+    path.write_bytes(imagecodecs.rgbe_encode(np.ascontiguousarray(image, dtype=np.float32)))
+
+
+def test_panoramas_load_from_radiance_and_openexr_files(tmp_path):
+    import OpenEXR
+    from demoengine.io import load_environment, read_panorama
+    rows, columns = np.mgrid[0:16, 0:32]
+    image = np.stack([np.full((16, 32), 2.0), rows / 16.0, columns / 32.0], -1).astype(np.float32)
+    write_hdr(tmp_path / "sky.hdr", image)
+    with OpenEXR.File({"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}, {"RGB": image}) as f:
+        f.write(str(tmp_path / "sky.exr"))
+    np.testing.assert_allclose(read_panorama(tmp_path / "sky.hdr"), image, rtol=1e-2, atol=4e-3)  # RGBE: 8-bit mantissas
+    np.testing.assert_array_equal(read_panorama(tmp_path / "sky.exr"), image)
+    environment = load_environment(tmp_path / "sky.exr", size=8)
+    assert environment.size == 8 and environment.name == "sky"
+    np.testing.assert_allclose(environment.faces[..., 0], 2.0, rtol=1e-6)
+    assert load_environment("studio").name == "studio"
+
+
+def test_bad_panorama_files_are_refused_with_the_file_named(tmp_path):
+    from demoengine.errors import AssetError
+    from demoengine.io import read_panorama
+    (tmp_path / "broken.hdr").write_bytes(b"#?RADIANCE\nnot an image")
+    (tmp_path / "flat.png").write_bytes(b"")
+    for name, words in (("broken.hdr", "broken.hdr is not a readable .hdr panorama"),
+                        ("flat.png", "environments are read from .hdr or .exr panoramas"),
+                        ("missing.exr", "does not exist")):
+        with pytest.raises(AssetError, match=words):
+            read_panorama(tmp_path / name)
+
+
+def test_render_lights_a_file_by_the_environment_it_is_given(tmp_path, capsys):
+    """A grey Lambertian quad facing the camera under a constant panorama of
+    radiance L reflects albedo x L; the studio and sky render; a demo refuses
+    the option; a missing panorama is one line and exit status 2."""
+    from demoengine import io
+    from demoengine.cli import main
+    from demoengine.geometry import transforms
+    from PIL import Image
+    material = Material("blinn_phong", {"diffuse": (0.5, 0.5, 0.5), "specular": (0.0, 0.0, 0.0)})
+    quad = mesh_node("quad", primitives.plane((2.0, 2.0)), material, matrix=transforms.rotation((1, 0, 0), np.pi / 2))
+    camera = looking_at("camera", (0.0, 0.0, 5.0), (0.0, 0.0, 0.0), camera=Camera(fov_y=0.3, near=1.0, far=10.0))
+    path = io.save(Scene([quad, camera]), tmp_path / "quad.glb")
+    write_hdr(tmp_path / "grey.hdr", np.full((16, 32, 3), 0.5, np.float32))
+    assert main(["render", str(path), "-o", str(tmp_path / "lit.png"), "--size", "32x32",
+                 "--environment", str(tmp_path / "grey.hdr")]) == 0
+    lit = linear(np.asarray(Image.open(tmp_path / "lit.png")))
+    np.testing.assert_allclose(lit[16, 16], 0.25, atol=0.01)
+    for name in ("studio", "sky"):
+        assert main(["render", str(path), "-o", str(tmp_path / f"{name}.png"), "--size", "32x32",
+                     "--environment", name]) == 0
+    assert main(["render", "check", "-o", str(tmp_path / "x.png"), "--environment", "studio"]) == 2
+    assert "--environment is for scene files" in capsys.readouterr().err
+    assert main(["render", str(path), "-o", str(tmp_path / "x.png"), "--environment",
+                 str(tmp_path / "none.hdr")]) == 2
+    assert "none.hdr does not exist" in capsys.readouterr().err

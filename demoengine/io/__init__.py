@@ -13,6 +13,7 @@ from pathlib import Path
 from ..scene import Scene
 from .extensions import SUPPORTED, AssetWarning
 from .asset import Asset
+from .environment import load_environment, read_panorama
 from .gltf_read import read_asset
 from .gltf_write import save
 from .options import DEFAULT_MAX_BYTES, LoadOptions
@@ -29,4 +30,5 @@ def load(path: str | Path, options: LoadOptions = LoadOptions(), *, scene: int |
     return asset.scenes[scene]
 
 
-__all__ = ["Asset", "AssetWarning", "DEFAULT_MAX_BYTES", "LoadOptions", "SUPPORTED", "load", "read_asset", "save"]
+__all__ = ["Asset", "AssetWarning", "DEFAULT_MAX_BYTES", "LoadOptions", "SUPPORTED", "load", "load_environment",
+           "read_asset", "read_panorama", "save"]
