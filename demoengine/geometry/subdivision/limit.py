@@ -198,27 +198,37 @@ def _crease_cross_tangent(tv, c, first, second, valence) -> None:
             tv[2][row, (a + j) % n] = (np.sin(j * theta) + np.sin((j + 1) * theta)) * denominator
 
 
+def _quad_fan(faces: int, *, closed: bool, sharp: tuple) -> np.ndarray:
+    """The local Catmull-Clark matrix of a fan of quads about a centre, but
+    for the centre's own row (its rule is the caller's): points centre, edge
+    ends e_0.. (as many as faces when the fan is closed, one more when open),
+    quad diagonals f_i between e_i and e_{i+1}; edge points of the edges in
+    ``sharp`` are midpoints, the others smooth; row = child point."""
+    edges = faces if closed else faces + 1
+    size = 1 + edges + faces
+    centre, edge, diagonal = 0, np.arange(1, edges + 1), np.arange(edges + 1, size)
+    face_points = np.zeros((faces, size))
+    for i in range(faces):
+        face_points[i, [centre, edge[i], diagonal[i], edge[(i + 1) % edges]]] = 0.25
+    matrix = np.zeros((size, size))
+    for i in range(edges):
+        if i in sharp:
+            matrix[edge[i], [centre, edge[i]]] = 0.5
+        else:
+            matrix[edge[i], [centre, edge[i]]] = 0.25
+            matrix[edge[i]] += 0.25 * (face_points[i - 1] + face_points[i])
+    matrix[diagonal] = face_points
+    return matrix
+
+
 def crease_subdivision_matrix(faces: int) -> np.ndarray:
     """The local Catmull-Clark matrix of a crease vertex (or a boundary one)
     on the side of ``faces`` quads between its two sharp edges: points ordered
     centre, edge ends e_0..e_k (e_0 and e_k along the crease), quad diagonals
     f_0..f_{k-1} (f_i between e_i and e_{i+1}); row = child point. The side
     refines on its own, so the matrix is closed."""
-    k = faces
-    size = 2 * k + 2
-    centre, edge, diagonal = 0, np.arange(1, k + 2), np.arange(k + 2, 2 * k + 2)
-    face_points = np.zeros((k, size))
-    for i in range(k):
-        face_points[i, [centre, edge[i], diagonal[i], edge[i + 1]]] = 0.25
-    matrix = np.zeros((size, size))
-    matrix[centre, [centre, edge[0], edge[k]]] = [0.75, 0.125, 0.125]
-    for i in range(k + 1):
-        if i in (0, k):  # the crease's edges: midpoints
-            matrix[edge[i], [centre, edge[i]]] = 0.5
-        else:
-            matrix[edge[i], [centre, edge[i]]] = 0.25
-            matrix[edge[i]] += 0.25 * (face_points[i - 1] + face_points[i])
-    matrix[diagonal] = face_points
+    matrix = _quad_fan(faces, closed=False, sharp=(0, faces))
+    matrix[0, [0, 1, faces + 1]] = [0.75, 0.125, 0.125]  # the crease's rule at the centre
     return matrix
 
 
@@ -274,22 +284,11 @@ def dart_subdivision_matrix(valence: int) -> np.ndarray:
     centre, edge ends e_0..e_{n-1} (e_0 across the sharp edge), quad diagonals
     f_0..f_{n-1} (f_i between e_i and e_{i+1}); row = child point."""
     n = valence
-    size = 2 * n + 1
-    centre, edge, diagonal = 0, np.arange(1, n + 1), np.arange(n + 1, 2 * n + 1)
-    face_points = np.zeros((n, size))
-    for i in range(n):
-        face_points[i, [centre, edge[i], diagonal[i], edge[(i + 1) % n]]] = 0.25
-    matrix = np.zeros((size, size))
-    matrix[centre, centre] = (n - 2) / n
-    matrix[centre, edge] += 1.0 / n ** 2
-    matrix[centre] += face_points.sum(axis=0) / n ** 2
-    for i in range(n):
-        if i == 0:  # the sharp edge: its midpoint
-            matrix[edge[i], [centre, edge[i]]] = 0.5
-        else:
-            matrix[edge[i], [centre, edge[i]]] = 0.25
-            matrix[edge[i]] += 0.25 * (face_points[i - 1] + face_points[i])
-    matrix[diagonal] = face_points
+    matrix = _quad_fan(n, closed=True, sharp=(0,))
+    face_points = matrix[n + 1:]
+    matrix[0, 0] = (n - 2) / n  # the smooth rule at the centre
+    matrix[0, 1:n + 1] += 1.0 / n ** 2
+    matrix[0] += face_points.sum(axis=0) / n ** 2
     return matrix
 
 
