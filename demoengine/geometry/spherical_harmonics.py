@@ -19,6 +19,10 @@ from ..gpu.cubemap import face_directions
 CLAMPED_COSINE_BANDS = (np.pi, 2.0 * np.pi / 3.0, np.pi / 4.0)
 #: The band of each of the nine coefficients.
 BAND = (0, 1, 1, 1, 2, 2, 2, 2, 2)
+#: Each basis function's constant before its polynomial (1, y, z, x, xy, yz, 3z^2 - 1, xz, x^2 - y^2).
+BASIS_CONSTANTS = np.array([0.282094791773878, 0.488602511902920, 0.488602511902920, 0.488602511902920,
+                            1.092548430592079, 1.092548430592079, 0.315391565252520, 1.092548430592079,
+                            0.546274215296040])
 
 
 def sh9_basis(directions: np.ndarray) -> np.ndarray:
@@ -27,13 +31,8 @@ def sh9_basis(directions: np.ndarray) -> np.ndarray:
     with y up's usual Cartesian forms (x, y, z as given)."""
     d = np.asarray(directions, dtype=np.float64)
     x, y, z = d[..., 0], d[..., 1], d[..., 2]
-    return np.stack([
-        np.full_like(x, 0.282094791773878),
-        0.488602511902920 * y, 0.488602511902920 * z, 0.488602511902920 * x,
-        1.092548430592079 * x * y, 1.092548430592079 * y * z,
-        0.315391565252520 * (3.0 * z * z - 1.0),
-        1.092548430592079 * x * z, 0.546274215296040 * (x * x - y * y),
-    ], axis=-1)
+    polynomials = np.stack([np.ones_like(x), y, z, x, x * y, y * z, 3.0 * z * z - 1.0, x * z, x * x - y * y], -1)
+    return polynomials * BASIS_CONSTANTS
 
 
 def texel_solid_angles(size: int) -> np.ndarray:
@@ -68,8 +67,5 @@ def irradiance_weights(coefficients: np.ndarray) -> np.ndarray:
     constants folded in, so a shader evaluates irradiance as one polynomial of
     the normal (render/environment.glsl's order: 1, y, z, x, xy, yz, 3z^2 - 1,
     xz, x^2 - y^2)."""
-    constants = np.array([0.282094791773878, 0.488602511902920, 0.488602511902920, 0.488602511902920,
-                          1.092548430592079, 1.092548430592079, 0.315391565252520, 1.092548430592079,
-                          0.546274215296040])
-    weights = np.asarray(CLAMPED_COSINE_BANDS)[list(BAND)] * constants
+    weights = np.asarray(CLAMPED_COSINE_BANDS)[list(BAND)] * BASIS_CONSTANTS
     return weights[:, None] * np.asarray(coefficients, dtype=np.float64)

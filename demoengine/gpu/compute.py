@@ -16,6 +16,7 @@ import numpy as np
 
 from ..errors import ConfigError, DeviceError, ParameterError
 from .device import Device
+from .gltypes import gl_type
 
 #: Image formats a compute stage can read and write, by the engine's format name (= GLSL's qualifier).
 IMAGE_FORMATS = ("rgba32f", "rgba16f", "rg32f", "rg16f", "r32f", "r16f", "rgba8", "rg8", "r8")
@@ -48,7 +49,7 @@ class ComputeProgram:
         self._units: dict[str, int] = {}
         for name in self._program:
             member = self._program[name]
-            if isinstance(member, moderngl.Uniform) and member.gl_type in _SAMPLER_TYPES:
+            if isinstance(member, moderngl.Uniform) and gl_type(member.gl_type).kind == "sampler":
                 member.value = len(self._units)
                 self._units[name] = len(self._units)
 
@@ -82,10 +83,6 @@ class ComputeProgram:
     def release(self) -> None:
         """Free the GPU program."""
         self._program.release()
-
-
-# GL's sampler type enums (GL_SAMPLER_2D, _3D, _CUBE, _2D_ARRAY): moderngl reports uniforms' types by them.
-_SAMPLER_TYPES = {0x8B5E, 0x8B5F, 0x8B60, 0x8DC1}
 
 
 def read_cube_level(texture, face: int, level: int) -> np.ndarray:

@@ -141,12 +141,13 @@ class EnvironmentCache:
 
     def maps(self, environment: Environment) -> EnvironmentMaps:
         """The baked maps of ``environment``, baked on first use."""
-        maps = self._maps.get(environment)
-        if maps is None:
-            maps = self._maps[environment] = bake_environment(self.device, environment)
+        held = self._maps.get(environment)
+        if held is None:
+            maps = bake_environment(self.device, environment)
             self.bakes += 1
-            weakref.finalize(environment, _release_on, self.device, maps)
-        return maps
+            # Freed once: when the environment dies, or when the cache is released, whichever comes first.
+            held = self._maps[environment] = (maps, weakref.finalize(environment, _release_on, self.device, maps))
+        return held[0]
 
     def shared(self) -> tuple[Texture2D, TextureCube]:
         """(BRDF table, normalization cube)."""
@@ -154,18 +155,17 @@ class EnvironmentCache:
             self._shared = (brdf_lut(self.device), normalization_cube(self.device))
         return self._shared
 
-    def frame_textures(self, environment: Environment) -> dict[str, list]:
-        """The sampler uniforms of render/environment.glsl and their textures."""
-        maps = self.maps(environment)
+    def frame_textures(self, maps: EnvironmentMaps) -> dict[str, list]:
+        """The sampler uniforms of render/environment.glsl and their textures, for an environment's maps."""
         lut, normalization = self.shared()
         return {"u_env_specular": [maps.specular], "u_env_irradiance": [maps.irradiance],
                 "u_env_hilight": [maps.hilight], "u_env_brdf": [lut], "u_env_normalization": [normalization]}
 
     def release(self) -> None:
         """Free every bake and the shared tables."""
-        for environment, maps in list(self._maps.items()):
-            maps.release()
-            del self._maps[environment]
+        for _, release in list(self._maps.values()):
+            release()
+        self._maps.clear()
         if self._shared is not None:
             for texture in self._shared:
                 texture.release()

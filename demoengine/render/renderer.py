@@ -466,13 +466,13 @@ class Renderer:
         block = pack_frame(view_matrix, projection, camera_world[:3, 3], view.exposure, ambient.sky_color,
                            ambient.ground_color, view.time, frame.size)
         environment = view.environment
+        maps = self.environments.maps(environment) if environment is not None else None
         textures = {"u_shadow_maps": [job.map for job in frame.shadows]}
-        if environment is not None:
-            textures.update(self.environments.frame_textures(environment))
+        if maps is not None:
+            textures.update(self.environments.frame_textures(maps))
         self._lights_block.orphan()
-        self._lights_block.write(pack_lights(
-            frame.lights, [(j.matrix, j.light, j.normal_offset) for j in frame.shadows],
-            pack_environment(environment, self.environments.maps(environment) if environment else None)))
+        self._lights_block.write(pack_lights(frame.lights, [(j.matrix, j.light, j.normal_offset)
+                                                            for j in frame.shadows], pack_environment(environment, maps)))
         self._lights_block.bind_to_uniform_block(self._bindings["Lights"])
         self._execute(frame, "color", draws, depth, block, srgb=srgb, frame_textures=textures)
 
