@@ -43,6 +43,8 @@ BRDF_LUT_SIZE = 64
 NORMALIZATION_SIZE = 32
 #: Importance samples per texel: the prefilter (per level) and the BRDF table.
 PREFILTER_SAMPLES = 64
+#: The hilight lobe is wide: more samples keep its filtered lookups from blurring it further.
+HILIGHT_SAMPLES = 512
 BRDF_SAMPLES = 8192
 
 
@@ -63,14 +65,14 @@ class EnvironmentMaps:
 
 
 def _run_filter(device: Device, source: TextureCube, target: TextureCube, level: int, defines: dict,
-                **uniforms) -> None:
+                samples: int = PREFILTER_SAMPLES, **uniforms) -> None:
     program = device.programs.compute("ibl/prefilter.comp.glsl", defines)
     size = max(1, target.size >> level)
     program.bind_texture("u_source", source)
     program.bind_image(0, target, level)
     program.set("u_size", size)
     program.set("u_source_size", source.size)
-    program.set("u_samples", PREFILTER_SAMPLES)
+    program.set("u_samples", samples)
     for name, value in uniforms.items():
         program.set(name, value)
     groups = (size + 7) // 8
@@ -96,7 +98,7 @@ def bake_environment(device: Device, environment: Environment) -> EnvironmentMap
         _run_filter(device, source, specular, level, {"LOBE_GGX": True},
                     u_roughness=level / max(levels - 1, 1))
     hilight = TextureCube(device, HILIGHT_SIZE, "rgba16f", label=f"{environment.name}-hilight")
-    _run_filter(device, source, hilight, 0, {"LOBE_COSINE_POWER": True}, u_power=HILIGHT_POWER)
+    _run_filter(device, source, hilight, 0, {"LOBE_COSINE_POWER": True}, HILIGHT_SAMPLES, u_power=HILIGHT_POWER)
     hilight.set_sampling(SamplerState(mipmap=None, wrap="clamp"))
     sh = project_sh9(faces)
     diffuse = irradiance_sh9(sh, face_directions(IRRADIANCE_SIZE)) / np.pi

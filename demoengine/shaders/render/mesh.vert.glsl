@@ -22,6 +22,9 @@ in vec2 in_texcoord_1;
 #ifdef HAS_COLOR_0
 in vec4 in_color_0;
 #endif
+#ifdef HAS_OCCLUSION
+in float in_occlusion;
+#endif
 
 out vec3 v_world;
 // Only what the mesh has is passed on (surface.glsl stands in constants for
@@ -40,6 +43,9 @@ out vec2 v_texcoord_1;
 #endif
 #ifdef HAS_COLOR_0
 out vec4 v_color;
+#endif
+#ifdef HAS_OCCLUSION
+out float v_occlusion;
 #endif
 #if INSTANCE_SLOTS > 0
 flat out vec4 v_instance[INSTANCE_SLOTS];
@@ -75,6 +81,9 @@ void main() {
 #endif
 #ifdef HAS_COLOR_0
     v_color = in_color_0;
+#endif
+#ifdef HAS_OCCLUSION
+    v_occlusion = in_occlusion;
 #endif
 #if INSTANCE_SLOTS > 0
     for (int i = 0; i < INSTANCE_SLOTS; ++i) {

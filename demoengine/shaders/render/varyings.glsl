@@ -22,3 +22,8 @@ in vec4 v_color;
 #else
 const vec4 v_color = vec4(1.0);  // glTF: no COLOR_0 is white
 #endif
+#ifdef HAS_OCCLUSION
+in float v_occlusion;   // _OCCLUSION: ambient occlusion baked per vertex (1: open)
+#else
+const float v_occlusion = 1.0;
+#endif
