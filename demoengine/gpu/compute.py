@@ -38,7 +38,7 @@ class ComputeProgram:
 
     def __init__(self, device: Device, file: str, defines: Mapping[str, object] | None = None):
         require_compute(device, f"compute program {file!r}")
-        from .program import _describe_failure  # the shared mapping of driver messages to files
+        from .program import UniformInfo, _UniformWriter, _describe_failure  # Program's checks and messages
         self.device = device
         self.label = file
         source = device.shaders.expand(file, defines)  # compiled through ProgramCache.compute, once a device
@@ -47,20 +47,27 @@ class ComputeProgram:
         except moderngl.Error as exc:
             raise _describe_failure(str(exc), {"compute": source}, file) from None
         self._units: dict[str, int] = {}
+        self._writers: dict[str, _UniformWriter] = {}
         for name in self._program:
             member = self._program[name]
-            if isinstance(member, moderngl.Uniform) and gl_type(member.gl_type).kind == "sampler":
+            if not isinstance(member, moderngl.Uniform):
+                continue
+            kind = gl_type(member.gl_type).kind
+            if kind == "sampler":
                 member.value = len(self._units)
                 self._units[name] = len(self._units)
+            elif kind != "opaque":
+                info = UniformInfo(name, gl_type(member.gl_type), member.array_length, member.location)
+                self._writers[name] = _UniformWriter(self, info, member)
 
     def set(self, name: str, value) -> None:
-        """Set uniform ``name`` (ignored by nothing: an unknown name is an error)."""
-        try:
-            member = self._program[name]
-        except KeyError:
+        """Set uniform ``name``, its type and shape checked as :meth:`Program.set` checks them (an
+        unknown name is an error)."""
+        writer = self._writers.get(name)
+        if writer is None:
             raise ParameterError(f"compute program has no active uniform {name!r}", where=self.label,
-                                 hint="the compiler drops uniforms the shader does not use") from None
-        member.value = tuple(np.asarray(value, dtype=np.float64).ravel()) if np.ndim(value) else value
+                                 hint="the compiler drops uniforms the shader does not use")
+        writer(value)
 
     def bind_texture(self, name: str, texture) -> None:
         """Put ``texture`` on the unit of sampler uniform ``name``."""

@@ -13,7 +13,8 @@ block carries it.
   reflects (irradiance / pi);
 - ``hilight``: the seed's pass-through light, the environment averaged over
   a cosine-power lobe about each direction (indexed by the eye direction);
-- shared by every environment: the split-sum BRDF table and the seed's
+- shared by every environment, registered as lookup tables
+  (render/tables.py): the split-sum BRDF table and the seed's
   normalization cube (each texel its direction, encoded as 0.5 d + 0.5).
 
 The bakes are compute stages (OpenGL 4.3).
@@ -31,6 +32,7 @@ from ..gpu import Device, SamplerState, Texture2D, TextureCube
 from ..gpu.compute import require_compute
 from ..gpu.cubemap import face_directions
 from ..scene import Environment
+from .tables import register_table
 
 #: Roughness levels of the specular cube (its mip levels, from its face size down).
 SPECULAR_LEVELS = 6
@@ -132,13 +134,11 @@ def normalization_cube(device: Device) -> TextureCube:
 
 
 class EnvironmentCache:
-    """A renderer's baked environments (one bake each, released with the
-    environment) and the tables every environment shares."""
+    """A renderer's baked environments, one bake each, released with the environment."""
 
     def __init__(self, device: Device):
         self.device = device
         self._maps: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-        self._shared: tuple[Texture2D, TextureCube] | None = None
         self.bakes = 0
 
     def maps(self, environment: Environment) -> EnvironmentMaps:
@@ -151,27 +151,17 @@ class EnvironmentCache:
             held = self._maps[environment] = (maps, weakref.finalize(environment, _release_on, self.device, maps))
         return held[0]
 
-    def shared(self) -> tuple[Texture2D, TextureCube]:
-        """(BRDF table, normalization cube)."""
-        if self._shared is None:
-            self._shared = (brdf_lut(self.device), normalization_cube(self.device))
-        return self._shared
-
     def frame_textures(self, maps: EnvironmentMaps) -> dict[str, list]:
-        """The sampler uniforms of render/environment.glsl and their textures, for an environment's maps."""
-        lut, normalization = self.shared()
+        """The sampler uniforms of render/environment.glsl an environment's bake fills (its tables are
+        in render/tables.py)."""
         return {"u_env_specular": [maps.specular], "u_env_irradiance": [maps.irradiance],
-                "u_env_hilight": [maps.hilight], "u_env_brdf": [lut], "u_env_normalization": [normalization]}
+                "u_env_hilight": [maps.hilight]}
 
     def release(self) -> None:
-        """Free every bake and the shared tables."""
+        """Free every bake."""
         for _, release in list(self._maps.values()):
             release()
         self._maps.clear()
-        if self._shared is not None:
-            for texture in self._shared:
-                texture.release()
-            self._shared = None
 
 
 def _release_on(device: Device, maps: EnvironmentMaps) -> None:
@@ -192,3 +182,7 @@ def pack_environment(environment: Environment | None, maps: EnvironmentMaps | No
     angle = np.radians(environment.rotation)
     data[9] = (environment.intensity, maps.specular.levels - 1, np.cos(angle), np.sin(angle))
     return data.reshape(-1)
+
+
+register_table("u_env_brdf", brdf_lut)
+register_table("u_env_normalization", normalization_cube)

@@ -35,6 +35,7 @@ from .queue import plan_batches, sort_draws
 from .resources import GpuResources, RenderWarning, morph_attributes
 from .shadow_fit import directional_shadow_matrix, spot_shadow_matrix, view_slice_corners
 from .environment import EnvironmentCache, pack_environment
+from .tables import TABLES, LookupTables
 from .uniforms import LIGHT_KIND_CODES, MAX_LIGHTS, MAX_SHADOWS, pack_frame, pack_lights
 from .variants import ATTRIBUTE_DEFINES, JOINT_TEXELS_PER_ROW, ProgramVariants, Variant
 from .view import View
@@ -42,9 +43,9 @@ from .view import View
 _CUBE = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=np.float64)
 #: Slope-scaled and constant depth offset of shadow-map draws, against acne.
 SHADOW_POLYGON_OFFSET = (2.0, 4.0)
-#: The frame's sampler uniforms a colour program may read: shadow maps and the environment's maps.
-FRAME_TEXTURES = ("u_shadow_maps", "u_env_specular", "u_env_irradiance", "u_env_hilight", "u_env_brdf",
-                  "u_env_normalization")
+#: The frame's sampler uniforms a colour program may read: shadow maps and the environment's maps
+#: (the lookup tables of render/tables.py come after them).
+FRAME_TEXTURES = ("u_shadow_maps", "u_env_specular", "u_env_irradiance", "u_env_hilight")
 #: Morph weights this small are left out of a draw's active targets.
 MORPH_WEIGHT_EPSILON = 1e-6
 
@@ -66,7 +67,7 @@ class _GroupState:
         self.program_id = program_id
         self.state = state
         self.textures = textures  # (sampler uniform, texture slot) the program reads
-        self.frame_textures = frame_textures  # the frame's sampler uniforms it reads (FRAME_TEXTURES)
+        self.frame_textures = frame_textures  # the sampler uniforms of the frame and the tables it reads
         self.draw = None
         self.draw_key = None
         self.single: _GroupState | None = None
@@ -116,6 +117,7 @@ class Renderer:
         self._bindings = {name: device.state.block_binding(name)
                           for name in ("Frame", "Lights", "Instances", "SurfaceParams", "Deform")}
         self.environments = EnvironmentCache(device)
+        self.tables = LookupTables(device)
         # Per draw list: (its grouping, {(pass kind, light kinds, shadows, sRGB, environment): _PassTables}).
         self._tables: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
         self._params_for: tuple | None = None
@@ -261,7 +263,7 @@ class Renderer:
     def release(self) -> None:
         """Free the renderer's GPU objects (programs stay in the device's cache)."""
         for resource in (self._frame_block, self._lights_block, self._instances, self._params, self._deform,
-                         self.post, self.resources, self.environments):
+                         self.post, self.resources, self.environments, self.tables):
             resource.release()
         for target in [self._hdr, self._image_target, self._joints, *self._shadow_targets.values()]:
             if target is not None:
@@ -524,7 +526,9 @@ class Renderer:
                     if st.frame_textures and id(program) not in frame_bound:
                         frame_bound.add(id(program))
                         for uniform in st.frame_textures:
-                            for index, texture in enumerate(frame_textures.get(uniform, ())):
+                            textures = frame_textures.get(uniform)
+                            for index, texture in enumerate(textures if textures is not None
+                                                            else (self.tables.get(uniform),)):
                                 program.bind_texture(uniform, texture, index=index)
                 state.apply(st.state)
                 bind_params(params_binding, int(offsets[g]), group.layout.block_size)
@@ -645,7 +649,7 @@ class Renderer:
             program = self.variants.program(variant, surface, layout)
         bound = [(f"u_{name}", name) for name, _ in variant.textures if program.has(f"u_{name}")]
         program_id = self._program_ids.setdefault(id(program), len(self._program_ids))
-        frame_textures = tuple(name for name in FRAME_TEXTURES if program.has(name))
+        frame_textures = tuple(name for name in (*FRAME_TEXTURES, *TABLES) if program.has(name))
         return _GroupState(variant, surface if variant.surface else None, layout if variant.surface else None, program,
                            program_id, state, bound, frame_textures)
 

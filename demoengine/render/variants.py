@@ -30,7 +30,7 @@ JOINT_TEXELS_PER_ROW = 3072
 #: Vertex attributes a mesh shader can read, each with the define saying it is there.
 ATTRIBUTE_DEFINES = {"NORMAL": "HAS_NORMAL", "TANGENT": "HAS_TANGENT", "TEXCOORD_0": "HAS_TEXCOORD_0",
                      "TEXCOORD_1": "HAS_TEXCOORD_1", "COLOR_0": "HAS_COLOR_0",
-                     "_OCCLUSION": "HAS_OCCLUSION"}
+                     "_OCCLUSION": "HAS_OCCLUSION", "_CURVATURE": "HAS_CURVATURE"}
 
 
 @dataclass(frozen=True)

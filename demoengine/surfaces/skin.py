@@ -49,3 +49,28 @@ SKIN_2003 = register_surface(Surface(
                           doc="rgba: blood pass-through by V.N, 1-V.N, (V.N)^k, (1-V.N)^k")),
     base_color="color", base_color_map="color_map",
 ))
+
+SKIN_PREINTEGRATED = register_surface(Surface(
+    "skin_preintegrated", "surfaces/skin_preintegrated.glsl",
+    doc="Pre-integrated subsurface scattering (Penner and Borshukov 2011): skin's diffusion profile "
+        "integrated over the surface's curvature for lights (a table by n.l and curvature) and for the "
+        "environment (its SH bands scaled); GGX specular.",
+    params=(
+        Param("color", "color3", (0.62, 0.43, 0.34), range=(0.0, 1.0), per_instance=True,
+              doc="diffuse albedo, linear RGB; multiplies the colour map"),
+        Param("roughness", "float", 0.45, range=(0.0, 1.0), doc="perceptual roughness of the skin's oily layer"),
+        Param("specular", "float", 0.028, range=(0.0, 1.0), doc="reflectance at normal incidence (0.028: index 1.4)"),
+        Param("normal_scale", "float", 1.0, range=(0.0, 10.0), doc="strength of the normal map"),
+        Param("normal_blur", "color3", (0.9, 0.55, 0.3), range=(0.0, 1.0),
+              doc="per colour channel, how far the diffuse normal leans from the map's to the geometric one "
+                  "(red scatters furthest)"),
+        Param("millimetres_per_unit", "float", 1000.0, unit="mm", range=(1e-6, 1e9),
+              doc="the scene's length unit in millimetres (the profile is measured in mm)"),
+        Param("curvature_scale", "float", 1.0, range=(0.0, 100.0),
+              doc="multiplies the curvature: 0 is a flat surface's Lambert, above 1 more translucent"),
+        _OCCLUSION,
+    ),
+    textures=(TextureSlot("color_map", "2d", "srgb", doc="rgb: albedo"),
+              TextureSlot("normal_map", "2d", "linear", doc="tangent-space normals")),
+    base_color="color", base_color_map="color_map",
+))

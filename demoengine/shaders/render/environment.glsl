@@ -21,13 +21,19 @@ vec3 environment_direction(vec3 d) {
     return vec3(c * d.x - s * d.z, d.y, s * d.x + c * d.z);
 }
 
-// The radiance a white Lambertian surface of normal n reflects (irradiance / pi), from the SH.
-vec3 environment_diffuse(vec3 n) {
+// The radiance a white Lambertian surface of normal n reflects (irradiance / pi), from the SH,
+// with bands 1 and 2 scaled by k1 and k2 (a convolution by a zonal kernel, such as skin's scattering).
+vec3 environment_diffuse_bands(vec3 n, vec3 k1, vec3 k2) {
     vec3 d = environment_direction(n);
-    return max(u_env_sh[0].rgb + u_env_sh[1].rgb * d.y + u_env_sh[2].rgb * d.z + u_env_sh[3].rgb * d.x
-               + u_env_sh[4].rgb * (d.x * d.y) + u_env_sh[5].rgb * (d.y * d.z)
+    vec3 band1 = u_env_sh[1].rgb * d.y + u_env_sh[2].rgb * d.z + u_env_sh[3].rgb * d.x;
+    vec3 band2 = u_env_sh[4].rgb * (d.x * d.y) + u_env_sh[5].rgb * (d.y * d.z)
                + u_env_sh[6].rgb * (3.0 * d.z * d.z - 1.0) + u_env_sh[7].rgb * (d.x * d.z)
-               + u_env_sh[8].rgb * (d.x * d.x - d.y * d.y), vec3(0.0));
+               + u_env_sh[8].rgb * (d.x * d.x - d.y * d.y);
+    return max(u_env_sh[0].rgb + k1 * band1 + k2 * band2, vec3(0.0));
+}
+
+vec3 environment_diffuse(vec3 n) {
+    return environment_diffuse_bands(n, vec3(1.0), vec3(1.0));
 }
 
 // The environment prefiltered by GGX at perceptual roughness, along r.
@@ -63,6 +69,15 @@ vec3 ambient_diffuse(vec3 n) {
     return environment_diffuse(n);
 #else
     return ambient_radiance(n);
+#endif
+}
+
+// The ambient diffuse light with its bands scaled (the hemisphere is bands 0 and 1: sky and ground).
+vec3 ambient_diffuse_bands(vec3 n, vec3 k1, vec3 k2) {
+#ifdef HAS_ENVIRONMENT
+    return environment_diffuse_bands(n, k1, k2);
+#else
+    return 0.5 * (u_sky_color.rgb + u_ground_color.rgb) + k1 * (0.5 * n.y) * (u_sky_color.rgb - u_ground_color.rgb);
 #endif
 }
 

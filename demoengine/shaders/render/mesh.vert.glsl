@@ -25,6 +25,9 @@ in vec4 in_color_0;
 #ifdef HAS_OCCLUSION
 in float in_occlusion;
 #endif
+#ifdef HAS_CURVATURE
+in float in_curvature;
+#endif
 
 out vec3 v_world;
 // Only what the mesh has is passed on (surface.glsl stands in constants for
@@ -46,6 +49,9 @@ out vec4 v_color;
 #endif
 #ifdef HAS_OCCLUSION
 out float v_occlusion;
+#endif
+#ifdef HAS_CURVATURE
+out float v_curvature;
 #endif
 #if INSTANCE_SLOTS > 0
 flat out vec4 v_instance[INSTANCE_SLOTS];
@@ -84,6 +90,10 @@ void main() {
 #endif
 #ifdef HAS_OCCLUSION
     v_occlusion = in_occlusion;
+#endif
+#ifdef HAS_CURVATURE
+    // Curvature is per length: the node's scale (its cube root of volume) divides it.
+    v_curvature = in_curvature / pow(abs(determinant(mat3(model))), 1.0 / 3.0);
 #endif
 #if INSTANCE_SLOTS > 0
     for (int i = 0; i < INSTANCE_SLOTS; ++i) {

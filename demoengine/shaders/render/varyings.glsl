@@ -27,3 +27,6 @@ in float v_occlusion;   // _OCCLUSION: ambient occlusion baked per vertex (1: op
 #else
 const float v_occlusion = 1.0;
 #endif
+#ifdef HAS_CURVATURE
+in float v_curvature;   // _CURVATURE: the surface's curvature, 1 / world units
+#endif
