@@ -26,9 +26,12 @@ _BLEND_FACTORS: dict[str, tuple[int, int, int, int] | None] = {
     "premultiplied": (moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA, moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA),
     "additive": (moderngl.ONE, moderngl.ONE, moderngl.ONE, moderngl.ONE),
     "multiply": (moderngl.DST_COLOR, moderngl.ZERO, moderngl.DST_ALPHA, moderngl.ZERO),
+    "weighted": (moderngl.ONE, moderngl.ONE, moderngl.ZERO, moderngl.ONE_MINUS_SRC_ALPHA),
 }
 #: Blend modes by name: ``opaque`` (no blending), ``alpha`` (over, straight
-#: alpha), ``premultiplied`` (over, premultiplied alpha), ``additive``, ``multiply``.
+#: alpha), ``premultiplied`` (over, premultiplied alpha), ``additive``, ``multiply``,
+#: ``weighted`` (weighted blended transparency's accumulation: colour summed,
+#: alpha the product of 1 - alpha, the revealage).
 BLEND_MODES = tuple(_BLEND_FACTORS)
 _GL_FRAMEBUFFER_SRGB = 0x8DB9
 

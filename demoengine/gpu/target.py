@@ -22,12 +22,25 @@ class RenderTarget:
     format or None. With ``samples > 0`` drawing goes to multisampled
     attachments and :meth:`resolve` (done by every read) averages them into
     the single-sample textures in ``color_textures`` and ``depth_texture``,
-    which later passes sample.
+    which later passes sample. ``depth_of`` draws with another target's depth
+    attachment (its size and samples; ``depth`` must then be None): a pass
+    that accumulates into colour targets of its own while testing against a
+    scene's depth (order-independent transparency). The other target owns
+    that depth, so it must outlive this one and not be resized under it.
     """
 
     def __init__(self, device: Device, size: tuple[int, int], color: Sequence[str] = ("rgba8",),
-                 depth: str | None = "depth24", *, samples: int = 0, label: str | None = None):
-        if not color and depth is None:
+                 depth: str | None = "depth24", *, samples: int = 0, label: str | None = None,
+                 depth_of: "RenderTarget | None" = None):
+        if depth_of is not None:
+            if depth is not None or depth_of.depth_format is None:
+                raise ConfigError("a target drawing with another's depth declares none of its own, and the "
+                                  "other must have one")
+            if tuple(size) != depth_of.size or samples != depth_of.samples:
+                raise ConfigError(f"a target of {tuple(size)} x{samples} cannot share the depth of one of "
+                                  f"{depth_of.size} x{depth_of.samples}")
+        self._depth_of = depth_of
+        if not color and depth is None and depth_of is None:
             raise ConfigError("a render target needs a colour or a depth attachment")
         if len(color) > max(1, device.capabilities.max_color_attachments):
             raise ConfigError(f"{len(color)} colour attachments asked for, the device offers "
@@ -57,7 +70,7 @@ class RenderTarget:
         else:
             self._draw_attachments = self.color_textures
             self._draw_depth = self.depth_texture
-        self._framebuffer = self._framebuffer_of(self._draw_attachments, self._draw_depth)
+        self._framebuffer = self._framebuffer_of(self._draw_attachments, self.draw_depth)
 
     def _framebuffer_of(self, colors, depth):
         return self.device.gl.framebuffer([t._tex for t in colors], depth._tex if depth else None)
@@ -76,6 +89,16 @@ class RenderTarget:
         """Make this the target of the following draws (through the state cache)."""
         self.device.state.use_target(self)
 
+    @property
+    def viewport(self) -> tuple[int, int, int, int]:
+        """Where draws land: (x, y, width, height), y up from the bottom."""
+        return tuple(self._framebuffer.viewport)
+
+    @property
+    def draw_depth(self):
+        """The depth attachment draws test against (multisampled when the target is), or None."""
+        return self._depth_of.draw_depth if self._depth_of is not None else self._draw_depth
+
     def set_viewport(self, viewport: tuple[int, int, int, int] | None = None) -> None:
         """Draw into (x, y, width, height) with y up from the bottom; None: the whole target."""
         self._framebuffer.viewport = viewport if viewport is not None else (0, 0, *self.size)
@@ -85,23 +108,24 @@ class RenderTarget:
         """Whether the colour attachments store sRGB-encoded values (``srgba8``)."""
         return bool(self.color_formats) and all(texture_format(f).srgb for f in self.color_formats)
 
-    def clear(self, color: Sequence[float] = (0.0, 0.0, 0.0, 0.0), depth: float = 1.0, *,
+    def clear(self, color: Sequence[float] = (0.0, 0.0, 0.0, 0.0), depth: float | None = 1.0, *,
               viewport: tuple[int, int, int, int] | None = None) -> None:
         """Clear every colour attachment to ``color`` and the depth to ``depth``
-        (within ``viewport`` only, when given), whatever the current write
-        masks are. An sRGB target's ``color`` is linear, stored encoded."""
+        (None: keep it; within ``viewport`` only, when given), whatever the
+        current write masks are. An sRGB target's ``color`` is linear, stored
+        encoded."""
         if self.is_srgb:
             color = _encoded_as_drawn(self.device, tuple(float(c) for c in color))
         self.use()
         fb = self._framebuffer
         masks = fb.depth_mask, fb.color_mask
-        fb.depth_mask = True
+        fb.depth_mask = depth is not None
         if len(self.color_formats) == 1:
             fb.color_mask = (True,) * 4
         elif self.color_formats:
             fb.color_mask = ((True,) * 4,) * len(self.color_formats)
         with self.device.state.srgb_write_off():  # drivers differ on whether clears encode
-            fb.clear(*(float(c) for c in color), depth=depth, viewport=viewport)
+            fb.clear(*(float(c) for c in color), depth=1.0 if depth is None else depth, viewport=viewport)
         fb.depth_mask, fb.color_mask = masks
         fb.use()  # moderngl's clear left GL's masks open; use() puts the state's back
 
@@ -131,6 +155,9 @@ class RenderTarget:
         """Reallocate every attachment at a new size (contents are lost)."""
         if tuple(size) == self.size:
             return
+        if self._depth_of is not None and tuple(size) != self._depth_of.size:
+            raise ConfigError(f"this target draws with the depth of a {self._depth_of.size} target; "
+                              f"it cannot be {tuple(size)}", hint="resize that target first")
         bound = self.device.state.target is self
         self.release()
         self._build(size)

@@ -53,6 +53,11 @@ class DrawGroup:
         return ALPHA_MODES.index(self.material.alpha_mode)
 
     @property
+    def order_independent(self) -> bool:
+        """Whether it draws in the weighted blended pass (a blended material of such a surface)."""
+        return self.material.alpha_mode == "blend" and self.surface.order_independent
+
+    @property
     def casts_shadows(self) -> bool:
         """Whether its material casts shadows."""
         return self.material.casts_shadows
@@ -179,6 +184,7 @@ class DrawList:
         self.groups: list[DrawGroup] = []
         self.group_of = np.zeros(count, dtype=np.int64)
         self.casts = np.zeros(count, dtype=bool)
+        self.order_independent = np.zeros(count, dtype=bool)  # drawn in the weighted blended pass
         #: Count up whenever the groups are made again, and whenever a material's
         #: values change (the renderer's tables and parameter blocks follow them).
         self.grouping = 0
@@ -298,6 +304,8 @@ class DrawList:
                                     surface_layout(surface), self._deformers.get(deformer), bool(mirrored)))
         self.groups = groups
         self.casts = self.node_casts & np.array([g.casts_shadows for g in groups], dtype=bool)[self.group_of] \
+            if groups else np.zeros(0, dtype=bool)
+        self.order_independent = np.array([g.order_independent for g in groups], dtype=bool)[self.group_of] \
             if groups else np.zeros(0, dtype=bool)
         self.grouping += 1
         width = 4 * max((g.layout.slot_count for g in groups), default=0)

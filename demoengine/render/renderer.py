@@ -23,7 +23,7 @@ from dataclasses import replace
 import numpy as np
 
 from ..errors import ConfigError
-from ..gpu import Buffer, Device, GpuTimers, PipelineState, RenderTarget, Texture2D
+from ..gpu import Buffer, Device, FullscreenPass, GpuTimers, PipelineState, RenderTarget, Texture2D
 from ..scene import Material, Scene
 from ..scene.pose import joint_matrices, morph_weights
 from .culling import boxes_in_frustum, frustum_planes
@@ -37,7 +37,7 @@ from .shadow_fit import directional_shadow_matrix, spot_shadow_matrix, view_slic
 from .environment import EnvironmentCache, pack_environment
 from .tables import TABLES, LookupTables
 from .uniforms import LIGHT_KIND_CODES, MAX_LIGHTS, MAX_SHADOWS, pack_frame, pack_lights
-from .variants import ATTRIBUTE_DEFINES, JOINT_TEXELS_PER_ROW, ProgramVariants, Variant
+from .variants import ATTRIBUTE_DEFINES, JOINT_TEXELS_PER_ROW, RIBBON_ATTRIBUTES, ProgramVariants, Variant
 from .view import View
 
 _CUBE = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=np.float64)
@@ -46,6 +46,8 @@ SHADOW_POLYGON_OFFSET = (2.0, 4.0)
 #: The frame's sampler uniforms a colour program may read: shadow maps and the environment's maps
 #: (the lookup tables of render/tables.py come after them).
 FRAME_TEXTURES = ("u_shadow_maps", "u_env_specular", "u_env_irradiance", "u_env_hilight")
+#: The full-screen pass that lays weighted blended transparency over the frame.
+OIT_RESOLVE = "render/oit_resolve.frag.glsl"
 #: Morph weights this small are left out of a draw's active targets.
 MORPH_WEIGHT_EPSILON = 1e-6
 
@@ -126,6 +128,8 @@ class Renderer:
         self._pipeline_states: dict[tuple, PipelineState] = {}
         self.post = PostChain(device)
         self._hdr: RenderTarget | None = None
+        self._oit: tuple | None = None  # (key, the depth it shares, the accumulation target)
+        self._oit_resolve: FullscreenPass | None = None
         self._image_target: RenderTarget | None = None
         self._shadow_targets: dict[tuple[int, int], RenderTarget] = {}
         self._timers = GpuTimers(device) if timing else None
@@ -265,6 +269,10 @@ class Renderer:
         for resource in (self._frame_block, self._lights_block, self._instances, self._params, self._deform,
                          self.post, self.resources, self.environments, self.tables):
             resource.release()
+        if self._oit is not None:
+            self._oit[2].release()
+        if self._oit_resolve is not None:
+            self._oit_resolve.release()
         for target in [self._hdr, self._image_target, self._joints, *self._shadow_targets.values()]:
             if target is not None:
                 target.release()
@@ -476,7 +484,34 @@ class Renderer:
         self._lights_block.write(pack_lights(frame.lights, [(j.matrix, j.light, j.normal_offset)
                                                             for j in frame.shadows], pack_environment(environment, maps)))
         self._lights_block.bind_to_uniform_block(self._bindings["Lights"])
-        self._execute(frame, "color", draws, depth, block, srgb=srgb, frame_textures=textures)
+        layered = draw_list.order_independent[draws]
+        self._execute(frame, "color", draws[~layered], depth[~layered], block, srgb=srgb, frame_textures=textures)
+        if layered.any():
+            self._draw_order_independent(frame, target, draws[layered], depth[layered], block, textures, srgb)
+
+    def _draw_order_independent(self, frame: Frame, target: RenderTarget, draws: np.ndarray, depth: np.ndarray,
+                                block: bytes, textures: dict, srgb: bool) -> None:
+        """Weighted blended transparency: the draws accumulate into two float
+        targets that test against ``target``'s depth, then one full-screen
+        pass lays their weighted mean over ``target``."""
+        key = (id(target), target.size, target.samples, id(target.draw_depth))
+        if self._oit is None or self._oit[0] != key:
+            if self._oit is not None:
+                self._oit[2].release()
+            accumulation = RenderTarget(self.device, target.size, color=("rgba16f", "r16f"), depth=None,
+                                        samples=target.samples, depth_of=target, label="oit")
+            self._oit = (key, target.draw_depth, accumulation)  # the depth held, so its id is not reused
+        accumulation = self._oit[2]
+        accumulation.clear(color=(0.0, 0.0, 0.0, 1.0), depth=None)
+        accumulation.set_viewport(target.viewport)
+        self._execute(frame, "oit", draws, depth, block, srgb=False, frame_textures=textures)
+        accumulation.resolve()
+        if self._oit_resolve is None:
+            self._oit_resolve = FullscreenPass(self.device, OIT_RESOLVE)
+        self._oit_resolve.state = self._pipeline(depth_test=False, depth_write=False, cull="none", blend="alpha",
+                                                 srgb_write=srgb)
+        self._oit_resolve.draw(target, textures={"u_accumulated": accumulation.color_textures[0],
+                                                 "u_weights": accumulation.color_textures[1]})
 
     def _execute(self, frame: Frame, kind: str, draws: np.ndarray, depth: np.ndarray, frame_block: bytes, *,
                  srgb: bool, frame_textures: dict | None = None) -> None:
@@ -486,8 +521,9 @@ class Renderer:
         stats.passes += 1
         draw_list = frame.draw_list
         frame_textures = frame_textures or {}
-        lights = tuple(LIGHT_KIND_CODES[light.kind] for light, _, _ in frame.lights) if kind == "color" else ()
-        environment = kind == "color" and "u_env_specular" in frame_textures
+        shaded = kind in ("color", "oit")
+        lights = tuple(LIGHT_KIND_CODES[light.kind] for light, _, _ in frame.lights) if shaded else ()
+        environment = shaded and "u_env_specular" in frame_textures
         tables = self._pass_tables(draw_list, kind, lights, len(frame_textures.get("u_shadow_maps", ())), srgb,
                                    environment)
         groups = draw_list.group_of[draws]
@@ -631,18 +667,19 @@ class Renderer:
             return _GroupState(variant, None, None, program, program_id, state, [], (), mode="points")
         if kind == "depth":
             masked = material.alpha_mode != "opaque"  # blended casters cast where alpha reaches the cutoff
-            variant = Variant("depth", surface.name if masked else None, attributes if masked else frozenset(),
+            shape = attributes & RIBBON_ATTRIBUTES if "_RIBBON" in attributes else frozenset()
+            variant = Variant("depth", surface.name if masked else None, attributes if masked else shape,
                               layout.slot_count, tuple(textures) if masked else (), "mask" if masked else "opaque",
                               **deform)
             state = self._pipeline(cull="none", polygon_offset=SHADOW_POLYGON_OFFSET, color_mask=(False,) * 4)
             program = self.variants.program(variant, surface if masked else None, layout)
         else:
             blended = material.alpha_mode == "blend"
-            variant = Variant("color", surface.name, attributes, layout.slot_count, tuple(textures),
+            variant = Variant(kind, surface.name, attributes, layout.slot_count, tuple(textures),
                               material.alpha_mode, material.double_sided, lights if surface.lit else (),
                               shadows if surface.lit else 0, environment=environment and surface.lit, **deform)
             state = self._pipeline(cull="none" if material.double_sided else surface.cull,
-                                   blend=surface.blend if blended else "opaque",
+                                   blend="weighted" if kind == "oit" else surface.blend if blended else "opaque",
                                    depth_write=surface.depth_write and not blended, depth_test=surface.depth_test,
                                    polygon_offset=surface.polygon_offset, front_face="cw" if group.mirrored else "ccw",
                                    srgb_write=srgb)

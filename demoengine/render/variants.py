@@ -21,8 +21,9 @@ from ..errors import ConfigError
 from ..surfaces import Surface
 from .layout import INSTANCE_BASE_BYTES, SurfaceLayout
 
-#: ``capture`` writes each deformed vertex into a float target (the readback tests and baking use it).
-PASS_KINDS = ("color", "depth", "capture")
+#: ``capture`` writes each deformed vertex into a float target (the readback tests and baking use it);
+#: ``oit`` accumulates weighted blended transparency (render/surface_main.glsl).
+PASS_KINDS = ("color", "depth", "capture", "oit")
 MESH_VERTEX = "render/mesh.vert.glsl"
 CAPTURE_FRAGMENT = "render/capture.frag.glsl"
 #: Texels a row of the joint texture holds, three a joint (render/deform.glsl reads it as a define).
@@ -30,7 +31,10 @@ JOINT_TEXELS_PER_ROW = 3072
 #: Vertex attributes a mesh shader can read, each with the define saying it is there.
 ATTRIBUTE_DEFINES = {"NORMAL": "HAS_NORMAL", "TANGENT": "HAS_TANGENT", "TEXCOORD_0": "HAS_TEXCOORD_0",
                      "TEXCOORD_1": "HAS_TEXCOORD_1", "COLOR_0": "HAS_COLOR_0",
-                     "_OCCLUSION": "HAS_OCCLUSION", "_CURVATURE": "HAS_CURVATURE"}
+                     "_OCCLUSION": "HAS_OCCLUSION", "_CURVATURE": "HAS_CURVATURE", "_RIBBON": "HAS_RIBBON"}
+#: What a strand's ribbon needs in every pass, the depth pass of opaque draws included: its
+#: direction and width.
+RIBBON_ATTRIBUTES = frozenset({"TANGENT", "_RIBBON"})
 
 
 @dataclass(frozen=True)
@@ -83,6 +87,7 @@ class Variant:
         if self.skin_influences:
             defines["JOINT_TEXELS_PER_ROW"] = JOINT_TEXELS_PER_ROW
         defines["PASS_CAPTURE"] = self.pass_kind == "capture"
+        defines["PASS_OIT"] = self.pass_kind == "oit"
         defines["HAS_ENVIRONMENT"] = self.environment
         return defines
 

@@ -32,7 +32,10 @@ class Surface:
     maps. ``blend`` is the blend mode of materials in the ``blend`` alpha
     mode; ``cull``, ``depth_test``, ``depth_write`` and ``polygon_offset``
     (factor, units) are the colour pass's state (double-sided materials
-    cull nothing, blended ones write no depth). ``base_color`` and
+    cull nothing, blended ones write no depth). ``order_independent``
+    draws its blended materials in the weighted blended transparency pass
+    rather than sorted by object (hair: thousands of strands in one draw,
+    which no object order sorts). ``base_color`` and
     ``base_color_map`` name the parameter and slot a glTF viewer without
     the engine's extensions shows instead.
     """
@@ -47,6 +50,7 @@ class Surface:
     depth_test: bool = True
     depth_write: bool = True
     polygon_offset: tuple[float, float] = (0.0, 0.0)
+    order_independent: bool = False
     base_color: str = ""
     base_color_map: str = ""
     doc: str = ""

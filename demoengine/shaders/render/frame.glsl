@@ -11,6 +11,16 @@ layout(std140) uniform Frame {
     vec4 u_frame;           // x: time (s); y, z: viewport size (pixels)
 };
 
+// From world point p towards the viewer: to the camera, or for an
+// orthographic one along its +Z (every pixel sees down the same axis).
+vec3 to_viewer(vec3 p) {
+    return u_projection[3][3] == 1.0 ? vec3(u_view[0][2], u_view[1][2], u_view[2][2]) : u_camera.xyz - p;
+}
+
+vec3 towards_viewer(vec3 p) {
+    return normalize(to_viewer(p));
+}
+
 vec3 ambient_radiance(vec3 n) {
     return mix(u_ground_color.rgb, u_sky_color.rgb, n.y * 0.5 + 0.5);
 }

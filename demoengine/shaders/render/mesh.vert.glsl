@@ -28,6 +28,9 @@ in float in_occlusion;
 #ifdef HAS_CURVATURE
 in float in_curvature;
 #endif
+#ifdef HAS_RIBBON
+in float in_ribbon;   // _RIBBON: signed half width of a strand's ribbon (the strand runs along TANGENT)
+#endif
 
 out vec3 v_world;
 // Only what the mesh has is passed on (surface.glsl stands in constants for
@@ -57,6 +60,19 @@ out float v_curvature;
 flat out vec4 v_instance[INSTANCE_SLOTS];
 #endif
 
+#ifdef HAS_RIBBON
+// Towards the pass's eye from world point p: the eye is the point the
+// view-projection sends to x = y = w = 0 (a direction, for an orthographic
+// light), found as the null vector of those three rows.
+vec3 towards_eye(vec3 p) {
+    mat4 m = transpose(u_view_projection);
+    vec4 a = m[0], b = m[1], c = m[3];
+    vec4 eye = vec4(determinant(mat3(a.yzw, b.yzw, c.yzw)), -determinant(mat3(a.xzw, b.xzw, c.xzw)),
+                    determinant(mat3(a.xyw, b.xyw, c.xyw)), -determinant(mat3(a.xyz, b.xyz, c.xyz)));
+    return abs(eye.w) > 1e-6 * length(eye.xyz) ? eye.xyz / eye.w - p : eye.xyz;
+}
+#endif
+
 void main() {
     vec3 position = in_position;
 #ifdef HAS_NORMAL
@@ -72,6 +88,12 @@ void main() {
     deform_vertex(position, normal, tangent);
     mat4 model = INSTANCE.model;
     vec4 world = model * vec4(position, 1.0);
+#if defined(HAS_RIBBON) && !defined(PASS_CAPTURE)
+    // A strand's ribbon: each centreline vertex moved across the strand, square to the eye.
+    vec3 strand = normalize(mat3(model) * tangent.xyz);
+    vec3 across = normalize(cross(strand, towards_eye(world.xyz)));
+    world.xyz += across * in_ribbon * pow(abs(determinant(mat3(model))), 1.0 / 3.0);
+#endif
     v_world = world.xyz;
 #ifdef HAS_NORMAL
     v_normal = INSTANCE.normal_matrix * normal;

@@ -28,7 +28,7 @@ float surface_prepare() {
 vec3 surface_shade() {
     vec3 n_geometric = geometric_normal();
     vec3 n = shading_normal(n_geometric);
-    vec3 v = normalize(u_camera.xyz - v_world);
+    vec3 v = towards_viewer(v_world);
     vec3 ambient = g_albedo.rgb * ambient_diffuse(n);
 #ifdef HAS_ENVIRONMENT
     ambient += u_specular * environment_specular(reflect(-v, n), sqrt(sqrt(2.0 / (u_shininess + 2.0))));

@@ -44,7 +44,7 @@ vec3 surface_shade() {
 
     vec3 n_geometric = geometric_normal();
     vec3 n = shading_normal(n_geometric);
-    vec3 v = normalize(u_camera.xyz - v_world);
+    vec3 v = towards_viewer(v_world);
     float n_dot_v = max(dot(n, v), 1e-4);
     g_diffuse_color = g_base.rgb * (1.0 - metallic);
     g_f0 = mix(vec3(0.04), g_base.rgb, metallic);

@@ -48,7 +48,7 @@ vec4 blood_terms(float v_dot_n) {
 
 vec3 surface_shade() {
     vec3 n_geometric = geometric_normal();
-    vec3 to_eye = u_camera.xyz - v_world;
+    vec3 to_eye = to_viewer(v_world);
 #if defined(HAS_ENVIRONMENT)
     vec3 v = u_normalization_cube ? normalize_by_cube(to_eye) : normalize(to_eye);
 #else

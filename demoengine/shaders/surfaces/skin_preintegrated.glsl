@@ -62,7 +62,7 @@ float surface_prepare() {
 vec3 surface_shade() {
     g_n_geometric = geometric_normal();
     vec3 n = shading_normal(g_n_geometric);
-    vec3 v = normalize(u_camera.xyz - v_world);
+    vec3 v = towards_viewer(v_world);
     float roughness = clamp(u_roughness, 0.045, 1.0);
     g_alpha = roughness * roughness;
     g_curvature = curvature_mm(g_n_geometric);
