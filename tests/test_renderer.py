@@ -418,3 +418,21 @@ def test_a_primitive_without_material_uses_the_default(renderer):
     sun = placed("sun", (0, 0, 10), (0, 0, 0), light=Light(intensity=3.0))
     image = renderer.render_image(View(Scene([node, camera, sun]), camera), (16, 16))
     assert image[8, 8, 0] > 100
+
+
+@pytest.mark.parametrize("surface", ["blinn_phong", "pbr"])
+def test_an_orthographic_view_sees_every_pixel_down_its_axis(renderer, surface):
+    """A plane square to an orthographic camera, lit by a directional light:
+    n, l and v are the same at every pixel, so is the highlight (seen from
+    the camera's position instead, v would turn across the plane)."""
+    params = {"diffuse": (0.0, 0.0, 0.0), "specular": (1.0, 1.0, 1.0), "shininess": 64.0} \
+        if surface == "blinn_phong" else {"base_color": (1.0, 1.0, 1.0, 1.0), "metallic": 1.0, "roughness": 0.3}
+    plane = mesh_node("plane", primitives.plane((4.0, 4.0)), Material(surface, params),
+                      rotation=transforms.quaternion_from_axis_angle((1, 0, 0), math.pi / 2))
+    camera = placed("camera", (0.0, 0.0, 1.0), (0.0, 0.0, 0.0),
+                    camera=Camera(projection="orthographic", xmag=1.5, ymag=1.5, near=0.1, far=5.0))
+    sun = placed("sun", (0.3, 0.0, 1.0), (0.0, 0.0, 0.0), light=Light("directional", intensity=2.0))
+    view = View(Scene([plane, camera, sun]), camera, ambient=AmbientOptions((0.0,) * 3, (0.0,) * 3))
+    image = hdr(renderer, view, (32, 32))[..., :3]
+    assert image.mean() > 0.01
+    assert np.ptp(image) < 1e-3 * image.max()

@@ -139,3 +139,28 @@ def test_an_srgb_target_is_cleared_to_what_a_draw_of_the_colour_stores(device):
     image = target.read()[..., 0]
     assert image[2:, :2].min() == 255 and image[:2].max() == 0 and image[:, 2:].max() == 0
     target.release()
+
+
+def test_a_target_can_test_against_another_targets_depth_and_keep_it_through_clears(device):
+    """Drawn with depth_of, a far full-screen draw is hidden where the owner's
+    depth is nearer; clearing the colour with depth None leaves that depth."""
+    owner = RenderTarget(device, (4, 4), color=("rgba8",), depth="depth24")
+    owner.clear(depth=0.25)
+    layered = RenderTarget(device, (4, 4), color=("rgba16f",), depth=None, depth_of=owner)
+    layered.clear(color=(0.0, 0.0, 0.0, 1.0), depth=None)
+    np.testing.assert_allclose(owner.read_depth(), 0.25, atol=1e-6)
+    for z, expected in ((0.9, 0.0), (-0.9, 1.0)):  # NDC z 0.9 is depth 0.95: behind; -0.9 is 0.05: in front
+        draw = fragment_pass(device, "layout(location = 0) out vec4 c; void main() { c = vec4(1.0); "
+                                     f"gl_FragDepth = {z * 0.5 + 0.5}; }}")
+        draw.state = PipelineState(depth_test=True, depth_write=False, cull="none")
+        layered.clear(color=(0.0, 0.0, 0.0, 1.0), depth=None)
+        draw.draw(layered)
+        np.testing.assert_allclose(layered.read()[..., 0], expected)
+    with pytest.raises(ConfigError, match="cannot share the depth"):
+        RenderTarget(device, (8, 8), color=("rgba8",), depth=None, depth_of=owner)
+    with pytest.raises(ConfigError, match="declares none of its own"):
+        RenderTarget(device, (4, 4), color=("rgba8",), depth="depth24", depth_of=owner)
+    with pytest.raises(ConfigError, match="resize that target first"):
+        layered.resize((8, 8))
+    layered.release()
+    owner.release()
