@@ -84,7 +84,19 @@ def _command_validate(args) -> int:
 FILE_OPTIONS = {"animation": None, "camera": None, "background": None, "exposure": None, "environment": None}
 
 
-def _render_image(renderer, scene_name: str, size: tuple[int, int], time: float, msaa: int, **file_options):
+def demo_options(pairs: list[str] | None) -> dict[str, str]:
+    """``--option NAME=VALUE`` arguments as a dict (the demo checks names and values)."""
+    options = {}
+    for pair in pairs or ():
+        name, equals, value = pair.partition("=")
+        if not equals or not name.strip():
+            raise ConfigError(f"--option {pair!r} is not NAME=VALUE", hint="for example --option skin=modern")
+        options[name.strip()] = value.strip()
+    return options
+
+
+def _render_image(renderer, scene_name: str, size: tuple[int, int], time: float, msaa: int,
+                  demo_settings: dict | None = None, **file_options):
     from .demos import get_demo
     from .io import read_asset
     from .render import View
@@ -94,11 +106,13 @@ def _render_image(renderer, scene_name: str, size: tuple[int, int], time: float,
         given = [name for name, value in options.items() if value is not None]
         if given:
             raise ConfigError(f"--{given[0]} is for scene files; the {scene_name} demo sets its own")
-        demo = get_demo(scene_name, renderer.device)
+        demo = get_demo(scene_name, renderer.device, demo_settings)
         try:
             return demo.render(renderer, time, size, msaa=msaa)
         finally:
             demo.release()
+    if demo_settings:
+        raise ConfigError("--option is for demos; a scene file has none", where=scene_name)
     asset = read_asset(scene_name)
     scene = asset.scene if asset.scenes else asset.library_scene()  # a library of meshes shows them all
     for playing in chosen_animations(scene.animations, options["animation"], where=scene_name):
@@ -222,7 +236,7 @@ def _command_render(args) -> int:
         _check_size_fits(device, size)
         renderer = Renderer(device)
         try:
-            image = _render_image(renderer, args.scene, size, args.time, args.msaa,
+            image = _render_image(renderer, args.scene, size, args.time, args.msaa, demo_options(args.option),
                                   **{name: getattr(args, name) for name in FILE_OPTIONS})
         finally:
             renderer.release()
@@ -245,10 +259,11 @@ def _command_video(args) -> int:
     with Device.headless() as device:
         _check_size_fits(device, size)
         renderer = Renderer(device)
-        demo = get_demo(args.demo, device)
+        options = demo_options(args.option)
+        demo = get_demo(args.demo, device, options)
         try:
             seconds = args.seconds if args.seconds is not None else demo.duration
-            settings = VideoSettings(args.demo, size, args.fps, max(1, round(seconds * args.fps)), args.msaa)
+            settings = VideoSettings(args.demo, size, args.fps, max(1, round(seconds * args.fps)), args.msaa, options)
             path = render_video(demo, renderer, args.output, settings, keep_frames=args.keep_frames,
                                 progress=None if args.quiet else progress_bar(sys.stderr))
         finally:
@@ -269,6 +284,13 @@ def _msaa_option(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--msaa", type=_samples, default=4, metavar="N",
                         help="samples per pixel, 0 to 16, capped by the device (default 4: files are for keeping; "
                              "the library's real-time default is none on a software rasterizer)")
+
+
+def _demo_option(parser: argparse.ArgumentParser) -> None:
+    choices = "; ".join(f"{name}: " + ", ".join(f"{p.name}={'|'.join(p.choices) or p.kind}" for p in demo.options)
+                        for name, demo in DEMOS.items() if demo.options)
+    parser.add_argument("--option", action="append", default=None, metavar="NAME=VALUE",
+                        help=f"one of a demo's options, repeatable ({choices})")
 
 
 def _samples(text: str) -> int:
@@ -320,6 +342,7 @@ def build_parser() -> argparse.ArgumentParser:
                              "(the hdr extra), in place of the ambient hemisphere (and of the sun a file "
                              "without lights gets)")
     _msaa_option(render)
+    _demo_option(render)
     render.set_defaults(run=_command_render)
 
     video = commands.add_parser("video", help="render a demo to a video (the video extra); resumes if interrupted")
@@ -331,6 +354,7 @@ def build_parser() -> argparse.ArgumentParser:
     video.add_argument("--keep-frames", action="store_true", help="keep the PNG frames folder after encoding")
     video.add_argument("--quiet", action="store_true", help="no progress bar")
     _msaa_option(video)
+    _demo_option(video)
     video.set_defaults(run=_command_video)
 
     convert = commands.add_parser("convert", help="convert a model (OBJ, PLY, STL, OFF, DAE, FBX, 3DS, glTF) to glTF")

@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 import shutil
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable
 
@@ -35,6 +35,7 @@ class VideoSettings:
     fps: float
     frames: int
     msaa: int | None = None  # samples per pixel (None: the renderer's default)
+    options: dict = field(default_factory=dict)  # the demo's options (DawnDemo's skin)
 
     def __post_init__(self):
         width, height = self.size

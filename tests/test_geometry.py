@@ -164,3 +164,14 @@ def test_normalized_integers_become_the_fractions_gltf_defines():
     np.testing.assert_array_equal(to_fractions(np.array([-128, -127, 0, 127], np.int8)),
                                   np.float32([-1.0, -1.0, 0.0, 1.0]))  # -128 clamps to -1
     assert to_fractions(np.array([65535], np.uint16), np.float64).dtype == np.float64
+
+
+def test_vertex_normals_of_a_sphere_point_outwards_and_follow_a_sculpt():
+    from demoengine.geometry.primitives import uv_sphere, vertex_normals
+    sphere = uv_sphere(1.0, 48, 24)
+    normals = vertex_normals(sphere.positions, sphere.indices)
+    u, v = sphere.texcoords[:, 0], sphere.texcoords[:, 1]
+    used = (u > 0) & (u < 1) & (v > 0.05) & (v < 0.95)  # the seam's and poles' copies see one side only
+    np.testing.assert_allclose(normals[used], sphere.normals[used], atol=0.015)  # a grid of split quads
+    squashed = vertex_normals(sphere.positions * [1.0, 0.25, 1.0], sphere.indices)  # flattened: normals lean up
+    assert np.abs(squashed[used, 1]).mean() > np.abs(normals[used, 1]).mean() + 0.2

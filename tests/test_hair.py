@@ -294,3 +294,10 @@ def test_hair_shadows_as_dark_as_its_declared_density(device):
     coverage = 0.02 / 0.025  # strands 2 cm wide every 2.5 cm
     assert full == pytest.approx(lit * (1 - coverage), abs=0.03 * lit)
     assert half == pytest.approx(lit * (1 - 0.5 * coverage), abs=0.03 * lit)
+
+
+def test_an_ellipsoid_head_keeps_strands_out():
+    roots = hair.scalp_points(HEAD.positions * [0.7, 1.0, 0.9], HEAD.normals, HEAD.indices, SCALP, 100, seed=1)
+    strands = hair.grow_strands(roots, hair.CombField(), length=0.15, segments=10, seed=2,
+                                head=((0.0, 0.0, 0.0), (0.07, 0.1, 0.09)))
+    assert np.linalg.norm(strands[:, 1:] / [0.07, 0.1, 0.09], axis=2).min() >= 1 - 1e-9

@@ -134,9 +134,11 @@ def test_every_dof_technique_renders_the_toys(device):
 
 
 def test_the_demos_are_registered_by_name(device):
-    assert set(DEMOS) == {"check", "toys"}
+    assert set(DEMOS) == {"check", "toys", "dawn"}
     with pytest.raises(ConfigError, match="no demo"):
-        get_demo("dawn", device)
+        get_demo("ogre", device)
+    with pytest.raises(ConfigError, match="has no option 'skin'"):
+        get_demo("toys", device, {"skin": "modern"})
 
 
 def test_render_toys_at_a_time_writes_the_frame(tmp_path, capsys):

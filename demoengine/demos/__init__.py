@@ -5,18 +5,27 @@ from __future__ import annotations
 from ..errors import ConfigError
 from .base import Demo
 from .check import CheckDemo
+from .dawn import DawnDemo
 from .toys import ToysDemo
 
 #: Demos by command-line name.
-DEMOS: dict[str, type[Demo]] = {CheckDemo.name: CheckDemo, ToysDemo.name: ToysDemo}
+DEMOS: dict[str, type[Demo]] = {CheckDemo.name: CheckDemo, ToysDemo.name: ToysDemo, DawnDemo.name: DawnDemo}
 
 
-def get_demo(name: str, device) -> Demo:
-    """Build the demo called ``name`` on ``device``."""
+def get_demo(name: str, device, options: dict | None = None) -> Demo:
+    """Build the demo called ``name`` on ``device`` with ``options`` (names
+    of its declared :attr:`Demo.options` to values, checked against them)."""
     demo = DEMOS.get(name)
     if demo is None:
         raise ConfigError(f"no demo called {name!r}", hint="demos: " + ", ".join(DEMOS))
-    return demo(device)
+    declared = {p.name: p for p in demo.options}
+    checked = {}
+    for key, value in (options or {}).items():
+        if key not in declared:
+            raise ConfigError(f"the {name} demo has no option {key!r}",
+                              hint=f"its options: {', '.join(declared) or 'none'}")
+        checked[key] = declared[key].check(value, f"the {name} demo's option {key!r}")
+    return demo(device, **checked)
 
 
-__all__ = ["DEMOS", "CheckDemo", "Demo", "ToysDemo", "get_demo"]
+__all__ = ["DEMOS", "CheckDemo", "DawnDemo", "Demo", "ToysDemo", "get_demo"]

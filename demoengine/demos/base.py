@@ -20,6 +20,8 @@ class Demo(ABC):
     name = ""
     #: Seconds of the timeline (a video's default length).
     duration = 0.0
+    #: What the command line may choose when building it (``--option NAME=VALUE``): declared parameters.
+    options: tuple = ()
 
     @abstractmethod
     def view_at(self, time: float) -> View:

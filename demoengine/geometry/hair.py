@@ -78,12 +78,14 @@ class CombField:
 
 def grow_strands(roots: ScalpPoints, field: CombField, *, length: float, segments: int = 12,
                  stiffness: float = 0.5, noise: float = 0.15, lift: float = 0.1,
-                 head: tuple[tuple[float, float, float], float] | None = None, seed: int = 0) -> np.ndarray:
+                 head: tuple | None = None, seed: int = 0) -> np.ndarray:
     """Guide strands, (strands, segments + 1, 3): each leaves its root along
     the scalp normal and, every step of ``length / segments``, turns towards
     the field by ``1 - stiffness`` of the way, plus smooth ``noise`` (fixed
     by ``seed``); ``lift`` keeps some of the normal's direction so hair has
-    volume. ``head`` (centre, radius) is a sphere the strands are kept out of."""
+    volume. ``head`` (centre, radius or three radii) is a sphere or an
+    axis-aligned ellipsoid the strands are kept out of (pushed out along
+    the line from its centre)."""
     if segments < 1 or length <= 0 or not 0 <= stiffness < 1:
         raise ConfigError(f"strands need segments >= 1, length > 0, stiffness in [0, 1): got {segments}, "
                           f"{length}, {stiffness}")
@@ -102,11 +104,11 @@ def grow_strands(roots: ScalpPoints, field: CombField, *, length: float, segment
         direction /= np.maximum(np.linalg.norm(direction, axis=1, keepdims=True), 1e-12)
         strands[:, k + 1] = point + step * direction
         if head is not None:
-            centre, radius = np.asarray(head[0], dtype=np.float64), float(head[1])
+            centre, radii = np.asarray(head[0], dtype=np.float64), np.broadcast_to(np.asarray(head[1], float), 3)
             offset = strands[:, k + 1] - centre
-            distance = np.linalg.norm(offset, axis=1, keepdims=True)
-            inside = distance[:, 0] < radius
-            strands[inside, k + 1] = centre + offset[inside] / np.maximum(distance[inside], 1e-12) * radius
+            scaled = np.linalg.norm(offset / radii, axis=1, keepdims=True)
+            inside = scaled[:, 0] < 1.0
+            strands[inside, k + 1] = centre + offset[inside] / np.maximum(scaled[inside], 1e-12)
     return strands
 
 

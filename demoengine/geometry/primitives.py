@@ -38,6 +38,21 @@ class MeshData:
         return self.positions.min(axis=0), self.positions.max(axis=0)
 
 
+def vertex_normals(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:
+    """Unit normals per vertex: the sum of its triangles' normals weighted by
+    their areas (the cross product's length), so a sculpted mesh's normals
+    follow its new shape; vertices on no triangle get +Y."""
+    positions = np.asarray(positions, dtype=np.float64)
+    triangles = np.asarray(indices, dtype=np.int64).reshape(-1, 3)
+    corners = positions[triangles]
+    face = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    normals = np.zeros_like(positions)
+    for k in range(3):
+        np.add.at(normals, triangles[:, k], face)
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    return np.where(length > 0, normals / np.maximum(length, 1e-300), [0.0, 1.0, 0.0]).astype(np.float32)
+
+
 def _mesh(positions, normals, texcoords, indices) -> MeshData:
     return MeshData(np.ascontiguousarray(positions, dtype=np.float32),
                     np.ascontiguousarray(normals, dtype=np.float32),

@@ -1,0 +1,428 @@
+"""Dawn's body, built from procedural content in a second or two.
+
+The head is a Catmull-Clark surface: a cube-sphere cage refined four times
+by the engine's subdivision core, drawn onto the skull's proportions (a
+rounder cranium, a narrower jaw), then sculpted by displacement fields laid
+over landmarks of a face (eye sockets, brow ridge, nose, lips, chin,
+cheekbones, ears). Expressions are more displacement fields over regions of
+the face: 25 named blendshapes, modifiers (blink, brows, jaw, smirks, ...)
+and emotions made of them. The torso and arms are surfaces of revolution;
+eyes are spheres with the eye shader; hair is grown over the scalp. Every
+part is skinned to one skeleton: chest, neck, head, shoulders, elbows.
+
+Coordinates are metres, the head's centre at the origin, +Y up, the face
+looking down +Z; her left (``_L``) is +X.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..colorspace import srgb_encode
+from ..geometry import hair, primitives, transforms
+from ..geometry.curvature import vertex_curvature
+from ..geometry.subdivision import ControlMesh, refine_uniform
+
+#: Half width, half height, half depth of the skull before sculpting.
+HEAD_RADII = np.array([0.074, 0.106, 0.096])
+SUBDIVISION_LEVEL = 4
+EYE_RADIUS = 0.0118
+#: Joints, parents first: name, parent index, rest position (world).
+JOINTS = (("chest", -1, (0.0, -0.35, 0.0)), ("neck", 0, (0.0, -0.135, -0.005)), ("head", 1, (0.0, -0.045, -0.01)),
+          ("shoulder_L", 0, (0.17, -0.19, -0.01)), ("elbow_L", 3, (0.228, -0.464, -0.01)),
+          ("shoulder_R", 0, (-0.17, -0.19, -0.01)), ("elbow_R", 5, (-0.228, -0.464, -0.01)))
+JOINT = {name: i for i, (name, _, _) in enumerate(JOINTS)}
+#: The arms hang this far out from the vertical at rest (radians).
+ARM_SPLAY = 0.21
+
+
+def smoothstep(edge0, edge1, x):
+    """0 at ``edge0``, 1 at ``edge1`` (either order), smooth between; NumPy arrays."""
+    t = np.clip((np.asarray(x, dtype=np.float64) - edge0) / (edge1 - edge0), 0.0, 1.0)
+    return t * t * (3.0 - 2.0 * t)
+
+
+def gaussian(points: np.ndarray, centre, sigma) -> np.ndarray:
+    """exp(-|(p - centre) / sigma|^2 / 2) per point, sigma per axis."""
+    scaled = (points - np.asarray(centre, dtype=np.float64)) / np.asarray(sigma, dtype=np.float64)
+    return np.exp(-0.5 * np.einsum("nc,nc->n", scaled, scaled))
+
+
+def cube_sphere_cage(splits: int = 2) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A cube with each face cut into splits x splits quads, its corners on
+    the unit sphere, wound counter-clockwise from outside: (face counts,
+    indices, positions) of a control mesh."""
+    axes = np.eye(3)
+    points, quads = [], []
+    grid = np.linspace(-1.0, 1.0, splits + 1)
+    for axis in range(3):
+        for sign in (1.0, -1.0):
+            normal = sign * axes[axis]
+            u = axes[(axis + 1) % 3] * sign
+            v = np.cross(normal, u)
+            base = len(points)
+            for j in grid:
+                for i in grid:
+                    points.append(normal + i * u + j * v)
+            for j in range(splits):
+                for i in range(splits):
+                    a = base + j * (splits + 1) + i
+                    quads.append([a, a + 1, a + splits + 2, a + splits + 1])
+    points = np.array(points)
+    unique, remap = np.unique(np.round(points, 9), axis=0, return_inverse=True)
+    quads = remap.reshape(-1)[np.array(quads)]
+    positions = unique / np.linalg.norm(unique, axis=1, keepdims=True)
+    return np.full(len(quads), 4), quads.reshape(-1), positions
+
+
+def skull(directions: np.ndarray) -> np.ndarray:
+    """The unsculpted head along unit directions: an ellipsoid with a fuller
+    cranium at the back and top and a jaw that narrows towards the chin."""
+    d = directions / np.linalg.norm(directions, axis=1, keepdims=True)
+    points = d / np.linalg.norm(d / HEAD_RADII, axis=1, keepdims=True)
+    y, z = points[:, 1], points[:, 2]
+    lower = smoothstep(0.0, -0.09, y)
+    points[:, 0] *= 1.0 - 0.3 * lower                                   # the jaw narrows
+    points[:, 2] *= np.where(z < 0, 1.0 - 0.35 * lower, 1.0 - 0.1 * lower)  # the neck side tucks in
+    points *= 1.0 + 0.05 * (smoothstep(0.0, 0.08, y) * smoothstep(0.0, -0.07, z))[:, None]  # the cranium
+    return points
+
+
+def front(x: float, y: float) -> np.ndarray:
+    """The skull's point in front (towards +Z) at height y and across x."""
+    direction = np.array([[x / HEAD_RADII[0], y / HEAD_RADII[1], 1.0]])
+    for _ in range(3):  # walk the direction until the skull point has the wanted x and y
+        point = skull(direction)[0]
+        direction[0, :2] += np.array([x - point[0], y - point[1]]) / HEAD_RADII[:2]
+    return skull(direction)[0]
+
+
+def outward(points: np.ndarray) -> np.ndarray:
+    """The ellipsoid's normal at points near it (what sculpting pushes along)."""
+    n = points / HEAD_RADII ** 2
+    return n / np.linalg.norm(n, axis=1, keepdims=True)
+
+
+@dataclass(frozen=True)
+class Landmarks:
+    """Where a face's features are, on the skull."""
+
+    eyes: tuple[np.ndarray, np.ndarray]        # left (+X), right
+    mouth: np.ndarray
+    corners: tuple[np.ndarray, np.ndarray]
+    upper_lip: np.ndarray
+    lower_lip: np.ndarray
+    nose_tip: np.ndarray
+    brows: tuple[np.ndarray, np.ndarray]
+    inner_brows: tuple[np.ndarray, np.ndarray]
+    cheeks: tuple[np.ndarray, np.ndarray]
+    nostrils: tuple[np.ndarray, np.ndarray]
+    chin: np.ndarray
+
+
+def landmarks() -> Landmarks:
+    """The face's landmarks."""
+    sides = (1.0, -1.0)
+    return Landmarks(
+        eyes=tuple(front(s * 0.031, 0.014) for s in sides), mouth=front(0.0, -0.048),
+        corners=tuple(front(s * 0.024, -0.048) for s in sides), upper_lip=front(0.0, -0.042),
+        lower_lip=front(0.0, -0.055), nose_tip=front(0.0, -0.022) + [0, 0, 0.02],
+        brows=tuple(front(s * 0.031, 0.034) for s in sides), inner_brows=tuple(front(s * 0.015, 0.03) for s in sides),
+        cheeks=tuple(front(s * 0.038, -0.028) for s in sides), nostrils=tuple(front(s * 0.011, -0.026) for s in sides),
+        chin=front(0.0, -0.084))
+
+
+def sculpt(points: np.ndarray, marks: Landmarks) -> np.ndarray:
+    """The face carved into the skull: displacement fields over its landmarks."""
+    n = outward(points)
+    offset = np.zeros_like(points)
+
+    def push(amount, centre, sigma, direction=None):
+        weight = amount * gaussian(points, centre, sigma)[:, None]
+        offset[:] += weight * (n if direction is None else np.asarray(direction, dtype=np.float64))
+
+    for s, eye, brow, cheek, nostril in zip((1.0, -1.0), marks.eyes, marks.brows, marks.cheeks, marks.nostrils):
+        push(-0.015, eye, (0.016, 0.011, 0.02))                           # eye socket
+        push(0.006, brow + [0, 0.002, 0], (0.021, 0.006, 0.02))           # brow ridge
+        push(0.0045, cheek + [s * 0.006, 0.02, 0], (0.015, 0.011, 0.03))  # cheekbone
+        push(0.0055, nostril, (0.0055, 0.0045, 0.02))                     # the nose's wings
+        push(-0.003, (s * 0.066, 0.035, 0.035), (0.012, 0.015, 0.02))     # temple
+        ear = np.array([s * 0.071, -0.004, -0.01])
+        push(0.016, ear, (0.012, 0.024, 0.011), (s, 0.0, -0.15))          # ear
+        push(-0.004, ear + [s * 0.012, 0.0, 0.002], (0.006, 0.012, 0.005), (s, 0.0, 0.0))  # its hollow
+        push(-0.0025, marks.corners[0 if s > 0 else 1], (0.004, 0.004, 0.02))  # mouth corner
+    push(0.013, front(0.0, -0.01), (0.0065, 0.014, 0.03), (0, 0, 1))      # nose bridge
+    push(0.015, marks.nose_tip - [0, 0, 0.02], (0.0085, 0.0075, 0.03), (0, -0.15, 1))  # nose tip
+    push(0.011, front(0.0, -0.052), (0.03, 0.022, 0.04), (0, 0, 1))       # the mouth and jaw forward
+    push(-0.0025, front(0.0, -0.035), (0.004, 0.004, 0.02))               # the groove under it
+    push(0.0075, marks.upper_lip, (0.016, 0.0038, 0.02), (0, 0.1, 1))     # upper lip
+    push(0.0085, marks.lower_lip, (0.0145, 0.0048, 0.02), (0, -0.2, 1))   # lower lip
+    push(-0.004, marks.mouth, (0.021, 0.0014, 0.02), (0, 0, 1))           # the line between them
+    push(0.011, marks.chin, (0.016, 0.012, 0.03), (0, -0.25, 1))          # chin
+    return points + offset
+
+
+def expression_fields(points: np.ndarray, marks: Landmarks) -> dict[str, np.ndarray]:
+    """The named blendshapes as displacements of the sculpted head: modifiers
+    over one region each, then emotions made of modifiers and their own touches."""
+    n = outward(points)
+
+    def field(amount, centre, sigma, direction=None):
+        weight = amount * gaussian(points, centre, sigma)[:, None]
+        return weight * (n if direction is None else np.asarray(direction, dtype=np.float64))
+
+    shapes: dict[str, np.ndarray] = {}
+    for side, s, eye, brow, inner, corner, cheek, nostril in zip(
+            "LR", (1.0, -1.0), marks.eyes, marks.brows, marks.inner_brows, marks.corners, marks.cheeks,
+            marks.nostrils):
+        lid = eye + [0.0, 0.0065, 0.003]
+        shapes[f"blink_{side}"] = field(1.0, lid, (0.013, 0.0065, 0.014), (0.0, -0.0135, 0.0045))
+        shapes[f"squint_{side}"] = field(1.0, eye + [0, -0.008, 0.003], (0.013, 0.005, 0.014), (0, 0.0045, 0.002)) \
+            + field(1.0, cheek, (0.015, 0.012, 0.02), (0, 0.002, 0.001))
+        shapes[f"brow_up_{side}"] = field(1.0, brow, (0.02, 0.011, 0.03), (0.0, 0.0075, 0.001))
+        shapes[f"brow_down_{side}"] = field(1.0, inner, (0.017, 0.01, 0.03), (-s * 0.0035, -0.006, 0.002))
+        shapes[f"smirk_{side}"] = field(1.0, corner, (0.012, 0.01, 0.02), (s * 0.0055, 0.0075, -0.003)) \
+            + field(1.0, cheek, (0.016, 0.014, 0.02), (0.0, 0.003, 0.002))
+        shapes[f"cheek_puff_{side}"] = field(0.009, cheek + [0, -0.01, 0], (0.015, 0.014, 0.02))
+        shapes[f"sneer_{side}"] = field(1.0, nostril, (0.008, 0.008, 0.02), (0.0, 0.004, 0.001)) \
+            + field(1.0, (s * 0.01, marks.upper_lip[1], marks.upper_lip[2]), (0.008, 0.004, 0.02), (0, 0.003, 0.001))
+    mouth_region = (0.022, 0.012, 0.02)
+    shapes["mouth_left"] = field(1.0, marks.mouth, mouth_region, (0.007, 0.0, -0.001))
+    shapes["mouth_right"] = field(1.0, marks.mouth, mouth_region, (-0.007, 0.0, -0.001))
+    lips = gaussian(points, marks.mouth, (0.02, 0.01, 0.02))[:, None]
+    shapes["lip_pucker"] = lips * np.stack([-0.35 * (points[:, 0] - marks.mouth[0]), np.zeros(len(points)),
+                                            np.full(len(points), 0.007)], axis=1)
+    shapes["jaw_open"] = _jaw(points, marks, 0.3)
+
+    def corners_by(vector):
+        return sum(field(1.0, c, (0.011, 0.009, 0.02), (s * vector[0], vector[1], vector[2]))
+                   for s, c in zip((1.0, -1.0), marks.corners))
+
+    both = {name: shapes[f"{name}_L"] + shapes[f"{name}_R"] for name in ("blink", "squint", "brow_up", "brow_down",
+                                                                      "smirk", "sneer")}
+    upper_lids = sum(field(1.0, e + [0, 0.0065, 0.003], (0.013, 0.0065, 0.014), (0, 0.003, 0.0)) for e in marks.eyes)
+    shapes["smile"] = both["smirk"] + 0.4 * both["squint"] + corners_by((0.002, 0.001, 0.0))
+    shapes["frown"] = corners_by((0.0, -0.0065, 0.0)) + 0.5 * both["brow_down"]
+    shapes["surprise"] = both["brow_up"] + 0.6 * shapes["jaw_open"] + upper_lids
+    shapes["anger"] = 1.2 * both["brow_down"] + 0.5 * both["sneer"] + \
+        field(1.0, marks.upper_lip, (0.016, 0.004, 0.02), (0, -0.002, 0)) + \
+        field(1.0, marks.lower_lip, (0.015, 0.005, 0.02), (0, 0.0025, 0.001))
+    shapes["sadness"] = sum(field(1.0, b, (0.01, 0.009, 0.03), (0, 0.0055, 0)) for b in marks.inner_brows) + \
+        0.7 * corners_by((0.0, -0.006, 0.0))
+    shapes["disgust"] = both["sneer"] + 0.5 * both["squint"] + \
+        field(1.0, marks.upper_lip, (0.016, 0.004, 0.02), (0, 0.004, 0.002))
+    shapes["fear"] = sum(field(1.0, b, (0.012, 0.01, 0.03), (-s * 0.003, 0.005, 0))
+                         for s, b in zip((1.0, -1.0), marks.inner_brows)) + \
+        corners_by((0.006, -0.002, 0.0)) + 0.25 * shapes["jaw_open"] + upper_lids
+    return shapes
+
+
+def _jaw(points: np.ndarray, marks: Landmarks, angle: float) -> np.ndarray:
+    """The jaw turned open about its hinge: the face below the lips, fading out towards the back."""
+    hinge = np.array([0.0, -0.012, -0.012])
+    rotation = transforms.rotation((1.0, 0.0, 0.0), angle)[:3, :3]
+    weight = smoothstep(marks.mouth[1] + 0.001, marks.mouth[1] - 0.012, points[:, 1]) * \
+        smoothstep(-0.05, 0.0, points[:, 2])
+    turned = (points - hinge) @ rotation.T + hinge
+    return weight[:, None] * (turned - points)
+
+
+EMOTIONS = ("smile", "frown", "surprise", "anger", "sadness", "disgust", "fear")
+
+
+@dataclass
+class Part:
+    """One primitive's arrays: attributes by glTF name, triangle indices, and morph targets."""
+
+    attributes: dict
+    indices: np.ndarray
+    targets: list
+    target_names: list
+
+
+def _skin_arrays(count: int, pairs: list[tuple[str, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+    """JOINTS_0 and WEIGHTS_0 from (joint name, weight per vertex) pairs, strongest first, normalized."""
+    weights = np.stack([w for _, w in pairs], axis=1)
+    joints = np.array([JOINT[name] for name, _ in pairs])
+    order = np.argsort(-weights, axis=1)[:, :4]
+    kept = np.take_along_axis(weights, order, axis=1)
+    kept /= np.maximum(kept.sum(axis=1, keepdims=True), 1e-12)
+    padded_joints = np.zeros((count, 4), np.uint16)
+    padded_weights = np.zeros((count, 4), np.float32)
+    padded_joints[:, :order.shape[1]] = joints[order]
+    padded_weights[:, :order.shape[1]] = kept
+    return padded_joints, padded_weights
+
+
+def _spherical_uv(points: np.ndarray) -> np.ndarray:
+    """Longitude and colatitude of points about the head's centre, the seam at the back."""
+    d = points / np.linalg.norm(points, axis=1, keepdims=True)
+    return np.stack([np.arctan2(d[:, 0], d[:, 2]) / (2 * np.pi) + 0.5, np.arccos(np.clip(d[:, 1], -1, 1)) / np.pi],
+                    axis=1).astype(np.float32)
+
+
+def build_head() -> tuple[Part, np.ndarray, Landmarks]:
+    """The sculpted head with its blendshapes (and the sculpt's own displacement, for occlusion)."""
+    counts, indices, cage = cube_sphere_cage(2)
+    refined = refine_uniform(ControlMesh(counts, indices, cage), SUBDIVISION_LEVEL)
+    quads = refined.face_indices.reshape(-1, 4)
+    triangles = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]]).astype(np.uint32)
+    marks = landmarks()
+    base = skull(refined.positions)
+    positions = sculpt(base, marks)
+    normals = primitives.vertex_normals(positions, triangles)
+    depth = np.einsum("nc,nc->n", positions - base, outward(base))
+    shapes = expression_fields(positions, marks)
+    targets, names = [], []
+    for name, delta in shapes.items():
+        moved = primitives.vertex_normals(positions + delta, triangles)
+        targets.append({"POSITION": delta.astype(np.float32), "NORMAL": (moved - normals).astype(np.float32)})
+        names.append(name)
+    y = positions[:, 1]
+    joints, weights = _skin_arrays(len(positions), [("head", 1.0 - 0.6 * smoothstep(-0.06, -0.1, y)),
+                                                    ("neck", 0.6 * smoothstep(-0.06, -0.1, y))])
+    occlusion = np.clip(1.0 + 28.0 * np.minimum(depth, 0.0), 0.55, 1.0)  # the sculpt's dents: sockets, corners
+    attributes = {"POSITION": positions.astype(np.float32), "NORMAL": normals, "TEXCOORD_0": _spherical_uv(positions),
+                  "JOINTS_0": joints, "WEIGHTS_0": weights, "_OCCLUSION": occlusion.astype(np.float32),
+                  "_CURVATURE": vertex_curvature(positions, normals, triangles)}
+    return Part(attributes, triangles, targets, names), depth, marks
+
+
+def build_body() -> Part:
+    """Torso, neck and both arms, skinned to the chest, neck, shoulders and elbows."""
+    profile = [(0.0, -0.66), (0.105, -0.65), (0.118, -0.5), (0.14, -0.34), (0.148, -0.255), (0.14, -0.21),
+               (0.105, -0.175), (0.062, -0.148), (0.05, -0.128), (0.046, -0.09), (0.044, -0.05), (0.0, -0.02)]
+    torso = primitives.lathe(profile, 48)
+    positions = torso.positions.astype(np.float64) * [-1.0, 1.0, -1.0]  # the seam at her back
+    y = positions[:, 1]
+    chest = smoothstep(-0.14, -0.19, y)
+    positions[:, 0] *= 1.0 + 0.32 * chest
+    positions[:, 2] *= 1.0 - 0.3 * chest
+    parts = [(positions, torso.indices, torso.texcoords,
+              [("chest", 1.0 - smoothstep(-0.16, -0.11, y)), ("neck", smoothstep(-0.16, -0.11, y))])]
+    arm_profile = [(0.0, 0.03), (0.03, 0.02), (0.041, 0.0), (0.037, -0.12), (0.03, -0.25), (0.031, -0.29),
+                   (0.026, -0.45), (0.021, -0.5), (0.027, -0.54), (0.024, -0.6), (0.0, -0.625)]
+    for side, s in (("L", 1.0), ("R", -1.0)):
+        arm = primitives.lathe(arm_profile, 24)
+        local = arm.positions.astype(np.float64) * [-1.0, 1.0, -1.0]  # the seam behind the arm
+        along = -local[:, 1]
+        rest = transforms.rotation((0.0, 0.0, 1.0), s * ARM_SPLAY)[:3, :3]
+        shoulder = np.array(JOINTS[JOINT[f"shoulder_{side}"]][2])
+        placed = local @ rest.T + shoulder + [0.0, 0.01, 0.0]
+        elbow = smoothstep(0.24, 0.31, along)
+        torso_share = 0.35 * smoothstep(0.05, -0.02, along)
+        parts.append((placed, arm.indices, arm.texcoords, [("chest", torso_share),
+                                                          (f"shoulder_{side}", (1.0 - elbow) * (1.0 - torso_share)),
+                                                          (f"elbow_{side}", elbow * (1.0 - torso_share))]))
+    arrays = {"POSITION": [], "NORMAL": [], "TEXCOORD_0": [], "JOINTS_0": [], "WEIGHTS_0": []}
+    indices, base = [], 0
+    for points, triangles, texcoords, pairs in parts:
+        arrays["POSITION"].append(points.astype(np.float32))
+        arrays["NORMAL"].append(primitives.vertex_normals(points, triangles))
+        arrays["TEXCOORD_0"].append(texcoords)
+        joints, weights = _skin_arrays(len(points), pairs)
+        arrays["JOINTS_0"].append(joints)
+        arrays["WEIGHTS_0"].append(weights)
+        indices.append(triangles + base)
+        base += len(points)
+    attributes = {name: np.concatenate(values) for name, values in arrays.items()}
+    triangles = np.concatenate(indices).astype(np.uint32)
+    attributes["_CURVATURE"] = vertex_curvature(attributes["POSITION"], attributes["NORMAL"], triangles)
+    return Part(attributes, triangles, [], [])
+
+
+def build_dress() -> Part:
+    """A dress over the torso from under the arms down, skinned to the chest."""
+    profile = [(0.0, -0.7), (0.125, -0.69), (0.128, -0.5), (0.146, -0.34), (0.15, -0.27), (0.1, -0.255)]
+    dress = primitives.lathe(profile, 48)
+    positions = dress.positions.astype(np.float64) * [-1.0, 1.0, -1.0]
+    chest = smoothstep(-0.14, -0.19, positions[:, 1])
+    positions[:, 0] *= 1.0 + 0.32 * chest
+    positions[:, 2] *= 1.0 - 0.3 * chest
+    joints, weights = _skin_arrays(len(positions), [("chest", np.ones(len(positions)))])
+    return Part({"POSITION": positions.astype(np.float32), "NORMAL": primitives.vertex_normals(positions, dress.indices),
+                 "TEXCOORD_0": dress.texcoords, "JOINTS_0": joints, "WEIGHTS_0": weights}, dress.indices, [], [])
+
+
+def scalp_mask(positions: np.ndarray) -> np.ndarray:
+    """Where hair grows: above a hairline that runs from the forehead, over
+    the temples, round behind the ears to the nape."""
+    d = positions / np.linalg.norm(positions, axis=1, keepdims=True)
+    hairline = 0.034 + 0.048 * np.maximum(d[:, 2], 0.0) ** 1.5 - 0.095 * np.maximum(-d[:, 2], 0.0)
+    ears = np.maximum(gaussian(positions, (0.075, -0.004, -0.01), (0.02, 0.03, 0.02)),
+                      gaussian(positions, (-0.075, -0.004, -0.01), (0.02, 0.03, 0.02)))
+    return smoothstep(hairline, hairline + 0.012, positions[:, 1]) * (1.0 - ears)
+
+
+def build_hair(head: Part, guides: int = 400, strands: int = 11000, seed: int = 7) -> Part:
+    """Long hair combed back from a parting on her left, the strands rooted on the scalp and skinned as it is."""
+    positions, normals = head.attributes["POSITION"], head.attributes["NORMAL"]
+    mask = scalp_mask(positions.astype(np.float64))
+    field = hair.CombField(parting=(0.018, 0.085, 0.095), sweep=(0.0, 0.0, -1.0), gravity=0.9, spread=0.8)
+    skull_box = ((0.0, 0.004, -0.006), HEAD_RADII * [1.04, 1.05, 1.05])
+    guide_roots = hair.scalp_points(positions, normals, head.indices, mask, guides, seed=seed)
+    guide_strands = hair.grow_strands(guide_roots, field, length=0.24, segments=14, stiffness=0.3, noise=0.1,
+                                      lift=0.03, head=skull_box, seed=seed + 1)
+    roots = hair.scalp_points(positions, normals, head.indices, mask, strands, seed=seed + 2)
+    children = hair.child_strands(guide_strands, roots, clump=0.35, frizz=0.0015, seed=seed + 3)
+    attributes, indices = hair.ribbons(children, root_width=0.0012, tip_width=0.0005)
+    joints, weights = hair.root_skin(head.attributes["JOINTS_0"], head.attributes["WEIGHTS_0"], head.indices, roots)
+    points = children.shape[1] * 2
+    attributes["JOINTS_0"] = np.repeat(joints, points, axis=0)
+    attributes["WEIGHTS_0"] = np.repeat(weights, points, axis=0)
+    shade = np.random.default_rng(seed + 4).uniform(0.8, 1.15, len(children)).astype(np.float32)
+    attributes["COLOR_0"] = np.repeat(np.stack([shade, shade, shade, np.ones_like(shade)], 1), points, axis=0)
+    return Part(attributes, indices, [], [])
+
+
+def eye_centres(head: Part, marks: Landmarks) -> list[np.ndarray]:
+    """Each eyeball's centre: behind the carved socket, its front just proud of the skin around."""
+    positions = head.attributes["POSITION"].astype(np.float64)
+    centres = []
+    for eye in marks.eyes:
+        near = np.linalg.norm(positions[:, :2] - eye[:2], axis=1) < 0.003
+        surface_z = positions[near & (positions[:, 2] > 0), 2].max()
+        centres.append(np.array([eye[0], eye[1], surface_z - EYE_RADIUS + 0.0025]))
+    return centres
+
+
+def head_maps(size: int = 256, seed: int = 11) -> dict[str, np.ndarray]:
+    """The head's maps in its spherical texture coordinates: colour (with
+    the front specular in alpha), bump (tangent-space normal, the side
+    specular in alpha), blood colour, blood transmission (more blood where
+    skin is thin: lips, nose, cheeks, ears)."""
+    from scipy.ndimage import gaussian_filter
+    u, v = np.meshgrid((np.arange(size) + 0.5) / size, (np.arange(size) + 0.5) / size)
+    theta, phi = v * np.pi, (u - 0.5) * 2 * np.pi
+    directions = np.stack([np.sin(theta) * np.sin(phi), np.cos(theta), np.sin(theta) * np.cos(phi)], -1)
+    points = skull(directions.reshape(-1, 3))
+    marks = landmarks()
+    rng = np.random.default_rng(seed)
+    blotch = gaussian_filter(rng.normal(0, 1, (size, size)), 6, mode="wrap")
+    pores = gaussian_filter(rng.normal(0, 1, (size, size)), 0.8, mode="wrap")
+    lips = (gaussian(points, marks.upper_lip, (0.017, 0.005, 0.03)) +
+            gaussian(points, marks.lower_lip, (0.016, 0.006, 0.03))).reshape(size, size)
+    flush = sum(gaussian(points, c, (0.02, 0.016, 0.04)) for c in marks.cheeks).reshape(size, size) + \
+        gaussian(points, marks.nose_tip, (0.01, 0.01, 0.05)).reshape(size, size)
+    ears = sum(gaussian(points, (s * 0.08, -0.004, -0.01), (0.015, 0.025, 0.015)) for s in (1, -1)).reshape(size, size)
+    tone = np.array([0.6, 0.4, 0.31]) * (1.0 + 0.04 * blotch / blotch.std())[..., None]
+    colour = tone * (1 - 0.35 * np.clip(lips, 0, 1))[..., None] + np.array([0.55, 0.2, 0.2]) * \
+        (0.35 * np.clip(lips, 0, 1))[..., None]
+    front_specular = 0.55 + 0.35 * np.clip(lips, 0, 1) + 0.1 * np.clip(flush, 0, 1)
+    slope_x, slope_y = np.gradient(pores / pores.std() * 0.035)
+    bump = np.stack([-slope_x, -slope_y, np.ones_like(slope_x)], -1)
+    bump /= np.linalg.norm(bump, axis=-1, keepdims=True)
+    side_specular = np.full((size, size), 0.85)
+    transmission = np.stack([0.15 + 0.0 * lips, 0.35 + 0.5 * np.clip(ears + 0.6 * flush, 0, 1),
+                             0.1 + 0.6 * np.clip(lips, 0, 1), 0.3 + 0.6 * np.clip(ears + flush, 0, 1)], -1)
+
+    def rgba8(rgb, alpha):
+        return np.clip(np.rint(np.concatenate([rgb, alpha[..., None]], -1) * 255), 0, 255).astype(np.uint8)
+
+    return {"color_map": rgba8(srgb_encode(np.clip(colour, 0, 1)), np.clip(front_specular, 0, 1)),
+            "bump_map": rgba8(bump * 0.5 + 0.5, side_specular),
+            "blood_color_map": rgba8(srgb_encode(np.broadcast_to([0.72, 0.1, 0.07], (size, size, 3)) *
+                                          (1 + 0.05 * blotch[..., None] / blotch.std())), np.ones((size, size))),
+            "blood_transmission_map": np.clip(np.rint(transmission * 255), 0, 255).astype(np.uint8)}
