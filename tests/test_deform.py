@@ -83,11 +83,11 @@ def test_pose_uses_the_nodes_weights_over_the_meshs():
 
 
 # -- the GPU against the reference ------------------------------------------------------------------
-def rig(rng, influences: int, targets: int):
+def rig(rng, influences: int, targets: int, segments: int = 24):
     """A sphere skinned to a random six-joint hierarchy with non-uniform scale
     (``influences`` joints a vertex), with ``targets`` morph targets of which
     a random subset is active."""
-    sphere = primitives.uv_sphere(1.0, 24, 12)
+    sphere = primitives.uv_sphere(1.0, segments, segments // 2)
     n = sphere.vertex_count
     joints = [Node(f"j{i}", translation=rng.normal(size=3) * 0.3, rotation=random_rotation(rng),
                    scale=rng.uniform(0.6, 1.6, 3)) for i in range(6)]
@@ -120,10 +120,12 @@ def rig(rng, influences: int, targets: int):
     return node, primitive
 
 
-@pytest.mark.parametrize("influences,targets", [(1, 0), (3, 0), (4, 1), (5, 7), (8, 0), (0, 256), (8, 256)])
-def test_the_gpu_deforms_as_the_numpy_reference_does(renderer, influences, targets):
+@pytest.mark.parametrize("influences,targets,segments", [(1, 0, 24), (3, 0, 24), (4, 1, 24), (5, 7, 24), (8, 0, 24),
+                                                        (0, 256, 24), (8, 256, 24), (4, 3, 64)])
+def test_the_gpu_deforms_as_the_numpy_reference_does(renderer, influences, targets, segments):
+    """(64 segments: 2145 vertices, three rows of the capture target.)"""
     rng = np.random.default_rng(10 * influences + targets)
-    node, primitive = rig(rng, influences, targets)
+    node, primitive = rig(rng, influences, targets, segments)
     got = renderer.deformed_vertices(node)
     expected = pose(node, primitive)
     world = node.scene.world_matrix(node).astype(np.float64)

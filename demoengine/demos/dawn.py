@@ -64,7 +64,7 @@ class DawnDemo(Demo):
         self.scene = Scene(name="dawn")
         head, _, marks = character.build_head()
         body = character.build_body()
-        strands = character.build_hair(head)
+        strands, self.hair_roots = character.build_hair(head)
         self.joints = self._build_skeleton()
         skeleton = Skin(self.joints, self._inverse_binds())
         skin_material, body_material = self._skin_materials(SKINS[skin])

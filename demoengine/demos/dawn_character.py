@@ -34,6 +34,8 @@ JOINTS = (("chest", -1, (0.0, -0.35, 0.0)), ("neck", 0, (0.0, -0.135, -0.005)), 
           ("shoulder_L", 0, (0.17, -0.19, -0.01)), ("elbow_L", 3, (0.228, -0.464, -0.01)),
           ("shoulder_R", 0, (-0.17, -0.19, -0.01)), ("elbow_R", 5, (-0.228, -0.464, -0.01)))
 JOINT = {name: i for i, (name, _, _) in enumerate(JOINTS)}
+#: How far (in standard deviations) an expression's field reaches: nothing moves beyond.
+REGION_REACH = 3.0
 #: The arms hang this far out from the vertical at rest (radians).
 ARM_SPLAY = 0.21
 
@@ -44,10 +46,16 @@ def smoothstep(edge0, edge1, x):
     return t * t * (3.0 - 2.0 * t)
 
 
-def gaussian(points: np.ndarray, centre, sigma) -> np.ndarray:
-    """exp(-|(p - centre) / sigma|^2 / 2) per point, sigma per axis."""
+def gaussian(points: np.ndarray, centre, sigma, reach: float | None = None) -> np.ndarray:
+    """exp(-|(p - centre) / sigma|^2 / 2) per point, sigma per axis; with
+    ``reach`` (in sigmas) lowered to reach zero there and nothing beyond, so
+    a field keeps to its region."""
     scaled = (points - np.asarray(centre, dtype=np.float64)) / np.asarray(sigma, dtype=np.float64)
-    return np.exp(-0.5 * np.einsum("nc,nc->n", scaled, scaled))
+    value = np.exp(-0.5 * np.einsum("nc,nc->n", scaled, scaled))
+    if reach is None:
+        return value
+    floor = np.exp(-0.5 * reach * reach)
+    return np.maximum(value - floor, 0.0) / (1.0 - floor)
 
 
 def cube_sphere_cage(splits: int = 2) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -170,7 +178,7 @@ def expression_fields(points: np.ndarray, marks: Landmarks) -> dict[str, np.ndar
     n = outward(points)
 
     def field(amount, centre, sigma, direction=None):
-        weight = amount * gaussian(points, centre, sigma)[:, None]
+        weight = amount * gaussian(points, centre, sigma, REGION_REACH)[:, None]
         return weight * (n if direction is None else np.asarray(direction, dtype=np.float64))
 
     shapes: dict[str, np.ndarray] = {}
@@ -182,7 +190,7 @@ def expression_fields(points: np.ndarray, marks: Landmarks) -> dict[str, np.ndar
         shapes[f"squint_{side}"] = field(1.0, eye + [0, -0.008, 0.003], (0.013, 0.005, 0.014), (0, 0.0045, 0.002)) \
             + field(1.0, cheek, (0.015, 0.012, 0.02), (0, 0.002, 0.001))
         shapes[f"brow_up_{side}"] = field(1.0, brow, (0.02, 0.011, 0.03), (0.0, 0.0075, 0.001))
-        shapes[f"brow_down_{side}"] = field(1.0, inner, (0.017, 0.01, 0.03), (-s * 0.0035, -0.006, 0.002))
+        shapes[f"brow_down_{side}"] = field(1.0, inner, (0.012, 0.01, 0.03), (-s * 0.0035, -0.006, 0.002))
         shapes[f"smirk_{side}"] = field(1.0, corner, (0.012, 0.01, 0.02), (s * 0.0055, 0.0075, -0.003)) \
             + field(1.0, cheek, (0.016, 0.014, 0.02), (0.0, 0.003, 0.002))
         shapes[f"cheek_puff_{side}"] = field(0.009, cheek + [0, -0.01, 0], (0.015, 0.014, 0.02))
@@ -191,7 +199,7 @@ def expression_fields(points: np.ndarray, marks: Landmarks) -> dict[str, np.ndar
     mouth_region = (0.022, 0.012, 0.02)
     shapes["mouth_left"] = field(1.0, marks.mouth, mouth_region, (0.007, 0.0, -0.001))
     shapes["mouth_right"] = field(1.0, marks.mouth, mouth_region, (-0.007, 0.0, -0.001))
-    lips = gaussian(points, marks.mouth, (0.02, 0.01, 0.02))[:, None]
+    lips = gaussian(points, marks.mouth, (0.02, 0.01, 0.02), REGION_REACH)[:, None]
     shapes["lip_pucker"] = lips * np.stack([-0.35 * (points[:, 0] - marks.mouth[0]), np.zeros(len(points)),
                                             np.full(len(points), 0.007)], axis=1)
     shapes["jaw_open"] = _jaw(points, marks, 0.3)
@@ -224,7 +232,7 @@ def _jaw(points: np.ndarray, marks: Landmarks, angle: float) -> np.ndarray:
     hinge = np.array([0.0, -0.012, -0.012])
     rotation = transforms.rotation((1.0, 0.0, 0.0), angle)[:3, :3]
     weight = smoothstep(marks.mouth[1] + 0.001, marks.mouth[1] - 0.012, points[:, 1]) * \
-        smoothstep(-0.05, 0.0, points[:, 2])
+        smoothstep(-0.025, 0.01, points[:, 2])
     turned = (points - hinge) @ rotation.T + hinge
     return weight[:, None] * (turned - points)
 
@@ -356,8 +364,10 @@ def scalp_mask(positions: np.ndarray) -> np.ndarray:
     return smoothstep(hairline, hairline + 0.012, positions[:, 1]) * (1.0 - ears)
 
 
-def build_hair(head: Part, guides: int = 400, strands: int = 11000, seed: int = 7) -> Part:
-    """Long hair combed back from a parting on her left, the strands rooted on the scalp and skinned as it is."""
+def build_hair(head: Part, guides: int = 400, strands: int = 11000, seed: int = 7) -> tuple[Part, hair.ScalpPoints]:
+    """Long hair combed back from a parting on her left, the strands rooted on
+    the scalp and skinned as it is; and the roots (each strand's vertices
+    follow one another, two a point)."""
     positions, normals = head.attributes["POSITION"], head.attributes["NORMAL"]
     mask = scalp_mask(positions.astype(np.float64))
     field = hair.CombField(parting=(0.018, 0.085, 0.095), sweep=(0.0, 0.0, -1.0), gravity=0.9, spread=0.8)
@@ -374,7 +384,7 @@ def build_hair(head: Part, guides: int = 400, strands: int = 11000, seed: int = 
     attributes["WEIGHTS_0"] = np.repeat(weights, points, axis=0)
     shade = np.random.default_rng(seed + 4).uniform(0.8, 1.15, len(children)).astype(np.float32)
     attributes["COLOR_0"] = np.repeat(np.stack([shade, shade, shade, np.ones_like(shade)], 1), points, axis=0)
-    return Part(attributes, indices, [], [])
+    return Part(attributes, indices, [], []), roots
 
 
 def eye_centres(head: Part, marks: Landmarks) -> list[np.ndarray]:

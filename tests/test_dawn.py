@@ -1,0 +1,142 @@
+"""The Dawn demo: the sculpted head, its blendshapes (named, local to their
+regions, mirrored left and right), the skeleton that carries face, body and
+hair, the timeline, the two skins, and the command line."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from PIL import Image
+from scipy.spatial import cKDTree
+
+from demoengine.cli import main
+from demoengine.demos import DawnDemo, get_demo
+from demoengine.demos import dawn_character as character
+from demoengine.demos.dawn import BLINK, BLINKS, EXPRESSIONS, expression_weights
+from demoengine.render import Renderer
+from demoengine.scene.pose import pose
+
+
+@pytest.fixture(scope="module")
+def head():
+    return character.build_head()
+
+
+@pytest.fixture(scope="module")
+def demo(device):
+    built = DawnDemo(device)
+    yield built
+    built.release()
+
+
+def test_the_head_is_a_refined_cage_sculpted_into_a_face(head):
+    part, depth, marks = head
+    positions = part.attributes["POSITION"]
+    assert len(positions) == 6 * 2 * 2 * 16 ** 2 + 2  # the cube-sphere cage's vertices after four levels
+    assert len(part.indices) == 2 * 6 * 4 * 4 ** 4 * 2 // 2  # every refined quad as two triangles
+    front = positions[np.argmax(positions[:, 2])]
+    assert abs(front[0]) < 0.004 and -0.035 < front[1] < -0.01  # the nose tip leads the face
+    for eye in marks.eyes:
+        near = (np.linalg.norm(positions[:, :2] - eye[:2], axis=1) < 0.004) & (positions[:, 2] > 0)
+        assert depth[near].min() < -0.01  # a socket carved for the eye
+    assert np.abs(positions[:, 0]).max() > character.HEAD_RADII[0] + 0.01  # ears stand out
+    np.testing.assert_allclose(np.linalg.norm(part.attributes["NORMAL"], axis=1), 1.0, atol=1e-5)
+    assert part.attributes["_OCCLUSION"].min() < 0.8 <= part.attributes["_OCCLUSION"].max()
+
+
+def test_two_dozen_named_blendshapes_each_keep_to_their_region(head):
+    part, _, marks = head
+    names = part.target_names
+    assert len(names) >= 24 and len(set(names)) == len(names)
+    for wanted in ("smile", "frown", "surprise", "anger", "blink_L", "blink_R", "brow_up_L", "brow_up_R",
+                   "jaw_open", "smirk_L", "smirk_R"):
+        assert wanted in names
+    positions = part.attributes["POSITION"].astype(np.float64)
+    for name, target in zip(names, part.targets):
+        moved = np.linalg.norm(target["POSITION"], axis=1)
+        assert moved.max() > 0.002, name  # it does something
+        assert np.all(moved[positions[:, 1] > 0.075] == 0.0), name  # the scalp stays put
+        assert np.all(moved[positions[:, 2] < -0.03] == 0.0), name  # so does the back of the head
+        if name.endswith("_L"):
+            assert np.all(moved[positions[:, 0] < -0.03] == 0.0), name  # her left side only
+        if name.endswith("_R"):
+            assert np.all(moved[positions[:, 0] > 0.03] == 0.0), name
+
+
+def test_left_and_right_blendshapes_mirror_each_other(head):
+    part, _, _ = head
+    positions = part.attributes["POSITION"].astype(np.float64)
+    distance, mirror = cKDTree(positions).query(positions * [-1.0, 1.0, 1.0])
+    assert distance.max() < 1e-6  # the head is symmetric, vertex for vertex
+    deltas = dict(zip(part.target_names, (t["POSITION"].astype(np.float64) for t in part.targets)))
+    pairs = [name[:-2] for name in deltas if name.endswith("_L")]
+    assert len(pairs) >= 7
+    for base in pairs:
+        np.testing.assert_allclose(deltas[f"{base}_R"], deltas[f"{base}_L"][mirror] * [-1.0, 1.0, 1.0], atol=1e-7)
+    np.testing.assert_allclose(deltas["mouth_right"], deltas["mouth_left"][mirror] * [-1.0, 1.0, 1.0], atol=1e-7)
+
+
+def test_the_timeline_blends_expressions_and_blinks():
+    names = ["smile", "surprise", "anger", "sadness", "smirk_L", "brow_up_R", "blink_L", "blink_R", "jaw_open",
+             "squint_L", "frown"]
+    for name, peak, start, full, hold, gone in EXPRESSIONS:
+        weights = dict(zip(names, expression_weights(0.5 * (full + hold), names)))
+        assert weights[name] == pytest.approx(peak)
+        assert dict(zip(names, expression_weights(start - 0.01, names)))[name] == 0.0 or name in ("smirk_L",)
+    blink = dict(zip(names, expression_weights(BLINKS[1] + BLINK / 2, names)))
+    assert blink["blink_L"] == pytest.approx(1.0) and blink["blink_R"] == pytest.approx(1.0)
+    assert dict(zip(names, expression_weights(BLINKS[1] + 2 * BLINK, names)))["blink_L"] == pytest.approx(0.0, abs=1e-6)
+    np.testing.assert_allclose(expression_weights(0.1, names), 0.0, atol=1e-6)  # she starts at rest
+    assert expression_weights(6.3, names)[names.index("jaw_open")] > 0.0  # talking while angry
+
+
+def test_the_skeleton_carries_face_body_and_hair_as_the_cpu_poses_them(device, demo):
+    """At t = 2 (a smile, the head turned, the arms raised) the GPU's
+    deformed face and body equal the CPU's pose, and every strand's root
+    sits on the skinned scalp within 1e-5 m."""
+    view = demo.view_at(2.0)
+    view.scene.update()
+    face, body, strands = (view.scene.find(n) for n in ("face", "body", "hair"))
+    renderer = Renderer(device)
+    try:
+        for node in (face, body):
+            gpu = renderer.deformed_vertices(node)["POSITION"]
+            np.testing.assert_allclose(gpu, pose(node, node.mesh.primitives[0])["POSITION"], atol=2e-6)
+        scalp = renderer.deformed_vertices(face)["POSITION"]
+        hair_points = renderer.deformed_vertices(strands)["POSITION"]
+    finally:
+        renderer.release()
+    head = face.mesh.primitives[0]
+    assert np.abs(scalp - head.attributes["POSITION"]).max() > 0.01  # the head did turn
+    roots = demo.hair_roots
+    expected = np.einsum("nk,nkc->nc", roots.barycentric, scalp[head.indices.reshape(-1, 3)[roots.triangles]])
+    vertices_per_strand = len(hair_points) // len(roots)
+    assert np.abs(hair_points[::vertices_per_strand] - expected).max() < 1e-5
+
+
+def test_frames_are_a_pure_function_of_time(device, demo):
+    renderer = Renderer(device)
+    try:
+        first = demo.render(renderer, 3.0, (64, 36), msaa=0)
+        demo.render(renderer, 7.0, (64, 36), msaa=0)
+        again = demo.render(renderer, 3.0, (64, 36), msaa=0)
+    finally:
+        renderer.release()
+    np.testing.assert_array_equal(first, again)
+    assert demo.active_blendshapes(1.8) >= 2 and demo.active_blendshapes(0.1) == 0
+
+
+def test_the_two_skins_render_differently_and_the_command_line_picks_one(device, tmp_path):
+    modern = get_demo("dawn", device, {"skin": "modern"})
+    try:
+        assert modern.face.mesh.primitives[0].material.surface == "skin_preintegrated"
+    finally:
+        modern.release()
+    images = []
+    for skin in ("2003", "modern"):
+        out = tmp_path / f"dawn-{skin}.png"
+        assert main(["render", "dawn", "--time", "1.8", "-o", str(out), "--size", "96x54", "--msaa", "0",
+                     "--option", f"skin={skin}"]) == 0
+        with Image.open(out) as image:
+            images.append(np.asarray(image.convert("RGB"), dtype=np.float64))
+    assert np.abs(images[0] - images[1]).mean() > 1.0
