@@ -31,6 +31,10 @@ demo: $(VENV)/.installed-core
 	for t in 1.25 3.75 6.25 8.75; do \
 		$(BIN)/demoengine render toys --time $$t -o $(OUT)/toys-$$t.png --size 960x540 || exit 1; \
 	done
+	for t in 1.8 4.2 6.3; do \
+		$(BIN)/demoengine render dawn --time $$t -o $(OUT)/dawn-$$t.png --size 960x540 || exit 1; \
+	done
+	$(BIN)/demoengine render dawn --time 1.8 --option skin=modern -o $(OUT)/dawn-modern-1.8.png --size 960x540
 	$(BIN)/python -m demoengine.demos.tentacle $(OUT)/tentacle.glb
 	for t in 0.6 2.2; do \
 		$(BIN)/demoengine render $(OUT)/tentacle.glb --time $$t -o $(OUT)/tentacle-$$t.png --size 480x480 || exit 1; \
@@ -56,6 +60,7 @@ bench: $(VENV)/.installed-test
 	$(BIN)/python bench/dof_quality.py
 	$(BIN)/python bench/skinning.py
 	$(BIN)/python bench/deform.py
+	$(BIN)/python bench/dawn.py
 
 clean:
 	rm -rf $(VENV) $(OUT)

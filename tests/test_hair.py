@@ -301,3 +301,40 @@ def test_an_ellipsoid_head_keeps_strands_out():
     strands = hair.grow_strands(roots, hair.CombField(), length=0.15, segments=10, seed=2,
                                 head=((0.0, 0.0, 0.0), (0.07, 0.1, 0.09)))
     assert np.linalg.norm(strands[:, 1:] / [0.07, 0.1, 0.09], axis=2).min() >= 1 - 1e-9
+
+
+def test_the_transparent_pass_is_timed_on_its_own(device):
+    strand = np.stack([np.zeros(5), np.linspace(-0.5, 0.5, 5), np.zeros(5)], 1)[None]
+    attributes, indices = hair.ribbons(strand, root_width=0.2)
+    node = Node("strand", mesh=Mesh([Primitive(attributes, indices, material=Material("hair", alpha_mode="blend"))]))
+    camera = looking_at("camera", (0.0, 0.0, 2.0), (0.0, 0.0, 0.0), camera=Camera(fov_y=1.0, near=0.1, far=5.0))
+    renderer = Renderer(device, timing=True)
+    target = RenderTarget(device, (32, 32), color=("srgba8",), depth="depth24")
+    try:
+        stats = renderer.render(View(Scene([node, camera]), camera, msaa=0), target)
+    finally:
+        target.release()
+        renderer.release()
+    assert {"scene", "transparency"} <= set(stats.gpu_ms) and stats.gpu_ms["transparency"] > 0
+
+
+def test_a_strand_thinner_than_a_pixel_is_a_faint_pixel_wide_line(device):
+    """Strands 0.2 and 4 pixels wide, blended over black and seen square on:
+    the thin one still covers a column all along, and its light summed
+    across the row is the wide one's times their widths' ratio (its coverage
+    is the share of the widened ribbon that is strand)."""
+    def row_light(width_px: float) -> tuple[float, int]:
+        strand = np.stack([np.full(9, 0.013), np.linspace(-0.5, 0.5, 9), np.zeros(9)], 1)[None]
+        attributes, indices = hair.ribbons(strand, root_width=width_px * 0.02)  # 64 px over 1.28 m
+        material = Material("hair", {"root_color": (1.0, 1.0, 1.0), "tip_color": (1.0, 1.0, 1.0), "tip_fade": 0.0,
+                                     "opacity": 0.5, "specular_color": (0.0, 0.0, 0.0)}, alpha_mode="blend")
+        node = Node("strand", mesh=Mesh([Primitive(attributes, indices, material=material)]))
+        camera = looking_at("camera", (0.0, 0.0, 2.0), (0.0, 0.0, 0.0), camera=Camera(
+            projection="orthographic", xmag=0.64, ymag=0.64, near=0.1, far=5.0))
+        view = View(Scene([node, camera]), camera, ambient=AmbientOptions((1.0,) * 3, (1.0,) * 3), msaa=0)
+        image = render_float(device, view, (64, 64))[..., 0]
+        return float(image[20:44].sum(axis=1).mean()), int((image[32] > 0).sum())
+    thin, thin_columns = row_light(0.2)
+    wide, _ = row_light(4.0)
+    assert thin_columns >= 1
+    assert thin / wide == pytest.approx(0.2 / 4.0, rel=0.2)

@@ -103,7 +103,10 @@ class DawnDemo(Demo):
         for name, parent, position in character.JOINTS:
             offset = np.asarray(position) - (np.asarray(character.JOINTS[parent][2]) if parent >= 0 else 0.0)
             node = Node(name, translation=tuple(offset))
-            (nodes[parent].add(node) if parent >= 0 else self.scene.add(node))
+            if parent >= 0:
+                nodes[parent].add(node)
+            else:
+                self.scene.add(node)
             nodes.append(node)
         return nodes
 
@@ -160,7 +163,7 @@ class DawnDemo(Demo):
             joint[f"shoulder_{side}"].rotation = _euler(-0.35 - 0.15 * math.sin(0.4 * time + phase), 0.0,
                                                         s * raise_arm)
             joint[f"elbow_{side}"].rotation = _euler(-(0.5 + 0.35 * math.sin(0.8 * time + phase)), 0.0, 0.0)
-        gaze = _euler(0.05 * math.sin(1.9 * time), 0.18 * math.sin(0.9 * time + 0.3) - 0.5 * yaw * 0.3, 0.0)
+        gaze = _euler(0.05 * math.sin(1.9 * time), 0.18 * math.sin(0.9 * time + 0.3) - 0.15 * yaw, 0.0)  # eyes lead
         forward = transforms.quaternion_from_axis_angle((1.0, 0.0, 0.0), math.pi / 2)  # the sphere's +Y to +Z
         for eye in self.eyes:
             eye.rotation = transforms.quaternion_multiply(gaze, forward)

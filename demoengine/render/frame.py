@@ -20,7 +20,8 @@ class FrameStats:
     deform (morph weights and joint matrices gathered and uploaded), lights
     (fitting and drawing the shadow maps), scene (the main pass: sorting,
     batching, submission) and post; ``gpu_ms`` has the passes shadows,
-    scene and post, when the renderer times them."""
+    scene, transparency (the weighted blended pass and its resolve, when
+    anything draws in it) and post, when the renderer times them."""
 
     objects: int = 0
     visible: int = 0

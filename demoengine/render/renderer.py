@@ -164,14 +164,12 @@ class Renderer:
         clock = time.perf_counter()
         if not view.post and target.is_srgb and target.depth_format is not None and target.samples == samples:
             target.set_viewport(viewport)
-            with self._measure("scene"):
-                self._draw_scene(frame, target, ScenePass(), srgb=True, viewport=viewport)
+            self._draw_scene(frame, target, ScenePass(), srgb=True, viewport=viewport)
             target.set_viewport(None)
             frame.stats.cpu_ms["scene"] = (time.perf_counter() - clock) * 1e3
         else:
             hdr = self._hdr = self.hdr_target_like(size, samples, reuse=self._hdr)
-            with self._measure("scene"):
-                self._draw_scene(frame, hdr, ScenePass(), srgb=False)
+            self._draw_scene(frame, hdr, ScenePass(), srgb=False)
             hdr.resolve()
             frame.stats.cpu_ms["scene"] = (time.perf_counter() - clock) * 1e3
             clock = time.perf_counter()
@@ -486,20 +484,25 @@ class Renderer:
                                                             for j in frame.shadows], pack_environment(environment, maps)))
         self._lights_block.bind_to_uniform_block(self._bindings["Lights"])
         layered = draw_list.order_independent[draws]
-        self._execute(frame, "color", draws[~layered], depth[~layered], block, srgb=srgb, frame_textures=textures)
+        with self._measure("scene"):
+            self._execute(frame, "color", draws[~layered], depth[~layered], block, srgb=srgb,
+                          frame_textures=textures)
         if layered.any():
-            self._draw_order_independent(frame, target, draws[layered], depth[layered], block, textures, srgb)
+            with self._measure("transparency"):
+                self._draw_order_independent(frame, target, draws[layered], depth[layered], block, textures, srgb)
 
     def _draw_order_independent(self, frame: Frame, target: RenderTarget, draws: np.ndarray, depth: np.ndarray,
                                 block: bytes, textures: dict, srgb: bool) -> None:
         """Weighted blended transparency: the draws accumulate into two float
         targets that test against ``target``'s depth, then one full-screen
-        pass lays their weighted mean over ``target``."""
+        pass lays their weighted mean over ``target``. The sums are 32-bit:
+        a hundred strands of weight ~300 (the weight function at a metre)
+        and highlights above 1 overflow half floats."""
         key = (id(target), target.size, target.samples, id(target.draw_depth))
         if self._oit is None or self._oit[0] != key:
             if self._oit is not None:
                 self._oit[2].release()
-            accumulation = RenderTarget(self.device, target.size, color=("rgba16f", "r16f"), depth=None,
+            accumulation = RenderTarget(self.device, target.size, color=("rgba32f", "r32f"), depth=None,
                                         samples=target.samples, depth_of=target, label="oit")
             self._oit = (key, target.draw_depth, accumulation)  # the depth held, so its id is not reused
         accumulation = self._oit[2]

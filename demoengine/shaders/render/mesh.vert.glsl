@@ -53,6 +53,9 @@ out vec4 v_color;
 #ifdef HAS_OCCLUSION
 out float v_occlusion;
 #endif
+#ifdef HAS_RIBBON
+out float v_ribbon_coverage;
+#endif
 #ifdef HAS_CURVATURE
 out float v_curvature;
 #endif
@@ -61,6 +64,9 @@ flat out vec4 v_instance[INSTANCE_SLOTS];
 #endif
 
 #ifdef HAS_RIBBON
+#ifndef RIBBON_MIN_PIXELS
+#define RIBBON_MIN_PIXELS 1.0   // ribbons are drawn at least this wide (in the pass's pixels)
+#endif
 // Towards the pass's eye from world point p: the eye is the point the
 // view-projection sends to x = y = w = 0 (a direction, for an orthographic
 // light), found as the null vector of those three rows.
@@ -88,11 +94,20 @@ void main() {
     deform_vertex(position, normal, tangent);
     mat4 model = INSTANCE.model;
     vec4 world = model * vec4(position, 1.0);
-#if defined(HAS_RIBBON) && !defined(PASS_CAPTURE)
-    // A strand's ribbon: each centreline vertex moved across the strand, square to the eye.
+#ifdef HAS_RIBBON
+    // A strand's ribbon: each centreline vertex moved across the strand, square to the eye,
+    // by its half width or half a pixel of the pass, whichever is more; coverage says how
+    // much of the drawn width is strand (a thinner strand is a fainter pixel-wide line).
+    float half_width = abs(in_ribbon) * pow(abs(determinant(mat3(model))), 1.0 / 3.0);
+    mat4 rows = transpose(u_view_projection);
+    float pixel_size = 2.0 * max(dot(rows[3], world), 1e-6) / max(length(rows[1].xyz) * u_frame.z, 1e-12);
+    float drawn = max(half_width, RIBBON_MIN_PIXELS * 0.5 * pixel_size);
+    v_ribbon_coverage = half_width / drawn;
+#ifndef PASS_CAPTURE
     vec3 strand = normalize(mat3(model) * tangent.xyz);
     vec3 across = normalize(cross(strand, towards_eye(world.xyz)));
-    world.xyz += across * in_ribbon * pow(abs(determinant(mat3(model))), 1.0 / 3.0);
+    world.xyz += across * sign(in_ribbon) * drawn;
+#endif
 #endif
     v_world = world.xyz;
 #ifdef HAS_NORMAL

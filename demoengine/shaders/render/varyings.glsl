@@ -30,3 +30,8 @@ const float v_occlusion = 1.0;
 #ifdef HAS_CURVATURE
 in float v_curvature;   // _CURVATURE: the surface's curvature, 1 / world units
 #endif
+#ifdef HAS_RIBBON
+in float v_ribbon_coverage;  // the strand's share of its ribbon's drawn width (thin strands are widened)
+#else
+const float v_ribbon_coverage = 1.0;
+#endif

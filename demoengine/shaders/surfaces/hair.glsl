@@ -7,8 +7,9 @@
 // Scheuermann (2004) shifts them, the reflection (R, the specular colour)
 // towards the root and the transmitted-reflected one (TRT, tinted by the
 // hair) towards the tip, by tilting t along n. Coverage fades across the
-// ribbon and towards the tip; blended hair draws in the order-independent
-// pass. In shadow maps a strand covers shadow_density of its texels (a
+// ribbon and towards the tip, and with the strand's share of a ribbon
+// widened to a pixel (render/mesh.vert.glsl); blended hair draws in the
+// order-independent pass. In shadow maps a strand covers shadow_density of its texels (a
 // dither), so the map's filter gives hair a shadow of that density.
 #define SURFACE_LIGHT
 #include "render/frame.glsl"
@@ -24,13 +25,15 @@ float surface_prepare() {
     float along = v_texcoord_0.y;  // 0 at the root, 1 at the tip
     g_color = mix(u_root_color, u_tip_color, along) * v_color.rgb;
 #ifdef PASS_DEPTH
-    if (interleaved_gradient_noise(gl_FragCoord.xy) >= u_shadow_density) {
+    if (interleaved_gradient_noise(gl_FragCoord.xy) >= u_shadow_density * v_ribbon_coverage) {
         discard;
     }
     return 1.0;
 #else
+    // Rounded across the strand; a strand narrower than its widened ribbon is its mean, 2/3, everywhere.
     float across = v_texcoord_0.x * 2.0 - 1.0;
-    return u_opacity * (1.0 - u_tip_fade * along) * (1.0 - across * across);
+    float rounded = mix(2.0 / 3.0, 1.0 - across * across, v_ribbon_coverage);
+    return u_opacity * v_ribbon_coverage * (1.0 - u_tip_fade * along) * rounded;
 #endif
 }
 
