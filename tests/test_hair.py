@@ -338,3 +338,16 @@ def test_a_strand_thinner_than_a_pixel_is_a_faint_pixel_wide_line(device):
     wide, _ = row_light(4.0)
     assert thin_columns >= 1
     assert thin / wide == pytest.approx(0.2 / 4.0, rel=0.2)
+
+
+def test_coverage_beyond_one_is_clamped_in_the_weighted_pass(device):
+    """An unlit layer of alpha 1.5 (its declaration allows emissive values)
+    covers as alpha 1 does: the revealage product never grows past one."""
+    def centre(alpha):
+        material = Material("test_unlit_layered", {"color": (0.8, 0.4, 0.2, alpha)}, alpha_mode="blend")
+        layer = mesh_node("layer", primitives.plane((4.0, 4.0)), material, translation=(0.0, 0.0, -2.0),
+                          rotation=transforms.quaternion_from_axis_angle((1, 0, 0), math.pi / 2))
+        camera = Node("camera", camera=Camera(fov_y=0.5, near=0.5, far=10.0))
+        return render_float(device, View(Scene([layer, camera]), camera, background=(0.2, 0.2, 0.2)), (8, 8))[4, 4]
+    np.testing.assert_allclose(centre(1.5), centre(1.0), atol=1e-6)
+    np.testing.assert_allclose(centre(1.0), (0.8, 0.4, 0.2), atol=1e-5)

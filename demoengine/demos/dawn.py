@@ -125,8 +125,8 @@ class DawnDemo(Demo):
                         "blood_color_map": Texture(maps["blood_color_map"], name="dawn-blood"),
                         "blood_transmission_map": Texture(maps["blood_transmission_map"], colorspace="linear",
                                                           name="dawn-transmission")}
-            body = dict(params, color=(0.6, 0.4, 0.31), blood_color=(0.65, 0.09, 0.06), front_specular=0.04,
-                        side_specular=0.1, pass_through=0.05)
+            body = dict(params, color=(0.6, 0.4, 0.31), blood_color=(0.65, 0.09, 0.06), front_specular=0.02,
+                        side_specular=0.06, pass_through=0.05, specular_roughness=0.55)
         else:
             params = {"color": (1.0, 1.0, 1.0), "roughness": 0.42}
             textures = {"color_map": Texture(maps["color_map"], name="dawn-color")}

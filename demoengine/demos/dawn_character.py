@@ -92,7 +92,7 @@ def skull(directions: np.ndarray) -> np.ndarray:
     points = d / np.linalg.norm(d / HEAD_RADII, axis=1, keepdims=True)
     y, z = points[:, 1], points[:, 2]
     lower = smoothstep(0.0, -0.09, y)
-    points[:, 0] *= 1.0 - 0.3 * lower                                   # the jaw narrows
+    points[:, 0] *= 1.0 - 0.22 * lower                                  # the jaw narrows
     points[:, 2] *= np.where(z < 0, 1.0 - 0.35 * lower, 1.0 - 0.1 * lower)  # the neck side tucks in
     points *= 1.0 + 0.05 * (smoothstep(0.0, 0.08, y) * smoothstep(0.0, -0.07, z))[:, None]  # the cranium
     return points

@@ -23,6 +23,7 @@ float oit_weight(float z, float alpha) {
 void main() {
     float coverage = surface_alpha(surface_prepare());
 #ifdef PASS_OIT
+    coverage = clamp(coverage, 0.0, 1.0);  // outside [0, 1] the revealage product would grow or turn negative
     vec3 color = surface_shade() * u_camera.w;
     float weight = oit_weight(length(u_camera.xyz - v_world), coverage);
     frag_color = vec4(color * weight, coverage);

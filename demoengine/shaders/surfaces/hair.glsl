@@ -22,7 +22,9 @@ vec3 g_color;
 vec3 g_strand;
 
 float surface_prepare() {
-    float along = v_texcoord_0.y;  // 0 at the root, 1 at the tip
+    // Clamped: with multisampling a pixel a thin ribbon covers only in part is shaded at its
+    // centre, outside the ribbon, where the coordinates are extrapolated past their ends.
+    float along = clamp(v_texcoord_0.y, 0.0, 1.0);  // 0 at the root, 1 at the tip
     g_color = mix(u_root_color, u_tip_color, along) * v_color.rgb;
 #ifdef PASS_DEPTH
     if (interleaved_gradient_noise(gl_FragCoord.xy) >= u_shadow_density * v_ribbon_coverage) {
@@ -31,7 +33,7 @@ float surface_prepare() {
     return 1.0;
 #else
     // Rounded across the strand; a strand narrower than its widened ribbon is its mean, 2/3, everywhere.
-    float across = v_texcoord_0.x * 2.0 - 1.0;
+    float across = clamp(v_texcoord_0.x * 2.0 - 1.0, -1.0, 1.0);
     float rounded = mix(2.0 / 3.0, 1.0 - across * across, v_ribbon_coverage);
     return u_opacity * v_ribbon_coverage * (1.0 - u_tip_fade * along) * rounded;
 #endif
