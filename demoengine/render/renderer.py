@@ -48,6 +48,8 @@ SHADOW_POLYGON_OFFSET = (2.0, 4.0)
 FRAME_TEXTURES = ("u_shadow_maps", "u_env_specular", "u_env_irradiance", "u_env_hilight")
 #: The full-screen pass that lays weighted blended transparency over the frame.
 OIT_RESOLVE = "render/oit_resolve.frag.glsl"
+#: Accumulation targets kept, one per target drawn into (the frame's, and a post pass's redraws').
+OIT_TARGETS_KEPT = 4
 #: Morph weights this small are left out of a draw's active targets.
 MORPH_WEIGHT_EPSILON = 1e-6
 
@@ -128,7 +130,7 @@ class Renderer:
         self._pipeline_states: dict[tuple, PipelineState] = {}
         self.post = PostChain(device)
         self._hdr: RenderTarget | None = None
-        self._oit: tuple | None = None  # (key, the depth it shares, the accumulation target)
+        self._oit: dict = {}  # (target, size, samples, depth) -> (the depth it shares, accumulation target)
         self._oit_resolve: FullscreenPass | None = None
         self._image_target: RenderTarget | None = None
         self._shadow_targets: dict[tuple[int, int], RenderTarget] = {}
@@ -268,8 +270,9 @@ class Renderer:
         for resource in (self._frame_block, self._lights_block, self._instances, self._params, self._deform,
                          self.post, self.resources, self.environments, self.tables):
             resource.release()
-        if self._oit is not None:
-            self._oit[2].release()
+        for _, accumulation in self._oit.values():
+            accumulation.release()
+        self._oit.clear()
         if self._oit_resolve is not None:
             self._oit_resolve.release()
         for target in [self._hdr, self._image_target, self._joints, *self._shadow_targets.values()]:
@@ -499,13 +502,15 @@ class Renderer:
         a hundred strands of weight ~300 (the weight function at a metre)
         and highlights above 1 overflow half floats."""
         key = (id(target), target.size, target.samples, id(target.draw_depth))
-        if self._oit is None or self._oit[0] != key:
-            if self._oit is not None:
-                self._oit[2].release()
+        held = self._oit.pop(key, None)
+        if held is None:
             accumulation = RenderTarget(self.device, target.size, color=("rgba32f", "r32f"), depth=None,
                                         samples=target.samples, depth_of=target, label="oit")
-            self._oit = (key, target.draw_depth, accumulation)  # the depth held, so its id is not reused
-        accumulation = self._oit[2]
+            held = (target.draw_depth, accumulation)  # the depth held, so its id is not reused
+        self._oit[key] = held  # most recent last; a post pass's redraws into its own targets keep theirs
+        while len(self._oit) > OIT_TARGETS_KEPT:
+            self._oit.pop(next(iter(self._oit)))[1].release()
+        accumulation = held[1]
         accumulation.clear(color=(0.0, 0.0, 0.0, 1.0), depth=None)
         accumulation.set_viewport(target.viewport)
         self._execute(frame, "oit", draws, depth, block, srgb=False, frame_textures=textures)
