@@ -189,9 +189,11 @@ def test_video_writes_every_frame_and_resumes_after_an_interruption(tmp_path, de
         render_video(demo, renderer, out, settings, progress=seen.append, keep_frames=True)
         assert [p.rendered for p in seen] == [0, 1, 2, 2, 2, 3]
         assert all((folder / f"{i:06d}.png").read_bytes() == whole[i] for i in range(6))
-        # a different setting refuses the folder instead of mixing frames
+        # a different setting refuses the folder instead of mixing frames, the demo's options included
         with pytest.raises(ConfigError, match="another render"):
             render_frames(demo, renderer, out, VideoSettings("toys", (64, 36), 8.0, 6))
+        with pytest.raises(ConfigError, match="another render"):
+            render_frames(demo, renderer, out, VideoSettings("toys", (64, 36), 4.0, 6, options={"skin": "x"}))
     finally:
         demo.release()
         renderer.release()
