@@ -19,7 +19,7 @@ $(VENV)/.installed-core: pyproject.toml | $(BIN)/python
 VALIDATOR := gltf-validator@2.0.0-dev.3.10
 
 $(VENV)/.installed-test: pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e ".[test,convert,video,fast,hdr]"
+	$(BIN)/python -m pip install --quiet -e ".[test,convert,video,fast,hdr,bake]"
 	mkdir -p $(VENV)/gltf-validator
 	cd $(VENV)/gltf-validator && npm install --silent --no-audit --no-fund $(VALIDATOR)
 	touch $@ $(VENV)/.installed-core
@@ -61,6 +61,7 @@ bench: $(VENV)/.installed-test
 	$(BIN)/python bench/skinning.py
 	$(BIN)/python bench/deform.py
 	$(BIN)/python bench/dawn.py
+	$(BIN)/python bench/ao_bake.py
 
 clean:
 	rm -rf $(VENV) $(OUT)

@@ -191,6 +191,17 @@ def positive(text: str) -> float:
     return value
 
 
+def _count(text: str) -> int:
+    """Parse a whole number of at least 1 (rays, directions), at most 65536."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if not 1 <= value <= 65536:
+        raise argparse.ArgumentTypeError(f"{text!r} is not between 1 and 65536")
+    return value
+
+
 def _finite(text: str) -> float:
     try:
         value = float(text)
@@ -280,6 +291,32 @@ def _command_convert(args) -> int:
     return 0
 
 
+def _command_bake_ao(args) -> int:
+    from .bake import bake_file, rays_available
+    method = args.method.replace("-", "_")
+    if method == "auto":
+        method = "rays" if rays_available() else "depth_maps"
+
+    def bar(done: int, total: int) -> None:
+        filled = int(30 * done / total)
+        sys.stderr.write(f"\r[{'#' * filled}{'.' * (30 - filled)}] {done}/{total} vertices")
+        if done == total:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+    progress = None if args.quiet else bar
+    if method == "rays":
+        path = bake_file(args.input, args.output, rays=args.rays, max_distance=args.max_distance, method=method,
+                         bent_normals=args.bent_normals, progress=progress)
+    else:
+        from .gpu import Device
+        with Device.headless() as device:
+            path = bake_file(args.input, args.output, rays=args.rays, max_distance=args.max_distance, method=method,
+                             bent_normals=args.bent_normals, device=device, progress=progress)
+    print(f"wrote {path} (ambient occlusion from {args.rays} {'rays' if method == 'rays' else 'depth maps'} "
+          "a vertex)")
+    return 0
+
+
 def _msaa_option(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--msaa", type=_samples, default=4, metavar="N",
                         help="samples per pixel, 0 to 16, capped by the device (default 4: files are for keeping; "
@@ -356,6 +393,20 @@ def build_parser() -> argparse.ArgumentParser:
     _msaa_option(video)
     _demo_option(video)
     video.set_defaults(run=_command_video)
+
+    bake = commands.add_parser("bake-ao", help="bake ambient occlusion into a scene file's meshes (_OCCLUSION per "
+                               "vertex): rays with embreex (the bake extra), else GPU depth maps")
+    bake.add_argument("input", help="the .gltf or .glb file to read")
+    bake.add_argument("output", help="the .gltf or .glb file to write")
+    bake.add_argument("--rays", type=_count, default=64, metavar="N", help="rays (or depth-map directions) a vertex "
+                      "(default 64)")
+    bake.add_argument("--max-distance", type=positive, default=None, metavar="D",
+                      help="how far a ray looks for occluders, in the file's units (default: any distance)")
+    bake.add_argument("--method", choices=("auto", "rays", "depth-maps"), default="auto",
+                      help="rays (embreex), depth maps (GPU), or auto: rays where embreex is installed")
+    bake.add_argument("--bent-normals", action="store_true", help="also store the mean open direction (_BENT_NORMAL)")
+    bake.add_argument("--quiet", action="store_true", help="no progress bar")
+    bake.set_defaults(run=_command_bake_ao)
 
     convert = commands.add_parser("convert", help="convert a model (OBJ, PLY, STL, OFF, DAE, FBX, 3DS, glTF) to glTF")
     convert.add_argument("input", help="the file to read")

@@ -3,7 +3,8 @@
 // (n + 8) / (8 pi) * specular * (N.H)^n, for every light, with shadows and
 // the ambient hemisphere or the view's environment (whose prefiltered cube
 // also gives the highlight's reflection, at the GGX roughness of the same
-// width, sqrt(2 / (n + 2))); tangent-space normal mapping.
+// width, sqrt(2 / (n + 2))), darkened by the vertices' baked _OCCLUSION;
+// tangent-space normal mapping.
 #include "render/frame.glsl"
 #include "render/normal_map.glsl"
 #include "render/direct_light.glsl"
@@ -33,5 +34,5 @@ vec3 surface_shade() {
 #ifdef HAS_ENVIRONMENT
     ambient += u_specular * environment_specular(reflect(-v, n), sqrt(sqrt(2.0 / (u_shininess + 2.0))));
 #endif
-    return ambient + direct_light(v_world, n, n_geometric, v);
+    return ambient * v_occlusion + direct_light(v_world, n, n_geometric, v);
 }

@@ -2,7 +2,8 @@
 // glTF 2.0 metallic-roughness. Direct light: (1 - F) * diffuse / pi + F * D * V
 // per light, with shadows. Ambient: the view's environment (SH diffuse, the
 // prefiltered specular cube and the split-sum table) or else the hemisphere
-// (through the analytic split-sum fit), darkened by the occlusion map.
+// (through the analytic split-sum fit), darkened by the occlusion map and
+// the vertices' baked _OCCLUSION.
 // Emission on top.
 #include "render/frame.glsl"
 #include "render/normal_map.glsl"
@@ -53,9 +54,9 @@ vec3 surface_shade() {
     vec2 env = ambient_brdf(n_dot_v, roughness);
     vec3 ambient = g_diffuse_color * ambient_diffuse(n) + (g_f0 * env.x + env.y) * ambient_specular(reflect(-v, n),
                                                                                                    roughness);
-    float occlusion = 1.0;
+    float occlusion = v_occlusion;  // baked per vertex (_OCCLUSION), 1 without
 #ifdef HAS_OCCLUSION_MAP
-    occlusion = 1.0 + u_occlusion_strength *
+    occlusion *= 1.0 + u_occlusion_strength *
         (texture(u_occlusion_map, slot_uv(OCCLUSION_MAP_UV, u_occlusion_map_transform)).r - 1.0);
 #endif
     vec3 emission = u_emissive * u_emissive_strength;

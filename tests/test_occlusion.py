@@ -1,0 +1,172 @@
+"""Ambient occlusion baked per vertex: the ray method against geometry whose
+answer is known (an open floor, a box, a crease), its convergence, the
+depth-map method against it, the scene file it writes and the command line,
+and the surfaces that read it."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from demoengine.bake import bake_file, bake_mesh
+from demoengine.cli import main
+from demoengine.errors import ConfigError
+from demoengine.geometry import primitives
+from demoengine.geometry.occlusion import bake_occlusion, cosine_directions, hammersley, tangent_frames
+from demoengine.io import read_asset, save
+from demoengine.render import AmbientOptions, Renderer, View
+from demoengine.render.occlusion import bake_occlusion_depth_maps, sphere_directions
+from demoengine.demos.content import looking_at
+from demoengine.scene import Camera, Material, Mesh, Node, Primitive, Scene
+
+
+def open_box(size: float = 1.0, segments: int = 8):
+    """A box without its top: a floor and four walls, normals inward."""
+    floor = primitives.plane((size, size), segments)
+    parts = [(floor.positions, floor.normals, floor.indices)]
+    for angle in (0.0, 0.5 * math.pi, math.pi, 1.5 * math.pi):  # walls: the floor turned up, facing the middle
+        c, s = math.cos(angle), math.sin(angle)
+        turn = np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+        up = np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]])  # the floor stood up: its +Y normal to +Z
+        wall = (floor.positions @ up.T + [0.0, size / 2, -size / 2]) @ turn.T
+        normals = (floor.normals @ up.T) @ turn.T
+        parts.append((wall, normals, floor.indices))
+    positions, normals, indices, base = [], [], [], 0
+    for p, n, i in parts:
+        positions.append(p)
+        normals.append(n)
+        indices.append(i + base)
+        base += len(p)
+    return np.concatenate(positions), np.concatenate(normals), np.concatenate(indices)
+
+
+def floor_vertex(positions, normals, x: float, z: float) -> int:
+    """The box floor's vertex nearest (x, 0, z) (walls share the floor's edge positions)."""
+    on_floor = np.flatnonzero(normals[:, 1] > 0.5)
+    return int(on_floor[np.argmin(np.linalg.norm(positions[on_floor] - [x, 0.0, z], axis=1))])
+
+
+def test_the_sampling_is_cosine_weighted_and_the_frames_orthonormal():
+    directions = cosine_directions(hammersley(4096))
+    np.testing.assert_allclose(np.linalg.norm(directions, axis=1), 1.0, atol=1e-12)
+    assert directions[:, 2].mean() == pytest.approx(2.0 / 3.0, abs=2e-3)  # E[cos] under cos/pi is 2/3
+    normals = np.random.default_rng(1).normal(size=(500, 3))
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    t, s = tangent_frames(normals)
+    for a, b in ((t, s), (t, normals), (s, normals)):
+        np.testing.assert_allclose((a * b).sum(axis=1), 0.0, atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(t, axis=1), 1.0, atol=1e-12)
+
+
+def test_an_open_floor_is_unoccluded_and_a_box_darkens_towards_its_corners():
+    floor = primitives.plane((2.0, 2.0), 4)
+    baked = bake_occlusion(floor.positions, floor.normals, floor.indices, rays=64)
+    np.testing.assert_array_equal(baked.occlusion, 1.0)
+    positions, normals, indices = open_box()
+    box = bake_occlusion(positions, normals, indices, rays=1024)
+    centre = floor_vertex(positions, normals, 0.0, 0.0)
+    corner = floor_vertex(positions, normals, 0.375, 0.375)
+    # The middle of a unit-deep unit box sees the sky through its opening: the
+    # cosine-weighted view factor of the square opening from its centre, 0.5 deep.
+    a = 0.5 / 1.0
+    view_factor = 2 / math.pi * (a / math.sqrt(1 + a * a) * math.atan(a / math.sqrt(1 + a * a))) * 2
+    assert box.occlusion[centre] == pytest.approx(view_factor, abs=0.03)
+    assert box.occlusion[corner] < box.occlusion[centre] - 0.04  # beside two walls it is darker still
+
+
+def test_the_error_falls_as_one_over_the_square_root_of_the_rays():
+    positions, normals, indices = open_box(segments=6)
+    reference = bake_occlusion(positions, normals, indices, rays=4096, seed=1).occlusion
+    counts = (16, 64, 256, 1024)
+    errors = [np.sqrt(np.mean((bake_occlusion(positions, normals, indices, rays=n, seed=2).occlusion - reference) ** 2))
+              for n in counts]
+    slope = np.polyfit(np.log(counts), np.log(errors), 1)[0]
+    assert errors[0] > errors[-1] * 3
+    assert -1.0 < slope < -0.4  # stratified sampling converges at least as fast as 1/sqrt(n)
+
+
+def test_max_distance_and_offset_are_honoured():
+    positions, normals, indices = open_box()
+    centre = floor_vertex(positions, normals, 0.0, 0.0)
+    near = bake_occlusion(positions, normals, indices, rays=256, max_distance=0.05).occlusion[centre]
+    assert near == pytest.approx(1.0)  # the walls are half a metre away
+    far = bake_occlusion(positions, normals, indices, rays=256).occlusion[centre]
+    assert far < 0.7
+    inside = bake_occlusion(positions, normals, indices, rays=64, offset=-0.01).occlusion
+    floor = (normals[:, 1] > 0.5) & (np.abs(positions[:, [0, 2]]).max(axis=1) < 0.3)
+    assert inside[floor].max() <= 1 / 64  # started under the floor, every ray hits it (one may slip along an edge)
+    with pytest.raises(ConfigError, match="above 0"):
+        bake_occlusion(positions, normals, indices, max_distance=0.0)
+
+
+def test_bent_normals_lean_towards_the_open_side():
+    positions, normals, indices = open_box()
+    baked = bake_occlusion(positions, normals, indices, rays=512, bent_normals=True)
+    bent = baked.bent_normals[floor_vertex(positions, normals, 0.375, 0.375)]
+    assert bent[1] > 0.5 and bent[0] < -0.1 and bent[2] < -0.1  # up, away from the two walls
+    np.testing.assert_allclose(np.linalg.norm(baked.bent_normals, axis=1), 1.0, atol=1e-5)
+
+
+def test_depth_maps_agree_with_rays_away_from_contact(device):
+    positions, normals, indices = open_box()
+    rays = bake_occlusion(positions, normals, indices, rays=1024).occlusion
+    maps = bake_occlusion_depth_maps(device, positions, normals, indices, directions=512).occlusion
+    inner = (positions[:, 1] == 0) & (np.abs(positions[:, [0, 2]]).max(axis=1) < 0.4)  # the floor, off its edges
+    assert np.abs(maps - rays)[inner].mean() < 0.03
+    np.testing.assert_allclose(np.linalg.norm(sphere_directions(100), axis=1), 1.0)
+
+
+def test_a_baked_file_keeps_its_occlusion_and_says_how(tmp_path, capsys):
+    positions, normals, indices = open_box()
+    mesh = Mesh([Primitive({"POSITION": positions.astype(np.float32), "NORMAL": normals.astype(np.float32)},
+                           indices.astype(np.uint32), material=Material("pbr"))], name="box")
+    source = tmp_path / "box.glb"
+    save(Scene([Node("box", mesh=mesh)]), source)
+    assert main(["bake-ao", str(source), str(tmp_path / "baked.glb"), "--rays", "128", "--max-distance", "2",
+                 "--bent-normals", "--quiet"]) == 0
+    primitive = read_asset(tmp_path / "baked.glb").meshes[0].primitives[0]
+    assert primitive.baked_occlusion == {"rays": 128, "maxDistance": 2.0}
+    expected = bake_occlusion(positions, normals, indices, rays=128, max_distance=2.0).occlusion
+    np.testing.assert_allclose(primitive.attributes["_OCCLUSION"][:, 0], expected, atol=1e-6)
+    assert primitive.attributes["_BENT_NORMAL"].shape == (len(positions), 3)
+    assert "wrote" in capsys.readouterr().out
+
+
+def test_the_depth_map_method_bakes_a_file_on_the_gpu(tmp_path, device):
+    mesh = Mesh([Primitive({"POSITION": primitives.plane((1.0, 1.0), 2).positions},
+                           primitives.plane((1.0, 1.0), 2).indices)], name="plane")
+    baked = bake_mesh(mesh, rays=16, method="depth_maps", device=device)
+    np.testing.assert_allclose(baked.occlusion, 1.0)  # normals made from the triangles, nothing above
+    with pytest.raises(ConfigError, match="needs a GPU device"):
+        bake_mesh(mesh, method="depth_maps")
+    with pytest.raises(ConfigError, match="no triangle meshes"):
+        empty = tmp_path / "empty.gltf"
+        save(Scene([Node("lonely")]), empty)
+        bake_file(empty, tmp_path / "out.glb")
+
+
+@pytest.mark.parametrize("surface,params", [("pbr", {"base_color": (1.0, 1.0, 1.0, 1.0), "metallic": 0.0,
+                                                     "roughness": 1.0}),
+                                            ("blinn_phong", {"diffuse": (1.0, 1.0, 1.0), "specular": (0.0, 0.0, 0.0)})])
+def test_surfaces_darken_their_ambient_light_by_the_baked_occlusion(device, surface, params):
+    """A plane under a white sky with _OCCLUSION 0.25 on one half and 1 on the
+    other: its ambient light is a quarter there."""
+    plane = primitives.plane((2.0, 2.0), 8)
+    occlusion = np.where(plane.positions[:, 0] < 0, 0.25, 1.0).astype(np.float32)
+    primitive = Primitive({"POSITION": plane.positions, "NORMAL": plane.normals, "_OCCLUSION": occlusion},
+                          plane.indices, material=Material(surface, params))
+    camera = looking_at("camera", (0.0, 3.0, 0.0), (0.0, 0.0, 0.0), up=(0.0, 0.0, -1.0),
+                        camera=Camera(fov_y=0.5, near=0.5, far=10.0))
+    view = View(Scene([Node("plane", mesh=Mesh([primitive])), camera]), camera,
+                ambient=AmbientOptions((0.5, 0.5, 0.5), (0.5, 0.5, 0.5)), msaa=0)
+    from scenes import hdr_frame
+    renderer = Renderer(device)
+    try:
+        image = hdr_frame(renderer, view, (32, 32))[..., 0]
+    finally:
+        renderer.release()
+    left, right = image[16, 4], image[16, 27]  # x < 0 is the image's left, seen from above with -Z up
+    assert right > 0.1
+    assert left == pytest.approx(0.25 * right, rel=0.05)
