@@ -170,3 +170,35 @@ def test_surfaces_darken_their_ambient_light_by_the_baked_occlusion(device, surf
     left, right = image[16, 4], image[16, 27]  # x < 0 is the image's left, seen from above with -Z up
     assert right > 0.1
     assert left == pytest.approx(0.25 * right, rel=0.05)
+
+
+def test_a_baked_bent_normal_gathers_the_ambient_light_from_where_it_leans(device):
+    """Under an environment lit from +X only, a floor facing up receives half
+    of it; with a bent normal leaning to +X it gathers more, leaning to -X
+    less, and without one it is as before (the bent normal is the open
+    direction the diffuse light is looked up along)."""
+    from scenes import hdr_frame
+    from demoengine.gpu.cubemap import face_directions
+    from demoengine.scene import Environment
+    directions = face_directions(16)
+    environment = Environment(np.where((directions[..., 0] > 0)[..., None], 1.0, 0.0) * np.ones(3), "east")
+    plane = primitives.plane((2.0, 2.0), 2)
+
+    def centre(bent):
+        attributes = {"POSITION": plane.positions, "NORMAL": plane.normals}
+        if bent is not None:
+            attributes["_BENT_NORMAL"] = np.tile(np.float32(bent) / np.linalg.norm(bent), (plane.vertex_count, 1))
+        primitive = Primitive(attributes, plane.indices, material=Material(
+            "blinn_phong", {"diffuse": (1.0, 1.0, 1.0), "specular": (0.0, 0.0, 0.0)}))
+        camera = looking_at("camera", (0.0, 3.0, 0.0), (0.0, 0.0, 0.0), up=(0.0, 0.0, -1.0),
+                            camera=Camera(fov_y=0.3, near=0.5, far=10.0))
+        view = View(Scene([Node("plane", mesh=Mesh([primitive])), camera]), camera, environment=environment, msaa=0)
+        renderer = Renderer(device)
+        try:
+            return float(hdr_frame(renderer, view, (16, 16))[8, 8, 0])
+        finally:
+            renderer.release()
+    up, east, west = centre(None), centre((0.7, 1.0, 0.0)), centre((-0.7, 1.0, 0.0))
+    assert up == pytest.approx(0.5, abs=0.03)
+    assert east > up + 0.1 > west + 0.2
+    assert centre((0.0, 1.0, 0.0)) == pytest.approx(up, abs=1e-4)

@@ -28,6 +28,9 @@ in float in_occlusion;
 #ifdef HAS_CURVATURE
 in float in_curvature;
 #endif
+#ifdef HAS_BENT_NORMAL
+in vec3 in_bent_normal;   // _BENT_NORMAL: the mean unoccluded direction, baked with _OCCLUSION
+#endif
 #ifdef HAS_RIBBON
 in float in_ribbon;   // _RIBBON: signed half width of a strand's ribbon (the strand runs along TANGENT)
 #endif
@@ -58,6 +61,9 @@ out float v_ribbon_coverage;
 #endif
 #ifdef HAS_CURVATURE
 out float v_curvature;
+#endif
+#ifdef HAS_BENT_NORMAL
+out vec3 v_bent_normal;
 #endif
 #if INSTANCE_SLOTS > 0
 flat out vec4 v_instance[INSTANCE_SLOTS];
@@ -127,6 +133,9 @@ void main() {
 #endif
 #ifdef HAS_OCCLUSION
     v_occlusion = in_occlusion;
+#endif
+#ifdef HAS_BENT_NORMAL
+    v_bent_normal = INSTANCE.normal_matrix * in_bent_normal;  // baked at rest: it turns with the node, not the skin
 #endif
 #ifdef HAS_CURVATURE
     // Curvature is per length: the node's scale (its cube root of volume) divides it.

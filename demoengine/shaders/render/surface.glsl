@@ -25,6 +25,23 @@ vec3 geometric_normal() {
     return n;
 }
 
+// The direction a surface gathers its ambient diffuse light along: the
+// baked bent normal (the mean open direction) turned with the shading
+// normal's detail, where the mesh has one; else the shading normal.
+vec3 ambient_normal(vec3 n, vec3 n_geometric) {
+#ifdef HAS_BENT_NORMAL
+    vec3 bent = normalize(v_bent_normal);
+#ifdef DOUBLE_SIDED
+    if (!gl_FrontFacing) {
+        bent = -bent;
+    }
+#endif
+    return normalize(bent + (n - n_geometric));
+#else
+    return n;
+#endif
+}
+
 // Tangent-space normal t_normal (components in [-1, 1]) to world space.
 vec3 perturb_normal(vec3 n, vec3 t_normal, vec2 uv, float scale) {
     t_normal.xy *= scale;

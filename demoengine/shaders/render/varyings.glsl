@@ -35,3 +35,6 @@ in float v_ribbon_coverage;  // the strand's share of its ribbon's drawn width (
 #else
 const float v_ribbon_coverage = 1.0;
 #endif
+#ifdef HAS_BENT_NORMAL
+in vec3 v_bent_normal;
+#endif

@@ -30,7 +30,7 @@ vec3 surface_shade() {
     vec3 n_geometric = geometric_normal();
     vec3 n = shading_normal(n_geometric);
     vec3 v = towards_viewer(v_world);
-    vec3 ambient = g_albedo.rgb * ambient_diffuse(n);
+    vec3 ambient = g_albedo.rgb * ambient_diffuse(ambient_normal(n, n_geometric));
 #ifdef HAS_ENVIRONMENT
     ambient += u_specular * environment_specular(reflect(-v, n), sqrt(sqrt(2.0 / (u_shininess + 2.0))));
 #endif

@@ -52,8 +52,8 @@ vec3 surface_shade() {
     vec3 color = direct_light(v_world, n, n_geometric, v);
 
     vec2 env = ambient_brdf(n_dot_v, roughness);
-    vec3 ambient = g_diffuse_color * ambient_diffuse(n) + (g_f0 * env.x + env.y) * ambient_specular(reflect(-v, n),
-                                                                                                   roughness);
+    vec3 ambient = g_diffuse_color * ambient_diffuse(ambient_normal(n, n_geometric))
+                 + (g_f0 * env.x + env.y) * ambient_specular(reflect(-v, n), roughness);
     float occlusion = v_occlusion;  // baked per vertex (_OCCLUSION), 1 without
 #ifdef HAS_OCCLUSION_MAP
     occlusion *= 1.0 + u_occlusion_strength *
