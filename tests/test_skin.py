@@ -16,7 +16,7 @@ from demoengine.colorspace import srgb_decode
 from demoengine.render.options import AmbientOptions
 from demoengine.render.scattering import SCATTERING_TABLE_SIZE, scattering_table
 from demoengine.scene import Light
-from demoengine.surfaces import SKIN_2003, SKIN_PREINTEGRATED
+from demoengine.surfaces import SKIN_2003, SKIN_OGRE, SKIN_PREINTEGRATED
 
 SIZE = (64, 48)
 EYE = np.array([0.0, 1.2, 2.2])
@@ -221,7 +221,7 @@ def test_without_an_environment_the_hemisphere_and_the_lights_light_the_skin(dev
     np.testing.assert_allclose(render_float(device, view)[inside], unlit + colour * illuminance / np.pi, atol=1e-3)
 
 
-@pytest.mark.parametrize("surface", [SKIN_2003, SKIN_PREINTEGRATED], ids=lambda s: s.name)
+@pytest.mark.parametrize("surface", [SKIN_2003, SKIN_PREINTEGRATED, SKIN_OGRE], ids=lambda s: s.name)
 def test_the_declaration_names_every_knob_the_shader_reads(surface):
     """Every declared parameter and slot is read by the shading code (a knob
     the shader ignored would be a declaration that lies)."""
@@ -449,3 +449,49 @@ def test_vertex_curvature_is_one_over_the_radius_on_a_sphere_and_zero_on_a_plane
     side = np.abs(cylinder.normals[:, 1]) < 0.5
     values = vertex_curvature(cylinder.positions, cylinder.normals, cylinder.indices)[side]
     assert np.all((values > 0.1) & (values < 2.0))
+
+
+# -- the Ogre's skin ----------------------------------------------------------------------------
+
+def test_the_ogre_skin_bumps_as_blinn_did_and_its_maps_count(device):
+    """A plane (tangent +X, so binormal -Z) under a directional light: with
+    a bump map of constant (bx, by), each pixel is colour / pi * E * max(n'.l, 0)
+    plus the normalized Blinn-Phong lobe about n' = normalize(n + s (bx t + by b)),
+    evaluated in NumPy; the specular map scales the lobe and _OCCLUSION the
+    ambient light."""
+    illuminance, towards_light = 3.0, np.array([0.5, 0.8, -0.3]) / np.linalg.norm([0.5, 0.8, -0.3])
+    sun = looking_at("sun", 5 * towards_light, (0.0, 0.0, 0.0), light=Light("directional", intensity=illuminance))
+    texel = np.uint8([190, 96, 0, 255])
+    bump = texel[:2] / 255 * 2 - 1
+    colour, specular, shininess, scale = np.array([0.5, 0.4, 0.3]), np.array([0.2, 0.2, 0.2]), 16.0, 0.8
+    spec_texel = np.uint8([128, 255, 64, 255])
+
+    def render(params, textures, ambient=(0.0, 0.0, 0.0), occlusion=False):
+        material = Material("skin_ogre", params, textures)
+        view = plane_view(material, None, occlusion=occlusion)
+        view.ambient = AmbientOptions(ambient, ambient)
+        view.scene.add(sun)
+        view.shadows.enabled = False
+        inside, eye_ray, _ = plane_directions(view)
+        return render_float(device, view)[inside], -eye_ray, inside, view
+
+    maps = {"bump_map": Texture(np.tile(texel, (4, 4, 1)), colorspace="linear"),
+            "specular_map": Texture(np.tile(spec_texel, (4, 4, 1)), colorspace="linear")}
+    params = {"color": tuple(colour), "specular": tuple(specular), "shininess": shininess, "bump_scale": scale}
+    image, v, _, _ = render(params, maps)
+    n = np.array([0.0, 1.0, 0.0]) + scale * (bump[0] * np.array([1.0, 0, 0]) + bump[1] * np.array([0, 0, -1.0]))
+    n /= np.linalg.norm(n)
+    h = towards_light + v
+    h /= np.linalg.norm(h, axis=1, keepdims=True)
+    lobe = (shininess + 8) / (8 * np.pi) * np.maximum(h @ n, 0) ** shininess
+    spec = specular * spec_texel[:3] / 255
+    expected = (colour / np.pi + spec * lobe[:, None]) * illuminance * max(n @ towards_light, 0)
+    np.testing.assert_allclose(image, expected, rtol=0.01, atol=1e-4)
+    flat, _, _, _ = render(dict(params, bump_scale=0.0), maps)
+    assert np.abs(flat - image).max() > 0.05  # the bump moved the light
+
+    ambient, _, inside, view = render(dict(params, specular=(0.0, 0.0, 0.0)), {}, ambient=(0.4, 0.4, 0.4),
+                                      occlusion=True)
+    occlusion = 0.6 + 0.1 * plane_points(view)[0][inside][:, 0]
+    direct = colour / np.pi * illuminance * towards_light[1]
+    np.testing.assert_allclose(ambient, occlusion[:, None] * 0.4 * colour + direct, rtol=0.01)

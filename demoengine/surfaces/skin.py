@@ -1,8 +1,10 @@
-"""Dawn's skin: the 2003 shader as the GeForce FX talk wrote it (cube-map
-lighting, blood mixed in by view-angle terms) and, beside it, pre-integrated
-subsurface scattering (Penner and Borshukov 2011), so a demo can switch
-between the hack and a physically based skin. Their shading code is in
-``shaders/surfaces/skin_2003.glsl`` and ``skin_preintegrated.glsl``."""
+"""The demos' skins: Dawn's 2003 shader as the GeForce FX talk wrote it
+(cube-map lighting, blood mixed in by view-angle terms) and, beside it,
+pre-integrated subsurface scattering (Penner and Borshukov 2011), so a demo
+can switch between the hack and a physically based skin; and the Ogre's
+(colour, Blinn bump, specular and shadow maps, per-vertex occlusion). Their
+shading code is in ``shaders/surfaces/skin_2003.glsl``,
+``skin_preintegrated.glsl`` and ``skin_ogre.glsl``."""
 
 from __future__ import annotations
 
@@ -72,5 +74,24 @@ SKIN_PREINTEGRATED = register_surface(Surface(
     ),
     textures=(TextureSlot("color_map", "2d", "srgb", doc="rgb: albedo"),
               TextureSlot("normal_map", "2d", "linear", doc="tangent-space normals")),
+    base_color="color", base_color_map="color_map",
+))
+
+SKIN_OGRE = register_surface(Surface(
+    "skin_ogre", "surfaces/skin_ogre.glsl",
+    doc="The Ogre demo's skin: colour, Blinn bump (the normal moved along tangent and binormal by the bump's x "
+        "and y), specular map, Lambert plus normalized Blinn-Phong with shadows, per-vertex occlusion.",
+    params=(
+        Param("color", "color3", (0.45, 0.5, 0.32), range=(0.0, 1.0), per_instance=True,
+              doc="diffuse albedo, linear RGB; multiplies the colour map"),
+        Param("specular", "color3", (0.08, 0.08, 0.07), range=(0.0, 1.0),
+              doc="specular reflectance; multiplies the specular map"),
+        Param("shininess", "float", 24.0, range=(1.0, 4096.0), doc="Blinn-Phong exponent"),
+        Param("bump_scale", "float", 1.0, range=(0.0, 10.0), doc="how far the bump map moves the normal"),
+    ),
+    textures=(TextureSlot("color_map", "2d", "srgb", doc="rgb: albedo"),
+              TextureSlot("bump_map", "2d", "linear", doc="rg: the bump's x and y along tangent and binormal, "
+                                                          "encoded 0.5 + 0.5 x"),
+              TextureSlot("specular_map", "2d", "linear", doc="rgb: multiplies the specular reflectance")),
     base_color="color", base_color_map="color_map",
 ))
