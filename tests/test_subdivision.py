@@ -769,3 +769,70 @@ def test_a_non_manifold_fan_subdivides_as_opensubdiv_does():
     table = build_patch_table(mesh, 2)
     assert sum(table.patch_counts) == 48
     assert np.isfinite(limit_stencils(mesh, 2).evaluate(mesh.positions)[3]).all()
+
+
+# -- where patch sides lie (the basis of crack-free tessellation) ---------------------------------
+
+def _prism() -> ControlMesh:
+    """A closed pentagonal prism: two pentagons (sub-faces and spokes) and five quads."""
+    angles = np.linspace(0, 2 * np.pi, 6)[:-1]
+    ring = np.c_[np.cos(angles), np.sin(angles)]
+    positions = np.r_[np.c_[ring, -np.ones(5)], np.c_[ring, np.ones(5)]]
+    faces = [list(range(4, -1, -1)), list(range(5, 10))] + [[i, (i + 1) % 5, 5 + (i + 1) % 5, 5 + i] for i in range(5)]
+    return ControlMesh(np.array([len(f) for f in faces]), np.concatenate(faces), positions)
+
+
+@pytest.mark.parametrize("name", ["cube", "creased cube", "prism", "ogre"])
+def test_on_a_closed_mesh_every_line_is_covered_by_patch_sides_exactly_twice(name):
+    """Each patch side found as an exact interval on a control edge, a
+    polygon's spoke or a line inside a face: on a closed mesh every piece of
+    every line has one side from each neighbour, transitions included (a
+    line inside a face may have stretches no side lies on: those are covered
+    by none)."""
+    from demoengine.demos.ogre_character import ogre_cage
+    from demoengine.geometry.subdivision.sides import patch_sides
+    mesh = {"cube": lambda: cube(), "creased cube": lambda: cube(edge_creases=([[0, 1]], [INFINITE])),
+            "prism": _prism, "ogre": lambda: ogre_cage().control_mesh()}[name]()
+    table = build_patch_table(mesh, 3)
+    sides = patch_sides(table, mesh.level(0))
+    assert len(sides.line) == 4 * sum(table.patch_counts)
+    pieces = [piece for line in sides.coverage().values() for piece in line]
+    assert {count for _, _, count in pieces} <= {0, 2} and any(count == 2 for _, _, count in pieces)
+    # The names are right, not only the counts: a point of a line named by two
+    # patches is the same point of the surface evaluated in either.
+    corner_uv = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    counts = table.patch_counts
+    starts, ends = [], []
+    for kind, count in zip(("regular", "irregular"), counts):  # every side's two ends, evaluated in one go a kind
+        patches = np.repeat(np.arange(count), 4)
+        side = np.tile(np.arange(4), count)
+        for corner, out in ((side, starts), ((side + 1) % 4, ends)):
+            out.append(table.evaluate(mesh.positions, kind, patches, corner_uv[corner, 0], corner_uv[corner, 1])[0])
+    starts, ends = np.concatenate(starts), np.concatenate(ends)
+    points = {}
+    for line, (lo, hi), backwards, start, end in zip(sides.line.tolist(), sides.interval.tolist(),
+                                                     sides.reversed.tolist(), starts, ends):
+        for param, point in zip((hi, lo) if backwards else (lo, hi), (start, end)):
+            points.setdefault((line, param), []).append(point)
+    size = np.ptp(mesh.positions, axis=0).max()
+    assert max(np.ptp(np.array(found), axis=0).max() for found in points.values()) < 1e-9 * size
+    if name == "ogre":  # adaptive isolation: coarse sides facing two finer ones
+        spans = [(line, lo, hi) for line, (lo, hi) in zip(sides.line.tolist(), sides.interval.tolist())]
+        cuts = {}
+        for line, lo, hi in spans:
+            cuts.setdefault(line, set()).update((lo, hi))
+        transitions = sum(any(lo < c < hi for c in cuts[line]) for line, lo, hi in spans)
+        assert transitions > 0
+
+
+def test_an_open_sheet_has_its_boundary_covered_once():
+    from demoengine.geometry.subdivision.sides import patch_sides
+    mesh, _ = grid(5)
+    table = build_patch_table(mesh, 2)
+    sides = patch_sides(table, mesh.level(0))
+    level = mesh.level(0)
+    for line, pieces in sides.coverage().items():
+        key = sides.lines[line]
+        once = key[0] == "edge" and level.is_boundary_edge[key[1]]
+        counts = {count for _, _, count in pieces}
+        assert counts == {1} if once else counts <= {0, 2}, key
