@@ -17,7 +17,7 @@ from demoengine.errors import ConfigError
 from demoengine.geometry import hair, primitives, transforms
 from demoengine.gpu import RenderTarget
 from demoengine.render import AmbientOptions, Renderer, View
-from demoengine.demos.content import looking_at, mesh_node, primitive_of
+from demoengine.demos.content import looking_at, mesh_node
 from demoengine.scene import Camera, Light, Material, Mesh, Node, Primitive, Scene, Skin
 from demoengine.scene.light import ShadowSettings
 from demoengine.surfaces import UNLIT, register_surface
