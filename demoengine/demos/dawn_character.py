@@ -23,6 +23,7 @@ import numpy as np
 from ..colorspace import srgb_encode
 from ..geometry import hair, primitives, transforms
 from ..geometry.curvature import vertex_curvature
+from ..geometry.modelling import QuadMesh
 from ..geometry.subdivision import ControlMesh, refine_uniform
 
 #: Half width, half height, half depth of the skull before sculpting.
@@ -59,30 +60,11 @@ def gaussian(points: np.ndarray, centre, sigma, reach: float | None = None) -> n
 
 
 def cube_sphere_cage(splits: int = 2) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A cube with each face cut into splits x splits quads, its corners on
-    the unit sphere, wound counter-clockwise from outside: (face counts,
-    indices, positions) of a control mesh."""
-    axes = np.eye(3)
-    points, quads = [], []
-    grid = np.linspace(-1.0, 1.0, splits + 1)
-    for axis in range(3):
-        for sign in (1.0, -1.0):
-            normal = sign * axes[axis]
-            u = axes[(axis + 1) % 3] * sign
-            v = np.cross(normal, u)
-            base = len(points)
-            for j in grid:
-                for i in grid:
-                    points.append(normal + i * u + j * v)
-            for j in range(splits):
-                for i in range(splits):
-                    a = base + j * (splits + 1) + i
-                    quads.append([a, a + 1, a + splits + 2, a + splits + 1])
-    points = np.array(points)
-    unique, remap = np.unique(np.round(points, 9), axis=0, return_inverse=True)
-    quads = remap.reshape(-1)[np.array(quads)]
-    positions = unique / np.linalg.norm(unique, axis=1, keepdims=True)
-    return np.full(len(quads), 4), quads.reshape(-1), positions
+    """A box cut into splits x splits quads a side with its corners pushed
+    onto the unit sphere: (face counts, indices, positions) of a control mesh."""
+    box = QuadMesh.box((2.0, 2.0, 2.0), splits=splits)
+    positions = box.positions / np.linalg.norm(box.positions, axis=1, keepdims=True)
+    return np.full(box.face_count, 4), box.quads.reshape(-1), positions
 
 
 def skull(directions: np.ndarray) -> np.ndarray:
