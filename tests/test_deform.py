@@ -288,3 +288,15 @@ def test_joint_matrices_come_from_the_scenes_world_matrices():
                                atol=1e-6)
     with pytest.raises(ConfigError, match="no skin"):
         joint_matrices(view.scene.find("floor"))
+
+
+def test_the_strongest_influences_are_kept_in_order_and_renormalized():
+    from demoengine.geometry.deform import strongest_influences
+    dense = np.array([[0.1, 0.5, 0.0, 0.3, 0.2, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 2.0]])
+    joints, weights = strongest_influences(dense, 4)
+    np.testing.assert_array_equal(joints[0], [1, 3, 4, 0])
+    np.testing.assert_allclose(weights[0], np.array([0.5, 0.3, 0.2, 0.1]) / 1.1, rtol=1e-6)
+    assert joints[1, 0] == 5 and weights[1].tolist() == [1.0, 0.0, 0.0, 0.0]
+    joints, weights = strongest_influences(np.array([[0.25, 0.75]]), 4)  # two joints: padded with weight 0
+    np.testing.assert_array_equal(joints[0, :2], [1, 0])
+    np.testing.assert_allclose(weights[0], [0.75, 0.25, 0.0, 0.0])

@@ -23,6 +23,7 @@ import numpy as np
 from ..colorspace import srgb_encode
 from ..geometry import hair, primitives, transforms
 from ..geometry.curvature import vertex_curvature
+from ..geometry.deform import strongest_influences
 from ..geometry.modelling import QuadMesh
 from ..geometry.subdivision import ControlMesh, refine_uniform
 
@@ -234,16 +235,10 @@ class Part:
 
 def _skin_arrays(count: int, pairs: list[tuple[str, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
     """JOINTS_0 and WEIGHTS_0 from (joint name, weight per vertex) pairs, strongest first, normalized."""
-    weights = np.stack([w for _, w in pairs], axis=1)
-    joints = np.array([JOINT[name] for name, _ in pairs])
-    order = np.argsort(-weights, axis=1)[:, :4]
-    kept = np.take_along_axis(weights, order, axis=1)
-    kept /= np.maximum(kept.sum(axis=1, keepdims=True), 1e-12)
-    padded_joints = np.zeros((count, 4), np.uint16)
-    padded_weights = np.zeros((count, 4), np.float32)
-    padded_joints[:, :order.shape[1]] = joints[order]
-    padded_weights[:, :order.shape[1]] = kept
-    return padded_joints, padded_weights
+    dense = np.zeros((count, len(JOINTS)))
+    for name, weight in pairs:
+        dense[:, JOINT[name]] += weight
+    return strongest_influences(dense)
 
 
 def _spherical_uv(points: np.ndarray) -> np.ndarray:

@@ -79,3 +79,17 @@ def skin(positions: np.ndarray, joints: np.ndarray, weights: np.ndarray, matrice
 def _unit(vectors: np.ndarray) -> np.ndarray:
     length = np.linalg.norm(vectors, axis=1, keepdims=True)
     return vectors / np.where(length > 0, length, 1.0)
+
+
+def strongest_influences(weights: np.ndarray, count: int = 4) -> tuple[np.ndarray, np.ndarray]:
+    """JOINTS_n and WEIGHTS_n from dense per-joint weights (vertices, joints):
+    each vertex's ``count`` strongest joints, strongest first (ties in joint
+    order), their weights renormalized; fewer joints than ``count`` are
+    padded with weight 0."""
+    weights = np.asarray(weights, dtype=np.float64)
+    if weights.shape[1] < count:
+        weights = np.pad(weights, ((0, 0), (0, count - weights.shape[1])))
+    order = np.argsort(-weights, axis=1, kind="stable")[:, :count]
+    kept = np.take_along_axis(weights, order, axis=1)
+    kept /= np.maximum(kept.sum(axis=1, keepdims=True), 1e-12)
+    return order.astype(np.uint16), kept.astype(np.float32)

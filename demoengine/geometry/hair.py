@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ConfigError
+from .deform import strongest_influences
 
 
 @dataclass(frozen=True)
@@ -148,12 +149,9 @@ def root_skin(joints: np.ndarray, weights: np.ndarray, indices: np.ndarray, root
     triangles = np.asarray(indices, dtype=np.int64).reshape(-1, 3)[roots.triangles]
     joints = np.asarray(joints)[triangles].reshape(len(roots), -1)
     weights = (np.asarray(weights, dtype=np.float64)[triangles] * roots.barycentric[:, :, None]).reshape(len(roots), -1)
-    dense = np.zeros((len(roots), max(int(joints.max()) + 1, influences)))
+    dense = np.zeros((len(roots), int(joints.max()) + 1))
     np.add.at(dense, (np.repeat(np.arange(len(roots)), joints.shape[1]), joints.ravel()), weights.ravel())
-    order = np.argsort(-dense, axis=1)[:, :influences]
-    kept = np.take_along_axis(dense, order, axis=1)
-    kept /= np.maximum(kept.sum(axis=1, keepdims=True), 1e-12)
-    return order.astype(np.uint16), kept.astype(np.float32)
+    return strongest_influences(dense, influences)
 
 
 def ribbons(strands: np.ndarray, *, root_width: float, tip_width: float | None = None) -> tuple[dict, np.ndarray]:
