@@ -2,8 +2,8 @@
 // What the mesh vertex stage hands every surface, and the shared surface
 // helpers: texture coordinates per slot, the shading normal (flat from
 // derivatives without vertex normals, flipped on back faces of double-sided
-// materials), and tangent-space normal mapping (with vertex tangents, or a
-// cotangent frame from derivatives when the mesh has none).
+// materials), the tangent frame (vertex tangents, or a cotangent frame from
+// derivatives when the mesh has none) and tangent-space normal mapping.
 #include "render/varyings.glsl"
 
 vec2 slot_uv(int set, mat3 transform) {
@@ -42,9 +42,10 @@ vec3 ambient_normal(vec3 n, vec3 n_geometric) {
 #endif
 }
 
-// Tangent-space normal t_normal (components in [-1, 1]) to world space.
-vec3 perturb_normal(vec3 n, vec3 t_normal, vec2 uv, float scale) {
-    t_normal.xy *= scale;
+// The tangent frame (tangent, bitangent, normal) about shading normal n:
+// from the vertex tangents, or a cotangent frame from the derivatives of the
+// position and of uv (its tangent and bitangent share one scale, not unit).
+mat3 tangent_frame(vec3 n, vec2 uv) {
     vec3 t, b;
 #ifdef HAS_TANGENT
     t = normalize(v_tangent.xyz - n * dot(n, v_tangent.xyz));
@@ -59,7 +60,13 @@ vec3 perturb_normal(vec3 n, vec3 t_normal, vec2 uv, float scale) {
     t *= inv;
     b *= -inv;   // glTF's v runs down the image; the bitangent follows +v upwards
 #endif
-    return normalize(mat3(t, b, n) * t_normal);
+    return mat3(t, b, n);
+}
+
+// Tangent-space normal t_normal (components in [-1, 1]) to world space.
+vec3 perturb_normal(vec3 n, vec3 t_normal, vec2 uv, float scale) {
+    t_normal.xy *= scale;
+    return normalize(tangent_frame(n, uv) * t_normal);
 }
 
 // glTF's alpha modes: MASK discards below the cutoff (u_alpha_cutoff, in the

@@ -34,15 +34,8 @@ float surface_prepare() {
 
 // Blinn's perturbation: the bump's (x, y) in [-1, 1] along the tangent frame.
 vec3 blinn_bump(vec3 n, vec2 bump, vec2 uv) {
-    vec3 t, b;
-#ifdef HAS_TANGENT
-    t = normalize(v_tangent.xyz - n * dot(n, v_tangent.xyz));
-    b = cross(n, t) * (v_tangent.w < 0.0 ? -1.0 : 1.0);
-#else
-    t = perturb_normal(n, vec3(1.0, 0.0, 0.0), uv, 1.0);  // the derivative frame's axes
-    b = perturb_normal(n, vec3(0.0, 1.0, 0.0), uv, 1.0);
-#endif
-    return normalize(n + u_bump_scale * (bump.x * t + bump.y * b));
+    mat3 frame = tangent_frame(n, uv);
+    return normalize(n + u_bump_scale * (bump.x * normalize(frame[0]) + bump.y * normalize(frame[1])));
 }
 
 vec3 surface_shade() {
