@@ -32,7 +32,7 @@ from ..gpu import Device, SamplerState, Texture2D, TextureCube
 from ..gpu.compute import require_compute
 from ..gpu.cubemap import face_directions
 from ..scene import Environment
-from .tables import register_table
+from .tables import computed_table, register_table
 
 #: Roughness levels of the specular cube (its mip levels, from its face size down).
 SPECULAR_LEVELS = 6
@@ -112,16 +112,9 @@ def bake_environment(device: Device, environment: Environment) -> EnvironmentMap
 
 def brdf_lut(device: Device) -> Texture2D:
     """The split-sum BRDF table (BRDF_LUT_SIZE square, rg16f): (A, B) by (n.v, roughness)."""
-    require_compute(device, "the split-sum BRDF table")
-    table = Texture2D(device, (BRDF_LUT_SIZE, BRDF_LUT_SIZE), "rg16f", label="brdf-lut")
-    table.set_sampling(SamplerState(mipmap=None, wrap="clamp"))
-    program = device.programs.compute("ibl/brdf_lut.comp.glsl")
-    program.bind_image(0, table, 0)
-    program.set("u_size", BRDF_LUT_SIZE)
-    program.set("u_samples", BRDF_SAMPLES)
-    groups = (BRDF_LUT_SIZE + 7) // 8
-    program.run(groups, groups)
-    return table
+    return computed_table(device, "the split-sum BRDF table", "ibl/brdf_lut.comp.glsl",
+                          (BRDF_LUT_SIZE, BRDF_LUT_SIZE), "rg16f", "brdf-lut", u_size=BRDF_LUT_SIZE,
+                          u_samples=BRDF_SAMPLES)
 
 
 def normalization_cube(device: Device) -> TextureCube:

@@ -5,9 +5,8 @@ its curvature, integrated on the GPU from skin's diffusion profile
 
 from __future__ import annotations
 
-from ..gpu import Device, SamplerState, Texture2D
-from ..gpu.compute import require_compute
-from .tables import register_table
+from ..gpu import Device, Texture2D
+from .tables import computed_table, register_table
 
 #: Columns (n.l from -1 to 1) and rows (sqrt of curvature / 1 mm^-1) of the table.
 SCATTERING_TABLE_SIZE = (128, 64)
@@ -18,16 +17,9 @@ SCATTERING_STEPS = 1024
 def scattering_table(device: Device) -> Texture2D:
     """The pre-integrated scattering table (rgba16f): rgb is the light per unit illuminance a point
     receives, by n.l (across) and curvature (down; ``skin/profile.glsl`` gives the mapping)."""
-    require_compute(device, "the pre-integrated skin table")
-    width, height = SCATTERING_TABLE_SIZE
-    table = Texture2D(device, (width, height), "rgba16f", label="skin-scattering")
-    table.set_sampling(SamplerState(mipmap=None, wrap="clamp"))
-    program = device.programs.compute("skin/scattering_lut.comp.glsl")
-    program.bind_image(0, table, 0)
-    program.set("u_size", (width, height))
-    program.set("u_steps", SCATTERING_STEPS)
-    program.run((width + 7) // 8, (height + 7) // 8)
-    return table
+    return computed_table(device, "the pre-integrated skin table", "skin/scattering_lut.comp.glsl",
+                          SCATTERING_TABLE_SIZE, "rgba16f", "skin-scattering", u_size=SCATTERING_TABLE_SIZE,
+                          u_steps=SCATTERING_STEPS)
 
 
 register_table("u_skin_scattering", scattering_table)

@@ -8,7 +8,8 @@ from __future__ import annotations
 
 from typing import Callable
 
-from ..gpu import Device
+from ..gpu import Device, SamplerState, Texture2D
+from ..gpu.compute import require_compute
 
 #: Builders by sampler uniform: device -> texture.
 TABLES: dict[str, Callable[[Device], object]] = {}
@@ -17,6 +18,22 @@ TABLES: dict[str, Callable[[Device], object]] = {}
 def register_table(uniform: str, build: Callable[[Device], object]) -> None:
     """Make ``build(device)`` the texture bound to sampler ``uniform`` wherever a program declares it."""
     TABLES[uniform] = build
+
+
+def computed_table(device: Device, what: str, shader: str, size: tuple[int, int], texture_format: str, label: str,
+                   **uniforms) -> Texture2D:
+    """``what`` (named in the error a device without compute shaders gets): a
+    2D table filled by a compute stage (8 x 8 work groups writing image unit
+    0), sampled linearly and clamped, without mips; ``uniforms`` are set first."""
+    require_compute(device, what)
+    table = Texture2D(device, size, texture_format, label=label)
+    table.set_sampling(SamplerState(mipmap=None, wrap="clamp"))
+    program = device.programs.compute(shader)
+    program.bind_image(0, table, 0)
+    for name, value in uniforms.items():
+        program.set(name, value)
+    program.run((size[0] + 7) // 8, (size[1] + 7) // 8)
+    return table
 
 
 class LookupTables:
