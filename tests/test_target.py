@@ -164,3 +164,14 @@ def test_a_target_can_test_against_another_targets_depth_and_keep_it_through_cle
         layered.resize((8, 8))
     layered.release()
     owner.release()
+
+
+def test_elements_come_back_in_drawing_order(device):
+    """Element i drawn at texel (i % width, i // width) is row i of read_elements,
+    across rows (the row order read() reverses)."""
+    target = RenderTarget(device, (4, 3), color=("rgba32f",), depth=None)
+    draw = fragment_pass(device, "layout(location = 0) out vec4 c; void main() { "
+                                 "c = vec4(floor(gl_FragCoord.y) * 4.0 + floor(gl_FragCoord.x), 0.0, 0.0, 1.0); }")
+    draw.draw(target)
+    np.testing.assert_array_equal(target.read_elements(0, 10)[:, 0], np.arange(10))
+    target.release()

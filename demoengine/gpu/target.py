@@ -144,6 +144,14 @@ class RenderTarget:
         self.resolve()
         return self.color_textures[attachment].read()
 
+    def read_elements(self, attachment: int, count: int) -> np.ndarray:
+        """The first ``count`` texels of a colour attachment in drawing order,
+        (count, channels): row by row from the bottom, as a pass that puts
+        element i at texel (i % width, i // width) writes them (one vertex a
+        texel, for reading back what a vertex or tessellation stage made)."""
+        texels = self.read(attachment)[::-1]  # read() gives the top row first
+        return texels.reshape(-1, texels.shape[2] if texels.ndim == 3 else 1)[:count]
+
     def read_depth(self) -> np.ndarray:
         """The depth buffer as float32 (rows, columns) in [0, 1], top row first."""
         if self.depth_texture is None:

@@ -61,9 +61,7 @@ def capture_patches(device: Device, table: PatchTable, values: np.ndarray, level
             program.set("u_level", float(level))
             program.set("u_size", size)
             array.draw("patches", patch_vertices=per_patch)
-            # Element k is texel k of rows counted from the bottom; read() gives the top row first.
-            positions, normals = (target.read(i)[::-1].reshape(-1, 4)[:count, :3].astype(np.float64)
-                                  for i in range(2))
+            positions, normals = (target.read_elements(i, count)[:, :3].astype(np.float64) for i in range(2))
         finally:
             for resource in (target, array, buffer):
                 resource.release()

@@ -218,8 +218,7 @@ class Renderer:
                           self._deformation(draw_list))
             block = pack_frame(np.eye(4), np.eye(4), np.zeros(3), 1.0, (0, 0, 0), (0, 0, 0), 0.0, size)
             self._execute(frame, "capture", np.array([row]), np.zeros(1), block, srgb=False)
-            # Vertex i is on row i // width from the bottom; read() gives the top row first.
-            attachments = [target.read(i)[::-1].reshape(-1, 4)[:count] for i in range(3)]
+            attachments = [target.read_elements(i, count) for i in range(3)]
         finally:
             target.release()
         names = [n for n in ("POSITION", "NORMAL", "TANGENT") if n in node.mesh.primitives[primitive].attributes]
