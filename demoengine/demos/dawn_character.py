@@ -60,6 +60,15 @@ def gaussian(points: np.ndarray, centre, sigma, reach: float | None = None) -> n
     return np.maximum(value - floor, 0.0) / (1.0 - floor)
 
 
+def displacement(points: np.ndarray, normals: np.ndarray, amount: float, centre, sigma, direction=None,
+                 reach: float | None = None) -> np.ndarray:
+    """A Gaussian bump of ``amount`` about ``centre`` (``gaussian``'s sigma and
+    reach), along ``direction`` or else the surface normals: how the face is
+    sculpted and its expressions made."""
+    weight = amount * gaussian(points, centre, sigma, reach)[:, None]
+    return weight * (normals if direction is None else np.asarray(direction, dtype=np.float64))
+
+
 def cube_sphere_cage(splits: int = 2) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """A box cut into splits x splits quads a side with its corners pushed
     onto the unit sphere: (face counts, indices, positions) of a control mesh."""
@@ -131,8 +140,7 @@ def sculpt(points: np.ndarray, marks: Landmarks) -> np.ndarray:
     offset = np.zeros_like(points)
 
     def push(amount, centre, sigma, direction=None):
-        weight = amount * gaussian(points, centre, sigma)[:, None]
-        offset[:] += weight * (n if direction is None else np.asarray(direction, dtype=np.float64))
+        offset[:] += displacement(points, n, amount, centre, sigma, direction)
 
     for s, eye, brow, cheek, nostril in zip((1.0, -1.0), marks.eyes, marks.brows, marks.cheeks, marks.nostrils):
         push(-0.015, eye, (0.016, 0.011, 0.02))                           # eye socket
@@ -161,8 +169,7 @@ def expression_fields(points: np.ndarray, marks: Landmarks) -> dict[str, np.ndar
     n = outward(points)
 
     def field(amount, centre, sigma, direction=None):
-        weight = amount * gaussian(points, centre, sigma, REGION_REACH)[:, None]
-        return weight * (n if direction is None else np.asarray(direction, dtype=np.float64))
+        return displacement(points, n, amount, centre, sigma, direction, REGION_REACH)
 
     shapes: dict[str, np.ndarray] = {}
     for side, s, eye, brow, inner, corner, cheek, nostril in zip(
