@@ -59,6 +59,21 @@ def visible_half_height(distance: float) -> float:
     return distance * math.tan(LENS_FOV_Y / 2.0)
 
 
+def float_frame(device, view, size) -> np.ndarray:
+    """The view's linear radiance drawn by a fresh renderer into an rgba32f
+    target (no half-float rounding), RGB as float64, top row first."""
+    from demoengine.gpu import RenderTarget
+    from demoengine.render import Renderer
+    renderer = Renderer(device)
+    target = RenderTarget(device, size, color=("rgba32f",), depth="depth24")
+    try:
+        renderer.draw_scene(renderer.prepare(view, size), target)
+        return target.read()[..., :3].astype(np.float64)
+    finally:
+        target.release()
+        renderer.release()
+
+
 def hdr_frame(renderer, view, size) -> np.ndarray:
     """The view's linear, pre-exposed frame as the post chain sees it
     (float32, top row first), drawn at the view's samples per pixel."""

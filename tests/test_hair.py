@@ -21,6 +21,7 @@ from demoengine.demos.content import looking_at, mesh_node
 from demoengine.scene import Camera, Light, Material, Mesh, Node, Primitive, Scene, Skin
 from demoengine.scene.light import ShadowSettings
 from demoengine.surfaces import UNLIT, register_surface
+from scenes import float_frame
 
 HEAD = primitives.uv_sphere(0.1, 32, 16)
 SCALP = (HEAD.positions[:, 1] > 0.03).astype(np.float64)  # the cap above y = 3 cm
@@ -97,17 +98,6 @@ def test_ribbons_have_two_vertices_a_point_tapering_to_the_tip():
         hair.ribbons(np.zeros((3, 1, 3)), root_width=0.01)
 
 
-def render_float(device, view: View, size) -> np.ndarray:
-    renderer = Renderer(device)
-    target = RenderTarget(device, size, color=("rgba32f",), depth="depth24")
-    try:
-        renderer.draw_scene(renderer.prepare(view, size), target)
-        return target.read()[..., :3].astype(np.float64)
-    finally:
-        target.release()
-        renderer.release()
-
-
 def test_a_ribbon_faces_the_eye_from_every_side(device):
     """A vertical strand 2 cm wide seen from four sides covers the same
     columns (an orthographic camera: 2 cm is 4 pixels); a flat strip would
@@ -120,7 +110,7 @@ def test_a_ribbon_faces_the_eye_from_every_side(device):
         eye = (2 * math.sin(angle), 0.0, 2 * math.cos(angle))
         camera = looking_at("camera", eye, (0.0, 0.0, 0.0), camera=Camera(
             projection="orthographic", xmag=0.16, ymag=0.16, near=0.1, far=5.0))
-        image = render_float(device, View(Scene([Node("strand", mesh=mesh), camera]), camera), (64, 64))
+        image = float_frame(device, View(Scene([Node("strand", mesh=mesh), camera]), camera), (64, 64))
         widths.append(int((image[32, :, 0] > 0.5).sum()))
     assert widths == [4, 4, 4, 4]
 
@@ -192,7 +182,7 @@ def arc_view(material: Material, light_direction) -> View:
 def highlight_angle(device, material: Material, light_direction) -> float:
     """Where along the arc the highlight peaks: the brightest pixel's angle about the centre (degrees)."""
     size = (160, 120)
-    image = render_float(device, arc_view(material, light_direction), size)[..., 0]
+    image = float_frame(device, arc_view(material, light_direction), size)[..., 0]
     row, column = np.unravel_index(np.argmax(image), image.shape)
     x = ((column + 0.5) / size[0] * 2 - 1) * 1.2
     y = 0.5 + (1 - (row + 0.5) / size[1] * 2) * 0.9
@@ -248,8 +238,8 @@ def test_weighted_blended_layers_match_their_formula_in_either_order(device):
         camera = Node("camera", camera=Camera(fov_y=0.5, near=0.5, far=10.0))
         return View(Scene([*nodes, camera]), camera, background=(0.2, 0.2, 0.2))
 
-    first = render_float(device, view([0, 1]), (16, 16))
-    second = render_float(device, view([1, 0]), (16, 16))
+    first = float_frame(device, view([0, 1]), (16, 16))
+    second = float_frame(device, view([1, 0]), (16, 16))
     np.testing.assert_allclose(first, second, atol=1e-6)
 
     def weight(z, a):
@@ -286,7 +276,7 @@ def test_hair_shadows_as_dark_as_its_declared_density(device):
         camera = looking_at("camera", (0.0, 4.0, 0.0), (0.0, 0.0, 0.0), up=(0.0, 0.0, -1.0),
                             camera=Camera(fov_y=2 * math.atan(0.125 / 4.0), near=1.0, far=10.0))
         view = View(Scene([carpet, floor, sun, camera]), camera, ambient=AmbientOptions((0.0,) * 3, (0.0,) * 3))
-        return render_float(device, view, (50, 50))[..., 0].mean()  # opacity 0 leaves only the shadow
+        return float_frame(device, view, (50, 50))[..., 0].mean()  # opacity 0 leaves only the shadow
 
     lit = 3.0 / np.pi
     none, half, full = floor_light(0.0), floor_light(0.5), floor_light(1.0)
@@ -332,7 +322,7 @@ def test_a_strand_thinner_than_a_pixel_is_a_faint_pixel_wide_line(device):
         camera = looking_at("camera", (0.0, 0.0, 2.0), (0.0, 0.0, 0.0), camera=Camera(
             projection="orthographic", xmag=0.64, ymag=0.64, near=0.1, far=5.0))
         view = View(Scene([node, camera]), camera, ambient=AmbientOptions((1.0,) * 3, (1.0,) * 3), msaa=0)
-        image = render_float(device, view, (64, 64))[..., 0]
+        image = float_frame(device, view, (64, 64))[..., 0]
         return float(image[20:44].sum(axis=1).mean()), int((image[32] > 0).sum())
     thin, thin_columns = row_light(0.2)
     wide, _ = row_light(4.0)
@@ -348,6 +338,6 @@ def test_coverage_beyond_one_is_clamped_in_the_weighted_pass(device):
         layer = mesh_node("layer", primitives.plane((4.0, 4.0)), material, translation=(0.0, 0.0, -2.0),
                           rotation=transforms.quaternion_from_axis_angle((1, 0, 0), math.pi / 2))
         camera = Node("camera", camera=Camera(fov_y=0.5, near=0.5, far=10.0))
-        return render_float(device, View(Scene([layer, camera]), camera, background=(0.2, 0.2, 0.2)), (8, 8))[4, 4]
+        return float_frame(device, View(Scene([layer, camera]), camera, background=(0.2, 0.2, 0.2)), (8, 8))[4, 4]
     np.testing.assert_allclose(centre(1.5), centre(1.0), atol=1e-6)
     np.testing.assert_allclose(centre(1.0), (0.8, 0.4, 0.2), atol=1e-5)

@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 
 from demoengine.geometry import primitives
-from demoengine.gpu import RenderTarget
-from demoengine.render import Renderer, View
+from demoengine.render import View
 from demoengine.demos.content import looking_at
 from demoengine.scene import Camera, Environment, Material, Mesh, Node, Primitive, Scene, Texture
 from demoengine.colorspace import srgb_decode
@@ -17,6 +16,7 @@ from demoengine.render.options import AmbientOptions
 from demoengine.render.scattering import SCATTERING_TABLE_SIZE, scattering_table
 from demoengine.scene import Light
 from demoengine.surfaces import SKIN_2003, SKIN_OGRE, SKIN_PREINTEGRATED
+from scenes import float_frame
 
 SIZE = (64, 48)
 EYE = np.array([0.0, 1.2, 2.2])
@@ -46,16 +46,8 @@ def plane_view(material: Material, environment, occlusion: bool = True, curvatur
 
 
 def render_float(device, view: View) -> np.ndarray:
-    """The view's linear radiance in an rgba32f target, top row first."""
-    renderer = Renderer(device)
-    target = RenderTarget(device, SIZE, color=("rgba32f",), depth="depth24")
-    try:
-        frame = renderer.prepare(view, SIZE)
-        renderer.draw_scene(frame, target)
-        return target.read()[..., :3].astype(np.float64)
-    finally:
-        target.release()
-        renderer.release()
+    """The view's linear radiance in an rgba32f target at SIZE, top row first."""
+    return float_frame(device, view, SIZE)
 
 
 def plane_points(view: View) -> tuple[np.ndarray, np.ndarray]:
