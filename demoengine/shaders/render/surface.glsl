@@ -25,6 +25,12 @@ vec3 geometric_normal() {
     return n;
 }
 
+// Occlusion weakened to a strength, as glTF's occlusionTexture/strength
+// defines it: 1 + strength (occlusion - 1), so strength 0 leaves the light whole.
+float occlusion_at_strength(float occlusion, float strength) {
+    return 1.0 + strength * (occlusion - 1.0);
+}
+
 // The direction a surface gathers its ambient diffuse light along: the
 // baked bent normal (the mean open direction) turned with the shading
 // normal's detail, where the mesh has one; else the shading normal.

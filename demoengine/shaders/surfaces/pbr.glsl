@@ -56,8 +56,9 @@ vec3 surface_shade() {
                  + (g_f0 * env.x + env.y) * ambient_specular(reflect(-v, n), roughness);
     float occlusion = v_occlusion;  // baked per vertex (_OCCLUSION), 1 without
 #ifdef HAS_OCCLUSION_MAP
-    occlusion *= 1.0 + u_occlusion_strength *
-        (texture(u_occlusion_map, slot_uv(OCCLUSION_MAP_UV, u_occlusion_map_transform)).r - 1.0);
+    occlusion *= occlusion_at_strength(texture(u_occlusion_map, slot_uv(OCCLUSION_MAP_UV,
+                                                                        u_occlusion_map_transform)).r,
+                                       u_occlusion_strength);
 #endif
     vec3 emission = u_emissive * u_emissive_strength;
 #ifdef HAS_EMISSIVE_MAP

@@ -88,7 +88,7 @@ vec3 surface_shade() {
     vec3 specular_light = ambient_radiance(reflected);
     vec3 pass_through = ambient_radiance(eye_ray);
 #endif
-    float occlusion = 1.0 + u_occlusion_strength * (v_occlusion - 1.0);
+    float occlusion = occlusion_at_strength(v_occlusion, u_occlusion_strength);
     vec3 environment = diffuse_light * g_diffuse_color + specular_light * g_specular_color
                      + pass_through * u_pass_through;
     return occlusion * environment + direct_light(v_world, n, n_geometric, v);

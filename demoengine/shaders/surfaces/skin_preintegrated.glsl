@@ -73,6 +73,6 @@ vec3 surface_shade() {
     vec2 split = ambient_brdf(max(dot(n, v), 1e-4), roughness);
     vec3 ambient = g_albedo * ambient_diffuse_bands(n, k1, k2)
                  + (u_specular * split.x + g_f90 * split.y) * ambient_specular(reflect(-v, n), roughness);
-    float occlusion = 1.0 + u_occlusion_strength * (v_occlusion - 1.0);
+    float occlusion = occlusion_at_strength(v_occlusion, u_occlusion_strength);
     return occlusion * ambient + direct_light(v_world, n, g_n_geometric, v);
 }
