@@ -66,9 +66,16 @@ class QuadMesh:
         """The quads for which ``predicate(centroids, normals)`` (arrays of all quads) is true."""
         return np.flatnonzero(predicate(self.centroids(), self.normals()))
 
-    def edges(self) -> np.ndarray:
-        """Every directed edge (4 F, 2), quad by quad, in winding order."""
-        return np.stack([self.quads, np.roll(self.quads, -1, axis=1)], axis=2).reshape(-1, 2)
+    def edges(self, faces=None) -> np.ndarray:
+        """Every directed edge (4 F, 2) of the quads (or of ``faces``), quad by quad, in winding order."""
+        quads = self.quads if faces is None else self.quads[np.asarray(faces, dtype=np.int64)]
+        return np.stack([quads, np.roll(quads, -1, axis=1)], axis=2).reshape(-1, 2)
+
+    def outline(self, faces) -> list[tuple[int, int]]:
+        """The directed edges of a region of faces that it shares with the rest of the mesh."""
+        directed = self.edges(faces).tolist()
+        inside = {tuple(e) for e in directed}
+        return [(a, b) for a, b in directed if (b, a) not in inside]
 
     # -- editing ------------------------------------------------------------------------------
     def extrude(self, faces, offset=(0.0, 0.0, 0.0), scale=1.0, pivot=None) -> np.ndarray:
@@ -81,16 +88,12 @@ class QuadMesh:
         if not len(faces) or faces.min() < 0 or faces.max() >= len(self.quads):
             raise ConfigError(f"extrude needs faces of the mesh (0..{len(self.quads) - 1}), got {faces.tolist()}")
         region = self.quads[faces]
-        directed = np.stack([region, np.roll(region, -1, axis=1)], axis=2).reshape(-1, 2)
-        inside = {tuple(e) for e in directed.tolist()}
-        outline = [e for e in directed.tolist() if (e[1], e[0]) not in inside]
+        outline = self.outline(faces)
         old = np.unique(region)
         new = np.arange(len(self.positions), len(self.positions) + len(old))
         renumber = dict(zip(old.tolist(), new.tolist()))
-        moved = self.positions[old] + np.asarray(offset, float)
-        centre = moved.mean(axis=0) if pivot is None else np.asarray(pivot, float)
-        moved = centre + (moved - centre) * np.asarray(scale, float)
-        self.positions = np.concatenate([self.positions, moved])
+        self.positions = np.concatenate([self.positions, self.positions[old]])
+        self.move(new, offset, scale, pivot)
         self.quads[faces] = np.vectorize(renumber.get)(region)
         sides = [[a, b, renumber[b], renumber[a]] for a, b in outline]
         if sides:
@@ -112,14 +115,10 @@ class QuadMesh:
 
     def crease(self, faces, sharpness: float) -> None:
         """Crease the outline of a region of faces (the edges it shares with the rest) to ``sharpness``."""
-        region = self.quads[np.asarray(faces, dtype=np.int64)]
-        directed = np.stack([region, np.roll(region, -1, axis=1)], axis=2).reshape(-1, 2)
-        inside = {tuple(e) for e in directed.tolist()}
-        for a, b in directed.tolist():
-            if (b, a) not in inside:
-                self.creases[(min(a, b), max(a, b))] = float(sharpness)
+        for a, b in self.outline(faces):
+            self.creases[(min(a, b), max(a, b))] = float(sharpness)
 
-    def mirror_check(self, axis: int = 0, tolerance: float = 1e-9) -> float:
+    def mirror_check(self, axis: int = 0) -> float:
         """The largest distance from a mirrored vertex to its nearest vertex (0 for a symmetric mesh)."""
         from scipy.spatial import cKDTree
         flipped = self.positions.copy()
