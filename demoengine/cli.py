@@ -303,15 +303,11 @@ def _command_bake_ao(args) -> int:
         if done == total:
             sys.stderr.write("\n")
         sys.stderr.flush()
-    progress = None if args.quiet else bar
-    if method == "rays":
+    from contextlib import nullcontext
+    from .gpu import Device
+    with nullcontext() if method == "rays" else Device.headless() as device:  # depth maps draw on the GPU
         path = bake_file(args.input, args.output, rays=args.rays, max_distance=args.max_distance, method=method,
-                         bent_normals=args.bent_normals, progress=progress)
-    else:
-        from .gpu import Device
-        with Device.headless() as device:
-            path = bake_file(args.input, args.output, rays=args.rays, max_distance=args.max_distance, method=method,
-                             bent_normals=args.bent_normals, device=device, progress=progress)
+                         bent_normals=args.bent_normals, device=device, progress=None if args.quiet else bar)
     print(f"wrote {path} (ambient occlusion from {args.rays} {'rays' if method == 'rays' else 'depth maps'} "
           "a vertex)")
     return 0
