@@ -8,6 +8,12 @@ from ..geometry import primitives, transforms
 from ..scene import Material, Mesh, Node, Primitive
 
 
+def smoothstep(edge0, edge1, x):
+    """0 at ``edge0``, 1 at ``edge1`` (either order), a smooth cubic between; for numbers and NumPy arrays."""
+    t = np.clip((np.asarray(x, dtype=np.float64) - edge0) / (edge1 - edge0), 0.0, 1.0)
+    return t * t * (3.0 - 2.0 * t)
+
+
 def primitive_of(mesh: primitives.MeshData, material: Material) -> Primitive:
     """A renderable primitive from a procedural mesh (positions, normals, uv)."""
     return Primitive({"POSITION": mesh.positions, "NORMAL": mesh.normals, "TEXCOORD_0": mesh.texcoords},

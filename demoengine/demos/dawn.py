@@ -17,9 +17,11 @@ from ..effects import ColorMatrix, ColorMatrixOptions, DepthOfField, DepthOfFiel
 from ..geometry import primitives, transforms
 from ..params import Param
 from ..render import View
+from ..render.renderer import MORPH_WEIGHT_EPSILON
 from ..scene import Camera, Environment, Material, Mesh, Node, Primitive, Scene, Skin, Texture
 from . import dawn_character as character
 from .base import Demo
+from .content import smoothstep
 
 DURATION = 12.0
 #: The expression timeline: (blendshape, peak weight, start, full, hold until, gone) in seconds.
@@ -34,7 +36,7 @@ SKINS = {"2003": "skin_2003", "modern": "skin_preintegrated"}
 
 def envelope(time: float, start: float, full: float, hold: float, gone: float) -> float:
     """0 before ``start``, rising smoothly to 1 at ``full``, held to ``hold``, gone by ``gone``."""
-    return float(character.smoothstep(start, full, time) * (1.0 - character.smoothstep(hold, gone, time)))
+    return float(smoothstep(start, full, time) * (1.0 - smoothstep(hold, gone, time)))
 
 
 def expression_weights(time: float, names: list[str]) -> np.ndarray:
@@ -168,10 +170,10 @@ class DawnDemo(Demo):
         for eye in self.eyes:
             eye.rotation = transforms.quaternion_multiply(gaze, forward)
         angle = 0.25 * math.sin(0.2 * time) - 0.15
-        distance = 1.05 - 0.25 * character.smoothstep(0.0, DURATION, time)  # a slow push in
+        distance = 1.05 - 0.25 * smoothstep(0.0, DURATION, time)  # a slow push in
         eye_point = np.array([math.sin(angle) * distance, 0.0 + 0.02 * math.sin(0.3 * time),
                               math.cos(angle) * distance])
-        target = np.array([0.0, -0.1 + 0.05 * character.smoothstep(0.0, DURATION, time), 0.0])
+        target = np.array([0.0, -0.1 + 0.05 * smoothstep(0.0, DURATION, time), 0.0])
         self.camera.matrix = np.linalg.inv(transforms.look_at(eye_point, target))
         forward_axis = (target - eye_point) / np.linalg.norm(target - eye_point)
         self.lens.focus_distance = float(np.dot(np.array([0.0, 0.014, 0.075]) - eye_point, forward_axis))
@@ -180,7 +182,7 @@ class DawnDemo(Demo):
 
     def active_blendshapes(self, time: float) -> int:
         """How many blendshapes have a weight at ``time`` (what the vertex stage sums)."""
-        return int((expression_weights(time, self.target_names) > 1e-6).sum())
+        return int((np.abs(expression_weights(time, self.target_names)) > MORPH_WEIGHT_EPSILON).sum())
 
 
 def _euler(x: float, y: float, z: float) -> np.ndarray:

@@ -26,6 +26,7 @@ from ..geometry.curvature import vertex_curvature
 from ..geometry.deform import strongest_influences
 from ..geometry.modelling import QuadMesh
 from ..geometry.subdivision import ControlMesh, refine_uniform
+from .content import smoothstep
 
 #: Half width, half height, half depth of the skull before sculpting.
 HEAD_RADII = np.array([0.074, 0.106, 0.096])
@@ -40,12 +41,6 @@ JOINT = {name: i for i, (name, _, _) in enumerate(JOINTS)}
 REGION_REACH = 3.0
 #: The arms hang this far out from the vertical at rest (radians).
 ARM_SPLAY = 0.21
-
-
-def smoothstep(edge0, edge1, x):
-    """0 at ``edge0``, 1 at ``edge1`` (either order), smooth between; NumPy arrays."""
-    t = np.clip((np.asarray(x, dtype=np.float64) - edge0) / (edge1 - edge0), 0.0, 1.0)
-    return t * t * (3.0 - 2.0 * t)
 
 
 def gaussian(points: np.ndarray, centre, sigma, reach: float | None = None) -> np.ndarray:

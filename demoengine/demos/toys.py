@@ -22,7 +22,7 @@ from ..geometry.textures import letter_tile, stripes, wood_planks
 from ..render import AmbientOptions, ShadowOptions, View
 from ..scene import Camera, Light, Material, Node, Scene, ShadowSettings, Texture, TextureRef
 from .base import Demo
-from .content import looking_at, mesh_node
+from .content import looking_at, mesh_node, smoothstep
 
 DURATION = 10.0
 #: The colour sequence: (name, start, end) in seconds; the README shows one frame of each.
@@ -38,12 +38,6 @@ TRACK_RADIUS = 0.24
 TRAIN_SPEED = 0.5  # rad/s around the track
 TOP_SPIN = 14.0  # rad/s
 SKY = (0.55, 0.52, 0.48)
-
-
-def smoothstep(edge0: float, edge1: float, x: float) -> float:
-    """0 before ``edge0``, 1 after ``edge1``, a smooth cubic between."""
-    t = min(max((x - edge0) / (edge1 - edge0), 0.0), 1.0)
-    return t * t * (3.0 - 2.0 * t)
 
 
 def grade_at(time: float) -> ColorMatrixOptions:
