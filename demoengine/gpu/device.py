@@ -56,6 +56,13 @@ class Capabilities:
         return any(word in name for word in ("llvmpipe", "softpipe", "swrast", "software"))
 
     @property
+    def tessellation_vertex_budget(self) -> int | None:
+        """The tessellated vertices one draw may make before the driver drops
+        the rest, where it does (Mesa's llvmpipe keeps some 50,000 of each
+        4,096 patches' output); None where a draw may make any number."""
+        return LLVMPIPE_TESSELLATION_BUDGET if "llvmpipe" in self.renderer.lower() else None
+
+    @property
     def max_image_size(self) -> tuple[int, int]:
         """The largest (width, height) a frame can have here: the smallest of
         the texture, renderbuffer and viewport limits."""
@@ -85,6 +92,10 @@ class Capabilities:
             "timer_query": self.timer_query,
             "software": self.is_software,
         }
+
+
+#: Tessellated vertices a draw is cut at on llvmpipe, well inside what it keeps (bench and tests found the losses).
+LLVMPIPE_TESSELLATION_BUDGET = 32768
 
 
 def _read_capabilities(ctx: moderngl.Context) -> Capabilities:

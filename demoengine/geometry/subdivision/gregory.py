@@ -304,14 +304,18 @@ def bspline_end_caps(gregory: sparse.csr_matrix) -> sparse.csr_matrix:
     return (change @ gregory).tocsr() if count else sparse.csr_matrix((0, gregory.shape[1]))
 
 
-def evaluate_gregory(points: np.ndarray, u: np.ndarray, v: np.ndarray):
-    """Gregory patches (N, 20, C) at (u, v): position, d/du, d/dv. The
-    interior Bezier points blend each corner's face points: Fp weighs most
-    along the edge of Ep, Fm along the edge of Em (the derivatives treat the
-    blend as fixed at the point, which is exact on the edges and at corners,
-    where neighbouring patches meet)."""
-    u = np.asarray(u, dtype=np.float64)[:, None]
-    v = np.asarray(v, dtype=np.float64)[:, None]
+def evaluate_gregory_net(points: np.ndarray, u: float = 0.5, v: float = 0.5) -> np.ndarray:
+    """The 4 x 4 Bezier nets (N, 16, C), rows along v, of Gregory patches (N, 20, C) at (u, v): each
+    interior point its corner's two face points blended there."""
+    n = len(points)
+    u = np.broadcast_to(np.asarray(u, dtype=np.float64), (n,))
+    v = np.broadcast_to(np.asarray(v, dtype=np.float64), (n,))
+    net = _gregory_net(points, u[:, None], v[:, None])
+    return np.stack([net[i, j] for j in range(4) for i in range(4)], axis=1)
+
+
+def _gregory_net(points: np.ndarray, u: np.ndarray, v: np.ndarray) -> dict:
+    """The Bezier net {(i along u, j along v): (N, C)} of Gregory patches at (u, v) (N, 1) each."""
     g = lambda i: points[:, i]  # noqa: E731
     eps = 1e-12
 
@@ -323,10 +327,21 @@ def evaluate_gregory(points: np.ndarray, u: np.ndarray, v: np.ndarray):
         (2, 2): blend(g(13), g(14), 1 - u, 1 - v),        # corner 2: Fp2 near v = 1, Fm2 near u = 1
         (1, 2): blend(g(18), g(19), 1 - v, u),            # corner 3: Fp3 near u = 0, Fm3 near v = 1
     }
-    net = {(0, 0): g(0), (1, 0): g(1), (2, 0): g(7), (3, 0): g(5),
-           (0, 1): g(2), (3, 1): g(6),
-           (0, 2): g(16), (3, 2): g(12),
-           (0, 3): g(15), (1, 3): g(17), (2, 3): g(11), (3, 3): g(10), **interior}
+    return {(0, 0): g(0), (1, 0): g(1), (2, 0): g(7), (3, 0): g(5),
+            (0, 1): g(2), (3, 1): g(6),
+            (0, 2): g(16), (3, 2): g(12),
+            (0, 3): g(15), (1, 3): g(17), (2, 3): g(11), (3, 3): g(10), **interior}
+
+
+def evaluate_gregory(points: np.ndarray, u: np.ndarray, v: np.ndarray):
+    """Gregory patches (N, 20, C) at (u, v): position, d/du, d/dv. The
+    interior Bezier points blend each corner's face points: Fp weighs most
+    along the edge of Ep, Fm along the edge of Em (the derivatives treat the
+    blend as fixed at the point, which is exact on the edges and at corners,
+    where neighbouring patches meet)."""
+    u = np.asarray(u, dtype=np.float64)[:, None]
+    v = np.asarray(v, dtype=np.float64)[:, None]
+    net = _gregory_net(points, u, v)
     bu, du = _bernstein(u[:, 0])
     bv, dv = _bernstein(v[:, 0])
     position = sum(bu[:, i, None] * bv[:, j, None] * net[i, j] for i in range(4) for j in range(4))

@@ -1,8 +1,8 @@
 #version 410 core
 // Every patch tessellated u_level times along each edge and inside (capture: a known grid).
 layout(vertices = PATCH_POINTS) out;
-in vec3 vs_point[];
-out vec3 tcs_point[];
+in vec4 vs_point[];
+out vec4 tcs_point[];
 uniform float u_level;
 
 void main() {

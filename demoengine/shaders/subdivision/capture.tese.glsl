@@ -4,21 +4,21 @@
 // tessellation is element k (L + 1)^2 + j (L + 1) + i, rows of u_size.x.
 #include "subdivision/patch.glsl"
 layout(quads, equal_spacing, ccw, point_mode) in;
-in vec3 tcs_point[];
+in vec4 tcs_point[];
 out vec3 tes_position;
 out vec3 tes_normal;
 uniform float u_level;
 uniform ivec2 u_size;
 
 void main() {
-    vec3 points[PATCH_POINTS];
+    vec4 points[PATCH_POINTS];
     for (int k = 0; k < PATCH_POINTS; ++k) {
         points[k] = tcs_point[k];
     }
-    vec3 p, p_u, p_v;
+    vec4 p, p_u, p_v;
     evaluate_patch(points, gl_TessCoord.xy, p, p_u, p_v);
-    tes_position = p;
-    vec3 n = cross(p_u, p_v);
+    tes_position = p.xyz;
+    vec3 n = cross(p_u.xyz, p_v.xyz);
     tes_normal = n / max(length(n), 1e-30);
     int side = int(u_level) + 1;
     ivec2 grid = ivec2(round(gl_TessCoord.xy * u_level));

@@ -1,0 +1,175 @@
+"""Screen-space adaptive tessellation on the GPU (render/tessellation.py,
+shaders/subdivision/tessellated.glsl): every vertex the GPU puts on a patch
+side is the CPU's owner evaluation (within 1e-5 of the model's size) and the
+same bits from every patch that shares it; the drawn surface is closed from
+every view (drawn front faces only over a contrasting background, no
+background pixel shows inside the silhouette), and patches outside the
+frustum are dropped without changing a pixel."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from demoengine.errors import DeviceError
+from demoengine.geometry.subdivision.tessellation import Levels, edge_vertices, evaluate_surface
+from demoengine.geometry.transforms import look_at, perspective
+from demoengine.gpu import Buffer, PipelineState, RenderTarget
+from demoengine.render.tessellation import (TESSELLATED_STAGES, TessellatedPatches, capture_sides, draw_runs,
+                                            tessellation_defines)
+from demoengine.render.uniforms import pack_frame
+from test_tessellation import case, random_levels
+
+FACING = """#version 430 core
+// Front faces white, back faces red, over black.
+layout(location = 0) out vec4 frag_color;
+void main() {
+    frag_color = gl_FrontFacing ? vec4(1.0) : vec4(1.0, 0.0, 0.0, 1.0);
+}
+"""
+
+
+@pytest.mark.parametrize("name,end_caps", [("ogre", "gregory"), ("prism", "bilinear"), ("sheet", "gregory")])
+def test_side_vertices_are_the_cpu_owners_and_the_same_bits_from_every_patch(device, name, end_caps):
+    mesh, tessellation = case(name, end_caps)
+    levels = random_levels(tessellation, 5)
+    sides, steps, positions = capture_sides(device, tessellation, mesh.positions, levels)
+    grid = tessellation.grid_levels(levels)
+    assert len(sides) == grid[:, :4].sum()  # every side vertex, each corner once
+    key, patch, uv = edge_vertices(tessellation, sides, steps, tessellation.side_levels(levels)[sides])
+    expected = evaluate_surface(tessellation.table, mesh.positions, patch, uv)[0]
+    size = np.ptp(mesh.positions, axis=0).max()
+    assert np.abs(positions - expected).max() < 1e-5 * size
+    order = np.argsort(key, kind="stable")
+    same = key[order][1:] == key[order][:-1]
+    assert same.sum() > len(key) // 3
+    bits = positions[order].astype(np.float32).view(np.uint32)
+    np.testing.assert_array_equal(bits[1:][same], bits[:-1][same])
+
+
+def random_view(rng, centre, radius):
+    direction = rng.normal(size=3)
+    direction /= np.linalg.norm(direction)
+    distance = radius * rng.uniform(1.6, 6.0)
+    up = [0.0, 1.0, 0.0] if abs(direction[1]) < 0.95 else [1.0, 0.0, 0.0]
+    aim = centre + rng.uniform(-0.3, 0.3, 3) * radius
+    return perspective(np.radians(45.0), 1.0, 0.05 * radius, 20.0 * radius) @ look_at(centre + direction * distance,
+                                                                                   aim, up)
+
+
+class FacingDraw:
+    """The tessellated surface drawn white (front) and red (back) over black, with its levels for each view."""
+
+    def __init__(self, device, tessellation, size=96):
+        device.shaders.add_source("tests/facing.frag.glsl", FACING)
+        self.device, self.tessellation, self.size = device, tessellation, size
+        self.program = device.programs.get(**TESSELLATED_STAGES, fragment="tests/facing.frag.glsl",
+                                           defines={**tessellation_defines(tessellation), "SINGLE_INSTANCE": True})
+        instance = np.zeros(28, np.float32)
+        instance[:16] = np.eye(4).T.ravel()
+        instance[16:19], instance[20:23], instance[24:27] = (1, 0, 0), (0, 1, 0), (0, 0, 1)
+        self.instance = Buffer(device, instance)
+        self.patches = TessellatedPatches(device, tessellation)
+        self.target = RenderTarget(device, (size, size), color=("rgba8",), depth="depth24")
+
+    def draw(self, positions, view_projection, levels: Levels, displacement_bound: float = 0.0, cull="none"):
+        frame = Buffer(self.device, pack_frame(np.eye(4), view_projection, (0, 0, 0), 1.0, (0, 0, 0), (0, 0, 0),
+                                               0.0, (self.size, self.size)))
+        try:
+            self.patches.update(positions, levels)
+            self.target.clear((0.0, 0.0, 0.0, 1.0))
+            self.target.use()
+            self.device.state.apply(PipelineState(cull=cull))
+            self.program.bind_block("Frame", frame)
+            self.program.bind_block("Instances", self.instance)
+            self.program.set("u_displacement_bound", float(displacement_bound))
+            query = self.device.gl.query(primitives=True)
+            with query:
+                self.patches.draw(self.program)
+            return self.target.read(), query.primitives
+        finally:
+            frame.release()
+
+    def release(self):
+        for resource in (self.target, self.patches, self.instance):
+            resource.release()
+
+
+def cracks(drawer, positions, view_projection, levels) -> int:
+    """Background pixels inside the silhouette of the front faces alone: the
+    silhouette is where the surface drawn with both faces covers a pixel and
+    its eight neighbours (a pixel on the outline may be covered by a back
+    face only); through a crack in a closed surface the culled inside shows
+    the background."""
+    both, _ = drawer.draw(positions, view_projection, levels)
+    front, _ = drawer.draw(positions, view_projection, levels, cull="back")
+    covered = np.pad(both[..., 0] > 128, 1)
+    inside = np.ones_like(covered[1:-1, 1:-1])
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            inside &= covered[1 + dy:covered.shape[0] - 1 + dy, 1 + dx:covered.shape[1] - 1 + dx]
+    return int((inside & (front[..., 0] < 128)).sum()), int(inside.sum())
+
+
+def test_the_drawn_surface_is_closed_from_fifty_random_views(device):
+    """At the levels each view asks for; the same draw with one piece of
+    each transition untied opens cracks, so the check can see one."""
+    mesh, tessellation = case("ogre")
+    centre = mesh.positions.mean(axis=0)
+    radius = np.linalg.norm(mesh.positions - centre, axis=1).max()
+    rng = np.random.default_rng(7)
+    drawer = FacingDraw(device, tessellation)
+    try:
+        covered = 0
+        for _ in range(50):
+            view_projection = random_view(rng, centre, radius)
+            levels = tessellation.levels(mesh.positions, np.eye(4), view_projection, drawer.size, 2.0, 0.5)
+            holes, inside = cracks(drawer, mesh.positions, view_projection, levels)
+            assert holes == 0
+            covered += inside
+        assert covered > 50 * 200
+        broken = tessellation.uniform_levels(4)
+        pieces = broken.pieces.copy()
+        tied = np.flatnonzero(np.bincount(tessellation.piece_group)[tessellation.piece_group] > 1)
+        pieces[tied[::2]] = 5
+        opened = sum(cracks(drawer, mesh.positions, random_view(rng, centre, radius / 3),
+                            Levels(pieces, broken.interior))[0] for _ in range(6))
+        assert opened > 0
+    finally:
+        drawer.release()
+
+
+def test_patches_outside_the_frustum_are_dropped_and_nothing_visible_is(device):
+    mesh, tessellation = case("ogre")
+    centre = mesh.positions.mean(axis=0)
+    view = look_at(centre + [0.0, 0.5, 1.2], centre + [0.4, 0.5, 0.0])  # a close look at one shoulder
+    view_projection = perspective(np.radians(30.0), 1.0, 0.05, 20.0) @ view
+    drawer = FacingDraw(device, tessellation)
+    try:
+        levels = tessellation.uniform_levels(3)
+        culled, culled_count = drawer.draw(mesh.positions, view_projection, levels)
+        kept, kept_count = drawer.draw(mesh.positions, view_projection, levels, displacement_bound=1e30)
+    finally:
+        drawer.release()
+    assert culled_count < 0.5 * kept_count
+    np.testing.assert_array_equal(culled, kept)
+    assert (kept[..., 1] > 128).sum() > 1000
+
+
+def test_draws_are_cut_to_what_the_driver_keeps():
+    grid = np.tile([4, 4, 4, 4, 4, 4], (100, 1))  # 25 + 16 vertices a patch
+    assert draw_runs(grid, None) == [(0, 100)]
+    runs = draw_runs(grid, 41 * 10)
+    assert runs[0] == (0, 10) and sum(count for _, count in runs) == 100
+    assert all(first == sum(c for _, c in runs[:i]) for i, (first, _) in enumerate(runs))
+    assert draw_runs(np.tile([64] * 6, (3, 1)), 10) == [(0, 1), (1, 1), (2, 1)]  # one patch at least
+
+
+def test_drawing_before_an_update_is_an_error(device):
+    _, tessellation = case("prism")
+    patches = TessellatedPatches(device, tessellation)
+    try:
+        with pytest.raises(DeviceError):
+            patches.draw(None)
+    finally:
+        patches.release()
