@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..geometry import primitives, transforms
-from ..scene import Material, Mesh, Node, Primitive
+from ..scene import Material, Mesh, Node, Primitive, SubdivisionSurface
 
 
 def smoothstep(edge0, edge1, x):
@@ -18,6 +18,19 @@ def primitive_of(mesh: primitives.MeshData, material: Material) -> Primitive:
     """A renderable primitive from a procedural mesh (positions, normals, uv)."""
     return Primitive({"POSITION": mesh.positions, "NORMAL": mesh.normals, "TEXCOORD_0": mesh.texcoords},
                      mesh.indices, material=material)
+
+
+def subdivision_primitive(mesh, material: Material, isolation: int = 3, **attributes) -> Primitive:
+    """A box-modelled quad mesh (geometry/modelling.QuadMesh) as a primitive
+    drawn as its adaptive Catmull-Clark surface (isolated ``isolation``
+    levels deep), its creases kept; its fan triangles are the fallback.
+    ``attributes`` are further per-vertex arrays (TEXCOORD_0, _OCCLUSION, joints)."""
+    pairs = np.array(list(mesh.creases), dtype=np.uint32).reshape(-1, 2)
+    surface = SubdivisionSurface(np.full(len(mesh.quads), 4), mesh.quads.reshape(-1), pairs,
+                                 np.array(list(mesh.creases.values()), dtype=np.float32), level=isolation,
+                                 adaptive=True)
+    return Primitive({"POSITION": mesh.positions.astype(np.float32), **attributes}, surface.triangulate(),
+                     material=material, subdivision=surface)
 
 
 def mesh_node(name: str, mesh: primitives.MeshData, material: Material, **node) -> Node:

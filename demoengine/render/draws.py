@@ -36,8 +36,9 @@ BASE_FLOATS = 28
 class DrawGroup:
     """What one instanced batch draws: a primitive with the first material of
     a batch class (whose shared values and textures every member has), its
-    surface, the deformer (the node whose skin or morph weights deform it;
-    None: rigid) and whether the winding is mirrored."""
+    surface, the deformer (the node whose skin or morph weights deform it,
+    or whose view a subdivision surface is tessellated to; None: rigid) and
+    whether the winding is mirrored."""
 
     index: int
     primitive: object
@@ -58,9 +59,20 @@ class DrawGroup:
         return self.material.alpha_mode == "blend" and self.surface.order_independent
 
     @property
+    def tessellated(self) -> bool:
+        """Whether it is a subdivision surface drawn tessellated (render/subdivision.py)."""
+        return is_tessellated(self.primitive)
+
+    @property
     def casts_shadows(self) -> bool:
         """Whether its material casts shadows."""
         return self.material.casts_shadows
+
+
+def is_tessellated(primitive) -> bool:
+    """Whether ``primitive`` is drawn as a tessellated subdivision surface (an adaptive one)."""
+    surface = primitive.subdivision
+    return surface is not None and surface.adaptive
 
 
 def array_memory(array: np.ndarray) -> tuple[np.ndarray, tuple]:
@@ -143,9 +155,9 @@ class DrawList:
                 material_of.append(material_ids.setdefault(id(material), len(material_ids)))
                 if len(materials) < len(material_ids):
                     materials.append(material)
-                if node.skin is None and not primitive.targets:
+                if node.skin is None and not primitive.targets and not is_tessellated(primitive):
                     deformers.append(0)
-                else:  # deformed at this node: its own weights or pose, drawn alone
+                else:  # deformed at this node (its own weights or pose; a surface tessellated to it): drawn alone
                     index = deformer_ids.setdefault(id(node), len(deformer_ids) + 1)
                     self._deformers[index] = node
                     deformers.append(index)
@@ -160,6 +172,9 @@ class DrawList:
         self.material_of = np.asarray(material_of, dtype=np.int64)
         self.deformer_of = np.asarray(deformers, dtype=np.int64)
         self.deformed_rows = np.flatnonzero(self.deformer_of > 0)
+        #: Rows drawn as tessellated subdivision surfaces.
+        self.tessellated = np.fromiter((is_tessellated(p) for p in primitives), dtype=bool,
+                                       count=len(primitives))[self.primitive_of] if nodes else np.zeros(0, bool)
         self._deform_extents: dict[int, tuple] = {}  # id(primitive) -> (versions, DeformExtents)
         count = len(nodes)
         self.node_casts = np.fromiter((n.cast_shadows for n in nodes), dtype=bool, count=count)

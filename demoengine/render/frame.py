@@ -81,7 +81,9 @@ class Frame:
     ``visible`` and ``alive`` are per drawable of ``draw_list`` (in view of
     the camera; shown at all, on the view's layers); ``lights`` lists
     (light, world position, travel direction), those with shadow maps first,
-    one :class:`ShadowJob` each in ``shadows``.
+    one :class:`ShadowJob` each in ``shadows``; ``tessellated`` has this
+    frame's surface of each subdivision group (render/subdivision.py), by
+    group index.
     """
 
     view: object
@@ -96,6 +98,7 @@ class Frame:
     shadows: list
     stats: FrameStats
     deformation: Deformation | None = None
+    tessellated: dict = field(default_factory=dict)
 
     @property
     def aspect(self) -> float:

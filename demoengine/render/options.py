@@ -35,3 +35,22 @@ class AmbientOptions:
 
     def __post_init__(self):
         check_fields(self)
+
+
+@dataclass
+class TessellationOptions:
+    """How subdivision surfaces are drawn: their limit surface tessellated
+    each frame to what the camera sees (render/subdivision.py), in every
+    pass of the frame at the camera's levels."""
+
+    pixels_per_segment: float = param_field("float", 8.0, unit="px", range=(0.25, 1e4),
+                                            doc="how long a tessellated edge may be on screen")
+    max_error: float | None = param_field("float", 0.5, unit="px", range=(0.01, 1e4), optional=True,
+                                          doc="how far the triangles may stray from the limit surface on screen "
+                                              "(None: the length rule alone)")
+    method: str = param_field("enum", "auto", choices=("auto", "gpu", "cpu"), animatable=False,
+                              doc="tessellate in the GPU's tessellation stages, or on the CPU and draw the "
+                                  "triangles (auto: the GPU where it can)")
+
+    def __post_init__(self):
+        check_fields(self)

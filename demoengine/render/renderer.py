@@ -33,6 +33,7 @@ from .layout import INSTANCE_BASE_BYTES
 from .post import PostChain, PostContext
 from .queue import plan_batches, sort_draws
 from .resources import GpuResources, RenderWarning, morph_attributes
+from .subdivision import SubdivisionDraws, tessellated_attributes
 from .shadow_fit import directional_shadow_matrix, spot_shadow_matrix, view_slice_corners
 from .environment import EnvironmentCache, pack_environment
 from .tables import TABLES, LookupTables
@@ -50,6 +51,8 @@ FRAME_TEXTURES = ("u_shadow_maps", "u_env_specular", "u_env_irradiance", "u_env_
 OIT_RESOLVE = "render/oit_resolve.frag.glsl"
 #: Accumulation targets kept, one per target drawn into (the frame's, and a post pass's redraws').
 OIT_TARGETS_KEPT = 4
+#: Group-state modes of subdivision surfaces: the GPU's patches, the CPU's triangles.
+TESSELLATED_MODES = ("patches", "tessellated")
 #: Morph weights this small are left out of a draw's active targets.
 MORPH_WEIGHT_EPSILON = 1e-6
 
@@ -75,7 +78,9 @@ class _GroupState:
         self.draw = None
         self.draw_key = None
         self.single: _GroupState | None = None
-        self.mode = mode  # a topology to draw every vertex with, in order (None: the primitive's, indexed)
+        # A topology to draw every vertex with, in order (None: the primitive's, indexed); for subdivision
+        # surfaces, how the frame's surface is drawn (TESSELLATED_MODES).
+        self.mode = mode
 
 
 class _PassTables:
@@ -92,7 +97,9 @@ class _PassTables:
         self.slots = np.array([g.layout.slot_count for g in groups], dtype=np.int64)
         self.strides = INSTANCE_BASE_BYTES + 16 * self.slots
         self.capacities = np.array([variants.capacity(k) for k in self.slots.tolist()], dtype=np.int64)
-        self.triangles = np.array([g.primitive.triangle_count for g in groups], dtype=np.int64)
+        # Tessellated groups count what the frame made of them (Frame.tessellated).
+        self.triangles = np.array([0 if g.tessellated else g.primitive.triangle_count for g in groups],
+                                  dtype=np.int64)
 
 
 class Renderer:
@@ -122,6 +129,7 @@ class Renderer:
                           for name in ("Frame", "Lights", "Instances", "SurfaceParams", "Deform")}
         self.environments = EnvironmentCache(device)
         self.tables = LookupTables(device)
+        self.subdivisions = SubdivisionDraws(device)
         # Per draw list: (its grouping, {(pass kind, light kinds, shadows, sRGB, environment): _PassTables}).
         self._tables: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
         self._params_for: tuple | None = None
@@ -207,6 +215,10 @@ class Renderer:
         draw_list, _ = self._scene_data(scene)
         draw_list.refresh(scene)
         row = int(np.flatnonzero(draw_list.node_index == scene.index_of(node))[primitive])
+        if draw_list.groups[draw_list.group_of[row]].tessellated:
+            raise ConfigError(f"node {node.name!r}'s primitive {primitive} is a tessellated subdivision surface, "
+                              "whose vertices the frame makes", hint="tessellate it on the CPU: "
+                              "geometry.subdivision.tessellation.tessellate, or render/subdivision.control_values")
         count = node.mesh.primitives[primitive].vertex_count
         width = min(count, 1024)
         size = (width, -(-count // width))
@@ -267,7 +279,7 @@ class Renderer:
     def release(self) -> None:
         """Free the renderer's GPU objects (programs stay in the device's cache)."""
         for resource in (self._frame_block, self._lights_block, self._instances, self._params, self._deform,
-                         self.post, self.resources, self.environments, self.tables):
+                         self.post, self.resources, self.environments, self.tables, self.subdivisions):
             resource.release()
         for _, accumulation in self._oit.values():
             accumulation.release()
@@ -294,6 +306,7 @@ class Renderer:
         if draw_list.stale:
             draw_list, light_nodes = self._scene_data(scene)
         self.resources.collect()  # after the refresh, which may have let go of the last references
+        self.subdivisions.collect()
         clock = self._lap(stats, "transforms", clock)
 
         camera_world = np.asarray(view.camera.world_matrix, dtype=np.float64)
@@ -309,10 +322,13 @@ class Renderer:
         clock = self._lap(stats, "culling", clock)
         deformation = self._deformation(draw_list)
         clock = self._lap(stats, "deform", clock)
+        tessellated = self.subdivisions.prepare(view, draw_list, np.flatnonzero(alive & draw_list.tessellated),
+                                                projection @ view_matrix, size[1])
+        clock = self._lap(stats, "tessellation", clock)
 
         lights, shadows = self._lights(view, scene, light_nodes, draw_list, alive, view_matrix, projection)
         frame = Frame(view, size, draw_list, camera_world, view_matrix, projection, alive, visible, lights, [], stats,
-                      deformation)
+                      deformation, tessellated)
         with self._measure("shadows"):
             frame.shadows = [self._draw_shadow(frame, job, slot) for slot, job in enumerate(shadows)]
         self._lap(stats, "lights", clock)
@@ -368,7 +384,7 @@ class Renderer:
         """This frame's joint matrices (every skinned node's, in one texture)
         and each deformed group's Deform block: its active morph targets as
         (target, weight) pairs and where its skin's joints start."""
-        groups = [g for g in draw_list.groups if g.deformer is not None]
+        groups = [g for g in draw_list.groups if g.deformer is not None and not g.tessellated]
         if not groups:
             return None
         skinned = list({id(g.deformer): g.deformer for g in groups if g.deformer.skin is not None}.values())
@@ -533,7 +549,8 @@ class Renderer:
         lights = tuple(LIGHT_KIND_CODES[light.kind] for light, _, _ in frame.lights) if shaded else ()
         environment = shaded and "u_env_specular" in frame_textures
         tables = self._pass_tables(draw_list, kind, lights, len(frame_textures.get("u_shadow_maps", ())), srgb,
-                                   environment)
+                                   environment, self.subdivisions.uses_gpu(frame.view.tessellation)
+                                   if frame.tessellated else True)
         groups = draw_list.group_of[draws]
         order = draws[sort_draws(tables.pass_index[groups], tables.program_id[groups], groups, depth)]
         strides = tables.strides
@@ -576,14 +593,16 @@ class Renderer:
                                 program.bind_texture(uniform, texture, index=index)
                 state.apply(st.state)
                 bind_params(params_binding, int(offsets[g]), group.layout.block_size)
-                if group.deformer is not None:
+                if group.deformer is not None and not group.tessellated:
                     self._bind_deformation(frame.deformation, group, program)
                 refs = group.material.textures
                 for uniform, slot in st.textures:
                     ref = refs[slot]
                     program.bind_texture(uniform, resources.texture(ref.texture), resources.sampler(ref.sampler))
                 key = (group.primitive.data_version, resources.generation)
-                if st.draw_key != key:
+                if st.mode in TESSELLATED_MODES:
+                    st.draw, st.draw_key = self._tessellated_draw(frame.tessellated[g], program, st.mode), None
+                elif st.draw_key != key:
                     vertices = resources.vertex_array(program, group.primitive, indexed=st.mode is None)
                     st.draw = vertices.prepare(st.mode or group.primitive.mode)
                     st.draw_key = key
@@ -594,6 +613,14 @@ class Renderer:
         stats.draws += len(plan.count)
         stats.instances += int(plan.count.sum())
         stats.triangles += int((tables.triangles[plan.group] * plan.count).sum())
+        if frame.tessellated:
+            stats.triangles += sum(frame.tessellated[g].triangles for g in plan.group.tolist() if g in frame.tessellated)
+
+    def _tessellated_draw(self, surface, program, mode: str):
+        """The draw of a subdivision group's surface this frame: its GPU patches, or the CPU's triangles."""
+        if mode == "patches":
+            return lambda count: surface.patches.draw(program)
+        return self.resources.vertex_array(program, surface.mesh).prepare("triangles")
 
     def _bind_deformation(self, deformation: Deformation, group, program) -> None:
         """A deformed group's Deform block, morph target texture and the frame's joints."""
@@ -640,23 +667,35 @@ class Renderer:
 
     # -- the renderer's tables per group ------------------------------------------------------
     def _pass_tables(self, draw_list: DrawList, kind: str, lights: tuple, shadows: int, srgb: bool,
-                     environment: bool = False) -> _PassTables:
-        """The group states of a draw list for one kind of pass (made again when its groups are)."""
+                     environment: bool = False, gpu_patches: bool = True) -> _PassTables:
+        """The group states of a draw list for one kind of pass (made again when its groups are);
+        ``gpu_patches``: subdivision surfaces are tessellated on the GPU (else drawn as the CPU's triangles)."""
         held = self._tables.get(draw_list)
         if held is None or held[0] != draw_list.grouping:
             held = self._tables[draw_list] = (draw_list.grouping, {})
-        key = (kind, lights, shadows, srgb, environment)
+        key = (kind, lights, shadows, srgb, environment, gpu_patches)
         tables = held[1].get(key)
         if tables is None:
-            states = [self._group_state(g, kind, lights, shadows, srgb, environment) for g in draw_list.groups]
+            states = [self._group_state(g, kind, lights, shadows, srgb, environment, gpu_patches)
+                      for g in draw_list.groups]
             tables = held[1][key] = _PassTables(states, draw_list, self.variants)
         return tables
 
     def _group_state(self, group, kind: str, lights: tuple, shadows: int, srgb: bool,
-                     environment: bool = False) -> _GroupState:
+                     environment: bool = False, gpu_patches: bool = True) -> _GroupState:
         material, primitive, surface, layout = group.material, group.primitive, group.surface, group.layout
         deform = _deform_axes(group)
         attributes = frozenset(a for a in primitive.attributes if a in ATTRIBUTE_DEFINES)
+        mode = None
+        if group.tessellated:  # posed on the CPU; drawn alone, as the GPU's patches or the CPU's triangles
+            attributes = tessellated_attributes(primitive)
+            deform = {"instanced": False}
+            if gpu_patches:
+                deform["patches"] = self.subdivisions.tables(primitive).tessellation.table.end_caps
+                mode = "patches"
+            else:
+                attributes -= {"TANGENT"}
+                mode = "tessellated"
         textures = []
         for slot in surface.textures:
             ref = material.textures.get(slot.name)
@@ -696,7 +735,7 @@ class Renderer:
         program_id = self._program_ids.setdefault(id(program), len(self._program_ids))
         frame_textures = tuple(name for name in (*FRAME_TEXTURES, *TABLES) if program.has(name))
         return _GroupState(variant, surface if variant.surface else None, layout if variant.surface else None, program,
-                           program_id, state, bound, frame_textures)
+                           program_id, state, bound, frame_textures, mode)
 
     def _single_form(self, st: _GroupState) -> _GroupState:
         """The group state for batches of one instance, made when first needed."""

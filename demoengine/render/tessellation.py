@@ -57,19 +57,16 @@ def draw_runs(grid: np.ndarray, budget: int | None) -> list[tuple[int, int]]:
 
 
 class TessellatedPatches:
-    """One patch table's tessellation on one device. ``texcoords``: the
-    control mesh's texture coordinates per face corner (face-varying), or
-    None."""
+    """One patch table's tessellation on one device. ``texcoords``: each
+    patch's four corners' texture coordinates (P, 4, 2), as
+    ``PatchTable.face_varying`` gives them, or None."""
 
     def __init__(self, device: Device, tessellation: TessellationTable, texcoords: np.ndarray | None = None):
         require_tessellation(device)
         self.device = device
         self.tessellation = tessellation
-        table = tessellation.table
         sides, pieces = tessellation.gpu_tables()
-        corners = np.zeros((tessellation.patch_count, 4, 2))
-        if texcoords is not None:
-            corners = np.concatenate(table.face_varying(np.asarray(texcoords, dtype=np.float64)[:, :2]))
+        corners = np.zeros((tessellation.patch_count, 4, 2)) if texcoords is None else texcoords
         self._static = [Buffer(device, sides, label="patch-sides"), Buffer(device, pieces, label="patch-pieces"),
                         Buffer(device, corners.astype(np.float32), label="patch-texcoords")]
         self._points: Buffer | None = None

@@ -6,11 +6,12 @@ The axes: the surface (its generated parameter include and shading code),
 the pass kind (``color``; ``depth`` for shadow maps and depth prepasses),
 the vertex features (attributes present, per-instance parameter slots,
 instanced or a single instance, and the deformers: morph targets and
-skinning influences), the texture slots
-filled and their texture coordinate sets, the alpha mode, sidedness, and,
-for lit surfaces in the colour pass, the lights' kinds, the shadow
-count and whether an environment lights them, as compile-time constants. The vertex stage is the same file for every pass,
-so every pass runs the same deformation.
+skinning influences; or a tessellated patch table's stages in place of the
+mesh's vertex stage), the texture slots filled and their texture coordinate
+sets, the alpha mode, sidedness, and, for lit surfaces in the colour pass,
+the lights' kinds, the shadow count and whether an environment lights them,
+as compile-time constants. The vertex stage (or the tessellation stages) is
+the same file for every pass, so every pass draws the same surface.
 """
 
 from __future__ import annotations
@@ -18,8 +19,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..errors import ConfigError
+from ..geometry.subdivision.patches import END_CAP_POINTS
+from ..geometry.subdivision.tessellation import MAX_LEVEL
 from ..surfaces import Surface
 from .layout import INSTANCE_BASE_BYTES, SurfaceLayout
+from .tessellation import TESSELLATED_STAGES
 
 #: ``capture`` writes each deformed vertex into a float target (the readback tests and baking use it);
 #: ``oit`` accumulates weighted blended transparency (render/surface_main.glsl).
@@ -57,6 +61,7 @@ class Variant:
     skin_influences: int = 0  # joints per vertex: 0, 4 or 8
     instanced: bool = True
     environment: bool = False  # lit by the view's environment (image-based lighting)
+    patches: str | None = None  # a tessellated patch table's end caps (gregory, bspline, bilinear); None: a mesh
 
     def __post_init__(self):
         if self.pass_kind not in PASS_KINDS:
@@ -90,7 +95,17 @@ class Variant:
         defines["PASS_CAPTURE"] = self.pass_kind == "capture"
         defines["PASS_OIT"] = self.pass_kind == "oit"
         defines["HAS_ENVIRONMENT"] = self.environment
+        if self.patches is not None:
+            defines["END_CAP_POINTS"] = END_CAP_POINTS[self.patches]
+            defines["MAX_TESS_LEVEL"] = MAX_LEVEL
         return defines
+
+    def stages(self) -> dict[str, str]:
+        """The program's stages before the fragment stage: the mesh vertex
+        stage, or a tessellated patch table's three (render/tessellation.py)."""
+        if self.patches is None:
+            return {"vertex": MESH_VERTEX}
+        return dict(TESSELLATED_STAGES)
 
 
 def instance_capacity(layout_bytes: int, max_block_size: int) -> int:
@@ -128,15 +143,16 @@ class ProgramVariants:
         program = self._programs.get(key)
         if program is None:
             defines = variant.defines(self.capacity(variant.instance_slots))
+            stages = variant.stages()
             if variant.pass_kind == "capture":
-                program = self.device.programs.get(vertex=MESH_VERTEX, fragment=CAPTURE_FRAGMENT, defines=defines)
+                program = self.device.programs.get(**stages, fragment=CAPTURE_FRAGMENT, defines=defines)
             elif surface is None:
-                program = self.device.programs.get(vertex=MESH_VERTEX, defines=defines)
+                program = self.device.programs.get(**stages, defines=defines)
             else:
                 library = self.device.shaders
                 library.add_source(layout.include, layout.glsl)
                 name, text = fragment_source(surface, layout)
                 library.add_source(name, text)
-                program = self.device.programs.get(vertex=MESH_VERTEX, fragment=name, defines=defines)
+                program = self.device.programs.get(**stages, fragment=name, defines=defines)
             self._programs[key] = program
         return program

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from ..errors import ConfigError
 from ..scene import Environment, Node, Scene
 from ..params import check_fields, param_field
-from .options import AmbientOptions, ShadowOptions
+from .options import AmbientOptions, ShadowOptions, TessellationOptions
 
 
 @dataclass
@@ -19,7 +19,8 @@ class View:
     ``viewport`` is (x, y, width, height) in pixels from the bottom-left, or
     None for the whole target; ``layers`` selects nodes by their layer mask;
     ``environment`` lights lit surfaces from every direction (image-based
-    lighting) in place of ``ambient``; ``post`` lists the post-processing passes (depth of field, colour
+    lighting) in place of ``ambient``; ``tessellation`` says how subdivision
+    surfaces are cut into triangles; ``post`` lists the post-processing passes (depth of field, colour
     matrices) in the order they run.
     """
 
@@ -29,6 +30,7 @@ class View:
     layers: int = 0xFFFFFFFF
     shadows: ShadowOptions = field(default_factory=ShadowOptions)
     ambient: AmbientOptions = field(default_factory=AmbientOptions)
+    tessellation: TessellationOptions = field(default_factory=TessellationOptions)
     environment: Environment | None = None  # image-based lighting in place of the ambient hemisphere
     background: tuple[float, float, float] = param_field("color3", (0.0, 0.0, 0.0), range=(0.0, 1e6),
                                                          doc="linear RGB behind everything")

@@ -1,0 +1,198 @@
+"""Subdivision surfaces in the renderer: a primitive carrying an adaptive
+:class:`~demoengine.scene.subdivision.SubdivisionSurface` is drawn as its
+limit surface, tessellated each frame to what the camera sees
+(geometry/subdivision/tessellation.py says how, crack-free).
+
+Its control points are posed on the CPU (morph targets, then skin, as
+scene/pose.py does for any mesh), go through the patch table's stencils,
+and feed either the GPU's tessellation stages (render/tessellation.py) or,
+where the device has none or the view asks for it, the CPU tessellator,
+whose triangles are drawn as a mesh. A frame's levels come from its camera;
+its shadow passes and redraws draw the same surface. Baked occlusion
+(``_OCCLUSION``) is carried through the stencils with the positions, and
+texture coordinates as face-varying data of the control faces."""
+
+from __future__ import annotations
+
+import warnings
+import weakref
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..geometry.subdivision import ControlMesh, build_patch_table
+from ..geometry.subdivision.tessellation import TessellationTable, build_tessellation, tessellate
+from ..scene import Primitive
+from ..scene.pose import pose
+from .draws import is_tessellated
+from .resources import RenderWarning
+from .tessellation import TessellatedPatches
+
+#: What the limit surface carries from a control mesh's vertices (the normal and the
+#: tangent come from the surface itself).
+CARRIED = ("POSITION", "TEXCOORD_0", "_OCCLUSION")
+
+
+def tessellated_attributes(primitive) -> frozenset:
+    """The vertex attributes a tessellated primitive's surface hands the fragment stage."""
+    names = {"NORMAL"}
+    if "TEXCOORD_0" in primitive.attributes:
+        names |= {"TEXCOORD_0", "TANGENT"}
+    if "_OCCLUSION" in primitive.attributes:
+        names.add("_OCCLUSION")
+    return frozenset(names)
+
+
+def control_mesh(primitive) -> ControlMesh:
+    """The control mesh of a primitive's subdivision surface, over its rest positions."""
+    surface = primitive.subdivision
+    edges = (surface.edge_creases.astype(np.int64), surface.edge_sharpness) if len(surface.edge_creases) else None
+    vertices = (surface.vertex_creases.astype(np.int64), surface.vertex_sharpness) \
+        if len(surface.vertex_creases) else None
+    return ControlMesh(surface.face_counts, surface.face_indices, primitive.attributes["POSITION"],
+                       boundary=surface.boundary, edge_creases=edges, vertex_creases=vertices)
+
+
+@dataclass(frozen=True)
+class SurfaceTables:
+    """A subdivision primitive's tables, made once per layout: its tessellation
+    (patch table included) and its texture coordinates at every patch's
+    corners (P, 4, 2), face-varying, or None."""
+
+    tessellation: TessellationTable
+    texcoords: np.ndarray | None
+
+
+def surface_tables(primitive) -> SurfaceTables:
+    """The tables of ``primitive``'s subdivision surface (its ``level`` is the isolation level)."""
+    mesh = control_mesh(primitive)
+    table = build_patch_table(mesh, max(1, int(primitive.subdivision.level)))
+    texcoords = primitive.attributes.get("TEXCOORD_0")
+    corners = None
+    if texcoords is not None:
+        per_corner = np.asarray(texcoords, np.float64)[primitive.subdivision.face_indices.astype(np.int64)]
+        corners = np.concatenate(table.face_varying(per_corner[:, :2]))
+    return SurfaceTables(build_tessellation(table, mesh.level(0)), corners)
+
+
+def control_values(node, primitive) -> np.ndarray:
+    """The control vertices as the frame poses them: position (deformed at
+    ``node``) and the baked occlusion (1 where there is none), (V, 4)."""
+    positions = pose(node, primitive)["POSITION"] if (node.skin is not None or primitive.targets) else \
+        np.asarray(primitive.attributes["POSITION"], np.float64)
+    occlusion = primitive.attributes.get("_OCCLUSION")
+    occlusion = np.ones(len(positions)) if occlusion is None else np.asarray(occlusion, np.float64).reshape(-1)
+    return np.concatenate([positions, occlusion[:, None]], axis=1)
+
+
+@dataclass
+class TessellatedDraw:
+    """One drawable's surface this frame: the GPU's patches to draw, or the
+    CPU's triangles as a primitive; and how many triangles it makes."""
+
+    patches: TessellatedPatches | None
+    mesh: Primitive | None
+    triangles: int
+
+
+class SubdivisionDraws:
+    """A renderer's subdivision surfaces: each primitive's tables and each
+    drawable's GPU patches, kept while their scene data lives."""
+
+    def __init__(self, device):
+        self.device = device
+        self._tables: dict[int, tuple] = {}  # id(primitive) -> (weakref, (version, subdivision), SurfaceTables)
+        self._patches: dict[tuple, tuple] = {}  # (id(node), id(primitive)) -> (weakrefs, TessellatedPatches)
+        caps = device.capabilities
+        self.gpu_capable = bool(caps.tessellation and caps.compute)
+        self._warned: set[int] = set()
+
+    def uses_gpu(self, options) -> bool:
+        """Whether a view with these TessellationOptions tessellates on the GPU here."""
+        if options.method == "gpu" and not self.gpu_capable:
+            raise ConfigError("the view asks for GPU tessellation, which this device lacks",
+                              where=self.device.capabilities.renderer, hint="tessellation method 'auto' or 'cpu'")
+        return options.method == "gpu" or (options.method == "auto" and self.gpu_capable)
+
+    def tables(self, primitive) -> SurfaceTables:
+        """The primitive's tables, made again when its layout or subdivision changes."""
+        key = (primitive.version, id(primitive.subdivision))
+        held = self._tables.get(id(primitive))
+        if held is None or held[0]() is not primitive or held[1] != key:
+            dropped = sorted(set(primitive.attributes) - set(CARRIED) - {"NORMAL", "TANGENT", "JOINTS_0",
+                                                                         "WEIGHTS_0", "JOINTS_1", "WEIGHTS_1"})
+            if dropped and id(primitive) not in self._warned:
+                self._warned.add(id(primitive))
+                warnings.warn(f"primitive {primitive.name!r} is drawn as its subdivision surface, which carries "
+                              f"{list(CARRIED)} from its control vertices; {dropped} are not drawn", RenderWarning,
+                              stacklevel=5)
+            held = self._tables[id(primitive)] = (weakref.ref(primitive), key, surface_tables(primitive))
+        return held[2]
+
+    def prepare(self, view, draw_list, rows: np.ndarray, view_projection: np.ndarray, height: int
+                ) -> dict[int, TessellatedDraw]:
+        """This frame's surface of each tessellated row (by its group) at the
+        camera's levels: on the GPU, patch points and levels uploaded; on the
+        CPU, the triangles as a mesh."""
+        options = view.tessellation
+        gpu = self.uses_gpu(options)
+        draws = {}
+        for row in rows.tolist():
+            node = draw_list.nodes[row]
+            primitive = draw_list.primitives[draw_list.primitive_of[row]]
+            tables = self.tables(primitive)
+            tessellation = tables.tessellation
+            values = control_values(node, primitive)
+            model = node.scene.world_matrix(node).astype(np.float64)
+            levels = tessellation.levels(values, model, view_projection, height, options.pixels_per_segment,
+                                         options.max_error)
+            if gpu:
+                patches = self._gpu_patches(node, primitive, tables)
+                patches.update(values, levels)
+                grid = tessellation.grid_levels(levels)
+                draws[int(draw_list.group_of[row])] = TessellatedDraw(patches, None,
+                                                                      int(2 * (grid[:, 4] * grid[:, 5]).sum()))
+            else:
+                result = tessellate(tessellation, values, levels)
+                draws[int(draw_list.group_of[row])] = TessellatedDraw(None, _mesh_of(result, tables, primitive),
+                                                                      len(result.indices))
+        return draws
+
+    def _gpu_patches(self, node, primitive, tables: SurfaceTables) -> TessellatedPatches:
+        key = (id(node), id(primitive))
+        held = self._patches.get(key)
+        if held is None or held[0][0]() is not node or held[0][1]() is not primitive or \
+                held[1].tessellation is not tables.tessellation:
+            if held is not None:
+                held[1].release()
+            held = self._patches[key] = ((weakref.ref(node), weakref.ref(primitive)),
+                                         TessellatedPatches(self.device, tables.tessellation, tables.texcoords))
+        return held[1]
+
+    def collect(self) -> None:
+        """Let go of what belonged to nodes and primitives that no longer exist."""
+        for key in [k for k, (refs, _) in self._patches.items() if refs[0]() is None or refs[1]() is None]:
+            self._patches.pop(key)[1].release()
+        for key in [k for k, held in self._tables.items() if held[0]() is None]:
+            del self._tables[key]
+
+    def release(self) -> None:
+        """Free every drawable's GPU patches."""
+        for _, patches in self._patches.values():
+            patches.release()
+        self._patches.clear()
+        self._tables.clear()
+
+
+def _mesh_of(result, tables: SurfaceTables, primitive) -> Primitive:
+    """The CPU tessellation as a primitive of what the GPU's surface carries."""
+    attributes = {"POSITION": result.values[:, :3].astype(np.float32), "NORMAL": result.normals.astype(np.float32)}
+    if tables.texcoords is not None:
+        corners = tables.texcoords[result.patches]  # (N, 4, 2)
+        u, v = result.uv[:, :1], result.uv[:, 1:]
+        attributes["TEXCOORD_0"] = ((1 - u) * (1 - v) * corners[:, 0] + u * (1 - v) * corners[:, 1] +
+                                    u * v * corners[:, 2] + (1 - u) * v * corners[:, 3]).astype(np.float32)
+    if "_OCCLUSION" in primitive.attributes:
+        attributes["_OCCLUSION"] = result.values[:, 3].astype(np.float32)
+    return Primitive(attributes, result.indices, material=primitive.material, name=f"{primitive.name}-tessellated")

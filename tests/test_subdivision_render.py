@@ -1,0 +1,185 @@
+"""Subdivision surfaces drawn by the renderer (render/subdivision.py): the
+GPU's tessellation stages and the CPU tessellator draw the same frame; the
+shadow pass draws the tessellated surface, not the cage; deformation poses
+the control points; texture coordinates and baked occlusion go through the
+surface; the frame's triangles follow the camera."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from demoengine.demos.content import looking_at, subdivision_primitive
+from demoengine.demos.dawn_character import cube_sphere_cage
+from demoengine.errors import ConfigError
+from demoengine.geometry import primitives
+from demoengine.geometry.modelling import QuadMesh
+from demoengine.render import Renderer, View
+from demoengine.render.options import TessellationOptions
+from demoengine.render.resources import RenderWarning
+from demoengine.render.subdivision import control_values, surface_tables
+from demoengine.geometry.subdivision.tessellation import tessellate
+from demoengine.scene import Camera, Light, Material, Mesh, Node, Primitive, Scene, Skin, TextureRef, Texture
+from scenes import primitive as plain_primitive
+
+SIZE = (160, 120)
+
+
+def blob(material=None, **attributes) -> Primitive:
+    """A sculpted cube-sphere cage (extraordinary corners: Gregory end caps) as an adaptive surface."""
+    counts, indices, positions = cube_sphere_cage(2)
+    mesh = QuadMesh(positions * [0.9, 1.2, 0.8] + [0.0, 1.3, 0.0], np.asarray(indices).reshape(-1, 4), {})
+    material = material or Material("pbr", {"base_color": (0.8, 0.6, 0.5, 1.0), "roughness": 0.5})
+    return subdivision_primitive(mesh, material, 2, **attributes)
+
+
+def stage(primitive: Primitive, *, floor: bool = True, skin=None, extra=()) -> tuple[Scene, Node]:
+    nodes = [Node("blob", mesh=Mesh([primitive]), skin=skin), *extra]
+    if floor:
+        plane = primitives.plane((8.0, 8.0))
+        nodes.append(Node("floor", mesh=Mesh([plain_primitive(plane, Material("pbr", {"roughness": 0.9}))])))
+    sun = looking_at("sun", (2.5, 5.0, 1.5), (0.0, 0.0, 0.0), light=Light("directional", intensity=3.0))
+    sun.light.cast_shadows = True
+    camera = looking_at("camera", (0.0, 2.2, 5.0), (0.0, 1.0, 0.0), camera=Camera(fov_y=np.radians(40)))
+    return Scene(nodes + [sun, camera]), camera
+
+
+def draw(renderer, scene, camera, **options) -> np.ndarray:
+    view = View(scene, camera, tessellation=TessellationOptions(**options))
+    return renderer.render_image(view, SIZE)[..., :3].astype(np.float64)
+
+
+@pytest.fixture
+def renderer(device):
+    r = Renderer(device)
+    yield r
+    r.release()
+
+
+def test_the_gpu_and_the_cpu_tessellator_draw_the_same_frame(renderer):
+    scene, camera = stage(blob())
+    gpu = draw(renderer, scene, camera, method="gpu")
+    gpu_triangles = renderer.last_stats.triangles
+    cpu = draw(renderer, scene, camera, method="cpu")
+    assert np.abs(gpu - cpu).mean() < 0.3
+    assert np.mean(np.abs(gpu - cpu).max(axis=2) > 24) < 0.002
+    assert abs(renderer.last_stats.triangles - gpu_triangles) < 0.25 * gpu_triangles
+
+
+def test_the_shadow_and_the_silhouette_are_the_limit_surface_not_the_cage(renderer):
+    """Against a plain mesh of the CPU tessellation at the frame's levels
+    (an independent draw of the limit surface), and against the cage."""
+    subdivided = blob()
+    scene, camera = stage(subdivided)
+    image = draw(renderer, scene, camera)
+    frame = renderer.prepare(View(scene, camera), SIZE)
+    tables = surface_tables(subdivided)
+    node = scene.find("blob")
+    levels = tables.tessellation.levels(control_values(node, subdivided), np.eye(4),
+                                        frame.projection @ frame.view_matrix, SIZE[1], 8.0, 0.5)
+    result = tessellate(tables.tessellation, control_values(node, subdivided), levels)
+    mesh = Primitive({"POSITION": result.values[:, :3].astype(np.float32),
+                      "NORMAL": result.normals.astype(np.float32)}, result.indices, material=subdivided.material)
+    reference_scene, reference_camera = stage(mesh)
+    reference = draw(renderer, reference_scene, reference_camera)
+    cage = Primitive({"POSITION": subdivided.attributes["POSITION"]}, subdivided.indices, material=subdivided.material)
+    cage_scene, cage_camera = stage(cage)
+    caged = draw(renderer, cage_scene, cage_camera)
+    close = np.mean(np.abs(image - reference).max(axis=2) > 24)
+    assert close < 0.003
+    assert np.mean(np.abs(caged - reference).max(axis=2) > 24) > 10 * max(close, 1e-3)
+    # The shadow itself: floor pixels darker than the lit floor, the same count in both.
+    lit = np.median(reference[-10:, :, 0])
+    shadow, shadow_reference = ((a[..., 0] < 0.6 * lit) & (a[..., 0] > 0) for a in (image, reference))
+    assert shadow_reference.sum() > 100
+    assert abs(int(shadow.sum()) - int(shadow_reference.sum())) < 0.03 * shadow_reference.sum()
+
+
+def test_a_skinned_cage_is_posed_before_the_stencils(renderer):
+    """A skinned subdivision surface draws as its cage posed on the CPU and
+    then subdivided: the same frame as a rigid surface over the posed cage."""
+    rest = blob()
+    positions = rest.attributes["POSITION"].astype(np.float64)
+    count = len(positions)
+    joints = np.zeros((count, 4), np.uint16)
+    joints[:, 1] = 1
+    lift = np.clip((positions[:, 1] - 1.0) / 0.8, 0.0, 1.0)  # the top follows the second joint
+    weights = np.stack([1 - lift, lift, np.zeros(count), np.zeros(count)], axis=1).astype(np.float32)
+    skinned = Primitive({"POSITION": positions.astype(np.float32), "JOINTS_0": joints, "WEIGHTS_0": weights},
+                        rest.indices, material=rest.material, subdivision=rest.subdivision)
+    root, tip = Node("root"), Node("tip", translation=(0.0, 1.3, 0.0))
+    root.add(tip)
+    skin = Skin([root, tip], np.stack([np.eye(4), np.linalg.inv(tip.local_matrix())]).astype(np.float32))
+    scene, camera = stage(skinned, skin=skin, extra=[root])
+    tip.rotation = (0.0, 0.0, np.sin(0.3), np.cos(0.3))
+    posed_image = draw(renderer, scene, camera)
+    posed = control_values(scene.find("blob"), skinned)[:, :3]
+    assert np.abs(posed - positions).max() > 0.1
+    still = Primitive({"POSITION": posed.astype(np.float32)}, rest.indices, material=rest.material,
+                      subdivision=rest.subdivision)
+    still_scene, still_camera = stage(still)
+    # The same but where the shadow map sits (fitted to a skinned caster's conservative box) moves an edge.
+    assert np.mean(np.abs(posed_image - draw(renderer, still_scene, still_camera)).max(axis=2) > 2) < 0.003
+    rest_scene, rest_camera = stage(rest)
+    assert np.abs(posed_image - draw(renderer, rest_scene, rest_camera)).max() > 50
+
+
+def test_texture_coordinates_and_occlusion_go_through_the_surface(renderer):
+    """A checker mapped by face-varying coordinates and a baked occlusion that
+    darkens the top: both methods draw them alike, and each is seen."""
+    checker = np.kron((np.indices((8, 8)).sum(axis=0) % 2), np.ones((8, 8)))[..., None] * [255, 255, 255, 255]
+    texture = Texture(np.clip(checker + [0, 0, 0, 255], 0, 255).astype(np.uint8))
+    material = Material("unlit", {"color": (1.0, 1.0, 1.0, 1.0)}, {"color_map": TextureRef(texture)})
+    positions = blob().attributes["POSITION"]
+    texcoords = (positions[:, [0, 2]] - positions[:, [0, 2]].min(axis=0)) / np.ptp(positions[:, [0, 2]], axis=0)
+    plain = blob(material, TEXCOORD_0=texcoords.astype(np.float32))
+    scene, camera = stage(plain, floor=False)
+    gpu = draw(renderer, scene, camera, method="gpu")
+    cpu = draw(renderer, scene, camera, method="cpu")
+    assert np.mean(np.abs(gpu - cpu).max(axis=2) > 48) < 0.01
+    rows, columns = np.nonzero(gpu.max(axis=2) > 0)  # the blob's box, and the middle half of it
+    quarter_rows, quarter_columns = np.ptp(rows) // 4, np.ptp(columns) // 4
+    middle = gpu[rows.min() + quarter_rows:rows.max() - quarter_rows,
+                 columns.min() + quarter_columns:columns.max() - quarter_columns, 0]
+    assert (middle > 200).mean() > 0.2 and (middle < 50).mean() > 0.2  # both checker colours
+    lit = Material("pbr", {"base_color": (0.8, 0.8, 0.8, 1.0), "roughness": 0.9})
+    occluded = blob(lit, _OCCLUSION=np.where(positions[:, 1] > 1.3, 0.1, 1.0).astype(np.float32))
+    open_ = blob(lit)
+    a_scene, a_camera = stage(occluded, floor=False)
+    b_scene, b_camera = stage(open_, floor=False)
+    a, b = draw(renderer, a_scene, a_camera), draw(renderer, b_scene, b_camera)
+    top = slice(0, SIZE[1] // 3)
+    assert a[top].sum() < 0.9 * b[top].sum()
+
+
+def test_triangles_follow_the_camera_and_the_options(renderer):
+    scene, camera = stage(blob(), floor=False)
+    counts = {}
+    for distance in (3.0, 12.0):
+        camera.matrix = looking_at("c", (0.0, 1.3, distance), (0.0, 1.3, 0.0)).matrix
+        for pixels in (4.0, 16.0):
+            draw(renderer, scene, camera, pixels_per_segment=pixels, max_error=None)
+            counts[distance, pixels] = renderer.last_stats.triangles
+    assert counts[3.0, 4.0] > 2 * counts[12.0, 4.0]
+    assert counts[3.0, 4.0] > 2 * counts[3.0, 16.0]
+    draw(renderer, scene, camera, pixels_per_segment=1000.0, max_error=0.05)
+    assert renderer.last_stats.triangles > counts[12.0, 16.0]
+
+
+def test_what_the_surface_cannot_carry_is_said_and_captures_are_refused(renderer, monkeypatch):
+    colored = blob(COLOR_0=np.ones((len(blob().attributes["POSITION"]), 4), np.float32))
+    scene, camera = stage(colored, floor=False)
+    with pytest.warns(RenderWarning, match="COLOR_0"):
+        draw(renderer, scene, camera)
+    with pytest.raises(ConfigError, match="tessellated"):
+        renderer.deformed_vertices(scene.find("blob"))
+    monkeypatch.setattr(renderer.subdivisions, "gpu_capable", False)
+    with pytest.raises(ConfigError, match="GPU tessellation"):
+        draw(renderer, scene, camera, method="gpu")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RenderWarning)
+        auto = draw(renderer, scene, camera, method="auto")
+        cpu = draw(renderer, scene, camera, method="cpu")
+    np.testing.assert_array_equal(auto, cpu)
