@@ -216,10 +216,12 @@ def test_without_an_environment_the_hemisphere_and_the_lights_light_the_skin(dev
 @pytest.mark.parametrize("surface", [SKIN_2003, SKIN_PREINTEGRATED, SKIN_OGRE], ids=lambda s: s.name)
 def test_the_declaration_names_every_knob_the_shader_reads(surface):
     """Every declared parameter and slot is read by the shading code (a knob
-    the shader ignored would be a declaration that lies)."""
+    the shader ignored would be a declaration that lies); displacement by the
+    tessellated surface's evaluation stage."""
     from importlib.resources import files
     code = (files("demoengine") / "shaders" / surface.shader).read_text()
     code += (files("demoengine") / "shaders" / "render" / "normal_map.glsl").read_text()
+    code += (files("demoengine") / "shaders" / "subdivision" / "evaluation.glsl").read_text()
     for name in [p.name for p in surface.params] + [t.name for t in surface.textures]:
         assert f"u_{name}" in code, name
 

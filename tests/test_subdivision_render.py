@@ -183,3 +183,89 @@ def test_what_the_surface_cannot_carry_is_said_and_captures_are_refused(renderer
         auto = draw(renderer, scene, camera, method="auto")
         cpu = draw(renderer, scene, camera, method="cpu")
     np.testing.assert_array_equal(auto, cpu)
+
+
+def displaced_blob(heights: np.ndarray, scale: float, midlevel: float = 0.0, surface: str = "pbr", **ref):
+    """The blob mapped (planar, from the front) to a height map, displaced."""
+    params = {"displacement_scale": scale, "displacement_midlevel": midlevel}
+    if surface == "pbr":
+        params.update(base_color=(0.8, 0.6, 0.5, 1.0), roughness=0.5)
+    material = Material(surface, params, {"displacement_map": TextureRef(Texture(heights, colorspace="linear"),
+                                                                         **ref)})
+    positions = blob().attributes["POSITION"]
+    texcoords = (positions[:, :2] - positions[:, :2].min(axis=0)) / np.ptp(positions[:, :2], axis=0)
+    return blob(material, TEXCOORD_0=texcoords.astype(np.float32))
+
+
+def silhouette(image: np.ndarray) -> np.ndarray:
+    return image.max(axis=2) > 0
+
+
+def test_a_displacement_map_moves_the_surface_along_its_limit_normal_in_every_pass(renderer):
+    """A flat map of 1 with midlevel 0 and scale 0.15 inflates the surface by
+    0.15 along its normals: the frame (and its shadow) equal a plain mesh of
+    the CPU tessellation moved so; both methods agree; scale 0 does nothing."""
+    flat = np.ones((8, 8), np.float32)
+    displaced = displaced_blob(flat, 0.15)
+    scene, camera = stage(displaced)
+    image = draw(renderer, scene, camera)
+    frame = renderer.prepare(View(scene, camera), SIZE)
+    tables = surface_tables(displaced)
+    values = control_values(scene.find("blob"), displaced)
+    levels = tables.tessellation.levels(values, np.eye(4), frame.projection @ frame.view_matrix, SIZE[1], 8.0, 0.5)
+    result = tessellate(tables.tessellation, values, levels)
+    moved = result.values[:, :3] + 0.15 * result.normals
+    reference_mesh = Primitive({"POSITION": moved.astype(np.float32), "NORMAL": result.normals.astype(np.float32)},
+                               result.indices, material=Material("pbr", {"base_color": (0.8, 0.6, 0.5, 1.0),
+                                                                         "roughness": 0.5}))
+    reference = draw(renderer, *stage(reference_mesh))
+    assert np.mean(np.abs(image - reference).max(axis=2) > 24) < 0.004
+    cpu = draw(renderer, scene, camera, method="cpu")
+    assert np.mean(np.abs(image - cpu).max(axis=2) > 24) < 0.004
+    still = draw(renderer, *stage(displaced_blob(flat, 0.0)))
+    plain = draw(renderer, *stage(blob()))
+    np.testing.assert_array_equal(still, plain)
+    grown, bare = (silhouette(draw(renderer, *stage(p, floor=False))) for p in (displaced, blob()))
+    assert grown.sum() > 1.15 * bare.sum()
+    lit = np.median(reference[-10:, :, 0])
+    shadows = [((a[..., 0] < 0.6 * lit) & (a[..., 0] > 0)).sum() for a in (image, reference, plain)]
+    assert abs(shadows[0] - shadows[1]) < 0.04 * shadows[1] and shadows[0] > 1.1 * shadows[2]
+
+
+def test_a_rough_displacement_stays_closed_and_follows_the_maps_transform(renderer):
+    """Noise displaced from a few views: drawn front faces only over black,
+    no background inside the silhouette; the map's texture transform moves
+    the bumps (and the CPU method moves them alike)."""
+    rng = np.random.default_rng(3)
+    noise = rng.random((32, 32)).astype(np.float32)
+    white = dict(surface="pbr")
+    for distance in (3.0, 6.0):
+        front = displaced_blob(noise, 0.12, 0.5, **white)
+        both = displaced_blob(noise, 0.12, 0.5, **white)
+        both.material.double_sided = True
+        images = []
+        for subdivided in (front, both):
+            scene, camera = stage(subdivided, floor=False)
+            camera.matrix = looking_at("c", (0.3, 1.6, distance), (0.0, 1.3, 0.0)).matrix
+            images.append(silhouette(draw(renderer, scene, camera)))
+        covered = np.pad(images[1], 1)
+        inside = np.ones_like(images[1])
+        for dy in (-1, 0, 1):
+            for dx in (-1, 0, 1):
+                inside &= covered[1 + dy:covered.shape[0] - 1 + dy, 1 + dx:covered.shape[1] - 1 + dx]
+        assert inside.sum() > 500 and not (inside & ~images[0]).any()
+    gradient = np.tile(np.linspace(0.0, 1.0, 32, dtype=np.float32), (32, 1))
+    plain = draw(renderer, *stage(displaced_blob(gradient, 0.3), floor=False))
+    shifted_blob = displaced_blob(gradient, 0.3, offset=(0.5, 0.0))
+    shifted = draw(renderer, *stage(shifted_blob, floor=False))
+    assert np.abs(silhouette(plain).astype(int) - silhouette(shifted)).sum() > 100
+    cpu = draw(renderer, *stage(shifted_blob, floor=False), method="cpu")
+    assert np.mean(silhouette(cpu) != silhouette(shifted)) < 0.003
+
+
+def test_a_displacement_map_on_a_plain_mesh_is_said_to_do_nothing(renderer):
+    material = Material("pbr", {"displacement_scale": 0.2},
+                        {"displacement_map": TextureRef(Texture(np.ones((4, 4), np.float32), colorspace="linear"))})
+    mesh = plain_primitive(primitives.plane((1.0, 1.0)), material)
+    with pytest.warns(RenderWarning, match="displacement"):
+        draw(renderer, *stage(mesh, floor=False))

@@ -123,10 +123,12 @@ class SurfaceLayout:
                  "layout(std140) uniform SurfaceParams {"]
         lines += [f"    {m.glsl_type} {m.name};" for m in self.members]
         lines.append("};")
+        lines.append("#ifndef SURFACE_PARAMS_ONLY  // a stage before the fragment's reads the block and samplers alone")
         if self.slot_count:
             lines.append(f"flat in vec4 v_instance[{self.slot_count}];")
         for entry in self.instance_slots:
             lines.append(f"#define u_{entry.param.name} (v_instance[{entry.slot}].{entry.swizzle})")
+        lines.append("#endif")
         for slot in surface.textures:
             lines += [f"#ifdef HAS_{slot.name.upper()}", f"uniform {slot.glsl_type} u_{slot.name};", "#endif"]
         return "\n".join(lines) + "\n"

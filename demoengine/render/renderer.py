@@ -26,6 +26,7 @@ from ..errors import ConfigError
 from ..gpu import Buffer, Device, FullscreenPass, GpuTimers, PipelineState, RenderTarget, Texture2D
 from ..scene import Material, Scene
 from ..scene.pose import joint_matrices, morph_weights
+from ..surfaces.surface import DISPLACEMENT_SLOT
 from .culling import boxes_in_frustum, frustum_planes
 from .draws import BASE_FLOATS, DrawList
 from .frame import Deformation, Frame, FrameStats, ScenePass, ShadowJob
@@ -33,7 +34,7 @@ from .layout import INSTANCE_BASE_BYTES
 from .post import PostChain, PostContext
 from .queue import plan_batches, sort_draws
 from .resources import GpuResources, RenderWarning, morph_attributes
-from .subdivision import SubdivisionDraws, tessellated_attributes
+from .subdivision import SubdivisionDraws, displacement_bound, tessellated_attributes
 from .shadow_fit import directional_shadow_matrix, spot_shadow_matrix, view_slice_corners
 from .environment import EnvironmentCache, pack_environment
 from .tables import TABLES, LookupTables
@@ -601,7 +602,8 @@ class Renderer:
                     program.bind_texture(uniform, resources.texture(ref.texture), resources.sampler(ref.sampler))
                 key = (group.primitive.data_version, resources.generation)
                 if st.mode in TESSELLATED_MODES:
-                    st.draw, st.draw_key = self._tessellated_draw(frame.tessellated[g], program, st.mode), None
+                    st.draw, st.draw_key = self._tessellated_draw(frame.tessellated[g], program, st.mode,
+                                                                  group.material), None
                 elif st.draw_key != key:
                     vertices = resources.vertex_array(program, group.primitive, indexed=st.mode is None)
                     st.draw = vertices.prepare(st.mode or group.primitive.mode)
@@ -616,9 +618,12 @@ class Renderer:
         if frame.tessellated:
             stats.triangles += sum(frame.tessellated[g].triangles for g in plan.group.tolist() if g in frame.tessellated)
 
-    def _tessellated_draw(self, surface, program, mode: str):
-        """The draw of a subdivision group's surface this frame: its GPU patches, or the CPU's triangles."""
+    def _tessellated_draw(self, surface, program, mode: str, material):
+        """The draw of a subdivision group's surface this frame: its GPU patches (their
+        hulls culled grown by what the material's displacement may add), or the CPU's triangles."""
         if mode == "patches":
+            if program.has("u_displacement_bound"):
+                program.set("u_displacement_bound", displacement_bound(material))
             return lambda count: surface.patches.draw(program)
         return self.resources.vertex_array(program, surface.mesh).prepare("triangles")
 
@@ -701,6 +706,11 @@ class Renderer:
             ref = material.textures.get(slot.name)
             if ref is None:
                 continue
+            if slot.name == DISPLACEMENT_SLOT and not group.tessellated:
+                warnings.warn(f"material {material.name!r} has a displacement map, which moves tessellated "
+                              f"subdivision surfaces only; primitive {primitive.name!r} is drawn undisplaced",
+                              RenderWarning, stacklevel=5)
+                continue
             if slot.kind == "2d" and f"TEXCOORD_{ref.texcoord}" not in primitive.attributes:
                 warnings.warn(f"material {material.name!r} samples {slot.name} with TEXCOORD_{ref.texcoord}, "
                               "which the primitive lacks; the slot is drawn empty", RenderWarning, stacklevel=5)
@@ -715,9 +725,12 @@ class Renderer:
         if kind == "depth":
             masked = material.alpha_mode != "opaque"  # blended casters cast where alpha reaches the cutoff
             shape = attributes & RIBBON_ATTRIBUTES if "_RIBBON" in attributes else frozenset()
+            if group.tessellated:  # the surface's own attributes (and its displacement map) in every pass
+                shape = attributes
+            displaced = tuple(t for t in textures if t[0] == DISPLACEMENT_SLOT and group.tessellated)
             variant = Variant("depth", surface.name if masked else None, attributes if masked else shape,
-                              layout.slot_count, tuple(textures) if masked else (), "mask" if masked else "opaque",
-                              **deform)
+                              layout.slot_count, tuple(textures) if masked else displaced,
+                              "mask" if masked else "opaque", **deform)
             state = self._pipeline(cull="none", polygon_offset=SHADOW_POLYGON_OFFSET, color_mask=(False,) * 4)
             program = self.variants.program(variant, surface if masked else None, layout)
         else:
@@ -734,8 +747,9 @@ class Renderer:
         bound = [(f"u_{name}", name) for name, _ in variant.textures if program.has(f"u_{name}")]
         program_id = self._program_ids.setdefault(id(program), len(self._program_ids))
         frame_textures = tuple(name for name in (*FRAME_TEXTURES, *TABLES) if program.has(name))
-        return _GroupState(variant, surface if variant.surface else None, layout if variant.surface else None, program,
-                           program_id, state, bound, frame_textures, mode)
+        return _GroupState(variant, surface if variant.surface else None,
+                           layout if variant.surface or variant.displaced else None, program, program_id, state, bound,
+                           frame_textures, mode)
 
     def _single_form(self, st: _GroupState) -> _GroupState:
         """The group state for batches of one instance, made when first needed."""

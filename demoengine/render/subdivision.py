@@ -23,8 +23,11 @@ import numpy as np
 from ..errors import ConfigError
 from ..geometry.subdivision import ControlMesh, build_patch_table
 from ..geometry.subdivision.tessellation import TessellationTable, build_tessellation, tessellate
+from ..geometry.primitives import vertex_normals
 from ..scene import Primitive
 from ..scene.pose import pose
+from ..surfaces import get_surface
+from ..surfaces.surface import DISPLACEMENT_SLOT
 from .draws import is_tessellated
 from .resources import RenderWarning
 from .tessellation import TessellatedPatches
@@ -144,12 +147,13 @@ class SubdivisionDraws:
             tables = self.tables(primitive)
             tessellation = tables.tessellation
             values = control_values(node, primitive)
+            points = tessellation.table.control_points(values)
             model = node.scene.world_matrix(node).astype(np.float64)
             levels = tessellation.levels(values, model, view_projection, height, options.pixels_per_segment,
-                                         options.max_error)
+                                         options.max_error, points)
             if gpu:
                 patches = self._gpu_patches(node, primitive, tables)
-                patches.update(values, levels)
+                patches.update(values, levels, points)
                 grid = tessellation.grid_levels(levels)
                 draws[int(draw_list.group_of[row])] = TessellatedDraw(patches, None,
                                                                       int(2 * (grid[:, 4] * grid[:, 5]).sum()))
@@ -186,13 +190,72 @@ class SubdivisionDraws:
 
 
 def _mesh_of(result, tables: SurfaceTables, primitive) -> Primitive:
-    """The CPU tessellation as a primitive of what the GPU's surface carries."""
-    attributes = {"POSITION": result.values[:, :3].astype(np.float32), "NORMAL": result.normals.astype(np.float32)}
+    """The CPU tessellation as a primitive of what the GPU's surface carries,
+    displaced as the GPU's would be (normals then from the displaced triangles)."""
+    positions, normals = result.values[:, :3], result.normals
+    attributes = {}
     if tables.texcoords is not None:
         corners = tables.texcoords[result.patches]  # (N, 4, 2)
         u, v = result.uv[:, :1], result.uv[:, 1:]
-        attributes["TEXCOORD_0"] = ((1 - u) * (1 - v) * corners[:, 0] + u * (1 - v) * corners[:, 1] +
-                                    u * v * corners[:, 2] + (1 - u) * v * corners[:, 3]).astype(np.float32)
+        texcoords = ((1 - u) * (1 - v) * corners[:, 0] + u * (1 - v) * corners[:, 1] +
+                     u * v * corners[:, 2] + (1 - u) * v * corners[:, 3])
+        attributes["TEXCOORD_0"] = texcoords.astype(np.float32)
+        moved = displacement(primitive.material, texcoords)
+        if moved is not None:
+            positions = positions + normals * moved[:, None]
+            normals = vertex_normals(positions, result.indices)
     if "_OCCLUSION" in primitive.attributes:
         attributes["_OCCLUSION"] = result.values[:, 3].astype(np.float32)
+    attributes.update(POSITION=positions.astype(np.float32), NORMAL=normals.astype(np.float32))
     return Primitive(attributes, result.indices, material=primitive.material, name=f"{primitive.name}-tessellated")
+
+
+def displacement_bound(material) -> float:
+    """How far a material's displacement may move its surface (object units); 0 without a map."""
+    if material is None or DISPLACEMENT_SLOT not in material.textures:
+        return 0.0
+    surface = get_surface(material.surface)
+    scale = surface.value(material.params, "displacement_scale")
+    middle = surface.value(material.params, "displacement_midlevel")
+    return abs(scale) * max(middle, 1.0 - middle)
+
+
+def displacement(material, texcoords: np.ndarray) -> np.ndarray | None:
+    """Each vertex's move along its normal by the material's displacement map
+    at ``texcoords`` (N, 2), sampled as the GPU's stage does (level 0,
+    bilinear, the sampler's wrap, the slot's texture transform); None
+    without a map."""
+    if material is None or DISPLACEMENT_SLOT not in material.textures:
+        return None
+    ref = material.textures[DISPLACEMENT_SLOT]
+    surface = get_surface(material.surface)
+    image = np.asarray(ref.texture.image)
+    heights = image[..., 0] if image.ndim == 3 else image
+    heights = heights.astype(np.float64) / (255.0 if heights.dtype == np.uint8 else 65535.0
+                                            if heights.dtype == np.uint16 else 1.0)
+    st = np.c_[texcoords, np.ones(len(texcoords))] @ ref.uv_matrix().astype(np.float64).T
+    rows, columns = heights.shape
+    sampler = ref.sampler
+    if sampler.filter == "nearest":
+        value = heights[_wrap(np.floor(st[:, 1] * rows).astype(np.int64), rows, sampler.wrap_t),
+                        _wrap(np.floor(st[:, 0] * columns).astype(np.int64), columns, sampler.wrap_s)]
+    else:
+        x, y = st[:, 0] * columns - 0.5, st[:, 1] * rows - 0.5
+        x0, y0 = np.floor(x), np.floor(y)
+        fx, fy = x - x0, y - y0
+        xs = _wrap(np.stack([x0, x0 + 1], 1).astype(np.int64), columns, sampler.wrap_s)
+        ys = _wrap(np.stack([y0, y0 + 1], 1).astype(np.int64), rows, sampler.wrap_t)
+        value = ((1 - fy) * ((1 - fx) * heights[ys[:, 0], xs[:, 0]] + fx * heights[ys[:, 0], xs[:, 1]])
+                 + fy * ((1 - fx) * heights[ys[:, 1], xs[:, 0]] + fx * heights[ys[:, 1], xs[:, 1]]))
+    return surface.value(material.params, "displacement_scale") * (
+        value - surface.value(material.params, "displacement_midlevel"))
+
+
+def _wrap(index: np.ndarray, size: int, mode: str) -> np.ndarray:
+    """Texel indices wrapped as a sampler's wrap mode does."""
+    if mode == "clamp":
+        return np.clip(index, 0, size - 1)
+    if mode == "mirror":
+        period = index % (2 * size)
+        return np.where(period < size, period, 2 * size - 1 - period)
+    return index % size

@@ -74,13 +74,14 @@ class TessellatedPatches:
         self._array = None
         self._runs: list[tuple[int, int]] = []
 
-    def update(self, values: np.ndarray, levels: Levels) -> None:
+    def update(self, values: np.ndarray, levels: Levels, points=None) -> None:
         """This frame's control values (V, 3; or V, 4 with a value such as
-        occlusion carried in w) and levels (``TessellationTable.levels``)."""
+        occlusion carried in w) and levels (``TessellationTable.levels``);
+        ``points``: the patch points of ``values``, when already made."""
         values = np.asarray(values, dtype=np.float64)
         if values.shape[1] == 3:
             values = np.concatenate([values, np.ones((len(values), 1))], axis=1)
-        regular, irregular = self.tessellation.table.control_points(values[:, :4])
+        regular, irregular = self.tessellation.table.control_points(values[:, :4]) if points is None else points
         points = np.ascontiguousarray(np.concatenate([regular.reshape(-1, 4), irregular.reshape(-1, 4)]),
                                       dtype=np.float32)
         if self._points is None or self._points.size != points.nbytes:

@@ -22,6 +22,7 @@ from ..errors import ConfigError
 from ..geometry.subdivision.patches import END_CAP_POINTS
 from ..geometry.subdivision.tessellation import MAX_LEVEL
 from ..surfaces import Surface
+from ..surfaces.surface import DISPLACEMENT_SLOT
 from .layout import INSTANCE_BASE_BYTES, SurfaceLayout
 from .tessellation import TESSELLATED_STAGES
 
@@ -100,6 +101,11 @@ class Variant:
             defines["MAX_TESS_LEVEL"] = MAX_LEVEL
         return defines
 
+    @property
+    def displaced(self) -> bool:
+        """Whether a tessellated surface is moved by its material's displacement map."""
+        return self.patches is not None and any(slot == DISPLACEMENT_SLOT for slot, _ in self.textures)
+
     def stages(self) -> dict[str, str]:
         """The program's stages before the fragment stage: the mesh vertex
         stage, or a tessellated patch table's three (render/tessellation.py)."""
@@ -123,6 +129,16 @@ def fragment_source(surface: Surface, layout: SurfaceLayout) -> tuple[str, str]:
     return layout.include.replace(".params.glsl", ".frag.glsl"), text
 
 
+def evaluation_source(surface: Surface, layout: SurfaceLayout) -> tuple[str, str]:
+    """(virtual file name, text) of a displaced patch table's tessellation
+    evaluation stage: the surface's parameter block and samplers (not its
+    per-instance inputs), then the shared evaluation."""
+    text = "\n".join(["#version 430 core", f"// The tessellation evaluation stage of surface {surface.name!r}, composed "
+                      "by the renderer: its parameters displace the surface.", "#define SURFACE_PARAMS_ONLY",
+                      f'#include "{layout.include}"', '#include "subdivision/evaluation.glsl"', ""])
+    return layout.include.replace(".params.glsl", ".tese.glsl"), text
+
+
 class ProgramVariants:
     """The programs of variants on one device: the generated sources are
     registered with the device's shader library, the programs come from its
@@ -138,12 +154,19 @@ class ProgramVariants:
         return instance_capacity(INSTANCE_BASE_BYTES + 16 * instance_slots, self._max_block)
 
     def program(self, variant: Variant, surface: Surface | None, layout: SurfaceLayout | None):
-        """The compiled program of ``variant`` (``surface`` None: no fragment stage)."""
-        key = (variant, layout.include if surface is not None else None)
+        """The compiled program of ``variant`` (``surface`` None: no fragment
+        stage; a displaced variant's evaluation stage reads ``layout`` still)."""
+        key = (variant, layout.include if surface is not None or variant.displaced else None)
         program = self._programs.get(key)
         if program is None:
             defines = variant.defines(self.capacity(variant.instance_slots))
             stages = variant.stages()
+            if variant.displaced:
+                library = self.device.shaders
+                library.add_source(layout.include, layout.glsl)
+                name, text = evaluation_source(layout.surface, layout)
+                library.add_source(name, text)
+                stages["tess_evaluation"] = name
             if variant.pass_kind == "capture":
                 program = self.device.programs.get(**stages, fragment=CAPTURE_FRAGMENT, defines=defines)
             elif surface is None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from ..params import Param, TextureSlot
 from .registry import register_surface
-from .surface import Surface
+from .surface import DISPLACEMENT_PARAMS, DISPLACEMENT_TEXTURE, Surface
 
 UNLIT = register_surface(Surface(
     "unlit", "surfaces/unlit.glsl", lit=False, doc="A colour, optionally textured, not lit.",
@@ -48,12 +48,14 @@ PBR = register_surface(Surface(
               doc="KHR_materials_emissive_strength multiplier"),
         Param("normal_scale", "float", 1.0, range=(0.0, 10.0), gltf="normalTexture/scale"),
         Param("occlusion_strength", "float", 1.0, range=(0.0, 1.0), gltf="occlusionTexture/strength"),
+        *DISPLACEMENT_PARAMS,
     ),
     textures=(TextureSlot("base_color_map", "2d", "srgb", gltf="pbrMetallicRoughness/baseColorTexture"),
               TextureSlot("metallic_roughness_map", "2d", "linear", gltf="pbrMetallicRoughness/metallicRoughnessTexture",
                           doc="G: roughness, B: metallic"),
               TextureSlot("normal_map", "2d", "linear", gltf="normalTexture"),
               TextureSlot("occlusion_map", "2d", "linear", gltf="occlusionTexture", doc="R: occlusion"),
-              TextureSlot("emissive_map", "2d", "srgb", gltf="emissiveTexture")),
+              TextureSlot("emissive_map", "2d", "srgb", gltf="emissiveTexture"),
+              DISPLACEMENT_TEXTURE),
     base_color="base_color", base_color_map="base_color_map",
 ))

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from ..params import Param, TextureSlot
 from .registry import register_surface
-from .surface import Surface
+from .surface import DISPLACEMENT_PARAMS, DISPLACEMENT_TEXTURE, Surface
 
 _OCCLUSION = Param("occlusion_strength", "float", 1.0, range=(0.0, 1.0),
                    doc="how much the vertices' baked _OCCLUSION darkens the environment's light")
@@ -88,10 +88,12 @@ SKIN_OGRE = register_surface(Surface(
               doc="specular reflectance; multiplies the specular map"),
         Param("shininess", "float", 24.0, range=(1.0, 4096.0), doc="Blinn-Phong exponent"),
         Param("bump_scale", "float", 1.0, range=(0.0, 10.0), doc="how far the bump map moves the normal"),
+        *DISPLACEMENT_PARAMS,
     ),
     textures=(TextureSlot("color_map", "2d", "srgb", doc="rgb: albedo"),
               TextureSlot("bump_map", "2d", "linear", doc="rg: the bump's x and y along tangent and binormal, "
                                                           "encoded 0.5 + 0.5 x"),
-              TextureSlot("specular_map", "2d", "linear", doc="rgb: multiplies the specular reflectance")),
+              TextureSlot("specular_map", "2d", "linear", doc="rgb: multiplies the specular reflectance"),
+              DISPLACEMENT_TEXTURE),
     base_color="color", base_color_map="color_map",
 ))

@@ -19,6 +19,18 @@ from ..params import Param, TextureSlot
 
 #: glTF's alpha modes, the order of the passes they draw in.
 ALPHA_MODES = ("opaque", "mask", "blend")
+#: A surface that declares these can be displaced: tessellated subdivision surfaces move along their
+#: limit normal by displacement_scale x (the map's red - displacement_midlevel) (shaders/subdivision/
+#: evaluation.glsl); other meshes are drawn where they are, with a warning.
+DISPLACEMENT_SLOT = "displacement_map"
+DISPLACEMENT_PARAMS = (
+    Param("displacement_scale", "float", 0.0, unit="m", range=(-100.0, 100.0),
+          doc="how far a subdivision surface moves along its limit normal per unit of the displacement map"),
+    Param("displacement_midlevel", "float", 0.5, range=(0.0, 1.0),
+          doc="the displacement map's value that leaves the surface where it is"),
+)
+DISPLACEMENT_TEXTURE = TextureSlot(DISPLACEMENT_SLOT, "2d", "linear",
+                                   doc="R: height along the limit normal of a tessellated subdivision surface")
 BLEND_MODES = ("alpha", "premultiplied", "additive", "multiply")
 CULL_MODES = ("back", "front", "none")
 

@@ -83,9 +83,10 @@ class TessellationTable:
         return len(self.piece_owner)
 
     def levels(self, values: np.ndarray, model: np.ndarray, view_projection: np.ndarray, viewport_height: float,
-               pixels_per_segment: float, max_error: float | None = None) -> "Levels":
+               pixels_per_segment: float, max_error: float | None = None, points=None) -> "Levels":
         """This frame's levels for control positions ``values`` (V, 3+) drawn
-        with ``model`` into ``view_projection`` at ``viewport_height`` pixels.
+        with ``model`` into ``view_projection`` at ``viewport_height`` pixels
+        (``points``: the patch points of ``values``, when already made).
 
         A piece gets its length on screen (the sum of its thirds' chords,
         each measured at its own distance, so pieces behind the eye count as
@@ -117,7 +118,9 @@ class TessellationTable:
         interior = np.ones(self.patch_count, dtype=np.int64)
         if max_error is not None:
             wanted = np.maximum(wanted, _chord_segments(pieces, scale, max_error))
-            hulls, bound = _curvature_bounds(self.table, values @ model[:3, :3].T + model[:3, 3])
+            points = self.table.control_points(values) if points is None else points
+            hulls, bound = _curvature_bounds(self.table.end_caps, [p[..., :3] @ model[:3, :3].T + model[:3, 3]
+                                                                   for p in points])
             across = np.ceil(np.sqrt(bound * pixel_scale(hulls) / (8 * max_error)))
             interior = np.clip(across, 1, MAX_LEVEL).astype(np.int64)
             # A patch's sides take its inside's level too (a transition side's pieces half each), so no
@@ -296,25 +299,26 @@ def _chord_segments(curve: np.ndarray, scale: np.ndarray, max_error: float) -> n
     return np.ceil(np.sqrt(0.75 * second * scale / max_error))
 
 
-def _curvature_bounds(table: PatchTable, world: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _curvature_bounds(end_caps: str, points) -> tuple[np.ndarray, np.ndarray]:
     """Every patch's hull points (n, P, 3) and |P_uu| + 2 |P_uv| + |P_vv| bounded from its net (P,), for
-    control positions ``world``: a uniform B-spline's second derivatives are B-splines over the net's
-    second differences, a cubic Bezier's over 6 (9 mixed) times them; Gregory patches are taken at
-    their centre's net, bilinear ones have only the twist."""
-    regular, irregular = table.control_points(world)
+    patch points (regular, end caps) in world space: a uniform B-spline's second derivatives are
+    B-splines over the net's second differences, a cubic Bezier's over 6 (9 mixed) times them; Gregory
+    patches are taken at their centre's net, bilinear ones have only the twist."""
+    regular, irregular = points
     bounds, hulls = [], []
-    if table.end_caps == "gregory" and len(irregular):
+    if end_caps == "gregory" and len(irregular):
         net = evaluate_gregory_net(irregular)
     else:
         net = irregular
-    for points, scale in ((regular, (1.0, 1.0)), (net, (6.0, 9.0) if table.end_caps == "gregory" else (1.0, 1.0))):
-        if not len(points):
+    for net_points, scale in ((regular, (1.0, 1.0)), (net, (6.0, 9.0) if end_caps == "gregory" else (1.0, 1.0))):
+        if not len(net_points):
             continue
-        hulls.append(points)
-        if points.shape[1] == 4:  # bilinear: only the twist
-            bounds.append(2 * np.linalg.norm(points[:, 0] - points[:, 1] + points[:, 2] - points[:, 3], axis=1))
+        hulls.append(net_points)
+        if net_points.shape[1] == 4:  # bilinear: only the twist
+            corners = [net_points[:, k] for k in range(4)]
+            bounds.append(2 * np.linalg.norm(corners[0] - corners[1] + corners[2] - corners[3], axis=1))
             continue
-        grid = points.reshape(-1, 4, 4, 3)  # [patch, row (v), column (u)]
+        grid = net_points.reshape(-1, 4, 4, 3)  # [patch, row (v), column (u)]
         uu = np.linalg.norm(grid[:, :, 2:] - 2 * grid[:, :, 1:-1] + grid[:, :, :-2], axis=3).max(axis=(1, 2))
         vv = np.linalg.norm(grid[:, 2:] - 2 * grid[:, 1:-1] + grid[:, :-2], axis=3).max(axis=(1, 2))
         uv = np.linalg.norm(grid[:, 1:, 1:] - grid[:, 1:, :-1] - grid[:, :-1, 1:] + grid[:, :-1, :-1],
