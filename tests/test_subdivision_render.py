@@ -166,6 +166,12 @@ def test_triangles_follow_the_camera_and_the_options(renderer):
     assert counts[3.0, 4.0] > 2 * counts[3.0, 16.0]
     draw(renderer, scene, camera, pixels_per_segment=1000.0, max_error=0.05)
     assert renderer.last_stats.triangles > counts[12.0, 16.0]
+    # A fixed level is uniform refinement's: 2 x 4^level triangles a control quad, wherever the camera is.
+    quads = len(blob().subdivision.face_counts)
+    for distance in (3.0, 12.0):
+        camera.matrix = looking_at("c", (0.0, 1.3, distance), (0.0, 1.3, 0.0)).matrix
+        draw(renderer, scene, camera, level=3)
+        assert renderer.last_stats.triangles == renderer.last_stats.draws * 2 * quads * 4 ** 3  # shadow + colour
 
 
 def test_what_the_surface_cannot_carry_is_said_and_captures_are_refused(renderer, monkeypatch):

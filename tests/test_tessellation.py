@@ -219,3 +219,15 @@ def test_uniform_levels_refuse_what_a_transition_cannot_double():
         tessellation.uniform_levels(MAX_LEVEL // 2 + 1)
     with pytest.raises(ConfigError):
         tessellation.uniform_levels(0)
+
+
+def test_a_fixed_level_cuts_every_control_edge_as_uniform_refinement_does():
+    mesh, tessellation = case("ogre")
+    quads = len(tessellation.table.face_counts)
+    result = tessellate(tessellation, mesh.positions, tessellation.fixed_levels(3))
+    assert len(result.indices) == 2 * quads * 4 ** 3  # isolation 3: every patch fits the uniform grid
+    assert set(np.unique(edge_uses(result.indices)[1])) == {2}
+    coarse = tessellation.fixed_levels(1)
+    assert coarse.pieces.min() == 1 and coarse.pieces.max() == 2  # a piece is never cut into nothing
+    with pytest.raises(ConfigError):
+        tessellation.fixed_levels(6)

@@ -48,6 +48,9 @@ class TessellationOptions:
     max_error: float | None = param_field("float", 0.5, unit="px", range=(0.01, 1e4), optional=True,
                                           doc="how far the triangles may stray from the limit surface on screen "
                                               "(None: the length rule alone)")
+    level: int | None = param_field("int", None, range=(0, 5), optional=True, animatable=False,
+                                    doc="a fixed tessellation: every control edge cut into 2^level segments, as "
+                                        "uniform refinement would (None: adaptive to the screen)")
     method: str = param_field("enum", "auto", choices=("auto", "gpu", "cpu"), animatable=False,
                               doc="tessellate in the GPU's tessellation stages, or on the CPU and draw the "
                                   "triangles (auto: the GPU where it can)")

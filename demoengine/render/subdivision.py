@@ -136,8 +136,8 @@ class SubdivisionDraws:
     def prepare(self, view, draw_list, rows: np.ndarray, view_projection: np.ndarray, height: int
                 ) -> dict[int, TessellatedDraw]:
         """This frame's surface of each tessellated row (by its group) at the
-        camera's levels: on the GPU, patch points and levels uploaded; on the
-        CPU, the triangles as a mesh."""
+        camera's levels (or the view's fixed level): on the GPU, patch points
+        and levels uploaded; on the CPU, the triangles as a mesh."""
         options = view.tessellation
         gpu = self.uses_gpu(options)
         draws = {}
@@ -149,8 +149,9 @@ class SubdivisionDraws:
             values = control_values(node, primitive)
             points = tessellation.table.control_points(values)
             model = node.scene.world_matrix(node).astype(np.float64)
-            levels = tessellation.levels(values, model, view_projection, height, options.pixels_per_segment,
-                                         options.max_error, points)
+            levels = tessellation.fixed_levels(options.level) if options.level is not None else \
+                tessellation.levels(values, model, view_projection, height, options.pixels_per_segment,
+                                    options.max_error, points)
             if gpu:
                 patches = self._gpu_patches(node, primitive, tables)
                 patches.update(values, levels, points)

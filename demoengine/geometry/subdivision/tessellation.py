@@ -32,7 +32,7 @@ from scipy import sparse
 from ...errors import ConfigError
 from .gregory import evaluate_gregory, evaluate_gregory_net
 from .patches import END_CAP_POINTS, PatchTable, evaluate_bilinear, evaluate_bspline
-from .sides import patch_sides
+from .sides import RESOLUTION, patch_sides
 
 #: The most segments a side may be cut into (GL_MAX_TESS_GEN_LEVEL is at least 64).
 MAX_LEVEL = 64
@@ -69,6 +69,7 @@ class TessellationTable:
     piece_points: np.ndarray
     piece_group: np.ndarray
     point_owner: np.ndarray
+    piece_length: np.ndarray  # (Q,) each piece's share of its line (a control edge, spoke or face's inner line)
     samples: sparse.csr_matrix  # control values -> every piece at thirds of its owner's side (4 Q, V)
 
 
@@ -142,6 +143,15 @@ class TessellationTable:
             raise ConfigError(f"{segments} segments a piece is outside 1..{MAX_LEVEL // 2}")
         return Levels(np.full(self.piece_count, segments, dtype=np.int64), np.ones(self.patch_count, np.int64))
 
+    def fixed_levels(self, level: int) -> "Levels":
+        """Every control edge cut into 2^level segments (each piece its share,
+        at least one), as uniform refinement to ``level`` would cut it."""
+        if not 0 <= level <= 5:
+            raise ConfigError(f"fixed tessellation level {level} is outside 0..5")
+        tied = np.bincount(self.piece_group, minlength=self.piece_count)[self.piece_group] > 1
+        pieces = np.clip(np.rint(2.0 ** level * self.piece_length), 1, np.where(tied, MAX_LEVEL // 2, MAX_LEVEL))
+        return Levels(pieces.astype(np.int64), np.ones(self.patch_count, np.int64))
+
     def side_levels(self, levels: "Levels") -> np.ndarray:
         """Each side's segment count (S,): its pieces' factor times how many it covers."""
         count = 1 + (self.side_pieces[:, 1] >= 0)
@@ -191,8 +201,9 @@ def build_tessellation(table: PatchTable, level) -> TessellationTable:
     group = np.arange(len(pieces))
     two = np.flatnonzero(~single)
     group[side_pieces[two, 0]] = group[side_pieces[two, 1]] = np.minimum(side_pieces[two, 0], side_pieces[two, 1])
+    length = np.array([(b - a) / RESOLUTION for _, a, b in pieces])
     return TessellationTable(table, side_pieces, sides.reversed.astype(bool), owner, piece_points, group,
-                             point_owner, _sample_stencils(table, owner))
+                             point_owner, length, _sample_stencils(table, owner))
 
 
 def _pieces(sides) -> tuple[list, np.ndarray]:
