@@ -35,6 +35,10 @@ demo: $(VENV)/.installed-core
 		$(BIN)/demoengine render dawn --time $$t -o $(OUT)/dawn-$$t.png --size 960x540 || exit 1; \
 	done
 	$(BIN)/demoengine render dawn --time 1.8 --option skin=modern -o $(OUT)/dawn-modern-1.8.png --size 960x540
+	for t in 0.5 5.5 9.0; do \
+		$(BIN)/demoengine render ogre --time $$t --option wireframe=inset -o $(OUT)/ogre-$$t.png --size 960x540 \
+			|| exit 1; \
+	done
 	$(BIN)/python -m demoengine.demos.tentacle $(OUT)/tentacle.glb
 	for t in 0.6 2.2; do \
 		$(BIN)/demoengine render $(OUT)/tentacle.glb --time $$t -o $(OUT)/tentacle-$$t.png --size 480x480 || exit 1; \

@@ -6,10 +6,12 @@ from ..errors import ConfigError
 from .base import Demo
 from .check import CheckDemo
 from .dawn import DawnDemo
+from .ogre import OgreDemo
 from .toys import ToysDemo
 
 #: Demos by command-line name.
-DEMOS: dict[str, type[Demo]] = {CheckDemo.name: CheckDemo, ToysDemo.name: ToysDemo, DawnDemo.name: DawnDemo}
+DEMOS: dict[str, type[Demo]] = {CheckDemo.name: CheckDemo, ToysDemo.name: ToysDemo, DawnDemo.name: DawnDemo,
+                                 OgreDemo.name: OgreDemo}
 
 
 def get_demo(name: str, device, options: dict | None = None) -> Demo:
@@ -28,4 +30,4 @@ def get_demo(name: str, device, options: dict | None = None) -> Demo:
     return demo(device, **checked)
 
 
-__all__ = ["DEMOS", "CheckDemo", "DawnDemo", "Demo", "ToysDemo", "get_demo"]
+__all__ = ["DEMOS", "CheckDemo", "DawnDemo", "Demo", "OgreDemo", "ToysDemo", "get_demo"]

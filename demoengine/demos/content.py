@@ -33,6 +33,26 @@ def subdivision_primitive(mesh, material: Material, isolation: int = 3, **attrib
                      material=material, subdivision=surface)
 
 
+def skeleton(scene, joints) -> list[Node]:
+    """Joint nodes from ``joints`` ((name, parent index, rest position), parents first), their roots
+    added to ``scene``: each placed at its rest position relative to its parent."""
+    nodes: list[Node] = []
+    for name, parent, position in joints:
+        offset = np.asarray(position) - (np.asarray(joints[parent][2]) if parent >= 0 else 0.0)
+        node = Node(name, translation=tuple(offset))
+        if parent >= 0:
+            nodes[parent].add(node)
+        else:
+            scene.add(node)
+        nodes.append(node)
+    return nodes
+
+
+def inverse_binds(joints) -> np.ndarray:
+    """The inverse bind matrices (J, 4, 4) of joints at their rest positions (no rest rotation)."""
+    return np.linalg.inv(np.stack([transforms.translation(p) for _, _, p in joints])).astype(np.float32)
+
+
 def mesh_node(name: str, mesh: primitives.MeshData, material: Material, **node) -> Node:
     """A node carrying one procedural mesh."""
     return Node(name, mesh=Mesh([primitive_of(mesh, material)]), **node)

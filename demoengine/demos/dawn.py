@@ -21,7 +21,7 @@ from ..render.renderer import MORPH_WEIGHT_EPSILON
 from ..scene import Camera, Environment, Material, Mesh, Node, Primitive, Scene, Skin, Texture
 from . import dawn_character as character
 from .base import Demo
-from .content import smoothstep
+from .content import inverse_binds, skeleton, smoothstep
 
 DURATION = 12.0
 #: The expression timeline: (blendshape, peak weight, start, full, hold until, gone) in seconds.
@@ -67,26 +67,26 @@ class DawnDemo(Demo):
         head, _, marks = character.build_head()
         body = character.build_body()
         strands, self.hair_roots = character.build_hair(head)
-        self.joints = self._build_skeleton()
-        skeleton = Skin(self.joints, self._inverse_binds())
+        self.joints = skeleton(self.scene, character.JOINTS)
+        rig = Skin(self.joints, inverse_binds(character.JOINTS))
         skin_material, body_material = self._skin_materials(SKINS[skin])
         self.target_names = head.target_names
         self.face = self.scene.add(Node("face", mesh=Mesh([Primitive(head.attributes, head.indices,
                                                                      material=skin_material, targets=head.targets,
-                                                                     name="head")]), skin=skeleton))
+                                                                     name="head")]), skin=rig))
         dress = character.build_dress()
         fabric = Material("pbr", {"base_color": (0.16, 0.3, 0.12, 1.0), "metallic": 0.0, "roughness": 0.75},
                           name="dawn-dress")
         self.scene.add(Node("body", mesh=Mesh([Primitive(body.attributes, body.indices, material=body_material,
                                                          name="body"),
                                                Primitive(dress.attributes, dress.indices, material=fabric,
-                                                         name="dress")]), skin=skeleton))
+                                                         name="dress")]), skin=rig))
         hair_material = Material("hair", {"root_color": (0.11, 0.05, 0.025), "tip_color": (0.3, 0.15, 0.06),
                                           "shading": "marschner", "specular_color": (0.22, 0.2, 0.18),
                                           "opacity": 0.75, "shadow_density": 0.5},
                                  alpha_mode="blend", double_sided=True, cast_shadows=True, name="hair")
         self.scene.add(Node("hair", mesh=Mesh([Primitive(strands.attributes, strands.indices,
-                                                         material=hair_material, name="strands")]), skin=skeleton))
+                                                         material=hair_material, name="strands")]), skin=rig))
         self.eyes = self._build_eyes(character.eye_centres(head, marks))
         self.lens = Camera(fov_y=math.radians(24.0), near=0.05, far=5.0, f_number=2.0, focus_distance=0.6)
         self.camera = self.scene.add(Node("camera", camera=self.lens))
@@ -100,22 +100,6 @@ class DawnDemo(Demo):
                          post=self.post)
 
     # -- building ------------------------------------------------------------------------------
-    def _build_skeleton(self) -> list[Node]:
-        nodes: list[Node] = []
-        for name, parent, position in character.JOINTS:
-            offset = np.asarray(position) - (np.asarray(character.JOINTS[parent][2]) if parent >= 0 else 0.0)
-            node = Node(name, translation=tuple(offset))
-            if parent >= 0:
-                nodes[parent].add(node)
-            else:
-                self.scene.add(node)
-            nodes.append(node)
-        return nodes
-
-    @staticmethod
-    def _inverse_binds() -> np.ndarray:
-        return np.linalg.inv(np.stack([transforms.translation(p) for _, _, p in character.JOINTS])).astype(np.float32)
-
     @staticmethod
     def _skin_materials(surface: str) -> tuple[Material, Material]:
         maps = character.head_maps()

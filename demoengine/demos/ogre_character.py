@@ -78,3 +78,89 @@ def box_steps() -> QuadMesh:
 def ogre_cage() -> QuadMesh:
     """The Ogre's control mesh: the box steps and the modelling subdivision, creases kept."""
     return box_steps().subdivided(MODELLING_LEVELS)
+
+
+#: The skeleton: (name, parent index, rest position in metres). His left is +X; "_L" joints are his left.
+JOINTS = (
+    ("hips", -1, (0.0, 0.95, 0.0)),
+    ("spine", 0, (0.0, 1.18, 0.0)),
+    ("chest", 1, (0.0, 1.42, 0.0)),
+    ("neck", 2, (0.0, 1.7, 0.04)),
+    ("head", 3, (0.0, 1.86, 0.06)),
+    ("shoulder_L", 2, (0.42, 1.54, 0.0)), ("elbow_L", 5, (0.82, 1.37, 0.0)), ("wrist_L", 6, (1.18, 1.24, 0.0)),
+    ("shoulder_R", 2, (-0.42, 1.54, 0.0)), ("elbow_R", 8, (-0.82, 1.37, 0.0)), ("wrist_R", 9, (-1.18, 1.24, 0.0)),
+    ("hip_L", 0, (0.27, 0.86, 0.0)), ("knee_L", 11, (0.28, 0.5, 0.0)), ("ankle_L", 12, (0.28, 0.12, 0.02)),
+    ("hip_R", 0, (-0.27, 0.86, 0.0)), ("knee_R", 14, (-0.28, 0.5, 0.0)), ("ankle_R", 15, (-0.28, 0.12, 0.02)),
+)
+JOINT = {name: index for index, (name, _, _) in enumerate(JOINTS)}
+#: Where his eyes sit, under the brow ridge.
+EYES = ((0.14, 2.11, 0.31), (-0.14, 2.11, 0.31))
+#: Where a joint without a child bone reaches: the head up, the hands out to the fingertips, the feet forward.
+_REACH = {"head": (0.0, 0.34, 0.04), "wrist_L": (0.4, -0.06, 0.0), "wrist_R": (-0.4, -0.06, 0.0),
+          "ankle_L": (0.0, -0.08, 0.3), "ankle_R": (0.0, -0.08, 0.3)}
+
+
+def bones() -> tuple[np.ndarray, np.ndarray]:
+    """Each joint's bone as a segment (J, 2, 3): from the joint to its first child (or its reach)."""
+    positions = np.array([p for _, _, p in JOINTS], dtype=np.float64)
+    ends = positions.copy()
+    for index, (name, _, _) in enumerate(JOINTS):
+        children = [c for c, (_, parent, _) in enumerate(JOINTS) if parent == index]
+        ends[index] = positions[children[0]] if children else positions[index] + _REACH[name]
+    return positions, ends
+
+
+def skin_weights(points: np.ndarray, influences: int = 4) -> tuple[np.ndarray, np.ndarray]:
+    """Joints (N, 4) and weights (N, 4) of points: each bone weighs 1 / (d^2 + r^2)^2 by the point's
+    distance d to it (r a few centimetres, so a point on a bone is not all its; past its end d counts
+    half again), the strongest four kept; a limb's points do not reach the other side's limbs."""
+    from ..geometry.deform import strongest_influences
+    starts, ends = bones()
+    axis = ends - starts
+    t = np.clip(np.einsum("njc,jc->nj", points[:, None] - starts, axis) / np.einsum("jc,jc->j", axis, axis), 0, 1)
+    nearest = starts + t[..., None] * axis
+    distance = np.linalg.norm(points[:, None] - nearest, axis=2)
+    distance[t >= 1.0] *= 1.5  # past a bone's end its child's bone holds the point (a heel is the foot's)
+    weights = 1.0 / (distance ** 2 + 0.04 ** 2) ** 2
+    side = np.array([1.0 if name.endswith("_L") else -1.0 if name.endswith("_R") else 0.0 for name, _, _ in JOINTS])
+    weights[(side[None] * points[:, :1] < -0.05) & (side[None] != 0)] = 0.0  # the left's bones skip the right
+    joints, kept = strongest_influences(weights / weights.sum(axis=1, keepdims=True), influences)
+    # On the midline a left bone weighs what its right twin does: keep both or neither, so he stays symmetric.
+    twin = np.array([JOINT[name.replace("_L", "_X").replace("_R", "_L").replace("_X", "_R")]
+                     for name, _, _ in JOINTS])
+    middle = np.flatnonzero(np.abs(points[:, 0]) < 1e-6)
+    lonely = (side[joints[middle]] != 0) & ~np.any(joints[middle][:, :, None] == twin[joints[middle]][:, None, :],
+                                                  axis=1)
+    kept[middle] = np.where(lonely, 0.0, kept[middle])
+    return joints, kept / kept.sum(axis=1, keepdims=True)
+
+
+def texture_coordinates(points: np.ndarray) -> np.ndarray:
+    """The creature seen from the front, one map for front and back (its maps are noise, and he is
+    thin from front to back): u across his 3.2 m span, v down his 2.3 m height."""
+    return np.stack([points[:, 0] / 3.2 + 0.5, (2.25 - points[:, 1]) / 2.3], axis=1).astype(np.float32)
+
+
+def skin_maps(size: int = 256, seed: int = 5) -> dict[str, np.ndarray]:
+    """The skin's maps in those coordinates: colour (olive, mottled, paler on the belly), bump
+    (warty slopes, encoded 0.5 + 0.5 x), specular (wetter warts), displacement (the warts' height)."""
+    from scipy.ndimage import gaussian_filter
+    rng = np.random.default_rng(seed)
+    mottle = gaussian_filter(rng.normal(0, 1, (size, size)), 7, mode="wrap")
+    warts = np.clip(gaussian_filter(rng.normal(0, 1, (size, size)), 1.6, mode="wrap"), 0, None)
+    warts /= warts.max()
+    v = (np.arange(size) + 0.5)[:, None] / size
+    u = (np.arange(size) + 0.5)[None, :] / size
+    belly = np.exp(-((u - 0.5) / 0.09) ** 2 - ((v - 0.52) / 0.12) ** 2)
+    tone = np.array([0.26, 0.33, 0.12]) * (1.0 + 0.18 * mottle / mottle.std())[..., None]
+    colour = tone * (1 - 0.45 * belly[..., None]) + np.array([0.45, 0.42, 0.22]) * 0.45 * belly[..., None]
+    colour = colour * (1 - 0.25 * warts[..., None])
+    slope_y, slope_x = np.gradient(warts * 6.0)
+    bump = np.stack([0.5 + 0.5 * np.clip(slope_x, -1, 1), 0.5 + 0.5 * np.clip(slope_y, -1, 1),
+                     np.full_like(warts, 0.5)], -1)
+    specular = np.repeat((0.4 + 0.6 * warts)[..., None], 3, axis=-1)
+
+    def srgb8(linear):
+        return (np.clip(linear, 0, 1) ** (1 / 2.2) * 255 + 0.5).astype(np.uint8)
+    return {"color_map": srgb8(colour), "bump_map": (bump * 255 + 0.5).astype(np.uint8),
+            "specular_map": (specular * 255 + 0.5).astype(np.uint8), "displacement_map": warts.astype(np.float32)}

@@ -7,6 +7,7 @@ Only the gpu layer touches moderngl; everything above holds a :class:`Device`.
 from __future__ import annotations
 
 import ctypes
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
@@ -203,6 +204,16 @@ class Device:
             _ = warm.elapsed
             self._timer_warmed = True
         return self._ctx.query(time=True)
+
+    @contextmanager
+    def lines(self):
+        """Inside, triangles are drawn as their edges only (GL's polygon mode
+        LINE): a wireframe view of what is drawn."""
+        self._ctx.wireframe = True
+        try:
+            yield
+        finally:
+            self._ctx.wireframe = False
 
     @classmethod
     def headless(cls, *, min_version: tuple[int, int] = MIN_GL_VERSION,

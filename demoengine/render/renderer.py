@@ -503,7 +503,7 @@ class Renderer:
                                                             for j in frame.shadows], pack_environment(environment, maps)))
         self._lights_block.bind_to_uniform_block(self._bindings["Lights"])
         layered = draw_list.order_independent[draws]
-        with self._measure("scene"):
+        with self._measure("scene"), (self.device.lines() if view.wireframe else nullcontext()):
             self._execute(frame, "color", draws[~layered], depth[~layered], block, srgb=srgb,
                           frame_textures=textures)
         if layered.any():

@@ -28,7 +28,6 @@ from ..scene import Primitive
 from ..scene.pose import pose
 from ..surfaces import get_surface
 from ..surfaces.surface import DISPLACEMENT_SLOT
-from .draws import is_tessellated
 from .resources import RenderWarning
 from .tessellation import TessellatedPatches
 

@@ -38,6 +38,8 @@ class View:
     msaa: int | None = param_field("int", None, range=(0, 16), optional=True, animatable=False,
                                    doc="samples per pixel of the scene pass (None: the renderer's default)")
     time: float = param_field("float", 0.0, unit="s", doc="the frame's time, for effects that animate with it")
+    wireframe: bool = param_field("bool", False, animatable=False,
+                                  doc="draw the colour pass's triangles as their edges (shadows stay filled)")
     post: list = field(default_factory=list)  # PostPass objects, run in order after the scene pass
 
     def __post_init__(self):

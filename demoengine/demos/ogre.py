@@ -1,0 +1,174 @@
+"""The Ogre demo: a box-modelled creature drawn as its Catmull-Clark limit
+surface, tessellated each frame to the screen (and displaced by its warts),
+skinned and animated (breathing, a wave of his right arm, a turn of the
+head), standing on a floor under a key light with soft shadows (2048 texels,
+8 rotated-Poisson taps) and the ambient occlusion baked on his control
+vertices, which the subdivision carries. The camera moves from a wide shot
+to a close-up of his face, so the tessellation adapts; ``wireframe`` lays a
+wireframe of the same frame over a corner (``inset``) or draws it whole.
+``view_at(t)`` is a pure function of time.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+
+from ..bake import rays_available
+from ..geometry import primitives, transforms
+from ..geometry.occlusion import bake_occlusion
+from ..geometry.subdivision import limit_stencils
+from ..geometry.subdivision.tessellation import tessellate
+from ..params import Param
+from ..render import AmbientOptions, Renderer, View
+from ..render.occlusion import bake_occlusion_depth_maps
+from ..render.subdivision import control_mesh, surface_tables
+from ..scene import Camera, Light, Material, Mesh, Node, Scene, Skin, Texture
+from . import ogre_character as character
+from .base import Demo
+from .content import inverse_binds, looking_at, primitive_of, skeleton, smoothstep, subdivision_primitive
+
+DURATION = 10.0
+#: Rays (or depth-map directions, without embreex) a control vertex's occlusion is baked with.
+OCCLUSION_RAYS = 128
+#: How far occlusion looks, metres: the creature's own folds, not the room.
+OCCLUSION_DISTANCE = 0.6
+#: The wireframe inset's share of the frame's width, and its border in pixels.
+INSET_SHARE, INSET_BORDER = 0.3, 2
+WIREFRAME_MODES = ("off", "inset", "full")
+
+
+class OgreDemo(Demo):
+    """The Ogre on a floor; ``wireframe`` is ``off``, ``inset`` or ``full``."""
+
+    name = "ogre"
+    duration = DURATION
+    options = (Param("wireframe", "enum", "off", choices=WIREFRAME_MODES, animatable=False,
+                     doc="a wireframe of the frame's triangles over a corner, over everything, or none"),)
+
+    def __init__(self, device, *, wireframe: str = "off"):
+        self.wireframe = wireframe
+        self.scene = Scene(name="ogre")
+        cage = character.ogre_cage()
+        self.joints = skeleton(self.scene, character.JOINTS)
+        joints, weights = character.skin_weights(cage.positions)
+        maps = character.skin_maps()
+        skin = Material("skin_ogre", {"color": (1.0, 1.0, 1.0), "specular": (0.12, 0.12, 0.1), "shininess": 30.0,
+                                      "bump_scale": 0.3, "displacement_scale": 0.006,
+                                      "displacement_midlevel": 0.2},
+                        {"color_map": Texture(maps["color_map"], name="ogre-color"),
+                         "bump_map": Texture(maps["bump_map"], colorspace="linear", name="ogre-bump"),
+                         "specular_map": Texture(maps["specular_map"], colorspace="linear", name="ogre-specular"),
+                         "displacement_map": Texture(maps["displacement_map"], colorspace="linear",
+                                                     name="ogre-warts")}, name="ogre-skin")
+        self.body = subdivision_primitive(cage, skin, 3, TEXCOORD_0=character.texture_coordinates(cage.positions),
+                                          JOINTS_0=joints.astype(np.uint16), WEIGHTS_0=weights.astype(np.float32))
+        self.body.name = "ogre"
+        self.body.set_attribute("_OCCLUSION", bake_cage_occlusion(device, self.body))
+        self.creature = self.scene.add(Node("ogre", mesh=Mesh([self.body]),
+                                            skin=Skin(self.joints, inverse_binds(character.JOINTS))))
+        self._add_eyes()
+        floor = primitives.plane((14.0, 14.0))
+        stone = Material("pbr", {"base_color": (0.42, 0.39, 0.35, 1.0), "metallic": 0.0, "roughness": 0.85},
+                         name="floor")
+        self.scene.add(Node("floor", mesh=Mesh([primitive_of(floor, stone)])))
+        key = looking_at("key", (3.0, 5.5, 4.0), (0.0, 1.0, 0.0), light=Light("directional", intensity=3.2,
+                                                                              color=(1.0, 0.95, 0.86)))
+        key.light.cast_shadows = True
+        key.light.shadow = replace(key.light.shadow, map_size=2048, samples=8, radius=2.0)
+        self.scene.add(key)
+        self.lens = Camera(fov_y=math.radians(38.0), near=0.05, far=60.0)
+        self.camera = self.scene.add(Node("camera", camera=self.lens))
+        self.view = View(self.scene, self.camera, background=(0.05, 0.06, 0.08), wireframe=wireframe == "full",
+                         ambient=AmbientOptions(sky_color=(0.26, 0.3, 0.36), ground_color=(0.12, 0.1, 0.08)))
+
+    # -- building ------------------------------------------------------------------------------
+    def _add_eyes(self) -> None:
+        """Two eyes under the brow, on the head joint: yellowed whites, dark pupils looking ahead."""
+        head = self.joints[character.JOINT["head"]]
+        white = Material("pbr", {"base_color": (0.75, 0.7, 0.45, 1.0), "metallic": 0.0, "roughness": 0.25},
+                         name="ogre-eye")
+        pupil = Material("pbr", {"base_color": (0.03, 0.02, 0.01, 1.0), "metallic": 0.0, "roughness": 0.2},
+                         name="ogre-pupil")
+        ball, dot = primitives.uv_sphere(0.05, 24, 16), primitives.uv_sphere(0.022, 16, 10)
+        for centre in character.EYES:
+            offset = np.asarray(centre) - character.JOINTS[character.JOINT["head"]][2]
+            eye = Node("eye", translation=tuple(offset), mesh=Mesh([primitive_of(ball, white)]))
+            eye.add(Node("pupil", translation=(0.0, 0.0, 0.036), mesh=Mesh([primitive_of(dot, pupil)])))
+            head.add(eye)
+
+    # -- posing --------------------------------------------------------------------------------
+    def pose(self, time: float) -> None:
+        """The skeleton at ``time``: breathing, the wave, the head turn, a sway."""
+        joint = {name: self.joints[index] for name, index in character.JOINT.items()}
+        breath = math.sin(2 * math.pi * time / 3.2)
+        joint["chest"].scale = (1.0 + 0.025 * breath, 1.0 + 0.015 * breath, 1.0 + 0.04 * breath)
+        joint["chest"].rotation = _quaternion((1, 0, 0), -0.03 * breath)
+        joint["hips"].rotation = _quaternion((0, 0, 1), 0.03 * math.sin(2 * math.pi * time / 5.0))
+        # His right arm rises (3-4 s), waves from the elbow (4-6.5 s) and comes down (6.5-7.5 s).
+        up = smoothstep(2.6, 3.8, time) * (1 - smoothstep(6.5, 7.6, time))
+        wave = smoothstep(3.8, 4.2, time) * (1 - smoothstep(6.2, 6.6, time)) * math.sin(2 * math.pi * 1.3 * time)
+        joint["shoulder_R"].rotation = _quaternion((0, 0, 1), -1.15 * up)
+        joint["elbow_R"].rotation = _quaternion((0, 0, 1), -(0.9 * up + 0.35 * wave))
+        joint["shoulder_L"].rotation = _quaternion((0, 0, 1), -0.12 - 0.02 * breath)
+        # The head turns to his left and down (5-8 s), then back.
+        turn = smoothstep(4.8, 6.0, time) * (1 - smoothstep(7.8, 9.0, time))
+        joint["head"].rotation = _quaternion((0, 1, 0), 0.55 * turn)
+        joint["neck"].rotation = _quaternion((1, 0, 0), 0.12 * turn + 0.02 * breath)
+
+    def camera_at(self, time: float) -> np.ndarray:
+        """From a wide shot of him and the floor to a close-up of his face."""
+        closing = smoothstep(0.5, 8.5, time)
+        target = np.array([0.0, 1.15 + 0.75 * closing, 0.0])
+        distance = 8.5 * (1 - closing) + 1.25 * closing
+        angle = math.radians(18.0 - 26.0 * closing)
+        eye = target + distance * np.array([math.sin(angle), 0.12 + 0.06 * (1 - closing), math.cos(angle)])
+        return np.linalg.inv(transforms.look_at(eye, target))
+
+    def view_at(self, time: float) -> View:
+        self.pose(time)
+        self.camera.matrix = self.camera_at(time)
+        return replace(self.view, time=time)
+
+    def render(self, renderer: Renderer, time: float, size: tuple[int, int], *, msaa: int | None = None) -> np.ndarray:
+        """The frame, with the wireframe inset in its lower right corner when asked for."""
+        frame = super().render(renderer, time, size, msaa=msaa)
+        if self.wireframe != "inset":
+            return frame
+        width = max(16, int(size[0] * INSET_SHARE))
+        inset_size = (width, max(16, width * size[1] // size[0]))
+        inset = renderer.render_image(replace(self.view_at(time), wireframe=True, msaa=0), inset_size)
+        frame = frame.copy()
+        border = INSET_BORDER
+        rows, columns = inset.shape[:2]
+        top, left = size[1] - rows - 2 * border, size[0] - columns - 2 * border
+        frame[top:top + rows + 2 * border, left:left + columns + 2 * border] = (200, 200, 200, 255)
+        frame[top + border:top + border + rows, left + border:left + border + columns] = inset
+        return frame
+
+
+def _quaternion(axis, angle: float) -> tuple[float, float, float, float]:
+    return tuple(float(x) for x in transforms.quaternion_from_axis_angle(axis, angle))
+
+
+def bake_cage_occlusion(device, primitive, rays: int = OCCLUSION_RAYS) -> np.ndarray:
+    """Occlusion at each control vertex's limit point (along its limit normal),
+    against the limit surface (a fixed level-1 tessellation of it): embreex's
+    rays where the ``bake`` extra is installed, else depth maps on the GPU."""
+    tables = surface_tables(primitive)
+    mesh = tables.tessellation
+    positions = np.asarray(primitive.attributes["POSITION"], np.float64)
+    limits = limit_stencils(control_mesh(primitive), 0)
+    points, _, _, normals = limits.evaluate(positions.astype(np.float32))
+    surface = tessellate(mesh, positions, mesh.fixed_levels(1))
+    all_points = np.concatenate([points, surface.values[:, :3]])
+    all_normals = np.concatenate([normals, surface.normals])
+    triangles = surface.indices.astype(np.int64) + len(points)
+    if rays_available():
+        baked = bake_occlusion(all_points, all_normals, triangles, rays=rays, max_distance=OCCLUSION_DISTANCE)
+    else:
+        baked = bake_occlusion_depth_maps(device, all_points, all_normals, triangles, directions=rays,
+                                          max_distance=OCCLUSION_DISTANCE)
+    return baked.occlusion[:len(points)].astype(np.float32)

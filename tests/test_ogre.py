@@ -1,0 +1,132 @@
+"""The Ogre demo: the skeleton's weights (whole, mirrored, on the right
+limbs), the baked occlusion (darker in the folds than on the crown), the
+animation (his arm and head move, frames are a pure function of time), the
+tessellation (within the asked error of the limit surface at every distance
+of the camera, more triangles as it closes in), and the wireframe inset."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from demoengine.cli import main
+from demoengine.demos import OgreDemo
+from demoengine.demos import ogre_character as character
+from demoengine.geometry.subdivision.tessellation import screen_error, tessellate
+from demoengine.render import Renderer
+from demoengine.render.subdivision import control_values, surface_tables
+
+SIZE = (128, 72)
+
+
+@pytest.fixture(scope="module")
+def demo(device):
+    built = OgreDemo(device)
+    yield built
+    built.release()
+
+
+@pytest.fixture(scope="module")
+def tessellation(demo):
+    return surface_tables(demo.body).tessellation
+
+
+def test_the_weights_are_whole_mirrored_and_on_the_right_limbs():
+    cage = character.ogre_cage()
+    joints, weights = character.skin_weights(cage.positions)
+    np.testing.assert_allclose(weights.sum(axis=1), 1.0, atol=1e-5)
+    names = [name for name, _, _ in character.JOINTS]
+    strongest = np.array(names)[joints[np.arange(len(joints)), np.argmax(weights, axis=1)]]
+    hands = cage.positions[:, 0] > 1.3
+    assert set(strongest[hands]) <= {"wrist_L"}
+    feet = (cage.positions[:, 1] < 0.05) & (cage.positions[:, 0] < 0)
+    assert set(strongest[feet]) <= {"ankle_R"}
+    crown = cage.positions[:, 1] > 2.15
+    assert set(strongest[crown]) == {"head"}
+    # His left is his right mirrored: each vertex's weights by joint equal its mirror's, sides swapped.
+    mirror = {i: names.index(n.replace("_L", "_X").replace("_R", "_L").replace("_X", "_R"))
+              for i, n in enumerate(names)}
+    dense = np.zeros((len(joints), len(names)))
+    np.add.at(dense, (np.arange(len(joints))[:, None], joints), weights)
+    distance, partner = cKDTree(cage.positions * [-1, 1, 1]).query(cage.positions)
+    paired = distance < 1e-6  # the cage is mirrored to float32 rounding
+    assert paired.all()
+    swapped = dense[:, [mirror[i] for i in range(len(names))]]
+    np.testing.assert_allclose(dense[paired], swapped[partner[paired]], atol=1e-5)
+
+
+def test_the_baked_occlusion_is_darker_in_the_folds(demo):
+    occlusion = np.asarray(demo.body.attributes["_OCCLUSION"]).reshape(-1)
+    positions = demo.body.attributes["POSITION"]
+    x, y, z = positions.T
+    assert occlusion.min() >= 0 and occlusion.max() <= 1
+    crown = occlusion[y > 2.15].mean()
+    folds = {"the mouth": (np.abs(x) < 0.2) & (np.abs(y - 1.96) < 0.03) & (z > 0.3),
+             "between the fingers": (np.abs(x) > 1.4) & (np.abs(z) < 0.03),
+             "under the chin": (np.abs(x) < 0.12) & (np.abs(y - 1.66) < 0.02) & (z > 0.15)}
+    assert crown > 0.95
+    for name, where in folds.items():
+        assert where.sum() >= 2 and occlusion[where].mean() < crown - 0.3, name
+
+
+def test_his_arm_and_head_move_and_frames_are_a_pure_function_of_time(device, demo):
+    rest = demo.view_at(0.0)
+    rest.scene.update()
+    start = control_values(demo.creature, demo.body)[:, :3].copy()
+    demo.view_at(5.5).scene.update()
+    moved = control_values(demo.creature, demo.body)[:, :3]
+    right_hand = start[:, 0] < -1.3
+    assert np.mean(moved[right_hand, 1] - start[right_hand, 1]) > 0.5  # the wave has the hand up
+    crown = start[:, 1] > 2.15
+    assert np.abs(moved[crown] - start[crown]).max() > 0.05  # the head turned
+    renderer = Renderer(device)
+    try:
+        first = demo.render(renderer, 6.0, SIZE, msaa=0)
+        demo.render(renderer, 2.0, SIZE, msaa=0)
+        again = demo.render(renderer, 6.0, SIZE, msaa=0)
+    finally:
+        renderer.release()
+    np.testing.assert_array_equal(first, again)
+
+
+@pytest.mark.parametrize("time", [0.5, 4.0, 7.0, 9.5])
+def test_the_tessellation_is_within_the_asked_error_at_every_distance_of_the_camera(demo, tessellation, time):
+    """At 1280 x 720, the demo's pose and camera: the CPU tessellation at the
+    view's levels against the limit surface, in pixels (before displacement,
+    which moves both alike)."""
+    view = demo.view_at(time)
+    view.scene.update()
+    values = control_values(demo.creature, demo.body)
+    camera = view.camera.camera
+    projection = camera.projection_matrix(1280 / 720).astype(np.float64)
+    view_projection = projection @ np.linalg.inv(view.camera.world_matrix.astype(np.float64))
+    model = demo.creature.world_matrix.astype(np.float64)
+    options = view.tessellation
+    levels = tessellation.levels(values, model, view_projection, 720, options.pixels_per_segment, options.max_error)
+    result = tessellate(tessellation, values, levels)
+    error = screen_error(tessellation, result, values, model, view_projection, 720)
+    assert error.max() < options.max_error
+    if time == 9.5:
+        wide = tessellation.levels(values, model, _wide(demo), 720, options.pixels_per_segment, options.max_error)
+        assert levels.pieces.sum() > 2 * wide.pieces.sum()
+
+
+def _wide(demo):
+    view = demo.view_at(0.5)
+    projection = view.camera.camera.projection_matrix(1280 / 720).astype(np.float64)
+    return projection @ np.linalg.inv(view.camera.world_matrix.astype(np.float64))
+
+
+def test_the_wireframe_inset_shows_the_triangles_in_a_corner(device, tmp_path):
+    plain = tmp_path / "plain.png"
+    inset = tmp_path / "inset.png"
+    for out, mode in ((plain, "off"), (inset, "inset")):
+        assert main(["render", "ogre", "--time", "9.0", "-o", str(out), "--size", "160x90", "--msaa", "0",
+                     "--option", f"wireframe={mode}"]) == 0
+    from PIL import Image
+    with Image.open(plain) as a, Image.open(inset) as b:
+        a, b = np.asarray(a).astype(int), np.asarray(b).astype(int)
+    corner = (slice(90 - 30, 90), slice(160 - 50, 160))
+    assert np.abs(a[corner] - b[corner]).mean() > 10
+    np.testing.assert_array_equal(a[:40, :80], b[:40, :80])  # the rest of the frame is the same
