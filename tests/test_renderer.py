@@ -127,12 +127,12 @@ def test_brdfs_at_normal_incidence_match_their_formulas(renderer, effect, params
     assert centre == pytest.approx(illuminance * expected_over_e, rel=0.01)
 
 
-def shadow_scene(radius: float, light_kind: str = "directional"):
+def shadow_scene(radius: float, light_kind: str = "directional", samples: int = 16):
     floor = lambert_floor()
     box = mesh_node("box", primitives.box((1.0, 1.0, 1.0)),
                     Material("blinn_phong", {"diffuse": (1.0, 1.0, 1.0), "specular": (0, 0, 0)}),
                     translation=(0.0, 0.5, 0.0))
-    settings = ShadowSettings(map_size=512, samples=16, radius=radius)
+    settings = ShadowSettings(map_size=512, samples=samples, radius=radius)
     if light_kind == "directional":
         light = placed("sun", (5.0, 10.0, 0.0), (0, 0, 0), light=Light("directional", intensity=3.0,
                                                                          cast_shadows=True, shadow=settings))
@@ -165,6 +165,25 @@ def test_the_penumbra_widens_with_the_filter_radius(renderer, artifacts):
         lo, hi = profile.min(), profile.max()
         widths.append(int(np.sum((profile > lo + 0.1 * (hi - lo)) & (profile < lo + 0.9 * (hi - lo)))))
     assert widths[1] > widths[0] >= 0, widths
+
+
+def test_the_filter_takes_the_taps_asked_for(renderer):
+    """One tap is the hardware's 2 x 2 comparison: a penumbra a texel or two
+    wide whatever the radius; eight rotated-Poisson taps (the Ogre's) spread
+    it over the radius, in more steps."""
+    size = 128
+    profiles = {}
+    for samples in (1, 8):
+        frame = hdr(renderer, shadow_scene(4.0, samples=samples), (size, size))
+        row = top_down_pixel(0.0, 0.0, size)[0]
+        profiles[samples] = frame[row - 4:row + 4, top_down_pixel(-1.8, 0.0, size)[1]:
+                                  top_down_pixel(-0.55, 0.0, size)[1], 0]
+    widths = {}
+    for samples, profile in profiles.items():
+        lo, hi = profile.min(), profile.max()
+        widths[samples] = int(np.sum((profile > lo + 0.1 * (hi - lo)) & (profile < lo + 0.9 * (hi - lo))))
+    assert widths[8] > 2 * widths[1]
+    assert len(np.unique(np.round(profiles[8], 4))) > len(np.unique(np.round(profiles[1], 4)))
 
 
 def own_copy(mesh: primitives.MeshData) -> primitives.MeshData:

@@ -63,8 +63,10 @@ class FacingDraw:
     def __init__(self, device, tessellation, size=96):
         device.shaders.add_source("tests/facing.frag.glsl", FACING)
         self.device, self.tessellation, self.size = device, tessellation, size
-        self.program = device.programs.get(**TESSELLATED_STAGES, fragment="tests/facing.frag.glsl",
-                                           defines={**tessellation_defines(tessellation), "SINGLE_INSTANCE": True})
+        defines = {**tessellation_defines(tessellation), "SINGLE_INSTANCE": True}
+        # One-sided (patches facing away dropped by the control stage) and two-sided programs.
+        self.programs = {two: device.programs.get(**TESSELLATED_STAGES, fragment="tests/facing.frag.glsl",
+                                                  defines={**defines, "DOUBLE_SIDED": two}) for two in (False, True)}
         instance = np.zeros(28, np.float32)
         instance[:16] = np.eye(4).T.ravel()
         instance[16:19], instance[20:23], instance[24:27] = (1, 0, 0), (0, 1, 0), (0, 0, 1)
@@ -72,7 +74,10 @@ class FacingDraw:
         self.patches = TessellatedPatches(device, tessellation)
         self.target = RenderTarget(device, (size, size), color=("rgba8",), depth="depth24")
 
-    def draw(self, positions, view_projection, levels: Levels, displacement_bound: float = 0.0, cull="none"):
+    def draw(self, positions, view_projection, levels: Levels, displacement_bound: float = 0.0, cull="none",
+             double_sided: bool | None = None):
+        """One frame; the two-sided program unless culling back faces (``double_sided`` chooses)."""
+        program = self.programs[cull == "none" if double_sided is None else double_sided]
         frame = Buffer(self.device, pack_frame(np.eye(4), view_projection, (0, 0, 0), 1.0, (0, 0, 0), (0, 0, 0),
                                                0.0, (self.size, self.size)))
         try:
@@ -80,12 +85,12 @@ class FacingDraw:
             self.target.clear((0.0, 0.0, 0.0, 1.0))
             self.target.use()
             self.device.state.apply(PipelineState(cull=cull))
-            self.program.bind_block("Frame", frame)
-            self.program.bind_block("Instances", self.instance)
-            self.program.set("u_displacement_bound", float(displacement_bound))
+            program.bind_block("Frame", frame)
+            program.bind_block("Instances", self.instance)
+            program.set("u_displacement_bound", float(displacement_bound))
             query = self.device.gl.query(primitives=True)
             with query:
-                self.patches.draw(self.program)
+                self.patches.draw(program)
             return self.target.read(), query.primitives
         finally:
             frame.release()
@@ -154,6 +159,28 @@ def test_patches_outside_the_frustum_are_dropped_and_nothing_visible_is(device):
     assert culled_count < 0.5 * kept_count
     np.testing.assert_array_equal(culled, kept)
     assert (kept[..., 1] > 128).sum() > 1000
+
+
+def test_patches_facing_away_are_dropped_and_nothing_seen_is(device):
+    """One-sided surfaces drop patches whose control hull's normal cone faces
+    away from the eye: fewer primitives, the same pixels as the two-sided
+    program drawn with the rasterizer culling back faces; a displaced surface
+    keeps them (its normals tilt)."""
+    mesh, tessellation = case("ogre")
+    centre = mesh.positions.mean(axis=0)
+    view_projection = perspective(np.radians(40.0), 1.0, 0.05, 20.0) @ look_at(centre + [0.4, 0.3, 4.0], centre)
+    drawer = FacingDraw(device, tessellation)
+    try:
+        levels = tessellation.uniform_levels(2)
+        one, one_count = drawer.draw(mesh.positions, view_projection, levels, cull="back", double_sided=False)
+        two, two_count = drawer.draw(mesh.positions, view_projection, levels, cull="back", double_sided=True)
+        _, displaced_count = drawer.draw(mesh.positions, view_projection, levels, 1e-3, cull="back",
+                                         double_sided=False)
+    finally:
+        drawer.release()
+    assert one_count < 0.8 * two_count and displaced_count >= two_count  # (the grown hulls keep a few more)
+    np.testing.assert_array_equal(one, two)
+    assert (one[..., 1] > 128).sum() > 1000
 
 
 def test_draws_are_cut_to_what_the_driver_keeps():

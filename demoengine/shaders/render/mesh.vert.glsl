@@ -73,14 +73,9 @@ flat out vec4 v_instance[INSTANCE_SLOTS];
 #ifndef RIBBON_MIN_PIXELS
 #define RIBBON_MIN_PIXELS 1.0   // ribbons are drawn at least this wide (in the pass's pixels)
 #endif
-// Towards the pass's eye from world point p: the eye is the point the
-// view-projection sends to x = y = w = 0 (a direction, for an orthographic
-// light), found as the null vector of those three rows.
+// Towards the pass's eye from world point p (render/frame.glsl's pass_eye).
 vec3 towards_eye(vec3 p) {
-    mat4 m = transpose(u_view_projection);
-    vec4 a = m[0], b = m[1], c = m[3];
-    vec4 eye = vec4(determinant(mat3(a.yzw, b.yzw, c.yzw)), -determinant(mat3(a.xzw, b.xzw, c.xzw)),
-                    determinant(mat3(a.xyw, b.xyw, c.xyw)), -determinant(mat3(a.xyz, b.xyz, c.xyz)));
+    vec4 eye = pass_eye();
     return abs(eye.w) > 1e-6 * length(eye.xyz) ? eye.xyz / eye.w - p : eye.xyz;
 }
 #endif

@@ -1,9 +1,12 @@
 #version 430 core
 // Each patch's tessellation levels from this frame's PatchLevels: its
 // sides' (every patch along a side reads the same number) and its insides';
-// a patch whose control hull (which holds
-// the patch: B-spline, Bezier and Gregory nets all do) lies wholly outside
-// one plane of the pass's frustum gets level 0, which drops it.
+// a patch whose control hull (which holds the patch: B-spline, Bezier and
+// Gregory nets all do) lies wholly outside one plane of the pass's frustum
+// gets level 0, which drops it; so does an undisplaced B-spline patch facing
+// wholly away from the eye in the colour passes of one-sided surfaces (its normals
+// p_u x p_v are positive blends of its net's u- and v-differences' cross
+// products, bounded by a cone, and every hull point sees the cone's back).
 layout(vertices = 1) out;
 #include "render/frame.glsl"
 #include "render/instances.glsl"
@@ -36,6 +39,56 @@ bool hull_outside_frustum(int patch_index) {
     return any(below) || any(above);
 }
 
+#if !defined(PASS_DEPTH) && !defined(PASS_CAPTURE) && !defined(DOUBLE_SIDED)
+bool hull_faces_away(int patch_index) {
+    if (patch_index >= u_regular_patches || u_displacement_bound > 0.0) {
+        return false;  // an end cap's normals are not bounded by its points' differences; displaced ones tilt
+    }
+    int base = patch_index * 16;
+    vec3 net[16];
+    for (int k = 0; k < 16; ++k) {
+        net[k] = patch_points[base + k].xyz;
+    }
+    vec3 cones[144];
+    vec3 axis = vec3(0.0);
+    for (int j = 0; j < 4; ++j) {
+        for (int i = 0; i < 3; ++i) {
+            vec3 along_u = net[j * 4 + i + 1] - net[j * 4 + i];
+            for (int m = 0; m < 3; ++m) {
+                for (int n = 0; n < 4; ++n) {
+                    vec3 c = cross(along_u, net[(m + 1) * 4 + n] - net[m * 4 + n]);
+                    float size = length(c);
+                    c = size > 0.0 ? c / size : c;
+                    cones[(j * 3 + i) * 12 + m * 4 + n] = c;
+                    axis += c;
+                }
+            }
+        }
+    }
+    float size = length(axis);
+    if (size <= 0.0) {
+        return false;
+    }
+    axis /= size;
+    float widest = 1.0;  // cos of the cone's half angle
+    for (int k = 0; k < 144; ++k) {
+        widest = min(widest, dot(axis, cones[k]));
+    }
+    if (widest <= 0.0) {
+        return false;  // wider than a hemisphere: some normal may face any eye
+    }
+    float margin = sqrt(1.0 - widest * widest);  // sin of the half angle
+    vec4 eye = inverse(INSTANCE.model) * pass_eye();
+    for (int k = 0; k < 16; ++k) {
+        vec3 to_eye = (eye.xyz - eye.w * net[k]) * (eye.w < 0.0 ? -1.0 : 1.0);
+        if (dot(axis, to_eye) >= -margin * length(to_eye)) {
+            return false;
+        }
+    }
+    return true;
+}
+#endif
+
 void main() {
     int patch_index = vs_patch[0];
     tcs_patch = patch_index;
@@ -46,6 +99,9 @@ void main() {
     bool culled = false;
 #else
     bool culled = hull_outside_frustum(patch_index);
+#endif
+#if !defined(PASS_DEPTH) && !defined(PASS_CAPTURE) && !defined(DOUBLE_SIDED)
+    culled = culled || hull_faces_away(patch_index);
 #endif
     // GL's outer levels: 0 the u = 0 side (our side 3), 1 v = 0 (side 0), 2 u = 1 (side 1), 3 v = 1 (side 2).
     gl_TessLevelOuter[0] = culled ? 0.0 : s3;
