@@ -269,6 +269,20 @@ def test_a_rough_displacement_stays_closed_and_follows_the_maps_transform(render
     assert np.mean(silhouette(cpu) != silhouette(shifted)) < 0.003
 
 
+def test_a_displaced_subdivision_surface_draws_the_same_from_its_scene_file(renderer, tmp_path):
+    """The surface, its creases and level, the material's displacement and its map survive a .glb."""
+    from demoengine.io import load, save
+    displaced = displaced_blob(np.full((8, 8), 255, np.uint8), 0.15)
+    scene, camera = stage(displaced)
+    before = draw(renderer, scene, camera)
+    save(scene, tmp_path / "blob.glb")
+    loaded = load(tmp_path / "blob.glb")
+    primitive = loaded.find("blob").mesh.primitives[0]
+    assert primitive.subdivision.adaptive and primitive.subdivision.level == 2
+    assert primitive.material.params["displacement_scale"] == pytest.approx(0.15)
+    np.testing.assert_array_equal(draw(renderer, loaded, loaded.find("camera")), before)
+
+
 def test_a_displacement_map_on_a_plain_mesh_is_said_to_do_nothing(renderer):
     material = Material("pbr", {"displacement_scale": 0.2},
                         {"displacement_map": TextureRef(Texture(np.ones((4, 4), np.float32), colorspace="linear"))})

@@ -163,4 +163,5 @@ def skin_maps(size: int = 256, seed: int = 5) -> dict[str, np.ndarray]:
     def srgb8(linear):
         return (np.clip(linear, 0, 1) ** (1 / 2.2) * 255 + 0.5).astype(np.uint8)
     return {"color_map": srgb8(colour), "bump_map": (bump * 255 + 0.5).astype(np.uint8),
-            "specular_map": (specular * 255 + 0.5).astype(np.uint8), "displacement_map": warts.astype(np.float32)}
+            "specular_map": (specular * 255 + 0.5).astype(np.uint8),
+            "displacement_map": (warts * 255 + 0.5).astype(np.uint8)}  # 8 bits: a scene file keeps it as a PNG
