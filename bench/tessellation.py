@@ -135,7 +135,8 @@ def main() -> None:
             rows.append(row)
             cells = " ".join(f"{t:>8,} {e:>5.2f}" for t, e in uniform.values())
             ratio = f"{row['uniform_over_adaptive']:>6.2f}" if match else f"{'-':>6}"
-            print(f"{share:>6.0%} {len(adaptive.indices):>9,} {error:>6.2f} {cells} {str(match or '>' + str(LEVELS[-1])):>6} {ratio}"
+            level = str(match) if match else f">{LEVELS[-1]}"
+            print(f"{share:>6.0%} {len(adaptive.indices):>9,} {error:>6.2f} {cells} {level:>6} {ratio}"
                   f" {cpu_stage:>7.1f} {cpu_tessellator:>8.1f} {gpu:>9.1f} "
                   f"{(f'{matched:.1f}' if matched is not None else '-'):>8} {cpu_frame:>9.1f}")
         wide = rows[0]

@@ -131,7 +131,8 @@ class Renderer:
         self.environments = EnvironmentCache(device)
         self.tables = LookupTables(device)
         self.subdivisions = SubdivisionDraws(device)
-        # Per draw list: (its grouping, {(pass kind, light kinds, shadows, sRGB, environment): _PassTables}).
+        # Per draw list: (its grouping, {(pass kind, light kinds, shadows, sRGB, environment, GPU patches):
+        # _PassTables}).
         self._tables: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
         self._params_for: tuple | None = None
         self._params_offsets = np.zeros(0, dtype=np.int64)
@@ -503,7 +504,8 @@ class Renderer:
                                                             for j in frame.shadows], pack_environment(environment, maps)))
         self._lights_block.bind_to_uniform_block(self._bindings["Lights"])
         layered = draw_list.order_independent[draws]
-        with self._measure("scene"), (self.device.lines() if view.wireframe else nullcontext()):
+        edges = self.device.lines() if view.wireframe else nullcontext()
+        with self._measure("scene"), edges:
             self._execute(frame, "color", draws[~layered], depth[~layered], block, srgb=srgb,
                           frame_textures=textures)
         if layered.any():
@@ -616,7 +618,8 @@ class Renderer:
         stats.instances += int(plan.count.sum())
         stats.triangles += int((tables.triangles[plan.group] * plan.count).sum())
         if frame.tessellated:
-            stats.triangles += sum(frame.tessellated[g].triangles for g in plan.group.tolist() if g in frame.tessellated)
+            drawn = frame.tessellated
+            stats.triangles += sum(drawn[g].triangles for g in plan.group.tolist() if g in drawn)
 
     def _tessellated_draw(self, surface, program, mode: str, material):
         """The draw of a subdivision group's surface this frame: its GPU patches (their

@@ -133,8 +133,8 @@ def evaluation_source(surface: Surface, layout: SurfaceLayout) -> tuple[str, str
     """(virtual file name, text) of a displaced patch table's tessellation
     evaluation stage: the surface's parameter block and samplers (not its
     per-instance inputs), then the shared evaluation."""
-    text = "\n".join(["#version 430 core", f"// The tessellation evaluation stage of surface {surface.name!r}, composed "
-                      "by the renderer: its parameters displace the surface.", "#define SURFACE_PARAMS_ONLY",
+    text = "\n".join(["#version 430 core", f"// The tessellation evaluation stage of surface {surface.name!r}, "
+                      "composed by the renderer: its parameters displace the surface.", "#define SURFACE_PARAMS_ONLY",
                       f'#include "{layout.include}"', '#include "subdivision/evaluation.glsl"', ""])
     return layout.include.replace(".params.glsl", ".tese.glsl"), text
 
