@@ -25,6 +25,7 @@ computes too).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from scipy import sparse
@@ -120,9 +121,12 @@ class TessellationTable:
         if max_error is not None:
             wanted = np.maximum(wanted, _chord_segments(pieces, scale, max_error))
             points = self.table.control_points(values) if points is None else points
-            hulls, bound = _curvature_bounds(self.table.end_caps, [p[..., :3] @ model[:3, :3].T + model[:3, 3]
-                                                                   for p in points])
-            across = np.ceil(np.sqrt(bound * pixel_scale(hulls) / (8 * max_error)))
+            nets, bound = _curvature_bounds(self.table.end_caps, [p[..., :3] for p in points])
+            # In the control values' space: depth through the model, lengths grown by its largest stretch.
+            to_depth = rows[3] @ model
+            nearest = np.concatenate([np.min(net @ to_depth[:3] + to_depth[3], axis=1) for net in nets])
+            stretch = np.linalg.norm(model[:3, :3], 2)
+            across = np.ceil(np.sqrt(bound * stretch * pixels_per_unit / np.maximum(nearest, 1e-6) / (8 * max_error)))
             interior = np.clip(across, 1, MAX_LEVEL).astype(np.int64)
             # A patch's sides take its inside's level too (a transition side's pieces half each), so no
             # long border triangle bridges a fine inside and a coarse side.
@@ -131,11 +135,16 @@ class TessellationTable:
             for slot in (0, 1):
                 covered = self.side_pieces[:, slot] >= 0
                 np.maximum.at(wanted, self.side_pieces[covered, slot], need[covered])
-        tied = np.bincount(self.piece_group, minlength=self.piece_count)[self.piece_group] > 1
-        wanted = np.clip(wanted, 1, np.where(tied, MAX_LEVEL // 2, MAX_LEVEL)).astype(np.int64)
+        wanted = np.clip(wanted, 1, self.most_segments).astype(np.int64)
         shared = np.zeros(self.piece_count, dtype=np.int64)
         np.maximum.at(shared, self.piece_group, wanted)
         return Levels(shared[self.piece_group], interior)
+
+    @cached_property
+    def most_segments(self) -> np.ndarray:
+        """The most segments each piece may have (Q,): 64, or 32 under a transition side."""
+        tied = np.bincount(self.piece_group, minlength=self.piece_count)[self.piece_group] > 1
+        return np.where(tied, MAX_LEVEL // 2, MAX_LEVEL)
 
     def uniform_levels(self, segments: int) -> "Levels":
         """Every piece cut into ``segments`` (transition sides into twice that), insides as their sides."""
@@ -148,8 +157,7 @@ class TessellationTable:
         at least one), as uniform refinement to ``level`` would cut it."""
         if not 0 <= level <= 5:
             raise ConfigError(f"fixed tessellation level {level} is outside 0..5")
-        tied = np.bincount(self.piece_group, minlength=self.piece_count)[self.piece_group] > 1
-        pieces = np.clip(np.rint(2.0 ** level * self.piece_length), 1, np.where(tied, MAX_LEVEL // 2, MAX_LEVEL))
+        pieces = np.clip(np.rint(2.0 ** level * self.piece_length), 1, self.most_segments)
         return Levels(pieces.astype(np.int64), np.ones(self.patch_count, np.int64))
 
     def side_levels(self, levels: "Levels") -> np.ndarray:
@@ -310,34 +318,34 @@ def _chord_segments(curve: np.ndarray, scale: np.ndarray, max_error: float) -> n
     return np.ceil(np.sqrt(0.75 * second * scale / max_error))
 
 
-def _curvature_bounds(end_caps: str, points) -> tuple[np.ndarray, np.ndarray]:
-    """Every patch's hull points (n, P, 3) and |P_uu| + 2 |P_uv| + |P_vv| bounded from its net (P,), for
-    patch points (regular, end caps) in world space: a uniform B-spline's second derivatives are
-    B-splines over the net's second differences, a cubic Bezier's over 6 (9 mixed) times them; Gregory
-    patches are taken at their centre's net, bilinear ones have only the twist."""
+def _curvature_bounds(end_caps: str, points) -> tuple[list[np.ndarray], np.ndarray]:
+    """The nets of every patch (regular ones, then end caps; each kind (P_k, n, 3)) and
+    |P_uu| + 2 |P_uv| + |P_vv| bounded from them (P,), for patch points (regular, end caps): a uniform
+    B-spline's second derivatives are B-splines over the net's second differences, a cubic Bezier's
+    over 6 (9 mixed) times them; Gregory patches are taken at their centre's net, bilinear ones have
+    only the twist."""
     regular, irregular = points
-    bounds, hulls = [], []
-    if end_caps == "gregory" and len(irregular):
-        net = evaluate_gregory_net(irregular)
-    else:
-        net = irregular
-    for net_points, scale in ((regular, (1.0, 1.0)), (net, (6.0, 9.0) if end_caps == "gregory" else (1.0, 1.0))):
-        if not len(net_points):
+    net = evaluate_gregory_net(irregular) if end_caps == "gregory" and len(irregular) else irregular
+    bezier = (6.0, 9.0) if end_caps == "gregory" else (1.0, 1.0)
+
+    def largest(differences):  # the largest length among each patch's difference vectors
+        return np.sqrt(np.einsum("p...c,p...c->p...", differences, differences).reshape(len(differences), -1)
+                       .max(axis=1))
+    nets, bounds = [], []
+    for points_of_kind, (straight, mixed) in ((regular, (1.0, 1.0)), (net, bezier)):
+        if not len(points_of_kind):
             continue
-        hulls.append(net_points)
-        if net_points.shape[1] == 4:  # bilinear: only the twist
-            corners = [net_points[:, k] for k in range(4)]
-            bounds.append(2 * np.linalg.norm(corners[0] - corners[1] + corners[2] - corners[3], axis=1))
+        nets.append(points_of_kind)
+        if points_of_kind.shape[1] == 4:  # bilinear: only the twist
+            c = points_of_kind
+            bounds.append(2 * largest((c[:, 0] - c[:, 1] + c[:, 2] - c[:, 3])[:, None]))
             continue
-        grid = net_points.reshape(-1, 4, 4, 3)  # [patch, row (v), column (u)]
-        uu = np.linalg.norm(grid[:, :, 2:] - 2 * grid[:, :, 1:-1] + grid[:, :, :-2], axis=3).max(axis=(1, 2))
-        vv = np.linalg.norm(grid[:, 2:] - 2 * grid[:, 1:-1] + grid[:, :-2], axis=3).max(axis=(1, 2))
-        uv = np.linalg.norm(grid[:, 1:, 1:] - grid[:, 1:, :-1] - grid[:, :-1, 1:] + grid[:, :-1, :-1],
-                            axis=3).max(axis=(1, 2))
-        bounds.append(scale[0] * (uu + vv) + 2 * scale[1] * uv)
-    width = max(len(h[0]) for h in hulls)
-    padded = [np.concatenate([h, np.repeat(h[:, :1], width - h.shape[1], axis=1)], axis=1) for h in hulls]
-    return np.concatenate(padded).transpose(1, 0, 2), np.concatenate(bounds)
+        grid = points_of_kind.reshape(-1, 4, 4, 3)  # [patch, row (v), column (u)]
+        uu = largest(grid[:, :, 2:] - 2 * grid[:, :, 1:-1] + grid[:, :, :-2])
+        vv = largest(grid[:, 2:] - 2 * grid[:, 1:-1] + grid[:, :-2])
+        uv = largest(grid[:, 1:, 1:] - grid[:, 1:, :-1] - grid[:, :-1, 1:] + grid[:, :-1, :-1])
+        bounds.append(straight * (uu + vv) + 2 * mixed * uv)
+    return nets, np.concatenate(bounds)
 
 
 def _sample_stencils(table: PatchTable, owner: np.ndarray) -> sparse.csr_matrix:
