@@ -2,9 +2,12 @@
 textures"): a function of up to three variables sampled into a 1D, 2D or 3D
 table at a stated precision with its largest error measured, and the
 faux-BRDF table (a BRDF projected onto (N.L, N.H) with its highlight's
-intensity factored out). NumPy only; the renderer uploads what they make."""
+intensity factored out), and the dynamic bump's surround maps. NumPy only;
+the renderer uploads what they make."""
 
 from .faux_brdf import FauxBRDF, LafortuneModel, faux_brdf, lacquer
+from .surround import bump_normals, surround_map
 from .tables import PRECISIONS, BakedTable, bake_table
 
-__all__ = ["BakedTable", "FauxBRDF", "LafortuneModel", "PRECISIONS", "bake_table", "faux_brdf", "lacquer"]
+__all__ = ["BakedTable", "FauxBRDF", "LafortuneModel", "PRECISIONS", "bake_table", "bump_normals", "faux_brdf",
+           "lacquer", "surround_map"]
