@@ -1,0 +1,60 @@
+"""Reveal and velocity maps (shaders/aging/reveal.glsl): a texel's layer
+switches exactly when time crosses its reveal value, read back from a float
+target against NumPy at times just before, at and just after reveal values;
+the smooth window and the velocity growth equal NumPy's."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from conftest import run_fragment
+from demoengine.gpu import SamplerState, Texture2D
+
+SIZE = (32, 16)
+
+
+def reveal_map(seed: int = 4) -> np.ndarray:
+    """Reveal times in years, 0 to 60, one a texel (float32, so they reach the GPU exactly)."""
+    return (np.random.default_rng(seed).random((SIZE[1], SIZE[0])) * 60.0).astype(np.float32)
+
+
+def run(device, reveal: np.ndarray, expression: str, time: float) -> np.ndarray:
+    texture = Texture2D.from_array(device, np.repeat(reveal[..., None], 4, axis=-1),
+                                   sampling=SamplerState(mipmap=None, filter="nearest", wrap="clamp"))
+    body = f"""#version 410 core
+#include "aging/reveal.glsl"
+uniform sampler2D u_reveal;
+uniform float u_time;
+out vec4 color;
+void main() {{
+    float n = texelFetch(u_reveal, ivec2(gl_FragCoord.xy), 0).r;
+    color = vec4({expression}, n, 0.0, 1.0);
+}}"""
+    try:
+        image = run_fragment(device, body, SIZE, textures={"u_reveal": texture}, params={"u_time": float(time)})
+    finally:
+        texture.release()
+    return image[::-1]  # bottom row first: row r is the map's row r
+
+
+def test_a_texels_layer_switches_exactly_when_time_crosses_its_reveal_value(device):
+    reveal = reveal_map()
+    chosen = reveal.reshape(-1)[[3, 100, 257, 400]]
+    times = [t for n in chosen for t in (np.nextafter(n, np.float32(-1)), n, np.nextafter(n, np.float32(100)))]
+    switched_some = 0
+    for time in times:
+        image = run(device, reveal, "revealed(u_time, n)", float(time))
+        np.testing.assert_array_equal(image[..., 1], reveal)  # the map arrived exactly
+        np.testing.assert_array_equal(image[..., 0], (np.float32(time) > reveal).astype(np.float32))
+        switched_some += int(image[..., 0].sum())
+    assert 0 < switched_some < len(times) * reveal.size
+
+
+def test_the_window_and_the_velocity_equal_numpys(device):
+    reveal = reveal_map()
+    for time, rate in ((12.0, 0.25), (40.0, 0.1)):
+        window = run(device, reveal, f"revealing(u_time, n, {rate})", time)[..., 0]
+        np.testing.assert_allclose(window, np.clip(rate * (time - reveal), 0, 1), atol=1e-6)
+    velocity = reveal / 600.0  # a rate per year
+    grown = run(device, velocity.astype(np.float32), "grown(u_time, n)", 30.0)[..., 0]
+    np.testing.assert_allclose(grown, np.clip(velocity * 30.0, 0, 1), atol=1e-6)
