@@ -58,3 +58,47 @@ def test_the_window_and_the_velocity_equal_numpys(device):
     velocity = reveal / 600.0  # a rate per year
     grown = run(device, velocity.astype(np.float32), "grown(u_time, n)", 30.0)[..., 0]
     np.testing.assert_allclose(grown, np.clip(velocity * 30.0, 0, 1), atol=1e-6)
+
+
+def test_the_rust_interpolation_with_its_table_equals_it_without_within_the_tables_error(device):
+    """The same shader function both ways (RUST_TABLE on and off), at every
+    texel of two reveal maps and three ages: they differ by no more than the
+    table reports (plus the 8-bit texture's own filtering), and the table is
+    what is read (a wrong table would differ)."""
+    from demoengine.lookup import rust_depth, rust_table
+    rng = np.random.default_rng(6)
+    light = (rng.random((SIZE[1], SIZE[0])) * 40.0).astype(np.float32)
+    deep = (light + 5.0 + rng.random(light.shape) * 20.0).astype(np.float32)  # RUST_YEARS apart at least
+    table = rust_table()
+    (su, bu), (sv, bv) = table.coordinates()
+    low, high = table.value_range[:, 0]
+    maps = Texture2D.from_array(device, np.stack([light, deep, light, deep], -1),
+                                sampling=SamplerState(mipmap=None, filter="nearest", wrap="clamp"))
+    lut = Texture2D.from_array(device, np.repeat(table.stored, 4, axis=-1),
+                               sampling=SamplerState(mipmap=None, wrap="clamp"))
+    body = """#version 410 core
+#include "aging/rust.glsl"
+uniform sampler2D u_maps;
+uniform float u_age;
+out vec4 color;
+void main() {
+    vec4 texel = texelFetch(u_maps, ivec2(gl_FragCoord.xy), 0);
+    color = vec4(rust_depth(u_age, texel.r, texel.g), 0.0, 0.0, 1.0);
+}"""
+    means = []
+    try:
+        for age in (10.0, 30.0, 55.0):
+            computed = run_fragment(device, body, SIZE, textures={"u_maps": maps}, params={"u_age": age})[::-1, :, 0]
+            np.testing.assert_allclose(computed, rust_depth(age - light, deep - light), atol=1e-5)
+            baked = run_fragment(device, body, SIZE, textures={"u_maps": maps, "u_rust_table": lut},
+                                 params={"u_age": age, "u_rust_coordinates": (su, bu, sv, bv),
+                                         "u_rust_range": (low, high)},
+                                 defines={"RUST_TABLE": True})[::-1, :, 0]
+            assert np.abs(baked - computed).max() <= table.max_error[0] + 1.5 / 255
+            means.append(computed.mean())
+            assert ((computed > 0.05) & (computed < 0.95)).any()  # each age has texels part way
+    finally:
+        maps.release()
+        lut.release()
+    assert means[0] < 0.5 < means[-1]  # the rust deepens with age
+    assert table.max_error[0] < 0.02
