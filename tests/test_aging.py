@@ -111,3 +111,121 @@ def test_revealed_cracks_bend_the_normal(device):
     changed = np.abs(bent - flat).max(axis=2) > 1e-3
     assert changed.mean() > 0.1
     assert (bent.sum(axis=2) <= flat.sum(axis=2) + 1e-4).mean() > 0.6  # tilted normals catch less light
+
+
+# -- paint ------------------------------------------------------------------------------------------------------
+TILT = np.radians(40.0)  # the light leans 40 degrees from straight down; the camera looks straight down
+PAINT = {"paint_color": (0.9, 0.85, 1.0), "bleach_color": (0.6, 0.55, 0.5), "bleach_rate": 0.02,
+         "bubble_scale": 0.0, "light_rust_color": (0.5, 0.25, 0.1), "deep_rust_color": (0.2, 0.08, 0.03),
+         "rust_specular": (0.03, 0.02, 0.01), "rust_shininess": 6.0, "brdf_shininess": 60.0, "brdf_floor": 0.05}
+
+
+@pytest.fixture(scope="module")
+def lacquer_table():
+    from demoengine.lookup import faux_brdf, lacquer
+    return faux_brdf(lacquer())
+
+
+def paint_maps(seed: int = 8):
+    rng = np.random.default_rng(seed)
+    oxidation = rng.random((SIZE, SIZE)).astype(np.float32)
+    light = (rng.random((SIZE, SIZE)) * 0.7).astype(np.float32)  # reveal times over 60 years
+    deep = np.minimum(light + 5 / 60 + rng.random((SIZE, SIZE)).astype(np.float32) * 0.3, 1.0).astype(np.float32)
+    heights = rng.random((SIZE, SIZE)).astype(np.float32)
+    return oxidation, light, deep, heights
+
+
+def draw_paint(device, faux, age: float, *, rust_table=None, ambient=None, illuminance=LIGHT, color_map=None,
+               **params) -> np.ndarray:
+    oxidation, light, deep, heights = paint_maps()
+    nearest = TextureSampler(filter="nearest", mipmaps=False, wrap_s="clamp", wrap_t="clamp")
+    four = lambda *channels: np.stack(list(channels) + [np.ones_like(channels[0])] * (4 - len(channels)), -1)  # noqa
+    table = faux.table
+    textures = {"paint_brdf_map": TextureRef(Texture(table.stored, colorspace="linear"),
+                                             TextureSampler(mipmaps=False, wrap_s="clamp", wrap_t="clamp")),
+                "oxidation_map": TextureRef(Texture(four(oxidation), colorspace="linear"), nearest),
+                "rust_map": TextureRef(Texture(four(light, deep), colorspace="linear"), nearest),
+                "bubble_map": TextureRef(Texture(four(heights, heights, heights, np.full_like(heights, 0.5)),
+                                                 colorspace="linear"), TextureSampler(wrap_s="repeat"))}
+    if color_map is not None:
+        textures["paint_color_map"] = TextureRef(Texture(color_map), nearest)
+    values = {**PAINT, **params, "age": age, "brdf_range": tuple(table.value_range[1]),
+              "brdf_shininess": faux.shininess, "brdf_floor": faux.floor}
+    if rust_table is not None:
+        textures["rust_table"] = TextureRef(Texture(np.repeat(rust_table.stored, 3, -1), colorspace="linear"),
+                                            TextureSampler(mipmaps=False, wrap_s="clamp", wrap_t="clamp"))
+        (su, bu), (sv, bv) = rust_table.coordinates()
+        values.update(rust_coordinates=(su, bu, sv, bv), rust_range=tuple(rust_table.value_range[:, 0]))
+    floor = mesh_node("panel", primitives.plane((2.0, 2.0)), Material("aging_paint", values, textures))
+    sun = looking_at("sun", (10 * np.sin(TILT), 10 * np.cos(TILT), 0.0), (0.0, 0.0, 0.0), up=(0.0, 0.0, -1.0),
+                     light=Light("directional", intensity=illuminance))
+    camera = top_down_camera(1.0)
+    sky = ambient or AmbientOptions((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    return float_frame(device, View(Scene([floor, sun, camera]), camera, msaa=0, ambient=sky), (SIZE, SIZE))
+
+
+def expected_paint(faux, age: float, **params) -> tuple[np.ndarray, np.ndarray]:
+    from demoengine.lookup import rust_depth
+    p = {**PAINT, **params}
+    oxidation, light, deep, _ = paint_maps()
+    n_dot_l, n_dot_h = np.cos(TILT), np.cos(TILT / 2)
+    lacquer = faux.table.lookup([n_dot_l], [n_dot_h])[0] * faux.intensity(np.array([n_dot_h]))[0]
+    bleached = np.clip(age * p["bleach_rate"] * oxidation, 0, 1)[..., None]
+    paint = (1 - bleached) * lacquer * np.asarray(p["paint_color"]) + bleached * np.asarray(p["bleach_color"]) / \
+        np.pi * n_dot_l
+    rusted = np.float32(age) > light * SPAN
+    depth = rust_depth(age - light * SPAN, (deep - light) * SPAN)[..., None]
+    kd = (1 - depth) * np.asarray(p["light_rust_color"]) + depth * np.asarray(p["deep_rust_color"])
+    b = p["rust_shininess"]
+    rust = (kd / np.pi + np.asarray(p["rust_specular"]) * (b + 8) / (8 * np.pi) * n_dot_h ** b) * n_dot_l
+    return np.where(rusted[..., None], rust, paint) * LIGHT, rusted
+
+
+@pytest.mark.parametrize("age", [0.0, 20.0, 40.0])
+def test_paint_is_the_lacquer_bleached_or_rusted_as_numpy_chooses(device, lacquer_table, age):
+    image = draw_paint(device, lacquer_table, age)
+    reference, rusted = expected_paint(lacquer_table, age)
+    # The GPU filters the 8-bit table with its own weights: within a quantum of the table's range.
+    quantum = lacquer_table.table.value_range[1].max() / 255 * LIGHT
+    np.testing.assert_allclose(image, reference, atol=quantum + 1e-5, rtol=1e-3)
+    if age == 20.0:
+        assert 0.2 < rusted.mean() < 0.8  # paint and rust both in the frame
+
+
+def test_paint_with_its_rust_table_equals_paint_without_within_the_tables_error(device, lacquer_table):
+    from demoengine.lookup import rust_table
+    table = rust_table()
+    for age in (25.0, 45.0):
+        computed = draw_paint(device, lacquer_table, age)
+        baked = draw_paint(device, lacquer_table, age, rust_table=table)
+        colours = np.abs(np.asarray(PAINT["light_rust_color"]) - PAINT["deep_rust_color"]).max()
+        allowed = (table.max_error[0] + 1.5 / 255) * colours / np.pi * np.cos(TILT) * LIGHT
+        assert np.abs(baked - computed).max() <= allowed + 1e-6
+        assert np.abs(baked - computed).max() > 0  # the table is what was read
+
+
+def test_bubbles_grow_with_age(device, lacquer_table):
+    flat = draw_paint(device, lacquer_table, 0.0, bubble_scale=0.002, bleach_rate=0.0)
+    none = draw_paint(device, lacquer_table, 0.0, bubble_scale=0.0, bleach_rate=0.0)
+    np.testing.assert_array_equal(flat, none)  # no growth yet
+    young = draw_paint(device, lacquer_table, 10.0, bubble_scale=0.002, bleach_rate=0.0)
+    old = draw_paint(device, lacquer_table, 30.0, bubble_scale=0.002, bleach_rate=0.0)
+    smooth = draw_paint(device, lacquer_table, 30.0, bubble_scale=0.0, bleach_rate=0.0)
+    rusted = expected_paint(lacquer_table, 30.0)[1]
+    young_change = np.abs(young - draw_paint(device, lacquer_table, 10.0, bleach_rate=0.0, bubble_scale=0.0))
+    old_change = np.abs(old - smooth)
+    assert old_change[~rusted].mean() > 1.5 * young_change[~expected_paint(lacquer_table, 10.0)[1]].mean() > 0
+
+
+def test_the_ambient_light_sees_the_lacquers_albedo_and_the_colour_map(device, lacquer_table):
+    """With only a sky above: radiance = lacquer albedo x paint colour x colour map x sky (new paint)."""
+    sky = AmbientOptions((0.4, 0.5, 0.6), (0.0, 0.0, 0.0))
+    grey = np.full((SIZE, SIZE, 3), 128, np.uint8)
+    image = draw_paint(device, lacquer_table, 0.0, ambient=sky, illuminance=0.0, color_map=grey,
+                       lacquer_albedo=(0.3, 0.1, 0.2))
+    expected = np.array([0.3, 0.1, 0.2]) * np.asarray(PAINT["paint_color"]) * srgb_decode(128 / 255) * \
+        np.array([0.4, 0.5, 0.6])
+    np.testing.assert_allclose(image, np.broadcast_to(expected, image.shape), rtol=RTOL, atol=ATOL)
+    doubled = draw_paint(device, lacquer_table, 0.0, ambient=sky, illuminance=0.0, color_map=grey,
+                         lacquer_albedo=(0.6, 0.2, 0.4))
+    np.testing.assert_allclose(doubled, 2 * image, rtol=1e-5)

@@ -80,10 +80,20 @@ def test_the_rust_interpolation_with_its_table_equals_it_without_within_the_tabl
 #include "aging/rust.glsl"
 uniform sampler2D u_maps;
 uniform float u_age;
+#ifdef RUST_TABLE
+uniform sampler2D u_rust_table;
+uniform vec4 u_rust_coordinates;
+uniform vec2 u_rust_range;
+#endif
 out vec4 color;
 void main() {
     vec4 texel = texelFetch(u_maps, ivec2(gl_FragCoord.xy), 0);
-    color = vec4(rust_depth(u_age, texel.r, texel.g), 0.0, 0.0, 1.0);
+#ifdef RUST_TABLE
+    float depth = rust_depth_table(u_rust_table, u_rust_coordinates, u_rust_range, u_age, texel.r, texel.g);
+#else
+    float depth = rust_depth(u_age, texel.r, texel.g);
+#endif
+    color = vec4(depth, 0.0, 0.0, 1.0);
 }"""
     means = []
     try:

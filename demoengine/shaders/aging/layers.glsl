@@ -7,6 +7,9 @@
 // the Blinn-Phong lobe is energy-normalized ((b + 8) / (8 pi)), like the
 // engine's other Blinn surfaces.
 #include "lib/brdf.glsl"
+#include "render/frame.glsl"
+#include "render/direct_light.glsl"
+#include "render/environment.glsl"
 
 struct AgingLayer {
     vec3 diffuse;    // Kd: albedo
@@ -24,4 +27,15 @@ AgingLayer blend_layers(AgingLayer a, AgingLayer b, float t) {
 vec3 layer_brdf(AgingLayer layer, vec3 n, vec3 h) {
     float normalization = (layer.shininess + 8.0) / (8.0 * PI);
     return layer.diffuse / PI + layer.specular * normalization * pow(max(dot(n, h), 0.0), layer.shininess);
+}
+
+// The layers' one lighting: the ambient light on ``albedo`` (dimmed by the
+// vertices' baked occlusion) and every light through the surface's BRDF,
+// the normal bent by ``bent`` (tangent space, along ``uv``'s frame).
+vec3 shade_layers(vec3 albedo, vec3 bent, vec2 uv) {
+    vec3 n_geometric = geometric_normal();
+    vec3 n = normalize(tangent_frame(n_geometric, uv) * bent);
+    vec3 v = towards_viewer(v_world);
+    vec3 ambient = albedo * ambient_diffuse(ambient_normal(n, n_geometric));
+    return ambient * v_occlusion + direct_light(v_world, n, n_geometric, v);
 }

@@ -8,9 +8,6 @@
 // highlight) and the revealed cracks' depth bends the normal by its slope
 // from the four neighbours (a dynamic bump whose growth is the reveal).
 // The layers are chosen first and lit once (aging/layers.glsl).
-#include "render/frame.glsl"
-#include "render/direct_light.glsl"
-#include "render/environment.glsl"
 #include "aging/reveal.glsl"
 #include "aging/layers.glsl"
 
@@ -62,13 +59,9 @@ float surface_prepare() {
 }
 
 vec3 surface_shade() {
-    vec3 n_geometric = geometric_normal();
-    vec3 n = n_geometric;
 #ifdef HAS_CRACK_MAP
-    vec2 uv = slot_uv(CRACK_MAP_UV, u_crack_map_transform);
-    n = normalize(tangent_frame(n_geometric, uv) * g_bent);
+    return shade_layers(g_layer.diffuse, g_bent, slot_uv(CRACK_MAP_UV, u_crack_map_transform));
+#else
+    return shade_layers(g_layer.diffuse, g_bent, v_texcoord_0);
 #endif
-    vec3 v = towards_viewer(v_world);
-    vec3 ambient = g_layer.diffuse * ambient_diffuse(ambient_normal(n, n_geometric));
-    return ambient * v_occlusion + direct_light(v_world, n, n_geometric, v);
 }

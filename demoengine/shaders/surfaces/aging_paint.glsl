@@ -1,0 +1,85 @@
+#pragma once
+// Time Machine's paint: a colour-shifting lacquer (the faux BRDF,
+// lookup/faux_brdf.py: a (N.L, N.H) table of the reflected colour with the
+// highlight's intensity factored out, floor + (1 - floor) (N.H)^s computed
+// here), bleaching by oxidation (a velocity map grows the bleached colour
+// in), bubbling (a dynamic bump: bubble heights x growth x age, normals from
+// the neighbours at the pixel's mip level), and rust revealed where the age
+// passes a texel's light-rust time, deepening towards the deep-rust colour
+// by the rust interpolation (computed, or read from its baked table when
+// the rust_table slot is filled). Paint or rust is chosen first, then lit
+// once per light; the lacquer's term carries its own cosine (SURFACE_LIGHT).
+#define SURFACE_LIGHT
+#include "aging/reveal.glsl"
+#include "aging/layers.glsl"
+#include "aging/rust.glsl"
+#include "aging/dynamic_bump.glsl"
+
+#ifndef AGE_SPAN
+#define AGE_SPAN 60.0
+#endif
+
+vec3 g_paint;      // the paint's tint
+float g_bleached;  // how far oxidation has bleached it
+float g_rusted;    // 1 where rust has come
+AgingLayer g_rust;
+vec3 g_bubbled;    // the bubbles' tangent-space normal
+
+vec3 lacquer(float n_dot_l, float n_dot_h) {
+#ifdef HAS_PAINT_BRDF_MAP
+    vec2 cells = vec2(textureSize(u_paint_brdf_map, 0));  // samples at the ends' texel centres (lookup/tables.py)
+    vec3 colour = texture(u_paint_brdf_map, vec2(n_dot_l, n_dot_h) * (cells - 1.0) / cells + 0.5 / cells).rgb;
+    colour *= u_brdf_range;
+#else
+    vec3 colour = vec3(n_dot_l / PI);  // no table: Lambert
+#endif
+    return colour * (u_brdf_floor + (1.0 - u_brdf_floor) * pow(n_dot_h, u_brdf_shininess));
+}
+
+vec3 surface_light(vec3 n, vec3 l, vec3 v) {
+    vec3 h = normalize(l + v);
+    float n_dot_l = max(dot(n, l), 0.0);
+    float n_dot_h = max(dot(n, h), 0.0);
+    vec3 paint = mix(lacquer(n_dot_l, n_dot_h) * g_paint, u_bleach_color / PI * n_dot_l, g_bleached);
+    return mix(paint, layer_brdf(g_rust, n, h) * n_dot_l, g_rusted);
+}
+
+float surface_prepare() {
+    g_paint = u_paint_color * v_color.rgb;
+#ifdef HAS_PAINT_COLOR_MAP
+    g_paint *= texture(u_paint_color_map, slot_uv(PAINT_COLOR_MAP_UV, u_paint_color_map_transform)).rgb;
+#endif
+    float velocity = 1.0;
+#ifdef HAS_OXIDATION_MAP
+    velocity = texture(u_oxidation_map, slot_uv(OXIDATION_MAP_UV, u_oxidation_map_transform)).r;
+#endif
+    g_bleached = grown(u_age, u_bleach_rate * velocity);
+    g_rusted = 0.0;
+    float depth = 0.0;
+#ifdef HAS_RUST_MAP
+    vec2 reveal = texture(u_rust_map, slot_uv(RUST_MAP_UV, u_rust_map_transform)).rg * AGE_SPAN;
+    g_rusted = revealed(u_age, reveal.x);
+#ifdef HAS_RUST_TABLE
+    depth = rust_depth_table(u_rust_table, u_rust_coordinates, u_rust_range, u_age, reveal.x, reveal.y);
+#else
+    depth = rust_depth(u_age, reveal.x, reveal.y);
+#endif
+#endif
+    g_rust = AgingLayer(mix(u_light_rust_color, u_deep_rust_color, depth), u_rust_specular, u_rust_shininess);
+    g_bubbled = vec3(0.0, 0.0, 1.0);
+#ifdef HAS_BUBBLE_MAP
+    vec2 uv = slot_uv(BUBBLE_MAP_UV, u_bubble_map_transform);
+    float lod = textureQueryLod(u_bubble_map, uv).x;
+    g_bubbled = bump_normal(dynamic_bump_slope(u_bubble_map, uv, lod, u_age, u_bubble_scale));
+#endif
+    return 1.0;
+}
+
+vec3 surface_shade() {
+    vec3 albedo = mix(mix(g_paint * u_lacquer_albedo, u_bleach_color, g_bleached), g_rust.diffuse, g_rusted);
+#ifdef HAS_BUBBLE_MAP
+    return shade_layers(albedo, g_bubbled, slot_uv(BUBBLE_MAP_UV, u_bubble_map_transform));
+#else
+    return shade_layers(albedo, g_bubbled, v_texcoord_0);
+#endif
+}
