@@ -229,3 +229,79 @@ def test_the_ambient_light_sees_the_lacquers_albedo_and_the_colour_map(device, l
     doubled = draw_paint(device, lacquer_table, 0.0, ambient=sky, illuminance=0.0, color_map=grey,
                          lacquer_albedo=(0.6, 0.2, 0.4))
     np.testing.assert_allclose(doubled, 2 * image, rtol=1e-5)
+
+
+# -- chrome -----------------------------------------------------------------------------------------------------
+FACES_NEW = np.array([[1.0, 0.2, 0.2], [0.2, 1.0, 0.2], [1.5, 1.4, 1.3], [0.1, 0.1, 0.1], [0.2, 0.2, 1.0],
+                      [0.9, 0.9, 0.2]])  # +X, -X, +Y (straight up), -Y, +Z, -Z
+FACES_OLD = FACES_NEW[[1, 0, 3, 2, 5, 4]] * 0.5 + 0.1
+CHROME = {"chrome_color": (0.9, 0.85, 0.8), "chrome_shininess": 400.0, "old_reflection_age": 40.0,
+          "dust_color": (0.4, 0.35, 0.3), "dust_rate": 0.02, "rust_color": (0.45, 0.2, 0.08),
+          "rust_specular": (0.02, 0.015, 0.01), "rust_shininess": 6.0, "bump_scale": 0.0}
+
+
+def chrome_maps(seed: int = 12):
+    rng = np.random.default_rng(seed)
+    dust = rng.random((SIZE, SIZE)).astype(np.float32)
+    reveal = rng.random((SIZE, SIZE)).astype(np.float32)
+    height = (rng.random((SIZE, SIZE)) * (rng.random((SIZE, SIZE)) > 0.5)).astype(np.float32)
+    return dust, reveal, height
+
+
+def sky_cube(faces: np.ndarray) -> Texture:
+    """A 4 x 4 cube of one colour a face, its sky (+Y) ramped across so a bent reflection sees
+    another colour, but its centre (the four middle texels' mean, where a flat panel looks) the face's."""
+    data = np.broadcast_to(np.c_[faces, np.ones(6)][:, None, None, :], (6, 4, 4, 4)).astype(np.float32).copy()
+    data[2, :, :, :3] += (np.arange(4) - 1.5)[None, :, None] * 0.3
+    return Texture(data, kind="cube", colorspace="linear")
+
+
+def draw_chrome(device, age: float, illuminance: float = LIGHT, **params) -> np.ndarray:
+    dust, reveal, height = chrome_maps()
+    nearest = TextureSampler(filter="nearest", mipmaps=False, wrap_s="clamp", wrap_t="clamp")
+    textures = {"new_environment": TextureRef(sky_cube(FACES_NEW)), "old_environment": TextureRef(sky_cube(FACES_OLD)),
+                "dust_map": TextureRef(Texture(np.repeat(dust[..., None], 4, -1), colorspace="linear"), nearest),
+                "rust_map": TextureRef(Texture(np.stack([reveal, height, height, height], -1), colorspace="linear"),
+                                       nearest)}
+    floor = mesh_node("bumper", primitives.plane((2.0, 2.0)),
+                      Material("aging_chrome", {**CHROME, **params, "age": age}, textures))
+    sun = looking_at("sun", (10 * np.sin(TILT), 10 * np.cos(TILT), 0.0), (0.0, 0.0, 0.0), up=(0.0, 0.0, -1.0),
+                     light=Light("directional", intensity=illuminance))
+    camera = top_down_camera(1.0)
+    dark = AmbientOptions((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    return float_frame(device, View(Scene([floor, sun, camera]), camera, msaa=0, ambient=dark), (SIZE, SIZE))
+
+
+def expected_chrome(age: float, **params) -> tuple[np.ndarray, np.ndarray]:
+    p = {**CHROME, **params}
+    dust_map, reveal, _ = chrome_maps()
+    n_dot_l, n_dot_h = np.cos(TILT), np.cos(TILT / 2)
+    dust = np.clip(age * p["dust_rate"] * dust_map, 0, 1)[..., None]
+    chrome, b = np.asarray(p["chrome_color"]), p["chrome_shininess"]
+    lit = (np.asarray(p["dust_color"]) * dust / np.pi + chrome * (1 - dust) * (b + 8) / (8 * np.pi) * n_dot_h ** b)
+    blend = min(age / p["old_reflection_age"], 1.0)
+    seen = (1 - blend) * FACES_NEW[2] + blend * FACES_OLD[2]  # a flat panel seen from above reflects the sky
+    chrome_radiance = lit * n_dot_l * LIGHT + chrome * (1 - dust) * seen
+    rb = p["rust_shininess"]
+    rust = (np.asarray(p["rust_color"]) / np.pi + np.asarray(p["rust_specular"]) * (rb + 8) / (8 * np.pi) *
+            n_dot_h ** rb) * n_dot_l * LIGHT
+    rusted = np.float32(age) > reveal * SPAN
+    return np.where(rusted[..., None], rust, chrome_radiance), rusted
+
+
+@pytest.mark.parametrize("age", [0.0, 20.0, 50.0])
+def test_chrome_reflects_new_then_old_dims_with_dust_and_rusts_as_numpy_says(device, age):
+    image = draw_chrome(device, age)
+    reference, rusted = expected_chrome(age)
+    np.testing.assert_allclose(image, reference, rtol=1e-3, atol=1e-5)
+    if age == 20.0:
+        assert 0.2 < rusted.mean() < 0.5
+
+
+def test_revealed_damage_bends_the_reflection(device):
+    """With the light off only the reflection is left: it changes beside revealed damage."""
+    still, bumped = draw_chrome(device, 30.0, 0.0), draw_chrome(device, 30.0, 0.0, bump_scale=0.01)
+    np.testing.assert_array_equal(draw_chrome(device, 0.0), draw_chrome(device, 0.0, bump_scale=0.01))
+    rusted = expected_chrome(30.0)[1]
+    changed = np.abs(bumped - still).max(axis=2) > 1e-3
+    assert changed[~rusted].mean() > 0.2  # the bright chrome beside revealed damage reflects other directions

@@ -78,3 +78,31 @@ AGING_PAINT = register_surface(Surface(
                           doc="r: the rust interpolation baked (lookup.rust_table); without it, computed")),
     base_color="paint_color", base_color_map="paint_color_map",
 ))
+
+AGING_CHROME = register_surface(Surface(
+    "aging_chrome", "surfaces/aging_chrome.glsl",
+    doc="Time Machine's chrome: reflections of a new and an old (blurred) environment blended by age, dust "
+        "fading them (a velocity map), rust revealed with the bumps and scratches that bend the reflection; the "
+        "layer chosen first, lit once.",
+    params=(
+        AGE,
+        Param("chrome_color", "color3", (0.9, 0.9, 0.92), range=(0.0, 1.0), doc="the chrome's reflectance"),
+        Param("chrome_shininess", "float", 400.0, range=(1.0, 4096.0), doc="the lights' highlight exponent b"),
+        Param("old_reflection_age", "float", 40.0, unit="years", range=(0.01, 1e3),
+              doc="the age at which the old environment has replaced the new in the reflection"),
+        Param("dust_color", "color3", (0.35, 0.33, 0.3), range=(0.0, 1.0), doc="the dust's albedo"),
+        Param("dust_rate", "float", 0.02, unit="1/years", range=(0.0, 10.0),
+              doc="how fast dust dims the reflection, per year; multiplies the dust map"),
+        Param("rust_color", "color3", (0.42, 0.2, 0.08), range=(0.0, 1.0), doc="the rust's albedo"),
+        Param("rust_specular", "color3", (0.02, 0.015, 0.01), range=(0.0, 1.0), doc="the rust's Ks"),
+        Param("rust_shininess", "float", 6.0, range=(1.0, 4096.0), doc="the rust's exponent b"),
+        Param("bump_scale", "float", 0.002, range=(0.0, 1.0),
+              doc="the damage's height in texture-coordinate units (its profile's 1)"),
+    ),
+    textures=(TextureSlot("new_environment", "cube", "linear", doc="the new chrome's reflection, linear radiance"),
+              TextureSlot("old_environment", "cube", "linear", doc="the old chrome's, blurred"),
+              TextureSlot("dust_map", "2d", "linear", doc="r: the dust's velocity (a share of dust_rate)"),
+              TextureSlot("rust_map", "2d", "linear",
+                          doc="r: a texel's rust reveal time over 60 years; g: the damage's height profile")),
+    base_color="chrome_color",
+))
