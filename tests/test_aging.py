@@ -37,6 +37,17 @@ def maps(seed: int = 3):
     return grain, fade, reveal, depth
 
 
+def lit_panel(device, material, *, tilt: float = 0.0, illuminance: float = LIGHT, ambient=None) -> np.ndarray:
+    """A 2 m panel drawn one texel a pixel by a top-down camera into a float target, lit by one sun
+    leaning ``tilt`` from straight down and by ``ambient`` (none unless given)."""
+    panel = mesh_node("panel", primitives.plane((2.0, 2.0)), material)
+    sun = looking_at("sun", (10 * np.sin(tilt), 10 * np.cos(tilt), 0.0), (0.0, 0.0, 0.0), up=(0.0, 0.0, -1.0),
+                     light=Light("directional", intensity=illuminance))
+    camera = top_down_camera(1.0)
+    sky = ambient or AmbientOptions((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    return float_frame(device, View(Scene([panel, sun, camera]), camera, msaa=0, ambient=sky), (SIZE, SIZE))
+
+
 def draw(device, age: float, **params) -> np.ndarray:
     grain, fade, reveal, depth = maps()
     nearest = TextureSampler(filter="nearest", mipmaps=False, wrap_s="clamp", wrap_t="clamp")
@@ -45,12 +56,7 @@ def draw(device, age: float, **params) -> np.ndarray:
         "grain_map": TextureRef(Texture(grain), nearest),
         "fade_map": TextureRef(Texture(np.repeat(fade[..., None], 4, -1), colorspace="linear"), nearest),
         "crack_map": TextureRef(Texture(crack, colorspace="linear"), nearest)})
-    floor = mesh_node("planks", primitives.plane((2.0, 2.0)), material)
-    sun = looking_at("sun", (0.0, 10.0, 0.0), (0.0, 0.0, 0.0), up=(0.0, 0.0, -1.0),
-                     light=Light("directional", intensity=LIGHT))
-    camera = top_down_camera(1.0)
-    dark = AmbientOptions((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
-    return float_frame(device, View(Scene([floor, sun, camera]), camera, msaa=0, ambient=dark), (SIZE, SIZE))
+    return lit_panel(device, material)
 
 
 def expected(age: float, **params) -> tuple[np.ndarray, np.ndarray]:
@@ -156,12 +162,8 @@ def draw_paint(device, faux, age: float, *, rust_table=None, ambient=None, illum
                                             TextureSampler(mipmaps=False, wrap_s="clamp", wrap_t="clamp"))
         (su, bu), (sv, bv) = rust_table.coordinates()
         values.update(rust_coordinates=(su, bu, sv, bv), rust_range=tuple(rust_table.value_range[:, 0]))
-    floor = mesh_node("panel", primitives.plane((2.0, 2.0)), Material("aging_paint", values, textures))
-    sun = looking_at("sun", (10 * np.sin(TILT), 10 * np.cos(TILT), 0.0), (0.0, 0.0, 0.0), up=(0.0, 0.0, -1.0),
-                     light=Light("directional", intensity=illuminance))
-    camera = top_down_camera(1.0)
-    sky = ambient or AmbientOptions((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
-    return float_frame(device, View(Scene([floor, sun, camera]), camera, msaa=0, ambient=sky), (SIZE, SIZE))
+    return lit_panel(device, Material("aging_paint", values, textures), tilt=TILT, illuminance=illuminance,
+                     ambient=ambient)
 
 
 def expected_paint(faux, age: float, **params) -> tuple[np.ndarray, np.ndarray]:
@@ -263,13 +265,8 @@ def draw_chrome(device, age: float, illuminance: float = LIGHT, **params) -> np.
                 "dust_map": TextureRef(Texture(np.repeat(dust[..., None], 4, -1), colorspace="linear"), nearest),
                 "rust_map": TextureRef(Texture(np.stack([reveal, height, height, height], -1), colorspace="linear"),
                                        nearest)}
-    floor = mesh_node("bumper", primitives.plane((2.0, 2.0)),
-                      Material("aging_chrome", {**CHROME, **params, "age": age}, textures))
-    sun = looking_at("sun", (10 * np.sin(TILT), 10 * np.cos(TILT), 0.0), (0.0, 0.0, 0.0), up=(0.0, 0.0, -1.0),
-                     light=Light("directional", intensity=illuminance))
-    camera = top_down_camera(1.0)
-    dark = AmbientOptions((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
-    return float_frame(device, View(Scene([floor, sun, camera]), camera, msaa=0, ambient=dark), (SIZE, SIZE))
+    return lit_panel(device, Material("aging_chrome", {**CHROME, **params, "age": age}, textures), tilt=TILT,
+                     illuminance=illuminance)
 
 
 def expected_chrome(age: float, **params) -> tuple[np.ndarray, np.ndarray]:

@@ -10,10 +10,6 @@
 #include "aging/reveal.glsl"
 #include "aging/layers.glsl"
 
-#ifndef AGE_SPAN
-#define AGE_SPAN 60.0
-#endif
-
 AgingLayer g_layer;
 float g_dust;
 float g_rusted;
@@ -22,14 +18,6 @@ vec3 g_bent;
 vec3 surface_brdf(vec3 n, vec3 l, vec3 v, vec3 h) {
     return layer_brdf(g_layer, n, h);
 }
-
-#ifdef HAS_RUST_MAP
-// A texel's revealed damage height: its profile once its rust has come, else 0.
-float damage_at(vec2 uv) {
-    vec2 texel = textureLod(u_rust_map, uv, 0.0).rg;
-    return texel.g * revealed(u_age, texel.r * AGE_SPAN);
-}
-#endif
 
 float surface_prepare() {
     float velocity = 1.0;
@@ -46,10 +34,7 @@ float surface_prepare() {
     if (g_rusted > 0.0) {
         g_layer = AgingLayer(u_rust_color, u_rust_specular, u_rust_shininess);
     }
-    vec2 step = 1.0 / vec2(textureSize(u_rust_map, 0));
-    vec2 slope = vec2(damage_at(uv + vec2(step.x, 0.0)) - damage_at(uv - vec2(step.x, 0.0)),
-                      damage_at(uv + vec2(0.0, step.y)) - damage_at(uv - vec2(0.0, step.y)));
-    g_bent = normalize(vec3(-slope * u_bump_scale / (2.0 * step), 1.0));  // damage stands out of the surface
+    g_bent = normalize(vec3(-revealed_slope(u_rust_map, uv, u_age) * u_bump_scale, 1.0));  // damage stands out
 #endif
     return 1.0;
 }

@@ -15,10 +15,6 @@
 #include "aging/rust.glsl"
 #include "aging/dynamic_bump.glsl"
 
-#ifndef AGE_SPAN
-#define AGE_SPAN 60.0
-#endif
-
 vec3 g_paint;      // the paint's tint
 float g_bleached;  // how far oxidation has bleached it
 float g_rusted;    // 1 where rust has come

@@ -11,24 +11,12 @@
 #include "aging/reveal.glsl"
 #include "aging/layers.glsl"
 
-#ifndef AGE_SPAN
-#define AGE_SPAN 60.0
-#endif
-
 AgingLayer g_layer;
 vec3 g_bent;  // the tangent-space normal the cracks make (0, 0, 1 where none)
 
 vec3 surface_brdf(vec3 n, vec3 l, vec3 v, vec3 h) {
     return layer_brdf(g_layer, n, h);
 }
-
-#ifdef HAS_CRACK_MAP
-// A texel's revealed crack depth: its profile once its reveal time has passed, else 0.
-float crack_depth_at(vec2 uv) {
-    vec2 texel = textureLod(u_crack_map, uv, 0.0).rg;
-    return texel.g * revealed(u_age, texel.r * AGE_SPAN);
-}
-#endif
 
 float surface_prepare() {
     vec3 grain = vec3(1.0);
@@ -46,14 +34,11 @@ float surface_prepare() {
     g_bent = vec3(0.0, 0.0, 1.0);
 #ifdef HAS_CRACK_MAP
     vec2 uv = slot_uv(CRACK_MAP_UV, u_crack_map_transform);
-    vec2 step = 1.0 / vec2(textureSize(u_crack_map, 0));
-    float cracked = crack_depth_at(uv);
+    float cracked = revealed_profile(u_crack_map, uv, u_age);
     if (cracked > 0.0) {
         g_layer = AgingLayer(g_layer.diffuse * (1.0 - u_crack_darkening * cracked), vec3(0.0), 1.0);
     }
-    vec2 slope = vec2(crack_depth_at(uv + vec2(step.x, 0.0)) - crack_depth_at(uv - vec2(step.x, 0.0)),
-                      crack_depth_at(uv + vec2(0.0, step.y)) - crack_depth_at(uv - vec2(0.0, step.y)));
-    g_bent = normalize(vec3(slope * u_crack_bump / (2.0 * step), 1.0));  // a crack is a dip
+    g_bent = normalize(vec3(revealed_slope(u_crack_map, uv, u_age) * u_crack_bump, 1.0));  // a crack is a dip
 #endif
     return 1.0;
 }
