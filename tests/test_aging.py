@@ -302,3 +302,58 @@ def test_revealed_damage_bends_the_reflection(device):
     rusted = expected_chrome(30.0)[1]
     changed = np.abs(bumped - still).max(axis=2) > 1e-3
     assert changed[~rusted].mean() > 0.2  # the bright chrome beside revealed damage reflects other directions
+
+
+# -- glass ------------------------------------------------------------------------------------------------------
+GLASS = {"interior_tint": (1.0, 0.9, 0.8), "glass_specular": (0.04, 0.04, 0.04), "glass_shininess": 800.0,
+         "fog_color": (0.6, 0.58, 0.55), "fog_rate": 0.02, "fog_blur": 6.0}
+
+
+def lamp_cube() -> np.ndarray:
+    """A 64-texel interior whose -Y face (seen straight down through the lens) has a bright spot in the
+    middle on dark: blurring it (coarser mip levels) dims the middle towards the face's mean."""
+    data = np.full((6, 64, 64, 4), 0.05, np.float32)
+    data[..., 3] = 1.0
+    y, x = np.mgrid[0:64, 0:64]
+    data[3, ..., :3] += (np.exp(-((x - 31.5) ** 2 + (y - 31.5) ** 2) / 40.0) * 3.0)[..., None]
+    return data
+
+
+def draw_glass(device, age: float, **params) -> np.ndarray:
+    fog = np.linspace(0.2, 1.0, SIZE * SIZE).reshape(SIZE, SIZE).astype(np.float32)
+    nearest = TextureSampler(filter="nearest", mipmaps=False, wrap_s="clamp", wrap_t="clamp")
+    textures = {"interior": TextureRef(Texture(lamp_cube(), kind="cube", colorspace="linear")),
+                "fog_map": TextureRef(Texture(np.repeat(fog[..., None], 4, -1), colorspace="linear"), nearest)}
+    return lit_panel(device, Material("aging_glass", {**GLASS, **params, "age": age}, textures), tilt=TILT)
+
+
+def interior_centre(lod: np.ndarray) -> np.ndarray:
+    """The -Y face's centre read at fractional mip levels, as the GPU's trilinear filter reads its box mips."""
+    face = lamp_cube()[3, ..., :3].astype(np.float64)
+    levels = [face]
+    while levels[-1].shape[0] > 1:
+        f = levels[-1]
+        levels.append((f[0::2, 0::2] + f[1::2, 0::2] + f[0::2, 1::2] + f[1::2, 1::2]) / 4)
+    centres = np.array([f[f.shape[0] // 2 - 1:f.shape[0] // 2 + 1, f.shape[1] // 2 - 1:f.shape[1] // 2 + 1]
+                        .mean(axis=(0, 1)) if f.shape[0] > 1 else f[0, 0] for f in levels])
+    lod = np.clip(lod, 0, len(levels) - 1)
+    low = np.minimum(np.floor(lod).astype(int), len(levels) - 2)
+    t = (lod - low)[..., None]
+    return (1 - t) * centres[low] + t * centres[low + 1]
+
+
+@pytest.mark.parametrize("age,blur", [(0.0, 6.0), (25.0, 6.0), (40.0, 6.0), (40.0, 0.0)])
+def test_the_lens_fogs_scattering_what_is_behind_it(device, age, blur):
+    """Seen straight down every pixel looks at the lamp's centre (the -Y face's) through the lens, at the
+    mip level its fog scatters it to; the fog's albedo and what is left of the highlight are lit once."""
+    image = draw_glass(device, age, fog_blur=blur)
+    fog = np.clip(age * GLASS["fog_rate"] * np.linspace(0.2, 1.0, SIZE * SIZE).reshape(SIZE, SIZE), 0, 1)
+    fog3 = fog[..., None]
+    n_dot_l, n_dot_h = np.cos(TILT), np.cos(TILT / 2)
+    b = np.exp2((1 - fog3) * np.log2(800.0) + fog3 * np.log2(80.0))
+    lit = (np.asarray(GLASS["fog_color"]) * fog3 / np.pi + np.asarray(GLASS["glass_specular"]) * (1 - fog3) *
+           (b + 8) / (8 * np.pi) * n_dot_h ** b) * n_dot_l * LIGHT
+    behind = interior_centre(fog * blur) * np.asarray(GLASS["interior_tint"]) * (1 - fog3)
+    np.testing.assert_allclose(image, lit + behind, rtol=0.01, atol=1e-4)
+    if age == 40.0 and blur > 0:
+        assert fog.max() > 0.75  # the most fogged part has lost the lamp

@@ -106,3 +106,24 @@ AGING_CHROME = register_surface(Surface(
                           doc="r: a texel's rust reveal time over 60 years; g: the damage's height profile")),
     base_color="chrome_color",
 ))
+
+AGING_GLASS = register_surface(Surface(
+    "aging_glass", "surfaces/aging_glass.glsl",
+    doc="Time Machine's headlight glass: the lamp behind it (an interior cube) scattered more and milked as the "
+        "lens fogs with the years (a velocity map), its highlight lost; lit once.",
+    params=(
+        AGE,
+        Param("interior_tint", "color3", (1.0, 1.0, 1.0), range=(0.0, 1e3),
+              doc="multiplies the interior cube's radiance (the lamp seen through a clear lens)"),
+        Param("glass_specular", "color3", (0.04, 0.04, 0.04), range=(0.0, 1.0), doc="the clear lens's Ks"),
+        Param("glass_shininess", "float", 800.0, range=(1.0, 4096.0), doc="the clear lens's exponent b"),
+        Param("fog_color", "color3", (0.62, 0.6, 0.55), range=(0.0, 1.0), doc="the fogged lens's albedo"),
+        Param("fog_rate", "float", 0.02, unit="1/years", range=(0.0, 10.0),
+              doc="how fast the lens fogs, per year; multiplies the fog map"),
+        Param("fog_blur", "float", 6.0, range=(0.0, 16.0),
+              doc="how many mip levels of the interior a fully fogged lens scatters it over"),
+    ),
+    textures=(TextureSlot("interior", "cube", "linear", doc="what is behind the lens, linear radiance"),
+              TextureSlot("fog_map", "2d", "linear", doc="r: the fogging's velocity (a share of fog_rate)")),
+    base_color="fog_color",
+))

@@ -29,6 +29,15 @@ vec3 layer_brdf(AgingLayer layer, vec3 n, vec3 h) {
     return layer.diffuse / PI + layer.specular * normalization * pow(max(dot(n, h), 0.0), layer.shininess);
 }
 
+// The layer a pixel chose (its surface_prepare sets it): the BRDF every light
+// sees, unless the surface lights itself (SURFACE_LIGHT, as the paint does).
+AgingLayer g_layer;
+#ifndef SURFACE_LIGHT
+vec3 surface_brdf(vec3 n, vec3 l, vec3 v, vec3 h) {
+    return layer_brdf(g_layer, n, h);
+}
+#endif
+
 // The layers' one lighting: the ambient light on ``albedo`` (dimmed by the
 // vertices' baked occlusion) and every light through the surface's BRDF,
 // the normal bent by ``bent`` (tangent space, along ``uv``'s frame).

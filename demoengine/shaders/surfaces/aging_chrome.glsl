@@ -10,14 +10,9 @@
 #include "aging/reveal.glsl"
 #include "aging/layers.glsl"
 
-AgingLayer g_layer;
 float g_dust;
 float g_rusted;
 vec3 g_bent;
-
-vec3 surface_brdf(vec3 n, vec3 l, vec3 v, vec3 h) {
-    return layer_brdf(g_layer, n, h);
-}
 
 float surface_prepare() {
     float velocity = 1.0;

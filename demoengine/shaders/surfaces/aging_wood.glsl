@@ -11,12 +11,7 @@
 #include "aging/reveal.glsl"
 #include "aging/layers.glsl"
 
-AgingLayer g_layer;
 vec3 g_bent;  // the tangent-space normal the cracks make (0, 0, 1 where none)
-
-vec3 surface_brdf(vec3 n, vec3 l, vec3 v, vec3 h) {
-    return layer_brdf(g_layer, n, h);
-}
 
 float surface_prepare() {
     vec3 grain = vec3(1.0);
