@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 
+from demoengine.errors import ConfigError
 from demoengine.geometry import primitives, transforms
 from demoengine.render import AmbientOptions, Renderer, ShadowOptions, View
 from demoengine.scene import Light, Material, Scene, ShadowSettings, Texture, TextureRef, TextureSampler
@@ -158,3 +159,44 @@ def test_a_spot_lights_shadow_map_ends_at_its_range(renderer):
         far = light_range if light_range is not None else farthest
         ndc = job.matrix @ np.array([0.0, 6.0 - far, 0.0, 1.0])
         assert ndc[2] / ndc[3] == pytest.approx(1.0, abs=1e-6), light_range
+
+
+def test_a_spot_lights_mask_is_projected_through_its_cone_and_kept_in_a_file(device, tmp_path):
+    """A 4 x 4 mask of 1 and 0.25 (in 8 bits) on a spot light straight down: the floor's
+    radiance over the unmasked light's is the mask, cell by cell, where a
+    cone of half-angle a from height h lands (floor point (x, z) sees the
+    mask at 0.5 + 0.5 (x, z) / (h tan a): the top-down image and the mask
+    line up); the file keeps the mask."""
+    from demoengine.io import load, save
+    from scenes import float_frame
+    height, angle, size = 3.0, np.radians(40.0), 60  # 15 pixels a mask texel: a pixel centre on each texel's
+    reach = height * np.tan(angle)
+    cells = np.where(np.indices((4, 4)).sum(axis=0) % 2 == 0, 255, 64).astype(np.uint8)  # 8 bits: a file keeps it
+    mask = TextureRef(Texture(np.repeat(cells[..., None], 4, axis=-1), colorspace="linear"))
+
+    def scene_with(with_mask: bool) -> tuple[Scene, object]:
+        spot = placed("spot", (0.0, height, 0.0), (0.0, 0.0, 0.0), up=(0.0, 0.0, -1.0),
+                      light=Light("spot", intensity=20.0, outer_cone_angle=angle, inner_cone_angle=angle * 0.999,
+                                  mask=mask if with_mask else None))
+        camera = top_down_camera(reach)
+        floor = mesh_node("floor", primitives.plane((4 * reach, 4 * reach)),
+                          Material("blinn_phong", {"diffuse": (1.0, 1.0, 1.0), "specular": (0.0, 0.0, 0.0)}))
+        return Scene([floor, spot, camera]), camera
+
+    dark = AmbientOptions((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    masked_scene, camera = scene_with(True)
+    masked = float_frame(device, View(masked_scene, camera, msaa=0, ambient=dark), (size, size))
+    plain_scene, plain_camera = scene_with(False)
+    plain = float_frame(device, View(plain_scene, plain_camera, msaa=0, ambient=dark), (size, size))
+    lit = plain[7::15, 7::15, 0]  # the pixels on the mask texels' centres
+    inside = lit > 1e-3  # the corner cells fall outside the cone
+    ratio = masked[7::15, 7::15, 0][inside] / lit[inside]
+    np.testing.assert_allclose(ratio, cells[inside] / 255.0, rtol=0.01)
+    assert inside.sum() >= 8
+    save(masked_scene, tmp_path / "masked.glb")
+    loaded = load(tmp_path / "masked.glb")
+    again = float_frame(device, View(loaded, loaded.find("top"), msaa=0, ambient=dark), (size, size))
+    np.testing.assert_allclose(again, masked, rtol=1e-5, atol=1e-7)
+    assert loaded.find("spot").light.mask.texture.colorspace == "linear"
+    with pytest.raises(ConfigError, match="mask"):
+        Light("directional", mask=mask)

@@ -14,7 +14,7 @@ SUPPORTED = frozenset({
     "KHR_lights_punctual", "KHR_texture_transform", "KHR_materials_emissive_strength", "KHR_animation_pointer",
     "KHR_node_visibility",
     "DEMOENGINE_surface", "DEMOENGINE_physical_camera", "DEMOENGINE_subdivision", "DEMOENGINE_baked_occlusion",
-    "DEMOENGINE_light_shadows", "DEMOENGINE_material_shadows", "DEMOENGINE_texture",
+    "DEMOENGINE_light_shadows", "DEMOENGINE_light_mask", "DEMOENGINE_material_shadows", "DEMOENGINE_texture",
 })
 
 #: The engine's own extensions; documented, with JSON schemas, in docs/scene-format.md.

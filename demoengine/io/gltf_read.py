@@ -500,6 +500,14 @@ class Reader:
         spot = doc.get(light, "spot", pointer, dict, {}) if kind == "spot" else {}
         shadows = doc.extensions(light, pointer).get("DEMOENGINE_light_shadows", {})
         sp = f"{pointer}/extensions/DEMOENGINE_light_shadows"
+        masked = doc.extensions(light, pointer).get("DEMOENGINE_light_mask")
+        mp = f"{pointer}/extensions/DEMOENGINE_light_mask"
+        mask = None
+        if masked is not None:
+            space = doc.get(masked, "colorSpace", mp, str, "srgb")
+            if space not in ("srgb", "linear"):
+                raise doc.error(f"{mp}/colorSpace", f"is {space!r}, not 'srgb' or 'linear'")
+            mask = self._texture_ref(doc.get(masked, "texture", mp, dict), f"{mp}/texture", space)
         return self._wrap(pointer, lambda: Light(
             kind, color=tuple(doc.numbers(light, "color", pointer, 3, [1.0, 1.0, 1.0])),
             intensity=doc.number(light, "intensity", pointer, 1.0), range=doc.number(light, "range", pointer, None),
@@ -508,7 +516,7 @@ class Reader:
             cast_shadows=doc.get(shadows, "castShadows", sp, bool, False),
             shadow=ShadowSettings(doc.integer(shadows, "mapSize", sp, 2048), doc.integer(shadows, "samples", sp, 8),
                                   doc.number(shadows, "radius", sp, 1.5), doc.number(shadows, "normalBias", sp, 1.0)),
-            name=str(light.get("name", "")), extras=doc.extras(light, pointer),
+            mask=mask, name=str(light.get("name", "")), extras=doc.extras(light, pointer),
             extensions=self._unknown_extensions(light, pointer)))
 
     # -- nodes and the node tree -------------------------------------------------------

@@ -383,12 +383,18 @@ class _Writer:
             if light.kind == "spot":
                 entry["spot"] = {"innerConeAngle": float(light.inner_cone_angle),
                                  "outerConeAngle": float(light.outer_cone_angle)}
+            extensions = {}
             if light.cast_shadows or light.shadow != ShadowSettings():
                 s = light.shadow
-                entry["extensions"] = {"DEMOENGINE_light_shadows": {
+                extensions["DEMOENGINE_light_shadows"] = {
                     "castShadows": bool(light.cast_shadows), "mapSize": int(s.map_size), "samples": int(s.samples),
-                    "radius": float(s.radius), "normalBias": float(s.normal_bias)}}
-                self.used.add("DEMOENGINE_light_shadows")
+                    "radius": float(s.radius), "normalBias": float(s.normal_bias)}
+            if light.mask is not None:
+                extensions["DEMOENGINE_light_mask"] = {"texture": self.texture_info(light.mask),
+                                                       "colorSpace": light.mask.texture.colorspace}
+            if extensions:
+                entry["extensions"] = extensions
+                self.used.update(extensions)
             if light.name:
                 entry["name"] = light.name
             self._extras(entry, light)

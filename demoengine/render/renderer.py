@@ -47,7 +47,7 @@ _CUBE = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)],
 SHADOW_POLYGON_OFFSET = (2.0, 4.0)
 #: The frame's sampler uniforms a colour program may read: shadow maps and the environment's maps
 #: (the lookup tables of render/tables.py come after them).
-FRAME_TEXTURES = ("u_shadow_maps", "u_env_specular", "u_env_irradiance", "u_env_hilight")
+FRAME_TEXTURES = ("u_shadow_maps", "u_light_masks", "u_env_specular", "u_env_irradiance", "u_env_hilight")
 #: The full-screen pass that lays weighted blended transparency over the frame.
 OIT_RESOLVE = "render/oit_resolve.frag.glsl"
 #: Accumulation targets kept, one per target drawn into (the frame's, and a post pass's redraws').
@@ -131,8 +131,8 @@ class Renderer:
         self.environments = EnvironmentCache(device)
         self.tables = LookupTables(device)
         self.subdivisions = SubdivisionDraws(device)
-        # Per draw list: (its grouping, {(pass kind, light kinds, shadows, sRGB, environment, GPU patches):
-        # _PassTables}).
+        # Per draw list: (its grouping, {(pass kind, light kinds, shadows, sRGB, environment, GPU patches,
+        # light masks): _PassTables}).
         self._tables: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
         self._params_for: tuple | None = None
         self._params_offsets = np.zeros(0, dtype=np.int64)
@@ -369,7 +369,8 @@ class Renderer:
             light = node.light
             light.validate()
             matrix = node.world_matrix.astype(np.float64)
-            entry = (light, matrix[:3, 3], -matrix[:3, 2] / np.linalg.norm(matrix[:3, 2]))
+            entry = (light, matrix[:3, 3], -matrix[:3, 2] / np.linalg.norm(matrix[:3, 2]),
+                     matrix[:3, 0] / np.linalg.norm(matrix[:3, 0]))
             if light.cast_shadows and view.shadows.enabled and caster_box is not None:
                 if len(jobs) == MAX_SHADOWS:
                     warnings.warn(f"more than {MAX_SHADOWS} lights cast shadows; light {node.name!r} "
@@ -380,7 +381,11 @@ class Renderer:
                     shadowed.append(entry)
                     continue
             plain.append(entry)
-        return shadowed + plain, jobs
+        ordered, slots = [], 0
+        for light, position, direction, right in shadowed + plain:  # masks take slots in the lights' order
+            ordered.append((light, position, direction, right, slots if light.mask is not None else -1))
+            slots += light.mask is not None
+        return ordered, jobs
 
     def _deformation(self, draw_list: DrawList) -> Deformation | None:
         """This frame's joint matrices (every skinned node's, in one texture)
@@ -497,6 +502,9 @@ class Renderer:
         environment = view.environment
         maps = self.environments.maps(environment) if environment is not None else None
         textures = {"u_shadow_maps": [job.map for job in frame.shadows]}
+        masked = [entry[0].mask for entry in frame.lights if entry[4] >= 0]
+        if masked:
+            textures["u_light_masks"] = [self.resources.texture(ref.texture) for ref in masked]
         if maps is not None:
             textures.update(self.environments.frame_textures(maps))
         self._lights_block.orphan()
@@ -549,11 +557,12 @@ class Renderer:
         draw_list = frame.draw_list
         frame_textures = frame_textures or {}
         shaded = kind in ("color", "oit")
-        lights = tuple(LIGHT_KIND_CODES[light.kind] for light, _, _ in frame.lights) if shaded else ()
+        lights = tuple(LIGHT_KIND_CODES[entry[0].kind] for entry in frame.lights) if shaded else ()
+        masks = len(frame_textures.get("u_light_masks", ())) if shaded else 0
         environment = shaded and "u_env_specular" in frame_textures
         tables = self._pass_tables(draw_list, kind, lights, len(frame_textures.get("u_shadow_maps", ())), srgb,
                                    environment, self.subdivisions.uses_gpu(frame.view.tessellation)
-                                   if frame.tessellated else True)
+                                   if frame.tessellated else True, masks)
         groups = draw_list.group_of[draws]
         order = draws[sort_draws(tables.pass_index[groups], tables.program_id[groups], groups, depth)]
         strides = tables.strides
@@ -675,22 +684,22 @@ class Renderer:
 
     # -- the renderer's tables per group ------------------------------------------------------
     def _pass_tables(self, draw_list: DrawList, kind: str, lights: tuple, shadows: int, srgb: bool,
-                     environment: bool = False, gpu_patches: bool = True) -> _PassTables:
+                     environment: bool = False, gpu_patches: bool = True, masks: int = 0) -> _PassTables:
         """The group states of a draw list for one kind of pass (made again when its groups are);
         ``gpu_patches``: subdivision surfaces are tessellated on the GPU (else drawn as the CPU's triangles)."""
         held = self._tables.get(draw_list)
         if held is None or held[0] != draw_list.grouping:
             held = self._tables[draw_list] = (draw_list.grouping, {})
-        key = (kind, lights, shadows, srgb, environment, gpu_patches)
+        key = (kind, lights, shadows, srgb, environment, gpu_patches, masks)
         tables = held[1].get(key)
         if tables is None:
-            states = [self._group_state(g, kind, lights, shadows, srgb, environment, gpu_patches)
+            states = [self._group_state(g, kind, lights, shadows, srgb, environment, gpu_patches, masks)
                       for g in draw_list.groups]
             tables = held[1][key] = _PassTables(states, draw_list, self.variants)
         return tables
 
     def _group_state(self, group, kind: str, lights: tuple, shadows: int, srgb: bool,
-                     environment: bool = False, gpu_patches: bool = True) -> _GroupState:
+                     environment: bool = False, gpu_patches: bool = True, masks: int = 0) -> _GroupState:
         material, primitive, surface, layout = group.material, group.primitive, group.surface, group.layout
         deform = _deform_axes(group)
         attributes = frozenset(a for a in primitive.attributes if a in ATTRIBUTE_DEFINES)
@@ -740,7 +749,8 @@ class Renderer:
             blended = material.alpha_mode == "blend"
             variant = Variant(kind, surface.name, attributes, layout.slot_count, tuple(textures),
                               material.alpha_mode, material.double_sided, lights if surface.lit else (),
-                              shadows if surface.lit else 0, environment=environment and surface.lit, **deform)
+                              shadows if surface.lit else 0, masks if surface.lit else 0,
+                              environment=environment and surface.lit, **deform)
             state = self._pipeline(cull="none" if material.double_sided else surface.cull,
                                    blend="weighted" if kind == "oit" else surface.blend if blended else "opaque",
                                    depth_write=surface.depth_write and not blended, depth_test=surface.depth_test,

@@ -13,6 +13,8 @@ import numpy as np
 MAX_LIGHTS = 8
 MAX_SHADOWS = 4
 
+#: Floats of one light in the Lights block: position and range, direction, colour, spot, mask.
+LIGHT_FLOATS = 20
 #: Each light kind's number in the LIGHT_KINDS define of a program variant.
 LIGHT_KIND_CODES = {"directional": 0, "point": 1, "spot": 2}
 
@@ -45,25 +47,28 @@ def spot_scale_offset(inner: float, outer: float) -> tuple[float, float]:
 
 def pack_lights(lights, shadows, environment: np.ndarray | None = None) -> bytes:
     """The ``Lights`` block. ``lights``: (Light, world position, direction the
-    light travels) for up to MAX_LIGHTS lights, those with shadow maps first;
-    ``shadows``: (world-to-shadow-clip matrix, Light, normal offset) of each
-    shadowed light, in the same order, up to MAX_SHADOWS; ``environment``:
-    the 40 floats of :func:`~demoengine.render.environment.pack_environment`
-    (zeros without one). The lights' kinds are compiled into the program
-    (LIGHT_KIND_CODES)."""
-    environment_start = 16 * MAX_LIGHTS + 16 * MAX_SHADOWS + 4 * MAX_SHADOWS
+    light travels, world right (its node's +X), mask slot or -1) for up to
+    MAX_LIGHTS lights, those with shadow maps first; ``shadows``: (world-to-shadow-clip matrix, Light,
+    normal offset) of each shadowed light, in the same order, up to
+    MAX_SHADOWS; ``environment``: the 40 floats of
+    :func:`~demoengine.render.environment.pack_environment` (zeros without
+    one). The lights' kinds are compiled into the program (LIGHT_KIND_CODES)."""
+    environment_start = LIGHT_FLOATS * MAX_LIGHTS + 16 * MAX_SHADOWS + 4 * MAX_SHADOWS
     data = np.zeros(environment_start + 40, dtype=np.float32)
     if environment is not None:
         data[environment_start:] = environment
-    for i, (light, position, direction) in enumerate(lights):
-        base = 16 * i
+    for i, (light, position, direction, right, mask) in enumerate(lights):
+        base = LIGHT_FLOATS * i
         data[base:base + 3] = position
         data[base + 3] = light.range or 0.0
         data[base + 4:base + 7] = direction
         data[base + 8:base + 11] = np.asarray(light.color, dtype=np.float32) * light.intensity
         if light.kind == "spot":
             data[base + 12:base + 14] = spot_scale_offset(light.inner_cone_angle, light.outer_cone_angle)
-    matrices = 16 * MAX_LIGHTS
+            data[base + 14] = math.tan(light.outer_cone_angle)
+        data[base + 16:base + 19] = right
+        data[base + 19] = mask
+    matrices = LIGHT_FLOATS * MAX_LIGHTS
     params = matrices + 16 * MAX_SHADOWS
     for i, (matrix, light, normal_offset) in enumerate(shadows):
         data[matrices + 16 * i:matrices + 16 * (i + 1)] = _column_major(matrix)

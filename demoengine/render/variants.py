@@ -57,6 +57,7 @@ class Variant:
     double_sided: bool = False
     lights: tuple = ()  # each light's kind code (render/uniforms.LIGHT_KIND_CODES), shadowed ones first
     shadows: int = 0
+    masks: int = 0  # spot lights carrying a projected mask
     morph_targets: int = 0  # targets the Deform block holds (0: no morphing)
     morph_attributes: tuple = ()  # what the targets move, in layer order: POSITION, NORMAL, TANGENT
     skin_influences: int = 0  # joints per vertex: 0, 4 or 8
@@ -85,6 +86,7 @@ class Variant:
         defines["LIGHT_COUNT"] = len(self.lights) or None
         defines["LIGHT_KINDS"] = ",".join(map(str, self.lights)) or None
         defines["SHADOW_COUNT"] = self.shadows or None
+        defines["MASK_COUNT"] = self.masks or None
         defines["MORPH_TARGETS"] = self.morph_targets or None
         if self.morph_targets:
             defines["MORPH_LAYERS"] = len(self.morph_attributes)

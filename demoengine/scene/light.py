@@ -43,7 +43,10 @@ class Light:
     ``color`` is linear RGB. ``range`` (metres, None: infinite) is where a
     point or spot light's influence ends. Spot cones are half-angles in
     radians, ``0 <= inner < outer <= pi/2``. Directional and spot lights can
-    cast shadows.
+    cast shadows. A spot light's ``mask`` (a TextureRef of a 2D texture)
+    is projected through its cone, multiplying its light: the image as the
+    light sees it looking down its -Z, its top towards the node's +Y, its
+    edges at the outer cone (Time Machine's spotlight mask).
     """
 
     kind: str = param_field("enum", "directional", choices=LIGHT_KINDS, animatable=False)
@@ -55,6 +58,7 @@ class Light:
     outer_cone_angle: float = param_field("float", math.pi / 4.0, unit="rad", range=(0.0, math.pi / 2))
     cast_shadows: bool = param_field("bool", False, animatable=False)
     shadow: ShadowSettings = field(default_factory=ShadowSettings)
+    mask: object = None  # a TextureRef projected through a spot light's cone, or None
     name: str = ""
     extras: dict = field(default_factory=dict)
     extensions: dict = field(default_factory=dict)
@@ -69,6 +73,10 @@ class Light:
         if not self.inner_cone_angle < self.outer_cone_angle:
             raise ConfigError(f"spot cone angles inner {self.inner_cone_angle} and outer "
                               f"{self.outer_cone_angle} need 0 <= inner < outer <= pi/2", where=where)
+        if self.mask is not None and (self.kind != "spot" or getattr(self.mask, "texture", None) is None
+                                      or self.mask.texture.kind != "2d"):
+            raise ConfigError("a light's mask is a TextureRef of a 2D texture, projected through a spot light's "
+                              "cone", where=where, hint="give a spot light TextureRef(Texture(image)), or no mask")
         if self.cast_shadows and self.kind == "point":
             raise ConfigError("point lights cannot cast shadows yet (they need cube shadow maps)", where=where,
                               hint="use a spot light, or set cast_shadows=False")

@@ -5,7 +5,8 @@
 // variant's, so each light's code is only its kind's (a software
 // rasterizer runs both sides of a branch) and with no shadows the
 // filtering code is not compiled at all. Lights that cast shadows come
-// first: light i has shadow map i when i < SHADOW_COUNT.
+// first: light i has shadow map i when i < SHADOW_COUNT. MASK_COUNT spot
+// lights carry a projected mask (their mask.w its slot in u_light_masks).
 #include "lib/shadow.glsl"
 
 #define MAX_LIGHTS 8
@@ -16,6 +17,9 @@
 #ifndef SHADOW_COUNT
 #define SHADOW_COUNT 0
 #endif
+#ifndef MASK_COUNT
+#define MASK_COUNT 0
+#endif
 #if LIGHT_COUNT > 0
 const int LIGHT_KIND[LIGHT_COUNT] = int[LIGHT_COUNT](LIGHT_KINDS);
 #endif
@@ -24,7 +28,8 @@ struct Light {
     vec4 position_range;   // xyz: world position; w: range (0: infinite)
     vec4 direction;        // xyz: direction the light travels
     vec4 color;            // rgb: colour * intensity (lux or candela)
-    vec4 spot;             // x, y: cone scale and offset
+    vec4 spot;             // x, y: cone scale and offset; z: tan of the outer cone
+    vec4 mask;             // xyz: the light's right (its node's +X); w: its mask's slot, or -1
 };
 
 layout(std140) uniform Lights {
@@ -37,6 +42,19 @@ layout(std140) uniform Lights {
 
 #if SHADOW_COUNT > 0
 uniform sampler2DShadow u_shadow_maps[SHADOW_COUNT];
+#endif
+#if MASK_COUNT > 0
+uniform sampler2D u_light_masks[MASK_COUNT];
+
+// A spot light's mask where the ray from it along ``outward`` lands: the image as
+// the light sees it down its axis, its top towards the light's up, its edges at the outer cone.
+vec3 light_mask(Light light, vec3 outward) {
+    vec3 axis = light.direction.xyz, right = light.mask.xyz;
+    vec3 up = cross(-axis, right);
+    float along = max(dot(outward, axis), 1e-6) * light.spot.z;
+    vec2 uv = vec2(0.5 + 0.5 * dot(outward, right) / along, 0.5 - 0.5 * dot(outward, up) / along);
+    return textureLod(u_light_masks[int(light.mask.w)], uv, 0.0).rgb;  // level 0: the loop's branches leave no derivatives
+}
 #endif
 
 #if LIGHT_COUNT > 0
@@ -58,12 +76,18 @@ vec3 light_illuminance(int i, vec3 p, out vec3 l) {
         float ratio = d2 / (range * range);
         attenuation *= clamp(1.0 - ratio * ratio, 0.0, 1.0);
     }
+    vec3 color = light.color.rgb;
     if (kind == 2) {
         float cd = dot(light.direction.xyz, -l);
         float spot = clamp(cd * light.spot.x + light.spot.y, 0.0, 1.0);
         attenuation *= spot * spot;
+#if MASK_COUNT > 0
+        if (light.mask.w >= 0.0) {
+            color *= light_mask(light, -l);
+        }
+#endif
     }
-    return light.color.rgb * attenuation;
+    return color * attenuation;
 }
 #endif
 
