@@ -39,6 +39,9 @@ demo: $(VENV)/.installed-core
 		$(BIN)/demoengine render ogre --time $$t --option wireframe=inset -o $(OUT)/ogre-$$t.png --size 960x540 \
 			|| exit 1; \
 	done
+	for t in 0 4 8 12; do \
+		$(BIN)/demoengine render timemachine --time $$t -o $(OUT)/timemachine-$$t.png --size 960x540 || exit 1; \
+	done
 	$(BIN)/python -m demoengine.demos.tentacle $(OUT)/tentacle.glb
 	for t in 0.6 2.2; do \
 		$(BIN)/demoengine render $(OUT)/tentacle.glb --time $$t -o $(OUT)/tentacle-$$t.png --size 480x480 || exit 1; \

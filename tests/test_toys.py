@@ -134,9 +134,9 @@ def test_every_dof_technique_renders_the_toys(device):
 
 
 def test_the_demos_are_registered_by_name(device):
-    assert set(DEMOS) == {"check", "toys", "dawn", "ogre"}
+    assert set(DEMOS) == {"check", "toys", "dawn", "ogre", "timemachine"}
     with pytest.raises(ConfigError, match="no demo"):
-        get_demo("timemachine", device)
+        get_demo("doom", device)
     with pytest.raises(ConfigError, match="has no option 'skin'"):
         get_demo("toys", device, {"skin": "modern"})
 

@@ -7,11 +7,12 @@ from .base import Demo
 from .check import CheckDemo
 from .dawn import DawnDemo
 from .ogre import OgreDemo
+from .timemachine import TimeMachineDemo
 from .toys import ToysDemo
 
 #: Demos by command-line name.
 DEMOS: dict[str, type[Demo]] = {CheckDemo.name: CheckDemo, ToysDemo.name: ToysDemo, DawnDemo.name: DawnDemo,
-                                 OgreDemo.name: OgreDemo}
+                                 OgreDemo.name: OgreDemo, TimeMachineDemo.name: TimeMachineDemo}
 
 
 def get_demo(name: str, device, options: dict | None = None) -> Demo:
@@ -30,4 +31,4 @@ def get_demo(name: str, device, options: dict | None = None) -> Demo:
     return demo(device, **checked)
 
 
-__all__ = ["DEMOS", "CheckDemo", "DawnDemo", "Demo", "OgreDemo", "ToysDemo", "get_demo"]
+__all__ = ["DEMOS", "CheckDemo", "DawnDemo", "Demo", "OgreDemo", "TimeMachineDemo", "ToysDemo", "get_demo"]

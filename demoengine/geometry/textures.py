@@ -32,6 +32,11 @@ def _smooth_noise(shape: tuple[int, int], cells: tuple[int, int], rng: np.random
     return np.clip(big[r0:r0 + shape[0], c0:c0 + shape[1]], 0, 1)
 
 
+def value_noise(shape: tuple[int, int], cells: tuple[int, int], seed: int) -> np.ndarray:
+    """Smooth value noise in [0, 1] of ``shape`` (rows, columns) over a grid of ``cells``, tiling."""
+    return _smooth_noise(tuple(shape), tuple(cells), np.random.default_rng(seed))
+
+
 def wood_planks(size: int = 512, planks: int = 4, seed: int = 1) -> np.ndarray:
     """A (size, size, 4) uint8 sRGB texture of floor planks running along u:
     growth rings stretched along the grain and bent by noise, each plank its

@@ -1,0 +1,121 @@
+"""The Time Machine demo: a pickup truck aging from new to about sixty
+years old (``age`` = 60 x t / duration, every aging material's one animated
+input): its paint's lacquer shifts colour, bleaches, bubbles and rusts; the
+bed's planks fade and crack; the chrome dims with dust, rusts and comes to
+reflect an older, blurred world; the headlights fog. A slow orbit under a
+spotlight with soft shadows and a projected mask. ``view_at(t)`` is a pure
+function of time."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+
+from ..geometry import primitives, transforms
+from ..geometry.textures import value_noise
+from ..render import AmbientOptions, View
+from ..scene import Camera, Light, Material, Mesh, Node, Scene, Texture, TextureRef, TextureSampler
+from . import timemachine_truck as truck
+from .base import Demo
+from .content import looking_at, primitive_of
+
+DURATION = 12.0
+CLAMP = TextureSampler(wrap_s="clamp", wrap_t="clamp")
+
+
+def age_at(time: float) -> float:
+    """The truck's age in years at demo time ``time``."""
+    return truck.YEARS * min(max(time / DURATION, 0.0), 1.0)
+
+
+def _map(array: np.ndarray, *, srgb: bool = False) -> Texture:
+    """A [0, 1] map as an 8-bit texture (RGBA; one channel spread to all)."""
+    data = np.asarray(array, np.float64)
+    if data.ndim == 2:
+        data = np.repeat(data[..., None], 4, axis=-1)
+    return Texture((np.clip(data, 0, 1) * 255 + 0.5).astype(np.uint8), colorspace="srgb" if srgb else "linear")
+
+
+class TimeMachineDemo(Demo):
+    """The aging truck."""
+
+    name = "timemachine"
+    duration = DURATION
+
+    def __init__(self, device):
+        self.scene = Scene(name="timemachine")
+        self.materials = self._materials()
+        body = self.scene.add(Node("truck"))
+        for part in truck.parts():
+            material = self.materials[part.material]
+            body.add(Node(part.name, matrix=part.matrix.astype(np.float32),
+                          mesh=Mesh([primitive_of(part.mesh, material)])))
+        ground = Material("pbr", {"base_color": (0.3, 0.29, 0.27, 1.0), "metallic": 0.0, "roughness": 0.9},
+                          name="ground")
+        self.scene.add(Node("ground", mesh=Mesh([primitive_of(primitives.plane((30.0, 30.0)), ground)])))
+        self.scene.add(looking_at("spot", (3.5, 7.0, 4.5), (0.0, 0.8, -0.3), light=Light(
+            "spot", intensity=260.0, color=(1.0, 0.95, 0.85), outer_cone_angle=math.radians(34),
+            inner_cone_angle=math.radians(22), cast_shadows=True, mask=TextureRef(self._spot_mask(), CLAMP))))
+        self.scene.add(looking_at("fill", (-5.0, 4.0, -3.0), (0.0, 0.8, 0.0),
+                                  light=Light("directional", intensity=0.35, color=(0.6, 0.7, 0.9))))
+        self.camera = self.scene.add(Node("camera", camera=Camera(fov_y=math.radians(35.0), near=0.1, far=80.0)))
+        self.view = View(self.scene, self.camera, background=(0.03, 0.035, 0.045),
+                         ambient=AmbientOptions((0.08, 0.09, 0.11), (0.04, 0.035, 0.03)))
+
+    @staticmethod
+    def _spot_mask() -> Texture:
+        """The spotlight's gobo: a soft disc broken by leaves' shadows."""
+        size = 128
+        v, u = np.mgrid[0:size, 0:size] / (size - 1) * 2 - 1
+        disc = np.clip(1.2 - np.hypot(u, v) * 1.1, 0, 1)
+        leaves = 0.55 + 0.45 * np.clip(value_noise((size, size), (6, 6), 61) * 1.6 - 0.3, 0, 1)
+        return _map(np.repeat((disc * leaves)[..., None], 3, axis=-1), srgb=True)
+
+    @staticmethod
+    def _materials() -> dict[str, Material]:
+        paint, wood, chrome, glass = truck.paint_maps(), truck.wood_maps(), truck.chrome_maps(), truck.glass_maps()
+        brdf, rust = paint["brdf"], paint["rust_table"]
+        (su, bu), (sv, bv) = rust.coordinates()
+        materials = {
+            "paint": Material("aging_paint", {
+                "paint_color": (0.35, 0.55, 0.9), "lacquer_albedo": (0.1, 0.17, 0.3),
+                "brdf_range": tuple(float(x) for x in brdf.table.value_range[1]), "brdf_shininess": brdf.shininess,
+                "brdf_floor": brdf.floor, "bleach_rate": 0.012, "bubble_scale": 0.00004,
+                "rust_coordinates": (su, bu, sv, bv), "rust_range": tuple(float(x) for x in rust.value_range[:, 0])},
+                {"paint_brdf_map": TextureRef(Texture(brdf.table.stored, colorspace="linear"), CLAMP),
+                 "oxidation_map": TextureRef(_map(paint["oxidation"])),
+                 "bubble_map": TextureRef(_map(paint["bubbles"])),
+                 "rust_map": TextureRef(_map(paint["rust"])),
+                 "rust_table": TextureRef(Texture(np.repeat(rust.stored, 3, -1), colorspace="linear"), CLAMP)},
+                name="truck-paint"),
+            "wood": Material("aging_wood", {"color": (1.0, 1.0, 1.0), "crack_bump": 0.004},
+                             {"grain_map": TextureRef(Texture(wood["grain"])),
+                              "fade_map": TextureRef(_map(wood["fade"])),
+                              "crack_map": TextureRef(_map(wood["cracks"]))}, name="truck-wood"),
+            "chrome": Material("aging_chrome", {"dust_rate": 0.015},
+                               {"new_environment": TextureRef(Texture(chrome["new"], kind="cube", colorspace="linear")),
+                                "old_environment": TextureRef(Texture(chrome["old"], kind="cube", colorspace="linear")),
+                                "dust_map": TextureRef(_map(chrome["dust"])),
+                                "rust_map": TextureRef(_map(chrome["rust"]))}, name="truck-chrome"),
+            "glass": Material("aging_glass", {"fog_rate": 0.018},
+                              {"interior": TextureRef(Texture(glass["interior"], kind="cube", colorspace="linear")),
+                               "fog_map": TextureRef(_map(glass["fog"]))}, name="truck-glass"),
+            "rubber": Material("pbr", {"base_color": (0.03, 0.03, 0.03, 1.0), "metallic": 0.0, "roughness": 0.8},
+                               name="truck-rubber"),
+        }
+        return materials
+
+    def camera_at(self, time: float) -> np.ndarray:
+        """A slow orbit, a quarter turn over the timeline."""
+        angle = math.radians(35.0) + 0.5 * math.pi * time / DURATION
+        eye = np.array([8.5 * math.sin(angle), 2.8, 8.5 * math.cos(angle)])
+        return np.linalg.inv(transforms.look_at(eye, (0.0, 1.0, -0.4)))
+
+    def view_at(self, time: float) -> View:
+        age = age_at(time)
+        for name in ("paint", "wood", "chrome", "glass"):
+            self.materials[name].params["age"] = age
+        self.camera.matrix = self.camera_at(time)
+        return replace(self.view, time=time)

@@ -1,0 +1,145 @@
+"""The Time Machine's pickup truck, built from procedural parts with texture
+coordinates (cab, hood, fenders and bed sides in paint; the bed's planks in
+wood; bumpers, grille and hubcaps in chrome; glass headlights; tyres), and
+every map its aging materials read, from fixed seeds: reveal maps from
+fractal noise weighted toward each panel's edges and its low side, where
+water stands; velocity maps; wood grain and its cracks; bubble heights;
+the two environments the chrome reflects; the lamp behind the headlights.
+Metres; +Y up, the truck facing +Z."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.ndimage import gaussian_filter, zoom
+
+from ..geometry import primitives, transforms
+from ..geometry.primitives import MeshData
+from ..geometry.textures import value_noise, wood_planks
+from ..lookup import faux_brdf, lacquer, rust_table
+from ..scene import Environment
+
+MAP_SIZE = 128
+YEARS = 60.0  # what a reveal map's 0..1 spans (shaders/aging/reveal.glsl's AGE_SPAN)
+
+
+@dataclass(frozen=True)
+class Part:
+    """One piece of the truck: its mesh, where it sits, and which material it wears."""
+
+    name: str
+    mesh: MeshData
+    matrix: np.ndarray
+    material: str  # paint, wood, chrome, glass or rubber
+
+
+def _at(x, y, z, rotation=None) -> np.ndarray:
+    matrix = transforms.translation((x, y, z))
+    return matrix if rotation is None else matrix @ rotation
+
+
+def parts() -> list[Part]:
+    """The truck's parts."""
+    on_side = transforms.rotation((0, 0, 1), np.pi / 2)  # a lathe's axis (+Y) along X
+    across = transforms.rotation((0, 0, 1), np.pi / 2)
+    found = [Part("cab", primitives.box((1.8, 1.3, 1.5)), _at(0.0, 1.5, -0.2), "paint"),
+             Part("hood", primitives.box((1.7, 0.6, 1.7)), _at(0.0, 1.1, 1.4), "paint"),
+             Part("grille", primitives.box((1.3, 0.45, 0.06)), _at(0.0, 1.08, 2.27), "chrome"),
+             Part("bed_left", primitives.box((0.08, 0.55, 2.3)), _at(0.86, 1.12, -2.15), "paint"),
+             Part("bed_right", primitives.box((0.08, 0.55, 2.3)), _at(-0.86, 1.12, -2.15), "paint"),
+             Part("tailgate", primitives.box((1.8, 0.55, 0.08)), _at(0.0, 1.12, -3.3), "paint"),
+             Part("front_bumper", primitives.cylinder(0.08, 1.95, 24), _at(0.0, 0.72, 2.35, across), "chrome"),
+             Part("rear_bumper", primitives.cylinder(0.08, 1.95, 24), _at(0.0, 0.72, -3.4, across), "chrome")]
+    for k, x in enumerate(np.linspace(-0.72, 0.72, 5)):
+        found.append(Part(f"plank{k}", primitives.box((0.34, 0.05, 2.3)), _at(float(x), 0.85, -2.15), "wood"))
+    tyre = primitives.lathe([(0.0, -0.14), (0.28, -0.14), (0.42, -0.12), (0.45, 0.0), (0.42, 0.12), (0.28, 0.14),
+                             (0.0, 0.14)], 32)
+    hubcap = primitives.lathe([(0.0, 0.0), (0.2, 0.0), (0.2, 0.0), (0.16, 0.04), (0.0, 0.06)], 24)
+    for side in (1.0, -1.0):
+        found.append(Part(f"headlight_{'L' if side > 0 else 'R'}", primitives.uv_sphere(0.13, 24, 12),
+                          _at(0.62 * side, 1.15, 2.2), "glass"))
+        for z in (1.45, -2.3):
+            found.append(Part(f"fender_{side:+.0f}_{z:+.1f}", primitives.box((0.3, 0.22, 1.1)),
+                              _at(0.85 * side, 0.9, z), "paint"))
+            found.append(Part(f"tyre_{side:+.0f}_{z:+.1f}", tyre, _at(0.82 * side, 0.45, z, on_side), "rubber"))
+            face = transforms.rotation((0, 0, 1), -np.pi / 2 * side)  # the cap's top outwards
+            found.append(Part(f"hubcap_{side:+.0f}_{z:+.1f}", hubcap, _at(0.97 * side, 0.45, z, face), "chrome"))
+    return found
+
+
+def _fractal(seed: int, size: int = MAP_SIZE) -> np.ndarray:
+    """Fractal value noise in [0, 1]: four octaves."""
+    total = sum(value_noise((size, size), (2 ** (k + 2), 2 ** (k + 2)), seed + k) / 2 ** k for k in range(4))
+    return (total - total.min()) / np.ptp(total)
+
+
+def _weathering(seed: int, size: int = MAP_SIZE) -> np.ndarray:
+    """Where weather comes first, 0..1 (1 first): each panel's edges and its low side (a box face's
+    texture runs down its height, so the low side is the bottom rows), broken up by noise."""
+    v, u = np.mgrid[0:size, 0:size] / (size - 1)
+    edges = 1.0 - np.minimum(np.minimum(u, 1 - u), np.minimum(v, 1 - v)) * 2
+    low = v
+    return np.clip(0.45 * edges ** 2 + 0.3 * low + 0.55 * _fractal(seed, size) - 0.15, 0.0, 1.0)
+
+
+def _reveal(first: np.ndarray, years_late: float = 0.0) -> np.ndarray:
+    """Reveal times over YEARS: the first places at about 8 years, the last never within 60."""
+    return np.clip((8.0 + (1.0 - first) * 70.0 + years_late) / YEARS, 0.0, 1.0)
+
+
+def paint_maps() -> dict:
+    """The paint's maps: the faux BRDF, the rust table, and oxidation, bubbles and rust as textures' arrays."""
+    weather = _weathering(11)
+    light = _reveal(weather)
+    deep = np.minimum(light + (6.0 + 14.0 * _fractal(17)) / YEARS, 1.0)
+    rng = np.random.default_rng(23)
+    bubbles = np.zeros((MAP_SIZE, MAP_SIZE))
+    bubbles[rng.integers(0, MAP_SIZE, 300), rng.integers(0, MAP_SIZE, 300)] = 1.0
+    bubbles = gaussian_filter(bubbles, 1.6, mode="wrap")
+    bubbles /= bubbles.max()
+    growth = np.clip(0.2 + weather, 0, 1)
+    return {"brdf": faux_brdf(lacquer()), "rust_table": rust_table(),
+            "oxidation": _fractal(29) * 0.7 + 0.3 * weather,
+            "bubbles": np.stack([bubbles, bubbles, bubbles, growth], -1),
+            "rust": np.stack([light, deep, np.zeros_like(light), np.ones_like(light)], -1)}
+
+
+def wood_maps() -> dict:
+    """The bed's maps: grain (sRGB), fading velocity, and cracks (reveal time, depth) along the grain."""
+    grain = wood_planks(MAP_SIZE * 2, 4, seed=3)
+    rng = np.random.default_rng(31)
+    cracks = np.zeros((MAP_SIZE, MAP_SIZE))
+    for _ in range(40):  # thin lines along the grain (u), each of its own length
+        row, start = rng.integers(0, MAP_SIZE), rng.integers(0, MAP_SIZE)
+        cracks[row, start:start + rng.integers(10, 60)] = 1.0
+    depth = np.clip(gaussian_filter(cracks, 0.7) * 3.0, 0, 1)
+    reveal = _reveal(_fractal(37) * 0.6 + 0.4 * depth, 6.0)
+    return {"grain": grain, "fade": 0.5 + 0.5 * _fractal(41),
+            "cracks": np.stack([reveal, depth, np.zeros_like(depth), np.ones_like(depth)], -1)}
+
+
+def chrome_maps() -> dict:
+    """The chrome's maps: the new and the old (blurred, dimmer, yellowed) studio it reflects, dust, rust."""
+    studio = Environment.procedural("studio", size=64).faces.astype(np.float32)
+    old = np.stack([zoom(zoom(face, (1 / 8, 1 / 8, 1), order=1), (8, 8, 1), order=1) for face in studio])
+    old = old * np.array([0.75, 0.68, 0.55], np.float32)
+    weather = _weathering(43)
+    damage = np.clip(gaussian_filter((np.random.default_rng(47).random((MAP_SIZE, MAP_SIZE)) > 0.985) * 1.0, 1.0)
+                     * 6.0, 0, 1)
+    reveal = _reveal(weather, 10.0)
+    return {"new": _with_alpha(studio), "old": _with_alpha(old), "dust": 0.4 + 0.6 * _fractal(53),
+            "rust": np.stack([reveal, damage, np.zeros_like(damage), np.ones_like(damage)], -1)}
+
+
+def glass_maps() -> dict:
+    """The headlights' maps: the lamp behind the lens (a warm reflector, brightest in its middle) and fogging."""
+    size = 32
+    v, u = np.mgrid[0:size, 0:size] / (size - 1) * 2 - 1
+    glow = np.exp(-(u * u + v * v) * 3.0)[..., None] * np.array([6.0, 5.4, 4.2]) + 0.15
+    lamp = np.repeat(glow[None].astype(np.float32), 6, axis=0)
+    return {"interior": _with_alpha(lamp), "fog": 0.5 + 0.5 * _fractal(59)}
+
+
+def _with_alpha(faces: np.ndarray) -> np.ndarray:
+    return np.concatenate([faces, np.ones(faces.shape[:-1] + (1,), np.float32)], axis=-1).astype(np.float32)

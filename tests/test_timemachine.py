@@ -1,0 +1,55 @@
+"""The Time Machine demo: the timeline drives every aging material's one
+input (age, 0 to 60 years), frames are a pure function of time, and the
+truck visibly ages: rust spreads over its paint as the reveal maps say."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from demoengine.demos import TimeMachineDemo
+from demoengine.demos import timemachine_truck as truck
+from demoengine.demos.timemachine import DURATION, age_at
+from demoengine.render import Renderer
+
+
+@pytest.fixture(scope="module")
+def demo(device):
+    built = TimeMachineDemo(device)
+    yield built
+    built.release()
+
+
+def test_the_timeline_drives_every_aging_material(demo):
+    assert age_at(0.0) == 0.0 and age_at(DURATION) == pytest.approx(60.0) and age_at(DURATION / 3) == \
+        pytest.approx(20.0)
+    demo.view_at(8.0)
+    ages = {name: demo.materials[name].params["age"] for name in ("paint", "wood", "chrome", "glass")}
+    assert all(age == pytest.approx(40.0) for age in ages.values())
+    assert {p.material for p in truck.parts()} == {"paint", "wood", "chrome", "glass", "rubber"}
+
+
+def test_the_reveal_maps_spread_rust_over_decades():
+    light = truck.paint_maps()["rust"][..., 0] * truck.YEARS
+    rusted = [float(np.mean(age > light)) for age in (0.0, 20.0, 40.0, 60.0)]
+    assert rusted[0] == 0.0 and rusted[1] < rusted[2] < rusted[3] and 0.05 < rusted[1] and rusted[3] > 0.6
+    weather = truck._weathering(11)
+    assert weather[-4:].mean() > weather[40:80, 40:80].mean()  # the low side and the edges weather first
+
+
+def test_frames_are_a_pure_function_of_time_and_the_truck_rusts(device, demo):
+    renderer = Renderer(device)
+    try:
+        young = demo.render(renderer, 0.5, (96, 54), msaa=0).astype(np.float64)
+        demo.render(renderer, 9.0, (96, 54), msaa=0)
+        again = demo.render(renderer, 0.5, (96, 54), msaa=0).astype(np.float64)
+        old = demo.render(renderer, 11.5, (96, 54), msaa=0).astype(np.float64)
+    finally:
+        renderer.release()
+    np.testing.assert_array_equal(young, again)
+    def warmth(image):  # red over blue where the colour is saturated: the paint, not the grey floor and sky
+        rgb = image[..., :3]
+        coloured = (rgb.max(-1) - rgb.min(-1)) > 25
+        assert coloured.sum() > 50
+        return float((rgb[..., 0] / np.maximum(rgb[..., 2], 1.0))[coloured].mean())
+    assert warmth(young) < 1.0 < 2.0 < warmth(old)  # from a blue lacquer to rust
