@@ -66,8 +66,29 @@ class SurfaceTables:
     texcoords: np.ndarray | None
 
 
+#: Every subdivision primitive's tables, by id: (weakref, what they were made from, SurfaceTables).
+_TABLES: dict[int, tuple] = {}
+
+
 def surface_tables(primitive) -> SurfaceTables:
-    """The tables of ``primitive``'s subdivision surface (its ``level`` is the isolation level)."""
+    """The tables of ``primitive``'s subdivision surface (its ``level`` is the
+    isolation level), made once and kept while the primitive lives, so every
+    renderer and a demo's bake share them. They read the surface's topology
+    and the texture coordinates alone (stencil weights do not depend on
+    positions), so other attributes may come and go."""
+    texcoords = "TEXCOORD_0" in primitive.attributes and primitive.attribute_version("TEXCOORD_0")
+    key = (id(primitive.subdivision), primitive.vertex_count, texcoords)
+    held = _TABLES.get(id(primitive))
+    if held is not None and held[0]() is primitive and held[1] == key:
+        return held[2]
+    if held is None:
+        weakref.finalize(primitive, _TABLES.pop, id(primitive), None)
+    tables = _build_tables(primitive)
+    _TABLES[id(primitive)] = (weakref.ref(primitive), key, tables)
+    return tables
+
+
+def _build_tables(primitive) -> SurfaceTables:
     mesh = control_mesh(primitive)
     table = build_patch_table(mesh, max(1, int(primitive.subdivision.level)))
     texcoords = primitive.attributes.get("TEXCOORD_0")
@@ -104,7 +125,6 @@ class SubdivisionDraws:
 
     def __init__(self, device):
         self.device = device
-        self._tables: dict[int, tuple] = {}  # id(primitive) -> (weakref, (version, subdivision), SurfaceTables)
         self._patches: dict[tuple, tuple] = {}  # (id(node), id(primitive)) -> (weakrefs, TessellatedPatches)
         caps = device.capabilities
         self.gpu_capable = bool(caps.tessellation and caps.compute)
@@ -118,19 +138,15 @@ class SubdivisionDraws:
         return options.method == "gpu" or (options.method == "auto" and self.gpu_capable)
 
     def tables(self, primitive) -> SurfaceTables:
-        """The primitive's tables, made again when its layout or subdivision changes."""
-        key = (primitive.version, id(primitive.subdivision))
-        held = self._tables.get(id(primitive))
-        if held is None or held[0]() is not primitive or held[1] != key:
-            dropped = sorted(set(primitive.attributes) - set(CARRIED) - {"NORMAL", "TANGENT", "JOINTS_0",
-                                                                         "WEIGHTS_0", "JOINTS_1", "WEIGHTS_1"})
-            if dropped and id(primitive) not in self._warned:
-                self._warned.add(id(primitive))
-                warnings.warn(f"primitive {primitive.name!r} is drawn as its subdivision surface, which carries "
-                              f"{list(CARRIED)} from its control vertices; {dropped} are not drawn", RenderWarning,
-                              stacklevel=5)
-            held = self._tables[id(primitive)] = (weakref.ref(primitive), key, surface_tables(primitive))
-        return held[2]
+        """The primitive's tables (``surface_tables``), saying once what its surface cannot carry."""
+        dropped = sorted(set(primitive.attributes) - set(CARRIED) - {"NORMAL", "TANGENT", "JOINTS_0", "WEIGHTS_0",
+                                                                     "JOINTS_1", "WEIGHTS_1"})
+        if dropped and id(primitive) not in self._warned:
+            self._warned.add(id(primitive))
+            warnings.warn(f"primitive {primitive.name!r} is drawn as its subdivision surface, which carries "
+                          f"{list(CARRIED)} from its control vertices; {dropped} are not drawn", RenderWarning,
+                          stacklevel=5)
+        return surface_tables(primitive)
 
     def prepare(self, view, draw_list, rows: np.ndarray, view_projection: np.ndarray, height: int
                 ) -> dict[int, TessellatedDraw]:
@@ -158,7 +174,7 @@ class SubdivisionDraws:
                 draws[int(draw_list.group_of[row])] = TessellatedDraw(patches, None,
                                                                       int(2 * (grid[:, 4] * grid[:, 5]).sum()))
             else:
-                result = tessellate(tessellation, values, levels)
+                result = tessellate(tessellation, values, levels, points)
                 draws[int(draw_list.group_of[row])] = TessellatedDraw(None, _mesh_of(result, tables, primitive),
                                                                       len(result.indices))
         return draws
@@ -178,15 +194,12 @@ class SubdivisionDraws:
         """Let go of what belonged to nodes and primitives that no longer exist."""
         for key in [k for k, (refs, _) in self._patches.items() if refs[0]() is None or refs[1]() is None]:
             self._patches.pop(key)[1].release()
-        for key in [k for k, held in self._tables.items() if held[0]() is None]:
-            del self._tables[key]
 
     def release(self) -> None:
         """Free every drawable's GPU patches."""
         for _, patches in self._patches.values():
             patches.release()
         self._patches.clear()
-        self._tables.clear()
 
 
 def _mesh_of(result, tables: SurfaceTables, primitive) -> Primitive:

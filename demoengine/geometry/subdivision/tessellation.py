@@ -398,10 +398,11 @@ def edge_vertices(tessellation: TessellationTable, sides: np.ndarray, steps: np.
     return key, patch, uv
 
 
-def tessellate(tessellation: TessellationTable, values: np.ndarray, levels: Levels) -> Tessellated:
+def tessellate(tessellation: TessellationTable, values: np.ndarray, levels: Levels, points=None) -> Tessellated:
     """The CPU tessellator: every patch cut as ``levels`` say
     (``TessellationTable.grid_levels``), as a triangle mesh over control
-    values ``values`` (V, C; position first). Inside, a patch is a grid of
+    values ``values`` (V, C; position first; ``points``: their patch points,
+    when already made). Inside, a patch is a grid of
     its inside levels;
     the grid's border vertices are moved onto their side's own vertices
     (the nearest of its cuts) and the triangles that collapse are dropped,
@@ -440,18 +441,19 @@ def tessellate(tessellation: TessellationTable, values: np.ndarray, levels: Leve
     keep = (triangles[:, 0] != triangles[:, 1]) & (triangles[:, 1] != triangles[:, 2]) & \
         (triangles[:, 0] != triangles[:, 2])
     patches, at = owner[first_of], uv[first_of]
-    evaluated, normals = evaluate_surface(tessellation.table, values, patches, at)
+    evaluated, normals = evaluate_surface(tessellation.table, values, patches, at, points)
     return Tessellated(patches, at, evaluated, normals, triangles[keep].astype(np.uint32),
                        np.concatenate([cell_patch, cell_patch])[keep], drawn[corners[keep]])
 
 
-def evaluate_surface(table: PatchTable, values: np.ndarray, patches: np.ndarray, uv: np.ndarray
+def evaluate_surface(table: PatchTable, values: np.ndarray, patches: np.ndarray, uv: np.ndarray, points=None
                      ) -> tuple[np.ndarray, np.ndarray]:
     """The limit surface of control values ``values`` (V, C; position first) at (u, v) of patches
-    ``patches`` (global indices): values (N, C) and unit normals (N, 3)."""
+    ``patches`` (global indices): values (N, C) and unit normals (N, 3) (``points``: the patch points
+    of ``values``, when already made)."""
     values = np.asarray(values, dtype=np.float64)
     regular = len(table.regular_faces)
-    points = table.control_points(values)
+    points = table.control_points(values) if points is None else points
     out = np.zeros((len(patches), values.shape[1]))
     normals = np.zeros((len(patches), 3))
     for is_regular, kind in ((True, "bspline"), (False, table.end_caps)):
