@@ -71,7 +71,7 @@ class TessellatedPatches:
                         Buffer(device, corners.astype(np.float32), label="patch-texcoords")]
         self._points: Buffer | None = None
         self._levels = Buffer(device, size=6 * 4 * tessellation.patch_count, dynamic=True, label="patch-levels")
-        self._array = None
+        self._arrays: dict[int, VertexArray] = {}  # by id(program): the passes' programs alternate every frame
         self._runs: list[tuple[int, int]] = []
 
     def update(self, values: np.ndarray, levels: Levels, points=None) -> None:
@@ -106,18 +106,20 @@ class TessellatedPatches:
         for binding, buffer in zip(BINDINGS, buffers):
             buffer._buffer.bind_to_storage_buffer(binding)
         program.set("u_regular_patches", len(self.tessellation.table.regular_faces))
-        if self._array is None or self._array.program is not program:
-            if self._array is not None:
-                self._array.release()
-            self._array = VertexArray(self.device, program, [])
+        array = self._arrays.get(id(program))
+        if array is None or array.program is not program:
+            if array is not None:
+                array.release()
+            array = self._arrays[id(program)] = VertexArray(self.device, program, [])
         for first, count in self._runs:
-            self._array.draw("patches", count=count, first=first, patch_vertices=1)
+            array.draw("patches", count=count, first=first, patch_vertices=1)
 
     def release(self) -> None:
         """Free the buffers."""
-        for buffer in (*self._static, self._levels, self._points, self._array):
-            if buffer is not None:
-                buffer.release()
+        for resource in (*self._static, self._levels, self._points, *self._arrays.values()):
+            if resource is not None:
+                resource.release()
+        self._arrays.clear()
 
 
 def capture_sides(device: Device, tessellation: TessellationTable, values: np.ndarray,
