@@ -15,28 +15,13 @@ from scipy.spatial import cKDTree
 
 from demoengine.demos.ogre_character import ogre_cage
 from demoengine.errors import ConfigError
-from demoengine.geometry.subdivision import ControlMesh, build_patch_table
+from demoengine.geometry.subdivision import build_patch_table
 from demoengine.geometry.subdivision.tessellation import (MAX_LEVEL, Levels, build_tessellation, edge_vertices,
                                                           evaluate_surface, owner_parameters, screen_error,
                                                           tessellate)
 from demoengine.geometry.transforms import look_at, perspective
-
-
-def prism(n: int) -> ControlMesh:
-    """A closed n-sided prism: two n-gon caps (their sub-faces and spokes), valence-n centres."""
-    angles = 2 * np.pi * np.arange(n) / n
-    top = np.stack([np.cos(angles), np.sin(angles), np.ones(n)], 1)
-    faces = [list(range(n))[::-1], list(range(n, 2 * n))] + [[i, (i + 1) % n, n + (i + 1) % n, n + i]
-                                                               for i in range(n)]
-    return ControlMesh([len(f) for f in faces], np.concatenate(faces), np.concatenate([top, top * [1, 1, -1]]))
-
-
-def open_sheet() -> ControlMesh:
-    """A bumpy 5 x 5 sheet with an open boundary."""
-    j, i = np.meshgrid(np.arange(6), np.arange(6))
-    positions = np.column_stack([j.ravel(), i.ravel(), 0.3 * np.sin(j.ravel()) * np.cos(i.ravel())]).astype(float)
-    a = (i[:-1, :-1] * 6 + j[:-1, :-1]).ravel()
-    return ControlMesh(np.full(len(a), 4), np.stack([a, a + 1, a + 7, a + 6], 1).ravel(), positions)
+from test_patches_gpu import open_sheet
+from test_subdivision import prism
 
 
 @functools.lru_cache(maxsize=None)

@@ -28,20 +28,10 @@ patch in int tcs_patch;
 #define MAX_TESS_LEVEL 64
 #endif
 
-out vec3 v_world;
-out vec3 v_normal;
-#ifdef HAS_TANGENT
-out vec4 v_tangent;
+#ifndef HAS_NORMAL
+#define HAS_NORMAL  // a limit surface always has its normal
 #endif
-#ifdef HAS_TEXCOORD_0
-out vec2 v_texcoord_0;
-#endif
-#ifdef HAS_OCCLUSION
-out float v_occlusion;
-#endif
-#if INSTANCE_SLOTS > 0
-flat out vec4 v_instance[INSTANCE_SLOTS];
-#endif
+#include "render/vertex_outputs.glsl"
 
 // The face-varying texture coordinates' derivatives along the patch's u and v.
 void texcoord_derivatives(int patch_index, vec2 uv, out vec2 t_u, out vec2 t_v) {
