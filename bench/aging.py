@@ -24,7 +24,6 @@ import argparse
 import json
 import re
 import statistics
-import time
 from importlib.resources import files
 
 import numpy as np
@@ -37,6 +36,7 @@ from demoengine.gpu import Device, RenderTarget
 from demoengine.render import AmbientOptions, Renderer, View
 from demoengine.scene import Camera, Light, Material, Scene
 from demoengine.surfaces import get_surface
+from timing import median_ms
 
 #: The seed's counts for the 2003 shaders: (instructions, textures).
 SEED = {"paint": (60, 11), "chrome": (31, 6), "wood": (23, 8), "glass": (24, 4)}
@@ -99,20 +99,21 @@ def main() -> None:
             for renderer in (timed, untimed):  # compile and upload before timing
                 renderer.render(view, target)
             device.gl.finish()
-            gpu, wall = [], []
+            gpu = []
             for _ in range(args.frames):
                 gpu.append(timed.render(view, target).gpu_ms.get("scene"))
                 device.gl.finish()
-                start = time.perf_counter()
+
+            def frame():
                 untimed.render(view, target)
                 device.gl.finish()
-                wall.append((time.perf_counter() - start) * 1e3)
+            wall = median_ms(frame, args.frames, warm=0)
             images[name, mode] = target.read()[..., :3].astype(np.int64)
             ops, reads = source_counts(material.surface)
             timers = [g for g in gpu if g is not None]
             row = {"material": name, "tables": mode,
                    "gpu_ms": round(statistics.median(timers), 3) if timers else None,
-                   "frame_ms": round(statistics.median(wall), 3), "source_ops": ops, "source_texture_reads": reads,
+                   "frame_ms": round(wall, 3), "source_ops": ops, "source_texture_reads": reads,
                    "samplers_filled": len(material.textures), "seed_instructions": SEED[name][0],
                    "seed_textures": SEED[name][1]}
             rows.append(row)
