@@ -130,8 +130,7 @@ class TessellationTable:
             interior = np.clip(across, 1, MAX_LEVEL).astype(np.int64)
             # A patch's sides take its inside's level too (a transition side's pieces half each), so no
             # long border triangle bridges a fine inside and a coarse side.
-            count = 1 + (self.side_pieces[:, 1] >= 0)
-            need = -(-np.repeat(interior, 4) // count)
+            need = -(-np.repeat(interior, 4) // self.side_counts)
             for slot in (0, 1):
                 covered = self.side_pieces[:, slot] >= 0
                 np.maximum.at(wanted, self.side_pieces[covered, slot], need[covered])
@@ -139,6 +138,11 @@ class TessellationTable:
         shared = np.zeros(self.piece_count, dtype=np.int64)
         np.maximum.at(shared, self.piece_group, wanted)
         return Levels(shared[self.piece_group], interior)
+
+    @cached_property
+    def side_counts(self) -> np.ndarray:
+        """How many pieces each side covers (S,): 1, or 2 at a transition."""
+        return 1 + (self.side_pieces[:, 1] >= 0)
 
     @cached_property
     def most_segments(self) -> np.ndarray:
@@ -162,8 +166,7 @@ class TessellationTable:
 
     def side_levels(self, levels: "Levels") -> np.ndarray:
         """Each side's segment count (S,): its pieces' factor times how many it covers."""
-        count = 1 + (self.side_pieces[:, 1] >= 0)
-        return levels.pieces[self.side_pieces[:, 0]] * count
+        return levels.pieces[self.side_pieces[:, 0]] * self.side_counts
 
     def grid_levels(self, levels: "Levels") -> np.ndarray:
         """Each patch's (side 0, 1, 2, 3, inside along u, inside along v) segments (P, 6): the
@@ -377,7 +380,7 @@ def edge_vertices(tessellation: TessellationTable, sides: np.ndarray, steps: np.
     evaluated: (key, patch, (u, v)). Keys name the vertex alike from every
     side it lies on (a point: its owner; inside a piece: the piece and its
     step in the piece's direction, offset past the points)."""
-    count = 1 + (tessellation.side_pieces[sides, 1] >= 0)
+    count = tessellation.side_counts[sides]
     factor = levels // count
     slot = np.minimum(steps // factor, count - 1)
     step = steps - slot * factor
