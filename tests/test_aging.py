@@ -14,8 +14,9 @@ import pytest
 from demoengine.colorspace import srgb_decode
 from demoengine.demos.content import looking_at, mesh_node
 from demoengine.geometry import primitives
+from demoengine.lookup import rust_table_params
 from demoengine.render import AmbientOptions, View
-from demoengine.scene import Light, Material, Scene, Texture, TextureRef, TextureSampler
+from demoengine.scene import Camera, Light, Material, Scene, Texture, TextureRef, TextureSampler
 from scenes import float_frame, top_down_camera
 
 SIZE = 32
@@ -37,13 +38,14 @@ def maps(seed: int = 3):
     return grain, fade, reveal, depth
 
 
-def lit_panel(device, material, *, tilt: float = 0.0, illuminance: float = LIGHT, ambient=None) -> np.ndarray:
-    """A 2 m panel drawn one texel a pixel by a top-down camera into a float target, lit by one sun
-    leaning ``tilt`` from straight down and by ``ambient`` (none unless given)."""
+def lit_panel(device, material, *, tilt: float = 0.0, illuminance: float = LIGHT, ambient=None,
+              camera=None) -> np.ndarray:
+    """A 2 m panel drawn one texel a pixel by a top-down camera (or ``camera``) into a float target, lit by
+    one sun leaning ``tilt`` from straight down (towards +x) and by ``ambient`` (none unless given)."""
     panel = mesh_node("panel", primitives.plane((2.0, 2.0)), material)
     sun = looking_at("sun", (10 * np.sin(tilt), 10 * np.cos(tilt), 0.0), (0.0, 0.0, 0.0), up=(0.0, 0.0, -1.0),
                      light=Light("directional", intensity=illuminance))
-    camera = top_down_camera(1.0)
+    camera = camera or top_down_camera(1.0)
     sky = ambient or AmbientOptions((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
     return float_frame(device, View(Scene([panel, sun, camera]), camera, msaa=0, ambient=sky), (SIZE, SIZE))
 
@@ -141,8 +143,8 @@ def paint_maps(seed: int = 8):
     return oxidation, light, deep, heights
 
 
-def draw_paint(device, faux, age: float, *, rust_table=None, ambient=None, illuminance=LIGHT, color_map=None,
-               **params) -> np.ndarray:
+def draw_paint(device, faux, age: float, *, rust_table=None, brdf_table=True, ambient=None, illuminance=LIGHT,
+               color_map=None, camera=None, **params) -> np.ndarray:
     oxidation, light, deep, heights = paint_maps()
     nearest = TextureSampler(filter="nearest", mipmaps=False, wrap_s="clamp", wrap_t="clamp")
     four = lambda *channels: np.stack(list(channels) + [np.ones_like(channels[0])] * (4 - len(channels)), -1)  # noqa
@@ -153,17 +155,17 @@ def draw_paint(device, faux, age: float, *, rust_table=None, ambient=None, illum
                 "rust_map": TextureRef(Texture(four(light, deep), colorspace="linear"), nearest),
                 "bubble_map": TextureRef(Texture(four(heights, heights, heights, np.full_like(heights, 0.5)),
                                                  colorspace="linear"), TextureSampler(wrap_s="repeat"))}
+    if not brdf_table:
+        del textures["paint_brdf_map"]
     if color_map is not None:
         textures["paint_color_map"] = TextureRef(Texture(color_map), nearest)
-    values = {**PAINT, **params, "age": age, "brdf_range": tuple(table.value_range[1]),
-              "brdf_shininess": faux.shininess, "brdf_floor": faux.floor}
+    values = {**PAINT, **faux.params(), **params, "age": age}
     if rust_table is not None:
         textures["rust_table"] = TextureRef(Texture(np.repeat(rust_table.stored, 3, -1), colorspace="linear"),
                                             TextureSampler(mipmaps=False, wrap_s="clamp", wrap_t="clamp"))
-        (su, bu), (sv, bv) = rust_table.coordinates()
-        values.update(rust_coordinates=(su, bu, sv, bv), rust_range=tuple(rust_table.value_range[:, 0]))
+        values.update(rust_table_params(rust_table))
     return lit_panel(device, Material("aging_paint", values, textures), tilt=TILT, illuminance=illuminance,
-                     ambient=ambient)
+                     ambient=ambient, camera=camera)
 
 
 def expected_paint(faux, age: float, **params) -> tuple[np.ndarray, np.ndarray]:
@@ -204,6 +206,31 @@ def test_paint_with_its_rust_table_equals_paint_without_within_the_tables_error(
         allowed = (table.max_error[0] + 1.5 / 255) * colours / np.pi * np.cos(TILT) * LIGHT
         assert np.abs(baked - computed).max() <= allowed + 1e-6
         assert np.abs(baked - computed).max() > 0  # the table is what was read
+
+
+def oblique_camera(lean: float):
+    """An orthographic camera leaning ``lean`` from straight down towards -x (away from the sun), so
+    every pixel sees the panel from the one direction (-sin lean, cos lean, 0)."""
+    return looking_at("oblique", (-5 * np.sin(lean), 5 * np.cos(lean), 0.0), (0.0, 0.0, 0.0), up=(0.0, 0.0, -1.0),
+                      camera=Camera("orthographic", xmag=1.0, ymag=1.0, near=0.1, far=20.0))
+
+
+@pytest.mark.parametrize("lean", [0.0, np.radians(35.0)])
+def test_paint_without_its_faux_brdf_table_computes_the_model_the_table_came_from(device, lacquer_table, lean):
+    """New paint (no rust, no bleaching) seen from (-sin lean, cos lean, 0) (the panel fills the
+    frame's middle columns): without its table, the Lafortune model times N.L, as NumPy evaluates
+    it; with it, the same within the error the table reports (relative to the model's peak)."""
+    camera, columns = oblique_camera(lean), slice(SIZE // 2 - 6, SIZE // 2 + 6)
+    computed = draw_paint(device, lacquer_table, 0.0, brdf_table=False, bleach_rate=0.0, camera=camera)
+    baked = draw_paint(device, lacquer_table, 0.0, bleach_rate=0.0, camera=camera)
+    light = np.array([[np.sin(TILT), 0.0, np.cos(TILT)]])  # the surface's frame: +z its normal
+    view = np.array([[-np.sin(lean), 0.0, np.cos(lean)]])
+    radiance = lacquer_table.model.evaluate(light, view)[0] * np.cos(TILT) * np.asarray(PAINT["paint_color"]) * LIGHT
+    np.testing.assert_allclose(computed[:, columns], np.broadcast_to(radiance, (SIZE, 12, 3)), rtol=1e-3)
+    difference = np.abs(baked - computed)[:, columns]
+    quantum = lacquer_table.table.value_range[1].max() / 255  # the GPU's filter weights, as above
+    assert difference.max() <= (lacquer_table.max_error * lacquer_table.peak + quantum) * LIGHT
+    assert difference.max() > 0  # the table is what was read
 
 
 def test_bubbles_grow_with_age(device, lacquer_table):

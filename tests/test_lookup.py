@@ -117,3 +117,49 @@ def test_the_faux_brdf_holds_a_function_of_nl_and_nh_and_reports_what_it_cannot(
     away, toward = colour[20, 40], colour[63, 40]  # N.H = 0.32 and 1 at N.L = 0.63
     assert toward[2] / toward.sum() > away[2] / away.sum() + 0.1
     assert paint.table.stored.shape == (64, 64, 3) and paint.table.precision == "unorm8"
+
+
+def test_the_shaders_lafortune_model_is_numpys(device):
+    """shaders/lib/lafortune.glsl at random pairs of directions (a texel each) against
+    LafortuneModel.evaluate, with the parameters the paint would be given (LafortuneModel.params)."""
+    rng = np.random.default_rng(4)
+    count = 256
+    light, view = (v / np.linalg.norm(v, axis=1, keepdims=True) for v in rng.normal(size=(2, count, 3)))
+    light[:, 2], view[:, 2] = np.abs(light[:, 2]), np.abs(view[:, 2])
+    model = lacquer()
+    params = {f"u_{name}": value for name, value in model.params().items()}
+    directions = np.zeros((2, count, 4), np.float32)
+    directions[0, :, :3], directions[1, :, :3] = light, view
+    texture = Texture2D.from_array(device, directions, sampling=SamplerState(filter="nearest", mipmap=None))
+    arguments = ", ".join(params)  # in the order lafortune_brdf takes them
+    declarations = "\n".join(f"uniform vec3 {name};" for name in params)
+    body = f"""#version 410 core
+#include "lib/lafortune.glsl"
+{declarations}
+uniform sampler2D u_directions;
+out vec4 color;
+void main() {{
+    int i = int(gl_FragCoord.x);
+    vec3 l = texelFetch(u_directions, ivec2(i, 0), 0).xyz, v = texelFetch(u_directions, ivec2(i, 1), 0).xyz;
+    color = vec4(lafortune_brdf({arguments}, vec3(0.0, 0.0, 1.0), l, v), 1.0);
+}}"""
+    try:
+        image = run_fragment(device, body, (count, 1), textures={"u_directions": texture}, params=params)
+    finally:
+        texture.release()
+    expected = model.evaluate(light, view)
+    np.testing.assert_allclose(image[0, :, :3], expected, rtol=2e-4, atol=1e-6)
+    assert expected.std(axis=0).min() > 0.05  # the directions reach the lobes and miss them
+
+
+def test_a_lafortune_model_becomes_the_paints_parameters():
+    from demoengine.lookup import LafortuneModel
+    from demoengine.surfaces import get_surface
+    params = lacquer().params()
+    declared = {p.name for p in get_surface("aging_paint").params}
+    assert set(params) <= declared and len(params) == 9
+    assert params["lobe_2_exponent"] == (40.0, 60.0, 90.0)
+    one = LafortuneModel((0.5, 0.5, 0.5), (((1.0, 1.0, 1.0), -1.0, 1.0, 20.0),)).params()
+    assert one["lobe_1_cxy"] == (-1.0, -1.0, -1.0) and one["lobe_2_rho"] == (0.0, 0.0, 0.0)  # absent: dark
+    with pytest.raises(ConfigError, match="lobes"):
+        LafortuneModel((0.5,) * 3, (((1.0,) * 3, -1.0, 1.0, 20.0),) * 3).params()

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..geometry import primitives, transforms
 from ..geometry.textures import value_noise
+from ..lookup import rust_table_params
 from ..render import AmbientOptions, View
 from ..scene import Camera, Light, Material, Mesh, Node, Scene, Texture, TextureRef, TextureSampler
 from . import timemachine_truck as truck
@@ -77,13 +78,11 @@ class TimeMachineDemo(Demo):
     def _materials() -> dict[str, Material]:
         paint, wood, chrome, glass = truck.paint_maps(), truck.wood_maps(), truck.chrome_maps(), truck.glass_maps()
         brdf, rust = paint["brdf"], paint["rust_table"]
-        (su, bu), (sv, bv) = rust.coordinates()
         materials = {
             "paint": Material("aging_paint", {
-                "paint_color": (0.35, 0.55, 0.9), "lacquer_albedo": (0.1, 0.17, 0.3),
-                "brdf_range": tuple(float(x) for x in brdf.table.value_range[1]), "brdf_shininess": brdf.shininess,
-                "brdf_floor": brdf.floor, "bleach_rate": 0.012, "bubble_scale": 0.00004,
-                "rust_coordinates": (su, bu, sv, bv), "rust_range": tuple(float(x) for x in rust.value_range[:, 0])},
+                "paint_color": (0.35, 0.55, 0.9), "lacquer_albedo": (0.1, 0.17, 0.3), **brdf.params(),
+                "bleach_rate": 0.012, "bubble_scale": 0.00004,
+                **rust_table_params(rust)},
                 {"paint_brdf_map": TextureRef(Texture(brdf.table.stored, colorspace="linear"), CLAMP),
                  "oxidation_map": TextureRef(_map(paint["oxidation"])),
                  "bubble_map": TextureRef(_map(paint["bubbles"])),

@@ -5,10 +5,10 @@ faux-BRDF table (a BRDF projected onto (N.L, N.H) with its highlight's
 intensity factored out), and the dynamic bump's surround maps. NumPy only;
 the renderer uploads what they make."""
 
-from .aging import rust_depth, rust_table
+from .aging import rust_depth, rust_table, rust_table_params
 from .faux_brdf import FauxBRDF, LafortuneModel, faux_brdf, lacquer
 from .surround import bump_normals, surround_map
 from .tables import PRECISIONS, BakedTable, bake_table
 
 __all__ = ["BakedTable", "FauxBRDF", "LafortuneModel", "PRECISIONS", "bake_table", "bump_normals", "faux_brdf",
-           "lacquer", "rust_depth", "rust_table", "surround_map"]
+           "lacquer", "rust_depth", "rust_table", "rust_table_params", "surround_map"]

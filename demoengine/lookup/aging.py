@@ -32,3 +32,11 @@ def rust_table(size: int = 128, precision: str = "unorm8") -> BakedTable:
     """``rust_depth`` baked over (since_light in [-2, AGE_SPAN] years: before, it is 0 all the same;
     until_deep in [RUST_YEARS, AGE_SPAN])."""
     return bake_table(rust_depth, (size, size), ((-2.0, AGE_SPAN), (RUST_YEARS, AGE_SPAN)), precision)
+
+
+def rust_table_params(table: BakedTable) -> dict[str, tuple]:
+    """The aging paint's parameters that read ``table`` in its ``rust_table`` slot: the texture
+    coordinates' scale and bias of each variable, and the 8-bit decode range."""
+    (scale_u, bias_u), (scale_v, bias_v) = table.coordinates()
+    return {"rust_coordinates": (float(scale_u), float(bias_u), float(scale_v), float(bias_v)),
+            "rust_range": tuple(float(x) for x in table.value_range[:, 0])}

@@ -3,7 +3,9 @@ table indexed by (N.L, N.H), with the highlight's intensity factored out
 (the shader multiplies the table's colour by floor + (1 - floor) (N.H)^s,
 so a sharp lobe survives a small table; the floor keeps the division
 finite where the highlight is gone), and the error of that projection
-reported against the model it came from.
+reported against the model it came from. The paint computes the model
+itself (shaders/lib/lafortune.glsl) when it runs without the table: the
+table's computed twin, for the benchmark and the check of its error.
 
 The stand-in for measured automotive lacquer is a Lafortune model
 (generalized cosine lobes, Lafortune et al. 1997) whose lobes differ by
@@ -13,13 +15,16 @@ rho (Cxy (l_x v_x + l_y v_y) + Cz l_z v_z)^n in the surface's frame (N = z)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.ndimage import distance_transform_edt
 
 from ..errors import ConfigError
 from .tables import BakedTable, bake_table
+
+#: Lobes the shader's computed twin evaluates (shaders/lib/lafortune.glsl).
+SHADER_LOBES = 2
 
 
 @dataclass(frozen=True)
@@ -40,6 +45,19 @@ class LafortuneModel:
             value += np.asarray(rho) * base ** np.asarray(n)
         return value
 
+    def params(self) -> dict[str, tuple]:
+        """The aging paint's parameters that make its shader compute this model (``brdf_diffuse``,
+        ``lobe_<k>_rho``, ``_cxy``, ``_cz``, ``_exponent``; lobes it lacks have no reflectance)."""
+        if len(self.lobes) > SHADER_LOBES:
+            raise ConfigError(f"a Lafortune model of {len(self.lobes)} lobes: the paint's shader evaluates "
+                              f"{SHADER_LOBES}", hint="merge or drop the weakest lobes")
+        values = {"brdf_diffuse": _color(self.diffuse)}
+        absent = ((0.0,) * 3, (-1.0,) * 3, (1.0,) * 3, (1.0,) * 3)
+        for k, lobe in enumerate(tuple(self.lobes) + (absent,) * (SHADER_LOBES - len(self.lobes)), 1):
+            for field, value in zip(("rho", "cxy", "cz", "exponent"), lobe):
+                values[f"lobe_{k}_{field}"] = _color(value)
+        return values
+
 
 def lacquer() -> LafortuneModel:
     """A colour-shifting lacquer over a deep red-violet paint (the stand-in for a measured one)."""
@@ -50,17 +68,20 @@ def lacquer() -> LafortuneModel:
 
 @dataclass(frozen=True)
 class FauxBRDF:
-    """The baked table (``table``: (N.L, N.H) -> colour, 8-bit) and the
-    intensity it was divided by: the reflected colour for a unit light is
+    """The baked table (``table``: (N.L, N.H) -> colour, 8-bit), the model
+    it came from (``model``) and the intensity it was divided by: the reflected colour for a unit light is
     table(N.L, N.H) x (floor + (1 - floor) (N.H)^shininess). ``rms_error`` and
     ``max_error``: the reconstruction against the model (f N.L) over
-    ``checked`` random pairs of directions, relative to the model's peak."""
+    ``checked`` random pairs of directions, relative to the model's peak
+    there (``peak``, the largest f N.L)."""
 
     table: BakedTable
+    model: LafortuneModel
     shininess: float
     floor: float
     rms_error: float
     max_error: float
+    peak: float
     checked: int
 
     def intensity(self, n_dot_h: np.ndarray) -> np.ndarray:
@@ -73,6 +94,12 @@ class FauxBRDF:
         half = _half(light, view)
         n_dot_l, n_dot_h = np.clip(light[:, 2], 0, 1), np.clip(half[:, 2], 0, 1)
         return self.table.lookup(n_dot_l, n_dot_h) * self.intensity(n_dot_h)[:, None]
+
+    def params(self) -> dict[str, tuple | float]:
+        """The aging paint's parameters for this BRDF: the table's decode and factored-out intensity
+        (read with the table in its ``paint_brdf_map`` slot) and the model's (computed without it)."""
+        return {"brdf_range": _color(self.table.value_range[1]), "brdf_shininess": self.shininess,
+                "brdf_floor": self.floor, **self.model.params()}
 
 
 def intensity(n_dot_h, shininess: float, floor: float):
@@ -118,11 +145,16 @@ def faux_brdf(model: LafortuneModel, size: int = 64, shininess: float = 60.0, fl
     rng = np.random.default_rng(seed)
     light, view = _hemisphere(rng, checked), _hemisphere(rng, checked)
     exact = model.evaluate(light, view) * light[:, 2:3]
-    faux = FauxBRDF(table, float(shininess), float(floor), 0.0, 0.0, checked)
+    peak = float(exact.max())
+    faux = FauxBRDF(table, model, float(shininess), float(floor), 0.0, 0.0, peak, checked)
     difference = faux.reflect(light, view) - exact
-    peak = exact.max()
-    return FauxBRDF(table, float(shininess), float(floor), float(np.sqrt(np.mean(difference ** 2)) / peak),
-                    float(np.abs(difference).max() / peak), checked)
+    return replace(faux, rms_error=float(np.sqrt(np.mean(difference ** 2)) / peak),
+                   max_error=float(np.abs(difference).max() / peak))
+
+
+def _color(value) -> tuple[float, float, float]:
+    """A per-channel value as a colour parameter (a scalar for all three channels)."""
+    return tuple(float(x) for x in np.broadcast_to(np.asarray(value, np.float64), (3,)))
 
 
 def _half(light: np.ndarray, view: np.ndarray) -> np.ndarray:

@@ -6,12 +6,34 @@ command line), through reveal maps (when a texel changes) and velocity maps
 
 from __future__ import annotations
 
+from ..lookup import lacquer
 from ..params import Param, TextureSlot
 from .registry import register_surface
 from .surface import Surface
 
 #: The one animated input every aging surface shares.
 AGE = Param("age", "float", 0.0, unit="years", range=(0.0, 200.0), doc="how old the surface is")
+
+
+
+def lafortune_params() -> tuple[Param, ...]:
+    """The paint's Lafortune model (lookup.LafortuneModel.params), computed when it has no faux-BRDF table;
+    the defaults are lookup.lacquer()'s."""
+    defaults = lacquer().params()
+    declared = [Param("brdf_diffuse", "color3", defaults["brdf_diffuse"], range=(0.0, 1.0),
+                      doc="the model's diffuse albedo")]
+    for k in (1, 2):
+        declared += [
+            Param(f"lobe_{k}_rho", "color3", defaults[f"lobe_{k}_rho"], range=(0.0, 1e3),
+                  doc=f"lobe {k}'s reflectance rho"),
+            Param(f"lobe_{k}_cxy", "color3", defaults[f"lobe_{k}_cxy"], range=(-1e3, 1e3),
+                  doc=f"lobe {k}'s weight of the directions' tangential product (-1 or so: forward)"),
+            Param(f"lobe_{k}_cz", "color3", defaults[f"lobe_{k}_cz"], range=(-1e3, 1e3),
+                  doc=f"lobe {k}'s weight of their normal product"),
+            Param(f"lobe_{k}_exponent", "color3", defaults[f"lobe_{k}_exponent"], range=(0.0, 4096.0),
+                  doc=f"lobe {k}'s exponent n")]
+    return tuple(declared)
+
 
 AGING_WOOD = register_surface(Surface(
     "aging_wood", "surfaces/aging_wood.glsl",
@@ -54,6 +76,7 @@ AGING_PAINT = register_surface(Surface(
         Param("brdf_shininess", "float", 60.0, range=(0.0, 4096.0),
               doc="s of the factored-out intensity floor + (1 - floor) (N.H)^s the table was divided by"),
         Param("brdf_floor", "float", 0.05, range=(0.0, 1.0), doc="the factored-out intensity's floor"),
+        *lafortune_params(),
         Param("bleach_color", "color3", (0.6, 0.52, 0.52), range=(0.0, 1.0),
               doc="the albedo oxidation bleaches the paint to"),
         Param("bleach_rate", "float", 0.015, unit="1/years", range=(0.0, 10.0),
@@ -69,7 +92,8 @@ AGING_PAINT = register_surface(Surface(
         Param("rust_range", "vec2", (0.0, 1.0), range=(-1e6, 1e6), doc="the rust table's 8-bit decode range"),
     ),
     textures=(TextureSlot("paint_brdf_map", "2d", "linear",
-                          doc="rgb: the faux BRDF over (N.L, N.H) (lookup.faux_brdf); without it, Lambert"),
+                          doc="rgb: the faux BRDF over (N.L, N.H) (lookup.faux_brdf); without it, the "
+                                  "Lafortune model it came from, computed"),
               TextureSlot("paint_color_map", "2d", "srgb", doc="rgb: tints the lacquer"),
               TextureSlot("oxidation_map", "2d", "linear", doc="r: the bleaching's velocity (a share of bleach_rate)"),
               TextureSlot("bubble_map", "2d", "linear", doc="r: bubble height; a: its growth per year"),

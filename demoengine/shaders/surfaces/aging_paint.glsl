@@ -2,7 +2,8 @@
 // Time Machine's paint: a colour-shifting lacquer (the faux BRDF,
 // lookup/faux_brdf.py: a (N.L, N.H) table of the reflected colour with the
 // highlight's intensity factored out, floor + (1 - floor) (N.H)^s computed
-// here), bleaching by oxidation (a velocity map grows the bleached colour
+// here; without the table, the Lafortune model it came from, computed),
+// bleaching by oxidation (a velocity map grows the bleached colour
 // in), bubbling (a dynamic bump: bubble heights x growth x age, normals from
 // the neighbours at the pixel's mip level), and rust revealed where the age
 // passes a texel's light-rust time, deepening towards the deep-rust colour
@@ -14,6 +15,7 @@
 #include "aging/layers.glsl"
 #include "aging/rust.glsl"
 #include "aging/dynamic_bump.glsl"
+#include "lib/lafortune.glsl"
 
 vec3 g_paint;      // the paint's tint
 float g_bleached;  // how far oxidation has bleached it
@@ -21,22 +23,23 @@ float g_rusted;    // 1 where rust has come
 AgingLayer g_rust;
 vec3 g_bubbled;    // the bubbles' tangent-space normal
 
-vec3 lacquer(float n_dot_l, float n_dot_h) {
+// The lacquer's reflected light for a unit light, cosine included.
+vec3 lacquer(vec3 n, vec3 l, vec3 v, float n_dot_l, float n_dot_h) {
 #ifdef HAS_PAINT_BRDF_MAP
     vec2 cells = vec2(textureSize(u_paint_brdf_map, 0));  // samples at the ends' texel centres (lookup/tables.py)
     vec3 colour = texture(u_paint_brdf_map, vec2(n_dot_l, n_dot_h) * (cells - 1.0) / cells + 0.5 / cells).rgb;
-    colour *= u_brdf_range;
+    return colour * u_brdf_range * (u_brdf_floor + (1.0 - u_brdf_floor) * pow(n_dot_h, u_brdf_shininess));
 #else
-    vec3 colour = vec3(n_dot_l / PI);  // no table: Lambert
+    return lafortune_brdf(u_brdf_diffuse, u_lobe_1_rho, u_lobe_1_cxy, u_lobe_1_cz, u_lobe_1_exponent, u_lobe_2_rho,
+                          u_lobe_2_cxy, u_lobe_2_cz, u_lobe_2_exponent, n, l, v) * n_dot_l;
 #endif
-    return colour * (u_brdf_floor + (1.0 - u_brdf_floor) * pow(n_dot_h, u_brdf_shininess));
 }
 
 vec3 surface_light(vec3 n, vec3 l, vec3 v) {
     vec3 h = normalize(l + v);
     float n_dot_l = max(dot(n, l), 0.0);
     float n_dot_h = max(dot(n, h), 0.0);
-    vec3 paint = mix(lacquer(n_dot_l, n_dot_h) * g_paint, u_bleach_color / PI * n_dot_l, g_bleached);
+    vec3 paint = mix(lacquer(n, l, v, n_dot_l, n_dot_h) * g_paint, u_bleach_color / PI * n_dot_l, g_bleached);
     return mix(paint, layer_brdf(g_rust, n, h) * n_dot_l, g_rusted);
 }
 
