@@ -155,13 +155,17 @@ class Param:
 class TextureSlot:
     """A texture a surface may sample: its kind (``2d``, ``cube``, ``array``,
     ``3d`` lookup table), the colour space its images are in, and where a
-    glTF 2.0 material keeps it (``pbrMetallicRoughness/baseColorTexture``)."""
+    glTF 2.0 material keeps it (``pbrMetallicRoughness/baseColorTexture``).
+    ``table``: the slot holds arithmetic baked into a texture, which the
+    surface computes itself when the slot is empty (its computed twin), so
+    a material runs with or without its tables."""
 
     name: str
     kind: str = "2d"
     colorspace: str = "srgb"
     gltf: str = ""
     doc: str = ""
+    table: bool = False
 
     def __post_init__(self):
         if self.kind not in TEXTURE_KINDS:

@@ -39,9 +39,14 @@ def maps(seed: int = 3):
 
 
 def lit_panel(device, material, *, tilt: float = 0.0, illuminance: float = LIGHT, ambient=None,
-              camera=None) -> np.ndarray:
+              camera=None, specular=None) -> np.ndarray:
     """A 2 m panel drawn one texel a pixel by a top-down camera (or ``camera``) into a float target, lit by
-    one sun leaning ``tilt`` from straight down (towards +x) and by ``ambient`` (none unless given)."""
+    one sun leaning ``tilt`` from straight down (towards +x) and by ``ambient`` (none unless given); the
+    material reads its highlights from ``specular`` (a lookup.specular_table) where one is given."""
+    if specular is not None:
+        clamped = TextureSampler(mipmaps=False, wrap_s="clamp", wrap_t="clamp")
+        material = Material(material.surface, dict(material.params), {
+            **material.textures, "specular_table": TextureRef(Texture(specular.stored, colorspace="linear"), clamped)})
     panel = mesh_node("panel", primitives.plane((2.0, 2.0)), material)
     sun = looking_at("sun", (10 * np.sin(tilt), 10 * np.cos(tilt), 0.0), (0.0, 0.0, 0.0), up=(0.0, 0.0, -1.0),
                      light=Light("directional", intensity=illuminance))
@@ -50,7 +55,7 @@ def lit_panel(device, material, *, tilt: float = 0.0, illuminance: float = LIGHT
     return float_frame(device, View(Scene([panel, sun, camera]), camera, msaa=0, ambient=sky), (SIZE, SIZE))
 
 
-def draw(device, age: float, **params) -> np.ndarray:
+def draw(device, age: float, *, tilt: float = 0.0, specular=None, **params) -> np.ndarray:
     grain, fade, reveal, depth = maps()
     nearest = TextureSampler(filter="nearest", mipmaps=False, wrap_s="clamp", wrap_t="clamp")
     crack = np.stack([reveal, depth, np.zeros_like(reveal), np.ones_like(reveal)], -1)
@@ -58,7 +63,7 @@ def draw(device, age: float, **params) -> np.ndarray:
         "grain_map": TextureRef(Texture(grain), nearest),
         "fade_map": TextureRef(Texture(np.repeat(fade[..., None], 4, -1), colorspace="linear"), nearest),
         "crack_map": TextureRef(Texture(crack, colorspace="linear"), nearest)})
-    return lit_panel(device, material)
+    return lit_panel(device, material, tilt=tilt, specular=specular)
 
 
 def expected(age: float, **params) -> tuple[np.ndarray, np.ndarray]:
@@ -144,7 +149,7 @@ def paint_maps(seed: int = 8):
 
 
 def draw_paint(device, faux, age: float, *, rust_table=None, brdf_table=True, ambient=None, illuminance=LIGHT,
-               color_map=None, camera=None, **params) -> np.ndarray:
+               color_map=None, camera=None, specular=None, **params) -> np.ndarray:
     oxidation, light, deep, heights = paint_maps()
     nearest = TextureSampler(filter="nearest", mipmaps=False, wrap_s="clamp", wrap_t="clamp")
     four = lambda *channels: np.stack(list(channels) + [np.ones_like(channels[0])] * (4 - len(channels)), -1)  # noqa
@@ -165,7 +170,7 @@ def draw_paint(device, faux, age: float, *, rust_table=None, brdf_table=True, am
                                             TextureSampler(mipmaps=False, wrap_s="clamp", wrap_t="clamp"))
         values.update(rust_table_params(rust_table))
     return lit_panel(device, Material("aging_paint", values, textures), tilt=TILT, illuminance=illuminance,
-                     ambient=ambient, camera=camera)
+                     ambient=ambient, camera=camera, specular=specular)
 
 
 def expected_paint(faux, age: float, **params) -> tuple[np.ndarray, np.ndarray]:
@@ -285,15 +290,15 @@ def sky_cube(faces: np.ndarray) -> Texture:
     return Texture(data, kind="cube", colorspace="linear")
 
 
-def draw_chrome(device, age: float, illuminance: float = LIGHT, **params) -> np.ndarray:
+def draw_chrome(device, age: float, illuminance: float = LIGHT, *, tilt=TILT, specular=None, **params) -> np.ndarray:
     dust, reveal, height = chrome_maps()
     nearest = TextureSampler(filter="nearest", mipmaps=False, wrap_s="clamp", wrap_t="clamp")
     textures = {"new_environment": TextureRef(sky_cube(FACES_NEW)), "old_environment": TextureRef(sky_cube(FACES_OLD)),
                 "dust_map": TextureRef(Texture(np.repeat(dust[..., None], 4, -1), colorspace="linear"), nearest),
                 "rust_map": TextureRef(Texture(np.stack([reveal, height, height, height], -1), colorspace="linear"),
                                        nearest)}
-    return lit_panel(device, Material("aging_chrome", {**CHROME, **params, "age": age}, textures), tilt=TILT,
-                     illuminance=illuminance)
+    return lit_panel(device, Material("aging_chrome", {**CHROME, **params, "age": age}, textures), tilt=tilt,
+                     illuminance=illuminance, specular=specular)
 
 
 def expected_chrome(age: float, **params) -> tuple[np.ndarray, np.ndarray]:
@@ -346,12 +351,13 @@ def lamp_cube() -> np.ndarray:
     return data
 
 
-def draw_glass(device, age: float, **params) -> np.ndarray:
+def draw_glass(device, age: float, *, tilt=TILT, specular=None, **params) -> np.ndarray:
     fog = np.linspace(0.2, 1.0, SIZE * SIZE).reshape(SIZE, SIZE).astype(np.float32)
     nearest = TextureSampler(filter="nearest", mipmaps=False, wrap_s="clamp", wrap_t="clamp")
     textures = {"interior": TextureRef(Texture(lamp_cube(), kind="cube", colorspace="linear")),
                 "fog_map": TextureRef(Texture(np.repeat(fog[..., None], 4, -1), colorspace="linear"), nearest)}
-    return lit_panel(device, Material("aging_glass", {**GLASS, **params, "age": age}, textures), tilt=TILT)
+    return lit_panel(device, Material("aging_glass", {**GLASS, **params, "age": age}, textures), tilt=tilt,
+                     specular=specular)
 
 
 def interior_centre(lod: np.ndarray) -> np.ndarray:
@@ -384,3 +390,63 @@ def test_the_lens_fogs_scattering_what_is_behind_it(device, age, blur):
     np.testing.assert_allclose(image, lit + behind, rtol=0.01, atol=1e-4)
     if age == 40.0 and blur > 0:
         assert fog.max() > 0.75  # the most fogged part has lost the lamp
+
+
+# -- the highlight's table --------------------------------------------------------------------------------------
+def highlight_error(table, low: float, high: float) -> float:
+    """The table's largest error against (N.H)^b itself over N.H in [0, 1] and b in [low, high] (NumPy, dense)."""
+    n_dot_h, shininess = np.meshgrid(np.linspace(0.0, 1.0, 4097), np.geomspace(low, high, 33))
+    read = table.lookup((shininess * (1 - n_dot_h)).ravel(), np.log2(shininess).ravel())[:, 0]
+    return float(np.abs(read - (n_dot_h ** shininess).ravel()).max())
+
+
+#: Per aging surface: how to draw it aged 30 years, the light leaning ``tilt`` (near the mirror direction for
+#: the sharp highlights, so they are seen), and its layers' largest Ks and their exponents' range (the wood
+#: fades to a quarter of its b and a crack is b = 1; the glass fogs to a tenth).
+NEAR_MIRROR = np.radians(6.0)
+HIGHLIGHTS = {
+    "aging_wood": (lambda device, **kw: draw(device, 30.0, tilt=TILT, **kw), TILT, 0.05, 1.0, 16.0),
+    "aging_paint": (lambda device, faux, **kw: draw_paint(device, faux, 30.0, **kw), TILT, 0.03, 6.0, 6.0),
+    "aging_chrome": (lambda device, **kw: draw_chrome(device, 30.0, tilt=NEAR_MIRROR, **kw), NEAR_MIRROR, 0.9,
+                     6.0, 400.0),
+    "aging_glass": (lambda device, **kw: draw_glass(device, 30.0, tilt=NEAR_MIRROR, **kw), NEAR_MIRROR, 0.04,
+                    80.0, 800.0),
+}
+
+
+@pytest.mark.parametrize("surface", sorted(HIGHLIGHTS))
+def test_each_surface_with_the_highlights_table_equals_it_without_within_the_tables_error(device, lacquer_table,
+                                                                                            surface):
+    from demoengine.lookup import specular_table
+    table = specular_table()
+    drawn, tilt, ks, low, high = HIGHLIGHTS[surface]
+    extra = (lacquer_table,) if surface == "aging_paint" else ()
+    computed, baked = drawn(device, *extra), drawn(device, *extra, specular=table)
+    # Each light adds Ks (b + 8) / (8 pi) x highlight x E N.L; the GPU's filter weights add a little.
+    allowed = (highlight_error(table, low, high) + 2e-4) * ks * (high + 8) / (8 * np.pi) * LIGHT * np.cos(tilt)
+    difference = np.abs(baked - computed).max()
+    assert 0 < difference <= allowed, (difference, allowed)
+
+
+def test_the_highlights_table_is_the_function_the_shader_indexes():
+    """lookup/specular.py's constants are the ones shaders/aging/layers.glsl indexes the table by, and
+    the reported error is the largest a lookup sees over every exponent (NumPy, denser still)."""
+    import re
+    from importlib.resources import files
+    from demoengine.lookup import specular, specular_table
+    text = (files("demoengine") / "shaders" / "aging" / "layers.glsl").read_text()
+    assert float(re.search(r"#define SPECULAR_SPREAD ([0-9.]+)", text).group(1)) == specular.SPREAD
+    assert float(re.search(r"#define SPECULAR_LOG2_SHININESS ([0-9.]+)", text).group(1)) == specular.LOG2_SHININESS
+    table = specular_table()
+    overall = highlight_error(table, 1.0, 4096.0)
+    assert overall <= table.max_error[0] * 1.05 and table.max_error[0] < 0.03
+    assert highlight_error(table, 8.0, 4096.0) < 1e-3  # the error is at b near 1, where N.H is near 0
+    assert specular_table(precision="unorm8").max_error[0] >= table.max_error[0] * 0.9
+
+
+def test_each_aging_surface_declares_the_tables_it_can_run_without():
+    from demoengine.surfaces import get_surface
+    tables = {name: get_surface(name).table_slots for name in HIGHLIGHTS}
+    assert tables["aging_paint"] == ("paint_brdf_map", "rust_table", "specular_table")
+    assert tables["aging_wood"] == tables["aging_chrome"] == tables["aging_glass"] == ("specular_table",)
+    assert get_surface("pbr").table_slots == ()  # artists' maps are not tables

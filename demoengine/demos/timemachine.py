@@ -15,7 +15,7 @@ import numpy as np
 
 from ..geometry import primitives, transforms
 from ..geometry.textures import value_noise
-from ..lookup import rust_table_params
+from ..lookup import rust_table_params, specular_table
 from ..render import AmbientOptions, View
 from ..scene import Camera, Light, Material, Mesh, Node, Scene, Texture, TextureRef, TextureSampler
 from . import timemachine_truck as truck
@@ -24,6 +24,9 @@ from .content import looking_at, primitive_of
 
 DURATION = 12.0
 CLAMP = TextureSampler(wrap_s="clamp", wrap_t="clamp")
+#: A lookup table's sampler: read as the function it holds, never minified (the faux BRDF's table is
+#: mip-mapped, CLAMP: its coarser levels are the seed's anti-aliasing at grazing angles).
+TABLE = TextureSampler(mipmaps=False, wrap_s="clamp", wrap_t="clamp")
 
 
 def age_at(time: float) -> float:
@@ -78,6 +81,7 @@ class TimeMachineDemo(Demo):
     def _materials() -> dict[str, Material]:
         paint, wood, chrome, glass = truck.paint_maps(), truck.wood_maps(), truck.chrome_maps(), truck.glass_maps()
         brdf, rust = paint["brdf"], paint["rust_table"]
+        highlight = TextureRef(Texture(specular_table().stored, colorspace="linear"), TABLE)  # one for all four
         materials = {
             "paint": Material("aging_paint", {
                 "paint_color": (0.35, 0.55, 0.9), "lacquer_albedo": (0.1, 0.17, 0.3), **brdf.params(),
@@ -87,20 +91,24 @@ class TimeMachineDemo(Demo):
                  "oxidation_map": TextureRef(_map(paint["oxidation"])),
                  "bubble_map": TextureRef(_map(paint["bubbles"])),
                  "rust_map": TextureRef(_map(paint["rust"])),
-                 "rust_table": TextureRef(Texture(np.repeat(rust.stored, 3, -1), colorspace="linear"), CLAMP)},
+                 "rust_table": TextureRef(Texture(np.repeat(rust.stored, 3, -1), colorspace="linear"), TABLE),
+                 "specular_table": highlight},
                 name="truck-paint"),
             "wood": Material("aging_wood", {"color": (1.0, 1.0, 1.0), "crack_bump": 0.004},
                              {"grain_map": TextureRef(Texture(wood["grain"])),
                               "fade_map": TextureRef(_map(wood["fade"])),
-                              "crack_map": TextureRef(_map(wood["cracks"]))}, name="truck-wood"),
+                              "crack_map": TextureRef(_map(wood["cracks"])), "specular_table": highlight},
+                             name="truck-wood"),
             "chrome": Material("aging_chrome", {"dust_rate": 0.015},
                                {"new_environment": TextureRef(Texture(chrome["new"], kind="cube", colorspace="linear")),
                                 "old_environment": TextureRef(Texture(chrome["old"], kind="cube", colorspace="linear")),
                                 "dust_map": TextureRef(_map(chrome["dust"])),
-                                "rust_map": TextureRef(_map(chrome["rust"]))}, name="truck-chrome"),
+                                "rust_map": TextureRef(_map(chrome["rust"])), "specular_table": highlight},
+                               name="truck-chrome"),
             "glass": Material("aging_glass", {"fog_rate": 0.018},
                               {"interior": TextureRef(Texture(glass["interior"], kind="cube", colorspace="linear")),
-                               "fog_map": TextureRef(_map(glass["fog"]))}, name="truck-glass"),
+                               "fog_map": TextureRef(_map(glass["fog"])), "specular_table": highlight},
+                              name="truck-glass"),
             "rubber": Material("pbr", {"base_color": (0.03, 0.03, 0.03, 1.0), "metallic": 0.0, "roughness": 0.8},
                                name="truck-rubber"),
         }

@@ -13,6 +13,9 @@ from .surface import Surface
 
 #: The one animated input every aging surface shares.
 AGE = Param("age", "float", 0.0, unit="years", range=(0.0, 200.0), doc="how old the surface is")
+#: The highlight's table every aging surface may read in place of pow() (lookup.specular_table).
+SPECULAR_TABLE = TextureSlot("specular_table", "2d", "linear", table=True,
+                             doc="r: (N.H)^b over (b (1 - N.H), log2 b) (lookup.specular_table); without it, pow()")
 
 
 
@@ -56,7 +59,8 @@ AGING_WOOD = register_surface(Surface(
     textures=(TextureSlot("grain_map", "2d", "srgb", doc="rgb: the grain's colour"),
               TextureSlot("fade_map", "2d", "linear", doc="r: the fading's velocity (a share of fade_rate)"),
               TextureSlot("crack_map", "2d", "linear",
-                          doc="r: a texel's crack reveal time over 60 years; g: the crack's depth profile")),
+                          doc="r: a texel's crack reveal time over 60 years; g: the crack's depth profile"),
+              SPECULAR_TABLE),
     base_color="color", base_color_map="grain_map",
 ))
 
@@ -91,15 +95,16 @@ AGING_PAINT = register_surface(Surface(
               doc="the rust table's texture coordinates, (scale, bias) of each variable (BakedTable.coordinates)"),
         Param("rust_range", "vec2", (0.0, 1.0), range=(-1e6, 1e6), doc="the rust table's 8-bit decode range"),
     ),
-    textures=(TextureSlot("paint_brdf_map", "2d", "linear",
+    textures=(TextureSlot("paint_brdf_map", "2d", "linear", table=True,
                           doc="rgb: the faux BRDF over (N.L, N.H) (lookup.faux_brdf); without it, the "
                                   "Lafortune model it came from, computed"),
               TextureSlot("paint_color_map", "2d", "srgb", doc="rgb: tints the lacquer"),
               TextureSlot("oxidation_map", "2d", "linear", doc="r: the bleaching's velocity (a share of bleach_rate)"),
               TextureSlot("bubble_map", "2d", "linear", doc="r: bubble height; a: its growth per year"),
               TextureSlot("rust_map", "2d", "linear", doc="r: light rust's reveal time, g: deep rust's, over 60 years"),
-              TextureSlot("rust_table", "2d", "linear",
-                          doc="r: the rust interpolation baked (lookup.rust_table); without it, computed")),
+              TextureSlot("rust_table", "2d", "linear", table=True,
+                          doc="r: the rust interpolation baked (lookup.rust_table); without it, computed"),
+              SPECULAR_TABLE),
     base_color="paint_color", base_color_map="paint_color_map",
 ))
 
@@ -127,7 +132,8 @@ AGING_CHROME = register_surface(Surface(
               TextureSlot("old_environment", "cube", "linear", doc="the old chrome's, blurred"),
               TextureSlot("dust_map", "2d", "linear", doc="r: the dust's velocity (a share of dust_rate)"),
               TextureSlot("rust_map", "2d", "linear",
-                          doc="r: a texel's rust reveal time over 60 years; g: the damage's height profile")),
+                          doc="r: a texel's rust reveal time over 60 years; g: the damage's height profile"),
+              SPECULAR_TABLE),
     base_color="chrome_color",
 ))
 
@@ -148,6 +154,7 @@ AGING_GLASS = register_surface(Surface(
               doc="how many mip levels of the interior a fully fogged lens scatters it over"),
     ),
     textures=(TextureSlot("interior", "cube", "linear", doc="what is behind the lens, linear radiance"),
-              TextureSlot("fog_map", "2d", "linear", doc="r: the fogging's velocity (a share of fog_rate)")),
+              TextureSlot("fog_map", "2d", "linear", doc="r: the fogging's velocity (a share of fog_rate)"),
+              SPECULAR_TABLE),
     base_color="fog_color",
 ))

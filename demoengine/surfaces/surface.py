@@ -108,6 +108,11 @@ class Surface:
         """The parameters shared by every instance of a draw (its material's)."""
         return tuple(p for p in self.params if not p.per_instance)
 
+    @property
+    def table_slots(self) -> tuple[str, ...]:
+        """The slots holding lookup tables, which the surface computes when they are empty."""
+        return tuple(t.name for t in self.textures if t.table)
+
     def check_material(self, material) -> None:
         """Raise ConfigError for a parameter, value or texture the surface does not declare."""
         where = f"material {material.name!r}"

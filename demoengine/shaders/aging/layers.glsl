@@ -23,10 +23,26 @@ AgingLayer blend_layers(AgingLayer a, AgingLayer b, float t) {
                       exp2(mix(log2(a.shininess), log2(b.shininess), t)));
 }
 
+// The highlight (N.H)^b for exponents 1 to 4096: computed, or read from the
+// surface's specular table (lookup/specular.py: (1 - x / b)^b over the
+// spread x = b (1 - N.H) and log2 b, the variables it is smooth in; the
+// constants are that file's SPREAD and LOG2_SHININESS).
+#define SPECULAR_SPREAD 16.0
+#define SPECULAR_LOG2_SHININESS 12.0
+float highlight(float n_dot_h, float shininess) {
+#ifdef HAS_SPECULAR_TABLE
+    vec2 cells = vec2(textureSize(u_specular_table, 0));  // samples at the ends' texel centres (lookup/tables.py)
+    vec2 at = vec2(shininess * (1.0 - n_dot_h) / SPECULAR_SPREAD, log2(shininess) / SPECULAR_LOG2_SHININESS);
+    return texture(u_specular_table, at * (cells - 1.0) / cells + 0.5 / cells).r;
+#else
+    return pow(n_dot_h, shininess);
+#endif
+}
+
 // The one lighting of the selected layer, for one light (direct_light.glsl multiplies by N.L).
 vec3 layer_brdf(AgingLayer layer, vec3 n, vec3 h) {
     float normalization = (layer.shininess + 8.0) / (8.0 * PI);
-    return layer.diffuse / PI + layer.specular * normalization * pow(max(dot(n, h), 0.0), layer.shininess);
+    return layer.diffuse / PI + layer.specular * normalization * highlight(max(dot(n, h), 0.0), layer.shininess);
 }
 
 // The layer a pixel chose (its surface_prepare sets it): the BRDF every light
