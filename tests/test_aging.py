@@ -14,7 +14,7 @@ import pytest
 from demoengine.colorspace import srgb_decode
 from demoengine.demos.content import looking_at, mesh_node
 from demoengine.geometry import primitives
-from demoengine.lookup import rust_table_params
+from demoengine.lookup import rust_table_params, surround_map
 from demoengine.render import AmbientOptions, View
 from demoengine.scene import Camera, Light, Material, Scene, Texture, TextureRef, TextureSampler
 from scenes import float_frame, top_down_camera
@@ -148,8 +148,8 @@ def paint_maps(seed: int = 8):
     return oxidation, light, deep, heights
 
 
-def draw_paint(device, faux, age: float, *, rust_table=None, brdf_table=True, ambient=None, illuminance=LIGHT,
-               color_map=None, camera=None, specular=None, **params) -> np.ndarray:
+def draw_paint(device, faux, age: float, *, rust_table=None, brdf_table=True, surround=False, ambient=None,
+               illuminance=LIGHT, color_map=None, camera=None, specular=None, **params) -> np.ndarray:
     oxidation, light, deep, heights = paint_maps()
     nearest = TextureSampler(filter="nearest", mipmaps=False, wrap_s="clamp", wrap_t="clamp")
     four = lambda *channels: np.stack(list(channels) + [np.ones_like(channels[0])] * (4 - len(channels)), -1)  # noqa
@@ -162,6 +162,9 @@ def draw_paint(device, faux, age: float, *, rust_table=None, brdf_table=True, am
                                                  colorspace="linear"), TextureSampler(wrap_s="repeat"))}
     if not brdf_table:
         del textures["paint_brdf_map"]
+    if surround:  # of the bubble map's height x growth, packed in 8 bits
+        packed = np.rint(surround_map(heights * 0.5) * 255).astype(np.uint8)
+        textures["bubble_surround"] = TextureRef(Texture(packed, colorspace="linear"), TextureSampler(wrap_s="repeat"))
     if color_map is not None:
         textures["paint_color_map"] = TextureRef(Texture(color_map), nearest)
     values = {**PAINT, **faux.params(), **params, "age": age}
@@ -249,6 +252,18 @@ def test_bubbles_grow_with_age(device, lacquer_table):
     young_change = np.abs(young - draw_paint(device, lacquer_table, 10.0, bleach_rate=0.0, bubble_scale=0.0))
     old_change = np.abs(old - smooth)
     assert old_change[~rusted].mean() > 1.5 * young_change[~expected_paint(lacquer_table, 10.0)[1]].mean() > 0
+
+
+def test_the_bubbles_surround_map_draws_the_paint_the_four_fetches_draw(device, lacquer_table):
+    """One fetch of the surround map in place of four of the bubble map: the same bubbles, within the
+    8-bit rounding of the packed products (small beside what the bubbles change)."""
+    bubbles = {"bubble_scale": 0.002, "bleach_rate": 0.0}
+    fetched = draw_paint(device, lacquer_table, 15.0, **bubbles)
+    packed = draw_paint(device, lacquer_table, 15.0, surround=True, **bubbles)
+    flat = draw_paint(device, lacquer_table, 15.0, bubble_scale=0.0, bleach_rate=0.0)
+    difference, bubbled = np.abs(packed - fetched), np.abs(fetched - flat)
+    assert 0 < difference.mean() < 0.05 * bubbled.mean()
+    assert difference.max() < 0.1 * bubbled.max()
 
 
 def test_the_ambient_light_sees_the_lacquers_albedo_and_the_colour_map(device, lacquer_table):
@@ -447,6 +462,6 @@ def test_the_highlights_table_is_the_function_the_shader_indexes():
 def test_each_aging_surface_declares_the_tables_it_can_run_without():
     from demoengine.surfaces import get_surface
     tables = {name: get_surface(name).table_slots for name in HIGHLIGHTS}
-    assert tables["aging_paint"] == ("paint_brdf_map", "rust_table", "specular_table")
+    assert tables["aging_paint"] == ("paint_brdf_map", "bubble_surround", "rust_table", "specular_table")
     assert tables["aging_wood"] == tables["aging_chrome"] == tables["aging_glass"] == ("specular_table",)
     assert get_surface("pbr").table_slots == ()  # artists' maps are not tables

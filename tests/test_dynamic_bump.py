@@ -27,7 +27,7 @@ def bubbles(seed: int = 2):
     return height, growth / growth.max()
 
 
-def gpu_slopes(device, texture_array, body_call: str, time: float, lod: float = 0.0) -> np.ndarray:
+def gpu_slopes(device, texture_array, body_call: str, time: float, lod: float = 0.0, size: int = SIZE) -> np.ndarray:
     texture = Texture2D.from_array(device, texture_array, mipmaps=True,
                                    sampling=SamplerState(wrap="repeat"))
     body = f"""#version 410 core
@@ -40,7 +40,7 @@ void main() {{
     color = vec4(bump_normal(slope), 1.0);
 }}"""
     try:
-        return run_fragment(device, body, (SIZE, SIZE), textures={"u_map": texture})[::-1, :, :3]
+        return run_fragment(device, body, (size, size), textures={"u_map": texture})[::-1, :, :3]
     finally:
         texture.release()
 
@@ -69,6 +69,24 @@ def test_the_surround_map_equals_the_four_fetches_within_8_bit_quantisation(devi
     allowed = 2 * (2.5 / 255) * time * SCALE / (2.0 / SIZE)
     assert np.abs(slope_fetch - slope_surround).max() < allowed
     assert np.abs(slope_fetch).max() > 10 * allowed  # the bumps are much more than the rounding
+
+
+def test_a_surround_maps_coarser_level_is_the_box_filtered_slope(device):
+    """Read at level 2 (one 16 x 16 texel a pixel), the surround map's slope is the mean of the finest
+    central differences over each 4 x 4 block, as NumPy takes it from the same 8-bit texels."""
+    height, growth = bubbles()
+    time, level = 30.0, 2
+    surround = np.rint(np.clip(surround_map(height * growth), 0, 1) * 255).astype(np.uint8)
+    normals = gpu_slopes(device, surround, "surround_bump_slope", time, lod=float(level), size=SIZE >> level)
+    values = surround / 255.0
+    fine = np.stack([values[..., 1] - values[..., 0], values[..., 3] - values[..., 2]], -1) * time * SCALE * SIZE / 2
+    block = 1 << level
+    expected = fine.reshape(SIZE // block, block, SIZE // block, block, 2).mean(axis=(1, 3))
+    slopes = -normals[..., :2] / normals[..., 2:]
+    # Each level's 8-bit average rounds: half a quantum a level, in each of the difference's two values.
+    allowed = 2 * (level * 0.5 / 255) * time * SCALE * SIZE / 2
+    assert np.abs(slopes - expected).max() < allowed
+    assert np.abs(expected).max() > 10 * allowed
 
 
 def test_a_coarser_level_merges_the_bumps(device):

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..geometry import primitives, transforms
 from ..geometry.textures import value_noise
-from ..lookup import rust_table_params, specular_table
+from ..lookup import rust_table_params, specular_table, surround_map
 from ..render import AmbientOptions, View
 from ..scene import Camera, Light, Material, Mesh, Node, Scene, Texture, TextureRef, TextureSampler
 from . import timemachine_truck as truck
@@ -90,6 +90,7 @@ class TimeMachineDemo(Demo):
                 {"paint_brdf_map": TextureRef(Texture(brdf.table.stored, colorspace="linear"), CLAMP),
                  "oxidation_map": TextureRef(_map(paint["oxidation"])),
                  "bubble_map": TextureRef(_map(paint["bubbles"])),
+                 "bubble_surround": TextureRef(_map(surround_map(paint["bubbles"][..., 0] * paint["bubbles"][..., 3]))),
                  "rust_map": TextureRef(_map(paint["rust"])),
                  "rust_table": TextureRef(Texture(np.repeat(rust.stored, 3, -1), colorspace="linear"), TABLE),
                  "specular_table": highlight},

@@ -101,6 +101,9 @@ AGING_PAINT = register_surface(Surface(
               TextureSlot("paint_color_map", "2d", "srgb", doc="rgb: tints the lacquer"),
               TextureSlot("oxidation_map", "2d", "linear", doc="r: the bleaching's velocity (a share of bleach_rate)"),
               TextureSlot("bubble_map", "2d", "linear", doc="r: bubble height; a: its growth per year"),
+              TextureSlot("bubble_surround", "2d", "linear", table=True,
+                          doc="rgba: the left, right, lower and upper neighbours' height x growth "
+                              "(lookup.surround_map), one fetch for the bubbles' slopes; without it, four"),
               TextureSlot("rust_map", "2d", "linear", doc="r: light rust's reveal time, g: deep rust's, over 60 years"),
               TextureSlot("rust_table", "2d", "linear", table=True,
                           doc="r: the rust interpolation baked (lookup.rust_table); without it, computed"),

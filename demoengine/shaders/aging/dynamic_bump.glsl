@@ -20,9 +20,12 @@ vec2 dynamic_bump_slope(sampler2D heights, vec2 uv, float lod, float time, float
     return difference * (time * scale) / (2.0 * step);
 }
 
-// The same slope from a surround map's one texel (left, right, lower, upper in r, g, b, a).
+// The same slope from a surround map's one texel (left, right, lower, upper in r, g, b, a). Its
+// coarser levels average the finest level's neighbours, so their differences are the mean of the
+// finest central differences under the texel, taken a finest texel either side: the box-filtered
+// slope (the four fetches' coarser levels take theirs across two coarse texels, a wider filter).
 vec2 surround_bump_slope(sampler2D surround, vec2 uv, float lod, float time, float scale) {
-    vec2 step = exp2(lod) / vec2(textureSize(surround, 0));
+    vec2 step = 1.0 / vec2(textureSize(surround, 0));
     vec4 around = textureLod(surround, uv, lod);
     return vec2(around.g - around.r, around.a - around.b) * (time * scale) / (2.0 * step);
 }

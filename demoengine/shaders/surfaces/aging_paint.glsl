@@ -5,7 +5,8 @@
 // here; without the table, the Lafortune model it came from, computed),
 // bleaching by oxidation (a velocity map grows the bleached colour
 // in), bubbling (a dynamic bump: bubble heights x growth x age, normals from
-// the neighbours at the pixel's mip level), and rust revealed where the age
+// the neighbours at the pixel's mip level, four fetches or one of the
+// surround map when its slot is filled), and rust revealed where the age
 // passes a texel's light-rust time, deepening towards the deep-rust colour
 // by the rust interpolation (computed, or read from its baked table when
 // the rust_table slot is filled). Paint or rust is chosen first, then lit
@@ -22,6 +23,17 @@ float g_bleached;  // how far oxidation has bleached it
 float g_rusted;    // 1 where rust has come
 AgingLayer g_rust;
 vec3 g_bubbled;    // the bubbles' tangent-space normal
+
+// The bubbles' texture coordinates (their tangent frame's): the surround map's where it is read.
+vec2 bubble_uv() {
+#if defined(HAS_BUBBLE_SURROUND)
+    return slot_uv(BUBBLE_SURROUND_UV, u_bubble_surround_transform);
+#elif defined(HAS_BUBBLE_MAP)
+    return slot_uv(BUBBLE_MAP_UV, u_bubble_map_transform);
+#else
+    return v_texcoord_0;
+#endif
+}
 
 // The lacquer's reflected light for a unit light, cosine included.
 vec3 lacquer(vec3 n, vec3 l, vec3 v, float n_dot_l, float n_dot_h) {
@@ -66,19 +78,17 @@ float surface_prepare() {
 #endif
     g_rust = AgingLayer(mix(u_light_rust_color, u_deep_rust_color, depth), u_rust_specular, u_rust_shininess);
     g_bubbled = vec3(0.0, 0.0, 1.0);
-#ifdef HAS_BUBBLE_MAP
-    vec2 uv = slot_uv(BUBBLE_MAP_UV, u_bubble_map_transform);
-    float lod = textureQueryLod(u_bubble_map, uv).x;
-    g_bubbled = bump_normal(dynamic_bump_slope(u_bubble_map, uv, lod, u_age, u_bubble_scale));
+#if defined(HAS_BUBBLE_SURROUND)
+    float lod = textureQueryLod(u_bubble_surround, bubble_uv()).x;
+    g_bubbled = bump_normal(surround_bump_slope(u_bubble_surround, bubble_uv(), lod, u_age, u_bubble_scale));
+#elif defined(HAS_BUBBLE_MAP)
+    float lod = textureQueryLod(u_bubble_map, bubble_uv()).x;
+    g_bubbled = bump_normal(dynamic_bump_slope(u_bubble_map, bubble_uv(), lod, u_age, u_bubble_scale));
 #endif
     return 1.0;
 }
 
 vec3 surface_shade() {
     vec3 albedo = mix(mix(g_paint * u_lacquer_albedo, u_bleach_color, g_bleached), g_rust.diffuse, g_rusted);
-#ifdef HAS_BUBBLE_MAP
-    return shade_layers(albedo, g_bubbled, slot_uv(BUBBLE_MAP_UV, u_bubble_map_transform));
-#else
-    return shade_layers(albedo, g_bubbled, v_texcoord_0);
-#endif
+    return shade_layers(albedo, g_bubbled, bubble_uv());
 }
