@@ -1,19 +1,24 @@
-"""Time Machine's aging materials at full-screen coverage, with and without
-their lookup tables, measured in the same run.
+"""Time Machine's aging materials at full-screen coverage, each with its
+lookup tables and without them (their computed twins), measured in the
+same run.
 
 Each material covers a 1280 x 720 frame (a panel filling an orthographic
 view, lit by the demo's masked, shadowed spotlight), dressed as the demo
-dresses the truck and aged 30 years. Per material: the scene pass's GPU
-time from the renderer's timers and the frame's wall time until glFinish
-(llvmpipe runs the fragment work on the CPU's cores, and its timers do not
-separate passes reliably, so the wall time is the figure to read here); the
-image difference between the table and no-table permutations (8-bit, max
-and mean); and texture reads and arithmetic counted from the surface's own
-GLSL file (the driver reports no instruction counts), beside the seed's
-instruction and texture counts for the 2003 shaders. Only the paint has a
-table with a computed twin so far (the rust interpolation); its faux-BRDF
-table has none (without it the paint is Lambert, a different look, so it is
-not timed as a permutation).
+dresses the truck and aged 30 years. A material's tables are its texture
+slots declared as tables (Surface.table_slots): the paint's faux BRDF
+(computed: the Lafortune model it came from), rust interpolation, bubble
+surround map (computed: four fetches) and highlight table (computed:
+pow()); the wood's, chrome's and glass's highlight table. Per material and
+permutation: the scene pass's GPU time from the renderer's timers and the
+frame's wall time until glFinish (llvmpipe runs the fragment work on the
+CPU's cores, and its timers do not separate passes reliably, so the wall
+time is the figure to read there); the image difference between the
+permutations (8-bit, max and mean); and the colour pass's fragment
+program's instruction and texture counts, from the driver where it reports
+them (Mesa's NIR), else from the expanded source, beside the seed's counts
+for the 2003 shaders (which lit one light with one hard shadow lookup; the
+programs here light the demo's spotlight with soft shadows and a fill
+light). The paint is also timed without each of its tables alone.
 
     python bench/aging.py [--size 1280x720] [--frames 9] [--json]
 """
@@ -22,9 +27,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 import statistics
-from importlib.resources import files
 
 import numpy as np
 
@@ -36,21 +39,12 @@ from demoengine.gpu import Device, RenderTarget
 from demoengine.render import AmbientOptions, Renderer, View
 from demoengine.scene import Camera, Light, Material, Scene
 from demoengine.surfaces import get_surface
+from shader_counts import driver_counts, source_counts
 from timing import median_ms
 
 #: The seed's counts for the 2003 shaders: (instructions, textures).
 SEED = {"paint": (60, 11), "chrome": (31, 6), "wood": (23, 8), "glass": (24, 4)}
 AGE = 30.0
-
-
-def source_counts(surface_name: str) -> tuple[int, int]:
-    """(arithmetic operators and calls, texture reads) in a surface's own GLSL file."""
-    text = (files("demoengine") / "shaders" / get_surface(surface_name).shader).read_text()
-    code = "\n".join(line.split("//")[0] for line in text.splitlines() if not line.strip().startswith("#"))
-    reads = len(re.findall(r"\b(texture|textureLod|texelFetch)\s*\(", code))
-    arithmetic = len(re.findall(r"(?<![+\-*/=<>!])[+\-*/](?![+\-*/=])", code)) + \
-        len(re.findall(r"\b(mix|clamp|pow|exp2|log2|dot|cross|normalize|max|min|sqrt|length)\s*\(", code))
-    return arithmetic, reads
 
 
 def panel_scene(material: Material, demo: TimeMachineDemo, aspect: float):
@@ -66,11 +60,35 @@ def panel_scene(material: Material, demo: TimeMachineDemo, aspect: float):
                 ambient=AmbientOptions((0.08, 0.09, 0.11), (0.04, 0.035, 0.03)))
 
 
-def without_tables(material: Material) -> Material:
-    """The material with its computed twins in place of its tables (the rust table's slot emptied)."""
+def without(material: Material, slots) -> Material:
+    """The material with ``slots`` emptied: the surface computes what those tables held."""
     return Material(material.surface, dict(material.params),
-                    {slot: ref for slot, ref in material.textures.items() if slot != "rust_table"},
-                    name=material.name + "-computed")
+                    {slot: ref for slot, ref in material.textures.items() if slot not in slots},
+                    name=f"{material.name}-without-{'-'.join(slots)}")
+
+
+def permutations(demo: TimeMachineDemo):
+    """(material, tables, Material): each material with all its tables and with none; the paint also
+    without each one alone."""
+    for name in ("paint", "wood", "chrome", "glass"):
+        material = demo.materials[name]
+        tables = get_surface(material.surface).table_slots
+        yield name, "all", material
+        yield name, "none", without(material, tables)
+        if len(tables) > 1:
+            for slot in tables:
+                yield name, f"no {slot}", without(material, (slot,))
+
+
+def colour_program(renderer: Renderer, material: Material):
+    """The colour pass's program the renderer drew ``material`` with (its single-instance variant where
+    it made both: the fragment stages differ only in where the instance's parameters come from)."""
+    found = sorted(((variant.instanced, id(program)), program) for variant, program in renderer.variants.compiled()
+                   if variant.pass_kind == "color" and variant.surface == material.surface
+                   and {slot for slot, _ in variant.textures} == set(material.textures))
+    if not found:
+        raise LookupError(f"no colour program drew {material.name!r}")
+    return found[0][1]
 
 
 def main() -> None:
@@ -80,21 +98,14 @@ def main() -> None:
     parser.add_argument("--json", action="store_true", help="print the figures as one JSON object last")
     args = parser.parse_args()
     width, height = args.size
-    rows = []
+    rows, images, sources = [], {}, {}
     with Device.headless() as device:
         demo = TimeMachineDemo(device)
         demo.view_at(AGE / 60.0 * demo.duration)
         timed, untimed = Renderer(device, timing=True), Renderer(device)
         target = RenderTarget(device, (width, height), color=("srgba8",), depth="depth24")
-        configs = [("paint", "tables", demo.materials["paint"]),
-                   ("paint", "computed", without_tables(demo.materials["paint"])),
-                   ("wood", "-", demo.materials["wood"]), ("chrome", "-", demo.materials["chrome"]),
-                   ("glass", "-", demo.materials["glass"])]
-        images = {}
-        print(f"aging materials at {width}x{height}, {AGE:.0f} years, on {device.capabilities.renderer}")
-        print(f"{'material':>8} {'tables':>9} {'gpu ms':>8} {'frame ms':>9} {'ops':>5} {'reads':>6}"
-              f" {'seed instr':>11} {'seed tex':>9}")
-        for name, mode, material in configs:
+        renderer_name = device.capabilities.renderer
+        for name, tables, material in permutations(demo):
             view = panel_scene(material, demo, width / height)
             for renderer in (timed, untimed):  # compile and upload before timing
                 renderer.render(view, target)
@@ -108,33 +119,61 @@ def main() -> None:
                 untimed.render(view, target)
                 device.gl.finish()
             wall = median_ms(frame, args.frames, warm=0)
-            images[name, mode] = target.read()[..., :3].astype(np.int64)
-            ops, reads = source_counts(material.surface)
+            images[name, tables] = target.read()[..., :3].astype(np.int64)
+            program = colour_program(untimed, material)
+            label = f"{name}/{tables}"
+            sources[label] = {stage: source.text for stage, source in program.sources.items()}
             timers = [g for g in gpu if g is not None]
-            row = {"material": name, "tables": mode,
-                   "gpu_ms": round(statistics.median(timers), 3) if timers else None,
-                   "frame_ms": round(wall, 3), "source_ops": ops, "source_texture_reads": reads,
-                   "samplers_filled": len(material.textures), "seed_instructions": SEED[name][0],
-                   "seed_textures": SEED[name][1]}
-            rows.append(row)
-            gpu_text = f"{row['gpu_ms']:.2f}" if row["gpu_ms"] is not None else "-"
-            print(f"{name:>8} {mode:>9} {gpu_text:>8} {row['frame_ms']:>9.2f} {ops:>5} {reads:>6}"
-                  f" {SEED[name][0]:>11} {SEED[name][1]:>9}")
-        difference = np.abs(images["paint", "tables"] - images["paint", "computed"])
-        with_table = next(r for r in rows if r["tables"] == "tables")
-        computed = next(r for r in rows if r["tables"] == "computed")
-        ratio = computed["frame_ms"] / with_table["frame_ms"]
-        print(f"paint, rust table vs computed: image difference max {int(difference.max())}/255, mean "
-              f"{difference.mean():.4f}; computed / table frame time {ratio:.3f}x (the seed: tables 2x faster)")
+            rows.append({"material": name, "tables": tables, "label": label,
+                         "gpu_ms": round(statistics.median(timers), 3) if timers else None,
+                         "frame_ms": round(wall, 3), "samplers_filled": len(material.textures),
+                         "source": source_counts(sources[label]["fragment"]),
+                         "seed_instructions": SEED[name][0], "seed_textures": SEED[name][1]})
         target.release()
         timed.release()
         untimed.release()
         demo.release()
+    compiled = driver_counts(sources)
+    for row in rows:
+        row["driver"] = compiled[row["label"]] if compiled else None
+        difference = np.abs(images[row["material"], row["tables"]] - images[row["material"], "all"])
+        row["difference_max"], row["difference_mean"] = int(difference.max()), round(float(difference.mean()), 5)
+    report(rows, width, height, renderer_name, compiled is not None)
     if args.json:
-        print(json.dumps({"size": [width, height], "age_years": AGE, "rows": rows,
-                          "paint_table_difference_max": int(difference.max()),
-                          "paint_table_difference_mean": round(float(difference.mean()), 5),
-                          "paint_computed_over_table": round(ratio, 4)}))
+        print(json.dumps({"size": [width, height], "age_years": AGE, "renderer": renderer_name, "rows": rows,
+                          "without_over_with": ratios(rows)}))
+
+
+def ratios(rows) -> dict:
+    """Per material: its frame and GPU times without its tables over with them."""
+    found = {}
+    for name in SEED:
+        both = {row["tables"]: row for row in rows if row["material"] == name}
+        gpu = both["none"]["gpu_ms"] / both["all"]["gpu_ms"] if both["all"]["gpu_ms"] and both["none"]["gpu_ms"] \
+            else None
+        found[name] = {"frame": round(both["none"]["frame_ms"] / both["all"]["frame_ms"], 4),
+                       "gpu": round(gpu, 4) if gpu else None}
+    return found
+
+
+def report(rows, width, height, renderer_name: str, from_driver: bool) -> None:
+    """The table of rows, then each material's ratio."""
+    counted = "Mesa's NIR, static" if from_driver else "- (the driver reports none)"
+    print(f"aging materials at {width}x{height}, {AGE:.0f} years, on {renderer_name}")
+    print(f"alu/tex: the colour pass's fragment program as compiled ({counted}); src: its expanded source, "
+          "every permutation's branch; diff: 8-bit image difference from the material with all its tables")
+    print(f"{'material':>8} {'tables':>20} {'gpu ms':>7} {'frame ms':>8} {'alu':>4} {'tex':>3} {'src ops':>7}"
+          f" {'src tex':>7} {'diff max':>8} {'diff mean':>9} {'seed instr':>10} {'seed tex':>8}")
+    for row in rows:
+        counts = row["driver"] or {"alu": "-", "texture": "-"}
+        gpu = f"{row['gpu_ms']:.2f}" if row["gpu_ms"] is not None else "-"
+        print(f"{row['material']:>8} {row['tables']:>20} {gpu:>7} {row['frame_ms']:>8.2f} {counts['alu']:>4}"
+              f" {counts['texture']:>3} {row['source']['alu']:>7} {row['source']['texture']:>7}"
+              f" {row['difference_max']:>8} {row['difference_mean']:>9.4f}"
+              f" {row['seed_instructions']:>10} {row['seed_textures']:>8}")
+    for name, found in ratios(rows).items():
+        print(f"{name:>8}: without its tables / with them: frame time {found['frame']:.3f}x, GPU time "
+              f"{found['gpu'] or '-'}x (the seed: tables 2x faster)")
 
 
 if __name__ == "__main__":

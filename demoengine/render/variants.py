@@ -155,6 +155,10 @@ class ProgramVariants:
         """Instances per draw when each carries ``instance_slots`` vec4s of parameters."""
         return instance_capacity(INSTANCE_BASE_BYTES + 16 * instance_slots, self._max_block)
 
+    def compiled(self) -> list[tuple[Variant, object]]:
+        """The variants compiled so far, each with its program (for tools that inspect them: counts, dumps)."""
+        return [(key[0], program) for key, program in self._programs.items()]
+
     def program(self, variant: Variant, surface: Surface | None, layout: SurfaceLayout | None):
         """The compiled program of ``variant`` (``surface`` None: no fragment
         stage; a displaced variant's evaluation stage reads ``layout`` still)."""
