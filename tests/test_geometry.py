@@ -127,6 +127,44 @@ def test_a_lathed_surface_lies_on_its_profile_with_normals_across_it():
     assert across.min() > 0.9
 
 
+def test_a_partial_sweep_is_an_open_arch():
+    profile = [(0.4, -0.1), (0.45, -0.1), (0.45, 0.1), (0.4, 0.1)]
+    mesh = primitives.lathe(profile, 12, sweep=np.pi)
+    p = mesh.positions.astype(np.float64)
+    angle = np.arctan2(p[:, 0], p[:, 2])  # from +Z towards +X
+    assert angle.min() > -1e-6 and angle.max() == pytest.approx(np.pi, abs=1e-6)  # half a turn, no more
+    assert (p[:, 0] >= -1e-6).all()  # the arch stands on one side of the axis
+    with pytest.raises(ConfigError):
+        primitives.lathe(profile, 12, sweep=0.0)
+
+
+def test_a_rounded_box_is_its_inner_box_grown_by_the_radius():
+    """Every vertex lies at the radius from the inner box (the box shrunk by the radius), its normal the
+    direction from the nearest inner point; the triangles face outwards; each face spans [0, 1]."""
+    size, radius = np.array([1.8, 1.3, 1.5]), 0.12
+    mesh = primitives.rounded_box(size, radius, 4)
+    p, n = mesh.positions.astype(np.float64), mesh.normals.astype(np.float64)
+    inner = size / 2 - radius
+    core = np.clip(p, -inner, inner)
+    np.testing.assert_allclose(np.linalg.norm(p - core, axis=1), radius, atol=1e-6)
+    np.testing.assert_allclose(n, (p - core) / radius, atol=1e-5)
+    lo, hi = mesh.bounds()
+    np.testing.assert_allclose(hi - lo, size, atol=1e-6)
+    i = mesh.indices
+    facing = np.einsum("ij,ij->i", np.cross(p[i[:, 1]] - p[i[:, 0]], p[i[:, 2]] - p[i[:, 0]]), n[i].mean(axis=1))
+    assert (facing > 0).all()
+    assert mesh.texcoords.min() == 0.0 and mesh.texcoords.max() == 1.0
+    assert mesh.vertex_count == 6 * (2 * 4 + 2) ** 2
+    # A face's texture edge is halfway round its edges: the top face's u = 0 side (towards -X, as box's
+    # top face lies) has normals at 45 degrees between +Y and -X.
+    top = slice(2 * 100, 3 * 100)  # faces in box's order, 100 vertices each
+    edge = mesh.texcoords[top, 0] == 0.0
+    np.testing.assert_allclose(n[top][edge, 1], -n[top][edge, 0], atol=1e-6)
+    assert edge.sum() == 10 and (n[top][edge, 1] > 0.5).all()
+    with pytest.raises(ConfigError):
+        primitives.rounded_box(size, 0.7)  # more than half the smallest side
+
+
 def test_a_cylinder_has_flat_caps_and_straight_sides():
     mesh = primitives.cylinder(0.3, 1.2, 12)
     lo, hi = mesh.bounds()

@@ -9,7 +9,7 @@ import pytest
 
 from demoengine.demos import TimeMachineDemo
 from demoengine.demos import timemachine_truck as truck
-from demoengine.demos.timemachine import DURATION, age_at
+from demoengine.demos.timemachine import AGING, DURATION, age_at
 from demoengine.render import Renderer
 
 
@@ -24,9 +24,10 @@ def test_the_timeline_drives_every_aging_material(demo):
     assert age_at(0.0) == 0.0 and age_at(DURATION) == pytest.approx(60.0) and age_at(DURATION / 3) == \
         pytest.approx(20.0)
     demo.view_at(8.0)
-    ages = {name: demo.materials[name].params["age"] for name in ("paint", "wood", "chrome", "glass")}
+    ages = {name: demo.materials[name].params["age"] for name in AGING}
     assert all(age == pytest.approx(40.0) for age in ages.values())
-    assert {p.material for p in truck.parts()} == {"paint", "wood", "chrome", "glass", "rubber"}
+    assert {p.material for p in truck.parts()} == set(AGING) | {"rubber"}
+    assert set(demo.materials) == set(AGING) | {"rubber"}
 
 
 def test_the_reveal_maps_spread_rust_over_decades():

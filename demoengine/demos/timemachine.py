@@ -23,6 +23,8 @@ from .base import Demo
 from .content import looking_at, primitive_of
 
 DURATION = 12.0
+#: The materials that age (every one but the tyres' rubber).
+AGING = ("paint", "wood", "chrome", "glass", "window")
 CLAMP = TextureSampler(wrap_s="clamp", wrap_t="clamp")
 #: A lookup table's sampler: read as the function it holds, never minified (the faux BRDF's table is
 #: mip-mapped, CLAMP: its coarser levels are the seed's anti-aliasing at grazing angles).
@@ -110,6 +112,10 @@ class TimeMachineDemo(Demo):
                               {"interior": TextureRef(Texture(glass["interior"], kind="cube", colorspace="linear")),
                                "fog_map": TextureRef(_map(glass["fog"])), "specular_table": highlight},
                               name="truck-glass"),
+            "window": Material("aging_glass", {"fog_rate": 0.012, "fog_blur": 3.0, "glass_shininess": 1200.0},
+                               {"interior": TextureRef(Texture(glass["cab"], kind="cube", colorspace="linear")),
+                                "fog_map": TextureRef(_map(glass["fog"])), "specular_table": highlight},
+                               name="truck-window"),
             "rubber": Material("pbr", {"base_color": (0.03, 0.03, 0.03, 1.0), "metallic": 0.0, "roughness": 0.8},
                                name="truck-rubber"),
         }
@@ -123,7 +129,7 @@ class TimeMachineDemo(Demo):
 
     def view_at(self, time: float) -> View:
         age = age_at(time)
-        for name in ("paint", "wood", "chrome", "glass"):
+        for name in AGING:
             self.materials[name].params["age"] = age
         self.camera.matrix = self.camera_at(time)
         return replace(self.view, time=time)

@@ -1,6 +1,7 @@
 """The Time Machine's pickup truck, built from procedural parts with texture
-coordinates (cab, hood, fenders and bed sides in paint; the bed's planks in
-wood; bumpers, grille and hubcaps in chrome; glass headlights; tyres), and
+coordinates (rounded cab, hood, bed sides and arched fenders in paint; the
+bed's planks in wood; bumpers, grille and hubcaps in chrome; glass
+headlights and windows; tyres), and
 every map its aging materials read, from fixed seeds: reveal maps from
 fractal noise weighted toward each panel's edges and its low side, where
 water stands; velocity maps; wood grain and its cracks; bubble heights;
@@ -31,7 +32,7 @@ class Part:
     name: str
     mesh: MeshData
     matrix: np.ndarray
-    material: str  # paint, wood, chrome, glass or rubber
+    material: str  # paint, wood, chrome, glass, window or rubber
 
 
 def _at(x, y, z, rotation=None) -> np.ndarray:
@@ -40,28 +41,43 @@ def _at(x, y, z, rotation=None) -> np.ndarray:
 
 
 def parts() -> list[Part]:
-    """The truck's parts."""
-    on_side = transforms.rotation((0, 0, 1), np.pi / 2)  # a lathe's axis (+Y) along X
-    across = transforms.rotation((0, 0, 1), np.pi / 2)
-    found = [Part("cab", primitives.box((1.8, 1.3, 1.5)), _at(0.0, 1.5, -0.2), "paint"),
-             Part("hood", primitives.box((1.7, 0.6, 1.7)), _at(0.0, 1.1, 1.4), "paint"),
-             Part("grille", primitives.box((1.3, 0.45, 0.06)), _at(0.0, 1.08, 2.27), "chrome"),
-             Part("bed_left", primitives.box((0.08, 0.55, 2.3)), _at(0.86, 1.12, -2.15), "paint"),
-             Part("bed_right", primitives.box((0.08, 0.55, 2.3)), _at(-0.86, 1.12, -2.15), "paint"),
-             Part("tailgate", primitives.box((1.8, 0.55, 0.08)), _at(0.0, 1.12, -3.3), "paint"),
-             Part("front_bumper", primitives.cylinder(0.08, 1.95, 24), _at(0.0, 0.72, 2.35, across), "chrome"),
-             Part("rear_bumper", primitives.cylinder(0.08, 1.95, 24), _at(0.0, 0.72, -3.4, across), "chrome")]
+    """The truck's parts: rounded panels (the cab under its glasshouse, the hood, the bed's sides and
+    tailgate), arched fenders over the wheels, a barred grille, bumpers, hubcaps, headlights in chrome
+    bezels, the cab's windows, the bed's planks and the tyres."""
+    rounded = primitives.rounded_box
+    on_side = transforms.rotation((0, 0, 1), np.pi / 2)  # a lathe's axis (+Y) along -X, its +X up
+    facing = transforms.rotation((1, 0, 0), np.pi / 2)  # a lathe's axis along +Z
+    found = [Part("cab", rounded((1.8, 0.8, 1.5), 0.12), _at(0.0, 1.25, -0.2), "paint"),
+             Part("cabin", rounded((1.7, 0.62, 1.3), 0.14), _at(0.0, 1.9, -0.3), "paint"),
+             Part("windshield", rounded((1.46, 0.44, 0.04), 0.02, 2), _at(0.0, 1.92, 0.34), "window"),
+             Part("rear_window", rounded((1.3, 0.36, 0.04), 0.02, 2), _at(0.0, 1.94, -0.94), "window"),
+             Part("hood", rounded((1.7, 0.55, 1.7), 0.12), _at(0.0, 1.12, 1.4), "paint"),
+             Part("grille", rounded((1.3, 0.46, 0.05), 0.02, 2), _at(0.0, 1.08, 2.25), "chrome"),
+             Part("bed_left", rounded((0.08, 0.55, 2.3), 0.03, 2), _at(0.86, 1.12, -2.15), "paint"),
+             Part("bed_right", rounded((0.08, 0.55, 2.3), 0.03, 2), _at(-0.86, 1.12, -2.15), "paint"),
+             Part("tailgate", rounded((1.8, 0.55, 0.08), 0.03, 2), _at(0.0, 1.12, -3.3), "paint"),
+             Part("front_bumper", rounded((2.0, 0.16, 0.16), 0.06), _at(0.0, 0.72, 2.34), "chrome"),
+             Part("rear_bumper", rounded((2.0, 0.16, 0.16), 0.06), _at(0.0, 0.72, -3.4), "chrome")]
+    for k, y in enumerate(np.linspace(0.92, 1.24, 4)):
+        found.append(Part(f"grille_bar{k}", primitives.cylinder(0.018, 1.24, 12), _at(0.0, float(y), 2.29, on_side),
+                          "chrome"))
     for k, x in enumerate(np.linspace(-0.72, 0.72, 5)):
-        found.append(Part(f"plank{k}", primitives.box((0.34, 0.05, 2.3)), _at(float(x), 0.85, -2.15), "wood"))
+        found.append(Part(f"plank{k}", rounded((0.34, 0.05, 2.3), 0.012, 2), _at(float(x), 0.85, -2.15), "wood"))
     tyre = primitives.lathe([(0.0, -0.14), (0.28, -0.14), (0.42, -0.12), (0.45, 0.0), (0.42, 0.12), (0.28, 0.14),
                              (0.0, 0.14)], 32)
     hubcap = primitives.lathe([(0.0, 0.0), (0.2, 0.0), (0.2, 0.0), (0.16, 0.04), (0.0, 0.06)], 24)
+    # A fender's cross-section (radius from the axle, across the truck), swept over the wheel's top half.
+    fender = primitives.lathe([(0.5, -0.18), (0.57, -0.18), (0.57, -0.18), (0.57, 0.18), (0.57, 0.18), (0.5, 0.18),
+                               (0.5, 0.18), (0.5, -0.18)], 24, sweep=np.pi)
+    bezel = primitives.lathe([(0.12, -0.02), (0.16, -0.02), (0.17, 0.0), (0.16, 0.03), (0.13, 0.03)], 24)
     for side in (1.0, -1.0):
+        found.append(Part(f"side_window_{'L' if side > 0 else 'R'}", rounded((0.04, 0.4, 0.98), 0.02, 2),
+                          _at(0.85 * side, 1.92, -0.3), "window"))
         found.append(Part(f"headlight_{'L' if side > 0 else 'R'}", primitives.uv_sphere(0.13, 24, 12),
                           _at(0.62 * side, 1.15, 2.2), "glass"))
+        found.append(Part(f"bezel_{'L' if side > 0 else 'R'}", bezel, _at(0.62 * side, 1.15, 2.24, facing), "chrome"))
         for z in (1.45, -2.3):
-            found.append(Part(f"fender_{side:+.0f}_{z:+.1f}", primitives.box((0.3, 0.22, 1.1)),
-                              _at(0.85 * side, 0.9, z), "paint"))
+            found.append(Part(f"fender_{side:+.0f}_{z:+.1f}", fender, _at(0.8 * side, 0.45, z, on_side), "paint"))
             found.append(Part(f"tyre_{side:+.0f}_{z:+.1f}", tyre, _at(0.82 * side, 0.45, z, on_side), "rubber"))
             face = transforms.rotation((0, 0, 1), -np.pi / 2 * side)  # the cap's top outwards
             found.append(Part(f"hubcap_{side:+.0f}_{z:+.1f}", hubcap, _at(0.97 * side, 0.45, z, face), "chrome"))
@@ -133,12 +149,15 @@ def chrome_maps() -> dict:
 
 
 def glass_maps() -> dict:
-    """The headlights' maps: the lamp behind the lens (a warm reflector, brightest in its middle) and fogging."""
+    """The glass's maps: the lamp behind a headlight's lens (a warm reflector, brightest in its middle), the
+    dim cab seen through the windows, and fogging."""
     size = 32
     v, u = np.mgrid[0:size, 0:size] / (size - 1) * 2 - 1
     glow = np.exp(-(u * u + v * v) * 3.0)[..., None] * np.array([6.0, 5.4, 4.2]) + 0.15
     lamp = np.repeat(glow[None].astype(np.float32), 6, axis=0)
-    return {"interior": _with_alpha(lamp), "fog": 0.5 + 0.5 * _fractal(59)}
+    cab = Environment.procedural("studio", size=16).faces.astype(np.float32) * np.array([0.05, 0.045, 0.04],
+                                                                                          np.float32)
+    return {"interior": _with_alpha(lamp), "cab": _with_alpha(cab), "fog": 0.5 + 0.5 * _fractal(59)}
 
 
 def _with_alpha(faces: np.ndarray) -> np.ndarray:

@@ -104,6 +104,46 @@ def box(size=(1.0, 1.0, 1.0)) -> MeshData:
                  np.concatenate(indices))
 
 
+def rounded_box(size=(1.0, 1.0, 1.0), radius: float = 0.1, segments: int = 4) -> MeshData:
+    """A box centred on the origin whose edges and corners are rounded to
+    ``radius`` (a body panel, a bumper): each face a grid whose outer bands
+    bend over the rounding in ``segments`` steps (the inner box's face
+    pushed out by the radius along the direction to its nearest point), its
+    own [0, 1] texture square spanning it to halfway round each edge, laid
+    out as ``box``'s faces are."""
+    half = np.asarray(size, dtype=np.float64) / 2
+    if half.shape != (3,) or not (half > 0).all() or not 0 < radius <= half.min() or segments < 1:
+        raise ConfigError(f"rounded_box of size {tuple(2 * half)}, radius {radius}, {segments} segments: the "
+                          "radius must be positive and at most half the smallest side, segments at least 1")
+    inner = half - radius
+    # Grid coordinates across a face, in units of the rounding: tan of the angles round the edge, so a
+    # band's steps are equal angles (each face bends halfway, 45 degrees, round each edge).
+    bend = np.tan(np.linspace(0.0, np.pi / 4, segments + 1))
+    faces = [((1, 0, 0), (0, 0, -1), (0, -1, 0)), ((-1, 0, 0), (0, 0, 1), (0, -1, 0)),
+             ((0, 1, 0), (1, 0, 0), (0, 0, 1)), ((0, -1, 0), (1, 0, 0), (0, 0, -1)),
+             ((0, 0, 1), (1, 0, 0), (0, -1, 0)), ((0, 0, -1), (-1, 0, 0), (0, -1, 0))]
+    positions, normals, texcoords, indices = [], [], [], []
+    for n, right, down in faces:
+        n, right, down = (np.asarray(x, dtype=np.float64) for x in (n, right, down))
+        along = [np.concatenate([-inner @ np.abs(a) - radius * bend[::-1], inner @ np.abs(a) + radius * bend])
+                 for a in (right, down)]
+        count = len(along[0]) - 1
+        uv, tris = _grid(count, count)
+        index = np.rint(uv * count).astype(int)
+        s, t = along[0][index[:, 0]], along[1][index[:, 1]]
+        point = np.outer(np.full(len(s), (inner + radius) @ np.abs(n)), n) + np.outer(s, right) + np.outer(t, down)
+        core = np.clip(point, -inner, inner)
+        direction = point - core
+        direction /= np.linalg.norm(direction, axis=1, keepdims=True)
+        extent = np.array([along[0][-1], along[1][-1]])
+        positions.append(core + radius * direction)
+        normals.append(direction)
+        texcoords.append(np.stack([s, t], -1) / (2 * extent) + 0.5)
+        indices.append(tris + sum(len(p) for p in positions[:-1]))
+    return _mesh(np.concatenate(positions), np.concatenate(normals), np.concatenate(texcoords),
+                 np.concatenate(indices))
+
+
 def uv_sphere(radius: float = 0.5, segments: int = 32, rings: int = 16) -> MeshData:
     """A sphere of latitude rings and longitude segments. v runs from the north
     pole (0) to the south pole (1); u runs once around from the seam at -Z,
@@ -121,17 +161,18 @@ def uv_sphere(radius: float = 0.5, segments: int = 32, rings: int = 16) -> MeshD
     return _mesh(positions, normals, uv, tris[area > 1e-12 * radius * radius])
 
 
-def lathe(profile, segments: int = 32) -> MeshData:
+def lathe(profile, segments: int = 32, sweep: float = 2 * np.pi) -> MeshData:
     """A surface of revolution about +Y: ``profile`` is (radius, height) points
     from bottom to top, the solid on the axis side. A point repeated makes a
     crease there (each copy takes the normal of its own side only). u runs
-    once around from +Z towards +X, v along the profile from bottom (1) to
+    once around from +Z towards +X (over ``sweep`` radians: less than a turn
+    leaves an open shell, an arch), v along the profile from bottom (1) to
     top (0)."""
     profile = np.asarray(profile, dtype=np.float64)
     if profile.ndim != 2 or profile.shape[1] != 2 or len(profile) < 2 or (profile[:, 0] < 0).any():
         raise ConfigError("lathe profile must be two or more (radius >= 0, height) points")
-    if segments < 3:
-        raise ConfigError(f"lathe needs segments >= 3, got {segments}")
+    if segments < 3 or not 0 < sweep <= 2 * np.pi:
+        raise ConfigError(f"lathe needs segments >= 3 and a sweep in (0, 2 pi], got {segments}, {sweep}")
     step = np.diff(profile, axis=0)
     length = np.linalg.norm(step, axis=1)
     if not length.any():
@@ -146,7 +187,7 @@ def lathe(profile, segments: int = 32) -> MeshData:
 
     uv, tris = _grid(segments, len(profile) - 1)
     row = len(profile) - 1 - np.round(uv[:, 1] * (len(profile) - 1)).astype(int)  # v = 0 is the top
-    angle = uv[:, 0] * 2 * np.pi
+    angle = uv[:, 0] * sweep
     around = np.stack([np.sin(angle), np.zeros_like(angle), np.cos(angle)], -1)
     positions = around * profile[row, 0:1] + np.outer(profile[row, 1], [0.0, 1.0, 0.0])
     normals = around * point_normal[row, 0:1] + np.outer(point_normal[row, 1], [0.0, 1.0, 0.0])
