@@ -15,7 +15,7 @@ import numpy as np
 
 from ..geometry import primitives, transforms
 from ..geometry.textures import value_noise
-from ..lookup import rust_table_params, specular_table, surround_map
+from ..lookup import rust_table_params, specular_table
 from ..render import AmbientOptions, View
 from ..scene import Camera, Light, Material, Mesh, Node, Scene, Texture, TextureRef, TextureSampler
 from . import timemachine_truck as truck
@@ -83,7 +83,8 @@ class TimeMachineDemo(Demo):
     def _materials() -> dict[str, Material]:
         paint, wood, chrome, glass = truck.paint_maps(), truck.wood_maps(), truck.chrome_maps(), truck.glass_maps()
         brdf, rust = paint["brdf"], paint["rust_table"]
-        highlight = TextureRef(Texture(specular_table().stored, colorspace="linear"), TABLE)  # one for all four
+        # One highlight table for every aging material.
+        highlight = TextureRef(Texture(specular_table().stored, colorspace="linear"), TABLE)
         materials = {
             "paint": Material("aging_paint", {
                 "paint_color": (0.35, 0.55, 0.9), "lacquer_albedo": (0.1, 0.17, 0.3), **brdf.params(),
@@ -92,7 +93,7 @@ class TimeMachineDemo(Demo):
                 {"paint_brdf_map": TextureRef(Texture(brdf.table.stored, colorspace="linear"), CLAMP),
                  "oxidation_map": TextureRef(_map(paint["oxidation"])),
                  "bubble_map": TextureRef(_map(paint["bubbles"])),
-                 "bubble_surround": TextureRef(_map(surround_map(paint["bubbles"][..., 0] * paint["bubbles"][..., 3]))),
+                 "bubble_surround": TextureRef(_map(paint["bubble_surround"])),
                  "rust_map": TextureRef(_map(paint["rust"])),
                  "rust_table": TextureRef(Texture(np.repeat(rust.stored, 3, -1), colorspace="linear"), TABLE),
                  "specular_table": highlight},

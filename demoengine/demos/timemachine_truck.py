@@ -18,7 +18,7 @@ from scipy.ndimage import gaussian_filter, zoom
 from ..geometry import primitives, transforms
 from ..geometry.primitives import MeshData
 from ..geometry.textures import value_noise, wood_planks
-from ..lookup import faux_brdf, lacquer, rust_table
+from ..lookup import faux_brdf, lacquer, rust_table, surround_map
 from ..scene import Environment
 
 MAP_SIZE = 128
@@ -105,7 +105,8 @@ def _reveal(first: np.ndarray, years_late: float = 0.0) -> np.ndarray:
 
 
 def paint_maps() -> dict:
-    """The paint's maps: the faux BRDF, the rust table, and oxidation, bubbles and rust as textures' arrays."""
+    """The paint's maps: the faux BRDF, the rust table, and oxidation, bubbles (and their surround map) and
+    rust as textures' arrays."""
     weather = _weathering(11)
     light = _reveal(weather)
     deep = np.minimum(light + (6.0 + 14.0 * _fractal(17)) / YEARS, 1.0)
@@ -118,6 +119,7 @@ def paint_maps() -> dict:
     return {"brdf": faux_brdf(lacquer()), "rust_table": rust_table(),
             "oxidation": _fractal(29) * 0.7 + 0.3 * weather,
             "bubbles": np.stack([bubbles, bubbles, bubbles, growth], -1),
+            "bubble_surround": surround_map(bubbles * growth),
             "rust": np.stack([light, deep, np.zeros_like(light), np.ones_like(light)], -1)}
 
 

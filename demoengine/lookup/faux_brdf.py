@@ -69,8 +69,9 @@ def lacquer() -> LafortuneModel:
 @dataclass(frozen=True)
 class FauxBRDF:
     """The baked table (``table``: (N.L, N.H) -> colour, 8-bit), the model
-    it came from (``model``) and the intensity it was divided by: the reflected colour for a unit light is
-    table(N.L, N.H) x (floor + (1 - floor) (N.H)^shininess). ``rms_error`` and
+    it came from (``model``) and the intensity it was divided by: the
+    reflected colour for a unit light is table(N.L, N.H) x (floor + (1 -
+    floor) (N.H)^shininess). ``rms_error`` and
     ``max_error``: the reconstruction against the model (f N.L) over
     ``checked`` random pairs of directions, relative to the model's peak
     there (``peak``, the largest f N.L)."""

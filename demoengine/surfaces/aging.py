@@ -7,6 +7,7 @@ command line), through reveal maps (when a texel changes) and velocity maps
 from __future__ import annotations
 
 from ..lookup import lacquer
+from ..lookup.faux_brdf import SHADER_LOBES
 from ..params import Param, TextureSlot
 from .registry import register_surface
 from .surface import Surface
@@ -18,14 +19,13 @@ SPECULAR_TABLE = TextureSlot("specular_table", "2d", "linear", table=True,
                              doc="r: (N.H)^b over (b (1 - N.H), log2 b) (lookup.specular_table); without it, pow()")
 
 
-
-def lafortune_params() -> tuple[Param, ...]:
+def _lafortune_params() -> tuple[Param, ...]:
     """The paint's Lafortune model (lookup.LafortuneModel.params), computed when it has no faux-BRDF table;
     the defaults are lookup.lacquer()'s."""
     defaults = lacquer().params()
     declared = [Param("brdf_diffuse", "color3", defaults["brdf_diffuse"], range=(0.0, 1.0),
                       doc="the model's diffuse albedo")]
-    for k in (1, 2):
+    for k in range(1, SHADER_LOBES + 1):
         declared += [
             Param(f"lobe_{k}_rho", "color3", defaults[f"lobe_{k}_rho"], range=(0.0, 1e3),
                   doc=f"lobe {k}'s reflectance rho"),
@@ -80,7 +80,7 @@ AGING_PAINT = register_surface(Surface(
         Param("brdf_shininess", "float", 60.0, range=(0.0, 4096.0),
               doc="s of the factored-out intensity floor + (1 - floor) (N.H)^s the table was divided by"),
         Param("brdf_floor", "float", 0.05, range=(0.0, 1.0), doc="the factored-out intensity's floor"),
-        *lafortune_params(),
+        *_lafortune_params(),
         Param("bleach_color", "color3", (0.6, 0.52, 0.52), range=(0.0, 1.0),
               doc="the albedo oxidation bleaches the paint to"),
         Param("bleach_rate", "float", 0.015, unit="1/years", range=(0.0, 10.0),
