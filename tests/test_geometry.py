@@ -213,3 +213,20 @@ def test_vertex_normals_of_a_sphere_point_outwards_and_follow_a_sculpt():
     np.testing.assert_allclose(normals[used], sphere.normals[used], atol=0.015)  # a grid of split quads
     squashed = vertex_normals(sphere.positions * [1.0, 0.25, 1.0], sphere.indices)  # flattened: normals lean up
     assert np.abs(squashed[used, 1]).mean() > np.abs(normals[used, 1]).mean() + 0.2
+
+
+def test_a_rotation_matrix_gives_back_its_quaternion():
+    rng = np.random.default_rng(5)
+    quaternions = rng.normal(size=(500, 4))
+    quaternions /= np.linalg.norm(quaternions, axis=1, keepdims=True)
+    quaternions[quaternions[:, 3] < 0] *= -1  # the w >= 0 one of each pair
+    for q in quaternions:
+        np.testing.assert_allclose(transforms.quaternion_from_matrix(transforms.quaternion_to_matrix(q)), q,
+                                   atol=1e-9)
+    for axis in np.eye(3):  # half turns, where the trace is -1 and w = 0
+        half = transforms.quaternion_to_matrix(transforms.quaternion_from_axis_angle(axis, np.pi))
+        np.testing.assert_allclose(transforms.quaternion_to_matrix(transforms.quaternion_from_matrix(half)), half,
+                                   atol=1e-9)
+    look = transforms.look_at((1.0, 2.0, 3.0), (0.0, 0.5, -1.0))  # a 4x4 with a translation
+    rotation = transforms.quaternion_to_matrix(transforms.quaternion_from_matrix(look))
+    np.testing.assert_allclose(rotation, look[:3, :3], atol=1e-6)  # look_at is single precision

@@ -9,7 +9,8 @@ from PIL import Image
 
 from demoengine.cli import main
 from demoengine.demos import DEMOS, get_demo
-from demoengine.demos.toys import COLOR_STEPS, RACK, ToysDemo, color_step_at, grade_at
+from demoengine.demos.toys import (COLOR_STEPS, KEY_RATE, RACK, ToysDemo, camera_at, car_pose, color_step_at, grade_at,
+                                   top_pose)
 from demoengine.effects import ColorMatrixOptions
 from demoengine.effects.dof import thin_lens_coc
 from demoengine.errors import ConfigError
@@ -52,6 +53,26 @@ def test_a_frame_is_a_pure_function_of_time(toys):
     again = demo.render(renderer, 3.0, SIZE)
     np.testing.assert_array_equal(first, again)
     assert not np.array_equal(first, demo.render(renderer, 3.2, SIZE))  # and time does move things
+
+
+def test_the_toys_motion_is_its_timeline_keyed_from_the_motions_functions(toys):
+    """On a key the timeline gives the motion's own values; between keys it interpolates them closely;
+    the camera, the lens and the grade are tracks too."""
+    demo, _ = toys
+    assert demo.timeline.duration == demo.duration
+    paths = {track.path for track in demo.timeline.tracks}
+    assert {"nodes/camera/translation", "nodes/camera/rotation", "cameras/lens/focus_distance",
+            "view/post/color_matrix/saturation", "nodes/top 0/rotation", "nodes/locomotive/translation"} <= paths
+    on_key = 75 / KEY_RATE
+    demo.view_at(on_key)
+    np.testing.assert_allclose(demo.camera.translation, camera_at(on_key)[0], atol=1e-12)
+    np.testing.assert_allclose(demo.tops[1].translation, top_pose(1, on_key)[0], atol=1e-12)
+    assert demo.grade.options.hue == pytest.approx(grade_at(on_key).hue, abs=1e-12)
+    between = 75.5 / KEY_RATE
+    demo.view_at(between)
+    np.testing.assert_allclose(demo.cars[2].translation, car_pose(2, between)[0], atol=1e-4)  # 0.1 mm
+    turn = np.abs(np.dot(demo.tops[0].rotation, top_pose(0, between)[1]))
+    assert turn > np.cos(0.01)  # within a hundredth of a radian of the spin
 
 
 def test_the_focus_racks_from_the_nearest_block_to_the_tower(toys):

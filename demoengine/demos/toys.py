@@ -20,11 +20,14 @@ from ..effects import ColorMatrix, ColorMatrixOptions, DepthOfField, DepthOfFiel
 from ..geometry import primitives, transforms
 from ..geometry.textures import letter_tile, stripes, wood_planks
 from ..render import AmbientOptions, ShadowOptions, View
-from ..scene import Camera, Light, Material, Node, Scene, ShadowSettings, Texture, TextureRef
+from ..scene import (AnimationSampler, Camera, Light, Material, Node, Scene, ShadowSettings, Texture, TextureRef,
+                     Timeline, Track)
 from .base import Demo
 from .content import looking_at, mesh_node, smoothstep
 
 DURATION = 10.0
+#: Keys a second of the timeline's sampled motion (a 30 fps video lands on keys).
+KEY_RATE = 30.0
 #: The colour sequence: (name, start, end) in seconds; the README shows one frame of each.
 COLOR_STEPS = (("neutral", 0.0, 2.5), ("colour shift", 2.5, 5.0), ("black and white", 5.0, 7.5),
                ("contrast", 7.5, DURATION))
@@ -57,6 +60,48 @@ def color_step_at(time: float) -> str:
         if start <= time < end:
             return name
     return COLOR_STEPS[-1][0] if time >= DURATION else COLOR_STEPS[0][0]
+
+
+def camera_at(time: float) -> tuple[np.ndarray, np.ndarray]:
+    """(eye, target) at ``time``: the camera creeps along the floor and turns towards the tower as the
+    focus racks."""
+    rack = smoothstep(*RACK, time)
+    eye = np.array([-0.02 + 0.05 * smoothstep(0, DURATION, time), 0.095 + 0.015 * math.sin(0.3 * time), 0.03])
+    return eye, np.array([0.02 - 0.03 * rack, 0.025, -1.0])
+
+
+def top_pose(index: int, time: float) -> tuple[tuple, np.ndarray]:
+    """(translation, rotation) of spinning top ``index``: spinning, its axis precessing."""
+    (x, z), phase, _ = TOPS[index]
+    spin = transforms.quaternion_from_axis_angle((0, 1, 0), TOP_SPIN * time + phase)
+    tilt = transforms.quaternion_from_axis_angle((math.cos(0.9 * time + phase), 0, math.sin(0.9 * time)),
+                                                 0.08 + 0.012 * abs(math.sin(2.1 * time + phase)))
+    return ((x + 0.01 * math.sin(0.9 * time + phase), 0.0, z + 0.01 * math.cos(0.9 * time)),
+            transforms.quaternion_multiply(tilt, spin))
+
+
+def car_pose(index: int, time: float) -> tuple[np.ndarray, np.ndarray]:
+    """(translation, rotation) of the train's car ``index`` (0 the locomotive) running round its track."""
+    angle = TRAIN_SPEED * time - index * 0.42
+    position = TRACK_CENTRE + TRACK_RADIUS * np.array([math.cos(angle), 0.0, math.sin(angle)])
+    # cars run along the tangent (-sin, 0, cos); their local +X is forward
+    return position + (0.0, 0.012, 0.0), transforms.quaternion_from_axis_angle((0, 1, 0), -angle - math.pi / 2)
+
+
+def ball_pose(time: float) -> tuple[tuple, np.ndarray]:
+    """(translation, rotation) of the second beach ball, rolling to and fro."""
+    radius, (x, y, z), _ = BALLS[1]
+    roll = 0.03 * math.sin(0.6 * time)  # metres to the left; rolling, it turns by roll / radius
+    return (x - roll, y, z), transforms.quaternion_from_axis_angle((0, 0, 1), roll / radius)
+
+
+def _continuous(rotations) -> np.ndarray:
+    """Unit quaternions with each key's sign chosen nearest the last (q and -q are one rotation)."""
+    keys = np.array(rotations, np.float64)
+    for k in range(1, len(keys)):
+        if np.dot(keys[k], keys[k - 1]) < 0:
+            keys[k] = -keys[k]
+    return keys
 
 
 def _block_mesh() -> primitives.MeshData:
@@ -127,7 +172,8 @@ class ToysDemo(Demo):
         self._build_balls()
         self._build_tops()
         self._build_train()
-        self.lens = Camera(fov_y=math.radians(42.0), near=0.02, far=8.0, f_number=2.8, focus_distance=0.2)
+        self.lens = Camera(fov_y=math.radians(42.0), near=0.02, far=8.0, f_number=2.8, focus_distance=0.2,
+                           name="lens")
         self.camera = self.scene.add(Node("camera", camera=self.lens))
         self.dof = DepthOfField(device, DepthOfFieldOptions(technique=technique, max_coc=0.035))
         self.grade = ColorMatrix(device)
@@ -135,27 +181,47 @@ class ToysDemo(Demo):
         self.view = View(self.scene, self.camera, background=SKY, ambient=AmbientOptions((0.42, 0.40, 0.38),
                                                                                        (0.20, 0.14, 0.09)),
                          shadows=ShadowOptions(distance=3.0), post=self.post)
+        self.timeline = self.make_timeline()
+        self.playing = self.timeline.bind(self.scene, self.view)
 
     # -- the timeline ------------------------------------------------------------------
     def view_at(self, time: float) -> View:
-        """Pose the toys, the camera and its focus, and the grade at ``time``."""
-        time = float(time)
-        self._pose_tops(time)
-        self._pose_train(time)
-        radius, (x, y, z), _ = BALLS[1]
-        roll = 0.03 * math.sin(0.6 * time)  # metres to the left; rolling, it turns by roll / radius
-        self.balls[1].translation = (x - roll, y, z)
-        self.balls[1].rotation = transforms.quaternion_from_axis_angle((0, 0, 1), roll / radius)
-        rack = smoothstep(*RACK, time)
-        eye = np.array([-0.02 + 0.05 * smoothstep(0, DURATION, time), 0.095 + 0.015 * math.sin(0.3 * time), 0.03])
-        target = np.array([0.02 - 0.03 * rack, 0.025, -1.0])
-        self.camera.matrix = np.linalg.inv(transforms.look_at(eye, target))
-        near_distance, far_distance = (self.focus_depth(i, eye, target) for i in (0, 5))
-        # focus moves evenly in dioptres, as a focus puller's ring does
-        self.lens.focus_distance = 1.0 / ((1 - rack) / near_distance + rack / far_distance)
-        self.grade.options = grade_at(time)
-        self.view.time = time
+        """The view at ``time``: the timeline poses the toys, the camera and its focus, and the grade."""
+        self.playing.apply(time)
+        self.view.time = float(time)
         return self.view
+
+    def make_timeline(self) -> Timeline:
+        """The toys' motion, the camera's creep, the rack focus and the colour steps as tracks, keyed
+        KEY_RATE times a second (rotations slerped between keys)."""
+        times = np.arange(round(DURATION * KEY_RATE) + 1) / KEY_RATE
+        tracks = []
+
+        def keyed(path: str, values) -> None:
+            tracks.append(Track(path, AnimationSampler(times, np.asarray(values, np.float64), "LINEAR")))
+
+        def posed(node: Node, poses) -> None:
+            keyed(f"nodes/{node.name}/translation", [translation for translation, _ in poses])
+            keyed(f"nodes/{node.name}/rotation", _continuous([rotation for _, rotation in poses]))
+        for index, top in enumerate(self.tops):
+            posed(top, [top_pose(index, t) for t in times])
+        for index, car in enumerate(self.cars):
+            posed(car, [car_pose(index, t) for t in times])
+        posed(self.balls[1], [ball_pose(t) for t in times])
+        shots = [camera_at(t) for t in times]
+        posed(self.camera, [(eye, transforms.quaternion_from_matrix(np.linalg.inv(transforms.look_at(eye, target))))
+                            for eye, target in shots])
+        focus = []
+        for t, (eye, target) in zip(times, shots):
+            rack = smoothstep(*RACK, t)
+            near_distance, far_distance = (self.focus_depth(i, eye, target) for i in (0, 5))
+            # focus moves evenly in dioptres, as a focus puller's ring does
+            focus.append(1.0 / ((1 - rack) / near_distance + rack / far_distance))
+        keyed(f"cameras/{self.lens.name}/focus_distance", focus)
+        grades = [grade_at(t) for t in times]
+        for option in ("hue", "saturation", "brightness", "contrast"):
+            keyed(f"view/post/{ColorMatrix.effect}/{option}", [getattr(g, option) for g in grades])
+        return Timeline(tracks, name="toys", length=DURATION)
 
     def focus_depth(self, block: int, eye, target) -> float:
         """Depth along the view axis of a block's face towards the camera: the
@@ -163,22 +229,6 @@ class ToysDemo(Demo):
         forward = (target - eye) / np.linalg.norm(target - eye)
         face = self.blocks[block].translation + (0.0, 0.0, BLOCK / 2)
         return float(np.dot(face - eye, forward))
-
-    def _pose_tops(self, time: float) -> None:
-        for top, ((x, z), phase, _) in zip(self.tops, TOPS):
-            spin = transforms.quaternion_from_axis_angle((0, 1, 0), TOP_SPIN * time + phase)
-            tilt = transforms.quaternion_from_axis_angle((math.cos(0.9 * time + phase), 0, math.sin(0.9 * time)),
-                                                         0.08 + 0.012 * abs(math.sin(2.1 * time + phase)))
-            top.translation = (x + 0.01 * math.sin(0.9 * time + phase), 0.0, z + 0.01 * math.cos(0.9 * time))
-            top.rotation = transforms.quaternion_multiply(tilt, spin)
-
-    def _pose_train(self, time: float) -> None:
-        for i, car in enumerate(self.cars):
-            angle = TRAIN_SPEED * time - i * 0.42
-            position = TRACK_CENTRE + TRACK_RADIUS * np.array([math.cos(angle), 0.0, math.sin(angle)])
-            car.translation = position + (0.0, 0.012, 0.0)
-            # cars run along the tangent (-sin, 0, cos); their local +X is forward
-            car.rotation = transforms.quaternion_from_axis_angle((0, 1, 0), -angle - math.pi / 2)
 
     # -- content -----------------------------------------------------------------------
     def _build_room(self) -> None:

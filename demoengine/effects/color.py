@@ -72,6 +72,7 @@ class ColorMatrix(PostPass):
     product of a matrix row with (r, g, b, 1), clamped to [0, 1]."""
 
     stage = "display"
+    effect = "color_matrix"
 
     def __init__(self, device, options: ColorMatrixOptions | None = None):
         self.options = options or ColorMatrixOptions()

@@ -140,6 +140,7 @@ class DepthOfField(PostPass):
     between frames (technique included)."""
 
     stage = "hdr"
+    effect = "depth_of_field"
 
     def __init__(self, device, options: DepthOfFieldOptions | None = None):
         self.device = device

@@ -141,6 +141,27 @@ def quaternion_to_matrix(q: np.ndarray) -> np.ndarray:
     return m
 
 
+def quaternion_from_matrix(m: np.ndarray) -> np.ndarray:
+    """The unit quaternion (x, y, z, w), w >= 0, of a rotation matrix (the upper 3x3 of ``m``, which may
+    be 4x4; without scale), by Shepperd's method: from the largest of the four diagonal combinations,
+    so no division is by a small number."""
+    r = np.asarray(m, dtype=np.float64)[:3, :3]
+    trace = np.trace(r)
+    candidates = np.array([r[0, 0], r[1, 1], r[2, 2], trace])
+    k = int(np.argmax(candidates))
+    if k == 3:
+        s = 2.0 * np.sqrt(1.0 + trace)
+        q = np.array([(r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s, s / 4])
+    else:
+        i, j, l = k, (k + 1) % 3, (k + 2) % 3
+        s = 2.0 * np.sqrt(max(1.0 + r[i, i] - r[j, j] - r[l, l], 0.0))
+        q = np.empty(4)
+        q[i], q[j], q[l] = s / 4, (r[j, i] + r[i, j]) / s, (r[l, i] + r[i, l]) / s
+        q[3] = (r[l, j] - r[j, l]) / s
+    q /= np.linalg.norm(q)
+    return -q if q[3] < 0 else q
+
+
 def quaternion_from_axis_angle(axis, angle: float) -> np.ndarray:
     """The unit quaternion (x, y, z, w) of a rotation by ``angle`` radians about ``axis``."""
     a = np.asarray(axis, dtype=np.float64)

@@ -77,9 +77,12 @@ class PostContext:
 
 class PostPass(ABC):
     """A post-processing pass: ``apply`` draws ``destination`` from ``source``;
-    ``stage`` says which side of the sRGB encoding it runs on."""
+    ``stage`` says which side of the sRGB encoding it runs on; ``effect``
+    is its name in timeline paths (``view/post/<effect>/<option>``) and
+    scene files."""
 
     stage = "hdr"
+    effect = ""
 
     @abstractmethod
     def apply(self, context: PostContext, source: Texture2D, destination: RenderTarget) -> None:

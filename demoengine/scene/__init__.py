@@ -14,8 +14,9 @@ from .mesh import MODES, Mesh, Primitive, Skin
 from .node import Node
 from .scene import Scene
 from .subdivision import SubdivisionSurface
+from .timeline import Event, Timeline, Track
 from .versioned import Versioned
 
-__all__ = ["Animation", "AnimationSampler", "Camera", "Channel", "Environment", "Light", "MODES", "Material", "Mesh", "Node",
-           "Primitive", "Scene", "ShadowSettings", "Skin", "SubdivisionSurface", "Texture", "TextureRef", "TextureSampler",
-           "Versioned"]
+__all__ = ["Animation", "AnimationSampler", "Camera", "Channel", "Environment", "Event", "Light", "MODES", "Material",
+           "Mesh", "Node", "Primitive", "Scene", "ShadowSettings", "Skin", "SubdivisionSurface", "Texture", "TextureRef",
+           "TextureSampler", "Timeline", "Track", "Versioned"]

@@ -28,11 +28,13 @@ NODE_PARAMS = {
 @dataclass(frozen=True)
 class PropertyBinding:
     """A resolved animation target: ``set(row)`` writes one sampler output row
-    (a float64 array) to the property, in its declared form."""
+    (a float64 array) to the property, in its declared form; ``read()``
+    gives the property's value now."""
 
     path: str
     param: Param | None  # None for morph weights (one value per target)
     assign: Callable[[object], None]
+    read: Callable[[], object]
 
     def value_of(self, row: np.ndarray):
         """A sampler output row as the property's value (clamped to its range)."""
@@ -62,39 +64,44 @@ class PropertyBinding:
             self.param.check(value, f"animation path {self.path!r}")
 
 
-def bind_property(target, path: str) -> PropertyBinding:
+def bind_property(target, path: str, *, discrete: bool = False) -> PropertyBinding:
     """Resolve ``path`` on ``target``: a node's ``translation``, ``rotation``,
     ``scale`` or ``weights``; a material's ``params/<name>`` or
     ``alpha_cutoff``; a declared field of a camera, light or options object,
     through attributes (``shadow/radius``). A path that names nothing
-    animatable raises ConfigError naming the path."""
+    animatable raises ConfigError naming the path; with ``discrete`` (a
+    timeline's events, which set values rather than interpolate them) the
+    declared parameters that cannot be animated may be bound too."""
     where = f"animation path {path!r} on {type(target).__name__}"
     try:
-        return _resolve(target, path, where)
+        return _resolve(target, path, where, discrete)
     except ConfigError as exc:
         if exc.where is not None:
             raise
         raise ConfigError(exc.what, where=where, hint=exc.hint) from None
 
 
-def _resolve(target, path: str, where: str) -> PropertyBinding:
+def _resolve(target, path: str, where: str, discrete: bool) -> PropertyBinding:
     parts = path.split("/")
     if isinstance(target, Node):
         if path == "weights":
             def set_weights(value):
                 target.weights = value
-            return PropertyBinding(path, None, set_weights)
+            return PropertyBinding(path, None, set_weights, lambda: target.weights)
         if path not in NODE_PARAMS:
             raise ConfigError(f"node channels drive translation, rotation, scale or weights, not {path!r}",
                               where=where)
-        return PropertyBinding(path, NODE_PARAMS[path], lambda value: setattr(target, path, value))
+        return PropertyBinding(path, NODE_PARAMS[path], lambda value: setattr(target, path, value),
+                               lambda: tuple(getattr(target, path).tolist()))
     if isinstance(target, Material):
         if len(parts) == 2 and parts[0] == "params":
             name = parts[1]
             param = get_surface(target.surface).param(name)
-            return _checked_binding(path, param, lambda value: target.params.__setitem__(name, value), where)
+            return _checked_binding(path, param, lambda value: target.params.__setitem__(name, value),
+                                    lambda: target.params.get(name, param.default), where, discrete)
         if path in MATERIAL_PARAMS:
-            return _checked_binding(path, MATERIAL_PARAMS[path], lambda value: setattr(target, path, value), where)
+            return _checked_binding(path, MATERIAL_PARAMS[path], lambda value: setattr(target, path, value),
+                                    lambda: getattr(target, path), where, discrete)
         raise ConfigError("material channels drive params/<name> or alpha_cutoff", where=where)
     holder = target
     for part in parts[:-1]:
@@ -106,10 +113,11 @@ def _resolve(target, path: str, where: str) -> PropertyBinding:
     if leaf not in params:
         raise ConfigError(f"{type(holder).__name__} declares no animatable {leaf!r}", where=where,
                           hint="declared: " + (", ".join(params) or "none"))
-    return _checked_binding(path, params[leaf], lambda value: setattr(holder, leaf, value), where)
+    return _checked_binding(path, params[leaf], lambda value: setattr(holder, leaf, value),
+                            lambda: getattr(holder, leaf), where, discrete)
 
 
-def _checked_binding(path: str, param: Param, assign, where: str) -> PropertyBinding:
-    if not param.animatable:
-        raise ConfigError(f"{param.name} is not animatable", where=where)
-    return PropertyBinding(path, param, assign)
+def _checked_binding(path: str, param: Param, assign, read, where: str, discrete: bool) -> PropertyBinding:
+    if not param.animatable and not discrete:
+        raise ConfigError(f"{param.name} is not animatable", where=where, hint="an event can set it")
+    return PropertyBinding(path, param, assign, read)
