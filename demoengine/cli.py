@@ -4,6 +4,7 @@
     demoengine validate FILE [--json]            every problem in a scene file (exit 2 if it has errors)
     demoengine render DEMO|FILE -o x.png [--time T] [--animation A]   a built-in demo at a time, or any scene file
     demoengine video DEMO -o x.mp4 [--seconds S --fps F --size WxH]   a demo as a video (resumable)
+    demoengine save DEMO FILE                    a demo that plays from a timeline as a scene file
     demoengine convert IN OUT                    another format (or glTF) to .gltf / .glb
 """
 
@@ -101,19 +102,23 @@ def _render_image(renderer, scene_name: str, size: tuple[int, int], time: float,
     from .io import read_asset
     from .render import View
     from .render.framing import default_sun, fitted_camera, framing_camera
+    from .demos.saved import SavedDemo, is_saved_demo
     options = {**FILE_OPTIONS, **file_options}
-    if scene_name in DEMOS:
+    asset = None if scene_name in DEMOS else read_asset(scene_name)
+    if asset is None or is_saved_demo(asset):
         given = [name for name, value in options.items() if value is not None]
         if given:
             raise ConfigError(f"--{given[0]} is for scene files; the {scene_name} demo sets its own")
-        demo = get_demo(scene_name, renderer.device, demo_settings)
+        if asset is not None and demo_settings:
+            raise ConfigError("--option is for built-in demos; a saved demo is as it was saved", where=scene_name)
+        demo = get_demo(scene_name, renderer.device, demo_settings) if asset is None else \
+            SavedDemo(renderer.device, asset, scene_name)
         try:
             return demo.render(renderer, time, size, msaa=msaa)
         finally:
             demo.release()
     if demo_settings:
         raise ConfigError("--option is for demos; a scene file has none", where=scene_name)
-    asset = read_asset(scene_name)
     scene = asset.scene if asset.scenes else asset.library_scene()  # a library of meshes shows them all
     for playing in chosen_animations(scene.animations, options["animation"], where=scene_name):
         playing.apply(time)
@@ -284,6 +289,20 @@ def _command_video(args) -> int:
     return 0
 
 
+def _command_save(args) -> int:
+    from .demos import get_demo
+    from .demos.saved import save_demo
+    from .gpu import Device
+    with Device.headless() as device:
+        demo = get_demo(args.demo, device, demo_options(args.option))
+        try:
+            path = save_demo(demo, args.output)
+        finally:
+            demo.release()
+    print(f"wrote {path} (the {args.demo} demo: its scene, view and timeline; render it as any demo)")
+    return 0
+
+
 def _command_convert(args) -> int:
     from .io.convert import convert
     path = convert(args.input, args.output)
@@ -389,6 +408,13 @@ def build_parser() -> argparse.ArgumentParser:
     _msaa_option(video)
     _demo_option(video)
     video.set_defaults(run=_command_video)
+
+    save = commands.add_parser("save", help="write a demo that plays from a timeline (toys) as a scene file that "
+                               "plays the same: render FILE --time T")
+    save.add_argument("demo", choices=tuple(DEMOS), help="which demo")
+    save.add_argument("output", help="the .gltf or .glb file to write")
+    _demo_option(save)
+    save.set_defaults(run=_command_save)
 
     bake = commands.add_parser("bake-ao", help="bake ambient occlusion into a scene file's meshes (_OCCLUSION per "
                                "vertex): rays with embreex (the bake extra), else GPU depth maps")

@@ -217,3 +217,35 @@ def check_fields(instance, where: str | None = None) -> None:
         checked = param.check(value, owner)
         if checked is not value:
             object.__setattr__(instance, name, checked)
+
+
+def json_value(value, param: Param | None = None):
+    """A parameter value as JSON, in its declared type: a number, an integer,
+    a boolean, a string, a list of numbers, or null."""
+    kind = param.kind if param is not None else None
+    if value is None or kind in ("int", "bool", "enum") or isinstance(value, (bool, str)) or \
+            (kind is None and isinstance(value, int)):
+        return value
+    array = np.asarray(value, dtype=np.float64)
+    return float(array) if array.ndim == 0 else [float(v) for v in array.reshape(-1)]
+
+
+def options_json(instance) -> dict:
+    """Every declared field of an options dataclass (not its derived properties) as JSON, by name."""
+    fields = {f.name for f in dataclasses.fields(instance)}
+    return {name: json_value(getattr(instance, name), param) for name, param in declared(instance).items()
+            if name in fields}
+
+
+def options_from_json(cls, data, where: str):
+    """An options dataclass ``cls`` from :func:`options_json`'s form; a name it does not declare, or a value
+    its declaration refuses, raises ConfigError at ``where``."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"{cls.__name__} options are an object of name: value, not {type(data).__name__}",
+                          where=where)
+    params = declared(cls)
+    unknown = sorted(set(data) - set(params))
+    if unknown:
+        raise ConfigError(f"{cls.__name__} declares no option {unknown[0]!r}", where=where,
+                          hint="declared: " + ", ".join(params))
+    return cls(**{name: params[name].check(value, f"{where}: {name}") for name, value in data.items()})

@@ -290,7 +290,8 @@ def test_the_khronos_validator_accepts_what_the_writer_writes(tmp_path, loaded_f
     assert (VALIDATOR / "node_modules" / "gltf-validator").exists(), \
         "make test installs the validator into .venv/gltf-validator"
     files = []
-    for name, scene in {**loaded_fixtures, "kinds": kinds_scene()}.items():
+    from test_saved_demo import timed_scene
+    for name, scene in {**loaded_fixtures, "kinds": kinds_scene(), "timeline": timed_scene()}.items():
         files.append(io.save(scene, tmp_path / f"{name}.glb"))
         files.append(io.save(scene, tmp_path / f"{name}.gltf"))
     script = Path(__file__).with_name("validate_gltf.js")

@@ -106,3 +106,23 @@ def test_dataclass_fields_are_declared_once_and_checked():
     with pytest.raises(ConfigError, match="immutable"):
         param_field("vec2", [0.0, 0.0])
     assert "focal_length" in declared(Camera)  # a property it declares beside its fields
+
+
+def test_options_go_to_json_and_back_and_refuse_what_they_do_not_declare():
+    from demoengine.effects import DepthOfFieldOptions
+    from demoengine.params import json_value, options_from_json, options_json
+    from demoengine.render import AmbientOptions
+    options = DepthOfFieldOptions(technique="gather", max_coc=0.035, gather_samples=32)
+    data = options_json(options)
+    assert data["technique"] == "gather" and data["gather_samples"] == 32 and isinstance(data["max_coc"], float)
+    assert options_from_json(DepthOfFieldOptions, data, "here") == options
+    sky = AmbientOptions((0.4, 0.5, 0.6), (0.1, 0.1, 0.1))
+    assert options_json(sky)["sky_color"] == [0.4, 0.5, 0.6]
+    assert options_from_json(AmbientOptions, options_json(sky), "here") == sky
+    assert json_value(None) is None and json_value(np.float32(0.5)) == 0.5 and json_value(3) == 3
+    with pytest.raises(ConfigError, match="no option 'radius'"):
+        options_from_json(DepthOfFieldOptions, {"radius": 2.0}, "here")
+    with pytest.raises(ConfigError, match="max_coc"):
+        options_from_json(DepthOfFieldOptions, {"max_coc": -1.0}, "here")
+    with pytest.raises(ConfigError, match="an object"):
+        options_from_json(DepthOfFieldOptions, [1, 2], "here")

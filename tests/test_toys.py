@@ -65,9 +65,9 @@ def test_the_toys_motion_is_its_timeline_keyed_from_the_motions_functions(toys):
             "view/post/color_matrix/saturation", "nodes/top 0/rotation", "nodes/locomotive/translation"} <= paths
     on_key = 75 / KEY_RATE
     demo.view_at(on_key)
-    np.testing.assert_allclose(demo.camera.translation, camera_at(on_key)[0], atol=1e-12)
-    np.testing.assert_allclose(demo.tops[1].translation, top_pose(1, on_key)[0], atol=1e-12)
-    assert demo.grade.options.hue == pytest.approx(grade_at(on_key).hue, abs=1e-12)
+    np.testing.assert_allclose(demo.camera.translation, camera_at(on_key)[0], atol=1e-6)  # keys in single precision
+    np.testing.assert_allclose(demo.tops[1].translation, top_pose(1, on_key)[0], atol=1e-6)
+    assert demo.grade.options.hue == pytest.approx(grade_at(on_key).hue, abs=1e-6)
     between = 75.5 / KEY_RATE
     demo.view_at(between)
     np.testing.assert_allclose(demo.cars[2].translation, car_pose(2, between)[0], atol=1e-4)  # 0.1 mm

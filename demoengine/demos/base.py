@@ -22,6 +22,9 @@ class Demo(ABC):
     duration = 0.0
     #: What the command line may choose when building it (``--option NAME=VALUE``): declared parameters.
     options: tuple = ()
+    #: The demo's motion as data (scene/timeline.Timeline) where it plays from one: then ``save_demo``
+    #: can write it as a scene file (its ``scene`` and ``view`` with the timeline) that plays the same.
+    timeline = None
 
     @abstractmethod
     def view_at(self, time: float) -> View:

@@ -193,12 +193,13 @@ class ToysDemo(Demo):
 
     def make_timeline(self) -> Timeline:
         """The toys' motion, the camera's creep, the rack focus and the colour steps as tracks, keyed
-        KEY_RATE times a second (rotations slerped between keys)."""
-        times = np.arange(round(DURATION * KEY_RATE) + 1) / KEY_RATE
+        KEY_RATE times a second (rotations slerped between keys), in single precision as a scene file
+        keeps them, so the saved demo plays exactly the same."""
+        times = (np.arange(round(DURATION * KEY_RATE) + 1) / KEY_RATE).astype(np.float32)
         tracks = []
 
-        def keyed(path: str, values) -> None:
-            tracks.append(Track(path, AnimationSampler(times, np.asarray(values, np.float64), "LINEAR")))
+        def keyed(path: str, values) -> None:  # keys in single precision, as a scene file keeps them
+            tracks.append(Track(path, AnimationSampler(times, np.asarray(values, np.float32), "LINEAR")))
 
         def posed(node: Node, poses) -> None:
             keyed(f"nodes/{node.name}/translation", [translation for translation, _ in poses])

@@ -73,6 +73,7 @@ class ColorMatrix(PostPass):
 
     stage = "display"
     effect = "color_matrix"
+    options_type = ColorMatrixOptions
 
     def __init__(self, device, options: ColorMatrixOptions | None = None):
         self.options = options or ColorMatrixOptions()

@@ -141,6 +141,7 @@ class DepthOfField(PostPass):
 
     stage = "hdr"
     effect = "depth_of_field"
+    options_type = DepthOfFieldOptions
 
     def __init__(self, device, options: DepthOfFieldOptions | None = None):
         self.device = device

@@ -15,7 +15,11 @@ SUPPORTED = frozenset({
     "KHR_node_visibility",
     "DEMOENGINE_surface", "DEMOENGINE_physical_camera", "DEMOENGINE_subdivision", "DEMOENGINE_baked_occlusion",
     "DEMOENGINE_light_shadows", "DEMOENGINE_light_mask", "DEMOENGINE_material_shadows", "DEMOENGINE_texture",
+    "DEMOENGINE_timeline", "DEMOENGINE_view",
 })
+#: Extensions the reader keeps as they are on the object they sit on (``extensions``), for the layer above
+#: it to interpret: a scene's DEMOENGINE_view is read by demos/saved.py, which builds the view it describes.
+KEPT = frozenset({"DEMOENGINE_view"})
 
 #: The engine's own extensions; documented, with JSON schemas, in docs/scene-format.md.
 ENGINE_PREFIX = "DEMOENGINE_"

@@ -18,14 +18,15 @@ import numpy as np
 from ..errors import AssetError, ConfigError
 from ..params import TEXTURE_KINDS, Param
 from ..surfaces import PBR, find_surface
-from ..scene import (MODES, Animation, AnimationSampler, Camera, Channel, Light, Material, Mesh, Node, Primitive,
-                     Scene, ShadowSettings, Skin, SubdivisionSurface, Texture, TextureRef, TextureSampler)
+from ..scene import (MODES, Animation, AnimationSampler, Camera, Channel, Event, Light, Material, Mesh, Node, Primitive,
+                     Scene, ShadowSettings, Skin, SubdivisionSurface, Texture, TextureRef, TextureSampler, Timeline,
+                     Track)
 from ..scene.material import decode_image
 from ..scene.pose import weight_fractions
 from .accessors import ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER, SHAPE_TYPES, Buffers, resolve_uri
 from .asset import Asset
 from .container import Opened, open_container
-from .extensions import SUPPORTED, pointer_target, warn
+from .extensions import KEPT, SUPPORTED, pointer_target, warn
 from .options import LoadOptions
 
 _WRAP = {33071: "clamp", 33648: "mirror", 10497: "repeat"}
@@ -129,7 +130,7 @@ class Reader:
                            "mesh, material, camera, light or scene it is kept for saving, elsewhere it is dropped")
 
     def _unknown_extensions(self, obj: dict, pointer: str) -> dict:
-        return {k: v for k, v in self.doc.extensions(obj, pointer).items() if k not in SUPPORTED}
+        return {k: v for k, v in self.doc.extensions(obj, pointer).items() if k not in SUPPORTED or k in KEPT}
 
     def _wrap(self, pointer: str, build):
         """Run a scene constructor, turning its ConfigError into an AssetError at ``pointer``."""
@@ -676,9 +677,13 @@ class Reader:
         """Sampler ``index`` of an animation as (times, outputs, interpolation), checked as far as it can
         be without knowing what it drives."""
         key = (animation, index)
-        if key in self._sampler_arrays:
-            return self._sampler_arrays[key]
-        doc, pointer = self.doc, f"/animations/{animation}/samplers/{index}"
+        if key not in self._sampler_arrays:
+            self._sampler_arrays[key] = self._read_keyframes(f"/animations/{animation}/samplers/{index}", sampler)
+        return self._sampler_arrays[key]
+
+    def _read_keyframes(self, pointer: str, sampler) -> tuple[np.ndarray, np.ndarray, str]:
+        """A sampler object's (times, outputs, interpolation): an animation's, or a timeline track's."""
+        doc = self.doc
         if not isinstance(sampler, dict):
             raise doc.error(pointer, "must be an object")
         times = self.buffers.accessor(doc.index(sampler, "input", pointer, "accessors"))
@@ -694,8 +699,7 @@ class Reader:
         if len(values) % per_key:
             raise doc.error(f"{pointer}/output", f"{len(values)} outputs do not divide among {len(times)} "
                             f"{interpolation} keys")
-        self._sampler_arrays[key] = times, values, interpolation
-        return self._sampler_arrays[key]
+        return times, values, interpolation
 
     def _animation_sampler(self, animation: int, index: int, sampler, width: int) -> AnimationSampler:
         """Sampler ``index`` of an animation, made once for each morph-target
@@ -763,6 +767,11 @@ class Reader:
             if skin is not None:
                 node.skin = self._skin(skin, made)
         scene.animations = [self._animation(i, made) for i in range(len(self.checked["animations"]))]
+        extension = doc.extensions(scene_json, pointer).get("DEMOENGINE_timeline")
+        if extension is not None:
+            scene.timeline, played = self._timeline(extension, f"{pointer}/extensions/DEMOENGINE_timeline",
+                                                    scene.animations)
+            scene.animations = [a for i, a in enumerate(scene.animations) if i != played]
         with np.errstate(over="ignore"):  # an overflow is what is being looked for
             finite = np.isfinite(scene.world).all(axis=(1, 2))
         if not finite.all():
@@ -771,6 +780,36 @@ class Reader:
             raise doc.error(f"/nodes/{json_index}", "its world transform overflows float32 (its transforms or its "
                             "ancestors' multiply to infinity)")
         return scene
+
+    def _timeline(self, extension, pointer: str, animations: list) -> tuple[Timeline, int | None]:
+        """A scene's DEMOENGINE_timeline, and the index of the animation holding its tracks on the scene's
+        objects (which is the timeline's, not one of the scene's animations)."""
+        doc = self.doc
+        if not isinstance(extension, dict):
+            raise doc.error(pointer, "must be an object")
+        played = doc.index(extension, "animation", pointer, "animations", None)
+        tracks = [] if played is None else [Track(_named_path(doc, channel, f"/animations/{played}"), channel.sampler)
+                                            for channel in animations[played].channels]
+        for t, track in enumerate(doc.get(extension, "tracks", pointer, list, [])):
+            tp = f"{pointer}/tracks/{t}"
+            if not isinstance(track, dict):
+                raise doc.error(tp, "must be an object")
+            path = doc.get(track, "path", tp, str)
+            if not path.startswith("view/"):
+                raise doc.error(f"{tp}/path", f"{path!r} is not on the view: tracks on the scene's objects are "
+                                "the channels of the timeline's animation")
+            times, values, interpolation = self._read_keyframes(tp, track)
+            per_key = (3 if interpolation == "CUBICSPLINE" else 1) * len(times)
+            tracks.append(Track(path, self._wrap(tp, lambda: AnimationSampler(
+                times, values.astype(np.float64).reshape(per_key, -1), interpolation))))
+        events = []
+        for e, event in enumerate(doc.get(extension, "events", pointer, list, [])):
+            ep = f"{pointer}/events/{e}"
+            if not isinstance(event, dict) or "value" not in event:
+                raise doc.error(ep, "an event is an object with a time, a path and a value")
+            events.append(Event(doc.number(event, "time", ep), doc.get(event, "path", ep, str), event["value"]))
+        length = doc.number(extension, "length", pointer, None)
+        return Timeline(tracks, events, name=doc.get(extension, "name", pointer, str, ""), length=length), played
 
     def _node(self, index: int, made: dict) -> Node:
         fields = dict(self._get("nodes", index))
@@ -838,6 +877,20 @@ PASS = (
 )
 
 _NODE_WIDTHS = {"translation": 3, "rotation": 4, "scale": 3}
+
+
+#: The timeline path collection of each kind of object a channel can drive.
+_COLLECTION_OF = ((Node, "nodes"), (Material, "materials"), (Camera, "cameras"), (Light, "lights"))
+
+
+def _named_path(doc, channel: Channel, pointer: str) -> str:
+    """A channel of the timeline's animation as a timeline path, ``<collection>/<name>/<property>``."""
+    collection = next(name for kind, name in _COLLECTION_OF if isinstance(channel.target, kind))
+    name = channel.target.name
+    if not name or "/" in name:
+        raise doc.error(pointer, f"a timeline track drives one of the {collection} whose name is {name!r}; a timeline "
+                        "names what it drives, so it must have a name without '/'")
+    return f"{collection}/{name}/{channel.path}"
 
 
 def _present(items: list) -> list:

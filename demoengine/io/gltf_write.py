@@ -14,7 +14,10 @@ import numpy as np
 
 from ..errors import ConfigError, OutputError
 from ..output import atomic_path
-from ..scene import MODES, Camera, Light, Material, Mesh, Node, Primitive, Scene, ShadowSettings, TextureRef
+from ..params import json_value
+from ..scene import (MODES, Animation, Camera, Channel, Light, Material, Mesh, Node, Primitive, Scene, ShadowSettings,
+                     TextureRef)
+from ..scene.timeline import Stage, at_path
 from ..surfaces import PBR, find_surface
 from .accessors import BufferWriter
 from .extensions import target_pointer, warn
@@ -83,16 +86,6 @@ def _number_list(values) -> list[float]:
     return [float(v) for v in np.asarray(values, dtype=np.float64).reshape(-1)]
 
 
-def _json_value(value, param=None):
-    """A parameter value as JSON, in its declared type: a number, an integer,
-    a boolean, a string or a list of numbers."""
-    kind = param.kind if param is not None else None
-    if kind in ("int", "bool", "enum") or isinstance(value, (bool, str)) or (kind is None and isinstance(value, int)):
-        return value
-    array = np.asarray(value, dtype=np.float64)
-    return float(array) if array.ndim == 0 else _number_list(array)
-
-
 class _Writer:
     def __init__(self):
         self.buffers = BufferWriter()
@@ -125,6 +118,8 @@ class _Writer:
                     self.lists["nodes"][self._index[("nodes", id(node))]]["skin"] = self.skin(node.skin)
             for animation in scene.animations:
                 self.animation(animation)
+            if scene.timeline is not None:
+                self.timeline(scene, self.lists["scenes"][asset.scenes.index(scene)])
         document = {"asset": {"version": "2.0", "generator": "demoengine"}}
         if asset.copyright:
             document["asset"]["copyright"] = asset.copyright
@@ -278,7 +273,7 @@ class _Writer:
                 declared = {p.name: p for p in surface.params} if surface is not None else {}
                 entry.setdefault("extensions", {})["DEMOENGINE_surface"] = {
                     "surface": material.surface,
-                    "parameters": {k: _json_value(v, declared.get(k)) for k, v in params.items()},
+                    "parameters": {k: json_value(v, declared.get(k)) for k, v in params.items()},
                     "textures": {slot: self.texture_info(ref) for slot, ref in textures.items()}}
                 self.used.add("DEMOENGINE_surface")
                 self._fallback_fields(entry, surface, params, textures)
@@ -297,7 +292,7 @@ class _Writer:
                 continue
             if param.name == "emissive_strength" and params[param.name] == 1.0:
                 continue  # the extension's default: leave it out
-            _place(entry, param.gltf, _json_value(params[param.name], param))
+            _place(entry, param.gltf, json_value(params[param.name], param))
             if param.gltf.startswith("extensions/"):
                 self.used.add(param.gltf.split("/")[1])
 
@@ -411,11 +406,7 @@ class _Writer:
                 warn(f"animation {animation.name!r}: a channel driving {type(channel.target).__name__}."
                      f"{channel.path} has no glTF name and is not saved")
                 continue
-            sampler = channel.sampler
-            values = sampler.values.astype(np.float32)
-            output = values.reshape(-1) if channel.path == "weights" or values.shape[1] == 1 else values
-            samplers.append({"input": self.buffers.add(sampler.times.astype(np.float32), bounds=True),
-                             "output": self.buffers.add(output), "interpolation": sampler.interpolation})
+            samplers.append(self._sampler_json(channel.sampler, channel.path))
             channels.append({"sampler": len(samplers) - 1, "target": target})
         if channels:
             entry = {"channels": channels, "samplers": samplers}
@@ -423,6 +414,46 @@ class _Writer:
                 entry["name"] = animation.name
             self._extras(entry, animation)
             self.lists["animations"].append(entry)
+
+    def timeline(self, scene: Scene, entry: dict) -> None:
+        """The scene's timeline: its tracks on the scene's objects as a glTF animation (node transforms
+        and KHR_animation_pointer, so other viewers play them), the rest (tracks on the view, events) in
+        the scene's DEMOENGINE_timeline, which names that animation."""
+        timeline = scene.timeline
+        stage = Stage(scene)
+        on_objects, on_view = [], []
+        for track in timeline.tracks:
+            if track.path.startswith("view/"):
+                on_view.append(track)
+                continue
+            channel = at_path(track.path, lambda: Channel(track.sampler, *stage.resolve(track.path)))
+            if self._channel_target(channel) is None:
+                raise ConfigError("glTF cannot name this property, so the timeline cannot be saved",
+                                  where=f"timeline path {track.path!r}")
+            on_objects.append(channel)
+        extension: dict = {}
+        if timeline.name:
+            extension["name"] = timeline.name
+        if timeline.length is not None:
+            extension["length"] = float(timeline.length)
+        if on_objects:
+            extension["animation"] = len(self.lists["animations"])
+            self.animation(Animation(on_objects, name=timeline.name or "timeline"))
+        if on_view:
+            extension["tracks"] = [{"path": track.path, **self._sampler_json(track.sampler, track.path)}
+                                   for track in on_view]
+        if timeline.events:
+            extension["events"] = [{"time": float(e.time), "path": e.path, "value": json_value(e.value)}
+                                   for e in timeline.events]
+        entry.setdefault("extensions", {})["DEMOENGINE_timeline"] = extension
+        self.used.add("DEMOENGINE_timeline")
+
+    def _sampler_json(self, sampler, path: str) -> dict:
+        """A sampler's keys as glTF writes them: float times (with bounds) and outputs, and the interpolation."""
+        values = sampler.values.astype(np.float32)
+        output = values.reshape(-1) if path.endswith("weights") or values.shape[1] == 1 else values
+        return {"input": self.buffers.add(sampler.times.astype(np.float32), bounds=True),
+                "output": self.buffers.add(output), "interpolation": sampler.interpolation}
 
     def _channel_target(self, channel) -> dict | None:
         target, path = channel.target, channel.path

@@ -31,6 +31,8 @@ class Scene:
     def __init__(self, roots: Iterable[Node] = (), name: str = ""):
         self.name = name
         self.animations: list = []
+        #: The demo's motion as data (a scene/timeline.Timeline), saved with the scene; None: none.
+        self.timeline = None
         #: What each renderer that drew the scene keeps for it (its draw list),
         #: keyed weakly by renderer, so that it lives exactly as long as the scene.
         self.mirrors: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()

@@ -69,17 +69,17 @@ class Timeline:
         """Resolve every path against ``scene`` (objects by name) and ``view`` (its fields and post
         passes); ConfigError names the first path that cannot be bound, and why."""
         stage = Stage(scene, view)
-        channels = [_at_path(track.path, lambda: Channel(track.sampler, *stage.resolve(track.path)))
+        channels = [at_path(track.path, lambda: Channel(track.sampler, *stage.resolve(track.path)))
                     for track in self.tracks]
         by_path: dict[str, list[Event]] = {}
         for event in sorted(self.events, key=lambda e: e.time):
             by_path.setdefault(event.path, []).append(event)
         return BoundTimeline(Animation(channels, name=self.name),
-                             [_at_path(path, lambda: stage.bind_events(path, events))
+                             [at_path(path, lambda: stage.bind_events(path, events))
                               for path, events in by_path.items()])
 
 
-def _at_path(path: str, bind):
+def at_path(path: str, bind):
     """``bind()``, its refusal said of the timeline path (the binding below names only its own part)."""
     try:
         return bind()
