@@ -135,7 +135,8 @@ class Stage:
         if len(found) != 1:
             names = sorted(n for n, items in self._named[collection].items() if len(items) == 1)
             shown = ", ".join(repr(n) for n in names[:12]) + (", ..." if len(names) > 12 else "")
-            what = f"{len(found)} {collection} are named {name!r}" if found else f"no {collection[:-1]} is named {name!r}"
+            what = f"{len(found)} {collection} are named {name!r}" if found else \
+                f"no {collection[:-1]} is named {name!r}"
             raise ConfigError(what, where=where, hint=f"{collection} a path can name: {shown or 'none'}")
         return found[0]
 
