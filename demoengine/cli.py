@@ -263,29 +263,38 @@ def _command_render(args) -> int:
 
 
 def _command_video(args) -> int:
-    from .demos import get_demo
+    from .demos import open_demo
+    from .farm import render_frames_in_processes
     from .gpu import Device
     from .render import Renderer
-    from .video import VideoSettings, container_of, progress_bar, render_video
+    from .video import VideoSettings, container_of, make_video, progress_bar, render_frames
 
     from .output import check_destination
     size = parse_size(args.size)
     container_of(args.output)
     check_destination(args.output)
+    progress = None if args.quiet else progress_bar(sys.stderr)
     with Device.headless() as device:
         _check_size_fits(device, size)
         renderer = Renderer(device)
         options = demo_options(args.option)
-        demo = get_demo(args.demo, device, options)
+        demo = open_demo(args.demo, device, options)
         try:
             seconds = args.seconds if args.seconds is not None else demo.duration
             settings = VideoSettings(args.demo, size, args.fps, max(1, round(seconds * args.fps)), args.msaa, options)
-            path = render_video(demo, renderer, args.output, settings, keep_frames=args.keep_frames,
-                                progress=None if args.quiet else progress_bar(sys.stderr))
+            if args.workers > 1:
+                def draw():
+                    return render_frames_in_processes(args.demo, args.output, settings, args.workers,
+                                                      progress=progress)
+            else:
+                def draw():
+                    return render_frames(demo, renderer, args.output, settings, progress)
+            path = make_video(args.output, settings, draw, keep_frames=args.keep_frames)
         finally:
             demo.release()
             renderer.release()
-    print(f"wrote {path} ({settings.frames} frames, {size[0]}x{size[1]} at {args.fps:g} fps)")
+    workers = f", {args.workers} processes" if args.workers > 1 else ""
+    print(f"wrote {path} ({settings.frames} frames, {size[0]}x{size[1]} at {args.fps:g} fps{workers})")
     return 0
 
 
@@ -398,13 +407,15 @@ def build_parser() -> argparse.ArgumentParser:
     render.set_defaults(run=_command_render)
 
     video = commands.add_parser("video", help="render a demo to a video (the video extra); resumes if interrupted")
-    video.add_argument("demo", choices=tuple(DEMOS), help="which demo")
+    video.add_argument("demo", help=f"a demo ({', '.join(DEMOS)}) or a saved demo's .gltf / .glb file")
     video.add_argument("-o", "--output", required=True, help="video file to write (.mp4, .mkv, .mov)")
     video.add_argument("--seconds", type=positive, default=None, help="length (default: the demo's timeline)")
     video.add_argument("--fps", type=positive, default=30.0, help="frames per second (default 30)")
     video.add_argument("--size", default="1280x720", help="WIDTHxHEIGHT, even numbers (default 1280x720)")
     video.add_argument("--keep-frames", action="store_true", help="keep the PNG frames folder after encoding")
     video.add_argument("--quiet", action="store_true", help="no progress bar")
+    video.add_argument("--workers", type=_count, default=1, metavar="N",
+                       help="render frames in N processes, each with its own device (default 1)")
     _msaa_option(video)
     _demo_option(video)
     video.set_defaults(run=_command_video)

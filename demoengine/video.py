@@ -119,19 +119,41 @@ def _prepare_folder(folder: Path, settings: VideoSettings) -> None:
         temporary.write_text(json.dumps(wanted))
 
 
-def render_frames(demo, renderer, path: str | Path, settings: VideoSettings,
-                  progress: Callable[[Progress], None] | None = None) -> Path:
-    """Render every frame missing from the video's frames folder; return the folder."""
+def prepare_frames(path: str | Path, settings: VideoSettings) -> Path:
+    """The video's frames folder, made (with its manifest) or checked to hold frames of ``settings``."""
     folder = frames_folder(path)
     if not folder.parent.is_dir():
         raise OutputError(f"folder {folder.parent} does not exist", where=str(path),
                           hint="create the folder first or write somewhere else")
     _prepare_folder(folder, settings)
+    return folder
+
+
+def frame_path(folder: Path, frame: int) -> Path:
+    """Where frame ``frame`` is kept in a frames folder."""
+    return folder / f"{frame:06d}.png"
+
+
+def write_frame(folder: Path, frame: int, image: np.ndarray) -> None:
+    """Write one rendered frame into the folder, atomically."""
+    write_image(frame_path(folder, frame), image)
+
+
+def missing_frames(folder: Path, settings: VideoSettings) -> list[int]:
+    """The frames not yet whole in the folder, in order."""
+    return [frame for frame in range(settings.frames) if not frame_is_whole(frame_path(folder, frame), settings.size)]
+
+
+def render_frames(demo, renderer, path: str | Path, settings: VideoSettings,
+                  progress: Callable[[Progress], None] | None = None) -> Path:
+    """Render every frame missing from the video's frames folder; return the folder."""
+    folder = prepare_frames(path, settings)
     start, rendered = time.perf_counter(), 0
+    missing = set(missing_frames(folder, settings))
     for frame in range(settings.frames):
-        target = folder / f"{frame:06d}.png"
-        if not frame_is_whole(target, settings.size):
-            write_image(target, demo.render(renderer, settings.time_of(frame), settings.size, msaa=settings.msaa))
+        if frame in missing:
+            write_frame(folder, frame, demo.render(renderer, settings.time_of(frame), settings.size,
+                                                   msaa=settings.msaa))
             rendered += 1
         if progress is not None:
             progress(Progress(frame + 1, settings.frames, rendered, time.perf_counter() - start))
@@ -167,7 +189,7 @@ def encode(folder: Path, path: str | Path, settings: VideoSettings) -> Path:
         writer.send(None)
         try:
             for frame in range(settings.frames):
-                writer.send(_frame_bytes(folder / f"{frame:06d}.png", settings.size))
+                writer.send(_frame_bytes(frame_path(folder, frame), settings.size))
         finally:
             writer.close()
     return path
@@ -190,9 +212,17 @@ def _frame_bytes(path: Path, size: tuple[int, int]) -> bytes:
 def render_video(demo, renderer, path: str | Path, settings: VideoSettings, *,
                  progress: Callable[[Progress], None] | None = None, keep_frames: bool = False) -> Path:
     """Render (or resume) the frames and encode them into ``path``."""
+    return make_video(path, settings, lambda: render_frames(demo, renderer, path, settings, progress),
+                      keep_frames=keep_frames)
+
+
+def make_video(path: str | Path, settings: VideoSettings, draw_frames: Callable[[], Path], *,
+               keep_frames: bool = False) -> Path:
+    """Check that ``path`` can be encoded, ``draw_frames()`` (into the frames folder it returns), encode
+    them into ``path`` and remove the folder unless ``keep_frames``."""
     container_of(path)  # fail before rendering, not after
     _encoder()
-    folder = render_frames(demo, renderer, path, settings, progress)
+    folder = draw_frames()
     encode(folder, path, settings)
     if not keep_frames:
         shutil.rmtree(folder)

@@ -31,4 +31,15 @@ def get_demo(name: str, device, options: dict | None = None) -> Demo:
     return demo(device, **checked)
 
 
-__all__ = ["DEMOS", "CheckDemo", "DawnDemo", "Demo", "OgreDemo", "TimeMachineDemo", "ToysDemo", "get_demo"]
+def open_demo(source: str, device, options: dict | None = None) -> Demo:
+    """A built-in demo by name (with its ``options``), or a saved demo's scene file by path."""
+    if source in DEMOS:
+        return get_demo(source, device, options)
+    from ..io import read_asset
+    from .saved import SavedDemo
+    if options:
+        raise ConfigError("options are for built-in demos; a saved demo is as it was saved", where=source)
+    return SavedDemo(device, read_asset(source), source)
+
+
+__all__ = ["DEMOS", "CheckDemo", "DawnDemo", "Demo", "OgreDemo", "TimeMachineDemo", "ToysDemo", "get_demo", "open_demo"]

@@ -16,9 +16,10 @@ import math
 
 import numpy as np
 
-from ..effects import ColorMatrix, ColorMatrixOptions, DepthOfField, DepthOfFieldOptions
+from ..effects import TECHNIQUES, ColorMatrix, ColorMatrixOptions, DepthOfField, DepthOfFieldOptions
 from ..geometry import primitives, transforms
 from ..geometry.textures import letter_tile, stripes, wood_planks
+from ..params import Param
 from ..render import AmbientOptions, ShadowOptions, View
 from ..scene import (AnimationSampler, Camera, Light, Material, Node, Scene, ShadowSettings, Texture, TextureRef,
                      Timeline, Track)
@@ -164,6 +165,8 @@ class ToysDemo(Demo):
 
     name = "toys"
     duration = DURATION
+    options = (Param("technique", "enum", "gather", choices=TECHNIQUES, animatable=False,
+                     doc="the depth-of-field technique (ground_truth: the lens's many views, for final frames)"),)
 
     def __init__(self, device, *, technique: str = "gather"):
         self.scene = Scene(name="toys")

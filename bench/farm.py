@@ -1,0 +1,75 @@
+"""A Toys clip with ground-truth depth of field (each frame the average of
+64 views across the lens), rendered by one process and by N worker
+processes (farm.py), in the same run, into frames folders as `demoengine
+video` writes them: frames per second each way, the speedup, the farm's
+overhead per frame (its wall time beyond one process's time shared among
+the workers), and whether the frames are byte-identical.
+
+One process here is the single-process path: one device, one demo, frames
+in order. Each worker starts its own interpreter, device and demo (the
+start is part of its time). On llvmpipe every process already rasterizes
+on all the machine's cores, so the workers share the same cores.
+
+    python bench/farm.py [--seconds 2] [--fps 30] [--size 640x360] [--workers 2] [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+import time
+from pathlib import Path
+
+from demoengine.cli import parse_size
+from demoengine.demos import get_demo
+from demoengine.farm import render_frames_in_processes
+from demoengine.gpu import Device
+from demoengine.render import Renderer
+from demoengine.video import VideoSettings, frame_path, render_frames
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=2.0)
+    parser.add_argument("--fps", type=float, default=30.0)
+    parser.add_argument("--size", type=parse_size, default=(640, 360))
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--json", action="store_true", help="print the figures as one JSON object last")
+    args = parser.parse_args()
+    options = {"technique": "ground_truth"}
+    settings = VideoSettings("toys", args.size, args.fps, max(1, round(args.seconds * args.fps)), 0, options)
+    with tempfile.TemporaryDirectory() as scratch:
+        folder = Path(scratch)
+        start = time.perf_counter()
+        with Device.headless() as device:
+            demo, renderer = get_demo("toys", device, options), Renderer(device)
+            lens_samples = demo.dof.options.lens_samples
+            one = render_frames(demo, renderer, folder / "one.mp4", settings)
+            demo.release()
+            renderer.release()
+            renderer_name = device.capabilities.renderer
+        one_seconds = time.perf_counter() - start
+        start = time.perf_counter()
+        farm = render_frames_in_processes("toys", folder / "farm.mp4", settings, args.workers)
+        farm_seconds = time.perf_counter() - start
+        identical = all(frame_path(one, f).read_bytes() == frame_path(farm, f).read_bytes()
+                        for f in range(settings.frames))
+    frames = settings.frames
+    overhead = (farm_seconds - one_seconds / args.workers) / frames * 1e3
+    figures = {"frames": frames, "size": list(args.size), "lens_samples": lens_samples, "workers": args.workers,
+               "renderer": renderer_name, "one_process_fps": round(frames / one_seconds, 4),
+               "farm_fps": round(frames / farm_seconds, 4), "speedup": round(one_seconds / farm_seconds, 4),
+               "farm_overhead_ms_per_frame": round(overhead, 1), "frames_identical": identical}
+    print(f"Toys, {frames} frames at {args.size[0]}x{args.size[1]}, ground-truth depth of field ({lens_samples} "
+          f"lens samples), on {renderer_name}")
+    print(f"  1 process:   {one_seconds:7.1f} s  {figures['one_process_fps']:.3f} frames/s")
+    print(f"  {args.workers} processes: {farm_seconds:7.1f} s  {figures['farm_fps']:.3f} frames/s  speedup "
+          f"{figures['speedup']:.2f}x  overhead {overhead:.0f} ms a frame beyond 1/{args.workers} of one process")
+    print(f"  frames byte-identical: {identical}")
+    if args.json:
+        print(json.dumps(figures))
+
+
+if __name__ == "__main__":
+    main()
