@@ -166,14 +166,16 @@ class VertexBinding:
         object.__setattr__(self, "per_instance", per_instance)
 
 
-@dataclass
+@dataclass(eq=False)
 class VertexArray:
     """Vertex buffers (and an optional index buffer) bound to one program.
 
     Attributes that a buffer holds but the program does not use (optimized
     away, or another pass's data) are skipped, so one set of mesh buffers
     serves every program that draws the mesh. An attribute the program reads
-    that no buffer holds is an error.
+    that no buffer holds is an error. When the program is rebuilt from
+    edited shaders, it binds the vertex array again (``bind``); draws
+    prepared before then draw the old code, so their holders make them again.
     """
 
     device: Device
@@ -185,6 +187,11 @@ class VertexArray:
     _render: object = field(init=False, repr=False)
 
     def __post_init__(self):
+        self.bind()
+        self.program._vertex_arrays.add(self)
+
+    def bind(self) -> None:
+        """Make the GL vertex array of the buffers for the program's current code."""
         active = self.program.attributes
         provided = {name for b in self.bindings for name, _ in b.attributes}
         missing = sorted(set(active) - provided - {n for n in active if n.startswith("gl_")})

@@ -6,6 +6,7 @@ set by name with type and shape checks, and the cache that builds each
 from __future__ import annotations
 
 import struct
+import weakref
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping
@@ -175,17 +176,49 @@ class Program:
         self.device = device
         self.label = label
         self.sources = dict(sources)
-        try:
-            self._program = device.gl.program(
-                **{_MODERNGL_STAGE[stage]: src.text for stage, src in sources.items()})
-        except moderngl.Error as exc:
-            raise _describe_failure(str(exc), self.sources, label) from None
+        #: How many times the program was rebuilt from edited sources (``rebuild``).
+        self.generation = 0
+        self._vertex_arrays: weakref.WeakSet = weakref.WeakSet()  # rebound to the new code by rebuild
+        self._program = self._compile(self.sources)
         self.uniforms: dict[str, UniformInfo] = {}
         self.attributes: dict[str, AttributeInfo] = {}
         self.uniform_blocks: dict[str, UniformBlockInfo] = {}
         self._writers: dict[str, _UniformWriter] = {}
         self._texture_units: dict[str, int] = {}
         self._reflect()
+
+    def _compile(self, sources: Mapping[str, ExpandedSource]):
+        try:
+            return self.device.gl.program(**{_MODERNGL_STAGE[stage]: src.text for stage, src in sources.items()})
+        except moderngl.Error as exc:
+            raise _describe_failure(str(exc), dict(sources), self.label) from None
+
+    def rebuild(self, sources: Mapping[str, ExpandedSource]) -> None:
+        """Compile ``sources`` in place of the program's own (a shader file was edited): on success this
+        same object, and every vertex array made on it, draws the new code, the uniforms both versions
+        declare alike keeping their values; on failure ShaderError, and the program draws as it did."""
+        if set(sources) != set(self.sources):
+            raise ShaderError(f"program {self.label!r} has the stages {sorted(self.sources)}, not {sorted(sources)}")
+        new = self._compile(sources)
+        old = self._program
+        kept = {name: (member.gl_type, member.array_length, member.read()) for name in old
+                if isinstance(member := old[name], moderngl.Uniform) and gl_type(member.gl_type).kind != "sampler"}
+        self._program, self.sources = new, dict(sources)
+        for table in (self.uniforms, self.attributes, self.uniform_blocks, self._writers, self._texture_units):
+            table.clear()
+        self._reflect()
+        for name, (kind, length, data) in kept.items():
+            member = new.get(name, None)
+            if isinstance(member, moderngl.Uniform) and (member.gl_type, member.array_length) == (kind, length):
+                member.write(data)
+        old.release()
+        self.generation += 1
+        for vertex_array in list(self._vertex_arrays):
+            vertex_array.bind()
+
+    def files(self) -> set[str]:
+        """Every file (and virtual source) the program's stages were made from."""
+        return {name for source in self.sources.values() for name in source.files}
 
     def _reflect(self) -> None:
         next_unit = 0
@@ -293,7 +326,9 @@ class ProgramKey:
 
 
 class ProgramCache:
-    """Builds each (stage files, defines) permutation once per device."""
+    """Builds each (stage files, defines) permutation once per device; ``reload`` rebuilds those whose
+    files were edited (``generation`` counts the reloads that rebuilt any, for holders of draws made
+    on the old code)."""
 
     def __init__(self, device: Device, library: ShaderLibrary):
         self.device = device
@@ -301,6 +336,26 @@ class ProgramCache:
         self._programs: dict[ProgramKey, Program] = {}
         self.hits = 0
         self.misses = 0
+        self.generation = 0
+
+    def reload(self) -> list[ShaderError]:
+        """Rebuild every program that a shader file edited on disk since it was read went into (the
+        same Program objects, so whoever holds one keeps it); return the errors of those that no longer
+        compile, file and line first, each of them still drawing as before. Compute programs, which
+        bakes run once, are not reloaded."""
+        programs = [(key, p) for key, p in self._programs.items() if isinstance(p, Program)]
+        changed = self.library.changed_files(set().union(*(p.files() for _, p in programs)) if programs else set())
+        errors, rebuilt = [], 0
+        for key, program in programs:
+            if program.files() & changed:
+                try:
+                    program.rebuild({stage: self.library.expand(name, dict(key.defines)) for stage, name in key.stages})
+                    rebuilt += 1
+                except ShaderError as exc:
+                    errors.append(exc)
+        if rebuilt:
+            self.generation += 1
+        return errors
 
     @staticmethod
     def key(*, defines: Mapping[str, object] | None = None, **stages: str | Path | None) -> ProgramKey:

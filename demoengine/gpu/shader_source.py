@@ -147,6 +147,23 @@ class ShaderLibrary:
                 return str(path.resolve())
         return None
 
+    def changed_files(self, keys) -> set[str]:
+        """Of the files ``keys`` (as ExpandedSource.files names them), those edited or removed on disk since
+        this library read them (virtual sources are never changed)."""
+        changed = set()
+        for key in keys:
+            cached = None if key in self._virtual else self._file_cache.get(Path(key))
+            if cached is None:
+                continue
+            try:
+                stat = Path(key).stat()
+            except OSError:
+                changed.add(key)
+                continue
+            if (stat.st_mtime_ns, stat.st_size) != cached[:2]:
+                changed.add(key)
+        return changed
+
     def _read(self, key: str) -> str:
         if key in self._virtual:
             return self._virtual[key]

@@ -688,8 +688,9 @@ class Renderer:
         """The group states of a draw list for one kind of pass (made again when its groups are);
         ``gpu_patches``: subdivision surfaces are tessellated on the GPU (else drawn as the CPU's triangles)."""
         held = self._tables.get(draw_list)
-        if held is None or held[0] != draw_list.grouping:
-            held = self._tables[draw_list] = (draw_list.grouping, {})
+        made = (draw_list.grouping, self.device.programs.generation)  # shaders reloaded: draws made again
+        if held is None or held[0] != made:
+            held = self._tables[draw_list] = (made, {})
         key = (kind, lights, shadows, srgb, environment, gpu_patches, masks)
         tables = held[1].get(key)
         if tables is None:
