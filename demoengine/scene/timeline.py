@@ -65,6 +65,14 @@ class Timeline:
             return float(self.length)
         return max([t.sampler.duration for t in self.tracks] + [e.time for e in self.events], default=0.0)
 
+    def overridden(self, other: "Timeline") -> "Timeline":
+        """This timeline with ``other``'s tracks and events in place of its own on the same paths (a
+        viewer's recorded edits laid over a demo's timeline)."""
+        paths = {t.path for t in other.tracks} | {e.path for e in other.events}
+        return Timeline([t for t in self.tracks if t.path not in paths] + list(other.tracks),
+                        [e for e in self.events if e.path not in paths] + list(other.events),
+                        name=self.name, length=self.length)
+
     def bind(self, scene, view=None) -> "BoundTimeline":
         """Resolve every path against ``scene`` (objects by name) and ``view`` (its fields and post
         passes); ConfigError names the first path that cannot be bound, and why."""
@@ -106,6 +114,10 @@ class Stage:
             for primitive in node.mesh.primitives if node.mesh is not None else ():
                 if primitive.material is not None:
                     self._add("materials", primitive.material)
+
+    def named_objects(self, collection: str) -> dict[str, list]:
+        """The collection's objects by name (a name held by more than one cannot be used by a path)."""
+        return dict(self._named[collection])
 
     def _add(self, collection: str, item) -> None:
         held = self._named[collection].setdefault(item.name, [])
