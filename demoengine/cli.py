@@ -5,6 +5,7 @@
     demoengine render DEMO|FILE -o x.png [--time T] [--animation A]   a built-in demo at a time, or any scene file
     demoengine video DEMO -o x.mp4 [--seconds S --fps F --size WxH]   a demo as a video (resumable)
     demoengine save DEMO FILE                    a demo that plays from a timeline as a scene file
+    demoengine view DEMO|FILE                    a demo or scene file in a window: play, scrub, tune, reload
     demoengine convert IN OUT                    another format (or glTF) to .gltf / .glb
 """
 
@@ -18,6 +19,7 @@ import sys
 from pathlib import Path
 
 from .demos import DEMOS
+from .demos.scene_file import chosen_animations, chosen_camera  # noqa: F401  (the command line's choices)
 from .errors import ConfigError, DemoEngineError
 
 _SIZE = re.compile(r"^\s*(\d+)\s*[xX]\s*(\d+)\s*$")
@@ -99,10 +101,9 @@ def demo_options(pairs: list[str] | None) -> dict[str, str]:
 def _render_image(renderer, scene_name: str, size: tuple[int, int], time: float, msaa: int,
                   demo_settings: dict | None = None, **file_options):
     from .demos import get_demo
-    from .io import read_asset
-    from .render import View
-    from .render.framing import default_sun, fitted_camera, framing_camera
     from .demos.saved import SavedDemo, is_saved_demo
+    from .demos.scene_file import SceneFileDemo
+    from .io import read_asset
     options = {**FILE_OPTIONS, **file_options}
     asset = None if scene_name in DEMOS else read_asset(scene_name)
     if asset is None or is_saved_demo(asset):
@@ -119,58 +120,11 @@ def _render_image(renderer, scene_name: str, size: tuple[int, int], time: float,
             demo.release()
     if demo_settings:
         raise ConfigError("--option is for demos; a scene file has none", where=scene_name)
-    scene = asset.scene if asset.scenes else asset.library_scene()  # a library of meshes shows them all
-    for playing in chosen_animations(scene.animations, options["animation"], where=scene_name):
-        playing.apply(time)
-    chosen = chosen_camera(scene, options["camera"], where=scene_name)
-    camera = fitted_camera(scene, chosen, size[0] / size[1]) if chosen else framing_camera(scene)  # the posed model
-    looks = {name: options[name] for name in ("background", "exposure") if options[name] is not None}
-    if options["environment"] is not None:
-        from .io import load_environment
-        looks["environment"] = load_environment(options["environment"])
-    elif not any(n.light is not None for n in scene.nodes):  # an environment is light enough by itself
-        scene.add(default_sun())
-    return renderer.render_image(View(scene, camera, time=time, msaa=msaa, **looks), size)
-
-
-def chosen_camera(scene, choice: str | None, *, where: str = "the scene"):
-    """The camera node ``--camera`` names: None takes the first in scene
-    order (or None when there is none), a number picks by index among the
-    camera nodes, anything else by node or camera name."""
-    cameras = [n for n in scene.nodes if n.camera is not None]
-    if choice is None:
-        return cameras[0] if cameras else None
-    names = ", ".join(f"{i}: {n.name or n.camera.name or '(unnamed)'}" for i, n in enumerate(cameras)) or "none"
-    if not cameras:
-        raise ConfigError(f"--camera {choice!r}: {where} has no cameras", hint="leave --camera out to frame the model")
-    if choice.isdigit():
-        if int(choice) < len(cameras):
-            return cameras[int(choice)]
-        raise ConfigError(f"--camera {choice}: {where} has {len(cameras)} cameras", hint=names)
-    named = [n for n in cameras if choice in (n.name, n.camera.name)]
-    if not named:
-        raise ConfigError(f"--camera {choice!r}: {where} has no camera of that name", hint=names)
-    return named[0]
-
-
-def chosen_animations(animations, choice: str | None, *, where: str = "the scene") -> list:
-    """The animations ``--animation`` names: None plays the first (if any),
-    ``all`` plays every one, a number picks by index, anything else by name."""
-    if choice is None:
-        return list(animations[:1])
-    names = ", ".join(f"{i}: {a.name or '(unnamed)'}" for i, a in enumerate(animations)) or "none"
-    if not animations:
-        raise ConfigError(f"--animation {choice!r}: {where} has no animations")
-    if choice == "all":
-        return list(animations)
-    if choice.isdigit():
-        if int(choice) < len(animations):
-            return [animations[int(choice)]]
-        raise ConfigError(f"--animation {choice}: {where} has {len(animations)} animations", hint=names)
-    named = [a for a in animations if a.name == choice]
-    if not named:
-        raise ConfigError(f"--animation {choice!r}: {where} has no animation of that name", hint=names)
-    return named[:1]
+    demo = SceneFileDemo(asset, scene_name, **options)
+    try:
+        return demo.render(renderer, time, size, msaa=msaa)
+    finally:
+        demo.release()
 
 
 def _check_size_fits(device, size: tuple[int, int]) -> None:
@@ -298,6 +252,17 @@ def _command_video(args) -> int:
     return 0
 
 
+def _command_view(args) -> int:
+    from .demos import open_demo
+    from .viewer.app import run_viewer
+    size = parse_size(args.size)
+    options = demo_options(args.option)
+    window = {"headless": "moderngl_window.context.headless.Window", "pyglet": None}[args.window]
+    run_viewer(lambda device: open_demo(args.scene, device, options), size=size, window_class=window,
+               frames=args.frames, screenshot=args.screenshot, record=args.record, title=f"demoengine: {args.scene}")
+    return 0
+
+
 def _command_save(args) -> int:
     from .demos import get_demo
     from .demos.saved import save_demo
@@ -419,6 +384,20 @@ def build_parser() -> argparse.ArgumentParser:
     _msaa_option(video)
     _demo_option(video)
     video.set_defaults(run=_command_video)
+
+    view = commands.add_parser("view", help="open a demo or a scene file in a window (the viewer extra): play, "
+                               "scrub, orbit, tune its parameters, reload edited shaders")
+    view.add_argument("scene", help=f"a demo ({', '.join(DEMOS)}) or a .gltf / .glb file")
+    view.add_argument("--size", default="1280x720", help="the window's WIDTHxHEIGHT (default 1280x720)")
+    view.add_argument("--record", default=None, metavar="FILE",
+                      help="on closing, save the demo with the edited values as a timeline snapshot (.glb/.gltf)")
+    view.add_argument("--frames", type=_count, default=None, metavar="N", help="close after N frames")
+    view.add_argument("--screenshot", default=None, metavar="PNG",
+                      help="write the window (the panel too) on closing; F12 writes the scene alone")
+    view.add_argument("--window", choices=("pyglet", "headless"), default="pyglet",
+                      help="the window library: pyglet (a desktop window) or headless (no display: with --frames)")
+    _demo_option(view)
+    view.set_defaults(run=_command_view)
 
     save = commands.add_parser("save", help="write a demo that plays from a timeline (toys) as a scene file that "
                                "plays the same: render FILE --time T")

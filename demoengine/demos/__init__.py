@@ -32,14 +32,17 @@ def get_demo(name: str, device, options: dict | None = None) -> Demo:
 
 
 def open_demo(source: str, device, options: dict | None = None) -> Demo:
-    """A built-in demo by name (with its ``options``), or a saved demo's scene file by path."""
+    """A built-in demo by name (with its ``options``), or a scene file by path: a saved demo plays as it
+    was saved, any other file as ``render FILE`` shows it (its animation, its camera)."""
     if source in DEMOS:
         return get_demo(source, device, options)
     from ..io import read_asset
-    from .saved import SavedDemo
+    from .saved import SavedDemo, is_saved_demo
+    from .scene_file import SceneFileDemo
     if options:
-        raise ConfigError("options are for built-in demos; a saved demo is as it was saved", where=source)
-    return SavedDemo(device, read_asset(source), source)
+        raise ConfigError("options are for built-in demos; a scene file is as it was saved", where=source)
+    asset = read_asset(source)
+    return SavedDemo(device, asset, source) if is_saved_demo(asset) else SceneFileDemo(asset, source)
 
 
 __all__ = ["DEMOS", "CheckDemo", "DawnDemo", "Demo", "OgreDemo", "TimeMachineDemo", "ToysDemo", "get_demo", "open_demo"]

@@ -25,6 +25,9 @@ class Demo(ABC):
     #: The demo's motion as data (scene/timeline.Timeline) where it plays from one: then ``save_demo``
     #: can write it as a scene file (its ``scene`` and ``view`` with the timeline) that plays the same.
     timeline = None
+    #: The output's width over height, for demos whose camera is fitted to it (a scene file's): set by
+    #: ``render`` and by a viewer before they pose the demo.
+    aspect = None
 
     @abstractmethod
     def view_at(self, time: float) -> View:
@@ -33,6 +36,7 @@ class Demo(ABC):
     def render(self, renderer: Renderer, time: float, size: tuple[int, int], *, msaa: int | None = None) -> np.ndarray:
         """The frame at ``time`` as (rows, columns, 4) uint8 sRGB, top row first,
         with ``msaa`` samples per pixel (None: the renderer's default)."""
+        self.aspect = size[0] / size[1]
         view = self.view_at(time)
         return renderer.render_image(view if msaa is None else replace(view, msaa=msaa), size)
 

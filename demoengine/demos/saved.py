@@ -70,15 +70,17 @@ def view_from_description(scene, description, device, where: str = VIEW_EXTENSIO
         raise
 
 
-def save_demo(demo: Demo, path: str | Path) -> Path:
-    """Write ``demo`` (one that plays from a timeline) as a scene file that ``SavedDemo`` plays the same."""
+def save_demo(demo: Demo, path: str | Path, *, timeline: Timeline | None = None) -> Path:
+    """Write ``demo`` (one that plays from a timeline, or posed as it is now with ``timeline`` given: a
+    viewer's recorded edits) as a scene file that ``SavedDemo`` plays the same."""
     from ..io import save
-    if demo.timeline is None:
+    timeline = timeline or demo.timeline
+    if timeline is None:
         raise ConfigError(f"the {demo.name} demo poses its frames in code, not from a timeline, so a file cannot "
                           "replay it", hint="demos that play from a timeline: toys")
     scene = demo.scene
     kept = scene.timeline, dict(scene.extensions)
-    scene.timeline = demo.timeline
+    scene.timeline = timeline
     scene.extensions[VIEW_EXTENSION] = describe_view(demo.view)
     try:
         return save(scene, path)

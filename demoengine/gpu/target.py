@@ -136,6 +136,14 @@ class RenderTarget:
             self.device.gl.copy_framebuffer(self._resolve_framebuffer, self._framebuffer)
             self.device.state.reset_target()
 
+    def copy_to(self, framebuffer) -> None:
+        """Copy the (resolved) colour into a moderngl framebuffer this layer does not own, of the
+        same size: a window's, after drawing a frame here."""
+        self.resolve()
+        source = self._resolve_framebuffer if self.samples else self._framebuffer
+        self.device.gl.copy_framebuffer(framebuffer, source)
+        self.device.state.reset_target()
+
     def read(self, attachment: int = 0) -> np.ndarray:
         """A colour attachment as (rows, columns, channels), top row first, in
         the attachment's format (uint8 for 8-bit, float16 or float32)."""

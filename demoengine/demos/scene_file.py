@@ -1,0 +1,85 @@
+"""A plain scene file as a demo, shown as ``render FILE`` and ``view FILE``
+show it: its first animation played (or those ``animation`` names), its
+first camera (or the one ``camera`` names) fitted to the output's aspect,
+else a camera framing the posed model, a sun when it has no light and no
+environment, and the looks the command line chose."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..errors import ConfigError
+from ..render import View
+from ..render.framing import default_sun, fitted_camera, framing_camera
+from .base import Demo
+
+
+class SceneFileDemo(Demo):
+    """A scene file posed as a function of time by its animations."""
+
+    def __init__(self, asset, where: str = "", *, animation: str | None = None, camera: str | None = None,
+                 background=None, exposure: float | None = None, environment: str | None = None):
+        self.scene = asset.scene if asset.scenes else asset.library_scene()  # a library shows every mesh
+        self.name = Path(where).stem
+        self.playing = chosen_animations(self.scene.animations, animation, where=where or "the scene")
+        self.duration = max((a.duration for a in self.playing), default=0.0)
+        self.chosen = chosen_camera(self.scene, camera, where=where or "the scene")
+        self.looks = {name: value for name, value in (("background", background), ("exposure", exposure))
+                      if value is not None}
+        if environment is not None:
+            from ..io import load_environment
+            self.looks["environment"] = load_environment(environment)
+        elif not any(n.light is not None for n in self.scene.nodes):  # an environment is light enough itself
+            self.scene.add(default_sun())
+        self.view = None
+
+    def view_at(self, time: float) -> View:
+        """The scene posed at ``time``, seen by its camera fitted to ``aspect`` (or one framing it)."""
+        for animation in self.playing:
+            animation.apply(time)
+        aspect = self.aspect or 1.0
+        camera = fitted_camera(self.scene, self.chosen, aspect) if self.chosen else framing_camera(self.scene)
+        if self.view is None:
+            self.view = View(self.scene, camera, time=time, **self.looks)
+        self.view.camera, self.view.time = camera, float(time)
+        return self.view
+
+
+def chosen_camera(scene, choice: str | None, *, where: str = "the scene"):
+    """The camera node ``--camera`` names: None takes the first in scene
+    order (or None when there is none), a number picks by index among the
+    camera nodes, anything else by node or camera name."""
+    cameras = [n for n in scene.nodes if n.camera is not None]
+    if choice is None:
+        return cameras[0] if cameras else None
+    names = ", ".join(f"{i}: {n.name or n.camera.name or '(unnamed)'}" for i, n in enumerate(cameras)) or "none"
+    if not cameras:
+        raise ConfigError(f"--camera {choice!r}: {where} has no cameras", hint="leave --camera out to frame the model")
+    if choice.isdigit():
+        if int(choice) < len(cameras):
+            return cameras[int(choice)]
+        raise ConfigError(f"--camera {choice}: {where} has {len(cameras)} cameras", hint=names)
+    named = [n for n in cameras if choice in (n.name, n.camera.name)]
+    if not named:
+        raise ConfigError(f"--camera {choice!r}: {where} has no camera of that name", hint=names)
+    return named[0]
+
+
+def chosen_animations(animations, choice: str | None, *, where: str = "the scene") -> list:
+    """The animations ``--animation`` names: None plays the first (if any),
+    ``all`` plays every one, a number picks by index, anything else by name."""
+    if choice is None:
+        return list(animations[:1])
+    names = ", ".join(f"{i}: {a.name or '(unnamed)'}" for i, a in enumerate(animations)) or "none"
+    if not animations:
+        raise ConfigError(f"--animation {choice!r}: {where} has no animations")
+    if choice == "all":
+        return list(animations)
+    if choice.isdigit():
+        if int(choice) < len(animations):
+            return [animations[int(choice)]]
+        raise ConfigError(f"--animation {choice}: {where} has {len(animations)} animations", hint=names)
+    named = [a for a in animations if a.name == choice]
+    if not named:
+        raise ConfigError(f"--animation {choice!r}: {where} has no animation of that name", hint=names)
+    return named[:1]

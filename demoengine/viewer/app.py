@@ -1,0 +1,344 @@
+"""The live viewer: a demo (or a saved one) in a moderngl-window window,
+with the timeline to play, pause and scrub, an orbit camera beside the
+demo's, a panel of controls generated from the declarations of everything
+in the view (``controls.py``), the frame time from the renderer's stats and
+GPU timers, screenshots, and shader hot reload (edited .glsl files rebuild
+the programs that use them; a broken edit is shown with its file and line
+while the last good program keeps drawing). ``Viewer`` is the logic, on
+any moderngl-window window (the tests drive it on the headless one);
+``run_viewer`` opens a real window. The ``viewer`` extra provides both
+libraries."""
+
+from __future__ import annotations
+
+import math
+import time as clock
+from dataclasses import replace
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from ..errors import ConfigError, DemoEngineError
+from ..geometry import transforms
+from ..gpu import Device, RenderTarget
+from ..output import write_image
+from ..render import Renderer
+from ..scene import Camera, Node, Timeline
+from .controls import controls_for, snapshot
+
+#: Seconds between looks for edited shader files.
+RELOAD_INTERVAL = 0.5
+#: What one arrow key press steps the timeline by.
+STEP = 1.0 / 30.0
+#: The viewer's keys, by the names moderngl-window's key tables give them.
+KEYS = ("SPACE", "RIGHT", "LEFT", "HOME", "C", "R", "F12")
+
+
+def key_names(keys) -> dict:
+    """A window library's key codes of the viewer's keys, to their names (none where the library tells
+    keys apart by no code: the headless window has no keyboard)."""
+    codes = [getattr(keys, name, None) for name in KEYS]
+    return dict(zip(codes, KEYS)) if None not in codes and len(set(codes)) == len(codes) else {}
+
+
+def _imgui():
+    try:
+        from imgui_bundle import imgui
+        from moderngl_window.integrations.imgui_bundle import ModernglWindowRenderer
+    except ImportError:
+        raise DemoEngineError("the viewer needs moderngl-window and imgui-bundle, which are not installed",
+                              hint="pip install 'demoengine[viewer]'") from None
+    return imgui, ModernglWindowRenderer
+
+
+class OrbitCamera:
+    """A camera circling a point: drag to turn it, scroll to move nearer or farther."""
+
+    def __init__(self, target, distance: float, yaw: float = 0.6, pitch: float = 0.35):
+        self.target = np.asarray(target, np.float64)
+        self.distance, self.yaw, self.pitch = float(distance), yaw, pitch
+        self.node = Node("orbit camera", camera=Camera(fov_y=math.radians(40.0), near=distance * 0.01,
+                                                       far=distance * 20.0))
+        self._place()
+
+    def drag(self, dx: float, dy: float) -> None:
+        """Turn by a mouse movement in pixels."""
+        self.yaw -= dx * 0.01
+        self.pitch = float(np.clip(self.pitch + dy * 0.01, -1.5, 1.5))
+        self._place()
+
+    def zoom(self, steps: float) -> None:
+        """Move nearer (positive steps) or farther."""
+        self.distance *= 0.9 ** steps
+        self._place()
+
+    def _place(self) -> None:
+        direction = np.array([math.cos(self.pitch) * math.sin(self.yaw), math.sin(self.pitch),
+                              math.cos(self.pitch) * math.cos(self.yaw)])
+        eye = self.target + self.distance * direction
+        self.node.matrix = np.linalg.inv(transforms.look_at(eye, self.target))
+
+
+class Viewer:
+    """A demo in a window: ``frame(dt)`` advances the timeline (when playing), looks for edited
+    shaders, draws the scene when anything changed and the panel over it. ``make_demo(device)``
+    builds the demo on the window's context; ``screenshots`` is where F12 writes."""
+
+    def __init__(self, window, make_demo: Callable, *, screenshots: str | Path = ".", record: str | Path | None = None):
+        imgui, renderer_class = _imgui()
+        self.window = window
+        self.device = Device.wrap(window.ctx)
+        self.renderer = Renderer(self.device, timing=True)
+        self.demo = make_demo(self.device)
+        self.demo.aspect = window.size[0] / window.size[1]
+        self.screenshots, self.record_path = Path(screenshots), record
+        self.time, self.playing, self.speed = 0.0, False, 1.0
+        self.view = self.demo.view_at(0.0)
+        self.controls = controls_for(self.demo.scene, self.view)
+        self.initial = {c.path: c.value for c in self.controls}
+        bounds = self.demo.scene.bounds()
+        low, high = bounds if bounds is not None else (np.full(3, -1.0), np.full(3, 1.0))
+        self.orbit = OrbitCamera((low + high) / 2, max(float(np.linalg.norm(high - low)), 1e-3) * 1.2)
+        self.use_orbit = False
+        self.target = RenderTarget(self.device, window.size, color=("srgba8",), depth="depth24")
+        self.errors: list[str] = []
+        self.stats = None
+        self.dirty = True
+        self._last_reload = clock.monotonic()
+        self._imgui = imgui
+        self._key_names = key_names(window.keys)
+        imgui.create_context()
+        self._ui = renderer_class(window)
+
+    # -- the timeline ------------------------------------------------------------------
+    @property
+    def duration(self) -> float:
+        """The demo's length in seconds."""
+        return float(self.demo.duration)
+
+    def seek(self, time: float) -> None:
+        """Pose everything at ``time`` (clamped to the timeline)."""
+        self.time = float(min(max(time, 0.0), self.duration))
+        self.view = self.demo.view_at(self.time)
+        self.dirty = True
+
+    def toggle_play(self) -> None:
+        """Play or pause (playing from the end starts again)."""
+        self.playing = not self.playing
+        if self.playing and self.time >= self.duration:
+            self.seek(0.0)
+
+    # -- a frame -----------------------------------------------------------------------
+    def frame(self, dt: float) -> None:
+        """One frame of the window: the timeline, reloads, the scene if anything changed, the panel."""
+        if self.playing:
+            self.seek(self.time + dt * self.speed)
+            if self.time >= self.duration:
+                self.playing = False
+        if clock.monotonic() - self._last_reload > RELOAD_INTERVAL:
+            self.reload_shaders()
+        if self.window.size != self.target.size:
+            self.target.resize(self.window.size)
+            self.demo.aspect = self.window.size[0] / self.window.size[1]
+            self.seek(self.time)
+        if self.dirty:
+            view = replace(self.view, camera=self.orbit.node) if self.use_orbit else self.view
+            self.stats = self.renderer.render(view, self.target)
+            self.dirty = False
+        self.target.copy_to(self.window.fbo)
+        self.window.fbo.use()  # the panel draws over the window's copy, not into the scene's target
+        self._draw_panel()
+        self.device.state.reset()  # the panel's renderer set GL state behind the state cache's back
+
+    def reload_shaders(self) -> None:
+        """Rebuild the programs whose shader files were edited; keep the errors of those that broke."""
+        self._last_reload = clock.monotonic()
+        generation = self.device.programs.generation
+        errors = self.device.programs.reload()
+        if errors or self.device.programs.generation != generation:
+            self.errors = [str(e) for e in errors]
+            self.dirty = True
+
+    def set_control(self, path: str, value) -> None:
+        """Set a control by its path (checked) and draw again."""
+        next(c for c in self.controls if c.path == path).set(value)
+        self.dirty = True
+
+    def screenshot(self, path: str | Path | None = None, *, panel: bool = False) -> Path:
+        """Write the scene as drawn (or, with ``panel``, the window as it looks), atomically; to
+        ``screenshots`` by default."""
+        if path is None:
+            self.screenshots.mkdir(parents=True, exist_ok=True)
+            path = self.screenshots / f"{self.demo.name or 'view'}-{self.time:07.3f}s.png"
+        if not panel:
+            return write_image(Path(path), self.target.read())
+        width, height = self.window.size
+        window = np.frombuffer(self.window.fbo.read(components=3), np.uint8).reshape(height, width, 3)
+        return write_image(Path(path), window[::-1])  # GL's rows run bottom to top
+
+    def record(self, path: str | Path | None = None) -> Path:
+        """Save the demo with the edited controls laid over its timeline (a snapshot that holds them)."""
+        from ..demos.saved import save_demo
+        edits = snapshot(self.controls, self.initial, 0.0, name="recorded")
+        timeline = (self.demo.timeline or Timeline(length=self.duration)).overridden(edits)
+        return save_demo(self.demo, path or self.record_path, timeline=timeline)
+
+    # -- input --------------------------------------------------------------------------
+    def key(self, key, action, modifiers=None) -> None:
+        """A key event from the window: the panel's when it has the keyboard, else a press of one of
+        the viewer's keys (``press``)."""
+        self._ui.key_event(key, action, modifiers)
+        if action == self.window.keys.ACTION_PRESS and not self._imgui.get_io().want_capture_keyboard \
+                and key in self._key_names:
+            self.press(self._key_names[key])
+
+    def press(self, name: str) -> None:
+        """A key of the viewer's, by name: SPACE plays and pauses, RIGHT and LEFT step, HOME rewinds, C
+        switches between the demo's camera and the orbit camera, R reloads shaders, F12 takes a
+        screenshot."""
+        if name not in KEYS:
+            raise ConfigError(f"the viewer has no key {name!r}", hint="keys: " + ", ".join(KEYS))
+        if name == "SPACE":
+            self.toggle_play()
+        elif name in ("RIGHT", "LEFT"):
+            self.seek(self.time + (STEP if name == "RIGHT" else -STEP))
+        elif name == "HOME":
+            self.seek(0.0)
+        elif name == "C":
+            self.use_orbit, self.dirty = not self.use_orbit, True
+        elif name == "R":
+            self.reload_shaders()
+        else:
+            self.screenshot()
+
+    def drag(self, x: int, y: int, dx: int, dy: int) -> None:
+        """A mouse drag: over the panel it is the panel's, else it turns the orbit camera."""
+        self._ui.mouse_drag_event(x, y, dx, dy)
+        if not self._imgui.get_io().want_capture_mouse:
+            self.orbit.drag(dx, dy)
+            self.use_orbit, self.dirty = True, True
+
+    def scroll(self, dx: float, dy: float) -> None:
+        """A mouse wheel: the panel's over it, else the orbit camera's distance."""
+        self._ui.mouse_scroll_event(dx, dy)
+        if not self._imgui.get_io().want_capture_mouse:
+            self.orbit.zoom(dy)
+            self.use_orbit, self.dirty = True, True
+
+    # -- the panel ----------------------------------------------------------------------
+    def _draw_panel(self) -> None:
+        imgui = self._imgui
+        imgui.new_frame()
+        imgui.set_next_window_size((360, 0), imgui.Cond_.first_use_ever)
+        imgui.begin(f"demoengine: {self.demo.name or 'view'}")
+        if imgui.button("pause" if self.playing else "play"):
+            self.toggle_play()
+        imgui.same_line()
+        changed, time = imgui.slider_float("time", self.time, 0.0, max(self.duration, 1e-3), "%.2f s")
+        if changed:
+            self.playing = False
+            self.seek(time)
+        imgui.text(self._frame_time())
+        imgui.text("camera: the orbit camera (C: the demo's)" if self.use_orbit else "camera: the demo's (C, or drag)")
+        for error in self.errors:
+            imgui.text_colored((1.0, 0.35, 0.3, 1.0), error)
+        group = None
+        for control in self.controls:
+            if control.group != group:
+                if group is None:  # the view's own fields open at first
+                    imgui.set_next_item_open(True, imgui.Cond_.first_use_ever)
+                group = control.group
+                shown = imgui.collapsing_header(group)
+            if shown:
+                self._draw_control(control)
+        imgui.end()
+        imgui.render()
+        self._ui.render(imgui.get_draw_data())
+
+    def _frame_time(self) -> str:
+        stats = self.stats
+        if stats is None:
+            return "frame: -"
+        gpu = sum(v for v in stats.gpu_ms.values() if v is not None) if stats.gpu_ms else None
+        cpu = sum(stats.cpu_ms.values()) if stats.cpu_ms else 0.0
+        return f"frame: cpu {cpu:.1f} ms" + (f", gpu {gpu:.1f} ms" if gpu is not None else "") + \
+            f", {stats.draws} draws, {stats.triangles} triangles"
+
+    def _draw_control(self, control) -> None:
+        imgui = self._imgui
+        label, value, param = control.path.rsplit("/", 1)[1] + f"##{control.path}", control.value, control.param
+        widget, changed, new = control.widget, False, value
+        if value is None:
+            imgui.text_disabled(f"{label.split('##')[0]}: none")
+        elif widget == "checkbox":
+            changed, new = imgui.checkbox(label, value)
+        elif widget == "combo":
+            index = param.choices.index(value)
+            changed, chosen = imgui.combo(label, index, list(param.choices))
+            new = param.choices[chosen]
+        elif widget == "color":
+            changed, new = (imgui.color_edit3 if param.components == 3 else imgui.color_edit4)(
+                label, list(value), imgui.ColorEditFlags_.hdr | imgui.ColorEditFlags_.float)
+        elif widget == "slider" and param.kind == "int":
+            changed, new = imgui.slider_int(label, int(value), int(param.range[0]), int(param.range[1]))
+        elif widget == "slider":
+            changed, new = imgui.slider_float(label, float(value), float(param.range[0]), float(param.range[1]))
+        elif param.components == 1:
+            changed, new = (imgui.drag_int if param.kind == "int" else imgui.drag_float)(label, value)
+        else:
+            changed, new = imgui.input_float3(label, list(value)) if param.components == 3 else (False, value)
+        if imgui.is_item_hovered():
+            imgui.set_tooltip(control.tooltip)
+        if changed:
+            try:
+                self.set_control(control.path, tuple(new) if isinstance(new, list) else new)
+            except DemoEngineError as exc:
+                self.errors = [str(exc)]
+
+    def release(self) -> None:
+        """Free the demo, the renderer and the target (the window keeps its context)."""
+        self.demo.release()
+        self.target.release()
+        self.renderer.release()
+        self._ui.shutdown()
+
+
+def run_viewer(make_demo: Callable, *, size: tuple[int, int] = (1280, 720), window_class: str | None = None,
+               frames: int | None = None, screenshot: str | Path | None = None,
+               record: str | Path | None = None, title: str = "demoengine") -> None:
+    """Open a window (moderngl-window's ``window_class``; pyglet by default) on the demo and run until
+    it closes (or for ``frames`` frames); ``screenshot`` (the window, panel and all) is written on
+    leaving, and the edits are recorded into ``record`` when given."""
+    _imgui()
+    import moderngl_window
+    from moderngl_window.conf import settings
+    headless = window_class is not None and "headless" in window_class
+    settings.WINDOW.update({"class": window_class or "moderngl_window.context.pyglet.Window", "size": size,
+                            "gl_version": (4, 1), "title": title, "vsync": True, "aspect_ratio": None})
+    if headless:
+        settings.WINDOW["backend"] = "egl"  # no display: the context comes from EGL, as Device.headless's does
+    window = moderngl_window.create_window_from_settings()
+    viewer = Viewer(window, make_demo, record=record)
+    window.key_event_func = viewer.key
+    window.mouse_drag_event_func = viewer.drag
+    window.mouse_scroll_event_func = viewer.scroll
+    window.mouse_position_event_func = viewer._ui.mouse_position_event
+    window.mouse_press_event_func = viewer._ui.mouse_press_event
+    window.mouse_release_event_func = viewer._ui.mouse_release_event
+    window.resize_func = viewer._ui.resize
+    drawn, last = 0, clock.perf_counter()
+    try:
+        while not window.is_closing and (frames is None or drawn < frames):
+            now = clock.perf_counter()
+            window.use()
+            viewer.frame(now - last)
+            window.swap_buffers()
+            last, drawn = now, drawn + 1
+        if screenshot is not None:
+            viewer.screenshot(screenshot, panel=True)
+        if record is not None:
+            viewer.record()
+    finally:
+        viewer.release()
+        window.destroy()

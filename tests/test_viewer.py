@@ -1,0 +1,216 @@
+"""The viewer (viewer/app.py) driven on moderngl-window's headless window: a control changed while
+paused draws the new value; scrubbing to a time draws what `render --time` draws; keys play, pause,
+step, switch cameras and take screenshots, a drag turns the orbit camera; an edited shader reloads and
+a broken one shows its file and line while the last good program keeps drawing; edits are recorded
+as a timeline that plays them back. A real window is opened under Xvfb where it is installed."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from PIL import Image
+
+pytest.importorskip("moderngl_window", reason="the viewer extra (moderngl-window, imgui-bundle) is not installed")
+
+from demoengine.cli import main  # noqa: E402
+from demoengine.demos import Demo, get_demo, open_demo  # noqa: E402
+from demoengine.params import Param  # noqa: E402
+from demoengine.surfaces import Surface, register_surface  # noqa: E402
+from demoengine.viewer.app import STEP, Viewer  # noqa: E402
+
+SIZE = (160, 90)
+
+
+def headless_window(size=SIZE):
+    import moderngl_window
+    from moderngl_window.conf import settings
+    settings.WINDOW.update({"class": "moderngl_window.context.headless.Window", "size": size, "gl_version": (4, 1),
+                            "backend": "egl", "aspect_ratio": None})
+    return moderngl_window.create_window_from_settings()
+
+
+@pytest.fixture
+def open_viewer(device, tmp_path):
+    """A function making a viewer on a fresh headless window; everything made is closed afterwards."""
+    made = []
+
+    def make(make_demo=lambda d: get_demo("toys", d)):
+        window = headless_window()
+        viewer = Viewer(window, make_demo, screenshots=tmp_path / "shots")
+        made.append((viewer, window))
+        return viewer
+    yield make
+    for viewer, window in made:
+        viewer.release()
+        window.destroy()
+    device.make_current()
+
+
+def shown(viewer) -> np.ndarray:
+    """The scene as the viewer drew it last (without its panel), top row first."""
+    return viewer.target.read()[..., :3].astype(np.float64)
+
+
+def test_a_control_changed_while_paused_draws_the_new_value(open_viewer):
+    viewer = open_viewer()
+    viewer.seek(3.0)
+    viewer.frame(0.0)
+    coloured, stats = shown(viewer), viewer.stats
+    viewer.frame(0.0)
+    assert viewer.stats is stats  # nothing changed: nothing drawn again
+    viewer.set_control("view/post/color_matrix/saturation", 0.0)
+    viewer.frame(0.0)
+    grey = shown(viewer)
+    spread = lambda image: float((image.max(-1) - image.min(-1)).mean())  # noqa: E731
+    assert spread(coloured) > 8 and spread(grey) < 1.0 and viewer.stats is not stats
+
+
+def test_scrubbing_to_a_time_draws_what_render_draws(open_viewer, tmp_path):
+    viewer = open_viewer()
+    for _ in range(45):  # 1.5 s, a key press a frame
+        viewer.press("RIGHT")
+    assert viewer.time == pytest.approx(45 * STEP)
+    viewer.frame(0.0)
+    drawn = shown(viewer)  # before the command makes a context of its own current
+    out = tmp_path / "render.png"
+    assert main(["render", "toys", "--time", repr(viewer.time), "--size", f"{SIZE[0]}x{SIZE[1]}", "--msaa", "0",
+                 "-o", str(out)]) == 0
+    np.testing.assert_array_equal(drawn, np.asarray(Image.open(out))[..., :3].astype(np.float64))
+
+
+def test_keys_play_pause_and_take_screenshots_and_a_drag_turns_the_orbit_camera(open_viewer, tmp_path):
+    viewer = open_viewer()
+    viewer.press("SPACE")
+    viewer.frame(0.25)
+    assert viewer.playing and viewer.time == pytest.approx(0.25)
+    viewer.press("SPACE")
+    viewer.frame(0.25)
+    assert not viewer.playing and viewer.time == pytest.approx(0.25)
+    viewer.press("F12")
+    shots = list((tmp_path / "shots").glob("*.png"))
+    assert len(shots) == 1 and Image.open(shots[0]).size == SIZE
+    before = shown(viewer)
+    viewer.drag(80, 45, 40, 0)  # over the scene, not the panel
+    viewer.frame(0.0)
+    assert viewer.use_orbit and np.abs(shown(viewer) - before).mean() > 1.0
+    viewer.press("C")  # back to the demo's camera
+    viewer.frame(0.0)
+    np.testing.assert_array_equal(shown(viewer), before)
+
+
+def test_a_window_librarys_key_codes_become_the_viewers_keys(open_viewer):
+    from demoengine.viewer.app import KEYS, key_names
+
+    Keys = type("Keys", (), {name: 100 + code for code, name in enumerate(KEYS)})  # a library's table
+    assert key_names(Keys) == {100 + code: name for code, name in enumerate(KEYS)}
+    viewer = open_viewer()
+    assert key_names(viewer.window.keys) == {}  # the headless window has no keyboard: every key "undefined"
+    viewer._key_names = key_names(Keys)
+    viewer.key(100 + KEYS.index("RIGHT"), viewer.window.keys.ACTION_PRESS)
+    assert viewer.time == pytest.approx(STEP)
+    with pytest.raises(Exception, match="no key 'Q'"):
+        viewer.press("Q")
+
+
+PROBE = register_surface(Surface("viewer_probe", "viewer_probe_surface.glsl", lit=False,
+                                 params=(Param("gain", "float", 1.0, range=(0.0, 10.0)),)))
+
+
+def probe_demo(folder):
+    """A demo of one panel in the viewer_probe surface, whose shader lives in ``folder``."""
+    from demoengine.demos.content import mesh_node
+    from demoengine.geometry import primitives
+    from demoengine.render import View
+    from demoengine.scene import Material, Scene
+    from scenes import top_down_camera
+
+    class Probe(Demo):
+        name, duration = "probe", 1.0
+
+        def __init__(self, device):
+            device.shaders.add_path(folder)
+            panel = mesh_node("panel", primitives.plane((4.0, 4.0)), Material("viewer_probe", {}, name="probe"))
+            camera = top_down_camera(1.0)
+            self.scene = Scene([panel, camera])
+            self.view = View(self.scene, camera, msaa=0)
+
+        def view_at(self, time):
+            return self.view
+    return Probe
+
+
+def edit(path, text: str) -> None:
+    before = path.stat().st_mtime_ns if path.exists() else 0
+    path.write_text(text)
+    os.utime(path, ns=(before + 10**9, before + 10**9))
+
+
+def test_an_edited_shader_reloads_and_a_broken_edit_shows_its_line_while_the_last_good_one_draws(open_viewer,
+                                                                                                   tmp_path):
+    surface = tmp_path / "viewer_probe_surface.glsl"
+    shade = "#pragma once\nfloat surface_prepare() {{ return 1.0; }}\nvec3 surface_shade() {{ return {}; }}\n"
+    edit(surface, shade.format("vec3(0.2, 0.4, 0.6) * u_gain"))
+    viewer = open_viewer(probe_demo(tmp_path))
+    viewer.frame(0.0)
+    first = shown(viewer)[45, 80]
+    edit(surface, shade.format("vec3(0.9, 0.1, 0.1) * u_gain"))
+    viewer.reload_shaders()  # what the viewer does by itself every half second
+    viewer.frame(0.0)
+    second = shown(viewer)[45, 80]
+    assert second[0] > first[0] + 100 and second[2] < first[2] - 50 and viewer.errors == []
+    edit(surface, shade.format("vec3(0.1, 0.9)"))  # a vec2 where a vec3 is returned: line 3
+    viewer.reload_shaders()
+    viewer.frame(0.0)
+    assert viewer.errors and all("viewer_probe_surface.glsl:3" in e for e in viewer.errors)  # each variant's program
+    np.testing.assert_array_equal(shown(viewer)[45, 80], second)  # the last good program draws on
+
+
+def test_edits_are_recorded_as_a_timeline_that_plays_them_back(open_viewer, device, tmp_path):
+    viewer = open_viewer()
+    viewer.set_control("view/exposure", 1.7)
+    viewer.set_control("view/post/depth_of_field/technique", "simple")
+    path = viewer.record(tmp_path / "recorded.glb")
+    played = open_demo(str(path), device)
+    try:
+        for t in (0.0, 6.0):
+            view = played.view_at(t)
+            assert view.exposure == pytest.approx(1.7) and view.post[0].options.technique == "simple"
+    finally:
+        played.release()
+
+
+@pytest.mark.skipif(shutil.which("Xvfb") is None, reason="Xvfb is not installed (apt-get install xvfb): the "
+                                                         "real-window smoke test needs a display")
+def test_a_real_window_opens_draws_and_closes_under_xvfb(tmp_path):
+    display = ":97"
+    server = subprocess.Popen(["Xvfb", display, "-screen", "0", "640x480x24"], stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL)
+    try:
+        shot = tmp_path / "window.png"
+        result = subprocess.run([sys.executable, "-m", "demoengine", "view", "check", "--frames", "5", "--size",
+                                 "160x90", "--screenshot", str(shot)], env={**os.environ, "DISPLAY": display},
+                                capture_output=True, text=True, timeout=120)
+        assert result.returncode == 0, result.stderr
+        assert np.asarray(Image.open(shot))[..., :3].std() > 5  # something was drawn
+    finally:
+        server.terminate()
+        server.wait()
+
+
+def test_the_view_command_runs_on_the_headless_window_and_writes_the_window(tmp_path, device):
+    shot, record = tmp_path / "window.png", tmp_path / "recorded.glb"
+    assert main(["view", "check", "--window", "headless", "--frames", "3", "--size", "160x90",
+                 "--screenshot", str(shot), "--record", str(record)]) == 0
+    device.make_current()
+    window = np.asarray(Image.open(shot))[..., :3].astype(np.float64)
+    scene = tmp_path / "scene.png"
+    assert main(["render", "check", "--size", "160x90", "--msaa", "0", "-o", str(scene)]) == 0
+    device.make_current()
+    differs = np.abs(window - np.asarray(Image.open(scene))[..., :3]).max(axis=-1) > 10
+    assert 0.05 < differs.mean() < 0.95  # the panel over part of the scene
+    assert record.exists()  # nothing edited: the demo as it is, with an empty snapshot
