@@ -1,9 +1,10 @@
 """A Toys clip with ground-truth depth of field (each frame the average of
-64 views across the lens), rendered by one process and by N worker
-processes (farm.py), in the same run, into frames folders as `demoengine
-video` writes them: frames per second each way, the speedup, the farm's
-overhead per frame (its wall time beyond one process's time shared among
-the workers), and whether the frames are byte-identical.
+64 views across the lens), rendered by one process, by N worker processes
+and by N tasks at a time on a Ray started here (farm.py), in the same run,
+into frames folders as `demoengine video` writes them: frames per second
+each way, the speedups, each farm's overhead per frame (its wall time
+beyond one process's time shared among the workers), and whether the frames
+are byte-identical. Without the farm extra, Ray's row says "not measured".
 
 One process here is the single-process path: one device, one demo, frames
 in order. Each worker starts its own interpreter, device and demo (the
@@ -16,6 +17,7 @@ on all the machine's cores, so the workers share the same cores.
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import tempfile
 import time
@@ -23,7 +25,7 @@ from pathlib import Path
 
 from demoengine.cli import parse_size
 from demoengine.demos import get_demo
-from demoengine.farm import render_frames_in_processes
+from demoengine.farm import render_frames_in_processes, render_frames_on_ray
 from demoengine.gpu import Device
 from demoengine.render import Renderer
 from demoengine.video import VideoSettings, frame_path, render_frames
@@ -50,23 +52,35 @@ def main() -> None:
             renderer.release()
             renderer_name = device.capabilities.renderer
         one_seconds = time.perf_counter() - start
-        start = time.perf_counter()
-        farm = render_frames_in_processes("toys", folder / "farm.mp4", settings, args.workers)
-        farm_seconds = time.perf_counter() - start
-        identical = all(frame_path(one, f).read_bytes() == frame_path(farm, f).read_bytes()
-                        for f in range(settings.frames))
-    frames = settings.frames
-    overhead = (farm_seconds - one_seconds / args.workers) / frames * 1e3
+        farms = {"processes": lambda out: render_frames_in_processes("toys", out, settings, args.workers)}
+        if importlib.util.find_spec("ray") is not None:
+            farms["ray local"] = lambda out: render_frames_on_ray("toys", out, settings, "local", workers=args.workers)
+        frames = settings.frames
+        rows = {}
+        for name, farm in farms.items():
+            start = time.perf_counter()
+            drawn = farm(folder / f"{name.replace(' ', '-')}.mp4")
+            seconds = time.perf_counter() - start
+            rows[name] = {"seconds": round(seconds, 2), "fps": round(frames / seconds, 4),
+                          "speedup": round(one_seconds / seconds, 4),
+                          "overhead_ms_per_frame": round((seconds - one_seconds / args.workers) / frames * 1e3, 1),
+                          "frames_identical": all(frame_path(one, f).read_bytes() == frame_path(drawn, f).read_bytes()
+                                                  for f in range(frames))}
     figures = {"frames": frames, "size": list(args.size), "lens_samples": lens_samples, "workers": args.workers,
-               "renderer": renderer_name, "one_process_fps": round(frames / one_seconds, 4),
-               "farm_fps": round(frames / farm_seconds, 4), "speedup": round(one_seconds / farm_seconds, 4),
-               "farm_overhead_ms_per_frame": round(overhead, 1), "frames_identical": identical}
+               "renderer": renderer_name, "one_process_seconds": round(one_seconds, 2),
+               "one_process_fps": round(frames / one_seconds, 4), "farms": rows}
     print(f"Toys, {frames} frames at {args.size[0]}x{args.size[1]}, ground-truth depth of field ({lens_samples} "
           f"lens samples), on {renderer_name}")
-    print(f"  1 process:   {one_seconds:7.1f} s  {figures['one_process_fps']:.3f} frames/s")
-    print(f"  {args.workers} processes: {farm_seconds:7.1f} s  {figures['farm_fps']:.3f} frames/s  speedup "
-          f"{figures['speedup']:.2f}x  overhead {overhead:.0f} ms a frame beyond 1/{args.workers} of one process")
-    print(f"  frames byte-identical: {identical}")
+    print(f"  {'1 process':<22} {one_seconds:7.1f} s  {figures['one_process_fps']:.3f} frames/s")
+    for name in ("processes", "ray local"):
+        label = f"{args.workers} {'processes' if name == 'processes' else 'Ray tasks (local)'}"
+        row = rows.get(name)
+        if row is None:
+            print(f"  {label:<22} not measured (pip install 'demoengine[farm]')")
+            continue
+        print(f"  {label:<22} {row['seconds']:7.1f} s  {row['fps']:.3f} frames/s  speedup {row['speedup']:.2f}x  "
+              f"overhead {row['overhead_ms_per_frame']:.0f} ms a frame beyond 1/{args.workers} of one process; "
+              f"frames byte-identical: {row['frames_identical']}")
     if args.json:
         print(json.dumps(figures))
 

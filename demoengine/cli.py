@@ -218,7 +218,7 @@ def _command_render(args) -> int:
 
 def _command_video(args) -> int:
     from .demos import open_demo
-    from .farm import render_frames_in_processes
+    from .farm import render_frames_in_processes, render_frames_on_ray
     from .gpu import Device
     from .render import Renderer
     from .video import VideoSettings, container_of, make_video, progress_bar, render_frames
@@ -236,7 +236,11 @@ def _command_video(args) -> int:
         try:
             seconds = args.seconds if args.seconds is not None else demo.duration
             settings = VideoSettings(args.demo, size, args.fps, max(1, round(seconds * args.fps)), args.msaa, options)
-            if args.workers > 1:
+            if args.ray is not None:
+                def draw():
+                    return render_frames_on_ray(args.demo, args.output, settings, args.ray, workers=args.workers,
+                                                progress=progress)
+            elif args.workers > 1:
                 def draw():
                     return render_frames_in_processes(args.demo, args.output, settings, args.workers,
                                                       progress=progress)
@@ -247,7 +251,8 @@ def _command_video(args) -> int:
         finally:
             demo.release()
             renderer.release()
-    workers = f", {args.workers} processes" if args.workers > 1 else ""
+    workers = f", Ray at {args.ray}" if args.ray is not None else f", {args.workers} processes" if args.workers > 1 \
+        else ""
     print(f"wrote {path} ({settings.frames} frames, {size[0]}x{size[1]} at {args.fps:g} fps{workers})")
     return 0
 
@@ -380,7 +385,11 @@ def build_parser() -> argparse.ArgumentParser:
     video.add_argument("--keep-frames", action="store_true", help="keep the PNG frames folder after encoding")
     video.add_argument("--quiet", action="store_true", help="no progress bar")
     video.add_argument("--workers", type=_count, default=1, metavar="N",
-                       help="render frames in N processes, each with its own device (default 1)")
+                       help="render frames in N processes, each with its own device (default 1); with --ray "
+                            "local, the CPUs of the Ray started here")
+    video.add_argument("--ray", default=None, metavar="ADDRESS|local",
+                       help="render frames as tasks on the Ray cluster at ADDRESS (ray://host:10001, auto), or on "
+                            "a Ray started here (local); the farm extra")
     _msaa_option(video)
     _demo_option(video)
     video.set_defaults(run=_command_video)

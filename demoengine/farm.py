@@ -6,7 +6,12 @@ missing frames are dealt out in small batches; a worker that dies (killed,
 out of memory, a driver crash) loses at most the frame it was drawing: the
 pool is rebuilt and the frames still missing are dealt out again, up to
 ``retries`` times, and a run stopped for good resumes at the missing
-frames only."""
+frames only.
+
+On a Ray cluster (``render_frames_on_ray``, the ``farm`` extra) each batch
+is a task that makes its own device and demo (a saved demo's file travels
+with it, as bytes) and returns its frames as PNG bytes, which are written
+into the folder as they come; Ray runs a task again when its worker dies."""
 
 from __future__ import annotations
 
@@ -18,7 +23,8 @@ from pathlib import Path
 from typing import Callable
 
 from .errors import DemoEngineError
-from .video import Progress, VideoSettings, missing_frames, prepare_frames, write_frame
+from .output import png_bytes, write_bytes
+from .video import Progress, VideoSettings, frame_path, missing_frames, prepare_frames, write_frame
 
 #: Frames a task holds: small, so the work stays balanced and a lost worker loses little.
 BATCH = 4
@@ -52,6 +58,72 @@ def render_frames_in_processes(source: str, path: str | Path, settings: VideoSet
                                       "frames are still missing", where=str(folder),
                                       hint="run the command again: it resumes at the missing frames") from None
     return folder
+
+
+def render_frames_on_ray(source: str, path: str | Path, settings: VideoSettings, address: str, *,
+                         workers: int | None = None, progress: Callable[[Progress], None] | None = None,
+                         retries: int = 3) -> Path:
+    """Render every frame missing from the video's frames folder as Ray tasks on the cluster at
+    ``address`` (``local``: a Ray started here with ``workers`` CPUs, and stopped after); return the
+    folder. A task whose worker dies is run again, up to ``retries`` times."""
+    ray = _ray()
+    folder = prepare_frames(path, settings)
+    missing = missing_frames(folder, settings)
+    if not missing:
+        return folder
+    started = not ray.is_initialized()
+    if started:
+        ray.init(address=None if address == "local" else address, num_cpus=workers if address == "local" else None,
+                 include_dashboard=False, log_to_driver=False)
+    try:
+        from .demos import DEMOS
+        payload = None if source in DEMOS else Path(source).read_bytes()  # the file goes where the task runs
+        task = ray.remote(num_cpus=1, max_retries=retries)(_draw_batch)
+        pending = {task.remote(source, payload, settings, missing[i:i + BATCH]): i
+                   for i in range(0, len(missing), BATCH)}
+        total, done, rendered, start = settings.frames, settings.frames - len(missing), 0, time.perf_counter()
+        while pending:
+            (finished,), _ = ray.wait(list(pending), num_returns=1)
+            del pending[finished]
+            try:
+                frames = ray.get(finished)
+            except ray.exceptions.RayError as exc:
+                raise DemoEngineError(f"a batch of frames failed on Ray ({type(exc).__name__}: {exc})",
+                                      where=str(folder), hint="run the command again: it resumes at the "
+                                      "missing frames") from None
+            for frame, png in frames:
+                write_bytes(frame_path(folder, frame), png)
+            done, rendered = done + len(frames), rendered + len(frames)
+            if progress is not None:
+                progress(Progress(done, total, rendered, time.perf_counter() - start))
+    finally:
+        if started:
+            ray.shutdown()
+    return folder
+
+
+def _ray():
+    try:
+        import ray
+    except ImportError:
+        raise DemoEngineError("rendering on Ray needs ray, which is not installed",
+                              hint="pip install 'demoengine[farm]'") from None
+    return ray
+
+
+def _draw_batch(source: str, payload: bytes | None, settings: VideoSettings, frames: list[int]) -> list:
+    """A Ray task: a device and the demo of its own, ``frames`` drawn and returned as (frame, PNG bytes)."""
+    from .demos import open_demo
+    from .gpu import Device
+    from .render import Renderer
+    with Device.headless() as device:
+        demo, renderer = open_demo(source, device, settings.options, data=payload), Renderer(device)
+        try:
+            return [(frame, png_bytes(demo.render(renderer, settings.time_of(frame), settings.size,
+                                                  msaa=settings.msaa))) for frame in frames]
+        finally:
+            demo.release()
+            renderer.release()
 
 
 def _start_worker(source: str, settings: VideoSettings) -> None:

@@ -80,6 +80,28 @@ def check_destination(path: str | Path) -> Path:
     return folder
 
 
+def write_bytes(path: str | Path, payload: bytes) -> Path:
+    """Write ``payload`` to ``path`` atomically (an image encoded elsewhere: a render farm's frame)."""
+    destination = Path(path)
+    with atomic_path(destination) as temporary:
+        try:
+            temporary.write_bytes(payload)
+        except OSError as exc:
+            raise OutputError(f"could not write ({exc})", where=str(destination),
+                              hint="check free space and permissions") from None
+    return destination
+
+
+def png_bytes(image: np.ndarray) -> bytes:
+    """An (rows, columns[, 3 or 4]) uint8 image as the PNG ``write_image`` writes (the same bytes)."""
+    import io
+
+    from PIL import Image
+    buffer = io.BytesIO()
+    Image.fromarray(np.asarray(image)).save(buffer, format="PNG")
+    return buffer.getvalue()
+
+
 def write_image(path: str | Path, image: np.ndarray) -> Path:
     """Write an (rows, columns[, 3 or 4]) uint8 image, top row first, atomically.
     The suffix picks the format (PNG, JPEG, TIFF, BMP, WebP)."""

@@ -31,8 +31,9 @@ def get_demo(name: str, device, options: dict | None = None) -> Demo:
     return demo(device, **checked)
 
 
-def open_demo(source: str, device, options: dict | None = None) -> Demo:
-    """A built-in demo by name (with its ``options``), or a scene file by path: a saved demo plays as it
+def open_demo(source: str, device, options: dict | None = None, *, data: bytes | None = None) -> Demo:
+    """A built-in demo by name (with its ``options``), or a scene file by path (or its ``data``, the
+    file's bytes, where the path is not at hand: a render farm's worker): a saved demo plays as it
     was saved, any other file as ``render FILE`` shows it (its animation, its camera)."""
     if source in DEMOS:
         return get_demo(source, device, options)
@@ -41,7 +42,7 @@ def open_demo(source: str, device, options: dict | None = None) -> Demo:
     from .scene_file import SceneFileDemo
     if options:
         raise ConfigError("options are for built-in demos; a scene file is as it was saved", where=source)
-    asset = read_asset(source)
+    asset = read_asset(data if data is not None else source)
     return SavedDemo(device, asset, source) if is_saved_demo(asset) else SceneFileDemo(asset, source)
 
 

@@ -44,3 +44,20 @@ class Demo(ABC):
         """Free the demo's post passes (the scene's GPU data belongs to the renderer)."""
         for p in getattr(self, "post", ()):
             p.release()
+
+
+class TimelineDemo(Demo):
+    """A demo whose every frame its timeline poses: ``play`` binds a timeline to the demo's ``scene``
+    and ``view``, ``view_at`` applies it (and stamps the view with the time)."""
+
+    def play(self, timeline) -> None:
+        """Play ``timeline`` (bound here, once: a path it cannot bind is refused now)."""
+        self.timeline = timeline
+        self.duration = timeline.duration
+        self.playing = timeline.bind(self.scene, self.view)
+
+    def view_at(self, time: float) -> View:
+        """The view at ``time``: the timeline sets everything it drives."""
+        self.playing.apply(time)
+        self.view.time = float(time)
+        return self.view

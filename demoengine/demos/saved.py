@@ -16,7 +16,7 @@ from ..render import AmbientOptions, ShadowOptions, View
 from ..render.options import TessellationOptions
 from ..scene import Timeline
 from ..scene.timeline import Stage
-from .base import Demo
+from .base import Demo, TimelineDemo
 
 VIEW_EXTENSION = "DEMOENGINE_view"
 #: The view's option groups a file keeps, by field name.
@@ -88,7 +88,7 @@ def save_demo(demo: Demo, path: str | Path, *, timeline: Timeline | None = None)
         scene.timeline, scene.extensions = kept
 
 
-class SavedDemo(Demo):
+class SavedDemo(TimelineDemo):
     """A demo read from a scene file: its view built from DEMOENGINE_view, its timeline bound to both."""
 
     def __init__(self, device, asset, where: str = ""):
@@ -100,15 +100,7 @@ class SavedDemo(Demo):
                               where=where or None)
         self.view = view_from_description(self.scene, description, device, f"{where} {VIEW_EXTENSION}".strip())
         self.post = self.view.post
-        self.timeline = self.scene.timeline or Timeline()
-        self.duration = self.timeline.duration
-        self.playing = self.timeline.bind(self.scene, self.view)
-
-    def view_at(self, time: float) -> View:
-        """The view at ``time``: the timeline sets everything it drives."""
-        self.playing.apply(time)
-        self.view.time = float(time)
-        return self.view
+        self.play(self.scene.timeline or Timeline())
 
 
 def is_saved_demo(asset) -> bool:

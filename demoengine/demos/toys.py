@@ -23,7 +23,7 @@ from ..params import Param
 from ..render import AmbientOptions, ShadowOptions, View
 from ..scene import (AnimationSampler, Camera, Light, Material, Node, Scene, ShadowSettings, Texture, TextureRef,
                      Timeline, Track)
-from .base import Demo
+from .base import TimelineDemo
 from .content import looking_at, mesh_node, smoothstep
 
 DURATION = 10.0
@@ -155,7 +155,7 @@ def _top_mesh() -> primitives.MeshData:
                              (0.004, 0.058), (0.004, 0.058), (0.0, 0.058)], 48)
 
 
-class ToysDemo(Demo):
+class ToysDemo(TimelineDemo):
     """The toy room, its camera move, rack focus and colour sequence.
 
     ``technique`` is the depth-of-field technique (one of
@@ -184,16 +184,9 @@ class ToysDemo(Demo):
         self.view = View(self.scene, self.camera, background=SKY, ambient=AmbientOptions((0.42, 0.40, 0.38),
                                                                                        (0.20, 0.14, 0.09)),
                          shadows=ShadowOptions(distance=3.0), post=self.post)
-        self.timeline = self.make_timeline()
-        self.playing = self.timeline.bind(self.scene, self.view)
+        self.play(self.make_timeline())
 
     # -- the timeline ------------------------------------------------------------------
-    def view_at(self, time: float) -> View:
-        """The view at ``time``: the timeline poses the toys, the camera and its focus, and the grade."""
-        self.playing.apply(time)
-        self.view.time = float(time)
-        return self.view
-
     def make_timeline(self) -> Timeline:
         """The toys' motion, the camera's creep, the rack focus and the colour steps as tracks, keyed
         KEY_RATE times a second (rotations slerped between keys), in single precision as a scene file
