@@ -110,9 +110,27 @@ def test_what_a_saved_demo_cannot_hold_or_holds_wrongly_is_refused(device, tmp_p
 def test_the_command_line_saves_a_demo_and_renders_it_refusing_a_files_options(tmp_path, capsys):
     path = tmp_path / "toys.glb"
     assert main(["save", "toys", str(path)]) == 0 and path.exists()
-    assert main(["save", "ogre", str(tmp_path / "ogre.glb")]) == 2  # it poses its frames in code
+    assert main(["save", "check", str(tmp_path / "check.glb")]) == 2  # it poses its frames in code
     out = tmp_path / "frame.png"
     assert main(["render", str(path), "--time", "3", "-o", str(out), "--size", "64x36", "--msaa", "0"]) == 0
     assert out.exists()
     assert main(["render", str(path), "--camera", "camera", "-o", str(out), "--size", "64x36"]) == 2
     assert "sets its own" in capsys.readouterr().err
+
+
+def test_the_ogre_played_from_its_file_is_the_built_in_ogre_bit_for_bit(device, tmp_path):
+    """Subdivision surfaces, displacement and skinning saved with the timeline recorded from its motion."""
+    built_in = get_demo("ogre", device)
+    renderer = Renderer(device)
+    try:
+        path = save_demo(built_in, tmp_path / "ogre.glb")
+        saved = SavedDemo(device, io.read_asset(path), str(path))
+        try:
+            for t in (0.5, 5.5):
+                np.testing.assert_array_equal(saved.render(renderer, t, (64, 36), msaa=0),
+                                              built_in.render(renderer, t, (64, 36), msaa=0), err_msg=f"t = {t}")
+        finally:
+            saved.release()
+    finally:
+        built_in.release()
+        renderer.release()

@@ -106,3 +106,33 @@ def test_events_and_names_that_cannot_be_bound_are_refused(stage):
         Timeline([Track("nodes/truck/scale", linear([0.0], [(1, 1, 1)]))]).bind(scene, view)
     with pytest.raises(ConfigError, match="without one"):
         Timeline([Track("view/exposure", linear([0.0], [1.0]))]).bind(scene)
+
+
+def test_a_posing_function_recorded_is_a_timeline_of_what_moves(stage):
+    """record_timeline: what the pose moves becomes tracks (a matrix taken apart into its parts, a
+    material parameter, a post option), what it switches becomes events at the switch, what stays put
+    nothing; played back, the timeline gives the pose at every key."""
+    from demoengine.geometry import transforms
+    from demoengine.scene.controls import record_timeline
+    scene, view = stage
+    truck, wide = scene.find("truck"), scene.find("wide")
+    paint = truck.mesh.primitives[0].material
+
+    def pose(t):
+        truck.matrix = transforms.translation((t, 0.0, 0.0)) @ transforms.rotation((0, 1, 0), 0.3 * t)
+        paint.params["age"] = 6.0 * t
+        view.post[1].options.saturation = 1.0 - 0.1 * t
+        view.post[0].options.technique = "gather" if t >= 2.0 else "simple"
+    times = np.arange(0, 31) / 10
+    recorded = record_timeline(pose, scene, view, times, name="drive", length=3.0)
+    assert sorted(t.path for t in recorded.tracks) == ["materials/paint/params/age", "nodes/truck/rotation",
+                                                      "nodes/truck/translation", "view/post/color_matrix/saturation"]
+    assert [(e.time, e.path, e.value) for e in recorded.events] == [
+        (0.0, "view/post/depth_of_field/technique", "simple"), (2.0, "view/post/depth_of_field/technique", "gather")]
+    assert wide.translation.tolist() == [0.0, 1.0, 5.0]  # the cameras stay: no tracks for them
+    bound = recorded.bind(scene, view)
+    for t in (0.0, 1.3, 2.0, 3.0):
+        bound.apply(t)
+        np.testing.assert_allclose(truck.local_matrix()[:3, 3], (t, 0.0, 0.0), atol=1e-6)
+        assert paint.params["age"] == pytest.approx(6.0 * t, abs=1e-5)
+        assert view.post[0].options.technique == ("gather" if t >= 2.0 else "simple")

@@ -1,4 +1,4 @@
-"""The viewer's controls (viewer/controls.py): generated from the declarations of everything in a view,
+"""The viewer's controls (scene/controls.py): generated from the declarations of everything in a view,
 named by timeline paths, with widgets and tooltips from the declarations; setting one checks it and
 changes what is drawn; edits become a timeline snapshot that plays them back, laid over a demo's own."""
 

@@ -9,6 +9,7 @@ from dataclasses import replace
 import numpy as np
 
 from ..render import Renderer, View
+from ..scene import Timeline
 
 
 class Demo(ABC):
@@ -46,9 +47,20 @@ class Demo(ABC):
             p.release()
 
 
+#: Keys a second of the demos' recorded motion (a 30 fps video lands on keys).
+KEY_RATE = 30.0
+
+
 class TimelineDemo(Demo):
     """A demo whose every frame its timeline poses: ``play`` binds a timeline to the demo's ``scene``
-    and ``view``, ``view_at`` applies it (and stamps the view with the time)."""
+    and ``view``, ``view_at`` applies it (and stamps the view with the time); ``record`` makes one
+    from a posing function of time (the demo's motion, baked KEY_RATE times a second)."""
+
+    def record(self, pose) -> Timeline:
+        """``pose(t)``'s motion over the demo's ``duration`` as a timeline (scene.controls.record_timeline)."""
+        from ..scene.controls import record_timeline
+        times = np.arange(round(self.duration * KEY_RATE) + 1) / KEY_RATE
+        return record_timeline(pose, self.scene, self.view, times, name=self.name, length=self.duration)
 
     def play(self, timeline) -> None:
         """Play ``timeline`` (bound here, once: a path it cannot bind is refused now)."""

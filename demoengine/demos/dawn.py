@@ -20,7 +20,7 @@ from ..render import View
 from ..render.renderer import MORPH_WEIGHT_EPSILON
 from ..scene import Camera, Environment, Material, Mesh, Node, Primitive, Scene, Skin, Texture
 from . import dawn_character as character
-from .base import Demo
+from .base import TimelineDemo
 from .content import inverse_binds, skeleton, smoothstep
 
 DURATION = 12.0
@@ -53,7 +53,7 @@ def expression_weights(time: float, names: list[str]) -> np.ndarray:
     return np.array([weights[n] for n in names], dtype=np.float32)
 
 
-class DawnDemo(Demo):
+class DawnDemo(TimelineDemo):
     """Dawn on a procedural body; ``skin`` is ``"2003"`` (the talk's shader)
     or ``"modern"`` (pre-integrated scattering)."""
 
@@ -98,6 +98,7 @@ class DawnDemo(Demo):
         environment.rotation = 35.0
         self.view = View(self.scene, self.camera, environment=environment, background=(0.02, 0.025, 0.035),
                          post=self.post)
+        self.play(self.record(self._pose))
 
     # -- building ------------------------------------------------------------------------------
     @staticmethod
@@ -133,8 +134,8 @@ class DawnDemo(Demo):
         return eyes
 
     # -- the timeline --------------------------------------------------------------------------
-    def view_at(self, time: float) -> View:
-        """Pose her face, head, arms and eyes, the camera and its focus at ``time``."""
+    def _pose(self, time: float) -> None:
+        """Her face, head, arms and eyes, the camera and its focus at ``time`` (recorded into the timeline)."""
         time = float(time)
         self.face.weights = expression_weights(time, self.target_names)
         joint = {node.name: node for node in self.joints}
@@ -161,8 +162,6 @@ class DawnDemo(Demo):
         self.camera.matrix = np.linalg.inv(transforms.look_at(eye_point, target))
         forward_axis = (target - eye_point) / np.linalg.norm(target - eye_point)
         self.lens.focus_distance = float(np.dot(np.array([0.0, 0.014, 0.075]) - eye_point, forward_axis))
-        self.view.time = time
-        return self.view
 
     def active_blendshapes(self, time: float) -> int:
         """How many blendshapes have a weight at ``time`` (what the vertex stage sums)."""

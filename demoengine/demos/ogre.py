@@ -27,7 +27,7 @@ from ..render.occlusion import bake_occlusion_depth_maps
 from ..render.subdivision import control_mesh, surface_tables
 from ..scene import Camera, Light, Material, Mesh, Node, Scene, Skin, Texture
 from . import ogre_character as character
-from .base import Demo
+from .base import TimelineDemo
 from .content import inverse_binds, looking_at, primitive_of, skeleton, smoothstep, subdivision_primitive
 
 DURATION = 10.0
@@ -40,7 +40,7 @@ INSET_SHARE, INSET_BORDER = 0.3, 2
 WIREFRAME_MODES = ("off", "inset", "full")
 
 
-class OgreDemo(Demo):
+class OgreDemo(TimelineDemo):
     """The Ogre on a floor; ``wireframe`` is ``off``, ``inset`` or ``full``."""
 
     name = "ogre"
@@ -83,6 +83,7 @@ class OgreDemo(Demo):
         self.camera = self.scene.add(Node("camera", camera=self.lens))
         self.view = View(self.scene, self.camera, background=(0.05, 0.06, 0.08), wireframe=wireframe == "full",
                          ambient=AmbientOptions(sky_color=(0.26, 0.3, 0.36), ground_color=(0.12, 0.1, 0.08)))
+        self.play(self.record(self._pose))
 
     # -- building ------------------------------------------------------------------------------
     def _add_eyes(self) -> None:
@@ -127,10 +128,10 @@ class OgreDemo(Demo):
         eye = target + distance * np.array([math.sin(angle), 0.12 + 0.06 * (1 - closing), math.cos(angle)])
         return np.linalg.inv(transforms.look_at(eye, target))
 
-    def view_at(self, time: float) -> View:
+    def _pose(self, time: float) -> None:
+        """The skeleton and the camera at ``time`` (recorded into the timeline)."""
         self.pose(time)
         self.camera.matrix = self.camera_at(time)
-        return replace(self.view, time=time)
 
     def render(self, renderer: Renderer, time: float, size: tuple[int, int], *, msaa: int | None = None) -> np.ndarray:
         """The frame, with the wireframe inset in its lower right corner when asked for."""

@@ -77,7 +77,7 @@ def save_demo(demo: Demo, path: str | Path, *, timeline: Timeline | None = None)
     timeline = timeline or demo.timeline
     if timeline is None:
         raise ConfigError(f"the {demo.name} demo poses its frames in code, not from a timeline, so a file cannot "
-                          "replay it", hint="demos that play from a timeline: toys")
+                          "replay it", hint="demos that play from a timeline: toys, dawn, ogre, timemachine")
     scene = demo.scene
     kept = scene.timeline, dict(scene.extensions)
     scene.timeline = timeline

@@ -9,7 +9,6 @@ function of time."""
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 
 import numpy as np
 
@@ -19,7 +18,7 @@ from ..lookup import rust_table_params, specular_table
 from ..render import AmbientOptions, View
 from ..scene import Camera, Light, Material, Mesh, Node, Scene, Texture, TextureRef, TextureSampler
 from . import timemachine_truck as truck
-from .base import Demo
+from .base import TimelineDemo
 from .content import looking_at, primitive_of
 
 DURATION = 12.0
@@ -44,7 +43,7 @@ def _map(array: np.ndarray, *, srgb: bool = False) -> Texture:
     return Texture((np.clip(data, 0, 1) * 255 + 0.5).astype(np.uint8), colorspace="srgb" if srgb else "linear")
 
 
-class TimeMachineDemo(Demo):
+class TimeMachineDemo(TimelineDemo):
     """The aging truck."""
 
     name = "timemachine"
@@ -69,6 +68,7 @@ class TimeMachineDemo(Demo):
         self.camera = self.scene.add(Node("camera", camera=Camera(fov_y=math.radians(35.0), near=0.1, far=80.0)))
         self.view = View(self.scene, self.camera, background=(0.03, 0.035, 0.045),
                          ambient=AmbientOptions((0.08, 0.09, 0.11), (0.04, 0.035, 0.03)))
+        self.play(self.record(self._pose))
 
     @staticmethod
     def _spot_mask() -> Texture:
@@ -128,9 +128,9 @@ class TimeMachineDemo(Demo):
         eye = np.array([8.5 * math.sin(angle), 2.8, 8.5 * math.cos(angle)])
         return np.linalg.inv(transforms.look_at(eye, (0.0, 1.0, -0.4)))
 
-    def view_at(self, time: float) -> View:
+    def _pose(self, time: float) -> None:
+        """Every aging material's age and the camera at ``time`` (recorded into the timeline)."""
         age = age_at(time)
         for name in AGING:
             self.materials[name].params["age"] = age
         self.camera.matrix = self.camera_at(time)
-        return replace(self.view, time=time)

@@ -21,14 +21,11 @@ from ..geometry import primitives, transforms
 from ..geometry.textures import letter_tile, stripes, wood_planks
 from ..params import Param
 from ..render import AmbientOptions, ShadowOptions, View
-from ..scene import (AnimationSampler, Camera, Light, Material, Node, Scene, ShadowSettings, Texture, TextureRef,
-                     Timeline, Track)
-from .base import TimelineDemo
+from ..scene import Camera, Light, Material, Node, Scene, ShadowSettings, Texture, TextureRef
+from .base import KEY_RATE, TimelineDemo  # noqa: F401  (KEY_RATE: the rate its timeline is keyed at)
 from .content import looking_at, mesh_node, smoothstep
 
 DURATION = 10.0
-#: Keys a second of the timeline's sampled motion (a 30 fps video lands on keys).
-KEY_RATE = 30.0
 #: The colour sequence: (name, start, end) in seconds; the README shows one frame of each.
 COLOR_STEPS = (("neutral", 0.0, 2.5), ("colour shift", 2.5, 5.0), ("black and white", 5.0, 7.5),
                ("contrast", 7.5, DURATION))
@@ -94,15 +91,6 @@ def ball_pose(time: float) -> tuple[tuple, np.ndarray]:
     radius, (x, y, z), _ = BALLS[1]
     roll = 0.03 * math.sin(0.6 * time)  # metres to the left; rolling, it turns by roll / radius
     return (x - roll, y, z), transforms.quaternion_from_axis_angle((0, 0, 1), roll / radius)
-
-
-def _continuous(rotations) -> np.ndarray:
-    """Unit quaternions with each key's sign chosen nearest the last (q and -q are one rotation)."""
-    keys = np.array(rotations, np.float64)
-    for k in range(1, len(keys)):
-        if np.dot(keys[k], keys[k - 1]) < 0:
-            keys[k] = -keys[k]
-    return keys
 
 
 def _block_mesh() -> primitives.MeshData:
@@ -184,41 +172,26 @@ class ToysDemo(TimelineDemo):
         self.view = View(self.scene, self.camera, background=SKY, ambient=AmbientOptions((0.42, 0.40, 0.38),
                                                                                        (0.20, 0.14, 0.09)),
                          shadows=ShadowOptions(distance=3.0), post=self.post)
-        self.play(self.make_timeline())
+        self.play(self.record(self._pose))
 
     # -- the timeline ------------------------------------------------------------------
-    def make_timeline(self) -> Timeline:
-        """The toys' motion, the camera's creep, the rack focus and the colour steps as tracks, keyed
-        KEY_RATE times a second (rotations slerped between keys), in single precision as a scene file
-        keeps them, so the saved demo plays exactly the same."""
-        times = (np.arange(round(DURATION * KEY_RATE) + 1) / KEY_RATE).astype(np.float32)
-        tracks = []
-
-        def keyed(path: str, values) -> None:  # keys in single precision, as a scene file keeps them
-            tracks.append(Track(path, AnimationSampler(times, np.asarray(values, np.float32), "LINEAR")))
-
-        def posed(node: Node, poses) -> None:
-            keyed(f"nodes/{node.name}/translation", [translation for translation, _ in poses])
-            keyed(f"nodes/{node.name}/rotation", _continuous([rotation for _, rotation in poses]))
+    def _pose(self, time: float) -> None:
+        """Everything that moves, set from its function of time: the toys' motion, the camera's creep,
+        the rack focus and the colour steps (recorded into the demo's timeline)."""
         for index, top in enumerate(self.tops):
-            posed(top, [top_pose(index, t) for t in times])
+            top.translation, top.rotation = top_pose(index, time)
         for index, car in enumerate(self.cars):
-            posed(car, [car_pose(index, t) for t in times])
-        posed(self.balls[1], [ball_pose(t) for t in times])
-        shots = [camera_at(t) for t in times]
-        posed(self.camera, [(eye, transforms.quaternion_from_matrix(np.linalg.inv(transforms.look_at(eye, target))))
-                            for eye, target in shots])
-        focus = []
-        for t, (eye, target) in zip(times, shots):
-            rack = smoothstep(*RACK, t)
-            near_distance, far_distance = (self.focus_depth(i, eye, target) for i in (0, 5))
-            # focus moves evenly in dioptres, as a focus puller's ring does
-            focus.append(1.0 / ((1 - rack) / near_distance + rack / far_distance))
-        keyed(f"cameras/{self.lens.name}/focus_distance", focus)
-        grades = [grade_at(t) for t in times]
+            car.translation, car.rotation = car_pose(index, time)
+        self.balls[1].translation, self.balls[1].rotation = ball_pose(time)
+        eye, target = camera_at(time)
+        self.camera.matrix = np.linalg.inv(transforms.look_at(eye, target))
+        rack = smoothstep(*RACK, time)
+        near_distance, far_distance = (self.focus_depth(i, eye, target) for i in (0, 5))
+        # focus moves evenly in dioptres, as a focus puller's ring does
+        self.lens.focus_distance = 1.0 / ((1 - rack) / near_distance + rack / far_distance)
+        grade = grade_at(time)
         for option in ("hue", "saturation", "brightness", "contrast"):
-            keyed(f"view/post/{ColorMatrix.effect}/{option}", [getattr(g, option) for g in grades])
-        return Timeline(tracks, name="toys", length=DURATION)
+            setattr(self.grade.options, option, getattr(grade, option))
 
     def focus_depth(self, block: int, eye, target) -> float:
         """Depth along the view axis of a block's face towards the camera: the

@@ -1,7 +1,8 @@
-"""The live viewer's parts: controls generated from the parameter
-declarations of everything in a view (``controls``), and edits recorded as a
-timeline snapshot. The window itself needs the ``viewer`` extra."""
+"""The live viewer (``app``: the window, the ``viewer`` extra) and the
+controls it shows, generated from the parameter declarations of everything
+in a view (``scene.controls``, GPU-free), edits recorded as a timeline
+snapshot."""
 
-from .controls import Control, controls_for, snapshot
+from ..scene.controls import Control, controls_for, snapshot
 
 __all__ = ["Control", "controls_for", "snapshot"]

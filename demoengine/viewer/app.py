@@ -1,7 +1,7 @@
 """The live viewer: a demo (or a saved one) in a moderngl-window window,
 with the timeline to play, pause and scrub, an orbit camera beside the
 demo's, a panel of controls generated from the declarations of everything
-in the view (``controls.py``), the frame time from the renderer's stats and
+in the view (``scene/controls.py``), the frame time from the renderer's stats and
 GPU timers, screenshots, and shader hot reload (edited .glsl files rebuild
 the programs that use them; a broken edit is shown with its file and line
 while the last good program keeps drawing). ``Viewer`` is the logic, on
@@ -25,7 +25,7 @@ from ..gpu import Device, RenderTarget
 from ..output import write_image
 from ..render import Renderer
 from ..scene import Camera, Node, Timeline
-from .controls import controls_for, snapshot
+from ..scene.controls import controls_for, snapshot
 
 #: Seconds between looks for edited shader files.
 RELOAD_INTERVAL = 0.5

@@ -11,11 +11,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, is_dataclass
 
+import numpy as np
+
+from ..errors import ConfigError
+from ..geometry.transforms import quaternion_from_matrix
 from ..params import Param, declared
-from ..scene import AnimationSampler, Event, Timeline, Track
-from ..scene.binding import PropertyBinding, bind_property
-from ..scene.timeline import COLLECTIONS, Stage
 from ..surfaces import get_surface
+from .animation import AnimationSampler
+from .binding import PropertyBinding, bind_property
+from .timeline import COLLECTIONS, Event, Stage, Timeline, Track
 
 #: View fields a control does not drive: the time is the timeline's, the viewport the window's.
 NOT_CONTROLS = frozenset({"time"})
@@ -123,3 +127,74 @@ def snapshot(controls, initial: dict, time: float = 0.0, name: str = "snapshot")
         else:
             events.append(Event(time, control.path, value))
     return Timeline(tracks, events, name=name)
+
+
+#: A variation under this share of a value's size is a round trip's last bits (a float32 matrix's
+#: scale), not motion.
+NOISE = 1e-6
+
+
+def record_timeline(pose, scene, view, times, name: str = "", length: float | None = None) -> Timeline:
+    """A posing function sampled into a timeline, as an animation is baked from a rig: ``pose(t)`` sets
+    whatever moves at each of ``times``; every uniquely named node's transform (its matrix taken apart
+    into translation, rotation and scale, however it was set) and morph weights, and every control's
+    value, are read after it, and those that vary become tracks (LINEAR, rotations slerped; kept in
+    single precision, as a scene file keeps keys) or, where they cannot be interpolated, events at
+    their changes."""
+    times = np.asarray(times, np.float32)
+    stage = Stage(scene, view)
+    nodes = {name: items[0] for name, items in stage.named_objects("nodes").items() if len(items) == 1}
+    controls = controls_for(scene, view)
+    samples: dict[str, list] = {}
+    matrices: dict[str, list] = {name: [] for name in nodes}
+    for t in times:
+        pose(float(t))
+        for node_name, node in nodes.items():
+            matrices[node_name].append(node.local_matrix())
+            if node.weights is not None:
+                samples.setdefault(f"nodes/{node_name}/weights", []).append(np.array(node.weights, np.float64))
+        for control in controls:
+            samples.setdefault(control.path, []).append(control.value)
+    for node_name, held in matrices.items():
+        stack = np.array(held)
+        if np.ptp(stack, axis=0).max() > 0:  # it moves: its transform's parts, those that change become tracks
+            parts = [_taken_apart(m) for m in stack]
+            for k, part in enumerate(("translation", "rotation", "scale")):
+                samples[f"nodes/{node_name}/{part}"] = [p[k] for p in parts]
+    params = {c.path: c.param for c in controls}
+    tracks, events = [], []
+    for path, values in samples.items():
+        if len(values) != len(times):  # weights set at some times only: the mesh's own weights at the others
+            raise ConfigError(f"the posing sets {path} at {len(values)} of {len(times)} times",
+                              where="record_timeline", hint="set it at every time, or never")
+        param = params.get(path)
+        if param is not None and (not param.animatable or param.kind in ("bool", "enum", "int")
+                                  or any(v is None for v in values)):
+            changes = [Event(float(t), path, v) for k, (t, v) in enumerate(zip(times, values))
+                       if k and v != values[k - 1]]
+            # the value it starts with, as an event too: what the path holds before is what it was bound with
+            events += [Event(float(times[0]), path, values[0])] + changes if changes else []
+            continue
+        keys = np.array(values, np.float64).reshape(len(times), -1)
+        if path.endswith("/rotation"):
+            keys = _continuous(keys)
+        single = keys.astype(np.float32)  # as a file keeps it
+        if np.ptp(single, axis=0).max() > NOISE * max(1.0, float(np.abs(single).max())):
+            tracks.append(Track(path, AnimationSampler(times, single, "LINEAR")))
+    return Timeline(tracks, events, name=name, length=length)
+
+
+def _taken_apart(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A local matrix (without shear) as glTF's translation, rotation quaternion and scale."""
+    m = np.asarray(matrix, np.float64)
+    scale = np.linalg.norm(m[:3, :3], axis=0)
+    return m[:3, 3].copy(), quaternion_from_matrix(m[:3, :3] / np.where(scale > 0, scale, 1.0)), scale
+
+
+def _continuous(rotations: np.ndarray) -> np.ndarray:
+    """Unit quaternions with each key's sign chosen nearest the last (q and -q are one rotation)."""
+    keys = rotations.copy()
+    for k in range(1, len(keys)):
+        if np.dot(keys[k], keys[k - 1]) < 0:
+            keys[k] = -keys[k]
+    return keys
