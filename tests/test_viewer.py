@@ -98,9 +98,14 @@ def test_keys_play_pause_and_take_screenshots_and_a_drag_turns_the_orbit_camera(
     viewer.drag(80, 45, 40, 0)  # over the scene, not the panel
     viewer.frame(0.0)
     assert viewer.use_orbit and np.abs(shown(viewer) - before).mean() > 1.0
-    viewer.press("C")  # back to the demo's camera
+    orbited = shown(viewer)
+    viewer.press("W")  # fly nearer
+    viewer.frame(0.0)
+    assert np.abs(shown(viewer) - orbited).mean() > 1.0
+    viewer.press("C")  # from the orbit camera back to the demo's
     viewer.frame(0.0)
     np.testing.assert_array_equal(shown(viewer), before)
+    assert not viewer.use_orbit and viewer.camera_index == 0
 
 
 def test_a_window_librarys_key_codes_become_the_viewers_keys(open_viewer):
@@ -214,3 +219,24 @@ def test_the_view_command_runs_on_the_headless_window_and_writes_the_window(tmp_
     differs = np.abs(window - np.asarray(Image.open(scene))[..., :3]).max(axis=-1) > 10
     assert 0.05 < differs.mean() < 0.95  # the panel over part of the scene
     assert record.exists()  # nothing edited: the demo as it is, with an empty snapshot
+
+
+def test_c_steps_through_the_demos_camera_the_scenes_others_and_the_orbit_camera(open_viewer, tmp_path):
+    from scenes import top_down_camera
+    surface = tmp_path / "viewer_probe_surface.glsl"
+    edit(surface, "#pragma once\nfloat surface_prepare() { return 1.0; }\n"
+                  "vec3 surface_shade() { return vec3(v_texcoord_0, 0.5); }\n")
+
+    def two_cameras(device):
+        demo = probe_demo(tmp_path)(device)
+        demo.scene.add(top_down_camera(2.0)).name = "wide"
+        return demo
+    viewer = open_viewer(two_cameras)
+    seen = []
+    for _ in range(4):
+        viewer.frame(0.0)
+        seen.append((viewer._camera_name(), shown(viewer)))
+        viewer.press("C")
+    assert [name for name, _ in seen] == ["the demo's", "'wide'", "the orbit camera", "the demo's"]
+    assert np.abs(seen[0][1] - seen[1][1]).mean() > 1.0 and np.abs(seen[1][1] - seen[2][1]).mean() > 1.0
+    np.testing.assert_array_equal(seen[0][1], seen[3][1])

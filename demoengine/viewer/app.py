@@ -32,7 +32,9 @@ RELOAD_INTERVAL = 0.5
 #: What one arrow key press steps the timeline by.
 STEP = 1.0 / 30.0
 #: The viewer's keys, by the names moderngl-window's key tables give them.
-KEYS = ("SPACE", "RIGHT", "LEFT", "HOME", "C", "R", "F12")
+KEYS = ("SPACE", "RIGHT", "LEFT", "HOME", "C", "R", "F12", "W", "A", "S", "D")
+#: What one W/A/S/D press moves the orbit camera by, as a share of its distance.
+FLY_STEP = 0.05
 
 
 def key_names(keys) -> dict:
@@ -60,6 +62,14 @@ class OrbitCamera:
         self.distance, self.yaw, self.pitch = float(distance), yaw, pitch
         self.node = Node("orbit camera", camera=Camera(fov_y=math.radians(40.0), near=distance * 0.01,
                                                        far=distance * 20.0))
+        self._place()
+
+    def fly(self, forward: float, right: float) -> None:
+        """Move the camera and the point it circles along its view (``forward``) and across it, by
+        shares of its distance."""
+        m = self.node.local_matrix()
+        step = (-m[:3, 2] * forward + m[:3, 0] * right) * self.distance
+        self.target = self.target + step
         self._place()
 
     def drag(self, dx: float, dy: float) -> None:
@@ -101,6 +111,10 @@ class Viewer:
         low, high = bounds if bounds is not None else (np.full(3, -1.0), np.full(3, 1.0))
         self.orbit = OrbitCamera((low + high) / 2, max(float(np.linalg.norm(high - low)), 1e-3) * 1.2)
         self.use_orbit = False
+        #: The cameras C steps through: the demo's, then the scene's other camera nodes.
+        self.cameras = [self.view.camera] + [n for n in self.demo.scene.nodes
+                                             if n.camera is not None and n is not self.view.camera]
+        self.camera_index = 0
         self.target = RenderTarget(self.device, window.size, color=("srgba8",), depth="depth24")
         self.errors: list[str] = []
         self.stats = None
@@ -143,7 +157,9 @@ class Viewer:
             self.demo.aspect = self.window.size[0] / self.window.size[1]
             self.seek(self.time)
         if self.dirty:
-            view = replace(self.view, camera=self.orbit.node) if self.use_orbit else self.view
+            camera = self.orbit.node if self.use_orbit else None if self.camera_index == 0 else \
+                self.cameras[self.camera_index]
+            view = self.view if camera is None else replace(self.view, camera=camera)
             self.stats = self.renderer.render(view, self.target)
             self.dirty = False
         self.target.copy_to(self.window.fbo)
@@ -195,8 +211,8 @@ class Viewer:
 
     def press(self, name: str) -> None:
         """A key of the viewer's, by name: SPACE plays and pauses, RIGHT and LEFT step, HOME rewinds, C
-        switches between the demo's camera and the orbit camera, R reloads shaders, F12 takes a
-        screenshot."""
+        steps through the demo's camera, the scene's other cameras and the orbit camera, W, A, S and D
+        fly the orbit camera, R reloads shaders, F12 takes a screenshot."""
         if name not in KEYS:
             raise ConfigError(f"the viewer has no key {name!r}", hint="keys: " + ", ".join(KEYS))
         if name == "SPACE":
@@ -206,11 +222,25 @@ class Viewer:
         elif name == "HOME":
             self.seek(0.0)
         elif name == "C":
-            self.use_orbit, self.dirty = not self.use_orbit, True
+            self.next_camera()
+        elif name in ("W", "A", "S", "D"):
+            forward = {"W": FLY_STEP, "S": -FLY_STEP}.get(name, 0.0)
+            self.orbit.fly(forward, {"D": FLY_STEP, "A": -FLY_STEP}.get(name, 0.0))
+            self.use_orbit, self.dirty = True, True
         elif name == "R":
             self.reload_shaders()
         else:
             self.screenshot()
+
+    def next_camera(self) -> None:
+        """Look through the next camera: the demo's, the scene's others, then the orbit camera."""
+        if self.use_orbit:
+            self.use_orbit, self.camera_index = False, 0
+        elif self.camera_index + 1 < len(self.cameras):
+            self.camera_index += 1
+        else:
+            self.use_orbit = True
+        self.dirty = True
 
     def drag(self, x: int, y: int, dx: int, dy: int) -> None:
         """A mouse drag: over the panel it is the panel's, else it turns the orbit camera."""
@@ -240,7 +270,7 @@ class Viewer:
             self.playing = False
             self.seek(time)
         imgui.text(self._frame_time())
-        imgui.text("camera: the orbit camera (C: the demo's)" if self.use_orbit else "camera: the demo's (C, or drag)")
+        imgui.text(f"camera: {self._camera_name()} (C: the next; drag, wheel, WASD: the orbit camera)")
         for error in self.errors:
             imgui.text_colored((1.0, 0.35, 0.3, 1.0), error)
         group = None
@@ -255,6 +285,11 @@ class Viewer:
         imgui.end()
         imgui.render()
         self._ui.render(imgui.get_draw_data())
+
+    def _camera_name(self) -> str:
+        if self.use_orbit:
+            return "the orbit camera"
+        return "the demo's" if self.camera_index == 0 else repr(self.cameras[self.camera_index].name)
 
     def _frame_time(self) -> str:
         stats = self.stats
