@@ -19,7 +19,6 @@ import sys
 from pathlib import Path
 
 from .demos import DEMOS
-from .demos.scene_file import chosen_animations, chosen_camera  # noqa: F401  (the command line's choices)
 from .errors import ConfigError, DemoEngineError
 
 _SIZE = re.compile(r"^\s*(\d+)\s*[xX]\s*(\d+)\s*$")

@@ -10,7 +10,8 @@ import pytest
 from PIL import Image
 
 from demoengine import io
-from demoengine.cli import chosen_animations, main
+from demoengine.cli import main
+from demoengine.demos.scene_file import chosen_animations
 from demoengine.demos.tentacle import tentacle
 from demoengine.errors import ConfigError
 from demoengine.scene import Animation, AnimationSampler, Channel, Mesh, Node, Primitive, Scene

@@ -70,6 +70,17 @@ def test_a_control_changed_while_paused_draws_the_new_value(open_viewer):
     assert spread(coloured) > 8 and spread(grey) < 1.0 and viewer.stats is not stats
 
 
+def test_the_panel_draws_every_kind_of_control(open_viewer):
+    """Every group open: a checkbox, a combo, a colour, sliders and drags, vectors, a value of none."""
+    viewer = open_viewer()
+    widgets = {c.widget for c in viewer.controls} | {c.param.components for c in viewer.controls}
+    assert {"checkbox", "combo", "color", "slider", "drag", 1, 3, 4} <= widgets
+    viewer.open_groups()
+    viewer.frame(0.0)
+    viewer.frame(0.0)  # the panel's window has its size from the second frame on
+    assert viewer.errors == []
+
+
 def test_scrubbing_to_a_time_draws_what_render_draws(open_viewer, tmp_path):
     viewer = open_viewer()
     for _ in range(45):  # 1.5 s, a key press a frame

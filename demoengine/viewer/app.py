@@ -122,6 +122,7 @@ class Viewer:
         self._last_reload = clock.monotonic()
         self._imgui = imgui
         self._key_names = key_names(window.keys)
+        self._open_groups = False
         imgui.create_context()
         self._ui = renderer_class(window)
 
@@ -276,7 +277,9 @@ class Viewer:
         group = None
         for control in self.controls:
             if control.group != group:
-                if group is None:  # the view's own fields open at first
+                if self._open_groups:
+                    imgui.set_next_item_open(True)
+                elif group is None:  # the view's own fields open at first
                     imgui.set_next_item_open(True, imgui.Cond_.first_use_ever)
                 group = control.group
                 shown = imgui.collapsing_header(group)
@@ -285,6 +288,11 @@ class Viewer:
         imgui.end()
         imgui.render()
         self._ui.render(imgui.get_draw_data())
+        self._open_groups = False
+
+    def open_groups(self) -> None:
+        """Open every group of controls in the panel on its next frame."""
+        self._open_groups = True
 
     def _camera_name(self) -> str:
         if self.use_orbit:
@@ -322,7 +330,8 @@ class Viewer:
         elif param.components == 1:
             changed, new = (imgui.drag_int if param.kind == "int" else imgui.drag_float)(label, value)
         else:
-            changed, new = imgui.input_float3(label, list(value)) if param.components == 3 else (False, value)
+            vector = {2: imgui.input_float2, 3: imgui.input_float3, 4: imgui.input_float4}[param.components]
+            changed, new = vector(label, list(value))
         if imgui.is_item_hovered():
             imgui.set_tooltip(control.tooltip)
         if changed:
