@@ -1,6 +1,6 @@
 """Demos as scene files (demos/saved.py, DEMOENGINE_timeline and DEMOENGINE_view): a timeline
 round-trips through .gltf and .glb exactly, its tracks on the scene's objects as a glTF animation
-other viewers play; the Toys demo saved and played from its file is bit-identical to the built-in one;
+other viewers play; the Toys and Ogre demos saved and played from their files are bit-identical to the built-in ones;
 what a file cannot hold, or holds wrongly, is refused with where."""
 
 from __future__ import annotations
@@ -59,17 +59,19 @@ def test_a_timeline_round_trips_exactly(tmp_path, suffix):
         assert {c["target"]["path"] for c in channels} == {"translation", "rotation", "pointer"}
 
 
-def test_the_toys_played_from_their_file_are_the_built_in_toys_bit_for_bit(device, tmp_path):
-    built_in = get_demo("toys", device)
+@pytest.mark.parametrize("name, times, size", [("toys", np.linspace(0.0, 10.0, 10), (96, 54)),
+                                               ("ogre", (0.5, 5.5), (64, 36))])  # subdivision, displacement, skins
+def test_a_demo_played_from_its_file_is_the_built_in_demo_bit_for_bit(device, tmp_path, name, times, size):
+    built_in = get_demo(name, device)
     renderer = Renderer(device)
     try:
-        path = save_demo(built_in, tmp_path / "toys.glb")
+        path = save_demo(built_in, tmp_path / f"{name}.glb")
         saved = SavedDemo(device, io.read_asset(path), str(path))
         try:
-            assert saved.duration == built_in.duration == 10.0
-            for t in np.linspace(0.0, 10.0, 10):
-                np.testing.assert_array_equal(saved.render(renderer, t, (96, 54), msaa=0),
-                                              built_in.render(renderer, t, (96, 54), msaa=0), err_msg=f"t = {t}")
+            assert saved.duration == built_in.duration
+            for t in times:
+                np.testing.assert_array_equal(saved.render(renderer, t, size, msaa=0),
+                                              built_in.render(renderer, t, size, msaa=0), err_msg=f"t = {t}")
         finally:
             saved.release()
     finally:
@@ -116,21 +118,3 @@ def test_the_command_line_saves_a_demo_and_renders_it_refusing_a_files_options(t
     assert out.exists()
     assert main(["render", str(path), "--camera", "camera", "-o", str(out), "--size", "64x36"]) == 2
     assert "sets its own" in capsys.readouterr().err
-
-
-def test_the_ogre_played_from_its_file_is_the_built_in_ogre_bit_for_bit(device, tmp_path):
-    """Subdivision surfaces, displacement and skinning saved with the timeline recorded from its motion."""
-    built_in = get_demo("ogre", device)
-    renderer = Renderer(device)
-    try:
-        path = save_demo(built_in, tmp_path / "ogre.glb")
-        saved = SavedDemo(device, io.read_asset(path), str(path))
-        try:
-            for t in (0.5, 5.5):
-                np.testing.assert_array_equal(saved.render(renderer, t, (64, 36), msaa=0),
-                                              built_in.render(renderer, t, (64, 36), msaa=0), err_msg=f"t = {t}")
-        finally:
-            saved.release()
-    finally:
-        built_in.release()
-        renderer.release()
