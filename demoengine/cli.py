@@ -6,7 +6,7 @@
     demoengine video DEMO -o x.mp4 [--seconds S --fps F --size WxH]   a demo as a video (resumable)
     demoengine save DEMO FILE                    a demo that plays from a timeline as a scene file
     demoengine view DEMO|FILE                    a demo or scene file in a window: play, scrub, tune, reload
-    demoengine convert IN OUT                    another format (or glTF) to .gltf / .glb
+    demoengine convert IN OUT                    another format (or glTF, USD) to .gltf / .glb / USD
 """
 
 from __future__ import annotations
@@ -428,9 +428,10 @@ def build_parser() -> argparse.ArgumentParser:
     bake.add_argument("--quiet", action="store_true", help="no progress bar")
     bake.set_defaults(run=_command_bake_ao)
 
-    convert = commands.add_parser("convert", help="convert a model (OBJ, PLY, STL, OFF, DAE, FBX, 3DS, glTF) to glTF")
+    convert = commands.add_parser("convert", help="convert a model (OBJ, PLY, STL, OFF, DAE, FBX, 3DS, glTF, USD) to "
+                                  "glTF or USD")
     convert.add_argument("input", help="the file to read")
-    convert.add_argument("output", help="the .gltf or .glb file to write")
+    convert.add_argument("output", help="the .gltf, .glb, .usd, .usda, .usdc or .usdz file to write")
     convert.set_defaults(run=_command_convert)
     return parser
 

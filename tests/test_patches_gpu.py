@@ -22,12 +22,17 @@ def sculpted_sphere(**options) -> ControlMesh:
     return ControlMesh(counts, indices, positions * [1.0, 1.4, 0.8] + [0.2, 0.0, -0.1], **options)
 
 
-def open_sheet() -> ControlMesh:
-    """A 5 x 5 bumpy sheet with an open boundary and a corner."""
+def open_sheet_arrays() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A 5 x 5 bumpy sheet with an open boundary and corners, as (face counts, face indices, positions)."""
     j, i = np.meshgrid(np.arange(6), np.arange(6))
     positions = np.column_stack([j.ravel(), i.ravel(), 0.3 * np.sin(j.ravel()) * np.cos(i.ravel())]).astype(float)
     a = (i[:-1, :-1] * 6 + j[:-1, :-1]).ravel()
-    return ControlMesh(np.full(len(a), 4), np.stack([a, a + 1, a + 7, a + 6], 1).ravel(), positions)
+    return np.full(len(a), 4), np.stack([a, a + 1, a + 7, a + 6], 1).ravel(), positions
+
+
+def open_sheet() -> ControlMesh:
+    """The sheet of ``open_sheet_arrays`` as a control mesh."""
+    return ControlMesh(*open_sheet_arrays())
 
 
 def assert_matches_cpu(device, mesh: ControlMesh, table) -> None:

@@ -626,13 +626,19 @@ def test_gregory_end_caps_are_opensubdivs():
     np.testing.assert_allclose(normal, data["normals"], atol=2e-5)
 
 
-def prism(n: int) -> ControlMesh:
-    """A closed n-sided prism: two n-gon caps, whose centres become vertices of valence n."""
+def prism_arrays(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A closed n-sided prism as (face counts, face indices, positions): two n-gon caps, whose centres
+    become vertices of valence n."""
     angles = 2 * np.pi * np.arange(n) / n
     top = np.stack([np.cos(angles), np.sin(angles), np.ones(n)], 1)
     faces = [list(range(n))[::-1], list(range(n, 2 * n))] + [[i, (i + 1) % n, n + (i + 1) % n, n + i]
                                                                for i in range(n)]
-    return ControlMesh([len(f) for f in faces], np.concatenate(faces), np.concatenate([top, top * [1, 1, -1]]))
+    return np.array([len(f) for f in faces]), np.concatenate(faces), np.concatenate([top, top * [1, 1, -1]])
+
+
+def prism(n: int) -> ControlMesh:
+    """The prism of ``prism_arrays`` as a control mesh."""
+    return ControlMesh(*prism_arrays(n))
 
 
 def end_cap_errors(mesh: ControlMesh, isolation: int, end_caps: str) -> dict:

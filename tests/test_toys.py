@@ -9,8 +9,8 @@ from PIL import Image
 
 from demoengine.cli import main
 from demoengine.demos import DEMOS, get_demo
-from demoengine.demos.toys import (COLOR_STEPS, KEY_RATE, RACK, ToysDemo, camera_at, car_pose, color_step_at, grade_at,
-                                   top_pose)
+from demoengine.demos.base import KEY_RATE
+from demoengine.demos.toys import COLOR_STEPS, RACK, ToysDemo, camera_at, car_pose, color_step_at, grade_at, top_pose
 from demoengine.effects import ColorMatrixOptions
 from demoengine.effects.dof import thin_lens_coc
 from demoengine.errors import ConfigError

@@ -22,7 +22,7 @@ from ..geometry.textures import letter_tile, stripes, wood_planks
 from ..params import Param
 from ..render import AmbientOptions, ShadowOptions, View
 from ..scene import Camera, Light, Material, Node, Scene, ShadowSettings, Texture, TextureRef
-from .base import KEY_RATE, TimelineDemo  # noqa: F401  (KEY_RATE: the rate its timeline is keyed at)
+from .base import TimelineDemo
 from .content import looking_at, mesh_node, smoothstep
 
 DURATION = 10.0

@@ -21,6 +21,7 @@ import numpy as np
 from ..errors import AssetError
 from ..normalized import to_fractions
 from ..scene import Material, Mesh, Node, Primitive, Scene, SubdivisionSurface, Texture, TextureRef
+from .usd_read import USD_FORMATS
 
 TRIMESH_FORMATS = (".obj", ".ply", ".stl", ".off")
 ASSIMP_FORMATS = (".fbx", ".3ds", ".dae")
@@ -33,7 +34,7 @@ def import_scene(path: str | Path) -> Scene:
     suffix = source.suffix.lower()
     if not source.is_file():
         raise AssetError("the file does not exist", where=str(source))
-    if suffix in GLTF_FORMATS:
+    if suffix in GLTF_FORMATS or suffix in USD_FORMATS:
         from . import load
         return load(source)
     if suffix in TRIMESH_FORMATS:
@@ -41,11 +42,11 @@ def import_scene(path: str | Path) -> Scene:
     if suffix in ASSIMP_FORMATS:
         return _assimp_scene(source)
     raise AssetError(f"cannot convert {suffix or 'files without a suffix'}", where=str(source),
-                     hint="supported: " + ", ".join(TRIMESH_FORMATS + ASSIMP_FORMATS + GLTF_FORMATS))
+                     hint="supported: " + ", ".join(TRIMESH_FORMATS + ASSIMP_FORMATS + GLTF_FORMATS + USD_FORMATS))
 
 
 def convert(source: str | Path, destination: str | Path) -> Path:
-    """Convert a model file to .gltf or .glb (the destination's suffix decides)."""
+    """Convert a model file to .gltf, .glb or USD (the destination's suffix decides)."""
     from . import save
     return save(import_scene(source), destination)
 

@@ -55,11 +55,17 @@ class SubdivisionSurface:
 
     def triangulate(self) -> np.ndarray:
         """A fan triangulation of the polygons (T, 3): the fallback mesh."""
-        counts = self.face_counts.astype(np.int64)
-        starts = np.cumsum(counts) - counts
-        per_face = counts - 2
-        face = np.repeat(np.arange(len(counts)), per_face)
-        k = np.arange(per_face.sum()) - np.repeat(np.cumsum(per_face) - per_face, per_face)
-        first = self.face_indices[starts[face]]
-        return np.stack([first, self.face_indices[starts[face] + k + 1],
-                         self.face_indices[starts[face] + k + 2]], -1).astype(np.uint32)
+        return fan_triangles(self.face_counts, self.face_indices)
+
+
+def fan_triangles(counts, corners) -> np.ndarray:
+    """Polygons of ``counts`` corners each (their vertex numbers in order in ``corners``) as triangle
+    fans (T, 3)."""
+    counts = np.asarray(counts, np.int64)
+    corners = np.asarray(corners)
+    starts = np.cumsum(counts) - counts
+    per_face = counts - 2
+    face = np.repeat(np.arange(len(counts)), per_face)
+    k = np.arange(per_face.sum()) - np.repeat(np.cumsum(per_face) - per_face, per_face)
+    return np.stack([corners[starts[face]], corners[starts[face] + k + 1],
+                     corners[starts[face] + k + 2]], -1).astype(np.uint32)

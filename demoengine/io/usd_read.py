@@ -1,0 +1,459 @@
+"""USD read into the scene graph through Pixar's library (``usd-core``, the
+``usd`` extra): the stage's composed result (references, payloads, variants
+at their selection, instances flattened) as nodes with their local matrices;
+meshes with their vertex and face-varying primvars (normals, ``st``,
+``displayColor``), a ``catmullClark`` mesh as a ``SubdivisionSurface`` with
+its creases, corners and boundary rule; UsdPreviewSurface materials as the
+PBR surface (constants, and the diffuse texture); UsdGeomCamera with its
+lens; UsdLux distant and sphere lights. The stage's units and up axis become
+a root transform (the engine is metres, +Y up).
+
+What has no equivalent, and what is done: ``interpolateBoundary = none``
+(boundary faces not drawn) is read as ``edgeOnly`` with a warning; hole faces
+are left out of the control mesh (their neighbours then see an open
+boundary, where OpenSubdiv keeps the hole's vertices in their stencils), with
+a warning; the ``loop`` and ``bilinear`` schemes are read as polygons, with a
+warning; face-varying primvars of a subdivision mesh are kept only where each
+vertex has one value (otherwise dropped, with a warning: the engine's
+subdivision interpolates vertex data).
+
+Skeletons, blendshapes and time samples are the next step (issue 17)."""
+
+from __future__ import annotations
+
+import math
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import AssetError
+from ..scene import Camera, Light, Material, Mesh, Node, Primitive, Scene, SubdivisionSurface, Texture, TextureRef
+from ..scene.subdivision import fan_triangles
+from .asset import Asset
+from .extensions import AssetWarning
+from .options import LoadOptions
+
+USD_FORMATS = (".usd", ".usda", ".usdc", ".usdz")
+#: USD's interpolateBoundary rules and the core's boundary modes.
+BOUNDARY_RULES = {"edgeOnly": "edge_only", "edgeAndCorner": "edge_and_corner", "none": "edge_only"}
+
+
+def pxr():
+    """Pixar's modules, or an AssetError naming the extra."""
+    try:
+        from pxr import Gf, Sdf, Usd, UsdGeom, UsdLux, UsdShade
+    except ImportError:
+        raise AssetError("reading and writing USD needs Pixar's library (usd-core), which is not installed",
+                         hint='pip install "demoengine[usd]"') from None
+    return Gf, Sdf, Usd, UsdGeom, UsdLux, UsdShade
+
+
+def read_usd(path: str | Path, options: LoadOptions = LoadOptions()) -> Asset:
+    """The USD file at ``path`` as an asset of one scene (the composed stage)."""
+    Gf, Sdf, Usd, UsdGeom, UsdLux, UsdShade = pxr()
+    source = Path(path)
+    where = str(source)
+    if not source.is_file():
+        raise AssetError("the file does not exist", where=where)
+    try:
+        stage = Usd.Stage.Open(str(source))
+    except Exception as exc:  # pxr's Tf errors: a corrupt or truncated file
+        raise AssetError(f"USD cannot open it ({_first_line(exc)})", where=where,
+                         hint="check that the file is whole and is USD (usda, usdc or usdz)") from None
+    if stage is None:
+        raise AssetError("USD cannot open it", where=where)
+    _check_composition(stage, source, options, where)
+    reader = _Reader(stage, source, options, where)
+    scene = reader.scene()
+    return Asset([scene], 0, generator="usd", where=where, materials=list(reader.materials.values()))
+
+
+def _first_line(exc: Exception) -> str:
+    return str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+
+
+def _check_composition(stage, source: Path, options: LoadOptions, where: str) -> None:
+    """Refuse a stage whose composition failed (a missing reference, a cycle) or that read layers outside
+    the asset's folder (unless ``options.allow_outside``)."""
+    errors = stage.GetCompositionErrors() if hasattr(stage, "GetCompositionErrors") else []
+    if errors:
+        first = errors[0]
+        site = str(first.GetRootSite().path) if hasattr(first, "GetRootSite") else ""
+        raise AssetError(f"the stage does not compose: {first.GetErrorType() if hasattr(first, 'GetErrorType') else ''}"
+                         f" {str(first).strip().splitlines()[0]}".strip(), where=f"{where} {site}".strip(),
+                         hint="fix or remove the broken reference")
+    if not options.allow_outside:
+        folder = source.resolve().parent
+        for layer in stage.GetUsedLayers():
+            real = layer.realPath
+            if real and folder not in Path(real).resolve().parents and Path(real).resolve() != source.resolve():
+                raise AssetError(f"the stage reads {real}, outside the asset's folder", where=where,
+                                 hint="LoadOptions(allow_outside=True) for trusted files")
+
+
+class _Reader:
+    """One stage's prims made into scene objects."""
+
+    def __init__(self, stage, source: Path, options: LoadOptions, where: str):
+        self.Gf, self.Sdf, self.Usd, self.UsdGeom, self.UsdLux, self.UsdShade = pxr()
+        self.stage, self.source, self.options, self.where = stage, source, options, where
+        self.materials: dict[str, Material] = {}
+        self.charged = 0
+
+    def scene(self) -> Scene:
+        """The stage as a scene: a default prim that is a plain Xform (as usd_write writes one) is the
+        scene itself, its children the roots; a stage not in metres or not +Y up gets a root node that
+        scales and turns it."""
+        UsdGeom = self.UsdGeom
+        name = self.source.stem
+        tops = list(self.stage.GetPseudoRoot().GetFilteredChildren(self.Usd.TraverseInstanceProxies()))
+        default = self.stage.GetDefaultPrim()
+        if len(tops) == 1 and default and tops[0] == default and default.GetTypeName() == "Xform" and \
+                np.allclose(np.array(UsdGeom.Xformable(default).GetLocalTransformation()), np.eye(4)):
+            name, tops = default.GetName(), list(default.GetFilteredChildren(self.Usd.TraverseInstanceProxies()))
+        holder = Node("scene")
+        for prim in tops:
+            self._subtree(prim, holder)
+        roots = list(holder.children)
+        metres, z_up = UsdGeom.GetStageMetersPerUnit(self.stage), UsdGeom.GetStageUpAxis(self.stage) == "Z"
+        if metres != 1.0 or z_up:
+            units = Node("stage units and axis", scale=(metres, metres, metres),
+                         rotation=(-math.sqrt(0.5), 0.0, 0.0, math.sqrt(0.5)) if z_up else (0.0, 0.0, 0.0, 1.0))
+            for root in roots:
+                holder.remove(root)
+                units.add(root)
+            roots = [units]
+        for root in roots:
+            if root.parent is holder:
+                holder.remove(root)
+        return Scene(roots, name=name)
+
+    def _subtree(self, prim, parent: Node) -> None:
+        """``prim`` and everything below it, without recursion (stages nest deep). A Mesh, Camera or
+        light prim with no transform of its own and no children is what its parent Xform holds (as
+        usd_write writes a node's content), not a node of its own."""
+        stack = [(prim, parent)]
+        while stack:
+            current, holder = stack.pop()
+            if not self._shown(current) or self._shading(current):
+                continue
+            node = Node(current.GetName())
+            if current.IsA(self.UsdGeom.Xformable):
+                local = self.UsdGeom.Xformable(current).GetLocalTransformation()
+                node.matrix = np.array(local, dtype=np.float64).T  # USD's rows are our columns
+            self._content(current, node)
+            holder.add(node)
+            children = [c for c in current.GetFilteredChildren(self.Usd.TraverseInstanceProxies())]
+            for child in children:
+                if self._held(child) and self._shown(child):
+                    self._content(child, node)
+            stack.extend((child, node) for child in reversed(children) if not self._held(child))
+
+    def _shading(self, prim) -> bool:
+        """Whether ``prim`` is shading, not scene: a material, a shader, or a scope of materials."""
+        UsdShade = self.UsdShade
+        if prim.IsA(UsdShade.Material) or prim.IsA(UsdShade.Shader):
+            return True
+        children = list(prim.GetChildren())
+        return prim.GetTypeName() == "Scope" and bool(children) and all(c.IsA(UsdShade.Material) for c in children)
+
+    def _shown(self, prim) -> bool:
+        UsdGeom = self.UsdGeom
+        return prim.IsActive() and not (prim.IsA(UsdGeom.Imageable) and
+                                        UsdGeom.Imageable(prim).ComputeVisibility() == UsdGeom.Tokens.invisible)
+
+    def _held(self, prim) -> bool:
+        """Whether ``prim`` is content its parent node holds: a mesh, camera or light without a transform
+        of its own or children."""
+        UsdGeom, UsdLux = self.UsdGeom, self.UsdLux
+        kind = prim.IsA(UsdGeom.Mesh) or prim.IsA(UsdGeom.Camera) or prim.HasAPI(UsdLux.LightAPI)
+        if not kind or list(prim.GetChildren()):
+            return False
+        local = np.array(UsdGeom.Xformable(prim).GetLocalTransformation(), np.float64) \
+            if prim.IsA(UsdGeom.Xformable) else np.eye(4)
+        return bool(np.allclose(local, np.eye(4)))
+
+    def _content(self, prim, node: Node) -> None:
+        """What ``prim`` draws or lights, put on ``node`` (a mesh's primitives added to the node's mesh)."""
+        UsdGeom, UsdLux = self.UsdGeom, self.UsdLux
+        try:
+            if prim.IsA(UsdGeom.Mesh):
+                mesh = self._mesh(prim)
+                if node.mesh is None:
+                    node.mesh = mesh
+                else:
+                    node.mesh.primitives.extend(mesh.primitives)
+            elif prim.IsA(UsdGeom.Camera):
+                node.camera = self._camera(prim)
+            elif prim.IsA(UsdLux.DistantLight) or prim.IsA(UsdLux.SphereLight):
+                node.light = self._light(prim)
+            elif prim.HasAPI(UsdLux.LightAPI):
+                self._warn(prim, f"{prim.GetTypeName()} has no punctual equivalent and is left out")
+        except AssetError:
+            raise
+        except Exception as exc:  # a malformed attribute the library refuses
+            raise AssetError(f"{prim.GetTypeName()} cannot be read ({_first_line(exc)})",
+                             where=f"{self.where} {prim.GetPath()}") from None
+
+    # -- meshes ---------------------------------------------------------------------------------
+    def _mesh(self, prim) -> Mesh:
+        UsdGeom = self.UsdGeom
+        mesh = UsdGeom.Mesh(prim)
+        at = f"{self.where} {prim.GetPath()}"
+        points = np.array(mesh.GetPointsAttr().Get() or [], np.float64).reshape(-1, 3)
+        counts = np.array(mesh.GetFaceVertexCountsAttr().Get() or [], np.int64)
+        indices = np.array(mesh.GetFaceVertexIndicesAttr().Get() or [], np.int64)
+        self._charge(points.nbytes + counts.nbytes + indices.nbytes, at)
+        if counts.sum() != len(indices) or (len(counts) and counts.min() < 3) or \
+                (len(indices) and (indices.min() < 0 or indices.max() >= len(points))):
+            raise AssetError(f"faces of {int(counts.sum())} corners, {len(indices)} indices, {len(points)} points do "
+                             "not fit together (a face needs 3 or more corners, an index a point)", where=at)
+        holes = np.array(mesh.GetHoleIndicesAttr().Get() or [], np.int64)
+        if len(holes):
+            self._warn(prim, f"{len(holes)} hole faces are left out of the control mesh")
+            keep = np.ones(len(counts), bool)
+            keep[holes[(holes >= 0) & (holes < len(counts))]] = False
+            corner_face = np.repeat(np.arange(len(counts)), counts)
+            indices, counts = indices[keep[corner_face]], counts[keep]
+        scheme = mesh.GetSubdivisionSchemeAttr().Get()
+        subdivided = scheme == "catmullClark"
+        if scheme not in ("catmullClark", "none"):
+            self._warn(prim, f"the {scheme} scheme has no equivalent; the mesh is read as polygons")
+        material = self._material(prim)
+        attributes, corner = self._primvars(mesh, prim, points, counts, indices, subdivided)
+        if subdivided:
+            surface = self._subdivision(mesh, prim, counts, indices)
+            return Mesh([Primitive(attributes, surface.triangulate(), material=material, subdivision=surface,
+                                   name=prim.GetName())], name=prim.GetName())
+        triangles = fan_triangles(counts, corner if corner is not None else indices)
+        return Mesh([Primitive(attributes, triangles, material=material, name=prim.GetName())], name=prim.GetName())
+
+    def _primvars(self, mesh, prim, points, counts, indices, subdivided: bool):
+        """The POSITION, NORMAL, TEXCOORD_0 and COLOR_0 attributes; for a polygon mesh with face-varying
+        data, split per face corner (returning the corners' vertex numbering), else per point."""
+        UsdGeom = self.UsdGeom
+        api = UsdGeom.PrimvarsAPI(prim)
+        wanted = {}
+        normals = mesh.GetNormalsAttr()
+        if normals.HasAuthoredValue():
+            wanted["NORMAL"] = (np.array(normals.Get(), np.float64).reshape(-1, 3), mesh.GetNormalsInterpolation())
+        for name, attribute in (("st", "TEXCOORD_0"), ("displayColor", "COLOR_0")):
+            primvar = api.GetPrimvar(name)
+            if primvar and primvar.HasAuthoredValue():
+                values = np.array(primvar.ComputeFlattened(), np.float64)
+                wanted[attribute] = (values.reshape(len(values), -1), primvar.GetInterpolation())
+        face_varying = any(interp == UsdGeom.Tokens.faceVarying for _, interp in wanted.values())
+        if subdivided and face_varying:
+            for name, (values, interp) in list(wanted.items()):
+                if interp != UsdGeom.Tokens.faceVarying:
+                    continue
+                per_point = np.full((len(points), values.shape[1]), np.nan)
+                per_point[indices] = values[:len(indices)]
+                if np.allclose(values[:len(indices)], per_point[indices]) and not np.isnan(per_point).any():
+                    wanted[name] = (per_point, UsdGeom.Tokens.vertex)
+                else:
+                    self._warn(prim, f"{name} varies across the faces of a vertex; a subdivision surface takes one "
+                               "value a vertex, so it is dropped")
+                    del wanted[name]
+            face_varying = False
+        corners = len(indices)
+        if face_varying:  # one vertex a face corner
+            attributes = {"POSITION": points[indices].astype(np.float32)}
+            for name, (values, interp) in wanted.items():
+                attributes[name] = self._expand(values, interp, counts, indices, prim, name)
+            return _finish(attributes), np.arange(corners)
+        attributes = {"POSITION": points.astype(np.float32)}
+        for name, (values, interp) in wanted.items():
+            if interp in (UsdGeom.Tokens.vertex, UsdGeom.Tokens.varying) and len(values) == len(points):
+                attributes[name] = values.astype(np.float32)
+            elif interp == UsdGeom.Tokens.constant and len(values) >= 1:
+                attributes[name] = np.repeat(values[:1], len(points), axis=0).astype(np.float32)
+            elif interp == UsdGeom.Tokens.uniform and not subdivided:
+                self._warn(prim, f"{name} is one value a face; it is dropped")
+            else:
+                self._warn(prim, f"{name} has {len(values)} {interp} values for {len(points)} points; it is dropped")
+        return _finish(attributes), None
+
+    def _expand(self, values, interp, counts, indices, prim, name: str) -> np.ndarray:
+        """A primvar as one value a face corner."""
+        UsdGeom = self.UsdGeom
+        corners = len(indices)
+        if interp == UsdGeom.Tokens.faceVarying and len(values) == corners:
+            return values.astype(np.float32)
+        if interp in (UsdGeom.Tokens.vertex, UsdGeom.Tokens.varying):
+            return values[indices].astype(np.float32)
+        if interp == UsdGeom.Tokens.uniform and len(values) == len(counts):
+            return np.repeat(values, counts, axis=0).astype(np.float32)
+        if interp == UsdGeom.Tokens.constant:
+            return np.repeat(values[:1], corners, axis=0).astype(np.float32)
+        raise AssetError(f"{name} has {len(values)} {interp} values, which fit neither the points nor the corners",
+                         where=f"{self.where} {prim.GetPath()}")
+
+    def _subdivision(self, mesh, prim, counts, indices) -> SubdivisionSurface:
+        """The control mesh with its creases (chains of edges, a sharpness a chain or an edge), corners
+        and boundary rule."""
+        crease_indices = np.array(mesh.GetCreaseIndicesAttr().Get() or [], np.int64)
+        lengths = np.array(mesh.GetCreaseLengthsAttr().Get() or [], np.int64)
+        sharpness = np.array(mesh.GetCreaseSharpnessesAttr().Get() or [], np.float64)
+        at = f"{self.where} {prim.GetPath()}"
+        if lengths.sum() != len(crease_indices) or (len(lengths) and lengths.min() < 2):
+            raise AssetError(f"crease lengths {lengths.tolist()} do not divide {len(crease_indices)} crease indices "
+                             "into chains of two or more", where=at)
+        edges = sum(int(n) - 1 for n in lengths)
+        if len(sharpness) not in (len(lengths), edges):
+            raise AssetError(f"{len(sharpness)} crease sharpnesses for {len(lengths)} creases of {edges} edges",
+                             where=at, hint="give one a crease or one an edge")
+        pairs, values, start, edge = [], [], 0, 0
+        for crease, length in enumerate(lengths):
+            chain = crease_indices[start:start + length]
+            for a, b in zip(chain[:-1], chain[1:]):
+                pairs.append((a, b))
+                values.append(sharpness[crease] if len(sharpness) == len(lengths) else sharpness[edge])
+                edge += 1
+            start += length
+        corners = np.array(mesh.GetCornerIndicesAttr().Get() or [], np.int64)
+        corner_sharpness = np.array(mesh.GetCornerSharpnessesAttr().Get() or [], np.float64)
+        if len(corners) != len(corner_sharpness):
+            raise AssetError(f"{len(corners)} corners and {len(corner_sharpness)} corner sharpnesses", where=at)
+        rule = mesh.GetInterpolateBoundaryAttr().Get()
+        if rule == "none":
+            self._warn(prim, "interpolateBoundary none (boundary faces not drawn) has no equivalent; read as edgeOnly")
+        return SubdivisionSurface(counts, indices, np.array(pairs, np.int64).reshape(-1, 2), np.array(values),
+                                  corners, corner_sharpness, boundary=BOUNDARY_RULES.get(rule, "edge_and_corner"))
+
+    # -- materials, cameras, lights -------------------------------------------------------------
+    def _material(self, prim) -> Material | None:
+        UsdShade = self.UsdShade
+        bound, _ = UsdShade.MaterialBindingAPI(prim).ComputeBoundMaterial()
+        if not bound:
+            return None
+        key = str(bound.GetPath())
+        if key in self.materials:
+            return self.materials[key]
+        params, textures = {}, {}
+        shader = bound.ComputeSurfaceSource()[0]
+        if shader and shader.GetIdAttr().Get() == "UsdPreviewSurface":
+            def value(name, default):
+                found = shader.GetInput(name)
+                if not found:
+                    return default
+                connected = found.GetConnectedSources()[0] if found.HasConnectedSource() else []
+                if connected:
+                    return connected[0]
+                got = found.Get()
+                return default if got is None else got
+            diffuse = value("diffuseColor", (0.18, 0.18, 0.18))
+            if isinstance(diffuse, UsdShade.ConnectionSourceInfo):
+                texture = self._texture(diffuse.source)
+                if texture is not None:
+                    textures["base_color_map"] = TextureRef(texture)
+                diffuse = (1.0, 1.0, 1.0)
+            opacity = value("opacity", 1.0)
+            opacity = 1.0 if isinstance(opacity, UsdShade.ConnectionSourceInfo) else float(opacity)
+            params["base_color"] = (*(float(c) for c in diffuse), opacity)
+            for usd, ours in (("metallic", "metallic"), ("roughness", "roughness")):
+                got = value(usd, 0.0 if usd == "metallic" else 0.5)
+                if not isinstance(got, UsdShade.ConnectionSourceInfo):
+                    params[ours] = float(got)
+            emissive = value("emissiveColor", (0.0, 0.0, 0.0))
+            if not isinstance(emissive, UsdShade.ConnectionSourceInfo):
+                params["emissive"] = tuple(float(c) for c in emissive)
+        extra = {a.GetName().removeprefix("demoengine:"): a.Get() for a in bound.GetPrim().GetAttributes()
+                 if a.GetName().startswith("demoengine:")}
+        surface = str(extra.pop("surface", "pbr"))
+        if surface != "pbr":
+            params = {name: _plain(v) for name, v in extra.items()}
+        material = Material(surface, params, textures, name=bound.GetPrim().GetName())
+        self.materials[key] = material
+        return material
+
+    def _texture(self, shader_prim) -> Texture | None:
+        UsdShade = self.UsdShade
+        shader = UsdShade.Shader(shader_prim)
+        if shader.GetIdAttr().Get() != "UsdUVTexture":
+            return None
+        file_input = shader.GetInput("file")
+        asset = file_input.Get() if file_input else None
+        if asset is None:
+            return None
+        at = f"{self.where} {shader_prim.GetPath()}"
+        if not asset.resolvedPath:
+            raise AssetError(f"texture {asset.path} does not exist", where=at)
+        resolved = asset.resolvedPath
+        container = Path(resolved.split("[", 1)[0])  # a file, or the .usdz package that holds it
+        if not self.options.allow_outside and container.resolve() != self.source.resolve() and \
+                self.source.resolve().parent not in container.resolve().parents:
+            raise AssetError(f"texture {asset.path} is outside the asset's folder", where=at,
+                             hint="LoadOptions(allow_outside=True) for trusted files")
+        from pxr import Ar
+        opened = Ar.GetResolver().OpenAsset(Ar.ResolvedPath(resolved))  # inside a package too
+        if opened is None:
+            raise AssetError(f"texture {asset.path} cannot be read", where=at)
+        self._charge(opened.GetSize(), at)
+        data = bytes(opened.GetBuffer())
+        mime = "image/jpeg" if asset.path.lower().endswith((".jpg", ".jpeg")) else "image/png"
+        return Texture(encoded=data, mime_type=mime, colorspace="srgb", name=Path(asset.path).stem)
+
+    def _camera(self, prim) -> Camera:
+        camera = self.UsdGeom.Camera(prim).GetCamera(self.Usd.TimeCode.Default())
+        metres = self.UsdGeom.GetStageMetersPerUnit(self.stage)
+        tenth = 0.1 * metres  # focal length and apertures are in tenths of a scene unit
+        near, far = camera.clippingRange.min, camera.clippingRange.max
+        if camera.projection == self.Gf.Camera.Orthographic:
+            return Camera("orthographic", xmag=camera.horizontalAperture * tenth / 2,
+                          ymag=camera.verticalAperture * tenth / 2, near=near * metres, far=far * metres,
+                          name=prim.GetName())
+        lens = Camera(aspect=camera.horizontalAperture / camera.verticalAperture, near=near * metres,
+                      far=far * metres, sensor_height=camera.verticalAperture * tenth, name=prim.GetName())
+        lens.focal_length = camera.focalLength * tenth
+        if camera.fStop > 0:  # 0: no depth of field, which the lens's default keeps
+            lens.f_number = camera.fStop
+        if camera.focusDistance > 0:
+            lens.focus_distance = camera.focusDistance * metres
+        return lens
+
+    def _light(self, prim) -> Light:
+        UsdLux = self.UsdLux
+        api = UsdLux.LightAPI(prim)
+        intensity = float(api.GetIntensityAttr().Get()) * 2.0 ** float(api.GetExposureAttr().Get())
+        color = tuple(float(c) for c in api.GetColorAttr().Get())
+        if prim.IsA(UsdLux.DistantLight):
+            return Light("directional", color=color, intensity=intensity, name=prim.GetName())
+        if prim.HasAPI(UsdLux.ShapingAPI):  # a cone: a spot light, its softness the share of the cone that fades
+            shaping = UsdLux.ShapingAPI(prim)
+            outer = math.radians(float(shaping.GetShapingConeAngleAttr().Get()))
+            softness = float(shaping.GetShapingConeSoftnessAttr().Get() or 0.0)
+            outer = min(outer, math.pi / 2)
+            return Light("spot", color=color, intensity=intensity, outer_cone_angle=outer,
+                         inner_cone_angle=outer * (1.0 - min(max(softness, 0.0), 1.0)), name=prim.GetName())
+        return Light("point", color=color, intensity=intensity, name=prim.GetName())
+
+    # -- bookkeeping ----------------------------------------------------------------------------
+    def _charge(self, size: int, at: str) -> None:
+        self.charged += int(size)
+        if self.charged > self.options.max_bytes:
+            raise AssetError(f"the stage's geometry needs more than {self.options.max_bytes} bytes", where=at,
+                             hint="raise LoadOptions.max_bytes for a file you trust")
+
+    def _warn(self, prim, message: str) -> None:
+        warnings.warn(AssetWarning(f"{self.where} {prim.GetPath()}: {message}"), stacklevel=3)
+
+
+def _finish(attributes: dict) -> dict:
+    """Attributes in the engine's forms: colours RGBA, texture coordinates with v down (USD's st has v up)."""
+    if "TEXCOORD_0" in attributes:
+        uv = attributes["TEXCOORD_0"][:, :2].copy()
+        uv[:, 1] = 1.0 - uv[:, 1]
+        attributes["TEXCOORD_0"] = uv.astype(np.float32)
+    if "COLOR_0" in attributes and attributes["COLOR_0"].shape[1] == 3:
+        color = attributes["COLOR_0"]
+        attributes["COLOR_0"] = np.concatenate([color, np.ones((len(color), 1), np.float32)], 1)
+    return attributes
+
+
+def _plain(value):
+    """A USD attribute value as plain Python (tuples for vectors)."""
+    if hasattr(value, "__len__") and not isinstance(value, str):
+        return tuple(float(v) for v in value)
+    return value

@@ -1,0 +1,226 @@
+"""USD in and out (io/usd_read.py, io/usd_write.py, the usd extra): meshes, subdivision surfaces with
+their creases, corners and boundary rule, materials, cameras and lights survive glb -> usda -> glb and
+usda -> glb -> usda field by field; a subdivision surface read from USD subdivides as the same control
+mesh built directly; the stage's units and up axis become a root transform; what USD cannot give
+the engine, and broken or hostile files, are said with the prim path."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pxr", reason="the usd extra (usd-core) is not installed")
+
+from pxr import Gf, Usd, UsdGeom, UsdLux  # noqa: E402
+
+from demoengine import io  # noqa: E402
+from demoengine.errors import AssetError  # noqa: E402
+from demoengine.geometry.subdivision import refine_uniform  # noqa: E402
+from demoengine.render.subdivision import control_mesh  # noqa: E402
+from demoengine.scene import (Camera, Light, Material, Mesh, Node, Primitive, Scene, SubdivisionSurface,  # noqa: E402
+                              Texture, TextureRef)
+from test_patches_gpu import open_sheet_arrays  # noqa: E402
+from test_subdivision import prism_arrays  # noqa: E402
+
+
+class prism:
+    """A closed n-sided prism's face counts, face indices and positions."""
+
+    def __init__(self, n: int):
+        self.face_counts, self.face_indices, self.positions = prism_arrays(n)
+
+
+class sheet:
+    """An open 5 x 5 sheet's face counts, face indices and positions (corners of one face)."""
+
+    def __init__(self):
+        self.face_counts, self.face_indices, self.positions = open_sheet_arrays()
+
+
+def creased_prism() -> Primitive:
+    """A hexagonal prism's control mesh with creased and semi-sharp edges, a corner, vertex UVs."""
+    shape = prism(6)
+    surface = SubdivisionSurface(shape.face_counts, shape.face_indices, [(0, 1), (1, 2), (6, 7)], [2.0, 10.0, 0.5],
+                                 [3], [4.0], boundary="edge_and_corner", level=2)
+    uv = np.column_stack([np.linspace(0, 1, 12), np.linspace(1, 0, 12)]).astype(np.float32)
+    return Primitive({"POSITION": shape.positions.astype(np.float32), "TEXCOORD_0": uv}, surface.triangulate(),
+                     subdivision=surface, material=Material("pbr", {"base_color": (0.2, 0.4, 0.6, 1.0),
+                                                                    "metallic": 0.3, "roughness": 0.7}, name="blue"))
+
+
+def content() -> Scene:
+    checker = np.zeros((8, 8, 4), np.uint8)
+    checker[::2, ::2] = 255
+    checker[..., 3] = 255
+    tiles = Material("pbr", {"base_color": (1.0, 1.0, 1.0, 1.0), "metallic": 0.0, "roughness": 0.5},
+                     {"base_color_map": TextureRef(Texture(checker))}, name="tiles")
+    from demoengine.geometry import primitives
+    box = primitives.box((1.0, 2.0, 3.0))
+    boxed = Primitive({"POSITION": box.positions, "NORMAL": box.normals, "TEXCOORD_0": box.texcoords}, box.indices,
+                      material=tiles, name="box")
+    lens = Camera(fov_y=math.radians(40.0), aspect=1.5, near=0.1, far=200.0, f_number=2.0, focus_distance=3.5,
+                  name="lens")
+    return Scene([Node("box", mesh=Mesh([boxed]), translation=(1.0, 2.0, 3.0)),
+                  Node("prism", mesh=Mesh([creased_prism()]), rotation=(0.0, 0.38268343, 0.0, 0.92387953)),
+                  Node("camera", camera=lens, translation=(0.0, 1.0, 6.0)),
+                  Node("sun", light=Light("directional", intensity=3.0, color=(1.0, 0.9, 0.8), name="sun")),
+                  Node("spot", light=Light("spot", intensity=50.0, outer_cone_angle=0.6, inner_cone_angle=0.3,
+                                           name="spot"), translation=(0.0, 3.0, 0.0))], name="content")
+
+
+def found(scene: Scene, name: str) -> Node:
+    return next(n for n in scene.nodes if n.name == name)
+
+
+def assert_same(a: Scene, b: Scene) -> None:
+    """What both formats hold, field by field."""
+    for name in ("box", "prism", "camera", "sun", "spot"):
+        np.testing.assert_allclose(found(a, name).world_matrix, found(b, name).world_matrix, atol=1e-6)
+    for name in ("box", "prism"):
+        pa, pb = found(a, name).mesh.primitives[0], found(b, name).mesh.primitives[0]
+        for attribute in ("POSITION", "TEXCOORD_0"):
+            np.testing.assert_allclose(pa.attributes[attribute], pb.attributes[attribute], atol=1e-6)
+        np.testing.assert_array_equal(pa.indices, pb.indices)
+        assert pa.material.params["base_color"] == pytest.approx(pb.material.params["base_color"])
+    sa, sb = found(a, "prism").mesh.primitives[0].subdivision, found(b, "prism").mesh.primitives[0].subdivision
+    for field in ("face_counts", "face_indices", "edge_creases", "edge_sharpness", "vertex_creases",
+                  "vertex_sharpness"):
+        np.testing.assert_array_equal(getattr(sa, field), getattr(sb, field))
+    assert sa.boundary == sb.boundary
+    ca, cb = found(a, "camera").camera, found(b, "camera").camera
+    for field in ("fov_y", "aspect", "near", "far", "f_number", "focus_distance", "focal_length"):
+        assert getattr(ca, field) == pytest.approx(getattr(cb, field), rel=1e-6), field
+    for name in ("sun", "spot"):
+        la, lb = found(a, name).light, found(b, name).light
+        assert (la.kind, la.intensity) == (lb.kind, pytest.approx(lb.intensity))
+        assert la.outer_cone_angle == pytest.approx(lb.outer_cone_angle, abs=1e-6)
+        assert la.inner_cone_angle == pytest.approx(lb.inner_cone_angle, abs=1e-6)
+
+
+def test_glb_to_usda_to_glb_keeps_what_both_hold(tmp_path):
+    original = content()
+    io.save(original, tmp_path / "a.glb")
+    io.save(io.load(tmp_path / "a.glb"), tmp_path / "b.usda")
+    again = io.load(io.save(io.load(tmp_path / "b.usda"), tmp_path / "c.glb"))
+    assert_same(io.load(tmp_path / "a.glb"), again)
+    assert np.asarray(found(again, "box").mesh.primitives[0].material.textures["base_color_map"].texture.image)[
+        0, 0, 0] == 255  # the texture went out as a PNG beside the .usda and came back
+
+
+def test_usda_to_glb_to_usda_keeps_what_both_hold(tmp_path):
+    io.save(content(), tmp_path / "a.usda")
+    first = io.load(tmp_path / "a.usda")
+    io.save(first, tmp_path / "b.glb")
+    io.save(io.load(tmp_path / "b.glb"), tmp_path / "c.usda")
+    assert_same(first, io.load(tmp_path / "c.usda"))
+
+
+@pytest.mark.parametrize("rule", ["edgeOnly", "edgeAndCorner"])
+def test_a_subdivision_surface_from_usd_subdivides_as_the_control_mesh_built_directly(tmp_path, rule):
+    """The USD API's own mesh (an open sheet with corners, where the boundary rule matters; a crease as
+    a chain of three vertices, a sharpness a crease; corners), against the same control mesh built
+    directly, and against the sheet without its creases and with the other boundary rule."""
+    shape = sheet()
+    stage = Usd.Stage.CreateNew(str(tmp_path / "made_with_usd.usda"))
+    mesh = UsdGeom.Mesh.Define(stage, "/prism")
+    mesh.CreatePointsAttr([Gf.Vec3f(*p) for p in shape.positions])
+    mesh.CreateFaceVertexCountsAttr(shape.face_counts.tolist())
+    mesh.CreateFaceVertexIndicesAttr(shape.face_indices.tolist())
+    mesh.CreateCreaseIndicesAttr([7, 8, 9, 20, 21])
+    mesh.CreateCreaseLengthsAttr([3, 2])
+    mesh.CreateCreaseSharpnessesAttr([2.5, 10.0])
+    mesh.CreateCornerIndicesAttr([14, 28])
+    mesh.CreateCornerSharpnessesAttr([1.5, 3.0])
+    mesh.CreateInterpolateBoundaryAttr(rule)
+    stage.Save()
+    primitive = found(io.load(tmp_path / "made_with_usd.usda"), "prism").mesh.primitives[0]
+    direct = SubdivisionSurface(shape.face_counts, shape.face_indices, [(7, 8), (8, 9), (20, 21)], [2.5, 2.5, 10.0],
+                                [14, 28], [1.5, 3.0], boundary={"edgeOnly": "edge_only",
+                                                                "edgeAndCorner": "edge_and_corner"}[rule])
+    built = Primitive({"POSITION": shape.positions.astype(np.float32)}, direct.triangulate(), subdivision=direct)
+    ours, theirs = (refine_uniform(control_mesh(p), 3).positions for p in (primitive, built))
+    assert np.abs(ours - theirs).max() <= 1e-9
+
+    def refined(**surface):
+        plain = SubdivisionSurface(shape.face_counts, shape.face_indices, **surface)
+        return refine_uniform(control_mesh(Primitive({"POSITION": shape.positions.astype(np.float32)},
+                                                     plain.triangulate(), subdivision=plain)), 3).positions
+    assert np.abs(ours - refined(boundary=direct.boundary)).max() > 1e-3  # the creases and corners count
+    other = "edge_only" if direct.boundary == "edge_and_corner" else "edge_and_corner"
+    assert np.abs(ours - refined(edge_creases=direct.edge_creases, edge_sharpness=direct.edge_sharpness,
+                                 vertex_creases=direct.vertex_creases, vertex_sharpness=direct.vertex_sharpness,
+                                 boundary=other)).max() > 1e-3  # and so does the boundary rule
+
+
+def test_stage_units_and_up_axis_become_a_root_transform(tmp_path):
+    stage = Usd.Stage.CreateNew(str(tmp_path / "z_up_cm.usda"))
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.z)
+    UsdGeom.SetStageMetersPerUnit(stage, 0.01)
+    xform = UsdGeom.Xform.Define(stage, "/marker")
+    xform.AddTranslateOp().Set(Gf.Vec3d(0.0, 0.0, 100.0))  # a metre up, in centimetres, +Z up
+    stage.Save()
+    marker = found(io.load(tmp_path / "z_up_cm.usda"), "marker")
+    np.testing.assert_allclose(marker.world_matrix[:3, 3], (0.0, 1.0, 0.0), atol=1e-6)
+
+
+def test_what_usd_cannot_give_the_engine_is_said_with_the_prim_path(tmp_path):
+    stage = Usd.Stage.CreateNew(str(tmp_path / "odd.usda"))
+    mesh = UsdGeom.Mesh.Define(stage, "/odd")
+    mesh.CreatePointsAttr([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0), (2, 0, 0), (2, 1, 0)])
+    mesh.CreateFaceVertexCountsAttr([4, 4])
+    mesh.CreateFaceVertexIndicesAttr([0, 1, 2, 3, 1, 4, 5, 2])
+    mesh.CreateHoleIndicesAttr([1])
+    mesh.CreateInterpolateBoundaryAttr("none")
+    UsdLux.RectLight.Define(stage, "/panel")
+    stage.Save()
+    with pytest.warns(io.AssetWarning) as caught:
+        scene = io.load(tmp_path / "odd.usda")
+    said = " ".join(str(w.message) for w in caught)
+    assert "/odd" in said and "hole" in said and "interpolateBoundary none" in said and "/panel" in said
+    assert found(scene, "odd").mesh.primitives[0].subdivision.face_counts.tolist() == [4]  # the hole left out
+
+
+def test_broken_and_hostile_files_are_refused_with_where(tmp_path):
+    broken = tmp_path / "broken.usda"
+    broken.write_text("#usda 1.0\ndef Mesh \"m\" {\n  point3f[] points = [(0, 0\n")
+    with pytest.raises(AssetError, match="USD cannot open it"):
+        io.load(broken)
+    truncated = tmp_path / "truncated.usdc"
+    io.save(content(), tmp_path / "whole.usdc")
+    truncated.write_bytes((tmp_path / "whole.usdc").read_bytes()[:200])
+    with pytest.raises(AssetError):
+        io.load(truncated)
+    stage = Usd.Stage.CreateNew(str(tmp_path / "bad_faces.usda"))
+    mesh = UsdGeom.Mesh.Define(stage, "/bad")
+    mesh.CreatePointsAttr([(0, 0, 0), (1, 0, 0), (1, 1, 0)])
+    mesh.CreateFaceVertexCountsAttr([3])
+    mesh.CreateFaceVertexIndicesAttr([0, 1, 7])
+    stage.Save()
+    with pytest.raises(AssetError, match="do not fit together") as caught:
+        io.load(tmp_path / "bad_faces.usda")
+    assert "/bad" in str(caught.value)
+    outside = tmp_path / "elsewhere"
+    outside.mkdir()
+    (tmp_path / "shared.usda").write_text('#usda 1.0\ndef Xform "thing" {}\n')
+    stage = Usd.Stage.CreateNew(str(outside / "refers.usda"))
+    stage.DefinePrim("/thing").GetReferences().AddReference("../shared.usda", "/thing")
+    stage.Save()
+    with pytest.raises(AssetError, match="outside the asset's folder"):
+        io.load(outside / "refers.usda")
+    assert found(io.read_asset(outside / "refers.usda", io.LoadOptions(allow_outside=True)).scene, "thing")
+    with pytest.raises(AssetError, match="more than 100 bytes"):
+        io.read_asset(tmp_path / "bad_faces.usda", io.LoadOptions(max_bytes=100))
+
+
+def test_the_convert_command_goes_both_ways_and_render_draws_a_usd_file(tmp_path):
+    from demoengine.cli import main
+    io.save(content(), tmp_path / "scene.glb")
+    assert main(["convert", str(tmp_path / "scene.glb"), str(tmp_path / "scene.usdz")]) == 0
+    assert main(["convert", str(tmp_path / "scene.usdz"), str(tmp_path / "back.glb")]) == 0
+    assert_same(io.load(tmp_path / "scene.glb"), io.load(tmp_path / "back.glb"))
+    out = tmp_path / "usd.png"
+    assert main(["render", str(tmp_path / "scene.usdz"), "--camera", "camera", "--size", "64x48", "--msaa", "0",
+                 "-o", str(out)]) == 0
+    assert out.stat().st_size > 0
