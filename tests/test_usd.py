@@ -201,6 +201,19 @@ def test_broken_and_hostile_files_are_refused_with_where(tmp_path):
     with pytest.raises(AssetError, match="do not fit together") as caught:
         io.load(tmp_path / "bad_faces.usda")
     assert "/bad" in str(caught.value)
+    stage = Usd.Stage.CreateNew(str(tmp_path / "missing.usda"))
+    stage.DefinePrim("/thing").GetReferences().AddReference("./nowhere.usda", "/x")
+    stage.Save()
+    with pytest.raises(AssetError, match="does not compose: Could not open asset") as caught:
+        io.load(tmp_path / "missing.usda")
+    assert "/thing" in str(caught.value) and "nowhere.usda" in str(caught.value)
+    for a, b in (("cycle_a", "cycle_b"), ("cycle_b", "cycle_a")):
+        stage = Usd.Stage.CreateNew(str(tmp_path / f"{a}.usda"))
+        stage.DefinePrim(f"/{a}").GetReferences().AddReference(f"./{b}.usda", f"/{b}")
+        stage.Save()
+    with pytest.raises(AssetError, match="does not compose: Cycle detected") as caught:
+        io.load(tmp_path / "cycle_a.usda")
+    assert "/cycle_a" in str(caught.value)
     outside = tmp_path / "elsewhere"
     outside.mkdir()
     (tmp_path / "shared.usda").write_text('#usda 1.0\ndef Xform "thing" {}\n')

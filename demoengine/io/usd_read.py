@@ -76,12 +76,13 @@ def _first_line(exc: Exception) -> str:
 def _check_composition(stage, source: Path, options: LoadOptions, where: str) -> None:
     """Refuse a stage whose composition failed (a missing reference, a cycle) or that read layers outside
     the asset's folder (unless ``options.allow_outside``)."""
-    errors = stage.GetCompositionErrors() if hasattr(stage, "GetCompositionErrors") else []
+    errors = stage.GetCompositionErrors()
     if errors:
         first = errors[0]
-        site = str(first.GetRootSite().path) if hasattr(first, "GetRootSite") else ""
-        raise AssetError(f"the stage does not compose: {first.GetErrorType() if hasattr(first, 'GetErrorType') else ''}"
-                         f" {str(first).strip().splitlines()[0]}".strip(), where=f"{where} {site}".strip(),
+        site = getattr(first, "rootSite", None)
+        prim = str(site.path) if site is not None and hasattr(site, "path") else ""
+        said = " ".join(str(first).split())  # USD's message, its lines joined
+        raise AssetError(f"the stage does not compose: {said[:400]}", where=f"{where} {prim}".strip(),
                          hint="fix or remove the broken reference")
     if not options.allow_outside:
         folder = source.resolve().parent
