@@ -230,3 +230,13 @@ def test_a_rotation_matrix_gives_back_its_quaternion():
     look = transforms.look_at((1.0, 2.0, 3.0), (0.0, 0.5, -1.0))  # a 4x4 with a translation
     rotation = transforms.quaternion_to_matrix(transforms.quaternion_from_matrix(look))
     np.testing.assert_allclose(rotation, look[:3, :3], atol=1e-6)  # look_at is single precision
+
+
+
+def test_a_matrix_comes_apart_into_the_translation_rotation_and_scale_it_was_made_of():
+    q = transforms.quaternion_from_axis_angle((1.0, 2.0, 0.5), 0.8)
+    made = transforms.compose_trs(np.array([[1.0, -2.0, 3.0]]), q[None], np.array([[2.0, 0.5, 1.5]]))[0]
+    t, r, s = transforms.decompose(made)
+    np.testing.assert_allclose(t, (1.0, -2.0, 3.0), atol=1e-12)
+    np.testing.assert_allclose(r, q if q[3] >= 0 else -q, atol=1e-12)
+    np.testing.assert_allclose(s, (2.0, 0.5, 1.5), atol=1e-12)

@@ -237,3 +237,70 @@ def test_the_convert_command_goes_both_ways_and_render_draws_a_usd_file(tmp_path
     assert main(["render", str(tmp_path / "scene.usdz"), "--camera", "camera", "--size", "64x48", "--msaa", "0",
                  "-o", str(out)]) == 0
     assert out.stat().st_size > 0
+
+
+def skinned_column(path) -> None:
+    """A column of 9 rings made with the USD API, skinned to a hip and a knee (weights blending around
+    the knee, three influences a point, the third weightless), the knee bending 60 degrees over a second
+    (time codes 0 and 24 at 24 a second)."""
+    from pxr import UsdSkel
+    stage = Usd.Stage.CreateNew(str(path))
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    UsdGeom.SetStageMetersPerUnit(stage, 1.0)
+    stage.SetTimeCodesPerSecond(24)
+    root = UsdSkel.Root.Define(stage, "/figure")
+    skeleton = UsdSkel.Skeleton.Define(stage, "/figure/skeleton")
+    skeleton.CreateJointsAttr(["hip", "hip/knee"])
+    hip, knee = Gf.Matrix4d(1.0), Gf.Matrix4d(1.0).SetTranslate(Gf.Vec3d(0.0, 1.0, 0.0))
+    skeleton.CreateBindTransformsAttr([hip, knee])
+    skeleton.CreateRestTransformsAttr([hip, knee])
+    rings = np.linspace(0.0, 2.0, 9)
+    angles = np.arange(4) * np.pi / 2
+    points = [(0.2 * np.cos(a), y, 0.2 * np.sin(a)) for y in rings for a in angles]
+    mesh = UsdGeom.Mesh.Define(stage, "/figure/column")
+    mesh.CreatePointsAttr(points)
+    faces = [[r * 4 + k, r * 4 + (k + 1) % 4, (r + 1) * 4 + (k + 1) % 4, (r + 1) * 4 + k] for r in range(8)
+             for k in range(4)]
+    mesh.CreateFaceVertexCountsAttr([4] * len(faces))
+    mesh.CreateFaceVertexIndicesAttr([i for f in faces for i in f])
+    mesh.CreateSubdivisionSchemeAttr("none")
+    binding = UsdSkel.BindingAPI.Apply(mesh.GetPrim())
+    binding.CreateSkeletonRel().SetTargets([skeleton.GetPath()])
+    upper = np.clip((np.array([p[1] for p in points]) - 0.75) / 0.5, 0.0, 1.0)
+    binding.CreateJointIndicesPrimvar(False, 3).Set([j for u in upper for j in (0, 1, 0)])
+    binding.CreateJointWeightsPrimvar(False, 3).Set([w for u in upper for w in (1.0 - u, u, 0.0)])
+    animation = UsdSkel.Animation.Define(stage, "/figure/skeleton/bend")
+    animation.CreateJointsAttr(["hip", "hip/knee"])
+    animation.CreateTranslationsAttr().Set([Gf.Vec3f(0, 0, 0), Gf.Vec3f(0, 1, 0)], 0)
+    animation.CreateScalesAttr().Set([Gf.Vec3h(1, 1, 1), Gf.Vec3h(1, 1, 1)], 0)
+    for code, degrees in ((0, 0.0), (24, 60.0)):
+        bend = Gf.Rotation(Gf.Vec3d(1, 0, 0), degrees).GetQuat()
+        animation.CreateRotationsAttr().Set([Gf.Quatf(1, 0, 0, 0), Gf.Quatf(bend)], code)
+    UsdSkel.BindingAPI.Apply(skeleton.GetPrim()).CreateAnimationSourceRel().SetTargets([animation.GetPath()])
+    stage.GetRootLayer().Save()
+    return stage, root, skeleton, mesh
+
+
+def test_a_skinned_usd_character_is_drawn_as_usd_skins_it(device, tmp_path):
+    """The GPU's skinned vertices of the loaded column, at two times, against UsdSkel's own skinning."""
+    from pxr import UsdSkel
+    from demoengine.render import Renderer
+    stage, root, skeleton, mesh = skinned_column(tmp_path / "column.usda")
+    scene = io.load(tmp_path / "column.usda")
+    column = found(scene, "column")
+    assert column.skin is not None and [j.name for j in column.skin.joints] == ["hip", "knee"]
+    assert scene.animations and scene.animations[0].duration == pytest.approx(1.0)
+    cache = UsdSkel.Cache()
+    cache.Populate(root, Usd.PrimDefaultPredicate)
+    skel_query, skinning = cache.GetSkelQuery(skeleton), cache.GetSkinningQuery(mesh.GetPrim())
+    renderer = Renderer(device)
+    try:
+        for seconds in (0.0, 0.75):
+            scene.animations[0].apply(seconds)
+            ours = renderer.deformed_vertices(column)["POSITION"]
+            points = mesh.GetPointsAttr().Get()
+            skinning.ComputeSkinnedPoints(skel_query.ComputeSkinningTransforms(seconds * 24), points, seconds * 24)
+            np.testing.assert_allclose(ours, np.array(points), atol=1e-4)
+        assert np.abs(ours[-1] - np.array(mesh.GetPointsAttr().Get()[-1])).max() > 0.3  # the top did bend
+    finally:
+        renderer.release()

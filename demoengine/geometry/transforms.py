@@ -162,6 +162,13 @@ def quaternion_from_matrix(m: np.ndarray) -> np.ndarray:
     return -q if q[3] < 0 else q
 
 
+def decompose(matrix) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A local matrix without shear as glTF's (translation, rotation quaternion, scale)."""
+    m = np.asarray(matrix, np.float64)
+    scale = np.linalg.norm(m[:3, :3], axis=0)
+    return m[:3, 3].copy(), quaternion_from_matrix(m[:3, :3] / np.where(scale > 0, scale, 1.0)), scale
+
+
 def quaternion_from_axis_angle(axis, angle: float) -> np.ndarray:
     """The unit quaternion (x, y, z, w) of a rotation by ``angle`` radians about ``axis``."""
     a = np.asarray(axis, dtype=np.float64)

@@ -17,7 +17,14 @@ warning; face-varying primvars of a subdivision mesh are kept only where each
 vertex has one value (otherwise dropped, with a warning: the engine's
 subdivision interpolates vertex data).
 
-Skeletons, blendshapes and time samples are the next step (issue 17)."""
+UsdSkel: a skeleton's joints become nodes under the skeleton's node, at their
+rest transforms (or, without them, their bind transforms relative to their
+parents'); a skinned mesh gets JOINTS/WEIGHTS (a point's strongest 8
+influences, scaled to add up to one: the renderer skins with 4 or 8) and a
+skin whose inverse binds are the joints' inverse bind transforms times the
+mesh's geometry bind transform; the skeleton's animation becomes channels on
+the joints, sampled at its time codes (seconds from the first). Blendshapes,
+other time samples and writing skeletons are the next step (issue 17)."""
 
 from __future__ import annotations
 
@@ -28,7 +35,9 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import AssetError
-from ..scene import Camera, Light, Material, Mesh, Node, Primitive, Scene, SubdivisionSurface, Texture, TextureRef
+from ..geometry.transforms import decompose
+from ..scene import (Animation, AnimationSampler, Camera, Channel, Light, Material, Mesh, Node, Primitive, Scene, Skin,
+                     SubdivisionSurface, Texture, TextureRef)
 from ..scene.subdivision import fan_triangles
 from .asset import Asset
 from .extensions import AssetWarning
@@ -37,6 +46,8 @@ from .options import LoadOptions
 USD_FORMATS = (".usd", ".usda", ".usdc", ".usdz")
 #: USD's interpolateBoundary rules and the core's boundary modes.
 BOUNDARY_RULES = {"edgeOnly": "edge_only", "edgeAndCorner": "edge_and_corner", "none": "edge_only"}
+#: Joints a vertex is skinned to at most (the renderer's 8); a point of more keeps its strongest.
+MAX_INFLUENCES = 8
 
 
 def pxr():
@@ -101,6 +112,9 @@ class _Reader:
         self.stage, self.source, self.options, self.where = stage, source, options, where
         self.materials: dict[str, Material] = {}
         self.charged = 0
+        self.node_at: dict[str, Node] = {}  # prim path -> the node made for it
+        self.meshes: list = []  # (mesh prim, node, primitive, each primitive vertex's point)
+        self.animations: list = []
 
     def scene(self) -> Scene:
         """The stage as a scene: a default prim that is a plain Xform (as usd_write writes one) is the
@@ -128,12 +142,15 @@ class _Reader:
         for root in roots:
             if root.parent is holder:
                 holder.remove(root)
-        return Scene(roots, name=name)
+        self._skins()
+        scene = Scene(roots, name=name)
+        scene.animations = self.animations
+        return scene
 
     def _subtree(self, prim, parent: Node) -> None:
         """``prim`` and everything below it, without recursion (stages nest deep). A Mesh, Camera or
         light prim with no transform of its own and no children is what its parent Xform holds (as
-        usd_write writes a node's content), not a node of its own."""
+        usd_write writes a node's content), not a node of its own (``_held``)."""
         stack = [(prim, parent)]
         while stack:
             current, holder = stack.pop()
@@ -144,6 +161,7 @@ class _Reader:
                 local = self.UsdGeom.Xformable(current).GetLocalTransformation()
                 node.matrix = np.array(local, dtype=np.float64).T  # USD's rows are our columns
             self._content(current, node)
+            self.node_at[str(current.GetPath())] = node
             holder.add(node)
             children = [c for c in current.GetFilteredChildren(self.Usd.TraverseInstanceProxies())]
             for child in children:
@@ -152,9 +170,12 @@ class _Reader:
             stack.extend((child, node) for child in reversed(children) if not self._held(child))
 
     def _shading(self, prim) -> bool:
-        """Whether ``prim`` is shading, not scene: a material, a shader, or a scope of materials."""
+        """Whether ``prim`` describes rather than places: a material, a shader, a scope of materials, a
+        skeleton's animation or a blend shape (read where what they belong to is)."""
+        from pxr import UsdSkel
         UsdShade = self.UsdShade
-        if prim.IsA(UsdShade.Material) or prim.IsA(UsdShade.Shader):
+        if prim.IsA(UsdShade.Material) or prim.IsA(UsdShade.Shader) or prim.IsA(UsdSkel.Animation) or \
+                prim.IsA(UsdSkel.BlendShape):
             return True
         children = list(prim.GetChildren())
         return prim.GetTypeName() == "Scope" and bool(children) and all(c.IsA(UsdShade.Material) for c in children)
@@ -165,11 +186,11 @@ class _Reader:
                                         UsdGeom.Imageable(prim).ComputeVisibility() == UsdGeom.Tokens.invisible)
 
     def _held(self, prim) -> bool:
-        """Whether ``prim`` is content its parent node holds: a mesh, camera or light without a transform
-        of its own or children."""
+        """Whether ``prim`` is content its parent node holds: a mesh, camera or light under a plain Xform,
+        without a transform of its own or children (as usd_write writes a node's content)."""
         UsdGeom, UsdLux = self.UsdGeom, self.UsdLux
         kind = prim.IsA(UsdGeom.Mesh) or prim.IsA(UsdGeom.Camera) or prim.HasAPI(UsdLux.LightAPI)
-        if not kind or list(prim.GetChildren()):
+        if not kind or list(prim.GetChildren()) or prim.GetParent().GetTypeName() != "Xform":
             return False
         local = np.array(UsdGeom.Xformable(prim).GetLocalTransformation(), np.float64) \
             if prim.IsA(UsdGeom.Xformable) else np.eye(4)
@@ -180,7 +201,8 @@ class _Reader:
         UsdGeom, UsdLux = self.UsdGeom, self.UsdLux
         try:
             if prim.IsA(UsdGeom.Mesh):
-                mesh = self._mesh(prim)
+                mesh, points_of = self._mesh(prim)
+                self.meshes.append((prim, node, mesh.primitives[0], points_of))
                 if node.mesh is None:
                     node.mesh = mesh
                 else:
@@ -223,12 +245,14 @@ class _Reader:
             self._warn(prim, f"the {scheme} scheme has no equivalent; the mesh is read as polygons")
         material = self._material(prim)
         attributes, corner = self._primvars(mesh, prim, points, counts, indices, subdivided)
+        points_of = indices if corner is not None else np.arange(len(points))  # each vertex's point
         if subdivided:
             surface = self._subdivision(mesh, prim, counts, indices)
             return Mesh([Primitive(attributes, surface.triangulate(), material=material, subdivision=surface,
-                                   name=prim.GetName())], name=prim.GetName())
+                                   name=prim.GetName())], name=prim.GetName()), points_of
         triangles = fan_triangles(counts, corner if corner is not None else indices)
-        return Mesh([Primitive(attributes, triangles, material=material, name=prim.GetName())], name=prim.GetName())
+        return Mesh([Primitive(attributes, triangles, material=material, name=prim.GetName())],
+                    name=prim.GetName()), points_of
 
     def _primvars(self, mesh, prim, points, counts, indices, subdivided: bool):
         """The POSITION, NORMAL, TEXCOORD_0 and COLOR_0 attributes; for a polygon mesh with face-varying
@@ -322,6 +346,96 @@ class _Reader:
             self._warn(prim, "interpolateBoundary none (boundary faces not drawn) has no equivalent; read as edgeOnly")
         return SubdivisionSurface(counts, indices, np.array(pairs, np.int64).reshape(-1, 2), np.array(values),
                                   corners, corner_sharpness, boundary=BOUNDARY_RULES.get(rule, "edge_and_corner"))
+
+    # -- skeletons -----------------------------------------------------------------------------
+    def _skins(self) -> None:
+        """Every skinned mesh's joints and weights (the strongest MAX_INFLUENCES of a point's, made to
+        add up to one), its skeleton's joints as nodes under the skeleton's, its skin, and the
+        skeleton's animation as channels on the joints."""
+        from pxr import UsdSkel
+        roots = [p for p in self.stage.Traverse() if p.IsA(UsdSkel.Root)]
+        if not roots:
+            return
+        cache = UsdSkel.Cache()
+        for root in roots:
+            cache.Populate(UsdSkel.Root(root), self.Usd.PrimDefaultPredicate)
+        skeletons: dict[str, tuple] = {}
+        for prim, node, primitive, points_of in self.meshes:
+            query = cache.GetSkinningQuery(prim)
+            if not query or not query.HasJointInfluences():
+                continue
+            skeleton = UsdSkel.BindingAPI(prim).GetInheritedSkeleton()
+            at = f"{self.where} {prim.GetPath()}"
+            if not skeleton:
+                self._warn(prim, "it has joint influences but no skeleton bound; it is drawn unskinned")
+                continue
+            key = str(skeleton.GetPath())
+            if key not in skeletons:
+                skeletons[key] = self._skeleton(skeleton, cache.GetSkelQuery(skeleton))
+            joints, order, binds = skeletons[key]
+            count = len(self.UsdGeom.Mesh(prim).GetPointsAttr().Get() or [])
+            indices, weights = query.ComputeVaryingJointInfluences(count)
+            per_point = query.GetNumInfluencesPerComponent()
+            index = np.array(indices, np.int64).reshape(count, per_point)
+            weight = np.array(weights, np.float64).reshape(count, per_point)
+            local = query.GetJointOrder()
+            if local:  # the mesh names its own joint order: to the skeleton's
+                lookup = {str(j): k for k, j in enumerate(order)}
+                missing = [str(j) for j in local if str(j) not in lookup]
+                if missing:
+                    raise AssetError(f"the mesh binds joint {missing[0]!r}, which its skeleton lacks", where=at)
+                index = np.array([lookup[str(j)] for j in local], np.int64)[index]
+            if len(joints) and (index.min() < 0 or index.max() >= len(joints)):
+                raise AssetError(f"joint indices reach {int(index.max())}; the skeleton has {len(joints)} joints",
+                                 where=at)
+            index, weight = _strongest(index, weight)
+            if per_point > MAX_INFLUENCES:
+                self._warn(prim, f"{per_point} joints a point: the strongest {MAX_INFLUENCES} are kept, their "
+                           "weights scaled to add up to one")
+            for k in range(index.shape[1] // 4):
+                primitive.set_attribute(f"JOINTS_{k}", index[points_of, 4 * k:4 * k + 4].astype(np.uint16))
+                primitive.set_attribute(f"WEIGHTS_{k}", weight[points_of, 4 * k:4 * k + 4].astype(np.float32))
+            geometry = np.array(query.GetGeomBindTransform(), np.float64).T
+            node.skin = Skin(joints, np.linalg.inv(binds) @ geometry, skeleton=joints[0] if joints else None,
+                             name=skeleton.GetPrim().GetName())
+
+    def _skeleton(self, skeleton, query) -> tuple[list, list, np.ndarray]:
+        """A skeleton's joints as nodes under its own (at their rest transforms), its joint order and its
+        bind transforms (J, 4, 4), and its animation (time samples at the stage's time codes per second)."""
+        holder = self.node_at.get(str(skeleton.GetPath()))
+        order = [str(j) for j in query.GetJointOrder()]
+        parents = list(query.GetTopology().GetParentIndices())
+        binds = np.array([np.array(m, np.float64).T for m in (skeleton.GetBindTransformsAttr().Get() or [])])
+        at = f"{self.where} {skeleton.GetPath()}"
+        if len(binds) != len(order):
+            raise AssetError(f"{len(binds)} bind transforms for {len(order)} joints", where=at)
+        rest = skeleton.GetRestTransformsAttr().Get()
+        if rest is not None and len(rest) == len(order):
+            local = [np.array(m, np.float64).T for m in rest]
+        else:  # from the bind pose: a joint's bind transform relative to its parent's
+            local = [binds[j] if p < 0 else np.linalg.inv(binds[p]) @ binds[j] for j, p in enumerate(parents)]
+        joints = []
+        for j, (name, parent) in enumerate(zip(order, parents)):
+            translation, rotation, scale = decompose(local[j])
+            joint = Node(name.rsplit("/", 1)[-1], translation=translation, rotation=rotation, scale=scale)
+            parent_node = joints[parent] if parent >= 0 else holder
+            if parent_node is not None:
+                parent_node.add(joint)
+            joints.append(joint)
+        animation = query.GetAnimQuery()
+        times = list(animation.GetJointTransformTimeSamples()) if animation else []
+        if times:
+            per_second = self.stage.GetTimeCodesPerSecond()
+            poses = [[decompose(np.array(m, np.float64).T) for m in query.ComputeJointLocalTransforms(t)]
+                     for t in times]
+            seconds = (np.array(times, np.float64) - times[0]) / per_second
+            channels = []
+            for j, joint in enumerate(joints):
+                for part, path in enumerate(("translation", "rotation", "scale")):
+                    values = np.array([pose[j][part] for pose in poses])
+                    channels.append(Channel(AnimationSampler(seconds, values, "LINEAR"), joint, path))
+            self.animations.append(Animation(channels, name=animation.GetPrim().GetName()))
+        return joints, order, binds
 
     # -- materials, cameras, lights -------------------------------------------------------------
     def _material(self, prim) -> Material | None:
@@ -439,6 +553,19 @@ class _Reader:
 
     def _warn(self, prim, message: str) -> None:
         warnings.warn(AssetWarning(f"{self.where} {prim.GetPath()}: {message}"), stacklevel=3)
+
+
+def _strongest(index: np.ndarray, weight: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each point's strongest MAX_INFLUENCES joints (padded to 4 or 8 with weightless ones), their weights
+    scaled to add up to one."""
+    order = np.argsort(-weight, axis=1, kind="stable")[:, :MAX_INFLUENCES]
+    index, weight = np.take_along_axis(index, order, 1), np.take_along_axis(weight, order, 1)
+    width = 4 if index.shape[1] <= 4 else 8
+    pad = width - index.shape[1]
+    index = np.pad(index, ((0, 0), (0, pad)))
+    weight = np.pad(weight, ((0, 0), (0, pad)))
+    total = weight.sum(axis=1, keepdims=True)
+    return index, np.where(total > 0, weight / np.where(total > 0, total, 1.0), weight)
 
 
 def _finish(attributes: dict) -> dict:

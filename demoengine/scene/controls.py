@@ -14,7 +14,7 @@ from dataclasses import dataclass, is_dataclass
 import numpy as np
 
 from ..errors import ConfigError
-from ..geometry.transforms import quaternion_from_matrix
+from ..geometry.transforms import decompose
 from ..params import Param, declared
 from ..surfaces import get_surface
 from .animation import AnimationSampler
@@ -158,7 +158,7 @@ def record_timeline(pose, scene, view, times, name: str = "", length: float | No
     for node_name, held in matrices.items():
         stack = np.array(held)
         if np.ptp(stack, axis=0).max() > 0:  # it moves: its transform's parts, those that change become tracks
-            parts = [_taken_apart(m) for m in stack]
+            parts = [decompose(m) for m in stack]
             for k, part in enumerate(("translation", "rotation", "scale")):
                 samples[f"nodes/{node_name}/{part}"] = [p[k] for p in parts]
     params = {c.path: c.param for c in controls}
@@ -182,13 +182,6 @@ def record_timeline(pose, scene, view, times, name: str = "", length: float | No
         if np.ptp(single, axis=0).max() > NOISE * max(1.0, float(np.abs(single).max())):
             tracks.append(Track(path, AnimationSampler(times, single, "LINEAR")))
     return Timeline(tracks, events, name=name, length=length)
-
-
-def _taken_apart(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A local matrix (without shear) as glTF's translation, rotation quaternion and scale."""
-    m = np.asarray(matrix, np.float64)
-    scale = np.linalg.norm(m[:3, :3], axis=0)
-    return m[:3, 3].copy(), quaternion_from_matrix(m[:3, :3] / np.where(scale > 0, scale, 1.0)), scale
 
 
 def _continuous(rotations: np.ndarray) -> np.ndarray:
