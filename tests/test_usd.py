@@ -13,7 +13,7 @@ import pytest
 
 pytest.importorskip("pxr", reason="the usd extra (usd-core) is not installed")
 
-from pxr import Gf, Usd, UsdGeom, UsdLux  # noqa: E402
+from pxr import Gf, Usd, UsdGeom, UsdLux, Vt  # noqa: E402
 
 from demoengine import io  # noqa: E402
 from demoengine.errors import AssetError  # noqa: E402
@@ -277,12 +277,22 @@ def skinned_column(path) -> None:
         bend = Gf.Rotation(Gf.Vec3d(1, 0, 0), degrees).GetQuat()
         animation.CreateRotationsAttr().Set([Gf.Quatf(1, 0, 0, 0), Gf.Quatf(bend)], code)
     UsdSkel.BindingAPI.Apply(skeleton.GetPrim()).CreateAnimationSourceRel().SetTargets([animation.GetPath()])
+    bulge = UsdSkel.BlendShape.Define(stage, "/figure/column/bulge")  # the top ring pushed out
+    top = np.arange(32, 36)
+    bulge.CreateOffsetsAttr([Gf.Vec3f(0.15 * np.cos(a), 0.05, 0.15 * np.sin(a)) for a in angles])
+    bulge.CreatePointIndicesAttr(top.tolist())
+    binding.CreateBlendShapesAttr(["bulge"])
+    binding.CreateBlendShapeTargetsRel().SetTargets([bulge.GetPath()])
+    animation.CreateBlendShapesAttr(["bulge"])
+    animation.CreateBlendShapeWeightsAttr().Set([0.0], 0)
+    animation.CreateBlendShapeWeightsAttr().Set([1.0], 24)
     stage.GetRootLayer().Save()
     return stage, root, skeleton, mesh
 
 
-def test_a_skinned_usd_character_is_drawn_as_usd_skins_it(device, tmp_path):
-    """The GPU's skinned vertices of the loaded column, at two times, against UsdSkel's own skinning."""
+def test_a_skinned_and_blendshaped_usd_character_is_drawn_as_usd_deforms_it(device, tmp_path):
+    """The GPU's morphed and skinned vertices of the loaded column, at two times, against its blend
+    shape applied in NumPy (rest + weight x offsets) and then UsdSkel's own skinning."""
     from pxr import UsdSkel
     from demoengine.render import Renderer
     stage, root, skeleton, mesh = skinned_column(tmp_path / "column.usda")
@@ -295,10 +305,14 @@ def test_a_skinned_usd_character_is_drawn_as_usd_skins_it(device, tmp_path):
     skel_query, skinning = cache.GetSkelQuery(skeleton), cache.GetSkinningQuery(mesh.GetPrim())
     renderer = Renderer(device)
     try:
+        offsets = np.zeros((36, 3))
+        offsets[32:] = np.array(UsdSkel.BlendShape(stage.GetPrimAtPath("/figure/column/bulge")).GetOffsetsAttr().Get())
+        assert column.mesh.target_names == ["bulge"] and len(column.mesh.primitives[0].targets) == 1
         for seconds in (0.0, 0.75):
             scene.animations[0].apply(seconds)
             ours = renderer.deformed_vertices(column)["POSITION"]
-            points = mesh.GetPointsAttr().Get()
+            morphed = np.array(mesh.GetPointsAttr().Get(), np.float64) + seconds * offsets  # the weight is t / 1 s
+            points = Vt.Vec3fArray([Gf.Vec3f(*p) for p in morphed])
             skinning.ComputeSkinnedPoints(skel_query.ComputeSkinningTransforms(seconds * 24), points, seconds * 24)
             np.testing.assert_allclose(ours, np.array(points), atol=1e-4)
         assert np.abs(ours[-1] - np.array(mesh.GetPointsAttr().Get()[-1])).max() > 0.3  # the top did bend

@@ -23,8 +23,12 @@ parents'); a skinned mesh gets JOINTS/WEIGHTS (a point's strongest 8
 influences, scaled to add up to one: the renderer skins with 4 or 8) and a
 skin whose inverse binds are the joints' inverse bind transforms times the
 mesh's geometry bind transform; the skeleton's animation becomes channels on
-the joints, sampled at its time codes (seconds from the first). Blendshapes,
-other time samples and writing skeletons are the next step (issue 17)."""
+the joints, sampled at its time codes (seconds from the stage's start). Blend
+shapes become morph targets (dense displacements, normal offsets too; an
+inbetween shape has no equivalent, so the target is reached linearly, with a
+warning) and the animation's blend shape weights the mesh node's weights.
+Other time samples and writing skeletons and blend shapes are the next step
+(issue 17)."""
 
 from __future__ import annotations
 
@@ -144,7 +148,7 @@ class _Reader:
                 holder.remove(root)
         self._skins()
         scene = Scene(roots, name=name)
-        scene.animations = self.animations
+        scene.animations = [a for a in self.animations if a.channels]
         return scene
 
     def _subtree(self, prim, parent: Node) -> None:
@@ -246,13 +250,52 @@ class _Reader:
         material = self._material(prim)
         attributes, corner = self._primvars(mesh, prim, points, counts, indices, subdivided)
         points_of = indices if corner is not None else np.arange(len(points))  # each vertex's point
+        targets, names = self._blend_shapes(prim, len(points), points_of)
+        common = {"material": material, "name": prim.GetName(), "targets": targets}
         if subdivided:
             surface = self._subdivision(mesh, prim, counts, indices)
-            return Mesh([Primitive(attributes, surface.triangulate(), material=material, subdivision=surface,
-                                   name=prim.GetName())], name=prim.GetName()), points_of
-        triangles = fan_triangles(counts, corner if corner is not None else indices)
-        return Mesh([Primitive(attributes, triangles, material=material, name=prim.GetName())],
-                    name=prim.GetName()), points_of
+            primitive = Primitive(attributes, surface.triangulate(), subdivision=surface, **common)
+        else:
+            primitive = Primitive(attributes, fan_triangles(counts, corner if corner is not None else indices), **common)
+        weights = np.zeros(len(names), np.float32) if names else None
+        return Mesh([primitive], name=prim.GetName(), target_names=names, weights=weights), points_of
+
+    def _blend_shapes(self, prim, count: int, points_of) -> tuple[list, list]:
+        """The mesh's blend shapes as morph targets (dense displacements of every vertex; normal offsets
+        too) and their names. Inbetween shapes have no equivalent: the target is its full shape, reached
+        linearly, with a warning."""
+        from pxr import UsdSkel
+        if not prim.HasAPI(UsdSkel.BindingAPI):
+            return [], []
+        binding = UsdSkel.BindingAPI(prim)
+        paths = binding.GetBlendShapeTargetsRel().GetTargets()
+        names = [str(n) for n in (binding.GetBlendShapesAttr().Get() or [])]
+        at = f"{self.where} {prim.GetPath()}"
+        if len(names) != len(paths):
+            raise AssetError(f"{len(names)} blend shape names for {len(paths)} blend shape targets", where=at)
+        targets = []
+        for path in paths:
+            shape = UsdSkel.BlendShape(self.stage.GetPrimAtPath(path))
+            if not shape:
+                raise AssetError(f"blend shape target {path} is not a BlendShape", where=at)
+            offsets = np.array(shape.GetOffsetsAttr().Get() or [], np.float64).reshape(-1, 3)
+            chosen = shape.GetPointIndicesAttr().Get()
+            chosen = np.arange(count) if chosen is None or len(chosen) == 0 else np.array(chosen, np.int64)
+            if len(chosen) != len(offsets) or (len(chosen) and (chosen.min() < 0 or chosen.max() >= count)):
+                raise AssetError(f"blend shape {path.name} has {len(offsets)} offsets for {len(chosen)} point "
+                                 f"indices of {count} points", where=at)
+            self._charge(count * 24, at)
+            target = {}
+            for name, values in (("POSITION", offsets), ("NORMAL", shape.GetNormalOffsetsAttr().Get())):
+                values = np.array(values if values is not None else [], np.float64).reshape(-1, 3)
+                if len(values) == len(chosen) and len(values):
+                    dense = np.zeros((count, 3))
+                    dense[chosen] = values
+                    target[name] = dense[points_of].astype(np.float32)
+            if shape.GetInbetweens():
+                self._warn(prim, f"blend shape {path.name}'s inbetweens have no equivalent: it is reached linearly")
+            targets.append(target)
+        return targets, names
 
     def _primvars(self, mesh, prim, points, counts, indices, subdivided: bool):
         """The POSITION, NORMAL, TEXCOORD_0 and COLOR_0 attributes; for a polygon mesh with face-varying
@@ -362,17 +405,21 @@ class _Reader:
         skeletons: dict[str, tuple] = {}
         for prim, node, primitive, points_of in self.meshes:
             query = cache.GetSkinningQuery(prim)
-            if not query or not query.HasJointInfluences():
+            if not query:
                 continue
             skeleton = UsdSkel.BindingAPI(prim).GetInheritedSkeleton()
             at = f"{self.where} {prim.GetPath()}"
             if not skeleton:
-                self._warn(prim, "it has joint influences but no skeleton bound; it is drawn unskinned")
+                self._warn(prim, "it is bound to no skeleton; it is drawn unskinned and unmorphed")
                 continue
             key = str(skeleton.GetPath())
             if key not in skeletons:
                 skeletons[key] = self._skeleton(skeleton, cache.GetSkelQuery(skeleton))
-            joints, order, binds = skeletons[key]
+            joints, order, binds, animation = skeletons[key]
+            if primitive.targets and animation is not None:
+                self._blend_weights(cache.GetSkelQuery(skeleton).GetAnimQuery(), node, animation)
+            if not query.HasJointInfluences():
+                continue
             count = len(self.UsdGeom.Mesh(prim).GetPointsAttr().Get() or [])
             indices, weights = query.ComputeVaryingJointInfluences(count)
             per_point = query.GetNumInfluencesPerComponent()
@@ -422,20 +469,37 @@ class _Reader:
             if parent_node is not None:
                 parent_node.add(joint)
             joints.append(joint)
-        animation = query.GetAnimQuery()
-        times = list(animation.GetJointTransformTimeSamples()) if animation else []
-        if times:
-            per_second = self.stage.GetTimeCodesPerSecond()
+        source = query.GetAnimQuery()
+        animation = None
+        if source:
+            animation = Animation([], name=source.GetPrim().GetName())
+            self.animations.append(animation)
+            times = list(source.GetJointTransformTimeSamples())
             poses = [[decompose(np.array(m, np.float64).T) for m in query.ComputeJointLocalTransforms(t)]
                      for t in times]
-            seconds = (np.array(times, np.float64) - times[0]) / per_second
-            channels = []
-            for j, joint in enumerate(joints):
+            for j, joint in enumerate(joints if times else []):
                 for part, path in enumerate(("translation", "rotation", "scale")):
                     values = np.array([pose[j][part] for pose in poses])
-                    channels.append(Channel(AnimationSampler(seconds, values, "LINEAR"), joint, path))
-            self.animations.append(Animation(channels, name=animation.GetPrim().GetName()))
-        return joints, order, binds
+                    animation.channels.append(Channel(AnimationSampler(self._seconds(times), values, "LINEAR"),
+                                                      joint, path))
+        return joints, order, binds, animation
+
+    def _seconds(self, times) -> np.ndarray:
+        """Time codes as seconds (at the stage's time codes per second, from its start time code)."""
+        return (np.array(times, np.float64) - self.stage.GetStartTimeCode()) / self.stage.GetTimeCodesPerSecond()
+
+    def _blend_weights(self, source, node: Node, animation: Animation) -> None:
+        """The skeleton animation's blend shape weights for the node's mesh (by name) as a weights channel."""
+        order = [str(n) for n in source.GetBlendShapeOrder()]
+        times = list(source.GetBlendShapeWeightTimeSamples())
+        if not order or not times:
+            return
+        names = node.mesh.target_names
+        values = np.zeros((len(times), len(names)))
+        for k, t in enumerate(times):
+            weights = dict(zip(order, source.ComputeBlendShapeWeights(t)))
+            values[k] = [weights.get(name, 0.0) for name in names]
+        animation.channels.append(Channel(AnimationSampler(self._seconds(times), values, "LINEAR"), node, "weights"))
 
     # -- materials, cameras, lights -------------------------------------------------------------
     def _material(self, prim) -> Material | None:
