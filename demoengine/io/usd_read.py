@@ -256,7 +256,8 @@ class _Reader:
             surface = self._subdivision(mesh, prim, counts, indices)
             primitive = Primitive(attributes, surface.triangulate(), subdivision=surface, **common)
         else:
-            primitive = Primitive(attributes, fan_triangles(counts, corner if corner is not None else indices), **common)
+            triangles = fan_triangles(counts, corner if corner is not None else indices)
+            primitive = Primitive(attributes, triangles, **common)
         weights = np.zeros(len(names), np.float32) if names else None
         return Mesh([primitive], name=prim.GetName(), target_names=names, weights=weights), points_of
 
