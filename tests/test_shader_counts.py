@@ -6,7 +6,6 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
 from aging import colour_program  # noqa: E402
@@ -24,16 +23,23 @@ out vec4 color;
 void main() {{ {body} }}"""
 
 
-def test_the_driver_counts_follow_the_program():
+def counted_by_the_driver(device, counts) -> bool:
+    """Whether the driver's counts are there to check: Mesa prints its compiled programs, so there they
+    must come; a driver that prints none must give none (the bench then counts the source)."""
+    mesa = "mesa" in device.gl.info["GL_VERSION"].lower() or "mesa" in device.capabilities.vendor.lower()
+    assert (counts is not None) == mesa, (device.capabilities.vendor, device.gl.info["GL_VERSION"])
+    return mesa
+
+
+def test_the_driver_counts_follow_the_program(device):
     programs = {"one fetch": {"vertex": VERTEX, "fragment": fragment("color = texture(u_map, u_uv);")},
                 "two fetches and arithmetic": {"vertex": VERTEX, "fragment": fragment(
                     "color = texture(u_map, u_uv) * pow(u_a, 3.3) + textureLod(u_map, u_uv * 2.0, 1.0);")}}
     counts = driver_counts(programs)
-    if counts is None:
-        pytest.skip("this driver prints no compiled programs (not Mesa)")
-    assert counts["one fetch"]["texture"] == 1
-    assert counts["two fetches and arithmetic"]["texture"] == 2
-    assert counts["two fetches and arithmetic"]["alu"] >= counts["one fetch"]["alu"] + 3  # pow, mul, add, scale
+    if counted_by_the_driver(device, counts):
+        assert counts["one fetch"]["texture"] == 1
+        assert counts["two fetches and arithmetic"]["texture"] == 2
+        assert counts["two fetches and arithmetic"]["alu"] >= counts["one fetch"]["alu"] + 3  # pow, mul, add, scale
 
 
 def test_nir_and_source_counts_read_what_they_are_given():
@@ -80,6 +86,5 @@ def test_a_renderer_lists_the_programs_it_compiled_and_their_counts_differ_by_pe
         renderer.release()
     assert "#define HAS_SPECULAR_TABLE" in sources["table"]["fragment"]
     counts = driver_counts(sources)
-    if counts is None:
-        pytest.skip("this driver prints no compiled programs (not Mesa)")
-    assert counts["table"]["texture"] == counts["computed"]["texture"] + 1
+    if counted_by_the_driver(device, counts):
+        assert counts["table"]["texture"] == counts["computed"]["texture"] + 1
