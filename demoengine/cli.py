@@ -261,8 +261,7 @@ def _command_view(args) -> int:
     from .viewer.app import run_viewer
     size = parse_size(args.size)
     options = demo_options(args.option)
-    window = {"headless": "moderngl_window.context.headless.Window", "pyglet": None}[args.window]
-    run_viewer(lambda device: open_demo(args.scene, device, options), size=size, window_class=window,
+    run_viewer(lambda device: open_demo(args.scene, device, options), size=size, kind=args.window,
                frames=args.frames, screenshot=args.screenshot, record=args.record, title=f"demoengine: {args.scene}")
     return 0
 

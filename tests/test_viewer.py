@@ -19,6 +19,7 @@ pytest.importorskip("moderngl_window", reason="the viewer extra (moderngl-window
 
 from demoengine.cli import main  # noqa: E402
 from demoengine.demos import Demo, get_demo, open_demo  # noqa: E402
+from demoengine.gpu.window import Window  # noqa: E402
 from demoengine.params import Param  # noqa: E402
 from demoengine.surfaces import Surface, register_surface  # noqa: E402
 from demoengine.viewer.app import STEP, Viewer  # noqa: E402
@@ -27,11 +28,7 @@ SIZE = (160, 90)
 
 
 def headless_window(size=SIZE):
-    import moderngl_window
-    from moderngl_window.conf import settings
-    settings.WINDOW.update({"class": "moderngl_window.context.headless.Window", "size": size, "gl_version": (4, 1),
-                            "backend": "egl", "aspect_ratio": None})
-    return moderngl_window.create_window_from_settings()
+    return Window.open(size, kind="headless")
 
 
 @pytest.fixture
@@ -47,7 +44,7 @@ def open_viewer(device, tmp_path):
     yield make
     for viewer, window in made:
         viewer.release()
-        window.destroy()
+        window.close()
     device.make_current()
 
 

@@ -1,13 +1,12 @@
-"""The live viewer: a demo (or a saved one) in a moderngl-window window,
+"""The live viewer: a demo (or a saved one) in a window (gpu/window.py),
 with the timeline to play, pause and scrub, an orbit camera beside the
 demo's, a panel of controls generated from the declarations of everything
 in the view (``scene/controls.py``), the frame time from the renderer's stats and
 GPU timers, screenshots, and shader hot reload (edited .glsl files rebuild
 the programs that use them; a broken edit is shown with its file and line
 while the last good program keeps drawing). ``Viewer`` is the logic, on
-any moderngl-window window (the tests drive it on the headless one);
-``run_viewer`` opens a real window. The ``viewer`` extra provides both
-libraries."""
+any window (the tests drive it on the headless one); ``run_viewer`` opens
+a real one. The ``viewer`` extra provides the window and imgui."""
 
 from __future__ import annotations
 
@@ -21,7 +20,8 @@ import numpy as np
 
 from ..errors import ConfigError, DemoEngineError
 from ..geometry import transforms
-from ..gpu import Device, RenderTarget
+from ..gpu import RenderTarget
+from ..gpu.window import Window
 from ..output import write_image
 from ..render import Renderer
 from ..scene import Camera, Node, Timeline
@@ -42,16 +42,6 @@ def key_names(keys) -> dict:
     keys apart by no code: the headless window has no keyboard)."""
     codes = [getattr(keys, name, None) for name in KEYS]
     return dict(zip(codes, KEYS)) if None not in codes and len(set(codes)) == len(codes) else {}
-
-
-def _imgui():
-    try:
-        from imgui_bundle import imgui
-        from moderngl_window.integrations.imgui_bundle import ModernglWindowRenderer
-    except ImportError:
-        raise DemoEngineError("the viewer needs moderngl-window and imgui-bundle, which are not installed",
-                              hint="pip install 'demoengine[viewer]'") from None
-    return imgui, ModernglWindowRenderer
 
 
 class OrbitCamera:
@@ -91,14 +81,15 @@ class OrbitCamera:
 
 
 class Viewer:
-    """A demo in a window: ``frame(dt)`` advances the timeline (when playing), looks for edited
-    shaders, draws the scene when anything changed and the panel over it. ``make_demo(device)``
-    builds the demo on the window's context; ``screenshots`` is where F12 writes."""
+    """A demo in a window (a gpu.window.Window): ``frame(dt)`` advances the timeline (when playing),
+    looks for edited shaders, draws the scene when anything changed and the panel over it.
+    ``make_demo(device)`` builds the demo on the window's device; ``screenshots`` is where F12 writes."""
 
-    def __init__(self, window, make_demo: Callable, *, screenshots: str | Path = ".", record: str | Path | None = None):
-        imgui, renderer_class = _imgui()
+    def __init__(self, window: Window, make_demo: Callable, *, screenshots: str | Path = ".",
+                 record: str | Path | None = None):
+        from imgui_bundle import imgui  # the window's library check has passed: the viewer extra is there
         self.window = window
-        self.device = Device.wrap(window.ctx)
+        self.device = window.device
         self.renderer = Renderer(self.device, timing=True)
         self.demo = make_demo(self.device)
         self.demo.aspect = window.size[0] / window.size[1]
@@ -123,8 +114,6 @@ class Viewer:
         self._imgui = imgui
         self._key_names = key_names(window.keys)
         self._open_groups = False
-        imgui.create_context()
-        self._ui = renderer_class(window)
 
     # -- the timeline ------------------------------------------------------------------
     @property
@@ -163,10 +152,8 @@ class Viewer:
             view = self.view if camera is None else replace(self.view, camera=camera)
             self.stats = self.renderer.render(view, self.target)
             self.dirty = False
-        self.target.copy_to(self.window.fbo)
-        self.window.fbo.use()  # the panel draws over the window's copy, not into the scene's target
+        self.window.show(self.target)
         self._draw_panel()
-        self.device.state.reset()  # the panel's renderer set GL state behind the state cache's back
 
     def reload_shaders(self) -> None:
         """Rebuild the programs whose shader files were edited; keep the errors of those that broke."""
@@ -188,11 +175,7 @@ class Viewer:
         if path is None:
             self.screenshots.mkdir(parents=True, exist_ok=True)
             path = self.screenshots / f"{self.demo.name or 'view'}-{self.time:07.3f}s.png"
-        if not panel:
-            return write_image(Path(path), self.target.read())
-        width, height = self.window.size
-        window = np.frombuffer(self.window.fbo.read(components=3), np.uint8).reshape(height, width, 3)
-        return write_image(Path(path), window[::-1])  # GL's rows run bottom to top
+        return write_image(Path(path), self.window.read() if panel else self.target.read())
 
     def record(self, path: str | Path | None = None) -> Path:
         """Save the demo with the edited controls laid over its timeline (a snapshot that holds them)."""
@@ -205,7 +188,7 @@ class Viewer:
     def key(self, key, action, modifiers=None) -> None:
         """A key event from the window: the panel's when it has the keyboard, else a press of one of
         the viewer's keys (``press``)."""
-        self._ui.key_event(key, action, modifiers)
+        self.window.panel.key_event(key, action, modifiers)
         if action == self.window.keys.ACTION_PRESS and not self._imgui.get_io().want_capture_keyboard \
                 and key in self._key_names:
             self.press(self._key_names[key])
@@ -245,14 +228,14 @@ class Viewer:
 
     def drag(self, x: int, y: int, dx: int, dy: int) -> None:
         """A mouse drag: over the panel it is the panel's, else it turns the orbit camera."""
-        self._ui.mouse_drag_event(x, y, dx, dy)
+        self.window.panel.mouse_drag_event(x, y, dx, dy)
         if not self._imgui.get_io().want_capture_mouse:
             self.orbit.drag(dx, dy)
             self.use_orbit, self.dirty = True, True
 
     def scroll(self, dx: float, dy: float) -> None:
         """A mouse wheel: the panel's over it, else the orbit camera's distance."""
-        self._ui.mouse_scroll_event(dx, dy)
+        self.window.panel.mouse_scroll_event(dx, dy)
         if not self._imgui.get_io().want_capture_mouse:
             self.orbit.zoom(dy)
             self.use_orbit, self.dirty = True, True
@@ -287,7 +270,7 @@ class Viewer:
                 self._draw_control(control)
         imgui.end()
         imgui.render()
-        self._ui.render(imgui.get_draw_data())
+        self.window.draw_panel(imgui.get_draw_data())
         self._open_groups = False
 
     def open_groups(self) -> None:
@@ -341,43 +324,28 @@ class Viewer:
                 self.errors = [str(exc)]
 
     def release(self) -> None:
-        """Free the demo, the renderer and the target (the window keeps its context)."""
+        """Free the demo, the renderer and the target (the window stays open)."""
         self.demo.release()
         self.target.release()
         self.renderer.release()
-        self._ui.shutdown()
 
 
-def run_viewer(make_demo: Callable, *, size: tuple[int, int] = (1280, 720), window_class: str | None = None,
+def run_viewer(make_demo: Callable, *, size: tuple[int, int] = (1280, 720), kind: str = "pyglet",
                frames: int | None = None, screenshot: str | Path | None = None,
                record: str | Path | None = None, title: str = "demoengine") -> None:
-    """Open a window (moderngl-window's ``window_class``; pyglet by default) on the demo and run until
-    it closes (or for ``frames`` frames); ``screenshot`` (the window, panel and all) is written on
-    leaving, and the edits are recorded into ``record`` when given."""
-    _imgui()
-    import moderngl_window
-    from moderngl_window.conf import settings
-    headless = window_class is not None and "headless" in window_class
-    settings.WINDOW.update({"class": window_class or "moderngl_window.context.pyglet.Window", "size": size,
-                            "gl_version": (4, 1), "title": title, "vsync": True, "aspect_ratio": None})
-    if headless:
-        settings.WINDOW["backend"] = "egl"  # no display: the context comes from EGL, as Device.headless's does
-    window = moderngl_window.create_window_from_settings()
+    """Open a window (gpu.window.WINDOW_CLASSES' ``kind``) on the demo and run until it closes (or for
+    ``frames`` frames); ``screenshot`` (the window, panel and all) is written on leaving, and the edits
+    are recorded into ``record`` when given."""
+    window = Window.open(size, kind=kind, title=title)
     viewer = Viewer(window, make_demo, record=record)
-    window.key_event_func = viewer.key
-    window.mouse_drag_event_func = viewer.drag
-    window.mouse_scroll_event_func = viewer.scroll
-    window.mouse_position_event_func = viewer._ui.mouse_position_event
-    window.mouse_press_event_func = viewer._ui.mouse_press_event
-    window.mouse_release_event_func = viewer._ui.mouse_release_event
-    window.resize_func = viewer._ui.resize
+    window.listen(key=viewer.key, drag=viewer.drag, scroll=viewer.scroll)
     drawn, last = 0, clock.perf_counter()
     try:
         while not window.is_closing and (frames is None or drawn < frames):
             now = clock.perf_counter()
-            window.use()
+            window.begin()
             viewer.frame(now - last)
-            window.swap_buffers()
+            window.present()
             last, drawn = now, drawn + 1
         if screenshot is not None:
             viewer.screenshot(screenshot, panel=True)
@@ -385,4 +353,4 @@ def run_viewer(make_demo: Callable, *, size: tuple[int, int] = (1280, 720), wind
             viewer.record()
     finally:
         viewer.release()
-        window.destroy()
+        window.close()
