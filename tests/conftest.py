@@ -23,6 +23,15 @@ def device():
     dev.release()
 
 
+@pytest.fixture
+def renderer(device):
+    """A renderer on the shared device, released after the test."""
+    from demoengine.render import Renderer
+    made = Renderer(device)
+    yield made
+    made.release()
+
+
 @pytest.fixture(scope="module", autouse=True)
 def shared_device_current(request):
     """Make the shared device current before a module's own fixtures run

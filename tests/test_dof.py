@@ -27,13 +27,6 @@ CONFIGURATIONS = [{"technique": t} for t in TECHNIQUES] + [{"technique": "multis
                                                              "samples": 5}]
 
 
-@pytest.fixture
-def renderer(device):
-    r = Renderer(device)
-    yield r
-    r.release()
-
-
 def hdr_context(renderer, view, size) -> PostContext:
     """The view's frame prepared and drawn into the renderer's HDR target, as a post pass sees it."""
     frame = renderer.prepare(view, size)

@@ -9,7 +9,7 @@ import pytest
 from demoengine.effects import ColorMatrix, ColorMatrixOptions
 from demoengine.errors import ConfigError
 from demoengine.gpu import FullscreenPass, RenderTarget
-from demoengine.render import Renderer, View
+from demoengine.render import View
 from demoengine.render.post import PostPass
 from demoengine.scene import Scene
 
@@ -33,13 +33,6 @@ class Scale(PostPass):
 
     def release(self) -> None:
         self._pass.release()
-
-
-@pytest.fixture
-def renderer(device):
-    r = Renderer(device)
-    yield r
-    r.release()
 
 
 def empty_view(post, **fields) -> View:

@@ -16,7 +16,7 @@ from demoengine.colorspace import srgb_decode
 from demoengine.errors import ConfigError
 from demoengine.geometry import primitives, transforms
 from demoengine.gpu import RenderTarget
-from demoengine.render import AmbientOptions, PostPass, Renderer, View
+from demoengine.render import AmbientOptions, PostPass, View
 from demoengine.render.framing import framing_camera
 from demoengine.scene import Camera, Light, Material, Mesh, Node, Primitive, Scene, Texture, TextureRef, TextureSampler
 
@@ -24,13 +24,6 @@ from scenes import hdr_frame, mesh_node, placed, primitive, top_down_camera
 
 DARK = AmbientOptions((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
 NEAREST = TextureSampler(filter="nearest", mipmaps=False)
-
-
-@pytest.fixture
-def renderer(device):
-    r = Renderer(device)
-    yield r
-    r.release()
 
 
 def hdr(renderer, view, size=(32, 32)):

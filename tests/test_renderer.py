@@ -25,13 +25,6 @@ from scenes import mesh_node, placed, primitive, top_down_camera, top_down_pixel
 DARK = AmbientOptions((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
 
 
-@pytest.fixture
-def renderer(device):
-    r = Renderer(device)
-    yield r
-    r.release()
-
-
 def test_a_cube_lands_on_the_pixels_the_projection_predicts(renderer):
     width, height = 128, 96
     model = transforms.translation((0.3, -0.2, -4.0)) @ transforms.rotation((1, 1, 0), 0.6)

@@ -12,7 +12,7 @@ import pytest
 
 from demoengine.errors import ConfigError
 from demoengine.geometry import primitives, transforms
-from demoengine.render import AmbientOptions, Renderer, ShadowOptions, View
+from demoengine.render import AmbientOptions, ShadowOptions, View
 from demoengine.scene import Light, Material, Scene, ShadowSettings, Texture, TextureRef, TextureSampler
 
 from scenes import hdr_frame, mesh_node, placed, top_down_camera, top_down_pixel
@@ -27,13 +27,6 @@ PATTERN = np.array([[1, 0, 0, 1],
                     [1, 1, 0, 0],
                     [0, 1, 0, 1],
                     [0, 0, 1, 1]], dtype=bool)
-
-
-@pytest.fixture
-def renderer(device):
-    r = Renderer(device)
-    yield r
-    r.release()
 
 
 def hdr(renderer, view, size=(SIZE, SIZE)):

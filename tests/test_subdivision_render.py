@@ -16,7 +16,7 @@ from demoengine.demos.dawn_character import cube_sphere_cage
 from demoengine.errors import ConfigError
 from demoengine.geometry import primitives
 from demoengine.geometry.modelling import QuadMesh
-from demoengine.render import Renderer, View
+from demoengine.render import View
 from demoengine.render.options import TessellationOptions
 from demoengine.render.resources import RenderWarning
 from demoengine.render.subdivision import control_values, surface_tables
@@ -49,13 +49,6 @@ def stage(primitive: Primitive, *, floor: bool = True, skin=None, extra=()) -> t
 def draw(renderer, scene, camera, **options) -> np.ndarray:
     view = View(scene, camera, tessellation=TessellationOptions(**options))
     return renderer.render_image(view, SIZE)[..., :3].astype(np.float64)
-
-
-@pytest.fixture
-def renderer(device):
-    r = Renderer(device)
-    yield r
-    r.release()
 
 
 def test_the_gpu_and_the_cpu_tessellator_draw_the_same_frame(renderer):
