@@ -842,3 +842,12 @@ def test_an_open_sheet_has_its_boundary_covered_once():
         once = key[0] == "edge" and level.is_boundary_edge[key[1]]
         counts = {count for _, _, count in pieces}
         assert counts == {1} if once else counts <= {0, 2}, key
+
+
+def test_polygons_become_triangle_fans_and_triangles_stay_as_they_are():
+    from demoengine.scene.subdivision import fan_triangles
+    assert fan_triangles([4, 3, 5], [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11]).tolist() == [
+        [0, 1, 2], [0, 2, 3], [4, 5, 6], [7, 8, 9], [7, 9, 10], [7, 10, 11]]
+    corners = np.random.default_rng(3).integers(0, 50, 30)
+    triangles = fan_triangles(np.full(10, 3), corners)
+    assert triangles.dtype == np.uint32 and triangles.tolist() == corners.reshape(-1, 3).tolist()

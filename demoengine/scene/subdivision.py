@@ -63,6 +63,8 @@ def fan_triangles(counts, corners) -> np.ndarray:
     fans (T, 3)."""
     counts = np.asarray(counts, np.int64)
     corners = np.asarray(corners)
+    if len(counts) and (counts == 3).all():  # triangles already: each its own fan
+        return corners.reshape(-1, 3).astype(np.uint32)
     starts = np.cumsum(counts) - counts
     per_face = counts - 2
     face = np.repeat(np.arange(len(counts)), per_face)
