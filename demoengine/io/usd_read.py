@@ -135,17 +135,15 @@ class _Reader:
         for prim in tops:
             self._subtree(prim, holder)
         roots = list(holder.children)
+        for root in roots:
+            holder.remove(root)
         metres, z_up = UsdGeom.GetStageMetersPerUnit(self.stage), UsdGeom.GetStageUpAxis(self.stage) == "Z"
         if metres != 1.0 or z_up:
             units = Node("stage units and axis", scale=(metres, metres, metres),
                          rotation=(-math.sqrt(0.5), 0.0, 0.0, math.sqrt(0.5)) if z_up else (0.0, 0.0, 0.0, 1.0))
             for root in roots:
-                holder.remove(root)
                 units.add(root)
             roots = [units]
-        for root in roots:
-            if root.parent is holder:
-                holder.remove(root)
         self._skins()
         scene = Scene(roots, name=name)
         scene.animations = [a for a in self.animations if a.channels]
@@ -167,11 +165,13 @@ class _Reader:
             self._content(current, node)
             self.node_at[str(current.GetPath())] = node
             holder.add(node)
-            children = [c for c in current.GetFilteredChildren(self.Usd.TraverseInstanceProxies())]
-            for child in children:
-                if self._held(child) and self._shown(child):
+            placed = []
+            for child in current.GetFilteredChildren(self.Usd.TraverseInstanceProxies()):
+                if not self._held(child):
+                    placed.append(child)
+                elif self._shown(child):
                     self._content(child, node)
-            stack.extend((child, node) for child in reversed(children) if not self._held(child))
+            stack.extend((child, node) for child in reversed(placed))
 
     def _shading(self, prim) -> bool:
         """Whether ``prim`` describes rather than places: a material, a shader, a scope of materials, a
@@ -224,7 +224,9 @@ class _Reader:
                              where=f"{self.where} {prim.GetPath()}") from None
 
     # -- meshes ---------------------------------------------------------------------------------
-    def _mesh(self, prim) -> Mesh:
+    def _mesh(self, prim) -> tuple[Mesh, np.ndarray]:
+        """The mesh prim as a one-primitive mesh, and each of its vertices' point (vertices are split
+        per face corner where primvars vary per corner)."""
         UsdGeom = self.UsdGeom
         mesh = UsdGeom.Mesh(prim)
         at = f"{self.where} {prim.GetPath()}"

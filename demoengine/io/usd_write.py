@@ -162,7 +162,7 @@ class _Writer:
         params = {p.name: material.params.get(p.name, p.default) for p in surface.params}
         color_name = "base_color" if material.surface == "pbr" else surface.base_color
         color = params.get(color_name, (0.8, 0.8, 0.8)) if color_name else (0.8, 0.8, 0.8)
-        color = tuple(float(c) for c in np.broadcast_to(np.asarray(color, np.float64), (len(color),)))
+        color = tuple(float(c) for c in color)
         shader.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).Set(self.Gf.Vec3f(*color[:3]))
         if material.surface == "pbr":
             shader.CreateInput("opacity", Sdf.ValueTypeNames.Float).Set(float(color[3]) if len(color) > 3 else 1.0)
