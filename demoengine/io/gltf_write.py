@@ -15,9 +15,9 @@ import numpy as np
 from ..errors import ConfigError, OutputError
 from ..output import atomic_path
 from ..params import json_value
-from ..scene import (MODES, Animation, Camera, Channel, Light, Material, Mesh, Node, Primitive, Scene, ShadowSettings,
+from ..scene import (MODES, Animation, Camera, Light, Material, Mesh, Node, Primitive, Scene, ShadowSettings,
                      TextureRef)
-from ..scene.timeline import Stage, at_path
+from ..scene.timeline import Stage
 from ..surfaces import PBR, find_surface
 from .accessors import BufferWriter
 from .extensions import target_pointer, warn
@@ -426,7 +426,7 @@ class _Writer:
             if track.path.startswith("view/"):
                 on_view.append(track)
                 continue
-            channel = at_path(track.path, lambda: Channel(track.sampler, *stage.resolve(track.path)))
+            channel = stage.channel(track)
             if self._channel_target(channel) is None:
                 raise ConfigError("glTF cannot name this property, so the timeline cannot be saved",
                                   where=f"timeline path {track.path!r}")

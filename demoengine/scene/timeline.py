@@ -77,17 +77,16 @@ class Timeline:
         """Resolve every path against ``scene`` (objects by name) and ``view`` (its fields and post
         passes); ConfigError names the first path that cannot be bound, and why."""
         stage = Stage(scene, view)
-        channels = [at_path(track.path, lambda: Channel(track.sampler, *stage.resolve(track.path)))
-                    for track in self.tracks]
+        channels = [stage.channel(track) for track in self.tracks]
         by_path: dict[str, list[Event]] = {}
         for event in sorted(self.events, key=lambda e: e.time):
             by_path.setdefault(event.path, []).append(event)
         return BoundTimeline(Animation(channels, name=self.name),
-                             [at_path(path, lambda: stage.bind_events(path, events))
+                             [_at_path(path, lambda: stage.bind_events(path, events))
                               for path, events in by_path.items()])
 
 
-def at_path(path: str, bind):
+def _at_path(path: str, bind):
     """``bind()``, its refusal said of the timeline path (the binding below names only its own part)."""
     try:
         return bind()
@@ -114,6 +113,10 @@ class Stage:
             for primitive in node.mesh.primitives if node.mesh is not None else ():
                 if primitive.material is not None:
                     self._add("materials", primitive.material)
+
+    def channel(self, track: Track) -> Channel:
+        """``track`` bound: a channel on what its path names (a refusal said of the whole path)."""
+        return _at_path(track.path, lambda: Channel(track.sampler, *self.resolve(track.path)))
 
     def named_objects(self, collection: str) -> dict[str, list]:
         """The collection's objects by name (a name held by more than one cannot be used by a path)."""
