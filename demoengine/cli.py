@@ -99,27 +99,8 @@ def demo_options(pairs: list[str] | None) -> dict[str, str]:
 
 def _render_image(renderer, scene_name: str, size: tuple[int, int], time: float, msaa: int,
                   demo_settings: dict | None = None, **file_options):
-    from .demos import get_demo
-    from .demos.saved import SavedDemo, is_saved_demo
-    from .demos.scene_file import SceneFileDemo
-    from .io import read_asset
-    options = {**FILE_OPTIONS, **file_options}
-    asset = None if scene_name in DEMOS else read_asset(scene_name)
-    if asset is None or is_saved_demo(asset):
-        given = [name for name, value in options.items() if value is not None]
-        if given:
-            raise ConfigError(f"--{given[0]} is for scene files; the {scene_name} demo sets its own")
-        if asset is not None and demo_settings:
-            raise ConfigError("--option is for built-in demos; a saved demo is as it was saved", where=scene_name)
-        demo = get_demo(scene_name, renderer.device, demo_settings) if asset is None else \
-            SavedDemo(renderer.device, asset, scene_name)
-        try:
-            return demo.render(renderer, time, size, msaa=msaa)
-        finally:
-            demo.release()
-    if demo_settings:
-        raise ConfigError("--option is for demos; a scene file has none", where=scene_name)
-    demo = SceneFileDemo(asset, scene_name, **options)
+    from .demos import open_demo
+    demo = open_demo(scene_name, renderer.device, demo_settings, looks=file_options)
     try:
         return demo.render(renderer, time, size, msaa=msaa)
     finally:

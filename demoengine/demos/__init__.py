@@ -31,19 +31,26 @@ def get_demo(name: str, device, options: dict | None = None) -> Demo:
     return demo(device, **checked)
 
 
-def open_demo(source: str, device, options: dict | None = None, *, data: bytes | None = None) -> Demo:
+def open_demo(source: str, device, options: dict | None = None, *, data: bytes | None = None,
+              looks: dict | None = None) -> Demo:
     """A built-in demo by name (with its ``options``), or a scene file by path (or its ``data``, the
     file's bytes, where the path is not at hand: a render farm's worker): a saved demo plays as it
-    was saved, any other file as ``render FILE`` shows it (its animation, its camera)."""
-    if source in DEMOS:
-        return get_demo(source, device, options)
+    was saved, any other file as ``render FILE`` shows it (its animation, its camera, and ``looks``:
+    SceneFileDemo's animation, camera, background, exposure and environment)."""
+    looks = {name: value for name, value in (looks or {}).items() if value is not None}
     from ..io import read_asset
     from .saved import SavedDemo, is_saved_demo
     from .scene_file import SceneFileDemo
+    asset = None if source in DEMOS else read_asset(data if data is not None else source)
+    saved = asset is not None and is_saved_demo(asset)
+    if looks and (asset is None or saved):
+        raise ConfigError(f"--{next(iter(looks))} is for scene files; the {source} demo sets its own")
+    if asset is None:
+        return get_demo(source, device, options)
     if options:
-        raise ConfigError("options are for built-in demos; a scene file is as it was saved", where=source)
-    asset = read_asset(data if data is not None else source)
-    return SavedDemo(device, asset, source) if is_saved_demo(asset) else SceneFileDemo(asset, source)
+        raise ConfigError("--option is for built-in demos; " + ("a saved demo is as it was saved" if saved else
+                                                                "a scene file has none"), where=source)
+    return SavedDemo(device, asset, source) if saved else SceneFileDemo(asset, source, **looks)
 
 
 __all__ = ["DEMOS", "CheckDemo", "DawnDemo", "Demo", "OgreDemo", "TimeMachineDemo", "ToysDemo", "get_demo", "open_demo"]
