@@ -39,6 +39,16 @@ def test_linear_rotation_is_slerp():
     np.testing.assert_allclose(np.abs(s2.evaluate(0.5, rotation=True)), np.abs(q * 0 + s.evaluate(0.5, rotation=True)))
 
 
+def test_continuous_quaternions_keep_each_key_on_the_side_of_the_last():
+    from demoengine.geometry.transforms import continuous_quaternions
+    half = math.sqrt(0.5)
+    keys = np.array([[0, 0, 0, 1], [0, 0, -half, -half], [0, 0, -1, 0], [0, 0, 0.6, 0.8]], float)
+    kept = continuous_quaternions(keys)
+    np.testing.assert_allclose(kept, [[0, 0, 0, 1], [0, 0, half, half], [0, 0, 1, 0], [0, 0, 0.6, 0.8]])
+    assert np.all(np.sum(kept[1:] * kept[:-1], axis=1) >= 0)
+    np.testing.assert_array_equal(keys[1], [0, 0, -half, -half])  # the input is left as it was
+
+
 def test_cubic_spline_follows_the_hermite_form():
     # keys at t = 0 and 2; per key (in-tangent, value, out-tangent)
     outputs = [[9.0], [1.0], [0.5], [-3.0], [4.0], [7.0]]

@@ -206,6 +206,16 @@ def slerp(a: np.ndarray, b: np.ndarray, t) -> np.ndarray:
     return q / np.linalg.norm(q, axis=-1, keepdims=True)
 
 
+def continuous_quaternions(rotations) -> np.ndarray:
+    """Unit quaternions (K, 4) with each one's sign chosen nearest the one before (q and -q are one
+    rotation), so that interpolating between neighbours goes the short way."""
+    keys = np.array(rotations, dtype=np.float64)
+    for k in range(1, len(keys)):
+        if np.dot(keys[k], keys[k - 1]) < 0:
+            keys[k] = -keys[k]
+    return keys
+
+
 def compose_trs(translation: np.ndarray, rotation: np.ndarray, scale: np.ndarray) -> np.ndarray:
     """Local matrices T * R * S (glTF's order) for batches: translations (N, 3),
     quaternions (N, 4), scales (N, 3) give (N, 4, 4) float64."""

@@ -38,16 +38,18 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import AssetError
-from ..geometry.transforms import decompose
+from ..errors import AssetError, ConfigError
+from ..geometry.transforms import continuous_quaternions, decompose
 from ..scene import (Animation, AnimationSampler, Camera, Channel, Light, Material, Mesh, Node, Primitive, Scene, Skin,
                      SubdivisionSurface, Texture, TextureRef)
 from ..scene.subdivision import fan_triangles
 from .asset import Asset
 from .extensions import AssetWarning
 from .options import LoadOptions
+from .usd_time import ANIMATION_NAME, CAMERA_ATTRIBUTES, PARAMETER_PREFIX, PREVIEW_INPUTS, TRS
 
 USD_FORMATS = (".usd", ".usda", ".usdc", ".usdz")
+
 #: USD's interpolateBoundary rules and the core's boundary modes.
 BOUNDARY_RULES = {"edgeOnly": "edge_only", "edgeAndCorner": "edge_and_corner", "none": "edge_only"}
 #: Joints a vertex is skinned to at most (the renderer's 8); a point of more keeps its strongest.
@@ -118,7 +120,7 @@ class _Reader:
         self.charged = 0
         self.node_at: dict[str, Node] = {}  # prim path -> the node made for it
         self.meshes: list = []  # (mesh prim, node, primitive, each primitive vertex's point)
-        self.animations: list = []
+        self.animation = Animation([], name=str(stage.GetRootLayer().customLayerData.get(ANIMATION_NAME, "")))
 
     def scene(self) -> Scene:
         """The stage as a scene: a default prim that is a plain Xform (as usd_write writes one) is the
@@ -128,7 +130,7 @@ class _Reader:
         name = self.source.stem
         tops = list(self.stage.GetPseudoRoot().GetFilteredChildren(self.Usd.TraverseInstanceProxies()))
         default = self.stage.GetDefaultPrim()
-        if len(tops) == 1 and default and tops[0] == default and default.GetTypeName() == "Xform" and \
+        if len(tops) == 1 and default and tops[0] == default and default.GetTypeName() in ("Xform", "SkelRoot") and \
                 np.allclose(np.array(UsdGeom.Xformable(default).GetLocalTransformation()), np.eye(4)):
             name, tops = default.GetName(), list(default.GetFilteredChildren(self.Usd.TraverseInstanceProxies()))
         holder = Node("scene")
@@ -146,7 +148,9 @@ class _Reader:
             roots = [units]
         self._skins()
         scene = Scene(roots, name=name)
-        scene.animations = [a for a in self.animations if a.channels]
+        if self.animation.channels:
+            self.animation.name = self.animation.name or name
+            scene.animations = [self.animation]
         return scene
 
     def _subtree(self, prim, parent: Node) -> None:
@@ -158,10 +162,9 @@ class _Reader:
             current, holder = stack.pop()
             if not self._shown(current) or self._shading(current):
                 continue
-            node = Node(current.GetName())
+            node = Node(current.GetDisplayName() or current.GetName())
             if current.IsA(self.UsdGeom.Xformable):
-                local = self.UsdGeom.Xformable(current).GetLocalTransformation()
-                node.matrix = np.array(local, dtype=np.float64).T  # USD's rows are our columns
+                self._transform(current, node)
             self._content(current, node)
             self.node_at[str(current.GetPath())] = node
             holder.add(node)
@@ -173,13 +176,37 @@ class _Reader:
                     self._content(child, node)
             stack.extend((child, node) for child in reversed(placed))
 
+    def _transform(self, prim, node: Node) -> None:
+        """The prim's local transform on ``node``; where it has time samples, its translation, rotation and
+        scale sampled at each of them as channels (between samples USD interpolates each op, slerping an
+        orient, so these equal it where the ops are translate, orient and scale)."""
+        xformable = self.UsdGeom.Xformable(prim)
+        local = np.array(xformable.GetLocalTransformation(), np.float64).T  # USD's rows are our columns
+        times = xformable.GetTimeSamples()
+        if not times:
+            node.matrix = local
+            return
+        poses = [decompose(np.array(xformable.GetLocalTransformation(t), np.float64).T) for t in times]
+        unset = any(op.GetAttr().Get() is None for op in xformable.GetOrderedXformOps())
+        node.translation, node.rotation, node.scale = poses[0] if unset else decompose(local)
+        seconds = self._seconds(times)
+        for part, path in enumerate(TRS):
+            values = np.array([pose[part] for pose in poses])
+            if part == 1:
+                values = continuous_quaternions(values)
+            if len(times) > 1 and np.ptp(values, axis=0).max() > 0:
+                self.animation.channels.append(Channel(AnimationSampler(seconds, values, "LINEAR"), node, path))
+
     def _shading(self, prim) -> bool:
         """Whether ``prim`` describes rather than places: a material, a shader, a scope of materials, a
-        skeleton's animation or a blend shape (read where what they belong to is)."""
+        skeleton's animation, a blend shape, or a skeleton of no joints that drives blend shapes (read
+        where what they belong to is)."""
         from pxr import UsdSkel
         UsdShade = self.UsdShade
         if prim.IsA(UsdShade.Material) or prim.IsA(UsdShade.Shader) or prim.IsA(UsdSkel.Animation) or \
                 prim.IsA(UsdSkel.BlendShape):
+            return True
+        if prim.IsA(UsdSkel.Skeleton) and not UsdSkel.Skeleton(prim).GetJointsAttr().Get():
             return True
         children = list(prim.GetChildren())
         return prim.GetTypeName() == "Scope" and bool(children) and all(c.IsA(UsdShade.Material) for c in children)
@@ -191,14 +218,17 @@ class _Reader:
 
     def _held(self, prim) -> bool:
         """Whether ``prim`` is content its parent node holds: a mesh, camera or light under a plain Xform,
-        without a transform of its own or children (as usd_write writes a node's content)."""
+        without a transform of its own or children but blend shapes (as usd_write writes a node's content)."""
+        from pxr import UsdSkel
         UsdGeom, UsdLux = self.UsdGeom, self.UsdLux
         kind = prim.IsA(UsdGeom.Mesh) or prim.IsA(UsdGeom.Camera) or prim.HasAPI(UsdLux.LightAPI)
-        if not kind or list(prim.GetChildren()) or prim.GetParent().GetTypeName() != "Xform":
+        if not kind or any(not c.IsA(UsdSkel.BlendShape) for c in prim.GetChildren()) or \
+                prim.GetParent().GetTypeName() != "Xform":
             return False
-        local = np.array(UsdGeom.Xformable(prim).GetLocalTransformation(), np.float64) \
-            if prim.IsA(UsdGeom.Xformable) else np.eye(4)
-        return bool(np.allclose(local, np.eye(4)))
+        if not prim.IsA(UsdGeom.Xformable):
+            return True
+        xformable = UsdGeom.Xformable(prim)
+        return not xformable.GetTimeSamples() and bool(np.allclose(xformable.GetLocalTransformation(), np.eye(4)))
 
     def _content(self, prim, node: Node) -> None:
         """What ``prim`` draws or lights, put on ``node`` (a mesh's primitives added to the node's mesh)."""
@@ -406,9 +436,10 @@ class _Reader:
         for root in roots:
             cache.Populate(UsdSkel.Root(root), self.Usd.PrimDefaultPredicate)
         skeletons: dict[str, tuple] = {}
+        weighted: list[Node] = []  # nodes whose weights are read (a node's primitives share them)
         for prim, node, primitive, points_of in self.meshes:
             query = cache.GetSkinningQuery(prim)
-            if not query:
+            if not query or not (query.HasJointInfluences() or query.HasBlendShapes()):
                 continue
             skeleton = UsdSkel.BindingAPI(prim).GetInheritedSkeleton()
             at = f"{self.where} {prim.GetPath()}"
@@ -418,9 +449,10 @@ class _Reader:
             key = str(skeleton.GetPath())
             if key not in skeletons:
                 skeletons[key] = self._skeleton(skeleton, cache.GetSkelQuery(skeleton))
-            joints, order, binds, animation = skeletons[key]
-            if primitive.targets and animation is not None:
-                self._blend_weights(cache.GetSkelQuery(skeleton).GetAnimQuery(), node, animation)
+            joints, order, binds, source = skeletons[key]
+            if primitive.targets and source and node not in weighted:
+                weighted.append(node)
+                self._blend_weights(source, node)
             if not query.HasJointInfluences():
                 continue
             count = len(self.UsdGeom.Mesh(prim).GetPointsAttr().Get() or [])
@@ -449,9 +481,10 @@ class _Reader:
             node.skin = Skin(joints, np.linalg.inv(binds) @ geometry, skeleton=joints[0] if joints else None,
                              name=skeleton.GetPrim().GetName())
 
-    def _skeleton(self, skeleton, query) -> tuple[list, list, np.ndarray]:
-        """A skeleton's joints as nodes under its own (at their rest transforms), its joint order and its
-        bind transforms (J, 4, 4), and its animation (time samples at the stage's time codes per second)."""
+    def _skeleton(self, skeleton, query) -> tuple[list, list, np.ndarray, object]:
+        """A skeleton's joints as nodes under its own (at their rest transforms, named by its jointNames),
+        its joint order, its bind transforms (J, 4, 4) and its animation's query (its joint motion read
+        into the scene's animation)."""
         holder = self.node_at.get(str(skeleton.GetPath()))
         order = [str(j) for j in query.GetJointOrder()]
         parents = list(query.GetTopology().GetParentIndices())
@@ -464,45 +497,62 @@ class _Reader:
             local = [np.array(m, np.float64).T for m in rest]
         else:  # from the bind pose: a joint's bind transform relative to its parent's
             local = [binds[j] if p < 0 else np.linalg.inv(binds[p]) @ binds[j] for j, p in enumerate(parents)]
+        names = [str(n) for n in (skeleton.GetJointNamesAttr().Get() or [])]
+        if len(names) != len(order):  # no jointNames (or not one a joint): the joint paths' last elements
+            names = [path.rsplit("/", 1)[-1] for path in order]
         joints = []
-        for j, (name, parent) in enumerate(zip(order, parents)):
+        for j, (name, parent) in enumerate(zip(names, parents)):
             translation, rotation, scale = decompose(local[j])
-            joint = Node(name.rsplit("/", 1)[-1], translation=translation, rotation=rotation, scale=scale)
+            joint = Node(name, translation=translation, rotation=rotation, scale=scale)
             parent_node = joints[parent] if parent >= 0 else holder
             if parent_node is not None:
                 parent_node.add(joint)
             joints.append(joint)
         source = query.GetAnimQuery()
-        animation = None
         if source:
-            animation = Animation([], name=source.GetPrim().GetName())
-            self.animations.append(animation)
-            times = list(source.GetJointTransformTimeSamples())
-            poses = [[decompose(np.array(m, np.float64).T) for m in query.ComputeJointLocalTransforms(t)]
-                     for t in times]
-            for j, joint in enumerate(joints if times else []):
-                for part, path in enumerate(("translation", "rotation", "scale")):
-                    values = np.array([pose[j][part] for pose in poses])
-                    animation.channels.append(Channel(AnimationSampler(self._seconds(times), values, "LINEAR"),
-                                                      joint, path))
-        return joints, order, binds, animation
+            self.animation.name = self.animation.name or source.GetPrim().GetName()
+            self._joint_motion(source, order, joints)
+        return joints, order, binds, source
+
+    def _joint_motion(self, source, order: list, joints: list) -> None:
+        """The skeleton animation's joint translations, rotations and scales (as authored, at each of its
+        time samples) as channels on the joints it animates."""
+        times = list(source.GetJointTransformTimeSamples())
+        if not times:
+            return
+        lookup = {path: k for k, path in enumerate(order)}
+        animated = [lookup.get(str(j)) for j in source.GetJointOrder()]
+        samples = [source.ComputeJointLocalTransformComponents(t) for t in times]
+        seconds = self._seconds(times)
+        for part, path in enumerate(TRS):
+            values = np.array([np.array(sample[part], np.float64) for sample in samples])  # (times, joints, width)
+            for column, j in enumerate(animated):
+                if j is None:
+                    continue
+                keys = continuous_quaternions(values[:, column]) if part == 1 else values[:, column]
+                self.animation.channels.append(Channel(AnimationSampler(seconds, keys, "LINEAR"), joints[j], path))
 
     def _seconds(self, times) -> np.ndarray:
         """Time codes as seconds (at the stage's time codes per second, from its start time code)."""
         return (np.array(times, np.float64) - self.stage.GetStartTimeCode()) / self.stage.GetTimeCodesPerSecond()
 
-    def _blend_weights(self, source, node: Node, animation: Animation) -> None:
-        """The skeleton animation's blend shape weights for the node's mesh (by name) as a weights channel."""
+    def _blend_weights(self, source, node: Node) -> None:
+        """The skeleton animation's blend shape weights for the node's mesh (by name): a weights channel
+        where they have time samples, else the mesh's weights."""
         order = [str(n) for n in source.GetBlendShapeOrder()]
-        times = list(source.GetBlendShapeWeightTimeSamples())
-        if not order or not times:
+        if not order:
             return
         names = node.mesh.target_names
-        values = np.zeros((len(times), len(names)))
-        for k, t in enumerate(times):
+        times = list(source.GetBlendShapeWeightTimeSamples())
+        values = np.zeros((max(len(times), 1), len(names)))
+        for k, t in enumerate(times or [self.Usd.TimeCode.Default()]):
             weights = dict(zip(order, source.ComputeBlendShapeWeights(t)))
             values[k] = [weights.get(name, 0.0) for name in names]
-        animation.channels.append(Channel(AnimationSampler(self._seconds(times), values, "LINEAR"), node, "weights"))
+        if times:
+            self.animation.channels.append(Channel(AnimationSampler(self._seconds(times), values, "LINEAR"), node,
+                                                   "weights"))
+        else:
+            node.mesh.weights = values[0].astype(np.float32)
 
     # -- materials, cameras, lights -------------------------------------------------------------
     def _material(self, prim) -> Material | None:
@@ -541,13 +591,22 @@ class _Reader:
             emissive = value("emissiveColor", (0.0, 0.0, 0.0))
             if not isinstance(emissive, UsdShade.ConnectionSourceInfo):
                 params["emissive"] = tuple(float(c) for c in emissive)
-        extra = {a.GetName().removeprefix("demoengine:"): a.Get() for a in bound.GetPrim().GetAttributes()
-                 if a.GetName().startswith("demoengine:")}
-        surface = str(extra.pop("surface", "pbr"))
+        extra = {a.GetName().removeprefix(PARAMETER_PREFIX): a for a in bound.GetPrim().GetAttributes()
+                 if a.GetName().startswith(PARAMETER_PREFIX)}
+        surface = str(extra.pop("surface").Get()) if "surface" in extra else "pbr"
         if surface != "pbr":
-            params = {name: _plain(v) for name, v in extra.items()}
+            params = {name: _plain(a.Get()) for name, a in extra.items()}
         material = Material(surface, params, textures, name=bound.GetPrim().GetName())
         self.materials[key] = material
+        if surface != "pbr":
+            for name, attribute in extra.items():
+                self._samples(attribute, material, f"params/{name}")
+        elif shader and shader.GetIdAttr().Get() == "UsdPreviewSurface":
+            opacity = shader.GetPrim().GetAttribute("inputs:opacity")
+            for path, (name, _) in PREVIEW_INPUTS.items():
+                with_alpha = (lambda v, t: (*v, float(opacity.Get(t)) if opacity.Get(t) is not None else 1.0)) \
+                    if path == "params/base_color" else None
+                self._samples(shader.GetPrim().GetAttribute(name), material, path, timed=with_alpha)
         return material
 
     def _texture(self, shader_prim) -> Texture | None:
@@ -593,13 +652,25 @@ class _Reader:
             lens.f_number = camera.fStop
         if camera.focusDistance > 0:
             lens.focus_distance = camera.focusDistance * metres
+        for path, (name, factor) in CAMERA_ATTRIBUTES.items():
+            scale = metres / factor if path != "f_number" else 1.0 / factor  # lengths in scene units
+            self._samples(prim.GetAttribute(name), lens, path, lambda v, scale=scale: v * scale)
         return lens
 
     def _light(self, prim) -> Light:
         UsdLux = self.UsdLux
         api = UsdLux.LightAPI(prim)
-        intensity = float(api.GetIntensityAttr().Get()) * 2.0 ** float(api.GetExposureAttr().Get())
+        exposure = 2.0 ** float(api.GetExposureAttr().Get())
+        intensity = float(api.GetIntensityAttr().Get()) * exposure
         color = tuple(float(c) for c in api.GetColorAttr().Get())
+        light = self._punctual(prim, color, intensity)
+        self._samples(api.GetIntensityAttr(), light, "intensity", lambda v: v * exposure)
+        self._samples(api.GetColorAttr(), light, "color")
+        return light
+
+    def _punctual(self, prim, color, intensity: float) -> Light:
+        """A distant light as directional, a sphere light as a point or (with a cone) a spot light."""
+        UsdLux = self.UsdLux
         if prim.IsA(UsdLux.DistantLight):
             return Light("directional", color=color, intensity=intensity, name=prim.GetName())
         if prim.HasAPI(UsdLux.ShapingAPI):  # a cone: a spot light, its softness the share of the cone that fades
@@ -612,6 +683,25 @@ class _Reader:
         return Light("point", color=color, intensity=intensity, name=prim.GetName())
 
     # -- bookkeeping ----------------------------------------------------------------------------
+    def _samples(self, attribute, target, path: str, convert=None, *, timed=None) -> None:
+        """A channel on ``target``'s ``path`` from ``attribute``'s time samples, if it has two or more (each
+        value through ``convert``, or ``timed`` given the value and its time code)."""
+        times = attribute.GetTimeSamples() if attribute else []
+        if len(times) < 2:
+            return
+        values = []
+        for t in times:
+            value = attribute.Get(t)
+            value = timed(value, t) if timed is not None else convert(value) if convert is not None else value
+            values.append(np.atleast_1d(np.asarray(value, np.float64)))
+        try:
+            self.animation.channels.append(Channel(AnimationSampler(self._seconds(times), values, "LINEAR"),
+                                                   target, path))
+        except ConfigError as exc:
+            raise AssetError(f"its time samples cannot drive {path}: {exc.what}",
+                             where=f"{self.where} {attribute.GetPath()}", hint=exc.hint) from None
+
+
     def _charge(self, size: int, at: str) -> None:
         self.charged += int(size)
         if self.charged > self.options.max_bytes:

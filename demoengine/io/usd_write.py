@@ -17,21 +17,27 @@ import math
 import os
 import re
 import tempfile
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import AssetError, OutputError
+from ..geometry.transforms import continuous_quaternions
 from ..output import check_destination, write_image
 from ..scene import Scene
 from ..surfaces import get_surface
 from .asset import Asset
+from .extensions import AssetWarning
 from .usd_read import USD_FORMATS, pxr
+from .usd_skeleton import SkelWriter, plan_skeletons, usd_matrix, warn_attached, world64
+from .usd_time import (ANIMATION_NAME, CAMERA_ATTRIBUTES, LIGHT_ATTRIBUTES, PARAMETER_PREFIX, PREVIEW_INPUTS,
+                       TIME_CODES_PER_SECOND, TRS, Motion, own_trs, sample_times)
 
 
 def write_usd(content: Scene | Asset, path: str | Path) -> Path:
     """Write a scene (an asset's default scene) as .usda, .usdc, .usd or .usdz at ``path``."""
-    Gf, Sdf, Usd, UsdGeom, UsdLux, UsdShade = pxr()
+    Gf, Sdf, Usd, UsdGeom, UsdLux, UsdShade = modules = pxr()
     destination = Path(path)
     suffix = destination.suffix.lower()
     if suffix not in USD_FORMATS:
@@ -42,13 +48,29 @@ def write_usd(content: Scene | Asset, path: str | Path) -> Path:
     stage = Usd.Stage.CreateInMemory()
     UsdGeom.SetStageMetersPerUnit(stage, 1.0)
     UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    animation = _chosen_animation(scene, str(destination))
+    motion = Motion(animation)
+    plans = plan_skeletons(scene, _identifier)
+    warn_attached(scene, plans, str(destination))
     with tempfile.TemporaryDirectory(dir=folder, prefix=f".{destination.name}.") as scratch:
         # Textures go beside the file, or into the package: where the layer's relative paths lead.
-        writer = _Writer(stage, Path(scratch) if suffix == ".usdz" else folder, destination.stem)
-        root = UsdGeom.Xform.Define(stage, "/" + _identifier(scene.name or destination.stem)).GetPrim()
+        writer = _Writer(stage, modules, Path(scratch) if suffix == ".usdz" else folder, destination.stem, motion,
+                         plans)
+        skinned = plans or any(n.mesh is not None and any(p.targets for p in n.mesh.primitives)
+                               for n in scene.traverse())
+        root_path = "/" + _identifier(scene.name or destination.stem)
+        root = (_skel_root(stage, root_path) if skinned else UsdGeom.Xform.Define(stage, root_path)).GetPrim()
         stage.SetDefaultPrim(root)
-        for node in scene.roots:
-            writer.node(node, root.GetPath())
+        writer.write(scene, root.GetPath(), animation.name if animation is not None else "animation")
+        if animation is not None:
+            stage.SetTimeCodesPerSecond(TIME_CODES_PER_SECOND)
+            stage.SetStartTimeCode(0.0)
+            stage.SetEndTimeCode(animation.duration * TIME_CODES_PER_SECOND)
+            stage.GetRootLayer().customLayerData = {ANIMATION_NAME: animation.name}
+        for channel in motion.unwritten():
+            warnings.warn(AssetWarning(f"{destination}: animation {animation.name!r} drives {channel.path!r} of "
+                                       f"{type(channel.target).__name__} {getattr(channel.target, 'name', '')!r}, "
+                                       "which has no USD attribute here; that channel is left out"), stacklevel=2)
         written = Path(scratch) / ("scene.usdc" if suffix == ".usdz" else f"scene{suffix}")
         if not stage.GetRootLayer().Export(str(written)):
             raise OutputError("USD could not write the stage", where=str(destination))
@@ -62,6 +84,24 @@ def write_usd(content: Scene | Asset, path: str | Path) -> Path:
     return destination
 
 
+def _skel_root(stage, path: str):
+    """A SkelRoot at ``path``: skinned meshes and blend shapes are deformed only below one."""
+    from pxr import UsdSkel
+    return UsdSkel.Root.Define(stage, path)
+
+
+def _chosen_animation(scene: Scene, where: str):
+    """The scene's first animation (a USD stage has one timeline), saying what else is left out."""
+    if len(scene.animations) > 1:
+        warnings.warn(AssetWarning(f"{where}: a USD stage plays one animation; {scene.animations[0].name!r} is "
+                                   "written and " + ", ".join(repr(a.name) for a in scene.animations[1:]) +
+                                   " left out"), stacklevel=3)
+    if scene.timeline is not None:
+        warnings.warn(AssetWarning(f"{where}: the scene's timeline is not written to USD (save it as .glb, "
+                                   "which keeps it)"), stacklevel=3)
+    return scene.animations[0] if scene.animations else None
+
+
 def _identifier(name: str) -> str:
     """A name as a USD prim name: letters, digits and underscores, not starting with a digit."""
     clean = re.sub(r"[^A-Za-z0-9_]", "_", name) or "node"
@@ -69,11 +109,30 @@ def _identifier(name: str) -> str:
 
 
 class _Writer:
-    def __init__(self, stage, texture_root: Path, stem: str):
-        self.Gf, self.Sdf, self.Usd, self.UsdGeom, self.UsdLux, self.UsdShade = pxr()
-        self.stage, self.texture_root, self.stem = stage, texture_root, stem
+    def __init__(self, stage, modules, texture_root: Path, stem: str, motion: Motion, plans: list):
+        self.Gf, self.Sdf, self.Usd, self.UsdGeom, self.UsdLux, self.UsdShade = modules
+        self.stage, self.texture_root, self.stem, self.motion = stage, texture_root, stem, motion
         self.materials: dict[int, object] = {}
         self.images: dict[int, str] = {}
+        self.plans = plans
+        self.skel = SkelWriter(stage, modules, motion, _identifier)
+        self.plan_of_joint = {id(j): plan for plan in plans for j in plan.joints}
+        self.plan_of_skin = {id(skin): plan for plan in plans for skin in plan.skins}
+        self.beside: dict[int, tuple] = {}  # id(plan) -> (the prim what hangs under its joints goes under, its world)
+        self.bindings: list[tuple] = []  # (mesh prim, node, primitive, its node's prim path), bound at the end
+
+    def write(self, scene: Scene, root, animation_name: str) -> None:
+        """Every node under ``root``, then the skeletons' bindings and animations."""
+        for plan in self.plans:
+            if plan.holder is None:  # its root joints are the scene's roots
+                self.skel.skeleton(plan, self._child_path(root, plan.name))
+                self.beside[id(plan)] = (root, np.eye(4))
+        for node in scene.roots:
+            self.node(node, root)
+        for mesh_prim, node, primitive, parent in self.bindings:
+            plan = self.plan_of_skin.get(id(node.skin)) if node.skin is not None else None
+            self.skel.bind(mesh_prim, node, primitive, plan, parent)
+        self.skel.animations(self.plans, animation_name)
 
     def _child_path(self, parent, name: str):
         """A path for a new child of ``parent`` named after ``name``, unique among its siblings."""
@@ -84,24 +143,88 @@ class _Writer:
         return candidate
 
     def node(self, node, parent) -> None:
-        """``node`` and everything below it (without recursion)."""
-        stack = [(node, parent)]
+        """``node`` and everything below it (without recursion). A joint is no prim of its own (it is in
+        its skeleton); a node that holds only a skeleton's root joints is the Skeleton prim."""
+        stack = [(node, parent, None)]  # (node, parent prim path, the local matrix written instead of its own)
         while stack:
-            current, holder = stack.pop()
+            current, holder, placed = stack.pop()
+            plan = self.plan_of_joint.get(id(current))
+            if plan is not None:
+                stack.extend(reversed(self._under_joint(current, plan)))
+                continue
             path = self._child_path(holder, current.name or "node")
+            skeletons = [p for p in self.plans if p.holder is current]
+            whole = next((p for p in skeletons if p.holds_only_joints()), None)
+            if whole is not None:
+                self.skel.skeleton(whole, path)
+                prim = self.UsdGeom.Xformable(self.stage.GetPrimAtPath(path))
+            else:
+                prim = self.UsdGeom.Xform.Define(self.stage, path)
+            if current.name and _identifier(current.name) != current.name:
+                prim.GetPrim().SetDisplayName(current.name)
+            self._transform(prim, current, placed)
+            self._content(current, path)
+            for held in skeletons:
+                if held is not whole:
+                    self.skel.skeleton(held, self._child_path(path, held.name))
+                self.beside[id(held)] = (path, world64(current))
+            stack.extend((child, path, None) for child in reversed(current.children))
+
+    def _under_joint(self, joint, plan) -> list:
+        """What to write for a joint: its joints as joints, everything else beside the skeleton at its
+        place now (its own content on an Xform named after it)."""
+        beside, world = self.beside[id(plan)]
+        inverse = np.linalg.inv(world)
+        if joint.mesh is not None or joint.camera is not None or joint.light is not None:
+            path = self._child_path(beside, joint.name or "joint")
             xform = self.UsdGeom.Xform.Define(self.stage, path)
-            xform.AddTransformOp().Set(self.Gf.Matrix4d(np.asarray(current.local_matrix(), np.float64).T.tolist()))
-            if current.mesh is not None:
-                for k, primitive in enumerate(current.mesh.primitives):
-                    self.primitive(primitive, path, primitive.name or f"{current.name or 'mesh'}_{k}")
-            if current.camera is not None:
-                self.camera(current.camera, path)
-            if current.light is not None:
-                self.light(current.light, path)
-            stack.extend((child, path) for child in reversed(current.children))
+            xform.AddTransformOp().Set(usd_matrix(self.Gf, inverse @ world64(joint)))
+            self._content(joint, path)
+        return [(child, None, None) if id(child) in self.plan_of_joint else
+                (child, beside, inverse @ world64(child)) for child in joint.children]
+
+    def _transform(self, prim, node, placed) -> None:
+        """The node's local transform: one matrix, or, where the animation moves it, translate, orient and
+        scale ops with their time samples (USD interpolates each op; orient by slerp)."""
+        Gf, UsdGeom = self.Gf, self.UsdGeom
+        channels = {c.path: c for c in self.motion.transform_channels(node)} if placed is None else {}
+        if not channels:
+            prim.AddTransformOp().Set(usd_matrix(Gf, node.local_matrix() if placed is None else placed))
+            return
+        double = UsdGeom.XformOp.PrecisionDouble
+        ops = {"translation": prim.AddTranslateOp(double), "rotation": prim.AddOrientOp(double),
+               "scale": prim.AddScaleOp(double)}
+
+        def value(path, v):
+            return Gf.Quatd(float(v[3]), Gf.Vec3d(*(float(c) for c in v[:3]))) if path == "rotation" else \
+                Gf.Vec3d(*(float(c) for c in v))
+        for path, rest in zip(TRS, own_trs(node)):
+            ops[path].Set(value(path, rest))
+            channel = channels.get(path)
+            if channel is None:
+                continue
+            times = sample_times([channel.sampler])
+            values = np.array([channel.sampler.evaluate(t, rotation=path == "rotation") for t in times])
+            if path == "rotation":
+                values = continuous_quaternions(values)
+            for t, v in zip(times, values):
+                ops[path].Set(value(path, v), self.Usd.TimeCode(float(t) * TIME_CODES_PER_SECOND))
+
+    def _content(self, node, path) -> None:
+        """The node's meshes, camera and light, as prims under ``path``."""
+        if node.mesh is not None:
+            for k, primitive in enumerate(node.mesh.primitives):
+                mesh_prim = self.primitive(primitive, path, primitive.name or f"{node.name or 'mesh'}_{k}")
+                if node.skin is not None or primitive.targets:
+                    self.bindings.append((mesh_prim, node, primitive, path))
+        if node.camera is not None:
+            self.camera(node.camera, path)
+        if node.light is not None:
+            self.light(node.light, path)
 
     # -- meshes ---------------------------------------------------------------------------------
-    def primitive(self, primitive, parent, name: str) -> None:
+    def primitive(self, primitive, parent, name: str):
+        """A primitive as a Mesh prim under ``parent`` (the prim is returned for its skin and blend shapes)."""
         if primitive.mode != "triangles":
             raise AssetError(f"primitive {name!r} draws {primitive.mode}; USD meshes are faces",
                              hint="write triangles (points and lines have no Mesh equivalent here)")
@@ -144,6 +267,7 @@ class _Writer:
                               UsdGeom.Tokens.vertex).Set(color[:, :3].tolist())
         if primitive.material is not None:
             self.UsdShade.MaterialBindingAPI.Apply(mesh.GetPrim()).Bind(self.material(primitive.material))
+        return mesh.GetPrim()
 
     # -- materials ------------------------------------------------------------------------------
     def material(self, material):
@@ -173,11 +297,15 @@ class _Writer:
             base = material.textures.get("base_color_map")
             if base is not None:
                 self._texture(made, shader, base)
+            for path, (name, factor) in PREVIEW_INPUTS.items():
+                self._animate(material, path, shader.GetPrim().GetAttribute(name), factor)
+            self._animate(material, "params/base_color", shader.GetInput("opacity").GetAttr(), convert=lambda v: v[3:])
         else:  # the engine's own effect: a preview of its colour, and its parameters for a round trip
             prim = made.GetPrim()
-            prim.CreateAttribute("demoengine:surface", Sdf.ValueTypeNames.String).Set(material.surface)
+            prim.CreateAttribute(f"{PARAMETER_PREFIX}surface", Sdf.ValueTypeNames.String).Set(material.surface)
             for param in surface.params:
-                _custom(prim, f"demoengine:{param.name}", params[param.name], Sdf)
+                attribute = _custom(prim, f"{PARAMETER_PREFIX}{param.name}", params[param.name], Sdf)
+                self._animate(material, f"params/{param.name}", attribute)
         self.materials[id(material)] = made
         return made
 
@@ -206,6 +334,25 @@ class _Writer:
         shader.GetInput("diffuseColor").ConnectToSource(texture.ConnectableAPI(), "rgb")
 
     # -- cameras and lights ---------------------------------------------------------------------
+    def _animate(self, target, path: str, attribute, factor: float = 1.0, convert=None, dense=False) -> None:
+        """Time samples on ``attribute`` from the channel driving ``path`` on ``target``, if there is one
+        (its values times ``factor``, or through ``convert``; ``dense`` for a curved ``convert``)."""
+        channel = self.motion.channel(target, path)
+        if channel is None:
+            return
+        kind = attribute.GetTypeName()
+        vector = kind.type.pythonClass  # Gf.Vec3f for a colour; None for a float
+        for t in sample_times([channel.sampler], dense=dense):
+            value = channel.sampler.evaluate(t)
+            value = convert(value) if convert is not None else value * factor
+            if kind.isArray:
+                sample = [float(v) for v in value]
+            elif vector is not None:
+                sample = vector(*(float(v) for v in value[:vector.dimension]))
+            else:
+                sample = float(value[0])
+            attribute.Set(sample, self.Usd.TimeCode(float(t) * TIME_CODES_PER_SECOND))
+
     def camera(self, camera, parent) -> None:
         prim = self.UsdGeom.Camera.Define(self.stage, parent.AppendChild("camera"))
         prim.CreateClippingRangeAttr(self.Gf.Vec2f(float(camera.near), float(camera.far or 1e6)))
@@ -220,6 +367,10 @@ class _Writer:
         prim.CreateFocalLengthAttr(float(camera.focal_length) * 10.0)
         prim.CreateFStopAttr(float(camera.f_number))
         prim.CreateFocusDistanceAttr(float(camera.focus_distance))
+        for path, (name, factor) in CAMERA_ATTRIBUTES.items():
+            self._animate(camera, path, prim.GetPrim().GetAttribute(name), factor)
+        self._animate(camera, "fov_y", prim.GetFocalLengthAttr(),  # the field of view is the focal length's
+                      convert=lambda v: 10.0 * camera.sensor_height / (2.0 * np.tan(v / 2.0)), dense=True)
 
     def light(self, light, parent) -> None:
         UsdLux = self.UsdLux
@@ -235,17 +386,22 @@ class _Writer:
                 shaping.CreateShapingConeSoftnessAttr(float(softness))
         made.CreateIntensityAttr(float(light.intensity))
         made.CreateColorAttr(self.Gf.Vec3f(*(float(c) for c in light.color)))
+        for path, (name, factor) in LIGHT_ATTRIBUTES.items():
+            self._animate(light, path, made.GetPrim().GetAttribute(name), factor)
 
 
-def _custom(prim, name: str, value, Sdf) -> None:
-    """A declared parameter's value as a custom attribute of its type."""
+def _custom(prim, name: str, value, Sdf):
+    """A declared parameter's value as a custom attribute of its type (returned)."""
     if isinstance(value, bool):
-        prim.CreateAttribute(name, Sdf.ValueTypeNames.Bool).Set(value)
+        kind = Sdf.ValueTypeNames.Bool
     elif isinstance(value, int):
-        prim.CreateAttribute(name, Sdf.ValueTypeNames.Int).Set(value)
+        kind = Sdf.ValueTypeNames.Int
     elif isinstance(value, str):
-        prim.CreateAttribute(name, Sdf.ValueTypeNames.String).Set(value)
+        kind = Sdf.ValueTypeNames.String
     elif np.ndim(value) == 0:
-        prim.CreateAttribute(name, Sdf.ValueTypeNames.Double).Set(float(value))
+        kind, value = Sdf.ValueTypeNames.Double, float(value)
     else:
-        prim.CreateAttribute(name, Sdf.ValueTypeNames.DoubleArray).Set([float(v) for v in value])
+        kind, value = Sdf.ValueTypeNames.DoubleArray, [float(v) for v in value]
+    attribute = prim.CreateAttribute(name, kind)
+    attribute.Set(value)
+    return attribute

@@ -14,7 +14,7 @@ from dataclasses import dataclass, is_dataclass
 import numpy as np
 
 from ..errors import ConfigError
-from ..geometry.transforms import decompose
+from ..geometry.transforms import continuous_quaternions, decompose
 from ..params import Param, declared
 from ..surfaces import get_surface
 from .animation import AnimationSampler
@@ -177,17 +177,9 @@ def record_timeline(pose, scene, view, times, name: str = "", length: float | No
             continue
         keys = np.array(values, np.float64).reshape(len(times), -1)
         if path.endswith("/rotation"):
-            keys = _continuous(keys)
+            keys = continuous_quaternions(keys)
         single = keys.astype(np.float32)  # as a file keeps it
         if np.ptp(single, axis=0).max() > NOISE * max(1.0, float(np.abs(single).max())):
             tracks.append(Track(path, AnimationSampler(times, single, "LINEAR")))
     return Timeline(tracks, events, name=name, length=length)
 
-
-def _continuous(rotations: np.ndarray) -> np.ndarray:
-    """Unit quaternions with each key's sign chosen nearest the last (q and -q are one rotation)."""
-    keys = rotations.copy()
-    for k in range(1, len(keys)):
-        if np.dot(keys[k], keys[k - 1]) < 0:
-            keys[k] = -keys[k]
-    return keys

@@ -1,0 +1,301 @@
+"""USD skeletons, blend shapes and animation (io/usd_skeleton.py, io/usd_time.py): a skinned, morphing,
+animated character keeps its skin weights, inverse binds, blend shape offsets and motion through
+glb -> usda -> glb and usda -> glb -> usda, field by field; USD's own skinning of the written file is
+the engine's pose; node, camera, light and material channels become time samples that USD
+interpolates as the engine does; what USD cannot hold is said."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pxr", reason="the usd extra (usd-core) is not installed")
+
+from pxr import Gf, Usd, UsdGeom, UsdSkel, Vt  # noqa: E402
+
+from demoengine import io  # noqa: E402
+from demoengine.demos.tentacle import tentacle  # noqa: E402
+from demoengine.errors import AssetError  # noqa: E402
+from demoengine.geometry import primitives  # noqa: E402
+from demoengine.scene import (Animation, AnimationSampler, Camera, Channel, Light, Material, Mesh, Node,  # noqa: E402
+                              Primitive, Scene, Skin)
+from demoengine.scene.pose import influences, morph_weights, pose  # noqa: E402
+from test_usd import skinned_column  # noqa: E402
+
+TIMES = (0.0, 0.3, 0.55, 0.8, 1.0)
+
+
+def character() -> Scene:
+    """The tentacle, small: 5 joints, up to 6 influences a vertex (two sets), 3 targets, a 1 s swim."""
+    return tentacle(rings=6, segments=5, joints=5, influences=6, targets=3, active=2, seconds=1.0,
+                    keys_per_second=8.0)
+
+
+def skinned(scene: Scene) -> Node:
+    return next(n for n in scene.nodes if n.skin is not None)
+
+
+def per_joint_name(node: Node) -> tuple[np.ndarray, dict]:
+    """The skinned node's weights as a dense (vertices, joint names) table, and its inverse binds by name."""
+    names = sorted(j.name for j in node.skin.joints)
+    indices, weights = influences(node.mesh.primitives[0])
+    dense = np.zeros((len(indices), len(names)))
+    column = np.array([names.index(j.name) for j in node.skin.joints])
+    for k in range(indices.shape[1]):
+        np.add.at(dense, (np.arange(len(indices)), column[indices[:, k]]), weights[:, k])
+    binds = {j.name: m for j, m in zip(node.skin.joints, node.skin.inverse_bind_matrices)}
+    return dense, binds
+
+
+def motion_at(scene: Scene, t: float) -> dict:
+    """Every joint's local translation, rotation and scale and the skinned node's weights at ``t``."""
+    scene.animations[0].apply(t)
+    node = skinned(scene)
+    out = {"weights": morph_weights(node, node.mesh.primitives[0])}
+    for joint in node.skin.joints:
+        rotation = joint.rotation * np.sign(joint.rotation[3] or 1.0)  # q and -q are one rotation
+        out[joint.name] = np.concatenate([joint.translation, rotation, joint.scale])
+    return out
+
+
+def assert_same_character(a: Scene, b: Scene) -> None:
+    """What glTF and USD both hold of a character, field by field."""
+    na, nb = skinned(a), skinned(b)
+    weights_a, binds_a = per_joint_name(na)
+    weights_b, binds_b = per_joint_name(nb)
+    np.testing.assert_allclose(weights_a, weights_b, atol=1e-6)  # skin weights, by joint name
+    assert binds_a.keys() == binds_b.keys()
+    for name in binds_a:
+        np.testing.assert_allclose(binds_a[name], binds_b[name], atol=1e-6)
+    pa, pb = na.mesh.primitives[0], nb.mesh.primitives[0]
+    unnamed = [f"target_{k}" for k in range(len(pa.targets))]  # USD names every blend shape
+    assert (na.mesh.target_names or unnamed) == nb.mesh.target_names and len(pa.targets) == len(pb.targets) > 0
+    for ta, tb in zip(pa.targets, pb.targets):  # blend shape offsets, and normal offsets where there are
+        assert ta.keys() == tb.keys() and "POSITION" in ta
+        for name in ta:
+            np.testing.assert_allclose(ta[name], tb[name], atol=1e-6)
+    assert a.animations[0].name == b.animations[0].name
+    for t in TIMES:
+        ma, mb = motion_at(a, t), motion_at(b, t)
+        assert ma.keys() == mb.keys()
+        for key in ma:
+            np.testing.assert_allclose(ma[key], mb[key], atol=2e-3 if key != "weights" else 1e-6, err_msg=key)
+        a.update(), b.update()
+        np.testing.assert_allclose(pose(na, pa)["POSITION"], pose(nb, pb)["POSITION"], atol=1e-5)
+
+
+def test_a_character_keeps_its_skin_targets_and_motion_through_glb_usda_glb(tmp_path):
+    io.save(character(), tmp_path / "a.glb")
+    first = io.load(tmp_path / "a.glb")
+    io.save(first, tmp_path / "b.usda")
+    again = io.load(io.save(io.load(tmp_path / "b.usda"), tmp_path / "c.glb"))
+    assert_same_character(io.load(tmp_path / "a.glb"), again)
+    assert [j.name for j in skinned(again).skin.joints] == [f"joint {k}" for k in range(5)]  # jointNames
+
+
+def test_a_usd_character_keeps_its_skin_targets_and_motion_through_usda_glb_usda(tmp_path):
+    skinned_column(tmp_path / "column.usda")
+    first = io.load(tmp_path / "column.usda")
+    io.save(first, tmp_path / "b.glb")
+    io.save(io.load(tmp_path / "b.glb"), tmp_path / "c.usda")
+    last = io.load(tmp_path / "c.usda")
+    assert_same_character(first, last)
+    io.save(last, tmp_path / "d.usda")  # a third pass adds no holder nodes: the skeleton prim is its holder
+    assert [n.name for n in io.load(tmp_path / "d.usda").nodes] == [n.name for n in last.nodes]
+
+
+def test_usds_own_skinning_of_the_written_file_is_the_engines_pose(tmp_path):
+    """The independent check: UsdSkel's blend shapes and skinning of what the writer wrote, at the
+    written time codes and between them, against the engine's morph-then-skin of the original."""
+    scene = character()
+    io.save(scene, tmp_path / "character.usda")
+    stage = Usd.Stage.Open(str(tmp_path / "character.usda"))
+    cache = UsdSkel.Cache()
+    root = UsdSkel.Root(stage.GetDefaultPrim())
+    assert root, "skinned content is under a SkelRoot"
+    cache.Populate(root, Usd.PrimDefaultPredicate)
+    mesh = next(p for p in stage.Traverse() if p.IsA(UsdGeom.Mesh))
+    skinning = cache.GetSkinningQuery(mesh)
+    skeleton = cache.GetSkelQuery(UsdSkel.BindingAPI(mesh).GetInheritedSkeleton())
+    animation = skeleton.GetAnimQuery()
+    binding = UsdSkel.BindingAPI(mesh)
+    shapes = [UsdSkel.BlendShape(stage.GetPrimAtPath(p)) for p in binding.GetBlendShapeTargetsRel().GetTargets()]
+    rest = np.array(UsdGeom.Mesh(mesh).GetPointsAttr().Get(), np.float64)
+    order = [str(n) for n in animation.GetBlendShapeOrder()]
+    tokens = [str(n) for n in binding.GetBlendShapesAttr().Get()]
+    node, primitive = skinned(scene), skinned(scene).mesh.primitives[0]
+    for t in TIMES + (0.41,):
+        code = t * stage.GetTimeCodesPerSecond()
+        weights = dict(zip(order, animation.ComputeBlendShapeWeights(code)))
+        morphed = rest.copy()
+        for token, shape in zip(tokens, shapes):
+            morphed[np.array(shape.GetPointIndicesAttr().Get())] += weights[token] * np.array(
+                shape.GetOffsetsAttr().Get())
+        points = Vt.Vec3fArray([Gf.Vec3f(*p) for p in morphed])
+        assert skinning.ComputeSkinnedPoints(skeleton.ComputeSkinningTransforms(code), points, code)
+        scene.animations[0].apply(t)
+        scene.update()
+        np.testing.assert_allclose(np.array(points), pose(node, primitive)["POSITION"], atol=1e-5, err_msg=f"{t}")
+
+
+def moving_scene() -> tuple[Scene, dict]:
+    """Nodes, a camera, a light and two materials driven by LINEAR, STEP and CUBICSPLINE channels; a node
+    that morphs without a skin (static weights, then animated ones)."""
+    box = primitives.box((1.0, 2.0, 3.0))
+    paint = Material("pbr", {"base_color": (1.0, 0.5, 0.25, 1.0), "metallic": 0.2}, name="paint")
+    aged = Material("aging_paint", {}, name="aged")
+    lift = {"POSITION": np.tile([0.0, 1.0, 0.0], (len(box.positions), 1)).astype(np.float32)}
+    spinner = Node("spinner", translation=(1.0, 2.0, 3.0), mesh=Mesh(
+        [Primitive({"POSITION": box.positions, "NORMAL": box.normals}, box.indices, targets=[lift],
+                   material=paint)], target_names=["lift"], weights=[0.25]))
+    panel = Node("panel", mesh=Mesh([Primitive({"POSITION": box.positions}, box.indices, material=aged)]))
+    lamp = Light("spot", intensity=3.0, name="lamp")
+    stepper = Node("stepper", translation=(0.0, 1.0, 0.0), light=lamp)
+    lens = Camera(name="lens")
+    dolly = Node("dolly", camera=lens, matrix=np.diag([1.0, 1.0, 1.0, 1.0]))
+
+    def turn(a):
+        return (0.0, math.sin(a / 2), 0.0, math.cos(a / 2))
+    channels = {
+        "turn": Channel(AnimationSampler([0, 1, 2], [turn(0.0), turn(2.0), turn(4.0)]), spinner, "rotation"),
+        "lift": Channel(AnimationSampler([0.5, 1.5], [[0.25], [1.0]]), spinner, "weights"),
+        "steps": Channel(AnimationSampler([0, 1, 2], [[0, 1, 0], [1, 1, 0], [2, 1, 0]], "STEP"), stepper,
+                         "translation"),
+        "push": Channel(AnimationSampler([0, 2], [[0, 0, 0], [0, 0, 5], [0, 0, 0], [0, 0, 0], [0, 0, 10], [0, 0, 0]],
+                                         "CUBICSPLINE"), dolly, "translation"),
+        "metal": Channel(AnimationSampler([0, 1], [[0.1], [0.9]]), paint, "params/metallic"),
+        "tint": Channel(AnimationSampler([0, 1], [[1, 0, 0, 1], [0, 1, 0, 0.5]]), paint, "params/base_color"),
+        "age": Channel(AnimationSampler([0, 2], [[0.0], [40.0]]), aged, "params/age"),
+        "dim": Channel(AnimationSampler([0, 1], [[1.0], [5.0]]), lamp, "intensity"),
+        "hue": Channel(AnimationSampler([0, 1], [[1, 1, 1], [1, 0, 0]]), lamp, "color"),
+        "focus": Channel(AnimationSampler([0, 1], [[2.0], [8.0]]), lens, "focus_distance"),
+        "zoom": Channel(AnimationSampler([0, 1], [[math.radians(30)], [math.radians(60)]]), lens, "fov_y"),
+        "stop": Channel(AnimationSampler([0, 1], [[1.4], [8.0]]), lens, "f_number")}
+    scene = Scene([spinner, panel, stepper, dolly], name="moves")
+    scene.animations.append(Animation(list(channels.values()), name="moving"))
+    return scene, channels
+
+
+def state(scene: Scene, t: float) -> dict:
+    """What the moving scene's channels drive, at ``t``."""
+    scene.animations[0].apply(t)
+    scene.update()
+    spinner, panel, stepper, dolly = (scene.find(n) for n in ("spinner", "panel", "stepper", "dolly"))
+    paint, aged = spinner.mesh.primitives[0].material, panel.mesh.primitives[0].material
+    return {"spinner": spinner.world_matrix, "stepper": stepper.world_matrix, "dolly": dolly.world_matrix,
+            "lift": morph_weights(spinner, spinner.mesh.primitives[0]), "metal": paint.params["metallic"],
+            "tint": paint.params["base_color"], "age": aged.params["age"], "dim": stepper.light.intensity,
+            "hue": stepper.light.color, "focus": dolly.camera.focus_distance, "zoom": dolly.camera.fov_y,
+            "stop": dolly.camera.f_number}
+
+
+def test_channels_become_time_samples_that_play_back_as_the_engine_plays_them(tmp_path):
+    """LINEAR channels (slerped rotations, weights, material, light and camera properties) equal at any
+    time; STEP at its keys and 0.2 ms either side of them; CUBICSPLINE at its keys and within the error
+    of sampling the curve 24 times a second between them; the field of view (written as a focal length,
+    which is not linear in it) sampled as densely."""
+    original, _ = moving_scene()
+    io.save(original, tmp_path / "moves.usda")
+    back = io.load(tmp_path / "moves.usda")
+    assert back.animations[0].name == "moving"
+    io.save(back, tmp_path / "moves.glb")
+    again = io.load(tmp_path / "moves.glb")
+    for t in (0.0, 0.37, 0.5, 0.999, 1.0002, 1.3, 2.0, 2.5):
+        want = state(original, t)
+        for other in (back, again):
+            got = state(other, t)
+            for key in want:
+                tolerance = {"dolly": 0.02, "zoom": 2e-4}.get(key, 1e-5)
+                np.testing.assert_allclose(got[key], want[key], atol=tolerance, err_msg=f"{key} at {t}")
+    for t in np.arange(0.0, 2.01, 1 / 24):  # the sampled curve is exact where it was sampled
+        np.testing.assert_allclose(state(back, t)["dolly"], state(original, t)["dolly"], atol=1e-5)
+
+
+def test_usd_interpolates_the_written_transforms_as_the_engine_does(tmp_path):
+    """USD's own reading of the written ops (translate, orient, scale) between samples, against the engine."""
+    original, channels = moving_scene()
+    io.save(original, tmp_path / "moves.usda")
+    stage = Usd.Stage.Open(str(tmp_path / "moves.usda"))
+    spinner = UsdGeom.Xformable(stage.GetPrimAtPath("/moves/spinner"))
+    assert [op.GetOpName() for op in spinner.GetOrderedXformOps()] == \
+        ["xformOp:translate", "xformOp:orient", "xformOp:scale"]
+    for t in (0.2, 0.77, 1.5):
+        original.animations[0].apply(t)
+        usd = np.array(spinner.GetLocalTransformation(t * stage.GetTimeCodesPerSecond())).T
+        np.testing.assert_allclose(usd, original.find("spinner").local_matrix(), atol=1e-6)
+    aged = stage.GetPrimAtPath("/moves/Materials/aged").GetAttribute("demoengine:age")
+    assert aged.Get(0.5 * stage.GetTimeCodesPerSecond()) == pytest.approx(10.0)
+
+
+def test_what_usd_cannot_hold_is_said(tmp_path):
+    scene, channels = moving_scene()
+    lamp = channels["dim"].target
+    scene.animations[0].channels.append(Channel(AnimationSampler([0, 1], [[0.5], [0.7]]), lamp, "outer_cone_angle"))
+    scene.animations.append(Animation([Channel(AnimationSampler([0, 1], [[0.0], [1.0]]), channels["lift"].target,
+                                               "weights")], name="other"))
+    with pytest.warns(io.AssetWarning) as caught:
+        io.save(scene, tmp_path / "lossy.usda")
+    said = " ".join(str(w.message) for w in caught)
+    assert "'outer_cone_angle'" in said and "'other' left out" in said
+
+
+def test_a_node_under_a_joint_is_written_where_it_is_with_a_warning(tmp_path):
+    scene = character()
+    hand = next(j for j in skinned(scene).skin.joints if j.name == "joint 4")
+    hand.add(Node("ring", translation=(0.0, 0.1, 0.0), light=Light("point", name="glow")))
+    scene.update()
+    where = scene.find("ring").world_matrix.copy()
+    with pytest.warns(io.AssetWarning, match="ring hang\\(s\\) under joint 'joint 4'"):
+        io.save(scene, tmp_path / "ringed.usda")
+    back = io.load(tmp_path / "ringed.usda")
+    np.testing.assert_allclose(back.find("ring").world_matrix, where, atol=1e-6)
+
+
+def test_skins_that_share_joints_are_one_skeleton_and_must_agree_on_the_bind(tmp_path):
+    """A second skin on the same joints bound with its mesh moved (its inverse binds the first's times a
+    matrix) shares the skeleton through a geometry bind transform and deforms as before; inverse binds
+    that no one matrix relates are refused."""
+    scene = character()
+    body = skinned(scene)
+    moved = np.eye(4)
+    moved[:3, 3] = (0.5, 0.0, 0.0)
+    twin = Node("twin", mesh=Mesh([body.mesh.primitives[0]]),
+                skin=Skin(body.skin.joints[::-1], body.skin.inverse_bind_matrices[::-1] @ moved, name="twin"))
+    primitive = twin.mesh.primitives[0]
+    scene.add(twin)
+    io.save(scene, tmp_path / "twins.usda")
+    stage = Usd.Stage.Open(str(tmp_path / "twins.usda"))
+    assert len([p for p in stage.Traverse() if p.IsA(UsdSkel.Skeleton)]) == 1
+    back = io.load(tmp_path / "twins.usda")
+    twin_mesh = stage.GetPrimAtPath("/tentacle/twin/tentacle")
+    assert len(UsdSkel.BindingAPI(twin_mesh).GetJointsAttr().Get()) == 5  # its own joint order, named
+    for t in (0.0, 0.55):
+        for s in (scene, back):
+            s.animations[0].apply(t)
+            s.update()
+        node = back.find("twin")
+        np.testing.assert_allclose(pose(node, node.mesh.primitives[0])["POSITION"],
+                                   pose(twin, primitive)["POSITION"], atol=1e-5)
+    skewed = body.skin.inverse_bind_matrices.copy()
+    skewed[0] = skewed[0] @ moved
+    scene.add(Node("skewed", mesh=Mesh([primitive]), skin=Skin(body.skin.joints, skewed, name="skewed")))
+    with pytest.raises(AssetError, match="bind them differently"):
+        io.save(scene, tmp_path / "skewed.usda")
+    assert not (tmp_path / "skewed.usda").exists()
+
+
+def test_sample_times_are_each_interpolations_own():
+    """LINEAR: its keys; STEP: its keys and an instant before each later one; CUBICSPLINE (or dense):
+    its keys and every 1/24 s between; several samplers: the union."""
+    from demoengine.io.usd_time import STEP_LEAD, sample_times
+    linear = AnimationSampler([0.0, 0.5, 2.0], [[0.0], [1.0], [0.0]])
+    step = AnimationSampler([0.0, 1.0], [[0.0], [1.0]], "STEP")
+    cubic = AnimationSampler([0.0, 0.25], [[0.0], [0.0], [0.0], [0.0], [1.0], [0.0]], "CUBICSPLINE")
+    np.testing.assert_allclose(sample_times([linear]), [0.0, 0.5, 2.0])
+    np.testing.assert_allclose(sample_times([step]), [0.0, 1.0 - STEP_LEAD, 1.0])
+    np.testing.assert_allclose(sample_times([cubic]), [0.0, 1 / 24, 2 / 24, 3 / 24, 4 / 24, 5 / 24, 0.25])
+    np.testing.assert_allclose(sample_times([linear], dense=True)[:3], [0.0, 1 / 24, 2 / 24])
+    assert len(sample_times([linear], dense=True)) == 49
+    np.testing.assert_allclose(sample_times([linear, step]), [0.0, 0.5, 1.0 - STEP_LEAD, 1.0, 2.0])
