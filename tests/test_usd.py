@@ -90,11 +90,13 @@ def assert_same(a: Scene, b: Scene) -> None:
         np.testing.assert_array_equal(getattr(sa, field), getattr(sb, field))
     assert sa.boundary == sb.boundary
     ca, cb = found(a, "camera").camera, found(b, "camera").camera
+    assert ca.name == cb.name == "lens"  # a camera's, light's and material's own names are kept
+    assert pa.material.name == pb.material.name
     for field in ("fov_y", "aspect", "near", "far", "f_number", "focus_distance", "focal_length"):
         assert getattr(ca, field) == pytest.approx(getattr(cb, field), rel=1e-6), field
     for name in ("sun", "spot"):
         la, lb = found(a, name).light, found(b, name).light
-        assert (la.kind, la.intensity) == (lb.kind, pytest.approx(lb.intensity))
+        assert (la.kind, la.intensity, la.name) == (lb.kind, pytest.approx(lb.intensity), lb.name)
         assert la.outer_cone_angle == pytest.approx(lb.outer_cone_angle, abs=1e-6)
         assert la.inner_cone_angle == pytest.approx(lb.inner_cone_angle, abs=1e-6)
 
@@ -174,11 +176,18 @@ def test_what_usd_cannot_give_the_engine_is_said_with_the_prim_path(tmp_path):
     mesh.CreateHoleIndicesAttr([1])
     mesh.CreateInterpolateBoundaryAttr("none")
     UsdLux.RectLight.Define(stage, "/panel")
+    cache = UsdGeom.Mesh.Define(stage, "/cache")  # a vertex cache: points only at two times
+    cache.CreateFaceVertexCountsAttr([3])
+    cache.CreateFaceVertexIndicesAttr([0, 1, 2])
+    for code, lift in ((0, 0.0), (10, 1.0)):
+        cache.CreatePointsAttr().Set([(0, lift, 0), (1, lift, 0), (0, lift + 1, 0)], code)
     stage.Save()
     with pytest.warns(io.AssetWarning) as caught:
         scene = io.load(tmp_path / "odd.usda")
     said = " ".join(str(w.message) for w in caught)
     assert "/odd" in said and "hole" in said and "interpolateBoundary none" in said and "/panel" in said
+    assert "/cache: its points have 2 time samples" in said
+    np.testing.assert_allclose(found(scene, "cache").mesh.primitives[0].attributes["POSITION"][:, 1], [0, 0, 1])
     assert found(scene, "odd").mesh.primitives[0].subdivision.face_counts.tolist() == [4]  # the hole left out
 
 

@@ -19,16 +19,25 @@ subdivision interpolates vertex data).
 
 UsdSkel: a skeleton's joints become nodes under the skeleton's node, at their
 rest transforms (or, without them, their bind transforms relative to their
-parents'); a skinned mesh gets JOINTS/WEIGHTS (a point's strongest 8
-influences, scaled to add up to one: the renderer skins with 4 or 8) and a
-skin whose inverse binds are the joints' inverse bind transforms times the
-mesh's geometry bind transform; the skeleton's animation becomes channels on
-the joints, sampled at its time codes (seconds from the stage's start). Blend
-shapes become morph targets (dense displacements, normal offsets too; an
-inbetween shape has no equivalent, so the target is reached linearly, with a
-warning) and the animation's blend shape weights the mesh node's weights.
-Other time samples and writing skeletons and blend shapes are the next step
-(issue 17)."""
+parents'), named by its ``jointNames`` where it has them; a skinned mesh
+gets JOINTS/WEIGHTS (a point's strongest 8 influences, scaled to add up to
+one: the renderer skins with 4 or 8) and a skin whose inverse binds are the
+joints' inverse bind transforms times the mesh's geometry bind transform.
+Blend shapes become morph targets (dense displacements, normal offsets too;
+an inbetween shape has no equivalent, so the target is reached linearly,
+with a warning); a skeleton of no joints only drives blend shapes and is no
+node.
+
+Time samples become one animation (a stage has one timeline; named by the
+layer's ``demoengine:animation``, else its skeleton animation's name), keyed
+in seconds from the stage's start time code at its time codes per second,
+LINEAR between samples as USD interpolates them: skeleton animations'
+joint translations, rotations and scales as authored and their blend shape
+weights; a prim's transform where its ops have samples (sampled at each and
+taken apart); a camera's focal length, f-stop and focus distance, a light's
+intensity and colour, UsdPreviewSurface inputs and ``demoengine:``
+parameters. Prims whose names were not identifiers carry the engine's name
+as their display name, which is read back."""
 
 from __future__ import annotations
 
@@ -162,7 +171,7 @@ class _Reader:
             current, holder = stack.pop()
             if not self._shown(current) or self._shading(current):
                 continue
-            node = Node(current.GetDisplayName() or current.GetName())
+            node = Node(_name(current))
             if current.IsA(self.UsdGeom.Xformable):
                 self._transform(current, node)
             self._content(current, node)
@@ -260,7 +269,12 @@ class _Reader:
         UsdGeom = self.UsdGeom
         mesh = UsdGeom.Mesh(prim)
         at = f"{self.where} {prim.GetPath()}"
-        points = np.array(mesh.GetPointsAttr().Get() or [], np.float64).reshape(-1, 3)
+        cached = mesh.GetPointsAttr().GetNumTimeSamples()
+        if cached > 1:
+            self._warn(prim, f"its points have {cached} time samples (a vertex cache), which have no equivalent; "
+                       "the first is read")
+        earliest = self.Usd.TimeCode.EarliestTime()  # the default value, or the first sample of a cache
+        points = np.array(mesh.GetPointsAttr().Get(earliest) or [], np.float64).reshape(-1, 3)
         counts = np.array(mesh.GetFaceVertexCountsAttr().Get() or [], np.int64)
         indices = np.array(mesh.GetFaceVertexIndicesAttr().Get() or [], np.int64)
         self._charge(points.nbytes + counts.nbytes + indices.nbytes, at)
@@ -283,7 +297,7 @@ class _Reader:
         attributes, corner = self._primvars(mesh, prim, points, counts, indices, subdivided)
         points_of = indices if corner is not None else np.arange(len(points))  # each vertex's point
         targets, names = self._blend_shapes(prim, len(points), points_of)
-        common = {"material": material, "name": prim.GetName(), "targets": targets}
+        common = {"material": material, "name": _name(prim), "targets": targets}
         if subdivided:
             surface = self._subdivision(mesh, prim, counts, indices)
             primitive = Primitive(attributes, surface.triangulate(), subdivision=surface, **common)
@@ -291,7 +305,7 @@ class _Reader:
             triangles = fan_triangles(counts, corner if corner is not None else indices)
             primitive = Primitive(attributes, triangles, **common)
         weights = np.zeros(len(names), np.float32) if names else None
-        return Mesh([primitive], name=prim.GetName(), target_names=names, weights=weights), points_of
+        return Mesh([primitive], name=_name(prim), target_names=names, weights=weights), points_of
 
     def _blend_shapes(self, prim, count: int, points_of) -> tuple[list, list]:
         """The mesh's blend shapes as morph targets (dense displacements of every vertex; normal offsets
@@ -596,7 +610,7 @@ class _Reader:
         surface = str(extra.pop("surface").Get()) if "surface" in extra else "pbr"
         if surface != "pbr":
             params = {name: _plain(a.Get()) for name, a in extra.items()}
-        material = Material(surface, params, textures, name=bound.GetPrim().GetName())
+        material = Material(surface, params, textures, name=_name(bound.GetPrim()))
         self.materials[key] = material
         if surface != "pbr":
             for name, attribute in extra.items():
@@ -644,9 +658,9 @@ class _Reader:
         if camera.projection == self.Gf.Camera.Orthographic:
             return Camera("orthographic", xmag=camera.horizontalAperture * tenth / 2,
                           ymag=camera.verticalAperture * tenth / 2, near=near * metres, far=far * metres,
-                          name=prim.GetName())
+                          name=_name(prim))
         lens = Camera(aspect=camera.horizontalAperture / camera.verticalAperture, near=near * metres,
-                      far=far * metres, sensor_height=camera.verticalAperture * tenth, name=prim.GetName())
+                      far=far * metres, sensor_height=camera.verticalAperture * tenth, name=_name(prim))
         lens.focal_length = camera.focalLength * tenth
         if camera.fStop > 0:  # 0: no depth of field, which the lens's default keeps
             lens.f_number = camera.fStop
@@ -672,15 +686,15 @@ class _Reader:
         """A distant light as directional, a sphere light as a point or (with a cone) a spot light."""
         UsdLux = self.UsdLux
         if prim.IsA(UsdLux.DistantLight):
-            return Light("directional", color=color, intensity=intensity, name=prim.GetName())
+            return Light("directional", color=color, intensity=intensity, name=_name(prim))
         if prim.HasAPI(UsdLux.ShapingAPI):  # a cone: a spot light, its softness the share of the cone that fades
             shaping = UsdLux.ShapingAPI(prim)
             outer = math.radians(float(shaping.GetShapingConeAngleAttr().Get()))
             softness = float(shaping.GetShapingConeSoftnessAttr().Get() or 0.0)
             outer = min(outer, math.pi / 2)
             return Light("spot", color=color, intensity=intensity, outer_cone_angle=outer,
-                         inner_cone_angle=outer * (1.0 - min(max(softness, 0.0), 1.0)), name=prim.GetName())
-        return Light("point", color=color, intensity=intensity, name=prim.GetName())
+                         inner_cone_angle=outer * (1.0 - min(max(softness, 0.0), 1.0)), name=_name(prim))
+        return Light("point", color=color, intensity=intensity, name=_name(prim))
 
     # -- bookkeeping ----------------------------------------------------------------------------
     def _samples(self, attribute, target, path: str, convert=None, *, timed=None) -> None:
@@ -735,6 +749,12 @@ def _finish(attributes: dict) -> dict:
         color = attributes["COLOR_0"]
         attributes["COLOR_0"] = np.concatenate([color, np.ones((len(color), 1), np.float32)], 1)
     return attributes
+
+
+def _name(prim) -> str:
+    """A prim's name as the engine had it: its display name (usd_write keeps names that are not
+    identifiers there, and a camera's or light's own), else its name."""
+    return prim.GetDisplayName() or prim.GetName()
 
 
 def _plain(value):

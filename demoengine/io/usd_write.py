@@ -1,15 +1,24 @@
 """The scene graph written as USD through Pixar's library (the ``usd``
 extra): a stage in metres, +Y up; a node as an Xform prim (its local matrix
-as one ``xformOp:transform``), each primitive of its mesh a Mesh prim under
-it (triangles with ``subdivisionScheme = none``, or a subdivision surface's
-control mesh as ``catmullClark`` with its creases, corners and boundary
-rule), with normals, ``st`` (v up, as USD has it) and ``displayColor`` as
-vertex primvars; materials as UsdPreviewSurface (the PBR surface's factors
-and base colour texture, written as PNG beside the file), and every other
-surface as a UsdPreviewSurface fallback of its base colour plus its
-parameters under ``demoengine:``, which ``usd_read`` reads back; cameras as
-UsdGeomCamera with their lens; lights as UsdLux distant and sphere lights
-(a spot's cone through ShapingAPI). The file is written atomically."""
+as one ``xformOp:transform``, or, where the animation moves it, translate,
+orient and scale ops with time samples), each primitive of its mesh a Mesh
+prim under it (triangles with ``subdivisionScheme = none``, or a subdivision
+surface's control mesh as ``catmullClark`` with its creases, corners and
+boundary rule), with normals, ``st`` (v up, as USD has it) and
+``displayColor`` as vertex primvars; materials as UsdPreviewSurface (the PBR
+surface's factors and base colour texture, written as PNG beside the file),
+and every other surface as a UsdPreviewSurface fallback of its base colour
+plus its parameters under ``demoengine:``, which ``usd_read`` reads back;
+cameras as UsdGeomCamera with their lens; lights as UsdLux distant and
+sphere lights (a spot's cone through ShapingAPI). Names that are not prim
+identifiers are kept as display names.
+
+Skins, morph targets and their animation are UsdSkel under a SkelRoot (the
+stage's root prim, when the scene has any): see usd_skeleton. The scene's
+first animation is the stage's time samples (usd_time says at which times);
+a channel with no USD attribute (a light's cone, a camera's clipping
+range), the other animations and a timeline are left out with a warning.
+The file is written atomically."""
 
 from __future__ import annotations
 
@@ -102,6 +111,12 @@ def _chosen_animation(scene: Scene, where: str):
     return scene.animations[0] if scene.animations else None
 
 
+def _keep_name(prim, name: str) -> None:
+    """Keep ``name`` as the prim's display name where the prim's own name is not it."""
+    if name and prim.GetName() != name:
+        prim.SetDisplayName(name)
+
+
 def _identifier(name: str) -> str:
     """A name as a USD prim name: letters, digits and underscores, not starting with a digit."""
     clean = re.sub(r"[^A-Za-z0-9_]", "_", name) or "node"
@@ -160,8 +175,7 @@ class _Writer:
                 prim = self.UsdGeom.Xformable(self.stage.GetPrimAtPath(path))
             else:
                 prim = self.UsdGeom.Xform.Define(self.stage, path)
-            if current.name and _identifier(current.name) != current.name:
-                prim.GetPrim().SetDisplayName(current.name)
+            _keep_name(prim.GetPrim(), current.name)
             self._transform(prim, current, placed)
             self._content(current, path)
             for held in skeletons:
@@ -279,6 +293,7 @@ class _Writer:
         if not self.stage.GetPrimAtPath(scope):
             self.UsdGeom.Scope.Define(self.stage, scope)
         made = UsdShade.Material.Define(self.stage, self._child_path(scope, material.name or "material"))
+        _keep_name(made.GetPrim(), material.name)
         shader = UsdShade.Shader.Define(self.stage, made.GetPath().AppendChild("surface"))
         shader.CreateIdAttr("UsdPreviewSurface")
         made.CreateSurfaceOutput().ConnectToSource(shader.ConnectableAPI(), "surface")
@@ -355,6 +370,7 @@ class _Writer:
 
     def camera(self, camera, parent) -> None:
         prim = self.UsdGeom.Camera.Define(self.stage, parent.AppendChild("camera"))
+        _keep_name(prim.GetPrim(), camera.name)
         prim.CreateClippingRangeAttr(self.Gf.Vec2f(float(camera.near), float(camera.far or 1e6)))
         if camera.projection == "orthographic":
             prim.CreateProjectionAttr(self.UsdGeom.Tokens.orthographic)
@@ -384,6 +400,7 @@ class _Writer:
                 shaping.CreateShapingConeAngleAttr(math.degrees(light.outer_cone_angle))
                 softness = 1.0 - light.inner_cone_angle / max(light.outer_cone_angle, 1e-9)
                 shaping.CreateShapingConeSoftnessAttr(float(softness))
+        _keep_name(made.GetPrim(), light.name)
         made.CreateIntensityAttr(float(light.intensity))
         made.CreateColorAttr(self.Gf.Vec3f(*(float(c) for c in light.color)))
         for path, (name, factor) in LIGHT_ATTRIBUTES.items():
