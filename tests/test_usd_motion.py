@@ -255,8 +255,8 @@ def test_a_node_under_a_joint_is_written_where_it_is_with_a_warning(tmp_path):
 
 def test_skins_that_share_joints_are_one_skeleton_and_must_agree_on_the_bind(tmp_path):
     """A second skin on the same joints bound with its mesh moved (its inverse binds the first's times a
-    matrix) shares the skeleton through a geometry bind transform and deforms as before; inverse binds
-    that no one matrix relates are refused."""
+    matrix) shares the skeleton through a geometry bind transform and deforms as before, its blend shapes
+    named apart from the body's; inverse binds that no one matrix relates are refused."""
     scene = character()
     body = skinned(scene)
     moved = np.eye(4)
@@ -271,13 +271,15 @@ def test_skins_that_share_joints_are_one_skeleton_and_must_agree_on_the_bind(tmp
     back = io.load(tmp_path / "twins.usda")
     twin_mesh = stage.GetPrimAtPath("/tentacle/twin/tentacle")
     assert len(UsdSkel.BindingAPI(twin_mesh).GetJointsAttr().Get()) == 5  # its own joint order, named
-    for t in (0.0, 0.55):
+    assert back.find("twin").mesh.target_names == ["twin_target_0", "twin_target_1", "twin_target_2"]
+    for t in (0.0, 0.55):  # the twin's weights stay its own (none), the body's its own
         for s in (scene, back):
             s.animations[0].apply(t)
             s.update()
-        node = back.find("twin")
-        np.testing.assert_allclose(pose(node, node.mesh.primitives[0])["POSITION"],
-                                   pose(twin, primitive)["POSITION"], atol=1e-5)
+        for name in ("twin", "tentacle"):
+            ours, theirs = scene.find(name), back.find(name)
+            np.testing.assert_allclose(pose(theirs, theirs.mesh.primitives[0])["POSITION"],
+                                       pose(ours, ours.mesh.primitives[0])["POSITION"], atol=1e-5)
     skewed = body.skin.inverse_bind_matrices.copy()
     skewed[0] = skewed[0] @ moved
     scene.add(Node("skewed", mesh=Mesh([primitive]), skin=Skin(body.skin.joints, skewed, name="skewed")))

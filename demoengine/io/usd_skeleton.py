@@ -241,13 +241,23 @@ class SkelWriter:
         binding.CreateBlendShapeTargetsRel().SetTargets(paths)
 
     def _tokens(self, key: int, node, names: list) -> list:
-        """The animation's names for ``node``'s targets: their own, or prefixed with the node's name where
-        the skeleton weights more than one node's."""
+        """The animation's names for ``node``'s targets: their own, or, where another node on the same
+        skeleton took one already, prefixed with the node's name (numbered if need be)."""
         entries = self.morphs.setdefault(key, [])
         for held, tokens in entries:
             if held is node:
                 return tokens
-        tokens = [self.identifier(n) for n in names]
+        taken = {token for _, tokens in entries for token in tokens}
+        tokens = []
+        for name in names:
+            token = self.identifier(name)
+            if token in taken:
+                token = self.identifier(f"{node.name}_{name}")
+            base, k = token, 1
+            while token in taken:
+                token, k = f"{base}_{k}", k + 1
+            taken.add(token)
+            tokens.append(token)
         entries.append((node, tokens))
         return tokens
 
