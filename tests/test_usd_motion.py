@@ -200,6 +200,8 @@ def test_channels_become_time_samples_that_play_back_as_the_engine_plays_them(tm
     io.save(original, tmp_path / "moves.usda")
     back = io.load(tmp_path / "moves.usda")
     assert back.animations[0].name == "moving"
+    assert sorted((c.target.name, c.path) for c in back.animations[0].channels if isinstance(c.target, Node)) == \
+        [("dolly", "translation"), ("spinner", "rotation"), ("spinner", "weights"), ("stepper", "translation")]
     io.save(back, tmp_path / "moves.glb")
     again = io.load(tmp_path / "moves.glb")
     for t in (0.0, 0.37, 0.5, 0.999, 1.0002, 1.3, 2.0, 2.5):

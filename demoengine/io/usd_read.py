@@ -187,8 +187,9 @@ class _Reader:
 
     def _transform(self, prim, node: Node) -> None:
         """The prim's local transform on ``node``; where it has time samples, its translation, rotation and
-        scale sampled at each of them as channels (between samples USD interpolates each op, slerping an
-        orient, so these equal it where the ops are translate, orient and scale)."""
+        scale sampled at each of them as channels, those that vary by more than the rounding of taking a
+        matrix apart (between samples USD interpolates each op, slerping an orient, so these equal it
+        where the ops are translate, orient and scale)."""
         xformable = self.UsdGeom.Xformable(prim)
         local = np.array(xformable.GetLocalTransformation(), np.float64).T  # USD's rows are our columns
         times = xformable.GetTimeSamples()
@@ -203,7 +204,7 @@ class _Reader:
             values = np.array([pose[part] for pose in poses])
             if part == 1:
                 values = continuous_quaternions(values)
-            if len(times) > 1 and np.ptp(values, axis=0).max() > 0:
+            if len(times) > 1 and np.ptp(values, axis=0).max() > 1e-9 * max(1.0, np.abs(values).max()):
                 self.animation.channels.append(Channel(AnimationSampler(seconds, values, "LINEAR"), node, path))
 
     def _shading(self, prim) -> bool:
