@@ -84,6 +84,9 @@ def test_what_a_saved_demo_cannot_hold_or_holds_wrongly_is_refused(device, tmp_p
     try:
         with pytest.raises(ConfigError, match="poses its frames in code"):
             save_demo(check, tmp_path / "check.glb")
+        with pytest.raises(ConfigError, match="USD cannot hold"):  # a .usda would lose the view and timeline
+            save_demo(check, tmp_path / "check.usda")
+        assert not (tmp_path / "check.usda").exists()
     finally:
         check.release()
     scene = timed_scene()

@@ -73,7 +73,11 @@ def view_from_description(scene, description, device, where: str = VIEW_EXTENSIO
 def save_demo(demo: Demo, path: str | Path, *, timeline: Timeline | None = None) -> Path:
     """Write ``demo`` (one that plays from a timeline, or posed as it is now with ``timeline`` given: a
     viewer's recorded edits) as a scene file that ``SavedDemo`` plays the same."""
-    from ..io import save
+    from ..io import USD_FORMATS, save
+    if Path(path).suffix.lower() in USD_FORMATS:
+        raise ConfigError(f"a demo file keeps its view and timeline in glTF extensions, which USD cannot hold, so "
+                          f"{Path(path).name} would not replay the {demo.name} demo",
+                          hint="save it as .glb or .gltf; `demoengine convert FILE.glb scene.usda` writes its scene")
     timeline = timeline or demo.timeline
     if timeline is None:
         raise ConfigError(f"the {demo.name} demo poses its frames in code, not from a timeline, so a file cannot "
