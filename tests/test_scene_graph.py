@@ -39,6 +39,9 @@ def test_world_matrices_equal_the_explicit_products():
     assert world.shape == (len(nodes), 4, 4) and world.dtype == np.float32
     for node in nodes:
         np.testing.assert_allclose(world[scene.index_of(node)], explicit_world(node), rtol=1e-5, atol=1e-4)
+        composed = node.composed_world_matrix()  # double precision, the same product
+        assert composed.dtype == np.float64
+        np.testing.assert_allclose(composed, explicit_world(node), rtol=1e-12, atol=1e-12)
     # Parents come before children in the arrays.
     for node in nodes:
         if node.parent is not None:

@@ -37,14 +37,6 @@ from .extensions import AssetWarning
 from .usd_time import TIME_CODES_PER_SECOND, Motion, sample_times
 
 
-def world64(node) -> np.ndarray:
-    """``node``'s world matrix composed in double precision."""
-    matrix = node.local_matrix()
-    for ancestor in node.ancestors():
-        matrix = ancestor.local_matrix() @ matrix
-    return matrix
-
-
 def usd_matrix(Gf, matrix: np.ndarray):
     """A column-vector 4x4 as USD's row-vector Matrix4d."""
     return Gf.Matrix4d(np.asarray(matrix, np.float64).T.tolist())

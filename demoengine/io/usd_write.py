@@ -39,7 +39,7 @@ from ..surfaces import get_surface
 from .asset import Asset
 from .extensions import AssetWarning
 from .usd_read import USD_FORMATS, pxr
-from .usd_skeleton import SkelWriter, plan_skeletons, usd_matrix, warn_attached, world64
+from .usd_skeleton import SkelWriter, plan_skeletons, usd_matrix, warn_attached
 from .usd_time import (ANIMATION_NAME, CAMERA_ATTRIBUTES, LIGHT_ATTRIBUTES, PARAMETER_PREFIX, PREVIEW_INPUTS,
                        TIME_CODES_PER_SECOND, TRS, Motion, own_trs, sample_times)
 
@@ -181,7 +181,7 @@ class _Writer:
             for held in skeletons:
                 if held is not whole:
                     self.skel.skeleton(held, self._child_path(path, held.name))
-                self.beside[id(held)] = (path, world64(current))
+                self.beside[id(held)] = (path, current.composed_world_matrix())
             stack.extend((child, path, None) for child in reversed(current.children))
 
     def _under_joint(self, joint, plan) -> list:
@@ -192,10 +192,10 @@ class _Writer:
         if joint.mesh is not None or joint.camera is not None or joint.light is not None:
             path = self._child_path(beside, joint.name or "joint")
             xform = self.UsdGeom.Xform.Define(self.stage, path)
-            xform.AddTransformOp().Set(usd_matrix(self.Gf, inverse @ world64(joint)))
+            xform.AddTransformOp().Set(usd_matrix(self.Gf, inverse @ joint.composed_world_matrix()))
             self._content(joint, path)
         return [(child, None, None) if id(child) in self.plan_of_joint else
-                (child, beside, inverse @ world64(child)) for child in joint.children]
+                (child, beside, inverse @ child.composed_world_matrix()) for child in joint.children]
 
     def _transform(self, prim, node, placed) -> None:
         """The node's local transform: one matrix, or, where the animation moves it, translate, orient and

@@ -136,12 +136,17 @@ class Node:
         scene's arrays, updated first if anything moved."""
         if self._scene is not None:
             return self._scene.world_matrix(self)
+        return self.composed_world_matrix().astype(np.float32)
+
+    def composed_world_matrix(self) -> np.ndarray:
+        """The world matrix composed from the local matrices up the parents, in double precision (what a
+        file writer wants; the scene's arrays hold float32)."""
         m = self.local_matrix()
         node = self._parent
         while node is not None:
             m = node.local_matrix() @ m
             node = node._parent
-        return m.astype(np.float32)
+        return m
 
     # -- what the node carries ------------------------------------------------
     def _content_property(name: str, doc: str):
