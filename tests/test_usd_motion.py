@@ -293,7 +293,8 @@ def test_skins_that_share_joints_are_one_skeleton_and_must_agree_on_the_bind(tmp
 def test_sample_times_are_each_interpolations_own():
     """LINEAR: its keys; STEP: its keys and an instant before each later one; CUBICSPLINE (or dense):
     its keys and every 1/24 s between; several samplers: the union."""
-    from demoengine.io.usd_time import STEP_LEAD, sample_times
+    from demoengine.io.usd_time import STEP_LEAD, sample_times, time_code
+    assert time_code(0.5) == 12.0  # at 24 time codes a second from 0
     linear = AnimationSampler([0.0, 0.5, 2.0], [[0.0], [1.0], [0.0]])
     step = AnimationSampler([0.0, 1.0], [[0.0], [1.0]], "STEP")
     cubic = AnimationSampler([0.0, 0.25], [[0.0], [0.0], [0.0], [0.0], [1.0], [0.0]], "CUBICSPLINE")

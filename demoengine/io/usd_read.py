@@ -51,11 +51,12 @@ from ..errors import AssetError, ConfigError
 from ..geometry.transforms import continuous_quaternions, decompose
 from ..scene import (Animation, AnimationSampler, Camera, Channel, Light, Material, Mesh, Node, Primitive, Scene, Skin,
                      SubdivisionSurface, Texture, TextureRef)
+from ..scene.node import TRANSFORM_PATHS
 from ..scene.subdivision import fan_triangles
 from .asset import Asset
 from .extensions import AssetWarning
 from .options import LoadOptions
-from .usd_time import ANIMATION_NAME, CAMERA_ATTRIBUTES, PARAMETER_PREFIX, PREVIEW_INPUTS, TRS
+from .usd_time import ANIMATION_NAME, CAMERA_ATTRIBUTES, PARAMETER_PREFIX, PREVIEW_INPUTS
 
 USD_FORMATS = (".usd", ".usda", ".usdc", ".usdz")
 
@@ -200,7 +201,7 @@ class _Reader:
         unset = any(op.GetAttr().Get() is None for op in xformable.GetOrderedXformOps())
         node.translation, node.rotation, node.scale = poses[0] if unset else decompose(local)
         seconds = self._seconds(times)
-        for part, path in enumerate(TRS):
+        for part, path in enumerate(TRANSFORM_PATHS):
             values = np.array([pose[part] for pose in poses])
             if part == 1:
                 values = continuous_quaternions(values)
@@ -539,7 +540,7 @@ class _Reader:
         animated = [lookup.get(str(j)) for j in source.GetJointOrder()]
         samples = [source.ComputeJointLocalTransformComponents(t) for t in times]
         seconds = self._seconds(times)
-        for part, path in enumerate(TRS):
+        for part, path in enumerate(TRANSFORM_PATHS):
             values = np.array([np.array(sample[part], np.float64) for sample in samples])  # (times, joints, width)
             for column, j in enumerate(animated):
                 if j is None:

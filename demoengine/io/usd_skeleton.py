@@ -34,7 +34,7 @@ import numpy as np
 from ..errors import AssetError, ConfigError
 from ..scene.pose import influences, morph_weights
 from .extensions import AssetWarning
-from .usd_time import TIME_CODES_PER_SECOND, Motion, sample_times
+from .usd_time import Motion, sample_times, time_code
 
 
 def usd_matrix(Gf, matrix: np.ndarray):
@@ -277,12 +277,11 @@ class SkelWriter:
             translations, rotations, scales = (animation.CreateTranslationsAttr(), animation.CreateRotationsAttr(),
                                                animation.CreateScalesAttr())
             for t in sample_times([c.sampler for c in joint_channels]):
-                code = self.Usd.TimeCode(float(t) * TIME_CODES_PER_SECOND)
                 moved, turned, scaled = UsdSkel.DecomposeTransforms(Vt.Matrix4dArray(
                     [usd_matrix(self.Gf, m) for m in plan.rest(motion, float(t))]))
-                translations.Set(moved, code)
-                rotations.Set(turned, code)
-                scales.Set(scaled, code)
+                translations.Set(moved, time_code(t))
+                rotations.Set(turned, time_code(t))
+                scales.Set(scaled, time_code(t))
         if morphing:
             animation.CreateBlendShapesAttr([token for _, tokens in morphing for token in tokens])
             weights = animation.CreateBlendShapeWeightsAttr()
@@ -298,7 +297,7 @@ class SkelWriter:
                 if t is None:
                     weights.Set(value)
                 else:
-                    weights.Set(value, self.Usd.TimeCode(float(t) * TIME_CODES_PER_SECOND))
+                    weights.Set(value, time_code(t))
         UsdSkel.BindingAPI.Apply(self.stage.GetPrimAtPath(skeleton_path)).CreateAnimationSourceRel().SetTargets(
             [animation.GetPath()])
 

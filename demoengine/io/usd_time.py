@@ -15,12 +15,12 @@ import numpy as np
 
 from ..geometry.transforms import compose_trs, decompose
 from ..scene import Animation, Node
+from ..scene.node import TRANSFORM_PATHS
 
 #: The stage's time codes per second (USD's default and the film rate DCC tools start at).
 TIME_CODES_PER_SECOND = 24.0
 #: How long before a STEP key the value it replaces is written again, at most (seconds).
 STEP_LEAD = 1e-4
-TRS = ("translation", "rotation", "scale")
 #: The layer's custom data that names the scene's animation.
 ANIMATION_NAME = "demoengine:animation"
 
@@ -40,6 +40,11 @@ def sample_times(samplers, *, dense: bool = False) -> np.ndarray:
         if sampler.interpolation == "CUBICSPLINE" or dense:
             times.append(np.arange(keys[0], keys[-1], 1.0 / TIME_CODES_PER_SECOND))
     return np.unique(np.concatenate(times)) if times else np.zeros(0)
+
+
+def time_code(seconds: float) -> float:
+    """The stage's time code of ``seconds`` (the writer starts the stage at time code 0)."""
+    return float(seconds) * TIME_CODES_PER_SECOND
 
 
 def own_trs(node: Node) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -68,18 +73,18 @@ class Motion:
 
     def transform_channels(self, node: Node) -> list:
         """The channels driving ``node``'s translation, rotation and scale (those it has)."""
-        return [c for c in (self.channel(node, path) for path in TRS) if c is not None]
+        return [c for c in (self.channel(node, path) for path in TRANSFORM_PATHS) if c is not None]
 
     def trs_at(self, node: Node, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``node``'s translation, rotation and scale at ``t``: its channels' values where it has them,
         else its own."""
         return tuple(np.asarray(c.sampler.evaluate(t, rotation=path == "rotation"))
                      if (c := self._by.get((id(node), path))) is not None else value
-                     for path, value in zip(TRS, own_trs(node)))
+                     for path, value in zip(TRANSFORM_PATHS, own_trs(node)))
 
     def local_at(self, node: Node, t: float) -> np.ndarray:
         """``node``'s local matrix at ``t``."""
-        if not any((id(node), path) in self._by for path in TRS):
+        if not any((id(node), path) in self._by for path in TRANSFORM_PATHS):
             return node.local_matrix()
         return compose_trs(*self.trs_at(node, t))
 

@@ -35,13 +35,14 @@ from ..errors import AssetError, OutputError
 from ..geometry.transforms import continuous_quaternions
 from ..output import check_destination, write_image
 from ..scene import Scene
+from ..scene.node import TRANSFORM_PATHS
 from ..surfaces import get_surface
 from .asset import Asset
 from .extensions import AssetWarning
 from .usd_read import USD_FORMATS, pxr
 from .usd_skeleton import SkelWriter, plan_skeletons, usd_matrix, warn_attached
 from .usd_time import (ANIMATION_NAME, CAMERA_ATTRIBUTES, LIGHT_ATTRIBUTES, PARAMETER_PREFIX, PREVIEW_INPUTS,
-                       TIME_CODES_PER_SECOND, TRS, Motion, own_trs, sample_times)
+                       TIME_CODES_PER_SECOND, Motion, own_trs, sample_times, time_code)
 
 
 def write_usd(content: Scene | Asset, path: str | Path) -> Path:
@@ -74,7 +75,7 @@ def write_usd(content: Scene | Asset, path: str | Path) -> Path:
         if animation is not None:
             stage.SetTimeCodesPerSecond(TIME_CODES_PER_SECOND)
             stage.SetStartTimeCode(0.0)
-            stage.SetEndTimeCode(animation.duration * TIME_CODES_PER_SECOND)
+            stage.SetEndTimeCode(time_code(animation.duration))
             stage.GetRootLayer().customLayerData = {ANIMATION_NAME: animation.name}
         for channel in motion.unwritten():
             warnings.warn(AssetWarning(f"{destination}: animation {animation.name!r} drives {channel.path!r} of "
@@ -212,7 +213,7 @@ class _Writer:
         def value(path, v):
             return Gf.Quatd(float(v[3]), Gf.Vec3d(*(float(c) for c in v[:3]))) if path == "rotation" else \
                 Gf.Vec3d(*(float(c) for c in v))
-        for path, rest in zip(TRS, own_trs(node)):
+        for path, rest in zip(TRANSFORM_PATHS, own_trs(node)):
             ops[path].Set(value(path, rest))
             channel = channels.get(path)
             if channel is None:
@@ -222,7 +223,7 @@ class _Writer:
             if path == "rotation":
                 values = continuous_quaternions(values)
             for t, v in zip(times, values):
-                ops[path].Set(value(path, v), self.Usd.TimeCode(float(t) * TIME_CODES_PER_SECOND))
+                ops[path].Set(value(path, v), time_code(t))
 
     def _content(self, node, path) -> None:
         """The node's meshes, camera and light, as prims under ``path``."""
@@ -366,7 +367,7 @@ class _Writer:
                 sample = vector(*(float(v) for v in value[:vector.dimension]))
             else:
                 sample = float(value[0])
-            attribute.Set(sample, self.Usd.TimeCode(float(t) * TIME_CODES_PER_SECOND))
+            attribute.Set(sample, time_code(t))
 
     def camera(self, camera, parent) -> None:
         prim = self.UsdGeom.Camera.Define(self.stage, parent.AppendChild("camera"))
