@@ -304,3 +304,23 @@ def test_sample_times_are_each_interpolations_own():
     np.testing.assert_allclose(sample_times([linear], dense=True)[:3], [0.0, 1 / 24, 2 / 24])
     assert len(sample_times([linear], dense=True)) == 49
     np.testing.assert_allclose(sample_times([linear, step]), [0.0, 0.5, 1.0 - STEP_LEAD, 1.0, 2.0])
+
+
+def test_time_samples_the_engine_cannot_take_are_refused_with_where(tmp_path):
+    """A skeleton animation's non-finite translation and a light's negative intensity: AssetErrors naming
+    the prim or attribute, as every other malformed value is."""
+    stage, _, _, _ = skinned_column(tmp_path / "column.usda")
+    bend = UsdSkel.Animation(stage.GetPrimAtPath("/figure/skeleton/bend"))
+    bend.GetTranslationsAttr().Set([Gf.Vec3f(0, 0, 0), Gf.Vec3f(0, float("nan"), 0)], 12)
+    stage.GetRootLayer().Save()
+    with pytest.raises(AssetError, match="cannot drive translation") as caught:
+        io.load(tmp_path / "column.usda")
+    assert "/figure/skeleton/bend" in str(caught.value)
+    scene, channels = moving_scene()
+    io.save(scene, tmp_path / "moves.usda")
+    stage = Usd.Stage.Open(str(tmp_path / "moves.usda"))
+    stage.GetPrimAtPath("/moves/stepper/light").GetAttribute("inputs:intensity").Set(-2.0, 12)
+    stage.GetRootLayer().Save()
+    with pytest.raises(AssetError, match="cannot drive intensity") as caught:
+        io.load(tmp_path / "moves.usda")
+    assert "/moves/stepper/light.inputs:intensity" in str(caught.value)

@@ -206,7 +206,7 @@ class _Reader:
             if part == 1:
                 values = continuous_quaternions(values)
             if len(times) > 1 and np.ptp(values, axis=0).max() > 1e-9 * max(1.0, np.abs(values).max()):
-                self.animation.channels.append(Channel(AnimationSampler(seconds, values, "LINEAR"), node, path))
+                self._keyed(seconds, values, node, path, prim.GetPath())
 
     def _shading(self, prim) -> bool:
         """Whether ``prim`` describes rather than places: a material, a shader, a scope of materials, a
@@ -546,7 +546,7 @@ class _Reader:
                 if j is None:
                     continue
                 keys = continuous_quaternions(values[:, column]) if part == 1 else values[:, column]
-                self.animation.channels.append(Channel(AnimationSampler(seconds, keys, "LINEAR"), joints[j], path))
+                self._keyed(seconds, keys, joints[j], path, source.GetPrim().GetPath())
 
     def _seconds(self, times) -> np.ndarray:
         """Time codes as seconds (at the stage's time codes per second, from its start time code)."""
@@ -565,8 +565,7 @@ class _Reader:
             weights = dict(zip(order, source.ComputeBlendShapeWeights(t)))
             values[k] = [weights.get(name, 0.0) for name in names]
         if times:
-            self.animation.channels.append(Channel(AnimationSampler(self._seconds(times), values, "LINEAR"), node,
-                                                   "weights"))
+            self._keyed(self._seconds(times), values, node, "weights", source.GetPrim().GetPath())
         else:
             node.mesh.weights = values[0].astype(np.float32)
 
@@ -710,12 +709,16 @@ class _Reader:
             value = attribute.Get(t)
             value = timed(value, t) if timed is not None else convert(value) if convert is not None else value
             values.append(np.atleast_1d(np.asarray(value, np.float64)))
+        self._keyed(self._seconds(times), values, target, path, attribute.GetPath())
+
+    def _keyed(self, seconds, values, target, path: str, at) -> None:
+        """A LINEAR channel on ``target``'s ``path`` keyed at ``seconds``, added to the stage's animation;
+        values it cannot take are an AssetError at ``at`` (the prim or attribute they came from)."""
         try:
-            self.animation.channels.append(Channel(AnimationSampler(self._seconds(times), values, "LINEAR"),
-                                                   target, path))
+            self.animation.channels.append(Channel(AnimationSampler(seconds, values, "LINEAR"), target, path))
         except ConfigError as exc:
-            raise AssetError(f"its time samples cannot drive {path}: {exc.what}",
-                             where=f"{self.where} {attribute.GetPath()}", hint=exc.hint) from None
+            raise AssetError(f"its time samples cannot drive {path}: {exc.what}", where=f"{self.where} {at}",
+                             hint=exc.hint) from None
 
 
     def _charge(self, size: int, at: str) -> None:
