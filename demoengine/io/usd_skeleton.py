@@ -27,13 +27,10 @@ the joint, with a warning."""
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 
 from ..errors import AssetError, ConfigError
 from ..scene.pose import influences, morph_weights
-from .extensions import AssetWarning
 from .usd_time import Motion, sample_times, time_code
 
 
@@ -214,11 +211,11 @@ class SkelWriter:
             [f"target_{k}" for k in range(len(primitive.targets))]
         tokens = self._tokens(key, node, names)
         paths = []
+        count = primitive.vertex_count
         for token, target in zip(tokens, primitive.targets):
-            path = mesh_prim.GetPath().AppendChild(self.identifier(token))
+            path = mesh_prim.GetPath().AppendChild(token)  # tokens are identifiers already
             shape = UsdSkel.BlendShape.Define(self.stage, path)
             offsets, normals = target.get("POSITION"), target.get("NORMAL")
-            count = len(primitive.attributes["POSITION"])
             moved = np.zeros(count, bool)
             for delta in (offsets, normals):
                 if delta is not None:
@@ -285,32 +282,17 @@ class SkelWriter:
         if morphing:
             animation.CreateBlendShapesAttr([token for _, tokens in morphing for token in tokens])
             weights = animation.CreateBlendShapeWeightsAttr()
-            animated = [c for c in weight_channels.values() if c is not None]
-            times = sample_times([c.sampler for c in animated]) if animated else [None]
-            for t in times:
-                row = []
-                for node, _ in morphing:
-                    channel = weight_channels[id(node)]
-                    row.extend(channel.sampler.evaluate(float(t)) if channel is not None and t is not None
-                               else morph_weights(node, node.mesh.primitives[0]))
-                value = Vt.FloatArray([float(w) for w in row])
-                if t is None:
-                    weights.Set(value)
-                else:
-                    weights.Set(value, time_code(t))
+
+            def row(t):
+                """Every morphing node's weights at ``t`` (its channel's, else its own), one array."""
+                return Vt.FloatArray([float(w) for node, _ in morphing for w in (
+                    weight_channels[id(node)].sampler.evaluate(t) if weight_channels[id(node)] is not None
+                    else morph_weights(node, node.mesh.primitives[0]))])
+            animated = [c.sampler for c in weight_channels.values() if c is not None]
+            if not animated:
+                weights.Set(row(0.0))
+            for t in sample_times(animated):
+                weights.Set(row(float(t)), time_code(t))
         UsdSkel.BindingAPI.Apply(self.stage.GetPrimAtPath(skeleton_path)).CreateAnimationSourceRel().SetTargets(
             [animation.GetPath()])
 
-
-def warn_attached(scene, plans: list[SkeletonPlan], where: str) -> None:
-    """Say which nodes hang under joints (USD puts them beside the skeleton, not following the joint)."""
-    joints = {id(j) for plan in plans for j in plan.joints}
-    for plan in plans:
-        for joint in plan.joints:
-            attached = [c.name for c in joint.children if id(c) not in joints]
-            if joint.mesh is not None or joint.camera is not None or joint.light is not None:
-                attached.insert(0, f"{joint.name}'s own content")
-            if attached:
-                warnings.warn(AssetWarning(
-                    f"{where}: {', '.join(attached)} hang(s) under joint {joint.name!r}; USD prims cannot hang "
-                    "under a joint, so they are written where they are now, not following it"), stacklevel=4)

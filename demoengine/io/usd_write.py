@@ -40,7 +40,7 @@ from ..surfaces import get_surface
 from .asset import Asset
 from .extensions import AssetWarning
 from .usd_read import USD_FORMATS, pxr
-from .usd_skeleton import SkelWriter, plan_skeletons, usd_matrix, warn_attached
+from .usd_skeleton import SkelWriter, plan_skeletons, usd_matrix
 from .usd_time import (ANIMATION_NAME, CAMERA_ATTRIBUTES, LIGHT_ATTRIBUTES, PARAMETER_PREFIX, PREVIEW_INPUTS,
                        TIME_CODES_PER_SECOND, Motion, own_trs, sample_times, time_code)
 
@@ -61,11 +61,9 @@ def write_usd(content: Scene | Asset, path: str | Path) -> Path:
     animation = _chosen_animation(scene, str(destination))
     motion = Motion(animation)
     plans = plan_skeletons(scene, _identifier)
-    warn_attached(scene, plans, str(destination))
     with tempfile.TemporaryDirectory(dir=folder, prefix=f".{destination.name}.") as scratch:
         # Textures go beside the file, or into the package: where the layer's relative paths lead.
-        writer = _Writer(stage, modules, Path(scratch) if suffix == ".usdz" else folder, destination.stem, motion,
-                         plans)
+        writer = _Writer(stage, modules, Path(scratch) if suffix == ".usdz" else folder, destination, motion, plans)
         skinned = plans or any(n.mesh is not None and any(p.targets for p in n.mesh.primitives)
                                for n in scene.traverse())
         root_path = "/" + _identifier(scene.name or destination.stem)
@@ -125,24 +123,27 @@ def _identifier(name: str) -> str:
 
 
 class _Writer:
-    def __init__(self, stage, modules, texture_root: Path, stem: str, motion: Motion, plans: list):
+    def __init__(self, stage, modules, texture_root: Path, destination: Path, motion: Motion, plans: list):
         self.Gf, self.Sdf, self.Usd, self.UsdGeom, self.UsdLux, self.UsdShade = modules
-        self.stage, self.texture_root, self.stem, self.motion = stage, texture_root, stem, motion
+        self.stage, self.texture_root, self.motion = stage, texture_root, motion
+        self.destination = destination
         self.materials: dict[int, object] = {}
         self.images: dict[int, str] = {}
         self.plans = plans
         self.skel = SkelWriter(stage, modules, motion, _identifier)
         self.plan_of_joint = {id(j): plan for plan in plans for j in plan.joints}
         self.plan_of_skin = {id(skin): plan for plan in plans for skin in plan.skins}
+        self.plans_held: dict[int, list] = {}  # id(node) -> the plans whose root joints hang under it
+        for plan in plans:
+            self.plans_held.setdefault(id(plan.holder), []).append(plan)
         self.beside: dict[int, tuple] = {}  # id(plan) -> (the prim what hangs under its joints goes under, its world)
         self.bindings: list[tuple] = []  # (mesh prim, node, primitive, its node's prim path), bound at the end
 
     def write(self, scene: Scene, root, animation_name: str) -> None:
         """Every node under ``root``, then the skeletons' bindings and animations."""
-        for plan in self.plans:
-            if plan.holder is None:  # its root joints are the scene's roots
-                self.skel.skeleton(plan, self._child_path(root, plan.name))
-                self.beside[id(plan)] = (root, np.eye(4))
+        for plan in self.plans_held.get(id(None), []):  # their root joints are the scene's roots
+            self.skel.skeleton(plan, self._child_path(root, plan.name))
+            self.beside[id(plan)] = (root, np.eye(4))
         for node in scene.roots:
             self.node(node, root)
         for mesh_prim, node, primitive, parent in self.bindings:
@@ -169,7 +170,7 @@ class _Writer:
                 stack.extend(reversed(self._under_joint(current, plan)))
                 continue
             path = self._child_path(holder, current.name or "node")
-            skeletons = [p for p in self.plans if p.holder is current]
+            skeletons = self.plans_held.get(id(current), [])
             whole = next((p for p in skeletons if p.holds_only_joints()), None)
             if whole is not None:
                 self.skel.skeleton(whole, path)
@@ -187,10 +188,17 @@ class _Writer:
 
     def _under_joint(self, joint, plan) -> list:
         """What to write for a joint: its joints as joints, everything else beside the skeleton at its
-        place now (its own content on an Xform named after it)."""
+        place now (its own content on an Xform named after it), saying so."""
         beside, world = self.beside[id(plan)]
         inverse = np.linalg.inv(world)
-        if joint.mesh is not None or joint.camera is not None or joint.light is not None:
+        attached = [c.name for c in joint.children if id(c) not in self.plan_of_joint]
+        content = joint.mesh is not None or joint.camera is not None or joint.light is not None
+        if content or attached:
+            what = ", ".join(([f"{joint.name}'s own content"] if content else []) + attached)
+            warnings.warn(AssetWarning(f"{self.destination}: {what} hang(s) under joint {joint.name!r}; USD prims "
+                                       "cannot hang under a joint, so they are written where they are now, not "
+                                       "following it"), stacklevel=5)
+        if content:
             path = self._child_path(beside, joint.name or "joint")
             xform = self.UsdGeom.Xform.Define(self.stage, path)
             xform.AddTransformOp().Set(usd_matrix(self.Gf, inverse @ joint.composed_world_matrix()))
@@ -334,7 +342,7 @@ class _Writer:
                              hint="convert it to uint8")
         name = self.images.get(id(ref.texture))
         if name is None:
-            folder = self.texture_root / f"{self.stem}_textures"
+            folder = self.texture_root / f"{self.destination.stem}_textures"
             folder.mkdir(exist_ok=True)
             name = f"{folder.name}/{len(self.images)}.png"
             write_image(self.texture_root / name, image)
