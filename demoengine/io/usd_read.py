@@ -618,10 +618,14 @@ class _Reader:
                 self._samples(attribute, material, f"params/{name}")
         elif shader and shader.GetIdAttr().Get() == "UsdPreviewSurface":
             opacity = shader.GetPrim().GetAttribute("inputs:opacity")
+
+            def with_alpha(color, t):
+                """The diffuse colour at ``t`` with the opacity at ``t`` (1 where it has none)."""
+                alpha = opacity.Get(t)
+                return (*color, 1.0 if alpha is None else float(alpha))
             for path, (name, _) in PREVIEW_INPUTS.items():
-                with_alpha = (lambda v, t: (*v, float(opacity.Get(t)) if opacity.Get(t) is not None else 1.0)) \
-                    if path == "params/base_color" else None
-                self._samples(shader.GetPrim().GetAttribute(name), material, path, timed=with_alpha)
+                self._samples(shader.GetPrim().GetAttribute(name), material, path,
+                              with_alpha if path == "params/base_color" else None)
         return material
 
     def _texture(self, shader_prim) -> Texture | None:
@@ -669,7 +673,7 @@ class _Reader:
             lens.focus_distance = camera.focusDistance * metres
         for path, (name, factor) in CAMERA_ATTRIBUTES.items():
             scale = metres / factor if path != "f_number" else 1.0 / factor  # lengths in scene units
-            self._samples(prim.GetAttribute(name), lens, path, lambda v, scale=scale: v * scale)
+            self._samples(prim.GetAttribute(name), lens, path, lambda v, t, scale=scale: v * scale)
         return lens
 
     def _light(self, prim) -> Light:
@@ -679,7 +683,7 @@ class _Reader:
         intensity = float(api.GetIntensityAttr().Get()) * exposure
         color = tuple(float(c) for c in api.GetColorAttr().Get())
         light = self._punctual(prim, color, intensity)
-        self._samples(api.GetIntensityAttr(), light, "intensity", lambda v: v * exposure)
+        self._samples(api.GetIntensityAttr(), light, "intensity", lambda v, t: v * exposure)
         self._samples(api.GetColorAttr(), light, "color")
         return light
 
@@ -698,16 +702,17 @@ class _Reader:
         return Light("point", color=color, intensity=intensity, name=_name(prim))
 
     # -- bookkeeping ----------------------------------------------------------------------------
-    def _samples(self, attribute, target, path: str, convert=None, *, timed=None) -> None:
+    def _samples(self, attribute, target, path: str, convert=None) -> None:
         """A channel on ``target``'s ``path`` from ``attribute``'s time samples, if it has two or more (each
-        value through ``convert``, or ``timed`` given the value and its time code)."""
+        value through ``convert``, given the value and its time code)."""
         times = attribute.GetTimeSamples() if attribute else []
         if len(times) < 2:
             return
         values = []
         for t in times:
             value = attribute.Get(t)
-            value = timed(value, t) if timed is not None else convert(value) if convert is not None else value
+            if convert is not None:
+                value = convert(value, t)
             values.append(np.atleast_1d(np.asarray(value, np.float64)))
         self._keyed(self._seconds(times), values, target, path, attribute.GetPath())
 
