@@ -59,7 +59,6 @@ class Motion:
     """One animation's channels by what they drive (none for a scene without animation)."""
 
     def __init__(self, animation: Animation | None):
-        self.animation = animation
         channels = animation.channels if animation is not None else []
         self._by = {(id(c.target), c.path): c for c in channels}
         self._written: set[int] = set()
