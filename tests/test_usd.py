@@ -248,10 +248,10 @@ def test_the_convert_command_goes_both_ways_and_render_draws_a_usd_file(tmp_path
     assert out.stat().st_size > 0
 
 
-def skinned_column(path) -> None:
+def skinned_column(path) -> tuple:
     """A column of 9 rings made with the USD API, skinned to a hip and a knee (weights blending around
     the knee, three influences a point, the third weightless), the knee bending 60 degrees over a second
-    (time codes 0 and 24 at 24 a second)."""
+    (time codes 0 and 24 at 24 a second); returns the saved stage, its SkelRoot, Skeleton and Mesh."""
     from pxr import UsdSkel
     stage = Usd.Stage.CreateNew(str(path))
     UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
