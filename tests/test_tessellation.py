@@ -60,7 +60,11 @@ def test_every_side_vertex_has_one_name_and_its_owner_evaluates_the_same_point(n
     meet their neighbours, so there only between regular patches, and the
     shared vertices are what keeps them closed); one point, one key (so no
     two patches can evaluate it apart); different keys, different points."""
-    mesh, tessellation = case(name, end_caps)
+    assert_side_vertices_owned(*case(name, end_caps), end_caps)
+
+
+def assert_side_vertices_owned(mesh, tessellation, end_caps: str = "gregory") -> None:
+    """Every side vertex at random levels: its owner evaluates the point the drawing patch means, one key a point."""
     levels = random_levels(tessellation, 3)
     side, step, level = every_side_vertex(tessellation, levels)
     key, patch, uv = edge_vertices(tessellation, side, step, level)

@@ -218,11 +218,14 @@ def build_tessellation(table: PatchTable, level) -> TessellationTable:
 
 
 def _pieces(sides) -> tuple[list, np.ndarray]:
-    """The pieces (line, start, end) of every line and each side's pieces in its own direction."""
+    """The pieces (line, start, end) of every line that sides cover, and each side's pieces in its own
+    direction."""
     pieces: list = []
     index: dict = {}
     for line, stretches in sides.coverage().items():
-        for a, b, _ in stretches:
+        for a, b, covered_by in stretches:
+            if not covered_by:  # a gap between two stretches of a line inside a face: no side lies there
+                continue
             index[line, a] = len(pieces)
             pieces.append((line, a, b))
     side_pieces = np.full((len(sides.line), 2), -1, dtype=np.int64)
