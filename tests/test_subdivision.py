@@ -579,6 +579,49 @@ def test_boundary_vertex_normals_are_exact_at_every_level(faces):
     assert errors[-1] < errors[0] and errors[-1] < 0.6, errors  # slowly: the surface is only C1 there
 
 
+def dart_fan(k: int, seed: int = 0) -> ControlMesh:
+    """k quads closed around vertex 0 (edge ends 1..k, diagonals after), gently bent, the edge 0-1
+    infinitely sharp: vertex 0 is a dart of valence k."""
+    rng = np.random.default_rng(seed)
+    angles = 2 * np.pi * np.arange(k) / k
+    ring = np.stack([np.cos(angles), np.sin(angles), 0.2 * np.cos(2 * angles)], 1)
+    mid = angles + np.pi / k
+    diagonals = np.stack([1.6 * np.cos(mid), 1.6 * np.sin(mid), 0.3 * np.sin(mid)], 1)
+    positions = np.concatenate([[[0, 0, 0.1]], ring, diagonals]) + 0.05 * rng.normal(size=(2 * k + 1, 3))
+    quads = [[0, 1 + i, k + 1 + i, 1 + (i + 1) % k] for i in range(k)]
+    return ControlMesh(np.full(k, 4), np.array(quads).ravel(), positions, edge_creases=([[0, 1]], [INFINITE]))
+
+
+@pytest.mark.parametrize("valence", [3, 4, 5, 6])
+def test_dart_normals_are_one_direction_at_every_level_and_the_surfaces(valence):
+    """At a dart of valence 3 to 6 the limit normal is the same whatever level
+    its masks are applied at, and nearby limit points lie in its plane. At
+    valence 4 the dart's subdominant eigenvalue 1/2 is double: NumPy's ``eig``
+    gave it as a conjugate pair whose real parts were one tangent twice, and
+    the normal came out 35-142 degrees off."""
+    from demoengine.geometry.subdivision.limit import dart_masks
+    position, t1, t2 = dart_masks(valence)
+    assert abs(t1 @ t2) < 1e-9 * np.linalg.norm(t1) * np.linalg.norm(t2) or valence != 4
+    mesh = dart_fan(valence)
+    normals = []
+    for level in range(0, 5):
+        limits = limit_stencils(mesh, level)
+        row = 0
+        for k in range(level):
+            row = descendant_vertices(mesh.level(k), row)
+        normals.append(limits.evaluate(mesh.positions)[3][row])
+    assert max(degrees_between(normals[0], n) for n in normals[1:]) < 1e-4
+    deep = limit_stencils(mesh, 6)
+    points = deep.position @ mesh.positions
+    row = 0
+    for k in range(6):
+        row = descendant_vertices(mesh.level(k), row)
+    ring = mesh.level(6).rings()
+    ends = points[ring.other[row][ring.other[row] >= 0]] - points[row]
+    ends /= np.linalg.norm(ends, axis=1, keepdims=True)
+    assert np.abs(ends @ normals[0]).max() < 0.1 * np.linalg.norm(normals[0])
+
+
 @pytest.mark.parametrize("make", [torus, lambda: grid(6)[0], lambda: grid(6, boundary="edge_and_corner")[0]],
                          ids=["inside", "with boundaries", "with corners"])
 def test_gregory_points_of_a_regular_face_are_its_bspline_patch(make):

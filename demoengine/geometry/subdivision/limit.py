@@ -297,11 +297,12 @@ def dart_masks(valence: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     ends, diagonals): the left eigenvectors of eigenvalue 1 and of the two
     next largest, the tangents turned so that their cross product points
     out of a counter-clockwise ring."""
-    values, vectors = np.linalg.eig(dart_subdivision_matrix(valence).T)
+    matrix = dart_subdivision_matrix(valence).T
+    values, vectors = np.linalg.eig(matrix)
     order = np.argsort(-np.abs(values))
-    values, vectors = values[order].real, vectors[:, order].real
-    position = vectors[:, 0] / vectors[:, 0].sum()
-    t1, t2 = vectors[:, 1], vectors[:, 2]
+    values, vectors = values[order], vectors[:, order]
+    position = vectors[:, 0].real / vectors[:, 0].real.sum()
+    t1, t2 = _subdominant_pair(matrix, values[1:3], vectors[:, 1:3])
     # Orient on a flat counter-clockwise ring: t1 x t2 along +z.
     angles = 2 * np.pi * np.arange(valence) / valence
     ring = np.concatenate([[[0.0, 0.0]], np.stack([np.cos(angles), np.sin(angles)], 1),
@@ -311,6 +312,21 @@ def dart_masks(valence: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     if a[0] * b[1] - a[1] * b[0] < 0:
         t2 = -t2
     return position, t1, t2
+
+
+def _subdominant_pair(matrix: np.ndarray, values: np.ndarray, vectors: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two real vectors spanning the eigenspace of ``matrix``'s two subdominant eigenvalues ``values``
+    (with ``eig``'s ``vectors``). Where the two are one double eigenvalue (a valence-4 dart: 1/2), ``eig``
+    may give it as a conjugate pair of rounding, whose real parts are one vector twice: the
+    eigenspace is then the null space of ``matrix - value I``, taken orthonormal."""
+    if abs(values[0] - values[1]) < 1e-8 * abs(values[0]):
+        value = float(values[0].real)
+        _, singular, rows = np.linalg.svd(matrix - value * np.eye(len(matrix)))
+        if singular[-2] < 1e-8:
+            return rows[-1], rows[-2]
+    if abs(values[0].imag) > 1e-12:  # a true complex pair: its real invariant plane
+        return vectors[:, 0].real, vectors[:, 0].imag
+    return vectors[:, 0].real, vectors[:, 1].real
 
 
 def _dart_masks(level: Level, rings: Rings, rows: np.ndarray, darts: np.ndarray, masks) -> None:
