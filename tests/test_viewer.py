@@ -36,8 +36,8 @@ def open_viewer(device, tmp_path):
     """A function making a viewer on a fresh headless window; everything made is closed afterwards."""
     made = []
 
-    def make(make_demo=lambda d: get_demo("toys", d)):
-        window = headless_window()
+    def make(make_demo=lambda d: get_demo("toys", d), size=SIZE):
+        window = headless_window(size)
         viewer = Viewer(window, make_demo, screenshots=tmp_path / "shots")
         made.append((viewer, window))
         return viewer
@@ -76,6 +76,19 @@ def test_the_panel_draws_every_kind_of_control(open_viewer):
     viewer.frame(0.0)
     viewer.frame(0.0)  # the panel's window has its size from the second frame on
     assert viewer.errors == []
+
+
+def test_the_panel_is_drawn_over_a_textured_scene(open_viewer):
+    """The check scene samples its textures through sampler objects; imgui binds its font to unit 0
+    with none, and a sampler left there (mip-mapped, over a font with no mip levels) drew the whole
+    panel black. Its title bar is imgui's blue and its text white, as over an untextured scene."""
+    viewer = open_viewer(lambda d: get_demo("check", d), size=(320, 180))
+    viewer.frame(0.0)
+    viewer.frame(0.0)
+    panel = viewer.window.read()[60:, 60:].astype(np.int64)  # imgui's first window starts at (60, 60)
+    title = (panel[..., 2] > panel[..., 0] + 40).mean()
+    text = (panel.min(axis=-1) > 200).mean()
+    assert title > 0.02 and text > 0.002, (title, text)
 
 
 def test_scrubbing_to_a_time_draws_what_render_draws(open_viewer, tmp_path):

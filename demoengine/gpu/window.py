@@ -91,7 +91,10 @@ class Window:
         self.native.fbo.use()
 
     def draw_panel(self, draw_data) -> None:
-        """Draw an imgui frame over the window; the state cache forgets the GL state imgui set behind it."""
+        """Draw an imgui frame over the window; the state cache forgets the GL state imgui set behind it.
+        imgui binds its font texture to unit 0 and no sampler object: one the scene's textures left
+        there would filter the font with mip levels it does not have, and the panel came out black."""
+        self.device.clear_samplers(0, 1)
         self.panel.render(draw_data)
         self.device.state.reset()
 
