@@ -117,7 +117,7 @@ def covered(path) -> float:
 def test_render_file_plays_the_chosen_animation_and_frames_the_posed_model(tmp_path, capsys):
     scene = tentacle(rings=12, segments=10, joints=4, targets=2, active=1, seconds=1.0)
     root = scene.find("joint 0")
-    far = Animation([Channel(AnimationSampler([0.0, 1.0], [[0.0, 0.0, 0.0], [40.0, 0.0, 0.0]]), root,
+    far = Animation([Channel(AnimationSampler([0.0, 1.0], [[0.0, 0.0, 0.0], [3.0, 0.0, 0.0]]), root,
                              "translation")], name="away")
     scene.animations.append(far)
     path = io.save(scene, tmp_path / "tentacle.glb")
@@ -129,7 +129,8 @@ def test_render_file_plays_the_chosen_animation_and_frames_the_posed_model(tmp_p
                      *args]) == 0
         shots[name] = out
     for out in shots.values():
-        assert covered(out) > 0.005  # the model is in the picture wherever its animation took it
+        assert covered(out) > 0.005  # the model is in the picture wherever its animation took it (framed
+        # over all of the animation: carried 3 m, it is seen where it got to, not followed)
     first, away, index = (np.asarray(Image.open(shots[a])) for a in ("first", "away", "index"))
     np.testing.assert_array_equal(away, index)
     assert np.abs(first.astype(int) - away).max() > 100  # curled by the swim, straight while carried away

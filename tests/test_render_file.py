@@ -116,3 +116,35 @@ def test_background_and_exposure_change_the_picture(tmp_path, capsys):
         assert stopped.value.code == 2 and words in capsys.readouterr().err
     assert main(["render", str(path), "-o", str(tmp_path / "x.png"), "--exposure", "1e9"]) == 2
     assert "exposure" in capsys.readouterr().err
+
+
+def animated_quad(folder, name: str, translations, scales):
+    """A red unlit quad facing +z, moved and scaled from its first key (0 s) to its second (2 s)."""
+    from demoengine.scene import Animation, AnimationSampler, Channel
+    moving = mesh_node("red", primitives.plane((2.0, 2.0)), Material("unlit", {"color": (1.0, 0.0, 0.0, 1.0)}),
+                       rotation=(math.sin(math.pi / 4), 0.0, 0.0, math.cos(math.pi / 4)))
+    scene = Scene([moving])
+    scene.animations.append(Animation([
+        Channel(AnimationSampler([0.0, 2.0], translations), moving, "translation"),
+        Channel(AnimationSampler([0.0, 2.0], scales), moving, "scale")], name=name))
+    return io.save(scene, folder / f"{name}.glb")
+
+
+def red_extent(path, out, t: float) -> tuple[float, int]:
+    """The red quad's mean column and width in a 96x96 frame at ``t``, all of it in view."""
+    red = render(path, out, "--time", str(t), size="96x96")[..., 0] > 100
+    rows, columns = np.flatnonzero(red.any(axis=1)), np.flatnonzero(red.any(axis=0))
+    assert rows[0] > 0 and columns[0] > 0 and rows[-1] < 95 and columns[-1] < 95, t  # all of it in view
+    return columns.mean(), columns[-1] - columns[0]
+
+
+def test_a_file_without_a_camera_is_framed_once_over_its_whole_animation(tmp_path):
+    """The camera framing a file is made once, over every pose, so a slide and a growth show (a camera
+    framing each pose followed the quad and drew it the same at every time), and the quad stays in the
+    frame throughout."""
+    slide = animated_quad(tmp_path, "slide", [[-4.0, 0.0, 0.0], [4.0, 0.0, 0.0]], [[1.0] * 3, [1.0] * 3])
+    (left, _), (middle, _), (right, _) = [red_extent(slide, tmp_path / f"s{t}.png", t) for t in (0.0, 1.0, 2.0)]
+    assert left < middle - 10 < right - 20  # it slides across the frame, left to right
+    grow = animated_quad(tmp_path, "grow", [[0.0] * 3, [0.0] * 3], [[1.0] * 3, [2.0] * 3])
+    (_, small), (_, large) = [red_extent(grow, tmp_path / f"g{t}.png", t) for t in (0.0, 2.0)]
+    assert 1.7 < large / small < 2.3  # and a growing one grows on screen

@@ -1,7 +1,7 @@
 """A plain scene file as a demo, shown as ``render FILE`` and ``view FILE``
 show it: its first animation played (or those ``animation`` names), its
 first camera (or the one ``camera`` names) fitted to the output's aspect,
-else a camera framing the posed model, a sun when it has no light and no
+else a camera framing the model over its whole animation, a sun when it has no light and no
 environment, and the looks the command line chose."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from pathlib import Path
 
 from ..errors import ConfigError
 from ..render import View
-from ..render.framing import default_sun, fitted_camera, framing_camera
+from ..render.framing import animated_bounds, default_sun, fitted_camera, framing_camera
 from .base import Demo
 
 
@@ -31,14 +31,19 @@ class SceneFileDemo(Demo):
             self.looks["environment"] = load_environment(environment)
         elif not any(n.light is not None for n in self.scene.nodes):  # an environment is light enough itself
             self.scene.add(default_sun())
+        # Framed once, over everything the animations do: a camera framing each pose would follow the
+        # model, and a walk, a jump or a growing scale would not show.
+        self.framing = None if self.chosen else framing_camera(self.scene,
+                                                               bounds=animated_bounds(self.scene, self.playing))
         self.view = None
 
     def view_at(self, time: float) -> View:
-        """The scene posed at ``time``, seen by its camera fitted to ``aspect`` (or one framing it)."""
+        """The scene posed at ``time``, seen by its camera fitted to ``aspect`` (or the one framing the
+        whole animation)."""
         for animation in self.playing:
             animation.apply(time)
         aspect = self.aspect or 1.0
-        camera = fitted_camera(self.scene, self.chosen, aspect) if self.chosen else framing_camera(self.scene)
+        camera = fitted_camera(self.scene, self.chosen, aspect) if self.chosen else self.framing
         if self.view is None:
             self.view = View(self.scene, camera, time=time, **self.looks)
         self.view.camera, self.view.time = camera, float(time)

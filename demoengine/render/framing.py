@@ -37,11 +37,39 @@ def fitted_camera(scene: Scene, node: Node, aspect: float) -> Node:
     return Node(f"{node.name} (fitted)", camera=fitted, matrix=scene.world_matrix(node).astype(np.float64))
 
 
-def framing_camera(scene: Scene, fov_y: float = math.radians(40.0)) -> Node:
-    """A camera node (not added to the scene) that looks at the scene's
-    bounding sphere from the front, above and to the right, filling the view
-    (the exact box of deformed meshes as they are posed now)."""
-    bounds = scene.bounds(exact=True)
+#: Even steps over an animation at which framing takes the scene's box (besides its keys).
+FRAMING_STEPS = 24
+#: The most key times framing poses the scene at (evenly chosen among them beyond that).
+FRAMING_KEYS = 48
+
+
+def animated_bounds(scene: Scene, animations) -> tuple[np.ndarray, np.ndarray] | None:
+    """The scene's exact box (deformed meshes posed on the CPU) over the whole
+    of ``animations`` played together: the union of its boxes at their keys
+    (at most FRAMING_KEYS of them) and at FRAMING_STEPS even steps between 0
+    and the last key (cubic splines may overshoot between keys). The scene is
+    left posed at time 0. None when the scene has no visible mesh."""
+    duration = max((a.duration for a in animations), default=0.0)
+    keys = np.unique(np.concatenate([[0.0]] + [c.sampler.times for a in animations for c in a.channels]))
+    if len(keys) > FRAMING_KEYS:
+        keys = keys[np.linspace(0, len(keys) - 1, FRAMING_KEYS).round().astype(np.int64)]
+    times = np.union1d(keys, np.linspace(0.0, duration, FRAMING_STEPS + 1)) if duration > 0 else [0.0]
+    lows, highs = [], []
+    for t in times[::-1]:  # the last pose set is time 0
+        for animation in animations:
+            animation.apply(float(t))
+        box = scene.bounds(exact=True)
+        if box is not None:
+            lows.append(box[0])
+            highs.append(box[1])
+    return (np.min(lows, axis=0), np.max(highs, axis=0)) if lows else None
+
+
+def framing_camera(scene: Scene, fov_y: float = math.radians(40.0), bounds=None) -> Node:
+    """A camera node (not added to the scene) that looks at the bounding
+    sphere of ``bounds`` (default: the scene's exact box as it is posed now)
+    from the front, above and to the right, filling the view."""
+    bounds = scene.bounds(exact=True) if bounds is None else bounds
     lo, hi = (np.array([-1.0, -1.0, -1.0]), np.array([1.0, 1.0, 1.0])) if bounds is None else bounds
     centre = (lo + hi) / 2
     radius = max(float(np.linalg.norm(hi - lo)) / 2, 1e-3)
