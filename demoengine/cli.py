@@ -284,7 +284,8 @@ def _command_bake_ao(args) -> int:
     from .gpu import Device
     with nullcontext() if method == "rays" else Device.headless() as device:  # depth maps draw on the GPU
         path = bake_file(args.input, args.output, rays=args.rays, max_distance=args.max_distance, method=method,
-                         bent_normals=args.bent_normals, device=device, progress=None if args.quiet else bar)
+                         bent_normals=args.bent_normals, device=device, alone=args.alone, mesh=args.mesh,
+                         progress=None if args.quiet else bar)
     print(f"wrote {path} (ambient occlusion from {args.rays} {'rays' if method == 'rays' else 'depth maps'} "
           "a vertex)")
     return 0
@@ -405,6 +406,10 @@ def build_parser() -> argparse.ArgumentParser:
     bake.add_argument("--method", choices=("auto", "rays", "depth-maps"), default="auto",
                       help="rays (embreex), depth maps (GPU), or auto: rays where embreex is installed")
     bake.add_argument("--bent-normals", action="store_true", help="also store the mean open direction (_BENT_NORMAL)")
+    bake.add_argument("--alone", action="store_true", help="occlude each mesh by itself only (default: by the whole "
+                      "scene, every node's mesh where it stands)")
+    bake.add_argument("--mesh", metavar="NAME", help="bake only this mesh (a mesh or node name); the others still "
+                      "occlude it and keep what they have")
     bake.add_argument("--quiet", action="store_true", help="no progress bar")
     bake.set_defaults(run=_command_bake_ao)
 

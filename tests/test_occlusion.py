@@ -147,6 +147,81 @@ def test_the_depth_map_method_bakes_a_file_on_the_gpu(tmp_path, device):
         bake_file(empty, tmp_path / "out.glb")
 
 
+def floor_and_wall(tmp_path):
+    """A 2 m floor (mesh "floor", node "floor") and, as a second mesh, a 2 m wall standing on its
+    +x edge (node "wall", turned and moved there), saved to a file: the two only occlude each other."""
+    from demoengine.geometry import transforms
+    plane = primitives.plane((2.0, 2.0), 8)
+
+    def mesh(name):
+        return Mesh([Primitive({"POSITION": plane.positions, "NORMAL": plane.normals}, plane.indices,
+                               material=Material("pbr"))], name=name)
+    stand = transforms.translation((1.0, 1.0, 0.0)) @ transforms.rotation((0.0, 0.0, 1.0), math.pi / 2)
+    scene = Scene([Node("floor", mesh=mesh("floor")), Node("wall", mesh=mesh("wall"), matrix=stand)])
+    return scene, save(scene, tmp_path / "room.glb")
+
+
+def world_geometry(scene):
+    """Every node's triangles in world space, joined: what the scene bake casts against."""
+    positions, normals, indices, base = [], [], [], 0
+    for node in scene.nodes:
+        primitive = node.mesh.primitives[0]
+        world = scene.world_matrix(node).astype(np.float64)
+        positions.append(primitive.attributes["POSITION"] @ world[:3, :3].T + world[:3, 3])
+        normals.append(primitive.attributes["NORMAL"] @ np.linalg.inv(world[:3, :3]))
+        indices.append(primitive.indices.reshape(-1, 3).astype(np.int64) + base)
+        base += len(positions[-1])
+    return np.concatenate(positions), np.concatenate(normals), np.concatenate(indices)
+
+
+def test_occlusion_comes_from_the_whole_scene(tmp_path, capsys):
+    """A floor beside a wall, two meshes: baked as a scene, the floor darkens towards the wall (as the
+    same triangles baked as one mesh say, vertex for vertex) and the wall towards the floor; alone, each
+    is an open plane (1 everywhere); --mesh bakes one and leaves the other as it was."""
+    scene, path = floor_and_wall(tmp_path)
+    positions, normals, indices = world_geometry(scene)
+    expected = bake_occlusion(positions, normals, indices, rays=128).occlusion
+    assert main(["bake-ao", str(path), str(tmp_path / "scene.glb"), "--rays", "128", "--quiet"]) == 0
+    baked = {m.name: m.primitives[0].attributes["_OCCLUSION"][:, 0] for m in read_asset(tmp_path / "scene.glb").meshes}
+    count = len(baked["floor"])
+    np.testing.assert_allclose(np.concatenate([baked["floor"], baked["wall"]]), expected, atol=1e-6)
+    floor_x = scene.find("floor").mesh.primitives[0].attributes["POSITION"][:, 0]
+    assert baked["floor"][floor_x > 0.7].mean() < 0.8 < baked["floor"][floor_x < -0.7].mean()
+    assert baked["wall"].min() < 0.8 and count == len(baked["wall"])
+    assert main(["bake-ao", str(path), str(tmp_path / "alone.glb"), "--rays", "64", "--alone", "--quiet"]) == 0
+    for mesh in read_asset(tmp_path / "alone.glb").meshes:
+        np.testing.assert_array_equal(mesh.primitives[0].attributes["_OCCLUSION"], 1.0)
+    assert main(["bake-ao", str(path), str(tmp_path / "one.glb"), "--rays", "128", "--mesh", "wall", "--quiet"]) == 0
+    one = {m.name: m.primitives[0].attributes for m in read_asset(tmp_path / "one.glb").meshes}
+    assert "_OCCLUSION" not in one["floor"]
+    np.testing.assert_allclose(one["wall"]["_OCCLUSION"][:, 0], expected[count:], atol=1e-6)
+    assert main(["bake-ao", str(path), str(tmp_path / "x.glb"), "--mesh", "door", "--quiet"]) == 2
+    assert "'floor', 'wall'" in capsys.readouterr().err
+
+
+def test_a_mesh_shown_twice_takes_the_mean_of_its_instances(device, tmp_path):
+    """One floor mesh under two nodes, one of them beside a wall: its vertices hold the mean of the two
+    instances' occlusion, by rays and by depth maps alike, and the bent normals come back into the
+    mesh's space (up, for a floor turned about its normal)."""
+    from demoengine.bake import bake_scene
+    from demoengine.geometry import transforms
+    scene, _ = floor_and_wall(tmp_path)
+    floor = scene.find("floor").mesh
+    scene.add(Node("far floor", mesh=floor, matrix=transforms.translation((10.0, 0.0, 0.0))
+                   @ transforms.rotation((0.0, 1.0, 0.0), 0.7)))
+    positions, normals, indices = world_geometry(scene)
+    alone = bake_occlusion(positions, normals, indices, rays=128).occlusion
+    count = floor.primitives[0].vertex_count
+    mean = (alone[:count] + alone[2 * count:]) / 2
+    values = bake_scene(scene, [floor], rays=128, bent_normals=True)[floor]
+    np.testing.assert_allclose(values.occlusion, mean, atol=1e-6)
+    np.testing.assert_allclose(floor.primitives[0].attributes["_OCCLUSION"][:, 0], mean, atol=1e-6)
+    bent = floor.primitives[0].attributes["_BENT_NORMAL"]
+    assert np.all(bent[:, 1] > 0.3)
+    maps = bake_scene(scene, [floor], rays=256, method="depth_maps", device=device)[floor].occlusion
+    assert np.abs(maps - mean).mean() < 0.05
+
+
 @pytest.mark.parametrize("surface,params", [("pbr", {"base_color": (1.0, 1.0, 1.0, 1.0), "metallic": 0.0,
                                                      "roughness": 1.0}),
                                             ("blinn_phong", {"diffuse": (1.0, 1.0, 1.0), "specular": (0.0, 0.0, 0.0)})])

@@ -83,8 +83,9 @@ def _embree_scene(positions: np.ndarray, triangles: np.ndarray):
 def bake_occlusion(positions: np.ndarray, normals: np.ndarray, indices: np.ndarray, *, rays: int = 64,
                    max_distance: float | None = None, offset: float | None = None, bent_normals: bool = False,
                    seed: int = 0, progress: Callable[[int, int], None] | None = None,
-                   batch_rays: int = 1 << 18) -> BakedOcclusion:
-    """Occlusion of every vertex of a triangle mesh against the mesh itself.
+                   batch_rays: int = 1 << 18, vertices: np.ndarray | None = None) -> BakedOcclusion:
+    """Occlusion of every vertex of a triangle mesh (or of those ``vertices``
+    index, in that order) against the whole mesh.
 
     ``rays`` per vertex; ``max_distance`` how far a ray looks (None: any
     distance); ``offset`` how far along its normal a ray starts, against
@@ -103,9 +104,11 @@ def bake_occlusion(positions: np.ndarray, normals: np.ndarray, indices: np.ndarr
         raise ConfigError("a mesh without triangles occludes nothing", hint="bake triangle primitives")
     size = float(np.ptp(positions, axis=0).max()) or 1.0
     offset = 1e-4 * size if offset is None else float(offset)
-    unit = normals / np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
     scene = _embree_scene(positions, triangles)
     shifts = np.random.default_rng(seed).random((len(positions), 2))  # Cranley-Patterson rotation per vertex
+    if vertices is not None:  # each keeps the rotation it has in the whole mesh's bake
+        positions, normals, shifts = positions[vertices], normals[vertices], shifts[vertices]
+    unit = normals / np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
     count = len(positions)
     visible = np.zeros(count)
     bent = np.zeros((count, 3)) if bent_normals else None

@@ -34,23 +34,28 @@ def sphere_directions(count: int) -> np.ndarray:
 
 def bake_occlusion_depth_maps(device: Device, positions: np.ndarray, normals: np.ndarray, indices: np.ndarray, *,
                               directions: int = 256, max_distance: float | None = None, map_size: int = MAP_SIZE,
-                              bent_normals: bool = False,
-                              progress: Callable[[int, int], None] | None = None) -> BakedOcclusion:
-    """Occlusion of every vertex from ``directions`` depth maps of the mesh (see the module's note)."""
+                              bent_normals: bool = False, progress: Callable[[int, int], None] | None = None,
+                              vertices: np.ndarray | None = None) -> BakedOcclusion:
+    """Occlusion of every vertex (or of those ``vertices`` index, in that order) from ``directions``
+    depth maps of the whole mesh (see the module's note)."""
     positions = np.asarray(positions, dtype=np.float64)
     normals = np.asarray(normals, dtype=np.float64)
-    unit = normals / np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
     triangles = np.ascontiguousarray(np.asarray(indices, dtype=np.uint32).reshape(-1))
     if directions < 1 or not len(triangles):
         raise ConfigError(f"depth-map occlusion needs directions >= 1 and triangles (got {directions}, "
                           f"{len(triangles) // 3})")
     centre = 0.5 * (positions.min(axis=0) + positions.max(axis=0))
     radius = float(np.linalg.norm(positions - centre, axis=1).max()) or 1.0
+    mesh_positions = positions
+    if vertices is not None:
+        positions, normals = positions[vertices], normals[vertices]
+    unit = normals / np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
     texel = 2.0 * radius / map_size
     program = device.programs.get(vertex=DEPTH_VERTEX)
-    vertices = Buffer(device, positions.astype(np.float32))
+    vertex_buffer = Buffer(device, mesh_positions.astype(np.float32))
     index_buffer = Buffer(device, triangles)
-    array = VertexArray(device, program, [VertexBinding(vertices, [("in_position", VertexFormat(3))])], index_buffer)
+    array = VertexArray(device, program, [VertexBinding(vertex_buffer, [("in_position", VertexFormat(3))])],
+                        index_buffer)
     target = RenderTarget(device, (map_size, map_size), color=(), depth="depth24", label="occlusion")
     state = PipelineState(cull="none")
     lit = np.zeros(len(positions))
@@ -87,7 +92,7 @@ def bake_occlusion_depth_maps(device: Device, positions: np.ndarray, normals: np
             if progress is not None:
                 progress(k + 1, directions)
     finally:
-        for resource in (target, array, vertices, index_buffer):
+        for resource in (target, array, vertex_buffer, index_buffer):
             resource.release()
     occlusion = np.divide(lit, weight, out=np.ones_like(lit), where=weight > 0)
     if bent is not None:
