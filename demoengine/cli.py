@@ -16,6 +16,7 @@ import json
 import math
 import re
 import sys
+import warnings
 from pathlib import Path
 
 from .demos import DEMOS
@@ -262,8 +263,8 @@ def _command_save(args) -> int:
 
 
 def _command_convert(args) -> int:
-    from .io.convert import convert
-    path = convert(args.input, args.output)
+    from .io.convert import ConvertOptions, convert
+    path = convert(args.input, args.output, ConvertOptions(scale=args.scale, up=args.up))
     print(f"wrote {path}")
     return 0
 
@@ -417,13 +418,27 @@ def build_parser() -> argparse.ArgumentParser:
                                   "glTF or USD")
     convert.add_argument("input", help="the file to read")
     convert.add_argument("output", help="the .gltf, .glb, .usd, .usda, .usdc or .usdz file to write")
+    convert.add_argument("--scale", type=positive, default=1.0, metavar="S",
+                         help="scale the model (e.g. 0.01 for a file in centimetres: glTF is in metres)")
+    convert.add_argument("--up", choices=("y", "z"), default="y",
+                         help="the file's up axis (z: turned so +Z becomes glTF's +Y up)")
     convert.set_defaults(run=_command_convert)
     return parser
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None, *, default=warnings.showwarning):
+    """The engine's warnings as one line each, in the words they were given (Python's own format adds
+    the engine's file, line and source line, which say nothing to a user); others as Python shows them."""
+    if category.__module__.split(".")[0] == "demoengine":
+        print(f"demoengine: warning: {message}", file=sys.stderr if file is None else file)
+    else:
+        default(message, category, filename, lineno, file, line)
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; return the exit status (2 for a reported error)."""
     args = build_parser().parse_args(argv)
+    shown, warnings.showwarning = warnings.showwarning, _show_warning
     try:
         return args.run(args)
     except DemoEngineError as exc:
@@ -432,6 +447,8 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:  # what was written is whole (atomic files; a video resumes)
         print("demoengine: interrupted", file=sys.stderr)
         return 130
+    finally:
+        warnings.showwarning = shown
 
 
 if __name__ == "__main__":

@@ -150,8 +150,24 @@ def test_vertex_colours_survive_the_conversion(tmp_path, name, text):
     (node,) = [n for n in io.load(out).nodes if n.mesh is not None]
     primitive = node.mesh.primitives[0]
     order = np.argsort(primitive.attributes["POSITION"] @ np.array([1.0, 2.0, 0.0]))  # (0,0), (1,0), (0,1)
-    np.testing.assert_allclose(primitive.attributes["COLOR_0"][order][:, :3], [[1, 0, 0], [0, 1, 0], [0, 0, 0.2]],
-                               atol=1 / 255)
+    blue = ((0.2 + 0.055) / 1.055) ** 2.4  # files store sRGB; glTF's COLOR_0 is linear (Blender, three.js decode)
+    np.testing.assert_allclose(primitive.attributes["COLOR_0"][order][:, :3], [[1, 0, 0], [0, 1, 0], [0, 0, blue]],
+                               atol=1 / 255 * blue)
+
+
+def test_a_mid_grey_vertex_colour_renders_mid_grey(tmp_path, renderer):
+    """128 in the file is sRGB 128 on screen (it rendered 156 when taken as linear): an unlit triangle
+    of vertex colour 128 drawn into an sRGB target comes back as 128."""
+    from demoengine.demos.content import looking_at
+    from demoengine.render import View
+    from demoengine.scene import Camera, Material
+    ply = COLOR_PLY.replace("255 0 0", "128 128 128").replace("0 255 0", "128 128 128").replace("0 0 51", "128 128 128")
+    scene = import_scene(write(tmp_path, "grey.ply", ply))
+    (node,) = [n for n in scene.nodes if n.mesh is not None]
+    node.mesh.primitives[0].material = Material("unlit", {"color": (1.0, 1.0, 1.0, 1.0)})
+    camera = scene.add(looking_at("camera", (0.3, 0.3, 2.0), (0.3, 0.3, 0.0), camera=Camera(fov_y=0.3)))
+    image = renderer.render_image(View(scene, camera, msaa=0), (32, 32))
+    assert abs(int(image[16, 16, 0]) - 128) <= 1 and image[16, 16, :3].std() < 1
 
 
 def test_uvs_without_a_material_get_no_placeholder_material(tmp_path):
@@ -164,3 +180,64 @@ def test_uvs_without_a_material_get_no_placeholder_material(tmp_path):
                                        "usemtl grey\nf 1/1 2/2 3/3\n")
     (node,) = import_scene(named).nodes
     assert node.mesh.primitives[0].material.name == "grey"  # a material the file has is kept
+
+
+def test_vertices_alone_become_points_and_files_without_vertices_are_refused(tmp_path, capsys):
+    from demoengine.cli import main
+    (node,) = import_scene(write(tmp_path, "cloud.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n")).nodes
+    points = node.mesh.primitives[0]
+    assert points.mode == "points" and points.vertex_count == 3 and points.indices is None
+    for name, data in (("junk.obj", b"not a model \x00\x01\x02\n"), ("empty.obj", b""), ("empty.stl", b""),
+                       ("empty.ply", b"ply\nformat ascii 1.0\nelement vertex 0\nend_header\n")):
+        source = write(tmp_path, name, data)
+        with pytest.raises(AssetError, match="holds no vertices"):
+            import_scene(source)
+        assert main(["convert", str(source), str(tmp_path / "out.glb")]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("demoengine: error:") and "Traceback" not in err
+    assert not (tmp_path / "out.glb").exists()
+
+
+def test_a_texture_the_mtl_names_but_that_is_missing_is_warned_about(tmp_path, capsys):
+    from demoengine.cli import main
+    from demoengine.io.extensions import AssetWarning
+    write(tmp_path, "red.mtl", "newmtl red\nKd 1 0 0\nmap_Kd bricks.png\n")
+    obj = write(tmp_path, "wall.obj", "mtllib red.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n"
+                                      "usemtl red\nf 1/1 2/2 3/3\n")
+    with pytest.warns(AssetWarning, match="bricks.png"):
+        (node,) = import_scene(obj).nodes
+    assert node.mesh.primitives[0].material.textures == {}
+    assert main(["convert", str(obj), str(tmp_path / "wall.glb")]) == 0
+    (line,) = [x for x in capsys.readouterr().err.splitlines() if x]
+    assert line.startswith("demoengine: warning:") and "bricks.png" in line
+
+
+def test_meshes_without_normals_get_smooth_ones(tmp_path):
+    """A tent of two triangles sharing an edge and no normals in the file: the shared vertices take the
+    area-weighted mean of the two faces' normals, the others their face's."""
+    obj = write(tmp_path, "tent.obj", "v 0 0 0\nv 0 0 1\nv 1 1 0\nv -1 1 0\nf 1 2 3\nf 2 1 4\n")
+    (node,) = import_scene(obj).nodes
+    normals = node.mesh.primitives[0].attributes["NORMAL"]
+    positions = node.mesh.primitives[0].attributes["POSITION"]
+    ridge = np.flatnonzero(positions[:, 0] == 0)
+    np.testing.assert_allclose(normals[ridge], [[0, 1, 0]] * 2, atol=1e-6)
+    side = np.flatnonzero(positions[:, 0] == 1)
+    np.testing.assert_allclose(np.abs(normals[side]), [[np.sqrt(0.5), np.sqrt(0.5), 0]], atol=1e-6)
+
+
+def test_scale_and_up_axis_place_the_converted_model(tmp_path, capsys):
+    """A Z-up file in centimetres: its +Z tip 100 cm up ends 1 m up along glTF's +Y."""
+    from demoengine.cli import main
+    obj = write(tmp_path, "spire.obj", "v 0 0 0\nv 10 0 0\nv 0 0 100\nf 1 2 3\n")
+    out = tmp_path / "spire.glb"
+    assert main(["convert", str(obj), str(out), "--scale", "0.01", "--up", "z"]) == 0
+    scene = io.load(out)
+    (node,) = [n for n in scene.nodes if n.mesh is not None]
+    world = scene.world_matrix(node)
+    points = node.mesh.primitives[0].attributes["POSITION"] @ world[:3, :3].T + world[:3, 3]
+    np.testing.assert_allclose(np.sort(points, axis=0)[-1], [0.1, 1.0, 0.0], atol=1e-6)
+    assert points[:, 2].min() == pytest.approx(0.0, abs=1e-6)
+    for bad in (["--scale", "0"], ["--scale", "-1"], ["--up", "x"]):
+        with pytest.raises(SystemExit) as stopped:
+            main(["convert", str(obj), str(out), *bad])
+        assert stopped.value.code == 2

@@ -2,7 +2,11 @@
 ``convert`` extra: OBJ, PLY, STL and OFF through trimesh; FBX, 3DS and DAE
 through assimp (assimp-py). Names, texture coordinates, normals, vertex
 colours, material names and colours are kept; a material is made only
-where the file has one.
+where the file has one. Vertex colours are decoded from sRGB, as Blender
+and three.js read them (glTF's COLOR_0 is linear); meshes without normals
+get smooth ones (area-weighted); a file of vertices alone becomes points;
+a texture the file names but that cannot be read is warned about.
+``ConvertOptions`` scales the model and turns a Z-up file to glTF's +Y up.
 
 Polygons survive where the library hands them over: trimesh's OBJ and PLY
 loaders give a mesh's faces untriangulated when every face has the same
@@ -14,13 +18,21 @@ triangulated meshes, so FBX, 3DS and DAE polygons come in as triangles.
 
 from __future__ import annotations
 
+import logging
+import math
+import warnings
+from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import AssetError
+from ..colorspace import srgb_decode
+from ..errors import AssetError, ConfigError
+from ..geometry.primitives import vertex_normals
 from ..normalized import to_fractions
 from ..scene import Material, Mesh, Node, Primitive, Scene, SubdivisionSurface, Texture, TextureRef
+from .extensions import AssetWarning
 from .usd_read import USD_FORMATS
 
 TRIMESH_FORMATS = (".obj", ".ply", ".stl", ".off")
@@ -45,10 +57,44 @@ def import_scene(path: str | Path) -> Scene:
                      hint="supported: " + ", ".join(TRIMESH_FORMATS + ASSIMP_FORMATS + GLTF_FORMATS + USD_FORMATS))
 
 
-def convert(source: str | Path, destination: str | Path) -> Path:
-    """Convert a model file to .gltf, .glb or USD (the destination's suffix decides)."""
+@dataclass(frozen=True)
+class ConvertOptions:
+    """How a converted model is placed: ``scale`` (e.g. 0.01 for a file in
+    centimetres) and ``up``, the file's up axis ("y", glTF's, or "z", as
+    Blender, 3ds Max and many CAD tools write), both applied by one root node
+    above the file's own."""
+
+    scale: float = 1.0
+    up: str = "y"
+
+    def __post_init__(self):
+        if not (math.isfinite(self.scale) and self.scale > 0):
+            raise ConfigError(f"scale {self.scale} must be a positive finite number", hint="e.g. --scale 0.01")
+        if self.up not in ("y", "z"):
+            raise ConfigError(f"up axis {self.up!r} is not y or z")
+
+    def matrix(self) -> np.ndarray | None:
+        """The root's transform, or None when there is nothing to do."""
+        if self.scale == 1.0 and self.up == "y":
+            return None
+        matrix = np.diag([self.scale, self.scale, self.scale, 1.0])
+        if self.up == "z":  # +Z up becomes +Y up: a turn of -90 degrees about +X, (x, y, z) -> (x, z, -y)
+            matrix = matrix @ np.array([[1, 0, 0, 0], [0, 0, 1, 0], [0, -1, 0, 0], [0, 0, 0, 1]], float)
+        return matrix
+
+
+def convert(source: str | Path, destination: str | Path, options: ConvertOptions = ConvertOptions()) -> Path:
+    """Convert a model file to .gltf, .glb or USD (the destination's suffix decides), placed by ``options``."""
     from . import save
-    return save(import_scene(source), destination)
+    scene = import_scene(source)
+    matrix = options.matrix()
+    if matrix is not None:
+        root = Node(f"{Path(source).stem} (converted)", matrix=matrix)
+        for node in list(scene.roots):
+            scene.remove(node)
+            root.add(node)
+        scene.add(root)
+    return save(scene, destination)
 
 
 def _require(module: str):
@@ -60,26 +106,34 @@ def _require(module: str):
                          hint='install the convert extra: pip install "demoengine[convert]"') from None
 
 
-def _primitive(name: str, vertices, faces, normals, texcoords, colors, material) -> Primitive:
+def _primitive(name: str, vertices, faces, normals, texcoords, colors, material, where: str = "") -> Primitive:
     """A primitive from polygon faces (all with the same number of sides):
     triangles directly, larger polygons as a subdivision control mesh with a
-    fan-triangulated fallback."""
+    fan-triangulated fallback, smooth normals where the file has none; no
+    faces at all make points. ``colors`` are linear fractions."""
+    vertices = np.asarray(vertices, dtype=np.float64)
+    if vertices.ndim != 2 or vertices.shape[1] != 3 or not np.all(np.isfinite(vertices)):
+        raise AssetError(f"mesh {name!r} has vertices that are not finite (x, y, z) points", where=where or None)
     attributes = {"POSITION": np.ascontiguousarray(vertices, dtype=np.float32)}
-    if normals is not None and len(normals) == len(vertices):
-        attributes["NORMAL"] = np.ascontiguousarray(normals, dtype=np.float32)
     if texcoords is not None and len(texcoords) == len(vertices):
         attributes["TEXCOORD_0"] = np.ascontiguousarray(texcoords, dtype=np.float32)
     if colors is not None and len(colors) == len(vertices):
-        attributes["COLOR_0"] = np.ascontiguousarray(colors)
-    faces = np.asarray(faces, dtype=np.int64)
-    if faces.ndim != 2 or faces.shape[1] < 3 or len(faces) == 0:
-        raise AssetError(f"mesh {name!r} has no polygons")
+        attributes["COLOR_0"] = np.ascontiguousarray(colors, dtype=np.float32)
+    faces = np.zeros((0, 3), np.int64) if faces is None else np.asarray(faces, dtype=np.int64)
+    if len(faces) == 0:  # a point cloud: vertices alone
+        return Primitive(attributes, mode="points", material=material, name=name)
+    if faces.ndim != 2 or faces.shape[1] < 3 or faces.min() < 0 or faces.max() >= len(vertices):
+        raise AssetError(f"mesh {name!r} has faces that are not polygons of its {len(vertices)} vertices",
+                         where=where or None)
     subdivision = None
     if faces.shape[1] > 3:
         subdivision = SubdivisionSurface(np.full(len(faces), faces.shape[1]), faces.reshape(-1))
         indices = subdivision.triangulate()
     else:
         indices = faces.astype(np.uint32).reshape(-1)
+    if normals is None or len(normals) != len(vertices):
+        normals = vertex_normals(vertices, np.asarray(indices, np.int64).reshape(-1, 3))
+    attributes["NORMAL"] = np.ascontiguousarray(normals, dtype=np.float32)
     return Primitive(attributes, indices.reshape(-1), material=material, name=name, subdivision=subdivision)
 
 
@@ -117,7 +171,34 @@ def _vertex_colors(geometry: dict, visual) -> np.ndarray | None:
     if colors is None:
         return None
     colors = np.asarray(colors)
-    return to_fractions(colors) if colors.dtype.kind in "iu" else colors.astype(np.float32)
+    fractions = to_fractions(colors) if colors.dtype.kind in "iu" else colors.astype(np.float32)
+    linear = fractions.copy()
+    linear[:, :3] = srgb_decode(np.clip(fractions[:, :3], 0.0, 1.0))  # files store sRGB; alpha is linear
+    return linear
+
+
+@contextmanager
+def _unread_textures(path: Path):
+    """Collect the texture files trimesh could not read while loading ``path`` (it logs them at debug
+    level and goes on without them), and warn about each afterwards."""
+    failures: list[str] = []
+
+    class Collect(logging.Handler):
+        def emit(self, record):
+            if "image" in record.getMessage() and record.exc_info:
+                failures.append(str(record.exc_info[1]))
+    logger = logging.getLogger("trimesh")
+    handler, level = Collect(logging.DEBUG), logger.level
+    logger.addHandler(handler)
+    logger.setLevel(logging.DEBUG)
+    try:
+        yield
+    finally:
+        logger.removeHandler(handler)
+        logger.setLevel(level)
+    for failure in failures:
+        warnings.warn(AssetWarning(f"{path}: a texture its material names could not be read ({failure}); the "
+                                   "material is converted without it"), stacklevel=3)
 
 
 def _trimesh_scene(path: Path) -> Scene:
@@ -126,22 +207,27 @@ def _trimesh_scene(path: Path) -> Scene:
     from trimesh.resolvers import FilePathResolver
     kind = path.suffix.lower()[1:]
     try:
-        with open(path, "rb") as handle:
+        with open(path, "rb") as handle, _unread_textures(path):
             loaded = mesh_loaders[kind](handle, file_type=kind, resolver=FilePathResolver(str(path)))
     except AssetError:
         raise
     except Exception as exc:  # trimesh raises what its parsers raise on a damaged file
         raise AssetError(f"trimesh could not read the file ({type(exc).__name__}: {exc})", where=str(path)) from None
-    geometries = loaded.get("geometry") or {path.stem: loaded}
+    geometries = (loaded.get("geometry") or {path.stem: loaded}) if isinstance(loaded, dict) else {}
     scene, materials = Scene(name=path.stem), {}
     for name, geometry in geometries.items():
+        if len(geometry.get("vertices", ())) == 0:
+            continue
         visual = geometry.get("visual")
         uv = getattr(visual, "uv", None)
         texcoords = None if uv is None else np.column_stack([uv[:, 0], 1.0 - uv[:, 1]])  # OBJ's v runs up
         colors = _vertex_colors(geometry, visual)
-        primitive = _primitive(str(name), geometry["vertices"], geometry["faces"], geometry.get("vertex_normals"),
-                               texcoords, colors, _trimesh_material(visual, materials))
+        primitive = _primitive(str(name), geometry["vertices"], geometry.get("faces"), geometry.get("vertex_normals"),
+                               texcoords, colors, _trimesh_material(visual, materials), str(path))
         scene.add(Node(str(name), mesh=Mesh([primitive], name=str(name))))
+    if not scene.roots:
+        raise AssetError(f"the file holds no vertices trimesh could read as {kind.upper()}", where=str(path),
+                         hint=f"is it a {kind.upper()} file? an empty or damaged one converts to nothing")
     return scene
 
 
@@ -168,7 +254,7 @@ def _assimp_scene(path: Path) -> Scene:
                 if components >= 2 else None
         faces = np.frombuffer(mesh.indices, dtype=np.uint32).reshape(-1, 3)
         material = materials[mesh.material_index] if 0 <= mesh.material_index < len(materials) else None
-        meshes.append(Mesh([_primitive(mesh.name, vertices, faces, normals, texcoords, None, material)],
+        meshes.append(Mesh([_primitive(mesh.name, vertices, faces, normals, texcoords, None, material, str(path))],
                            name=mesh.name))
     scene = Scene(name=path.stem)
 
