@@ -6,8 +6,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -22,11 +20,10 @@ from demoengine.geometry import primitives
 from demoengine.scene import (Animation, AnimationSampler, Camera, Channel, Light, Material, Mesh, Node, Primitive,
                               Scene, SubdivisionSurface, Texture, TextureRef)
 
+from khronos import assert_khronos_clean
 from gltf_fixtures import BOX_INDICES, BOX_POSITIONS, BOX_UV, CHECKER, morph_and_sparse, skinned_strip, textured_box
 
-ROOT = Path(__file__).resolve().parent.parent
 GLTF_PBR_DEFAULTS = {"base_color": (1.0, 1.0, 1.0, 1.0), "metallic": 1.0, "roughness": 1.0, "emissive": (0.0, 0.0, 0.0)}
-VALIDATOR = ROOT / ".venv" / "gltf-validator"
 
 
 @pytest.mark.parametrize("variant", ["embedded", "external", "binary"])
@@ -287,20 +284,12 @@ def test_several_scenes_and_the_default(tmp_path):
 
 
 def test_the_khronos_validator_accepts_what_the_writer_writes(tmp_path, loaded_fixtures):
-    assert (VALIDATOR / "node_modules" / "gltf-validator").exists(), \
-        "make test installs the validator into .venv/gltf-validator"
     files = []
     from test_saved_demo import timed_scene
     for name, scene in {**loaded_fixtures, "kinds": kinds_scene(), "timeline": timed_scene()}.items():
         files.append(io.save(scene, tmp_path / f"{name}.glb"))
         files.append(io.save(scene, tmp_path / f"{name}.gltf"))
-    script = Path(__file__).with_name("validate_gltf.js")
-    result = subprocess.run(["node", str(script), *map(str, files)], capture_output=True, text=True, timeout=300,
-                            env={**os.environ, "NODE_PATH": str(VALIDATOR / "node_modules")})
-    assert result.returncode == 0, result.stdout + result.stderr
-    reports = json.loads(result.stdout)
-    for report in reports:
-        assert report["errors"] == 0 and report["warnings"] == 0, report
+    assert_khronos_clean(files)
 
 
 KINDS_SURFACE = register_surface(Surface(

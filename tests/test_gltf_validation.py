@@ -274,6 +274,28 @@ def test_validate_lists_every_problem_not_just_the_first(documents):
     assert warned["/meshes"] == "1 of 2 meshes are not used by anything (1)"
 
 
+def test_an_animated_node_with_a_matrix_is_found_and_loads_as_its_parts(documents):
+    """glTF forbids animating a node that has a matrix (the Khronos validator's error
+    ANIMATION_CHANNEL_TARGET_NODE_MATRIX): validate finds it, at the channel, and the loader, as three.js
+    does, takes the matrix apart, so the rotation channel leaves its translation and scale where they were."""
+    def matrix_tip(document):
+        tip = document["nodes"][2]
+        del tip["translation"]
+        tip["matrix"] = [2, 0, 0, 0, 0, 2, 0, 0, 0, 0, 2, 0, 0, 1, 0, 1]  # scale 2, then up 1 (column-major)
+    data = changed(documents, "strip", matrix_tip)
+    report = validate(data)
+    (found,) = [p for p in report.problems if "ANIMATION_CHANNEL_TARGET_NODE_MATRIX" in p.what]
+    assert found.pointer == "/animations/0/channels/0/target" and found.severity == "warning"
+    with pytest.warns(io.AssetWarning, match="has a matrix"):
+        scene = io.load(data)
+    tip = scene.find("tip")
+    scene.animations[0].apply(1.0)
+    assert tip.matrix is None
+    np.testing.assert_allclose(tip.translation, [0, 1, 0])
+    np.testing.assert_allclose(tip.scale, [2, 2, 2])
+    np.testing.assert_allclose(tip.rotation, [0, 0, np.sqrt(0.5), np.sqrt(0.5)], atol=1e-6)
+
+
 def test_a_valid_file_validates_clean(documents):
     for name in FIXTURES:
         report = validate(changed(documents, name, lambda d: None))

@@ -15,6 +15,7 @@ from demoengine.cli import main
 from demoengine.demos import get_demo
 from demoengine.demos.content import mesh_node
 from demoengine.demos.saved import SavedDemo, save_demo
+from khronos import assert_khronos_clean
 from demoengine.errors import AssetError, ConfigError
 from demoengine.geometry import primitives
 from demoengine.render import Renderer
@@ -66,6 +67,7 @@ def test_a_demo_played_from_its_file_is_the_built_in_demo_bit_for_bit(device, tm
     renderer = Renderer(device)
     try:
         path = save_demo(built_in, tmp_path / f"{name}.glb")
+        assert_khronos_clean([path])  # its camera is animated: written as TRS, never as a matrix
         saved = SavedDemo(device, io.read_asset(path), str(path))
         try:
             assert saved.duration == built_in.duration

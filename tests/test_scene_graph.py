@@ -116,9 +116,18 @@ def test_explicit_matrix_replaces_trs():
     node = Node("m", matrix=m)
     scene = Scene([node])
     np.testing.assert_allclose(node.world_matrix, m, atol=1e-6)
-    node.translation = (0, 0, 0)
+    node.translation = (0, 0, 0)  # the matrix's other parts stay, as glTF readers take it apart
     assert node.matrix is None
-    np.testing.assert_allclose(node.world_matrix, np.eye(4), atol=1e-6)
+    np.testing.assert_allclose(node.world_matrix, transforms.rotation((0, 1, 0), 0.5) @ transforms.scaling(2),
+                               atol=1e-6)
+    node.matrix = m
+    node.scale = (1, 1, 1)
+    np.testing.assert_allclose(node.world_matrix, transforms.translation((1, 2, 3)) @ transforms.rotation((0, 1, 0), 0.5),
+                               atol=1e-6)
+    with pytest.raises(ConfigError):
+        node.matrix = m
+        node.rotation = (0, 0, 0, 0)
+    np.testing.assert_array_equal(node.matrix, m)  # a refused part changes nothing
 
 
 def test_visibility_is_inherited():

@@ -671,7 +671,14 @@ class Reader:
         if path not in ("translation", "rotation", "scale", "weights"):
             raise doc.error(f"{pointer}/path", f"{path!r} is not translation, rotation, scale, weights or pointer")
         node = doc.index(target, "node", pointer, "nodes", None)
-        return None if node is None else ("nodes", node, path)
+        if node is None:
+            return None
+        entry = doc.array("nodes")[node]
+        if path != "weights" and isinstance(entry, dict) and "matrix" in entry:
+            self._warn(pointer, f"the channel drives the {path} of node {node}, which has a matrix: glTF forbids "
+                       "animating such a node (the Khronos validator's ANIMATION_CHANNEL_TARGET_NODE_MATRIX); the "
+                       "matrix is taken apart into translation, rotation and scale, and the channel replaces its part")
+        return "nodes", node, path
 
     def _keyframes(self, animation: int, index: int, sampler) -> tuple[np.ndarray, np.ndarray, str]:
         """Sampler ``index`` of an animation as (times, outputs, interpolation), checked as far as it can

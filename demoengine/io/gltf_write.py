@@ -86,6 +86,17 @@ def _number_list(values) -> list[float]:
     return [float(v) for v in np.asarray(values, dtype=np.float64).reshape(-1)]
 
 
+def _unweighted_joints_zeroed(joints: np.ndarray, weights: np.ndarray | None) -> np.ndarray:
+    """A JOINTS_n array with 0 wherever its WEIGHTS_n is 0: a joint of no weight changes nothing drawn,
+    and glTF asks for 0 there (the Khronos validator's ACCESSOR_JOINTS_USED_ZERO_WEIGHT)."""
+    if weights is None or weights.shape != joints.shape:
+        return joints
+    unweighted = np.asarray(weights) == 0
+    if not np.any(unweighted & (joints != 0)):
+        return joints
+    return np.where(unweighted, 0, joints).astype(joints.dtype)
+
+
 class _Writer:
     def __init__(self):
         self.buffers = BufferWriter()
@@ -120,6 +131,7 @@ class _Writer:
                 self.animation(animation)
             if scene.timeline is not None:
                 self.timeline(scene, self.lists["scenes"][asset.scenes.index(scene)])
+        self._animated_nodes_as_trs()
         document = {"asset": {"version": "2.0", "generator": "demoengine"}}
         if asset.copyright:
             document["asset"]["copyright"] = asset.copyright
@@ -187,6 +199,29 @@ class _Writer:
             entry["children"] = [self.node(child) for child in node.children]
         return index
 
+    def _animated_nodes_as_trs(self) -> None:
+        """glTF forbids animating the translation, rotation or scale of a node that has a ``matrix``
+        (the Khronos validator's ANIMATION_CHANNEL_TARGET_NODE_MATRIX): such nodes are written as the
+        matrix's TRS parts, which the channels then replace one by one, as the engine does."""
+        from ..geometry.transforms import compose_trs, decompose
+        animated = {channel["target"]["node"] for animation in self.lists["animations"]
+                    for channel in animation["channels"]
+                    if channel["target"].get("path") in ("translation", "rotation", "scale")}
+        for index in sorted(animated):
+            entry = self.lists["nodes"][index]
+            if "matrix" not in entry:
+                continue
+            matrix = np.array(entry.pop("matrix"), np.float64).reshape(4, 4).T
+            translation, rotation, scale = decompose(matrix)
+            if not np.allclose(compose_trs(translation, rotation, scale), matrix,
+                               atol=1e-6 * max(1.0, float(np.abs(matrix).max()))):
+                warn(f"node {entry.get('name', index)!r}: its matrix has shear, which translation, rotation "
+                     "and scale cannot hold; it is written without it, as its animation replaces it")
+            for key, value, rest in (("translation", translation, (0, 0, 0)), ("rotation", rotation, (0, 0, 0, 1)),
+                                     ("scale", scale, (1, 1, 1))):
+                if np.any(value != rest):  # as the engine holds it, so the file poses it bit for bit
+                    entry[key] = _number_list(value)
+
     def skin(self, skin) -> int:
         def build():
             entry = {"joints": [self._index[("nodes", id(j))] for j in skin.joints],
@@ -218,6 +253,8 @@ class _Writer:
         attributes = {}
         for name, array in primitive.attributes.items():
             normalized = name.startswith(_NORMALIZED_PREFIXES) and array.dtype in (np.uint8, np.uint16)
+            if name.startswith("JOINTS_"):
+                array = _unweighted_joints_zeroed(array, primitive.attributes.get("WEIGHTS_" + name[7:]))
             attributes[name] = add(array, target=_ARRAY_BUFFER, bounds=name == "POSITION", normalized=normalized)
         entry: dict = {"attributes": attributes}
         if primitive.indices is not None:

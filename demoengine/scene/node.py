@@ -80,9 +80,18 @@ class Node:
 
     @translation.setter
     def translation(self, value) -> None:
-        self._translation = _vector(value, 3, "translation")
-        self._matrix = None
+        translation = _vector(value, 3, "translation")
+        self._matrix_to_trs()
+        self._translation = translation
         self._moved()
+
+    def _matrix_to_trs(self) -> None:
+        """Before one TRS part is set on a node placed by a matrix: the matrix's parts become the node's
+        TRS (as glTF readers take them), so the other parts stay where the matrix had them (shear is lost)."""
+        if self._matrix is not None:
+            from ..geometry.transforms import decompose
+            self._translation, self._rotation, self._scale = decompose(self._matrix)
+            self._matrix = None
 
     @property
     def rotation(self) -> np.ndarray:
@@ -95,8 +104,8 @@ class Node:
         length = np.linalg.norm(q)
         if length == 0:
             raise ConfigError("node rotation quaternion has zero length")
+        self._matrix_to_trs()
         self._rotation = q / length
-        self._matrix = None
         self._moved()
 
     @property
@@ -106,8 +115,9 @@ class Node:
 
     @scale.setter
     def scale(self, value) -> None:
-        self._scale = _vector(value, 3, "scale")
-        self._matrix = None
+        scale = _vector(value, 3, "scale")
+        self._matrix_to_trs()
+        self._scale = scale
         self._moved()
 
     @property
@@ -287,7 +297,7 @@ def assign_transforms(nodes, path: str, values) -> None:
         values /= lengths
     attribute = TRANSFORM_PATHS[path]
     for node, row in zip(nodes, values):
+        node._matrix_to_trs()
         setattr(node, attribute, row)
-        node._matrix = None
         if node._scene is not None:
             node._scene._moved[id(node)] = node
