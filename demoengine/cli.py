@@ -33,6 +33,25 @@ def parse_size(text: str) -> tuple[int, int]:
     return int(match[1]), int(match[2])
 
 
+def size_argument(text: str) -> tuple[int, int]:
+    """``--size``: WIDTHxHEIGHT, checked as the arguments are read."""
+    try:
+        return parse_size(text)
+    except ConfigError as exc:
+        raise argparse.ArgumentTypeError(exc.what) from None
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with every misuse reported in one line (argparse prints its usage first, which buries
+    what was wrong), and a hint where a value starting with '-' was taken for an option."""
+
+    def error(self, message: str):
+        option = re.match(r"argument (--[\w-]+)(?:/[-\w]+)?: expected one argument$", message)
+        if option:
+            message += f" (a value starting with '-' goes after '=': {option[1]}=-VALUE)"
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def _print_table(rows: dict) -> None:
     width = max(map(len, rows))
     for key, value in rows.items():
@@ -98,12 +117,15 @@ def demo_options(pairs: list[str] | None) -> dict[str, str]:
     return options
 
 
-def _render_image(renderer, scene_name: str, size: tuple[int, int], time: float, msaa: int,
-                  demo_settings: dict | None = None, **file_options):
+def _render_image(renderer, args):
+    """``render``'s frame: the demo or file its arguments name, at ``--size`` or the demo's own size."""
     from .demos import open_demo
-    demo = open_demo(scene_name, renderer.device, demo_settings, looks=file_options)
+    demo = open_demo(args.scene, renderer.device, demo_options(args.option),
+                     looks={name: getattr(args, name) for name in FILE_OPTIONS})
     try:
-        return demo.render(renderer, time, size, msaa=msaa)
+        size = args.size or demo.size
+        _check_size_fits(renderer.device, size)
+        return demo.render(renderer, args.time, size, msaa=args.msaa), size
     finally:
         demo.release()
 
@@ -181,14 +203,11 @@ def _command_render(args) -> int:
     from .output import check_destination, write_image
     from .render import Renderer
 
-    size = parse_size(args.size)  # a malformed size or destination is reported before a device is made
-    check_destination(args.output)
+    check_destination(args.output)  # a malformed destination is reported before a device is made
     with Device.headless() as device:
-        _check_size_fits(device, size)
         renderer = Renderer(device)
         try:
-            image = _render_image(renderer, args.scene, size, args.time, args.msaa, demo_options(args.option),
-                                  **{name: getattr(args, name) for name in FILE_OPTIONS})
+            image, size = _render_image(renderer, args)
         finally:
             renderer.release()
         renderer_name = device.capabilities.renderer
@@ -205,7 +224,7 @@ def _command_video(args) -> int:
     from .video import VideoSettings, container_of, make_video, progress_bar, render_frames
 
     from .output import check_destination
-    size = parse_size(args.size)
+    size = args.size
     container_of(args.output)
     check_destination(args.output)
     progress = None if args.quiet else progress_bar(sys.stderr)
@@ -241,7 +260,7 @@ def _command_video(args) -> int:
 def _command_view(args) -> int:
     from .demos import open_demo
     from .viewer.app import run_viewer
-    size = parse_size(args.size)
+    size = args.size
     options = demo_options(args.option)
     run_viewer(lambda device: open_demo(args.scene, device, options), size=size, kind=args.window,
                frames=args.frames, screenshot=args.screenshot, record=args.record, title=f"demoengine: {args.scene}")
@@ -311,15 +330,17 @@ def _samples(text: str) -> int:
     from .render import View
     param = declared(View)["msaa"]
     try:
-        return param.check(int(text))
+        samples = param.check(int(text))
     except (ValueError, ConfigError):
         raise argparse.ArgumentTypeError(f"{text!r} is not {param.describe().removesuffix(', or None')}") from None
+    if samples & (samples - 1):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a sample count GL draws with: 0, 1, 2, 4, 8 or 16")
+    return samples
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``demoengine`` command."""
-    parser = argparse.ArgumentParser(prog="demoengine", description="A real-time demo engine after the "
-                                     "GeForce FX demo suite.")
+    parser = _Parser(prog="demoengine", description="A real-time demo engine after the GeForce FX demo suite.")
     commands = parser.add_subparsers(dest="command", required=True)
 
     info = commands.add_parser("info", help="print the OpenGL device's capabilities, or what a scene file holds")
@@ -338,7 +359,9 @@ def build_parser() -> argparse.ArgumentParser:
     render = commands.add_parser("render", help="render a scene to an image")
     render.add_argument("scene", help=f"a demo ({', '.join(DEMOS)}) or a .gltf / .glb file")
     render.add_argument("-o", "--output", required=True, help="image file to write (.png, .jpg, ...)")
-    render.add_argument("--size", default="512x512", help="WIDTHxHEIGHT in pixels (default 512x512)")
+    render.add_argument("--size", type=size_argument, default=None,
+                        help="WIDTHxHEIGHT in pixels (default: the demo's own, 960x540 for the 16:9 demos; a file's "
+                             "camera's aspect, or 512x512)")
     render.add_argument("--time", type=seconds, default=0.0, help="seconds into the demo or animation (default 0)")
     render.add_argument("--animation", default=None, metavar="NAME|INDEX|all",
                         help="which of a file's animations plays (default the first)")
@@ -362,7 +385,8 @@ def build_parser() -> argparse.ArgumentParser:
     video.add_argument("-o", "--output", required=True, help="video file to write (.mp4, .mkv, .mov)")
     video.add_argument("--seconds", type=positive, default=None, help="length (default: the demo's timeline)")
     video.add_argument("--fps", type=positive, default=30.0, help="frames per second (default 30)")
-    video.add_argument("--size", default="1280x720", help="WIDTHxHEIGHT, even numbers (default 1280x720)")
+    video.add_argument("--size", type=size_argument, default=(1280, 720),
+                       help="WIDTHxHEIGHT, even numbers (default 1280x720)")
     video.add_argument("--keep-frames", action="store_true", help="keep the PNG frames folder after encoding")
     video.add_argument("--quiet", action="store_true", help="no progress bar")
     video.add_argument("--workers", type=_count, default=1, metavar="N",
@@ -378,7 +402,8 @@ def build_parser() -> argparse.ArgumentParser:
     view = commands.add_parser("view", help="open a demo or a scene file in a window (the viewer extra): play, "
                                "scrub, orbit, tune its parameters, reload edited shaders")
     view.add_argument("scene", help=f"a demo ({', '.join(DEMOS)}) or a .gltf / .glb file")
-    view.add_argument("--size", default="1280x720", help="the window's WIDTHxHEIGHT (default 1280x720)")
+    view.add_argument("--size", type=size_argument, default=(1280, 720),
+                      help="the window's WIDTHxHEIGHT (default 1280x720)")
     view.add_argument("--record", default=None, metavar="FILE",
                       help="on closing, save the demo with the edited values as a timeline snapshot (.glb/.gltf)")
     view.add_argument("--frames", type=_count, default=None, metavar="N", help="close after N frames")

@@ -73,8 +73,7 @@ def render_frames_on_ray(source: str, path: str | Path, settings: VideoSettings,
         return folder
     started = not ray.is_initialized()
     if started:
-        ray.init(address=None if address == "local" else address, num_cpus=workers if address == "local" else None,
-                 include_dashboard=False, log_to_driver=False)
+        _start_ray(ray, address, workers)
     try:
         from .demos import DEMOS
         payload = None if source in DEMOS else Path(source).read_bytes()  # the file goes where the task runs
@@ -109,6 +108,21 @@ def _ray():
         raise DemoEngineError("rendering on Ray needs ray, which is not installed",
                               hint="pip install 'demoengine[farm]'") from None
     return ray
+
+
+def _start_ray(ray, address: str, workers: int | None) -> None:
+    """Connect to the Ray cluster at ``address`` (or start one here for ``local``), its failures in the
+    engine's words: Ray raises what its client, its address lookup or its socket raised."""
+    try:
+        ray.init(address=None if address == "local" else address, num_cpus=workers if address == "local" else None,
+                 include_dashboard=False, log_to_driver=False)
+    except Exception as exc:
+        client = address.startswith("ray://")
+        raise DemoEngineError(f"could not reach Ray at {address} ({type(exc).__name__}: "
+                              f"{str(exc).splitlines()[0] if str(exc) else 'no reason given'})",
+                              hint="ray:// addresses need Ray's client: pip install 'ray[client]'" if client and
+                              "client" in str(exc).lower() else "is the cluster running, and the address its head's?"
+                              ) from None
 
 
 def _draw_batch(source: str, payload: bytes | None, settings: VideoSettings, frames: list[int]) -> list:

@@ -26,6 +26,10 @@ CONTAINERS = {".mp4": ("mp4", "libx264"), ".mkv": ("matroska", "libx264"), ".mov
 MANIFEST = "manifest.json"
 
 
+#: The most frames one video renders: 24 hours at 30 fps, a frames folder of 2.6 M files at most.
+MAX_FRAMES = 24 * 3600 * 30
+
+
 @dataclass(frozen=True)
 class VideoSettings:
     """What a video is rendered with; a frames folder holds frames of one setting only."""
@@ -46,6 +50,10 @@ class VideoSettings:
             raise ConfigError(f"video fps {self.fps} is outside (0, 240]")
         if self.frames < 1:
             raise ConfigError("a video needs at least one frame", hint="raise --seconds or --fps")
+        if self.frames > MAX_FRAMES:
+            raise ConfigError(f"a video of {self.frames:,} frames ({self.frames / self.fps / 3600:.1f} hours at "
+                              f"{self.fps:g} fps) is more than the {MAX_FRAMES:,} frames one folder holds",
+                              hint="lower --seconds or --fps, or render it in parts")
 
     def time_of(self, frame: int) -> float:
         """Seconds into the demo at which ``frame`` is taken."""

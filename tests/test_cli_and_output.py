@@ -25,12 +25,45 @@ def test_render_check_writes_a_png_of_the_asked_size(tmp_path, capsys):
     assert "wrote" in capsys.readouterr().out
 
 
-@pytest.mark.parametrize("size,message", [("0x5", "positive"), ("ten", "WIDTHxHEIGHT"),
+@pytest.mark.parametrize("size,message", [("0x5", "positive"), ("ten", "WIDTHxHEIGHT"), ("-5x10", "--size=-VALUE"),
                                           ("100000x10", "larger than this device draws")])
-def test_bad_sizes_are_reported_not_raised(tmp_path, capsys, size, message):
-    assert main(["render", "check", "-o", str(tmp_path / "x.png"), "--size", size]) == 2
-    assert message in capsys.readouterr().err
+def test_bad_sizes_are_reported_in_one_line(tmp_path, capsys, size, message):
+    """A size the arguments cannot be (argparse's exit, before any device) or the device cannot draw."""
+    try:
+        status = main(["render", "check", "-o", str(tmp_path / "x.png"), "--size", size])
+    except SystemExit as stopped:
+        status = stopped.code
+    assert status == 2
+    err = capsys.readouterr().err
+    assert message in err and (len(err.splitlines()) == 1 or "hint:" in err.splitlines()[1])
     assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("arguments,message", [
+    (["render", "toys", "--msaa", "3"], "'3' is not a sample count GL draws with"),
+    (["render", "toys", "--option", "=x"], "is not NAME=VALUE"),
+    (["render", "nosuchdemo"], "demos: check, toys, dawn, ogre, timemachine"),
+    (["video", "toys", "--workers", "0"], "'0' is not between 1 and 65536"),
+    (["video", "toys", "--seconds", "1e6"], "30,000,000 frames"),
+    (["render"], "the following arguments are required"),
+    (["bake-ao", "--rays", "0"], "between 1 and 65536"),
+])
+def test_misuse_exits_2_with_one_line_and_a_hint_at_most(tmp_path, capsys, arguments, message):
+    try:
+        status = main([*arguments, "-o", str(tmp_path / "x.mp4")])
+    except SystemExit as stopped:
+        status = stopped.code
+    assert status == 2
+    lines = capsys.readouterr().err.splitlines()
+    assert message in "\n".join(lines) and lines[0].startswith("demoengine") and "Traceback" not in lines
+    assert len(lines) == 1 or (len(lines) == 2 and lines[1].startswith("  hint:")), lines
+    assert not any(tmp_path.iterdir())
+
+
+def test_render_draws_a_demo_at_its_own_size(tmp_path):
+    assert main(["render", "toys", "-o", str(tmp_path / "toys.png"), "--msaa", "0"]) == 0
+    with Image.open(tmp_path / "toys.png") as image:
+        assert image.size == (960, 540)
 
 
 def test_a_missing_output_folder_is_reported(tmp_path, capsys):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from ..errors import ConfigError
 from .base import Demo
 from .check import CheckDemo
@@ -41,6 +43,8 @@ def open_demo(source: str, device, options: dict | None = None, *, data: bytes |
     from ..io import read_asset
     from .saved import SavedDemo, is_saved_demo
     from .scene_file import SceneFileDemo
+    if source not in DEMOS and data is None and not Path(source).exists() and not Path(source).suffix:
+        raise ConfigError(f"no demo or scene file called {source!r}", hint="demos: " + ", ".join(DEMOS))
     asset = None if source in DEMOS else read_asset(data if data is not None else source)
     saved = asset is not None and is_saved_demo(asset)
     if looks and (asset is None or saved):

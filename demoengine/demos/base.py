@@ -29,6 +29,8 @@ class Demo(ABC):
     #: The output's width over height, for demos whose camera is fitted to it (a scene file's): set by
     #: ``render`` and by a viewer before they pose the demo.
     aspect = None
+    #: The (width, height) ``render`` draws when no size is asked for: the demos are framed for 16:9.
+    size = (960, 540)
 
     @abstractmethod
     def view_at(self, time: float) -> View:

@@ -78,6 +78,7 @@ class CheckDemo(Demo):
 
     name = "check"
     duration = 1.0
+    size = (512, 512)
 
     def __init__(self, device=None):
         self.scene, self.camera = check_scene()

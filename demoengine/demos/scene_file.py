@@ -37,6 +37,17 @@ class SceneFileDemo(Demo):
                                                                bounds=animated_bounds(self.scene, self.playing))
         self.view = None
 
+    @property
+    def size(self) -> tuple[int, int]:
+        """540 rows at the aspect of the file's camera, where it states one; else 512x512 (the framing
+        camera's sphere fills a square)."""
+        camera = self.chosen.camera if self.chosen is not None else None
+        own = None if camera is None else camera.aspect if camera.projection == "perspective" else \
+            camera.xmag / camera.ymag
+        if own is None:
+            return 512, 512
+        return max(2, 2 * round(270 * min(max(own, 0.1), 10.0))), 540
+
     def view_at(self, time: float) -> View:
         """The scene posed at ``time``, seen by its camera fitted to ``aspect`` (or the one framing the
         whole animation)."""

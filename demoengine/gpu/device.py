@@ -63,6 +63,12 @@ class Capabilities:
         4,096 patches' output); None where a draw may make any number."""
         return LLVMPIPE_TESSELLATION_BUDGET if "llvmpipe" in self.renderer.lower() else None
 
+    def usable_samples(self, requested: int) -> int:
+        """The most samples per pixel, at most ``requested``, a target can have here: a power of two
+        (GL drivers and moderngl take no other counts) no higher than ``max_samples``; 0 for none."""
+        top = min(int(requested), self.max_samples)
+        return 0 if top < 1 else 1 << (top.bit_length() - 1)
+
     @property
     def max_image_size(self) -> tuple[int, int]:
         """The largest (width, height) a frame can have here: the smallest of

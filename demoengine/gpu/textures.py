@@ -176,9 +176,10 @@ class Texture2D(Texture):
         super().__init__(device, fmt, label)
         width, height = int(size[0]), int(size[1])
         _check_size(device, (width, height), device.capabilities.max_texture_size, "texture")
-        if samples and samples > device.capabilities.max_samples:
-            raise ConfigError(f"{samples} samples asked for, the device offers up to "
-                              f"{device.capabilities.max_samples}")
+        if samples and samples != device.capabilities.usable_samples(samples):
+            raise ConfigError(f"{samples} samples asked for: the device draws with a power of two up to "
+                              f"{device.capabilities.max_samples}",
+                              hint=f"use {device.capabilities.usable_samples(samples)}")
         self.size = self._extent = (width, height)
         self.samples = int(samples)
         self._flip_on_read = flip_on_read

@@ -156,9 +156,9 @@ class Renderer:
         return 0 if self.device.capabilities.is_software else min(4, self.device.capabilities.max_samples)
 
     def samples_of(self, view: View) -> int:
-        """Samples per pixel a view is drawn with (capped by the device)."""
+        """Samples per pixel a view is drawn with: the most the device has up to the view's (3 draws 2)."""
         samples = self.default_msaa if view.msaa is None else view.msaa
-        return min(samples, self.device.capabilities.max_samples)
+        return self.device.capabilities.usable_samples(samples)
 
     def render(self, view: View, target: RenderTarget) -> FrameStats:
         """Draw ``view`` into ``target``: into the view's viewport of it, or all
@@ -270,7 +270,7 @@ class Renderer:
         """A target of one ``color`` format with depth: ``reuse`` resized when
         its sample count (capped by the device) matches, else a new one
         (``reuse`` is released)."""
-        samples = min(samples, self.device.capabilities.max_samples)
+        samples = self.device.capabilities.usable_samples(samples)
         if reuse is not None and reuse.samples == samples:
             reuse.resize(size)
             return reuse
