@@ -262,8 +262,10 @@ def _command_view(args) -> int:
     from .viewer.app import run_viewer
     size = args.size
     options = demo_options(args.option)
-    run_viewer(lambda device: open_demo(args.scene, device, options), size=size, kind=args.window,
-               frames=args.frames, screenshot=args.screenshot, record=args.record, title=f"demoengine: {args.scene}")
+    looks = {name: getattr(args, name) for name in FILE_OPTIONS}
+    run_viewer(lambda device: open_demo(args.scene, device, options, looks=looks), size=size, kind=args.window,
+               frames=args.frames, screenshot=args.screenshot, record=args.record, title=f"demoengine: {args.scene}",
+               loop=not args.once)
     return 0
 
 
@@ -309,6 +311,24 @@ def _command_bake_ao(args) -> int:
     print(f"wrote {path} (ambient occlusion from {args.rays} {'rays' if method == 'rays' else 'depth maps'} "
           "a vertex)")
     return 0
+
+
+def _file_options(parser: argparse.ArgumentParser) -> None:
+    """The options only a scene file takes (FILE_OPTIONS): which animation and camera, and its looks."""
+    parser.add_argument("--animation", default=None, metavar="NAME|INDEX|all",
+                        help="which of a file's animations plays (default the first)")
+    parser.add_argument("--camera", default=None, metavar="NAME|INDEX",
+                        help="which of a file's cameras looks (default the first; none: one that frames the model). "
+                             "The camera's view is fitted to the output by widening the field of view, never "
+                             "stretched")
+    parser.add_argument("--background", type=color, default=None, metavar="R,G,B|#RRGGBB",
+                        help="a file's background: linear RGB numbers, or an sRGB hex colour (default black)")
+    parser.add_argument("--exposure", type=exposure, default=None, metavar="E",
+                        help="scale from a file's radiance to display values (default 1)")
+    parser.add_argument("--environment", default=None, metavar="studio|sky|PATH",
+                        help="light a file by an environment: a built-in one, or a .hdr / .exr panorama "
+                             "(the hdr extra), in place of the ambient hemisphere (and of the sun a file "
+                             "without lights gets)")
 
 
 def _msaa_option(parser: argparse.ArgumentParser) -> None:
@@ -363,19 +383,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help="WIDTHxHEIGHT in pixels (default: the demo's own, 960x540 for the 16:9 demos; a file's "
                              "camera's aspect, or 512x512)")
     render.add_argument("--time", type=seconds, default=0.0, help="seconds into the demo or animation (default 0)")
-    render.add_argument("--animation", default=None, metavar="NAME|INDEX|all",
-                        help="which of a file's animations plays (default the first)")
-    render.add_argument("--camera", default=None, metavar="NAME|INDEX",
-                        help="which of a file's cameras looks (default the first; none: one that frames the model). "
-                             "The camera's view is fitted to --size by widening the field of view, never stretched")
-    render.add_argument("--background", type=color, default=None, metavar="R,G,B|#RRGGBB",
-                        help="a file's background: linear RGB numbers, or an sRGB hex colour (default black)")
-    render.add_argument("--exposure", type=exposure, default=None, metavar="E",
-                        help="scale from a file's radiance to display values (default 1)")
-    render.add_argument("--environment", default=None, metavar="studio|sky|PATH",
-                        help="light a file by an environment: a built-in one, or a .hdr / .exr panorama "
-                             "(the hdr extra), in place of the ambient hemisphere (and of the sun a file "
-                             "without lights gets)")
+    _file_options(render)
     _msaa_option(render)
     _demo_option(render)
     render.set_defaults(run=_command_render)
@@ -411,6 +419,8 @@ def build_parser() -> argparse.ArgumentParser:
                       help="write the window (the panel too) on closing; F12 writes the scene alone")
     view.add_argument("--window", choices=("pyglet", "headless"), default="pyglet",
                       help="the window library: pyglet (a desktop window) or headless (no display: with --frames)")
+    view.add_argument("--once", action="store_true", help="play the timeline once and stop (default: loop)")
+    _file_options(view)
     _demo_option(view)
     view.set_defaults(run=_command_view)
 

@@ -17,6 +17,7 @@ from PIL import Image
 
 pytest.importorskip("moderngl_window", reason="the viewer extra (moderngl-window, imgui-bundle) is not installed")
 
+from demoengine import io  # noqa: E402
 from demoengine.cli import main  # noqa: E402
 from demoengine.demos import Demo, get_demo, open_demo  # noqa: E402
 from demoengine.gpu.window import Window  # noqa: E402
@@ -261,3 +262,70 @@ def test_c_steps_through_the_demos_camera_the_scenes_others_and_the_orbit_camera
     assert [name for name, _ in seen] == ["the demo's", "'wide'", "the orbit camera", "the demo's"]
     assert np.abs(seen[0][1] - seen[1][1]).mean() > 1.0 and np.abs(seen[1][1] - seen[2][1]).mean() > 1.0
     np.testing.assert_array_equal(seen[0][1], seen[3][1])
+
+
+def test_a_scene_files_cameras_are_fitted_listed_once_and_named(open_viewer, tmp_path, capsys):
+    """A file with a red quad seen by camera "left" and a green one by an unnamed camera, both of aspect
+    1, in a 16:9 window: C steps from the demo's view (the first camera, fitted) to the unnamed one,
+    fitted too (its square quad stays square), then the orbit camera; the first is not listed twice."""
+    from test_render_file import two_quads_two_cameras
+    path = two_quads_two_cameras(tmp_path)
+    scene = io.load(path)
+    scene.find("right").name = ""
+    path = io.save(scene, tmp_path / "unnamed.glb")
+    viewer = open_viewer(lambda d: open_demo(str(path), d), size=(192, 108))
+    seen = []
+    for _ in range(3):
+        viewer.frame(0.0)
+        seen.append((viewer._camera_name(), shown(viewer)))
+        viewer.press("C")
+    assert [name for name, _ in seen] == ["the demo's", "'camera 1'", "the orbit camera"]
+    green = (seen[1][1][..., 1] > 128) & (seen[1][1][..., 0] < 64)
+    rows, columns = np.flatnonzero(green.any(axis=1)), np.flatnonzero(green.any(axis=0))
+    assert abs((rows[-1] - rows[0]) - (columns[-1] - columns[0])) <= 2 and len(rows) > 10  # not stretched
+    viewer.press("F12")
+    assert "wrote" in capsys.readouterr().out and "wrote" in viewer.status
+
+
+def test_a_scene_files_animations_loop_and_can_be_chosen(open_viewer, tmp_path):
+    from test_render_file import animated_quad
+    path = animated_quad(tmp_path, "slide", [[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]], [[1.0] * 3, [1.0] * 3])
+    scene = io.load(path)
+    from demoengine.scene import Animation, AnimationSampler, Channel
+    quad = scene.find("red")
+    scene.animations.append(Animation([Channel(AnimationSampler([0.0, 4.0], [[1.0] * 3, [3.0] * 3]), quad, "scale")],
+                                      name="grow"))
+    path = io.save(scene, tmp_path / "two.glb")
+    viewer = open_viewer(lambda d: open_demo(str(path), d))
+    assert viewer.duration == pytest.approx(2.0)
+    viewer.seek(1.9)
+    viewer.press("SPACE")
+    viewer.frame(0.3)
+    assert viewer.playing and viewer.time == pytest.approx(0.2)  # round again, not stopped at the end
+    viewer.choose_animation(1)
+    assert viewer.duration == pytest.approx(4.0) and viewer.time == 0.0
+    assert [a.name for a in viewer.demo.playing] == ["grow"]
+    viewer.loop = False
+    viewer.seek(3.9)
+    viewer.frame(0.3)
+    assert not viewer.playing and viewer.time == pytest.approx(4.0)
+
+
+def test_view_headless_needs_frames_and_ctrl_c_still_writes_the_screenshot(tmp_path, device, capsys, monkeypatch):
+    from demoengine.viewer import app
+    assert main(["view", "check", "--window", "headless"]) == 2
+    assert "--frames" in capsys.readouterr().err
+    frames = []
+
+    def interrupt_on_the_third(self, dt):
+        frames.append(dt)
+        if len(frames) == 3:
+            raise KeyboardInterrupt
+        original(self, dt)
+    original = app.Viewer.frame
+    monkeypatch.setattr(app.Viewer, "frame", interrupt_on_the_third)
+    shot = tmp_path / "window.png"
+    assert main(["view", "check", "--window", "headless", "--frames", "50", "--size", "160x90",
+                 "--screenshot", str(shot)]) == 130
+    device.make_current()
+    assert shot.exists() and len(frames) == 3

@@ -20,10 +20,8 @@ class SceneFileDemo(Demo):
     def __init__(self, asset, where: str = "", *, animation: str | None = None, camera: str | None = None,
                  background=None, exposure: float | None = None, environment: str | None = None):
         self.scene = asset.scene if asset.scenes else asset.library_scene()  # a library shows every mesh
-        self.name = Path(where).stem
-        self.playing = chosen_animations(self.scene.animations, animation, where=where or "the scene")
-        self.duration = max((a.duration for a in self.playing), default=0.0)
-        self.chosen = chosen_camera(self.scene, camera, where=where or "the scene")
+        self.name, self.where = Path(where).stem, where or "the scene"
+        self.chosen = chosen_camera(self.scene, camera, where=self.where)
         self.looks = {name: value for name, value in (("background", background), ("exposure", exposure))
                       if value is not None}
         if environment is not None:
@@ -31,11 +29,22 @@ class SceneFileDemo(Demo):
             self.looks["environment"] = load_environment(environment)
         elif not any(n.light is not None for n in self.scene.nodes):  # an environment is light enough itself
             self.scene.add(default_sun())
-        # Framed once, over everything the animations do: a camera framing each pose would follow the
-        # model, and a walk, a jump or a growing scale would not show.
+        self.choose_animation(animation)
+        self.view = None
+
+    @property
+    def animations(self) -> list:
+        """Every animation of the file, in its order."""
+        return self.scene.animations
+
+    def choose_animation(self, choice: str | None) -> None:
+        """Play the animations ``choice`` names (``chosen_animations``: None the first, a number, a name,
+        ``all``), framed once over everything they do: a camera framing each pose would follow the
+        model, and a walk, a jump or a growing scale would not show."""
+        self.playing = chosen_animations(self.scene.animations, choice, where=self.where)
+        self.duration = max((a.duration for a in self.playing), default=0.0)
         self.framing = None if self.chosen else framing_camera(self.scene,
                                                                bounds=animated_bounds(self.scene, self.playing))
-        self.view = None
 
     @property
     def size(self) -> tuple[int, int]:

@@ -10,7 +10,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..errors import DemoEngineError
+from ..errors import DemoEngineError, DeviceError
 from .device import Device
 
 #: moderngl-window's window classes by the name the command line gives them.
@@ -53,7 +53,15 @@ class Window:
             settings.WINDOW["backend"] = "egl"
         else:
             settings.WINDOW.pop("backend", None)
-        return cls(moderngl_window.create_window_from_settings())
+        try:
+            native = moderngl_window.create_window_from_settings()
+        except Exception as exc:  # pyglet raises its own kinds (no display, no GL config) from deep inside
+            if kind == "headless":
+                raise DeviceError(f"could not open a headless window ({type(exc).__name__}: {exc})") from None
+            raise DeviceError(f"could not open a {kind} window ({type(exc).__name__}: {exc})",
+                              hint="is there a display? without one: --window headless --frames N, or run it "
+                                   "under Xvfb (xvfb-run demoengine view ...)") from None
+        return cls(native)
 
     @property
     def size(self) -> tuple[int, int]:

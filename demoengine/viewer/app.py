@@ -24,6 +24,7 @@ from ..gpu import RenderTarget
 from ..gpu.window import Window
 from ..output import write_image
 from ..render import Renderer
+from ..render.framing import fitted_camera
 from ..scene import Camera, Node, Timeline
 from ..scene.controls import controls_for, snapshot
 
@@ -85,8 +86,8 @@ class Viewer:
     looks for edited shaders, draws the scene when anything changed and the panel over it.
     ``make_demo(device)`` builds the demo on the window's device; ``screenshots`` is where F12 writes."""
 
-    def __init__(self, window: Window, make_demo: Callable, *, screenshots: str | Path = ".",
-                 record: str | Path | None = None):
+    def __init__(self, window: Window, make_demo: Callable, *, screenshots: str | Path = "screenshots",
+                 record: str | Path | None = None, loop: bool = True):
         from imgui_bundle import imgui  # the window's library check has passed: the viewer extra is there
         self.window = window
         self.device = window.device
@@ -94,7 +95,8 @@ class Viewer:
         self.demo = make_demo(self.device)
         self.demo.aspect = window.size[0] / window.size[1]
         self.screenshots, self.record_path = Path(screenshots), record
-        self.time, self.playing, self.speed = 0.0, False, 1.0
+        self.time, self.playing, self.speed, self.loop = 0.0, False, 1.0, bool(loop)
+        self.status = ""  # the last thing the viewer did (a screenshot written), shown in the panel
         self.view = self.demo.view_at(0.0)
         self.controls = controls_for(self.demo.scene, self.view)
         self.initial = {c.path: c.value for c in self.controls}
@@ -102,9 +104,11 @@ class Viewer:
         low, high = bounds if bounds is not None else (np.full(3, -1.0), np.full(3, 1.0))
         self.orbit = OrbitCamera((low + high) / 2, max(float(np.linalg.norm(high - low)), 1e-3) * 1.2)
         self.use_orbit = False
-        #: The cameras C steps through: the demo's, then the scene's other camera nodes.
+        #: The cameras C steps through: the demo's, then the scene's other camera nodes (the one a scene
+        #: file's view was fitted from is the demo's already).
+        looking = getattr(self.demo, "chosen", None) or self.view.camera
         self.cameras = [self.view.camera] + [n for n in self.demo.scene.nodes
-                                             if n.camera is not None and n is not self.view.camera]
+                                             if n.camera is not None and n is not looking]
         self.camera_index = 0
         self.target = RenderTarget(self.device, window.size, color=("srgba8",), depth="depth24")
         self.errors: list[str] = []
@@ -137,8 +141,11 @@ class Viewer:
     def frame(self, dt: float) -> None:
         """One frame of the window: the timeline, reloads, the scene if anything changed, the panel."""
         if self.playing:
-            self.seek(self.time + dt * self.speed)
-            if self.time >= self.duration:
+            later = self.time + dt * self.speed
+            if self.loop and self.duration > 0 and later > self.duration:
+                later %= self.duration
+            self.seek(later)
+            if self.time >= self.duration and not self.loop:
                 self.playing = False
         if clock.monotonic() - self._last_reload > RELOAD_INTERVAL:
             self.reload_shaders()
@@ -148,7 +155,7 @@ class Viewer:
             self.seek(self.time)
         if self.dirty:
             camera = self.orbit.node if self.use_orbit else None if self.camera_index == 0 else \
-                self.cameras[self.camera_index]
+                fitted_camera(self.demo.scene, self.cameras[self.camera_index], self.demo.aspect)
             view = self.view if camera is None else replace(self.view, camera=camera)
             self.stats = self.renderer.render(view, self.target)
             self.dirty = False
@@ -175,7 +182,10 @@ class Viewer:
         if path is None:
             self.screenshots.mkdir(parents=True, exist_ok=True)
             path = self.screenshots / f"{self.demo.name or 'view'}-{self.time:07.3f}s.png"
-        return write_image(Path(path), self.window.read() if panel else self.target.read())
+        written = write_image(Path(path), self.window.read() if panel else self.target.read())
+        self.status = f"wrote {written}"
+        print(self.status)
+        return written
 
     def record(self, path: str | Path | None = None) -> Path:
         """Save the demo with the edited controls laid over its timeline (a snapshot that holds them)."""
@@ -253,10 +263,16 @@ class Viewer:
         if changed:
             self.playing = False
             self.seek(time)
-        imgui.text(self._frame_time())
-        imgui.text(f"camera: {self._camera_name()} (C: the next; drag, wheel, WASD: the orbit camera)")
+        _, self.loop = imgui.checkbox("loop", self.loop)
+        self._animation_picker()
+        imgui.text_wrapped(self._frame_time())
+        imgui.text_wrapped(f"camera: {self._camera_name()} (C: the next; drag, wheel, WASD: the orbit camera)")
+        if self.status:
+            imgui.text_wrapped(self.status)
         for error in self.errors:
-            imgui.text_colored((1.0, 0.35, 0.3, 1.0), error)
+            imgui.push_style_color(imgui.Col_.text, (1.0, 0.35, 0.3, 1.0))
+            imgui.text_wrapped(error)
+            imgui.pop_style_color()
         group = None
         for control in self.controls:
             if control.group != group:
@@ -273,6 +289,22 @@ class Viewer:
         self.window.draw_panel(imgui.get_draw_data())
         self._open_groups = False
 
+    def _animation_picker(self) -> None:
+        """A scene file's animations to choose from, where it has more than one."""
+        animations = getattr(self.demo, "animations", ())
+        if len(animations) < 2:
+            return
+        names = [a.name or f"animation {i}" for i, a in enumerate(animations)]
+        current = animations.index(self.demo.playing[0]) if self.demo.playing else 0
+        changed, chosen = self._imgui.combo("animation", current, names)
+        if changed:
+            self.choose_animation(chosen)
+
+    def choose_animation(self, index: int) -> None:
+        """Play a scene file's animation ``index`` from the start."""
+        self.demo.choose_animation(str(index))
+        self.seek(0.0)
+
     def open_groups(self) -> None:
         """Open every group of controls in the panel on its next frame."""
         self._open_groups = True
@@ -280,7 +312,10 @@ class Viewer:
     def _camera_name(self) -> str:
         if self.use_orbit:
             return "the orbit camera"
-        return "the demo's" if self.camera_index == 0 else repr(self.cameras[self.camera_index].name)
+        if self.camera_index == 0:
+            return "the demo's"
+        node = self.cameras[self.camera_index]
+        return repr(node.name or node.camera.name or f"camera {self.camera_index}")
 
     def _frame_time(self) -> str:
         stats = self.stats
@@ -332,25 +367,34 @@ class Viewer:
 
 def run_viewer(make_demo: Callable, *, size: tuple[int, int] = (1280, 720), kind: str = "pyglet",
                frames: int | None = None, screenshot: str | Path | None = None,
-               record: str | Path | None = None, title: str = "demoengine") -> None:
-    """Open a window (gpu.window.WINDOW_CLASSES' ``kind``) on the demo and run until it closes (or for
-    ``frames`` frames); ``screenshot`` (the window, panel and all) is written on leaving, and the edits
-    are recorded into ``record`` when given."""
+               record: str | Path | None = None, title: str = "demoengine", loop: bool = True) -> None:
+    """Open a window (gpu.window.WINDOW_CLASSES' ``kind``) on the demo and run until it closes, Ctrl-C
+    is pressed (or for ``frames`` frames); ``screenshot`` (the window, panel and all) is written on
+    leaving, and the edits are recorded into ``record`` when given. The timeline plays round unless
+    ``loop`` is off."""
+    if kind == "headless" and frames is None:
+        raise ConfigError("a headless window has no close button, so it would never end",
+                          hint="give --frames N with --window headless")
     window = Window.open(size, kind=kind, title=title)
-    viewer = Viewer(window, make_demo, record=record)
+    viewer = Viewer(window, make_demo, record=record, loop=loop)
     window.listen(key=viewer.key, drag=viewer.drag, scroll=viewer.scroll)
-    drawn, last = 0, clock.perf_counter()
+    drawn, last, interrupted = 0, clock.perf_counter(), False
     try:
-        while not window.is_closing and (frames is None or drawn < frames):
-            now = clock.perf_counter()
-            window.begin()
-            viewer.frame(now - last)
-            window.present()
-            last, drawn = now, drawn + 1
-        if screenshot is not None:
+        try:
+            while not window.is_closing and (frames is None or drawn < frames):
+                now = clock.perf_counter()
+                window.begin()
+                viewer.frame(now - last)
+                window.present()
+                last, drawn = now, drawn + 1
+        except KeyboardInterrupt:  # Ctrl-C closes the viewer as the window's close button does
+            interrupted = True
+        if screenshot is not None and drawn:
             viewer.screenshot(screenshot, panel=True)
         if record is not None:
             viewer.record()
     finally:
         viewer.release()
         window.close()
+    if interrupted:
+        raise KeyboardInterrupt
