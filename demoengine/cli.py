@@ -103,7 +103,10 @@ def _command_validate(args) -> int:
 
 
 #: Options of ``render`` that only a scene file takes (a demo sets its own), with their defaults.
-FILE_OPTIONS = {"animation": None, "camera": None, "background": None, "exposure": None, "environment": None}
+FILE_OPTIONS = {"animation": None, "camera": None, "background": None, "exposure": None, "environment": None,
+                "turntable": None}
+#: Seconds a video of a still scene file takes to circle it, when no length is asked for.
+STILL_TURNTABLE = 8.0
 
 
 def demo_options(pairs: list[str] | None) -> dict[str, str]:
@@ -232,10 +235,18 @@ def _command_video(args) -> int:
         _check_size_fits(device, size)
         renderer = Renderer(device)
         options = demo_options(args.option)
-        demo = open_demo(args.demo, device, options)
+        looks = {name: value for name in FILE_OPTIONS if (value := getattr(args, name)) is not None}
+        demo = open_demo(args.demo, device, options, looks=looks)
+        if demo.duration == 0 and args.seconds is None and hasattr(demo, "turntable"):  # a still scene file
+            demo.release()
+            looks["turntable"] = STILL_TURNTABLE
+            print(f"demoengine: a still scene: circling it once in {STILL_TURNTABLE:g} s (--turntable S, or "
+                  "--seconds S for a still video)", file=sys.stderr)
+            demo = open_demo(args.demo, device, options, looks=looks)
         try:
             seconds = args.seconds if args.seconds is not None else demo.duration
-            settings = VideoSettings(args.demo, size, args.fps, max(1, round(seconds * args.fps)), args.msaa, options)
+            settings = VideoSettings(args.demo, size, args.fps, max(1, round(seconds * args.fps)), args.msaa, options,
+                                     looks)
             if args.ray is not None:
                 def draw():
                     return render_frames_on_ray(args.demo, args.output, settings, args.ray, workers=args.workers,
@@ -329,6 +340,9 @@ def _file_options(parser: argparse.ArgumentParser) -> None:
                         help="light a file by an environment: a built-in one, or a .hdr / .exr panorama "
                              "(the hdr extra), in place of the ambient hemisphere (and of the sun a file "
                              "without lights gets)")
+    parser.add_argument("--turntable", type=positive, default=None, metavar="S",
+                        help="circle a file's model with the framing camera once every S seconds (a video of a "
+                             "still file does, in 8 s, when no --seconds is given)")
 
 
 def _msaa_option(parser: argparse.ArgumentParser) -> None:
@@ -389,7 +403,7 @@ def build_parser() -> argparse.ArgumentParser:
     render.set_defaults(run=_command_render)
 
     video = commands.add_parser("video", help="render a demo to a video (the video extra); resumes if interrupted")
-    video.add_argument("demo", help=f"a demo ({', '.join(DEMOS)}) or a saved demo's .gltf / .glb file")
+    video.add_argument("demo", help=f"a demo ({', '.join(DEMOS)}) or a .gltf / .glb file (a saved demo's, or any)")
     video.add_argument("-o", "--output", required=True, help="video file to write (.mp4, .mkv, .mov)")
     video.add_argument("--seconds", type=positive, default=None, help="length (default: the demo's timeline)")
     video.add_argument("--fps", type=positive, default=30.0, help="frames per second (default 30)")
@@ -403,6 +417,7 @@ def build_parser() -> argparse.ArgumentParser:
     video.add_argument("--ray", default=None, metavar="ADDRESS|local",
                        help="render frames as tasks on the Ray cluster at ADDRESS (ray://host:10001, auto), or on "
                             "a Ray started here (local); the farm extra")
+    _file_options(video)
     _msaa_option(video)
     _demo_option(video)
     video.set_defaults(run=_command_video)

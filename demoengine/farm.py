@@ -131,7 +131,8 @@ def _draw_batch(source: str, payload: bytes | None, settings: VideoSettings, fra
     from .gpu import Device
     from .render import Renderer
     with Device.headless() as device:
-        demo, renderer = open_demo(source, device, settings.options, data=payload), Renderer(device)
+        demo = open_demo(source, device, settings.options, data=payload, looks=settings.looks)
+        renderer = Renderer(device)
         try:
             return [(frame, png_bytes(demo.render(renderer, settings.time_of(frame), settings.size,
                                                   msaa=settings.msaa))) for frame in frames]
@@ -146,7 +147,8 @@ def _start_worker(source: str, settings: VideoSettings) -> None:
     from .gpu import Device
     from .render import Renderer
     device = Device.headless()
-    _worker.update(device=device, renderer=Renderer(device), demo=open_demo(source, device, settings.options),
+    _worker.update(device=device, renderer=Renderer(device),
+                   demo=open_demo(source, device, settings.options, looks=settings.looks),
                    settings=settings)
 
 

@@ -40,6 +40,7 @@ class VideoSettings:
     frames: int
     msaa: int | None = None  # samples per pixel (None: the renderer's default)
     options: dict = field(default_factory=dict)  # the demo's options (DawnDemo's skin)
+    looks: dict = field(default_factory=dict)  # a scene file's (open_demo's looks: its camera, a turntable)
 
     def __post_init__(self):
         width, height = self.size
@@ -108,7 +109,7 @@ def _encoder():
 
 def _prepare_folder(folder: Path, settings: VideoSettings) -> None:
     manifest = folder / MANIFEST
-    wanted = {**asdict(settings), "size": list(settings.size)}
+    wanted = json.loads(json.dumps(asdict(settings)))  # as the manifest holds it (tuples as lists)
     if folder.is_dir() and manifest.is_file():
         try:
             held = json.loads(manifest.read_text())

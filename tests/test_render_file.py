@@ -148,3 +148,21 @@ def test_a_file_without_a_camera_is_framed_once_over_its_whole_animation(tmp_pat
     grow = animated_quad(tmp_path, "grow", [[0.0] * 3, [0.0] * 3], [[1.0] * 3, [2.0] * 3])
     (_, small), (_, large) = [red_extent(grow, tmp_path / f"g{t}.png", t) for t in (0.0, 2.0)]
     assert 1.7 < large / small < 2.3  # and a growing one grows on screen
+
+
+def test_a_turntable_circles_a_still_file_and_a_video_of_one_turns(tmp_path, capsys):
+    """A red quad beside a green one, no animation: with --turntable 4 a quarter turn at 1 s shows them
+    from another side, a whole turn at 4 s as at 0; a video of the still file without --seconds circles
+    it in 8 s instead of being one frame."""
+    scene = Scene([quad("red", (1.0, 0.0, 0.0, 1.0), -1.5, size=(1.0, 1.0)),
+                   quad("green", (0.0, 1.0, 0.0, 1.0), 1.5, size=(1.0, 1.0))])
+    path = io.save(scene, tmp_path / "still.glb")
+    frames = [render(path, tmp_path / f"{t}.png", "--turntable", "4", "--time", str(t)) for t in (0.0, 1.0, 4.0)]
+    assert np.abs(frames[0] - frames[1]).mean() > 5
+    assert np.abs(frames[0] - frames[2]).max() <= 1
+    assert main(["render", str(path), "-o", str(tmp_path / "x.png"), "--turntable", "4", "--camera", "0"]) == 2
+    pytest.importorskip("imageio_ffmpeg")
+    assert main(["video", str(path), "-o", str(tmp_path / "still.mp4"), "--size", "32x32", "--fps", "1",
+                 "--quiet", "--msaa", "0"]) == 0
+    captured = capsys.readouterr()
+    assert "circling it once in 8 s" in captured.err and "(8 frames" in captured.out

@@ -1,16 +1,20 @@
 """A plain scene file as a demo, shown as ``render FILE`` and ``view FILE``
 show it: its first animation played (or those ``animation`` names), its
 first camera (or the one ``camera`` names) fitted to the output's aspect,
-else a camera framing the model over its whole animation, a sun when it has no light and no
+else a camera framing the model over its whole animation (or circling it:
+a turntable), a sun when it has no light and no
 environment, and the looks the command line chose."""
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
+
+import numpy as np
 
 from ..errors import ConfigError
 from ..render import View
-from ..render.framing import animated_bounds, default_sun, fitted_camera, framing_camera
+from ..render.framing import animated_bounds, default_sun, fitted_camera, framing_camera, turned_about
 from .base import Demo
 
 
@@ -18,10 +22,18 @@ class SceneFileDemo(Demo):
     """A scene file posed as a function of time by its animations."""
 
     def __init__(self, asset, where: str = "", *, animation: str | None = None, camera: str | None = None,
-                 background=None, exposure: float | None = None, environment: str | None = None):
+                 background=None, exposure: float | None = None, environment: str | None = None,
+                 turntable: float | None = None):
         self.scene = asset.scene if asset.scenes else asset.library_scene()  # a library shows every mesh
         self.name, self.where = Path(where).stem, where or "the scene"
-        self.chosen = chosen_camera(self.scene, camera, where=self.where)
+        if turntable is not None and not (math.isfinite(turntable) and turntable > 0):
+            raise ConfigError(f"a turntable of {turntable} seconds: a turn takes a positive time",
+                              hint="e.g. --turntable 8")
+        if turntable is not None and camera is not None:
+            raise ConfigError("--turntable circles the model with the framing camera; --camera names another",
+                              hint="leave one of them out")
+        self.turntable = turntable
+        self.chosen = None if turntable is not None else chosen_camera(self.scene, camera, where=self.where)
         self.looks = {name: value for name, value in (("background", background), ("exposure", exposure))
                       if value is not None}
         if environment is not None:
@@ -42,9 +54,9 @@ class SceneFileDemo(Demo):
         ``all``), framed once over everything they do: a camera framing each pose would follow the
         model, and a walk, a jump or a growing scale would not show."""
         self.playing = chosen_animations(self.scene.animations, choice, where=self.where)
-        self.duration = max((a.duration for a in self.playing), default=0.0)
-        self.framing = None if self.chosen else framing_camera(self.scene,
-                                                               bounds=animated_bounds(self.scene, self.playing))
+        self.duration = max([a.duration for a in self.playing] + [self.turntable or 0.0])
+        self.bounds = animated_bounds(self.scene, self.playing)
+        self.framing = None if self.chosen else framing_camera(self.scene, bounds=self.bounds)
 
     @property
     def size(self) -> tuple[int, int]:
@@ -59,11 +71,14 @@ class SceneFileDemo(Demo):
 
     def view_at(self, time: float) -> View:
         """The scene posed at ``time``, seen by its camera fitted to ``aspect`` (or the one framing the
-        whole animation)."""
+        whole animation, turned about the model's vertical axis once every ``turntable`` seconds)."""
         for animation in self.playing:
             animation.apply(time)
         aspect = self.aspect or 1.0
         camera = fitted_camera(self.scene, self.chosen, aspect) if self.chosen else self.framing
+        if self.turntable is not None:
+            centre = np.zeros(3) if self.bounds is None else (self.bounds[0] + self.bounds[1]) / 2
+            camera = turned_about(camera, centre, 2 * math.pi * time / self.turntable)
         if self.view is None:
             self.view = View(self.scene, camera, time=time, **self.looks)
         self.view.camera, self.view.time = camera, float(time)

@@ -80,6 +80,15 @@ def framing_camera(scene: Scene, fov_y: float = math.radians(40.0), bounds=None)
     return Node("framing camera", camera=camera, matrix=np.linalg.inv(transforms.look_at(eye, centre)))
 
 
+def turned_about(node: Node, centre, angle: float) -> Node:
+    """A copy of camera ``node`` (not in a scene) carried ``angle`` radians about the vertical (+Y) axis
+    through ``centre``, still looking where it looked relative to it: a turntable's camera."""
+    from ..geometry.transforms import rotation, translation
+    centre = np.asarray(centre, np.float64)
+    turn = translation(centre) @ rotation((0.0, 1.0, 0.0), angle) @ translation(-centre)
+    return Node(node.name, camera=node.camera, matrix=turn @ node.local_matrix())
+
+
 def default_sun(direction=(-0.4, -1.0, -0.6), illuminance: float = 3.0) -> Node:
     """A directional light node (not added to a scene) shining along ``direction``."""
     d = np.asarray(direction, dtype=np.float64)
