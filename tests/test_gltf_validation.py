@@ -355,6 +355,10 @@ def test_a_file_without_scenes_is_a_library(tmp_path):
     counts = summarize(asset)
     assert (counts["scenes"], counts["meshes"], counts["triangles"], counts["materials"]) == (0, 2, 2, 1)
     np.testing.assert_allclose(boxes[1][0] - boxes[0][1], 0.25 * 2.0)  # the gap: a quarter of the largest mesh
+    loaded = io.load(path)  # io.load takes a library as render does, not as an error
+    assert loaded.name == "library" and [n.mesh.name for n in loaded.nodes] == ["small", "large"]
+    with pytest.raises(AssetError, match="scene 0 does not exist"):
+        io.load(path, scene=0)
 
 
 def test_render_draws_every_mesh_of_a_library(tmp_path):

@@ -44,10 +44,12 @@ def save(content: Scene | Asset, path: str | Path, *, embed: bool = False) -> Pa
 
 
 def load(path: str | Path, options: LoadOptions = LoadOptions(), *, scene: int | None = None) -> Scene:
-    """Read a .gltf, .glb or USD file and return its default scene (or scene ``scene``)."""
+    """Read a .gltf, .glb or USD file and return its default scene (or scene ``scene``); a file that
+    holds no scene (a library of meshes) gives one that shows every mesh, side by side, as ``render``
+    draws it (``Asset.library_scene``)."""
     asset = read_asset(path, options)
     if scene is None:
-        return asset.scene
+        return asset.scene if asset.scenes else asset.library_scene()
     if not 0 <= scene < len(asset.scenes):
         from ..errors import AssetError
         raise AssetError(f"scene {scene} does not exist; the file has {len(asset.scenes)}", where=str(path))
