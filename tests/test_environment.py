@@ -306,6 +306,17 @@ def test_panoramas_load_from_radiance_and_openexr_files(tmp_path):
     assert environment.size == 8 and environment.name == "sky"
     np.testing.assert_allclose(environment.faces[..., 0], 2.0, rtol=1e-6)
     assert load_environment("studio").name == "studio"
+    # OpenEXR groups a file's channels: with alpha they come as "RGBA", in a layer as "name.RGB", a grey
+    # one as "Y"; every one is the panorama's colour (alpha dropped).
+    alpha = np.concatenate([image, np.full((16, 32, 1), 0.5, np.float32)], -1)
+    plane = [np.ascontiguousarray(image[..., k]) for k in range(3)]  # the bindings read a slice's memory as it lies
+    for name, channels, colour in (("rgba", {"RGBA": alpha}, image),
+                                   ("layer", {"beauty.R": plane[0], "beauty.G": plane[1], "beauty.B": plane[2]}, image),
+                                   ("half", {"RGB": image.astype(np.float16)}, image.astype(np.float16)),
+                                   ("grey", {"Y": plane[1]}, np.repeat(image[..., 1:2], 3, -1))):
+        with OpenEXR.File({"type": OpenEXR.scanlineimage}, channels) as f:
+            f.write(str(tmp_path / f"{name}.exr"))
+        np.testing.assert_array_equal(read_panorama(tmp_path / f"{name}.exr"), colour, err_msg=name)
 
 
 def test_bad_panorama_files_are_refused_with_the_file_named(tmp_path):

@@ -40,10 +40,8 @@ def read_panorama(path: str | Path) -> np.ndarray:
         if reader == "imagecodecs":
             image = module.rgbe_decode(path.read_bytes())
         else:
-            with module.File(str(path)) as exr:
-                channels = exr.channels()
-                image = channels["RGB"].pixels if "RGB" in channels else \
-                    np.stack([channels[c].pixels for c in "RGB"], -1)
+            with module.File(str(path), separate_channels=True) as exr:
+                image = _exr_rgb({name: channel.pixels for name, channel in exr.channels().items()})
     except (KeyError, ValueError, RuntimeError, OSError) as exc:  # the readers' "malformed" (RgbeError: Runtime)
         raise AssetError(f"{path.name} is not a readable {path.suffix} panorama ({exc})", where=str(path)) from None
     image = np.asarray(image, dtype=np.float32)
@@ -52,6 +50,19 @@ def read_panorama(path: str | Path) -> np.ndarray:
     if not np.all(np.isfinite(image[..., :3])):
         raise AssetError(f"{path.name} holds values that are not finite", where=str(path))
     return image[..., :3]
+
+
+def _exr_rgb(channels: dict) -> np.ndarray:
+    """An OpenEXR file's colour from its channels read one by one (the bindings' grouping orders a
+    layer's by name, B G R): "R", "G", "B" (any "A" dropped), else the first layer's "name.R", ".G",
+    ".B", else a grey "Y"."""
+    prefixes = [""] + sorted({n[:-1] for n in channels if n.endswith(".R")})
+    for prefix in prefixes:
+        if all(prefix + c in channels for c in "RGB"):
+            return np.stack([channels[prefix + c] for c in "RGB"], -1)
+    if "Y" in channels:
+        return np.repeat(np.asarray(channels["Y"])[..., None], 3, axis=-1)
+    raise KeyError(f"no colour channels: it holds {', '.join(sorted(channels)) or 'none'}")
 
 
 def load_environment(source: str | Path, *, size: int | None = None) -> Environment:
