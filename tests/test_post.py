@@ -102,3 +102,28 @@ def test_each_pass_reads_the_last_ones_target_and_writes_another(device, rendere
     for (source, written), (next_source, next_written) in zip(seen, seen[1:]):
         assert next_source is written and next_written is not written  # ping-pong: never read what is drawn
     assert all(source is not written for source, written in seen)
+
+
+def test_a_float_target_receives_linear_values_beyond_one(device, renderer):
+    """Renderer.render into an rgba32f target writes the frame's linear (pre-exposed) values, 3.0 as
+    3.0, not sRGB-encoded and clamped at 1 as for an 8-bit target; with a display-stage pass (a grade
+    works on display values) the result is decoded back to linear."""
+    from demoengine.effects import ColorMatrix
+    from demoengine.gpu import RenderTarget
+    from demoengine.render import View
+    from demoengine.scene import Scene
+    from scenes import facing_quad, lens_camera
+    camera = lens_camera(focus=2.0)
+    scene = Scene([facing_quad("bright", 2.0, (4.0, 4.0), color=(3.0, 0.25, 0.5, 1.0)), camera])
+    target = RenderTarget(device, (16, 16), color=("rgba32f",), depth=None)
+    grade = ColorMatrix(device)
+    try:
+        renderer.render(View(scene, camera, msaa=0), target)
+        np.testing.assert_allclose(target.read()[8, 8, :3], (3.0, 0.25, 0.5), rtol=2e-3)
+        renderer.render(View(scene, camera, msaa=0, post=[grade]), target)
+        np.testing.assert_allclose(target.read()[8, 8, :3], (1.0, 0.25, 0.5), rtol=2e-2)  # graded in [0, 1]
+        eight = renderer.render_image(View(scene, camera, msaa=0), (16, 16))[8, 8, :3].astype(int)
+        assert eight[0] == 255 and abs(eight[1] - 137) <= 1  # sRGB of 0.25 is 137
+    finally:
+        target.release()
+        grade.release()

@@ -108,6 +108,12 @@ class RenderTarget:
         """Whether the colour attachments store sRGB-encoded values (``srgba8``)."""
         return bool(self.color_formats) and all(texture_format(f).srgb for f in self.color_formats)
 
+    @property
+    def is_float(self) -> bool:
+        """Whether the colour attachments store floating-point values (``rgba16f``, ``rgba32f``, ...):
+        linear values beyond 1, as an HDR image keeps them."""
+        return bool(self.color_formats) and all(texture_format(f).numpy.kind == "f" for f in self.color_formats)
+
     def clear(self, color: Sequence[float] = (0.0, 0.0, 0.0, 0.0), depth: float | None = 1.0, *,
               viewport: tuple[int, int, int, int] | None = None) -> None:
         """Clear every colour attachment to ``color`` and the depth to ``depth``

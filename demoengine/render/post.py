@@ -101,6 +101,9 @@ class PostChain:
         # Into an sRGB target the encode pass writes linear colour and the target encodes it.
         self._encode_by_target = FullscreenPass(device, "post/encode_srgb.frag.glsl", defines={"TARGET_ENCODES": True},
                                                 state=FULLSCREEN_STATE.replace(srgb_write=True))
+        # Into a float target: linear values as they are, or display values decoded back to linear.
+        self._linear = FullscreenPass(device, "post/encode_srgb.frag.glsl", defines={"LINEAR_OUTPUT": True})
+        self._decode = FullscreenPass(device, "post/encode_srgb.frag.glsl", defines={"DECODE": True})
         self._targets: dict[tuple, RenderTarget] = {}
 
     def target(self, size: tuple[int, int], key, format: str = "rgba16f") -> RenderTarget:
@@ -126,24 +129,30 @@ class PostChain:
             source = destination.color_textures[0]
         display = [q for q in passes if q.stage == "display"]
         if not display:
-            self._draw_encoded(source, target, viewport)
+            self._draw_final(self._linear if target.is_float else None, source, target, viewport)
             return
         encoded = self.target(size, ("display", 0))
-        self._draw_encoded(source, encoded, None)
+        self._draw_final(None, source, encoded, None)
         source = encoded.color_textures[0]
         for index, p in enumerate(display):
-            last = index == len(display) - 1
+            last = index == len(display) - 1 and not target.is_float
             destination = target if last else self.target(size, ("display", (index + 1) % 2))
             if last:
                 target.set_viewport(viewport)
             p.apply(context, source, destination)
             source = destination.color_textures[0]
         target.set_viewport(None)
+        if target.is_float:  # display passes work on display values: decoded, they are linear again
+            self._draw_final(self._decode, source, target, viewport)
 
-    def _draw_encoded(self, source: Texture2D, destination: RenderTarget, viewport) -> None:
+    def _draw_final(self, program: FullscreenPass | None, source: Texture2D, destination: RenderTarget,
+                    viewport) -> None:
+        """``program`` (by default the sRGB encoding: the target's own for an sRGB target) from
+        ``source`` into ``destination``."""
+        if program is None:
+            program = self._encode_by_target if destination.is_srgb else self._encode
         destination.set_viewport(viewport)
-        encode = self._encode_by_target if destination.is_srgb else self._encode
-        encode.draw(destination, textures={"u_color": source})
+        program.draw(destination, textures={"u_color": source})
         destination.set_viewport(None)
 
     def release(self) -> None:
@@ -151,5 +160,5 @@ class PostChain:
         for t in self._targets.values():
             t.release()
         self._targets.clear()
-        self._encode.release()
-        self._encode_by_target.release()
+        for program in (self._encode, self._encode_by_target, self._linear, self._decode):
+            program.release()

@@ -164,7 +164,8 @@ class Renderer:
         """Draw ``view`` into ``target``: into the view's viewport of it, or all
         of it. An sRGB target with depth and the view's sample count, for a
         view without post effects, is drawn into directly; anything else goes
-        through a linear HDR target and the post chain."""
+        through a linear HDR target and the post chain, which encodes to sRGB
+        for 8-bit targets and leaves a float target the linear values."""
         viewport = tuple(int(v) for v in (view.viewport or (0, 0, target.width, target.height)))
         size = (viewport[2], viewport[3])
         if size[0] < 1 or size[1] < 1:
