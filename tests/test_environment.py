@@ -356,3 +356,34 @@ def test_render_lights_a_file_by_the_environment_it_is_given(tmp_path, capsys):
     assert main(["render", str(path), "-o", str(tmp_path / "x.png"), "--environment",
                  str(tmp_path / "none.hdr")]) == 2
     assert "none.hdr does not exist" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("size", [64, 128])
+def test_the_built_in_skys_sunlight_is_its_definitions(size):
+    """The irradiance the sky's faces give a surface facing its sun (sum of radiance x texel solid
+    angle x cosine) equals its radiance function integrated over the hemisphere in rings about the
+    sun (fine rings over the one-degree disc and its glow, coarse beyond) within 1%: its texels are
+    averages, so the disc is neither missed nor caught whole by a texel centre (64 texels: 22% low;
+    128: 6.5% high)."""
+    from demoengine.geometry.environments import sky_radiance
+    from demoengine.geometry.spherical_harmonics import texel_solid_angles
+    from demoengine.gpu.cubemap import face_directions
+    from demoengine.scene import Environment
+    elevation, azimuth = np.radians(35.0), np.radians(30.0)
+    sun = np.array([np.cos(elevation) * np.sin(azimuth), np.sin(elevation), -np.cos(elevation) * np.cos(azimuth)])
+    sky = Environment.procedural("sky", size)
+    directions = face_directions(size)
+    weights = texel_solid_angles(size)[None, ..., None] * np.clip(directions @ sun, 0.0, None)[..., None]
+    from_faces = (sky.faces * weights).sum(axis=(0, 1, 2))
+    # Rings about the sun: theta from it, phi round it (a frame with the sun as its pole).
+    a = np.cross(sun, [0.0, 1.0, 0.0])
+    a /= np.linalg.norm(a)
+    b = np.cross(sun, a)
+    theta = np.concatenate([np.linspace(0, np.radians(4), 1201)[:-1], np.linspace(np.radians(4), np.pi / 2, 600)])
+    middle, width = (theta[1:] + theta[:-1]) / 2, np.diff(theta)
+    phi = (np.arange(360) + 0.5) / 360 * 2 * np.pi
+    t, p = np.meshgrid(middle, phi, indexing="ij")
+    d = (np.cos(t)[..., None] * sun + np.sin(t)[..., None] * (np.cos(p)[..., None] * a + np.sin(p)[..., None] * b))
+    ring = (np.cos(t) * np.sin(t) * width[:, None] * (2 * np.pi / 360))[..., None]
+    defined = (sky_radiance(d) * ring).sum(axis=(0, 1))
+    np.testing.assert_allclose(from_faces, defined, rtol=0.01)

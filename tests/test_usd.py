@@ -327,3 +327,48 @@ def test_a_skinned_and_blendshaped_usd_character_is_drawn_as_usd_deforms_it(devi
         assert np.abs(ours[-1] - np.array(mesh.GetPointsAttr().Get()[-1])).max() > 0.3  # the top did bend
     finally:
         renderer.release()
+
+
+PIPE_LOAD = """
+import sys
+from demoengine import io
+from demoengine.errors import AssetError
+try:
+    io.read_asset(sys.argv[1], io.LoadOptions(allow_outside=sys.argv[2] == "trusted"))
+except AssetError as exc:
+    print(exc)
+"""
+
+
+@pytest.mark.parametrize("where,role,trusted", [("inside", "sublayer", False), ("outside", "sublayer", True),
+                                                ("inside", "reference", False), ("inside", "texture", False),
+                                                ("outside", "texture", True)])
+def test_a_pipe_as_a_layer_or_a_texture_is_refused_before_anything_reads_it(tmp_path, where, role, trusted):
+    """Pixar's library reads every layer to its end when it opens a stage, and a texture when asked: a
+    FIFO there blocked forever (inside the asset's folder or, trusted, outside it). Each is now refused
+    before it is opened (run in a child process, so a regression times out instead of hanging)."""
+    import os
+    import subprocess
+    import sys
+    folder = tmp_path / "asset"
+    folder.mkdir()
+    pipe = (folder if where == "inside" else tmp_path) / "pipe.usda"
+    if role == "texture":
+        pipe = pipe.with_suffix(".png")
+    os.mkfifo(pipe)
+    named = os.path.relpath(pipe, folder)
+    body = {"sublayer": f'#usda 1.0\n(\n    subLayers = [@{named}@]\n)\n',
+            "reference": f'#usda 1.0\ndef Xform "a" (references = @{named}@</r>) {{}}\n',
+            "texture": '#usda 1.0\ndef Material "m" {\n  token outputs:surface.connect = </m/pbr.outputs:surface>\n'
+                       '  def Shader "pbr" {\n    uniform token info:id = "UsdPreviewSurface"\n'
+                       '    color3f inputs:diffuseColor.connect = </m/tex.outputs:rgb>\n    token outputs:surface\n  }\n'
+                       f'  def Shader "tex" {{\n    uniform token info:id = "UsdUVTexture"\n    asset inputs:file = @{named}@\n'
+                       '    float3 outputs:rgb\n  }\n}\n'
+                       'def Mesh "quad" (prepend apiSchemas = ["MaterialBindingAPI"]) {\n'
+                       '  int[] faceVertexCounts = [4]\n  int[] faceVertexIndices = [0, 1, 2, 3]\n'
+                       '  point3f[] points = [(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)]\n'
+                       '  rel material:binding = </m>\n}\n'}[role]
+    (folder / "root.usda").write_text(body)
+    result = subprocess.run([sys.executable, "-c", PIPE_LOAD, str(folder / "root.usda"),
+                             "trusted" if trusted else "plain"], capture_output=True, text=True, timeout=60)
+    assert "is not a regular file" in result.stdout, result.stdout + result.stderr

@@ -83,8 +83,9 @@ def read_usd(path: str | Path, options: LoadOptions = LoadOptions()) -> Asset:
     where = str(source)
     if not source.is_file():
         raise AssetError("the file does not exist", where=where)
+    layers = _scanned_layers(source, options, where)  # held open: the stage reuses them
     try:
-        stage = Usd.Stage.Open(str(source))
+        stage = Usd.Stage.Open(layers[0])
     except Exception as exc:  # pxr's Tf errors: a corrupt or truncated file
         raise AssetError(f"USD cannot open it ({_first_line(exc)})", where=where,
                          hint="check that the file is whole and is USD (usda, usdc or usdz)") from None
@@ -98,6 +99,51 @@ def read_usd(path: str | Path, options: LoadOptions = LoadOptions()) -> Asset:
 
 def _first_line(exc: Exception) -> str:
     return str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+
+
+def _scanned_layers(source: Path, options: LoadOptions, where: str) -> list:
+    """Every layer the stage will compose (sublayers, references, payloads, theirs in turn), each
+    checked before Pixar's library opens it: a regular file (a FIFO or a device would block the read
+    forever), inside the asset's folder unless ``options.allow_outside``. Returns them opened, the root
+    first; a dependency that does not resolve is left to the composition check."""
+    from pxr import Ar, Sdf
+    folder = source.resolve().parent
+    resolver = Ar.GetResolver()
+
+    def checked(path: str, named: str, by: str) -> None:
+        container = Path(path.split("[", 1)[0])  # a file, or the .usdz package that holds it
+        real = container.resolve()
+        if not real.is_file():
+            raise AssetError(f"{named} is not a regular file (a pipe, a device or a folder)", where=by,
+                             hint="a layer must be a file USD can read to its end")
+        if not options.allow_outside and folder not in real.parents and real != source.resolve():
+            raise AssetError(f"the stage reads {real}, outside the asset's folder", where=by,
+                             hint="LoadOptions(allow_outside=True) for trusted files")
+    try:
+        root = Sdf.Layer.FindOrOpen(str(source))
+    except Exception as exc:  # pxr's Tf errors: a corrupt or truncated file
+        raise AssetError(f"USD cannot open it ({_first_line(exc)})", where=where,
+                         hint="check that the file is whole and is USD (usda, usdc or usdz)") from None
+    if root is None:
+        raise AssetError("USD cannot open it", where=where)
+    layers, seen, pending = [root], {root.identifier}, [root]
+    while pending:
+        layer = pending.pop()
+        for named in layer.GetCompositionAssetDependencies():
+            identifier = Sdf.ComputeAssetPathRelativeToLayer(layer, named)
+            resolved = str(resolver.Resolve(identifier))
+            if not resolved or identifier in seen:
+                continue
+            seen.add(identifier)
+            checked(resolved, named, f"{where} (a layer that {layer.GetDisplayName()} composes)")
+            try:
+                opened = Sdf.Layer.FindOrOpen(identifier)
+            except Exception:  # a layer that does not parse: the stage's composition says so, with its site
+                continue
+            if opened is not None:
+                layers.append(opened)
+                pending.append(opened)
+    return layers
 
 
 def _check_composition(stage, source: Path, options: LoadOptions, where: str) -> None:
@@ -642,6 +688,8 @@ class _Reader:
             raise AssetError(f"texture {asset.path} does not exist", where=at)
         resolved = asset.resolvedPath
         container = Path(resolved.split("[", 1)[0])  # a file, or the .usdz package that holds it
+        if not container.resolve().is_file():  # a FIFO would block the read forever
+            raise AssetError(f"texture {asset.path} is not a regular file (a pipe, a device or a folder)", where=at)
         if not self.options.allow_outside and container.resolve() != self.source.resolve() and \
                 self.source.resolve().parent not in container.resolve().parents:
             raise AssetError(f"texture {asset.path} is outside the asset's folder", where=at,

@@ -19,6 +19,10 @@ from ..params import check_fields, param_field
 PROCEDURAL = {"studio": studio_radiance, "sky": sky_radiance}
 
 
+#: Points a side of each texel that a procedural environment's radiance is averaged over.
+PROCEDURAL_SUBSAMPLES = 4
+
+
 @dataclass(eq=False)
 class Environment:
     """Cube faces of radiance (6, n, n, 3), GL's face order, float32, read-only."""
@@ -63,8 +67,13 @@ class Environment:
 
     @classmethod
     def procedural(cls, kind: str, size: int = 128, **options) -> "Environment":
-        """A built-in environment: ``"studio"`` or ``"sky"``, evaluated at
-        every texel of faces ``size`` texels wide."""
+        """A built-in environment: ``"studio"`` or ``"sky"``, each texel of
+        faces ``size`` texels wide the mean of its radiance over
+        PROCEDURAL_SUBSAMPLES x PROCEDURAL_SUBSAMPLES points (a texel at its
+        centre alone missed or caught the sky's one-degree sun: 6.5% too much
+        sunlight at 128 texels, 22% too little at 64)."""
         if kind not in PROCEDURAL:
             raise ConfigError(f"no procedural environment {kind!r}", hint=f"choose one of {sorted(PROCEDURAL)}")
-        return cls(PROCEDURAL[kind](face_directions(int(size))), kind, **options)
+        size, k = int(size), PROCEDURAL_SUBSAMPLES
+        fine = PROCEDURAL[kind](face_directions(size * k))
+        return cls(fine.reshape(6, size, k, size, k, -1).mean(axis=(2, 4)), kind, **options)
