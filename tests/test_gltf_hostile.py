@@ -272,6 +272,25 @@ def test_deep_and_wide_node_trees_load_without_recursion(tmp_path):
     assert not scene.visible[scene.index_of(deepest)] and scene.visible[scene.index_of(scene.find("side"))]
 
 
+def test_scenes_that_each_copy_one_big_hierarchy_are_charged_for_their_nodes(tmp_path):
+    """Every scene gets its own nodes: 2,000 scene entries over one 2,000-node tree are 4 M nodes from a
+    file of some 100 KB (it took 99 s and 850 MB for less); the budget refuses it at the first scene past
+    its limit, and a file of two such scenes loads."""
+    import time
+    tree = [{"children": list(range(1, 2000))}] + [{} for _ in range(1999)]
+    document = minimal(tree, [0])
+    document["scenes"] = [{"nodes": [0]}] * 2000
+    path = tmp_path / "scenes.gltf"
+    path.write_text(json.dumps(document))
+    started = time.perf_counter()
+    with pytest.raises(AssetError, match=r"/scenes/\d+: the scene's 2000 nodes and 0 animation channels needs"):
+        io.read_asset(path)
+    assert time.perf_counter() - started < 60  # refused, not built (a loose bound: no timing is measured here)
+    document["scenes"] = [{"nodes": [0]}] * 2
+    path.write_text(json.dumps(document))
+    assert [len(s.nodes) for s in io.read_asset(path).scenes] == [2000, 2000]
+
+
 def test_links_out_of_the_folder_devices_and_pipes_are_refused(box_document, tmp_path):
     import base64
     import os

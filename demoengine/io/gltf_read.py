@@ -34,6 +34,10 @@ _MIN_FILTERS = {9728: ("nearest", False), 9729: ("linear", False), 9984: ("neare
                 9985: ("linear", True), 9986: ("nearest", True), 9987: ("linear", True)}
 _ALPHA = {"OPAQUE": "opaque", "MASK": "mask", "BLEND": "blend"}
 _INTERPOLATIONS = ("LINEAR", "STEP", "CUBICSPLINE")
+#: What the loader charges its budget for each node and animation channel it makes (their Python
+#: objects and arrays, measured with tracemalloc: about 1.5 KB and 0.7 KB).
+NODE_BYTES = 2048
+CHANNEL_BYTES = 1024
 _IMAGE_TYPES = ("image/png", "image/jpeg")
 
 
@@ -753,6 +757,9 @@ class Reader:
         scenes_json = doc.array("scenes")
         if not scenes_json and doc.array("nodes"):
             scenes_json, roots = [{}], [[i for i, p in enumerate(self.parent) if p == -1]]
+        for i, scene_roots in enumerate(roots):  # every scene's copies charged before any is made
+            if scene_roots is not None:
+                self._guard(lambda: self._charge_scene(f"/scenes/{i}", scene_roots))
         scenes = [self._guard(lambda: self._scene(i, s, roots[i])) for i, s in enumerate(scenes_json)]
         root = doc.get(doc.json, "asset", "", dict)
         return Asset(scenes, self.default, str(root.get("generator", "")), root.get("copyright"),
@@ -787,6 +794,18 @@ class Reader:
             raise doc.error(f"/nodes/{json_index}", "its world transform overflows float32 (its transforms or its "
                             "ancestors' multiply to infinity)")
         return scene
+
+    def _charge_scene(self, pointer: str, roots: list[int]) -> None:
+        """Charge the budget for the nodes and animation channels scene ``pointer`` makes: every scene
+        gets its own copies, so a small file of many scenes over one big hierarchy multiplies them (a
+        75 KB file made 850 MB of nodes in 99 s before this charge refused it)."""
+        count, stack = 0, list(roots)
+        while stack:
+            count += 1
+            stack.extend(self.children[stack.pop()])
+        channels = sum(len(animation or ()) for animation in self.checked["animations"])
+        self.budget.charge(count * NODE_BYTES + channels * CHANNEL_BYTES, pointer,
+                           f"the scene's {count} nodes and {channels} animation channels")
 
     def _timeline(self, extension, pointer: str, animations: list) -> tuple[Timeline, int | None]:
         """A scene's DEMOENGINE_timeline, and the index of the animation holding its tracks on the scene's
