@@ -133,6 +133,25 @@ class Param:
             self._in_range(v, value, where)
         return numbers
 
+    def check_rows(self, rows: np.ndarray, where: str = "") -> None:
+        """Refuse an array of values of a numeric parameter (one value a row: keyframes) in one step,
+        with the error ``check`` gives the first value it would refuse."""
+        rows = np.asarray(rows, dtype=np.float64).reshape(len(rows), -1)
+        if self.kind == "enum":
+            raise self._error(rows[0].tolist() if len(rows) else rows.tolist(), where)
+        with np.errstate(invalid="ignore"):
+            fine = np.isfinite(rows).all(axis=1) & (rows.shape[1] == self.components)
+            if self.kind == "int":
+                fine &= (rows == np.round(rows)).all(axis=1)
+            elif self.kind == "bool":
+                fine &= ((rows == 0) | (rows == 1)).all(axis=1)
+            if self.range is not None:
+                fine &= ((rows >= self.range[0]) & (rows <= self.range[1])).all(axis=1)
+        if not fine.all():
+            row = rows[int(np.argmin(fine))]
+            self.check(row.item() if row.size == 1 else tuple(row.tolist()), where)
+            raise self._error(tuple(row.tolist()), where)  # check took what the array refused: still refused
+
     def clamp(self, value):
         """A checked value pulled into the range (for spline overshoot)."""
         if self.range is None or value is None or self.kind in ("bool", "enum"):

@@ -126,3 +126,27 @@ def test_options_go_to_json_and_back_and_refuse_what_they_do_not_declare():
         options_from_json(DepthOfFieldOptions, {"max_coc": -1.0}, "here")
     with pytest.raises(ConfigError, match="an object"):
         options_from_json(DepthOfFieldOptions, [1, 2], "here")
+
+
+@pytest.mark.parametrize("param", [Param("f", "float", 0.5, range=(0.0, 2.0)), Param("i", "int", 1, range=(0, 5)),
+                                   Param("b", "bool", False), Param("v", "vec3", (0.0, 0.0, 0.0)),
+                                   Param("c", "color3", (1.0, 1.0, 1.0), range=(0.0, 1.0))])
+def test_rows_are_refused_exactly_where_one_value_at_a_time_is(param):
+    """check_rows (keyframes checked in one step: 200,000 keys took 7.8 s one at a time) refuses an
+    array when, and with the words, check refuses its first bad value."""
+    rng = np.random.default_rng(7)
+    for trial in range(40):
+        rows = rng.choice([0.0, 1.0, 0.5, 2.0, 3.0, -1.0, np.nan, np.inf], size=(6, param.components))
+        first_bad = None
+        for row in rows:
+            try:
+                param.check(row.item() if row.size == 1 else tuple(row.tolist()))
+            except ConfigError as exc:
+                first_bad = str(exc)
+                break
+        if first_bad is None:
+            param.check_rows(rows)
+        else:
+            with pytest.raises(ConfigError) as refused:
+                param.check_rows(rows)
+            assert str(refused.value) == first_bad

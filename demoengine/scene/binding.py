@@ -59,9 +59,7 @@ class PropertyBinding:
             raise ConfigError(f"{self.param.kind} parameter {self.param.name} takes a STEP sampler, not "
                               f"{sampler.interpolation}", where=f"animation path {self.path!r}")
         keys = sampler.values[1::3] if sampler.interpolation == "CUBICSPLINE" else sampler.values
-        for row in keys:
-            value = row.item() if width == 1 else tuple(row.tolist())
-            self.param.check(value, f"animation path {self.path!r}")
+        self.param.check_rows(keys, f"animation path {self.path!r}")
 
 
 def bind_property(target, path: str, *, discrete: bool = False) -> PropertyBinding:
