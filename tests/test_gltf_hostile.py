@@ -4,6 +4,7 @@ gives anything else."""
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import struct
 import warnings
@@ -270,6 +271,34 @@ def test_deep_and_wide_node_trees_load_without_recursion(tmp_path):
     assert sum(1 for _ in deepest.ancestors()) == depth - 1
     scene.find("n10").visible = False
     assert not scene.visible[scene.index_of(deepest)] and scene.visible[scene.index_of(scene.find("side"))]
+
+
+def test_info_and_convert_walk_a_deep_chain_without_recursion(tmp_path, capsys):
+    """info's node tree and the glTF writer walked the hierarchy recursively: RecursionError at a
+    3,000-deep chain. Written to .glb (and, with the usd extra, to .usda) and read back, it is whole."""
+    from demoengine.cli import main
+    depth = 3000
+    chain = [{"name": f"n{i}", "children": [i + 1]} for i in range(depth - 1)] + [{"name": f"n{depth - 1}"}]
+    path = tmp_path / "chain.gltf"
+    path.write_text(json.dumps(minimal(chain, [0])))
+    assert main(["info", str(path)]) == 0
+    tree = [line for line in capsys.readouterr().out.splitlines() if line.startswith("  n")]
+    assert len(tree) == depth and tree[-1] == "  " + "  " * (depth - 1) + f"n{depth - 1}"
+    targets = ["chain.glb"] + (["chain.usda"] if importlib.util.find_spec("pxr") else [])
+    for name in targets:
+        assert main(["convert", str(path), str(tmp_path / name)]) == 0
+        deepest = io.load(tmp_path / name).find(f"n{depth - 1}")
+        assert sum(1 for _ in deepest.ancestors()) >= depth - 1
+
+
+def test_a_scene_without_data_writes_a_glb_without_a_buffer(tmp_path):
+    """pygltflib always adds a buffer and a BIN chunk: a scene of empty nodes was written with a
+    0-byte buffer, which glTF forbids (and the reader refused)."""
+    from khronos import assert_khronos_clean
+    from demoengine.scene import Node, Scene
+    path = io.save(Scene([Node("empty", children=[Node("child")])]), tmp_path / "empty.glb")
+    assert [n.name for n in io.load(path).nodes] == ["empty", "child"]
+    assert_khronos_clean([path])
 
 
 def test_scenes_that_each_copy_one_big_hierarchy_are_charged_for_their_nodes(tmp_path):

@@ -50,7 +50,9 @@ def save(content: Scene | Asset, path: str | Path, *, embed: bool = False) -> Pa
         gltf = _container(document)
         if blob:
             gltf.set_binary_blob(blob)
-        _write_bytes(destination, b"".join(gltf.save_to_bytes()))
+            _write_bytes(destination, b"".join(gltf.save_to_bytes()))
+        else:  # pygltflib always adds a buffer and a BIN chunk, and a buffer of 0 bytes is invalid glTF
+            _write_bytes(destination, _json_only_glb(gltf.gltf_to_json(separators=(",", ":"), indent=None)))
         return destination
     if blob:
         if embed:
@@ -72,6 +74,14 @@ def _container(document: dict):
         # dataclasses_json warns about optional glTF fields left out (an image's uri).
         warnings.simplefilter("ignore", RuntimeWarning)
         return pygltflib.GLTF2.from_dict(document)
+
+
+def _json_only_glb(text: str) -> bytes:
+    """A GLB of one JSON chunk, padded with spaces to 4 bytes (glTF 2.0, "Binary glTF Layout")."""
+    import struct
+    data = text.encode("utf-8")
+    data += b" " * (-len(data) % 4)
+    return b"glTF" + struct.pack("<II", 2, 12 + 8 + len(data)) + struct.pack("<I", len(data)) + b"JSON" + data
 
 
 def _write_bytes(path: Path, payload: bytes) -> None:
@@ -163,7 +173,23 @@ class _Writer:
             self.used.update(extensions)
 
     # -- nodes --------------------------------------------------------------------
-    def node(self, node: Node) -> int:
+    def node(self, root: Node) -> int:
+        """The index of ``root``, its subtree written below it in depth-first order (without recursion:
+        files may nest nodes thousands deep)."""
+        order, stack = [], [root]
+        while stack:
+            node = stack.pop()
+            order.append(node)
+            stack.extend(reversed(node.children))
+        indices = {id(node): self._node_entry(node) for node in order}
+        for node in order:
+            entry = self.lists["nodes"][indices[id(node)]]
+            if node.children and "children" not in entry:
+                entry["children"] = [indices[id(child)] for child in node.children]
+        return indices[id(root)]
+
+    def _node_entry(self, node: Node) -> int:
+        """The index of ``node``'s own entry (its children not yet listed)."""
         def build():
             entry: dict = {}
             if node.name:
@@ -193,11 +219,7 @@ class _Writer:
                 entry["extensions"] = extensions
             self._extras(entry, node)
             return entry
-        index = self._add("nodes", id(node), build)
-        entry = self.lists["nodes"][index]
-        if node.children and "children" not in entry:
-            entry["children"] = [self.node(child) for child in node.children]
-        return index
+        return self._add("nodes", id(node), build)
 
     def _animated_nodes_as_trs(self) -> None:
         """glTF forbids animating the translation, rotation or scale of a node that has a ``matrix``

@@ -50,12 +50,11 @@ def node_tree(asset: Asset) -> list[str]:
     if not asset.scenes:
         return lines
 
-    def visit(node, depth):
+    stack = [(root, 0) for root in reversed(asset.scene.roots)]  # depth first, without recursion
+    while stack:
+        node, depth = stack.pop()
         carries = [kind for kind, value in (("mesh", node.mesh), ("camera", node.camera), ("light", node.light),
                                             ("skin", node.skin)) if value is not None]
         lines.append("  " * depth + (node.name or "(unnamed)") + (f"  [{', '.join(carries)}]" if carries else ""))
-        for child in node.children:
-            visit(child, depth + 1)
-    for root in asset.scene.roots:
-        visit(root, 0)
+        stack.extend((child, depth + 1) for child in reversed(node.children))
     return lines
