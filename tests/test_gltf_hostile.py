@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import re
 import struct
 import warnings
 
@@ -282,7 +283,7 @@ def test_info_and_convert_walk_a_deep_chain_without_recursion(tmp_path, capsys):
     path = tmp_path / "chain.gltf"
     path.write_text(json.dumps(minimal(chain, [0])))
     assert main(["info", str(path)]) == 0
-    tree = [line for line in capsys.readouterr().out.splitlines() if line.startswith("  n")]
+    tree = [line for line in capsys.readouterr().out.splitlines() if re.fullmatch(r" +n\d+", line)]
     assert len(tree) == depth and tree[-1] == "  " + "  " * (depth - 1) + f"n{depth - 1}"
     targets = ["chain.glb"] + (["chain.usda"] if importlib.util.find_spec("pxr") else [])
     for name in targets:
