@@ -372,3 +372,15 @@ def test_a_pipe_as_a_layer_or_a_texture_is_refused_before_anything_reads_it(tmp_
     result = subprocess.run([sys.executable, "-c", PIPE_LOAD, str(folder / "root.usda"),
                              "trusted" if trusted else "plain"], capture_output=True, text=True, timeout=60)
     assert "is not a regular file" in result.stdout, result.stdout + result.stderr
+
+
+def test_siblings_of_one_name_are_numbered_in_order(tmp_path):
+    """The writer numbers siblings that share a name from the last number it gave (it tried every
+    number from 1 again for each: 2,000 siblings took 47 s, 8,000 over 300 s)."""
+    scene = Scene([Node("root", children=[Node("") for _ in range(300)] + [Node("leg") for _ in range(3)]
+                        + [Node("leg_1")])])
+    io.save(scene, tmp_path / "siblings.usda")
+    stage = Usd.Stage.Open(str(tmp_path / "siblings.usda"))
+    names = [p.GetName() for p in stage.GetPrimAtPath("/siblings/root").GetChildren()]
+    assert names[:300] == ["node"] + [f"node_{k}" for k in range(1, 300)]
+    assert names[300:] == ["leg", "leg_1", "leg_2", "leg_1_1"]

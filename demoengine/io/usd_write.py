@@ -138,6 +138,7 @@ class _Writer:
             self.plans_held.setdefault(id(plan.holder), []).append(plan)
         self.beside: dict[int, tuple] = {}  # id(plan) -> (the prim what hangs under its joints goes under, its world)
         self.bindings: list[tuple] = []  # (mesh prim, node, primitive, its node's prim path), bound at the end
+        self.suffixes: dict[tuple, int] = {}  # (parent path, name) -> the next "_k" to try
 
     def write(self, scene: Scene, root, animation_name: str) -> None:
         """Every node under ``root``, then the skeletons' bindings and animations."""
@@ -152,11 +153,17 @@ class _Writer:
         self.skel.animations(self.plans, animation_name)
 
     def _child_path(self, parent, name: str):
-        """A path for a new child of ``parent`` named after ``name``, unique among its siblings."""
+        """A path for a new child of ``parent`` named after ``name``, unique among its siblings: the
+        name, else its next free ``_k`` (counted on from the last one taken, so 2,000 siblings of one
+        name cost 2,000 looks, not 2 million)."""
         base = _identifier(name)
-        candidate, k = parent.AppendChild(base), 1
+        key = (str(parent), base)
+        k = self.suffixes.get(key, 0)
+        candidate = parent.AppendChild(base if k == 0 else f"{base}_{k}")
         while self.stage.GetPrimAtPath(candidate):
-            candidate, k = parent.AppendChild(f"{base}_{k}"), k + 1
+            k += 1
+            candidate = parent.AppendChild(f"{base}_{k}")
+        self.suffixes[key] = k + 1
         return candidate
 
     def node(self, node, parent) -> None:
