@@ -78,6 +78,8 @@ CASES = [
     ("/buffers/0/uri", "https://example.com/x.bin", "/buffers/0/uri", "scheme"),
     ("/buffers/0/uri", "data:application/octet-stream;base64,@@@@", "/buffers/0/uri", "base64"),
     ("/buffers/0/uri", "missing.bin", "/buffers/0/uri", "cannot read"),
+    ("/buffers/0/uri", "a\x00b.bin", "/buffers/0/uri", "holds a NUL character"),
+    ("/images/0/uri", "x%00.png", "/images/0/uri", "holds a NUL character"),
     ("/meshes/0/primitives", DELETE, "/meshes/0/primitives", "required"),
     ("/meshes/0/primitives/0/attributes/POSITION", 99, "/meshes/0/primitives/0/attributes/POSITION", "out of range"),
     ("/meshes/0/primitives/0/attributes/POSITION", "zero", "/meshes/0/primitives/0/attributes/POSITION", "index"),

@@ -296,6 +296,14 @@ def test_an_animated_node_with_a_matrix_is_found_and_loads_as_its_parts(document
     np.testing.assert_allclose(tip.rotation, [0, 0, np.sqrt(0.5), np.sqrt(0.5)], atol=1e-6)
 
 
+def test_a_bad_hierarchy_in_a_file_without_scenes_is_reported_not_raised(tmp_path):
+    """Without scenes the reader shows the root nodes: validate (collecting) went on to list them from a
+    hierarchy it had found invalid, and raised a TypeError."""
+    report = validate(json.dumps({"asset": {"version": "2.0"},
+                                  "nodes": [{"children": [1]}, {"children": [0]}]}).encode())
+    assert [(p.pointer, p.what) for p in report.errors] == [("/nodes/0", "the node hierarchy has a cycle")]
+
+
 def test_a_valid_file_validates_clean(documents):
     for name in FIXTURES:
         report = validate(changed(documents, name, lambda d: None))

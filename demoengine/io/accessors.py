@@ -72,6 +72,9 @@ def resolve_uri(doc: Document, uri: str, pointer: str, base: Path | None, option
         raise doc.error(pointer, "an external URI in an asset read from memory",
                         hint="embed the data, or load the asset from its file")
     text = unquote(uri)
+    if "\x00" in text:
+        raise doc.error(pointer, f"URI {uri!r} holds a NUL character, which no file name can",
+                        hint="write the file's name as it is, percent-encoding what needs it")
     drive = _WINDOWS_DRIVE.match(text)
     if _SCHEME.match(text) and not drive:
         if not text.lower().startswith("file:"):

@@ -755,8 +755,9 @@ class Reader:
         doc = self.doc
         roots = self.checked["scenes"]
         scenes_json = doc.array("scenes")
-        if not scenes_json and doc.array("nodes"):
-            scenes_json, roots = [{}], [[i for i, p in enumerate(self.parent) if p == -1]]
+        if not scenes_json and doc.array("nodes"):  # (no hierarchy when it was invalid: recorded already)
+            scenes_json = [{}]
+            roots = [None if self.parent is None else [i for i, p in enumerate(self.parent) if p == -1]]
         for i, scene_roots in enumerate(roots):  # every scene's copies charged before any is made
             if scene_roots is not None:
                 self._guard(lambda: self._charge_scene(f"/scenes/{i}", scene_roots))
