@@ -136,14 +136,15 @@ def textured_box(variant: str, folder: Path) -> Path:
     return path
 
 
-def skinned_strip(folder: Path) -> Path:
+def skinned_strip(folder: Path, extra_matrices: int = 0) -> Path:
     """A strip of 6 vertices bound to two joints, with inverse bind
-    matrices and a rotation animation on the second joint."""
+    matrices (and ``extra_matrices`` more than the joints, which glTF
+    allows) and a rotation animation on the second joint."""
     b = Builder()
     positions = np.array([[x, y, 0] for y in (0, 1, 2) for x in (-.5, .5)], np.float32)
     joints = np.array([[0, 0, 0, 0]] * 2 + [[0, 1, 0, 0]] * 2 + [[1, 0, 0, 0]] * 2, np.uint8)
     weights = np.array([[1, 0, 0, 0]] * 2 + [[.5, .5, 0, 0]] * 2 + [[1, 0, 0, 0]] * 2, np.float32)
-    ibm = np.stack([np.eye(4), np.eye(4)]).astype(np.float32)
+    ibm = np.stack([np.eye(4), np.eye(4)] + [np.eye(4) * 7] * extra_matrices).astype(np.float32)
     ibm[1, 3, 1] = -1.0  # column-major storage: element [3][1] is translation y of the second matrix
     times = np.array([0, 1, 2], np.float32)
     half = np.sqrt(0.5)
@@ -161,7 +162,7 @@ def skinned_strip(folder: Path) -> Path:
                                                       "output": b.accessor(rotations, "VEC4", 5126)}],
                         "channels": [{"sampler": 0, "target": {"node": 2, "path": "rotation"}}]}],
     }
-    path = folder / "strip.glb"
+    path = folder / ("strip.glb" if not extra_matrices else f"strip-{extra_matrices}.glb")
     path.write_bytes(glb(b.document(extra), bytes(b.data)))
     return path
 

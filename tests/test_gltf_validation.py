@@ -166,7 +166,7 @@ LOADS_BUT_SHOULD_NOT = [
     ("strip", lambda d: d["meshes"][0]["primitives"][0]["attributes"].pop("WEIGHTS_0"),
      "/meshes/0/primitives/0/attributes/JOINTS_0", "needs WEIGHTS_0"),
     ("strip", set_at("/skins/0/inverseBindMatrices", 0), "/skins/0/inverseBindMatrices",
-     "must be 2 float MAT4s (one per joint), not 6 of VEC3"),
+     "must be at least 2 float MAT4s (one per joint), not 6 of VEC3"),
     ("strip", set_at("/skins/0/joints", [1, 1]), "/skins/0/joints", "listed twice"),
     ("strip", lambda d: d["nodes"][0].pop("mesh"), "/nodes/0/skin", "needs a mesh"),
     ("morph", set_at("/animations/0/samplers/1/output", 2), "/animations/0/samplers/1/output",
@@ -302,6 +302,17 @@ def test_a_bad_hierarchy_in_a_file_without_scenes_is_reported_not_raised(tmp_pat
     report = validate(json.dumps({"asset": {"version": "2.0"},
                                   "nodes": [{"children": [1]}, {"children": [0]}]}).encode())
     assert [(p.pointer, p.what) for p in report.errors] == [("/nodes/0", "the node hierarchy has a cycle")]
+
+
+def test_a_skin_with_more_inverse_binds_than_joints_loads(tmp_path):
+    """glTF asks for at least one inverse bind matrix a joint (the Khronos validator accepts more): the
+    joints take the first ones, the extra are said to be dropped, and the strip skins as with two."""
+    from gltf_fixtures import skinned_strip
+    with pytest.warns(io.AssetWarning, match="4 matrices for 2 joints: the last 2"):
+        more = io.load(skinned_strip(tmp_path, extra_matrices=2))
+    plain = io.load(skinned_strip(tmp_path))
+    skins = [next(n for n in s.nodes if n.skin is not None).skin for s in (more, plain)]
+    np.testing.assert_array_equal(skins[0].inverse_bind_matrices, skins[1].inverse_bind_matrices)
 
 
 def test_a_valid_file_validates_clean(documents):

@@ -614,10 +614,14 @@ class Reader:
         matrices = None
         if "inverseBindMatrices" in skin:
             matrices = self.buffers.accessor(doc.index(skin, "inverseBindMatrices", pointer, "accessors"))
-            if matrices.shape != (len(joints), 4, 4) or matrices.dtype != np.float32:
-                raise doc.error(f"{pointer}/inverseBindMatrices", f"must be {len(joints)} float MAT4s (one per "
-                                f"joint), not {len(matrices)} of {SHAPE_TYPES.get(matrices.shape[1:], 'SCALAR')} "
-                                f"{matrices.dtype}")
+            if matrices.shape[1:] != (4, 4) or len(matrices) < len(joints) or matrices.dtype != np.float32:
+                raise doc.error(f"{pointer}/inverseBindMatrices", f"must be at least {len(joints)} float MAT4s "
+                                f"(one per joint), not {len(matrices)} of "
+                                f"{SHAPE_TYPES.get(matrices.shape[1:], 'SCALAR')} {matrices.dtype}")
+            if len(matrices) > len(joints):  # glTF allows more; the joints use the first ones
+                self._warn(f"{pointer}/inverseBindMatrices", f"{len(matrices)} matrices for {len(joints)} joints: "
+                           f"the last {len(matrices) - len(joints)} belong to no joint and are not kept")
+                matrices = matrices[:len(joints)]
         return joints, matrices, doc.index(skin, "skeleton", pointer, "nodes", None)
 
     def _animation_fields(self, index: int, animation: dict) -> list[tuple[AnimationSampler, tuple]]:
