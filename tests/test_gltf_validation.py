@@ -152,8 +152,8 @@ def test_nan_and_infinity_literals_are_not_json(documents):
 
 def test_a_world_transform_that_overflows_names_its_node(documents):
     def deep_scale(document):
-        document["nodes"][0]["scale"] = [1e30, 1e30, 1e30]
-        document["nodes"].append({"name": "child", "scale": [1e30, 1e30, 1e30]})
+        document["nodes"][0]["scale"] = [1e15, 1e15, 1e15]  # each within bounds, their product past them
+        document["nodes"].append({"name": "child", "scale": [1e15, 1e15, 1e15]})
         document["nodes"][0]["children"] = [3]
     refused(changed(documents, "box", deep_scale), "/nodes/3", "overflows float32")
 
@@ -191,9 +191,17 @@ LOADS_BUT_SHOULD_NOT = [
      "/meshes/0/primitives/0/attributes/POSITION", "used for vertex attributes, but buffer view 0 has target 34963"),
     ("morph", lambda d: d["accessors"][0].update(byteOffset=4), "/accessors/0/byteOffset",
      "without a buffer view has no offset"),
+    # Each of these loaded and failed at render with a ConfigError naming no file:
+    ("strip", set_at("/skins/0/joints", [1]), "/meshes/0/primitives/0/attributes/JOINTS_0",
+     "joint index 1, but skin 0 has 1 joints (0..0)"),
+    ("strip", lambda d: d.setdefault("materials", []).append({"extensions": {"DEMOENGINE_surface": {
+        "surface": "no_such_surface"}}}) or d["meshes"][0]["primitives"][0].update(material=0),
+     "/materials/0/extensions/DEMOENGINE_surface/surface", "surface 'no_such_surface' is not registered"),
+    ("strip", set_at("/nodes/1/translation", [3e30, 0, 0]), "/nodes/1", "or past 1e+18"),
 ]
 
 
+@pytest.mark.filterwarnings("ignore:.*matrices for 1 joints")  # the joints case has more matrices than joints
 @pytest.mark.parametrize("name,change,pointer,words", LOADS_BUT_SHOULD_NOT,
                          ids=[f"{c[0]}-{c[2]}-{c[3][:24]}" for c in LOADS_BUT_SHOULD_NOT])
 def test_files_that_used_to_load_are_refused(documents, name, change, pointer, words):

@@ -384,3 +384,42 @@ def test_siblings_of_one_name_are_numbered_in_order(tmp_path):
     names = [p.GetName() for p in stage.GetPrimAtPath("/siblings/root").GetChildren()]
     assert names[:300] == ["node"] + [f"node_{k}" for k in range(1, 300)]
     assert names[300:] == ["leg", "leg_1", "leg_2", "leg_1_1"]
+
+
+def test_what_usd_holds_wrongly_is_refused_at_load_with_its_prim(tmp_path):
+    """A crease naming a point the mesh has not (it was written into a .glb that would not load), a
+    point that is NaN (convert raised Python's ValueError), a transform or a light's intensity whose
+    sample is NaN (NaN compares as no change, so the whole motion went without a word)."""
+    def quad(name):
+        stage = Usd.Stage.CreateNew(str(tmp_path / f"{name}.usda"))
+        mesh = UsdGeom.Mesh.Define(stage, "/m")
+        mesh.CreatePointsAttr([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)])
+        mesh.CreateFaceVertexCountsAttr([4])
+        mesh.CreateFaceVertexIndicesAttr([0, 1, 2, 3])
+        return stage, mesh
+    stage, mesh = quad("crease")
+    mesh.CreateSubdivisionSchemeAttr("catmullClark")
+    mesh.CreateCreaseIndicesAttr([0, 99])
+    mesh.CreateCreaseLengthsAttr([2])
+    mesh.CreateCreaseSharpnessesAttr([2.0])
+    stage.Save()
+    stage, mesh = quad("nan_points")
+    mesh.GetPointsAttr().Set([(0, 0, 0), (math.nan, 0, 0), (1, 1, 0), (0, 1, 0)])
+    stage.Save()
+    stage, _ = quad("nan_move")
+    op = UsdGeom.Xform.Define(stage, "/x").AddTranslateOp()
+    for t, x in ((0, 0.0), (12, math.nan), (24, 2.0)):
+        op.Set(Gf.Vec3d(x, 0, 0), t)
+    stage.Save()
+    stage, _ = quad("nan_light")
+    intensity = UsdLux.SphereLight.Define(stage, "/lamp").CreateIntensityAttr()
+    for t, value in ((0, 1.0), (12, math.nan), (24, 2.0)):
+        intensity.Set(value, t)
+    stage.Save()
+    for name, words, where in (("crease", "creased edges name vertex 99, of 4", "/m"),
+                               ("nan_points", "point 1 of 4 is not finite", "/m"),
+                               ("nan_move", "its transform at time code 12 is not finite", "/x"),
+                               ("nan_light", "keyframe values must be finite", "/lamp")):
+        with pytest.raises(AssetError, match=words) as refused:
+            io.load(tmp_path / f"{name}.usda")
+        assert where in str(refused.value), name

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import AssetError, ConfigError
 from ..params import TEXTURE_KINDS, Param
-from ..surfaces import PBR, find_surface
+from ..surfaces import PBR, find_surface, surface_names
 from ..scene import (MODES, Animation, AnimationSampler, Camera, Channel, Event, Light, Material, Mesh, Node, Primitive,
                      Scene, ShadowSettings, Skin, SubdivisionSurface, Texture, TextureRef, TextureSampler, Timeline,
                      Track)
@@ -37,6 +37,8 @@ _INTERPOLATIONS = ("LINEAR", "STEP", "CUBICSPLINE")
 #: What the loader charges its budget for each node and animation channel it makes (their Python
 #: objects and arrays, measured with tracemalloc: about 1.5 KB and 0.7 KB).
 NODE_BYTES = 2048
+#: The largest position coordinate a file may hold (metres): its square and a view's depths stay finite in float32.
+MAX_COORDINATE = 1e18
 CHANNEL_BYTES = 1024
 _IMAGE_TYPES = ("image/png", "image/jpeg")
 
@@ -287,8 +289,10 @@ class Reader:
             ep = f"{pointer}/extensions/DEMOENGINE_surface"
             name = doc.get(declared, "surface", ep, str)
             surface = find_surface(name)
-            if surface is None:
-                warn(f"{doc.where} {ep}: surface {name!r} is not registered; its parameters are kept as read")
+            if surface is None:  # a material nothing can draw: say so here, where the file is known
+                raise doc.error(f"{ep}/surface", f"surface {name!r} is not registered",
+                                hint="register it (demoengine.surfaces.register_surface) before loading; "
+                                     "surfaces: " + ", ".join(surface_names()))
             params = {}
             for key, value in doc.get(declared, "parameters", ep, dict, {}).items():
                 where = f"{ep}/parameters/{key}"
@@ -417,6 +421,11 @@ class Reader:
         if "POSITION" not in attributes:
             self._warn(f"{pointer}/attributes", "the primitive has no POSITION attribute; it is not drawn")
             return None
+        largest = float(np.abs(attributes["POSITION"]).max(initial=0.0))
+        if largest > MAX_COORDINATE:
+            raise doc.error(f"{pointer}/attributes/POSITION", f"a position of {largest:.3g}: past "
+                            f"{MAX_COORDINATE:g}, squared lengths and view depths overflow float32",
+                            hint="a glTF scene is in metres; scale the model down")
         if occlusion is not None and "_OCCLUSION" not in attributes:
             raise doc.error(f"{pointer}/extensions/DEMOENGINE_baked_occlusion",
                             "baked occlusion needs the primitive's _OCCLUSION attribute")
@@ -785,19 +794,20 @@ class Reader:
             skin = self.checked["nodes"][node_index]["skin"]
             if skin is not None:
                 node.skin = self._skin(skin, made)
+                self._check_joint_indices(self.checked["nodes"][node_index]["mesh"], skin, len(node.skin.joints))
         scene.animations = [self._animation(i, made) for i in range(len(self.checked["animations"]))]
         extension = doc.extensions(scene_json, pointer).get("DEMOENGINE_timeline")
         if extension is not None:
             scene.timeline, played = self._timeline(extension, f"{pointer}/extensions/DEMOENGINE_timeline",
                                                     scene.animations)
             scene.animations = [a for i, a in enumerate(scene.animations) if i != played]
-        with np.errstate(over="ignore"):  # an overflow is what is being looked for
-            finite = np.isfinite(scene.world).all(axis=(1, 2))
+        with np.errstate(over="ignore", invalid="ignore"):  # an overflow is what is being looked for
+            finite = (np.abs(scene.world) <= MAX_COORDINATE).all(axis=(1, 2))
         if not finite.all():
             node = scene.nodes[int(np.argmin(finite))]
             json_index = next(i for i, n in made.items() if n is node)
-            raise doc.error(f"/nodes/{json_index}", "its world transform overflows float32 (its transforms or its "
-                            "ancestors' multiply to infinity)")
+            raise doc.error(f"/nodes/{json_index}", f"its world transform overflows float32 (its transforms or its "
+                            f"ancestors' multiply to infinity, or past {MAX_COORDINATE:g})")
         return scene
 
     def _charge_scene(self, pointer: str, roots: list[int]) -> None:
@@ -862,6 +872,16 @@ class Reader:
                 made[index].add(self._node(child, made))
                 stack.append(child)
         return top
+
+    def _check_joint_indices(self, mesh: int, skin: int, count: int) -> None:
+        """Every JOINTS_n value of mesh ``mesh``'s primitives names one of skin ``skin``'s ``count`` joints
+        (the Khronos validator's ACCESSOR_JOINTS_INDEX_OOB; drawing found it, naming no file)."""
+        for p, primitive in enumerate(self._get("meshes", mesh).primitives):
+            for name, joints in primitive.attributes.items():
+                if name.startswith("JOINTS_") and len(joints) and int(joints.max()) >= count:
+                    raise self.doc.error(f"/meshes/{mesh}/primitives/{p}/attributes/{name}",
+                                         f"joint index {int(joints.max())}, but skin {skin} has {count} joints "
+                                         f"(0..{count - 1})")
 
     def _skin(self, index: int, made: dict) -> Skin:
         joints, matrices, skeleton = self._get("skins", index)

@@ -243,7 +243,12 @@ class _Reader:
         if not times:
             node.matrix = local
             return
-        poses = [decompose(np.array(xformable.GetLocalTransformation(t), np.float64).T) for t in times]
+        matrices = [np.array(xformable.GetLocalTransformation(t), np.float64).T for t in times]
+        broken = [t for t, m in zip(times, matrices) if not np.isfinite(m).all()]
+        if broken:  # (NaN compares as no change: the whole motion went without a word)
+            raise AssetError(f"its transform at time code {broken[0]:g} is not finite (of {len(broken)} such "
+                             f"samples)", where=f"{self.where} {prim.GetPath()}", hint="fix the sample's value")
+        poses = [decompose(m) for m in matrices]
         unset = any(op.GetAttr().Get() is None for op in xformable.GetOrderedXformOps())
         node.translation, node.rotation, node.scale = poses[0] if unset else decompose(local)
         seconds = self._seconds(times)
@@ -326,6 +331,10 @@ class _Reader:
         counts = np.array(mesh.GetFaceVertexCountsAttr().Get() or [], np.int64)
         indices = np.array(mesh.GetFaceVertexIndicesAttr().Get() or [], np.int64)
         self._charge(points.nbytes + counts.nbytes + indices.nbytes, at)
+        if not np.isfinite(points).all():
+            bad = int(np.argmin(np.isfinite(points).all(axis=1)))
+            raise AssetError(f"point {bad} of {len(points)} is not finite ({points[bad].tolist()})", where=at,
+                             hint="fix the mesh where it was made")
         if counts.sum() != len(indices) or (len(counts) and counts.min() < 3) or \
                 (len(indices) and (indices.min() < 0 or indices.max() >= len(points))):
             raise AssetError(f"faces of {int(counts.sum())} corners, {len(indices)} indices, {len(points)} points do "

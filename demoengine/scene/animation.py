@@ -40,6 +40,9 @@ class AnimationSampler:
                               f"outputs, got {len(values)}")
         if np.any(np.diff(times) <= 0) or not np.all(np.isfinite(times)):
             raise ConfigError("keyframe times must be finite and strictly increasing")
+        if not np.all(np.isfinite(values)):
+            raise ConfigError(f"keyframe values must be finite; output row "
+                              f"{int(np.argmin(np.isfinite(values).all(axis=1)))} is not")
         times.setflags(write=False)
         values.setflags(write=False)
         self.times = times

@@ -76,6 +76,8 @@ class Primitive(Versioned):
             if key != "POSITION":
                 self.set_attribute(key, value)
         self.indices = indices
+        if subdivision is not None:
+            subdivision.check_vertices(self.vertex_count, f"primitive {name!r}")
         self.targets = [self._check_target(t, i) for i, t in enumerate(targets)]
 
     @property

@@ -53,6 +53,15 @@ class SubdivisionSurface:
         if not 0 <= int(self.level) <= 8:
             raise ConfigError(f"subdivision level {self.level} is outside 0..8")
 
+    def check_vertices(self, count: int, where: str = "") -> None:
+        """Refuse a control mesh whose faces, creased edges or creased vertices name a vertex past
+        ``count`` (the primitive's), with what and which."""
+        for what, values in (("face indices", self.face_indices), ("creased edges", self.edge_creases),
+                             ("creased vertices", self.vertex_creases)):
+            if values.size and int(values.max()) >= count:
+                raise ConfigError(f"the subdivision surface's {what} name vertex {int(values.max())}, of "
+                                  f"{count} (0..{count - 1})", where=where or None)
+
     def triangulate(self) -> np.ndarray:
         """A fan triangulation of the polygons (T, 3): the fallback mesh."""
         return fan_triangles(self.face_counts, self.face_indices)
