@@ -20,7 +20,7 @@ import warnings
 from pathlib import Path
 
 from .demos import DEMOS
-from .errors import ConfigError, DemoEngineError
+from .errors import AllocationError, ConfigError, DemoEngineError
 
 _SIZE = re.compile(r"^\s*(\d+)\s*[xX]\s*(\d+)\s*$")
 
@@ -128,7 +128,13 @@ def _render_image(renderer, args):
     try:
         size = args.size or demo.size
         _check_size_fits(renderer.device, size)
-        return demo.render(renderer, args.time, size, msaa=args.msaa), size
+        try:
+            return demo.render(renderer, args.time, size, msaa=args.msaa), size
+        except AllocationError as exc:
+            if not args.msaa:
+                raise
+            print(f"demoengine: warning: {exc.what}; drawing it without multisampling", file=sys.stderr)
+            return demo.render(renderer, args.time, size, msaa=0), size
     finally:
         demo.release()
 

@@ -41,6 +41,10 @@ class DeviceError(DemoEngineError):
     """No usable OpenGL context: a missing library, a driver that is too old."""
 
 
+class AllocationError(DeviceError):
+    """The device could not allocate what was asked (a render target too large for its memory)."""
+
+
 class ShaderError(DemoEngineError):
     """A shader could not be found, preprocessed, compiled or linked.
 

@@ -175,3 +175,28 @@ def test_elements_come_back_in_drawing_order(device):
     draw.draw(target)
     np.testing.assert_array_equal(target.read_elements(0, 10)[:, 0], np.arange(10))
     target.release()
+
+
+def test_a_target_the_device_cannot_allocate_is_an_allocation_error_and_render_falls_back(device, monkeypatch,
+                                                                                          tmp_path, capsys):
+    """A multisampled target too large for the device's memory (a 12000x12000 one at 4x on llvmpipe:
+    an incomplete framebuffer) is an AllocationError that frees what it made; ``render`` then draws the
+    frame without multisampling, saying so, instead of a traceback."""
+    import moderngl
+    from demoengine.cli import main
+    from demoengine.errors import AllocationError
+    from demoengine.gpu import RenderTarget
+    made = []
+    original = RenderTarget._framebuffer_of
+
+    def refuse_multisampled(self, colors, depth):
+        made.extend(t for t in [*colors, depth] if t is not None)
+        if self.samples:
+            raise moderngl.Error("the framebuffer is not complete (INCOMPLETE_ATTACHMENT)")
+        return original(self, colors, depth)
+    monkeypatch.setattr(RenderTarget, "_framebuffer_of", refuse_multisampled)
+    with pytest.raises(AllocationError, match="could not allocate a 64x32 target of rgba8, depth24 with 4 samples"):
+        RenderTarget(device, (64, 32), color=("rgba8",), depth="depth24", samples=4)
+    assert made and all(type(t._tex.mglo).__name__ == "InvalidObject" for t in made)  # freed
+    assert main(["render", "check", "-o", str(tmp_path / "x.png"), "--size", "32x32", "--msaa", "4"]) == 0
+    assert "drawing it without multisampling" in capsys.readouterr().err and (tmp_path / "x.png").exists()

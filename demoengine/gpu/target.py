@@ -6,9 +6,10 @@ from __future__ import annotations
 import weakref
 from typing import Sequence
 
+import moderngl
 import numpy as np
 
-from ..errors import ConfigError
+from ..errors import AllocationError, ConfigError
 from .device import Device
 from .formats import texture_format
 from .textures import Texture2D
@@ -53,19 +54,35 @@ class RenderTarget:
         self._build(size)
 
     def _build(self, size: tuple[int, int]) -> None:
+        try:
+            self._allocate(size)
+        except moderngl.Error as exc:  # the driver's allocation failed: an incomplete framebuffer
+            for texture in self._made:
+                texture.release()
+            self._framebuffer = self._resolve_framebuffer = self.depth_texture = self._draw_depth = None
+            self.color_textures, self._draw_attachments = [], []  # nothing left to release
+            formats = ", ".join(self.color_formats + ((self.depth_format,) if self.depth_format else ()))
+            raise AllocationError(f"the device could not allocate a {size[0]}x{size[1]} target of {formats} with "
+                                  f"{self.samples} samples per pixel ({exc})",
+                                  hint="draw it smaller, or with fewer samples (--msaa)") from None
+
+    def _allocate(self, size: tuple[int, int]) -> None:
         device = self.device
         self.size = (int(size[0]), int(size[1]))
         name = self.label or "target"
-        self.color_textures = [Texture2D(device, self.size, fmt, label=f"{name}.color{i}", flip_on_read=True)
+        self._made = []  # what this allocation made, freed if a later step of it fails
+
+        def texture(fmt, **options):
+            self._made.append(Texture2D(device, self.size, fmt, **options))
+            return self._made[-1]
+        self.color_textures = [texture(fmt, label=f"{name}.color{i}", flip_on_read=True)
                                for i, fmt in enumerate(self.color_formats)]
-        self.depth_texture = (Texture2D(device, self.size, self.depth_format, label=f"{name}.depth",
-                                        flip_on_read=True) if self.depth_format else None)
+        self.depth_texture = (texture(self.depth_format, label=f"{name}.depth", flip_on_read=True)
+                              if self.depth_format else None)
         self._resolve_framebuffer = None
         if self.samples:
-            self._draw_attachments = [Texture2D(device, self.size, fmt, samples=self.samples)
-                                      for fmt in self.color_formats]
-            self._draw_depth = (Texture2D(device, self.size, self.depth_format, samples=self.samples)
-                                if self.depth_format else None)
+            self._draw_attachments = [texture(fmt, samples=self.samples) for fmt in self.color_formats]
+            self._draw_depth = texture(self.depth_format, samples=self.samples) if self.depth_format else None
             self._resolve_framebuffer = self._framebuffer_of(self.color_textures, self.depth_texture)
         else:
             self._draw_attachments = self.color_textures
