@@ -19,7 +19,6 @@ import sys
 import warnings
 from pathlib import Path
 
-from .demos import DEMOS
 from .errors import AllocationError, ConfigError, DemoEngineError
 
 _SIZE = re.compile(r"^\s*(\d+)\s*[xX]\s*(\d+)\s*$")
@@ -41,9 +40,35 @@ def size_argument(text: str) -> tuple[int, int]:
         raise argparse.ArgumentTypeError(exc.what) from None
 
 
+class _LazyHelp(str):
+    """A help text made only when help is printed (it names the demos and their options, which importing
+    costs most of a second): the parser fills it in before it formats its help."""
+
+    def __new__(cls, make):
+        text = super().__new__(cls, "...")
+        text.make = make
+        return text
+
+
+def _demos() -> dict:
+    from .demos import DEMOS  # the engine's heaviest import: made when a command needs it, not to parse
+    return DEMOS
+
+
+def _demo_help(rest: str) -> _LazyHelp:
+    return _LazyHelp(lambda: f"a demo ({', '.join(_demos())}) or {rest}")
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse with every misuse reported in one line (argparse prints its usage first, which buries
-    what was wrong), and a hint where a value starting with '-' was taken for an option."""
+    what was wrong), a hint where a value starting with '-' was taken for an option, and help texts
+    that import the demos made only when help is printed."""
+
+    def format_help(self) -> str:
+        for action in self._actions:
+            if isinstance(action.help, _LazyHelp):
+                action.help = action.help.make()
+        return super().format_help()
 
     def error(self, message: str):
         option = re.match(r"argument (--[\w-]+)(?:/[-\w]+)?: expected one argument$", message)
@@ -358,10 +383,11 @@ def _msaa_option(parser: argparse.ArgumentParser) -> None:
 
 
 def _demo_option(parser: argparse.ArgumentParser) -> None:
-    choices = "; ".join(f"{name}: " + ", ".join(f"{p.name}={'|'.join(p.choices) or p.kind}" for p in demo.options)
-                        for name, demo in DEMOS.items() if demo.options)
-    parser.add_argument("--option", action="append", default=None, metavar="NAME=VALUE",
-                        help=f"one of a demo's options, repeatable ({choices})")
+    def listed():
+        choices = "; ".join(f"{name}: " + ", ".join(f"{p.name}={'|'.join(p.choices) or p.kind}" for p in demo.options)
+                            for name, demo in _demos().items() if demo.options)
+        return f"one of a demo's options, repeatable ({choices})"
+    parser.add_argument("--option", action="append", default=None, metavar="NAME=VALUE", help=_LazyHelp(listed))
 
 
 def _samples(text: str) -> int:
@@ -397,7 +423,7 @@ def build_parser() -> argparse.ArgumentParser:
     check.set_defaults(run=_command_validate)
 
     render = commands.add_parser("render", help="render a scene to an image")
-    render.add_argument("scene", help=f"a demo ({', '.join(DEMOS)}) or a .gltf / .glb file")
+    render.add_argument("scene", help=_demo_help("a .gltf / .glb file"))
     render.add_argument("-o", "--output", required=True, help="image file to write (.png, .jpg, ...)")
     render.add_argument("--size", type=size_argument, default=None,
                         help="WIDTHxHEIGHT in pixels (default: the demo's own, 960x540 for the 16:9 demos; a file's "
@@ -409,7 +435,7 @@ def build_parser() -> argparse.ArgumentParser:
     render.set_defaults(run=_command_render)
 
     video = commands.add_parser("video", help="render a demo to a video (the video extra); resumes if interrupted")
-    video.add_argument("demo", help=f"a demo ({', '.join(DEMOS)}) or a .gltf / .glb file (a saved demo's, or any)")
+    video.add_argument("demo", help=_demo_help("a .gltf / .glb file (a saved demo's, or any)"))
     video.add_argument("-o", "--output", required=True, help="video file to write (.mp4, .mkv, .mov)")
     video.add_argument("--seconds", type=positive, default=None, help="length (default: the demo's timeline)")
     video.add_argument("--fps", type=positive, default=30.0, help="frames per second (default 30)")
@@ -430,7 +456,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     view = commands.add_parser("view", help="open a demo or a scene file in a window (the viewer extra): play, "
                                "scrub, orbit, tune its parameters, reload edited shaders")
-    view.add_argument("scene", help=f"a demo ({', '.join(DEMOS)}) or a .gltf / .glb file")
+    view.add_argument("scene", help=_demo_help("a .gltf / .glb file"))
     view.add_argument("--size", type=size_argument, default=(1280, 720),
                       help="the window's WIDTHxHEIGHT (default 1280x720)")
     view.add_argument("--record", default=None, metavar="FILE",
@@ -447,7 +473,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     save = commands.add_parser("save", help="write a demo that plays from a timeline (toys) as a scene file that "
                                "plays the same: render FILE --time T")
-    save.add_argument("demo", choices=tuple(DEMOS), help="which demo")
+    save.add_argument("demo", help=_LazyHelp(lambda: f"which demo ({', '.join(_demos())})"))
     save.add_argument("output", help="the .gltf or .glb file to write")
     _demo_option(save)
     save.set_defaults(run=_command_save)
@@ -493,9 +519,9 @@ def _show_warning(message, category, filename, lineno, file=None, line=None, *, 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; return the exit status (2 for a reported error)."""
-    args = build_parser().parse_args(argv)
     shown, warnings.showwarning = warnings.showwarning, _show_warning
     try:
+        args = build_parser().parse_args(argv)  # (a Ctrl-C while a command imports the engine: one line too)
         return args.run(args)
     except DemoEngineError as exc:
         print(f"demoengine: error: {exc}", file=sys.stderr)

@@ -248,3 +248,36 @@ def test_parts_left_by_killed_writes_are_removed_by_the_next_success(tmp_path):
     os.utime(other, (time.time() - 60, time.time() - 60))
     write_image(target, np.zeros((2, 2, 3), np.uint8))
     assert target.is_file() and not stale.exists() and writing.exists() and other.exists()
+
+
+LIGHT_START = """
+import sys
+class Stop:
+    def find_spec(self, name, path, target=None):
+        if name == sys.argv[1]:
+            raise KeyboardInterrupt
+        return None
+sys.meta_path.insert(0, Stop())
+from demoengine.cli import build_parser, main
+if sys.argv[2] == "help":
+    build_parser().format_help()
+    print(sorted(m for m in sys.modules if m.startswith(("demoengine.", "numpy", "moderngl"))))
+else:
+    sys.exit(main(["video", "toys", "-o", "x.mp4"]))
+"""
+
+
+def test_the_command_line_starts_without_the_engine_and_a_ctrl_c_while_it_imports_is_one_line(tmp_path):
+    """The command line imports the demos (most of a second) only when a command or a command's help
+    needs them, so `demoengine --help` is quick, and a Ctrl-C while a command imports the engine is the
+    one line of any interrupt (it was a traceback before main had started)."""
+    import subprocess
+    import sys
+    shown = subprocess.run([sys.executable, "-c", LIGHT_START, "none", "help"], capture_output=True, text=True,
+                           timeout=60, cwd=tmp_path)
+    assert shown.returncode == 0, shown.stderr
+    loaded = eval(shown.stdout)
+    assert "demoengine.demos" not in loaded and "moderngl" not in loaded and "numpy" not in loaded, loaded
+    stopped = subprocess.run([sys.executable, "-c", LIGHT_START, "demoengine.video", "run"], capture_output=True,
+                             text=True, timeout=60, cwd=tmp_path)
+    assert stopped.returncode == 130 and stopped.stderr == "demoengine: interrupted\n", stopped.stderr
