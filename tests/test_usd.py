@@ -423,3 +423,18 @@ def test_what_usd_holds_wrongly_is_refused_at_load_with_its_prim(tmp_path):
         with pytest.raises(AssetError, match=words) as refused:
             io.load(tmp_path / f"{name}.usda")
         assert where in str(refused.value), name
+
+
+def test_usds_own_diagnostics_are_not_printed_before_the_engines_one_message(tmp_path):
+    """Pixar's library printed "Warning: in _ReportErrors at line 3326 of stage.cpp -- ..." to stderr
+    before the engine's own error; its diagnostics are trapped, so the error is the one message."""
+    import subprocess
+    import sys
+    (tmp_path / "part.usda").write_text('#usda 1.0\ndef Xform "r" {}\n')  # no defaultPrim to reference
+    (tmp_path / "whole.usda").write_text('#usda 1.0\ndef Xform "a" (references = @./part.usda@) {}\n')
+    result = subprocess.run([sys.executable, "-m", "demoengine", "info", str(tmp_path / "whole.usda")],
+                            capture_output=True, text=True, timeout=120)
+    lines = result.stderr.splitlines()
+    assert result.returncode == 2 and len(lines) == 2, result.stderr
+    assert lines[0].startswith("demoengine: error:") and "Unresolved reference" in lines[0]
+    assert lines[1].startswith("  hint:")

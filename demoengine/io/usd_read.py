@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -83,18 +84,38 @@ def read_usd(path: str | Path, options: LoadOptions = LoadOptions()) -> Asset:
     where = str(source)
     if not source.is_file():
         raise AssetError("the file does not exist", where=where)
-    layers = _scanned_layers(source, options, where)  # held open: the stage reuses them
-    try:
-        stage = Usd.Stage.Open(layers[0])
-    except Exception as exc:  # pxr's Tf errors: a corrupt or truncated file
-        raise AssetError(f"USD cannot open it ({_first_line(exc)})", where=where,
-                         hint="check that the file is whole and is USD (usda, usdc or usdz)") from None
-    if stage is None:
-        raise AssetError("USD cannot open it", where=where)
-    _check_composition(stage, source, options, where)
-    reader = _Reader(stage, source, options, where)
-    scene = reader.scene()
+    with _usd_diagnostics(where):
+        layers = _scanned_layers(source, options, where)  # held open: the stage reuses them
+        try:
+            stage = Usd.Stage.Open(layers[0])
+        except Exception as exc:  # pxr's Tf errors: a corrupt or truncated file
+            raise AssetError(f"USD cannot open it ({_first_line(exc)})", where=where,
+                             hint="check that the file is whole and is USD (usda, usdc or usdz)") from None
+        if stage is None:
+            raise AssetError("USD cannot open it", where=where)
+        _check_composition(stage, source, options, where)
+        reader = _Reader(stage, source, options, where)
+        scene = reader.scene()
     return Asset([scene], 0, generator="usd", where=where, materials=list(reader.materials.values()))
+
+
+@contextmanager
+def _usd_diagnostics(where: str):
+    """Pixar's library prints its warnings and errors to stderr in its own words (its source file and
+    line first), before any message of the engine's: trapped here, they are given as AssetWarnings of
+    the file, once each, when the read succeeds; when it fails, the engine's error (which carries what
+    USD said where it matters) is the one message."""
+    from pxr import Tf
+    with Tf.DiagnosticTrap() as trap:
+        try:
+            yield
+        except BaseException:
+            trap.Clear()
+            raise
+        said = [" ".join(d.commentary.split()) for d in list(trap.GetErrors()) + list(trap.GetWarnings())]
+        trap.Clear()
+    for text in dict.fromkeys(said):
+        warnings.warn(AssetWarning(f"{where}: USD says: {text}"), stacklevel=3)
 
 
 def _first_line(exc: Exception) -> str:
