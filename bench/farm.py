@@ -11,7 +11,10 @@ in order. Each worker starts its own interpreter, device and demo (the
 start is part of its time). On llvmpipe every process already rasterizes
 on all the machine's cores, so the workers share the same cores.
 
-    python bench/farm.py [--seconds 2] [--fps 30] [--size 640x360] [--workers 2] [--json]
+    python bench/farm.py [--seconds 2] [--fps 30] [--size 640x360] [--workers 2] [--quick] [--json]
+
+``--quick`` renders 12 frames at 320x180 (under two minutes on busy cores):
+fewer and smaller frames, the same three ways and the same ratios.
 """
 
 from __future__ import annotations
@@ -33,12 +36,15 @@ from demoengine.video import VideoSettings, frame_path, render_frames
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=2.0)
+    parser.add_argument("--seconds", type=float, default=None, help="clip length (default 2, quick 0.4)")
     parser.add_argument("--fps", type=float, default=30.0)
-    parser.add_argument("--size", type=parse_size, default=(640, 360))
+    parser.add_argument("--size", type=parse_size, default=None, help="frame size (default 640x360, quick 320x180)")
+    parser.add_argument("--quick", action="store_true", help="12 frames at 320x180")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--json", action="store_true", help="print the figures as one JSON object last")
     args = parser.parse_args()
+    args.seconds = args.seconds or (0.4 if args.quick else 2.0)
+    args.size = args.size or ((320, 180) if args.quick else (640, 360))
     options = {"technique": "ground_truth"}
     settings = VideoSettings("toys", args.size, args.fps, max(1, round(args.seconds * args.fps)), 0, options)
     with tempfile.TemporaryDirectory() as scratch:
@@ -66,7 +72,8 @@ def main() -> None:
                           "overhead_ms_per_frame": round((seconds - one_seconds / args.workers) / frames * 1e3, 1),
                           "frames_identical": all(frame_path(one, f).read_bytes() == frame_path(drawn, f).read_bytes()
                                                   for f in range(frames))}
-    figures = {"frames": frames, "size": list(args.size), "lens_samples": lens_samples, "workers": args.workers,
+    figures = {"quick": args.quick, "frames": frames, "size": list(args.size), "lens_samples": lens_samples,
+               "workers": args.workers,
                "renderer": renderer_name, "one_process_seconds": round(one_seconds, 2),
                "one_process_fps": round(frames / one_seconds, 4), "farms": rows}
     print(f"Toys, {frames} frames at {args.size[0]}x{args.size[1]}, ground-truth depth of field ({lens_samples} "

@@ -24,7 +24,11 @@ where most of it is off-screen). At each:
   uniform level, and the same frame tessellated on the CPU. On llvmpipe
   the tessellation stages run on the CPU's cores.
 
-    python bench/tessellation.py [--size 1280x720] [--repeats 5] [--json]
+    python bench/tessellation.py [--size 1280x720] [--repeats 5] [--quick] [--json]
+
+``--quick`` measures three of the distances (15%, 60%, 240%) with 3 repeats
+at the same size, so its figures are the full run's rows (about a minute on
+two idle cores, under two on busy ones).
 """
 
 from __future__ import annotations
@@ -47,6 +51,7 @@ from timing import median_ms
 
 #: The creature's height on screen, as a share of the frame's.
 SHARES = (0.15, 0.3, 0.6, 1.2, 2.4)
+QUICK_SHARES = (0.15, 0.6, 2.4)
 FOV_Y = np.radians(40.0)
 LEVELS = (1, 2, 3, 4)
 
@@ -74,9 +79,12 @@ def place(camera: Node, cage, share: float) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--size", type=parse_size, default=(1280, 720))
-    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--repeats", type=int, default=None, help="frames a median is taken of (default 5, quick 3)")
+    parser.add_argument("--quick", action="store_true", help="three of the five distances, 3 repeats")
     parser.add_argument("--json", action="store_true", help="print the figures as one JSON object last")
     args = parser.parse_args()
+    repeats = args.repeats or (3 if args.quick else 5)
+    shares = QUICK_SHARES if args.quick else SHARES
     width, height = args.size
     scene, camera, primitive, cage = creature_scene()
     node = scene.find("ogre")
@@ -94,7 +102,8 @@ def main() -> None:
               + f" {'match':>6} {'x tris':>6} {'cpu ms':>7} {'cpu tess':>8} {'gpu frame':>9} {'uniform':>8}"
               f" {'cpu frame':>9}")
         rows = []
-        for share in SHARES:
+        fixed = {level: tessellate(tessellation, values, tessellation.fixed_levels(level)) for level in LEVELS}
+        for share in shares:
             place(camera, cage, share)
             options = TessellationOptions()
             view = View(scene, camera, tessellation=options)
@@ -106,15 +115,14 @@ def main() -> None:
             adaptive = tessellate(tessellation, values, levels)
             error = float(screen_error(tessellation, adaptive, values, model, view_projection, height).max())
             uniform = {}
-            for level in LEVELS:
-                result = tessellate(tessellation, values, tessellation.fixed_levels(level))
+            for level, result in fixed.items():  # the same triangles at every distance; their error on screen not
                 uniform[level] = (len(result.indices), float(screen_error(tessellation, result, values, model,
                                                                           view_projection, height).max()))
             match = next((k for k in LEVELS if uniform[k][1] <= error), None)
             cpu_stage = median_ms(lambda: renderer.subdivisions.prepare(view, frame.draw_list,
                                                                        np.flatnonzero(frame.alive), view_projection,
-                                                                       height), args.repeats)
-            cpu_tessellator = median_ms(lambda: tessellate(tessellation, values, levels), args.repeats)
+                                                                       height), repeats)
+            cpu_tessellator = median_ms(lambda: tessellate(tessellation, values, levels), repeats)
 
             def frame_ms(**choice):
                 chosen = View(scene, camera, tessellation=TessellationOptions(**choice))
@@ -122,7 +130,7 @@ def main() -> None:
                 def work():
                     renderer.render(chosen, target)
                     device.gl.finish()
-                return median_ms(work, args.repeats)
+                return median_ms(work, repeats)
             gpu = frame_ms()
             matched = frame_ms(level=match) if match is not None else None
             cpu_frame = frame_ms(method="cpu")
@@ -142,12 +150,12 @@ def main() -> None:
         wide = rows[0]
         print(f"seed: about 4,000 faces -> about 17,000 triangles; here {quads:,} control quads -> "
               f"{wide['adaptive_triangles']:,} triangles at the widest shot "
-              f"({SHARES[0]:.0%} of {height} px, 8 px a segment, 0.5 px of error)")
+              f"({shares[0]:.0%} of {height} px, 8 px a segment, 0.5 px of error)")
         target.release()
         renderer.release()
     if args.json:
-        print(json.dumps({"size": [width, height], "control_quads": quads, "patches": [regular, ends],
-                          "distances": rows}))
+        print(json.dumps({"size": [width, height], "quick": args.quick, "repeats": repeats, "control_quads": quads,
+                          "patches": [regular, ends], "distances": rows}))
 
 
 if __name__ == "__main__":

@@ -4,12 +4,14 @@ gives anything else."""
 
 from __future__ import annotations
 
+import base64
 import importlib.util
 import json
 import re
 import struct
 import warnings
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
@@ -345,3 +347,35 @@ def test_links_out_of_the_folder_devices_and_pipes_are_refused(box_document, tmp
         load(mutate(document, setter("/buffers/0/uri", "zero.bin")), allow_outside=True)
     load(mutate(document, setter("/buffers/0/uri", "link.bin")), allow_outside=True)
     load(mutate(document, setter("/buffers/0/uri", "near.bin")))  # a link that stays inside is fine
+
+
+def test_a_morph_target_bomb_is_charged_for_what_the_renderer_makes_of_it(tmp_path, monkeypatch, renderer):
+    """Targets sharing one accessor cost the loader one array, but the renderer makes a texture of
+    every target's deltas: a 3.7 MB file of 1,000 targets over 100,000 vertices loaded in 0.06 s and took
+    3.9 GB at its first frame. The load budget is charged for that texture (at the targets' pointer),
+    and the renderer refuses a primitive's targets past its own bound, naming the primitive."""
+    from demoengine.errors import ConfigError
+    from demoengine.render import View, resources
+    from demoengine.render.framing import framing_camera
+    triangle = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32).tobytes()
+    data = base64.b64encode(triangle * 2).decode()
+    document = {"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+                "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "targets": [{"POSITION": 1}] * 400}],
+                            "name": "bomb"}],
+                "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0],
+                               "max": [1, 1, 0]},
+                              {"bufferView": 0, "byteOffset": 36, "componentType": 5126, "count": 3, "type": "VEC3",
+                               "min": [0, 0, 0], "max": [1, 1, 0]}],
+                "bufferViews": [{"buffer": 0, "byteLength": 72}],
+                "buffers": [{"byteLength": 72, "uri": f"data:application/octet-stream;base64,{data}"}]}
+    path = tmp_path / "bomb.gltf"
+    path.write_text(json.dumps(document))
+    charged = 2 * 12 * 400 * 3  # two copies of 400 targets of 3 vertices, 3 floats each
+    with pytest.raises(AssetError, match=r"/meshes/0/primitives/0/targets: 400 morph targets of 3 vertices as the "
+                                         r"renderer draws them needs 28800 bytes"):
+        io.read_asset(path, io.LoadOptions(max_bytes=charged + 100))
+    scene = io.load(path, io.LoadOptions(max_bytes=charged + 100_000))  # the buffer and its accessors too
+    monkeypatch.setattr(resources, "MORPH_TEXTURE_BYTES", 1000)
+    with pytest.raises(ConfigError, match="400 morph targets of 3 vertices need 0.0 GiB of texture") as refused:
+        renderer.render_image(View(scene, framing_camera(scene), msaa=0), (16, 16))
+    assert "bomb" in str(refused.value)

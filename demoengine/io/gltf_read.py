@@ -429,6 +429,12 @@ class Reader:
         if occlusion is not None and "_OCCLUSION" not in attributes:
             raise doc.error(f"{pointer}/extensions/DEMOENGINE_baked_occlusion",
                             "baked occlusion needs the primitive's _OCCLUSION attribute")
+        if targets:  # the renderer's texture of every target's deltas (and its upload copy): charged here,
+            # where the file is known, so a few shared accessors cannot make gigabytes at the first frame
+            moved = {name for target in targets for name in target if name in ("POSITION", "NORMAL", "TANGENT")}
+            self.budget.charge(2 * 12 * len(targets) * len(moved) * len(attributes["POSITION"]), f"{pointer}/targets",
+                               f"{len(targets)} morph targets of {len(attributes['POSITION'])} vertices as the "
+                               "renderer draws them")
         self._normalize_weights(attributes, f"{pointer}/attributes")
         return self._wrap(pointer, lambda: Primitive(
             attributes, indices, mode=MODES[mode], material=None if material is None else self._get("materials", material),

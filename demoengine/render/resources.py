@@ -35,6 +35,8 @@ class RenderWarning(UserWarning):
 _NORMALIZED_WHEN_INTEGER = ("COLOR_", "TEXCOORD_", "WEIGHTS_")
 #: Vertices a row of the morph target texture holds.
 MORPH_ROW = 4096
+#: The most bytes one primitive's morph target texture may take (its NumPy staging copy as much again).
+MORPH_TEXTURE_BYTES = 1 << 30
 
 
 def morph_attributes(primitive: Primitive) -> tuple[str, ...]:
@@ -198,6 +200,11 @@ class GpuResources:
         width = min(count, MORPH_ROW)
         height = -(-count // width)
         caps = self.device.capabilities
+        if layers * height * width * 12 > MORPH_TEXTURE_BYTES:
+            raise ConfigError(f"{len(primitive.targets)} morph targets of {count} vertices need "
+                              f"{layers * height * width * 12 / 2 ** 30:.1f} GiB of texture, more than the "
+                              f"{MORPH_TEXTURE_BYTES / 2 ** 30:g} GiB the renderer gives one primitive's targets",
+                              where=_drawn_at(primitive, node), hint="fewer targets, or split the mesh")
         if layers > caps.max_array_layers or height > caps.max_texture_size:
             raise ConfigError(f"{len(primitive.targets)} morph targets of {count} vertices need {layers} layers "
                               f"of {width}x{height} texels; the device holds {caps.max_array_layers} layers of "
