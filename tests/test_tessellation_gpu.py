@@ -200,3 +200,23 @@ def test_drawing_before_an_update_is_an_error(device):
             patches.draw(None)
     finally:
         patches.release()
+
+
+def test_the_triangles_counted_are_the_ones_gl_tessellates(device):
+    """GL's primitives-generated query over the two-sided surface seen whole (no patch dropped) equals
+    TessellationTable.gpu_triangles at random levels, transitions and levels of 1 included (the count
+    was twice the insides alone: 12% under and over)."""
+    mesh, tessellation = case("prism")
+    drawer = FacingDraw(device, tessellation)
+    try:
+        positions = mesh.positions
+        centre = positions.mean(axis=0)
+        radius = float(np.linalg.norm(positions - centre, axis=1).max())
+        view_projection = perspective(np.radians(45.0), 1.0, 0.1, 100.0) @ look_at(centre + [0.0, 0.0, 5 * radius],
+                                                                                  centre, (0.0, 1.0, 0.0))
+        for seed, top in ((1, 2), (2, 9), (3, 30)):
+            levels = random_levels(tessellation, seed, top)
+            _, generated = drawer.draw(positions, view_projection, levels)
+            assert generated == int(tessellation.gpu_triangles(levels).sum()), (seed, top)
+    finally:
+        drawer.release()

@@ -112,7 +112,9 @@ def control_values(node, primitive) -> np.ndarray:
 @dataclass
 class TessellatedDraw:
     """One drawable's surface this frame: the GPU's patches to draw, or the
-    CPU's triangles as a primitive; and how many triangles it makes."""
+    CPU's triangles as a primitive; and how many triangles it makes (on the
+    GPU: what its tessellator makes of every patch, before the control stage
+    drops the patches outside a pass's frustum or facing away)."""
 
     patches: TessellatedPatches | None
     mesh: Primitive | None
@@ -170,9 +172,8 @@ class SubdivisionDraws:
             if gpu:
                 patches = self._gpu_patches(node, primitive, tables)
                 patches.update(values, levels, points)
-                grid = tessellation.grid_levels(levels)
-                draws[int(draw_list.group_of[row])] = TessellatedDraw(patches, None,
-                                                                      int(2 * (grid[:, 4] * grid[:, 5]).sum()))
+                draws[int(draw_list.group_of[row])] = TessellatedDraw(
+                    patches, None, int(tessellation.gpu_triangles(levels).sum()))
             else:
                 result = tessellate(tessellation, values, levels, points)
                 draws[int(draw_list.group_of[row])] = TessellatedDraw(None, _mesh_of(result, tables, primitive),

@@ -176,6 +176,20 @@ class TessellationTable:
         along_v = np.maximum(np.maximum(sides[:, 1], sides[:, 3]), levels.interior)
         return np.concatenate([sides, along_u[:, None], along_v[:, None]], axis=1)
 
+    def gpu_triangles(self, levels: "Levels") -> np.ndarray:
+        """The triangles GL's tessellator makes of each patch (P,) at ``levels``
+        (quads, equal spacing, as ``grid_levels`` gives them): an inside of
+        (u - 2) x (v - 2) quads and a strip between each side's segments and the
+        inside's (o + i - 2 triangles), an inside level of 1 taken as 2, and one
+        quad where every level is 1 (OpenGL 4.5, section 11.2.2.1)."""
+        grid = self.grid_levels(levels).astype(np.int64)
+        outer = grid[:, :4]
+        single = (grid == 1).all(axis=1)
+        u, v = np.maximum(grid[:, 4], 2), np.maximum(grid[:, 5], 2)
+        along = np.stack([u, v, u, v], axis=1)  # sides 0 and 2 run along u, 1 and 3 along v
+        strips = (outer + along - 2).sum(axis=1)
+        return np.where(single, 2, 2 * (u - 2) * (v - 2) + strips)
+
     def gpu_tables(self) -> tuple[np.ndarray, np.ndarray]:
         """The tables the tessellation stages read, as int32 rows of four:
         per side (first piece, second piece or -1, reversed, 0); per piece
