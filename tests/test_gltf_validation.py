@@ -455,7 +455,8 @@ def test_a_small_file_cannot_claim_more_than_the_budget():
 def test_targets_sharing_an_accessor_share_its_array():
     document = json.loads(bomb(1, 4)[20:-8].decode().rstrip())
     document["meshes"][0]["primitives"][0]["targets"] = [{"POSITION": 1}] * 40
-    asset = io.read_asset(glb(document, b""), io.LoadOptions(max_bytes=4096))  # 40 copies would not fit
+    # 40 copies would not fit beside the renderer's texture of the 40 targets (3,840 bytes, charged too)
+    asset = io.read_asset(glb(document, b""), io.LoadOptions(max_bytes=4096 + 3840))
     targets = asset.meshes[0].primitives[0].targets
     assert len(targets) == 40 and all(np.shares_memory(t["POSITION"], targets[0]["POSITION"]) for t in targets)
 

@@ -562,7 +562,7 @@ class Renderer:
         masks = len(frame_textures.get("u_light_masks", ())) if shaded else 0
         environment = shaded and "u_env_specular" in frame_textures
         tables = self._pass_tables(draw_list, kind, lights, len(frame_textures.get("u_shadow_maps", ())), srgb,
-                                   environment, self.subdivisions.uses_gpu(frame.view.tessellation)
+                                   environment, any(d.patches is not None for d in frame.tessellated.values())
                                    if frame.tessellated else True, masks)
         groups = draw_list.group_of[draws]
         order = draws[sort_draws(tables.pass_index[groups], tables.program_id[groups], groups, depth)]

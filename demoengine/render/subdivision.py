@@ -31,6 +31,12 @@ from ..surfaces.surface import DISPLACEMENT_SLOT
 from .resources import RenderWarning
 from .tessellation import TessellatedPatches
 
+#: Triangles a frame's surfaces make from which ``auto`` tessellates on the GPU of a software rasterizer.
+#: On llvmpipe at 1280x720 the CPU tessellator's frame was sooner for the plain Ogre cage (bench/
+#: tessellation.py: 81 ms against 156 at 22,000 triangles, 104 against 140 at 37,000), the GPU's for
+#: the displaced Ogre demo from about 50,000 (258 against 273 ms at 49,000: the CPU displaces and
+#: makes normals again).
+SOFTWARE_GPU_TESSELLATION_FROM = 40_000
 #: What the limit surface carries from a control mesh's vertices (the normal and the
 #: tangent come from the surface itself).
 CARRIED = ("POSITION", "TEXCOORD_0", "_OCCLUSION")
@@ -132,12 +138,18 @@ class SubdivisionDraws:
         self.gpu_capable = bool(caps.tessellation and caps.compute)
         self._warned: set[int] = set()
 
-    def uses_gpu(self, options) -> bool:
-        """Whether a view with these TessellationOptions tessellates on the GPU here."""
+    def uses_gpu(self, options, triangles: int | None = None) -> bool:
+        """Whether a view with these TessellationOptions tessellates on the GPU here, for a frame whose
+        surfaces make ``triangles`` (None: not known yet). ``auto`` takes the GPU where it can, but
+        on a software rasterizer only from SOFTWARE_GPU_TESSELLATION_FROM triangles a frame: below it
+        the CPU tessellator's mesh draws sooner there (bench/tessellation.py)."""
         if options.method == "gpu" and not self.gpu_capable:
             raise ConfigError("the view asks for GPU tessellation, which this device lacks",
                               where=self.device.capabilities.renderer, hint="tessellation method 'auto' or 'cpu'")
-        return options.method == "gpu" or (options.method == "auto" and self.gpu_capable)
+        if options.method != "auto":
+            return options.method == "gpu"
+        software = self.device.capabilities.is_software
+        return self.gpu_capable and (not software or triangles is None or triangles >= SOFTWARE_GPU_TESSELLATION_FROM)
 
     def tables(self, primitive) -> SurfaceTables:
         """The primitive's tables (``surface_tables``), saying once what its surface cannot carry."""
@@ -156,8 +168,7 @@ class SubdivisionDraws:
         camera's levels (or the view's fixed level): on the GPU, patch points
         and levels uploaded; on the CPU, the triangles as a mesh."""
         options = view.tessellation
-        gpu = self.uses_gpu(options)
-        draws = {}
+        surfaces = []
         for row in rows.tolist():
             node = draw_list.nodes[row]
             primitive = draw_list.primitives[draw_list.primitive_of[row]]
@@ -169,13 +180,17 @@ class SubdivisionDraws:
             levels = tessellation.fixed_levels(options.level) if options.level is not None else \
                 tessellation.levels(values, model, view_projection, height, options.pixels_per_segment,
                                     options.max_error, points)
+            surfaces.append((row, node, primitive, tables, values, points, levels,
+                             int(tessellation.gpu_triangles(levels).sum())))
+        gpu = self.uses_gpu(options, sum(surface[-1] for surface in surfaces))  # the whole frame one way
+        draws = {}
+        for row, node, primitive, tables, values, points, levels, triangles in surfaces:
             if gpu:
                 patches = self._gpu_patches(node, primitive, tables)
                 patches.update(values, levels, points)
-                draws[int(draw_list.group_of[row])] = TessellatedDraw(
-                    patches, None, int(tessellation.gpu_triangles(levels).sum()))
+                draws[int(draw_list.group_of[row])] = TessellatedDraw(patches, None, triangles)
             else:
-                result = tessellate(tessellation, values, levels, points)
+                result = tessellate(tables.tessellation, values, levels, points)
                 draws[int(draw_list.group_of[row])] = TessellatedDraw(None, _mesh_of(result, tables, primitive),
                                                                       len(result.indices))
         return draws
@@ -215,7 +230,7 @@ def _mesh_of(result, tables: SurfaceTables, primitive) -> Primitive:
                      u * v * corners[:, 2] + (1 - u) * v * corners[:, 3])
         attributes["TEXCOORD_0"] = texcoords.astype(np.float32)
         moved = displacement(primitive.material, texcoords)
-        if moved is not None:
+        if moved is not None and np.any(moved):  # (moved nowhere, the limit normals stay, as on the GPU)
             positions = positions + normals * moved[:, None]
             normals = vertex_normals(positions, result.indices)
     if "_OCCLUSION" in primitive.attributes:
