@@ -130,3 +130,18 @@ def test_the_wireframe_inset_shows_the_triangles_in_a_corner(device, tmp_path):
     corner = (slice(90 - 30, 90), slice(160 - 50, 160))
     assert np.abs(a[corner] - b[corner]).mean() > 10
     np.testing.assert_array_equal(a[:40, :80], b[:40, :80])  # the rest of the frame is the same
+
+
+def test_the_key_lights_shadow_map_fits_the_ogre_not_the_floor(device, demo):
+    """The floor only receives: as a caster it stretched the 2048-texel map over its 14 m (9.6 mm a
+    texel, acne on the lips close up). Fitted to the ogre the map is some 3 m across at every shot."""
+    from demoengine.render import Renderer
+    renderer = Renderer(device)
+    try:
+        demo.aspect = 16 / 9
+        for t in (0.5, 5.5, 9.0):
+            matrix = renderer.prepare(demo.view_at(t), (1280, 720)).shadows[0].matrix
+            across = 2.0 / np.linalg.norm(matrix[:2, :3], axis=1)  # the map's width and height in metres
+            assert across.max() < 4.5 and across.max() / 2048 < 2.5e-3, (t, across)
+    finally:
+        renderer.release()
