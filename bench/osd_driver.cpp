@@ -25,6 +25,8 @@
 //   patches ISOLATION REPEATS     RefineAdaptive + PatchTableFactory::Create, Gregory basis end caps (with
 //                                 how many patches have transition and boundary masks)
 //   refine LEVEL PATH             uniform refinement of the control positions (PrimvarRefiner), float32, to PATH
+//   vertex_limit PATH             the control vertices' limit positions and normals (PrimvarRefiner::Limit: Sdc's
+//                                 masks, tangents cross as Tan1 x Tan2), float32, to PATH
 //
 // Each timing is the median of REPEATS runs, in milliseconds.
 
@@ -293,6 +295,29 @@ int main(int argc, char **argv) {
             std::ofstream file(path, std::ios::binary);
             file.write(reinterpret_cast<char const *>(source), 12 * count);
             out << "{\"vertices\": " << count << "}";
+        } else if (command == "vertex_limit") {
+            std::string path;
+            words >> path;
+            std::unique_ptr<Far::TopologyRefiner> refiner(make_refiner(mesh));
+            refiner->RefineUniform(Far::TopologyRefiner::UniformOptions(0));
+            int n = refiner->GetLevel(0).GetNumVertices();
+            std::vector<Vertex> position(n), tan1(n), tan2(n);
+            Vertex const *source = mesh.positions.data();
+            Vertex *to_position = position.data(), *to_tan1 = tan1.data(), *to_tan2 = tan2.data();
+            Far::PrimvarRefiner(*refiner).Limit(source, to_position, to_tan1, to_tan2);
+            std::vector<float> normal(3 * n);
+            for (int i = 0; i < n; ++i) {
+                float const *a = tan1[i].p, *b = tan2[i].p;
+                float x = a[1] * b[2] - a[2] * b[1], y = a[2] * b[0] - a[0] * b[2], z = a[0] * b[1] - a[1] * b[0];
+                float length = std::sqrt(x * x + y * y + z * z);
+                normal[3 * i] = x / length;
+                normal[3 * i + 1] = y / length;
+                normal[3 * i + 2] = z / length;
+            }
+            std::ofstream file(path, std::ios::binary);
+            file.write(reinterpret_cast<char const *>(position.data()), 12 * n);
+            file.write(reinterpret_cast<char const *>(normal.data()), 12 * n);
+            out << "{\"vertices\": " << n << "}";
         } else {
             out << "{\"error\": \"unknown command " << command << "\"}";
         }

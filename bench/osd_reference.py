@@ -1,7 +1,9 @@
 """Make tests/data/opensubdiv_reference.json: OpenSubdiv 3.5's answers for
 small creased and boundary shapes (the patch counts of its feature-adaptive
-table with Gregory end caps, how many patches have transition masks, and
-its refined vertex positions), and its
+table with Gregory end caps, how many patches have transition masks, its
+refined vertex positions, and its control vertices' limit normals from
+Sdc's masks, which say which side of a crease and which face of a corner
+it takes), and its
 surface inside the Gregory end caps of a cube (limit positions and normals
 at points near the extraordinary corners, isolation 3), which the tests
 compare this core with. The shapes' arrays are stored beside the
@@ -132,8 +134,8 @@ def main() -> None:
         for name, shape in shapes().items():
             path = Path(folder) / "mesh.bin"
             path.write_bytes(mesh_file(shape))
-            refined = Path(folder) / "refined.bin"
-            commands = "patches 3 1\npatches 2 1\nrefine 2 " + str(refined) + "\n"
+            refined, limits = Path(folder) / "refined.bin", Path(folder) / "limits.bin"
+            commands = f"patches 3 1\npatches 2 1\nrefine 2 {refined}\nvertex_limit {limits}\n"
             answers = subprocess.run([str(binary), str(path)], input=commands, capture_output=True, text=True,
                                      check=True).stdout.splitlines()
             iso3, iso2 = json.loads(answers[0]), json.loads(answers[1])
@@ -142,7 +144,9 @@ def main() -> None:
                                                            "2": [iso2["regular"], iso2["irregular"]]},
                                       "with_transitions": {"3": iso3["with_transitions"],
                                                            "2": iso2["with_transitions"]},
-                                      "refined_level_2": positions.round(6).tolist()}
+                                      "refined_level_2": positions.round(6).tolist(),
+                                      "vertex_limit_normals": np.fromfile(limits, dtype=np.float32).reshape(
+                                          2, -1, 3)[1].round(6).tolist()}
         result["gregory"] = gregory_reference(binary, Path(folder))
         result["non_manifold"] = fan_reference(binary, Path(folder))
     OUTPUT.write_text(json.dumps(result, indent=1) + "\n")

@@ -9,7 +9,7 @@ import pytest
 
 from demoengine.geometry.subdivision import (INFINITE, ControlMesh, TopologyError, build_patch_table,
                                              limit_stencils, refine_uniform, stencil_table)
-from demoengine.geometry.subdivision.refine import CREASE, descendant_vertices, vertex_rules
+from demoengine.geometry.subdivision.refine import CORNER, CREASE, descendant_vertices, vertex_rules
 
 CUBE = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
 CUBE_FACES = np.array([[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1], [2, 3, 7, 6], [0, 2, 6, 4], [1, 5, 7, 3]])
@@ -521,6 +521,26 @@ def test_sharp_crease_patches_follow_the_crease_curve():
                 np.testing.assert_allclose(point[0], expected, atol=1e-12)
                 checked += 1
     assert checked > 40
+
+
+@pytest.mark.parametrize("name", ["grid with crossing sharp lines", "cube with a sharp ring around a face",
+                                  "grid with one sharp line", "grid with corners"])
+def test_crease_and_corner_normals_take_the_side_opensubdiv_takes(name):
+    """On an infinitely sharp crease a vertex has a tangent plane on each side, at a corner one a face:
+    the control vertices' limit normals take OpenSubdiv's (Sdc's masks through PrimvarRefiner::Limit):
+    a crease's side is the span from its first sharp edge counted from the boundary or the
+    lowest-numbered face, a corner's the first face. They took the side of each vertex's
+    lowest-numbered face and were another side's at 21 of 109 such vertices."""
+    from demoengine.geometry.subdivision.refine import vertex_rules
+    _, mesh, shape = next(s for s in reference_shapes() if s[0] == name)
+    level = mesh.level(0)
+    rules = vertex_rules(level, level.edge_sharpness, level.vertex_sharpness)
+    creased = np.flatnonzero((rules == CREASE) | (rules == CORNER))
+    assert len(creased) >= 4
+    normals = limit_stencils(mesh, 0).evaluate(mesh.positions)[3][creased]
+    theirs = np.array(shape["vertex_limit_normals"])[creased]
+    angles = [degrees_between(a, b) for a, b in zip(normals, theirs)]
+    assert max(angles) < 1e-3, dict(zip(creased.tolist(), np.round(angles, 2).tolist()))
 
 
 def test_chaikin_matches_opensubdiv_where_an_edge_point_becomes_a_dart_and_clamped_stays_in_the_hull():

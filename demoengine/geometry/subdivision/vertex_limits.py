@@ -43,7 +43,7 @@ def _corner_locations(mesh: ControlMesh, level: int):
     a vertex point corner 0 of the child at the vertex's corner; the child
     faces of a level are numbered by their parent's corners."""
     base = mesh.base
-    first = _first_corners(base)
+    first = _side_corners(base)
     depth = max(level, 1)  # a polygon has no parameters of its own: level 0 vertices are read as level 1's
     face = position = None
     for k in range(depth):
@@ -86,11 +86,26 @@ def _face_domains(mesh: ControlMesh, depth: int):
     return domains, face_of, sub_of
 
 
-def _first_corners(level) -> np.ndarray:
-    """Each vertex's first corner (the lowest corner index at it)."""
-    first = np.zeros(level.vertex_count, dtype=np.int64)
-    first[level.corner_vertex[::-1]] = np.arange(len(level.corner_vertex))[::-1]
-    return first
+def _side_corners(level) -> np.ndarray:
+    """Each vertex's corner in the face whose side of a crease or corner its
+    tangent plane takes, as OpenSubdiv takes it (Sdc's crease and corner
+    tangent masks): its faces counter-clockwise from its boundary, or, inside,
+    from its lowest-numbered face; a vertex on a crease takes the span of faces
+    from the first of its two sharp edges in that order, any other (a corner,
+    where every face has a plane of its own) the first face."""
+    rings = level.rings()
+    corners, edges = rings.corner, rings.edge
+    count = (corners >= 0).sum(axis=1)
+    faces = np.where(corners >= 0, level.corner_face[np.maximum(corners, 0)], np.iinfo(np.int64).max)
+    shift = np.where(level.is_boundary_vertex, 0, np.argmin(faces, axis=1))  # where each ring starts
+    width = corners.shape[1]
+    order = (shift[:, None] + np.arange(width)[None, :]) % np.maximum(count, 1)[:, None]  # ring index by place
+    sharp = (edges >= 0) & (level.edge_sharpness[np.maximum(edges, 0)] > 0)
+    sharp_in_order = np.take_along_axis(sharp, order, axis=1) & (np.arange(width)[None, :] < count[:, None])
+    crease = (sharp_in_order.sum(axis=1) == 2) & ~level.is_boundary_vertex
+    place = np.where(crease, np.argmax(sharp_in_order, axis=1), 0)
+    chosen = order[np.arange(level.vertex_count), place]
+    return np.maximum(corners[np.arange(level.vertex_count), chosen], 0)  # (0 for a vertex no face uses)
 
 
 def _in_face(domains: np.ndarray, uv: np.ndarray) -> np.ndarray:
