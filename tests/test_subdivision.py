@@ -914,3 +914,31 @@ def test_polygons_become_triangle_fans_and_triangles_stay_as_they_are():
     corners = np.random.default_rng(3).integers(0, 50, 30)
     triangles = fan_triangles(np.full(10, 3), corners)
     assert triangles.dtype == np.uint32 and triangles.tolist() == corners.reshape(-1, 3).tolist()
+
+
+def test_kernels_run_on_one_thread_or_all_whichever_their_first_calls_found_faster(monkeypatch):
+    """Small tables always run on one thread; a large one times one thread and all in turn over its
+    first calls and keeps the faster (here a fake clock says one thread is faster, as on busy cores,
+    then that all are), so a kernel is never slower than one thread. The products are the same."""
+    numba = pytest.importorskip("numba")
+    from demoengine.geometry.subdivision import evaluate
+    assert evaluate.ThreadChoice(evaluate.MIN_PARALLEL_WORK - 1).candidates == (1,)
+    most = numba.config.NUMBA_NUM_THREADS
+    if most == 1:
+        pytest.skip("numba has one thread here")
+    for fast, slow in ((1, most), (most, 1)):
+        ticks = iter(range(10 ** 6))
+        seen = []
+
+        def clock():  # each call takes 1 tick on the fast count of threads and 5 on the slow
+            return next(ticks) * (1 if numba.get_num_threads() == fast else 5)
+        choice = evaluate.ThreadChoice(evaluate.MIN_PARALLEL_WORK, clock=clock)
+        for _ in range(evaluate.THREAD_TRIALS + 3):
+            choice.run(lambda: seen.append(numba.get_num_threads()))
+        assert choice.chosen == fast and seen[-3:] == [fast] * 3 and set(seen[:2]) == {1, most}
+    from demoengine.geometry.subdivision import StencilEvaluator
+    mesh, _ = grid(40)
+    evaluator = StencilEvaluator(stencil_table(mesh, 2))
+    for _ in range(evaluate.THREAD_TRIALS + 1):
+        np.testing.assert_allclose(evaluator.apply(mesh.positions), stencil_table(mesh, 2) @ mesh.positions,
+                                   atol=1e-5)

@@ -3,7 +3,8 @@ values``) and limit positions with tangents and unit normals, with the
 fastest kernel available.
 
 With numba (the ``fast`` extra) the products are compiled loops over the
-sparse rows, on every core, and the limit evaluation reads the sparse
+sparse rows, on one core or all (``ThreadChoice``: whichever is faster for
+the table, timed on its first calls), and the limit evaluation reads the sparse
 structure once for the position and both tangents (as OpenSubdiv's limit
 stencil tables do), then makes the normal in the same pass. Without it,
 SciPy's sparse products in double precision (faster than SciPy's single
@@ -24,6 +25,44 @@ except ImportError:  # the fast extra is not installed: SciPy does the products
     numba = None
 
 KERNELS = ("auto", "numba", "scipy")
+#: Nonzeros below which a compiled kernel runs on one thread: starting the others costs more than they save.
+MIN_PARALLEL_WORK = 200_000
+#: Calls over which a larger kernel times one thread against all of them, in turn, before keeping the faster.
+THREAD_TRIALS = 6
+
+
+class ThreadChoice:
+    """How many threads one kernel's calls run on: one for small work; for
+    larger work one and all of numba's, each timed over the first
+    THREAD_TRIALS calls in turn, then the faster kept, so the kernel is
+    never slower than one thread, busy cores included (two threads on a
+    loaded two-core machine were up to several times slower than one)."""
+
+    def __init__(self, work: int, clock=None):
+        import time
+        self.clock = clock or time.perf_counter
+        most = numba.config.NUMBA_NUM_THREADS if numba is not None else 1
+        self.candidates = (1,) if work < MIN_PARALLEL_WORK or most == 1 else (1, most)
+        self.times: dict[int, list[float]] = {n: [] for n in self.candidates}
+        self.chosen = self.candidates[0] if len(self.candidates) == 1 else None
+        self.calls = 0
+
+    def run(self, call) -> None:
+        """``call()`` on the chosen number of threads (while still choosing, the next one to time)."""
+        threads = self.chosen if self.chosen is not None else self.candidates[self.calls % len(self.candidates)]
+        self.calls += 1
+        before = numba.get_num_threads()
+        numba.set_num_threads(threads)
+        try:
+            start = self.clock()
+            call()
+            elapsed = self.clock() - start
+        finally:
+            numba.set_num_threads(before)
+        if self.chosen is None:
+            self.times[threads].append(elapsed)
+            if self.calls >= THREAD_TRIALS:
+                self.chosen = min(self.candidates, key=lambda n: sorted(self.times[n])[len(self.times[n]) // 2])
 
 
 def kernel_name(kernel: str = "auto") -> str:
@@ -48,6 +87,7 @@ class StencilEvaluator:
         self.indices = table.indices.astype(np.int32)
         self.weights = table.data.astype(np.float32)
         self._double = None  # SciPy's path, made on first use
+        self.threads = ThreadChoice(len(self.weights)) if numba is not None else None
 
     def apply(self, values: np.ndarray, kernel: str = "auto") -> np.ndarray:
         """The table's rows applied to ``values`` (V, C)."""
@@ -61,7 +101,8 @@ class StencilEvaluator:
             return (self._double @ values.astype(np.float64, copy=False)).astype(np.float32)
         source = np.ascontiguousarray(values, dtype=np.float32)
         out = np.empty((self.shape[0], source.shape[1]), dtype=np.float32)
-        (_rows3 if source.shape[1] == 3 else _rows)(self.indptr, self.indices, self.weights, source, out)
+        kernel = _rows3 if source.shape[1] == 3 else _rows
+        self.threads.run(lambda: kernel(self.indptr, self.indices, self.weights, source, out))
         return out
 
 
@@ -85,6 +126,7 @@ class LimitTable:
             raise ConfigError("a limit table needs one row order entry per row and three weights per nonzero")
         self.shape = (rows, int(columns))
         self._scipy = None
+        self.threads = ThreadChoice(3 * len(self.indices)) if numba is not None else None
 
     def matrix(self, which: int) -> sparse.csr_matrix:
         """Position (0), tangent u (1) or tangent v (2) stencils as a CSR matrix in output row order."""
@@ -114,7 +156,7 @@ class LimitTable:
             return tuple(out)
         source = np.ascontiguousarray(values, dtype=np.float32)
         out = [np.empty((self.shape[0], 3), dtype=np.float32) for _ in range(4)]
-        _limit_rows(self.indptr, self.indices, self.weights, self.order, source, *out)
+        self.threads.run(lambda: _limit_rows(self.indptr, self.indices, self.weights, self.order, source, *out))
         return tuple(out)
 
 
