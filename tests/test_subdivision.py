@@ -82,7 +82,14 @@ def test_limit_surface_of_a_regular_region_is_the_bicubic_bspline():
         np.testing.assert_allclose(limit[inside, :2], limit[inside, 3:5], atol=1e-5)  # x, y follow the parameter
 
 
-def test_regular_patches_are_the_bicubic_bspline_of_their_control_points():
+@pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "numpy"])
+def test_regular_patches_are_the_bicubic_bspline_of_their_control_points(compiled, monkeypatch):
+    """Either evaluator (numba's compiled loop, or NumPy's batched product without the fast extra)."""
+    from demoengine.geometry.subdivision import evaluate
+    if compiled and evaluate.numba is None:
+        pytest.skip("numba (the fast extra) is not installed")
+    if not compiled:
+        monkeypatch.setattr(evaluate, "numba", None)
     rng = np.random.default_rng(1)
     heights = rng.normal(size=(8, 8))
     mesh, _ = grid(8, heights)
@@ -98,7 +105,13 @@ def test_regular_patches_are_the_bicubic_bspline_of_their_control_points():
     for k, patch in enumerate(interior):
         face = table.regular_faces[patch]
         s, t = face % 7 + u[k], face // 7 + v[k]
-        assert position[k, 2] == pytest.approx(bspline_surface(heights, s, t), abs=1e-5)
+        assert position[k, 2] == pytest.approx(bspline_surface(heights, s, t), abs=1e-12)
+    step = 1e-6  # the derivatives are the position's
+    ahead_u = table.evaluate(mesh.positions, "regular", interior, u + step, v)[0]
+    ahead_v = table.evaluate(mesh.positions, "regular", interior, u, v + step)[0]
+    _, d_u, d_v = table.evaluate(mesh.positions, "regular", interior, u, v)
+    np.testing.assert_allclose((ahead_u - position) / step, d_u, atol=1e-4)
+    np.testing.assert_allclose((ahead_v - position) / step, d_v, atol=1e-4)
 
 
 def test_every_stencil_row_sums_to_one():

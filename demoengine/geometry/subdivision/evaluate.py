@@ -160,7 +160,49 @@ class LimitTable:
         return tuple(out)
 
 
+def evaluate_bspline_compiled(points: np.ndarray, u: np.ndarray, v: np.ndarray):
+    """Bicubic B-spline patches (N, 16, C) at (u, v) as a compiled loop (numba; None without it): position,
+    d/du, d/dv in float64, the same arithmetic as ``patches.evaluate_bspline``'s NumPy, one pass per point
+    (NumPy's three products over gathered copies were 10-16 times OpenSubdiv's time per point)."""
+    if numba is None:
+        return None
+    points = np.ascontiguousarray(points, dtype=np.float64).reshape(len(points), 16, -1)
+    out = [np.empty((len(points), points.shape[2])) for _ in range(3)]
+    _bspline_points(points, np.ascontiguousarray(u, dtype=np.float64), np.ascontiguousarray(v, dtype=np.float64),
+                    *out)
+    return tuple(out)
+
+
 if numba is not None:
+    @numba.njit(cache=True)
+    def _bspline_weights(t, weights, derivatives):  # pragma: no cover - compiled
+        s = 1.0 - t
+        weights[0] = s * s * s / 6.0
+        weights[1] = (3.0 * t * t * t - 6.0 * t * t + 4.0) / 6.0
+        weights[2] = (-3.0 * t * t * t + 3.0 * t * t + 3.0 * t + 1.0) / 6.0
+        weights[3] = t * t * t / 6.0
+        derivatives[0] = -3.0 * s * s / 6.0
+        derivatives[1] = (9.0 * t * t - 12.0 * t) / 6.0
+        derivatives[2] = (-9.0 * t * t + 6.0 * t + 3.0) / 6.0
+        derivatives[3] = 3.0 * t * t / 6.0
+
+    @numba.njit(cache=True)
+    def _bspline_points(points, u, v, position, d_u, d_v):  # pragma: no cover - compiled
+        bu, du, bv, dv = np.empty(4), np.empty(4), np.empty(4), np.empty(4)
+        components = points.shape[2]
+        for n in range(len(u)):
+            _bspline_weights(u[n], bu, du)
+            _bspline_weights(v[n], bv, dv)
+            for c in range(components):
+                p = a = b = 0.0
+                for j in range(4):
+                    for i in range(4):
+                        x = points[n, 4 * j + i, c]
+                        p += bv[j] * bu[i] * x
+                        a += bv[j] * du[i] * x
+                        b += dv[j] * bu[i] * x
+                position[n, c], d_u[n, c], d_v[n, c] = p, a, b
+
     @numba.njit(parallel=True, fastmath=True, cache=True)
     def _rows3(indptr, indices, weights, source, out):  # pragma: no cover - compiled
         for row in numba.prange(len(indptr) - 1):

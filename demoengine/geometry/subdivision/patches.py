@@ -31,6 +31,7 @@ from scipy import sparse
 
 from ...errors import ConfigError
 from .adaptive import Region, base_region, limit_stencils_at, refine_region
+from .evaluate import evaluate_bspline_compiled
 from .gregory import bspline_end_caps, evaluate_gregory, gregory_points
 from .mesh import ControlMesh
 from .topology import INFINITE, Level
@@ -258,14 +259,17 @@ def bspline_basis(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def evaluate_bspline(points: np.ndarray, u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Bicubic B-spline patches (N, 16, C) at (u, v): position, d/du, d/dv."""
-    grid = points.reshape(len(points), 4, 4, -1)  # [patch, row (v), column (u), component]
+    """Bicubic B-spline patches (N, 16, C) at (u, v): position, d/du, d/dv (a compiled loop with the fast
+    extra; else the three tensor-product weights of each point in one batched product)."""
+    compiled = evaluate_bspline_compiled(points, u, v)
+    if compiled is not None:
+        return compiled
     bu, du = bspline_basis(u)
     bv, dv = bspline_basis(v)
-    position = np.einsum("nj,ni,njic->nc", bv, bu, grid)
-    d_u = np.einsum("nj,ni,njic->nc", bv, du, grid)
-    d_v = np.einsum("nj,ni,njic->nc", dv, bu, grid)
-    return position, d_u, d_v
+    weights = np.stack([bv[:, :, None] * bu[:, None, :], bv[:, :, None] * du[:, None, :],
+                        dv[:, :, None] * bu[:, None, :]], axis=1).reshape(len(points), 3, 16)
+    out = np.matmul(weights, np.asarray(points, dtype=np.float64).reshape(len(points), 16, -1))
+    return out[:, 0], out[:, 1], out[:, 2]
 
 
 def evaluate_bilinear(points: np.ndarray, u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
