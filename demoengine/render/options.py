@@ -54,7 +54,7 @@ class TessellationOptions:
     method: str = param_field("enum", "auto", choices=("auto", "gpu", "cpu"), animatable=False,
                               doc="tessellate in the GPU's tessellation stages, or on the CPU and draw the "
                                   "triangles (auto: the GPU where it can; on a software rasterizer the CPU for "
-                                  "frames of under 40,000 triangles, which it draws sooner)")
+                                  "frames of under 100,000 triangles, which it draws sooner)")
 
     def __post_init__(self):
         check_fields(self)

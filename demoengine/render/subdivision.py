@@ -32,11 +32,12 @@ from .resources import RenderWarning
 from .tessellation import TessellatedPatches
 
 #: Triangles a frame's surfaces make from which ``auto`` tessellates on the GPU of a software rasterizer.
-#: On llvmpipe at 1280x720 the CPU tessellator's frame was sooner for the plain Ogre cage (bench/
-#: tessellation.py: 81 ms against 156 at 22,000 triangles, 104 against 140 at 37,000), the GPU's for
-#: the displaced Ogre demo from about 50,000 (258 against 273 ms at 49,000: the CPU displaces and
-#: makes normals again).
-SOFTWARE_GPU_TESSELLATION_FROM = 40_000
+#: On llvmpipe at 1280x720 (the CPU's B-spline evaluation compiled) the CPU tessellator's frame was the
+#: sooner for the plain Ogre cage up to 199,000 triangles (bench/tessellation.py: 61 ms against 70 at
+#: 22,000, 254 against 285 at 199,000), and for the displaced Ogre demo (whose CPU path displaces and
+#: makes normals again) up to about 100,000: 163 against 176 ms at 51,000, even at 105,000, 522
+#: against 386 at 320,000.
+SOFTWARE_GPU_TESSELLATION_FROM = 100_000
 #: What the limit surface carries from a control mesh's vertices (the normal and the
 #: tangent come from the surface itself).
 CARRIED = ("POSITION", "TEXCOORD_0", "_OCCLUSION")
