@@ -438,3 +438,25 @@ def test_usds_own_diagnostics_are_not_printed_before_the_engines_one_message(tmp
     assert result.returncode == 2 and len(lines) == 2, result.stderr
     assert lines[0].startswith("demoengine: error:") and "Unresolved reference" in lines[0]
     assert lines[1].startswith("  hint:")
+
+
+def test_a_small_crate_file_declaring_many_faces_is_refused_before_copies_are_made(tmp_path):
+    """A .usdc compresses a face list of one repeated value to almost nothing: 500,000 faces in a few
+    kilobytes. The budget is charged from the library's array lengths, before NumPy copies them (a
+    393 KB file of 50 M triangles took 3.5 GB for `info`): refused, having allocated little."""
+    import tracemalloc
+    stage = Usd.Stage.CreateNew(str(tmp_path / "many.usdc"))
+    mesh = UsdGeom.Mesh.Define(stage, "/m")
+    mesh.CreatePointsAttr([(0, 0, 0), (1, 0, 0), (0, 1, 0)])
+    mesh.CreateFaceVertexCountsAttr(Vt.IntArray(500_000, 3))
+    mesh.CreateFaceVertexIndicesAttr(Vt.IntArray(1_500_000, 0))
+    stage.Save()
+    assert (tmp_path / "many.usdc").stat().st_size < 100_000
+    tracemalloc.start()
+    try:
+        with pytest.raises(AssetError, match="more than 1000000 bytes"):
+            io.read_asset(tmp_path / "many.usdc", io.LoadOptions(max_bytes=1_000_000))
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 4_000_000  # NumPy's int64 copies alone would be 16 MB

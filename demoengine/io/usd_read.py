@@ -348,10 +348,14 @@ class _Reader:
             self._warn(prim, f"its points have {cached} time samples (a vertex cache), which have no equivalent; "
                        "the first is read")
         earliest = self.Usd.TimeCode.EarliestTime()  # the default value, or the first sample of a cache
-        points = np.array(mesh.GetPointsAttr().Get(earliest) or [], np.float64).reshape(-1, 3)
-        counts = np.array(mesh.GetFaceVertexCountsAttr().Get() or [], np.int64)
-        indices = np.array(mesh.GetFaceVertexIndicesAttr().Get() or [], np.int64)
-        self._charge(points.nbytes + counts.nbytes + indices.nbytes, at)
+        arrays = [mesh.GetPointsAttr().Get(earliest) or [], mesh.GetFaceVertexCountsAttr().Get() or [],
+                  mesh.GetFaceVertexIndicesAttr().Get() or []]
+        # Charged from the library's array lengths before any copy is made (a small crate file can declare
+        # tens of millions of faces): the points, counts and indices as read, and their triangles.
+        self._charge(24 * len(arrays[0]) + 8 * len(arrays[1]) + 20 * len(arrays[2]), at)
+        points = np.array(arrays[0], np.float64).reshape(-1, 3)
+        counts, indices = (np.array(a, np.int64) for a in arrays[1:])
+        del arrays
         if not np.isfinite(points).all():
             bad = int(np.argmin(np.isfinite(points).all(axis=1)))
             raise AssetError(f"point {bad} of {len(points)} is not finite ({points[bad].tolist()})", where=at,
