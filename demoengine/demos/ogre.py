@@ -71,11 +71,11 @@ class OgreDemo(TimelineDemo):
                                             skin=Skin(self.joints, inverse_binds(character.JOINTS))))
         self._add_eyes()
         floor = primitives.plane((14.0, 14.0))
-        stone = Material("pbr", {"base_color": (0.42, 0.39, 0.35, 1.0), "metallic": 0.0, "roughness": 0.85},
-                         name="floor")
         # The floor only receives: as a caster it stretched the key light's map over all 14 m of itself
-        # (9.6 mm texels); without it the map fits the ogre.
-        self.scene.add(Node("floor", mesh=Mesh([primitive_of(floor, stone)]), cast_shadows=False))
+        # (9.6 mm texels); without it the map fits the ogre. (Said by its material, which scene files keep.)
+        stone = Material("pbr", {"base_color": (0.42, 0.39, 0.35, 1.0), "metallic": 0.0, "roughness": 0.85},
+                         name="floor", cast_shadows=False)
+        self.scene.add(Node("floor", mesh=Mesh([primitive_of(floor, stone)])))
         key = looking_at("key", (3.0, 5.5, 4.0), (0.0, 1.0, 0.0), light=Light("directional", intensity=3.2,
                                                                               color=(1.0, 0.95, 0.86)))
         key.light.cast_shadows = True
