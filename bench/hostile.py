@@ -117,6 +117,24 @@ def base_gltf() -> dict:
     }
 
 
+def morph_bomb(vertices: int, targets: int) -> dict:
+    """A mesh whose ``targets`` morph targets all share one accessor: a few MB that, drawn, once made
+    a texture of every target's deltas (1,000 of 100,000 vertices: 3.9 GB at the first frame)."""
+    positions = np.random.default_rng(3).random((vertices, 3)).astype(np.float32)
+    delta = np.full((vertices, 3), 0.001, np.float32)
+    blob = positions.tobytes() + delta.tobytes()
+    bounds = {"min": [0.0, 0.0, 0.0], "max": [1.0, 1.0, 1.0]}
+    return {"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+            "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "mode": 0,
+                                        "targets": [{"POSITION": 1}] * targets}], "weights": [0.1] * targets}],
+            "accessors": [{"bufferView": 0, "componentType": 5126, "count": vertices, "type": "VEC3", **bounds},
+                          {"bufferView": 1, "componentType": 5126, "count": vertices, "type": "VEC3",
+                           "min": [0.001] * 3, "max": [0.001] * 3}],
+            "bufferViews": [{"buffer": 0, "byteLength": positions.nbytes},
+                            {"buffer": 0, "byteOffset": positions.nbytes, "byteLength": delta.nbytes}],
+            "buffers": [{"byteLength": len(blob), "uri": _data_uri(blob)}]}
+
+
 HOSTILE_VALUES = [-1, 0, 1, 2 ** 31, 10 ** 12, -(10 ** 12), 1e30, -1e30, 1e-40, 0.5, "x", "", [], {}, None, True,
                   [1e30] * 16, [0, 0, 0, 0], [float(2 ** 53)] * 3, "../../etc/passwd", "data:,", "%00.bin"]
 
@@ -183,11 +201,7 @@ def gltf_cases(folder: Path, mutants: int, seed: int = 1) -> dict[str, list[Path
                                                   "scenes": [{"nodes": [0]}] * 3000})
     chain = [{"children": [i + 1]} for i in range(4999)] + [{}]
     add("gltf: work multiplied", "chain.gltf", {"asset": {"version": "2.0"}, "nodes": chain, "scenes": [{"nodes": [0]}]})
-    bomb = json.loads(json.dumps(base))
-    bomb["accessors"][4]["sparse"] = None
-    bomb["meshes"][0]["primitives"][0]["targets"] = [{"POSITION": 4}] * 20000
-    bomb["meshes"][0]["weights"] = [0.0] * 20000
-    add("gltf: work multiplied", "morph-bomb.gltf", bomb)
+    add("gltf: work multiplied", "morph-bomb.gltf", morph_bomb(100_000, 1000))
     keys = np.arange(200000, dtype=np.float32) / 30
     blob = keys.tobytes() + np.tile(np.array([0, 0, 0, 1], np.float32), 200000).tobytes()
     many = json.loads(json.dumps(base))
