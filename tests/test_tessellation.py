@@ -172,13 +172,40 @@ def test_the_error_rule_raises_levels_where_the_surface_bends():
     assert plain.pieces.max() == 1 and plain.interior.max() == 1
     assert tight.pieces.sum() > loose.pieces.sum() > plain.pieces.sum()
     assert tight.interior.sum() > loose.interior.sum()
-    # Every side carries at least its patch's inside (a transition side's pieces half of it each).
-    count = 1 + (tessellation.side_pieces[:, 1] >= 0)
-    assert np.all(tessellation.side_levels(tight) >= np.repeat(tight.interior, 4) - (count - 1))
+    # Every side carries at least its patch's inside (a transition side's pieces half of it each, rounded
+    # up: rounded down, an odd inside would meet a side one segment short).
+    assert np.all(tessellation.side_levels(tight) >= np.repeat(tight.interior, 4))
+    at_transitions = (tessellation.side_pieces[:, 1] >= 0).reshape(-1, 4).any(axis=1)
+    assert np.any(tight.interior[at_transitions] % 2 == 1)  # odd insides meet transition sides here
     with pytest.raises(ConfigError):
         tessellation.levels(mesh.positions, np.eye(4), camera(4.0), 720, 0.0)
     with pytest.raises(ConfigError):
         tessellation.levels(mesh.positions, np.eye(4), camera(4.0), 720, 4.0, max_error=-1.0)
+
+
+def test_levels_forced_to_the_most_stay_within_gl_and_keep_transitions_tied():
+    """At a tiny pixels_per_segment and error every level is the most it may be: a piece 64 segments,
+    one under a transition side 32 (the side, cut into twice that, 64: GL's least maximum), every inside
+    64, and every patch's grid at least its own inside level (the mistakes: the 32 cap, the inside's own
+    level in grid_levels)."""
+    mesh, tessellation = case("ogre")
+    levels = tessellation.levels(mesh.positions, np.eye(4), camera(4.0), 720, 1e-3, max_error=1e-3)
+    tied = np.bincount(tessellation.piece_group)[tessellation.piece_group] > 1
+    assert tied.any() and (~tied).any()
+    np.testing.assert_array_equal(levels.pieces, np.where(tied, MAX_LEVEL // 2, MAX_LEVEL))
+    sides = tessellation.side_levels(levels)
+    transition = tessellation.side_pieces[:, 1] >= 0
+    assert np.all(sides[transition] == MAX_LEVEL) and sides.max() == MAX_LEVEL  # twice 32: within GL's 64
+    np.testing.assert_array_equal(sides[~transition], levels.pieces[tessellation.side_pieces[~transition, 0]])
+    assert levels.interior.max() == MAX_LEVEL
+    grid = tessellation.grid_levels(levels)
+    assert grid.max() <= MAX_LEVEL
+    # Levels whose insides are finer than their sides (a caller's own, or a frame's fixed level): the grid
+    # takes the inside's level.
+    free = random_levels(tessellation, 4, top=12)
+    inside, sides = tessellation.grid_levels(free)[:, 4:], tessellation.side_levels(free).reshape(-1, 4)
+    assert np.all(inside >= free.interior[:, None])
+    assert np.any(free.interior > np.maximum(sides[:, 0], sides[:, 2]))  # where the inside's own level decides
 
 
 @pytest.mark.parametrize("distance", [2.0, 6.0, 24.0])
