@@ -341,3 +341,28 @@ def test_coverage_beyond_one_is_clamped_in_the_weighted_pass(device):
         return float_frame(device, View(Scene([layer, camera]), camera, background=(0.2, 0.2, 0.2)), (8, 8))[4, 4]
     np.testing.assert_allclose(centre(1.5), centre(1.0), atol=1e-6)
     np.testing.assert_allclose(centre(1.0), (0.8, 0.4, 0.2), atol=1e-5)
+
+
+def test_the_highlight_fades_where_the_half_vector_leans_back_along_the_strand(device):
+    """Kajiya-Kay's lobe is pow(sin(t, h), e) times smoothstep(-1, 0, t.h), which dims it where the half
+    vector leans back against the strand's direction: at two points of the arc placed symmetrically
+    about its top, t.h = +0.549 and -0.549, the sines are equal and the far one is 0.427 times as
+    bright (the mistake: that factor dropped, which made them equal)."""
+    material = Material("hair", {"root_color": (0.0,) * 3, "tip_color": (0.0,) * 3, "specular_exponent": 8.0},
+                        double_sided=True)
+    size = (160, 120)
+    image = float_frame(device, arc_view(material, (0.0, 1.0, 0.2)), size)[..., 0]
+
+    def brightest_near(phi):
+        x, y = math.cos(phi), math.sin(phi)
+        column = int((x / 1.2 + 1) / 2 * size[0])
+        row = int((1 - (y - 0.5) / 0.9) / 2 * size[1])
+        return image[row - 3:row + 4, column - 3:column + 4].max()
+    forward, backward = brightest_near(math.radians(30)), brightest_near(math.radians(150))
+    h = np.array([0.0, 1.0, 0.2]) / np.linalg.norm([0.0, 1.0, 0.2]) + [0.0, 0.0, 1.0]
+    h /= np.linalg.norm(h)
+    t_h = math.cos(math.radians(30)) * h[1]
+    s = (1.0 - t_h)  # smoothstep(-1, 0, -t_h) = 3 s^2 - 2 s^3 with s = 1 - t_h
+    expected = 3 * s * s - 2 * s * s * s
+    assert forward > 0.01
+    assert backward / forward == pytest.approx(expected, abs=0.03)

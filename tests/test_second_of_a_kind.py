@@ -251,3 +251,24 @@ def test_events_given_out_of_order_play_in_time_order(device):
         bound.apply(t)
         seen[t] = view.camera.name
     assert seen == {3.0: "wide", 5.0: "close", 7.0: "wide", 9.0: "close"}
+
+
+def test_the_eyes_pupil_reflects_what_a_cornea_of_index_1376_reflects(renderer):
+    """The pupil is black, so under a constant environment of radiance L all it shows where the eye
+    looks straight at the camera is the cornea's reflection: (F0 A + B) L with F0 = ((1.376 - 1) /
+    (1.376 + 1))^2 = 0.025 and (A, B) the split sum at n.v = 1 integrated by NumPy (the mistake: the
+    cornea's F0 changed)."""
+    from demoengine.scene import Camera, Environment
+    from test_environment import ggx_split_sum
+    radiance = 4.0
+    sphere = primitives.uv_sphere(1.0, 64, 48)  # v = 0, the pupil's centre, at the north pole (+Y)
+    eye = Node("eye", mesh=Mesh([Primitive({"POSITION": sphere.positions, "NORMAL": sphere.normals,
+                                            "TEXCOORD_0": sphere.texcoords}, sphere.indices,
+                                           material=Material("eye", {"cornea_roughness": 0.2}))]))
+    camera = placed("camera", (0.0, 6.0, 0.0), (0.0, 0.0, 0.0), up=(0.0, 0.0, -1.0),
+                    camera=Camera(fov_y=0.3, near=1.0, far=20.0))
+    environment = Environment(np.full((6, 8, 8, 3), radiance, np.float32), "constant")
+    image = float_frame(renderer, Scene([eye, camera]), camera, (32, 32), environment=environment)
+    f0 = ((1.376 - 1) / (1.376 + 1)) ** 2
+    a, b = ggx_split_sum(0.999, 0.2)
+    np.testing.assert_allclose(image[15:17, 15:17], (f0 * a + b) * radiance, rtol=0.04)
