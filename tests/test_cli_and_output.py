@@ -26,7 +26,8 @@ def test_render_check_writes_a_png_of_the_asked_size(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("size,message", [("0x5", "positive"), ("ten", "WIDTHxHEIGHT"), ("-5x10", "--size=-VALUE"),
-                                          ("100000x10", "larger than this device draws")])
+                                          ("100000x10", "larger than this device draws"),
+                                          ("10x100000", "larger than this device draws")])
 def test_bad_sizes_are_reported_in_one_line(tmp_path, capsys, size, message):
     """A size the arguments cannot be (argparse's exit, before any device) or the device cannot draw."""
     try:

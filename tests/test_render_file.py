@@ -99,6 +99,8 @@ def test_background_and_exposure_change_the_picture(tmp_path, capsys):
     path = io.save(scene, tmp_path / "grey.glb")
     plain = render(path, tmp_path / "plain.png")
     hex_red = render(path, tmp_path / "red.png", "--background", "#ff0000")
+    hex_grey = render(path, tmp_path / "grey.png", "--background", "#808080")  # sRGB: drawn as 128, not 188
+    assert tuple(hex_grey[1, 1]) == (128, 128, 128)
     linear = render(path, tmp_path / "green.png", "--background", "0,0.5,0")
     brighter = render(path, tmp_path / "bright.png", "--exposure", "2")
     corner, centre = (1, 1), (32, 32)

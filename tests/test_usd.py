@@ -460,3 +460,34 @@ def test_a_small_crate_file_declaring_many_faces_is_refused_before_copies_are_ma
     finally:
         tracemalloc.stop()
     assert peak < 4_000_000  # NumPy's int64 copies alone would be 16 MB
+
+
+def test_a_stage_starting_late_in_centimetres_with_an_exposed_animated_light(tmp_path):
+    """Time code 10 is the stage's start (0 s at 24 codes a second); in centimetres a 50-tenths focal
+    length is 50 mm and a 24-tenths aperture 24 mm; a light's intensity samples scale by 2^exposure
+    (the mistakes: seconds counted from code 0, the lens in scene units, the exposure dropped)."""
+    stage = Usd.Stage.CreateNew(str(tmp_path / "late.usda"))
+    UsdGeom.SetStageMetersPerUnit(stage, 0.01)
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    stage.SetTimeCodesPerSecond(24)
+    stage.SetStartTimeCode(10)
+    stage.SetEndTimeCode(34)
+    camera = UsdGeom.Camera.Define(stage, "/lens")
+    camera.CreateFocalLengthAttr(50.0)
+    camera.CreateVerticalApertureAttr(24.0)
+    camera.CreateHorizontalApertureAttr(36.0)
+    lamp = UsdLux.SphereLight.Define(stage, "/lamp")
+    lamp.CreateExposureAttr(1.0)
+    intensity = lamp.CreateIntensityAttr()
+    intensity.Set(2.0, 10)
+    intensity.Set(6.0, 34)
+    stage.Save()
+    scene = io.load(tmp_path / "late.usda")
+    lens = next(n for n in scene.nodes if n.camera is not None).camera
+    assert lens.focal_length == pytest.approx(0.050, rel=1e-6)
+    assert lens.fov_y == pytest.approx(2 * math.atan(12.0 / 50.0), rel=1e-6)
+    light = next(n for n in scene.nodes if n.light is not None).light
+    (animation,) = scene.animations
+    for seconds, expected in ((0.0, 4.0), (0.5, 8.0), (1.0, 12.0)):
+        animation.apply(seconds)
+        assert light.intensity == pytest.approx(expected), seconds
