@@ -16,20 +16,11 @@ from typing import Callable
 import numpy as np
 
 from .errors import ConfigError
-from .geometry.occlusion import BakedOcclusion, bake_occlusion
+from .geometry.occlusion import BakedOcclusion, bake_occlusion, rays_available
 from .geometry.primitives import vertex_normals
 from .scene import Mesh
 
 METHODS = ("auto", "rays", "depth_maps")
-
-
-def rays_available() -> bool:
-    """Whether embreex (the ``bake`` extra) can be imported."""
-    try:
-        import embreex  # noqa: F401
-    except ImportError:
-        return False
-    return True
 
 
 def triangle_parts(mesh: Mesh) -> list:

@@ -333,7 +333,8 @@ def _command_convert(args) -> int:
 
 
 def _command_bake_ao(args) -> int:
-    from .bake import bake_file, rays_available
+    from .bake import bake_file
+    from .geometry.occlusion import rays_available
     method = args.method.replace("-", "_")
     if method == "auto":
         method = "rays" if rays_available() else "depth_maps"

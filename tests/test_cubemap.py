@@ -1,6 +1,6 @@
 """Cube maps against GL's face-selection table, and panoramas resampled into
 them. The reference below is written from the OpenGL 4.5 specification
-(table 8.19), independently of demoengine.gpu.cubemap."""
+(table 8.19), independently of demoengine.geometry.cubemap."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 
 from demoengine.errors import ConfigError
 from demoengine.gpu import CUBE_FACES, SamplerState, TextureCube
-from demoengine.gpu.cubemap import direction_to_equirect, equirect_to_cube, face_directions
+from demoengine.geometry.cubemap import direction_to_equirect, equirect_to_cube, face_directions
 
 from conftest import run_fragment
 
@@ -109,7 +109,7 @@ def test_equirectangular_resampling_points_each_texel_the_right_way(device):
     reference = face_directions(16)
     angle = np.degrees(np.arccos(np.clip(np.sum(faces * reference, -1) / np.linalg.norm(faces, axis=-1), -1, 1)))
     assert angle.max() < 1.5
-    cube = TextureCube.from_equirectangular(device, pano.astype(np.float32), 16, format="rgb32f")
+    cube = TextureCube.from_faces(device, faces.astype(np.float32), format="rgb32f")
     cube.set_sampling(SamplerState(filter="linear", mipmap=None, wrap="clamp"))
     rng = np.random.default_rng(5)
     directions = rng.normal(size=(64, 3)).astype(np.float32)

@@ -17,7 +17,7 @@ from demoengine.geometry.spherical_harmonics import (irradiance_sh9, project_sh9
                                                      texel_solid_angles)
 from demoengine.gpu import TextureCube
 from demoengine.gpu.compute import require_compute
-from demoengine.gpu.cubemap import face_directions
+from demoengine.geometry.cubemap import face_directions
 from demoengine.render import Renderer, View
 from demoengine.render.environment import (BRDF_LUT_SIZE, bake_environment, brdf_lut, normalization_cube,
                                            pack_environment)
@@ -367,7 +367,7 @@ def test_the_built_in_skys_sunlight_is_its_definitions(size):
     128: 6.5% high)."""
     from demoengine.geometry.environments import sky_radiance
     from demoengine.geometry.spherical_harmonics import texel_solid_angles
-    from demoengine.gpu.cubemap import face_directions
+    from demoengine.geometry.cubemap import face_directions
     from demoengine.scene import Environment
     elevation, azimuth = np.radians(35.0), np.radians(30.0)
     sun = np.array([np.cos(elevation) * np.sin(azimuth), np.sin(elevation), -np.cos(elevation) * np.cos(azimuth)])

@@ -253,7 +253,7 @@ def test_a_baked_bent_normal_gathers_the_ambient_light_from_where_it_leans(devic
     less, and without one it is as before (the bent normal is the open
     direction the diffuse light is looked up along)."""
     from scenes import hdr_frame
-    from demoengine.gpu.cubemap import face_directions
+    from demoengine.geometry.cubemap import face_directions
     from demoengine.scene import Environment
     directions = face_directions(16)
     environment = Environment(np.where((directions[..., 0] > 0)[..., None], 1.0, 0.0) * np.ones(3), "east")

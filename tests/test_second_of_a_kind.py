@@ -194,7 +194,7 @@ def test_a_band_two_environment_lights_a_sphere_as_its_nine_coefficients_say(ren
     pixel's linear value is albedo / pi times NumPy's irradiance from the projected coefficients at
     the normal the camera's ray meets (the mistake: a band-2 term of the GPU's polynomial wrong)."""
     from demoengine.geometry.spherical_harmonics import irradiance_sh9, project_sh9
-    from demoengine.gpu.cubemap import face_directions
+    from demoengine.geometry.cubemap import face_directions
     from demoengine.scene import Camera, Environment
     d = face_directions(32)
     faces = (1.0 + 0.6 * d[..., 0] * d[..., 1] + 0.4 * (d[..., 0] ** 2 - d[..., 1] ** 2))[..., None] * np.ones(3)

@@ -124,7 +124,7 @@ A, B = 0.5, np.array([0.4, 0.2, -0.1])
 def linear_environment(size: int = 32) -> Environment:
     """Radiance a + b.d: its irradiance / pi is a + (2/3) b.n exactly (SH-9
     holds bands 0 and 1), its mean over a cos^4 lobe about e is a + (5/6) b.e."""
-    from demoengine.gpu.cubemap import face_directions
+    from demoengine.geometry.cubemap import face_directions
     radiance = A + face_directions(size) @ B
     return Environment(np.repeat(radiance[..., None], 3, -1).astype(np.float32), "linear")
 

@@ -16,9 +16,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..bake import rays_available
 from ..geometry import primitives, transforms
-from ..geometry.occlusion import bake_occlusion
+from ..geometry.occlusion import bake_occlusion, rays_available
 from ..geometry.subdivision import limit_stencils
 from ..geometry.subdivision.tessellation import tessellate
 from ..params import Param

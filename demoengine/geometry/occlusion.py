@@ -67,6 +67,15 @@ def tangent_frames(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return t, s
 
 
+def rays_available() -> bool:
+    """Whether embreex (the ``bake`` extra) can be imported."""
+    try:
+        import embreex  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
 def _embree_scene(positions: np.ndarray, triangles: np.ndarray):
     try:
         from embreex import rtcore_scene

@@ -4,7 +4,7 @@ cosine is nearly band-limited, so nine coefficients of the radiance give
 the irradiance at every normal within a few percent.
 
 Radiance comes as cube-map faces (GL's order and orientation,
-:mod:`demoengine.gpu.cubemap`), each texel weighted by the solid angle it
+:mod:`demoengine.geometry.cubemap`), each texel weighted by the solid angle it
 covers, so projections are exact sums over the texels.
 """
 
@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ConfigError
-from ..gpu.cubemap import face_directions
+from .cubemap import face_directions
 
 #: The clamped cosine's convolution weight per band l = 0, 1, 2 (irradiance = weight x radiance coefficient).
 CLAMPED_COSINE_BANDS = (np.pi, 2.0 * np.pi / 3.0, np.pi / 4.0)

@@ -400,18 +400,6 @@ class TextureCube(Texture):
             texture.set_sampling(SamplerState(wrap="clamp"))
         return texture
 
-    @classmethod
-    def from_equirectangular(cls, device: Device, image: np.ndarray, size: int, *,
-                             format: str | None = None, mipmaps: bool = False,
-                             label: str | None = None) -> "TextureCube":
-        """Resample a latitude-longitude panorama into a cube map of ``size``
-        texels a side (see :func:`~demoengine.gpu.cubemap.equirect_to_cube`)."""
-        from .cubemap import equirect_to_cube
-        faces = equirect_to_cube(np.asarray(image), size)
-        if format is None and np.asarray(image).dtype == np.uint8:
-            faces = np.clip(np.rint(faces), 0, 255).astype(np.uint8)
-        return cls.from_faces(device, faces, format=format, mipmaps=mipmaps, label=label)
-
     def read(self, face: int | str, level: int = 0) -> np.ndarray:
         """One face of mip ``level``, top row first; ``face`` is an index or
         ``"+x"``... Levels below the first come back as float32 RGBA, through

@@ -30,7 +30,7 @@ import numpy as np
 from ..geometry.spherical_harmonics import irradiance_sh9, irradiance_weights, project_sh9
 from ..gpu import Device, SamplerState, Texture2D, TextureCube
 from ..gpu.compute import require_compute
-from ..gpu.cubemap import face_directions
+from ..geometry.cubemap import face_directions
 from ..scene import Environment
 from .tables import computed_table, register_table
 

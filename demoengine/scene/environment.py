@@ -12,7 +12,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..geometry.environments import sky_radiance, studio_radiance
-from ..gpu.cubemap import equirect_to_cube, face_directions
+from ..geometry.cubemap import equirect_to_cube, face_directions
 from ..params import check_fields, param_field
 
 #: The procedural environments by name.

@@ -1,6 +1,6 @@
 #pragma once
 // What the image-based lighting bakes share: the direction through a texel
-// of a cube face (GL's face orientation, as gpu/cubemap.py's face_directions),
+// of a cube face (GL's face orientation, as geometry/cubemap.py's face_directions),
 // a low-discrepancy sequence, and importance sampling of GGX and of a
 // cosine-power lobe about a direction.
 #include "lib/brdf.glsl"
