@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import moderngl
+import numpy as np
 import pytest
 
 from demoengine.errors import DeviceError
@@ -74,3 +75,26 @@ def test_two_devices_on_one_thread_switch_with_make_current(device):
     target.release()
     other.release()
     device.make_current()
+
+
+def test_a_buffer_binds_itself_as_a_storage_block(device):
+    """A compute stage doubling the numbers of a storage block, bound whole and from an offset."""
+    from demoengine.gpu import Buffer
+    from demoengine.gpu.compute import ComputeProgram
+    device.shaders.add_source("tests/double.comp.glsl", "#version 430 core\nlayout(local_size_x = 4) in;\n"
+                              "layout(std430, binding = 3) buffer Numbers { float numbers[]; };\n"
+                              "void main() { numbers[gl_GlobalInvocationID.x] *= 2.0; }\n")
+    program = ComputeProgram(device, "tests/double.comp.glsl")
+    buffer = Buffer(device, np.arange(128, dtype=np.float32))
+    try:
+        buffer.bind_to_storage_block(3)
+        program.run(2)  # the first 8
+        buffer.bind_to_storage_block(3, offset=256, size=16)  # numbers 64..67 (256: a multiple of any alignment)
+        program.run(1)
+        expected = np.arange(128, dtype=np.float32)
+        expected[:8] *= 2
+        expected[64:68] *= 2
+        np.testing.assert_array_equal(buffer.read_array(np.float32), expected)
+    finally:
+        buffer.release()
+        program.release()

@@ -136,6 +136,11 @@ class Buffer:
         device's uniform_buffer_offset_alignment) to a uniform-block binding point."""
         self._buffer.mglo.bind_to_uniform_block(binding, offset, size)
 
+    def bind_to_storage_block(self, binding: int, offset: int = 0, size: int = -1) -> None:
+        """Bind the buffer (or ``size`` bytes from ``offset``) to a shader-storage-block binding point
+        (``layout(std430, binding = N) buffer``: OpenGL 4.3)."""
+        self._buffer.bind_to_storage_buffer(binding, offset=offset, size=size)
+
     def uniform_block_binder(self) -> Callable[[int, int, int], None]:
         """``bind_to_uniform_block`` as a bare function of (binding, offset,
         size), for loops that rebind a range of this buffer once per draw."""

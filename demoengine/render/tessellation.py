@@ -104,7 +104,7 @@ class TessellatedPatches:
                               hint="call update(values, levels) each frame before draw()")
         buffers = [self._points, self._static[0], self._static[1], self._levels, self._static[2]]
         for binding, buffer in zip(BINDINGS, buffers):
-            buffer._buffer.bind_to_storage_buffer(binding)
+            buffer.bind_to_storage_block(binding)
         program.set("u_regular_patches", len(self.tessellation.table.regular_faces))
         array = self._arrays.get(id(program))
         if array is None or array.program is not program:
