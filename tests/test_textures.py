@@ -221,3 +221,25 @@ def test_a_3d_texture_holds_each_slice_and_is_sampled_by_depth(device):
     volume.release()
     with pytest.raises(ConfigError, match="3D textures"):
         Texture3D(device, (2, 2, 2), "srgba8")
+
+
+def test_images_are_decoded_by_io_and_a_bad_one_is_an_asset_error(tmp_path):
+    """io.images.decode_image: PNG bytes and files to pixels (palette images as RGBA), anything else an
+    AssetError naming where; scene textures decode through it on first use."""
+    import io as bytes_io
+    from PIL import Image
+    from demoengine.errors import AssetError
+    from demoengine.io.images import decode_image
+    from demoengine.scene import Texture
+    pixels = np.arange(48, dtype=np.uint8).reshape(4, 4, 3)
+    buffer = bytes_io.BytesIO()
+    Image.fromarray(pixels).save(buffer, format="PNG")
+    np.testing.assert_array_equal(decode_image(buffer.getvalue(), "here"), pixels)
+    Image.fromarray(pixels).convert("P").save(tmp_path / "palette.png")
+    assert decode_image(tmp_path / "palette.png", "here").shape == (4, 4, 4)
+    with pytest.raises(AssetError, match="the image is not readable") as refused:
+        decode_image(b"not an image", "texture 'x'")
+    assert "texture 'x'" in str(refused.value)
+    with pytest.raises(AssetError, match="does not exist"):
+        decode_image(tmp_path / "missing.png", "here")
+    np.testing.assert_array_equal(Texture(encoded=buffer.getvalue(), mime_type="image/png").image, pixels)

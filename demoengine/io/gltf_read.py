@@ -21,7 +21,7 @@ from ..surfaces import PBR, find_surface, surface_names
 from ..scene import (MODES, Animation, AnimationSampler, Camera, Channel, Event, Light, Material, Mesh, Node, Primitive,
                      Scene, ShadowSettings, Skin, SubdivisionSurface, Texture, TextureRef, TextureSampler, Timeline,
                      Track)
-from ..scene.material import decode_image
+from .images import decode_image
 from ..scene.pose import weight_fractions
 from .accessors import ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER, SHAPE_TYPES, Buffers, resolve_uri
 from .asset import Asset

@@ -14,28 +14,12 @@ from typing import Mapping
 
 import numpy as np
 
-from ..errors import AssetError, ConfigError
+from ..errors import ConfigError
 from ..params import COLOR_SPACES, TEXTURE_KINDS, Param
 from ..surfaces import ALPHA_MODES, find_surface
 from .versioned import TrackedValues, Versioned
 
 WRAP_MODES = ("repeat", "clamp", "mirror")
-
-
-def decode_image(source, where: str) -> np.ndarray:
-    """Decode an encoded image (a path or bytes) to (rows, columns[, channels]) uint8."""
-    import io
-    from PIL import Image, UnidentifiedImageError
-    try:
-        with Image.open(io.BytesIO(source) if isinstance(source, (bytes, bytearray)) else source) as picture:
-            if picture.mode not in ("L", "LA", "RGB", "RGBA"):
-                picture = picture.convert("RGBA")
-            return np.asarray(picture)
-    except FileNotFoundError:
-        raise AssetError(f"texture file {source} does not exist", where=where,
-                         hint="check the path, relative to the scene file") from None
-    except (UnidentifiedImageError, OSError, ValueError, Image.DecompressionBombError) as exc:
-        raise AssetError(f"the image is not readable ({exc})", where=where) from None
 
 
 class Texture(Versioned):
@@ -79,6 +63,7 @@ class Texture(Versioned):
     def image(self) -> np.ndarray:
         """The pixels, decoding the file or bytes on first use."""
         if self._image is None:
+            from ..io.images import decode_image  # io (this layer's neighbour) holds the image library
             source = self.encoded if self.encoded is not None else self.path
             self._image = self._checked(decode_image(source, f"texture {self.name!r}"))
         return self._image
