@@ -230,7 +230,7 @@ class Redraw(PostPass):
         self._copy = FullscreenPass(device, "post/scale.frag.glsl")
 
     def apply(self, context, source, destination) -> None:
-        target = context.renderer.hdr_target_like(context.size)
+        target = context.scene_target(context.size)
         try:
             context.draw_scene(target)
             self.drawn = target.read().astype(np.float32)

@@ -32,7 +32,7 @@ def hdr_context(renderer, view, size) -> PostContext:
     frame = renderer.prepare(view, size)
     hdr = renderer.hdr_target_like(size, 0)
     renderer.draw_scene(frame, hdr)
-    return PostContext(frame, renderer, hdr, renderer.post)
+    return renderer.post_context(frame, hdr)
 
 
 def window_depth(camera: Camera, z, aspect: float = 1.0) -> np.ndarray:

@@ -275,7 +275,5 @@ class DepthOfField(PostPass):
 
     def _scene_target(self, key: str, context: PostContext) -> RenderTarget:
         """A scene-pass target (HDR colour, depth, the view's MSAA) kept under ``key``."""
-        samples = context.renderer.samples_of(context.view)
-        target = self._targets[key] = context.renderer.hdr_target_like(context.size, samples,
-                                                                        reuse=self._targets.get(key))
+        target = self._targets[key] = context.scene_target(context.size, reuse=self._targets.get(key))
         return target

@@ -14,16 +14,13 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Callable
 
 import numpy as np
 
 from ..errors import ConfigError
 from ..gpu import FULLSCREEN_STATE, Device, FullscreenPass, RenderTarget, Texture2D
 from .frame import Frame, ScenePass
-
-if TYPE_CHECKING:
-    from .renderer import Renderer
 
 STAGES = ("hdr", "display")
 
@@ -32,13 +29,17 @@ STAGES = ("hdr", "display")
 class PostContext:
     """What a pass may use besides its source: the prepared frame (its view,
     size, lights, shadows, what is in view), the frame's HDR target with its
-    depth texture, the renderer that draws the scene again for it, and the
-    chain (for scratch targets)."""
+    depth texture, the chain (for scratch targets), and two things of the
+    renderer's, not the renderer: ``redraw(target, ScenePass)`` draws the
+    frame's scene again (its shadows reused) and ``scene_target(size,
+    reuse=None)`` makes a target to draw it into (HDR colour and depth at the
+    frame's samples per pixel; ``reuse`` resized where it matches)."""
 
     frame: Frame
-    renderer: "Renderer"
     hdr: RenderTarget
     chain: "PostChain"
+    redraw: Callable[[RenderTarget, ScenePass], None]
+    scene_target: Callable[..., RenderTarget]
 
     @property
     def view(self):
@@ -69,10 +70,9 @@ class PostContext:
     def draw_scene(self, target: RenderTarget, *, view_matrix: np.ndarray | None = None,
                    projection: np.ndarray | None = None,
                    clear: tuple[float, float, float, float] | None = None) -> None:
-        """Draw the frame's scene again into ``target`` (an HDR target from
-        :meth:`Renderer.hdr_target_like`), resolved, with another view matrix,
-        projection or clear colour (see :class:`ScenePass`)."""
-        self.renderer.draw_scene(self.frame, target, ScenePass(view_matrix, projection, clear))
+        """Draw the frame's scene again into ``target`` (from :attr:`scene_target`), resolved, with
+        another view matrix, projection or clear colour (see :class:`ScenePass`)."""
+        self.redraw(target, ScenePass(view_matrix, projection, clear))
 
 
 class PostPass(ABC):

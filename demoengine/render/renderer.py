@@ -187,7 +187,7 @@ class Renderer:
             frame.stats.cpu_ms["scene"] = (time.perf_counter() - clock) * 1e3
             clock = time.perf_counter()
             with self._measure("post"):
-                self.post.run(PostContext(frame, self, hdr, self.post), target, viewport)
+                self.post.run(self.post_context(frame, hdr), target, viewport)
             frame.stats.cpu_ms["post"] = (time.perf_counter() - clock) * 1e3
         stats = frame.stats
         stats.state_changes = state.changes - changes
@@ -196,6 +196,14 @@ class Renderer:
             stats.gpu_ms = self._timers.milliseconds()
         self.last_stats = stats
         return stats
+
+    def post_context(self, frame: Frame, hdr: RenderTarget) -> PostContext:
+        """What the post passes of ``frame`` get: the frame, its HDR target, the chain, a redraw of the
+        frame's scene and HDR targets at its samples per pixel to draw it into."""
+        samples = self.samples_of(frame.view)
+        return PostContext(frame, hdr, self.post,
+                           redraw=lambda target, scene_pass: self.draw_scene(frame, target, scene_pass),
+                           scene_target=lambda size, reuse=None: self.hdr_target_like(size, samples, reuse=reuse))
 
     def render_image(self, view: View, size: tuple[int, int]) -> np.ndarray:
         """Draw ``view`` at ``size`` (width, height) and return (rows, columns, 4)
