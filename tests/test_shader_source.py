@@ -9,7 +9,7 @@ import pytest
 
 from demoengine.errors import ConfigError, ShaderError
 from demoengine.gpu.shader_source import (DEFAULT_VERSION, ShaderLibrary, normalize_defines,
-                                          parse_compiler_log)
+                                          parse_compiler_log, register_generated_source)
 
 
 def write(folder, name, text):
@@ -126,6 +126,22 @@ def test_virtual_sources_include_package_files():
     lib = ShaderLibrary()
     lib.add_source("gen/main.glsl", "#include \"lib/color.glsl\"\nvoid main() {}\n")
     assert "linear_to_srgb" in lib.expand("gen/main.glsl").text
+
+
+def test_generated_sources_are_in_every_library_and_change_with_their_declaration(tmp_path):
+    """A generated file is found from any file of any library (not next to its includer), once under
+    #pragma once, and a new declaration of it is seen by a library that has expanded the old."""
+    write(tmp_path, "deep/main.glsl", '#include "generated/test_decl.glsl"\n#include "generated/test_decl.glsl"\n')
+    lib = ShaderLibrary([tmp_path], include_package=False)
+    register_generated_source("generated/test_decl.glsl", "#pragma once\nFIRST_DECLARATION\n")
+    text = lib.expand("deep/main.glsl").text
+    assert text.count("FIRST_DECLARATION") == 1
+    assert "generated/test_decl.glsl" in lib.expand("deep/main.glsl").files
+    register_generated_source("generated/test_decl.glsl", "#pragma once\nSECOND_DECLARATION\n")
+    assert "SECOND_DECLARATION" in lib.expand("deep/main.glsl").text
+    with pytest.raises(ShaderError, match='cannot find included file "generated/undeclared.glsl"'):
+        write(tmp_path, "bad.glsl", '#include "generated/undeclared.glsl"\n')
+        lib.expand("bad.glsl")
 
 
 def test_file_changes_are_seen(tmp_path):

@@ -13,7 +13,7 @@ from .device import MIN_GL_VERSION, Capabilities, Device
 from .formats import FORMATS, TextureFormat, texture_format
 from .fullscreen import FULLSCREEN_STATE, FullscreenPass
 from .program import AttributeInfo, Program, ProgramCache, ProgramKey, UniformBlockInfo, UniformInfo
-from .shader_source import ExpandedSource, ShaderLibrary
+from .shader_source import ExpandedSource, ShaderLibrary, register_generated_source
 from .state import BLEND_MODES, PipelineState, StateCache
 from .target import RenderTarget
 from .textures import CUBE_FACES, Sampler, SamplerState, Texture2D, Texture3D, TextureArray, TextureCube
@@ -24,6 +24,7 @@ __all__ = [
     "FORMATS", "FULLSCREEN_STATE", "FullscreenPass", "GpuTimers", "MIN_GL_VERSION", "PipelineState",
     "Program", "ProgramCache", "ProgramKey", "RenderTarget", "Sampler", "SamplerState", "ShaderLibrary",
     "StateCache", "TOPOLOGIES", "Texture2D", "Texture3D", "TextureArray", "TextureCube", "TextureFormat",
-    "UniformBlockInfo", "UniformInfo", "VertexArray", "VertexBinding", "VertexFormat", "texture_format",
+    "UniformBlockInfo", "UniformInfo", "VertexArray", "VertexBinding", "VertexFormat", "register_generated_source",
+    "texture_format",
     "vertex_data",
 ]

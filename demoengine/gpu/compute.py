@@ -33,8 +33,10 @@ def require_compute(device: Device, what: str) -> None:
 class ComputeProgram:
     """A compiled compute stage. ``set`` writes a uniform, ``bind_texture`` a
     sampler's texture, ``bind_image`` one level of a texture as an image
-    unit; ``run`` dispatches work groups and waits for their writes to be
-    visible to texture fetches and image loads that follow."""
+    unit; its uniform blocks read from the binding point every program shares
+    for their name (``device.state.block_binding``), as a draw program's do;
+    ``run`` dispatches work groups and waits for their writes to be visible
+    to texture fetches and image loads that follow."""
 
     def __init__(self, device: Device, file: str, defines: Mapping[str, object] | None = None):
         require_compute(device, f"compute program {file!r}")
@@ -50,6 +52,8 @@ class ComputeProgram:
         self._writers: dict[str, _UniformWriter] = {}
         for name in self._program:
             member = self._program[name]
+            if isinstance(member, moderngl.UniformBlock):
+                member.binding = device.state.block_binding(name)
             if not isinstance(member, moderngl.Uniform):
                 continue
             kind = gl_type(member.gl_type).kind

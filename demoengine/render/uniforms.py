@@ -1,7 +1,7 @@
-"""The per-pass and per-frame uniform blocks, packed in std140 layout with
-NumPy. The GLSL side is ``shaders/render/frame.glsl`` and
-``shaders/render/lights.glsl``; the two must change together (a test packs
-known values and reads them back through a shader)."""
+"""The per-pass and per-frame uniform blocks, ``Frame`` and ``Lights``:
+declared once here (render/blocks.py makes their GLSL, which
+``shaders/render/frame.glsl`` and ``lights.glsl`` include, and packs them),
+with the limits they are sized by."""
 
 from __future__ import annotations
 
@@ -9,33 +9,50 @@ import math
 
 import numpy as np
 
-#: Lights one frame can hold, and shadow maps among them; kept in step with the GLSL defines.
+from .blocks import Field, Struct, UniformBlock
+
+#: Lights one frame can hold, and shadow maps among them (the Lights block is sized by them, and its
+#: GLSL gets them as defines).
 MAX_LIGHTS = 8
 MAX_SHADOWS = 4
 
-#: Floats of one light in the Lights block: position and range, direction, colour, spot, mask.
-LIGHT_FLOATS = 20
 #: Each light kind's number in the LIGHT_KINDS define of a program variant.
 LIGHT_KIND_CODES = {"directional": 0, "point": 1, "spot": 2}
 
+FRAME_BLOCK = UniformBlock("Frame", (
+    Field("u_view", "mat4"), Field("u_projection", "mat4"), Field("u_view_projection", "mat4"),
+    Field("u_camera", "vec4", doc="xyz: camera position (world); w: exposure"),
+    Field("u_sky_color", "vec4", doc="rgb: ambient radiance from above"),
+    Field("u_ground_color", "vec4", doc="rgb: ambient radiance from below"),
+    Field("u_frame", "vec4", doc="x: time (s); y, z: viewport size (pixels)")),
+    doc="per-pass data: the camera's, or in a shadow pass the light's view-projection")
 
-def _column_major(matrix: np.ndarray) -> np.ndarray:
-    return np.asarray(matrix, dtype=np.float32).T.reshape(-1)
+LIGHT_STRUCT = Struct("Light", (
+    Field("position_range", "vec4", doc="xyz: world position; w: range (0: infinite)"),
+    Field("direction", "vec4", doc="xyz: direction the light travels"),
+    Field("color", "vec4", doc="rgb: colour * intensity (lux or candela)"),
+    Field("spot", "vec4", doc="x, y: cone scale and offset; z: tan of the outer cone"),
+    Field("mask", "vec4", doc="xyz: the light's right (its node's +X); w: its mask's slot, or -1")))
+
+LIGHTS_BLOCK = UniformBlock("Lights", (
+    Field("u_lights", "Light", "MAX_LIGHTS"),
+    Field("u_shadow_matrices", "mat4", "MAX_SHADOWS", doc="world to shadow clip space"),
+    Field("u_shadow_params", "vec4", "MAX_SHADOWS", doc="x: samples; y: radius (texels); z: normal offset"),
+    Field("u_env_sh", "vec4", 9, doc="the environment's diffuse polynomial (render/environment.glsl)"),
+    Field("u_env_params", "vec4", doc="x: intensity; y: last specular level; z, w: cos, sin of the turn")),
+    structs=(LIGHT_STRUCT,), limits={"MAX_LIGHTS": MAX_LIGHTS, "MAX_SHADOWS": MAX_SHADOWS},
+    doc="the frame's punctual lights, shadow maps and environment")
 
 
 def pack_frame(view: np.ndarray, projection: np.ndarray, camera_position, exposure: float,
                sky_color, ground_color, time: float, viewport_size) -> bytes:
     """The ``Frame`` block: view, projection and their product; camera position
     and exposure; the ambient hemisphere; time and viewport size."""
-    data = np.zeros(3 * 16 + 4 * 4, dtype=np.float32)
-    data[0:16] = _column_major(view)
-    data[16:32] = _column_major(projection)
-    data[32:48] = _column_major(np.asarray(projection, np.float64) @ np.asarray(view, np.float64))
-    data[48:51], data[51] = camera_position, exposure
-    data[52:55] = sky_color
-    data[56:59] = ground_color
-    data[60], data[61], data[62] = time, viewport_size[0], viewport_size[1]
-    return data.tobytes()
+    return FRAME_BLOCK.pack(
+        u_view=view, u_projection=projection,
+        u_view_projection=np.asarray(projection, np.float64) @ np.asarray(view, np.float64),
+        u_camera=(*np.asarray(camera_position, np.float64)[:3], exposure), u_sky_color=(*sky_color, 0.0),
+        u_ground_color=(*ground_color, 0.0), u_frame=(time, viewport_size[0], viewport_size[1], 0.0))
 
 
 def spot_scale_offset(inner: float, outer: float) -> tuple[float, float]:
@@ -53,25 +70,23 @@ def pack_lights(lights, shadows, environment: np.ndarray | None = None) -> bytes
     MAX_SHADOWS; ``environment``: the 40 floats of
     :func:`~demoengine.render.environment.pack_environment` (zeros without
     one). The lights' kinds are compiled into the program (LIGHT_KIND_CODES)."""
-    environment_start = LIGHT_FLOATS * MAX_LIGHTS + 16 * MAX_SHADOWS + 4 * MAX_SHADOWS
-    data = np.zeros(environment_start + 40, dtype=np.float32)
-    if environment is not None:
-        data[environment_start:] = environment
+    count = len(lights)
+    rows = {name: np.zeros((count, 4), np.float32) for name in ("position_range", "direction", "color", "spot",
+                                                                  "mask")}
     for i, (light, position, direction, right, mask) in enumerate(lights):
-        base = LIGHT_FLOATS * i
-        data[base:base + 3] = position
-        data[base + 3] = light.range or 0.0
-        data[base + 4:base + 7] = direction
-        data[base + 8:base + 11] = np.asarray(light.color, dtype=np.float32) * light.intensity
+        rows["position_range"][i] = (*position, light.range or 0.0)
+        rows["direction"][i, :3] = direction
+        rows["color"][i, :3] = np.asarray(light.color, dtype=np.float32) * light.intensity
         if light.kind == "spot":
-            data[base + 12:base + 14] = spot_scale_offset(light.inner_cone_angle, light.outer_cone_angle)
-            data[base + 14] = math.tan(light.outer_cone_angle)
-        data[base + 16:base + 19] = right
-        data[base + 19] = mask
-    matrices = LIGHT_FLOATS * MAX_LIGHTS
-    params = matrices + 16 * MAX_SHADOWS
-    for i, (matrix, light, normal_offset) in enumerate(shadows):
-        data[matrices + 16 * i:matrices + 16 * (i + 1)] = _column_major(matrix)
-        s = light.shadow
-        data[params + 4 * i:params + 4 * (i + 1)] = (s.samples, s.radius, normal_offset, 0.0)
-    return data.tobytes()
+            rows["spot"][i, :3] = (*spot_scale_offset(light.inner_cone_angle, light.outer_cone_angle),
+                                   math.tan(light.outer_cone_angle))
+        rows["mask"][i] = (*right, mask)
+    values = {"u_lights": rows}
+    if shadows:
+        values["u_shadow_matrices"] = np.stack([matrix for matrix, _, _ in shadows])
+        values["u_shadow_params"] = [(light.shadow.samples, light.shadow.radius, offset, 0.0)
+                                     for _, light, offset in shadows]
+    if environment is not None:
+        environment = np.asarray(environment, np.float32).reshape(10, 4)
+        values.update(u_env_sh=environment[:9], u_env_params=environment[9])
+    return LIGHTS_BLOCK.pack(**values)

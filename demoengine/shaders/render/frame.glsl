@@ -1,15 +1,7 @@
 #pragma once
-// Per-pass data, packed by render/uniforms.py: the camera's, or in a shadow
-// pass the light's (its view-projection), bound once for every program of the pass.
-layout(std140) uniform Frame {
-    mat4 u_view;
-    mat4 u_projection;
-    mat4 u_view_projection;
-    vec4 u_camera;          // xyz: camera position (world); w: exposure
-    vec4 u_sky_color;       // rgb: ambient radiance from above
-    vec4 u_ground_color;    // rgb: ambient radiance from below
-    vec4 u_frame;           // x: time (s); y, z: viewport size (pixels)
-};
+// Per-pass data (the camera's, or in a shadow pass the light's view-projection),
+// bound once for every program of the pass; declared in render/uniforms.py.
+#include "generated/frame_block.glsl"
 
 // From world point p towards the viewer: to the camera, or for an
 // orthographic one along its +Z (every pixel sees down the same axis).

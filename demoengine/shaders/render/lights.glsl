@@ -1,16 +1,15 @@
 #pragma once
 // The frame's punctual lights (KHR_lights_punctual units) and shadow maps,
-// packed by render/uniforms.py. LIGHT_COUNT, LIGHT_KINDS (each light's
-// kind: 0 directional, 1 point, 2 spot) and SHADOW_COUNT are the program
-// variant's, so each light's code is only its kind's (a software
+// their block declared in render/uniforms.py (with its limits MAX_LIGHTS and
+// MAX_SHADOWS). LIGHT_COUNT, LIGHT_KINDS (each light's kind: 0
+// directional, 1 point, 2 spot) and SHADOW_COUNT are the program variant's, so each light's code is only its kind's (a software
 // rasterizer runs both sides of a branch) and with no shadows the
 // filtering code is not compiled at all. Lights that cast shadows come
 // first: light i has shadow map i when i < SHADOW_COUNT. MASK_COUNT spot
 // lights carry a projected mask (their mask.w its slot in u_light_masks).
 #include "lib/shadow.glsl"
+#include "generated/lights_block.glsl"
 
-#define MAX_LIGHTS 8
-#define MAX_SHADOWS 4
 #ifndef LIGHT_COUNT
 #define LIGHT_COUNT 0
 #endif
@@ -23,22 +22,6 @@
 #if LIGHT_COUNT > 0
 const int LIGHT_KIND[LIGHT_COUNT] = int[LIGHT_COUNT](LIGHT_KINDS);
 #endif
-
-struct Light {
-    vec4 position_range;   // xyz: world position; w: range (0: infinite)
-    vec4 direction;        // xyz: direction the light travels
-    vec4 color;            // rgb: colour * intensity (lux or candela)
-    vec4 spot;             // x, y: cone scale and offset; z: tan of the outer cone
-    vec4 mask;             // xyz: the light's right (its node's +X); w: its mask's slot, or -1
-};
-
-layout(std140) uniform Lights {
-    Light u_lights[MAX_LIGHTS];
-    mat4 u_shadow_matrices[MAX_SHADOWS];     // world to shadow clip space
-    vec4 u_shadow_params[MAX_SHADOWS];       // x: samples; y: radius (texels); z: normal offset
-    vec4 u_env_sh[9];                        // the environment's diffuse polynomial (render/environment.glsl)
-    vec4 u_env_params;                       // x: intensity; y: last specular level; z, w: cos, sin of the turn
-};
 
 #if SHADOW_COUNT > 0
 uniform sampler2DShadow u_shadow_maps[SHADOW_COUNT];

@@ -1,0 +1,176 @@
+"""Uniform blocks declared once, in Python: each declaration gives both the
+GLSL (its structs, the limits it is sized by as defines, and the
+``layout(std140) uniform`` block, as a generated include the shaders pull
+in) and the std140 packing of its values, so the offsets are never written
+twice (Filament's UniformInterfaceBlock). The surfaces' parameter blocks are
+generated from their declarations the same way (``render/layout.py``).
+
+std140 (OpenGL 4.5, section 7.6.2.2): a scalar aligns to 4 bytes, a vec2 to
+8, a vec3 or vec4 to 16; a matrix is its columns, each a vec4; an array's
+elements and a struct are rounded up to 16 bytes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..gpu import register_generated_source
+
+#: GLSL type -> (alignment, size, columns, rows, NumPy kind) of one value in std140.
+_TYPES = {"float": (4, 4, 1, 1, "f"), "int": (4, 4, 1, 1, "i"), "bool": (4, 4, 1, 1, "i"),
+          "vec2": (8, 8, 1, 2, "f"), "vec3": (16, 12, 1, 3, "f"), "vec4": (16, 16, 1, 4, "f"),
+          "ivec4": (16, 16, 1, 4, "i"), "mat3": (16, 48, 3, 3, "f"), "mat4": (16, 64, 4, 4, "f")}
+
+
+@dataclass(frozen=True)
+class Field:
+    """One member: its name, GLSL type (a scalar, vector or matrix type, or a :class:`Struct`'s name),
+    an array length (a number, or a limit's name) and what it holds."""
+
+    name: str
+    glsl_type: str
+    count: int | str | None = None
+    doc: str = ""
+
+
+@dataclass(frozen=True)
+class Struct:
+    """A struct the block's members may be of (their arrays packed from one array per field)."""
+
+    name: str
+    fields: tuple[Field, ...]
+
+
+@dataclass(frozen=True)
+class _Placed:
+    offset: int
+    stride: int  # bytes between array elements (the element's size for a single value)
+    count: int   # 1 for a single value
+    field: Field
+
+
+class UniformBlock:
+    """A std140 uniform block: ``glsl`` (registered under ``include`` with
+    the shader libraries), ``size`` in bytes, and ``pack(**values)``: the
+    bytes of the block for values by member name (missing ones zero)."""
+
+    def __init__(self, name: str, fields, *, structs=(), limits: dict | None = None, doc: str = ""):
+        self.name, self.doc = name, doc
+        self.limits = dict(limits or {})
+        self.structs = {s.name: s for s in structs}
+        for struct in structs:
+            for field in struct.fields:
+                if field.glsl_type not in _TYPES:
+                    raise ConfigError(f"block {name}: {struct.name}.{field.name} is a {field.glsl_type!r}",
+                                      hint="a struct's fields are scalars, vectors or matrices")
+        self._struct_layouts = {s.name: self._lay_out(s.fields) for s in structs}
+        self._members = self._lay_out(tuple(fields))
+        self._where = {name: self._scatters(placed) for name, placed in self._members.items()}
+        last = max((p.offset + p.stride * p.count for p in self._members.values()), default=0)
+        self.size = max(16, -(-last // 16) * 16)
+        self.include = f"generated/{name.lower()}_block.glsl"
+        self.glsl = self._glsl()
+        register_generated_source(self.include, self.glsl)
+
+    # -- layout ------------------------------------------------------------------------------
+    def _count(self, field: Field) -> int:
+        if field.count is None:
+            return 1
+        count = self.limits.get(field.count, field.count) if isinstance(field.count, str) else field.count
+        if not isinstance(count, int) or count < 1:
+            raise ConfigError(f"block {self.name}: {field.name}'s length {field.count!r} is not a known limit")
+        return count
+
+    def _measure(self, glsl_type: str) -> tuple[int, int]:
+        """(alignment, size) of one value of a type, structs included (rounded up to 16)."""
+        if glsl_type in _TYPES:
+            align, size = _TYPES[glsl_type][:2]
+            return align, size
+        if glsl_type not in self._struct_layouts:
+            raise ConfigError(f"block {self.name}: no type {glsl_type!r}")
+        layout = self._struct_layouts[glsl_type]
+        end = max(p.offset + p.stride * p.count for p in layout.values())
+        return 16, -(-end // 16) * 16
+
+    def _lay_out(self, fields: tuple[Field, ...]) -> dict[str, _Placed]:
+        placed, offset = {}, 0
+        for field in fields:
+            align, size = self._measure(field.glsl_type)
+            count = self._count(field)
+            if field.count is not None:  # an array's elements are each rounded up to a vec4
+                align, size = 16, -(-size // 16) * 16
+            offset = -(-offset // align) * align
+            placed[field.name] = _Placed(offset, size, count, field)
+            offset += size * count
+        return placed
+
+    def offset(self, name: str) -> int:
+        """The byte offset of member ``name``."""
+        return self._members[name].offset
+
+    # -- packing ----------------------------------------------------------------------------
+    def _leaf_words(self, placed: _Placed, base: int = 0) -> np.ndarray:
+        """The 4-byte words of every element of a scalar, vector or matrix member: (count, columns, rows)."""
+        _, _, columns, rows, _ = _TYPES[placed.field.glsl_type]
+        element = base + placed.offset + np.arange(placed.count)[:, None, None] * placed.stride
+        return (element + 16 * np.arange(columns)[None, :, None] + 4 * np.arange(rows)[None, None, :]) // 4
+
+    def _scatters(self, placed: _Placed):
+        """Where pack writes a member: its words, or for an array of structs a table of each field's."""
+        if placed.field.glsl_type not in self.structs:
+            return self._leaf_words(placed)
+        starts = placed.offset + np.arange(placed.count) * placed.stride
+        return {name: np.concatenate([self._leaf_words(inner, start) for start in starts])
+                for name, inner in self._struct_layouts[placed.field.glsl_type].items()}
+
+    def pack(self, **values) -> bytes:
+        """The block's bytes: each given member written where std140 puts it (matrices as they are
+        written in maths, rows first; arrays of structs as one array per field), the rest zero."""
+        words = np.zeros(self.size // 4, np.float32)
+        for name, value in values.items():
+            if name not in self._members:
+                raise ConfigError(f"block {self.name} has no member {name!r}",
+                                  hint="members: " + ", ".join(self._members))
+            placed, where = self._members[name], self._where[name]
+            if isinstance(where, dict):
+                struct = self.structs[placed.field.glsl_type]
+                unknown = set(value) - set(where)
+                if unknown:
+                    raise ConfigError(f"block {self.name}: {struct.name} has no field {sorted(unknown)[0]!r}")
+                for field in struct.fields:
+                    if field.name in value:
+                        self._scatter(words, where[field.name], field.glsl_type, value[field.name], name)
+            else:
+                self._scatter(words, where, placed.field.glsl_type, value, name)
+        return words.tobytes()
+
+    def _scatter(self, words: np.ndarray, where: np.ndarray, glsl_type: str, value, name: str) -> None:
+        _, _, columns, rows, kind = _TYPES[glsl_type]
+        array = np.asarray(value, dtype=np.int32 if kind == "i" else np.float32).reshape(-1, rows, columns)
+        if len(array) > len(where):
+            raise ConfigError(f"block {self.name}: {len(array)} values for {len(where)} {name}")
+        target = words.view(np.int32) if kind == "i" else words
+        target[where[:len(array)]] = array.transpose(0, 2, 1)  # a matrix's columns, each in its vec4
+
+    # -- GLSL --------------------------------------------------------------------------------
+    def _glsl(self) -> str:
+        lines = [f"// Generated from the declaration of the {self.name} block (demoengine/render/blocks.py"
+                 f" and its users): {self.doc}", "#pragma once"]
+        lines += [f"#define {name} {value}" for name, value in self.limits.items()]
+        for struct in self.structs.values():
+            lines.append(f"struct {struct.name} {{")
+            lines += [self._member(f) for f in struct.fields]
+            lines.append("};")
+        lines.append(f"layout(std140) uniform {self.name} {{")
+        lines += [self._member(p.field) for p in self._members.values()]
+        lines.append("};")
+        return "\n".join(lines) + "\n"
+
+    @staticmethod
+    def _member(field: Field) -> str:
+        array = f"[{field.count}]" if field.count is not None else ""
+        note = f"  // {field.doc}" if field.doc else ""
+        return f"    {field.glsl_type} {field.name}{array};{note}"
