@@ -126,12 +126,12 @@ def test_the_std140_layout_aligns_each_member():
         Param("d", "vec2", (0.0, 0.0)), Param("k", "color4", (0.0, 0.0, 0.0, 0.0), per_instance=True),
         Param("m", "float", 0.0, per_instance=True), Param("n", "vec3", (0.0, 0.0, 0.0), per_instance=True)),
         textures=(TextureSlot("map"), TextureSlot("sky", "cube"))))
-    offsets = {m.name: (m.glsl_type, m.offset) for m in layout.members}
+    offsets = {name: layout.block.offset(name) for name in layout.block.member_names}
     # a float at 0, a vec3 aligned to 16, a float packed after it, a vec2 aligned to 8,
     # then the 2D slot's mat3 (three vec4 columns) at 48, and the cutoff after it
-    assert offsets == {"u_a": ("float", 0), "u_b": ("vec3", 16), "u_c": ("float", 28), "u_d": ("vec2", 32),
-                       "u_map_transform": ("mat3", 48), "u_alpha_cutoff": ("float", 96)}
-    assert layout.block_size == 112
+    assert offsets == {"u_a": 0, "u_b": 16, "u_c": 28, "u_d": 32, "u_map_transform": 48, "u_alpha_cutoff": 96}
+    assert "    mat3 u_map_transform;" in layout.glsl and "    vec3 u_b;" in layout.glsl
+    assert layout.block.size == 112
     slots = {s.param.name: (s.slot, s.swizzle) for s in layout.instance_slots}
     assert slots == {"k": (0, "xyzw"), "m": (1, "x"), "n": (1, "yzw")} and layout.slot_count == 2
     assert layout.instance_bytes == INSTANCE_BASE_BYTES + 32
@@ -146,7 +146,7 @@ def test_the_block_holds_the_texture_transform_and_the_cutoff():
                                                                    offset=(0.5, 0.25), scale=(2.0, 3.0))},
                         alpha_cutoff=0.375)
     data = np.frombuffer(layout.pack_block(material), np.float32)
-    by_name = {m.name: m.offset // 4 for m in layout.members}
+    by_name = {name: layout.block.offset(name) // 4 for name in layout.block.member_names}
     columns = data[by_name["u_color_map_transform"]:][:12].reshape(3, 4)[:, :3]
     np.testing.assert_allclose(columns.T, [[2.0, 0.0, 0.5], [0.0, 3.0, 0.25], [0.0, 0.0, 1.0]])
     assert data[by_name["u_alpha_cutoff"]] == 0.375

@@ -21,7 +21,8 @@ ITEM = Struct("ProbeItem", (Field("weight", "float"), Field("axis", "vec3")))
 PROBE = UniformBlock("Probe", (
     Field("a", "float"), Field("b", "vec3"), Field("c", "float"), Field("d", "vec2"), Field("e", "mat3"),
     Field("f", "float", "PROBE_COUNT"), Field("g", "ProbeItem", 2), Field("h", "int"), Field("i", "mat4")),
-    structs=(ITEM,), limits={"PROBE_COUNT": 3}, doc="a member of every kind, to read back")
+    structs=(ITEM,), limits={"PROBE_COUNT": 3}, doc="a member of every kind, to read back",
+    include="generated/probe_block.glsl")
 
 #: std140 by hand: c fills b's last 4 bytes; a mat3 is three vec4 columns; a float array's stride is 16; the
 #: struct {float; vec3} is 32 bytes; the block is rounded up to 16.

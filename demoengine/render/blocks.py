@@ -2,8 +2,8 @@
 GLSL (its structs, the limits it is sized by as defines, and the
 ``layout(std140) uniform`` block, as a generated include the shaders pull
 in) and the std140 packing of its values, so the offsets are never written
-twice (Filament's UniformInterfaceBlock). The surfaces' parameter blocks are
-generated from their declarations the same way (``render/layout.py``).
+twice (Filament's UniformInterfaceBlock). A surface's parameter block is
+one, made from the surface's declaration (``render/layout.py``).
 
 std140 (OpenGL 4.5, section 7.6.2.2): a scalar aligns to 4 bytes, a vec2 to
 8, a vec3 or vec4 to 16; a matrix is its columns, each a vec4; an array's
@@ -53,11 +53,15 @@ class _Placed:
 
 
 class UniformBlock:
-    """A std140 uniform block: ``glsl`` (registered under ``include`` with
-    the shader libraries), ``size`` in bytes, and ``pack(**values)``: the
-    bytes of the block for values by member name (missing ones zero)."""
+    """A std140 uniform block: ``declaration`` (its GLSL: limits, structs,
+    block), ``size`` in bytes, and ``pack(**values)``: the bytes of the block
+    for values by member name (missing ones zero). With ``include`` (a
+    generated file name) the declaration is registered with the shader
+    libraries under it; without, a caller puts it in GLSL it generates (a
+    surface's ``SurfaceParams``, one block name for many declarations)."""
 
-    def __init__(self, name: str, fields, *, structs=(), limits: dict | None = None, doc: str = ""):
+    def __init__(self, name: str, fields, *, structs=(), limits: dict | None = None, doc: str = "",
+                 include: str | None = None):
         self.name, self.doc = name, doc
         self.limits = dict(limits or {})
         self.structs = {s.name: s for s in structs}
@@ -71,9 +75,12 @@ class UniformBlock:
         self._where = {name: self._scatters(placed) for name, placed in self._members.items()}
         last = max((p.offset + p.stride * p.count for p in self._members.values()), default=0)
         self.size = max(16, -(-last // 16) * 16)
-        self.include = f"generated/{name.lower()}_block.glsl"
-        self.glsl = self._glsl()
-        register_generated_source(self.include, self.glsl)
+        self.declaration = self._declaration()
+        self.include = include
+        if include is not None:
+            register_generated_source(include, f"// Generated from the declaration of the {name} block "
+                                      f"(demoengine/render/blocks.py and its users): {doc}\n#pragma once\n"
+                                      + self.declaration)
 
     # -- layout ------------------------------------------------------------------------------
     def _count(self, field: Field) -> int:
@@ -110,6 +117,11 @@ class UniformBlock:
     def offset(self, name: str) -> int:
         """The byte offset of member ``name``."""
         return self._members[name].offset
+
+    @property
+    def member_names(self) -> tuple[str, ...]:
+        """The members, in declaration order."""
+        return tuple(self._members)
 
     # -- packing ----------------------------------------------------------------------------
     def _leaf_words(self, placed: _Placed, base: int = 0) -> np.ndarray:
@@ -156,10 +168,8 @@ class UniformBlock:
         target[where[:len(array)]] = array.transpose(0, 2, 1)  # a matrix's columns, each in its vec4
 
     # -- GLSL --------------------------------------------------------------------------------
-    def _glsl(self) -> str:
-        lines = [f"// Generated from the declaration of the {self.name} block (demoengine/render/blocks.py"
-                 f" and its users): {self.doc}", "#pragma once"]
-        lines += [f"#define {name} {value}" for name, value in self.limits.items()]
+    def _declaration(self) -> str:
+        lines = [f"#define {name} {value}" for name, value in self.limits.items()]
         for struct in self.structs.values():
             lines.append(f"struct {struct.name} {{")
             lines += [self._member(f) for f in struct.fields]

@@ -24,12 +24,12 @@ from ..geometry.deform import cofactor
 from ..scene.pose import deform_extents, posed_box
 from ..scene.versioned import changed_since, last_change
 from ..surfaces import ALPHA_MODES, Surface, get_surface
-from .layout import SurfaceLayout, surface_layout
+from .layout import INSTANCE_BASE_BYTES, SurfaceLayout, surface_layout
 
 #: Passes in drawing order: opaque, alpha-tested, then blended.
 PASS_OPAQUE, PASS_MASK, PASS_BLEND = 0, 1, 2
 #: Floats of an instance before its parameters: model (16) and normal matrix (3 x vec4).
-BASE_FLOATS = 28
+BASE_FLOATS = INSTANCE_BASE_BYTES // 4
 
 
 @dataclass(eq=False)

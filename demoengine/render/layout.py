@@ -19,23 +19,13 @@ import numpy as np
 
 from ..params import Param
 from ..surfaces import Surface
+from .blocks import Field, UniformBlock
 
-_STD140 = {"float": (4, 4), "int": (4, 4), "bool": (4, 4), "vec2": (8, 8), "vec3": (16, 12), "vec4": (16, 16),
-           "mat3": (16, 48)}  # (alignment, size) in bytes
 _SWIZZLE = "xyzw"
 ALPHA_CUTOFF = "u_alpha_cutoff"
 #: Bytes of one instance before its parameters: a mat4 model matrix and a
 #: mat3 normal matrix (three vec4 columns in std140).
 INSTANCE_BASE_BYTES = 64 + 48
-
-
-@dataclass(frozen=True)
-class BlockMember:
-    """A member of the parameter block: its uniform name, GLSL type and byte offset."""
-
-    name: str
-    glsl_type: str
-    offset: int
 
 
 @dataclass(frozen=True)
@@ -53,59 +43,39 @@ class InstanceSlot:
 
 
 class SurfaceLayout:
-    """The GPU form of one surface declaration: block members and size, the
-    instance slots, and the generated GLSL include (under :attr:`include`)."""
+    """The GPU form of one surface declaration: the ``SurfaceParams`` block
+    (:attr:`block`), the instance slots, and the generated GLSL include
+    (under :attr:`include`)."""
 
     def __init__(self, surface: Surface):
         self.surface = surface
-        members, offset = [], 0
-        entries = [(f"u_{p.name}", p.glsl_type) for p in surface.uniform_params]
-        entries += [(f"u_{t.name}_transform", "mat3") for t in surface.textures if t.kind == "2d"]
-        entries.append((ALPHA_CUTOFF, "float"))
-        for name, glsl_type in entries:
-            align, size = _STD140[glsl_type]
-            offset = -(-offset // align) * align
-            members.append(BlockMember(name, glsl_type, offset))
-            offset += size
-        self.members = tuple(members)
-        self.block_size = max(16, -(-offset // 16) * 16)
+        fields = [Field(f"u_{p.name}", p.glsl_type) for p in surface.uniform_params]
+        fields += [Field(f"u_{t.name}_transform", "mat3") for t in surface.textures if t.kind == "2d"]
+        fields.append(Field(ALPHA_CUTOFF, "float"))
+        self.block = UniformBlock("SurfaceParams", fields, doc=f"surface {surface.name!r}'s shared values")
         self.instance_slots, self.slot_count = _pack_instance_params(surface.instance_params)
         self.instance_bytes = INSTANCE_BASE_BYTES + 16 * self.slot_count
         self.glsl = self._glsl()
         digest = hashlib.sha1(self.glsl.encode()).hexdigest()[:10]
         #: The virtual file name of the generated include (changes with the declaration).
         self.include = f"generated/{surface.name}-{digest}.params.glsl"
-        self._by_name = {m.name: m for m in self.members}
 
     # -- CPU packing ---------------------------------------------------------------------
     def pack_block(self, material) -> bytes:
         """The block's bytes for a material: its shared parameters (defaults
-        filled in), texture transforms (identity for empty slots) and cutoff."""
-        data = np.zeros(self.block_size // 4, dtype=np.float32)
-        ints = data.view(np.int32)
+        filled in; an enum as its choice's index), texture transforms
+        (identity for empty slots) and cutoff."""
         surface = self.surface
+        values = {}
         for param in surface.uniform_params:
-            member = self._by_name[f"u_{param.name}"]
             value = surface.value(material.params, param.name)
-            start = member.offset // 4
-            if param.kind in ("int", "bool"):
-                ints[start] = int(value)
-            elif param.kind == "enum":
-                ints[start] = param.choices.index(value)
-            else:
-                data[start:start + param.components] = value
-        refs = material.textures
+            values[f"u_{param.name}"] = param.choices.index(value) if param.kind == "enum" else value
         for slot in surface.textures:
-            if slot.kind != "2d":
-                continue
-            ref = refs.get(slot.name)
-            matrix = ref.uv_matrix() if ref is not None else np.eye(3, dtype=np.float32)
-            start = self._by_name[f"u_{slot.name}_transform"].offset // 4
-            columns = np.zeros((3, 4), dtype=np.float32)
-            columns[:, :3] = matrix.T  # std140 mat3: three vec4 columns
-            data[start:start + 12] = columns.reshape(-1)
-        data[self._by_name[ALPHA_CUTOFF].offset // 4] = material.alpha_cutoff
-        return data.tobytes()
+            if slot.kind == "2d":
+                ref = material.textures.get(slot.name)
+                values[f"u_{slot.name}_transform"] = ref.uv_matrix() if ref is not None else np.eye(3)
+        values[ALPHA_CUTOFF] = material.alpha_cutoff
+        return self.block.pack(**values)
 
     def pack_instance(self, values: dict) -> np.ndarray:
         """The per-instance parameters (name -> checked value) as 4 * slot_count floats."""
@@ -120,9 +90,7 @@ class SurfaceLayout:
         surface = self.surface
         lines = [f"// Generated from the declaration of surface {surface.name!r} (demoengine.surfaces):",
                  "// its parameters, per-instance values and texture slots.", "#pragma once",
-                 "layout(std140) uniform SurfaceParams {"]
-        lines += [f"    {m.glsl_type} {m.name};" for m in self.members]
-        lines.append("};")
+                 self.block.declaration.rstrip("\n")]
         lines.append("#ifndef SURFACE_PARAMS_ONLY  // a stage before the fragment's reads the block and samplers alone")
         if self.slot_count:
             lines.append(f"flat in vec4 v_instance[{self.slot_count}];")

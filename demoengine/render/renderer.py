@@ -613,7 +613,7 @@ class Renderer:
                                                             else (self.tables.get(uniform),)):
                                 program.bind_texture(uniform, texture, index=index)
                 state.apply(st.state)
-                bind_params(params_binding, int(offsets[g]), group.layout.block_size)
+                bind_params(params_binding, int(offsets[g]), group.layout.block.size)
                 if group.deformer is not None and not group.tessellated:
                     self._bind_deformation(frame.deformation, group, program)
                 refs = group.material.textures

@@ -25,7 +25,8 @@ FRAME_BLOCK = UniformBlock("Frame", (
     Field("u_sky_color", "vec4", doc="rgb: ambient radiance from above"),
     Field("u_ground_color", "vec4", doc="rgb: ambient radiance from below"),
     Field("u_frame", "vec4", doc="x: time (s); y, z: viewport size (pixels)")),
-    doc="per-pass data: the camera's, or in a shadow pass the light's view-projection")
+    doc="per-pass data: the camera's, or in a shadow pass the light's view-projection",
+    include="generated/frame_block.glsl")
 
 LIGHT_STRUCT = Struct("Light", (
     Field("position_range", "vec4", doc="xyz: world position; w: range (0: infinite)"),
@@ -41,7 +42,7 @@ LIGHTS_BLOCK = UniformBlock("Lights", (
     Field("u_env_sh", "vec4", 9, doc="the environment's diffuse polynomial (render/environment.glsl)"),
     Field("u_env_params", "vec4", doc="x: intensity; y: last specular level; z, w: cos, sin of the turn")),
     structs=(LIGHT_STRUCT,), limits={"MAX_LIGHTS": MAX_LIGHTS, "MAX_SHADOWS": MAX_SHADOWS},
-    doc="the frame's punctual lights, shadow maps and environment")
+    doc="the frame's punctual lights, shadow maps and environment", include="generated/lights_block.glsl")
 
 
 def pack_frame(view: np.ndarray, projection: np.ndarray, camera_position, exposure: float,
