@@ -139,21 +139,23 @@ HOSTILE_VALUES = [-1, 0, 1, 2 ** 31, 10 ** 12, -(10 ** 12), 1e30, -1e30, 1e-40, 
                   [1e30] * 16, [0, 0, 0, 0], [float(2 ** 53)] * 3, "../../etc/passwd", "data:,", "%00.bin"]
 
 
-def _leaves(node, path=()):
+def json_paths(node, prefix=()):
+    """The path (keys and indices) of every value inside a JSON document, parents before children."""
     if isinstance(node, dict):
-        for key, value in node.items():
-            yield from _leaves(value, path + (key,))
+        items = node.items()
     elif isinstance(node, list):
-        for i, value in enumerate(node):
-            yield from _leaves(value, path + (i,))
-    if path:
-        yield path
+        items = enumerate(node)
+    else:
+        return
+    for key, value in items:
+        yield prefix + (key,)
+        yield from json_paths(value, prefix + (key,))
 
 
 def json_mutant(rng, base: dict) -> dict:
     """``base`` with 1-3 of its values (anywhere, the buffer's URI aside) replaced by hostile ones."""
     document = json.loads(json.dumps(base))
-    paths = [p for p in _leaves(document) if p[:1] != ("buffers",) or p[-1] != "uri"]
+    paths = [p for p in json_paths(document) if p[:1] != ("buffers",) or p[-1] != "uri"]
     for _ in range(int(rng.integers(1, 4))):
         path = paths[int(rng.integers(len(paths)))]
         holder = document
@@ -236,18 +238,34 @@ def gltf_cases(folder: Path, mutants: int, seed: int = 1) -> dict[str, list[Path
 
 
 # -- USD ----------------------------------------------------------------------------------------
+def usd_quad(path: Path):
+    """A new stage at ``path`` holding one quad mesh at /m: (stage, mesh), to be spoilt and saved."""
+    from pxr import Usd, UsdGeom
+    stage = Usd.Stage.CreateNew(str(path))
+    mesh = UsdGeom.Mesh.Define(stage, "/m")
+    mesh.CreatePointsAttr([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)])
+    mesh.CreateFaceVertexCountsAttr([4])
+    mesh.CreateFaceVertexIndicesAttr([0, 1, 2, 3])
+    return stage, mesh
+
+
+def write_usd_crease_past_the_points(path: Path) -> None:
+    """A subdivision quad whose crease names vertex 99 of its 4."""
+    stage, mesh = usd_quad(path)
+    mesh.CreateSubdivisionSchemeAttr("catmullClark")
+    mesh.CreateCreaseIndicesAttr([0, 99])
+    mesh.CreateCreaseLengthsAttr([2])
+    mesh.CreateCreaseSharpnessesAttr([2.0])
+    stage.Save()
+
+
 def usd_cases(folder: Path) -> dict[str, list[Path]]:
     """Hostile USD files by kind (needs Pixar's library: the usd extra)."""
     from pxr import Gf, Usd, UsdGeom, UsdLux
     cases: dict[str, list[Path]] = {}
 
     def quad(name):
-        stage = Usd.Stage.CreateNew(str(folder / name))
-        mesh = UsdGeom.Mesh.Define(stage, "/m")
-        mesh.CreatePointsAttr([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)])
-        mesh.CreateFaceVertexCountsAttr([4])
-        mesh.CreateFaceVertexIndicesAttr([0, 1, 2, 3])
-        return stage, mesh
+        return usd_quad(folder / name)
 
     def add(kind, name):
         cases.setdefault(kind, []).append(folder / name)
@@ -280,12 +298,7 @@ def usd_cases(folder: Path) -> dict[str, list[Path]]:
     mesh.GetPointsAttr().Set([(0, 0, 0), (float("nan"), 0, 0), (1, 1, 0), (0, 1, 0)])
     stage.Save()
     add("usd: wrong values", "nan-points.usda")
-    stage, mesh = quad("crease.usda")
-    mesh.CreateSubdivisionSchemeAttr("catmullClark")
-    mesh.CreateCreaseIndicesAttr([0, 99])
-    mesh.CreateCreaseLengthsAttr([2])
-    mesh.CreateCreaseSharpnessesAttr([2.0])
-    stage.Save()
+    write_usd_crease_past_the_points(folder / "crease.usda")
     add("usd: wrong values", "crease.usda")
     stage, _ = quad("nan-sample.usda")
     op = UsdGeom.Xform.Define(stage, "/x").AddTranslateOp()

@@ -19,6 +19,7 @@ from demoengine import io
 from demoengine.errors import AssetError
 
 from gltf_fixtures import glb, morph_and_sparse, textured_box
+from hostile import json_paths  # bench/hostile.py's
 
 
 @pytest.fixture
@@ -222,30 +223,20 @@ JSON_VALUES = st.one_of(st.integers(-2, 2 ** 33), st.floats(allow_nan=False, all
                         st.sampled_from(["VEC3", "SCALAR", "MAT4", 5126, 5121, 34962, "../x", "data:,x"]))
 
 
-def json_paths(node, prefix=()):
-    yield prefix
-    if isinstance(node, dict):
-        for key, value in node.items():
-            yield from json_paths(value, prefix + (key,))
-    elif isinstance(node, list):
-        for i, value in enumerate(node):
-            yield from json_paths(value, prefix + (i,))
-
-
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(st.sampled_from(["box", "morph"]), st.lists(st.tuples(st.integers(0, 10 ** 6), JSON_VALUES), min_size=1,
                                                   max_size=3))
 def test_random_json_values_give_only_asset_errors(tmp_path_factory, seed, edits):
     from demoengine.io.container import split_glb
     document, binary = split_glb(valid_glbs(tmp_path_factory)[seed], "seed")
-    paths = list(json_paths(document))[1:]
+    paths = list(json_paths(document))
     for position, value in edits:
         path = paths[position % len(paths)]
         holder = document
         for key in path[:-1]:
             holder = holder[key]
         holder[path[-1]] = value
-        paths = list(json_paths(document))[1:] or [("asset",)]
+        paths = list(json_paths(document)) or [("asset",)]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", io.AssetWarning)
         try:

@@ -3,13 +3,8 @@ driver's compiled program (Mesa's NIR under MESA_GLSL=dump) and change with what
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
-from aging import colour_program  # noqa: E402
-from shader_counts import driver_counts, nir_counts, source_counts  # noqa: E402
+from aging import colour_program  # bench/, on pytest's pythonpath
+from shader_counts import driver_counts, nir_counts, source_counts
 
 VERTEX = "#version 410 core\nvoid main() { gl_Position = vec4(0.0); }"
 

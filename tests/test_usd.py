@@ -21,6 +21,7 @@ from demoengine.geometry.subdivision import refine_uniform  # noqa: E402
 from demoengine.render.subdivision import control_mesh  # noqa: E402
 from demoengine.scene import (Camera, Light, Material, Mesh, Node, Primitive, Scene, SubdivisionSurface,  # noqa: E402
                               Texture, TextureRef)
+from hostile import usd_quad, write_usd_crease_past_the_points  # noqa: E402 (bench/hostile.py's cases)
 from test_patches_gpu import open_sheet_arrays  # noqa: E402
 from test_subdivision import prism_arrays  # noqa: E402
 
@@ -391,18 +392,8 @@ def test_what_usd_holds_wrongly_is_refused_at_load_with_its_prim(tmp_path):
     point that is NaN (convert raised Python's ValueError), a transform or a light's intensity whose
     sample is NaN (NaN compares as no change, so the whole motion went without a word)."""
     def quad(name):
-        stage = Usd.Stage.CreateNew(str(tmp_path / f"{name}.usda"))
-        mesh = UsdGeom.Mesh.Define(stage, "/m")
-        mesh.CreatePointsAttr([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)])
-        mesh.CreateFaceVertexCountsAttr([4])
-        mesh.CreateFaceVertexIndicesAttr([0, 1, 2, 3])
-        return stage, mesh
-    stage, mesh = quad("crease")
-    mesh.CreateSubdivisionSchemeAttr("catmullClark")
-    mesh.CreateCreaseIndicesAttr([0, 99])
-    mesh.CreateCreaseLengthsAttr([2])
-    mesh.CreateCreaseSharpnessesAttr([2.0])
-    stage.Save()
+        return usd_quad(tmp_path / f"{name}.usda")
+    write_usd_crease_past_the_points(tmp_path / "crease.usda")
     stage, mesh = quad("nan_points")
     mesh.GetPointsAttr().Set([(0, 0, 0), (math.nan, 0, 0), (1, 1, 0), (0, 1, 0)])
     stage.Save()
