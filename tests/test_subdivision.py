@@ -4,6 +4,8 @@ creases, values computed by hand from the rules, and topological invariants."""
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 
@@ -929,16 +931,33 @@ def test_polygons_become_triangle_fans_and_triangles_stay_as_they_are():
     assert triangles.dtype == np.uint32 and triangles.tolist() == corners.reshape(-1, 3).tolist()
 
 
+class FakeThreads:
+    """numba's thread controls on a machine of ``most`` threads (the choice is tested on any machine)."""
+
+    def __init__(self, most: int):
+        self.config = SimpleNamespace(NUMBA_NUM_THREADS=most)
+        self.threads = most
+
+    def get_num_threads(self) -> int:
+        return self.threads
+
+    def set_num_threads(self, threads: int) -> None:
+        assert 1 <= threads <= self.config.NUMBA_NUM_THREADS
+        self.threads = threads
+
+
 def test_kernels_run_on_one_thread_or_all_whichever_their_first_calls_found_faster(monkeypatch):
-    """Small tables always run on one thread; a large one times one thread and all in turn over its
-    first calls and keeps the faster (here a fake clock says one thread is faster, as on busy cores,
-    then that all are), so a kernel is never slower than one thread. The products are the same."""
-    numba = pytest.importorskip("numba")
+    """Small tables always run on one thread, as everything does on a one-thread machine; a large one
+    times one thread and all in turn over its first calls and keeps the faster (here a fake clock says
+    one thread is faster, as on busy cores, then that all are), so a kernel is never slower than one
+    thread. The products are the same."""
     from demoengine.geometry.subdivision import evaluate
+    monkeypatch.setattr(evaluate, "numba", FakeThreads(1))
+    assert evaluate.ThreadChoice(evaluate.MIN_PARALLEL_WORK).candidates == (1,)
+    most = 4
+    numba = FakeThreads(most)
+    monkeypatch.setattr(evaluate, "numba", numba)
     assert evaluate.ThreadChoice(evaluate.MIN_PARALLEL_WORK - 1).candidates == (1,)
-    most = numba.config.NUMBA_NUM_THREADS
-    if most == 1:
-        pytest.skip("numba has one thread here")
     for fast, slow in ((1, most), (most, 1)):
         ticks = iter(range(10 ** 6))
         seen = []
@@ -949,6 +968,9 @@ def test_kernels_run_on_one_thread_or_all_whichever_their_first_calls_found_fast
         for _ in range(evaluate.THREAD_TRIALS + 3):
             choice.run(lambda: seen.append(numba.get_num_threads()))
         assert choice.chosen == fast and seen[-3:] == [fast] * 3 and set(seen[:2]) == {1, most}
+        assert numba.threads == most  # put back after every call
+    monkeypatch.undo()
+    pytest.importorskip("numba")  # the products on the real threads: the fast extra
     from demoengine.geometry.subdivision import StencilEvaluator
     mesh, _ = grid(40)
     evaluator = StencilEvaluator(stencil_table(mesh, 2))
