@@ -29,8 +29,9 @@ def triangle_parts(mesh: Mesh) -> list:
 
 
 def _geometry(parts, node=None, world=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Positions, unit normals (made from the triangles where a primitive has none) and triangles of
-    ``parts`` joined, posed at ``node`` (morphs and skin as they are now) and moved by ``world``."""
+    """Positions, normals (made from the triangles where a primitive has none; the bakes make them unit)
+    and triangles of ``parts`` joined, posed at ``node`` (morphs and skin as they are now) and moved by
+    ``world``."""
     from .scene.pose import pose
     positions, normals, indices, base = [], [], [], 0
     for primitive in parts:
@@ -44,7 +45,7 @@ def _geometry(parts, node=None, world=None) -> tuple[np.ndarray, np.ndarray, np.
             points = points @ world[:3, :3].T + world[:3, 3]
             normal = normal @ np.linalg.inv(world[:3, :3])  # the inverse transpose, on row vectors
         positions.append(points)
-        normals.append(normal / np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-12))
+        normals.append(normal)
         indices.append(triangles + base)
         base += len(points)
     return np.concatenate(positions), np.concatenate(normals), np.concatenate(indices)
@@ -120,17 +121,15 @@ def bake_scene(scene, meshes=None, *, rays: int = 64, max_distance: float | None
     chosen = {id(m) for m in meshes} if meshes is not None else {id(n.mesh) for n in shown}
     pieces, baked_rows, base = [], [], 0
     for node in shown:
-        geometry = _geometry(triangle_parts(node.mesh), node, scene.world_matrix(node).astype(np.float64))
-        pieces.append(geometry)
+        points, normals, triangles = _geometry(triangle_parts(node.mesh), node,
+                                               scene.world_matrix(node).astype(np.float64))
+        pieces.append((points, normals, triangles + base))
         if id(node.mesh) in chosen:
-            baked_rows.append((node, base, len(geometry[0])))
-        base += len(geometry[0])
+            baked_rows.append((node, base, len(points)))
+        base += len(points)
     if not baked_rows:
         raise ConfigError("the scene shows none of the meshes to bake", hint="bake meshes that visible nodes carry")
-    positions = np.concatenate([p[0] for p in pieces])
-    normals = np.concatenate([p[1] for p in pieces])
-    offsets = np.cumsum([0] + [len(p[0]) for p in pieces[:-1]])
-    indices = np.concatenate([p[2] + offset for p, offset in zip(pieces, offsets)])
+    positions, normals, indices = (np.concatenate(column) for column in zip(*pieces))
     vertices = np.concatenate([np.arange(start, start + count) for _, start, count in baked_rows])
     baked = _occlusion(positions, normals, indices, vertices=vertices, rays=rays, max_distance=max_distance,
                        method=method, bent_normals=bent_normals, device=device, seed=seed, progress=progress)

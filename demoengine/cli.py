@@ -134,6 +134,11 @@ FILE_OPTIONS = {"animation": None, "camera": None, "background": None, "exposure
 STILL_TURNTABLE = 8.0
 
 
+def _file_looks(args) -> dict:
+    """The scene-file options (FILE_OPTIONS) the command line gave, by name."""
+    return {name: value for name in FILE_OPTIONS if (value := getattr(args, name)) is not None}
+
+
 def demo_options(pairs: list[str] | None) -> dict[str, str]:
     """``--option NAME=VALUE`` arguments as a dict (the demo checks names and values)."""
     options = {}
@@ -148,8 +153,7 @@ def demo_options(pairs: list[str] | None) -> dict[str, str]:
 def _render_image(renderer, args):
     """``render``'s frame: the demo or file its arguments name, at ``--size`` or the demo's own size."""
     from .demos import open_demo
-    demo = open_demo(args.scene, renderer.device, demo_options(args.option),
-                     looks={name: getattr(args, name) for name in FILE_OPTIONS})
+    demo = open_demo(args.scene, renderer.device, demo_options(args.option), looks=_file_looks(args))
     try:
         size = args.size or demo.size
         _check_size_fits(renderer.device, size)
@@ -266,7 +270,7 @@ def _command_video(args) -> int:
         _check_size_fits(device, size)
         renderer = Renderer(device)
         options = demo_options(args.option)
-        looks = {name: value for name in FILE_OPTIONS if (value := getattr(args, name)) is not None}
+        looks = _file_looks(args)
         demo = open_demo(args.demo, device, options, looks=looks)
         if demo.duration == 0 and args.seconds is None and hasattr(demo, "turntable"):  # a still scene file
             demo.release()
@@ -304,7 +308,7 @@ def _command_view(args) -> int:
     from .viewer.app import run_viewer
     size = args.size
     options = demo_options(args.option)
-    looks = {name: getattr(args, name) for name in FILE_OPTIONS}
+    looks = _file_looks(args)
     run_viewer(lambda device: open_demo(args.scene, device, options, looks=looks), size=size, kind=args.window,
                frames=args.frames, screenshot=args.screenshot, record=args.record, title=f"demoengine: {args.scene}",
                loop=not args.once)

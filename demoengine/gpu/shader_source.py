@@ -143,13 +143,13 @@ class ShaderLibrary:
     # -- lookup ---------------------------------------------------------------
     def _resolve(self, name: str, relative_to: str | None) -> str | None:
         """Return the key of the file ``name``: a virtual name or a resolved path."""
-        if name in self._virtual or name in _GENERATED:
+        if self._virtual_text(name) is not None:
             return name
         candidate = Path(name)
         if candidate.is_absolute():
             return str(candidate) if candidate.is_file() else None
         folders = []
-        if relative_to is not None and relative_to not in self._virtual and relative_to not in _GENERATED:
+        if relative_to is not None and self._virtual_text(relative_to) is None:
             folders.append(Path(relative_to).parent)
         folders.extend(self.search_paths)
         for folder in folders:
@@ -163,7 +163,7 @@ class ShaderLibrary:
         this library read them (virtual sources are never changed)."""
         changed = set()
         for key in keys:
-            cached = None if key in self._virtual or key in _GENERATED else self._file_cache.get(Path(key))
+            cached = None if self._virtual_text(key) is not None else self._file_cache.get(Path(key))
             if cached is None:
                 continue
             try:
@@ -175,11 +175,15 @@ class ShaderLibrary:
                 changed.add(key)
         return changed
 
+    def _virtual_text(self, key: str) -> str | None:
+        """The text of a virtual file (added to this library, or generated for all); None for a file on disk."""
+        text = self._virtual.get(key)
+        return _GENERATED.get(key) if text is None else text
+
     def _read(self, key: str) -> str:
-        if key in self._virtual:
-            return self._virtual[key]
-        if key in _GENERATED:
-            return _GENERATED[key]
+        text = self._virtual_text(key)
+        if text is not None:
+            return text
         path = Path(key)
         stat = path.stat()
         cached = self._file_cache.get(path)

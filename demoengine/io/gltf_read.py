@@ -37,9 +37,9 @@ _INTERPOLATIONS = ("LINEAR", "STEP", "CUBICSPLINE")
 #: What the loader charges its budget for each node and animation channel it makes (their Python
 #: objects and arrays, measured with tracemalloc: about 1.5 KB and 0.7 KB).
 NODE_BYTES = 2048
+CHANNEL_BYTES = 1024
 #: The largest position coordinate a file may hold (metres): its square and a view's depths stay finite in float32.
 MAX_COORDINATE = 1e18
-CHANNEL_BYTES = 1024
 _IMAGE_TYPES = ("image/png", "image/jpeg")
 
 
