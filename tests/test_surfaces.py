@@ -12,7 +12,8 @@ from demoengine.errors import ConfigError
 from demoengine.geometry import primitives
 from demoengine.params import Param, TextureSlot
 from demoengine.render import Renderer, View
-from demoengine.render.layout import INSTANCE_BASE_BYTES, SurfaceLayout, surface_layout
+from demoengine.render.layout import SurfaceLayout, surface_layout
+from demoengine.render.uniforms import INSTANCE_BASE_BYTES
 from demoengine.render.variants import ProgramVariants, Variant, fragment_source, instance_capacity
 from demoengine.scene import Material, Scene, Texture, TextureRef, TextureSampler
 from demoengine.surfaces import PBR, UNLIT, Surface, find_surface, get_surface, register_surface, surface_names
@@ -168,7 +169,7 @@ def test_variant_defines_name_every_axis():
     assert {k: v for k, v in defines.items() if v is not None and v is not False} == {
         "HAS_NORMAL": True, "HAS_TEXCOORD_0": True, "INSTANCE_SLOTS": 1, "INSTANCE_CAPACITY": 512,
         "HAS_BASE_COLOR_MAP": True, "BASE_COLOR_MAP_UV": 0, "ALPHA_MASK": True, "DOUBLE_SIDED": True,
-        "PASS_DEPTH": True, "MORPH_TARGETS": 4, "MORPH_LAYERS": 2, "MORPH_POSITION": 0, "MORPH_NORMAL": 1,
+        "PASS_DEPTH": True, "MORPH_TARGETS": 4, "MORPH_PAIRS": 2, "MORPH_LAYERS": 2, "MORPH_POSITION": 0, "MORPH_NORMAL": 1,
         "SKIN_INFLUENCES": 8, "JOINT_TEXELS_PER_ROW": 3072}
     lit = Variant("color", "pbr", lights=(2, 0, 1), shadows=1).defines(64)
     assert (lit["LIGHT_COUNT"], lit["LIGHT_KINDS"], lit["SHADOW_COUNT"], lit["PASS_DEPTH"]) == (3, "2,0,1", 1, False)

@@ -14,7 +14,8 @@ import pytest
 from demoengine.errors import ConfigError
 from demoengine.gpu import Buffer
 from demoengine.render.blocks import Field, Struct, UniformBlock
-from demoengine.render.uniforms import LIGHTS_BLOCK, MAX_LIGHTS, MAX_SHADOWS, pack_lights
+from demoengine.render.uniforms import (DEFORM_BLOCK, INSTANCE_BASE_BYTES, INSTANCES_BLOCK, LIGHTS_BLOCK, MAX_LIGHTS,
+                                       MAX_SHADOWS, instance_bytes, pack_deform, pack_lights)
 from demoengine.scene import Light, ShadowSettings
 
 ITEM = Struct("ProbeItem", (Field("weight", "float"), Field("axis", "vec3")))
@@ -47,11 +48,12 @@ void main() {
 """
 
 
-def copy_out(device, file: str, source: str, block_name: str, packed: bytes, floats: int) -> np.ndarray:
+def copy_out(device, file: str, source: str, block_name: str, packed: bytes, floats: int,
+             defines: dict | None = None) -> np.ndarray:
     """Run a compute stage that copies a block's members into a storage buffer; its floats."""
     from demoengine.gpu.compute import ComputeProgram
     device.shaders.add_source(file, source)
-    program = ComputeProgram(device, file)
+    program = ComputeProgram(device, file, defines)
     block, out = Buffer(device, packed), Buffer(device, np.zeros(floats, np.float32))
     try:
         block.bind_to_uniform_block(device.state.block_binding(block_name))
@@ -116,6 +118,80 @@ void main() {
     np.testing.assert_array_equal(copied[36:40], [12, 2.5, 0.5, 0])
     np.testing.assert_array_equal(copied[40:44], environment[36:40])
     assert copied[44] == MAX_LIGHTS
+
+
+def test_variable_limits_size_the_block_as_the_variant_compiles_it():
+    """Instances and Deform: the variant's defines size them; a member under ``when`` is there only above 0."""
+    assert "#ifndef INSTANCE_SLOTS" in INSTANCES_BLOCK.declaration
+    assert "#if INSTANCE_SLOTS > 0\n    vec4 params[INSTANCE_SLOTS];" in INSTANCES_BLOCK.declaration
+    assert INSTANCE_BASE_BYTES == 64 + 48  # a mat4, and a mat3 as three vec4 columns
+    assert [instance_bytes(k) for k in range(4)] == [112, 128, 144, 160]
+    three = INSTANCES_BLOCK.sized(INSTANCE_CAPACITY=3, INSTANCE_SLOTS=2)
+    assert three.size == 3 * 144 and three.struct_offset("Instance", "params") == 112
+    assert DEFORM_BLOCK.member_names == ("u_deform",) and DEFORM_BLOCK.size == 16
+    assert DEFORM_BLOCK.sized(MORPH_PAIRS=3).size == 16 + 3 * 16
+    assert INSTANCES_BLOCK.sized(INSTANCE_CAPACITY=3) is INSTANCES_BLOCK.sized(INSTANCE_CAPACITY=3)
+    with pytest.raises(ConfigError, match="no variable limit 'MAX_LIGHTS'"):
+        LIGHTS_BLOCK.sized(MAX_LIGHTS=2)
+
+
+def test_instances_and_deform_reach_the_shader_at_the_variants_sizes(device):
+    rng = np.random.default_rng(3)
+    models, normals, params = rng.normal(size=(3, 4, 4)), rng.normal(size=(3, 3, 3)), rng.normal(size=(6, 4))
+    block = INSTANCES_BLOCK.sized(INSTANCE_CAPACITY=3, INSTANCE_SLOTS=2)
+    packed = block.pack(u_instances={"model": models, "normal_matrix": normals, "params": params})
+    source = """#version 430 core
+layout(local_size_x = 1) in;
+#include "generated/instances_block.glsl"
+layout(std430, binding = 6) buffer Copied { float copied[]; };
+void main() {
+    Instance last = u_instances[2];
+    for (int col = 0; col < 4; ++col) for (int row = 0; row < 4; ++row) copied[4 * col + row] = last.model[col][row];
+    for (int col = 0; col < 3; ++col) for (int row = 0; row < 3; ++row) copied[16 + 3 * col + row] = last.normal_matrix[col][row];
+    for (int k = 0; k < 4; ++k) copied[25 + k] = last.params[1][k];
+}
+"""
+    copied = copy_out(device, "tests/instances_copy.comp.glsl", source, "Instances", packed, 29,
+                      {"INSTANCE_CAPACITY": 3, "INSTANCE_SLOTS": 2})
+    np.testing.assert_array_equal(copied[:16], models[2].T.reshape(-1).astype(np.float32))
+    np.testing.assert_array_equal(copied[16:25], normals[2].T.reshape(-1).astype(np.float32))
+    np.testing.assert_array_equal(copied[25:], params[5].astype(np.float32))
+
+    pairs = np.array([[3.0, 0.25], [1.0, -0.5], [6.0, 0.75]])
+    source = """#version 430 core
+layout(local_size_x = 1) in;
+#include "generated/deform_block.glsl"
+layout(std430, binding = 6) buffer Copied { float copied[]; };
+void main() {
+    copied[0] = float(u_deform.x); copied[1] = float(u_deform.y);
+    for (int k = 0; k < 8; ++k) copied[2 + k] = u_morph[k / 4][k % 4];
+}
+"""
+    copied = copy_out(device, "tests/deform_copy.comp.glsl", source, "Deform", pack_deform(pairs, 17, 4), 10,
+                      {"MORPH_PAIRS": 2})
+    np.testing.assert_array_equal(copied, [3, 17, 3, 0.25, 1, -0.5, 6, 0.75, 0, 0])
+
+
+def test_the_draw_lists_instance_rows_are_the_blocks_layout():
+    """The renderer uploads a draw list's rows as they are; they must be Instance structs, as declared."""
+    from demoengine.geometry import primitives
+    from demoengine.render.draws import DrawList
+    from demoengine.scene import Material, Mesh, Node, Scene
+
+    from scenes import primitive
+    material = Material("pbr")
+    node = Node("box", translation=(1.0, 2.0, 3.0), rotation=(0.2, 0.3, 0.1, 0.927), scale=(2.0, 1.0, 0.5),
+                mesh=Mesh([primitive(primitives.box(), material)]))
+    scene = Scene([node])
+    scene.update()
+    draw_list = DrawList(scene, material)
+    draw_list.refresh(scene)
+    model = node.world_matrix.astype(np.float64)
+    normal = np.linalg.inv(model[:3, :3]).T
+    normal /= np.abs(normal).max()  # the renderer's scale (the shader normalizes)
+    expected = INSTANCES_BLOCK.sized(INSTANCE_CAPACITY=1).pack(u_instances={"model": model[None],
+                                                                            "normal_matrix": normal[None]})
+    np.testing.assert_allclose(draw_list.base[0], np.frombuffer(expected, np.float32), rtol=1e-5, atol=1e-6)
 
 
 def test_bad_values_are_refused_by_name():

@@ -8,6 +8,11 @@ one, made from the surface's declaration (``render/layout.py``).
 std140 (OpenGL 4.5, section 7.6.2.2): a scalar aligns to 4 bytes, a vec2 to
 8, a vec3 or vec4 to 16; a matrix is its columns, each a vec4; an array's
 elements and a struct are rounded up to 16 bytes.
+
+A limit is fixed (``limits``: written as a define) or set per program
+variant (``variable``: a default under ``#ifndef``, the variant's define
+wins); a member may be there only while a limit is above 0 (``when``).
+:meth:`UniformBlock.sized` is the block at given variable limits, for packing.
 """
 
 from __future__ import annotations
@@ -28,12 +33,14 @@ _TYPES = {"float": (4, 4, 1, 1, "f"), "int": (4, 4, 1, 1, "i"), "bool": (4, 4, 1
 @dataclass(frozen=True)
 class Field:
     """One member: its name, GLSL type (a scalar, vector or matrix type, or a :class:`Struct`'s name),
-    an array length (a number, or a limit's name) and what it holds."""
+    an array length (a number, or a limit's name), what it holds, and the limit whose being above 0
+    it is declared under (None: always)."""
 
     name: str
     glsl_type: str
     count: int | str | None = None
     doc: str = ""
+    when: str | None = None
 
 
 @dataclass(frozen=True)
@@ -60,10 +67,12 @@ class UniformBlock:
     libraries under it; without, a caller puts it in GLSL it generates (a
     surface's ``SurfaceParams``, one block name for many declarations)."""
 
-    def __init__(self, name: str, fields, *, structs=(), limits: dict | None = None, doc: str = "",
-                 include: str | None = None):
+    def __init__(self, name: str, fields, *, structs=(), limits: dict | None = None, variable: dict | None = None,
+                 doc: str = "", include: str | None = None):
         self.name, self.doc = name, doc
-        self.limits = dict(limits or {})
+        self._fields, self._fixed, self._variable = tuple(fields), dict(limits or {}), dict(variable or {})
+        self.limits = {**self._variable, **self._fixed}
+        self._sized: dict[tuple, UniformBlock] = {}
         self.structs = {s.name: s for s in structs}
         for struct in structs:
             for field in struct.fields:
@@ -71,7 +80,7 @@ class UniformBlock:
                     raise ConfigError(f"block {name}: {struct.name}.{field.name} is a {field.glsl_type!r}",
                                       hint="a struct's fields are scalars, vectors or matrices")
         self._struct_layouts = {s.name: self._lay_out(s.fields) for s in structs}
-        self._members = self._lay_out(tuple(fields))
+        self._members = self._lay_out(self._fields)
         self._where = {name: self._scatters(placed) for name, placed in self._members.items()}
         last = max((p.offset + p.stride * p.count for p in self._members.values()), default=0)
         self.size = max(16, -(-last // 16) * 16)
@@ -82,7 +91,24 @@ class UniformBlock:
                                       f"(demoengine/render/blocks.py and its users): {doc}\n#pragma once\n"
                                       + self.declaration)
 
+    def sized(self, **limits) -> UniformBlock:
+        """This block with its variable limits at ``limits`` (the rest at their defaults), as a program
+        variant compiled with those defines sees it: for packing (cached; nothing registered)."""
+        unknown = set(limits) - set(self._variable)
+        if unknown:
+            raise ConfigError(f"block {self.name} has no variable limit {sorted(unknown)[0]!r}",
+                              hint="variable limits: " + (", ".join(self._variable) or "none"))
+        key = tuple(sorted(limits.items()))
+        block = self._sized.get(key)
+        if block is None:
+            block = self._sized[key] = UniformBlock(self.name, self._fields, structs=tuple(self.structs.values()),
+                                                    limits={**self._fixed, **self._variable, **limits}, doc=self.doc)
+        return block
+
     # -- layout ------------------------------------------------------------------------------
+    def _present(self, field: Field) -> bool:
+        return field.when is None or self.limits.get(field.when, 0) > 0
+
     def _count(self, field: Field) -> int:
         if field.count is None:
             return 1
@@ -105,6 +131,8 @@ class UniformBlock:
     def _lay_out(self, fields: tuple[Field, ...]) -> dict[str, _Placed]:
         placed, offset = {}, 0
         for field in fields:
+            if not self._present(field):
+                continue
             align, size = self._measure(field.glsl_type)
             count = self._count(field)
             if field.count is not None:  # an array's elements are each rounded up to a vec4
@@ -120,8 +148,16 @@ class UniformBlock:
 
     @property
     def member_names(self) -> tuple[str, ...]:
-        """The members, in declaration order."""
+        """The members, in declaration order (those present at this block's limits)."""
         return tuple(self._members)
+
+    def struct_size(self, name: str) -> int:
+        """Bytes of one value of struct ``name`` (rounded up to 16, as in an array), at this block's limits."""
+        return self._measure(name)[1]
+
+    def struct_offset(self, name: str, field: str) -> int:
+        """The byte offset of ``field`` inside struct ``name``, at this block's limits."""
+        return self._struct_layouts[name][field].offset
 
     # -- packing ----------------------------------------------------------------------------
     def _leaf_words(self, placed: _Placed, base: int = 0) -> np.ndarray:
@@ -169,13 +205,14 @@ class UniformBlock:
 
     # -- GLSL --------------------------------------------------------------------------------
     def _declaration(self) -> str:
-        lines = [f"#define {name} {value}" for name, value in self.limits.items()]
+        lines = [f"#ifndef {name}\n#define {name} {value}\n#endif" for name, value in self._variable.items()]
+        lines += [f"#define {name} {value}" for name, value in self._fixed.items()]
         for struct in self.structs.values():
             lines.append(f"struct {struct.name} {{")
             lines += [self._member(f) for f in struct.fields]
             lines.append("};")
         lines.append(f"layout(std140) uniform {self.name} {{")
-        lines += [self._member(p.field) for p in self._members.values()]
+        lines += [self._member(f) for f in self._fields]
         lines.append("};")
         return "\n".join(lines) + "\n"
 
@@ -183,4 +220,16 @@ class UniformBlock:
     def _member(field: Field) -> str:
         array = f"[{field.count}]" if field.count is not None else ""
         note = f"  // {field.doc}" if field.doc else ""
-        return f"    {field.glsl_type} {field.name}{array};{note}"
+        line = f"    {field.glsl_type} {field.name}{array};{note}"
+        return line if field.when is None else f"#if {field.when} > 0\n{line}\n#endif"
+
+
+def pack_aligned(blocks, alignment: int) -> tuple[np.ndarray, bytes]:
+    """Blocks laid end to end, each starting at a multiple of ``alignment`` (the device's uniform buffer
+    offset alignment), with a whole ``alignment`` of padding after the last: (their byte offsets, the bytes)."""
+    offsets, chunks, position = [], [], 0
+    for block in blocks:
+        offsets.append(position)
+        chunks.append(block + bytes(-len(block) % alignment))
+        position += len(chunks[-1])
+    return np.asarray(offsets, dtype=np.int64), b"".join(chunks) + bytes(alignment)

@@ -24,7 +24,8 @@ from ..geometry.deform import cofactor
 from ..scene.pose import deform_extents, posed_box
 from ..scene.versioned import changed_since, last_change
 from ..surfaces import ALPHA_MODES, Surface, get_surface
-from .layout import INSTANCE_BASE_BYTES, SurfaceLayout, surface_layout
+from .layout import SurfaceLayout, surface_layout
+from .uniforms import INSTANCE_BASE_BYTES
 
 #: Passes in drawing order: opaque, alpha-tested, then blended.
 PASS_OPAQUE, PASS_MASK, PASS_BLEND = 0, 1, 2

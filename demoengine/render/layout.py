@@ -20,12 +20,10 @@ import numpy as np
 from ..params import Param
 from ..surfaces import Surface
 from .blocks import Field, UniformBlock
+from .uniforms import instance_bytes
 
 _SWIZZLE = "xyzw"
 ALPHA_CUTOFF = "u_alpha_cutoff"
-#: Bytes of one instance before its parameters: a mat4 model matrix and a
-#: mat3 normal matrix (three vec4 columns in std140).
-INSTANCE_BASE_BYTES = 64 + 48
 
 
 @dataclass(frozen=True)
@@ -54,7 +52,7 @@ class SurfaceLayout:
         fields.append(Field(ALPHA_CUTOFF, "float"))
         self.block = UniformBlock("SurfaceParams", fields, doc=f"surface {surface.name!r}'s shared values")
         self.instance_slots, self.slot_count = _pack_instance_params(surface.instance_params)
-        self.instance_bytes = INSTANCE_BASE_BYTES + 16 * self.slot_count
+        self.instance_bytes = instance_bytes(self.slot_count)
         self.glsl = self._glsl()
         digest = hashlib.sha1(self.glsl.encode()).hexdigest()[:10]
         #: The virtual file name of the generated include (changes with the declaration).

@@ -30,7 +30,6 @@ from ..surfaces.surface import DISPLACEMENT_SLOT
 from .culling import boxes_in_frustum, frustum_planes
 from .draws import BASE_FLOATS, DrawList
 from .frame import Deformation, Frame, FrameStats, ScenePass, ShadowJob
-from .layout import INSTANCE_BASE_BYTES
 from .post import PostChain, PostContext
 from .queue import plan_batches, sort_draws
 from .resources import GpuResources, RenderWarning, morph_attributes
@@ -38,7 +37,8 @@ from .subdivision import SubdivisionDraws, displacement_bound, tessellated_attri
 from .shadow_fit import directional_shadow_matrix, spot_shadow_matrix, view_slice_corners
 from .environment import EnvironmentCache, pack_environment
 from .tables import TABLES, LookupTables
-from .uniforms import LIGHT_KIND_CODES, MAX_LIGHTS, MAX_SHADOWS, pack_frame, pack_lights
+from .blocks import pack_aligned
+from .uniforms import LIGHT_KIND_CODES, MAX_LIGHTS, MAX_SHADOWS, instance_bytes, pack_deform, pack_frame, pack_lights
 from .variants import ATTRIBUTE_DEFINES, JOINT_TEXELS_PER_ROW, RIBBON_ATTRIBUTES, ProgramVariants, Variant
 from .view import View
 
@@ -96,7 +96,7 @@ class _PassTables:
         self.pass_index = np.array([g.pass_index for g in groups], dtype=np.int64)
         self.program_id = np.array([s.program_id for s in states], dtype=np.int64)
         self.slots = np.array([g.layout.slot_count for g in groups], dtype=np.int64)
-        self.strides = INSTANCE_BASE_BYTES + 16 * self.slots
+        self.strides = np.array([instance_bytes(k) for k in self.slots.tolist()], dtype=np.int64)
         self.capacities = np.array([variants.capacity(k) for k in self.slots.tolist()], dtype=np.int64)
         # Tessellated groups count what the frame made of them (Frame.tessellated).
         self.triangles = np.array([0 if g.tessellated else g.primitive.triangle_count for g in groups],
@@ -410,7 +410,7 @@ class Renderer:
             matrices.append(joint_matrices(node))
             start += len(matrices[-1])
         joints = self._joint_texture(np.concatenate(matrices)) if matrices else None
-        blocks, chunks, position = {}, [], 0
+        blocks = []
         for group in groups:
             node, primitive = group.deformer, group.primitive
             pairs = np.zeros((0, 2), dtype=np.float32)
@@ -418,17 +418,12 @@ class Renderer:
                 self.resources.morph_targets(primitive, node)
                 weights = morph_weights(node, primitive)
                 active = np.flatnonzero(np.abs(weights) > MORPH_WEIGHT_EPSILON)
-                pairs = np.stack([active, weights[active]], axis=1).astype(np.float32)
-            header = np.array([len(pairs), first_joint.get(id(node), 0), 0, 0], dtype=np.int32)
-            body = np.zeros(2 * _even(len(primitive.targets)), dtype=np.float32)
-            body[:pairs.size] = pairs.reshape(-1)
-            block = header.tobytes() + body.tobytes()
-            blocks[group.index] = (position, len(block))
-            chunks.append(block + bytes(-len(block) % self._align))
-            position += len(chunks[-1])
-        payload = b"".join(chunks)
+                pairs = np.stack([active, weights[active]], axis=1)
+            blocks.append(pack_deform(pairs, first_joint.get(id(node), 0), _even(len(primitive.targets))))
+        offsets, payload = pack_aligned(blocks, self._align)
         self._deform.orphan(max(len(payload), self._deform.size))
         self._deform.write(payload)
+        blocks = {group.index: (int(offset), len(block)) for group, offset, block in zip(groups, offsets, blocks)}
         return Deformation(blocks, joints)
 
     def _joint_texture(self, matrices: np.ndarray):
@@ -680,14 +675,8 @@ class Renderer:
         if held is not None and held[0]() is draw_list and held[1:] == (draw_list.grouping, draw_list.values_version):
             return
         self._params_for = (weakref.ref(draw_list), draw_list.grouping, draw_list.values_version)
-        offsets, chunks, position = [], [], 0
-        for group in draw_list.groups:
-            offsets.append(position)
-            block = group.layout.pack_block(group.material)
-            chunks.append(block + bytes(-len(block) % self._align))
-            position += len(chunks[-1])
-        payload = b"".join(chunks) + bytes(self._align)
-        self._params_offsets = np.asarray(offsets, dtype=np.int64)
+        self._params_offsets, payload = pack_aligned([g.layout.pack_block(g.material) for g in draw_list.groups],
+                                                     self._align)
         self._params.orphan(max(len(payload), self._params.size))
         self._params.write(payload)
 

@@ -1,7 +1,10 @@
-"""The per-pass and per-frame uniform blocks, ``Frame`` and ``Lights``:
-declared once here (render/blocks.py makes their GLSL, which
-``shaders/render/frame.glsl`` and ``lights.glsl`` include, and packs them),
-with the limits they are sized by."""
+"""The engine's uniform blocks besides a surface's ``SurfaceParams``: per
+pass ``Frame``, per frame ``Lights``, per batch ``Instances`` and per
+deformed group ``Deform``, declared once here (render/blocks.py makes
+their GLSL, which ``shaders/render/frame.glsl``, ``lights.glsl``,
+``instances.glsl`` and ``deform.glsl`` include, and packs them), with the
+limits they are sized by: fixed ones, and those each program variant sets
+(render/variants.py's defines)."""
 
 from __future__ import annotations
 
@@ -43,6 +46,45 @@ LIGHTS_BLOCK = UniformBlock("Lights", (
     Field("u_env_params", "vec4", doc="x: intensity; y: last specular level; z, w: cos, sin of the turn")),
     structs=(LIGHT_STRUCT,), limits={"MAX_LIGHTS": MAX_LIGHTS, "MAX_SHADOWS": MAX_SHADOWS},
     doc="the frame's punctual lights, shadow maps and environment", include="generated/lights_block.glsl")
+
+
+INSTANCE_STRUCT = Struct("Instance", (
+    Field("model", "mat4"),
+    Field("normal_matrix", "mat3", doc="made on the CPU, once per moved node"),
+    Field("params", "vec4", "INSTANCE_SLOTS", doc="per-instance surface parameters (render/layout.py)",
+          when="INSTANCE_SLOTS")))
+
+INSTANCES_BLOCK = UniformBlock("Instances", (Field("u_instances", "Instance", "INSTANCE_CAPACITY"),),
+                               structs=(INSTANCE_STRUCT,), variable={"INSTANCE_CAPACITY": 256, "INSTANCE_SLOTS": 0},
+                               doc="the instances of one draw, a range of the pass's instance buffer",
+                               include="generated/instances_block.glsl")
+
+#: Bytes of one instance before its parameters: its model and normal matrices.
+INSTANCE_BASE_BYTES = INSTANCES_BLOCK.sized(INSTANCE_CAPACITY=1).struct_size("Instance")
+
+DEFORM_BLOCK = UniformBlock("Deform", (
+    Field("u_deform", "ivec4", doc="x: active targets; y: the skin's first joint in u_joints"),
+    Field("u_morph", "vec4", "MORPH_PAIRS", doc="(target, weight, target, weight)", when="MORPH_PAIRS")),
+    variable={"MORPH_PAIRS": 0}, doc="one deformed group's active morph targets and first joint",
+    include="generated/deform_block.glsl")
+
+
+def instance_bytes(slots: int) -> int:
+    """Bytes of one instance carrying ``slots`` vec4s of per-instance parameters (its array stride)."""
+    return INSTANCES_BLOCK.sized(INSTANCE_CAPACITY=1, INSTANCE_SLOTS=slots).struct_size("Instance")
+
+
+def pack_deform(pairs: np.ndarray, first_joint: int, morph_targets: int) -> bytes:
+    """One group's ``Deform`` block: its active morph targets as (target, weight) pairs (P, 2), where its
+    skin's joints start in the frame's joint texture, and room for ``morph_targets`` pairs (an even count,
+    as its variant declares the block)."""
+    block = DEFORM_BLOCK.sized(MORPH_PAIRS=morph_targets // 2)
+    values = {"u_deform": (len(pairs), first_joint, 0, 0)}
+    if morph_targets:
+        body = np.zeros(2 * morph_targets, dtype=np.float32)
+        body[:np.size(pairs)] = np.asarray(pairs, dtype=np.float32).reshape(-1)
+        values["u_morph"] = body.reshape(-1, 4)
+    return block.pack(**values)
 
 
 def pack_frame(view: np.ndarray, projection: np.ndarray, camera_position, exposure: float,

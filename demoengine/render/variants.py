@@ -23,8 +23,9 @@ from ..geometry.subdivision.patches import END_CAP_POINTS
 from ..geometry.subdivision.tessellation import MAX_LEVEL
 from ..surfaces import Surface
 from ..surfaces.surface import DISPLACEMENT_SLOT
-from .layout import INSTANCE_BASE_BYTES, SurfaceLayout
+from .layout import SurfaceLayout
 from .tessellation import TESSELLATED_STAGES
+from .uniforms import instance_bytes
 
 #: ``capture`` writes each deformed vertex into a float target (the readback tests and baking use it);
 #: ``oit`` accumulates weighted blended transparency (render/surface_main.glsl).
@@ -89,6 +90,7 @@ class Variant:
         defines["MASK_COUNT"] = self.masks or None
         defines["MORPH_TARGETS"] = self.morph_targets or None
         if self.morph_targets:
+            defines["MORPH_PAIRS"] = self.morph_targets // 2
             defines["MORPH_LAYERS"] = len(self.morph_attributes)
             for layer, name in enumerate(self.morph_attributes):
                 defines[f"MORPH_{name}"] = layer
@@ -153,7 +155,7 @@ class ProgramVariants:
 
     def capacity(self, instance_slots: int) -> int:
         """Instances per draw when each carries ``instance_slots`` vec4s of parameters."""
-        return instance_capacity(INSTANCE_BASE_BYTES + 16 * instance_slots, self._max_block)
+        return instance_capacity(instance_bytes(instance_slots), self._max_block)
 
     def compiled(self) -> list[tuple[Variant, object]]:
         """The variants compiled so far, each with its program (for tools that inspect them: counts, dumps)."""

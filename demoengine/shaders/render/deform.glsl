@@ -7,19 +7,14 @@
 //
 // Morph targets: every target's deltas are layers of u_morph_targets
 // (MORPH_LAYERS a target: POSITION, NORMAL, TANGENT as MORPH_<NAME> say),
-// one texel a vertex; the Deform block lists the active ones as (target,
+// one texel a vertex; the Deform block (render/uniforms.py) lists the active ones as (target,
 // weight) pairs, so only they cost, one multiply-add each per attribute.
 // Skinning: each joint's matrix is three rows (texels) of u_joints, the
 // frame's joints from u_deform.y on; the weighted matrices are summed first
 // and position, normal and tangent transformed once ("accumulated matrix").
 
 #if MORPH_TARGETS > 0 || SKIN_INFLUENCES > 0
-layout(std140) uniform Deform {
-    ivec4 u_deform;                       // x: active targets; y: the skin's first joint in u_joints
-#if MORPH_TARGETS > 0
-    vec4 u_morph[(MORPH_TARGETS + 1) / 2];  // (target, weight, target, weight)
-#endif
-};
+#include "generated/deform_block.glsl"  // declared in render/uniforms.py; MORPH_PAIRS = MORPH_TARGETS / 2
 #endif
 
 #if MORPH_TARGETS > 0
