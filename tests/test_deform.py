@@ -230,12 +230,9 @@ class Redraw(PostPass):
         self._copy = FullscreenPass(device, "post/scale.frag.glsl")
 
     def apply(self, context, source, destination) -> None:
-        target = context.scene_target(context.size)
-        try:
-            context.draw_scene(target)
-            self.drawn = target.read().astype(np.float32)
-        finally:
-            target.release()
+        target = context.scene_target("test-redraw", context.size)
+        context.draw_scene(target)
+        self.drawn = target.read().astype(np.float32)
         self._copy.draw(destination, textures={"u_color": source}, params={"u_weight": 1.0})
 
     def release(self) -> None:

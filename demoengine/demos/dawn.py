@@ -17,7 +17,7 @@ from ..effects import ColorMatrix, ColorMatrixOptions, DepthOfField, DepthOfFiel
 from ..geometry import primitives, transforms
 from ..params import Param
 from ..render import View
-from ..render.renderer import MORPH_WEIGHT_EPSILON
+from ..render.deformation import MORPH_WEIGHT_EPSILON
 from ..scene import Camera, Environment, Material, Mesh, Node, Primitive, Scene, Skin, Texture
 from . import dawn_character as character
 from .base import TimelineDemo

@@ -149,7 +149,6 @@ class DepthOfField(PostPass):
         self._mipmapped = Sampler(device, filter="linear", mipmap="linear", wrap="clamp")
         self._point = Sampler(device, filter="nearest", mipmap=None, wrap="clamp")
         self._passes: dict[tuple, FullscreenPass] = {}
-        self._targets: dict[str, RenderTarget] = {}
 
     # -- the pass --------------------------------------------------------------------
     def apply(self, context: PostContext, source: Texture2D, destination: RenderTarget) -> None:
@@ -169,13 +168,10 @@ class DepthOfField(PostPass):
         getattr(self, "_" + technique)(context, source, destination)
 
     def release(self) -> None:
-        """Free the pass's programs' vertex arrays, samplers and targets."""
+        """Free the pass's programs' vertex arrays and samplers (its targets are the renderer's pool's)."""
         for p in self._passes.values():
             p.release()
-        for t in self._targets.values():
-            t.release()
         self._passes.clear()
-        self._targets.clear()
         self._mipmapped.release()
         self._point.release()
 
@@ -205,7 +201,7 @@ class DepthOfField(PostPass):
         seen = context.frame.depth_range()
         for index, (a, b) in enumerate(reversed(layers)):
             farthest = index == 0
-            target = self._scene_target(f"layer{index}", context)
+            target = context.scene_target(("dof-layer", index), context.size)
             layer_camera = replace(camera, near=a, far=None if math.isinf(b) else b)
             context.draw_scene(target, projection=layer_camera.projection_matrix(context.aspect),
                                clear=None if farthest else (0.0, 0.0, 0.0, 0.0))
@@ -224,7 +220,7 @@ class DepthOfField(PostPass):
     def _ground_truth(self, context: PostContext, source: Texture2D, destination: RenderTarget) -> None:
         camera = context.view.camera.camera
         count = int(self.options.lens_samples)
-        eye = self._scene_target("lens", context)
+        eye = context.scene_target("dof-lens", context.size)
         total = context.chain.target(context.size, "dof-accumulation", "rgba32f")
         total.clear(color=(0.0, 0.0, 0.0, 0.0))
         add = self._pass("post/scale.frag.glsl", blend="additive")
@@ -272,8 +268,3 @@ class DepthOfField(PostPass):
             p = self._passes[key] = FullscreenPass(self.device, fragment, defines=defines,
                                                    state=FULLSCREEN_STATE.replace(blend=blend))
         return p
-
-    def _scene_target(self, key: str, context: PostContext) -> RenderTarget:
-        """A scene-pass target (HDR colour, depth, the view's MSAA) kept under ``key``."""
-        target = self._targets[key] = context.scene_target(context.size, reuse=self._targets.get(key))
-        return target

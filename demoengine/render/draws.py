@@ -125,6 +125,37 @@ def normal_matrices(models: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return normals / np.where(size > 0, size, 1.0)[:, None, None], mirrored
 
 
+def _drawables(scene, default_material):
+    """A scene's drawables, one row per (node, primitive): the nodes, the distinct primitives and materials,
+    each row's primitive, material and deformer (0: none; else a number per deformed node, which is drawn
+    alone: its own weights or pose, or a surface tessellated to it), and the deformed nodes by number."""
+    nodes, primitives, materials = [], [], []
+    primitive_ids: dict[int, int] = {}
+    material_ids: dict[int, int] = {}
+    primitive_of, material_of, deformers = [], [], []
+    deformer_ids: dict[int, int] = {}
+    deformed: dict[int, object] = {}
+    for node in scene.nodes:
+        if node.mesh is None:
+            continue
+        for primitive in node.mesh.primitives:
+            material = primitive.material if primitive.material is not None else default_material
+            primitive_of.append(primitive_ids.setdefault(id(primitive), len(primitive_ids)))
+            if len(primitives) < len(primitive_ids):
+                primitives.append(primitive)
+            material_of.append(material_ids.setdefault(id(material), len(material_ids)))
+            if len(materials) < len(material_ids):
+                materials.append(material)
+            if node.skin is None and not primitive.targets and not is_tessellated(primitive):
+                deformers.append(0)
+            else:
+                index = deformer_ids.setdefault(id(node), len(deformer_ids) + 1)
+                deformed[index] = node
+                deformers.append(index)
+            nodes.append(node)
+    return nodes, primitives, materials, primitive_of, material_of, deformers, deformed
+
+
 class DrawList:
     """Every drawable of a scene, and its groups.
 
@@ -139,30 +170,8 @@ class DrawList:
         self._default_material = default_material
         #: Set when a primitive was given another material: the list must be built again.
         self.stale = False
-        nodes, primitives, materials = [], [], []
-        primitive_ids: dict[int, int] = {}
-        material_ids: dict[int, int] = {}
-        primitive_of, material_of, deformers = [], [], []
-        deformer_ids: dict[int, int] = {}
-        self._deformers: dict[int, object] = {}
-        for node in scene.nodes:
-            if node.mesh is None:
-                continue
-            for primitive in node.mesh.primitives:
-                material = primitive.material if primitive.material is not None else default_material
-                primitive_of.append(primitive_ids.setdefault(id(primitive), len(primitive_ids)))
-                if len(primitives) < len(primitive_ids):
-                    primitives.append(primitive)
-                material_of.append(material_ids.setdefault(id(material), len(material_ids)))
-                if len(materials) < len(material_ids):
-                    materials.append(material)
-                if node.skin is None and not primitive.targets and not is_tessellated(primitive):
-                    deformers.append(0)
-                else:  # deformed at this node (its own weights or pose; a surface tessellated to it): drawn alone
-                    index = deformer_ids.setdefault(id(node), len(deformer_ids) + 1)
-                    self._deformers[index] = node
-                    deformers.append(index)
-                nodes.append(node)
+        nodes, primitives, materials, primitive_of, material_of, deformers, self._deformers = \
+            _drawables(scene, default_material)
         self.nodes = nodes
         self.node_index = scene.indices_of(nodes)
         self.primitives, self.materials = primitives, materials

@@ -58,8 +58,7 @@ def bake_occlusion_depth_maps(device: Device, positions: np.ndarray, normals: np
                         index_buffer)
     target = RenderTarget(device, (map_size, map_size), color=(), depth="depth24", label="occlusion")
     state = PipelineState(cull="none")
-    lit = np.zeros(len(positions))
-    weight = np.zeros(len(positions))
+    lit, weight = np.zeros(len(positions)), np.zeros(len(positions))
     bent = np.zeros_like(positions) if bent_normals else None
     try:
         for k, d in enumerate(sphere_directions(directions)):
@@ -76,19 +75,12 @@ def bake_occlusion_depth_maps(device: Device, positions: np.ndarray, normals: np
             facing = unit @ d
             ahead = facing > 0.0
             moved = positions[ahead] + unit[ahead] * 1.5 * texel  # off the surface by more than a texel's slope
-            clip = np.c_[moved, np.ones(len(moved))] @ matrix.T
-            column = np.clip(((clip[:, 0] * 0.5 + 0.5) * map_size).astype(int), 0, map_size - 1)
-            row = np.clip(((clip[:, 1] * 0.5 + 0.5) * map_size).astype(int), 0, map_size - 1)
-            own = clip[:, 2] * 0.5 + 0.5
-            nearest = depth[row, column]
-            blocked = nearest < own - 1e-6
-            if max_distance is not None:
-                blocked &= (own - nearest) * (2.0 * radius) <= max_distance  # depth spans 2 radii
+            seen = _unblocked(depth, matrix, moved, max_distance / (2.0 * radius) if max_distance is not None else None)
             w = facing[ahead]
-            lit[ahead] += w * ~blocked
+            lit[ahead] += w * seen
             weight[ahead] += w
             if bent is not None:
-                bent[ahead] += (w * ~blocked)[:, None] * d
+                bent[ahead] += (w * seen)[:, None] * d
             if progress is not None:
                 progress(k + 1, directions)
     finally:
@@ -100,3 +92,18 @@ def bake_occlusion_depth_maps(device: Device, positions: np.ndarray, normals: np
         bent = np.where(length > 1e-12, bent / np.maximum(length, 1e-12), unit).astype(np.float32)
     return BakedOcclusion(occlusion.astype(np.float32), bent, int(directions),
                           None if max_distance is None else float(max_distance))
+
+
+def _unblocked(depth: np.ndarray, matrix: np.ndarray, points: np.ndarray, reach: float | None) -> np.ndarray:
+    """Which ``points`` the depth map drawn through ``matrix`` sees: nothing nearer the map at their
+    texel, or (``reach``, in the map's depth units) nothing nearer within that depth of them."""
+    size = depth.shape[0]
+    clip = np.c_[points, np.ones(len(points))] @ matrix.T
+    column = np.clip(((clip[:, 0] * 0.5 + 0.5) * size).astype(int), 0, size - 1)
+    row = np.clip(((clip[:, 1] * 0.5 + 0.5) * size).astype(int), 0, size - 1)
+    own = clip[:, 2] * 0.5 + 0.5
+    nearest = depth[row, column]
+    blocked = nearest < own - 1e-6
+    if reach is not None:
+        blocked &= own - nearest <= reach
+    return ~blocked

@@ -12,12 +12,11 @@ import numpy as np
 from ..errors import ConfigError, DeviceError
 from ..geometry.subdivision import PatchTable
 from ..geometry.subdivision.patches import END_CAP_POINTS
-from ..gpu import Buffer, Device, PipelineState, RenderTarget, VertexArray, VertexBinding, VertexFormat
+from ..gpu import Buffer, Device, VertexArray, VertexBinding, VertexFormat
+from .capture import capture
 
 CAPTURE_STAGES = {"vertex": "subdivision/capture.vert.glsl", "tess_control": "subdivision/capture.tesc.glsl",
                   "tess_evaluation": "subdivision/capture.tese.glsl", "fragment": "subdivision/capture.frag.glsl"}
-#: Texels a row of the capture target.
-CAPTURE_WIDTH = 4096
 #: The tessellation level every OpenGL 4 device reaches (GL_MAX_TESS_GEN_LEVEL is at least 64).
 MAX_TESS_LEVEL = 64
 
@@ -50,20 +49,19 @@ def capture_patches(device: Device, table: PatchTable, values: np.ndarray, level
         per_patch = points.shape[1]
         program = device.programs.get(**CAPTURE_STAGES, defines=patch_defines(kind, table.end_caps))
         count = len(points) * side * side
-        size = (min(count, CAPTURE_WIDTH), -(-count // CAPTURE_WIDTH))
         buffer = Buffer(device, np.ascontiguousarray(points.reshape(-1, 3), dtype=np.float32))
         array = VertexArray(device, program, [VertexBinding(buffer, [("in_position", VertexFormat(3))])])
-        target = RenderTarget(device, size, color=("rgba32f", "rgba32f"), depth=None, label="patch-capture")
-        try:
-            target.clear()
-            target.use()
-            device.state.apply(PipelineState(depth_test=False, depth_write=False, cull="none"))
+
+        def draw(size, program=program, array=array, per_patch=per_patch):
             program.set("u_level", float(level))
             program.set("u_size", size)
             array.draw("patches", patch_vertices=per_patch)
-            positions, normals = (target.read_elements(i, count)[:, :3].astype(np.float64) for i in range(2))
+
+        try:
+            positions, normals = (texels[:, :3].astype(np.float64) for texels in
+                                  capture(device, count, 2, draw, label="patch-capture"))
         finally:
-            for resource in (target, array, buffer):
-                resource.release()
+            array.release()
+            buffer.release()
         results[kind] = (positions.reshape(len(points), side, side, 3), normals.reshape(len(points), side, side, 3))
     return results

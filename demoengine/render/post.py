@@ -21,6 +21,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..gpu import FULLSCREEN_STATE, Device, FullscreenPass, RenderTarget, Texture2D
 from .frame import Frame, ScenePass
+from .targets import TargetPool, TargetSpec
 
 STAGES = ("hdr", "display")
 
@@ -31,9 +32,9 @@ class PostContext:
     size, lights, shadows, what is in view), the frame's HDR target with its
     depth texture, the chain (for scratch targets), and two things of the
     renderer's, not the renderer: ``redraw(target, ScenePass)`` draws the
-    frame's scene again (its shadows reused) and ``scene_target(size,
-    reuse=None)`` makes a target to draw it into (HDR colour and depth at the
-    frame's samples per pixel; ``reuse`` resized where it matches)."""
+    frame's scene again (its shadows reused) and ``scene_target(key, size)``
+    is a target to draw it into (HDR colour and depth at the frame's samples
+    per pixel), kept in the renderer's target pool under the pass's ``key``."""
 
     frame: Frame
     hdr: RenderTarget
@@ -93,10 +94,13 @@ class PostPass(ABC):
 
 
 class PostChain:
-    """Runs a view's passes; owns the ping-pong targets and the encode pass."""
+    """Runs a view's passes; keeps its ping-pong and scratch targets in ``targets`` (the renderer's pool;
+    without one, a pool of its own), and owns the encode passes."""
 
-    def __init__(self, device: Device):
+    def __init__(self, device: Device, targets: TargetPool | None = None):
         self.device = device
+        self._own_targets = targets is None
+        self.targets = TargetPool(device) if targets is None else targets
         self._encode = FullscreenPass(device, "post/encode_srgb.frag.glsl")
         # Into an sRGB target the encode pass writes linear colour and the target encodes it.
         self._encode_by_target = FullscreenPass(device, "post/encode_srgb.frag.glsl", defines={"TARGET_ENCODES": True},
@@ -104,16 +108,10 @@ class PostChain:
         # Into a float target: linear values as they are, or display values decoded back to linear.
         self._linear = FullscreenPass(device, "post/encode_srgb.frag.glsl", defines={"LINEAR_OUTPUT": True})
         self._decode = FullscreenPass(device, "post/encode_srgb.frag.glsl", defines={"DECODE": True})
-        self._targets: dict[tuple, RenderTarget] = {}
 
     def target(self, size: tuple[int, int], key, format: str = "rgba16f") -> RenderTarget:
         """A colour-only target of ``size`` kept for reuse under ``key``."""
-        existing = self._targets.get((key, format))
-        if existing is None:
-            existing = self._targets[(key, format)] = RenderTarget(self.device, size, color=(format,), depth=None,
-                                                                   label=f"post-{key}")
-        existing.resize(size)
-        return existing
+        return self.targets.get(("post", key, format), size, TargetSpec((format,), depth=None), label=f"post-{key}")
 
     def run(self, context: PostContext, target: RenderTarget, viewport) -> None:
         """Apply the view's post passes to the HDR frame and write the result into ``target``."""
@@ -156,9 +154,8 @@ class PostChain:
         destination.set_viewport(None)
 
     def release(self) -> None:
-        """Free the targets and the encode passes' vertex arrays."""
-        for t in self._targets.values():
-            t.release()
-        self._targets.clear()
+        """Free the encode passes' vertex arrays, and the targets when the pool is the chain's own."""
+        if self._own_targets:
+            self.targets.release()
         for program in (self._encode, self._encode_by_target, self._linear, self._decode):
             program.release()

@@ -13,14 +13,14 @@ import numpy as np
 from ..errors import DeviceError
 from ..geometry.subdivision.patches import END_CAP_POINTS
 from ..geometry.subdivision.tessellation import MAX_LEVEL, Levels, TessellationTable
-from ..gpu import Buffer, Device, PipelineState, RenderTarget, VertexArray
+from ..gpu import Buffer, Device, VertexArray
+from .capture import capture, capture_size
+from .pass_kinds import CAPTURE_FRAGMENT
 from .uniforms import pack_frame
 
 TESSELLATED_STAGES = {"vertex": "subdivision/surface.vert.glsl", "tess_control": "subdivision/surface.tesc.glsl",
                       "tess_evaluation": "subdivision/surface.tese.glsl"}
-CAPTURE_FRAGMENT = "render/capture.frag.glsl"
-#: Texels a row of the side capture target.
-CAPTURE_WIDTH = 4096
+
 #: Storage-buffer binding points of tessellated.glsl, in order: points, sides, pieces, side levels, texcoords.
 BINDINGS = range(5)
 
@@ -132,20 +132,19 @@ def capture_sides(device: Device, tessellation: TessellationTable, values: np.nd
                                   defines={**tessellation_defines(tessellation), "PASS_CAPTURE": True,
                                            "HAS_NORMAL": True, "SINGLE_INSTANCE": True})
     count = tessellation.patch_count * 4 * (MAX_LEVEL + 1)
-    size = (CAPTURE_WIDTH, -(-count // CAPTURE_WIDTH))
     patches = TessellatedPatches(device, tessellation)
-    frame = Buffer(device, pack_frame(np.eye(4), np.eye(4), (0, 0, 0), 1.0, (0, 0, 0), (0, 0, 0), 0.0, size))
-    target = RenderTarget(device, size, color=("rgba32f",), depth=None, label="side-capture")
-    try:
-        patches.update(values, levels)
-        target.clear()
-        target.use()
-        device.state.apply(PipelineState(depth_test=False, depth_write=False, cull="none"))
+    frame = Buffer(device, pack_frame(np.eye(4), np.eye(4), (0, 0, 0), 1.0, (0, 0, 0), (0, 0, 0), 0.0,
+                                      capture_size(count)))
+
+    def draw(size):
         program.bind_block("Frame", frame)
         patches.draw(program)
-        texels = target.read_elements(0, count)
+
+    try:
+        patches.update(values, levels)
+        texels = capture(device, count, 1, draw, label="side-capture")[0]
     finally:
-        for resource in (target, frame, patches):
-            resource.release()
+        frame.release()
+        patches.release()
     written = np.flatnonzero(texels[:, 3] == 1.0)
     return written // (MAX_LEVEL + 1), written % (MAX_LEVEL + 1), texels[written, :3].astype(np.float64)

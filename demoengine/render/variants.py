@@ -16,7 +16,7 @@ the same file for every pass, so every pass draws the same surface.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from ..errors import ConfigError
 from ..geometry.subdivision.patches import END_CAP_POINTS
@@ -24,14 +24,11 @@ from ..geometry.subdivision.tessellation import MAX_LEVEL
 from ..surfaces import Surface
 from ..surfaces.surface import DISPLACEMENT_SLOT
 from .layout import SurfaceLayout
+from .pass_kinds import PASS_KINDS
 from .tessellation import TESSELLATED_STAGES
 from .uniforms import instance_bytes
 
-#: ``capture`` writes each deformed vertex into a float target (the readback tests and baking use it);
-#: ``oit`` accumulates weighted blended transparency (render/surface_main.glsl).
-PASS_KINDS = ("color", "depth", "capture", "oit")
 MESH_VERTEX = "render/mesh.vert.glsl"
-CAPTURE_FRAGMENT = "render/capture.frag.glsl"
 #: Texels a row of the joint texture holds, three a joint (render/deform.glsl reads it as a define).
 JOINT_TEXELS_PER_ROW = 3072
 #: Vertex attributes a mesh shader can read, each with the define saying it is there.
@@ -68,7 +65,30 @@ class Variant:
 
     def __post_init__(self):
         if self.pass_kind not in PASS_KINDS:
-            raise ConfigError(f"pass kind {self.pass_kind!r} is not one of {PASS_KINDS}")
+            raise ConfigError(f"pass kind {self.pass_kind!r} is not one of {tuple(PASS_KINDS)}")
+
+    def filtered(self) -> Variant:
+        """This variant without the axes its pass kind does not compile (Filament's
+        ``Variant::filterVariant``), so that draws the kind cannot tell apart share a program: an
+        unshaded kind drops the lights, shadows, masks, environment and sidedness; a ``cutout`` kind
+        keeps a surface only to cut by alpha (blended materials cut at their cutoff too) and, for an
+        opaque draw, no fragment stage, only what shapes it (a strand's ribbon, a patch's attributes
+        and displacement); a fixed fragment stage keeps no surface."""
+        kind = PASS_KINDS[self.pass_kind]
+        variant = self
+        if not kind.shaded:
+            variant = replace(variant, lights=(), shadows=0, masks=0, environment=False, double_sided=False)
+        if kind.fragment == "cutout" and variant.alpha_mode != "opaque":
+            return replace(variant, alpha_mode="mask")
+        if kind.fragment == "cutout":
+            patched = variant.patches is not None
+            shape = variant.attributes if patched else \
+                variant.attributes & RIBBON_ATTRIBUTES if "_RIBBON" in variant.attributes else frozenset()
+            return replace(variant, surface=None, attributes=shape,
+                           textures=tuple(t for t in variant.textures if patched and t[0] == DISPLACEMENT_SLOT))
+        if kind.fixed_fragment is not None:
+            return replace(variant, surface=None, textures=(), alpha_mode="opaque")
+        return variant
 
     def defines(self, instance_capacity: int) -> dict[str, object]:
         """The permutation defines of this variant (``instance_capacity``
@@ -83,7 +103,9 @@ class Variant:
         if self.alpha_mode != "opaque":
             defines[f"ALPHA_{self.alpha_mode.upper()}"] = True
         defines["DOUBLE_SIDED"] = self.double_sided
-        defines["PASS_DEPTH"] = self.pass_kind == "depth"
+        for kind in PASS_KINDS.values():
+            if kind.define is not None:
+                defines[kind.define] = kind.name == self.pass_kind
         defines["LIGHT_COUNT"] = len(self.lights) or None
         defines["LIGHT_KINDS"] = ",".join(map(str, self.lights)) or None
         defines["SHADOW_COUNT"] = self.shadows or None
@@ -97,8 +119,6 @@ class Variant:
         defines["SKIN_INFLUENCES"] = self.skin_influences or None
         if self.skin_influences:
             defines["JOINT_TEXELS_PER_ROW"] = JOINT_TEXELS_PER_ROW
-        defines["PASS_CAPTURE"] = self.pass_kind == "capture"
-        defines["PASS_OIT"] = self.pass_kind == "oit"
         defines["HAS_ENVIRONMENT"] = self.environment
         if self.patches is not None:
             defines["END_CAP_POINTS"] = END_CAP_POINTS[self.patches]
@@ -175,8 +195,9 @@ class ProgramVariants:
                 name, text = evaluation_source(layout.surface, layout)
                 library.add_source(name, text)
                 stages["tess_evaluation"] = name
-            if variant.pass_kind == "capture":
-                program = self.device.programs.get(**stages, fragment=CAPTURE_FRAGMENT, defines=defines)
+            fixed = PASS_KINDS[variant.pass_kind].fixed_fragment
+            if fixed is not None:
+                program = self.device.programs.get(**stages, fragment=fixed, defines=defines)
             elif surface is None:
                 program = self.device.programs.get(**stages, defines=defines)
             else:

@@ -1,0 +1,137 @@
+"""Pass kinds as data: the table's rows drive the variants, the executor and
+the pipeline state, so a new kind is one row plus its GLSL (a test adds one
+and draws with it); the target pool's keying and lifetime; the capture
+target's shape."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from demoengine.errors import ConfigError
+from demoengine.geometry import primitives
+from demoengine.render import View
+from demoengine.render.capture import CAPTURE_WIDTH, capture_size
+from demoengine.render.pass_kinds import PASS_KINDS, PassKind
+from demoengine.render.passes import PassKey
+from demoengine.render.targets import TargetPool, TargetSpec
+from demoengine.render.uniforms import pack_frame
+from demoengine.render.variants import Variant
+from demoengine.scene import Camera, Light, Material, Node, Scene
+
+from scenes import mesh_node
+
+SHADERS = Path(__file__).resolve().parents[1] / "demoengine" / "shaders"
+
+
+def test_every_kinds_define_is_read_by_the_shaders():
+    text = "\n".join(p.read_text() for p in SHADERS.rglob("*.glsl"))
+    defines = [kind.define for kind in PASS_KINDS.values() if kind.define is not None]
+    assert defines and all(define in text for define in defines)
+    assert all(kind.fixed_fragment is None or (SHADERS / kind.fixed_fragment).is_file() for kind in PASS_KINDS.values())
+    with pytest.raises(ConfigError, match="selects 'everything'"):
+        PassKind("broken", "everything", shaded=False, fragment="surface", define=None, surface_state=False)
+
+
+def test_each_kind_filters_the_axes_it_does_not_compile():
+    full = dict(attributes=frozenset({"NORMAL", "TEXCOORD_0", "TANGENT", "_RIBBON"}), instance_slots=1,
+                textures=(("base_color_map", 0), ("displacement_map", 0)), alpha_mode="opaque", double_sided=True,
+                lights=(0, 2), shadows=1, masks=1, environment=True)
+    color = Variant("color", "pbr", **full)
+    assert color.filtered() == color
+    depth = Variant("depth", "pbr", **full).filtered()
+    assert (depth.surface, depth.lights, depth.shadows, depth.masks, depth.environment, depth.double_sided) == (
+        None, (), 0, 0, False, False)
+    assert depth.attributes == {"TANGENT", "_RIBBON"} and depth.textures == ()  # a ribbon's shape; no patch
+    patch = Variant("depth", "pbr", **full, patches="gregory").filtered()
+    assert patch.attributes == full["attributes"] and patch.textures == (("displacement_map", 0),)
+    blended = Variant("depth", "pbr", **{**full, "alpha_mode": "blend"}).filtered()
+    assert (blended.surface, blended.alpha_mode, blended.textures) == ("pbr", "mask", full["textures"])
+    capture = Variant("capture", "pbr", **full).filtered()
+    assert (capture.surface, capture.textures, capture.lights, capture.attributes) == (
+        None, (), (), full["attributes"])
+    with pytest.raises(ConfigError, match="pass kind 'glow'"):
+        Variant("glow", "pbr")
+
+
+def test_a_pass_key_holds_the_frames_lights_only_for_shaded_kinds():
+    sun, spot = Light("directional"), Light("spot")
+    frame = SimpleNamespace(lights=[(spot,), (sun,)], tessellated={})
+    textures = {"u_shadow_maps": [object()], "u_env_specular": object()}
+    assert PassKey.of(frame, "color", textures, True) == PassKey("color", (2, 0), 1, 0, True, True, True)
+    assert PassKey.of(frame, "depth", textures, False) == PassKey("depth")
+    rows = SimpleNamespace(order_independent=np.array([False, True, False]), casts=np.array([True, True, False]))
+    draws = np.array([2, 1])
+    assert PASS_KINDS["color"].keeps(rows, draws).tolist() == [True, False]
+    assert PASS_KINDS["oit"].keeps(rows, draws).tolist() == [False, True]
+    assert PASS_KINDS["depth"].keeps(rows, draws).tolist() == [False, True]
+    assert PASS_KINDS["capture"].keeps(rows, draws) is None
+
+
+NORMALS_FRAGMENT = """#version 410 core
+// A pass kind added by a test: each pixel its surface's world normal, unlit.
+#include "render/varyings.glsl"
+layout(location = 0) out vec4 out_color;
+void main() { out_color = vec4(normalize(v_normal) * 0.5 + 0.5, 1.0); }
+"""
+
+
+def test_a_new_kind_is_one_row_and_its_glsl(renderer, monkeypatch):
+    device = renderer.device
+    device.shaders.add_source("tests/normals.frag.glsl", NORMALS_FRAGMENT)
+    monkeypatch.setitem(PASS_KINDS, "normals", PassKind(
+        "normals", "solid", shaded=False, fragment="tests/normals.frag.glsl", define="PASS_TEST_NORMALS",
+        surface_state=False, state=(("cull", "back"),)))
+    floor = mesh_node("floor", primitives.plane((4.0, 4.0)), Material("pbr"))  # faces +Y
+    camera = Node("camera", translation=(0.0, 3.0, 0.0), rotation=(-math.sqrt(0.5), 0.0, 0.0, math.sqrt(0.5)),
+                  camera=Camera(fov_y=math.radians(40)))
+    view = View(Scene([floor, camera]), camera, msaa=0)
+    size = (16, 16)
+    frame = renderer.prepare(view, size)
+    target = renderer.hdr_target_like(size)
+    try:
+        target.clear(color=(0.0, 0.0, 0.0, 0.0))
+        block = pack_frame(frame.view_matrix, frame.projection, (0.0, 3.0, 0.0), 1.0, (0, 0, 0), (0, 0, 0), 0.0,
+                           size)
+        renderer.passes.execute(frame, "normals", np.flatnonzero(frame.visible), np.zeros(1), block, srgb=False)
+        image = target.read().astype(np.float32)
+    finally:
+        target.release()
+    np.testing.assert_allclose(image[8, 8, :3], [0.5, 1.0, 0.5], atol=2e-3)
+    assert frame.stats.draws == 1
+    program = renderer.passes.pass_tables(frame.draw_list, PassKey("normals")).states[0].program
+    assert program is not renderer.passes.pass_tables(frame.draw_list, PassKey("depth")).states[0].program
+
+
+def test_the_target_pool_keys_resizes_remakes_and_trims(device):
+    pool = TargetPool(device)
+    try:
+        spec = TargetSpec(("rgba16f",), "depth24")
+        first = pool.get(("hdr",), (8, 8), spec)
+        assert pool.get(("hdr",), (16, 8), spec) is first and first.size == (16, 8)  # resized in place
+        other = pool.get(("hdr",), (16, 8), TargetSpec(("rgba8",), "depth24"))
+        assert other is not first and other.color_formats == ("rgba8",)  # another spec: made again
+        shadow = pool.get(("shadow", 0), (32, 32), TargetSpec((), "depth24", shadow_depth=True))
+        assert shadow.depth_texture._tex.compare_func == "<="  # sampled as a shadow map
+        shared = pool.get(("oit", 1), (16, 8), TargetSpec(("r32f",), None), depth_of=other)
+        assert pool.get(("oit", 1), (16, 8), TargetSpec(("r32f",), None), depth_of=other) is shared
+        other.resize((8, 8))  # the depth it shares is another now
+        again = pool.get(("oit", 1), (8, 8), TargetSpec(("r32f",), None), depth_of=other)
+        assert again is not shared
+        for index in range(2, 6):
+            pool.get(("oit", index), (8, 8), TargetSpec(("r32f",), None), depth_of=other)
+        pool.trim("oit", 2)
+        assert len(pool) == 4  # hdr, shadow and the two most recent accumulation targets
+    finally:
+        pool.release()
+    assert len(pool) == 0
+
+
+def test_a_capture_target_holds_every_element_row_by_row():
+    assert capture_size(1) == (1, 1)
+    assert capture_size(CAPTURE_WIDTH) == (CAPTURE_WIDTH, 1)
+    assert capture_size(CAPTURE_WIDTH + 1) == (CAPTURE_WIDTH, 2)
