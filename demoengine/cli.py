@@ -6,7 +6,8 @@
     demoengine video DEMO -o x.mp4 [--seconds S --fps F --size WxH]   a demo as a video (resumable)
     demoengine save DEMO FILE                    a demo that plays from a timeline as a scene file
     demoengine view DEMO|FILE                    a demo or scene file in a window: play, scrub, tune, reload
-    demoengine convert IN OUT                    another format (or glTF, USD) to .gltf / .glb / USD
+    demoengine convert IN OUT                    a content tool's file (or a scene file) to glTF or USD
+                                                 (the formats: io/formats.py's registry)
 """
 
 from __future__ import annotations
@@ -55,8 +56,20 @@ def _demos() -> dict:
     return DEMOS
 
 
-def _demo_help(rest: str) -> _LazyHelp:
-    return _LazyHelp(lambda: f"a demo ({', '.join(_demos())}) or {rest}")
+def _formats_help(lead: str, *, writing: bool = False, converted: bool | None = False) -> _LazyHelp:
+    """A help text naming the formats io/formats.py's registry reads (or writes), made when printed."""
+    def make() -> str:
+        from .io.formats import describe
+        return f"{lead}: {describe(writing=writing, converted=converted)}"
+    return _LazyHelp(make)
+
+
+def _scene_file_help(rest: str = "") -> _LazyHelp:
+    """A demo or a scene file of a format the registry reads, for help text."""
+    def make() -> str:
+        from .io.formats import describe
+        return f"a demo ({', '.join(_demos())}) or a scene file{rest}: {describe()}"
+    return _LazyHelp(make)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -97,14 +110,14 @@ def _command_info(args) -> int:
         return 0
     if args.validate:
         return _command_validate(args)
-    from .io import read_asset
+    from .io import format_of, read_asset
     from .io.summary import node_tree, summarize
     asset = read_asset(args.file)
     summary = summarize(asset)
     if args.json:
         print(json.dumps(summary))
         return 0
-    print(f"{args.file}: glTF 2.0 from {asset.generator or 'an unknown tool'}")
+    print(f"{args.file}: {format_of(args.file).name} from {asset.generator or 'an unknown tool'}")
     for line in node_tree(asset):
         print("  " + line)
     rows = {k: v for k, v in summary.items() if k not in ("animations", "bounds")}
@@ -212,8 +225,34 @@ def _finite(text: str) -> float:
     return value
 
 
+def _view_param(name: str):
+    """The View's declaration of a field (render/view.py): the command line checks against it and its help
+    states its default, rather than typing either again."""
+    from .params import declared
+    from .render import View
+    return declared(View)[name]
+
+
+def _as_declared(name: str, value, text: str):
+    param = _view_param(name)
+    try:
+        return param.check(value)
+    except ConfigError:
+        raise argparse.ArgumentTypeError(f"{text!r}: {name} is {param.describe()}") from None
+
+
+def _declared_help(name: str, lead: str) -> _LazyHelp:
+    """``lead`` with the View's default of field ``name``, made when help is printed."""
+    def make() -> str:
+        default = _view_param(name).default
+        shown = ",".join(f"{v:g}" for v in default) if isinstance(default, tuple) else f"{default:g}"
+        return f"{lead} (default {shown})"
+    return _LazyHelp(make)
+
+
 def color(text: str) -> tuple[float, float, float]:
-    """A colour argument: three linear numbers ``R,G,B`` (>= 0), or an sRGB ``#RRGGBB``."""
+    """A background argument: three linear numbers ``R,G,B``, or an sRGB ``#RRGGBB``, checked against the
+    View's declaration of its background."""
     from .colorspace import srgb_decode
     text = text.strip()
     if re.fullmatch(r"#[0-9A-Fa-f]{6}", text):
@@ -222,18 +261,12 @@ def color(text: str) -> tuple[float, float, float]:
     parts = text.split(",")
     if len(parts) != 3:
         raise argparse.ArgumentTypeError(f"{text!r} is not R,G,B or #RRGGBB")
-    values = tuple(_finite(part) for part in parts)
-    if min(values) < 0:
-        raise argparse.ArgumentTypeError(f"{text!r}: colour components cannot be negative")
-    return values
+    return _as_declared("background", tuple(_finite(part) for part in parts), text)
 
 
 def exposure(text: str) -> float:
-    """An exposure argument: a finite number >= 0."""
-    value = _finite(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{text!r}: exposure cannot be negative")
-    return value
+    """An exposure argument, checked against the View's declaration of exposure."""
+    return _as_declared("exposure", _finite(text), text)
 
 
 def _command_render(args) -> int:
@@ -369,9 +402,10 @@ def _file_options(parser: argparse.ArgumentParser) -> None:
                              "The camera's view is fitted to the output by widening the field of view, never "
                              "stretched")
     parser.add_argument("--background", type=color, default=None, metavar="R,G,B|#RRGGBB",
-                        help="a file's background: linear RGB numbers, or an sRGB hex colour (default black)")
+                        help=_declared_help("background", "a file's background: linear RGB numbers, or an sRGB "
+                                                          "hex colour"))
     parser.add_argument("--exposure", type=exposure, default=None, metavar="E",
-                        help="scale from a file's radiance to display values (default 1)")
+                        help=_declared_help("exposure", "scale from a file's radiance to display values"))
     parser.add_argument("--environment", default=None, metavar="studio|sky|PATH",
                         help="light a file by an environment: a built-in one, or a .hdr / .exr panorama "
                              "(the hdr extra), in place of the ambient hemisphere (and of the sun a file "
@@ -415,7 +449,7 @@ def build_parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", required=True)
 
     info = commands.add_parser("info", help="print the OpenGL device's capabilities, or what a scene file holds")
-    info.add_argument("file", nargs="?", help="a .gltf or .glb file")
+    info.add_argument("file", nargs="?", help=_formats_help("a scene file"))
     info.add_argument("--json", action="store_true", help="print one JSON object")
     info.add_argument("--validate", action="store_true", help="check the whole file and list every problem "
                       "(as the validate command)")
@@ -428,7 +462,7 @@ def build_parser() -> argparse.ArgumentParser:
     check.set_defaults(run=_command_validate)
 
     render = commands.add_parser("render", help="render a scene to an image")
-    render.add_argument("scene", help=_demo_help("a .gltf / .glb file"))
+    render.add_argument("scene", help=_scene_file_help())
     render.add_argument("-o", "--output", required=True, help="image file to write (.png, .jpg, ...)")
     render.add_argument("--size", type=size_argument, default=None,
                         help="WIDTHxHEIGHT in pixels (default: the demo's own, 960x540 for the 16:9 demos; a file's "
@@ -440,7 +474,7 @@ def build_parser() -> argparse.ArgumentParser:
     render.set_defaults(run=_command_render)
 
     video = commands.add_parser("video", help="render a demo to a video (the video extra); resumes if interrupted")
-    video.add_argument("demo", help=_demo_help("a .gltf / .glb file (a saved demo's, or any)"))
+    video.add_argument("demo", help=_scene_file_help(" (a saved demo's, or any)"))
     video.add_argument("-o", "--output", required=True, help="video file to write (.mp4, .mkv, .mov)")
     video.add_argument("--seconds", type=positive, default=None, help="length (default: the demo's timeline)")
     video.add_argument("--fps", type=positive, default=30.0, help="frames per second (default 30)")
@@ -461,7 +495,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     view = commands.add_parser("view", help="open a demo or a scene file in a window (the viewer extra): play, "
                                "scrub, orbit, tune its parameters, reload edited shaders")
-    view.add_argument("scene", help=_demo_help("a .gltf / .glb file"))
+    view.add_argument("scene", help=_scene_file_help())
     view.add_argument("--size", type=size_argument, default=(1280, 720),
                       help="the window's WIDTHxHEIGHT (default 1280x720)")
     view.add_argument("--record", default=None, metavar="FILE",
@@ -485,8 +519,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     bake = commands.add_parser("bake-ao", help="bake ambient occlusion into a scene file's meshes (_OCCLUSION per "
                                "vertex): rays with embreex (the bake extra), else GPU depth maps")
-    bake.add_argument("input", help="the .gltf or .glb file to read")
-    bake.add_argument("output", help="the .gltf or .glb file to write")
+    bake.add_argument("input", help=_formats_help("the scene file to read"))
+    bake.add_argument("output", help=_formats_help("the scene file to write", writing=True))
     bake.add_argument("--rays", type=_count, default=64, metavar="N", help="rays (or depth-map directions) a vertex "
                       "(default 64)")
     bake.add_argument("--max-distance", type=positive, default=None, metavar="D",
@@ -501,10 +535,10 @@ def build_parser() -> argparse.ArgumentParser:
     bake.add_argument("--quiet", action="store_true", help="no progress bar")
     bake.set_defaults(run=_command_bake_ao)
 
-    convert = commands.add_parser("convert", help="convert a model (OBJ, PLY, STL, OFF, DAE, FBX, 3DS, glTF, USD) to "
-                                  "glTF or USD")
-    convert.add_argument("input", help="the file to read")
-    convert.add_argument("output", help="the .gltf, .glb, .usd, .usda, .usdc or .usdz file to write")
+    convert = commands.add_parser("convert", help="convert a model from a content tool's format (or a scene file) to "
+                                  "a scene file")
+    convert.add_argument("input", help=_formats_help("the file to read", converted=None))
+    convert.add_argument("output", help=_formats_help("the file to write", writing=True))
     convert.add_argument("--scale", type=positive, default=1.0, metavar="S",
                          help="scale the model (e.g. 0.01 for a file in centimetres: glTF is in metres)")
     convert.add_argument("--up", choices=("y", "z"), default="y",

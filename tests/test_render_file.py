@@ -110,14 +110,14 @@ def test_background_and_exposure_change_the_picture(tmp_path, capsys):
     assert abs(linear[corner][1] - expected) <= 1 and linear[corner][0] == 0
     assert abs(plain[centre][0] - round(float(srgb_encode(np.array([GREY]))[0]) * 255)) <= 1
     assert abs(brighter[centre][0] - round(float(srgb_encode(np.array([2 * GREY]))[0]) * 255)) <= 1
-    for bad, words in ((["--exposure", "-1"], "exposure cannot be negative"),
+    for bad, words in ((["--exposure", "-1"], "exposure is a number in 0..1e+06"),
+                       (["--exposure", "1e9"], "exposure is a number in 0..1e+06"),
                        (["--exposure", "nan"], "not a finite number"), (["--background", "1,2"], "is not R,G,B"),
-                       (["--background", "0,-1,0"], "cannot be negative"), (["--background", "#ff00"], "is not R,G,B")):
+                       (["--background", "0,-1,0"], "background is 3 numbers in 0..1e+06"),
+                       (["--background", "#ff00"], "is not R,G,B")):
         with pytest.raises(SystemExit) as stopped:
             main(["render", str(path), "-o", str(tmp_path / "x.png"), *bad])
         assert stopped.value.code == 2 and words in capsys.readouterr().err
-    assert main(["render", str(path), "-o", str(tmp_path / "x.png"), "--exposure", "1e9"]) == 2
-    assert "exposure" in capsys.readouterr().err
 
 
 def animated_quad(folder, name: str, translations, scales):

@@ -13,34 +13,29 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..scene import Scene
-from .extensions import SUPPORTED, AssetWarning
+from .extensions import AssetWarning
 from .asset import Asset
 from .environment import load_environment, read_panorama
+from .formats import FileFormat, file_formats, format_of, register_format
 from .gltf_read import read_asset as read_gltf
 from .gltf_write import save as save_gltf
 from .options import DEFAULT_MAX_BYTES, LoadOptions
 from .usd_read import USD_FORMATS
 
 
-def _is_usd(source) -> bool:
-    return isinstance(source, (str, Path)) and Path(source).suffix.lower() in USD_FORMATS
-
-
 def read_asset(source: str | Path | bytes, options: LoadOptions = LoadOptions()) -> Asset:
-    """Everything a scene file holds: glTF (a path or the bytes of a .glb or .gltf), or USD by its suffix."""
-    if _is_usd(source):
-        from .usd_read import read_usd
-        return read_usd(source, options)
-    return read_gltf(source, options)
+    """Everything a scene file holds: the bytes of a .glb or .gltf, or a file of a format its suffix
+    names (io/formats.py's registry: glTF, USD)."""
+    if isinstance(source, (bytes, bytearray, memoryview)):
+        return read_gltf(source, options)
+    return format_of(source).read(source, options)
 
 
 def save(content: Scene | Asset, path: str | Path, *, embed: bool = False) -> Path:
-    """Write a scene (or, for glTF, every scene of an asset) to ``path``; the suffix picks glTF (.glb,
-    .gltf; ``embed`` puts a .gltf's buffer inside it) or USD (.usd, .usda, .usdc, .usdz)."""
-    if _is_usd(path):
-        from .usd_write import write_usd
-        return write_usd(content, path)
-    return save_gltf(content, path, embed=embed)
+    """Write a scene (or, for glTF, every scene of an asset) to ``path``; the suffix picks the format
+    (io/formats.py: glTF's .glb, .gltf, where ``embed`` puts a .gltf's buffer inside it; USD's .usd,
+    .usda, .usdc, .usdz)."""
+    return format_of(path, writing=True).write(content, path, embed)
 
 
 def load(path: str | Path, options: LoadOptions = LoadOptions(), *, scene: int | None = None) -> Scene:
@@ -56,5 +51,6 @@ def load(path: str | Path, options: LoadOptions = LoadOptions(), *, scene: int |
     return asset.scenes[scene]
 
 
-__all__ = ["Asset", "AssetWarning", "DEFAULT_MAX_BYTES", "LoadOptions", "SUPPORTED", "USD_FORMATS", "load",
-           "load_environment", "read_asset", "read_gltf", "read_panorama", "save", "save_gltf"]
+__all__ = ["Asset", "AssetWarning", "DEFAULT_MAX_BYTES", "FileFormat", "LoadOptions", "USD_FORMATS",
+           "file_formats", "format_of", "load", "load_environment", "read_asset", "read_gltf", "read_panorama",
+           "register_format", "save", "save_gltf"]

@@ -33,28 +33,19 @@ from ..geometry.primitives import vertex_normals
 from ..normalized import to_fractions
 from ..scene import Material, Mesh, Node, Primitive, Scene, SubdivisionSurface, Texture, TextureRef
 from .extensions import AssetWarning
-from .usd_read import USD_FORMATS
-
-TRIMESH_FORMATS = (".obj", ".ply", ".stl", ".off")
-ASSIMP_FORMATS = (".fbx", ".3ds", ".dae")
-GLTF_FORMATS = (".gltf", ".glb")
+from .formats import format_of
+from .options import LoadOptions
 
 
 def import_scene(path: str | Path) -> Scene:
-    """Read any supported model file as a scene."""
+    """Read any file the engine reads or converts (io/formats.py's registry) as a scene: its default
+    scene, or for a library of meshes one that shows them side by side."""
     source = Path(path)
-    suffix = source.suffix.lower()
+    file_format = format_of(source, converting=True)
     if not source.is_file():
         raise AssetError("the file does not exist", where=str(source))
-    if suffix in GLTF_FORMATS or suffix in USD_FORMATS:
-        from . import load
-        return load(source)
-    if suffix in TRIMESH_FORMATS:
-        return _trimesh_scene(source)
-    if suffix in ASSIMP_FORMATS:
-        return _assimp_scene(source)
-    raise AssetError(f"cannot convert {suffix or 'files without a suffix'}", where=str(source),
-                     hint="supported: " + ", ".join(TRIMESH_FORMATS + ASSIMP_FORMATS + GLTF_FORMATS + USD_FORMATS))
+    asset = file_format.read(source, LoadOptions())
+    return asset.scene if asset.scenes else asset.library_scene()
 
 
 @dataclass(frozen=True)
@@ -201,7 +192,8 @@ def _unread_textures(path: Path):
                                    "material is converted without it"), stacklevel=3)
 
 
-def _trimesh_scene(path: Path) -> Scene:
+def trimesh_scene(path: Path) -> Scene:
+    """An OBJ, PLY, STL or OFF file read by trimesh, one node a geometry."""
     _require("trimesh")
     from trimesh.exchange.load import mesh_loaders
     from trimesh.resolvers import FilePathResolver
@@ -231,7 +223,8 @@ def _trimesh_scene(path: Path) -> Scene:
     return scene
 
 
-def _assimp_scene(path: Path) -> Scene:
+def assimp_scene(path: Path) -> Scene:
+    """An FBX, 3DS or DAE file read by assimp, triangulated."""
     assimp = _require("assimp_py")
     flags = assimp.Process_Triangulate | assimp.Process_FlipUVs | assimp.Process_ValidateDataStructure
     try:

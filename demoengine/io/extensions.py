@@ -1,6 +1,7 @@
-"""The glTF extensions the engine reads and writes, and the property map
-behind KHR_animation_pointer: which JSON pointer stands for which property
-of which scene object, in both directions."""
+"""What reading and writing glTF warns with, and the property map behind
+KHR_animation_pointer: which JSON pointer stands for which property of
+which scene object, in both directions. The extensions the engine
+understands are registered in io/gltf_extensions/."""
 
 from __future__ import annotations
 
@@ -8,22 +9,6 @@ import re
 import warnings
 
 from ..surfaces import PBR
-
-#: Extensions the engine understands. A file may require any of these.
-SUPPORTED = frozenset({
-    "KHR_lights_punctual", "KHR_texture_transform", "KHR_materials_emissive_strength", "KHR_animation_pointer",
-    "KHR_node_visibility",
-    "DEMOENGINE_surface", "DEMOENGINE_physical_camera", "DEMOENGINE_subdivision", "DEMOENGINE_baked_occlusion",
-    "DEMOENGINE_light_shadows", "DEMOENGINE_light_mask", "DEMOENGINE_material_shadows", "DEMOENGINE_texture",
-    "DEMOENGINE_timeline", "DEMOENGINE_view",
-})
-#: Extensions the reader keeps as they are on the object they sit on (``extensions``), for the layer above
-#: it to interpret: a scene's DEMOENGINE_view is read by demos/saved.py, which builds the view it describes.
-KEPT = frozenset({"DEMOENGINE_view"})
-
-#: The engine's own extensions; documented, with JSON schemas, in docs/scene-format.md.
-ENGINE_PREFIX = "DEMOENGINE_"
-
 
 class AssetWarning(UserWarning):
     """Something in a file the engine keeps without understanding, cannot keep,

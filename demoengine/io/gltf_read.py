@@ -16,17 +16,18 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import AssetError, ConfigError
-from ..params import TEXTURE_KINDS, Param
+from ..params import Param
 from ..surfaces import PBR, find_surface, surface_names
 from ..scene import (MODES, Animation, AnimationSampler, Camera, Channel, Event, Light, Material, Mesh, Node, Primitive,
-                     Scene, ShadowSettings, Skin, SubdivisionSurface, Texture, TextureRef, TextureSampler, Timeline,
+                     Scene, Skin, Texture, TextureRef, TextureSampler, Timeline,
                      Track)
 from .images import decode_image
 from ..scene.pose import weight_fractions
 from .accessors import ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER, SHAPE_TYPES, Buffers, resolve_uri
 from .asset import Asset
 from .container import Opened, open_container
-from .extensions import KEPT, SUPPORTED, pointer_target, warn
+from .extensions import pointer_target, warn
+from .gltf_extensions import kept_extensions, read_extensions, supported_extensions
 from .options import LoadOptions
 
 _WRAP = {33071: "clamp", 33648: "mirror", 10497: "repeat"}
@@ -125,20 +126,22 @@ class Reader:
             for i, name in enumerate(doc.get(doc.json, key, "", list, [])):
                 if not isinstance(name, str):
                     raise doc.error(f"/{key}/{i}", "an extension name must be a string")
+        supported = supported_extensions()
         for i, name in enumerate(doc.get(doc.json, "extensionsRequired", "", list, [])):
-            if name not in SUPPORTED:
+            if name not in supported:
                 raise doc.error(f"/extensionsRequired/{i}", f"the file requires extension {name!r}, which the "
-                                "engine does not support", hint="supported: " + ", ".join(sorted(SUPPORTED)))
+                                "engine does not support", hint="supported: " + ", ".join(sorted(supported)))
         self.extensions_used = list(doc.get(doc.json, "extensionsUsed", "", list, []))
         for i, name in enumerate(self.extensions_used):
-            if name not in SUPPORTED:
+            if name not in supported:
                 self._warn(f"/extensionsUsed/{i}", f"extension {name!r} is not understood; where it sits on a node, "
                            "mesh, material, camera, light or scene it is kept for saving, elsewhere it is dropped")
 
     def _unknown_extensions(self, obj: dict, pointer: str) -> dict:
-        return {k: v for k, v in self.doc.extensions(obj, pointer).items() if k not in SUPPORTED or k in KEPT}
+        supported, kept = supported_extensions(), kept_extensions()
+        return {k: v for k, v in self.doc.extensions(obj, pointer).items() if k not in supported or k in kept}
 
-    def _wrap(self, pointer: str, build):
+    def wrap(self, pointer: str, build):
         """Run a scene constructor, turning its ConfigError into an AssetError at ``pointer``."""
         try:
             return build()
@@ -229,15 +232,9 @@ class Reader:
         if source is None:
             raise doc.error(pointer, "a texture without a source image (or with only an extension's image) "
                             "cannot be used")
-        kind, layers = "2d", None
-        layered = doc.extensions(texture, pointer).get("DEMOENGINE_texture")
-        if layered is not None:
-            ep = f"{pointer}/extensions/DEMOENGINE_texture"
-            kind = doc.get(layered, "kind", ep, str)
-            if kind not in TEXTURE_KINDS:
-                raise doc.error(f"{ep}/kind", f"{kind!r} is not one of {tuple(TEXTURE_KINDS)}")
-            layers = doc.integer(layered, "layers", ep, 6 if kind == "cube" else 1, minimum=1,
-                                 maximum=self.options.max_bytes)
+        fields = {"kind": "2d", "layers": None}
+        read_extensions(self, "texture", texture, pointer, fields)
+        kind, layers = fields["kind"], fields["layers"]
         rows = len(self._get("images", source)[2])
         if kind != "2d" and rows % layers:
             raise doc.error(f"/images/{source}", f"an image of {rows} rows does not stack {layers} layers of a "
@@ -245,7 +242,7 @@ class Reader:
         sampler = doc.index(texture, "sampler", pointer, "samplers", None)
         return source, kind, layers, TextureSampler() if sampler is None else self._get("samplers", sampler)
 
-    def _texture_ref(self, info: dict, pointer: str, colorspace: str) -> TextureRef:
+    def texture_ref(self, info: dict, pointer: str, colorspace: str) -> TextureRef:
         doc = self.doc
         if not isinstance(info, dict):
             raise doc.error(pointer, "must be an object")
@@ -255,19 +252,12 @@ class Reader:
         key = (id(pixels), colorspace, kind, layers)  # images of one source share their pixels
         if key not in self._textures:
             image = doc.array("images")[source]
-            self._textures[key] = self._wrap(f"/textures/{index}", lambda: Texture(
+            self._textures[key] = self.wrap(f"/textures/{index}", lambda: Texture(
                 encoded=encoded, mime_type=mime, colorspace=colorspace, kind=kind, layers=layers, decoded=pixels,
                 name=str(image.get("name", "")), extras=doc.extras(image, f"/images/{source}")))
-        texcoord = doc.integer(info, "texCoord", pointer, 0, maximum=7)
-        offset, rotation, scale = (0.0, 0.0), 0.0, (1.0, 1.0)
-        transform = doc.extensions(info, pointer).get("KHR_texture_transform")
-        if transform is not None:
-            tp = f"{pointer}/extensions/KHR_texture_transform"
-            offset = tuple(doc.numbers(transform, "offset", tp, 2, [0.0, 0.0]))
-            rotation = doc.number(transform, "rotation", tp, 0.0)
-            scale = tuple(doc.numbers(transform, "scale", tp, 2, [1.0, 1.0]))
-            texcoord = doc.integer(transform, "texCoord", tp, texcoord, maximum=7)
-        return TextureRef(self._textures[key], sampler, texcoord, offset, rotation, scale)
+        fields = {"texcoord": doc.integer(info, "texCoord", pointer, 0, maximum=7)}
+        read_extensions(self, "textureInfo", info, pointer, fields)
+        return TextureRef(self._textures[key], sampler, **fields)
 
     # -- materials ---------------------------------------------------------------------
     def _material(self, index: int, material: dict) -> Material:
@@ -280,10 +270,7 @@ class Reader:
                       double_sided=doc.get(material, "doubleSided", pointer, bool, False),
                       name=str(material.get("name", "")), extras=doc.extras(material, pointer),
                       extensions=self._unknown_extensions(material, pointer))
-        shadows = extensions.get("DEMOENGINE_material_shadows")
-        if shadows is not None:
-            common["cast_shadows"] = doc.get(shadows, "castShadows", f"{pointer}/extensions/DEMOENGINE_material_shadows",
-                                             bool)
+        read_extensions(self, "material", material, pointer, common)
         declared = extensions.get("DEMOENGINE_surface")
         if declared is not None:
             ep = f"{pointer}/extensions/DEMOENGINE_surface"
@@ -296,27 +283,27 @@ class Reader:
             params = {}
             for key, value in doc.get(declared, "parameters", ep, dict, {}).items():
                 where = f"{ep}/parameters/{key}"
-                param = None if surface is None else self._wrap(where, lambda: surface.param(key))
+                param = None if surface is None else self.wrap(where, lambda: surface.param(key))
                 params[key] = self._parameter_value(value, where, param)
             textures = {}
             for slot, info in doc.get(declared, "textures", ep, dict, {}).items():
                 where = f"{ep}/textures/{slot}"
-                space = "srgb" if surface is None else self._wrap(where, lambda: surface.slot(slot)).colorspace
-                textures[slot] = self._texture_ref(info, where, space)
-            return self._wrap(pointer, lambda: Material(name, params, textures, **common))
+                space = "srgb" if surface is None else self.wrap(where, lambda: surface.slot(slot)).colorspace
+                textures[slot] = self.texture_ref(info, where, space)
+            return self.wrap(pointer, lambda: Material(name, params, textures, **common))
         doc.get(material, "pbrMetallicRoughness", pointer, dict, {})
         params, textures = {}, {}
         for slot in PBR.textures:
             holder, key = _parent(material, slot.gltf)
             if holder is not None and key in holder:
                 info_pointer = f"{pointer}/{slot.gltf}"
-                textures[slot.name] = self._texture_ref(doc.get(holder, key, info_pointer.rsplit("/", 1)[0], dict),
+                textures[slot.name] = self.texture_ref(doc.get(holder, key, info_pointer.rsplit("/", 1)[0], dict),
                                                         info_pointer, slot.colorspace)
         for param in PBR.params:
             holder, key = _parent(material, param.gltf)
             if holder is not None and key in holder:
                 params[param.name] = self._parameter_value(holder[key], f"{pointer}/{param.gltf}", param)
-        return self._wrap(pointer, lambda: Material("pbr", params, textures, **common))
+        return self.wrap(pointer, lambda: Material("pbr", params, textures, **common))
 
     def _parameter_value(self, value, pointer: str, param: Param | None):
         """A parameter's JSON value in its declared type (JSON's own type when undeclared)."""
@@ -360,7 +347,7 @@ class Reader:
         weights = doc.numbers(mesh, "weights", pointer, None, None)
         if weights is not None and len(weights) != counts[0]:
             raise doc.error(f"{pointer}/weights", f"{len(weights)} weights for {counts[0]} morph targets")
-        return self._wrap(pointer, lambda: Mesh([p for p in built if p is not None], name=str(mesh.get("name", "")),
+        return self.wrap(pointer, lambda: Mesh([p for p in built if p is not None], name=str(mesh.get("name", "")),
                                                 weights=weights, target_names=names, extras=extras,
                                                 extensions=self._unknown_extensions(mesh, pointer)))
 
@@ -414,10 +401,6 @@ class Reader:
             targets.append({name: self.buffers.accessor(doc.reference(a, f"{pointer}/targets/{t}/{name}", "accessors"),
                                                         normalize=True).astype(np.float32, copy=False)
                             for name, a in target.items()})
-        extensions = doc.extensions(primitive, pointer)
-        subdivision = self._subdivision(extensions.get("DEMOENGINE_subdivision"),
-                                        f"{pointer}/extensions/DEMOENGINE_subdivision")
-        occlusion = extensions.get("DEMOENGINE_baked_occlusion")
         if "POSITION" not in attributes:
             self._warn(f"{pointer}/attributes", "the primitive has no POSITION attribute; it is not drawn")
             return None
@@ -426,9 +409,9 @@ class Reader:
             raise doc.error(f"{pointer}/attributes/POSITION", f"a position of {largest:.3g}: past "
                             f"{MAX_COORDINATE:g}, squared lengths and view depths overflow float32",
                             hint="a glTF scene is in metres; scale the model down")
-        if occlusion is not None and "_OCCLUSION" not in attributes:
-            raise doc.error(f"{pointer}/extensions/DEMOENGINE_baked_occlusion",
-                            "baked occlusion needs the primitive's _OCCLUSION attribute")
+        fields = {"attributes": attributes}
+        read_extensions(self, "primitive", primitive, pointer, fields)
+        del fields["attributes"]
         if targets:  # the renderer's texture of every target's deltas (and its upload copy): charged here,
             # where the file is known, so a few shared accessors cannot make gigabytes at the first frame
             moved = {name for target in targets for name in target if name in ("POSITION", "NORMAL", "TANGENT")}
@@ -436,11 +419,10 @@ class Reader:
                                f"{len(targets)} morph targets of {len(attributes['POSITION'])} vertices as the "
                                "renderer draws them")
         self._normalize_weights(attributes, f"{pointer}/attributes")
-        return self._wrap(pointer, lambda: Primitive(
+        return self.wrap(pointer, lambda: Primitive(
             attributes, indices, mode=MODES[mode], material=None if material is None else self._get("materials", material),
             targets=targets, extras=doc.extras(primitive, pointer),
-            extensions=self._unknown_extensions(primitive, pointer), subdivision=subdivision,
-            baked_occlusion=occlusion))
+            extensions=self._unknown_extensions(primitive, pointer), **fields))
 
     def _check_use(self, accessor: int, pointer: str, target: int) -> None:
         """An accessor read as vertex data (ARRAY_BUFFER) or as indices sits in a view meant for that."""
@@ -456,29 +438,6 @@ class Reader:
             raise self.doc.error(pointer, f"accessor {accessor} is used for indices, but buffer view {view} has a "
                                  "byte stride")
 
-    def _subdivision(self, ext, pointer: str) -> SubdivisionSurface | None:
-        if ext is None:
-            return None
-        doc = self.doc
-
-        def accessor(key, required=True):
-            if key not in ext:
-                if required:
-                    raise doc.error(f"{pointer}/{key}", "a required property is missing")
-                return None
-            return self.buffers.accessor(doc.reference(ext[key], f"{pointer}/{key}", "accessors"))
-        empty = np.zeros(0)
-        return self._wrap(pointer, lambda: SubdivisionSurface(
-            accessor("faceCounts"), accessor("faceIndices"),
-            edge_creases=_or(accessor("edgeCreases", False), np.zeros((0, 2))),
-            edge_sharpness=_or(accessor("edgeSharpness", False), empty),
-            vertex_creases=_or(accessor("vertexCreases", False), empty),
-            vertex_sharpness=_or(accessor("vertexSharpness", False), empty),
-            scheme=doc.get(ext, "scheme", pointer, str, "catmull_clark"),
-            boundary=doc.get(ext, "boundary", pointer, str, "edge_only"),
-            level=doc.integer(ext, "level", pointer, 2, maximum=8),
-            adaptive=doc.get(ext, "adaptive", pointer, bool, False)))
-
     # -- cameras and lights ----------------------------------------------------------
     def _camera(self, index: int, camera: dict) -> Camera:
         doc, pointer = self.doc, f"/cameras/{index}"
@@ -490,21 +449,13 @@ class Reader:
         common = dict(name=str(camera.get("name", "")), extras=doc.extras(camera, pointer),
                       extensions=self._unknown_extensions(camera, pointer))
         if kind == "orthographic":
-            return self._wrap(pointer, lambda: Camera(
+            return self.wrap(pointer, lambda: Camera(
                 "orthographic", xmag=doc.number(data, "xmag", cp), ymag=doc.number(data, "ymag", cp),
                 near=doc.number(data, "znear", cp), far=doc.number(data, "zfar", cp), **common))
-        fov = doc.number(data, "yfov", cp)
-        lens = doc.extensions(camera, pointer).get("DEMOENGINE_physical_camera", {})
-        lp = f"{pointer}/extensions/DEMOENGINE_physical_camera"
-        sensor = doc.number(lens, "sensorHeight", lp, None)
-        focal = doc.number(lens, "focalLength", lp, None)
-        if sensor is None:
-            sensor = 2.0 * focal * math.tan(fov / 2.0) if focal else 0.024
-        return self._wrap(pointer, lambda: Camera(
-            "perspective", fov_y=fov, aspect=doc.number(data, "aspectRatio", cp, None),
-            near=doc.number(data, "znear", cp), far=doc.number(data, "zfar", cp, None), sensor_height=sensor,
-            f_number=doc.number(lens, "fNumber", lp, 2.8), focus_distance=doc.number(lens, "focusDistance", lp, 10.0),
-            **common))
+        fields = dict(fov_y=doc.number(data, "yfov", cp), aspect=doc.number(data, "aspectRatio", cp, None),
+                      near=doc.number(data, "znear", cp), far=doc.number(data, "zfar", cp, None), **common)
+        read_extensions(self, "camera", camera, pointer, fields)
+        return self.wrap(pointer, lambda: Camera("perspective", **fields))
 
     def _check_lights(self) -> None:
         doc = self.doc
@@ -518,26 +469,15 @@ class Reader:
             raise doc.error(pointer, "must be an object")
         kind = doc.get(light, "type", pointer, str)
         spot = doc.get(light, "spot", pointer, dict, {}) if kind == "spot" else {}
-        shadows = doc.extensions(light, pointer).get("DEMOENGINE_light_shadows", {})
-        sp = f"{pointer}/extensions/DEMOENGINE_light_shadows"
-        masked = doc.extensions(light, pointer).get("DEMOENGINE_light_mask")
-        mp = f"{pointer}/extensions/DEMOENGINE_light_mask"
-        mask = None
-        if masked is not None:
-            space = doc.get(masked, "colorSpace", mp, str, "srgb")
-            if space not in ("srgb", "linear"):
-                raise doc.error(f"{mp}/colorSpace", f"is {space!r}, not 'srgb' or 'linear'")
-            mask = self._texture_ref(doc.get(masked, "texture", mp, dict), f"{mp}/texture", space)
-        return self._wrap(pointer, lambda: Light(
-            kind, color=tuple(doc.numbers(light, "color", pointer, 3, [1.0, 1.0, 1.0])),
-            intensity=doc.number(light, "intensity", pointer, 1.0), range=doc.number(light, "range", pointer, None),
-            inner_cone_angle=doc.number(spot, "innerConeAngle", f"{pointer}/spot", 0.0),
-            outer_cone_angle=doc.number(spot, "outerConeAngle", f"{pointer}/spot", math.pi / 4),
-            cast_shadows=doc.get(shadows, "castShadows", sp, bool, False),
-            shadow=ShadowSettings(doc.integer(shadows, "mapSize", sp, 2048), doc.integer(shadows, "samples", sp, 8),
-                                  doc.number(shadows, "radius", sp, 1.5), doc.number(shadows, "normalBias", sp, 1.0)),
-            mask=mask, name=str(light.get("name", "")), extras=doc.extras(light, pointer),
-            extensions=self._unknown_extensions(light, pointer)))
+        fields = dict(color=tuple(doc.numbers(light, "color", pointer, 3, [1.0, 1.0, 1.0])),
+                      intensity=doc.number(light, "intensity", pointer, 1.0), range=doc.number(light, "range", pointer,
+                                                                                                None),
+                      inner_cone_angle=doc.number(spot, "innerConeAngle", f"{pointer}/spot", 0.0),
+                      outer_cone_angle=doc.number(spot, "outerConeAngle", f"{pointer}/spot", math.pi / 4),
+                      name=str(light.get("name", "")), extras=doc.extras(light, pointer),
+                      extensions=self._unknown_extensions(light, pointer))
+        read_extensions(self, "light", light, pointer, fields)
+        return self.wrap(pointer, lambda: Light(kind, **fields))
 
     # -- nodes and the node tree -------------------------------------------------------
     def _node_fields(self, index: int, node: dict) -> dict:
@@ -553,10 +493,9 @@ class Reader:
             light = self._light_index(extensions["KHR_lights_punctual"], pointer)
         fields = dict(name=str(node.get("name", "")), mesh=mesh, camera=doc.index(node, "camera", pointer, "cameras", None),
                       light=light, skin=skin, extras=doc.extras(node, pointer),
-                      visible=doc.get(extensions.get("KHR_node_visibility", {}), "visible",
-                                      f"{pointer}/extensions/KHR_node_visibility", bool, True),
                       weights=doc.numbers(node, "weights", pointer, None, None),
                       extensions=self._unknown_extensions(node, pointer))
+        read_extensions(self, "node", node, pointer, fields)
         if "matrix" in node:
             if any(k in node for k in ("translation", "rotation", "scale")):
                 raise doc.error(pointer, "a node has a matrix or translation/rotation/scale, not both")
@@ -748,7 +687,7 @@ class Reader:
                 raise self.doc.error(f"{pointer}/output", f"{interpolation} with {len(times)} keys needs {per_key} "
                                      f"outputs, not {len(values)}")
             self.budget.charge(values.size * 8, f"{pointer}/output", "the keyframes in double precision")
-            self._samplers[key] = self._wrap(pointer, lambda: AnimationSampler(times, values.astype(np.float64),
+            self._samplers[key] = self.wrap(pointer, lambda: AnimationSampler(times, values.astype(np.float64),
                                                                                interpolation))
         return self._samplers[key]
 
@@ -847,7 +786,7 @@ class Reader:
                                 "the channels of the timeline's animation")
             times, values, interpolation = self._read_keyframes(tp, track)
             per_key = (3 if interpolation == "CUBICSPLINE" else 1) * len(times)
-            tracks.append(Track(path, self._wrap(tp, lambda: AnimationSampler(
+            tracks.append(Track(path, self.wrap(tp, lambda: AnimationSampler(
                 times, values.astype(np.float64).reshape(per_key, -1), interpolation))))
         events = []
         for e, event in enumerate(doc.get(extension, "events", pointer, list, [])):
@@ -864,7 +803,7 @@ class Reader:
             if fields[key] is not None:
                 fields[key] = self._get(array, fields[key])
         del fields["skin"]  # bound once the scene's nodes exist
-        made[index] = built = self._wrap(f"/nodes/{index}", lambda: Node(**fields))
+        made[index] = built = self.wrap(f"/nodes/{index}", lambda: Node(**fields))
         return built
 
     def _subtree(self, root: int, made: dict) -> Node:
@@ -913,7 +852,7 @@ class Reader:
                 obj = objects[collection][target]
                 if obj is None:
                     raise _Failed(f"/{collection}/{target} is invalid", pointer=pointer)
-            channels.append(self._wrap(pointer, lambda: Channel(sampler, obj, path)))
+            channels.append(self.wrap(pointer, lambda: Channel(sampler, obj, path)))
         animation = self.doc.array("animations")[index]
         return Animation(channels, name=str(animation.get("name", "")),
                          extras=self.doc.extras(animation, f"/animations/{index}"))
@@ -961,7 +900,3 @@ def _parent(obj: dict, path: str) -> tuple[dict | None, str]:
     for step in steps:
         obj = obj.get(step) if isinstance(obj, dict) else None
     return (obj if isinstance(obj, dict) else None), key
-
-
-def _or(value, default):
-    return default if value is None else value

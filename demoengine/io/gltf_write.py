@@ -15,11 +15,12 @@ import numpy as np
 from ..errors import ConfigError, OutputError
 from ..output import atomic_path
 from ..params import json_value
-from ..scene import (MODES, Animation, Camera, Light, Material, Mesh, Node, Primitive, Scene, ShadowSettings,
+from ..scene import (MODES, Animation, Camera, Light, Material, Mesh, Node, Primitive, Scene,
                      TextureRef)
 from ..scene.timeline import Stage
 from ..surfaces import PBR, find_surface
 from .accessors import BufferWriter
+from .gltf_extensions import write_extensions
 from .extensions import target_pointer, warn
 from .asset import Asset
 
@@ -212,11 +213,9 @@ class _Writer:
             extensions = {}
             if node.light is not None:
                 extensions["KHR_lights_punctual"] = {"light": self.light(node.light)}
-            if not node.visible:
-                extensions["KHR_node_visibility"] = {"visible": False}
-                self.used.add("KHR_node_visibility")
             if extensions:
                 entry["extensions"] = extensions
+            write_extensions(self, "node", node, entry)
             self._extras(entry, node)
             return entry
         return self._add("nodes", id(node), build)
@@ -288,23 +287,7 @@ class _Writer:
         if primitive.targets:
             entry["targets"] = [{k: add(v, target=_ARRAY_BUFFER, bounds=k == "POSITION") for k, v in t.items()}
                                 for t in primitive.targets]
-        extensions = {}
-        surface = primitive.subdivision
-        if surface is not None:
-            ext = {"faceCounts": add(surface.face_counts), "faceIndices": add(surface.face_indices),
-                   "scheme": surface.scheme, "boundary": surface.boundary, "level": int(surface.level),
-                   "adaptive": bool(surface.adaptive)}
-            if len(surface.edge_creases):
-                ext["edgeCreases"], ext["edgeSharpness"] = add(surface.edge_creases), add(surface.edge_sharpness)
-            if len(surface.vertex_creases):
-                ext["vertexCreases"] = add(surface.vertex_creases)
-                ext["vertexSharpness"] = add(surface.vertex_sharpness)
-            extensions["DEMOENGINE_subdivision"] = ext
-        if primitive.baked_occlusion is not None:
-            extensions["DEMOENGINE_baked_occlusion"] = dict(primitive.baked_occlusion)
-        if extensions:
-            entry["extensions"] = extensions
-            self.used.update(extensions)
+        write_extensions(self, "primitive", primitive, entry)
         self._extras(entry, primitive)
         return entry
 
@@ -321,10 +304,7 @@ class _Writer:
             if material.double_sided:
                 entry["doubleSided"] = True
             params, textures = material.params, material.textures
-            if material.cast_shadows is not None:
-                entry.setdefault("extensions", {})["DEMOENGINE_material_shadows"] = {
-                    "castShadows": material.cast_shadows}
-                self.used.add("DEMOENGINE_material_shadows")
+            write_extensions(self, "material", material, entry)
             if material.surface == "pbr" and _gltf_can_hold(params, textures):
                 self._pbr_fields(entry, params, textures)
             else:
@@ -371,18 +351,12 @@ class _Writer:
 
         def build():
             entry = {"source": self.image(texture), "sampler": self.sampler(ref.sampler)}
-            if texture.kind != "2d":
-                entry["extensions"] = {"DEMOENGINE_texture": {"kind": texture.kind, "layers": texture.layers}}
-                self.used.add("DEMOENGINE_texture")
+            write_extensions(self, "texture", texture, entry)
             return entry
         info: dict = {"index": self._add("textures", (id(texture), ref.sampler), build)}
         if ref.texcoord:
             info["texCoord"] = int(ref.texcoord)
-        if ref.offset != (0.0, 0.0) or ref.rotation != 0.0 or ref.scale != (1.0, 1.0):
-            info["extensions"] = {"KHR_texture_transform": {"offset": _number_list(ref.offset),
-                                                            "rotation": float(ref.rotation),
-                                                            "scale": _number_list(ref.scale)}}
-            self.used.add("KHR_texture_transform")
+        write_extensions(self, "textureInfo", ref, info)
         return info
 
     def image(self, texture) -> int:
@@ -418,10 +392,7 @@ class _Writer:
                 if camera.aspect is not None:
                     perspective["aspectRatio"] = float(camera.aspect)
                 entry["perspective"] = perspective
-                entry["extensions"] = {"DEMOENGINE_physical_camera": {
-                    "focalLength": float(camera.focal_length), "sensorHeight": float(camera.sensor_height),
-                    "fNumber": float(camera.f_number), "focusDistance": float(camera.focus_distance)}}
-                self.used.add("DEMOENGINE_physical_camera")
+            write_extensions(self, "camera", camera, entry)
             if camera.name:
                 entry["name"] = camera.name
             self._extras(entry, camera)
@@ -437,18 +408,7 @@ class _Writer:
             if light.kind == "spot":
                 entry["spot"] = {"innerConeAngle": float(light.inner_cone_angle),
                                  "outerConeAngle": float(light.outer_cone_angle)}
-            extensions = {}
-            if light.cast_shadows or light.shadow != ShadowSettings():
-                s = light.shadow
-                extensions["DEMOENGINE_light_shadows"] = {
-                    "castShadows": bool(light.cast_shadows), "mapSize": int(s.map_size), "samples": int(s.samples),
-                    "radius": float(s.radius), "normalBias": float(s.normal_bias)}
-            if light.mask is not None:
-                extensions["DEMOENGINE_light_mask"] = {"texture": self.texture_info(light.mask),
-                                                       "colorSpace": light.mask.texture.colorspace}
-            if extensions:
-                entry["extensions"] = extensions
-                self.used.update(extensions)
+            write_extensions(self, "light", light, entry)
             if light.name:
                 entry["name"] = light.name
             self._extras(entry, light)

@@ -1,0 +1,35 @@
+"""glTF extensions as plug-ins: one module each, with its read and write
+sides, registered with :mod:`.registry` when this package is imported.
+The reader (io/gltf_read.py) and writer (io/gltf_write.py) run the
+registered extensions of every object they read or write; a new
+extension is a module here (or anywhere) that calls
+:func:`register_extension`.
+"""
+
+from __future__ import annotations
+
+from . import (demoengine_baked_occlusion, demoengine_light_mask, demoengine_light_shadows,  # noqa: F401
+               demoengine_material_shadows, demoengine_physical_camera, demoengine_subdivision, demoengine_texture,
+               khr_node_visibility, khr_texture_transform)
+from .registry import (OBJECT_KINDS, GltfExtension, kept_extensions, read_extensions, register_extension,
+                       registered_extensions, supported_extensions, write_extensions)
+
+# The extensions that are the reader's and writer's own structure, not a property of one object.
+for _extension in (
+        GltfExtension("KHR_lights_punctual", "root", handled_by="io/gltf_read.py (_check_lights, _light_index) and "
+                      "gltf_write.py (light)", doc="directional, point and spot lights, in lux and candela"),
+        GltfExtension("KHR_animation_pointer", "animation", handled_by="io/gltf_read.py (channels), "
+                      "io/extensions.py (the pointer table)", doc="animated properties named by JSON pointer"),
+        GltfExtension("KHR_materials_emissive_strength", "material", handled_by="the pbr surface's declared "
+                      "parameter emissive_strength (surfaces/builtin.py), read and written where it says",
+                      doc="emission above 1"),
+        GltfExtension("DEMOENGINE_surface", "material", handled_by="io/gltf_read.py (_material) and gltf_write.py "
+                      "(material)", doc="a material of another surface than glTF's"),
+        GltfExtension("DEMOENGINE_timeline", "scene", handled_by="io/gltf_read.py (_timeline) and gltf_write.py "
+                      "(timeline)", doc="a scene's tracks and events"),
+        GltfExtension("DEMOENGINE_view", "scene", kept=True, handled_by="demos/saved.py, which builds the view "
+                      "it describes", doc="a saved demo's view and post passes")):
+    register_extension(_extension)
+
+__all__ = ["GltfExtension", "OBJECT_KINDS", "kept_extensions", "read_extensions", "register_extension",
+           "registered_extensions", "supported_extensions", "write_extensions"]

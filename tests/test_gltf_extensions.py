@@ -1,0 +1,113 @@
+"""glTF extensions as plug-ins (io/gltf_extensions/): the registry holds
+every extension the engine understands, each property extension has its
+read and write sides in one module, and an extension registered by a user
+is accepted when a file requires it, read into the object it sits on, and
+written back."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from demoengine import io
+from demoengine.errors import ConfigError
+from demoengine.geometry import primitives
+from demoengine.io.gltf_extensions import (GltfExtension, kept_extensions, register_extension,
+                                           registered_extensions, supported_extensions)
+from demoengine.io.gltf_extensions import registry
+from demoengine.scene import Material, Scene
+
+from scenes import mesh_node
+
+#: The extensions the engine understood before they became plug-ins: none may be lost.
+UNDERSTOOD = {"KHR_lights_punctual", "KHR_texture_transform", "KHR_materials_emissive_strength",
+              "KHR_animation_pointer", "KHR_node_visibility", "DEMOENGINE_surface", "DEMOENGINE_physical_camera",
+              "DEMOENGINE_subdivision", "DEMOENGINE_baked_occlusion", "DEMOENGINE_light_shadows",
+              "DEMOENGINE_light_mask", "DEMOENGINE_material_shadows", "DEMOENGINE_texture", "DEMOENGINE_timeline",
+              "DEMOENGINE_view"}
+
+
+def test_the_registry_holds_every_extension_the_engine_understands():
+    assert supported_extensions() == UNDERSTOOD
+    assert kept_extensions() == {"DEMOENGINE_view"}
+    plug_ins = [e for e in registered_extensions() if e.read is not None]
+    assert len(plug_ins) == 9 and all(e.write is not None and e.doc for e in plug_ins)
+    assert all(e.handled_by for e in registered_extensions() if e.read is None)
+
+
+def test_a_malformed_extension_is_refused():
+    with pytest.raises(ConfigError, match="'wheel' is not one of"):
+        GltfExtension("X_wheel", "wheel", handled_by="nowhere")
+    with pytest.raises(ConfigError, match="both a read and a write side"):
+        GltfExtension("X_half", "node", read=lambda *a: None)
+    with pytest.raises(ConfigError, match="names no module"):
+        GltfExtension("X_none", "node")
+    with pytest.raises(ConfigError, match="already registered"):
+        register_extension(GltfExtension("KHR_texture_transform", "textureInfo", handled_by="elsewhere"))
+
+
+def test_a_registered_extension_is_required_read_and_written(tmp_path, monkeypatch):
+    """EXAMPLE_material_grade: a grade a material carries in its extras, as a file's required extension."""
+    monkeypatch.setattr(registry, "_EXTENSIONS", dict(registry._EXTENSIONS))
+
+    def read(reader, value, pointer, fields):
+        fields["extras"] = {**fields["extras"], "grade": reader.doc.number(value, "grade", pointer)}
+
+    def write(writer, material):
+        return {"grade": material.extras["grade"]} if "grade" in material.extras else None
+
+    path = tmp_path / "graded.gltf"
+    scene = Scene([mesh_node("box", primitives.box(), Material("pbr", name="graded", extras={"grade": 0.25}))])
+    io.save(scene, path, embed=True)
+    document = json.loads(path.read_text())
+    document["materials"][0]["extensions"] = {"EXAMPLE_material_grade": {"grade": 0.75}}
+    del document["materials"][0]["extras"]
+    document["extensionsUsed"] = document.get("extensionsUsed", []) + ["EXAMPLE_material_grade"]
+    document["extensionsRequired"] = ["EXAMPLE_material_grade"]
+    path.write_text(json.dumps(document))
+    with pytest.raises(Exception, match="requires extension 'EXAMPLE_material_grade'"):
+        io.load(path)
+
+    register_extension(GltfExtension("EXAMPLE_material_grade", "material", read, write, doc="a grade"))
+    loaded = io.load(path)
+    material = loaded.nodes[0].mesh.primitives[0].material
+    assert material.extras["grade"] == 0.75 and "EXAMPLE_material_grade" not in material.extensions
+    io.save(loaded, tmp_path / "again.gltf", embed=True)
+    written = json.loads((tmp_path / "again.gltf").read_text())
+    assert written["materials"][0]["extensions"]["EXAMPLE_material_grade"] == {"grade": 0.75}
+    assert "EXAMPLE_material_grade" in written["extensionsUsed"]
+
+
+def test_each_property_extension_round_trips_what_it_holds(tmp_path):
+    """Every field a plug-in reads comes back as written (a value other than its default each)."""
+    from demoengine.scene import Light, Node, ShadowSettings
+    shadow = ShadowSettings(map_size=512, samples=3, radius=0.25, normal_bias=2.5)
+    from demoengine.scene import Mesh, Primitive
+    mesh = primitives.box()
+    occluded = Primitive({"POSITION": mesh.positions, "NORMAL": mesh.normals,
+                          "_OCCLUSION": np.linspace(0.0, 1.0, mesh.vertex_count, dtype=np.float32)}, mesh.indices,
+                         material=Material("pbr", cast_shadows=False), baked_occlusion={"method": "rays", "rays": 16})
+    box = Node("box", mesh=Mesh([occluded]))
+    sun = Node("sun", light=Light("directional", cast_shadows=True, shadow=shadow))
+    io.save(Scene([box, sun]), tmp_path / "round.glb")
+    loaded = io.load(tmp_path / "round.glb")
+    nodes = {n.name: n for n in loaded.nodes}
+    assert nodes["sun"].light.cast_shadows and nodes["sun"].light.shadow == shadow
+    primitive = nodes["box"].mesh.primitives[0]
+    assert primitive.material.cast_shadows is False
+    assert primitive.baked_occlusion == {"method": "rays", "rays": 16}
+
+
+def test_baked_occlusion_without_its_attribute_is_refused(tmp_path):
+    from demoengine.errors import AssetError
+    path = tmp_path / "box.gltf"
+    io.save(Scene([mesh_node("box", primitives.box(), Material("pbr"))]), path, embed=True)
+    document = json.loads(path.read_text())
+    document["meshes"][0]["primitives"][0]["extensions"] = {"DEMOENGINE_baked_occlusion": {"method": "rays"}}
+    document["extensionsUsed"] = ["DEMOENGINE_baked_occlusion"]
+    path.write_text(json.dumps(document))
+    with pytest.raises(AssetError, match="baked occlusion needs the primitive's _OCCLUSION attribute") as refused:
+        io.load(path)
+    assert "/meshes/0/primitives/0/extensions/DEMOENGINE_baked_occlusion" in str(refused.value)
