@@ -16,7 +16,7 @@ from typing import Callable
 import numpy as np
 
 from .errors import ConfigError
-from .geometry.occlusion import BakedOcclusion, bake_occlusion, rays_available
+from .geometry.occlusion import DEFAULT_RAYS, BakedOcclusion, bake_occlusion, rays_available
 from .geometry.primitives import vertex_normals
 from .scene import Mesh
 
@@ -79,7 +79,7 @@ def _store(parts, occlusion: np.ndarray, bent: np.ndarray | None, described: dic
         start = stop
 
 
-def bake_mesh(mesh: Mesh, *, rays: int = 64, max_distance: float | None = None, method: str = "auto",
+def bake_mesh(mesh: Mesh, *, rays: int = DEFAULT_RAYS, max_distance: float | None = None, method: str = "auto",
               bent_normals: bool = False, device=None, seed: int = 0,
               progress: Callable[[int, int], None] | None = None) -> BakedOcclusion:
     """Bake ``mesh`` alone: its triangle primitives together (each occludes the
@@ -106,7 +106,7 @@ def _vertex_count(mesh: Mesh) -> int:
     return sum(p.vertex_count for p in triangle_parts(mesh))
 
 
-def bake_scene(scene, meshes=None, *, rays: int = 64, max_distance: float | None = None, method: str = "auto",
+def bake_scene(scene, meshes=None, *, rays: int = DEFAULT_RAYS, max_distance: float | None = None, method: str = "auto",
                bent_normals: bool = False, device=None, seed: int = 0,
                progress: Callable[[int, int], None] | None = None) -> dict:
     """Bake the meshes of ``scene``'s visible nodes (those in ``meshes``, default
@@ -159,7 +159,7 @@ def bake_scene(scene, meshes=None, *, rays: int = 64, max_distance: float | None
     return out
 
 
-def bake_file(source: str | Path, destination: str | Path, *, rays: int = 64, max_distance: float | None = None,
+def bake_file(source: str | Path, destination: str | Path, *, rays: int = DEFAULT_RAYS, max_distance: float | None = None,
               method: str = "auto", bent_normals: bool = False, device=None, alone: bool = False,
               mesh: str | None = None, progress: Callable[[int, int], None] | None = None) -> Path:
     """Read a scene file, bake its meshes, write the result (atomically, as

@@ -372,6 +372,7 @@ def _command_convert(args) -> int:
 def _command_bake_ao(args) -> int:
     from .bake import bake_file
     from .geometry.occlusion import rays_available
+    rays = args.rays or _default_rays()
     method = args.method.replace("-", "_")
     if method == "auto":
         method = "rays" if rays_available() else "depth_maps"
@@ -385,12 +386,18 @@ def _command_bake_ao(args) -> int:
     from contextlib import nullcontext
     from .gpu import Device
     with nullcontext() if method == "rays" else Device.headless() as device:  # depth maps draw on the GPU
-        path = bake_file(args.input, args.output, rays=args.rays, max_distance=args.max_distance, method=method,
+        path = bake_file(args.input, args.output, rays=rays, max_distance=args.max_distance, method=method,
                          bent_normals=args.bent_normals, device=device, alone=args.alone, mesh=args.mesh,
                          progress=None if args.quiet else bar)
-    print(f"wrote {path} (ambient occlusion from {args.rays} {'rays' if method == 'rays' else 'depth maps'} "
+    print(f"wrote {path} (ambient occlusion from {rays} {'rays' if method == 'rays' else 'depth maps'} "
           "a vertex)")
     return 0
+
+
+def _default_rays() -> int:
+    """The occlusion bake's own default count (geometry/occlusion.py), not typed again here."""
+    from .geometry.occlusion import DEFAULT_RAYS
+    return DEFAULT_RAYS
 
 
 def _file_options(parser: argparse.ArgumentParser) -> None:
@@ -521,8 +528,8 @@ def build_parser() -> argparse.ArgumentParser:
                                "vertex): rays with embreex (the bake extra), else GPU depth maps")
     bake.add_argument("input", help=_formats_help("the scene file to read"))
     bake.add_argument("output", help=_formats_help("the scene file to write", writing=True))
-    bake.add_argument("--rays", type=_count, default=64, metavar="N", help="rays (or depth-map directions) a vertex "
-                      "(default 64)")
+    bake.add_argument("--rays", type=_count, default=None, metavar="N", help=_LazyHelp(
+        lambda: f"rays (or depth-map directions) a vertex (default {_default_rays()})"))
     bake.add_argument("--max-distance", type=positive, default=None, metavar="D",
                       help="how far a ray looks for occluders, in the file's units (default: any distance)")
     bake.add_argument("--method", choices=("auto", "rays", "depth-maps"), default="auto",

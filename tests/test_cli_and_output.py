@@ -282,3 +282,21 @@ def test_the_command_line_starts_without_the_engine_and_a_ctrl_c_while_it_import
     stopped = subprocess.run([sys.executable, "-c", LIGHT_START, "demoengine.video", "run"], capture_output=True,
                              text=True, timeout=60, cwd=tmp_path)
     assert stopped.returncode == 130 and stopped.stderr == "demoengine: interrupted\n", stopped.stderr
+
+
+def test_the_looks_options_are_checked_and_described_by_the_views_declarations(monkeypatch):
+    """--exposure and --background take the View's range and show its default: a changed declaration
+    changes both, with nothing typed again in the command line."""
+    import argparse
+    from demoengine import cli
+    from demoengine.params import declared
+    from demoengine.render import View
+    exposure = declared(View)["exposure"]
+    monkeypatch.setitem(declared(View), "exposure", type(exposure)(**{**exposure.__dict__, "default": 0.5,
+                                                                       "range": (0.0, 4.0)}))
+    render = cli.build_parser()._subparsers._group_actions[0].choices["render"]
+    text = " ".join(render.format_help().split())
+    assert "display values (default 0.5)" in text and "hex colour (default 0,0,0)" in text
+    assert cli.exposure("4") == 4.0
+    with pytest.raises(argparse.ArgumentTypeError, match="exposure is a number in 0..4"):
+        cli.exposure("4.5")

@@ -277,3 +277,21 @@ def test_a_baked_bent_normal_gathers_the_ambient_light_from_where_it_leans(devic
     assert up == pytest.approx(0.5, abs=0.03)
     assert east > up + 0.1 > west + 0.2
     assert centre((0.0, 1.0, 0.0)) == pytest.approx(up, abs=1e-4)
+
+
+def test_the_command_line_bakes_with_the_bakes_own_default(tmp_path, capsys, monkeypatch):
+    """Without --rays, bake-ao uses (and its help states) geometry/occlusion.py's DEFAULT_RAYS, not a
+    number of its own."""
+    from demoengine.cli import build_parser
+    from demoengine.geometry import occlusion
+    monkeypatch.setattr(occlusion, "DEFAULT_RAYS", 24)
+    positions, normals, indices = open_box()
+    mesh = Mesh([Primitive({"POSITION": positions.astype(np.float32), "NORMAL": normals.astype(np.float32)},
+                           indices.astype(np.uint32), material=Material("pbr"))], name="box")
+    source = tmp_path / "box.glb"
+    save(Scene([Node("box", mesh=mesh)]), source)
+    assert main(["bake-ao", str(source), str(tmp_path / "baked.glb"), "--method", "rays", "--quiet"]) == 0
+    assert "from 24 rays a vertex" in capsys.readouterr().out
+    assert read_asset(tmp_path / "baked.glb").meshes[0].primitives[0].baked_occlusion["rays"] == 24
+    bake = build_parser()._subparsers._group_actions[0].choices["bake-ao"]
+    assert "(default 24)" in bake.format_help()

@@ -18,6 +18,9 @@ import numpy as np
 
 from ..errors import ConfigError
 
+#: Rays a vertex (or depth-map directions) an occlusion bake casts unless told otherwise.
+DEFAULT_RAYS = 64
+
 
 @dataclass(frozen=True)
 class BakedOcclusion:
@@ -89,7 +92,7 @@ def _embree_scene(positions: np.ndarray, triangles: np.ndarray):
     return scene
 
 
-def bake_occlusion(positions: np.ndarray, normals: np.ndarray, indices: np.ndarray, *, rays: int = 64,
+def bake_occlusion(positions: np.ndarray, normals: np.ndarray, indices: np.ndarray, *, rays: int = DEFAULT_RAYS,
                    max_distance: float | None = None, offset: float | None = None, bent_normals: bool = False,
                    seed: int = 0, progress: Callable[[int, int], None] | None = None,
                    batch_rays: int = 1 << 18, vertices: np.ndarray | None = None) -> BakedOcclusion:
