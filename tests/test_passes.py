@@ -14,7 +14,7 @@ import pytest
 
 from demoengine.errors import ConfigError
 from demoengine.geometry import primitives
-from demoengine.render import View
+from demoengine.render import AmbientOptions, View
 from demoengine.render.capture import CAPTURE_WIDTH, capture_size
 from demoengine.render.pass_kinds import PASS_KINDS, PassKind
 from demoengine.render.passes import PassKey
@@ -135,3 +135,28 @@ def test_a_capture_target_holds_every_element_row_by_row():
     assert capture_size(1) == (1, 1)
     assert capture_size(CAPTURE_WIDTH) == (CAPTURE_WIDTH, 1)
     assert capture_size(CAPTURE_WIDTH + 1) == (CAPTURE_WIDTH, 2)
+
+
+def test_animated_shared_values_keep_the_group_states_and_share_blocks(renderer):
+    """A material whose shared values change every frame regroups the draw list (its batch class is
+    its values); the group states (programs, draw calls) stay, one SurfaceParams block serves every
+    group of one material, and the image follows the new values."""
+    red = Material("pbr", {"base_color": (0.0, 0.0, 0.0, 1.0), "emissive": (1.0, 0.0, 0.0)})  # emissive: shared
+    quads = [mesh_node(f"quad{i}", shape, red) for i, shape in enumerate(
+        (primitives.plane((1.0, 1.0)), primitives.plane((1.0, 1.0), segments=2)))]  # two geometries: two groups
+    quads[0].translation, quads[1].translation = (-0.6, 0.0, 0.0), (0.6, 0.0, 0.0)
+    camera = Node("camera", translation=(0.0, 3.0, 0.0), rotation=(-math.sqrt(0.5), 0.0, 0.0, math.sqrt(0.5)),
+                  camera=Camera(fov_y=math.radians(50)))
+    view = View(Scene([*quads, camera]), camera, msaa=0, ambient=AmbientOptions((0.0, 0.0, 0.0), (0.0, 0.0, 0.0)))
+    first = renderer.render_image(view, (32, 16))
+    draw_list = view.scene.mirrors[renderer][0]
+    grouping = draw_list.grouping
+    states = renderer.passes.pass_tables(draw_list, PassKey("color", srgb=True)).states
+    assert len(states) == 2 and len(set(renderer.passes._params_offsets.tolist())) == 1
+    red.params["emissive"] = (0.0, 0.0, 1.0)
+    second = renderer.render_image(view, (32, 16))
+    assert draw_list.grouping > grouping
+    again = renderer.passes.pass_tables(draw_list, PassKey("color", srgb=True)).states
+    assert all(a is b for a, b in zip(states, again))
+    assert tuple(first[8, 12, :3]) == (255, 0, 0) and tuple(first[8, 19, :3]) == (255, 0, 0)
+    assert tuple(second[8, 12, :3]) == (0, 0, 255) and tuple(second[8, 19, :3]) == (0, 0, 255)

@@ -122,7 +122,8 @@ class PassExecutor:
         self._frame_block = Buffer(device, size=256, dynamic=True, label="frame-block")
         self._instances = Buffer(device, size=self._max_block * 2, dynamic=True, label="instances")
         self._params = Buffer(device, size=self._max_block, dynamic=True, label="surface-params")
-        # Per draw list: (its grouping and the programs' generation, {PassKey: PassTables}).
+        # Per draw list: (the programs' generation, {(grouping, PassKey): PassTables},
+        # {(what selects a group, PassKey): GroupState}).
         self._tables: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
         self._params_for: tuple | None = None
         self._params_offsets = np.zeros(0, dtype=np.int64)
@@ -163,7 +164,7 @@ class PassExecutor:
 
     def _submit(self, frame: Frame, tables: PassTables, plan, frame_textures: dict) -> None:
         """Each batch of the plan: its group's program, state and bindings where they change, then the draw."""
-        stats, draw_list = frame.stats, frame.draw_list
+        stats, draw_list, resources = frame.stats, frame.draw_list, self.resources
         bind = self._instances.uniform_block_binder()
         bind_params = self._params.uniform_block_binder()
         instances_binding, params_binding = self._bindings["Instances"], self._bindings["SurfaceParams"]
@@ -187,7 +188,12 @@ class PassExecutor:
                 bind_params(params_binding, int(offsets[g]), group.layout.block.size)
                 if group.deformer is not None and not group.tessellated:
                     self.deformations.bind(frame.deformation, group, program)
-                draw = self._group_draw(frame, g, group, st, program)
+                refs = group.material.textures
+                for uniform, slot in st.textures:
+                    ref = refs[slot]
+                    program.bind_texture(uniform, resources.texture(ref.texture), resources.sampler(ref.sampler))
+                draw = st.draw if st.draw_key == (group.primitive.data_version, resources.generation) \
+                    else self._group_draw(frame, g, group, st, program)
                 size = int(block_bytes[g]) if count > 1 else int(tables.strides[g])
             bind(instances_binding, offset, size)
             draw(count)
@@ -199,20 +205,16 @@ class PassExecutor:
                 program.bind_texture(uniform, texture, index=index)
 
     def _group_draw(self, frame: Frame, g: int, group, st: GroupState, program):
-        """Bind a group's material textures; its draw call (made again when its geometry changed)."""
-        resources, refs = self.resources, group.material.textures
-        for uniform, slot in st.textures:
-            ref = refs[slot]
-            program.bind_texture(uniform, resources.texture(ref.texture), resources.sampler(ref.sampler))
+        """A group's draw call this pass, kept while its geometry is the same: a tessellated surface's
+        (made each frame), or the vertex array's (made again when the primitive's data changed)."""
         if st.mode in TESSELLATED_MODES:
             st.draw_key = None
             st.draw = self._tessellated_draw(frame.tessellated[g], program, st.mode, group.material)
             return st.draw
-        key = (group.primitive.data_version, resources.generation)
-        if st.draw_key != key:
-            vertices = resources.vertex_array(program, group.primitive, indexed=st.mode is None)
-            st.draw = vertices.prepare(st.mode or group.primitive.mode)
-            st.draw_key = key
+        resources = self.resources
+        vertices = resources.vertex_array(program, group.primitive, indexed=st.mode is None)
+        st.draw = vertices.prepare(st.mode or group.primitive.mode)
+        st.draw_key = (group.primitive.data_version, resources.generation)
         return st.draw
 
     def _tessellated_draw(self, surface, program, mode: str, material):
@@ -242,28 +244,47 @@ class PassExecutor:
         self._instances.write(data)
 
     def _bind_params(self, draw_list: DrawList) -> None:
-        """Pack every group's SurfaceParams block, when the groups or their materials' values changed."""
+        """Pack the SurfaceParams blocks, when the groups or their materials' values changed: one block per
+        material and surface layout, which every group drawing them binds."""
         held = self._params_for
         if held is not None and held[0]() is draw_list and held[1:] == (draw_list.grouping, draw_list.values_version):
             return
         self._params_for = (weakref.ref(draw_list), draw_list.grouping, draw_list.values_version)
-        self._params_offsets, payload = pack_aligned([g.layout.pack_block(g.material) for g in draw_list.groups],
-                                                     self._align)
+        slot_of: dict[tuple, int] = {}  # groups of one material and layout share one block
+        blocks, slots = [], []
+        for group in draw_list.groups:
+            slot = slot_of.setdefault((id(group.material), id(group.layout)), len(blocks))
+            if slot == len(blocks):
+                blocks.append(group.layout.pack_block(group.material))
+            slots.append(slot)
+        offsets, payload = pack_aligned(blocks, self._align)
+        self._params_offsets = offsets[np.asarray(slots, dtype=np.int64)] if slots else offsets
         self._params.orphan(max(len(payload), self._params.size))
         self._params.write(payload)
 
     # -- group states -------------------------------------------------------------------------
     def pass_tables(self, draw_list: DrawList, key: PassKey) -> PassTables:
-        """The group states of a draw list for one pass key (made again when its groups are, or the
-        shaders were reloaded)."""
+        """The group states of a draw list for one pass key, made again when its groups are (or the
+        shaders were reloaded). A group's state is kept across regroupings while what selects it is the
+        same (its primitive, material and deformer, their layouts, its winding): materials whose shared
+        values animate regroup the draw list every frame, and their programs stay what they were."""
         held = self._tables.get(draw_list)
-        made = (draw_list.grouping, self.device.programs.generation)
-        if held is None or held[0] != made:
-            held = self._tables[draw_list] = (made, {})
-        tables = held[1].get(key)
+        generation = self.device.programs.generation
+        if held is None or held[0] != generation:
+            held = self._tables[draw_list] = (generation, {}, {})  # (generation, tables, group states)
+        made = (draw_list.grouping, key)
+        tables = held[1].get(made)
         if tables is None:
-            tables = held[1][key] = PassTables([self._group_state(g, key) for g in draw_list.groups], draw_list,
-                                               self.variants)
+            for stale in [k for k in held[1] if k[0] != draw_list.grouping]:
+                del held[1][stale]
+            states, current = held[2], [(_selects(g), key) for g in draw_list.groups]
+            for state_key, group in zip(current, draw_list.groups):
+                if state_key not in states:
+                    states[state_key] = self._group_state(group, key)
+            needed = set(current)  # states of this key the groups no longer select (older layouts) go
+            for unused in [k for k in states if k[1] == key and k not in needed]:
+                del states[unused]
+            tables = held[1][made] = PassTables([states[k] for k in current], draw_list, self.variants)
         return tables
 
     def _group_state(self, group, key: PassKey) -> GroupState:
@@ -355,3 +376,10 @@ class PassExecutor:
         for buffer in (self._frame_block, self._instances, self._params):
             buffer.release()
 
+
+def _selects(group) -> tuple:
+    """What selects a group's state in a pass besides the pass key: its primitive and material (and
+    their layout versions), its deformer and winding. Objects by identity: the draw list holds them."""
+    primitive, material = group.primitive, group.material
+    return (id(primitive), primitive.version, id(material), material.version, id(group.surface), id(group.deformer),
+            group.mirrored)

@@ -1,15 +1,16 @@
-"""The renderer: the only part of the engine that issues draws.
+"""The renderer: the frame's stages in order, over the modules that do them.
 
 A frame is prepared once (Filament's split): world rows of moved nodes,
-what the camera sees (one vectorized frustum test), the lights, and every
-shadow map, drawn once. Then passes run over it: the main colour pass, and
-any scene redraws a post effect asks for (another projection, a lens
-offset), which reuse the frame's shadows. A pass sorts its visible draws
-(opaque by pass, program and group, front to back; blended back to front),
-cuts runs of one group into instanced batches, uploads their instance
-data once, and submits. A plain view (no post effects, an sRGB target) is
-drawn straight into the target, pre-exposed and encoded by the target;
-otherwise into a linear HDR target that the post chain reads.
+what the camera sees (one vectorized frustum test), the deformation
+(render/deformation.py), the subdivision surfaces' tessellation, the
+lights and every shadow map (render/shadows.py), drawn once. Then passes
+run over it (render/passes.py executes each, of a kind in
+render/pass_kinds.py): the main colour pass and the order-independent
+one, and any scene redraws a post effect asks for (another projection, a
+lens offset), which reuse the frame's shadows. A plain view (no post
+effects, an sRGB target) is drawn straight into the target, pre-exposed
+and encoded by the target; otherwise into a linear HDR target from the
+renderer's target pool (render/targets.py) that the post chain reads.
 """
 
 from __future__ import annotations
