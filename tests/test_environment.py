@@ -161,13 +161,35 @@ def test_the_split_sum_table_matches_a_monte_carlo_integration(device):
     table = brdf_lut(device)
     try:
         values = table.read().astype(np.float64)  # rows: roughness, columns: n.v
-        for row in (3, 16, 32, 50, 63):
+        for row in (0, 3, 16, 32, 50, 63):
             for column in (2, 20, 40, 63):
-                n_dot_v, roughness = (column + 0.5) / BRDF_LUT_SIZE, (row + 0.5) / BRDF_LUT_SIZE
+                n_dot_v, roughness = column / (BRDF_LUT_SIZE - 1), row / (BRDF_LUT_SIZE - 1)  # ends included
                 expected = ggx_split_sum(n_dot_v, roughness, samples=1_000_000)
                 got = values[row, column, :2]
                 assert np.all(np.abs(got - expected) <= 0.01 * max(expected.sum(), 0.1)), \
                     (n_dot_v, roughness, got, expected)
+    finally:
+        table.release()
+
+
+def test_the_split_sum_tables_numpy_twin_is_the_gpus(device, monkeypatch):
+    """A device without compute shaders gets the table from NumPy: the same integral at the same points.
+    At roughness 1 and n.v = 1 the lobe's albedo is 1 - ln 2 exactly (D = 1 / pi, V = 1 / (2 (1 + n.l)))."""
+    import dataclasses
+    from demoengine.render.environment import BRDF_SAMPLES, split_sum_table
+    gpu = brdf_lut(device)
+    try:
+        made = gpu.read().astype(np.float64)[..., :2]
+    finally:
+        gpu.release()
+    twin = split_sum_table(BRDF_LUT_SIZE, BRDF_SAMPLES)
+    np.testing.assert_allclose(twin[:, 1:], made[:, 1:], atol=2e-3)  # rg16f
+    np.testing.assert_allclose(twin[:, 0], made[:, 0], atol=0.01)  # n.v = 0.001: float32 on the GPU
+    assert twin[-1, -1].sum() == pytest.approx(1 - np.log(2), abs=2e-3)
+    monkeypatch.setattr(device, "capabilities", dataclasses.replace(device.capabilities, compute=False))
+    table = brdf_lut(device)
+    try:
+        np.testing.assert_allclose(table.read().astype(np.float64)[..., :2], twin, atol=2e-3)  # half floats
     finally:
         table.release()
 
@@ -232,10 +254,20 @@ def test_the_environment_turns_and_scales_as_declared(device):
         renderer.release()
 
 
-def test_pbr_under_a_constant_environment_is_diffuse_plus_the_split_sum(device):
-    """At the centre of a sphere (n.v = 1) a dielectric of base colour c and
-    roughness r under radiance L reflects c L + (0.04 A + B) L, with (A, B)
-    from the NumPy integration; a metal of colour c reflects (c A + B) L."""
+def compensated_ambient(f0, diffuse, a: float, b: float):
+    """The pbr surface's ambient weights under a constant environment (Fdez-Aguera 2019), in NumPy:
+    the single-scattered specular f0 A + B, the multiple-scattered specular it implies, and the diffuse
+    colour times what both leave; their sum is what a constant radiance of 1 reflects."""
+    single = np.asarray(f0) * a + b
+    lost = 1.0 - (a + b)
+    average = np.asarray(f0) + (1.0 - np.asarray(f0)) / 21.0
+    multiple = single * average * lost / (1.0 - lost * average)
+    return single + multiple + np.asarray(diffuse) * (1.0 - single - multiple)
+
+
+def test_pbr_under_a_constant_environment_is_the_compensated_split_sum(device):
+    """At the centre of a sphere (n.v = 1) a surface of base colour c and roughness r under radiance L
+    reflects L times the compensated split sum, with (A, B) from the NumPy integration."""
     environment = constant_environment((0.5, 0.5, 0.5))
     renderer = Renderer(device)
     try:
@@ -246,8 +278,33 @@ def test_pbr_under_a_constant_environment_is_diffuse_plus_the_split_sum(device):
             image = linear(renderer.render_image(sphere_scene(material, environment=environment), (64, 64)))
             a, b = ggx_split_sum(0.999, roughness)
             f0 = colour if metallic else np.full(3, 0.04)
-            expected = ((1 - metallic) * colour + f0 * a + b) * 0.5
+            expected = compensated_ambient(f0, (1 - metallic) * colour, a, b) * 0.5
             np.testing.assert_allclose(image[32, 32], expected, rtol=0.03, atol=0.004)
+    finally:
+        renderer.release()
+
+
+@pytest.mark.parametrize("metallic", [0.0, 1.0])
+def test_a_white_sphere_in_a_furnace_reflects_the_furnace(device, metallic):
+    """The furnace test: a white sphere, metal or dielectric, under a uniform environment of radiance
+    L reflects L wherever it is seen, at roughness 0, 0.5 and 1 (within 2%; single scattering alone
+    lost up to 40% of it on rough metal)."""
+    from scenes import hdr_frame
+    radiance = 0.5
+    environment = constant_environment((radiance,) * 3)
+    renderer = Renderer(device)
+    try:
+        size = 64
+        rows, columns = np.mgrid[0:size, 0:size]
+        # the sphere's disc (radius 6 tan(0.2) / sin(asin(1/6))...): pixels well inside its silhouette
+        disc = np.hypot(rows + 0.5 - size / 2, columns + 0.5 - size / 2) < 0.8 * size / 2 * (1 / 6) / np.tan(0.2)
+        for roughness in (0.0, 0.5, 1.0):
+            material = Material("pbr", {"base_color": (1.0, 1.0, 1.0, 1.0), "metallic": metallic,
+                                        "roughness": roughness})
+            frame = hdr_frame(renderer, sphere_scene(material, environment=environment, msaa=0), (size, size))
+            seen = frame[..., :3][disc]
+            assert len(seen) > 400
+            np.testing.assert_allclose(seen, radiance, rtol=0.02, err_msg=f"roughness {roughness}")
     finally:
         renderer.release()
 

@@ -21,6 +21,7 @@ from demoengine.scene import (Animation, AnimationSampler, Camera, Channel, Ligh
 
 from scenes import hdr_frame as hdr
 from scenes import mesh_node, placed, primitive, top_down_camera, top_down_pixel
+from test_environment import ggx_split_sum
 
 DARK = AmbientOptions((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
 
@@ -100,14 +101,21 @@ def test_spot_light_cone(renderer):
         assert frame[row, column, 0] == pytest.approx(expected, rel=0.02, abs=1e-4)
 
 
+#: The GGX lobe's directional albedo at n.v = 1, roughness 1 (the split sum's A + B), integrated in NumPy.
+ROUGH_ALBEDO = float(sum(ggx_split_sum(0.999, 1.0, samples=1_000_000)))
+
+
 @pytest.mark.parametrize("effect,params,expected_over_e", [
     # Lambert plus the normalized Blinn-Phong lobe at N.H = 1: 0.5 / pi + 0.1 * (16 + 8) / (8 pi)
     ("blinn_phong", {"diffuse": (0.5, 0.5, 0.5), "specular": (0.1, 0.1, 0.1), "shininess": 16.0},
      0.5 / math.pi + 0.1 * 24 / (8 * math.pi)),
-    # glTF PBR, rough white dielectric at normal incidence: (1 - 0.04) / pi + 0.04 * D * V, D = 1 / pi, V = 1/4
-    ("pbr", {"base_color": (1.0, 1.0, 1.0, 1.0), "metallic": 0.0, "roughness": 1.0}, 0.96 / math.pi + 0.01 / math.pi),
-    # A rough metal reflects only specularly: F = base colour
-    ("pbr", {"base_color": (0.8, 0.8, 0.8, 1.0), "metallic": 1.0, "roughness": 1.0}, 0.8 * 0.25 / math.pi),
+    # glTF PBR, rough white dielectric at normal incidence: (1 - 0.04) / pi + 0.04 * D * V * k, D = 1 / pi,
+    # V = 1/4, k = 1 + F0 (1 / E - 1) the multiple-scattering compensation (E: the lobe's albedo at n.v = 1)
+    ("pbr", {"base_color": (1.0, 1.0, 1.0, 1.0), "metallic": 0.0, "roughness": 1.0},
+     0.96 / math.pi + 0.01 / math.pi * (1 + 0.04 * (1 / ROUGH_ALBEDO - 1))),
+    # A rough metal reflects only specularly: F = base colour, and what single scattering loses comes back
+    ("pbr", {"base_color": (0.8, 0.8, 0.8, 1.0), "metallic": 1.0, "roughness": 1.0},
+     0.8 * 0.25 / math.pi * (1 + 0.8 * (1 / ROUGH_ALBEDO - 1))),
 ])
 def test_brdfs_at_normal_incidence_match_their_formulas(renderer, effect, params, expected_over_e):
     size, illuminance = 64, 3.0

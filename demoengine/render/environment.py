@@ -111,10 +111,45 @@ def bake_environment(device: Device, environment: Environment) -> EnvironmentMap
 
 
 def brdf_lut(device: Device) -> Texture2D:
-    """The split-sum BRDF table (BRDF_LUT_SIZE square, rg16f): (A, B) by (n.v, roughness)."""
+    """The split-sum BRDF table (BRDF_LUT_SIZE square, rg16f): (A, B) by (n.v, roughness), each from 0
+    to 1 inclusive. Every lit pbr draw reads it (its ambient and its multiple-scattering compensation),
+    so a device without compute shaders gets it from :func:`split_sum_table` (the same samples, in NumPy)."""
+    if not device.capabilities.compute:
+        table = Texture2D(device, (BRDF_LUT_SIZE, BRDF_LUT_SIZE), "rg16f", label="brdf-lut")
+        table.set_sampling(SamplerState(mipmap=None, wrap="clamp"))
+        table.write(split_sum_table(BRDF_LUT_SIZE, BRDF_SAMPLES).astype(np.float32))
+        return table
     return computed_table(device, "the split-sum BRDF table", "ibl/brdf_lut.comp.glsl",
                           (BRDF_LUT_SIZE, BRDF_LUT_SIZE), "rg16f", "brdf-lut", u_size=BRDF_LUT_SIZE,
                           u_samples=BRDF_SAMPLES)
+
+
+def split_sum_table(size: int, samples: int) -> np.ndarray:
+    """The split-sum table in NumPy, as ``ibl/brdf_lut.comp.glsl`` makes it: (size, size, 2) of (A, B),
+    rows roughness y / (size - 1), columns n.v = max(x / (size - 1), 1e-3), by GGX importance sampling of
+    ``samples`` Hammersley points with the height-correlated Smith visibility."""
+    i = np.arange(samples, dtype=np.uint64)
+    reversed_bits = np.zeros(samples, dtype=np.uint64)
+    for bit in range(32):
+        reversed_bits |= ((i >> np.uint64(bit)) & np.uint64(1)) << np.uint64(31 - bit)
+    u1, u2 = i / samples, reversed_bits.astype(np.float64) / 2.0 ** 32
+    n_dot_v = np.maximum(np.arange(size) / (size - 1), 1e-3)[:, None]
+    v_x = np.sqrt(1.0 - n_dot_v ** 2)
+    table = np.zeros((size, size, 2))
+    for row in range(size):  # one roughness at a time: (size, samples) values, not size times more
+        a2 = (row / (size - 1)) ** 4  # alpha = roughness^2, squared
+        cos_h = np.sqrt((1.0 - u2) / (1.0 + (a2 - 1.0) * u2))
+        sin_h = np.sqrt(np.maximum(1.0 - cos_h ** 2, 0.0))
+        v_dot_h = v_x * sin_h * np.cos(2.0 * np.pi * u1) + n_dot_v * cos_h
+        n_dot_l = 2.0 * v_dot_h * cos_h - n_dot_v
+        valid = (n_dot_l > 0.0) & (v_dot_h > 0.0)
+        n_dot_l = np.where(valid, n_dot_l, 1.0)
+        visibility = 0.5 / (n_dot_l * np.sqrt(n_dot_v ** 2 * (1.0 - a2) + a2)
+                            + n_dot_v * np.sqrt(n_dot_l ** 2 * (1.0 - a2) + a2))
+        g = np.where(valid, 4.0 * visibility * v_dot_h * n_dot_l / cos_h, 0.0)
+        fc = (1.0 - np.clip(v_dot_h, 0.0, 1.0)) ** 5
+        table[row] = np.stack([(g * (1.0 - fc)).mean(axis=-1), (g * fc).mean(axis=-1)], axis=-1)
+    return table
 
 
 def normalization_cube(device: Device) -> TextureCube:

@@ -34,7 +34,7 @@ BLINN_PHONG = register_surface(Surface(
 PBR = register_surface(Surface(
     "pbr", "surfaces/pbr.glsl",
     doc="glTF 2.0 metallic-roughness: GGX specular, Smith height-correlated visibility, Schlick Fresnel, "
-        "Lambert diffuse.",
+        "Lambert diffuse; the energy single scattering loses given back (multiple scattering, Fdez-Aguera).",
     params=(
         Param("base_color", "color4", (1.0, 1.0, 1.0, 1.0), range=(0.0, 1.0), per_instance=True,
               gltf="pbrMetallicRoughness/baseColorFactor", doc="linear RGBA"),

@@ -2,7 +2,10 @@
 // The split-sum environment BRDF (Karis 2013), with the height-correlated
 // Smith visibility the direct lights use (lib/brdf.glsl): texel (n.v, roughness)
 // holds (A, B) with the specular integral of a white environment = f0 A + B.
-// Row y is perceptual roughness (y + 0.5) / size, column x is n.v.
+// Row y is perceptual roughness y / (size - 1), column x is n.v = x / (size - 1)
+// (at least 1e-3), so the table's ends are exactly 0 and 1 (roughness 1 is
+// where the lobe loses most); render/environment.glsl reads it so. Its NumPy
+// twin is render/environment.py's split_sum_table.
 #include "ibl/sampling.glsl"
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(rg16f, binding = 0) writeonly uniform image2D u_target;
@@ -14,8 +17,8 @@ void main() {
     if (texel.x >= u_size || texel.y >= u_size) {
         return;
     }
-    float n_dot_v = (float(texel.x) + 0.5) / float(u_size);
-    float roughness = (float(texel.y) + 0.5) / float(u_size);
+    float n_dot_v = max(float(texel.x) / float(u_size - 1), 1e-3);
+    float roughness = float(texel.y) / float(u_size - 1);
     float alpha = roughness * roughness;
     vec3 v = vec3(sqrt(1.0 - n_dot_v * n_dot_v), 0.0, n_dot_v);
     mat3 frame = mat3(1.0);

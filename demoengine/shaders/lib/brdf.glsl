@@ -20,13 +20,3 @@ float v_smith_ggx_correlated(float n_dot_v, float n_dot_l, float alpha) {
 vec3 f_schlick(vec3 f0, float v_dot_h) {
     return f0 + (vec3(1.0) - f0) * pow(1.0 - v_dot_h, 5.0);
 }
-
-// The split-sum environment BRDF's scale and bias on f0, fitted analytically
-// (Karis 2014, after Lazarov), for ambient specular without a lookup table.
-vec2 env_brdf_approx(float n_dot_v, float roughness) {
-    const vec4 c0 = vec4(-1.0, -0.0275, -0.572, 0.022);
-    const vec4 c1 = vec4(1.0, 0.0425, 1.04, -0.04);
-    vec4 r = roughness * c0 + c1;
-    float a004 = min(r.x * r.x, exp2(-9.28 * n_dot_v)) * r.x + r.y;
-    return vec2(-1.04, 1.04) * a004 + r.zw;
-}

@@ -7,13 +7,22 @@
 // direction into the environment's frame first.
 #include "render/frame.glsl"
 #include "lib/brdf.glsl"
+
+// The split-sum table (render/environment.py's brdf_lut, a lookup table every program that declares it
+// gets): its texels hold n.v and roughness from 0 to 1 inclusive.
+uniform sampler2D u_env_brdf;
+
+// The split-sum scale and bias on f0, (A, B); A + B is the GGX lobe's directional albedo.
+vec2 split_sum(float n_dot_v, float roughness) {
+    float size = float(textureSize(u_env_brdf, 0).x);
+    return texture(u_env_brdf, (vec2(n_dot_v, roughness) * (size - 1.0) + 0.5) / size).rg;
+}
 #ifdef HAS_ENVIRONMENT
 #include "render/lights.glsl"
 uniform samplerCube u_env_specular;
 uniform samplerCube u_env_irradiance;
 uniform samplerCube u_env_hilight;
 uniform samplerCube u_env_normalization;
-uniform sampler2D u_env_brdf;
 
 // World direction to the environment's (it is turned by the rotation about +Y).
 vec3 environment_direction(vec3 d) {
@@ -41,10 +50,6 @@ vec3 environment_specular(vec3 r, float roughness) {
     return textureLod(u_env_specular, environment_direction(r), roughness * u_env_params.y).rgb * u_env_params.x;
 }
 
-// The split-sum scale and bias on f0.
-vec2 environment_brdf(float n_dot_v, float roughness) {
-    return texture(u_env_brdf, vec2(n_dot_v, roughness)).rg;
-}
 
 // The seed's cubes: diffuse light by normal, pass-through light by eye direction.
 vec3 environment_irradiance_cube(vec3 n) {
@@ -89,10 +94,3 @@ vec3 ambient_specular(vec3 r, float roughness) {
 #endif
 }
 
-vec2 ambient_brdf(float n_dot_v, float roughness) {
-#ifdef HAS_ENVIRONMENT
-    return environment_brdf(n_dot_v, roughness);
-#else
-    return env_brdf_approx(n_dot_v, roughness);
-#endif
-}

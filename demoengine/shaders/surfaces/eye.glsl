@@ -42,7 +42,7 @@ vec3 surface_shade() {
     vec3 v = towards_viewer(v_world);
     g_cornea_alpha = max(u_cornea_roughness * u_cornea_roughness, 2e-3);
     float n_dot_v = max(dot(n_geometric, v), 1e-4);
-    vec2 split = ambient_brdf(n_dot_v, u_cornea_roughness);
+    vec2 split = split_sum(n_dot_v, u_cornea_roughness);
     vec3 ambient = g_albedo * ambient_diffuse(n_geometric)
                  + (CORNEA_F0 * split.x + split.y) * ambient_specular(reflect(-v, n_geometric), u_cornea_roughness);
     return ambient + direct_light(v_world, n_geometric, n_geometric, v);

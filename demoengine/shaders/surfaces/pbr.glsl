@@ -4,6 +4,14 @@
 // prefiltered specular cube and the split-sum table) or else the hemisphere
 // (through the analytic split-sum fit), darkened by the occlusion map and
 // the vertices' baked _OCCLUSION.
+// Energy lost to single scattering is given back (rough metal would lose up
+// to 60% of its light): in the ambient term Fdez-Aguera's multiple-scattering
+// form ("A Multiple-Scattering Microfacet Model for Real-Time Image-based
+// Lighting", 2019) from the split-sum table's two terms, with the diffuse
+// taking what the specular leaves; in the direct term the GGX lobe scaled by
+// 1 + f0 (1 / E - 1), E the lobe's directional albedo (Kulla-Conty, as
+// Filament has it). A white surface in a uniform environment reflects the
+// environment's radiance, metal or not, at every roughness.
 // Emission on top.
 #include "render/frame.glsl"
 #include "render/normal_map.glsl"
@@ -15,13 +23,25 @@ vec4 g_base;
 vec3 g_diffuse_color;
 vec3 g_f0;
 float g_alpha;
+vec3 g_energy;  // the direct specular's multiple-scattering compensation
+
+// The ambient light's weights from the split-sum terms (A, B) at n.v: the single-scattered specular
+// (times the prefiltered radiance), and the multiple-scattered specular plus the diffuse (times the
+// irradiance).
+void ambient_weights(vec2 terms, out vec3 single, out vec3 scattered) {
+    single = g_f0 * terms.x + terms.y;
+    float lost = 1.0 - (terms.x + terms.y);
+    vec3 f_average = g_f0 + (1.0 - g_f0) / 21.0;
+    vec3 multiple = single * f_average * lost / (1.0 - lost * f_average);
+    scattered = multiple + g_diffuse_color * (1.0 - single - multiple);
+}
 
 vec3 surface_brdf(vec3 n, vec3 l, vec3 v, vec3 h) {
     vec3 fresnel = f_schlick(g_f0, clamp(dot(l, h), 0.0, 1.0));
     float n_dot_v = max(dot(n, v), 1e-4);
     float specular = d_ggx(clamp(dot(n, h), 0.0, 1.0), g_alpha) *
                      v_smith_ggx_correlated(n_dot_v, clamp(dot(n, l), 0.0, 1.0), g_alpha);
-    return (1.0 - fresnel) * g_diffuse_color / PI + fresnel * specular;
+    return (1.0 - fresnel) * g_diffuse_color / PI + fresnel * specular * g_energy;
 }
 
 float surface_prepare() {
@@ -49,11 +69,14 @@ vec3 surface_shade() {
     float n_dot_v = max(dot(n, v), 1e-4);
     g_diffuse_color = g_base.rgb * (1.0 - metallic);
     g_f0 = mix(vec3(0.04), g_base.rgb, metallic);
+    vec2 terms = split_sum(n_dot_v, roughness);
+    g_energy = 1.0 + g_f0 * (1.0 / max(terms.x + terms.y, 1e-3) - 1.0);
     vec3 color = direct_light(v_world, n, n_geometric, v);
 
-    vec2 env = ambient_brdf(n_dot_v, roughness);
-    vec3 ambient = g_diffuse_color * ambient_diffuse(ambient_normal(n, n_geometric))
-                 + (g_f0 * env.x + env.y) * ambient_specular(reflect(-v, n), roughness);
+    vec3 single, scattered;
+    ambient_weights(terms, single, scattered);
+    vec3 ambient = scattered * ambient_diffuse(ambient_normal(n, n_geometric))
+                 + single * ambient_specular(reflect(-v, n), roughness);
     float occlusion = v_occlusion;  // baked per vertex (_OCCLUSION), 1 without
 #ifdef HAS_OCCLUSION_MAP
     occlusion *= occlusion_at_strength(texture(u_occlusion_map, slot_uv(OCCLUSION_MAP_UV,

@@ -70,7 +70,7 @@ vec3 surface_shade() {
 
     vec3 k1, k2;
     scattering_bands(g_curvature, k1, k2);
-    vec2 split = ambient_brdf(max(dot(n, v), 1e-4), roughness);
+    vec2 split = split_sum(max(dot(n, v), 1e-4), roughness);
     vec3 ambient = g_albedo * ambient_diffuse_bands(n, k1, k2)
                  + (u_specular * split.x + g_f90 * split.y) * ambient_specular(reflect(-v, n), roughness);
     float occlusion = occlusion_at_strength(v_occlusion, u_occlusion_strength);
