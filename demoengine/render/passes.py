@@ -33,6 +33,8 @@ from .variants import ATTRIBUTE_DEFINES, ProgramVariants, Variant
 #: The frame's sampler uniforms a colour program may read: shadow maps and the environment's maps
 #: (the lookup tables of render/tables.py come after them).
 FRAME_TEXTURES = ("u_shadow_maps", "u_light_masks", "u_env_specular", "u_env_irradiance", "u_env_hilight")
+#: The primitive modes that draw surfaces (the others draw points and lines).
+TRIANGLE_MODES = ("triangles", "triangle_strip", "triangle_fan")
 #: Group-state modes of subdivision surfaces: the GPU's patches, the CPU's triangles.
 TESSELLATED_MODES = ("patches", "tessellated")
 
@@ -291,11 +293,12 @@ class PassExecutor:
         kind = PASS_KINDS[key.kind]
         material, surface, layout = group.material, group.surface, group.layout
         deform, attributes, mode = self._vertex_axes(group, key)
-        lit = surface.lit
+        unlit = _unlit_primitive(group.primitive)
+        lit = surface.lit and not unlit
         variant = Variant(key.kind, surface.name, attributes, layout.slot_count, self._texture_slots(group),
                           material.alpha_mode, material.double_sided, key.lights if lit else (),
                           key.shadows if lit else 0, key.masks if lit else 0, environment=key.environment and lit,
-                          **deform).filtered()
+                          unlit_primitive=unlit, **deform).filtered()
         program = self.variants.program(variant, surface if variant.surface else None, layout)
         state = self._pass_state(group, key, kind)
         bound = [(f"u_{name}", name) for name, _ in variant.textures if program.has(f"u_{name}")]
@@ -383,3 +386,9 @@ def _selects(group) -> tuple:
     primitive, material = group.primitive, group.material
     return (id(primitive), primitive.version, id(material), material.version, id(group.surface), id(group.deformer),
             group.mirrored)
+
+
+def _unlit_primitive(primitive) -> bool:
+    """Points and lines without normals, which glTF draws unlit, in their colour (the Khronos
+    PrimitiveModeNormalsTest): there is no surface to light."""
+    return primitive.mode not in TRIANGLE_MODES and "NORMAL" not in primitive.attributes

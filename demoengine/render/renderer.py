@@ -62,7 +62,7 @@ class Renderer:
         self.resources = GpuResources(device)
         self.variants = ProgramVariants(device)
         alignment = max(16, device.capabilities.uniform_buffer_offset_alignment)
-        self.default_material = Material("pbr", {"metallic": 0.0, "roughness": 0.6}, name="default")
+        self.default_material = Material("pbr", name="default")  # glTF's: white, metallic 1, roughness 1
         self._lights_block = Buffer(device, size=len(pack_lights([], [])), dynamic=True, label="lights-block")
         self._bindings = {name: device.state.block_binding(name)
                           for name in ("Frame", "Lights", "Instances", "SurfaceParams", "Deform")}

@@ -62,6 +62,7 @@ class Variant:
     instanced: bool = True
     environment: bool = False  # lit by the view's environment (image-based lighting)
     patches: str | None = None  # a tessellated patch table's end caps (gregory, bspline, bilinear); None: a mesh
+    unlit_primitive: bool = False  # points or lines without normals: drawn in their colour, unlit (glTF)
 
     def __post_init__(self):
         if self.pass_kind not in PASS_KINDS:
@@ -120,6 +121,7 @@ class Variant:
         if self.skin_influences:
             defines["JOINT_TEXELS_PER_ROW"] = JOINT_TEXELS_PER_ROW
         defines["HAS_ENVIRONMENT"] = self.environment
+        defines["UNLIT_PRIMITIVE"] = self.unlit_primitive
         if self.patches is not None:
             defines["END_CAP_POINTS"] = END_CAP_POINTS[self.patches]
             defines["MAX_TESS_LEVEL"] = MAX_LEVEL

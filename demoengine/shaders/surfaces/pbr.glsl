@@ -12,7 +12,8 @@
 // 1 + f0 (1 / E - 1), E the lobe's directional albedo (Kulla-Conty, as
 // Filament has it). A white surface in a uniform environment reflects the
 // environment's radiance, metal or not, at every roughness.
-// Emission on top.
+// Emission on top. Points and lines without normals are drawn in their base
+// colour, unlit (UNLIT_PRIMITIVE), as glTF asks.
 #include "render/frame.glsl"
 #include "render/normal_map.glsl"
 #include "render/direct_light.glsl"
@@ -53,6 +54,9 @@ float surface_prepare() {
 }
 
 vec3 surface_shade() {
+#ifdef UNLIT_PRIMITIVE
+    return g_base.rgb;  // points and lines without normals: glTF draws them in their colour, unlit
+#endif
     float metallic = u_metallic;
     float roughness = u_roughness;
 #ifdef HAS_METALLIC_ROUGHNESS_MAP
