@@ -114,7 +114,9 @@ def test_the_specular_cube_of_a_constant_environment_is_constant_at_every_level(
 def test_the_specular_levels_blur_with_roughness(device):
     """A bright cap around +X: level 0 keeps its edge sharp, each rougher
     level spreads it wider (the light's mean angular distance from +X,
-    1 - d.x weighted by radiance and solid angle, grows)."""
+    1 - d.x weighted by radiance and solid angle, grows), on the levels of
+    at least 4 texels a side (on 2 and 1 the texel centres alone decide the
+    measure; the slope test holds those levels)."""
     directions = face_directions(32)
     faces = np.where((directions[..., 0] > 0.95)[..., None], 10.0, 0.0) * np.ones(3)
     maps = bake_environment(device, Environment(faces, "cap"))
@@ -122,6 +124,8 @@ def test_the_specular_levels_blur_with_roughness(device):
         spread = []
         for level in range(maps.specular.levels):
             size = 32 >> level
+            if size < 4:
+                continue
             texels = np.stack([maps.specular.read(f, level)[..., 0] for f in range(6)]) * texel_solid_angles(size)
             spread.append(np.sum(texels * (1 - face_directions(size)[..., 0])) / np.sum(texels))
         assert all(b > a for a, b in zip(spread, spread[1:])), spread
@@ -444,3 +448,82 @@ def test_the_built_in_skys_sunlight_is_its_definitions(size):
     ring = (np.cos(t) * np.sin(t) * width[:, None] * (2 * np.pi / 360))[..., None]
     defined = (sky_radiance(d) * ring).sum(axis=(0, 1))
     np.testing.assert_allclose(from_faces, defined, rtol=0.01)
+
+
+def ggx_lobe_slope(roughness: float) -> float:
+    """How much of a linear environment's slope the split-sum GGX prefilter keeps: the lobe's mean
+    n.l weighted as the prefilter weights its samples (n = v, so n.l = cos 2 theta_h), by quadrature."""
+    from scipy.integrate import quad
+    a2 = max(roughness, 1e-2) ** 4
+
+    def d(t):
+        return a2 / (np.pi * (np.cos(t) ** 2 * (a2 - 1.0) + 1.0) ** 2)
+    weighted = [quad(lambda t: d(t) * np.cos(t) * np.sin(t) * np.cos(2.0 * t) ** k, 0.0, np.pi / 4.0,
+                     limit=400)[0] for k in (1, 2)]
+    return weighted[1] / weighted[0]
+
+
+def brute_force_prefilter(faces: np.ndarray, directions: np.ndarray, roughness: float) -> np.ndarray:
+    """The split-sum GGX prefilter of a cube (6, n, n, 3) along each of ``directions`` (k, 3), summed over
+    every source texel: sum L D(h) (n.l) dw / sum D(h) (n.l) dw, with v = n."""
+    from demoengine.geometry.spherical_harmonics import texel_solid_angles
+    size = faces.shape[1]
+    texels = face_directions(size).reshape(-1, 3)
+    weights_of_texel = np.broadcast_to(texel_solid_angles(size), (6, size, size)).reshape(-1)
+    radiance = faces.reshape(-1, 3).astype(np.float64)
+    a2 = roughness ** 4
+    out = []
+    for n in directions:
+        n_dot_l = texels @ n
+        h = texels + n
+        n_dot_h = (h @ n) / np.maximum(np.linalg.norm(h, axis=1), 1e-12)
+        d = a2 / (np.pi * (n_dot_h ** 2 * (a2 - 1.0) + 1.0) ** 2)
+        w = np.where(n_dot_l > 0.0, d * n_dot_l * weights_of_texel, 0.0)
+        out.append(w @ radiance / w.sum())
+    return np.array(out)
+
+
+def test_the_prefiltered_levels_keep_a_linear_environments_exact_slope(device):
+    """L = 1 + 0.8 z: each prefiltered texel holds 1 + 0.8 s(roughness) (d . z), s the GGX lobe's
+    slope (by quadrature), within 2% of the slope at every level (the +1 mip bias and 64 samples a
+    level made the rough levels 10-25% flatter)."""
+    size = 128
+    faces = ((1.0 + 0.8 * face_directions(size)[..., 2:3]) * np.ones(3)).astype(np.float32)
+    maps = bake_environment(device, Environment(faces, "linear"))
+    try:
+        levels = maps.specular.levels
+        for level in range(1, levels):
+            roughness = level / (levels - 1)
+            texels = np.stack([maps.specular.read(f, level)[..., 0] for f in range(6)]).astype(np.float64)
+            z = face_directions(texels.shape[1])[..., 2]
+            steep = np.abs(z) > 0.5  # where the slope is measurable
+            slope = (texels[steep] - 1.0) / (0.8 * z[steep])
+            np.testing.assert_allclose(np.median(slope), ggx_lobe_slope(roughness), rtol=0.02,
+                                       err_msg=f"level {level}")
+    finally:
+        maps.release()
+
+
+def test_the_prefiltered_levels_of_a_studio_match_a_brute_force_prefilter(device):
+    """The built-in studio environment's prefiltered levels against the same integral summed over every
+    source texel in NumPy, at texels spread over the sphere: within 2% (median) at roughness 0.4 and up,
+    where the lobe spans many source texels."""
+    from demoengine.io import load_environment
+    environment = load_environment("studio")
+    maps = bake_environment(device, environment)
+    rng = np.random.default_rng(4)
+    try:
+        levels = maps.specular.levels
+        for level in range(2, levels):
+            roughness = level / (levels - 1)
+            face_size = maps.specular.size >> level
+            faces = np.stack([maps.specular.read(f, level)[..., :3] for f in range(6)]).astype(np.float64)
+            picks = [(int(f), int(i), int(j)) for f, i, j in zip(rng.integers(0, 6, 24), rng.integers(0, face_size, 24),
+                                                                  rng.integers(0, face_size, 24))]
+            directions = np.array([face_directions(face_size)[f, i, j] for f, i, j in picks])
+            expected = brute_force_prefilter(environment.faces, directions, roughness)
+            got = np.array([faces[f, i, j] for f, i, j in picks])
+            relative = np.abs(got - expected).sum(axis=1) / expected.sum(axis=1)
+            assert np.median(relative) < 0.02 and relative.max() < 0.06, (level, np.median(relative), relative.max())
+    finally:
+        maps.release()

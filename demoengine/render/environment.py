@@ -43,8 +43,9 @@ HILIGHT_SIZE = 32
 HILIGHT_POWER = 4.0
 BRDF_LUT_SIZE = 64
 NORMALIZATION_SIZE = 32
-#: Importance samples per texel: the prefilter (per level) and the BRDF table.
-PREFILTER_SAMPLES = 64
+#: Importance samples per texel: the prefilter's first level (each rougher level, a quarter of the
+#: texels, gets twice as many: its wider lobe reads more of the source) and the BRDF table.
+PREFILTER_SAMPLES = 256
 #: The hilight lobe is wide: more samples keep its filtered lookups from blurring it further.
 HILIGHT_SAMPLES = 512
 BRDF_SAMPLES = 8192
@@ -97,7 +98,7 @@ def bake_environment(device: Device, environment: Environment) -> EnvironmentMap
     specular.build_mipmaps(levels)
     specular.set_sampling(SamplerState(wrap="clamp"))
     for level in range(levels):
-        _run_filter(device, source, specular, level, {"LOBE_GGX": True},
+        _run_filter(device, source, specular, level, {"LOBE_GGX": True}, PREFILTER_SAMPLES << level,
                     u_roughness=level / max(levels - 1, 1))
     hilight = TextureCube(device, HILIGHT_SIZE, "rgba16f", label=f"{environment.name}-hilight")
     _run_filter(device, source, hilight, 0, {"LOBE_COSINE_POWER": True}, HILIGHT_SAMPLES, u_power=HILIGHT_POWER)

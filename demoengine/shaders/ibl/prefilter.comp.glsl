@@ -5,7 +5,10 @@
 // LOBE_COSINE_POWER: the mean of the environment over a cos^u_power lobe,
 // the seed's "hilight" cube. Either way each sample reads the source at the
 // mip whose texel matches the sample's share of the lobe (filtered importance
-// sampling, Colbert and Krivanek 2007), so few samples give no speckles.
+// sampling, Colbert and Krivanek 2007), so few samples give no speckles; no
+// bias on that mip (a bias of +1 blurred the rough levels 10-25% flatter than
+// the lobe, as a linear environment shows), and the caller gives the small,
+// rough levels more samples.
 #include "ibl/sampling.glsl"
 layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
 layout(rgba16f, binding = 0) writeonly uniform imageCube u_target;
@@ -51,7 +54,7 @@ void main() {
         float sample_weight = 1.0;
 #endif
         float sample_solid_angle = 1.0 / (float(u_samples) * max(pdf, 1e-6));
-        float lod = max(0.5 * log2(sample_solid_angle / texel_solid_angle) + 1.0, 0.0);
+        float lod = max(0.5 * log2(sample_solid_angle / texel_solid_angle), 0.0);
         sum += textureLod(u_source, l, lod).rgb * sample_weight;
         weight += sample_weight;
     }
