@@ -527,3 +527,49 @@ def test_the_prefiltered_levels_of_a_studio_match_a_brute_force_prefilter(device
             assert np.median(relative) < 0.02 and relative.max() < 0.06, (level, np.median(relative), relative.max())
     finally:
         maps.release()
+
+
+def brute_force_irradiance(faces: np.ndarray, directions: np.ndarray) -> np.ndarray:
+    """Irradiance / pi of a cube (6, n, n, 3) at each of ``directions``: sum L max(n.l, 0) dw / pi."""
+    from demoengine.geometry.spherical_harmonics import texel_solid_angles
+    size = faces.shape[1]
+    texels = face_directions(size).reshape(-1, 3)
+    solid = np.broadcast_to(texel_solid_angles(size), (6, size, size)).reshape(-1)
+    weights = np.maximum(directions @ texels.T, 0.0) * solid
+    return weights @ faces.reshape(-1, 3).astype(np.float64) / np.pi
+
+
+@pytest.mark.parametrize("name", ["sky", "studio"])
+def test_the_diffuse_light_is_the_cosine_convolution_not_nine_coefficients(device, name):
+    """The irradiance cube every surface's diffuse light reads is the source convolved with the cosine:
+    within 2% of NumPy's sum over every source texel at full resolution, at 800 texels of the cube;
+    the nine SH coefficients it replaced ring on the bright sky (over 10% off at some directions)."""
+    from demoengine.io import load_environment
+    environment = load_environment(name)
+    maps = bake_environment(device, environment)
+    try:
+        size = maps.irradiance.size
+        got = np.stack([maps.irradiance.read(f)[..., :3] for f in range(6)]).astype(np.float64).reshape(-1, 3)
+    finally:
+        maps.release()
+    chosen = np.random.default_rng(2).choice(6 * size * size, 800, replace=False)
+    directions, got = face_directions(size).reshape(-1, 3)[chosen], got[chosen]
+    expected = brute_force_irradiance(environment.faces, directions)
+    relative = np.abs(got - expected).sum(axis=1) / expected.sum(axis=1)
+    assert relative.max() < 0.02, (relative.max(), np.median(relative))
+    if name == "sky":
+        sh = irradiance_sh9(project_sh9(environment.faces), directions) / np.pi
+        assert (np.abs(sh - expected).sum(axis=1) / expected.sum(axis=1)).max() > 0.10
+
+
+def test_averaging_a_cube_down_keeps_its_light_and_a_constant_convolves_to_itself():
+    from demoengine.geometry.irradiance import cosine_convolution, downsample_cube
+    from demoengine.geometry.spherical_harmonics import texel_solid_angles
+    faces = np.random.default_rng(1).random((6, 16, 16, 3))
+    small, solid = downsample_cube(faces, 4)
+    light = lambda cube, n: (cube * np.broadcast_to(texel_solid_angles(n), (6, n, n))[..., None]).sum(axis=(0, 1, 2))
+    np.testing.assert_allclose(light(small, 4), light(faces, 16), rtol=1e-12)
+    np.testing.assert_allclose(solid.sum(), 4 * np.pi, rtol=1e-12)
+    np.testing.assert_allclose(cosine_convolution(np.full((6, 16, 16, 3), 0.7), 8), 0.7, rtol=1e-12)
+    with pytest.raises(ConfigError, match="does not average down to 5"):
+        downsample_cube(faces, 5)

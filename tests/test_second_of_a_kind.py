@@ -189,38 +189,58 @@ def test_two_skins_in_one_frame_each_read_their_own_joints(renderer):
         np.testing.assert_allclose(got, expected, atol=1e-5 * np.ptp(expected, axis=0).max())
 
 
-def test_a_band_two_environment_lights_a_sphere_as_its_nine_coefficients_say(renderer):
-    """Radiance 1 + 0.6 xy + 0.4 (x^2 - y^2) (bands 0 and 2 only) on a Lambertian sphere: each
-    pixel's linear value is albedo / pi times NumPy's irradiance from the projected coefficients at
-    the normal the camera's ray meets (the mistake: a band-2 term of the GPU's polynomial wrong)."""
-    from demoengine.geometry.spherical_harmonics import irradiance_sh9, project_sh9
+def test_the_gpus_sh_polynomial_is_the_nine_coefficients_irradiance(device):
+    """Radiance 1.5 + 0.3 y + 0.6 xy + 0.5 yz + 0.2 z^2 + 0.3 xz + 0.4 (x^2 - y^2) (every band-2 term),
+    turned by 30 degrees: the GPU's
+    polynomial (render/environment.glsl's environment_diffuse_bands, which the pre-integrated skin
+    scales band by band) at 200 directions is NumPy's irradiance / pi from the projected coefficients
+    at the turned directions (the mistake: a band-2 term of the GPU's polynomial wrong)."""
+    from types import SimpleNamespace
     from demoengine.geometry.cubemap import face_directions
-    from demoengine.scene import Camera, Environment
+    from demoengine.geometry.spherical_harmonics import irradiance_sh9, project_sh9
+    from demoengine.gpu import Buffer
+    from demoengine.gpu.compute import ComputeProgram
+    from demoengine.render.environment import pack_environment
+    from demoengine.render.uniforms import LIGHTS_BLOCK
+    from demoengine.scene import Environment
     d = face_directions(32)
-    faces = (1.0 + 0.6 * d[..., 0] * d[..., 1] + 0.4 * (d[..., 0] ** 2 - d[..., 1] ** 2))[..., None] * np.ones(3)
-    environment = Environment(faces.astype(np.float32), "band two")
-    albedo = 0.6
-    sphere = Node("sphere", mesh=Mesh([Primitive(
-        {"POSITION": primitives.uv_sphere(1.0, 96, 48).positions, "NORMAL": primitives.uv_sphere(1.0, 96, 48).normals},
-        primitives.uv_sphere(1.0, 96, 48).indices,
-        material=Material("blinn_phong", {"diffuse": (albedo,) * 3, "specular": (0.0, 0.0, 0.0)}))]))
-    fov = 0.5
-    camera = placed("camera", (0.0, 0.0, 5.0), (0.0, 0.0, 0.0), camera=Camera(fov_y=fov, near=1.0, far=20.0))
-    size = 64
-    image = float_frame(renderer, Scene([sphere, camera]), camera, (size, size), environment=environment)
-    rows, columns = np.mgrid[0:size, 0:size]
-    x = (2 * (columns + 0.5) / size - 1) * math.tan(fov / 2)
-    y = (1 - 2 * (rows + 0.5) / size) * math.tan(fov / 2)
-    ray = np.stack([x, y, -np.ones_like(x)], -1)
-    ray /= np.linalg.norm(ray, axis=-1, keepdims=True)
-    eye = np.array([0.0, 0.0, 5.0])
-    b = ray @ eye
-    disc = b * b - (eye @ eye - 1.0)
-    inside = disc > 0.05  # well inside the silhouette
-    hit = eye + (-b - np.sqrt(np.maximum(disc, 0)))[..., None] * ray
-    expected = albedo / np.pi * irradiance_sh9(project_sh9(faces), hit[inside])
-    assert inside.sum() > 800
-    np.testing.assert_allclose(image[inside], expected, rtol=0.02)
+    x, y, z = d[..., 0], d[..., 1], d[..., 2]
+    faces = (1.5 + 0.3 * y + 0.6 * x * y + 0.5 * y * z + 0.2 * z * z + 0.3 * x * z + 0.4 * (x * x - y * y))[..., None]
+    environment = Environment((faces * np.ones(3)).astype(np.float32), "band two", rotation=30.0)
+    sh = project_sh9(environment.faces)
+    packed = pack_environment(environment, SimpleNamespace(sh=sh, specular=SimpleNamespace(levels=1))).reshape(10, 4)
+    block = LIGHTS_BLOCK.pack(u_env_sh=packed[:9], u_env_params=packed[9])
+    directions = np.random.default_rng(5).normal(size=(200, 3))
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    source = """#version 430 core
+#define HAS_ENVIRONMENT 1
+layout(local_size_x = 1) in;
+#include "render/environment.glsl"
+layout(std430, binding = 6) buffer Directions { vec4 directions[]; };
+layout(std430, binding = 7) buffer Diffuse { vec4 diffuse[]; };
+void main() {
+    uint i = gl_GlobalInvocationID.x;
+    diffuse[i] = vec4(environment_diffuse_bands(directions[i].xyz, vec3(1.0), vec3(1.0)), 0.0);
+}
+"""
+    device.shaders.add_source("tests/sh_polynomial.comp.glsl", source)
+    program = ComputeProgram(device, "tests/sh_polynomial.comp.glsl")
+    lights = Buffer(device, block)
+    inputs = Buffer(device, np.c_[directions, np.zeros(200)].astype(np.float32))
+    outputs = Buffer(device, np.zeros((200, 4), np.float32))
+    try:
+        lights.bind_to_uniform_block(device.state.block_binding("Lights"))
+        inputs.bind_to_storage_block(6)
+        outputs.bind_to_storage_block(7)
+        program.run(200)
+        got = outputs.read_array(np.float32).reshape(200, 4)[:, :3]
+    finally:
+        for resource in (lights, inputs, outputs, program):
+            resource.release()
+    c, s_ = math.cos(math.radians(30.0)), math.sin(math.radians(30.0))
+    turned = np.stack([c * directions[:, 0] - s_ * directions[:, 2], directions[:, 1],
+                       s_ * directions[:, 0] + c * directions[:, 2]], axis=1)
+    np.testing.assert_allclose(got, np.maximum(irradiance_sh9(sh, turned) / np.pi, 0.0), rtol=1e-4, atol=1e-5)
 
 
 def test_a_sampler_that_interpolates_cannot_drive_what_only_steps():

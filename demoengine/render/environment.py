@@ -7,10 +7,15 @@ block carries it.
 - ``specular``: the split-sum prefiltered cube, one mip level per
   roughness (level k is GGX at perceptual roughness k / (levels - 1)),
   importance sampled on the GPU;
-- ``sh``: the nine spherical-harmonic coefficients of the radiance
-  (NumPy, exact over the texels), and ``irradiance``, a small cube made
-  from them: the radiance a white Lambertian surface facing each direction
-  reflects (irradiance / pi);
+- ``irradiance``: the radiance a white Lambertian surface facing each
+  direction reflects (irradiance / pi), the source convolved with the
+  clamped cosine over its texels in NumPy (geometry/irradiance.py): the
+  diffuse light of every surface;
+- ``sh``: the nine spherical-harmonic coefficients of the radiance (NumPy,
+  exact over the texels), for what needs the light's bands apart (the
+  pre-integrated skin scales bands 1 and 2); nine coefficients ring on a
+  bright sky (10-17% high at the sides, 15% low below), so they are not the
+  diffuse light;
 - ``hilight``: the seed's pass-through light, the environment averaged over
   a cosine-power lobe about each direction (indexed by the eye direction);
 - shared by every environment, registered as lookup tables
@@ -27,7 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..geometry.spherical_harmonics import irradiance_sh9, irradiance_weights, project_sh9
+from ..geometry.irradiance import cosine_convolution
+from ..geometry.spherical_harmonics import irradiance_weights, project_sh9
 from ..gpu import Device, SamplerState, Texture2D, TextureCube
 from ..gpu.compute import require_compute
 from ..geometry.cubemap import face_directions
@@ -103,12 +109,11 @@ def bake_environment(device: Device, environment: Environment) -> EnvironmentMap
     hilight = TextureCube(device, HILIGHT_SIZE, "rgba16f", label=f"{environment.name}-hilight")
     _run_filter(device, source, hilight, 0, {"LOBE_COSINE_POWER": True}, HILIGHT_SAMPLES, u_power=HILIGHT_POWER)
     hilight.set_sampling(SamplerState(mipmap=None, wrap="clamp"))
-    sh = project_sh9(faces)
-    diffuse = irradiance_sh9(sh, face_directions(IRRADIANCE_SIZE)) / np.pi
-    diffuse = np.concatenate([np.maximum(diffuse, 0.0), np.ones(diffuse.shape[:3] + (1,))], axis=-1)
-    irradiance = TextureCube.from_faces(device, diffuse.astype(np.float32), format="rgba16f",
-                                        label=f"{environment.name}-irradiance")
-    return EnvironmentMaps(source, specular, irradiance, hilight, sh)
+    diffuse = cosine_convolution(faces, IRRADIANCE_SIZE)
+    diffuse = np.concatenate([diffuse, np.ones(diffuse.shape[:3] + (1,))], axis=-1).astype(np.float32)
+    irradiance = TextureCube.from_faces(device, diffuse, format="rgba16f", label=f"{environment.name}-irradiance")
+    irradiance.set_sampling(SamplerState(mipmap=None, wrap="clamp"))
+    return EnvironmentMaps(source, specular, irradiance, hilight, project_sh9(faces))
 
 
 def brdf_lut(device: Device) -> Texture2D:

@@ -1,10 +1,11 @@
 #pragma once
 // Image-based lighting from the frame's environment (render/environment.py):
-// the diffuse polynomial of its nine SH coefficients (in the Lights block),
-// the prefiltered specular cube, the split-sum BRDF table, and the cubes the
-// seed's skin shader indexes (irradiance by normal, hilight by eye
-// direction, normalization by any vector). Every lookup turns a world
-// direction into the environment's frame first.
+// the irradiance cube (the diffuse light), the diffuse polynomial of its
+// nine SH coefficients (in the Lights block; for light whose bands are
+// scaled apart), the prefiltered specular cube, the split-sum BRDF table,
+// and the cubes the seed's skin shader indexes (hilight by eye direction,
+// normalization by any vector). Every lookup turns a world direction into
+// the environment's frame first.
 #include "render/frame.glsl"
 #include "lib/brdf.glsl"
 
@@ -41,8 +42,10 @@ vec3 environment_diffuse_bands(vec3 n, vec3 k1, vec3 k2) {
     return max(u_env_sh[0].rgb + k1 * band1 + k2 * band2, vec3(0.0));
 }
 
+// The radiance a white Lambertian surface of normal n reflects: the irradiance cube, the source
+// convolved with the cosine (nine SH coefficients ring on a bright sky; they serve the bands above).
 vec3 environment_diffuse(vec3 n) {
-    return environment_diffuse_bands(n, vec3(1.0), vec3(1.0));
+    return texture(u_env_irradiance, environment_direction(n)).rgb * u_env_params.x;
 }
 
 // The environment prefiltered by GGX at perceptual roughness, along r.
@@ -51,11 +54,7 @@ vec3 environment_specular(vec3 r, float roughness) {
 }
 
 
-// The seed's cubes: diffuse light by normal, pass-through light by eye direction.
-vec3 environment_irradiance_cube(vec3 n) {
-    return texture(u_env_irradiance, environment_direction(n)).rgb * u_env_params.x;
-}
-
+// The seed's pass-through light, by eye direction.
 vec3 environment_hilight(vec3 eye_direction) {
     return texture(u_env_hilight, environment_direction(eye_direction)).rgb * u_env_params.x;
 }

@@ -80,7 +80,7 @@ vec3 surface_shade() {
     vec3 eye_ray = -v;
     vec3 reflected = reflect(eye_ray, n);
 #ifdef HAS_ENVIRONMENT
-    vec3 diffuse_light = environment_irradiance_cube(n);
+    vec3 diffuse_light = environment_diffuse(n);
     vec3 specular_light = environment_specular(reflected, u_specular_roughness);
     vec3 pass_through = environment_hilight(eye_ray);
 #else
