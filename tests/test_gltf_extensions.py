@@ -21,19 +21,19 @@ from demoengine.scene import Material, Scene
 
 from scenes import mesh_node
 
-#: The extensions the engine understood before they became plug-ins: none may be lost.
+#: The extensions the engine understood before they became plug-ins (none may be lost), and those added since.
 UNDERSTOOD = {"KHR_lights_punctual", "KHR_texture_transform", "KHR_materials_emissive_strength",
               "KHR_animation_pointer", "KHR_node_visibility", "DEMOENGINE_surface", "DEMOENGINE_physical_camera",
               "DEMOENGINE_subdivision", "DEMOENGINE_baked_occlusion", "DEMOENGINE_light_shadows",
               "DEMOENGINE_light_mask", "DEMOENGINE_material_shadows", "DEMOENGINE_texture", "DEMOENGINE_timeline",
-              "DEMOENGINE_view"}
+              "DEMOENGINE_view", "KHR_materials_unlit", "EXT_texture_webp"}
 
 
 def test_the_registry_holds_every_extension_the_engine_understands():
     assert supported_extensions() == UNDERSTOOD
     assert kept_extensions() == {"DEMOENGINE_view"}
     plug_ins = [e for e in registered_extensions() if e.read is not None]
-    assert len(plug_ins) == 9 and all(e.write is not None and e.doc for e in plug_ins)
+    assert len(plug_ins) == 11 and all(e.write is not None and e.doc for e in plug_ins)
     assert all(e.handled_by for e in registered_extensions() if e.read is None)
 
 
@@ -111,3 +111,91 @@ def test_baked_occlusion_without_its_attribute_is_refused(tmp_path):
     with pytest.raises(AssetError, match="baked occlusion needs the primitive's _OCCLUSION attribute") as refused:
         io.load(path)
     assert "/meshes/0/primitives/0/extensions/DEMOENGINE_baked_occlusion" in str(refused.value)
+
+
+def test_an_unlit_material_is_drawn_in_its_colour_and_written_as_unlit(tmp_path, device):
+    """KHR_materials_unlit: a material marked unlit draws its base colour whatever the light, and is
+    written back with the extension (and its colour as glTF's base colour)."""
+    from demoengine.render import AmbientOptions, View
+    from demoengine.scene import Camera, Light, Node
+    from scenes import float_frame, placed
+    path = tmp_path / "flat.gltf"
+    scene = Scene([mesh_node("quad", primitives.plane((2.0, 2.0)),
+                             Material("pbr", {"base_color": (0.2, 0.4, 0.8, 1.0), "metallic": 0.0}))])
+    io.save(scene, path, embed=True)
+    document = json.loads(path.read_text())
+    document["materials"][0]["extensions"] = {"KHR_materials_unlit": {}}
+    document["extensionsUsed"] = ["KHR_materials_unlit"]
+    document["extensionsRequired"] = ["KHR_materials_unlit"]
+    path.write_text(json.dumps(document))
+    loaded = io.load(path)
+    material = loaded.nodes[0].mesh.primitives[0].material
+    assert material.surface == "unlit" and material.params["color"] == (0.2, 0.4, 0.8, 1.0)
+    camera = placed("camera", (0.0, 3.0, 0.0), (0.0, 0.0, 0.0), up=(0.0, 0.0, -1.0), camera=Camera(fov_y=0.5))
+    sun = placed("sun", (1.0, 5.0, 2.0), (0.0, 0.0, 0.0), light=Light("directional", intensity=9.0))
+    loaded.add(camera)
+    loaded.add(sun)
+    image = float_frame(device, View(loaded, camera, msaa=0, ambient=AmbientOptions((0.3,) * 3, (0.1,) * 3)),
+                        (16, 16))
+    np.testing.assert_allclose(image[4:12, 4:12].reshape(-1, 3), np.broadcast_to((0.2, 0.4, 0.8), (64, 3)),
+                               atol=1e-3)
+    io.save(loaded, tmp_path / "again.gltf", embed=True)
+    written = json.loads((tmp_path / "again.gltf").read_text())
+    entry = written["materials"][0]
+    assert entry["extensions"]["KHR_materials_unlit"] == {} and "KHR_materials_unlit" in written["extensionsUsed"]
+    assert entry["pbrMetallicRoughness"]["baseColorFactor"] == [0.2, 0.4, 0.8, 1.0]
+
+
+def test_a_webp_texture_is_read_drawn_and_written_back_with_its_fallback(tmp_path, device):
+    """EXT_texture_webp: the texture's WebP image (lossless, Pillow's) is what is read, not its PNG
+    fallback (which is black here, to tell them apart); written back, the WebP bytes stay in the
+    extension and a PNG of the same pixels is the core source; the Khronos validator accepts both files."""
+    import base64
+    import io as bytes_io
+
+    from PIL import Image
+
+    from demoengine.scene import Texture, TextureRef
+    from khronos import khronos_reports
+    pixels = np.zeros((4, 4, 3), np.uint8)
+    pixels[..., 0], pixels[:2, :, 1] = 200, 90
+    webp, png = bytes_io.BytesIO(), bytes_io.BytesIO()
+    Image.fromarray(pixels).save(webp, "WEBP", lossless=True)
+    Image.fromarray(np.zeros((4, 4, 3), np.uint8)).save(png, "PNG")
+    textured = Material("pbr", textures={"base_color_map": TextureRef(Texture(encoded=png.getvalue(),
+                                                                              mime_type="image/png"))})
+    path = tmp_path / "webp.gltf"
+    io.save(Scene([mesh_node("quad", primitives.plane((1.0, 1.0)), textured)]), path, embed=True)
+    document = json.loads(path.read_text())
+    document["images"].append({"uri": "data:image/webp;base64," + base64.b64encode(webp.getvalue()).decode(),
+                               "mimeType": "image/webp"})
+    document["textures"][0]["extensions"] = {"EXT_texture_webp": {"source": len(document["images"]) - 1}}
+    document["extensionsUsed"] = ["EXT_texture_webp"]
+    path.write_text(json.dumps(document))
+    texture = io.load(path).nodes[0].mesh.primitives[0].material.textures["base_color_map"].texture
+    assert texture.mime_type == "image/webp"
+    np.testing.assert_array_equal(texture.image[..., :3], pixels)
+    io.save(io.load(path), tmp_path / "again.glb")
+    written = io.read_asset(tmp_path / "again.glb")
+    again = written.meshes[0].primitives[0].material.textures["base_color_map"].texture
+    assert again.mime_type == "image/webp" and "EXT_texture_webp" in written.extensions_used
+    np.testing.assert_array_equal(again.image[..., :3], pixels)
+    reports = khronos_reports([path, tmp_path / "again.glb"])
+    assert all(report["errors"] == 0 for report in reports), reports
+
+
+def test_info_says_which_extensions_a_file_uses_and_which_are_drawn(tmp_path, capsys):
+    from demoengine.cli import main
+    path = tmp_path / "mixed.gltf"
+    io.save(Scene([mesh_node("box", primitives.box(), Material("pbr"))]), path, embed=True)
+    document = json.loads(path.read_text())
+    document["materials"][0]["extensions"] = {"KHR_materials_unlit": {}, "EXAMPLE_glitter": {"amount": 2}}
+    document["extensionsUsed"] = ["KHR_materials_unlit", "EXAMPLE_glitter"]
+    path.write_text(json.dumps(document))
+    assert main(["info", str(path), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert summary["extensions_drawn"] == ["KHR_materials_unlit"]
+    assert summary["extensions_not_drawn"] == ["EXAMPLE_glitter"]
+    assert main(["info", str(path)]) == 0
+    text = capsys.readouterr().out
+    assert "extensions_not_drawn" in text and "EXAMPLE_glitter" in text

@@ -27,7 +27,7 @@ from .accessors import ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER, SHAPE_TYPES, Buffers,
 from .asset import Asset
 from .container import Opened, open_container
 from .extensions import pointer_target, warn
-from .gltf_extensions import kept_extensions, read_extensions, supported_extensions
+from .gltf_extensions import extension_image_types, kept_extensions, read_extensions, supported_extensions
 from .options import LoadOptions
 
 _WRAP = {33071: "clamp", 33648: "mirror", 10497: "repeat"}
@@ -173,14 +173,15 @@ class Reader:
             if mime is None:
                 raise doc.error(f"{pointer}/mimeType", "an image in a buffer view needs its mimeType")
             source = ("view", view)
-        if mime is not None and mime not in _IMAGE_TYPES:
-            raise doc.error(f"{pointer}/mimeType", f"{mime!r} is not one of {_IMAGE_TYPES}")
+        image_types = _IMAGE_TYPES + extension_image_types()
+        if mime is not None and mime not in image_types:
+            raise doc.error(f"{pointer}/mimeType", f"{mime!r} is not one of {image_types}")
         if source not in self._decoded:
             if source[0] == "uri":
                 encoded, data_mime = resolve_uri(doc, source[1], f"{pointer}/uri", self.base, self.options,
                                                  self.budget.left)
                 self.budget.charge(len(encoded), f"{pointer}/uri", f"image {index}'s file")
-                if mime is None and data_mime is not None and data_mime not in _IMAGE_TYPES:
+                if mime is None and data_mime is not None and data_mime not in image_types:
                     raise doc.error(f"{pointer}/uri", f"an image's data URI has the MIME type {data_mime!r}",
                                     hint="use " + " or ".join(_IMAGE_TYPES) + ", or give the image a mimeType")
                 mime = mime or data_mime
@@ -228,13 +229,12 @@ class Reader:
     def _texture(self, index: int, texture: dict) -> tuple[int, str, int | None, TextureSampler]:
         """A texture's image, kind ("2d", "cube", ...), layer count and sampler."""
         doc, pointer = self.doc, f"/textures/{index}"
-        source = doc.index(texture, "source", pointer, "images", None)
+        fields = {"source": doc.index(texture, "source", pointer, "images", None), "kind": "2d", "layers": None}
+        read_extensions(self, "texture", texture, pointer, fields)  # an image extension may give the source
+        source, kind, layers = fields["source"], fields["kind"], fields["layers"]
         if source is None:
-            raise doc.error(pointer, "a texture without a source image (or with only an extension's image) "
-                            "cannot be used")
-        fields = {"kind": "2d", "layers": None}
-        read_extensions(self, "texture", texture, pointer, fields)
-        kind, layers = fields["kind"], fields["layers"]
+            raise doc.error(pointer, "a texture without a source image (or with only an image of an extension "
+                            "the engine does not read) cannot be used")
         rows = len(self._get("images", source)[2])
         if kind != "2d" and rows % layers:
             raise doc.error(f"/images/{source}", f"an image of {rows} rows does not stack {layers} layers of a "
@@ -261,36 +261,49 @@ class Reader:
 
     # -- materials ---------------------------------------------------------------------
     def _material(self, index: int, material: dict) -> Material:
+        """A material: glTF's own (the pbr surface, each value where its declaration says) or another
+        surface's (DEMOENGINE_surface); then the material extensions change what they hold (another
+        surface for KHR_materials_unlit, castShadows)."""
         doc, pointer = self.doc, f"/materials/{index}"
-        extensions = doc.extensions(material, pointer)
         alpha = doc.get(material, "alphaMode", pointer, str, "OPAQUE")
         if alpha not in _ALPHA:
             raise doc.error(f"{pointer}/alphaMode", f"{alpha!r} is not OPAQUE, MASK or BLEND")
-        common = dict(alpha_mode=_ALPHA[alpha], alpha_cutoff=doc.number(material, "alphaCutoff", pointer, 0.5),
+        fields = dict(alpha_mode=_ALPHA[alpha], alpha_cutoff=doc.number(material, "alphaCutoff", pointer, 0.5),
                       double_sided=doc.get(material, "doubleSided", pointer, bool, False),
                       name=str(material.get("name", "")), extras=doc.extras(material, pointer),
                       extensions=self._unknown_extensions(material, pointer))
-        read_extensions(self, "material", material, pointer, common)
-        declared = extensions.get("DEMOENGINE_surface")
+        declared = doc.extensions(material, pointer).get("DEMOENGINE_surface")
         if declared is not None:
-            ep = f"{pointer}/extensions/DEMOENGINE_surface"
-            name = doc.get(declared, "surface", ep, str)
-            surface = find_surface(name)
-            if surface is None:  # a material nothing can draw: say so here, where the file is known
-                raise doc.error(f"{ep}/surface", f"surface {name!r} is not registered",
-                                hint="register it (demoengine.surfaces.register_surface) before loading; "
-                                     "surfaces: " + ", ".join(surface_names()))
-            params = {}
-            for key, value in doc.get(declared, "parameters", ep, dict, {}).items():
-                where = f"{ep}/parameters/{key}"
-                param = None if surface is None else self.wrap(where, lambda: surface.param(key))
-                params[key] = self._parameter_value(value, where, param)
-            textures = {}
-            for slot, info in doc.get(declared, "textures", ep, dict, {}).items():
-                where = f"{ep}/textures/{slot}"
-                space = "srgb" if surface is None else self.wrap(where, lambda: surface.slot(slot)).colorspace
-                textures[slot] = self.texture_ref(info, where, space)
-            return self.wrap(pointer, lambda: Material(name, params, textures, **common))
+            surface, params, textures = self._declared_material(declared, f"{pointer}/extensions/DEMOENGINE_surface")
+        else:
+            surface, params, textures = self._gltf_material(material, pointer)
+        fields.update(surface=surface, params=params, textures=textures)
+        read_extensions(self, "material", material, pointer, fields)
+        return self.wrap(pointer, lambda: Material(fields.pop("surface"), fields.pop("params"),
+                                                   fields.pop("textures"), **fields))
+
+    def _declared_material(self, declared: dict, ep: str) -> tuple[str, dict, dict]:
+        """A DEMOENGINE_surface material's surface, parameters and textures."""
+        doc = self.doc
+        name = doc.get(declared, "surface", ep, str)
+        surface = find_surface(name)
+        if surface is None:  # a material nothing can draw: say so here, where the file is known
+            raise doc.error(f"{ep}/surface", f"surface {name!r} is not registered",
+                            hint="register it (demoengine.surfaces.register_surface) before loading; "
+                                 "surfaces: " + ", ".join(surface_names()))
+        params = {}
+        for key, value in doc.get(declared, "parameters", ep, dict, {}).items():
+            where = f"{ep}/parameters/{key}"
+            params[key] = self._parameter_value(value, where, self.wrap(where, lambda: surface.param(key)))
+        textures = {}
+        for slot, info in doc.get(declared, "textures", ep, dict, {}).items():
+            where = f"{ep}/textures/{slot}"
+            textures[slot] = self.texture_ref(info, where, self.wrap(where, lambda: surface.slot(slot)).colorspace)
+        return name, params, textures
+
+    def _gltf_material(self, material: dict, pointer: str) -> tuple[str, dict, dict]:
+        """glTF's own material as the pbr surface: each parameter and texture where its declaration says."""
+        doc = self.doc
         doc.get(material, "pbrMetallicRoughness", pointer, dict, {})
         params, textures = {}, {}
         for slot in PBR.textures:
@@ -303,7 +316,7 @@ class Reader:
             holder, key = _parent(material, param.gltf)
             if holder is not None and key in holder:
                 params[param.name] = self._parameter_value(holder[key], f"{pointer}/{param.gltf}", param)
-        return self.wrap(pointer, lambda: Material("pbr", params, textures, **common))
+        return "pbr", params, textures
 
     def _parameter_value(self, value, pointer: str, param: Param | None):
         """A parameter's JSON value in its declared type (JSON's own type when undeclared)."""

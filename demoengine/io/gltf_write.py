@@ -117,6 +117,12 @@ class _Writer:
         self.lights: list[dict] = []
         self._index: dict[tuple[str, object], int] = {}
 
+    def encoded_image(self, key, payload: bytes, mime_type: str) -> int:
+        """The index of an image of ``payload`` as it is (an extension's image: EXT_texture_webp's), once
+        per ``key``."""
+        return self._add("images", ("encoded", key), lambda: {"bufferView": self.buffers.add_bytes(payload),
+                                                               "mimeType": mime_type})
+
     def _add(self, collection: str, key, build) -> int:
         """The index of ``key`` in ``collection``, building its JSON on first sight."""
         token = (collection, key)

@@ -4,12 +4,15 @@ prints (and, with --json, the keys scripts rely on)."""
 from __future__ import annotations
 
 from .asset import Asset
+from .gltf_extensions import supported_extensions
 
 
 def summarize(asset: Asset) -> dict:
     """Counts over every scene of the asset (a library without scenes: over
     its meshes laid side by side), animations of the default scene, the
-    default scene's world bounds at rest, and the extensions used."""
+    default scene's world bounds at rest, and the extensions used: which
+    the engine draws (registered, io/gltf_extensions/) and which it only
+    keeps or drops."""
     scenes = asset.scenes or [asset.library_scene()]
     nodes = [n for s in scenes for n in s.nodes]
     meshes = {id(n.mesh): n.mesh for n in nodes if n.mesh is not None}
@@ -39,6 +42,8 @@ def summarize(asset: Asset) -> dict:
         "animations": [{"name": a.name, "duration": a.duration, "channels": len(a.channels)}
                        for a in default.animations],
         "extensions_used": sorted(asset.extensions_used),
+        "extensions_drawn": sorted(set(asset.extensions_used) & supported_extensions()),
+        "extensions_not_drawn": sorted(set(asset.extensions_used) - supported_extensions()),
         "bounds": None if bounds is None else {"min": [float(v) for v in bounds[0]],
                                                "max": [float(v) for v in bounds[1]]},
     }

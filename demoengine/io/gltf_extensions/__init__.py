@@ -10,9 +10,9 @@ from __future__ import annotations
 
 from . import (demoengine_baked_occlusion, demoengine_light_mask, demoengine_light_shadows,  # noqa: F401
                demoengine_material_shadows, demoengine_physical_camera, demoengine_subdivision, demoengine_texture,
-               khr_node_visibility, khr_texture_transform)
-from .registry import (OBJECT_KINDS, GltfExtension, kept_extensions, read_extensions, register_extension,
-                       registered_extensions, supported_extensions, write_extensions)
+               ext_texture_webp, khr_materials_unlit, khr_node_visibility, khr_texture_transform)
+from .registry import (OBJECT_KINDS, GltfExtension, extension_image_types, kept_extensions, read_extensions,
+                       register_extension, registered_extensions, supported_extensions, write_extensions)
 
 # The extensions that are the reader's and writer's own structure, not a property of one object.
 for _extension in (
@@ -31,5 +31,5 @@ for _extension in (
                       "it describes", doc="a saved demo's view and post passes")):
     register_extension(_extension)
 
-__all__ = ["GltfExtension", "OBJECT_KINDS", "kept_extensions", "read_extensions", "register_extension",
+__all__ = ["GltfExtension", "OBJECT_KINDS", "extension_image_types", "kept_extensions", "read_extensions", "register_extension",
            "registered_extensions", "supported_extensions", "write_extensions"]

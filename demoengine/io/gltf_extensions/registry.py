@@ -31,7 +31,7 @@ class GltfExtension:
     reader's :class:`~demoengine.io.document.Document` is ``reader.doc``); ``write(writer, obj)`` gives
     its JSON for scene object ``obj``, or None. ``kept``: the reader leaves its JSON on the object's
     ``extensions`` for a layer above to interpret. ``handled_by``: where an extension without read and
-    write sides is handled."""
+    write sides is handled. ``image_types``: MIME types of the images it brings (EXT_texture_webp's)."""
 
     name: str
     on: str
@@ -40,6 +40,7 @@ class GltfExtension:
     kept: bool = False
     handled_by: str = ""
     doc: str = ""
+    image_types: tuple[str, ...] = ()
 
     def __post_init__(self):
         if self.on not in OBJECT_KINDS:
@@ -75,6 +76,11 @@ def supported_extensions() -> frozenset[str]:
 def kept_extensions() -> frozenset[str]:
     """The extensions the reader leaves on their object for the layer above."""
     return frozenset(name for name, e in _EXTENSIONS.items() if e.kept)
+
+
+def extension_image_types() -> tuple[str, ...]:
+    """The image MIME types registered extensions bring, beside glTF's PNG and JPEG."""
+    return tuple(t for e in _EXTENSIONS.values() for t in e.image_types)
 
 
 def read_extensions(reader, on: str, obj: dict, pointer: str, fields: dict) -> None:
