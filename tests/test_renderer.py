@@ -456,3 +456,29 @@ def test_an_orthographic_view_sees_every_pixel_down_its_axis(renderer, surface):
     image = hdr(renderer, view, (32, 32))[..., :3]
     assert image.mean() > 0.01
     assert np.ptp(image) < 1e-3 * image.max()
+
+
+@pytest.mark.parametrize("params", [
+    {"ior": 1.5}, {"ior": 2.0}, {"ior": 1.5, "specular": 0.5, "specular_color": (1.0, 0.5, 0.25)},
+    {"ior": 0.0, "specular_color": (0.2, 0.4, 0.6)},  # ior 0: F0 = the specular colour (spec-gloss conversions)
+])
+def test_ior_and_specular_set_the_dielectrics_fresnel(renderer, params):
+    """KHR_materials_ior and KHR_materials_specular at normal incidence, against their formulas in NumPy:
+    F0 = min(((ior - 1) / (ior + 1))^2 specular_color, 1) specular, reflecting (1 - F0) c / pi + F0 D V k
+    per channel, D = 1 / (pi alpha^2), V = 1/4, k the multiple-scattering compensation."""
+    size, illuminance, roughness = 32, 3.0, 0.5
+    colour = np.array([0.5, 0.6, 0.7])
+    material = {"base_color": (*colour, 1.0), "metallic": 0.0, "roughness": roughness, **params}
+    sun = placed("sun", (0.0, 10.0, 0.0), (0.0, 0.0, 0.0), up=(0, 0, -1),
+                 light=Light("directional", intensity=illuminance))
+    camera = top_down_camera()
+    frame = hdr(renderer, View(Scene([lambert_floor("pbr", **material), sun, camera]), camera, msaa=0, ambient=DARK),
+                (size, size))
+    centre = frame[size // 2 - 1:size // 2 + 1, size // 2 - 1:size // 2 + 1, :3].reshape(-1, 3).mean(axis=0)
+    ior = params["ior"]
+    f0 = np.minimum(((ior - 1) / (ior + 1)) ** 2 * np.asarray(params.get("specular_color", (1.0,) * 3)), 1.0) \
+        * params.get("specular", 1.0)
+    alpha = roughness ** 2
+    albedo = float(sum(ggx_split_sum(0.999, roughness, samples=400_000)))
+    expected = (1 - f0) * colour / math.pi + f0 / (math.pi * alpha ** 2) * 0.25 * (1 + f0 * (1 / albedo - 1))
+    np.testing.assert_allclose(centre, illuminance * expected, rtol=0.015)

@@ -105,6 +105,9 @@ GLTF_SCHEMA_DEFAULTS = {
     "normalTexture/scale": 1.0,
     "occlusionTexture/strength": 1.0,
     "extensions/KHR_materials_emissive_strength/emissiveStrength": 1.0,
+    "extensions/KHR_materials_ior/ior": 1.5,  # the extensions' schemas (KhronosGroup/glTF, extensions/2.0)
+    "extensions/KHR_materials_specular/specularFactor": 1.0,
+    "extensions/KHR_materials_specular/specularColorFactor": (1.0, 1.0, 1.0),
 }
 
 

@@ -332,14 +332,19 @@ class _Writer:
         for slot in PBR.textures:
             if slot.name in textures:
                 _place(entry, slot.gltf, self.texture_info(textures[slot.name]))
+                self._mark_extension(slot.gltf)
         for param in PBR.params:
             if param.name not in params:
                 continue
-            if param.name == "emissive_strength" and params[param.name] == 1.0:
-                continue  # the extension's default: leave it out
+            if param.gltf.startswith("extensions/") and params[param.name] == param.default:
+                continue  # an extension's default: leave the extension out
             _place(entry, param.gltf, json_value(params[param.name], param))
-            if param.gltf.startswith("extensions/"):
-                self.used.add(param.gltf.split("/")[1])
+            self._mark_extension(param.gltf)
+
+    def _mark_extension(self, pointer: str) -> None:
+        """Record the extension a declaration's glTF pointer lies in (extensions/<name>/...) as used."""
+        if pointer.startswith("extensions/"):
+            self.used.add(pointer.split("/")[1])
 
     def _fallback_fields(self, entry: dict, surface, params, textures) -> None:
         """What a viewer without DEMOENGINE_surface shows: the surface's base colour and its map."""

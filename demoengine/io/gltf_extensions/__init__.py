@@ -23,6 +23,11 @@ for _extension in (
         GltfExtension("KHR_materials_emissive_strength", "material", handled_by="the pbr surface's declared "
                       "parameter emissive_strength (surfaces/builtin.py), read and written where it says",
                       doc="emission above 1"),
+        GltfExtension("KHR_materials_ior", "material", handled_by="the pbr surface's declared parameter ior "
+                      "(surfaces/builtin.py; shaders/surfaces/pbr.glsl)", doc="a dielectric's index of refraction"),
+        GltfExtension("KHR_materials_specular", "material", handled_by="the pbr surface's declared parameters "
+                      "specular and specular_color and slots specular_map, specular_color_map (surfaces/builtin.py; "
+                      "shaders/surfaces/pbr.glsl)", doc="a dielectric's specular strength and F0 colour"),
         GltfExtension("DEMOENGINE_surface", "material", handled_by="io/gltf_read.py (_material) and gltf_write.py "
                       "(material)", doc="a material of another surface than glTF's"),
         GltfExtension("DEMOENGINE_timeline", "scene", handled_by="io/gltf_read.py (_timeline) and gltf_write.py "

@@ -20,3 +20,8 @@ float v_smith_ggx_correlated(float n_dot_v, float n_dot_l, float alpha) {
 vec3 f_schlick(vec3 f0, float v_dot_h) {
     return f0 + (vec3(1.0) - f0) * pow(1.0 - v_dot_h, 5.0);
 }
+
+// Schlick's Fresnel towards f90 at grazing (KHR_materials_specular's weight on a dielectric).
+vec3 f_schlick(vec3 f0, vec3 f90, float v_dot_h) {
+    return f0 + (f90 - f0) * pow(1.0 - v_dot_h, 5.0);
+}

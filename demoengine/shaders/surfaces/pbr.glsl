@@ -1,6 +1,8 @@
 #pragma once
 // glTF 2.0 metallic-roughness. Direct light: (1 - F) * diffuse / pi + F * D * V
-// per light, with shadows. Ambient: the view's environment (SH diffuse, the
+// per light, with shadows; a dielectric's F0 from its index of refraction
+// (KHR_materials_ior) times its specular colour, and its Fresnel's weight
+// (F90) its specular strength (KHR_materials_specular). Ambient: the view's environment (SH diffuse, the
 // prefiltered specular cube and the split-sum table) or else the hemisphere
 // (through the analytic split-sum fit), darkened by the occlusion map and
 // the vertices' baked _OCCLUSION.
@@ -23,6 +25,7 @@
 vec4 g_base;
 vec3 g_diffuse_color;
 vec3 g_f0;
+vec3 g_f90;  // Fresnel at grazing: the dielectric's specular weight (KHR_materials_specular), 1 for metal
 float g_alpha;
 vec3 g_energy;  // the direct specular's multiple-scattering compensation
 
@@ -30,15 +33,15 @@ vec3 g_energy;  // the direct specular's multiple-scattering compensation
 // (times the prefiltered radiance), and the multiple-scattered specular plus the diffuse (times the
 // irradiance).
 void ambient_weights(vec2 terms, out vec3 single, out vec3 scattered) {
-    single = g_f0 * terms.x + terms.y;
+    single = g_f0 * terms.x + g_f90 * terms.y;
     float lost = 1.0 - (terms.x + terms.y);
-    vec3 f_average = g_f0 + (1.0 - g_f0) / 21.0;
+    vec3 f_average = g_f0 + (g_f90 - g_f0) / 21.0;
     vec3 multiple = single * f_average * lost / (1.0 - lost * f_average);
     scattered = multiple + g_diffuse_color * (1.0 - single - multiple);
 }
 
 vec3 surface_brdf(vec3 n, vec3 l, vec3 v, vec3 h) {
-    vec3 fresnel = f_schlick(g_f0, clamp(dot(l, h), 0.0, 1.0));
+    vec3 fresnel = f_schlick(g_f0, g_f90, clamp(dot(l, h), 0.0, 1.0));
     float n_dot_v = max(dot(n, v), 1e-4);
     float specular = d_ggx(clamp(dot(n, h), 0.0, 1.0), g_alpha) *
                      v_smith_ggx_correlated(n_dot_v, clamp(dot(n, l), 0.0, 1.0), g_alpha);
@@ -72,7 +75,18 @@ vec3 surface_shade() {
     vec3 v = towards_viewer(v_world);
     float n_dot_v = max(dot(n, v), 1e-4);
     g_diffuse_color = g_base.rgb * (1.0 - metallic);
-    g_f0 = mix(vec3(0.04), g_base.rgb, metallic);
+    float specular = u_specular;
+    vec3 specular_color = u_specular_color;
+#ifdef HAS_SPECULAR_MAP
+    specular *= texture(u_specular_map, slot_uv(SPECULAR_MAP_UV, u_specular_map_transform)).a;
+#endif
+#ifdef HAS_SPECULAR_COLOR_MAP
+    specular_color *= texture(u_specular_color_map, slot_uv(SPECULAR_COLOR_MAP_UV, u_specular_color_map_transform)).rgb;
+#endif
+    float reflectance = (u_ior - 1.0) / (u_ior + 1.0);  // KHR_materials_ior: 0.04 at 1.5
+    vec3 dielectric_f0 = min(reflectance * reflectance * specular_color, vec3(1.0)) * specular;
+    g_f0 = mix(dielectric_f0, g_base.rgb, metallic);
+    g_f90 = mix(vec3(specular), vec3(1.0), metallic);
     vec2 terms = split_sum(n_dot_v, roughness);
     g_energy = 1.0 + g_f0 * (1.0 / max(terms.x + terms.y, 1e-3) - 1.0);
     vec3 color = direct_light(v_world, n, n_geometric, v);
