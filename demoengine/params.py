@@ -50,6 +50,9 @@ class Param:
     batched draw carry its own value (float and vector kinds only); ``gltf``
     is where a glTF 2.0 material keeps it, as a JSON pointer below the
     material (``pbrMetallicRoughness/metallicFactor``), when glTF has it.
+    ``feature``: a define a surface's code is compiled with only while the
+    parameter is not at its default (a clear coat costs nothing where a
+    material has none; a shared parameter only, as it selects a program).
     """
 
     name: str
@@ -63,6 +66,7 @@ class Param:
     optional: bool = False
     gltf: str = ""
     doc: str = ""
+    feature: str = ""
 
     def __post_init__(self):
         if self.kind not in KINDS:
@@ -74,6 +78,9 @@ class Param:
                               hint=f"per-instance parameters are one of {INSTANCE_KINDS}")
         if self.range is not None and not self.range[0] <= self.range[1]:
             raise ConfigError(f"parameter {self.name!r} has an empty range {self.range}")
+        if self.feature and (self.per_instance or not self.feature.isidentifier()):
+            raise ConfigError(f"parameter {self.name!r}: feature {self.feature!r} must be a define's name, on a "
+                              "shared parameter")
         object.__setattr__(self, "default", self.check(self.default, "its default"))
 
     @property

@@ -27,7 +27,7 @@ UNDERSTOOD = {"KHR_lights_punctual", "KHR_texture_transform", "KHR_materials_emi
               "DEMOENGINE_subdivision", "DEMOENGINE_baked_occlusion", "DEMOENGINE_light_shadows",
               "DEMOENGINE_light_mask", "DEMOENGINE_material_shadows", "DEMOENGINE_texture", "DEMOENGINE_timeline",
               "DEMOENGINE_view", "KHR_materials_unlit", "EXT_texture_webp", "KHR_materials_ior",
-              "KHR_materials_specular"}
+              "KHR_materials_specular", "KHR_materials_clearcoat"}
 
 
 def test_the_registry_holds_every_extension_the_engine_understands():
@@ -203,15 +203,15 @@ def test_info_says_which_extensions_a_file_uses_and_which_are_drawn(tmp_path, ca
 
 
 def test_ior_and_specular_round_trip_as_their_extensions(tmp_path):
-    """The pbr surface's ior, specular and specular colour (and its two specular maps) are written as
-    KHR_materials_ior and KHR_materials_specular, marked used, read back as they were, and the
+    """The pbr surface's ior, specular and specular colour (and its two specular maps) and clear coat are
+    written as KHR_materials_ior, KHR_materials_specular and KHR_materials_clearcoat, marked used, read back as they were, and the
     Khronos validator accepts the file; at their defaults neither extension is written."""
     from demoengine.scene import Texture, TextureRef
     from khronos import khronos_reports
     maps = {name: TextureRef(Texture(np.full((2, 2, 4), value, np.uint8), colorspace=space))
             for name, value, space in (("specular_map", 128, "linear"), ("specular_color_map", 200, "srgb"))}
-    material = Material("pbr", {"ior": 1.33, "specular": 0.7, "specular_color": (1.0, 0.8, 0.6), "metallic": 0.0},
-                        maps)
+    material = Material("pbr", {"ior": 1.33, "specular": 0.7, "specular_color": (1.0, 0.8, 0.6), "metallic": 0.0,
+                                "clearcoat": 0.6, "clearcoat_roughness": 0.2}, maps)
     plain = Material("pbr", {"ior": 1.5, "specular": 1.0})
     path = tmp_path / "specular.gltf"
     io.save(Scene([mesh_node("a", primitives.box(), material), mesh_node("b", primitives.box(), plain)]), path,
@@ -222,7 +222,9 @@ def test_ior_and_specular_round_trip_as_their_extensions(tmp_path):
     specular = first["extensions"]["KHR_materials_specular"]
     assert specular["specularFactor"] == pytest.approx(0.7) and "specularTexture" in specular
     assert "specularColorTexture" in specular and "extensions" not in second
-    assert {"KHR_materials_ior", "KHR_materials_specular"} <= set(document["extensionsUsed"])
+    assert first["extensions"]["KHR_materials_clearcoat"] == {"clearcoatFactor": pytest.approx(0.6),
+                                                              "clearcoatRoughnessFactor": pytest.approx(0.2)}
+    assert {"KHR_materials_ior", "KHR_materials_specular", "KHR_materials_clearcoat"} <= set(document["extensionsUsed"])
     loaded = io.load(path).nodes[0].mesh.primitives[0].material
     assert loaded.params["ior"] == pytest.approx(1.33) and loaded.params["specular_color"] == pytest.approx((1, .8, .6))
     assert set(loaded.textures) == {"specular_map", "specular_color_map"}

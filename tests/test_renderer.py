@@ -482,3 +482,40 @@ def test_ior_and_specular_set_the_dielectrics_fresnel(renderer, params):
     albedo = float(sum(ggx_split_sum(0.999, roughness, samples=400_000)))
     expected = (1 - f0) * colour / math.pi + f0 / (math.pi * alpha ** 2) * 0.25 * (1 + f0 * (1 / albedo - 1))
     np.testing.assert_allclose(centre, illuminance * expected, rtol=0.015)
+
+
+@pytest.mark.parametrize("coat,coat_roughness", [(1.0, 0.5), (0.5, 0.3)])
+def test_a_clear_coat_adds_its_lobe_and_dims_what_is_under_it(renderer, coat, coat_roughness):
+    """KHR_materials_clearcoat at normal incidence against its formula in NumPy: the base (a rough
+    dielectric) times 1 - coat Fc, plus coat Fc D_c V, with Fc = 0.04, D_c = 1 / (pi alpha_c^2), V = 1/4;
+    without a coat the program has no coat code at all."""
+    size, illuminance, colour = 32, 3.0, np.array([0.5, 0.6, 0.7])
+    sun = placed("sun", (0.0, 10.0, 0.0), (0.0, 0.0, 0.0), up=(0, 0, -1),
+                 light=Light("directional", intensity=illuminance))
+    camera = top_down_camera()
+    material = {"base_color": (*colour, 1.0), "metallic": 0.0, "roughness": 1.0, "clearcoat": coat,
+                "clearcoat_roughness": coat_roughness}
+    frame = hdr(renderer, View(Scene([lambert_floor("pbr", **material), sun, camera]), camera, msaa=0, ambient=DARK),
+                (size, size))
+    centre = frame[size // 2 - 1:size // 2 + 1, size // 2 - 1:size // 2 + 1, :3].reshape(-1, 3).mean(axis=0)
+    base = 0.96 * colour / math.pi + 0.04 * 0.25 / math.pi * (1 + 0.04 * (1 / ROUGH_ALBEDO - 1))
+    lobe = 0.04 / (math.pi * coat_roughness ** 4) * 0.25
+    np.testing.assert_allclose(centre, illuminance * (base * (1 - coat * 0.04) + coat * lobe), rtol=0.015)
+    coated = {v.features for v, _ in renderer.variants.compiled() if v.surface == "pbr"}
+    assert ("HAS_CLEARCOAT",) in coated
+
+
+def test_a_coat_given_to_a_drawn_material_is_compiled_in(renderer):
+    """A feature parameter changed on a material already drawn selects the program with the feature: the
+    group's state is not kept past the change (a coat of 1 and roughness 0.3 more than doubles the
+    centre's radiance)."""
+    size = 16
+    floor = lambert_floor("pbr", base_color=(0.5, 0.5, 0.5, 1.0), metallic=0.0, roughness=1.0,
+                          clearcoat_roughness=0.3)
+    sun = placed("sun", (0.0, 10.0, 0.0), (0.0, 0.0, 0.0), up=(0, 0, -1), light=Light("directional", intensity=3.0))
+    camera = top_down_camera()
+    view = View(Scene([floor, sun, camera]), camera, msaa=0, ambient=DARK)
+    plain = hdr(renderer, view, (size, size))[size // 2, size // 2, 0]
+    floor.mesh.primitives[0].material.params["clearcoat"] = 1.0
+    coated = hdr(renderer, view, (size, size))[size // 2, size // 2, 0]
+    assert coated > 2.0 * plain

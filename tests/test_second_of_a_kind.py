@@ -108,6 +108,9 @@ GLTF_SCHEMA_DEFAULTS = {
     "extensions/KHR_materials_ior/ior": 1.5,  # the extensions' schemas (KhronosGroup/glTF, extensions/2.0)
     "extensions/KHR_materials_specular/specularFactor": 1.0,
     "extensions/KHR_materials_specular/specularColorFactor": (1.0, 1.0, 1.0),
+    "extensions/KHR_materials_clearcoat/clearcoatFactor": 0.0,
+    "extensions/KHR_materials_clearcoat/clearcoatRoughnessFactor": 0.0,
+    "extensions/KHR_materials_clearcoat/clearcoatNormalTexture/scale": 1.0,
 }
 
 

@@ -63,6 +63,7 @@ class Variant:
     environment: bool = False  # lit by the view's environment (image-based lighting)
     patches: str | None = None  # a tessellated patch table's end caps (gregory, bspline, bilinear); None: a mesh
     unlit_primitive: bool = False  # points or lines without normals: drawn in their colour, unlit (glTF)
+    features: tuple = ()  # the defines of the material's feature parameters not at their defaults (clear coat)
 
     def __post_init__(self):
         if self.pass_kind not in PASS_KINDS:
@@ -85,10 +86,10 @@ class Variant:
             patched = variant.patches is not None
             shape = variant.attributes if patched else \
                 variant.attributes & RIBBON_ATTRIBUTES if "_RIBBON" in variant.attributes else frozenset()
-            return replace(variant, surface=None, attributes=shape,
+            return replace(variant, surface=None, attributes=shape, features=(),
                            textures=tuple(t for t in variant.textures if patched and t[0] == DISPLACEMENT_SLOT))
         if kind.fixed_fragment is not None:
-            return replace(variant, surface=None, textures=(), alpha_mode="opaque")
+            return replace(variant, surface=None, textures=(), alpha_mode="opaque", features=())
         return variant
 
     def defines(self, instance_capacity: int) -> dict[str, object]:
@@ -122,6 +123,8 @@ class Variant:
             defines["JOINT_TEXELS_PER_ROW"] = JOINT_TEXELS_PER_ROW
         defines["HAS_ENVIRONMENT"] = self.environment
         defines["UNLIT_PRIMITIVE"] = self.unlit_primitive
+        for feature in self.features:
+            defines[feature] = True
         if self.patches is not None:
             defines["END_CAP_POINTS"] = END_CAP_POINTS[self.patches]
             defines["MAX_TESS_LEVEL"] = MAX_LEVEL

@@ -28,6 +28,10 @@ for _extension in (
         GltfExtension("KHR_materials_specular", "material", handled_by="the pbr surface's declared parameters "
                       "specular and specular_color and slots specular_map, specular_color_map (surfaces/builtin.py; "
                       "shaders/surfaces/pbr.glsl)", doc="a dielectric's specular strength and F0 colour"),
+        GltfExtension("KHR_materials_clearcoat", "material", handled_by="the pbr surface's declared parameters "
+                      "clearcoat, clearcoat_roughness, clearcoat_normal_scale and slots clearcoat_map, "
+                      "clearcoat_roughness_map, clearcoat_normal_map (surfaces/builtin.py; shaders/surfaces/pbr.glsl)",
+                      doc="a clear coat over the material"),
         GltfExtension("DEMOENGINE_surface", "material", handled_by="io/gltf_read.py (_material) and gltf_write.py "
                       "(material)", doc="a material of another surface than glTF's"),
         GltfExtension("DEMOENGINE_timeline", "scene", handled_by="io/gltf_read.py (_timeline) and gltf_write.py "

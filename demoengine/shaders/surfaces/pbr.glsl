@@ -2,7 +2,10 @@
 // glTF 2.0 metallic-roughness. Direct light: (1 - F) * diffuse / pi + F * D * V
 // per light, with shadows; a dielectric's F0 from its index of refraction
 // (KHR_materials_ior) times its specular colour, and its Fresnel's weight
-// (F90) its specular strength (KHR_materials_specular). Ambient: the view's environment (SH diffuse, the
+// (F90) its specular strength (KHR_materials_specular); a clear coat over it
+// (KHR_materials_clearcoat: a dielectric GGX lobe of F0 0.04 on its own
+// normal, dimming what lies under it by its Fresnel along v), compiled in
+// only for materials that have one (HAS_CLEARCOAT, a feature parameter). Ambient: the view's environment (SH diffuse, the
 // prefiltered specular cube and the split-sum table) or else the hemisphere
 // (through the analytic split-sum fit), darkened by the occlusion map and
 // the vertices' baked _OCCLUSION.
@@ -28,6 +31,12 @@ vec3 g_f0;
 vec3 g_f90;  // Fresnel at grazing: the dielectric's specular weight (KHR_materials_specular), 1 for metal
 float g_alpha;
 vec3 g_energy;  // the direct specular's multiple-scattering compensation
+#ifdef HAS_CLEARCOAT
+float g_coat;           // the clear coat's strength here (KHR_materials_clearcoat)
+float g_coat_roughness;
+vec3 g_coat_normal;     // the geometry's, or the coat's own normal map's
+float g_coat_fresnel;   // what the coat reflects along v, which what lies under it does not receive
+#endif
 
 // The ambient light's weights from the split-sum terms (A, B) at n.v: the single-scattered specular
 // (times the prefiltered radiance), and the multiple-scattered specular plus the diffuse (times the
@@ -45,8 +54,50 @@ vec3 surface_brdf(vec3 n, vec3 l, vec3 v, vec3 h) {
     float n_dot_v = max(dot(n, v), 1e-4);
     float specular = d_ggx(clamp(dot(n, h), 0.0, 1.0), g_alpha) *
                      v_smith_ggx_correlated(n_dot_v, clamp(dot(n, l), 0.0, 1.0), g_alpha);
-    return (1.0 - fresnel) * g_diffuse_color / PI + fresnel * specular * g_energy;
+    vec3 base = (1.0 - fresnel) * g_diffuse_color / PI + fresnel * specular * g_energy;
+#ifdef HAS_CLEARCOAT
+    float coat_l = clamp(dot(g_coat_normal, l), 0.0, 1.0);
+    float coat_alpha = g_coat_roughness * g_coat_roughness;
+    float coat_fresnel = f_schlick(vec3(0.04), clamp(dot(v, h), 0.0, 1.0)).x;
+    float coat = coat_fresnel * d_ggx(clamp(dot(g_coat_normal, h), 0.0, 1.0), coat_alpha)
+               * v_smith_ggx_correlated(max(dot(g_coat_normal, v), 1e-4), coat_l, coat_alpha);
+    // direct_light multiplies by the base's n.l: the coat lobe takes its own cosine instead
+    return base * (1.0 - g_coat * g_coat_fresnel) + g_coat * coat * coat_l / max(dot(n, l), 1e-4);
+#else
+    return base;
+#endif
 }
+
+#ifdef HAS_CLEARCOAT
+// The clear coat at this pixel: its strength, roughness and normal, and its Fresnel along v.
+void prepare_clearcoat(vec3 n_geometric, vec3 v) {
+    g_coat = u_clearcoat;
+#ifdef HAS_CLEARCOAT_MAP
+    g_coat *= texture(u_clearcoat_map, slot_uv(CLEARCOAT_MAP_UV, u_clearcoat_map_transform)).r;
+#endif
+    g_coat_roughness = u_clearcoat_roughness;
+#ifdef HAS_CLEARCOAT_ROUGHNESS_MAP
+    g_coat_roughness *= texture(u_clearcoat_roughness_map, slot_uv(CLEARCOAT_ROUGHNESS_MAP_UV,
+                                                                   u_clearcoat_roughness_map_transform)).g;
+#endif
+    g_coat_roughness = clamp(g_coat_roughness, 0.045, 1.0);
+    g_coat_normal = n_geometric;
+#ifdef HAS_CLEARCOAT_NORMAL_MAP
+    vec2 uv = slot_uv(CLEARCOAT_NORMAL_MAP_UV, u_clearcoat_normal_map_transform);
+    g_coat_normal = perturb_normal(n_geometric, texture(u_clearcoat_normal_map, uv).xyz * 2.0 - 1.0, uv,
+                                   u_clearcoat_normal_scale);
+#endif
+    g_coat_fresnel = f_schlick(vec3(0.04), max(dot(g_coat_normal, v), 1e-4)).x;
+}
+
+// What the coat adds to the ambient light (its split-sum specular) and lets through of the rest.
+vec3 clearcoat_ambient(vec3 under, vec3 v, float occlusion) {
+    float coat_n_v = max(dot(g_coat_normal, v), 1e-4);
+    vec2 terms = split_sum(coat_n_v, g_coat_roughness);
+    vec3 coat = (0.04 * terms.x + terms.y) * ambient_specular(reflect(-v, g_coat_normal), g_coat_roughness);
+    return under * (1.0 - g_coat * g_coat_fresnel) + g_coat * coat * occlusion;
+}
+#endif
 
 float surface_prepare() {
     g_base = u_base_color * v_color;
@@ -89,6 +140,9 @@ vec3 surface_shade() {
     g_f90 = mix(vec3(specular), vec3(1.0), metallic);
     vec2 terms = split_sum(n_dot_v, roughness);
     g_energy = 1.0 + g_f0 * (1.0 / max(terms.x + terms.y, 1e-3) - 1.0);
+#ifdef HAS_CLEARCOAT
+    prepare_clearcoat(n_geometric, v);
+#endif
     vec3 color = direct_light(v_world, n, n_geometric, v);
 
     vec3 single, scattered;
@@ -105,5 +159,9 @@ vec3 surface_shade() {
 #ifdef HAS_EMISSIVE_MAP
     emission *= texture(u_emissive_map, slot_uv(EMISSIVE_MAP_UV, u_emissive_map_transform)).rgb;
 #endif
+#ifdef HAS_CLEARCOAT
+    return color + clearcoat_ambient(ambient * occlusion + emission, v, occlusion);
+#else
     return color + ambient * occlusion + emission;
+#endif
 }
