@@ -573,3 +573,25 @@ def test_averaging_a_cube_down_keeps_its_light_and_a_constant_convolves_to_itsel
     np.testing.assert_allclose(cosine_convolution(np.full((6, 16, 16, 3), 0.7), 8), 0.7, rtol=1e-12)
     with pytest.raises(ConfigError, match="does not average down to 5"):
         downsample_cube(faces, 5)
+
+
+def test_a_panoramas_centre_faces_minus_z_and_minus_90_shows_it_as_threejs_does(device):
+    """A panorama bright only around its centre column: unturned, the light comes from -Z (behind a
+    sphere the camera at +Z sees: its two sides alike); at rotation -90 from +X, where three.js and the
+    glTF Sample Viewer put a panorama's centre (u = 0.5 + atan2(z, x) / 2 pi is 0.5 at +X)."""
+    columns = np.arange(256) / 256 + 0.5 / 256
+    image = np.where((np.abs(columns - 0.5) < 0.06)[None, :, None], 8.0, 0.02) * np.ones((128, 1, 3))
+    assert 0.5 + np.arctan2(0.0, 1.0) / (2 * np.pi) == 0.5  # three.js's column for +X
+    material = Material("blinn_phong", {"diffuse": (0.8, 0.8, 0.8), "specular": (0.0, 0.0, 0.0)})
+    renderer = Renderer(device)
+    try:
+        def left_centre_right(rotation):
+            environment = Environment.from_panorama(image.astype(np.float32), 32, rotation=rotation)
+            shown = linear(renderer.render_image(sphere_scene(material, environment=environment), (64, 64)))
+            return shown[32, 14, 0], shown[32, 32, 0], shown[32, 50, 0]
+        unturned = left_centre_right(0.0)
+        assert max(unturned) < 0.03 and abs(unturned[0] - unturned[2]) < 1e-3  # the light is behind: dim, even
+        left, centre, right = left_centre_right(-90.0)
+        assert right > 5 * left and right > centre and right > 0.2  # lit from +X
+    finally:
+        renderer.release()

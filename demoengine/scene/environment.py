@@ -31,7 +31,8 @@ class Environment:
     name: str = "environment"
     intensity: float = param_field("float", 1.0, range=(0.0, 1e6), doc="scales the environment's radiance")
     rotation: float = param_field("float", 0.0, unit="deg", range=(-3600.0, 3600.0),
-                                  doc="turns the environment about +Y, right-handed (what was at +X comes to -Z)")
+                                  doc="turns the environment about +Y, right-handed (what was at +X comes to -Z); "
+                                      "-90 shows a panorama as three.js and the glTF Sample Viewer do")
 
     def __post_init__(self):
         faces = np.asarray(self.faces, dtype=np.float32)
