@@ -88,8 +88,8 @@ def test_limit_surface_of_a_regular_region_is_the_bicubic_bspline():
 def test_regular_patches_are_the_bicubic_bspline_of_their_control_points(compiled, monkeypatch):
     """Either evaluator (numba's compiled loop, or NumPy's batched product without the fast extra)."""
     from demoengine.geometry.subdivision import evaluate
-    if compiled and evaluate.numba is None:
-        pytest.skip("numba (the fast extra) is not installed")
+    if compiled:
+        assert evaluate.numba is not None, "make test installs the fast extra (numba)"
     if not compiled:
         monkeypatch.setattr(evaluate, "numba", None)
     rng = np.random.default_rng(1)
