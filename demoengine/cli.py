@@ -56,19 +56,14 @@ def _demos() -> dict:
     return DEMOS
 
 
-def _formats_help(lead: str, *, writing: bool = False, converted: bool | None = False) -> _LazyHelp:
-    """A help text naming the formats io/formats.py's registry reads (or writes), made when printed."""
+def _formats_help(lead: str, *, writing: bool = False, converted: bool | None = False,
+                  demos: bool = False) -> _LazyHelp:
+    """A help text naming the formats io/formats.py's registry reads (or writes), made when printed;
+    ``demos``: a demo's name is taken too."""
     def make() -> str:
         from .io.formats import describe
-        return f"{lead}: {describe(writing=writing, converted=converted)}"
-    return _LazyHelp(make)
-
-
-def _scene_file_help(rest: str = "") -> _LazyHelp:
-    """A demo or a scene file of a format the registry reads, for help text."""
-    def make() -> str:
-        from .io.formats import describe
-        return f"a demo ({', '.join(_demos())}) or a scene file{rest}: {describe()}"
+        head = f"a demo ({', '.join(_demos())}) or {lead}" if demos else lead
+        return f"{head}: {describe(writing=writing, converted=converted)}"
     return _LazyHelp(make)
 
 
@@ -438,9 +433,7 @@ def _demo_option(parser: argparse.ArgumentParser) -> None:
 
 def _samples(text: str) -> int:
     """Parse a sample count, checked against the View's declaration of msaa."""
-    from .params import declared
-    from .render import View
-    param = declared(View)["msaa"]
+    param = _view_param("msaa")
     try:
         samples = param.check(int(text))
     except (ValueError, ConfigError):
@@ -469,7 +462,7 @@ def build_parser() -> argparse.ArgumentParser:
     check.set_defaults(run=_command_validate)
 
     render = commands.add_parser("render", help="render a scene to an image")
-    render.add_argument("scene", help=_scene_file_help())
+    render.add_argument("scene", help=_formats_help("a scene file", demos=True))
     render.add_argument("-o", "--output", required=True, help="image file to write (.png, .jpg, ...)")
     render.add_argument("--size", type=size_argument, default=None,
                         help="WIDTHxHEIGHT in pixels (default: the demo's own, 960x540 for the 16:9 demos; a file's "
@@ -481,7 +474,7 @@ def build_parser() -> argparse.ArgumentParser:
     render.set_defaults(run=_command_render)
 
     video = commands.add_parser("video", help="render a demo to a video (the video extra); resumes if interrupted")
-    video.add_argument("demo", help=_scene_file_help(" (a saved demo's, or any)"))
+    video.add_argument("demo", help=_formats_help("a scene file (a saved demo's, or any)", demos=True))
     video.add_argument("-o", "--output", required=True, help="video file to write (.mp4, .mkv, .mov)")
     video.add_argument("--seconds", type=positive, default=None, help="length (default: the demo's timeline)")
     video.add_argument("--fps", type=positive, default=30.0, help="frames per second (default 30)")
@@ -502,7 +495,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     view = commands.add_parser("view", help="open a demo or a scene file in a window (the viewer extra): play, "
                                "scrub, orbit, tune its parameters, reload edited shaders")
-    view.add_argument("scene", help=_scene_file_help())
+    view.add_argument("scene", help=_formats_help("a scene file", demos=True))
     view.add_argument("--size", type=size_argument, default=(1280, 720),
                       help="the window's WIDTHxHEIGHT (default 1280x720)")
     view.add_argument("--record", default=None, metavar="FILE",

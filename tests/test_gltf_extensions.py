@@ -147,10 +147,11 @@ def test_an_unlit_material_is_drawn_in_its_colour_and_written_as_unlit(tmp_path,
     assert entry["pbrMetallicRoughness"]["baseColorFactor"] == [0.2, 0.4, 0.8, 1.0]
 
 
-def test_a_webp_texture_is_read_drawn_and_written_back_with_its_fallback(tmp_path, device):
+def test_a_webp_texture_is_read_drawn_and_written_back_with_its_fallback(tmp_path, device, monkeypatch):
     """EXT_texture_webp: the texture's WebP image (lossless, Pillow's) is what is read, not its PNG
     fallback (which is black here, to tell them apart); written back, the WebP bytes stay in the
-    extension and a PNG of the same pixels is the core source; the Khronos validator accepts both files."""
+    extension and a PNG of the same pixels is the core source; the Khronos validator accepts both files.
+    Where Pillow cannot decode WebP, two such textures take their fallbacks, said once."""
     import base64
     import io as bytes_io
 
@@ -183,6 +184,18 @@ def test_a_webp_texture_is_read_drawn_and_written_back_with_its_fallback(tmp_pat
     np.testing.assert_array_equal(again.image[..., :3], pixels)
     reports = khronos_reports([path, tmp_path / "again.glb"])
     assert all(report["errors"] == 0 for report in reports), reports
+
+    from demoengine.io import AssetWarning
+    from demoengine.io.gltf_extensions import ext_texture_webp
+    monkeypatch.setattr(ext_texture_webp, "webp_decodes", lambda: False)
+    document["textures"].append(dict(document["textures"][0]))  # a second WebP texture
+    document["materials"].append({"pbrMetallicRoughness": {"baseColorTexture": {"index": 1}}})
+    path.write_text(json.dumps(document))
+    with pytest.warns(AssetWarning) as caught:
+        asset = io.read_asset(path)
+    assert len([w for w in caught if "cannot decode WebP" in str(w.message)]) == 1
+    fallbacks = [m.textures["base_color_map"].texture for m in asset.materials]
+    assert all(t.mime_type == "image/png" and not t.image[..., :3].any() for t in fallbacks)
 
 
 def test_info_says_which_extensions_a_file_uses_and_which_are_drawn(tmp_path, capsys):

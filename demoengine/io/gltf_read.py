@@ -76,6 +76,10 @@ class Reader:
         self.checked: dict[str, list] = {name: [] for name, _ in PASS if not name.startswith("/")}
         self.checked["lights"] = []
         self.extensions_used: list[str] = []
+        # What the extension registry holds, taken once a file (every object asks)
+        self._supported, self._kept = supported_extensions(), kept_extensions()
+        self._image_types = _IMAGE_TYPES + extension_image_types()
+        self._said: set = set()
         self.default: int | None = None
         self.parent: list[int] | None = None  # set by the hierarchy's check
         self.children: list[list[int]] = []
@@ -112,6 +116,12 @@ class Reader:
     def _warn(self, pointer: str, what: str) -> None:
         warn(f"{self.doc.where} {pointer}: {what}", pointer)
 
+    def warn_once(self, topic: str, pointer: str, what: str) -> None:
+        """Warn about ``topic`` the first time it comes up in this file (an extension's missing decoder)."""
+        if topic not in self._said:
+            self._said.add(topic)
+            self._warn(pointer, what)
+
     # -- the document ---------------------------------------------------------------
     def _check_asset(self) -> None:
         doc = self.doc
@@ -126,7 +136,7 @@ class Reader:
             for i, name in enumerate(doc.get(doc.json, key, "", list, [])):
                 if not isinstance(name, str):
                     raise doc.error(f"/{key}/{i}", "an extension name must be a string")
-        supported = supported_extensions()
+        supported = self._supported
         for i, name in enumerate(doc.get(doc.json, "extensionsRequired", "", list, [])):
             if name not in supported:
                 raise doc.error(f"/extensionsRequired/{i}", f"the file requires extension {name!r}, which the "
@@ -138,8 +148,8 @@ class Reader:
                            "mesh, material, camera, light or scene it is kept for saving, elsewhere it is dropped")
 
     def _unknown_extensions(self, obj: dict, pointer: str) -> dict:
-        supported, kept = supported_extensions(), kept_extensions()
-        return {k: v for k, v in self.doc.extensions(obj, pointer).items() if k not in supported or k in kept}
+        return {k: v for k, v in self.doc.extensions(obj, pointer).items()
+                if k not in self._supported or k in self._kept}
 
     def wrap(self, pointer: str, build):
         """Run a scene constructor, turning its ConfigError into an AssetError at ``pointer``."""
@@ -173,7 +183,7 @@ class Reader:
             if mime is None:
                 raise doc.error(f"{pointer}/mimeType", "an image in a buffer view needs its mimeType")
             source = ("view", view)
-        image_types = _IMAGE_TYPES + extension_image_types()
+        image_types = self._image_types
         if mime is not None and mime not in image_types:
             raise doc.error(f"{pointer}/mimeType", f"{mime!r} is not one of {image_types}")
         if source not in self._decoded:

@@ -216,11 +216,8 @@ class _Writer:
                 entry["camera"] = self.camera(node.camera)
             if node.weights is not None:
                 entry["weights"] = _number_list(node.weights)
-            extensions = {}
             if node.light is not None:
-                extensions["KHR_lights_punctual"] = {"light": self.light(node.light)}
-            if extensions:
-                entry["extensions"] = extensions
+                entry["extensions"] = {"KHR_lights_punctual": {"light": self.light(node.light)}}
             write_extensions(self, "node", node, entry)
             self._extras(entry, node)
             return entry

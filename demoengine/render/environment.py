@@ -74,7 +74,7 @@ class EnvironmentMaps:
 
 
 def _run_filter(device: Device, source: TextureCube, target: TextureCube, level: int, defines: dict,
-                samples: int = PREFILTER_SAMPLES, **uniforms) -> None:
+                samples: int, **uniforms) -> None:
     program = device.programs.compute("ibl/prefilter.comp.glsl", defines)
     size = max(1, target.size >> level)
     program.bind_texture("u_source", source)

@@ -298,7 +298,7 @@ class PassExecutor:
         variant = Variant(key.kind, surface.name, attributes, layout.slot_count, self._texture_slots(group),
                           material.alpha_mode, material.double_sided, key.lights if lit else (),
                           key.shadows if lit else 0, key.masks if lit else 0, environment=key.environment and lit,
-                          unlit_primitive=unlit, features=_features(group), **deform).filtered()
+                          unlit_primitive=unlit, features=surface.features(material.params), **deform).filtered()
         program = self.variants.program(variant, surface if variant.surface else None, layout)
         state = self._pass_state(group, key, kind)
         bound = [(f"u_{name}", name) for name, _ in variant.textures if program.has(f"u_{name}")]
@@ -385,17 +385,11 @@ def _selects(group) -> tuple:
     their layout versions), the material's features, its deformer and winding. Objects by identity: the
     draw list holds them."""
     primitive, material = group.primitive, group.material
-    return (id(primitive), primitive.version, id(material), material.version, _features(group), id(group.surface),
-            id(group.deformer), group.mirrored)
+    return (id(primitive), primitive.version, id(material), material.version,
+            group.surface.features(material.params), id(group.surface), id(group.deformer), group.mirrored)
 
 
 def _unlit_primitive(primitive) -> bool:
     """Points and lines without normals, which glTF draws unlit, in their colour (the Khronos
     PrimitiveModeNormalsTest): there is no surface to light."""
     return primitive.mode not in TRIANGLE_MODES and "NORMAL" not in primitive.attributes
-
-
-def _features(group) -> tuple:
-    """The defines of the group's material's feature parameters (Param.feature) away from their defaults."""
-    surface, params = group.surface, group.material.params
-    return tuple(p.feature for p in surface.uniform_params if p.feature and surface.value(params, p.name) != p.default)

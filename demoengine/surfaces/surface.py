@@ -68,6 +68,7 @@ class Surface:
     doc: str = ""
     _params: dict = field(default=None, init=False, repr=False, compare=False)
     _slots: dict = field(default=None, init=False, repr=False, compare=False)
+    _feature_params: tuple = field(default=(), init=False, repr=False, compare=False)
 
     def __post_init__(self):
         names = [p.name for p in self.params] + [t.name for t in self.textures]
@@ -78,6 +79,7 @@ class Surface:
                               f"{BLEND_MODES} / {CULL_MODES}")
         object.__setattr__(self, "_params", {p.name: p for p in self.params})
         object.__setattr__(self, "_slots", {t.name: t for t in self.textures})
+        object.__setattr__(self, "_feature_params", tuple(p for p in self.params if p.feature))
         if self.base_color and self.base_color not in self._params:
             raise ConfigError(f"surface {self.name!r}: base_color names no parameter {self.base_color!r}")
         if self.base_color_map and self.base_color_map not in self._slots:
@@ -107,6 +109,11 @@ class Surface:
     def uniform_params(self) -> tuple[Param, ...]:
         """The parameters shared by every instance of a draw (its material's)."""
         return tuple(p for p in self.params if not p.per_instance)
+
+    def features(self, params) -> tuple[str, ...]:
+        """The defines of the feature parameters (``Param.feature``) that a material's ``params`` set away
+        from their defaults: the code the surface is compiled with for that material."""
+        return tuple(p.feature for p in self._feature_params if self.value(params, p.name) != p.default)
 
     @property
     def table_slots(self) -> tuple[str, ...]:

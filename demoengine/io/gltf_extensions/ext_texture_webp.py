@@ -7,7 +7,6 @@ its core source."""
 
 from __future__ import annotations
 
-from ..extensions import warn
 from .registry import GltfExtension, register_extension
 
 
@@ -22,10 +21,9 @@ def read(reader, value: dict, pointer: str, fields: dict) -> None:
     source = reader.doc.index(value, "source", pointer, "images")
     if webp_decodes():
         fields["source"] = source
-    elif not getattr(reader, "_warned_webp", False):
-        reader._warned_webp = True
-        warn("this Pillow cannot decode WebP: textures use their fallback images (pip install --upgrade pillow)",
-             pointer)
+    else:
+        reader.warn_once("webp", pointer, "this Pillow cannot decode WebP: textures use their fallback images "
+                         "(pip install --upgrade pillow)")
 
 
 def write(writer, texture) -> dict | None:
