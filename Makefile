@@ -19,7 +19,7 @@ $(VENV)/.installed-core: pyproject.toml | $(BIN)/python
 VALIDATOR := gltf-validator@2.0.0-dev.3.10
 
 $(VENV)/.installed-test: pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e ".[test,convert,video,fast,hdr,bake,viewer,farm,usd]"
+	$(BIN)/python -m pip install --quiet -e ".[test,convert,video,fast,hdr,bake,viewer,farm,usd,compression]"
 	mkdir -p $(VENV)/gltf-validator
 	cd $(VENV)/gltf-validator && npm install --silent --no-audit --no-fund $(VALIDATOR)
 	touch $@ $(VENV)/.installed-core

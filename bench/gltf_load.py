@@ -14,6 +14,12 @@ The validation pass: for the grid and the wide tree, the time of the pass
 alone (every object checked, nothing built) as a share of the whole load,
 and ``validate`` (the pass collecting every problem, plus unused data).
 
+Compressed geometry: the same grid written as the compressing tools write
+it (bench/handmade_gltf.py: float, KHR_mesh_quantization, Draco,
+EXT_meshopt_compression), each loaded in turn round by round (alternated,
+so the machine's drift falls on all alike); file sizes and load times
+beside the float file's.
+
     python bench/gltf_load.py [--triangles 1000000] [--nodes 100000] [--repeats 5] [--json]
 """
 
@@ -26,7 +32,9 @@ import tempfile
 import warnings
 from pathlib import Path
 
-import numpy as np
+import statistics
+import time
+
 
 from demoengine import io
 from demoengine.io.container import open_container
@@ -34,6 +42,7 @@ from demoengine.io.gltf_read import Reader
 from demoengine.io.validation import validate
 from demoengine.geometry import primitives
 from demoengine.scene import Material, Mesh, Node, Primitive, Scene
+from handmade_gltf import VARIANTS, compressed_mesh
 from timing import median_ms
 
 
@@ -80,6 +89,27 @@ def validation_figures(path: Path, repeats: int) -> dict:
             "validate_ms": reported * 1e3}
 
 
+def compressed_figures(folder: Path, triangles: int, repeats: int) -> dict:
+    """Bytes and median load ms of the grid in every variant, loaded in turn each round."""
+    side = int(math.ceil(math.sqrt(triangles / 2)))
+    grid = primitives.plane((10.0, 10.0), segments=side)
+    paths = {}
+    for variant in VARIANTS:
+        paths[variant] = folder / f"grid-{variant}.glb"
+        paths[variant].write_bytes(compressed_mesh(grid.positions, grid.normals, grid.texcoords, grid.indices,
+                                                   variant))
+        assert load_demoengine(paths[variant]) == grid.triangle_count
+    times: dict[str, list[float]] = {variant: [] for variant in VARIANTS}
+    for _ in range(repeats):
+        for variant, path in paths.items():
+            start = time.perf_counter()
+            load_demoengine(path)
+            times[variant].append((time.perf_counter() - start) * 1e3)
+    base = statistics.median(times["float"])
+    return {variant: {"file_bytes": paths[variant].stat().st_size, "load_ms": statistics.median(times[variant]),
+                      "ratio_to_float": statistics.median(times[variant]) / base} for variant in VARIANTS}
+
+
 def median_seconds(load, path: Path, repeats: int) -> float:
     """The median seconds of ``load(path)``, after one load that warms the file cache and imports."""
     return median_ms(lambda: load(path), repeats) / 1e3
@@ -115,10 +145,11 @@ def main() -> None:
         trees = node_tree_figures(Path(folder), args.nodes, args.repeats)
         checks = {"grid": validation_figures(path, args.repeats),
                   "wide": validation_figures(Path(folder) / "wide.gltf", max(1, args.repeats // 2))}
+        compressed = compressed_figures(Path(folder), args.triangles, args.repeats)
     import trimesh
     figures = {"triangles": triangles, "file_bytes": size, "demoengine_ms": ours * 1e3,
                "trimesh_ms": theirs * 1e3, "ratio": ours / theirs, "trimesh_version": trimesh.__version__,
-               "node_trees": {"nodes": args.nodes, **trees}, "validation": checks}
+               "node_trees": {"nodes": args.nodes, **trees}, "validation": checks, "compressed": compressed}
     print(f"loading a {triangles:,}-triangle .glb ({size / 1e6:.1f} MB), median of {args.repeats}")
     print(f"  demoengine.io.load  {figures['demoengine_ms']:8.1f} ms")
     print(f"  trimesh.load        {figures['trimesh_ms']:8.1f} ms  (trimesh {trimesh.__version__})")
@@ -130,6 +161,10 @@ def main() -> None:
     for name, check in checks.items():
         print(f"  {name:<6} pass {check['pass_ms']:8.1f} ms of {check['load_ms']:8.1f} ms "
               f"({check['pass_share']:.0%}); validate {check['validate_ms']:8.1f} ms")
+    print(f"the grid compressed (bench/handmade_gltf.py), loaded in turn each round, median of {args.repeats}")
+    for variant, row in compressed.items():
+        print(f"  {variant:<9} {row['file_bytes'] / 1e6:6.1f} MB {row['load_ms']:8.1f} ms  "
+              f"({row['ratio_to_float']:.2f}x the float file's)")
     if args.json:
         print(json.dumps(figures))
 

@@ -36,10 +36,10 @@ def _geometry(parts, node=None, world=None) -> tuple[np.ndarray, np.ndarray, np.
     positions, normals, indices, base = [], [], [], 0
     for primitive in parts:
         posed = pose(node, primitive) if node is not None and (node.skin is not None or primitive.targets) else {}
-        points = np.asarray(posed.get("POSITION", primitive.attributes["POSITION"]), dtype=np.float64)
+        points = np.asarray(posed.get("POSITION", primitive.values("POSITION")), dtype=np.float64)
         triangles = primitive.indices if primitive.indices is not None else np.arange(len(points))
         triangles = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
-        normal = posed.get("NORMAL", primitive.attributes.get("NORMAL"))
+        normal = posed.get("NORMAL", primitive.values("NORMAL") if "NORMAL" in primitive.attributes else None)
         normal = np.asarray(normal, np.float64) if normal is not None else vertex_normals(points, triangles)
         if world is not None:
             points = points @ world[:3, :3].T + world[:3, 3]

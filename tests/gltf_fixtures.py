@@ -8,57 +8,12 @@ from __future__ import annotations
 import base64
 import io
 import json
-import struct
 from pathlib import Path
 
 import numpy as np
 from PIL import Image
 
-
-class Builder:
-    """Appends arrays to one buffer and records views and accessors."""
-
-    def __init__(self):
-        self.data = bytearray()
-        self.views: list[dict] = []
-        self.accessors: list[dict] = []
-
-    def _pad(self):
-        while len(self.data) % 4:
-            self.data.append(0)
-
-    def view(self, payload: bytes, **fields) -> int:
-        self._pad()
-        self.views.append({"buffer": 0, "byteOffset": len(self.data), "byteLength": len(payload), **fields})
-        self.data += payload
-        return len(self.views) - 1
-
-    def accessor(self, array, kind: str, component: int, *, view: int | None = None, offset: int = 0,
-                 count: int | None = None, **fields) -> int:
-        array = np.asarray(array)
-        if view is None:
-            view = self.view(array.tobytes())
-        entry = {"bufferView": view, "byteOffset": offset, "componentType": component,
-                 "count": int(count if count is not None else len(array)), "type": kind, **fields}
-        self.accessors.append(entry)
-        return len(self.accessors) - 1
-
-    def document(self, extra: dict, uri: str | None = None) -> dict:
-        self._pad()
-        buffer = {"byteLength": len(self.data)}
-        if uri is not None:
-            buffer["uri"] = uri
-        return {"asset": {"version": "2.0"}, "buffers": [buffer], "bufferViews": self.views,
-                "accessors": self.accessors, **extra}
-
-
-def glb(document: dict, binary: bytes) -> bytes:
-    """A GLB container around a document and its BIN chunk."""
-    text = json.dumps(document).encode()
-    text += b" " * (-len(text) % 4)
-    binary = bytes(binary) + b"\0" * (-len(binary) % 4)
-    chunks = struct.pack("<II", len(text), 0x4E4F534A) + text + struct.pack("<II", len(binary), 0x004E4942) + binary
-    return struct.pack("<III", 0x46546C67, 2, 12 + len(chunks)) + chunks
+from handmade_gltf import Builder, glb  # noqa: F401  (shared with the benchmarks; tests import them from here)
 
 
 def png_bytes(pixels: np.ndarray) -> bytes:

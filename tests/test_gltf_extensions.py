@@ -17,7 +17,7 @@ from demoengine.geometry import primitives
 from demoengine.io.gltf_extensions import (GltfExtension, kept_extensions, register_extension,
                                            registered_extensions, supported_extensions)
 from demoengine.io.gltf_extensions import registry
-from demoengine.scene import Material, Scene
+from demoengine.scene import Material, Mesh, Scene
 
 from scenes import mesh_node
 
@@ -27,14 +27,15 @@ UNDERSTOOD = {"KHR_lights_punctual", "KHR_texture_transform", "KHR_materials_emi
               "DEMOENGINE_subdivision", "DEMOENGINE_baked_occlusion", "DEMOENGINE_light_shadows",
               "DEMOENGINE_light_mask", "DEMOENGINE_material_shadows", "DEMOENGINE_texture", "DEMOENGINE_timeline",
               "DEMOENGINE_view", "KHR_materials_unlit", "EXT_texture_webp", "KHR_materials_ior",
-              "KHR_materials_specular", "KHR_materials_clearcoat"}
+              "KHR_materials_specular", "KHR_materials_clearcoat", "KHR_mesh_quantization",
+              "KHR_draco_mesh_compression", "EXT_meshopt_compression", "EXT_mesh_gpu_instancing"}
 
 
 def test_the_registry_holds_every_extension_the_engine_understands():
     assert supported_extensions() == UNDERSTOOD
     assert kept_extensions() == {"DEMOENGINE_view"}
     plug_ins = [e for e in registered_extensions() if e.read is not None]
-    assert len(plug_ins) == 11 and all(e.write is not None and e.doc for e in plug_ins)
+    assert len(plug_ins) == 12 and all(e.write is not None and e.doc for e in plug_ins)
     assert all(e.handled_by for e in registered_extensions() if e.read is None)
 
 
@@ -244,3 +245,54 @@ def test_ior_and_specular_round_trip_as_their_extensions(tmp_path):
     assert loaded.textures["specular_color_map"].texture.colorspace == "srgb"
     report, = khronos_reports([path])
     assert report["errors"] == 0, report
+
+
+def test_gpu_instances_draw_as_nodes_placed_alike_in_one_batch(device, renderer):
+    """EXT_mesh_gpu_instancing on a moved node: three instances of a box (float translations and scales,
+    quaternions as normalized int16, KHR_mesh_quantization's form) draw the image of three nodes placed by
+    the same T * R * S under the node, in one instanced draw."""
+    import math
+    from demoengine.geometry import transforms
+    from demoengine.gpu import RenderTarget
+    from demoengine.render import View
+    from demoengine.scene import Camera, Node
+    from handmade_gltf import Builder, glb
+    from scenes import placed, primitive
+
+    box = primitives.box((0.4, 0.4, 0.4))
+    moves = np.array([[-0.8, 0.0, 0.0], [0.0, 0.3, 0.0], [0.8, -0.2, 0.1]], np.float32)
+    scales = np.array([[1.0, 1.0, 1.0], [0.5, 1.5, 0.5], [1.2, 0.8, 1.0]], np.float32)
+    turns = np.stack([transforms.quaternion_from_axis_angle(axis, angle) for axis, angle in
+                      (((0, 1, 0), 0.0), ((0, 0, 1), 0.6), ((1, 1, 0), 1.1))])
+    quantized = np.round(turns * 32767).astype(np.int16)
+    b = Builder()
+    mesh = {"primitives": [{"attributes": {"POSITION": b.accessor(box.positions, "VEC3", 5126,
+                                                                  min=[-0.2] * 3, max=[0.2] * 3),
+                                           "NORMAL": b.accessor(box.normals, "VEC3", 5126)},
+                            "indices": b.accessor(box.indices.astype(np.uint32).reshape(-1), "SCALAR", 5125)}]}
+    instancing = {"attributes": {"TRANSLATION": b.accessor(moves, "VEC3", 5126),
+                                 "ROTATION": b.accessor(quantized, "VEC4", 5122, normalized=True),
+                                 "SCALE": b.accessor(scales, "VEC3", 5126)}}
+    used = ["EXT_mesh_gpu_instancing", "KHR_mesh_quantization"]
+    document = b.document({"extensionsUsed": used, "extensionsRequired": used, "scene": 0,
+                           "scenes": [{"nodes": [0]}], "meshes": [mesh],
+                           "nodes": [{"mesh": 0, "translation": [0.0, 0.0, -3.0], "rotation": [0, 0.2588, 0, 0.9659],
+                                      "extensions": {"EXT_mesh_gpu_instancing": instancing}}]})
+    read = io.load(glb(document, bytes(b.data)))
+    parent = Node("parent", translation=(0.0, 0.0, -3.0), rotation=(0, 0.2588, 0, 0.9659))
+    material = read.nodes[1].mesh.primitives[0].material
+    for t, q, s in zip(moves, quantized / 32767.0, scales):
+        parent.add(Node("copy", translation=t, rotation=q / np.linalg.norm(q), scale=s,
+                        mesh=Mesh([primitive(box, material)])))
+    images, draws = [], []
+    for scene in (read, Scene([parent])):
+        camera = placed("camera", (0.0, 0.8, -1.0), (0.0, 0.0, -3.0), camera=Camera(fov_y=math.radians(60)))
+        scene.add(camera)
+        target = RenderTarget(device, (64, 64), color=("rgba16f",))
+        stats = renderer.render(View(scene, camera, msaa=0), target)
+        images.append(target.read()[..., :3].astype(np.float64))
+        draws.append((stats.draws, stats.instances))
+        target.release()
+    assert len(read.nodes[0].children) == 3 and read.nodes[0].mesh is None
+    assert draws[0] == (1, 3) and (images[0].max(axis=2) > 0.01).mean() > 0.05
+    np.testing.assert_allclose(images[0], images[1], atol=2e-3)

@@ -113,7 +113,7 @@ CASES = [
     ("/extensions/KHR_lights_punctual/lights/0/type", "area", "/extensions/KHR_lights_punctual/lights/0", "area"),
     ("/asset/version", "1.0", "/asset/version", "not supported"),
     ("/asset", DELETE, "/asset", "required"),
-    ("/extensionsRequired", ["KHR_draco_mesh_compression"], "/extensionsRequired/0", "KHR_draco_mesh_compression"),
+    ("/extensionsRequired", ["KHR_texture_basisu"], "/extensionsRequired/0", "KHR_texture_basisu"),
     ("/accessors", "many", "/accessors", "must be an array"),
     ("/nodes/0", 5, "/nodes/0", "must be an object"),
 ]

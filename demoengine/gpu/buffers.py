@@ -34,10 +34,12 @@ _NORMALIZED = {"uint8": "f1"}
 class VertexFormat:
     """How one vertex attribute is stored: ``components`` (1 to 4) of
     ``scalar`` (``float32``, ``float16``, ``int8``, ``uint8``, ``int16``,
-    ``uint16``, ``int32``, ``uint32``). Integers are read as integers
-    (``ivec``/``uvec`` inputs) unless ``normalized``, which reads unsigned
-    bytes as floats in [0, 1]; :func:`vertex_data` converts what the GPU
-    cannot read directly."""
+    ``uint16``, ``int32``, ``uint32``). Integers reach ``ivec``/``uvec``
+    inputs as integers and ``vec`` inputs as their values (GL converts them:
+    KHR_mesh_quantization's positions), unless ``normalized``, which reads
+    unsigned bytes as fractions in [0, 1]. moderngl 5.13 normalizes no other
+    type (its formats have only ``f1``; ``VertexArray.bind(normalize=True)``
+    is refused), so :func:`vertex_data` divides those at upload."""
 
     components: int
     scalar: str = "float32"

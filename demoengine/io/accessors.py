@@ -19,6 +19,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..normalized import to_fractions
 from .budget import Budget
+from .gltf_extensions import ext_meshopt_compression as meshopt
 from .document import Document
 from .options import LoadOptions
 
@@ -112,13 +113,15 @@ class Buffers:
     """The asset's buffers and views, read on first use, and its accessors."""
 
     def __init__(self, doc: Document, base: Path | None, binary: memoryview | None, options: LoadOptions,
-                 budget: Budget):
+                 budget: Budget, warn_once=None):
         self.doc = doc
+        self.warn_once = warn_once or (lambda topic, pointer, what: None)
         self.base = base
         self.binary = binary
         self.options = options
         self.budget = budget
         self._buffers: dict[int, memoryview] = {}
+        self._views: dict[int, tuple[memoryview, int | None]] = {}
         self._accessors: dict[tuple[int, bool], np.ndarray] = {}
 
     def buffer(self, index: int) -> memoryview:
@@ -129,6 +132,12 @@ class Buffers:
         buffer = doc.array("buffers")[index]
         length = doc.integer(buffer, "byteLength", pointer, minimum=1)
         uri = doc.get(buffer, "uri", pointer, str, None)
+        if uri is None and meshopt.fallback_buffer(buffer):
+            if meshopt.codec() is None:
+                raise doc.error(pointer, "the buffer holds no data: its views are compressed with meshoptimizer's "
+                                "codec, which is not installed", hint="pip install 'demoengine[compression]'")
+            self._buffers[index] = memoryview(b"")  # a placeholder: its views are decoded from elsewhere
+            return self._buffers[index]
         if uri is None:
             if index != 0 or self.binary is None:
                 raise doc.error(pointer, "a buffer without a URI needs the GLB's BIN chunk (only buffer 0)")
@@ -146,7 +155,13 @@ class Buffers:
         return self._buffers[index]
 
     def view(self, index: int) -> tuple[memoryview, int | None]:
-        """A buffer view's bytes and byte stride (None when tightly packed)."""
+        """A buffer view's bytes and byte stride (None when tightly packed), decoded once where the view is
+        compressed (EXT_meshopt_compression)."""
+        if index not in self._views:
+            self._views[index] = self._view(index)
+        return self._views[index]
+
+    def _view(self, index: int) -> tuple[memoryview, int | None]:
         doc, pointer = self.doc, f"/bufferViews/{index}"
         view = doc.array("bufferViews")[index]
         buffer = doc.index(view, "buffer", pointer, "buffers")
@@ -165,6 +180,14 @@ class Buffers:
                                 f"{length} bytes")
             if target == ELEMENT_ARRAY_BUFFER:
                 raise doc.error(f"{pointer}/byteStride", "a view of indices (target 34963) has no byte stride")
+        extensions = view.get("extensions")
+        if isinstance(extensions, dict) and meshopt.NAME in extensions:
+            decoded = meshopt.decoded_view(self, view, pointer)
+            if decoded is not None:
+                if len(decoded) < length:
+                    raise doc.error(f"{pointer}/byteLength", f"says {length} bytes but the decoded data has "
+                                    f"{len(decoded)}")
+                return decoded[:length], stride
         data = self.buffer(buffer)
         if offset + length > len(data):
             raise doc.error(pointer, f"bytes {offset}..{offset + length} run past buffer {buffer} "

@@ -28,6 +28,7 @@ from .asset import Asset
 from .container import Opened, open_container
 from .extensions import pointer_target, warn
 from .gltf_extensions import extension_image_types, kept_extensions, read_extensions, supported_extensions
+from .gltf_extensions.khr_draco_mesh_compression import NAME as DRACO, decoded_primitive
 from .options import LoadOptions
 
 _WRAP = {33071: "clamp", 33648: "mirror", 10497: "repeat"}
@@ -67,7 +68,7 @@ class Reader:
         self.base = opened.base
         self.report = report
         self.budget = opened.budget
-        self.buffers = Buffers(doc, opened.base, opened.binary, options, opened.budget)
+        self.buffers = Buffers(doc, opened.base, opened.binary, options, opened.budget, self.warn_once)
         self._images: dict[int, tuple[bytes, str | None, np.ndarray]] = {}
         self._decoded: dict[tuple, tuple[bytes, str | None, np.ndarray]] = {}  # by source: one decode each
         self._textures: dict[tuple, Texture] = {}
@@ -398,11 +399,17 @@ class Reader:
         doc = self.doc
         if not isinstance(primitive, dict):
             raise doc.error(pointer, "must be an object")
-        attributes = {}
+        draco = decoded_primitive(self, primitive, pointer) if DRACO in doc.extensions(primitive, pointer) else None
+        attributes, normalized = {}, set()
         for name, accessor in doc.get(primitive, "attributes", pointer, dict).items():
             index = doc.reference(accessor, f"{pointer}/attributes/{name}", "accessors")
-            self._check_use(index, f"{pointer}/attributes/{name}", ARRAY_BUFFER)
-            attributes[name] = self.buffers.accessor(index)
+            if draco is not None and name in draco[0]:
+                attributes[name] = draco[0][name]
+            else:
+                self._check_use(index, f"{pointer}/attributes/{name}", ARRAY_BUFFER)
+                attributes[name] = self.buffers.accessor(index)
+            if doc.array("accessors")[index].get("normalized") is True:
+                normalized.add(name)
         for kind, other in (("JOINTS_", "WEIGHTS_"), ("WEIGHTS_", "JOINTS_")):
             for name in attributes:
                 if name.startswith(kind) and other + name[len(kind):] not in attributes:
@@ -410,7 +417,9 @@ class Reader:
         mode = doc.integer(primitive, "mode", pointer, 4, maximum=6)
         material = doc.index(primitive, "material", pointer, "materials", None)
         indices = None
-        if "indices" in primitive:
+        if draco is not None and draco[1] is not None:
+            indices = draco[1]
+        elif "indices" in primitive:
             index = doc.index(primitive, "indices", pointer, "accessors")
             self._check_use(index, f"{pointer}/indices", ELEMENT_ARRAY_BUFFER)
             indices = self.buffers.accessor(index)
@@ -427,7 +436,7 @@ class Reader:
         if "POSITION" not in attributes:
             self._warn(f"{pointer}/attributes", "the primitive has no POSITION attribute; it is not drawn")
             return None
-        largest = float(np.abs(attributes["POSITION"]).max(initial=0.0))
+        largest = float(np.abs(attributes["POSITION"]).max(initial=0.0))  # integers: at most 65535
         if largest > MAX_COORDINATE:
             raise doc.error(f"{pointer}/attributes/POSITION", f"a position of {largest:.3g}: past "
                             f"{MAX_COORDINATE:g}, squared lengths and view depths overflow float32",
@@ -443,7 +452,7 @@ class Reader:
                                "renderer draws them")
         self._normalize_weights(attributes, f"{pointer}/attributes")
         return self.wrap(pointer, lambda: Primitive(
-            attributes, indices, mode=MODES[mode], material=None if material is None else self._get("materials", material),
+            attributes, indices, normalized=normalized, mode=MODES[mode], material=None if material is None else self._get("materials", material),
             targets=targets, extras=doc.extras(primitive, pointer),
             extensions=self._unknown_extensions(primitive, pointer), **fields))
 
@@ -826,6 +835,11 @@ class Reader:
             if fields[key] is not None:
                 fields[key] = self._get(array, fields[key])
         del fields["skin"]  # bound once the scene's nodes exist
+        instances = fields.pop("instance_matrices", None)
+        if instances is not None:  # EXT_mesh_gpu_instancing: the mesh drawn by one child node an instance
+            mesh, weights = fields.pop("mesh"), fields["weights"]
+            fields["children"] = [Node(f"{fields['name']} instance {i}", matrix=m, mesh=mesh, weights=weights)
+                                  for i, m in enumerate(instances)]
         made[index] = built = self.wrap(f"/nodes/{index}", lambda: Node(**fields))
         return built
 

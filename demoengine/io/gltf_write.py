@@ -21,13 +21,13 @@ from ..scene.timeline import Stage
 from ..surfaces import PBR, find_surface
 from .accessors import BufferWriter
 from .gltf_extensions import write_extensions
+from .gltf_extensions.khr_mesh_quantization import NAME as QUANTIZATION, needs_quantization
 from .extensions import target_pointer, warn
 from .asset import Asset
 
 _ARRAY_BUFFER, _ELEMENT_ARRAY_BUFFER = 34962, 34963
 _WRAP = {"clamp": 33071, "mirror": 33648, "repeat": 10497}
 _MIN = {("nearest", False): 9728, ("linear", False): 9729, ("nearest", True): 9986, ("linear", True): 9987}
-_NORMALIZED_PREFIXES = ("COLOR_", "TEXCOORD_", "WEIGHTS_")
 
 
 def save(content: Scene | Asset, path: str | Path, *, embed: bool = False) -> Path:
@@ -112,6 +112,7 @@ class _Writer:
     def __init__(self):
         self.buffers = BufferWriter()
         self.used: set[str] = set()
+        self.required: set[str] = set()
         self.lists: dict[str, list] = {k: [] for k in ("nodes", "meshes", "materials", "textures", "images",
                                                        "samplers", "cameras", "skins", "animations", "scenes")}
         self.lights: list[dict] = []
@@ -166,6 +167,8 @@ class _Writer:
         self.used.update(extensions)
         if self.used:
             document["extensionsUsed"] = sorted(self.used)
+        if self.required:
+            document["extensionsRequired"] = sorted(self.required)
         if asset.extras:
             document["extras"] = asset.extras
         return document
@@ -276,7 +279,12 @@ class _Writer:
         add = self.buffers.add
         attributes = {}
         for name, array in primitive.attributes.items():
-            normalized = name.startswith(_NORMALIZED_PREFIXES) and array.dtype in (np.uint8, np.uint16)
+            normalized = primitive.normalized(name)
+            if array.dtype.kind in "iu" and array.dtype.itemsize == 4 and not name.startswith("_"):
+                array = primitive.values(name)  # glTF has no 32-bit integer vertex attributes
+            elif needs_quantization(name, array, normalized):
+                self.used.add(QUANTIZATION)
+                self.required.add(QUANTIZATION)
             if name.startswith("JOINTS_"):
                 array = _unweighted_joints_zeroed(array, primitive.attributes.get("WEIGHTS_" + name[7:]))
             attributes[name] = add(array, target=_ARRAY_BUFFER, bounds=name == "POSITION", normalized=normalized)

@@ -260,7 +260,7 @@ class _Writer:
                              hint="write triangles (points and lines have no Mesh equivalent here)")
         UsdGeom = self.UsdGeom
         mesh = UsdGeom.Mesh.Define(self.stage, self._child_path(parent, name))
-        positions = np.asarray(primitive.attributes["POSITION"], np.float64)
+        positions = np.asarray(primitive.values("POSITION"), np.float64)
         mesh.CreatePointsAttr(positions.tolist())
         surface = primitive.subdivision
         if surface is None:
@@ -285,14 +285,14 @@ class _Writer:
         api = UsdGeom.PrimvarsAPI(mesh.GetPrim())
         Sdf = self.Sdf
         if "NORMAL" in primitive.attributes:
-            mesh.CreateNormalsAttr(np.asarray(primitive.attributes["NORMAL"], np.float64).tolist())
+            mesh.CreateNormalsAttr(np.asarray(primitive.values("NORMAL"), np.float64).tolist())
             mesh.SetNormalsInterpolation(UsdGeom.Tokens.vertex)
         if "TEXCOORD_0" in primitive.attributes:
-            uv = np.asarray(primitive.attributes["TEXCOORD_0"], np.float64)[:, :2].copy()
+            uv = np.asarray(primitive.values("TEXCOORD_0"), np.float64)[:, :2].copy()
             uv[:, 1] = 1.0 - uv[:, 1]  # USD's st has v up
             api.CreatePrimvar("st", Sdf.ValueTypeNames.TexCoord2fArray, UsdGeom.Tokens.vertex).Set(uv.tolist())
         if "COLOR_0" in primitive.attributes:
-            color = np.asarray(primitive.attributes["COLOR_0"], np.float64)
+            color = np.asarray(primitive.values("COLOR_0"), np.float64)
             api.CreatePrimvar("displayColor", Sdf.ValueTypeNames.Color3fArray,
                               UsdGeom.Tokens.vertex).Set(color[:, :3].tolist())
         if primitive.material is not None:

@@ -31,8 +31,6 @@ class RenderWarning(UserWarning):
     """Something in the scene cannot be drawn as asked; the warning says what is drawn instead."""
 
 
-#: glTF attributes whose integer data is normalized to [0, 1] or [-1, 1].
-_NORMALIZED_WHEN_INTEGER = ("COLOR_", "TEXCOORD_", "WEIGHTS_")
 #: Vertices a row of the morph target texture holds.
 MORPH_ROW = 4096
 #: The most bytes one primitive's morph target texture may take (its NumPy staging copy as much again).
@@ -125,7 +123,7 @@ class GpuResources:
         if state is None:
             state = _PrimitiveState(weakref.ref(primitive), primitive.version, primitive.data_version)
             for name, array in primitive.attributes.items():
-                data, fmt = vertex_data(array, normalized=name.startswith(_NORMALIZED_WHEN_INTEGER))
+                data, fmt = vertex_data(array, normalized=primitive.normalized(name))
                 state.attributes[name] = (self._acquire(array, data), fmt, primitive.attribute_version(name))
             if primitive.indices is not None and len(primitive.indices):
                 state.index = (self._acquire(primitive.indices, primitive.indices), primitive.index_version)
@@ -136,7 +134,7 @@ class GpuResources:
             for name, array in primitive.attributes.items():
                 entry, fmt, seen = state.attributes[name]
                 if seen != primitive.attribute_version(name):
-                    data, fmt = vertex_data(array, normalized=name.startswith(_NORMALIZED_WHEN_INTEGER))
+                    data, fmt = vertex_data(array, normalized=primitive.normalized(name))
                     state.attributes[name] = (self._update(entry, array, data), fmt, primitive.attribute_version(name))
             if state.index is not None and state.index[1] != primitive.index_version:
                 state.index = (self._update(state.index[0], primitive.indices, primitive.indices),
@@ -278,8 +276,10 @@ class GpuResources:
 
     # -- lifetime -------------------------------------------------------------------------------
     def counts(self) -> dict[str, int]:
-        """How many buffers, vertex arrays, textures and samplers are on the GPU."""
-        return {"buffers": len(self._buffers), "vertex_arrays": len(self._vertex_arrays),
+        """How many buffers, vertex arrays, textures and samplers are on the GPU, and the bytes of the
+        vertex and index buffers (``buffer_bytes``)."""
+        return {"buffers": len(self._buffers), "buffer_bytes": sum(e.nbytes for e in self._buffers.values()),
+                "vertex_arrays": len(self._vertex_arrays),
                 "textures": len(self._textures), "morph_targets": len(self._morphs), "samplers": len(self._samplers)}
 
     def collect(self) -> int:

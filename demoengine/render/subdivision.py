@@ -59,7 +59,7 @@ def control_mesh(primitive) -> ControlMesh:
     edges = (surface.edge_creases.astype(np.int64), surface.edge_sharpness) if len(surface.edge_creases) else None
     vertices = (surface.vertex_creases.astype(np.int64), surface.vertex_sharpness) \
         if len(surface.vertex_creases) else None
-    return ControlMesh(surface.face_counts, surface.face_indices, primitive.attributes["POSITION"],
+    return ControlMesh(surface.face_counts, surface.face_indices, primitive.values("POSITION"),
                        boundary=surface.boundary, edge_creases=edges, vertex_creases=vertices)
 
 
@@ -98,7 +98,7 @@ def surface_tables(primitive) -> SurfaceTables:
 def _build_tables(primitive) -> SurfaceTables:
     mesh = control_mesh(primitive)
     table = build_patch_table(mesh, max(1, int(primitive.subdivision.level)))
-    texcoords = primitive.attributes.get("TEXCOORD_0")
+    texcoords = primitive.values("TEXCOORD_0") if "TEXCOORD_0" in primitive.attributes else None
     corners = None
     if texcoords is not None:
         per_corner = np.asarray(texcoords, np.float64)[primitive.subdivision.face_indices.astype(np.int64)]
@@ -110,7 +110,7 @@ def control_values(node, primitive) -> np.ndarray:
     """The control vertices as the frame poses them: position (deformed at
     ``node``) and the baked occlusion (1 where there is none), (V, 4)."""
     positions = pose(node, primitive)["POSITION"] if (node.skin is not None or primitive.targets) else \
-        np.asarray(primitive.attributes["POSITION"], np.float64)
+        np.asarray(primitive.values("POSITION"), np.float64)
     occlusion = primitive.attributes.get("_OCCLUSION")
     occlusion = np.ones(len(positions)) if occlusion is None else np.asarray(occlusion, np.float64).reshape(-1)
     return np.concatenate([positions, occlusion[:, None]], axis=1)

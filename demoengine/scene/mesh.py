@@ -10,6 +10,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from ..errors import ConfigError
+from ..normalized import to_fractions
 from .versioned import Versioned
 
 #: Draw modes, as glTF numbers them 0..6.
@@ -19,6 +20,14 @@ _ATTRIBUTE = re.compile(r"^(POSITION|NORMAL|TANGENT|(TEXCOORD|COLOR|JOINTS|WEIGH
 _COMPONENTS = {"POSITION": (3,), "NORMAL": (3,), "TANGENT": (4,), "TEXCOORD": (2,), "COLOR": (3, 4),
                "JOINTS": (4,), "WEIGHTS": (4,)}
 _TARGET_ATTRIBUTES = ("POSITION", "NORMAL", "TANGENT")
+#: Attributes whose integer data stand for fractions unless said otherwise (glTF's core
+#: types for them are normalized bytes and shorts); other integers stand for their values.
+_NORMALIZED_BY_DEFAULT = ("COLOR_", "TEXCOORD_", "WEIGHTS_")
+
+
+def normalized_by_default(name: str, array: np.ndarray) -> bool:
+    """Whether integer data of attribute ``name`` stand for fractions when nothing says otherwise."""
+    return np.asarray(array).dtype.kind in "iu" and name.startswith(_NORMALIZED_BY_DEFAULT)
 
 
 def _check_attribute(name: str, array: np.ndarray, count: int | None, where: str) -> np.ndarray:
@@ -49,12 +58,19 @@ def _check_attribute(name: str, array: np.ndarray, count: int | None, where: str
 class Primitive(Versioned):
     """One draw's worth of geometry: attributes (name -> (count, components)
     array), optional indices, a mode from :data:`MODES`, a material, and morph
-    targets (each a dict of POSITION / NORMAL / TANGENT displacements)."""
+    targets (each a dict of POSITION / NORMAL / TANGENT displacements).
+
+    Attributes may be stored compactly, as KHR_mesh_quantization allows:
+    integers that stand for their values (positions in a node's scale) or,
+    when ``normalized`` names them, for fractions (c / max, [-1, 1] when
+    signed). ``normalized`` None takes glTF's core rule: integer COLOR_n,
+    TEXCOORD_n and WEIGHTS_n are normalized, others are not. The GPU reads
+    them as stored; :meth:`values` gives the numbers they stand for."""
 
     def __init__(self, attributes: Mapping[str, np.ndarray], indices: np.ndarray | None = None, *,
                  mode: str = "triangles", material=None, targets: Sequence[Mapping[str, np.ndarray]] = (),
                  name: str = "", extras: dict | None = None, extensions: dict | None = None,
-                 subdivision=None, baked_occlusion: dict | None = None):
+                 subdivision=None, baked_occlusion: dict | None = None, normalized=None):
         if "POSITION" not in attributes:
             raise ConfigError("a primitive needs a POSITION attribute", where=f"primitive {name!r}")
         if mode not in MODES:
@@ -69,12 +85,15 @@ class Primitive(Versioned):
         self.baked_occlusion = dict(baked_occlusion) if baked_occlusion is not None else None
         self._attributes: dict[str, np.ndarray] = {}
         self._attribute_versions: dict[str, int] = {}
+        self._normalized: set[str] = set()
+        self._values: dict[str, tuple[int, np.ndarray]] = {}
         self._indices: np.ndarray | None = None
         self._index_version = 0
-        self.set_attribute("POSITION", attributes["POSITION"])
+        said = None if normalized is None else frozenset(normalized)
+        self.set_attribute("POSITION", attributes["POSITION"], normalized=None if said is None else "POSITION" in said)
         for key, value in attributes.items():
             if key != "POSITION":
-                self.set_attribute(key, value)
+                self.set_attribute(key, value, normalized=None if said is None else key in said)
         self.indices = indices
         if subdivision is not None:
             subdivision.check_vertices(self.vertex_count, f"primitive {name!r}")
@@ -84,6 +103,24 @@ class Primitive(Versioned):
     def attributes(self) -> Mapping[str, np.ndarray]:
         """The vertex attributes (read-only; change them with :meth:`set_attribute`)."""
         return MappingProxyType(self._attributes)
+
+    def normalized(self, name: str) -> bool:
+        """Whether attribute ``name``'s integers stand for fractions (its GPU format normalizes them)."""
+        return name in self._normalized
+
+    def values(self, name: str) -> np.ndarray:
+        """The numbers attribute ``name`` stands for: float data as stored, integers as their values or,
+        normalized, their fractions (float32, made once per version of the attribute) — what the CPU
+        computes with, where the GPU reads the compact data."""
+        array = self._attributes[name]
+        if array.dtype.kind == "f":
+            return array
+        version = self._attribute_versions[name]
+        held = self._values.get(name)
+        if held is None or held[0] != version:
+            converted = to_fractions(array) if name in self._normalized else array.astype(np.float32)
+            held = self._values[name] = (version, converted)
+        return held[1]
 
     def attribute_version(self, name: str) -> int:
         """How many times attribute ``name`` was set (the renderer uploads only what changed)."""
@@ -99,19 +136,32 @@ class Primitive(Versioned):
         self._material = material
         self.touch()
 
-    def set_attribute(self, name: str, array: np.ndarray) -> None:
+    def set_attribute(self, name: str, array: np.ndarray, *, normalized: bool | None = None) -> None:
         """Add or replace a vertex attribute. New values of the same shape and
         type (the same array edited in place, or another one) are a change of
         values, which the renderer writes into the existing GPU buffer; a new
-        attribute, shape or type is a change of layout."""
+        attribute, shape or type is a change of layout. ``normalized``: whether
+        integer data stand for fractions (None: glTF's core rule by name)."""
         count = None if name == "POSITION" else self.vertex_count
-        checked = _check_attribute(name, array, count, f"primitive {self.name!r}")
+        where = f"primitive {self.name!r}"
+        checked = _check_attribute(name, array, count, where)
+        normalized = normalized_by_default(name, checked) if normalized is None else bool(normalized)
+        if normalized and (checked.dtype.kind not in "iu" or checked.dtype.itemsize > 2):
+            raise ConfigError(f"attribute {name} of {checked.dtype} cannot be normalized", where=where,
+                              hint="only 8- and 16-bit integers stand for fractions")
+        if normalized and name.startswith("JOINTS_"):
+            raise ConfigError(f"attribute {name} holds joint indices, which are never normalized", where=where)
         previous = self._attributes.get(name)
+        was_normalized = name in self._normalized
+        self._normalized.discard(name)
+        if normalized:
+            self._normalized.add(name)
         self._attributes[name] = checked
         self._attribute_versions[name] = self._attribute_versions.get(name, 0) + 1
         if name == "POSITION":
             self._bounds = None
-        if previous is not None and previous.shape == checked.shape and previous.dtype == checked.dtype:
+        if previous is not None and previous.shape == checked.shape and previous.dtype == checked.dtype \
+                and was_normalized == normalized:
             self.touch_data()
         else:
             self.touch()
@@ -181,7 +231,7 @@ class Primitive(Versioned):
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Object-space (min, max) of POSITION (morph targets at rest)."""
         if self._bounds is None:
-            p = self._attributes["POSITION"]
+            p = self.values("POSITION")
             self._bounds = (p.min(axis=0).astype(np.float64), p.max(axis=0).astype(np.float64))
         return self._bounds
 

@@ -54,12 +54,13 @@ def pose(node, primitive) -> dict[str, np.ndarray]:
         weights = morph_weights(node, primitive)
         for name in ("POSITION", "NORMAL"):
             if name in attributes:
-                posed[name] = morph(attributes[name], [t.get(name) for t in primitive.targets], weights)
+                posed[name] = morph(primitive.values(name), [t.get(name) for t in primitive.targets], weights)
         if "TANGENT" in attributes:
-            direction = morph(attributes["TANGENT"][:, :3], [t.get("TANGENT") for t in primitive.targets], weights)
-            posed["TANGENT"] = np.concatenate([direction, attributes["TANGENT"][:, 3:]], axis=1)
+            tangents = primitive.values("TANGENT")
+            direction = morph(tangents[:, :3], [t.get("TANGENT") for t in primitive.targets], weights)
+            posed["TANGENT"] = np.concatenate([direction, tangents[:, 3:]], axis=1)
     else:
-        posed = {name: np.asarray(attributes[name], np.float64) for name in DEFORMED if name in attributes}
+        posed = {name: np.asarray(primitive.values(name), np.float64) for name in DEFORMED if name in attributes}
     if node.skin is not None:
         joints, weights = influences(primitive)
         posed["POSITION"], normals, tangents = skin(posed["POSITION"], joints, weights, joint_matrices(node),
@@ -110,7 +111,7 @@ def deform_extents(primitive) -> DeformExtents:
     if "JOINTS_0" not in primitive.attributes or "WEIGHTS_0" not in primitive.attributes:
         return DeformExtents(deltas, None, None, None)
     joints, weights = influences(primitive)
-    positions = np.repeat(np.asarray(primitive.attributes["POSITION"], np.float64), joints.shape[1], axis=0)
+    positions = np.repeat(np.asarray(primitive.values("POSITION"), np.float64), joints.shape[1], axis=0)
     joints, used = joints.reshape(-1), weights.reshape(-1) > 0
     count = int(joints.max(initial=-1)) + 1
     lo, hi = np.full((count, 3), np.inf), np.full((count, 3), -np.inf)
