@@ -137,7 +137,7 @@ def _command_validate(args) -> int:
 
 #: Options of ``render`` that only a scene file takes (a demo sets its own), with their defaults.
 FILE_OPTIONS = {"animation": None, "camera": None, "background": None, "exposure": None, "environment": None,
-                "turntable": None}
+                "turntable": None, "variant": None}
 #: Seconds a video of a still scene file takes to circle it, when no length is asked for.
 STILL_TURNTABLE = 8.0
 
@@ -412,6 +412,8 @@ def _file_options(parser: argparse.ArgumentParser) -> None:
                         help="light a file by an environment: a built-in one, or a .hdr / .exr panorama "
                              "(the hdr extra), in place of the ambient hemisphere (and of the sun a file "
                              "without lights gets)")
+    parser.add_argument("--variant", default=None, metavar="NAME",
+                        help="draw a file's material variant NAME (KHR_materials_variants; `info FILE` lists them)")
     parser.add_argument("--turntable", type=positive, default=None, metavar="S",
                         help="circle a file's model with the framing camera once every S seconds (a video of a "
                              "still file does, in 8 s, when no --seconds is given)")

@@ -300,3 +300,20 @@ def test_the_looks_options_are_checked_and_described_by_the_views_declarations(m
     assert cli.exposure("4") == 4.0
     with pytest.raises(argparse.ArgumentTypeError, match="exposure is a number in 0..4"):
         cli.exposure("4.5")
+
+
+def test_render_draws_a_files_material_variant(tmp_path, capsys):
+    """``--variant NAME`` draws that variant (the quad red, framed from above); ``info`` lists the variants;
+    a name the file does not have is a clear error (exit 2) naming those it has."""
+    from test_gltf_extensions import variants_file
+    source = tmp_path / "variants.glb"
+    source.write_bytes(variants_file())
+    out = tmp_path / "red.png"
+    assert main(["render", str(source), "--variant", "red", "-o", str(out), "--size", "32x32", "--msaa", "0"]) == 0
+    with Image.open(out) as image:
+        pixels = np.asarray(image.convert("RGB")).reshape(-1, 3).astype(int)
+    assert np.any((pixels[:, 0] > 200) & (pixels[:, 1] < 30) & (pixels[:, 2] < 30))
+    assert main(["info", str(source), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out.strip().splitlines()[-1])["variants"] == ["red", "blue", "unmapped"]
+    assert main(["render", str(source), "--variant", "green", "-o", str(out), "--size", "8x8"]) == 2
+    assert "'red', 'blue', 'unmapped'" in capsys.readouterr().err

@@ -28,14 +28,15 @@ UNDERSTOOD = {"KHR_lights_punctual", "KHR_texture_transform", "KHR_materials_emi
               "DEMOENGINE_light_mask", "DEMOENGINE_material_shadows", "DEMOENGINE_texture", "DEMOENGINE_timeline",
               "DEMOENGINE_view", "KHR_materials_unlit", "EXT_texture_webp", "KHR_materials_ior",
               "KHR_materials_specular", "KHR_materials_clearcoat", "KHR_mesh_quantization",
-              "KHR_draco_mesh_compression", "EXT_meshopt_compression", "EXT_mesh_gpu_instancing"}
+              "KHR_draco_mesh_compression", "EXT_meshopt_compression", "EXT_mesh_gpu_instancing",
+              "KHR_materials_variants"}
 
 
 def test_the_registry_holds_every_extension_the_engine_understands():
     assert supported_extensions() == UNDERSTOOD
     assert kept_extensions() == {"DEMOENGINE_view"}
     plug_ins = [e for e in registered_extensions() if e.read is not None]
-    assert len(plug_ins) == 12 and all(e.write is not None and e.doc for e in plug_ins)
+    assert len(plug_ins) == 13 and all(e.write is not None and e.doc for e in plug_ins)
     assert all(e.handled_by for e in registered_extensions() if e.read is None)
 
 
@@ -296,3 +297,65 @@ def test_gpu_instances_draw_as_nodes_placed_alike_in_one_batch(device, renderer)
     assert len(read.nodes[0].children) == 3 and read.nodes[0].mesh is None
     assert draws[0] == (1, 3) and (images[0].max(axis=2) > 0.01).mean() > 0.05
     np.testing.assert_allclose(images[0], images[1], atol=2e-3)
+
+
+def variants_file() -> bytes:
+    """A quad in a grey material, with three variants: "red" and "blue" map it to materials of their colour,
+    "unmapped" to nothing (the quad keeps its own)."""
+    from handmade_gltf import Builder, glb
+    quad = primitives.plane((1.0, 1.0))
+    b = Builder()
+    primitive = {"attributes": {"POSITION": b.accessor(quad.positions, "VEC3", 5126, min=[-0.5, 0, -0.5],
+                                                       max=[0.5, 0, 0.5]),
+                                "NORMAL": b.accessor(quad.normals, "VEC3", 5126)},
+                 "indices": b.accessor(quad.indices.astype(np.uint32).reshape(-1), "SCALAR", 5125), "material": 0,
+                 "extensions": {"KHR_materials_variants": {"mappings": [{"material": 1, "variants": [0]},
+                                                                        {"material": 2, "variants": [1]}]}}}
+    unlit = {"KHR_materials_unlit": {}}
+    materials = [{"name": n, "pbrMetallicRoughness": {"baseColorFactor": c}, "extensions": unlit}
+                 for n, c in (("grey", [0.5, 0.5, 0.5, 1]), ("red", [1, 0, 0, 1]), ("blue", [0, 0, 1, 1]))]
+    document = b.document({"extensionsUsed": ["KHR_materials_variants", "KHR_materials_unlit"], "scene": 0,
+                           "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}], "meshes": [{"primitives": [primitive]}],
+                           "materials": materials, "extensions": {"KHR_materials_variants": {
+                               "variants": [{"name": "red"}, {"name": "blue"}, {"name": "unmapped"}]}}})
+    return glb(document, bytes(b.data))
+
+
+def test_material_variants_select_by_name_and_round_trip(device, renderer, tmp_path):
+    """Each variant draws its material's colour at the quad's centre (seen from above, unlit), an unmapped
+    variant and None the quad's own; an unknown name is a ConfigError listing the variants; written and read
+    back, the variants and mappings are the same and the Khronos validator passes the file."""
+    import math
+    from demoengine.gpu import RenderTarget
+    from demoengine.render import View
+    from demoengine.scene import Camera
+    from khronos import assert_khronos_clean
+    from scenes import placed
+
+    scene = io.load(variants_file())
+    assert scene.variants == ["red", "blue", "unmapped"]
+    camera = placed("camera", (0.0, 2.0, 0.0), (0.0, 0.0, 0.0), up=(0.0, 0.0, -1.0),
+                    camera=Camera(fov_y=math.radians(40)))
+    scene.add(camera)
+
+    def centre(variant):
+        scene.select_variant(variant)
+        target = RenderTarget(device, (16, 16), color=("rgba16f",))
+        renderer.render(View(scene, camera, msaa=0), target)
+        pixel = target.read()[8, 8, :3].astype(np.float64)
+        target.release()
+        return pixel
+
+    np.testing.assert_allclose(centre("red"), [1, 0, 0], atol=1e-3)
+    np.testing.assert_allclose(centre("blue"), [0, 0, 1], atol=1e-3)
+    np.testing.assert_allclose(centre("unmapped"), [0.5] * 3, atol=1e-3)
+    np.testing.assert_allclose(centre(None), [0.5] * 3, atol=1e-3)
+    with pytest.raises(ConfigError, match="'red', 'blue', 'unmapped'"):
+        scene.select_variant("green")
+    scene.select_variant("blue")  # what is selected does not change what is written
+    path = io.save(scene, tmp_path / "variants.glb")
+    again = io.load(path)
+    primitive = again.nodes[0].mesh.primitives[0]
+    assert again.variants == ["red", "blue", "unmapped"] and primitive.material.params["color"][:3] == (0.5,) * 3
+    assert {n: m.params["color"][:3] for n, m in primitive.variants.items()} == {"red": (1, 0, 0), "blue": (0, 0, 1)}
+    assert_khronos_clean([path])

@@ -329,3 +329,20 @@ def test_view_headless_needs_frames_and_ctrl_c_still_writes_the_screenshot(tmp_p
                  "--screenshot", str(shot)]) == 130
     device.make_current()
     assert shot.exists() and len(frames) == 3
+
+
+def test_a_scene_files_material_variants_can_be_chosen(open_viewer, tmp_path):
+    """The panel lists the file's variants (drawn each frame); choosing one draws the primitive in its
+    material, and None in its own again."""
+    from test_gltf_extensions import variants_file
+    path = tmp_path / "variants.glb"
+    path.write_bytes(variants_file())
+    viewer = open_viewer(lambda d: open_demo(str(path), d))
+    primitive = viewer.demo.scene.nodes[0].mesh.primitives[0]
+    assert viewer.demo.variants == ["red", "blue", "unmapped"]
+    viewer.frame(0.1)
+    viewer.choose_variant("blue")
+    viewer.frame(0.1)
+    assert primitive.material.name == "blue" and viewer.demo.scene.variant == "blue"
+    viewer.choose_variant(None)
+    assert primitive.material.name == "grey"

@@ -1,5 +1,6 @@
 """A plain scene file as a demo, shown as ``render FILE`` and ``view FILE``
 show it: its first animation played (or those ``animation`` names), its
+material variant (``variant``; none: its own materials), its
 first camera (or the one ``camera`` names) fitted to the output's aspect,
 else a camera framing the model over its whole animation (or circling it:
 a turntable), a sun when it has no light and no
@@ -23,7 +24,7 @@ class SceneFileDemo(Demo):
 
     def __init__(self, asset, where: str = "", *, animation: str | None = None, camera: str | None = None,
                  background=None, exposure: float | None = None, environment: str | None = None,
-                 turntable: float | None = None):
+                 turntable: float | None = None, variant: str | None = None):
         self.scene = asset.scene if asset.scenes else asset.library_scene()  # a library shows every mesh
         self.name, self.where = Path(where).stem, where or "the scene"
         if turntable is not None and not (math.isfinite(turntable) and turntable > 0):
@@ -42,7 +43,17 @@ class SceneFileDemo(Demo):
         elif not any(n.light is not None for n in self.scene.nodes):  # an environment is light enough itself
             self.scene.add(default_sun())
         self.choose_animation(animation)
+        self.scene.select_variant(variant)
         self.view = None
+
+    @property
+    def variants(self) -> list[str]:
+        """The file's material variants' names (KHR_materials_variants)."""
+        return self.scene.variants
+
+    def choose_variant(self, name: str | None) -> None:
+        """Draw the file's material variant ``name`` (None: every primitive in its own material)."""
+        self.scene.select_variant(name)
 
     @property
     def animations(self) -> list:

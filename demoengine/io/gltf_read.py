@@ -29,6 +29,7 @@ from .container import Opened, open_container
 from .extensions import pointer_target, warn
 from .gltf_extensions import extension_image_types, kept_extensions, read_extensions, supported_extensions
 from .gltf_extensions.khr_draco_mesh_compression import NAME as DRACO, decoded_primitive
+from .gltf_extensions.khr_materials_variants import variant_names
 from .options import LoadOptions
 
 _WRAP = {33071: "clamp", 33648: "mirror", 10497: "repeat"}
@@ -113,6 +114,10 @@ class Reader:
         if value is None:
             raise _Failed(f"/{name}/{index} is invalid", pointer=f"/{name}/{index}")
         return value
+
+    def material(self, index: int) -> Material:
+        """Material ``index`` as read (for extensions that refer to materials: KHR_materials_variants)."""
+        return self._get("materials", index)
 
     def _warn(self, pointer: str, what: str) -> None:
         warn(f"{self.doc.where} {pointer}: {what}", pointer)
@@ -766,6 +771,7 @@ class Reader:
         made: dict[int, Node] = {}
         scene = Scene([self._subtree(root, made) for root in roots], name=str(scene_json.get("name", "")))
         scene.extras = doc.extras(scene_json, pointer)
+        scene.variants = variant_names(doc)
         scene.extensions = self._unknown_extensions(scene_json, pointer)
         for node_index, node in made.items():
             skin = self.checked["nodes"][node_index]["skin"]

@@ -21,6 +21,7 @@ from ..scene.timeline import Stage
 from ..surfaces import PBR, find_surface
 from .accessors import BufferWriter
 from .gltf_extensions import write_extensions
+from .gltf_extensions.khr_materials_variants import NAME as VARIANTS
 from .gltf_extensions.khr_mesh_quantization import NAME as QUANTIZATION, needs_quantization
 from .extensions import target_pointer, warn
 from .asset import Asset
@@ -116,6 +117,7 @@ class _Writer:
         self.lists: dict[str, list] = {k: [] for k in ("nodes", "meshes", "materials", "textures", "images",
                                                        "samplers", "cameras", "skins", "animations", "scenes")}
         self.lights: list[dict] = []
+        self.variants: list[str] = []  # KHR_materials_variants' names, in the root's order
         self._index: dict[tuple[str, object], int] = {}
 
     def encoded_image(self, key, payload: bytes, mime_type: str) -> int:
@@ -133,7 +135,16 @@ class _Writer:
             self.lists[collection][self._index[token]] = build()
         return self._index[token]
 
+    def variant_index(self, name: str) -> int:
+        """The index of material variant ``name`` in the root's list (added where no scene declared it)."""
+        if name not in self.variants:
+            self.variants.append(name)
+        return self.variants.index(name)
+
     def document(self, asset: Asset) -> dict:
+        for scene in asset.scenes:
+            for name in scene.variants:
+                self.variant_index(name)
         for scene in asset.scenes:
             roots = [self.node(root) for root in scene.roots]
             entry = {"nodes": roots} if roots else {}
@@ -159,6 +170,8 @@ class _Writer:
         if asset.default_scene is not None and self.lists["scenes"]:
             document["scene"] = int(asset.default_scene)
         extensions = dict(asset.extensions)
+        if self.variants:
+            extensions[VARIANTS] = {"variants": [{"name": name} for name in self.variants]}
         if self.lights:
             extensions["KHR_lights_punctual"] = {"lights": self.lights}
             self.used.add("KHR_lights_punctual")
@@ -293,8 +306,8 @@ class _Writer:
             entry["indices"] = add(primitive.indices, target=_ELEMENT_ARRAY_BUFFER)
         if primitive.mode != "triangles":
             entry["mode"] = MODES.index(primitive.mode)
-        if primitive.material is not None:
-            entry["material"] = self.material(primitive.material)
+        if primitive.base_material is not None:
+            entry["material"] = self.material(primitive.base_material)
         if primitive.targets:
             entry["targets"] = [{k: add(v, target=_ARRAY_BUFFER, bounds=k == "POSITION") for k, v in t.items()}
                                 for t in primitive.targets]
@@ -318,6 +331,11 @@ class _Writer:
             write_extensions(self, "material", material, entry)
             if material.surface == "pbr" and _gltf_can_hold(params, textures):
                 self._pbr_fields(entry, params, textures)
+            elif material.surface == "unlit" and set(params) <= {"color"} and set(textures) <= {"color_map"} \
+                    and np.all((np.asarray(params.get("color", 1.0)) >= 0) & (np.asarray(params.get("color", 1.0)) <= 1)):
+                # KHR_materials_unlit holds it all, over its base colour (which viewers may not combine
+                # with another extension: the validator's MULTIPLE_EXTENSIONS)
+                self._fallback_fields(entry, find_surface("unlit"), params, textures)
             else:
                 surface = find_surface(material.surface)
                 declared = {p.name: p for p in surface.params} if surface is not None else {}

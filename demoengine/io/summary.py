@@ -17,7 +17,7 @@ def summarize(asset: Asset) -> dict:
     nodes = [n for s in scenes for n in s.nodes]
     meshes = {id(n.mesh): n.mesh for n in nodes if n.mesh is not None}
     primitives = [p for m in meshes.values() for p in m.primitives]
-    materials = {id(p.material): p.material for p in primitives if p.material is not None}
+    materials = {id(m): m for p in primitives for m in (p.base_material, *p.variants.values()) if m is not None}
     refs = [r for m in materials.values() for r in m.textures.values()]
     skins = {id(n.skin): n.skin for n in nodes if n.skin is not None}
     default = asset.scene if asset.scenes else scenes[0]
@@ -39,6 +39,7 @@ def summarize(asset: Asset) -> dict:
         "joints": [len(s.joints) for s in skins.values()],
         "morph_targets": max((len(p.targets) for p in primitives), default=0),
         "subdivision_surfaces": sum(p.subdivision is not None for p in primitives),
+        "variants": list(default.variants),
         "animations": [{"name": a.name, "duration": a.duration, "channels": len(a.channels)}
                        for a in default.animations],
         "extensions_used": sorted(asset.extensions_used),

@@ -295,8 +295,8 @@ class _Writer:
             color = np.asarray(primitive.values("COLOR_0"), np.float64)
             api.CreatePrimvar("displayColor", Sdf.ValueTypeNames.Color3fArray,
                               UsdGeom.Tokens.vertex).Set(color[:, :3].tolist())
-        if primitive.material is not None:
-            self.UsdShade.MaterialBindingAPI.Apply(mesh.GetPrim()).Bind(self.material(primitive.material))
+        if primitive.base_material is not None:
+            self.UsdShade.MaterialBindingAPI.Apply(mesh.GetPrim()).Bind(self.material(primitive.base_material))
         return mesh.GetPrim()
 
     # -- materials ------------------------------------------------------------------------------

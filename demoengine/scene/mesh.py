@@ -70,13 +70,16 @@ class Primitive(Versioned):
     def __init__(self, attributes: Mapping[str, np.ndarray], indices: np.ndarray | None = None, *,
                  mode: str = "triangles", material=None, targets: Sequence[Mapping[str, np.ndarray]] = (),
                  name: str = "", extras: dict | None = None, extensions: dict | None = None,
-                 subdivision=None, baked_occlusion: dict | None = None, normalized=None):
+                 subdivision=None, baked_occlusion: dict | None = None, normalized=None,
+                 variants: Mapping[str, object] | None = None):
         if "POSITION" not in attributes:
             raise ConfigError("a primitive needs a POSITION attribute", where=f"primitive {name!r}")
         if mode not in MODES:
             raise ConfigError(f"primitive mode {mode!r} is not one of {MODES}", where=f"primitive {name!r}")
         self.name = name
         self.mode = mode
+        #: The material each named variant draws it with (KHR_materials_variants); others: its own.
+        self.variants = dict(variants or {})
         self.material = material
         self.extras = dict(extras or {})
         self.extensions = dict(extensions or {})  # ones the engine does not know, kept for saving
@@ -128,12 +131,19 @@ class Primitive(Versioned):
 
     @property
     def material(self):
-        """The :class:`~demoengine.scene.material.Material` it is drawn with (None: the renderer's default)."""
+        """The :class:`~demoengine.scene.material.Material` it is drawn with (None: the renderer's default):
+        its own, or the one the selected variant maps it to."""
         return self._material
 
     @material.setter
     def material(self, material) -> None:
-        self._material = material
+        self.base_material = self._material = material
+        self.touch()
+
+    def select_variant(self, name: str | None) -> None:
+        """Draw with the material variant ``name`` maps to; None, or a variant it has none for: its own
+        material (``base_material``, what files keep as the primitive's material)."""
+        self._material = self.variants.get(name, self.base_material) if name is not None else self.base_material
         self.touch()
 
     def set_attribute(self, name: str, array: np.ndarray, *, normalized: bool | None = None) -> None:

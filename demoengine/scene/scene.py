@@ -38,6 +38,10 @@ class Scene:
         self.mirrors: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
         self.extras: dict = {}
         self.extensions: dict = {}
+        #: The names of the scene's material variants (KHR_materials_variants), in the file's order.
+        self.variants: list[str] = []
+        #: The variant selected (None: every primitive in its own material).
+        self.variant: str | None = None
         self._roots: list[Node] = []
         self._nodes: list[Node] = []
         self._parents = np.zeros(0, dtype=np.int64)
@@ -110,6 +114,18 @@ class Scene:
     def traverse(self) -> Iterator[Node]:
         """Every node, parents before children."""
         return iter(self.nodes)
+
+    def select_variant(self, name: str | None) -> None:
+        """Draw every primitive of the scene in the material variant ``name`` (one of ``variants``) maps it
+        to, or in its own where it has none for it; None: every primitive in its own material."""
+        if name is not None and name not in self.variants:
+            raise ConfigError(f"the scene has no material variant {name!r}",
+                              hint="its variants: " + (", ".join(map(repr, self.variants)) or "none"))
+        for node in self.nodes:
+            if node.mesh is not None:
+                for primitive in node.mesh.primitives:
+                    primitive.select_variant(name)
+        self.variant = name
 
     def find(self, name: str) -> Node | None:
         """The first node called ``name``, or None."""

@@ -265,6 +265,7 @@ class Viewer:
             self.seek(time)
         _, self.loop = imgui.checkbox("loop", self.loop)
         self._animation_picker()
+        self._variant_picker()
         imgui.text_wrapped(self._frame_time())
         imgui.text_wrapped(f"camera: {self._camera_name()} (C: the next; drag, wheel, WASD: the orbit camera)")
         if self.status:
@@ -299,6 +300,21 @@ class Viewer:
         changed, chosen = self._imgui.combo("animation", current, names)
         if changed:
             self.choose_animation(chosen)
+
+    def _variant_picker(self) -> None:
+        """A scene file's material variants to choose from (its own materials first), where it has any."""
+        variants = getattr(self.demo, "variants", ())
+        if not variants:
+            return
+        names = ["(its own materials)", *variants]
+        current = names.index(self.demo.scene.variant) if self.demo.scene.variant in variants else 0
+        changed, chosen = self._imgui.combo("variant", current, names)
+        if changed:
+            self.choose_variant(None if chosen == 0 else names[chosen])
+
+    def choose_variant(self, name: str | None) -> None:
+        """Draw a scene file's material variant ``name`` (None: its own materials)."""
+        self.demo.choose_variant(name)
 
     def choose_animation(self, index: int) -> None:
         """Play a scene file's animation ``index`` from the start."""
