@@ -125,7 +125,7 @@ class Param:
                 raise self._error(value, where)
             return self._in_range(int(value), value, where)
         if self.components == 1:
-            if isinstance(value, bool) or not isinstance(value, Real) or not math.isfinite(value):
+            if isinstance(value, bool) or not isinstance(value, Real) or not self._admits(value):
                 raise self._error(value, where)
             return self._in_range(float(value), value, where)
         try:
@@ -133,12 +133,17 @@ class Param:
         except TypeError:
             raise self._error(value, where) from None
         if len(items) != self.components or any(isinstance(v, bool) or not isinstance(v, Real)
-                                                or not math.isfinite(v) for v in items):
+                                                or not self._admits(v) for v in items):
             raise self._error(value, where)
         numbers = tuple(float(v) for v in items)
         for v in numbers:
             self._in_range(v, value, where)
         return numbers
+
+    def _admits(self, number: Real) -> bool:
+        """Whether a number may be a value: finite, or an infinity the range includes (glTF's
+        attenuationDistance is infinite by default)."""
+        return math.isfinite(number) or (self.range is not None and self.range[0] <= number <= self.range[1])
 
     def check_rows(self, rows: np.ndarray, where: str = "") -> None:
         """Refuse an array of values of a numeric parameter (one value a row: keyframes) in one step,
@@ -147,7 +152,8 @@ class Param:
         if self.kind == "enum":
             raise self._error(rows[0].tolist() if len(rows) else rows.tolist(), where)
         with np.errstate(invalid="ignore"):
-            fine = np.isfinite(rows).all(axis=1) & (rows.shape[1] == self.components)
+            numbers = np.isfinite(rows) if self.range is None else ~np.isnan(rows)  # the range bounds infinities
+            fine = numbers.all(axis=1) & (rows.shape[1] == self.components)
             if self.kind == "int":
                 fine &= (rows == np.round(rows)).all(axis=1)
             elif self.kind == "bool":

@@ -41,6 +41,18 @@ def test_values_of_the_wrong_kind_are_refused_saying_what_is_allowed(kind, value
     assert "here" in str(refused.value)
 
 
+def test_an_infinity_is_a_value_only_where_the_range_includes_it():
+    """glTF's attenuationDistance is infinite by default: a parameter whose range reaches infinity
+    takes it; NaN, the other infinity and an unbounded parameter's infinity are still refused."""
+    distance = Param("distance", "float", math.inf, range=(0.0, math.inf))
+    assert distance.check(math.inf) == math.inf and distance.check(2.0) == 2.0
+    for refused in (math.nan, -math.inf):
+        with pytest.raises(ConfigError, match="distance = "):
+            distance.check(refused)
+    with pytest.raises(ConfigError):
+        Param("p", "float", 0.0).check(math.inf)
+
+
 def test_ranges_bound_every_component_and_clamp_pulls_values_in():
     param = Param("colour", "color3", (0.5, 0.5, 0.5), range=(0.0, 1.0), unit="")
     assert param.check((0.0, 1.0, 0.5)) == (0.0, 1.0, 0.5)
@@ -130,7 +142,8 @@ def test_options_go_to_json_and_back_and_refuse_what_they_do_not_declare():
 
 @pytest.mark.parametrize("param", [Param("f", "float", 0.5, range=(0.0, 2.0)), Param("i", "int", 1, range=(0, 5)),
                                    Param("b", "bool", False), Param("v", "vec3", (0.0, 0.0, 0.0)),
-                                   Param("c", "color3", (1.0, 1.0, 1.0), range=(0.0, 1.0))])
+                                   Param("c", "color3", (1.0, 1.0, 1.0), range=(0.0, 1.0)),
+                                   Param("d", "float", math.inf, range=(0.0, math.inf))])
 def test_rows_are_refused_exactly_where_one_value_at_a_time_is(param):
     """check_rows (keyframes checked in one step: 200,000 keys took 7.8 s one at a time) refuses an
     array when, and with the words, check refuses its first bad value."""

@@ -64,11 +64,14 @@ def test_a_pass_key_holds_the_frames_lights_only_for_shaded_kinds():
     textures = {"u_shadow_maps": [object()], "u_env_specular": object()}
     assert PassKey.of(frame, "color", textures, True) == PassKey("color", (2, 0), 1, 0, True, True, True)
     assert PassKey.of(frame, "depth", textures, False) == PassKey("depth")
-    rows = SimpleNamespace(order_independent=np.array([False, True, False]), casts=np.array([True, True, False]))
-    draws = np.array([2, 1])
-    assert PASS_KINDS["color"].keeps(rows, draws).tolist() == [True, False]
-    assert PASS_KINDS["oit"].keeps(rows, draws).tolist() == [False, True]
-    assert PASS_KINDS["depth"].keeps(rows, draws).tolist() == [False, True]
+    rows = SimpleNamespace(order_independent=np.array([False, True, False, False]),
+                           transmitting=np.array([False, False, False, True]),
+                           casts=np.array([True, True, False, True]))
+    draws = np.array([2, 1, 3])
+    assert PASS_KINDS["color"].keeps(rows, draws).tolist() == [True, False, False]
+    assert PASS_KINDS["oit"].keeps(rows, draws).tolist() == [False, True, False]
+    assert PASS_KINDS["transmission"].keeps(rows, draws).tolist() == [False, False, True]
+    assert PASS_KINDS["depth"].keeps(rows, draws).tolist() == [False, True, True]
     assert PASS_KINDS["capture"].keeps(rows, draws) is None
 
 

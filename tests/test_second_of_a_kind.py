@@ -111,6 +111,10 @@ GLTF_SCHEMA_DEFAULTS = {
     "extensions/KHR_materials_clearcoat/clearcoatFactor": 0.0,
     "extensions/KHR_materials_clearcoat/clearcoatRoughnessFactor": 0.0,
     "extensions/KHR_materials_clearcoat/clearcoatNormalTexture/scale": 1.0,
+    "extensions/KHR_materials_transmission/transmissionFactor": 0.0,
+    "extensions/KHR_materials_volume/thicknessFactor": 0.0,
+    "extensions/KHR_materials_volume/attenuationDistance": math.inf,
+    "extensions/KHR_materials_volume/attenuationColor": (1.0, 1.0, 1.0),
 }
 
 

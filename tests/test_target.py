@@ -200,3 +200,26 @@ def test_a_target_the_device_cannot_allocate_is_an_allocation_error_and_render_f
     assert made and all(type(t._tex.mglo).__name__ == "InvalidObject" for t in made)  # freed
     assert main(["render", "check", "-o", str(tmp_path / "x.png"), "--size", "32x32", "--msaa", "4"]) == 0
     assert "drawing it without multisampling" in capsys.readouterr().err and (tmp_path / "x.png").exists()
+
+
+@pytest.mark.parametrize("fmt,samples", [("rgba16f", 0), ("rgba16f", 4), ("srgba8", 0)])
+def test_a_targets_colour_or_a_region_of_it_copies_into_another_as_stored(device, fmt, samples):
+    """copy_into: the whole first attachment (resolved) or a region (x, y, w, h, y up) of it lands in a
+    single-sample target of that size and format as it was stored; a copy of another size or format is
+    a ConfigError."""
+    source = RenderTarget(device, (32, 16), (fmt,), samples=samples)
+    whole = RenderTarget(device, (32, 16), (fmt,), depth=None)
+    part = RenderTarget(device, (8, 4), (fmt,), depth=None)
+    try:
+        source.clear((0.25, 0.5, 0.75, 1.0))
+        source.clear((1.0, 0.0, 0.0, 1.0), depth=None, viewport=(20, 2, 8, 4))
+        source.copy_into(whole)
+        np.testing.assert_array_equal(whole.read(), source.read())
+        source.copy_into(part, (20, 2, 8, 4))
+        np.testing.assert_array_equal(part.read(), source.read()[16 - 6:16 - 2, 20:28])
+        assert part.read()[..., 0].min() > part.read()[..., 2].max()  # the red region, nothing else
+        with pytest.raises(ConfigError, match="cannot copy"):
+            source.copy_into(part)
+    finally:
+        for target in (source, whole, part):
+            target.release()

@@ -167,6 +167,30 @@ class RenderTarget:
         self.device.gl.copy_framebuffer(framebuffer, source)
         self.device.state.reset_target()
 
+    def copy_into(self, other: "RenderTarget", region: tuple[int, int, int, int] | None = None) -> None:
+        """Copy the (resolved) first colour attachment, or its ``region`` (x, y, width, height, y up),
+        into ``other``'s: a single-sample target of that size and the same format. What is drawn so
+        far, for a later pass to sample (transmission); a region is copied on the GPU through a pixel
+        buffer."""
+        x, y, width, height = region if region is not None else (0, 0, *self.size)
+        if other.size != (width, height) or other.color_formats[:1] != self.color_formats[:1] or other.samples:
+            raise ConfigError(f"cannot copy {width}x{height} pixels of {self.color_formats[:1]} into a {other.size} "
+                              f"target of {other.color_formats[:1]} with {other.samples} samples",
+                              hint="copy into a single-sample target of the region's size and format")
+        if (width, height) == self.size:
+            self.copy_to(other._framebuffer)
+            return
+        self.resolve()
+        fmt = texture_format(self.color_formats[0])
+        pixels = self.device.gl.buffer(reserve=width * height * fmt.bytes_per_texel)
+        try:
+            (self._resolve_framebuffer if self.samples else self._framebuffer).read_into(
+                pixels, viewport=(x, y, width, height), components=fmt.components, dtype=fmt.dtype)
+            other.color_textures[0]._tex.write(pixels)
+        finally:
+            pixels.release()
+        self.device.state.reset_target()
+
     def read(self, attachment: int = 0) -> np.ndarray:
         """A colour attachment as (rows, columns, channels), top row first, in
         the attachment's format (uint8 for 8-bit, float16 or float32)."""

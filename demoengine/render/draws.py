@@ -25,6 +25,7 @@ from ..scene.pose import deform_extents, posed_box
 from ..scene.versioned import changed_since, last_change
 from ..surfaces import ALPHA_MODES, Surface, get_surface
 from .layout import SurfaceLayout, surface_layout
+from .pass_kinds import TRANSMISSION_FEATURE
 from .uniforms import INSTANCE_BASE_BYTES
 
 #: Passes in drawing order: opaque, alpha-tested, then blended.
@@ -56,8 +57,15 @@ class DrawGroup:
 
     @property
     def order_independent(self) -> bool:
-        """Whether it draws in the weighted blended pass (a blended material of such a surface)."""
-        return self.material.alpha_mode == "blend" and self.surface.order_independent
+        """Whether it draws in the weighted blended pass (a blended material of such a surface that
+        does not transmit)."""
+        return self.material.alpha_mode == "blend" and self.surface.order_independent and not self.transmitting
+
+    @property
+    def transmitting(self) -> bool:
+        """Whether light comes through it from what is drawn behind (its material has the surface's
+        transmission feature): it draws in the transmission pass, over the others."""
+        return TRANSMISSION_FEATURE in self.surface.features(self.material.params)
 
     @property
     def tessellated(self) -> bool:
@@ -210,6 +218,8 @@ class DrawList:
         self.group_of = np.zeros(count, dtype=np.int64)
         self.casts = np.zeros(count, dtype=bool)
         self.order_independent = np.zeros(count, dtype=bool)  # drawn in the weighted blended pass
+        self.transmitting = np.zeros(count, dtype=bool)  # drawn in the transmission pass
+        self.blended = np.zeros(count, dtype=bool)  # alpha-blended (drawn after the others, back to front)
         #: Count up whenever the groups are made again, and whenever a material's
         #: values change (the renderer's tables and parameter blocks follow them).
         self.grouping = 0
@@ -314,6 +324,10 @@ class DrawList:
         self.mirrored[rows] = mirrored
         return flipped
 
+    def _per_draw(self, flags: list) -> np.ndarray:
+        """A flag of each group, for each draw of it."""
+        return np.array(flags, dtype=bool)[self.group_of] if flags else np.zeros(0, dtype=bool)
+
     def _group(self) -> None:
         """Make the groups from the batch classes, primitives, deformers and windings."""
         class_of = _first_index_of(self._class_keys)
@@ -328,10 +342,10 @@ class DrawList:
             groups.append(DrawGroup(index, self.primitives[primitive], self.materials[material], surface,
                                     surface_layout(surface), self._deformers.get(deformer), bool(mirrored)))
         self.groups = groups
-        self.casts = self.node_casts & np.array([g.casts_shadows for g in groups], dtype=bool)[self.group_of] \
-            if groups else np.zeros(0, dtype=bool)
-        self.order_independent = np.array([g.order_independent for g in groups], dtype=bool)[self.group_of] \
-            if groups else np.zeros(0, dtype=bool)
+        self.casts = self.node_casts & self._per_draw([g.casts_shadows for g in groups])
+        self.order_independent = self._per_draw([g.order_independent for g in groups])
+        self.transmitting = self._per_draw([g.transmitting for g in groups])
+        self.blended = self._per_draw([g.pass_index == PASS_BLEND for g in groups])
         self.grouping += 1
         width = 4 * max((g.layout.slot_count for g in groups), default=0)
         if width != self.instance_width:

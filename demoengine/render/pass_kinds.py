@@ -18,9 +18,13 @@ from ..errors import ConfigError
 #: Slope-scaled and constant depth offset of shadow-map draws, against acne.
 SHADOW_POLYGON_OFFSET = (2.0, 4.0)
 CAPTURE_FRAGMENT = "render/capture.frag.glsl"
-#: What a pass may draw, of the draws it is offered: ``solid`` those not drawn order-independently,
-#: ``layered`` only those, ``casters`` the shadow casters, ``chosen`` all it is given.
-SELECTIONS = ("solid", "layered", "casters", "chosen")
+#: What a pass may draw, of the draws it is offered: ``solid`` those drawn neither order-independently
+#: nor through the frame behind them, ``layered`` the order-independent ones, ``transmitting`` those
+#: that see through to the frame behind them, ``casters`` the shadow casters, ``chosen`` all it is given.
+SELECTIONS = ("solid", "layered", "transmitting", "casters", "chosen")
+#: The feature define (``Param.feature``) of a surface whose light passes through it from what is drawn
+#: behind (KHR_materials_transmission): such draws go in the transmission pass, after the others.
+TRANSMISSION_FEATURE = "HAS_TRANSMISSION"
 
 
 @dataclass(frozen=True)
@@ -53,9 +57,11 @@ class PassKind:
         """Which of the offered ``draws`` (rows of the draw list) this kind draws, as a mask over them
         (None: all of them)."""
         if self.selects == "solid":
-            return ~draw_list.order_independent[draws]
+            return ~(draw_list.order_independent[draws] | draw_list.transmitting[draws])
         if self.selects == "layered":
             return draw_list.order_independent[draws]
+        if self.selects == "transmitting":
+            return draw_list.transmitting[draws]
         if self.selects == "casters":
             return draw_list.casts[draws]
         return None
@@ -67,6 +73,9 @@ PASS_KINDS = {kind.name: kind for kind in (
     PassKind("oit", "layered", shaded=True, fragment="surface", define="PASS_OIT", surface_state=True,
              state=(("blend", "weighted"),),
              doc="weighted blended transparency: draws marked order-independent, into accumulation targets"),
+    PassKind("transmission", "transmitting", shaded=True, fragment="surface", define=None, surface_state=True,
+             doc="draws whose light comes through them (glass): over the colour pass's opaque frame, which "
+                 "they sample refracted (u_transmission_source)"),
     PassKind("depth", "casters", shaded=False, fragment="cutout", define="PASS_DEPTH", surface_state=False,
              state=(("cull", "none"), ("polygon_offset", SHADOW_POLYGON_OFFSET), ("color_mask", (False,) * 4)),
              doc="a shadow map: the casters in the light's frustum, depth only"),

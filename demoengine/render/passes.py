@@ -30,9 +30,10 @@ from .tables import TABLES, LookupTables
 from .uniforms import LIGHT_KIND_CODES, instance_bytes
 from .variants import ATTRIBUTE_DEFINES, ProgramVariants, Variant
 
-#: The frame's sampler uniforms a colour program may read: shadow maps and the environment's maps
-#: (the lookup tables of render/tables.py come after them).
-FRAME_TEXTURES = ("u_shadow_maps", "u_light_masks", "u_env_specular", "u_env_irradiance", "u_env_hilight")
+#: The frame's sampler uniforms a colour program may read: shadow maps, the environment's maps and, in
+#: the transmission pass, the frame drawn behind (the lookup tables of render/tables.py come after them).
+FRAME_TEXTURES = ("u_shadow_maps", "u_light_masks", "u_env_specular", "u_env_irradiance", "u_env_hilight",
+                  "u_transmission_source")
 #: The primitive modes that draw surfaces (the others draw points and lines).
 TRIANGLE_MODES = ("triangles", "triangle_strip", "triangle_fan")
 #: Group-state modes of subdivision surfaces: the GPU's patches, the CPU's triangles.

@@ -296,10 +296,34 @@ class Renderer:
         textures = self._frame_textures(frame)
         edges = self.device.lines() if view.wireframe else nullcontext()
         with self._measure("scene"), edges:
-            self.passes.execute(frame, "color", draws, depth, block, srgb=srgb, frame_textures=textures)
+            self._draw_color(frame, target, draws, depth, block, textures, srgb)
         if draw_list.order_independent[draws].any():
             with self._measure("transparency"):
                 self._draw_order_independent(frame, target, draws, depth, block, textures, srgb)
+
+    def _draw_color(self, frame: Frame, target: RenderTarget, draws: np.ndarray, depth: np.ndarray, block: bytes,
+                    textures: dict, srgb: bool) -> None:
+        """The colour pass; where some draws transmit light (glass: KHR_materials_transmission), in
+        three steps: the opaque and masked draws, then the transmitting ones over a mipmapped copy of
+        that frame (which they sample refracted and blurred), then the blended ones over both."""
+        execute, draw_list = self.passes.execute, frame.draw_list
+        if not draw_list.transmitting[draws].any():
+            execute(frame, "color", draws, depth, block, srgb=srgb, frame_textures=textures)
+            return
+        blended = draw_list.blended[draws]
+        execute(frame, "color", draws[~blended], depth[~blended], block, srgb=srgb, frame_textures=textures)
+        region = target.viewport  # the view's part of the target (the direct path may draw into a part)
+        behind = self.targets.get(("transmission",), region[2:], TargetSpec(target.color_formats[:1], None, 0),
+                                  label="transmission")
+        target.copy_into(behind, region)
+        source = behind.color_textures[0]
+        source.build_mipmaps()
+        source.set_sampling(wrap="clamp")
+        target.use()
+        execute(frame, "transmission", draws, depth, block, srgb=srgb,
+                frame_textures={**textures, "u_transmission_source": [source]})
+        if blended.any():
+            execute(frame, "color", draws[blended], depth[blended], block, srgb=srgb, frame_textures=textures)
 
     @staticmethod
     def _pass_visible(frame: Frame, view_matrix: np.ndarray, projection: np.ndarray) -> np.ndarray:

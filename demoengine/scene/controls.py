@@ -179,7 +179,8 @@ def record_timeline(pose, scene, view, times, name: str = "", length: float | No
         if path.endswith("/rotation"):
             keys = continuous_quaternions(keys)
         single = keys.astype(np.float32)  # as a file keeps it
-        if np.ptp(single, axis=0).max() > NOISE * max(1.0, float(np.abs(single).max())):
+        if (single != single[0]).any() and \
+                np.ptp(single, axis=0).max() > NOISE * max(1.0, float(np.abs(single).max())):  # still: no track
             tracks.append(Track(path, AnimationSampler(times, single, "LINEAR")))
     return Timeline(tracks, events, name=name, length=length)
 

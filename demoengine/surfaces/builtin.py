@@ -3,6 +3,8 @@ metallic-roughness model. Their shading code is in ``shaders/surfaces/``."""
 
 from __future__ import annotations
 
+import math
+
 from ..params import Param, TextureSlot
 from .registry import register_surface
 from .surface import DISPLACEMENT_PARAMS, DISPLACEMENT_TEXTURE, Surface
@@ -62,6 +64,21 @@ PBR = register_surface(Surface(
               gltf="extensions/KHR_materials_clearcoat/clearcoatRoughnessFactor", doc="the clear coat's roughness"),
         Param("clearcoat_normal_scale", "float", 1.0, range=(0.0, 10.0),
               gltf="extensions/KHR_materials_clearcoat/clearcoatNormalTexture/scale"),
+        Param("transmission", "float", 0.0, range=(0.0, 1.0),
+              gltf="extensions/KHR_materials_transmission/transmissionFactor", feature="HAS_TRANSMISSION",
+              doc="KHR_materials_transmission: the share of the dielectric's diffuse light that passes through "
+                  "it instead (glass), refracted from what is drawn behind it"),
+        Param("thickness", "float", 0.0, range=(0.0, 1e6), unit="model units",
+              gltf="extensions/KHR_materials_volume/thicknessFactor",
+              doc="KHR_materials_volume: how far the light through it travels, in the mesh's own units "
+                  "(0: a thin wall, which does not refract)"),
+        Param("attenuation_distance", "float", math.inf, range=(0.0, math.inf), unit="world units",
+              gltf="extensions/KHR_materials_volume/attenuationDistance",
+              doc="KHR_materials_volume: the distance at which light through the volume is attenuation_color "
+                  "(infinite: none is absorbed)"),
+        Param("attenuation_color", "color3", (1.0, 1.0, 1.0), range=(0.0, 1.0),
+              gltf="extensions/KHR_materials_volume/attenuationColor",
+              doc="KHR_materials_volume: the colour white light becomes at attenuation_distance"),
         *DISPLACEMENT_PARAMS,
     ),
     textures=(TextureSlot("base_color_map", "2d", "srgb", gltf="pbrMetallicRoughness/baseColorTexture"),
@@ -83,6 +100,11 @@ PBR = register_surface(Surface(
               TextureSlot("clearcoat_normal_map", "2d", "linear",
                           gltf="extensions/KHR_materials_clearcoat/clearcoatNormalTexture",
                           doc="the clear coat's own normal map (without one, the coat follows the geometry)"),
+              TextureSlot("transmission_map", "2d", "linear",
+                          gltf="extensions/KHR_materials_transmission/transmissionTexture",
+                          doc="R: multiplies transmission"),
+              TextureSlot("thickness_map", "2d", "linear", gltf="extensions/KHR_materials_volume/thicknessTexture",
+                          doc="G: multiplies thickness"),
               DISPLACEMENT_TEXTURE),
     base_color="base_color", base_color_map="base_color_map",
 ))

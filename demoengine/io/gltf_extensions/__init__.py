@@ -34,6 +34,14 @@ for _extension in (
                       "clearcoat, clearcoat_roughness, clearcoat_normal_scale and slots clearcoat_map, "
                       "clearcoat_roughness_map, clearcoat_normal_map (surfaces/builtin.py; shaders/surfaces/pbr.glsl)",
                       doc="a clear coat over the material"),
+        GltfExtension("KHR_materials_transmission", "material", handled_by="the pbr surface's declared parameter "
+                      "transmission and slot transmission_map (surfaces/builtin.py), drawn in the renderer's "
+                      "transmission pass (render/pass_kinds.py; shaders/render/transmission.glsl)",
+                      doc="light through a surface from what lies behind it (glass)"),
+        GltfExtension("KHR_materials_volume", "material", handled_by="the pbr surface's declared parameters "
+                      "thickness, attenuation_distance, attenuation_color and slot thickness_map "
+                      "(surfaces/builtin.py; shaders/render/transmission.glsl)",
+                      doc="the refraction and absorption of a transmitting surface's volume"),
         GltfExtension("DEMOENGINE_surface", "material", handled_by="io/gltf_read.py (_material) and gltf_write.py "
                       "(material)", doc="a material of another surface than glTF's"),
         GltfExtension("DEMOENGINE_timeline", "scene", handled_by="io/gltf_read.py (_timeline) and gltf_write.py "

@@ -13,3 +13,8 @@
 #else
 #define INSTANCE u_instances[gl_InstanceID]
 #endif
+
+// How much a model matrix stretches lengths along each of the model's own axes.
+vec3 model_scale(mat4 model) {
+    return vec3(length(model[0].xyz), length(model[1].xyz), length(model[2].xyz));
+}

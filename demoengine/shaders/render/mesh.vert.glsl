@@ -104,6 +104,9 @@ void main() {
     // Curvature is per length: the node's scale (its cube root of volume) divides it.
     v_curvature = in_curvature / pow(abs(determinant(mat3(model))), 1.0 / 3.0);
 #endif
+#ifdef HAS_TRANSMISSION
+    v_model_scale = model_scale(model);
+#endif
 #if INSTANCE_SLOTS > 0
     for (int i = 0; i < INSTANCE_SLOTS; ++i) {
         v_instance[i] = INSTANCE.params[i];

@@ -38,3 +38,6 @@ const float v_ribbon_coverage = 1.0;
 #ifdef HAS_BENT_NORMAL
 in vec3 v_bent_normal;
 #endif
+#ifdef HAS_TRANSMISSION
+flat in vec3 v_model_scale;  // the lengths of the model matrix's axes: a volume's thickness to world units
+#endif

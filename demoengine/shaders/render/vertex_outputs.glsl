@@ -32,6 +32,9 @@ out float v_curvature;
 #ifdef HAS_BENT_NORMAL
 out vec3 v_bent_normal;
 #endif
+#ifdef HAS_TRANSMISSION
+flat out vec3 v_model_scale;
+#endif
 #if INSTANCE_SLOTS > 0
 flat out vec4 v_instance[INSTANCE_SLOTS];
 #endif

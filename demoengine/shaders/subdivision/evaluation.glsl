@@ -118,6 +118,9 @@ void main() {
 #ifdef HAS_OCCLUSION
     v_occlusion = p.w;
 #endif
+#ifdef HAS_TRANSMISSION
+    v_model_scale = model_scale(INSTANCE.model);
+#endif
 #if INSTANCE_SLOTS > 0
     for (int i = 0; i < INSTANCE_SLOTS; ++i) {
         v_instance[i] = INSTANCE.params[i];

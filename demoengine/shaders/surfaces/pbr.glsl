@@ -17,12 +17,22 @@
 // 1 + f0 (1 / E - 1), E the lobe's directional albedo (Kulla-Conty, as
 // Filament has it). A white surface in a uniform environment reflects the
 // environment's radiance, metal or not, at every roughness.
+// Transmission (KHR_materials_transmission, and KHR_materials_volume's
+// thickness and absorption; HAS_TRANSMISSION, a feature parameter) turns
+// that share of the dielectric's diffuse into light from behind it, tinted by
+// the base colour, as the glTF Sample Viewer has it: the frame drawn before
+// it refracted (render/transmission.glsl) and each light's lobe mirrored
+// through the surface, weighted by what the specular leaves.
 // Emission on top. Points and lines without normals are drawn in their base
 // colour, unlit (UNLIT_PRIMITIVE), as glTF asks.
 #include "render/frame.glsl"
 #include "render/normal_map.glsl"
-#include "render/direct_light.glsl"
 #include "lib/brdf.glsl"
+#ifdef HAS_TRANSMISSION  // (what it includes is included above: an include is expanded once, defined or not)
+#define SURFACE_LIGHT  // lights behind the surface shine through it
+#include "render/transmission.glsl"
+#endif
+#include "render/direct_light.glsl"
 #include "render/environment.glsl"
 
 vec4 g_base;
@@ -36,6 +46,10 @@ float g_coat;           // the clear coat's strength here (KHR_materials_clearco
 float g_coat_roughness;
 vec3 g_coat_normal;     // the geometry's, or the coat's own normal map's
 float g_coat_fresnel;   // what the coat reflects along v, which what lies under it does not receive
+#endif
+#ifdef HAS_TRANSMISSION
+float g_transmission;  // the share of the diffuse that is light through the surface instead
+vec3 g_through;        // what the light through it keeps: the dielectric's colour times the volume's transmittance
 #endif
 
 // The ambient light's weights from the split-sum terms (A, B) at n.v: the single-scattered specular
@@ -67,6 +81,37 @@ vec3 surface_brdf(vec3 n, vec3 l, vec3 v, vec3 h) {
     return base;
 #endif
 }
+
+#ifdef HAS_TRANSMISSION
+// Reflected and transmitted light for light arriving along l, cosine included: lights behind the
+// surface reach the viewer through it.
+vec3 surface_light(vec3 n, vec3 l, vec3 v) {
+    float n_dot_l = dot(n, l);
+    vec3 reflected = n_dot_l > 0.0 ? surface_brdf(n, l, v, normalize(l + v)) * n_dot_l : vec3(0.0);
+    vec3 through = g_transmission * g_through * transmitted_brdf(n, l, v, g_alpha, g_f0, g_f90, u_ior);
+#ifdef HAS_CLEARCOAT
+    through *= 1.0 - g_coat * g_coat_fresnel;
+#endif
+    return reflected + through;
+}
+
+// The transmission at this pixel: its share, what the light through keeps, and from the surface to
+// where the refracted view ray leaves the volume; the diffuse gives up that share.
+vec3 prepare_transmission(vec3 n, vec3 v) {
+    g_transmission = u_transmission;
+#ifdef HAS_TRANSMISSION_MAP
+    g_transmission *= texture(u_transmission_map, slot_uv(TRANSMISSION_MAP_UV, u_transmission_map_transform)).r;
+#endif
+    float thickness = u_thickness;
+#ifdef HAS_THICKNESS_MAP
+    thickness *= texture(u_thickness_map, slot_uv(THICKNESS_MAP_UV, u_thickness_map_transform)).g;
+#endif
+    vec3 ray = transmission_ray(n, v, thickness, u_ior);
+    g_through = g_diffuse_color * volume_transmittance(length(ray), u_attenuation_color, u_attenuation_distance);
+    g_diffuse_color *= 1.0 - g_transmission;
+    return ray;
+}
+#endif
 
 #ifdef HAS_CLEARCOAT
 // The clear coat at this pixel: its strength, roughness and normal, and its Fresnel along v.
@@ -143,6 +188,9 @@ vec3 surface_shade() {
 #ifdef HAS_CLEARCOAT
     prepare_clearcoat(n_geometric, v);
 #endif
+#ifdef HAS_TRANSMISSION
+    vec3 ray = prepare_transmission(n, v);
+#endif
     vec3 color = direct_light(v_world, n, n_geometric, v);
 
     vec3 single, scattered;
@@ -159,9 +207,13 @@ vec3 surface_shade() {
 #ifdef HAS_EMISSIVE_MAP
     emission *= texture(u_emissive_map, slot_uv(EMISSIVE_MAP_UV, u_emissive_map_transform)).rgb;
 #endif
+    vec3 under = ambient * occlusion + emission;
+#ifdef HAS_TRANSMISSION
+    under += g_transmission * (1.0 - single) * g_through * refracted_radiance(v_world, ray, roughness, u_ior);
+#endif
 #ifdef HAS_CLEARCOAT
-    return color + clearcoat_ambient(ambient * occlusion + emission, v, occlusion);
+    return color + clearcoat_ambient(under, v, occlusion);
 #else
-    return color + ambient * occlusion + emission;
+    return color + under;
 #endif
 }
