@@ -99,25 +99,48 @@ def test_a_volume_refracts_by_thickness_ior_and_scale_and_absorbs_by_beer_lamber
     glass, _ = frame(renderer, *glass_scene({"base_color": (1.0, 1.0, 1.0, 1.0), "metallic": 0.0, "roughness": 0.0,
                                              "transmission": 1.0, "thickness": 3.2, "attenuation_distance": distance,
                                              "attenuation_color": tuple(colour)}, scale=1.25))
-    rays = middle_row_rays()
-    cosine = -rays[:, 2]
-    at_pane = rays * (2.0 / cosine)[:, None]
-    sine = np.hypot(rays[:, 0], rays[:, 1]) / 1.5
-    lateral = rays[:, :2] / np.maximum(np.hypot(rays[:, 0], rays[:, 1]), 1e-12)[:, None] * sine[:, None]
-    refracted = np.c_[lateral, -np.sqrt(1.0 - sine ** 2)]
-    exit_point = at_pane + refracted * 4.0
-    projection = lens_camera().camera.projection_matrix(SIZE[0] / SIZE[1])
-    exit_column = (projection[0, 0] * exit_point[:, 0] / -exit_point[:, 2] + 1.0) * 0.5 * SIZE[0] - 0.5
-    edge_column = (projection[0, 0] * EDGE_X / WALL_DISTANCE + 1.0) * 0.5 * SIZE[0] - 0.5
+    exit_column, edge_column = exit_columns(1.5, 4.0), wall_edge_column()
     seen_red = exit_column < edge_column
     row = glass[SIZE[1] // 2]
     drawn_red = row[:, 0] > row[:, 2]
     assert int(seen_red.sum()) - int((wall[SIZE[1] // 2][:, 0] > wall[SIZE[1] // 2][:, 2]).sum()) >= 4  # it moves
     assert abs(int(drawn_red.sum()) - int(seen_red.sum())) <= 1, (drawn_red.sum(), seen_red.sum())
-    kept = (1.0 - single_scatter(cosine, 0.045))[:, None] * colour ** (4.0 / distance)
+    kept = (1.0 - single_scatter(-middle_row_rays()[:, 2], 0.045))[:, None] * colour ** (4.0 / distance)
     far_from_edge = np.abs(exit_column - edge_column) > 3
     expected = np.where(seen_red[:, None], RED, BLUE) * kept
     np.testing.assert_allclose(row[far_from_edge], expected[far_from_edge], rtol=1.5e-2, atol=1e-4)
+
+
+def exit_columns(ior: float, length: float) -> np.ndarray:
+    """Where the view ray of each pixel of the middle row, refracted into the pane at 2 m by ``ior``
+    (Snell's law), leaves it ``length`` further on, projected back: a fractional column."""
+    rays = middle_row_rays()
+    at_pane = rays * (2.0 / -rays[:, 2])[:, None]
+    sine = np.hypot(rays[:, 0], rays[:, 1]) / ior
+    lateral = rays[:, :2] / np.maximum(np.hypot(rays[:, 0], rays[:, 1]), 1e-12)[:, None] * sine[:, None]
+    exit_point = at_pane + np.c_[lateral, -np.sqrt(1.0 - sine ** 2)] * length
+    projection = lens_camera().camera.projection_matrix(SIZE[0] / SIZE[1])
+    return (projection[0, 0] * exit_point[:, 0] / -exit_point[:, 2] + 1.0) * 0.5 * SIZE[0] - 0.5
+
+
+def wall_edge_column() -> float:
+    """The fractional column where the wall turns from red to blue."""
+    projection = lens_camera().camera.projection_matrix(SIZE[0] / SIZE[1])
+    return (projection[0, 0] * EDGE_X / WALL_DISTANCE + 1.0) * 0.5 * SIZE[0] - 0.5
+
+
+def test_dispersion_refracts_each_colour_by_its_own_index(renderer):
+    """KHR_materials_dispersion 20 on the 4 m pane of ior 1.5: red is refracted by 1.25, blue by 1.75
+    (the spread (ior - 1) x 20 / 20 about 1.5), so in each channel the wall's edge lies where NumPy
+    puts it for that channel's ior, and the two channels' edges lie apart."""
+    glass, _ = frame(renderer, *glass_scene({"base_color": (1.0, 1.0, 1.0, 1.0), "metallic": 0.0, "roughness": 0.0,
+                                             "transmission": 1.0, "thickness": 4.0, "dispersion": 20.0}))
+    row, edge = glass[SIZE[1] // 2], wall_edge_column()
+    red_side = {0: row[:, 0] > 0.4, 2: row[:, 2] < 0.4}  # the wall's red reads high in R and low in B
+    seen = {channel: exit_columns(ior, 4.0) < edge for channel, ior in ((0, 1.25), (2, 1.75))}
+    for channel in (0, 2):
+        assert abs(int(red_side[channel].sum()) - int(seen[channel].sum())) <= 1, channel
+    assert int(seen[2].sum()) - int(seen[0].sum()) >= 4  # the colours part
 
 
 def test_a_light_behind_a_pane_shines_through_it_in_its_mirrored_lobe(renderer):

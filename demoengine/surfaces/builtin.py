@@ -68,6 +68,9 @@ PBR = register_surface(Surface(
               gltf="extensions/KHR_materials_transmission/transmissionFactor", feature="HAS_TRANSMISSION",
               doc="KHR_materials_transmission: the share of the dielectric's diffuse light that passes through "
                   "it instead (glass), refracted from what is drawn behind it"),
+        Param("dispersion", "float", 0.0, range=(0.0, 1e3), gltf="extensions/KHR_materials_dispersion/dispersion",
+              feature="HAS_DISPERSION", doc="KHR_materials_dispersion: how far a transmitting volume spreads the "
+                                            "colours it refracts, as 20 / its Abbe number (glass: 20/60 to 20/30)"),
         Param("thickness", "float", 0.0, range=(0.0, 1e6), unit="model units",
               gltf="extensions/KHR_materials_volume/thicknessFactor",
               doc="KHR_materials_volume: how far the light through it travels, in the mesh's own units "

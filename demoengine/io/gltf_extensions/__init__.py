@@ -42,6 +42,9 @@ for _extension in (
                       "thickness, attenuation_distance, attenuation_color and slot thickness_map "
                       "(surfaces/builtin.py; shaders/render/transmission.glsl)",
                       doc="the refraction and absorption of a transmitting surface's volume"),
+        GltfExtension("KHR_materials_dispersion", "material", handled_by="the pbr surface's declared parameter "
+                      "dispersion (surfaces/builtin.py; shaders/render/transmission.glsl)",
+                      doc="a transmitting volume's colours refracted apart"),
         GltfExtension("DEMOENGINE_surface", "material", handled_by="io/gltf_read.py (_material) and gltf_write.py "
                       "(material)", doc="a material of another surface than glTF's"),
         GltfExtension("DEMOENGINE_timeline", "scene", handled_by="io/gltf_read.py (_timeline) and gltf_write.py "

@@ -9,7 +9,8 @@
 // with the roughness the refraction spreads (none at ior 1), and what the
 // volume absorbs on the way taken off by Beer-Lambert's law. A thin wall
 // (thickness 0) looks straight through. Surfaces behind another transmitting
-// one are not in the copy (the Sample Viewer's limit too).
+// one are not in the copy (the Sample Viewer's limit too). Dispersion
+// (HAS_DISPERSION) refracts each colour by its own index.
 #include "render/frame.glsl"
 #include "lib/brdf.glsl"
 
@@ -55,10 +56,10 @@ vec3 bicubic_level(vec2 uv, int level) {
                    + g1.x * textureLod(u_transmission_source, high, lod).rgb);
 }
 
-// The radiance drawn behind the surface at world point p + ray (a ray refracted through it), blurred
-// for a surface of perceptual roughness.
-vec3 refracted_radiance(vec3 p, vec3 ray, float roughness, float ior) {
-    vec4 exit = u_view_projection * vec4(p + ray, 1.0);  // the copy is the pass's viewport
+// The radiance drawn behind the surface where world point exit projects, blurred for a surface of
+// perceptual roughness.
+vec3 frame_behind(vec3 exit_point, float roughness, float ior) {
+    vec4 exit = u_view_projection * vec4(exit_point, 1.0);  // the copy is the pass's viewport
     vec2 uv = exit.xy / exit.w * 0.5 + 0.5;
     ivec2 size = textureSize(u_transmission_source, 0);
     float lod = log2(float(size.x)) * roughness * refraction_spread(ior);
@@ -77,4 +78,22 @@ vec3 transmitted_brdf(vec3 n, vec3 l, vec3 v, float alpha, vec3 f0, vec3 f90, fl
     vec3 fresnel = f_schlick(f0, f90, clamp(dot(v, h), 0.0, 1.0));
     return (1.0 - fresnel) * d_ggx(clamp(dot(n, h), 0.0, 1.0), spread)
          * v_smith_ggx_correlated(max(dot(n, v), 1e-4), clamp(dot(n, l_mirror), 0.0, 1.0), spread);
+}
+
+// The light drawn behind the surface that reaches the viewer at p through it: the frame where the
+// view ray, refracted by ior through thickness (model units), leaves the volume, blurred for its
+// roughness; with dispersion (KHR_materials_dispersion, 20 / the Abbe number) each colour refracted
+// by its own ior, spread about ior by (ior - 1) dispersion / 20 in all.
+vec3 refracted_radiance(vec3 p, vec3 n, vec3 v, float thickness, float roughness, float ior, float dispersion) {
+#ifdef HAS_DISPERSION
+    float half_spread = (ior - 1.0) * 0.025 * dispersion;
+    vec3 iors = vec3(ior - half_spread, ior, ior + half_spread);
+    vec3 radiance;
+    for (int i = 0; i < 3; ++i) {
+        radiance[i] = frame_behind(p + transmission_ray(n, v, thickness, iors[i]), roughness, iors[i])[i];
+    }
+    return radiance;
+#else
+    return frame_behind(p + transmission_ray(n, v, thickness, ior), roughness, ior);
+#endif
 }

@@ -22,7 +22,8 @@
 // that share of the dielectric's diffuse into light from behind it, tinted by
 // the base colour, as the glTF Sample Viewer has it: the frame drawn before
 // it refracted (render/transmission.glsl) and each light's lobe mirrored
-// through the surface, weighted by what the specular leaves.
+// through the surface, weighted by what the specular leaves; with dispersion
+// (KHR_materials_dispersion) each colour refracted by its own index.
 // Emission on top. Points and lines without normals are drawn in their base
 // colour, unlit (UNLIT_PRIMITIVE), as glTF asks.
 #include "render/frame.glsl"
@@ -95,9 +96,9 @@ vec3 surface_light(vec3 n, vec3 l, vec3 v) {
     return reflected + through;
 }
 
-// The transmission at this pixel: its share, what the light through keeps, and from the surface to
-// where the refracted view ray leaves the volume; the diffuse gives up that share.
-vec3 prepare_transmission(vec3 n, vec3 v) {
+// The transmission at this pixel: its share and what the light through keeps (the diffuse gives up
+// that share); returns the volume's thickness here.
+float prepare_transmission(vec3 n, vec3 v) {
     g_transmission = u_transmission;
 #ifdef HAS_TRANSMISSION_MAP
     g_transmission *= texture(u_transmission_map, slot_uv(TRANSMISSION_MAP_UV, u_transmission_map_transform)).r;
@@ -106,10 +107,10 @@ vec3 prepare_transmission(vec3 n, vec3 v) {
 #ifdef HAS_THICKNESS_MAP
     thickness *= texture(u_thickness_map, slot_uv(THICKNESS_MAP_UV, u_thickness_map_transform)).g;
 #endif
-    vec3 ray = transmission_ray(n, v, thickness, u_ior);
-    g_through = g_diffuse_color * volume_transmittance(length(ray), u_attenuation_color, u_attenuation_distance);
+    float distance = length(transmission_ray(n, v, thickness, u_ior));
+    g_through = g_diffuse_color * volume_transmittance(distance, u_attenuation_color, u_attenuation_distance);
     g_diffuse_color *= 1.0 - g_transmission;
-    return ray;
+    return thickness;
 }
 #endif
 
@@ -189,7 +190,7 @@ vec3 surface_shade() {
     prepare_clearcoat(n_geometric, v);
 #endif
 #ifdef HAS_TRANSMISSION
-    vec3 ray = prepare_transmission(n, v);
+    float thickness = prepare_transmission(n, v);
 #endif
     vec3 color = direct_light(v_world, n, n_geometric, v);
 
@@ -209,7 +210,8 @@ vec3 surface_shade() {
 #endif
     vec3 under = ambient * occlusion + emission;
 #ifdef HAS_TRANSMISSION
-    under += g_transmission * (1.0 - single) * g_through * refracted_radiance(v_world, ray, roughness, u_ior);
+    under += g_transmission * (1.0 - single) * g_through
+           * refracted_radiance(v_world, n, v, thickness, roughness, u_ior, u_dispersion);
 #endif
 #ifdef HAS_CLEARCOAT
     return color + clearcoat_ambient(under, v, occlusion);
