@@ -116,6 +116,8 @@ GLTF_SCHEMA_DEFAULTS = {
     "extensions/KHR_materials_volume/attenuationDistance": math.inf,
     "extensions/KHR_materials_volume/attenuationColor": (1.0, 1.0, 1.0),
     "extensions/KHR_materials_dispersion/dispersion": 0.0,
+    "extensions/KHR_materials_sheen/sheenColorFactor": (0.0, 0.0, 0.0),
+    "extensions/KHR_materials_sheen/sheenRoughnessFactor": 0.0,
 }
 
 

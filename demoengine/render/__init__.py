@@ -7,7 +7,7 @@ from .frame import Frame, FrameStats, ScenePass
 from .options import AmbientOptions, ShadowOptions
 from .post import PostContext, PostPass
 from .renderer import Renderer
-from . import scattering  # registers the skin table  # noqa: F401
+from . import scattering, sheen  # register the skin and sheen tables  # noqa: F401
 from .resources import RenderWarning
 from .view import View
 

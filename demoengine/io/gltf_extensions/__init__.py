@@ -45,6 +45,10 @@ for _extension in (
         GltfExtension("KHR_materials_dispersion", "material", handled_by="the pbr surface's declared parameter "
                       "dispersion (surfaces/builtin.py; shaders/render/transmission.glsl)",
                       doc="a transmitting volume's colours refracted apart"),
+        GltfExtension("KHR_materials_sheen", "material", handled_by="the pbr surface's declared parameters "
+                      "sheen_color, sheen_roughness and slots sheen_color_map, sheen_roughness_map "
+                      "(surfaces/builtin.py; shaders/lib/sheen.glsl, render/sheen.py)",
+                      doc="a fabric's sheen over the material"),
         GltfExtension("DEMOENGINE_surface", "material", handled_by="io/gltf_read.py (_material) and gltf_write.py "
                       "(material)", doc="a material of another surface than glTF's"),
         GltfExtension("DEMOENGINE_timeline", "scene", handled_by="io/gltf_read.py (_timeline) and gltf_write.py "

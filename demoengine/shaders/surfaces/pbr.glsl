@@ -24,6 +24,12 @@
 // it refracted (render/transmission.glsl) and each light's lobe mirrored
 // through the surface, weighted by what the specular leaves; with dispersion
 // (KHR_materials_dispersion) each colour refracted by its own index.
+// Sheen (KHR_materials_sheen; HAS_SHEEN) lays a Charlie lobe over the rest,
+// dimming it by 1 - max(sheen colour) E(n.v), E the lobe's albedo
+// (lib/sheen.glsl, render/sheen.py's table), as the Sample Viewer has it; its
+// environment light is E times the irradiance (the Charlie lobe spreads over
+// the hemisphere, as the Sample Viewer's Charlie-filtered cube does; the GGX
+// cube at the sheen's roughness would show a highlight velvet does not have).
 // Emission on top. Points and lines without normals are drawn in their base
 // colour, unlit (UNLIT_PRIMITIVE), as glTF asks.
 #include "render/frame.glsl"
@@ -32,6 +38,9 @@
 #ifdef HAS_TRANSMISSION  // (what it includes is included above: an include is expanded once, defined or not)
 #define SURFACE_LIGHT  // lights behind the surface shine through it
 #include "render/transmission.glsl"
+#endif
+#ifdef HAS_SHEEN
+#include "lib/sheen.glsl"
 #endif
 #include "render/direct_light.glsl"
 #include "render/environment.glsl"
@@ -52,6 +61,11 @@ float g_coat_fresnel;   // what the coat reflects along v, which what lies under
 float g_transmission;  // the share of the diffuse that is light through the surface instead
 vec3 g_through;        // what the light through it keeps: the dielectric's colour times the volume's transmittance
 #endif
+#ifdef HAS_SHEEN
+vec3 g_sheen_color;
+float g_sheen_roughness;
+float g_sheen_scaling;  // what the sheen leaves of the light of the layers under it
+#endif
 
 // The ambient light's weights from the split-sum terms (A, B) at n.v: the single-scattered specular
 // (times the prefiltered radiance), and the multiple-scattered specular plus the diffuse (times the
@@ -70,6 +84,10 @@ vec3 surface_brdf(vec3 n, vec3 l, vec3 v, vec3 h) {
     float specular = d_ggx(clamp(dot(n, h), 0.0, 1.0), g_alpha) *
                      v_smith_ggx_correlated(n_dot_v, clamp(dot(n, l), 0.0, 1.0), g_alpha);
     vec3 base = (1.0 - fresnel) * g_diffuse_color / PI + fresnel * specular * g_energy;
+#ifdef HAS_SHEEN
+    base = base * g_sheen_scaling + g_sheen_color * d_charlie(clamp(dot(n, h), 0.0, 1.0), g_sheen_roughness)
+         * v_sheen(max(dot(n, l), 1e-4), n_dot_v, g_sheen_roughness);
+#endif
 #ifdef HAS_CLEARCOAT
     float coat_l = clamp(dot(g_coat_normal, l), 0.0, 1.0);
     float coat_alpha = g_coat_roughness * g_coat_roughness;
@@ -90,6 +108,9 @@ vec3 surface_light(vec3 n, vec3 l, vec3 v) {
     float n_dot_l = dot(n, l);
     vec3 reflected = n_dot_l > 0.0 ? surface_brdf(n, l, v, normalize(l + v)) * n_dot_l : vec3(0.0);
     vec3 through = g_transmission * g_through * transmitted_brdf(n, l, v, g_alpha, g_f0, g_f90, u_ior);
+#ifdef HAS_SHEEN
+    through *= g_sheen_scaling;
+#endif
 #ifdef HAS_CLEARCOAT
     through *= 1.0 - g_coat * g_coat_fresnel;
 #endif
@@ -111,6 +132,24 @@ float prepare_transmission(vec3 n, vec3 v) {
     g_through = g_diffuse_color * volume_transmittance(distance, u_attenuation_color, u_attenuation_distance);
     g_diffuse_color *= 1.0 - g_transmission;
     return thickness;
+}
+#endif
+
+#ifdef HAS_SHEEN
+// The sheen at this pixel: its colour and roughness, and what it leaves of the layers under it.
+void prepare_sheen(float n_dot_v) {
+    g_sheen_color = u_sheen_color;
+#ifdef HAS_SHEEN_COLOR_MAP
+    g_sheen_color *= texture(u_sheen_color_map, slot_uv(SHEEN_COLOR_MAP_UV, u_sheen_color_map_transform)).rgb;
+#endif
+    g_sheen_roughness = u_sheen_roughness;
+#ifdef HAS_SHEEN_ROUGHNESS_MAP
+    g_sheen_roughness *= texture(u_sheen_roughness_map, slot_uv(SHEEN_ROUGHNESS_MAP_UV,
+                                                                 u_sheen_roughness_map_transform)).a;
+#endif
+    g_sheen_roughness = clamp(g_sheen_roughness, MIN_SHEEN_ROUGHNESS, 1.0);
+    float strongest = max(g_sheen_color.r, max(g_sheen_color.g, g_sheen_color.b));
+    g_sheen_scaling = 1.0 - strongest * sheen_albedo(n_dot_v, g_sheen_roughness);
 }
 #endif
 
@@ -192,6 +231,9 @@ vec3 surface_shade() {
 #ifdef HAS_TRANSMISSION
     float thickness = prepare_transmission(n, v);
 #endif
+#ifdef HAS_SHEEN
+    prepare_sheen(n_dot_v);
+#endif
     vec3 color = direct_light(v_world, n, n_geometric, v);
 
     vec3 single, scattered;
@@ -208,11 +250,16 @@ vec3 surface_shade() {
 #ifdef HAS_EMISSIVE_MAP
     emission *= texture(u_emissive_map, slot_uv(EMISSIVE_MAP_UV, u_emissive_map_transform)).rgb;
 #endif
-    vec3 under = ambient * occlusion + emission;
+    vec3 under = ambient * occlusion;
 #ifdef HAS_TRANSMISSION
     under += g_transmission * (1.0 - single) * g_through
            * refracted_radiance(v_world, n, v, thickness, roughness, u_ior, u_dispersion);
 #endif
+#ifdef HAS_SHEEN
+    under = under * g_sheen_scaling + g_sheen_color * sheen_albedo(n_dot_v, g_sheen_roughness)
+          * ambient_diffuse(ambient_normal(n, n_geometric)) * occlusion;
+#endif
+    under += emission;
 #ifdef HAS_CLEARCOAT
     return color + clearcoat_ambient(under, v, occlusion);
 #else
