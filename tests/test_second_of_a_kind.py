@@ -118,6 +118,8 @@ GLTF_SCHEMA_DEFAULTS = {
     "extensions/KHR_materials_dispersion/dispersion": 0.0,
     "extensions/KHR_materials_sheen/sheenColorFactor": (0.0, 0.0, 0.0),
     "extensions/KHR_materials_sheen/sheenRoughnessFactor": 0.0,
+    "extensions/KHR_materials_anisotropy/anisotropyStrength": 0.0,
+    "extensions/KHR_materials_anisotropy/anisotropyRotation": 0.0,
 }
 
 

@@ -49,6 +49,9 @@ for _extension in (
                       "sheen_color, sheen_roughness and slots sheen_color_map, sheen_roughness_map "
                       "(surfaces/builtin.py; shaders/lib/sheen.glsl, render/sheen.py)",
                       doc="a fabric's sheen over the material"),
+        GltfExtension("KHR_materials_anisotropy", "material", handled_by="the pbr surface's declared parameters "
+                      "anisotropy_strength, anisotropy_rotation and slot anisotropy_map (surfaces/builtin.py; "
+                      "shaders/lib/anisotropy.glsl)", doc="a specular rougher along one direction"),
         GltfExtension("DEMOENGINE_surface", "material", handled_by="io/gltf_read.py (_material) and gltf_write.py "
                       "(material)", doc="a material of another surface than glTF's"),
         GltfExtension("DEMOENGINE_timeline", "scene", handled_by="io/gltf_read.py (_timeline) and gltf_write.py "

@@ -30,6 +30,9 @@
 // environment light is E times the irradiance (the Charlie lobe spreads over
 // the hemisphere, as the Sample Viewer's Charlie-filtered cube does; the GGX
 // cube at the sheen's roughness would show a highlight velvet does not have).
+// Anisotropy (KHR_materials_anisotropy; HAS_ANISOTROPY) stretches the GGX
+// lobe along a direction in the tangent frame (lib/anisotropy.glsl), the
+// environment read along a bent normal's reflection.
 // Emission on top. Points and lines without normals are drawn in their base
 // colour, unlit (UNLIT_PRIMITIVE), as glTF asks.
 #include "render/frame.glsl"
@@ -41,6 +44,9 @@
 #endif
 #ifdef HAS_SHEEN
 #include "lib/sheen.glsl"
+#endif
+#ifdef HAS_ANISOTROPY
+#include "lib/anisotropy.glsl"
 #endif
 #include "render/direct_light.glsl"
 #include "render/environment.glsl"
@@ -60,6 +66,11 @@ float g_coat_fresnel;   // what the coat reflects along v, which what lies under
 #ifdef HAS_TRANSMISSION
 float g_transmission;  // the share of the diffuse that is light through the surface instead
 vec3 g_through;        // what the light through it keeps: the dielectric's colour times the volume's transmittance
+#endif
+#ifdef HAS_ANISOTROPY
+vec3 g_anisotropy_t;  // the direction the lobe is rougher along, on the surface
+vec3 g_anisotropy_b;  // across it
+float g_anisotropy;   // its strength here
 #endif
 #ifdef HAS_SHEEN
 vec3 g_sheen_color;
@@ -81,8 +92,12 @@ void ambient_weights(vec2 terms, out vec3 single, out vec3 scattered) {
 vec3 surface_brdf(vec3 n, vec3 l, vec3 v, vec3 h) {
     vec3 fresnel = f_schlick(g_f0, g_f90, clamp(dot(l, h), 0.0, 1.0));
     float n_dot_v = max(dot(n, v), 1e-4);
+#ifdef HAS_ANISOTROPY
+    float specular = ggx_anisotropic(n, l, v, h, g_anisotropy_t, g_anisotropy_b, g_alpha, g_anisotropy);
+#else
     float specular = d_ggx(clamp(dot(n, h), 0.0, 1.0), g_alpha) *
                      v_smith_ggx_correlated(n_dot_v, clamp(dot(n, l), 0.0, 1.0), g_alpha);
+#endif
     vec3 base = (1.0 - fresnel) * g_diffuse_color / PI + fresnel * specular * g_energy;
 #ifdef HAS_SHEEN
     base = base * g_sheen_scaling + g_sheen_color * d_charlie(clamp(dot(n, h), 0.0, 1.0), g_sheen_roughness)
@@ -132,6 +147,30 @@ float prepare_transmission(vec3 n, vec3 v) {
     g_through = g_diffuse_color * volume_transmittance(distance, u_attenuation_color, u_attenuation_distance);
     g_diffuse_color *= 1.0 - g_transmission;
     return thickness;
+}
+#endif
+
+#ifdef HAS_ANISOTROPY
+// The anisotropy at this pixel: its direction (the map's, else the tangent's, turned by the rotation)
+// in the tangent frame of the normal map's coordinates, and its strength.
+void prepare_anisotropy(vec3 n_geometric) {
+    vec2 direction = vec2(1.0, 0.0);
+    g_anisotropy = u_anisotropy_strength;
+#ifdef HAS_ANISOTROPY_MAP
+    vec3 texel = texture(u_anisotropy_map, slot_uv(ANISOTROPY_MAP_UV, u_anisotropy_map_transform)).rgb;
+    direction = texel.xy * 2.0 - 1.0;
+    g_anisotropy *= texel.b;
+#endif
+    g_anisotropy = clamp(g_anisotropy, 0.0, 1.0);
+    float c = cos(u_anisotropy_rotation), s = sin(u_anisotropy_rotation);
+    direction = mat2(c, s, -s, c) * direction;
+#ifdef HAS_NORMAL_MAP
+    vec2 uv = slot_uv(NORMAL_MAP_UV, u_normal_map_transform);
+#else
+    vec2 uv = v_texcoord_0;
+#endif
+    g_anisotropy_t = normalize(tangent_frame(n_geometric, uv) * vec3(direction, 0.0));
+    g_anisotropy_b = cross(n_geometric, g_anisotropy_t);
 }
 #endif
 
@@ -234,12 +273,18 @@ vec3 surface_shade() {
 #ifdef HAS_SHEEN
     prepare_sheen(n_dot_v);
 #endif
+#ifdef HAS_ANISOTROPY
+    prepare_anisotropy(n_geometric);
+    vec3 reflected = reflect(-v, anisotropic_bent_normal(n, v, g_anisotropy_b, roughness, g_anisotropy));
+#else
+    vec3 reflected = reflect(-v, n);
+#endif
     vec3 color = direct_light(v_world, n, n_geometric, v);
 
     vec3 single, scattered;
     ambient_weights(terms, single, scattered);
     vec3 ambient = scattered * ambient_diffuse(ambient_normal(n, n_geometric))
-                 + single * ambient_specular(reflect(-v, n), roughness);
+                 + single * ambient_specular(reflected, roughness);
     float occlusion = v_occlusion;  // baked per vertex (_OCCLUSION), 1 without
 #ifdef HAS_OCCLUSION_MAP
     occlusion *= occlusion_at_strength(texture(u_occlusion_map, slot_uv(OCCLUSION_MAP_UV,
