@@ -30,7 +30,8 @@ UNDERSTOOD = {"KHR_lights_punctual", "KHR_texture_transform", "KHR_materials_emi
               "KHR_materials_specular", "KHR_materials_clearcoat", "KHR_mesh_quantization",
               "KHR_draco_mesh_compression", "EXT_meshopt_compression", "EXT_mesh_gpu_instancing",
               "KHR_materials_variants", "KHR_materials_transmission", "KHR_materials_volume",
-              "KHR_materials_dispersion", "KHR_materials_sheen", "KHR_materials_anisotropy"}
+              "KHR_materials_dispersion", "KHR_materials_sheen", "KHR_materials_anisotropy",
+              "KHR_materials_iridescence"}
 
 
 def test_the_registry_holds_every_extension_the_engine_understands():

@@ -119,6 +119,10 @@ GLTF_SCHEMA_DEFAULTS = {
     "extensions/KHR_materials_sheen/sheenColorFactor": (0.0, 0.0, 0.0),
     "extensions/KHR_materials_sheen/sheenRoughnessFactor": 0.0,
     "extensions/KHR_materials_anisotropy/anisotropyStrength": 0.0,
+    "extensions/KHR_materials_iridescence/iridescenceFactor": 0.0,
+    "extensions/KHR_materials_iridescence/iridescenceIor": 1.3,
+    "extensions/KHR_materials_iridescence/iridescenceThicknessMinimum": 100.0,
+    "extensions/KHR_materials_iridescence/iridescenceThicknessMaximum": 400.0,
     "extensions/KHR_materials_anisotropy/anisotropyRotation": 0.0,
 }
 

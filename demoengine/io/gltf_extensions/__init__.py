@@ -52,6 +52,10 @@ for _extension in (
         GltfExtension("KHR_materials_anisotropy", "material", handled_by="the pbr surface's declared parameters "
                       "anisotropy_strength, anisotropy_rotation and slot anisotropy_map (surfaces/builtin.py; "
                       "shaders/lib/anisotropy.glsl)", doc="a specular rougher along one direction"),
+        GltfExtension("KHR_materials_iridescence", "material", handled_by="the pbr surface's declared parameters "
+                      "iridescence, iridescence_ior, iridescence_thickness_minimum and _maximum and slots "
+                      "iridescence_map, iridescence_thickness_map (surfaces/builtin.py; shaders/lib/iridescence.glsl)",
+                      doc="a thin film's interference colours"),
         GltfExtension("DEMOENGINE_surface", "material", handled_by="io/gltf_read.py (_material) and gltf_write.py "
                       "(material)", doc="a material of another surface than glTF's"),
         GltfExtension("DEMOENGINE_timeline", "scene", handled_by="io/gltf_read.py (_timeline) and gltf_write.py "

@@ -33,6 +33,9 @@
 // Anisotropy (KHR_materials_anisotropy; HAS_ANISOTROPY) stretches the GGX
 // lobe along a direction in the tangent frame (lib/anisotropy.glsl), the
 // environment read along a bent normal's reflection.
+// Iridescence (KHR_materials_iridescence; HAS_IRIDESCENCE) mixes a thin
+// film's Fresnel at n.v (lib/iridescence.glsl) into the specular's, in the
+// direct term and as the split sum's F0.
 // Emission on top. Points and lines without normals are drawn in their base
 // colour, unlit (UNLIT_PRIMITIVE), as glTF asks.
 #include "render/frame.glsl"
@@ -47,6 +50,9 @@
 #endif
 #ifdef HAS_ANISOTROPY
 #include "lib/anisotropy.glsl"
+#endif
+#ifdef HAS_IRIDESCENCE
+#include "lib/iridescence.glsl"
 #endif
 #include "render/direct_light.glsl"
 #include "render/environment.glsl"
@@ -66,6 +72,10 @@ float g_coat_fresnel;   // what the coat reflects along v, which what lies under
 #ifdef HAS_TRANSMISSION
 float g_transmission;  // the share of the diffuse that is light through the surface instead
 vec3 g_through;        // what the light through it keeps: the dielectric's colour times the volume's transmittance
+#endif
+#ifdef HAS_IRIDESCENCE
+float g_iridescence;    // the film's strength here
+vec3 g_film_fresnel;    // its Fresnel along v
 #endif
 #ifdef HAS_ANISOTROPY
 vec3 g_anisotropy_t;  // the direction the lobe is rougher along, on the surface
@@ -91,6 +101,9 @@ void ambient_weights(vec2 terms, out vec3 single, out vec3 scattered) {
 
 vec3 surface_brdf(vec3 n, vec3 l, vec3 v, vec3 h) {
     vec3 fresnel = f_schlick(g_f0, g_f90, clamp(dot(l, h), 0.0, 1.0));
+#ifdef HAS_IRIDESCENCE
+    fresnel = mix(fresnel, g_film_fresnel, g_iridescence);
+#endif
     float n_dot_v = max(dot(n, v), 1e-4);
 #ifdef HAS_ANISOTROPY
     float specular = ggx_anisotropic(n, l, v, h, g_anisotropy_t, g_anisotropy_b, g_alpha, g_anisotropy);
@@ -147,6 +160,26 @@ float prepare_transmission(vec3 n, vec3 v) {
     g_through = g_diffuse_color * volume_transmittance(distance, u_attenuation_color, u_attenuation_distance);
     g_diffuse_color *= 1.0 - g_transmission;
     return thickness;
+}
+#endif
+
+#ifdef HAS_IRIDESCENCE
+// The thin film at this pixel: its strength and its Fresnel along v over the base's F0.
+void prepare_iridescence(float n_dot_v) {
+    g_iridescence = u_iridescence;
+#ifdef HAS_IRIDESCENCE_MAP
+    g_iridescence *= texture(u_iridescence_map, slot_uv(IRIDESCENCE_MAP_UV, u_iridescence_map_transform)).r;
+#endif
+    float thickness = u_iridescence_thickness_maximum;
+#ifdef HAS_IRIDESCENCE_THICKNESS_MAP
+    thickness = mix(u_iridescence_thickness_minimum, u_iridescence_thickness_maximum,
+                    texture(u_iridescence_thickness_map, slot_uv(IRIDESCENCE_THICKNESS_MAP_UV,
+                                                                 u_iridescence_thickness_map_transform)).g);
+#endif
+    g_film_fresnel = film_fresnel(u_iridescence_ior, n_dot_v, thickness, g_f0);
+    if (thickness <= 0.0) {
+        g_iridescence = 0.0;
+    }
 }
 #endif
 
@@ -273,6 +306,9 @@ vec3 surface_shade() {
 #ifdef HAS_SHEEN
     prepare_sheen(n_dot_v);
 #endif
+#ifdef HAS_IRIDESCENCE
+    prepare_iridescence(n_dot_v);
+#endif
 #ifdef HAS_ANISOTROPY
     prepare_anisotropy(n_geometric);
     vec3 reflected = reflect(-v, anisotropic_bent_normal(n, v, g_anisotropy_b, roughness, g_anisotropy));
@@ -282,6 +318,9 @@ vec3 surface_shade() {
     vec3 color = direct_light(v_world, n, n_geometric, v);
 
     vec3 single, scattered;
+#ifdef HAS_IRIDESCENCE
+    g_f0 = mix(g_f0, g_film_fresnel, g_iridescence);  // the split sum's F0: the Sample Viewer's mix
+#endif
     ambient_weights(terms, single, scattered);
     vec3 ambient = scattered * ambient_diffuse(ambient_normal(n, n_geometric))
                  + single * ambient_specular(reflected, roughness);
