@@ -62,3 +62,32 @@ def test_points_and_lines_without_normals_are_drawn_unlit_in_their_colour(device
     camera = front_camera()
     shaded = float_frame(device, View(Scene([lit, sun, camera]), camera, msaa=0, ambient=DARK), (96, 96))
     assert shaded[..., 0].max() < 0.05  # lit by a light at 90 degrees: dark, as a surface would be
+
+
+def test_points_are_drawn_as_wide_as_their_material_says_and_keep_it_in_a_file(device, tmp_path):
+    """Three points far apart: at glTF's 1 pixel each covers one pixel; with ``point_size`` 7 each a
+    7 x 7 square (49 pixels), the shadow-free colour pass included; the size survives a .glb round trip
+    (DEMOENGINE_point_size) and a size outside 1..1024 in a file is an AssetError naming it."""
+    import json
+    from demoengine import io
+    from demoengine.errors import AssetError
+    import pytest
+    positions = np.float32([[-1.0, -0.6, 0.0], [0.1, 0.3, 0.0], [1.1, -0.2, 0.0]])
+
+    def covered(material) -> int:
+        node = Node("dots", mesh=Mesh([Primitive({"POSITION": positions}, mode="points", material=material)]))
+        camera = front_camera()
+        image = float_frame(device, View(Scene([node, camera]), camera, msaa=0, ambient=DARK), (96, 96))
+        return int((image[..., 0] > 0.5).sum())
+    white = {"base_color": (1.0, 1.0, 1.0, 1.0)}
+    assert covered(Material("pbr", white)) == 3
+    wide = Material("pbr", white, point_size=7.0)
+    assert covered(wide) == 3 * 49
+    path = tmp_path / "dots.glb"
+    io.save(Scene([Node("dots", mesh=Mesh([Primitive({"POSITION": positions}, mode="points", material=wide)]))]),
+            path)
+    assert io.load(path).nodes[0].mesh.primitives[0].material.point_size == 7.0
+    document = {"asset": {"version": "2.0"}, "extensionsUsed": ["DEMOENGINE_point_size"],
+                "materials": [{"extensions": {"DEMOENGINE_point_size": {"size": 0.0}}}], "scenes": [{"nodes": []}]}
+    with pytest.raises(AssetError, match="DEMOENGINE_point_size/size"):
+        io.read_asset(json.dumps(document).encode())

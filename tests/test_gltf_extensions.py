@@ -31,14 +31,14 @@ UNDERSTOOD = {"KHR_lights_punctual", "KHR_texture_transform", "KHR_materials_emi
               "KHR_draco_mesh_compression", "EXT_meshopt_compression", "EXT_mesh_gpu_instancing",
               "KHR_materials_variants", "KHR_materials_transmission", "KHR_materials_volume",
               "KHR_materials_dispersion", "KHR_materials_sheen", "KHR_materials_anisotropy",
-              "KHR_materials_iridescence"}
+              "KHR_materials_iridescence", "DEMOENGINE_point_size"}
 
 
 def test_the_registry_holds_every_extension_the_engine_understands():
     assert supported_extensions() == UNDERSTOOD
     assert kept_extensions() == {"DEMOENGINE_view"}
     plug_ins = [e for e in registered_extensions() if e.read is not None]
-    assert len(plug_ins) == 13 and all(e.write is not None and e.doc for e in plug_ins)
+    assert len(plug_ins) == 14 and all(e.write is not None and e.doc for e in plug_ins)
     assert all(e.handled_by for e in registered_extensions() if e.read is None)
 
 

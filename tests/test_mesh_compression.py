@@ -174,3 +174,55 @@ def test_a_corrupt_stream_is_a_clear_error(variant):
     data[binary + 16:binary + 400] = rng.integers(0, 256, 384, dtype=np.uint8).tobytes()
     with pytest.raises(AssetError, match="KHR_draco_mesh_compression|EXT_meshopt_compression"):
         io.read_asset(bytes(data))
+
+
+def test_a_draco_primitive_is_written_back_draco_compressed_in_its_vertex_order(tmp_path):
+    """A primitive read from a Draco stream saves as one (required: no fallback is written), and reads
+    back within the stream's 14-bit step of what was saved, vertex for vertex; a morphed primitive marked
+    ``compression="draco"`` keeps its targets and tangents (plain accessors beside the stream) on their
+    vertices, and the Khronos validator passes both files."""
+    asset = io.read_asset(sphere_file("draco"))
+    read = asset.scenes[0].nodes[0].mesh.primitives[0]
+    assert read.compression == "draco"
+    path = io.save(asset, tmp_path / "draco.glb")
+    document = glb_json(path.read_bytes())
+    primitive_json = document["meshes"][0]["primitives"][0]
+    assert "KHR_draco_mesh_compression" in primitive_json["extensions"]
+    assert "KHR_draco_mesh_compression" in document["extensionsRequired"]
+    assert all("bufferView" not in document["accessors"][i] for i in primitive_json["attributes"].values())
+    back = io.read_asset(path).scenes[0].nodes[0].mesh.primitives[0]
+    extent = np.ptp(read.values("POSITION"), axis=0).max()
+    assert np.abs(back.values("POSITION") - read.values("POSITION")).max() <= extent / (2 ** 14 - 1)
+    np.testing.assert_array_equal(back.indices, read.indices)
+
+    box = primitives.box()
+    count = len(box.positions)
+    across = np.cross(box.normals, [0.3, 0.9, 0.1])
+    tangents = np.c_[across / np.linalg.norm(across, axis=1, keepdims=True), np.ones(count)].astype(np.float32)
+    morphed = Primitive({"POSITION": box.positions, "NORMAL": box.normals, "TANGENT": tangents}, box.indices,
+                        targets=[{"POSITION": (box.normals * 0.1).astype(np.float32)}], compression="draco")
+    path = io.save(Scene([Node("box", mesh=Mesh([morphed], weights=[0.5]))]), tmp_path / "morphed.glb")
+    again = io.read_asset(path).scenes[0].nodes[0].mesh.primitives[0]
+    assert again.compression == "draco"
+    normals = again.values("NORMAL")
+    np.testing.assert_allclose(again.targets[0]["POSITION"], normals * 0.1, atol=2e-3)  # still on its vertex
+    np.testing.assert_allclose(again.attributes["TANGENT"], tangents, atol=1e-6)
+    assert_khronos_clean([tmp_path / "draco.glb", path])
+
+
+def test_a_draco_primitive_without_dracopy_is_written_plain_and_said(tmp_path, monkeypatch):
+    """Without DracoPy the writer keeps the geometry, uncompressed, and warns naming the primitive; so it
+    does for a mode Draco cannot hold (a line strip)."""
+    from demoengine.io import AssetWarning
+    from demoengine.io import gltf_write
+    monkeypatch.setattr(gltf_write, "draco_decoder", lambda: None)
+    box = primitives.box()
+    marked = Primitive({"POSITION": box.positions}, box.indices, name="lid", compression="draco")
+    with pytest.warns(AssetWarning, match="'lid'.*DracoPy is not installed"):
+        path = io.save(Scene([Node("box", mesh=Mesh([marked]))]), tmp_path / "plain.glb")
+    assert "extensionsUsed" not in glb_json(path.read_bytes())
+    np.testing.assert_array_equal(io.load(path).nodes[0].mesh.primitives[0].attributes["POSITION"], box.positions)
+    monkeypatch.undo()
+    strip = Primitive({"POSITION": box.positions}, mode="line_strip", name="wire", compression="draco")
+    with pytest.warns(AssetWarning, match="'wire' \\(line_strip\\)"):
+        io.save(Scene([Node("wire", mesh=Mesh([strip]))]), tmp_path / "strip.glb")

@@ -187,7 +187,7 @@ def draw_diagonal_keep_state(device, target):
 
 def test_invalid_state_is_a_config_error():
     for bad in ({"blend": "screen"}, {"depth_func": "<<"}, {"cull": "both"}, {"front_face": "left"},
-                {"color_mask": (True, True)}):
+                {"color_mask": (True, True)}, {"point_size": 0.0}):
         with pytest.raises(ConfigError):
             PipelineState(**bad)
     state = PipelineState(polygon_offset=(1, 2))

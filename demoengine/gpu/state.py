@@ -46,7 +46,8 @@ class PipelineState:
     ``glPolygonOffset`` (shadow passes use it against acne); ``color_mask``
     enables writing R, G, B, A; ``srgb_write`` encodes the linear colour a
     shader writes into an sRGB target (GL_FRAMEBUFFER_SRGB; other targets
-    store what is written either way).
+    store what is written either way); ``point_size`` is the width in pixels
+    points are rasterized at (glPointSize).
     """
 
     depth_test: bool = True
@@ -58,6 +59,7 @@ class PipelineState:
     polygon_offset: tuple[float, float] = (0.0, 0.0)
     color_mask: tuple[bool, bool, bool, bool] = (True, True, True, True)
     srgb_write: bool = False
+    point_size: float = 1.0
 
     def __post_init__(self):
         for name, value, allowed in (("depth_func", self.depth_func, _DEPTH_FUNCS),
@@ -70,6 +72,9 @@ class PipelineState:
         object.__setattr__(self, "polygon_offset", tuple(float(v) for v in self.polygon_offset))
         object.__setattr__(self, "color_mask", tuple(bool(v) for v in self.color_mask))
         object.__setattr__(self, "srgb_write", bool(self.srgb_write))
+        if not self.point_size > 0:
+            raise ConfigError(f"pipeline state point_size {self.point_size} must be positive")
+        object.__setattr__(self, "point_size", float(self.point_size))
 
     def replace(self, **changes) -> "PipelineState":
         """A copy with some fields changed."""
@@ -130,6 +135,9 @@ class ModernglStateBackend:
 
     def patch_vertices(self, count: int) -> None:
         self._ctx.patch_vertices = count
+
+    def point_size(self, size: float) -> None:
+        self._ctx.point_size = size
 
     def color_mask(self, mask: tuple[bool, bool, bool, bool]) -> None:
         if self.target is not None:

@@ -306,6 +306,16 @@ class Buffers:
         return array.astype(dtype.newbyteorder("=")).reshape((count,) + shape)
 
 
+def _storable(array: np.ndarray) -> np.ndarray:
+    """``array`` in a component type glTF has: float64 as float32, other integers as uint32 or float32."""
+    data = np.asarray(array)
+    if data.dtype == np.float64:
+        return data.astype(np.float32)
+    if data.dtype.kind in "iu" and data.dtype.newbyteorder("=") not in COMPONENT_OF_DTYPE:
+        return data.astype(np.uint32 if data.min(initial=0) >= 0 else np.float32)
+    return data
+
+
 class BufferWriter:
     """Packs arrays into one buffer, each in a view of its own (4-byte
     aligned), and makes the accessors; an array written twice (the same
@@ -326,11 +336,7 @@ class BufferWriter:
         key = (id(array), matrices)
         if key in self._written:
             return self._written[key]
-        data = np.asarray(array)
-        if data.dtype == np.float64:
-            data = data.astype(np.float32)
-        elif data.dtype.kind in "iu" and data.dtype.newbyteorder("=") not in COMPONENT_OF_DTYPE:
-            data = data.astype(np.uint32 if data.min(initial=0) >= 0 else np.float32)
+        data = _storable(array)
         shape = (1,) if data.ndim == 1 else tuple(data.shape[1:])
         if matrices:
             data = data.transpose(0, 2, 1)
@@ -357,8 +363,19 @@ class BufferWriter:
         self.chunks.append(payload + b"\0" * (_align4(len(payload)) - len(payload)))
         self.size += _align4(len(payload))
         self.views.append(view)
-        accessor = {"bufferView": len(self.views) - 1, "componentType": COMPONENT_OF_DTYPE[component],
-                    "count": int(len(data)), "type": SHAPE_TYPES[shape]}
+        self._written[key] = self._accessor(data, {"bufferView": len(self.views) - 1}, bounds, normalized)
+        self._keep.append(array)  # ids stay unique while the writer lives
+        return self._written[key]
+
+    def describe(self, array: np.ndarray, *, bounds: bool = False) -> int:
+        """An accessor for ``array`` whose data lies elsewhere (an extension's compressed stream): its
+        type, count and bounds, without a buffer view."""
+        return self._accessor(_storable(array), {}, bounds, False)
+
+    def _accessor(self, data: np.ndarray, accessor: dict, bounds: bool, normalized: bool) -> int:
+        component = data.dtype.newbyteorder("=")
+        shape = (1,) if data.ndim == 1 else tuple(data.shape[1:])
+        accessor.update(componentType=COMPONENT_OF_DTYPE[component], count=int(len(data)), type=SHAPE_TYPES[shape])
         if normalized:
             accessor["normalized"] = True
         if bounds:
@@ -366,9 +383,7 @@ class BufferWriter:
             accessor["min"] = [float(v) if component.kind == "f" else int(v) for v in flat.min(axis=0)]
             accessor["max"] = [float(v) if component.kind == "f" else int(v) for v in flat.max(axis=0)]
         self.accessors.append(accessor)
-        self._written[key] = len(self.accessors) - 1
-        self._keep.append(array)  # ids stay unique while the writer lives
-        return self._written[key]
+        return len(self.accessors) - 1
 
     def add_bytes(self, payload: bytes) -> int:
         """Write raw bytes (an image) in a view of their own; return the view index."""

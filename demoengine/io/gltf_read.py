@@ -459,7 +459,8 @@ class Reader:
         return self.wrap(pointer, lambda: Primitive(
             attributes, indices, normalized=normalized, mode=MODES[mode], material=None if material is None else self._get("materials", material),
             targets=targets, extras=doc.extras(primitive, pointer),
-            extensions=self._unknown_extensions(primitive, pointer), **fields))
+            extensions=self._unknown_extensions(primitive, pointer),
+            compression="draco" if DRACO in doc.extensions(primitive, pointer) else None, **fields))
 
     def _check_use(self, accessor: int, pointer: str, target: int) -> None:
         """An accessor read as vertex data (ARRAY_BUFFER) or as indices sits in a view meant for that."""

@@ -21,6 +21,7 @@ from ..scene.timeline import Stage
 from ..surfaces import PBR, find_surface
 from .accessors import BufferWriter
 from .gltf_extensions import write_extensions
+from .gltf_extensions.khr_draco_mesh_compression import NAME as DRACO, decoder as draco_decoder, encoded_primitive
 from .gltf_extensions.khr_materials_variants import NAME as VARIANTS
 from .gltf_extensions.khr_mesh_quantization import NAME as QUANTIZATION, needs_quantization
 from .extensions import target_pointer, warn
@@ -75,7 +76,11 @@ def _container(document: dict):
     with warnings.catch_warnings():
         # dataclasses_json warns about optional glTF fields left out (an image's uri).
         warnings.simplefilter("ignore", RuntimeWarning)
-        return pygltflib.GLTF2.from_dict(document)
+        gltf = pygltflib.GLTF2.from_dict(document)
+    for accessor in gltf.accessors:
+        if accessor.bufferView is None:  # a compressed stream's: pygltflib's default byteOffset 0 needs a view
+            accessor.byteOffset = None
+    return gltf
 
 
 def _json_only_glb(text: str) -> bytes:
@@ -290,8 +295,12 @@ class _Writer:
 
     def primitive(self, primitive: Primitive) -> dict:
         add = self.buffers.add
+        draco = self._draco_stream(primitive)
         attributes = {}
         for name, array in primitive.attributes.items():
+            if draco is not None and name in draco[1]:  # in the stream: an accessor that describes it
+                attributes[name] = self.buffers.describe(primitive.values(name), bounds=name == "POSITION")
+                continue
             normalized = primitive.normalized(name)
             if array.dtype.kind in "iu" and array.dtype.itemsize == 4 and not name.startswith("_"):
                 array = primitive.values(name)  # glTF has no 32-bit integer vertex attributes
@@ -303,7 +312,8 @@ class _Writer:
             attributes[name] = add(array, target=_ARRAY_BUFFER, bounds=name == "POSITION", normalized=normalized)
         entry: dict = {"attributes": attributes}
         if primitive.indices is not None:
-            entry["indices"] = add(primitive.indices, target=_ELEMENT_ARRAY_BUFFER)
+            entry["indices"] = self.buffers.describe(primitive.indices) if draco is not None else \
+                add(primitive.indices, target=_ELEMENT_ARRAY_BUFFER)
         if primitive.mode != "triangles":
             entry["mode"] = MODES.index(primitive.mode)
         if primitive.base_material is not None:
@@ -312,8 +322,28 @@ class _Writer:
             entry["targets"] = [{k: add(v, target=_ARRAY_BUFFER, bounds=k == "POSITION") for k, v in t.items()}
                                 for t in primitive.targets]
         write_extensions(self, "primitive", primitive, entry)
+        if draco is not None:
+            entry.setdefault("extensions", {})[DRACO] = {"bufferView": self.buffers.add_bytes(draco[0]),
+                                                         "attributes": draco[1]}
+            self.used.add(DRACO)
+            self.required.add(DRACO)  # no fallback data is written
         self._extras(entry, primitive)
         return entry
+
+    def _draco_stream(self, primitive: Primitive) -> tuple[bytes, dict] | None:
+        """The Draco stream a primitive kept so is written as (KHR_draco_mesh_compression), or None: not
+        compressed, or where DracoPy is missing or Draco cannot hold it (written plain, and said)."""
+        if primitive.compression != "draco":
+            return None
+        if draco_decoder() is None:
+            warn(f"primitive {primitive.name!r} was Draco-compressed and is written uncompressed: DracoPy is not "
+                 "installed (pip install 'demoengine[compression]')", primitive.name)
+            return None
+        stream = encoded_primitive(primitive)
+        if stream is None:
+            warn(f"primitive {primitive.name!r} ({primitive.mode}) is written uncompressed: a Draco stream holds "
+                 "triangles or points in their order", primitive.name)
+        return stream
 
     # -- materials and textures ------------------------------------------------------
     def material(self, material: Material) -> int:

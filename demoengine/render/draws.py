@@ -112,7 +112,7 @@ def batch_key(material, surface: Surface) -> tuple:
                             for slot, ref in material.textures.items()))
     shared = tuple(surface.value(material.params, p.name) for p in surface.uniform_params)
     return (material.surface, material.alpha_mode, material.double_sided, material.casts_shadows,
-            material.alpha_cutoff, textures, shared)
+            material.alpha_cutoff, material.point_size, textures, shared)
 
 
 def _first_index_of(keys: list) -> np.ndarray:

@@ -353,6 +353,8 @@ class PassExecutor:
                           depth_write=surface.depth_write and not blended, depth_test=surface.depth_test,
                           polygon_offset=surface.polygon_offset, front_face="cw" if group.mirrored else "ccw",
                           srgb_write=key.srgb)
+        if kind.mode is None and group.primitive.mode == "points":
+            fields["point_size"] = group.material.point_size
         fields.update(kind.state)
         return self.pipeline(**fields)
 

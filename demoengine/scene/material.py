@@ -147,7 +147,10 @@ class TextureRef:
 
 #: Declarations of the material's own animatable fields (its surface declares the rest).
 MATERIAL_PARAMS = {"alpha_cutoff": Param("alpha_cutoff", "float", 0.5, range=(0.0, 1e6),
-                                         doc="MASK: alpha below this is cut out")}
+                                         doc="MASK: alpha below this is cut out"),
+                   "point_size": Param("point_size", "float", 1.0, range=(1.0, 1024.0), unit="px",
+                                       doc="how wide points primitives are drawn (glTF: 1 pixel; the device "
+                                           "caps it, llvmpipe at 255)")}
 
 
 class Material(Versioned):
@@ -162,13 +165,14 @@ class Material(Versioned):
     shader permutations, so they count as changes of layout (``version``).
     ``cast_shadows`` None lets opaque and masked surfaces cast shadows and
     blended ones not; True makes a blended surface cast where its alpha
-    reaches ``alpha_cutoff``; False casts none.
+    reaches ``alpha_cutoff``; False casts none. ``point_size`` is the width
+    in pixels its points primitives are drawn at.
     """
 
     def __init__(self, surface: str = "pbr", params: dict | None = None, textures: dict | None = None, *,
                  alpha_mode: str = "opaque", alpha_cutoff: float = 0.5, double_sided: bool = False,
-                 cast_shadows: bool | None = None, name: str = "", extras: dict | None = None,
-                 extensions: dict | None = None):
+                 cast_shadows: bool | None = None, point_size: float = 1.0, name: str = "",
+                 extras: dict | None = None, extensions: dict | None = None):
         self.name = name
         self.extras = dict(extras or {})
         self.extensions = dict(extensions or {})  # ones the engine does not know, kept for saving
@@ -179,6 +183,7 @@ class Material(Versioned):
         self.alpha_mode = alpha_mode
         self.double_sided = double_sided
         self.cast_shadows = cast_shadows
+        self.point_size = point_size
         for slot, ref in (textures or {}).items():
             self.set_texture(slot, ref)
 
@@ -248,6 +253,16 @@ class Material(Versioned):
     @cast_shadows.setter
     def cast_shadows(self, value: bool | None) -> None:
         self._cast_shadows = None if value is None else bool(value)
+        self.touch()
+
+    @property
+    def point_size(self) -> float:
+        """The width in pixels its points primitives are drawn at (pipeline state: a change of layout)."""
+        return self._point_size
+
+    @point_size.setter
+    def point_size(self, value: float) -> None:
+        self._point_size = MATERIAL_PARAMS["point_size"].check(value, f"material {self.name!r}")
         self.touch()
 
     @property

@@ -55,6 +55,10 @@ def _check_attribute(name: str, array: np.ndarray, count: int | None, where: str
     return np.ascontiguousarray(array)
 
 
+#: How a glTF file may keep a primitive's geometry: as plain accessors (None) or in a Draco stream.
+COMPRESSIONS = (None, "draco")
+
+
 class Primitive(Versioned):
     """One draw's worth of geometry: attributes (name -> (count, components)
     array), optional indices, a mode from :data:`MODES`, a material, and morph
@@ -65,19 +69,25 @@ class Primitive(Versioned):
     when ``normalized`` names them, for fractions (c / max, [-1, 1] when
     signed). ``normalized`` None takes glTF's core rule: integer COLOR_n,
     TEXCOORD_n and WEIGHTS_n are normalized, others are not. The GPU reads
-    them as stored; :meth:`values` gives the numbers they stand for."""
+    them as stored; :meth:`values` gives the numbers they stand for.
+    ``compression`` (``"draco"``: KHR_draco_mesh_compression) is how a file
+    keeps it: what it was read from, and what the glTF writer writes."""
 
     def __init__(self, attributes: Mapping[str, np.ndarray], indices: np.ndarray | None = None, *,
                  mode: str = "triangles", material=None, targets: Sequence[Mapping[str, np.ndarray]] = (),
                  name: str = "", extras: dict | None = None, extensions: dict | None = None,
                  subdivision=None, baked_occlusion: dict | None = None, normalized=None,
-                 variants: Mapping[str, object] | None = None):
+                 variants: Mapping[str, object] | None = None, compression: str | None = None):
         if "POSITION" not in attributes:
             raise ConfigError("a primitive needs a POSITION attribute", where=f"primitive {name!r}")
         if mode not in MODES:
             raise ConfigError(f"primitive mode {mode!r} is not one of {MODES}", where=f"primitive {name!r}")
+        if compression not in COMPRESSIONS:
+            raise ConfigError(f"primitive compression {compression!r} is not one of {COMPRESSIONS}",
+                              where=f"primitive {name!r}")
         self.name = name
         self.mode = mode
+        self.compression = compression
         #: The material each named variant draws it with (KHR_materials_variants); others: its own.
         self.variants = dict(variants or {})
         self.material = material

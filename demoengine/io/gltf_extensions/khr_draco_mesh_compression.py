@@ -3,7 +3,13 @@ in one Draco bitstream, decoded by DracoPy (Google's Draco decoder; the
 ``compression`` extra). The primitive's accessors keep their counts and
 types (the decoded data is cast to them); a file whose accessors also
 have buffer views carries uncompressed fallback data, which is read, and
-the missing decoder said once, when DracoPy is not installed."""
+the missing decoder said once, when DracoPy is not installed.
+
+Written back (a primitive whose ``compression`` is ``"draco"``), its
+POSITION, NORMAL and TEXCOORD_0 and its triangles go into a Draco stream in
+their order (so morph targets, skins and the other attributes stay plain
+accessors beside it, as the extension allows), quantized to 14, 10 and 12
+bits: finer than gltf-pipeline's defaults, so a round trip does not show."""
 
 from __future__ import annotations
 
@@ -12,6 +18,9 @@ import numpy as np
 from .registry import GltfExtension, register_extension
 
 NAME = "KHR_draco_mesh_compression"
+#: What the written stream holds, by glTF name: Draco's attribute type (0 position, 1 normal, 3 texture
+#: coordinate) and the quantization bits.
+STREAM = {"POSITION": (0, 14), "NORMAL": (1, 10), "TEXCOORD_0": (3, 12)}
 
 
 def decoder():
@@ -62,6 +71,30 @@ def decoded_primitive(reader, primitive: dict, pointer: str) -> tuple[dict, np.n
                             f"says {(count,) + shape}")
         attributes[name] = array.reshape((count,) + shape).astype(dtype)
     return attributes, _indices(doc, primitive, pointer, ext_pointer, mesh)
+
+
+def encoded_primitive(primitive) -> tuple[bytes, dict[str, int]] | None:
+    """The Draco stream of a primitive's POSITION, NORMAL and TEXCOORD_0 and its triangles (or points),
+    vertex order kept, and the stream's attribute id of each name; None where it cannot hold it (other
+    modes, a stream that would not keep the vertex count)."""
+    draco = decoder()
+    if primitive.mode not in ("triangles", "points") or (primitive.mode == "points" and primitive.indices is not None):
+        return None  # a point cloud's stream has no indices
+    count = primitive.vertex_count
+    arrays = {name: primitive.values(name).astype(np.float64) for name in STREAM if name in primitive.attributes}
+    faces = None
+    if primitive.mode == "triangles":
+        faces = primitive.indices if primitive.indices is not None else np.arange(count)
+        faces = np.asarray(faces, np.uint32).reshape(-1, 3)
+    data = draco.encode(arrays["POSITION"], faces, quantization_bits=STREAM["POSITION"][1], compression_level=7,
+                        preserve_order=True, normals=arrays.get("NORMAL"), tex_coord=arrays.get("TEXCOORD_0"),
+                        normal_quantization_bits=STREAM["NORMAL"][1],
+                        tex_coord_quantization_bits=STREAM["TEXCOORD_0"][1])
+    decoded = draco.decode(data)
+    ids = {a["attribute_type"]: a["unique_id"] for a in decoded.attributes}
+    if len(decoded.points) != count or (faces is not None and np.asarray(decoded.faces).size != faces.size):
+        return None
+    return bytes(data), {name: ids[STREAM[name][0]] for name in arrays}
 
 
 def _indices(doc, primitive: dict, pointer: str, ext_pointer: str, mesh) -> np.ndarray | None:
