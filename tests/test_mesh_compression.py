@@ -226,3 +226,33 @@ def test_a_draco_primitive_without_dracopy_is_written_plain_and_said(tmp_path, m
     strip = Primitive({"POSITION": box.positions}, mode="line_strip", name="wire", compression="draco")
     with pytest.warns(AssetWarning, match="'wire' \\(line_strip\\)"):
         io.save(Scene([Node("wire", mesh=Mesh([strip]))]), tmp_path / "strip.glb")
+
+
+def test_a_meshopt_primitive_is_written_back_in_compressed_views(tmp_path):
+    """A primitive read from meshopt-compressed views saves with every view compressed by the codec into
+    the file's buffer, pointing into a data-less fallback buffer (the extension required), and reads back
+    exactly as it was read (the codec is lossless; its filters were undone on reading); the Khronos
+    validator passes the file. A primitive with a morph target and 8-bit indices does too (the indices
+    widened to 16 bits, the codec's narrowest)."""
+    asset = io.read_asset(sphere_file("meshopt"))
+    read = asset.scenes[0].nodes[0].mesh.primitives[0]
+    assert read.compression == "meshopt"
+    path = io.save(asset, tmp_path / "meshopt.glb")
+    document = glb_json(path.read_bytes())
+    assert "EXT_meshopt_compression" in document["extensionsRequired"]
+    assert document["buffers"][1] == {"byteLength": document["buffers"][1]["byteLength"],
+                                      "extensions": {"EXT_meshopt_compression": {"fallback": True}}}
+    assert all("EXT_meshopt_compression" in view.get("extensions", {}) for view in document["bufferViews"])
+    back = io.read_asset(path).scenes[0].nodes[0].mesh.primitives[0]
+    for name, array in read.attributes.items():
+        np.testing.assert_array_equal(back.attributes[name], array)
+    np.testing.assert_array_equal(back.indices, read.indices)
+
+    box = primitives.box()
+    morphed = Primitive({"POSITION": box.positions, "NORMAL": box.normals}, box.indices.astype(np.uint8),
+                        targets=[{"POSITION": (box.normals * 0.1).astype(np.float32)}], compression="meshopt")
+    small = io.save(Scene([Node("box", mesh=Mesh([morphed], weights=[0.5]))]), tmp_path / "box.glb")
+    again = io.read_asset(small).scenes[0].nodes[0].mesh.primitives[0]
+    np.testing.assert_array_equal(again.indices, box.indices.reshape(-1))
+    np.testing.assert_array_equal(again.targets[0]["POSITION"], morphed.targets[0]["POSITION"])
+    assert_khronos_clean([path, small])

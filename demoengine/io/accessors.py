@@ -326,14 +326,20 @@ class BufferWriter:
         self.size = 0
         self.views: list[dict] = []
         self.accessors: list[dict] = []
-        self._written: dict[tuple[int, bool], int] = {}
+        #: Bytes of the data-less buffer (index 1) that meshopt-compressed views point into.
+        self.fallback_size = 0
+        self._written: dict[tuple, int] = {}
         self._keep: list[np.ndarray] = []
 
     def add(self, array: np.ndarray, *, target: int | None = None, bounds: bool = False,
-            normalized: bool = False, matrices: bool = False) -> int:
+            normalized: bool = False, matrices: bool = False, meshopt: str | None = None,
+            vertex_count: int = 0) -> int:
         """Write ``array`` ((count,), (count, n), or (count, n, n) matrices in the
-        engine's row-major use) and return its accessor index."""
-        key = (id(array), matrices)
+        engine's row-major use) and return its accessor index. ``meshopt``
+        (``"ATTRIBUTES"``, ``"TRIANGLES"``, ``"INDICES"``) writes it compressed by
+        meshoptimizer's codec (EXT_meshopt_compression; indices of ``vertex_count``
+        vertices)."""
+        key = (id(array), matrices, meshopt)
         if key in self._written:
             return self._written[key]
         data = _storable(array)
@@ -345,9 +351,16 @@ class BufferWriter:
         if len(shape) == 2 and component.itemsize < 4:
             raise ConfigError("matrices of 8- and 16-bit components are not written",
                               hint="give float32 matrices (glTF would need each column padded to 4 bytes)")
-        element = int(np.prod(shape)) * component.itemsize
+        if meshopt is not None and meshopt != "ATTRIBUTES" and component.itemsize == 1:
+            packed = packed.astype("<u2")  # the codec's indices are 2 or 4 bytes
+        element = int(np.prod(shape)) * packed.dtype.itemsize
         stride = None
-        if target == 34962 and element % 4:
+        if meshopt == "ATTRIBUTES" and element % 4:
+            stride = _align4(element)
+            padded = np.zeros((len(packed), stride), dtype=np.uint8)
+            padded[:, :element] = packed.reshape(len(packed), -1).view(np.uint8).reshape(len(packed), element)
+            payload = padded.tobytes()
+        elif target == 34962 and element % 4:
             # glTF aligns every vertex attribute element to 4 bytes: pad each one.
             stride = _align4(element)
             padded = np.zeros((len(packed), stride), dtype=np.uint8)
@@ -355,17 +368,36 @@ class BufferWriter:
             payload = padded.tobytes()[:stride * (len(packed) - 1) + element]
         else:
             payload = packed.tobytes()
-        view = {"buffer": 0, "byteOffset": self.size, "byteLength": len(payload)}
+        if meshopt is not None:
+            view = self._compressed_view(payload, len(packed), stride or element, meshopt, vertex_count)
+        else:
+            view = {"buffer": 0, "byteOffset": self.size, "byteLength": len(payload)}
+            self._append(payload)
         if stride is not None:
             view["byteStride"] = stride
         if target is not None:
             view["target"] = target
-        self.chunks.append(payload + b"\0" * (_align4(len(payload)) - len(payload)))
-        self.size += _align4(len(payload))
         self.views.append(view)
-        self._written[key] = self._accessor(data, {"bufferView": len(self.views) - 1}, bounds, normalized)
+        self._written[key] = self._accessor(packed if meshopt else data, {"bufferView": len(self.views) - 1}, bounds,
+                                            normalized)
         self._keep.append(array)  # ids stay unique while the writer lives
         return self._written[key]
+
+    def _append(self, payload: bytes) -> None:
+        self.chunks.append(payload + b"\0" * (_align4(len(payload)) - len(payload)))
+        self.size += _align4(len(payload))
+
+    def _compressed_view(self, payload: bytes, count: int, stride: int, mode: str, vertex_count: int) -> dict:
+        """A view into the fallback buffer whose bytes are held, encoded, in the file's buffer."""
+        from .gltf_extensions.ext_meshopt_compression import NAME, encoded_view  # it imports this module
+        encoded = encoded_view(payload, count, stride, mode, vertex_count)
+        extension = {"buffer": 0, "byteOffset": self.size, "byteLength": len(encoded), "byteStride": stride,
+                     "count": count, "mode": mode}
+        self._append(encoded)
+        view = {"buffer": 1, "byteOffset": self.fallback_size, "byteLength": count * stride,
+                "extensions": {NAME: extension}}
+        self.fallback_size += _align4(count * stride)
+        return view
 
     def describe(self, array: np.ndarray, *, bounds: bool = False) -> int:
         """An accessor for ``array`` whose data lies elsewhere (an extension's compressed stream): its
@@ -388,8 +420,7 @@ class BufferWriter:
     def add_bytes(self, payload: bytes) -> int:
         """Write raw bytes (an image) in a view of their own; return the view index."""
         self.views.append({"buffer": 0, "byteOffset": self.size, "byteLength": len(payload)})
-        self.chunks.append(payload + b"\0" * (_align4(len(payload)) - len(payload)))
-        self.size += _align4(len(payload))
+        self._append(payload)
         return len(self.views) - 1
 
     def blob(self) -> bytes:

@@ -28,6 +28,7 @@ from .asset import Asset
 from .container import Opened, open_container
 from .extensions import pointer_target, warn
 from .gltf_extensions import extension_image_types, kept_extensions, read_extensions, supported_extensions
+from .gltf_extensions.ext_meshopt_compression import NAME as MESHOPT
 from .gltf_extensions.khr_draco_mesh_compression import NAME as DRACO, decoded_primitive
 from .gltf_extensions.khr_materials_variants import variant_names
 from .options import LoadOptions
@@ -460,7 +461,20 @@ class Reader:
             attributes, indices, normalized=normalized, mode=MODES[mode], material=None if material is None else self._get("materials", material),
             targets=targets, extras=doc.extras(primitive, pointer),
             extensions=self._unknown_extensions(primitive, pointer),
-            compression="draco" if DRACO in doc.extensions(primitive, pointer) else None, **fields))
+            compression=self._compression(primitive, pointer), **fields))
+
+    def _compression(self, primitive: dict, pointer: str) -> str | None:
+        """How the file keeps a primitive's geometry: in a Draco stream, in meshopt-compressed views, or plain."""
+        doc = self.doc
+        if DRACO in doc.extensions(primitive, pointer):
+            return "draco"
+        accessors, views = doc.array("accessors"), doc.array("bufferViews")
+        listed = [*primitive.get("attributes", {}).values(), primitive.get("indices")]
+        for index in listed:
+            view = accessors[index].get("bufferView") if isinstance(index, int) and 0 <= index < len(accessors) else None
+            if isinstance(view, int) and 0 <= view < len(views) and MESHOPT in views[view].get("extensions", {}):
+                return "meshopt"
+        return None
 
     def _check_use(self, accessor: int, pointer: str, target: int) -> None:
         """An accessor read as vertex data (ARRAY_BUFFER) or as indices sits in a view meant for that."""

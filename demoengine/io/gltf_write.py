@@ -7,6 +7,7 @@ optional, so other viewers still open the file."""
 from __future__ import annotations
 
 import base64
+import functools
 import io
 from pathlib import Path
 
@@ -21,6 +22,7 @@ from ..scene.timeline import Stage
 from ..surfaces import PBR, find_surface
 from .accessors import BufferWriter
 from .gltf_extensions import write_extensions
+from .gltf_extensions.ext_meshopt_compression import NAME as MESHOPT, codec as meshopt_codec
 from .gltf_extensions.khr_draco_mesh_compression import NAME as DRACO, decoder as draco_decoder, encoded_primitive
 from .gltf_extensions.khr_materials_variants import NAME as VARIANTS
 from .gltf_extensions.khr_mesh_quantization import NAME as QUANTIZATION, needs_quantization
@@ -47,15 +49,15 @@ def save(content: Scene | Asset, path: str | Path, *, embed: bool = False) -> Pa
     blob = writer.buffers.blob()
     if blob:
         document["buffers"] = [{"byteLength": len(blob)}]
+        if writer.buffers.fallback_size:  # what meshopt-compressed views decode into: no data of its own
+            document["buffers"].append({"byteLength": writer.buffers.fallback_size,
+                                        "extensions": {MESHOPT: {"fallback": True}}})
         document["bufferViews"] = writer.buffers.views
         document["accessors"] = writer.buffers.accessors
     if suffix == ".glb":
-        gltf = _container(document)
-        if blob:
-            gltf.set_binary_blob(blob)
-            _write_bytes(destination, b"".join(gltf.save_to_bytes()))
-        else:  # pygltflib always adds a buffer and a BIN chunk, and a buffer of 0 bytes is invalid glTF
-            _write_bytes(destination, _json_only_glb(gltf.gltf_to_json(separators=(",", ":"), indent=None)))
+        # pygltflib lays out the JSON; the chunks are laid out here (its own GLB writer repacks every view
+        # into one buffer, which a meshopt fallback buffer must not be, and adds a BIN chunk of 0 bytes)
+        _write_bytes(destination, _glb(_container(document).gltf_to_json(separators=(",", ":"), indent=None), blob))
         return destination
     if blob:
         if embed:
@@ -83,12 +85,17 @@ def _container(document: dict):
     return gltf
 
 
-def _json_only_glb(text: str) -> bytes:
-    """A GLB of one JSON chunk, padded with spaces to 4 bytes (glTF 2.0, "Binary glTF Layout")."""
+def _glb(text: str, blob: bytes) -> bytes:
+    """A GLB of the JSON chunk, padded with spaces to 4 bytes, and the buffer's BIN chunk where there is
+    one, padded with zeros (glTF 2.0, "Binary glTF Layout")."""
     import struct
     data = text.encode("utf-8")
     data += b" " * (-len(data) % 4)
-    return b"glTF" + struct.pack("<II", 2, 12 + 8 + len(data)) + struct.pack("<I", len(data)) + b"JSON" + data
+    chunks = struct.pack("<I", len(data)) + b"JSON" + data
+    if blob:
+        blob += b"\0" * (-len(blob) % 4)
+        chunks += struct.pack("<I", len(blob)) + b"BIN\0" + blob
+    return b"glTF" + struct.pack("<II", 2, 12 + len(chunks)) + chunks
 
 
 def _write_bytes(path: Path, payload: bytes) -> None:
@@ -294,8 +301,9 @@ class _Writer:
         return self._add("meshes", id(mesh), build)
 
     def primitive(self, primitive: Primitive) -> dict:
-        add = self.buffers.add
         draco = self._draco_stream(primitive)
+        meshopt = self._meshopt(primitive)
+        add = functools.partial(self.buffers.add, meshopt="ATTRIBUTES") if meshopt else self.buffers.add
         attributes = {}
         for name, array in primitive.attributes.items():
             if draco is not None and name in draco[1]:  # in the stream: an accessor that describes it
@@ -312,8 +320,10 @@ class _Writer:
             attributes[name] = add(array, target=_ARRAY_BUFFER, bounds=name == "POSITION", normalized=normalized)
         entry: dict = {"attributes": attributes}
         if primitive.indices is not None:
+            triangles = primitive.mode == "triangles" and len(primitive.indices) % 3 == 0
             entry["indices"] = self.buffers.describe(primitive.indices) if draco is not None else \
-                add(primitive.indices, target=_ELEMENT_ARRAY_BUFFER)
+                self.buffers.add(primitive.indices, target=_ELEMENT_ARRAY_BUFFER, vertex_count=primitive.vertex_count,
+                                 meshopt=("TRIANGLES" if triangles else "INDICES") if meshopt else None)
         if primitive.mode != "triangles":
             entry["mode"] = MODES.index(primitive.mode)
         if primitive.base_material is not None:
@@ -329,6 +339,20 @@ class _Writer:
             self.required.add(DRACO)  # no fallback data is written
         self._extras(entry, primitive)
         return entry
+
+    def _meshopt(self, primitive: Primitive) -> bool:
+        """Whether a primitive kept so is written in meshopt-compressed views (EXT_meshopt_compression, the
+        extension required: the views point into a buffer without data); without meshoptimizer, plain
+        and said."""
+        if primitive.compression != "meshopt":
+            return False
+        if meshopt_codec() is None:
+            warn(f"primitive {primitive.name!r} was meshopt-compressed and is written uncompressed: meshoptimizer "
+                 "is not installed (pip install 'demoengine[compression]')", primitive.name)
+            return False
+        self.used.add(MESHOPT)
+        self.required.add(MESHOPT)
+        return True
 
     def _draco_stream(self, primitive: Primitive) -> tuple[bytes, dict] | None:
         """The Draco stream a primitive kept so is written as (KHR_draco_mesh_compression), or None: not

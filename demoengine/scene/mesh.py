@@ -55,8 +55,9 @@ def _check_attribute(name: str, array: np.ndarray, count: int | None, where: str
     return np.ascontiguousarray(array)
 
 
-#: How a glTF file may keep a primitive's geometry: as plain accessors (None) or in a Draco stream.
-COMPRESSIONS = (None, "draco")
+#: How a glTF file may keep a primitive's geometry: as plain accessors (None), in a Draco stream, or in
+#: views compressed by meshoptimizer's codec.
+COMPRESSIONS = (None, "draco", "meshopt")
 
 
 class Primitive(Versioned):
@@ -70,8 +71,9 @@ class Primitive(Versioned):
     signed). ``normalized`` None takes glTF's core rule: integer COLOR_n,
     TEXCOORD_n and WEIGHTS_n are normalized, others are not. The GPU reads
     them as stored; :meth:`values` gives the numbers they stand for.
-    ``compression`` (``"draco"``: KHR_draco_mesh_compression) is how a file
-    keeps it: what it was read from, and what the glTF writer writes."""
+    ``compression`` (``"draco"``: KHR_draco_mesh_compression, ``"meshopt"``:
+    EXT_meshopt_compression) is how a file keeps it: what it was read from,
+    and what the glTF writer writes."""
 
     def __init__(self, attributes: Mapping[str, np.ndarray], indices: np.ndarray | None = None, *,
                  mode: str = "triangles", material=None, targets: Sequence[Mapping[str, np.ndarray]] = (),

@@ -10,6 +10,11 @@ meshoptimizer's Python wrapper (0.2.30a0) sizes its raw-mode vertex
 output by element rather than by byte and writes 2-byte indices into a
 4-byte array, so the decoder's C functions are called here, through the
 wrapper's own ctypes library, with outputs sized as the codec needs.
+
+Written back (a primitive whose ``compression`` is ``"meshopt"``), each of
+its views is encoded by the wrapper's encoders (which size their outputs
+right) into the file's buffer, the views pointing into a fallback buffer
+without data, the extension required.
 """
 
 from __future__ import annotations
@@ -35,6 +40,18 @@ def codec():
     except ImportError:
         return None
     return lib
+
+
+def encoded_view(payload: bytes, count: int, stride: int, mode: str, vertex_count: int) -> bytes:
+    """meshoptimizer's codec output for ``count`` elements of ``stride`` bytes of ``mode`` data (indices of
+    ``vertex_count`` vertices)."""
+    import meshoptimizer
+    if mode == "ATTRIBUTES":
+        return bytes(meshoptimizer.encode_vertex_buffer(np.frombuffer(payload, np.uint8).reshape(count, stride),
+                                                        count, stride))
+    indices = np.frombuffer(payload, np.uint16 if stride == 2 else np.uint32, count)
+    encode = meshoptimizer.encode_index_buffer if mode == "TRIANGLES" else meshoptimizer.encode_index_sequence
+    return bytes(encode(indices, count, vertex_count))
 
 
 def decoded_view(buffers, view: dict, pointer: str) -> memoryview | None:
