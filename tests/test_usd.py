@@ -482,3 +482,56 @@ def test_a_stage_starting_late_in_centimetres_with_an_exposed_animated_light(tmp
     for seconds, expected in ((0.0, 4.0), (0.5, 8.0), (1.0, 12.0)):
         animation.apply(seconds)
         assert light.intensity == pytest.approx(expected), seconds
+
+
+def test_info_names_the_format_and_the_tool_that_wrote_the_layer(tmp_path, capsys):
+    """``demoengine info`` on a .usda says USD and what the layer's documentation names (the engine's
+    writer: demoengine); a layer that names nothing is from an unknown tool (the mistake: "from usd")."""
+    from demoengine.cli import main
+    path = io.save(content(), tmp_path / "written.usda")
+    assert main(["info", str(path)]) == 0
+    assert capsys.readouterr().out.splitlines()[0] == f"{path}: USD from demoengine"
+    stage = Usd.Stage.CreateNew(str(tmp_path / "bare.usda"))
+    UsdGeom.Xform.Define(stage, "/empty")
+    stage.GetRootLayer().Save()
+    assert main(["info", str(tmp_path / "bare.usda")]) == 0
+    assert capsys.readouterr().out.splitlines()[0].endswith("bare.usda: USD from an unknown tool")
+
+
+def test_geom_subsets_draw_their_faces_in_their_materials(tmp_path):
+    """A strip of three quads, the mesh bound to green, a materialBind subset of face 0 bound to red and one
+    of face 2 to blue (as a vehicles kit binds its parts): three primitives over the same vertices, each
+    the triangles of its faces in its material, face 1 left in the mesh's green (the mistake: every face
+    drawn in the mesh's material, or none)."""
+    from pxr import Sdf, UsdShade
+    path = str(tmp_path / "kit.usda")
+    stage = Usd.Stage.CreateNew(path)
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    UsdGeom.SetStageMetersPerUnit(stage, 1.0)
+
+    def material(name, colour):
+        made = UsdShade.Material.Define(stage, f"/looks/{name}")
+        shader = UsdShade.Shader.Define(stage, f"/looks/{name}/surface")
+        shader.CreateIdAttr("UsdPreviewSurface")
+        shader.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(*colour))
+        made.CreateSurfaceOutput().ConnectToSource(shader.ConnectableAPI(), "surface")
+        return made
+    mesh = UsdGeom.Mesh.Define(stage, "/strip")
+    mesh.GetPointsAttr().Set([(x, y, 0) for x in range(4) for y in (0, 1)])
+    mesh.GetFaceVertexCountsAttr().Set([4, 4, 4])
+    mesh.GetFaceVertexIndicesAttr().Set([0, 2, 3, 1, 2, 4, 5, 3, 4, 6, 7, 5])
+    mesh.GetSubdivisionSchemeAttr().Set("none")
+    binding = UsdShade.MaterialBindingAPI.Apply(mesh.GetPrim())
+    binding.Bind(material("green", (0, 1, 0)))
+    for name, face, colour in (("bumper", 0, (1, 0, 0)), ("door", 2, (0, 0, 1))):
+        subset = binding.CreateMaterialBindSubset(name, Vt.IntArray([face]), UsdGeom.Tokens.face)
+        UsdShade.MaterialBindingAPI.Apply(subset.GetPrim()).Bind(material(name, colour))
+    stage.GetRootLayer().Save()
+    primitives = next(n for n in io.load(path).nodes if n.mesh is not None).mesh.primitives
+    by_colour = {tuple(np.round(p.material.params["base_color"][:3], 3)): p for p in primitives}
+    assert set(by_colour) == {(1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)}
+    for colour, (low, high) in (((1.0, 0.0, 0.0), (0, 1)), ((0.0, 1.0, 0.0), (1, 2)), ((0.0, 0.0, 1.0), (2, 3))):
+        primitive = by_colour[colour]
+        corners = primitive.values("POSITION")[primitive.indices.reshape(-1)]
+        assert primitive.triangle_count == 2 and corners[:, 0].min() == low and corners[:, 0].max() == high
+    assert np.shares_memory(primitives[0].attributes["POSITION"], primitives[1].attributes["POSITION"])

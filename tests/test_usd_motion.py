@@ -324,3 +324,67 @@ def test_time_samples_the_engine_cannot_take_are_refused_with_where(tmp_path):
     with pytest.raises(AssetError, match="cannot drive intensity") as caught:
         io.load(tmp_path / "moves.usda")
     assert "/moves/stepper/light.inputs:intensity" in str(caught.value)
+
+
+def test_attributes_authored_only_as_time_samples_are_read_at_the_stages_start(tmp_path):
+    """As Pixar's animatedTop tutorial writes them: a mesh whose points, face counts, indices and normals
+    are time samples only (no default value), on a stage starting at time code 1001; and a camera whose
+    focal length is a sample only. The mesh is read with its topology and points at 1001, and the lens's
+    field of view is what Pixar's GfCamera gives at 1001 (the schema's fallback focal length gave another);
+    the camera's samples are its animation, from the stage's start."""
+    path = str(tmp_path / "sampled.usda")
+    stage = Usd.Stage.CreateNew(path)
+    stage.SetStartTimeCode(1001)
+    stage.SetEndTimeCode(1010)
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    mesh = UsdGeom.Mesh.Define(stage, "/top")
+    quad = [(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)]
+    for time, lift in ((1001, 0.0), (1010, 0.5)):
+        mesh.GetPointsAttr().Set(Vt.Vec3fArray([Gf.Vec3f(x, y, z + lift) for x, y, z in quad]), time)
+        mesh.GetFaceVertexCountsAttr().Set(Vt.IntArray([4]), time)
+        mesh.GetFaceVertexIndicesAttr().Set(Vt.IntArray([0, 1, 2, 3]), time)
+        mesh.GetNormalsAttr().Set(Vt.Vec3fArray([Gf.Vec3f(0, 0, 1)] * 4), time)
+    mesh.GetSubdivisionSchemeAttr().Set("none")
+    camera = UsdGeom.Camera.Define(stage, "/lens")
+    camera.GetFocalLengthAttr().Set(24.0, 1001)
+    camera.GetFocalLengthAttr().Set(35.0, 1010)
+    stage.GetRootLayer().Save()
+    with pytest.warns(io.AssetWarning, match="time samples"):
+        scene = io.load(path)
+    top = next(n for n in scene.nodes if n.mesh is not None).mesh.primitives[0]
+    np.testing.assert_allclose(np.sort(top.values("POSITION")[:, 2]), 0.0)
+    assert top.triangle_count == 2 and "NORMAL" in top.attributes
+    lens = next(n for n in scene.nodes if n.camera is not None).camera
+    pixar = Usd.Stage.Open(path)
+    expected = UsdGeom.Camera(pixar.GetPrimAtPath("/lens")).GetCamera(Usd.TimeCode(1001)).GetFieldOfView(
+        Gf.Camera.FOVVertical)
+    assert math.degrees(lens.fov_y) == pytest.approx(expected, rel=1e-6)
+    channel = next(c for a in scene.animations for c in a.channels if c.target is lens)
+    assert channel.sampler.times[0] == pytest.approx(0.0)
+
+
+@pytest.mark.parametrize("turn", [360.0, 270.0, -450.0])
+def test_an_euler_rotate_op_turns_as_usd_turns_it(tmp_path, turn):
+    """A rotateY op keyed at 0 and at ``turn`` degrees one second apart: the engine's node turns through
+    the whole angle as USD interpolates it (a full turn turned; 270 the long way; past a turn), its world
+    transform within 1e-6 of USD's at every 1/10 s (the mistake: sampling only at the keys, which a
+    full turn does not move and a slerp turns the short way)."""
+    path = str(tmp_path / "spin.usda")
+    stage = Usd.Stage.CreateNew(path)
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    UsdGeom.SetStageMetersPerUnit(stage, 1.0)
+    top = UsdGeom.Xform.Define(stage, "/top")
+    spin = top.AddRotateYOp()
+    spin.Set(0.0, 0.0)
+    spin.Set(turn, 24.0)
+    UsdGeom.Mesh.Define(stage, "/top/body").GetPointsAttr().Set([(0, 0, 0), (1, 0, 0), (0, 1, 0)])
+    UsdGeom.Mesh(stage.GetPrimAtPath("/top/body")).GetFaceVertexCountsAttr().Set([3])
+    UsdGeom.Mesh(stage.GetPrimAtPath("/top/body")).GetFaceVertexIndicesAttr().Set([0, 1, 2])
+    stage.GetRootLayer().Save()
+    scene = io.load(path)
+    node = scene.find("top")
+    animation = scene.animations[0]
+    for seconds in np.linspace(0.0, 1.0, 11):
+        animation.apply(float(seconds))
+        expected = np.array(top.GetLocalTransformation(Usd.TimeCode(seconds * 24.0)), np.float64).T
+        np.testing.assert_allclose(scene.world_matrix(node), expected, atol=1e-6, err_msg=f"at {seconds:.1f} s")

@@ -67,6 +67,10 @@ BOUNDARY_RULES = {"edgeOnly": "edge_only", "edgeAndCorner": "edge_and_corner", "
 MAX_INFLUENCES = 8
 
 
+#: What the engine's USD writer puts in a layer's documentation (its name, as glTF's asset.generator).
+GENERATOR = "demoengine"
+
+
 def pxr():
     """Pixar's modules, or an AssetError naming the extra."""
     try:
@@ -96,7 +100,9 @@ def read_usd(path: str | Path, options: LoadOptions = LoadOptions()) -> Asset:
         _check_composition(stage, source, options, where)
         reader = _Reader(stage, source, options, where)
         scene = reader.scene()
-    return Asset([scene], 0, generator="usd", where=where, materials=list(reader.materials.values()))
+    generator = stage.GetRootLayer().documentation.strip().splitlines()  # what wrote it, where the layer says
+    return Asset([scene], 0, generator=generator[0] if generator else "", where=where,
+                 materials=list(reader.materials.values()))
 
 
 @contextmanager
@@ -196,8 +202,14 @@ class _Reader:
         self.materials: dict[str, Material] = {}
         self.charged = 0
         self.node_at: dict[str, Node] = {}  # prim path -> the node made for it
-        self.meshes: list = []  # (mesh prim, node, primitive, each primitive vertex's point)
+        self.meshes: list = []  # (mesh prim, node, its primitives, each vertex's point)
         self.animation = Animation([], name=str(stage.GetRootLayer().customLayerData.get(ANIMATION_NAME, "")))
+        #: The time code attributes are read at: the stage's start where it declares one, else each
+        #: attribute's first sample (or its default where it has none): an attribute authored only as time
+        #: samples has no default value, and the schema's fallback is not what the file holds.
+        Usd = self.Usd
+        self.at = Usd.TimeCode(stage.GetStartTimeCode()) if stage.HasAuthoredTimeCodeRange() else \
+            Usd.TimeCode.EarliestTime()
 
     def scene(self) -> Scene:
         """The stage as a scene: a default prim that is a plain Xform (as usd_write writes one) is the
@@ -257,10 +269,11 @@ class _Reader:
         """The prim's local transform on ``node``; where it has time samples, its translation, rotation and
         scale sampled at each of them as channels, those that vary by more than the rounding of taking a
         matrix apart (between samples USD interpolates each op, slerping an orient, so these equal it
-        where the ops are translate, orient and scale)."""
+        where the ops are translate, orient and scale; a rotate op's angles are sampled closely enough
+        between its samples that slerping between them turns as USD turns: ``_transform_times``)."""
         xformable = self.UsdGeom.Xformable(prim)
         local = np.array(xformable.GetLocalTransformation(), np.float64).T  # USD's rows are our columns
-        times = xformable.GetTimeSamples()
+        times = _transform_times(xformable)
         if not times:
             node.matrix = local
             return
@@ -289,7 +302,7 @@ class _Reader:
         if prim.IsA(UsdShade.Material) or prim.IsA(UsdShade.Shader) or prim.IsA(UsdSkel.Animation) or \
                 prim.IsA(UsdSkel.BlendShape):
             return True
-        if prim.IsA(UsdSkel.Skeleton) and not UsdSkel.Skeleton(prim).GetJointsAttr().Get():
+        if prim.IsA(UsdSkel.Skeleton) and not UsdSkel.Skeleton(prim).GetJointsAttr().Get(self.at):
             return True
         children = list(prim.GetChildren())
         return prim.GetTypeName() == "Scope" and bool(children) and all(c.IsA(UsdShade.Material) for c in children)
@@ -319,7 +332,7 @@ class _Reader:
         try:
             if prim.IsA(UsdGeom.Mesh):
                 mesh, points_of = self._mesh(prim)
-                self.meshes.append((prim, node, mesh.primitives[0], points_of))
+                self.meshes.append((prim, node, mesh.primitives, points_of))
                 if node.mesh is None:
                     node.mesh = mesh
                 else:
@@ -338,8 +351,9 @@ class _Reader:
 
     # -- meshes ---------------------------------------------------------------------------------
     def _mesh(self, prim) -> tuple[Mesh, np.ndarray]:
-        """The mesh prim as a one-primitive mesh, and each of its vertices' point (vertices are split
-        per face corner where primvars vary per corner)."""
+        """The mesh prim as a mesh, and each of its vertices' point (vertices are split per face corner
+        where primvars vary per corner): one primitive, or one per GeomSubset bound to a material (and one
+        of the faces no subset holds), sharing the vertices."""
         UsdGeom = self.UsdGeom
         mesh = UsdGeom.Mesh(prim)
         at = f"{self.where} {prim.GetPath()}"
@@ -347,9 +361,8 @@ class _Reader:
         if cached > 1:
             self._warn(prim, f"its points have {cached} time samples (a vertex cache), which have no equivalent; "
                        "the first is read")
-        earliest = self.Usd.TimeCode.EarliestTime()  # the default value, or the first sample of a cache
-        arrays = [mesh.GetPointsAttr().Get(earliest) or [], mesh.GetFaceVertexCountsAttr().Get() or [],
-                  mesh.GetFaceVertexIndicesAttr().Get() or []]
+        arrays = [mesh.GetPointsAttr().Get(self.at) or [], mesh.GetFaceVertexCountsAttr().Get(self.at) or [],
+                  mesh.GetFaceVertexIndicesAttr().Get(self.at) or []]
         # Charged from the library's array lengths before any copy is made (a small crate file can declare
         # tens of millions of faces): the points, counts and indices as read, and their triangles.
         self._charge(24 * len(arrays[0]) + 8 * len(arrays[1]) + 20 * len(arrays[2]), at)
@@ -364,14 +377,15 @@ class _Reader:
                 (len(indices) and (indices.min() < 0 or indices.max() >= len(points))):
             raise AssetError(f"faces of {int(counts.sum())} corners, {len(indices)} indices, {len(points)} points do "
                              "not fit together (a face needs 3 or more corners, an index a point)", where=at)
-        holes = np.array(mesh.GetHoleIndicesAttr().Get() or [], np.int64)
+        holes = np.array(mesh.GetHoleIndicesAttr().Get(self.at) or [], np.int64)
+        faces = np.arange(len(counts))  # each face's index in the file (holes are left out)
         if len(holes):
             self._warn(prim, f"{len(holes)} hole faces are left out of the control mesh")
             keep = np.ones(len(counts), bool)
             keep[holes[(holes >= 0) & (holes < len(counts))]] = False
             corner_face = np.repeat(np.arange(len(counts)), counts)
-            indices, counts = indices[keep[corner_face]], counts[keep]
-        scheme = mesh.GetSubdivisionSchemeAttr().Get()
+            indices, counts, faces = indices[keep[corner_face]], counts[keep], faces[keep]
+        scheme = mesh.GetSubdivisionSchemeAttr().Get(self.at)
         subdivided = scheme == "catmullClark"
         if scheme not in ("catmullClark", "none"):
             self._warn(prim, f"the {scheme} scheme has no equivalent; the mesh is read as polygons")
@@ -380,14 +394,36 @@ class _Reader:
         points_of = indices if corner is not None else np.arange(len(points))  # each vertex's point
         targets, names = self._blend_shapes(prim, len(points), points_of)
         common = {"material": material, "name": _name(prim), "targets": targets}
+        subsets = self.UsdShade.MaterialBindingAPI(prim).GetMaterialBindSubsets()
         if subdivided:
+            if subsets:
+                self._warn(prim, f"{len(subsets)} material subsets of a subdivision surface have no equivalent; "
+                           "it is drawn in the mesh's material")
             surface = self._subdivision(mesh, prim, counts, indices)
-            primitive = Primitive(attributes, surface.triangulate(), subdivision=surface, **common)
+            primitives = [Primitive(attributes, surface.triangulate(), subdivision=surface, **common)]
         else:
             triangles = fan_triangles(counts, corner if corner is not None else indices)
-            primitive = Primitive(attributes, triangles, **common)
+            primitives = self._subset_primitives(subsets, faces, np.repeat(faces, counts - 2), attributes, triangles,
+                                                 common)
         weights = np.zeros(len(names), np.float32) if names else None
-        return Mesh([primitive], name=_name(prim), target_names=names, weights=weights), points_of
+        return Mesh(primitives, name=_name(prim), target_names=names, weights=weights), points_of
+
+    def _subset_primitives(self, subsets, faces, triangle_face, attributes, triangles, common) -> list[Primitive]:
+        """One primitive per material subset (its faces' triangles, in the subset's bound material) and
+        one of the faces no subset holds (in the mesh's), over the same vertices; one primitive without
+        subsets."""
+        if not subsets:
+            return [Primitive(attributes, triangles, **common)]
+        primitives, claimed = [], np.zeros(len(triangles), bool)
+        for subset in subsets:
+            chosen = np.isin(triangle_face, np.array(subset.GetIndicesAttr().Get(self.at) or [], np.int64))
+            claimed |= chosen
+            if chosen.any():
+                primitives.append(Primitive(attributes, triangles[chosen], **{
+                    **common, "material": self._material(subset.GetPrim()), "name": _name(subset.GetPrim())}))
+        if not claimed.all():
+            primitives.append(Primitive(attributes, triangles[~claimed], **common))
+        return primitives
 
     def _blend_shapes(self, prim, count: int, points_of) -> tuple[list, list]:
         """The mesh's blend shapes as morph targets (dense displacements of every vertex; normal offsets
@@ -398,7 +434,7 @@ class _Reader:
             return [], []
         binding = UsdSkel.BindingAPI(prim)
         paths = binding.GetBlendShapeTargetsRel().GetTargets()
-        names = [str(n) for n in (binding.GetBlendShapesAttr().Get() or [])]
+        names = [str(n) for n in (binding.GetBlendShapesAttr().Get(self.at) or [])]
         at = f"{self.where} {prim.GetPath()}"
         if len(names) != len(paths):
             raise AssetError(f"{len(names)} blend shape names for {len(paths)} blend shape targets", where=at)
@@ -407,15 +443,15 @@ class _Reader:
             shape = UsdSkel.BlendShape(self.stage.GetPrimAtPath(path))
             if not shape:
                 raise AssetError(f"blend shape target {path} is not a BlendShape", where=at)
-            offsets = np.array(shape.GetOffsetsAttr().Get() or [], np.float64).reshape(-1, 3)
-            chosen = shape.GetPointIndicesAttr().Get()
+            offsets = np.array(shape.GetOffsetsAttr().Get(self.at) or [], np.float64).reshape(-1, 3)
+            chosen = shape.GetPointIndicesAttr().Get(self.at)
             chosen = np.arange(count) if chosen is None or len(chosen) == 0 else np.array(chosen, np.int64)
             if len(chosen) != len(offsets) or (len(chosen) and (chosen.min() < 0 or chosen.max() >= count)):
                 raise AssetError(f"blend shape {path.name} has {len(offsets)} offsets for {len(chosen)} point "
                                  f"indices of {count} points", where=at)
             self._charge(count * 24, at)
             target = {}
-            for name, values in (("POSITION", offsets), ("NORMAL", shape.GetNormalOffsetsAttr().Get())):
+            for name, values in (("POSITION", offsets), ("NORMAL", shape.GetNormalOffsetsAttr().Get(self.at))):
                 values = np.array(values if values is not None else [], np.float64).reshape(-1, 3)
                 if len(values) == len(chosen) and len(values):
                     dense = np.zeros((count, 3))
@@ -434,7 +470,7 @@ class _Reader:
         wanted = {}
         normals = mesh.GetNormalsAttr()
         if normals.HasAuthoredValue():
-            wanted["NORMAL"] = (np.array(normals.Get(), np.float64).reshape(-1, 3), mesh.GetNormalsInterpolation())
+            wanted["NORMAL"] = (np.array(normals.Get(self.at), np.float64).reshape(-1, 3), mesh.GetNormalsInterpolation())
         for name, attribute in (("st", "TEXCOORD_0"), ("displayColor", "COLOR_0")):
             primvar = api.GetPrimvar(name)
             if primvar and primvar.HasAuthoredValue():
@@ -490,9 +526,9 @@ class _Reader:
     def _subdivision(self, mesh, prim, counts, indices) -> SubdivisionSurface:
         """The control mesh with its creases (chains of edges, a sharpness a chain or an edge), corners
         and boundary rule."""
-        crease_indices = np.array(mesh.GetCreaseIndicesAttr().Get() or [], np.int64)
-        lengths = np.array(mesh.GetCreaseLengthsAttr().Get() or [], np.int64)
-        sharpness = np.array(mesh.GetCreaseSharpnessesAttr().Get() or [], np.float64)
+        crease_indices = np.array(mesh.GetCreaseIndicesAttr().Get(self.at) or [], np.int64)
+        lengths = np.array(mesh.GetCreaseLengthsAttr().Get(self.at) or [], np.int64)
+        sharpness = np.array(mesh.GetCreaseSharpnessesAttr().Get(self.at) or [], np.float64)
         at = f"{self.where} {prim.GetPath()}"
         if lengths.sum() != len(crease_indices) or (len(lengths) and lengths.min() < 2):
             raise AssetError(f"crease lengths {lengths.tolist()} do not divide {len(crease_indices)} crease indices "
@@ -509,11 +545,11 @@ class _Reader:
                 values.append(sharpness[crease] if len(sharpness) == len(lengths) else sharpness[edge])
                 edge += 1
             start += length
-        corners = np.array(mesh.GetCornerIndicesAttr().Get() or [], np.int64)
-        corner_sharpness = np.array(mesh.GetCornerSharpnessesAttr().Get() or [], np.float64)
+        corners = np.array(mesh.GetCornerIndicesAttr().Get(self.at) or [], np.int64)
+        corner_sharpness = np.array(mesh.GetCornerSharpnessesAttr().Get(self.at) or [], np.float64)
         if len(corners) != len(corner_sharpness):
             raise AssetError(f"{len(corners)} corners and {len(corner_sharpness)} corner sharpnesses", where=at)
-        rule = mesh.GetInterpolateBoundaryAttr().Get()
+        rule = mesh.GetInterpolateBoundaryAttr().Get(self.at)
         if rule == "none":
             self._warn(prim, "interpolateBoundary none (boundary faces not drawn) has no equivalent; read as edgeOnly")
         return SubdivisionSurface(counts, indices, np.array(pairs, np.int64).reshape(-1, 2), np.array(values),
@@ -533,7 +569,7 @@ class _Reader:
             cache.Populate(UsdSkel.Root(root), self.Usd.PrimDefaultPredicate)
         skeletons: dict[str, tuple] = {}
         weighted: list[Node] = []  # nodes whose weights are read (a node's primitives share them)
-        for prim, node, primitive, points_of in self.meshes:
+        for prim, node, primitives, points_of in self.meshes:
             query = cache.GetSkinningQuery(prim)
             if not query or not (query.HasJointInfluences() or query.HasBlendShapes()):
                 continue
@@ -546,12 +582,12 @@ class _Reader:
             if key not in skeletons:
                 skeletons[key] = self._skeleton(skeleton, cache.GetSkelQuery(skeleton))
             joints, order, binds, source = skeletons[key]
-            if primitive.targets and source and node not in weighted:
+            if primitives[0].targets and source and node not in weighted:
                 weighted.append(node)
                 self._blend_weights(source, node)
             if not query.HasJointInfluences():
                 continue
-            count = len(self.UsdGeom.Mesh(prim).GetPointsAttr().Get() or [])
+            count = len(self.UsdGeom.Mesh(prim).GetPointsAttr().Get(self.at) or [])
             indices, weights = query.ComputeVaryingJointInfluences(count)
             per_point = query.GetNumInfluencesPerComponent()
             index = np.array(indices, np.int64).reshape(count, per_point)
@@ -571,8 +607,11 @@ class _Reader:
                 self._warn(prim, f"{per_point} joints a point: the strongest {MAX_INFLUENCES} are kept, their "
                            "weights scaled to add up to one")
             for k in range(index.shape[1] // 4):
-                primitive.set_attribute(f"JOINTS_{k}", index[points_of, 4 * k:4 * k + 4].astype(np.uint16))
-                primitive.set_attribute(f"WEIGHTS_{k}", weight[points_of, 4 * k:4 * k + 4].astype(np.float32))
+                joints_k = index[points_of, 4 * k:4 * k + 4].astype(np.uint16)
+                weights_k = weight[points_of, 4 * k:4 * k + 4].astype(np.float32)
+                for primitive in primitives:  # a mesh's subsets share its vertices: one array each
+                    primitive.set_attribute(f"JOINTS_{k}", joints_k)
+                    primitive.set_attribute(f"WEIGHTS_{k}", weights_k)
             geometry = np.array(query.GetGeomBindTransform(), np.float64).T
             node.skin = Skin(joints, np.linalg.inv(binds) @ geometry, skeleton=joints[0] if joints else None,
                              name=skeleton.GetPrim().GetName())
@@ -584,16 +623,16 @@ class _Reader:
         holder = self.node_at.get(str(skeleton.GetPath()))
         order = [str(j) for j in query.GetJointOrder()]
         parents = list(query.GetTopology().GetParentIndices())
-        binds = np.array([np.array(m, np.float64).T for m in (skeleton.GetBindTransformsAttr().Get() or [])])
+        binds = np.array([np.array(m, np.float64).T for m in (skeleton.GetBindTransformsAttr().Get(self.at) or [])])
         at = f"{self.where} {skeleton.GetPath()}"
         if len(binds) != len(order):
             raise AssetError(f"{len(binds)} bind transforms for {len(order)} joints", where=at)
-        rest = skeleton.GetRestTransformsAttr().Get()
+        rest = skeleton.GetRestTransformsAttr().Get(self.at)
         if rest is not None and len(rest) == len(order):
             local = [np.array(m, np.float64).T for m in rest]
         else:  # from the bind pose: a joint's bind transform relative to its parent's
             local = [binds[j] if p < 0 else np.linalg.inv(binds[p]) @ binds[j] for j, p in enumerate(parents)]
-        names = [str(n) for n in (skeleton.GetJointNamesAttr().Get() or [])]
+        names = [str(n) for n in (skeleton.GetJointNamesAttr().Get(self.at) or [])]
         if len(names) != len(order):  # no jointNames (or not one a joint): the joint paths' last elements
             names = [path.rsplit("/", 1)[-1] for path in order]
         joints = []
@@ -668,7 +707,7 @@ class _Reader:
                 connected = found.GetConnectedSources()[0] if found.HasConnectedSource() else []
                 if connected:
                     return connected[0]
-                got = found.Get()
+                got = found.Get(self.at)
                 return default if got is None else got
             diffuse = value("diffuseColor", (0.18, 0.18, 0.18))
             if isinstance(diffuse, UsdShade.ConnectionSourceInfo):
@@ -688,9 +727,9 @@ class _Reader:
                 params["emissive"] = tuple(float(c) for c in emissive)
         extra = {a.GetName().removeprefix(PARAMETER_PREFIX): a for a in bound.GetPrim().GetAttributes()
                  if a.GetName().startswith(PARAMETER_PREFIX)}
-        surface = str(extra.pop("surface").Get()) if "surface" in extra else "pbr"
+        surface = str(extra.pop("surface").Get(self.at)) if "surface" in extra else "pbr"
         if surface != "pbr":
-            params = {name: _plain(a.Get()) for name, a in extra.items()}
+            params = {name: _plain(a.Get(self.at)) for name, a in extra.items()}
         material = Material(surface, params, textures, name=_name(bound.GetPrim()))
         self.materials[key] = material
         if surface != "pbr":
@@ -714,7 +753,7 @@ class _Reader:
         if shader.GetIdAttr().Get() != "UsdUVTexture":
             return None
         file_input = shader.GetInput("file")
-        asset = file_input.Get() if file_input else None
+        asset = file_input.Get(self.at) if file_input else None
         if asset is None:
             return None
         at = f"{self.where} {shader_prim.GetPath()}"
@@ -738,7 +777,7 @@ class _Reader:
         return Texture(encoded=data, mime_type=mime, colorspace="srgb", name=Path(asset.path).stem)
 
     def _camera(self, prim) -> Camera:
-        camera = self.UsdGeom.Camera(prim).GetCamera(self.Usd.TimeCode.Default())
+        camera = self.UsdGeom.Camera(prim).GetCamera(self.at)
         metres = self.UsdGeom.GetStageMetersPerUnit(self.stage)
         tenth = 0.1 * metres  # focal length and apertures are in tenths of a scene unit
         near, far = camera.clippingRange.min, camera.clippingRange.max
@@ -761,9 +800,9 @@ class _Reader:
     def _light(self, prim) -> Light:
         UsdLux = self.UsdLux
         api = UsdLux.LightAPI(prim)
-        exposure = 2.0 ** float(api.GetExposureAttr().Get())
-        intensity = float(api.GetIntensityAttr().Get()) * exposure
-        color = tuple(float(c) for c in api.GetColorAttr().Get())
+        exposure = 2.0 ** float(api.GetExposureAttr().Get(self.at))
+        intensity = float(api.GetIntensityAttr().Get(self.at)) * exposure
+        color = tuple(float(c) for c in api.GetColorAttr().Get(self.at))
         light = self._punctual(prim, color, intensity)
         self._samples(api.GetIntensityAttr(), light, "intensity", lambda v, t: v * exposure)
         self._samples(api.GetColorAttr(), light, "color")
@@ -776,8 +815,8 @@ class _Reader:
             return Light("directional", color=color, intensity=intensity, name=_name(prim))
         if prim.HasAPI(UsdLux.ShapingAPI):  # a cone: a spot light, its softness the share of the cone that fades
             shaping = UsdLux.ShapingAPI(prim)
-            outer = math.radians(float(shaping.GetShapingConeAngleAttr().Get()))
-            softness = float(shaping.GetShapingConeSoftnessAttr().Get() or 0.0)
+            outer = math.radians(float(shaping.GetShapingConeAngleAttr().Get(self.at)))
+            softness = float(shaping.GetShapingConeSoftnessAttr().Get(self.at) or 0.0)
             outer = min(outer, math.pi / 2)
             return Light("spot", color=color, intensity=intensity, outer_cone_angle=outer,
                          inner_cone_angle=outer * (1.0 - min(max(softness, 0.0), 1.0)), name=_name(prim))
@@ -816,6 +855,28 @@ class _Reader:
 
     def _warn(self, prim, message: str) -> None:
         warnings.warn(AssetWarning(f"{self.where} {prim.GetPath()}: {message}"), stacklevel=3)
+
+
+#: The largest turn of an Euler rotate op between two of the times a transform is sampled at: a
+#: quaternion slerp between them turns the short way, where USD turns the op's angle linearly (a full
+#: turn, or 270 degrees, between two samples).
+MAX_SAMPLED_TURN = 30.0
+
+
+def _transform_times(xformable) -> list[float]:
+    """The time codes a prim's transform is sampled at: its ops' samples and, between two samples of a
+    rotate op whose angles differ by more than MAX_SAMPLED_TURN degrees, evenly spaced times between them
+    so that none differ by more."""
+    times = set(xformable.GetTimeSamples())
+    for op in xformable.GetOrderedXformOps():
+        if "Rotate" not in str(op.GetOpType()):
+            continue
+        samples = op.GetTimeSamples()
+        for start, end in zip(samples, samples[1:]):
+            turn = float(np.max(np.abs(np.subtract(op.Get(end), op.Get(start)))))
+            pieces = math.ceil(turn / MAX_SAMPLED_TURN)
+            times.update(start + (end - start) * k / pieces for k in range(1, pieces))
+    return sorted(times)
 
 
 def _strongest(index: np.ndarray, weight: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

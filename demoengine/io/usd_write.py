@@ -39,7 +39,7 @@ from ..scene.node import TRANSFORM_PATHS
 from ..surfaces import get_surface
 from .asset import Asset
 from .extensions import AssetWarning
-from .usd_read import USD_FORMATS, pxr
+from .usd_read import GENERATOR, USD_FORMATS, pxr
 from .usd_skeleton import SkelWriter, plan_skeletons, usd_matrix
 from .usd_time import (ANIMATION_NAME, CAMERA_ATTRIBUTES, LIGHT_ATTRIBUTES, PARAMETER_PREFIX, PREVIEW_INPUTS,
                        TIME_CODES_PER_SECOND, Motion, own_trs, sample_times, time_code)
@@ -69,6 +69,7 @@ def write_usd(content: Scene | Asset, path: str | Path) -> Path:
         root_path = "/" + _identifier(scene.name or destination.stem)
         root = (_skel_root(stage, root_path) if skinned else UsdGeom.Xform.Define(stage, root_path)).GetPrim()
         stage.SetDefaultPrim(root)
+        stage.GetRootLayer().documentation = GENERATOR  # the tool that wrote it, as glTF's asset.generator
         writer.write(scene, root.GetPath(), animation.name if animation is not None else "animation")
         if animation is not None:
             stage.SetTimeCodesPerSecond(TIME_CODES_PER_SECOND)
