@@ -89,7 +89,7 @@ def assert_same(a: Scene, b: Scene) -> None:
     for field in ("face_counts", "face_indices", "edge_creases", "edge_sharpness", "vertex_creases",
                   "vertex_sharpness"):
         np.testing.assert_array_equal(getattr(sa, field), getattr(sb, field))
-    assert sa.boundary == sb.boundary
+    assert (sa.boundary, sa.adaptive, sa.level) == (sb.boundary, sb.adaptive, sb.level)
     ca, cb = found(a, "camera").camera, found(b, "camera").camera
     assert ca.name == cb.name == "lens"  # a camera's, light's and material's own names are kept
     assert pa.material.name == pb.material.name
@@ -535,3 +535,40 @@ def test_geom_subsets_draw_their_faces_in_their_materials(tmp_path):
         corners = primitive.values("POSITION")[primitive.indices.reshape(-1)]
         assert primitive.triangle_count == 2 and corners[:, 0].min() == low and corners[:, 0].max() == high
     assert np.shares_memory(primitives[0].attributes["POSITION"], primitives[1].attributes["POSITION"])
+
+
+def test_a_usd_catmull_clark_cube_is_drawn_as_its_limit_surface(device, tmp_path):
+    """USD's default scheme on a plain cube cage (8 points, 6 quads), as Pixar's tutorials author it:
+    read as an adaptive subdivision surface and drawn as the same cage built adaptive in the engine draws
+    it, not as the faceted cage (whose silhouette reaches the cube's corners)."""
+    from demoengine.geometry import primitives
+    from demoengine.render import AmbientOptions, View
+    from scenes import float_frame, placed
+    corners = np.array([(x, y, z) for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)], np.float64)
+    quads = [0, 1, 3, 2, 4, 6, 7, 5, 0, 4, 5, 1, 2, 3, 7, 6, 0, 2, 6, 4, 1, 5, 7, 3]
+    stage = Usd.Stage.CreateNew(str(tmp_path / "cube.usda"))
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    UsdGeom.SetStageMetersPerUnit(stage, 1.0)
+    mesh = UsdGeom.Mesh.Define(stage, "/cube")  # subdivisionScheme left at its fallback: catmullClark
+    mesh.CreatePointsAttr([Gf.Vec3f(*p) for p in corners])
+    mesh.CreateFaceVertexCountsAttr([4] * 6)
+    mesh.CreateFaceVertexIndicesAttr(quads)
+    stage.Save()
+    read = found(io.load(tmp_path / "cube.usda"), "cube").mesh.primitives[0]
+    assert read.subdivision is not None and read.subdivision.adaptive
+
+    def drawn(primitive) -> np.ndarray:
+        camera = placed("camera", (1.6, 1.2, 2.2), (0.0, 0.0, 0.0), camera=Camera(fov_y=0.7))
+        sun = placed("sun", (1.0, 2.0, 3.0), (0.0, 0.0, 0.0), light=Light("directional", intensity=2.0))
+        scene = Scene([Node("cube", mesh=Mesh([primitive])), camera, sun])
+        return float_frame(device, View(scene, camera, msaa=0, ambient=AmbientOptions((0.1,) * 3, (0.1,) * 3)),
+                           (64, 64))
+
+    def built(adaptive: bool) -> Primitive:
+        surface = SubdivisionSurface([4] * 6, quads, boundary=read.subdivision.boundary, adaptive=adaptive)
+        return Primitive({"POSITION": corners.astype(np.float32)}, surface.triangulate(), subdivision=surface,
+                         material=read.material)
+    image = drawn(read)
+    np.testing.assert_allclose(image, drawn(built(True)), atol=1e-4)
+    cage = drawn(built(False))
+    assert ((cage.max(axis=2) > 0) & ~(image.max(axis=2) > 0)).sum() > 40  # the corners the cage reaches

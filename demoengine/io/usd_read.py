@@ -67,6 +67,9 @@ BOUNDARY_RULES = {"edgeOnly": "edge_only", "edgeAndCorner": "edge_and_corner", "
 MAX_INFLUENCES = 8
 
 
+#: The engine's own attributes of a catmullClark mesh: whether it is drawn adaptively tessellated (USD
+#: means the limit surface: true where absent) and its refinement level.
+ADAPTIVE_ATTRIBUTE, LEVEL_ATTRIBUTE = "demoengine:adaptive", "demoengine:level"
 #: What the engine's USD writer puts in a layer's documentation (its name, as glTF's asset.generator).
 GENERATOR = "demoengine"
 
@@ -525,7 +528,9 @@ class _Reader:
 
     def _subdivision(self, mesh, prim, counts, indices) -> SubdivisionSurface:
         """The control mesh with its creases (chains of edges, a sharpness a chain or an edge), corners
-        and boundary rule."""
+        and boundary rule, drawn as its limit surface (adaptive: tessellated to the view), as USD means a
+        catmullClark mesh; the engine's writer's ``demoengine:adaptive`` and ``demoengine:level`` say
+        otherwise where it wrote a uniformly refined surface."""
         crease_indices = np.array(mesh.GetCreaseIndicesAttr().Get(self.at) or [], np.int64)
         lengths = np.array(mesh.GetCreaseLengthsAttr().Get(self.at) or [], np.int64)
         sharpness = np.array(mesh.GetCreaseSharpnessesAttr().Get(self.at) or [], np.float64)
@@ -552,8 +557,11 @@ class _Reader:
         rule = mesh.GetInterpolateBoundaryAttr().Get(self.at)
         if rule == "none":
             self._warn(prim, "interpolateBoundary none (boundary faces not drawn) has no equivalent; read as edgeOnly")
+        adaptive, level = prim.GetAttribute(ADAPTIVE_ATTRIBUTE), prim.GetAttribute(LEVEL_ATTRIBUTE)
         return SubdivisionSurface(counts, indices, np.array(pairs, np.int64).reshape(-1, 2), np.array(values),
-                                  corners, corner_sharpness, boundary=BOUNDARY_RULES.get(rule, "edge_and_corner"))
+                                  corners, corner_sharpness, boundary=BOUNDARY_RULES.get(rule, "edge_and_corner"),
+                                  adaptive=bool(adaptive.Get()) if adaptive and adaptive.HasAuthoredValue() else True,
+                                  level=int(level.Get()) if level and level.HasAuthoredValue() else 2)
 
     # -- skeletons -----------------------------------------------------------------------------
     def _skins(self) -> None:

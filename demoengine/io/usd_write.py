@@ -39,7 +39,7 @@ from ..scene.node import TRANSFORM_PATHS
 from ..surfaces import get_surface
 from .asset import Asset
 from .extensions import AssetWarning
-from .usd_read import GENERATOR, USD_FORMATS, pxr
+from .usd_read import ADAPTIVE_ATTRIBUTE, GENERATOR, LEVEL_ATTRIBUTE, USD_FORMATS, pxr
 from .usd_skeleton import SkelWriter, plan_skeletons, usd_matrix
 from .usd_time import (ANIMATION_NAME, CAMERA_ATTRIBUTES, LIGHT_ATTRIBUTES, PARAMETER_PREFIX, PREVIEW_INPUTS,
                        TIME_CODES_PER_SECOND, Motion, own_trs, sample_times, time_code)
@@ -276,6 +276,9 @@ class _Writer:
             mesh.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.catmullClark)
             mesh.CreateInterpolateBoundaryAttr({"edge_only": "edgeOnly", "edge_and_corner": "edgeAndCorner"}
                                                [surface.boundary])
+            prim = mesh.GetPrim()
+            prim.CreateAttribute(ADAPTIVE_ATTRIBUTE, self.Sdf.ValueTypeNames.Bool, custom=True).Set(surface.adaptive)
+            prim.CreateAttribute(LEVEL_ATTRIBUTE, self.Sdf.ValueTypeNames.Int, custom=True).Set(int(surface.level))
             if len(surface.edge_creases):
                 mesh.CreateCreaseIndicesAttr(surface.edge_creases.astype(np.int64).reshape(-1).tolist())
                 mesh.CreateCreaseLengthsAttr(np.full(len(surface.edge_creases), 2).tolist())
