@@ -16,7 +16,7 @@ pytest.importorskip("pxr", reason="the usd extra (usd-core) is not installed")
 from pxr import Gf, Usd, UsdGeom, UsdLux, Vt  # noqa: E402
 
 from demoengine import io  # noqa: E402
-from demoengine.errors import AssetError  # noqa: E402
+from demoengine.errors import AssetError, ConfigError  # noqa: E402
 from demoengine.geometry.subdivision import refine_uniform  # noqa: E402
 from demoengine.render.subdivision import control_mesh  # noqa: E402
 from demoengine.scene import (Camera, Light, Material, Mesh, Node, Primitive, Scene, SubdivisionSurface,  # noqa: E402
@@ -572,3 +572,80 @@ def test_a_usd_catmull_clark_cube_is_drawn_as_its_limit_surface(device, tmp_path
     np.testing.assert_allclose(image, drawn(built(True)), atol=1e-4)
     cage = drawn(built(False))
     assert ((cage.max(axis=2) > 0) & ~(image.max(axis=2) > 0)).sum() > 40  # the corners the cage reaches
+
+
+def test_gprims_are_meshes_of_their_size_about_their_axis(tmp_path):
+    """A Cube of size 3, a Sphere of radius 0.7, a Cylinder along X, a Cone along Y and a Capsule along its
+    default Z (each at its attributes, the capsule's height between its hemispheres): each read as a
+    mesh whose bounds are the box Pixar's library computes for the prim (ComputeExtentFromPlugins), in its
+    bound material and constant displayColor (the mistake: dropped without a word)."""
+    from pxr import Sdf, UsdShade
+    path = str(tmp_path / "gprims.usda")
+    stage = Usd.Stage.CreateNew(path)
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    UsdGeom.SetStageMetersPerUnit(stage, 1.0)
+    UsdGeom.Cube.Define(stage, "/cube").CreateSizeAttr(3.0)
+    UsdGeom.Sphere.Define(stage, "/ball").CreateRadiusAttr(0.7)
+    cylinder = UsdGeom.Cylinder.Define(stage, "/rod")
+    cylinder.CreateRadiusAttr(0.4), cylinder.CreateHeightAttr(2.0), cylinder.CreateAxisAttr("X")
+    cone = UsdGeom.Cone.Define(stage, "/cone")
+    cone.CreateRadiusAttr(0.5), cone.CreateHeightAttr(1.0), cone.CreateAxisAttr("Y")
+    capsule = UsdGeom.Capsule.Define(stage, "/pill")
+    capsule.CreateRadiusAttr(0.3), capsule.CreateHeightAttr(1.0)
+    capsule.CreateDisplayColorAttr([(0.2, 0.4, 0.8)])
+    look = UsdShade.Material.Define(stage, "/looks/red")
+    shader = UsdShade.Shader.Define(stage, "/looks/red/surface")
+    shader.CreateIdAttr("UsdPreviewSurface")
+    shader.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(1, 0, 0))
+    look.CreateSurfaceOutput().ConnectToSource(shader.ConnectableAPI(), "surface")
+    UsdShade.MaterialBindingAPI.Apply(stage.GetPrimAtPath("/cube")).Bind(look)
+    stage.GetRootLayer().Save()
+    scene = io.load(path)
+    pixar = Usd.Stage.Open(path)
+    for name in ("cube", "ball", "rod", "cone", "pill"):
+        primitive = found(scene, name).mesh.primitives[0]
+        extent = np.array(UsdGeom.Boundable.ComputeExtentFromPlugins(
+            UsdGeom.Boundable(pixar.GetPrimAtPath(f"/{name}")), Usd.TimeCode.Default()), np.float64)
+        positions = primitive.values("POSITION")
+        np.testing.assert_allclose([positions.min(axis=0), positions.max(axis=0)], extent, atol=1e-5, err_msg=name)
+    assert found(scene, "cube").mesh.primitives[0].material.params["base_color"][:3] == pytest.approx((1, 0, 0))
+    colours = found(scene, "pill").mesh.primitives[0].attributes["COLOR_0"]
+    np.testing.assert_allclose(colours, np.broadcast_to([0.2, 0.4, 0.8], colours.shape), rtol=1e-6)
+
+
+def test_purpose_sidedness_and_handedness_are_drawn_as_usd_means_them(tmp_path):
+    """A stage with a render mesh and its proxy, a guide, a doubleSided quad and a leftHanded one: the
+    render mesh is read (LoadOptions(purpose="proxy") reads the proxy instead), the guide never; the
+    doubleSided quad's material is double-sided (and its copy is the quad's alone); the leftHanded quad's
+    triangles wind so that its front faces where Pixar's computed normal points."""
+    from demoengine.io import LoadOptions
+    path = str(tmp_path / "purposes.usda")
+    stage = Usd.Stage.CreateNew(path)
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+
+    def quad(at: str, x: float):
+        mesh = UsdGeom.Mesh.Define(stage, at)
+        mesh.CreatePointsAttr([(x, 0, 0), (x + 1, 0, 0), (x + 1, 1, 0), (x, 1, 0)])
+        mesh.CreateFaceVertexCountsAttr([4])
+        mesh.CreateFaceVertexIndicesAttr([0, 1, 2, 3])
+        mesh.CreateSubdivisionSchemeAttr("none")
+        return mesh
+    quad("/render_body", 0).CreatePurposeAttr("render")
+    quad("/proxy_body", 2).CreatePurposeAttr("proxy")
+    quad("/guide", 4).CreatePurposeAttr("guide")
+    quad("/card", 6).CreateDoubleSidedAttr(True)
+    quad("/mirror", 8).CreateOrientationAttr("leftHanded")
+    stage.GetRootLayer().Save()
+    names = {n.name for n in io.load(path).nodes if n.mesh is not None}
+    assert names == {"render_body", "card", "mirror"}
+    assert {n.name for n in io.load(path, LoadOptions(purpose="proxy")).nodes if n.mesh is not None} == \
+        {"proxy_body", "card", "mirror"}
+    scene = io.load(path)
+    assert found(scene, "card").mesh.primitives[0].material.double_sided
+    assert found(scene, "render_body").mesh.primitives[0].material is None
+    mirror = found(scene, "mirror").mesh.primitives[0]
+    corners = mirror.values("POSITION")[mirror.indices.reshape(-1, 3)]
+    facing = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    assert (facing[:, 2] < 0).all()  # leftHanded: counter-clockwise in its points' order is its back
+    with pytest.raises(ConfigError):
+        LoadOptions(purpose="guide")

@@ -3,9 +3,15 @@
 at their selection, instances flattened) as nodes with their local matrices;
 meshes with their vertex and face-varying primvars (normals, ``st``,
 ``displayColor``), a ``catmullClark`` mesh as a ``SubdivisionSurface`` with
-its creases, corners and boundary rule; UsdPreviewSurface materials as the
-PBR surface (constants, and the diffuse texture); UsdGeomCamera with its
-lens; UsdLux distant and sphere lights. The stage's units and up axis become
+its creases, corners and boundary rule, drawn as its limit surface, and its
+material GeomSubsets as primitives; Cube, Sphere, Cylinder, Cone and Capsule
+as meshes of their size; UsdPreviewSurface materials as the PBR surface
+(constants, and the diffuse texture); UsdGeomCamera with its lens; UsdLux
+distant and sphere lights; ``doubleSided`` (a double-sided copy of the
+material), ``orientation`` (left-handed faces wound the other way) and
+``purpose`` (render or, by LoadOptions, proxy; never guides). Attributes are
+read at the stage's start time code (an attribute authored only as samples
+has no default). The stage's units and up axis become
 a root transform (the engine is metres, +Y up).
 
 What has no equivalent, and what is done: ``interpolateBoundary = none``
@@ -49,7 +55,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import AssetError, ConfigError
-from ..geometry.transforms import continuous_quaternions, decompose
+from ..geometry import primitives
+from ..geometry.transforms import continuous_quaternions, decompose, rotation
 from ..scene import (Animation, AnimationSampler, Camera, Channel, Light, Material, Mesh, Node, Primitive, Scene, Skin,
                      SubdivisionSurface, Texture, TextureRef)
 from ..scene.node import TRANSFORM_PATHS
@@ -311,16 +318,25 @@ class _Reader:
         return prim.GetTypeName() == "Scope" and bool(children) and all(c.IsA(UsdShade.Material) for c in children)
 
     def _shown(self, prim) -> bool:
+        """Whether ``prim`` is drawn: active, visible, and of no purpose or the one the load draws (render
+        by default: a proxy drawn over its render geometry doubles it; guides never)."""
         UsdGeom = self.UsdGeom
-        return prim.IsActive() and not (prim.IsA(UsdGeom.Imageable) and
-                                        UsdGeom.Imageable(prim).ComputeVisibility() == UsdGeom.Tokens.invisible)
+        if not prim.IsActive():
+            return False
+        if not prim.IsA(UsdGeom.Imageable):
+            return True
+        imageable = UsdGeom.Imageable(prim)
+        purpose = imageable.ComputePurpose()
+        return imageable.ComputeVisibility() != UsdGeom.Tokens.invisible and \
+            purpose in (UsdGeom.Tokens.default_, self.options.purpose)
 
     def _held(self, prim) -> bool:
         """Whether ``prim`` is content its parent node holds: a mesh, camera or light under a plain Xform,
         without a transform of its own or children but blend shapes (as usd_write writes a node's content)."""
         from pxr import UsdSkel
         UsdGeom, UsdLux = self.UsdGeom, self.UsdLux
-        kind = prim.IsA(UsdGeom.Mesh) or prim.IsA(UsdGeom.Camera) or prim.HasAPI(UsdLux.LightAPI)
+        kind = prim.IsA(UsdGeom.Mesh) or prim.GetTypeName() in GPRIMS or prim.IsA(UsdGeom.Camera) or \
+            prim.HasAPI(UsdLux.LightAPI)
         if not kind or any(not c.IsA(UsdSkel.BlendShape) for c in prim.GetChildren()) or \
                 prim.GetParent().GetTypeName() != "Xform":
             return False
@@ -336,6 +352,12 @@ class _Reader:
             if prim.IsA(UsdGeom.Mesh):
                 mesh, points_of = self._mesh(prim)
                 self.meshes.append((prim, node, mesh.primitives, points_of))
+                if node.mesh is None:
+                    node.mesh = mesh
+                else:
+                    node.mesh.primitives.extend(mesh.primitives)
+            elif prim.GetTypeName() in GPRIMS:
+                mesh = self._gprim(prim)
                 if node.mesh is None:
                     node.mesh = mesh
                 else:
@@ -392,7 +414,8 @@ class _Reader:
         subdivided = scheme == "catmullClark"
         if scheme not in ("catmullClark", "none"):
             self._warn(prim, f"the {scheme} scheme has no equivalent; the mesh is read as polygons")
-        material = self._material(prim)
+        material = self._sided(self._material(prim), prim)
+        left_handed = mesh.GetOrientationAttr().Get(self.at) == UsdGeom.Tokens.leftHanded
         attributes, corner = self._primvars(mesh, prim, points, counts, indices, subdivided)
         points_of = indices if corner is not None else np.arange(len(points))  # each vertex's point
         targets, names = self._blend_shapes(prim, len(points), points_of)
@@ -402,10 +425,12 @@ class _Reader:
             if subsets:
                 self._warn(prim, f"{len(subsets)} material subsets of a subdivision surface have no equivalent; "
                            "it is drawn in the mesh's material")
-            surface = self._subdivision(mesh, prim, counts, indices)
+            surface = self._subdivision(mesh, prim, counts, indices[_reversed_faces(counts)] if left_handed else indices)
             primitives = [Primitive(attributes, surface.triangulate(), subdivision=surface, **common)]
         else:
             triangles = fan_triangles(counts, corner if corner is not None else indices)
+            if left_handed:  # its faces wind clockwise seen from their front: the engine's wind the other way
+                triangles = np.ascontiguousarray(triangles[:, ::-1])
             primitives = self._subset_primitives(subsets, faces, np.repeat(faces, counts - 2), attributes, triangles,
                                                  common)
         weights = np.zeros(len(names), np.float32) if names else None
@@ -422,11 +447,63 @@ class _Reader:
             chosen = np.isin(triangle_face, np.array(subset.GetIndicesAttr().Get(self.at) or [], np.int64))
             claimed |= chosen
             if chosen.any():
+                material = self._sided(self._material(subset.GetPrim()), subset.GetPrim().GetParent())
                 primitives.append(Primitive(attributes, triangles[chosen], **{
-                    **common, "material": self._material(subset.GetPrim()), "name": _name(subset.GetPrim())}))
+                    **common, "material": material, "name": _name(subset.GetPrim())}))
         if not claimed.all():
             primitives.append(Primitive(attributes, triangles[~claimed], **common))
         return primitives
+
+    def _gprim(self, prim) -> Mesh:
+        """A Cube, Sphere, Cylinder, Cone or Capsule as a mesh of its size (its attributes, at their schema
+        fallbacks where unauthored), about its axis, in its bound material and constant displayColor."""
+        kind = prim.GetTypeName()
+
+        def get(name: str):
+            return prim.GetAttribute(name).Get(self.at)
+        if kind == "Cube":
+            shape = primitives.box((float(get("size")),) * 3)
+        elif kind == "Sphere":
+            shape = primitives.uv_sphere(float(get("radius")), GPRIM_SEGMENTS, GPRIM_SEGMENTS // 2)
+        else:
+            radius, height = float(get("radius")), float(get("height"))
+            half = height / 2.0
+            if radius <= 0 or height <= 0:
+                raise AssetError(f"a {kind} of radius {radius:g} and height {height:g}", hint="give both above 0",
+                                 where=f"{self.where} {prim.GetPath()}")
+            if kind == "Cylinder":
+                shape = primitives.cylinder(radius, height, GPRIM_SEGMENTS)
+            elif kind == "Cone":
+                shape = primitives.lathe([(0.0, -half), (radius, -half), (radius, -half), (0.0, half)], GPRIM_SEGMENTS)
+            else:  # a capsule: a cylinder of the height between hemispheres of the radius
+                arc = np.linspace(0.0, np.pi / 2, GPRIM_SEGMENTS // 4 + 1)
+                bottom = np.c_[radius * np.sin(arc), -half - radius * np.cos(arc)]
+                shape = primitives.lathe(np.r_[bottom, (bottom * [1, -1])[::-1]], GPRIM_SEGMENTS)
+            shape = _about_axis(shape, str(get("axis")))
+        attributes = {"POSITION": shape.positions.astype(np.float32), "NORMAL": shape.normals.astype(np.float32),
+                      "TEXCOORD_0": shape.texcoords.astype(np.float32)}
+        color = self.UsdGeom.PrimvarsAPI(prim).GetPrimvar("displayColor")
+        if color and color.HasAuthoredValue() and len(color.ComputeFlattened(self.at) or []) >= 1:
+            value = np.array(color.ComputeFlattened(self.at)[0], np.float32)
+            attributes["COLOR_0"] = np.tile(value, (len(shape.positions), 1))
+        primitive = Primitive(attributes, shape.indices, material=self._sided(self._material(prim), prim),
+                              name=_name(prim))
+        return Mesh([primitive], name=_name(prim))
+
+    def _sided(self, material: Material | None, prim) -> Material | None:
+        """``material``, or where the gprim is doubleSided and it is not, a double-sided copy of it (glTF's
+        default material for none), one for every prim that asks."""
+        if not self.UsdGeom.Gprim(prim).GetDoubleSidedAttr().Get(self.at) or \
+                (material is not None and material.double_sided):
+            return material
+        key = f"{id(material)} double sided"
+        if key not in self.materials:
+            self.materials[key] = Material("pbr", double_sided=True, name="double sided") if material is None else \
+                Material(material.surface, dict(material.params.items()), dict(material.textures),
+                         alpha_mode=material.alpha_mode, alpha_cutoff=material.alpha_cutoff, double_sided=True,
+                         cast_shadows=material.cast_shadows, point_size=material.point_size, name=material.name,
+                         extras=material.extras)
+        return self.materials[key]
 
     def _blend_shapes(self, prim, count: int, points_of) -> tuple[list, list]:
         """The mesh's blend shapes as morph targets (dense displacements of every vertex; normal offsets
@@ -865,10 +942,33 @@ class _Reader:
         warnings.warn(AssetWarning(f"{self.where} {prim.GetPath()}: {message}"), stacklevel=3)
 
 
+#: USD's geometric primitives, read as meshes (_gprim), and the segments around their round ones.
+GPRIMS = ("Cube", "Sphere", "Cylinder", "Cone", "Capsule")
+GPRIM_SEGMENTS = 48
+#: The turn taking the meshes' +Y (primitives.lathe's axis) to a gprim's axis.
+_AXIS_TURNS = {"X": ((0, 0, 1), -math.pi / 2), "Y": ((1, 0, 0), 0.0), "Z": ((1, 0, 0), math.pi / 2)}
+
+
+def _about_axis(shape, axis: str):
+    """A surface of revolution about +Y turned about USD's ``axis`` (X, Y or Z)."""
+    direction, angle = _AXIS_TURNS.get(axis, _AXIS_TURNS["Z"])
+    turn = rotation(direction, angle)[:3, :3]
+    return type(shape)(shape.positions @ turn.T, shape.normals @ turn.T, shape.texcoords, shape.indices)
+
+
 #: The largest turn of an Euler rotate op between two of the times a transform is sampled at: a
 #: quaternion slerp between them turns the short way, where USD turns the op's angle linearly (a full
 #: turn, or 270 degrees, between two samples).
 MAX_SAMPLED_TURN = 30.0
+
+
+def _reversed_faces(counts: np.ndarray) -> np.ndarray:
+    """Where each face corner's index goes when every face's corners are turned the other way (the first
+    kept: a, b, c, d becomes a, d, c, b)."""
+    starts = np.repeat(np.cumsum(counts) - counts, counts)
+    local = np.arange(int(counts.sum())) - starts
+    sizes = np.repeat(counts, counts)
+    return starts + (sizes - local) % sizes
 
 
 def _transform_times(xformable) -> list[float]:
