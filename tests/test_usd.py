@@ -649,3 +649,48 @@ def test_purpose_sidedness_and_handedness_are_drawn_as_usd_means_them(tmp_path):
     assert (facing[:, 2] < 0).all()  # leftHanded: counter-clockwise in its points' order is its back
     with pytest.raises(ConfigError):
         LoadOptions(purpose="guide")
+
+
+def test_a_point_instancer_places_its_prototypes_as_usd_does(tmp_path):
+    """A PointInstancer of a cube and a sphere prototype (the cube with a transform of its own), four
+    instances with positions, orientations and scales, one hidden by invisibleIds: three instance nodes
+    whose prototype geometry sits where Pixar's ComputeInstanceTransformsAtTime puts it (prototype
+    transform included), instances of one prototype sharing its mesh; the prototypes not drawn by
+    themselves (the mistake: the instancer dropped, or its prototypes drawn once at the origin)."""
+    path = str(tmp_path / "scatter.usda")
+    stage = Usd.Stage.CreateNew(path)
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    UsdGeom.SetStageMetersPerUnit(stage, 1.0)
+    instancer = UsdGeom.PointInstancer.Define(stage, "/scatter")
+    instancer.AddTranslateOp().Set(Gf.Vec3d(0.0, 1.0, 0.0))
+    cube = UsdGeom.Cube.Define(stage, "/scatter/protos/box")
+    cube.CreateSizeAttr(0.2)
+    cube.AddTranslateOp().Set(Gf.Vec3d(0.0, 0.1, 0.0))
+    UsdGeom.Sphere.Define(stage, "/scatter/protos/ball").CreateRadiusAttr(0.1)
+    instancer.CreatePrototypesRel().SetTargets(["/scatter/protos/box", "/scatter/protos/ball"])
+    instancer.CreateProtoIndicesAttr([0, 1, 0, 1])
+    instancer.CreatePositionsAttr([(0, 0, 0), (1, 0, 0), (2, 0, 0), (3, 0, 1)])
+    turn = Gf.Rotation(Gf.Vec3d(0, 1, 0), 40.0).GetQuat()
+    instancer.CreateOrientationsAttr([Gf.Quath(turn.GetReal(), Gf.Vec3h(turn.GetImaginary()))] * 4)
+    instancer.CreateScalesAttr([(1, 1, 1), (2, 2, 2), (1, 3, 1), (1, 1, 1)])
+    instancer.CreateInvisibleIdsAttr([2])
+    stage.GetRootLayer().Save()
+    scene = io.load(path)
+    holder = found(scene, "scatter")
+    instances = [n for n in holder.children if "instance" in n.name]
+    assert [n.name for n in instances] == ["scatter instance 0", "scatter instance 1", "scatter instance 3"]
+    drawn_alone = [n for n in scene.nodes if n.mesh is not None and not any("instance" in a.name for a in n.ancestors())]
+    assert drawn_alone == []
+    opened = Usd.Stage.Open(path)
+    pixar = UsdGeom.PointInstancer(opened.GetPrimAtPath("/scatter"))
+    expected = pixar.ComputeInstanceTransformsAtTime(Usd.TimeCode.Default(), Usd.TimeCode.Default(),
+                                                     UsdGeom.PointInstancer.IncludeProtoXform,
+                                                     UsdGeom.PointInstancer.IgnoreMask)
+    world = np.array(pixar.ComputeLocalToWorldTransform(Usd.TimeCode.Default()), np.float64).T
+    for node in instances:
+        index = int(node.name.split()[-1])
+        geometry = next(n for n in node.traverse() if n.mesh is not None)
+        np.testing.assert_allclose(scene.world_matrix(geometry), world @ np.array(expected[index], np.float64).T,
+                                   atol=1e-6)
+    meshes = [next(n for n in node.traverse() if n.mesh is not None).mesh for node in instances]
+    assert meshes[0] is not meshes[1] and meshes[1] is meshes[2]

@@ -5,7 +5,8 @@ meshes with their vertex and face-varying primvars (normals, ``st``,
 ``displayColor``), a ``catmullClark`` mesh as a ``SubdivisionSurface`` with
 its creases, corners and boundary rule, drawn as its limit surface, and its
 material GeomSubsets as primitives; Cube, Sphere, Cylinder, Cone and Capsule
-as meshes of their size; UsdPreviewSurface materials as the PBR surface
+as meshes of their size; a PointInstancer's instances as nodes sharing its
+prototypes' meshes; UsdPreviewSurface materials as the PBR surface
 (constants, and the diffuse texture); UsdGeomCamera with its lens; UsdLux
 distant and sphere lights; ``doubleSided`` (a double-sided copy of the
 material), ``orientation`` (left-handed faces wound the other way) and
@@ -213,6 +214,7 @@ class _Reader:
         self.charged = 0
         self.node_at: dict[str, Node] = {}  # prim path -> the node made for it
         self.meshes: list = []  # (mesh prim, node, its primitives, each vertex's point)
+        self.prototypes: set[str] = set()  # the paths of point instancers' prototypes
         self.animation = Animation([], name=str(stage.GetRootLayer().customLayerData.get(ANIMATION_NAME, "")))
         #: The time code attributes are read at: the stage's start where it declares one, else each
         #: attribute's first sample (or its default where it has none): an attribute authored only as time
@@ -267,13 +269,46 @@ class _Reader:
             self._content(current, node)
             self.node_at[str(current.GetPath())] = node
             holder.add(node)
+            if current.IsA(self.UsdGeom.PointInstancer):
+                self.prototypes |= self._instancer(current, node)
             placed = []
             for child in current.GetFilteredChildren(self.Usd.TraverseInstanceProxies()):
+                if str(child.GetPath()) in self.prototypes:  # drawn through its instancer alone
+                    continue
                 if not self._held(child):
                     placed.append(child)
                 elif self._shown(child):
                     self._content(child, node)
             stack.extend((child, node) for child in reversed(placed))
+
+    def _instancer(self, prim, node: Node) -> set[str]:
+        """A PointInstancer's instances as child nodes of ``node``: each at its instance transform
+        (positions, orientations, scales), holding a copy of its prototype's nodes that shares their
+        meshes (drawn as instanced batches); instances its mask hides (invisibleIds, inactiveIds) left
+        out. Returns the prototypes' paths, which are not drawn by themselves."""
+        UsdGeom = self.UsdGeom
+        instancer = UsdGeom.PointInstancer(prim)
+        targets = [str(p) for p in instancer.GetPrototypesRel().GetTargets()]
+        templates = []
+        for path in targets:
+            holder = Node("prototypes")
+            prototype = self.stage.GetPrimAtPath(path)
+            if prototype:
+                self._subtree(prototype, holder)
+            templates.append(holder.children[0] if holder.children else None)
+        chosen = np.array(instancer.GetProtoIndicesAttr().Get(self.at) or [], np.int64)
+        self._charge(NODE_BYTES * len(chosen), f"{self.where} {prim.GetPath()}")
+        if len(chosen) and (chosen.min() < 0 or chosen.max() >= len(targets)):
+            raise AssetError(f"protoIndices reach {int(chosen.max())}; the instancer has {len(targets)} prototypes",
+                             where=f"{self.where} {prim.GetPath()}")
+        matrices = instancer.ComputeInstanceTransformsAtTime(self.at, self.at, UsdGeom.PointInstancer.ExcludeProtoXform,
+                                                             UsdGeom.PointInstancer.IgnoreMask)
+        mask = list(instancer.ComputeMaskAtTime(self.at)) or [True] * len(chosen)
+        for index, (matrix, kind) in enumerate(zip(matrices, chosen.tolist())):
+            if mask[index] and templates[kind] is not None:
+                node.add(Node(f"{node.name} instance {index}", matrix=np.array(matrix, np.float64).T,
+                              children=[_sharing_copy(templates[kind])]))
+        return set(targets)
 
     def _transform(self, prim, node: Node) -> None:
         """The prim's local transform on ``node``; where it has time samples, its translation, rotation and
@@ -960,6 +995,25 @@ def _about_axis(shape, axis: str):
 #: quaternion slerp between them turns the short way, where USD turns the op's angle linearly (a full
 #: turn, or 270 degrees, between two samples).
 MAX_SAMPLED_TURN = 30.0
+
+
+#: What the loader charges its budget for each node an instancer makes (as gltf_read.NODE_BYTES).
+NODE_BYTES = 2048
+
+
+def _sharing_copy(node: Node) -> Node:
+    """``node`` and its subtree as new nodes at the same local transforms, sharing their meshes, cameras
+    and lights (an instance of a prototype)."""
+    def twin(source: Node) -> Node:
+        return Node(source.name, matrix=source.local_matrix(), mesh=source.mesh, camera=source.camera,
+                    light=source.light, weights=source.weights)
+    copy = twin(node)
+    stack = [(node, copy)]
+    while stack:
+        source, made = stack.pop()
+        for child in source.children:
+            stack.append((child, made.add(twin(child))))
+    return copy
 
 
 def _reversed_faces(counts: np.ndarray) -> np.ndarray:
