@@ -694,3 +694,52 @@ def test_a_point_instancer_places_its_prototypes_as_usd_does(tmp_path):
                                    atol=1e-6)
     meshes = [next(n for n in node.traverse() if n.mesh is not None).mesh for node in instances]
     assert meshes[0] is not meshes[1] and meshes[1] is meshes[2]
+
+
+def test_basis_curves_are_lines_along_their_basis(tmp_path):
+    """BasisCurves as the hair and wire of real assets author them: a linear curve through its points; a
+    two-segment bezier sampled on de Casteljau's curve (computed here); a pinned catmullRom through every
+    one of its points, ends included; a periodic bspline square closed on itself about its centre: each a
+    lines primitive (the mistake: dropped without a word)."""
+    path = str(tmp_path / "curves.usda")
+    stage = Usd.Stage.CreateNew(path)
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    UsdGeom.SetStageMetersPerUnit(stage, 1.0)
+
+    def curve(name, points, kind, basis="bezier", wrap="nonperiodic"):
+        made = UsdGeom.BasisCurves.Define(stage, f"/{name}")
+        made.CreatePointsAttr([Gf.Vec3f(*p) for p in points])
+        made.CreateCurveVertexCountsAttr([len(points)])
+        made.CreateTypeAttr(kind)
+        made.CreateBasisAttr(basis)
+        made.CreateWrapAttr(wrap)
+        return np.array(points, np.float64)
+    linear = curve("wire", [(0, 0, 0), (1, 0, 0), (1, 1, 0)], "linear")
+    bezier = curve("arc", [(0, 0, 0), (0, 1, 0), (1, 1, 0), (1, 2, 0), (2, 2, 0), (2, 3, 1), (3, 3, 1)], "cubic")
+    pinned = curve("strand", [(0, 0, 0), (1, 0.5, 0), (2, 0, 0.5)], "cubic", "catmullRom", "pinned")
+    square = curve("loop", [(0, 0, 0), (2, 0, 0), (2, 2, 0), (0, 2, 0)], "cubic", "bspline", "periodic")
+    stage.GetRootLayer().Save()
+    scene = io.load(path)
+
+    def drawn(name):
+        primitive = found(scene, name).mesh.primitives[0]
+        assert primitive.mode == "lines"
+        return primitive.values("POSITION").astype(np.float64), primitive.indices.reshape(-1, 2)
+    points, pairs = drawn("wire")
+    np.testing.assert_allclose(points, linear, atol=1e-6)
+    assert pairs.tolist() == [[0, 1], [1, 2]]
+    points, _ = drawn("arc")
+    t = np.linspace(0, 1, 9)[:, None]
+
+    def casteljau(p):
+        while len(p) > 1:
+            p = [(1 - t) * a + t * b for a, b in zip(p, p[1:])]
+        return p[0]
+    expected = np.r_[casteljau(list(bezier[:4])), casteljau(list(bezier[3:]))[1:]]
+    np.testing.assert_allclose(points, expected, atol=1e-6)
+    points, _ = drawn("strand")
+    for control in pinned:
+        assert np.linalg.norm(points - control, axis=1).min() < 1e-6
+    points, _ = drawn("loop")
+    np.testing.assert_allclose(points[0], points[-1], atol=1e-6)
+    np.testing.assert_allclose(points[:-1].mean(axis=0), square.mean(axis=0), atol=1e-6)

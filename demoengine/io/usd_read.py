@@ -6,7 +6,8 @@ meshes with their vertex and face-varying primvars (normals, ``st``,
 its creases, corners and boundary rule, drawn as its limit surface, and its
 material GeomSubsets as primitives; Cube, Sphere, Cylinder, Cone and Capsule
 as meshes of their size; a PointInstancer's instances as nodes sharing its
-prototypes' meshes; UsdPreviewSurface materials as the PBR surface
+prototypes' meshes; BasisCurves as lines along their basis;
+UsdPreviewSurface materials as the PBR surface
 (constants, and the diffuse texture); UsdGeomCamera with its lens; UsdLux
 distant and sphere lights; ``doubleSided`` (a double-sided copy of the
 material), ``orientation`` (left-handed faces wound the other way) and
@@ -370,8 +371,8 @@ class _Reader:
         without a transform of its own or children but blend shapes (as usd_write writes a node's content)."""
         from pxr import UsdSkel
         UsdGeom, UsdLux = self.UsdGeom, self.UsdLux
-        kind = prim.IsA(UsdGeom.Mesh) or prim.GetTypeName() in GPRIMS or prim.IsA(UsdGeom.Camera) or \
-            prim.HasAPI(UsdLux.LightAPI)
+        kind = prim.IsA(UsdGeom.Mesh) or prim.GetTypeName() in GPRIMS or prim.IsA(UsdGeom.BasisCurves) or \
+            prim.IsA(UsdGeom.Camera) or prim.HasAPI(UsdLux.LightAPI)
         if not kind or any(not c.IsA(UsdSkel.BlendShape) for c in prim.GetChildren()) or \
                 prim.GetParent().GetTypeName() != "Xform":
             return False
@@ -391,6 +392,12 @@ class _Reader:
                     node.mesh = mesh
                 else:
                     node.mesh.primitives.extend(mesh.primitives)
+            elif prim.IsA(UsdGeom.BasisCurves):
+                curves = self._curves(prim)
+                if node.mesh is None:
+                    node.mesh = curves
+                else:
+                    node.mesh.primitives.extend(curves.primitives)
             elif prim.GetTypeName() in GPRIMS:
                 mesh = self._gprim(prim)
                 if node.mesh is None:
@@ -524,6 +531,40 @@ class _Reader:
         primitive = Primitive(attributes, shape.indices, material=self._sided(self._material(prim), prim),
                               name=_name(prim))
         return Mesh([primitive], name=_name(prim))
+
+    def _curves(self, prim) -> Mesh:
+        """BasisCurves as lines: linear curves through their points, cubic ones (bezier, bspline,
+        catmullRom; nonperiodic, periodic or pinned) sampled CURVE_STEPS times a segment on their basis, in
+        the bound material and constant displayColor. Their widths are not drawn (lines are a pixel)."""
+        curves = self.UsdGeom.BasisCurves(prim)
+        at = f"{self.where} {prim.GetPath()}"
+        points = np.array(curves.GetPointsAttr().Get(self.at) or [], np.float64).reshape(-1, 3)
+        counts = np.array(curves.GetCurveVertexCountsAttr().Get(self.at) or [], np.int64)
+        self._charge(24 * len(points) * CURVE_STEPS, at)
+        if counts.sum() != len(points) or (len(counts) and counts.min() < 2):
+            raise AssetError(f"curve vertex counts adding up to {int(counts.sum())} for {len(points)} points",
+                             where=at, hint="each curve needs two or more points, and the counts all of them")
+        kind, basis, wrap = (str(a.Get(self.at)) for a in (curves.GetTypeAttr(), curves.GetBasisAttr(),
+                                                            curves.GetWrapAttr()))
+        positions, pairs, start = [], [], 0
+        for count in counts.tolist():
+            controls = points[start:start + count]
+            start += count
+            line = controls if kind == "linear" else _cubic_curve(controls, basis, wrap, at)
+            if kind == "linear" and wrap == "periodic":
+                line = np.r_[line, line[:1]]
+            base = sum(len(p) for p in positions)
+            pairs.append(base + np.c_[np.arange(len(line) - 1), np.arange(1, len(line))])
+            positions.append(line)
+        attributes = {"POSITION": np.concatenate(positions).astype(np.float32) if positions else
+                      np.zeros((0, 3), np.float32)}
+        color = self.UsdGeom.PrimvarsAPI(prim).GetPrimvar("displayColor")
+        if color and color.HasAuthoredValue() and color.GetInterpolation() == self.UsdGeom.Tokens.constant:
+            attributes["COLOR_0"] = np.tile(np.array(color.ComputeFlattened(self.at)[0], np.float32),
+                                            (len(attributes["POSITION"]), 1))
+        indices = np.concatenate(pairs).reshape(-1).astype(np.uint32) if pairs else np.zeros(0, np.uint32)
+        return Mesh([Primitive(attributes, indices, mode="lines", material=self._material(prim), name=_name(prim))],
+                    name=_name(prim))
 
     def _sided(self, material: Material | None, prim) -> Material | None:
         """``material``, or where the gprim is doubleSided and it is not, a double-sided copy of it (glTF's
@@ -995,6 +1036,40 @@ def _about_axis(shape, axis: str):
 #: quaternion slerp between them turns the short way, where USD turns the op's angle linearly (a full
 #: turn, or 270 degrees, between two samples).
 MAX_SAMPLED_TURN = 30.0
+
+
+#: Samples a cubic curve segment is drawn with, and each basis's step between segments and weights
+#: of its four points at parameter t (USD's UsdGeomBasisCurves).
+CURVE_STEPS = 8
+_CUBIC_STEPS = {"bezier": 3, "bspline": 1, "catmullRom": 1}
+
+
+def _cubic_weights(basis: str, t: np.ndarray) -> np.ndarray:
+    """(len(t), 4) weights of a segment's four points."""
+    t2, t3 = t * t, t * t * t
+    if basis == "bezier":
+        return np.stack([(1 - t) ** 3, 3 * t * (1 - t) ** 2, 3 * t2 * (1 - t), t3], axis=1)
+    if basis == "bspline":
+        return np.stack([(1 - t) ** 3, 3 * t3 - 6 * t2 + 4, -3 * t3 + 3 * t2 + 3 * t + 1, t3], axis=1) / 6.0
+    return 0.5 * np.stack([-t3 + 2 * t2 - t, 3 * t3 - 5 * t2 + 2, -3 * t3 + 4 * t2 + t, t3 - t2], axis=1)
+
+
+def _cubic_curve(controls: np.ndarray, basis: str, wrap: str, at: str) -> np.ndarray:
+    """One cubic curve's points, CURVE_STEPS a segment: its segments by the basis's step, around again
+    where periodic, through phantom end points (2 P0 - P1) where pinned (bspline and catmullRom)."""
+    if basis not in _CUBIC_STEPS:
+        raise AssetError(f"the cubic basis {basis!r} is not one of {tuple(_CUBIC_STEPS)}", where=at)
+    step = _CUBIC_STEPS[basis]
+    if wrap == "periodic":
+        controls = np.r_[controls, controls[:4 - step]]
+    elif wrap == "pinned" and basis != "bezier":
+        controls = np.r_[2 * controls[:1] - controls[1:2], controls, 2 * controls[-1:] - controls[-2:-1]]
+    if len(controls) < 4 or (len(controls) - 4) % step:
+        raise AssetError(f"a {basis} curve of {len(controls)} points has no whole segments", where=at,
+                         hint="bezier curves have 3n + 1 points, others 4 or more")
+    weights = _cubic_weights(basis, np.linspace(0.0, 1.0, CURVE_STEPS + 1))
+    segments = [weights @ controls[s:s + 4] for s in range(0, len(controls) - 3, step)]
+    return np.concatenate([segments[0]] + [segment[1:] for segment in segments[1:]])
 
 
 #: What the loader charges its budget for each node an instancer makes (as gltf_read.NODE_BYTES).
