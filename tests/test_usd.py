@@ -193,6 +193,9 @@ def test_what_usd_cannot_give_the_engine_is_said_with_the_prim_path(tmp_path):
 
 
 def test_broken_and_hostile_files_are_refused_with_where(tmp_path):
+    """Damaged files, faces past their points and composition cycles are AssetErrors with the prim path;
+    a reference to an asset USD cannot open (a missing file, a MaterialX document usd-core has no plugin
+    for) is said and left out, the rest of the stage read, as Pixar's library draws it."""
     broken = tmp_path / "broken.usda"
     broken.write_text("#usda 1.0\ndef Mesh \"m\" {\n  point3f[] points = [(0, 0\n")
     with pytest.raises(AssetError, match="USD cannot open it"):
@@ -213,10 +216,16 @@ def test_broken_and_hostile_files_are_refused_with_where(tmp_path):
     assert "/bad" in str(caught.value)
     stage = Usd.Stage.CreateNew(str(tmp_path / "missing.usda"))
     stage.DefinePrim("/thing").GetReferences().AddReference("./nowhere.usda", "/x")
+    UsdGeom.Cube.Define(stage, "/kept")
     stage.Save()
-    with pytest.raises(AssetError, match="does not compose: Could not open asset") as caught:
-        io.load(tmp_path / "missing.usda")
-    assert "/thing" in str(caught.value) and "nowhere.usda" in str(caught.value)
+    (tmp_path / "look.mtlx").write_text('<?xml version="1.0"?><materialx version="1.38"></materialx>')
+    stage.DefinePrim("/look").GetReferences().AddReference("./look.mtlx", "/MaterialX/Materials/red")
+    stage.Save()
+    with pytest.warns(io.AssetWarning) as said:  # as Pixar's library, the rest of the stage is drawn
+        scene = io.load(tmp_path / "missing.usda")
+    left_out = [str(w.message) for w in said if "is left out: Could not open asset" in str(w.message)]
+    assert any("/thing" in m and "nowhere.usda" in m for m in left_out) and any("look.mtlx" in m for m in left_out)
+    assert found(scene, "kept").mesh is not None
     for a, b in (("cycle_a", "cycle_b"), ("cycle_b", "cycle_a")):
         stage = Usd.Stage.CreateNew(str(tmp_path / f"{a}.usda"))
         stage.DefinePrim(f"/{a}").GetReferences().AddReference(f"./{b}.usda", f"/{b}")

@@ -186,14 +186,18 @@ def _scanned_layers(source: Path, options: LoadOptions, where: str) -> list:
 
 
 def _check_composition(stage, source: Path, options: LoadOptions, where: str) -> None:
-    """Refuse a stage whose composition failed (a missing reference, a cycle) or that read layers outside
-    the asset's folder (unless ``options.allow_outside``)."""
-    errors = stage.GetCompositionErrors()
-    if errors:
-        first = errors[0]
-        site = getattr(first, "rootSite", None)
+    """Refuse a stage whose composition failed (a cycle, a reference to no prim) or that read layers
+    outside the asset's folder (unless ``options.allow_outside``). An asset USD cannot open (a missing
+    file, a MaterialX document usd-core has no plugin for) is left out with a warning, as Pixar's library
+    draws the rest of the stage."""
+    for error in stage.GetCompositionErrors():
+        site = getattr(error, "rootSite", None)
         prim = str(site.path) if site is not None and hasattr(site, "path") else ""
-        said = " ".join(str(first).split())  # USD's message, its lines joined
+        said = " ".join(str(error).split())  # USD's message, its lines joined
+        if type(error).__name__ == "ErrorInvalidAssetPath":
+            warnings.warn(AssetWarning(f"{where} {prim}: what it composes is left out: {said[:400]}", prim),
+                          stacklevel=3)
+            continue
         raise AssetError(f"the stage does not compose: {said[:400]}", where=f"{where} {prim}".strip(),
                          hint="fix or remove the broken reference")
     if not options.allow_outside:
