@@ -752,3 +752,46 @@ def test_basis_curves_are_lines_along_their_basis(tmp_path):
     points, _ = drawn("loop")
     np.testing.assert_allclose(points[0], points[-1], atol=1e-6)
     np.testing.assert_allclose(points[:-1].mean(axis=0), square.mean(axis=0), atol=1e-6)
+
+
+def test_one_malformed_prim_does_not_refuse_the_stage(tmp_path):
+    """Where Pixar's library draws the stage: normals authored as ints on one mesh are said and dropped
+    (that mesh and the others read; the mistake: the whole file refused), and a blend shape of normal
+    offsets alone is a target that moves the normals (the mistake: refused for having no offsets)."""
+    from pxr import UsdSkel
+    path = str(tmp_path / "mixed.usda")
+    stage = Usd.Stage.CreateNew(path)
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    for name in ("good", "odd"):
+        mesh = UsdGeom.Mesh.Define(stage, f"/{name}")
+        mesh.CreatePointsAttr([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)])
+        mesh.CreateFaceVertexCountsAttr([4])
+        mesh.CreateFaceVertexIndicesAttr([0, 1, 2, 3])
+        mesh.CreateSubdivisionSchemeAttr("none")
+    root = UsdSkel.Root.Define(stage, "/rig")
+    face = UsdGeom.Mesh.Define(stage, "/rig/face")
+    face.CreatePointsAttr([(0, 0, 0), (1, 0, 0), (1, 1, 0)])
+    face.CreateFaceVertexCountsAttr([3])
+    face.CreateFaceVertexIndicesAttr([0, 1, 2])
+    face.CreateNormalsAttr([(0, 0, 1)] * 3)
+    face.CreateSubdivisionSchemeAttr("none")
+    shape = UsdSkel.BlendShape.Define(stage, "/rig/face/bend")
+    shape.CreateNormalOffsetsAttr([(0.1, 0, 0), (0.2, 0, 0), (0.3, 0, 0)])
+    driver = UsdSkel.Skeleton.Define(stage, "/rig/driver")  # of no joints: it drives the blend shapes
+    binding = UsdSkel.BindingAPI.Apply(face.GetPrim())
+    binding.CreateSkeletonRel().AddTarget(driver.GetPath())
+    binding.CreateBlendShapesAttr(["bend"])
+    binding.CreateBlendShapeTargetsRel().AddTarget("/rig/face/bend")
+    assert root
+    stage.GetRootLayer().Save()
+    text = (tmp_path / "mixed.usda").read_text()  # as a file from elsewhere has it: ints where the schema says normals
+    (tmp_path / "mixed.usda").write_text(text.replace('def Mesh "odd"\n{', 'def Mesh "odd"\n{\n    int[] normals = [0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1]', 1))
+    assert "int[] normals" in (tmp_path / "mixed.usda").read_text()
+    stage.GetRootLayer().Reload()  # the layer registry would give the edited file's old layer
+    with pytest.warns(io.AssetWarning, match="/odd.*not 3-vectors; they are dropped"):
+        scene = io.load(path)
+    assert "NORMAL" not in found(scene, "odd").mesh.primitives[0].attributes
+    assert found(scene, "good").mesh is not None
+    target, = found(scene, "face").mesh.primitives[0].targets
+    assert set(target) == {"NORMAL"}
+    np.testing.assert_allclose(np.sort(target["NORMAL"][:, 0]), [0.1, 0.2, 0.3], rtol=1e-6)

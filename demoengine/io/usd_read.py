@@ -603,17 +603,19 @@ class _Reader:
             shape = UsdSkel.BlendShape(self.stage.GetPrimAtPath(path))
             if not shape:
                 raise AssetError(f"blend shape target {path} is not a BlendShape", where=at)
-            offsets = np.array(shape.GetOffsetsAttr().Get(self.at) or [], np.float64).reshape(-1, 3)
+            moved = {name: np.array(values or [], np.float64).reshape(-1, 3) for name, values in (
+                ("POSITION", shape.GetOffsetsAttr().Get(self.at)), ("NORMAL", shape.GetNormalOffsetsAttr().Get(self.at)))}
             chosen = shape.GetPointIndicesAttr().Get(self.at)
             chosen = np.arange(count) if chosen is None or len(chosen) == 0 else np.array(chosen, np.int64)
-            if len(chosen) != len(offsets) or (len(chosen) and (chosen.min() < 0 or chosen.max() >= count)):
-                raise AssetError(f"blend shape {path.name} has {len(offsets)} offsets for {len(chosen)} point "
+            authored = {name: len(values) for name, values in moved.items() if len(values)}  # normals alone will do
+            if any(n != len(chosen) for n in authored.values()) or \
+                    (len(chosen) and (chosen.min() < 0 or chosen.max() >= count)):
+                raise AssetError(f"blend shape {path.name} has {authored or 'no'} offsets for {len(chosen)} point "
                                  f"indices of {count} points", where=at)
             self._charge(count * 24, at)
             target = {}
-            for name, values in (("POSITION", offsets), ("NORMAL", shape.GetNormalOffsetsAttr().Get(self.at))):
-                values = np.array(values if values is not None else [], np.float64).reshape(-1, 3)
-                if len(values) == len(chosen) and len(values):
+            for name, values in moved.items():
+                if len(values):
                     dense = np.zeros((count, 3))
                     dense[chosen] = values
                     target[name] = dense[points_of].astype(np.float32)
@@ -629,8 +631,12 @@ class _Reader:
         api = UsdGeom.PrimvarsAPI(prim)
         wanted = {}
         normals = mesh.GetNormalsAttr()
-        if normals.HasAuthoredValue():
-            wanted["NORMAL"] = (np.array(normals.Get(self.at), np.float64).reshape(-1, 3), mesh.GetNormalsInterpolation())
+        given = np.asarray(normals.Get(self.at)) if normals.HasAuthoredValue() else None
+        if given is not None and (given.ndim != 2 or given.shape[1] != 3 or given.dtype.kind != "f"):
+            self._warn(prim, f"its normals hold {given.dtype} {given.shape}, not 3-vectors; they are dropped (the "
+                       "renderer computes them from the faces)")
+        elif given is not None:
+            wanted["NORMAL"] = (given.astype(np.float64), mesh.GetNormalsInterpolation())
         for name, attribute in (("st", "TEXCOORD_0"), ("displayColor", "COLOR_0")):
             primvar = api.GetPrimvar(name)
             if primvar and primvar.HasAuthoredValue():
