@@ -107,7 +107,7 @@ def _command_info(args) -> int:
         return _command_validate(args)
     from .io import format_of, read_asset
     from .io.summary import node_tree, summarize
-    asset = read_asset(args.file)
+    asset = read_asset(args.file, _loading(args))
     summary = summarize(asset)
     if args.json:
         print(json.dumps(summary))
@@ -137,7 +137,7 @@ def _command_validate(args) -> int:
 
 #: Options of ``render`` that only a scene file takes (a demo sets its own), with their defaults.
 FILE_OPTIONS = {"animation": None, "camera": None, "background": None, "exposure": None, "environment": None,
-                "turntable": None, "variant": None}
+                "turntable": None, "variant": None, "allow_outside": None, "purpose": None}
 #: Seconds a video of a still scene file takes to circle it, when no length is asked for.
 STILL_TURNTABLE = 8.0
 
@@ -359,7 +359,7 @@ def _command_save(args) -> int:
 
 def _command_convert(args) -> int:
     from .io.convert import ConvertOptions, convert
-    path = convert(args.input, args.output, ConvertOptions(scale=args.scale, up=args.up))
+    path = convert(args.input, args.output, ConvertOptions(scale=args.scale, up=args.up), _loading(args))
     print(f"wrote {path}")
     return 0
 
@@ -417,6 +417,21 @@ def _file_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--turntable", type=positive, default=None, metavar="S",
                         help="circle a file's model with the framing camera once every S seconds (a video of a "
                              "still file does, in 8 s, when no --seconds is given)")
+    _load_options(parser)
+
+
+def _load_options(parser: argparse.ArgumentParser) -> None:
+    """How a file is loaded (io.LoadOptions): whether it may read outside its folder, which USD purpose."""
+    parser.add_argument("--allow-outside", action="store_const", const=True, default=None,
+                        help="let a trusted file read textures, buffers and layers outside its own folder")
+    parser.add_argument("--purpose", choices=("render", "proxy"), default=None,
+                        help="which of a USD stage's purposes is drawn (default render; guides never)")
+
+
+def _loading(args):
+    """The LoadOptions the command line asked for."""
+    from .io import LoadOptions
+    return LoadOptions(allow_outside=bool(args.allow_outside), purpose=args.purpose or "render")
 
 
 def _msaa_option(parser: argparse.ArgumentParser) -> None:
@@ -455,6 +470,7 @@ def build_parser() -> argparse.ArgumentParser:
     info.add_argument("--json", action="store_true", help="print one JSON object")
     info.add_argument("--validate", action="store_true", help="check the whole file and list every problem "
                       "(as the validate command)")
+    _load_options(info)
     info.set_defaults(run=_command_info)
 
     check = commands.add_parser("validate", help="check a scene file completely and list every problem "
@@ -545,6 +561,7 @@ def build_parser() -> argparse.ArgumentParser:
                          help="scale the model (e.g. 0.01 for a file in centimetres: glTF is in metres)")
     convert.add_argument("--up", choices=("y", "z"), default="y",
                          help="the file's up axis (z: turned so +Z becomes glTF's +Y up)")
+    _load_options(convert)
     convert.set_defaults(run=_command_convert)
     return parser
 

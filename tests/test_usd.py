@@ -795,3 +795,34 @@ def test_one_malformed_prim_does_not_refuse_the_stage(tmp_path):
     target, = found(scene, "face").mesh.primitives[0].targets
     assert set(target) == {"NORMAL"}
     np.testing.assert_allclose(np.sort(target["NORMAL"][:, 0]), [0.1, 0.2, 0.3], rtol=1e-6)
+
+
+def test_render_and_convert_take_a_trusted_files_outside_references(tmp_path, capsys):
+    """A shot that references its set from a sibling folder (as asset libraries lay out): refused by
+    default by ``convert``, ``info`` and ``render`` (the reading is outside the asset's folder), read
+    with ``--allow-outside``; ``--purpose proxy`` draws the proxy instead of the render geometry."""
+    from demoengine.cli import main
+    (tmp_path / "sets").mkdir()
+    (tmp_path / "shots").mkdir()
+    library = Usd.Stage.CreateNew(str(tmp_path / "sets" / "room.usda"))
+    UsdGeom.SetStageUpAxis(library, UsdGeom.Tokens.y)
+    room = UsdGeom.Xform.Define(library, "/room")
+    UsdGeom.Cube.Define(library, "/room/wall").CreatePurposeAttr("render")
+    UsdGeom.Sphere.Define(library, "/room/stand_in").CreatePurposeAttr("proxy")
+    library.SetDefaultPrim(room.GetPrim())
+    library.Save()
+    shot = Usd.Stage.CreateNew(str(tmp_path / "shots" / "shot.usda"))
+    UsdGeom.SetStageUpAxis(shot, UsdGeom.Tokens.y)
+    shot.DefinePrim("/set").GetReferences().AddReference("../sets/room.usda")
+    shot.Save()
+    source, out = str(tmp_path / "shots" / "shot.usda"), str(tmp_path / "out.glb")
+    assert main(["convert", source, out]) == 2
+    assert "outside the asset's folder" in capsys.readouterr().err
+    assert main(["convert", source, out, "--allow-outside"]) == 0
+    assert {n.mesh.name for n in io.load(out).nodes if n.mesh is not None} == {"wall"}
+    assert main(["convert", source, out, "--allow-outside", "--purpose", "proxy"]) == 0
+    assert {n.mesh.name for n in io.load(out).nodes if n.mesh is not None} == {"stand_in"}
+    assert main(["info", source, "--allow-outside", "--json"]) == 0
+    image = str(tmp_path / "shot.png")
+    assert main(["render", source, "-o", image, "--size", "32x32", "--msaa", "0"]) == 2
+    assert main(["render", source, "-o", image, "--size", "32x32", "--msaa", "0", "--allow-outside"]) == 0

@@ -38,14 +38,16 @@ def open_demo(source: str, device, options: dict | None = None, *, data: bytes |
     """A built-in demo by name (with its ``options``), or a scene file by path (or its ``data``, the
     file's bytes, where the path is not at hand: a render farm's worker): a saved demo plays as it
     was saved, any other file as ``render FILE`` shows it (its animation, its camera, and ``looks``:
-    SceneFileDemo's animation, camera, background, exposure and environment)."""
+    SceneFileDemo's animation, camera, background, exposure and environment; and how it is loaded:
+    ``allow_outside``, ``purpose``, io.LoadOptions')."""
     looks = {name: value for name, value in (looks or {}).items() if value is not None}
-    from ..io import read_asset
+    from ..io import LoadOptions, read_asset
+    load = LoadOptions(allow_outside=bool(looks.pop("allow_outside", False)), purpose=looks.pop("purpose", "render"))
     from .saved import SavedDemo, is_saved_demo
     from .scene_file import SceneFileDemo
     if source not in DEMOS and data is None and not Path(source).exists() and not Path(source).suffix:
         raise ConfigError(f"no demo or scene file called {source!r}", hint="demos: " + ", ".join(DEMOS))
-    asset = None if source in DEMOS else read_asset(data if data is not None else source)
+    asset = None if source in DEMOS else read_asset(data if data is not None else source, load)
     saved = asset is not None and is_saved_demo(asset)
     if looks and (asset is None or saved):
         raise ConfigError(f"--{next(iter(looks))} is for scene files; the {source} demo sets its own")

@@ -37,14 +37,14 @@ from .formats import format_of
 from .options import LoadOptions
 
 
-def import_scene(path: str | Path) -> Scene:
+def import_scene(path: str | Path, load: LoadOptions = LoadOptions()) -> Scene:
     """Read any file the engine reads or converts (io/formats.py's registry) as a scene: its default
     scene, or for a library of meshes one that shows them side by side."""
     source = Path(path)
     file_format = format_of(source, converting=True)
     if not source.is_file():
         raise AssetError("the file does not exist", where=str(source))
-    asset = file_format.read(source, LoadOptions())
+    asset = file_format.read(source, load)
     return asset.scene if asset.scenes else asset.library_scene()
 
 
@@ -74,10 +74,12 @@ class ConvertOptions:
         return matrix
 
 
-def convert(source: str | Path, destination: str | Path, options: ConvertOptions = ConvertOptions()) -> Path:
-    """Convert a model file to .gltf, .glb or USD (the destination's suffix decides), placed by ``options``."""
+def convert(source: str | Path, destination: str | Path, options: ConvertOptions = ConvertOptions(),
+            load: LoadOptions = LoadOptions()) -> Path:
+    """Convert a model file to .gltf, .glb or USD (the destination's suffix decides), placed by ``options``
+    (read by ``load``: a trusted file may read outside its folder)."""
     from . import save
-    scene = import_scene(source)
+    scene = import_scene(source, load)
     matrix = options.matrix()
     if matrix is not None:
         root = Node(f"{Path(source).stem} (converted)", matrix=matrix)
