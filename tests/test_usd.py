@@ -20,7 +20,7 @@ from demoengine.errors import AssetError, ConfigError  # noqa: E402
 from demoengine.geometry.subdivision import refine_uniform  # noqa: E402
 from demoengine.render.subdivision import control_mesh  # noqa: E402
 from demoengine.scene import (Camera, Light, Material, Mesh, Node, Primitive, Scene, SubdivisionSurface,  # noqa: E402
-                              Texture, TextureRef)
+                              Texture, TextureRef, TextureSampler)
 from hostile import usd_quad, write_usd_crease_past_the_points  # noqa: E402 (bench/hostile.py's cases)
 from test_patches_gpu import open_sheet_arrays  # noqa: E402
 from test_subdivision import prism_arrays  # noqa: E402
@@ -826,3 +826,61 @@ def test_render_and_convert_take_a_trusted_files_outside_references(tmp_path, ca
     image = str(tmp_path / "shot.png")
     assert main(["render", source, "-o", image, "--size", "32x32", "--msaa", "0"]) == 2
     assert main(["render", source, "-o", image, "--size", "32x32", "--msaa", "0", "--allow-outside"]) == 0
+
+
+def test_every_pbr_texture_slot_round_trips_through_usd_with_its_set_transform_and_factors(tmp_path):
+    """The five glTF maps (base colour, metallic-roughness, normal, occlusion, emissive) go out as
+    UsdUVTextures feeding their UsdPreviewSurface inputs, their factors in the textures' scale and bias,
+    a KHR_texture_transform as a UsdTransform2d, TEXCOORD_1 as ``st1``, wrap modes kept; they read back
+    as they were (the mistake: all but the base colour dropped without a word). The written transform
+    maps USD's st (v up) where glTF's maps uv, and the primvar readers' varname is a string, as
+    UsdValidation asks."""
+    from pxr import UsdShade
+    rng = np.random.default_rng(3)
+    slots = ("base_color_map", "metallic_roughness_map", "normal_map", "occlusion_map", "emissive_map")
+    textures = {slot: TextureRef(Texture(rng.integers(0, 255, (4, 4, 4), dtype=np.uint8),
+                                         colorspace="srgb" if slot in ("base_color_map", "emissive_map") else "linear"))
+                for slot in slots}
+    textures["base_color_map"] = TextureRef(textures["base_color_map"].texture, offset=(0.1, 0.2), rotation=0.3,
+                                            scale=(2.0, 3.0))
+    textures["occlusion_map"] = TextureRef(textures["occlusion_map"].texture, texcoord=1,
+                                           sampler=TextureSampler(wrap_s="clamp", wrap_t="mirror"))
+    params = {"base_color": (0.8, 0.6, 0.4, 1.0), "metallic": 0.3, "roughness": 0.7, "normal_scale": 0.5,
+              "occlusion_strength": 0.8, "emissive": (0.2, 0.1, 0.0)}
+    material = Material("pbr", params, textures, name="painted")
+    plane = primitives_plane()
+    quad = Primitive({"POSITION": plane.positions, "NORMAL": plane.normals, "TEXCOORD_0": plane.texcoords,
+                      "TEXCOORD_1": plane.texcoords[:, ::-1].copy()}, plane.indices, material=material)
+    path = io.save(Scene([Node("quad", mesh=Mesh([quad]))]), tmp_path / "painted.usda")
+    back = found(io.load(path), "quad").mesh.primitives[0]
+    assert back.attributes["TEXCOORD_1"] == pytest.approx(quad.attributes["TEXCOORD_1"])
+    read = back.material
+    assert set(read.textures) == set(slots)
+    for name, value in params.items():
+        assert read.params[name] == pytest.approx(value, abs=1e-6), name
+    for slot in slots:
+        ours, theirs = read.textures[slot], textures[slot]
+        assert (ours.texcoord, ours.sampler.wrap_s, ours.sampler.wrap_t) == \
+            (theirs.texcoord, theirs.sampler.wrap_s, theirs.sampler.wrap_t), slot
+        assert ours.offset == pytest.approx(theirs.offset) and ours.rotation == pytest.approx(theirs.rotation)
+        assert ours.scale == pytest.approx(theirs.scale)
+        assert ours.texture.colorspace == theirs.texture.colorspace
+        np.testing.assert_array_equal(np.asarray(ours.texture.image), np.asarray(theirs.texture.image))
+    stage = Usd.Stage.Open(str(path))
+    looks = [p for p in stage.Traverse() if p.IsA(UsdShade.Shader)]
+    moved = next(UsdShade.Shader(p) for p in looks if UsdShade.Shader(p).GetIdAttr().Get() == "UsdTransform2d")
+    readers = [UsdShade.Shader(p) for p in looks if UsdShade.Shader(p).GetIdAttr().Get() == "UsdPrimvarReader_float2"]
+    assert readers and all(str(r.GetInput("varname").GetTypeName()) == "string" for r in readers)
+    theta = math.radians(moved.GetInput("rotation").Get())
+    scale, translation = np.array(moved.GetInput("scale").Get()), np.array(moved.GetInput("translation").Get())
+    for u, v in rng.random((5, 2)):
+        glTF = textures["base_color_map"].uv_matrix() @ [u, v, 1.0]
+        st = scale * [u, 1.0 - v]
+        turned = np.array([math.cos(theta) * st[0] - math.sin(theta) * st[1],
+                           math.sin(theta) * st[0] + math.cos(theta) * st[1]]) + translation
+        np.testing.assert_allclose(turned, [glTF[0], 1.0 - glTF[1]], atol=1e-5)
+
+
+def primitives_plane():
+    from demoengine.geometry import primitives
+    return primitives.plane((1.0, 1.0))

@@ -8,7 +8,8 @@ material GeomSubsets as primitives; Cube, Sphere, Cylinder, Cone and Capsule
 as meshes of their size; a PointInstancer's instances as nodes sharing its
 prototypes' meshes; BasisCurves as lines along their basis;
 UsdPreviewSurface materials as the PBR surface
-(constants, and the diffuse texture); UsdGeomCamera with its lens; UsdLux
+(constants, and its five glTF maps with their coordinate sets, transforms and
+factors: io/usd_preview.py); UsdGeomCamera with its lens; UsdLux
 distant and sphere lights; ``doubleSided`` (a double-sided copy of the
 material), ``orientation`` (left-handed faces wound the other way) and
 ``purpose`` (render or, by LoadOptions, proxy; never guides). Attributes are
@@ -60,12 +61,13 @@ from ..errors import AssetError, ConfigError
 from ..geometry import primitives
 from ..geometry.transforms import continuous_quaternions, decompose, rotation
 from ..scene import (Animation, AnimationSampler, Camera, Channel, Light, Material, Mesh, Node, Primitive, Scene, Skin,
-                     SubdivisionSurface, Texture, TextureRef)
+                     SubdivisionSurface, Texture, TextureRef, TextureSampler)
 from ..scene.node import TRANSFORM_PATHS
 from ..scene.subdivision import fan_triangles
 from .asset import Asset
 from .extensions import AssetWarning
 from .options import LoadOptions
+from .usd_preview import PREVIEW_TEXTURES, TEXCOORD_PRIMVARS, gltf_transform, slot_params
 from .usd_time import ANIMATION_NAME, CAMERA_ATTRIBUTES, PARAMETER_PREFIX, PREVIEW_INPUTS
 
 USD_FORMATS = (".usd", ".usda", ".usdc", ".usdz")
@@ -220,6 +222,7 @@ class _Reader:
         self.node_at: dict[str, Node] = {}  # prim path -> the node made for it
         self.meshes: list = []  # (mesh prim, node, its primitives, each vertex's point)
         self.prototypes: set[str] = set()  # the paths of point instancers' prototypes
+        self.textures: dict[tuple, Texture] = {}  # by resolved path and colour space
         self.animation = Animation([], name=str(stage.GetRootLayer().customLayerData.get(ANIMATION_NAME, "")))
         #: The time code attributes are read at: the stage's start where it declares one, else each
         #: attribute's first sample (or its default where it has none): an attribute authored only as time
@@ -637,7 +640,7 @@ class _Reader:
                        "renderer computes them from the faces)")
         elif given is not None:
             wanted["NORMAL"] = (given.astype(np.float64), mesh.GetNormalsInterpolation())
-        for name, attribute in (("st", "TEXCOORD_0"), ("displayColor", "COLOR_0")):
+        for name, attribute in (("st", "TEXCOORD_0"), ("st1", "TEXCOORD_1"), ("displayColor", "COLOR_0")):
             primvar = api.GetPrimvar(name)
             if primvar and primvar.HasAuthoredValue():
                 values = np.array(primvar.ComputeFlattened(), np.float64)
@@ -881,14 +884,10 @@ class _Reader:
                 got = found.Get(self.at)
                 return default if got is None else got
             diffuse = value("diffuseColor", (0.18, 0.18, 0.18))
-            if isinstance(diffuse, UsdShade.ConnectionSourceInfo):
-                texture = self._texture(diffuse.source)
-                if texture is not None:
-                    textures["base_color_map"] = TextureRef(texture)
-                diffuse = (1.0, 1.0, 1.0)
             opacity = value("opacity", 1.0)
             opacity = 1.0 if isinstance(opacity, UsdShade.ConnectionSourceInfo) else float(opacity)
-            params["base_color"] = (*(float(c) for c in diffuse), opacity)
+            linked = isinstance(diffuse, UsdShade.ConnectionSourceInfo)
+            params["base_color"] = (*(float(c) for c in ((1.0,) * 3 if linked else diffuse)), opacity)
             for usd, ours in (("metallic", "metallic"), ("roughness", "roughness")):
                 got = value(usd, 0.0 if usd == "metallic" else 0.5)
                 if not isinstance(got, UsdShade.ConnectionSourceInfo):
@@ -896,6 +895,7 @@ class _Reader:
             emissive = value("emissiveColor", (0.0, 0.0, 0.0))
             if not isinstance(emissive, UsdShade.ConnectionSourceInfo):
                 params["emissive"] = tuple(float(c) for c in emissive)
+            self._preview_textures(bound, value, params, textures)
         extra = {a.GetName().removeprefix(PARAMETER_PREFIX): a for a in bound.GetPrim().GetAttributes()
                  if a.GetName().startswith(PARAMETER_PREFIX)}
         surface = str(extra.pop("surface").Get(self.at)) if "surface" in extra else "pbr"
@@ -918,7 +918,60 @@ class _Reader:
                               with_alpha if path == "params/base_color" else None)
         return material
 
-    def _texture(self, shader_prim) -> Texture | None:
+    def _preview_textures(self, bound, value, params: dict, textures: dict) -> None:
+        """The pbr texture slots a UsdPreviewSurface's inputs read (PREVIEW_TEXTURES), each with its
+        coordinate set, transform and wrap, and the factors its scale and bias carry; metallic and
+        roughness from other than one texture's G and B (glTF's one map) are said and read as values."""
+        UsdShade = self.UsdShade
+        for slot, (feeds, _) in PREVIEW_TEXTURES.items():
+            sources = [(value(name, None), output) for name, output in feeds]
+            linked = [(s, output) for s, output in sources if isinstance(s, UsdShade.ConnectionSourceInfo)]
+            if not linked:
+                continue
+            prims = {str(s.source.GetPath()) for s, _ in linked}
+            if len(linked) != len(feeds) or len(prims) > 1 or any(str(s.sourceName) != out for s, out in linked):
+                self._warn(bound.GetPrim(), f"{' and '.join(n for n, _ in feeds)} read from other than one "
+                           f"texture's {'/'.join(o for _, o in feeds)} have no pbr equivalent; read as values")
+                continue
+            read = self._texture_ref(linked[0][0].source, slot)
+            if read is not None:
+                textures[slot], scale, bias = read
+                params.update(slot_params(slot, scale, bias, params["base_color"][3]))
+
+    def _texture_ref(self, shader_prim, slot: str):
+        """A UsdUVTexture as a TextureRef (its file, coordinate set, UsdTransform2d and wrap) with its
+        scale and bias, or None where it is another shader."""
+        UsdShade = self.UsdShade
+        texture = self._texture(shader_prim, PREVIEW_TEXTURES[slot][1] == "sRGB")
+        if texture is None:
+            return None
+        shader = UsdShade.Shader(shader_prim)
+
+        def given(name, default):
+            found = shader.GetInput(name)
+            got = found.Get(self.at) if found else None
+            return default if got is None else got
+        fields, set_index = {}, 0
+        st = shader.GetInput("st")
+        upstream = st.GetConnectedSources()[0] if st and st.HasConnectedSource() else []
+        source = UsdShade.Shader(upstream[0].source) if upstream else None
+        if source and source.GetIdAttr().Get() == "UsdTransform2d":
+            moved = source
+            fields = gltf_transform(*(moved.GetInput(n).Get(self.at) if moved.GetInput(n) and
+                                      moved.GetInput(n).Get(self.at) is not None else d
+                                      for n, d in (("rotation", 0.0), ("scale", (1.0, 1.0)), ("translation", (0, 0)))))
+            inner = moved.GetInput("in")
+            upstream = inner.GetConnectedSources()[0] if inner and inner.HasConnectedSource() else []
+            source = UsdShade.Shader(upstream[0].source) if upstream else None
+        if source and source.GetInput("varname"):
+            name = str(source.GetInput("varname").Get(self.at))
+            set_index = TEXCOORD_PRIMVARS.index(name) if name in TEXCOORD_PRIMVARS else 0
+        wraps = [str(given(axis, "repeat")) for axis in ("wrapS", "wrapT")]
+        sampler = TextureSampler(wrap_s=_WRAPS.get(wraps[0], "repeat"), wrap_t=_WRAPS.get(wraps[1], "repeat"))
+        ref = TextureRef(texture, sampler=sampler, texcoord=set_index, **fields)
+        return ref, tuple(given("scale", (1.0, 1.0, 1.0, 1.0))), tuple(given("bias", (0.0, 0.0, 0.0, 0.0)))
+
+    def _texture(self, shader_prim, srgb: bool = True) -> Texture | None:
         UsdShade = self.UsdShade
         shader = UsdShade.Shader(shader_prim)
         if shader.GetIdAttr().Get() != "UsdUVTexture":
@@ -945,7 +998,11 @@ class _Reader:
         self._charge(opened.GetSize(), at)
         data = bytes(opened.GetBuffer())
         mime = "image/jpeg" if asset.path.lower().endswith((".jpg", ".jpeg")) else "image/png"
-        return Texture(encoded=data, mime_type=mime, colorspace="srgb", name=Path(asset.path).stem)
+        key = (resolved, srgb)  # a file several inputs read (metallic and roughness) is one texture
+        if key not in self.textures:
+            self.textures[key] = Texture(encoded=data, mime_type=mime, colorspace="srgb" if srgb else "linear",
+                                         name=Path(asset.path).stem)
+        return self.textures[key]
 
     def _camera(self, prim) -> Camera:
         camera = self.UsdGeom.Camera(prim).GetCamera(self.at)
@@ -1028,6 +1085,8 @@ class _Reader:
         warnings.warn(AssetWarning(f"{self.where} {prim.GetPath()}: {message}"), stacklevel=3)
 
 
+#: UsdUVTexture's wrap modes as glTF's.
+_WRAPS = {"repeat": "repeat", "mirror": "mirror", "clamp": "clamp", "black": "clamp", "useMetadata": "repeat"}
 #: USD's geometric primitives, read as meshes (_gprim), and the segments around their round ones.
 GPRIMS = ("Cube", "Sphere", "Cylinder", "Cone", "Capsule")
 GPRIM_SEGMENTS = 48
@@ -1141,10 +1200,11 @@ def _strongest(index: np.ndarray, weight: np.ndarray) -> tuple[np.ndarray, np.nd
 
 def _finish(attributes: dict) -> dict:
     """Attributes in the engine's forms: colours RGBA, texture coordinates with v down (USD's st has v up)."""
-    if "TEXCOORD_0" in attributes:
-        uv = attributes["TEXCOORD_0"][:, :2].copy()
-        uv[:, 1] = 1.0 - uv[:, 1]
-        attributes["TEXCOORD_0"] = uv.astype(np.float32)
+    for name in ("TEXCOORD_0", "TEXCOORD_1"):
+        if name in attributes:
+            uv = attributes[name][:, :2].copy()
+            uv[:, 1] = 1.0 - uv[:, 1]
+            attributes[name] = uv.astype(np.float32)
     if "COLOR_0" in attributes and attributes["COLOR_0"].shape[1] == 3:
         color = attributes["COLOR_0"]
         attributes["COLOR_0"] = np.concatenate([color, np.ones((len(color), 1), np.float32)], 1)

@@ -41,6 +41,7 @@ from .asset import Asset
 from .extensions import AssetWarning
 from .usd_read import ADAPTIVE_ATTRIBUTE, GENERATOR, LEVEL_ATTRIBUTE, USD_FORMATS, pxr
 from .usd_skeleton import SkelWriter, plan_skeletons, usd_matrix
+from .usd_preview import PREVIEW_TEXTURES, TEXCOORD_PRIMVARS, texture_scale_bias, usd_transform
 from .usd_time import (ANIMATION_NAME, CAMERA_ATTRIBUTES, LIGHT_ATTRIBUTES, PARAMETER_PREFIX, PREVIEW_INPUTS,
                        TIME_CODES_PER_SECOND, Motion, own_trs, sample_times, time_code)
 
@@ -291,10 +292,11 @@ class _Writer:
         if "NORMAL" in primitive.attributes:
             mesh.CreateNormalsAttr(np.asarray(primitive.values("NORMAL"), np.float64).tolist())
             mesh.SetNormalsInterpolation(UsdGeom.Tokens.vertex)
-        if "TEXCOORD_0" in primitive.attributes:
-            uv = np.asarray(primitive.values("TEXCOORD_0"), np.float64)[:, :2].copy()
-            uv[:, 1] = 1.0 - uv[:, 1]  # USD's st has v up
-            api.CreatePrimvar("st", Sdf.ValueTypeNames.TexCoord2fArray, UsdGeom.Tokens.vertex).Set(uv.tolist())
+        for index, primvar in enumerate(TEXCOORD_PRIMVARS):
+            if f"TEXCOORD_{index}" in primitive.attributes:
+                uv = np.asarray(primitive.values(f"TEXCOORD_{index}"), np.float64)[:, :2].copy()
+                uv[:, 1] = 1.0 - uv[:, 1]  # USD's st has v up
+                api.CreatePrimvar(primvar, Sdf.ValueTypeNames.TexCoord2fArray, UsdGeom.Tokens.vertex).Set(uv.tolist())
         if "COLOR_0" in primitive.attributes:
             color = np.asarray(primitive.values("COLOR_0"), np.float64)
             api.CreatePrimvar("displayColor", Sdf.ValueTypeNames.Color3fArray,
@@ -329,9 +331,9 @@ class _Writer:
             shader.CreateInput("roughness", Sdf.ValueTypeNames.Float).Set(float(params["roughness"]))
             shader.CreateInput("emissiveColor", Sdf.ValueTypeNames.Color3f).Set(
                 self.Gf.Vec3f(*(float(c) for c in params["emissive"])))
-            base = material.textures.get("base_color_map")
-            if base is not None:
-                self._texture(made, shader, base)
+            for slot in PREVIEW_TEXTURES:
+                if slot in material.textures:
+                    self._texture(made, shader, slot, material.textures[slot], params)
             for path, (name, factor) in PREVIEW_INPUTS.items():
                 self._animate(material, path, shader.GetPrim().GetAttribute(name), factor)
             self._animate(material, "params/base_color", shader.GetInput("opacity").GetAttr(), convert=lambda v: v[3:])
@@ -344,8 +346,11 @@ class _Writer:
         self.materials[id(material)] = made
         return made
 
-    def _texture(self, material, shader, ref) -> None:
-        """A base colour texture as a PNG beside the file, read by a UsdUVTexture through ``st``."""
+    def _texture(self, material, shader, slot: str, ref, params: dict) -> None:
+        """A pbr texture slot as a PNG beside the file, read by a UsdUVTexture through its coordinate set's
+        primvar (``st``, ``st1``) and, where the slot has a KHR_texture_transform, a UsdTransform2d; the
+        texture's scale and bias carry the factors glTF multiplies it by (a normal map's -1..1 and scale,
+        the occlusion's strength), and it feeds the inputs PREVIEW_TEXTURES names."""
         UsdShade, Sdf = self.UsdShade, self.Sdf
         image = np.asarray(ref.texture.image)
         if image.dtype != np.uint8:
@@ -358,15 +363,47 @@ class _Writer:
             name = f"{folder.name}/{len(self.images)}.png"
             write_image(self.texture_root / name, image)
             self.images[id(ref.texture)] = name
-        reader = UsdShade.Shader.Define(self.stage, material.GetPath().AppendChild("st_reader"))
-        reader.CreateIdAttr("UsdPrimvarReader_float2")
-        reader.CreateInput("varname", Sdf.ValueTypeNames.Token).Set("st")
-        texture = UsdShade.Shader.Define(self.stage, material.GetPath().AppendChild("base_color_map"))
+        if ref.texcoord >= len(TEXCOORD_PRIMVARS):
+            raise AssetError(f"texture slot {slot} reads TEXCOORD_{ref.texcoord}; USD's preview reads "
+                             f"{', '.join(TEXCOORD_PRIMVARS)}", hint="use texture coordinate set 0 or 1")
+        primvar = TEXCOORD_PRIMVARS[ref.texcoord]
+        reader_path = material.GetPath().AppendChild(f"{primvar}_reader")
+        reader = UsdShade.Shader(self.stage.GetPrimAtPath(reader_path))
+        if not reader:
+            reader = UsdShade.Shader.Define(self.stage, reader_path)
+            reader.CreateIdAttr("UsdPrimvarReader_float2")
+            reader.CreateInput("varname", Sdf.ValueTypeNames.String).Set(primvar)  # UsdValidation: a string
+            reader.CreateOutput("result", Sdf.ValueTypeNames.Float2)
+        coordinates = (reader, "result")
+        if tuple(ref.offset) != (0.0, 0.0) or ref.rotation != 0.0 or tuple(ref.scale) != (1.0, 1.0):
+            moved = UsdShade.Shader.Define(self.stage, material.GetPath().AppendChild(f"{slot}_transform"))
+            moved.CreateIdAttr("UsdTransform2d")
+            moved.CreateInput("in", Sdf.ValueTypeNames.Float2).ConnectToSource(reader.ConnectableAPI(), "result")
+            rotation, scale, translation = usd_transform(ref)
+            moved.CreateInput("rotation", Sdf.ValueTypeNames.Float).Set(rotation)
+            moved.CreateInput("scale", Sdf.ValueTypeNames.Float2).Set(self.Gf.Vec2f(*scale))
+            moved.CreateInput("translation", Sdf.ValueTypeNames.Float2).Set(self.Gf.Vec2f(*translation))
+            moved.CreateOutput("result", Sdf.ValueTypeNames.Float2)
+            coordinates = (moved, "result")
+        texture = UsdShade.Shader.Define(self.stage, material.GetPath().AppendChild(slot))
         texture.CreateIdAttr("UsdUVTexture")
         texture.CreateInput("file", Sdf.ValueTypeNames.Asset).Set(name)
-        texture.CreateInput("st", Sdf.ValueTypeNames.Float2).ConnectToSource(reader.ConnectableAPI(), "result")
-        texture.CreateOutput("rgb", Sdf.ValueTypeNames.Float3)
-        shader.GetInput("diffuseColor").ConnectToSource(texture.ConnectableAPI(), "rgb")
+        texture.CreateInput("st", Sdf.ValueTypeNames.Float2).ConnectToSource(coordinates[0].ConnectableAPI(),
+                                                                              coordinates[1])
+        feeds, colour_space = PREVIEW_TEXTURES[slot]
+        texture.CreateInput("sourceColorSpace", Sdf.ValueTypeNames.Token).Set(colour_space)
+        for axis, wrap in (("wrapS", ref.sampler.wrap_s), ("wrapT", ref.sampler.wrap_t)):
+            texture.CreateInput(axis, Sdf.ValueTypeNames.Token).Set(wrap)
+        scale, bias = texture_scale_bias(slot, params)
+        texture.CreateInput("scale", Sdf.ValueTypeNames.Float4).Set(self.Gf.Vec4f(*scale))
+        if any(bias):
+            texture.CreateInput("bias", Sdf.ValueTypeNames.Float4).Set(self.Gf.Vec4f(*bias))
+        for name_in, output in feeds:
+            kind = Sdf.ValueTypeNames.Float if len(output) == 1 else Sdf.ValueTypeNames.Float3
+            texture.CreateOutput(output, kind)
+            target = shader.GetInput(name_in) or shader.CreateInput(
+                name_in, Sdf.ValueTypeNames.Normal3f if name_in == "normal" else kind)
+            target.ConnectToSource(texture.ConnectableAPI(), output)
 
     # -- cameras and lights ---------------------------------------------------------------------
     def _animate(self, target, path: str, attribute, factor: float = 1.0, convert=None, dense=False) -> None:
