@@ -388,3 +388,24 @@ def test_an_euler_rotate_op_turns_as_usd_turns_it(tmp_path, turn):
         animation.apply(float(seconds))
         expected = np.array(top.GetLocalTransformation(Usd.TimeCode(seconds * 24.0)), np.float64).T
         np.testing.assert_allclose(scene.world_matrix(node), expected, atol=1e-6, err_msg=f"at {seconds:.1f} s")
+
+
+def test_a_skel_animation_of_untimed_values_poses_the_joints(tmp_path):
+    """The column's SkelAnimation authored as default values, not time samples (a held pose, as many
+    exported rigs carry): its knee is bent 60 degrees about X on the joint node, its translations kept,
+    and no channel is made (the mistake: the pose ignored, the skeleton at its rest)."""
+    stage, _, _, _ = skinned_column(tmp_path / "held.usda")
+    animation = UsdSkel.Animation(stage.GetPrimAtPath("/figure/skeleton/bend"))
+    bend = Gf.Rotation(Gf.Vec3d(1, 0, 0), 60.0).GetQuat()
+    for attribute, value in ((animation.GetTranslationsAttr(), [Gf.Vec3f(0, 0, 0), Gf.Vec3f(0, 1, 0)]),
+                             (animation.GetRotationsAttr(), [Gf.Quatf(1, 0, 0, 0), Gf.Quatf(bend)]),
+                             (animation.GetScalesAttr(), [Gf.Vec3h(1, 1, 1), Gf.Vec3h(1, 1, 1)])):
+        attribute.Clear()
+        attribute.Set(value)
+    stage.GetRootLayer().Save()
+    scene = io.load(tmp_path / "held.usda")
+    knee = scene.find("knee")
+    np.testing.assert_allclose(knee.rotation, [math.sin(math.radians(30)), 0, 0, math.cos(math.radians(30))],
+                               atol=1e-6)
+    np.testing.assert_allclose(knee.translation, [0, 1, 0], atol=1e-6)
+    assert not any(c.target is knee for a in scene.animations for c in a.channels)

@@ -825,12 +825,19 @@ class _Reader:
 
     def _joint_motion(self, source, order: list, joints: list) -> None:
         """The skeleton animation's joint translations, rotations and scales (as authored, at each of its
-        time samples) as channels on the joints it animates."""
-        times = list(source.GetJointTransformTimeSamples())
-        if not times:
-            return
+        time samples) as channels on the joints it animates; an animation of untimed values is one pose,
+        set on the joints."""
         lookup = {path: k for k, path in enumerate(order)}
         animated = [lookup.get(str(j)) for j in source.GetJointOrder()]
+        times = list(source.GetJointTransformTimeSamples())
+        if not times:
+            posed = source.ComputeJointLocalTransformComponents(self.at)
+            if posed and len(posed[0]) == len(animated):
+                parts = [np.array(part, np.float64) for part in posed]
+                for column, j in enumerate(animated):
+                    if j is not None:
+                        joints[j].translation, joints[j].rotation, joints[j].scale = (p[column] for p in parts)
+            return
         samples = [source.ComputeJointLocalTransformComponents(t) for t in times]
         seconds = self._seconds(times)
         for part, path in enumerate(TRANSFORM_PATHS):
