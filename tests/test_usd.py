@@ -884,3 +884,29 @@ def test_every_pbr_texture_slot_round_trips_through_usd_with_its_set_transform_a
 def primitives_plane():
     from demoengine.geometry import primitives
     return primitives.plane((1.0, 1.0))
+
+
+def test_a_per_face_colour_colours_its_faces(tmp_path):
+    """displayColor one value a face (uniform), as CAD exports and Pixar's kitchen set colour their parts:
+    each polygon's corners take its face's colour (the mesh split per corner), a hole left out with its
+    colour (the mistake: the colours dropped, with a warning)."""
+    path = str(tmp_path / "faces.usda")
+    stage = Usd.Stage.CreateNew(path)
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    mesh = UsdGeom.Mesh.Define(stage, "/strip")
+    mesh.CreatePointsAttr([(x, y, 0) for x in range(4) for y in (0, 1)])
+    mesh.CreateFaceVertexCountsAttr([4, 4, 4])
+    mesh.CreateFaceVertexIndicesAttr([0, 2, 3, 1, 2, 4, 5, 3, 4, 6, 7, 5])
+    mesh.CreateSubdivisionSchemeAttr("none")
+    mesh.CreateHoleIndicesAttr([1])
+    colours = [(1, 0, 0), (0, 1, 0), (0, 0, 1)]
+    mesh.CreateDisplayColorPrimvar(UsdGeom.Tokens.uniform).Set(colours)
+    stage.GetRootLayer().Save()
+    with pytest.warns(io.AssetWarning, match="hole faces"):
+        primitive = found(io.load(path), "strip").mesh.primitives[0]
+    corners = primitive.indices.reshape(-1, 3)
+    for triangle in corners:
+        x = primitive.values("POSITION")[triangle][:, 0].mean()
+        colour = primitive.attributes["COLOR_0"][triangle][:, :3]
+        np.testing.assert_allclose(colour, np.broadcast_to(colours[0] if x < 1 else colours[2], (3, 3)))
+    assert len(corners) == 4  # the hole's two triangles left out

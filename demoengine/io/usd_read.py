@@ -465,7 +465,7 @@ class _Reader:
             self._warn(prim, f"the {scheme} scheme has no equivalent; the mesh is read as polygons")
         material = self._sided(self._material(prim), prim)
         left_handed = mesh.GetOrientationAttr().Get(self.at) == UsdGeom.Tokens.leftHanded
-        attributes, corner = self._primvars(mesh, prim, points, counts, indices, subdivided)
+        attributes, corner = self._primvars(mesh, prim, points, counts, indices, faces, subdivided)
         points_of = indices if corner is not None else np.arange(len(points))  # each vertex's point
         targets, names = self._blend_shapes(prim, len(points), points_of)
         common = {"material": material, "name": _name(prim), "targets": targets}
@@ -627,9 +627,10 @@ class _Reader:
             targets.append(target)
         return targets, names
 
-    def _primvars(self, mesh, prim, points, counts, indices, subdivided: bool):
-        """The POSITION, NORMAL, TEXCOORD_0 and COLOR_0 attributes; for a polygon mesh with face-varying
-        data, split per face corner (returning the corners' vertex numbering), else per point."""
+    def _primvars(self, mesh, prim, points, counts, indices, faces, subdivided: bool):
+        """The POSITION, NORMAL, TEXCOORD_0/1 and COLOR_0 attributes; for a polygon mesh with face-varying
+        or per-face (uniform) data, split per face corner (returning the corners' vertex numbering), else
+        per point. ``faces``: the file's index of each face kept."""
         UsdGeom = self.UsdGeom
         api = UsdGeom.PrimvarsAPI(prim)
         wanted = {}
@@ -643,9 +644,13 @@ class _Reader:
         for name, attribute in (("st", "TEXCOORD_0"), ("st1", "TEXCOORD_1"), ("displayColor", "COLOR_0")):
             primvar = api.GetPrimvar(name)
             if primvar and primvar.HasAuthoredValue():
-                values = np.array(primvar.ComputeFlattened(), np.float64)
-                wanted[attribute] = (values.reshape(len(values), -1), primvar.GetInterpolation())
-        face_varying = any(interp == UsdGeom.Tokens.faceVarying for _, interp in wanted.values())
+                values = np.array(primvar.ComputeFlattened(self.at), np.float64)
+                values, interp = values.reshape(len(values), -1), primvar.GetInterpolation()
+                if interp == UsdGeom.Tokens.uniform and len(values) > int(faces.max(initial=-1)):
+                    values = values[faces]  # one a face the mesh keeps (holes are left out)
+                wanted[attribute] = (values, interp)
+        per_corner = (UsdGeom.Tokens.faceVarying,) if subdivided else (UsdGeom.Tokens.faceVarying, UsdGeom.Tokens.uniform)
+        face_varying = any(interp in per_corner for _, interp in wanted.values())
         if subdivided and face_varying:
             for name, (values, interp) in list(wanted.items()):
                 if interp != UsdGeom.Tokens.faceVarying:
@@ -671,8 +676,9 @@ class _Reader:
                 attributes[name] = values.astype(np.float32)
             elif interp == UsdGeom.Tokens.constant and len(values) >= 1:
                 attributes[name] = np.repeat(values[:1], len(points), axis=0).astype(np.float32)
-            elif interp == UsdGeom.Tokens.uniform and not subdivided:
-                self._warn(prim, f"{name} is one value a face; it is dropped")
+            elif interp == UsdGeom.Tokens.uniform:
+                self._warn(prim, f"{name} is one value a face, which a subdivision surface does not carry (it "
+                           "takes one value a vertex); it is dropped")
             else:
                 self._warn(prim, f"{name} has {len(values)} {interp} values for {len(points)} points; it is dropped")
         return _finish(attributes), None
