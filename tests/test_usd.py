@@ -910,3 +910,33 @@ def test_a_per_face_colour_colours_its_faces(tmp_path):
         colour = primitive.attributes["COLOR_0"][triangle][:, :3]
         np.testing.assert_allclose(colour, np.broadcast_to(colours[0] if x < 1 else colours[2], (3, 3)))
     assert len(corners) == 4  # the hole's two triangles left out
+
+
+def test_a_mesh_several_nodes_draw_is_written_once_and_shared_again(tmp_path):
+    """Three nodes drawing one mesh (and one material with one texture): the .usda holds one Mesh prim
+    under an abstract prototypes class, the nodes instanceable references to it; read back, the three
+    nodes share one Mesh at their own places, and the texture is one Texture (the mistake: 9 meshes
+    became 12; every instance its own copy)."""
+    from demoengine.geometry import primitives
+    checker = np.zeros((4, 4, 4), np.uint8)
+    checker[..., 3] = 255
+    look = Material("pbr", {"metallic": 0.0}, {"base_color_map": TextureRef(Texture(checker))}, name="tiles")
+    box = primitives.box()
+    shared = Mesh([Primitive({"POSITION": box.positions, "NORMAL": box.normals, "TEXCOORD_0": box.texcoords},
+                             box.indices, material=look)], name="crate")
+    nodes = [Node(f"crate_{k}", mesh=shared, translation=(2.0 * k, 0.0, 0.0)) for k in range(3)]
+    other = Node("lid", mesh=Mesh([Primitive({"POSITION": box.positions}, box.indices, material=look)], name="lid"))
+    path = io.save(Scene([*nodes, other]), tmp_path / "crates.usda")
+    stage = Usd.Stage.Open(str(path))
+    written = [p for p in Usd.PrimRange.Stage(stage, Usd.PrimAllPrimsPredicate) if p.IsA(UsdGeom.Mesh)]
+    assert len(written) == 2  # the crate once, the lid
+    assert all(stage.GetPrimAtPath(f"/{stage.GetDefaultPrim().GetName()}/crate_{k}").IsInstanceable()
+               for k in range(3))
+    scene = io.load(path)
+    crates = [found(scene, f"crate_{k}") for k in range(3)]
+    assert crates[0].mesh is crates[1].mesh is crates[2].mesh is not None
+    for k, node in enumerate(crates):
+        np.testing.assert_allclose(scene.world_matrix(node)[:3, 3], (2.0 * k, 0.0, 0.0), atol=1e-6)
+    textures = {id(p.material.textures["base_color_map"].texture) for n in scene.nodes if n.mesh
+                for p in n.mesh.primitives if "base_color_map" in p.material.textures}
+    assert len(textures) == 1

@@ -171,6 +171,8 @@ def _scanned_layers(source: Path, options: LoadOptions, where: str) -> list:
     while pending:
         layer = pending.pop()
         for named in layer.GetCompositionAssetDependencies():
+            if not named:  # an internal reference (to a prim of this layer) names no asset
+                continue
             identifier = Sdf.ComputeAssetPathRelativeToLayer(layer, named)
             resolved = str(resolver.Resolve(identifier))
             if not resolved or identifier in seen:
@@ -223,6 +225,7 @@ class _Reader:
         self.meshes: list = []  # (mesh prim, node, its primitives, each vertex's point)
         self.prototypes: set[str] = set()  # the paths of point instancers' prototypes
         self.textures: dict[tuple, Texture] = {}  # by resolved path and colour space
+        self.instanced: dict[str, Mesh] = {}  # an instance prototype's path -> the mesh its instances share
         self.animation = Animation([], name=str(stage.GetRootLayer().customLayerData.get(ANIMATION_NAME, "")))
         #: The time code attributes are read at: the stage's start where it declares one, else each
         #: attribute's first sample (or its default where it has none): an attribute authored only as time
@@ -277,17 +280,25 @@ class _Reader:
             self._content(current, node)
             self.node_at[str(current.GetPath())] = node
             holder.add(node)
+            prototype = str(current.GetPrototype().GetPath()) if current.IsInstance() else None
+            if prototype in self.instanced:  # another instance of one prototype: its mesh, shared
+                node.mesh = self.instanced[prototype]
+                stack.extend((child, node) for child in reversed(self._placed(current)))
+                continue
             if current.IsA(self.UsdGeom.PointInstancer):
                 self.prototypes |= self._instancer(current, node)
-            placed = []
             for child in current.GetFilteredChildren(self.Usd.TraverseInstanceProxies()):
-                if str(child.GetPath()) in self.prototypes:  # drawn through its instancer alone
-                    continue
-                if not self._held(child):
-                    placed.append(child)
-                elif self._shown(child):
+                if self._held(child) and self._shown(child) and str(child.GetPath()) not in self.prototypes:
                     self._content(child, node)
-            stack.extend((child, node) for child in reversed(placed))
+            if prototype is not None and node.mesh is not None:
+                self.instanced[prototype] = node.mesh
+            stack.extend((child, node) for child in reversed(self._placed(current)))
+
+    def _placed(self, prim) -> list:
+        """The children of ``prim`` that are nodes of their own (not its held content, nor a point
+        instancer's prototypes)."""
+        return [child for child in prim.GetFilteredChildren(self.Usd.TraverseInstanceProxies())
+                if str(child.GetPath()) not in self.prototypes and not self._held(child)]
 
     def _instancer(self, prim, node: Node) -> set[str]:
         """A PointInstancer's instances as child nodes of ``node``: each at its instance transform

@@ -141,12 +141,17 @@ class _Writer:
         self.beside: dict[int, tuple] = {}  # id(plan) -> (the prim what hangs under its joints goes under, its world)
         self.bindings: list[tuple] = []  # (mesh prim, node, primitive, its node's prim path), bound at the end
         self.suffixes: dict[tuple, int] = {}  # (parent path, name) -> the next "_k" to try
+        self.uses: dict[int, int] = {}  # id(mesh) -> how many nodes draw it
+        self.prototypes: dict[int, object] = {}  # id(mesh) -> the prim its instances reference
 
     def write(self, scene: Scene, root, animation_name: str) -> None:
         """Every node under ``root``, then the skeletons' bindings and animations."""
         for plan in self.plans_held.get(id(None), []):  # their root joints are the scene's roots
             self.skel.skeleton(plan, self._child_path(root, plan.name))
             self.beside[id(plan)] = (root, np.eye(4))
+        for node in scene.traverse():
+            if node.mesh is not None:
+                self.uses[id(node.mesh)] = self.uses.get(id(node.mesh), 0) + 1
         for node in scene.roots:
             self.node(node, root)
         for mesh_prim, node, primitive, parent in self.bindings:
@@ -188,12 +193,39 @@ class _Writer:
                 prim = self.UsdGeom.Xform.Define(self.stage, path)
             _keep_name(prim.GetPrim(), current.name)
             self._transform(prim, current, placed)
-            self._content(current, path)
+            if self._instanced(current):  # a mesh several nodes draw: written once, referenced by each
+                prim.GetPrim().GetReferences().AddInternalReference(self._prototype(current.mesh))
+                prim.GetPrim().SetInstanceable(True)
+            else:
+                self._content(current, path)
             for held in skeletons:
                 if held is not whole:
                     self.skel.skeleton(held, self._child_path(path, held.name))
                 self.beside[id(held)] = (path, current.composed_world_matrix())
             stack.extend((child, path, None) for child in reversed(current.children))
+
+    def _instanced(self, node) -> bool:
+        """Whether ``node`` is drawn as a USD instance of its mesh: a mesh other nodes draw too, on a leaf
+        of nothing else (no children, camera, light, skin or blend shapes, which an instance cannot hold)."""
+        return node.mesh is not None and self.uses.get(id(node.mesh), 0) > 1 and not node.children and \
+            node.camera is None and node.light is None and node.skin is None and \
+            not any(p.targets for p in node.mesh.primitives)
+
+    def _prototype(self, mesh):
+        """The path of the mesh's prims, written once under the root's ``prototypes`` class (abstract: drawn
+        only through the instances that reference it)."""
+        made = self.prototypes.get(id(mesh))
+        if made is None:
+            root = self.stage.GetDefaultPrim().GetPath()
+            holder = root.AppendChild("prototypes")
+            if not self.stage.GetPrimAtPath(holder):
+                self.stage.CreateClassPrim(holder)
+            made = self._child_path(holder, mesh.name or "mesh")
+            self.UsdGeom.Xform.Define(self.stage, made)
+            for k, primitive in enumerate(mesh.primitives):
+                self.primitive(primitive, made, primitive.name or f"{mesh.name or 'mesh'}_{k}")
+            self.prototypes[id(mesh)] = made
+        return made
 
     def _under_joint(self, joint, plan) -> list:
         """What to write for a joint: its joints as joints, everything else beside the skeleton at its
