@@ -486,15 +486,15 @@ class _Reader:
                 self._warn(prim, f"{len(subsets)} material subsets of a subdivision surface have no equivalent; "
                            "it is drawn in the mesh's material")
             surface = self._subdivision(mesh, prim, counts, indices[_reversed_faces(counts)] if left_handed else indices)
-            primitives = [Primitive(attributes, surface.triangulate(), subdivision=surface, **common)]
+            parts = [Primitive(attributes, surface.triangulate(), subdivision=surface, **common)]
         else:
             triangles = fan_triangles(counts, corner if corner is not None else indices)
             if left_handed:  # its faces wind clockwise seen from their front: the engine's wind the other way
                 triangles = np.ascontiguousarray(triangles[:, ::-1])
-            primitives = self._subset_primitives(subsets, faces, np.repeat(faces, counts - 2), attributes, triangles,
+            parts = self._subset_primitives(subsets, faces, np.repeat(faces, counts - 2), attributes, triangles,
                                                  common)
         weights = np.zeros(len(names), np.float32) if names else None
-        return Mesh(primitives, name=_name(prim), target_names=names, weights=weights), points_of
+        return Mesh(parts, name=_name(prim), target_names=names, weights=weights), points_of
 
     def _subset_primitives(self, subsets, faces, triangle_face, attributes, triangles, common) -> list[Primitive]:
         """One primitive per material subset (its faces' triangles, in the subset's bound material) and
@@ -502,17 +502,17 @@ class _Reader:
         subsets."""
         if not subsets:
             return [Primitive(attributes, triangles, **common)]
-        primitives, claimed = [], np.zeros(len(triangles), bool)
+        parts, claimed = [], np.zeros(len(triangles), bool)
         for subset in subsets:
             chosen = np.isin(triangle_face, np.array(subset.GetIndicesAttr().Get(self.at) or [], np.int64))
             claimed |= chosen
             if chosen.any():
                 material = self._sided(self._material(subset.GetPrim()), subset.GetPrim().GetParent())
-                primitives.append(Primitive(attributes, triangles[chosen], **{
+                parts.append(Primitive(attributes, triangles[chosen], **{
                     **common, "material": material, "name": _name(subset.GetPrim())}))
         if not claimed.all():
-            primitives.append(Primitive(attributes, triangles[~claimed], **common))
-        return primitives
+            parts.append(Primitive(attributes, triangles[~claimed], **common))
+        return parts
 
     def _gprim(self, prim) -> Mesh:
         """A Cube, Sphere, Cylinder, Cone or Capsule as a mesh of its size (its attributes, at their schema
@@ -760,7 +760,7 @@ class _Reader:
             cache.Populate(UsdSkel.Root(root), self.Usd.PrimDefaultPredicate)
         skeletons: dict[str, tuple] = {}
         weighted: list[Node] = []  # nodes whose weights are read (a node's primitives share them)
-        for prim, node, primitives, points_of in self.meshes:
+        for prim, node, drawn, points_of in self.meshes:
             query = cache.GetSkinningQuery(prim)
             if not query or not (query.HasJointInfluences() or query.HasBlendShapes()):
                 continue
@@ -773,7 +773,7 @@ class _Reader:
             if key not in skeletons:
                 skeletons[key] = self._skeleton(skeleton, cache.GetSkelQuery(skeleton))
             joints, order, binds, source = skeletons[key]
-            if primitives[0].targets and source and node not in weighted:
+            if drawn[0].targets and source and node not in weighted:
                 weighted.append(node)
                 self._blend_weights(source, node)
             if not query.HasJointInfluences():
@@ -800,7 +800,7 @@ class _Reader:
             for k in range(index.shape[1] // 4):
                 joints_k = index[points_of, 4 * k:4 * k + 4].astype(np.uint16)
                 weights_k = weight[points_of, 4 * k:4 * k + 4].astype(np.float32)
-                for primitive in primitives:  # a mesh's subsets share its vertices: one array each
+                for primitive in drawn:  # a mesh's subsets share its vertices: one array each
                     primitive.set_attribute(f"JOINTS_{k}", joints_k)
                     primitive.set_attribute(f"WEIGHTS_{k}", weights_k)
             geometry = np.array(query.GetGeomBindTransform(), np.float64).T
