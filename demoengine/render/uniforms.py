@@ -8,6 +8,8 @@ limits they are sized by: fixed ones, and those each program variant sets
 
 from __future__ import annotations
 
+import functools
+
 import math
 
 import numpy as np
@@ -69,8 +71,10 @@ DEFORM_BLOCK = UniformBlock("Deform", (
     include="generated/deform_block.glsl")
 
 
+@functools.lru_cache(maxsize=None)
 def instance_bytes(slots: int) -> int:
-    """Bytes of one instance carrying ``slots`` vec4s of per-instance parameters (its array stride)."""
+    """Bytes of one instance carrying ``slots`` vec4s of per-instance parameters (its array stride);
+    remembered: a regrouping draw list asks for each group's every frame."""
     return INSTANCES_BLOCK.sized(INSTANCE_CAPACITY=1, INSTANCE_SLOTS=slots).struct_size("Instance")
 
 
