@@ -17,46 +17,43 @@ from . import (demoengine_baked_occlusion, demoengine_light_mask, demoengine_lig
 from .registry import (OBJECT_KINDS, GltfExtension, extension_image_types, kept_extensions, read_extensions,
                        register_extension, registered_extensions, supported_extensions, write_extensions)
 
-# The extensions that are the reader's and writer's own structure, not a property of one object.
-for _extension in (
+#: What each material extension the pbr surface's declaration holds adds to glTF's material.
+PBR_EXTENSION_DOCS = {
+    "KHR_materials_emissive_strength": "emission above 1",
+    "KHR_materials_ior": "a dielectric's index of refraction",
+    "KHR_materials_specular": "a dielectric's specular strength and F0 colour",
+    "KHR_materials_clearcoat": "a clear coat over the material",
+    "KHR_materials_sheen": "a fabric's sheen over the material",
+    "KHR_materials_anisotropy": "a specular rougher along one direction",
+    "KHR_materials_iridescence": "a thin film's interference colours",
+    "KHR_materials_transmission": "light through a surface from what lies behind it (glass), in the renderer's "
+                                  "transmission pass (render/pass_kinds.py)",
+    "KHR_materials_volume": "the refraction and absorption of a transmitting surface's volume",
+    "KHR_materials_dispersion": "a transmitting volume's colours refracted apart",
+}
+
+
+def _pbr_extensions() -> list[GltfExtension]:
+    """The material extensions the pbr surface's parameters and texture slots are declared in (their glTF
+    pointers run through extensions/<name>/), each handled by the declaration: read and written where it
+    says, drawn by shaders/surfaces/pbr.glsl and what it includes."""
+    from ...surfaces import PBR
+    held: dict[str, list[str]] = {}
+    for declared in (*PBR.params, *PBR.textures):
+        if declared.gltf.startswith("extensions/"):
+            held.setdefault(declared.gltf.split("/")[1], []).append(declared.name)
+    return [GltfExtension(name, "material", doc=PBR_EXTENSION_DOCS[name],
+                          handled_by=f"the pbr surface's declared {', '.join(names)} (surfaces/builtin.py; "
+                                     "shaders/surfaces/pbr.glsl)") for name, names in held.items()]
+
+
+# The extensions that are the reader's and writer's own structure, not a property of one object, and the
+# pbr surface's material extensions.
+for _extension in (*_pbr_extensions(),
         GltfExtension("KHR_lights_punctual", "root", handled_by="io/gltf_read.py (_check_lights, _light_index) and "
                       "gltf_write.py (light)", doc="directional, point and spot lights, in lux and candela"),
         GltfExtension("KHR_animation_pointer", "animation", handled_by="io/gltf_read.py (channels), "
                       "io/extensions.py (the pointer table)", doc="animated properties named by JSON pointer"),
-        GltfExtension("KHR_materials_emissive_strength", "material", handled_by="the pbr surface's declared "
-                      "parameter emissive_strength (surfaces/builtin.py), read and written where it says",
-                      doc="emission above 1"),
-        GltfExtension("KHR_materials_ior", "material", handled_by="the pbr surface's declared parameter ior "
-                      "(surfaces/builtin.py; shaders/surfaces/pbr.glsl)", doc="a dielectric's index of refraction"),
-        GltfExtension("KHR_materials_specular", "material", handled_by="the pbr surface's declared parameters "
-                      "specular and specular_color and slots specular_map, specular_color_map (surfaces/builtin.py; "
-                      "shaders/surfaces/pbr.glsl)", doc="a dielectric's specular strength and F0 colour"),
-        GltfExtension("KHR_materials_clearcoat", "material", handled_by="the pbr surface's declared parameters "
-                      "clearcoat, clearcoat_roughness, clearcoat_normal_scale and slots clearcoat_map, "
-                      "clearcoat_roughness_map, clearcoat_normal_map (surfaces/builtin.py; shaders/surfaces/pbr.glsl)",
-                      doc="a clear coat over the material"),
-        GltfExtension("KHR_materials_transmission", "material", handled_by="the pbr surface's declared parameter "
-                      "transmission and slot transmission_map (surfaces/builtin.py), drawn in the renderer's "
-                      "transmission pass (render/pass_kinds.py; shaders/render/transmission.glsl)",
-                      doc="light through a surface from what lies behind it (glass)"),
-        GltfExtension("KHR_materials_volume", "material", handled_by="the pbr surface's declared parameters "
-                      "thickness, attenuation_distance, attenuation_color and slot thickness_map "
-                      "(surfaces/builtin.py; shaders/render/transmission.glsl)",
-                      doc="the refraction and absorption of a transmitting surface's volume"),
-        GltfExtension("KHR_materials_dispersion", "material", handled_by="the pbr surface's declared parameter "
-                      "dispersion (surfaces/builtin.py; shaders/render/transmission.glsl)",
-                      doc="a transmitting volume's colours refracted apart"),
-        GltfExtension("KHR_materials_sheen", "material", handled_by="the pbr surface's declared parameters "
-                      "sheen_color, sheen_roughness and slots sheen_color_map, sheen_roughness_map "
-                      "(surfaces/builtin.py; shaders/lib/sheen.glsl, render/sheen.py)",
-                      doc="a fabric's sheen over the material"),
-        GltfExtension("KHR_materials_anisotropy", "material", handled_by="the pbr surface's declared parameters "
-                      "anisotropy_strength, anisotropy_rotation and slot anisotropy_map (surfaces/builtin.py; "
-                      "shaders/lib/anisotropy.glsl)", doc="a specular rougher along one direction"),
-        GltfExtension("KHR_materials_iridescence", "material", handled_by="the pbr surface's declared parameters "
-                      "iridescence, iridescence_ior, iridescence_thickness_minimum and _maximum and slots "
-                      "iridescence_map, iridescence_thickness_map (surfaces/builtin.py; shaders/lib/iridescence.glsl)",
-                      doc="a thin film's interference colours"),
         GltfExtension("DEMOENGINE_surface", "material", handled_by="io/gltf_read.py (_material) and gltf_write.py "
                       "(material)", doc="a material of another surface than glTF's"),
         GltfExtension("DEMOENGINE_timeline", "scene", handled_by="io/gltf_read.py (_timeline) and gltf_write.py "
