@@ -16,9 +16,9 @@ import pytest
 from demoengine import io
 from demoengine.render.environment import BRDF_LUT_SIZE, BRDF_SAMPLES, split_sum_table
 from demoengine.scene import Light, Material, Texture, TextureRef
-from scenes import LENS_FOV_Y, placed
+from scenes import placed
 from test_second_of_a_kind import one_quad
-from test_transmission import frame
+from test_transmission import frame, pixel_rays
 
 SIZE = (48, 48)
 ROUGHNESS, STRENGTH = 0.3, 0.8
@@ -38,11 +38,7 @@ def anisotropic_specular(rotation: float) -> np.ndarray:
     """The pane's radiance at every pixel (rows top first): E_lux n.l D V / E of the Sample Viewer's
     anisotropic GGX at alpha 0.09, stretched to mix(alpha, 1, strength^2) along the tangent turned by
     ``rotation``, seen from the lens camera at the origin (the pane at 2 m)."""
-    tangent = math.tan(LENS_FOV_Y / 2.0)
-    columns, rows = np.meshgrid(np.arange(SIZE[0]), np.arange(SIZE[1]))
-    rays = np.stack([((columns + 0.5) / SIZE[0] * 2 - 1) * tangent, (1 - (rows + 0.5) / SIZE[1] * 2) * tangent,
-                     -np.ones(rows.shape)], axis=-1)
-    v = -rays / np.linalg.norm(rays, axis=-1, keepdims=True)
+    v = -pixel_rays(SIZE)
     h = (v + TOWARDS_LIGHT) / np.linalg.norm(v + TOWARDS_LIGHT, axis=-1, keepdims=True)
     t = np.array([math.cos(rotation), math.sin(rotation), 0.0])
     b = np.cross([0.0, 0.0, 1.0], t)
@@ -107,11 +103,8 @@ def test_the_environment_is_read_along_the_reflection_of_the_bent_normal(rendere
             target.release()
     flat = middle_row(constant_environment((1.0, 1.0, 1.0), size=32))
     isotropic = middle_row(gradient) - flat
-    tangent = math.tan(LENS_FOV_Y / 2.0)
-    x = ((np.arange(SIZE[0]) + 0.5) / SIZE[0] * 2 - 1) * tangent
-    v = np.stack([-x, np.full_like(x, -(1 - (row + 0.5) / SIZE[1] * 2) * tangent), np.ones_like(x)], axis=1)
-    v /= np.linalg.norm(v, axis=1, keepdims=True)
-    off_centre = np.abs(x) > 0.15
+    v = -pixel_rays(SIZE)[row]
+    off_centre = np.abs(v[:, 0] / v[:, 2]) > 0.15
     for rotation, near in ((0.0, -1.0), (math.pi / 2, 1.0)):
         drawn = middle_row(gradient, anisotropy_strength=STRENGTH, anisotropy_rotation=rotation) - flat
         b = np.cross([0.0, 0.0, 1.0], [math.cos(rotation), math.sin(rotation), 0.0])

@@ -14,10 +14,10 @@ import pytest
 
 from demoengine import io
 from demoengine.scene import Light, Material, Texture, TextureRef
-from scenes import LENS_FOV_Y, placed
+from scenes import placed
 from test_anisotropy import split_sum_albedo
 from test_second_of_a_kind import one_quad
-from test_transmission import frame
+from test_transmission import frame, pixel_rays
 
 SIZE = (40, 40)
 ROUGHNESS = 0.4
@@ -63,11 +63,7 @@ def film(cos_view: float, thickness: float, film_ior: float = 1.3, base_f0=0.04)
 
 def filmed_pane(thickness: float, f0: np.ndarray, film_ior: float) -> np.ndarray:
     """Each pixel's radiance: 2 lux n.l x film(n.v) x D V (GGX, alpha 0.16) x 1 + f0 (1/E - 1)."""
-    tangent = math.tan(LENS_FOV_Y / 2.0)
-    columns, rows = np.meshgrid(np.arange(SIZE[0]), np.arange(SIZE[1]))
-    rays = np.stack([((columns + 0.5) / SIZE[0] * 2 - 1) * tangent, (1 - (rows + 0.5) / SIZE[1] * 2) * tangent,
-                     -np.ones(rows.shape)], axis=-1)
-    v = -rays / np.linalg.norm(rays, axis=-1, keepdims=True)
+    v = -pixel_rays(SIZE)
     h = (v + TOWARDS_LIGHT) / np.linalg.norm(v + TOWARDS_LIGHT, axis=-1, keepdims=True)
     a2 = ROUGHNESS ** 4
     n_dot_h, n_dot_v, n_dot_l = h[..., 2], v[..., 2], TOWARDS_LIGHT[2]

@@ -61,13 +61,18 @@ def single_scatter(n_dot_v: np.ndarray, roughness: float) -> np.ndarray:
     return 0.04 * terms[..., 0] + terms[..., 1]
 
 
+def pixel_rays(size=SIZE) -> np.ndarray:
+    """The unit directions from the lens camera through every pixel's centre: (rows, top first, columns, 3)."""
+    tangent = math.tan(LENS_FOV_Y / 2.0)
+    columns, rows = np.meshgrid(np.arange(size[0]) + 0.5, np.arange(size[1]) + 0.5)
+    rays = np.stack([(columns / size[0] * 2.0 - 1.0) * tangent * size[0] / size[1],
+                     (1.0 - rows / size[1] * 2.0) * tangent, -np.ones(rows.shape)], axis=-1)
+    return rays / np.linalg.norm(rays, axis=-1, keepdims=True)
+
+
 def middle_row_rays(size=SIZE) -> np.ndarray:
     """The unit view directions through the pixel centres of the row just below the middle."""
-    tangent = math.tan(LENS_FOV_Y / 2.0)
-    x = ((np.arange(size[0]) + 0.5) / size[0] * 2.0 - 1.0) * tangent * size[0] / size[1]
-    y = (1.0 - (size[1] // 2 + 0.5) / size[1] * 2.0) * tangent
-    rays = np.stack([x, np.full_like(x, y), -np.ones_like(x)], axis=1)
-    return rays / np.linalg.norm(rays, axis=1, keepdims=True)
+    return pixel_rays(size)[size[1] // 2]
 
 
 def test_a_thin_pane_passes_what_lies_behind_it_tinted_by_its_colour_less_its_reflection(renderer):
