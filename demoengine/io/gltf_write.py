@@ -344,11 +344,7 @@ class _Writer:
         """Whether a primitive kept so is written in meshopt-compressed views (EXT_meshopt_compression, the
         extension required: the views point into a buffer without data); without meshoptimizer, plain
         and said."""
-        if primitive.compression != "meshopt":
-            return False
-        if meshopt_codec() is None:
-            warn(f"primitive {primitive.name!r} was meshopt-compressed and is written uncompressed: meshoptimizer "
-                 "is not installed (pip install 'demoengine[compression]')", primitive.name)
+        if not _codec_for(primitive, "meshopt", meshopt_codec, "meshoptimizer"):
             return False
         self.used.add(MESHOPT)
         self.required.add(MESHOPT)
@@ -357,11 +353,7 @@ class _Writer:
     def _draco_stream(self, primitive: Primitive) -> tuple[bytes, dict] | None:
         """The Draco stream a primitive kept so is written as (KHR_draco_mesh_compression), or None: not
         compressed, or where DracoPy is missing or Draco cannot hold it (written plain, and said)."""
-        if primitive.compression != "draco":
-            return None
-        if draco_decoder() is None:
-            warn(f"primitive {primitive.name!r} was Draco-compressed and is written uncompressed: DracoPy is not "
-                 "installed (pip install 'demoengine[compression]')", primitive.name)
+        if not _codec_for(primitive, "draco", draco_decoder, "DracoPy"):
             return None
         stream = encoded_primitive(primitive)
         if stream is None:
@@ -585,6 +577,18 @@ class _Writer:
                 self.used.add("KHR_animation_pointer")
                 return {"path": "pointer", "extensions": {"KHR_animation_pointer": {"pointer": pointer}}}
         return None
+
+
+def _codec_for(primitive: Primitive, compression: str, codec, library: str) -> bool:
+    """Whether ``primitive`` is kept ``compression``-compressed and its ``codec()`` is installed; where it
+    is not installed, the primitive is written uncompressed, and said."""
+    if primitive.compression != compression:
+        return False
+    if codec() is None:
+        warn(f"primitive {primitive.name!r} was {compression}-compressed and is written uncompressed: {library} is "
+             "not installed (pip install 'demoengine[compression]')", primitive.name)
+        return False
+    return True
 
 
 def _gltf_can_hold(params, textures) -> bool:
