@@ -355,17 +355,14 @@ class BufferWriter:
             packed = packed.astype("<u2")  # the codec's indices are 2 or 4 bytes
         element = int(np.prod(shape)) * packed.dtype.itemsize
         stride = None
-        if meshopt == "ATTRIBUTES" and element % 4:
+        if (target == 34962 or meshopt == "ATTRIBUTES") and element % 4:
+            # glTF aligns every vertex attribute element to 4 bytes (and meshopt's codec its strides): pad each
             stride = _align4(element)
             padded = np.zeros((len(packed), stride), dtype=np.uint8)
             padded[:, :element] = packed.reshape(len(packed), -1).view(np.uint8).reshape(len(packed), element)
             payload = padded.tobytes()
-        elif target == 34962 and element % 4:
-            # glTF aligns every vertex attribute element to 4 bytes: pad each one.
-            stride = _align4(element)
-            padded = np.zeros((len(packed), stride), dtype=np.uint8)
-            padded[:, :element] = packed.reshape(len(packed), -1).view(np.uint8).reshape(len(packed), element)
-            payload = padded.tobytes()[:stride * (len(packed) - 1) + element]
+            if meshopt is None:  # the last element's padding is not needed (the codec encodes whole strides)
+                payload = payload[:stride * (len(packed) - 1) + element]
         else:
             payload = packed.tobytes()
         if meshopt is not None:
