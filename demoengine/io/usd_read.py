@@ -280,25 +280,21 @@ class _Reader:
             self._content(current, node)
             self.node_at[str(current.GetPath())] = node
             holder.add(node)
+            if current.IsA(self.UsdGeom.PointInstancer):
+                self.prototypes |= self._instancer(current, node)
+            children = [child for child in current.GetFilteredChildren(self.Usd.TraverseInstanceProxies())
+                        if str(child.GetPath()) not in self.prototypes]  # prototypes: drawn through instancers
+            held = [self._held(child) for child in children]
             prototype = str(current.GetPrototype().GetPath()) if current.IsInstance() else None
             if prototype in self.instanced:  # another instance of one prototype: its mesh, shared
                 node.mesh = self.instanced[prototype]
-                stack.extend((child, node) for child in reversed(self._placed(current)))
-                continue
-            if current.IsA(self.UsdGeom.PointInstancer):
-                self.prototypes |= self._instancer(current, node)
-            for child in current.GetFilteredChildren(self.Usd.TraverseInstanceProxies()):
-                if self._held(child) and self._shown(child) and str(child.GetPath()) not in self.prototypes:
-                    self._content(child, node)
-            if prototype is not None and node.mesh is not None:
-                self.instanced[prototype] = node.mesh
-            stack.extend((child, node) for child in reversed(self._placed(current)))
-
-    def _placed(self, prim) -> list:
-        """The children of ``prim`` that are nodes of their own (not its held content, nor a point
-        instancer's prototypes)."""
-        return [child for child in prim.GetFilteredChildren(self.Usd.TraverseInstanceProxies())
-                if str(child.GetPath()) not in self.prototypes and not self._held(child)]
+            else:
+                for child, content in zip(children, held):
+                    if content and self._shown(child):
+                        self._content(child, node)
+                if prototype is not None and node.mesh is not None:
+                    self.instanced[prototype] = node.mesh
+            stack.extend((child, node) for child, content in zip(reversed(children), reversed(held)) if not content)
 
     def _instancer(self, prim, node: Node) -> set[str]:
         """A PointInstancer's instances as child nodes of ``node``: each at its instance transform
@@ -970,30 +966,31 @@ class _Reader:
         if texture is None:
             return None
         shader = UsdShade.Shader(shader_prim)
-
-        def given(name, default):
-            found = shader.GetInput(name)
-            got = found.Get(self.at) if found else None
-            return default if got is None else got
         fields, set_index = {}, 0
-        st = shader.GetInput("st")
-        upstream = st.GetConnectedSources()[0] if st and st.HasConnectedSource() else []
-        source = UsdShade.Shader(upstream[0].source) if upstream else None
+        source = self._upstream(shader, "st")
         if source and source.GetIdAttr().Get() == "UsdTransform2d":
-            moved = source
-            fields = gltf_transform(*(moved.GetInput(n).Get(self.at) if moved.GetInput(n) and
-                                      moved.GetInput(n).Get(self.at) is not None else d
-                                      for n, d in (("rotation", 0.0), ("scale", (1.0, 1.0)), ("translation", (0, 0)))))
-            inner = moved.GetInput("in")
-            upstream = inner.GetConnectedSources()[0] if inner and inner.HasConnectedSource() else []
-            source = UsdShade.Shader(upstream[0].source) if upstream else None
+            fields = gltf_transform(self._input(source, "rotation", 0.0), self._input(source, "scale", (1.0, 1.0)),
+                                    self._input(source, "translation", (0.0, 0.0)))
+            source = self._upstream(source, "in")
         if source and source.GetInput("varname"):
-            name = str(source.GetInput("varname").Get(self.at))
+            name = str(self._input(source, "varname", "st"))
             set_index = TEXCOORD_PRIMVARS.index(name) if name in TEXCOORD_PRIMVARS else 0
-        wraps = [str(given(axis, "repeat")) for axis in ("wrapS", "wrapT")]
+        wraps = [str(self._input(shader, axis, "repeat")) for axis in ("wrapS", "wrapT")]
         sampler = TextureSampler(wrap_s=_WRAPS.get(wraps[0], "repeat"), wrap_t=_WRAPS.get(wraps[1], "repeat"))
         ref = TextureRef(texture, sampler=sampler, texcoord=set_index, **fields)
-        return ref, tuple(given("scale", (1.0, 1.0, 1.0, 1.0))), tuple(given("bias", (0.0, 0.0, 0.0, 0.0)))
+        return ref, tuple(self._input(shader, "scale", (1.0,) * 4)), tuple(self._input(shader, "bias", (0.0,) * 4))
+
+    def _input(self, shader, name: str, default):
+        """A shader input's value at the read time, or ``default`` where it has none."""
+        found = shader.GetInput(name)
+        value = found.Get(self.at) if found else None
+        return default if value is None else value
+
+    def _upstream(self, shader, name: str):
+        """The shader a shader's input is connected to, or None."""
+        found = shader.GetInput(name)
+        sources = found.GetConnectedSources()[0] if found and found.HasConnectedSource() else []
+        return self.UsdShade.Shader(sources[0].source) if sources else None
 
     def _texture(self, shader_prim, srgb: bool = True) -> Texture | None:
         UsdShade = self.UsdShade
