@@ -15,6 +15,7 @@ updated only for nodes that moved, and its per-instance parameter values.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -61,11 +62,17 @@ class DrawGroup:
         does not transmit)."""
         return self.material.alpha_mode == "blend" and self.surface.order_independent and not self.transmitting
 
+    @cached_property
+    def features(self) -> tuple[str, ...]:
+        """The defines of its material's feature parameters away from their defaults (Surface.features),
+        asked once a grouping: the pass tables, the group states and the selections all read them."""
+        return self.surface.features(self.material.params)
+
     @property
     def transmitting(self) -> bool:
         """Whether light comes through it from what is drawn behind (its material has the surface's
         transmission feature): it draws in the transmission pass, over the others."""
-        return TRANSMISSION_FEATURE in self.surface.features(self.material.params)
+        return TRANSMISSION_FEATURE in self.features
 
     @property
     def tessellated(self) -> bool:

@@ -299,7 +299,7 @@ class PassExecutor:
         variant = Variant(key.kind, surface.name, attributes, layout.slot_count, self._texture_slots(group),
                           material.alpha_mode, material.double_sided, key.lights if lit else (),
                           key.shadows if lit else 0, key.masks if lit else 0, environment=key.environment and lit,
-                          unlit_primitive=unlit, features=surface.features(material.params), **deform).filtered()
+                          unlit_primitive=unlit, features=group.features, **deform).filtered()
         program = self.variants.program(variant, surface if variant.surface else None, layout)
         state = self._pass_state(group, key, kind)
         bound = [(f"u_{name}", name) for name, _ in variant.textures if program.has(f"u_{name}")]
@@ -389,7 +389,7 @@ def _selects(group) -> tuple:
     draw list holds them."""
     primitive, material = group.primitive, group.material
     return (id(primitive), primitive.version, id(material), material.version,
-            group.surface.features(material.params), id(group.surface), id(group.deformer), group.mirrored)
+            group.features, id(group.surface), id(group.deformer), group.mirrored)
 
 
 def _unlit_primitive(primitive) -> bool:
