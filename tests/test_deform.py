@@ -49,6 +49,88 @@ def test_skinning_blends_the_joints_transforms_by_weight():
     np.testing.assert_allclose(skinned_normals, expected, atol=1e-10)
 
 
+def stretched_joints(rng, count: int) -> np.ndarray:
+    """Random joint matrices, every other one with a non-uniform scale (UsdSkel blends those apart)."""
+    return np.stack([transforms.compose_trs(rng.normal(size=3), np.asarray(random_rotation(rng)),
+                                            rng.uniform(0.5, 1.5, 3) if j % 2 else np.ones(3)) for j in range(count)])
+
+
+@pytest.mark.parametrize("scaled", [False, True])
+def test_dual_quaternion_skinning_is_usdskels(scaled):
+    """Against Pixar's UsdSkel.SkinPoints(dualQuaternion) on 300 points of four random influences of
+    six random joints (rigid, or every other joint with non-uniform scale), and one joint alone moves a
+    point as its matrix does; linear skinning of the same pose differs (it is a real test of the method)."""
+    pytest.importorskip("pxr")
+    from pxr import Gf, UsdSkel, Vt
+    rng = np.random.default_rng(7)
+    matrices = stretched_joints(rng, 6) if scaled else np.stack(
+        [transforms.compose_trs(rng.normal(size=3), np.asarray(random_rotation(rng)), np.ones(3)) for _ in range(6)])
+    points = rng.normal(size=(300, 3))
+    joints = np.array([rng.choice(6, 4, replace=False) for _ in range(300)])
+    weights = rng.random((300, 4))
+    weights /= weights.sum(axis=1, keepdims=True)
+    ours, _, _ = skin(points, joints, weights, matrices, method="dual_quaternion")
+    theirs = Vt.Vec3fArray([Gf.Vec3f(*p) for p in points])
+    assert UsdSkel.SkinPoints(UsdSkel.Tokens.dualQuaternion, Gf.Matrix4d(1),
+                              Vt.Matrix4dArray([Gf.Matrix4d(m.T.tolist()) for m in matrices]),
+                              Vt.IntArray(joints.ravel().tolist()), Vt.FloatArray(weights.ravel().tolist()), 4, theirs)
+    np.testing.assert_allclose(ours, np.array(theirs), atol=2e-6 * np.abs(ours).max())
+    linear, _, _ = skin(points, joints, weights, matrices)
+    assert np.abs(linear - ours).max() > 0.1
+    alone, _, _ = skin(points, np.zeros((300, 1), np.int64), np.ones((300, 1)), matrices, method="dual_quaternion")
+    np.testing.assert_allclose(alone, points @ matrices[0, :3, :3].T + matrices[0, :3, 3], atol=1e-12)
+
+
+def test_dual_quaternions_keep_a_twisted_joints_volume():
+    """A point halfway between a joint at rest and one turned 180 degrees about the bone: linear skinning
+    collapses it onto the bone (the candy wrapper), dual quaternions keep it at its distance, turned 90
+    degrees; and its normal turns with it."""
+    matrices = np.stack([np.eye(4), transforms.rotation((1, 0, 0), math.pi * 0.999)])
+    point, normal = np.array([[0.5, 1.0, 0.0]]), np.array([[0.0, 1.0, 0.0]])
+    halves = (np.array([[0, 1]]), np.array([[0.5, 0.5]]))
+    linear, _, _ = skin(point, *halves, matrices)
+    dual, turned, _ = skin(point, *halves, matrices, normals=normal, method="dual_quaternion")
+    assert np.linalg.norm(linear[0, 1:]) < 0.01
+    np.testing.assert_allclose(dual[0], [0.5, 0.0, 1.0], atol=2e-3)
+    np.testing.assert_allclose(turned[0], [0.0, 0.0, 1.0], atol=2e-3)
+    with pytest.raises(ConfigError, match="skinning method 'spline'"):
+        skin(point, *halves, matrices, method="spline")
+    with pytest.raises(ConfigError, match="skinning method 'spline'"):
+        Skin([Node("j")], method="spline")
+
+
+def test_the_posed_box_of_a_dual_quaternion_skin_holds_its_points():
+    """The box culling uses for a dual-quaternion skin (the joints' boxes widened for the screw's bulge)
+    holds every posed vertex: a ring of points half on a joint at rest, half on one turned 150 degrees,
+    whose blend swings out of both joints' boxes (a box for linear skinning does not hold them), and
+    random poses of the random rig."""
+    from demoengine.scene.pose import posed_box, posed_points_box
+
+    def holds(node, primitive):
+        node.scene.update()
+        (lo, hi), (points_lo, points_hi) = posed_box(node, primitive), posed_points_box(node, primitive)
+        return bool((lo <= points_lo + 1e-9).all() and (hi >= points_hi - 1e-9).all())
+    angles = np.linspace(0.0, 2.0 * math.pi, 8, endpoint=False)
+    ring = np.c_[np.full(8, 0.5), 0.05 * np.cos(angles), 0.05 * np.sin(angles)].astype(np.float32)
+    halves = {"JOINTS_0": np.tile(np.uint16([0, 1, 0, 0]), (8, 1)), "WEIGHTS_0": np.tile(np.float32([0.5, 0.5, 0, 0]), (8, 1))}
+    primitive = Primitive({"POSITION": ring, **halves}, mode="points")
+    rest = Node("rest")
+    turned = rest.add(Node("turned", rotation=transforms.quaternion_from_axis_angle((0, 1, 0), math.radians(150))))
+    body = Node("body", mesh=Mesh([primitive]), skin=Skin([rest, turned], method="dual_quaternion"))
+    Scene([rest, body])
+    assert holds(body, primitive)
+    points_lo, points_hi = posed_points_box(body, primitive)
+    body.skin.method = "linear"
+    linear_lo, linear_hi = posed_box(body, primitive)  # the joints' own boxes: the blend left them
+    assert (linear_lo > points_lo + 0.1).any() or (linear_hi < points_hi - 0.1).any()
+    rng = np.random.default_rng(5)
+    node, primitive = rig(rng, 4, 0, method="dual_quaternion")
+    for _ in range(8):
+        for joint in node.skin.joints:
+            joint.rotation = random_rotation(rng)
+        assert holds(node, primitive)
+
+
 def test_morphing_adds_weighted_deltas_and_skin_matrices_cancel_the_node():
     base = np.zeros((3, 3))
     deltas = [np.ones((3, 3)), None, np.full((3, 3), 2.0)]
@@ -76,10 +158,10 @@ def test_pose_uses_the_nodes_weights_over_the_meshs():
 
 
 # -- the GPU against the reference ------------------------------------------------------------------
-def rig(rng, influences: int, targets: int, segments: int = 24):
-    """A sphere skinned to a random six-joint hierarchy with non-uniform scale
-    (``influences`` joints a vertex), with ``targets`` morph targets of which
-    a random subset is active."""
+def rig(rng, influences: int, targets: int, segments: int = 24, method: str = "linear"):
+    """A sphere skinned (by ``method``) to a random six-joint hierarchy with
+    non-uniform scale (``influences`` joints a vertex), with ``targets``
+    morph targets of which a random subset is active."""
     sphere = primitives.uv_sphere(1.0, segments, segments // 2)
     n = sphere.vertex_count
     joints = [Node(f"j{i}", translation=rng.normal(size=3) * 0.3, rotation=random_rotation(rng),
@@ -108,17 +190,20 @@ def rig(rng, influences: int, targets: int, segments: int = 24):
     weights = np.where(rng.random(targets) < 0.3, rng.uniform(-1.0, 1.0, targets), 0.0).astype(np.float32)
     primitive = Primitive(attributes, sphere.indices, targets=morphs, material=Material())
     node = Node("body", mesh=Mesh([primitive]), weights=weights if targets else None,
-                skin=Skin(joints, binds) if influences else None, translation=(0.3, -0.2, 0.1), scale=(1.0, 1.3, 0.9))
+                skin=Skin(joints, binds, method=method) if influences else None, translation=(0.3, -0.2, 0.1), scale=(1.0, 1.3, 0.9))
     Scene([root, node])
     return node, primitive
 
 
-@pytest.mark.parametrize("influences,targets,segments", [(1, 0, 24), (3, 0, 24), (4, 1, 24), (5, 7, 24), (8, 0, 24),
-                                                        (0, 256, 24), (8, 256, 24), (4, 3, 64)])
-def test_the_gpu_deforms_as_the_numpy_reference_does(renderer, influences, targets, segments):
-    """(64 segments: 2145 vertices, three rows of the capture target.)"""
+@pytest.mark.parametrize("influences,targets,segments,method", [
+    (1, 0, 24, "linear"), (3, 0, 24, "linear"), (4, 1, 24, "linear"), (5, 7, 24, "linear"), (8, 0, 24, "linear"),
+    (0, 256, 24, "linear"), (8, 256, 24, "linear"), (4, 3, 64, "linear"),
+    (1, 0, 24, "dual_quaternion"), (3, 2, 24, "dual_quaternion"), (8, 0, 24, "dual_quaternion")])
+def test_the_gpu_deforms_as_the_numpy_reference_does(renderer, influences, targets, segments, method):
+    """(64 segments: 2145 vertices, three rows of the capture target.) The joints carry non-uniform
+    scale, so dual quaternions blend stretches too."""
     rng = np.random.default_rng(10 * influences + targets)
-    node, primitive = rig(rng, influences, targets, segments)
+    node, primitive = rig(rng, influences, targets, segments, method)
     got = renderer.deformed_vertices(node)
     expected = pose(node, primitive)
     world = node.scene.world_matrix(node).astype(np.float64)

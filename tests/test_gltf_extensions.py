@@ -31,14 +31,14 @@ UNDERSTOOD = {"KHR_lights_punctual", "KHR_texture_transform", "KHR_materials_emi
               "KHR_draco_mesh_compression", "EXT_meshopt_compression", "EXT_mesh_gpu_instancing",
               "KHR_materials_variants", "KHR_materials_transmission", "KHR_materials_volume",
               "KHR_materials_dispersion", "KHR_materials_sheen", "KHR_materials_anisotropy",
-              "KHR_materials_iridescence", "DEMOENGINE_point_size"}
+              "KHR_materials_iridescence", "DEMOENGINE_point_size", "DEMOENGINE_skinning"}
 
 
 def test_the_registry_holds_every_extension_the_engine_understands():
     assert supported_extensions() == UNDERSTOOD
     assert kept_extensions() == {"DEMOENGINE_view"}
     plug_ins = [e for e in registered_extensions() if e.read is not None]
-    assert len(plug_ins) == 14 and all(e.write is not None and e.doc for e in plug_ins)
+    assert len(plug_ins) == 15 and all(e.write is not None and e.doc for e in plug_ins)
     assert all(e.handled_by for e in registered_extensions() if e.read is None)
 
 
@@ -361,3 +361,30 @@ def test_material_variants_select_by_name_and_round_trip(device, renderer, tmp_p
     assert again.variants == ["red", "blue", "unmapped"] and primitive.material.params["color"][:3] == (0.5,) * 3
     assert {n: m.params["color"][:3] for n, m in primitive.variants.items()} == {"red": (1, 0, 0), "blue": (0, 0, 1)}
     assert_khronos_clean([path])
+
+
+def test_a_dual_quaternion_skin_round_trips_and_a_bad_method_is_refused(tmp_path):
+    """DEMOENGINE_skinning: a skin's method comes back from a .gltf the Khronos validator passes; a linear
+    skin writes no extension; an unknown method is an AssetError at its pointer."""
+    from demoengine.errors import AssetError
+    from demoengine.scene import Node, Primitive, Skin
+    from khronos import assert_khronos_clean
+    box = primitives.box()
+    influences = {"JOINTS_0": np.zeros((box.vertex_count, 4), np.uint16),
+                  "WEIGHTS_0": np.tile(np.float32([1, 0, 0, 0]), (box.vertex_count, 1))}
+    joint = Node("joint")
+    body = Node("body", mesh=Mesh([Primitive({"POSITION": box.positions, **influences}, box.indices)]),
+                skin=Skin([joint], method="dual_quaternion"))
+    path = tmp_path / "skinned.gltf"
+    io.save(Scene([joint, body]), path, embed=True)
+    assert_khronos_clean([path])
+    assert [n.skin.method for n in io.load(path).nodes if n.skin] == ["dual_quaternion"]
+    document = json.loads(path.read_text())
+    assert document["skins"][0]["extensions"] == {"DEMOENGINE_skinning": {"method": "dual_quaternion"}}
+    document["skins"][0]["extensions"]["DEMOENGINE_skinning"]["method"] = "spline"
+    path.write_text(json.dumps(document))
+    with pytest.raises(AssetError, match="/skins/0/extensions/DEMOENGINE_skinning/method.*'spline' is not one of"):
+        io.load(path)
+    body.skin.method = "linear"
+    io.save(Scene([joint, body]), path, embed=True)
+    assert "extensions" not in json.loads(path.read_text())["skins"][0]

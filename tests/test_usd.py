@@ -258,10 +258,11 @@ def test_the_convert_command_goes_both_ways_and_render_draws_a_usd_file(tmp_path
     assert out.stat().st_size > 0
 
 
-def skinned_column(path) -> tuple:
-    """A column of 9 rings made with the USD API, skinned to a hip and a knee (weights blending around
-    the knee, three influences a point, the third weightless), the knee bending 60 degrees over a second
-    (time codes 0 and 24 at 24 a second); returns the saved stage, its SkelRoot, Skeleton and Mesh."""
+def skinned_column(path, method: str = "classicLinear") -> tuple:
+    """A column of 9 rings made with the USD API, skinned (by UsdSkel's ``method``) to a hip and a knee
+    (weights blending around the knee, three influences a point, the third weightless), the knee bending
+    60 degrees over a second (time codes 0 and 24 at 24 a second); returns the saved stage, its SkelRoot,
+    Skeleton and Mesh."""
     from pxr import UsdSkel
     stage = Usd.Stage.CreateNew(str(path))
     UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
@@ -285,6 +286,8 @@ def skinned_column(path) -> tuple:
     mesh.CreateSubdivisionSchemeAttr("none")
     binding = UsdSkel.BindingAPI.Apply(mesh.GetPrim())
     binding.CreateSkeletonRel().SetTargets([skeleton.GetPath()])
+    if method != "classicLinear":
+        binding.CreateSkinningMethodAttr(method)
     upper = np.clip((np.array([p[1] for p in points]) - 0.75) / 0.5, 0.0, 1.0)
     binding.CreateJointIndicesPrimvar(False, 3).Set([j for u in upper for j in (0, 1, 0)])
     binding.CreateJointWeightsPrimvar(False, 3).Set([w for u in upper for w in (1.0 - u, u, 0.0)])
@@ -309,15 +312,25 @@ def skinned_column(path) -> tuple:
     return stage, root, skeleton, mesh
 
 
-def test_a_skinned_and_blendshaped_usd_character_is_drawn_as_usd_deforms_it(device, tmp_path):
+@pytest.mark.parametrize("method", ["classicLinear", "dualQuaternion"])
+def test_a_skinned_and_blendshaped_usd_character_is_drawn_as_usd_deforms_it(device, tmp_path, method):
     """The GPU's morphed and skinned vertices of the loaded column, at two times, against its blend
-    shape applied in NumPy (rest + weight x offsets) and then UsdSkel's own skinning."""
+    shape applied in NumPy (rest + weight x offsets) and then UsdSkel's own skinning, linear or by dual
+    quaternions; the method is written back to USD and kept through a .glb."""
     from pxr import UsdSkel
     from demoengine.render import Renderer
-    stage, root, skeleton, mesh = skinned_column(tmp_path / "column.usda")
+    stage, root, skeleton, mesh = skinned_column(tmp_path / "column.usda", method)
     scene = io.load(tmp_path / "column.usda")
     column = found(scene, "column")
     assert column.skin is not None and [j.name for j in column.skin.joints] == ["hip", "knee"]
+    ours = {"classicLinear": "linear", "dualQuaternion": "dual_quaternion"}[method]
+    assert column.skin.method == ours
+    io.save(scene, tmp_path / "column.glb")
+    assert found(io.load(tmp_path / "column.glb"), "column").skin.method == ours
+    io.save(scene, tmp_path / "again.usda")
+    written = Usd.Stage.Open(str(tmp_path / "again.usda"))
+    bound = [UsdSkel.BindingAPI(p) for p in written.Traverse() if p.IsA(UsdGeom.Mesh)]
+    assert [b.GetSkinningMethodAttr().Get() for b in bound] == [method]
     assert scene.animations and scene.animations[0].duration == pytest.approx(1.0)
     cache = UsdSkel.Cache()
     cache.Populate(root, Usd.PrimDefaultPredicate)

@@ -607,8 +607,8 @@ class Reader:
         self.parent, self.children = parent, children
 
     # -- skins and animations, checked apart from any scene ------------------------------
-    def _skin_fields(self, index: int, skin: dict) -> tuple[list[int], np.ndarray | None, int | None]:
-        """A skin's joint nodes, inverse bind matrices and skeleton root."""
+    def _skin_fields(self, index: int, skin: dict) -> tuple[list[int], np.ndarray | None, int | None, dict]:
+        """A skin's joint nodes, inverse bind matrices, skeleton root and what its extensions add."""
         doc, pointer = self.doc, f"/skins/{index}"
         joints = doc.get(skin, "joints", pointer, list)
         if not joints:
@@ -628,7 +628,9 @@ class Reader:
                 self._warn(f"{pointer}/inverseBindMatrices", f"{len(matrices)} matrices for {len(joints)} joints: "
                            f"the last {len(matrices) - len(joints)} belong to no joint and are not kept")
                 matrices = matrices[:len(joints)]
-        return joints, matrices, doc.index(skin, "skeleton", pointer, "nodes", None)
+        fields: dict = {}
+        read_extensions(self, "skin", skin, pointer, fields)
+        return joints, matrices, doc.index(skin, "skeleton", pointer, "nodes", None), fields
 
     def _animation_fields(self, index: int, animation: dict) -> list[tuple[AnimationSampler, tuple]]:
         """An animation's channels as (sampler, target): the target is
@@ -887,14 +889,14 @@ class Reader:
                                          f"(0..{count - 1})")
 
     def _skin(self, index: int, made: dict) -> Skin:
-        joints, matrices, skeleton = self._get("skins", index)
+        joints, matrices, skeleton, fields = self._get("skins", index)
         missing = [j for j in joints if j not in made]
         if missing:
             raise self.doc.error(f"/skins/{index}/joints/{joints.index(missing[0])}",
                                  f"joint node {missing[0]} is not in the scene that uses the skin")
         skin = self.doc.array("skins")[index]
         return Skin([made[j] for j in joints], matrices, skeleton=made.get(skeleton), name=str(skin.get("name", "")),
-                    extras=self.doc.extras(skin, f"/skins/{index}"))
+                    extras=self.doc.extras(skin, f"/skins/{index}"), **fields)
 
     def _animation(self, index: int, made: dict) -> Animation:
         """Animation ``index`` bound to this scene's nodes (channels on nodes of other scenes are left out)."""

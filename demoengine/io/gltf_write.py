@@ -283,6 +283,7 @@ class _Writer:
             if skin.name:
                 entry["name"] = skin.name
             self._extras(entry, skin)
+            write_extensions(self, "skin", skin, entry)
             return entry
         return self._add("skins", id(skin), build)
 

@@ -74,6 +74,8 @@ USD_FORMATS = (".usd", ".usda", ".usdc", ".usdz")
 
 #: USD's interpolateBoundary rules and the core's boundary modes.
 BOUNDARY_RULES = {"edgeOnly": "edge_only", "edgeAndCorner": "edge_and_corner", "none": "edge_only"}
+#: UsdSkel's skinning methods as the engine's (Skin.method).
+USD_SKINNING_METHODS = {"classicLinear": "linear", "dualQuaternion": "dual_quaternion"}
 #: Joints a vertex is skinned to at most (the renderer's 8); a point of more keeps its strongest.
 MAX_INFLUENCES = 8
 
@@ -801,7 +803,16 @@ class _Reader:
                     primitive.set_attribute(f"WEIGHTS_{k}", weights_k)
             geometry = np.array(query.GetGeomBindTransform(), np.float64).T
             node.skin = Skin(joints, np.linalg.inv(binds) @ geometry, skeleton=joints[0] if joints else None,
-                             name=skeleton.GetPrim().GetName())
+                             name=skeleton.GetPrim().GetName(), method=self._skinning_method(prim, query))
+
+    def _skinning_method(self, prim, query) -> str:
+        """The mesh's ``skel:skinningMethod`` as the engine's (classicLinear: linear; an unknown one is
+        skinned linearly, with a warning)."""
+        method = str(query.GetSkinningMethod())
+        if method not in USD_SKINNING_METHODS:
+            self._warn(prim, f"skinning method {method!r} is not one of {tuple(USD_SKINNING_METHODS)}; it is "
+                       "skinned linearly")
+        return USD_SKINNING_METHODS.get(method, "linear")
 
     def _skeleton(self, skeleton, query) -> tuple[list, list, np.ndarray, object]:
         """A skeleton's joints as nodes under its own (at their rest transforms, named by its jointNames),

@@ -202,6 +202,8 @@ class SkelWriter:
             binding.CreateJointWeightsPrimvar(False, width).Set(self.Vt.FloatArray.FromNumpy(
                 np.ascontiguousarray(weights.reshape(-1), np.float32)))
             binding.CreateGeomBindTransformAttr(usd_matrix(self.Gf, plan.geometry_binds[id(skin)]))
+            if skin.method == "dual_quaternion":
+                binding.CreateSkinningMethodAttr(UsdSkel.Tokens.dualQuaternion)
         if not primitive.targets:
             return
         key = id(plan) if plan is not None else id(node)

@@ -1,6 +1,8 @@
-"""The frame's deformation on the GPU: every skinned node's joint matrices
-in one texture, and each deformed group's ``Deform`` block (its active
-morph targets as (target, weight) pairs, where its skin's joints start),
+"""The frame's deformation on the GPU: every skinned node's joints in one
+texture (a linear skin's matrices as their top three rows, a dual-quaternion
+skin's rigid parts and stretches: :func:`joint_texels`), and each deformed
+group's ``Deform`` block (its active morph targets as (target, weight)
+pairs, where its skin's joints start),
 packed once a frame into one buffer; and the vertex-feature axes a group's
 program variants take from its deformers. The vertex stage that reads
 them is ``shaders/render/deform.glsl``."""
@@ -11,6 +13,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..gpu import Buffer, Device, Texture2D
+from ..geometry.deform import dual_quaternion_parts
 from ..scene.pose import joint_matrices, morph_weights
 from .blocks import pack_aligned
 from .frame import Deformation
@@ -39,12 +42,12 @@ class DeformationUploads:
         if not groups:
             return None
         skinned = list({id(g.deformer): g.deformer for g in groups if g.deformer.skin is not None}.values())
-        first_joint, matrices, start = {}, [], 0
+        first_texel, texels, start = {}, [], 0
         for node in skinned:
-            first_joint[id(node)] = start
-            matrices.append(joint_matrices(node))
-            start += len(matrices[-1])
-        joints = self._joint_texture(np.concatenate(matrices)) if matrices else None
+            first_texel[id(node)] = start
+            texels.append(joint_texels(joint_matrices(node), node.skin.method))
+            start += len(texels[-1])
+        joints = self._joint_texture(np.concatenate(texels)) if texels else None
         blocks = []
         for group in groups:
             node, primitive = group.deformer, group.primitive
@@ -54,7 +57,7 @@ class DeformationUploads:
                 weights = morph_weights(node, primitive)
                 active = np.flatnonzero(np.abs(weights) > MORPH_WEIGHT_EPSILON)
                 pairs = np.stack([active, weights[active]], axis=1)
-            blocks.append(pack_deform(pairs, first_joint.get(id(node), 0), even(len(primitive.targets))))
+            blocks.append(pack_deform(pairs, first_texel.get(id(node), 0), even(len(primitive.targets))))
         offsets, payload = pack_aligned(blocks, self._alignment)
         self._deform.orphan(max(len(payload), self._deform.size))
         self._deform.write(payload)
@@ -70,10 +73,9 @@ class DeformationUploads:
         if deformation.joints is not None and program.has("u_joints"):
             program.bind_texture("u_joints", deformation.joints)
 
-    def _joint_texture(self, matrices: np.ndarray) -> Texture2D:
-        """Joint matrices (J, 4, 4) as their top three rows, three RGBA32F texels
-        a joint, JOINT_TEXELS_PER_ROW texels a row (the layout render/deform.glsl reads)."""
-        rows = np.asarray(matrices, dtype=np.float32)[:, :3, :].reshape(-1, 4)
+    def _joint_texture(self, rows: np.ndarray) -> Texture2D:
+        """The frame's joint texels (T, 4) as RGBA32F, JOINT_TEXELS_PER_ROW texels a row (the layout
+        render/deform.glsl reads)."""
         height = -(-len(rows) // JOINT_TEXELS_PER_ROW)
         data = np.zeros((height * JOINT_TEXELS_PER_ROW, 4), dtype=np.float32)
         data[:len(rows)] = rows
@@ -92,6 +94,20 @@ class DeformationUploads:
             self._joints = None
 
 
+def joint_texels(matrices: np.ndarray, method: str) -> np.ndarray:
+    """A skin's joint matrices (J, 4, 4) as the texels (T, 4) render/deform.glsl reads: linear, each
+    matrix's top three rows (three texels a joint); dual quaternion, four a joint: the unit dual
+    quaternion's real and dual parts (x, y, z, w), then its symmetric stretch's six entries (P00, P01,
+    P02, P11) and (P12, P22, 0, 0)."""
+    matrices = np.asarray(matrices, np.float64)
+    if method == "linear":
+        return matrices[:, :3, :].reshape(-1, 4).astype(np.float32)
+    real, dual, stretch = dual_quaternion_parts(matrices)
+    upper = stretch[:, [0, 0, 0, 1, 1, 2], [0, 1, 2, 1, 2, 2]]
+    packed = np.concatenate([real, dual, upper, np.zeros((len(matrices), 2))], axis=1)
+    return packed.reshape(-1, 4).astype(np.float32)
+
+
 def even(count: int) -> int:
     """``count`` rounded up to even: the Deform block holds morph targets in (target, weight) pairs of two."""
     return count + count % 2
@@ -100,7 +116,7 @@ def even(count: int) -> int:
 def deform_axes(group) -> dict:
     """The vertex-feature axes of a group's variants: its morph targets (held
     in an even count of Deform block slots) and what they move, and its
-    skin's influences per vertex."""
+    skin's influences per vertex and its method."""
     node, primitive = group.deformer, group.primitive
     if node is None:
         return {}
@@ -113,4 +129,5 @@ def deform_axes(group) -> dict:
             raise ConfigError(f"node {node.name!r} has a skin, but primitive {primitive.name!r} has no JOINTS_0 "
                               "and WEIGHTS_0", hint="give the primitive its joints and weights, or the node no skin")
         axes["skin_influences"] = 8 if "JOINTS_1" in names and "WEIGHTS_1" in names else 4
+        axes["skin_method"] = node.skin.method
     return axes

@@ -65,7 +65,7 @@ INSTANCES_BLOCK = UniformBlock("Instances", (Field("u_instances", "Instance", "I
 INSTANCE_BASE_BYTES = INSTANCES_BLOCK.sized(INSTANCE_CAPACITY=1).struct_size("Instance")
 
 DEFORM_BLOCK = UniformBlock("Deform", (
-    Field("u_deform", "ivec4", doc="x: active targets; y: the skin's first joint in u_joints"),
+    Field("u_deform", "ivec4", doc="x: active targets; y: the skin's first texel in u_joints"),
     Field("u_morph", "vec4", "MORPH_PAIRS", doc="(target, weight, target, weight)", when="MORPH_PAIRS")),
     variable={"MORPH_PAIRS": 0}, doc="one deformed group's active morph targets and first joint",
     include="generated/deform_block.glsl")
@@ -78,12 +78,12 @@ def instance_bytes(slots: int) -> int:
     return INSTANCES_BLOCK.sized(INSTANCE_CAPACITY=1, INSTANCE_SLOTS=slots).struct_size("Instance")
 
 
-def pack_deform(pairs: np.ndarray, first_joint: int, morph_targets: int) -> bytes:
+def pack_deform(pairs: np.ndarray, first_texel: int, morph_targets: int) -> bytes:
     """One group's ``Deform`` block: its active morph targets as (target, weight) pairs (P, 2), where its
-    skin's joints start in the frame's joint texture, and room for ``morph_targets`` pairs (an even count,
+    skin's joints start in the frame's joint texture (a texel index), and room for ``morph_targets`` pairs (an even count,
     as its variant declares the block)."""
     block = DEFORM_BLOCK.sized(MORPH_PAIRS=morph_targets // 2)
-    values = {"u_deform": (len(pairs), first_joint, 0, 0)}
+    values = {"u_deform": (len(pairs), first_texel, 0, 0)}
     if morph_targets:
         body = np.zeros(2 * morph_targets, dtype=np.float32)
         body[:np.size(pairs)] = np.asarray(pairs, dtype=np.float32).reshape(-1)

@@ -6,7 +6,7 @@ The axes: the surface (its generated parameter include and shading code),
 the pass kind (``color``; ``depth`` for shadow maps and depth prepasses),
 the vertex features (attributes present, per-instance parameter slots,
 instanced or a single instance, and the deformers: morph targets and
-skinning influences; or a tessellated patch table's stages in place of the
+skinning influences and method; or a tessellated patch table's stages in place of the
 mesh's vertex stage), the texture slots filled and their texture coordinate
 sets, the alpha mode, sidedness, and, for lit surfaces in the colour pass,
 the lights' kinds, the shadow count and whether an environment lights them,
@@ -29,7 +29,7 @@ from .tessellation import TESSELLATED_STAGES
 from .uniforms import instance_bytes
 
 MESH_VERTEX = "render/mesh.vert.glsl"
-#: Texels a row of the joint texture holds, three a joint (render/deform.glsl reads it as a define).
+#: Texels a row of the joint texture holds (render/deform.glsl reads it as a define).
 JOINT_TEXELS_PER_ROW = 3072
 #: Vertex attributes a mesh shader can read, each with the define saying it is there.
 ATTRIBUTE_DEFINES = {"NORMAL": "HAS_NORMAL", "TANGENT": "HAS_TANGENT", "TEXCOORD_0": "HAS_TEXCOORD_0",
@@ -59,6 +59,7 @@ class Variant:
     morph_targets: int = 0  # targets the Deform block holds (0: no morphing)
     morph_attributes: tuple = ()  # what the targets move, in layer order: POSITION, NORMAL, TANGENT
     skin_influences: int = 0  # joints per vertex: 0, 4 or 8
+    skin_method: str = "linear"  # how the joints blend (geometry/deform.SKINNING_METHODS)
     instanced: bool = True
     environment: bool = False  # lit by the view's environment (image-based lighting)
     patches: str | None = None  # a tessellated patch table's end caps (gregory, bspline, bilinear); None: a mesh
@@ -121,6 +122,7 @@ class Variant:
         defines["SKIN_INFLUENCES"] = self.skin_influences or None
         if self.skin_influences:
             defines["JOINT_TEXELS_PER_ROW"] = JOINT_TEXELS_PER_ROW
+            defines["SKIN_DUAL_QUATERNION"] = self.skin_method == "dual_quaternion"
         defines["HAS_ENVIRONMENT"] = self.environment
         defines["UNLIT_PRIMITIVE"] = self.unlit_primitive
         for feature in self.features:

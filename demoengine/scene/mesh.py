@@ -10,6 +10,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from ..errors import ConfigError
+from ..geometry.deform import SKINNING_METHODS
 from ..normalized import to_fractions
 from .versioned import Versioned
 
@@ -278,10 +279,15 @@ class Mesh:
 
 class Skin:
     """Joints (nodes) and their inverse bind matrices (J, 4, 4); the skinned
-    vertex is sum_i w_i * world(joint_i) * inverse_bind_i * p."""
+    vertex is sum_i w_i * world(joint_i) * inverse_bind_i * p (``method``
+    "linear", glTF's), or those matrices blended as dual quaternions
+    ("dual_quaternion", UsdSkel's: geometry/deform.py)."""
 
     def __init__(self, joints: Sequence, inverse_bind_matrices=None, *, skeleton=None, name: str = "",
-                 extras: dict | None = None):
+                 method: str = "linear", extras: dict | None = None):
+        if method not in SKINNING_METHODS:
+            raise ConfigError(f"skin {name!r}: skinning method {method!r} is not one of {SKINNING_METHODS}")
+        self.method = method
         self.joints = list(joints)
         if inverse_bind_matrices is None:
             inverse_bind_matrices = np.tile(np.eye(4, dtype=np.float32), (len(self.joints), 1, 1))

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 from ..errors import ConfigError
 from ..geometry.bounds import transform_boxes
-from ..geometry.deform import morph, skin, skin_matrices
+from ..geometry.deform import dual_quaternion_parts, morph, skin, skin_matrices
 from ..normalized import to_fractions
 
 #: The attributes morph targets and skinning move.
@@ -64,7 +64,8 @@ def pose(node, primitive) -> dict[str, np.ndarray]:
     if node.skin is not None:
         joints, weights = influences(primitive)
         posed["POSITION"], normals, tangents = skin(posed["POSITION"], joints, weights, joint_matrices(node),
-                                                    normals=posed.get("NORMAL"), tangents=posed.get("TANGENT"))
+                                                    normals=posed.get("NORMAL"), tangents=posed.get("TANGENT"),
+                                                    method=node.skin.method)
         posed.update({k: v for k, v in (("NORMAL", normals), ("TANGENT", tangents)) if v is not None})
     return posed
 
@@ -125,7 +126,11 @@ def posed_box(node, primitive, extents: DeformExtents | None = None) -> tuple[np
     """A world-space (min, max) that holds ``primitive`` as ``node`` deforms it
     now: the rest box widened by the morph deltas at the current weights,
     then for a skinned node the union of every joint's widened rest box moved
-    by that joint (conservative: a blend of joints stays inside their boxes)."""
+    by that joint (conservative: a linear blend of joints stays inside their
+    boxes). Dual quaternions blend along a screw, which bulges out of the
+    chord between two joints' placements by at most tan(phi / 4) x its
+    length for joints turned phi apart: the union widened by that much of
+    its diagonal, phi the widest turn between any two of the joints."""
     extents = deform_extents(primitive) if extents is None else extents
     lo, hi = (np.asarray(b, np.float64) for b in primitive.bounds)
     if extents.target_deltas is not None:
@@ -144,7 +149,13 @@ def posed_box(node, primitive, extents: DeformExtents | None = None) -> tuple[np
     matrices = worlds.astype(np.float64) @ node.skin.inverse_bind_matrices[present]
     rest_lo, rest_hi = primitive.bounds
     box_lo, box_hi = transform_boxes(matrices, extents.joint_lows + (lo - rest_lo), extents.joint_highs + (hi - rest_hi))
-    return box_lo.min(axis=0), box_hi.max(axis=0)
+    lo, hi = box_lo.min(axis=0), box_hi.max(axis=0)
+    if node.skin.method == "dual_quaternion":
+        real = dual_quaternion_parts(matrices)[0]
+        widest = 2.0 * np.arccos(np.clip(np.abs(real @ real.T).min(), 0.0, 1.0))
+        margin = np.tan(widest / 4.0) * np.linalg.norm(hi - lo)
+        lo, hi = lo - margin, hi + margin
+    return lo, hi
 
 
 def posed_points_box(node, primitive) -> tuple[np.ndarray, np.ndarray]:

@@ -21,7 +21,7 @@ from ...errors import ConfigError
 
 #: The kinds of glTF object an extension may sit on.
 OBJECT_KINDS = ("root", "scene", "node", "mesh", "primitive", "material", "textureInfo", "texture", "camera",
-                "light", "animation", "buffer", "bufferView")
+                "light", "skin", "animation", "buffer", "bufferView")
 
 
 @dataclass(frozen=True)

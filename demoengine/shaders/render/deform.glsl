@@ -9,9 +9,14 @@
 // (MORPH_LAYERS a target: POSITION, NORMAL, TANGENT as MORPH_<NAME> say),
 // one texel a vertex; the Deform block (render/uniforms.py) lists the active ones as (target,
 // weight) pairs, so only they cost, one multiply-add each per attribute.
-// Skinning: each joint's matrix is three rows (texels) of u_joints, the
-// frame's joints from u_deform.y on; the weighted matrices are summed first
-// and position, normal and tangent transformed once ("accumulated matrix").
+// Skinning: the skin's joints are texels of u_joints from texel u_deform.y
+// on (render/deformation.joint_texels). Linear: each joint's matrix as three
+// rows; the weighted matrices are summed first and position, normal and
+// tangent transformed once ("accumulated matrix"). SKIN_DUAL_QUATERNION:
+// each joint's unit dual quaternion (real, dual) and symmetric stretch in
+// four texels; the stretches are summed as matrices, the dual quaternions
+// turned onto the strongest joint's hemisphere, summed and normalized
+// (UsdSkel's dualQuaternion; geometry/deform.py is the NumPy reference).
 
 #if MORPH_TARGETS > 0 || SKIN_INFLUENCES > 0
 #include "generated/deform_block.glsl"  // declared in render/uniforms.py; MORPH_PAIRS = MORPH_TARGETS / 2
@@ -35,12 +40,52 @@ in uvec4 in_joints_1;
 in vec4 in_weights_1;
 #endif
 
+#ifdef SKIN_DUAL_QUATERNION
+const int JOINT_TEXELS = 4;
+#else
+const int JOINT_TEXELS = 3;
+#endif
+
+vec4 joint_texel(uint joint, int k) {
+    int texel = u_deform.y + int(joint) * JOINT_TEXELS + k;
+    return texelFetch(u_joints, ivec2(texel % JOINT_TEXELS_PER_ROW, texel / JOINT_TEXELS_PER_ROW), 0);
+}
+
+#ifdef SKIN_DUAL_QUATERNION
+struct Blend { vec4 real; vec4 dual; mat3 stretch; float weight; };
+
+void add_joint(uint joint, float weight, vec4 pivot, inout Blend blend) {
+    if (weight == 0.0) return;
+    vec4 real = joint_texel(joint, 0), upper = joint_texel(joint, 2), lower = joint_texel(joint, 3);
+    blend.stretch += weight * mat3(upper.xyz, vec3(upper.y, upper.w, lower.x), vec3(upper.z, lower.x, lower.y));
+    blend.weight += weight;
+    float signed_weight = dot(real, pivot) < 0.0 ? -weight : weight;
+    blend.real += signed_weight * real;
+    blend.dual += signed_weight * joint_texel(joint, 1);
+}
+
+void add_joints(uvec4 joints, vec4 weights, vec4 pivot, inout Blend blend) {
+    add_joint(joints.x, weights.x, pivot, blend);
+    add_joint(joints.y, weights.y, pivot, blend);
+    add_joint(joints.z, weights.z, pivot, blend);
+    add_joint(joints.w, weights.w, pivot, blend);
+}
+
+// The strongest of four influences (the first of equals) and its weight, folded into (best, most).
+void strongest(uvec4 joints, vec4 weights, inout uint best, inout float most) {
+    for (int k = 0; k < 4; ++k) {
+        if (weights[k] > most) { most = weights[k]; best = joints[k]; }
+    }
+}
+
+vec3 rotate(vec4 q, vec3 v) {
+    return v + 2.0 * cross(q.xyz, cross(q.xyz, v) + q.w * v);
+}
+#else
 void add_joint(uint joint, float weight, inout vec4 r0, inout vec4 r1, inout vec4 r2) {
-    int texel = (u_deform.y + int(joint)) * 3;
-    ivec2 at = ivec2(texel % JOINT_TEXELS_PER_ROW, texel / JOINT_TEXELS_PER_ROW);
-    r0 += weight * texelFetch(u_joints, at, 0);
-    r1 += weight * texelFetch(u_joints, at + ivec2(1, 0), 0);
-    r2 += weight * texelFetch(u_joints, at + ivec2(2, 0), 0);
+    r0 += weight * joint_texel(joint, 0);
+    r1 += weight * joint_texel(joint, 1);
+    r2 += weight * joint_texel(joint, 2);
 }
 
 void add_joints(uvec4 joints, vec4 weights, inout vec4 r0, inout vec4 r1, inout vec4 r2) {
@@ -48,6 +93,12 @@ void add_joints(uvec4 joints, vec4 weights, inout vec4 r0, inout vec4 r1, inout 
     add_joint(joints.y, weights.y, r0, r1, r2);
     add_joint(joints.z, weights.z, r0, r1, r2);
     add_joint(joints.w, weights.w, r0, r1, r2);
+}
+#endif
+
+mat3 cofactor(mat3 m) {  // inverse transpose x |determinant|: carries normals through any linear map
+    mat3 c = mat3(cross(m[1], m[2]), cross(m[2], m[0]), cross(m[0], m[1]));
+    return dot(m[0], c[0]) < 0.0 ? -c : c;
 }
 #endif
 
@@ -69,7 +120,32 @@ void deform_vertex(inout vec3 position, inout vec3 normal, inout vec4 tangent) {
 #endif
     }
 #endif
-#if SKIN_INFLUENCES > 0
+#if SKIN_INFLUENCES > 0 && defined(SKIN_DUAL_QUATERNION)
+    uint best = in_joints_0.x;
+    float most = -1.0;
+    strongest(in_joints_0, in_weights_0, best, most);
+#if SKIN_INFLUENCES > 4
+    strongest(in_joints_1, in_weights_1, best, most);
+#endif
+    vec4 pivot = joint_texel(best, 0);
+    Blend blend = Blend(vec4(0.0), vec4(0.0), mat3(0.0), 0.0);
+    add_joints(in_joints_0, in_weights_0, pivot, blend);
+#if SKIN_INFLUENCES > 4
+    add_joints(in_joints_1, in_weights_1, pivot, blend);
+#endif
+    float length_real = length(blend.real);
+    vec4 real = vec4(0.0, 0.0, 0.0, 1.0), dual = vec4(0.0);
+    if (length_real >= 1e-10) {
+        real = blend.real / length_real;
+        dual = blend.dual / length_real;
+        dual -= dot(real, dual) * real;
+    }
+    vec3 translation = 2.0 * (real.w * dual.xyz - dual.w * real.xyz + cross(real.xyz, dual.xyz));
+    mat3 stretch = blend.stretch / (blend.weight != 0.0 ? blend.weight : 1.0);
+    position = rotate(real, stretch * position) + translation;
+    normal = rotate(real, cofactor(stretch) * normal);
+    tangent.xyz = rotate(real, stretch * tangent.xyz);
+#elif SKIN_INFLUENCES > 0
     vec4 r0 = vec4(0.0), r1 = vec4(0.0), r2 = vec4(0.0);  // the rows of the summed matrix
     add_joints(in_joints_0, in_weights_0, r0, r1, r2);
 #if SKIN_INFLUENCES > 4
@@ -78,9 +154,7 @@ void deform_vertex(inout vec3 position, inout vec3 normal, inout vec4 tangent) {
     vec4 p = vec4(position, 1.0);
     position = vec3(dot(r0, p), dot(r1, p), dot(r2, p));
     mat3 linear = transpose(mat3(r0.xyz, r1.xyz, r2.xyz));
-    vec3 c0 = linear[0], c1 = linear[1], c2 = linear[2];
-    mat3 cofactor = mat3(cross(c1, c2), cross(c2, c0), cross(c0, c1));  // inverse transpose x determinant
-    normal = cofactor * normal * (dot(c0, cross(c1, c2)) < 0.0 ? -1.0 : 1.0);
+    normal = cofactor(linear) * normal;
     tangent.xyz = linear * tangent.xyz;
 #endif
 }
