@@ -112,7 +112,8 @@ def test_the_posed_box_of_a_dual_quaternion_skin_holds_its_points():
         return bool((lo <= points_lo + 1e-9).all() and (hi >= points_hi - 1e-9).all())
     angles = np.linspace(0.0, 2.0 * math.pi, 8, endpoint=False)
     ring = np.c_[np.full(8, 0.5), 0.05 * np.cos(angles), 0.05 * np.sin(angles)].astype(np.float32)
-    halves = {"JOINTS_0": np.tile(np.uint16([0, 1, 0, 0]), (8, 1)), "WEIGHTS_0": np.tile(np.float32([0.5, 0.5, 0, 0]), (8, 1))}
+    halves = {"JOINTS_0": np.tile(np.uint16([0, 1, 0, 0]), (8, 1)),
+              "WEIGHTS_0": np.tile(np.float32([0.5, 0.5, 0, 0]), (8, 1))}
     primitive = Primitive({"POSITION": ring, **halves}, mode="points")
     rest = Node("rest")
     turned = rest.add(Node("turned", rotation=transforms.quaternion_from_axis_angle((0, 1, 0), math.radians(150))))
@@ -190,7 +191,8 @@ def rig(rng, influences: int, targets: int, segments: int = 24, method: str = "l
     weights = np.where(rng.random(targets) < 0.3, rng.uniform(-1.0, 1.0, targets), 0.0).astype(np.float32)
     primitive = Primitive(attributes, sphere.indices, targets=morphs, material=Material())
     node = Node("body", mesh=Mesh([primitive]), weights=weights if targets else None,
-                skin=Skin(joints, binds, method=method) if influences else None, translation=(0.3, -0.2, 0.1), scale=(1.0, 1.3, 0.9))
+                skin=Skin(joints, binds, method=method) if influences else None, translation=(0.3, -0.2, 0.1),
+                scale=(1.0, 1.3, 0.9))
     Scene([root, node])
     return node, primitive
 

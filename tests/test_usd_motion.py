@@ -409,3 +409,88 @@ def test_a_skel_animation_of_untimed_values_poses_the_joints(tmp_path):
                                atol=1e-6)
     np.testing.assert_allclose(knee.translation, [0, 1, 0], atol=1e-6)
     assert not any(c.target is knee for a in scene.animations for c in a.channels)
+
+
+def inbetween_stage(path):
+    """Lips of 12 points (a blend-shape-only skeleton) with a smile of three inbetweens, at -0.5, 0.25
+    and 0.6, its weight keyed -0.9, 0.4, 1.5 at time codes 0, 12, 24 (24 a second): it passes below the
+    lowest subshape, crosses every one between keys, and ends beyond the full shape."""
+    stage = Usd.Stage.CreateNew(str(path))
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    stage.SetTimeCodesPerSecond(24)
+    stage.SetStartTimeCode(0)
+    stage.SetEndTimeCode(24)
+    UsdSkel.Root.Define(stage, "/face")
+    skeleton = UsdSkel.Skeleton.Define(stage, "/face/skeleton")
+    mesh = UsdGeom.Mesh.Define(stage, "/face/lips")
+    mesh.CreatePointsAttr([(x, y, 0.0) for y in (0.0, 0.1) for x in np.linspace(-0.5, 0.5, 6)])
+    mesh.CreateFaceVertexCountsAttr([4] * 5)
+    mesh.CreateFaceVertexIndicesAttr([i for k in range(5) for i in (k, k + 1, k + 7, k + 6)])
+    mesh.CreateSubdivisionSchemeAttr("none")
+    rng = np.random.default_rng(2)
+    smile = UsdSkel.BlendShape.Define(stage, "/face/lips/smile")
+    smile.CreatePointIndicesAttr([1, 2, 3, 4, 8, 9])
+    smile.CreateOffsetsAttr([Gf.Vec3f(*v) for v in rng.normal(size=(6, 3)) * 0.1])
+    for name, level in (("pucker", -0.5), ("quarter", 0.25), ("most", 0.6)):
+        inbetween = smile.CreateInbetween(name)
+        inbetween.SetWeight(level)
+        inbetween.SetOffsets(Vt.Vec3fArray([Gf.Vec3f(*v) for v in rng.normal(size=(6, 3)) * 0.1]))
+    binding = UsdSkel.BindingAPI.Apply(mesh.GetPrim())
+    binding.CreateSkeletonRel().SetTargets([skeleton.GetPath()])
+    binding.CreateBlendShapesAttr(["smile"])
+    binding.CreateBlendShapeTargetsRel().SetTargets([smile.GetPath()])
+    animation = UsdSkel.Animation.Define(stage, "/face/skeleton/talk")
+    animation.CreateBlendShapesAttr(["smile"])
+    for code, weight in ((0, -0.9), (12, 0.4), (24, 1.5)):
+        animation.CreateBlendShapeWeightsAttr().Set([weight], code)
+    UsdSkel.BindingAPI.Apply(skeleton.GetPrim()).CreateAnimationSourceRel().SetTargets([animation.GetPath()])
+    stage.GetRootLayer().Save()
+    return stage, mesh, animation
+
+
+def test_inbetween_blend_shapes_are_reached_piecewise_as_usdskel_reaches_them(tmp_path):
+    """At 9 times, keys and between them (below the lowest subshape, across each, beyond the full
+    shape), the loaded lips posed as the engine poses them against UsdSkel's BlendShapeQuery
+    (ComputeSubShapeWeights, ComputeDeformedPoints); the shape reached linearly is far off (a real
+    test); written back to USD and read again, the pose is kept."""
+    stage, mesh, animation = inbetween_stage(tmp_path / "lips.usda")
+    query = UsdSkel.BlendShapeQuery(UsdSkel.BindingAPI(mesh.GetPrim()))
+    offsets, indices = query.ComputeSubShapePointOffsets(), query.ComputeBlendShapePointIndices()
+
+    def usd_points(seconds):
+        weights = animation.GetBlendShapeWeightsAttr().Get(seconds * 24)
+        points = Vt.Vec3fArray(mesh.GetPointsAttr().Get())
+        assert query.ComputeDeformedPoints(*query.ComputeSubShapeWeights(weights), indices, offsets, points)
+        return np.array(points)
+    scene = io.load(tmp_path / "lips.usda")
+    lips = next(n for n in scene.nodes if n.mesh is not None)
+    assert sorted(lips.mesh.target_names) == ["smile", "smile:most", "smile:pucker", "smile:quarter"]
+    rest = np.array(mesh.GetPointsAttr().Get())
+    full = rest[[1, 2, 3, 4, 8, 9]] + np.array(UsdSkel.BlendShape(stage.GetPrimAtPath("/face/lips/smile"))
+                                               .GetOffsetsAttr().Get())
+    far = 0.0
+    for seconds in np.linspace(0.0, 1.0, 9):
+        scene.animations[0].apply(seconds)
+        ours = pose(lips, lips.mesh.primitives[0])["POSITION"]
+        np.testing.assert_allclose(ours, usd_points(seconds), atol=1e-6)
+        weight = animation.GetBlendShapeWeightsAttr().Get(seconds * 24)[0]
+        far = max(far, np.abs(rest[[1, 2, 3, 4, 8, 9]] + weight * (full - rest[[1, 2, 3, 4, 8, 9]])
+                              - ours[[1, 2, 3, 4, 8, 9]]).max())
+    assert far > 0.05
+    io.save(scene, tmp_path / "again.usda")
+    again = io.load(tmp_path / "again.usda")
+    lips_again = next(n for n in again.nodes if n.mesh is not None)
+    again.animations[0].apply(0.7)
+    np.testing.assert_allclose(pose(lips_again, lips_again.mesh.primitives[0])["POSITION"], usd_points(0.7),
+                               atol=1e-6)
+
+
+def test_subshape_weights_mix_the_bounding_pair_and_keys_are_added_at_crossings():
+    """Analytic: between two subshapes, on one, beyond both ends; a weight from -1 to 0.5 over a second
+    crosses -0.5, 0 and 0.25 at 1/3, 2/3 and 5/6 s, and a held key adds none."""
+    from demoengine.io.usd_inbetweens import crossing_times, subshape_weights
+    levels = np.array([-0.5, 0.0, 0.25, 1.0])
+    np.testing.assert_allclose(subshape_weights(levels, [0.1, 0.25, 2.0, -1.0]),
+                               [[0, 0.6, 0.4, 0], [0, 0, 1, 0], [0, 0, -4 / 3, 7 / 3], [2, -1, 0, 0]], atol=1e-12)
+    np.testing.assert_allclose(crossing_times([0.0, 1.0, 2.0], [-1.0, 0.5, 0.5], levels),
+                               [0.0, 1 / 3, 2 / 3, 5 / 6, 1.0, 2.0])

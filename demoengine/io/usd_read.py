@@ -31,11 +31,12 @@ rest transforms (or, without them, their bind transforms relative to their
 parents'), named by its ``jointNames`` where it has them; a skinned mesh
 gets JOINTS/WEIGHTS (a point's strongest 8 influences, scaled to add up to
 one: the renderer skins with 4 or 8) and a skin whose inverse binds are the
-joints' inverse bind transforms times the mesh's geometry bind transform.
-Blend shapes become morph targets (dense displacements, normal offsets too;
-an inbetween shape has no equivalent, so the target is reached linearly,
-with a warning); a skeleton of no joints only drives blend shapes and is no
-node.
+joints' inverse bind transforms times the mesh's geometry bind transform,
+blending them linearly or, where ``skel:skinningMethod`` says, as dual
+quaternions. Blend shapes become morph targets (dense displacements, normal
+offsets too; each inbetween a target of its own, the shape's weight turned
+into its subshapes' as USD reaches them piecewise: io/usd_inbetweens.py);
+a skeleton of no joints only drives blend shapes and is no node.
 
 Time samples become one animation (a stage has one timeline; named by the
 layer's ``demoengine:animation``, else its skeleton animation's name), keyed
@@ -67,6 +68,7 @@ from ..scene.subdivision import fan_triangles
 from .asset import Asset
 from .extensions import AssetWarning
 from .options import LoadOptions
+from .usd_inbetweens import INBETWEEN_EPSILON, crossing_times, subshape_weights
 from .usd_preview import PREVIEW_TEXTURES, TEXCOORD_PRIMVARS, gltf_transform, slot_params
 from .usd_time import ANIMATION_NAME, CAMERA_ATTRIBUTES, PARAMETER_PREFIX, PREVIEW_INPUTS
 
@@ -228,6 +230,7 @@ class _Reader:
         self.prototypes: set[str] = set()  # the paths of point instancers' prototypes
         self.textures: dict[tuple, Texture] = {}  # by resolved path and colour space
         self.instanced: dict[str, Mesh] = {}  # an instance prototype's path -> the mesh its instances share
+        self.subshapes: dict[int, dict] = {}  # id(mesh) -> its inbetweened blend shapes' subshapes (_blend_shapes)
         self.animation = Animation([], name=str(stage.GetRootLayer().customLayerData.get(ANIMATION_NAME, "")))
         #: The time code attributes are read at: the stage's start where it declares one, else each
         #: attribute's first sample (or its default where it has none): an attribute authored only as time
@@ -476,7 +479,7 @@ class _Reader:
         left_handed = mesh.GetOrientationAttr().Get(self.at) == UsdGeom.Tokens.leftHanded
         attributes, corner = self._primvars(mesh, prim, points, counts, indices, faces, subdivided)
         points_of = indices if corner is not None else np.arange(len(points))  # each vertex's point
-        targets, names = self._blend_shapes(prim, len(points), points_of)
+        targets, names, subshapes = self._blend_shapes(prim, len(points), points_of)
         common = {"material": material, "name": _name(prim), "targets": targets}
         subsets = self.UsdShade.MaterialBindingAPI(prim).GetMaterialBindSubsets()
         if subdivided:
@@ -492,7 +495,10 @@ class _Reader:
             parts = self._subset_primitives(subsets, faces, np.repeat(faces, counts - 2), attributes, triangles,
                                                  common)
         weights = np.zeros(len(names), np.float32) if names else None
-        return Mesh(parts, name=_name(prim), target_names=names, weights=weights), points_of
+        made = Mesh(parts, name=_name(prim), target_names=names, weights=weights)
+        if subshapes:
+            self.subshapes[id(made)] = subshapes
+        return made, points_of
 
     def _subset_primitives(self, subsets, faces, triangle_face, attributes, triangles, common) -> list[Primitive]:
         """One primitive per material subset (its faces' triangles, in the subset's bound material) and
@@ -597,44 +603,70 @@ class _Reader:
                          extras=material.extras)
         return self.materials[key]
 
-    def _blend_shapes(self, prim, count: int, points_of) -> tuple[list, list]:
+    def _blend_shapes(self, prim, count: int, points_of) -> tuple[list, list, dict]:
         """The mesh's blend shapes as morph targets (dense displacements of every vertex; normal offsets
-        too) and their names. Inbetween shapes have no equivalent: the target is its full shape, reached
-        linearly, with a warning."""
+        too), their names, and the subshapes of those with inbetweens: each inbetween is a target of its
+        own (named ``shape:inbetween``), and ``{shape: (levels, targets)}`` gives the subshapes' weights,
+        sorted, the rest shape's 0 among them, and their targets (-1: the rest shape), from which
+        _target_weights reaches them piecewise as USD does (io/usd_inbetweens.py)."""
         from pxr import UsdSkel
         if not prim.HasAPI(UsdSkel.BindingAPI):
-            return [], []
+            return [], [], {}
         binding = UsdSkel.BindingAPI(prim)
         paths = binding.GetBlendShapeTargetsRel().GetTargets()
-        names = [str(n) for n in (binding.GetBlendShapesAttr().Get(self.at) or [])]
+        shape_names = [str(n) for n in (binding.GetBlendShapesAttr().Get(self.at) or [])]
         at = f"{self.where} {prim.GetPath()}"
-        if len(names) != len(paths):
-            raise AssetError(f"{len(names)} blend shape names for {len(paths)} blend shape targets", where=at)
-        targets = []
-        for path in paths:
+        if len(shape_names) != len(paths):
+            raise AssetError(f"{len(shape_names)} blend shape names for {len(paths)} blend shape targets", where=at)
+        targets, names, subshapes = [], [], {}
+        for path, shape_name in zip(paths, shape_names):
             shape = UsdSkel.BlendShape(self.stage.GetPrimAtPath(path))
             if not shape:
                 raise AssetError(f"blend shape target {path} is not a BlendShape", where=at)
-            moved = {name: np.array(values or [], np.float64).reshape(-1, 3) for name, values in (
-                ("POSITION", shape.GetOffsetsAttr().Get(self.at)), ("NORMAL", shape.GetNormalOffsetsAttr().Get(self.at)))}
             chosen = shape.GetPointIndicesAttr().Get(self.at)
             chosen = np.arange(count) if chosen is None or len(chosen) == 0 else np.array(chosen, np.int64)
-            authored = {name: len(values) for name, values in moved.items() if len(values)}  # normals alone will do
-            if any(n != len(chosen) for n in authored.values()) or \
-                    (len(chosen) and (chosen.min() < 0 or chosen.max() >= count)):
-                raise AssetError(f"blend shape {path.name} has {authored or 'no'} offsets for {len(chosen)} point "
-                                 f"indices of {count} points", where=at)
-            self._charge(count * 24, at)
-            target = {}
-            for name, values in moved.items():
-                if len(values):
-                    dense = np.zeros((count, 3))
-                    dense[chosen] = values
-                    target[name] = dense[points_of].astype(np.float32)
-            if shape.GetInbetweens():
-                self._warn(prim, f"blend shape {path.name}'s inbetweens have no equivalent: it is reached linearly")
-            targets.append(target)
-        return targets, names
+            if len(chosen) and (chosen.min() < 0 or chosen.max() >= count):
+                raise AssetError(f"blend shape {path.name} has point indices outside its mesh's {count} points",
+                                 where=at)
+            primary = len(targets)
+            targets.append(self._blend_target(shape.GetOffsetsAttr().Get(self.at),
+                                              shape.GetNormalOffsetsAttr().Get(self.at), chosen, count, points_of,
+                                              f"blend shape {path.name}", at))
+            names.append(shape_name)
+            levels = {0.0: -1, 1.0: primary}
+            for inbetween in shape.GetInbetweens():
+                level = inbetween.GetWeight()
+                label = inbetween.GetAttr().GetBaseName()
+                if level is None or min(abs(level), abs(level - 1.0)) <= INBETWEEN_EPSILON:
+                    self._warn(prim, f"blend shape {path.name}'s inbetween {label} has weight {level}, which is "
+                               "not an inbetween's; it is skipped (as UsdSkel skips it)")
+                    continue
+                levels[float(level)] = len(targets)
+                targets.append(self._blend_target(inbetween.GetOffsets(), inbetween.GetNormalOffsets(), chosen,
+                                                  count, points_of, f"blend shape {path.name}'s inbetween {label}", at))
+                names.append(f"{shape_name}:{label}")
+            if len(levels) > 2:
+                order = sorted(levels)
+                subshapes[shape_name] = (np.array(order), [levels[level] for level in order])
+        return targets, names, subshapes
+
+    def _blend_target(self, offsets, normal_offsets, chosen: np.ndarray, count: int, points_of, what: str,
+                      at: str) -> dict:
+        """One (sub)shape's morph target: its offsets (and normal offsets) at the ``chosen`` of ``count``
+        points made dense over every vertex (``points_of``: each vertex's point)."""
+        moved = {name: np.array(values or [], np.float64).reshape(-1, 3)
+                 for name, values in (("POSITION", offsets), ("NORMAL", normal_offsets))}
+        authored = {name: len(values) for name, values in moved.items() if len(values)}  # normals alone will do
+        if any(n != len(chosen) for n in authored.values()):
+            raise AssetError(f"{what} has {authored or 'no'} offsets for {len(chosen)} point indices of {count} "
+                             "points", where=at)
+        self._charge(count * 24, at)
+        target = {}
+        for name, values in authored.items():
+            dense = np.zeros((count, 3))
+            dense[chosen] = moved[name]
+            target[name] = dense[points_of].astype(np.float32)
+        return target
 
     def _primvars(self, mesh, prim, points, counts, indices, faces, subdivided: bool):
         """The POSITION, NORMAL, TEXCOORD_0/1 and COLOR_0 attributes; for a polygon mesh with face-varying
@@ -883,11 +915,17 @@ class _Reader:
         if not order:
             return
         names = node.mesh.target_names
+        subshapes = self.subshapes.get(id(node.mesh), {})
         times = list(source.GetBlendShapeWeightTimeSamples())
+        if len(times) > 1 and subshapes:  # keyed again where a weight crosses a subshape's
+            keyed = np.array([source.ComputeBlendShapeWeights(t) for t in times], np.float64)
+            for name, (levels, _) in subshapes.items():
+                if name in order:
+                    times = list(crossing_times(times, keyed[:, order.index(name)], levels))
         values = np.zeros((max(len(times), 1), len(names)))
         for k, t in enumerate(times or [self.Usd.TimeCode.Default()]):
-            weights = dict(zip(order, source.ComputeBlendShapeWeights(t)))
-            values[k] = [weights.get(name, 0.0) for name in names]
+            weights = dict(zip(order, source.ComputeBlendShapeWeights(self.Usd.TimeCode(t) if times else t)))
+            values[k] = _target_weights(weights, names, subshapes)
         if times:
             self._keyed(self._seconds(times), values, node, "weights", source.GetPrim().GetPath())
         else:
@@ -1115,6 +1153,18 @@ class _Reader:
 
     def _warn(self, prim, message: str) -> None:
         warnings.warn(AssetWarning(f"{self.where} {prim.GetPath()}: {message}"), stacklevel=3)
+
+
+def _target_weights(weights: dict, names: list, subshapes: dict) -> np.ndarray:
+    """The morph targets' weights (by ``names``) for the blend shapes' ``weights`` (by name): a shape's
+    own weight, or, for a shape with inbetweens, its subshapes' (io/usd_inbetweens.py)."""
+    values = np.array([weights.get(name, 0.0) for name in names], np.float64)
+    for name, (levels, targets) in subshapes.items():
+        mixed = subshape_weights(levels, [weights.get(name, 0.0)])[0]
+        for target, weight in zip(targets, mixed):
+            if target >= 0:
+                values[target] = weight
+    return values
 
 
 #: UsdUVTexture's wrap modes as glTF's.

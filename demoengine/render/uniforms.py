@@ -80,8 +80,8 @@ def instance_bytes(slots: int) -> int:
 
 def pack_deform(pairs: np.ndarray, first_texel: int, morph_targets: int) -> bytes:
     """One group's ``Deform`` block: its active morph targets as (target, weight) pairs (P, 2), where its
-    skin's joints start in the frame's joint texture (a texel index), and room for ``morph_targets`` pairs (an even count,
-    as its variant declares the block)."""
+    skin's joints start in the frame's joint texture (a texel index), and room for ``morph_targets``
+    pairs (an even count, as its variant declares the block)."""
     block = DEFORM_BLOCK.sized(MORPH_PAIRS=morph_targets // 2)
     values = {"u_deform": (len(pairs), first_texel, 0, 0)}
     if morph_targets:
