@@ -6,7 +6,9 @@ chain of joints, two influences a point, two seconds of animation at 24
 time codes a second), read from .usdc and from the .glb the engine converts
 it to. Beside each, the USD library's own floor: opening the stage and
 reading the mesh's points, face counts and indices (or computing the skin's
-influences) with nothing built.
+influences) with nothing built. And the character's load split in two: the
+time spent checking its animation channels (samplers and the properties'
+declarations) and the rest, the reading.
 
     python bench/usd_load.py [--triangles 1000000] [--joints 100] [--repeats 5] [--json]
 """
@@ -14,8 +16,11 @@ influences) with nothing built.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import statistics
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -98,6 +103,52 @@ def library_floor_skin(path: Path) -> None:
                 skel.ComputeJointLocalTransforms(t)
 
 
+@contextlib.contextmanager
+def timed_checks(spent: list):
+    """Add to ``spent[0]`` the seconds inside the animation's checked constructors (AnimationSampler's and
+    Channel's, one at a time or many at once), outermost calls only."""
+    from demoengine.scene.animation import AnimationSampler, Channel
+    depth = [0]
+    originals = {(cls, name): cls.__dict__[name] for cls in (AnimationSampler, Channel)
+                 for name in ("__init__", "many")}
+
+    def timed(function):
+        def run(*args, **kwargs):
+            depth[0] += 1
+            start = time.perf_counter()
+            try:
+                return function(*args, **kwargs)
+            finally:
+                depth[0] -= 1
+                if depth[0] == 0:
+                    spent[0] += time.perf_counter() - start
+        return run
+    for (cls, name), original in originals.items():
+        wrapped = classmethod(timed(original.__func__)) if isinstance(original, classmethod) else timed(original)
+        setattr(cls, name, wrapped)
+    try:
+        yield
+    finally:
+        for (cls, name), original in originals.items():
+            setattr(cls, name, original)
+
+
+def check_split(path: Path, repeats: int) -> dict:
+    """The median load of ``path`` and, of that load, the median time checking channels."""
+    totals, checks = [], []
+    io.load(path)
+    for _ in range(repeats):
+        spent = [0.0]
+        with timed_checks(spent):
+            start = time.perf_counter()
+            io.load(path)
+            totals.append((time.perf_counter() - start) * 1e3)
+        checks.append(spent[0] * 1e3)
+    total, checking = statistics.median(totals), statistics.median(checks)
+    return {"checking_ms": round(checking, 2), "reading_ms": round(total - checking, 2),
+            "checking_over_reading": round(checking / (total - checking), 3)}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--triangles", type=int, default=1_000_000)
@@ -118,6 +169,7 @@ def main() -> None:
             library = median_ms(lambda: floor(folder / f"{name}.usdc"), args.repeats)
             figures[name] = {"usd_ms": round(usd, 2), "gltf_ms": round(gltf, 2), "usd_library_ms": round(library, 2),
                              "usd_over_gltf": round(usd / gltf, 3), "usd_over_library": round(usd / library, 3)}
+        figures["character"].update(check_split(folder / "character.usdc", args.repeats))
     figures["grid"]["triangles"], figures["character"]["joints"] = triangles, args.joints
     print(f"loading USD (.usdc) against glTF (.glb) of the same content, median of {args.repeats}")
     for name, row in figures.items():
@@ -125,6 +177,9 @@ def main() -> None:
         print(f"  {name} ({what}): USD {row['usd_ms']:.1f} ms, glTF {row['gltf_ms']:.1f} ms "
               f"({row['usd_over_gltf']:.2f}x); the USD library alone {row['usd_library_ms']:.1f} ms "
               f"(the engine's USD load {row['usd_over_library']:.2f}x that)")
+    split = figures["character"]
+    print(f"  the character's USD load: reading {split['reading_ms']:.1f} ms, checking its channels "
+          f"{split['checking_ms']:.1f} ms ({split['checking_over_reading']:.2f}x the reading; bar: at most 1x)")
     if args.json:
         print(json.dumps(figures))
 

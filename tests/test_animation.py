@@ -47,6 +47,10 @@ def test_continuous_quaternions_keep_each_key_on_the_side_of_the_last():
     np.testing.assert_allclose(kept, [[0, 0, 0, 1], [0, 0, half, half], [0, 0, 1, 0], [0, 0, 0.6, 0.8]])
     assert np.all(np.sum(kept[1:] * kept[:-1], axis=1) >= 0)
     np.testing.assert_array_equal(keys[1], [0, 0, -half, -half])  # the input is left as it was
+    tracks = np.stack([keys, -keys[::-1]], axis=1)  # two joints' tracks (keys, joints, 4) in one step
+    together = continuous_quaternions(tracks)
+    for j in range(2):
+        np.testing.assert_allclose(together[:, j], continuous_quaternions(tracks[:, j]))
 
 
 def test_cubic_spline_follows_the_hermite_form():
@@ -189,3 +193,31 @@ def test_transforms_assigned_in_a_batch_are_checked_and_move_the_nodes():
         assign_transforms([parent, child], "scale", [[1.0, 1.0, np.nan], [1.0, 1.0, 1.0]])
     with pytest.raises(ConfigError, match="not a transform component"):
         assign_transforms([parent], "weights", [[1.0]])
+
+
+def test_samplers_and_channels_made_many_at_once_are_checked_as_one_at_a_time():
+    """AnimationSampler.many / Channel.many (a skeleton's joints in one step) give what one at a time
+    gives, and refuse what it refuses: a value outside a declaration, a non-finite key, times out of order."""
+    from demoengine.errors import ConfigError
+    from demoengine.scene import Node
+    times = [0.0, 0.5, 1.0]
+    tracks = np.random.default_rng(1).normal(size=(3, 4, 3))
+    joints = [Node(f"j{k}") for k in range(4)]
+    channels = Channel.many(AnimationSampler.many(times, tracks), joints, "translation")
+    for k, channel in enumerate(channels):
+        alone = Channel(AnimationSampler(times, tracks[:, k]), joints[k], "translation")
+        np.testing.assert_array_equal(channel.sampler.values, alone.sampler.values)
+        assert channel.target is joints[k]
+        assert channel.sampler.evaluate(0.75).tolist() == alone.sampler.evaluate(0.75).tolist()
+    paints = [Material("pbr") for _ in range(4)]
+    rough = np.full((3, 4), 0.5)
+    assert len(Channel.many(AnimationSampler.many(times, rough), paints, "params/roughness")) == 4
+    rough[2, 3] = 1.5  # beyond the last material's roughness range
+    with pytest.raises(ConfigError, match="roughness = 1.5 is not"):
+        Channel.many(AnimationSampler.many(times, rough), paints, "params/roughness")
+    broken = tracks.copy()
+    broken[1, 2, 0] = np.nan
+    with pytest.raises(ConfigError, match="must be finite"):
+        AnimationSampler.many(times, broken)
+    with pytest.raises(ConfigError, match="strictly increasing"):
+        AnimationSampler.many([0.0, 1.0, 0.5], tracks)

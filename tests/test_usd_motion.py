@@ -494,3 +494,18 @@ def test_subshape_weights_mix_the_bounding_pair_and_keys_are_added_at_crossings(
                                [[0, 0.6, 0.4, 0], [0, 0, 1, 0], [0, 0, -4 / 3, 7 / 3], [2, -1, 0, 0]], atol=1e-12)
     np.testing.assert_allclose(crossing_times([0.0, 1.0, 2.0], [-1.0, 0.5, 0.5], levels),
                                [0.0, 1 / 3, 2 / 3, 5 / 6, 1.0, 2.0])
+
+
+def test_the_usd_load_bench_splits_the_characters_load_into_reading_and_checking(tmp_path):
+    """bench/usd_load.py's split: its timers see the channel checks (a 10-joint character's 30 channels
+    are made through them) and put the constructors back as they were."""
+    from usd_load import check_split, timed_checks, write_character  # bench/, on pytest's pythonpath
+    from demoengine.scene.animation import AnimationSampler, Channel
+    write_character(tmp_path / "character.usdc", 10)
+    before = (AnimationSampler.__dict__["many"], Channel.__init__)
+    spent = [0.0]
+    with timed_checks(spent):
+        assert len(io.load(tmp_path / "character.usdc").animations[0].channels) == 30
+    assert spent[0] > 0.0 and (AnimationSampler.__dict__["many"], Channel.__init__) == before
+    split = check_split(tmp_path / "character.usdc", 2)
+    assert split["checking_ms"] > 0.0 and split["reading_ms"] > 0.0

@@ -207,13 +207,13 @@ def slerp(a: np.ndarray, b: np.ndarray, t) -> np.ndarray:
 
 
 def continuous_quaternions(rotations) -> np.ndarray:
-    """Unit quaternions (K, 4) with each one's sign chosen nearest the one before (q and -q are one
-    rotation), so that interpolating between neighbours goes the short way."""
+    """Unit quaternions (K, ..., 4) with each key's sign chosen nearest the key before (q and -q are
+    one rotation), so that interpolating between neighbours goes the short way; any axes between the
+    keys' and the components' are tracks of their own (a skeleton's joints, in one step)."""
     keys = np.array(rotations, dtype=np.float64)
-    for k in range(1, len(keys)):
-        if np.dot(keys[k], keys[k - 1]) < 0:
-            keys[k] = -keys[k]
-    return keys
+    turns = np.where(np.sum(keys[1:] * keys[:-1], axis=-1) < 0, -1.0, 1.0)  # a key against the one before
+    signs = np.concatenate([np.ones((1,) + keys.shape[1:-1]), np.cumprod(turns, axis=0)])
+    return keys * signs[..., None]
 
 
 def compose_trs(translation: np.ndarray, rotation: np.ndarray, scale: np.ndarray) -> np.ndarray:

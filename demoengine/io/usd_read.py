@@ -896,13 +896,12 @@ class _Reader:
             return
         samples = [source.ComputeJointLocalTransformComponents(t) for t in times]
         seconds = self._seconds(times)
+        columns = [column for column, j in enumerate(animated) if j is not None]
+        targets = [joints[animated[column]] for column in columns]
         for part, path in enumerate(TRANSFORM_PATHS):
             values = np.array([np.array(sample[part], np.float64) for sample in samples])  # (times, joints, width)
-            for column, j in enumerate(animated):
-                if j is None:
-                    continue
-                keys = continuous_quaternions(values[:, column]) if part == 1 else values[:, column]
-                self._keyed(seconds, keys, joints[j], path, source.GetPrim().GetPath())
+            keys = continuous_quaternions(values[:, columns]) if part == 1 else values[:, columns]
+            self._keyed_tracks(seconds, keys, targets, path, source.GetPrim().GetPath())
 
     def _seconds(self, times) -> np.ndarray:
         """Time codes as seconds (at the stage's time codes per second, from its start time code)."""
@@ -1138,8 +1137,13 @@ class _Reader:
     def _keyed(self, seconds, values, target, path: str, at) -> None:
         """A LINEAR channel on ``target``'s ``path`` keyed at ``seconds``, added to the stage's animation;
         values it cannot take are an AssetError at ``at`` (the prim or attribute they came from)."""
+        self._keyed_tracks(seconds, np.asarray(values)[:, None], [target], path, at)
+
+    def _keyed_tracks(self, seconds, tracks, targets: list, path: str, at) -> None:
+        """LINEAR channels on each of ``targets``' ``path``, keyed at ``seconds`` by its track of ``tracks``
+        (keys, targets, components), checked in one step (a skeleton's joints)."""
         try:
-            self.animation.channels.append(Channel(AnimationSampler(seconds, values, "LINEAR"), target, path))
+            self.animation.channels += Channel.many(AnimationSampler.many(seconds, tracks, "LINEAR"), targets, path)
         except ConfigError as exc:
             raise AssetError(f"its time samples cannot drive {path}: {exc.what}", where=f"{self.where} {at}",
                              hint=exc.hint) from None

@@ -43,12 +43,31 @@ class AnimationSampler:
         if not np.all(np.isfinite(values)):
             raise ConfigError(f"keyframe values must be finite; output row "
                               f"{int(np.argmin(np.isfinite(values).all(axis=1)))} is not")
+        self._hold(times, values, interpolation)
+
+    def _hold(self, times: np.ndarray, values: np.ndarray, interpolation: str) -> None:
+        """Keep checked keys, read-only."""
         times.setflags(write=False)
         values.setflags(write=False)
         self.times = times
         self.values = values
         self.interpolation = interpolation
         self._table = None
+
+    @classmethod
+    def many(cls, times, tracks, interpolation: str = "LINEAR") -> list[AnimationSampler]:
+        """Samplers sharing keyframe ``times`` (K,), one a track of ``tracks`` (K or 3K outputs, tracks,
+        components): a skeleton's joints, checked in one step rather than one sampler at a time."""
+        tracks = np.array(tracks, dtype=np.float64)
+        if tracks.ndim == 2:
+            tracks = tracks[:, :, None]
+        checked = cls(times, tracks.reshape(len(tracks), -1), interpolation)  # every track's rows at once
+        samplers = []
+        for track in range(tracks.shape[1]):
+            sampler = cls.__new__(cls)
+            sampler._hold(checked.times, np.ascontiguousarray(tracks[:, track]), interpolation)
+            samplers.append(sampler)
+        return samplers
 
     @property
     def duration(self) -> float:
@@ -142,7 +161,25 @@ class Channel:
         self.target = target
         self.path = path
         self.binding = bind_property(target, path)
-        self.binding.check_sampler(sampler)
+        self.binding.check_samplers([sampler])
+
+    @classmethod
+    def many(cls, samplers: Sequence[AnimationSampler], targets: Sequence, path: str) -> list[Channel]:
+        """Channels driving ``path`` on each of ``targets`` (a skeleton's joints), one sampler each, their
+        keys checked against each declaration once for all the targets that share it."""
+        from .binding import bind_property
+        bindings = [bind_property(target, path) for target in targets]
+        shared: dict[int, tuple] = {}
+        for binding, sampler in zip(bindings, samplers):
+            shared.setdefault(id(binding.param), (binding, []))[1].append(sampler)
+        for binding, group in shared.values():
+            binding.check_samplers(group)
+        channels = []
+        for sampler, target, binding in zip(samplers, targets, bindings):
+            channel = cls.__new__(cls)
+            channel.sampler, channel.target, channel.path, channel.binding = sampler, target, path, binding
+            channels.append(channel)
+        return channels
 
     def apply(self, t: float) -> None:
         """Set the target property to the sampler's value at ``t``."""

@@ -47,19 +47,20 @@ class PropertyBinding:
         """Write one sampler output row to the property."""
         self.assign(self.value_of(row))
 
-    def check_sampler(self, sampler) -> None:
-        """Refuse a sampler whose keyframe values the property cannot take."""
-        width = sampler.values.shape[1]
+    def check_samplers(self, samplers) -> None:
+        """Refuse samplers whose keyframe values the property cannot take (their keys in one check)."""
         if self.param is None:
             return
-        if width != self.param.components:
-            raise ConfigError(f"the sampler gives {width} values per key; {self.param.name} takes "
-                              f"{self.param.describe()}", where=f"animation path {self.path!r}")
-        if self.param.kind in ("int", "bool") and sampler.interpolation != "STEP":
-            raise ConfigError(f"{self.param.kind} parameter {self.param.name} takes a STEP sampler, not "
-                              f"{sampler.interpolation}", where=f"animation path {self.path!r}")
-        keys = sampler.values[1::3] if sampler.interpolation == "CUBICSPLINE" else sampler.values
-        self.param.check_rows(keys, f"animation path {self.path!r}")
+        for sampler in samplers:
+            width = sampler.values.shape[1]
+            if width != self.param.components:
+                raise ConfigError(f"the sampler gives {width} values per key; {self.param.name} takes "
+                                  f"{self.param.describe()}", where=f"animation path {self.path!r}")
+            if self.param.kind in ("int", "bool") and sampler.interpolation != "STEP":
+                raise ConfigError(f"{self.param.kind} parameter {self.param.name} takes a STEP sampler, not "
+                                  f"{sampler.interpolation}", where=f"animation path {self.path!r}")
+        keys = [s.values[1::3] if s.interpolation == "CUBICSPLINE" else s.values for s in samplers]
+        self.param.check_rows(np.concatenate(keys) if len(keys) > 1 else keys[0], f"animation path {self.path!r}")
 
 
 def bind_property(target, path: str, *, discrete: bool = False) -> PropertyBinding:
