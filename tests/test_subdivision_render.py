@@ -168,9 +168,9 @@ def test_triangles_follow_the_camera_and_the_options(renderer):
 
 
 def test_what_the_surface_cannot_carry_is_said_and_captures_are_refused(renderer, monkeypatch):
-    colored = blob(COLOR_0=np.ones((len(blob().attributes["POSITION"]), 4), np.float32))
-    scene, camera = stage(colored, floor=False)
-    with pytest.warns(RenderWarning, match="COLOR_0"):
+    second = blob(TEXCOORD_1=np.ones((len(blob().attributes["POSITION"]), 2), np.float32))
+    scene, camera = stage(second, floor=False)
+    with pytest.warns(RenderWarning, match="TEXCOORD_1"):
         draw(renderer, scene, camera)
     with pytest.raises(ConfigError, match="tessellated"):
         renderer.deformed_vertices(scene.find("blob"))
@@ -282,3 +282,88 @@ def test_a_displacement_map_on_a_plain_mesh_is_said_to_do_nothing(renderer):
     mesh = plain_primitive(primitives.plane((1.0, 1.0)), material)
     with pytest.warns(RenderWarning, match="displacement"):
         draw(renderer, *stage(mesh, floor=False))
+
+
+CUBE_COLORS = np.array([(0.9, 0.1, 0.1), (0.1, 0.8, 0.2), (0.1, 0.2, 0.9), (0.9, 0.8, 0.1), (0.8, 0.1, 0.8),
+                        (0.1, 0.8, 0.8)])
+#: A cube cage's faces, +x, -x, +y, -y, +z, -z, counter-clockwise from outside; corner 4x + 2y + z.
+CUBE_QUADS = np.array([[4, 6, 7, 5], [0, 1, 3, 2], [2, 3, 7, 6], [0, 4, 5, 1], [1, 5, 7, 3], [0, 2, 6, 4]])
+
+
+def colored_cube(face_varying: bool) -> tuple[Scene, Node, np.ndarray]:
+    """A plain cube as an adaptive cage (every corner extraordinary, valence 3), unlit white: its six
+    faces a colour each (face-varying), or its eight corners a colour each (vertex colours); seen from
+    (1, 1, 1) through an orthographic camera, the +x, +y and +z faces in view. Returns the scene, the
+    camera and its view-projection."""
+    from demoengine.geometry.transforms import look_at
+    from demoengine.scene import SubdivisionSurface
+    corners = np.array([(x, y, z) for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], np.float32)
+    colors = {"face_varying": {"COLOR_0": np.repeat(CUBE_COLORS, 4, axis=0)}} if face_varying else {}
+    surface = SubdivisionSurface(np.full(6, 4), CUBE_QUADS.reshape(-1), level=2, adaptive=True, **colors)
+    attributes = {"POSITION": corners}
+    if not face_varying:
+        attributes["COLOR_0"] = np.c_[(corners + 1) * 0.4 + 0.1, np.ones(8)].astype(np.float32)
+    cube = Primitive(attributes, surface.triangulate(), material=Material("unlit", {"color": (1, 1, 1, 1)}),
+                     subdivision=surface)
+    camera = looking_at("camera", (3.0, 3.0, 3.0), (0.0, 0.0, 0.0),
+                        camera=Camera("orthographic", xmag=1.3, ymag=1.3))
+    scene = Scene([Node("cube", mesh=Mesh([cube])), camera])
+    return scene, camera, camera.camera.projection_matrix(1.0) @ look_at((3, 3, 3), (0, 0, 0))
+
+
+def pixel_of(view_projection, point, size: int) -> tuple[int, int]:
+    """The (row, column) a point is drawn at."""
+    clip = view_projection @ np.r_[point, 1.0]
+    x, y = clip[:2] / clip[3]
+    return int(np.floor((1 - y) / 2 * size)), int(np.floor((x + 1) / 2 * size))
+
+
+def srgb(linear) -> np.ndarray:
+    from demoengine.colorspace import srgb_encode
+    return srgb_encode(np.asarray(linear, np.float64))
+
+
+@pytest.mark.parametrize("method", ["gpu", "cpu"])
+def test_a_colour_a_face_is_drawn_on_its_faces_and_changes_at_their_borders(renderer, method):
+    """Face-varying COLOR_0 on a cube cage: around each visible face's middle (on its axis) the face's
+    colour exactly (unlit); from the +x face's middle to the +y face's the colour
+    steps from one to the other within two pixels (each patch shows its own face's colour, not the
+    colour of the patch that owns a shared vertex)."""
+    size = 96
+    scene, camera, view_projection = colored_cube(True)
+    view = View(scene, camera, msaa=0, tessellation=TessellationOptions(method=method))
+    image = renderer.render_image(view, (size, size))[..., :3].astype(np.float64) / 255.0
+    middles = {0: np.array([1.0, 0, 0]), 2: np.array([0, 1.0, 0]), 4: np.array([0, 0, 1.0])}
+    for face, axis in middles.items():
+        row, column = pixel_of(view_projection, 0.6 * axis, size)
+        np.testing.assert_allclose(image[row - 1:row + 2, column - 1:column + 2].reshape(-1, 3),
+                                   np.broadcast_to(srgb(CUBE_COLORS[face]), (9, 3)), atol=1.5 / 255)
+    start, end = (np.array(pixel_of(view_projection, 0.6 * middles[f], size)) for f in (0, 2))
+    path = np.round(start + np.linspace(0.0, 1.0, 40)[:, None] * (end - start)).astype(int)
+    line = image[path[:, 0], path[:, 1]]
+    off = [np.abs(line - srgb(CUBE_COLORS[f])).max(axis=1) for f in (0, 2)]
+    assert (np.minimum(*off) > 0.03).sum() <= 2
+    assert (off[0] < 0.03).sum() > 5 and (off[1] < 0.03).sum() > 5
+
+
+def test_vertex_colours_go_through_the_surface_alike_on_the_gpu_and_the_cpu(renderer):
+    """COLOR_0 at the cage's vertices is carried (linearly over each face) by both tessellators: the
+    two frames agree, and the colour varies over the surface (it is drawn, not white)."""
+    scene, camera, _ = colored_cube(False)
+    frames = [renderer.render_image(View(scene, camera, msaa=0, tessellation=TessellationOptions(method=m)),
+                                    (64, 64))[..., :3].astype(np.float64) for m in ("gpu", "cpu")]
+    covered = frames[0].sum(axis=2) > 0
+    assert covered.mean() > 0.3 and np.ptp(frames[0][covered], axis=0).min() > 60
+    assert np.abs(frames[0] - frames[1])[covered].mean() < 1.0
+
+
+def test_face_varying_data_is_checked_when_the_surface_is_made():
+    from demoengine.scene import SubdivisionSurface
+    with pytest.raises(ConfigError, match="face-varying TEXCOORD_3 is not one of"):
+        SubdivisionSurface([4], [0, 1, 2, 3], face_varying={"TEXCOORD_3": np.zeros((4, 2))})
+    with pytest.raises(ConfigError, match=r"holds \(3, 3\); it takes one row a face corner \(4\) of 3 or 4"):
+        SubdivisionSurface([4], [0, 1, 2, 3], face_varying={"COLOR_0": np.zeros((3, 3))})
+    with pytest.raises(ConfigError, match="not finite"):
+        SubdivisionSurface([4], [0, 1, 2, 3], face_varying={"COLOR_0": np.full((4, 3), np.nan)})
+    kept = SubdivisionSurface([4], [0, 1, 2, 3], face_varying={"COLOR_0": np.ones((4, 4))}).face_varying["COLOR_0"]
+    assert kept.dtype == np.float32 and not kept.flags.writeable

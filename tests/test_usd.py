@@ -7,6 +7,7 @@ the engine, and broken or hostile files, are said with the prim path."""
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -923,6 +924,51 @@ def test_a_per_face_colour_colours_its_faces(tmp_path):
         colour = primitive.attributes["COLOR_0"][triangle][:, :3]
         np.testing.assert_allclose(colour, np.broadcast_to(colours[0] if x < 1 else colours[2], (3, 3)))
     assert len(corners) == 4  # the hole's two triangles left out
+
+
+@pytest.mark.parametrize("interpolation,handed", [("uniform", "rightHanded"), ("faceVarying", "leftHanded")])
+def test_a_subdivision_surfaces_colour_a_face_is_carried_and_written_back(tmp_path, interpolation, handed):
+    """displayColor one a face (uniform), or one a face corner varying around a vertex (faceVarying), on a
+    catmullClark cube: the surface carries it one value a face corner (its face-varying COLOR_0, in the
+    faces' order, a left-handed mesh's corners reversed with its faces), a .glb keeps it (the Khronos
+    validator passes), and USD gets it back as it was authored (the mistake: dropped, with a warning)."""
+    from khronos import assert_khronos_clean
+    corners = [(x, y, z) for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)]
+    quads = np.array([0, 1, 3, 2, 4, 6, 7, 5, 0, 4, 5, 1, 2, 3, 7, 6, 0, 2, 6, 4, 1, 5, 7, 3])
+    path = str(tmp_path / "cube.usda")
+    stage = Usd.Stage.CreateNew(path)
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    mesh = UsdGeom.Mesh.Define(stage, "/cube")
+    mesh.CreatePointsAttr(corners)
+    mesh.CreateFaceVertexCountsAttr([4] * 6)
+    mesh.CreateFaceVertexIndicesAttr(quads.tolist())
+    mesh.CreateOrientationAttr(handed)
+    faces = np.random.default_rng(4).random((6, 3))
+    authored = faces if interpolation == "uniform" else np.random.default_rng(5).random((24, 3))
+    mesh.CreateDisplayColorPrimvar(interpolation).Set(authored.tolist())
+    stage.GetRootLayer().Save()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", io.AssetWarning)
+        primitive = found(io.load(path), "cube").mesh.primitives[0]
+    surface = primitive.subdivision
+    per_corner = np.repeat(faces, 4, axis=0) if interpolation == "uniform" else authored
+    if handed == "leftHanded":  # each face's corners the other way round, as its vertices are
+        order = np.concatenate([[4 * f] + [4 * f + k for k in (3, 2, 1)] for f in range(6)])
+        np.testing.assert_array_equal(surface.face_indices, quads[order])
+        per_corner = per_corner[order]
+    np.testing.assert_allclose(surface.face_varying["COLOR_0"][:, :3], per_corner, atol=1e-6)
+    assert "COLOR_0" not in primitive.attributes
+    scene = io.load(path)
+    io.save(scene, tmp_path / "cube.glb")
+    assert_khronos_clean([tmp_path / "cube.glb"])
+    kept = found(io.load(tmp_path / "cube.glb"), "cube").mesh.primitives[0].subdivision.face_varying["COLOR_0"]
+    np.testing.assert_array_equal(kept, surface.face_varying["COLOR_0"])
+    io.save(scene, tmp_path / "again.usda")
+    written = Usd.Stage.Open(str(tmp_path / "again.usda"))
+    primvar = UsdGeom.PrimvarsAPI(next(p for p in written.Traverse() if p.IsA(UsdGeom.Mesh))).GetPrimvar("displayColor")
+    assert primvar.GetInterpolation() == interpolation
+    again = found(io.load(tmp_path / "again.usda"), "cube").mesh.primitives[0].subdivision
+    np.testing.assert_allclose(again.face_varying["COLOR_0"], surface.face_varying["COLOR_0"], atol=1e-6)
 
 
 def test_a_mesh_several_nodes_draw_is_written_once_and_shared_again(tmp_path):

@@ -64,7 +64,7 @@ from ..geometry.transforms import continuous_quaternions, decompose, rotation
 from ..scene import (Animation, AnimationSampler, Camera, Channel, Light, Material, Mesh, Node, Primitive, Scene, Skin,
                      SubdivisionSurface, Texture, TextureRef, TextureSampler)
 from ..scene.node import TRANSFORM_PATHS
-from ..scene.subdivision import fan_triangles
+from ..scene.subdivision import FACE_VARYING, fan_triangles
 from .asset import Asset
 from .extensions import AssetWarning
 from .options import LoadOptions
@@ -477,7 +477,7 @@ class _Reader:
             self._warn(prim, f"the {scheme} scheme has no equivalent; the mesh is read as polygons")
         material = self._sided(self._material(prim), prim)
         left_handed = mesh.GetOrientationAttr().Get(self.at) == UsdGeom.Tokens.leftHanded
-        attributes, corner = self._primvars(mesh, prim, points, counts, indices, faces, subdivided)
+        attributes, corner, corner_data = self._primvars(mesh, prim, points, counts, indices, faces, subdivided)
         points_of = indices if corner is not None else np.arange(len(points))  # each vertex's point
         targets, names, subshapes = self._blend_shapes(prim, len(points), points_of)
         common = {"material": material, "name": _name(prim), "targets": targets}
@@ -486,7 +486,9 @@ class _Reader:
             if subsets:
                 self._warn(prim, f"{len(subsets)} material subsets of a subdivision surface have no equivalent; "
                            "it is drawn in the mesh's material")
-            surface = self._subdivision(mesh, prim, counts, indices[_reversed_faces(counts)] if left_handed else indices)
+            order = _reversed_faces(counts) if left_handed else slice(None)
+            surface = self._subdivision(mesh, prim, counts, indices[order],
+                                        {name: values[order] for name, values in corner_data.items()})
             parts = [Primitive(attributes, surface.triangulate(), subdivision=surface, **common)]
         else:
             triangles = fan_triangles(counts, corner if corner is not None else indices)
@@ -671,7 +673,8 @@ class _Reader:
     def _primvars(self, mesh, prim, points, counts, indices, faces, subdivided: bool):
         """The POSITION, NORMAL, TEXCOORD_0/1 and COLOR_0 attributes; for a polygon mesh with face-varying
         or per-face (uniform) data, split per face corner (returning the corners' vertex numbering), else
-        per point. ``faces``: the file's index of each face kept."""
+        per point; and a subdivision surface's per-face or face-varying data it carries one value a face
+        corner (FACE_VARYING: a colour a face), by attribute. ``faces``: the file's index of each face kept."""
         UsdGeom = self.UsdGeom
         api = UsdGeom.PrimvarsAPI(prim)
         wanted = {}
@@ -692,17 +695,24 @@ class _Reader:
                 wanted[attribute] = (values, interp)
         per_corner = (UsdGeom.Tokens.faceVarying,) if subdivided else (UsdGeom.Tokens.faceVarying, UsdGeom.Tokens.uniform)
         face_varying = any(interp in per_corner for _, interp in wanted.values())
-        if subdivided and face_varying:
+        corner_data = {}  # a subdivision surface's data one value a face corner (SubdivisionSurface.face_varying)
+        if subdivided:
             for name, (values, interp) in list(wanted.items()):
+                if interp == UsdGeom.Tokens.uniform and name in FACE_VARYING:
+                    corner_data[name] = self._expand(values, interp, counts, indices, prim, name)
+                    del wanted[name]
                 if interp != UsdGeom.Tokens.faceVarying:
                     continue
                 per_point = np.full((len(points), values.shape[1]), np.nan)
                 per_point[indices] = values[:len(indices)]
                 if np.allclose(values[:len(indices)], per_point[indices]) and not np.isnan(per_point).any():
                     wanted[name] = (per_point, UsdGeom.Tokens.vertex)
+                elif name in FACE_VARYING:
+                    corner_data[name] = self._expand(values, interp, counts, indices, prim, name)
+                    del wanted[name]
                 else:
                     self._warn(prim, f"{name} varies across the faces of a vertex; a subdivision surface takes one "
-                               "value a vertex, so it is dropped")
+                               f"value a vertex (face-varying only for {tuple(FACE_VARYING)}), so it is dropped")
                     del wanted[name]
             face_varying = False
         corners = len(indices)
@@ -710,7 +720,7 @@ class _Reader:
             attributes = {"POSITION": points[indices].astype(np.float32)}
             for name, (values, interp) in wanted.items():
                 attributes[name] = self._expand(values, interp, counts, indices, prim, name)
-            return _finish(attributes), np.arange(corners)
+            return _finish(attributes), np.arange(corners), corner_data
         attributes = {"POSITION": points.astype(np.float32)}
         for name, (values, interp) in wanted.items():
             if interp in (UsdGeom.Tokens.vertex, UsdGeom.Tokens.varying) and len(values) == len(points):
@@ -718,11 +728,11 @@ class _Reader:
             elif interp == UsdGeom.Tokens.constant and len(values) >= 1:
                 attributes[name] = np.repeat(values[:1], len(points), axis=0).astype(np.float32)
             elif interp == UsdGeom.Tokens.uniform:
-                self._warn(prim, f"{name} is one value a face, which a subdivision surface does not carry (it "
-                           "takes one value a vertex); it is dropped")
+                self._warn(prim, f"{name} is one value a face, which a subdivision surface carries only for "
+                           f"{tuple(FACE_VARYING)} (it takes one value a vertex); it is dropped")
             else:
                 self._warn(prim, f"{name} has {len(values)} {interp} values for {len(points)} points; it is dropped")
-        return _finish(attributes), None
+        return _finish(attributes), None, corner_data
 
     def _expand(self, values, interp, counts, indices, prim, name: str) -> np.ndarray:
         """A primvar as one value a face corner."""
@@ -739,7 +749,7 @@ class _Reader:
         raise AssetError(f"{name} has {len(values)} {interp} values, which fit neither the points nor the corners",
                          where=f"{self.where} {prim.GetPath()}")
 
-    def _subdivision(self, mesh, prim, counts, indices) -> SubdivisionSurface:
+    def _subdivision(self, mesh, prim, counts, indices, face_varying: dict) -> SubdivisionSurface:
         """The control mesh with its creases (chains of edges, a sharpness a chain or an edge), corners
         and boundary rule, drawn as its limit surface (adaptive: tessellated to the view), as USD means a
         catmullClark mesh; the engine's writer's ``demoengine:adaptive`` and ``demoengine:level`` say
@@ -771,10 +781,15 @@ class _Reader:
         if rule == "none":
             self._warn(prim, "interpolateBoundary none (boundary faces not drawn) has no equivalent; read as edgeOnly")
         adaptive, level = prim.GetAttribute(ADAPTIVE_ATTRIBUTE), prim.GetAttribute(LEVEL_ATTRIBUTE)
+        adaptive = bool(adaptive.Get()) if adaptive and adaptive.HasAuthoredValue() else True
+        if face_varying and not adaptive:  # drawn as its cage, in its vertices' data
+            self._warn(prim, f"{sorted(face_varying)} one a face corner: the surface is not adaptive (drawn as its "
+                       "cage, which takes one value a vertex), so they are dropped")
+            face_varying = {}
+        level = int(level.Get()) if level and level.HasAuthoredValue() else 2
         return SubdivisionSurface(counts, indices, np.array(pairs, np.int64).reshape(-1, 2), np.array(values),
                                   corners, corner_sharpness, boundary=BOUNDARY_RULES.get(rule, "edge_and_corner"),
-                                  adaptive=bool(adaptive.Get()) if adaptive and adaptive.HasAuthoredValue() else True,
-                                  level=int(level.Get()) if level and level.HasAuthoredValue() else 2)
+                                  adaptive=adaptive, level=level, face_varying=face_varying)
 
     # -- skeletons -----------------------------------------------------------------------------
     def _skins(self) -> None:

@@ -5,7 +5,8 @@ orient and scale ops with time samples), each primitive of its mesh a Mesh
 prim under it (triangles with ``subdivisionScheme = none``, or a subdivision
 surface's control mesh as ``catmullClark`` with its creases, corners and
 boundary rule), with normals, ``st`` (v up, as USD has it) and
-``displayColor`` as vertex primvars; materials as UsdPreviewSurface (the PBR
+``displayColor`` as vertex primvars (a subdivision surface's face-varying
+colours as ``uniform`` or ``faceVarying``); materials as UsdPreviewSurface (the PBR
 surface's factors and base colour texture, written as PNG beside the file),
 and every other surface as a UsdPreviewSurface fallback of its base colour
 plus its parameters under ``demoengine:``, which ``usd_read`` reads back;
@@ -329,7 +330,11 @@ class _Writer:
                 uv = np.asarray(primitive.values(f"TEXCOORD_{index}"), np.float64)[:, :2].copy()
                 uv[:, 1] = 1.0 - uv[:, 1]  # USD's st has v up
                 api.CreatePrimvar(primvar, Sdf.ValueTypeNames.TexCoord2fArray, UsdGeom.Tokens.vertex).Set(uv.tolist())
-        if "COLOR_0" in primitive.attributes:
+        corner_colors = surface.face_varying.get("COLOR_0") if surface is not None else None
+        if corner_colors is not None:  # a colour a face where each face's corners agree, else one a corner
+            color, interpolation = _per_face(surface.face_counts, np.asarray(corner_colors, np.float64)[:, :3])
+            api.CreatePrimvar("displayColor", Sdf.ValueTypeNames.Color3fArray, interpolation).Set(color.tolist())
+        elif "COLOR_0" in primitive.attributes:
             color = np.asarray(primitive.values("COLOR_0"), np.float64)
             api.CreatePrimvar("displayColor", Sdf.ValueTypeNames.Color3fArray,
                               UsdGeom.Tokens.vertex).Set(color[:, :3].tolist())
@@ -511,3 +516,14 @@ def _custom(prim, name: str, value, Sdf):
     attribute = prim.CreateAttribute(name, kind)
     attribute.Set(value)
     return attribute
+
+
+def _per_face(counts: np.ndarray, corner_values: np.ndarray) -> tuple[np.ndarray, str]:
+    """Values one a face corner as USD's ``uniform`` (one a face) where every face's corners agree, else
+    as they are, ``faceVarying``."""
+    counts = np.asarray(counts, np.int64)
+    first = np.cumsum(counts) - counts
+    faces = corner_values[first]
+    if np.array_equal(np.repeat(faces, counts, axis=0), corner_values):
+        return faces, "uniform"
+    return corner_values, "faceVarying"

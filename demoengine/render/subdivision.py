@@ -9,8 +9,11 @@ and feed either the GPU's tessellation stages (render/tessellation.py) or,
 where the device has none or the view asks for it, the CPU tessellator,
 whose triangles are drawn as a mesh. A frame's levels come from its camera;
 its shadow passes and redraws draw the same surface. Baked occlusion
-(``_OCCLUSION``) is carried through the stencils with the positions, and
-texture coordinates as face-varying data of the control faces."""
+(``_OCCLUSION``) is carried through the stencils with the positions;
+texture coordinates and colours as face-varying data of the control faces
+(linear over each face), colours from the surface's own face-varying
+values (a colour a face) where it has them: each patch shows its own
+face's, so a border between two faces' colours stays sharp."""
 
 from __future__ import annotations
 
@@ -40,7 +43,7 @@ from .tessellation import TessellatedPatches
 SOFTWARE_GPU_TESSELLATION_FROM = 100_000
 #: What the limit surface carries from a control mesh's vertices (the normal and the
 #: tangent come from the surface itself).
-CARRIED = ("POSITION", "TEXCOORD_0", "_OCCLUSION")
+CARRIED = ("POSITION", "TEXCOORD_0", "COLOR_0", "_OCCLUSION")
 
 
 def tessellated_attributes(primitive) -> frozenset:
@@ -50,7 +53,21 @@ def tessellated_attributes(primitive) -> frozenset:
         names |= {"TEXCOORD_0", "TANGENT"}
     if "_OCCLUSION" in primitive.attributes:
         names.add("_OCCLUSION")
+    if _colors(primitive) is not None:
+        names.add("COLOR_0")
     return frozenset(names)
+
+
+def _colors(primitive) -> np.ndarray | None:
+    """The surface's colours one a face corner (sum of counts, 4): its face-varying COLOR_0, else its
+    vertices' at each corner; None without colours."""
+    given = primitive.subdivision.face_varying.get("COLOR_0")
+    if given is None and "COLOR_0" in primitive.attributes:
+        given = np.asarray(primitive.values("COLOR_0"), np.float64)[primitive.subdivision.face_indices.astype(np.int64)]
+    if given is None:
+        return None
+    given = np.asarray(given, np.float64)
+    return given if given.shape[1] == 4 else np.concatenate([given, np.ones((len(given), 1))], axis=1)
 
 
 def control_mesh(primitive) -> ControlMesh:
@@ -66,11 +83,12 @@ def control_mesh(primitive) -> ControlMesh:
 @dataclass(frozen=True)
 class SurfaceTables:
     """A subdivision primitive's tables, made once per layout: its tessellation
-    (patch table included) and its texture coordinates at every patch's
-    corners (P, 4, 2), face-varying, or None."""
+    (patch table included) and its texture coordinates (P, 4, 2) and colours
+    (P, 4, 4) at every patch's corners, face-varying, or None."""
 
     tessellation: TessellationTable
     texcoords: np.ndarray | None
+    colors: np.ndarray | None = None
 
 
 #: Every subdivision primitive's tables, by id: (weakref, what they were made from, SurfaceTables).
@@ -83,8 +101,10 @@ def surface_tables(primitive) -> SurfaceTables:
     renderer and a demo's bake share them. They read the surface's topology
     and the texture coordinates alone (stencil weights do not depend on
     positions), so other attributes may come and go."""
-    texcoords = "TEXCOORD_0" in primitive.attributes and primitive.attribute_version("TEXCOORD_0")
-    key = (id(primitive.subdivision), primitive.vertex_count, texcoords)
+    versions = tuple(name in primitive.attributes and primitive.attribute_version(name)
+                     for name in ("TEXCOORD_0", "COLOR_0"))
+    key = (id(primitive.subdivision), primitive.vertex_count, versions,
+           tuple((name, id(values)) for name, values in primitive.subdivision.face_varying.items()))
     held = _TABLES.get(id(primitive))
     if held is not None and held[0]() is primitive and held[1] == key:
         return held[2]
@@ -99,11 +119,14 @@ def _build_tables(primitive) -> SurfaceTables:
     mesh = control_mesh(primitive)
     table = build_patch_table(mesh, max(1, int(primitive.subdivision.level)))
     texcoords = primitive.values("TEXCOORD_0") if "TEXCOORD_0" in primitive.attributes else None
-    corners = None
+    corners = colors = None
     if texcoords is not None:
         per_corner = np.asarray(texcoords, np.float64)[primitive.subdivision.face_indices.astype(np.int64)]
         corners = np.concatenate(table.face_varying(per_corner[:, :2]))
-    return SurfaceTables(build_tessellation(table, mesh.level(0)), corners)
+    per_corner = _colors(primitive)
+    if per_corner is not None:
+        colors = np.concatenate(table.face_varying(per_corner))
+    return SurfaceTables(build_tessellation(table, mesh.level(0)), corners, colors)
 
 
 def control_values(node, primitive) -> np.ndarray:
@@ -204,7 +227,8 @@ class SubdivisionDraws:
             if held is not None:
                 held[1].release()
             held = self._patches[key] = ((weakref.ref(node), weakref.ref(primitive)),
-                                         TessellatedPatches(self.device, tables.tessellation, tables.texcoords))
+                                         TessellatedPatches(self.device, tables.tessellation, tables.texcoords,
+                                                            tables.colors))
         return held[1]
 
     def collect(self) -> None:
@@ -221,14 +245,14 @@ class SubdivisionDraws:
 
 def _mesh_of(result, tables: SurfaceTables, primitive) -> Primitive:
     """The CPU tessellation as a primitive of what the GPU's surface carries,
-    displaced as the GPU's would be (normals then from the displaced triangles)."""
+    displaced as the GPU's would be (normals then from the displaced triangles).
+    With colours, every triangle's corners are vertices of their own, coloured
+    by the triangle's own patch (as the GPU's patches are), so a colour that
+    changes from one face to the next changes at their border."""
     positions, normals = result.values[:, :3], result.normals
     attributes = {}
     if tables.texcoords is not None:
-        corners = tables.texcoords[result.patches]  # (N, 4, 2)
-        u, v = result.uv[:, :1], result.uv[:, 1:]
-        texcoords = ((1 - u) * (1 - v) * corners[:, 0] + u * (1 - v) * corners[:, 1] +
-                     u * v * corners[:, 2] + (1 - u) * v * corners[:, 3])
+        texcoords = _bilinear(tables.texcoords[result.patches], result.uv)
         attributes["TEXCOORD_0"] = texcoords.astype(np.float32)
         moved = displacement(primitive.material, texcoords)
         if moved is not None and np.any(moved):  # (moved nowhere, the limit normals stay, as on the GPU)
@@ -237,7 +261,22 @@ def _mesh_of(result, tables: SurfaceTables, primitive) -> Primitive:
     if "_OCCLUSION" in primitive.attributes:
         attributes["_OCCLUSION"] = result.values[:, 3].astype(np.float32)
     attributes.update(POSITION=positions.astype(np.float32), NORMAL=normals.astype(np.float32))
-    return Primitive(attributes, result.indices, material=primitive.material, name=f"{primitive.name}-tessellated")
+    indices = result.indices
+    if tables.colors is not None:
+        corners = indices.reshape(-1)
+        attributes = {name: values[corners] for name, values in attributes.items()}
+        own = np.repeat(result.triangle_patches, 3)
+        attributes["COLOR_0"] = _bilinear(tables.colors[own], result.triangle_uv.reshape(-1, 2)).astype(np.float32)
+        indices = np.arange(len(corners), dtype=np.uint32).reshape(-1, 3)
+    return Primitive(attributes, indices, material=primitive.material, name=f"{primitive.name}-tessellated")
+
+
+def _bilinear(corners: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    """Values at ``uv`` (N, 2) inside patches whose four corners hold ``corners`` (N, 4, C),
+    counter-clockwise from (0, 0)."""
+    u, v = uv[:, :1], uv[:, 1:]
+    return (1 - u) * (1 - v) * corners[:, 0] + u * (1 - v) * corners[:, 1] + u * v * corners[:, 2] + \
+        (1 - u) * v * corners[:, 3]
 
 
 def displacement_bound(material) -> float:

@@ -21,8 +21,9 @@ from .uniforms import pack_frame
 TESSELLATED_STAGES = {"vertex": "subdivision/surface.vert.glsl", "tess_control": "subdivision/surface.tesc.glsl",
                       "tess_evaluation": "subdivision/surface.tese.glsl"}
 
-#: Storage-buffer binding points of tessellated.glsl, in order: points, sides, pieces, side levels, texcoords.
-BINDINGS = range(5)
+#: Storage-buffer binding points of tessellated.glsl, in order: points, sides, pieces, side levels, texcoords,
+#: colours.
+BINDINGS = range(6)
 
 
 def require_tessellation(device: Device) -> None:
@@ -57,18 +58,21 @@ def draw_runs(grid: np.ndarray, budget: int | None) -> list[tuple[int, int]]:
 
 
 class TessellatedPatches:
-    """One patch table's tessellation on one device. ``texcoords``: each
-    patch's four corners' texture coordinates (P, 4, 2), as
-    ``PatchTable.face_varying`` gives them, or None."""
+    """One patch table's tessellation on one device. ``texcoords`` and
+    ``colors``: each patch's four corners' texture coordinates (P, 4, 2) and
+    colours (P, 4, 4), as ``PatchTable.face_varying`` gives them, or None."""
 
-    def __init__(self, device: Device, tessellation: TessellationTable, texcoords: np.ndarray | None = None):
+    def __init__(self, device: Device, tessellation: TessellationTable, texcoords: np.ndarray | None = None,
+                 colors: np.ndarray | None = None):
         require_tessellation(device)
         self.device = device
         self.tessellation = tessellation
         sides, pieces = tessellation.gpu_tables()
         corners = np.zeros((tessellation.patch_count, 4, 2)) if texcoords is None else texcoords
+        colors = np.ones((1, 4, 4)) if colors is None else colors  # read only by programs with HAS_COLOR_0
         self._static = [Buffer(device, sides, label="patch-sides"), Buffer(device, pieces, label="patch-pieces"),
-                        Buffer(device, corners.astype(np.float32), label="patch-texcoords")]
+                        Buffer(device, corners.astype(np.float32), label="patch-texcoords"),
+                        Buffer(device, colors.astype(np.float32), label="patch-colors")]
         self._points: Buffer | None = None
         self._levels = Buffer(device, size=6 * 4 * tessellation.patch_count, dynamic=True, label="patch-levels")
         self._arrays: dict[int, VertexArray] = {}  # by id(program): the passes' programs alternate every frame
@@ -102,7 +106,7 @@ class TessellatedPatches:
         if self._points is None:
             raise DeviceError("tessellated patches drawn before their first update()",
                               hint="call update(values, levels) each frame before draw()")
-        buffers = [self._points, self._static[0], self._static[1], self._levels, self._static[2]]
+        buffers = [self._points, self._static[0], self._static[1], self._levels, self._static[2], self._static[3]]
         for binding, buffer in zip(BINDINGS, buffers):
             buffer.bind_to_storage_block(binding)
         program.set("u_regular_patches", len(self.tessellation.table.regular_faces))

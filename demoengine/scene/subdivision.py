@@ -13,6 +13,8 @@ from ..errors import ConfigError
 
 SCHEMES = ("catmull_clark",)
 BOUNDARIES = ("edge_only", "edge_and_corner")
+#: Attributes a surface may carry one value a face corner (``face_varying``), and their widths.
+FACE_VARYING = {"COLOR_0": (3, 4)}
 
 
 @dataclass
@@ -21,7 +23,11 @@ class SubdivisionSurface:
     in order; creased edges as vertex pairs (E, 2) with sharpness (E,),
     creased vertices (V,) with sharpness (V,); the scheme, the boundary
     interpolation rule, and either a uniform ``level`` or ``adaptive``
-    refinement (to ``level`` as the isolation level)."""
+    refinement (to ``level`` as the isolation level). ``face_varying``: data
+    one value a face corner (in face order), where one a vertex will not do
+    (a colour a face): {attribute: (sum of counts, width)}, of FACE_VARYING;
+    the tessellated surface takes it linearly over each face, over any
+    vertex value of the same name."""
 
     face_counts: np.ndarray
     face_indices: np.ndarray
@@ -33,6 +39,7 @@ class SubdivisionSurface:
     boundary: str = "edge_only"
     level: int = 2
     adaptive: bool = False
+    face_varying: dict = field(default_factory=dict)
 
     def __post_init__(self):
         self.face_counts = np.ascontiguousarray(self.face_counts, dtype=np.uint32).reshape(-1)
@@ -52,6 +59,20 @@ class SubdivisionSurface:
             raise ConfigError("every creased edge and vertex needs one sharpness value")
         if not 0 <= int(self.level) <= 8:
             raise ConfigError(f"subdivision level {self.level} is outside 0..8")
+        self.face_varying = {name: self._corner_values(name, values) for name, values in self.face_varying.items()}
+
+    def _corner_values(self, name: str, values) -> np.ndarray:
+        """Face-varying ``values`` checked: a FACE_VARYING attribute, a row a face corner, finite."""
+        if name not in FACE_VARYING:
+            raise ConfigError(f"face-varying {name} is not one of {tuple(FACE_VARYING)}")
+        values = np.ascontiguousarray(values, dtype=np.float32)
+        if values.ndim != 2 or len(values) != len(self.face_indices) or values.shape[1] not in FACE_VARYING[name]:
+            raise ConfigError(f"face-varying {name} holds {values.shape}; it takes one row a face corner "
+                              f"({len(self.face_indices)}) of {' or '.join(map(str, FACE_VARYING[name]))} values")
+        if not np.isfinite(values).all():
+            raise ConfigError(f"face-varying {name} holds values that are not finite")
+        values.setflags(write=False)
+        return values
 
     def check_vertices(self, count: int, where: str = "") -> None:
         """Refuse a control mesh whose faces, creased edges or creased vertices name a vertex past

@@ -1,6 +1,7 @@
 """DEMOENGINE_subdivision: a primitive's subdivision control mesh (its
 polygons, creases and corners) and how it is refined: scheme, boundary
-rule, level, adaptive tessellation (docs/scene-format.md)."""
+rule, level, adaptive tessellation, and data one value a face corner
+(``faceVarying``: a colour a face) (docs/scene-format.md)."""
 
 from __future__ import annotations
 
@@ -25,6 +26,9 @@ def read(reader, value: dict, pointer: str, fields: dict) -> None:
         found = accessor(key, False)
         return empty if found is None else found
 
+    corners = doc.get(value, "faceVarying", pointer, dict, {})
+    face_varying = {name: reader.buffers.accessor(doc.reference(index, f"{pointer}/faceVarying/{name}", "accessors"))
+                    for name, index in corners.items()}
     fields["subdivision"] = reader.wrap(pointer, lambda: SubdivisionSurface(
         accessor("faceCounts"), accessor("faceIndices"),
         edge_creases=optional("edgeCreases", np.zeros((0, 2))), edge_sharpness=optional("edgeSharpness", np.zeros(0)),
@@ -33,7 +37,7 @@ def read(reader, value: dict, pointer: str, fields: dict) -> None:
         scheme=doc.get(value, "scheme", pointer, str, "catmull_clark"),
         boundary=doc.get(value, "boundary", pointer, str, "edge_only"),
         level=doc.integer(value, "level", pointer, 2, maximum=8),
-        adaptive=doc.get(value, "adaptive", pointer, bool, False)))
+        adaptive=doc.get(value, "adaptive", pointer, bool, False), face_varying=face_varying))
 
 
 def write(writer, primitive) -> dict | None:
@@ -49,6 +53,8 @@ def write(writer, primitive) -> dict | None:
         value["edgeCreases"], value["edgeSharpness"] = add(surface.edge_creases), add(surface.edge_sharpness)
     if len(surface.vertex_creases):
         value["vertexCreases"], value["vertexSharpness"] = add(surface.vertex_creases), add(surface.vertex_sharpness)
+    if surface.face_varying:
+        value["faceVarying"] = {name: add(values) for name, values in surface.face_varying.items()}
     return value
 
 

@@ -115,6 +115,9 @@ void main() {
 #ifdef HAS_TEXCOORD_0
     v_texcoord_0 = texcoord;
 #endif
+#ifdef HAS_COLOR_0
+    v_color = patch_color(tcs_patch, gl_TessCoord.xy);  // the drawn patch's own face, not the owner's
+#endif
 #ifdef HAS_OCCLUSION
     v_occlusion = p.w;
 #endif

@@ -25,6 +25,8 @@ int side_level(int side) {
 }
 // Each patch's four corners' texture coordinates (face-varying, bilinear inside).
 layout(std430, binding = 4) readonly buffer PatchTexcoords { vec2 patch_texcoords[]; };
+// Each patch's four corners' colours (face-varying: each patch its own face's), when the surface has them.
+layout(std430, binding = 5) readonly buffer PatchColors { vec4 patch_colors[]; };
 
 uniform int u_regular_patches;
 
@@ -110,6 +112,12 @@ void vertex_owner(int patch_index, vec2 coord, out int owner, out vec2 uv) {
     int along = against ? factor - step : step;
     owner = piece.x / 4;
     uv = side_point(piece.x % 4, piece.y != 0 ? factor - along : along, factor);
+}
+
+vec4 patch_color(int patch_index, vec2 uv) {
+    int base = 4 * patch_index;
+    return mix(mix(patch_colors[base], patch_colors[base + 1], uv.x),
+               mix(patch_colors[base + 3], patch_colors[base + 2], uv.x), uv.y);
 }
 
 vec2 patch_texcoord(int patch_index, vec2 uv) {
