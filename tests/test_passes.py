@@ -141,9 +141,10 @@ def test_a_capture_target_holds_every_element_row_by_row():
 
 
 def test_animated_shared_values_keep_the_group_states_and_share_blocks(renderer):
-    """A material whose shared values change every frame regroups the draw list (its batch class is
-    its values); the group states (programs, draw calls) stay, one SurfaceParams block serves every
-    group of one material, and the image follows the new values."""
+    """A material whose shared values change every frame keeps the draw list's groups (its batch class
+    changes, but not which draws batch together) and the pass tables and group states (programs, draw
+    calls); one SurfaceParams block serves every group of one material, and the image follows the new
+    values. A change that makes two materials' classes one regroups."""
     red = Material("pbr", {"base_color": (0.0, 0.0, 0.0, 1.0), "emissive": (1.0, 0.0, 0.0)})  # emissive: shared
     quads = [mesh_node(f"quad{i}", shape, red) for i, shape in enumerate(
         (primitives.plane((1.0, 1.0)), primitives.plane((1.0, 1.0), segments=2)))]  # two geometries: two groups
@@ -156,10 +157,21 @@ def test_animated_shared_values_keep_the_group_states_and_share_blocks(renderer)
     grouping = draw_list.grouping
     states = renderer.passes.pass_tables(draw_list, PassKey("color", srgb=True)).states
     assert len(states) == 2 and len(set(renderer.passes._params_offsets.tolist())) == 1
+    tables = renderer.passes.pass_tables(draw_list, PassKey("color", srgb=True))
     red.params["emissive"] = (0.0, 0.0, 1.0)
     second = renderer.render_image(view, (32, 16))
-    assert draw_list.grouping > grouping
-    again = renderer.passes.pass_tables(draw_list, PassKey("color", srgb=True)).states
+    assert draw_list.grouping == grouping
+    assert renderer.passes.pass_tables(draw_list, PassKey("color", srgb=True)) is tables
+    again = tables.states
     assert all(a is b for a, b in zip(states, again))
     assert tuple(first[8, 12, :3]) == (255, 0, 0) and tuple(first[8, 19, :3]) == (255, 0, 0)
     assert tuple(second[8, 12, :3]) == (0, 0, 255) and tuple(second[8, 19, :3]) == (0, 0, 255)
+    blue = Material("pbr", {"base_color": (0.0, 0.0, 0.0, 1.0), "emissive": (0.0, 1.0, 0.0)})
+    quads[1].mesh.primitives[0].material = blue  # another material: the draw list is made again
+    green = renderer.render_image(view, (32, 16))
+    draw_list = view.scene.mirrors[renderer][0]
+    assert tuple(green[8, 19, :3]) == (0, 255, 0) and len(draw_list.groups) == 2
+    grouping = draw_list.grouping
+    blue.params["emissive"] = (0.0, 0.0, 1.0)  # now one batch class with red: regrouped
+    last = renderer.render_image(view, (32, 16))
+    assert draw_list.grouping > grouping and tuple(last[8, 19, :3]) == (0, 0, 255)

@@ -114,7 +114,7 @@ def geometry_key(primitive) -> tuple:
 
 def batch_key(material, surface: Surface) -> tuple:
     """What materials must share to be drawn in one batch: everything but
-    their per-instance parameters."""
+    their per-instance parameters (the shared parameters' values last)."""
     textures = tuple(sorted((slot, id(ref.texture), ref.sampler, ref.texcoord, ref.offset, ref.rotation, ref.scale)
                             for slot, ref in material.textures.items()))
     shared = tuple(surface.value(material.params, p.name) for p in surface.uniform_params)
@@ -214,6 +214,9 @@ class DrawList:
         self._material_versions = [None] * len(materials)
         self._surfaces: list[Surface | None] = [None] * len(materials)
         self._class_keys: list[tuple | None] = [None] * len(materials)
+        #: What the groups were made of: the rows' groups, and per group its members, its material's batch
+        #: class but for the shared values, and its features. Shared values alone change nothing else.
+        self._group_signature: tuple | None = None
         self._world_stamp = -1
         self._instance_stamp = -1
         self._change_stamp = -1
@@ -336,7 +339,10 @@ class DrawList:
         return np.array(flags, dtype=bool)[self.group_of] if flags else np.zeros(0, dtype=bool)
 
     def _group(self) -> None:
-        """Make the groups from the batch classes, primitives, deformers and windings."""
+        """Make the groups from the batch classes, primitives, deformers and windings; where they come
+        out as before but for the classes' shared values (an animated parameter every member shares),
+        keep them and the grouping: the pass tables and group states stay, the values go to the
+        parameter blocks (``values_version``)."""
         class_of = _first_index_of(self._class_keys)
         geometry_of = _first_index_of(self._geometry_keys)
         keys = np.stack([geometry_of[self.primitive_of], class_of[self.material_of], self.deformer_of,
@@ -348,6 +354,12 @@ class DrawList:
             surface = self._surfaces[material]
             groups.append(DrawGroup(index, self.primitives[primitive], self.materials[material], surface,
                                     surface_layout(surface), self._deformers.get(deformer), bool(mirrored)))
+        signature = (self.group_of.tobytes(), tuple(
+            (key, self._class_keys[key[1]][:-1], group.features) for key, group in zip(map(tuple, unique.tolist()),
+                                                                                      groups)))
+        if signature == self._group_signature:  # only shared values changed: the groups select as before
+            return
+        self._group_signature = signature
         self.groups = groups
         self.casts = self.node_casts & self._per_draw([g.casts_shadows for g in groups])
         self.order_independent = self._per_draw([g.order_independent for g in groups])
