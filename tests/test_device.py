@@ -78,13 +78,17 @@ def test_two_devices_on_one_thread_switch_with_make_current(device):
 
 
 def test_a_buffer_binds_itself_as_a_storage_block(device):
-    """A compute stage doubling the numbers of a storage block, bound whole and from an offset."""
+    """A compute stage doubling the numbers of a storage block, bound whole and from an offset; it
+    has the uniforms it uses, not those the compiler dropped."""
     from demoengine.gpu import Buffer
     from demoengine.gpu.compute import ComputeProgram
     device.shaders.add_source("tests/double.comp.glsl", "#version 430 core\nlayout(local_size_x = 4) in;\n"
                               "layout(std430, binding = 3) buffer Numbers { float numbers[]; };\n"
-                              "void main() { numbers[gl_GlobalInvocationID.x] *= 2.0; }\n")
+                              "uniform float u_factor;\nuniform float u_unused;\n"
+                              "void main() { numbers[gl_GlobalInvocationID.x] *= u_factor; }\n")
     program = ComputeProgram(device, "tests/double.comp.glsl")
+    assert program.has("u_factor") and not program.has("u_unused") and not program.has("u_nothing")
+    program.set("u_factor", 2.0)
     buffer = Buffer(device, np.arange(128, dtype=np.float32))
     try:
         buffer.bind_to_storage_block(3)

@@ -61,6 +61,35 @@ def test_the_gpu_and_the_cpu_tessellator_draw_the_same_frame(renderer):
     assert abs(renderer.last_stats.triangles - gpu_triangles) < 0.25 * gpu_triangles
 
 
+def test_compute_shaders_make_the_levels_where_the_gpu_tessellates_whatever_the_count(renderer, monkeypatch):
+    """Method ``gpu`` (and ``auto`` on hardware): the compute shaders' patch points and levels, the
+    frame the same as at the CPU's levels but for float32 rounding, its triangles counted by the GPU
+    and reported a frame late; a fixed level, method ``cpu`` and ``auto`` on a software rasterizer
+    (which chooses by the triangles) make them on the CPU."""
+    draws = renderer.subdivisions
+    assert draws.levels_on_gpu(TessellationOptions(method="gpu"))
+    assert not draws.levels_on_gpu(TessellationOptions(method="gpu", level=2))
+    assert not draws.levels_on_gpu(TessellationOptions(method="cpu"))
+    assert draws.levels_on_gpu(TessellationOptions()) == (not renderer.device.capabilities.is_software)
+    scene, camera = stage(blob())
+    as_chosen = type(draws).levels_on_gpu
+
+    def frame(gpu_levels: bool):
+        monkeypatch.setattr(type(draws), "levels_on_gpu", as_chosen if gpu_levels else lambda self, options: False)
+        return draw(renderer, scene, camera, method="gpu"), renderer.last_stats.triangles
+    near, near_counted = frame(True)  # the first frame's count is its own
+    near_at_cpu_levels, near_triangles = frame(False)
+    camera.translation = (0.0, 2.2, 10.0)  # twice as far: fewer triangles, the same passes and draws
+    far, far_counted = frame(True)
+    far_at_cpu_levels, far_triangles = frame(False)
+    _, far_counted_again = frame(True)
+    assert near_counted == near_triangles and far_counted == near_triangles and far_counted_again == far_triangles
+    assert far_triangles < 0.7 * near_triangles
+    for on_gpu, at_cpu_levels in ((near, near_at_cpu_levels), (far, far_at_cpu_levels)):
+        assert np.mean(np.abs(on_gpu - at_cpu_levels).max(axis=2) > 2) < 1e-3
+    assert not np.array_equal(near, far)
+
+
 def test_the_shadow_and_the_silhouette_are_the_limit_surface_not_the_cage(renderer):
     """Against a plain mesh of the CPU tessellation at the frame's levels
     (an independent draw of the limit surface), and against the cage."""

@@ -74,14 +74,18 @@ class FacingDraw:
         self.patches = TessellatedPatches(device, tessellation)
         self.target = RenderTarget(device, (size, size), color=("rgba8",), depth="depth24")
 
-    def draw(self, positions, view_projection, levels: Levels, displacement_bound: float = 0.0, cull="none",
+    def draw(self, positions, view_projection, levels, displacement_bound: float = 0.0, cull="none",
              double_sided: bool | None = None):
-        """One frame; the two-sided program unless culling back faces (``double_sided`` chooses)."""
+        """One frame; the two-sided program unless culling back faces (``double_sided`` chooses). ``levels``:
+        Levels, or (pixels a segment, maximum error) for levels the GPU makes."""
         program = self.programs[cull == "none" if double_sided is None else double_sided]
         frame = Buffer(self.device, pack_frame(np.eye(4), view_projection, (0, 0, 0), 1.0, (0, 0, 0), (0, 0, 0),
                                                0.0, (self.size, self.size)))
         try:
-            self.patches.update(positions, levels)
+            if isinstance(levels, Levels):
+                self.patches.update(positions, levels)
+            else:
+                self.patches.update_on_gpu(positions, np.eye(4), view_projection, self.size, *levels)
             self.target.clear((0.0, 0.0, 0.0, 1.0))
             self.target.use()
             self.device.state.apply(PipelineState(cull=cull))
@@ -140,6 +144,88 @@ def test_the_drawn_surface_is_closed_from_fifty_random_views(device):
         opened = sum(cracks(drawer, mesh.positions, random_view(rng, centre, radius / 3),
                             Levels(pieces, broken.interior))[0] for _ in range(6))
         assert opened > 0
+    finally:
+        drawer.release()
+
+
+def level_bounds(tessellation, positions, model, view_projection, height, per_segment, max_error,
+                 slack=(1e-5, 1e-5)):
+    """The CPU's levels (pieces, grid) with its budgets (pixels a segment, maximum error) made looser
+    and tighter by ``slack``: where a level's float64 value lies that near an integer (a tie float32
+    may break either way) the two differ; elsewhere they are the level. The error's slack is wider: it
+    bounds second differences of patch points, which float32 sums of stencils cancel in."""
+    def at(sign):
+        levels = tessellation.levels(positions, model, view_projection, height, per_segment * (1 + sign * slack[0]),
+                                     None if max_error is None else max_error * (1 + sign * slack[1]))
+        return levels.pieces, tessellation.grid_levels(levels)
+    return at(1), at(-1)
+
+
+@pytest.mark.parametrize("end_caps", ["gregory", "bilinear", "bspline"])
+def test_gpu_levels_are_the_cpu_levels_from_fifty_random_views(device, end_caps):
+    """The compute shaders' levels (render/patch_compute.py) are TessellationTable.levels' integers,
+    every piece and every patch's six, with and without a maximum error, through a moved and scaled
+    model, from 96 to 2160 pixels high (the caps reached): exactly, but where the CPU's float64
+    value lies within 1e-5 of an integer (float32 may round such a tie either way: about one level in
+    10,000), where the GPU's is one of the two. Their patch points are the CPU's within float32 rounding; the
+    triangles counted on the GPU, read a frame late, are the frame before's gpu_triangles."""
+    mesh, tessellation = case("ogre", end_caps)
+    centre = mesh.positions.mean(axis=0)
+    radius = np.linalg.norm(mesh.positions - centre, axis=1).max()
+    rng = np.random.default_rng(11)
+    patches = TessellatedPatches(device, tessellation)
+    counted, ties, compared = [], 0, 0
+    try:
+        for view in range(50):
+            model = np.eye(4)
+            model[:3, :3] = np.diag(rng.uniform(0.5, 2.0, 3))
+            model[:3, 3] = rng.normal(size=3) * radius
+            view_projection = random_view(rng, model[:3, :3] @ centre + model[:3, 3], 0.6 * radius)
+            height = float(rng.choice([96, 720, 2160]))
+            per_segment = float(np.exp(rng.uniform(np.log(0.5), np.log(32.0))))
+            max_error = None if view % 5 == 0 else float(np.exp(rng.uniform(np.log(0.01), 0.0)))
+            arguments = (mesh.positions, model, view_projection, height, per_segment, max_error)
+            expected = tessellation.levels(*arguments)
+            (fewest, fewest_grid), (most, most_grid) = level_bounds(tessellation, *arguments)
+            patches.update_on_gpu(*arguments)
+            for made, exact, low, high in ((patches.piece_levels(), expected.pieces, fewest, most),
+                                           (patches.grid_levels(), tessellation.grid_levels(expected),
+                                            fewest_grid, most_grid)):
+                sure = low == high
+                np.testing.assert_array_equal(made[sure], exact[sure])
+                assert np.all((low <= made) & (made <= high))
+                ties += int((~sure).sum())
+                compared += sure.size
+            counted.append((patches.triangles(), int(tessellation.gpu_triangles(expected).sum())))
+        regular, irregular = tessellation.table.control_points(np.c_[mesh.positions, np.ones(len(mesh.positions))])
+        reference = np.concatenate([regular.reshape(-1, 4), irregular.reshape(-1, 4)])
+        points = patches._points.read_array(np.float32, (-1, 4))[:len(reference)]  # (then less their origins)
+        assert np.abs(points - reference).max() < 1e-6 * np.abs(reference).max()
+    finally:
+        patches.release()
+    assert ties < 5e-4 * compared and max(made for _, made in counted) > 20 * tessellation.patch_count
+    assert counted[0][0] == counted[0][1]
+    assert all(abs(now - before[1]) <= 1e-3 * before[1] for (now, _), before in zip(counted[1:], counted))
+
+
+def test_the_surface_at_gpu_levels_is_closed_and_draws_as_at_the_cpu_levels(device):
+    """Drawn at the levels the compute shaders make from ten random views, the Ogre's cage has no
+    crack, and its pixels are those drawn at the CPU's levels (the patch points are summed on the GPU
+    in float32, so a pixel on an outline may flip: under 0.2% of them)."""
+    mesh, tessellation = case("ogre")
+    centre = mesh.positions.mean(axis=0)
+    radius = np.linalg.norm(mesh.positions - centre, axis=1).max()
+    rng = np.random.default_rng(5)
+    drawer = FacingDraw(device, tessellation)
+    try:
+        for _ in range(10):
+            view_projection = random_view(rng, centre, radius)
+            holes, inside = cracks(drawer, mesh.positions, view_projection, (2.0, 0.5))
+            assert holes == 0 and inside > 200
+            on_gpu, _ = drawer.draw(mesh.positions, view_projection, (2.0, 0.5))
+            on_cpu, _ = drawer.draw(mesh.positions, view_projection, tessellation.levels(
+                mesh.positions, np.eye(4), view_projection, drawer.size, 2.0, 0.5))
+            assert (on_gpu != on_cpu).any(axis=2).mean() < 2e-3
     finally:
         drawer.release()
 

@@ -73,6 +73,10 @@ class ComputeProgram:
                                  hint="the compiler drops uniforms the shader does not use")
         writer(value)
 
+    def has(self, name: str) -> bool:
+        """Whether the compiled stage uses uniform ``name`` (the compiler drops the rest)."""
+        return name in self._writers
+
     def bind_texture(self, name: str, texture) -> None:
         """Put ``texture`` on the unit of sampler uniform ``name``."""
         if name not in self._units:

@@ -7,7 +7,10 @@ Its control points are posed on the CPU (morph targets, then skin, as
 scene/pose.py does for any mesh), go through the patch table's stencils,
 and feed either the GPU's tessellation stages (render/tessellation.py) or,
 where the device has none or the view asks for it, the CPU tessellator,
-whose triangles are drawn as a mesh. A frame's levels come from its camera;
+whose triangles are drawn as a mesh. Where the GPU tessellates, compute
+shaders apply the stencils and make the levels (render/patch_compute.py),
+but on a software rasterizer choosing by triangles (``auto``), whose CPU
+makes them. A frame's levels come from its camera;
 its shadow passes and redraws draw the same surface. Baked occlusion
 (``_OCCLUSION``) is carried through the stencils with the positions;
 texture coordinates and colours as face-varying data of the control faces
@@ -144,7 +147,8 @@ class TessellatedDraw:
     """One drawable's surface this frame: the GPU's patches to draw, or the
     CPU's triangles as a primitive; and how many triangles it makes (on the
     GPU: what its tessellator makes of every patch, before the control stage
-    drops the patches outside a pass's frustum or facing away)."""
+    drops the patches outside a pass's frustum or facing away; a frame late
+    where the GPU made the levels)."""
 
     patches: TessellatedPatches | None
     mesh: Primitive | None
@@ -186,37 +190,55 @@ class SubdivisionDraws:
                           stacklevel=5)
         return surface_tables(primitive)
 
+    def levels_on_gpu(self, options) -> bool:
+        """Whether compute shaders make a view's levels (and patch points): at the camera's levels,
+        wherever the GPU tessellates whatever a frame's triangles (a hardware device, or method
+        ``gpu``); else the CPU makes them (TessellationTable.levels, the reference)."""
+        software_auto = options.method == "auto" and self.device.capabilities.is_software
+        return options.level is None and not software_auto and self.uses_gpu(options)
+
     def prepare(self, view, draw_list, rows: np.ndarray, view_projection: np.ndarray, height: int
                 ) -> dict[int, TessellatedDraw]:
         """This frame's surface of each tessellated row (by its group) at the
-        camera's levels (or the view's fixed level): on the GPU, patch points
-        and levels uploaded; on the CPU, the triangles as a mesh."""
+        camera's levels (or the view's fixed level): on the GPU, the control
+        values uploaded (compute shaders making the patch points and levels,
+        ``levels_on_gpu``) or the CPU's patch points and levels; on the CPU,
+        the triangles as a mesh."""
         options = view.tessellation
+        on_gpu = self.levels_on_gpu(options)
         surfaces = []
         for row in rows.tolist():
             node = draw_list.nodes[row]
             primitive = draw_list.primitives[draw_list.primitive_of[row]]
             tables = self.tables(primitive)
-            tessellation = tables.tessellation
             values = control_values(node, primitive)
-            points = tessellation.table.control_points(values)
             model = node.scene.world_matrix(node).astype(np.float64)
+            group = int(draw_list.group_of[row])
+            if on_gpu:
+                patches = self._gpu_patches(node, primitive, tables)
+                patches.update_on_gpu(values, model, view_projection, height, options.pixels_per_segment,
+                                      options.max_error)
+                surfaces.append((group, TessellatedDraw(patches, None, patches.triangles())))
+                continue
+            tessellation = tables.tessellation
+            points = tessellation.table.control_points(values)
             levels = tessellation.fixed_levels(options.level) if options.level is not None else \
                 tessellation.levels(values, model, view_projection, height, options.pixels_per_segment,
                                     options.max_error, points)
-            surfaces.append((row, node, primitive, tables, values, points, levels,
+            surfaces.append((group, node, primitive, tables, values, points, levels,
                              int(tessellation.gpu_triangles(levels).sum())))
+        if on_gpu:
+            return dict(surfaces)
         gpu = self.uses_gpu(options, sum(surface[-1] for surface in surfaces))  # the whole frame one way
         draws = {}
-        for row, node, primitive, tables, values, points, levels, triangles in surfaces:
+        for group, node, primitive, tables, values, points, levels, triangles in surfaces:
             if gpu:
                 patches = self._gpu_patches(node, primitive, tables)
                 patches.update(values, levels, points)
-                draws[int(draw_list.group_of[row])] = TessellatedDraw(patches, None, triangles)
+                draws[group] = TessellatedDraw(patches, None, triangles)
             else:
                 result = tessellate(tables.tessellation, values, levels, points)
-                draws[int(draw_list.group_of[row])] = TessellatedDraw(None, _mesh_of(result, tables, primitive),
-                                                                      len(result.indices))
+                draws[group] = TessellatedDraw(None, _mesh_of(result, tables, primitive), len(result.indices))
         return draws
 
     def _gpu_patches(self, node, primitive, tables: SurfaceTables) -> TessellatedPatches:

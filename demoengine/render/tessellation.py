@@ -2,7 +2,9 @@
 (``shaders/subdivision/tessellated.glsl``; the rule and its CPU twin are
 ``geometry/subdivision/tessellation.py``): the tables as storage buffers
 made once, the patch points and this frame's side levels written each
-frame, and the whole table drawn as one draw of single-vertex patches.
+frame (from the CPU's, or made on the GPU from the control values alone:
+``update_on_gpu``, render/patch_compute.py), and the whole table drawn as
+one draw of single-vertex patches.
 ``capture_sides`` reads back every vertex the GPU puts on a patch side,
 which is how "the same vertex from both patches, bit for bit" is checked."""
 
@@ -16,6 +18,7 @@ from ..geometry.subdivision.tessellation import MAX_LEVEL, Levels, TessellationT
 from ..gpu import Buffer, Device, VertexArray
 from .capture import capture, capture_size
 from .pass_kinds import CAPTURE_FRAGMENT
+from .patch_compute import PatchCompute
 from .uniforms import pack_frame
 
 TESSELLATED_STAGES = {"vertex": "subdivision/surface.vert.glsl", "tess_control": "subdivision/surface.tesc.glsl",
@@ -74,6 +77,8 @@ class TessellatedPatches:
                         Buffer(device, corners.astype(np.float32), label="patch-texcoords"),
                         Buffer(device, colors.astype(np.float32), label="patch-colors")]
         self._points: Buffer | None = None
+        self._values: Buffer | None = None
+        self._compute: PatchCompute | None = None
         self._levels = Buffer(device, size=6 * 4 * tessellation.patch_count, dynamic=True, label="patch-levels")
         self._arrays: dict[int, VertexArray] = {}  # by id(program): the passes' programs alternate every frame
         self._runs: list[tuple[int, int]] = []
@@ -82,23 +87,47 @@ class TessellatedPatches:
         """This frame's control values (V, 3; or V, 4 with a value such as
         occlusion carried in w) and levels (``TessellationTable.levels``);
         ``points``: the patch points of ``values``, when already made."""
-        values = np.asarray(values, dtype=np.float64)
-        if values.shape[1] == 3:
-            values = np.concatenate([values, np.ones((len(values), 1))], axis=1)
-        regular, irregular = self.tessellation.table.control_points(values[:, :4]) if points is None else points
+        values = _with_w(values)
+        regular, irregular = self.tessellation.table.control_points(values) if points is None else points
         points = np.ascontiguousarray(np.concatenate([regular.reshape(-1, 4), irregular.reshape(-1, 4)]),
                                       dtype=np.float32)
-        if self._points is None or self._points.size != points.nbytes:
-            if self._points is not None:
-                self._points.release()
-            self._points = Buffer(self.device, points, dynamic=True, label="patch-points")
-        else:
-            self._points.orphan()
-            self._points.write(points)
+        self._points = _fresh(self.device, self._points, points.nbytes, "patch-points")
+        self._points.write(points)
         grid = self.tessellation.grid_levels(levels)
         self._levels.orphan()
         self._levels.write(grid.astype(np.int32))
         self._runs = draw_runs(grid, self.device.capabilities.tessellation_vertex_budget)
+
+    def update_on_gpu(self, values: np.ndarray, model: np.ndarray, view_projection: np.ndarray,
+                      viewport_height: float, pixels_per_segment: float, max_error: float | None = None) -> None:
+        """This frame's control values (V, 3 or 4) alone from the CPU: compute shaders make their patch
+        points and the camera's levels (``TessellationTable.levels``' arguments; render/patch_compute.py).
+        Where the device caps a draw's tessellated vertices, the levels are read back to split the
+        draw."""
+        if self._compute is None:
+            self._compute = PatchCompute(self.device, self.tessellation)
+        values = np.ascontiguousarray(_with_w(values), dtype=np.float32)
+        self._values = _fresh(self.device, self._values, values.nbytes, "control-values")
+        self._values.write(values)
+        self._points = _fresh(self.device, self._points, 32 * max(self._compute.points.rows, 1), "patch-points")
+        self._compute.patch_points(self._values, self._points)
+        self._compute.levels(self._values, self._points, self._static[0], self._levels, model, view_projection,
+                             viewport_height, pixels_per_segment, max_error)
+        budget = self.device.capabilities.tessellation_vertex_budget
+        self._runs = [(0, self.tessellation.patch_count)] if budget is None else \
+            draw_runs(self.grid_levels(), budget)
+
+    def grid_levels(self) -> np.ndarray:
+        """The levels the patches are drawn at (P, 6), read back (a wait for the GPU)."""
+        return self._levels.read_array(np.int32, (-1, 6)).astype(np.int64)
+
+    def piece_levels(self) -> np.ndarray:
+        """The segments of every piece (Q,) the GPU made at the last ``update_on_gpu``, read back."""
+        return self._compute.piece_levels()
+
+    def triangles(self) -> int:
+        """The triangles the GPU's levels made, counted by the GPU a frame ago (``PatchCompute.triangles``)."""
+        return self._compute.triangles()
 
     def draw(self, program) -> None:
         """Draw every patch with ``program`` (made of TESSELLATED_STAGES and
@@ -120,10 +149,28 @@ class TessellatedPatches:
 
     def release(self) -> None:
         """Free the buffers."""
-        for resource in (*self._static, self._levels, self._points, *self._arrays.values()):
+        for resource in (*self._static, self._levels, self._points, self._values, self._compute,
+                         *self._arrays.values()):
             if resource is not None:
                 resource.release()
         self._arrays.clear()
+
+
+def _with_w(values: np.ndarray) -> np.ndarray:
+    """Control values as (V, 4): a w of 1 added to bare positions."""
+    values = np.asarray(values, dtype=np.float64)
+    return np.concatenate([values, np.ones((len(values), 1))], axis=1) if values.shape[1] == 3 else values[:, :4]
+
+
+def _fresh(device: Device, buffer: Buffer | None, nbytes: int, label: str) -> Buffer:
+    """A dynamic buffer of ``nbytes`` for this frame's contents: ``buffer`` orphaned where its size is
+    right, else a new one (``buffer`` released)."""
+    if buffer is not None and buffer.size == nbytes:
+        buffer.orphan()
+        return buffer
+    if buffer is not None:
+        buffer.release()
+    return Buffer(device, size=nbytes, dynamic=True, label=label)
 
 
 def capture_sides(device: Device, tessellation: TessellationTable, values: np.ndarray,
