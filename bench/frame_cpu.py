@@ -6,8 +6,9 @@ a frame's wall time is the engine's CPU plus the driver's submission: what
 a real GPU would wait for) and, for comparison, under llvmpipe. The two
 drivers alternate case by case. Per case: the median frame ms (posing the
 view included), the renderer's stages (FrameStats.cpu_ms), draws, program
-binds and state changes, each figure beside its bar (2.0 ms a demo, 1.5 ms
-the node scene, 1.0 ms the character).
+binds, state changes and the bytes uploaded to buffers and textures, each
+figure beside its bar (2.0 ms a demo, 1.5 ms the node scene, 1.0 ms the
+character).
 
     python bench/frame_cpu.py [--size 1280x720] [--frames 10] [--llvmpipe-frames 3] [--json]
 """
@@ -63,7 +64,7 @@ def child(case: str, size: tuple[int, int], frames: int) -> dict:
     length = getattr(demo, "duration", 0.0) or 4.0
     renderer.render(demo.view_at(0.0), target)  # compiles, bakes and first uploads are not a frame's
     device.gl.finish()
-    walls, stages, counts = [], {}, {"draws": [], "program_binds": [], "state_changes": []}
+    walls, stages, counts = [], {}, {"draws": [], "program_binds": [], "state_changes": [], "uploaded_bytes": []}
     for k in range(frames):
         t = length * (k + 0.5) / frames
         clock = time.perf_counter()
@@ -118,7 +119,8 @@ def main() -> None:
         heaviest = sorted(noop["stages_ms"].items(), key=lambda kv: -kv[1])[:3]
         print(f"  {case:12s} noop {noop['frame_ms']:7.1f} ms (bar {bar:.1f}: "
               f"{'met' if noop['frame_ms'] <= bar else 'not met'})   llvmpipe {drawn['frame_ms']:7.1f} ms   "
-              f"draws {noop['draws']:4d}  binds {noop['program_binds']:3d}  changes {noop['state_changes']:4d}   "
+              f"draws {noop['draws']:4d}  binds {noop['program_binds']:3d}  changes {noop['state_changes']:4d}  "
+              f"uploads {noop['uploaded_bytes'] / 1024:7.1f} KB   "
               + ", ".join(f"{stage} {ms:.1f}" for stage, ms in heaviest))
     first = next(iter(figures.values()), None)
     if first is not None:

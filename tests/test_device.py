@@ -102,3 +102,21 @@ def test_a_buffer_binds_itself_as_a_storage_block(device):
     finally:
         buffer.release()
         program.release()
+
+
+def test_the_device_counts_the_bytes_written_to_buffers_and_textures(device):
+    """Buffers made with data and written, textures made with data and written: every byte once; a
+    buffer reserved empty, or orphaned, uploads nothing."""
+    from demoengine.gpu import Buffer, Texture2D
+    before = device.uploaded_bytes
+    buffer = Buffer(device, np.zeros(64, np.float32))  # 256
+    buffer.write(np.ones(16, np.float32), offset=64)  # 64
+    reserved = Buffer(device, size=1024)
+    reserved.orphan()
+    texture = Texture2D.from_array(device, np.zeros((8, 4, 4), np.uint8))  # 128
+    texture.write(np.full((8, 4, 4), 7, np.uint8))  # 128
+    try:
+        assert device.uploaded_bytes - before == 256 + 64 + 128 + 128
+    finally:
+        for resource in (buffer, reserved, texture):
+            resource.release()

@@ -10,6 +10,7 @@ def test_a_case_runs_in_a_child_under_the_no_op_driver():
     figures = run_child("check", (64, 64), 2, noop=True)
     assert figures["renderer"] == "NOOP"
     assert figures["frame_ms"] > 0 and figures["draws"] > 0 and figures["program_binds"] > 0
+    assert figures["uploaded_bytes"] > 0
     assert {"culling", "scene"} <= set(figures["stages_ms"])
 
 

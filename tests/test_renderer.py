@@ -231,6 +231,22 @@ def test_stats_count_culling_instances_and_triangles(renderer, device):
     target.release()
 
 
+def test_a_frame_counts_what_it_uploads_and_uploads_no_padding(renderer, device):
+    """FrameStats.uploaded_bytes: what the frame wrote to the GPU. Twenty static cubes upload their
+    instance rows (model and normal matrices, and the colour) and the frame's and lights' blocks, a
+    few KB, not the whole uniform block of padding the instance buffer keeps after its last batch
+    (64 KB a pass, written every frame before)."""
+    from demoengine.render.uniforms import INSTANCE_BASE_BYTES
+    scene, camera = cubes_scene(20)
+    target = RenderTarget(device, (96, 64), depth=None)
+    try:
+        renderer.render(View(scene, camera, msaa=0), target)
+        again = renderer.render(View(scene, camera, msaa=0), target).uploaded_bytes
+    finally:
+        target.release()
+    assert 20 * INSTANCE_BASE_BYTES <= again < 8 * 1024
+
+
 def test_instancing_changes_nothing_in_the_image(renderer):
     shared, camera = cubes_scene(15)
     distinct, camera2 = cubes_scene(15, shared=False)

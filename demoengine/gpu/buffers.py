@@ -105,6 +105,7 @@ class Buffer:
         self.device = device
         self.label = label or ""
         self._buffer = device.gl.buffer(payload, reserve=0 if payload else int(size), dynamic=dynamic)
+        device.uploaded_bytes += len(payload) if payload is not None else 0
 
     @property
     def size(self) -> int:
@@ -118,6 +119,7 @@ class Buffer:
             raise ConfigError(f"writing {len(payload)} bytes at offset {offset} overruns a buffer "
                               f"of {self.size} bytes", hint="orphan() it to a larger size first")
         self._buffer.write(payload, offset=offset)
+        self.device.uploaded_bytes += len(payload)
 
     def orphan(self, size: int | None = None) -> None:
         """Give the buffer fresh storage (of ``size`` bytes), so that rewriting it

@@ -191,6 +191,9 @@ class Device:
         self.programs = ProgramCache(self, self.shaders)
         self._released = False
         self._timer_warmed = False
+        #: Bytes written into buffers and textures from the CPU since the device was made (what a frame
+        #: uploads is the difference; uniforms set one by one are not counted).
+        self.uploaded_bytes = 0
 
     @property
     def gl(self) -> moderngl.Context:

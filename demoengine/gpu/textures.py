@@ -116,6 +116,12 @@ class Texture:
         self.label = label or ""
         self.levels = 1
 
+    def _uploaded(self, array: np.ndarray) -> bytes:
+        """A checked array's bytes on their way to the GPU, counted in ``Device.uploaded_bytes``."""
+        data = array.tobytes()
+        self.device.uploaded_bytes += len(data)
+        return data
+
     def set_sampling(self, state: SamplerState | None = None, **fields) -> None:
         """Set the texture's own filtering and wrapping (used when no sampler
         object is bound on its unit). Border colours need a :class:`Sampler`."""
@@ -185,7 +191,7 @@ class Texture2D(Texture):
         self._flip_on_read = flip_on_read
         payload = None
         if data is not None:
-            payload = self._checked(data, 0).tobytes()
+            payload = self._uploaded(self._checked(data, 0))
         ctx = device.gl
         if fmt.depth:
             self._tex = ctx.depth_texture(self.size, payload, samples=self.samples)
@@ -230,7 +236,7 @@ class Texture2D(Texture):
 
     def write(self, array: np.ndarray) -> None:
         """Replace level 0 with an array of the texture's size and format."""
-        self._tex.write(self._checked(array, 0).tobytes())
+        self._tex.write(self._uploaded(self._checked(array, 0)))
 
     def read(self, level: int = 0) -> np.ndarray:
         """Level ``level`` as a writable array, top row first: shape (rows,
@@ -274,7 +280,7 @@ class TextureArray(Texture):
         _check_size(device, (int(layers),), device.capabilities.max_array_layers, "texture array layer")
         self.size = self._extent = (width, height)
         self.layers = int(layers)
-        payload = self._checked(data).tobytes() if data is not None else None
+        payload = self._uploaded(self._checked(data)) if data is not None else None
         self._tex = device.gl.texture_array((width, height, self.layers), fmt.components, payload,
                                               dtype=fmt.dtype)
         self.set_sampling(SamplerState(mipmap=None))
@@ -294,7 +300,7 @@ class TextureArray(Texture):
 
     def write(self, array: np.ndarray) -> None:
         """Replace every layer with (layers, rows, columns[, channels]) data."""
-        self._tex.write(self._checked(array).tobytes())
+        self._tex.write(self._uploaded(self._checked(array)))
 
     def read(self) -> np.ndarray:
         """All layers: (layers, rows, columns[, channels])."""
@@ -325,7 +331,7 @@ class Texture3D(Texture):
         width, height, depth = (int(n) for n in size)
         _check_size(device, (width, height, depth), device.capabilities.max_3d_texture_size, "3D texture")
         self.size = self._extent = (width, height, depth)
-        payload = self._checked(data).tobytes() if data is not None else None
+        payload = self._uploaded(self._checked(data)) if data is not None else None
         self._tex = device.gl.texture3d(self.size, fmt.components, payload, dtype=fmt.dtype)
         self.set_sampling(SamplerState(mipmap=None, wrap="clamp"))
 
@@ -372,7 +378,7 @@ class TextureCube(Texture):
         _check_size(device, (size,), device.capabilities.max_cube_map_size, "cube map face")
         self.size = size
         self._extent = (size,)
-        payload = self._checked(faces).tobytes() if faces is not None else None
+        payload = self._uploaded(self._checked(faces)) if faces is not None else None
         self._tex = device.gl.texture_cube((size, size), fmt.components, payload,
                                              dtype=fmt.dtype, internal_format=fmt.internal_format)
         self.set_sampling(SamplerState(mipmap=None, wrap="clamp"))

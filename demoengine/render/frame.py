@@ -21,7 +21,9 @@ class FrameStats:
     (fitting and drawing the shadow maps), scene (the main pass: sorting,
     batching, submission) and post; ``gpu_ms`` has the passes shadows,
     scene, transparency (the weighted blended pass and its resolve, when
-    anything draws in it) and post, when the renderer times them."""
+    anything draws in it) and post, when the renderer times them.
+    ``uploaded_bytes``: what the frame wrote into GPU buffers and textures
+    from the CPU (``Device.uploaded_bytes``; uniforms set one by one aside)."""
 
     objects: int = 0
     visible: int = 0
@@ -35,6 +37,7 @@ class FrameStats:
     state_changes: int = 0
     program_binds: int = 0
     texture_binds: int = 0
+    uploaded_bytes: int = 0
     cpu_ms: dict = field(default_factory=dict)
     gpu_ms: dict = field(default_factory=dict)
 

@@ -232,8 +232,10 @@ class PassExecutor:
     def _upload_instances(self, draw_list: DrawList, order: np.ndarray, plan, slots: np.ndarray) -> None:
         """One upload of a pass's instance data: every draw's model and normal
         matrices and per-instance parameters at its batch's offset. The
-        padding after the last batch keeps a whole block bindable there."""
-        data = np.zeros((plan.end + self._max_block) // 4, dtype=np.float32)
+        buffer holds a whole block's padding after the last batch, so a block
+        is bindable there; the padding is storage, not written (no shader
+        reads past its batch's instances)."""
+        data = np.zeros(plan.end // 4, dtype=np.float32)
         per_draw = slots[draw_list.group_of[order]]
         for count in np.unique(per_draw).tolist():
             chosen = np.flatnonzero(per_draw == count)
@@ -243,7 +245,7 @@ class PassExecutor:
                 values = np.concatenate([values, draw_list.instance_values[rows, :4 * count]], axis=1)
             positions = (plan.draw_offsets[chosen] // 4)[:, None] + np.arange(BASE_FLOATS + 4 * count)
             data[positions] = values
-        self._instances.orphan(max(data.nbytes, self._instances.size))
+        self._instances.orphan(max(plan.end + self._max_block, self._instances.size))
         self._instances.write(data)
 
     def _bind_params(self, draw_list: DrawList) -> None:

@@ -104,7 +104,7 @@ class Renderer:
         if size[0] < 1 or size[1] < 1:
             raise ConfigError(f"viewport {viewport} has no area")
         state = self.device.state
-        changes, textures = state.changes, state.texture_binds
+        changes, textures, uploaded = state.changes, state.texture_binds, self.device.uploaded_bytes
         frame = self.prepare(view, size)
         samples = self.samples_of(view)
         clock = time.perf_counter()
@@ -125,6 +125,7 @@ class Renderer:
         stats = frame.stats
         stats.state_changes = state.changes - changes
         stats.texture_binds = state.texture_binds - textures
+        stats.uploaded_bytes = self.device.uploaded_bytes - uploaded
         if self._timers is not None:
             stats.gpu_ms = self._timers.milliseconds()
         self.last_stats = stats
