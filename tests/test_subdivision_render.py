@@ -90,6 +90,42 @@ def test_compute_shaders_make_the_levels_where_the_gpu_tessellates_whatever_the_
     assert not np.array_equal(near, far)
 
 
+def test_the_gpu_poses_linear_skins_and_the_cpu_the_rest():
+    """gpu_control_values: a linear skin without morph targets is a SkinnedCage (its rest values and
+    influences made on demand, its key changing with their data); a dual-quaternion skin, morph targets
+    or no skin are the CPU's control values, posed for their position alone."""
+    from demoengine.render.patch_compute import SkinnedCage
+    from demoengine.render.subdivision import gpu_control_values, rest_values
+    from demoengine.scene.pose import pose
+    rest = blob()
+    count = rest.vertex_count
+    weights = np.zeros((count, 4), np.float32)
+    weights[:, 0] = 1.0
+    normals = np.tile(np.float32([0.0, 1.0, 0.0]), (count, 1))
+    skinned = Primitive({"POSITION": rest.attributes["POSITION"], "NORMAL": normals,
+                         "JOINTS_0": np.zeros((count, 4), np.uint16), "WEIGHTS_0": weights}, rest.indices,
+                        material=rest.material, subdivision=rest.subdivision)
+    joint = Node("joint", translation=(0.0, 0.5, 0.0))
+    node = Node("blob", mesh=Mesh([skinned]), skin=Skin([joint], np.eye(4, dtype=np.float32)[None]))
+    Scene([node, joint])
+    cage = gpu_control_values(node, skinned)
+    assert isinstance(cage, SkinnedCage) and np.allclose(cage.matrices[0][:3, 3], (0.0, 0.5, 0.0))
+    values, joints, influence = cage.rest()
+    np.testing.assert_array_equal(values, rest_values(skinned))
+    assert joints.shape == influence.shape == (count, 4)
+    key = cage.key
+    skinned.set_attribute("POSITION", skinned.attributes["POSITION"] * 2.0)
+    assert gpu_control_values(node, skinned).key != key
+    assert set(pose(node, skinned, ("POSITION",))) == {"POSITION"}
+    node.skin.method = "dual_quaternion"
+    posed = gpu_control_values(node, skinned)
+    np.testing.assert_allclose(posed[:, :3], 2.0 * rest.attributes["POSITION"] + (0.0, 0.5, 0.0), atol=1e-5)
+    node.skin.method = "linear"
+    morphed = Primitive(dict(skinned.attributes), rest.indices, material=rest.material,
+                        subdivision=rest.subdivision, targets=[{"POSITION": np.zeros((count, 3), np.float32)}])
+    assert isinstance(gpu_control_values(node, morphed), np.ndarray)
+
+
 def test_the_shadow_and_the_silhouette_are_the_limit_surface_not_the_cage(renderer):
     """Against a plain mesh of the CPU tessellation at the frame's levels
     (an independent draw of the limit surface), and against the cage."""
@@ -119,31 +155,45 @@ def test_the_shadow_and_the_silhouette_are_the_limit_surface_not_the_cage(render
     assert abs(int(shadow.sum()) - int(shadow_reference.sum())) < 0.03 * shadow_reference.sum()
 
 
-def test_a_skinned_cage_is_posed_before_the_stencils(renderer):
-    """A skinned subdivision surface draws as its cage posed on the CPU and
-    then subdivided: the same frame as a rigid surface over the posed cage."""
+@pytest.mark.parametrize("method,sets", [("auto", 1), ("gpu", 1), ("gpu", 2)])
+def test_a_skinned_cage_is_posed_before_the_stencils(renderer, method, sets):
+    """A skinned subdivision surface draws as its cage posed and then subdivided: the same frame as a
+    rigid surface over the posed cage. Where compute shaders make the levels (``gpu``) the GPU poses
+    the cage (one set of four influences, or two: JOINTS_1), equal to the CPU's pose within float32,
+    its baked occlusion carried as it is."""
     rest = blob()
     positions = rest.attributes["POSITION"].astype(np.float64)
     count = len(positions)
-    joints = np.zeros((count, 4), np.uint16)
-    joints[:, 1] = 1
+    joints = np.zeros((count, 4 * sets), np.uint16)
+    joints[:, -1] = 1
     lift = np.clip((positions[:, 1] - 1.0) / 0.8, 0.0, 1.0)  # the top follows the second joint
-    weights = np.stack([1 - lift, lift, np.zeros(count), np.zeros(count)], axis=1).astype(np.float32)
-    skinned = Primitive({"POSITION": positions.astype(np.float32), "JOINTS_0": joints, "WEIGHTS_0": weights},
-                        rest.indices, material=rest.material, subdivision=rest.subdivision)
+    weights = np.zeros((count, 4 * sets), np.float32)
+    weights[:, 0], weights[:, -1] = 1 - lift, lift
+    occlusion = (0.6 + 0.4 * lift).astype(np.float32)  # carried through the pose in w
+    attributes = {"POSITION": positions.astype(np.float32), "JOINTS_0": joints[:, :4], "WEIGHTS_0": weights[:, :4],
+                  "_OCCLUSION": occlusion}
+    if sets == 2:
+        attributes.update(JOINTS_1=joints[:, 4:], WEIGHTS_1=weights[:, 4:])
+    skinned = Primitive(attributes, rest.indices, material=rest.material, subdivision=rest.subdivision)
     root, tip = Node("root"), Node("tip", translation=(0.0, 1.3, 0.0))
     root.add(tip)
     skin = Skin([root, tip], np.stack([np.eye(4), np.linalg.inv(tip.local_matrix())]).astype(np.float32))
     scene, camera = stage(skinned, skin=skin, extra=[root])
     tip.rotation = (0.0, 0.0, np.sin(0.3), np.cos(0.3))
-    posed_image = draw(renderer, scene, camera)
+    posed_image = draw(renderer, scene, camera, method=method)
     posed = control_values(scene.find("blob"), skinned)[:, :3]
     assert np.abs(posed - positions).max() > 0.1
-    still = Primitive({"POSITION": posed.astype(np.float32)}, rest.indices, material=rest.material,
-                      subdivision=rest.subdivision)
+    if method == "gpu":
+        (_, patches), = renderer.subdivisions._patches.values()
+        on_gpu = patches._values.read_array(np.float32, (-1, 4))
+        assert np.abs(on_gpu[:, :3] - posed).max() < 1e-5
+        np.testing.assert_array_equal(on_gpu[:, 3], occlusion)
+    still = Primitive({"POSITION": posed.astype(np.float32), "_OCCLUSION": occlusion}, rest.indices,
+                      material=rest.material, subdivision=rest.subdivision)
     still_scene, still_camera = stage(still)
     # The same but where the shadow map sits (fitted to a skinned caster's conservative box) moves an edge.
-    assert np.mean(np.abs(posed_image - draw(renderer, still_scene, still_camera)).max(axis=2) > 2) < 0.003
+    assert np.mean(np.abs(posed_image - draw(renderer, still_scene, still_camera, method=method)).max(axis=2) > 2) \
+        < 0.003
     rest_scene, rest_camera = stage(rest)
     assert np.abs(posed_image - draw(renderer, rest_scene, rest_camera)).max() > 50
 

@@ -10,6 +10,9 @@ frame later, so the CPU never waits for them."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Callable
+
 import numpy as np
 from scipy import sparse
 
@@ -57,6 +60,61 @@ class StencilBuffers:
         """Free the buffers."""
         for buffer in (self._offsets, self._taps, self._origins):
             buffer.release()
+
+
+@dataclass(frozen=True)
+class SkinnedCage:
+    """Control values the GPU poses (``shaders/subdivision/pose.comp.glsl``):
+    linear blend skinning of the rest values by this frame's joint matrices
+    (J, 4, 4). ``rest`` makes (rest values (V, 4), joints (V, K), weights
+    (V, K)), called only when ``key`` (what they are made from) changes."""
+
+    key: tuple
+    rest: Callable[[], tuple[np.ndarray, np.ndarray, np.ndarray]]
+    matrices: np.ndarray
+
+
+class CagePose:
+    """A skinned cage's rest values and influences on the GPU (four joints a
+    set), made again when the cage's key changes, and its joints' top three
+    rows written each frame."""
+
+    def __init__(self, device: Device, cage: SkinnedCage):
+        self.device, self.key = device, cage.key
+        rest, joints, weights = cage.rest()
+        sets = -(-joints.shape[1] // 4)
+        padded = np.zeros((len(rest), 4 * sets), dtype=[("joint", np.int32), ("weight", np.float32)])
+        padded["joint"][:, :joints.shape[1]] = joints
+        padded["weight"][:, :joints.shape[1]] = weights
+        influences = np.zeros((len(rest), sets), dtype=[("joints", np.int32, 4), ("weights", np.float32, 4)])
+        influences["joints"] = padded["joint"].reshape(len(rest), sets, 4)
+        influences["weights"] = padded["weight"].reshape(len(rest), sets, 4)
+        self.vertices = len(rest)
+        self._rest = Buffer(device, np.ascontiguousarray(rest, dtype=np.float32), label="cage-rest")
+        self._influences = Buffer(device, influences, label="cage-influences")
+        self._rows: Buffer | None = None
+        self._program = device.programs.compute("subdivision/pose.comp.glsl", {"INFLUENCE_SETS": sets})
+
+    def run(self, matrices: np.ndarray, values: Buffer) -> None:
+        """Write the cage posed by ``matrices`` (J, 4, 4) into ``values`` (V vec4s)."""
+        rows = np.ascontiguousarray(np.asarray(matrices)[:, :3, :], dtype=np.float32)
+        if self._rows is None or self._rows.size != rows.nbytes:
+            if self._rows is not None:
+                self._rows.release()
+            self._rows = Buffer(self.device, rows, dynamic=True, label="cage-joints")
+        else:
+            self._rows.orphan()
+            self._rows.write(rows)
+        for binding, buffer in enumerate((values, self._rest, self._influences, self._rows)):
+            buffer.bind_to_storage_block(binding)
+        self._program.set("u_vertices", self.vertices)
+        self._program.run(-(-self.vertices // GROUP_SIZE))
+
+    def release(self) -> None:
+        """Free the buffers."""
+        for buffer in (self._rest, self._influences, self._rows):
+            if buffer is not None:
+                buffer.release()
 
 
 class PatchCompute:

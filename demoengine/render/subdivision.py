@@ -3,8 +3,9 @@
 limit surface, tessellated each frame to what the camera sees
 (geometry/subdivision/tessellation.py says how, crack-free).
 
-Its control points are posed on the CPU (morph targets, then skin, as
-scene/pose.py does for any mesh), go through the patch table's stencils,
+Its control points are posed (morph targets, then skin, as scene/pose.py
+does for any mesh; a linear skin alone on the GPU where compute shaders
+make the levels), go through the patch table's stencils,
 and feed either the GPU's tessellation stages (render/tessellation.py) or,
 where the device has none or the view asks for it, the CPU tessellator,
 whose triangles are drawn as a mesh. Where the GPU tessellates, compute
@@ -31,10 +32,11 @@ from ..geometry.subdivision import ControlMesh, build_patch_table
 from ..geometry.subdivision.tessellation import TessellationTable, build_tessellation, tessellate
 from ..geometry.primitives import vertex_normals
 from ..scene import Primitive
-from ..scene.pose import pose
+from ..scene.pose import influences, joint_matrices, pose
 from ..surfaces import get_surface
 from ..surfaces.surface import DISPLACEMENT_SLOT
 from .resources import RenderWarning
+from .patch_compute import SkinnedCage
 from .tessellation import TessellatedPatches
 
 #: Triangles a frame's surfaces make from which ``auto`` tessellates on the GPU of a software rasterizer.
@@ -132,14 +134,32 @@ def _build_tables(primitive) -> SurfaceTables:
     return SurfaceTables(build_tessellation(table, mesh.level(0)), corners, colors)
 
 
-def control_values(node, primitive) -> np.ndarray:
-    """The control vertices as the frame poses them: position (deformed at
-    ``node``) and the baked occlusion (1 where there is none), (V, 4)."""
-    positions = pose(node, primitive)["POSITION"] if (node.skin is not None or primitive.targets) else \
-        np.asarray(primitive.values("POSITION"), np.float64)
+def rest_values(primitive) -> np.ndarray:
+    """The control vertices at rest: position and the baked occlusion (1 where there is none), (V, 4)."""
+    positions = np.asarray(primitive.values("POSITION"), np.float64)
     occlusion = primitive.attributes.get("_OCCLUSION")
     occlusion = np.ones(len(positions)) if occlusion is None else np.asarray(occlusion, np.float64).reshape(-1)
     return np.concatenate([positions, occlusion[:, None]], axis=1)
+
+
+def control_values(node, primitive) -> np.ndarray:
+    """The control vertices as the frame poses them on the CPU: ``rest_values`` with the position
+    deformed at ``node`` (morph targets, then skin), (V, 4)."""
+    values = rest_values(primitive)
+    if node.skin is not None or primitive.targets:
+        values[:, :3] = pose(node, primitive, ("POSITION",))["POSITION"]
+    return values
+
+
+def gpu_control_values(node, primitive):
+    """The control values as the GPU poses them: a linear skin without morph targets as a
+    SkinnedCage (this frame's joint matrices; the rest values and influences uploaded once a
+    version), anything else (dual quaternions, morph targets) posed on the CPU (``control_values``)."""
+    if node.skin is None or node.skin.method != "linear" or primitive.targets:
+        return control_values(node, primitive)
+    key = (id(primitive), *(primitive.attribute_version(name) if name in primitive.attributes else None
+                            for name in ("POSITION", "_OCCLUSION", "JOINTS_0", "WEIGHTS_0", "JOINTS_1", "WEIGHTS_1")))
+    return SkinnedCage(key, lambda: (rest_values(primitive), *influences(primitive)), joint_matrices(node))
 
 
 @dataclass
@@ -211,15 +231,15 @@ class SubdivisionDraws:
             node = draw_list.nodes[row]
             primitive = draw_list.primitives[draw_list.primitive_of[row]]
             tables = self.tables(primitive)
-            values = control_values(node, primitive)
             model = node.scene.world_matrix(node).astype(np.float64)
             group = int(draw_list.group_of[row])
             if on_gpu:
                 patches = self._gpu_patches(node, primitive, tables)
-                patches.update_on_gpu(values, model, view_projection, height, options.pixels_per_segment,
-                                      options.max_error)
+                patches.update_on_gpu(gpu_control_values(node, primitive), model, view_projection, height,
+                                      options.pixels_per_segment, options.max_error)
                 surfaces.append((group, TessellatedDraw(patches, None, patches.triangles())))
                 continue
+            values = control_values(node, primitive)
             tessellation = tables.tessellation
             points = tessellation.table.control_points(values)
             levels = tessellation.fixed_levels(options.level) if options.level is not None else \

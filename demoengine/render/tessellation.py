@@ -18,7 +18,7 @@ from ..geometry.subdivision.tessellation import MAX_LEVEL, Levels, TessellationT
 from ..gpu import Buffer, Device, VertexArray
 from .capture import capture, capture_size
 from .pass_kinds import CAPTURE_FRAGMENT
-from .patch_compute import PatchCompute
+from .patch_compute import CagePose, PatchCompute, SkinnedCage
 from .uniforms import pack_frame
 
 TESSELLATED_STAGES = {"vertex": "subdivision/surface.vert.glsl", "tess_control": "subdivision/surface.tesc.glsl",
@@ -79,6 +79,7 @@ class TessellatedPatches:
         self._points: Buffer | None = None
         self._values: Buffer | None = None
         self._compute: PatchCompute | None = None
+        self._pose: CagePose | None = None
         self._levels = Buffer(device, size=6 * 4 * tessellation.patch_count, dynamic=True, label="patch-levels")
         self._arrays: dict[int, VertexArray] = {}  # by id(program): the passes' programs alternate every frame
         self._runs: list[tuple[int, int]] = []
@@ -98,17 +99,25 @@ class TessellatedPatches:
         self._levels.write(grid.astype(np.int32))
         self._runs = draw_runs(grid, self.device.capabilities.tessellation_vertex_budget)
 
-    def update_on_gpu(self, values: np.ndarray, model: np.ndarray, view_projection: np.ndarray,
+    def update_on_gpu(self, values, model: np.ndarray, view_projection: np.ndarray,
                       viewport_height: float, pixels_per_segment: float, max_error: float | None = None) -> None:
-        """This frame's control values (V, 3 or 4) alone from the CPU: compute shaders make their patch
-        points and the camera's levels (``TessellationTable.levels``' arguments; render/patch_compute.py).
-        Where the device caps a draw's tessellated vertices, the levels are read back to split the
-        draw."""
+        """This frame's control values (V, 3 or 4), or a SkinnedCage the GPU poses into them, alone
+        from the CPU: compute shaders make their patch points and the camera's levels
+        (``TessellationTable.levels``' arguments; render/patch_compute.py). Where the device caps a
+        draw's tessellated vertices, the levels are read back to split the draw."""
         if self._compute is None:
             self._compute = PatchCompute(self.device, self.tessellation)
-        values = np.ascontiguousarray(_with_w(values), dtype=np.float32)
-        self._values = _fresh(self.device, self._values, values.nbytes, "control-values")
-        self._values.write(values)
+        if isinstance(values, SkinnedCage):
+            if self._pose is None or self._pose.key != values.key:
+                if self._pose is not None:
+                    self._pose.release()
+                self._pose = CagePose(self.device, values)
+            self._values = _fresh(self.device, self._values, 16 * self._pose.vertices, "control-values")
+            self._pose.run(values.matrices, self._values)
+        else:
+            values = np.ascontiguousarray(_with_w(values), dtype=np.float32)
+            self._values = _fresh(self.device, self._values, values.nbytes, "control-values")
+            self._values.write(values)
         self._points = _fresh(self.device, self._points, 32 * max(self._compute.points.rows, 1), "patch-points")
         self._compute.patch_points(self._values, self._points)
         self._compute.levels(self._values, self._points, self._static[0], self._levels, model, view_projection,
@@ -149,7 +158,7 @@ class TessellatedPatches:
 
     def release(self) -> None:
         """Free the buffers."""
-        for resource in (*self._static, self._levels, self._points, self._values, self._compute,
+        for resource in (*self._static, self._levels, self._points, self._values, self._compute, self._pose,
                          *self._arrays.values()):
             if resource is not None:
                 resource.release()

@@ -44,11 +44,11 @@ def joint_matrices(node) -> np.ndarray:
     return skin_matrices(worlds, node.skin.inverse_bind_matrices, scene.world_matrix(node))
 
 
-def pose(node, primitive) -> dict[str, np.ndarray]:
-    """``primitive``'s POSITION, NORMAL and TANGENT (those it has) deformed at
+def pose(node, primitive, names=DEFORMED) -> dict[str, np.ndarray]:
+    """``primitive``'s POSITION, NORMAL and TANGENT (those it has, of ``names``) deformed at
     ``node``: its morph targets at the node's weights, then its skin (in the
     node's space: the node's transform comes after, as for a rigid mesh)."""
-    attributes = primitive.attributes
+    attributes = {name for name in DEFORMED if name in names and name in primitive.attributes}
     posed = {}
     if primitive.targets:
         weights = morph_weights(node, primitive)
