@@ -312,6 +312,7 @@ def test_texture_transform_follows_khr_texture_transform():
     c, s = math.cos(math.pi / 2), math.sin(math.pi / 2)
     rotated = np.array([c * scaled[0] + s * scaled[1], -s * scaled[0] + c * scaled[1]])
     np.testing.assert_allclose((ref.uv_matrix() @ uv)[:2], rotated + [0.25, 0.5], atol=1e-6)
+    assert ref.uv_matrix() is ref.uv_matrix() and not ref.uv_matrix().flags.writeable  # made once, shared
 
 
 def test_texture_from_a_missing_file_is_an_asset_error(tmp_path):

@@ -87,6 +87,18 @@ def test_the_driver_reads_what_pack_wrote(device):
     np.testing.assert_allclose(copied, expected.astype(np.float32), rtol=0, atol=0)
 
 
+def test_plain_values_and_arrays_pack_alike():
+    """Numbers, flat sequences and arrays of a matrix's shape are written by struct; any other form
+    (one-element arrays, rows of one, nested lists, a float for an int) goes
+    through NumPy's conversion: the same bytes either way."""
+    rng = np.random.default_rng(3)
+    e, i, b, d = rng.normal(size=(3, 3)), rng.normal(size=(4, 4)), rng.normal(size=3), rng.normal(size=2)
+    plain = PROBE.pack(a=1.5, b=b, c=np.float32(-2.25), d=tuple(d), e=e, h=-7, i=i)
+    converted = PROBE.pack(a=np.array([1.5]), b=b.reshape(1, 3), c=np.array(-2.25), d=d[None], e=e.tolist(),
+                           h=-7.0, i=i.tolist())
+    assert plain == converted
+
+
 def test_the_lights_block_reaches_the_shader_where_it_is_declared(device):
     """The renderer's Lights block: a spot light's row, the second shadow matrix and the environment's turn."""
     spot = Light("spot", color=(1.0, 0.5, 0.25), intensity=4.0, range=9.0, inner_cone_angle=0.2,

@@ -17,6 +17,7 @@ wins); a member may be there only while a limit is above 0 (``when``).
 
 from __future__ import annotations
 
+import struct
 from dataclasses import dataclass
 
 import numpy as np
@@ -82,6 +83,7 @@ class UniformBlock:
         self._struct_layouts = {s.name: self._lay_out(s.fields) for s in structs}
         self._members = self._lay_out(self._fields)
         self._where = {name: self._scatters(placed) for name, placed in self._members.items()}
+        self._plain = _plain_writers(self._members)
         last = max((p.offset + p.stride * p.count for p in self._members.values()), default=0)
         self.size = max(16, -(-last // 16) * 16)
         self.declaration = self._declaration()
@@ -177,11 +179,15 @@ class UniformBlock:
     def pack(self, **values) -> bytes:
         """The block's bytes: each given member written where std140 puts it (matrices as they are
         written in maths, rows first; arrays of structs as one array per field), the rest zero."""
-        words = np.zeros(self.size // 4, np.float32)
+        data = bytearray(self.size)
+        words = np.frombuffer(data, np.float32)
         for name, value in values.items():
             if name not in self._members:
                 raise ConfigError(f"block {self.name} has no member {name!r}",
                                   hint="members: " + ", ".join(self._members))
+            plain = self._plain.get(name)
+            if plain is not None and _write_plain(data, plain, value):
+                continue
             placed, where = self._members[name], self._where[name]
             if isinstance(where, dict):
                 struct = self.structs[placed.field.glsl_type]
@@ -193,7 +199,7 @@ class UniformBlock:
                         self._scatter(words, where[field.name], field.glsl_type, value[field.name], name)
             else:
                 self._scatter(words, where, placed.field.glsl_type, value, name)
-        return words.tobytes()
+        return bytes(data)
 
     def _scatter(self, words: np.ndarray, where: np.ndarray, glsl_type: str, value, name: str) -> None:
         _, _, columns, rows, kind = _TYPES[glsl_type]
@@ -222,6 +228,44 @@ class UniformBlock:
         note = f"  // {field.doc}" if field.doc else ""
         line = f"    {field.glsl_type} {field.name}{array};{note}"
         return line if field.when is None else f"#if {field.when} > 0\n{line}\n#endif"
+
+
+def _plain_writers(members: dict) -> dict[str, tuple[struct.Struct, int, tuple | None]]:
+    """The single scalar, vector and matrix members' struct formats, offsets and (matrices) shapes:
+    written by struct where their values are plain numbers, sequences or arrays of their shape (most of
+    a frame's values; NumPy's path costs microseconds a member). A matrix is its columns, each in a vec4."""
+    writers = {}
+    for name, placed in members.items():
+        kind = _TYPES.get(placed.field.glsl_type)
+        if placed.count != 1 or kind is None:
+            continue
+        _, _, columns, rows, code = kind
+        column = code * rows + ("4x" if columns > 1 and rows == 3 else "")
+        writers[name] = (struct.Struct("<" + column * columns), placed.offset, (rows, columns) if columns > 1 else None)
+    return writers
+
+
+def _write_plain(data: bytearray, writer: tuple, value) -> bool:
+    """Write a scalar (a number), a vector (a flat sequence of its length) or a matrix (an array of its
+    shape, rows first) where ``writer`` says; False for any other value (an array of other dimensions,
+    a float for an int), which NumPy converts."""
+    packer, offset, shape = writer
+    try:
+        if shape is not None:
+            if not (isinstance(value, np.ndarray) and value.shape == shape):
+                return False
+            packer.pack_into(data, offset, *value.T.flat)
+        elif packer.size == 4:
+            if not isinstance(value, (int, float, np.generic)):
+                return False
+            packer.pack_into(data, offset, value)
+        else:
+            if not isinstance(value, (tuple, list)) and not (isinstance(value, np.ndarray) and value.ndim == 1):
+                return False
+            packer.pack_into(data, offset, *value)
+    except (struct.error, TypeError, OverflowError):
+        return False
+    return True
 
 
 def pack_aligned(blocks, alignment: int) -> tuple[np.ndarray, bytes]:

@@ -40,6 +40,11 @@ class InstanceSlot:
         return _SWIZZLE[self.first:self.first + self.param.components]
 
 
+#: An empty texture slot's transform.
+_IDENTITY = np.eye(3, dtype=np.float32)
+_IDENTITY.flags.writeable = False
+
+
 class SurfaceLayout:
     """The GPU form of one surface declaration: the ``SurfaceParams`` block
     (:attr:`block`), the instance slots, and the generated GLSL include
@@ -71,7 +76,7 @@ class SurfaceLayout:
         for slot in surface.textures:
             if slot.kind == "2d":
                 ref = material.textures.get(slot.name)
-                values[f"u_{slot.name}_transform"] = ref.uv_matrix() if ref is not None else np.eye(3)
+                values[f"u_{slot.name}_transform"] = ref.uv_matrix() if ref is not None else _IDENTITY
         values[ALPHA_CUTOFF] = material.alpha_cutoff
         return self.block.pack(**values)
 

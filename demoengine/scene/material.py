@@ -8,6 +8,7 @@ declaration as they are set.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from types import MappingProxyType
 from typing import Mapping
@@ -137,12 +138,19 @@ class TextureRef:
     scale: tuple[float, float] = (1.0, 1.0)
 
     def uv_matrix(self) -> np.ndarray:
-        """The 3x3 matrix KHR_texture_transform defines: T * R * S."""
+        """The 3x3 matrix KHR_texture_transform defines: T * R * S (read-only: made once, as the
+        reference is immutable; every frame's parameter blocks read it)."""
+        return self._uv_matrix
+
+    @cached_property
+    def _uv_matrix(self) -> np.ndarray:
         c, s = np.cos(self.rotation), np.sin(self.rotation)
         translation = np.array([[1, 0, self.offset[0]], [0, 1, self.offset[1]], [0, 0, 1]])
         rotation = np.array([[c, s, 0], [-s, c, 0], [0, 0, 1]])
         scale = np.diag([self.scale[0], self.scale[1], 1.0])
-        return (translation @ rotation @ scale).astype(np.float32)
+        matrix = (translation @ rotation @ scale).astype(np.float32)
+        matrix.flags.writeable = False
+        return matrix
 
 
 #: Declarations of the material's own animatable fields (its surface declares the rest).
