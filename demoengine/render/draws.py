@@ -214,6 +214,7 @@ class DrawList:
         self._material_versions = [None] * len(materials)
         self._surfaces: list[Surface | None] = [None] * len(materials)
         self._class_keys: list[tuple | None] = [None] * len(materials)
+        self._features: list[tuple | None] = [None] * len(materials)  # each material's (Surface.features)
         #: What the groups were made of: the rows' groups, and per group its members, its material's batch
         #: class but for the shared values, and its features. Shared values alone change nothing else.
         self._group_signature: tuple | None = None
@@ -317,6 +318,7 @@ class DrawList:
             regroup |= self._class_keys[index] != key
             self._surfaces[index] = surface
             self._class_keys[index] = key
+            self._features[index] = surface.features(material.params)
             self._materials_changed.append(index)
             self.values_version += 1
         return regroup
@@ -349,17 +351,17 @@ class DrawList:
                          self.mirrored.astype(np.int64)], axis=1) if self.count else np.zeros((0, 4), np.int64)
         unique, self.group_of = np.unique(keys, axis=0, return_inverse=True)
         self.group_of = self.group_of.reshape(-1)
-        groups = []
-        for index, (primitive, material, deformer, mirrored) in enumerate(unique.tolist()):
-            surface = self._surfaces[material]
-            groups.append(DrawGroup(index, self.primitives[primitive], self.materials[material], surface,
-                                    surface_layout(surface), self._deformers.get(deformer), bool(mirrored)))
-        signature = (self.group_of.tobytes(), tuple(
-            (key, self._class_keys[key[1]][:-1], group.features) for key, group in zip(map(tuple, unique.tolist()),
-                                                                                      groups)))
+        rows = unique.tolist()
+        signature = (self.group_of.tobytes(), tuple((tuple(key), self._class_keys[key[1]][:-1], self._features[key[1]])
+                                                    for key in rows))
         if signature == self._group_signature:  # only shared values changed: the groups select as before
             return
         self._group_signature = signature
+        groups = []
+        for index, (primitive, material, deformer, mirrored) in enumerate(rows):
+            surface = self._surfaces[material]
+            groups.append(DrawGroup(index, self.primitives[primitive], self.materials[material], surface,
+                                    surface_layout(surface), self._deformers.get(deformer), bool(mirrored)))
         self.groups = groups
         self.casts = self.node_casts & self._per_draw([g.casts_shadows for g in groups])
         self.order_independent = self._per_draw([g.order_independent for g in groups])
