@@ -150,6 +150,20 @@ def test_a_key_table_evaluates_samplers_of_different_lengths_as_each_alone():
         KeyTable(samplers + steps)
 
 
+def test_rows_keyed_on_one_time_line_are_found_by_one_search_as_each_alone():
+    """Samplers sharing their times (joints keyed together) take one search: the keys found, at and
+    between the keys and beyond both ends, are those of each row's own search."""
+    rng = np.random.default_rng(5)
+    times = np.cumsum(rng.uniform(0.1, 1.0, 9))
+    samplers = [AnimationSampler(times, rng.normal(size=(9, 3)), "LINEAR") for _ in range(6)]
+    shared = KeyTable(samplers)
+    own = KeyTable(samplers + [AnimationSampler(times[:-1], rng.normal(size=(8, 3)), "LINEAR")])
+    assert shared._shared_times is not None and own._shared_times is None
+    for t in np.r_[-1.0, times, rng.uniform(0.0, times[-1], 30), 99.0]:
+        np.testing.assert_array_equal(shared._keys_up_to(t), own._keys_up_to(t)[:6])
+        np.testing.assert_array_equal(shared.evaluate(t), own.evaluate(t)[:6])
+
+
 def test_an_animation_sets_every_node_as_its_channels_do_one_by_one():
     rng = np.random.default_rng(4)
     nodes = [Node(f"j{i}") for i in range(12)]

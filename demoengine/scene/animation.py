@@ -108,9 +108,15 @@ class KeyTable:
         self.counts = counts
         self._rows = np.arange(rows)
         self._steps = max(1, int(keys).bit_length())
+        #: The one time line every row keys on, where they share it (as joints keyed together do).
+        self._shared_times = self.times[0] if np.all(counts == keys) and np.all(self.times == self.times[0]) \
+            else None
 
     def _keys_up_to(self, t: float) -> np.ndarray:
-        """For every row, how many of its keys lie at or before ``t``."""
+        """For every row, how many of its keys lie at or before ``t`` (one search where they share their
+        times)."""
+        if self._shared_times is not None:
+            return np.full(len(self.counts), np.searchsorted(self._shared_times, t, side="right"))
         lo, hi = np.zeros_like(self.counts), self.counts.copy()
         last = self.times.shape[1] - 1
         for _ in range(self._steps):
