@@ -1,6 +1,8 @@
 """Time Machine's aging materials at full-screen coverage, each with its
 lookup tables and without them (their computed twins), measured in the
-same run.
+same run, round by round: every permutation one frame a round, so that
+a shared machine's drift falls on all of them alike (timed one after the
+other, the paint's 1.60x did not reproduce).
 
 Each material covers a 1280 x 720 frame (a panel filling an orthographic
 view, lit by the demo's masked, shadowed spotlight), dressed as the demo
@@ -28,6 +30,7 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
+import time
 
 import numpy as np
 
@@ -40,7 +43,6 @@ from demoengine.render import AmbientOptions, Renderer, View
 from demoengine.scene import Camera, Light, Material, Scene
 from demoengine.surfaces import get_surface
 from shader_counts import driver_counts, source_counts
-from timing import median_ms
 
 #: The seed's counts for the 2003 shaders: (instructions, textures).
 SEED = {"paint": (60, 11), "chrome": (31, 6), "wood": (23, 8), "glass": (24, 4)}
@@ -105,28 +107,32 @@ def main() -> None:
         timed, untimed = Renderer(device, timing=True), Renderer(device)
         target = RenderTarget(device, (width, height), color=("srgba8",), depth="depth24")
         renderer_name = device.capabilities.renderer
-        for name, tables, material in permutations(demo):
-            view = panel_scene(material, demo, width / height)
+        cases = [(name, tables, material, panel_scene(material, demo, width / height))
+                 for name, tables, material in permutations(demo)]
+        for *_, view in cases:
             for renderer in (timed, untimed):  # compile and upload before timing
                 renderer.render(view, target)
-            device.gl.finish()
-            gpu = []
-            for _ in range(args.frames):
-                gpu.append(timed.render(view, target).gpu_ms.get("scene"))
+        device.gl.finish()
+        gpu, walls = [[] for _ in cases], [[] for _ in cases]
+        for _ in range(args.frames):  # round by round
+            for case, (*_, view) in enumerate(cases):
+                gpu[case].append(timed.render(view, target).gpu_ms.get("scene"))
                 device.gl.finish()
-
-            def frame():
+                clock = time.perf_counter()
                 untimed.render(view, target)
                 device.gl.finish()
-            wall = median_ms(frame, args.frames, warm=0)
+                walls[case].append((time.perf_counter() - clock) * 1e3)
+        for case, (name, tables, material, view) in enumerate(cases):
+            untimed.render(view, target)
             images[name, tables] = target.read()[..., :3].astype(np.int64)
             program = colour_program(untimed, material)
             label = f"{name}/{tables}"
             sources[label] = {stage: source.text for stage, source in program.sources.items()}
-            timers = [g for g in gpu if g is not None]
+            timers = [g for g in gpu[case] if g is not None]
             rows.append({"material": name, "tables": tables, "label": label,
                          "gpu_ms": round(statistics.median(timers), 3) if timers else None,
-                         "frame_ms": round(wall, 3), "samplers_filled": len(material.textures),
+                         "frame_ms": round(statistics.median(walls[case]), 3),
+                         "samplers_filled": len(material.textures),
                          "source": source_counts(sources[label]["fragment"]),
                          "seed_instructions": SEED[name][0], "seed_textures": SEED[name][1]})
         target.release()
