@@ -79,6 +79,19 @@ def test_the_panel_draws_every_kind_of_control(open_viewer):
     assert viewer.errors == []
 
 
+def test_the_panel_graphs_every_stage_over_the_last_seconds(open_viewer):
+    """Each frame drawn goes into the history the timing graphs show: the renderer's CPU stages."""
+    viewer = open_viewer()
+    viewer.open_groups()
+    for time in (1.0, 2.0, 3.0):
+        viewer.seek(time)
+        viewer.frame(0.0)
+    assert len(viewer.history) == 3 and viewer.errors == []
+    series = viewer.history.series()
+    assert {"cpu scene", "cpu transforms", "cpu lights"} <= set(series)
+    assert all(len(values) == 3 for values in series.values()) and series["cpu scene"].min() > 0
+
+
 def test_the_panel_is_drawn_over_a_textured_scene(open_viewer):
     """The check scene samples its textures through sampler objects; imgui binds its font to unit 0
     with none, and a sampler left there (mip-mapped, over a font with no mip levels) drew the whole

@@ -2,7 +2,8 @@
 with the timeline to play, pause and scrub, an orbit camera beside the
 demo's, a panel of controls generated from the declarations of everything
 in the view (``scene/controls.py``), the frame time from the renderer's stats and
-GPU timers, screenshots, and shader hot reload (edited .glsl files rebuild
+GPU timers (and, over the last seconds, each stage's and pass's as a graph:
+``viewer/history.py``), screenshots, and shader hot reload (edited .glsl files rebuild
 the programs that use them; a broken edit is shown with its file and line
 while the last good program keeps drawing). ``Viewer`` is the logic, on
 any window (the tests drive it on the headless one); ``run_viewer`` opens
@@ -27,6 +28,7 @@ from ..render import Renderer
 from ..render.framing import fitted_camera
 from ..scene import Camera, Node, Timeline
 from ..scene.controls import controls_for, snapshot
+from .history import FrameHistory
 
 #: Seconds between looks for edited shader files.
 RELOAD_INTERVAL = 0.5
@@ -113,6 +115,7 @@ class Viewer:
         self.target = RenderTarget(self.device, window.size, color=("srgba8",), depth="depth24")
         self.errors: list[str] = []
         self.stats = None
+        self.history = FrameHistory()
         self.dirty = True
         self._last_reload = clock.monotonic()
         self._imgui = imgui
@@ -158,6 +161,7 @@ class Viewer:
                 fitted_camera(self.demo.scene, self.cameras[self.camera_index], self.demo.aspect)
             view = self.view if camera is None else replace(self.view, camera=camera)
             self.stats = self.renderer.render(view, self.target)
+            self.history.add(clock.monotonic(), self.stats)
             self.dirty = False
         self.window.show(self.target)
         self._draw_panel()
@@ -267,6 +271,7 @@ class Viewer:
         self._animation_picker()
         self._variant_picker()
         imgui.text_wrapped(self._frame_time())
+        self._timing_graphs()
         imgui.text_wrapped(f"camera: {self._camera_name()} (C: the next; drag, wheel, WASD: the orbit camera)")
         if self.status:
             imgui.text_wrapped(self.status)
@@ -289,6 +294,21 @@ class Viewer:
         imgui.render()
         self.window.draw_panel(imgui.get_draw_data())
         self._open_groups = False
+
+    def _timing_graphs(self) -> None:
+        """Under a header, closed at first: each CPU stage's and GPU pass's milliseconds over the last
+        seconds, one graph each from 0, its latest and its largest figure written over it."""
+        imgui = self._imgui
+        if not len(self.history):
+            return
+        if self._open_groups:
+            imgui.set_next_item_open(True)
+        if not imgui.collapsing_header("timings"):
+            return
+        for name, values in self.history.series().items():
+            top = float(values.max())
+            imgui.plot_lines(f"{name}##timing", values, overlay_text=f"{values[-1]:.2f} ms (top {top:.2f})",
+                             scale_min=0.0, scale_max=max(top, 1e-3), graph_size=(0, 32))
 
     def _animation_picker(self) -> None:
         """A scene file's animations to choose from, where it has more than one."""
