@@ -62,8 +62,8 @@ def child(case: str, size: tuple[int, int], frames: int) -> dict:
     target = RenderTarget(device, size, color=("srgba8",), depth=None)
     demo = case_demo(case, device)
     length = getattr(demo, "duration", 0.0) or 4.0
-    renderer.render(demo.view_at(0.0), target)  # compiles, bakes and first uploads are not a frame's
-    device.gl.finish()
+    # Compiles, bakes and first uploads are not a frame's: the renderer warmed at the frames' times first.
+    renderer.warm((demo.view_at(length * (k + 0.5) / frames) for k in range(frames)), target)
     walls, stages, counts = [], {}, {"draws": [], "program_binds": [], "state_changes": [], "uploaded_bytes": []}
     for k in range(frames):
         t = length * (k + 0.5) / frames

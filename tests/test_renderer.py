@@ -247,6 +247,32 @@ def test_a_frame_counts_what_it_uploads_and_uploads_no_padding(renderer, device)
     assert 20 * INSTANCE_BASE_BYTES <= again < 8 * 1024
 
 
+def test_warming_at_a_timelines_moments_compiles_what_its_later_frames_need(device):
+    """Renderer.warm draws views once into a small target with the frames' formats: a material whose
+    clear coat turns on later selects its program then, so a warm at both moments compiles both and the
+    frames after compile nothing; a second warm compiles nothing; a view's viewport is left aside."""
+    material = Material("pbr", {"base_color": (0.8, 0.3, 0.2, 1.0), "roughness": 0.4})
+    scene = Scene([mesh_node("box", primitives.box((1.0, 1.0, 1.0)), material), top_down_camera()])
+    camera = scene.find("top")
+
+    def views():
+        for coat in (0.0, 1.0):  # the timeline: no coat, then a coat
+            material.params["clearcoat"] = coat
+            yield View(scene, camera, msaa=0, viewport=(0, 0, 160, 90))
+    renderer = Renderer(device)
+    target = RenderTarget(device, (160, 90), color=("srgba8",), depth="depth24")  # drawn into directly
+    try:
+        assert renderer.warm(views(), target) >= 2
+        assert renderer.warm(views(), target) == 0
+        misses = device.programs.misses
+        for view in views():
+            renderer.render(view, target)
+        assert device.programs.misses == misses
+    finally:
+        target.release()
+        renderer.release()
+
+
 def test_instancing_changes_nothing_in_the_image(renderer):
     shared, camera = cubes_scene(15)
     distinct, camera2 = cubes_scene(15, shared=False)

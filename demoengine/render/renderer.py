@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import time
 from contextlib import nullcontext
+from dataclasses import replace
 
 import numpy as np
 
@@ -147,6 +148,26 @@ class Renderer:
         target = self._image_target = self.targets.get(("image",), size, spec, label="image")
         self.render(view, target)
         return target.read()
+
+    def warm(self, views, like: RenderTarget, size: tuple[int, int] = (64, 36)) -> int:
+        """Make what frames of ``views`` drawn into targets ``like`` this one need before the first is
+        shown: every program variant their passes select (compiled), their geometry, textures and
+        tables uploaded, their environments baked, by drawing each once (its viewport aside) into a
+        small target of ``size`` with ``like``'s formats and samples, let go after. ``views`` is
+        drawn as it yields them, so a generator may pose one scene for each (``demo.view_at``). Views at several
+        times of a timeline catch the variants a later moment selects (a material whose feature
+        turns on), which would otherwise stall that frame to compile. Returns the programs it
+        compiled."""
+        before = self.device.programs.misses
+        target = RenderTarget(self.device, size, like.color_formats, like.depth_format, samples=like.samples,
+                              label="warm")
+        try:
+            for view in views:
+                self.render(replace(view, viewport=None), target)
+            self.device.finish()
+        finally:
+            target.release()
+        return self.device.programs.misses - before
 
     def deformed_vertices(self, node, primitive: int = 0) -> dict[str, np.ndarray]:
         """A node's primitive (by index in its mesh) as the vertex stage of

@@ -30,6 +30,9 @@ from ..scene import Camera, Node, Timeline
 from ..scene.controls import controls_for, snapshot
 from .history import FrameHistory
 
+#: Moments of the demo's timeline the viewer draws once before its first frame (Renderer.warm), so
+#: that playing it does not stall where a later moment needs a program compiled.
+WARM_TIMES = 6
 #: Seconds between looks for edited shader files.
 RELOAD_INTERVAL = 0.5
 #: What one arrow key press steps the timeline by.
@@ -113,6 +116,8 @@ class Viewer:
                                              if n.camera is not None and n is not looking]
         self.camera_index = 0
         self.target = RenderTarget(self.device, window.size, color=("srgba8",), depth="depth24")
+        self.renderer.warm((self.demo.view_at(t) for t in np.linspace(0.0, self.duration, WARM_TIMES)), self.target)
+        self.view = self.demo.view_at(0.0)
         self.errors: list[str] = []
         self.stats = None
         self.history = FrameHistory()
