@@ -226,6 +226,58 @@ def test_texture_coordinates_and_occlusion_go_through_the_surface(renderer):
     assert a[top].sum() < 0.9 * b[top].sum()
 
 
+def test_texture_tangents_are_gltfs():
+    """On a plane facing +Y whose t runs along +Z (primitives.plane: the texture's top edge at -Z) the
+    tangent is +X with w = 1, so the bitangent (normal x tangent) w runs to -Z, up the image, where a
+    normal map's +Y points; a mirrored t flips w; a singular mapping keeps the u derivative."""
+    from demoengine.render.subdivision import texture_tangents
+    n = np.array([[0.0, 1.0, 0.0]] * 3)
+    d_u, d_v = np.array([[2.0, 0.0, 0.0]] * 3), np.array([[0.0, 0.0, 3.0]] * 3)
+    t_u = np.array([[1.0, 0.0], [1.0, 0.0], [0.0, 0.0]])
+    t_v = np.array([[0.0, 1.0], [0.0, -1.0], [0.0, 0.0]])
+    np.testing.assert_allclose(texture_tangents(t_u, t_v, d_u, d_v, n), [[1, 0, 0, 1], [1, 0, 0, -1], [1, 0, 0, 1]])
+
+
+@pytest.mark.parametrize("method", ["gpu", "cpu"])
+def test_a_normal_map_leans_a_tessellated_surface_as_it_leans_a_plain_mesh(renderer, method):
+    """A tessellated surface's tangent frame (the evaluation stage's, and the CPU tessellation's
+    TANGENT, made alike: texture_tangents) is glTF's, the one a plain mesh without tangents gets from
+    screen derivatives: a normal map leaning up the image (+Y) lights the middle of the blob (where its
+    planar mapping is regular; the two frames part where it stretches) as it lights the same triangles
+    drawn as a plain mesh; leaning down the image lights it otherwise, so the check sees a bitangent
+    run the wrong way (as the evaluation stage's did: the Ogre's GPU and CPU frames 3.1/255
+    apart on average)."""
+    from demoengine.geometry.subdivision.tessellation import tessellate
+    from demoengine.render.subdivision import _mesh_of
+
+    def leaning(y):
+        normal = np.array([0.0, y, np.sqrt(1.0 - y * y)])
+        texels = np.tile(np.round((normal + 1.0) * 127.5).astype(np.uint8), (4, 4, 1))
+        return Material("pbr", {"base_color": (0.8, 0.8, 0.8, 1.0), "roughness": 0.5, "metallic": 0.0},
+                        {"normal_map": TextureRef(Texture(texels, colorspace="linear"))})
+    positions = blob().attributes["POSITION"]
+    texcoords = ((positions[:, [0, 1]] - positions[:, [0, 1]].min(axis=0)) / np.ptp(positions[:, [0, 1]], axis=0))
+    images = {}
+    for y in (0.6, -0.6):
+        surface = blob(leaning(y), TEXCOORD_0=texcoords.astype(np.float32))
+        scene, camera = stage(surface, floor=False)
+        tessellated = draw(renderer, scene, camera, method=method, level=3)
+        tables = surface_tables(surface)
+        result = tessellate(tables.tessellation, control_values(scene.find("blob"), surface),
+                            tables.tessellation.fixed_levels(3))
+        made = _mesh_of(result, tables, surface)
+        plain = Primitive({name: made.attributes[name] for name in ("POSITION", "NORMAL", "TEXCOORD_0")},
+                          made.indices, material=surface.material)
+        images[y] = tessellated, draw(renderer, *stage(plain, floor=False))
+    rows, columns = np.nonzero(images[0.6][0].max(axis=2) > 0)  # the middle half of the blob, whose
+    quarter_rows, quarter_columns = np.ptp(rows) // 4, np.ptp(columns) // 4  # planar mapping is regular there
+    middle = (slice(rows.min() + quarter_rows, rows.max() - quarter_rows),
+              slice(columns.min() + quarter_columns, columns.max() - quarter_columns))
+    up, down = ((a[middle], b[middle]) for a, b in (images[0.6], images[-0.6]))
+    for (tessellated, plain), other in ((up, down[1]), (down, up[1])):  # (the frames differ in their scale)
+        assert np.abs(tessellated - plain).mean() < min(12.0, 0.2 * np.abs(tessellated - other).mean())
+
+
 def test_triangles_follow_the_camera_and_the_options(renderer):
     scene, camera = stage(blob(), floor=False)
     counts = {}

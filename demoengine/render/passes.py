@@ -312,7 +312,8 @@ class PassExecutor:
 
     def _vertex_axes(self, group, key: PassKey) -> tuple[dict, frozenset, str | None]:
         """A group's deformer axes, vertex attributes and draw mode: a tessellated subdivision surface is
-        posed on the CPU and drawn alone, as the GPU's patches or the CPU's triangles."""
+        posed before it is drawn alone, as the GPU's patches or the CPU's triangles (which carry the
+        same attributes, the tangent made as the evaluation stage makes it)."""
         attributes = frozenset(a for a in group.primitive.attributes if a in ATTRIBUTE_DEFINES)
         if not group.tessellated:
             return deform_axes(group), attributes, None
@@ -320,7 +321,7 @@ class PassExecutor:
         if key.gpu_patches:
             end_caps = self.subdivisions.tables(group.primitive).tessellation.table.end_caps
             return {"instanced": False, "patches": end_caps}, attributes, "patches"
-        return {"instanced": False}, attributes - {"TANGENT"}, "tessellated"
+        return {"instanced": False}, attributes, "tessellated"
 
     @staticmethod
     def _texture_slots(group) -> tuple:

@@ -29,8 +29,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..geometry.subdivision import ControlMesh, build_patch_table
-from ..geometry.subdivision.tessellation import TessellationTable, build_tessellation, tessellate
-from ..geometry.primitives import vertex_normals
+from ..geometry.subdivision.tessellation import TessellationTable, build_tessellation, tessellate, unit_normals
 from ..scene import Primitive
 from ..scene.pose import influences, joint_matrices, pose
 from ..surfaces import get_surface
@@ -287,19 +286,28 @@ class SubdivisionDraws:
 
 def _mesh_of(result, tables: SurfaceTables, primitive) -> Primitive:
     """The CPU tessellation as a primitive of what the GPU's surface carries,
-    displaced as the GPU's would be (normals then from the displaced triangles).
+    each vertex made as the evaluation stage makes it (shaders/subdivision/
+    evaluation.glsl): displaced along the limit normal by the material's map,
+    the derivatives moved with it (the height's slope from the map's texels
+    either side), the normal from them, and a tangent along the texture's s.
     With colours, every triangle's corners are vertices of their own, coloured
     by the triangle's own patch (as the GPU's patches are), so a colour that
     changes from one face to the next changes at their border."""
     positions, normals = result.values[:, :3], result.normals
     attributes = {}
     if tables.texcoords is not None:
-        texcoords = _bilinear(tables.texcoords[result.patches], result.uv)
-        attributes["TEXCOORD_0"] = texcoords.astype(np.float32)
+        corners = tables.texcoords[result.patches]
+        texcoords = _bilinear(corners, result.uv)
+        t_u, t_v = _bilinear_derivatives(corners, result.uv)
+        d_u, d_v = result.d_u, result.d_v
         moved = displacement(primitive.material, texcoords)
-        if moved is not None and np.any(moved):  # (moved nowhere, the limit normals stay, as on the GPU)
+        if moved is not None:
+            slope_u, slope_v = _displacement_slopes(primitive.material, texcoords, t_u, t_v)
             positions = positions + normals * moved[:, None]
-            normals = vertex_normals(positions, result.indices)
+            d_u, d_v = d_u + normals * slope_u[:, None], d_v + normals * slope_v[:, None]
+            normals = unit_normals(d_u, d_v)
+        attributes["TEXCOORD_0"] = texcoords.astype(np.float32)
+        attributes["TANGENT"] = texture_tangents(t_u, t_v, d_u, d_v, normals).astype(np.float32)
     if "_OCCLUSION" in primitive.attributes:
         attributes["_OCCLUSION"] = result.values[:, 3].astype(np.float32)
     attributes.update(POSITION=positions.astype(np.float32), NORMAL=normals.astype(np.float32))
@@ -311,6 +319,42 @@ def _mesh_of(result, tables: SurfaceTables, primitive) -> Primitive:
         attributes["COLOR_0"] = _bilinear(tables.colors[own], result.triangle_uv.reshape(-1, 2)).astype(np.float32)
         indices = np.arange(len(corners), dtype=np.uint32).reshape(-1, 3)
     return Primitive(attributes, indices, material=primitive.material, name=f"{primitive.name}-tessellated")
+
+
+def texture_tangents(t_u: np.ndarray, t_v: np.ndarray, d_u: np.ndarray, d_v: np.ndarray,
+                     normals: np.ndarray) -> np.ndarray:
+    """Tangents (N, 4) along the texture's s, as the evaluation stage makes them: [p_s p_t] =
+    [p_u p_v] J^-1 for J = d(s, t)/d(u, v) (``t_u``, ``t_v``: the texture coordinates' derivatives),
+    w making the bitangent (normal x tangent) w run against t, as glTF's TANGENT.w does (its t runs
+    down the image, a normal map's +Y up it); p_u where J is singular."""
+    det = t_u[:, 0] * t_v[:, 1] - t_v[:, 0] * t_u[:, 1]
+    regular = np.abs(det) >= 1e-20
+    inverse = 1.0 / np.where(regular, det, 1.0)[:, None]
+    p_s = (d_u * t_v[:, 1:] - d_v * t_u[:, 1:]) * inverse
+    p_t = (d_v * t_u[:, :1] - d_u * t_v[:, :1]) * inverse
+    direction = np.where(regular[:, None], p_s, d_u)
+    direction = direction / np.maximum(np.linalg.norm(direction, axis=1, keepdims=True), 1e-300)
+    along = regular & (np.einsum("ij,ij->i", np.cross(normals, p_s), p_t) > 0)
+    return np.concatenate([direction, np.where(along, -1.0, 1.0)[:, None]], axis=1)
+
+
+def _bilinear_derivatives(corners: np.ndarray, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The derivatives along u and v (N, C each) of ``_bilinear``'s values."""
+    u, v = uv[:, :1], uv[:, 1:]
+    c0, c1, c2, c3 = corners[:, 0], corners[:, 1], corners[:, 2], corners[:, 3]
+    return (1 - v) * (c1 - c0) + v * (c2 - c3), (1 - u) * (c3 - c0) + u * (c2 - c1)
+
+
+def _displacement_slopes(material, texcoords: np.ndarray, t_u: np.ndarray, t_v: np.ndarray
+                         ) -> tuple[np.ndarray, np.ndarray]:
+    """How fast the displacement grows along u and v (N each): its slope in texture coordinates from the
+    map's texels either side (as the evaluation stage takes it), through the coordinates' derivatives."""
+    image = np.asarray(material.textures[DISPLACEMENT_SLOT].texture.image)
+    texel = 1.0 / np.array([image.shape[1], image.shape[0]], dtype=np.float64)
+    slope = np.stack([(displacement(material, texcoords + step) - displacement(material, texcoords - step)) / (2 * size)
+                      for step, size in ((np.array([texel[0], 0.0]), texel[0]), (np.array([0.0, texel[1]]), texel[1]))],
+                     axis=1)
+    return np.einsum("ij,ij->i", slope, t_u), np.einsum("ij,ij->i", slope, t_v)
 
 
 def _bilinear(corners: np.ndarray, uv: np.ndarray) -> np.ndarray:

@@ -378,9 +378,10 @@ def _sample_stencils(table: PatchTable, owner: np.ndarray) -> sparse.csr_matrix:
 class Tessellated:
     """A tessellated surface: per vertex the patch (global index) and (u, v)
     it was evaluated at, its values (position first, then whatever the
-    control values carry) and unit normal; triangles (T, 3), counter-clockwise
-    seen from the side the normals point to, with the patch each was cut
-    from and its corners' (u, v) in that patch (T, 3, 2)."""
+    control values carry), unit normal and the position's derivatives along
+    u and v there (N, 3 each); triangles (T, 3), counter-clockwise seen from
+    the side the normals point to, with the patch each was cut from and its
+    corners' (u, v) in that patch (T, 3, 2)."""
 
     patches: np.ndarray
     uv: np.ndarray
@@ -389,6 +390,8 @@ class Tessellated:
     indices: np.ndarray
     triangle_patches: np.ndarray
     triangle_uv: np.ndarray
+    d_u: np.ndarray
+    d_v: np.ndarray
 
 
 def edge_vertices(tessellation: TessellationTable, sides: np.ndarray, steps: np.ndarray,
@@ -461,9 +464,9 @@ def tessellate(tessellation: TessellationTable, values: np.ndarray, levels: Leve
     keep = (triangles[:, 0] != triangles[:, 1]) & (triangles[:, 1] != triangles[:, 2]) & \
         (triangles[:, 0] != triangles[:, 2])
     patches, at = owner[first_of], uv[first_of]
-    evaluated, normals = evaluate_surface(tessellation.table, values, patches, at, points)
-    return Tessellated(patches, at, evaluated, normals, triangles[keep].astype(np.uint32),
-                       np.concatenate([cell_patch, cell_patch])[keep], drawn[corners[keep]])
+    evaluated, d_u, d_v = evaluate_derivatives(tessellation.table, values, patches, at, points)
+    return Tessellated(patches, at, evaluated, unit_normals(d_u, d_v), triangles[keep].astype(np.uint32),
+                       np.concatenate([cell_patch, cell_patch])[keep], drawn[corners[keep]], d_u, d_v)
 
 
 def evaluate_surface(table: PatchTable, values: np.ndarray, patches: np.ndarray, uv: np.ndarray, points=None
@@ -471,21 +474,33 @@ def evaluate_surface(table: PatchTable, values: np.ndarray, patches: np.ndarray,
     """The limit surface of control values ``values`` (V, C; position first) at (u, v) of patches
     ``patches`` (global indices): values (N, C) and unit normals (N, 3) (``points``: the patch points
     of ``values``, when already made)."""
+    out, d_u, d_v = evaluate_derivatives(table, values, patches, uv, points)
+    return out, unit_normals(d_u, d_v)
+
+
+def evaluate_derivatives(table: PatchTable, values: np.ndarray, patches: np.ndarray, uv: np.ndarray, points=None
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``evaluate_surface``'s values (N, C), with the position's derivatives along u and v instead of
+    the normal (N, 3 each)."""
     values = np.asarray(values, dtype=np.float64)
     regular = len(table.regular_faces)
     points = table.control_points(values) if points is None else points
     out = np.zeros((len(patches), values.shape[1]))
-    normals = np.zeros((len(patches), 3))
+    d_u, d_v = np.zeros((len(patches), 3)), np.zeros((len(patches), 3))
     for is_regular, kind in ((True, "bspline"), (False, table.end_caps)):
         pick = np.flatnonzero((patches < regular) == is_regular)
         if not len(pick):
             continue
         local = patches[pick] - (0 if is_regular else regular)
-        p, d_u, d_v = evaluate_points(kind, points[0 if is_regular else 1][local], uv[pick, 0], uv[pick, 1])
-        out[pick] = p
-        n = np.cross(d_u[:, :3], d_v[:, :3])
-        normals[pick] = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
-    return out, normals
+        p, along_u, along_v = evaluate_points(kind, points[0 if is_regular else 1][local], uv[pick, 0], uv[pick, 1])
+        out[pick], d_u[pick], d_v[pick] = p, along_u[:, :3], along_v[:, :3]
+    return out, d_u, d_v
+
+
+def unit_normals(d_u: np.ndarray, d_v: np.ndarray) -> np.ndarray:
+    """The unit normals (N, 3) of a surface with derivatives ``d_u``, ``d_v`` (N, 3): their cross product."""
+    n = np.cross(d_u, d_v)
+    return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
 
 
 #: Where a tessellation's distance from the limit surface is measured in each triangle

@@ -42,8 +42,9 @@ void texcoord_derivatives(int patch_index, vec2 uv, out vec2 t_u, out vec2 t_v) 
     t_v = mix(c3 - c0, c2 - c1, uv.x);
 }
 
-// A tangent along the texture's u: [p_s p_t] = [p_u p_v] J^-1 for J = d(s, t)/d(u, v); w says
-// whether (normal x tangent) runs along the texture's t, as glTF's TANGENT.w does.
+// A tangent along the texture's s: [p_s p_t] = [p_u p_v] J^-1 for J = d(s, t)/d(u, v); w makes the
+// bitangent, (normal x tangent) w as glTF defines it, run against t: glTF's t runs down the image and a
+// normal map's +Y up it (the frame render/surface.glsl's tangent_frame makes from screen derivatives).
 vec4 texture_tangent(vec2 t_u, vec2 t_v, vec3 p_u, vec3 p_v, vec3 normal) {
     float det = t_u.x * t_v.y - t_v.x * t_u.y;
     if (abs(det) < 1e-20) {
@@ -51,7 +52,7 @@ vec4 texture_tangent(vec2 t_u, vec2 t_v, vec3 p_u, vec3 p_v, vec3 normal) {
     }
     vec3 p_s = (p_u * t_v.y - p_v * t_u.y) / det;
     vec3 p_t = (p_v * t_u.x - p_u * t_v.x) / det;
-    return vec4(normalize(p_s), dot(cross(normal, p_s), p_t) < 0.0 ? -1.0 : 1.0);
+    return vec4(normalize(p_s), dot(cross(normal, p_s), p_t) > 0.0 ? -1.0 : 1.0);
 }
 
 #ifdef HAS_DISPLACEMENT_MAP
