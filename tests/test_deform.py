@@ -221,6 +221,28 @@ def test_the_gpu_deforms_as_the_numpy_reference_does(renderer, influences, targe
     np.testing.assert_array_equal(got["TANGENT"][:, 3], 1.0)
 
 
+def test_joints_past_the_first_row_of_the_joint_texture_deform_as_the_reference_does(renderer):
+    """1,100 joints are 3,300 linear texels: a whole row of 3,072, then 228 of the next, each uploaded
+    (the row's unused texels not); vertices bound to joints on both rows land where the NumPy pose
+    puts them, frame after frame as the joints move."""
+    rng = np.random.default_rng(4)
+    sphere = primitives.uv_sphere(1.0, 24, 12)
+    n = sphere.vertex_count
+    joints = [Node(f"j{i}", translation=rng.normal(size=3) * 0.1) for i in range(1100)]
+    chosen = np.stack([rng.integers(0, 1100, n), rng.integers(1024, 1100, n)], axis=1)
+    weights = np.c_[np.full((n, 2), 0.5), np.zeros((n, 2))].astype(np.float32)
+    primitive = Primitive({"POSITION": sphere.positions, "NORMAL": sphere.normals,
+                           "JOINTS_0": np.c_[chosen, np.zeros((n, 2))].astype(np.uint16), "WEIGHTS_0": weights},
+                          sphere.indices, material=Material())
+    node = Node("body", mesh=Mesh([primitive]), skin=Skin(joints, np.tile(np.eye(4, dtype=np.float32), (1100, 1, 1))))
+    Scene([*joints, node])
+    for _ in range(2):
+        got = renderer.deformed_vertices(node)["POSITION"]
+        np.testing.assert_allclose(got, pose(node, primitive)["POSITION"], atol=1e-5)
+        for joint in joints[1000:]:
+            joint.translation = joint.translation + rng.normal(size=3) * 0.2
+
+
 def test_more_morph_targets_than_the_device_holds_are_refused_by_name(renderer, device):
     layers = device.capabilities.max_array_layers
     triangle = np.eye(3, dtype=np.float32)

@@ -6,7 +6,7 @@ import moderngl
 import numpy as np
 import pytest
 
-from demoengine.errors import DeviceError
+from demoengine.errors import ConfigError, DeviceError
 from demoengine.gpu import Device
 
 
@@ -105,8 +105,8 @@ def test_a_buffer_binds_itself_as_a_storage_block(device):
 
 
 def test_the_device_counts_the_bytes_written_to_buffers_and_textures(device):
-    """Buffers made with data and written, textures made with data and written: every byte once; a
-    buffer reserved empty, or orphaned, uploads nothing."""
+    """Buffers made with data and written, textures made with data and written whole or in a block:
+    every byte once, the block where it was put; a buffer reserved empty, or orphaned, uploads nothing."""
     from demoengine.gpu import Buffer, Texture2D
     before = device.uploaded_bytes
     buffer = Buffer(device, np.zeros(64, np.float32))  # 256
@@ -115,8 +115,14 @@ def test_the_device_counts_the_bytes_written_to_buffers_and_textures(device):
     reserved.orphan()
     texture = Texture2D.from_array(device, np.zeros((8, 4, 4), np.uint8))  # 128
     texture.write(np.full((8, 4, 4), 7, np.uint8))  # 128
+    texture.write_region(np.full((2, 3, 4), 9, np.uint8), 1, 5)  # 24
     try:
-        assert device.uploaded_bytes - before == 256 + 64 + 128 + 128
+        assert device.uploaded_bytes - before == 256 + 64 + 128 + 128 + 24
+        expected = np.full((8, 4, 4), 7, np.uint8)
+        expected[5:7, 1:4] = 9
+        np.testing.assert_array_equal(texture.read(), expected)
+        with pytest.raises(ConfigError, match="overruns"):
+            texture.write_region(np.zeros((2, 3, 4), np.uint8), 2, 5)
     finally:
         for resource in (buffer, reserved, texture):
             resource.release()

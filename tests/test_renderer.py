@@ -231,20 +231,31 @@ def test_stats_count_culling_instances_and_triangles(renderer, device):
     target.release()
 
 
-def test_a_frame_counts_what_it_uploads_and_uploads_no_padding(renderer, device):
-    """FrameStats.uploaded_bytes: what the frame wrote to the GPU. Twenty static cubes upload their
-    instance rows (model and normal matrices, and the colour) and the frame's and lights' blocks, a
-    few KB, not the whole uniform block of padding the instance buffer keeps after its last batch
-    (64 KB a pass, written every frame before)."""
+def test_a_frame_uploads_only_what_changed_and_no_padding(renderer, device):
+    """FrameStats.uploaded_bytes: what the frame wrote to the GPU. Twenty static cubes drawn again
+    upload the frame's and lights' blocks alone (each pass keeps its instance rows while its draws,
+    their order and the rows are what they were); one cube moved, the pass uploads its rows again, the
+    rows themselves (model and normal matrices, the colour), not the whole uniform block of padding
+    the instance buffer keeps after its last batch (64 KB a pass, written every frame before)."""
     from demoengine.render.uniforms import INSTANCE_BASE_BYTES
     scene, camera = cubes_scene(20)
     target = RenderTarget(device, (96, 64), depth=None)
     try:
-        renderer.render(View(scene, camera, msaa=0), target)
+        first = renderer.render(View(scene, camera, msaa=0), target).uploaded_bytes
         again = renderer.render(View(scene, camera, msaa=0), target).uploaded_bytes
+        scene.find("c3").translation = (0.0, 0.5, -5.0)
+        moved = renderer.render(View(scene, camera, msaa=0), target)
+        image = target.read()
     finally:
         target.release()
-    assert 20 * INSTANCE_BASE_BYTES <= again < 8 * 1024
+    assert again < 2048 < 20 * INSTANCE_BASE_BYTES <= moved.uploaded_bytes - again < 8 * 1024 < first + 64 * 1024
+    fresh, fresh_target = Renderer(device), RenderTarget(device, (96, 64), depth=None)
+    try:  # the kept rows drew what rows made afresh draw
+        fresh.render(View(scene, camera, msaa=0), fresh_target)
+        np.testing.assert_array_equal(fresh_target.read(), image)
+    finally:
+        fresh_target.release()
+        fresh.release()
 
 
 def test_warming_at_a_timelines_moments_compiles_what_its_later_frames_need(device):

@@ -238,6 +238,17 @@ class Texture2D(Texture):
         """Replace level 0 with an array of the texture's size and format."""
         self._tex.write(self._uploaded(self._checked(array, 0)))
 
+    def write_region(self, array: np.ndarray, x: int = 0, y: int = 0) -> None:
+        """Replace the block of level 0 from texel (``x``, ``y``) (rows numbered as ``write`` numbers
+        them) with an array of the texture's format; it must fit. What a frame changes of a large
+        texture, uploaded alone."""
+        array = np.asarray(array)
+        (height, width), _ = split_channels(array, 2)
+        if x < 0 or y < 0 or x + width > self.size[0] or y + height > self.size[1]:
+            raise ConfigError(f"a block of {width}x{height} texels at ({x}, {y}) overruns a "
+                              f"{self.size[0]}x{self.size[1]} texture", hint="write a block inside the texture")
+        self._tex.write(self._uploaded(self._checked(array, 0, (width, height))), viewport=(x, y, width, height))
+
     def read(self, level: int = 0) -> np.ndarray:
         """Level ``level`` as a writable array, top row first: shape (rows,
         columns) for one channel, (rows, columns, channels) otherwise. A
@@ -254,10 +265,10 @@ class Texture2D(Texture):
             image = image[::-1]  # a view: the rows reversed without copying them
         return image[..., 0] if self.format.components == 1 else image
 
-    def _checked(self, array: np.ndarray, level: int) -> np.ndarray:
+    def _checked(self, array: np.ndarray, level: int, expected: tuple[int, int] | None = None) -> np.ndarray:
         array = np.asarray(array)
         (height, width), _ = split_channels(array, 2)
-        expected = self.level_size(level)
+        expected = expected or self.level_size(level)
         if (width, height) != expected:
             raise ConfigError(f"array of {width}x{height} texels for a {expected[0]}x{expected[1]} "
                               f"texture level {level}")

@@ -75,15 +75,18 @@ class DeformationUploads:
 
     def _joint_texture(self, rows: np.ndarray) -> Texture2D:
         """The frame's joint texels (T, 4) as RGBA32F, JOINT_TEXELS_PER_ROW texels a row (the layout
-        render/deform.glsl reads)."""
+        render/deform.glsl reads): its whole rows, then the last row's texels in use, uploaded (not the
+        rest of that row: 100 joints are 300 of its 3,072 texels)."""
         height = -(-len(rows) // JOINT_TEXELS_PER_ROW)
-        data = np.zeros((height * JOINT_TEXELS_PER_ROW, 4), dtype=np.float32)
-        data[:len(rows)] = rows
         if self._joints is None or self._joints.size != (JOINT_TEXELS_PER_ROW, height):
             if self._joints is not None:
                 self._joints.release()
             self._joints = Texture2D(self.device, (JOINT_TEXELS_PER_ROW, height), "rgba32f", label="joints")
-        self._joints.write(data.reshape(height, JOINT_TEXELS_PER_ROW, 4))
+        rows = np.ascontiguousarray(rows, dtype=np.float32)
+        whole = (height - 1) * JOINT_TEXELS_PER_ROW
+        if whole:
+            self._joints.write_region(rows[:whole].reshape(height - 1, JOINT_TEXELS_PER_ROW, 4))
+        self._joints.write_region(rows[whole:][None], 0, height - 1)
         return self._joints
 
     def release(self) -> None:

@@ -209,6 +209,9 @@ class DrawList:
         self.world_highs = np.zeros((count, 3))
         self.mirrored = np.zeros(count, dtype=bool)
         self.base = np.zeros((count, BASE_FLOATS), dtype=np.float32)
+        #: Counts changes of the rows' instance data (``base``, ``instance_values``): a pass drawing the
+        #: same rows in the same order uploads them again only when it moved on.
+        self.rows_version = 0
         self._primitive_versions = [None] * len(primitives)
         self._geometry_keys: list[tuple | None] = [None] * len(primitives)
         self._material_versions = [None] * len(materials)
@@ -326,6 +329,7 @@ class DrawList:
     def _refresh_transforms(self, models: np.ndarray, rows: np.ndarray) -> bool:
         """Instance matrices and world boxes of moved rows; True when a winding flipped."""
         normals, mirrored = normal_matrices(models)
+        self.rows_version += 1
         base = self.base
         base[rows, :16] = models.transpose(0, 2, 1).reshape(len(rows), 16)
         padded = np.zeros((len(rows), 3, 4), dtype=np.float32)
@@ -401,6 +405,7 @@ class DrawList:
             rows = np.arange(self.count)
         if not len(rows):
             return
+        self.rows_version += 1
         self.instance_values[rows] = self._material_rows[self.material_of[rows]]
         for row in rows[self._overridden[rows]].tolist():
             self._override(row)

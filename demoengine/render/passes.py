@@ -123,7 +123,11 @@ class PassExecutor:
         self._align, self._bindings = alignment, bindings
         self._max_block = device.capabilities.max_uniform_block_size
         self._frame_block = Buffer(device, size=256, dynamic=True, label="frame-block")
-        self._instances = Buffer(device, size=self._max_block * 2, dynamic=True, label="instances")
+        self._instances: Buffer | None = None  # the pass's own, from _pass_buffers
+        #: One instance buffer a pass of the frame, in the order they run, with what it holds: a pass
+        #: whose draws, order and rows are what they were the frame before uploads nothing.
+        self._pass_buffers: list[list] = []
+        self._frame_of_passes, self._pass_ordinal = None, 0
         self._params = Buffer(device, size=self._max_block, dynamic=True, label="surface-params")
         # Per draw list: (the programs' generation, {(grouping, PassKey): PassTables},
         # {(what selects a group, PassKey): GroupState}).
@@ -151,7 +155,10 @@ class PassExecutor:
         plan = plan_batches(draw_list.group_of[order], tables.strides, tables.capacities, self._align)
         if not len(plan.group):
             return
-        self._upload_instances(draw_list, order, plan, tables.slots)
+        if self._frame_of_passes is None or self._frame_of_passes() is not frame:
+            self._frame_of_passes, self._pass_ordinal = weakref.ref(frame), 0
+        self._upload_instances(draw_list, order, plan, tables.slots, self._pass_ordinal)
+        self._pass_ordinal += 1
         self._frame_block.orphan()
         self._frame_block.write(frame_block)
         self._frame_block.bind_to_uniform_block(self._bindings["Frame"])
@@ -229,12 +236,22 @@ class PassExecutor:
             return lambda count: surface.patches.draw(program)
         return self.resources.vertex_array(program, surface.mesh).prepare("triangles")
 
-    def _upload_instances(self, draw_list: DrawList, order: np.ndarray, plan, slots: np.ndarray) -> None:
-        """One upload of a pass's instance data: every draw's model and normal
-        matrices and per-instance parameters at its batch's offset. The
-        buffer holds a whole block's padding after the last batch, so a block
-        is bindable there; the padding is storage, not written (no shader
-        reads past its batch's instances)."""
+    def _upload_instances(self, draw_list: DrawList, order: np.ndarray, plan, slots: np.ndarray,
+                          ordinal: int) -> None:
+        """One upload of a pass's instance data into the frame's ``ordinal``-th pass's buffer: every
+        draw's model and normal matrices and per-instance parameters at its batch's offset; none where
+        that buffer holds these draws in this order at these rows' versions already. The buffer holds a
+        whole block's padding after the last batch, so a block is bindable there; the padding is
+        storage, not written (no shader reads past its batch's instances)."""
+        while len(self._pass_buffers) <= ordinal:
+            self._pass_buffers.append([Buffer(self.device, size=self._max_block * 2, dynamic=True,
+                                              label="instances"), None])
+        held = self._pass_buffers[ordinal]
+        self._instances = held[0]
+        holds = (weakref.ref(draw_list), draw_list.rows_version, plan.end, order.tobytes(), slots.tobytes())
+        if held[1] is not None and held[1][0]() is draw_list and held[1][1:] == holds[1:]:
+            return
+        held[1] = holds
         data = np.zeros(plan.end // 4, dtype=np.float32)
         per_draw = slots[draw_list.group_of[order]]
         for count in np.unique(per_draw).tolist():
@@ -382,7 +399,7 @@ class PassExecutor:
 
     def release(self) -> None:
         """Free the executor's buffers."""
-        for buffer in (self._frame_block, self._instances, self._params):
+        for buffer in (self._frame_block, self._params, *(held[0] for held in self._pass_buffers)):
             buffer.release()
 
 
