@@ -36,15 +36,15 @@ class StencilBuffers:
         taps = np.zeros(max(stencils.nnz, 1), dtype=[("column", np.int32), ("weight", np.float32)])
         taps["column"][:stencils.nnz] = stencils.indices
         taps["weight"][:stencils.nnz] = stencils.data
-        first = np.zeros(max(stencils.shape[0], 1), dtype=np.int32)
-        if stencils.shape[0]:
-            starts = stencils.indptr[np.asarray(origin_rows, dtype=np.int64)]
-            first[:] = np.where(starts < stencils.indptr[np.asarray(origin_rows) + 1],
-                                stencils.indices[np.minimum(starts, max(stencils.nnz - 1, 0))], 0)
+        origin_rows = np.asarray(origin_rows, dtype=np.int64)
+        start, end = stencils.indptr[origin_rows], stencils.indptr[origin_rows + 1]
+        first_tap = np.minimum(start, max(stencils.nnz - 1, 0))  # (an empty row's origin: vertex 0)
+        origins = np.zeros(max(stencils.shape[0], 1), dtype=np.int32)
+        origins[:stencils.shape[0]] = np.where(end > start, stencils.indices[first_tap], 0) if stencils.nnz else 0
         self.rows = stencils.shape[0]
         self._offsets = Buffer(device, stencils.indptr.astype(np.int32), label=f"{label}-rows")
         self._taps = Buffer(device, taps, label=f"{label}-taps")
-        self._origins = Buffer(device, first, label=f"{label}-origins")
+        self._origins = Buffer(device, origins, label=f"{label}-origins")
 
     def apply(self, program, values: Buffer, output: Buffer) -> None:
         """Write every row's weighted sum of ``values`` (vec4s) into ``output``, then each less its
@@ -82,14 +82,13 @@ class CagePose:
     def __init__(self, device: Device, cage: SkinnedCage):
         self.device, self.key = device, cage.key
         rest, joints, weights = cage.rest()
-        sets = -(-joints.shape[1] // 4)
-        padded = np.zeros((len(rest), 4 * sets), dtype=[("joint", np.int32), ("weight", np.float32)])
-        padded["joint"][:, :joints.shape[1]] = joints
-        padded["weight"][:, :joints.shape[1]] = weights
-        influences = np.zeros((len(rest), sets), dtype=[("joints", np.int32, 4), ("weights", np.float32, 4)])
-        influences["joints"] = padded["joint"].reshape(len(rest), sets, 4)
-        influences["weights"] = padded["weight"].reshape(len(rest), sets, 4)
-        self.vertices = len(rest)
+        self.vertices, count = len(rest), joints.shape[1]
+        sets = -(-count // 4)
+        influences = np.zeros((self.vertices, sets), dtype=[("joints", np.int32, 4), ("weights", np.float32, 4)])
+        for field, values in (("joints", joints), ("weights", weights)):  # padded to whole sets with weight 0
+            padded = np.zeros((self.vertices, 4 * sets), dtype=influences.dtype[field].base)
+            padded[:, :count] = values
+            influences[field] = padded.reshape(self.vertices, sets, 4)
         self._rest = Buffer(device, np.ascontiguousarray(rest, dtype=np.float32), label="cage-rest")
         self._influences = Buffer(device, influences, label="cage-influences")
         self._rows: Buffer | None = None
@@ -143,7 +142,7 @@ class PatchCompute:
         self._pieces = Buffer(device, size=8 * pieces, label="piece-levels")
         self._counts = [Buffer(device, size=4, label="patch-triangles") for _ in range(2)]
         self._frames = 0
-        defines = {"END_CAP_POINTS": END_CAP_POINTS[table.end_caps]}
+        defines = {"END_CAP_POINTS": width}
         self._stencils = device.programs.compute("subdivision/stencils.comp.glsl")
         self._steps = [device.programs.compute("subdivision/levels.comp.glsl", {**defines, "LEVELS_STEP": step})
                        for step in (1, 2, 3, 4)]
