@@ -3,14 +3,16 @@ built-in demo, a 1,000-node scene and a skinned character of 100 joints and
 50 morph targets, at 1280x720, each in a child process under Mesa's
 ``GALLIUM_NOOP=1`` (the driver accepts every GL call and draws nothing, so
 a frame's wall time is the engine's CPU plus the driver's submission: what
-a real GPU would wait for) and, for comparison, under llvmpipe. The two
-drivers alternate case by case. Per case: the median frame ms (posing the
+a real GPU would wait for) and, for comparison, under llvmpipe. Under
+GALLIUM_NOOP the cases run round by round (each case once a round, so a
+shared machine's drift falls on all of them alike) and each case's round of
+median frame time is the one reported. Per case: the median frame ms (posing the
 view included), the renderer's stages (FrameStats.cpu_ms), draws, program
 binds, state changes and the bytes uploaded to buffers and textures, each
 figure beside its bar (2.0 ms a demo, 1.5 ms the node scene, 1.0 ms the
 character).
 
-    python bench/frame_cpu.py [--size 1280x720] [--frames 10] [--llvmpipe-frames 3] [--json]
+    python bench/frame_cpu.py [--size 1280x720] [--frames 10] [--rounds 3] [--llvmpipe-frames 3] [--json]
 """
 
 from __future__ import annotations
@@ -98,6 +100,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--size", default="1280x720")
     parser.add_argument("--frames", type=int, default=10, help="frames a case under GALLIUM_NOOP")
+    parser.add_argument("--rounds", type=int, default=3, help="rounds of every case under GALLIUM_NOOP")
     parser.add_argument("--llvmpipe-frames", type=int, default=3, help="frames a case under llvmpipe")
     parser.add_argument("--cases", default=",".join(CASES))
     parser.add_argument("--child", default=None, help=argparse.SUPPRESS)
@@ -108,16 +111,22 @@ def main() -> None:
         print(json.dumps(child(args.child, size, args.frames)))
         return
     figures = {}
-    print(f"the engine's CPU per frame at {size[0]}x{size[1]}: GALLIUM_NOOP=1 (median of {args.frames}) beside "
-          f"llvmpipe (median of {args.llvmpipe_frames}), the bar beside each")
-    for case in args.cases.split(","):
-        noop = run_child(case, size, args.frames, True)
+    cases = args.cases.split(",")
+    print(f"the engine's CPU per frame at {size[0]}x{size[1]}: GALLIUM_NOOP=1 (median of {args.frames}, the median "
+          f"of {args.rounds} rounds) beside llvmpipe (median of {args.llvmpipe_frames}), the bar beside each")
+    rounds = {case: [] for case in cases}
+    for _ in range(args.rounds):  # round by round: every case once a round
+        for case in cases:
+            rounds[case].append(run_child(case, size, args.frames, True))
+    for case in cases:
+        noop = sorted(rounds[case], key=lambda run: run["frame_ms"])[len(rounds[case]) // 2]
         drawn = run_child(case, size, args.llvmpipe_frames, False)
         bar = BARS.get(case, DEMO_BAR)
-        figures[case] = {"noop": noop, "llvmpipe": drawn, "bar_ms": bar,
-                         "within_bar": noop["frame_ms"] <= bar}
+        figures[case] = {"noop": noop, "noop_rounds_ms": [run["frame_ms"] for run in rounds[case]],
+                         "llvmpipe": drawn, "bar_ms": bar, "within_bar": noop["frame_ms"] <= bar}
         heaviest = sorted(noop["stages_ms"].items(), key=lambda kv: -kv[1])[:3]
-        print(f"  {case:12s} noop {noop['frame_ms']:7.1f} ms (bar {bar:.1f}: "
+        spread = ", ".join(f"{ms:.1f}" for ms in figures[case]["noop_rounds_ms"])
+        print(f"  {case:12s} noop {noop['frame_ms']:7.1f} ms [{spread}] (bar {bar:.1f}: "
               f"{'met' if noop['frame_ms'] <= bar else 'not met'})   llvmpipe {drawn['frame_ms']:7.1f} ms   "
               f"draws {noop['draws']:4d}  binds {noop['program_binds']:3d}  changes {noop['state_changes']:4d}  "
               f"uploads {noop['uploaded_bytes'] / 1024:7.1f} KB   "
