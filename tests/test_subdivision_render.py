@@ -21,7 +21,8 @@ from demoengine.render.options import TessellationOptions
 from demoengine.render.resources import RenderWarning
 from demoengine.render.subdivision import control_values, surface_tables
 from demoengine.geometry.subdivision.tessellation import tessellate
-from demoengine.scene import Camera, Light, Material, Mesh, Node, Primitive, Scene, Skin, TextureRef, Texture
+from demoengine.scene import (Camera, Light, Material, Mesh, Node, Primitive, Scene, Skin, Texture, TextureRef,
+                              TextureSampler)
 from scenes import primitive as plain_primitive
 
 SIZE = (160, 120)
@@ -488,10 +489,45 @@ def test_vertex_colours_go_through_the_surface_alike_on_the_gpu_and_the_cpu(rend
     assert np.abs(frames[0] - frames[1])[covered].mean() < 1.0
 
 
+@pytest.mark.parametrize("method", ["gpu", "cpu"])
+def test_seamed_texture_coordinates_map_each_face_its_own_square(renderer, method):
+    """Face-varying TEXCOORD_0 on a cube cage, each face the whole of a texture of four quadrants (which
+    one value a vertex cannot say: every corner is three faces' different corners): every visible face
+    shows all four colours, on the GPU as on the CPU."""
+    from demoengine.geometry.transforms import look_at
+    from demoengine.scene import SubdivisionSurface
+    quadrants = np.zeros((2, 2, 4), np.uint8)
+    quadrants[..., 3] = 255
+    quadrants[0, 0, :3], quadrants[0, 1, :3], quadrants[1, 0, :3], quadrants[1, 1, :3] = \
+        (255, 0, 0), (0, 255, 0), (0, 0, 255), (255, 255, 0)
+    texture = TextureRef(Texture(quadrants), sampler=TextureSampler(filter="nearest", mipmaps=False))
+    square = np.array([(0.0, 1.0), (1.0, 1.0), (1.0, 0.0), (0.0, 0.0)], np.float32)
+    surface = SubdivisionSurface(np.full(6, 4), CUBE_QUADS.reshape(-1), level=2, adaptive=True,
+                                 face_varying={"TEXCOORD_0": np.tile(square, (6, 1))})
+    corners = np.array([(x, y, z) for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], np.float32)
+    cube = Primitive({"POSITION": corners}, surface.triangulate(),
+                     material=Material("unlit", {"color": (1, 1, 1, 1)}, {"color_map": texture}), subdivision=surface)
+    camera = looking_at("camera", (3.0, 3.0, 3.0), (0.0, 0.0, 0.0), camera=Camera("orthographic", xmag=1.3, ymag=1.3))
+    scene = Scene([Node("cube", mesh=Mesh([cube])), camera])
+    image = renderer.render_image(View(scene, camera, msaa=0, tessellation=TessellationOptions(method=method)),
+                                  (96, 96))[..., :3].astype(np.int64)
+    view_projection = camera.camera.projection_matrix(1.0) @ look_at((3.0, 3.0, 3.0), (0.0, 0.0, 0.0))
+    for axis in range(3):  # the +x, +y and +z faces: around each face's centre, four quadrants
+        centre = np.zeros(3)
+        centre[axis] = 1.0
+        clip = view_projection @ np.r_[centre, 1.0]
+        x, y = ((clip[:2] / clip[3]) * [0.5, -0.5] + 0.5) * 96
+        patch = image[int(y) - 6:int(y) + 7, int(x) - 6:int(x) + 7].reshape(-1, 3)
+        seen = {tuple(c) for c in patch.tolist()}
+        assert {(255, 0, 0), (0, 255, 0), (0, 0, 255), (255, 255, 0)} <= seen, (axis, seen)
+
+
 def test_face_varying_data_is_checked_when_the_surface_is_made():
     from demoengine.scene import SubdivisionSurface
     with pytest.raises(ConfigError, match="face-varying TEXCOORD_3 is not one of"):
         SubdivisionSurface([4], [0, 1, 2, 3], face_varying={"TEXCOORD_3": np.zeros((4, 2))})
+    with pytest.raises(ConfigError, match="of 2 values"):
+        SubdivisionSurface([4], [0, 1, 2, 3], face_varying={"TEXCOORD_0": np.zeros((4, 3))})
     with pytest.raises(ConfigError, match=r"holds \(3, 3\); it takes one row a face corner \(4\) of 3 or 4"):
         SubdivisionSurface([4], [0, 1, 2, 3], face_varying={"COLOR_0": np.zeros((3, 3))})
     with pytest.raises(ConfigError, match="not finite"):

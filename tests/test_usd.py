@@ -971,6 +971,46 @@ def test_a_subdivision_surfaces_colour_a_face_is_carried_and_written_back(tmp_pa
     np.testing.assert_allclose(again.face_varying["COLOR_0"], surface.face_varying["COLOR_0"], atol=1e-6)
 
 
+def test_a_subdivision_surfaces_seamed_texture_coordinates_are_carried_and_written_back(tmp_path):
+    """faceVarying st that differ around a vertex (each face of a catmullClark cube its own square of
+    the texture, as an unwrap with seams has them) on a subdivision surface: carried one value a face
+    corner (its face-varying TEXCOORD_0, v down as glTF has it; not dropped with a warning, as before;
+    test_subdivision_render draws them), a .glb keeps them (the Khronos validator passes), and USD
+    gets them back faceVarying."""
+    from pxr import Sdf
+    from khronos import assert_khronos_clean
+    corners = [(x, y, z) for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)]
+    quads = [0, 1, 3, 2, 4, 6, 7, 5, 0, 4, 5, 1, 2, 3, 7, 6, 0, 2, 6, 4, 1, 5, 7, 3]
+    path = str(tmp_path / "cube.usda")
+    stage = Usd.Stage.CreateNew(path)
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    mesh = UsdGeom.Mesh.Define(stage, "/cube")
+    mesh.CreatePointsAttr(corners)
+    mesh.CreateFaceVertexCountsAttr([4] * 6)
+    mesh.CreateFaceVertexIndicesAttr(quads)
+    square = np.array([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)])
+    st = np.tile(square, (6, 1)) * 0.5 + np.repeat(np.random.default_rng(2).random((6, 2)) * 0.5, 4, axis=0)
+    UsdGeom.PrimvarsAPI(mesh.GetPrim()).CreatePrimvar("st", Sdf.ValueTypeNames.TexCoord2fArray,
+                                                      UsdGeom.Tokens.faceVarying).Set(st.tolist())
+    stage.GetRootLayer().Save()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", io.AssetWarning)
+        primitive = found(io.load(path), "cube").mesh.primitives[0]
+    flipped = st * [1.0, -1.0] + [0.0, 1.0]
+    np.testing.assert_allclose(primitive.subdivision.face_varying["TEXCOORD_0"], flipped, atol=1e-6)
+    assert "TEXCOORD_0" not in primitive.attributes
+    scene = io.load(path)
+    io.save(scene, tmp_path / "cube.glb")
+    assert_khronos_clean([tmp_path / "cube.glb"])
+    kept = found(io.load(tmp_path / "cube.glb"), "cube").mesh.primitives[0].subdivision.face_varying["TEXCOORD_0"]
+    np.testing.assert_array_equal(kept, primitive.subdivision.face_varying["TEXCOORD_0"])
+    io.save(scene, tmp_path / "again.usda")
+    written = Usd.Stage.Open(str(tmp_path / "again.usda"))
+    primvar = UsdGeom.PrimvarsAPI(next(p for p in written.Traverse() if p.IsA(UsdGeom.Mesh))).GetPrimvar("st")
+    assert primvar.GetInterpolation() == UsdGeom.Tokens.faceVarying
+    np.testing.assert_allclose(np.array(primvar.Get()), st, atol=1e-6)
+
+
 def test_a_mesh_several_nodes_draw_is_written_once_and_shared_again(tmp_path):
     """Three nodes drawing one mesh (and one material with one texture): the .usda holds one Mesh prim
     under an abstract prototypes class, the nodes instanceable references to it; read back, the three

@@ -715,6 +715,7 @@ class _Reader:
                                f"value a vertex (face-varying only for {tuple(FACE_VARYING)}), so it is dropped")
                     del wanted[name]
             face_varying = False
+            corner_data = _finish(corner_data)
         corners = len(indices)
         if face_varying:  # one vertex a face corner
             attributes = {"POSITION": points[indices].astype(np.float32)}

@@ -325,11 +325,15 @@ class _Writer:
         if "NORMAL" in primitive.attributes:
             mesh.CreateNormalsAttr(np.asarray(primitive.values("NORMAL"), np.float64).tolist())
             mesh.SetNormalsInterpolation(UsdGeom.Tokens.vertex)
+        corner_uv = surface.face_varying.get("TEXCOORD_0") if surface is not None else None
         for index, primvar in enumerate(TEXCOORD_PRIMVARS):
-            if f"TEXCOORD_{index}" in primitive.attributes:
-                uv = np.asarray(primitive.values(f"TEXCOORD_{index}"), np.float64)[:, :2].copy()
+            seamed = index == 0 and corner_uv is not None  # one a face corner, seams and all
+            if seamed or f"TEXCOORD_{index}" in primitive.attributes:
+                given = corner_uv if seamed else primitive.values(f"TEXCOORD_{index}")
+                uv = np.asarray(given, np.float64)[:, :2].copy()
                 uv[:, 1] = 1.0 - uv[:, 1]  # USD's st has v up
-                api.CreatePrimvar(primvar, Sdf.ValueTypeNames.TexCoord2fArray, UsdGeom.Tokens.vertex).Set(uv.tolist())
+                api.CreatePrimvar(primvar, Sdf.ValueTypeNames.TexCoord2fArray,
+                                  UsdGeom.Tokens.faceVarying if seamed else UsdGeom.Tokens.vertex).Set(uv.tolist())
         corner_colors = surface.face_varying.get("COLOR_0") if surface is not None else None
         if corner_colors is not None:  # a colour a face where each face's corners agree, else one a corner
             color, interpolation = _per_face(surface.face_counts, np.asarray(corner_colors, np.float64)[:, :3])

@@ -354,7 +354,8 @@ class PassExecutor:
                               f"subdivision surfaces only; primitive {primitive.name!r} is drawn undisplaced",
                               RenderWarning, stacklevel=7)
                 continue
-            if slot.kind == "2d" and f"TEXCOORD_{ref.texcoord}" not in primitive.attributes:
+            drawn = tessellated_attributes(primitive) if group.tessellated else primitive.attributes
+            if slot.kind == "2d" and f"TEXCOORD_{ref.texcoord}" not in drawn:
                 warnings.warn(f"material {material.name!r} samples {slot.name} with TEXCOORD_{ref.texcoord}, "
                               "which the primitive lacks; the slot is drawn empty", RenderWarning, stacklevel=7)
                 continue

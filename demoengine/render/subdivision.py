@@ -15,9 +15,9 @@ makes them. A frame's levels come from its camera;
 its shadow passes and redraws draw the same surface. Baked occlusion
 (``_OCCLUSION``) is carried through the stencils with the positions;
 texture coordinates and colours as face-varying data of the control faces
-(linear over each face), colours from the surface's own face-varying
-values (a colour a face) where it has them: each patch shows its own
-face's, so a border between two faces' colours stays sharp."""
+(linear over each face), from the surface's own face-varying values where
+it has them (a colour a face, texture coordinates with seams): each patch
+shows its own face's, so a border between two faces' colours stays sharp."""
 
 from __future__ import annotations
 
@@ -52,25 +52,38 @@ CARRIED = ("POSITION", "TEXCOORD_0", "COLOR_0", "_OCCLUSION")
 
 def tessellated_attributes(primitive) -> frozenset:
     """The vertex attributes a tessellated primitive's surface hands the fragment stage."""
+    def carried(name):  # one value a face corner, or one a vertex
+        return name in primitive.subdivision.face_varying or name in primitive.attributes
     names = {"NORMAL"}
-    if "TEXCOORD_0" in primitive.attributes:
+    if carried("TEXCOORD_0"):
         names |= {"TEXCOORD_0", "TANGENT"}
     if "_OCCLUSION" in primitive.attributes:
         names.add("_OCCLUSION")
-    if _colors(primitive) is not None:
+    if carried("COLOR_0"):
         names.add("COLOR_0")
     return frozenset(names)
 
 
+def _per_corner(primitive, name: str) -> np.ndarray | None:
+    """The surface's ``name`` one value a face corner (sum of counts, width), float64: its face-varying
+    values, else its vertices' at each corner; None where it has neither."""
+    given = primitive.subdivision.face_varying.get(name)
+    if given is None and name in primitive.attributes:
+        given = np.asarray(primitive.values(name), np.float64)[primitive.subdivision.face_indices.astype(np.int64)]
+    return None if given is None else np.asarray(given, np.float64)
+
+
+def _texcoords(primitive) -> np.ndarray | None:
+    """The surface's texture coordinates one a face corner (sum of counts, 2), seams and all; or None."""
+    given = _per_corner(primitive, "TEXCOORD_0")
+    return None if given is None else given[:, :2]
+
+
 def _colors(primitive) -> np.ndarray | None:
-    """The surface's colours one a face corner (sum of counts, 4): its face-varying COLOR_0, else its
-    vertices' at each corner; None without colours."""
-    given = primitive.subdivision.face_varying.get("COLOR_0")
-    if given is None and "COLOR_0" in primitive.attributes:
-        given = np.asarray(primitive.values("COLOR_0"), np.float64)[primitive.subdivision.face_indices.astype(np.int64)]
+    """The surface's colours one a face corner (sum of counts, 4); None without colours."""
+    given = _per_corner(primitive, "COLOR_0")
     if given is None:
         return None
-    given = np.asarray(given, np.float64)
     return given if given.shape[1] == 4 else np.concatenate([given, np.ones((len(given), 1))], axis=1)
 
 
@@ -122,11 +135,10 @@ def surface_tables(primitive) -> SurfaceTables:
 def _build_tables(primitive) -> SurfaceTables:
     mesh = control_mesh(primitive)
     table = build_patch_table(mesh, max(1, int(primitive.subdivision.level)))
-    texcoords = primitive.values("TEXCOORD_0") if "TEXCOORD_0" in primitive.attributes else None
     corners = colors = None
-    if texcoords is not None:
-        per_corner = np.asarray(texcoords, np.float64)[primitive.subdivision.face_indices.astype(np.int64)]
-        corners = np.concatenate(table.face_varying(per_corner[:, :2]))
+    per_corner = _texcoords(primitive)
+    if per_corner is not None:
+        corners = np.concatenate(table.face_varying(per_corner))
     per_corner = _colors(primitive)
     if per_corner is not None:
         colors = np.concatenate(table.face_varying(per_corner))

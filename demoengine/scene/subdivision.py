@@ -14,7 +14,7 @@ from ..errors import ConfigError
 SCHEMES = ("catmull_clark",)
 BOUNDARIES = ("edge_only", "edge_and_corner")
 #: Attributes a surface may carry one value a face corner (``face_varying``), and their widths.
-FACE_VARYING = {"COLOR_0": (3, 4)}
+FACE_VARYING = {"COLOR_0": (3, 4), "TEXCOORD_0": (2,)}
 
 
 @dataclass
@@ -25,7 +25,8 @@ class SubdivisionSurface:
     interpolation rule, and either a uniform ``level`` or ``adaptive``
     refinement (to ``level`` as the isolation level). ``face_varying``: data
     one value a face corner (in face order), where one a vertex will not do
-    (a colour a face): {attribute: (sum of counts, width)}, of FACE_VARYING;
+    (a colour a face, texture coordinates with seams): {attribute: (sum of
+    counts, width)}, of FACE_VARYING;
     the tessellated surface takes it linearly over each face, over any
     vertex value of the same name."""
 

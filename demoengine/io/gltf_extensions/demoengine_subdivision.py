@@ -1,7 +1,7 @@
 """DEMOENGINE_subdivision: a primitive's subdivision control mesh (its
 polygons, creases and corners) and how it is refined: scheme, boundary
 rule, level, adaptive tessellation, and data one value a face corner
-(``faceVarying``: a colour a face) (docs/scene-format.md)."""
+(``faceVarying``: a colour a face, texture coordinates with seams) (docs/scene-format.md)."""
 
 from __future__ import annotations
 
