@@ -315,6 +315,14 @@ def test_texture_transform_follows_khr_texture_transform():
     assert ref.uv_matrix() is ref.uv_matrix() and not ref.uv_matrix().flags.writeable  # made once, shared
 
 
+def test_sampler_settings_are_keys_by_value():
+    """Equal settings hash alike (the hash made once) and find one another; different ones do not."""
+    from demoengine.scene import TextureSampler
+    held = {TextureSampler(filter="nearest", wrap_s="clamp"): "found"}
+    assert held.get(TextureSampler(filter="nearest", wrap_s="clamp")) == "found"
+    assert TextureSampler(filter="nearest") not in held and TextureSampler() == TextureSampler()
+
+
 def test_texture_from_a_missing_file_is_an_asset_error(tmp_path):
     from demoengine.errors import AssetError
     with pytest.raises(AssetError, match="does not exist"):

@@ -314,9 +314,11 @@ class DrawList:
             versions = (material.version, material.data_version)
             if self._material_versions[index] == versions:
                 continue
-            self._material_versions[index] = versions
             surface = get_surface(material.surface)
-            surface.check_material(material)
+            seen = self._material_versions[index]
+            if seen is None or seen[0] != versions[0] or self._surfaces[index] is not surface:
+                surface.check_material(material)  # (values set since were checked as they were set)
+            self._material_versions[index] = versions
             key = batch_key(material, surface)
             regroup |= self._class_keys[index] != key
             self._surfaces[index] = surface

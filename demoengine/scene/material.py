@@ -122,6 +122,11 @@ class TextureSampler:
         for wrap in (self.wrap_s, self.wrap_t):
             if wrap not in WRAP_MODES:
                 raise ConfigError(f"texture wrap {wrap!r} is not one of {WRAP_MODES}")
+        object.__setattr__(self, "_hash", hash((self.filter, self.mipmaps, self.wrap_s, self.wrap_t)))
+
+    def __hash__(self) -> int:
+        """The settings' hash, made once: the renderer looks its sampler objects up by it every draw."""
+        return self._hash
 
 
 @dataclass(frozen=True)
