@@ -98,6 +98,26 @@ def test_ribbons_have_two_vertices_a_point_tapering_to_the_tip():
         hair.ribbons(np.zeros((3, 1, 3)), root_width=0.01)
 
 
+def test_curves_of_different_lengths_make_ribbons_that_never_join():
+    """curve_ribbons over a 2-point and a 4-point curve (each its own widths): two vertices a point, each
+    curve's segments two triangles over its own points only, its tangents one-sided at its ends and
+    central inside, its along coordinate 0 to 1 on each; a curve of one point, or widths of another
+    count, refused by name."""
+    bent = np.array([(0, 0, 0), (1, 0, 0), (1, 1, 0), (1, 1, 1)], float)
+    attributes, indices = hair.curve_ribbons([np.array([(0, 0, 0), (0, 2, 0)], float), bent],
+                                             [[0.2, 0.1], [0.4, 0.4, 0.2, 0.0]])
+    assert attributes["POSITION"].shape == (12, 3) and indices.shape == ((1 + 3) * 2, 3)
+    np.testing.assert_allclose(attributes["_RIBBON"][1::2], [0.1, 0.05, 0.2, 0.2, 0.1, 0.0], atol=1e-7)
+    assert indices[:2].max() == 3 and indices[2:].min() == 4  # the first curve's quad is its own
+    np.testing.assert_allclose(attributes["TANGENT"][4, :3], [1, 0, 0], atol=1e-6)
+    np.testing.assert_allclose(attributes["TANGENT"][6, :3], np.array([1, 1, 0]) / np.sqrt(2), atol=1e-6)
+    np.testing.assert_allclose(attributes["TEXCOORD_0"][1::2, 1], [0, 1, 0, 1 / 3, 2 / 3, 1], atol=1e-6)
+    with pytest.raises(ConfigError, match="a ribbon's curve"):
+        hair.curve_ribbons([np.zeros((1, 3))], [[0.1]])
+    with pytest.raises(ConfigError, match="a width a point"):
+        hair.curve_ribbons([bent], [[0.1, 0.2]])
+
+
 def test_a_ribbon_faces_the_eye_from_every_side(device):
     """A vertical strand 2 cm wide seen from four sides covers the same
     columns (an orthographic camera: 2 cm is 4 pixels); a flat strip would

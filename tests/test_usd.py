@@ -768,6 +768,63 @@ def test_basis_curves_are_lines_along_their_basis(tmp_path):
     np.testing.assert_allclose(points[:-1].mean(axis=0), square.mean(axis=0), atol=1e-6)
 
 
+def test_basis_curves_with_widths_are_ribbons_of_them(tmp_path, renderer):
+    """Widths make camera-facing ribbons (geometry/hair.py's curve_ribbons, the hair's): a linear curve's
+    vertex widths are its ribbon's at its points; a B-spline's go through its basis with the points (the
+    basis written out here); varying ones run linearly from one segment's end to the next's; constant
+    and uniform ones hold; widths of no count the curves have are said, and the curves drawn as lines.
+    Drawn face-on through an orthographic camera, a ribbon 0.5 wide covers that much of the frame."""
+    from demoengine.render import View
+    from demoengine.scene import Camera, Node
+    path = str(tmp_path / "hair.usda")
+    stage = Usd.Stage.CreateNew(path)
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    UsdGeom.SetStageMetersPerUnit(stage, 1.0)
+
+    def curve(name, points, counts, kind, basis, widths, interpolation):
+        made = UsdGeom.BasisCurves.Define(stage, f"/{name}")
+        made.CreatePointsAttr([Gf.Vec3f(*p) for p in points])
+        made.CreateCurveVertexCountsAttr(counts)
+        made.CreateTypeAttr(kind)
+        made.CreateBasisAttr(basis)
+        made.CreateWidthsAttr(widths)
+        made.SetWidthsInterpolation(interpolation)
+    curve("wire", [(0, 0, 0), (1, 0, 0), (2, 0, 0)], [3], "linear", "bezier", [0.1, 0.2, 0.4], "vertex")
+    curve("strand", [(0, 0, 0), (1, 1, 0), (2, 0, 0), (3, 1, 0)], [4], "cubic", "bspline", [0.1, 0.2, 0.3, 0.4],
+          "vertex")
+    curve("arc", [(0, 0, 0), (0, 1, 0), (1, 1, 0), (1, 2, 0), (2, 2, 0), (2, 3, 0), (3, 3, 0)], [7], "cubic",
+          "bezier", [0.1, 0.3, 0.2], "varying")
+    curve("tufts", [(0, 0, 0), (0, 1, 0), (1, 0, 0), (1, 1, 0), (1, 2, 0)], [2, 3], "linear", "bezier", [0.1, 0.2],
+          "uniform")
+    curve("band", [(-0.5, 0, 0), (0.5, 0, 0)], [2], "linear", "bezier", [0.5], "constant")
+    curve("frayed", [(0, 0, 0), (1, 0, 0)], [2], "linear", "bezier", [0.1, 0.2, 0.3], "vertex")
+    stage.GetRootLayer().Save()
+    with pytest.warns(io.AssetWarning, match="3 vertex widths fit none"):
+        scene = io.load(path)
+
+    def half_widths(name):  # one a point: the ribbon's two vertices there
+        primitive = found(scene, name).mesh.primitives[0]
+        assert primitive.mode == "triangles" and {"TANGENT", "_RIBBON", "TEXCOORD_0"} <= set(primitive.attributes)
+        ribbon = primitive.values("_RIBBON").reshape(-1, 2)
+        np.testing.assert_array_equal(ribbon[:, 0], -ribbon[:, 1])
+        return ribbon[:, 1].astype(np.float64)
+    np.testing.assert_allclose(half_widths("wire"), [0.05, 0.1, 0.2], atol=1e-7)
+    t = np.linspace(0.0, 1.0, 9)
+    basis = np.stack([(1 - t) ** 3, 3 * t ** 3 - 6 * t ** 2 + 4, -3 * t ** 3 + 3 * t ** 2 + 3 * t + 1, t ** 3], 1) / 6
+    np.testing.assert_allclose(half_widths("strand"), 0.5 * basis @ [0.1, 0.2, 0.3, 0.4], atol=1e-7)
+    np.testing.assert_allclose(half_widths("arc"), 0.5 * np.r_[np.linspace(0.1, 0.3, 9), np.linspace(0.3, 0.2, 9)[1:]],
+                               atol=1e-7)
+    np.testing.assert_allclose(half_widths("tufts"), [0.05, 0.05, 0.1, 0.1, 0.1], atol=1e-7)
+    assert found(scene, "frayed").mesh.primitives[0].mode == "lines"
+    band = found(scene, "band")
+    camera = Node("camera", translation=(0.0, 0.0, 5.0),
+                  camera=Camera("orthographic", xmag=1.0, ymag=1.0, near=0.1, far=20.0))
+    alone = type(scene)([Node("band", mesh=band.mesh), camera])
+    image = renderer.render_image(View(alone, camera, msaa=0, background=(0.0, 0.0, 0.0)), (64, 64))
+    rows = np.flatnonzero(image[:, 32, :3].max(axis=1) > 0)
+    assert abs(len(rows) - 16) <= 1  # 0.5 of the frame's 2 units across 64 pixels
+
+
 def test_one_malformed_prim_does_not_refuse_the_stage(tmp_path):
     """Where Pixar's library draws the stage: normals authored as ints on one mesh are said and dropped
     (that mesh and the others read; the mistake: the whole file refused), and a blend shape of normal

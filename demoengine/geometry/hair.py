@@ -155,28 +155,46 @@ def root_skin(joints: np.ndarray, weights: np.ndarray, indices: np.ndarray, root
 
 
 def ribbons(strands: np.ndarray, *, root_width: float, tip_width: float | None = None) -> tuple[dict, np.ndarray]:
-    """Camera-facing ribbons over strands (strands, points, 3): two vertices
-    a point, on the centreline, with TANGENT the strand's direction,
-    ``_RIBBON`` the signed half width (tapering from root to tip),
-    TEXCOORD_0 (across, along) in [0, 1]; and the triangles' indices."""
+    """Camera-facing ribbons over strands (strands, points, 3), their width
+    tapering from ``root_width`` to ``tip_width``: ``curve_ribbons`` of them."""
     strands = np.asarray(strands, dtype=np.float64)
     if strands.ndim != 3 or strands.shape[1] < 2 or strands.shape[2] != 3:
         raise ConfigError(f"strands must be (strands, points >= 2, 3), got {strands.shape}")
-    count, points, _ = strands.shape
     tip_width = root_width if tip_width is None else tip_width
-    tangent = np.gradient(strands, axis=1)
-    tangent /= np.maximum(np.linalg.norm(tangent, axis=2, keepdims=True), 1e-12)
-    along = np.linspace(0.0, 1.0, points)
-    half = 0.5 * (root_width + (tip_width - root_width) * along)
+    widths = root_width + (tip_width - root_width) * np.linspace(0.0, 1.0, strands.shape[1])
+    return curve_ribbons(list(strands), [widths] * len(strands))
+
+
+def curve_ribbons(curves, widths) -> tuple[dict, np.ndarray]:
+    """Camera-facing ribbons over polylines of any lengths (each (points >= 2, 3)) of ``widths`` (one a
+    point each): two vertices a point, on the centreline, with TANGENT the curve's direction,
+    ``_RIBBON`` the signed half width, TEXCOORD_0 (across, along) in [0, 1] (along by point count); and
+    the triangles' indices."""
+    curves = [np.asarray(curve, np.float64) for curve in curves]
+    widths = [np.asarray(width, np.float64).reshape(-1) for width in widths]
+    if not curves:
+        raise ConfigError("ribbons need at least one curve")
+    for curve, width in zip(curves, widths):
+        if curve.ndim != 2 or len(curve) < 2 or curve.shape[1] != 3 or len(width) != len(curve):
+            raise ConfigError(f"a ribbon's curve must be (points >= 2, 3) with a width a point, got {curve.shape} "
+                              f"and {width.shape}")
+    counts = np.array([len(curve) for curve in curves])
+    points, width = np.concatenate(curves), np.concatenate(widths)
+    start = np.repeat(np.cumsum(counts) - counts, counts)
+    end = start + np.repeat(counts, counts) - 1
+    index = np.arange(len(points))
+    following, preceding = np.minimum(index + 1, end), np.maximum(index - 1, start)
+    tangent = points[following] - points[preceding]  # np.gradient's direction: central inside, one-sided at ends
+    tangent /= np.maximum(np.linalg.norm(tangent, axis=1, keepdims=True), 1e-12)
+    along = (index - start) / (end - start)
     side = np.array([-1.0, 1.0])
     attributes = {
-        "POSITION": np.repeat(strands, 2, axis=1).reshape(-1, 3).astype(np.float32),
-        "TANGENT": np.concatenate([np.repeat(tangent, 2, axis=1), np.ones((count, 2 * points, 1))], axis=2)
-        .reshape(-1, 4).astype(np.float32),
-        "_RIBBON": np.tile((half[:, None] * side).reshape(-1), count).astype(np.float32),
-        "TEXCOORD_0": np.tile(np.stack(np.broadcast_arrays((side[None, :] + 1) / 2, along[:, None]), -1)
-                              .reshape(-1, 2), (count, 1)).astype(np.float32),
+        "POSITION": np.repeat(points, 2, axis=0).astype(np.float32),
+        "TANGENT": np.c_[np.repeat(tangent, 2, axis=0), np.ones(2 * len(points))].astype(np.float32),
+        "_RIBBON": (0.5 * width[:, None] * side).reshape(-1).astype(np.float32),
+        "TEXCOORD_0": np.stack(np.broadcast_arrays((side[None, :] + 1) / 2, along[:, None]), -1).reshape(-1, 2)
+        .astype(np.float32),
     }
-    first = (np.arange(count)[:, None] * 2 * points + 2 * np.arange(points - 1)[None, :]).reshape(-1)
+    first = 2 * index[index < end]  # each segment: its start point's two vertices and the next point's
     quads = np.stack([first, first + 1, first + 2, first + 1, first + 3, first + 2], axis=1)
     return attributes, quads.reshape(-1, 3).astype(np.uint32)

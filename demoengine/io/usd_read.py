@@ -6,7 +6,8 @@ meshes with their vertex and face-varying primvars (normals, ``st``,
 its creases, corners and boundary rule, drawn as its limit surface, and its
 material GeomSubsets as primitives; Cube, Sphere, Cylinder, Cone and Capsule
 as meshes of their size; a PointInstancer's instances as nodes sharing its
-prototypes' meshes; BasisCurves as lines along their basis;
+prototypes' meshes; BasisCurves along their basis, as ribbons of their widths
+or lines;
 UsdPreviewSurface materials as the PBR surface
 (constants, and its five glTF maps with their coordinate sets, transforms and
 factors: io/usd_preview.py); UsdGeomCamera with its lens; UsdLux
@@ -60,6 +61,7 @@ import numpy as np
 
 from ..errors import AssetError, ConfigError
 from ..geometry import primitives
+from ..geometry.hair import curve_ribbons
 from ..geometry.transforms import continuous_quaternions, decompose, rotation
 from ..scene import (Animation, AnimationSampler, Camera, Channel, Light, Material, Mesh, Node, Primitive, Scene, Skin,
                      SubdivisionSurface, Texture, TextureRef, TextureSampler)
@@ -557,38 +559,83 @@ class _Reader:
         return Mesh([primitive], name=_name(prim))
 
     def _curves(self, prim) -> Mesh:
-        """BasisCurves as lines: linear curves through their points, cubic ones (bezier, bspline,
+        """BasisCurves along their points: linear curves through them, cubic ones (bezier, bspline,
         catmullRom; nonperiodic, periodic or pinned) sampled CURVE_STEPS times a segment on their basis, in
-        the bound material and constant displayColor. Their widths are not drawn (lines are a pixel)."""
+        the bound material and constant displayColor; as camera-facing ribbons of their widths where they
+        have widths (``vertex`` widths taken along the same basis, ``varying`` ones linearly from segment
+        to segment, ``uniform`` a curve, ``constant``), else as lines a pixel wide."""
         curves = self.UsdGeom.BasisCurves(prim)
         at = f"{self.where} {prim.GetPath()}"
         points = np.array(curves.GetPointsAttr().Get(self.at) or [], np.float64).reshape(-1, 3)
         counts = np.array(curves.GetCurveVertexCountsAttr().Get(self.at) or [], np.int64)
-        self._charge(24 * len(points) * CURVE_STEPS, at)
         if counts.sum() != len(points) or (len(counts) and counts.min() < 2):
             raise AssetError(f"curve vertex counts adding up to {int(counts.sum())} for {len(points)} points",
                              where=at, hint="each curve needs two or more points, and the counts all of them")
         kind, basis, wrap = (str(a.Get(self.at)) for a in (curves.GetTypeAttr(), curves.GetBasisAttr(),
                                                             curves.GetWrapAttr()))
-        positions, pairs, start = [], [], 0
-        for count in counts.tolist():
+        widths = self._curve_widths(curves, counts, kind, basis, wrap)
+        self._charge((24 if widths is None else 80) * len(points) * CURVE_STEPS, at)  # a ribbon: 2 vertices a point
+        lines, sampled_widths, start = [], [], 0
+        for curve, count in enumerate(counts.tolist()):
             controls = points[start:start + count]
             start += count
+            by_point = widths is not None and widths[0] == "points"
+            if by_point:  # carried through the basis as a fourth column
+                controls = np.c_[controls, widths[1][curve]]
             line = controls if kind == "linear" else _cubic_curve(controls, basis, wrap, at)
             if kind == "linear" and wrap == "periodic":
                 line = np.r_[line, line[:1]]
-            base = sum(len(p) for p in positions)
-            pairs.append(base + np.c_[np.arange(len(line) - 1), np.arange(1, len(line))])
-            positions.append(line)
-        attributes = {"POSITION": np.concatenate(positions).astype(np.float32) if positions else
-                      np.zeros((0, 3), np.float32)}
+            lines.append(line[:, :3])
+            if by_point:
+                sampled_widths.append(line[:, 3])
+            elif widths is not None:  # linearly from one segment's end to the next's
+                ends = widths[1][curve]
+                ends = np.r_[ends, ends[:1]] if wrap == "periodic" else ends
+                sampled_widths.append(np.interp(np.linspace(0.0, 1.0, len(line)), np.linspace(0.0, 1.0, len(ends)),
+                                                ends))
+        material, name = self._material(prim), _name(prim)
+        if widths is not None and lines:
+            attributes, indices = curve_ribbons(lines, [np.abs(width) for width in sampled_widths])
+        else:
+            sizes = [len(line) for line in lines]
+            pairs = [base + np.c_[np.arange(size - 1), np.arange(1, size)]
+                     for base, size in zip(np.cumsum(sizes) - sizes, sizes)]
+            attributes = {"POSITION": (np.concatenate(lines) if lines else np.zeros((0, 3))).astype(np.float32)}
+            indices = np.concatenate(pairs).reshape(-1).astype(np.uint32) if pairs else np.zeros(0, np.uint32)
         color = self.UsdGeom.PrimvarsAPI(prim).GetPrimvar("displayColor")
         if color and color.HasAuthoredValue() and color.GetInterpolation() == self.UsdGeom.Tokens.constant:
             attributes["COLOR_0"] = np.tile(np.array(color.ComputeFlattened(self.at)[0], np.float32),
                                             (len(attributes["POSITION"]), 1))
-        indices = np.concatenate(pairs).reshape(-1).astype(np.uint32) if pairs else np.zeros(0, np.uint32)
-        return Mesh([Primitive(attributes, indices, mode="lines", material=self._material(prim), name=_name(prim))],
-                    name=_name(prim))
+        mode = "triangles" if widths is not None and lines else "lines"
+        return Mesh([Primitive(attributes, indices, mode=mode, material=material, name=name)], name=name)
+
+    def _curve_widths(self, curves, counts, kind: str, basis: str, wrap: str) -> tuple | None:
+        """The curves' widths, or None where they have none: ("points", each curve's one a control
+        point, to go through its basis with the points: ``vertex`` as they are, ``uniform`` one a
+        curve, ``constant`` one for all), or ("segments", each curve's one a segment's end:
+        ``varying``)."""
+        attribute = curves.GetWidthsAttr()
+        if not attribute.HasAuthoredValue():
+            return None
+        given = np.array(attribute.Get(self.at), np.float64).reshape(-1)
+        interpolation = curves.GetWidthsInterpolation()
+        first = np.cumsum(counts) - counts
+        Tokens = self.UsdGeom.Tokens
+        if interpolation == Tokens.constant and len(given) >= 1:
+            return "points", [np.full(count, given[0]) for count in counts.tolist()]
+        if interpolation == Tokens.uniform and len(given) == len(counts):
+            return "points", [np.full(count, width) for count, width in zip(counts.tolist(), given)]
+        if interpolation == Tokens.vertex and len(given) == counts.sum():
+            return "points", [given[start:start + count] for start, count in zip(first.tolist(), counts.tolist())]
+        if interpolation == Tokens.varying:
+            ends = [count if kind == "linear" else _cubic_segments(count, basis, wrap) + (wrap != "periodic")
+                    for count in counts.tolist()]
+            if len(given) == sum(ends):
+                spans = (np.cumsum(ends) - ends).tolist()
+                return "segments", [given[span:span + end] for span, end in zip(spans, ends)]
+        self._warn(curves.GetPrim(), f"{len(given)} {interpolation} widths fit none of its {len(counts)} curves' "
+                   f"{int(counts.sum())} points; drawn as lines")
+        return None
 
     def _sided(self, material: Material | None, prim) -> Material | None:
         """``material``, or where the gprim is doubleSided and it is not, a double-sided copy of it (glTF's
@@ -1225,16 +1272,29 @@ def _cubic_weights(basis: str, t: np.ndarray) -> np.ndarray:
     return 0.5 * np.stack([-t3 + 2 * t2 - t, 3 * t3 - 5 * t2 + 2, -3 * t3 + 4 * t2 + t, t3 - t2], axis=1)
 
 
+def _wrapped_controls(controls: np.ndarray, basis: str, wrap: str) -> np.ndarray:
+    """A cubic curve's control points as its segments run over them: around again where periodic,
+    through phantom end points (2 P0 - P1) where pinned (bspline and catmullRom)."""
+    if wrap == "periodic":
+        return np.r_[controls, controls[:4 - _CUBIC_STEPS.get(basis, 1)]]
+    if wrap == "pinned" and basis != "bezier":
+        return np.r_[2 * controls[:1] - controls[1:2], controls, 2 * controls[-1:] - controls[-2:-1]]
+    return controls
+
+
+def _cubic_segments(count: int, basis: str, wrap: str) -> int:
+    """How many segments a cubic curve of ``count`` control points has (its varying data: one a
+    segment's end)."""
+    return max((len(_wrapped_controls(np.zeros((count, 1)), basis, wrap)) - 4) // _CUBIC_STEPS.get(basis, 1) + 1, 0)
+
+
 def _cubic_curve(controls: np.ndarray, basis: str, wrap: str, at: str) -> np.ndarray:
-    """One cubic curve's points, CURVE_STEPS a segment: its segments by the basis's step, around again
-    where periodic, through phantom end points (2 P0 - P1) where pinned (bspline and catmullRom)."""
+    """One cubic curve's points, CURVE_STEPS a segment: its segments by the basis's step over its
+    wrapped controls (``_wrapped_controls``)."""
     if basis not in _CUBIC_STEPS:
         raise AssetError(f"the cubic basis {basis!r} is not one of {tuple(_CUBIC_STEPS)}", where=at)
     step = _CUBIC_STEPS[basis]
-    if wrap == "periodic":
-        controls = np.r_[controls, controls[:4 - step]]
-    elif wrap == "pinned" and basis != "bezier":
-        controls = np.r_[2 * controls[:1] - controls[1:2], controls, 2 * controls[-1:] - controls[-2:-1]]
+    controls = _wrapped_controls(controls, basis, wrap)
     if len(controls) < 4 or (len(controls) - 4) % step:
         raise AssetError(f"a {basis} curve of {len(controls)} points has no whole segments", where=at,
                          hint="bezier curves have 3n + 1 points, others 4 or more")
