@@ -90,13 +90,19 @@ def test_the_driver_reads_what_pack_wrote(device):
 def test_plain_values_and_arrays_pack_alike():
     """Numbers, flat sequences and arrays of a matrix's shape are written by struct; any other form
     (one-element arrays, rows of one, nested lists, a float for an int) goes
-    through NumPy's conversion: the same bytes either way."""
+    through NumPy's conversion: the same bytes either way; and a packer of named members in an order
+    packs what ``pack`` does."""
     rng = np.random.default_rng(3)
     e, i, b, d = rng.normal(size=(3, 3)), rng.normal(size=(4, 4)), rng.normal(size=3), rng.normal(size=2)
     plain = PROBE.pack(a=1.5, b=b, c=np.float32(-2.25), d=tuple(d), e=e, h=-7, i=i)
     converted = PROBE.pack(a=np.array([1.5]), b=b.reshape(1, 3), c=np.array(-2.25), d=d[None], e=e.tolist(),
                            h=-7.0, i=i.tolist())
     assert plain == converted
+    names = ("e", "a", "g", "h")  # a packer takes its members' values in its own order, structs too
+    values = (e, 1.5, {"weight": [0.5, 0.25]}, 3)
+    assert PROBE.packer(names)(values) == PROBE.pack(**dict(zip(names, values)))
+    with pytest.raises(ConfigError, match="no member 'z'"):
+        PROBE.packer(("a", "z"))
 
 
 def test_the_lights_block_reaches_the_shader_where_it_is_declared(device):

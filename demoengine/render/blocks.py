@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import struct
 from dataclasses import dataclass
+from typing import Callable, Iterable
 
 import numpy as np
 
@@ -75,10 +76,10 @@ class UniformBlock:
         self.limits = {**self._variable, **self._fixed}
         self._sized: dict[tuple, UniformBlock] = {}
         self.structs = {s.name: s for s in structs}
-        for struct in structs:
-            for field in struct.fields:
+        for declared in structs:
+            for field in declared.fields:
                 if field.glsl_type not in _TYPES:
-                    raise ConfigError(f"block {name}: {struct.name}.{field.name} is a {field.glsl_type!r}",
+                    raise ConfigError(f"block {name}: {declared.name}.{field.name} is a {field.glsl_type!r}",
                                       hint="a struct's fields are scalars, vectors or matrices")
         self._struct_layouts = {s.name: self._lay_out(s.fields) for s in structs}
         self._members = self._lay_out(self._fields)
@@ -179,27 +180,42 @@ class UniformBlock:
     def pack(self, **values) -> bytes:
         """The block's bytes: each given member written where std140 puts it (matrices as they are
         written in maths, rows first; arrays of structs as one array per field), the rest zero."""
-        data = bytearray(self.size)
-        words = np.frombuffer(data, np.float32)
-        for name, value in values.items():
+        return self.packer(tuple(values))(values.values())
+
+    def packer(self, names) -> Callable[[Iterable], bytes]:
+        """``pack`` for members ``names`` whose values come in that order: what a frame repacks every
+        time (a surface's parameter block), its members looked up once, not by name each time."""
+        for name in names:
             if name not in self._members:
                 raise ConfigError(f"block {self.name} has no member {name!r}",
                                   hint="members: " + ", ".join(self._members))
-            plain = self._plain.get(name)
-            if plain is not None and _write_plain(data, plain, value):
-                continue
-            placed, where = self._members[name], self._where[name]
-            if isinstance(where, dict):
-                struct = self.structs[placed.field.glsl_type]
-                unknown = set(value) - set(where)
-                if unknown:
-                    raise ConfigError(f"block {self.name}: {struct.name} has no field {sorted(unknown)[0]!r}")
-                for field in struct.fields:
-                    if field.name in value:
-                        self._scatter(words, where[field.name], field.glsl_type, value[field.name], name)
-            else:
-                self._scatter(words, where, placed.field.glsl_type, value, name)
-        return bytes(data)
+        writers = [(name, self._plain.get(name)) for name in names]
+
+        def pack(values) -> bytes:
+            data = bytearray(self.size)
+            words = None
+            for (name, plain), value in zip(writers, values):
+                if plain is not None and _write_plain(data, plain, value):
+                    continue
+                if words is None:
+                    words = np.frombuffer(data, np.float32)
+                self._write(words, name, value)
+            return bytes(data)
+        return pack
+
+    def _write(self, words: np.ndarray, name: str, value) -> None:
+        """Write member ``name`` through NumPy's conversion (arrays, structs, any other form)."""
+        placed, where = self._members[name], self._where[name]
+        if isinstance(where, dict):
+            declared = self.structs[placed.field.glsl_type]
+            unknown = set(value) - set(where)
+            if unknown:
+                raise ConfigError(f"block {self.name}: {declared.name} has no field {sorted(unknown)[0]!r}")
+            for field in declared.fields:
+                if field.name in value:
+                    self._scatter(words, where[field.name], field.glsl_type, value[field.name], name)
+        else:
+            self._scatter(words, where, placed.field.glsl_type, value, name)
 
     def _scatter(self, words: np.ndarray, where: np.ndarray, glsl_type: str, value, name: str) -> None:
         _, _, columns, rows, kind = _TYPES[glsl_type]
@@ -213,9 +229,9 @@ class UniformBlock:
     def _declaration(self) -> str:
         lines = [f"#ifndef {name}\n#define {name} {value}\n#endif" for name, value in self._variable.items()]
         lines += [f"#define {name} {value}" for name, value in self._fixed.items()]
-        for struct in self.structs.values():
-            lines.append(f"struct {struct.name} {{")
-            lines += [self._member(f) for f in struct.fields]
+        for declared in self.structs.values():
+            lines.append(f"struct {declared.name} {{")
+            lines += [self._member(f) for f in declared.fields]
             lines.append("};")
         lines.append(f"layout(std140) uniform {self.name} {{")
         lines += [self._member(f) for f in self._fields]

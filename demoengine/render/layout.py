@@ -56,6 +56,8 @@ class SurfaceLayout:
         fields += [Field(f"u_{t.name}_transform", "mat3") for t in surface.textures if t.kind == "2d"]
         fields.append(Field(ALPHA_CUTOFF, "float"))
         self.block = UniformBlock("SurfaceParams", fields, doc=f"surface {surface.name!r}'s shared values")
+        self._slots = [t.name for t in surface.textures if t.kind == "2d"]
+        self._pack = self.block.packer([f.name for f in fields])  # the fields' order: pack_block's values
         self.instance_slots, self.slot_count = _pack_instance_params(surface.instance_params)
         self.instance_bytes = instance_bytes(self.slot_count)
         self.glsl = self._glsl()
@@ -68,17 +70,16 @@ class SurfaceLayout:
         """The block's bytes for a material: its shared parameters (defaults
         filled in; an enum as its choice's index), texture transforms
         (identity for empty slots) and cutoff."""
-        surface = self.surface
-        values = {}
+        surface, params, textures = self.surface, material.params, material.textures
+        values = []
         for param in surface.uniform_params:
-            value = surface.value(material.params, param.name)
-            values[f"u_{param.name}"] = param.choices.index(value) if param.kind == "enum" else value
-        for slot in surface.textures:
-            if slot.kind == "2d":
-                ref = material.textures.get(slot.name)
-                values[f"u_{slot.name}_transform"] = ref.uv_matrix() if ref is not None else _IDENTITY
-        values[ALPHA_CUTOFF] = material.alpha_cutoff
-        return self.block.pack(**values)
+            value = surface.value(params, param.name)
+            values.append(param.choices.index(value) if param.kind == "enum" else value)
+        for slot in self._slots:
+            ref = textures.get(slot)
+            values.append(ref.uv_matrix() if ref is not None else _IDENTITY)
+        values.append(material.alpha_cutoff)
+        return self._pack(values)
 
     def pack_instance(self, values: dict) -> np.ndarray:
         """The per-instance parameters (name -> checked value) as 4 * slot_count floats."""
