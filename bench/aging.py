@@ -20,7 +20,10 @@ program's instruction and texture counts, from the driver where it reports
 them (Mesa's NIR), else from the expanded source, beside the seed's counts
 for the 2003 shaders (which lit one light with one hard shadow lookup; the
 programs here light the demo's spotlight with soft shadows and a fill
-light). The paint is also timed without each of its tables alone.
+light), and what that lighting costs: the counts of the same program
+without its shadow filtering, without the spot's mask, with the first light
+alone and without the environment. The paint is also timed without each of
+its tables alone.
 
     python bench/aging.py [--size 1280x720] [--frames 9] [--json]
 """
@@ -31,6 +34,7 @@ import argparse
 import json
 import statistics
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -82,6 +86,29 @@ def permutations(demo: TimeMachineDemo):
                 yield name, f"no {slot}", without(material, (slot,))
 
 
+def spending(renderer: Renderer, material: Material) -> dict[str, dict[str, str]]:
+    """What the material's colour program spends on its lighting: its sources as drawn, then (where it
+    has them) without the shadow maps' filtering, without the spot's projected mask, with the first
+    light alone (no fill light) and without the environment, each a program variant of its own (the
+    counts' differences are what each costs)."""
+    variant, program = next((v, p) for v, p in renderer.variants.compiled() if p is colour_program(renderer, material))
+    from demoengine.render.layout import surface_layout
+    surface = get_surface(material.surface)
+    layout = surface_layout(surface)
+    ways = {"as drawn": variant}
+    if variant.shadows:
+        ways["no shadows"] = replace(variant, shadows=0)
+    if variant.masks:
+        ways["no mask"] = replace(variant, masks=0)
+    if len(variant.lights) > 1:
+        ways["first light alone"] = replace(variant, lights=variant.lights[:1], shadows=min(variant.shadows, 1),
+                                            masks=min(variant.masks, 1))
+    if variant.environment:
+        ways["no environment"] = replace(variant, environment=False)
+    return {way: {stage: source.text for stage, source in renderer.variants.program(chosen, surface, layout)
+                  .sources.items()} for way, chosen in ways.items()}
+
+
 def colour_program(renderer: Renderer, material: Material):
     """The colour pass's program the renderer drew ``material`` with (its single-instance variant where
     it made both: the fragment stages differ only in where the instance's parameters come from)."""
@@ -128,6 +155,8 @@ def main() -> None:
             program = colour_program(untimed, material)
             label = f"{name}/{tables}"
             sources[label] = {stage: source.text for stage, source in program.sources.items()}
+            if tables == "all":  # what its lighting costs, way by way
+                sources.update({f"{name}/spends/{way}": texts for way, texts in spending(untimed, material).items()})
             timers = [g for g in gpu[case] if g is not None]
             rows.append({"material": name, "tables": tables, "label": label,
                          "gpu_ms": round(statistics.median(timers), 3) if timers else None,
@@ -145,9 +174,25 @@ def main() -> None:
         difference = np.abs(images[row["material"], row["tables"]] - images[row["material"], "all"])
         row["difference_max"], row["difference_mean"] = int(difference.max()), round(float(difference.mean()), 5)
     report(rows, width, height, renderer_name, compiled is not None)
+    spent = spends(compiled) if compiled else {}
+    for name, ways in spent.items():
+        print(f"{name:>8}: its lighting as drawn {ways['as drawn']['alu']} alu / {ways['as drawn']['texture']} tex; "
+              + ", ".join(f"{way} {counts['alu'] - ways['as drawn']['alu']:+d} alu / "
+                          f"{counts['texture'] - ways['as drawn']['texture']:+d} tex"
+                          for way, counts in ways.items() if way != "as drawn"))
     if args.json:
         print(json.dumps({"size": [width, height], "age_years": AGE, "renderer": renderer_name, "rows": rows,
-                          "without_over_with": ratios(rows)}))
+                          "without_over_with": ratios(rows), "spends": spent}))
+
+
+def spends(compiled: dict) -> dict:
+    """Per material, the counts of its colour program's lighting variants (``spending``), by way."""
+    found: dict = {}
+    for label, counts in compiled.items():
+        name, kind, *way = label.split("/")
+        if kind == "spends":
+            found.setdefault(name, {})[way[0]] = counts
+    return found
 
 
 def ratios(rows) -> dict:

@@ -3,7 +3,7 @@ driver's compiled program (Mesa's NIR under MESA_GLSL=dump) and change with what
 
 from __future__ import annotations
 
-from aging import colour_program  # bench/, on pytest's pythonpath
+from aging import colour_program, spending, spends  # bench/, on pytest's pythonpath
 from shader_counts import driver_counts, nir_counts, source_counts
 
 VERTEX = "#version 410 core\nvoid main() { gl_Position = vec4(0.0); }"
@@ -83,3 +83,35 @@ def test_a_renderer_lists_the_programs_it_compiled_and_their_counts_differ_by_pe
     counts = driver_counts(sources)
     if counted_by_the_driver(device, counts):
         assert counts["table"]["texture"] == counts["computed"]["texture"] + 1
+
+
+def test_what_a_programs_lighting_spends_is_its_variants_without_each_part(device):
+    """bench/aging.py's spending: the wood lit by a shadowed directional light and a plain point light
+    compiles as drawn, without its shadow filtering and with the first light alone; without the shadow
+    the driver counts fewer instructions and fetches, and spends groups the counts by material and way."""
+    from demoengine.demos.content import looking_at, mesh_node
+    from demoengine.geometry import primitives
+    from demoengine.gpu import RenderTarget
+    from demoengine.render import Renderer, View
+    from demoengine.scene import Light, Material, Scene
+    from scenes import top_down_camera
+
+    renderer, target = Renderer(device), RenderTarget(device, (16, 16), color=("rgba8",), depth="depth24")
+    try:
+        panel = mesh_node("panel", primitives.plane((2.0, 2.0)), Material("aging_wood", {}))
+        sun = looking_at("sun", (1.0, 5.0, 0.0), (0.0, 0.0, 0.0), light=Light("directional", cast_shadows=True))
+        lamp = looking_at("lamp", (0.0, 2.0, 1.0), (0.0, 0.0, 0.0), light=Light("point"))
+        camera = top_down_camera(1.0)
+        renderer.render(View(Scene([panel, sun, lamp, camera]), camera, msaa=0), target)
+        ways = spending(renderer, panel.mesh.primitives[0].material)
+    finally:
+        target.release()
+        renderer.release()
+    assert set(ways) == {"as drawn", "no shadows", "first light alone"}
+    assert "SHADOW_COUNT 1" in ways["as drawn"]["fragment"] and "SHADOW_COUNT 1" not in ways["no shadows"]["fragment"]
+    assert "LIGHT_COUNT 2" in ways["as drawn"]["fragment"] and "LIGHT_COUNT 1" in ways["first light alone"]["fragment"]
+    counts = driver_counts({f"wood/spends/{way}": texts for way, texts in ways.items()})
+    if counted_by_the_driver(device, counts):  # (a loop over the lights counts its body once: static counts)
+        found = spends(counts)["wood"]
+        assert found["no shadows"]["texture"] < found["as drawn"]["texture"]
+        assert found["no shadows"]["alu"] < found["as drawn"]["alu"]
