@@ -140,6 +140,29 @@ def test_a_capture_target_holds_every_element_row_by_row():
     assert capture_size(CAPTURE_WIDTH + 1) == (CAPTURE_WIDTH, 2)
 
 
+def test_only_the_materials_that_changed_are_packed_again(renderer, monkeypatch):
+    """Of two materials, one animating: a frame packs the animated one's SurfaceParams block again and
+    keeps the other's bytes; the image follows the animated value."""
+    from demoengine.render.layout import SurfaceLayout
+    still = Material("pbr", {"base_color": (0.0, 0.0, 0.0, 1.0), "emissive": (0.0, 1.0, 0.0)}, name="still")
+    moving = Material("pbr", {"base_color": (0.0, 0.0, 0.0, 1.0), "emissive": (1.0, 0.0, 0.0)}, name="moving")
+    quads = [mesh_node(f"quad{i}", primitives.plane((1.0, 1.0)), material)
+             for i, material in enumerate((still, moving))]
+    quads[0].translation, quads[1].translation = (-0.6, 0.0, 0.0), (0.6, 0.0, 0.0)
+    camera = Node("camera", translation=(0.0, 3.0, 0.0), rotation=(-math.sqrt(0.5), 0.0, 0.0, math.sqrt(0.5)),
+                  camera=Camera(fov_y=math.radians(50)))
+    view = View(Scene([*quads, camera]), camera, msaa=0, ambient=AmbientOptions((0.0, 0.0, 0.0), (0.0, 0.0, 0.0)))
+    renderer.render_image(view, (32, 16))
+    packed = []
+    original = SurfaceLayout.pack_block
+    monkeypatch.setattr(SurfaceLayout, "pack_block", lambda self, material: packed.append(material.name) or
+                        original(self, material))
+    moving.params["emissive"] = (0.0, 0.0, 1.0)
+    image = renderer.render_image(view, (32, 16))
+    assert packed == ["moving"]
+    assert tuple(image[8, 12, :3]) == (0, 255, 0) and tuple(image[8, 19, :3]) == (0, 0, 255)
+
+
 def test_animated_shared_values_keep_the_group_states_and_share_blocks(renderer):
     """A material whose shared values change every frame keeps the draw list's groups (its batch class
     changes, but not which draws batch together) and the pass tables and group states (programs, draw

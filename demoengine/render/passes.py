@@ -133,6 +133,8 @@ class PassExecutor:
         # {(what selects a group, PassKey): GroupState}).
         self._tables: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
         self._params_for: tuple | None = None
+        #: Each material's packed SurfaceParams block by layout, with the versions it was packed at.
+        self._packed: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
         self._params_offsets = np.zeros(0, dtype=np.int64)
         self._program_ids: dict[int, int] = {}
         self._pipeline_states: dict[tuple, PipelineState] = {}
@@ -277,12 +279,22 @@ class PassExecutor:
         for group in draw_list.groups:
             slot = slot_of.setdefault((id(group.material), id(group.layout)), len(blocks))
             if slot == len(blocks):
-                blocks.append(group.layout.pack_block(group.material))
+                blocks.append(self._packed_block(group.material, group.layout))
             slots.append(slot)
         offsets, payload = pack_aligned(blocks, self._align)
         self._params_offsets = offsets[np.asarray(slots, dtype=np.int64)] if slots else offsets
         self._params.orphan(max(len(payload), self._params.size))
         self._params.write(payload)
+
+    def _packed_block(self, material, layout) -> bytes:
+        """A material's SurfaceParams block for ``layout``, packed again only when the material changed
+        (a frame's animated materials repack; the others keep their bytes)."""
+        held = self._packed.setdefault(material, {})
+        versions = (material.version, material.data_version)
+        packed = held.get(id(layout))
+        if packed is None or packed[0] != versions or packed[1] is not layout:
+            packed = held[id(layout)] = (versions, layout, layout.pack_block(material))
+        return packed[2]
 
     # -- group states -------------------------------------------------------------------------
     def pass_tables(self, draw_list: DrawList, key: PassKey) -> PassTables:
