@@ -409,22 +409,11 @@ class _Reader:
             if prim.IsA(UsdGeom.Mesh):
                 mesh, points_of = self._mesh(prim)
                 self.meshes.append((prim, node, mesh.primitives, points_of))
-                if node.mesh is None:
-                    node.mesh = mesh
-                else:
-                    node.mesh.primitives.extend(mesh.primitives)
+                _add_mesh(node, mesh)
             elif prim.IsA(UsdGeom.BasisCurves):
-                curves = self._curves(prim)
-                if node.mesh is None:
-                    node.mesh = curves
-                else:
-                    node.mesh.primitives.extend(curves.primitives)
+                _add_mesh(node, self._curves(prim))
             elif prim.GetTypeName() in GPRIMS:
-                mesh = self._gprim(prim)
-                if node.mesh is None:
-                    node.mesh = mesh
-                else:
-                    node.mesh.primitives.extend(mesh.primitives)
+                _add_mesh(node, self._gprim(prim))
             elif prim.IsA(UsdGeom.Camera):
                 node.camera = self._camera(prim)
             elif prim.IsA(UsdLux.DistantLight) or prim.IsA(UsdLux.SphereLight):
@@ -1305,6 +1294,14 @@ def _cubic_curve(controls: np.ndarray, basis: str, wrap: str, at: str) -> np.nda
 
 #: What the loader charges its budget for each node an instancer makes (as gltf_read.NODE_BYTES).
 NODE_BYTES = 2048
+
+
+def _add_mesh(node: Node, mesh: Mesh) -> None:
+    """Put ``mesh`` on ``node``: its mesh, or its primitives added to the mesh the node has already."""
+    if node.mesh is None:
+        node.mesh = mesh
+    else:
+        node.mesh.primitives.extend(mesh.primitives)
 
 
 def _sharing_copy(node: Node) -> Node:
