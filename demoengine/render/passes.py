@@ -291,10 +291,10 @@ class PassExecutor:
         (a frame's animated materials repack; the others keep their bytes)."""
         held = self._packed.setdefault(material, {})
         versions = (material.version, material.data_version)
-        packed = held.get(id(layout))
-        if packed is None or packed[0] != versions or packed[1] is not layout:
-            packed = held[id(layout)] = (versions, layout, layout.pack_block(material))
-        return packed[2]
+        packed = held.get(layout)
+        if packed is None or packed[0] != versions:
+            packed = held[layout] = (versions, layout.pack_block(material))
+        return packed[1]
 
     # -- group states -------------------------------------------------------------------------
     def pass_tables(self, draw_list: DrawList, key: PassKey) -> PassTables:
@@ -356,6 +356,7 @@ class PassExecutor:
     def _texture_slots(group) -> tuple:
         """(slot name, texture coordinate set) of the material's filled slots the primitive can draw."""
         material, primitive = group.material, group.primitive
+        drawn = tessellated_attributes(primitive) if group.tessellated else primitive.attributes
         textures = []
         for slot in group.surface.textures:
             ref = material.textures.get(slot.name)
@@ -366,7 +367,6 @@ class PassExecutor:
                               f"subdivision surfaces only; primitive {primitive.name!r} is drawn undisplaced",
                               RenderWarning, stacklevel=7)
                 continue
-            drawn = tessellated_attributes(primitive) if group.tessellated else primitive.attributes
             if slot.kind == "2d" and f"TEXCOORD_{ref.texcoord}" not in drawn:
                 warnings.warn(f"material {material.name!r} samples {slot.name} with TEXCOORD_{ref.texcoord}, "
                               "which the primitive lacks; the slot is drawn empty", RenderWarning, stacklevel=7)

@@ -363,9 +363,10 @@ def _displacement_slopes(material, texcoords: np.ndarray, t_u: np.ndarray, t_v: 
     map's texels either side (as the evaluation stage takes it), through the coordinates' derivatives."""
     image = np.asarray(material.textures[DISPLACEMENT_SLOT].texture.image)
     texel = 1.0 / np.array([image.shape[1], image.shape[0]], dtype=np.float64)
-    slope = np.stack([(displacement(material, texcoords + step) - displacement(material, texcoords - step)) / (2 * size)
-                      for step, size in ((np.array([texel[0], 0.0]), texel[0]), (np.array([0.0, texel[1]]), texel[1]))],
-                     axis=1)
+    across, down = np.diag(texel)  # one texel along s, one along t
+    slope = np.stack([displacement(material, texcoords + across) - displacement(material, texcoords - across),
+                      displacement(material, texcoords + down) - displacement(material, texcoords - down)],
+                     axis=1) / (2 * texel)
     return np.einsum("ij,ij->i", slope, t_u), np.einsum("ij,ij->i", slope, t_v)
 
 
