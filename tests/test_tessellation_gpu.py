@@ -47,6 +47,12 @@ def test_side_vertices_are_the_cpu_owners_and_the_same_bits_from_every_patch(dev
     np.testing.assert_array_equal(bits[1:][same], bits[:-1][same])
 
 
+def around(positions):
+    """The centre of ``positions`` and the radius that holds them all about it: where random views look."""
+    centre = positions.mean(axis=0)
+    return centre, np.linalg.norm(positions - centre, axis=1).max()
+
+
 def random_view(rng, centre, radius):
     direction = rng.normal(size=3)
     direction /= np.linalg.norm(direction)
@@ -124,8 +130,7 @@ def test_the_drawn_surface_is_closed_from_fifty_random_views(device):
     """At the levels each view asks for; the same draw with one piece of
     each transition untied opens cracks, so the check can see one."""
     mesh, tessellation = case("ogre")
-    centre = mesh.positions.mean(axis=0)
-    radius = np.linalg.norm(mesh.positions - centre, axis=1).max()
+    centre, radius = around(mesh.positions)
     rng = np.random.default_rng(7)
     drawer = FacingDraw(device, tessellation)
     try:
@@ -170,8 +175,7 @@ def test_gpu_levels_are_the_cpu_levels_from_fifty_random_views(device, end_caps)
     10,000), where the GPU's is one of the two. Their patch points are the CPU's within float32 rounding; the
     triangles counted on the GPU, read a frame late, are the frame before's gpu_triangles."""
     mesh, tessellation = case("ogre", end_caps)
-    centre = mesh.positions.mean(axis=0)
-    radius = np.linalg.norm(mesh.positions - centre, axis=1).max()
+    centre, radius = around(mesh.positions)
     rng = np.random.default_rng(11)
     patches = TessellatedPatches(device, tessellation)
     counted, ties, compared = [], 0, 0
@@ -213,8 +217,7 @@ def test_the_surface_at_gpu_levels_is_closed_and_draws_as_at_the_cpu_levels(devi
     crack, and its pixels are those drawn at the CPU's levels (the patch points are summed on the GPU
     in float32, so a pixel on an outline may flip: under 0.2% of them)."""
     mesh, tessellation = case("ogre")
-    centre = mesh.positions.mean(axis=0)
-    radius = np.linalg.norm(mesh.positions - centre, axis=1).max()
+    centre, radius = around(mesh.positions)
     rng = np.random.default_rng(5)
     drawer = FacingDraw(device, tessellation)
     try:

@@ -983,6 +983,22 @@ def test_a_per_face_colour_colours_its_faces(tmp_path):
     assert len(corners) == 4  # the hole's two triangles left out
 
 
+#: A cube's faces over its corners (x, y, z from -0.5 to 0.5, corner 4x + 2y + z), counter-clockwise from outside.
+CUBE_QUADS = np.array([0, 1, 3, 2, 4, 6, 7, 5, 0, 4, 5, 1, 2, 3, 7, 6, 0, 2, 6, 4, 1, 5, 7, 3])
+
+
+def cube_stage(path: str, handed: str = "rightHanded"):
+    """A stage at ``path`` holding a catmullClark cube /cube (y up): the stage and the mesh, unsaved."""
+    stage = Usd.Stage.CreateNew(path)
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    mesh = UsdGeom.Mesh.Define(stage, "/cube")
+    mesh.CreatePointsAttr([(x, y, z) for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)])
+    mesh.CreateFaceVertexCountsAttr([4] * 6)
+    mesh.CreateFaceVertexIndicesAttr(CUBE_QUADS.tolist())
+    mesh.CreateOrientationAttr(handed)
+    return stage, mesh
+
+
 @pytest.mark.parametrize("interpolation,handed", [("uniform", "rightHanded"), ("faceVarying", "leftHanded")])
 def test_a_subdivision_surfaces_colour_a_face_is_carried_and_written_back(tmp_path, interpolation, handed):
     """displayColor one a face (uniform), or one a face corner varying around a vertex (faceVarying), on a
@@ -990,16 +1006,8 @@ def test_a_subdivision_surfaces_colour_a_face_is_carried_and_written_back(tmp_pa
     faces' order, a left-handed mesh's corners reversed with its faces), a .glb keeps it (the Khronos
     validator passes), and USD gets it back as it was authored (the mistake: dropped, with a warning)."""
     from khronos import assert_khronos_clean
-    corners = [(x, y, z) for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)]
-    quads = np.array([0, 1, 3, 2, 4, 6, 7, 5, 0, 4, 5, 1, 2, 3, 7, 6, 0, 2, 6, 4, 1, 5, 7, 3])
     path = str(tmp_path / "cube.usda")
-    stage = Usd.Stage.CreateNew(path)
-    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
-    mesh = UsdGeom.Mesh.Define(stage, "/cube")
-    mesh.CreatePointsAttr(corners)
-    mesh.CreateFaceVertexCountsAttr([4] * 6)
-    mesh.CreateFaceVertexIndicesAttr(quads.tolist())
-    mesh.CreateOrientationAttr(handed)
+    stage, mesh = cube_stage(path, handed)
     faces = np.random.default_rng(4).random((6, 3))
     authored = faces if interpolation == "uniform" else np.random.default_rng(5).random((24, 3))
     mesh.CreateDisplayColorPrimvar(interpolation).Set(authored.tolist())
@@ -1011,7 +1019,7 @@ def test_a_subdivision_surfaces_colour_a_face_is_carried_and_written_back(tmp_pa
     per_corner = np.repeat(faces, 4, axis=0) if interpolation == "uniform" else authored
     if handed == "leftHanded":  # each face's corners the other way round, as its vertices are
         order = np.concatenate([[4 * f] + [4 * f + k for k in (3, 2, 1)] for f in range(6)])
-        np.testing.assert_array_equal(surface.face_indices, quads[order])
+        np.testing.assert_array_equal(surface.face_indices, CUBE_QUADS[order])
         per_corner = per_corner[order]
     np.testing.assert_allclose(surface.face_varying["COLOR_0"][:, :3], per_corner, atol=1e-6)
     assert "COLOR_0" not in primitive.attributes
@@ -1036,15 +1044,8 @@ def test_a_subdivision_surfaces_seamed_texture_coordinates_are_carried_and_writt
     gets them back faceVarying."""
     from pxr import Sdf
     from khronos import assert_khronos_clean
-    corners = [(x, y, z) for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)]
-    quads = [0, 1, 3, 2, 4, 6, 7, 5, 0, 4, 5, 1, 2, 3, 7, 6, 0, 2, 6, 4, 1, 5, 7, 3]
     path = str(tmp_path / "cube.usda")
-    stage = Usd.Stage.CreateNew(path)
-    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
-    mesh = UsdGeom.Mesh.Define(stage, "/cube")
-    mesh.CreatePointsAttr(corners)
-    mesh.CreateFaceVertexCountsAttr([4] * 6)
-    mesh.CreateFaceVertexIndicesAttr(quads)
+    stage, mesh = cube_stage(path)
     square = np.array([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)])
     st = np.tile(square, (6, 1)) * 0.5 + np.repeat(np.random.default_rng(2).random((6, 2)) * 0.5, 4, axis=0)
     UsdGeom.PrimvarsAPI(mesh.GetPrim()).CreatePrimvar("st", Sdf.ValueTypeNames.TexCoord2fArray,
