@@ -199,6 +199,39 @@ def test_a_skinned_cage_is_posed_before_the_stencils(renderer, method, sets):
     assert np.abs(posed_image - draw(renderer, rest_scene, rest_camera)).max() > 50
 
 
+def test_two_skins_pose_one_cage_each_their_own_way_on_the_gpu(renderer):
+    """One skinned cage drawn by two nodes, each with a skin of its own joints turned its own way, in one
+    frame: the GPU poses each node's cage by its own joints (each equal to the CPU's pose of that node),
+    not the first skin's for both."""
+    rest = blob()
+    positions = rest.attributes["POSITION"].astype(np.float64)
+    count = len(positions)
+    lift = np.clip((positions[:, 1] - 1.0) / 0.8, 0.0, 1.0)
+    joints = np.zeros((count, 4), np.uint16)
+    joints[:, 1] = 1
+    weights = np.c_[1 - lift, lift, np.zeros((count, 2))].astype(np.float32)
+    skinned = Primitive({"POSITION": positions.astype(np.float32), "JOINTS_0": joints, "WEIGHTS_0": weights},
+                        rest.indices, material=rest.material, subdivision=rest.subdivision)
+    nodes, roots = [], []
+    for k, turn in enumerate((0.3, -0.5)):
+        root, tip = Node(f"root{k}"), Node(f"tip{k}", translation=(0.0, 1.3, 0.0))
+        root.add(tip)
+        skin = Skin([root, tip], np.stack([np.eye(4), np.linalg.inv(tip.local_matrix())]).astype(np.float32))
+        tip.rotation = (0.0, 0.0, np.sin(turn), np.cos(turn))
+        nodes.append(Node(f"blob{k}", mesh=Mesh([skinned]), skin=skin, translation=(2.5 * k - 1.25, 0.0, 0.0)))
+        roots.append(root)
+    camera = looking_at("camera", (0.0, 2.2, 7.0), (0.0, 1.0, 0.0), camera=Camera(fov_y=np.radians(40)))
+    scene = Scene([*nodes, *roots, camera])
+    draw(renderer, scene, camera, method="gpu")
+    posed = {}
+    for (node_ref, _), patches in renderer.subdivisions._patches.values():
+        posed[node_ref().name] = patches._values.read_array(np.float32, (-1, 4))[:, :3]
+    assert set(posed) == {"blob0", "blob1"}
+    for node in nodes:
+        np.testing.assert_allclose(posed[node.name], control_values(node, skinned)[:, :3], atol=1e-5)
+    assert np.abs(posed["blob0"] - posed["blob1"]).max() > 0.2
+
+
 def test_texture_coordinates_and_occlusion_go_through_the_surface(renderer):
     """A checker mapped by face-varying coordinates and a baked occlusion that
     darkens the top: both methods draw them alike, and each is seen."""
