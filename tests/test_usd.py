@@ -772,8 +772,8 @@ def test_basis_curves_with_widths_are_ribbons_of_them(tmp_path, renderer):
     """Widths make camera-facing ribbons (geometry/hair.py's curve_ribbons, the hair's): a linear curve's
     vertex widths are its ribbon's at its points; a B-spline's go through its basis with the points (the
     basis written out here); varying ones run linearly from one segment's end to the next's; constant
-    and uniform ones hold; widths of no count the curves have are said, and the curves drawn as lines.
-    Drawn face-on through an orthographic camera, a ribbon 0.5 wide covers that much of the frame."""
+    and uniform ones hold; widths of no count the curves have are said, and the curves drawn as lines;
+    a .glb keeps the ribbons. Drawn face-on through an orthographic camera, a ribbon 0.5 wide covers that much of the frame."""
     from demoengine.render import View
     from demoengine.scene import Camera, Node
     path = str(tmp_path / "hair.usda")
@@ -816,6 +816,10 @@ def test_basis_curves_with_widths_are_ribbons_of_them(tmp_path, renderer):
                                atol=1e-7)
     np.testing.assert_allclose(half_widths("tufts"), [0.05, 0.05, 0.1, 0.1, 0.1], atol=1e-7)
     assert found(scene, "frayed").mesh.primitives[0].mode == "lines"
+    io.save(scene, tmp_path / "hair.glb")  # a .glb keeps the ribbons as they are
+    kept = found(io.load(tmp_path / "hair.glb"), "strand").mesh.primitives[0]
+    np.testing.assert_array_equal(kept.values("_RIBBON"), found(scene, "strand").mesh.primitives[0].values("_RIBBON"))
+    assert {"TANGENT", "TEXCOORD_0"} <= set(kept.attributes) and kept.mode == "triangles"
     band = found(scene, "band")
     camera = Node("camera", translation=(0.0, 0.0, 5.0),
                   camera=Camera("orthographic", xmag=1.0, ymag=1.0, near=0.1, far=20.0))
