@@ -199,6 +199,37 @@ def test_light_checks():
         ShadowSettings(samples=17)
 
 
+def test_primitive_elements_unroll_strips_fans_and_loops_as_the_gpu_draws_them(renderer):
+    """elements() lists what a draw makes: a strip's triangles wound alike (its odd ones' first two
+    swapped, so every one faces the camera as the strip does), a fan's around its first vertex, line
+    strips and loops as segments; and drawing the unrolled triangles covers what the strip covers."""
+    from demoengine.render import View
+    positions = np.array([(x, y, 0.0) for x in (-0.8, -0.2, 0.4, 0.9) for y in (0.6, -0.7)], np.float32)
+    strip = Primitive({"POSITION": positions}, mode="triangle_strip")
+    triangles = strip.elements()
+    assert triangles.tolist() == [[0, 1, 2], [2, 1, 3], [2, 3, 4], [4, 3, 5], [4, 5, 6], [6, 5, 7]]
+    corners = positions[triangles]
+    facing = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])[:, 2]
+    assert np.all(facing > 0)  # counter-clockwise: facing the camera down -z, as the strip is drawn
+    order = np.array([5, 0, 1, 2, 3])
+    assert Primitive({"POSITION": positions}, order, mode="triangle_fan").elements().tolist() == \
+        [[5, 0, 1], [5, 1, 2], [5, 2, 3]]
+    assert Primitive({"POSITION": positions[:3]}, mode="line_loop").elements().tolist() == [[0, 1], [1, 2], [2, 0]]
+    assert Primitive({"POSITION": positions[:3]}, mode="line_strip").elements().tolist() == [[0, 1], [1, 2]]
+    assert Primitive({"POSITION": positions}, mode="points").elements().shape == (8, 1)
+    camera = Node("camera", translation=(0.0, 0.0, 3.0),
+                  camera=Camera("orthographic", xmag=1.0, ymag=1.0, near=0.1, far=10.0))
+    unlit = Material("unlit", {"color": (1.0, 1.0, 1.0, 1.0)}, double_sided=False)
+
+    def drawn(primitive):
+        primitive.material = unlit
+        scene = Scene([Node("strip", mesh=Mesh([primitive])), camera])
+        return renderer.render_image(View(scene, camera, msaa=0, background=(0, 0, 0)), (64, 64))[..., :3]
+    unrolled = Primitive({"POSITION": positions}, triangles.reshape(-1))
+    one, other = drawn(Primitive({"POSITION": positions}, mode="triangle_strip")), drawn(unrolled)
+    assert one.max() > 0.5 and np.array_equal(one, other)
+
+
 def test_primitive_checks_and_counts():
     positions = np.random.default_rng(3).normal(size=(6, 3)).astype(np.float32)
     p = Primitive({"POSITION": positions, "TEXCOORD_0": np.zeros((6, 2))}, np.arange(6))

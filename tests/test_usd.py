@@ -107,6 +107,7 @@ def test_glb_to_usda_to_glb_keeps_what_both_hold(tmp_path):
     original = content()
     io.save(original, tmp_path / "a.glb")
     io.save(io.load(tmp_path / "a.glb"), tmp_path / "b.usda")
+    assert_valid_usd(tmp_path / "b.usda")
     again = io.load(io.save(io.load(tmp_path / "b.usda"), tmp_path / "c.glb"))
     assert_same(io.load(tmp_path / "a.glb"), again)
     assert np.asarray(found(again, "box").mesh.primitives[0].material.textures["base_color_map"].texture.image)[
@@ -906,22 +907,27 @@ def test_render_and_convert_take_a_trusted_files_outside_references(tmp_path, ca
 def test_every_pbr_texture_slot_round_trips_through_usd_with_its_set_transform_and_factors(tmp_path):
     """The five glTF maps (base colour, metallic-roughness, normal, occlusion, emissive) go out as
     UsdUVTextures feeding their UsdPreviewSurface inputs, their factors in the textures' scale and bias,
-    a KHR_texture_transform as a UsdTransform2d, TEXCOORD_1 as ``st1``, wrap modes kept; they read back
-    as they were (the mistake: all but the base colour dropped without a word). The written transform
-    maps USD's st (v up) where glTF's maps uv, and the primvar readers' varname is a string, as
-    UsdValidation asks."""
+    a KHR_texture_transform as a UsdTransform2d, TEXCOORD_1 as ``st1``, wrap modes kept; the extensions'
+    maps and numbers no preview input holds (clearcoat, sheen, transmission, the emissive strength, the
+    normal scale) go as textures named after their slots and ``demoengine:`` attributes, ior and
+    clearcoat as the preview's own inputs; they read back as they were (the mistake: all but the base
+    colour dropped without a word). The written transform maps USD's st (v up) where glTF's maps uv,
+    and UsdValidation finds nothing (the primvar readers' varname a string, the normal map's scale the
+    standard -1..1)."""
     from pxr import UsdShade
     rng = np.random.default_rng(3)
     slots = ("base_color_map", "metallic_roughness_map", "normal_map", "occlusion_map", "emissive_map")
-    textures = {slot: TextureRef(Texture(rng.integers(0, 255, (4, 4, 4), dtype=np.uint8),
-                                         colorspace="srgb" if slot in ("base_color_map", "emissive_map") else "linear"))
+    slots += ("clearcoat_map", "sheen_color_map")  # no preview input reads them: named after their slots
+    textures = {slot: TextureRef(Texture(rng.integers(0, 255, (4, 4, 4), dtype=np.uint8), colorspace="srgb" if slot in
+                                         ("base_color_map", "emissive_map", "sheen_color_map") else "linear"))
                 for slot in slots}
     textures["base_color_map"] = TextureRef(textures["base_color_map"].texture, offset=(0.1, 0.2), rotation=0.3,
                                             scale=(2.0, 3.0))
     textures["occlusion_map"] = TextureRef(textures["occlusion_map"].texture, texcoord=1,
                                            sampler=TextureSampler(wrap_s="clamp", wrap_t="mirror"))
     params = {"base_color": (0.8, 0.6, 0.4, 1.0), "metallic": 0.3, "roughness": 0.7, "normal_scale": 0.5,
-              "occlusion_strength": 0.8, "emissive": (0.2, 0.1, 0.0)}
+              "occlusion_strength": 0.8, "emissive": (0.2, 0.1, 0.0), "emissive_strength": 3.0, "ior": 1.4,
+              "clearcoat": 0.6, "clearcoat_roughness": 0.2, "sheen_color": (0.3, 0.2, 0.1), "transmission": 0.4}
     material = Material("pbr", params, textures, name="painted")
     plane = primitives_plane()
     quad = Primitive({"POSITION": plane.positions, "NORMAL": plane.normals, "TEXCOORD_0": plane.texcoords,
@@ -954,6 +960,126 @@ def test_every_pbr_texture_slot_round_trips_through_usd_with_its_set_transform_a
         turned = np.array([math.cos(theta) * st[0] - math.sin(theta) * st[1],
                            math.sin(theta) * st[0] + math.cos(theta) * st[1]]) + translation
         np.testing.assert_allclose(turned, [glTF[0], 1.0 - glTF[1]], atol=1e-5)
+    assert_valid_usd(path)
+
+
+def assert_valid_usd(path) -> None:
+    """usd-core's own validators (UsdValidation, every one registered) find nothing in the file."""
+    from pxr import UsdValidation
+    validators = UsdValidation.ValidationRegistry().GetOrLoadAllValidators()
+    errors = UsdValidation.ValidationContext(validators).Validate(Usd.Stage.Open(str(path)))
+    assert not errors, [f"{e.GetName()}: {e.GetMessage()}" for e in errors]
+
+
+def test_an_engine_surfaces_textures_and_every_materials_draw_state_round_trip_through_usd(tmp_path):
+    """An engine surface's 2D textures (Dawn's skin: colour, bump, blood maps) go out as UsdUVTextures
+    named after their slots, in their colour spaces, the base colour map feeding the preview's diffuse
+    colour so other USD viewers show it; a cube map, which a UsdUVTexture cannot hold, is said and left
+    out. Alpha mode and cutoff, shadow casting and sidedness come back as they were (the mistake: a
+    textured skin read back white, blended hair read back opaque and one-sided); a foreign preview
+    surface's opacityThreshold is a mask at it, an opacity below 1 a blend."""
+    from pxr import Sdf, UsdShade
+    rng = np.random.default_rng(5)
+    image = {space: Texture(rng.integers(0, 255, (4, 4, 4), dtype=np.uint8), colorspace=space)
+             for space in ("srgb", "linear")}
+    skin = Material("skin_2003", {"pass_through": 0.2}, {
+        "color_map": TextureRef(image["srgb"]), "bump_map": TextureRef(image["linear"]),
+        "blood_color_map": TextureRef(image["srgb"], offset=(0.25, 0.0))}, name="skin")
+    cube = Texture(rng.integers(0, 255, (6, 4, 4, 4), dtype=np.uint8), kind="cube", name="sky")
+    chrome = Material("aging_chrome", {}, {"new_environment": TextureRef(cube)}, name="chrome")
+    states = [Material("pbr", {"base_color": (1.0, 1.0, 1.0, 0.5)}, {"base_color_map": TextureRef(image["srgb"])},
+                       alpha_mode="blend", double_sided=True, name="glass"),
+              Material("pbr", {}, alpha_mode="mask", alpha_cutoff=0.3, cast_shadows=False, name="leaf"),
+              Material("hair", {"opacity": 0.75}, alpha_mode="blend", double_sided=True, cast_shadows=True,
+                       name="hair")]
+    plane = primitives_plane()
+    nodes = [Node(m.name, mesh=Mesh([Primitive({"POSITION": plane.positions, "NORMAL": plane.normals,
+                                                "TEXCOORD_0": plane.texcoords}, plane.indices, material=m)]))
+             for m in [skin, chrome, *states]]
+    with pytest.warns(io.AssetWarning, match="new_environment .cube.*left out"):
+        path = io.save(Scene(nodes), tmp_path / "looks.usda")
+    back = io.load(path)
+    read = found(back, "skin").mesh.primitives[0].material
+    assert read.surface == "skin_2003" and set(read.textures) == set(skin.textures)
+    for slot, ref in skin.textures.items():
+        assert read.textures[slot].texture.colorspace == ref.texture.colorspace, slot
+        assert read.textures[slot].offset == pytest.approx(ref.offset), slot
+        np.testing.assert_array_equal(np.asarray(read.textures[slot].texture.image), np.asarray(ref.texture.image))
+    assert found(back, "chrome").mesh.primitives[0].material.textures == {}
+    for given in states:
+        got = found(back, given.name).mesh.primitives[0].material
+        assert (got.alpha_mode, got.double_sided, got.cast_shadows) == \
+            (given.alpha_mode, given.double_sided, given.cast_shadows), given.name
+        assert given.alpha_mode != "mask" or got.alpha_cutoff == pytest.approx(given.alpha_cutoff)
+    stage = Usd.Stage.Open(str(path))
+    looks = f"/{stage.GetDefaultPrim().GetName()}/Materials"
+    preview = UsdShade.Shader(stage.GetPrimAtPath(f"{looks}/skin/surface"))
+    source = preview.GetInput("diffuseColor").GetConnectedSources()[0][0].source
+    assert source.GetPrim().GetName() == "color_map"
+    glass = UsdShade.Shader(stage.GetPrimAtPath(f"{looks}/glass/surface"))
+    assert glass.GetInput("opacity").GetConnectedSources()[0][0].sourceName == "a"
+    foreign = tmp_path / "foreign.usda"
+    stage = Usd.Stage.CreateNew(str(foreign))
+    for name, inputs in (("cutout", {"opacityThreshold": 0.4}), ("veil", {"opacity": 0.3}), ("solid", {})):
+        mesh = UsdGeom.Mesh.Define(stage, f"/{name}")
+        mesh.CreatePointsAttr([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)])
+        mesh.CreateFaceVertexCountsAttr([4])
+        mesh.CreateFaceVertexIndicesAttr([0, 1, 2, 3])
+        look = UsdShade.Material.Define(stage, f"/{name}_look")
+        shader = UsdShade.Shader.Define(stage, f"/{name}_look/surface")
+        shader.CreateIdAttr("UsdPreviewSurface")
+        for input_name, value in inputs.items():
+            shader.CreateInput(input_name, Sdf.ValueTypeNames.Float).Set(value)
+        look.CreateSurfaceOutput().ConnectToSource(shader.ConnectableAPI(), "surface")
+        UsdShade.MaterialBindingAPI.Apply(mesh.GetPrim()).Bind(look)
+    stage.GetRootLayer().Save()
+    assert_valid_usd(path)
+    drawn = {n.name: n.mesh.primitives[0].material for n in io.load(foreign).nodes if n.mesh is not None}
+    assert (drawn["cutout"].alpha_mode, drawn["cutout"].alpha_cutoff) == ("mask", pytest.approx(0.4))
+    assert drawn["veil"].alpha_mode == "blend" and drawn["solid"].alpha_mode == "opaque"
+
+
+def test_lights_cameras_and_baked_attributes_keep_what_the_engine_draws_them_with(tmp_path):
+    """What UsdLux and UsdGeomCamera have no attribute for goes as ``demoengine:`` attributes and comes
+    back: a light's shadow casting (UsdLux's ShadowAPI, which a foreign file's light is read by too), its
+    shadow map settings, range and projected mask (colour space and wrap); a camera whose aspect follows
+    the view; a mesh's baked occlusion (a ``vertex`` primvar) and how it was baked (the mistake: the
+    Ogre's occlusion, the lights' shadows and the Toys' framing lost through USD)."""
+    from pxr import UsdLux
+    from demoengine.scene import ShadowSettings
+    rng = np.random.default_rng(9)
+    mask = TextureRef(Texture(rng.integers(0, 255, (8, 8, 4), dtype=np.uint8), colorspace="linear"),
+                      sampler=TextureSampler(wrap_s="clamp", wrap_t="mirror"))
+    spot = Light("spot", intensity=40.0, range=12.0, outer_cone_angle=0.5, inner_cone_angle=0.2, cast_shadows=True,
+                 shadow=ShadowSettings(map_size=512, samples=12, radius=2.5, normal_bias=0.5), mask=mask, name="spot")
+    sun = Light("directional", intensity=2.0, name="sun")
+    plane = primitives_plane()
+    occlusion = rng.random(len(plane.positions)).astype(np.float32)
+    floor = Primitive({"POSITION": plane.positions, "NORMAL": plane.normals, "_OCCLUSION": occlusion}, plane.indices,
+                      baked_occlusion={"rays": 64, "maxDistance": 0.5})
+    scene = Scene([Node("spot", light=spot), Node("sun", light=sun), Node("floor", mesh=Mesh([floor])),
+                   Node("camera", camera=Camera(fov_y=0.7, aspect=None, name="lens"))])
+    path = io.save(scene, tmp_path / "lit.usda")
+    assert_valid_usd(path)
+    back = io.load(path)
+    read = found(back, "spot").light
+    assert (read.cast_shadows, read.shadow, read.range) == (True, spot.shadow, pytest.approx(12.0))
+    assert (read.mask.texture.colorspace, read.mask.sampler.wrap_s, read.mask.sampler.wrap_t) == \
+        ("linear", "clamp", "mirror")
+    np.testing.assert_array_equal(np.asarray(read.mask.texture.image), np.asarray(mask.texture.image))
+    assert found(back, "sun").light.cast_shadows is False and found(back, "camera").camera.aspect is None
+    kept = found(back, "floor").mesh.primitives[0]
+    np.testing.assert_allclose(kept.values("_OCCLUSION").reshape(-1), occlusion, atol=1e-7)
+    assert kept.baked_occlusion == {"rays": 64, "maxDistance": 0.5}
+    foreign = tmp_path / "foreign.usda"
+    stage = Usd.Stage.CreateNew(str(foreign))
+    for name, enabled in (("shadowed", True), ("plain", None)):
+        light = UsdLux.DistantLight.Define(stage, f"/{name}")
+        if enabled is not None:
+            UsdLux.ShadowAPI.Apply(light.GetPrim()).CreateShadowEnableAttr(enabled)
+    stage.GetRootLayer().Save()
+    lights = {n.name: n.light for n in io.load(foreign).nodes if n.light is not None}
+    assert lights["shadowed"].cast_shadows and not lights["plain"].cast_shadows
 
 
 def primitives_plane():

@@ -22,7 +22,7 @@ from demoengine.geometry import primitives  # noqa: E402
 from demoengine.scene import (Animation, AnimationSampler, Camera, Channel, Light, Material, Mesh, Node,  # noqa: E402
                               Primitive, Scene, Skin)
 from demoengine.scene.pose import influences, morph_weights, pose  # noqa: E402
-from test_usd import skinned_column  # noqa: E402
+from test_usd import assert_valid_usd, skinned_column  # noqa: E402
 
 TIMES = (0.0, 0.3, 0.55, 0.8, 1.0)
 
@@ -106,27 +106,22 @@ def test_a_usd_character_keeps_its_skin_targets_and_motion_through_usda_glb_usda
     assert [n.name for n in io.load(tmp_path / "d.usda").nodes] == [n.name for n in last.nodes]
 
 
-def test_usds_own_skinning_of_the_written_file_is_the_engines_pose(tmp_path):
-    """The independent check: UsdSkel's blend shapes and skinning of what the writer wrote, at the
-    written time codes and between them, against the engine's morph-then-skin of the original."""
-    scene = character()
-    io.save(scene, tmp_path / "character.usda")
-    stage = Usd.Stage.Open(str(tmp_path / "character.usda"))
+def usdskel_posed(stage, prim):
+    """UsdSkel's own deformation of a written mesh or curves prim, as a function of seconds: its blend
+    shapes applied in NumPy (rest + weight x offsets at its points) at the animation's weights, then
+    UsdSkel's skinning of those points."""
     cache = UsdSkel.Cache()
-    root = UsdSkel.Root(stage.GetDefaultPrim())
-    assert root, "skinned content is under a SkelRoot"
-    cache.Populate(root, Usd.PrimDefaultPredicate)
-    mesh = next(p for p in stage.Traverse() if p.IsA(UsdGeom.Mesh))
-    skinning = cache.GetSkinningQuery(mesh)
-    skeleton = cache.GetSkelQuery(UsdSkel.BindingAPI(mesh).GetInheritedSkeleton())
+    cache.Populate(UsdSkel.Root(stage.GetDefaultPrim()), Usd.PrimDefaultPredicate)
+    skinning = cache.GetSkinningQuery(prim)
+    skeleton = cache.GetSkelQuery(UsdSkel.BindingAPI(prim).GetInheritedSkeleton())
     animation = skeleton.GetAnimQuery()
-    binding = UsdSkel.BindingAPI(mesh)
+    binding = UsdSkel.BindingAPI(prim)
     shapes = [UsdSkel.BlendShape(stage.GetPrimAtPath(p)) for p in binding.GetBlendShapeTargetsRel().GetTargets()]
-    rest = np.array(UsdGeom.Mesh(mesh).GetPointsAttr().Get(), np.float64)
-    order = [str(n) for n in animation.GetBlendShapeOrder()]
-    tokens = [str(n) for n in binding.GetBlendShapesAttr().Get()]
-    node, primitive = skinned(scene), skinned(scene).mesh.primitives[0]
-    for t in TIMES + (0.41,):
+    rest = np.array(UsdGeom.PointBased(prim).GetPointsAttr().Get(), np.float64)
+    order, tokens = ([str(n) for n in names] for names in (animation.GetBlendShapeOrder(),
+                                                             binding.GetBlendShapesAttr().Get()))
+
+    def at(t: float) -> np.ndarray:
         code = t * stage.GetTimeCodesPerSecond()
         weights = dict(zip(order, animation.ComputeBlendShapeWeights(code)))
         morphed = rest.copy()
@@ -135,9 +130,24 @@ def test_usds_own_skinning_of_the_written_file_is_the_engines_pose(tmp_path):
                 shape.GetOffsetsAttr().Get())
         points = Vt.Vec3fArray([Gf.Vec3f(*p) for p in morphed])
         assert skinning.ComputeSkinnedPoints(skeleton.ComputeSkinningTransforms(code), points, code)
+        return np.array(points)
+    return at
+
+
+def test_usds_own_skinning_of_the_written_file_is_the_engines_pose(tmp_path):
+    """The independent check: UsdSkel's blend shapes and skinning of what the writer wrote, at the
+    written time codes and between them, against the engine's morph-then-skin of the original."""
+    scene = character()
+    io.save(scene, tmp_path / "character.usda")
+    stage = Usd.Stage.Open(str(tmp_path / "character.usda"))
+    assert UsdSkel.Root(stage.GetDefaultPrim()), "skinned content is under a SkelRoot"
+    posed = usdskel_posed(stage, next(p for p in stage.Traverse() if p.IsA(UsdGeom.Mesh)))
+    node, primitive = skinned(scene), skinned(scene).mesh.primitives[0]
+    for t in TIMES + (0.41,):
+        points = posed(t)
         scene.animations[0].apply(t)
         scene.update()
-        np.testing.assert_allclose(np.array(points), pose(node, primitive)["POSITION"], atol=1e-5, err_msg=f"{t}")
+        np.testing.assert_allclose(points, pose(node, primitive)["POSITION"], atol=1e-5, err_msg=f"{t}")
 
 
 def moving_scene() -> tuple[Scene, dict]:
@@ -509,3 +519,148 @@ def test_the_usd_load_bench_splits_the_characters_load_into_reading_and_checking
     assert spent[0] > 0.0 and (AnimationSampler.__dict__["many"], Channel.__init__) == before
     split = check_split(tmp_path / "character.usdc", 2)
     assert split["checking_ms"] > 0.0 and split["reading_ms"] > 0.0
+
+
+def hairy_character() -> tuple[Scene, Node]:
+    """The small tentacle with a second primitive of hair: three strands of 3, 5 and 4 points as ribbons
+    (hair.curve_ribbons) tapering along them, each its own shade, skinned a point at a time as the
+    tentacle's vertex nearest it is, and moved by the tentacle's three targets (an offset a point)."""
+    from demoengine.geometry.hair import curve_ribbons
+    from demoengine.scene import Primitive
+    scene = character()
+    node = skinned(scene)
+    body = node.mesh.primitives[0]
+    rng = np.random.default_rng(3)
+    strands = [np.c_[np.full(n, 0.1 * k), np.linspace(0.0, 0.8, n), np.full(n, 0.3)] for k, n in enumerate((3, 5, 4))]
+    attributes, indices = curve_ribbons(strands, [np.linspace(0.02, 0.005, len(s)) for s in strands])
+    points = np.repeat(np.concatenate(strands), 2, axis=0)
+    nearest = np.argmin(np.linalg.norm(body.values("POSITION")[None] - points[:, None], axis=2), axis=1)
+    attributes["JOINTS_0"] = body.attributes["JOINTS_0"][nearest]
+    weights = body.values("WEIGHTS_0")[nearest]  # the first four of its six, made whole
+    attributes["WEIGHTS_0"] = (weights / weights.sum(axis=1, keepdims=True)).astype(np.float32)
+    shades = np.repeat(rng.uniform(0.2, 0.9, (3, 4)).astype(np.float32), [2 * len(s) for s in strands], axis=0)
+    attributes["COLOR_0"] = np.c_[shades[:, :3], np.ones(len(shades), np.float32)]
+    targets = [{"POSITION": np.repeat(rng.normal(0.0, 0.02, (len(points) // 2, 3)), 2, axis=0).astype(np.float32)}
+               for _ in body.targets]
+    hair = Primitive(attributes, indices, targets=targets, name="hair")
+    node.mesh.primitives.append(hair)
+    return scene, node
+
+
+def test_skinned_hair_is_written_as_basis_curves_that_usdskel_poses_as_the_engine_does(tmp_path):
+    """Ribbons are written as linear BasisCurves through their centrelines with their widths, colours,
+    skin and blend shapes a point (not as zero-width faces): UsdSkel's own blend shapes and skinning of
+    the written curves' points are the engine's pose of the ribbons' vertices, and reading the file
+    back gives the ribbons again (positions, half widths, colours, weights by joint name, targets)."""
+    scene, node = hairy_character()
+    hair = node.mesh.primitives[1]
+    io.save(scene, tmp_path / "hairy.usda")
+    stage = Usd.Stage.Open(str(tmp_path / "hairy.usda"))
+    curves = [p for p in stage.Traverse() if p.IsA(UsdGeom.BasisCurves)]
+    assert len(curves) == 1 and not any(p.GetName() == "hair" for p in stage.Traverse() if p.IsA(UsdGeom.Mesh))
+    written = UsdGeom.BasisCurves(curves[0])
+    assert list(written.GetCurveVertexCountsAttr().Get()) == [3, 5, 4] and written.GetTypeAttr().Get() == "linear"
+    np.testing.assert_allclose(written.GetWidthsAttr().Get(), 2 * np.abs(hair.values("_RIBBON")[0::2, 0]), atol=1e-7)
+    posed = usdskel_posed(stage, curves[0])
+    for t in (0.0, 0.41, 1.0):
+        points = posed(t)
+        scene.animations[0].apply(t)
+        scene.update()
+        np.testing.assert_allclose(points, pose(node, hair)["POSITION"][0::2], atol=1e-5, err_msg=f"{t}")
+    assert_valid_usd(tmp_path / "hairy.usda")
+    again = io.load(tmp_path / "hairy.usda")
+    read = next(p for n in again.nodes if n.mesh is not None for p in n.mesh.primitives if p.name == "hair")
+    assert read.mode == "triangles" and read.indices.tolist() == hair.indices.tolist()
+    for name in ("POSITION", "_RIBBON", "COLOR_0"):
+        np.testing.assert_allclose(read.values(name), hair.values(name), atol=1e-6, err_msg=name)
+    np.testing.assert_allclose(read.targets[0]["POSITION"], hair.targets[0]["POSITION"], atol=1e-7)
+    holder = skinned(again)
+    by_name = {j.name: k for k, j in enumerate(holder.skin.joints)}
+    for given, kept in ((node, hair), (holder, read)):
+        joints, weights = influences(kept)
+        names = np.array([j.name for j in given.skin.joints])[joints]
+        dense = {(v, n): 0.0 for v in range(len(joints)) for n in by_name}
+        for (v, k), w in np.ndenumerate(weights):
+            dense[v, names[v, k]] += float(w)
+        if kept is hair:
+            expected = dense
+    assert max(abs(expected[key] - dense[key]) for key in dense) < 1e-6
+
+
+def test_lines_are_written_as_linear_curves_and_points_are_refused(tmp_path):
+    """Lines, line strips and loops are linear BasisCurves through their vertices (segments joined where
+    one starts at the vertex the one before ends), read back as the same segments; points, which the
+    engine sizes in pixels, are refused with a hint."""
+    from demoengine.scene import Primitive
+    square = np.array([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)], np.float32)
+    pieces = Primitive({"POSITION": np.r_[square, square + 2]}, np.array([0, 1, 1, 2, 4, 5, 5, 6, 6, 7], np.uint32),
+                       mode="lines", name="pieces")
+    loop = Primitive({"POSITION": square}, mode="line_loop", name="loop")
+    scene = Scene([Node("wires", mesh=Mesh([pieces, loop]))])
+    io.save(scene, tmp_path / "wires.usda")
+    stage = Usd.Stage.Open(str(tmp_path / "wires.usda"))
+    counts = {p.GetName(): list(UsdGeom.BasisCurves(p).GetCurveVertexCountsAttr().Get())
+              for p in stage.Traverse() if p.IsA(UsdGeom.BasisCurves)}
+    assert counts == {"pieces": [3, 4], "loop": [5]}
+    assert_valid_usd(tmp_path / "wires.usda")
+    read = {p.name: p for p in io.load(tmp_path / "wires.usda").nodes[0].mesh.primitives}
+
+    def segments(primitive):
+        ends = primitive.values("POSITION")[primitive.elements()]
+        return sorted(map(tuple, np.round(ends.reshape(-1, 6), 6).tolist()))
+    for name, given in (("pieces", pieces), ("loop", loop)):
+        assert read[name].mode == "lines" and segments(read[name]) == segments(given)
+    dots = Scene([Node("dots", mesh=Mesh([Primitive({"POSITION": square}, mode="points")]))])
+    with pytest.raises(AssetError, match="points"):
+        io.save(dots, tmp_path / "dots.usda")
+
+
+def test_curves_bound_to_a_skeleton_are_skinned_through_their_basis(tmp_path):
+    """UsdSkel binds curves as it binds meshes: a linear curve's drawn points are UsdSkel's skinned
+    points exactly; a B-spline's samples blend their control points' weights through the basis (the
+    strongest kept), which is the basis over UsdSkel's skinned control points exactly where the weights
+    agree along the curve (hair bound to a head), and within 2.5% of its length where the knee bends 60
+    degrees across a blend two points wide (linear skinning of blended weights departs as the bend grows)."""
+    from demoengine.io.usd_read import _cubic_weights
+    stage, root, skeleton, _ = skinned_column(tmp_path / "column.usda")
+    made = {}
+    for name, kind, x in (("wire", "linear", 0.5), ("strand", "cubic", -0.5)):
+        curve = UsdGeom.BasisCurves.Define(stage, f"/figure/{name}")
+        heights = np.linspace(0.0, 2.0, 9)
+        controls = np.c_[np.full(9, x), heights, 0.1 * np.sin(heights)]
+        curve.CreatePointsAttr([Gf.Vec3f(*p) for p in controls])
+        curve.CreateCurveVertexCountsAttr([9])
+        curve.CreateTypeAttr(kind)
+        curve.CreateBasisAttr("bspline")
+        binding = UsdSkel.BindingAPI.Apply(curve.GetPrim())
+        binding.CreateSkeletonRel().SetTargets([skeleton.GetPath()])
+        upper = np.clip((heights - 0.75) / 0.5, 0.0, 1.0)
+        binding.CreateJointIndicesPrimvar(False, 2).Set([j for _ in upper for j in (0, 1)])
+        binding.CreateJointWeightsPrimvar(False, 2).Set([w for u in upper for w in (1.0 - u, u)])
+        made[name] = curve
+    stage.GetRootLayer().Save()
+    scene = io.load(tmp_path / "column.usda")
+    cache = UsdSkel.Cache()
+    cache.Populate(root, Usd.PrimDefaultPredicate)
+    query = cache.GetSkelQuery(skeleton)
+    t = np.linspace(0.0, 1.0, 9)
+    basis = _cubic_weights("bspline", t)
+    for code in (0.0, 12.0, 24.0):
+        scene.animations[0].apply(code / 24.0)
+        scene.update()
+        for name, curve in made.items():
+            points = curve.GetPointsAttr().Get()
+            assert cache.GetSkinningQuery(curve.GetPrim()).ComputeSkinnedPoints(
+                query.ComputeSkinningTransforms(code), points, code)
+            points = np.array(points, np.float64)
+            node = next(n for n in scene.nodes if n.mesh is not None and n.mesh.primitives[0].name == name)
+            drawn = pose(node, node.mesh.primitives[0])["POSITION"]
+            if name == "wire":
+                np.testing.assert_allclose(drawn, points, atol=1e-5)
+                continue
+            expected = np.concatenate([basis @ points[s:s + 4] if s == 0 else (basis @ points[s:s + 4])[1:]
+                                       for s in range(6)])
+            error = np.linalg.norm(drawn - expected, axis=1)
+            differ = [len(set(upper[s:s + 4])) > 1 for s in range(6)]  # a segment's control points' weights
+            blended = np.r_[differ[0], np.repeat(differ, 8)]
+            assert error[~blended].max() < 1e-5 and error.max() < 0.025 * 2.0, (code, error.max())

@@ -1,16 +1,14 @@
 """The pbr surface's textures as UsdPreviewSurface holds them, both ways:
 which inputs each slot feeds and through which UsdUVTexture output, the
 texture's ``scale`` and ``bias`` that carry what glTF multiplies it by (the
-base colour, metallic and roughness factors, the emission, a normal map's
--1..1 and scale, the occlusion's strength), and KHR_texture_transform as a
+base colour, metallic and roughness factors, the emissive colour, a normal
+map's -1..1, the occlusion's strength), and KHR_texture_transform as a
 UsdTransform2d: glTF's coordinates run down the image where USD's ``st``
 runs up (v = 1 - t), so the transform is conjugated by that flip."""
 
 from __future__ import annotations
 
 import math
-
-import numpy as np
 
 #: The pbr surface's texture slots as UsdPreviewSurface reads them: the inputs each feeds (with the
 #: UsdUVTexture output each reads), and the texture's colour space.
@@ -29,14 +27,12 @@ def texture_scale_bias(slot: str, params: dict) -> tuple[tuple, tuple]:
         return tuple(float(c) for c in params["base_color"]), (0.0,) * 4
     if slot == "metallic_roughness_map":
         return (1.0, float(params["roughness"]), float(params["metallic"]), 1.0), (0.0,) * 4
-    if slot == "normal_map":
-        s = float(params["normal_scale"])
-        return (2.0 * s, 2.0 * s, 2.0, 1.0), (-s, -s, -1.0, 0.0)
+    if slot == "normal_map":  # UsdValidation allows only the -1..1 mapping: the scale goes as demoengine:
+        return (2.0, 2.0, 2.0, 1.0), (-1.0, -1.0, -1.0, 0.0)
     if slot == "occlusion_map":
         strength = float(params["occlusion_strength"])  # 1 + strength (occlusion - 1)
         return (strength,) * 3 + (1.0,), (1.0 - strength,) * 3 + (0.0,)
-    emission = np.asarray(params["emissive"], np.float64) * float(params["emissive_strength"])
-    return (*(float(c) for c in emission), 1.0), (0.0,) * 4
+    return (*(float(c) for c in params["emissive"]), 1.0), (0.0,) * 4  # the strength goes as demoengine:
 
 
 def slot_params(slot: str, scale, bias, opacity: float) -> dict:

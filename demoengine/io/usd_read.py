@@ -7,11 +7,16 @@ its creases, corners and boundary rule, drawn as its limit surface, and its
 material GeomSubsets as primitives; Cube, Sphere, Cylinder, Cone and Capsule
 as meshes of their size; a PointInstancer's instances as nodes sharing its
 prototypes' meshes; BasisCurves along their basis, as ribbons of their widths
-or lines;
+or lines, with their colours, skins and blend shapes through the basis;
 UsdPreviewSurface materials as the PBR surface
-(constants, and its five glTF maps with their coordinate sets, transforms and
-factors: io/usd_preview.py); UsdGeomCamera with its lens; UsdLux
-distant and sphere lights; ``doubleSided`` (a double-sided copy of the
+(constants, ior and clearcoat, and its five glTF maps with their coordinate
+sets, transforms and factors: io/usd_preview.py; an opacityThreshold a mask,
+an opacity below 1 a blend); UsdGeomCamera with its lens; UsdLux
+distant and sphere lights, shadowed where ShadowAPI says; what usd_write
+keeps as ``demoengine:`` attributes (an engine surface and its parameters,
+textures named after their slots, a material's draw state, a light's shadow
+settings, range and mask, a camera's free aspect, ``_NAME`` primvars and how
+occlusion was baked); ``doubleSided`` (a double-sided copy of the
 material), ``orientation`` (left-handed faces wound the other way) and
 ``purpose`` (render or, by LoadOptions, proxy; never guides). Attributes are
 read at the stage's start time code (an attribute authored only as samples
@@ -63,16 +68,18 @@ from ..errors import AssetError, ConfigError
 from ..geometry import primitives
 from ..geometry.hair import curve_ribbons
 from ..geometry.transforms import continuous_quaternions, decompose, rotation
-from ..scene import (Animation, AnimationSampler, Camera, Channel, Light, Material, Mesh, Node, Primitive, Scene, Skin,
-                     SubdivisionSurface, Texture, TextureRef, TextureSampler)
+from ..scene import (Animation, AnimationSampler, Camera, Channel, Light, Material, Mesh, Node, Primitive, Scene,
+                     ShadowSettings, Skin, SubdivisionSurface, Texture, TextureRef, TextureSampler)
 from ..scene.node import TRANSFORM_PATHS
 from ..scene.subdivision import FACE_VARYING, fan_triangles
+from ..surfaces import PBR, find_surface
 from .asset import Asset
 from .extensions import AssetWarning
 from .options import LoadOptions
 from .usd_inbetweens import INBETWEEN_EPSILON, crossing_times, subshape_weights
 from .usd_preview import PREVIEW_TEXTURES, TEXCOORD_PRIMVARS, gltf_transform, slot_params
-from .usd_time import ANIMATION_NAME, CAMERA_ATTRIBUTES, PARAMETER_PREFIX, PREVIEW_INPUTS
+from .usd_time import (ANIMATION_NAME, BAKED_OCCLUSION_PREFIX, CAMERA_ATTRIBUTES, LIGHT_PREFIX, PARAMETER_PREFIX,
+                       PREVIEW_FLOATS, PREVIEW_INPUTS, STATE_PREFIX, VIEW_ASPECT_ATTRIBUTE)
 
 USD_FORMATS = (".usd", ".usda", ".usdc", ".usdz")
 
@@ -228,7 +235,7 @@ class _Reader:
         self.materials: dict[str, Material] = {}
         self.charged = 0
         self.node_at: dict[str, Node] = {}  # prim path -> the node made for it
-        self.meshes: list = []  # (mesh prim, node, its primitives, each vertex's point)
+        self.meshes: list = []  # (mesh or curves prim, node, its primitives, each vertex's point or a sampling)
         self.prototypes: set[str] = set()  # the paths of point instancers' prototypes
         self.textures: dict[tuple, Texture] = {}  # by resolved path and colour space
         self.instanced: dict[str, Mesh] = {}  # an instance prototype's path -> the mesh its instances share
@@ -408,10 +415,12 @@ class _Reader:
         try:
             if prim.IsA(UsdGeom.Mesh):
                 mesh, points_of = self._mesh(prim)
-                self.meshes.append((prim, node, mesh.primitives, points_of))
+                self.meshes.append((prim, node, list(mesh.primitives), points_of))  # before others join them
                 _add_mesh(node, mesh)
             elif prim.IsA(UsdGeom.BasisCurves):
-                _add_mesh(node, self._curves(prim))
+                mesh, sampling = self._curves(prim)
+                self.meshes.append((prim, node, list(mesh.primitives), sampling))
+                _add_mesh(node, mesh)
             elif prim.GetTypeName() in GPRIMS:
                 _add_mesh(node, self._gprim(prim))
             elif prim.IsA(UsdGeom.Camera):
@@ -471,7 +480,9 @@ class _Reader:
         attributes, corner, corner_data = self._primvars(mesh, prim, points, counts, indices, faces, subdivided)
         points_of = indices if corner is not None else np.arange(len(points))  # each vertex's point
         targets, names, subshapes = self._blend_shapes(prim, len(points), points_of)
-        common = {"material": material, "name": _name(prim), "targets": targets}
+        baked = {a.GetName().removeprefix(BAKED_OCCLUSION_PREFIX): _plain(a.Get(self.at)) for a in prim.GetAttributes()
+                 if a.GetName().startswith(BAKED_OCCLUSION_PREFIX)}
+        common = {"material": material, "name": _name(prim), "targets": targets, "baked_occlusion": baked or None}
         subsets = self.UsdShade.MaterialBindingAPI(prim).GetMaterialBindSubsets()
         if subdivided:
             if subsets:
@@ -487,11 +498,16 @@ class _Reader:
                 triangles = np.ascontiguousarray(triangles[:, ::-1])
             parts = self._subset_primitives(subsets, faces, np.repeat(faces, counts - 2), attributes, triangles,
                                                  common)
+        return self._morphed_mesh(parts, prim, names, subshapes), points_of
+
+    def _morphed_mesh(self, parts: list, prim, names: list, subshapes: dict) -> Mesh:
+        """A mesh of ``parts`` with its blend shapes' names, their weights at rest and their subshapes kept
+        for the animation."""
         weights = np.zeros(len(names), np.float32) if names else None
         made = Mesh(parts, name=_name(prim), target_names=names, weights=weights)
         if subshapes:
             self.subshapes[id(made)] = subshapes
-        return made, points_of
+        return made
 
     def _subset_primitives(self, subsets, faces, triangle_face, attributes, triangles, common) -> list[Primitive]:
         """One primitive per material subset (its faces' triangles, in the subset's bound material) and
@@ -547,12 +563,15 @@ class _Reader:
                               name=_name(prim))
         return Mesh([primitive], name=_name(prim))
 
-    def _curves(self, prim) -> Mesh:
+    def _curves(self, prim) -> tuple[Mesh, object]:
         """BasisCurves along their points: linear curves through them, cubic ones (bezier, bspline,
         catmullRom; nonperiodic, periodic or pinned) sampled CURVE_STEPS times a segment on their basis, in
-        the bound material and constant displayColor; as camera-facing ribbons of their widths where they
-        have widths (``vertex`` widths taken along the same basis, ``varying`` ones linearly from segment
-        to segment, ``uniform`` a curve, ``constant``), else as lines a pixel wide."""
+        the bound material, displayColor (constant, one a curve or one a point) and blend shapes; as
+        camera-facing ribbons of their widths where they have widths (``vertex`` widths taken along the
+        same basis, ``varying`` ones linearly from segment to segment, ``uniform`` a curve, ``constant``),
+        else as lines a pixel wide. Returned with the sampling (a sparse matrix: each drawn vertex's
+        weights of the points), through which point data reach the drawn vertices."""
+        from scipy import sparse
         curves = self.UsdGeom.BasisCurves(prim)
         at = f"{self.where} {prim.GetPath()}"
         points = np.array(curves.GetPointsAttr().Get(self.at) or [], np.float64).reshape(-1, 3)
@@ -564,26 +583,17 @@ class _Reader:
                                                             curves.GetWrapAttr()))
         widths = self._curve_widths(curves, counts, kind, basis, wrap)
         self._charge((24 if widths is None else 80) * len(points) * CURVE_STEPS, at)  # a ribbon: 2 vertices a point
-        lines, sampled_widths, start = [], [], 0
-        for curve, count in enumerate(counts.tolist()):
-            controls = points[start:start + count]
-            start += count
-            by_point = widths is not None and widths[0] == "points"
-            if by_point:  # carried through the basis as a fourth column
-                controls = np.c_[controls, widths[1][curve]]
-            line = controls if kind == "linear" else _cubic_curve(controls, basis, wrap, at)
-            if kind == "linear" and wrap == "periodic":
-                line = np.r_[line, line[:1]]
-            lines.append(line[:, :3])
-            if by_point:
-                sampled_widths.append(line[:, 3])
-            elif widths is not None:  # linearly from one segment's end to the next's
-                ends = widths[1][curve]
-                ends = np.r_[ends, ends[:1]] if wrap == "periodic" else ends
-                sampled_widths.append(np.interp(np.linspace(0.0, 1.0, len(line)), np.linspace(0.0, 1.0, len(ends)),
-                                                ends))
-        material, name = self._material(prim), _name(prim)
-        if widths is not None and lines:
+        samplings = [_curve_sampling(count, kind, basis, wrap, at) for count in counts.tolist()]
+        first = (np.cumsum(counts) - counts).tolist()
+        lines = [sampling @ points[start:start + len(sampling.T)] for sampling, start in zip(samplings, first)]
+        ribbons = widths is not None and bool(lines)
+        if ribbons:
+            if widths[0] == "points":  # through the basis with the points
+                sampled_widths = [sampling @ width for sampling, width in zip(samplings, widths[1])]
+            else:  # linearly from one segment's end to the next's
+                ends = [np.r_[end, end[:1]] if wrap == "periodic" else end for end in widths[1]]
+                sampled_widths = [np.interp(np.linspace(0.0, 1.0, len(line)), np.linspace(0.0, 1.0, len(end)), end)
+                                  for line, end in zip(lines, ends)]
             attributes, indices = curve_ribbons(lines, [np.abs(width) for width in sampled_widths])
         else:
             sizes = [len(line) for line in lines]
@@ -591,12 +601,37 @@ class _Reader:
                      for base, size in zip(np.cumsum(sizes) - sizes, sizes)]
             attributes = {"POSITION": (np.concatenate(lines) if lines else np.zeros((0, 3))).astype(np.float32)}
             indices = np.concatenate(pairs).reshape(-1).astype(np.uint32) if pairs else np.zeros(0, np.uint32)
+        sampling = sparse.block_diag(samplings, format="csr") if samplings else sparse.csr_matrix((0, 0))
+        if ribbons:  # two vertices a sample
+            sampling = sampling[np.repeat(np.arange(sampling.shape[0]), 2)]
+        color = self._curve_colors(prim, counts, sampling)
+        if color is not None:
+            attributes["COLOR_0"] = color
+        targets, names, subshapes = self._blend_shapes(prim, len(points), sampling)
+        primitive = Primitive(attributes, indices, mode="triangles" if ribbons else "lines",
+                              material=self._sided(self._material(prim), prim), name=_name(prim), targets=targets)
+        return self._morphed_mesh([primitive], prim, names, subshapes), sampling
+
+    def _curve_colors(self, prim, counts: np.ndarray, sampling) -> np.ndarray | None:
+        """The curves' displayColor at their drawn vertices (RGBA): one for all, one a curve, or one a
+        point taken through the basis; None where it has none (or one of another interpolation, warned)."""
         color = self.UsdGeom.PrimvarsAPI(prim).GetPrimvar("displayColor")
-        if color and color.HasAuthoredValue() and color.GetInterpolation() == self.UsdGeom.Tokens.constant:
-            attributes["COLOR_0"] = np.tile(np.array(color.ComputeFlattened(self.at)[0], np.float32),
-                                            (len(attributes["POSITION"]), 1))
-        mode = "triangles" if widths is not None and lines else "lines"
-        return Mesh([Primitive(attributes, indices, mode=mode, material=material, name=name)], name=name)
+        if not color or not color.HasAuthoredValue():
+            return None
+        values = np.array(color.ComputeFlattened(self.at) or [], np.float64).reshape(-1, 3)
+        interpolation, Tokens = color.GetInterpolation(), self.UsdGeom.Tokens
+        if interpolation == Tokens.constant and len(values):
+            per_point = np.tile(values[:1], (int(counts.sum()), 1))
+        elif interpolation == Tokens.uniform and len(values) == len(counts):
+            per_point = np.repeat(values, counts, axis=0)
+        elif interpolation == Tokens.vertex and len(values) == counts.sum():
+            per_point = values
+        else:
+            self._warn(prim, f"{len(values)} {interpolation} display colours fit none of its {len(counts)} curves' "
+                       f"{int(counts.sum())} points; drawn without them")
+            return None
+        drawn = sampling @ per_point
+        return np.c_[drawn, np.ones(len(drawn))].astype(np.float32)
 
     def _curve_widths(self, curves, counts, kind: str, basis: str, wrap: str) -> tuple | None:
         """The curves' widths, or None where they have none: ("points", each curve's one a control
@@ -691,7 +726,7 @@ class _Reader:
     def _blend_target(self, offsets, normal_offsets, chosen: np.ndarray, count: int, points_of, what: str,
                       at: str) -> dict:
         """One (sub)shape's morph target: its offsets (and normal offsets) at the ``chosen`` of ``count``
-        points made dense over every vertex (``points_of``: each vertex's point)."""
+        points made dense over every vertex (``points_of``: each vertex's point, or a sampling: _gathered)."""
         moved = {name: np.array(values or [], np.float64).reshape(-1, 3)
                  for name, values in (("POSITION", offsets), ("NORMAL", normal_offsets))}
         authored = {name: len(values) for name, values in moved.items() if len(values)}  # normals alone will do
@@ -703,7 +738,7 @@ class _Reader:
         for name, values in authored.items():
             dense = np.zeros((count, 3))
             dense[chosen] = moved[name]
-            target[name] = dense[points_of].astype(np.float32)
+            target[name] = _gathered(points_of, dense).astype(np.float32)
         return target
 
     def _primvars(self, mesh, prim, points, counts, indices, faces, subdivided: bool):
@@ -721,7 +756,10 @@ class _Reader:
                        "renderer computes them from the faces)")
         elif given is not None:
             wanted["NORMAL"] = (given.astype(np.float64), mesh.GetNormalsInterpolation())
-        for name, attribute in (("st", "TEXCOORD_0"), ("st1", "TEXCOORD_1"), ("displayColor", "COLOR_0")):
+        own = [(primvar.GetPrimvarName(), str(primvar.GetPrimvarName()).removeprefix(PARAMETER_PREFIX))
+               for primvar in api.GetPrimvarsWithAuthoredValues()
+               if str(primvar.GetPrimvarName()).startswith(f"{PARAMETER_PREFIX}_")]  # usd_write's _NAME attributes
+        for name, attribute in [("st", "TEXCOORD_0"), ("st1", "TEXCOORD_1"), ("displayColor", "COLOR_0")] + own:
             primvar = api.GetPrimvar(name)
             if primvar and primvar.HasAuthoredValue():
                 values = np.array(primvar.ComputeFlattened(self.at), np.float64)
@@ -860,7 +898,7 @@ class _Reader:
                 self._blend_weights(source, node)
             if not query.HasJointInfluences():
                 continue
-            count = len(self.UsdGeom.Mesh(prim).GetPointsAttr().Get(self.at) or [])
+            count = len(self.UsdGeom.PointBased(prim).GetPointsAttr().Get(self.at) or [])
             indices, weights = query.ComputeVaryingJointInfluences(count)
             per_point = query.GetNumInfluencesPerComponent()
             index = np.array(indices, np.int64).reshape(count, per_point)
@@ -879,9 +917,10 @@ class _Reader:
             if per_point > MAX_INFLUENCES:
                 self._warn(prim, f"{per_point} joints a point: the strongest {MAX_INFLUENCES} are kept, their "
                            "weights scaled to add up to one")
+            index, weight = _drawn_influences(points_of, index, weight)
             for k in range(index.shape[1] // 4):
-                joints_k = index[points_of, 4 * k:4 * k + 4].astype(np.uint16)
-                weights_k = weight[points_of, 4 * k:4 * k + 4].astype(np.float32)
+                joints_k = index[:, 4 * k:4 * k + 4].astype(np.uint16)
+                weights_k = weight[:, 4 * k:4 * k + 4].astype(np.float32)
                 for primitive in drawn:  # a mesh's subsets share its vertices: one array each
                     primitive.set_attribute(f"JOINTS_{k}", joints_k)
                     primitive.set_attribute(f"WEIGHTS_{k}", weights_k)
@@ -1008,8 +1047,8 @@ class _Reader:
             opacity = 1.0 if isinstance(opacity, UsdShade.ConnectionSourceInfo) else float(opacity)
             linked = isinstance(diffuse, UsdShade.ConnectionSourceInfo)
             params["base_color"] = (*(float(c) for c in ((1.0,) * 3 if linked else diffuse)), opacity)
-            for usd, ours in (("metallic", "metallic"), ("roughness", "roughness")):
-                got = value(usd, 0.0 if usd == "metallic" else 0.5)
+            for ours, (usd, default) in PREVIEW_FLOATS.items():
+                got = value(usd, default)
                 if not isinstance(got, UsdShade.ConnectionSourceInfo):
                     params[ours] = float(got)
             emissive = value("emissiveColor", (0.0, 0.0, 0.0))
@@ -1017,16 +1056,22 @@ class _Reader:
                 params["emissive"] = tuple(float(c) for c in emissive)
             self._preview_textures(bound, value, params, textures)
         extra = {a.GetName().removeprefix(PARAMETER_PREFIX): a for a in bound.GetPrim().GetAttributes()
-                 if a.GetName().startswith(PARAMETER_PREFIX)}
+                 if a.GetName().startswith(PARAMETER_PREFIX) and not a.GetName().startswith(STATE_PREFIX)}
         surface = str(extra.pop("surface").Get(self.at)) if "surface" in extra else "pbr"
-        if surface != "pbr":
-            params = {name: _plain(a.Get(self.at)) for name, a in extra.items()}
-        material = Material(surface, params, textures, name=_name(bound.GetPrim()))
+        if surface != "pbr":  # the preview is its stand-in for other viewers
+            params, textures = {}, {}
+        else:  # what the preview has no input for, of the pbr surface's own parameters
+            extra = {name: a for name, a in extra.items() if name in {p.name for p in PBR.params}}
+        params.update({name: _plain(a.Get(self.at)) for name, a in extra.items()})
+        for slot, ref in self._named_textures(bound, surface).items():
+            textures.setdefault(slot, ref)  # the preview's own slots read through its inputs first
+        preview = shader if shader and shader.GetIdAttr().Get() == "UsdPreviewSurface" else None
+        material = Material(surface, params, textures, name=_name(bound.GetPrim()),
+                            **self._material_state(bound.GetPrim(), preview))
         self.materials[key] = material
-        if surface != "pbr":
-            for name, attribute in extra.items():
-                self._samples(attribute, material, f"params/{name}")
-        elif shader and shader.GetIdAttr().Get() == "UsdPreviewSurface":
+        for name, attribute in extra.items():
+            self._samples(attribute, material, f"params/{name}")
+        if surface == "pbr" and preview is not None:
             opacity = shader.GetPrim().GetAttribute("inputs:opacity")
 
             def with_alpha(color, t):
@@ -1053,16 +1098,46 @@ class _Reader:
                 self._warn(bound.GetPrim(), f"{' and '.join(n for n, _ in feeds)} read from other than one "
                            f"texture's {'/'.join(o for _, o in feeds)} have no pbr equivalent; read as values")
                 continue
-            read = self._texture_ref(linked[0][0].source, slot)
+            read = self._texture_ref(linked[0][0].source, PREVIEW_TEXTURES[slot][1] == "sRGB")
             if read is not None:
                 textures[slot], scale, bias = read
                 params.update(slot_params(slot, scale, bias, params["base_color"][3]))
 
-    def _texture_ref(self, shader_prim, slot: str):
+    def _material_state(self, prim, preview) -> dict:
+        """The material's alpha mode and cutoff and its shadow casting: the engine's own where it wrote
+        them (``demoengine:state:``), else what a UsdPreviewSurface says (an opacityThreshold above 0: a
+        mask at it; an opacity below 1 or read from a texture: blended)."""
+        state = {a.GetName().removeprefix(STATE_PREFIX): _plain(a.Get(self.at)) for a in prim.GetAttributes()
+                 if a.GetName().startswith(STATE_PREFIX)}
+        if "alpha_mode" not in state and preview is not None:
+            threshold = float(self._input(preview, "opacityThreshold", 0.0))
+            opacity = preview.GetInput("opacity")
+            translucent = opacity and (opacity.HasConnectedSource() or float(self._input(preview, "opacity", 1.0)) < 1)
+            if threshold > 0:
+                state.update(alpha_mode="mask", alpha_cutoff=threshold)
+            elif translucent:
+                state["alpha_mode"] = "blend"
+        return {name: state[name] for name in ("alpha_mode", "alpha_cutoff", "cast_shadows") if name in state}
+
+    def _named_textures(self, bound, surface: str) -> dict:
+        """A surface's textures that the UsdUVTextures under its material named after its slots hold (as
+        usd_write writes them), each in the colour space its sourceColorSpace says."""
+        found = find_surface(surface)
+        slots = {slot.name for slot in found.textures} if found is not None else set()
+        textures = {}
+        for child in bound.GetPrim().GetChildren():
+            if child.GetName() in slots:
+                srgb = str(self._input(self.UsdShade.Shader(child), "sourceColorSpace", "sRGB")) != "raw"
+                read = self._texture_ref(child, srgb)
+                if read is not None:
+                    textures[child.GetName()] = read[0]
+        return textures
+
+    def _texture_ref(self, shader_prim, srgb: bool):
         """A UsdUVTexture as a TextureRef (its file, coordinate set, UsdTransform2d and wrap) with its
         scale and bias, or None where it is another shader."""
         UsdShade = self.UsdShade
-        texture = self._texture(shader_prim, PREVIEW_TEXTURES[slot][1] == "sRGB")
+        texture = self._texture(shader_prim, srgb)
         if texture is None:
             return None
         shader = UsdShade.Shader(shader_prim)
@@ -1101,7 +1176,11 @@ class _Reader:
         asset = file_input.Get(self.at) if file_input else None
         if asset is None:
             return None
-        at = f"{self.where} {shader_prim.GetPath()}"
+        return self._image(asset, f"{self.where} {shader_prim.GetPath()}", srgb)
+
+    def _image(self, asset, at: str, srgb: bool) -> Texture:
+        """The image an asset path names, inside the asset's folder or package (unless trusted), charged to
+        the budget, one texture however many read it in one colour space."""
         if not asset.resolvedPath:
             raise AssetError(f"texture {asset.path} does not exist", where=at)
         resolved = asset.resolvedPath
@@ -1134,8 +1213,10 @@ class _Reader:
             return Camera("orthographic", xmag=camera.horizontalAperture * tenth / 2,
                           ymag=camera.verticalAperture * tenth / 2, near=near * metres, far=far * metres,
                           name=_name(prim))
-        lens = Camera(aspect=camera.horizontalAperture / camera.verticalAperture, near=near * metres,
-                      far=far * metres, sensor_height=camera.verticalAperture * tenth, name=_name(prim))
+        follows = prim.GetAttribute(VIEW_ASPECT_ATTRIBUTE)
+        aspect = None if follows and follows.Get() else camera.horizontalAperture / camera.verticalAperture
+        lens = Camera(aspect=aspect, near=near * metres, far=far * metres,
+                      sensor_height=camera.verticalAperture * tenth, name=_name(prim))
         lens.focal_length = camera.focalLength * tenth
         if camera.fStop > 0:  # 0: no depth of field, which the lens's default keeps
             lens.f_number = camera.fStop
@@ -1153,9 +1234,32 @@ class _Reader:
         intensity = float(api.GetIntensityAttr().Get(self.at)) * exposure
         color = tuple(float(c) for c in api.GetColorAttr().Get(self.at))
         light = self._punctual(prim, color, intensity)
+        self._light_extras(prim, light)
         self._samples(api.GetIntensityAttr(), light, "intensity", lambda v, t: v * exposure)
         self._samples(api.GetColorAttr(), light, "color")
         return light
+
+    def _light_extras(self, prim, light: Light) -> None:
+        """Shadows where UsdLux's ShadowAPI enables them, and the engine's own shadow map settings, range
+        and mask (``demoengine:light:``) where usd_write wrote them."""
+        UsdLux = self.UsdLux
+        if prim.HasAPI(UsdLux.ShadowAPI):
+            light.cast_shadows = bool(UsdLux.ShadowAPI(prim).GetShadowEnableAttr().Get(self.at))
+        own = {a.GetName().removeprefix(LIGHT_PREFIX): a for a in prim.GetAttributes()
+               if a.GetName().startswith(LIGHT_PREFIX)}
+        settings = {name.removeprefix("shadow:"): _plain(a.Get(self.at)) for name, a in own.items()
+                    if name.startswith("shadow:")}
+        if settings:
+            light.shadow = ShadowSettings(**settings)
+        if "range" in own:
+            light.range = float(own["range"].Get(self.at))
+        if "mask" in own:
+            given = {name: str(own[f"mask:{name}"].Get(self.at)) for name in ("color_space", "wrap_s", "wrap_t")
+                     if f"mask:{name}" in own}
+            image = self._image(own["mask"].Get(self.at), f"{self.where} {prim.GetPath()}",
+                                given.pop("color_space", "srgb") == "srgb")
+            light.mask = TextureRef(image, sampler=TextureSampler(**given))
+        light.validate()
 
     def _punctual(self, prim, color, intensity: float) -> Light:
         """A distant light as directional, a sphere light as a point or (with a cone) a spot light."""
@@ -1290,6 +1394,42 @@ def _cubic_curve(controls: np.ndarray, basis: str, wrap: str, at: str) -> np.nda
     weights = _cubic_weights(basis, np.linspace(0.0, 1.0, CURVE_STEPS + 1))
     segments = [weights @ controls[s:s + 4] for s in range(0, len(controls) - 3, step)]
     return np.concatenate([segments[0]] + [segment[1:] for segment in segments[1:]])
+
+
+def _curve_sampling(count: int, kind: str, basis: str, wrap: str, at: str) -> np.ndarray:
+    """(samples, count): each drawn sample of a curve of ``count`` points as weights of its points (a
+    linear curve's are its points, around to the first again where periodic; a cubic one's,
+    ``_cubic_curve`` of them)."""
+    if kind != "linear":
+        return _cubic_curve(np.eye(count), basis, wrap, at)
+    return np.eye(count)[list(range(count)) + ([0] if wrap == "periodic" else [])]
+
+
+def _gathered(points_of, values: np.ndarray) -> np.ndarray:
+    """Point data at the drawn vertices: each vertex's point's (``points_of`` an index a vertex), or its
+    points' weighted by a sampling (a sparse matrix, as a curve's basis gives)."""
+    return values[points_of] if isinstance(points_of, np.ndarray) else points_of @ values
+
+
+def _drawn_influences(points_of, index: np.ndarray, weight: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each drawn vertex's joints and weights from its points' (``_gathered``): between points, their
+    weights blended by the sampling's, negative blends (a catmullRom overshoot) dropped, and the strongest
+    kept (``_strongest``), the blend of skinned points that linear skinning of blended weights approaches."""
+    if isinstance(points_of, np.ndarray):
+        return index[points_of], weight[points_of]
+    from scipy import sparse
+    rows = np.repeat(np.arange(len(index)), index.shape[1])
+    per_point = sparse.csr_matrix((weight.reshape(-1), (rows, index.reshape(-1))),
+                                  shape=(len(index), int(index.max(initial=0)) + 1))
+    blended = (points_of @ per_point).tocsr()
+    blended.sum_duplicates()
+    counts = np.diff(blended.indptr)
+    width = max(int(counts.max(initial=0)), 1)
+    slot = np.arange(blended.nnz) - np.repeat(blended.indptr[:-1], counts)
+    row = np.repeat(np.arange(blended.shape[0]), counts)
+    joints, weights = np.zeros((blended.shape[0], width), np.int64), np.zeros((blended.shape[0], width))
+    joints[row, slot], weights[row, slot] = blended.indices, np.maximum(blended.data, 0.0)
+    return _strongest(joints, weights)
 
 
 #: What the loader charges its budget for each node an instancer makes (as gltf_read.NODE_BYTES).

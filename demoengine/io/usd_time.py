@@ -100,6 +100,20 @@ CAMERA_ATTRIBUTES = {"focal_length": ("focalLength", 10.0), "f_number": ("fStop"
 LIGHT_ATTRIBUTES = {"intensity": ("inputs:intensity", 1.0), "color": ("inputs:color", 1.0)}
 #: The PBR surface's parameters as UsdPreviewSurface inputs (base_color's alpha is the opacity input).
 PREVIEW_INPUTS = {"params/base_color": ("inputs:diffuseColor", 1.0), "params/metallic": ("inputs:metallic", 1.0),
-                  "params/roughness": ("inputs:roughness", 1.0), "params/emissive": ("inputs:emissiveColor", 1.0)}
+                  "params/roughness": ("inputs:roughness", 1.0), "params/emissive": ("inputs:emissiveColor", 1.0),
+                  "params/ior": ("inputs:ior", 1.0), "params/clearcoat": ("inputs:clearcoat", 1.0),
+                  "params/clearcoat_roughness": ("inputs:clearcoatRoughness", 1.0)}
+#: The pbr surface's single numbers UsdPreviewSurface has inputs for: each input and USD's default.
+PREVIEW_FLOATS = {"metallic": ("metallic", 0.0), "roughness": ("roughness", 0.5), "ior": ("ior", 1.5),
+                  "clearcoat": ("clearcoat", 0.0), "clearcoat_roughness": ("clearcoatRoughness", 0.01)}
 #: Where a surface's own parameters go (on the Material prim): ``demoengine:<name>``.
 PARAMETER_PREFIX = "demoengine:"
+#: Where a material's draw state beyond shading goes (alpha mode and cutoff, shadow casting), which no
+#: USD schema holds: ``demoengine:state:<name>``.
+STATE_PREFIX = PARAMETER_PREFIX + "state:"
+#: A camera whose aspect follows the view it draws (the engine's None), which USD's apertures cannot say.
+VIEW_ASPECT_ATTRIBUTE = PARAMETER_PREFIX + "aspect_follows_view"
+#: A light's range, shadow map settings (``shadow:<field>``) and projected mask, which UsdLux lacks.
+LIGHT_PREFIX = PARAMETER_PREFIX + "light:"
+#: How a primitive's _OCCLUSION was baked (DEMOENGINE_baked_occlusion's fields), on its gprim.
+BAKED_OCCLUSION_PREFIX = PARAMETER_PREFIX + "baked_occlusion:"

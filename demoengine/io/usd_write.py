@@ -6,13 +6,21 @@ prim under it (triangles with ``subdivisionScheme = none``, or a subdivision
 surface's control mesh as ``catmullClark`` with its creases, corners and
 boundary rule), with normals, ``st`` (v up, as USD has it) and
 ``displayColor`` as vertex primvars (a subdivision surface's face-varying
-colours as ``uniform`` or ``faceVarying``); materials as UsdPreviewSurface (the PBR
-surface's factors and base colour texture, written as PNG beside the file),
-and every other surface as a UsdPreviewSurface fallback of its base colour
-plus its parameters under ``demoengine:``, which ``usd_read`` reads back;
+colours as ``uniform`` or ``faceVarying``) and the engine's ``_NAME``
+attributes as ``demoengine:_NAME`` primvars; lines and camera-facing ribbons
+(hair) as linear BasisCurves, a ribbon's widths and colours, skin and blend
+shapes a point; materials as UsdPreviewSurface (the PBR surface's factors,
+ior and clearcoat, its five glTF maps, written as PNG beside the file; its
+other numbers and maps as ``demoengine:`` attributes and textures named
+after their slots), and every other surface as a UsdPreviewSurface fallback
+of its base colour (its colour map feeding it) plus its parameters and 2D
+textures the same way; a material's alpha mode, cutoff and shadow casting as
+``demoengine:state:`` attributes, its sidedness as the gprims' doubleSided;
 cameras as UsdGeomCamera with their lens; lights as UsdLux distant and
-sphere lights (a spot's cone through ShapingAPI). Names that are not prim
-identifiers are kept as display names.
+sphere lights (a spot's cone through ShapingAPI, shadows through ShadowAPI,
+shadow settings, range and mask as ``demoengine:light:``). ``usd_read``
+reads all of it back; usd-core's validators (UsdValidation) pass on what is
+written. Names that are not prim identifiers are kept as display names.
 
 Skins, morph targets and their animation are UsdSkel under a SkelRoot (the
 stage's root prim, when the scene has any): see usd_skeleton. The scene's
@@ -23,6 +31,7 @@ The file is written atomically."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import re
@@ -35,7 +44,7 @@ import numpy as np
 from ..errors import AssetError, OutputError
 from ..geometry.transforms import continuous_quaternions
 from ..output import check_destination, write_image
-from ..scene import Scene
+from ..scene import Primitive, Scene
 from ..scene.node import TRANSFORM_PATHS
 from ..surfaces import get_surface
 from .asset import Asset
@@ -43,7 +52,8 @@ from .extensions import AssetWarning
 from .usd_read import ADAPTIVE_ATTRIBUTE, GENERATOR, LEVEL_ATTRIBUTE, USD_FORMATS, pxr
 from .usd_skeleton import SkelWriter, plan_skeletons, usd_matrix
 from .usd_preview import PREVIEW_TEXTURES, TEXCOORD_PRIMVARS, texture_scale_bias, usd_transform
-from .usd_time import (ANIMATION_NAME, CAMERA_ATTRIBUTES, LIGHT_ATTRIBUTES, PARAMETER_PREFIX, PREVIEW_INPUTS,
+from .usd_time import (ANIMATION_NAME, CAMERA_ATTRIBUTES, LIGHT_ATTRIBUTES, PARAMETER_PREFIX, PREVIEW_FLOATS,
+                       BAKED_OCCLUSION_PREFIX, LIGHT_PREFIX, PREVIEW_INPUTS, STATE_PREFIX, VIEW_ASPECT_ATTRIBUTE,
                        TIME_CODES_PER_SECOND, Motion, own_trs, sample_times, time_code)
 
 
@@ -279,28 +289,30 @@ class _Writer:
         """The node's meshes, camera and light, as prims under ``path``."""
         if node.mesh is not None:
             for k, primitive in enumerate(node.mesh.primitives):
-                mesh_prim = self.primitive(primitive, path, primitive.name or f"{node.name or 'mesh'}_{k}")
+                mesh_prim, points = self.primitive(primitive, path, primitive.name or f"{node.name or 'mesh'}_{k}")
                 if node.skin is not None or primitive.targets:
-                    self.bindings.append((mesh_prim, node, primitive, path))
+                    self.bindings.append((mesh_prim, node, points, path))
         if node.camera is not None:
             self.camera(node.camera, path)
         if node.light is not None:
             self.light(node.light, path)
 
     # -- meshes ---------------------------------------------------------------------------------
-    def primitive(self, primitive, parent, name: str):
-        """A primitive as a Mesh prim under ``parent`` (the prim is returned for its skin and blend shapes)."""
-        if primitive.mode != "triangles":
-            raise AssetError(f"primitive {name!r} draws {primitive.mode}; USD meshes are faces",
-                             hint="write triangles (points and lines have no Mesh equivalent here)")
+    def primitive(self, primitive, parent, name: str) -> tuple:
+        """A primitive as a prim under ``parent``: a Mesh of its faces, or BasisCurves of its lines or
+        ribbons (``curves``); returned with the primitive its points are (for its skin and blend shapes)."""
+        if primitive.mode == "points":
+            raise AssetError(f"primitive {name!r} draws points, which the engine sizes in pixels and USD's "
+                             "Points in scene units", hint="write them as triangles, lines or ribbons")
+        if primitive.mode not in ("triangles", "triangle_strip", "triangle_fan") or "_RIBBON" in primitive.attributes:
+            return self.curves(primitive, parent, name)
         UsdGeom = self.UsdGeom
         mesh = UsdGeom.Mesh.Define(self.stage, self._child_path(parent, name))
         positions = np.asarray(primitive.values("POSITION"), np.float64)
         mesh.CreatePointsAttr(positions.tolist())
         surface = primitive.subdivision
         if surface is None:
-            triangles = primitive.indices if primitive.indices is not None else np.arange(len(positions))
-            triangles = np.asarray(triangles, np.int64).reshape(-1, 3)
+            triangles = primitive.elements()
             mesh.CreateFaceVertexCountsAttr(np.full(len(triangles), 3).tolist())
             mesh.CreateFaceVertexIndicesAttr(triangles.reshape(-1).tolist())
             mesh.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
@@ -342,9 +354,63 @@ class _Writer:
             color = np.asarray(primitive.values("COLOR_0"), np.float64)
             api.CreatePrimvar("displayColor", Sdf.ValueTypeNames.Color3fArray,
                               UsdGeom.Tokens.vertex).Set(color[:, :3].tolist())
-        if primitive.base_material is not None:
-            self.UsdShade.MaterialBindingAPI.Apply(mesh.GetPrim()).Bind(self.material(primitive.base_material))
-        return mesh.GetPrim()
+        self._custom_primvars(mesh.GetPrim(), primitive)
+        self._bind_material(mesh.GetPrim(), primitive)
+        return mesh.GetPrim(), primitive
+
+    def _custom_primvars(self, prim, primitive) -> None:
+        """The primitive's own attributes (``_NAME``: baked occlusion, curvature) as ``vertex`` primvars
+        ``demoengine:_NAME``, and how its occlusion was baked as ``demoengine:baked_occlusion:`` attributes
+        (usd_read reads both back)."""
+        Sdf, api = self.Sdf, self.UsdGeom.PrimvarsAPI(prim)
+        kinds = {1: Sdf.ValueTypeNames.FloatArray, 2: Sdf.ValueTypeNames.Float2Array,
+                 3: Sdf.ValueTypeNames.Float3Array, 4: Sdf.ValueTypeNames.Float4Array}
+        for name in primitive.attributes:
+            if name.startswith("_"):
+                values = np.asarray(primitive.values(name), np.float32)
+                values = values.reshape(len(values), -1)
+                primvar = api.CreatePrimvar(f"{PARAMETER_PREFIX}{name}", kinds[values.shape[1]],
+                                            self.UsdGeom.Tokens.vertex)
+                primvar.Set(values.reshape(-1).tolist() if values.shape[1] == 1 else values.tolist())
+        for key, value in (primitive.baked_occlusion or {}).items():
+            _custom(prim, f"{BAKED_OCCLUSION_PREFIX}{key}", value, Sdf)
+
+    def curves(self, primitive, parent, name: str) -> tuple:
+        """Lines (strips and loops unrolled) as linear BasisCurves through their vertices, a curve each
+        run of joined segments; camera-facing ribbons (``_RIBBON``, as hair.curve_ribbons lays them out:
+        two vertices a point, a segment's quad from its start's first vertex) as linear BasisCurves through
+        their centrelines with their widths, which usd_read draws as ribbons again; displayColor one a
+        point. Returned with the primitive of the curves' points (their vertices' attributes and targets)."""
+        UsdGeom = self.UsdGeom
+        segments = primitive.elements()
+        ribbon = "_RIBBON" in primitive.attributes
+        if ribbon:
+            starts = segments[0::2, 0]
+            segments = np.stack([starts, starts + 2], axis=1)
+        order, counts = _chains(segments)
+        points = _vertices_of(primitive, order)
+        curves = UsdGeom.BasisCurves.Define(self.stage, self._child_path(parent, name))
+        curves.CreateTypeAttr(UsdGeom.Tokens.linear)
+        curves.CreateCurveVertexCountsAttr(counts.tolist())
+        curves.CreatePointsAttr(np.asarray(points.values("POSITION"), np.float64).tolist())
+        if ribbon:
+            curves.CreateWidthsAttr((2.0 * np.abs(points.values("_RIBBON").reshape(-1))).astype(np.float64).tolist())
+            curves.SetWidthsInterpolation(UsdGeom.Tokens.vertex)
+        if "COLOR_0" in points.attributes:
+            color = np.asarray(points.values("COLOR_0"), np.float64)[:, :3]
+            UsdGeom.PrimvarsAPI(curves.GetPrim()).CreatePrimvar(
+                "displayColor", self.Sdf.ValueTypeNames.Color3fArray, UsdGeom.Tokens.vertex).Set(color.tolist())
+        self._bind_material(curves.GetPrim(), primitive)
+        return curves.GetPrim(), points
+
+    def _bind_material(self, prim, primitive) -> None:
+        """The primitive's material bound to the prim, its sidedness the gprim's doubleSided (where USD
+        keeps it)."""
+        material = primitive.base_material
+        if material is not None:
+            self.UsdShade.MaterialBindingAPI.Apply(prim).Bind(self.material(material))
+            if material.double_sided:
+                self.UsdGeom.Gprim(prim).CreateDoubleSidedAttr(True)
 
     # -- materials ------------------------------------------------------------------------------
     def material(self, material):
@@ -368,42 +434,92 @@ class _Writer:
         shader.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).Set(self.Gf.Vec3f(*color[:3]))
         if material.surface == "pbr":
             shader.CreateInput("opacity", Sdf.ValueTypeNames.Float).Set(float(color[3]) if len(color) > 3 else 1.0)
-            shader.CreateInput("metallic", Sdf.ValueTypeNames.Float).Set(float(params["metallic"]))
-            shader.CreateInput("roughness", Sdf.ValueTypeNames.Float).Set(float(params["roughness"]))
+            for name, (usd, _) in PREVIEW_FLOATS.items():
+                shader.CreateInput(usd, Sdf.ValueTypeNames.Float).Set(float(params[name]))
             shader.CreateInput("emissiveColor", Sdf.ValueTypeNames.Color3f).Set(
                 self.Gf.Vec3f(*(float(c) for c in params["emissive"])))
-            for slot in PREVIEW_TEXTURES:
+            for slot, (feeds, colour_space) in PREVIEW_TEXTURES.items():
+                if slot == "base_color_map" and material.alpha_mode != "opaque":
+                    feeds = feeds + (("opacity", "a"),)  # its alpha is the coverage
                 if slot in material.textures:
-                    self._texture(made, shader, slot, material.textures[slot], params)
+                    self._texture(made, shader, slot, material.textures[slot], feeds, colour_space,
+                                  texture_scale_bias(slot, params))
             for path, (name, factor) in PREVIEW_INPUTS.items():
                 self._animate(material, path, shader.GetPrim().GetAttribute(name), factor)
             self._animate(material, "params/base_color", shader.GetInput("opacity").GetAttr(), convert=lambda v: v[3:])
+            carried = {path.removeprefix("params/") for path in PREVIEW_INPUTS}
+            extra = [p for p in surface.params if p.name not in carried and (
+                params[p.name] != p.default or self.motion.channel(material, f"params/{p.name}") is not None)]
+            named = {slot: ref for slot, ref in material.textures.items() if slot not in PREVIEW_TEXTURES}
         else:  # the engine's own effect: a preview of its colour, and its parameters for a round trip
-            prim = made.GetPrim()
-            prim.CreateAttribute(f"{PARAMETER_PREFIX}surface", Sdf.ValueTypeNames.String).Set(material.surface)
-            for param in surface.params:
-                attribute = _custom(prim, f"{PARAMETER_PREFIX}{param.name}", params[param.name], Sdf)
-                self._animate(material, f"params/{param.name}", attribute)
+            made.GetPrim().CreateAttribute(f"{PARAMETER_PREFIX}surface", Sdf.ValueTypeNames.String).Set(
+                material.surface)
+            extra, named = surface.params, material.textures
+        for param in extra:  # what the preview surface has no input for, as demoengine:<name>
+            attribute = _custom(made.GetPrim(), f"{PARAMETER_PREFIX}{param.name}", params[param.name], Sdf)
+            self._animate(material, f"params/{param.name}", attribute)
+        self._named_textures(made, shader, material, surface, named)
+        self._state(made.GetPrim(), shader, material)
         self.materials[id(material)] = made
         return made
 
-    def _texture(self, material, shader, slot: str, ref, params: dict) -> None:
-        """A pbr texture slot as a PNG beside the file, read by a UsdUVTexture through its coordinate set's
-        primvar (``st``, ``st1``) and, where the slot has a KHR_texture_transform, a UsdTransform2d; the
-        texture's scale and bias carry the factors glTF multiplies it by (a normal map's -1..1 and scale,
-        the occlusion's strength), and it feeds the inputs PREVIEW_TEXTURES names."""
-        UsdShade, Sdf = self.UsdShade, self.Sdf
-        image = np.asarray(ref.texture.image)
-        if image.dtype != np.uint8:
-            raise AssetError(f"texture {ref.texture.name!r} holds {image.dtype} pixels; USD gets it as PNG, 8 bits",
-                             hint="convert it to uint8")
-        name = self.images.get(id(ref.texture))
+    def _state(self, prim, shader, material) -> None:
+        """The material's alpha mode, a mask's cutoff (the preview's opacityThreshold too) and whether it
+        casts shadows, as ``demoengine:state:`` attributes usd_read reads back."""
+        Sdf = self.Sdf
+        prim.CreateAttribute(f"{STATE_PREFIX}alpha_mode", Sdf.ValueTypeNames.String).Set(material.alpha_mode)
+        if material.alpha_mode == "mask":
+            prim.CreateAttribute(f"{STATE_PREFIX}alpha_cutoff", Sdf.ValueTypeNames.Double).Set(
+                float(material.alpha_cutoff))
+            shader.CreateInput("opacityThreshold", Sdf.ValueTypeNames.Float).Set(float(material.alpha_cutoff))
+        if material.cast_shadows is not None:
+            prim.CreateAttribute(f"{STATE_PREFIX}cast_shadows", Sdf.ValueTypeNames.Bool).Set(
+                bool(material.cast_shadows))
+
+    def _named_textures(self, made, shader, material, surface, textures: dict) -> None:
+        """2D textures no preview input reads (an engine surface's; the pbr surface's beyond
+        PREVIEW_TEXTURES) as UsdUVTextures named after their slots (usd_read reads them back by those
+        names), an engine surface's base colour map feeding the preview's diffuse colour; cube maps,
+        arrays and float images, which a UsdUVTexture cannot hold, left out with a warning (a table
+        slot's computed twin then runs instead)."""
+        left = []
+        for slot, ref in textures.items():
+            if ref.texture.kind != "2d" or np.asarray(ref.texture.image).dtype != np.uint8:
+                left.append(f"{slot} ({ref.texture.kind}, {np.asarray(ref.texture.image).dtype})")
+                continue
+            feeds = (("diffuseColor", "rgb"),) if slot == surface.base_color_map else ()
+            colour_space = "sRGB" if ref.texture.colorspace == "srgb" else "raw"
+            self._texture(made, shader, slot, ref, feeds, colour_space, ((1.0,) * 4, (0.0,) * 4))
+        if left:
+            warnings.warn(AssetWarning(f"{self.destination}: material {material.name!r} ({material.surface}) "
+                                       f"textures {', '.join(left)} have no UsdUVTexture equivalent and are "
+                                       "left out"), stacklevel=4)
+
+    def _image_file(self, texture) -> str:
+        """The texture as a PNG beside the file (or in the package), once however many read it: its path
+        relative to the layer."""
+        name = self.images.get(id(texture))
         if name is None:
+            image = np.asarray(texture.image)
+            if image.dtype != np.uint8:
+                raise AssetError(f"texture {texture.name!r} holds {image.dtype} pixels; USD gets it as PNG, 8 bits",
+                                 hint="convert it to uint8")
             folder = self.texture_root / f"{self.destination.stem}_textures"
             folder.mkdir(exist_ok=True)
             name = f"{folder.name}/{len(self.images)}.png"
             write_image(self.texture_root / name, image)
-            self.images[id(ref.texture)] = name
+            self.images[id(texture)] = name
+        return name
+
+    def _texture(self, material, shader, slot: str, ref, feeds: tuple, colour_space: str,
+                 scale_bias: tuple) -> None:
+        """A texture slot as a PNG beside the file, read by a UsdUVTexture named after the slot through its
+        coordinate set's primvar (``st``, ``st1``) and, where the slot has a KHR_texture_transform, a
+        UsdTransform2d; ``scale_bias`` carry the factors glTF multiplies it by (a normal map's -1..1 and
+        scale, the occlusion's strength: texture_scale_bias), and it feeds the shader's inputs ``feeds``
+        names (each an input and the output it reads)."""
+        UsdShade, Sdf = self.UsdShade, self.Sdf
+        name = self._image_file(ref.texture)
         if ref.texcoord >= len(TEXCOORD_PRIMVARS):
             raise AssetError(f"texture slot {slot} reads TEXCOORD_{ref.texcoord}; USD's preview reads "
                              f"{', '.join(TEXCOORD_PRIMVARS)}", hint="use texture coordinate set 0 or 1")
@@ -431,11 +547,12 @@ class _Writer:
         texture.CreateInput("file", Sdf.ValueTypeNames.Asset).Set(name)
         texture.CreateInput("st", Sdf.ValueTypeNames.Float2).ConnectToSource(coordinates[0].ConnectableAPI(),
                                                                               coordinates[1])
-        feeds, colour_space = PREVIEW_TEXTURES[slot]
         texture.CreateInput("sourceColorSpace", Sdf.ValueTypeNames.Token).Set(colour_space)
         for axis, wrap in (("wrapS", ref.sampler.wrap_s), ("wrapT", ref.sampler.wrap_t)):
             texture.CreateInput(axis, Sdf.ValueTypeNames.Token).Set(wrap)
-        scale, bias = texture_scale_bias(slot, params)
+        scale, bias = scale_bias
+        if not feeds:  # read by the engine alone: its colour all the same declared
+            texture.CreateOutput("rgba", Sdf.ValueTypeNames.Float4)
         texture.CreateInput("scale", Sdf.ValueTypeNames.Float4).Set(self.Gf.Vec4f(*scale))
         if any(bias):
             texture.CreateInput("bias", Sdf.ValueTypeNames.Float4).Set(self.Gf.Vec4f(*bias))
@@ -478,6 +595,8 @@ class _Writer:
         vertical = float(camera.sensor_height) * 10.0  # tenths of a metre
         prim.CreateVerticalApertureAttr(vertical)
         prim.CreateHorizontalApertureAttr(vertical * float(camera.aspect or 1.5))
+        if camera.aspect is None:  # the apertures' 1.5 is for other viewers; the engine's follows the view
+            prim.GetPrim().CreateAttribute(VIEW_ASPECT_ATTRIBUTE, self.Sdf.ValueTypeNames.Bool).Set(True)
         prim.CreateFocalLengthAttr(float(camera.focal_length) * 10.0)
         prim.CreateFStopAttr(float(camera.f_number))
         prim.CreateFocusDistanceAttr(float(camera.focus_distance))
@@ -503,6 +622,24 @@ class _Writer:
         made.CreateColorAttr(self.Gf.Vec3f(*(float(c) for c in light.color)))
         for path, (name, factor) in LIGHT_ATTRIBUTES.items():
             self._animate(light, path, made.GetPrim().GetAttribute(name), factor)
+        self._light_extras(made.GetPrim(), light)
+
+    def _light_extras(self, prim, light) -> None:
+        """Whether the light casts shadows (UsdLux's ShadowAPI), and what UsdLux has no attribute for: its
+        shadow map's settings, its range and its projected mask (a PNG), as ``demoengine:light:``."""
+        Sdf = self.Sdf
+        self.UsdLux.ShadowAPI.Apply(prim).CreateShadowEnableAttr(bool(light.cast_shadows))
+        if light.cast_shadows:
+            for field in dataclasses.fields(light.shadow):
+                _custom(prim, f"{LIGHT_PREFIX}shadow:{field.name}", getattr(light.shadow, field.name), Sdf)
+        if light.range is not None:
+            _custom(prim, f"{LIGHT_PREFIX}range", float(light.range), Sdf)
+        if light.mask is not None:  # its image, colour space and wrap
+            mask = light.mask
+            prim.CreateAttribute(f"{LIGHT_PREFIX}mask", Sdf.ValueTypeNames.Asset).Set(self._image_file(mask.texture))
+            for name, value in (("color_space", mask.texture.colorspace), ("wrap_s", mask.sampler.wrap_s),
+                                ("wrap_t", mask.sampler.wrap_t)):
+                _custom(prim, f"{LIGHT_PREFIX}mask:{name}", value, Sdf)
 
 
 def _custom(prim, name: str, value, Sdf):
@@ -520,6 +657,32 @@ def _custom(prim, name: str, value, Sdf):
     attribute = prim.CreateAttribute(name, kind)
     attribute.Set(value)
     return attribute
+
+
+def _chains(segments: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Segments (n, 2) joined into polylines where one starts at the vertex the one before ends: every
+    polyline's vertices in order, one array, and how many each has."""
+    if not len(segments):
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    starts = np.flatnonzero(np.r_[True, segments[1:, 0] != segments[:-1, 1]])
+    counts = np.diff(np.r_[starts, len(segments)]) + 1
+    order = np.empty(len(segments) + len(starts), np.int64)
+    first = starts + np.arange(len(starts))  # where each polyline's first vertex goes
+    taken = np.ones(len(order), bool)
+    taken[first] = False
+    order[first] = segments[starts, 0]
+    order[taken] = segments[:, 1]
+    return order, counts
+
+
+def _vertices_of(primitive, order: np.ndarray):
+    """A points-only primitive of ``primitive``'s vertices ``order`` (its attributes and morph targets
+    there): what a curve's points carry."""
+    return Primitive({name: np.asarray(values)[order] for name, values in primitive.attributes.items()},
+                     mode="points", targets=[{name: np.asarray(d)[order] for name, d in target.items()}
+                                             for target in primitive.targets],
+                     normalized=[name for name in primitive.attributes if primitive.normalized(name)],
+                     name=primitive.name)
 
 
 def _per_face(counts: np.ndarray, corner_values: np.ndarray) -> tuple[np.ndarray, str]:

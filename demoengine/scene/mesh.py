@@ -250,6 +250,27 @@ class Primitive(Versioned):
             return max(0, n - 2)
         return 0
 
+    def elements(self) -> np.ndarray:
+        """What the draw makes, each element its vertices: (triangles, 3) with strips and fans unrolled
+        as glTF winds them (a strip's odd triangles' first two swapped), (segments, 2) with strips and
+        loops unrolled, or (points, 1) — for writers of formats that list elements out."""
+        order = self._indices.astype(np.int64) if self._indices is not None else np.arange(self.vertex_count)
+        k = np.arange(max(len(order) - 2, 0))
+        if self.mode == "triangles":
+            return order[:len(order) // 3 * 3].reshape(-1, 3)
+        if self.mode == "triangle_strip":
+            odd = k % 2
+            return order[np.stack([k + odd, k + 1 - odd, k + 2], axis=1)]
+        if self.mode == "triangle_fan":
+            return order[np.stack([np.zeros_like(k), k + 1, k + 2], axis=1)]
+        if self.mode == "lines":
+            return order[:len(order) // 2 * 2].reshape(-1, 2)
+        if self.mode in ("line_strip", "line_loop"):
+            closing = self.mode == "line_loop" and len(order) > 2
+            ends = np.r_[order[1:], order[:1]] if closing else order[1:]
+            return np.stack([order[:len(ends)], ends], axis=1)
+        return order.reshape(-1, 1)
+
     @property
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Object-space (min, max) of POSITION (morph targets at rest)."""
