@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from demoengine.errors import ConfigError
+from demoengine.geometry import transforms
 from demoengine.scene import Animation, AnimationSampler, Camera, Channel, Light, Material, Node, Scene
 from demoengine.scene.animation import KeyTable
 from demoengine.scene.node import assign_transforms
@@ -207,6 +208,55 @@ def test_transforms_assigned_in_a_batch_are_checked_and_move_the_nodes():
         assign_transforms([parent, child], "scale", [[1.0, 1.0, np.nan], [1.0, 1.0, 1.0]])
     with pytest.raises(ConfigError, match="not a transform component"):
         assign_transforms([parent], "weights", [[1.0]])
+
+
+def test_batched_transforms_keep_every_node_true_across_scenes_matrices_and_moves():
+    """A scene holds its nodes' TRS as rows they write in place (one write for a batch): what each node
+    reads, its local matrix and its world agree with a twin posed one property at a time, after a batch
+    over a node placed by a matrix (its parts taken first), a batch over nodes of two scenes and of none,
+    a node set by hand between batches, a subtree moved to another scene, and a scene rebuilt around
+    its nodes (rows renumbered)."""
+    rng = np.random.default_rng(4)
+
+    def chain(name, count):
+        nodes = [Node(f"{name}{k}", translation=rng.normal(size=3)) for k in range(count)]
+        for parent, child in zip(nodes, nodes[1:]):
+            parent.add(child)
+        return nodes
+    first, second, loose = chain("a", 6), chain("b", 3), chain("c", 2)
+    scenes = [Scene([first[0]]), Scene([second[0]])]
+    first[2].matrix = transforms.compose_trs([1.0, 2.0, 3.0], [0.0, 0.6, 0.0, 0.8], [2.0, 2.0, 2.0])
+    for scene in scenes:
+        scene.update()
+    nodes = first + second + loose
+
+    def expected(node):  # the twin: the node's parts composed down its own chain, one at a time
+        local = transforms.compose_trs(node.translation, node.rotation, node.scale) if node.matrix is None \
+            else node.matrix
+        return local if node.parent is None else expected(node.parent) @ local
+
+    def check():
+        for scene in scenes:
+            scene.update()
+        for node in nodes:
+            if node.scene is not None:
+                np.testing.assert_allclose(node.scene.world_matrix(node), expected(node), atol=1e-5,
+                                           err_msg=node.name)
+    for step in range(4):
+        quaternions = rng.normal(size=(len(first), 4))
+        assign_transforms(first, "rotation", quaternions)  # one scene's, a matrix node among them
+        np.testing.assert_allclose(first[3].rotation, quaternions[3] / np.linalg.norm(quaternions[3]))
+        assert first[2].matrix is None
+        assign_transforms(second + loose, "translation", rng.normal(size=(5, 3)))  # two places, one per node
+        first[4].scale = (0.5, 1.5, 1.0)  # by hand, between batches
+        check()
+    scenes[1].add(first[3])  # a subtree moved: its rows now the other scene's
+    assign_transforms(first[3:], "scale", np.full((3, 3), 1.25))
+    check()
+    scenes[0].add(Node("new root"))  # rebuilt: rows renumbered, values kept
+    assign_transforms(first[:3], "translation", np.zeros((3, 3)))
+    check()
+    assert [n.translation.tolist() for n in first[:3]] == [[0.0, 0.0, 0.0]] * 3
 
 
 def test_samplers_and_channels_made_many_at_once_are_checked_as_one_at_a_time():

@@ -51,9 +51,10 @@ class Node:
                  weights=None, instance_params: dict | None = None, extras: dict | None = None,
                  extensions: dict | None = None):
         self.name = name
-        self._translation = _vector(translation, 3, "translation")
-        self._rotation = _vector(rotation, 4, "rotation")
-        self._scale = _vector(scale, 3, "scale")
+        # Own arrays, or in a scene rows of its TRS arrays (Scene._rebuild_if_needed): written in place.
+        self._translation = _vector(translation, 3, "translation").copy()
+        self._rotation = _vector(rotation, 4, "rotation").copy()
+        self._scale = _vector(scale, 3, "scale").copy()
         self._matrix = None
         self._mesh, self._camera, self._light, self._skin = mesh, camera, light, skin
         self._visible = bool(visible)
@@ -82,7 +83,7 @@ class Node:
     def translation(self, value) -> None:
         translation = _vector(value, 3, "translation")
         self._matrix_to_trs()
-        self._translation = translation
+        self._translation[:] = translation
         self._moved()
 
     def _matrix_to_trs(self) -> None:
@@ -90,8 +91,10 @@ class Node:
         TRS (as glTF readers take them), so the other parts stay where the matrix had them (shear is lost)."""
         if self._matrix is not None:
             from ..geometry.transforms import decompose
-            self._translation, self._rotation, self._scale = decompose(self._matrix)
+            self._translation[:], self._rotation[:], self._scale[:] = decompose(self._matrix)
             self._matrix = None
+            if self._scene is not None:
+                self._scene._placed_by_matrix(self, False)
 
     @property
     def rotation(self) -> np.ndarray:
@@ -105,7 +108,7 @@ class Node:
         if length == 0:
             raise ConfigError("node rotation quaternion has zero length")
         self._matrix_to_trs()
-        self._rotation = q / length
+        self._rotation[:] = q / length
         self._moved()
 
     @property
@@ -117,7 +120,7 @@ class Node:
     def scale(self, value) -> None:
         scale = _vector(value, 3, "scale")
         self._matrix_to_trs()
-        self._scale = scale
+        self._scale[:] = scale
         self._moved()
 
     @property
@@ -130,7 +133,9 @@ class Node:
         m = np.asarray(value, dtype=np.float64)
         if m.shape != (4, 4) or not np.all(np.isfinite(m)):
             raise ConfigError(f"node matrix must be a finite 4x4 array, got shape {m.shape}")
-        self._matrix = m
+        self._matrix = m.copy()
+        if self._scene is not None:
+            self._scene._placed_by_matrix(self, True)
         self._moved()
 
     def local_matrix(self) -> np.ndarray:
@@ -295,9 +300,12 @@ def assign_transforms(nodes, path: str, values) -> None:
             bad = nodes[int(np.flatnonzero(lengths[:, 0] == 0)[0])]
             raise ConfigError(f"node {bad.name!r} rotation quaternion has zero length")
         values /= lengths
+    scene = nodes[0]._scene if len(nodes) else None
+    if scene is not None and all(node._scene is scene for node in nodes):  # one write into its TRS rows
+        scene._assign_transforms(scene.indices_of(nodes), path, values)
+        return
     attribute = TRANSFORM_PATHS[path]
     for node, row in zip(nodes, values):
         node._matrix_to_trs()
-        setattr(node, attribute, row)
-        if node._scene is not None:
-            node._scene._moved[id(node)] = node
+        getattr(node, attribute)[:] = row
+        node._moved()

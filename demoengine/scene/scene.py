@@ -12,7 +12,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..geometry.transforms import compose_trs
-from .node import Node
+from .node import TRANSFORM_PATHS, Node
 
 
 class Scene:
@@ -53,7 +53,12 @@ class Scene:
         self._world_versions = np.zeros(0, dtype=np.int64)
         self._instance_versions = np.zeros(0, dtype=np.int64)
         self.instance_version = 0
-        self._moved: dict[int, Node] = {}
+        # Every node's local TRS, rows its nodes read and write in place; which are placed by a matrix.
+        self._trs = {path: np.zeros((0, width)) for path, width in (("translation", 3), ("rotation", 4),
+                                                                    ("scale", 3))}
+        self._by_matrix = np.zeros(0, dtype=bool)
+        self._moved = np.zeros(0, dtype=bool)  # which nodes' locals changed since the last update
+        self._plan: tuple = (None, None)  # _jump_plan's last: (its key, its steps)
         self._structure_dirty = True
         self._visibility_dirty = True
         self.structure_version = 0
@@ -154,7 +159,19 @@ class Scene:
         self._visibility_dirty = True
 
     def _mark_moved(self, node: Node) -> None:
-        self._moved[id(node)] = node
+        if not self._structure_dirty:  # a rebuild moves every node
+            self._moved[node._index] = True
+
+    def _placed_by_matrix(self, node: Node, by_matrix: bool) -> None:
+        if not self._structure_dirty:
+            self._by_matrix[node._index] = by_matrix
+
+    def _assign_transforms(self, indices: np.ndarray, path: str, values: np.ndarray) -> None:
+        """Node.assign_transforms for nodes of this scene at ``indices``: one write into their rows."""
+        for index in indices[self._by_matrix[indices]]:  # their matrices' parts first
+            self._nodes[index]._matrix_to_trs()
+        self._trs[path][indices] = values
+        self._moved[indices] = True
 
     def _instance_params_changed(self, node: Node) -> None:
         self.instance_version += 1
@@ -191,7 +208,13 @@ class Scene:
         self._world_versions = np.zeros(count, dtype=np.int64)
         self.instance_version += 1
         self._instance_versions = np.full(count, self.instance_version, dtype=np.int64)
-        self._moved = {id(n): n for n in nodes}
+        for path, name in TRANSFORM_PATHS.items():  # the nodes' parts gathered, then read from the rows
+            width = 4 if path == "rotation" else 3
+            rows = self._trs[path] = np.array([getattr(n, name) for n in nodes]).reshape(count, width)
+            for node, row in zip(nodes, rows):
+                setattr(node, name, row)
+        self._by_matrix = np.fromiter((n._matrix is not None for n in nodes), dtype=bool, count=count)
+        self._moved = np.ones(count, dtype=bool)
         self._structure_dirty = False
         self._visibility_dirty = True
 
@@ -202,13 +225,13 @@ class Scene:
         self._rebuild_if_needed()
         if self._visibility_dirty:
             self._update_visibility()
-        if not self._moved:
+        moved = np.flatnonzero(self._moved)
+        if not len(moved):
             self.last_update_count = 0
             return 0
-        moved = [n for n in self._moved.values() if n._scene is self]
-        self._moved = {}
+        self._moved[:] = False
         self._update_locals(moved)
-        dirty = self._below(np.fromiter((n._index for n in moved), dtype=np.int64, count=len(moved)))
+        dirty = self._below(moved)
         self._update_worlds(np.flatnonzero(dirty))
         self.last_update_count = int(dirty.sum())
         self.transform_version += 1
@@ -228,34 +251,49 @@ class Scene:
         local matrices from just below an ancestor down to itself, and each
         round composes it with that ancestor's product, halving the rest of
         the chain, until the ancestor is clean (its world is current) or
-        none. A chain of depth d takes log2(d) batched steps, not d."""
-        count = len(self._nodes)
+        none. A chain of depth d takes log2(d) batched steps, not d; which
+        nodes each step composes depends only on the dirty set, so the steps
+        are planned once for the set an animation moves frame after frame."""
+        rounds, rooted, ancestors = self._jump_plan(dirty)
         product = self._local[dirty]
+        for pending, via in rounds:
+            product[pending] = np.matmul(product[via], product[pending])  # the right side is read first
+        product[rooted] = np.matmul(self._world64[ancestors], product[rooted])
+        self._world64[dirty] = product
+        self._world[dirty] = product
+
+    def _jump_plan(self, dirty: np.ndarray) -> tuple[list, np.ndarray, np.ndarray]:
+        """_update_worlds' steps for ``dirty``: each round's composed slots and the slots they compose
+        with, then the slots whose chains end under a clean ancestor and those ancestors (kept for the
+        last set planned)."""
+        key = (self.structure_version, dirty.tobytes())
+        if self._plan[0] == key:
+            return self._plan[1]
         ancestor = self._parents[dirty]
-        slot = np.full(count, -1, dtype=np.int64)
+        slot = np.full(len(self._nodes), -1, dtype=np.int64)
         slot[dirty] = np.arange(len(dirty))
+        rounds = []
         while True:
             pending = np.flatnonzero((ancestor >= 0) & (slot[np.maximum(ancestor, 0)] >= 0))
             if not len(pending):
                 break
             via = slot[ancestor[pending]]
-            product[pending] = np.matmul(product[via], product[pending])  # the right side is read first
+            rounds.append((pending, via))
             ancestor[pending] = ancestor[via]
-        rooted = ancestor >= 0
-        product[rooted] = np.matmul(self._world64[ancestor[rooted]], product[rooted])
-        self._world64[dirty] = product
-        self._world[dirty] = product
+        rooted = np.flatnonzero(ancestor >= 0)
+        plan = (rounds, rooted, ancestor[rooted])
+        self._plan = (key, plan)
+        return plan
 
-    def _update_locals(self, moved: list[Node]) -> None:
-        trs = [n for n in moved if n._matrix is None]
-        if trs:
-            index = np.fromiter((n._index for n in trs), dtype=np.int64, count=len(trs))
-            self._local[index] = compose_trs(np.array([n._translation for n in trs]),
-                                             np.array([n._rotation for n in trs]),
-                                             np.array([n._scale for n in trs]))
-        for n in moved:
-            if n._matrix is not None:
-                self._local[n._index] = n._matrix
+    def _update_locals(self, moved: np.ndarray) -> None:
+        """The local matrices of the ``moved`` nodes: from their TRS rows at once, or their matrices."""
+        by_matrix = self._by_matrix[moved]
+        trs = moved[~by_matrix]
+        if len(trs):
+            self._local[trs] = compose_trs(self._trs["translation"][trs], self._trs["rotation"][trs],
+                                           self._trs["scale"][trs])
+        for index in moved[by_matrix]:
+            self._local[index] = self._nodes[index]._matrix
 
     def _update_visibility(self) -> None:
         nodes = self._nodes
