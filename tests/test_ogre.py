@@ -90,6 +90,23 @@ def test_his_arm_and_head_move_and_frames_are_a_pure_function_of_time(device, de
     np.testing.assert_array_equal(first, again)
 
 
+def test_the_ground_ends_at_a_horizon_under_a_sky_that_casts_no_shadow(device, demo):
+    """The set as a viewer sees it: above the horizon a sky (bluer and darker towards the zenith, not
+    the flat background), below it textured ground (its tones vary); the dome keeps out of the key
+    light's shadow map, so the ground beside the ogre is lit."""
+    renderer = Renderer(device)
+    try:
+        image = demo.render(renderer, 2.0, (160, 90), msaa=0)[..., :3].astype(np.float64)
+    finally:
+        renderer.release()
+    top, horizon = image[1].mean(axis=0), image[20].mean(axis=0)
+    assert top[2] > top[0] + 20 and horizon.mean() > top.mean()  # blue overhead, hazier down to the horizon
+    ground = image[60:, :40].mean(-1)
+    assert ground.std() > 4 and ground.mean() > 40
+    sky = next(n for n in demo.scene.nodes if n.name == "sky")
+    assert not sky.cast_shadows and sky.mesh.primitives[0].material.surface == "unlit"
+
+
 @pytest.mark.parametrize("time", [0.5, 4.0, 7.0, 9.5])
 def test_the_tessellation_is_within_the_asked_error_at_every_distance_of_the_camera(demo, tessellation, time):
     """At 1280 x 720, the demo's pose and camera: the CPU tessellation at the

@@ -4,6 +4,8 @@ truck visibly ages: rust spreads over its paint as the reveal maps say."""
 
 from __future__ import annotations
 
+import colorsys
+
 import numpy as np
 import pytest
 
@@ -54,3 +56,6 @@ def test_frames_are_a_pure_function_of_time_and_the_truck_rusts(device, demo):
         assert coloured.sum() > 50
         return float((rgb[..., 0] / np.maximum(rgb[..., 2], 1.0))[coloured].mean())
     assert warmth(young) < 1.0 < 2.0 < warmth(old)  # from a blue lacquer to rust
+    rgb = young[..., :3]
+    paint = rgb[(rgb.max(-1) - rgb.min(-1)) > 25].mean(axis=0) / 255.0
+    assert 200.0 < 360.0 * colorsys.rgb_to_hsv(*paint)[0] < 240.0  # blue, as it is named (it was violet: 292)

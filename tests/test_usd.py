@@ -1043,7 +1043,8 @@ def test_lights_cameras_and_baked_attributes_keep_what_the_engine_draws_them_wit
     """What UsdLux and UsdGeomCamera have no attribute for goes as ``demoengine:`` attributes and comes
     back: a light's shadow casting (UsdLux's ShadowAPI, which a foreign file's light is read by too), its
     shadow map settings, range and projected mask (colour space and wrap); a camera whose aspect follows
-    the view; a mesh's baked occlusion (a ``vertex`` primvar) and how it was baked (the mistake: the
+    the view; a mesh's baked occlusion (a ``vertex`` primvar) and how it was baked; a node kept out of
+    shadow maps (the mistake: the
     Ogre's occlusion, the lights' shadows and the Toys' framing lost through USD)."""
     from pxr import UsdLux
     from demoengine.scene import ShadowSettings
@@ -1058,7 +1059,9 @@ def test_lights_cameras_and_baked_attributes_keep_what_the_engine_draws_them_wit
     floor = Primitive({"POSITION": plane.positions, "NORMAL": plane.normals, "_OCCLUSION": occlusion}, plane.indices,
                       baked_occlusion={"rays": 64, "maxDistance": 0.5})
     scene = Scene([Node("spot", light=spot), Node("sun", light=sun), Node("floor", mesh=Mesh([floor])),
-                   Node("camera", camera=Camera(fov_y=0.7, aspect=None, name="lens"))])
+                   Node("camera", camera=Camera(fov_y=0.7, aspect=None, name="lens")),
+                   Node("sky", mesh=Mesh([Primitive({"POSITION": plane.positions}, plane.indices)]),
+                        cast_shadows=False)])
     path = io.save(scene, tmp_path / "lit.usda")
     assert_valid_usd(path)
     back = io.load(path)
@@ -1071,6 +1074,7 @@ def test_lights_cameras_and_baked_attributes_keep_what_the_engine_draws_them_wit
     kept = found(back, "floor").mesh.primitives[0]
     np.testing.assert_allclose(kept.values("_OCCLUSION").reshape(-1), occlusion, atol=1e-7)
     assert kept.baked_occlusion == {"rays": 64, "maxDistance": 0.5}
+    assert not found(back, "sky").cast_shadows and found(back, "floor").cast_shadows  # a node kept out of maps
     foreign = tmp_path / "foreign.usda"
     stage = Usd.Stage.CreateNew(str(foreign))
     for name, enabled in (("shadowed", True), ("plain", None)):

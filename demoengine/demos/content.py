@@ -61,3 +61,19 @@ def mesh_node(name: str, mesh: primitives.MeshData, material: Material, **node) 
 def looking_at(name: str, eye, target, up=(0.0, 1.0, 0.0), **node) -> Node:
     """A node at ``eye`` whose -Z looks at ``target`` (cameras, lights)."""
     return Node(name, matrix=np.linalg.inv(transforms.look_at(eye, target, up)), **node)
+
+
+def sky_dome(radius: float, zenith, horizon, below, *, name: str = "sky") -> Node:
+    """A backdrop: the inside of a sphere of ``radius`` about the origin drawn unlit, ``zenith`` overhead
+    fading to ``horizon`` at the horizon (a haze band just above it) and ``below`` under it (linear RGB),
+    casting no shadow: a set's floor then ends at a horizon rather than in a void."""
+    sphere = primitives.uv_sphere(radius, 48, 24)
+    height = sphere.normals[:, 1]
+    zenith, horizon, below = (np.asarray(c, np.float64) for c in (zenith, horizon, below))
+    up = smoothstep(0.0, 0.55, height)[:, None]
+    down = smoothstep(0.0, -0.08, height)[:, None]
+    color = np.where(height[:, None] >= 0, horizon + (zenith - horizon) * up, horizon + (below - horizon) * down)
+    material = Material("unlit", {"color": (1.0, 1.0, 1.0, 1.0)}, double_sided=True, name=name)
+    colors = np.c_[color, np.ones(len(color))].astype(np.float32)
+    return Node(name, mesh=Mesh([Primitive({"POSITION": sphere.positions, "COLOR_0": colors}, sphere.indices,
+                                           material=material)]), cast_shadows=False)

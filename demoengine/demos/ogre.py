@@ -16,7 +16,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..geometry import primitives, transforms
+from ..geometry import primitives, textures, transforms
 from ..geometry.occlusion import bake_occlusion, rays_available
 from ..geometry.subdivision import limit_stencils
 from ..geometry.subdivision.tessellation import tessellate
@@ -24,12 +24,15 @@ from ..params import Param
 from ..render import AmbientOptions, Renderer, View
 from ..render.occlusion import bake_occlusion_depth_maps
 from ..render.subdivision import control_mesh, surface_tables
-from ..scene import Camera, Light, Material, Mesh, Node, Scene, Skin, Texture
+from ..scene import Camera, Light, Material, Mesh, Node, Scene, Skin, Texture, TextureRef
 from . import ogre_character as character
 from .base import TimelineDemo
-from .content import inverse_binds, looking_at, primitive_of, skeleton, smoothstep, subdivision_primitive
+from .content import (inverse_binds, looking_at, primitive_of, skeleton, sky_dome, smoothstep,
+                      subdivision_primitive)
 
 DURATION = 10.0
+#: The ground's side (metres, the sky's radius near half of it) and how far one tile of its texture spans.
+GROUND_SIZE, GROUND_TILE = 100.0, 2.5
 #: Rays (or depth-map directions, without embreex) a control vertex's occlusion is baked with.
 OCCLUSION_RAYS = 128
 #: How far occlusion looks, metres: the creature's own folds, not the room.
@@ -69,12 +72,17 @@ class OgreDemo(TimelineDemo):
         self.creature = self.scene.add(Node("ogre", mesh=Mesh([self.body]),
                                             skin=Skin(self.joints, inverse_binds(character.JOINTS))))
         self._add_eyes()
-        floor = primitives.plane((14.0, 14.0))
-        # The floor only receives: as a caster it stretched the key light's map over all 14 m of itself
-        # (9.6 mm texels); without it the map fits the ogre. (Said by its material, which scene files keep.)
-        stone = Material("pbr", {"base_color": (0.42, 0.39, 0.35, 1.0), "metallic": 0.0, "roughness": 0.85},
-                         name="floor", cast_shadows=False)
-        self.scene.add(Node("floor", mesh=Mesh([primitive_of(floor, stone)])))
+        # Bare ground out to a horizon under a hazy sky, so the floor ends where the land does. The floor
+        # only receives: as a caster it stretched the key light's map over all of itself; without it the
+        # map fits the ogre. (Said by its material, which scene files keep.)
+        floor = primitives.plane((GROUND_SIZE, GROUND_SIZE))
+        ground = Material("pbr", {"base_color": (1.0, 1.0, 1.0, 1.0), "metallic": 0.0, "roughness": 0.92},
+                          {"base_color_map": TextureRef(Texture(textures.earth(512), name="ogre-ground"),
+                                                        scale=(GROUND_SIZE / GROUND_TILE,) * 2)},
+                          name="floor", cast_shadows=False)
+        self.scene.add(Node("floor", mesh=Mesh([primitive_of(floor, ground)])))
+        self.scene.add(sky_dome(0.45 * GROUND_SIZE, zenith=(0.16, 0.27, 0.48), horizon=(0.55, 0.6, 0.64),
+                                below=(0.2, 0.18, 0.15)))
         key = looking_at("key", (3.0, 5.5, 4.0), (0.0, 1.0, 0.0), light=Light("directional", intensity=3.2,
                                                                               color=(1.0, 0.95, 0.86)))
         key.light.cast_shadows = True

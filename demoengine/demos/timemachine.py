@@ -87,7 +87,8 @@ class TimeMachineDemo(TimelineDemo):
         highlight = TextureRef(Texture(specular_table().stored, colorspace="linear"), TABLE)
         materials = {
             "paint": Material("aging_paint", {
-                "paint_color": (0.35, 0.55, 0.9), "lacquer_albedo": (0.1, 0.17, 0.3), **brdf.params(),
+                "paint_color": (1.0, 1.0, 1.0), "lacquer_albedo": brdf.model.diffuse, **brdf.params(),
+                "bleach_color": (0.5, 0.56, 0.64),  # blue paint chalks to a pale grey-blue
                 "bleach_rate": 0.012, "bubble_scale": 0.00004,
                 **rust_table_params(rust)},
                 {"paint_brdf_map": TextureRef(Texture(brdf.table.stored, colorspace="linear"), CLAMP),

@@ -18,7 +18,7 @@ from scipy.ndimage import gaussian_filter, zoom
 from ..geometry import primitives, transforms
 from ..geometry.primitives import MeshData
 from ..geometry.textures import value_noise, wood_planks
-from ..lookup import faux_brdf, lacquer, rust_table, surround_map
+from ..lookup import LafortuneModel, faux_brdf, rust_table, surround_map
 from ..scene import Environment
 
 MAP_SIZE = 128
@@ -104,6 +104,14 @@ def _reveal(first: np.ndarray, years_late: float = 0.0) -> np.ndarray:
     return np.clip((8.0 + (1.0 - first) * 70.0 + years_late) / YEARS, 0.0, 1.0)
 
 
+def truck_lacquer() -> LafortuneModel:
+    """The truck's paint: a 1950s mid blue under a clear lacquer (a broad sheen shifting a little
+    towards cyan at grazing angles, and a sharp, slightly cool highlight), so it is the colour it is named."""
+    return LafortuneModel(diffuse=(0.05, 0.15, 0.42),
+                          lobes=(((0.06, 0.12, 0.2), (-0.9, -0.88, -0.86), (0.9, 0.88, 0.86), (8.0, 10.0, 12.0)),
+                                 ((0.8, 0.9, 1.1), (-1.0, -1.0, -1.0), (1.0, 1.0, 1.0), (60.0, 70.0, 80.0))))
+
+
 def paint_maps() -> dict:
     """The paint's maps: the faux BRDF, the rust table, and oxidation, bubbles (and their surround map) and
     rust as textures' arrays."""
@@ -116,7 +124,7 @@ def paint_maps() -> dict:
     bubbles = gaussian_filter(bubbles, 1.6, mode="wrap")
     bubbles /= bubbles.max()
     growth = np.clip(0.2 + weather, 0, 1)
-    return {"brdf": faux_brdf(lacquer()), "rust_table": rust_table(),
+    return {"brdf": faux_brdf(truck_lacquer()), "rust_table": rust_table(),
             "oxidation": _fractal(29) * 0.7 + 0.3 * weather,
             "bubbles": np.stack([bubbles, bubbles, bubbles, growth], -1),
             "bubble_surround": surround_map(bubbles * growth),

@@ -60,6 +60,26 @@ def wood_planks(size: int = 512, planks: int = 4, seed: int = 1) -> np.ndarray:
     return np.dstack([np.clip(color * 255, 0, 255), np.full((size, size), 255)]).astype(np.uint8)
 
 
+def earth(size: int = 512, seed: int = 3) -> np.ndarray:
+    """A (size, size, 4) uint8 sRGB texture of bare ground, tiling: packed soil of two tones in broad
+    patches, tufts of dry grass where a second noise rises, and small dark stones; for a floor that is
+    seen meters away, where one colour reads as a slab."""
+    if size < 32:
+        raise ConfigError(f"an earth texture of {size} texels is too small", hint="make it 32 or more")
+    rng = np.random.default_rng(seed)
+    broad = _smooth_noise((size, size), (6, 6), rng)
+    fine = _smooth_noise((size, size), (48, 48), rng)
+    grass = np.clip((_smooth_noise((size, size), (10, 10), rng) - 0.55) * 4.0, 0.0, 1.0) * \
+        np.clip((_smooth_noise((size, size), (96, 96), rng) - 0.3) * 2.0, 0.0, 1.0)
+    soil_light, soil_dark = np.array([0.46, 0.38, 0.29]), np.array([0.30, 0.24, 0.18])
+    straw = np.array([0.52, 0.5, 0.3])
+    color = soil_dark + (soil_light - soil_dark) * (0.7 * broad + 0.3 * fine)[..., None]
+    color = color + (straw - color) * (0.8 * grass)[..., None]
+    stones = _smooth_noise((size, size), (160, 160), rng) > 0.8
+    color[stones] *= 0.6
+    return np.dstack([np.clip(color * 255, 0, 255), np.full((size, size), 255)]).astype(np.uint8)
+
+
 def letter_tile(letter: str, *, size: int = 128, background=(200, 40, 40), ink=(250, 240, 220),
                 border: int = 8) -> np.ndarray:
     """A (size, size, 4) uint8 sRGB face of a letter block: ``letter`` centred

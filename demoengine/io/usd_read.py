@@ -78,8 +78,9 @@ from .extensions import AssetWarning
 from .options import LoadOptions
 from .usd_inbetweens import INBETWEEN_EPSILON, crossing_times, subshape_weights
 from .usd_preview import PREVIEW_TEXTURES, TEXCOORD_PRIMVARS, gltf_transform, slot_params
-from .usd_time import (ANIMATION_NAME, BAKED_OCCLUSION_PREFIX, CAMERA_ATTRIBUTES, LIGHT_PREFIX, PARAMETER_PREFIX,
-                       PREVIEW_FLOATS, PREVIEW_INPUTS, STATE_PREFIX, VIEW_ASPECT_ATTRIBUTE)
+from .usd_time import (ANIMATION_NAME, BAKED_OCCLUSION_PREFIX, CAMERA_ATTRIBUTES, LIGHT_PREFIX,
+                       NODE_SHADOWS_ATTRIBUTE, PARAMETER_PREFIX, PREVIEW_FLOATS, PREVIEW_INPUTS, STATE_PREFIX,
+                       VIEW_ASPECT_ATTRIBUTE)
 
 USD_FORMATS = (".usd", ".usda", ".usdc", ".usdz")
 
@@ -288,7 +289,8 @@ class _Reader:
             current, holder = stack.pop()
             if not self._shown(current) or self._shading(current):
                 continue
-            node = Node(_name(current))
+            casts = current.GetAttribute(NODE_SHADOWS_ATTRIBUTE)
+            node = Node(_name(current), cast_shadows=not casts or bool(casts.Get()))
             if current.IsA(self.UsdGeom.Xformable):
                 self._transform(current, node)
             self._content(current, node)

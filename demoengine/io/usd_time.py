@@ -117,3 +117,5 @@ VIEW_ASPECT_ATTRIBUTE = PARAMETER_PREFIX + "aspect_follows_view"
 LIGHT_PREFIX = PARAMETER_PREFIX + "light:"
 #: How a primitive's _OCCLUSION was baked (DEMOENGINE_baked_occlusion's fields), on its gprim.
 BAKED_OCCLUSION_PREFIX = PARAMETER_PREFIX + "baked_occlusion:"
+#: A node kept out of shadow maps (Node.cast_shadows false), on its Xform.
+NODE_SHADOWS_ATTRIBUTE = PARAMETER_PREFIX + "cast_shadows"

@@ -9,7 +9,8 @@ extension is a module here (or anywhere) that calls
 from __future__ import annotations
 
 from . import (demoengine_baked_occlusion, demoengine_light_mask, demoengine_light_shadows,  # noqa: F401
-               demoengine_material_shadows, demoengine_physical_camera, demoengine_point_size, demoengine_skinning,
+               demoengine_material_shadows, demoengine_node_shadows, demoengine_physical_camera,
+               demoengine_point_size, demoengine_skinning,
                demoengine_subdivision, demoengine_texture,
                ext_mesh_gpu_instancing, ext_meshopt_compression, ext_texture_webp, khr_draco_mesh_compression,
                khr_materials_unlit, khr_materials_variants, khr_mesh_quantization, khr_node_visibility,
