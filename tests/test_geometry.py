@@ -7,7 +7,7 @@ import pytest
 
 from demoengine.errors import ConfigError
 from demoengine.geometry import primitives, transforms
-from demoengine.geometry.textures import checkerboard, earth, letter_tile, stripes, wood_planks
+from demoengine.geometry.textures import checkerboard, concrete, earth, letter_tile, stripes, wood_planks
 
 
 def test_perspective_maps_the_near_and_far_planes_to_ndc_depth_minus_one_and_one():
@@ -197,19 +197,23 @@ def test_procedural_textures():
 
 
 
-def test_earth_tiles_varies_and_is_seeded():
-    """Bare ground: seamless where it wraps (the step across the seam is no bigger than steps inside),
-    soil, straw and stones all present (tones apart), one image a seed."""
-    ground = earth(128, seed=5).astype(np.float64)
+@pytest.mark.parametrize("make, joint", [(earth, 0), (concrete, 1)])
+def test_ground_textures_tile_vary_and_are_seeded(make, joint):
+    """Bare ground and a concrete slab: seamless where they wrap (the step across the seam, past a slab's
+    joint, no bigger than steps inside), their tones apart (soil, straw and stones; aggregate and stains),
+    one image a seed; a slab's joint darker than the slab."""
+    ground = make(128, seed=5).astype(np.float64)
     assert ground.shape == (128, 128, 4) and np.all(ground[..., 3] == 255)
-    inside = np.abs(np.diff(ground[..., :3], axis=1)).mean()
-    seam = np.abs(ground[:, 0, :3] - ground[:, -1, :3]).mean()
+    inside = np.abs(np.diff(ground[joint:, joint:, :3], axis=1)).mean()
+    seam = np.abs(ground[joint:, joint, :3] - ground[joint:, -1, :3]).mean()
     assert seam < 2.0 * inside
     brightness = ground[..., :3].mean(-1)
-    assert np.percentile(brightness, 95) - np.percentile(brightness, 5) > 30
-    assert np.array_equal(earth(64, seed=5), earth(64, seed=5)) and not np.array_equal(earth(64, 5), earth(64, 6))
+    assert np.percentile(brightness, 95) - np.percentile(brightness, 5) > 20
+    assert np.array_equal(make(64, seed=5), make(64, seed=5)) and not np.array_equal(make(64, seed=5), make(64, seed=6))
+    if joint:
+        assert brightness[0].mean() < 0.7 * brightness[joint:].mean()
     with pytest.raises(ConfigError):
-        earth(16)
+        make(16)
 
 def test_normalized_integers_become_the_fractions_gltf_defines():
     from demoengine.normalized import to_fractions

@@ -41,21 +41,29 @@ def test_the_reveal_maps_spread_rust_over_decades():
 
 
 def test_frames_are_a_pure_function_of_time_and_the_truck_rusts(device, demo):
+    """The truck's own pixels (where the frame differs from the set drawn without it): blue when new,
+    rust-red when old; the same time gives the same frame."""
     renderer = Renderer(device)
+    truck_node = demo.scene.find("truck")
     try:
         young = demo.render(renderer, 0.5, (96, 54), msaa=0).astype(np.float64)
         demo.render(renderer, 9.0, (96, 54), msaa=0)
         again = demo.render(renderer, 0.5, (96, 54), msaa=0).astype(np.float64)
         old = demo.render(renderer, 11.5, (96, 54), msaa=0).astype(np.float64)
+        truck_node.visible = False
+        sets = [demo.render(renderer, t, (96, 54), msaa=0).astype(np.float64) for t in (0.5, 11.5)]
     finally:
+        truck_node.visible = True
         renderer.release()
     np.testing.assert_array_equal(young, again)
-    def warmth(image):  # red over blue where the colour is saturated: the paint, not the grey floor and sky
+
+    def paint(image, bare):  # the truck's saturated pixels: its paint or rust, not chrome, glass or tyres
         rgb = image[..., :3]
-        coloured = (rgb.max(-1) - rgb.min(-1)) > 25
-        assert coloured.sum() > 50
-        return float((rgb[..., 0] / np.maximum(rgb[..., 2], 1.0))[coloured].mean())
-    assert warmth(young) < 1.0 < 2.0 < warmth(old)  # from a blue lacquer to rust
-    rgb = young[..., :3]
-    paint = rgb[(rgb.max(-1) - rgb.min(-1)) > 25].mean(axis=0) / 255.0
-    assert 200.0 < 360.0 * colorsys.rgb_to_hsv(*paint)[0] < 240.0  # blue, as it is named (it was violet: 292)
+        chosen = (np.abs(rgb - bare[..., :3]).max(-1) > 12) & ((rgb.max(-1) - rgb.min(-1)) > 25)
+        assert chosen.sum() > 50
+        return rgb[chosen]
+    warmth = [float((p[:, 0] / np.maximum(p[:, 2], 1.0)).mean()) for p in (paint(young, sets[0]),
+                                                                           paint(old, sets[1]))]
+    assert warmth[0] < 1.0 < 2.0 < warmth[1]  # from a blue lacquer to rust
+    mean = paint(young, sets[0]).mean(axis=0) / 255.0
+    assert 200.0 < 360.0 * colorsys.rgb_to_hsv(*mean)[0] < 240.0  # blue, as it is named (it was violet: 292)

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from ..geometry import primitives, transforms
+from ..geometry import primitives, textures, transforms
 from ..geometry.textures import value_noise
 from ..lookup import rust_table_params, specular_table
 from ..render import AmbientOptions, View
@@ -22,6 +22,8 @@ from .base import TimelineDemo
 from .content import looking_at, primitive_of
 
 DURATION = 12.0
+#: The garage floor's side (and its walls' length) in metres, and how far behind the truck the walls stand.
+GARAGE_SIZE, GARAGE_WALL = 48.0, 6.0
 #: The materials that age (every one but the tyres' rubber).
 AGING = ("paint", "wood", "chrome", "glass", "window")
 CLAMP = TextureSampler(wrap_s="clamp", wrap_t="clamp")
@@ -57,9 +59,7 @@ class TimeMachineDemo(TimelineDemo):
             material = self.materials[part.material]
             body.add(Node(part.name, matrix=part.matrix.astype(np.float32),
                           mesh=Mesh([primitive_of(part.mesh, material)])))
-        ground = Material("pbr", {"base_color": (0.3, 0.29, 0.27, 1.0), "metallic": 0.0, "roughness": 0.9},
-                          name="ground")
-        self.scene.add(Node("ground", mesh=Mesh([primitive_of(primitives.plane((30.0, 30.0)), ground)])))
+        self._add_garage()
         self.scene.add(looking_at("spot", (3.5, 7.0, 4.5), (0.0, 0.8, -0.3), light=Light(
             "spot", intensity=260.0, color=(1.0, 0.95, 0.85), outer_cone_angle=math.radians(34),
             inner_cone_angle=math.radians(22), cast_shadows=True, mask=TextureRef(self._spot_mask(), CLAMP))))
@@ -69,6 +69,28 @@ class TimeMachineDemo(TimelineDemo):
         self.view = View(self.scene, self.camera, background=(0.03, 0.035, 0.045),
                          ambient=AmbientOptions((0.08, 0.09, 0.11), (0.04, 0.035, 0.03)))
         self.play(self.record(self._pose))
+
+    def _add_garage(self) -> None:
+        """The set: a concrete floor of 3 m slabs and, behind the truck where the orbit looks, the
+        corner of a barn of vertical planks, long enough to fill the view from every point of the orbit;
+        they only receive shadows (the spotlight's map fits the truck)."""
+        floor = Material("pbr", {"base_color": (0.8, 0.8, 0.8, 1.0), "metallic": 0.0, "roughness": 0.85},
+                         {"base_color_map": TextureRef(Texture(textures.concrete(512), name="garage-floor"),
+                                                       scale=(GARAGE_SIZE / 6.0,) * 2)},  # 3 m slabs
+                         name="garage-floor", cast_shadows=False)
+        self.scene.add(Node("floor", mesh=Mesh([primitive_of(primitives.plane((GARAGE_SIZE, GARAGE_SIZE)), floor)])))
+        planks = Texture(np.ascontiguousarray(np.rot90(textures.wood_planks(512, 8, seed=5))), name="barn-planks")
+        height = 5.0
+        wall = Material("pbr", {"base_color": (0.55, 0.5, 0.45, 1.0), "metallic": 0.0, "roughness": 0.9},
+                        {"base_color_map": TextureRef(planks, scale=(GARAGE_SIZE / 2.4, height / 2.4))},  # 30 cm planks
+                        name="barn-wall", cast_shadows=False)
+        panel = primitives.plane((GARAGE_SIZE, height))
+        upright = transforms.rotation((1.0, 0.0, 0.0), math.pi / 2)  # the plane's +Y normal to +Z
+        back = -GARAGE_WALL
+        for name, turn, offset in (("back wall", 0.0, (0.0, height / 2, back)),
+                                   ("side wall", math.pi / 2, (back, height / 2, 0.0))):
+            placed = transforms.translation(offset) @ transforms.rotation((0.0, 1.0, 0.0), turn) @ upright
+            self.scene.add(Node(name, matrix=placed, mesh=Mesh([primitive_of(panel, wall)])))
 
     @staticmethod
     def _spot_mask() -> Texture:

@@ -80,6 +80,28 @@ def earth(size: int = 512, seed: int = 3) -> np.ndarray:
     return np.dstack([np.clip(color * 255, 0, 255), np.full((size, size), 255)]).astype(np.uint8)
 
 
+def concrete(size: int = 512, seed: int = 4) -> np.ndarray:
+    """A (size, size, 4) uint8 sRGB texture of worn concrete, tiling: four slabs, each its own shade, of
+    fine aggregate speckle over broad trowel-mark tones, a few soft oil stains, and expansion joints
+    between them (along the edges and the middle lines, so tiles meet as slabs)."""
+    if size < 32:
+        raise ConfigError(f"a concrete texture of {size} texels is too small", hint="make it 32 or more")
+    rng = np.random.default_rng(seed)
+    broad = _smooth_noise((size, size), (8, 8), rng)
+    grain = rng.uniform(0.0, 1.0, (size, size))
+    stains = np.clip((_smooth_noise((size, size), (5, 5), rng) - 0.7) * 4.0, 0.0, 1.0)
+    rows, columns = np.mgrid[0:size, 0:size] * 2 // size
+    slab = rng.uniform(0.94, 1.06, (2, 2))[rows, columns]
+    tone = (0.47 + 0.07 * broad + 0.05 * (grain - 0.5)) * slab
+    color = tone[..., None] * np.array([1.0, 0.98, 0.94])
+    color *= (1.0 - 0.25 * stains)[..., None]
+    joint = max(1, size // 256)
+    for line in (slice(0, joint), slice(size // 2, size // 2 + joint)):
+        color[line] *= 0.5
+        color[:, line] *= 0.5
+    return np.dstack([np.clip(color * 255, 0, 255), np.full((size, size), 255)]).astype(np.uint8)
+
+
 def letter_tile(letter: str, *, size: int = 128, background=(200, 40, 40), ink=(250, 240, 220),
                 border: int = 8) -> np.ndarray:
     """A (size, size, 4) uint8 sRGB face of a letter block: ``letter`` centred
