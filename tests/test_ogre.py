@@ -150,8 +150,8 @@ def test_the_wireframe_inset_shows_the_triangles_in_a_corner(device, tmp_path):
 
 
 def test_the_key_lights_shadow_map_fits_the_ogre_not_the_floor(device, demo):
-    """The floor only receives: as a caster it stretched the 2048-texel map over its 14 m (9.6 mm a
-    texel, acne on the lips close up). Fitted to the ogre the map is some 3 m across at every shot."""
+    """The ground only receives: as a caster it stretched the 2048-texel map over its 100 m (coarse
+    texels, acne on the lips close up). Fitted to the ogre the map is some 3 m across at every shot."""
     from demoengine.render import Renderer
     renderer = Renderer(device)
     try:

@@ -63,15 +63,16 @@ def looking_at(name: str, eye, target, up=(0.0, 1.0, 0.0), **node) -> Node:
     return Node(name, matrix=np.linalg.inv(transforms.look_at(eye, target, up)), **node)
 
 
-def sky_dome(radius: float, zenith, horizon, below, *, name: str = "sky") -> Node:
+def sky_dome(radius: float, zenith, horizon, below, *, softness: float = 0.08, name: str = "sky") -> Node:
     """A backdrop: the inside of a sphere of ``radius`` about the origin drawn unlit, ``zenith`` overhead
-    fading to ``horizon`` at the horizon (a haze band just above it) and ``below`` under it (linear RGB),
-    casting no shadow: a set's floor then ends at a horizon rather than in a void."""
+    fading to ``horizon`` at the horizon (a haze band just above it) and to ``below`` under it over
+    ``softness`` (of the sine of the angle below; linear RGB), casting no shadow: a set's floor then ends
+    at a horizon rather than in a void, and a portrait has a place behind it."""
     sphere = primitives.uv_sphere(radius, 48, 24)
     height = sphere.normals[:, 1]
     zenith, horizon, below = (np.asarray(c, np.float64) for c in (zenith, horizon, below))
     up = smoothstep(0.0, 0.55, height)[:, None]
-    down = smoothstep(0.0, -0.08, height)[:, None]
+    down = smoothstep(0.0, -softness, height)[:, None]
     color = np.where(height[:, None] >= 0, horizon + (zenith - horizon) * up, horizon + (below - horizon) * down)
     material = Material("unlit", {"color": (1.0, 1.0, 1.0, 1.0)}, double_sided=True, name=name)
     colors = np.c_[color, np.ones(len(color))].astype(np.float32)

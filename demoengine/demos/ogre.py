@@ -37,8 +37,9 @@ GROUND_SIZE, GROUND_TILE = 100.0, 2.5
 OCCLUSION_RAYS = 128
 #: How far occlusion looks, metres: the creature's own folds, not the room.
 OCCLUSION_DISTANCE = 0.6
-#: The wireframe inset's share of the frame's width, and its border in pixels.
-INSET_SHARE, INSET_BORDER = 0.3, 2
+#: The wireframe inset's share of the frame's width, its border in pixels, and how many times it enlarges
+#: the frame's triangles about his face.
+INSET_SHARE, INSET_BORDER, INSET_ZOOM = 0.3, 2, 2.5
 WIREFRAME_MODES = ("off", "inset", "full")
 
 
@@ -143,13 +144,21 @@ class OgreDemo(TimelineDemo):
         self.camera.matrix = self.camera_at(time)
 
     def render(self, renderer: Renderer, time: float, size: tuple[int, int], *, msaa: int | None = None) -> np.ndarray:
-        """The frame, with the wireframe inset in its lower right corner when asked for."""
+        """The frame, with the wireframe inset in its lower right corner when asked for: the same frame's
+        triangles about his face, INSET_ZOOM times larger, where the adaptation shows (drawn that much
+        larger with the tessellation's pixel rules scaled alike, so they are this frame's triangles)."""
         frame = super().render(renderer, time, size, msaa=msaa)
         if self.wireframe != "inset":
             return frame
         width = max(16, int(size[0] * INSET_SHARE))
         inset_size = (width, max(16, width * size[1] // size[0]))
-        inset = renderer.render_image(replace(self.view_at(time), wireframe=True, msaa=0), inset_size)
+        view = self.view_at(time)
+        rules = view.tessellation
+        larger = (int(size[0] * INSET_ZOOM), int(size[1] * INSET_ZOOM))
+        lines = renderer.render_image(replace(view, wireframe=True, msaa=0, tessellation=replace(
+            rules, pixels_per_segment=rules.pixels_per_segment * INSET_ZOOM,
+            max_error=None if rules.max_error is None else rules.max_error * INSET_ZOOM)), larger)
+        inset = _window(lines, self._face_pixel(view, larger), inset_size)
         frame = frame.copy()
         border = INSET_BORDER
         rows, columns = inset.shape[:2]
@@ -157,6 +166,29 @@ class OgreDemo(TimelineDemo):
         frame[top:top + rows + 2 * border, left:left + columns + 2 * border] = (200, 200, 200, 255)
         frame[top + border:top + border + rows, left + border:left + border + columns] = inset
         return frame
+
+
+    def _face_pixel(self, view, size: tuple[int, int]) -> tuple[float, float]:
+        """Where his face is in a frame of ``size`` (column, row from the top): between his eyes, on the
+        head joint as it moves."""
+        head = self.joints[character.JOINT["head"]]
+        rest = np.asarray(character.JOINTS[character.JOINT["head"]][2])
+        face = np.r_[np.mean(character.EYES, axis=0) - rest, 1.0]
+        world = view.scene.world_matrix(head).astype(np.float64) @ face
+        camera = view.camera
+        projection = camera.camera.projection_matrix(size[0] / size[1]).astype(np.float64)
+        clip = projection @ np.linalg.inv(camera.world_matrix.astype(np.float64)) @ world
+        x, y = clip[:2] / clip[3]
+        return (x + 1.0) / 2.0 * size[0], (1.0 - y) / 2.0 * size[1]
+
+
+def _window(image: np.ndarray, centre: tuple[float, float], size: tuple[int, int]) -> np.ndarray:
+    """The ``size`` window of ``image`` about ``centre`` (column, row), moved inside the image."""
+    rows, columns = image.shape[:2]
+    width, height = min(columns, size[0]), min(rows, size[1])
+    left = int(np.clip(round(centre[0] - width / 2), 0, columns - width))
+    top = int(np.clip(round(centre[1] - height / 2), 0, rows - height))
+    return image[top:top + height, left:left + width]
 
 
 def _quaternion(axis, angle: float) -> tuple[float, float, float, float]:
