@@ -191,6 +191,17 @@ def seconds(text: str) -> float:
     return value
 
 
+def _sheet_count(text: str) -> int:
+    """Parse a contact sheet's frame count: 1 to 24."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number of frames") from None
+    if not 1 <= value <= 24:
+        raise argparse.ArgumentTypeError(f"{value} frames: a sheet holds 1 to 24")
+    return value
+
+
 def positive(text: str) -> float:
     """Parse a finite number above zero (a length, a frame rate)."""
     value = _finite(text)
@@ -273,13 +284,31 @@ def _command_render(args) -> int:
     with Device.headless() as device:
         renderer = Renderer(device)
         try:
-            image, size = _render_image(renderer, args)
+            image, size, when = _render_sheet(renderer, args) if args.sheet else (*_render_image(renderer, args),
+                                                                                  f"t = {args.time:g} s")
         finally:
             renderer.release()
         renderer_name = device.capabilities.renderer
     path = write_image(Path(args.output), image)
-    print(f"wrote {path} ({size[0]}x{size[1]}, t = {args.time:g} s, {renderer_name})")
+    print(f"wrote {path} ({image.shape[1]}x{image.shape[0]}, {when}, {renderer_name})")
     return 0
+
+
+def _render_sheet(renderer, args):
+    """``render --sheet N``: N frames of the demo or file at even times over its timeline (its middle
+    moments: each the centre of its share), ``--size`` each, as one contact sheet three across."""
+    from .demos import open_demo
+    from .output import contact_sheet
+    demo = open_demo(args.scene, renderer.device, demo_options(args.option), looks=_file_looks(args))
+    try:
+        size = args.size or demo.size
+        _check_size_fits(renderer.device, size)
+        length = demo.duration or 0.0
+        times = [length * (k + 0.5) / args.sheet for k in range(args.sheet)]
+        frames = [demo.render(renderer, t, size, msaa=args.msaa) for t in times]
+    finally:
+        demo.release()
+    return contact_sheet(frames, [f"{t:.2f} s" for t in times]), size, f"{args.sheet} frames over {length:g} s"
 
 
 def _command_video(args) -> int:
@@ -486,6 +515,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help="WIDTHxHEIGHT in pixels (default: the demo's own, 960x540 for the 16:9 demos; a file's "
                              "camera's aspect, or 512x512)")
     render.add_argument("--time", type=seconds, default=0.0, help="seconds into the demo or animation (default 0)")
+    render.add_argument("--sheet", type=_sheet_count, default=None, metavar="N",
+                        help="a contact sheet instead: N frames at even times over the timeline, three across, "
+                             "each --size")
     _file_options(render)
     _msaa_option(render)
     _demo_option(render)

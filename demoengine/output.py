@@ -126,3 +126,26 @@ def write_image(path: str | Path, image: np.ndarray) -> Path:
             raise OutputError(f"could not write the image ({exc})", where=str(destination),
                               hint="check free space and permissions") from None
     return destination
+
+
+def contact_sheet(images: list[np.ndarray], labels: list[str], columns: int = 3) -> np.ndarray:
+    """Frames of one size tiled in rows of ``columns`` (RGB or RGBA uint8; the sheet is RGB), each
+    with its label in its lower left corner on a dark band: a demo's moments at a glance."""
+    from PIL import Image, ImageDraw
+    if not images or len(images) != len(labels) or columns < 1:
+        raise ConfigError(f"a contact sheet needs frames, one label each and columns >= 1: got {len(images)} "
+                          f"frames, {len(labels)} labels, {columns} columns")
+    shapes = {image.shape[:2] for image in images}
+    if len(shapes) != 1:
+        raise ConfigError(f"a contact sheet's frames must share one size, got {sorted(shapes)}")
+    rows, width = -(-len(images) // columns), min(columns, len(images))
+    height, across = shapes.pop()
+    sheet = Image.new("RGB", (width * across, rows * height))
+    for k, (image, label) in enumerate(zip(images, labels)):
+        tile = Image.fromarray(np.ascontiguousarray(image[..., :3]))
+        draw = ImageDraw.Draw(tile)
+        band = max(12, height // 12)
+        draw.rectangle((0, height - band, 8 + 7 * len(label), height), fill=(0, 0, 0))
+        draw.text((4, height - band + (band - 10) // 2), label, fill=(235, 235, 235))
+        sheet.paste(tile, ((k % columns) * across, (k // columns) * height))
+    return np.asarray(sheet)

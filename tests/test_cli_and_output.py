@@ -25,6 +25,30 @@ def test_render_check_writes_a_png_of_the_asked_size(tmp_path, capsys):
     assert "wrote" in capsys.readouterr().out
 
 
+def test_a_contact_sheet_tiles_a_demos_moments_with_their_times(tmp_path, capsys):
+    """``render --sheet N``: N frames at the middles of even shares of the timeline, three across, each
+    the frame ``render --time`` gives there (but for its label's corner), labelled with its time; the
+    tiler refuses frames of two sizes or a label short."""
+    from demoengine.output import contact_sheet
+    out, single = tmp_path / "sheet.png", tmp_path / "one.png"
+    assert main(["render", "toys", "--sheet", "4", "--size", "64x36", "--msaa", "0", "-o", str(out)]) == 0
+    assert "4 frames over 10 s" in capsys.readouterr().out
+    assert main(["render", "toys", "--time", "6.25", "--size", "64x36", "--msaa", "0", "-o", str(single)]) == 0
+    with Image.open(out) as sheet, Image.open(single) as one:
+        sheet, one = np.asarray(sheet.convert("RGB")), np.asarray(one.convert("RGB"))
+    assert sheet.shape == (72, 192, 3)
+    third = sheet[:36, 128:]  # the third frame (1.25, 3.75, 6.25, 8.75 s): first row, last column
+    np.testing.assert_array_equal(third[:24], one[:24])  # above its label
+    assert np.all(third[-12:, :4] == 0)  # the label's dark band
+    assert not np.array_equal(sheet[:36, :64], sheet[:36, 64:128])  # the moments differ
+    with pytest.raises(ConfigError, match="one size"):
+        contact_sheet([one, one[:10]], ["a", "b"])
+    with pytest.raises(ConfigError, match="one label each"):
+        contact_sheet([one], [])
+    with pytest.raises(SystemExit):
+        main(["render", "toys", "--sheet", "40", "-o", str(out)])
+
+
 @pytest.mark.parametrize("size,message", [("0x5", "positive"), ("ten", "WIDTHxHEIGHT"), ("-5x10", "--size=-VALUE"),
                                           ("100000x10", "larger than this device draws"),
                                           ("10x100000", "larger than this device draws")])

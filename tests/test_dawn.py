@@ -140,3 +140,19 @@ def test_the_two_skins_render_differently_and_the_command_line_picks_one(device,
         with Image.open(out) as image:
             images.append(np.asarray(image.convert("RGB"), dtype=np.float64))
     assert np.abs(images[0] - images[1]).mean() > 1.0
+
+
+@pytest.mark.parametrize("time", [1.0, 6.0, 11.0])
+def test_she_stands_before_a_backdrop_that_fills_every_frame(device, demo, time):
+    """A soft dusk behind her, not a void: drawn with a clear colour nothing else has (pure red) and no
+    post pass, no pixel of a frame along the camera's path is that colour (a dome beyond the lens's far
+    plane showed it about her head)."""
+    from dataclasses import replace
+    renderer = Renderer(device)
+    try:
+        image = renderer.render_image(replace(demo.view_at(time), background=(1.0, 0.0, 0.0), post=[], msaa=0),
+                                      (128, 72))[..., :3].astype(int)
+    finally:
+        renderer.release()
+    clear = (image[..., 0] > 200) & (image[..., 1] < 30) & (image[..., 2] < 30)
+    assert not clear.any(), f"{int(clear.sum())} pixels of the clear colour"

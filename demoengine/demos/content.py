@@ -67,7 +67,9 @@ def sky_dome(radius: float, zenith, horizon, below, *, softness: float = 0.08, n
     """A backdrop: the inside of a sphere of ``radius`` about the origin drawn unlit, ``zenith`` overhead
     fading to ``horizon`` at the horizon (a haze band just above it) and to ``below`` under it over
     ``softness`` (of the sine of the angle below; linear RGB), casting no shadow: a set's floor then ends
-    at a horizon rather than in a void, and a portrait has a place behind it."""
+    at a horizon rather than in a void, and a portrait has a place behind it. Keep the radius plus the
+    camera's distance from the origin inside the camera's far plane, or the dome's far side is clipped
+    (the clear colour shows through, about what stands before it)."""
     sphere = primitives.uv_sphere(radius, 48, 24)
     height = sphere.normals[:, 1]
     zenith, horizon, below = (np.asarray(c, np.float64) for c in (zenith, horizon, below))

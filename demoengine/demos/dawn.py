@@ -88,9 +88,10 @@ class DawnDemo(TimelineDemo):
         self.scene.add(Node("hair", mesh=Mesh([Primitive(strands.attributes, strands.indices,
                                                          material=hair_material, name="strands")]), skin=rig))
         self.eyes = self._build_eyes(character.eye_centres(head, marks))
-        # A soft dusk behind her, out of focus at four metres: a warm glow low, a deep blue above, dark
+        # A soft dusk behind her, out of focus some four metres off (inside the lens's 5 m far plane from every
+        # point of the camera's path): a warm glow low, a deep blue above, dark
         # foliage below, so the frame is a place rather than a void.
-        self.scene.add(sky_dome(4.0, zenith=(0.012, 0.018, 0.04), horizon=(0.07, 0.045, 0.03),
+        self.scene.add(sky_dome(3.5, zenith=(0.012, 0.018, 0.04), horizon=(0.07, 0.045, 0.03),
                                 below=(0.012, 0.018, 0.012), softness=0.6, name="dusk"))
         self.lens = Camera(fov_y=math.radians(24.0), near=0.05, far=5.0, f_number=2.0, focus_distance=0.6)
         self.camera = self.scene.add(Node("camera", camera=self.lens))
