@@ -191,17 +191,6 @@ def seconds(text: str) -> float:
     return value
 
 
-def _sheet_count(text: str) -> int:
-    """Parse a contact sheet's frame count: 1 to 24."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number of frames") from None
-    if not 1 <= value <= 24:
-        raise argparse.ArgumentTypeError(f"{value} frames: a sheet holds 1 to 24")
-    return value
-
-
 def positive(text: str) -> float:
     """Parse a finite number above zero (a length, a frame rate)."""
     value = _finite(text)
@@ -210,15 +199,20 @@ def positive(text: str) -> float:
     return value
 
 
-def _count(text: str) -> int:
-    """Parse a whole number of at least 1 (rays, directions), at most 65536."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if not 1 <= value <= 65536:
-        raise argparse.ArgumentTypeError(f"{text!r} is not between 1 and 65536")
-    return value
+def _whole(most: int):
+    """A parser of whole numbers from 1 to ``most`` (rays and directions: 65536; a sheet's frames: 24)."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+        if not 1 <= value <= most:
+            raise argparse.ArgumentTypeError(f"{text!r} is not between 1 and {most}")
+        return value
+    return parse
+
+
+_count, _sheet_count = _whole(65536), _whole(24)
 
 
 def _finite(text: str) -> float:
