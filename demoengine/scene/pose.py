@@ -141,16 +141,16 @@ def posed_box(node, primitive, extents: DeformExtents | None = None) -> tuple[np
     if node.skin is None or extents.joints is None:
         box_lo, box_hi = transform_boxes(scene.world_matrix(node)[None].astype(np.float64), lo[None], hi[None])
         return box_lo[0], box_hi[0]
-    present = extents.joints
-    if len(present) and present[-1] >= len(node.skin.joints):
+    present, skin = extents.joints, node.skin
+    if len(present) and present[-1] >= len(skin.joints):
         raise ConfigError(f"primitive {primitive.name!r} names joint {int(present[-1])} of a skin of "
-                          f"{len(node.skin.joints)} joints", where=f"node {node.name!r}")
-    worlds = scene.world[scene.indices_of([node.skin.joints[j] for j in present.tolist()])]
-    matrices = worlds.astype(np.float64) @ node.skin.inverse_bind_matrices[present]
+                          f"{len(skin.joints)} joints", where=f"node {node.name!r}")
+    worlds = scene.world[scene.indices_of(skin.joints)[present]]
+    matrices = worlds.astype(np.float64) @ skin.inverse_bind_matrices[present]
     rest_lo, rest_hi = primitive.bounds
     box_lo, box_hi = transform_boxes(matrices, extents.joint_lows + (lo - rest_lo), extents.joint_highs + (hi - rest_hi))
     lo, hi = box_lo.min(axis=0), box_hi.max(axis=0)
-    if node.skin.method == "dual_quaternion":
+    if skin.method == "dual_quaternion":
         real = dual_quaternion_parts(matrices)[0]
         widest = 2.0 * np.arccos(np.clip(np.abs(real @ real.T).min(), 0.0, 1.0))
         margin = np.tan(widest / 4.0) * np.linalg.norm(hi - lo)
