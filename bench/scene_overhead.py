@@ -19,6 +19,11 @@ in a shader written for just this (no loops, no permutations) and draw:
   writes per cube (model matrix and colour), no culling;
 * ``bare instanced`` (cubes): one instanced draw, model matrices and colours
   as per-instance vertex attributes uploaded every frame.
+* the peer (cubes; when ``pip install panda3d`` is there, else "not
+  measured"): Panda3D drawing a node per cube, and the same cubes after its
+  standard optimisation for static scenes, ``render.flattenStrong()``,
+  headless (``p3headlessgl``), its frame copied to RAM; lit by its
+  fixed-function (per-vertex) lights, so its pixels are not compared.
 
 The renderer is measured at 1x (no MSAA: the bars), with 4x MSAA, and
 with the View's default settings (the renderer's default MSAA: none on a
@@ -250,12 +255,104 @@ class BareLoop:
         self.device.state.reset()  # the loop changed GL state behind the cache
 
 
+# -- the peer -------------------------------------------------------------------------------
+def panda3d_available() -> bool:
+    """Whether Panda3D is installed (``pip install panda3d``): its loops are measured, else "not measured"."""
+    import importlib.util
+    return importlib.util.find_spec("panda3d") is not None
+
+
+class PandaLoop:
+    """Panda3D drawing the cubes as its users would: a node per cube (its colour set on the node), or the
+    same static cubes merged by ``render.flattenStrong()`` (colours baked into vertices, a few geoms), lit
+    by one directional light and an ambient one (fixed-function, per vertex: its shader generator asks for
+    Cg, which this build cannot compile here), headless
+    (``p3headlessgl``, an offscreen buffer), its window texture copied to RAM every frame. One ShowBase a
+    process: both variants are scene graphs of their own under it, drawn in turn by one display region."""
+
+    _base = None
+
+    def __init__(self, device, scene, size, flatten: bool):
+        from panda3d.core import (AmbientLight, DirectionalLight, GeomNode, GraphicsOutput, LMatrix4f, NodePath,
+                                  PerspectiveLens, Point3, Texture, Vec3, loadPrcFileData)
+        self.device, self.scene, self.size = device, scene, size
+        if PandaLoop._base is None:
+            loadPrcFileData("", f"load-display p3headlessgl\nwindow-type offscreen\nwin-size {size[0]} {size[1]}\n"
+                                "audio-library-name null\nframebuffer-srgb true\nsync-video false\n")
+            from direct.showbase.ShowBase import ShowBase
+            PandaLoop._base = ShowBase()
+        base = self.base = PandaLoop._base
+        self.root = NodePath("cubes")
+        geom = _panda_box(scene.mesh)
+        for i, (model, color) in enumerate(zip(scene.models, scene.colors)):
+            holder = self.root.attachNewNode(GeomNode(f"cube {i}"))
+            holder.node().addGeom(geom)
+            holder.setMat(LMatrix4f(*np.ascontiguousarray(model.T, np.float64).reshape(-1)))
+            holder.setColor(*map(float, color))
+        sun = self.root.attachNewNode(DirectionalLight("sun"))
+        sun.node().setColor((SUN_LUX / math.pi,) * 3 + (1.0,))
+        sun.lookAt(Point3(*map(float, -SUN_TOWARDS)), Vec3(0.0, 1.0, 0.0))
+        ambient = self.root.attachNewNode(AmbientLight("sky"))
+        ambient.node().setColor(tuple((np.add(SKY, GROUND) / 2).tolist()) + (1.0,))
+        self.root.setLight(sun)
+        self.root.setLight(ambient)
+        if flatten:
+            self.root.flattenStrong()
+        self.geoms = sum(n.node().getNumGeoms() for n in self.root.findAllMatches("**/+GeomNode"))
+        lens = PerspectiveLens()
+        lens.setFov(math.degrees(2 * math.atan(math.tan(FOV_Y / 2) * size[0] / size[1])), math.degrees(FOV_Y))
+        lens.setNearFar(NEAR, FAR)
+        base.cam.node().setLens(lens)
+        self.texture = Texture("frame")
+        base.win.addRenderTexture(self.texture, GraphicsOutput.RTMCopyRam)
+        base.win.setClearColor((0.0, 0.0, 0.0, 1.0))
+        device.make_current()  # making Panda's window made its context current
+
+    def frame(self, frame: int, size) -> np.ndarray:
+        from panda3d.core import Point3, Vec3
+        base = self.base
+        self.root.reparentTo(base.render)
+        eye, target = self.scene.eye(frame), self.scene.target
+        base.cam.setPos(*map(float, eye))
+        base.cam.lookAt(Point3(*map(float, target)), Vec3(0.0, 1.0, 0.0))  # this scene is +Y up, Panda's +Z
+        base.graphicsEngine.renderFrame()
+        pixels = np.frombuffer(bytes(self.texture.getRamImageAs("RGBA")), np.uint8)
+        self.root.detachNode()
+        self.device.make_current()  # Panda's context was current for its frame
+        return pixels.reshape(self.texture.getYSize(), self.texture.getXSize(), 4)[::-1]
+
+    def release(self):
+        self.base.win.clearRenderTextures()
+        self.root.removeNode()
+        self.device.make_current()
+
+
+def _panda_box(mesh):
+    """The cube as one Panda3D Geom of positions and normals."""
+    from panda3d.core import Geom, GeomTriangles, GeomVertexData, GeomVertexFormat, GeomVertexWriter
+    data = GeomVertexData("box", GeomVertexFormat.getV3n3(), Geom.UHStatic)
+    data.setNumRows(len(mesh.positions))
+    positions, normals = GeomVertexWriter(data, "vertex"), GeomVertexWriter(data, "normal")
+    for p, n in zip(mesh.positions.tolist(), mesh.normals.tolist()):
+        positions.addData3(*p)
+        normals.addData3(*n)
+    triangles = GeomTriangles(Geom.UHStatic)
+    for a, b, c in mesh.indices.reshape(-1, 3).tolist():
+        triangles.addVertices(a, b, c)
+    geom = Geom(data)
+    geom.addPrimitive(triangles)
+    return geom
+
+
 # -- measuring ------------------------------------------------------------------------------
 def measure(device, scene, size, repeats: int) -> dict:
     loops = {"engine 1x": EngineLoop(device, scene, 0), "engine 4x": EngineLoop(device, scene, 4),
              "engine default": EngineLoop(device, scene, None), "bare": BareLoop(device, scene, size, instanced=False)}
     if len(scene.models) > 1:
         loops["bare instanced"] = BareLoop(device, scene, size, instanced=True)
+        if panda3d_available():
+            loops["panda3d nodes"] = PandaLoop(device, scene, size, flatten=False)
+            loops["panda3d flattened"] = PandaLoop(device, scene, size, flatten=True)
     times = {name: [] for name in loops}
     images = {}
     for name, loop in loops.items():  # warm up: uploads, compiles
@@ -279,6 +376,8 @@ def measure(device, scene, size, repeats: int) -> dict:
     # The same work on both sides: the images agree but for a few edge pixels.
     difference = np.abs(images["engine 1x"].astype(int) - images["bare"].astype(int)).max(axis=2)
     row["pixels_differing_by_over_2"] = float(np.mean(difference > 2))
+    if "panda3d flattened" in loops:
+        row["panda3d_flattened_geoms"] = loops["panda3d flattened"].geoms
     stats = loops["engine 1x"].stats
     if stats is not None:
         row.update(draws=stats.draws, instances=stats.instances, culled=stats.culled, objects=stats.objects)
@@ -327,6 +426,22 @@ def main() -> None:
         if bar is not None and r["size"] == "1280x720":
             verdict = "met" if r["engine_1x_ratio"] <= bar else "NOT met"
             print(f"bar: {r['scene']} at 1280x720, 1x, at most {bar}x bare -> {verdict} ({r['engine_1x_ratio']:.2f})")
+    print("the peer, the same cubes in the same run (issue 31's bars: engine 1x at most 1.0x Panda3D's flattenStrong "
+          "and 0.8x the bare instanced loop):")
+    for r in result["rows"]:
+        if r["scene"] == "sphere":
+            continue
+        if "panda3d_nodes_ms" not in r:
+            print(f"{r['scene']:>12} {r['size']:>9}   Panda3D: not measured (pip install panda3d)")
+            continue
+        flattened = r["engine_1x_ms"] / r["panda3d_flattened_ms"]
+        instanced = r["engine_1x_ms"] / r["bare_instanced_ms"]
+        r["engine_1x_over_panda3d_flattened"], r["engine_1x_over_bare_instanced"] = flattened, instanced
+        print(f"{r['scene']:>12} {r['size']:>9}   Panda3D a node a cube {r['panda3d_nodes_ms']:7.1f} ms, flattenStrong "
+              f"{r['panda3d_flattened_ms']:6.1f} ms ({r['panda3d_flattened_geoms']} geoms); engine 1x over them "
+              f"{r['engine_1x_ms'] / r['panda3d_nodes_ms']:.2f} and {flattened:.2f} "
+              f"({'met' if flattened <= 1.0 else 'not met'}); over bare instanced {instanced:.2f} "
+              f"({'met' if instanced <= 0.8 else 'not met'})")
     if args.json:
         print(json.dumps(result))
 
