@@ -621,7 +621,7 @@ def test_curves_bound_to_a_skeleton_are_skinned_through_their_basis(tmp_path):
     strongest kept), which is the basis over UsdSkel's skinned control points exactly where the weights
     agree along the curve (hair bound to a head), and within 2.5% of its length where the knee bends 60
     degrees across a blend two points wide (linear skinning of blended weights departs as the bend grows)."""
-    from demoengine.io.usd_read import _cubic_weights
+    from demoengine.io.usd_curves import cubic_weights
     stage, root, skeleton, _ = skinned_column(tmp_path / "column.usda")
     made = {}
     for name, kind, x in (("wire", "linear", 0.5), ("strand", "cubic", -0.5)):
@@ -644,7 +644,7 @@ def test_curves_bound_to_a_skeleton_are_skinned_through_their_basis(tmp_path):
     cache.Populate(root, Usd.PrimDefaultPredicate)
     query = cache.GetSkelQuery(skeleton)
     t = np.linspace(0.0, 1.0, 9)
-    basis = _cubic_weights("bspline", t)
+    basis = cubic_weights("bspline", t)
     for code in (0.0, 12.0, 24.0):
         scene.animations[0].apply(code / 24.0)
         scene.update()

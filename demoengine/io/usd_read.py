@@ -76,6 +76,7 @@ from ..surfaces import PBR, find_surface
 from .asset import Asset
 from .extensions import AssetWarning
 from .options import LoadOptions
+from .usd_curves import CURVE_STEPS, cubic_segments, curve_sampling
 from .usd_inbetweens import INBETWEEN_EPSILON, crossing_times, subshape_weights
 from .usd_preview import PREVIEW_TEXTURES, TEXCOORD_PRIMVARS, gltf_transform, slot_params
 from .usd_time import (ANIMATION_NAME, BAKED_OCCLUSION_PREFIX, CAMERA_ATTRIBUTES, LIGHT_PREFIX,
@@ -585,7 +586,7 @@ class _Reader:
                                                             curves.GetWrapAttr()))
         widths = self._curve_widths(curves, counts, kind, basis, wrap)
         self._charge((24 if widths is None else 80) * len(points) * CURVE_STEPS, at)  # a ribbon: 2 vertices a point
-        samplings = [_curve_sampling(count, kind, basis, wrap, at) for count in counts.tolist()]
+        samplings = [curve_sampling(count, kind, basis, wrap, at) for count in counts.tolist()]
         first = (np.cumsum(counts) - counts).tolist()
         lines = [sampling @ points[start:start + len(sampling.T)] for sampling, start in zip(samplings, first)]
         ribbons = widths is not None and bool(lines)
@@ -654,7 +655,7 @@ class _Reader:
         if interpolation == Tokens.vertex and len(given) == counts.sum():
             return "points", [given[start:start + count] for start, count in zip(first.tolist(), counts.tolist())]
         if interpolation == Tokens.varying:
-            ends = [count if kind == "linear" else _cubic_segments(count, basis, wrap) + (wrap != "periodic")
+            ends = [count if kind == "linear" else cubic_segments(count, basis, wrap) + (wrap != "periodic")
                     for count in counts.tolist()]
             if len(given) == sum(ends):
                 spans = (np.cumsum(ends) - ends).tolist()
@@ -1349,62 +1350,6 @@ def _about_axis(shape, axis: str):
 #: quaternion slerp between them turns the short way, where USD turns the op's angle linearly (a full
 #: turn, or 270 degrees, between two samples).
 MAX_SAMPLED_TURN = 30.0
-
-
-#: Samples a cubic curve segment is drawn with, and each basis's step between segments and weights
-#: of its four points at parameter t (USD's UsdGeomBasisCurves).
-CURVE_STEPS = 8
-_CUBIC_STEPS = {"bezier": 3, "bspline": 1, "catmullRom": 1}
-
-
-def _cubic_weights(basis: str, t: np.ndarray) -> np.ndarray:
-    """(len(t), 4) weights of a segment's four points."""
-    t2, t3 = t * t, t * t * t
-    if basis == "bezier":
-        return np.stack([(1 - t) ** 3, 3 * t * (1 - t) ** 2, 3 * t2 * (1 - t), t3], axis=1)
-    if basis == "bspline":
-        return np.stack([(1 - t) ** 3, 3 * t3 - 6 * t2 + 4, -3 * t3 + 3 * t2 + 3 * t + 1, t3], axis=1) / 6.0
-    return 0.5 * np.stack([-t3 + 2 * t2 - t, 3 * t3 - 5 * t2 + 2, -3 * t3 + 4 * t2 + t, t3 - t2], axis=1)
-
-
-def _wrapped_controls(controls: np.ndarray, basis: str, wrap: str) -> np.ndarray:
-    """A cubic curve's control points as its segments run over them: around again where periodic,
-    through phantom end points (2 P0 - P1) where pinned (bspline and catmullRom)."""
-    if wrap == "periodic":
-        return np.r_[controls, controls[:4 - _CUBIC_STEPS.get(basis, 1)]]
-    if wrap == "pinned" and basis != "bezier":
-        return np.r_[2 * controls[:1] - controls[1:2], controls, 2 * controls[-1:] - controls[-2:-1]]
-    return controls
-
-
-def _cubic_segments(count: int, basis: str, wrap: str) -> int:
-    """How many segments a cubic curve of ``count`` control points has (its varying data: one a
-    segment's end)."""
-    return max((len(_wrapped_controls(np.zeros((count, 1)), basis, wrap)) - 4) // _CUBIC_STEPS.get(basis, 1) + 1, 0)
-
-
-def _cubic_curve(controls: np.ndarray, basis: str, wrap: str, at: str) -> np.ndarray:
-    """One cubic curve's points, CURVE_STEPS a segment: its segments by the basis's step over its
-    wrapped controls (``_wrapped_controls``)."""
-    if basis not in _CUBIC_STEPS:
-        raise AssetError(f"the cubic basis {basis!r} is not one of {tuple(_CUBIC_STEPS)}", where=at)
-    step = _CUBIC_STEPS[basis]
-    controls = _wrapped_controls(controls, basis, wrap)
-    if len(controls) < 4 or (len(controls) - 4) % step:
-        raise AssetError(f"a {basis} curve of {len(controls)} points has no whole segments", where=at,
-                         hint="bezier curves have 3n + 1 points, others 4 or more")
-    weights = _cubic_weights(basis, np.linspace(0.0, 1.0, CURVE_STEPS + 1))
-    segments = [weights @ controls[s:s + 4] for s in range(0, len(controls) - 3, step)]
-    return np.concatenate([segments[0]] + [segment[1:] for segment in segments[1:]])
-
-
-def _curve_sampling(count: int, kind: str, basis: str, wrap: str, at: str) -> np.ndarray:
-    """(samples, count): each drawn sample of a curve of ``count`` points as weights of its points (a
-    linear curve's are its points, around to the first again where periodic; a cubic one's,
-    ``_cubic_curve`` of them)."""
-    if kind != "linear":
-        return _cubic_curve(np.eye(count), basis, wrap, at)
-    return np.eye(count)[list(range(count)) + ([0] if wrap == "periodic" else [])]
 
 
 def _gathered(points_of, values: np.ndarray) -> np.ndarray:
