@@ -483,8 +483,7 @@ class _Reader:
         attributes, corner, corner_data = self._primvars(mesh, prim, points, counts, indices, faces, subdivided)
         points_of = indices if corner is not None else np.arange(len(points))  # each vertex's point
         targets, names, subshapes = self._blend_shapes(prim, len(points), points_of)
-        baked = {a.GetName().removeprefix(BAKED_OCCLUSION_PREFIX): _plain(a.Get(self.at)) for a in prim.GetAttributes()
-                 if a.GetName().startswith(BAKED_OCCLUSION_PREFIX)}
+        baked = {name: _plain(a.Get(self.at)) for name, a in _prefixed(prim, BAKED_OCCLUSION_PREFIX).items()}
         common = {"material": material, "name": _name(prim), "targets": targets, "baked_occlusion": baked or None}
         subsets = self.UsdShade.MaterialBindingAPI(prim).GetMaterialBindSubsets()
         if subdivided:
@@ -1058,16 +1057,15 @@ class _Reader:
             if not isinstance(emissive, UsdShade.ConnectionSourceInfo):
                 params["emissive"] = tuple(float(c) for c in emissive)
             self._preview_textures(bound, value, params, textures)
-        extra = {a.GetName().removeprefix(PARAMETER_PREFIX): a for a in bound.GetPrim().GetAttributes()
-                 if a.GetName().startswith(PARAMETER_PREFIX) and not a.GetName().startswith(STATE_PREFIX)}
+        extra = {name: a for name, a in _prefixed(bound.GetPrim(), PARAMETER_PREFIX).items()
+                 if not a.GetName().startswith(STATE_PREFIX)}
         surface = str(extra.pop("surface").Get(self.at)) if "surface" in extra else "pbr"
         if surface != "pbr":  # the preview is its stand-in for other viewers
             params, textures = {}, {}
         else:  # what the preview has no input for, of the pbr surface's own parameters
             extra = {name: a for name, a in extra.items() if name in {p.name for p in PBR.params}}
         params.update({name: _plain(a.Get(self.at)) for name, a in extra.items()})
-        for slot, ref in self._named_textures(bound, surface).items():
-            textures.setdefault(slot, ref)  # the preview's own slots read through its inputs first
+        textures.update(self._named_textures(bound, surface, read=set(textures)))
         preview = shader if shader and shader.GetIdAttr().Get() == "UsdPreviewSurface" else None
         material = Material(surface, params, textures, name=_name(bound.GetPrim()),
                             **self._material_state(bound.GetPrim(), preview))
@@ -1110,8 +1108,7 @@ class _Reader:
         """The material's alpha mode and cutoff and its shadow casting: the engine's own where it wrote
         them (``demoengine:state:``), else what a UsdPreviewSurface says (an opacityThreshold above 0: a
         mask at it; an opacity below 1 or read from a texture: blended)."""
-        state = {a.GetName().removeprefix(STATE_PREFIX): _plain(a.Get(self.at)) for a in prim.GetAttributes()
-                 if a.GetName().startswith(STATE_PREFIX)}
+        state = {name: _plain(a.Get(self.at)) for name, a in _prefixed(prim, STATE_PREFIX).items()}
         if "alpha_mode" not in state and preview is not None:
             threshold = float(self._input(preview, "opacityThreshold", 0.0))
             opacity = preview.GetInput("opacity")
@@ -1122,11 +1119,12 @@ class _Reader:
                 state["alpha_mode"] = "blend"
         return {name: state[name] for name in ("alpha_mode", "alpha_cutoff", "cast_shadows") if name in state}
 
-    def _named_textures(self, bound, surface: str) -> dict:
+    def _named_textures(self, bound, surface: str, read: set) -> dict:
         """A surface's textures that the UsdUVTextures under its material named after its slots hold (as
-        usd_write writes them), each in the colour space its sourceColorSpace says."""
+        usd_write writes them), each in the colour space its sourceColorSpace says; not the slots ``read``
+        already (the preview's own, read through its inputs)."""
         found = find_surface(surface)
-        slots = {slot.name for slot in found.textures} if found is not None else set()
+        slots = {slot.name for slot in found.textures} - read if found is not None else set()
         textures = {}
         for child in bound.GetPrim().GetChildren():
             if child.GetName() in slots:
@@ -1248,8 +1246,7 @@ class _Reader:
         UsdLux = self.UsdLux
         if prim.HasAPI(UsdLux.ShadowAPI):
             light.cast_shadows = bool(UsdLux.ShadowAPI(prim).GetShadowEnableAttr().Get(self.at))
-        own = {a.GetName().removeprefix(LIGHT_PREFIX): a for a in prim.GetAttributes()
-               if a.GetName().startswith(LIGHT_PREFIX)}
+        own = _prefixed(prim, LIGHT_PREFIX)
         settings = {name.removeprefix("shadow:"): _plain(a.Get(self.at)) for name, a in own.items()
                     if name.startswith("shadow:")}
         if settings:
@@ -1381,6 +1378,12 @@ def _drawn_influences(points_of, index: np.ndarray, weight: np.ndarray) -> tuple
 
 #: What the loader charges its budget for each node an instancer makes (as gltf_read.NODE_BYTES).
 NODE_BYTES = 2048
+
+
+def _prefixed(prim, prefix: str) -> dict:
+    """The prim's attributes whose names start with ``prefix`` (usd_write's ``demoengine:`` namespaces), by
+    the rest of their names."""
+    return {a.GetName().removeprefix(prefix): a for a in prim.GetAttributes() if a.GetName().startswith(prefix)}
 
 
 def _add_mesh(node: Node, mesh: Mesh) -> None:
