@@ -205,7 +205,7 @@ class _Writer:
                 prim = self.UsdGeom.Xform.Define(self.stage, path)
             _keep_name(prim.GetPrim(), current.name)
             if not current.cast_shadows:  # no schema says it: usd_read reads it back
-                prim.GetPrim().CreateAttribute(NODE_SHADOWS_ATTRIBUTE, self.Sdf.ValueTypeNames.Bool).Set(False)
+                _custom(prim.GetPrim(), NODE_SHADOWS_ATTRIBUTE, False, self.Sdf)
             self._transform(prim, current, placed)
             if self._instanced(current):  # a mesh several nodes draw: written once, referenced by each
                 prim.GetPrim().GetReferences().AddInternalReference(self._prototype(current.mesh))
@@ -455,8 +455,7 @@ class _Writer:
                 params[p.name] != p.default or self.motion.channel(material, f"params/{p.name}") is not None)]
             named = {slot: ref for slot, ref in material.textures.items() if slot not in PREVIEW_TEXTURES}
         else:  # the engine's own effect: a preview of its colour, and its parameters for a round trip
-            made.GetPrim().CreateAttribute(f"{PARAMETER_PREFIX}surface", Sdf.ValueTypeNames.String).Set(
-                material.surface)
+            _custom(made.GetPrim(), f"{PARAMETER_PREFIX}surface", material.surface, Sdf)
             extra, named = surface.params, material.textures
         for param in extra:  # what the preview surface has no input for, as demoengine:<name>
             attribute = _custom(made.GetPrim(), f"{PARAMETER_PREFIX}{param.name}", params[param.name], Sdf)
@@ -470,14 +469,12 @@ class _Writer:
         """The material's alpha mode, a mask's cutoff (the preview's opacityThreshold too) and whether it
         casts shadows, as ``demoengine:state:`` attributes usd_read reads back."""
         Sdf = self.Sdf
-        prim.CreateAttribute(f"{STATE_PREFIX}alpha_mode", Sdf.ValueTypeNames.String).Set(material.alpha_mode)
+        _custom(prim, f"{STATE_PREFIX}alpha_mode", material.alpha_mode, Sdf)
         if material.alpha_mode == "mask":
-            prim.CreateAttribute(f"{STATE_PREFIX}alpha_cutoff", Sdf.ValueTypeNames.Double).Set(
-                float(material.alpha_cutoff))
+            _custom(prim, f"{STATE_PREFIX}alpha_cutoff", float(material.alpha_cutoff), Sdf)
             shader.CreateInput("opacityThreshold", Sdf.ValueTypeNames.Float).Set(float(material.alpha_cutoff))
         if material.cast_shadows is not None:
-            prim.CreateAttribute(f"{STATE_PREFIX}cast_shadows", Sdf.ValueTypeNames.Bool).Set(
-                bool(material.cast_shadows))
+            _custom(prim, f"{STATE_PREFIX}cast_shadows", bool(material.cast_shadows), Sdf)
 
     def _named_textures(self, made, shader, material, surface, textures: dict) -> None:
         """2D textures no preview input reads (an engine surface's; the pbr surface's beyond
@@ -487,8 +484,9 @@ class _Writer:
         slot's computed twin then runs instead)."""
         left = []
         for slot, ref in textures.items():
-            if ref.texture.kind != "2d" or np.asarray(ref.texture.image).dtype != np.uint8:
-                left.append(f"{slot} ({ref.texture.kind}, {np.asarray(ref.texture.image).dtype})")
+            dtype = np.asarray(ref.texture.image).dtype
+            if ref.texture.kind != "2d" or dtype != np.uint8:
+                left.append(f"{slot} ({ref.texture.kind}, {dtype})")
                 continue
             feeds = (("diffuseColor", "rgb"),) if slot == surface.base_color_map else ()
             colour_space = "sRGB" if ref.texture.colorspace == "srgb" else "raw"
@@ -599,7 +597,7 @@ class _Writer:
         prim.CreateVerticalApertureAttr(vertical)
         prim.CreateHorizontalApertureAttr(vertical * float(camera.aspect or 1.5))
         if camera.aspect is None:  # the apertures' 1.5 is for other viewers; the engine's follows the view
-            prim.GetPrim().CreateAttribute(VIEW_ASPECT_ATTRIBUTE, self.Sdf.ValueTypeNames.Bool).Set(True)
+            _custom(prim.GetPrim(), VIEW_ASPECT_ATTRIBUTE, True, self.Sdf)
         prim.CreateFocalLengthAttr(float(camera.focal_length) * 10.0)
         prim.CreateFStopAttr(float(camera.f_number))
         prim.CreateFocusDistanceAttr(float(camera.focus_distance))
