@@ -159,21 +159,36 @@ def demo_options(pairs: list[str] | None) -> dict[str, str]:
 
 
 def _render_image(renderer, args):
-    """``render``'s frame: the demo or file its arguments name, at ``--size`` or the demo's own size."""
+    """``render``'s image and what it shows: the demo or file its arguments name, at ``--size`` or the
+    demo's own size, its frame at ``--time``, or with ``--sheet N`` a contact sheet of N frames at even
+    times over its timeline (each the middle of its share), three across."""
     from .demos import open_demo
+    from .output import contact_sheet
     demo = open_demo(args.scene, renderer.device, demo_options(args.option), looks=_file_looks(args))
     try:
         size = args.size or demo.size
         _check_size_fits(renderer.device, size)
-        try:
-            return demo.render(renderer, args.time, size, msaa=args.msaa), size
-        except AllocationError as exc:
-            if not args.msaa:
-                raise
-            print(f"demoengine: warning: {exc.what}; drawing it without multisampling", file=sys.stderr)
-            return demo.render(renderer, args.time, size, msaa=0), size
+        if not args.sheet:
+            return _frame(demo, renderer, args.time, size, args.msaa), f"{size[0]}x{size[1]}, t = {args.time:g} s"
+        length = demo.duration or 0.0
+        times = [length * (k + 0.5) / args.sheet for k in range(args.sheet)]
+        sheet = contact_sheet([_frame(demo, renderer, t, size, args.msaa) for t in times],
+                              [f"{t:.2f} s" for t in times])
+        return sheet, f"{sheet.shape[1]}x{sheet.shape[0]}, {args.sheet} frames over {length:g} s"
     finally:
         demo.release()
+
+
+def _frame(demo, renderer, time: float, size, msaa):
+    """One frame of ``demo``, drawn without multisampling (saying so) where the device cannot hold its
+    samples."""
+    try:
+        return demo.render(renderer, time, size, msaa=msaa)
+    except AllocationError as exc:
+        if not msaa:
+            raise
+        print(f"demoengine: warning: {exc.what}; drawing it without multisampling", file=sys.stderr)
+        return demo.render(renderer, time, size, msaa=0)
 
 
 def _check_size_fits(device, size: tuple[int, int]) -> None:
@@ -278,31 +293,13 @@ def _command_render(args) -> int:
     with Device.headless() as device:
         renderer = Renderer(device)
         try:
-            image, size, when = _render_sheet(renderer, args) if args.sheet else (*_render_image(renderer, args),
-                                                                                  f"t = {args.time:g} s")
+            image, shown = _render_image(renderer, args)
         finally:
             renderer.release()
         renderer_name = device.capabilities.renderer
     path = write_image(Path(args.output), image)
-    print(f"wrote {path} ({image.shape[1]}x{image.shape[0]}, {when}, {renderer_name})")
+    print(f"wrote {path} ({shown}, {renderer_name})")
     return 0
-
-
-def _render_sheet(renderer, args):
-    """``render --sheet N``: N frames of the demo or file at even times over its timeline (its middle
-    moments: each the centre of its share), ``--size`` each, as one contact sheet three across."""
-    from .demos import open_demo
-    from .output import contact_sheet
-    demo = open_demo(args.scene, renderer.device, demo_options(args.option), looks=_file_looks(args))
-    try:
-        size = args.size or demo.size
-        _check_size_fits(renderer.device, size)
-        length = demo.duration or 0.0
-        times = [length * (k + 0.5) / args.sheet for k in range(args.sheet)]
-        frames = [demo.render(renderer, t, size, msaa=args.msaa) for t in times]
-    finally:
-        demo.release()
-    return contact_sheet(frames, [f"{t:.2f} s" for t in times]), size, f"{args.sheet} frames over {length:g} s"
 
 
 def _command_video(args) -> int:
