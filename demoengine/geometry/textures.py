@@ -32,6 +32,14 @@ def _smooth_noise(shape: tuple[int, int], cells: tuple[int, int], rng: np.random
     return np.clip(big[r0:r0 + shape[0], c0:c0 + shape[1]], 0, 1)
 
 
+def _opaque_rgba8(color: np.ndarray) -> np.ndarray:
+    """Colours in [0, 1] (rows, columns, 3) as an opaque uint8 RGBA image."""
+    rgba = np.empty(color.shape[:2] + (4,), np.uint8)
+    rgba[..., :3] = np.clip(color * 255, 0, 255)
+    rgba[..., 3] = 255
+    return rgba
+
+
 def value_noise(shape: tuple[int, int], cells: tuple[int, int], seed: int) -> np.ndarray:
     """Smooth value noise in [0, 1] of ``shape`` (rows, columns) over a grid of ``cells``, tiling."""
     return _smooth_noise(tuple(shape), tuple(cells), np.random.default_rng(seed))
@@ -57,7 +65,7 @@ def wood_planks(size: int = 512, planks: int = 4, seed: int = 1) -> np.ndarray:
     color = (dark + (light - dark) * (0.65 * rings + 0.35 * fibre)[..., None]) * shade[..., None]
     seam = np.minimum(across, 1 - across) * size / planks < 1.0
     color[seam] *= 0.45
-    return np.dstack([np.clip(color * 255, 0, 255), np.full((size, size), 255)]).astype(np.uint8)
+    return _opaque_rgba8(color)
 
 
 def earth(size: int = 512, seed: int = 3) -> np.ndarray:
@@ -77,7 +85,7 @@ def earth(size: int = 512, seed: int = 3) -> np.ndarray:
     color = color + (straw - color) * (0.8 * grass)[..., None]
     stones = _smooth_noise((size, size), (160, 160), rng) > 0.8
     color[stones] *= 0.6
-    return np.dstack([np.clip(color * 255, 0, 255), np.full((size, size), 255)]).astype(np.uint8)
+    return _opaque_rgba8(color)
 
 
 def concrete(size: int = 512, seed: int = 4) -> np.ndarray:
@@ -99,7 +107,7 @@ def concrete(size: int = 512, seed: int = 4) -> np.ndarray:
     for line in (slice(0, joint), slice(size // 2, size // 2 + joint)):
         color[line] *= 0.5
         color[:, line] *= 0.5
-    return np.dstack([np.clip(color * 255, 0, 255), np.full((size, size), 255)]).astype(np.uint8)
+    return _opaque_rgba8(color)
 
 
 def letter_tile(letter: str, *, size: int = 128, background=(200, 40, 40), ink=(250, 240, 220),
