@@ -209,7 +209,7 @@ class Scene:
         self.instance_version += 1
         self._instance_versions = np.full(count, self.instance_version, dtype=np.int64)
         for path, name in TRANSFORM_PATHS.items():  # the nodes' parts gathered, then read from the rows
-            width = 4 if path == "rotation" else 3
+            width = self._trs[path].shape[1]  # 3, or a quaternion's 4
             rows = self._trs[path] = np.array([getattr(n, name) for n in nodes]).reshape(count, width)
             for node, row in zip(nodes, rows):
                 setattr(node, name, row)
