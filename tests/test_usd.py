@@ -925,6 +925,8 @@ def test_every_pbr_texture_slot_round_trips_through_usd_with_its_set_transform_a
                                             scale=(2.0, 3.0))
     textures["occlusion_map"] = TextureRef(textures["occlusion_map"].texture, texcoord=1,
                                            sampler=TextureSampler(wrap_s="clamp", wrap_t="mirror"))
+    textures["sheen_color_map"] = TextureRef(textures["sheen_color_map"].texture, texcoord=1, offset=(0.05, 0.3),
+                                             rotation=0.2, scale=(1.5, 1.0))  # a named slot, the second set, moved
     params = {"base_color": (0.8, 0.6, 0.4, 1.0), "metallic": 0.3, "roughness": 0.7, "normal_scale": 0.5,
               "occlusion_strength": 0.8, "emissive": (0.2, 0.1, 0.0), "emissive_strength": 3.0, "ior": 1.4,
               "clearcoat": 0.6, "clearcoat_roughness": 0.2, "sheen_color": (0.3, 0.2, 0.1), "transmission": 0.4}
