@@ -31,14 +31,15 @@ UNDERSTOOD = {"KHR_lights_punctual", "KHR_texture_transform", "KHR_materials_emi
               "KHR_draco_mesh_compression", "EXT_meshopt_compression", "EXT_mesh_gpu_instancing",
               "KHR_materials_variants", "KHR_materials_transmission", "KHR_materials_volume",
               "KHR_materials_dispersion", "KHR_materials_sheen", "KHR_materials_anisotropy",
-              "KHR_materials_iridescence", "DEMOENGINE_point_size", "DEMOENGINE_skinning", "DEMOENGINE_node_shadows"}
+              "KHR_materials_iridescence", "DEMOENGINE_point_size", "DEMOENGINE_skinning", "DEMOENGINE_node_shadows",
+              "DEMOENGINE_node_static"}
 
 
 def test_the_registry_holds_every_extension_the_engine_understands():
     assert supported_extensions() == UNDERSTOOD
     assert kept_extensions() == {"DEMOENGINE_view"}
     plug_ins = [e for e in registered_extensions() if e.read is not None]
-    assert len(plug_ins) == 16 and all(e.write is not None and e.doc for e in plug_ins)
+    assert len(plug_ins) == 17 and all(e.write is not None and e.doc for e in plug_ins)
     assert all(e.handled_by for e in registered_extensions() if e.read is None)
 
 
@@ -94,13 +95,15 @@ def test_each_property_extension_round_trips_what_it_holds(tmp_path):
     occluded = Primitive({"POSITION": mesh.positions, "NORMAL": mesh.normals,
                           "_OCCLUSION": np.linspace(0.0, 1.0, mesh.vertex_count, dtype=np.float32)}, mesh.indices,
                          material=Material("pbr", cast_shadows=False), baked_occlusion={"method": "rays", "rays": 16})
-    box = Node("box", mesh=Mesh([occluded]), cast_shadows=False)
+    box = Node("box", mesh=Mesh([occluded]), cast_shadows=False, static=True, visible=False)
     sun = Node("sun", light=Light("directional", cast_shadows=True, shadow=shadow))
     io.save(Scene([box, sun]), tmp_path / "round.glb")
     loaded = io.load(tmp_path / "round.glb")
     nodes = {n.name: n for n in loaded.nodes}
     assert nodes["sun"].light.cast_shadows and nodes["sun"].light.shadow == shadow
     assert not nodes["box"].cast_shadows and nodes["sun"].cast_shadows
+    assert nodes["box"].static and not nodes["sun"].static
+    assert not nodes["box"].visible and nodes["sun"].visible
     primitive = nodes["box"].mesh.primitives[0]
     assert primitive.material.cast_shadows is False
     assert primitive.baked_occlusion == {"method": "rays", "rays": 16}

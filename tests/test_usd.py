@@ -1060,7 +1060,7 @@ def test_lights_cameras_and_baked_attributes_keep_what_the_engine_draws_them_wit
     occlusion = rng.random(len(plane.positions)).astype(np.float32)
     floor = Primitive({"POSITION": plane.positions, "NORMAL": plane.normals, "_OCCLUSION": occlusion}, plane.indices,
                       baked_occlusion={"rays": 64, "maxDistance": 0.5})
-    scene = Scene([Node("spot", light=spot), Node("sun", light=sun), Node("floor", mesh=Mesh([floor])),
+    scene = Scene([Node("spot", light=spot), Node("sun", light=sun), Node("floor", mesh=Mesh([floor]), static=True),
                    Node("camera", camera=Camera(fov_y=0.7, aspect=None, name="lens")),
                    Node("sky", mesh=Mesh([Primitive({"POSITION": plane.positions}, plane.indices)]),
                         cast_shadows=False)])
@@ -1077,6 +1077,7 @@ def test_lights_cameras_and_baked_attributes_keep_what_the_engine_draws_them_wit
     np.testing.assert_allclose(kept.values("_OCCLUSION").reshape(-1), occlusion, atol=1e-7)
     assert kept.baked_occlusion == {"rays": 64, "maxDistance": 0.5}
     assert not found(back, "sky").cast_shadows and found(back, "floor").cast_shadows  # a node kept out of maps
+    assert found(back, "floor").static and not found(back, "sky").static  # a node declared not to move
     foreign = tmp_path / "foreign.usda"
     stage = Usd.Stage.CreateNew(str(foreign))
     for name, enabled in (("shadowed", True), ("plain", None)):

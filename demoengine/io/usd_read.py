@@ -80,8 +80,8 @@ from .usd_curves import CURVE_STEPS, cubic_segments, curve_sampling
 from .usd_inbetweens import INBETWEEN_EPSILON, crossing_times, subshape_weights
 from .usd_preview import PREVIEW_TEXTURES, TEXCOORD_PRIMVARS, gltf_transform, slot_params
 from .usd_time import (ANIMATION_NAME, BAKED_OCCLUSION_PREFIX, CAMERA_ATTRIBUTES, LIGHT_PREFIX,
-                       NODE_SHADOWS_ATTRIBUTE, PARAMETER_PREFIX, PREVIEW_FLOATS, PREVIEW_INPUTS, STATE_PREFIX,
-                       VIEW_ASPECT_ATTRIBUTE)
+                       NODE_SHADOWS_ATTRIBUTE, NODE_STATIC_ATTRIBUTE, PARAMETER_PREFIX, PREVIEW_FLOATS,
+                       PREVIEW_INPUTS, STATE_PREFIX, VIEW_ASPECT_ATTRIBUTE)
 
 USD_FORMATS = (".usd", ".usda", ".usdc", ".usdz")
 
@@ -290,8 +290,9 @@ class _Reader:
             current, holder = stack.pop()
             if not self._shown(current) or self._shading(current):
                 continue
-            casts = current.GetAttribute(NODE_SHADOWS_ATTRIBUTE)
-            node = Node(_name(current), cast_shadows=not casts or bool(casts.Get()))
+            casts, static = current.GetAttribute(NODE_SHADOWS_ATTRIBUTE), current.GetAttribute(NODE_STATIC_ATTRIBUTE)
+            node = Node(_name(current), cast_shadows=not casts or bool(casts.Get()),
+                        static=bool(static and static.Get()))
             if current.IsA(self.UsdGeom.Xformable):
                 self._transform(current, node)
             self._content(current, node)

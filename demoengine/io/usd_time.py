@@ -119,3 +119,5 @@ LIGHT_PREFIX = PARAMETER_PREFIX + "light:"
 BAKED_OCCLUSION_PREFIX = PARAMETER_PREFIX + "baked_occlusion:"
 #: A node kept out of shadow maps (Node.cast_shadows false), on its Xform.
 NODE_SHADOWS_ATTRIBUTE = PARAMETER_PREFIX + "cast_shadows"
+#: A node declared not to move (Node.static: merged from the first frame), on its Xform.
+NODE_STATIC_ATTRIBUTE = PARAMETER_PREFIX + "static"

@@ -53,9 +53,9 @@ from .usd_read import ADAPTIVE_ATTRIBUTE, GENERATOR, LEVEL_ATTRIBUTE, USD_FORMAT
 from .usd_skeleton import SkelWriter, plan_skeletons, usd_matrix
 from .usd_preview import PREVIEW_TEXTURES, TEXCOORD_PRIMVARS, texture_scale_bias, usd_transform
 from .usd_time import (ANIMATION_NAME, CAMERA_ATTRIBUTES, LIGHT_ATTRIBUTES, PARAMETER_PREFIX, PREVIEW_FLOATS,
-                       BAKED_OCCLUSION_PREFIX, LIGHT_PREFIX, NODE_SHADOWS_ATTRIBUTE, PREVIEW_INPUTS, STATE_PREFIX,
-                       VIEW_ASPECT_ATTRIBUTE,
-                       TIME_CODES_PER_SECOND, Motion, own_trs, sample_times, time_code)
+                       BAKED_OCCLUSION_PREFIX, LIGHT_PREFIX, NODE_SHADOWS_ATTRIBUTE, NODE_STATIC_ATTRIBUTE,
+                       PREVIEW_INPUTS, STATE_PREFIX, VIEW_ASPECT_ATTRIBUTE, TIME_CODES_PER_SECOND, Motion, own_trs,
+                       sample_times, time_code)
 
 
 def write_usd(content: Scene | Asset, path: str | Path) -> Path:
@@ -206,6 +206,8 @@ class _Writer:
             _keep_name(prim.GetPrim(), current.name)
             if not current.cast_shadows:  # no schema says it: usd_read reads it back
                 _custom(prim.GetPrim(), NODE_SHADOWS_ATTRIBUTE, False, self.Sdf)
+            if current.static:
+                _custom(prim.GetPrim(), NODE_STATIC_ATTRIBUTE, True, self.Sdf)
             self._transform(prim, current, placed)
             if self._instanced(current):  # a mesh several nodes draw: written once, referenced by each
                 prim.GetPrim().GetReferences().AddInternalReference(self._prototype(current.mesh))

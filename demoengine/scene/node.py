@@ -39,7 +39,10 @@ class Node:
     (x, y, z, w)) and scale, composed as T * R * S like glTF, or an explicit
     ``matrix``; setting either form replaces the other. ``visible`` hides the
     node and its subtree; ``layers`` is a bit mask a view can filter on;
-    ``cast_shadows`` puts the node's mesh in shadow passes; ``weights``
+    ``cast_shadows`` puts the node's mesh in shadow passes; ``static`` says
+    it will not move, so the renderer merges its mesh with others from the
+    first frame (render/merging.py; unmarked nodes merge once they stay
+    still a while, and any node that moves leaves its merge); ``weights``
     overrides its mesh's default morph-target weights; ``instance_params``
     overrides, for this node alone, the per-instance parameters of its
     materials' surfaces (a colour per node, still drawn in one batch).
@@ -48,7 +51,7 @@ class Node:
     def __init__(self, name: str = "", *, translation=(0.0, 0.0, 0.0), rotation=_IDENTITY_ROTATION,
                  scale=(1.0, 1.0, 1.0), matrix=None, mesh=None, camera=None, light=None, skin=None,
                  children=(), visible: bool = True, layers: int = 1, cast_shadows: bool = True,
-                 weights=None, instance_params: dict | None = None, extras: dict | None = None,
+                 static: bool = False, weights=None, instance_params: dict | None = None, extras: dict | None = None,
                  extensions: dict | None = None):
         self.name = name
         # Own arrays, or in a scene rows of its TRS arrays (Scene._rebuild_if_needed): written in place.
@@ -60,6 +63,7 @@ class Node:
         self._visible = bool(visible)
         self._layers = int(layers)
         self._cast_shadows = bool(cast_shadows)
+        self._static = bool(static)
         self.weights = None if weights is None else np.asarray(weights, dtype=np.float32)
         self._instance_params = TrackedValues(instance_params, self, _instance_value, Node._instance_params_changed)
         self.extras = dict(extras or {})
@@ -181,6 +185,7 @@ class Node:
     light = _content_property("light", "The :class:`~demoengine.scene.light.Light` at this node, or None.")
     skin = _content_property("skin", "The :class:`~demoengine.scene.mesh.Skin` deforming this node's mesh.")
     cast_shadows = _content_property("cast_shadows", "Whether the node's mesh is drawn into shadow maps.")
+    static = _content_property("static", "Whether the node is declared not to move: merged from the first frame.")
     del _content_property
 
     @property

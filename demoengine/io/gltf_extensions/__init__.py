@@ -9,14 +9,15 @@ extension is a module here (or anywhere) that calls
 from __future__ import annotations
 
 from . import (demoengine_baked_occlusion, demoengine_light_mask, demoengine_light_shadows,  # noqa: F401
-               demoengine_material_shadows, demoengine_node_shadows, demoengine_physical_camera,
-               demoengine_point_size, demoengine_skinning,
+               demoengine_material_shadows, demoengine_node_shadows, demoengine_node_static,
+               demoengine_physical_camera, demoengine_point_size, demoengine_skinning,
                demoengine_subdivision, demoengine_texture,
                ext_mesh_gpu_instancing, ext_meshopt_compression, ext_texture_webp, khr_draco_mesh_compression,
                khr_materials_unlit, khr_materials_variants, khr_mesh_quantization, khr_node_visibility,
                khr_texture_transform)
-from .registry import (OBJECT_KINDS, GltfExtension, extension_image_types, kept_extensions, read_extensions,
-                       register_extension, registered_extensions, supported_extensions, write_extensions)
+from .registry import (OBJECT_KINDS, GltfExtension, extension_image_types, kept_extensions, node_flag_extension,
+                       read_extensions, register_extension, registered_extensions, supported_extensions,
+                       write_extensions)
 
 #: What each material extension the pbr surface's declaration holds adds to glTF's material.
 PBR_EXTENSION_DOCS = {
@@ -63,5 +64,6 @@ for _extension in (*_pbr_extensions(),
                       "it describes", doc="a saved demo's view and post passes")):
     register_extension(_extension)
 
-__all__ = ["GltfExtension", "OBJECT_KINDS", "extension_image_types", "kept_extensions", "read_extensions", "register_extension",
+__all__ = ["GltfExtension", "OBJECT_KINDS", "extension_image_types", "kept_extensions", "node_flag_extension",
+           "read_extensions", "register_extension",
            "registered_extensions", "supported_extensions", "write_extensions"]

@@ -102,3 +102,19 @@ def write_extensions(writer, on: str, obj, entry: dict) -> None:
         if value is not None:
             entry.setdefault("extensions", {})[extension.name] = value
             writer.used.add(extension.name)
+
+
+def node_flag_extension(name: str, field: str, key: str, default: bool, doc: str) -> GltfExtension:
+    """Register an extension that holds one of a node's flags (a ``Node`` keyword argument ``field``) as
+    ``{key: value}``, written only where the node's flag is not ``default`` (what viewers that do not know
+    the extension assume)."""
+    def read(reader, value: dict, pointer: str, fields: dict) -> None:
+        fields[field] = reader.doc.get(value, key, pointer, bool, default)
+
+    def write(writer, node) -> dict | None:
+        flag = bool(getattr(node, field))
+        return None if flag == default else {key: flag}
+
+    read.__doc__ = f"A node's ``{field}``."
+    write.__doc__ = f"``{key}: {str(not default).lower()}`` for a node whose ``{field}`` is not the default."
+    return register_extension(GltfExtension(name, "node", read, write, doc=doc))
