@@ -7,7 +7,7 @@ import numpy as np
 
 from demoengine.geometry import primitives, transforms
 from demoengine.geometry.bounds import transform_boxes
-from demoengine.render.culling import boxes_in_frustum, frustum_planes
+from demoengine.render.culling import boxes_in_frustum, cull, frustum_planes
 from demoengine.render.draws import (PASS_BLEND, PASS_MASK, PASS_OPAQUE, DrawList, array_memory, geometry_key,
                                      normal_matrices)
 from demoengine.render.queue import plan_batches, sort_draws
@@ -179,3 +179,15 @@ def test_geometry_keys_see_shared_memory_through_views():
     assert geometry_key(a) == geometry_key(b) != geometry_key(c)
     owner, _ = array_memory(positions[2:])
     assert owner is positions
+
+
+def test_culling_the_candidates_alone_is_the_whole_test_masked():
+    rng = np.random.default_rng(3)
+    lows = rng.uniform(-20, 20, (500, 3))
+    highs = lows + rng.uniform(0.1, 3.0, (500, 3))
+    planes = frustum_planes(transforms.perspective(1.0, 1.5, 0.1, 30.0))
+    candidates = rng.random(500) < 0.4
+    kept = cull(planes, lows, highs, candidates)
+    np.testing.assert_array_equal(kept, candidates & boxes_in_frustum(planes, lows, highs))
+    assert 0 < kept.sum() < candidates.sum()
+    assert not cull(planes, lows, highs, np.zeros(500, dtype=bool)).any()

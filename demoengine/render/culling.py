@@ -26,3 +26,12 @@ def boxes_in_frustum(planes: np.ndarray, lows: np.ndarray, highs: np.ndarray) ->
     distance = centre @ planes[:, :3].T + planes[:, 3]          # (N, 6)
     reach = extent @ np.abs(planes[:, :3]).T                     # (N, 6)
     return np.all(distance + reach >= 0.0, axis=1)
+
+
+def cull(planes: np.ndarray, lows: np.ndarray, highs: np.ndarray, candidates: np.ndarray) -> np.ndarray:
+    """Which of the ``candidates`` (a mask over the boxes) may be visible: the frustum test run on them
+    alone (the rows merged into static chunks, and hidden ones, are most of a large static scene)."""
+    rows = np.flatnonzero(candidates)
+    kept = np.zeros(len(candidates), dtype=bool)
+    kept[rows[boxes_in_frustum(planes, lows[rows], highs[rows])]] = True
+    return kept

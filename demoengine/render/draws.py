@@ -10,6 +10,10 @@ differ in per-instance parameters, so one Material per cube, each with its
 colour, still batches), the same deformer and the same winding. Each
 drawable carries the rows its instance needs: model and normal matrices,
 updated only for nodes that moved, and its per-instance parameter values.
+
+After the node rows come the rows of static chunks (render/merging.py):
+drawables that do not move, merged into one primitive each in world space;
+their node rows are then not drawn (:meth:`DrawList.alive`).
 """
 
 from __future__ import annotations
@@ -26,6 +30,7 @@ from ..scene.pose import deform_extents, posed_box
 from ..scene.versioned import changed_since, last_change
 from ..surfaces import ALPHA_MODES, Surface, get_surface
 from .layout import SurfaceLayout, surface_layout
+from .merging import SORT_DIRECTIONS, VERTEX_BUDGET, Merges, layout_signature, mergeable_group
 from .pass_kinds import TRANSMISSION_FEATURE
 from .uniforms import INSTANCE_BASE_BYTES
 
@@ -33,6 +38,8 @@ from .uniforms import INSTANCE_BASE_BYTES
 PASS_OPAQUE, PASS_MASK, PASS_BLEND = 0, 1, 2
 #: Floats of an instance before its parameters: model (16) and normal matrix (3 x vec4).
 BASE_FLOATS = INSTANCE_BASE_BYTES // 4
+#: The instance rows of a chunk, whose vertices are in world space: identity model and normal matrices.
+IDENTITY_BASE = np.r_[np.eye(4).reshape(16), np.eye(3, 4).reshape(12)].astype(np.float32)
 
 
 @dataclass(eq=False)
@@ -40,8 +47,9 @@ class DrawGroup:
     """What one instanced batch draws: a primitive with the first material of
     a batch class (whose shared values and textures every member has), its
     surface, the deformer (the node whose skin or morph weights deform it,
-    or whose view a subdivision surface is tessellated to; None: rigid) and
-    whether the winding is mirrored."""
+    or whose view a subdivision surface is tessellated to; None: rigid),
+    whether the winding is mirrored, and in how many sections its indices
+    hold its triangles (a static chunk's: render/merging.py; one a frame)."""
 
     index: int
     primitive: object
@@ -50,6 +58,7 @@ class DrawGroup:
     layout: SurfaceLayout
     deformer: object
     mirrored: bool
+    sections: int = 1
 
     @property
     def pass_index(self) -> int:
@@ -177,10 +186,11 @@ class DrawList:
     Built when the scene's structure or content changes; :meth:`refresh`
     brings it up to date each frame, redoing only what changed: rows of
     moved nodes, primitives with new data, materials with new values, nodes
-    with new per-instance values.
+    with new per-instance values; and merges what stays still into chunks
+    of at most ``merge_budget`` vertices in all (0: none).
     """
 
-    def __init__(self, scene, default_material):
+    def __init__(self, scene, default_material, merge_budget: int = VERTEX_BUDGET):
         self.versions = (scene.structure_version, scene.content_version)
         self._default_material = default_material
         #: Set when a primitive was given another material: the list must be built again.
@@ -188,8 +198,11 @@ class DrawList:
         nodes, primitives, materials, primitive_of, material_of, deformers, self._deformers = \
             _drawables(scene, default_material)
         self.nodes = nodes
+        #: Rows that are nodes' drawables (the chunks' rows follow them).
+        self.node_rows = len(nodes)
         self.node_index = scene.indices_of(nodes)
         self.primitives, self.materials = primitives, materials
+        self._node_primitives = len(primitives)
         # Which row of those lists an object is (its id, while the list holds it).
         self._primitive_index = {id(p): i for i, p in enumerate(primitives)}
         self._material_index = {id(m): i for i, m in enumerate(materials)}
@@ -203,21 +216,13 @@ class DrawList:
         self._deform_extents: dict[int, tuple] = {}  # id(primitive) -> (versions, DeformExtents)
         count = len(nodes)
         self.node_casts = np.fromiter((n.cast_shadows for n in nodes), dtype=bool, count=count)
-        self.lows = np.zeros((count, 3))
-        self.highs = np.zeros((count, 3))
-        self.world_lows = np.zeros((count, 3))
-        self.world_highs = np.zeros((count, 3))
+        self.lows, self.highs, self.world_lows, self.world_highs = (np.zeros((count, 3)) for _ in range(4))
         self.mirrored = np.zeros(count, dtype=bool)
         self.base = np.zeros((count, BASE_FLOATS), dtype=np.float32)
         #: Counts changes of the rows' instance data (``base``, ``instance_values``): a pass drawing the
         #: same rows in the same order uploads them again only when it moved on.
         self.rows_version = 0
-        self._primitive_versions = [None] * len(primitives)
-        self._geometry_keys: list[tuple | None] = [None] * len(primitives)
-        self._material_versions = [None] * len(materials)
-        self._surfaces: list[Surface | None] = [None] * len(materials)
-        self._class_keys: list[tuple | None] = [None] * len(materials)
-        self._features: list[tuple | None] = [None] * len(materials)  # each material's (Surface.features)
+        self._start_caches()
         #: What the groups were made of: the rows' groups, and per group its members, its material's batch
         #: class but for the shared values, and its features. Shared values alone change nothing else.
         self._group_signature: tuple | None = None
@@ -234,22 +239,49 @@ class DrawList:
         self.order_independent = np.zeros(count, dtype=bool)  # drawn in the weighted blended pass
         self.transmitting = np.zeros(count, dtype=bool)  # drawn in the transmission pass
         self.blended = np.zeros(count, dtype=bool)  # alpha-blended (drawn after the others, back to front)
+        #: Per node row, the merge class it may merge in (-1: none); ids stay while the list lives.
+        self.merge_class = np.full(count, -1, dtype=np.int64)
+        self._merge_ids: dict[tuple, int] = {}
+        self.merges = Merges(np.fromiter((n.static for n in nodes), dtype=bool, count=count), merge_budget)
         #: Count up whenever the groups are made again, and whenever a material's
         #: values change (the renderer's tables and parameter blocks follow them).
         self.grouping = 0
         self.values_version = 0
         self.refresh(scene)
 
+    def _start_caches(self) -> None:
+        """What the list keeps of each primitive and material, filled in by the first refresh."""
+        self._primitive_versions = [None] * len(self.primitives)
+        self._geometry_keys: list[tuple | None] = [None] * len(self.primitives)
+        self._layout_keys: list[tuple | None] = [None] * len(self.primitives)  # merging.layout_signature
+        self._material_versions = [None] * len(self.materials)
+        self._surfaces: list[Surface | None] = [None] * len(self.materials)
+        self._class_keys: list[tuple | None] = [None] * len(self.materials)
+        self._features: list[tuple | None] = [None] * len(self.materials)  # each material's (Surface.features)
+
     @property
     def count(self) -> int:
-        """Drawables in the scene."""
-        return len(self.nodes)
+        """Rows: the scene's drawables, then the chunks merging some of them."""
+        return self.node_rows + len(self.merges.chunks)
+
+    def material_index(self, material) -> int:
+        """The row of the materials list ``material`` is (-1: none of the list's)."""
+        return self._material_index.get(id(material), -1)
+
+    def alive(self, scene, layers: int) -> np.ndarray:
+        """Which rows a view drawing ``layers`` may draw: drawables of visible nodes in those layers that
+        are not merged into a chunk, and the chunks in those layers."""
+        node_index = self.node_index
+        apart = scene.visible[node_index] & ((scene.layers[node_index] & layers) != 0) & (self.merges.chunk_of < 0)
+        chunks = np.fromiter(((c.layers & layers) != 0 for c in self.merges.chunks), dtype=bool,
+                             count=len(self.merges.chunks))
+        return np.concatenate([apart, chunks])
 
     # -- keeping up with the scene -----------------------------------------------------------
     def refresh(self, scene) -> None:
         """Bring every row up to date with the scene (call after ``scene.update()``);
         when a primitive was given another material, set ``stale`` instead."""
-        regroup = False
+        regroup, reshaped = False, np.zeros(0, dtype=np.int64)
         if self._change_stamp != last_change():
             changed = changed_since(self._change_stamp) if self._change_stamp >= 0 else None
             self._change_stamp = last_change()
@@ -258,20 +290,28 @@ class DrawList:
             else:  # only the primitives and materials that changed
                 primitives = [i for i in (self._primitive_index.get(id(obj)) for obj in changed) if i is not None]
                 materials = [i for i in (self._material_index.get(id(obj)) for obj in changed) if i is not None]
-            regroup = self._refresh_primitives(primitives) | self._refresh_materials(materials)
+            regroup, reshaped = self._refresh_primitives(primitives)
+            regroup |= self._refresh_materials(materials)
             if self.stale:
                 return
         moved = np.flatnonzero(scene.world_versions[self.node_index] > self._world_stamp)
         self._world_stamp = scene.transform_version
         if len(moved):
-            regroup |= self._refresh_transforms(scene.world[self.node_index[moved]], moved)
-        if regroup or not self.groups:
-            self._group()
+            flipped, moved = self._refresh_transforms(scene.world[self.node_index[moved]], moved)
+            regroup |= flipped
+        if len(reshaped):  # new object boxes of rows that did not move
+            models = self.base[reshaped, :16].reshape(-1, 4, 4).transpose(0, 2, 1)
+            self.world_lows[reshaped], self.world_highs[reshaped] = transform_boxes(
+                models, self.lows[reshaped], self.highs[reshaped])
+        regrouped = self._group() if regroup or not self.groups else False
         if len(self.deformed_rows):
             self._refresh_deformed_bounds()
         changed = np.flatnonzero(scene.instance_versions[self.node_index] > self._instance_stamp)
-        self._refresh_instance_values(changed)
+        revalued = self._refresh_instance_values(changed)
         self._instance_stamp = scene.instance_version
+        if self.merges.step(self, scene, np.concatenate([moved, reshaped, revalued]), regrouped):
+            self._lay_out_chunks()
+            self._group()
 
     def _refresh_deformed_bounds(self) -> None:
         """World boxes that hold each deformed row's current shape (see :func:`posed_box`)."""
@@ -283,10 +323,11 @@ class DrawList:
                 cached = self._deform_extents[id(primitive)] = (versions, deform_extents(primitive))
             self.world_lows[row], self.world_highs[row] = posed_box(node, primitive, cached[1])
 
-    def _refresh_primitives(self, indices) -> bool:
-        """New object boxes for primitives with new data; True when a primitive's
-        layout or geometry (the arrays it holds) changed."""
-        regroup = False
+    def _refresh_primitives(self, indices) -> tuple[bool, np.ndarray]:
+        """New object boxes for primitives with new data: whether a primitive's layout or geometry (the
+        arrays it holds) changed, and the node rows whose object boxes are new (a chunk's box is its
+        primitive's, in world space)."""
+        regroup, reshaped = False, []
         for index in indices:
             primitive = self.primitives[index]
             versions = (primitive.version, primitive.data_version)
@@ -298,13 +339,17 @@ class DrawList:
             material = primitive.material if primitive.material is not None else self._default_material
             if material is not self.materials[self.material_of[rows[0]]]:
                 self.stale = True
-                return True
+                return True, np.zeros(0, dtype=np.int64)
             key = geometry_key(primitive)
             regroup |= (seen is not None and seen[0] != versions[0]) or key != self._geometry_keys[index]
             self._geometry_keys[index] = key
             self.lows[rows], self.highs[rows] = primitive.bounds
-            self._world_stamp = -1  # their world boxes follow
-        return regroup
+            if index >= self._node_primitives:
+                self.world_lows[rows], self.world_highs[rows] = primitive.bounds
+                continue
+            self._layout_keys[index] = layout_signature(primitive)
+            reshaped.append(rows)
+        return regroup, np.concatenate(reshaped) if reshaped else np.zeros(0, dtype=np.int64)
 
     def _refresh_materials(self, indices) -> bool:
         """Check changed materials against their surfaces; True when a batch class changed."""
@@ -328,29 +373,31 @@ class DrawList:
             self.values_version += 1
         return regroup
 
-    def _refresh_transforms(self, models: np.ndarray, rows: np.ndarray) -> bool:
-        """Instance matrices and world boxes of moved rows; True when a winding flipped."""
+    def _refresh_transforms(self, models: np.ndarray, rows: np.ndarray) -> tuple[bool, np.ndarray]:
+        """Instance matrices and world boxes of moved rows: whether a winding flipped, and the rows
+        whose matrices are others (a node posed where it was has not moved)."""
         normals, mirrored = normal_matrices(models)
         self.rows_version += 1
         base = self.base
-        base[rows, :16] = models.transpose(0, 2, 1).reshape(len(rows), 16)
+        rows_before = base[rows]
         padded = np.zeros((len(rows), 3, 4), dtype=np.float32)
         padded[:, :, :3] = normals.transpose(0, 2, 1)  # std140 mat3: three vec4 columns
-        base[rows, 16:] = padded.reshape(len(rows), 12)
+        base[rows] = np.concatenate([models.transpose(0, 2, 1).reshape(len(rows), 16), padded.reshape(len(rows), 12)],
+                                    axis=1)
         self.world_lows[rows], self.world_highs[rows] = transform_boxes(models, self.lows[rows], self.highs[rows])
         flipped = bool(np.any(self.mirrored[rows] != mirrored))
         self.mirrored[rows] = mirrored
-        return flipped
+        return flipped, rows[np.any(base[rows] != rows_before, axis=1)]
 
     def _per_draw(self, flags: list) -> np.ndarray:
         """A flag of each group, for each draw of it."""
         return np.array(flags, dtype=bool)[self.group_of] if flags else np.zeros(0, dtype=bool)
 
-    def _group(self) -> None:
+    def _group(self) -> bool:
         """Make the groups from the batch classes, primitives, deformers and windings; where they come
         out as before but for the classes' shared values (an animated parameter every member shares),
         keep them and the grouping: the pass tables and group states stay, the values go to the
-        parameter blocks (``values_version``)."""
+        parameter blocks (``values_version``). Whether the groups were made again."""
         class_of = _first_index_of(self._class_keys)
         geometry_of = _first_index_of(self._geometry_keys)
         keys = np.stack([geometry_of[self.primitive_of], class_of[self.material_of], self.deformer_of,
@@ -361,13 +408,14 @@ class DrawList:
         signature = (self.group_of.tobytes(), tuple((tuple(key), self._class_keys[key[1]][:-1], self._features[key[1]])
                                                     for key in rows))
         if signature == self._group_signature:  # only shared values changed: the groups select as before
-            return
+            return False
         self._group_signature = signature
         groups = []
         for index, (primitive, material, deformer, mirrored) in enumerate(rows):
             surface = self._surfaces[material]
             groups.append(DrawGroup(index, self.primitives[primitive], self.materials[material], surface,
-                                    surface_layout(surface), self._deformers.get(deformer), bool(mirrored)))
+                                    surface_layout(surface), self._deformers.get(deformer), bool(mirrored),
+                                    len(SORT_DIRECTIONS) if primitive >= self._node_primitives else 1))
         self.groups = groups
         self.casts = self.node_casts & self._per_draw([g.casts_shadows for g in groups])
         self.order_independent = self._per_draw([g.order_independent for g in groups])
@@ -381,18 +429,71 @@ class DrawList:
             self._material_rows = np.zeros((len(self.materials), width), dtype=np.float32)
             self._materials_changed = list(range(len(self.materials)))
             self._instance_stamp = -1
-        self._overridden = np.fromiter((bool(n.instance_params) for n in self.nodes), dtype=bool, count=self.count)
+        self._overridden = np.fromiter((bool(n.instance_params) for n in self.nodes), dtype=bool,
+                                       count=self.node_rows)
+        self._classify_merges(groups)
         names: dict[int, set] = {}
         for row, node in enumerate(self.nodes):
             names.setdefault(id(node), set()).update(p.name for p in self._surfaces[self.material_of[row]].instance_params)
         self._instance_names = names
+        return True
 
-    def _refresh_instance_values(self, rows: np.ndarray) -> None:
-        """The per-instance parameters of rows whose node or material changed:
-        the node's value, else the material's, else the declared default."""
+    def _classify_merges(self, groups: list[DrawGroup]) -> None:
+        """Each node row's merge class: its material's batch class, its primitive's vertex layout and its
+        node's casting, where its group may merge (render/merging.py); -1 where it may not."""
+        n = self.node_rows
+        rows = np.flatnonzero(np.array([mergeable_group(g) for g in groups], dtype=bool)[self.group_of[:n]]) \
+            if n else np.zeros(0, dtype=np.int64)
+        self.merge_class = np.full(n, -1, dtype=np.int64)
+        if not len(rows):
+            return
+        keys = np.stack([self.material_of[rows], self.primitive_of[rows], self.node_casts[rows]], axis=1)
+        unique, which = np.unique(keys, axis=0, return_inverse=True)
+        ids = []
+        for material, primitive, casts in unique.tolist():
+            layout = self._layout_keys[primitive]
+            ids.append(-1 if layout is None else
+                       self._merge_ids.setdefault((self._class_keys[material], layout, casts), len(self._merge_ids)))
+        self.merge_class[rows] = np.array(ids, dtype=np.int64)[which.reshape(-1)]
+
+    def _lay_out_chunks(self) -> None:
+        """Lay the chunks' rows out after the node rows (made again whenever the chunks change): each
+        its primitive in world space (identity instance rows, its box as its world box) with its material."""
+        n, chunks = self.node_rows, self.merges.chunks
+        count = len(chunks)
+        own = self._node_primitives
+        self.primitives = self.primitives[:own] + [c.primitive for c in chunks]
+        self._primitive_index = {id(p): i for i, p in enumerate(self.primitives)}
+        self._primitive_versions = self._primitive_versions[:own] + [(c.primitive.version, c.primitive.data_version)
+                                                                      for c in chunks]
+        self._geometry_keys = self._geometry_keys[:own] + [geometry_key(c.primitive) for c in chunks]
+        self._layout_keys = self._layout_keys[:own] + [None] * count
+
+        def rows(array: np.ndarray, tail) -> np.ndarray:
+            return np.concatenate([array[:n], np.asarray(tail, dtype=array.dtype).reshape((count,) + array.shape[1:])])
+        lows = [c.low for c in chunks]
+        highs = [c.high for c in chunks]
+        self.primitive_of = rows(self.primitive_of, own + np.arange(count))
+        self.material_of = rows(self.material_of, [self._material_index[id(c.primitive.material)] for c in chunks])
+        self.deformer_of = rows(self.deformer_of, np.zeros(count))
+        self.tessellated = rows(self.tessellated, np.zeros(count))
+        self.node_casts = rows(self.node_casts, [c.casts for c in chunks])
+        self.lows, self.highs = rows(self.lows, lows), rows(self.highs, highs)
+        self.world_lows, self.world_highs = rows(self.world_lows, lows), rows(self.world_highs, highs)
+        self.mirrored = rows(self.mirrored, np.zeros(count))
+        self.base = rows(self.base, np.tile(IDENTITY_BASE, (count, 1)))
+        self.instance_values = rows(self.instance_values, np.zeros((count, self.instance_width)))
+        self.rows_version += 1
+
+    def _refresh_instance_values(self, rows: np.ndarray) -> np.ndarray:
+        """The per-instance parameters of rows whose node or material changed: the node's value, else
+        the material's, else the declared default. Returns the rows whose values are others."""
         if not self.instance_width:
             self._materials_changed = []
-            return
+            return np.zeros(0, dtype=np.int64)
+        if len(rows) < self.node_rows:  # (all of them: _group counted them) a node may have its first values
+            self._overridden[rows] = np.fromiter((bool(self.nodes[r].instance_params) for r in rows.tolist()),
+                                                 dtype=bool, count=len(rows))
         if self._materials_changed:
             for index in self._materials_changed:
                 surface, material = self._surfaces[index], self.materials[index]
@@ -402,15 +503,17 @@ class DrawList:
                 self._material_rows[index] = 0.0
                 self._material_rows[index, :len(row)] = row
             self._materials_changed = []
-            rows = np.arange(self.count)
+            rows = np.arange(self.node_rows)
         if self._instance_stamp < 0:
-            rows = np.arange(self.count)
+            rows = np.arange(self.node_rows)
         if not len(rows):
-            return
+            return rows
         self.rows_version += 1
+        before = self.instance_values[rows]
         self.instance_values[rows] = self._material_rows[self.material_of[rows]]
         for row in rows[self._overridden[rows]].tolist():
             self._override(row)
+        return rows[np.any(self.instance_values[rows] != before, axis=1)]
 
     def _override(self, row: int) -> None:
         """Pack a row whose node sets per-instance values of its own."""

@@ -23,9 +23,13 @@ class FrameStats:
     scene, transparency (the weighted blended pass and its resolve, when
     anything draws in it) and post, when the renderer times them.
     ``uploaded_bytes``: what the frame wrote into GPU buffers and textures
-    from the CPU (``Device.uploaded_bytes``; uniforms set one by one aside)."""
+    from the CPU (``Device.uploaded_bytes``; uniforms set one by one aside).
+    ``objects``: the scene's drawables, of which ``merged`` are drawn in
+    static chunks (render/merging.py); ``visible`` and ``culled`` count
+    the rows the camera's cull kept and dropped, a chunk as one."""
 
     objects: int = 0
+    merged: int = 0
     visible: int = 0
     culled: int = 0
     draws: int = 0

@@ -22,6 +22,7 @@ from .blocks import pack_aligned
 from .deformation import DeformationUploads, deform_axes
 from .draws import BASE_FLOATS, DrawList
 from .frame import Frame
+from .merging import sort_section
 from .pass_kinds import PASS_KINDS
 from .queue import plan_batches, sort_draws
 from .resources import GpuResources, RenderWarning
@@ -103,11 +104,14 @@ class PassTables:
         groups = draw_list.groups
         self.pass_index = np.array([g.pass_index for g in groups], dtype=np.int64)
         self.program_id = np.array([s.program_id for s in states], dtype=np.int64)
+        # What the sort groups by after the program: the group, but static chunks (one group each) as one,
+        # so that they are drawn front to back among themselves.
+        self.sort_group = np.array([len(groups) if g.sections > 1 else g.index for g in groups], dtype=np.int64)
         self.slots = np.array([g.layout.slot_count for g in groups], dtype=np.int64)
         self.strides = np.array([instance_bytes(k) for k in self.slots.tolist()], dtype=np.int64)
         self.capacities = np.array([variants.capacity(k) for k in self.slots.tolist()], dtype=np.int64)
         # Tessellated groups count what the frame made of them (Frame.tessellated).
-        self.triangles = np.array([0 if g.tessellated else g.primitive.triangle_count for g in groups],
+        self.triangles = np.array([0 if g.tessellated else g.primitive.triangle_count // g.sections for g in groups],
                                   dtype=np.int64)
 
 
@@ -128,6 +132,7 @@ class PassExecutor:
         #: whose draws, order and rows are what they were the frame before uploads nothing.
         self._pass_buffers: list[list] = []
         self._frame_of_passes, self._pass_ordinal = None, 0
+        self._section = 0  # the index section static chunks draw this frame (merging.sort_section)
         self._params = Buffer(device, size=self._max_block, dynamic=True, label="surface-params")
         # Per draw list: (the programs' generation, {(grouping, PassKey): PassTables},
         # {(what selects a group, PassKey): GroupState}).
@@ -153,12 +158,14 @@ class PassExecutor:
             draws, depth = draws[keep], depth[keep]
         tables = self.pass_tables(draw_list, PassKey.of(frame, kind, frame_textures, srgb))
         groups = draw_list.group_of[draws]
-        order = draws[sort_draws(tables.pass_index[groups], tables.program_id[groups], groups, depth)]
+        order = draws[sort_draws(tables.pass_index[groups], tables.program_id[groups], tables.sort_group[groups],
+                                 depth)]
         plan = plan_batches(draw_list.group_of[order], tables.strides, tables.capacities, self._align)
         if not len(plan.group):
             return
         if self._frame_of_passes is None or self._frame_of_passes() is not frame:
             self._frame_of_passes, self._pass_ordinal = weakref.ref(frame), 0
+            self._section = sort_section(frame.view_matrix)
         self._upload_instances(draw_list, order, plan, tables.slots, self._pass_ordinal)
         self._pass_ordinal += 1
         self._frame_block.orphan()
@@ -225,7 +232,13 @@ class PassExecutor:
             return st.draw
         resources = self.resources
         vertices = resources.vertex_array(program, group.primitive, indexed=st.mode is None)
-        st.draw = vertices.prepare(st.mode or group.primitive.mode)
+        mode = st.mode or group.primitive.mode
+        if group.sections > 1 and st.mode is None:  # a static chunk: the section sorted along the camera
+            length = group.primitive.element_count // group.sections
+            sections = [vertices.prepare(mode, count=length, first=k * length) for k in range(group.sections)]
+            st.draw = lambda count: sections[self._section](count)
+        else:
+            st.draw = vertices.prepare(mode)
         st.draw_key = (group.primitive.data_version, resources.generation)
         return st.draw
 

@@ -24,9 +24,10 @@ import numpy as np
 from ..errors import ConfigError
 from ..gpu import Buffer, Device, FullscreenPass, GpuTimers, RenderTarget
 from ..scene import Material, Scene
-from .culling import boxes_in_frustum, frustum_planes
+from .culling import cull, frustum_planes
 from .deformation import DeformationUploads
 from .draws import DrawList
+from .merging import VERTEX_BUDGET
 from .capture import capture
 from .frame import Frame, FrameStats, ScenePass
 from .passes import PassExecutor
@@ -55,11 +56,17 @@ class Renderer:
     ``timing=True`` measures each pass's GPU time (waiting for the GPU at the
     end of the frame to read it), reported in :attr:`FrameStats.gpu_ms`;
     :attr:`last_stats` keeps the statistics of the last frame.
+    ``merge_budget``: the vertices each scene's static chunks may hold
+    (render/merging.py: what does not move is merged into few draws; 0:
+    nothing is merged).
     """
 
-    def __init__(self, device: Device, *, timing: bool = False):
+    def __init__(self, device: Device, *, timing: bool = False, merge_budget: int = VERTEX_BUDGET):
         self.device = device
         self.timing = timing
+        if merge_budget < 0:
+            raise ConfigError(f"merge_budget {merge_budget} is negative", hint="0 merges nothing")
+        self.merge_budget = int(merge_budget)
         self.resources = GpuResources(device)
         self.variants = ProgramVariants(device)
         alignment = max(16, device.capabilities.uniform_buffer_offset_alignment)
@@ -256,11 +263,10 @@ class Renderer:
         camera_world = np.asarray(view.camera.world_matrix, dtype=np.float64)
         view_matrix = np.linalg.inv(camera_world)
         projection = np.asarray(view.camera.camera.projection_matrix(size[0] / size[1]), dtype=np.float64)
-        node_index = draw_list.node_index
-        alive = scene.visible[node_index] & ((scene.layers[node_index] & view.layers) != 0)
-        visible = alive & boxes_in_frustum(frustum_planes(projection @ view_matrix), draw_list.world_lows,
-                                           draw_list.world_highs)
-        stats.objects = draw_list.count
+        alive = draw_list.alive(scene, view.layers)
+        visible = cull(frustum_planes(projection @ view_matrix), draw_list.world_lows, draw_list.world_highs, alive)
+        stats.objects = draw_list.node_rows
+        stats.merged = draw_list.merges.merged
         stats.visible = int(visible.sum())
         stats.culled = int(alive.sum()) - stats.visible
         clock = self._lap(stats, "culling", clock)
@@ -292,7 +298,7 @@ class Renderer:
         cached = scene.mirrors.get(self)  # held by the scene: the draw list's nodes point back at it
         if cached is not None and cached[0].versions == versions and not cached[0].stale:
             return cached
-        draw_list = DrawList(scene, self.default_material)
+        draw_list = DrawList(scene, self.default_material, self.merge_budget)
         cached = scene.mirrors[self] = (draw_list, [n for n in scene.nodes if n.light is not None])
         return cached
 
@@ -355,8 +361,7 @@ class Renderer:
         view_projection = projection @ view_matrix
         candidates = frame.visible if _inside(view_projection, frame.projection @ frame.view_matrix) else frame.alive
         draw_list = frame.draw_list
-        return candidates & boxes_in_frustum(frustum_planes(view_projection), draw_list.world_lows,
-                                             draw_list.world_highs)
+        return cull(frustum_planes(view_projection), draw_list.world_lows, draw_list.world_highs, candidates)
 
     def _frame_textures(self, frame: Frame) -> dict:
         """The frame's textures by sampler uniform (shadow maps, light masks, the environment's maps),

@@ -11,7 +11,7 @@ import warnings
 
 import numpy as np
 
-from .culling import boxes_in_frustum, frustum_planes
+from .culling import cull, frustum_planes
 from .frame import Frame, ShadowJob
 from .resources import RenderWarning
 from .shadow_fit import directional_shadow_matrix, spot_shadow_matrix, view_slice_corners
@@ -83,8 +83,7 @@ def draw_shadow_map(frame: Frame, job: ShadowJob, slot: int, targets: TargetPool
     target = targets.get(("shadow", slot), (size, size), SHADOW_SPEC, label=f"shadow{slot}")
     target.clear(depth=1.0)
     draw_list = frame.draw_list
-    in_light = boxes_in_frustum(frustum_planes(job.matrix), draw_list.world_lows, draw_list.world_highs)
-    draws = np.flatnonzero(frame.alive & in_light)
+    draws = np.flatnonzero(cull(frustum_planes(job.matrix), draw_list.world_lows, draw_list.world_highs, frame.alive))
     centres = (draw_list.world_lows[draws] + draw_list.world_highs[draws]) * 0.5
     depth = centres @ job.matrix[2, :3]  # along the light, for early depth rejection
     block = pack_frame(np.eye(4), job.matrix, frame.camera_world[:3, 3], frame.view.exposure, (0, 0, 0), (0, 0, 0),

@@ -35,7 +35,7 @@ JOINT_TEXELS_PER_ROW = 3072
 ATTRIBUTE_DEFINES = {"NORMAL": "HAS_NORMAL", "TANGENT": "HAS_TANGENT", "TEXCOORD_0": "HAS_TEXCOORD_0",
                      "TEXCOORD_1": "HAS_TEXCOORD_1", "COLOR_0": "HAS_COLOR_0",
                      "_OCCLUSION": "HAS_OCCLUSION", "_CURVATURE": "HAS_CURVATURE", "_RIBBON": "HAS_RIBBON",
-                     "_BENT_NORMAL": "HAS_BENT_NORMAL"}
+                     "_BENT_NORMAL": "HAS_BENT_NORMAL", "_INSTANCE_0": "INSTANCE_ATTRIBUTES"}
 #: What a strand's ribbon needs in every pass, the depth pass of opaque draws included: its
 #: direction and width.
 RIBBON_ATTRIBUTES = frozenset({"TANGENT", "_RIBBON"})

@@ -64,6 +64,8 @@ class Scene:
         self.structure_version = 0
         self.content_version = 0
         self.transform_version = 0
+        #: Counts changes of effective visibility or layers (``visible``, ``layers``).
+        self.visibility_version = 0
         self.last_update_count = 0
         for root in roots:
             self.add(root)
@@ -301,6 +303,7 @@ class Scene:
         self._visible = ~self._below(hidden)  # a hidden node hides its subtree
         self._layers = np.fromiter((n._layers for n in nodes), dtype=np.int64, count=len(nodes))
         self._visibility_dirty = False
+        self.visibility_version += 1
 
     @property
     def world(self) -> np.ndarray:

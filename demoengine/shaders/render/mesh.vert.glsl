@@ -34,6 +34,20 @@ in vec3 in_bent_normal;   // _BENT_NORMAL: the mean unoccluded direction, baked 
 #ifdef HAS_RIBBON
 in float in_ribbon;   // _RIBBON: signed half width of a strand's ribbon (the strand runs along TANGENT)
 #endif
+#ifdef INSTANCE_ATTRIBUTES
+// A static chunk (render/merging.py): vertices merged in world space (the instance's model is the
+// identity), each carrying its node's per-instance parameters (at most 4 vec4s) in place of the block's.
+in vec4 in_instance_0;
+#if INSTANCE_SLOTS > 1
+in vec4 in_instance_1;
+#endif
+#if INSTANCE_SLOTS > 2
+in vec4 in_instance_2;
+#endif
+#if INSTANCE_SLOTS > 3
+in vec4 in_instance_3;
+#endif
+#endif
 
 #include "render/vertex_outputs.glsl"
 
@@ -61,7 +75,13 @@ void main() {
     vec4 tangent = vec4(0.0);
 #endif
     deform_vertex(position, normal, tangent);
+#ifdef INSTANCE_ATTRIBUTES
+    mat4 model = mat4(1.0);  // a static chunk's vertices are in world space: the transforms fold away
+    mat3 normal_matrix = mat3(1.0);
+#else
     mat4 model = INSTANCE.model;
+    mat3 normal_matrix = INSTANCE.normal_matrix;
+#endif
     vec4 world = model * vec4(position, 1.0);
 #ifdef HAS_RIBBON
     // A strand's ribbon: each centreline vertex moved across the strand, square to the eye,
@@ -80,7 +100,7 @@ void main() {
 #endif
     v_world = world.xyz;
 #ifdef HAS_NORMAL
-    v_normal = INSTANCE.normal_matrix * normal;
+    v_normal = normal_matrix * normal;
 #endif
 #ifdef HAS_TANGENT
     v_tangent = vec4(mat3(model) * tangent.xyz, tangent.w);
@@ -98,7 +118,7 @@ void main() {
     v_occlusion = in_occlusion;
 #endif
 #ifdef HAS_BENT_NORMAL
-    v_bent_normal = INSTANCE.normal_matrix * in_bent_normal;  // baked at rest: it turns with the node, not the skin
+    v_bent_normal = normal_matrix * in_bent_normal;  // baked at rest: it turns with the node, not the skin
 #endif
 #ifdef HAS_CURVATURE
     // Curvature is per length: the node's scale (its cube root of volume) divides it.
@@ -107,7 +127,18 @@ void main() {
 #ifdef HAS_TRANSMISSION
     v_model_scale = model_scale(model);
 #endif
-#if INSTANCE_SLOTS > 0
+#if defined(INSTANCE_ATTRIBUTES)
+    v_instance[0] = in_instance_0;
+#if INSTANCE_SLOTS > 1
+    v_instance[1] = in_instance_1;
+#endif
+#if INSTANCE_SLOTS > 2
+    v_instance[2] = in_instance_2;
+#endif
+#if INSTANCE_SLOTS > 3
+    v_instance[3] = in_instance_3;
+#endif
+#elif INSTANCE_SLOTS > 0
     for (int i = 0; i < INSTANCE_SLOTS; ++i) {
         v_instance[i] = INSTANCE.params[i];
     }
