@@ -27,7 +27,9 @@ in a shader written for just this (no loops, no permutations) and draw:
 
 The renderer is measured at 1x (no MSAA: the bars), with 4x MSAA, and
 with the View's default settings (the renderer's default MSAA: none on a
-software rasterizer, 4x on a GPU). Rounds alternate between the loops;
+software rasterizer, 4x on a GPU), each after the frames a still scene
+takes to merge (render/merging.py), and at 1x merging nothing (every cube
+instanced). Rounds alternate between the loops;
 each figure is the median frame time including the readback.
 
     python bench/scene_overhead.py [--sizes 1280x720 256x256] [--counts 2000 10000] [--repeats 7] [--json]
@@ -47,6 +49,7 @@ import numpy as np
 from demoengine.geometry import primitives, transforms
 from demoengine.gpu import Device
 from demoengine.render import AmbientOptions, Renderer, View
+from demoengine.render.merging import SETTLE_FRAMES, VERTEX_BUDGET
 from demoengine.scene import Camera, Light, Material, Mesh, Node, Primitive, Scene
 
 FOV_Y = math.radians(45.0)
@@ -167,10 +170,11 @@ def view_projection(scene, frame: int, size) -> np.ndarray:
 
 # -- the renderer -----------------------------------------------------------------------
 class EngineLoop:
-    """The scene as scene-graph nodes, drawn by ``Renderer.render_image``."""
+    """The scene as scene-graph nodes, drawn by ``Renderer.render_image`` (``merge_budget`` 0: nothing
+    merged, every cube instanced)."""
 
-    def __init__(self, device, scene, msaa):
-        self.renderer = Renderer(device)
+    def __init__(self, device, scene, msaa, merge_budget: int = VERTEX_BUDGET):
+        self.renderer = Renderer(device, merge_budget=merge_budget)
         self.scene = scene
         graph = Scene()
         attributes = {"POSITION": scene.mesh.positions, "NORMAL": scene.mesh.normals}
@@ -262,19 +266,39 @@ def panda3d_available() -> bool:
     return importlib.util.find_spec("panda3d") is not None
 
 
+#: The bare loops' lighting as a Panda3D GLSL program, for its flattened cubes (vertices in world space).
+PANDA_VERTEX = """#version 330
+uniform mat4 p3d_ModelViewProjectionMatrix;
+uniform mat4 p3d_ModelMatrix;
+in vec4 p3d_Vertex;
+in vec3 p3d_Normal;
+in vec4 p3d_Color;
+out vec3 v_world;
+out vec3 v_normal;
+flat out vec4 v_color;
+void main() {
+    v_world = (p3d_ModelMatrix * p3d_Vertex).xyz;
+    v_normal = mat3(p3d_ModelMatrix) * p3d_Normal;
+    v_color = p3d_Color;
+    gl_Position = p3d_ModelViewProjectionMatrix * p3d_Vertex;
+}
+"""
+
+
 class PandaLoop:
     """Panda3D drawing the cubes as its users would: a node per cube (its colour set on the node), or the
     same static cubes merged by ``render.flattenStrong()`` (colours baked into vertices, a few geoms), lit
     by one directional light and an ambient one (fixed-function, per vertex: its shader generator asks for
-    Cg, which this build cannot compile here), headless
+    Cg, which this build cannot compile here) or, ``per_pixel``, by the bare loops' fragment program (the
+    engine's lighting, so that the frames cost the same shading), headless
     (``p3headlessgl``, an offscreen buffer), its window texture copied to RAM every frame. One ShowBase a
-    process: both variants are scene graphs of their own under it, drawn in turn by one display region."""
+    process: the variants are scene graphs of their own under it, drawn in turn by one display region."""
 
     _base = None
 
-    def __init__(self, device, scene, size, flatten: bool):
+    def __init__(self, device, scene, size, flatten: bool, per_pixel: bool = False):
         from panda3d.core import (AmbientLight, DirectionalLight, GeomNode, GraphicsOutput, LMatrix4f, NodePath,
-                                  PerspectiveLens, Point3, Texture, Vec3, loadPrcFileData)
+                                  PerspectiveLens, Point3, Shader, Texture, Vec3, loadPrcFileData)
         self.device, self.scene, self.size = device, scene, size
         if PandaLoop._base is None:
             loadPrcFileData("", f"load-display p3headlessgl\nwindow-type offscreen\nwin-size {size[0]} {size[1]}\n"
@@ -298,6 +322,14 @@ class PandaLoop:
         self.root.setLight(ambient)
         if flatten:
             self.root.flattenStrong()
+        self.per_pixel = per_pixel
+        if per_pixel:
+            self.root.setShader(Shader.make(Shader.SL_GLSL, PANDA_VERTEX,
+                                            BARE_FRAGMENT.replace("#version 410 core", "#version 330")))
+            for name, value in (("u_to_light", tuple(map(float, SUN_TOWARDS))), ("u_illuminance", (SUN_LUX,) * 3),
+                                ("u_sky", SKY), ("u_ground", GROUND), ("u_specular", SPECULAR),
+                                ("u_shininess", SHININESS)):
+                self.root.setShaderInput(name, value)
         self.geoms = sum(n.node().getNumGeoms() for n in self.root.findAllMatches("**/+GeomNode"))
         lens = PerspectiveLens()
         lens.setFov(math.degrees(2 * math.atan(math.tan(FOV_Y / 2) * size[0] / size[1])), math.degrees(FOV_Y))
@@ -315,6 +347,8 @@ class PandaLoop:
         eye, target = self.scene.eye(frame), self.scene.target
         base.cam.setPos(*map(float, eye))
         base.cam.lookAt(Point3(*map(float, target)), Vec3(0.0, 1.0, 0.0))  # this scene is +Y up, Panda's +Z
+        if self.per_pixel:
+            self.root.setShaderInput("u_eye", tuple(map(float, eye)))
         base.graphicsEngine.renderFrame()
         pixels = np.frombuffer(bytes(self.texture.getRamImageAs("RGBA")), np.uint8)
         self.root.detachNode()
@@ -347,16 +381,20 @@ def _panda_box(mesh):
 # -- measuring ------------------------------------------------------------------------------
 def measure(device, scene, size, repeats: int) -> dict:
     loops = {"engine 1x": EngineLoop(device, scene, 0), "engine 4x": EngineLoop(device, scene, 4),
-             "engine default": EngineLoop(device, scene, None), "bare": BareLoop(device, scene, size, instanced=False)}
+             "engine default": EngineLoop(device, scene, None),
+             "engine unmerged": EngineLoop(device, scene, 0, merge_budget=0),
+             "bare": BareLoop(device, scene, size, instanced=False)}
     if len(scene.models) > 1:
         loops["bare instanced"] = BareLoop(device, scene, size, instanced=True)
         if panda3d_available():
             loops["panda3d nodes"] = PandaLoop(device, scene, size, flatten=False)
             loops["panda3d flattened"] = PandaLoop(device, scene, size, flatten=True)
+            loops["panda3d flattened per pixel"] = PandaLoop(device, scene, size, flatten=True, per_pixel=True)
     times = {name: [] for name in loops}
     images = {}
-    for name, loop in loops.items():  # warm up: uploads, compiles
-        images[name] = loop.frame(0, size)
+    for name, loop in loops.items():  # warm up: uploads, compiles; the still cubes settle and merge
+        for _ in range(SETTLE_FRAMES + 1 if isinstance(loop, EngineLoop) else 1):
+            images[name] = loop.frame(0, size)
         if isinstance(loop, BareLoop):
             device.state.reset()
     for round_ in range(repeats):
@@ -378,9 +416,14 @@ def measure(device, scene, size, repeats: int) -> dict:
     row["pixels_differing_by_over_2"] = float(np.mean(difference > 2))
     if "panda3d flattened" in loops:
         row["panda3d_flattened_geoms"] = loops["panda3d flattened"].geoms
+        difference = np.abs(images["panda3d flattened per pixel"].astype(int) - images["bare"].astype(int)).max(axis=2)
+        row["panda3d_per_pixel_pixels_differing_by_over_2"] = float(np.mean(difference > 2))
     stats = loops["engine 1x"].stats
     if stats is not None:
-        row.update(draws=stats.draws, instances=stats.instances, culled=stats.culled, objects=stats.objects)
+        row.update(draws=stats.draws, instances=stats.instances, culled=stats.culled, objects=stats.objects,
+                   merged=stats.merged, unmerged_draws=loops["engine unmerged"].stats.draws)
+    difference = np.abs(images["engine 1x"].astype(int) - images["engine unmerged"].astype(int)).max(axis=2)
+    row["merged_pixels_differing_by_over_2"] = float(np.mean(difference > 2))
     for loop in loops.values():
         loop.release()
     return row
@@ -426,22 +469,32 @@ def main() -> None:
         if bar is not None and r["size"] == "1280x720":
             verdict = "met" if r["engine_1x_ratio"] <= bar else "NOT met"
             print(f"bar: {r['scene']} at 1280x720, 1x, at most {bar}x bare -> {verdict} ({r['engine_1x_ratio']:.2f})")
-    print("the peer, the same cubes in the same run (issue 31's bars: engine 1x at most 1.0x Panda3D's flattenStrong "
-          "and 0.8x the bare instanced loop):")
+    print("static batching and the peer, the same cubes in the same run (issue 31's bars: engine 1x at most "
+          "1.0x Panda3D's flattenStrong and 0.8x the bare instanced loop):")
     for r in result["rows"]:
         if r["scene"] == "sphere":
             continue
+        instanced = r["engine_1x_ms"] / r["bare_instanced_ms"]
+        r["engine_1x_over_bare_instanced"] = instanced
+        print(f"{r['scene']:>12} {r['size']:>9}   merged {r['merged']} of {r['objects']} into {r['draws']} draws "
+              f"(unmerged {r['unmerged_draws']}): {r['engine_1x_ms']:.1f} ms vs unmerged {r['engine_unmerged_ms']:.1f} "
+              f"({r['engine_1x_ms'] / r['engine_unmerged_ms']:.2f}x, pixels differing by over 2: "
+              f"{r['merged_pixels_differing_by_over_2']:.4f}); over bare instanced {instanced:.2f} "
+              f"({'met' if instanced <= 0.8 else 'not met'})")
         if "panda3d_nodes_ms" not in r:
-            print(f"{r['scene']:>12} {r['size']:>9}   Panda3D: not measured (pip install panda3d)")
+            print(f"{'':23}Panda3D: not measured (pip install panda3d)")
             continue
         flattened = r["engine_1x_ms"] / r["panda3d_flattened_ms"]
-        instanced = r["engine_1x_ms"] / r["bare_instanced_ms"]
-        r["engine_1x_over_panda3d_flattened"], r["engine_1x_over_bare_instanced"] = flattened, instanced
-        print(f"{r['scene']:>12} {r['size']:>9}   Panda3D a node a cube {r['panda3d_nodes_ms']:7.1f} ms, flattenStrong "
+        r["engine_1x_over_panda3d_flattened"] = flattened
+        print(f"{'':23}Panda3D a node a cube {r['panda3d_nodes_ms']:7.1f} ms, flattenStrong "
               f"{r['panda3d_flattened_ms']:6.1f} ms ({r['panda3d_flattened_geoms']} geoms); engine 1x over them "
               f"{r['engine_1x_ms'] / r['panda3d_nodes_ms']:.2f} and {flattened:.2f} "
-              f"({'met' if flattened <= 1.0 else 'not met'}); over bare instanced {instanced:.2f} "
-              f"({'met' if instanced <= 0.8 else 'not met'})")
+              f"({'met' if flattened <= 1.0 else 'not met'})")
+        per_pixel = r["engine_1x_ms"] / r["panda3d_flattened_per_pixel_ms"]
+        r["engine_1x_over_panda3d_flattened_per_pixel"] = per_pixel
+        print(f"{'':23}Panda3D flattenStrong lit per pixel as the engine is (the bare loops' program; pixels "
+              f"differing from the bare loop's by over 2: {r['panda3d_per_pixel_pixels_differing_by_over_2']:.4f}) "
+              f"{r['panda3d_flattened_per_pixel_ms']:6.1f} ms; engine 1x over it {per_pixel:.2f}")
     if args.json:
         print(json.dumps(result))
 
