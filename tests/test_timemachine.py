@@ -40,6 +40,30 @@ def test_the_reveal_maps_spread_rust_over_decades():
     assert weather[-4:].mean() > weather[40:80, 40:80].mean()  # the low side and the edges weather first
 
 
+def test_each_panel_rusts_its_own_way_low_down_and_round_the_arches_first():
+    """The rust atlas: the two bed sides (one mesh, mirrored) read different rust, where every panel's own
+    texture square read the same islands; low on the sides and round the wheel arches it comes first."""
+    light = truck.paint_maps()["rust"][..., 0] * truck.YEARS
+    parts = {p.name: p for p in truck.parts()}
+
+    def reveal_at(part):  # at each vertex, the texel the atlas coordinates fall in
+        linear = part.matrix[:3, :3]
+        uv = truck.atlas_texcoords(part.mesh.positions @ linear.T + part.matrix[:3, 3], part.mesh.normals @ linear.T)
+        return light[(uv[:, 1] * light.shape[0]).astype(int), (uv[:, 0] * light.shape[1]).astype(int)]
+    left, right = reveal_at(parts["bed_left"]), reveal_at(parts["bed_right"])
+    assert np.abs(left - right).mean() > 5.0 and np.mean(np.abs(left - right) < 0.5) < 0.1  # hardly a vertex alike
+    points, facing = truck._atlas_points()
+    y, z = points[..., 1], points[..., 2]
+    sides = facing // 2 == 0
+    assert light[sides & (y < 0.7)].mean() + 8.0 < light[sides & (y > 1.7)].mean()
+    near = np.zeros_like(sides)
+    for axle_z, axle_y in truck.AXLES:
+        near |= (np.abs(np.hypot(z - axle_z, y - axle_y) - truck.ARCH_RADIUS) < 0.05) & (y > axle_y)
+    band = sides & (y > 0.6) & (y < 1.0)
+    assert light[band & near].mean() + 8.0 < light[band & ~near].mean()
+    assert light[facing == 3].mean() < light[facing == 2].mean()  # the undersides before the roof
+
+
 def test_frames_are_a_pure_function_of_time_and_the_truck_rusts(device, demo):
     """The truck's own pixels (where the frame differs from the set drawn without it): blue when new,
     rust-red when old; the same time gives the same frame."""

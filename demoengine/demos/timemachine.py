@@ -57,8 +57,12 @@ class TimeMachineDemo(TimelineDemo):
         body = self.scene.add(Node("truck"))
         for part in truck.parts():
             material = self.materials[part.material]
-            body.add(Node(part.name, matrix=part.matrix.astype(np.float32),
-                          mesh=Mesh([primitive_of(part.mesh, material)])))
+            primitive = primitive_of(part.mesh, material)
+            if part.material == "paint":  # where the part lies on the rust atlas
+                placed = part.mesh.positions @ part.matrix[:3, :3].T + part.matrix[:3, 3]
+                primitive.set_attribute("TEXCOORD_1", truck.atlas_texcoords(placed, part.mesh.normals @
+                                                                            part.matrix[:3, :3].T))
+            body.add(Node(part.name, matrix=part.matrix.astype(np.float32), mesh=Mesh([primitive])))
         self._add_garage()
         self.scene.add(looking_at("spot", (3.5, 7.0, 4.5), (0.0, 0.8, -0.3), light=Light(
             "spot", intensity=260.0, color=(1.0, 0.95, 0.85), outer_cone_angle=math.radians(34),
@@ -117,7 +121,7 @@ class TimeMachineDemo(TimelineDemo):
                  "oxidation_map": TextureRef(_map(paint["oxidation"])),
                  "bubble_map": TextureRef(_map(paint["bubbles"])),
                  "bubble_surround": TextureRef(_map(paint["bubble_surround"])),
-                 "rust_map": TextureRef(_map(paint["rust"])),
+                 "rust_map": TextureRef(_map(paint["rust"]), texcoord=1),  # the rust atlas
                  "rust_table": TextureRef(Texture(np.repeat(rust.stored, 3, -1), colorspace="linear"), TABLE),
                  "specular_table": highlight},
                 name="truck-paint"),

@@ -4,7 +4,12 @@ bed's planks in wood; bumpers, grille and hubcaps in chrome; glass
 headlights and windows; tyres), and
 every map its aging materials read, from fixed seeds: reveal maps from
 fractal noise weighted toward each panel's edges and its low side, where
-water stands; velocity maps; wood grain and its cracks; bubble heights;
+water stands, and for the paint's rust an atlas of the whole truck (its
+surfaces projected along the axis they face, a tile for each way they face
+on each half of the truck), weathered
+by where each texel is on the truck: low down, round the wheel arches,
+in water runs, broken up by noise in space, so no two panels rust alike;
+velocity maps; wood grain and its cracks; bubble heights;
 the two environments the chrome reflects; the lamp behind the headlights.
 Metres; +Y up, the truck facing +Z."""
 
@@ -23,6 +28,17 @@ from ..scene import Environment
 
 MAP_SIZE = 128
 YEARS = 60.0  # what a reveal map's 0..1 spans (shaders/aging/reveal.glsl's AGE_SPAN)
+#: The box the truck fits in (metres, the truck's frame), which the rust atlas's tiles span.
+TRUCK_LOW, TRUCK_HIGH = np.array([-1.1, 0.0, -3.6]), np.array([1.1, 2.4, 2.6])
+#: Per axis a surface may face (x, y, z): the axes its atlas tile spans (u, v); on the sides v is height.
+ATLAS_AXES = ((2, 1), (0, 2), (0, 1))
+#: Along each axis, where the truck's two halves meet: surfaces facing one way on either half (a bed side's
+#: outer face, the other side's inner one) have tiles of their own.
+ATLAS_CENTRE = np.array([0.0, 1.2, -0.5])
+#: Where each half's surfaces lie along the axis (below the centre, above): what the noise in space reads.
+ATLAS_PLANES = ((-0.85, 0.85), (0.8, 1.8), (-2.5, 1.5))
+#: The wheels' axles (z, y) and the fenders' radius: rust rings the arches first.
+AXLES, ARCH_RADIUS = ((1.45, 0.45), (-2.3, 0.45)), 0.6
 
 
 @dataclass(frozen=True)
@@ -99,6 +115,77 @@ def _weathering(seed: int, size: int = MAP_SIZE) -> np.ndarray:
     return np.clip(0.45 * edges ** 2 + 0.3 * low + 0.55 * _fractal(seed, size) - 0.15, 0.0, 1.0)
 
 
+def atlas_texcoords(positions: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """Rust-atlas texture coordinates (TEXCOORD_1) of surface points in the truck's frame: each point
+    projected along the axis its normal is nearest onto a tile's square over TRUCK_LOW..TRUCK_HIGH, half a
+    texel in from the tile's border; a tile for each axis and half of the truck along it (columns) and
+    each way along the axis (rows: + then -)."""
+    rows = np.arange(len(positions))
+    axis = np.argmax(np.abs(normals), axis=1)
+    negative = normals[rows, axis] < 0
+    upper = positions[rows, axis] > ATLAS_CENTRE[axis]
+    fraction = np.clip((positions - TRUCK_LOW) / (TRUCK_HIGH - TRUCK_LOW), 0.0, 1.0)
+    u_axis, v_axis = np.array(ATLAS_AXES)[axis].T
+    inset = 1.0 / MAP_SIZE
+    local = np.stack([fraction[rows, u_axis], fraction[rows, v_axis]], -1) * (1 - 2 * inset) + inset
+    return ((np.stack([2 * axis + upper, negative], -1) + local) / (6.0, 2.0)).astype(np.float32)
+
+
+def _atlas_points() -> tuple[np.ndarray, np.ndarray]:
+    """The point on the truck (its frame) each rust-atlas texel stands for, and the way its tile faces
+    (0..5: +X, -X, +Y, -Y, +Z, -Z): images of (2 MAP_SIZE, 6 MAP_SIZE)."""
+    inset = 1.0 / MAP_SIZE
+    local = (np.arange(MAP_SIZE) + 0.5) / MAP_SIZE
+    local = np.clip((local - inset) / (1 - 2 * inset), 0.0, 1.0)  # atlas_texcoords' inverse
+    v, u = np.meshgrid(local, local, indexing="ij")
+    points = np.zeros((2 * MAP_SIZE, 6 * MAP_SIZE, 3))
+    facing = np.zeros((2 * MAP_SIZE, 6 * MAP_SIZE), dtype=np.int64)
+    for axis, (u_axis, v_axis) in enumerate(ATLAS_AXES):
+        for half in range(2):
+            for sign in range(2):
+                rows = slice(sign * MAP_SIZE, (sign + 1) * MAP_SIZE)
+                columns = slice((2 * axis + half) * MAP_SIZE, (2 * axis + half + 1) * MAP_SIZE)
+                tile = points[rows, columns]
+                tile[..., u_axis] = TRUCK_LOW[u_axis] + u * (TRUCK_HIGH - TRUCK_LOW)[u_axis]
+                tile[..., v_axis] = TRUCK_LOW[v_axis] + v * (TRUCK_HIGH - TRUCK_LOW)[v_axis]
+                tile[..., axis] = ATLAS_PLANES[axis][half]
+                facing[rows, columns] = 2 * axis + sign
+    return points, facing
+
+
+def _noise_in_space(points: np.ndarray, seed: int, cell: float, stretch=(1.0, 1.0, 1.0)) -> np.ndarray:
+    """Fractal value noise over points in the truck's frame (four octaves, the coarsest ``cell`` metres,
+    each axis's cells ``stretch`` times longer), in [0, 1]."""
+    from scipy.ndimage import map_coordinates
+    rng = np.random.default_rng(seed)
+    total = np.zeros(points.shape[:-1])
+    for octave in range(4):
+        size = cell / 2 ** octave * np.asarray(stretch)
+        lattice = (points - TRUCK_LOW) / size
+        shape = np.ceil((TRUCK_HIGH - TRUCK_LOW) / size).astype(int) + 4
+        values = rng.random(tuple(shape))
+        total += map_coordinates(values, np.moveaxis(lattice, -1, 0) + 1, order=1, mode="nearest") / 2 ** octave
+    return (total - total.min()) / np.ptp(total)
+
+
+def rust_weathering(seed: int = 11) -> np.ndarray:
+    """Where the paint rusts first over the rust atlas, 0..1 (1 first): low on the sides (water stands,
+    road spray), rings round the wheel arches, water runs down the sides, the undersides before the roof,
+    all broken up by noise in space."""
+    points, facing = _atlas_points()
+    x, y, z = np.moveaxis(points, -1, 0)
+    sides = (facing // 2) != 1
+    low = np.where(sides, np.clip(1.0 - (y - 0.3) / 1.3, 0.0, 1.0), np.where(facing == 3, 0.9, 0.05))
+    noise = _noise_in_space(points, seed, 0.9)
+    arch = np.zeros_like(y)
+    for axle_z, axle_y in AXLES:  # a ring as wide as the noise says
+        ring = np.exp(-((np.hypot(z - axle_z, y - axle_y) - ARCH_RADIUS) / (0.04 + 0.16 * noise)) ** 2)
+        arch = np.maximum(arch, np.where((facing // 2 == 0) & (y > axle_y - 0.1), ring, 0.0))
+    runs = np.where(sides, np.clip((_noise_in_space(points, seed + 1, 0.35, (0.25, 4.0, 0.25)) - 0.6) / 0.4, 0, 1),
+                    0.0) ** 2  # few, thin and long
+    return np.clip(0.5 * low + 0.5 * arch + 0.6 * runs + 0.8 * noise - 0.12, 0.0, 1.0)
+
+
 def _reveal(first: np.ndarray, years_late: float = 0.0) -> np.ndarray:
     """Reveal times over YEARS: the first places at about 8 years, the last never within 60."""
     return np.clip((8.0 + (1.0 - first) * 70.0 + years_late) / YEARS, 0.0, 1.0)
@@ -113,11 +200,12 @@ def truck_lacquer() -> LafortuneModel:
 
 
 def paint_maps() -> dict:
-    """The paint's maps: the faux BRDF, the rust table, and oxidation, bubbles (and their surround map) and
-    rust as textures' arrays."""
+    """The paint's maps: the faux BRDF, the rust table, and oxidation, bubbles (and their surround map) as
+    textures' arrays over each panel's texture square; rust (reveal times of light and deep rust) over
+    the rust atlas (:func:`atlas_texcoords`)."""
     weather = _weathering(11)
-    light = _reveal(weather)
-    deep = np.minimum(light + (6.0 + 14.0 * _fractal(17)) / YEARS, 1.0)
+    light = _reveal(rust_weathering(11))
+    deep = np.minimum(light + (6.0 + 14.0 * _noise_in_space(_atlas_points()[0], 17, 0.6)) / YEARS, 1.0)
     rng = np.random.default_rng(23)
     bubbles = np.zeros((MAP_SIZE, MAP_SIZE))
     bubbles[rng.integers(0, MAP_SIZE, 300), rng.integers(0, MAP_SIZE, 300)] = 1.0
