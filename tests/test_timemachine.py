@@ -62,6 +62,8 @@ def test_each_panel_rusts_its_own_way_low_down_and_round_the_arches_first():
     band = sides & (y > 0.6) & (y < 1.0)
     assert light[band & near].mean() + 8.0 < light[band & ~near].mean()
     assert light[facing == 3].mean() < light[facing == 2].mean()  # the undersides before the roof
+    chrome = truck.chrome_maps()["rust"][..., 0] * truck.YEARS  # pitting: spots, the plating between still bright
+    assert 0.2 < float(np.mean(chrome < 60.0)) < 0.5 and float(np.mean(chrome < 20.0)) < 0.1
 
 
 def test_frames_are_a_pure_function_of_time_and_the_truck_rusts(device, demo):

@@ -24,8 +24,10 @@ from .content import looking_at, primitive_of
 DURATION = 12.0
 #: The garage floor's side (and its walls' length) in metres, and how far behind the truck the walls stand.
 GARAGE_SIZE, GARAGE_WALL = 48.0, 6.0
-#: The materials that age (every one but the tyres' rubber).
+#: The materials that age (every one but the tyres' rubber), and those whose rust reads the truck's rust
+#: atlas (timemachine_truck.atlas_texcoords, TEXCOORD_1).
 AGING = ("paint", "wood", "chrome", "glass", "window")
+ATLASED = ("paint", "chrome")
 CLAMP = TextureSampler(wrap_s="clamp", wrap_t="clamp")
 #: A lookup table's sampler: read as the function it holds, never minified (the faux BRDF's table is
 #: mip-mapped, CLAMP: its coarser levels are the seed's anti-aliasing at grazing angles).
@@ -58,7 +60,7 @@ class TimeMachineDemo(TimelineDemo):
         for part in truck.parts():
             material = self.materials[part.material]
             primitive = primitive_of(part.mesh, material)
-            if part.material == "paint":  # where the part lies on the rust atlas
+            if part.material in ATLASED:  # where the part lies on the rust atlas
                 placed = part.mesh.positions @ part.matrix[:3, :3].T + part.matrix[:3, 3]
                 primitive.set_attribute("TEXCOORD_1", truck.atlas_texcoords(placed, part.mesh.normals @
                                                                             part.matrix[:3, :3].T))
@@ -134,7 +136,7 @@ class TimeMachineDemo(TimelineDemo):
                                {"new_environment": TextureRef(Texture(chrome["new"], kind="cube", colorspace="linear")),
                                 "old_environment": TextureRef(Texture(chrome["old"], kind="cube", colorspace="linear")),
                                 "dust_map": TextureRef(_map(chrome["dust"])),
-                                "rust_map": TextureRef(_map(chrome["rust"])), "specular_table": highlight},
+                                "rust_map": TextureRef(_map(chrome["rust"]), texcoord=1), "specular_table": highlight},
                                name="truck-chrome"),
             "glass": Material("aging_glass", {"fog_rate": 0.018},
                               {"interior": TextureRef(Texture(glass["interior"], kind="cube", colorspace="linear")),

@@ -234,14 +234,14 @@ def wood_maps() -> dict:
 
 
 def chrome_maps() -> dict:
-    """The chrome's maps: the new and the old (blurred, dimmer, yellowed) studio it reflects, dust, rust."""
+    """The chrome's maps: the new and the old (blurred, dimmer, yellowed) studio it reflects, dust, and
+    rust over the rust atlas: pitting, spots that rust through where the plating fails (more of them low
+    down and round the arches), the plating between them still bright at sixty years."""
     studio = Environment.procedural("studio", size=64).faces.astype(np.float32)
     old = np.stack([zoom(zoom(face, (1 / 8, 1 / 8, 1), order=1), (8, 8, 1), order=1) for face in studio])
     old = old * np.array([0.75, 0.68, 0.55], np.float32)
-    weather = _weathering(43)
-    damage = np.clip(gaussian_filter((np.random.default_rng(47).random((MAP_SIZE, MAP_SIZE)) > 0.985) * 1.0, 1.0)
-                     * 6.0, 0, 1)
-    reveal = _reveal(weather, 10.0)
+    damage = np.clip((_noise_in_space(_atlas_points()[0], 47, 0.1) - 0.55) / 0.2, 0.0, 1.0)
+    reveal = _reveal(np.clip(0.95 * damage + 0.5 * rust_weathering(43) - 0.03, 0.0, 1.0), 10.0)  # 35% at 60
     return {"new": _with_alpha(studio), "old": _with_alpha(old), "dust": 0.4 + 0.6 * _fractal(53),
             "rust": np.stack([reveal, damage, np.zeros_like(damage), np.ones_like(damage)], -1)}
 
