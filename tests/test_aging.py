@@ -407,6 +407,28 @@ def test_the_lens_fogs_scattering_what_is_behind_it(device, age, blur):
         assert fog.max() > 0.75  # the most fogged part has lost the lamp
 
 
+@pytest.mark.parametrize("age", [0.0, 40.0])
+def test_the_glass_reflects_its_surroundings_by_fresnel_and_the_fog_dims_them(device, age):
+    """A surroundings cube of one colour: seen straight down (the eye along the normal, Schlick's Fresnel
+    at its least, Ks), what comes through gives way to it by Ks, and both fade as the lens fogs."""
+    around = np.array([0.5, 1.0, 0.25])
+    cube = np.concatenate([np.broadcast_to(around, (6, 8, 8, 3)), np.ones((6, 8, 8, 1))], -1).astype(np.float32)
+    surroundings = TextureRef(Texture(cube, kind="cube", colorspace="linear"))
+    plain = draw_glass(device, age)
+    fog = np.linspace(0.2, 1.0, SIZE * SIZE).reshape(SIZE, SIZE).astype(np.float32)
+    nearest = TextureSampler(filter="nearest", mipmaps=False, wrap_s="clamp", wrap_t="clamp")
+    material = Material("aging_glass", {**GLASS, "age": age}, {
+        "interior": TextureRef(Texture(lamp_cube(), kind="cube", colorspace="linear")),
+        "fog_map": TextureRef(Texture(np.repeat(fog[..., None], 4, -1), colorspace="linear"), nearest),
+        "surroundings": surroundings})
+    image = lit_panel(device, material, tilt=TILT)
+    fogged = np.clip(age * GLASS["fog_rate"] * fog, 0, 1)[..., None]
+    behind = interior_centre(fogged[..., 0] * GLASS["fog_blur"]) * np.asarray(GLASS["interior_tint"]) * (1 - fogged)
+    specular = np.asarray(GLASS["glass_specular"])
+    np.testing.assert_allclose(image, plain - specular * behind + specular * around * (1 - fogged), rtol=0.01,
+                               atol=2e-4)
+
+
 # -- the highlight's table --------------------------------------------------------------------------------------
 def highlight_error(table, low: float, high: float) -> float:
     """The table's largest error against (N.H)^b itself over N.H in [0, 1] and b in [low, high] (NumPy, dense)."""

@@ -143,7 +143,8 @@ AGING_CHROME = register_surface(Surface(
 AGING_GLASS = register_surface(Surface(
     "aging_glass", "surfaces/aging_glass.glsl",
     doc="Time Machine's headlight glass: the lamp behind it (an interior cube) scattered more and milked as the "
-        "lens fogs with the years (a velocity map), its highlight lost; lit once.",
+        "lens fogs with the years (a velocity map), its highlight lost; what is around it reflected (a "
+        "surroundings cube, by Schlick's Fresnel), blurred and dimmed by the fog too; lit once.",
     params=(
         AGE,
         Param("interior_tint", "color3", (1.0, 1.0, 1.0), range=(0.0, 1e3),
@@ -157,6 +158,9 @@ AGING_GLASS = register_surface(Surface(
               doc="how many mip levels of the interior a fully fogged lens scatters it over"),
     ),
     textures=(TextureSlot("interior", "cube", "linear", doc="what is behind the lens, linear radiance"),
+              TextureSlot("surroundings", "cube", "linear",
+                          doc="what the glass reflects, linear radiance (weighted by Schlick's Fresnel of "
+                              "glass_specular; what comes through gives way to it)"),
               TextureSlot("fog_map", "2d", "linear", doc="r: the fogging's velocity (a share of fog_rate)"),
               SPECULAR_TABLE),
     base_color="fog_color",

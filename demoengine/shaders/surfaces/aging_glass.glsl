@@ -4,7 +4,10 @@
 // lens along the eye ray) is scattered more as it fogs (read from a coarser
 // level of the cube's mip chain, up to fog_blur levels), milked towards the
 // fog's colour, and the lens loses its highlight; the fogging grows by a
-// velocity map. Opaque: the interior stands for what is behind.
+// velocity map. What is around the glass is reflected by Schlick's Fresnel
+// (the surroundings cube, when its slot is filled; what comes through gives
+// way to it), blurred and dimmed by the fog as well. Opaque: the interior
+// stands for what is behind.
 #include "aging/reveal.glsl"
 #include "aging/layers.glsl"
 
@@ -31,6 +34,12 @@ vec3 behind(vec3 through) {
 }
 
 vec3 surface_shade() {
-    vec3 through = -towards_viewer(v_world);
-    return shade_layers(g_layer.diffuse, vec3(0.0, 0.0, 1.0), v_texcoord_0) + behind(through) * (1.0 - g_fog);
+    vec3 v = towards_viewer(v_world);
+    vec3 seen = behind(-v);
+#ifdef HAS_SURROUNDINGS
+    vec3 n = geometric_normal();
+    vec3 fresnel = u_glass_specular + (1.0 - u_glass_specular) * pow(1.0 - clamp(dot(n, v), 0.0, 1.0), 5.0);
+    seen = mix(seen, textureLod(u_surroundings, reflect(-v, n), g_fog * u_fog_blur).rgb, fresnel);
+#endif
+    return shade_layers(g_layer.diffuse, vec3(0.0, 0.0, 1.0), v_texcoord_0) + seen * (1.0 - g_fog);
 }
