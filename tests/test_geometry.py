@@ -68,8 +68,12 @@ def test_translation_and_scaling():
 
 @pytest.mark.parametrize("mesh", [primitives.box((1.0, 2.0, 3.0)), primitives.uv_sphere(0.7, 24, 12),
                                   primitives.plane((2.0, 4.0), segments=3), primitives.cylinder(0.3, 1.2, 12),
-                                  primitives.lathe([(0, 0), (0.5, 0.2), (0.2, 1.0), (0, 1.1)], 16)],
-                         ids=["box", "sphere", "plane", "cylinder", "lathe"])
+                                  primitives.lathe([(0, 0), (0.5, 0.2), (0.2, 1.0), (0, 1.1)], 16),
+                                  primitives.loft([primitives.superellipse(1.0 + 0.2 * k, 0.6, 4.0, 24)
+                                                   for k in range(4)], [0.0, 0.5, 1.2, 2.0]),
+                                  primitives.loft([primitives.superellipse(0.5, 0.4 - 0.05 * k, 3.0, 12, arc=(0, np.pi))
+                                                   for k in range(3)], [0.0, 0.3, 0.6], closed=False)],
+                         ids=["box", "sphere", "plane", "cylinder", "lathe", "loft", "open loft"])
 def test_meshes_wind_counter_clockwise_seen_from_outside(mesh):
     p = mesh.positions.astype(np.float64)
     a, b, c = p[mesh.indices[:, 0]], p[mesh.indices[:, 1]], p[mesh.indices[:, 2]]
@@ -79,6 +83,35 @@ def test_meshes_wind_counter_clockwise_seen_from_outside(mesh):
     np.testing.assert_allclose(np.linalg.norm(mesh.normals, axis=1), 1.0, atol=1e-6)
     assert mesh.texcoords.min() >= 0.0 and mesh.texcoords.max() <= 1.0
     assert mesh.indices.max() < mesh.vertex_count
+
+
+def test_a_loft_passes_through_its_sections_with_normals_outwards():
+    """Each station's ring is its section (a superellipse of the asked size: x^4 + y^4 = 1 scaled), the
+    side's normals point away from the axis, the caps face along it, and u and v run as documented."""
+    widths, stations = [1.0, 1.4, 0.8], np.array([-1.0, 0.2, 1.0])
+    sections = [primitives.superellipse(w, 0.6, 4.0, 32, centre=(0.0, 1.0)) for w in widths]
+    mesh = primitives.loft(sections, stations)
+    ring = 33  # the seam repeated
+    side = mesh.positions[:3 * ring].reshape(3, ring, 3)
+    for k, width in enumerate(widths):
+        np.testing.assert_allclose(side[k, :, 2], stations[k])
+        x, y = side[k, :, 0] / (width / 2), (side[k, :, 1] - 1.0) / 0.3
+        np.testing.assert_allclose(x ** 4 + y ** 4, 1.0, atol=1e-5)
+    normals = mesh.normals[:3 * ring].reshape(3, ring, 3)
+    assert np.all(np.sum(normals[..., :2] * (side[..., :2] - (0.0, 1.0)), axis=-1) > 0)
+    caps = mesh.normals[3 * ring:]
+    assert set(np.round(caps[:, 2]).tolist()) == {-1.0, 1.0} and np.allclose(caps[:, :2], 0.0)
+    uv = mesh.texcoords[:3 * ring].reshape(3, ring, 2)
+    np.testing.assert_allclose(uv[:, 0, 0], 0.0) and np.testing.assert_allclose(uv[:, -1, 0], 1.0)
+    np.testing.assert_allclose(uv[:, 0, 1], [0.0, 0.6, 1.0])
+    plain, tapered = primitives.superellipse(1.0, 1.0, 2.0, 8), primitives.superellipse(1.0, 1.0, 2.0, 8, taper=0.5)
+    np.testing.assert_allclose(tapered[:, 1], plain[:, 1])  # narrowed towards the top, the bottom half as it was
+    np.testing.assert_allclose(tapered[:, 0], plain[:, 0] * (1 - 0.5 * np.maximum(plain[:, 1] / 0.5, 0.0)), atol=1e-12)
+    assert abs(tapered[1, 0]) < abs(plain[1, 0]) and tapered[7, 0] == plain[7, 0]
+    with pytest.raises(ConfigError):
+        primitives.loft(sections, [0.0, 0.0, 1.0])  # stations must increase
+    with pytest.raises(ConfigError):
+        primitives.superellipse(0.0, 1.0)
 
 
 def test_box_sphere_and_plane_shapes():

@@ -1,7 +1,8 @@
-"""The Time Machine's pickup truck, built from procedural parts with texture
-coordinates (rounded cab, hood, bed sides and arched fenders in paint; the
-bed's planks in wood; bumpers, grille and hubcaps in chrome; glass
-headlights and windows; tyres), and
+"""The Time Machine's pickup truck, a 1950s pickup built from procedural
+parts with texture coordinates (a cab, bonnet and fenders lofted from
+sections, running boards and the bed's sides in paint; the bed's planks in
+wood; bumpers, grille and hubcaps in chrome; glass headlights and windows;
+tyres), and
 every map its aging materials read, from fixed seeds: reveal maps from
 fractal noise weighted toward each panel's edges and its low side, where
 water stands, and for the paint's rust an atlas of the whole truck (its
@@ -56,44 +57,83 @@ def _at(x, y, z, rotation=None) -> np.ndarray:
     return matrix if rotation is None else matrix @ rotation
 
 
+def _panel(stations, bottoms, tops, widths, *, exponent: float = 4.0, taper: float = 0.0) -> MeshData:
+    """A closed body panel lofted along z: at each station a rounded-rectangle section (a superellipse)
+    from ``bottoms`` to ``tops`` (y) and ``widths`` across, centred on x = 0, capped at its ends."""
+    sections = [primitives.superellipse(w, t - b, exponent, 40, centre=(0.0, (t + b) / 2), taper=taper)
+                for b, t, w in zip(bottoms, tops, widths)]
+    return primitives.loft(np.stack(sections), stations)
+
+
+def _fender(axle_z: float, start: float, end: float, centre_x: float, width: float, depth: float) -> MeshData:
+    """A fender: an open shell lofted along z from ``start`` to ``end``, its section the upper half of a
+    superellipse ``width`` across centred on x = ``centre_x``, its lower edge arching over the wheel at
+    ``axle_z`` (the arch a little wider than the tyre) and ``depth`` tall there, thinning to its ends."""
+    stations = np.linspace(start, end, 28)
+    along = (stations - start) / (end - start)
+    edge = np.sqrt(np.clip(ARCH_RADIUS ** 2 - (stations - axle_z) ** 2, 0.0, None)) + AXLES[0][1]
+    edge = np.maximum(edge, 0.62)
+    ends = np.sin(np.pi * np.clip(along, 0.0, 1.0)) ** 0.35  # full height mid-way, rounding off at the ends
+    sections = [primitives.superellipse(width * (0.55 + 0.45 * e), 2 * depth * max(e, 0.15), 3.0, 24,
+                                        centre=(centre_x, b), arc=(0.0, np.pi)) for b, e in zip(edge, ends)]
+    return primitives.loft(np.stack(sections), stations, closed=False)
+
+
 def parts() -> list[Part]:
-    """The truck's parts: rounded panels (the cab under its glasshouse, the hood, the bed's sides and
-    tailgate), arched fenders over the wheels, a barred grille, bumpers, hubcaps, headlights in chrome
-    bezels, the cab's windows, the bed's planks and the tyres."""
+    """The truck's parts, a 1950s pickup lofted from sections: a cab with a curved roof sloping into its
+    windscreen and a slight tumblehome, a tall bonnet rounding into its nose with a chrome grille, big
+    front fenders arching over the wheels with the round headlamps in them, stepside rear fenders, running
+    boards between them, the bed's sides, tailgate and planks, bumpers, hubcaps and tyres; the cab's
+    windows as panes on it."""
     rounded = primitives.rounded_box
     on_side = transforms.rotation((0, 0, 1), np.pi / 2)  # a lathe's axis (+Y) along -X, its +X up
     facing = transforms.rotation((1, 0, 0), np.pi / 2)  # a lathe's axis along +Z
-    found = [Part("cab", rounded((1.8, 0.8, 1.5), 0.12), _at(0.0, 1.25, -0.2), "paint"),
-             Part("cabin", rounded((1.7, 0.62, 1.3), 0.14), _at(0.0, 1.9, -0.3), "paint"),
-             Part("windshield", rounded((1.46, 0.44, 0.04), 0.02, 2), _at(0.0, 1.92, 0.34), "window"),
-             Part("rear_window", rounded((1.3, 0.36, 0.04), 0.02, 2), _at(0.0, 1.94, -0.94), "window"),
-             Part("hood", rounded((1.7, 0.55, 1.7), 0.12), _at(0.0, 1.12, 1.4), "paint"),
-             Part("grille", rounded((1.3, 0.46, 0.05), 0.02, 2), _at(0.0, 1.08, 2.25), "chrome"),
+    # The cab: its roof curving down at the back, the windscreen sloping from the roof to the cowl.
+    cab_z = np.linspace(-0.95, 0.5, 16)
+    roof = 2.2 - 0.18 * np.clip((-0.55 - cab_z) / 0.4, 0, 1) ** 2
+    slope = np.clip((cab_z - 0.05) / 0.45, 0.0, 1.0)
+    cab_top = roof * (1 - slope) + 1.55 * slope
+    cab_width = 1.66 - 0.12 * np.clip((-0.75 - cab_z) / 0.2, 0, 1)
+    bonnet_z = np.linspace(0.45, 2.22, 16)
+    nose = np.clip((bonnet_z - 1.8) / 0.42, 0.0, 1.0)
+    bonnet_top = 1.52 - 0.06 * (bonnet_z - 0.45) / 1.77 - 0.22 * nose ** 2
+    found = [Part("cab", _panel(cab_z, np.full(16, 0.82), cab_top, cab_width, exponent=5.0, taper=0.1),
+                  np.eye(4), "paint"),
+             Part("hood", _panel(bonnet_z, np.full(16, 0.8), bonnet_top, 1.04 - 0.1 * nose, exponent=4.0),
+                  np.eye(4), "paint"),
+             Part("windshield", rounded((1.3, 0.48, 0.03), 0.012, 2),
+                  _at(0.0, 1.875, 0.28, transforms.rotation((1, 0, 0), -np.arctan2(0.45, 0.65))), "window"),
+             Part("rear_window", rounded((1.1, 0.32, 0.03), 0.012, 2), _at(0.0, 1.85, -0.965), "window"),
+             Part("grille", rounded((0.78, 0.42, 0.05), 0.02, 2), _at(0.0, 1.06, 2.22), "chrome"),
              Part("bed_left", rounded((0.08, 0.55, 2.3), 0.03, 2), _at(0.86, 1.12, -2.15), "paint"),
              Part("bed_right", rounded((0.08, 0.55, 2.3), 0.03, 2), _at(-0.86, 1.12, -2.15), "paint"),
              Part("tailgate", rounded((1.8, 0.55, 0.08), 0.03, 2), _at(0.0, 1.12, -3.3), "paint"),
-             Part("front_bumper", rounded((2.0, 0.16, 0.16), 0.06), _at(0.0, 0.72, 2.34), "chrome"),
+             Part("front_bumper", rounded((2.1, 0.16, 0.16), 0.06), _at(0.0, 0.66, 2.42), "chrome"),
              Part("rear_bumper", rounded((2.0, 0.16, 0.16), 0.06), _at(0.0, 0.72, -3.4), "chrome")]
-    for k, y in enumerate(np.linspace(0.92, 1.24, 4)):
-        found.append(Part(f"grille_bar{k}", primitives.cylinder(0.018, 1.24, 12), _at(0.0, float(y), 2.29, on_side),
+    for k, y in enumerate(np.linspace(0.9, 1.22, 5)):
+        found.append(Part(f"grille_bar{k}", primitives.cylinder(0.016, 0.74, 12), _at(0.0, float(y), 2.255, on_side),
                           "chrome"))
     for k, x in enumerate(np.linspace(-0.72, 0.72, 5)):
         found.append(Part(f"plank{k}", rounded((0.34, 0.05, 2.3), 0.012, 2), _at(float(x), 0.85, -2.15), "wood"))
     tyre = primitives.lathe([(0.0, -0.14), (0.28, -0.14), (0.42, -0.12), (0.45, 0.0), (0.42, 0.12), (0.28, 0.14),
                              (0.0, 0.14)], 32)
     hubcap = primitives.lathe([(0.0, 0.0), (0.2, 0.0), (0.2, 0.0), (0.16, 0.04), (0.0, 0.06)], 24)
-    # A fender's cross-section (radius from the axle, across the truck), swept over the wheel's top half.
-    fender = primitives.lathe([(0.5, -0.18), (0.57, -0.18), (0.57, -0.18), (0.57, 0.18), (0.57, 0.18), (0.5, 0.18),
-                               (0.5, 0.18), (0.5, -0.18)], 24, sweep=np.pi)
     bezel = primitives.lathe([(0.12, -0.02), (0.16, -0.02), (0.17, 0.0), (0.16, 0.03), (0.13, 0.03)], 24)
     for side in (1.0, -1.0):
-        found.append(Part(f"side_window_{'L' if side > 0 else 'R'}", rounded((0.04, 0.4, 0.98), 0.02, 2),
-                          _at(0.85 * side, 1.92, -0.3), "window"))
-        found.append(Part(f"headlight_{'L' if side > 0 else 'R'}", primitives.uv_sphere(0.13, 24, 12),
-                          _at(0.62 * side, 1.15, 2.2), "glass"))
-        found.append(Part(f"bezel_{'L' if side > 0 else 'R'}", bezel, _at(0.62 * side, 1.15, 2.24, facing), "chrome"))
+        tag = "L" if side > 0 else "R"
+        lean = transforms.rotation((0, 0, 1), np.radians(7.0) * side)  # the cab's tumblehome
+        found.append(Part(f"side_window_{tag}", rounded((0.03, 0.4, 0.74), 0.012, 2),
+                          _at(0.795 * side, 1.84, -0.42, lean), "window"))
+        found.append(Part(f"front_fender_{tag}", _fender(1.45, 0.5, 2.35, 0.82 * side, 0.5, 0.3), np.eye(4),
+                          "paint"))
+        found.append(Part(f"rear_fender_{tag}", _fender(-2.3, -3.05, -1.55, 0.86 * side, 0.44, 0.22), np.eye(4),
+                          "paint"))
+        found.append(Part(f"running_board_{tag}", rounded((0.3, 0.05, 2.0), 0.02, 2), _at(0.86 * side, 0.64, -0.52),
+                          "paint"))
+        found.append(Part(f"headlight_{tag}", primitives.uv_sphere(0.12, 24, 12), _at(0.82 * side, 1.16, 2.02),
+                          "glass"))
+        found.append(Part(f"bezel_{tag}", bezel, _at(0.82 * side, 1.16, 2.06, facing), "chrome"))
         for z in (1.45, -2.3):
-            found.append(Part(f"fender_{side:+.0f}_{z:+.1f}", fender, _at(0.8 * side, 0.45, z, on_side), "paint"))
             found.append(Part(f"tyre_{side:+.0f}_{z:+.1f}", tyre, _at(0.82 * side, 0.45, z, on_side), "rubber"))
             face = transforms.rotation((0, 0, 1), -np.pi / 2 * side)  # the cap's top outwards
             found.append(Part(f"hubcap_{side:+.0f}_{z:+.1f}", hubcap, _at(0.97 * side, 0.45, z, face), "chrome"))

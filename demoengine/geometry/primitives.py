@@ -205,3 +205,67 @@ def cylinder(radius: float = 0.5, height: float = 1.0, segments: int = 32) -> Me
         raise ConfigError(f"cylinder radius {radius} and height {height} must be positive")
     h = height / 2
     return lathe([(0, -h), (radius, -h), (radius, -h), (radius, h), (radius, h), (0, h)], segments)
+
+
+def superellipse(width: float, height: float, exponent: float = 4.0, count: int = 32, *, centre=(0.0, 0.0),
+                 taper: float = 0.0, arc=(0.0, 2 * np.pi)) -> np.ndarray:
+    """A cross-section for :func:`loft`: (count, 2) points of |x / a|^n + |y / b|^n = 1 (a car panel's
+    rounded rectangle at n = 4; an ellipse at 2), counter-clockwise from +x over ``arc`` (radians; the full
+    turn without repeating its start), each point's width narrowed towards the top by ``taper`` (0.1: the
+    top a tenth narrower than the middle, a cab's tumblehome)."""
+    if width <= 0 or height <= 0 or exponent <= 0 or count < 2:
+        raise ConfigError(f"superellipse {width} x {height}, exponent {exponent}, {count} points: sizes and the "
+                          "exponent must be positive, two points at least")
+    closed = np.isclose(arc[1] - arc[0], 2 * np.pi)
+    t = np.linspace(arc[0], arc[1], count, endpoint=not closed)
+    c, s = np.cos(t), np.sin(t)
+    y = np.sign(s) * np.abs(s) ** (2 / exponent)
+    x = np.sign(c) * np.abs(c) ** (2 / exponent) * (1.0 - taper * np.maximum(y, 0.0))
+    return np.stack([x * width / 2 + centre[0], y * height / 2 + centre[1]], -1)
+
+
+def loft(sections, stations, *, closed: bool = True, caps: bool = True) -> MeshData:
+    """A surface through cross-sections (a car body's lofting): ``sections`` (S, K, 2) points in the
+    (x, y) plane, each at z = ``stations`` (S, increasing), joined in order; the K points run counter-
+    clockwise seen from +Z, round a loop (``closed``) or along an open shell (its ends the shell's edges).
+    Smooth normals across the surface (outwards, for counter-clockwise loops); ``caps`` closes a closed
+    loft's ends with flat faces. u runs along the sections by arc length, v along the stations from
+    the first (0) to the last (1)."""
+    sections = np.asarray(sections, dtype=np.float64)
+    stations = np.asarray(stations, dtype=np.float64)
+    if sections.ndim != 3 or sections.shape[2] != 2 or len(sections) < 2 or sections.shape[1] < 2 or \
+            stations.shape != (len(sections),) or np.any(np.diff(stations) <= 0):
+        raise ConfigError("loft needs two or more (K, 2) sections of one size at increasing stations")
+    ring = np.concatenate([sections, sections[:, :1]], axis=1) if closed else sections
+    count, around = ring.shape[:2]
+    points = np.concatenate([ring, np.broadcast_to(stations[:, None, None], (count, around, 1))], axis=2)
+    # Tangents along each section and along the stations, wrapping round a closed loop's seam.
+    if closed:
+        inner = sections
+        along = np.roll(inner, -1, axis=1) - np.roll(inner, 1, axis=1)
+        along = np.concatenate([along, along[:, :1]], axis=1)
+    else:
+        along = np.gradient(ring, axis=1)
+    along = np.concatenate([along, np.zeros((count, around, 1))], axis=2)
+    forward = np.gradient(points, stations, axis=0)
+    normals = np.cross(along, forward)
+    normals /= np.maximum(np.linalg.norm(normals, axis=2, keepdims=True), 1e-300)
+    step = np.linalg.norm(np.diff(ring, axis=1), axis=2).mean(axis=0)
+    u = np.r_[0.0, np.cumsum(step)] / max(step.sum(), 1e-300)
+    v = (stations - stations[0]) / (stations[-1] - stations[0])
+    uv = np.stack(np.broadcast_arrays(u[None, :], v[:, None]), -1)
+    grid, tris = _grid(around - 1, count - 1)
+    positions, normal_list, texcoords, triangles = [points.reshape(-1, 3)], [normals.reshape(-1, 3)], \
+        [uv.reshape(-1, 2)], [tris[:, [0, 2, 1]]]
+    if closed and caps:
+        for end, facing in ((0, -1.0), (count - 1, 1.0)):
+            cap = points[end, :-1]
+            first = sum(len(p) for p in positions)
+            fan = np.stack([np.zeros(len(cap) - 2, int), np.arange(1, len(cap) - 1), np.arange(2, len(cap))], -1)
+            positions.append(cap)
+            normal_list.append(np.tile([0.0, 0.0, facing], (len(cap), 1)))
+            low, high = cap[:, :2].min(axis=0), cap[:, :2].max(axis=0)
+            texcoords.append((cap[:, :2] - low) / np.maximum(high - low, 1e-300))
+            triangles.append(first + (fan if facing > 0 else fan[:, ::-1]))
+    return _mesh(np.concatenate(positions), np.concatenate(normal_list), np.concatenate(texcoords),
+                 np.concatenate(triangles))
