@@ -223,8 +223,9 @@ class DrawList:
         #: same rows in the same order uploads them again only when it moved on.
         self.rows_version = 0
         self._start_caches()
-        #: What the groups were made of: the rows' groups, and per group its members, its material's batch
-        #: class but for the shared values, and its features. Shared values alone change nothing else.
+        #: What the groups were made of: the rows' keys (geometry, batch class, deformer, winding), and per
+        #: material its batch class but for the shared values, and its features. Shared values alone
+        #: change nothing else.
         self._group_signature: tuple | None = None
         self._world_stamp = -1
         self._instance_stamp = -1
@@ -402,14 +403,13 @@ class DrawList:
         geometry_of = _first_index_of(self._geometry_keys)
         keys = np.stack([geometry_of[self.primitive_of], class_of[self.material_of], self.deformer_of,
                          self.mirrored.astype(np.int64)], axis=1) if self.count else np.zeros((0, 4), np.int64)
-        unique, self.group_of = np.unique(keys, axis=0, return_inverse=True)
-        self.group_of = self.group_of.reshape(-1)
-        rows = unique.tolist()
-        signature = (self.group_of.tobytes(), tuple((tuple(key), self._class_keys[key[1]][:-1], self._features[key[1]])
-                                                    for key in rows))
+        signature = (keys.tobytes(), tuple(key[:-1] for key in self._class_keys), tuple(self._features))
         if signature == self._group_signature:  # only shared values changed: the groups select as before
             return False
         self._group_signature = signature
+        unique, self.group_of = np.unique(keys, axis=0, return_inverse=True)
+        self.group_of = self.group_of.reshape(-1)
+        rows = unique.tolist()
         groups = []
         for index, (primitive, material, deformer, mirrored) in enumerate(rows):
             surface = self._surfaces[material]
