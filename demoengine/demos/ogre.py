@@ -73,6 +73,7 @@ class OgreDemo(TimelineDemo):
         self.creature = self.scene.add(Node("ogre", mesh=Mesh([self.body]),
                                             skin=Skin(self.joints, inverse_binds(character.JOINTS))))
         self._add_eyes()
+        self._add_tusks()
         # Bare ground out to a horizon under a hazy sky, so the floor ends where the land does. The floor
         # only receives: as a caster it stretched the key light's map over all of itself; without it the
         # map fits the ogre. (Said by its material, which scene files keep.)
@@ -109,6 +110,22 @@ class OgreDemo(TimelineDemo):
             eye = Node("eye", translation=tuple(offset), mesh=Mesh([primitive_of(ball, white)]))
             eye.add(Node("pupil", translation=(0.0, 0.0, 0.036), mesh=Mesh([primitive_of(dot, pupil)])))
             head.add(eye)
+
+    def _add_tusks(self) -> None:
+        """Two yellowed tusks from his lower lip, on the head joint: cones bent a little outwards."""
+        head = self.joints[character.JOINT["head"]]
+        ivory = Material("pbr", {"base_color": (0.78, 0.72, 0.55, 1.0), "metallic": 0.0, "roughness": 0.35},
+                         name="ogre-tusk")
+        tusk = primitives.lathe([(0.0, 0.0), (0.028, 0.0), (0.026, 0.04), (0.018, 0.09), (0.006, 0.125),
+                                 (0.0, 0.13)], 16)
+        rest = np.asarray(character.JOINTS[character.JOINT["head"]][2])
+        for root, tip in character.TUSKS:
+            axis = np.subtract(tip, root) / np.linalg.norm(np.subtract(tip, root))
+            turn = np.cross((0.0, 1.0, 0.0), axis)  # the lathe's +Y onto the root-to-tip direction
+            angle = float(np.arccos(np.clip(axis[1], -1.0, 1.0)))
+            rotation = np.r_[turn / max(np.linalg.norm(turn), 1e-12) * math.sin(angle / 2), math.cos(angle / 2)]
+            head.add(Node("tusk", translation=tuple(np.asarray(root) - rest), rotation=tuple(rotation),
+                          mesh=Mesh([primitive_of(tusk, ivory)])))
 
     # -- posing --------------------------------------------------------------------------------
     def pose(self, time: float) -> None:

@@ -95,6 +95,8 @@ JOINTS = (
 JOINT = {name: index for index, (name, _, _) in enumerate(JOINTS)}
 #: Where his eyes sit, under the brow ridge.
 EYES = ((0.14, 2.11, 0.31), (-0.14, 2.11, 0.31))
+#: His lower tusks: each root on the lower lip and its tip, up and out past the upper lip.
+TUSKS = (((0.11, 1.88, 0.45), (0.15, 2.0, 0.5)), ((-0.11, 1.88, 0.45), (-0.15, 2.0, 0.5)))
 #: Where a joint without a child bone reaches: the head up, the hands out to the fingertips, the feet forward.
 _REACH = {"head": (0.0, 0.34, 0.04), "wrist_L": (0.4, -0.06, 0.0), "wrist_R": (-0.4, -0.06, 0.0),
           "ankle_L": (0.0, -0.08, 0.3), "ankle_R": (0.0, -0.08, 0.3)}
