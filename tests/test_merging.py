@@ -256,7 +256,8 @@ def test_chunks_are_compact_runs_within_the_vertex_limit():
 def test_each_section_holds_every_triangle_once_its_drawables_along_its_direction():
     index_counts = np.array([3, 6, 3, 9])
     centres = np.array([[0.0, 0.0, 5.0], [0.0, 0.0, -1.0], [2.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
-    sections = sorted_sections(index_counts, centres).reshape(len(SORT_DIRECTIONS), -1)
+    sections, firsts = sorted_sections(index_counts, centres)
+    sections = sections.reshape(len(SORT_DIRECTIONS), -1)
     owner = np.repeat(np.arange(4), index_counts)  # the drawable each index position belongs to
     for direction, section in zip(SORT_DIRECTIONS, sections):
         assert sorted(section.tolist()) == list(range(21))
@@ -266,3 +267,59 @@ def test_each_section_holds_every_triangle_once_its_drawables_along_its_directio
     assert np.allclose(SORT_DIRECTIONS[sort_section(np.eye(4))], (0.0, 0.0, -1.0))
     looking = transforms.look_at((0.0, 0.0, 0.0), (1.0, 1.0, 1.0))
     assert np.allclose(SORT_DIRECTIONS[sort_section(looking)], np.full(3, 1 / np.sqrt(3)))
+
+
+def test_a_chunks_draw_leaves_out_the_members_the_camera_does_not_see(device, artifacts):
+    """Two rows of cubes far apart, one chunk: looking at one row, the chunk draws that row's triangles
+    alone (one indirect multi-draw); looking into the empty middle of its box, none; either way the frame
+    is the one drawn unmerged, and the same with every member drawn (what a GPU does)."""
+    box = primitives.box((0.4, 0.4, 0.4))
+    material = Material("blinn_phong", {"diffuse": (0.8, 0.3, 0.2), "specular": (0.04,) * 3, "shininess": 32.0})
+    scene = Scene([Node(f"cube {i}", translation=(x, 0.0, 0.6 * i - 3.0), static=True,
+                        mesh=Mesh([primitive(box, material)])) for i in range(11) for x in (-8.0, 8.0)])
+    scene.add(placed("sun", (3.0, 6.0, 2.0), (0.0, 0.0, 0.0), light=Light("directional", intensity=3.0)))
+    camera = scene.add(placed("camera", (8.0, 2.0, 7.0), (8.0, 0.0, 0.0), camera=Camera(fov_y=0.8)))
+    view = View(scene, camera)
+    culling, whole, apart = (Renderer(device, cull_members=True), Renderer(device, cull_members=False),
+                             Renderer(device, merge_budget=0))
+    try:
+        for name, target in (("row", (8.0, 0.0, 0.0)), ("middle", (0.0, 0.0, -20.0))):
+            camera.matrix = np.linalg.inv(transforms.look_at((8.0 if name == "row" else 0.0, 2.0, 7.0), target))
+            frames = [r.render_image(view, SIZE) for r in (culling, whole, apart)]
+            drawn = [r.last_stats.triangles for r in (culling, whole, apart)]
+            assert culling.last_stats.merged == 22 and len(scene.mirrors[culling][0].merges.chunks) == 1
+            for got, label in ((frames[0], "culled"), (frames[1], "whole")):
+                assert_same_frame(got, frames[2], artifacts, f"{name}-{label}")
+            if name == "row":
+                assert drawn[0] == drawn[2] == 11 * 12 < drawn[1] == 22 * 12  # the row's cubes; all of them
+                assert frames[2].std() > 5
+            else:
+                assert drawn[0] == drawn[2] == 0 and drawn[1] == 22 * 12  # the box in view, no member
+    finally:
+        for renderer in (culling, whole, apart):
+            renderer.release()
+
+
+def test_commands_join_members_side_by_side_in_the_section():
+    chunk = merged_scene_chunk()
+    section = 2
+    members = np.arange(len(chunk.rows))
+    every = chunk.commands(section, members)
+    assert len(every) == 1 and every[0, 0] == chunk.index_counts.sum() and every[0, 2] == section * \
+        chunk.index_counts.sum()  # the whole section, one command
+    some = np.array([0, 1, 5])
+    commands = chunk.commands(section, some)
+    assert commands[:, 0].sum() == chunk.index_counts[some].sum() and np.all(commands[:, 1] == 1)
+    covered = np.concatenate([np.arange(f, f + c) for c, _, f, _, _ in commands.tolist()])
+    wanted = np.concatenate([np.arange(f, f + c) for f, c in zip(chunk.firsts[section, some].tolist(),
+                                                                   chunk.index_counts[some].tolist())])
+    assert sorted(covered.tolist()) == sorted(wanted.tolist()) and np.all(np.diff(commands[:, 2]) > 0)
+    assert len(chunk.commands(section, np.zeros(0, dtype=np.int64))) == 0
+
+
+def merged_scene_chunk():
+    """The chunk of a static scene's cubes, merged by a draw list outside any renderer."""
+    from demoengine.render.draws import DrawList
+    scene = cubes_scene(static=True)
+    draw_list = DrawList(scene, Material("pbr"))
+    return max(draw_list.merges.chunks, key=lambda c: len(c.rows))

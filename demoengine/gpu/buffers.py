@@ -240,6 +240,14 @@ class VertexArray:
             self.device.state.set_patch_vertices(int(patch_vertices))
         self._render(gl_mode, count, first, instances)
 
+    def draw_indirect(self, commands: Buffer, mode: str = "triangles", *, count: int = -1, first: int = 0) -> None:
+        """Draw the ``count`` commands (from the ``first``) of an indirect buffer in one multi-draw: five
+        uint32 each, (count, instances, first index, base vertex, base instance) for indexed arrays."""
+        gl_mode = _MODES.get(mode)
+        if gl_mode is None or gl_mode == moderngl.PATCHES:
+            raise ConfigError(f"cannot draw mode {mode!r} indirectly")
+        self._vao.render_indirect(commands._buffer, gl_mode, count, first)
+
     def prepare(self, mode: str = "triangles", *, count: int = -1, first: int = 0) -> Callable[[int], None]:
         """A function of the instance count that draws with this mode, checked
         once here rather than at every draw (not for patches)."""

@@ -23,8 +23,14 @@ def boxes_in_frustum(planes: np.ndarray, lows: np.ndarray, highs: np.ndarray) ->
     (a box near a frustum corner can be kept though outside)."""
     centre = (np.asarray(lows, dtype=np.float64) + highs) * 0.5
     extent = (np.asarray(highs, dtype=np.float64) - lows) * 0.5
-    distance = centre @ planes[:, :3].T + planes[:, 3]          # (N, 6)
-    reach = extent @ np.abs(planes[:, :3]).T                     # (N, 6)
+    return centred_in_frustum(planes, centre, extent)
+
+
+def centred_in_frustum(planes: np.ndarray, centres: np.ndarray, extents: np.ndarray) -> np.ndarray:
+    """:func:`boxes_in_frustum` of boxes given by their centres and half extents (N, 3), for callers that
+    keep them (the static chunks' members, whose boxes do not move)."""
+    distance = centres @ planes[:, :3].T + planes[:, 3]          # (N, 6)
+    reach = extents @ np.abs(planes[:, :3]).T                    # (N, 6)
     return np.all(distance + reach >= 0.0, axis=1)
 
 

@@ -48,8 +48,8 @@ class DrawGroup:
     a batch class (whose shared values and textures every member has), its
     surface, the deformer (the node whose skin or morph weights deform it,
     or whose view a subdivision surface is tessellated to; None: rigid),
-    whether the winding is mirrored, and in how many sections its indices
-    hold its triangles (a static chunk's: render/merging.py; one a frame)."""
+    whether the winding is mirrored, and the static chunk it draws (render/merging.py: its indices
+    hold its triangles once per sort direction; a frame draws one), or None."""
 
     index: int
     primitive: object
@@ -58,7 +58,12 @@ class DrawGroup:
     layout: SurfaceLayout
     deformer: object
     mirrored: bool
-    sections: int = 1
+    chunk: object = None
+
+    @property
+    def sections(self) -> int:
+        """How many times its indices hold its triangles (a static chunk's sort directions; else once)."""
+        return 1 if self.chunk is None else len(SORT_DIRECTIONS)
 
     @property
     def pass_index(self) -> int:
@@ -415,7 +420,7 @@ class DrawList:
             surface = self._surfaces[material]
             groups.append(DrawGroup(index, self.primitives[primitive], self.materials[material], surface,
                                     surface_layout(surface), self._deformers.get(deformer), bool(mirrored),
-                                    len(SORT_DIRECTIONS) if primitive >= self._node_primitives else 1))
+                                    self._chunk_of_primitive(primitive)))
         self.groups = groups
         self.casts = self.node_casts & self._per_draw([g.casts_shadows for g in groups])
         self.order_independent = self._per_draw([g.order_independent for g in groups])
@@ -455,6 +460,10 @@ class DrawList:
             ids.append(-1 if layout is None else
                        self._merge_ids.setdefault((self._class_keys[material], layout, casts), len(self._merge_ids)))
         self.merge_class[rows] = np.array(ids, dtype=np.int64)[which.reshape(-1)]
+
+    def _chunk_of_primitive(self, index: int):
+        """The static chunk whose primitive is row ``index`` of the primitives list, or None."""
+        return self.merges.chunks[index - self._node_primitives] if index >= self._node_primitives else None
 
     def _lay_out_chunks(self) -> None:
         """Lay the chunks' rows out after the node rows (made again whenever the chunks change): each

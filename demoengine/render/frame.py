@@ -90,7 +90,8 @@ class Frame:
     (light, world position, travel direction), those with shadow maps first,
     one :class:`ShadowJob` each in ``shadows``; ``tessellated`` has this
     frame's surface of each subdivision group (render/subdivision.py), by
-    group index.
+    group index; ``members`` the members of each static chunk in view of the
+    camera (render/merging.py's ``visible_members``, by the chunk's id).
     """
 
     view: object
@@ -106,6 +107,7 @@ class Frame:
     stats: FrameStats
     deformation: Deformation | None = None
     tessellated: dict = field(default_factory=dict)
+    members: dict = field(default_factory=dict)
 
     @property
     def aspect(self) -> float:

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..scene import Primitive
+from .culling import centred_in_frustum
 
 #: Frames a drawable must stay unchanged before it merges (a node marked ``static`` merges at once).
 SETTLE_FRAMES = 8
@@ -46,6 +47,25 @@ SORT_DIRECTIONS = np.concatenate([np.eye(3), -np.eye(3), np.array(np.meshgrid((-
 MOVED_AS = {"POSITION": "point", "NORMAL": "normal", "_BENT_NORMAL": "normal", "TANGENT": "tangent",
             "_CURVATURE": "curvature", "TEXCOORD_0": "copied", "TEXCOORD_1": "copied", "COLOR_0": "copied",
             "_OCCLUSION": "copied"}
+
+
+def visible_members(planes: np.ndarray, draw_list, visible: np.ndarray) -> dict:
+    """For each chunk of the draw list in ``visible``, by the chunk's id: the positions (in its ``rows``) of
+    its members still in it whose boxes are inside the frustum ``planes``. One vectorized test over every
+    member's box (kept with the chunks: merged members do not move): a chunk's draw then skips its
+    members out of view."""
+    merges, n = draw_list.merges, draw_list.node_rows
+    chunks = merges.chunks
+    shown = visible[n:n + len(chunks)]
+    if not shown.any():
+        return {}
+    centres, extents, ends = merges.member_boxes()
+    inside = centred_in_frustum(planes, centres, extents)
+    found = {}
+    for k in np.flatnonzero(shown).tolist():
+        chunk = chunks[k]
+        found[id(chunk)] = np.flatnonzero(inside[ends[k] - len(chunk.rows):ends[k]] & chunk.live)
+    return found
 
 
 def instance_attribute(slot: int) -> str:
@@ -101,6 +121,26 @@ class Chunk:
     casts: bool
     low: np.ndarray
     high: np.ndarray
+    firsts: np.ndarray  # (sections, members): where each member's indices start in each section
+    index_counts: np.ndarray
+    centres: np.ndarray  # each member's world box, centre and half extents, as merged
+    extents: np.ndarray
+
+    def commands(self, section: int, members: np.ndarray) -> np.ndarray:
+        """Indirect draw commands (count, instances, first index, base vertex, base instance) that draw
+        the ``members`` (positions in ``rows``) of one section, in the section's order, runs of members
+        side by side in it joined into one command."""
+        firsts = self.firsts[section, members]
+        order = np.argsort(firsts)
+        firsts, counts = firsts[order], self.index_counts[members][order]
+        if not len(firsts):
+            return np.zeros((0, 5), dtype=np.uint32)
+        joined = np.flatnonzero(np.r_[True, firsts[1:] != firsts[:-1] + counts[:-1]])
+        commands = np.zeros((len(joined), 5), dtype=np.uint32)
+        commands[:, 0] = np.add.reduceat(counts, joined)
+        commands[:, 1] = 1
+        commands[:, 2] = firsts[joined]
+        return commands
 
     @property
     def hollow(self) -> bool:
@@ -123,18 +163,21 @@ def sort_section(view_matrix: np.ndarray) -> int:
     return int(np.argmax(SORT_DIRECTIONS @ forward))
 
 
-def sorted_sections(index_counts: np.ndarray, centres: np.ndarray) -> np.ndarray:
+def sorted_sections(index_counts: np.ndarray, centres: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Triangle indices of merged drawables (each one's ``index_counts`` indices in a row, in order), once
     per SORT_DIRECTIONS entry, the drawables ordered along it by their ``centres``: the sections laid end
-    to end."""
+    to end; and where each drawable's indices start in each section, counted from the first section's
+    start (S, drawables)."""
     starts = np.cumsum(index_counts) - index_counts
-    sections = []
-    for direction in SORT_DIRECTIONS:
+    total = int(index_counts.sum())
+    sections, placed = [], np.zeros((len(SORT_DIRECTIONS), len(index_counts)), dtype=np.int64)
+    for k, direction in enumerate(SORT_DIRECTIONS):
         order = np.argsort(centres @ direction, kind="stable")
         lengths = index_counts[order]
         firsts = np.cumsum(lengths) - lengths
-        sections.append(np.repeat(starts[order] - firsts, lengths) + np.arange(int(lengths.sum())))
-    return np.concatenate(sections)
+        placed[k, order] = k * total + firsts
+        sections.append(np.repeat(starts[order] - firsts, lengths) + np.arange(total))
+    return np.concatenate(sections), placed
 
 
 def merged_geometry(parts: list) -> tuple[dict, np.ndarray, np.ndarray, np.ndarray]:
@@ -205,6 +248,7 @@ class Merges:
         self._still_since = np.where(static, -SETTLE_FRAMES, 1)  # placed by the list's first refresh
         self._visibility = -1
         self._tried: bytes | None = None  # the candidates last tried (nothing new: no new try)
+        self._boxes = (np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0, dtype=np.int64))
 
     @property
     def merged(self) -> int:
@@ -263,8 +307,16 @@ class Merges:
         self._renumber(kept)
         return True
 
+    def member_boxes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every chunk's members' boxes, chunk after chunk: centres and half extents (world space, as
+        merged), and where each chunk's members end."""
+        return self._boxes
+
     def _renumber(self, chunks: list[Chunk]) -> None:
         self.chunks = chunks
+        self._boxes = (np.concatenate([c.centres for c in chunks]) if chunks else np.zeros((0, 3)),
+                       np.concatenate([c.extents for c in chunks]) if chunks else np.zeros((0, 3)),
+                       np.cumsum([len(c.rows) for c in chunks], dtype=np.int64))
         for index, chunk in enumerate(chunks):
             live = chunk.rows[chunk.live]
             self.chunk_of[live] = index
@@ -317,11 +369,13 @@ def _chunk(draw_list, rows: np.ndarray, merge_class: int, layers: int) -> Chunk:
     attributes, indices, counts, index_counts = merged_geometry(parts)
     members = np.concatenate(ordered)
     centres = (draw_list.world_lows[members] + draw_list.world_highs[members]) * 0.5
-    sections = sorted_sections(index_counts, centres)
+    sections, firsts = sorted_sections(index_counts, centres)
     material = draw_list.materials[draw_list.material_of[rows[0]]]
     primitive = Primitive(attributes, indices[sections].astype(np.uint16 if len(counts) and counts.sum() <= 65536
                                                               else np.uint32),
                           material=material, name=f"merged class {merge_class}")
     low, high = primitive.bounds
+    extents = (draw_list.world_highs[members] - draw_list.world_lows[members]) * 0.5
     return Chunk(primitive, members, np.cumsum(counts) - counts, counts, np.ones(len(members), dtype=bool),
-                 merge_class, int(layers), bool(draw_list.node_casts[members[0]]), low, high)
+                 merge_class, int(layers), bool(draw_list.node_casts[members[0]]), low, high, firsts, index_counts,
+                 centres, extents)

@@ -133,6 +133,10 @@ class PassExecutor:
         self._pass_buffers: list[list] = []
         self._frame_of_passes, self._pass_ordinal = None, 0
         self._section = 0  # the index section static chunks draw this frame (merging.sort_section)
+        self._members: dict = {}  # the pass's chunks' members in view (Frame.members); empty: all
+        self._trimmed = 0  # triangles of chunks' members the pass left out
+        #: Per static chunk, its last indirect commands: (section and members, buffer, commands, indices).
+        self._indirect: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
         self._params = Buffer(device, size=self._max_block, dynamic=True, label="surface-params")
         # Per draw list: (the programs' generation, {(grouping, PassKey): PassTables},
         # {(what selects a group, PassKey): GroupState}).
@@ -146,11 +150,13 @@ class PassExecutor:
 
     # -- one pass ---------------------------------------------------------------------------
     def execute(self, frame: Frame, kind: str, draws: np.ndarray, depth: np.ndarray, frame_block: bytes, *,
-                srgb: bool, frame_textures: dict | None = None) -> None:
+                srgb: bool, frame_textures: dict | None = None, members: dict | None = None) -> None:
         """Sort, batch, upload and submit one pass's draws (those of ``draws`` its kind draws; the bound
         target is drawn into). ``depth``: each draw's sort depth; ``frame_textures``: the frame's
-        textures by sampler uniform (shadow maps, the environment's maps)."""
+        textures by sampler uniform (shadow maps, the environment's maps); ``members``: the static chunks'
+        members in view (Frame.members), for a pass through the frame's camera (others draw them all)."""
         frame.stats.passes += 1
+        self._members, self._trimmed = members or {}, 0
         draw_list = frame.draw_list
         frame_textures = frame_textures or {}
         keep = PASS_KINDS[kind].keeps(draw_list, draws)
@@ -176,7 +182,7 @@ class PassExecutor:
         stats = frame.stats
         stats.draws += len(plan.count)
         stats.instances += int(plan.count.sum())
-        stats.triangles += int((tables.triangles[plan.group] * plan.count).sum())
+        stats.triangles += int((tables.triangles[plan.group] * plan.count).sum()) - self._trimmed
         if frame.tessellated:
             drawn = frame.tessellated
             stats.triangles += sum(drawn[g].triangles for g in plan.group.tolist() if g in drawn)
@@ -233,14 +239,38 @@ class PassExecutor:
         resources = self.resources
         vertices = resources.vertex_array(program, group.primitive, indexed=st.mode is None)
         mode = st.mode or group.primitive.mode
-        if group.sections > 1 and st.mode is None:  # a static chunk: the section sorted along the camera
-            length = group.primitive.element_count // group.sections
-            sections = [vertices.prepare(mode, count=length, first=k * length) for k in range(group.sections)]
-            st.draw = lambda count: sections[self._section](count)
-        else:
-            st.draw = vertices.prepare(mode)
+        st.draw = self._chunk_draw(group, vertices, mode) if group.sections > 1 and st.mode is None else \
+            vertices.prepare(mode)
         st.draw_key = (group.primitive.data_version, resources.generation)
         return st.draw
+
+    def _chunk_draw(self, group, vertices, mode: str):
+        """A static chunk's draw: the index section sorted along the frame's camera, all of it, or in a pass
+        through the camera only its members in view, by one indirect multi-draw (runs of them side by
+        side in the section one command each), whose commands are uploaded again only when they change."""
+        chunk = group.chunk
+        length = group.primitive.element_count // group.sections
+        sections = [vertices.prepare(mode, count=length, first=k * length) for k in range(group.sections)]
+
+        def draw(count: int) -> None:
+            seen = self._members.get(id(chunk))
+            if seen is None:
+                sections[self._section](count)
+                return
+            key = (self._section, seen.tobytes())
+            held = self._indirect.get(chunk)
+            if held is None or held[0] != key:
+                commands = chunk.commands(self._section, seen)
+                buffer = held[1] if held is not None else Buffer(self.device, size=max(commands.nbytes, 20),
+                                                                 dynamic=True, label="chunk-commands")
+                if len(commands):  # (none: the chunk's box is in view, none of its members)
+                    buffer.orphan(commands.nbytes)
+                    buffer.write(commands)
+                held = self._indirect[chunk] = (key, buffer, len(commands), int(commands[:, 0].sum()))
+            self._trimmed += (length - held[3]) // 3
+            if held[2]:
+                vertices.draw_indirect(held[1], mode, count=held[2])
+        return draw
 
     def _tessellated_draw(self, surface, program, mode: str, material):
         """The draw of a subdivision group's surface this frame: its GPU patches (their
@@ -425,7 +455,8 @@ class PassExecutor:
 
     def release(self) -> None:
         """Free the executor's buffers."""
-        for buffer in (self._frame_block, self._params, *(held[0] for held in self._pass_buffers)):
+        for buffer in (self._frame_block, self._params, *(held[0] for held in self._pass_buffers),
+                       *(held[1] for held in self._indirect.values())):
             buffer.release()
 
 

@@ -27,7 +27,7 @@ from ..scene import Material, Scene
 from .culling import cull, frustum_planes
 from .deformation import DeformationUploads
 from .draws import DrawList
-from .merging import VERTEX_BUDGET
+from .merging import VERTEX_BUDGET, visible_members
 from .capture import capture
 from .frame import Frame, FrameStats, ScenePass
 from .passes import PassExecutor
@@ -58,15 +58,22 @@ class Renderer:
     :attr:`last_stats` keeps the statistics of the last frame.
     ``merge_budget``: the vertices each scene's static chunks may hold
     (render/merging.py: what does not move is merged into few draws; 0:
-    nothing is merged).
+    nothing is merged). ``cull_members``: whether the camera's passes draw
+    only the chunks' members in view (each chunk one indirect multi-draw),
+    which costs the CPU a test of every member's box a frame and spares
+    the vertex stage the rest; None: on a software rasterizer, whose
+    vertex stage runs on one core, not on a GPU, which draws a whole chunk
+    sooner than the CPU culls it.
     """
 
-    def __init__(self, device: Device, *, timing: bool = False, merge_budget: int = VERTEX_BUDGET):
+    def __init__(self, device: Device, *, timing: bool = False, merge_budget: int = VERTEX_BUDGET,
+                 cull_members: bool | None = None):
         self.device = device
         self.timing = timing
         if merge_budget < 0:
             raise ConfigError(f"merge_budget {merge_budget} is negative", hint="0 merges nothing")
         self.merge_budget = int(merge_budget)
+        self.cull_members = device.capabilities.is_software if cull_members is None else bool(cull_members)
         self.resources = GpuResources(device)
         self.variants = ProgramVariants(device)
         alignment = max(16, device.capabilities.uniform_buffer_offset_alignment)
@@ -264,7 +271,9 @@ class Renderer:
         view_matrix = np.linalg.inv(camera_world)
         projection = np.asarray(view.camera.camera.projection_matrix(size[0] / size[1]), dtype=np.float64)
         alive = draw_list.alive(scene, view.layers)
-        visible = cull(frustum_planes(projection @ view_matrix), draw_list.world_lows, draw_list.world_highs, alive)
+        planes = frustum_planes(projection @ view_matrix)
+        visible = cull(planes, draw_list.world_lows, draw_list.world_highs, alive)
+        members = visible_members(planes, draw_list, visible) if self.cull_members and draw_list.merges.chunks else {}
         stats.objects = draw_list.node_rows
         stats.merged = draw_list.merges.merged
         stats.visible = int(visible.sum())
@@ -278,7 +287,7 @@ class Renderer:
 
         lights, shadows = frame_lights(view, scene, light_nodes, draw_list, alive, view_matrix, projection)
         frame = Frame(view, size, draw_list, camera_world, view_matrix, projection, alive, visible, lights, [], stats,
-                      deformation, tessellated)
+                      deformation, tessellated, members)
         with self._measure("shadows"):
             frame.shadows = [draw_shadow_map(frame, job, slot, self.targets, self.passes.execute)
                              for slot, job in enumerate(shadows)]
@@ -323,23 +332,26 @@ class Renderer:
                            view.ambient.sky_color, view.ambient.ground_color, view.time, frame.size)
         textures = self._frame_textures(frame)
         edges = self.device.lines() if view.wireframe else nullcontext()
+        # The camera's own passes draw only the chunks' members it sees; another frustum draws them all.
+        members = frame.members if scene_pass.view_matrix is None and scene_pass.projection is None else {}
         with self._measure("scene"), edges:
-            self._draw_color(frame, target, draws, depth, block, textures, srgb)
+            self._draw_color(frame, target, draws, depth, block, textures, srgb, members)
         if draw_list.order_independent[draws].any():
             with self._measure("transparency"):
-                self._draw_order_independent(frame, target, draws, depth, block, textures, srgb)
+                self._draw_order_independent(frame, target, draws, depth, block, textures, srgb, members)
 
     def _draw_color(self, frame: Frame, target: RenderTarget, draws: np.ndarray, depth: np.ndarray, block: bytes,
-                    textures: dict, srgb: bool) -> None:
+                    textures: dict, srgb: bool, members: dict) -> None:
         """The colour pass; where some draws transmit light (glass: KHR_materials_transmission), in
         three steps: the opaque and masked draws, then the transmitting ones over a mipmapped copy of
         that frame (which they sample refracted and blurred), then the blended ones over both."""
         execute, draw_list = self.passes.execute, frame.draw_list
         if not draw_list.transmitting[draws].any():
-            execute(frame, "color", draws, depth, block, srgb=srgb, frame_textures=textures)
+            execute(frame, "color", draws, depth, block, srgb=srgb, frame_textures=textures, members=members)
             return
         blended = draw_list.blended[draws]
-        execute(frame, "color", draws[~blended], depth[~blended], block, srgb=srgb, frame_textures=textures)
+        execute(frame, "color", draws[~blended], depth[~blended], block, srgb=srgb, frame_textures=textures,
+                members=members)
         region = target.viewport  # the view's part of the target (the direct path may draw into a part)
         behind = self.targets.get(("transmission",), region[2:], TargetSpec(target.color_formats[:1], None, 0),
                                   label="transmission")
@@ -381,7 +393,7 @@ class Renderer:
         return textures
 
     def _draw_order_independent(self, frame: Frame, target: RenderTarget, draws: np.ndarray, depth: np.ndarray,
-                                block: bytes, textures: dict, srgb: bool) -> None:
+                                block: bytes, textures: dict, srgb: bool, members: dict) -> None:
         """Weighted blended transparency: the draws accumulate into two float
         targets that test against ``target``'s depth, then one full-screen
         pass lays their weighted mean over ``target``. The sums are 32-bit:
@@ -392,7 +404,7 @@ class Renderer:
         self.targets.trim("oit", OIT_TARGETS_KEPT)  # a post pass's redraws into its own targets keep theirs
         accumulation.clear(color=(0.0, 0.0, 0.0, 1.0), depth=None)
         accumulation.set_viewport(target.viewport)
-        self.passes.execute(frame, "oit", draws, depth, block, srgb=False, frame_textures=textures)
+        self.passes.execute(frame, "oit", draws, depth, block, srgb=False, frame_textures=textures, members=members)
         accumulation.resolve()
         if self._oit_resolve is None:
             self._oit_resolve = FullscreenPass(self.device, OIT_RESOLVE)
