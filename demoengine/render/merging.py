@@ -4,7 +4,11 @@ class, one vertex layout, casting or not), into chunks: one primitive each
 whose vertices are pre-transformed into world space and carry their node's
 per-instance parameters as attributes (``_INSTANCE_k``, which
 render/mesh.vert.glsl reads in place of the Instances block). A chunk is one
-draw of one instance with an identity model, culled as a whole by its box.
+draw of one instance with an identity model, culled as a whole by its box,
+its triangles kept sorted along :data:`SORT_DIRECTIONS` so that a frame
+draws them front to back; where the renderer culls members (a software
+rasterizer), the camera's passes draw only the members in view, by one
+indirect multi-draw of :meth:`Chunk.commands`.
 
 A drawable joins a chunk when its node is declared ``static`` (from the
 first frame) or has stayed still for :data:`SETTLE_FRAMES` frames, and
