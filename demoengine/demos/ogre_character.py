@@ -1,6 +1,6 @@
 """The Ogre, box-modelled procedurally as a Catmull-Clark control mesh: a
 torso box, legs and feet, arms with hands and four fingers each, a neck and
-a head with a jaw, a brow ridge and ears, all extruded from it, then one
+a head with a jaw, a brow ridge, ears and a nose, all extruded from it, then one
 modelling subdivision and the creases a modeller would put (the lips, the
 brow, the knuckles' nails). Metres; +Y up, facing +Z; his left is +X.
 """
@@ -76,8 +76,14 @@ def box_steps() -> QuadMesh:
 
 
 def ogre_cage() -> QuadMesh:
-    """The Ogre's control mesh: the box steps and the modelling subdivision, creases kept."""
-    return box_steps().subdivided(MODELLING_LEVELS)
+    """The Ogre's control mesh: the box steps and the modelling subdivision, creases kept; then his nose,
+    from the finer faces of the snout's slope between his eyes: out over the upper lip, then its bulb."""
+    mesh = box_steps().subdivided(MODELLING_LEVELS)
+    bridge = mesh.select(lambda c, n: (n[:, 1] > 0.5) & (n[:, 2] > 0.6) & (np.abs(c[:, 0]) < 0.1) &
+                         (c[:, 1] > 2.07) & (c[:, 1] < 2.12) & (c[:, 2] > 0.3))
+    mesh.extrude(bridge, (0.0, 0.0, 0.06), (0.75, 1.0, 1.0))
+    mesh.extrude(bridge, (0.0, -0.05, 0.06), (1.15, 1.1, 1.0))  # the bulb, broader than the bridge
+    return mesh
 
 
 #: The skeleton: (name, parent index, rest position in metres). His left is +X; "_L" joints are his left.
