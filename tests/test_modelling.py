@@ -68,7 +68,12 @@ def test_the_ogre_cage_is_a_closed_symmetric_creased_control_mesh():
     cage = ogre_cage()
     assert_closed_and_wound(low)
     assert_closed_and_wound(cage)
-    assert cage.face_count == 4 * low.face_count and 2000 <= cage.face_count <= 6000
+    # The modelling subdivision quadruples the box steps; the nose adds its two rings of a few faces.
+    assert 4 * low.face_count < cage.face_count <= 4 * low.face_count + 24 and 2000 <= cage.face_count <= 6000
+    def snout(mesh):  # the farthest forward the face reaches between the upper lip and the eyes
+        p = mesh.positions
+        return p[(np.abs(p[:, 0]) < 0.05) & (p[:, 1] > 2.0) & (p[:, 1] < 2.15), 2].max()
+    assert snout(cage) > snout(low.subdivided(1)) + 0.05  # the nose stands out of it
     size = np.ptp(cage.positions, axis=0)
     assert 2.0 < size[1] < 2.5 and size[0] > size[1]  # about 2.2 m tall, arms spread wider
     assert cage.mirror_check() < 1e-6 * size.max()
