@@ -135,8 +135,10 @@ class PassExecutor:
         self._section = 0  # the index section static chunks draw this frame (merging.sort_section)
         self._members: dict = {}  # the pass's chunks' members in view (Frame.members); empty: all
         self._trimmed = 0  # triangles of chunks' members the pass left out
-        #: Per static chunk, its last indirect commands: (section and members, buffer, commands, indices).
+        #: Per static chunk, its last indirect commands: (section and members, buffer, commands, indices);
+        #: the buffers of chunks that died, released at the next pass (the context current then).
         self._indirect: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+        self._dead_commands: list[Buffer] = []
         self._params = Buffer(device, size=self._max_block, dynamic=True, label="surface-params")
         # Per draw list: (the programs' generation, {(grouping, PassKey): PassTables},
         # {(what selects a group, PassKey): GroupState}).
@@ -157,6 +159,8 @@ class PassExecutor:
         members in view (Frame.members), for a pass through the frame's camera (others draw them all)."""
         frame.stats.passes += 1
         self._members, self._trimmed = members or {}, 0
+        while self._dead_commands:
+            self._dead_commands.pop().release()
         draw_list = frame.draw_list
         frame_textures = frame_textures or {}
         keep = PASS_KINDS[kind].keeps(draw_list, draws)
@@ -261,8 +265,7 @@ class PassExecutor:
             held = self._indirect.get(chunk)
             if held is None or held[0] != key:
                 commands = chunk.commands(self._section, seen)
-                buffer = held[1] if held is not None else Buffer(self.device, size=max(commands.nbytes, 20),
-                                                                 dynamic=True, label="chunk-commands")
+                buffer = held[1] if held is not None else self._commands_buffer(chunk, commands.nbytes)
                 if len(commands):  # (none: the chunk's box is in view, none of its members)
                     buffer.orphan(commands.nbytes)
                     buffer.write(commands)
@@ -271,6 +274,12 @@ class PassExecutor:
             if held[2]:
                 vertices.draw_indirect(held[1], mode, count=held[2])
         return draw
+
+    def _commands_buffer(self, chunk, size: int) -> Buffer:
+        """A buffer for a chunk's indirect commands, released after the chunk dies."""
+        buffer = Buffer(self.device, size=max(size, 20), dynamic=True, label="chunk-commands")
+        weakref.finalize(chunk, self._dead_commands.append, buffer)
+        return buffer
 
     def _tessellated_draw(self, surface, program, mode: str, material):
         """The draw of a subdivision group's surface this frame: its GPU patches (their
@@ -456,8 +465,10 @@ class PassExecutor:
     def release(self) -> None:
         """Free the executor's buffers."""
         for buffer in (self._frame_block, self._params, *(held[0] for held in self._pass_buffers),
-                       *(held[1] for held in self._indirect.values())):
+                       *(held[1] for held in self._indirect.values()), *self._dead_commands):
             buffer.release()
+        self._indirect.clear()
+        self._dead_commands.clear()
 
 
 def _selects(group) -> tuple:
