@@ -248,6 +248,25 @@ def test_ground_textures_tile_vary_and_are_seeded(make, joint):
     with pytest.raises(ConfigError):
         make(16)
 
+def test_bokeh_discs_lie_in_their_band_over_the_floor_round_on_the_sphere_and_wrap():
+    from demoengine.geometry.textures import bokeh
+    image = bokeh(256, 60, 3, band=(0.4, 0.6), floor=0.2)
+    linear = (image[..., :3].astype(np.float64) / 255) ** 2.2
+    assert image.shape == (256, 256, 4) and np.all(image[..., 3] == 255)
+    lit = linear.max(-1) > 0.2 * 1.05
+    rows = np.flatnonzero(lit.any(axis=1))
+    assert rows.min() >= 0.4 * 256 - 256 * 0.015 - 2 and rows.max() <= 0.6 * 256 + 256 * 0.015 + 2  # the band
+    np.testing.assert_allclose(linear[:int(0.3 * 256)], 0.2, atol=0.01)  # the floor, where no disc is
+    assert linear.max() > 0.4 and lit.mean() > 0.005  # 60 small discs
+    one = bokeh(256, 1, 11).astype(np.float64)
+    spot = one[..., :3].max(-1) > one[..., :3].max(-1).min() + 10
+    height, width = np.ptp(np.nonzero(spot)[0]), np.ptp(np.nonzero(spot)[1])
+    assert width < 256 / 2 and abs(height - 2 * width) <= 3 or width >= 256 / 2  # round on the sphere (or wrapped)
+    assert np.array_equal(bokeh(64, 5, 1), bokeh(64, 5, 1)) and not np.array_equal(bokeh(64, 5, 1), bokeh(64, 5, 2))
+    with pytest.raises(ConfigError):
+        bokeh(16)
+
+
 def test_normalized_integers_become_the_fractions_gltf_defines():
     from demoengine.normalized import to_fractions
     np.testing.assert_array_equal(to_fractions(np.array([0, 51, 255], np.uint8)), np.float32([0.0, 0.2, 1.0]))

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..geometry import primitives, transforms
-from ..scene import Material, Mesh, Node, Primitive, SubdivisionSurface
+from ..scene import Material, Mesh, Node, Primitive, SubdivisionSurface, Texture, TextureRef
 
 
 def smoothstep(edge0, edge1, x):
@@ -63,20 +63,25 @@ def looking_at(name: str, eye, target, up=(0.0, 1.0, 0.0), **node) -> Node:
     return Node(name, matrix=np.linalg.inv(transforms.look_at(eye, target, up)), **node)
 
 
-def sky_dome(radius: float, zenith, horizon, below, *, softness: float = 0.08, name: str = "sky") -> Node:
+def sky_dome(radius: float, zenith, horizon, below, *, softness: float = 0.08, name: str = "sky",
+             texture: Texture | None = None, gain: float = 1.0) -> Node:
     """A backdrop: the inside of a sphere of ``radius`` about the origin drawn unlit, ``zenith`` overhead
     fading to ``horizon`` at the horizon (a haze band just above it) and to ``below`` under it over
     ``softness`` (of the sine of the angle below; linear RGB), casting no shadow: a set's floor then ends
-    at a horizon rather than in a void, and a portrait has a place behind it. Keep the radius plus the
-    camera's distance from the origin inside the camera's far plane, or the dome's far side is clipped
-    (the clear colour shows through, about what stands before it)."""
+    at a horizon rather than in a void, and a portrait has a place behind it. ``texture`` (over the
+    sphere's u around, v down) multiplies the gradient, times ``gain`` (a dim texture's floor lifted
+    back: geometry.textures.bokeh). Keep the radius plus the camera's distance from the origin inside
+    the camera's far plane, or the dome's far side is clipped (the clear colour shows through, about
+    what stands before it)."""
     sphere = primitives.uv_sphere(radius, 48, 24)
     height = sphere.normals[:, 1]
     zenith, horizon, below = (np.asarray(c, np.float64) for c in (zenith, horizon, below))
     up = smoothstep(0.0, 0.55, height)[:, None]
     down = smoothstep(0.0, -softness, height)[:, None]
     color = np.where(height[:, None] >= 0, horizon + (zenith - horizon) * up, horizon + (below - horizon) * down)
-    material = Material("unlit", {"color": (1.0, 1.0, 1.0, 1.0)}, double_sided=True, name=name)
+    material = Material("unlit", {"color": (gain, gain, gain, 1.0)},
+                        {"color_map": TextureRef(texture)} if texture is not None else None, double_sided=True,
+                        name=name)
     colors = np.c_[color, np.ones(len(color))].astype(np.float32)
-    return Node(name, mesh=Mesh([Primitive({"POSITION": sphere.positions, "COLOR_0": colors}, sphere.indices,
-                                           material=material)]), cast_shadows=False)
+    attributes = {"POSITION": sphere.positions, "COLOR_0": colors, "TEXCOORD_0": sphere.texcoords}
+    return Node(name, mesh=Mesh([Primitive(attributes, sphere.indices, material=material)]), cast_shadows=False)

@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from ..effects import ColorMatrix, ColorMatrixOptions, DepthOfField, DepthOfFieldOptions
-from ..geometry import primitives, transforms
+from ..geometry import primitives, textures, transforms
 from ..params import Param
 from ..render import View
 from ..render.deformation import MORPH_WEIGHT_EPSILON
@@ -89,10 +89,12 @@ class DawnDemo(TimelineDemo):
                                                          material=hair_material, name="strands")]), skin=rig))
         self.eyes = self._build_eyes(character.eye_centres(head, marks))
         # A soft dusk behind her, out of focus some four metres off (inside the lens's 5 m far plane from every
-        # point of the camera's path): a warm glow low, a deep blue above, dark
-        # foliage below, so the frame is a place rather than a void.
+        # point of the camera's path): a warm glow low, a deep blue above, dark foliage below, and the
+        # last light through the leaves about her horizon as soft discs, so the frame is a place.
+        leaves = Texture(textures.bokeh(seed=7), name="dusk-leaves")
         self.scene.add(sky_dome(3.5, zenith=(0.012, 0.018, 0.04), horizon=(0.07, 0.045, 0.03),
-                                below=(0.012, 0.018, 0.012), softness=0.6, name="dusk"))
+                                below=(0.012, 0.018, 0.012), softness=0.6, name="dusk", texture=leaves,
+                                gain=1.0 / 0.16))
         self.lens = Camera(fov_y=math.radians(24.0), near=0.05, far=5.0, f_number=2.0, focus_distance=0.6)
         self.camera = self.scene.add(Node("camera", camera=self.lens))
         self.dof = DepthOfField(device, DepthOfFieldOptions(technique="gather", max_coc=0.02))

@@ -110,6 +110,33 @@ def concrete(size: int = 512, seed: int = 4) -> np.ndarray:
     return _opaque_rgba8(color)
 
 
+def bokeh(size: int = 1024, count: int = 900, seed: int = 7, *, band=(0.3, 0.62), floor: float = 0.16,
+          colors=((1.0, 0.78, 0.42), (0.62, 0.85, 0.38), (1.0, 0.6, 0.3), (0.45, 0.7, 0.5))) -> np.ndarray:
+    """A (size, size, 4) uint8 sRGB backdrop of out-of-focus light through leaves: soft-edged discs of
+    warm and green light, of many sizes and strengths, scattered over the rows of ``band`` (a share of
+    the height, top first: about the horizon of a sphere's texture; round on the sphere, so twice as
+    narrow in u as in v) on a dim ``floor`` (linear), which a bright material colour lifts (an unlit
+    dome's colour of ``1 / floor`` leaves the floor as it was and the discs up to that many times
+    brighter). Wraps left to right."""
+    if size < 32 or count < 1:
+        raise ConfigError(f"a bokeh texture of {size} texels and {count} discs: make it 32 texels and a disc "
+                          "at least")
+    rng = np.random.default_rng(seed)
+    light = np.zeros((size, size, 3))
+    palette = np.asarray(colors, np.float64)
+    for _ in range(count):
+        centre = np.array([rng.uniform(*band), rng.uniform(0.0, 1.0)]) * size  # (row, column) in texels
+        radius = rng.uniform(0.003, 0.015) * size
+        color = palette[rng.integers(len(palette))] * rng.uniform(0.1, 0.6)
+        top, left = int(centre[0] - radius) - 1, int(centre[1] - radius / 2) - 1
+        rows, columns = np.mgrid[top:int(centre[0] + radius) + 2, left:int(centre[1] + radius / 2) + 2]
+        distance = np.hypot((columns + 0.5 - centre[1]) * 2.0, rows + 0.5 - centre[0])
+        disc = np.clip((radius - distance) / (0.25 * radius), 0.0, 1.0)  # flat, with a soft edge
+        inside = (rows >= 0) & (rows < size)
+        np.add.at(light, (rows[inside], columns[inside] % size), disc[inside][:, None] * color)
+    return _opaque_rgba8(np.clip(floor * (1.0 + light / floor), 0.0, 1.0) ** (1 / 2.2))
+
+
 def letter_tile(letter: str, *, size: int = 128, background=(200, 40, 40), ink=(250, 240, 220),
                 border: int = 8) -> np.ndarray:
     """A (size, size, 4) uint8 sRGB face of a letter block: ``letter`` centred
