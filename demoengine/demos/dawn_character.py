@@ -277,6 +277,13 @@ def build_head() -> tuple[Part, np.ndarray, Landmarks]:
     return Part(attributes, triangles, targets, names), depth, marks
 
 
+def _slope_shoulders(positions: np.ndarray) -> None:
+    """Slope the top of the torso (and of the dress over it) from the neck down to the arms, as the
+    trapezius does, where a lathe leaves a box's flat top: in place, more the farther out."""
+    rise = smoothstep(-0.3, -0.2, positions[:, 1])
+    positions[:, 1] -= 0.2 * rise * np.clip(np.abs(positions[:, 0]) - 0.05, 0.0, None)
+
+
 def build_body() -> Part:
     """Torso, neck and both arms, skinned to the chest, neck, shoulders and elbows."""
     profile = [(0.0, -0.66), (0.105, -0.65), (0.118, -0.5), (0.14, -0.34), (0.148, -0.255), (0.14, -0.21),
@@ -287,6 +294,7 @@ def build_body() -> Part:
     chest = smoothstep(-0.14, -0.19, y)
     positions[:, 0] *= 1.0 + 0.32 * chest
     positions[:, 2] *= 1.0 - 0.3 * chest
+    _slope_shoulders(positions)
     parts = [(positions, torso.indices, torso.texcoords,
               [("chest", 1.0 - smoothstep(-0.16, -0.11, y)), ("neck", smoothstep(-0.16, -0.11, y))])]
     arm_profile = [(0.0, 0.03), (0.03, 0.02), (0.041, 0.0), (0.037, -0.12), (0.03, -0.25), (0.031, -0.29),
@@ -328,6 +336,7 @@ def build_dress() -> Part:
     chest = smoothstep(-0.14, -0.19, positions[:, 1])
     positions[:, 0] *= 1.0 + 0.32 * chest
     positions[:, 2] *= 1.0 - 0.3 * chest
+    _slope_shoulders(positions)
     joints, weights = _skin_arrays(len(positions), [("chest", np.ones(len(positions)))])
     return Part({"POSITION": positions.astype(np.float32), "NORMAL": primitives.vertex_normals(positions, dress.indices),
                  "TEXCOORD_0": dress.texcoords, "JOINTS_0": joints, "WEIGHTS_0": weights}, dress.indices, [], [])
