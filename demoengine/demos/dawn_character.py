@@ -305,7 +305,7 @@ def build_body() -> Part:
         along = -local[:, 1]
         rest = transforms.rotation((0.0, 0.0, 1.0), s * ARM_SPLAY)[:3, :3]
         shoulder = np.array(JOINTS[JOINT[f"shoulder_{side}"]][2])
-        placed = local @ rest.T + shoulder + [0.0, 0.01, 0.0]
+        placed = local @ rest.T + shoulder + [-0.015 * s, -0.02, 0.0]  # its top sunk into the shoulder
         elbow = smoothstep(0.24, 0.31, along)
         torso_share = 0.35 * smoothstep(0.05, -0.02, along)
         parts.append((placed, arm.indices, arm.texcoords, [("chest", torso_share),
