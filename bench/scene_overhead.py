@@ -409,8 +409,11 @@ def measure(device, scene, size, repeats: int) -> dict:
     for name, samples in times.items():
         row[name.replace(" ", "_") + "_ms"] = statistics.median(samples) * 1e3
     for name in loops:
+        key = name.replace(" ", "_")
         if name != "bare":
-            row[name.replace(" ", "_") + "_ratio"] = row[name.replace(" ", "_") + "_ms"] / row["bare_ms"]
+            row[key + "_ratio"] = row[key + "_ms"] / row["bare_ms"]
+        if name != "engine 1x":  # the engine's frame over each other loop's (issue 31's bars read two)
+            row["engine_1x_over_" + key] = row["engine_1x_ms"] / row[key + "_ms"]
     # The same work on both sides: the images agree but for a few edge pixels.
     difference = np.abs(images["engine 1x"].astype(int) - images["bare"].astype(int)).max(axis=2)
     row["pixels_differing_by_over_2"] = float(np.mean(difference > 2))
@@ -474,27 +477,24 @@ def main() -> None:
     for r in result["rows"]:
         if r["scene"] == "sphere":
             continue
-        instanced = r["engine_1x_ms"] / r["bare_instanced_ms"]
-        r["engine_1x_over_bare_instanced"] = instanced
+        instanced = r["engine_1x_over_bare_instanced"]
         print(f"{r['scene']:>12} {r['size']:>9}   merged {r['merged']} of {r['objects']} into {r['draws']} draws "
               f"(unmerged {r['unmerged_draws']}): {r['engine_1x_ms']:.1f} ms vs unmerged {r['engine_unmerged_ms']:.1f} "
-              f"({r['engine_1x_ms'] / r['engine_unmerged_ms']:.2f}x, pixels differing by over 2: "
+              f"({r['engine_1x_over_engine_unmerged']:.2f}x, pixels differing by over 2: "
               f"{r['merged_pixels_differing_by_over_2']:.4f}); over bare instanced {instanced:.2f} "
               f"({'met' if instanced <= 0.8 else 'not met'})")
         if "panda3d_nodes_ms" not in r:
             print(f"{'':23}Panda3D: not measured (pip install panda3d)")
             continue
-        flattened = r["engine_1x_ms"] / r["panda3d_flattened_ms"]
-        r["engine_1x_over_panda3d_flattened"] = flattened
+        flattened = r["engine_1x_over_panda3d_flattened"]
         print(f"{'':23}Panda3D a node a cube {r['panda3d_nodes_ms']:7.1f} ms, flattenStrong "
               f"{r['panda3d_flattened_ms']:6.1f} ms ({r['panda3d_flattened_geoms']} geoms); engine 1x over them "
-              f"{r['engine_1x_ms'] / r['panda3d_nodes_ms']:.2f} and {flattened:.2f} "
+              f"{r['engine_1x_over_panda3d_nodes']:.2f} and {flattened:.2f} "
               f"({'met' if flattened <= 1.0 else 'not met'})")
-        per_pixel = r["engine_1x_ms"] / r["panda3d_flattened_per_pixel_ms"]
-        r["engine_1x_over_panda3d_flattened_per_pixel"] = per_pixel
         print(f"{'':23}Panda3D flattenStrong lit per pixel as the engine is (the bare loops' program; pixels "
               f"differing from the bare loop's by over 2: {r['panda3d_per_pixel_pixels_differing_by_over_2']:.4f}) "
-              f"{r['panda3d_flattened_per_pixel_ms']:6.1f} ms; engine 1x over it {per_pixel:.2f}")
+              f"{r['panda3d_flattened_per_pixel_ms']:6.1f} ms; engine 1x over it "
+              f"{r['engine_1x_over_panda3d_flattened_per_pixel']:.2f}")
     if args.json:
         print(json.dumps(result))
 
