@@ -47,8 +47,7 @@ def test_each_panel_rusts_its_own_way_low_down_and_round_the_arches_first():
     parts = {p.name: p for p in truck.parts()}
 
     def reveal_at(part):  # at each vertex, the texel the atlas coordinates fall in
-        linear = part.matrix[:3, :3]
-        uv = truck.atlas_texcoords(part.mesh.positions @ linear.T + part.matrix[:3, 3], part.mesh.normals @ linear.T)
+        uv = part.atlas_coordinates()
         return light[(uv[:, 1] * light.shape[0]).astype(int), (uv[:, 0] * light.shape[1]).astype(int)]
     left, right = reveal_at(parts["bed_left"]), reveal_at(parts["bed_right"])
     assert np.abs(left - right).mean() > 5.0 and np.mean(np.abs(left - right) < 0.5) < 0.1  # hardly a vertex alike

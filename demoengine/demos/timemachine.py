@@ -61,9 +61,7 @@ class TimeMachineDemo(TimelineDemo):
             material = self.materials[part.material]
             primitive = primitive_of(part.mesh, material)
             if part.material in ATLASED:  # where the part lies on the rust atlas
-                placed = part.mesh.positions @ part.matrix[:3, :3].T + part.matrix[:3, 3]
-                primitive.set_attribute("TEXCOORD_1", truck.atlas_texcoords(placed, part.mesh.normals @
-                                                                            part.matrix[:3, :3].T))
+                primitive.set_attribute("TEXCOORD_1", part.atlas_coordinates())
             body.add(Node(part.name, matrix=part.matrix.astype(np.float32), mesh=Mesh([primitive])))
         self._add_garage()
         self.scene.add(looking_at("spot", (3.5, 7.0, 4.5), (0.0, 0.8, -0.3), light=Light(

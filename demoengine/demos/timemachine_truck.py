@@ -51,6 +51,12 @@ class Part:
     matrix: np.ndarray
     material: str  # paint, wood, chrome, glass, window or rubber
 
+    def atlas_coordinates(self) -> np.ndarray:
+        """Its vertices' coordinates on the rust atlas (:func:`atlas_texcoords`), from where they sit on
+        the truck."""
+        return atlas_texcoords(transforms.transform_points(self.matrix, self.mesh.positions),
+                               self.mesh.normals @ transforms.normal_matrix(self.matrix).T)
+
 
 def _at(x, y, z, rotation=None) -> np.ndarray:
     matrix = transforms.translation((x, y, z))
