@@ -480,8 +480,7 @@ class DrawList:
 
         def rows(array: np.ndarray, tail) -> np.ndarray:
             return np.concatenate([array[:n], np.asarray(tail, dtype=array.dtype).reshape((count,) + array.shape[1:])])
-        lows = [c.low for c in chunks]
-        highs = [c.high for c in chunks]
+        lows, highs = [c.primitive.bounds[0] for c in chunks], [c.primitive.bounds[1] for c in chunks]
         self.primitive_of = rows(self.primitive_of, own + np.arange(count))
         self.material_of = rows(self.material_of, [self._material_index[id(c.primitive.material)] for c in chunks])
         self.deformer_of = rows(self.deformer_of, np.zeros(count))

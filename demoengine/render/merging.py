@@ -92,8 +92,8 @@ def mergeable_group(group) -> bool:
     """Whether a draw group's drawables may merge: rigid, not tessellated, opaque or masked (blended draws
     are sorted one by one), not transmitting (its thickness reads the node's scale), with at most
     :data:`MAX_INSTANCE_SLOTS` per-instance vec4s."""
-    return (group.deformer is None and not group.tessellated and group.pass_index < 2 and not group.transmitting
-            and group.layout.slot_count <= MAX_INSTANCE_SLOTS)
+    return (group.deformer is None and not group.tessellated and group.material.alpha_mode != "blend"
+            and not group.transmitting and group.layout.slot_count <= MAX_INSTANCE_SLOTS)
 
 
 def spatial_order(centres: np.ndarray) -> np.ndarray:
@@ -112,8 +112,8 @@ def spatial_order(centres: np.ndarray) -> np.ndarray:
 class Chunk:
     """One merged draw: its primitive (whose indices are one section per SORT_DIRECTIONS entry), the
     draw-list rows merged into it (``rows``, with each one's first vertex and vertex count in the
-    primitive), which are still in it (``live``), its merge class, layers and whether it casts shadows,
-    and its world box."""
+    primitive), which are still in it (``live``), its merge class, layers and whether it casts shadows
+    (its world box is its primitive's bounds: the vertices are in world space)."""
 
     primitive: Primitive
     rows: np.ndarray
@@ -123,8 +123,6 @@ class Chunk:
     merge_class: int
     layers: int
     casts: bool
-    low: np.ndarray
-    high: np.ndarray
     firsts: np.ndarray  # (sections, members): where each member's indices start in each section
     index_counts: np.ndarray
     centres: np.ndarray  # each member's world box, centre and half extents, as merged
@@ -378,8 +376,7 @@ def _chunk(draw_list, rows: np.ndarray, merge_class: int, layers: int) -> Chunk:
     primitive = Primitive(attributes, indices[sections].astype(np.uint16 if len(counts) and counts.sum() <= 65536
                                                               else np.uint32),
                           material=material, name=f"merged class {merge_class}")
-    low, high = primitive.bounds
     extents = (draw_list.world_highs[members] - draw_list.world_lows[members]) * 0.5
     return Chunk(primitive, members, np.cumsum(counts) - counts, counts, np.ones(len(members), dtype=bool),
-                 merge_class, int(layers), bool(draw_list.node_casts[members[0]]), low, high, firsts, index_counts,
+                 merge_class, int(layers), bool(draw_list.node_casts[members[0]]), firsts, index_counts,
                  centres, extents)
