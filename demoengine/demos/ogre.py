@@ -106,8 +106,7 @@ class OgreDemo(TimelineDemo):
                          name="ogre-pupil")
         ball, dot = primitives.uv_sphere(0.05, 24, 16), primitives.uv_sphere(0.022, 16, 10)
         for centre in character.EYES:
-            offset = np.asarray(centre) - character.JOINTS[character.JOINT["head"]][2]
-            eye = Node("eye", translation=tuple(offset), mesh=Mesh([primitive_of(ball, white)]))
+            eye = Node("eye", translation=_on_head(centre), mesh=Mesh([primitive_of(ball, white)]))
             eye.add(Node("pupil", translation=(0.0, 0.0, 0.036), mesh=Mesh([primitive_of(dot, pupil)])))
             head.add(eye)
 
@@ -118,13 +117,10 @@ class OgreDemo(TimelineDemo):
                          name="ogre-tusk")
         tusk = primitives.lathe([(0.0, 0.0), (0.028, 0.0), (0.026, 0.04), (0.018, 0.09), (0.006, 0.125),
                                  (0.0, 0.13)], 16)
-        rest = np.asarray(character.JOINTS[character.JOINT["head"]][2])
         for root, tip in character.TUSKS:
             axis = np.subtract(tip, root) / np.linalg.norm(np.subtract(tip, root))
             turn = np.cross((0.0, 1.0, 0.0), axis)  # the lathe's +Y onto the root-to-tip direction
-            angle = float(np.arccos(np.clip(axis[1], -1.0, 1.0)))
-            rotation = np.r_[turn / max(np.linalg.norm(turn), 1e-12) * math.sin(angle / 2), math.cos(angle / 2)]
-            head.add(Node("tusk", translation=tuple(np.asarray(root) - rest), rotation=tuple(rotation),
+            head.add(Node("tusk", translation=_on_head(root), rotation=_quaternion(turn, math.acos(axis[1])),
                           mesh=Mesh([primitive_of(tusk, ivory)])))
 
     # -- posing --------------------------------------------------------------------------------
@@ -189,8 +185,7 @@ class OgreDemo(TimelineDemo):
         """Where his face is in a frame of ``size`` (column, row from the top): between his eyes, on the
         head joint as it moves."""
         head = self.joints[character.JOINT["head"]]
-        rest = np.asarray(character.JOINTS[character.JOINT["head"]][2])
-        face = np.r_[np.mean(character.EYES, axis=0) - rest, 1.0]
+        face = np.r_[_on_head(np.mean(character.EYES, axis=0)), 1.0]
         world = view.scene.world_matrix(head).astype(np.float64) @ face
         camera = view.camera
         projection = camera.camera.projection_matrix(size[0] / size[1]).astype(np.float64)
@@ -206,6 +201,12 @@ def _window(image: np.ndarray, centre: tuple[float, float], size: tuple[int, int
     left = int(np.clip(round(centre[0] - width / 2), 0, columns - width))
     top = int(np.clip(round(centre[1] - height / 2), 0, rows - height))
     return image[top:top + height, left:left + width]
+
+
+def _on_head(point) -> tuple[float, float, float]:
+    """A point of his rest pose (eyes, tusks, the face) as an offset from the head joint, where nodes on it
+    sit."""
+    return tuple(float(v) for v in np.subtract(point, character.JOINTS[character.JOINT["head"]][2]))
 
 
 def _quaternion(axis, angle: float) -> tuple[float, float, float, float]:
