@@ -249,9 +249,10 @@ def test_ground_textures_tile_vary_and_are_seeded(make, joint):
         make(16)
 
 def test_bokeh_discs_lie_in_their_band_over_the_floor_round_on_the_sphere_and_wrap():
+    from demoengine.colorspace import srgb_decode
     from demoengine.geometry.textures import bokeh
     image = bokeh(256, 60, 3, band=(0.4, 0.6), floor=0.2)
-    linear = (image[..., :3].astype(np.float64) / 255) ** 2.2
+    linear = srgb_decode(image[..., :3].astype(np.float64) / 255)
     assert image.shape == (256, 256, 4) and np.all(image[..., 3] == 255)
     lit = linear.max(-1) > 0.2 * 1.05
     rows = np.flatnonzero(lit.any(axis=1))

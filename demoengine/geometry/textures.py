@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..colorspace import srgb_encode
 from ..errors import ConfigError
 
 
@@ -134,7 +135,7 @@ def bokeh(size: int = 1024, count: int = 900, seed: int = 7, *, band=(0.3, 0.62)
         disc = np.clip((radius - distance) / (0.25 * radius), 0.0, 1.0)  # flat, with a soft edge
         inside = (rows >= 0) & (rows < size)
         np.add.at(light, (rows[inside], columns[inside] % size), disc[inside][:, None] * color)
-    return _opaque_rgba8(np.clip(floor * (1.0 + light / floor), 0.0, 1.0) ** (1 / 2.2))
+    return _opaque_rgba8(srgb_encode(floor + light))  # (clamped to 1)
 
 
 def letter_tile(letter: str, *, size: int = 128, background=(200, 40, 40), ink=(250, 240, 220),
