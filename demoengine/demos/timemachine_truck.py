@@ -19,7 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.ndimage import gaussian_filter, zoom
+from scipy.ndimage import gaussian_filter, map_coordinates, zoom
 
 from ..geometry import primitives, transforms
 from ..geometry.primitives import MeshData
@@ -202,7 +202,6 @@ def _atlas_points() -> tuple[np.ndarray, np.ndarray]:
 def _noise_in_space(points: np.ndarray, seed: int, cell: float, stretch=(1.0, 1.0, 1.0)) -> np.ndarray:
     """Fractal value noise over points in the truck's frame (four octaves, the coarsest ``cell`` metres,
     each axis's cells ``stretch`` times longer), in [0, 1]."""
-    from scipy.ndimage import map_coordinates
     rng = np.random.default_rng(seed)
     total = np.zeros(points.shape[:-1])
     for octave in range(4):
