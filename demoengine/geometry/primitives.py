@@ -241,8 +241,7 @@ def loft(sections, stations, *, closed: bool = True, caps: bool = True) -> MeshD
     points = np.concatenate([ring, np.broadcast_to(stations[:, None, None], (count, around, 1))], axis=2)
     # Tangents along each section and along the stations, wrapping round a closed loop's seam.
     if closed:
-        inner = sections
-        along = np.roll(inner, -1, axis=1) - np.roll(inner, 1, axis=1)
+        along = np.roll(sections, -1, axis=1) - np.roll(sections, 1, axis=1)
         along = np.concatenate([along, along[:, :1]], axis=1)
     else:
         along = np.gradient(ring, axis=1)
@@ -254,7 +253,7 @@ def loft(sections, stations, *, closed: bool = True, caps: bool = True) -> MeshD
     u = np.r_[0.0, np.cumsum(step)] / max(step.sum(), 1e-300)
     v = (stations - stations[0]) / (stations[-1] - stations[0])
     uv = np.stack(np.broadcast_arrays(u[None, :], v[:, None]), -1)
-    grid, tris = _grid(around - 1, count - 1)
+    _, tris = _grid(around - 1, count - 1)
     positions, normal_list, texcoords, triangles = [points.reshape(-1, 3)], [normals.reshape(-1, 3)], \
         [uv.reshape(-1, 2)], [tris[:, [0, 2, 1]]]
     if closed and caps:
