@@ -4,6 +4,8 @@ and OpenGL's clip space (NDC depth from -1 at near to +1 at far)."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..errors import ConfigError
@@ -43,22 +45,27 @@ def rotation(axis, angle: float) -> np.ndarray:
 def look_at(eye, target, up=(0.0, 1.0, 0.0)) -> np.ndarray:
     """The view matrix (world to camera) of a camera at ``eye`` looking at
     ``target``: the camera's -Z points at the target, +Y is as close to ``up``
-    as it can be."""
-    eye = np.asarray(eye, dtype=np.float64)
-    forward = np.asarray(target, dtype=np.float64) - eye
-    if np.linalg.norm(forward) == 0:
+    as it can be. (Its 3-vectors in floats: it runs for every camera and
+    light each frame, where NumPy's cross and norm cost more than the sums.)"""
+    ex, ey, ez = (float(v) for v in np.asarray(eye, dtype=np.float64).reshape(3))
+    tx, ty, tz = (float(v) for v in np.asarray(target, dtype=np.float64).reshape(3))
+    ux, uy, uz = (float(v) for v in np.asarray(up, dtype=np.float64).reshape(3))
+    fx, fy, fz = tx - ex, ty - ey, tz - ez
+    length = math.sqrt(fx * fx + fy * fy + fz * fz)
+    if length == 0:
         raise ConfigError("look_at: eye and target are the same point")
-    forward /= np.linalg.norm(forward)
-    side = np.cross(forward, np.asarray(up, dtype=np.float64))
-    if np.linalg.norm(side) < 1e-12:
+    fx, fy, fz = fx / length, fy / length, fz / length
+    sx, sy, sz = fy * uz - fz * uy, fz * ux - fx * uz, fx * uy - fy * ux
+    length = math.sqrt(sx * sx + sy * sy + sz * sz)
+    if length < 1e-12:
         raise ConfigError("look_at: the up vector is parallel to the view direction",
                           hint="pick another up vector")
-    side /= np.linalg.norm(side)
-    true_up = np.cross(side, forward)
-    m = np.eye(4, dtype=np.float64)
-    m[0, :3], m[1, :3], m[2, :3] = side, true_up, -forward
-    m[:3, 3] = -m[:3, :3] @ eye
-    return m.astype(np.float32)
+    sx, sy, sz = sx / length, sy / length, sz / length
+    vx, vy, vz = sy * fz - sz * fy, sz * fx - sx * fz, sx * fy - sy * fx
+    return np.array([[sx, sy, sz, -(sx * ex + sy * ey + sz * ez)],
+                     [vx, vy, vz, -(vx * ex + vy * ey + vz * ez)],
+                     [-fx, -fy, -fz, fx * ex + fy * ey + fz * ez],
+                     [0.0, 0.0, 0.0, 1.0]], dtype=np.float32)
 
 
 def perspective(fov_y: float, aspect: float, near: float, far: float) -> np.ndarray:
