@@ -32,16 +32,75 @@ def demo(device):
 def test_the_head_is_a_refined_cage_sculpted_into_a_face(head):
     part, depth, marks = head
     positions = part.attributes["POSITION"]
-    assert len(positions) == 6 * 2 * 2 * 16 ** 2 + 2  # the cube-sphere cage's vertices after four levels
-    assert len(part.indices) == 2 * 6 * 4 * 4 ** 4 * 2 // 2  # every refined quad as two triangles
+    side = character.CAGE_SPLITS * 2 ** character.SUBDIVISION_LEVEL  # refined quads along a side of the cube
+    assert len(positions) == 6 * side ** 2 + 2  # the cube-sphere cage's vertices after its levels
+    assert len(part.indices) == 6 * side ** 2 * 2  # every refined quad as two triangles
     front = positions[np.argmax(positions[:, 2])]
     assert abs(front[0]) < 0.004 and -0.035 < front[1] < -0.01  # the nose tip leads the face
-    for eye in marks.eyes:
-        near = (np.linalg.norm(positions[:, :2] - eye[:2], axis=1) < 0.004) & (positions[:, 2] > 0)
-        assert depth[near].min() < -0.01  # a socket carved for the eye
-    assert np.abs(positions[:, 0]).max() > character.HEAD_RADII[0] + 0.01  # ears stand out
+    assert np.abs(positions[:, 0]).max() > character.HEAD_RADII[0] + 0.007  # ears stand out
     np.testing.assert_allclose(np.linalg.norm(part.attributes["NORMAL"], axis=1), 1.0, atol=1e-5)
     assert part.attributes["_OCCLUSION"].min() < 0.8 <= part.attributes["_OCCLUSION"].max()
+
+
+def test_the_cage_is_drawn_towards_the_face_by_a_conformal_map():
+    rng = np.random.default_rng(3)
+    directions = rng.normal(size=(500, 3))
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    mapped = character.face_weighted(directions, 2.0)
+    np.testing.assert_allclose(np.linalg.norm(mapped, axis=1), 1.0, atol=1e-12)
+    angle = np.arccos(np.clip(directions[:, 2], -1, 1))
+    np.testing.assert_allclose(np.arccos(np.clip(mapped[:, 2], -1, 1)), 2 * np.arctan(np.tan(angle / 2) / 2.0),
+                               atol=1e-7)  # the stereographic plane scaled by a half: angles from the face
+    turn = np.arctan2(directions[:, 1], directions[:, 0])
+    np.testing.assert_allclose(np.arctan2(mapped[:, 1], mapped[:, 0]), turn, atol=1e-9)  # the meridians kept
+    poles = character.face_weighted(np.array([[0.0, 0.0, 1.0], [0.0, 0.0, -1.0], [1e-4, 0.0, 1.0]]), 2.0)
+    np.testing.assert_allclose(poles[:2], [[0, 0, 1], [0, 0, -1]])
+    assert poles[2, 0] == pytest.approx(0.5e-4, rel=1e-3)  # twice as dense at the face
+
+
+def test_the_lids_wrap_the_eyeballs_open_on_them_and_close_in_a_blink(head):
+    """The skin over each eyeball lies on the lid's sphere, LID over the ball, except in the opening,
+    where it is tucked behind the ball so that the ball shows; the blink turns the upper lid down until
+    the skin covers the ball's front."""
+    part, _, marks = head
+    positions = part.attributes["POSITION"].astype(np.float64)
+    blinks = dict(zip(part.target_names, part.targets))
+    for side, name, centre in zip((1.0, -1.0), ("blink_L", "blink_R"), character.eye_centres(marks)):
+        distance = np.linalg.norm(positions - centre, axis=1)
+        inside, _ = character._opening(positions, centre, side)
+        zone = character._lid_zone(positions, centre) == 1.0
+        lid, opening = zone & (inside == 0.0), zone & (inside == 1.0)
+        assert lid.sum() > 50 and opening.sum() > 20
+        np.testing.assert_allclose(distance[lid], character.EYE_RADIUS + character.LID, atol=1e-6)
+        assert distance[opening].max() < character.EYE_RADIUS
+        front = (np.linalg.norm(positions[:, :2] - centre[:2], axis=1) < 0.0015) & (positions[:, 2] > centre[2])
+        assert distance[front].max() < character.EYE_RADIUS  # open: the ball in front of the skin
+        closed = np.linalg.norm(positions + blinks[name]["POSITION"] - centre, axis=1)
+        moved = positions + blinks[name]["POSITION"]
+        front = (np.linalg.norm(moved[:, :2] - centre[:2], axis=1) < 0.0015) & (moved[:, 2] > centre[2])
+        assert closed[front].max() > character.EYE_RADIUS + 0.8 * character.LID  # closed: a lid over it
+
+
+def test_brows_and_lashes_grow_where_they_belong_and_ride_on_their_roots(head):
+    part, _, marks = head
+    strands = character.build_face_hair(part, marks, brows=300, lashes=40, seed=2)
+    points = strands.attributes["POSITION"].astype(np.float64)
+    assert strands.target_names == part.target_names and len(strands.targets) == len(part.targets)
+    brow = points[:, 1] > 0.02  # the brows' vertices; the lashes' are about the eyes, below
+    assert brow.sum() > 0 and (~brow).sum() > 0
+    assert np.all(np.abs(points[brow, 0]) > 0.008) and np.all(np.abs(points[brow, 0]) < 0.058)
+    centres = character.eye_centres(marks)
+    to_eye = np.minimum(*(np.linalg.norm(points[~brow] - c, axis=1) for c in centres))
+    assert to_eye.min() >= character.EYE_RADIUS + character.LID - 1e-6 and to_eye.max() < 0.025
+    targets = dict(zip(strands.target_names, (t["POSITION"].astype(np.float64) for t in strands.targets)))
+    assert np.all(targets["brow_up_L"][brow & (points[:, 0] > 0.02), 1] > 0.0)  # a raised brow lifts its hair
+    assert np.all(targets["blink_L"][~brow & (points[:, 0] > 0), 1] <= 1e-9)  # lashes go down with the lid
+    assert np.abs(targets["blink_L"][~brow & (points[:, 0] > 0)]).max() > 0.004
+    roots = np.flatnonzero(strands.attributes["TEXCOORD_0"][:, 1] == 0.0)
+    starts = np.append(roots[::2], len(points))
+    for name, delta in targets.items():  # each strand's vertices move as its root does
+        for first, end in zip(starts[:-1:37], starts[1::37]):
+            np.testing.assert_array_equal(delta[first:end], np.broadcast_to(delta[first], (end - first, 3)), name)
 
 
 def test_two_dozen_named_blendshapes_each_keep_to_their_region(head):

@@ -71,9 +71,15 @@ class DawnDemo(TimelineDemo):
         rig = Skin(self.joints, inverse_binds(character.JOINTS))
         skin_material, body_material = self._skin_materials(SKINS[skin])
         self.target_names = head.target_names
-        self.face = self.scene.add(Node("face", mesh=Mesh([Primitive(head.attributes, head.indices,
-                                                                     material=skin_material, targets=head.targets,
-                                                                     name="head")]), skin=rig))
+        face_hair = character.build_face_hair(head, marks)
+        brow_material = Material("hair", {"root_color": (0.035, 0.02, 0.012), "tip_color": (0.08, 0.045, 0.025),
+                                          "shading": "marschner", "specular_color": (0.05, 0.045, 0.04),
+                                          "opacity": 1.0, "shadow_density": 0.3},
+                                 alpha_mode="blend", double_sided=True, name="brows-and-lashes")
+        self.face = self.scene.add(Node("face", mesh=Mesh([
+            Primitive(head.attributes, head.indices, material=skin_material, targets=head.targets, name="head"),
+            Primitive(face_hair.attributes, face_hair.indices, material=brow_material, targets=face_hair.targets,
+                      name="brows-and-lashes")]), skin=rig))
         dress = character.build_dress()
         fabric = Material("pbr", {"base_color": (0.16, 0.3, 0.12, 1.0), "metallic": 0.0, "roughness": 0.75},
                           name="dawn-dress")
@@ -87,7 +93,7 @@ class DawnDemo(TimelineDemo):
                                  alpha_mode="blend", double_sided=True, cast_shadows=True, name="hair")
         self.scene.add(Node("hair", mesh=Mesh([Primitive(strands.attributes, strands.indices,
                                                          material=hair_material, name="strands")]), skin=rig))
-        self.eyes = self._build_eyes(character.eye_centres(head, marks))
+        self.eyes = self._build_eyes(character.eye_centres(marks))
         # A soft dusk behind her, out of focus some four metres off (inside the lens's 5 m far plane from every
         # point of the camera's path): a warm glow low, a deep blue above, dark foliage below, and the
         # last light through the leaves about her horizon as soft discs, so the frame is a place.
@@ -113,7 +119,7 @@ class DawnDemo(TimelineDemo):
         maps = character.head_maps()
         if surface == "skin_2003":
             params = {"color": (1.0, 1.0, 1.0), "blood_color": (1.0, 1.0, 1.0), "pass_through": 0.12,
-                      "blood_power": 3.0, "front_specular": 0.08, "side_specular": 0.22, "specular_roughness": 0.42}
+                      "blood_power": 3.0, "front_specular": 0.05, "side_specular": 0.14, "specular_roughness": 0.5}
             textures = {"color_map": Texture(maps["color_map"], name="dawn-color"),
                         "bump_map": Texture(maps["bump_map"], colorspace="linear", name="dawn-bump"),
                         "blood_color_map": Texture(maps["blood_color_map"], name="dawn-blood"),

@@ -1,14 +1,17 @@
 """Dawn's body, built from procedural content in a second or two.
 
 The head is a Catmull-Clark surface: a cube-sphere cage refined four times
-by the engine's subdivision core, drawn onto the skull's proportions (a
-rounder cranium, a narrower jaw), then sculpted by displacement fields laid
-over landmarks of a face (eye sockets, brow ridge, nose, lips, chin,
-cheekbones, ears). Expressions are more displacement fields over regions of
-the face: 25 named blendshapes, modifiers (blink, brows, jaw, smirks, ...)
-and emotions made of them. The torso and arms are surfaces of revolution;
-eyes are spheres with the eye shader; hair is grown over the scalp. Every
-part is skinned to one skeleton: chest, neck, head, shoulders, elbows.
+by the engine's subdivision core, its vertices drawn towards the face by a
+conformal map and laid onto the skull's proportions (a rounder cranium, a
+narrower jaw), then sculpted by displacement fields over landmarks of a face
+(eye sockets, brow ridge, nose and nostrils, lips, chin, jaw, cheekbones,
+nasolabial folds, ears); the eyelids wrap the eyeballs and open on them.
+Expressions are more displacement fields over regions of the face: 25 named
+blendshapes, modifiers (blink, brows, jaw, smirks, ...) and emotions made of
+them. The torso and arms are surfaces of revolution; eyes are spheres with
+the eye shader; hair is grown over the scalp, brows over their arches,
+lashes along the lids. Every part is skinned to one skeleton: chest, neck,
+head, shoulders, elbows.
 
 Coordinates are metres, the head's centre at the origin, +Y up, the face
 looking down +Z; her left (``_L``) is +X.
@@ -31,7 +34,16 @@ from .content import smoothstep
 #: Half width, half height, half depth of the skull before sculpting.
 HEAD_RADII = np.array([0.074, 0.106, 0.096])
 SUBDIVISION_LEVEL = 4
+#: Cage quads along a side of the cube-sphere, and how much denser than uniform its vertices are on the face.
+CAGE_SPLITS = 3
+FACE_DENSITY = 2.0
 EYE_RADIUS = 0.0118
+#: The eyelids' thickness over the eyeball, and the eye's opening: half its width, how far above and below
+#: the eyeball's centre its upper and lower lids' margins run, and how much higher its outer corner is.
+LID = 0.0013
+OPENING = (0.0108, 0.0040, 0.0036, 0.0012)
+#: How far the cornea sits behind the unsculpted skull, under the brow.
+EYE_RECESS = 0.0055
 #: Joints, parents first: name, parent index, rest position (world).
 JOINTS = (("chest", -1, (0.0, -0.35, 0.0)), ("neck", 0, (0.0, -0.135, -0.005)), ("head", 1, (0.0, -0.045, -0.01)),
           ("shoulder_L", 0, (0.17, -0.19, -0.01)), ("elbow_L", 3, (0.228, -0.464, -0.01)),
@@ -70,6 +82,18 @@ def cube_sphere_cage(splits: int = 2) -> tuple[np.ndarray, np.ndarray, np.ndarra
     box = QuadMesh.box((2.0, 2.0, 2.0), splits=splits)
     positions = box.positions / np.linalg.norm(box.positions, axis=1, keepdims=True)
     return np.full(box.face_count, 4), box.quads.reshape(-1), positions
+
+
+def face_weighted(directions: np.ndarray, density: float = FACE_DENSITY) -> np.ndarray:
+    """Directions drawn towards the face (+Z) by a conformal map of the sphere (stereographic from the
+    back of the head, the plane scaled by 1 / ``density``): edges ``density`` times shorter at the
+    front, as many longer at the back, shapes kept; so a uniform cage spends its vertices where a face
+    needs them (lids, lips, nostrils), not under the hair."""
+    d = directions / np.linalg.norm(directions, axis=1, keepdims=True)
+    across = np.hypot(d[:, 0], d[:, 1])
+    angle = 2.0 * np.arctan(np.tan(0.5 * np.arctan2(across, d[:, 2])) / density)
+    scale = np.divide(np.sin(angle), across, out=np.zeros_like(across), where=across > 1e-12)
+    return np.stack([d[:, 0] * scale, d[:, 1] * scale, np.where(across > 1e-12, np.cos(angle), d[:, 2])], axis=1)
 
 
 def skull(directions: np.ndarray) -> np.ndarray:
@@ -138,23 +162,32 @@ def sculpt(points: np.ndarray, marks: Landmarks) -> np.ndarray:
         offset[:] += displacement(points, n, amount, centre, sigma, direction)
 
     for s, eye, brow, cheek, nostril in zip((1.0, -1.0), marks.eyes, marks.brows, marks.cheeks, marks.nostrils):
-        push(-0.015, eye, (0.016, 0.011, 0.02))                           # eye socket
+        push(-0.006, eye, (0.016, 0.011, 0.02))                           # eye socket
         push(0.006, brow + [0, 0.002, 0], (0.021, 0.006, 0.02))           # brow ridge
         push(0.0045, cheek + [s * 0.006, 0.02, 0], (0.015, 0.011, 0.03))  # cheekbone
         push(0.0055, nostril, (0.0055, 0.0045, 0.02))                     # the nose's wings
         push(-0.003, (s * 0.066, 0.035, 0.035), (0.012, 0.015, 0.02))     # temple
-        ear = np.array([s * 0.071, -0.004, -0.01])
-        push(0.016, ear, (0.012, 0.024, 0.011), (s, 0.0, -0.15))          # ear
-        push(-0.004, ear + [s * 0.012, 0.0, 0.002], (0.006, 0.012, 0.005), (s, 0.0, 0.0))  # its hollow
+        ear = np.array([s * 0.068, 0.0, -0.014])
+        push(0.013, ear, (0.01, 0.02, 0.0065), (s, 0.0, -0.35))           # ear
+        push(-0.004, ear + [s * 0.01, -0.003, 0.003], (0.005, 0.01, 0.004), (s, 0.0, 0.0))  # its hollow
+        push(0.009, (s * 0.047, -0.074, -0.012), (0.014, 0.013, 0.018), (s * 0.6, -1.0, 0.0))  # the jaw's angle
         push(-0.0025, marks.corners[0 if s > 0 else 1], (0.004, 0.004, 0.02))  # mouth corner
-    push(0.013, front(0.0, -0.01), (0.0065, 0.014, 0.03), (0, 0, 1))      # nose bridge
-    push(0.015, marks.nose_tip - [0, 0, 0.02], (0.0085, 0.0075, 0.03), (0, -0.15, 1))  # nose tip
+        push(-0.0022, nostril + [-s * 0.0045, -0.0048, 0.0], (0.0026, 0.0018, 0.01), (0, 1, 0.2))  # nostril
+        push(0.0012, (s * 0.0035, marks.upper_lip[1] + 0.0012, 0.0), (0.0026, 0.0016, 0.3), (0, 0.3, 1))  # lip's bow
+        for t in np.linspace(0.0, 1.0, 5):  # the nasolabial fold, from the nose's wing to past the mouth's corner
+            point = nostril + [s * 0.006, -0.002, 0.0] + t * np.array([s * 0.014, -0.022, 0.0])
+            push(-0.0009, point, (0.0022, 0.0028, 0.02))
+            push(0.0011, point + [s * 0.004, 0.003, 0.0], (0.004, 0.004, 0.02))  # the cheek above it
+    push(0.0105, front(0.0, -0.014), (0.0055, 0.0125, 0.03), (0, 0, 1))   # nose bridge
+    push(-0.002, front(0.0, 0.022), (0.008, 0.005, 0.03), (0, 0, 1))      # the dip at its root
+    push(0.013, marks.nose_tip - [0, 0, 0.02], (0.0085, 0.0075, 0.03), (0, -0.15, 1))  # nose tip
     push(0.011, front(0.0, -0.052), (0.03, 0.022, 0.04), (0, 0, 1))       # the mouth and jaw forward
     push(-0.0025, front(0.0, -0.035), (0.004, 0.004, 0.02))               # the groove under it
     push(0.0075, marks.upper_lip, (0.016, 0.0038, 0.02), (0, 0.1, 1))     # upper lip
     push(0.0085, marks.lower_lip, (0.0145, 0.0048, 0.02), (0, -0.2, 1))   # lower lip
     push(-0.004, marks.mouth, (0.021, 0.0014, 0.02), (0, 0, 1))           # the line between them
     push(0.011, marks.chin, (0.016, 0.012, 0.03), (0, -0.25, 1))          # chin
+    push(0.008, (0.0, -0.1, 0.035), (0.035, 0.012, 0.03), (0, 1, -0.4))    # the jaw's underside, up to the neck
     return points + offset
 
 
@@ -170,8 +203,7 @@ def expression_fields(points: np.ndarray, marks: Landmarks) -> dict[str, np.ndar
     for side, s, eye, brow, inner, corner, cheek, nostril in zip(
             "LR", (1.0, -1.0), marks.eyes, marks.brows, marks.inner_brows, marks.corners, marks.cheeks,
             marks.nostrils):
-        lid = eye + [0.0, 0.0065, 0.003]
-        shapes[f"blink_{side}"] = field(1.0, lid, (0.013, 0.0065, 0.014), (0.0, -0.0135, 0.0045))
+        shapes[f"blink_{side}"] = _lid_turn(points, marks, s, blink_angle())
         shapes[f"squint_{side}"] = field(1.0, eye + [0, -0.008, 0.003], (0.013, 0.005, 0.014), (0, 0.0045, 0.002)) \
             + field(1.0, cheek, (0.015, 0.012, 0.02), (0, 0.002, 0.001))
         shapes[f"brow_up_{side}"] = field(1.0, brow, (0.02, 0.011, 0.03), (0.0, 0.0075, 0.001))
@@ -195,7 +227,7 @@ def expression_fields(points: np.ndarray, marks: Landmarks) -> dict[str, np.ndar
 
     both = {name: shapes[f"{name}_L"] + shapes[f"{name}_R"] for name in ("blink", "squint", "brow_up", "brow_down",
                                                                       "smirk", "sneer")}
-    upper_lids = sum(field(1.0, e + [0, 0.0065, 0.003], (0.013, 0.0065, 0.014), (0, 0.003, 0.0)) for e in marks.eyes)
+    upper_lids = _lid_turn(points, marks, 1.0, -0.15) + _lid_turn(points, marks, -1.0, -0.15)
     shapes["smile"] = both["smirk"] + 0.4 * both["squint"] + corners_by((0.002, 0.001, 0.0))
     shapes["frown"] = corners_by((0.0, -0.0065, 0.0)) + 0.5 * both["brow_down"]
     shapes["surprise"] = both["brow_up"] + 0.6 * shapes["jaw_open"] + upper_lids
@@ -252,13 +284,13 @@ def _spherical_uv(points: np.ndarray) -> np.ndarray:
 
 def build_head() -> tuple[Part, np.ndarray, Landmarks]:
     """The sculpted head with its blendshapes (and the sculpt's own displacement, for occlusion)."""
-    counts, indices, cage = cube_sphere_cage(2)
+    counts, indices, cage = cube_sphere_cage(CAGE_SPLITS)
     refined = refine_uniform(ControlMesh(counts, indices, cage), SUBDIVISION_LEVEL)
     quads = refined.face_indices.reshape(-1, 4)
     triangles = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]]).astype(np.uint32)
     marks = landmarks()
-    base = skull(refined.positions)
-    positions = sculpt(base, marks)
+    base = skull(face_weighted(refined.positions))
+    positions = eyelids(sculpt(base, marks), marks)
     normals = primitives.vertex_normals(positions, triangles)
     depth = np.einsum("nc,nc->n", positions - base, outward(base))
     shapes = expression_fields(positions, marks)
@@ -287,7 +319,7 @@ def _slope_shoulders(positions: np.ndarray) -> None:
 def build_body() -> Part:
     """Torso, neck and both arms, skinned to the chest, neck, shoulders and elbows."""
     profile = [(0.0, -0.66), (0.105, -0.65), (0.118, -0.5), (0.14, -0.34), (0.148, -0.255), (0.14, -0.21),
-               (0.105, -0.175), (0.062, -0.148), (0.05, -0.128), (0.046, -0.09), (0.044, -0.05), (0.0, -0.02)]
+               (0.11, -0.175), (0.07, -0.15), (0.054, -0.128), (0.048, -0.09), (0.045, -0.05), (0.0, -0.02)]
     torso = primitives.lathe(profile, 48)
     positions = torso.positions.astype(np.float64) * [-1.0, 1.0, -1.0]  # the seam at her back
     y = positions[:, 1]
@@ -375,15 +407,127 @@ def build_hair(head: Part, guides: int = 400, strands: int = 11000, seed: int = 
     return Part(attributes, indices, [], []), roots
 
 
-def eye_centres(head: Part, marks: Landmarks) -> list[np.ndarray]:
-    """Each eyeball's centre: behind the carved socket, its front just proud of the skin around."""
-    positions = head.attributes["POSITION"].astype(np.float64)
-    centres = []
-    for eye in marks.eyes:
-        near = np.linalg.norm(positions[:, :2] - eye[:2], axis=1) < 0.003
-        surface_z = positions[near & (positions[:, 2] > 0), 2].max()
-        centres.append(np.array([eye[0], eye[1], surface_z - EYE_RADIUS + 0.0025]))
-    return centres
+def brow_mask(positions: np.ndarray) -> np.ndarray:
+    """Where eyebrows grow: an arched band over each eye, five millimetres deep at its inner end
+    tapering to two at its tail, highest two thirds of the way out."""
+    across = np.abs(positions[:, 0])
+    along = (across - 0.012) / 0.038
+    arch = 0.028 + 0.0065 * np.sin(np.pi * np.clip(along, 0.0, 1.0) ** 0.8)
+    depth = 0.0025 - 0.0015 * np.clip(along, 0.0, 1.0)
+    band = smoothstep(depth + 0.0008, depth - 0.0008, np.abs(positions[:, 1] - arch))
+    ends = smoothstep(-0.05, 0.08, along) * smoothstep(1.05, 0.9, along)
+    return band * ends * (positions[:, 2] > 0.04)
+
+
+def _lash_curves(marks: Landmarks, count: int, seed: int) -> list[np.ndarray]:
+    """Eyelashes along each eye's upper margin (longest mid-lid) and, fewer and shorter, its lower one:
+    each leaves the lid along the eyeball's normal and curls away from the eye, five points long."""
+    rng = np.random.default_rng(seed)
+    half_width, upper, lower, tilt = OPENING
+    curl = np.linspace(0.0, 1.0, 5)[:, None]
+    curves = []
+    for side, centre in zip((1.0, -1.0), eye_centres(marks)):
+        for share, height, length, lift in ((1.0, upper, 0.0085, 1.0), (0.45, -lower, 0.004, -1.0)):
+            across = np.sort(rng.uniform(-0.97, 0.97, int(count * share)))
+            if side < 0:
+                across = -across  # the mirror image of the left eye's lashes
+            for u in across:
+                bulge = 1.0 - u * u
+                x, y = side * u * half_width, tilt * u + height * (bulge ** 0.7 if lift > 0 else bulge)
+                normal = np.array([x, y, np.sqrt((EYE_RADIUS + LID) ** 2 - x * x - y * y)]) / (EYE_RADIUS + LID)
+                root = centre + (EYE_RADIUS + LID) * normal
+                reach = length * (0.45 + 0.55 * bulge) * rng.uniform(0.85, 1.1)
+                curves.append(root + reach * (0.9 * curl * normal + lift * curl ** 2 * [0.0, 0.6, 0.0] +
+                                              side * 0.25 * u * curl * [1.0, 0.0, 0.0]))
+    return curves
+
+
+def build_face_hair(head: Part, marks: Landmarks, brows: int = 1400, lashes: int = 110, seed: int = 5) -> Part:
+    """Eyebrows grown over ``brow_mask`` and lashes along the lids, as ribbons skinned to the head; each
+    strand rides on its root through the face's blendshapes (their displacement at the root, the whole
+    strand), so brows lift and lashes close with the lids."""
+    positions, normals = head.attributes["POSITION"], head.attributes["NORMAL"]
+    roots = hair.scalp_points(positions, normals, head.indices, brow_mask(positions.astype(np.float64)), brows,
+                              seed=seed)
+    field = hair.CombField(parting=(0.0, 0.016, 0.1), sweep=(0.0, 0.15, 0.0), gravity=0.0, spread=1.0)
+    brow_strands = hair.grow_strands(roots, field, length=0.0075, segments=3, stiffness=0.2, noise=0.08,
+                                     lift=0.12, seed=seed + 1)
+    lash_curves = _lash_curves(marks, lashes, seed + 2)
+    curves = list(brow_strands) + lash_curves
+    widths = [np.linspace(0.00019, 0.00005, brow_strands.shape[1])] * len(brow_strands) + \
+        [np.linspace(0.0003, 0.00008, len(curve)) for curve in lash_curves]
+    attributes, indices = hair.curve_ribbons(curves, widths)
+    starts = np.array([curve[0] for curve in curves])
+    vertices = 2 * np.array([len(curve) for curve in curves])
+    count = int(vertices.sum())
+    attributes["JOINTS_0"] = np.tile(np.array([[JOINT["head"], 0, 0, 0]], np.uint16), (count, 1))
+    attributes["WEIGHTS_0"] = np.tile(np.array([[1.0, 0.0, 0.0, 0.0]], np.float32), (count, 1))
+    shapes = expression_fields(starts, marks)
+    targets = [{"POSITION": np.repeat(shapes[name], vertices, axis=0).astype(np.float32)} for name in head.target_names]
+    return Part(attributes, indices, targets, list(head.target_names))
+
+
+def eye_centres(marks: Landmarks) -> tuple[np.ndarray, np.ndarray]:
+    """Each eyeball's centre: behind its landmark, the cornea EYE_RECESS under the skull's surface."""
+    return tuple(eye - [0.0, 0.0, EYE_RADIUS + EYE_RECESS] for eye in marks.eyes)
+
+
+def _opening(points: np.ndarray, centre: np.ndarray, side: float) -> tuple[np.ndarray, np.ndarray]:
+    """How far inside the eye's almond-shaped opening points lie (1 inside, 0 outside, a band of about
+    two millimetres between), and how far up from its lower margin to its upper one (0 to 1)."""
+    half_width, upper, lower, tilt = OPENING
+    across = side * (points[:, 0] - centre[0]) / half_width
+    bulge = np.clip(1.0 - across ** 2, 0.0, None)
+    up = points[:, 1] - centre[1] - tilt * across
+    top, bottom = upper * bulge ** 0.7, -lower * bulge
+    inside = np.minimum(smoothstep(-0.0009, 0.0009, top - up), smoothstep(-0.0009, 0.0009, up - bottom))
+    height = np.clip((up - bottom) / np.maximum(top - bottom, 1e-6), 0.0, 1.0)
+    return inside * smoothstep(1.05, 0.9, np.abs(across)), height
+
+
+def _lid_zone(points: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    """Where the lids wrap the eyeball: all of it over the ball, none from the orbit's rim out."""
+    reach = np.hypot(points[:, 0] - centre[0], 1.2 * (points[:, 1] - centre[1]))
+    return smoothstep(EYE_RADIUS + 0.006, EYE_RADIUS - 0.001, reach) * (points[:, 2] > centre[2])
+
+
+def eyelids(points: np.ndarray, marks: Landmarks) -> np.ndarray:
+    """The skin about each eye laid over its eyeball: a lid LID thick on the ball's sphere, and inside
+    the opening tucked behind it, so that the ball shows through a clean almond (the depth test draws
+    the lids' margins where the skin passes through the ball)."""
+    z = points[:, 2].copy()
+    for side, centre in zip((1.0, -1.0), eye_centres(marks)):
+        zone = _lid_zone(points, centre)
+        near = zone > 0
+        r2 = (points[near, 0] - centre[0]) ** 2 + (points[near, 1] - centre[1]) ** 2
+        lid = centre[2] + np.sqrt(np.clip((EYE_RADIUS + LID) ** 2 - r2, 0.0, None))
+        tucked = centre[2] + np.sqrt(np.clip(EYE_RADIUS ** 2 - r2, 0.0, None)) - 0.003
+        inside, _ = _opening(points[near], centre, side)
+        z[near] += zone[near] * (lid + inside * (tucked - lid) - z[near])
+    return np.column_stack([points[:, :2], z])
+
+
+def _lid_turn(points: np.ndarray, marks: Landmarks, side: float, angle: float) -> np.ndarray:
+    """The upper lid turned down over the eyeball by ``angle`` (radians; negative raises it) about the
+    ball's centre, as the displacement of a blendshape: its margin and what is tucked under it all the
+    way, fading out above the lid's fold."""
+    centre = eye_centres(marks)[0 if side > 0 else 1]
+    _, height = _opening(points, centre, side)
+    weight = _lid_zone(points, centre) * smoothstep(0.0, 0.35, height) * \
+        smoothstep(centre[1] + 0.014, centre[1] + 0.006, points[:, 1])
+    turn = angle * weight
+    relative = points - centre
+    cos, sin = np.cos(turn), np.sin(turn)
+    turned = np.column_stack([relative[:, 0], cos * relative[:, 1] - sin * relative[:, 2],
+                              sin * relative[:, 1] + cos * relative[:, 2]])
+    return turned - relative
+
+
+def blink_angle() -> float:
+    """How far the upper lid turns to meet the lower one (radians about the eyeball's centre)."""
+    _, upper, lower, _ = OPENING
+    reach = EYE_RADIUS + LID
+    return float(np.arcsin(upper / reach) + np.arcsin(lower / reach))
 
 
 def head_maps(size: int = 256, seed: int = 11) -> dict[str, np.ndarray]:
@@ -406,8 +550,8 @@ def head_maps(size: int = 256, seed: int = 11) -> dict[str, np.ndarray]:
         gaussian(points, marks.nose_tip, (0.01, 0.01, 0.05)).reshape(size, size)
     ears = sum(gaussian(points, (s * 0.08, -0.004, -0.01), (0.015, 0.025, 0.015)) for s in (1, -1)).reshape(size, size)
     tone = np.array([0.6, 0.4, 0.31]) * (1.0 + 0.04 * blotch / blotch.std())[..., None]
-    colour = tone * (1 - 0.35 * np.clip(lips, 0, 1))[..., None] + np.array([0.55, 0.2, 0.2]) * \
-        (0.35 * np.clip(lips, 0, 1))[..., None]
+    lip_share = 0.6 * np.clip(lips, 0, 1)[..., None] ** 0.7
+    colour = tone * (1 - lip_share) + np.array([0.5, 0.16, 0.16]) * lip_share
     front_specular = 0.55 + 0.35 * np.clip(lips, 0, 1) + 0.1 * np.clip(flush, 0, 1)
     slope_x, slope_y = np.gradient(pores / pores.std() * 0.035)
     bump = np.stack([-slope_x, -slope_y, np.ones_like(slope_x)], -1)
