@@ -98,7 +98,8 @@ def face_weighted(directions: np.ndarray, density: float = FACE_DENSITY) -> np.n
 
 def skull(directions: np.ndarray) -> np.ndarray:
     """The unsculpted head along unit directions: an ellipsoid with a fuller
-    cranium at the back and top and a jaw that narrows towards the chin."""
+    cranium at the back and top, a jaw that narrows towards the chin and an
+    underside flattened from the chin to the neck."""
     d = directions / np.linalg.norm(directions, axis=1, keepdims=True)
     points = d / np.linalg.norm(d / HEAD_RADII, axis=1, keepdims=True)
     y, z = points[:, 1], points[:, 2]
@@ -106,7 +107,8 @@ def skull(directions: np.ndarray) -> np.ndarray:
     points[:, 0] *= 1.0 - 0.22 * lower                                  # the jaw narrows
     points[:, 2] *= np.where(z < 0, 1.0 - 0.35 * lower, 1.0 - 0.1 * lower)  # the neck side tucks in
     points *= 1.0 + 0.05 * (smoothstep(0.0, 0.08, y) * smoothstep(0.0, -0.07, z))[:, None]  # the cranium
-    return points
+    underside = gaussian(points, (0.0, -0.1, 0.035), (0.035, 0.012, 0.03))  # from the chin back to the neck
+    return points + 0.008 * underside[:, None] * [0.0, 1.0, -0.4]
 
 
 def front(x: float, y: float) -> np.ndarray:
@@ -187,7 +189,6 @@ def sculpt(points: np.ndarray, marks: Landmarks) -> np.ndarray:
     push(0.0085, marks.lower_lip, (0.0145, 0.0048, 0.02), (0, -0.2, 1))   # lower lip
     push(-0.004, marks.mouth, (0.021, 0.0014, 0.02), (0, 0, 1))           # the line between them
     push(0.011, marks.chin, (0.016, 0.012, 0.03), (0, -0.25, 1))          # chin
-    push(0.008, (0.0, -0.1, 0.035), (0.035, 0.012, 0.03), (0, 1, -0.4))    # the jaw's underside, up to the neck
     return points + offset
 
 
@@ -553,7 +554,7 @@ def head_maps(size: int = 256, seed: int = 11) -> dict[str, np.ndarray]:
     lip_share = 0.6 * np.clip(lips, 0, 1)[..., None] ** 0.7
     colour = tone * (1 - lip_share) + np.array([0.5, 0.16, 0.16]) * lip_share
     front_specular = 0.55 + 0.35 * np.clip(lips, 0, 1) + 0.1 * np.clip(flush, 0, 1)
-    slope_x, slope_y = np.gradient(pores / pores.std() * 0.035)
+    slope_x, slope_y = np.gradient(pores / pores.std() * 0.015)
     bump = np.stack([-slope_x, -slope_y, np.ones_like(slope_x)], -1)
     bump /= np.linalg.norm(bump, axis=-1, keepdims=True)
     side_specular = np.full((size, size), 0.85)
