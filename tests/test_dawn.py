@@ -92,6 +92,8 @@ def test_brows_and_lashes_grow_where_they_belong_and_ride_on_their_roots(head):
     centres = character.eye_centres(marks)
     to_eye = np.minimum(*(np.linalg.norm(points[~brow] - c, axis=1) for c in centres))
     assert to_eye.min() >= character.EYE_RADIUS + character.LID - 1e-6 and to_eye.max() < 0.025
+    lashes = points[~brow]
+    assert cKDTree(lashes).query(lashes * [-1.0, 1.0, 1.0])[0].max() < 1e-7  # the two eyes' mirror images
     targets = dict(zip(strands.target_names, (t["POSITION"].astype(np.float64) for t in strands.targets)))
     assert np.all(targets["brow_up_L"][brow & (points[:, 0] > 0.02), 1] > 0.0)  # a raised brow lifts its hair
     assert np.all(targets["blink_L"][~brow & (points[:, 0] > 0), 1] <= 1e-9)  # lashes go down with the lid

@@ -426,18 +426,19 @@ def _lash_curves(marks: Landmarks, count: int, seed: int) -> list[np.ndarray]:
     rng = np.random.default_rng(seed)
     half_width, upper, lower, tilt = OPENING
     curl = np.linspace(0.0, 1.0, 5)[:, None]
+    lids = []
+    for share, height, length, lift in ((1.0, upper, 0.0085, 1.0), (0.45, -lower, 0.004, -1.0)):
+        across = np.sort(rng.uniform(-0.97, 0.97, int(count * share)))  # +1 the outer corner, as in _opening
+        lids.append((across, length * rng.uniform(0.85, 1.1, len(across)), height, lift))
     curves = []
-    for side, centre in zip((1.0, -1.0), eye_centres(marks)):
-        for share, height, length, lift in ((1.0, upper, 0.0085, 1.0), (0.45, -lower, 0.004, -1.0)):
-            across = np.sort(rng.uniform(-0.97, 0.97, int(count * share)))
-            if side < 0:
-                across = -across  # the mirror image of the left eye's lashes
-            for u in across:
+    for side, centre in zip((1.0, -1.0), eye_centres(marks)):  # the right eye's the left's mirror image
+        for across, lengths, height, lift in lids:
+            for u, length in zip(across, lengths):
                 bulge = 1.0 - u * u
                 x, y = side * u * half_width, tilt * u + height * (bulge ** 0.7 if lift > 0 else bulge)
                 normal = np.array([x, y, np.sqrt((EYE_RADIUS + LID) ** 2 - x * x - y * y)]) / (EYE_RADIUS + LID)
                 root = centre + (EYE_RADIUS + LID) * normal
-                reach = length * (0.45 + 0.55 * bulge) * rng.uniform(0.85, 1.1)
+                reach = length * (0.45 + 0.55 * bulge)
                 curves.append(root + reach * (0.9 * curl * normal + lift * curl ** 2 * [0.0, 0.6, 0.0] +
                                               side * 0.25 * u * curl * [1.0, 0.0, 0.0]))
     return curves
