@@ -105,6 +105,22 @@ def test_brows_and_lashes_grow_where_they_belong_and_ride_on_their_roots(head):
             np.testing.assert_array_equal(delta[first:end], np.broadcast_to(delta[first], (end - first, 3)), name)
 
 
+def test_the_chest_shows_its_collarbones_and_the_notch_between_them():
+    """The torso's front carries the collarbones' ridges over hollows, the notch at the neck's base and the
+    neck's muscles; its back is untouched."""
+    body = character.build_body()
+    positions = body.attributes["POSITION"].astype(np.float64)
+    normals = body.attributes["NORMAL"].astype(np.float64)
+    lifted = character._chest_and_neck(positions, normals) - positions
+    height = np.einsum("nc,nc->n", lifted, normals)
+    on_bone = character._near_curve(positions, character.CLAVICLE, 0.002) > 0.9
+    notch = np.linalg.norm(positions[:, :2] - [0.0, -0.163], axis=1) < 0.004
+    assert on_bone.sum() > 0 and notch.sum() > 0
+    assert height[on_bone & (positions[:, 2] > 0.03)].min() > 0.001  # a ridge over each collarbone
+    assert height[notch & (positions[:, 2] > 0.03)].max() < -0.002  # the notch
+    assert np.all(lifted[positions[:, 2] < 0.0] == 0.0)  # nothing at her back
+
+
 def test_two_dozen_named_blendshapes_each_keep_to_their_region(head):
     part, _, marks = head
     names = part.target_names

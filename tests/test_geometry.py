@@ -160,6 +160,20 @@ def test_a_lathed_surface_lies_on_its_profile_with_normals_across_it():
     assert across.min() > 0.9
 
 
+def test_a_smoothed_profile_runs_through_its_points_evenly_without_overshoot():
+    profile = np.array([(0.0, 0.0), (0.5, 0.1), (0.52, 0.6), (0.2, 0.9), (0.0, 1.0)])
+    smooth = primitives.smooth_profile(profile, 200)
+    assert smooth.shape == (200, 2)
+    np.testing.assert_allclose(smooth[[0, -1]], profile[[0, -1]], atol=1e-12)
+    nearest = np.min(np.linalg.norm(smooth[:, None] - profile[None], axis=2), axis=0)
+    assert nearest.max() < 0.01  # it passes (within its spacing) through every point
+    steps = np.linalg.norm(np.diff(smooth, axis=0), axis=1)
+    assert steps.max() / steps.min() < 1.02  # evenly along its length
+    assert smooth[:, 0].min() >= 0.0 and smooth[:, 0].max() <= 0.52 + 1e-12  # no radius past the points'
+    with pytest.raises(ConfigError):
+        primitives.smooth_profile([(0.0, 0.0), (0.0, 0.0), (1.0, 1.0)], 10)
+
+
 def test_a_partial_sweep_is_an_open_arch():
     profile = [(0.4, -0.1), (0.45, -0.1), (0.45, 0.1), (0.4, 0.1)]
     mesh = primitives.lathe(profile, 12, sweep=np.pi)

@@ -317,23 +317,52 @@ def _slope_shoulders(positions: np.ndarray) -> None:
     positions[:, 1] -= 0.2 * rise * np.clip(np.abs(positions[:, 0]) - 0.05, 0.0, None)
 
 
+#: Where the collarbones and the neck's sternocleidomastoid muscles run, seen from the front (x, y), her left.
+CLAVICLE = np.array([(0.016, -0.168), (0.05, -0.173), (0.09, -0.179), (0.125, -0.181), (0.15, -0.187)])
+NECK_MUSCLE = np.array([(0.04, -0.072), (0.03, -0.115), (0.011, -0.158)])
+
+
+def _near_curve(points: np.ndarray, curve: np.ndarray, sigma: float) -> np.ndarray:
+    """A ridge's weight: exp(-d^2 / 2 sigma^2) by each point's distance d (in x and y) to a polyline."""
+    start, step = curve[:-1], np.diff(curve, axis=0)
+    relative = points[:, None, :2] - start[None]
+    t = np.clip(np.einsum("nkc,kc->nk", relative, step) / np.einsum("kc,kc->k", step, step), 0.0, 1.0)
+    distance = np.linalg.norm(relative - t[..., None] * step[None], axis=2).min(axis=1)
+    return np.exp(-0.5 * (distance / sigma) ** 2)
+
+
+def _chest_and_neck(positions: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """The front of the neck and chest carved as anatomy shows it: collarbones with the hollows above
+    them, the notch between their inner ends, and the neck's muscles running down to it."""
+    facing = smoothstep(0.0, 0.03, positions[:, 2])
+    offset = np.zeros(len(positions))
+    for s in (1.0, -1.0):
+        mirror = np.array([s, 1.0])
+        offset += 0.003 * _near_curve(positions, CLAVICLE * mirror, 0.0045)
+        offset -= 0.0025 * _near_curve(positions, (CLAVICLE[1:4] + [0.0, 0.013]) * mirror, 0.006)
+        offset += 0.0022 * _near_curve(positions, NECK_MUSCLE * mirror, 0.005)
+    offset -= 0.0035 * gaussian(positions[:, :2], (0.0, -0.163), (0.01, 0.008))
+    return positions + (facing * offset)[:, None] * normals
+
+
 def build_body() -> Part:
     """Torso, neck and both arms, skinned to the chest, neck, shoulders and elbows."""
     profile = [(0.0, -0.66), (0.105, -0.65), (0.118, -0.5), (0.14, -0.34), (0.148, -0.255), (0.14, -0.21),
                (0.11, -0.175), (0.07, -0.15), (0.054, -0.128), (0.048, -0.09), (0.045, -0.05), (0.0, -0.02)]
-    torso = primitives.lathe(profile, 48)
+    torso = primitives.lathe(primitives.smooth_profile(profile, 90), 96)
     positions = torso.positions.astype(np.float64) * [-1.0, 1.0, -1.0]  # the seam at her back
     y = positions[:, 1]
     chest = smoothstep(-0.14, -0.19, y)
     positions[:, 0] *= 1.0 + 0.32 * chest
     positions[:, 2] *= 1.0 - 0.3 * chest
     _slope_shoulders(positions)
+    positions = _chest_and_neck(positions, primitives.vertex_normals(positions, torso.indices))
     parts = [(positions, torso.indices, torso.texcoords,
               [("chest", 1.0 - smoothstep(-0.16, -0.11, y)), ("neck", smoothstep(-0.16, -0.11, y))])]
     arm_profile = [(0.0, 0.03), (0.03, 0.02), (0.041, 0.0), (0.037, -0.12), (0.03, -0.25), (0.031, -0.29),
                    (0.026, -0.45), (0.021, -0.5), (0.027, -0.54), (0.024, -0.6), (0.0, -0.625)]
     for side, s in (("L", 1.0), ("R", -1.0)):
-        arm = primitives.lathe(arm_profile, 24)
+        arm = primitives.lathe(primitives.smooth_profile(arm_profile, 48), 32)
         local = arm.positions.astype(np.float64) * [-1.0, 1.0, -1.0]  # the seam behind the arm
         along = -local[:, 1]
         rest = transforms.rotation((0.0, 0.0, 1.0), s * ARM_SPLAY)[:3, :3]
@@ -364,7 +393,7 @@ def build_body() -> Part:
 def build_dress() -> Part:
     """A dress over the torso from under the arms down, skinned to the chest."""
     profile = [(0.0, -0.7), (0.125, -0.69), (0.128, -0.5), (0.146, -0.34), (0.15, -0.27), (0.1, -0.255)]
-    dress = primitives.lathe(profile, 48)
+    dress = primitives.lathe(primitives.smooth_profile(profile, 60), 96)
     positions = dress.positions.astype(np.float64) * [-1.0, 1.0, -1.0]
     chest = smoothstep(-0.14, -0.19, positions[:, 1])
     positions[:, 0] *= 1.0 + 0.32 * chest

@@ -199,6 +199,28 @@ def lathe(profile, segments: int = 32, sweep: float = 2 * np.pi) -> MeshData:
     return _mesh(positions, normals, texcoords, tris[area > 1e-12 * scale * scale])
 
 
+def smooth_profile(profile, count: int) -> np.ndarray:
+    """``count`` points along a smooth curve through a lathe profile's points (radius, height), evenly by
+    length along it: a monotone cubic (PCHIP) of each coordinate over the chord length, so the curve
+    passes through every point and overshoots none (a radius stays >= 0, a bulge keeps its peak), and a
+    few hand-placed points lathe into a surface without the facets of their straight segments."""
+    from scipy.interpolate import PchipInterpolator
+    profile = np.asarray(profile, dtype=np.float64)
+    if profile.ndim != 2 or profile.shape[1] != 2 or len(profile) < 2 or count < 2:
+        raise ConfigError(f"smooth_profile needs two or more (radius, height) points and count >= 2, got "
+                          f"{profile.shape} and {count}")
+    chord = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(profile, axis=0), axis=1))])
+    if not np.all(np.diff(chord) > 0):
+        raise ConfigError("smooth_profile: a profile point repeats", hint="a crease wants lathe's own repeat")
+    curve = PchipInterpolator(chord, profile)
+    fine = curve(np.linspace(0.0, chord[-1], 16 * count))  # even by length along the curve, not the chords
+    along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(fine, axis=0), axis=1))])
+    even = np.interp(np.linspace(0.0, along[-1], count), along, np.linspace(0.0, chord[-1], 16 * count))
+    points = curve(even)
+    points[:, 0] = np.maximum(points[:, 0], 0.0)
+    return points
+
+
 def cylinder(radius: float = 0.5, height: float = 1.0, segments: int = 32) -> MeshData:
     """A closed cylinder about +Y centred on the origin, with hard edges at the caps."""
     if radius <= 0 or height <= 0:
