@@ -121,6 +121,29 @@ def test_the_chest_shows_its_collarbones_and_the_notch_between_them():
     assert np.all(lifted[positions[:, 2] < 0.0] == 0.0)  # nothing at her back
 
 
+def test_four_veined_wings_mirror_each_other_behind_her_and_flutter(demo):
+    wings = character.build_wings()
+    positions = wings.attributes["POSITION"].astype(np.float64)
+    joints, weights = wings.attributes["JOINTS_0"], wings.attributes["WEIGHTS_0"]
+    wing_joints = {character.JOINT["wing_L"], character.JOINT["wing_R"]}
+    assert set(np.unique(joints[:, 0])) == wing_joints and np.all(weights[:, 0] == 1.0)  # each on its joint alone
+    left = joints[:, 0] == character.JOINT["wing_L"]
+    assert np.all(positions[left, 0] > 0) and np.all(positions[~left, 0] < 0)
+    assert cKDTree(positions[left]).query(positions[~left] * [-1.0, 1.0, 1.0])[0].max() < 1e-7  # mirrored
+    assert positions[:, 2].max() < -0.1  # behind her back
+    assert positions[:, 1].max() > -0.05  # the upper pair rises above her shoulders (-0.19) past her chin
+    texture = character.wing_texture(64)
+    alpha = texture[..., 3] / 255.0
+    assert np.median(alpha) < 0.35 and alpha.max() > 0.85  # a clear membrane between opaque veins
+    node = demo.scene.find("wings")
+    posed = []
+    for time in (2.0, 2.15, 2.3):
+        demo.view_at(time).scene.update()
+        posed.append(pose(node, node.mesh.primitives[0])["POSITION"].astype(np.float64))
+    assert np.abs(posed[1] - posed[0]).max() > 0.01 and np.abs(posed[2] - posed[1]).max() > 0.01  # they beat
+    assert max(p[:, 2].max() for p in posed) < -0.06  # and stay behind her
+
+
 def test_two_dozen_named_blendshapes_each_keep_to_their_region(head):
     part, _, marks = head
     names = part.target_names

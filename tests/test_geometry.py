@@ -160,6 +160,16 @@ def test_a_lathed_surface_lies_on_its_profile_with_normals_across_it():
     assert across.min() > 0.9
 
 
+def test_a_grid_covers_the_unit_square_once_with_triangles_wound_alike():
+    uv, triangles = primitives.grid(3, 2)
+    assert uv.shape == (12, 2) and triangles.shape == (12, 3)
+    np.testing.assert_allclose(uv[[0, 3, 8, 11]], [[0, 0], [1, 0], [0, 1], [1, 1]])
+    a, b, c = (uv[triangles[:, k]] for k in range(3))
+    signed = 0.5 * ((b - a)[:, 0] * (c - a)[:, 1] - (b - a)[:, 1] * (c - a)[:, 0])
+    assert np.all(signed < 0)  # one winding: counter-clockwise with v running down
+    assert np.abs(signed).sum() == pytest.approx(1.0)  # the square, once
+
+
 def test_a_smoothed_profile_runs_through_its_points_evenly_without_overshoot():
     profile = np.array([(0.0, 0.0), (0.5, 0.1), (0.52, 0.6), (0.2, 0.9), (0.0, 1.0)])
     smooth = primitives.smooth_profile(profile, 200)

@@ -32,6 +32,8 @@ EXPRESSIONS = (("smile", 0.9, 0.6, 1.4, 2.8, 3.6), ("surprise", 0.85, 3.4, 3.9, 
 BLINKS = (0.3, 2.9, 5.0, 6.4, 8.9, 10.6)
 BLINK = 0.16
 SKINS = {"2003": "skin_2003", "modern": "skin_preintegrated"}
+#: Her wings' beats a second (a fairy's slow flutter, not an insect's blur: a frame at 30 fps sees it move).
+WING_BEATS = 1.6
 
 
 def envelope(time: float, start: float, full: float, hold: float, gone: float) -> float:
@@ -93,6 +95,14 @@ class DawnDemo(TimelineDemo):
                                  alpha_mode="blend", double_sided=True, cast_shadows=True, name="hair")
         self.scene.add(Node("hair", mesh=Mesh([Primitive(strands.attributes, strands.indices,
                                                          material=hair_material, name="strands")]), skin=rig))
+        wings = character.build_wings()
+        membrane = Material("pbr", {"base_color": (1.0, 1.0, 1.0, 1.0), "metallic": 0.0, "roughness": 0.25,
+                                    "iridescence": 1.0, "iridescence_ior": 1.35,
+                                    "iridescence_thickness_minimum": 250.0, "iridescence_thickness_maximum": 650.0},
+                            {"base_color_map": Texture(character.wing_texture(), name="dawn-wing")},
+                            alpha_mode="blend", double_sided=True, cast_shadows=False, name="dawn-wings")
+        self.scene.add(Node("wings", mesh=Mesh([Primitive(wings.attributes, wings.indices, material=membrane,
+                                                          name="wings")]), skin=rig))
         self.eyes = self._build_eyes(character.eye_centres(marks))
         # A soft dusk behind her, out of focus some four metres off (inside the lens's 5 m far plane from every
         # point of the camera's path): a warm glow low, a deep blue above, dark foliage below, and the
@@ -163,6 +173,10 @@ class DawnDemo(TimelineDemo):
             joint[f"shoulder_{side}"].rotation = _euler(-0.35 - 0.15 * math.sin(0.4 * time + phase), 0.0,
                                                         s * raise_arm)
             joint[f"elbow_{side}"].rotation = _euler(-(0.5 + 0.35 * math.sin(0.8 * time + phase)), 0.0, 0.0)
+        for side, s in (("L", 1.0), ("R", -1.0)):  # a fairy's flutter: quick beats folding back, a slow drift
+            beat = 0.22 * math.sin(2 * math.pi * WING_BEATS * time) + 0.08 * math.sin(0.7 * time)
+            joint[f"wing_{side}"].rotation = _euler(0.05 * math.sin(2 * math.pi * WING_BEATS * time + 0.6),
+                                                    s * (0.12 + beat), 0.0)
         gaze = _euler(0.05 * math.sin(1.9 * time), 0.18 * math.sin(0.9 * time + 0.3) - 0.15 * yaw, 0.0)  # eyes lead
         forward = transforms.quaternion_from_axis_angle((1.0, 0.0, 0.0), math.pi / 2)  # the sphere's +Y to +Z
         for eye in self.eyes:

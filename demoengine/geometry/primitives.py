@@ -60,7 +60,7 @@ def _mesh(positions, normals, texcoords, indices) -> MeshData:
                     np.ascontiguousarray(indices, dtype=np.uint32).reshape(-1, 3))
 
 
-def _grid(u_segments: int, v_segments: int) -> tuple[np.ndarray, np.ndarray]:
+def grid(u_segments: int, v_segments: int) -> tuple[np.ndarray, np.ndarray]:
     """(u, v) in [0, 1] of a (v_segments+1) x (u_segments+1) vertex grid, and its
     triangles wound counter-clockwise when u runs right and v runs down."""
     u, v = np.meshgrid(np.linspace(0, 1, u_segments + 1), np.linspace(0, 1, v_segments + 1))
@@ -77,7 +77,7 @@ def plane(size=(1.0, 1.0), segments: int = 1) -> MeshData:
     (x extent, z extent). The texture's top edge lies at -Z."""
     if segments < 1:
         raise ConfigError(f"plane segments {segments} must be at least 1")
-    uv, tris = _grid(segments, segments)
+    uv, tris = grid(segments, segments)
     positions = np.stack([(uv[:, 0] - 0.5) * size[0], np.zeros(len(uv)), (uv[:, 1] - 0.5) * size[1]], -1)
     normals = np.tile([0.0, 1.0, 0.0], (len(uv), 1))
     return _mesh(positions, normals, uv, tris)
@@ -91,7 +91,7 @@ def box(size=(1.0, 1.0, 1.0)) -> MeshData:
     faces = [((1, 0, 0), (0, 0, -1), (0, -1, 0)), ((-1, 0, 0), (0, 0, 1), (0, -1, 0)),
              ((0, 1, 0), (1, 0, 0), (0, 0, 1)), ((0, -1, 0), (1, 0, 0), (0, 0, -1)),
              ((0, 0, 1), (1, 0, 0), (0, -1, 0)), ((0, 0, -1), (-1, 0, 0), (0, -1, 0))]
-    uv, tris = _grid(1, 1)
+    uv, tris = grid(1, 1)
     positions, normals, texcoords, indices = [], [], [], []
     for k, (n, right, down) in enumerate(faces):
         n, right, down = (np.asarray(x, dtype=np.float64) for x in (n, right, down))
@@ -128,7 +128,7 @@ def rounded_box(size=(1.0, 1.0, 1.0), radius: float = 0.1, segments: int = 4) ->
         along = [np.concatenate([-inner @ np.abs(a) - radius * bend[::-1], inner @ np.abs(a) + radius * bend])
                  for a in (right, down)]
         count = len(along[0]) - 1
-        uv, tris = _grid(count, count)
+        uv, tris = grid(count, count)
         index = np.rint(uv * count).astype(int)
         s, t = along[0][index[:, 0]], along[1][index[:, 1]]
         point = np.outer(np.full(len(s), (inner + radius) @ np.abs(n)), n) + np.outer(s, right) + np.outer(t, down)
@@ -150,7 +150,7 @@ def uv_sphere(radius: float = 0.5, segments: int = 32, rings: int = 16) -> MeshD
     rightwards as seen from outside (towards -X first)."""
     if segments < 3 or rings < 2:
         raise ConfigError(f"uv_sphere needs segments >= 3 and rings >= 2, got {segments}, {rings}")
-    uv, tris = _grid(segments, rings)
+    uv, tris = grid(segments, rings)
     theta = uv[:, 1] * np.pi
     phi = uv[:, 0] * 2 * np.pi
     normals = np.stack([-np.sin(theta) * np.sin(phi), np.cos(theta), -np.sin(theta) * np.cos(phi)], -1)
@@ -185,7 +185,7 @@ def lathe(profile, segments: int = 32, sweep: float = 2 * np.pi) -> MeshData:
     point_normal[1:] += segment_normal
     point_normal /= np.maximum(np.linalg.norm(point_normal, axis=1, keepdims=True), 1e-300)
 
-    uv, tris = _grid(segments, len(profile) - 1)
+    uv, tris = grid(segments, len(profile) - 1)
     row = len(profile) - 1 - np.round(uv[:, 1] * (len(profile) - 1)).astype(int)  # v = 0 is the top
     angle = uv[:, 0] * sweep
     around = np.stack([np.sin(angle), np.zeros_like(angle), np.cos(angle)], -1)
@@ -275,7 +275,7 @@ def loft(sections, stations, *, closed: bool = True, caps: bool = True) -> MeshD
     u = np.r_[0.0, np.cumsum(step)] / max(step.sum(), 1e-300)
     v = (stations - stations[0]) / (stations[-1] - stations[0])
     uv = np.stack(np.broadcast_arrays(u[None, :], v[:, None]), -1)
-    _, tris = _grid(around - 1, count - 1)
+    _, tris = grid(around - 1, count - 1)
     positions, normal_list, texcoords, triangles = [points.reshape(-1, 3)], [normals.reshape(-1, 3)], \
         [uv.reshape(-1, 2)], [tris[:, [0, 2, 1]]]
     if closed and caps:
