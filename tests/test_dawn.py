@@ -144,6 +144,16 @@ def test_four_veined_wings_mirror_each_other_behind_her_and_flutter(demo):
     assert max(p[:, 2].max() for p in posed) < -0.06  # and stay behind her
 
 
+def test_freckles_dust_the_nose_and_cheeks_only():
+    points = character.texel_points(128)
+    marks = character.landmarks()
+    spots = character.freckles(points, marks, (128, 128), count=500).reshape(-1)
+    assert 0.0 <= spots.min() and spots.max() <= 1.0
+    nose = np.linalg.norm(points - character.front(0.0, -0.006), axis=1) < 0.012
+    far = (points[:, 2] < -0.02) | (np.abs(points[:, 1] + 0.01) > 0.06)  # the back and sides, brow up, chin down
+    assert spots[nose].mean() > 0.05 and spots[far].max() < 0.02
+
+
 def test_two_dozen_named_blendshapes_each_keep_to_their_region(head):
     part, _, marks = head
     names = part.target_names

@@ -629,16 +629,38 @@ def blink_angle() -> float:
     return float(np.arcsin(upper / reach) + np.arcsin(lower / reach))
 
 
-def head_maps(size: int = 256, seed: int = 11) -> dict[str, np.ndarray]:
-    """The head's maps in its spherical texture coordinates: colour (with
-    the front specular in alpha), bump (tangent-space normal, the side
-    specular in alpha), blood colour, blood transmission (more blood where
-    skin is thin: lips, nose, cheeks, ears)."""
-    from scipy.ndimage import gaussian_filter
+def texel_points(size: int) -> np.ndarray:
+    """The skull's point under each texel of the head's size x size spherical maps (``_spherical_uv``'s
+    longitude and colatitude), row by row."""
     u, v = np.meshgrid((np.arange(size) + 0.5) / size, (np.arange(size) + 0.5) / size)
     theta, phi = v * np.pi, (u - 0.5) * 2 * np.pi
     directions = np.stack([np.sin(theta) * np.sin(phi), np.cos(theta), np.sin(theta) * np.cos(phi)], -1)
-    points = skull(directions.reshape(-1, 3))
+    return skull(directions.reshape(-1, 3))
+
+
+def freckles(points: np.ndarray, marks: Landmarks, shape: tuple[int, int], count: int = 900,
+             seed: int = 13) -> np.ndarray:
+    """Freckles over the nose and the tops of the cheeks, as a map of ``shape`` over the texels whose
+    skull points are ``points``: ``count`` spots of random strength scattered as densely as the zone is
+    strong, each about two texels across; in [0, 1]."""
+    from scipy.ndimage import gaussian_filter
+    zone = gaussian(points, front(0.0, -0.006), (0.011, 0.012, 0.05)) + \
+        sum(gaussian(points, cheek + [0.0, 0.012, 0.0], (0.02, 0.011, 0.04)) for cheek in marks.cheeks)
+    zone *= points[:, 2] > 0
+    rng = np.random.default_rng(seed)
+    spots = np.zeros(len(points))
+    np.add.at(spots, rng.choice(len(points), count, p=zone / zone.sum()), rng.uniform(0.3, 1.0, count))
+    spots = gaussian_filter(spots.reshape(shape), 0.7, mode="wrap")
+    return np.clip(spots / np.percentile(spots[spots > 0], 99), 0.0, 1.0)
+
+
+def head_maps(size: int = 512, seed: int = 11) -> dict[str, np.ndarray]:
+    """The head's maps in its spherical texture coordinates: colour (with
+    the front specular in alpha; freckles over the nose and cheeks), bump
+    (tangent-space normal, the side specular in alpha), blood colour, blood
+    transmission (more blood where skin is thin: lips, nose, cheeks, ears)."""
+    from scipy.ndimage import gaussian_filter
+    points = texel_points(size)
     marks = landmarks()
     rng = np.random.default_rng(seed)
     blotch = gaussian_filter(rng.normal(0, 1, (size, size)), 6, mode="wrap")
@@ -651,6 +673,8 @@ def head_maps(size: int = 256, seed: int = 11) -> dict[str, np.ndarray]:
     tone = np.array([0.6, 0.4, 0.31]) * (1.0 + 0.04 * blotch / blotch.std())[..., None]
     lip_share = 0.6 * np.clip(lips, 0, 1)[..., None] ** 0.7
     colour = tone * (1 - lip_share) + np.array([0.5, 0.16, 0.16]) * lip_share
+    freckle = 0.45 * freckles(points, marks, (size, size))[..., None]
+    colour = colour * (1 - freckle) + np.array([0.36, 0.17, 0.08]) * freckle
     front_specular = 0.55 + 0.35 * np.clip(lips, 0, 1) + 0.1 * np.clip(flush, 0, 1)
     slope_x, slope_y = np.gradient(pores / pores.std() * 0.015)
     bump = np.stack([-slope_x, -slope_y, np.ones_like(slope_x)], -1)
