@@ -178,6 +178,7 @@ def sculpt(points: np.ndarray, marks: Landmarks) -> np.ndarray:
         push(0.013, ear, (0.01, 0.02, 0.0065), (s, 0.0, -0.35))           # ear
         push(-0.004, ear + [s * 0.01, -0.003, 0.003], (0.005, 0.01, 0.004), (s, 0.0, 0.0))  # its hollow
         push(0.009, (s * 0.047, -0.074, -0.012), (0.014, 0.013, 0.018), (s * 0.6, -1.0, 0.0))  # the jaw's angle
+        push(0.005, (s * 0.046, -0.05, 0.045), (0.016, 0.02, 0.03))       # the cheek's fullness over the jaw
         push(-0.0025, marks.corners[0 if s > 0 else 1], (0.004, 0.004, 0.02))  # mouth corner
         push(-0.0022, nostril + [-s * 0.0045, -0.0048, 0.0], (0.0026, 0.0018, 0.01), (0, 1, 0.2))  # nostril
         push(0.0012, (s * 0.0035, marks.upper_lip[1] + 0.0012, 0.0), (0.0026, 0.0016, 0.3), (0, 0.3, 1))  # lip's bow
