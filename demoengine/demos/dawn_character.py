@@ -421,18 +421,20 @@ def scalp_mask(positions: np.ndarray) -> np.ndarray:
 
 
 def build_hair(head: Part, guides: int = 400, strands: int = 11000, seed: int = 7) -> tuple[Part, hair.ScalpPoints]:
-    """Long hair combed back from a parting on her left, the strands rooted on
-    the scalp and skinned as it is; and the roots (each strand's vertices
-    follow one another, two a point)."""
+    """Long hair from a parting on her left, combed back over the top and
+    falling down both sides of her face to the shoulders, its strands drawn
+    into locks about their guides; the strands rooted on the scalp and skinned
+    as it is; and the roots (each strand's vertices follow one another, two a
+    point)."""
     positions, normals = head.attributes["POSITION"], head.attributes["NORMAL"]
     mask = scalp_mask(positions.astype(np.float64))
-    field = hair.CombField(parting=(0.018, 0.085, 0.095), sweep=(0.0, 0.0, -1.0), gravity=0.9, spread=0.8)
+    field = hair.CombField(parting=(0.012, 0.088, 0.095), sweep=(0.0, 0.0, -0.4), gravity=1.6, spread=0.8)
     skull_box = ((0.0, 0.004, -0.006), HEAD_RADII * [1.04, 1.05, 1.05])
     guide_roots = hair.scalp_points(positions, normals, head.indices, mask, guides, seed=seed)
     guide_strands = hair.grow_strands(guide_roots, field, length=0.24, segments=14, stiffness=0.3, noise=0.1,
-                                      lift=0.03, head=skull_box, seed=seed + 1)
+                                      lift=0.1, head=skull_box, seed=seed + 1)
     roots = hair.scalp_points(positions, normals, head.indices, mask, strands, seed=seed + 2)
-    children = hair.child_strands(guide_strands, roots, clump=0.35, frizz=0.0015, seed=seed + 3)
+    children = hair.child_strands(guide_strands, roots, clump=0.6, frizz=0.002, seed=seed + 3)
     attributes, indices = hair.ribbons(children, root_width=0.0012, tip_width=0.0005)
     joints, weights = hair.root_skin(head.attributes["JOINTS_0"], head.attributes["WEIGHTS_0"], head.indices, roots)
     points = children.shape[1] * 2
