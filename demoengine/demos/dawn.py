@@ -182,10 +182,10 @@ class DawnDemo(TimelineDemo):
         for eye in self.eyes:
             eye.rotation = transforms.quaternion_multiply(gaze, forward)
         angle = 0.25 * math.sin(0.2 * time) - 0.15
-        distance = 1.05 - 0.25 * smoothstep(0.0, DURATION, time)  # a slow push in
+        distance = 0.9 - 0.22 * smoothstep(0.0, DURATION, time)  # a slow push in
         eye_point = np.array([math.sin(angle) * distance, 0.0 + 0.02 * math.sin(0.3 * time),
                               math.cos(angle) * distance])
-        target = np.array([0.0, -0.1 + 0.05 * smoothstep(0.0, DURATION, time), 0.0])
+        target = np.array([0.0, -0.075 + 0.04 * smoothstep(0.0, DURATION, time), 0.0])
         self.camera.matrix = np.linalg.inv(transforms.look_at(eye_point, target))
         forward_axis = (target - eye_point) / np.linalg.norm(target - eye_point)
         self.lens.focus_distance = float(np.dot(np.array([0.0, 0.014, 0.075]) - eye_point, forward_axis))

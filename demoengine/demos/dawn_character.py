@@ -428,7 +428,7 @@ def build_hair(head: Part, guides: int = 400, strands: int = 11000, seed: int = 
     point)."""
     positions, normals = head.attributes["POSITION"], head.attributes["NORMAL"]
     mask = scalp_mask(positions.astype(np.float64))
-    field = hair.CombField(parting=(0.012, 0.088, 0.095), sweep=(0.0, 0.0, -0.4), gravity=1.6, spread=0.8)
+    field = hair.CombField(parting=(0.012, 0.088, 0.095), sweep=(0.0, 0.0, -0.75), gravity=1.6, spread=0.8)
     skull_box = ((0.0, 0.004, -0.006), HEAD_RADII * [1.04, 1.05, 1.05])
     guide_roots = hair.scalp_points(positions, normals, head.indices, mask, guides, seed=seed)
     guide_strands = hair.grow_strands(guide_roots, field, length=0.24, segments=14, stiffness=0.3, noise=0.1,
