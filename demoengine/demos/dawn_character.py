@@ -676,14 +676,14 @@ def head_maps(size: int = 512, seed: int = 11) -> dict[str, np.ndarray]:
     tone = np.array([0.6, 0.4, 0.31]) * (1.0 + 0.04 * blotch / blotch.std())[..., None]
     lip_share = 0.6 * np.clip(lips, 0, 1)[..., None] ** 0.7
     colour = tone * (1 - lip_share) + np.array([0.5, 0.16, 0.16]) * lip_share
-    freckle = 0.45 * freckles(points, marks, (size, size))[..., None]
+    freckle = 0.3 * freckles(points, marks, (size, size))[..., None]
     colour = colour * (1 - freckle) + np.array([0.36, 0.17, 0.08]) * freckle
     front_specular = 0.55 + 0.35 * np.clip(lips, 0, 1) + 0.1 * np.clip(flush, 0, 1)
-    slope_x, slope_y = np.gradient(pores / pores.std() * 0.015)
+    slope_x, slope_y = np.gradient(pores / pores.std() * 0.01)
     bump = np.stack([-slope_x, -slope_y, np.ones_like(slope_x)], -1)
     bump /= np.linalg.norm(bump, axis=-1, keepdims=True)
     side_specular = np.full((size, size), 0.85)
-    transmission = np.stack([0.15 + 0.0 * lips, 0.35 + 0.5 * np.clip(ears + 0.6 * flush, 0, 1),
+    transmission = np.stack([np.full((size, size), 0.15), 0.35 + 0.5 * np.clip(ears + 0.6 * flush, 0, 1),
                              0.1 + 0.6 * np.clip(lips, 0, 1), 0.3 + 0.6 * np.clip(ears + flush, 0, 1)], -1)
 
     def rgba8(rgb, alpha):
