@@ -2,11 +2,11 @@
 refinement, measured in the same run: what the adaptive rule saves at equal
 screen error, and what a frame of it costs.
 
-The creature is the Ogre's control mesh (demos/ogre_character.py: 2,332
-quads, creased lips and brow, a nose, isolated 3 levels deep: 6,600 B-spline
-patches and 520 Gregory end caps), framed at five distances: its height on
-screen from 15% of a 1280 x 720 frame to 240% (the last two close-ups,
-where most of it is off-screen). At each:
+The creature is the Ogre's control mesh (demos/ogre_character.py: 2,490
+quads, creased lips and brow, a nose and a heavy brow, isolated 3 levels
+deep: 7,514 B-spline patches and 616 Gregory end caps), framed at five
+distances: its height on screen from 15% of a 1280 x 720 frame to 240%
+(the last two close-ups, where most of it is off-screen). At each:
 
 * adaptive: the renderer's default rule (8 pixels a segment at most,
   0.5 pixels of error at most): triangles, and the largest distance in

@@ -336,3 +336,22 @@ def test_a_matrix_comes_apart_into_the_translation_rotation_and_scale_it_was_mad
     np.testing.assert_allclose(t, (1.0, -2.0, 3.0), atol=1e-12)
     np.testing.assert_allclose(r, q if q[3] >= 0 else -q, atol=1e-12)
     np.testing.assert_allclose(s, (2.0, 0.5, 1.5), atol=1e-12)
+
+
+def test_hide_tiles_along_u_has_a_darker_stitched_belt_and_is_seeded():
+    """A hide for cloth: seamless where u wraps; its top rows (the belt) darker than the hide, with
+    light stitches on the belt; one image a seed; sizes it cannot draw refused."""
+    from demoengine.geometry.textures import hide
+    image = hide(128, seed=2, belt=0.2).astype(np.float64)
+    assert image.shape == (128, 128, 4) and np.all(image[..., 3] == 255)
+    below = image[40:, :, :3]
+    inside = np.abs(np.diff(below, axis=1)).mean()
+    assert np.abs(below[:, 0] - below[:, -1]).mean() < 2.0 * inside
+    brightness = image[..., :3].mean(-1)
+    belt = brightness[:25]
+    assert np.median(belt) < 0.8 * np.median(brightness[40:])
+    assert belt.max() > brightness[40:].max()  # the stitches, lighter than any hide
+    assert np.array_equal(hide(64, seed=1), hide(64, seed=1)) and not np.array_equal(hide(64, seed=1), hide(64, seed=2))
+    for size, share in ((16, 0.15), (64, 0.0), (64, 0.6)):
+        with pytest.raises(ConfigError):
+            hide(size, belt=share)

@@ -9,7 +9,7 @@ from collections import Counter
 import numpy as np
 import pytest
 
-from demoengine.demos.ogre_character import box_steps, ogre_cage
+from demoengine.demos.ogre_character import EYES, box_steps, ogre_cage
 from demoengine.errors import ConfigError
 from demoengine.geometry.modelling import QuadMesh
 from demoengine.geometry.subdivision import build_patch_table, refine_uniform
@@ -68,12 +68,17 @@ def test_the_ogre_cage_is_a_closed_symmetric_creased_control_mesh():
     cage = ogre_cage()
     assert_closed_and_wound(low)
     assert_closed_and_wound(cage)
-    # The modelling subdivision quadruples the box steps; the nose adds its two rings of a few faces.
-    assert 4 * low.face_count < cage.face_count <= 4 * low.face_count + 24 and 2000 <= cage.face_count <= 6000
+    # The modelling subdivision quadruples the box steps; the nose adds its two rings of a few faces, the brow one.
+    assert 4 * low.face_count < cage.face_count <= 4 * low.face_count + 40 and 2000 <= cage.face_count <= 6000
     def snout(mesh):  # the farthest forward the face reaches between the upper lip and the eyes
         p = mesh.positions
         return p[(np.abs(p[:, 0]) < 0.05) & (p[:, 1] > 2.0) & (p[:, 1] < 2.15), 2].max()
     assert snout(cage) > snout(low.subdivided(1)) + 0.05  # the nose stands out of it
+
+    def brow(mesh):  # the farthest forward the head reaches above his left eye
+        p = mesh.positions
+        return p[(np.abs(p[:, 0] - EYES[0][0]) < 0.06) & (p[:, 1] > EYES[0][1]) & (p[:, 1] < 2.25), 2].max()
+    assert brow(low.subdivided(1)) < EYES[0][2] + 0.05 < brow(cage)  # the brow stands out over the eye's front
     size = np.ptp(cage.positions, axis=0)
     assert 2.0 < size[1] < 2.5 and size[0] > size[1]  # about 2.2 m tall, arms spread wider
     assert cage.mirror_check() < 1e-6 * size.max()

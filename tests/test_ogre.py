@@ -63,11 +63,13 @@ def test_the_baked_occlusion_is_darker_in_the_folds(demo):
     assert occlusion.min() >= 0 and occlusion.max() <= 1
     crown = occlusion[y > 2.15].mean()
     folds = {"the mouth": (np.abs(x) < 0.2) & (np.abs(y - 1.96) < 0.03) & (z > 0.3),
-             "between the fingers": (np.abs(x) > 1.4) & (np.abs(z) < 0.03),
              "under the chin": (np.abs(x) < 0.12) & (np.abs(y - 1.66) < 0.02) & (z > 0.15)}
     assert crown > 0.95
     for name, where in folds.items():
         assert where.sum() >= 2 and occlusion[where].mean() < crown - 0.3, name
+    hands = np.flatnonzero(np.abs(x) > 1.25)
+    darkest = hands[np.argmin(occlusion[hands])]  # in the fold where the thumb leaves the front of the hand
+    assert occlusion[darkest] < crown - 0.3 and z[darkest] > 0.1
 
 
 def test_his_arm_and_head_move_and_frames_are_a_pure_function_of_time(device, demo):
@@ -162,3 +164,34 @@ def test_the_key_lights_shadow_map_fits_the_ogre_not_the_floor(device, demo):
             assert across.max() < 4.5 and across.max() / 2048 < 2.5e-3, (t, across)
     finally:
         renderer.release()
+
+
+def test_the_loincloth_hangs_off_his_skin_from_a_belt_longer_before_and_behind(demo):
+    """Every point of his trunk and legs between the belt and the hem lies inside the sheet (each column
+    falls over what stands out below the belt, never back in); the flaps before and behind him hang lower
+    than its sides; it is skinned with his own skin by whole weights, each point held most by his hips or legs."""
+    skin = character.ogre_cage().subdivided(1).positions
+    sheet = character.loincloth(skin, columns=96, rows=24)
+    grid = sheet.positions.reshape(25, 97, 3)
+    height, radius = grid[..., 1], np.hypot(grid[..., 0], grid[..., 2])
+    joints, weights = character.skin_weights(skin)
+    arms = [character.JOINT[f"{name}_{side}"] for name in ("shoulder", "elbow", "wrist") for side in "LR"]
+    trunk = skin[~np.isin(joints[np.arange(len(skin)), np.argmax(weights, axis=1)], arms)]
+    column = np.rint((np.arctan2(trunk[:, 0], trunk[:, 2]) + np.pi) / (2 * np.pi) * 96).astype(int)
+    margins = []
+    for point, c in zip(trunk, column):
+        if height[-1, c] <= point[1] <= character.BELT_TOP:
+            row = np.searchsorted(-height[:, c], -point[1])  # the sheet's first row below the point
+            margins.append(radius[row, c] - np.hypot(point[0], point[2]))
+    assert len(margins) > 200 and min(margins) > 0.0
+    hem = height[-1]
+    assert max(hem[0], hem[48]) < min(hem[24], hem[72]) - 0.2  # behind (the seam) and before him; his sides
+    cloth = next(node for node in demo.scene.traverse() if node.name == "loincloth")
+    primitive = cloth.mesh.primitives[0]
+    assert cloth.skin is demo.creature.skin and primitive.material.double_sided
+    cloth_joints = np.asarray(primitive.attributes["JOINTS_0"])
+    cloth_weights = np.asarray(primitive.attributes["WEIGHTS_0"])
+    np.testing.assert_allclose(cloth_weights.sum(axis=1), 1.0, atol=1e-5)
+    strongest = cloth_joints[np.arange(len(cloth_joints)), np.argmax(cloth_weights, axis=1)]
+    assert set(strongest.tolist()) <= {character.JOINT[name] for name in ("hips", "spine", "hip_L", "hip_R",
+                                                                         "knee_L", "knee_R")}

@@ -142,10 +142,10 @@ def test_the_drawn_surface_is_closed_from_fifty_random_views(device):
             assert holes == 0
             covered += inside
         assert covered > 50 * 200
-        broken = tessellation.uniform_levels(4)
+        broken = tessellation.uniform_levels(1)  # chords across from curves: gaps wider than a pixel's spacing
         pieces = broken.pieces.copy()
         tied = np.flatnonzero(np.bincount(tessellation.piece_group)[tessellation.piece_group] > 1)
-        pieces[tied[::2]] = 5
+        pieces[tied[::2]] = 6
         opened = sum(cracks(drawer, mesh.positions, random_view(rng, centre, radius / 3),
                             Levels(pieces, broken.interior))[0] for _ in range(6))
         assert opened > 0

@@ -74,6 +74,7 @@ class OgreDemo(TimelineDemo):
                                             skin=Skin(self.joints, inverse_binds(character.JOINTS))))
         self._add_eyes()
         self._add_tusks()
+        self._add_loincloth(cage)
         # Bare ground out to a horizon under a hazy sky, so the floor ends where the land does. The floor
         # only receives: as a caster it stretched the key light's map over all of itself; without it the
         # map fits the ogre. (Said by its material, which scene files keep.)
@@ -122,6 +123,19 @@ class OgreDemo(TimelineDemo):
             turn = np.cross((0.0, 1.0, 0.0), axis)  # the lathe's +Y onto the root-to-tip direction
             head.add(Node("tusk", translation=_on_head(root), rotation=_quaternion(turn, math.acos(axis[1])),
                           mesh=Mesh([primitive_of(tusk, ivory)])))
+
+    def _add_loincloth(self, cage) -> None:
+        """A hide loincloth on a belt, hanging over his belly and thighs (from his once-subdivided cage, near
+        his surface), skinned to his joints by the weights his skin has, so it follows his hips and legs."""
+        sheet = character.loincloth(cage.subdivided(1).positions)
+        hide = Material("pbr", {"base_color": (1.0, 1.0, 1.0, 1.0), "metallic": 0.0, "roughness": 0.85},
+                        {"base_color_map": Texture(textures.hide(256, belt=character.belt_share()), name="ogre-hide")},
+                        name="ogre-loincloth", double_sided=True)
+        cloth = primitive_of(sheet, hide)
+        joints, weights = character.skin_weights(sheet.positions.astype(np.float64))
+        cloth.set_attribute("JOINTS_0", joints.astype(np.uint16))
+        cloth.set_attribute("WEIGHTS_0", weights.astype(np.float32))
+        self.scene.add(Node("loincloth", mesh=Mesh([cloth]), skin=self.creature.skin))
 
     # -- posing --------------------------------------------------------------------------------
     def pose(self, time: float) -> None:

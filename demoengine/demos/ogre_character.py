@@ -1,14 +1,17 @@
 """The Ogre, box-modelled procedurally as a Catmull-Clark control mesh: a
-torso box, legs and feet, arms with hands and four fingers each, a neck and
-a head with a jaw, a brow ridge, ears and a nose, all extruded from it, then one
-modelling subdivision and the creases a modeller would put (the lips, the
-brow, the knuckles' nails). Metres; +Y up, facing +Z; his left is +X.
+torso box with a pot belly, thick legs and feet, arms with hands of four
+fingers and a thumb, a neck and a head with a jaw, a brow ridge, ears and a
+nose, all extruded from it, then one modelling subdivision and the creases
+a modeller would put (the lips, the brow, the knuckles' nails); and his
+loincloth, a sheet hung from a belt over him. Metres; +Y up, facing +Z; his
+left is +X.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from ..geometry import primitives
 from ..geometry.modelling import QuadMesh
 
 #: Modelling subdivisions after the box steps (each multiplies the quads by four).
@@ -28,12 +31,13 @@ def box_steps() -> QuadMesh:
     mesh = QuadMesh.box((0.9, 0.9, 0.6), (0.0, 1.25, 0.0), splits=4)
     _round(mesh, np.arange(len(mesh.positions)), (0.0, 1.25, 0.0), (0.5, 0.48, 0.36), 0.6)  # a barrel, not a box
     belly = mesh.select(lambda c, n: (n[:, 2] > 0.7) & (c[:, 1] < 1.3))
-    mesh.extrude(belly, (0.0, -0.03, 0.08), 1.05)
+    mesh.extrude(belly, (0.0, -0.06, 0.14), 1.1)  # a pot belly, low and forward, rounding in
+    mesh.extrude(belly, (0.0, -0.02, 0.06), 0.75)
     for s in (1.0, -1.0):
         # A leg from the bottom: hip, thigh, knee, shin, ankle; then the foot forward and toes.
         leg = mesh.select(lambda c, n, s=s: (n[:, 1] < -0.9) & (s * c[:, 0] > 0.12) & (np.abs(c[:, 2]) < 0.16))
-        for drop, scale in ((0.1, 1.05), (0.12, 0.97), (0.12, 0.95), (0.1, 0.9), (0.06, 0.95), (0.12, 1.0),
-                            (0.12, 0.9), (0.1, 0.85), (0.06, 0.95)):  # hip, thigh, knee, calf, shin, ankle
+        for drop, scale in ((0.1, (1.65, 1.0, 1.15)), (0.12, 1.0), (0.12, 0.85), (0.1, 0.95), (0.06, 1.08),
+                            (0.12, 0.95), (0.12, 0.8), (0.1, 0.85), (0.06, 1.0)):  # hip, thigh, knee, calf, shin, ankle
             mesh.extrude(leg, (0.0, -drop, 0.0), scale)
         front = mesh.select(lambda c, n, s=s: (n[:, 2] > 0.9) & (c[:, 1] < 0.2) & (s * c[:, 0] > 0.0))
         mesh.extrude(front, (0.0, -0.02, 0.18), (1.1, 0.7, 1.0))
@@ -44,12 +48,21 @@ def box_steps() -> QuadMesh:
                                    (0.08, -0.02, 1.05), (0.15, -0.05, 1.0), (0.12, -0.05, 0.85),
                                    (0.05, -0.02, 0.85), (0.06, -0.01, 1.2), (0.08, -0.01, 1.05)):
             mesh.extrude(arm, (s * reach, drop, 0.0), scale)  # shoulder, upper arm, elbow, forearm, wrist, hand
-        # Four fingers from the hand's end, two joints each.
+        # Four fingers from the hand's end, two joints each, spread from the hand's middle.
         hand = mesh.select(lambda c, n, s=s: (s * n[:, 0] > 0.7) & (s * c[:, 0] > 1.0))
-        normals = mesh.normals()
+        normals, centroids = mesh.normals(), mesh.centroids()
+        middle = centroids[hand].mean(axis=0)
         for f in hand.tolist():
-            for length, scale in ((0.06, 0.8), (0.05, 0.85), (0.04, 0.7)):
-                mesh.extrude([f], normals[f] * length, scale)
+            away = centroids[f] - middle
+            way = normals[f] + 0.6 * away / np.linalg.norm(away)
+            for length, scale in ((0.07, 0.8), (0.06, 0.85), (0.055, 0.7)):
+                mesh.extrude([f], way / np.linalg.norm(way) * length, scale)
+        # A thumb from the front of the hand by the palm: forward, then bending out along the fingers.
+        thumb = mesh.select(lambda c, n, s=s: (n[:, 2] > 0.85) & (s * c[:, 0] > 1.2) & (s * c[:, 0] < 1.28) &
+                            (c[:, 1] < 1.2))
+        for offset, scale in (((0.0, -0.02, 0.08), 0.9), ((s * 0.04, -0.01, 0.06), 0.85),
+                              ((s * 0.05, 0.0, 0.04), 0.7)):
+            mesh.extrude(thumb, offset, scale)
     # The neck and head from the top, then the jaw, the brow ridge and the ears.
     neck = mesh.select(lambda c, n: (n[:, 1] > 0.9) & (np.abs(c[:, 0]) < 0.12) & (c[:, 2] > -0.16) &
                        (c[:, 2] < 0.16))
@@ -77,13 +90,79 @@ def box_steps() -> QuadMesh:
 
 def ogre_cage() -> QuadMesh:
     """The Ogre's control mesh: the box steps and the modelling subdivision, creases kept; then his nose,
-    from the finer faces of the snout's slope between his eyes: out over the upper lip, then its bulb."""
+    from the finer faces of the snout's slope between his eyes (out over the upper lip, then its bulb), and
+    his brow over his eyes."""
     mesh = box_steps().subdivided(MODELLING_LEVELS)
     bridge = mesh.select(lambda c, n: (n[:, 1] > 0.5) & (n[:, 2] > 0.6) & (np.abs(c[:, 0]) < 0.1) &
                          (c[:, 1] > 2.07) & (c[:, 1] < 2.12) & (c[:, 2] > 0.3))
     mesh.extrude(bridge, (0.0, 0.0, 0.06), (0.75, 1.0, 1.0))
     mesh.extrude(bridge, (0.0, -0.05, 0.06), (1.15, 1.1, 1.0))  # the bulb, broader than the bridge
+    # A heavy brow: the row of faces above his eyes brought forward and down over them, its rim a little sharp.
+    ridge = mesh.select(lambda c, n: (n[:, 2] > 0.3) & (np.abs(c[:, 0]) < 0.24) & (c[:, 1] > 2.15) &
+                        (c[:, 1] < 2.185))
+    mesh.extrude(ridge, (0.0, -0.03, 0.1), (1.08, 0.9, 1.0))
+    mesh.crease(ridge, 0.6)
     return mesh
+
+
+#: His loincloth: the belt's top and bottom, the hem's height at his sides and at the flaps before and
+#: behind him, how far the cloth stands off his skin and flares out below the belt (metres).
+BELT_TOP, BELT_BOTTOM, HEM_SIDES, HEM_FLAPS = 1.04, 0.97, 0.82, 0.5
+CLOTH_CLEARANCE, CLOTH_FLARE = 0.012, 0.12
+
+
+def loincloth(skin: np.ndarray, columns: int = 96, rows: int = 24, seed: int = 9):
+    """His loincloth as a hide hangs from a belt: each column of the sheet falls straight down over
+    whatever of him stands out below the belt (the belly, the thighs), a little off his ``skin`` (points on
+    his rest surface) and flaring; short at his sides, long in flaps before and behind, the hem ragged.
+    Returns the sheet (primitives.MeshData; v runs down it, the belt its top ``belt_share`` of v)."""
+    joints, weights = skin_weights(skin)
+    arms = [JOINT[f"{name}_{side}"] for name in ("shoulder", "elbow", "wrist") for side in "LR"]
+    skin = skin[~np.isin(joints[np.arange(len(skin)), np.argmax(weights, axis=1)], arms)]  # his trunk and legs
+    rng = np.random.default_rng(seed)
+    angle = np.linspace(-np.pi, np.pi, columns + 1)  # from behind him, round by his right, the front, his left
+    knots = rng.uniform(-1.0, 1.0, 24)
+    ragged = np.interp(angle, np.linspace(-np.pi, np.pi, 25), np.r_[knots, knots[0]])  # round, no seam
+    hem = HEM_SIDES + (HEM_FLAPS - HEM_SIDES) * np.abs(np.cos(angle)) ** 3 + 0.035 * ragged
+    belt_rows = 3  # the belt's band, then the cloth from its bottom down to the hem
+    band = np.linspace(BELT_TOP, BELT_BOTTOM, belt_rows + 1)[:, None]
+    below = np.linspace(0.0, 1.0, rows - belt_rows + 1)[1:, None]
+    height = np.concatenate([np.broadcast_to(band, (belt_rows + 1, columns + 1)),
+                             BELT_BOTTOM + (hem[None] - BELT_BOTTOM) * below])  # (rows + 1, columns + 1)
+    reach = _hanging_reach(skin, angle, height)
+    belt = np.arange(rows + 1)[:, None] <= belt_rows
+    out = reach + CLOTH_CLEARANCE + 0.008 * belt + CLOTH_FLARE * np.clip(BELT_BOTTOM - height, 0.0, None)
+    positions = np.stack([out * np.sin(angle), height, out * np.cos(angle)], -1).reshape(-1, 3)
+    texcoords, triangles = primitives.grid(columns, rows)
+    texcoords[:, 1] = (BELT_TOP - height.reshape(-1)) / (BELT_TOP - HEM_FLAPS)
+    texcoords[:, 0] *= 4.0  # the hide's texture four times round him
+    return primitives.MeshData(positions.astype(np.float32), primitives.vertex_normals(positions, triangles),
+                               texcoords.astype(np.float32), triangles.astype(np.uint32))
+
+
+def _hanging_reach(skin: np.ndarray, angle: np.ndarray, height: np.ndarray) -> np.ndarray:
+    """How far out from his axis a sheet hung from the belt must be at each of its columns' ``angle`` and
+    ``height`` (rows, columns; the last column the first again): the skin's farthest point in that
+    direction between the belt and that height, spread a column each way and smoothed round him."""
+    from scipy.ndimage import gaussian_filter1d, maximum_filter1d
+    columns = len(angle) - 1
+    radius, direction = np.hypot(skin[:, 0], skin[:, 2]), np.arctan2(skin[:, 0], skin[:, 2])
+    reach = np.zeros_like(height)
+    for j, a in enumerate(angle[:-1]):
+        near = np.abs((direction - a + np.pi) % (2 * np.pi) - np.pi) < 1.5 * np.pi / columns
+        for i, y in enumerate(height[:, j]):
+            within = near & (skin[:, 1] >= y - 0.02) & (skin[:, 1] <= BELT_TOP + 0.02)
+            reach[i, j] = radius[within].max() if within.any() else 0.0
+    reach[:, :-1] = gaussian_filter1d(maximum_filter1d(reach[:, :-1], 3, axis=1, mode="wrap"), 1.5, axis=1,
+                                      mode="wrap")
+    reach = np.maximum.accumulate(reach, axis=0)  # it falls over what it passed, never back in
+    reach[:, -1] = reach[:, 0]
+    return reach
+
+
+def belt_share() -> float:
+    """The share of the loincloth's v (and of its hide texture's rows) that its belt takes."""
+    return (BELT_TOP - BELT_BOTTOM) / (BELT_TOP - HEM_FLAPS)
 
 
 #: The skeleton: (name, parent index, rest position in metres). His left is +X; "_L" joints are his left.

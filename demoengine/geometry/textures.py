@@ -89,6 +89,26 @@ def earth(size: int = 512, seed: int = 3) -> np.ndarray:
     return _opaque_rgba8(color)
 
 
+def hide(size: int = 256, seed: int = 6, *, belt: float = 0.15) -> np.ndarray:
+    """A (size, size, 4) uint8 sRGB texture of tanned hide for a creature's cloth, tiling along u:
+    brown leather mottled in broad patches with darker creases running down it (along v), and across
+    its top ``belt`` share of rows a belt, darker, stitched along both edges."""
+    if size < 32 or not 0.0 < belt < 0.5:
+        raise ConfigError(f"hide of {size} texels with a belt of {belt} of its height cannot be drawn",
+                          hint="give at least 32 texels and a belt between 0 and half the height")
+    rng = np.random.default_rng(seed)
+    rows, columns = np.mgrid[0:size, 0:size] / size
+    mottle = _smooth_noise((size, size), (10, 10), rng)
+    creases = _smooth_noise((size, size), (6, 40), rng)
+    light, dark = np.array([0.36, 0.24, 0.13]), np.array([0.16, 0.1, 0.05])
+    color = dark + (light - dark) * (0.55 * mottle + 0.45 * creases ** 2)[..., None]
+    band = rows < belt
+    color[band] *= 0.6
+    edge = (np.abs(rows - 0.2 * belt) < 1.0 / size) | (np.abs(rows - 0.8 * belt) < 1.0 / size)
+    color[edge & ((columns * size / 6.0) % 1.0 < 0.55)] = (0.62, 0.52, 0.36)  # stitches, six texels apart
+    return _opaque_rgba8(color)
+
+
 def concrete(size: int = 512, seed: int = 4) -> np.ndarray:
     """A (size, size, 4) uint8 sRGB texture of worn concrete, tiling: four slabs, each its own shade, of
     fine aggregate speckle over broad trowel-mark tones, a few soft oil stains, and expansion joints
