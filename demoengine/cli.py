@@ -428,7 +428,7 @@ def _file_options(parser: argparse.ArgumentParser) -> None:
                                                           "hex colour"))
     parser.add_argument("--exposure", type=exposure, default=None, metavar="E",
                         help=_declared_help("exposure", "scale from a file's radiance to display values"))
-    parser.add_argument("--environment", default=None, metavar="studio|sky|PATH",
+    parser.add_argument("--environment", default=None, metavar="studio|sky|barn|PATH",
                         help="light a file by an environment: a built-in one, or a .hdr / .exr panorama "
                              "(the hdr extra), in place of the ambient hemisphere (and of the sun a file "
                              "without lights gets)")

@@ -450,6 +450,31 @@ def test_the_built_in_skys_sunlight_is_its_definitions(size):
     np.testing.assert_allclose(from_faces, defined, rtol=0.01)
 
 
+def test_the_barn_is_dark_planks_round_a_bright_door_where_it_is_said_to_be():
+    """The barn: through its door (80 degrees from +Z towards +X, 90 across, up to 28 degrees) the sky
+    and yard are tens of times brighter than its walls; the door's edges are halfway there exactly on
+    them; the roof is darker than the walls, the floor between; seams between planks darker; the
+    built-in cube made of it by name."""
+    from demoengine.geometry.environments import barn_radiance
+    from demoengine.scene import Environment
+
+    def toward(azimuth, elevation):
+        a, e = np.radians(azimuth), np.radians(elevation)
+        return np.array([np.cos(e) * np.sin(a), np.sin(e), np.cos(e) * np.cos(a)])
+
+    def luminance(azimuth, elevation):
+        return float(barn_radiance(toward(azimuth, elevation)) @ [0.2126, 0.7152, 0.0722])
+    wall, door = luminance(-100.0, 10.0), luminance(80.0, 10.0)
+    assert door > 20 * wall and luminance(80.0, -5.0) > 5 * luminance(-100.0, -5.0)  # the sky; the yard
+    for edge in (luminance(35.0, 10.0), luminance(125.0, 10.0), luminance(80.0, 28.0)):
+        np.testing.assert_allclose(edge, (door + wall) / 2, rtol=0.35)
+    assert luminance(-100.0, 60.0) < wall and wall < luminance(-100.0, -30.0) < door
+    across = [luminance(a, 10.0) for a in np.linspace(-150.0, -140.0, 41)]
+    assert max(across) > 1.2 * min(across)  # a plank and its seam
+    cube = Environment.procedural("barn", 16)
+    assert cube.faces.shape == (6, 16, 16, 3) and cube.faces.min() >= 0.0
+
+
 def ggx_lobe_slope(roughness: float) -> float:
     """How much of a linear environment's slope the split-sum GGX prefilter keeps: the lobe's mean
     n.l weighted as the prefilter weights its samples (n = v, so n.l = cos 2 theta_h), by quadrature."""

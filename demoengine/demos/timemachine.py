@@ -109,7 +109,8 @@ class TimeMachineDemo(TimelineDemo):
     def _materials() -> dict[str, Material]:
         paint, wood, chrome, glass = truck.paint_maps(), truck.wood_maps(), truck.chrome_maps(), truck.glass_maps()
         brdf, rust = paint["brdf"], paint["rust_table"]
-        # One highlight table for every aging material; the glass reflects the studio the new chrome does.
+        # One highlight table for every aging material; the lenses reflect the studio the new chrome does,
+        # the flat windows the barn round the truck, whose open door a flat pane shows as a bright band.
         highlight = TextureRef(Texture(specular_table().stored, colorspace="linear"), TABLE)
         surroundings = TextureRef(Texture(chrome["new"], kind="cube", colorspace="linear"))
         materials = {
@@ -144,7 +145,7 @@ class TimeMachineDemo(TimelineDemo):
                               name="truck-glass"),
             "window": Material("aging_glass", {"fog_rate": 0.012, "fog_blur": 3.0, "glass_shininess": 1200.0},
                                {"interior": TextureRef(Texture(glass["cab"], kind="cube", colorspace="linear")),
-                                "surroundings": surroundings,
+                                "surroundings": TextureRef(Texture(glass["barn"], kind="cube", colorspace="linear")),
                                 "fog_map": TextureRef(_map(glass["fog"])), "specular_table": highlight},
                                name="truck-window"),
             "rubber": Material("pbr", {"base_color": (0.03, 0.03, 0.03, 1.0), "metallic": 0.0, "roughness": 0.8},

@@ -293,14 +293,17 @@ def chrome_maps() -> dict:
 
 def glass_maps() -> dict:
     """The glass's maps: the lamp behind a headlight's lens (a warm reflector, brightest in its middle), the
-    dim cab seen through the windows, and fogging."""
+    dim cab seen through the windows, the barn the flat windows mirror (dark planks round its open door),
+    and fogging."""
     size = 32
     v, u = np.mgrid[0:size, 0:size] / (size - 1) * 2 - 1
     glow = np.exp(-(u * u + v * v) * 3.0)[..., None] * np.array([6.0, 5.4, 4.2]) + 0.15
     lamp = np.repeat(glow[None].astype(np.float32), 6, axis=0)
     cab = Environment.procedural("studio", size=16).faces.astype(np.float32) * np.array([0.05, 0.045, 0.04],
                                                                                           np.float32)
-    return {"interior": _with_alpha(lamp), "cab": _with_alpha(cab), "fog": 0.5 + 0.5 * _fractal(59)}
+    barn = Environment.procedural("barn", size=64).faces.astype(np.float32)
+    return {"interior": _with_alpha(lamp), "cab": _with_alpha(cab), "barn": _with_alpha(barn),
+            "fog": 0.5 + 0.5 * _fractal(59)}
 
 
 def _with_alpha(faces: np.ndarray) -> np.ndarray:

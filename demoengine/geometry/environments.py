@@ -1,8 +1,8 @@
 """Procedural environments as radiance (linear RGB, W sr^-1 m^-2 in the
 engine's relative units) over unit directions, for image-based lighting
-without a file: a photographic studio (soft boxes over a dark cyclorama)
-and a clear sky (a gradient from horizon to zenith, a sun with its glow,
-and a ground below)."""
+without a file: a photographic studio (soft boxes over a dark cyclorama),
+a clear sky (a gradient from horizon to zenith, a sun with its glow, and a
+ground below) and a barn by day (dark planks round an open door)."""
 
 from __future__ import annotations
 
@@ -60,3 +60,26 @@ def sky_radiance(directions: np.ndarray, sun_elevation: float = 35.0, sun_azimut
     ground = np.array([0.2, 0.18, 0.15]) * (0.4 + 0.6 * max(np.sin(elevation), 0.0))
     blend = np.clip(y / 0.02 + 0.5, 0.0, 1.0)[..., None]  # a soft horizon, one degree wide
     return ground * (1 - blend) + sky * blend
+
+
+def barn_radiance(directions: np.ndarray, door_azimuth: float = 80.0, door_width: float = 90.0,
+                  door_height: float = 28.0) -> np.ndarray:
+    """Inside a barn by day (radiance (..., 3)): walls of dark vertical planks under a darker roof, a
+    concrete floor, and a wide open door ``door_width`` degrees across about ``door_azimuth`` (degrees
+    from +Z towards +X), from the ground up to ``door_height`` degrees, through which a sunlit yard and
+    the sky shine: what a car's flat windows and smooth paint mirror there, a bright opening in the dark."""
+    d = np.asarray(directions, dtype=np.float64)
+    elevation = np.degrees(np.arcsin(np.clip(d[..., 1], -1.0, 1.0)))
+    azimuth = np.degrees(np.arctan2(d[..., 0], d[..., 2]))
+    planks = 0.7 + 0.3 * np.abs(np.sin(np.radians(azimuth) * 36.0)) ** 0.3  # ten-degree planks, dark seams
+    wall = np.array([0.05, 0.032, 0.018]) * planks[..., None]
+    inside = np.where((elevation < 0)[..., None], np.array([0.07, 0.068, 0.064]),
+                      np.where((elevation > 35.0)[..., None], np.array([0.018, 0.013, 0.009]), wall))
+    sky = np.array([1.2, 1.45, 1.9]) + np.array([0.6, 0.5, 0.3]) * np.exp(-np.clip(elevation, 0, None) / 6.0)[..., None]
+    yard = np.array([0.55, 0.48, 0.36])
+    outside = np.where((elevation < 0)[..., None], yard, sky)
+    off = np.abs((azimuth - door_azimuth + 180.0) % 360.0 - 180.0)
+    def soft(degrees):  # 0 to 1 across an edge a degree and a half wide
+        return np.clip(degrees / 1.5 + 0.5, 0.0, 1.0)
+    door = soft(door_width / 2 - off) * soft(door_height - elevation) * soft(elevation + 12.0)  # the yard 12 deg down
+    return inside * (1 - door[..., None]) + outside * door[..., None]

@@ -11,12 +11,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ConfigError
-from ..geometry.environments import sky_radiance, studio_radiance
+from ..geometry.environments import barn_radiance, sky_radiance, studio_radiance
 from ..geometry.cubemap import equirect_to_cube, face_directions
 from ..params import check_fields, param_field
 
 #: The procedural environments by name.
-PROCEDURAL = {"studio": studio_radiance, "sky": sky_radiance}
+PROCEDURAL = {"studio": studio_radiance, "sky": sky_radiance, "barn": barn_radiance}
 
 
 #: Points a side of each texel that a procedural environment's radiance is averaged over.
@@ -68,8 +68,8 @@ class Environment:
 
     @classmethod
     def procedural(cls, kind: str, size: int = 128, **options) -> "Environment":
-        """A built-in environment: ``"studio"`` or ``"sky"``, each texel of
-        faces ``size`` texels wide the mean of its radiance over
+        """A built-in environment: ``"studio"``, ``"sky"`` or ``"barn"``, each
+        texel of faces ``size`` texels wide the mean of its radiance over
         PROCEDURAL_SUBSAMPLES x PROCEDURAL_SUBSAMPLES points (a texel at its
         centre alone missed or caught the sky's one-degree sun: 6.5% too much
         sunlight at 128 texels, 22% too little at 64)."""
