@@ -32,12 +32,15 @@ def renderer(device):
     made.release()
 
 
-@pytest.fixture(scope="module", autouse=True)
-def shared_device_current(request):
-    """Make the shared device current before a module's own fixtures run
-    (they are set up before any test's): a test that made a device of its
-    own (the command line does) leaves that context current."""
-    if "device" in request.fixturenames:
+@pytest.hookimpl(tryfirst=True)
+def pytest_fixture_setup(fixturedef, request):
+    """Make the shared device current before any fixture that uses it is set
+    up: a test that made a device of its own (the command line does) leaves
+    that context current, and a module's fixture (a demo built on the shared
+    device) is set up before the test's own fixtures make it current again.
+    Checking once a module missed it when the module's first test did not
+    use the device and a later one built the demo."""
+    if "device" in fixturedef.argnames:
         request.getfixturevalue("device").make_current()
 
 
