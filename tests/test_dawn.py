@@ -144,6 +144,48 @@ def test_four_veined_wings_mirror_each_other_behind_her_and_flutter(demo):
     assert max(p[:, 2].max() for p in posed) < -0.06  # and stay behind her
 
 
+def test_the_tree_stands_behind_her_its_leaves_on_their_twigs_and_in_her_frames(device, demo):
+    """The bough and twigs pass behind her (behind her wings); every leaf's stalk lies on its twig, its
+    quad flat and square (normal across the midrib); leaves and bark show in her frames as they turn
+    (drawn alone in a colour nothing else has: some of the frame, not most of it)."""
+    from dataclasses import replace
+
+    from demoengine.demos import dawn_setting as setting
+    bark, leaves = setting.build_bark(), setting.build_leaves()
+    assert bark.positions[:, 2].max() < -0.2 and leaves.positions[:, 2].max() < -0.2
+    quads = leaves.positions.reshape(-1, 4, 3).astype(np.float64)
+    stalks = (quads[:, 0] + quads[:, 1]) / 2
+    on = np.zeros(len(stalks), bool)
+    for path in setting.TWIGS:
+        path = np.asarray(path)
+        for a, b in zip(path[:-1], path[1:]):
+            t = np.clip((stalks - a) @ (b - a) / ((b - a) @ (b - a)), 0.0, 1.0)
+            on |= np.linalg.norm(stalks - (a + t[:, None] * (b - a)), axis=1) < 1e-6
+    assert on.all() and len(quads) == setting.LEAVES_PER_TWIG * len(setting.TWIGS)
+    midrib = (quads[:, 2] + quads[:, 3]) / 2 - stalks
+    normals = leaves.normals.reshape(-1, 4, 3)[:, 0]
+    assert np.abs(np.einsum("nc,nc->n", normals, midrib)).max() < 1e-6
+    tree = demo.scene.find("tree")
+    assert [p.material.alpha_mode for p in tree.mesh.primitives] == ["opaque", "mask"]
+    renderer = Renderer(device)
+    hidden = [node for node in demo.scene.traverse() if node.mesh is not None and node is not tree]
+    try:
+        for time in (1.0, 9.0):
+            view = demo.view_at(time)
+            for node in hidden:
+                node.visible = False
+            image = renderer.render_image(replace(view, background=(1.0, 0.0, 1.0), post=[], msaa=0),
+                                          (128, 72))[..., :3].astype(int)
+            for node in hidden:
+                node.visible = True
+            share = 1.0 - ((image[..., 0] > 200) & (image[..., 1] < 30) & (image[..., 2] > 200)).mean()
+            assert 0.03 < share < 0.5, (time, share)
+    finally:
+        for node in hidden:
+            node.visible = True
+        renderer.release()
+
+
 def test_freckles_dust_the_nose_and_cheeks_only():
     points = character.texel_points(128)
     marks = character.landmarks()

@@ -355,3 +355,55 @@ def test_hide_tiles_along_u_has_a_darker_stitched_belt_and_is_seeded():
     for size, share in ((16, 0.15), (64, 0.0), (64, 0.6)):
         with pytest.raises(ConfigError):
             hide(size, belt=share)
+
+
+def test_a_tube_rings_its_curve_at_its_radius_facing_out_and_joins_keep_their_triangles():
+    """Every ring of a tube lies at its radius from a point of the smooth curve through the path's
+    points, square to the curve, its normals unit and outwards, triangles wound outwards; the radius runs
+    from the first point's to the last's, v from 0 to 1. Joined meshes keep their vertices and triangles."""
+    path = [(0.0, 0.0, 0.0), (0.3, 0.1, 0.0), (0.6, 0.3, 0.2), (0.7, 0.6, 0.3)]
+    tube = primitives.tube(path, (0.05, 0.04, 0.03, 0.01), count=24, segments=10)
+    rings = tube.positions.reshape(24, 11, 3).astype(np.float64)
+    normals = tube.normals.reshape(24, 11, 3).astype(np.float64)
+    centres = rings[:, :-1].mean(axis=1)
+    radius = np.linalg.norm(rings - centres[:, None], axis=2)
+    np.testing.assert_allclose(radius, radius[:, :1] * np.ones((1, 11)), rtol=1e-4)
+    np.testing.assert_allclose(radius[[0, -1], 0], [0.05, 0.01], rtol=1e-4)
+    np.testing.assert_allclose(centres[[0, -1]], np.array(path)[[0, -1]], atol=1e-6)
+    np.testing.assert_allclose(np.linalg.norm(normals, axis=2), 1.0, atol=1e-5)
+    np.testing.assert_allclose(np.einsum("rkc,rkc->rk", normals, rings - centres[:, None]), radius, rtol=1e-3)
+    tangent = np.gradient(centres, axis=0)
+    assert np.abs(np.einsum("rkc,rc->rk", normals, tangent / np.linalg.norm(tangent, axis=1, keepdims=True))).max() \
+        < 0.02
+    corners = tube.positions[tube.indices].astype(np.float64)
+    face = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    assert np.all(np.einsum("tc,tc->t", face, tube.normals[tube.indices].sum(axis=1)) > 0)
+    assert tube.texcoords[:, 1].min() == 0.0 and tube.texcoords[:, 1].max() == 1.0
+    with pytest.raises(ConfigError):
+        primitives.tube([(0, 0, 0), (0, 0, 0)], 0.1)
+    with pytest.raises(ConfigError):
+        primitives.tube(path, -0.1)
+    box = primitives.box()
+    both = primitives.join([tube, box])
+    assert both.vertex_count == tube.vertex_count + box.vertex_count
+    np.testing.assert_array_equal(both.indices[len(tube.indices):], box.indices + tube.vertex_count)
+    np.testing.assert_array_equal(both.positions[tube.vertex_count:], box.positions)
+    with pytest.raises(ConfigError):
+        primitives.join([])
+
+
+def test_a_leaf_is_opaque_on_its_blade_and_stalk_and_clear_round_it():
+    """The leaf's alpha: its stalk at the bottom middle and the middle of its blade opaque, the corners and
+    the sides by its tip clear; the blade widest below its middle; green; one image a seed."""
+    from demoengine.geometry.textures import leaf
+    image = leaf(64, seed=3)
+    alpha = image[..., 3] > 0
+    assert image.shape == (64, 64, 4) and alpha[-1, 32] and alpha[32, 32] and alpha[1, 31:33].any()
+    assert not alpha[0, 0] and not alpha[-1, 0] and not alpha[0, -1] and not alpha[4, 8]
+    widths = alpha.sum(axis=1)
+    assert 32 < np.flatnonzero(widths == widths.max()).mean() < 56  # rows run down from the tip: widest below
+    blade = image[alpha][:, :3].astype(int)
+    assert np.all(blade[:, 1] > blade[:, 0]) and np.all(blade[:, 1] > blade[:, 2])
+    assert np.array_equal(leaf(32, seed=1), leaf(32, seed=1)) and not np.array_equal(leaf(32, seed=1), leaf(32, seed=2))
+    with pytest.raises(ConfigError):
+        leaf(8)

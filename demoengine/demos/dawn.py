@@ -20,8 +20,9 @@ from ..render import View
 from ..render.deformation import MORPH_WEIGHT_EPSILON
 from ..scene import Camera, Environment, Material, Mesh, Node, Primitive, Scene, Skin, Texture
 from . import dawn_character as character
+from . import dawn_setting as setting
 from .base import TimelineDemo
-from .content import inverse_binds, skeleton, sky_dome, smoothstep
+from .content import inverse_binds, primitive_of, skeleton, sky_dome, smoothstep
 
 DURATION = 12.0
 #: The expression timeline: (blendshape, peak weight, start, full, hold until, gone) in seconds.
@@ -104,6 +105,7 @@ class DawnDemo(TimelineDemo):
         self.scene.add(Node("wings", mesh=Mesh([Primitive(wings.attributes, wings.indices, material=membrane,
                                                           name="wings")]), skin=rig))
         self.eyes = self._build_eyes(character.eye_centres(marks))
+        self._add_tree()
         # A soft dusk behind her, out of focus some four metres off (inside the lens's 5 m far plane from every
         # point of the camera's path): a warm glow low, a deep blue above, dark foliage below, and the
         # last light through the leaves about her horizon as soft discs, so the frame is a place.
@@ -142,6 +144,17 @@ class DawnDemo(TimelineDemo):
             textures = {"color_map": Texture(maps["color_map"], name="dawn-color")}
             body = {"color": (0.6, 0.4, 0.31), "roughness": 0.55}
         return Material(surface, params, textures, name="dawn-skin"), Material(surface, body, name="dawn-body")
+
+    def _add_tree(self) -> None:
+        """The bough behind her, its twigs in leaf (demos/dawn_setting.py): dark bark, leaves masked by
+        their texture's alpha and lit from both faces; the tree stands still."""
+        bark = Material("pbr", {"base_color": (0.07, 0.055, 0.04, 1.0), "metallic": 0.0, "roughness": 0.9},
+                        name="dawn-bark")
+        leaf = Material("pbr", {"base_color": (0.55, 0.55, 0.5, 1.0), "metallic": 0.0, "roughness": 0.6},
+                        {"base_color_map": Texture(textures.leaf(128), name="dawn-leaf")}, alpha_mode="mask",
+                        double_sided=True, name="dawn-leaves")
+        self.scene.add(Node("tree", mesh=Mesh([primitive_of(setting.build_bark(), bark),
+                                               primitive_of(setting.build_leaves(), leaf)])))
 
     def _build_eyes(self, centres) -> list[Node]:
         head = self.joints[character.JOINT["head"]]

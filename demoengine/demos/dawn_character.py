@@ -189,10 +189,10 @@ def sculpt(points: np.ndarray, marks: Landmarks) -> np.ndarray:
     push(0.0105, front(0.0, -0.014), (0.0055, 0.0125, 0.03), (0, 0, 1))   # nose bridge
     push(-0.002, front(0.0, 0.022), (0.008, 0.005, 0.03), (0, 0, 1))      # the dip at its root
     push(0.013, marks.nose_tip - [0, 0, 0.02], (0.0085, 0.0075, 0.03), (0, -0.15, 1))  # nose tip
-    push(0.011, front(0.0, -0.052), (0.03, 0.022, 0.04), (0, 0, 1))       # the mouth and jaw forward
+    push(0.007, front(0.0, -0.052), (0.03, 0.022, 0.04), (0, 0, 1))       # the mouth and jaw forward
     push(-0.0025, front(0.0, -0.035), (0.004, 0.004, 0.02))               # the groove under it
-    push(0.0075, marks.upper_lip, (0.016, 0.0038, 0.02), (0, 0.1, 1))     # upper lip
-    push(0.0085, marks.lower_lip, (0.0145, 0.0048, 0.02), (0, -0.2, 1))   # lower lip
+    push(0.005, marks.upper_lip, (0.016, 0.0038, 0.02), (0, 0.1, 1))     # upper lip
+    push(0.0058, marks.lower_lip, (0.0145, 0.0048, 0.02), (0, -0.2, 1))   # lower lip
     push(-0.004, marks.mouth, (0.021, 0.0014, 0.02), (0, 0, 1))           # the line between them
     push(0.011, marks.chin, (0.016, 0.012, 0.03), (0, -0.25, 1))          # chin
     return points + offset
@@ -354,7 +354,7 @@ def _chest_and_neck(positions: np.ndarray, normals: np.ndarray) -> np.ndarray:
 def build_body() -> Part:
     """Torso, neck and both arms, skinned to the chest, neck, shoulders and elbows."""
     profile = [(0.0, -0.66), (0.105, -0.65), (0.118, -0.5), (0.14, -0.34), (0.148, -0.255), (0.14, -0.21),
-               (0.11, -0.175), (0.07, -0.15), (0.054, -0.128), (0.048, -0.09), (0.045, -0.05), (0.0, -0.02)]
+               (0.11, -0.175), (0.072, -0.15), (0.058, -0.128), (0.053, -0.09), (0.05, -0.05), (0.0, -0.02)]
     torso = primitives.lathe(primitives.smooth_profile(profile, 90), 96)
     positions = torso.positions.astype(np.float64) * [-1.0, 1.0, -1.0]  # the seam at her back
     y = positions[:, 1]

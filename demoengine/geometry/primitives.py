@@ -60,6 +60,18 @@ def _mesh(positions, normals, texcoords, indices) -> MeshData:
                     np.ascontiguousarray(indices, dtype=np.uint32).reshape(-1, 3))
 
 
+def join(meshes) -> MeshData:
+    """One mesh of several (a branch's tubes, a tree's leaves): their vertices one after another, each
+    one's triangles moved past the vertices before it."""
+    meshes = list(meshes)
+    if not meshes:
+        raise ConfigError("join needs one mesh or more")
+    starts = np.cumsum([0] + [m.vertex_count for m in meshes[:-1]])
+    return _mesh(np.concatenate([m.positions for m in meshes]), np.concatenate([m.normals for m in meshes]),
+                 np.concatenate([m.texcoords for m in meshes]),
+                 np.concatenate([m.indices.astype(np.int64) + start for m, start in zip(meshes, starts)]))
+
+
 def grid(u_segments: int, v_segments: int) -> tuple[np.ndarray, np.ndarray]:
     """(u, v) in [0, 1] of a (v_segments+1) x (u_segments+1) vertex grid, and its
     triangles wound counter-clockwise when u runs right and v runs down."""
@@ -219,6 +231,42 @@ def smooth_profile(profile, count: int) -> np.ndarray:
     points = curve(even)
     points[:, 0] = np.maximum(points[:, 0], 0.0)
     return points
+
+
+def tube(points, radii, count: int = 32, segments: int = 12) -> MeshData:
+    """A tube along a smooth curve through ``points`` (N, 3; a branch, a vine, a cable): ``count`` rings
+    evenly by length along a monotone cubic (PCHIP) of the points over their chord length, each of
+    ``segments`` points round it at the radius interpolated from ``radii`` (one, or one a point), turned
+    from ring to ring by parallel transport (no twist but the curve's own). Open at both ends; u runs
+    round the tube, v along it from the first point (0) to the last (1)."""
+    from scipy.interpolate import PchipInterpolator
+    points = np.asarray(points, dtype=np.float64)
+    radii = np.broadcast_to(np.asarray(radii, dtype=np.float64), (len(points),))
+    if points.ndim != 2 or points.shape[1] != 3 or len(points) < 2 or count < 2 or segments < 3 or \
+            np.any(radii <= 0):
+        raise ConfigError(f"tube needs two or more (x, y, z) points, positive radii, count >= 2 and three or more "
+                          f"segments, got {points.shape}, count {count}, {segments} segments")
+    chord = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
+    if not np.all(np.diff(chord) > 0):
+        raise ConfigError("tube: a point repeats", hint="give each point of the path once")
+    curve = PchipInterpolator(chord, np.column_stack([points, radii]))
+    fine = np.linspace(0.0, chord[-1], 16 * count)
+    along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(curve(fine)[:, :3], axis=0), axis=1))])
+    samples = curve(np.interp(np.linspace(0.0, along[-1], count), along, fine))
+    centres, radius = samples[:, :3], samples[:, 3]
+    tangents = np.gradient(centres, axis=0)
+    tangents /= np.linalg.norm(tangents, axis=1, keepdims=True)
+    normal = np.cross(tangents[0], [0.0, 1.0, 0.0] if abs(tangents[0][1]) < 0.9 else [1.0, 0.0, 0.0])
+    frames = []
+    for tangent in tangents:  # parallel transport: each frame's normal the last one's, made square to the tangent
+        normal = normal - tangent * (normal @ tangent)
+        normal /= np.linalg.norm(normal)
+        frames.append((normal, np.cross(tangent, normal)))
+    angle = np.linspace(0.0, 2 * np.pi, segments + 1)
+    outward = np.stack([np.cos(angle)[:, None] * n + np.sin(angle)[:, None] * b for n, b in frames])
+    positions = centres[:, None] + radius[:, None, None] * outward
+    texcoords, triangles = grid(segments, count - 1)
+    return _mesh(positions.reshape(-1, 3), outward.reshape(-1, 3), texcoords, triangles[:, [0, 2, 1]])
 
 
 def cylinder(radius: float = 0.5, height: float = 1.0, segments: int = 32) -> MeshData:

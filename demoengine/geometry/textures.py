@@ -109,6 +109,28 @@ def hide(size: int = 256, seed: int = 6, *, belt: float = 0.15) -> np.ndarray:
     return _opaque_rgba8(color)
 
 
+def leaf(size: int = 64, seed: int = 8) -> np.ndarray:
+    """A (size, size, 4) uint8 sRGB texture of one leaf for an alpha-masked quad: its stalk at the
+    bottom middle, its tip at the top, the blade widest below its middle (alpha 255 on it, 0 off it),
+    green with a paler midrib and side veins and a mottle of its own seed."""
+    if size < 16:
+        raise ConfigError(f"a leaf of {size} texels cannot be drawn", hint="give at least 16 texels")
+    rng = np.random.default_rng(seed)
+    rows, columns = np.mgrid[0:size, 0:size] / (size - 1)
+    along, across = 1.0 - rows, 2.0 * columns - 1.0  # 0 at the stalk, 1 at the tip; -1..1 across
+    half_width = 0.9 * np.clip(along / 0.08, 0, 1) * np.sin(np.pi * np.clip(along, 0, 1) ** 0.8) ** 0.9
+    blade = np.abs(across) < half_width
+    stalk = (along < 0.1) & (np.abs(across) < 0.06)
+    mottle = _smooth_noise((size, size), (6, 6), rng)
+    color = np.array([0.2, 0.34, 0.09]) * (0.8 + 0.4 * mottle)[..., None]
+    midrib = np.abs(across) < 0.04
+    veins = (np.abs(((along - 0.6 * np.abs(across)) * 7.0) % 1.0 - 0.5) < 0.08) & (np.abs(across) < 0.8 * half_width)
+    color[midrib | veins] = color[midrib | veins] * 1.25 + 0.05
+    rgba = _opaque_rgba8(color)
+    rgba[..., 3] = np.where(blade | stalk, 255, 0)
+    return rgba
+
+
 def concrete(size: int = 512, seed: int = 4) -> np.ndarray:
     """A (size, size, 4) uint8 sRGB texture of worn concrete, tiling: four slabs, each its own shade, of
     fine aggregate speckle over broad trowel-mark tones, a few soft oil stains, and expansion joints
