@@ -12,6 +12,7 @@ from scipy.spatial import cKDTree
 from demoengine.cli import main
 from demoengine.demos import DawnDemo, get_demo
 from demoengine.demos import dawn_character as character
+from demoengine.demos import dawn_wings
 from demoengine.demos.dawn import BLINK, BLINKS, EXPRESSIONS, expression_weights
 from demoengine.render import Renderer
 from demoengine.scene.pose import pose
@@ -122,7 +123,7 @@ def test_the_chest_shows_its_collarbones_and_the_notch_between_them():
 
 
 def test_four_veined_wings_mirror_each_other_behind_her_and_flutter(demo):
-    wings = character.build_wings()
+    wings = dawn_wings.build_wings()
     positions = wings.attributes["POSITION"].astype(np.float64)
     joints, weights = wings.attributes["JOINTS_0"], wings.attributes["WEIGHTS_0"]
     wing_joints = {character.JOINT["wing_L"], character.JOINT["wing_R"]}
@@ -132,7 +133,7 @@ def test_four_veined_wings_mirror_each_other_behind_her_and_flutter(demo):
     assert cKDTree(positions[left]).query(positions[~left] * [-1.0, 1.0, 1.0])[0].max() < 1e-7  # mirrored
     assert positions[:, 2].max() < -0.1  # behind her back
     assert positions[:, 1].max() > -0.05  # the upper pair rises above her shoulders (-0.19) past her chin
-    texture = character.wing_texture(64)
+    texture = dawn_wings.wing_texture(64)
     alpha = texture[..., 3] / 255.0
     assert np.median(alpha) < 0.35 and alpha.max() > 0.85  # a clear membrane between opaque veins
     node = demo.scene.find("wings")

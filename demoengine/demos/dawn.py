@@ -21,6 +21,7 @@ from ..render.deformation import MORPH_WEIGHT_EPSILON
 from ..scene import Camera, Environment, Material, Mesh, Node, Primitive, Scene, Skin, Texture
 from . import dawn_character as character
 from . import dawn_setting as setting
+from . import dawn_wings
 from .base import TimelineDemo
 from .content import inverse_binds, primitive_of, skeleton, sky_dome, smoothstep
 
@@ -96,11 +97,11 @@ class DawnDemo(TimelineDemo):
                                  alpha_mode="blend", double_sided=True, cast_shadows=True, name="hair")
         self.scene.add(Node("hair", mesh=Mesh([Primitive(strands.attributes, strands.indices,
                                                          material=hair_material, name="strands")]), skin=rig))
-        wings = character.build_wings()
+        wings = dawn_wings.build_wings()
         membrane = Material("pbr", {"base_color": (1.0, 1.0, 1.0, 1.0), "metallic": 0.0, "roughness": 0.25,
                                     "iridescence": 1.0, "iridescence_ior": 1.35,
                                     "iridescence_thickness_minimum": 250.0, "iridescence_thickness_maximum": 650.0},
-                            {"base_color_map": Texture(character.wing_texture(), name="dawn-wing")},
+                            {"base_color_map": Texture(dawn_wings.wing_texture(), name="dawn-wing")},
                             alpha_mode="blend", double_sided=True, cast_shadows=False, name="dawn-wings")
         self.scene.add(Node("wings", mesh=Mesh([Primitive(wings.attributes, wings.indices, material=membrane,
                                                           name="wings")]), skin=rig))

@@ -11,7 +11,7 @@ blendshapes, modifiers (blink, brows, jaw, smirks, ...) and emotions made of
 them. The torso and arms are surfaces of revolution; eyes are spheres with
 the eye shader; hair is grown over the scalp, brows over their arches,
 lashes along the lids. Every part is skinned to one skeleton: chest, neck,
-head, shoulders, elbows.
+head, shoulders, elbows (and the wings' joints: dawn_wings).
 
 Coordinates are metres, the head's centre at the origin, +Y up, the face
 looking down +Z; her left (``_L``) is +X.
@@ -54,10 +54,6 @@ JOINT = {name: i for i, (name, _, _) in enumerate(JOINTS)}
 REGION_REACH = 3.0
 #: The arms hang this far out from the vertical at rest (radians).
 ARM_SPLAY = 0.21
-#: Her wings: (length, greatest width, direction from the root seen from the front, her left) of the upper
-#: and lower pair, and how far their plane turns back from hers (radians), sweeping them behind her.
-WINGS = ((0.36, 0.15, (0.68, 0.73)), (0.22, 0.095, (0.9, -0.43)))
-WING_SWEEP = 0.55
 
 
 def gaussian(points: np.ndarray, centre, sigma, reach: float | None = None) -> np.ndarray:
@@ -379,9 +375,18 @@ def build_body() -> Part:
         parts.append((placed, arm.indices, arm.texcoords, [("chest", torso_share),
                                                           (f"shoulder_{side}", (1.0 - elbow) * (1.0 - torso_share)),
                                                           (f"elbow_{side}", elbow * (1.0 - torso_share))]))
+    part = skinned_part(parts)
+    part.attributes["_CURVATURE"] = vertex_curvature(part.attributes["POSITION"], part.attributes["NORMAL"],
+                                                     part.indices)
+    return part
+
+
+def skinned_part(pieces) -> Part:
+    """One part of several skinned pieces, each (points, triangles, texture coordinates, [(joint name,
+    weights)]): each piece's normals from its own triangles, its triangles moved past the pieces before."""
     arrays = {"POSITION": [], "NORMAL": [], "TEXCOORD_0": [], "JOINTS_0": [], "WEIGHTS_0": []}
     indices, base = [], 0
-    for points, triangles, texcoords, pairs in parts:
+    for points, triangles, texcoords, pairs in pieces:
         arrays["POSITION"].append(points.astype(np.float32))
         arrays["NORMAL"].append(primitives.vertex_normals(points, triangles))
         arrays["TEXCOORD_0"].append(texcoords)
@@ -391,9 +396,7 @@ def build_body() -> Part:
         indices.append(triangles + base)
         base += len(points)
     attributes = {name: np.concatenate(values) for name, values in arrays.items()}
-    triangles = np.concatenate(indices).astype(np.uint32)
-    attributes["_CURVATURE"] = vertex_curvature(attributes["POSITION"], attributes["NORMAL"], triangles)
-    return Part(attributes, triangles, [], [])
+    return Part(attributes, np.concatenate(indices).astype(np.uint32), [], [])
 
 
 def build_dress() -> Part:
@@ -443,69 +446,6 @@ def build_hair(head: Part, guides: int = 400, strands: int = 11000, seed: int = 
     shade = np.random.default_rng(seed + 4).uniform(0.8, 1.15, len(children)).astype(np.float32)
     attributes["COLOR_0"] = np.repeat(np.stack([shade, shade, shade, np.ones_like(shade)], 1), points, axis=0)
     return Part(attributes, indices, [], []), roots
-
-
-def _wing_sheet(length: float, width: float, direction, side: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """One wing as a grid over (u along it, v across it): a leaf-shaped outline, pinched at the root and
-    the tip, its trailing edge swept back and the sheet a little cupped; positions about its root (her
-    left, or mirrored), texture coordinates and triangles."""
-    uv, triangles = primitives.grid(28, 12)
-    u, v = uv[:, 0], uv[:, 1]
-    breadth = width * np.sin(np.pi * u ** 0.7) ** 0.8
-    plane_normal = np.array([np.sin(WING_SWEEP), 0.0, np.cos(WING_SWEEP)])
-    along = np.array([direction[0] * np.cos(WING_SWEEP), direction[1], -direction[0] * np.sin(WING_SWEEP)])
-    along /= np.linalg.norm(along)
-    across = np.cross(plane_normal, along)
-    across *= -1.0 if across[1] > 0 else 1.0  # the trailing edge below the leading one
-    points = (length * u)[:, None] * along + ((v - 0.3) * breadth + 0.18 * length * u ** 2)[:, None] * across \
-        - (0.25 * breadth * np.sin(np.pi * v))[:, None] * plane_normal
-    if side < 0:
-        points = points * [-1.0, 1.0, 1.0]
-        triangles = triangles[:, [0, 2, 1]]
-    return points, uv.astype(np.float32), triangles
-
-
-def build_wings() -> Part:
-    """The fairy's four wings, an upper and a lower on each side of her back, each skinned to its side's
-    wing joint (a flutter is that joint's turn)."""
-    arrays = {"POSITION": [], "NORMAL": [], "TEXCOORD_0": [], "JOINTS_0": [], "WEIGHTS_0": []}
-    indices, base = [], 0
-    for side, name in ((1.0, "wing_L"), (-1.0, "wing_R")):
-        root = np.array(JOINTS[JOINT[name]][2])
-        for length, width, direction in WINGS:
-            points, texcoords, triangles = _wing_sheet(length, width, direction, side)
-            points = points + root
-            arrays["POSITION"].append(points.astype(np.float32))
-            arrays["NORMAL"].append(primitives.vertex_normals(points, triangles))
-            arrays["TEXCOORD_0"].append(texcoords)
-            joints, weights = _skin_arrays(len(points), [(name, np.ones(len(points)))])
-            arrays["JOINTS_0"].append(joints)
-            arrays["WEIGHTS_0"].append(weights)
-            indices.append(triangles + base)
-            base += len(points)
-    attributes = {key: np.concatenate(values) for key, values in arrays.items()}
-    return Part(attributes, np.concatenate(indices).astype(np.uint32), [], [])
-
-
-def wing_texture(size: int = 256, seed: int = 17) -> np.ndarray:
-    """A wing's membrane over its (u, v): veins fanning from the root, cross-veins between them (the
-    borders of Voronoi cells), a vein round the edge; RGBA8, sRGB colour, the alpha opaque on veins and
-    faint on the membrane between."""
-    from scipy.spatial import cKDTree
-    u, v = np.meshgrid((np.arange(size) + 0.5) / size, (np.arange(size) + 0.5) / size)
-    fan = np.zeros_like(u)
-    for k in range(1, 7):
-        line = k / 7.0 + 0.025 * np.sin(5.0 * u + 1.7 * k)
-        fan = np.maximum(fan, np.exp(-0.5 * ((v - line) / 0.007) ** 2) * smoothstep(0.02, 0.12, u))
-    cells = cKDTree(np.random.default_rng(seed).random((70, 2)))
-    distance, _ = cells.query(np.stack([u.ravel(), v.ravel()], -1), k=2)
-    cross = np.exp(-0.5 * ((distance[:, 1] - distance[:, 0]) / 0.004) ** 2).reshape(size, size)
-    edge = np.exp(-0.5 * (np.minimum.reduce([v, 1.0 - v, 1.0 - u]) / 0.012) ** 2)
-    vein = np.clip(np.maximum.reduce([fan, 0.7 * cross, edge]), 0.0, 1.0)
-    membrane = np.array([0.72, 0.9, 0.92]) + np.array([0.14, -0.12, 0.04]) * u[..., None]  # sea-green to lilac
-    colour = membrane * (1.0 - vein[..., None]) + np.array([0.32, 0.27, 0.22]) * vein[..., None]
-    rgba = np.concatenate([srgb_encode(colour), (0.16 + 0.74 * vein)[..., None]], -1)
-    return np.clip(np.rint(rgba * 255), 0, 255).astype(np.uint8)
 
 
 def brow_mask(positions: np.ndarray) -> np.ndarray:
