@@ -143,7 +143,8 @@ class TimeMachineDemo(TimelineDemo):
                                "surroundings": surroundings,
                                "fog_map": TextureRef(_map(glass["fog"])), "specular_table": highlight},
                               name="truck-glass"),
-            "window": Material("aging_glass", {"fog_rate": 0.012, "fog_blur": 3.0, "glass_shininess": 1200.0},
+            "window": Material("aging_glass", {"fog_rate": 0.012, "fog_blur": 3.0, "glass_shininess": 1200.0,
+                                               "fog_color": (0.22, 0.21, 0.18)},  # grime over the dark cab
                                {"interior": TextureRef(Texture(glass["cab"], kind="cube", colorspace="linear")),
                                 "surroundings": TextureRef(Texture(glass["barn"], kind="cube", colorspace="linear")),
                                 "fog_map": TextureRef(_map(glass["fog"])), "specular_table": highlight},
