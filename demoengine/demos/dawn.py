@@ -149,7 +149,7 @@ class DawnDemo(TimelineDemo):
     def _add_tree(self) -> None:
         """The bough behind her, its twigs in leaf (demos/dawn_setting.py): dark bark, leaves masked by
         their texture's alpha and lit from both faces; the tree stands still."""
-        bark = Material("pbr", {"base_color": (0.07, 0.055, 0.04, 1.0), "metallic": 0.0, "roughness": 0.9},
+        bark = Material("pbr", {"base_color": (0.035, 0.026, 0.018, 1.0), "metallic": 0.0, "roughness": 0.9},
                         name="dawn-bark")
         leaf = Material("pbr", {"base_color": (0.55, 0.55, 0.5, 1.0), "metallic": 0.0, "roughness": 0.6},
                         {"base_color_map": Texture(textures.leaf(128), name="dawn-leaf")}, alpha_mode="mask",
