@@ -312,6 +312,15 @@ def build_head() -> tuple[Part, np.ndarray, Landmarks]:
     return Part(attributes, triangles, targets, names), depth, marks
 
 
+def _shape_torso(positions: np.ndarray) -> None:
+    """A lathe's round section made a chest, in place: wider than deep below the shoulders, its top
+    sloped down from the neck to the arms; the torso's and the dress's alike, so the dress keeps to her."""
+    chest = smoothstep(-0.14, -0.19, positions[:, 1])
+    positions[:, 0] *= 1.0 + 0.22 * chest
+    positions[:, 2] *= 1.0 - 0.3 * chest
+    _slope_shoulders(positions)
+
+
 def _slope_shoulders(positions: np.ndarray) -> None:
     """Slope the top of the torso (and of the dress over it) from the neck down to the arms, as the
     trapezius does, where a lathe leaves a box's flat top: in place, more the farther out."""
@@ -354,10 +363,7 @@ def build_body() -> Part:
     torso = primitives.lathe(primitives.smooth_profile(profile, 90), 96)
     positions = torso.positions.astype(np.float64) * [-1.0, 1.0, -1.0]  # the seam at her back
     y = positions[:, 1]
-    chest = smoothstep(-0.14, -0.19, y)
-    positions[:, 0] *= 1.0 + 0.32 * chest
-    positions[:, 2] *= 1.0 - 0.3 * chest
-    _slope_shoulders(positions)
+    _shape_torso(positions)
     positions = _chest_and_neck(positions, primitives.vertex_normals(positions, torso.indices))
     parts = [(positions, torso.indices, torso.texcoords,
               [("chest", 1.0 - smoothstep(-0.16, -0.11, y)), ("neck", smoothstep(-0.16, -0.11, y))])]
@@ -404,10 +410,7 @@ def build_dress() -> Part:
     profile = [(0.0, -0.7), (0.125, -0.69), (0.128, -0.5), (0.146, -0.34), (0.15, -0.27), (0.1, -0.255)]
     dress = primitives.lathe(primitives.smooth_profile(profile, 60), 96)
     positions = dress.positions.astype(np.float64) * [-1.0, 1.0, -1.0]
-    chest = smoothstep(-0.14, -0.19, positions[:, 1])
-    positions[:, 0] *= 1.0 + 0.32 * chest
-    positions[:, 2] *= 1.0 - 0.3 * chest
-    _slope_shoulders(positions)
+    _shape_torso(positions)
     joints, weights = _skin_arrays(len(positions), [("chest", np.ones(len(positions)))])
     return Part({"POSITION": positions.astype(np.float32), "NORMAL": primitives.vertex_normals(positions, dress.indices),
                  "TEXCOORD_0": dress.texcoords, "JOINTS_0": joints, "WEIGHTS_0": weights}, dress.indices, [], [])
