@@ -178,8 +178,8 @@ JOINTS = (
     ("hip_R", 0, (-0.27, 0.86, 0.0)), ("knee_R", 14, (-0.28, 0.5, 0.0)), ("ankle_R", 15, (-0.28, 0.12, 0.02)),
 )
 JOINT = {name: index for index, (name, _, _) in enumerate(JOINTS)}
-#: Where his eyes sit, under the brow ridge.
-EYES = ((0.14, 2.11, 0.31), (-0.14, 2.11, 0.31))
+#: Where his eyes sit, deep under the brow ridge (their tops under its rim, so he glowers).
+EYES = ((0.14, 2.105, 0.3), (-0.14, 2.105, 0.3))
 #: His lower tusks: each root on the lower lip and its tip, up and out past the upper lip.
 TUSKS = (((0.11, 1.88, 0.45), (0.15, 2.0, 0.5)), ((-0.11, 1.88, 0.45), (-0.15, 2.0, 0.5)))
 #: Where a joint without a child bone reaches: the head up, the hands out to the fingertips, the feet forward.
