@@ -228,12 +228,14 @@ def texture_coordinates(points: np.ndarray) -> np.ndarray:
     return np.stack([points[:, 0] / 3.2 + 0.5, (2.25 - points[:, 1]) / 2.3], axis=1).astype(np.float32)
 
 
-def skin_maps(size: int = 256, seed: int = 5) -> dict[str, np.ndarray]:
+def skin_maps(size: int = 512, seed: int = 5) -> dict[str, np.ndarray]:
     """The skin's maps in those coordinates: colour (olive, mottled, paler on the belly), bump
-    (warty slopes, encoded 0.5 + 0.5 x), specular (wetter warts), displacement (the warts' height)."""
+    (warty slopes, encoded 0.5 + 0.5 x), specular (wetter warts), displacement (the warts' height).
+    The warts' noise is blurred a texel and a half (at 512, a centimetre: they read on his face close
+    up), the mottle's blobs some 25 cm across whatever the size."""
     from scipy.ndimage import gaussian_filter
     rng = np.random.default_rng(seed)
-    mottle = gaussian_filter(rng.normal(0, 1, (size, size)), 7, mode="wrap")
+    mottle = gaussian_filter(rng.normal(0, 1, (size, size)), 7 * size / 256, mode="wrap")
     warts = np.clip(gaussian_filter(rng.normal(0, 1, (size, size)), 1.6, mode="wrap"), 0, None)
     warts /= warts.max()
     v = (np.arange(size) + 0.5)[:, None] / size
