@@ -216,21 +216,28 @@ def smooth_profile(profile, count: int) -> np.ndarray:
     length along it: a monotone cubic (PCHIP) of each coordinate over the chord length, so the curve
     passes through every point and overshoots none (a radius stays >= 0, a bulge keeps its peak), and a
     few hand-placed points lathe into a surface without the facets of their straight segments."""
-    from scipy.interpolate import PchipInterpolator
     profile = np.asarray(profile, dtype=np.float64)
     if profile.ndim != 2 or profile.shape[1] != 2 or len(profile) < 2 or count < 2:
         raise ConfigError(f"smooth_profile needs two or more (radius, height) points and count >= 2, got "
                           f"{profile.shape} and {count}")
-    chord = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(profile, axis=0), axis=1))])
-    if not np.all(np.diff(chord) > 0):
-        raise ConfigError("smooth_profile: a profile point repeats", hint="a crease wants lathe's own repeat")
-    curve = PchipInterpolator(chord, profile)
-    fine = curve(np.linspace(0.0, chord[-1], 16 * count))  # even by length along the curve, not the chords
-    along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(fine, axis=0), axis=1))])
-    even = np.interp(np.linspace(0.0, along[-1], count), along, np.linspace(0.0, chord[-1], 16 * count))
-    points = curve(even)
+    points = _even_along_curve(profile, count, 2, ConfigError("smooth_profile: a profile point repeats",
+                                                              hint="a crease wants lathe's own repeat"))
     points[:, 0] = np.maximum(points[:, 0], 0.0)
     return points
+
+
+def _even_along_curve(points: np.ndarray, count: int, measured: int, repeated: ConfigError) -> np.ndarray:
+    """``count`` samples of a monotone cubic (PCHIP) through ``points`` (N, D) over their chord length,
+    evenly by length along the curve (not the chords), lengths measured over the first ``measured``
+    coordinates (the rest ride along: a tube's radius); ``repeated`` is raised where a point repeats."""
+    from scipy.interpolate import PchipInterpolator
+    chord = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points[:, :measured], axis=0), axis=1))])
+    if not np.all(np.diff(chord) > 0):
+        raise repeated
+    curve = PchipInterpolator(chord, points)
+    fine = np.linspace(0.0, chord[-1], 16 * count)
+    along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(curve(fine)[:, :measured], axis=0), axis=1))])
+    return curve(np.interp(np.linspace(0.0, along[-1], count), along, fine))
 
 
 def tube(points, radii, count: int = 32, segments: int = 12) -> MeshData:
@@ -239,20 +246,14 @@ def tube(points, radii, count: int = 32, segments: int = 12) -> MeshData:
     ``segments`` points round it at the radius interpolated from ``radii`` (one, or one a point), turned
     from ring to ring by parallel transport (no twist but the curve's own). Open at both ends; u runs
     round the tube, v along it from the first point (0) to the last (1)."""
-    from scipy.interpolate import PchipInterpolator
     points = np.asarray(points, dtype=np.float64)
     radii = np.broadcast_to(np.asarray(radii, dtype=np.float64), (len(points),))
     if points.ndim != 2 or points.shape[1] != 3 or len(points) < 2 or count < 2 or segments < 3 or \
             np.any(radii <= 0):
         raise ConfigError(f"tube needs two or more (x, y, z) points, positive radii, count >= 2 and three or more "
                           f"segments, got {points.shape}, count {count}, {segments} segments")
-    chord = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
-    if not np.all(np.diff(chord) > 0):
-        raise ConfigError("tube: a point repeats", hint="give each point of the path once")
-    curve = PchipInterpolator(chord, np.column_stack([points, radii]))
-    fine = np.linspace(0.0, chord[-1], 16 * count)
-    along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(curve(fine)[:, :3], axis=0), axis=1))])
-    samples = curve(np.interp(np.linspace(0.0, along[-1], count), along, fine))
+    samples = _even_along_curve(np.column_stack([points, radii]), count, 3,
+                                ConfigError("tube: a point repeats", hint="give each point of the path once"))
     centres, radius = samples[:, :3], samples[:, 3]
     tangents = np.gradient(centres, axis=0)
     tangents /= np.linalg.norm(tangents, axis=1, keepdims=True)
