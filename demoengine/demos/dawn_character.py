@@ -505,8 +505,7 @@ def build_face_hair(head: Part, marks: Landmarks, brows: int = 1400, lashes: int
     starts = np.array([curve[0] for curve in curves])
     vertices = 2 * np.array([len(curve) for curve in curves])
     count = int(vertices.sum())
-    attributes["JOINTS_0"] = np.tile(np.array([[JOINT["head"], 0, 0, 0]], np.uint16), (count, 1))
-    attributes["WEIGHTS_0"] = np.tile(np.array([[1.0, 0.0, 0.0, 0.0]], np.float32), (count, 1))
+    attributes["JOINTS_0"], attributes["WEIGHTS_0"] = _skin_arrays(count, [("head", np.ones(count))])
     shapes = expression_fields(starts, marks)
     targets = [{"POSITION": np.repeat(shapes[name], vertices, axis=0).astype(np.float32)} for name in head.target_names]
     return Part(attributes, indices, targets, list(head.target_names))
