@@ -379,6 +379,9 @@ def test_a_tube_rings_its_curve_at_its_radius_facing_out_and_joins_keep_their_tr
     face = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
     assert np.all(np.einsum("tc,tc->t", face, tube.normals[tube.indices].sum(axis=1)) > 0)
     assert tube.texcoords[:, 1].min() == 0.0 and tube.texcoords[:, 1].max() == 1.0
+    even = primitives.tube(path, 0.02, count=12, segments=8).positions.reshape(12, 9, 3).astype(np.float64)
+    np.testing.assert_allclose(np.linalg.norm(even - even[:, :-1].mean(axis=1, keepdims=True), axis=2), 0.02,
+                               rtol=1e-4)  # one radius for the whole tube
     with pytest.raises(ConfigError):
         primitives.tube([(0, 0, 0), (0, 0, 0)], 0.1)
     with pytest.raises(ConfigError):

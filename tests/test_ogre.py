@@ -169,7 +169,8 @@ def test_the_key_lights_shadow_map_fits_the_ogre_not_the_floor(device, demo):
 def test_the_loincloth_hangs_off_his_skin_from_a_belt_longer_before_and_behind(demo):
     """Every point of his trunk and legs between the belt and the hem lies inside the sheet (each column
     falls over what stands out below the belt, never back in); the flaps before and behind him hang lower
-    than its sides; it is skinned with his own skin by whole weights, each point held most by his hips or legs."""
+    than its sides; it is skinned with his own skin by whole weights, each point held most by his hips or
+    legs, and posed it moves as his skin beneath it does."""
     skin = character.ogre_cage().subdivided(1).positions
     sheet = character.loincloth(skin, columns=96, rows=24)
     grid = sheet.positions.reshape(25, 97, 3)
@@ -195,3 +196,13 @@ def test_the_loincloth_hangs_off_his_skin_from_a_belt_longer_before_and_behind(d
     strongest = cloth_joints[np.arange(len(cloth_joints)), np.argmax(cloth_weights, axis=1)]
     assert set(strongest.tolist()) <= {character.JOINT[name] for name in ("hips", "spine", "hip_L", "hip_R",
                                                                          "knee_L", "knee_R")}
+    # Posed, the second skinned node on his skin moves with him: as far as the skin's nearest control point.
+    from demoengine.scene.pose import pose
+    rest_cloth = np.asarray(primitive.attributes["POSITION"], np.float64)
+    rest_body = np.asarray(demo.body.attributes["POSITION"], np.float64)
+    nearest = cKDTree(rest_body).query(rest_cloth)[1]
+    for time in (2.0, 5.5):
+        demo.view_at(time).scene.update()
+        moved = pose(cloth, primitive)["POSITION"].astype(np.float64) - rest_cloth
+        skin_moved = pose(demo.creature, demo.body)["POSITION"].astype(np.float64)[nearest] - rest_body[nearest]
+        assert np.abs(moved).max() > 0.005 and np.linalg.norm(moved - skin_moved, axis=1).mean() < 0.005
