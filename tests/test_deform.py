@@ -13,7 +13,7 @@ import pytest
 from demoengine import io
 from demoengine.errors import ConfigError
 from demoengine.geometry import primitives, transforms
-from demoengine.geometry.deform import cofactor, morph, skin, skin_matrices
+from demoengine.geometry.deform import cofactor, cofactor_and_determinant, morph, skin, skin_matrices
 from demoengine.io.extensions import AssetWarning
 from demoengine.gpu import FullscreenPass
 from demoengine.render import AmbientOptions, View
@@ -143,6 +143,17 @@ def test_morphing_adds_weighted_deltas_and_skin_matrices_cancel_the_node():
     np.testing.assert_allclose(node @ skin_matrices(joint[None], np.eye(4)[None], node)[0], joint, atol=1e-12)
     flip = np.diag([-1.0, 1.0, 1.0])
     np.testing.assert_allclose(cofactor(flip) @ [1.0, 0.0, 0.0], [-1.0, 0.0, 0.0])  # normals mirror too
+
+
+def test_cofactor_is_the_inverse_transpose_times_the_absolute_determinant():
+    rng = np.random.default_rng(3)
+    linear = rng.normal(size=(2, 5, 3, 3))  # any leading shape; about half of them mirrored
+    result, det = cofactor_and_determinant(linear)
+    np.testing.assert_allclose(det, np.linalg.det(linear), rtol=1e-12, atol=1e-12)
+    expected = np.swapaxes(np.linalg.inv(linear), -1, -2) * np.abs(np.linalg.det(linear))[..., None, None]
+    np.testing.assert_allclose(result, expected, rtol=1e-9, atol=1e-12)
+    singular = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 0.0]])  # flattened along z
+    np.testing.assert_allclose(cofactor(singular) @ [0.0, 0.0, 1.0], [0.0, 0.0, 1.0])  # z's normal kept
 
 
 def test_pose_uses_the_nodes_weights_over_the_meshs():

@@ -52,14 +52,28 @@ def skin_matrices(joint_worlds: np.ndarray, inverse_binds: np.ndarray, node_worl
         @ np.asarray(inverse_binds, np.float64)
 
 
+# Row and column picks of the cofactor as two products of gathered entries: column j of the result
+# is the cross product of the input's columns j+1 and j+2, component i from rows i+1 and i+2.
+_NEXT, _AFTER = np.array([1, 2, 0]), np.array([2, 0, 1])
+_ROW_NEXT, _ROW_AFTER, _COL_NEXT, _COL_AFTER = _NEXT[:, None], _AFTER[:, None], _NEXT[None, :], _AFTER[None, :]
+
+
+def cofactor_and_determinant(linear: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The cofactor matrices (..., 3, 3) of linear maps (..., 3, 3), sign corrected (see
+    :func:`cofactor`), and the maps' determinants (...): both from one set of 2x2 minors, by
+    four gathers rather than three ``np.cross`` calls (a frame's normal matrices, every frame)."""
+    m = np.asarray(linear)
+    result = (m[..., _ROW_NEXT, _COL_NEXT] * m[..., _ROW_AFTER, _COL_AFTER]
+              - m[..., _ROW_AFTER, _COL_NEXT] * m[..., _ROW_NEXT, _COL_AFTER])
+    det = (m[..., :, 0] * result[..., :, 0]).sum(axis=-1)
+    return result * np.where(det < 0, -1.0, 1.0)[..., None, None], det
+
+
 def cofactor(linear: np.ndarray) -> np.ndarray:
     """The cofactor matrices (..., 3, 3) of linear maps (..., 3, 3), sign
     corrected: the inverse transpose times the absolute determinant, so
     they carry normals the right way, and are defined when singular."""
-    c0, c1, c2 = linear[..., :, 0], linear[..., :, 1], linear[..., :, 2]
-    result = np.stack([np.cross(c1, c2), np.cross(c2, c0), np.cross(c0, c1)], axis=-1)
-    det = np.einsum("...i,...i->...", c0, result[..., :, 0])
-    return result * np.where(det < 0, -1.0, 1.0)[..., None, None]
+    return cofactor_and_determinant(linear)[0]
 
 
 def skin(positions: np.ndarray, joints: np.ndarray, weights: np.ndarray, matrices: np.ndarray, *,

@@ -25,7 +25,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..geometry.bounds import transform_boxes
-from ..geometry.deform import cofactor
+from ..geometry.deform import cofactor_and_determinant
 from ..scene.pose import deform_extents, posed_box
 from ..scene.versioned import changed_since, last_change
 from ..surfaces import ALPHA_MODES, Surface, get_surface
@@ -148,8 +148,8 @@ def normal_matrices(models: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     (the inverse transpose up to a positive scale, defined for singular
     matrices too), scaled to unit size (the shader normalizes)."""
     linear = np.asarray(models, dtype=np.float64)[:, :3, :3]
-    normals = cofactor(linear)
-    mirrored = np.linalg.det(linear) < 0
+    normals, det = cofactor_and_determinant(linear)
+    mirrored = det < 0
     size = np.abs(normals).max(axis=(1, 2))
     return normals / np.where(size > 0, size, 1.0)[:, None, None], mirrored
 
