@@ -18,6 +18,7 @@ from demoengine.render import AmbientOptions, View
 from demoengine.render.capture import CAPTURE_WIDTH, capture_size
 from demoengine.render.pass_kinds import PASS_KINDS, PassKind
 from demoengine.render.passes import PassKey
+from demoengine.render.queue import plan_batches
 from demoengine.render.targets import TargetPool, TargetSpec
 from demoengine.render.uniforms import pack_frame
 from demoengine.render.variants import Variant
@@ -198,3 +199,22 @@ def test_animated_shared_values_keep_the_group_states_and_share_blocks(renderer)
     blue.params["emissive"] = (0.0, 0.0, 1.0)  # now one batch class with red: regrouped
     last = renderer.render_image(view, (32, 16))
     assert draw_list.grouping > grouping and tuple(last[8, 19, :3]) == (0, 0, 255)
+
+
+def test_a_pass_plans_its_sorted_draws_once_per_sequence(renderer):
+    """The batch plan of a sequence of groups is plan_batches' and is made once: the same sequence
+    next frame gets the same plan back, another sequence its own."""
+    quads = [mesh_node(f"quad{i}", primitives.plane((1.0, 1.0), segments=1 + i % 2), Material("unlit"))
+             for i in range(3)]
+    camera = Node("camera", translation=(0.0, 3.0, 0.0), rotation=(-math.sqrt(0.5), 0.0, 0.0, math.sqrt(0.5)),
+                  camera=Camera(fov_y=math.radians(50)))
+    view = View(Scene([*quads, camera]), camera, msaa=0)
+    renderer.render_image(view, (16, 16))
+    tables = renderer.passes.pass_tables(view.scene.mirrors[renderer][0], PassKey("color", srgb=True))
+    groups = np.array([0, 0, 1, 0])
+    plan = tables.plan(groups, 16)
+    expected = plan_batches(groups, tables.strides, tables.capacities, 16)
+    assert (plan.group.tolist(), plan.count.tolist(), plan.draw_offsets.tolist(), plan.end) == \
+        (expected.group.tolist(), expected.count.tolist(), expected.draw_offsets.tolist(), expected.end)
+    assert tables.plan(groups.copy(), 16) is plan
+    assert tables.plan(np.array([1, 0, 0, 0]), 16) is not plan and tables.plan(groups, 32) is not plan

@@ -113,6 +113,18 @@ class PassTables:
         # Tessellated groups count what the frame made of them (Frame.tessellated).
         self.triangles = np.array([0 if g.tessellated else g.primitive.triangle_count // g.sections for g in groups],
                                   dtype=np.int64)
+        self._plans: dict[tuple, object] = {}
+
+    def plan(self, groups: np.ndarray, align: int):
+        """The batch plan of a pass's sorted draws (their group ids), remembered by that sequence: a
+        pass whose draws sort the same way frame after frame plans them once (a few of them kept)."""
+        key = (align, groups.tobytes())
+        plan = self._plans.get(key)
+        if plan is None:
+            if len(self._plans) >= 8:
+                self._plans.clear()
+            plan = self._plans[key] = plan_batches(groups, self.strides, self.capacities, align)
+        return plan
 
 
 class PassExecutor:
@@ -170,7 +182,7 @@ class PassExecutor:
         groups = draw_list.group_of[draws]
         order = draws[sort_draws(tables.pass_index[groups], tables.program_id[groups], tables.sort_group[groups],
                                  depth)]
-        plan = plan_batches(draw_list.group_of[order], tables.strides, tables.capacities, self._align)
+        plan = tables.plan(draw_list.group_of[order], self._align)
         if not len(plan.group):
             return
         if self._frame_of_passes is None or self._frame_of_passes() is not frame:
