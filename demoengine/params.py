@@ -242,13 +242,27 @@ def declared(cls_or_instance) -> dict[str, Param]:
 
 
 def check_fields(instance, where: str | None = None) -> None:
-    """Check (and normalize in place) every declared field of a dataclass instance."""
+    """Check (and normalize in place) every declared field of a dataclass instance. The checked values
+    are remembered on it (canonical values are immutable: None, numbers, strings, tuples), so a check
+    of fields that still hold them, the same objects, is done at once (a camera's or a light's fields
+    are checked every frame)."""
+    params = declared(instance)
+    values = tuple(getattr(instance, name) for name in params)
+    held = getattr(instance, _CHECKED, None)
+    if held is not None and len(held) == len(values) and all(a is b for a, b in zip(values, held)):
+        return
     owner = where or type(instance).__name__
-    for name, param in declared(instance).items():
-        value = getattr(instance, name)
+    checked_values = []
+    for (name, param), value in zip(params.items(), values):
         checked = param.check(value, owner)
         if checked is not value:
             object.__setattr__(instance, name, checked)
+        checked_values.append(checked)
+    object.__setattr__(instance, _CHECKED, tuple(checked_values))
+
+
+#: The attribute holding the values :func:`check_fields` last found good on an instance.
+_CHECKED = "_checked_field_values"
 
 
 def json_value(value, param: Param | None = None):

@@ -120,6 +120,26 @@ def test_dataclass_fields_are_declared_once_and_checked():
     assert "focal_length" in declared(Camera)  # a property it declares beside its fields
 
 
+def test_fields_checked_again_only_where_they_hold_other_values(monkeypatch):
+    lens = Lens(tint=[0.5, 0.5, 0.5])
+    checks = []
+    original = Param.check
+    monkeypatch.setattr(Param, "check", lambda self, value, where="": checks.append(self.name) or
+                        original(self, value, where))
+    check_fields(lens)
+    assert checks == []  # the fields hold what was checked: nothing to do
+    lens.f_number = 8
+    check_fields(lens)
+    assert "f_number" in checks and type(lens.f_number) is float
+    lens.tint = [2.0, 0.0]  # a value refused is refused every time, not remembered
+    for _ in range(2):
+        with pytest.raises(ConfigError, match="tint"):
+            check_fields(lens)
+    lens.tint = np.array([0.25, 0.25, 0.25])  # an equal array is not the tuple checked: normalized again
+    check_fields(lens)
+    assert lens.tint == (0.25, 0.25, 0.25) and lens == Lens(f_number=8.0, tint=(0.25, 0.25, 0.25))
+
+
 def test_options_go_to_json_and_back_and_refuse_what_they_do_not_declare():
     from demoengine.effects import DepthOfFieldOptions
     from demoengine.params import json_value, options_from_json, options_json
