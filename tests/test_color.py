@@ -112,3 +112,23 @@ def test_passes_in_sequence_equal_one_pass_of_their_product_in_that_order(device
     np.testing.assert_allclose(combined[..., :3], np.clip(apply(contrast(1.5) @ brightness(1.3), image[..., :3]), 0, 1),
                                atol=1 / 255)
     assert np.abs(reversed_order - combined)[..., :3].max() > 0.05
+
+
+def test_a_pass_follows_its_grade_when_it_changes_between_frames(device):
+    """The pass composes its matrix once per grade: changed options are drawn, unchanged ones kept."""
+    image = RNG.uniform(0.2, 0.8, (8, 8, 4))
+    source = Texture2D.from_array(device, image[::-1].astype(np.float32), format="rgba32f")
+    target = RenderTarget(device, (8, 8), color=("rgba32f",), depth=None)
+    grade = ColorMatrix(device, ColorMatrixOptions(saturation=0.5))
+    try:
+        frames = []
+        for value in (0.5, 0.5, 0.0, 2.0):
+            grade.options.saturation = value
+            grade.apply(None, source, target)
+            expected = np.clip(apply(color_matrix(ColorMatrixOptions(saturation=value)), image[..., :3]), 0, 1)
+            frames.append(target.read()[..., :3])
+            assert np.abs(frames[-1] - expected).max() <= 1 / 255, value
+        assert np.abs(frames[2] - frames[1]).max() > 0.05
+    finally:
+        for resource in (source, target, grade):
+            resource.release()

@@ -78,12 +78,16 @@ class ColorMatrix(PostPass):
     def __init__(self, device, options: ColorMatrixOptions | None = None):
         self.options = options or ColorMatrixOptions()
         self._pass = FullscreenPass(device, "post/color_matrix.frag.glsl")
+        self._rows: tuple = (None, None)  # (the grade's values, its matrix's three rows)
 
     def apply(self, context: PostContext, source: Texture2D, destination: RenderTarget) -> None:
-        """Grade ``source`` into ``destination``."""
-        check_fields(self.options)
-        rows = color_matrix(self.options)[:3].astype(np.float32)
-        self._pass.draw(destination, textures={"u_color": source}, params={"u_rows": rows})
+        """Grade ``source`` into ``destination`` (the matrix composed again only when the grade changed)."""
+        options = self.options
+        check_fields(options)
+        grade = (options.hue, options.saturation, options.brightness, options.contrast)
+        if self._rows[0] != grade:
+            self._rows = (grade, color_matrix(options)[:3].astype(np.float32))
+        self._pass.draw(destination, textures={"u_color": source}, params={"u_rows": self._rows[1]})
 
     def release(self) -> None:
         """Free the pass's vertex array."""
