@@ -246,23 +246,32 @@ def check_fields(instance, where: str | None = None) -> None:
     are remembered on it (canonical values are immutable: None, numbers, strings, tuples), so a check
     of fields that still hold them, the same objects, is done at once (a camera's or a light's fields
     are checked every frame)."""
-    params = declared(instance)
-    values = tuple(getattr(instance, name) for name in params)
+    fields = _declared_fields(type(instance))  # the derived properties follow from these
+    values = tuple(getattr(instance, name) for name in fields)
     held = getattr(instance, _CHECKED, None)
     if held is not None and len(held) == len(values) and all(a is b for a, b in zip(values, held)):
         return
     owner = where or type(instance).__name__
-    checked_values = []
-    for (name, param), value in zip(params.items(), values):
+    for name, param in declared(instance).items():
+        value = getattr(instance, name)
         checked = param.check(value, owner)
         if checked is not value:
             object.__setattr__(instance, name, checked)
-        checked_values.append(checked)
-    object.__setattr__(instance, _CHECKED, tuple(checked_values))
+    object.__setattr__(instance, _CHECKED, tuple(getattr(instance, name) for name in fields))
 
 
 #: The attribute holding the values :func:`check_fields` last found good on an instance.
 _CHECKED = "_checked_field_values"
+
+
+def _declared_fields(cls) -> tuple[str, ...]:
+    """The names of a dataclass's declared fields (not its derived properties), found once a class."""
+    cached = cls.__dict__.get("_declared_field_names")
+    if cached is None:
+        names = {f.name for f in dataclasses.fields(cls)}
+        cached = tuple(name for name in declared(cls) if name in names)
+        setattr(cls, "_declared_field_names", cached)
+    return cached
 
 
 def json_value(value, param: Param | None = None):

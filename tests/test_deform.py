@@ -18,7 +18,7 @@ from demoengine.io.extensions import AssetWarning
 from demoengine.gpu import FullscreenPass
 from demoengine.render import AmbientOptions, View
 from demoengine.render.post import PostPass
-from demoengine.scene import Camera, Light, Material, Mesh, Node, Primitive, Scene, ShadowSettings, Skin
+from demoengine.scene import Light, Material, Mesh, Node, Primitive, Scene, ShadowSettings, Skin
 from demoengine.scene.pose import joint_matrices, morph_weights, pose
 
 from scenes import hdr_frame, mesh_node, placed, top_down_camera, top_down_pixel

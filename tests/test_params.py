@@ -138,6 +138,13 @@ def test_fields_checked_again_only_where_they_hold_other_values(monkeypatch):
     lens.tint = np.array([0.25, 0.25, 0.25])  # an equal array is not the tuple checked: normalized again
     check_fields(lens)
     assert lens.tint == (0.25, 0.25, 0.25) and lens == Lens(f_number=8.0, tint=(0.25, 0.25, 0.25))
+    camera = Camera()
+    checks.clear()
+    camera.validate()  # its derived focal length is a new number each time, its fields the same
+    assert checks == []
+    camera.focal_length = 0.035  # through the property: a field changes
+    camera.validate()
+    assert "fov_y" in checks and camera.focal_length == pytest.approx(0.035)
 
 
 def test_options_go_to_json_and_back_and_refuse_what_they_do_not_declare():
