@@ -47,9 +47,9 @@ def look_at(eye, target, up=(0.0, 1.0, 0.0)) -> np.ndarray:
     ``target``: the camera's -Z points at the target, +Y is as close to ``up``
     as it can be. (Its 3-vectors in floats: it runs for every camera and
     light each frame, where NumPy's cross and norm cost more than the sums.)"""
-    ex, ey, ez = (float(v) for v in np.asarray(eye, dtype=np.float64).reshape(3))
-    tx, ty, tz = (float(v) for v in np.asarray(target, dtype=np.float64).reshape(3))
-    ux, uy, uz = (float(v) for v in np.asarray(up, dtype=np.float64).reshape(3))
+    ex, ey, ez = np.asarray(eye, dtype=np.float64).reshape(3).tolist()
+    tx, ty, tz = np.asarray(target, dtype=np.float64).reshape(3).tolist()
+    ux, uy, uz = np.asarray(up, dtype=np.float64).reshape(3).tolist()
     fx, fy, fz = tx - ex, ty - ey, tz - ez
     length = math.sqrt(fx * fx + fy * fy + fz * fz)
     if length == 0:

@@ -10,6 +10,7 @@ import numpy as np
 from ..geometry import transforms
 
 _CUBE = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=np.float64)
+_UNIT_CUBE = _CUBE * 0.5 + 0.5
 
 
 def _up_for(direction: np.ndarray) -> np.ndarray:
@@ -37,32 +38,38 @@ def directional_shadow_matrix(direction, receivers: np.ndarray, casters: tuple[n
     nothing to shadow), with every caster between them and the light; and
     the size of one shadow texel in metres. ``stable`` sizes the map by the
     slice's bounding sphere and snaps it to whole texels, so edges do not
-    crawl as the camera turns or moves."""
+    crawl as the camera turns or moves. (It runs for the sun every frame: the
+    receivers and the box's corners go into the light's frame in one product,
+    and the bounds are taken in floats.)"""
     d = np.asarray(direction, dtype=np.float64)
-    d /= np.linalg.norm(d)
-    centre = receivers.mean(axis=0)
-    radius = float(np.max(np.linalg.norm(receivers - centre, axis=1)))
+    d = d / math.sqrt(float(d @ d))
+    receivers = np.asarray(receivers, dtype=np.float64)
     # The light's frame is fixed in the world (only its box moves), so that
     # snapping the box to whole texels keeps texels where they were.
     light_view = transforms.look_at(-d, np.zeros(3), _up_for(d)).astype(np.float64)
-    points = transforms.transform_points(light_view, receivers)
+    lo, hi = casters
+    corners = lo + (hi - lo) * _UNIT_CUBE
+    rotation, offset = light_view[:3, :3], light_view[:3, 3]
+    in_light = np.concatenate([receivers, corners]) @ rotation.T + offset  # the light's view is rigid
+    points, box = in_light[:len(receivers)], in_light[len(receivers):]
+    low, high = points.min(axis=0).tolist(), points.max(axis=0).tolist()
+    box_low, box_high = box.min(axis=0).tolist(), box.max(axis=0).tolist()
     if stable:
+        centre = receivers.mean(axis=0)
+        radius = math.sqrt(float(((receivers - centre) ** 2).sum(axis=1).max()))
         half = max(radius, 1e-3)
         grid = 2.0 * half / map_size
-        middle = np.round(transforms.transform_points(light_view, centre[None])[0, :2] / grid) * grid
-        lo_xy, hi_xy = middle - half, middle + half
+        middle = (rotation @ centre + offset)[:2].tolist()
+        middle = [round(v / grid) * grid for v in middle]
+        lo_x, lo_y, hi_x, hi_y = middle[0] - half, middle[1] - half, middle[0] + half, middle[1] + half
     else:
-        lo_xy, hi_xy = points[:, :2].min(axis=0), points[:, :2].max(axis=0)
-    lo, hi = casters
-    box = transforms.transform_points(light_view, lo + (hi - lo) * (_CUBE * 0.5 + 0.5))
-    lo_xy = np.maximum(lo_xy, box[:, :2].min(axis=0))
-    hi_xy = np.minimum(hi_xy, box[:, :2].max(axis=0))
-    hi_xy = np.maximum(hi_xy, lo_xy + 1e-3)
-    texel = float(np.max(hi_xy - lo_xy)) / map_size
-    depth = -points[:, 2]
-    near, far = min(depth.min(), float(-box[:, 2].max())), depth.max()
+        lo_x, lo_y, hi_x, hi_y = low[0], low[1], high[0], high[1]
+    lo_x, lo_y = max(lo_x, box_low[0]), max(lo_y, box_low[1])
+    hi_x, hi_y = max(min(hi_x, box_high[0]), lo_x + 1e-3), max(min(hi_y, box_high[1]), lo_y + 1e-3)
+    texel = max(hi_x - lo_x, hi_y - lo_y) / map_size
+    near, far = min(-high[2], -box_high[2]), -low[2]
     margin = 0.01 * max(far - near, 1e-3)
-    projection = transforms.orthographic(lo_xy[0], hi_xy[0], lo_xy[1], hi_xy[1], near - margin, far + margin)
+    projection = transforms.orthographic(lo_x, hi_x, lo_y, hi_y, near - margin, far + margin)
     return projection.astype(np.float64) @ light_view, texel
 
 
