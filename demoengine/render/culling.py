@@ -11,10 +11,13 @@ def frustum_planes(view_projection: np.ndarray) -> np.ndarray:
     a point p is inside a plane when a*x + b*y + c*z + d >= 0
     (Gribb and Hartmann's extraction from the matrix rows)."""
     m = np.asarray(view_projection, dtype=np.float64)
-    rows = [m[3] + m[0], m[3] - m[0], m[3] + m[1], m[3] - m[1], m[3] + m[2], m[3] - m[2]]
-    planes = np.stack(rows)
-    length = np.linalg.norm(planes[:, :3], axis=1, keepdims=True)
+    planes = m[3] + _PLANE_SIGNS * m[_PLANE_ROWS]  # the rows w + x, w - x, w + y, w - y, w + z, w - z
+    length = np.sqrt((planes[:, :3] ** 2).sum(axis=1, keepdims=True))
     return planes / np.where(length > 0, length, 1.0)
+
+
+_PLANE_ROWS = np.array([0, 0, 1, 1, 2, 2])
+_PLANE_SIGNS = np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])[:, None]
 
 
 def boxes_in_frustum(planes: np.ndarray, lows: np.ndarray, highs: np.ndarray) -> np.ndarray:
