@@ -127,30 +127,48 @@ class KeyTable:
             hi = np.where(searching & ~at_or_before, mid, hi)
         return lo
 
-    def evaluate(self, t: float, *, rotation: bool = False) -> np.ndarray:
-        """Every sampler's output at ``t``, (rows, width) float64."""
+    def _segment(self, t: float):
+        """Each row's keys either side of ``t``, the fraction between them and their span: (values at the
+        first key, at the second, s, span), s and span broadcast over rows ((rows, 1) columns, or plain
+        numbers where every row keys on one time line and so shares them)."""
+        if self._shared_times is not None:
+            times = self._shared_times
+            last = len(times) - 1
+            k0 = min(max(int(np.searchsorted(times, t, side="right")) - 1, 0), max(last - 1, 0))
+            k1 = min(k0 + 1, last)
+            t0 = float(times[k0])
+            span = float(times[k1]) - t0
+            s = min(max((t - t0) / span, 0.0), 1.0) if span > 0 else 0.0
+            return self.values[:, k0], self.values[:, k1], s, span
         rows, last = self._rows, self.counts - 1
-        found = self._keys_up_to(t) - 1
-        if self.interpolation == "STEP":
-            return self.values[rows, np.clip(found, 0, last), 0]
-        k0 = np.clip(found, 0, np.maximum(last - 1, 0))
+        k0 = np.clip(self._keys_up_to(t) - 1, 0, np.maximum(last - 1, 0))
         k1 = np.minimum(k0 + 1, last)
         t0 = self.times[rows, k0]
         span = self.times[rows, k1] - t0
         s = np.where(span > 0, np.clip((t - t0) / np.where(span > 0, span, 1.0), 0.0, 1.0), 0.0)
+        return self.values[rows, k0], self.values[rows, k1], s[:, None], span[:, None]
+
+    def evaluate(self, t: float, *, rotation: bool = False) -> np.ndarray:
+        """Every sampler's output at ``t``, (rows, width) float64."""
+        if self.interpolation == "STEP":
+            if self._shared_times is not None:
+                found = int(np.searchsorted(self._shared_times, t, side="right")) - 1
+                return self.values[:, min(max(found, 0), len(self._shared_times) - 1), 0]
+            found = self._keys_up_to(t) - 1
+            return self.values[self._rows, np.clip(found, 0, self.counts - 1), 0]
+        first, second, s, span = self._segment(t)
         if self.interpolation == "LINEAR":
-            a, b = self.values[rows, k0, 0], self.values[rows, k1, 0]
+            a, b = first[:, 0], second[:, 0]
             if rotation:
-                return slerp(a, b, s)
-            return a * (1 - s)[:, None] + b * s[:, None]
-        v0, out0 = self.values[rows, k0, 1], self.values[rows, k0, 2]
-        in1, v1 = self.values[rows, k1, 0], self.values[rows, k1, 1]
+                return slerp(a, b, s[:, 0] if isinstance(s, np.ndarray) else s)
+            return a * (1 - s) + b * s
+        v0, out0, in1, v1 = first[:, 1], first[:, 2], second[:, 0], second[:, 1]
         s2, s3 = s * s, s * s * s
-        weights = (2 * s3 - 3 * s2 + 1, span * (s3 - 2 * s2 + s), -2 * s3 + 3 * s2, span * (s3 - s2))
-        value = sum(w[:, None] * v for w, v in zip(weights, (v0, out0, v1, in1)))
+        value = (2 * s3 - 3 * s2 + 1) * v0 + span * (s3 - 2 * s2 + s) * out0 + (-2 * s3 + 3 * s2) * v1 \
+            + span * (s3 - s2) * in1
         if rotation:
             with np.errstate(invalid="ignore"):  # a zero-length result is refused where it is set
-                value = value / np.linalg.norm(value, axis=1, keepdims=True)
+                value = value / np.sqrt((value * value).sum(axis=1, keepdims=True))
         return value
 
 
