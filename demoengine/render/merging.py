@@ -286,6 +286,8 @@ class Merges:
 
     def _leave(self, rows: np.ndarray) -> int:
         """Take the merged ones of ``rows`` out of their chunks; how many there were."""
+        if not len(rows) or not self.chunks:
+            return 0
         rows = rows[self.chunk_of[rows] >= 0]
         for chunk in np.unique(self.chunk_of[rows]).tolist():
             leaving = rows[self.chunk_of[rows] == chunk]
