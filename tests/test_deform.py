@@ -410,3 +410,36 @@ def test_the_strongest_influences_are_kept_in_order_and_renormalized():
     joints, weights = strongest_influences(np.array([[0.25, 0.75]]), 4)  # two joints: padded with weight 0
     np.testing.assert_array_equal(joints[0, :2], [1, 0])
     np.testing.assert_allclose(weights[0], [0.75, 0.25, 0.0, 0.0])
+
+
+def test_a_skins_joint_worlds_are_made_once_a_pose_for_every_node_it_deforms():
+    """skin_joint_worlds: world times inverse bind of each joint, shared by the nodes of one skin in a
+    pose, made again when a joint moves, the inverse binds are replaced or the skin is in another scene."""
+    from demoengine.scene.pose import skin_joint_worlds
+    hip = Node("hip", translation=(0.0, 1.0, 0.0))
+    knee = Node("knee", translation=(0.0, -0.5, 0.0), rotation=(0.0, 0.0, math.sin(0.2), math.cos(0.2)))
+    hip.add(knee)
+    skin = Skin([hip, knee], np.stack([np.eye(4), transforms.translation((0.0, -0.5, 0.0))]))
+    body, cloth = (Node(name, translation=(0.3 * k, 0.0, 0.0)) for k, name in enumerate(("body", "cloth")))
+    body.skin = cloth.skin = skin
+    scene = Scene([hip, body, cloth])
+
+    def expected():
+        return scene.world[scene.indices_of([hip, knee])].astype(np.float64) @ skin.inverse_bind_matrices
+
+    shared = skin_joint_worlds(body, scene)
+    assert skin_joint_worlds(cloth, scene) is shared and not shared.flags.writeable
+    np.testing.assert_allclose(shared, expected(), atol=1e-12)
+    np.testing.assert_allclose(joint_matrices(cloth), np.linalg.inv(scene.world_matrix(cloth)) @ expected(),
+                               atol=1e-6)  # each node's own space
+    knee.rotation = (0.0, 0.0, math.sin(0.5), math.cos(0.5))
+    moved = skin_joint_worlds(body, scene)
+    assert moved is not shared and not np.allclose(moved[1], shared[1])
+    np.testing.assert_allclose(moved, expected(), atol=1e-12)
+    skin.inverse_bind_matrices = np.tile(np.eye(4, dtype=np.float32), (2, 1, 1))
+    np.testing.assert_allclose(skin_joint_worlds(body, scene), expected(), atol=1e-12)
+    other = Scene([hip, body])  # the nodes taken into another scene
+    np.testing.assert_allclose(skin_joint_worlds(body, other),
+                               other.world[other.indices_of([hip, knee])].astype(np.float64), atol=1e-12)
+    with pytest.raises(ConfigError, match="one scene"):
+        skin_joint_worlds(cloth, scene)  # its joints left with the others

@@ -6,13 +6,14 @@ a deformed primitive at any pose, for culling and framing."""
 
 from __future__ import annotations
 
-import numpy as np
-
+import weakref
 from dataclasses import dataclass
+
+import numpy as np
 
 from ..errors import ConfigError
 from ..geometry.bounds import transform_boxes
-from ..geometry.deform import dual_quaternion_parts, morph, skin, skin_matrices
+from ..geometry.deform import dual_quaternion_parts, morph, skin
 from ..normalized import to_fractions
 
 #: The attributes morph targets and skinning move.
@@ -37,11 +38,33 @@ def joint_matrices(node) -> np.ndarray:
     from the world matrices of the scene the node is in."""
     if node.skin is None:
         raise ConfigError(f"node {node.name!r} has no skin")
-    scene = node.scene
-    if scene is None or any(joint.scene is not scene for joint in node.skin.joints):
+    worlds = skin_joint_worlds(node, node.scene)
+    return np.linalg.inv(np.asarray(node.scene.world_matrix(node), np.float64)) @ worlds
+
+
+#: Each skin's joints' world matrices times their inverse binds, with what they were made from.
+_JOINT_WORLDS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def skin_joint_worlds(node, scene) -> np.ndarray:
+    """World matrix times inverse bind matrix (J, 4, 4, float64) of each joint of ``node``'s skin in
+    ``scene``, now: made once a pose for every node and primitive the skin deforms (a character's
+    body, clothes and hair share one), again when the scene moved, its structure, the skin's joints or
+    its inverse binds (the array given, not its entries edited in place) changed."""
+    skin = node.skin
+    if scene is None or any(joint.scene is not scene for joint in skin.joints):
         raise ConfigError(f"node {node.name!r} and its skin's joints must be in one scene")
-    worlds = scene.world[scene.indices_of(node.skin.joints)]
-    return skin_matrices(worlds, node.skin.inverse_bind_matrices, scene.world_matrix(node))
+    scene.update()
+    key = (scene.structure_version, scene.transform_version, tuple(map(id, skin.joints)),
+           id(skin.inverse_bind_matrices))
+    held = _JOINT_WORLDS.get(skin)
+    if held is not None and held[0]() is scene and held[1] == key:
+        return held[2]
+    worlds = scene.world[scene.indices_of(skin.joints)].astype(np.float64) @ \
+        np.asarray(skin.inverse_bind_matrices, np.float64)
+    worlds.flags.writeable = False  # shared by every caller this pose
+    _JOINT_WORLDS[skin] = (weakref.ref(scene), key, worlds)
+    return worlds
 
 
 def pose(node, primitive, names=DEFORMED) -> dict[str, np.ndarray]:
@@ -145,8 +168,7 @@ def posed_box(node, primitive, extents: DeformExtents | None = None) -> tuple[np
     if len(present) and present[-1] >= len(skin.joints):
         raise ConfigError(f"primitive {primitive.name!r} names joint {int(present[-1])} of a skin of "
                           f"{len(skin.joints)} joints", where=f"node {node.name!r}")
-    worlds = scene.world[scene.indices_of(skin.joints)[present]]
-    matrices = worlds.astype(np.float64) @ skin.inverse_bind_matrices[present]
+    matrices = skin_joint_worlds(node, scene)[present]
     rest_lo, rest_hi = primitive.bounds
     box_lo, box_hi = transform_boxes(matrices, extents.joint_lows + (lo - rest_lo), extents.joint_highs + (hi - rest_hi))
     lo, hi = box_lo.min(axis=0), box_hi.max(axis=0)
