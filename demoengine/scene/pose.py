@@ -42,7 +42,8 @@ def joint_matrices(node) -> np.ndarray:
     return np.linalg.inv(np.asarray(node.scene.world_matrix(node), np.float64)) @ worlds
 
 
-#: Each skin's joints' world matrices times their inverse binds, with what they were made from.
+#: Per skin: its scene (a weak reference), that scene's structure and the joints when their rows were
+#: found, those rows, and the pose (transform version, inverse binds) its matrices were made at, and those.
 _JOINT_WORLDS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
@@ -52,19 +53,21 @@ def skin_joint_worlds(node, scene) -> np.ndarray:
     body, clothes and hair share one), again when the scene moved, its structure, the skin's joints or
     its inverse binds (the array given, not its entries edited in place) changed."""
     skin = node.skin
-    if scene is None or any(joint.scene is not scene for joint in skin.joints):
+    if scene is None:
         raise ConfigError(f"node {node.name!r} and its skin's joints must be in one scene")
     scene.update()
-    key = (scene.structure_version, scene.transform_version, tuple(map(id, skin.joints)),
-           id(skin.inverse_bind_matrices))
+    joints = (scene.structure_version, tuple(map(id, skin.joints)))
     held = _JOINT_WORLDS.get(skin)
-    if held is not None and held[0]() is scene and held[1] == key:
-        return held[2]
-    worlds = scene.world[scene.indices_of(skin.joints)].astype(np.float64) @ \
-        np.asarray(skin.inverse_bind_matrices, np.float64)
-    worlds.flags.writeable = False  # shared by every caller this pose
-    _JOINT_WORLDS[skin] = (weakref.ref(scene), key, worlds)
-    return worlds
+    if held is None or held[0]() is not scene or held[1] != joints:  # which rows the joints are
+        if any(joint.scene is not scene for joint in skin.joints):
+            raise ConfigError(f"node {node.name!r} and its skin's joints must be in one scene")
+        held = _JOINT_WORLDS[skin] = [weakref.ref(scene), joints, scene.indices_of(skin.joints), None, None]
+    binds = skin.inverse_bind_matrices  # held below (by identity: a new array is a new pose)
+    if held[3] is None or held[3][0] != scene.transform_version or held[3][1] is not binds:
+        worlds = scene.world[held[2]].astype(np.float64) @ np.asarray(binds, np.float64)
+        worlds.flags.writeable = False  # shared by every caller this pose
+        held[3:] = (scene.transform_version, binds), worlds
+    return held[4]
 
 
 def pose(node, primitive, names=DEFORMED) -> dict[str, np.ndarray]:
