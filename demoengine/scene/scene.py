@@ -58,6 +58,7 @@ class Scene:
                                                                     ("scale", 3))}
         self._by_matrix = np.zeros(0, dtype=bool)
         self._moved = np.zeros(0, dtype=bool)  # which nodes' locals changed since the last update
+        self._any_moved = False  # whether any is (update's check, made several times a frame)
         self._plan: tuple = (None, None)  # _jump_plan's last: (its key, its steps)
         self._structure_dirty = True
         self._visibility_dirty = True
@@ -163,6 +164,7 @@ class Scene:
     def _mark_moved(self, node: Node) -> None:
         if not self._structure_dirty:  # a rebuild moves every node
             self._moved[node._index] = True
+            self._any_moved = True
 
     def _placed_by_matrix(self, node: Node, by_matrix: bool) -> None:
         if not self._structure_dirty:
@@ -174,6 +176,7 @@ class Scene:
             self._nodes[index]._matrix_to_trs()
         self._trs[path][indices] = values
         self._moved[indices] = True
+        self._any_moved = True
 
     def _instance_params_changed(self, node: Node) -> None:
         self.instance_version += 1
@@ -217,6 +220,7 @@ class Scene:
                 setattr(node, name, row)
         self._by_matrix = np.fromiter((n._matrix is not None for n in nodes), dtype=bool, count=count)
         self._moved = np.ones(count, dtype=bool)
+        self._any_moved = True
         self._structure_dirty = False
         self._visibility_dirty = True
 
@@ -227,6 +231,10 @@ class Scene:
         self._rebuild_if_needed()
         if self._visibility_dirty:
             self._update_visibility()
+        if not self._any_moved:
+            self.last_update_count = 0
+            return 0
+        self._any_moved = False
         moved = np.flatnonzero(self._moved)
         if not len(moved):
             self.last_update_count = 0
