@@ -149,7 +149,7 @@ def paint_maps(seed: int = 8):
 
 
 def draw_paint(device, faux, age: float, *, rust_table=None, brdf_table=True, surround=False, ambient=None,
-               illuminance=LIGHT, color_map=None, camera=None, specular=None, **params) -> np.ndarray:
+               illuminance=LIGHT, color_map=None, camera=None, specular=None, grain=None, **params) -> np.ndarray:
     oxidation, light, deep, heights = paint_maps()
     nearest = TextureSampler(filter="nearest", mipmaps=False, wrap_s="clamp", wrap_t="clamp")
     four = lambda *channels: np.stack(list(channels) + [np.ones_like(channels[0])] * (4 - len(channels)), -1)  # noqa
@@ -167,6 +167,8 @@ def draw_paint(device, faux, age: float, *, rust_table=None, brdf_table=True, su
         textures["bubble_surround"] = TextureRef(Texture(packed, colorspace="linear"), TextureSampler(wrap_s="repeat"))
     if color_map is not None:
         textures["paint_color_map"] = TextureRef(Texture(color_map), nearest)
+    if grain is not None:
+        textures["rust_grain_map"] = TextureRef(Texture(grain, colorspace="linear"), nearest)
     values = {**PAINT, **faux.params(), **params, "age": age}
     if rust_table is not None:
         textures["rust_table"] = TextureRef(Texture(np.repeat(rust_table.stored, 3, -1), colorspace="linear"),
@@ -176,18 +178,23 @@ def draw_paint(device, faux, age: float, *, rust_table=None, brdf_table=True, su
                      ambient=ambient, camera=camera, specular=specular)
 
 
-def expected_paint(faux, age: float, **params) -> tuple[np.ndarray, np.ndarray]:
+def expected_paint(faux, age: float, grain=None, **params) -> tuple[np.ndarray, np.ndarray]:
+    """NumPy's paint at ``age``: the lacquer bleached, or rust (with the rust grain map ``grain``'s albedo,
+    reveal and depth shifts where one is given; its height is left to the shader's derivatives)."""
     from demoengine.lookup import rust_depth
-    p = {**PAINT, **params}
+    p = {"rust_grain_edge": 2.5, "rust_grain_depth": 0.6, **PAINT, **params}
     oxidation, light, deep, _ = paint_maps()
+    grain = np.full((SIZE, SIZE, 4), 0.5, np.float32) if grain is None else grain
+    shift = grain[..., 1] - np.float32(0.5)
     n_dot_l, n_dot_h = np.cos(TILT), np.cos(TILT / 2)
     lacquer = faux.table.lookup([n_dot_l], [n_dot_h])[0] * faux.intensity(np.array([n_dot_h]))[0]
     bleached = np.clip(age * p["bleach_rate"] * oxidation, 0, 1)[..., None]
     paint = (1 - bleached) * lacquer * np.asarray(p["paint_color"]) + bleached * np.asarray(p["bleach_color"]) / \
         np.pi * n_dot_l
-    rusted = np.float32(age) > light * SPAN
-    depth = rust_depth(age - light * SPAN, (deep - light) * SPAN)[..., None]
-    kd = (1 - depth) * np.asarray(p["light_rust_color"]) + depth * np.asarray(p["deep_rust_color"])
+    rusted = np.float32(age) > light * SPAN - shift * np.float32(p["rust_grain_edge"])  # float32, as the shader
+    depth = np.clip(rust_depth(age - light * SPAN, (deep - light) * SPAN) + shift * p["rust_grain_depth"], 0, 1)
+    kd = ((1 - depth[..., None]) * np.asarray(p["light_rust_color"]) + depth[..., None] *
+          np.asarray(p["deep_rust_color"])) * 2 * grain[..., :1]
     b = p["rust_shininess"]
     rust = (kd / np.pi + np.asarray(p["rust_specular"]) * (b + 8) / (8 * np.pi) * n_dot_h ** b) * n_dot_l
     return np.where(rusted[..., None], rust, paint) * LIGHT, rusted
@@ -202,6 +209,37 @@ def test_paint_is_the_lacquer_bleached_or_rusted_as_numpy_chooses(device, lacque
     np.testing.assert_allclose(image, reference, atol=quantum + 1e-5, rtol=1e-3)
     if age == 20.0:
         assert 0.2 < rusted.mean() < 0.8  # paint and rust both in the frame
+
+
+def rust_grain_map(seed: int = 21) -> np.ndarray:
+    """A random grain (albedo / 2, reveal shift, height, 1), one texel a pixel."""
+    rng = np.random.default_rng(seed)
+    return np.stack([rng.uniform(0.2, 0.8, (SIZE, SIZE)), rng.random((SIZE, SIZE)), rng.random((SIZE, SIZE)),
+                     np.ones((SIZE, SIZE))], -1).astype(np.float32)
+
+
+@pytest.mark.parametrize("age", [20.0, 40.0])
+def test_the_rust_grain_moves_the_rusts_edge_deepens_and_speckles_it_as_numpy_says(device, lacquer_table, age):
+    """With a grain map (and no relief): a texel rusts when the age passes its reveal time moved by the
+    grain's g x rust_grain_edge years, deepens by g x rust_grain_depth more, and its albedo is 2 r times
+    the rust's; the paint between is as it was."""
+    grain = rust_grain_map()
+    image = draw_paint(device, lacquer_table, age, grain=grain, rust_grain_bump=0.0, rust_grain_edge=6.0)
+    reference, rusted = expected_paint(lacquer_table, age, grain, rust_grain_edge=6.0)
+    quantum = lacquer_table.table.value_range[1].max() / 255 * LIGHT
+    np.testing.assert_allclose(image, reference, atol=quantum + 1e-5, rtol=1e-3)
+    plain = expected_paint(lacquer_table, age)[1]
+    assert (rusted != plain).mean() > 0.03  # the grain moved the edge of some texels either way
+    assert rusted[~plain].any() and plain[~rusted].any()
+
+
+def test_the_rust_grains_height_bends_the_rust_alone(device, lacquer_table):
+    grain = rust_grain_map()
+    flat = draw_paint(device, lacquer_table, 40.0, grain=grain, rust_grain_bump=0.0)
+    bumped = draw_paint(device, lacquer_table, 40.0, grain=grain, rust_grain_bump=0.05)  # 5 cm over 6 cm texels
+    rusted = expected_paint(lacquer_table, 40.0, grain)[1]
+    changed = np.abs(bumped - flat).max(axis=2) > 1e-4
+    assert changed[rusted].mean() > 0.5 and not changed[~rusted].any()
 
 
 def test_paint_with_its_rust_table_equals_paint_without_within_the_tables_error(device, lacquer_table):

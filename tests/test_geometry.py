@@ -410,3 +410,29 @@ def test_a_leaf_is_opaque_on_its_blade_and_stalk_and_clear_round_it():
     assert np.array_equal(leaf(32, seed=1), leaf(32, seed=1)) and not np.array_equal(leaf(32, seed=1), leaf(32, seed=2))
     with pytest.raises(ConfigError):
         leaf(8)
+
+
+def test_rust_grain_tiles_and_its_pits_are_dark_and_low():
+    from demoengine.geometry.textures import rust_grain
+    grain = rust_grain(64, pits=40)
+    assert grain.shape == (64, 64, 4) and grain.dtype == np.float32 and 0.0 <= grain.min() and grain.max() <= 1.0
+    assert np.all(grain[..., 3] == 1.0)
+    inner = np.abs(np.diff(grain[..., :3], axis=0)).mean()
+    seam = np.abs(grain[0, :, :3] - grain[-1, :, :3]).mean()  # the last row runs on into the first
+    assert seam < 2.5 * inner
+    albedo, height = grain[..., 0], grain[..., 2]
+    pits = height < np.percentile(height, 3)
+    assert albedo[pits].mean() < 0.8 * albedo[~pits].mean()  # pits are the darkest and the lowest
+    assert np.ptp(grain[..., 1]) > 0.5  # the reveal shift spans most of its range
+    with pytest.raises(ConfigError, match="rust grain"):
+        rust_grain(8)
+
+
+def test_texcoord_lengths_say_how_long_a_unit_of_u_and_of_v_is():
+    plane = primitives.plane((2.0, 3.0), segments=4)
+    np.testing.assert_allclose(plane.texcoord_lengths(), (2.0, 3.0), rtol=1e-6)
+    stretched = transforms.scaling((0.5, 1.0, 4.0))  # the plane lies in x, z
+    np.testing.assert_allclose(plane.texcoord_lengths(stretched), (1.0, 12.0), rtol=1e-6)
+    flat = primitives.MeshData(plane.positions, plane.normals, np.zeros_like(plane.texcoords), plane.indices)
+    with pytest.raises(ConfigError, match="span no area"):
+        flat.texcoord_lengths()

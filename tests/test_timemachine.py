@@ -12,6 +12,7 @@ import pytest
 from demoengine.demos import TimeMachineDemo
 from demoengine.demos import timemachine_truck as truck
 from demoengine.demos.timemachine import AGING, DURATION, age_at
+from demoengine.geometry.primitives import MeshData
 from demoengine.render import Renderer
 
 
@@ -38,6 +39,22 @@ def test_the_reveal_maps_spread_rust_over_decades():
     assert rusted[0] == 0.0 and rusted[1] < rusted[2] < rusted[3] and 0.05 < rusted[1] and rusted[3] > 0.6
     weather = truck._weathering(11)
     assert weather[-4:].mean() > weather[40:80, 40:80].mean()  # the low side and the edges weather first
+
+
+def test_the_paints_maps_are_one_size_on_every_panel(demo):
+    """The paint's texture coordinates run in metres on every panel (a bonnet 3 m round and a tailgate
+    a few centimetres tall read their 0..1 squares), so its tiled maps - oxidation, bubbles, the rust's
+    grain - are one size all over the truck."""
+    painted = [n for n in demo.scene.nodes if n.mesh is not None and n.mesh.primitives[0].material is
+               demo.materials["paint"]]
+    before = {p.name: p.mesh.texcoord_lengths(p.matrix) for p in truck.parts() if p.material == "paint"}
+    assert max(v.max() for v in before.values()) > 10 * min(v.min() for v in before.values())
+    for node in painted:
+        primitive = node.mesh.primitives[0]
+        mesh = MeshData(primitive.values("POSITION"), primitive.values("NORMAL"),
+                                         primitive.values("TEXCOORD_0"), primitive.indices.reshape(-1, 3))
+        np.testing.assert_allclose(mesh.texcoord_lengths(node.matrix), (1.0, 1.0), rtol=1e-3, err_msg=node.name)
+    assert len(painted) == len(before) and "rust_grain_map" in demo.materials["paint"].textures
 
 
 def test_each_panel_rusts_its_own_way_low_down_and_round_the_arches_first():

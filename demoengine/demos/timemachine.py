@@ -34,6 +34,11 @@ CLAMP = TextureSampler(wrap_s="clamp", wrap_t="clamp")
 TABLE = TextureSampler(mipmaps=False, wrap_s="clamp", wrap_t="clamp")
 
 
+#: The paint's maps' tilings, its texture coordinates running in metres: oxidation and bubbles a tile
+#: each 2 m, the rust's grain a tile each 30 cm.
+PAINT_TILE, GRAIN_TILE = (0.5, 0.5), (1 / 0.3, 1 / 0.3)
+
+
 def age_at(time: float) -> float:
     """The truck's age in years at demo time ``time``."""
     return truck.YEARS * min(max(time / DURATION, 0.0), 1.0)
@@ -60,6 +65,8 @@ class TimeMachineDemo(TimelineDemo):
         for part in truck.parts():
             material = self.materials[part.material]
             primitive = primitive_of(part.mesh, material)
+            if part.material == "paint":  # its maps tile by the metre (PAINT_TILE, GRAIN_TILE)
+                primitive.set_attribute("TEXCOORD_0", part.texcoords_in_metres())
             if part.material in ATLASED:  # where the part lies on the rust atlas
                 primitive.set_attribute("TEXCOORD_1", part.atlas_coordinates())
             body.add(Node(part.name, matrix=part.matrix.astype(np.float32), mesh=Mesh([primitive])))
@@ -120,10 +127,11 @@ class TimeMachineDemo(TimelineDemo):
                 "bleach_rate": 0.012, "bubble_scale": 0.00004,
                 **rust_table_params(rust)},
                 {"paint_brdf_map": TextureRef(Texture(brdf.table.stored, colorspace="linear"), CLAMP),
-                 "oxidation_map": TextureRef(_map(paint["oxidation"])),
-                 "bubble_map": TextureRef(_map(paint["bubbles"])),
-                 "bubble_surround": TextureRef(_map(paint["bubble_surround"])),
+                 "oxidation_map": TextureRef(_map(paint["oxidation"]), scale=PAINT_TILE),
+                 "bubble_map": TextureRef(_map(paint["bubbles"]), scale=PAINT_TILE),
+                 "bubble_surround": TextureRef(_map(paint["bubble_surround"]), scale=PAINT_TILE),
                  "rust_map": TextureRef(_map(paint["rust"]), texcoord=1),  # the rust atlas
+                 "rust_grain_map": TextureRef(_map(paint["rust_grain"]), scale=GRAIN_TILE),
                  "rust_table": TextureRef(Texture(np.repeat(rust.stored, 3, -1), colorspace="linear"), TABLE),
                  "specular_table": highlight},
                 name="truck-paint"),

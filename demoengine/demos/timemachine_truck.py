@@ -23,7 +23,7 @@ from scipy.ndimage import gaussian_filter, map_coordinates, zoom
 
 from ..geometry import primitives, transforms
 from ..geometry.primitives import MeshData
-from ..geometry.textures import value_noise, wood_planks
+from ..geometry.textures import rust_grain, value_noise, wood_planks
 from ..lookup import LafortuneModel, faux_brdf, rust_table, surround_map
 from ..scene import Environment
 
@@ -50,6 +50,11 @@ class Part:
     mesh: MeshData
     matrix: np.ndarray
     material: str  # paint, wood, chrome, glass, window or rubber
+
+    def texcoords_in_metres(self) -> np.ndarray:
+        """Its texture coordinates scaled to run in metres along its surface (placed on the truck), so
+        that a map tiled over the paint is one size on every panel (MeshData.texcoord_lengths)."""
+        return (self.mesh.texcoords * self.mesh.texcoord_lengths(self.matrix)).astype(np.float32)
 
     def atlas_coordinates(self) -> np.ndarray:
         """Its vertices' coordinates on the rust atlas (:func:`atlas_texcoords`), from where they sit on
@@ -247,7 +252,7 @@ def truck_lacquer() -> LafortuneModel:
 def paint_maps() -> dict:
     """The paint's maps: the faux BRDF, the rust table, and oxidation, bubbles (and their surround map) as
     textures' arrays over each panel's texture square; rust (reveal times of light and deep rust) over
-    the rust atlas (:func:`atlas_texcoords`)."""
+    the rust atlas (:func:`atlas_texcoords`), and its fine grain (tiled along the atlas)."""
     weather = _weathering(11)
     light = _reveal(rust_weathering(11))
     deep = np.minimum(light + (6.0 + 14.0 * _noise_in_space(_atlas_points()[0], 17, 0.6)) / YEARS, 1.0)
@@ -261,7 +266,8 @@ def paint_maps() -> dict:
             "oxidation": _fractal(29) * 0.7 + 0.3 * weather,
             "bubbles": np.stack([bubbles, bubbles, bubbles, growth], -1),
             "bubble_surround": surround_map(bubbles * growth),
-            "rust": np.stack([light, deep, np.zeros_like(light), np.ones_like(light)], -1)}
+            "rust": np.stack([light, deep, np.zeros_like(light), np.ones_like(light)], -1),
+            "rust_grain": rust_grain()}
 
 
 def wood_maps() -> dict:

@@ -37,6 +37,26 @@ class MeshData:
         """(min, max) corners of the axis-aligned bounding box."""
         return self.positions.min(axis=0), self.positions.max(axis=0)
 
+    def texcoord_lengths(self, matrix: np.ndarray | None = None) -> np.ndarray:
+        """How long one unit of u and of v is on the surface (2,), placed by ``matrix``: the median over
+        its triangles of the lengths of dP/du and dP/dv (each triangle's positions against its
+        texture coordinates), so that texcoords x these lengths run in metres. Triangles whose
+        coordinates do not span an area are left out."""
+        positions = self.positions.astype(np.float64)
+        if matrix is not None:
+            positions = positions @ np.asarray(matrix, np.float64)[:3, :3].T
+        corners = positions[self.indices]
+        uv = self.texcoords.astype(np.float64)[self.indices]
+        edges = np.stack([corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]], -1)  # (M, 3, 2)
+        spans = np.stack([uv[:, 1] - uv[:, 0], uv[:, 2] - uv[:, 0]], -1)  # (M, 2, 2)
+        det = np.linalg.det(spans)
+        usable = np.abs(det) > 1e-12
+        if not usable.any():
+            raise ConfigError("the mesh's texture coordinates span no area on any triangle",
+                              hint="give it texture coordinates that unfold its surface")
+        jacobian = edges[usable] @ np.linalg.inv(spans[usable])  # (M, 3, 2): dP/du, dP/dv
+        return np.median(np.linalg.norm(jacobian, axis=1), axis=0)
+
 
 def vertex_normals(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:
     """Unit normals per vertex: the sum of its triangles' normals weighted by

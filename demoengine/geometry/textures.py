@@ -131,6 +131,30 @@ def leaf(size: int = 64, seed: int = 8) -> np.ndarray:
     return rgba
 
 
+def rust_grain(size: int = 256, seed: int = 5, *, pits: int = 800) -> np.ndarray:
+    """A (size, size, 4) float32 map in [0, 1] of rust's fine grain, tiling (aging_paint's
+    rust_grain_map): flaky scale as fractal noise, with ``pits`` round pits a few texels wide. r: the
+    albedo / 2 (pits and the cracks between flakes dark, the flakes' tops lighter), g: where the rust is
+    older or younger than its reveal map says (0.5: as it says), b: the height, 1 on a flake's top, 0 at a
+    pit's bottom; a: 1."""
+    if size < 16 or pits < 0:
+        raise ConfigError(f"a rust grain of {size} texels and {pits} pits cannot be made",
+                          hint="give at least 16 texels and pits >= 0")
+    from scipy.ndimage import gaussian_filter
+    rng = np.random.default_rng(seed)
+    octaves = [_smooth_noise((size, size), (cells, cells), rng) for cells in (16, 32, 64, 128) if cells <= size]
+    scale = sum(o / 2 ** k for k, o in enumerate(octaves)) / sum(1 / 2 ** k for k in range(len(octaves)))
+    age = _smooth_noise((size, size), (24, 24), rng)
+    holes = np.zeros((size, size))
+    holes[rng.integers(0, size, pits), rng.integers(0, size, pits)] = 1.0
+    holes = gaussian_filter(holes, max(size / 256, 0.8), mode="wrap")
+    holes = np.clip(holes / max(holes.max(), 1e-9) * 1.5, 0.0, 1.0)
+    flakes = np.clip((scale - 0.35) * 2.5, 0.0, 1.0)  # raised flakes over the sunken cracks between them
+    height = (flakes + 1.5 * (1.0 - holes)) / 2.5
+    albedo = np.clip(0.55 + 0.6 * flakes - 0.35 * holes, 0.2, 1.6)
+    return np.stack([albedo / 2.0, age, height, np.ones_like(age)], -1).astype(np.float32)
+
+
 def concrete(size: int = 512, seed: int = 4) -> np.ndarray:
     """A (size, size, 4) uint8 sRGB texture of worn concrete, tiling: four slabs, each its own shade, of
     fine aggregate speckle over broad trowel-mark tones, a few soft oil stains, and expansion joints

@@ -94,6 +94,12 @@ AGING_PAINT = register_surface(Surface(
         Param("rust_coordinates", "vec4", (1.0, 0.0, 1.0, 0.0), range=(-1e6, 1e6),
               doc="the rust table's texture coordinates, (scale, bias) of each variable (BakedTable.coordinates)"),
         Param("rust_range", "vec2", (0.0, 1.0), range=(-1e6, 1e6), doc="the rust table's 8-bit decode range"),
+        Param("rust_grain_edge", "float", 2.5, unit="years", range=(0.0, 60.0),
+              doc="how far the rust grain map's g moves a texel's reveal time, either way (ragged edges)"),
+        Param("rust_grain_depth", "float", 0.6, range=(0.0, 4.0),
+              doc="how far its g moves the rust towards deep rust or back (flecks)"),
+        Param("rust_grain_bump", "float", 0.001, unit="m", range=(0.0, 1.0),
+              doc="the height its b stands for at 1 (pits and flakes bend the rust's normal)"),
     ),
     textures=(TextureSlot("paint_brdf_map", "2d", "linear", table=True,
                           doc="rgb: the faux BRDF over (N.L, N.H) (lookup.faux_brdf); without it, the "
@@ -107,6 +113,10 @@ AGING_PAINT = register_surface(Surface(
               TextureSlot("rust_map", "2d", "linear", doc="r: light rust's reveal time, g: deep rust's, over 60 years"),
               TextureSlot("rust_table", "2d", "linear", table=True,
                           doc="r: the rust interpolation baked (lookup.rust_table); without it, computed"),
+              TextureSlot("rust_grain_map", "2d", "linear",
+                          doc="the rust's fine grain (geometry.textures.rust_grain): r: its albedo x 2 (0.5: as "
+                              "is), g: a shift of its reveal time and depth (0.5: none), b: its height (of "
+                              "rust_grain_bump), which bends the rust's normal by its screen-space slope"),
               SPECULAR_TABLE),
     base_color="paint_color", base_color_map="paint_color_map",
 ))

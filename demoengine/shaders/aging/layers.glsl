@@ -55,12 +55,16 @@ vec3 surface_brdf(vec3 n, vec3 l, vec3 v, vec3 h) {
 #endif
 
 // The layers' one lighting: the ambient light on ``albedo`` (dimmed by the
-// vertices' baked occlusion) and every light through the surface's BRDF,
-// the normal bent by ``bent`` (tangent space, along ``uv``'s frame).
-vec3 shade_layers(vec3 albedo, vec3 bent, vec2 uv) {
-    vec3 n_geometric = geometric_normal();
-    vec3 n = normalize(tangent_frame(n_geometric, uv) * bent);
+// vertices' baked occlusion) and every light through the surface's BRDF, at
+// the world normal ``n`` (shade_layers_at), or at the geometric normal bent
+// by ``bent`` (tangent space, along ``uv``'s frame: shade_layers).
+vec3 shade_layers_at(vec3 albedo, vec3 n, vec3 n_geometric) {
     vec3 v = towards_viewer(v_world);
     vec3 ambient = albedo * ambient_diffuse(ambient_normal(n, n_geometric));
     return ambient * v_occlusion + direct_light(v_world, n, n_geometric, v);
+}
+
+vec3 shade_layers(vec3 albedo, vec3 bent, vec2 uv) {
+    vec3 n_geometric = geometric_normal();
+    return shade_layers_at(albedo, normalize(tangent_frame(n_geometric, uv) * bent), n_geometric);
 }

@@ -69,6 +69,17 @@ mat3 tangent_frame(vec3 n, vec2 uv) {
     return mat3(t, b, n);
 }
 
+// A normal bumped by a height field (world units) from its screen-space derivatives, Mikkelsen's surface
+// gradient ("Bump Mapping Unparametrized Surfaces on the GPU", 2010): no tangent frame, so a height read
+// along any texture coordinates bends the normal the right way. Call it in uniform control flow.
+vec3 height_bumped_normal(vec3 n, float height) {
+    vec3 dp_dx = dFdx(v_world), dp_dy = dFdy(v_world);
+    vec3 r1 = cross(dp_dy, n), r2 = cross(n, dp_dx);
+    float det = dot(dp_dx, r1);
+    vec3 gradient = sign(det) * (dFdx(height) * r1 + dFdy(height) * r2);
+    return normalize(abs(det) * n - gradient);
+}
+
 // Tangent-space normal t_normal (components in [-1, 1]) to world space.
 vec3 perturb_normal(vec3 n, vec3 t_normal, vec2 uv, float scale) {
     t_normal.xy *= scale;

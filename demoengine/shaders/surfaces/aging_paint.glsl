@@ -9,7 +9,9 @@
 // surround map when its slot is filled), and rust revealed where the age
 // passes a texel's light-rust time, deepening towards the deep-rust colour
 // by the rust interpolation (computed, or read from its baked table when
-// the rust_table slot is filled). Paint or rust is chosen first, then lit
+// the rust_table slot is filled), broken up by a fine grain where the
+// rust_grain_map slot is filled (ragged edges, deep flecks, its albedo's
+// speckle and its pitted normal). Paint or rust is chosen first, then lit
 // once per light; the lacquer's term carries its own cosine (SURFACE_LIGHT).
 #define SURFACE_LIGHT
 #include "aging/reveal.glsl"
@@ -23,6 +25,7 @@ float g_bleached;  // how far oxidation has bleached it
 float g_rusted;    // 1 where rust has come
 AgingLayer g_rust;
 vec3 g_bubbled;    // the bubbles' tangent-space normal
+float g_grain_height;  // the rust grain's height (0..1 of u_rust_grain_bump)
 
 // The bubbles' texture coordinates (their tangent frame's): the surround map's where it is read.
 vec2 bubble_uv() {
@@ -67,16 +70,23 @@ float surface_prepare() {
     g_bleached = grown(u_age, u_bleach_rate * velocity);
     g_rusted = 0.0;
     float depth = 0.0;
+    vec4 grain = vec4(0.5);  // the rust's grain: none
+#ifdef HAS_RUST_GRAIN_MAP
+    grain = texture(u_rust_grain_map, slot_uv(RUST_GRAIN_MAP_UV, u_rust_grain_map_transform));
+#endif
+    float shift = grain.g - 0.5;
 #ifdef HAS_RUST_MAP
     vec2 reveal = texture(u_rust_map, slot_uv(RUST_MAP_UV, u_rust_map_transform)).rg * AGE_SPAN;
-    g_rusted = revealed(u_age, reveal.x);
+    g_rusted = revealed(u_age, reveal.x - shift * u_rust_grain_edge);
 #ifdef HAS_RUST_TABLE
     depth = rust_depth_table(u_rust_table, u_rust_coordinates, u_rust_range, u_age, reveal.x, reveal.y);
 #else
     depth = rust_depth(u_age, reveal.x, reveal.y);
 #endif
 #endif
-    g_rust = AgingLayer(mix(u_light_rust_color, u_deep_rust_color, depth), u_rust_specular, u_rust_shininess);
+    depth = clamp(depth + shift * u_rust_grain_depth, 0.0, 1.0);
+    g_rust = AgingLayer(mix(u_light_rust_color, u_deep_rust_color, depth) * (2.0 * grain.r), u_rust_specular,
+                        u_rust_shininess);
     g_bubbled = vec3(0.0, 0.0, 1.0);
 #if defined(HAS_BUBBLE_SURROUND)
     float lod = textureQueryLod(u_bubble_surround, bubble_uv()).x;
@@ -85,10 +95,17 @@ float surface_prepare() {
     float lod = textureQueryLod(u_bubble_map, bubble_uv()).x;
     g_bubbled = bump_normal(dynamic_bump_slope(u_bubble_map, bubble_uv(), lod, u_age, u_bubble_scale));
 #endif
+    g_grain_height = grain.b;
     return 1.0;
 }
 
 vec3 surface_shade() {
     vec3 albedo = mix(mix(g_paint * u_lacquer_albedo, u_bleach_color, g_bleached), g_rust.diffuse, g_rusted);
-    return shade_layers(albedo, g_bubbled, bubble_uv());
+    vec3 n_geometric = geometric_normal();
+    vec3 n = normalize(tangent_frame(n_geometric, bubble_uv()) * g_bubbled);
+#ifdef HAS_RUST_GRAIN_MAP
+    vec3 pitted = height_bumped_normal(n_geometric, g_grain_height * u_rust_grain_bump);  // every pixel: derivatives
+    n = g_rusted > 0.5 ? pitted : n;  // rust's own relief where it has come (the bubbles burst with the paint)
+#endif
+    return shade_layers_at(albedo, n, n_geometric);
 }
