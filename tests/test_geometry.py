@@ -428,11 +428,17 @@ def test_rust_grain_tiles_and_its_pits_are_dark_and_low():
         rust_grain(8)
 
 
-def test_texcoord_lengths_say_how_long_a_unit_of_u_and_of_v_is():
+def test_texcoords_in_metres_scale_each_piece_by_its_own_lengths():
     plane = primitives.plane((2.0, 3.0), segments=4)
-    np.testing.assert_allclose(plane.texcoord_lengths(), (2.0, 3.0), rtol=1e-6)
+    np.testing.assert_allclose(plane.texcoords_in_metres(), plane.texcoords * (2.0, 3.0), rtol=1e-6)
     stretched = transforms.scaling((0.5, 1.0, 4.0))  # the plane lies in x, z
-    np.testing.assert_allclose(plane.texcoord_lengths(stretched), (1.0, 12.0), rtol=1e-6)
+    np.testing.assert_allclose(plane.texcoords_in_metres(stretched), plane.texcoords * (1.0, 12.0), rtol=1e-6)
+    box = primitives.box((1.0, 2.0, 4.0))  # six faces, each its own [0, 1] square
+    metres = box.texcoords_in_metres()
+    for face in range(6):
+        rows = slice(4 * face, 4 * face + 4)
+        extent = np.ptp(box.positions[rows], axis=0)
+        assert sorted(np.ptp(metres[rows], axis=0).round(6).tolist()) == sorted(extent[extent > 0].tolist())
     flat = primitives.MeshData(plane.positions, plane.normals, np.zeros_like(plane.texcoords), plane.indices)
     with pytest.raises(ConfigError, match="span no area"):
-        flat.texcoord_lengths()
+        flat.texcoords_in_metres()

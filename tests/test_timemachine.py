@@ -42,19 +42,21 @@ def test_the_reveal_maps_spread_rust_over_decades():
 
 
 def test_the_paints_maps_are_one_size_on_every_panel(demo):
-    """The paint's texture coordinates run in metres on every panel (a bonnet 3 m round and a tailgate
-    a few centimetres tall read their 0..1 squares), so its tiled maps - oxidation, bubbles, the rust's
-    grain - are one size all over the truck."""
-    painted = [n for n in demo.scene.nodes if n.mesh is not None and n.mesh.primitives[0].material is
-               demo.materials["paint"]]
-    before = {p.name: p.mesh.texcoord_lengths(p.matrix) for p in truck.parts() if p.material == "paint"}
-    assert max(v.max() for v in before.values()) > 10 * min(v.min() for v in before.values())
+    """The paint's texture coordinates run in metres on every panel and every face of one (a bonnet 3 m
+    round and a tailgate a few centimetres tall each read a 0..1 square), so its tiled maps - oxidation,
+    bubbles, the rust's grain - are one size all over the truck."""
+    parts = {p.name: p for p in truck.parts() if p.material == "paint"}
+    painted = [n for n in demo.scene.nodes if n.name in parts]
+    scales = []
     for node in painted:
         primitive = node.mesh.primitives[0]
-        mesh = MeshData(primitive.values("POSITION"), primitive.values("NORMAL"),
-                                         primitive.values("TEXCOORD_0"), primitive.indices.reshape(-1, 3))
-        np.testing.assert_allclose(mesh.texcoord_lengths(node.matrix), (1.0, 1.0), rtol=1e-3, err_msg=node.name)
-    assert len(painted) == len(before) and "rust_grain_map" in demo.materials["paint"].textures
+        uv = primitive.values("TEXCOORD_0")
+        mesh = MeshData(primitive.values("POSITION"), primitive.values("NORMAL"), uv, primitive.indices.reshape(-1, 3))
+        np.testing.assert_allclose(mesh.texcoords_in_metres(node.matrix), uv, rtol=1e-3, atol=1e-5, err_msg=node.name)
+        square = parts[node.name].mesh.texcoords
+        scales.append(np.ptp(uv, axis=0) / np.maximum(np.ptp(square, axis=0), 1e-9))
+    assert len(painted) == len(parts) and np.ptp(np.log10(scales)) > 1  # the squares were ten times apart and more
+    assert "rust_grain_map" in demo.materials["paint"].textures
 
 
 def test_each_panel_rusts_its_own_way_low_down_and_round_the_arches_first():

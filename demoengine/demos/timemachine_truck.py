@@ -53,8 +53,8 @@ class Part:
 
     def texcoords_in_metres(self) -> np.ndarray:
         """Its texture coordinates scaled to run in metres along its surface (placed on the truck), so
-        that a map tiled over the paint is one size on every panel (MeshData.texcoord_lengths)."""
-        return (self.mesh.texcoords * self.mesh.texcoord_lengths(self.matrix)).astype(np.float32)
+        that a map tiled over the paint is one size on every panel (MeshData.texcoords_in_metres)."""
+        return self.mesh.texcoords_in_metres(self.matrix)
 
     def atlas_coordinates(self) -> np.ndarray:
         """Its vertices' coordinates on the rust atlas (:func:`atlas_texcoords`), from where they sit on

@@ -37,25 +37,38 @@ class MeshData:
         """(min, max) corners of the axis-aligned bounding box."""
         return self.positions.min(axis=0), self.positions.max(axis=0)
 
-    def texcoord_lengths(self, matrix: np.ndarray | None = None) -> np.ndarray:
-        """How long one unit of u and of v is on the surface (2,), placed by ``matrix``: the median over
-        its triangles of the lengths of dP/du and dP/dv (each triangle's positions against its
-        texture coordinates), so that texcoords x these lengths run in metres. Triangles whose
-        coordinates do not span an area are left out."""
+    def texcoords_in_metres(self, matrix: np.ndarray | None = None) -> np.ndarray:
+        """Its texture coordinates (N, 2) scaled to run in metres along its surface, placed by
+        ``matrix``: each connected piece (a loft is one, a box six faces) by its own lengths of one
+        unit of u and of v, the medians over its triangles of |dP/du| and |dP/dv| (each triangle's
+        positions against its texture coordinates; those whose coordinates span no area left out), so
+        that a map tiled over them is one size on every piece."""
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import connected_components
         positions = self.positions.astype(np.float64)
         if matrix is not None:
             positions = positions @ np.asarray(matrix, np.float64)[:3, :3].T
-        corners = positions[self.indices]
-        uv = self.texcoords.astype(np.float64)[self.indices]
-        edges = np.stack([corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]], -1)  # (M, 3, 2)
-        spans = np.stack([uv[:, 1] - uv[:, 0], uv[:, 2] - uv[:, 0]], -1)  # (M, 2, 2)
-        det = np.linalg.det(spans)
-        usable = np.abs(det) > 1e-12
+        tris = self.indices.astype(np.int64)
+        links = coo_matrix((np.ones(2 * len(tris)), (np.r_[tris[:, 0], tris[:, 0]], np.r_[tris[:, 1], tris[:, 2]])),
+                           shape=(len(positions),) * 2)
+        _, piece_of = connected_components(links, directed=False)
+        edges = np.stack([positions[tris[:, 1]] - positions[tris[:, 0]], positions[tris[:, 2]] - positions[tris[:, 0]]],
+                         -1)  # (M, 3, 2)
+        uv = self.texcoords.astype(np.float64)
+        spans = np.stack([uv[tris[:, 1]] - uv[tris[:, 0]], uv[tris[:, 2]] - uv[tris[:, 0]]], -1)  # (M, 2, 2)
+        usable = np.abs(np.linalg.det(spans)) > 1e-12
         if not usable.any():
             raise ConfigError("the mesh's texture coordinates span no area on any triangle",
                               hint="give it texture coordinates that unfold its surface")
-        jacobian = edges[usable] @ np.linalg.inv(spans[usable])  # (M, 3, 2): dP/du, dP/dv
-        return np.median(np.linalg.norm(jacobian, axis=1), axis=0)
+        lengths = np.zeros((len(tris), 2))
+        lengths[usable] = np.linalg.norm(edges[usable] @ np.linalg.inv(spans[usable]), axis=1)  # |dP/du|, |dP/dv|
+        scaled = uv.copy()
+        pieces = piece_of[tris[:, 0]]
+        for piece in np.unique(pieces[usable]).tolist():
+            chosen = usable & (pieces == piece)
+            vertices = piece_of == piece
+            scaled[vertices] = uv[vertices] * np.median(lengths[chosen], axis=0)
+        return scaled.astype(np.float32)
 
 
 def vertex_normals(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:
