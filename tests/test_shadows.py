@@ -193,3 +193,71 @@ def test_a_spot_lights_mask_is_projected_through_its_cone_and_kept_in_a_file(dev
     assert loaded.find("spot").light.mask.texture.colorspace == "linear"
     with pytest.raises(ConfigError, match="mask"):
         Light("directional", mask=mask)
+
+
+def frame_and_stats(renderer, view):
+    """The view's linear frame, and the stats of the frame that drew it."""
+    target = renderer.hdr_target_like((SIZE, SIZE), 0)
+    try:
+        frame = renderer.prepare(view, (SIZE, SIZE))
+        renderer.draw_scene(frame, target)
+        return target.read().astype(np.float32), frame.stats
+    finally:
+        target.release()
+
+
+def test_a_shadow_map_is_kept_while_what_it_was_drawn_from_is_unchanged(device):
+    """ShadowMaps: a static scene's map is drawn once and then kept (the frame the same to the bit); moving
+    a caster, turning the light, changing a cut-out caster's cutoff draw it again, each frame then as a
+    fresh renderer draws it; an opaque caster's colour keeps it (its depth pass does not read it)."""
+    from demoengine.render import Renderer
+    view = card_scene("mask")
+    card, sun = view.scene.find("card"), view.scene.find("sun")
+    renderer = Renderer(device)
+    try:
+        first, stats = frame_and_stats(renderer, view)
+        assert (stats.shadow_maps, stats.shadow_maps_kept) == (1, 0)
+        again, stats = frame_and_stats(renderer, view)
+        assert (stats.shadow_maps, stats.shadow_maps_kept) == (0, 1) and np.array_equal(again, first)
+
+        def changed(change, drawn=1):
+            change()
+            image, stats = frame_and_stats(renderer, view)
+            assert (stats.shadow_maps, stats.shadow_maps_kept) == (drawn, 1 - drawn), change.__code__.co_firstlineno
+            fresh = Renderer(device)
+            try:
+                np.testing.assert_array_equal(image, frame_and_stats(fresh, view)[0])
+            finally:
+                fresh.release()
+            return image
+
+        moved = changed(lambda: setattr(card, "matrix", transforms.translation((0.5, 1.0, 0.0)) @
+                                        transforms.rotation((1, 0, 0), math.pi)))
+        assert not np.array_equal(moved, first)
+        changed(lambda: setattr(sun, "matrix", np.linalg.inv(transforms.look_at((2.0, 10.0, 0.0), (0.0, 0.0, 0.0),
+                                                                                (0.0, 0.0, -1.0)))))
+        changed(lambda: setattr(card.mesh.primitives[0].material, "alpha_cutoff", 0.9))
+        floor = view.scene.find("floor").mesh.primitives[0].material
+        changed(lambda: floor.params.update(diffuse=(0.5, 0.5, 0.5)), drawn=0)  # the floor: opaque
+        changed(lambda: None, drawn=0)
+    finally:
+        renderer.release()
+
+
+def test_a_posed_casters_shadow_map_is_drawn_every_frame(device):
+    from demoengine.render import Renderer
+    from demoengine.scene import Mesh, Primitive
+    view = card_scene("opaque")
+    card = view.scene.find("card")
+    plain = card.mesh.primitives[0]
+    target = {"POSITION": np.tile([0.0, 0.0, 0.5], (len(plain.attributes["POSITION"]), 1)).astype(np.float32)}
+    card.mesh = Mesh([Primitive(dict(plain.attributes), plain.indices, material=plain.material, targets=[target])],
+                     weights=[0.0])
+    renderer = Renderer(device)
+    try:
+        for weight in (0.0, 0.0, 1.0):
+            card.weights = [weight]
+            _, stats = frame_and_stats(renderer, view)
+            assert (stats.shadow_maps, stats.shadow_maps_kept) == (1, 0)
+    finally:
+        renderer.release()

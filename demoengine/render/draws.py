@@ -245,6 +245,7 @@ class DrawList:
         self.order_independent = np.zeros(count, dtype=bool)  # drawn in the weighted blended pass
         self.transmitting = np.zeros(count, dtype=bool)  # drawn in the transmission pass
         self.blended = np.zeros(count, dtype=bool)  # alpha-blended (drawn after the others, back to front)
+        self.opaque = np.zeros(count, dtype=bool)  # neither blended nor cut out (a depth pass reads no material)
         #: Per node row, the merge class it may merge in (-1: none); ids stay while the list lives.
         self.merge_class = np.full(count, -1, dtype=np.int64)
         self._merge_ids: dict[tuple, int] = {}
@@ -426,6 +427,7 @@ class DrawList:
         self.order_independent = self._per_draw([g.order_independent for g in groups])
         self.transmitting = self._per_draw([g.transmitting for g in groups])
         self.blended = self._per_draw([g.pass_index == PASS_BLEND for g in groups])
+        self.opaque = self._per_draw([g.pass_index == PASS_OPAQUE for g in groups])
         self.grouping += 1
         width = 4 * max((g.layout.slot_count for g in groups), default=0)
         if width != self.instance_width:

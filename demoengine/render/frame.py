@@ -16,7 +16,8 @@ class FrameStats:
     """What one frame did. Counts cover every pass (shadow maps and scene
     redraws included) unless named otherwise: ``passes`` drawn, of which
     ``shadow_maps`` were shadow maps and ``redraws`` scene passes that post
-    effects asked for. ``cpu_ms`` has the stages transforms, culling,
+    effects asked for; ``shadow_maps_kept`` maps were used as the last frame
+    left them, not drawn (render/shadows.py's ShadowMaps). ``cpu_ms`` has the stages transforms, culling,
     deform (morph weights and joint matrices gathered and uploaded), lights
     (fitting and drawing the shadow maps), scene (the main pass: sorting,
     batching, submission) and post; ``gpu_ms`` has the passes shadows,
@@ -38,6 +39,7 @@ class FrameStats:
     passes: int = 0
     shadow_maps: int = 0
     redraws: int = 0
+    shadow_maps_kept: int = 0
     state_changes: int = 0
     program_binds: int = 0
     texture_binds: int = 0

@@ -33,7 +33,7 @@ from .frame import Frame, FrameStats, ScenePass
 from .passes import PassExecutor
 from .post import PostChain, PostContext
 from .resources import GpuResources
-from .shadows import CUBE_CORNERS, draw_shadow_map, frame_lights
+from .shadows import CUBE_CORNERS, ShadowMaps, frame_lights
 from .subdivision import SubdivisionDraws
 from .environment import EnvironmentCache, pack_environment
 from .tables import LookupTables
@@ -88,6 +88,7 @@ class Renderer:
         self.passes = PassExecutor(device, self.resources, self.variants, self.subdivisions, self.tables,
                                    self.deformations, alignment, self._bindings)
         self.targets = TargetPool(device)
+        self.shadow_maps = ShadowMaps(device)  # kept while what they were drawn from is unchanged
         self.post = PostChain(device, self.targets)
         self._hdr: RenderTarget | None = None
         self._image_target: RenderTarget | None = None
@@ -289,7 +290,7 @@ class Renderer:
         frame = Frame(view, size, draw_list, camera_world, view_matrix, projection, alive, visible, lights, [], stats,
                       deformation, tessellated, members)
         with self._measure("shadows"):
-            frame.shadows = [draw_shadow_map(frame, job, slot, self.targets, self.passes.execute)
+            frame.shadows = [self.shadow_maps.draw(frame, job, slot, self.targets, self.passes.execute)
                              for slot, job in enumerate(shadows)]
         self._lap(stats, "lights", clock)
         return frame

@@ -8,10 +8,12 @@ target pool, and reused by every pass over the frame."""
 from __future__ import annotations
 
 import warnings
+import weakref
 
 import numpy as np
 
 from .culling import cull, frustum_planes
+from .draws import PASS_OPAQUE
 from .frame import Frame, ShadowJob
 from .resources import RenderWarning
 from .shadow_fit import directional_shadow_matrix, spot_shadow_matrix, view_slice_corners
@@ -75,15 +77,67 @@ def shadow_job(light, position, direction, view, view_matrix, projection, caster
     return ShadowJob(light, matrix, light.shadow.normal_bias * texel)
 
 
-def draw_shadow_map(frame: Frame, job: ShadowJob, slot: int, targets: TargetPool, execute) -> ShadowJob:
-    """Draw one shadow map (into the pool's target of ``slot``): the casters in the light's frustum,
-    depth only, nearest the light first; ``execute`` is the executor's :meth:`~PassExecutor.execute`.
-    The job comes back with its map."""
+class ShadowMaps:
+    """A renderer's shadow maps, drawn into its target pool, one slot a shadowed light; a slot's map is
+    kept while what it was drawn from is unchanged (what real-time engines call cached shadow maps): the
+    same light at the same matrix, the same casters in its frustum, none of them moved, posed, re-laid
+    (static chunks) or given other data, the same groups, and for casters that cut their alpha out the
+    same material values. A static scene's lights (the Time Machine's spot) are drawn once; a posed or
+    tessellated caster, which moves every frame, draws its map every frame."""
+
+    def __init__(self, device):
+        self.device = device
+        self._held: dict[int, tuple] = {}  # slot: (draw list, light, target: weak references; what was drawn)
+
+    def draw(self, frame: Frame, job: ShadowJob, slot: int, targets: TargetPool, execute) -> ShadowJob:
+        """The job with its map (the pool's target of ``slot``): drawn by :func:`draw_shadow_map`, or
+        kept as the slot holds it (``frame.stats.shadow_maps_kept``)."""
+        size = job.light.shadow.map_size
+        target = targets.get(("shadow", slot), (size, size), SHADOW_SPEC, label=f"shadow{slot}")
+        draws = shadow_casters(frame, job)
+        contents = _contents(frame, job, draws)
+        if contents is not None:
+            contents += (self.device.programs.generation,)  # the shaders reloaded: drawn again
+        held = self._held.get(slot)
+        if contents is not None and held is not None and held[0]() is frame.draw_list and held[1]() is job.light \
+                and held[2]() is target and held[3] == contents:
+            frame.stats.shadow_maps_kept += 1
+            return ShadowJob(job.light, job.matrix, job.normal_offset, target.depth_texture)
+        self._held.pop(slot, None)
+        drawn = draw_shadow_map(frame, job, target, draws, execute)
+        if contents is not None:
+            self._held[slot] = (weakref.ref(frame.draw_list), weakref.ref(job.light), weakref.ref(target), contents)
+        return drawn
+
+
+def _contents(frame: Frame, job: ShadowJob, draws: np.ndarray) -> tuple | None:
+    """What a shadow map drawn of ``draws`` now depends on, to compare with what a slot holds; None where a
+    caster is posed or tessellated (each frame's own)."""
+    draw_list = frame.draw_list
+    if draw_list.deformer_of[draws].any() or draw_list.tessellated[draws].any():
+        return None
+    groups = [draw_list.groups[g] for g in np.unique(draw_list.group_of[draws]).tolist()]
+    # Cut-out casters' depth passes read their materials and per-instance values; opaque ones neither.
+    cut_out = draws[~draw_list.opaque[draws]]
+    return (job.matrix.tobytes(), draws.tobytes(), draw_list.base[draws].tobytes(), draw_list.grouping,
+            draw_list.instance_values[cut_out].tobytes(),
+            tuple((g.material.version, g.material.data_version) for g in groups if g.pass_index != PASS_OPAQUE),
+            tuple(g.primitive.data_version for g in groups))
+
+
+def shadow_casters(frame: Frame, job: ShadowJob) -> np.ndarray:
+    """The rows a shadow map draws: the frame's alive rows in the light's frustum."""
+    draw_list = frame.draw_list
+    return np.flatnonzero(cull(frustum_planes(job.matrix), draw_list.world_lows, draw_list.world_highs, frame.alive))
+
+
+def draw_shadow_map(frame: Frame, job: ShadowJob, target, draws: np.ndarray, execute) -> ShadowJob:
+    """Draw one shadow map into ``target``: the casters ``draws`` (:func:`shadow_casters`), depth only,
+    nearest the light first; ``execute`` is the executor's :meth:`~PassExecutor.execute`. The job comes
+    back with its map."""
     size = job.light.shadow.map_size
-    target = targets.get(("shadow", slot), (size, size), SHADOW_SPEC, label=f"shadow{slot}")
     target.clear(depth=1.0)
     draw_list = frame.draw_list
-    draws = np.flatnonzero(cull(frustum_planes(job.matrix), draw_list.world_lows, draw_list.world_highs, frame.alive))
     centres = (draw_list.world_lows[draws] + draw_list.world_highs[draws]) * 0.5
     depth = centres @ job.matrix[2, :3]  # along the light, for early depth rejection
     block = pack_frame(np.eye(4), job.matrix, frame.camera_world[:3, 3], frame.view.exposure, (0, 0, 0), (0, 0, 0),
