@@ -453,8 +453,8 @@ def test_the_built_in_skys_sunlight_is_its_definitions(size):
 def test_the_barn_is_dark_planks_round_a_bright_door_where_it_is_said_to_be():
     """The barn: through its door (80 degrees from +Z towards +X, 90 across, up to 28 degrees) the sky
     and yard are tens of times brighter than its walls; the door's edges are halfway there exactly on
-    them; the roof is darker than the walls, the floor between; seams between planks darker; the
-    built-in cube made of it by name."""
+    them; the roof is darker than the walls, the floor between; seams between planks darker; the yard
+    rutted, in the barn's shadow near it, trees on its horizon; the built-in cube made of it by name."""
     from demoengine.geometry.environments import barn_radiance
     from demoengine.scene import Environment
 
@@ -471,6 +471,9 @@ def test_the_barn_is_dark_planks_round_a_bright_door_where_it_is_said_to_be():
     assert luminance(-100.0, 60.0) < wall and wall < luminance(-100.0, -30.0) < door
     across = [luminance(a, 10.0) for a in np.linspace(-150.0, -140.0, 41)]
     assert max(across) > 1.2 * min(across)  # a plank and its seam
+    yard = [luminance(a, -8.0) for a in np.linspace(60.0, 100.0, 81)]
+    assert max(yard) > 1.3 * min(yard) and luminance(80.0, -18.0) < 0.7 * luminance(80.0, -5.0)  # ruts; shade
+    assert luminance(80.0, 1.0) < 0.2 * luminance(80.0, 12.0)  # trees on the horizon under the sky
     cube = Environment.procedural("barn", 16)
     assert cube.faces.shape == (6, 16, 16, 3) and cube.faces.min() >= 0.0
 

@@ -12,6 +12,7 @@ import pytest
 from demoengine.demos import TimeMachineDemo
 from demoengine.demos import timemachine_truck as truck
 from demoengine.demos.timemachine import AGING, DURATION, age_at
+from demoengine.geometry import transforms
 from demoengine.geometry.primitives import MeshData
 from demoengine.render import Renderer
 
@@ -57,6 +58,37 @@ def test_the_paints_maps_are_one_size_on_every_panel(demo):
         scales.append(np.ptp(uv, axis=0) / np.maximum(np.ptp(square, axis=0), 1e-9))
     assert len(painted) == len(parts) and np.ptp(np.log10(scales)) > 1  # the squares were ten times apart and more
     assert "rust_grain_map" in demo.materials["paint"].textures
+
+
+def test_every_window_sits_in_a_rubber_seal_and_shows_the_dark_cab_behind():
+    """Four rubber strips frame each pane along its edges, standing proud of the glass on both faces; the
+    cab behind the glass is dark below the sills and above the headliner's edge, and between them shows
+    the barn through the windows across it, cut by the pillars."""
+    parts = truck.parts()
+    panes = [p for p in parts if p.material == "window"]
+    for pane in panes:
+        seals = [p for p in parts if p.name.startswith(pane.name + "_seal")]
+        assert len(seals) == 4 and all(s.material == "rubber" for s in seals)
+        low, high = pane.mesh.bounds()
+        thin = int(np.argmin(high - low))
+        inverse = np.linalg.inv(pane.matrix)
+        corners = np.concatenate([transforms.transform_points(inverse @ s.matrix, s.mesh.positions) for s in seals])
+        assert corners[:, thin].min() < low[thin] and corners[:, thin].max() > high[thin]  # proud both sides
+        wide = [axis for axis in range(3) if axis != thin]
+        assert np.all(corners[:, wide].min(axis=0) < low[wide]) and np.all(corners[:, wide].max(axis=0) > high[wide])
+        half, middle = (high - low) / 2, (high + low) / 2
+        for seal in seals:  # each strip's middle on one of the pane's edges
+            centre = transforms.transform_points(inverse @ seal.matrix, seal.mesh.positions).mean(axis=0) - middle
+            assert sorted(np.isclose(np.abs(centre[wide]), half[wide], atol=0.01).tolist()) == [False, True]
+    from demoengine.geometry.environments import barn_radiance
+
+    def toward(azimuth, elevation):
+        a, e = np.radians(azimuth), np.radians(elevation)
+        return np.array([[np.cos(e) * np.sin(a), np.sin(e), np.cos(e) * np.cos(a)]])
+    seat, roof = truck.cab_interior(toward(90.0, -30.0))[0], truck.cab_interior(toward(90.0, 40.0))[0]
+    across = truck.cab_interior(toward(90.0, 5.0))[0]
+    np.testing.assert_allclose(across, 0.5 * barn_radiance(toward(90.0, 5.0))[0])
+    assert seat.max() < 0.02 and roof.max() < 0.04 and truck.cab_interior(toward(40.0, 5.0))[0].max() < 0.04
 
 
 def test_each_panel_rusts_its_own_way_low_down_and_round_the_arches_first():

@@ -22,6 +22,8 @@ import numpy as np
 from scipy.ndimage import gaussian_filter, map_coordinates, zoom
 
 from ..geometry import primitives, transforms
+from ..geometry.cubemap import face_directions
+from ..geometry.environments import barn_radiance
 from ..geometry.primitives import MeshData
 from ..geometry.textures import rust_grain, value_noise, wood_planks
 from ..lookup import LafortuneModel, faux_brdf, rust_table, surround_map
@@ -148,7 +150,34 @@ def parts() -> list[Part]:
             found.append(Part(f"tyre_{side:+.0f}_{z:+.1f}", tyre, _at(0.82 * side, 0.45, z, on_side), "rubber"))
             face = transforms.rotation((0, 0, 1), -np.pi / 2 * side)  # the cap's top outwards
             found.append(Part(f"hubcap_{side:+.0f}_{z:+.1f}", hubcap, _at(0.97 * side, 0.45, z, face), "chrome"))
-    return found
+    panes = [part for part in found if part.material == "window"]
+    return found + [seal for pane in panes for seal in _gasket(pane)]
+
+
+#: A window's rubber seal: how wide its strips are and how far they stand proud of the glass (metres).
+GASKET_WIDTH, GASKET_PROUD = 0.028, 0.012
+
+
+def _gasket(pane: Part) -> list[Part]:
+    """A pane's rubber seal: four strips along its edges (in its frame: the pane a rounded box thin along
+    one axis), over the glass's border and standing a little proud of it on both faces."""
+    low, high = pane.mesh.bounds()
+    size, centre = high - low, (high + low) / 2
+    thin = int(np.argmin(size))
+    across = [axis for axis in range(3) if axis != thin]
+    strips = []
+    for along, other in (across, across[::-1]):
+        extent = size.copy()
+        extent[thin] += 2 * GASKET_PROUD
+        extent[along] += GASKET_WIDTH
+        extent[other] = GASKET_WIDTH
+        for end in (-1.0, 1.0):
+            middle = centre.copy()
+            middle[other] += end * size[other] / 2
+            strips.append(Part(f"{pane.name}_seal{len(strips)}",
+                               primitives.rounded_box(tuple(extent), 0.008, 2),
+                               pane.matrix @ transforms.translation(middle), "rubber"))
+    return strips
 
 
 def _fractal(seed: int, size: int = MAP_SIZE) -> np.ndarray:
@@ -299,17 +328,36 @@ def chrome_maps() -> dict:
 
 def glass_maps() -> dict:
     """The glass's maps: the lamp behind a headlight's lens (a warm reflector, brightest in its middle), the
-    dim cab seen through the windows, the barn the flat windows mirror (dark planks round its open door),
+    dim cab seen through the windows (:func:`cab_interior`), the barn the flat windows mirror (dark planks round its open door),
     and fogging."""
     size = 32
     v, u = np.mgrid[0:size, 0:size] / (size - 1) * 2 - 1
     glow = np.exp(-(u * u + v * v) * 3.0)[..., None] * np.array([6.0, 5.4, 4.2]) + 0.15
     lamp = np.repeat(glow[None].astype(np.float32), 6, axis=0)
-    cab = Environment.procedural("studio", size=16).faces.astype(np.float32) * np.array([0.05, 0.045, 0.04],
-                                                                                          np.float32)
+    cab = cab_interior(face_directions(32)).astype(np.float32)
     barn = Environment.procedural("barn", size=64).faces.astype(np.float32)
     return {"interior": _with_alpha(lamp), "cab": _with_alpha(cab), "barn": _with_alpha(barn),
             "fog": 0.5 + 0.5 * _fractal(59)}
+
+
+#: Where the cab's windows are seen from inside (degrees of elevation: the sills, the roof's edge) and its
+#: pillars (degrees of azimuth from +Z, the truck's front), each about 14 degrees wide.
+SILL, HEADLINER, PILLARS = -8.0, 24.0, (40.0, 140.0, -40.0, -140.0)
+
+
+def cab_interior(directions: np.ndarray) -> np.ndarray:
+    """What a window of the cab shows behind its glass along each direction (radiance (..., 3)): the dark
+    seats and dash below the sills, the headliner above, and between them the barn seen through the
+    windows across the cab (through dusty glass: half its radiance), cut by the pillars."""
+    d = np.asarray(directions, dtype=np.float64)
+    elevation = np.degrees(np.arcsin(np.clip(d[..., 1], -1.0, 1.0)))
+    azimuth = np.degrees(np.arctan2(d[..., 0], d[..., 2]))
+    pillar = np.zeros(d.shape[:-1], dtype=bool)
+    for centre in PILLARS:
+        pillar |= np.abs((azimuth - centre + 180.0) % 360.0 - 180.0) < 7.0
+    window = (elevation > SILL) & (elevation < HEADLINER) & ~pillar
+    inside = np.where((elevation <= SILL)[..., None], np.array([0.014, 0.01, 0.007]), np.array([0.03, 0.028, 0.025]))
+    return np.where(window[..., None], 0.5 * barn_radiance(d), inside)
 
 
 def _with_alpha(faces: np.ndarray) -> np.ndarray:

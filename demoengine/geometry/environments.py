@@ -76,8 +76,15 @@ def barn_radiance(directions: np.ndarray, door_azimuth: float = 80.0, door_width
     inside = np.where((elevation < 0)[..., None], np.array([0.07, 0.068, 0.064]),
                       np.where((elevation > 35.0)[..., None], np.array([0.018, 0.013, 0.009]), wall))
     sky = np.array([1.2, 1.45, 1.9]) + np.array([0.6, 0.5, 0.3]) * np.exp(-np.clip(elevation, 0, None) / 6.0)[..., None]
-    yard = np.array([0.55, 0.48, 0.36])
-    outside = np.where((elevation < 0)[..., None], yard, sky)
+    # The yard: sunlit ground with ruts and tufts (ripples over azimuth and depression), the barn's shadow
+    # across its near part, a line of trees on the horizon; what a flat window mirrors shows its lines.
+    ground = 0.8 + 0.2 * np.sin(np.radians(azimuth) * 23.0 + 0.3 * elevation) * np.sin(np.radians(elevation) * 41.0)
+    shade = 0.45 + 0.55 * np.clip((elevation + 14.0) / 6.0, 0.0, 1.0)
+    yard = np.array([0.62, 0.53, 0.38]) * (ground * shade)[..., None]
+    crowns = 2.5 + 2.0 * np.abs(np.sin(np.radians(azimuth) * 7.0)) * np.abs(np.sin(np.radians(azimuth) * 17.0 + 1.0))
+    trees = (elevation >= 0) & (elevation < crowns)
+    outside = np.where((elevation < 0)[..., None], yard,
+                       np.where(trees[..., None], np.array([0.12, 0.15, 0.08]), sky))
     off = np.abs((azimuth - door_azimuth + 180.0) % 360.0 - 180.0)
     def soft(degrees):  # 0 to 1 across an edge a degree and a half wide
         return np.clip(degrees / 1.5 + 0.5, 0.0, 1.0)
