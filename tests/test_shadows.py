@@ -209,7 +209,8 @@ def frame_and_stats(renderer, view):
 def test_a_shadow_map_is_kept_while_what_it_was_drawn_from_is_unchanged(device):
     """ShadowMaps: a static scene's map is drawn once and then kept (the frame the same to the bit); moving
     a caster, turning the light, changing a cut-out caster's cutoff draw it again, each frame then as a
-    fresh renderer draws it; an opaque caster's colour keeps it (its depth pass does not read it)."""
+    fresh renderer draws it, as does another map size; an opaque caster's colour keeps it (its depth
+    pass does not read it)."""
     from demoengine.render import Renderer
     view = card_scene("mask")
     card, sun = view.scene.find("card"), view.scene.find("sun")
@@ -237,6 +238,7 @@ def test_a_shadow_map_is_kept_while_what_it_was_drawn_from_is_unchanged(device):
         changed(lambda: setattr(sun, "matrix", np.linalg.inv(transforms.look_at((2.0, 10.0, 0.0), (0.0, 0.0, 0.0),
                                                                                 (0.0, 0.0, -1.0)))))
         changed(lambda: setattr(card.mesh.primitives[0].material, "alpha_cutoff", 0.9))
+        changed(lambda: setattr(sun.light.shadow, "map_size", 512))  # the pool's target resized in place
         floor = view.scene.find("floor").mesh.primitives[0].material
         changed(lambda: floor.params.update(diffuse=(0.5, 0.5, 0.5)), drawn=0)  # the floor: opaque
         changed(lambda: None, drawn=0)

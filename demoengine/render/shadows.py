@@ -96,8 +96,8 @@ class ShadowMaps:
         target = targets.get(("shadow", slot), (size, size), SHADOW_SPEC, label=f"shadow{slot}")
         draws = shadow_casters(frame, job)
         contents = _contents(frame, job, draws)
-        if contents is not None:
-            contents += (self.device.programs.generation,)  # the shaders reloaded: drawn again
+        if contents is not None:  # the pool resizes a target in place; reloaded shaders draw it again
+            contents += (size, self.device.programs.generation)
         held = self._held.get(slot)
         if contents is not None and held is not None and held[0]() is frame.draw_list and held[1]() is job.light \
                 and held[2]() is target and held[3] == contents:
