@@ -247,3 +247,21 @@ def test_a_fixed_level_cuts_every_control_edge_as_uniform_refinement_does():
     assert coarse.pieces.min() == 1 and coarse.pieces.max() == 2  # a piece is never cut into nothing
     with pytest.raises(ConfigError):
         tessellation.fixed_levels(6)
+
+
+def test_side_coverage_counts_the_sides_over_each_piece_of_each_line():
+    """PatchSides.coverage: each line cut at every end of a side on it, each piece counted by the sides
+    that span it (a brute-force count over random overlapping sides on a few lines)."""
+    from demoengine.geometry.subdivision.sides import PatchSides
+    rng = np.random.default_rng(4)
+    line = rng.integers(0, 5, 60)
+    interval = np.sort(rng.integers(0, 12, (60, 2)) * 100, axis=1)
+    interval[:, 1] += 100  # no side of no length
+    pieces = PatchSides(line, interval, np.zeros(60, dtype=bool), list(range(5))).coverage()
+    assert sorted(pieces) == sorted(set(line.tolist()))
+    for key, found in pieces.items():
+        mine = interval[line == key]
+        cuts = np.unique(mine)
+        expected = [(int(a), int(b), int(((mine[:, 0] <= a) & (mine[:, 1] >= b)).sum()))
+                    for a, b in zip(cuts[:-1], cuts[1:])]
+        assert found == expected, key

@@ -44,15 +44,25 @@ class PatchSides:
     lines: list
 
     def coverage(self) -> dict[int, list[tuple[int, int, int]]]:
-        """Per line, its pieces as (start, end, how many sides cover it)."""
-        pieces: dict[int, list[tuple[int, int, int]]] = {}
-        order = np.lexsort((self.interval[:, 0], self.line))
-        for line in np.unique(self.line).tolist():
-            rows = order[self.line[order] == line]
-            cuts = np.unique(self.interval[rows].ravel())
-            counts = [int(((self.interval[rows, 0] <= a) & (self.interval[rows, 1] >= b)).sum())
-                      for a, b in zip(cuts[:-1], cuts[1:])]
-            pieces[line] = [(int(a), int(b), c) for a, b, c in zip(cuts[:-1], cuts[1:], counts)]
+        """Per line, its pieces as (start, end, how many sides cover it): between each two ends of sides
+        on it in turn. By one sweep over every line at once: a side adds one from its low end and takes
+        it away at its high end, so a piece's count is the sum of what the ends at or before its start add."""
+        count = len(self.line)
+        lines = np.repeat(self.line, 2)
+        ends = self.interval.reshape(-1)
+        steps = np.tile([1, -1], count)
+        order = np.lexsort((ends, lines))
+        lines, ends, steps = lines[order], ends[order], steps[order]
+        first = np.r_[True, (lines[1:] != lines[:-1]) | (ends[1:] != ends[:-1])]  # each (line, end) once
+        at = np.cumsum(first) - 1
+        cut_line, cut_end = lines[first], ends[first]
+        added = np.bincount(at, weights=steps, minlength=len(cut_line)).astype(np.int64)
+        running = np.cumsum(added)  # a line's sides all end on it, so each line's sum returns to zero
+        inner = np.flatnonzero(cut_line[:-1] == cut_line[1:])  # a cut followed by another on its line
+        pieces: dict[int, list[tuple[int, int, int]]] = {int(line): [] for line in np.unique(self.line).tolist()}
+        for line, start, end, covered in zip(cut_line[inner].tolist(), cut_end[inner].tolist(),
+                                             cut_end[inner + 1].tolist(), running[inner].tolist()):
+            pieces[line].append((start, end, covered))
         return pieces
 
 
