@@ -148,11 +148,15 @@ def _hanging_reach(skin: np.ndarray, angle: np.ndarray, height: np.ndarray) -> n
     columns = len(angle) - 1
     radius, direction = np.hypot(skin[:, 0], skin[:, 2]), np.arctan2(skin[:, 0], skin[:, 2])
     reach = np.zeros_like(height)
+    below_belt = skin[:, 1] <= BELT_TOP + 0.02
     for j, a in enumerate(angle[:-1]):
-        near = np.abs((direction - a + np.pi) % (2 * np.pi) - np.pi) < 1.5 * np.pi / columns
-        for i, y in enumerate(height[:, j]):
-            within = near & (skin[:, 1] >= y - 0.02) & (skin[:, 1] <= BELT_TOP + 0.02)
-            reach[i, j] = radius[within].max() if within.any() else 0.0
+        near = below_belt & (np.abs((direction - a + np.pi) % (2 * np.pi) - np.pi) < 1.5 * np.pi / columns)
+        order = np.argsort(-skin[near, 1])  # the column's points from the belt down
+        heights, farthest = -skin[near, 1][order], np.maximum.accumulate(radius[near][order]) if near.any() else None
+        if farthest is None:
+            continue
+        passed = np.searchsorted(heights, 0.02 - height[:, j], side="right")  # points at or above y - 0.02
+        reach[:, j] = np.where(passed > 0, farthest[np.maximum(passed - 1, 0)], 0.0)
     reach[:, :-1] = gaussian_filter1d(maximum_filter1d(reach[:, :-1], 3, axis=1, mode="wrap"), 1.5, axis=1,
                                       mode="wrap")
     reach = np.maximum.accumulate(reach, axis=0)  # it falls over what it passed, never back in
