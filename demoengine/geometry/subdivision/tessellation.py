@@ -260,31 +260,23 @@ def _pieces(sides) -> tuple[list, np.ndarray]:
 
 
 def _point_owners(sides, count: int) -> np.ndarray:
-    """Each patch corner's point owner: corners are one point when they end sides at one place of one line."""
-    parent = np.arange(count)
-
-    def find(a: int) -> int:
-        while parent[a] != a:
-            parent[a] = parent[parent[a]]
-            a = parent[a]
-        return a
-
-    def union(a: int, b: int) -> None:
-        a, b = find(a), find(b)
-        if a != b:
-            parent[max(a, b)] = min(a, b)
-    # Corner k of patch g is row 4 g + k: the start of side k and the end of side k - 1.
-    at_place: dict = {}
-    for s in range(count):
-        line = int(sides.line[s])
-        low, high = (int(x) for x in sides.interval[s])
-        start, end = (high, low) if sides.reversed[s] else (low, high)
-        corner_start = s
-        corner_end = (s // 4) * 4 + (s % 4 + 1) % 4
-        for place, corner in (((line, start), corner_start), ((line, end), corner_end)):
-            other = at_place.setdefault(place, corner)
-            union(other, corner)
-    return np.array([find(c) for c in range(count)], dtype=np.int64)
+    """Each patch corner's point owner: corners are one point when they end sides at one place of one line
+    (joined through the places they end sides at: each set of corners so joined owned by its first)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    rows = np.arange(count)
+    low, high = sides.interval[:, 0], sides.interval[:, 1]
+    start, end = np.where(sides.reversed, high, low), np.where(sides.reversed, low, high)
+    corner_end = (rows // 4) * 4 + (rows % 4 + 1) % 4  # corner k of patch g (row 4 g + k) starts side k
+    corners = np.r_[rows, corner_end]
+    _, place = np.unique(np.stack([np.r_[sides.line, sides.line], np.r_[start, end]], axis=1), axis=0,
+                         return_inverse=True)
+    nodes = count + int(place.max()) + 1 if count else 0
+    links = coo_matrix((np.ones(len(corners)), (corners, count + place.reshape(-1))), shape=(nodes, nodes))
+    _, label = connected_components(links, directed=False)
+    first = np.full(label.max() + 1 if count else 0, count, dtype=np.int64)
+    np.minimum.at(first, label[:count], rows)
+    return first[label[:count]]
 
 
 def owner_parameters(sides: np.ndarray, steps: np.ndarray, levels: np.ndarray) -> np.ndarray:
