@@ -105,7 +105,7 @@ def skull(directions: np.ndarray) -> np.ndarray:
     points = d / np.linalg.norm(d / HEAD_RADII, axis=1, keepdims=True)
     y, z = points[:, 1], points[:, 2]
     lower = smoothstep(0.0, -0.09, y)
-    points[:, 0] *= 1.0 - 0.22 * lower                                  # the jaw narrows
+    points[:, 0] *= 1.0 - 0.3 * lower                                   # the jaw narrows to the chin
     points[:, 2] *= np.where(z < 0, 1.0 - 0.35 * lower, 1.0 - 0.1 * lower)  # the neck side tucks in
     points *= 1.0 + 0.05 * (smoothstep(0.0, 0.08, y) * smoothstep(0.0, -0.07, z))[:, None]  # the cranium
     underside = gaussian(points, (0.0, -0.1, 0.035), (0.035, 0.012, 0.03))  # from the chin back to the neck
@@ -173,8 +173,8 @@ def sculpt(points: np.ndarray, marks: Landmarks) -> np.ndarray:
         ear = np.array([s * 0.068, 0.0, -0.014])
         push(0.013, ear, (0.01, 0.02, 0.0065), (s, 0.0, -0.35))           # ear
         push(-0.004, ear + [s * 0.01, -0.003, 0.003], (0.005, 0.01, 0.004), (s, 0.0, 0.0))  # its hollow
-        push(0.009, (s * 0.047, -0.074, -0.012), (0.014, 0.013, 0.018), (s * 0.6, -1.0, 0.0))  # the jaw's angle
-        push(0.005, (s * 0.046, -0.05, 0.045), (0.016, 0.02, 0.03))       # the cheek's fullness over the jaw
+        push(0.004, (s * 0.047, -0.074, -0.012), (0.014, 0.013, 0.018), (s * 0.6, -1.0, 0.0))  # the jaw's angle
+        push(0.003, (s * 0.046, -0.05, 0.045), (0.016, 0.02, 0.03))       # the cheek's fullness over the jaw
         push(-0.0025, marks.corners[0 if s > 0 else 1], (0.004, 0.004, 0.02))  # mouth corner
         push(-0.0022, nostril + [-s * 0.0045, -0.0048, 0.0], (0.0026, 0.0018, 0.01), (0, 1, 0.2))  # nostril
         push(0.0012, (s * 0.0035, marks.upper_lip[1] + 0.0012, 0.0), (0.0026, 0.0016, 0.3), (0, 0.3, 1))  # lip's bow
