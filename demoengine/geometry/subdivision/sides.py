@@ -74,60 +74,50 @@ def _face_params(domains: np.ndarray) -> np.ndarray:
 
 def patch_sides(table, level) -> PatchSides:
     """The sides of every patch of ``table`` over the control mesh's base level ``level``
-    (``ControlMesh.level(0)``: its faces, corners and edges)."""
+    (``ControlMesh.level(0)``: its faces, corners and edges) on the lines the module names, numbered as
+    they first come, patch after patch, side after side; all sides at once. A polygon's sub-face k runs
+    from corner k to the midpoint of edge k, the centre and the midpoint of edge k - 1."""
     faces = np.concatenate([table.regular_faces, table.irregular_faces]).astype(np.int64)
     subfaces = np.concatenate([table.regular_subfaces, table.irregular_subfaces]).astype(np.int64)
     domains = np.concatenate([table.regular_domains, table.irregular_domains]) if len(table.irregular_faces) \
         else table.regular_domains
-    corners = _face_params(domains)
-    keys, intervals = [], []
-    for patch in range(len(faces)):
-        f, sub = int(faces[patch]), int(subfaces[patch])
-        n = int(level.face_counts[f])
-        first = int(level.face_offsets[f])
-        for k in range(4):
-            (s0, t0), (s1, t1) = corners[patch, k], corners[patch, (k + 1) % 4]
-            key, a, b = _side(level, f, sub, n, first, int(s0), int(t0), int(s1), int(t1))
-            keys.append(key)
-            intervals.append((a, b))
-    lines: dict = {}
-    index = np.array([lines.setdefault(key, len(lines)) for key in keys], dtype=np.int64)
-    ends = np.array(intervals, dtype=np.int64).reshape(-1, 2)
-    return PatchSides(index, np.sort(ends, axis=1), ends[:, 0] > ends[:, 1], list(lines))
-
-
-def _edge_interval(level, first: int, n: int, corner: int, a: int, b: int) -> tuple[tuple, int, int]:
-    """A stretch of the face's edge from corner ``corner`` to the next, at (a, b) measured from that corner:
-    the edge's key and the stretch measured from its lower vertex."""
-    start = int(level.corner_vertex[first + corner])
-    end = int(level.corner_vertex[first + (corner + 1) % n])
-    edge = int(level.corner_edge[first + corner])
-    if start > end:
-        a, b = RESOLUTION - a, RESOLUTION - b
-    return ("edge", edge), a, b
-
-
-def _side(level, f: int, sub: int, n: int, first: int, s0: int, t0: int, s1: int, t1: int):
-    """The line and interval of one patch side running (s0, t0) -> (s1, t1) in its (sub-)face's parameters."""
-    full = RESOLUTION
-    if sub < 0:  # a quad face: its four edges are its sides' lines
-        if t0 == t1 == 0:
-            return _edge_interval(level, first, n, 0, s0, s1)
-        if s0 == s1 == full:
-            return _edge_interval(level, first, n, 1, t0, t1)
-        if t0 == t1 == full:
-            return _edge_interval(level, first, n, 2, full - s0, full - s1)
-        if s0 == s1 == 0:
-            return _edge_interval(level, first, n, 3, full - t0, full - t1)
-    else:  # sub-face k of a polygon: corner k, the midpoint of edge k, the centre, the midpoint of edge k - 1
-        if t0 == t1 == 0:
-            return _edge_interval(level, first, n, sub, s0 // 2, s1 // 2)
-        if s0 == s1 == 0:
-            return _edge_interval(level, first, n, (sub - 1) % n, full - t0 // 2, full - t1 // 2)
-        if s0 == s1 == full:
-            return ("spoke", f, sub), t0, t1
-        if t0 == t1 == full:
-            return ("spoke", f, (sub - 1) % n), s0, s1
-    if s0 == s1:
-        return ("inner", f, sub, 0, int(s0)), t0, t1
-    return ("inner", f, sub, 1, int(t0)), s0, s1
+    corners = _face_params(domains)  # (P, 4, 2)
+    f, sub = np.repeat(faces, 4), np.repeat(subfaces, 4)
+    s0, t0 = corners[:, :, 0].reshape(-1), corners[:, :, 1].reshape(-1)
+    s1, t1 = np.roll(corners, -1, axis=1)[:, :, 0].reshape(-1), np.roll(corners, -1, axis=1)[:, :, 1].reshape(-1)
+    n = level.face_counts[f].astype(np.int64)
+    first = level.face_offsets[f].astype(np.int64)
+    full, quad = RESOLUTION, sub < 0
+    bottom, right, top, left = (t0 == 0) & (t1 == 0), (s0 == full) & (s1 == full), (t0 == full) & (t1 == full), \
+        (s0 == 0) & (s1 == 0)
+    # Which kind of line each side lies on: an edge of its face (which corner it runs from), a spoke of a
+    # polygon's sub-face, or a line inside the face; the first that holds, in _side's order.
+    on_edge = [quad & bottom, quad & right, quad & top, quad & left, ~quad & bottom, ~quad & left]
+    edge_corner = np.select(on_edge, [0, 1, 2, 3, sub, (sub - 1) % n], -1)
+    edge_a = np.select(on_edge, [s0, t0, full - s0, full - t0, s0 // 2, full - t0 // 2], 0)
+    edge_b = np.select(on_edge, [s1, t1, full - s1, full - t1, s1 // 2, full - t1 // 2], 0)
+    spoke = ~np.any(on_edge, axis=0) & ~quad & (right | top)
+    spoke_of = np.where(right, sub, (sub - 1) % n)
+    edge = edge_corner >= 0
+    corner_row = first + np.maximum(edge_corner, 0)
+    next_row = first + (np.maximum(edge_corner, 0) + 1) % n
+    flip = edge & (level.corner_vertex[corner_row] > level.corner_vertex[next_row])
+    edge_a, edge_b = np.where(flip, full - edge_a, edge_a), np.where(flip, full - edge_b, edge_b)
+    inner = ~edge & ~spoke
+    along_t = s0 == s1  # an inner line of constant s runs along t
+    kind = np.select([edge, spoke], [0, 1], 2)
+    keys = np.stack([kind, np.where(edge, level.corner_edge[corner_row], f),
+                     np.select([spoke, inner], [spoke_of, sub], -1),
+                     np.where(inner, np.where(along_t, 0, 1), -1), np.where(inner, np.where(along_t, s0, t0), -1)],
+                    axis=1)
+    a = np.select([edge, spoke & right, spoke], [edge_a, t0, s0], np.where(along_t, t0, s0))
+    b = np.select([edge, spoke & right, spoke], [edge_b, t1, s1], np.where(along_t, t1, s1))
+    unique, first_seen, index = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+    order = np.argsort(first_seen, kind="stable")  # lines numbered in the order they first come
+    number = np.empty(len(order), dtype=np.int64)
+    number[order] = np.arange(len(order))
+    names = ("edge", "spoke", "inner")
+    lines = [(names[k], e) if k == 0 else (names[k], e, x) if k == 1 else (names[k], e, x, y, z)
+             for k, e, x, y, z in unique[order].tolist()]
+    ends = np.stack([a, b], axis=1).astype(np.int64)
+    return PatchSides(number[index.reshape(-1)], np.sort(ends, axis=1), ends[:, 0] > ends[:, 1], lines)
