@@ -112,11 +112,13 @@ class KeyTable:
         self._shared_times = self.times[0] if np.all(counts == keys) and np.all(self.times == self.times[0]) \
             else None
 
+    def _shared_keys_up_to(self, t: float) -> int:
+        """Where every row keys on one time line: how many of its keys lie at or before ``t``."""
+        return int(np.searchsorted(self._shared_times, t, side="right"))
+
     def _keys_up_to(self, t: float) -> np.ndarray:
-        """For every row, how many of its keys lie at or before ``t`` (one search where they share their
-        times)."""
-        if self._shared_times is not None:
-            return np.full(len(self.counts), np.searchsorted(self._shared_times, t, side="right"))
+        """For every row (each on its own time line), how many of its keys lie at or before ``t``: one
+        binary search over every row at once."""
         lo, hi = np.zeros_like(self.counts), self.counts.copy()
         last = self.times.shape[1] - 1
         for _ in range(self._steps):
@@ -134,7 +136,7 @@ class KeyTable:
         if self._shared_times is not None:
             times = self._shared_times
             last = len(times) - 1
-            k0 = min(max(int(np.searchsorted(times, t, side="right")) - 1, 0), max(last - 1, 0))
+            k0 = min(max(self._shared_keys_up_to(t) - 1, 0), max(last - 1, 0))
             k1 = min(k0 + 1, last)
             t0 = float(times[k0])
             span = float(times[k1]) - t0
@@ -152,7 +154,7 @@ class KeyTable:
         """Every sampler's output at ``t``, (rows, width) float64."""
         if self.interpolation == "STEP":
             if self._shared_times is not None:
-                found = int(np.searchsorted(self._shared_times, t, side="right")) - 1
+                found = self._shared_keys_up_to(t) - 1
                 return self.values[:, min(max(found, 0), len(self._shared_times) - 1), 0]
             found = self._keys_up_to(t) - 1
             return self.values[self._rows, np.clip(found, 0, self.counts - 1), 0]
