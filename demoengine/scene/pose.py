@@ -13,7 +13,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..geometry.bounds import transform_boxes
-from ..geometry.deform import dual_quaternion_parts, morph, skin
+from ..geometry.deform import dual_quaternion_parts, morph, skin, skin_matrices
 from ..normalized import to_fractions
 
 #: The attributes morph targets and skinning move.
@@ -38,8 +38,8 @@ def joint_matrices(node) -> np.ndarray:
     from the world matrices of the scene the node is in."""
     if node.skin is None:
         raise ConfigError(f"node {node.name!r} has no skin")
-    worlds = skin_joint_worlds(node, node.scene)
-    return np.linalg.inv(np.asarray(node.scene.world_matrix(node), np.float64)) @ worlds
+    worlds = skin_joint_worlds(node, node.scene)  # the inverse binds already applied
+    return skin_matrices(worlds, np.eye(4), node.scene.world_matrix(node))
 
 
 #: Per skin: its scene (a weak reference), that scene's structure and the joints when their rows were
