@@ -281,7 +281,8 @@ def truck_lacquer() -> LafortuneModel:
 def paint_maps() -> dict:
     """The paint's maps: the faux BRDF, the rust table, and oxidation, bubbles (and their surround map) as
     textures' arrays over each panel's texture square; rust (reveal times of light and deep rust) over
-    the rust atlas (:func:`atlas_texcoords`), and its fine grain (tiled along the atlas)."""
+    the rust atlas (:func:`atlas_texcoords`), and its fine grain (tiled over the panels' texture
+    coordinates in metres: :meth:`Part.texcoords_in_metres`)."""
     weather = _weathering(11)
     light = _reveal(rust_weathering(11))
     deep = np.minimum(light + (6.0 + 14.0 * _noise_in_space(_atlas_points()[0], 17, 0.6)) / YEARS, 1.0)
@@ -328,8 +329,8 @@ def chrome_maps() -> dict:
 
 def glass_maps() -> dict:
     """The glass's maps: the lamp behind a headlight's lens (a warm reflector, brightest in its middle), the
-    dim cab seen through the windows (:func:`cab_interior`), the barn the flat windows mirror (dark planks round its open door),
-    and fogging."""
+    dim cab seen through the windows (:func:`cab_interior`), the barn the flat windows mirror (dark
+    planks round its open door), and fogging."""
     size = 32
     v, u = np.mgrid[0:size, 0:size] / (size - 1) * 2 - 1
     glow = np.exp(-(u * u + v * v) * 3.0)[..., None] * np.array([6.0, 5.4, 4.2]) + 0.15

@@ -17,17 +17,17 @@ class FrameStats:
     redraws included) unless named otherwise: ``passes`` drawn, of which
     ``shadow_maps`` were shadow maps and ``redraws`` scene passes that post
     effects asked for; ``shadow_maps_kept`` maps were used as the last frame
-    left them, not drawn (render/shadows.py's ShadowMaps). ``cpu_ms`` has the stages transforms, culling,
-    deform (morph weights and joint matrices gathered and uploaded), lights
-    (fitting and drawing the shadow maps), scene (the main pass: sorting,
-    batching, submission) and post; ``gpu_ms`` has the passes shadows,
-    scene, transparency (the weighted blended pass and its resolve, when
-    anything draws in it) and post, when the renderer times them.
-    ``uploaded_bytes``: what the frame wrote into GPU buffers and textures
-    from the CPU (``Device.uploaded_bytes``; uniforms set one by one aside).
-    ``objects``: the scene's drawables, of which ``merged`` are drawn in
-    static chunks (render/merging.py); ``visible`` and ``culled`` count
-    the rows the camera's cull kept and dropped, a chunk as one."""
+    left them, not drawn (render/shadows.py's ShadowMaps). ``cpu_ms`` has the
+    stages transforms, culling, deform (morph weights and joint matrices
+    gathered and uploaded), lights (fitting and drawing the shadow maps),
+    scene (the main pass: sorting, batching, submission) and post; ``gpu_ms``
+    has the passes shadows, scene, transparency (the weighted blended pass and
+    its resolve, when anything draws in it) and post, when the renderer times
+    them. ``uploaded_bytes``: what the frame wrote into GPU buffers and
+    textures from the CPU (``Device.uploaded_bytes``; uniforms set one by one
+    aside). ``objects``: the scene's drawables, of which ``merged`` are drawn
+    in static chunks (render/merging.py); ``visible`` and ``culled`` count the
+    rows the camera's cull kept and dropped, a chunk as one."""
 
     objects: int = 0
     merged: int = 0
