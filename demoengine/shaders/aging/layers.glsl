@@ -66,5 +66,5 @@ vec3 shade_layers_at(vec3 albedo, vec3 n, vec3 n_geometric) {
 
 vec3 shade_layers(vec3 albedo, vec3 bent, vec2 uv) {
     vec3 n_geometric = geometric_normal();
-    return shade_layers_at(albedo, normalize(tangent_frame(n_geometric, uv) * bent), n_geometric);
+    return shade_layers_at(albedo, perturb_normal(n_geometric, bent, uv, 1.0), n_geometric);
 }

@@ -102,7 +102,7 @@ float surface_prepare() {
 vec3 surface_shade() {
     vec3 albedo = mix(mix(g_paint * u_lacquer_albedo, u_bleach_color, g_bleached), g_rust.diffuse, g_rusted);
     vec3 n_geometric = geometric_normal();
-    vec3 n = normalize(tangent_frame(n_geometric, bubble_uv()) * g_bubbled);
+    vec3 n = perturb_normal(n_geometric, g_bubbled, bubble_uv(), 1.0);
 #ifdef HAS_RUST_GRAIN_MAP
     vec3 pitted = height_bumped_normal(n_geometric, g_grain_height * u_rust_grain_bump);  // every pixel: derivatives
     n = g_rusted > 0.5 ? pitted : n;  // rust's own relief where it has come (the bubbles burst with the paint)
