@@ -263,3 +263,29 @@ def test_a_posed_casters_shadow_map_is_drawn_every_frame(device):
             assert (stats.shadow_maps, stats.shadow_maps_kept) == (1, 0)
     finally:
         renderer.release()
+
+
+def test_each_lights_shadow_map_is_kept_or_drawn_on_its_own(device):
+    """Two shadowed lights (the sun and a spot), two slots: turning the spot draws its map again and keeps
+    the sun's; the frame is then as a fresh renderer draws it."""
+    from demoengine.render import Renderer
+    view = card_scene("opaque")
+    spot = placed("spot", (1.0, 6.0, 0.0), (0.0, 0.0, 0.0), up=(0, 0, -1), light=Light(
+        "spot", intensity=20.0, outer_cone_angle=math.radians(40), cast_shadows=True,
+        shadow=ShadowSettings(map_size=256)))
+    view.scene.add(spot)
+    renderer = Renderer(device)
+    try:
+        assert frame_and_stats(renderer, view)[1].shadow_maps == 2
+        _, stats = frame_and_stats(renderer, view)
+        assert (stats.shadow_maps, stats.shadow_maps_kept) == (0, 2)
+        spot.matrix = np.linalg.inv(transforms.look_at((-1.0, 6.0, 0.5), (0.0, 0.0, 0.0), (0.0, 0.0, -1.0)))
+        image, stats = frame_and_stats(renderer, view)
+        assert (stats.shadow_maps, stats.shadow_maps_kept) == (1, 1)
+        fresh = Renderer(device)
+        try:
+            np.testing.assert_array_equal(image, frame_and_stats(fresh, view)[0])
+        finally:
+            fresh.release()
+    finally:
+        renderer.release()
